@@ -1,0 +1,127 @@
+/* radm/scene.h: a glTF scene as the pipeline sees it (internal to the tools;
+ * not installed). The importer (formats/gltf) fills it; bake, render and
+ * pathtrace read it. Plain C, no C++ types: the C++ shim around tinygltf,
+ * Draco and OpenImageIO stays behind this header.
+ *
+ * Everything is flattened to world space in metres after node transforms:
+ * one array entry per triangle, so consumers never walk the node tree. */
+#ifndef RADM_SCENE_H
+#define RADM_SCENE_H
+
+#include <stdint.h>
+#include "radm/result.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef enum radm_wrap {
+    RADM_WRAP_REPEAT = 0,
+    RADM_WRAP_CLAMP = 1,
+    RADM_WRAP_MIRROR = 2
+} radm_wrap;
+
+/* A decoded texture in linear light (sRGB already converted where the glTF
+ * says the image is colour). Row 0 is the top row of the image, as glTF UVs
+ * expect (v = 0 at the top). */
+typedef struct radm_texture {
+    uint32_t width, height;
+    float *rgb;          /* width*height*3 floats */
+    radm_wrap wrap_s, wrap_t;
+} radm_texture;
+
+/* A reference from a material to a texture, with its texcoord set and the
+ * KHR_texture_transform (identity when absent) as a 2x3 affine matrix:
+ * uv' = (m[0]*u + m[2]*v + m[4], m[1]*u + m[3]*v + m[5]). */
+typedef struct radm_texture_ref {
+    int32_t texture;     /* index into radm_scene.textures, -1 when none */
+    uint32_t texcoord;   /* 0 or 1 */
+    float transform[6];
+} radm_texture_ref;
+
+typedef struct radm_material {
+    float albedo[3];           /* baseColorFactor.rgb, linear */
+    radm_texture_ref albedo_texture;
+    float emission[3];         /* emissiveFactor * KHR_materials_emissive_strength */
+    radm_texture_ref emission_texture;
+    int double_sided;
+    char name[64];
+} radm_material;
+
+typedef enum radm_light_type {
+    RADM_LIGHT_POINT = 0,
+    RADM_LIGHT_SPOT = 1,
+    RADM_LIGHT_DIRECTIONAL = 2
+} radm_light_type;
+
+/* KHR_lights_punctual, in world space. Units as the extension: point and spot
+ * intensity in candela, directional in lux; color linear. */
+typedef struct radm_light {
+    radm_light_type type;
+    float color[3];
+    float intensity;
+    float position[3];
+    float direction[3];  /* unit vector the light points along (-Z of its node) */
+    float range;         /* 0 = infinite */
+    float inner_cone, outer_cone; /* radians, spot only */
+    char name[64];
+} radm_light;
+
+typedef struct radm_camera {
+    int perspective;      /* 1 perspective, 0 orthographic */
+    float yfov;           /* radians (perspective) */
+    float aspect;         /* 0 when the file leaves it to the viewport */
+    float znear, zfar;    /* zfar 0 = infinite */
+    float xmag, ymag;     /* orthographic */
+    float world[16];      /* camera-to-world, column-major; looks along -Z */
+    char name[64];
+} radm_camera;
+
+typedef struct radm_scene {
+    uint32_t triangle_count;
+    float *positions;     /* 9 floats per triangle */
+    float *normals;       /* 9 floats per triangle (geometric when the file has none) */
+    float *uv[2];         /* 6 floats per triangle per set; NULL when no primitive has the set */
+    uint32_t *material;   /* per triangle, index into materials */
+    uint32_t *node;       /* per triangle: the glTF node it came from */
+    uint32_t *mesh;       /* per triangle: glTF mesh index */
+    uint32_t *primitive;  /* per triangle: primitive index inside its mesh */
+
+    uint32_t material_count;
+    radm_material *materials; /* a default (white, 1.0) material is appended when a primitive has none */
+    uint32_t texture_count;
+    radm_texture *textures;
+    uint32_t light_count;
+    radm_light *lights;
+    uint32_t camera_count;
+    radm_camera *cameras;
+
+    float bounds_min[3], bounds_max[3]; /* of all triangles, metres */
+    uint32_t warning_count;             /* things skipped (warned on stderr) */
+} radm_scene;
+
+typedef struct radm_scene_load_options {
+    int quiet;            /* no warnings on stderr */
+    int skip_textures;    /* do not decode images (info) */
+} radm_scene_load_options;
+
+/* Loads a .gltf or .glb (data URIs and external files, Draco, textures).
+ * On failure returns an error code, fills err with the file and place, and
+ * leaves *out NULL. opts may be NULL. */
+radm_result radm_scene_load(const char *path, const radm_scene_load_options *opts,
+                            radm_scene **out, radm_error *err);
+void radm_scene_free(radm_scene *scene);
+
+/* Bilinear sample of a texture at (u, v) through its wrap modes; NULL-safe:
+ * returns 1,1,1 for texture == NULL. */
+void radm_texture_sample(const radm_texture *texture, float u, float v, float out_rgb[3]);
+
+/* The material's albedo (or emission) at a point of triangle t with
+ * barycentrics (b1, b2): factor times texture. */
+void radm_scene_albedo_at(const radm_scene *scene, uint32_t t, float b1, float b2, float out_rgb[3]);
+void radm_scene_emission_at(const radm_scene *scene, uint32_t t, float b1, float b2, float out_rgb[3]);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

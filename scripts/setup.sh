@@ -1,0 +1,53 @@
+#!/usr/bin/env bash
+# Installs everything the build and the tests need on Debian 12, and the npm
+# packages the tests use into tools/node/node_modules (never globally).
+# Idempotent; fast when everything is present; runs as root with no stdin.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+DEBIAN_PACKAGES=(
+  build-essential cmake pkg-config git ca-certificates
+  clang libclang-rt-14-dev          # libFuzzer and the sanitizer runtimes
+  libtinygltf-dev nlohmann-json3-dev libstb-dev
+  libdraco-dev
+  libopenimageio-dev openimageio-tools libopenexr-dev
+  libembree-dev
+  libopenblas-dev
+  libsquish-dev
+  libgl-dev libepoxy-dev libegl-dev libegl-mesa0 libgl1-mesa-dri libglfw3-dev
+  xvfb xauth
+  assimp-testmodels                 # real (and broken) glTF files for import tests
+  python3                           # the reference decoder from the spec
+)
+
+missing=()
+for p in "${DEBIAN_PACKAGES[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+# Node.js and npm: any working pair is fine (Debian's nodejs + npm otherwise).
+if ! command -v node >/dev/null 2>&1 || ! command -v npm >/dev/null 2>&1; then
+  missing+=(nodejs npm)
+fi
+
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "setup: installing ${missing[*]}" >&2
+  SUDO=""
+  if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+  export DEBIAN_FRONTEND=noninteractive
+  $SUDO apt-get update -q </dev/null
+  $SUDO apt-get install -y -q --no-install-recommends "${missing[@]}" </dev/null
+else
+  echo "setup: all Debian packages present" >&2
+fi
+
+# npm packages for the tests (gltf-validator, @gltf-transform/cli), pinned by
+# tools/node/package-lock.json, installed into the project folder.
+if [ ! -d tools/node/node_modules/gltf-validator ] || \
+   [ tools/node/package-lock.json -nt tools/node/node_modules/.package-lock.json ]; then
+  echo "setup: npm packages into tools/node/node_modules" >&2
+  (cd tools/node && npm ci --no-audit --no-fund --loglevel=error </dev/null)
+else
+  echo "setup: npm packages present" >&2
+fi

@@ -1,0 +1,34 @@
+# Tests: one folder per area, each with its own CMakeLists.txt; the small
+# harness in harness/ gives every C test the same CHECK macros and summary.
+add_library(radm_test_harness INTERFACE)
+target_include_directories(radm_test_harness INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/harness)
+set(RADM_TEST_DATA ${CMAKE_CURRENT_SOURCE_DIR}/data)
+set(RADM_SOURCE_ROOT ${PROJECT_SOURCE_DIR})
+
+# radm_add_test(NAME SOURCES... [LIBS ...] [LABELS ...]): a C test program
+# run by ctest from the build folder, with RADM_TEST_DATA and RADM_SOURCE_ROOT
+# defined for it.
+function(radm_add_test name)
+  cmake_parse_arguments(T "" "TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE radm_test_harness ${T_LIBS} m)
+  target_compile_definitions(${name} PRIVATE
+    RADM_TEST_DATA="${RADM_TEST_DATA}" RADM_SOURCE_ROOT="${RADM_SOURCE_ROOT}"
+    RADM_BINARY_ROOT="${PROJECT_BINARY_DIR}")
+  radm_defaults(${name})
+  add_test(NAME ${name} COMMAND ${name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  if(T_LABELS)
+    set_tests_properties(${name} PROPERTIES LABELS "${T_LABELS}")
+  endif()
+  if(T_TIMEOUT)
+    set_tests_properties(${name} PROPERTIES TIMEOUT ${T_TIMEOUT})
+  endif()
+endfunction()
+
+file(GLOB RADM_TEST_DIRS LIST_DIRECTORIES true CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*)
+list(SORT RADM_TEST_DIRS)
+foreach(dir ${RADM_TEST_DIRS})
+  if(IS_DIRECTORY ${dir} AND EXISTS ${dir}/CMakeLists.txt)
+    add_subdirectory(${dir})
+  endif()
+endforeach()

@@ -1,0 +1,9 @@
+# The outside contract of the `radm` command itself (../shared/INTERFACE.md):
+# help, version and the usage-error exit status.
+set(RADM_BIN $<TARGET_FILE:radm_tool>)
+add_test(NAME cli_help COMMAND ${RADM_BIN} --help)
+set_tests_properties(cli_help PROPERTIES PASS_REGULAR_EXPRESSION "usage: radm COMMAND")
+add_test(NAME cli_version COMMAND ${RADM_BIN} --version)
+set_tests_properties(cli_version PROPERTIES PASS_REGULAR_EXPRESSION "^radm [0-9]+\\.[0-9]+\\.[0-9]+")
+add_test(NAME cli_contract COMMAND ${CMAKE_COMMAND} -DRADM=${RADM_BIN}
+         -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_contract.cmake)

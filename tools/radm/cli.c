@@ -1,0 +1,124 @@
+#include "cli.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+#include <time.h>
+
+void radm_cli_errorf(const char *cmd, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    fprintf(stderr, "radm %s: ", cmd);
+    vfprintf(stderr, fmt, ap);
+    fputc('\n', stderr);
+    va_end(ap);
+}
+
+int radm_cli_exit_status(radm_result code)
+{
+    switch (code) {
+    case RADM_OK: return RADM_EXIT_OK;
+    case RADM_ERROR_INVALID_ARGUMENT: return RADM_EXIT_USAGE;
+    case RADM_ERROR_OUT_OF_MEMORY:
+    case RADM_ERROR_TOO_LARGE: return RADM_EXIT_RESOURCES;
+    default: return RADM_EXIT_REJECTED;
+    }
+}
+
+int radm_cli_report(const char *cmd, const radm_error *err)
+{
+    char line[1024];
+    radm_error_format(err, line, sizeof line);
+    fprintf(stderr, "radm %s: %s\n", cmd, line);
+    int status = radm_cli_exit_status(err->code);
+    return status == RADM_EXIT_USAGE ? RADM_EXIT_REJECTED : status;
+}
+
+int radm_cli_usage(const char *cmd, const char *usage, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    fprintf(stderr, "radm %s: ", cmd);
+    vfprintf(stderr, fmt, ap);
+    fputc('\n', stderr);
+    va_end(ap);
+    fprintf(stderr, "usage: %s\n(see radm %s --help)\n", usage, cmd);
+    return RADM_EXIT_USAGE;
+}
+
+int radm_cli_flag(char **argv, int *i, const char *name)
+{
+    return strcmp(argv[*i], name) == 0;
+}
+
+/* Matches "--name" (value in the next argument) or "--name=value". */
+static int take_value(int argc, char **argv, int *i, const char *name, const char **value)
+{
+    size_t n = strlen(name);
+    const char *arg = argv[*i];
+    if (strncmp(arg, name, n) != 0) return 0;
+    if (arg[n] == '=') {
+        *value = arg + n + 1;
+        return 1;
+    }
+    if (arg[n] != '\0') return 0;
+    if (*i + 1 >= argc) {
+        fprintf(stderr, "radm: option %s needs a value\n", name);
+        return -1;
+    }
+    *value = argv[++*i];
+    return 1;
+}
+
+int radm_cli_string(int argc, char **argv, int *i, const char *name, const char **out)
+{
+    return take_value(argc, argv, i, name, out);
+}
+
+int radm_cli_int(int argc, char **argv, int *i, const char *name, long min, long max, long *out)
+{
+    const char *v = NULL;
+    int r = take_value(argc, argv, i, name, &v);
+    if (r <= 0) return r;
+    char *end = NULL;
+    errno = 0;
+    long x = strtol(v, &end, 10);
+    if (errno || end == v || *end != '\0' || x < min || x > max) {
+        fprintf(stderr, "radm: option %s wants an integer in %ld..%ld, got '%s'\n", name, min, max, v);
+        return -1;
+    }
+    *out = x;
+    return 1;
+}
+
+int radm_cli_double(int argc, char **argv, int *i, const char *name, double min, double max, double *out)
+{
+    const char *v = NULL;
+    int r = take_value(argc, argv, i, name, &v);
+    if (r <= 0) return r;
+    char *end = NULL;
+    errno = 0;
+    double x = strtod(v, &end);
+    if (errno || end == v || *end != '\0' || !isfinite(x) || x < min || x > max) {
+        fprintf(stderr, "radm: option %s wants a number in %g..%g, got '%s'\n", name, min, max, v);
+        return -1;
+    }
+    *out = x;
+    return 1;
+}
+
+int radm_cli_has_ext(const char *path, const char *ext)
+{
+    size_t n = strlen(path), m = strlen(ext);
+    return n >= m && strcasecmp(path + n - m, ext) == 0;
+}
+
+double radm_cli_now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}

@@ -1,0 +1,7 @@
+# radm-scenegen: writes the built-in Cornell box and the stress scenes of the
+# tests as glTF 2.0 from the measured data in MISSION.md. A developer tool;
+# not installed.
+add_executable(radm_scenegen scenegen.c)
+set_target_properties(radm_scenegen PROPERTIES OUTPUT_NAME radm-scenegen)
+target_link_libraries(radm_scenegen PRIVATE radm m)
+radm_defaults(radm_scenegen)
