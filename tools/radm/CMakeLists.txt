@@ -18,7 +18,12 @@ target_include_directories(radm_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(radm_cli PUBLIC radm)
 radm_defaults(radm_cli)
 
-add_executable(radm_tool main.c ${RADM_CMD_SOURCES})
+# gltf_cli.c: the glTF halves of info/validate (gltf_cli.h), built with the importer.
+set(RADM_TOOL_EXTRA "")
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/gltf_cli.c)
+  list(APPEND RADM_TOOL_EXTRA gltf_cli.c)
+endif()
+add_executable(radm_tool main.c ${RADM_CMD_SOURCES} ${RADM_TOOL_EXTRA})
 set_target_properties(radm_tool PROPERTIES OUTPUT_NAME radm)
 target_include_directories(radm_tool PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
 target_compile_definitions(radm_tool PRIVATE RADM_VERSION_STRING="${PROJECT_VERSION}")
