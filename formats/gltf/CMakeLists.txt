@@ -6,6 +6,6 @@ if(RADM_GLTF_SOURCES)
   add_library(radm_gltf STATIC ${RADM_GLTF_SOURCES})
   target_include_directories(radm_gltf PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
   target_link_libraries(radm_gltf PUBLIC radm PRIVATE TinyGLTF::TinyGLTF draco::draco
-                        OpenImageIO::OpenImageIO nlohmann_json::nlohmann_json m)
+                        PkgConfig::OIIO nlohmann_json::nlohmann_json m)
   radm_defaults(radm_gltf)
 endif()
