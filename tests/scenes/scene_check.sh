@@ -1,0 +1,83 @@
+#!/bin/sh
+# scene_check.sh: the scene tests' driver (run by ctest, see CMakeLists.txt).
+#
+#   scene_check.sh validate SCENEGEN SRCROOT OUTDIR FILE -- ARGS...
+#       writes OUTDIR/FILE with `SCENEGEN ARGS -o OUTDIR/FILE` and runs the
+#       Khronos glTF-Validator over it (zero errors, zero warnings).
+#   scene_check.sh committed SCENEGEN SRCROOT OUTDIR
+#       regenerates examples/cornell/cornell.gltf + .bin into OUTDIR and
+#       compares their bytes with the committed copies.
+#   scene_check.sh determinism SCENEGEN SRCROOT OUTDIR
+#       writes several scenes twice and compares the bytes of both runs.
+#   scene_check.sh status SCENEGEN SRCROOT OUTDIR CODE -- ARGS...
+#       runs SCENEGEN ARGS and expects exit status CODE.
+#
+# Exit 77 (ctest SKIP_RETURN_CODE) only when node or the npm packages are
+# missing: scripts/setup.sh installs both.
+set -u
+mode=$1 gen=$2 src=$3 out=$4
+shift 4
+
+fail() { echo "FAIL: $*" >&2; exit 1; }
+
+case $mode in
+validate)
+  file=$1
+  shift
+  [ "${1:-}" = "--" ] && shift
+  if ! command -v node >/dev/null 2>&1; then
+    echo "SKIP: node not found (scripts/setup.sh installs it)"; exit 77
+  fi
+  if [ ! -d "$src/tools/node/node_modules/gltf-validator" ]; then
+    echo "SKIP: $src/tools/node/node_modules/gltf-validator missing (run scripts/setup.sh)"; exit 77
+  fi
+  mkdir -p "$out" || exit 1
+  rm -f "$out/$file"
+  "$gen" "$@" -o "$out/$file" || fail "radm-scenegen $* -o $out/$file exited $?"
+  node "$src/tools/node/validate.mjs" "$out/$file"
+  rc=$?
+  [ $rc -eq 0 ] || fail "glTF-Validator: $out/$file has errors or warnings (exit $rc)"
+  ;;
+committed)
+  mkdir -p "$out" || exit 1
+  rm -f "$out/cornell.gltf" "$out/cornell.bin"
+  "$gen" cornell -o "$out/cornell.gltf" || fail "radm-scenegen cornell exited $?"
+  for f in cornell.gltf cornell.bin; do
+    cmp "$out/$f" "$src/examples/cornell/$f" ||
+      fail "examples/cornell/$f differs from the generator's output; regenerate it: radm-scenegen cornell -o examples/cornell/cornell.gltf"
+  done
+  echo "examples/cornell equals radm-scenegen cornell"
+  ;;
+determinism)
+  for run in a b; do
+    mkdir -p "$out/$run" || exit 1
+    "$gen" cornell -o "$out/$run/cornell.gltf" &&
+    "$gen" cornell --grey --scale 0.001 -o "$out/$run/grey.gltf" &&
+    "$gen" cornell --embed -o "$out/$run/embed.gltf" &&
+    "$gen" cornell -o "$out/$run/cornell.glb" &&
+    "$gen" closed-box --albedo 0.99 --light point -o "$out/$run/box.gltf" &&
+    "$gen" two-rooms -o "$out/$run/two.gltf" || fail "radm-scenegen exited $?"
+  done
+  n=0
+  for f in "$out"/a/*; do
+    cmp "$f" "$out/b/${f##*/}" || fail "two runs differ: $f"
+    n=$((n + 1))
+  done
+  [ $n -eq 10 ] || fail "expected 10 files per run, got $n"
+  echo "$n files identical over two runs"
+  ;;
+status)
+  want=$1
+  shift
+  [ "${1:-}" = "--" ] && shift
+  mkdir -p "$out" || exit 1
+  "$gen" "$@"
+  rc=$?
+  [ $rc -eq "$want" ] || fail "radm-scenegen $* exited $rc, expected $want"
+  echo "radm-scenegen $* exited $rc as expected"
+  ;;
+*)
+  echo "usage: scene_check.sh validate|committed|determinism|status SCENEGEN SRCROOT OUTDIR ..." >&2
+  exit 2
+  ;;
+esac
