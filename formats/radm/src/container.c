@@ -1,0 +1,1090 @@
+/* container.c: the checks behind radm_parse() and radm_validate().
+ *
+ * One checker serves both: it reports each problem through problem(); in
+ * parse mode the first problem stops it, in validate mode it goes on, and a
+ * structure found broken makes the checks that depend on it skip rather than
+ * guess. Every size read from the file is compared with the bytes present by
+ * subtraction (never by an addition that could wrap) before it is used. */
+#include "radm/container.h"
+
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+const uint8_t radm_magic[RADM_MAGIC_SIZE] = {0x89, 'R', 'A', 'D', 'M', 0x0D, 0x0A, 0x1A};
+
+/* ---- the problem table ---------------------------------------------------- */
+
+typedef struct problem_row {
+    radm_result code;
+    const char *name;
+    const char *spec;
+} problem_row;
+
+static const problem_row problem_table[RADM_PROBLEM_MAX_ENUM] = {
+    [RADM_PROBLEM_NONE] = {RADM_OK, "none", ""},
+    [RADM_PROBLEM_FILE_TOO_SMALL] = {RADM_ERROR_TRUNCATED, "file-too-small", "3"},
+    [RADM_PROBLEM_BAD_MAGIC] = {RADM_ERROR_BAD_MAGIC, "bad-magic", "3"},
+    [RADM_PROBLEM_VERSION] = {RADM_ERROR_UNSUPPORTED_VERSION, "version", "3"},
+    [RADM_PROBLEM_HEADER_RESERVED] = {RADM_ERROR_MALFORMED, "header-reserved", "3"},
+    [RADM_PROBLEM_HEADER_CRC] = {RADM_ERROR_CHECKSUM, "header-crc", "3"},
+    [RADM_PROBLEM_FILE_SIZE] = {RADM_ERROR_TRUNCATED, "file-size", "3"},
+    [RADM_PROBLEM_TRAILING_DATA] = {RADM_ERROR_MALFORMED, "trailing-data", "2"},
+    [RADM_PROBLEM_SECTION_COUNT] = {RADM_ERROR_MALFORMED, "section-count", "3"},
+    [RADM_PROBLEM_DIRECTORY_RANGE] = {RADM_ERROR_TRUNCATED, "directory-range", "4.2"},
+    [RADM_PROBLEM_DIRECTORY_CRC] = {RADM_ERROR_CHECKSUM, "directory-crc", "4.3"},
+    [RADM_PROBLEM_SECTION_RESERVED] = {RADM_ERROR_MALFORMED, "section-reserved", "4.1"},
+    [RADM_PROBLEM_SECTION_ALIGN] = {RADM_ERROR_MALFORMED, "section-align", "4.2"},
+    [RADM_PROBLEM_SECTION_RANGE] = {RADM_ERROR_TRUNCATED, "section-range", "4.2"},
+    [RADM_PROBLEM_SECTION_ORDER] = {RADM_ERROR_MALFORMED, "section-overlap", "4.2"},
+    [RADM_PROBLEM_SECTION_DUPLICATE] = {RADM_ERROR_MALFORMED, "section-duplicate", "4.4"},
+    [RADM_PROBLEM_SECTION_FLAGS] = {RADM_ERROR_MALFORMED, "section-flags", "4.4"},
+    [RADM_PROBLEM_UNKNOWN_REQUIRED] = {RADM_ERROR_UNSUPPORTED, "unknown-required-section", "4.4"},
+    [RADM_PROBLEM_SECTION_MISSING] = {RADM_ERROR_MALFORMED, "section-missing", "4.4"},
+    [RADM_PROBLEM_SECTION_CRC] = {RADM_ERROR_CHECKSUM, "section-crc", "4.3"},
+    [RADM_PROBLEM_PADDING] = {RADM_ERROR_MALFORMED, "padding", "2"},
+    [RADM_PROBLEM_META_SIZE] = {RADM_ERROR_MALFORMED, "meta-size", "5"},
+    [RADM_PROBLEM_META_FIELD] = {RADM_ERROR_MALFORMED, "meta-field", "5"},
+    [RADM_PROBLEM_META_NOT_FINITE] = {RADM_ERROR_NOT_FINITE, "meta-not-finite", "5"},
+    [RADM_PROBLEM_PTCH_SIZE] = {RADM_ERROR_INCONSISTENT, "patch-list-size", "6.1"},
+    [RADM_PROBLEM_PTCH_FIELD] = {RADM_ERROR_MALFORMED, "patch-field", "6.1"},
+    [RADM_PROBLEM_PTCH_NOT_FINITE] = {RADM_ERROR_NOT_FINITE, "patch-not-finite", "6.1"},
+    [RADM_PROBLEM_PTCH_ORDER] = {RADM_ERROR_MALFORMED, "patch-order", "6.2"},
+    [RADM_PROBLEM_PTCH_MATRIX_COUNT] = {RADM_ERROR_INCONSISTENT, "patch-matrix-count", "6.1"},
+    [RADM_PROBLEM_PERM_SIZE] = {RADM_ERROR_INCONSISTENT, "permutation-size", "7"},
+    [RADM_PROBLEM_PERM_VALUE] = {RADM_ERROR_INCONSISTENT, "permutation-not-bijection", "7"},
+    [RADM_PROBLEM_TDIR_SIZE] = {RADM_ERROR_INCONSISTENT, "tile-directory-size", "8.3"},
+    [RADM_PROBLEM_TDIR_ENTRY] = {RADM_ERROR_MALFORMED, "tile-entry", "8.3"},
+    [RADM_PROBLEM_DENS_LAYOUT] = {RADM_ERROR_MALFORMED, "dense-layout", "8.4"},
+    [RADM_PROBLEM_SPRS_SIZE] = {RADM_ERROR_INCONSISTENT, "sparse-size", "10"},
+    [RADM_PROBLEM_SPRS_ROWS] = {RADM_ERROR_MALFORMED, "sparse-rows", "10"},
+    [RADM_PROBLEM_SPRS_COLS] = {RADM_ERROR_MALFORMED, "sparse-columns", "10"},
+    [RADM_PROBLEM_SPRS_VALUE] = {RADM_ERROR_NOT_FINITE, "sparse-value", "10"},
+    [RADM_PROBLEM_EMIT_SIZE] = {RADM_ERROR_INCONSISTENT, "emitter-size", "11"},
+    [RADM_PROBLEM_EMIT_INDEX] = {RADM_ERROR_INCONSISTENT, "emitter-index", "11"},
+    [RADM_PROBLEM_EMIT_VALUE] = {RADM_ERROR_MALFORMED, "emitter-value", "11"},
+    [RADM_PROBLEM_PROV_FIELD] = {RADM_ERROR_MALFORMED, "provenance", "12.1"},
+    [RADM_PROBLEM_STAT_FIELD] = {RADM_ERROR_MALFORMED, "statistics", "12.2"},
+    [RADM_PROBLEM_TOO_MANY] = {RADM_ERROR_MALFORMED, "too-many-problems", ""},
+};
+
+const char *radm_problem_name(radm_problem_id id)
+{
+    if ((unsigned)id >= RADM_PROBLEM_MAX_ENUM) return "unknown";
+    return problem_table[id].name;
+}
+
+const char *radm_problem_spec(radm_problem_id id)
+{
+    if ((unsigned)id >= RADM_PROBLEM_MAX_ENUM) return "";
+    return problem_table[id].spec;
+}
+
+/* ---- little helpers ---------------------------------------------------------- */
+
+static uint32_t rd32(const uint8_t *p)
+{
+    return (uint32_t)p[0] | ((uint32_t)p[1] << 8) | ((uint32_t)p[2] << 16) | ((uint32_t)p[3] << 24);
+}
+
+static uint64_t rd64(const uint8_t *p)
+{
+    return (uint64_t)rd32(p) | ((uint64_t)rd32(p + 4) << 32);
+}
+
+static float rdf32(const uint8_t *p)
+{
+    uint32_t u = rd32(p);
+    float f;
+    memcpy(&f, &u, sizeof f);
+    return f;
+}
+
+static int host_is_little_endian(void)
+{
+    const uint16_t one = 1;
+    uint8_t b;
+    memcpy(&b, &one, 1);
+    return b == 1;
+}
+
+static uint32_t crc_table[256];
+static int crc_table_ready;
+
+static void crc_init(void)
+{
+    /* Computing the table is idempotent, so two threads racing here write
+     * the same values; the flag is only an optimisation. */
+    for (uint32_t i = 0; i < 256; i++) {
+        uint32_t c = i;
+        for (int k = 0; k < 8; k++) c = (c & 1) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
+        crc_table[i] = c;
+    }
+    crc_table_ready = 1;
+}
+
+uint32_t radm_crc32(uint32_t crc, const void *data, size_t size)
+{
+    if (!crc_table_ready) crc_init();
+    const uint8_t *p = data;
+    crc = ~crc;
+    for (size_t i = 0; i < size; i++) crc = crc_table[(crc ^ p[i]) & 0xFF] ^ (crc >> 8);
+    return ~crc;
+}
+
+const char *radm_fourcc_string(uint32_t type, char buf[5])
+{
+    for (int i = 0; i < 4; i++) {
+        unsigned char ch = (unsigned char)(type >> (8 * i));
+        buf[i] = (ch >= 0x20 && ch < 0x7F) ? (char)ch : '?';
+    }
+    buf[4] = '\0';
+    return buf;
+}
+
+uint32_t radm_tiles_per_edge(uint32_t matrix_size, uint32_t tile_size)
+{
+    if (matrix_size == 0 || tile_size == 0) return 0;
+    uint64_t mp = ((uint64_t)matrix_size + 3) & ~(uint64_t)3;
+    return (uint32_t)((mp + tile_size - 1) / tile_size);
+}
+
+/* ---- the checker ----------------------------------------------------------- */
+
+#define MAX_PROBLEMS 1000u
+
+typedef struct checker {
+    const uint8_t *d;
+    uint64_t size;
+    radm_asset *a;
+    radm_problem_callback cb;
+    void *user;
+    size_t count;
+    int stop_first;
+    int stopped;
+    radm_error *err;
+} checker;
+
+/* Reports one problem. Returns 1 when the checker must stop now. */
+static int problem(checker *c, radm_problem_id id, const char *where, uint64_t offset,
+                   const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 5, 6)))
+#endif
+    ;
+
+static int problem(checker *c, radm_problem_id id, const char *where, uint64_t offset,
+                   const char *fmt, ...)
+{
+    if (c->stopped) return 1;
+    char msg[256];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    va_end(ap);
+    if (c->count >= MAX_PROBLEMS) {
+        radm_problem p = {RADM_PROBLEM_TOO_MANY, problem_table[RADM_PROBLEM_TOO_MANY].code,
+                          problem_table[RADM_PROBLEM_TOO_MANY].name, "", "file", UINT64_MAX,
+                          "more problems not listed"};
+        if (c->cb) c->cb(c->user, &p);
+        c->count++;
+        c->stopped = 1;
+        return 1;
+    }
+    c->count++;
+    radm_problem p = {id, problem_table[id].code, problem_table[id].name, problem_table[id].spec,
+                      where, offset, msg};
+    if (c->cb) c->cb(c->user, &p);
+    if (c->stop_first) {
+        char w[64];
+        snprintf(w, sizeof w, "%s (spec %s)", where, problem_table[id].spec);
+        radm_error_set(c->err, problem_table[id].code, NULL, w, offset, "%s", msg);
+        c->stopped = 1;
+        return 1;
+    }
+    return 0;
+}
+
+#define REPORT(c, ...) do { if (problem((c), __VA_ARGS__)) return 0; } while (0)
+
+static int is_finite_f(float f) { return isfinite(f) != 0; }
+
+/* Section lookup among the directory entries already read. */
+static const radm_section_info *section_of(const radm_asset *a, uint32_t type)
+{
+    for (uint32_t i = 0; i < a->section_count; i++)
+        if (a->sections[i].type == type) return &a->sections[i];
+    return NULL;
+}
+
+const radm_section_info *radm_find_section(const radm_asset *asset, uint32_t type)
+{
+    return asset ? section_of(asset, type) : NULL;
+}
+
+static int all_zero(const uint8_t *p, uint64_t n, uint64_t *first_nonzero)
+{
+    for (uint64_t i = 0; i < n; i++)
+        if (p[i]) {
+            *first_nonzero = i;
+            return 0;
+        }
+    return 1;
+}
+
+typedef struct known_section {
+    uint32_t type;
+    uint32_t flags; /* the only valid directory flags */
+} known_section;
+
+static const known_section known_sections[] = {
+    {RADM_SECTION_META, 1}, {RADM_SECTION_PTCH, 1}, {RADM_SECTION_PERM, 1},
+    {RADM_SECTION_TDIR, 1}, {RADM_SECTION_DENS, 1}, {RADM_SECTION_SPRS, 1},
+    {RADM_SECTION_EMIT, 1}, {RADM_SECTION_PROV, 0}, {RADM_SECTION_STAT, 0},
+};
+
+static const known_section *known_of(uint32_t type)
+{
+    for (size_t i = 0; i < sizeof known_sections / sizeof known_sections[0]; i++)
+        if (known_sections[i].type == type) return &known_sections[i];
+    return NULL;
+}
+
+/* Header [3] and directory [4]. Returns 1 when the directory could be read
+ * (its entries are then in c->a->sections, each with a range inside the file). */
+static int check_container(checker *c)
+{
+    const uint8_t *d = c->d;
+    radm_asset *a = c->a;
+    if (c->size < RADM_HEADER_SIZE) {
+        problem(c, RADM_PROBLEM_FILE_TOO_SMALL, "header", 0,
+                "file has %llu bytes, the header alone needs %u",
+                (unsigned long long)c->size, RADM_HEADER_SIZE);
+        return 0;
+    }
+    if (memcmp(d, radm_magic, RADM_MAGIC_SIZE) != 0) {
+        problem(c, RADM_PROBLEM_BAD_MAGIC, "header", 0, "magic bytes do not match a .radm file");
+        return 0;
+    }
+    a->version = rd32(d + 8);
+    if (a->version != RADM_VERSION) {
+        problem(c, RADM_PROBLEM_VERSION, "header", 8, "version %u, this reader knows version %u",
+                a->version, RADM_VERSION);
+        return 0;
+    }
+    uint32_t header_crc = radm_crc32(0, d, 60);
+    if (header_crc != rd32(d + 60))
+        REPORT(c, RADM_PROBLEM_HEADER_CRC, "header", 60,
+               "header CRC-32 is %08x, bytes 0..59 give %08x", rd32(d + 60), header_crc);
+    if (rd32(d + 12) != 0)
+        REPORT(c, RADM_PROBLEM_HEADER_RESERVED, "header", 12, "flags %08x: no flags are defined in v1",
+               rd32(d + 12));
+    if (rd32(d + 20) != 0)
+        REPORT(c, RADM_PROBLEM_HEADER_RESERVED, "header", 20, "reserved field is not zero");
+    uint64_t nz;
+    if (!all_zero(d + 44, 16, &nz))
+        REPORT(c, RADM_PROBLEM_HEADER_RESERVED, "header", 44 + nz, "reserved bytes are not zero");
+    uint64_t file_size = rd64(d + 32);
+    if (file_size > c->size)
+        REPORT(c, RADM_PROBLEM_FILE_SIZE, "header", 32,
+               "header says the file has %llu bytes, only %llu are present (truncated)",
+               (unsigned long long)file_size, (unsigned long long)c->size);
+    else if (file_size < c->size)
+        REPORT(c, RADM_PROBLEM_TRAILING_DATA, "header", 32,
+               "header says the file has %llu bytes, %llu are present",
+               (unsigned long long)file_size, (unsigned long long)c->size);
+    uint32_t count = rd32(d + 16);
+    if (count > RADM_MAX_SECTIONS) {
+        problem(c, RADM_PROBLEM_SECTION_COUNT, "header", 16, "%u sections, at most %u allowed",
+                count, RADM_MAX_SECTIONS);
+        return 0;
+    }
+    uint64_t dir_off = rd64(d + 24);
+    uint64_t dir_size = (uint64_t)count * RADM_DIR_ENTRY_SIZE;
+    if (dir_off % RADM_ALIGN != 0 || dir_off < RADM_HEADER_SIZE) {
+        problem(c, RADM_PROBLEM_DIRECTORY_RANGE, "header", 24,
+                "directory offset %llu is not a multiple of 64 after the header",
+                (unsigned long long)dir_off);
+        return 0;
+    }
+    if (dir_off > c->size || dir_size > c->size - dir_off) {
+        problem(c, RADM_PROBLEM_DIRECTORY_RANGE, "header", 24,
+                "directory [%llu, +%llu) runs past the end of the file (%llu bytes)",
+                (unsigned long long)dir_off, (unsigned long long)dir_size,
+                (unsigned long long)c->size);
+        return 0;
+    }
+    uint32_t dir_crc = radm_crc32(0, d + dir_off, (size_t)dir_size);
+    if (dir_crc != rd32(d + 40))
+        REPORT(c, RADM_PROBLEM_DIRECTORY_CRC, "directory", dir_off,
+               "directory CRC-32 is %08x, its bytes give %08x", rd32(d + 40), dir_crc);
+    if (!all_zero(d + RADM_HEADER_SIZE, dir_off - RADM_HEADER_SIZE, &nz))
+        REPORT(c, RADM_PROBLEM_PADDING, "padding", RADM_HEADER_SIZE + nz, "padding byte is not zero");
+
+    /* Entries: ranges in increasing order, each after the one before. */
+    int ok = 1;
+    uint64_t prev_end = dir_off + dir_size;
+    a->section_count = 0;
+    for (uint32_t i = 0; i < count; i++) {
+        const uint8_t *e = d + dir_off + (uint64_t)i * RADM_DIR_ENTRY_SIZE;
+        uint64_t eoff = dir_off + (uint64_t)i * RADM_DIR_ENTRY_SIZE;
+        radm_section_info s;
+        s.type = rd32(e);
+        s.flags = rd32(e + 4);
+        s.offset = rd64(e + 8);
+        s.size = rd64(e + 16);
+        s.crc = rd32(e + 24);
+        s.data = NULL;
+        char name[5], where[32];
+        snprintf(where, sizeof where, "directory entry %u (%s)", i, radm_fourcc_string(s.type, name));
+        if (rd32(e + 28) != 0)
+            REPORT(c, RADM_PROBLEM_SECTION_RESERVED, where, eoff + 28, "reserved field is not zero");
+        if (s.flags & ~RADM_SECTION_FLAG_REQUIRED)
+            REPORT(c, RADM_PROBLEM_SECTION_RESERVED, where, eoff + 4,
+                   "flags %08x: only bit 0 (required) is defined", s.flags);
+        if (s.offset % RADM_ALIGN != 0) {
+            REPORT(c, RADM_PROBLEM_SECTION_ALIGN, where, eoff + 8,
+                   "payload offset %llu is not a multiple of 64", (unsigned long long)s.offset);
+            ok = 0;
+            continue;
+        }
+        if (s.offset > c->size || s.size > c->size - s.offset) {
+            REPORT(c, RADM_PROBLEM_SECTION_RANGE, where, eoff + 8,
+                   "payload [%llu, +%llu) runs past the end of the file (%llu bytes)",
+                   (unsigned long long)s.offset, (unsigned long long)s.size,
+                   (unsigned long long)c->size);
+            ok = 0;
+            continue;
+        }
+        if (s.offset < prev_end) {
+            REPORT(c, RADM_PROBLEM_SECTION_ORDER, where, eoff + 8,
+                   "payload at %llu overlaps what comes before it (which ends at %llu)",
+                   (unsigned long long)s.offset, (unsigned long long)prev_end);
+            ok = 0;
+            continue;
+        }
+        if (!all_zero(d + prev_end, s.offset - prev_end, &nz))
+            REPORT(c, RADM_PROBLEM_PADDING, "padding", prev_end + nz, "padding byte is not zero");
+        prev_end = s.offset + s.size;
+        s.data = d + s.offset;
+        const known_section *k = known_of(s.type);
+        if (k) {
+            if (section_of(a, s.type)) {
+                REPORT(c, RADM_PROBLEM_SECTION_DUPLICATE, where, eoff,
+                       "a second %s section", name);
+                continue;
+            }
+            if (s.flags != k->flags)
+                REPORT(c, RADM_PROBLEM_SECTION_FLAGS, where, eoff + 4,
+                       "%s must have flags %u, has %u", name, k->flags, s.flags);
+        } else if (s.flags & RADM_SECTION_FLAG_REQUIRED) {
+            REPORT(c, RADM_PROBLEM_UNKNOWN_REQUIRED, where, eoff,
+                   "unknown section %s is marked required: this reader cannot use the file", name);
+        }
+        uint32_t crc = radm_crc32(0, s.data, (size_t)s.size);
+        if (crc != s.crc) {
+            char w2[32];
+            snprintf(w2, sizeof w2, "section %s", name);
+            REPORT(c, RADM_PROBLEM_SECTION_CRC, w2, s.offset,
+                   "payload CRC-32 is %08x in the directory, the bytes give %08x", s.crc, crc);
+        }
+        a->sections[a->section_count++] = s;
+    }
+    if (ok && prev_end <= c->size) {
+        uint64_t padded = (prev_end + RADM_ALIGN - 1) / RADM_ALIGN * RADM_ALIGN;
+        uint64_t declared = rd64(d + 32);
+        if (declared != padded)
+            REPORT(c, RADM_PROBLEM_FILE_SIZE, "header", 32,
+                   "file size field %llu, the layout ends at %llu (last payload end rounded up to 64)",
+                   (unsigned long long)declared, (unsigned long long)padded);
+        uint64_t tail = (c->size < padded ? c->size : padded) - prev_end;
+        if (!all_zero(d + prev_end, tail, &nz))
+            REPORT(c, RADM_PROBLEM_PADDING, "padding", prev_end + nz, "padding byte is not zero");
+    }
+    return 1;
+}
+
+static const radm_section_info *require_section(checker *c, uint32_t type, int *missing_reported)
+{
+    const radm_section_info *s = section_of(c->a, type);
+    if (!s) {
+        char name[5];
+        radm_fourcc_string(type, name);
+        if (!problem(c, RADM_PROBLEM_SECTION_MISSING, "directory", UINT64_MAX,
+                     "required section %s is missing", name))
+            *missing_reported = 1;
+    }
+    return s;
+}
+
+/* META [5] */
+static int check_meta(checker *c, const radm_section_info *s)
+{
+    const uint8_t *p = s->data;
+    const uint64_t o = s->offset;
+    const char *w = "section META";
+    if (s->size != RADM_META_SIZE) {
+        problem(c, RADM_PROBLEM_META_SIZE, w, o, "META has %llu bytes, must have %u",
+                (unsigned long long)s->size, RADM_META_SIZE);
+        return 0;
+    }
+    radm_meta *m = &c->a->meta;
+    memcpy(m, p, sizeof *m);
+    int ok = 1;
+#define META_BAD(off, ...) do { ok = 0; REPORT(c, RADM_PROBLEM_META_FIELD, w, o + (off), __VA_ARGS__); } while (0)
+#define META_NF(off, name) do { ok = 0; REPORT(c, RADM_PROBLEM_META_NOT_FINITE, w, o + (off), "%s is not finite", name); } while (0)
+    if (m->patch_count < 1 || m->patch_count > 0x7FFFFFFFu)
+        META_BAD(0, "patch_count %u is outside 1..2^31-1", m->patch_count);
+    if (m->matrix_size > m->patch_count)
+        META_BAD(4, "matrix_size %u exceeds patch_count %u", m->matrix_size, m->patch_count);
+    if (m->channel_count != 1 && m->channel_count != 3)
+        META_BAD(8, "channel_count %u is neither 1 nor 3", m->channel_count);
+    if (!((m->bounces >= 1 && m->bounces <= 255) || m->bounces == RADM_BOUNCES_INFINITE))
+        META_BAD(12, "bounces %u is neither 1..255 nor 0xFFFFFFFF (infinite)", m->bounces);
+    if (m->feed != RADM_FEED_EMISSION && m->feed != RADM_FEED_DIRECT)
+        META_BAD(16, "feed %u is neither 1 (emission) nor 2 (direct)", m->feed);
+    if (m->split != RADM_SPLIT_ZERO && m->split != RADM_SPLIT_CLAMP)
+        META_BAD(20, "split %u is neither 1 (zero) nor 2 (clamp)", m->split);
+    if (m->dense_codec != RADM_CODEC_BC1)
+        META_BAD(24, "dense_codec %u: version 1 defines only 1 (BC1)", m->dense_codec);
+    if (m->bc1_decoder < 1 || m->bc1_decoder > 4)
+        META_BAD(28, "bc1_decoder %u is outside 1..4", m->bc1_decoder);
+    if (m->tile_size < 4 || m->tile_size > RADM_MAX_TILE_SIZE || m->tile_size % 4 != 0)
+        META_BAD(32, "tile_size %u is not a multiple of 4 in 4..16384", m->tile_size);
+    if (m->reserved0 != 0) META_BAD(36, "reserved field is not zero");
+    if (!is_finite_f(m->voxel_size)) META_NF(40, "voxel_size");
+    else if (!(m->voxel_size > 0)) META_BAD(40, "voxel_size %g is not > 0", (double)m->voxel_size);
+    for (int i = 0; i < 3; i++) {
+        if (!is_finite_f(m->grid_origin[i])) META_NF(44 + 4 * i, "grid_origin");
+        if (m->grid_dims[i] < 1 || m->grid_dims[i] > RADM_MAX_GRID_DIM)
+            META_BAD(56 + 4 * i, "grid_dims[%d] %u is outside 1..2^20", i, m->grid_dims[i]);
+        if (!is_finite_f(m->bounds_min[i])) META_NF(68 + 4 * i, "bounds_min");
+        if (!is_finite_f(m->bounds_max[i])) META_NF(80 + 4 * i, "bounds_max");
+        if (is_finite_f(m->bounds_min[i]) && is_finite_f(m->bounds_max[i]) &&
+            m->bounds_min[i] > m->bounds_max[i])
+            META_BAD(68 + 4 * i, "bounds_min[%d] %g > bounds_max %g", i, (double)m->bounds_min[i],
+                     (double)m->bounds_max[i]);
+    }
+    if (m->reserved1 != 0) META_BAD(92, "reserved field is not zero");
+    uint32_t nch = m->channel_count == 1 ? 1 : 3;
+    for (uint32_t ch = 0; ch < 3; ch++) {
+        const radm_channel_params *cp = &m->channel[ch];
+        uint64_t co = 96 + 16 * ch;
+        if (ch >= nch) {
+            uint64_t nz;
+            if (!all_zero(p + co, 16, &nz))
+                META_BAD(co + nz, "channel %u is unused (channel_count %u) and must be all zero", ch,
+                         m->channel_count);
+            continue;
+        }
+        if (!is_finite_f(cp->vmax)) META_NF(co, "vmax");
+        else if (!(cp->vmax > 0)) META_BAD(co, "channel %u vmax %g is not > 0", ch, (double)cp->vmax);
+        if (!is_finite_f(cp->log_range)) META_NF(co + 4, "log_range");
+        else if (!(cp->log_range > 0))
+            META_BAD(co + 4, "channel %u log_range %g is not > 0", ch, (double)cp->log_range);
+        if (!is_finite_f(cp->threshold)) META_NF(co + 8, "threshold");
+        else if (!(cp->threshold >= 0))
+            META_BAD(co + 8, "channel %u threshold %g is negative", ch, (double)cp->threshold);
+        if (cp->reserved != 0) META_BAD(co + 12, "reserved field is not zero");
+    }
+#undef META_BAD
+#undef META_NF
+    if (!ok) return 0;
+    c->a->padded_size = (uint32_t)(((uint64_t)m->matrix_size + 3) & ~(uint64_t)3);
+    c->a->tiles_x = c->a->tiles_y = radm_tiles_per_edge(m->matrix_size, m->tile_size);
+    return 1;
+}
+
+static uint64_t voxel_key(const radm_meta *m, const radm_patch *p)
+{
+    return (((uint64_t)p->voxel[2] * m->grid_dims[1] + p->voxel[1]) * m->grid_dims[0] + p->voxel[0]) *
+               8u + p->axis;
+}
+
+/* PTCH [6] */
+static int check_patches(checker *c, const radm_section_info *s)
+{
+    const radm_meta *m = &c->a->meta;
+    const char *w = "section PTCH";
+    uint64_t want = (uint64_t)m->patch_count * RADM_PATCH_SIZE;
+    if (s->size != want) {
+        problem(c, RADM_PROBLEM_PTCH_SIZE, w, s->offset,
+                "PTCH has %llu bytes, patch_count %u needs %llu", (unsigned long long)s->size,
+                m->patch_count, (unsigned long long)want);
+        return 0;
+    }
+    int ok = 1;
+    uint32_t in_matrix = 0;
+    uint64_t prev_key = 0;
+    for (uint32_t i = 0; i < m->patch_count; i++) {
+        radm_patch p;
+        memcpy(&p, s->data + (uint64_t)i * RADM_PATCH_SIZE, sizeof p);
+        uint64_t o = s->offset + (uint64_t)i * RADM_PATCH_SIZE;
+        int rec_ok = 1;
+        for (int d = 0; d < 3; d++)
+            if (p.voxel[d] >= m->grid_dims[d]) {
+                rec_ok = 0;
+                REPORT(c, RADM_PROBLEM_PTCH_FIELD, w, o + 4 * d,
+                       "patch %u: voxel[%d] %u is outside the grid (%u)", i, d, p.voxel[d], m->grid_dims[d]);
+            }
+        if (p.axis >= RADM_AXIS_COUNT) {
+            rec_ok = 0;
+            REPORT(c, RADM_PROBLEM_PTCH_FIELD, w, o + 12, "patch %u: axis %u is outside 0..5", i, p.axis);
+        }
+        if (p.flags & ~(RADM_PATCH_EMITTER | RADM_PATCH_IN_MATRIX)) {
+            ok = 0;
+            REPORT(c, RADM_PROBLEM_PTCH_FIELD, w, o + 13, "patch %u: flags %02x use reserved bits", i, p.flags);
+        }
+        if (p.reserved != 0) {
+            ok = 0;
+            REPORT(c, RADM_PROBLEM_PTCH_FIELD, w, o + 14, "patch %u: reserved field is not zero", i);
+        }
+        int emits = 0;
+        for (int ch = 0; ch < 3; ch++) {
+            if (!is_finite_f(p.albedo[ch])) {
+                ok = 0;
+                REPORT(c, RADM_PROBLEM_PTCH_NOT_FINITE, w, o + 16 + 4 * ch, "patch %u: albedo is not finite", i);
+            } else if (!(p.albedo[ch] >= 0 && p.albedo[ch] <= 1)) {
+                ok = 0;
+                REPORT(c, RADM_PROBLEM_PTCH_FIELD, w, o + 16 + 4 * ch,
+                       "patch %u: albedo %g is outside [0, 1]", i, (double)p.albedo[ch]);
+            }
+            if (!is_finite_f(p.emission[ch])) {
+                ok = 0;
+                REPORT(c, RADM_PROBLEM_PTCH_NOT_FINITE, w, o + 28 + 4 * ch, "patch %u: emission is not finite", i);
+            } else if (!(p.emission[ch] >= 0)) {
+                ok = 0;
+                REPORT(c, RADM_PROBLEM_PTCH_FIELD, w, o + 28 + 4 * ch,
+                       "patch %u: emission %g is negative", i, (double)p.emission[ch]);
+            } else if (p.emission[ch] > 0) {
+                emits = 1;
+            }
+        }
+        if (emits != !!(p.flags & RADM_PATCH_EMITTER)) {
+            ok = 0;
+            REPORT(c, RADM_PROBLEM_PTCH_FIELD, w, o + 13,
+                   "patch %u: emitter flag %d but emission is %s", i, !!(p.flags & RADM_PATCH_EMITTER),
+                   emits ? "positive" : "zero");
+        }
+        if (p.flags & RADM_PATCH_IN_MATRIX) in_matrix++;
+        if (!rec_ok) {
+            ok = 0;
+            continue;
+        }
+        uint64_t key = voxel_key(m, &p);
+        if (i > 0 && key <= prev_key) {
+            ok = 0;
+            REPORT(c, RADM_PROBLEM_PTCH_ORDER, w, o,
+                   "patch %u is %s the one before it in (voxel index, axis) order", i,
+                   key == prev_key ? "a duplicate of" : "not after");
+        }
+        prev_key = key;
+    }
+    if (in_matrix != m->matrix_size) {
+        ok = 0;
+        REPORT(c, RADM_PROBLEM_PTCH_MATRIX_COUNT, w, s->offset,
+               "%u patches are flagged in-matrix, matrix_size is %u", in_matrix, m->matrix_size);
+    }
+    if (ok) c->a->patches = (const radm_patch *)(const void *)s->data;
+    return ok;
+}
+
+/* PERM [7] */
+static int check_perm(checker *c, const radm_section_info *s, int patches_ok)
+{
+    const radm_meta *m = &c->a->meta;
+    const char *w = "section PERM";
+    uint64_t want = (uint64_t)m->matrix_size * 4;
+    if (s->size != want) {
+        problem(c, RADM_PROBLEM_PERM_SIZE, w, s->offset, "PERM has %llu bytes, matrix_size %u needs %llu",
+                (unsigned long long)s->size, m->matrix_size, (unsigned long long)want);
+        return 0;
+    }
+    /* N is bounded by the PTCH payload present (40 bytes a patch), so this
+     * bitmap is at most 1/320 of the file. */
+    uint8_t *seen = calloc((size_t)m->patch_count / 8 + 1, 1);
+    if (!seen) {
+        radm_error_set(c->err, RADM_ERROR_OUT_OF_MEMORY, NULL, w, s->offset,
+                       "no memory for a %u-bit bitmap", m->patch_count);
+        c->stopped = 1;
+        return 0;
+    }
+    int ok = 1;
+    for (uint32_t i = 0; i < m->matrix_size && !c->stopped; i++) {
+        uint32_t p = rd32(s->data + 4 * (uint64_t)i);
+        uint64_t o = s->offset + 4 * (uint64_t)i;
+        if (p >= m->patch_count) {
+            ok = 0;
+            problem(c, RADM_PROBLEM_PERM_VALUE, w, o, "storage %u maps to patch %u, past patch_count %u", i, p,
+                    m->patch_count);
+            continue;
+        }
+        if (seen[p / 8] & (1u << (p % 8))) {
+            ok = 0;
+            problem(c, RADM_PROBLEM_PERM_VALUE, w, o, "patch %u appears twice", p);
+            continue;
+        }
+        seen[p / 8] |= (uint8_t)(1u << (p % 8));
+        if (patches_ok && !(c->a->patches[p].flags & RADM_PATCH_IN_MATRIX)) {
+            ok = 0;
+            problem(c, RADM_PROBLEM_PERM_VALUE, w, o, "storage %u maps to patch %u, which is not flagged in-matrix",
+                    i, p);
+        }
+    }
+    free(seen);
+    if (c->stopped) return 0;
+    if (ok) c->a->perm = (const uint32_t *)(const void *)s->data;
+    return ok;
+}
+
+void radm_tile_extent(const radm_asset *asset, uint32_t tile_x, uint32_t tile_y, uint32_t *width,
+                      uint32_t *height)
+{
+    uint32_t ts = asset->meta.tile_size, mp = asset->padded_size;
+    uint64_t x0 = (uint64_t)tile_x * ts, y0 = (uint64_t)tile_y * ts;
+    *width = (uint32_t)(mp - x0 < ts ? mp - x0 : ts);
+    *height = (uint32_t)(mp - y0 < ts ? mp - y0 : ts);
+}
+
+/* TDIR and DENS [8] */
+static int check_tiles(checker *c, const radm_section_info *td, const radm_section_info *dn)
+{
+    radm_asset *a = c->a;
+    const char *w = "section TDIR";
+    uint64_t tiles = (uint64_t)a->tiles_x * a->tiles_y;
+    uint64_t want = tiles * RADM_TILE_ENTRY_SIZE;
+    if (td->size != want) {
+        problem(c, RADM_PROBLEM_TDIR_SIZE, w, td->offset,
+                "TDIR has %llu bytes, %u x %u tiles need %llu", (unsigned long long)td->size, a->tiles_x,
+                a->tiles_y, (unsigned long long)want);
+        return 0;
+    }
+    int ok = 1;
+    uint64_t prev_end = 0, nz;
+    for (uint64_t t = 0; t < tiles; t++) {
+        const uint8_t *e = td->data + t * RADM_TILE_ENTRY_SIZE;
+        uint64_t o = td->offset + t * RADM_TILE_ENTRY_SIZE;
+        uint64_t off = rd64(e);
+        uint32_t size = rd32(e + 8), flags = rd32(e + 12);
+        uint32_t tx = (uint32_t)(t % a->tiles_x), ty = (uint32_t)(t / a->tiles_x);
+        if (flags & ~RADM_TILE_PRESENT) {
+            ok = 0;
+            REPORT(c, RADM_PROBLEM_TDIR_ENTRY, w, o + 12, "tile (%u, %u): flags %08x use reserved bits", tx, ty, flags);
+        }
+        if (!(flags & RADM_TILE_PRESENT)) {
+            if (off != 0 || size != 0) {
+                ok = 0;
+                REPORT(c, RADM_PROBLEM_TDIR_ENTRY, w, o, "tile (%u, %u) is absent but has offset/size", tx, ty);
+            }
+            continue;
+        }
+        uint32_t tw, th;
+        radm_tile_extent(a, tx, ty, &tw, &th);
+        uint64_t bytes = (uint64_t)(tw / 4) * (th / 4) * 8;
+        if (size != bytes) {
+            ok = 0;
+            REPORT(c, RADM_PROBLEM_TDIR_ENTRY, w, o + 8, "tile (%u, %u) has %u bytes, its %ux%u texels need %llu",
+                   tx, ty, size, tw, th, (unsigned long long)bytes);
+            continue;
+        }
+        if (off % RADM_ALIGN != 0) {
+            ok = 0;
+            REPORT(c, RADM_PROBLEM_TDIR_ENTRY, w, o, "tile (%u, %u) offset %llu is not a multiple of 64", tx, ty,
+                   (unsigned long long)off);
+            continue;
+        }
+        if (!dn) continue;
+        if (off > dn->size || size > dn->size - off) {
+            ok = 0;
+            REPORT(c, RADM_PROBLEM_TDIR_ENTRY, w, o, "tile (%u, %u) [%llu, +%u) runs past the DENS payload (%llu bytes)",
+                   tx, ty, (unsigned long long)off, size, (unsigned long long)dn->size);
+            continue;
+        }
+        if (off < prev_end) {
+            ok = 0;
+            REPORT(c, RADM_PROBLEM_DENS_LAYOUT, w, o, "tile (%u, %u) at %llu overlaps or precedes the tile before it",
+                   tx, ty, (unsigned long long)off);
+            continue;
+        }
+        if (!all_zero(dn->data + prev_end, off - prev_end, &nz)) {
+            ok = 0;
+            REPORT(c, RADM_PROBLEM_PADDING, "section DENS", dn->offset + prev_end + nz,
+                   "padding byte between tiles is not zero");
+        }
+        prev_end = off + size;
+    }
+    if (dn && ok && prev_end != dn->size) {
+        ok = 0;
+        REPORT(c, RADM_PROBLEM_DENS_LAYOUT, "section DENS", dn->offset + prev_end,
+               "DENS has %llu bytes, its tiles end at %llu", (unsigned long long)dn->size,
+               (unsigned long long)prev_end);
+    }
+    if (ok && dn) {
+        a->tiles = (const radm_tile_entry *)(const void *)td->data;
+        a->dense = dn->data;
+        a->dense_size = dn->size;
+    }
+    return ok && dn;
+}
+
+/* SPRS [10] */
+static int check_sparse(checker *c, const radm_section_info *s)
+{
+    radm_asset *a = c->a;
+    const radm_meta *m = &a->meta;
+    const char *w = "section SPRS";
+    uint64_t rows_bytes = ((uint64_t)m->matrix_size + 1) * 4;
+    if (s->size < rows_bytes) {
+        problem(c, RADM_PROBLEM_SPRS_SIZE, w, s->offset, "SPRS has %llu bytes, its row_start alone needs %llu",
+                (unsigned long long)s->size, (unsigned long long)rows_bytes);
+        return 0;
+    }
+    const uint8_t *rs = s->data;
+    uint32_t nnz = rd32(rs + 4 * (uint64_t)m->matrix_size);
+    uint64_t want = rows_bytes + (uint64_t)nnz * 4 * (1 + m->channel_count);
+    if (s->size != want) {
+        problem(c, RADM_PROBLEM_SPRS_SIZE, w, s->offset, "SPRS has %llu bytes, M %u and nnz %u need %llu",
+                (unsigned long long)s->size, m->matrix_size, nnz, (unsigned long long)want);
+        return 0;
+    }
+    if (nnz == 0) {
+        problem(c, RADM_PROBLEM_SPRS_ROWS, w, s->offset + 4 * (uint64_t)m->matrix_size,
+                "SPRS holds no entries: leave the section out instead");
+        return 0;
+    }
+    if (rd32(rs) != 0) {
+        problem(c, RADM_PROBLEM_SPRS_ROWS, w, s->offset, "row_start[0] is %u, must be 0", rd32(rs));
+        return 0;
+    }
+    for (uint32_t r = 0; r < m->matrix_size; r++) {
+        uint32_t b = rd32(rs + 4 * (uint64_t)r), e = rd32(rs + 4 * (uint64_t)r + 4);
+        if (e < b) {
+            problem(c, RADM_PROBLEM_SPRS_ROWS, w, s->offset + 4 * (uint64_t)r + 4,
+                    "row_start[%u] %u is below row_start[%u] %u", r + 1, e, r, b);
+            return 0;
+        }
+    }
+    int ok = 1;
+    const uint8_t *col = s->data + rows_bytes;
+    uint64_t col_off = s->offset + rows_bytes;
+    for (uint32_t r = 0; r < m->matrix_size; r++) {
+        uint32_t b = rd32(rs + 4 * (uint64_t)r), e = rd32(rs + 4 * (uint64_t)r + 4);
+        for (uint32_t k = b; k < e; k++) {
+            uint32_t cc = rd32(col + 4 * (uint64_t)k);
+            if (cc >= m->matrix_size) {
+                ok = 0;
+                REPORT(c, RADM_PROBLEM_SPRS_COLS, w, col_off + 4 * (uint64_t)k,
+                       "row %u: column %u is past M %u", r, cc, m->matrix_size);
+            } else if (k > b && cc <= rd32(col + 4 * (uint64_t)k - 4)) {
+                ok = 0;
+                REPORT(c, RADM_PROBLEM_SPRS_COLS, w, col_off + 4 * (uint64_t)k,
+                       "row %u: columns are not strictly increasing", r);
+            }
+        }
+    }
+    const uint8_t *val = col + 4 * (uint64_t)nnz;
+    uint64_t val_off = col_off + 4 * (uint64_t)nnz;
+    uint64_t nval = (uint64_t)nnz * m->channel_count;
+    for (uint64_t k = 0; k < nval; k++) {
+        float v = rdf32(val + 4 * k);
+        if (!is_finite_f(v) || !(v >= 0)) {
+            ok = 0;
+            REPORT(c, RADM_PROBLEM_SPRS_VALUE, w, val_off + 4 * k, "value %llu (%g) is not finite and >= 0",
+                   (unsigned long long)k, (double)v);
+        }
+    }
+    if (ok) {
+        a->has_sparse = 1;
+        a->sparse_nnz = nnz;
+        a->sparse_row_start = (const uint32_t *)(const void *)rs;
+        a->sparse_col = (const uint32_t *)(const void *)col;
+        a->sparse_value = (const float *)(const void *)val;
+    }
+    return ok;
+}
+
+/* EMIT [11] */
+static int check_emitters(checker *c, const radm_section_info *s, int perm_ok)
+{
+    radm_asset *a = c->a;
+    const radm_meta *m = &a->meta;
+    const char *w = "section EMIT";
+    if (s->size < 8) {
+        problem(c, RADM_PROBLEM_EMIT_SIZE, w, s->offset, "EMIT has %llu bytes, its header needs 8",
+                (unsigned long long)s->size);
+        return 0;
+    }
+    uint32_t k = rd32(s->data);
+    int ok = 1;
+    if (rd32(s->data + 4) != 0) {
+        ok = 0;
+        REPORT(c, RADM_PROBLEM_EMIT_SIZE, w, s->offset + 4, "reserved field is not zero");
+    }
+    uint64_t want = 8 + (uint64_t)k * 4 * (1 + (uint64_t)m->matrix_size);
+    if (k == 0 || s->size != want) {
+        problem(c, RADM_PROBLEM_EMIT_SIZE, w, s->offset, "EMIT has %llu bytes, K %u and M %u need %llu (K >= 1)",
+                (unsigned long long)s->size, k, m->matrix_size, (unsigned long long)want);
+        return 0;
+    }
+    const uint8_t *idx = s->data + 8;
+    for (uint32_t e = 0; e < k; e++) {
+        uint32_t v = rd32(idx + 4 * (uint64_t)e);
+        uint64_t o = s->offset + 8 + 4 * (uint64_t)e;
+        if (v >= m->matrix_size) {
+            ok = 0;
+            REPORT(c, RADM_PROBLEM_EMIT_INDEX, w, o, "emitter %u: storage index %u is past M %u", e, v, m->matrix_size);
+            continue;
+        }
+        if (e > 0 && v <= rd32(idx + 4 * (uint64_t)e - 4)) {
+            ok = 0;
+            REPORT(c, RADM_PROBLEM_EMIT_INDEX, w, o, "emitter %u: indices are not strictly increasing", e);
+        }
+        if (perm_ok && a->patches && !(a->patches[a->perm[v]].flags & RADM_PATCH_EMITTER)) {
+            ok = 0;
+            REPORT(c, RADM_PROBLEM_EMIT_INDEX, w, o, "emitter %u: storage %u (patch %u) is not flagged emitter", e,
+                   v, a->perm[v]);
+        }
+    }
+    if (perm_ok && a->patches && ok) {
+        uint32_t emitters = 0;
+        for (uint32_t r = 0; r < m->matrix_size; r++)
+            if (a->patches[a->perm[r]].flags & RADM_PATCH_EMITTER) emitters++;
+        if (emitters != k) {
+            ok = 0;
+            REPORT(c, RADM_PROBLEM_EMIT_INDEX, w, s->offset, "EMIT lists %u emitters, the matrix has %u", k,
+                   emitters);
+        }
+    }
+    const uint8_t *ff = idx + 4 * (uint64_t)k;
+    uint64_t ff_off = s->offset + 8 + 4 * (uint64_t)k;
+    uint64_t nval = (uint64_t)k * m->matrix_size;
+    for (uint64_t i = 0; i < nval; i++) {
+        float v = rdf32(ff + 4 * i);
+        if (!is_finite_f(v) || !(v >= 0 && v <= 1)) {
+            ok = 0;
+            REPORT(c, RADM_PROBLEM_EMIT_VALUE, w, ff_off + 4 * i, "form factor %llu (%g) is not finite in [0, 1]",
+                   (unsigned long long)i, (double)v);
+        }
+    }
+    if (ok) {
+        a->emitter_count = k;
+        a->emitter_index = (const uint32_t *)(const void *)idx;
+        a->emitter_ff = (const float *)(const void *)ff;
+    }
+    return ok;
+}
+
+/* PROV [12.1] */
+static int check_provenance(checker *c, const radm_section_info *s)
+{
+    const char *w = "section PROV";
+    if (s->size < 40) {
+        problem(c, RADM_PROBLEM_PROV_FIELD, w, s->offset, "PROV has %llu bytes, its header needs 40",
+                (unsigned long long)s->size);
+        return 0;
+    }
+    uint32_t a_len = rd32(s->data), b_len = rd32(s->data + 4);
+    if (s->size != 40 + (uint64_t)a_len + b_len) {
+        problem(c, RADM_PROBLEM_PROV_FIELD, w, s->offset, "PROV has %llu bytes, its lengths (%u, %u) need %llu",
+                (unsigned long long)s->size, a_len, b_len, (unsigned long long)(40 + (uint64_t)a_len + b_len));
+        return 0;
+    }
+    int ok = 1;
+    if (a_len == 0) {
+        ok = 0;
+        REPORT(c, RADM_PROBLEM_PROV_FIELD, w, s->offset, "tool_version is empty");
+    }
+    if (memchr(s->data + 40, 0, (size_t)a_len + b_len)) {
+        ok = 0;
+        REPORT(c, RADM_PROBLEM_PROV_FIELD, w, s->offset + 40, "text holds a NUL byte");
+    }
+    if (ok) {
+        c->a->has_provenance = 1;
+        c->a->scene_hash = s->data + 8;
+        c->a->tool_version = (const char *)s->data + 40;
+        c->a->tool_version_len = a_len;
+        c->a->options = (const char *)s->data + 40 + a_len;
+        c->a->options_len = b_len;
+    }
+    return ok;
+}
+
+/* STAT [12.2] */
+static int check_stats(checker *c, const radm_section_info *s)
+{
+    const char *w = "section STAT";
+    if (s->size == 0 || s->size % RADM_STAT_SIZE != 0 || s->size / RADM_STAT_SIZE > 0xFFFFFFFFu) {
+        problem(c, RADM_PROBLEM_STAT_FIELD, w, s->offset, "STAT has %llu bytes, not a positive multiple of 32",
+                (unsigned long long)s->size);
+        return 0;
+    }
+    uint32_t n = (uint32_t)(s->size / RADM_STAT_SIZE);
+    int ok = 1;
+    for (uint32_t i = 0; i < n; i++) {
+        const uint8_t *e = s->data + (uint64_t)i * RADM_STAT_SIZE;
+        uint64_t o = s->offset + (uint64_t)i * RADM_STAT_SIZE;
+        size_t len = 0;
+        while (len < 24 && e[len]) len++;
+        int good = len > 0 && len < 24;
+        for (size_t k = 0; k < len; k++) {
+            unsigned char ch = e[k];
+            if (!((ch >= 'a' && ch <= 'z') || (ch >= '0' && ch <= '9') || ch == '_')) good = 0;
+        }
+        for (size_t k = len; k < 24; k++)
+            if (e[k]) good = 0;
+        if (!good) {
+            ok = 0;
+            REPORT(c, RADM_PROBLEM_STAT_FIELD, w, o, "statistic %u: name is not 1..23 of [a-z0-9_], NUL-padded", i);
+            continue;
+        }
+        for (uint32_t j = 0; j < i; j++)
+            if (memcmp(e, s->data + (uint64_t)j * RADM_STAT_SIZE, 24) == 0) {
+                ok = 0;
+                REPORT(c, RADM_PROBLEM_STAT_FIELD, w, o, "statistic %u: name repeats statistic %u", i, j);
+            }
+        double v;
+        uint64_t u = rd64(e + 24);
+        memcpy(&v, &u, sizeof v);
+        if (!isfinite(v)) {
+            ok = 0;
+            REPORT(c, RADM_PROBLEM_STAT_FIELD, w, o + 24, "statistic %u: value is not finite", i);
+        }
+    }
+    if (ok) {
+        c->a->stat_count = n;
+        c->a->stats = (const radm_stat *)(const void *)s->data;
+    }
+    return ok;
+}
+
+static void run_checks(checker *c)
+{
+    if (!check_container(c) || c->stopped) return;
+    int missing = 0;
+    const radm_section_info *meta = require_section(c, RADM_SECTION_META, &missing);
+    const radm_section_info *ptch = require_section(c, RADM_SECTION_PTCH, &missing);
+    const radm_section_info *perm = require_section(c, RADM_SECTION_PERM, &missing);
+    const radm_section_info *tdir = require_section(c, RADM_SECTION_TDIR, &missing);
+    const radm_section_info *dens = require_section(c, RADM_SECTION_DENS, &missing);
+    if (c->stopped) return;
+    /* Optional sections do not depend on META: check them even without it. */
+    const radm_section_info *prov = section_of(c->a, RADM_SECTION_PROV);
+    const radm_section_info *stat = section_of(c->a, RADM_SECTION_STAT);
+    if (prov) check_provenance(c, prov);
+    if (c->stopped) return;
+    if (stat) check_stats(c, stat);
+    if (c->stopped || !meta || !check_meta(c, meta) || c->stopped) return;
+    int patches_ok = ptch && check_patches(c, ptch);
+    if (c->stopped) return;
+    int perm_ok = perm && check_perm(c, perm, patches_ok);
+    if (c->stopped) return;
+    if (tdir) check_tiles(c, tdir, dens);
+    if (c->stopped) return;
+    const radm_section_info *sprs = section_of(c->a, RADM_SECTION_SPRS);
+    if (sprs) check_sparse(c, sprs);
+    if (c->stopped) return;
+    const radm_section_info *emit = section_of(c->a, RADM_SECTION_EMIT);
+    if (emit) check_emitters(c, emit, perm_ok && patches_ok);
+}
+
+radm_result radm_parse(const void *data, size_t size, radm_asset *out, radm_error *err)
+{
+    if (!out || (!data && size)) {
+        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, NULL, "radm_parse", UINT64_MAX,
+                              "no output or no data");
+    }
+    memset(out, 0, sizeof *out);
+    if (!host_is_little_endian())
+        return radm_error_set(err, RADM_ERROR_UNSUPPORTED, NULL, "radm_parse", UINT64_MAX,
+                              "this reader supports little-endian hosts only");
+    if ((uintptr_t)data % 8 != 0)
+        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, NULL, "radm_parse", UINT64_MAX,
+                              "data must be 8-byte aligned for zero-copy views");
+    /* A caller's err that already holds an error must not hide this result. */
+    radm_error mine = {0};
+    checker c = {data, size, out, NULL, NULL, 0, 1, 0, &mine};
+    run_checks(&c);
+    if (mine.code != RADM_OK) {
+        if (err && err->code == RADM_OK) *err = mine;
+        radm_result code = mine.code;
+        memset(out, 0, sizeof *out);
+        return code;
+    }
+    out->data = data;
+    out->size = size;
+    return RADM_OK;
+}
+
+size_t radm_validate(const void *data, size_t size, radm_problem_callback callback, void *user)
+{
+    static const uint8_t empty[8];
+    if (!data) {
+        data = empty;
+        size = 0;
+    }
+    radm_asset *a = calloc(1, sizeof *a);
+    radm_error err = {0};
+    checker c = {data, size, a, callback, user, 0, 0, 0, &err};
+    if (!a) {
+        radm_problem p = {RADM_PROBLEM_TOO_MANY, RADM_ERROR_OUT_OF_MEMORY, "out-of-memory", "", "file",
+                          UINT64_MAX, "no memory to validate"};
+        if (callback) callback(user, &p);
+        return 1;
+    }
+    run_checks(&c);
+    if (err.code != RADM_OK && c.count == 0) {
+        /* Only an allocation failure sets err in validate mode. */
+        radm_problem p = {RADM_PROBLEM_TOO_MANY, err.code, "out-of-memory", "", err.where, err.offset,
+                          err.message};
+        if (callback) callback(user, &p);
+        c.count = 1;
+    }
+    free(a);
+    return c.count;
+}
+
+/* ---- small accessors ------------------------------------------------------------ */
+
+const uint8_t *radm_tile_blocks(const radm_asset *asset, uint32_t tile_x, uint32_t tile_y, size_t *bytes)
+{
+    *bytes = 0;
+    if (!asset->tiles || tile_x >= asset->tiles_x || tile_y >= asset->tiles_y) return NULL;
+    const radm_tile_entry *t = &asset->tiles[(uint64_t)tile_y * asset->tiles_x + tile_x];
+    if (!(t->flags & RADM_TILE_PRESENT)) return NULL;
+    *bytes = t->size;
+    return asset->dense + t->offset;
+}
+
+void radm_patch_center(const radm_meta *meta, const radm_patch *patch, float out[3])
+{
+    static const int dir[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+    const int *n = dir[patch->axis < 6 ? patch->axis : 0];
+    for (int d = 0; d < 3; d++)
+        out[d] = (float)((double)meta->grid_origin[d] +
+                         ((double)patch->voxel[d] + 0.5 + 0.5 * n[d]) * (double)meta->voxel_size);
+}
+
+int64_t radm_find_patch(const radm_asset *asset, uint32_t i, uint32_t j, uint32_t k, uint32_t axis)
+{
+    const radm_meta *m = &asset->meta;
+    if (!asset->patches || i >= m->grid_dims[0] || j >= m->grid_dims[1] || k >= m->grid_dims[2] || axis >= 6)
+        return -1;
+    radm_patch probe;
+    memset(&probe, 0, sizeof probe);
+    probe.voxel[0] = i;
+    probe.voxel[1] = j;
+    probe.voxel[2] = k;
+    probe.axis = (uint8_t)axis;
+    uint64_t key = voxel_key(m, &probe);
+    uint32_t lo = 0, hi = m->patch_count;
+    while (lo < hi) {
+        uint32_t mid = lo + (hi - lo) / 2;
+        uint64_t km = voxel_key(m, &asset->patches[mid]);
+        if (km == key) return mid;
+        if (km < key) lo = mid + 1;
+        else hi = mid;
+    }
+    return -1;
+}

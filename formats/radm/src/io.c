@@ -1,0 +1,172 @@
+/* io.c: file wrappers around the in-memory parser and writer: mmap, read,
+ * and the atomic write every radm output goes through (temporary file in the
+ * same folder, fsync, rename, fsync of the folder), so a crash or a full disk
+ * never leaves a half-written file under the final name. */
+#include "radm/container.h"
+
+#include <errno.h>
+#include <fcntl.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+/* mkstemp is POSIX.1-2008 XSI; declare it in case the headers hide it
+ * under plain _POSIX_C_SOURCE. */
+int mkstemp(char *template_name);
+
+static radm_result io_error(radm_error *err, const char *path, const char *what, int e)
+{
+    radm_result code = (e == ENOSPC || e == EDQUOT || e == ENOMEM) ? RADM_ERROR_TOO_LARGE : RADM_ERROR_IO;
+    return radm_error_set(err, code, path, what, UINT64_MAX, "%s", strerror(e));
+}
+
+static radm_result open_sized(const char *path, int *fd_out, size_t *size_out, radm_error *err)
+{
+    int fd = open(path, O_RDONLY);
+    if (fd < 0) return io_error(err, path, "open", errno);
+    struct stat st;
+    if (fstat(fd, &st) != 0) {
+        int e = errno;
+        close(fd);
+        return io_error(err, path, "stat", e);
+    }
+    if (!S_ISREG(st.st_mode)) {
+        close(fd);
+        return radm_error_set(err, RADM_ERROR_IO, path, "open", UINT64_MAX, "not a regular file");
+    }
+    if ((uint64_t)st.st_size > (uint64_t)SIZE_MAX) {
+        close(fd);
+        return radm_error_set(err, RADM_ERROR_TOO_LARGE, path, "open", UINT64_MAX,
+                              "%llu bytes do not fit this process's address space",
+                              (unsigned long long)st.st_size);
+    }
+    *fd_out = fd;
+    *size_out = (size_t)st.st_size;
+    return RADM_OK;
+}
+
+radm_result radm_file_map(const char *path, radm_file_bytes *out, radm_error *err)
+{
+    memset(out, 0, sizeof *out);
+    int fd = -1;
+    size_t size = 0;
+    radm_result r = open_sized(path, &fd, &size, err);
+    if (r != RADM_OK) return r;
+    if (size == 0) {
+        close(fd);
+        out->mapped = 1;
+        return RADM_OK;
+    }
+    void *p = mmap(NULL, size, PROT_READ, MAP_PRIVATE, fd, 0);
+    int e = errno;
+    close(fd);
+    if (p == MAP_FAILED) return io_error(err, path, "mmap", e);
+    out->data = p;
+    out->size = size;
+    out->mapped = 1;
+    return RADM_OK;
+}
+
+radm_result radm_file_read(const char *path, radm_file_bytes *out, radm_error *err)
+{
+    memset(out, 0, sizeof *out);
+    int fd = -1;
+    size_t size = 0;
+    radm_result r = open_sized(path, &fd, &size, err);
+    if (r != RADM_OK) return r;
+    uint8_t *buf = malloc(size ? size : 1);
+    if (!buf) {
+        close(fd);
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, path, "read", UINT64_MAX,
+                              "no memory for %zu bytes", size);
+    }
+    size_t got = 0;
+    while (got < size) {
+        ssize_t n = read(fd, buf + got, size - got);
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0) {
+            int e = n < 0 ? errno : EIO;
+            free(buf);
+            close(fd);
+            return io_error(err, path, "read", e);
+        }
+        got += (size_t)n;
+    }
+    close(fd);
+    out->data = buf;
+    out->size = size;
+    out->mapped = 0;
+    return RADM_OK;
+}
+
+void radm_file_unmap(radm_file_bytes *bytes)
+{
+    if (!bytes) return;
+    if (bytes->data) {
+        if (bytes->mapped) munmap((void *)bytes->data, bytes->size);
+        else free((void *)bytes->data);
+    }
+    memset(bytes, 0, sizeof *bytes);
+}
+
+radm_result radm_write_file_atomic(const char *path, const void *bytes, size_t size, radm_error *err)
+{
+    if (!path || (!bytes && size))
+        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, path, "write", UINT64_MAX, "no path or no data");
+    size_t n = strlen(path);
+    char *tmp = malloc(n + 16);
+    if (!tmp) return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, path, "write", UINT64_MAX, "no memory");
+    memcpy(tmp, path, n);
+    memcpy(tmp + n, ".tmp-XXXXXX", 12);
+    int fd = mkstemp(tmp);
+    if (fd < 0) {
+        radm_result r = io_error(err, path, "create temporary file", errno);
+        free(tmp);
+        return r;
+    }
+    const uint8_t *p = bytes;
+    size_t done = 0;
+    int e = 0;
+    while (done < size) {
+        ssize_t w = write(fd, p + done, size - done);
+        if (w < 0 && errno == EINTR) continue;
+        if (w <= 0) {
+            e = w < 0 ? errno : EIO;
+            break;
+        }
+        done += (size_t)w;
+    }
+    /* mkstemp makes 0600; outputs are ordinary readable files. */
+    if (!e && fchmod(fd, 0644) != 0) e = errno;
+    if (!e && fsync(fd) != 0) e = errno;
+    if (close(fd) != 0 && !e) e = errno;
+    if (!e && rename(tmp, path) != 0) e = errno;
+    if (e) {
+        unlink(tmp);
+        free(tmp);
+        return io_error(err, path, "write", e);
+    }
+    free(tmp);
+    /* Make the rename itself durable: fsync the folder (best effort: some
+     * file systems refuse fsync on a directory, and the data is already safe). */
+    char *dir = strdup(path);
+    if (dir) {
+        char *slash = strrchr(dir, '/');
+        const char *d = ".";
+        if (slash) {
+            if (slash == dir) slash[1] = '\0';
+            else *slash = '\0';
+            d = dir;
+        }
+        int dfd = open(d, O_RDONLY);
+        if (dfd >= 0) {
+            (void)fsync(dfd);
+            close(dfd);
+        }
+        free(dir);
+    }
+    return RADM_OK;
+}

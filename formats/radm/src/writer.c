@@ -1,0 +1,239 @@
+/* writer.c: serialising a radm_write_desc into the canonical v1 layout
+ * (SPEC.md section 2): header, directory, then the payloads in directory
+ * order, each at the next multiple of 64, zero padding. The writer parses its
+ * own output before handing it out, so it never produces a file radm_parse
+ * would refuse. */
+#include "radm/container.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+typedef struct out_section {
+    uint32_t type;
+    uint32_t flags;
+    uint64_t offset;
+    uint64_t size;
+} out_section;
+
+static void wr32(uint8_t *p, uint32_t v)
+{
+    p[0] = (uint8_t)v;
+    p[1] = (uint8_t)(v >> 8);
+    p[2] = (uint8_t)(v >> 16);
+    p[3] = (uint8_t)(v >> 24);
+}
+
+static void wr64(uint8_t *p, uint64_t v)
+{
+    wr32(p, (uint32_t)v);
+    wr32(p + 4, (uint32_t)(v >> 32));
+}
+
+/* a + b, or 0 with *ok cleared on overflow. */
+static uint64_t add_ok(uint64_t a, uint64_t b, int *ok)
+{
+    if (b > UINT64_MAX - a) {
+        *ok = 0;
+        return 0;
+    }
+    return a + b;
+}
+
+static uint64_t align64(uint64_t v, int *ok)
+{
+    uint64_t r = add_ok(v, RADM_ALIGN - 1, ok);
+    return r / RADM_ALIGN * RADM_ALIGN;
+}
+
+radm_result radm_write_memory(const radm_write_desc *desc, uint8_t **out, size_t *out_size, radm_error *err)
+{
+    if (!desc || !out || !out_size)
+        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, NULL, "radm_write_memory", UINT64_MAX,
+                              "no description or no output");
+    *out = NULL;
+    *out_size = 0;
+    const radm_meta *m = &desc->meta;
+    const uint32_t n = m->patch_count, msize = m->matrix_size;
+    const uint32_t ch = m->channel_count;
+    const uint32_t tiles_edge = radm_tiles_per_edge(msize, m->tile_size);
+    const uint64_t tiles = (uint64_t)tiles_edge * tiles_edge;
+#define BAD(...) radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, NULL, "radm_write_desc", UINT64_MAX, __VA_ARGS__)
+    if (n && !desc->patches) return BAD("patch_count %u but no patches", n);
+    if (msize && !desc->perm) return BAD("matrix_size %u but no perm", msize);
+    if (tiles && !desc->tile_blocks) return BAD("%llu tiles but no tile_blocks", (unsigned long long)tiles);
+    if (desc->sparse_row_start && (!desc->sparse_col || !desc->sparse_value))
+        return BAD("sparse_row_start without sparse_col/sparse_value");
+    if (desc->emitter_count && (!desc->emitter_index || !desc->emitter_ff))
+        return BAD("emitter_count without emitter_index/emitter_ff");
+    if (desc->stat_count && !desc->stats) return BAD("stat_count without stats");
+    if (desc->extra_count && !desc->extras) return BAD("extra_count without extras");
+    if (ch != 1 && ch != 3) return BAD("channel_count %u is neither 1 nor 3", ch);
+    if (desc->extra_count > RADM_MAX_SECTIONS) return BAD("too many extra sections");
+
+    out_section sec[RADM_MAX_SECTIONS + 16];
+    uint32_t count = 0;
+    int ok = 1;
+    sec[count++] = (out_section){RADM_SECTION_META, 1, 0, RADM_META_SIZE};
+    sec[count++] = (out_section){RADM_SECTION_PTCH, 1, 0, (uint64_t)n * RADM_PATCH_SIZE};
+    sec[count++] = (out_section){RADM_SECTION_PERM, 1, 0, (uint64_t)msize * 4};
+    sec[count++] = (out_section){RADM_SECTION_TDIR, 1, 0, tiles * RADM_TILE_ENTRY_SIZE};
+    /* Tile offsets inside DENS: each present tile at the next multiple of 64. */
+    uint64_t dens_size = 0;
+    radm_asset shape;
+    memset(&shape, 0, sizeof shape);
+    shape.meta = *m;
+    shape.padded_size = (uint32_t)(((uint64_t)msize + 3) & ~(uint64_t)3);
+    shape.tiles_x = shape.tiles_y = tiles_edge;
+    for (uint64_t t = 0; t < tiles; t++) {
+        if (!desc->tile_blocks[t]) continue;
+        uint32_t tw, th;
+        radm_tile_extent(&shape, (uint32_t)(t % tiles_edge), (uint32_t)(t / tiles_edge), &tw, &th);
+        dens_size = add_ok(align64(dens_size, &ok), (uint64_t)(tw / 4) * (th / 4) * 8, &ok);
+    }
+    sec[count++] = (out_section){RADM_SECTION_DENS, 1, 0, dens_size};
+    uint32_t nnz = 0;
+    if (desc->sparse_row_start) {
+        nnz = desc->sparse_row_start[msize];
+        sec[count++] = (out_section){RADM_SECTION_SPRS, 1, 0,
+                                     ((uint64_t)msize + 1) * 4 + (uint64_t)nnz * 4 * (1 + ch)};
+    }
+    if (desc->emitter_count)
+        sec[count++] = (out_section){RADM_SECTION_EMIT, 1, 0,
+                                     8 + (uint64_t)desc->emitter_count * 4 * (1 + (uint64_t)msize)};
+    size_t tool_len = 0, opt_len = 0;
+    if (desc->tool_version) {
+        tool_len = strlen(desc->tool_version);
+        opt_len = desc->options ? strlen(desc->options) : 0;
+        if (tool_len > 0xFFFFFFFFu || opt_len > 0xFFFFFFFFu) return BAD("provenance text too long");
+        sec[count++] = (out_section){RADM_SECTION_PROV, 0, 0, 40 + (uint64_t)tool_len + opt_len};
+    }
+    if (desc->stat_count)
+        sec[count++] = (out_section){RADM_SECTION_STAT, 0, 0, (uint64_t)desc->stat_count * RADM_STAT_SIZE};
+    for (uint32_t i = 0; i < desc->extra_count; i++) {
+        if (desc->extras[i].size && !desc->extras[i].data) return BAD("extra section %u has no data", i);
+        sec[count++] = (out_section){desc->extras[i].type, desc->extras[i].flags, 0, desc->extras[i].size};
+    }
+    if (count > RADM_MAX_SECTIONS) return BAD("%u sections, at most %u", count, RADM_MAX_SECTIONS);
+
+    uint64_t pos = align64(RADM_HEADER_SIZE + (uint64_t)count * RADM_DIR_ENTRY_SIZE, &ok);
+    for (uint32_t i = 0; i < count; i++) {
+        pos = align64(pos, &ok);
+        sec[i].offset = pos;
+        pos = add_ok(pos, sec[i].size, &ok);
+    }
+    uint64_t total = align64(pos, &ok);
+    if (!ok || total > (uint64_t)SIZE_MAX)
+        return radm_error_set(err, RADM_ERROR_TOO_LARGE, NULL, "radm_write_memory", UINT64_MAX,
+                              "the file would exceed the address space");
+    uint8_t *buf = calloc(1, (size_t)total);
+    if (!buf)
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, NULL, "radm_write_memory", UINT64_MAX,
+                              "no memory for %llu bytes", (unsigned long long)total);
+
+    for (uint32_t i = 0; i < count; i++) {
+        uint8_t *p = buf + sec[i].offset;
+        switch (sec[i].type) {
+        case RADM_SECTION_META: memcpy(p, m, RADM_META_SIZE); break;
+        case RADM_SECTION_PTCH: if (n) memcpy(p, desc->patches, (size_t)sec[i].size); break;
+        case RADM_SECTION_PERM: if (msize) memcpy(p, desc->perm, (size_t)sec[i].size); break;
+        case RADM_SECTION_TDIR: {
+            uint64_t at = 0;
+            uint8_t *dens = buf + sec[i + 1].offset; /* DENS follows TDIR */
+            for (uint64_t t = 0; t < tiles; t++) {
+                if (!desc->tile_blocks[t]) continue;
+                uint32_t tw, th;
+                radm_tile_extent(&shape, (uint32_t)(t % tiles_edge), (uint32_t)(t / tiles_edge), &tw, &th);
+                uint32_t bytes = (tw / 4) * (th / 4) * 8;
+                at = align64(at, &ok);
+                wr64(p + t * RADM_TILE_ENTRY_SIZE, at);
+                wr32(p + t * RADM_TILE_ENTRY_SIZE + 8, bytes);
+                wr32(p + t * RADM_TILE_ENTRY_SIZE + 12, RADM_TILE_PRESENT);
+                memcpy(dens + at, desc->tile_blocks[t], bytes);
+                at += bytes;
+            }
+            break;
+        }
+        case RADM_SECTION_DENS: break; /* filled with TDIR */
+        case RADM_SECTION_SPRS: {
+            size_t rows = ((size_t)msize + 1) * 4;
+            memcpy(p, desc->sparse_row_start, rows);
+            if (nnz) {
+                memcpy(p + rows, desc->sparse_col, (size_t)nnz * 4);
+                memcpy(p + rows + (size_t)nnz * 4, desc->sparse_value, (size_t)nnz * 4 * ch);
+            }
+            break;
+        }
+        case RADM_SECTION_EMIT: {
+            uint32_t k = desc->emitter_count;
+            wr32(p, k);
+            memcpy(p + 8, desc->emitter_index, (size_t)k * 4);
+            if (msize) memcpy(p + 8 + (size_t)k * 4, desc->emitter_ff, (size_t)k * msize * 4);
+            break;
+        }
+        case RADM_SECTION_PROV:
+            wr32(p, (uint32_t)tool_len);
+            wr32(p + 4, (uint32_t)opt_len);
+            memcpy(p + 8, desc->scene_hash, 32);
+            memcpy(p + 40, desc->tool_version, tool_len);
+            if (opt_len) memcpy(p + 40 + tool_len, desc->options, opt_len);
+            break;
+        case RADM_SECTION_STAT: memcpy(p, desc->stats, (size_t)sec[i].size); break;
+        default: break;
+        }
+    }
+    for (uint32_t i = 0; i < desc->extra_count; i++) {
+        const out_section *s = &sec[count - desc->extra_count + i];
+        if (s->size) memcpy(buf + s->offset, desc->extras[i].data, (size_t)s->size);
+    }
+    uint8_t *dir = buf + RADM_HEADER_SIZE;
+    for (uint32_t i = 0; i < count; i++) {
+        uint8_t *e = dir + (size_t)i * RADM_DIR_ENTRY_SIZE;
+        wr32(e, sec[i].type);
+        wr32(e + 4, sec[i].flags);
+        wr64(e + 8, sec[i].offset);
+        wr64(e + 16, sec[i].size);
+        wr32(e + 24, radm_crc32(0, buf + sec[i].offset, (size_t)sec[i].size));
+    }
+    memcpy(buf, radm_magic, RADM_MAGIC_SIZE);
+    wr32(buf + 8, RADM_VERSION);
+    wr32(buf + 16, count);
+    wr64(buf + 24, RADM_HEADER_SIZE);
+    wr64(buf + 32, total);
+    wr32(buf + 40, radm_crc32(0, dir, (size_t)count * RADM_DIR_ENTRY_SIZE));
+    wr32(buf + 60, radm_crc32(0, buf, 60));
+
+    radm_asset *check = malloc(sizeof *check);
+    if (!check) {
+        free(buf);
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, NULL, "radm_write_memory", UINT64_MAX, "no memory");
+    }
+    radm_error perr = {0};
+    radm_result r = radm_parse(buf, (size_t)total, check, &perr);
+    free(check);
+    if (r != RADM_OK && r != RADM_ERROR_UNSUPPORTED) {
+        free(buf);
+        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, NULL, perr.where, perr.offset,
+                              "the description breaks the spec: %s", perr.message);
+    }
+    /* UNSUPPORTED: an extra section the caller marked required; the bytes
+     * are as asked (tests write such files on purpose). */
+#undef BAD
+    *out = buf;
+    *out_size = (size_t)total;
+    return RADM_OK;
+}
+
+radm_result radm_write_file(const char *path, const radm_write_desc *desc, radm_error *err)
+{
+    uint8_t *bytes = NULL;
+    size_t size = 0;
+    radm_result r = radm_write_memory(desc, &bytes, &size, err);
+    if (r != RADM_OK) {
+        if (err && !err->file[0] && path) snprintf(err->file, sizeof err->file, "%s", path);
+        return r;
+    }
+    r = radm_write_file_atomic(path, bytes, size, err);
+    free(bytes);
+    return r;
+}
