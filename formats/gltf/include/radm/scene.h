@@ -98,6 +98,8 @@ typedef struct radm_scene {
 
     float bounds_min[3], bounds_max[3]; /* of all triangles, metres */
     uint32_t warning_count;             /* things skipped (warned on stderr) */
+    uint32_t degenerate_count;          /* zero-area triangles dropped (one warning per primitive) */
+    uint32_t skipped_primitive_count;   /* non-triangle primitives skipped (one warning each) */
 } radm_scene;
 
 typedef struct radm_scene_load_options {

@@ -1,0 +1,74 @@
+/* radm/gltf_write.h: the RADM_radiosity_transfer glTF extension (spec:
+ * formats/gltf/extension/RADM_radiosity_transfer/README.md): writing a baked
+ * glTF that references its .radm, and reading the reference back. */
+#ifndef RADM_GLTF_WRITE_H
+#define RADM_GLTF_WRITE_H
+
+#include <stdint.h>
+#include "radm/result.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* What the baked glTF records about its .radm. */
+typedef struct radm_gltf_transfer_ref {
+    const char *uri;          /* the .radm, relative to the output glTF's folder */
+    uint64_t byte_length;     /* its size in bytes */
+    uint8_t sha256[32];       /* SHA-256 of its bytes (radm_sha256_file) */
+    float grid_origin[3];     /* metres, world space: corner of voxel (0,0,0) */
+    float voxel_size;         /* metres, > 0 */
+    uint32_t grid_dims[3];    /* voxels along x, y, z, each >= 1 */
+    uint32_t patch_count;     /* patches in the .radm, >= 1 */
+    const uint32_t *nodes;    /* glTF node indices whose primitives took part */
+    uint32_t node_count;
+} radm_gltf_transfer_ref;
+
+/* Writes out_path: the glTF at in_path unchanged (every property, unknown
+ * extensions and Draco included; a .glb keeps its BIN chunk byte for byte)
+ * plus the extension at the root `extensions` and its name in
+ * extensionsUsed (never extensionsRequired). The output format follows
+ * out_path's extension when it is .glb/.gltf and must match the input's
+ * (a .gltf cannot gain a BIN chunk here). When out_path is in another folder,
+ * relative buffer and image URIs are rewritten to point at the same files
+ * (nothing is copied). Written atomically (temporary file in the same folder,
+ * fsync, rename); same input gives the same bytes. */
+radm_result radm_gltf_write_baked(const char *in_path, const char *out_path,
+                                  const radm_gltf_transfer_ref *ref, radm_error *err);
+
+/* The extension as read back from a file. */
+typedef struct radm_gltf_transfer_info {
+    int present;              /* 1 when the root carries the extension */
+    char uri[512];            /* as written (empty when bufferView is used) */
+    char radm_path[1024];     /* uri resolved against the glTF's folder */
+    int64_t buffer_view;      /* -1 when uri is used */
+    uint64_t byte_length;
+    char sha256[65];          /* lowercase hex as written (empty if invalid) */
+    float grid_origin[3];
+    float voxel_size;
+    uint32_t grid_dims[3];
+    uint32_t patch_count;
+    uint32_t node_count;
+} radm_gltf_transfer_info;
+
+/* One problem: a JSON pointer into the glTF and a one-line message. */
+typedef void (*radm_gltf_problem_fn)(void *user, const char *where, const char *message);
+
+/* Reads path's JSON, checks it against the core-schema type rules the
+ * importer relies on and the extension against its schema (types, ranges,
+ * required properties, node indices in range, listed in extensionsUsed and
+ * not extensionsRequired). Every problem goes to report (may be NULL).
+ * Fills info (zeroed first; present = 0 when there is no extension). Returns
+ * the number of problems; a file that cannot be read at all counts as one. */
+int radm_gltf_check(const char *path, radm_gltf_transfer_info *info, radm_gltf_problem_fn report,
+                    void *user);
+
+/* The bytes of the .radm a .glb embeds through the extension's bufferView
+ * (malloc'd into *data; free it). RADM_ERROR_INVALID_ARGUMENT when the file
+ * uses uri instead. */
+radm_result radm_gltf_embedded_radm(const char *path, uint8_t **data, uint64_t *size, radm_error *err);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

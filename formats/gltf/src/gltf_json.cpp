@@ -1,0 +1,736 @@
+// The JSON side of the glTF shim (nlohmann): reading .gltf/.glb, the core
+// schema's type rules, the RADM_radiosity_transfer extension, and writing the
+// baked glTF. Every extern "C" entry point catches all exceptions.
+#include "gltf_json.hpp"
+
+#include "radm/gltf_write.h"
+#include "radm/sha256.h"
+
+#include <cerrno>
+#include <cmath>
+#include <cstdarg>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <new>
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+namespace fs = std::filesystem;
+using json = nlohmann::ordered_json;
+
+namespace radm_gltf {
+
+static const char kExt[] = "RADM_radiosity_transfer";
+// A glTF's JSON is a few MB at most; binaries beyond this are refused
+// before they are read into memory.
+static const uint64_t kMaxFileBytes = 1ull << 31;
+
+void fail(radm_result code, const std::string &where, const char *fmt, ...)
+{
+    char buf[256];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(buf, sizeof buf, fmt, ap);
+    va_end(ap);
+    throw Failure{code, where, buf};
+}
+
+static uint32_t le32(const unsigned char *p)
+{
+    return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24;
+}
+
+static std::vector<unsigned char> read_file(const char *path)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f) fail(RADM_ERROR_IO, "", "cannot open: %s", strerror(errno));
+    std::vector<unsigned char> data;
+    unsigned char buf[65536];
+    size_t n;
+    while ((n = fread(buf, 1, sizeof buf, f)) > 0) {
+        if (data.size() + n > kMaxFileBytes) {
+            fclose(f);
+            fail(RADM_ERROR_TOO_LARGE, "", "larger than %llu bytes", (unsigned long long)kMaxFileBytes);
+        }
+        data.insert(data.end(), buf, buf + n);
+    }
+    bool bad = ferror(f) != 0;
+    fclose(f);
+    if (bad) fail(RADM_ERROR_IO, "", "read failed");
+    return data;
+}
+
+void read_document(const char *path, Document &doc)
+{
+    std::vector<unsigned char> data = read_file(path);
+    const unsigned char *json_begin = data.data();
+    size_t json_size = data.size();
+    doc.binary = data.size() >= 4 && memcmp(data.data(), "glTF", 4) == 0;
+    if (doc.binary) {
+        // GLB: 12-byte header, then chunks (length, type, data), JSON first.
+        if (data.size() < 20) fail(RADM_ERROR_TRUNCATED, "GLB header", "%zu bytes is too short", data.size());
+        uint32_t version = le32(&data[4]), length = le32(&data[8]);
+        if (version != 2) fail(RADM_ERROR_UNSUPPORTED_VERSION, "GLB header", "version %u, not 2", version);
+        if (length > data.size())
+            fail(RADM_ERROR_TRUNCATED, "GLB header", "says %u bytes, file has %zu", length, data.size());
+        size_t at = 12;
+        bool have_json = false;
+        while (length - at >= 8) {
+            uint32_t clen = le32(&data[at]), ctype = le32(&data[at + 4]);
+            if (clen > length - at - 8)
+                fail(RADM_ERROR_TRUNCATED, "GLB chunk at byte " + std::to_string(at),
+                     "chunk of %u bytes runs past the end (%u bytes)", clen, length);
+            const unsigned char *c = &data[at + 8];
+            if (!have_json) {
+                if (ctype != 0x4E4F534Au)
+                    fail(RADM_ERROR_MALFORMED, "GLB chunk 0", "first chunk is not JSON");
+                json_begin = c;
+                json_size = clen;
+                have_json = true;
+            } else if (ctype == 0x004E4942u && !doc.has_bin) {
+                doc.has_bin = true;
+                doc.bin.assign(c, c + clen);
+            }
+            at += 8 + (size_t)clen;
+        }
+        if (!have_json) fail(RADM_ERROR_MALFORMED, "GLB", "has no JSON chunk");
+    }
+    try {
+        doc.json = json::parse(json_begin, json_begin + json_size);
+    } catch (const json::parse_error &e) {
+        std::string m = e.what();
+        size_t p = m.find("parse error");
+        fail(RADM_ERROR_MALFORMED, "JSON byte " + std::to_string(e.byte), "%s",
+             (p == std::string::npos ? m : m.substr(p)).c_str());
+    }
+    if (!doc.json.is_object()) fail(RADM_ERROR_MALFORMED, "/", "the JSON root is not an object");
+}
+
+std::vector<unsigned char> glb_bytes(const std::string &text, const std::vector<unsigned char> *bin)
+{
+    size_t jlen = (text.size() + 3) & ~(size_t)3;
+    size_t blen = bin ? (bin->size() + 3) & ~(size_t)3 : 0;
+    size_t total = 12 + 8 + jlen + (bin ? 8 + blen : 0);
+    if (total > 0xFFFFFFFFu) fail(RADM_ERROR_TOO_LARGE, "GLB", "output would pass 4 GiB");
+    // JSON padding is spaces, BIN padding zeros.
+    std::vector<unsigned char> out(total, 0);
+    auto put = [&](size_t at, uint32_t x) {
+        for (int i = 0; i < 4; i++) out[at + (size_t)i] = (unsigned char)(x >> (8 * i));
+    };
+    memcpy(out.data(), "glTF", 4);
+    put(4, 2);
+    put(8, (uint32_t)total);
+    put(12, (uint32_t)jlen);
+    put(16, 0x4E4F534Au);
+    if (!text.empty()) memcpy(out.data() + 20, text.data(), text.size());
+    for (size_t i = 20 + text.size(); i < 20 + jlen; i++) out[i] = ' ';
+    if (bin) {
+        put(20 + jlen, (uint32_t)blen);
+        put(24 + jlen, 0x004E4942u);
+        if (!bin->empty()) memcpy(out.data() + 28 + jlen, bin->data(), bin->size());
+    }
+    return out;
+}
+
+// ---- the core schema's type rules ---------------------------------------
+
+namespace {
+
+struct Checker {
+    const Report &report;
+
+    static bool is_int(const json &v)
+    {
+        if (v.is_number_integer()) return true;
+        return v.is_number_float() && std::isfinite(v.get<double>()) && v.get<double>() == std::floor(v.get<double>()) &&
+               std::fabs(v.get<double>()) < 9e15;
+    }
+    static double num(const json &v) { return v.get<double>(); }
+
+    void integer(const json &o, const std::string &w, const char *k, bool required, double lo, double hi = 9e15)
+    {
+        if (!o.contains(k)) {
+            if (required) report(w, std::string("required property \"") + k + "\" is missing");
+            return;
+        }
+        const json &v = o[k];
+        if (!is_int(v)) report(w + "/" + k, "must be an integer");
+        else if (num(v) < lo || num(v) > hi) report(w + "/" + k, "is out of range");
+    }
+    void number(const json &o, const std::string &w, const char *k, bool required = false, double lo = -INFINITY,
+                double hi = INFINITY)
+    {
+        if (!o.contains(k)) {
+            if (required) report(w, std::string("required property \"") + k + "\" is missing");
+            return;
+        }
+        const json &v = o[k];
+        if (!v.is_number()) report(w + "/" + k, "must be a number");
+        else if (!(num(v) >= lo && num(v) <= hi)) report(w + "/" + k, "is out of range");
+    }
+    void string(const json &o, const std::string &w, const char *k, bool required = false)
+    {
+        if (!o.contains(k)) {
+            if (required) report(w, std::string("required property \"") + k + "\" is missing");
+            return;
+        }
+        if (!o[k].is_string()) report(w + "/" + k, "must be a string");
+    }
+    void boolean(const json &o, const std::string &w, const char *k)
+    {
+        if (o.contains(k) && !o[k].is_boolean()) report(w + "/" + k, "must be a boolean");
+    }
+    bool object(const json &o, const std::string &w, const char *k, bool required = false)
+    {
+        if (!o.contains(k)) {
+            if (required) report(w, std::string("required property \"") + k + "\" is missing");
+            return false;
+        }
+        if (!o[k].is_object()) {
+            report(w + "/" + k, "must be an object");
+            return false;
+        }
+        return true;
+    }
+    void numbers(const json &o, const std::string &w, const char *k, size_t n, bool integers = false)
+    {
+        if (!o.contains(k)) return;
+        const json &v = o[k];
+        if (!v.is_array() || (n && v.size() != n) || (!n && v.empty())) {
+            report(w + "/" + k, n ? "must be an array of " + std::to_string(n) + " numbers" : "must be a non-empty array");
+            return;
+        }
+        for (size_t i = 0; i < v.size(); i++)
+            if (integers ? !(is_int(v[i]) && num(v[i]) >= 0) : !v[i].is_number())
+                report(w + "/" + k + "/" + std::to_string(i), integers ? "must be an integer >= 0" : "must be a number");
+    }
+    void common(const json &o, const std::string &w)
+    {
+        string(o, w, "name");
+        if (object(o, w, "extensions"))
+            for (auto it = o["extensions"].begin(); it != o["extensions"].end(); ++it)
+                if (!it.value().is_object()) report(w + "/extensions/" + it.key(), "an extension must be an object");
+    }
+    void texinfo(const json &o, const std::string &w, const char *k)
+    {
+        if (!object(o, w, k)) return;
+        const json &t = o[k];
+        std::string tw = w + "/" + k;
+        integer(t, tw, "index", true, 0);
+        integer(t, tw, "texCoord", false, 0);
+        number(t, tw, "scale");
+        number(t, tw, "strength");
+        common(t, tw);
+    }
+
+    // Each root array as a list of objects; returns the array or null.
+    const json *array(const json &root, const char *k)
+    {
+        if (!root.contains(k)) return nullptr;
+        const json &a = root[k];
+        if (!a.is_array()) {
+            report(std::string("/") + k, "must be an array");
+            return nullptr;
+        }
+        for (size_t i = 0; i < a.size(); i++)
+            if (!a[i].is_object()) report(std::string("/") + k + "/" + std::to_string(i), "must be an object");
+        return &a;
+    }
+
+    template <class F>
+    void each(const json &root, const char *k, F f)
+    {
+        const json *a = array(root, k);
+        if (!a) return;
+        for (size_t i = 0; i < a->size(); i++)
+            if ((*a)[i].is_object()) {
+                std::string w = std::string("/") + k + "/" + std::to_string(i);
+                common((*a)[i], w);
+                f((*a)[i], w);
+            }
+    }
+
+    void run(const json &j)
+    {
+        if (object(j, "", "asset", true)) string(j["asset"], "/asset", "version", true);
+        integer(j, "", "scene", false, 0);
+        for (const char *k : {"extensionsUsed", "extensionsRequired"})
+            if (j.contains(k)) {
+                if (!j[k].is_array()) report(std::string("/") + k, "must be an array of strings");
+                else
+                    for (size_t i = 0; i < j[k].size(); i++)
+                        if (!j[k][i].is_string()) report(std::string("/") + k + "/" + std::to_string(i), "must be a string");
+            }
+        common(j, "");
+        each(j, "accessors", [&](const json &o, const std::string &w) {
+            integer(o, w, "bufferView", false, 0);
+            integer(o, w, "byteOffset", false, 0);
+            integer(o, w, "componentType", true, 5120, 5126);
+            integer(o, w, "count", true, 1);
+            boolean(o, w, "normalized");
+            string(o, w, "type", true);
+            numbers(o, w, "min", 0);
+            numbers(o, w, "max", 0);
+            object(o, w, "sparse");
+        });
+        each(j, "buffers", [&](const json &o, const std::string &w) {
+            string(o, w, "uri");
+            integer(o, w, "byteLength", true, 1);
+        });
+        each(j, "bufferViews", [&](const json &o, const std::string &w) {
+            integer(o, w, "buffer", true, 0);
+            integer(o, w, "byteOffset", false, 0);
+            integer(o, w, "byteLength", true, 1);
+            integer(o, w, "byteStride", false, 4, 252);
+            integer(o, w, "target", false, 34962, 34963);
+        });
+        each(j, "cameras", [&](const json &o, const std::string &w) {
+            string(o, w, "type", true);
+            if (object(o, w, "perspective")) {
+                const json &p = o["perspective"];
+                number(p, w + "/perspective", "yfov", true, 0);
+                number(p, w + "/perspective", "znear", true, 0);
+                number(p, w + "/perspective", "zfar", false, 0);
+                number(p, w + "/perspective", "aspectRatio", false, 0);
+            }
+            if (object(o, w, "orthographic")) {
+                const json &p = o["orthographic"];
+                for (const char *k : {"xmag", "ymag", "zfar", "znear"}) number(p, w + "/orthographic", k, true);
+            }
+        });
+        each(j, "images", [&](const json &o, const std::string &w) {
+            string(o, w, "uri");
+            string(o, w, "mimeType");
+            integer(o, w, "bufferView", false, 0);
+        });
+        each(j, "materials", [&](const json &o, const std::string &w) {
+            if (object(o, w, "pbrMetallicRoughness")) {
+                const json &p = o["pbrMetallicRoughness"];
+                std::string pw = w + "/pbrMetallicRoughness";
+                numbers(p, pw, "baseColorFactor", 4);
+                texinfo(p, pw, "baseColorTexture");
+                number(p, pw, "metallicFactor", false, 0, 1);
+                number(p, pw, "roughnessFactor", false, 0, 1);
+                texinfo(p, pw, "metallicRoughnessTexture");
+                common(p, pw);
+            }
+            texinfo(o, w, "normalTexture");
+            texinfo(o, w, "occlusionTexture");
+            texinfo(o, w, "emissiveTexture");
+            numbers(o, w, "emissiveFactor", 3);
+            string(o, w, "alphaMode");
+            number(o, w, "alphaCutoff", false, 0);
+            boolean(o, w, "doubleSided");
+        });
+        each(j, "meshes", [&](const json &o, const std::string &w) {
+            if (!o.contains("primitives") || !o["primitives"].is_array() || o["primitives"].empty()) {
+                report(w + "/primitives", "must be a non-empty array");
+                return;
+            }
+            const json &ps = o["primitives"];
+            for (size_t i = 0; i < ps.size(); i++) {
+                std::string pw = w + "/primitives/" + std::to_string(i);
+                if (!ps[i].is_object()) {
+                    report(pw, "must be an object");
+                    continue;
+                }
+                const json &p = ps[i];
+                common(p, pw);
+                if (object(p, pw, "attributes", true))
+                    for (auto it = p["attributes"].begin(); it != p["attributes"].end(); ++it)
+                        if (!is_int(it.value()) || num(it.value()) < 0)
+                            report(pw + "/attributes/" + it.key(), "must be an accessor index");
+                integer(p, pw, "indices", false, 0);
+                integer(p, pw, "material", false, 0);
+                integer(p, pw, "mode", false, 0, 6);
+            }
+            numbers(o, w, "weights", 0);
+        });
+        each(j, "nodes", [&](const json &o, const std::string &w) {
+            integer(o, w, "camera", false, 0);
+            integer(o, w, "mesh", false, 0);
+            integer(o, w, "skin", false, 0);
+            numbers(o, w, "children", 0, true);
+            numbers(o, w, "matrix", 16);
+            numbers(o, w, "rotation", 4);
+            numbers(o, w, "scale", 3);
+            numbers(o, w, "translation", 3);
+            numbers(o, w, "weights", 0);
+        });
+        each(j, "samplers", [&](const json &o, const std::string &w) {
+            for (const char *k : {"magFilter", "minFilter", "wrapS", "wrapT"}) integer(o, w, k, false, 0);
+        });
+        each(j, "scenes", [&](const json &o, const std::string &w) { numbers(o, w, "nodes", 0, true); });
+        each(j, "textures", [&](const json &o, const std::string &w) {
+            integer(o, w, "sampler", false, 0);
+            integer(o, w, "source", false, 0);
+        });
+        array(j, "skins");
+        array(j, "animations");
+    }
+};
+
+// Percent-decoding of a glTF URI into a filesystem path, and back.
+std::string uri_decode(const std::string &s)
+{
+    std::string out;
+    for (size_t i = 0; i < s.size(); i++) {
+        if (s[i] == '%' && i + 2 < s.size() && isxdigit((unsigned char)s[i + 1]) && isxdigit((unsigned char)s[i + 2])) {
+            out.push_back((char)std::stoi(s.substr(i + 1, 2), nullptr, 16));
+            i += 2;
+        } else {
+            out.push_back(s[i]);
+        }
+    }
+    return out;
+}
+
+std::string uri_encode(const std::string &s)
+{
+    std::string out;
+    for (unsigned char c : s) {
+        if (isalnum(c) || strchr("-._~/!$&'()*+,;=:@", c)) out.push_back((char)c);
+        else {
+            char b[4];
+            snprintf(b, sizeof b, "%%%02X", c);
+            out += b;
+        }
+    }
+    return out;
+}
+
+bool is_relative_uri(const std::string &u)
+{
+    if (u.empty() || u[0] == '/' || u.compare(0, 5, "data:") == 0) return false;
+    size_t colon = u.find(':'), slash = u.find('/');
+    return colon == std::string::npos || (slash != std::string::npos && slash < colon);
+}
+
+std::string folder_of(const char *path)
+{
+    fs::path p = fs::absolute(fs::path(path)).lexically_normal().parent_path();
+    return p.string();
+}
+
+// The atomic write: a temporary file beside the target, fsync, rename, and an
+// fsync of the folder so the rename itself survives a crash. (A shared
+// radm_write_file_atomic did not exist in formats/radm when this was written.)
+void write_atomic(const char *path, const std::vector<unsigned char> &bytes)
+{
+    std::string tmpl = std::string(path) + ".tmp-XXXXXX";
+    std::vector<char> name(tmpl.begin(), tmpl.end());
+    name.push_back('\0');
+    int fd = mkstemp(name.data());
+    if (fd < 0) fail(RADM_ERROR_IO, "", "cannot create a temporary file beside it: %s", strerror(errno));
+    size_t done = 0;
+    while (done < bytes.size()) {
+        ssize_t n = write(fd, bytes.data() + done, bytes.size() - done);
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0) {
+            int e = errno;
+            close(fd);
+            unlink(name.data());
+            fail(RADM_ERROR_IO, "", "write failed: %s", strerror(e));
+        }
+        done += (size_t)n;
+    }
+    if (fchmod(fd, 0644) != 0 || fsync(fd) != 0) {
+        int e = errno;
+        close(fd);
+        unlink(name.data());
+        fail(RADM_ERROR_IO, "", "fsync failed: %s", strerror(e));
+    }
+    close(fd);
+    if (rename(name.data(), path) != 0) {
+        int e = errno;
+        unlink(name.data());
+        fail(RADM_ERROR_IO, "", "rename failed: %s", strerror(e));
+    }
+    std::string dir = folder_of(path);
+    int dfd = open(dir.c_str(), O_RDONLY);
+    if (dfd >= 0) {
+        fsync(dfd);
+        close(dfd);
+    }
+}
+
+void write_baked(const char *in_path, const char *out_path, const radm_gltf_transfer_ref *ref)
+{
+    if (!ref || !ref->uri || !*ref->uri) fail(RADM_ERROR_INVALID_ARGUMENT, "", "no .radm uri given");
+    if (!(ref->voxel_size > 0) || !std::isfinite(ref->voxel_size) || ref->patch_count == 0 ||
+        !ref->grid_dims[0] || !ref->grid_dims[1] || !ref->grid_dims[2] || (ref->node_count && !ref->nodes))
+        fail(RADM_ERROR_INVALID_ARGUMENT, "", "voxel size, grid dims, patch count or nodes are not valid");
+    for (int c = 0; c < 3; c++)
+        if (!std::isfinite(ref->grid_origin[c])) fail(RADM_ERROR_INVALID_ARGUMENT, "", "grid origin is not finite");
+    Document doc;
+    read_document(in_path, doc);
+    std::string problems;
+    check_schema(doc.json, [&](const std::string &w, const std::string &m) {
+        if (problems.empty()) problems = w + ": " + m;
+    });
+    if (!problems.empty()) fail(RADM_ERROR_MALFORMED, "", "input: %s", problems.c_str());
+    bool out_glb = std::string(out_path).size() >= 4 &&
+                   strcasecmp(out_path + strlen(out_path) - 4, ".glb") == 0;
+    if (out_glb != doc.binary)
+        fail(RADM_ERROR_INVALID_ARGUMENT, "", "output must have the input's form (%s)", doc.binary ? ".glb" : ".gltf");
+    json &j = doc.json;
+    size_t nodes = j.contains("nodes") ? j["nodes"].size() : 0;
+    for (uint32_t i = 0; i < ref->node_count; i++)
+        if (ref->nodes[i] >= nodes) fail(RADM_ERROR_INVALID_ARGUMENT, "", "node %u does not exist", ref->nodes[i]);
+
+    // Relative URIs of buffers and images keep pointing at the same files
+    // when the output lands in another folder.
+    std::string in_dir = folder_of(in_path), out_dir = folder_of(out_path);
+    if (in_dir != out_dir)
+        for (const char *k : {"buffers", "images"}) {
+            if (!j.contains(k)) continue;
+            for (json &o : j[k]) {
+                if (!o.contains("uri") || !o["uri"].is_string()) continue;
+                std::string u = o["uri"].get<std::string>();
+                if (!is_relative_uri(u)) continue;
+                fs::path target = (fs::path(in_dir) / uri_decode(u)).lexically_normal();
+                o["uri"] = uri_encode(target.lexically_relative(out_dir).generic_string());
+            }
+        }
+
+    json ext = json::object();
+    ext["uri"] = ref->uri;
+    ext["byteLength"] = ref->byte_length;
+    char hex[65];
+    radm_sha256_hex(ref->sha256, hex);
+    ext["sha256"] = hex;
+    ext["gridOrigin"] = json::array({ref->grid_origin[0], ref->grid_origin[1], ref->grid_origin[2]});
+    ext["voxelSize"] = ref->voxel_size;
+    ext["gridDims"] = json::array({ref->grid_dims[0], ref->grid_dims[1], ref->grid_dims[2]});
+    ext["patchCount"] = ref->patch_count;
+    json list = json::array();
+    for (uint32_t i = 0; i < ref->node_count; i++) list.push_back(ref->nodes[i]);
+    ext["nodes"] = list;
+    if (!j.contains("extensions")) j["extensions"] = json::object();
+    j["extensions"][kExt] = ext;
+    if (!j.contains("extensionsUsed")) j["extensionsUsed"] = json::array();
+    bool listed = false;
+    for (const json &e : j["extensionsUsed"]) listed = listed || e == kExt;
+    if (!listed) j["extensionsUsed"].push_back(kExt);
+    if (j.contains("extensionsRequired")) {
+        json &r = j["extensionsRequired"];
+        for (size_t i = r.size(); i-- > 0;)
+            if (r[i] == kExt) r.erase(i);
+    }
+
+    std::vector<unsigned char> bytes;
+    if (doc.binary) {
+        bytes = glb_bytes(j.dump(), doc.has_bin ? &doc.bin : nullptr);
+    } else {
+        std::string text = j.dump(2) + "\n";
+        bytes.assign(text.begin(), text.end());
+    }
+    write_atomic(out_path, bytes);
+}
+
+void check_transfer(const Document &doc, const char *path, radm_gltf_transfer_info *info, Checker &c)
+{
+    const json &j = doc.json;
+    if (!j.contains("extensions") || !j["extensions"].is_object() || !j["extensions"].contains(kExt)) {
+        bool listed = false;
+        if (j.contains("extensionsUsed") && j["extensionsUsed"].is_array())
+            for (const json &e : j["extensionsUsed"]) listed = listed || e == kExt;
+        if (listed) c.report("/extensionsUsed", std::string(kExt) + " is listed but the root has no such extension");
+        return;
+    }
+    info->present = 1;
+    std::string w = std::string("/extensions/") + kExt;
+    const json &e = j["extensions"][kExt];
+    if (!e.is_object()) return;  // reported by the common rules
+    bool used = false, required = false;
+    if (j.contains("extensionsUsed") && j["extensionsUsed"].is_array())
+        for (const json &x : j["extensionsUsed"]) used = used || x == kExt;
+    if (j.contains("extensionsRequired") && j["extensionsRequired"].is_array())
+        for (const json &x : j["extensionsRequired"]) required = required || x == kExt;
+    if (!used) c.report("/extensionsUsed", std::string(kExt) + " must be listed in extensionsUsed");
+    if (required) c.report("/extensionsRequired", std::string(kExt) + " must not be required: viewers without it still show the scene");
+    bool has_uri = e.contains("uri"), has_bv = e.contains("bufferView");
+    if (has_uri == has_bv) c.report(w, "exactly one of \"uri\" and \"bufferView\" must be given");
+    if (has_uri) {
+        if (!e["uri"].is_string() || e["uri"].get<std::string>().empty()) c.report(w + "/uri", "must be a non-empty string");
+        else if (!is_relative_uri(e["uri"].get<std::string>())) c.report(w + "/uri", "must be a relative URI");
+        else {
+            std::string u = e["uri"].get<std::string>();
+            snprintf(info->uri, sizeof info->uri, "%s", u.c_str());
+            std::string p = (fs::path(folder_of(path)) / uri_decode(u)).lexically_normal().string();
+            snprintf(info->radm_path, sizeof info->radm_path, "%s", p.c_str());
+        }
+    }
+    info->buffer_view = -1;
+    if (has_bv) {
+        c.integer(e, w, "bufferView", true, 0);
+        if (Checker::is_int(e["bufferView"])) {
+            size_t n = j.contains("bufferViews") && j["bufferViews"].is_array() ? j["bufferViews"].size() : 0;
+            if ((double)e["bufferView"].get<double>() >= (double)n) c.report(w + "/bufferView", "bufferView does not exist");
+            else info->buffer_view = e["bufferView"].get<int64_t>();
+        }
+    }
+    c.integer(e, w, "byteLength", true, 1);
+    if (e.contains("byteLength") && Checker::is_int(e["byteLength"]) && e["byteLength"].get<double>() >= 1)
+        info->byte_length = (uint64_t)e["byteLength"].get<double>();
+    if (!e.contains("sha256")) c.report(w, "required property \"sha256\" is missing");
+    else {
+        uint8_t d[32];
+        if (!e["sha256"].is_string() || !radm_sha256_parse_hex(e["sha256"].get<std::string>().c_str(), d))
+            c.report(w + "/sha256", "must be 64 hexadecimal digits");
+        else radm_sha256_hex(d, info->sha256);
+    }
+    c.numbers(e, w, "gridOrigin", 3);
+    if (!e.contains("gridOrigin")) c.report(w, "required property \"gridOrigin\" is missing");
+    else if (e["gridOrigin"].is_array() && e["gridOrigin"].size() == 3)
+        for (int k = 0; k < 3; k++)
+            if (e["gridOrigin"][(size_t)k].is_number()) info->grid_origin[k] = e["gridOrigin"][(size_t)k].get<float>();
+    c.number(e, w, "voxelSize", true, 0);
+    if (e.contains("voxelSize") && e["voxelSize"].is_number()) {
+        info->voxel_size = e["voxelSize"].get<float>();
+        if (!(info->voxel_size > 0)) c.report(w + "/voxelSize", "must be greater than 0");
+    }
+    if (!e.contains("gridDims")) c.report(w, "required property \"gridDims\" is missing");
+    else if (!e["gridDims"].is_array() || e["gridDims"].size() != 3) c.report(w + "/gridDims", "must be an array of 3 integers");
+    else
+        for (size_t k = 0; k < 3; k++) {
+            const json &v = e["gridDims"][k];
+            if (!Checker::is_int(v) || v.get<double>() < 1 || v.get<double>() > 4294967295.0)
+                c.report(w + "/gridDims/" + std::to_string(k), "must be an integer >= 1");
+            else info->grid_dims[k] = (uint32_t)v.get<double>();
+        }
+    c.integer(e, w, "patchCount", true, 1, 4294967295.0);
+    if (e.contains("patchCount") && Checker::is_int(e["patchCount"]) && e["patchCount"].get<double>() >= 1)
+        info->patch_count = (uint32_t)e["patchCount"].get<double>();
+    if (!e.contains("nodes")) c.report(w, "required property \"nodes\" is missing");
+    else if (!e["nodes"].is_array()) c.report(w + "/nodes", "must be an array of node indices");
+    else {
+        size_t n = j.contains("nodes") && j["nodes"].is_array() ? j["nodes"].size() : 0;
+        const json &ns = e["nodes"];
+        for (size_t k = 0; k < ns.size(); k++) {
+            if (!Checker::is_int(ns[k]) || ns[k].get<double>() < 0 || ns[k].get<double>() >= (double)n)
+                c.report(w + "/nodes/" + std::to_string(k), "must be the index of an existing node");
+            for (size_t q = 0; q < k; q++)
+                if (ns[q] == ns[k]) c.report(w + "/nodes/" + std::to_string(k), "repeats an earlier node");
+        }
+        info->node_count = (uint32_t)ns.size();
+    }
+}
+
+radm_result to_error(radm_error *err, const char *path, const Failure &f)
+{
+    return radm_error_set(err, f.code, path ? path : "", f.where.c_str(), UINT64_MAX, "%s", f.message.c_str());
+}
+
+}  // namespace
+
+void check_schema(const nlohmann::ordered_json &j, const Report &report)
+{
+    Checker c{report};
+    c.run(j);
+}
+
+}  // namespace radm_gltf
+
+using namespace radm_gltf;
+
+extern "C" radm_result radm_gltf_write_baked(const char *in_path, const char *out_path,
+                                             const radm_gltf_transfer_ref *ref, radm_error *err)
+{
+    if (!in_path || !out_path)
+        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "", UINT64_MAX, "needs in and out paths");
+    const char *current = in_path;
+    try {
+        write_baked(in_path, out_path, ref);
+        return RADM_OK;
+    } catch (const Failure &f) {
+        // Failures while writing name the output; everything else the input.
+        if (f.code == RADM_ERROR_IO && f.where.empty() && f.message.find("open") == std::string::npos) current = out_path;
+        return to_error(err, current, f);
+    } catch (const std::bad_alloc &) {
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, in_path, "", UINT64_MAX, "out of memory");
+    } catch (const std::exception &e) {
+        return radm_error_set(err, RADM_ERROR_IO, out_path, "", UINT64_MAX, "%s", e.what());
+    } catch (...) {
+        return radm_error_set(err, RADM_ERROR_IO, out_path, "", UINT64_MAX, "unknown failure");
+    }
+}
+
+extern "C" int radm_gltf_check(const char *path, radm_gltf_transfer_info *info, radm_gltf_problem_fn report,
+                               void *user)
+{
+    radm_gltf_transfer_info scratch;
+    if (!info) info = &scratch;
+    memset(info, 0, sizeof *info);
+    info->buffer_view = -1;
+    int count = 0;
+    Report r = [&](const std::string &w, const std::string &m) {
+        count++;
+        if (report) report(user, w.c_str(), m.c_str());
+    };
+    try {
+        Document doc;
+        read_document(path, doc);
+        Checker c{r};
+        c.run(doc.json);
+        check_transfer(doc, path, info, c);
+    } catch (const Failure &f) {
+        r(f.where, f.message);
+    } catch (const std::bad_alloc &) {
+        r("", "out of memory");
+    } catch (const std::exception &e) {
+        r("", e.what());
+    } catch (...) {
+        r("", "unknown failure");
+    }
+    return count;
+}
+
+extern "C" radm_result radm_gltf_embedded_radm(const char *path, uint8_t **data, uint64_t *size, radm_error *err)
+{
+    if (data) *data = nullptr;
+    if (size) *size = 0;
+    if (!path || !data || !size)
+        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "", UINT64_MAX, "needs path, data and size");
+    try {
+        Document doc;
+        read_document(path, doc);
+        radm_gltf_transfer_info info;
+        memset(&info, 0, sizeof info);
+        std::string first;
+        Report r = [&](const std::string &w, const std::string &m) {
+            if (first.empty()) first = w + ": " + m;
+        };
+        Checker c{r};
+        check_transfer(doc, path, &info, c);
+        if (!first.empty()) fail(RADM_ERROR_MALFORMED, "", "%s", first.c_str());
+        if (info.buffer_view < 0) fail(RADM_ERROR_INVALID_ARGUMENT, "", "the .radm is referenced by uri, not embedded");
+        const json &bv = doc.json["bufferViews"][(size_t)info.buffer_view];
+        std::string w = "/bufferViews/" + std::to_string(info.buffer_view);
+        if (!bv.contains("buffer") || bv["buffer"] != 0 || !doc.has_bin)
+            fail(RADM_ERROR_MALFORMED, w, "must lie in the GLB BIN chunk (buffer 0)");
+        uint64_t off = bv.contains("byteOffset") && bv["byteOffset"].is_number_unsigned() ? bv["byteOffset"].get<uint64_t>() : 0;
+        uint64_t len = bv.contains("byteLength") && bv["byteLength"].is_number_unsigned() ? bv["byteLength"].get<uint64_t>() : 0;
+        if (off > doc.bin.size() || len > doc.bin.size() - off)
+            fail(RADM_ERROR_TRUNCATED, w, "lies past the BIN chunk (%zu bytes)", doc.bin.size());
+        uint8_t *p = (uint8_t *)malloc(len ? len : 1);
+        if (!p) throw std::bad_alloc();
+        memcpy(p, doc.bin.data() + off, len);
+        *data = p;
+        *size = len;
+        return RADM_OK;
+    } catch (const Failure &f) {
+        return to_error(err, path, f);
+    } catch (const std::bad_alloc &) {
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, path, "", UINT64_MAX, "out of memory");
+    } catch (const std::exception &e) {
+        return radm_error_set(err, RADM_ERROR_MALFORMED, path, "", UINT64_MAX, "%s", e.what());
+    } catch (...) {
+        return radm_error_set(err, RADM_ERROR_MALFORMED, path, "", UINT64_MAX, "unknown failure");
+    }
+}

@@ -1,0 +1,50 @@
+// Private to formats/gltf: the JSON side shared by the importer and the
+// writer (file reading, .glb chunks, the core-schema type checks). C++ only;
+// nothing here crosses the extern "C" headers.
+#ifndef RADM_GLTF_JSON_HPP
+#define RADM_GLTF_JSON_HPP
+
+#include <nlohmann/json.hpp>
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "radm/result.h"
+
+namespace radm_gltf {
+
+// Thrown inside the shim, turned into a radm_error at each entry point.
+struct Failure {
+    radm_result code;
+    std::string where, message;
+};
+
+[[noreturn]] void fail(radm_result code, const std::string &where, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 3, 4)))
+#endif
+    ;
+
+struct Document {
+    bool binary = false;
+    nlohmann::ordered_json json;
+    bool has_bin = false;
+    std::vector<unsigned char> bin;  // the GLB BIN chunk, when there is one
+};
+
+// Reads a .gltf or .glb (by its magic, not its name) and parses the JSON.
+void read_document(const char *path, Document &doc);
+
+// The glTF 2.0 core schema's type rules (types, index ranges, required
+// properties) for the properties the pipeline reads; each problem goes to
+// report with a JSON pointer.
+using Report = std::function<void(const std::string &where, const std::string &message)>;
+void check_schema(const nlohmann::ordered_json &j, const Report &report);
+
+// A GLB container around json_text and, when bin is not null, a BIN chunk.
+std::vector<unsigned char> glb_bytes(const std::string &json_text, const std::vector<unsigned char> *bin);
+
+}  // namespace radm_gltf
+
+#endif

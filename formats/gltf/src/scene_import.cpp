@@ -1,0 +1,1022 @@
+// The C++ shim behind radm/scene.h: tinygltf parses the JSON and loads the
+// buffers, Draco decodes KHR_draco_mesh_compression, OpenImageIO decodes the
+// images (tinygltf's stb path is bypassed through SetImageLoader, which only
+// keeps the encoded bytes). Everything a file says is checked here before it
+// is used: tinygltf 2.7 parses, but does not bound accessors, indices or the
+// node graph. The one entry point catches every exception.
+#include "radm/scene.h"
+
+#include "gltf_json.hpp"
+
+#include <tiny_gltf.h>
+
+#include <draco/compression/decode.h>
+#include <draco/core/decoder_buffer.h>
+#include <OpenImageIO/filesystem.h>
+#include <OpenImageIO/imageio.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdarg>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <limits>
+#include <map>
+#include <memory>
+#include <new>
+#include <string>
+#include <vector>
+
+namespace {
+
+// Counts past these are refused before anything is allocated for them: a
+// scene this pipeline can bake is far below, and a hostile count must not
+// turn into a multi-gigabyte allocation.
+const uint64_t kMaxVertices = 1u << 26;
+const uint64_t kMaxTriangles = 1u << 26;
+const uint64_t kMaxTexels = 1u << 26;
+const int kMaxNodeDepth = 1024;
+
+using radm_gltf::Failure;
+using radm_gltf::fail;
+
+std::string ptr(const char *a, size_t i) { return std::string("/") + a + "/" + std::to_string(i); }
+
+struct Mat4 {
+    double m[16];  // column-major
+};
+
+Mat4 identity()
+{
+    Mat4 r{};
+    r.m[0] = r.m[5] = r.m[10] = r.m[15] = 1.0;
+    return r;
+}
+
+Mat4 mul(const Mat4 &a, const Mat4 &b)
+{
+    Mat4 r{};
+    for (int c = 0; c < 4; c++)
+        for (int row = 0; row < 4; row++) {
+            double s = 0;
+            for (int k = 0; k < 4; k++) s += a.m[k * 4 + row] * b.m[c * 4 + k];
+            r.m[c * 4 + row] = s;
+        }
+    return r;
+}
+
+struct Loader {
+    const char *path;
+    const radm_scene_load_options *opts;
+    tinygltf::Model model;
+    std::vector<std::vector<unsigned char>> encoded;  // per image, as tinygltf read it
+    std::map<std::pair<size_t, size_t>, int> draco_index_accessor;  // (mesh, primitive) -> indices
+
+    // The flattened output.
+    std::vector<float> pos, nrm, uv[2];
+    bool has_uv[2] = {false, false};
+    std::vector<uint32_t> mat, node, mesh, prim;
+    std::vector<radm_material> materials;
+    std::vector<radm_texture> textures;
+    std::vector<int> texture_map;  // glTF texture -> index in textures, -1 not yet
+    std::vector<radm_light> lights;
+    std::vector<radm_camera> cameras;
+    uint32_t warnings = 0, degenerate = 0, skipped = 0;
+    bool need_default_material = false;
+
+    ~Loader()
+    {
+        for (radm_texture &t : textures) free(t.rgb);
+    }
+
+    void warn(const char *fmt, ...)
+#if defined(__GNUC__)
+        __attribute__((format(printf, 2, 3)))
+#endif
+    {
+        warnings++;
+        if (opts && opts->quiet) return;
+        char buf[256];
+        va_list ap;
+        va_start(ap, fmt);
+        vsnprintf(buf, sizeof buf, fmt, ap);
+        va_end(ap);
+        fprintf(stderr, "radm: warning: %s: %s\n", path, buf);
+    }
+
+    // ---- accessors -------------------------------------------------------
+
+    static size_t component_size(int type)
+    {
+        switch (type) {
+        case TINYGLTF_COMPONENT_TYPE_BYTE:
+        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: return 1;
+        case TINYGLTF_COMPONENT_TYPE_SHORT:
+        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: return 2;
+        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT:
+        case TINYGLTF_COMPONENT_TYPE_FLOAT: return 4;
+        default: return 0;
+        }
+    }
+
+    static int type_components(int type)
+    {
+        switch (type) {
+        case TINYGLTF_TYPE_SCALAR: return 1;
+        case TINYGLTF_TYPE_VEC2: return 2;
+        case TINYGLTF_TYPE_VEC3: return 3;
+        case TINYGLTF_TYPE_VEC4: return 4;
+        default: return 0;
+        }
+    }
+
+    const tinygltf::Accessor &accessor(int index, const std::string &from)
+    {
+        if (index < 0 || (size_t)index >= model.accessors.size())
+            fail(RADM_ERROR_MALFORMED, from, "accessor %d does not exist (%zu accessors)", index,
+                 model.accessors.size());
+        return model.accessors[(size_t)index];
+    }
+
+    // The bytes of an accessor, bounds-checked against its bufferView and
+    // buffer with subtractions so nothing can overflow. Returns the first
+    // element and the stride; nullptr (all zeros) when there is no bufferView.
+    const unsigned char *accessor_bytes(int index, size_t *stride_out, size_t *elem_out)
+    {
+        const std::string where = ptr("accessors", (size_t)index);
+        const tinygltf::Accessor &a = model.accessors[(size_t)index];
+        size_t cs = component_size(a.componentType);
+        int nc = type_components(a.type);
+        if (!cs || !nc)
+            fail(RADM_ERROR_MALFORMED, where, "unsupported componentType %d / type %d",
+                 a.componentType, a.type);
+        if (a.sparse.isSparse)
+            fail(RADM_ERROR_UNSUPPORTED, where + "/sparse", "sparse accessors are not supported");
+        if (a.count > kMaxVertices)
+            fail(RADM_ERROR_TOO_LARGE, where + "/count", "count %zu is more than the %llu allowed",
+                 a.count, (unsigned long long)kMaxVertices);
+        size_t elem = cs * (size_t)nc;
+        *elem_out = elem;
+        *stride_out = elem;
+        if (a.bufferView < 0) return nullptr;
+        if ((size_t)a.bufferView >= model.bufferViews.size())
+            fail(RADM_ERROR_MALFORMED, where + "/bufferView", "bufferView %d does not exist",
+                 a.bufferView);
+        const tinygltf::BufferView &bv = model.bufferViews[(size_t)a.bufferView];
+        const std::string bwhere = ptr("bufferViews", (size_t)a.bufferView);
+        if (bv.buffer < 0 || (size_t)bv.buffer >= model.buffers.size())
+            fail(RADM_ERROR_MALFORMED, bwhere + "/buffer", "buffer %d does not exist", bv.buffer);
+        const tinygltf::Buffer &b = model.buffers[(size_t)bv.buffer];
+        if (bv.byteOffset > b.data.size() || bv.byteLength > b.data.size() - bv.byteOffset)
+            fail(RADM_ERROR_TRUNCATED, bwhere,
+                 "bytes %zu..%zu lie past the end of buffer %d (%zu bytes)", bv.byteOffset,
+                 bv.byteOffset + bv.byteLength, bv.buffer, b.data.size());
+        size_t stride = bv.byteStride ? bv.byteStride : elem;
+        if (stride < elem)
+            fail(RADM_ERROR_MALFORMED, bwhere + "/byteStride",
+                 "byteStride %zu is smaller than the element (%zu bytes)", stride, elem);
+        *stride_out = stride;
+        if (a.count == 0) return b.data.data() + bv.byteOffset;
+        if (a.byteOffset > bv.byteLength)
+            fail(RADM_ERROR_TRUNCATED, where + "/byteOffset",
+                 "byteOffset %zu lies past bufferView %d (%zu bytes)", a.byteOffset, a.bufferView,
+                 bv.byteLength);
+        size_t room = bv.byteLength - a.byteOffset;
+        if (room < elem || (room - elem) / stride < a.count - 1)
+            fail(RADM_ERROR_TRUNCATED, where,
+                 "%zu elements of %zu bytes (stride %zu) from byte %zu run past bufferView %d "
+                 "(%zu bytes)",
+                 a.count, elem, stride, a.byteOffset, a.bufferView, bv.byteLength);
+        return b.data.data() + bv.byteOffset + a.byteOffset;
+    }
+
+    static double read_component(const unsigned char *p, int type, bool normalized)
+    {
+        switch (type) {
+        case TINYGLTF_COMPONENT_TYPE_FLOAT: { float f; memcpy(&f, p, 4); return f; }
+        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: return normalized ? p[0] / 255.0 : p[0];
+        case TINYGLTF_COMPONENT_TYPE_BYTE: {
+            int8_t v; memcpy(&v, p, 1);
+            return normalized ? std::max(v / 127.0, -1.0) : v;
+        }
+        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: {
+            uint16_t v; memcpy(&v, p, 2);
+            return normalized ? v / 65535.0 : v;
+        }
+        case TINYGLTF_COMPONENT_TYPE_SHORT: {
+            int16_t v; memcpy(&v, p, 2);
+            return normalized ? std::max(v / 32767.0, -1.0) : v;
+        }
+        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: {
+            uint32_t v; memcpy(&v, p, 4);
+            return v;
+        }
+        default: return 0;
+        }
+    }
+
+    // A vertex attribute as floats, with the accessor type it must have.
+    std::vector<float> read_floats(int index, int want_type, bool float_only, const std::string &from)
+    {
+        const tinygltf::Accessor &a = accessor(index, from);
+        const std::string where = ptr("accessors", (size_t)index);
+        if (a.type != want_type)
+            fail(RADM_ERROR_MALFORMED, where + "/type", "type %d where %s needs %d", a.type,
+                 from.c_str(), want_type);
+        if (float_only && a.componentType != TINYGLTF_COMPONENT_TYPE_FLOAT)
+            fail(RADM_ERROR_MALFORMED, where + "/componentType",
+                 "componentType %d where %s needs FLOAT (5126)", a.componentType, from.c_str());
+        if (!float_only && a.componentType != TINYGLTF_COMPONENT_TYPE_FLOAT && !a.normalized)
+            fail(RADM_ERROR_MALFORMED, where + "/normalized",
+                 "integer componentType %d must be normalized for %s", a.componentType,
+                 from.c_str());
+        size_t stride, elem;
+        const unsigned char *p = accessor_bytes(index, &stride, &elem);
+        int nc = type_components(a.type);
+        size_t cs = component_size(a.componentType);
+        std::vector<float> out(a.count * (size_t)nc, 0.0f);
+        if (!p) return out;
+        for (size_t i = 0; i < a.count; i++)
+            for (int c = 0; c < nc; c++)
+                out[i * (size_t)nc + (size_t)c] = (float)read_component(
+                    p + i * stride + (size_t)c * cs, a.componentType, a.normalized);
+        return out;
+    }
+
+    std::vector<uint32_t> read_indices(int index, size_t vertex_count, const std::string &from)
+    {
+        const tinygltf::Accessor &a = accessor(index, from);
+        const std::string where = ptr("accessors", (size_t)index);
+        if (a.type != TINYGLTF_TYPE_SCALAR)
+            fail(RADM_ERROR_MALFORMED, where + "/type", "indices must be SCALAR");
+        if (a.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE &&
+            a.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT &&
+            a.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT)
+            fail(RADM_ERROR_MALFORMED, where + "/componentType",
+                 "indices must be unsigned byte, short or int, not %d", a.componentType);
+        size_t stride, elem;
+        const unsigned char *p = accessor_bytes(index, &stride, &elem);
+        std::vector<uint32_t> out(a.count, 0);
+        for (size_t i = 0; p && i < a.count; i++) {
+            uint32_t v = (uint32_t)read_component(p + i * stride, a.componentType, false);
+            if (v >= vertex_count)
+                fail(RADM_ERROR_MALFORMED, where,
+                     "index %u (element %zu) is out of range: %zu vertices", v, i, vertex_count);
+            out[i] = v;
+        }
+        return out;
+    }
+
+    // ---- primitives ------------------------------------------------------
+
+    struct Geometry {
+        size_t vertices = 0;
+        std::vector<float> pos, nrm, uv[2];
+        std::vector<uint32_t> idx;
+        bool indexed = false;
+    };
+
+    static int attribute(const tinygltf::Primitive &p, const char *name)
+    {
+        auto it = p.attributes.find(name);
+        return it == p.attributes.end() ? -1 : it->second;
+    }
+
+    void read_plain(const tinygltf::Primitive &p, const std::string &where, Geometry &g)
+    {
+        int ip = attribute(p, "POSITION");
+        if (ip < 0) fail(RADM_ERROR_MALFORMED, where + "/attributes", "no POSITION attribute");
+        g.pos = read_floats(ip, TINYGLTF_TYPE_VEC3, true, where + "/attributes/POSITION");
+        g.vertices = g.pos.size() / 3;
+        int in = attribute(p, "NORMAL");
+        if (in >= 0) g.nrm = read_floats(in, TINYGLTF_TYPE_VEC3, true, where + "/attributes/NORMAL");
+        for (int s = 0; s < 2; s++) {
+            std::string name = "TEXCOORD_" + std::to_string(s);
+            int it = attribute(p, name.c_str());
+            if (it >= 0) g.uv[s] = read_floats(it, TINYGLTF_TYPE_VEC2, false, where + "/attributes/" + name);
+        }
+        for (const char *name : {"NORMAL", "TEXCOORD_0", "TEXCOORD_1"}) {
+            int i = attribute(p, name);
+            if (i >= 0 && model.accessors[(size_t)i].count != g.vertices)
+                fail(RADM_ERROR_INCONSISTENT, where + "/attributes/" + name,
+                     "%zu elements where POSITION has %zu", model.accessors[(size_t)i].count,
+                     g.vertices);
+        }
+        if (p.indices >= 0) {
+            g.idx = read_indices(p.indices, g.vertices, where + "/indices");
+            g.indexed = true;
+        }
+    }
+
+    void read_draco(const tinygltf::Primitive &p, const tinygltf::Value &ext, const std::string &where,
+                    size_t mesh_index, size_t prim_index, Geometry &g)
+    {
+        const std::string ew = where + "/extensions/KHR_draco_mesh_compression";
+        if (!ext.IsObject() || !ext.Has("bufferView") || !ext.Get("bufferView").IsInt() ||
+            !ext.Has("attributes") || !ext.Get("attributes").IsObject())
+            fail(RADM_ERROR_MALFORMED, ew, "needs an integer bufferView and an attributes object");
+        int bvi = ext.Get("bufferView").GetNumberAsInt();
+        if (bvi < 0 || (size_t)bvi >= model.bufferViews.size())
+            fail(RADM_ERROR_MALFORMED, ew + "/bufferView", "bufferView %d does not exist", bvi);
+        const tinygltf::BufferView &bv = model.bufferViews[(size_t)bvi];
+        if (bv.buffer < 0 || (size_t)bv.buffer >= model.buffers.size())
+            fail(RADM_ERROR_MALFORMED, ptr("bufferViews", (size_t)bvi) + "/buffer",
+                 "buffer %d does not exist", bv.buffer);
+        const tinygltf::Buffer &b = model.buffers[(size_t)bv.buffer];
+        if (bv.byteOffset > b.data.size() || bv.byteLength > b.data.size() - bv.byteOffset)
+            fail(RADM_ERROR_TRUNCATED, ptr("bufferViews", (size_t)bvi),
+                 "lies past the end of buffer %d (%zu bytes)", bv.buffer, b.data.size());
+        draco::DecoderBuffer buf;
+        buf.Init(reinterpret_cast<const char *>(b.data.data() + bv.byteOffset), bv.byteLength);
+        draco::Decoder decoder;
+        auto decoded = decoder.DecodeMeshFromBuffer(&buf);
+        if (!decoded.ok())
+            fail(RADM_ERROR_MALFORMED, ew, "Draco cannot decode it: %s",
+                 decoded.status().error_msg());
+        std::unique_ptr<draco::Mesh> dm = std::move(decoded).value();
+        if (dm->num_points() > kMaxVertices || dm->num_faces() > kMaxTriangles)
+            fail(RADM_ERROR_TOO_LARGE, ew, "%u points / %u faces is more than allowed",
+                 (unsigned)dm->num_points(), (unsigned)dm->num_faces());
+        g.vertices = dm->num_points();
+        const tinygltf::Value &attrs = ext.Get("attributes");
+        auto get = [&](const char *name, int nc, std::vector<float> &out, bool required) {
+            if (!attrs.Has(name)) {
+                if (required) fail(RADM_ERROR_MALFORMED, ew + "/attributes", "no %s attribute", name);
+                return;
+            }
+            const tinygltf::Value &v = attrs.Get(name);
+            if (!v.IsInt()) fail(RADM_ERROR_MALFORMED, ew + "/attributes/" + name, "not an integer id");
+            const draco::PointAttribute *att = dm->GetAttributeByUniqueId((uint32_t)v.GetNumberAsInt());
+            if (!att)
+                fail(RADM_ERROR_MALFORMED, ew + "/attributes/" + name,
+                     "Draco data has no attribute with id %d", v.GetNumberAsInt());
+            if (att->num_components() < nc)
+                fail(RADM_ERROR_MALFORMED, ew + "/attributes/" + name,
+                     "%d components where %d are needed", (int)att->num_components(), nc);
+            out.assign(g.vertices * (size_t)nc, 0.0f);
+            for (uint32_t i = 0; i < g.vertices; i++) {
+                draco::AttributeValueIndex avi = att->mapped_index(draco::PointIndex(i));
+                if (!att->ConvertValue<float>(avi, (int8_t)nc, &out[(size_t)i * (size_t)nc]))
+                    fail(RADM_ERROR_MALFORMED, ew + "/attributes/" + name,
+                         "value %u cannot be read", i);
+            }
+        };
+        get("POSITION", 3, g.pos, true);
+        get("NORMAL", 3, g.nrm, false);
+        get("TEXCOORD_0", 2, g.uv[0], false);
+        get("TEXCOORD_1", 2, g.uv[1], false);
+        g.idx.resize((size_t)dm->num_faces() * 3);
+        for (draco::FaceIndex f(0); f < dm->num_faces(); ++f) {
+            const draco::Mesh::Face &face = dm->face(f);
+            for (int k = 0; k < 3; k++) {
+                uint32_t v = face[k].value();
+                if (v >= g.vertices)
+                    fail(RADM_ERROR_MALFORMED, ew, "face %u refers to point %u of %zu", f.value(), v,
+                         g.vertices);
+                g.idx[(size_t)f.value() * 3 + (size_t)k] = v;
+            }
+        }
+        g.indexed = true;
+        (void)p;
+        auto ia = draco_index_accessor.find({mesh_index, prim_index});
+        if (ia != draco_index_accessor.end()) {
+            const tinygltf::Accessor &a = accessor(ia->second, where + "/indices");
+            if (a.count != g.idx.size())
+                fail(RADM_ERROR_INCONSISTENT, where + "/indices",
+                     "accessor %d says %zu indices, the Draco data has %zu", ia->second, a.count, g.idx.size());
+        }
+    }
+
+    void add_primitive(size_t node_index, size_t mesh_index, size_t prim_index, const Mat4 &world)
+    {
+        const tinygltf::Primitive &p = model.meshes[mesh_index].primitives[prim_index];
+        const std::string where = ptr("meshes", mesh_index) + "/primitives/" + std::to_string(prim_index);
+        int mode = p.mode < 0 ? TINYGLTF_MODE_TRIANGLES : p.mode;
+        if (mode != TINYGLTF_MODE_TRIANGLES) {
+            skipped++;
+            warn("%s: mode %d is not TRIANGLES (4); primitive skipped", where.c_str(), mode);
+            return;
+        }
+        if (p.material >= 0 && (size_t)p.material >= model.materials.size())
+            fail(RADM_ERROR_MALFORMED, where + "/material", "material %d does not exist", p.material);
+        Geometry g;
+        auto draco_it = p.extensions.find("KHR_draco_mesh_compression");
+        if (draco_it != p.extensions.end())
+            read_draco(p, draco_it->second, where, mesh_index, prim_index, g);
+        else
+            read_plain(p, where, g);
+        for (size_t i = 0; i < g.pos.size(); i++)
+            if (!std::isfinite(g.pos[i]))
+                fail(RADM_ERROR_NOT_FINITE, where + "/attributes/POSITION",
+                     "vertex %zu has a non-finite coordinate", i / 3);
+        for (float &f : g.nrm)
+            if (!std::isfinite(f)) f = 0.0f;  // falls back to the geometric normal below
+        for (int s = 0; s < 2; s++)
+            for (size_t i = 0; i < g.uv[s].size(); i++)
+                if (!std::isfinite(g.uv[s][i]))
+                    fail(RADM_ERROR_NOT_FINITE, where + "/attributes/TEXCOORD_" + std::to_string(s),
+                         "vertex %zu has a non-finite texture coordinate", i / 2);
+        size_t corners = g.indexed ? g.idx.size() : g.vertices;
+        if (corners % 3 != 0)
+            fail(RADM_ERROR_MALFORMED, where + (g.indexed ? "/indices" : "/attributes/POSITION"),
+                 "%zu vertices do not make whole triangles", corners);
+        if (pos.size() / 9 + corners / 3 > kMaxTriangles)
+            fail(RADM_ERROR_TOO_LARGE, where, "the scene passes %llu triangles",
+                 (unsigned long long)kMaxTriangles);
+
+        // Normals go through the inverse transpose of the upper 3x3 (its
+        // cofactor matrix: the same up to the determinant's factor, which the
+        // normalisation removes and whose sign is handled by det below).
+        const double *m = world.m;
+        double a[9] = {m[0], m[1], m[2], m[4], m[5], m[6], m[8], m[9], m[10]};  // columns
+        double cof[9] = {
+            a[4] * a[8] - a[5] * a[7], a[5] * a[6] - a[3] * a[8], a[3] * a[7] - a[4] * a[6],
+            a[2] * a[7] - a[1] * a[8], a[0] * a[8] - a[2] * a[6], a[1] * a[6] - a[0] * a[7],
+            a[1] * a[5] - a[2] * a[4], a[2] * a[3] - a[0] * a[5], a[0] * a[4] - a[1] * a[3]};
+        double det = a[0] * cof[0] + a[3] * cof[3] + a[6] * cof[6];
+        // A mirroring transform reverses the winding; swapping two corners
+        // restores counter-clockwise front faces.
+        bool flip = det < 0;
+        double nsign = det < 0 ? -1.0 : 1.0;
+
+        uint32_t material_index;
+        if (p.material >= 0) {
+            material_index = (uint32_t)p.material;
+        } else {
+            need_default_material = true;
+            material_index = (uint32_t)model.materials.size();
+        }
+        size_t dropped = 0;
+        for (int s = 0; s < 2; s++)
+            if (!g.uv[s].empty() && !has_uv[s]) {
+                has_uv[s] = true;
+                uv[s].assign(pos.size() / 9 * 6, 0.0f);
+            }
+        for (size_t t = 0; t < corners / 3; t++) {
+            uint32_t v[3];
+            for (int k = 0; k < 3; k++) v[k] = g.indexed ? g.idx[t * 3 + (size_t)k] : (uint32_t)(t * 3 + (size_t)k);
+            if (flip) std::swap(v[1], v[2]);
+            double w[3][3];
+            for (int k = 0; k < 3; k++) {
+                const float *q = &g.pos[(size_t)v[k] * 3];
+                for (int r = 0; r < 3; r++)
+                    w[k][r] = m[r] * q[0] + m[4 + r] * q[1] + m[8 + r] * q[2] + m[12 + r];
+            }
+            double e1[3], e2[3], gn[3];
+            for (int r = 0; r < 3; r++) { e1[r] = w[1][r] - w[0][r]; e2[r] = w[2][r] - w[0][r]; }
+            gn[0] = e1[1] * e2[2] - e1[2] * e2[1];
+            gn[1] = e1[2] * e2[0] - e1[0] * e2[2];
+            gn[2] = e1[0] * e2[1] - e1[1] * e2[0];
+            double gl = std::sqrt(gn[0] * gn[0] + gn[1] * gn[1] + gn[2] * gn[2]);
+            double scale = std::max({std::fabs(e1[0]), std::fabs(e1[1]), std::fabs(e1[2]),
+                                     std::fabs(e2[0]), std::fabs(e2[1]), std::fabs(e2[2])});
+            // Zero area relative to the triangle's own size (also catches
+            // repeated indices): it has no normal and scatters no light.
+            if (!(gl > 1e-12 * scale * scale) || !std::isfinite(gl)) {
+                dropped++;
+                continue;
+            }
+            for (int k = 0; k < 3; k++)
+                for (int r = 0; r < 3; r++) {
+                    if (!std::isfinite(w[k][r]))
+                        fail(RADM_ERROR_NOT_FINITE, ptr("nodes", node_index),
+                             "the transformed vertex %u is not finite", v[k]);
+                    pos.push_back((float)w[k][r]);
+                }
+            for (int k = 0; k < 3; k++) {
+                double n[3] = {gn[0] / gl, gn[1] / gl, gn[2] / gl};
+                if (!g.nrm.empty()) {
+                    const float *q = &g.nrm[(size_t)v[k] * 3];
+                    double tn[3];
+                    for (int r = 0; r < 3; r++)
+                        tn[r] = nsign * (cof[r] * q[0] + cof[3 + r] * q[1] + cof[6 + r] * q[2]);
+                    double l = std::sqrt(tn[0] * tn[0] + tn[1] * tn[1] + tn[2] * tn[2]);
+                    if (l > 0 && std::isfinite(l))
+                        for (int r = 0; r < 3; r++) n[r] = tn[r] / l;
+                }
+                for (int r = 0; r < 3; r++) nrm.push_back((float)n[r]);
+            }
+            for (int s = 0; s < 2; s++) {
+                if (!has_uv[s]) continue;
+                for (int k = 0; k < 3; k++)
+                    for (int c = 0; c < 2; c++)
+                        uv[s].push_back(g.uv[s].empty() ? 0.0f : g.uv[s][(size_t)v[k] * 2 + (size_t)c]);
+            }
+            mat.push_back(material_index);
+            node.push_back((uint32_t)node_index);
+            mesh.push_back((uint32_t)mesh_index);
+            prim.push_back((uint32_t)prim_index);
+        }
+        degenerate += (uint32_t)dropped;
+        if (dropped)
+            warn("%s: %zu degenerate triangle%s dropped", where.c_str(), dropped, dropped == 1 ? "" : "s");
+    }
+
+    // ---- nodes -----------------------------------------------------------
+
+    Mat4 local_matrix(size_t i)
+    {
+        const tinygltf::Node &n = model.nodes[i];
+        const std::string where = ptr("nodes", i);
+        auto finite = [&](const std::vector<double> &v, const char *what) {
+            for (double d : v)
+                if (!std::isfinite(d))
+                    fail(RADM_ERROR_NOT_FINITE, where + "/" + what, "has a non-finite value");
+        };
+        Mat4 r = identity();
+        if (!n.matrix.empty()) {
+            if (n.matrix.size() != 16)
+                fail(RADM_ERROR_MALFORMED, where + "/matrix", "has %zu numbers, not 16", n.matrix.size());
+            finite(n.matrix, "matrix");
+            for (int k = 0; k < 16; k++) r.m[k] = n.matrix[(size_t)k];
+            return r;
+        }
+        if (!n.translation.empty() && n.translation.size() != 3)
+            fail(RADM_ERROR_MALFORMED, where + "/translation", "has %zu numbers, not 3", n.translation.size());
+        if (!n.rotation.empty() && n.rotation.size() != 4)
+            fail(RADM_ERROR_MALFORMED, where + "/rotation", "has %zu numbers, not 4", n.rotation.size());
+        if (!n.scale.empty() && n.scale.size() != 3)
+            fail(RADM_ERROR_MALFORMED, where + "/scale", "has %zu numbers, not 3", n.scale.size());
+        finite(n.translation, "translation");
+        finite(n.rotation, "rotation");
+        finite(n.scale, "scale");
+        double t[3] = {0, 0, 0}, q[4] = {0, 0, 0, 1}, s[3] = {1, 1, 1};
+        for (size_t k = 0; k < n.translation.size(); k++) t[k] = n.translation[k];
+        for (size_t k = 0; k < n.scale.size(); k++) s[k] = n.scale[k];
+        if (!n.rotation.empty()) {
+            double l = 0;
+            for (size_t k = 0; k < 4; k++) l += n.rotation[k] * n.rotation[k];
+            l = std::sqrt(l);
+            if (!(l > 1e-9)) fail(RADM_ERROR_MALFORMED, where + "/rotation", "is not a unit quaternion");
+            for (size_t k = 0; k < 4; k++) q[k] = n.rotation[k] / l;
+        }
+        double x = q[0], y = q[1], z = q[2], w = q[3];
+        double rot[9] = {1 - 2 * (y * y + z * z), 2 * (x * y + z * w), 2 * (x * z - y * w),
+                         2 * (x * y - z * w), 1 - 2 * (x * x + z * z), 2 * (y * z + x * w),
+                         2 * (x * z + y * w), 2 * (y * z - x * w), 1 - 2 * (x * x + y * y)};
+        for (int c = 0; c < 3; c++)
+            for (int row = 0; row < 3; row++) r.m[c * 4 + row] = rot[c * 3 + row] * s[c];
+        r.m[12] = t[0]; r.m[13] = t[1]; r.m[14] = t[2];
+        return r;
+    }
+
+    void check_graph()
+    {
+        size_t n = model.nodes.size();
+        std::vector<int> parent(n, -1);
+        for (size_t i = 0; i < n; i++)
+            for (size_t c = 0; c < model.nodes[i].children.size(); c++) {
+                int child = model.nodes[i].children[c];
+                std::string where = ptr("nodes", i) + "/children/" + std::to_string(c);
+                if (child < 0 || (size_t)child >= n)
+                    fail(RADM_ERROR_MALFORMED, where, "node %d does not exist", child);
+                if ((size_t)child == i)
+                    fail(RADM_ERROR_MALFORMED, where, "node %zu is its own child (a cycle)", i);
+                if (parent[(size_t)child] >= 0)
+                    fail(RADM_ERROR_MALFORMED, where,
+                         "node %d already has parent %d: the node graph is not a tree", child,
+                         parent[(size_t)child]);
+                parent[(size_t)child] = (int)i;
+            }
+        // With one parent each, a cycle is a loop of parent links.
+        std::vector<int> state(n, 0);  // 0 unseen, 1 on the current walk, 2 done
+        for (size_t i = 0; i < n; i++) {
+            std::vector<size_t> walk;
+            for (size_t j = i;;) {
+                if (state[j] == 2) break;
+                if (state[j] == 1)
+                    fail(RADM_ERROR_MALFORMED, ptr("nodes", j) + "/children",
+                         "the node graph has a cycle through node %zu", j);
+                state[j] = 1;
+                walk.push_back(j);
+                if (parent[j] < 0) break;
+                j = (size_t)parent[j];
+            }
+            for (size_t k : walk) state[k] = 2;
+        }
+    }
+
+    void visit(size_t i, const Mat4 &parent_world, int depth)
+    {
+        if (depth > kMaxNodeDepth)
+            fail(RADM_ERROR_TOO_LARGE, ptr("nodes", i), "the node tree is deeper than %d", kMaxNodeDepth);
+        const tinygltf::Node &n = model.nodes[i];
+        Mat4 world = mul(parent_world, local_matrix(i));
+        if (n.mesh >= 0) {
+            if ((size_t)n.mesh >= model.meshes.size())
+                fail(RADM_ERROR_MALFORMED, ptr("nodes", i) + "/mesh", "mesh %d does not exist", n.mesh);
+            for (size_t p = 0; p < model.meshes[(size_t)n.mesh].primitives.size(); p++)
+                add_primitive(i, (size_t)n.mesh, p, world);
+        }
+        if (n.camera >= 0) {
+            if ((size_t)n.camera >= model.cameras.size())
+                fail(RADM_ERROR_MALFORMED, ptr("nodes", i) + "/camera", "camera %d does not exist", n.camera);
+            add_camera((size_t)n.camera, world);
+        }
+        auto le = n.extensions.find("KHR_lights_punctual");
+        if (le != n.extensions.end()) {
+            const tinygltf::Value &v = le->second;
+            std::string where = ptr("nodes", i) + "/extensions/KHR_lights_punctual/light";
+            if (!v.IsObject() || !v.Has("light") || !v.Get("light").IsInt())
+                fail(RADM_ERROR_MALFORMED, where, "needs an integer light index");
+            int li = v.Get("light").GetNumberAsInt();
+            if (li < 0 || (size_t)li >= model.lights.size())
+                fail(RADM_ERROR_MALFORMED, where, "light %d does not exist", li);
+            add_light((size_t)li, world);
+        }
+        for (int c : n.children) visit((size_t)c, world, depth + 1);
+    }
+
+    static void copy_name(char dst[64], const std::string &s)
+    {
+        snprintf(dst, 64, "%s", s.c_str());
+    }
+
+    void add_camera(size_t ci, const Mat4 &world)
+    {
+        const tinygltf::Camera &c = model.cameras[ci];
+        radm_camera out{};
+        std::string where = ptr("cameras", ci);
+        if (c.type == "perspective") {
+            out.perspective = 1;
+            out.yfov = (float)c.perspective.yfov;
+            out.aspect = (float)c.perspective.aspectRatio;
+            out.znear = (float)c.perspective.znear;
+            out.zfar = (float)c.perspective.zfar;
+            if (!(out.yfov > 0 && out.yfov < 3.14159265f))
+                fail(RADM_ERROR_MALFORMED, where + "/perspective/yfov", "%g is not in (0, pi)", (double)out.yfov);
+            if (!(out.znear > 0)) fail(RADM_ERROR_MALFORMED, where + "/perspective/znear", "must be > 0");
+        } else if (c.type == "orthographic") {
+            out.xmag = (float)c.orthographic.xmag;
+            out.ymag = (float)c.orthographic.ymag;
+            out.znear = (float)c.orthographic.znear;
+            out.zfar = (float)c.orthographic.zfar;
+        } else {
+            fail(RADM_ERROR_MALFORMED, where + "/type", "\"%s\" is neither perspective nor orthographic",
+                 c.type.c_str());
+        }
+        for (int k = 0; k < 16; k++) out.world[k] = (float)world.m[k];
+        copy_name(out.name, c.name);
+        cameras.push_back(out);
+    }
+
+    void add_light(size_t li, const Mat4 &world)
+    {
+        const tinygltf::Light &l = model.lights[li];
+        std::string where = "/extensions/KHR_lights_punctual/lights/" + std::to_string(li);
+        radm_light out{};
+        if (l.type == "point") out.type = RADM_LIGHT_POINT;
+        else if (l.type == "spot") out.type = RADM_LIGHT_SPOT;
+        else if (l.type == "directional") out.type = RADM_LIGHT_DIRECTIONAL;
+        else fail(RADM_ERROR_MALFORMED, where + "/type", "unknown light type \"%s\"", l.type.c_str());
+        for (int c = 0; c < 3; c++) out.color[c] = l.color.size() >= 3 ? (float)l.color[(size_t)c] : 1.0f;
+        out.intensity = (float)l.intensity;
+        out.range = (float)l.range;
+        out.inner_cone = (float)l.spot.innerConeAngle;
+        out.outer_cone = (float)l.spot.outerConeAngle;
+        for (int c = 0; c < 3; c++) out.position[c] = (float)world.m[12 + c];
+        double d[3] = {-world.m[8], -world.m[9], -world.m[10]};
+        double dl = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+        for (int c = 0; c < 3; c++) out.direction[c] = dl > 0 ? (float)(d[c] / dl) : (c == 2 ? -1.0f : 0.0f);
+        bool ok = std::isfinite(out.intensity) && out.intensity >= 0 && std::isfinite(out.range) && out.range >= 0;
+        for (int c = 0; c < 3; c++) ok = ok && std::isfinite(out.color[c]) && out.color[c] >= 0;
+        if (!ok) fail(RADM_ERROR_MALFORMED, where, "color, intensity and range must be finite and >= 0");
+        copy_name(out.name, l.name);
+        lights.push_back(out);
+    }
+
+    // ---- materials and textures -----------------------------------------
+
+    static float srgb_to_linear(float c)
+    {
+        return c <= 0.04045f ? c / 12.92f : std::pow((c + 0.055f) / 1.055f, 2.4f);
+    }
+
+    static radm_wrap wrap_mode(int mode)
+    {
+        switch (mode) {
+        case TINYGLTF_TEXTURE_WRAP_CLAMP_TO_EDGE: return RADM_WRAP_CLAMP;
+        case TINYGLTF_TEXTURE_WRAP_MIRRORED_REPEAT: return RADM_WRAP_MIRROR;
+        default: return RADM_WRAP_REPEAT;
+        }
+    }
+
+    int decode_texture(int ti, const std::string &from)
+    {
+        if (ti < 0 || (size_t)ti >= model.textures.size())
+            fail(RADM_ERROR_MALFORMED, from + "/index", "texture %d does not exist", ti);
+        if (texture_map[(size_t)ti] >= 0) return texture_map[(size_t)ti];
+        const tinygltf::Texture &t = model.textures[(size_t)ti];
+        std::string where = ptr("textures", (size_t)ti);
+        if (t.source < 0) {
+            warn("%s has no image source; the material's factor is used alone", where.c_str());
+            return -1;
+        }
+        if ((size_t)t.source >= model.images.size())
+            fail(RADM_ERROR_MALFORMED, where + "/source", "image %d does not exist", t.source);
+        std::string iw = ptr("images", (size_t)t.source);
+        const std::vector<unsigned char> &bytes =
+            (size_t)t.source < encoded.size() ? encoded[(size_t)t.source] : std::vector<unsigned char>();
+        const char *name = nullptr;
+        if (bytes.size() >= 8 && memcmp(bytes.data(), "\x89PNG\r\n\x1a\n", 8) == 0) name = "image.png";
+        else if (bytes.size() >= 3 && bytes[0] == 0xFF && bytes[1] == 0xD8 && bytes[2] == 0xFF) name = "image.jpg";
+        if (!name)
+            fail(RADM_ERROR_UNSUPPORTED, iw, "not a PNG or JPEG image (%zu bytes)", bytes.size());
+        OIIO::Filesystem::IOMemReader reader(const_cast<unsigned char *>(bytes.data()), bytes.size());
+        auto in = OIIO::ImageInput::open(name, nullptr, &reader);
+        if (!in) fail(RADM_ERROR_MALFORMED, iw, "OpenImageIO cannot open it: %s", OIIO::geterror().c_str());
+        const OIIO::ImageSpec &spec = in->spec();
+        if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0 ||
+            (uint64_t)spec.width * (uint64_t)spec.height > kMaxTexels)
+            fail(RADM_ERROR_TOO_LARGE, iw, "%dx%d image is empty or larger than %llu texels", spec.width,
+                 spec.height, (unsigned long long)kMaxTexels);
+        int nch = spec.nchannels;
+        std::vector<float> px((size_t)spec.width * (size_t)spec.height * (size_t)nch);
+        if (!in->read_image(0, 0, 0, nch, OIIO::TypeDesc::FLOAT, px.data()))
+            fail(RADM_ERROR_MALFORMED, iw, "OpenImageIO cannot decode it: %s", in->geterror().c_str());
+        in->close();
+        radm_texture out{};
+        out.width = (uint32_t)spec.width;
+        out.height = (uint32_t)spec.height;
+        size_t n = (size_t)out.width * out.height;
+        out.rgb = (float *)malloc(n * 3 * sizeof(float));
+        if (!out.rgb) throw std::bad_alloc();
+        // Colour textures (baseColor, emissive) are sRGB-encoded in glTF; the
+        // alpha channel (when there is one) is ignored here.
+        for (size_t i = 0; i < n; i++)
+            for (int c = 0; c < 3; c++) {
+                float v = px[i * (size_t)nch + (size_t)(nch >= 3 ? c : 0)];
+                out.rgb[i * 3 + (size_t)c] = srgb_to_linear(std::min(std::max(v, 0.0f), 1.0f));
+            }
+        out.wrap_s = out.wrap_t = RADM_WRAP_REPEAT;
+        if (t.sampler >= 0) {
+            if ((size_t)t.sampler >= model.samplers.size()) {
+                free(out.rgb);
+                fail(RADM_ERROR_MALFORMED, where + "/sampler", "sampler %d does not exist", t.sampler);
+            }
+            out.wrap_s = wrap_mode(model.samplers[(size_t)t.sampler].wrapS);
+            out.wrap_t = wrap_mode(model.samplers[(size_t)t.sampler].wrapT);
+        }
+        textures.push_back(out);
+        texture_map[(size_t)ti] = (int)textures.size() - 1;
+        return texture_map[(size_t)ti];
+    }
+
+    static double number(const tinygltf::Value &v, double fallback)
+    {
+        return v.IsNumber() ? v.GetNumberAsDouble() : fallback;
+    }
+
+    radm_texture_ref texture_ref(const tinygltf::TextureInfo &info, const std::string &where)
+    {
+        radm_texture_ref r{};
+        r.texture = -1;
+        r.transform[0] = r.transform[3] = 1.0f;
+        if (info.index < 0) return r;
+        int texcoord = info.texCoord;
+        auto tt = info.extensions.find("KHR_texture_transform");
+        if (tt != info.extensions.end() && tt->second.IsObject()) {
+            const tinygltf::Value &v = tt->second;
+            double off[2] = {0, 0}, sc[2] = {1, 1}, rot = 0;
+            if (v.Has("offset") && v.Get("offset").IsArray() && v.Get("offset").ArrayLen() == 2)
+                for (int k = 0; k < 2; k++) off[k] = number(v.Get("offset").Get(k), 0);
+            if (v.Has("scale") && v.Get("scale").IsArray() && v.Get("scale").ArrayLen() == 2)
+                for (int k = 0; k < 2; k++) sc[k] = number(v.Get("scale").Get(k), 1);
+            if (v.Has("rotation")) rot = number(v.Get("rotation"), 0);
+            if (v.Has("texCoord") && v.Get("texCoord").IsInt()) texcoord = v.Get("texCoord").GetNumberAsInt();
+            // T * R * S of the extension, as the 2x3 layout of radm_texture_ref.
+            double c = std::cos(rot), s = std::sin(rot);
+            double m[6] = {c * sc[0], -s * sc[0], s * sc[1], c * sc[1], off[0], off[1]};
+            for (int k = 0; k < 6; k++) {
+                if (!std::isfinite(m[k]))
+                    fail(RADM_ERROR_NOT_FINITE, where + "/extensions/KHR_texture_transform", "is not finite");
+                r.transform[k] = (float)m[k];
+            }
+        }
+        if (texcoord < 0 || texcoord > 1) {
+            warn("%s: texCoord %d is not supported (0 and 1 are); texture ignored", where.c_str(), texcoord);
+            return r;
+        }
+        r.texcoord = (uint32_t)texcoord;
+        if (opts && opts->skip_textures) {
+            if ((size_t)info.index >= model.textures.size())
+                fail(RADM_ERROR_MALFORMED, where + "/index", "texture %d does not exist", info.index);
+            return r;
+        }
+        r.texture = decode_texture(info.index, where);
+        return r;
+    }
+
+    void read_materials()
+    {
+        texture_map.assign(model.textures.size(), -1);
+        for (size_t i = 0; i < model.materials.size(); i++) {
+            const tinygltf::Material &m = model.materials[i];
+            std::string where = ptr("materials", i);
+            radm_material out{};
+            const std::vector<double> &bc = m.pbrMetallicRoughness.baseColorFactor;
+            for (int c = 0; c < 3; c++) out.albedo[c] = bc.size() >= 3 ? (float)bc[(size_t)c] : 1.0f;
+            double strength = 1.0;
+            auto es = m.extensions.find("KHR_materials_emissive_strength");
+            if (es != m.extensions.end() && es->second.IsObject() && es->second.Has("emissiveStrength"))
+                strength = number(es->second.Get("emissiveStrength"), 1.0);
+            for (int c = 0; c < 3; c++)
+                out.emission[c] = m.emissiveFactor.size() >= 3 ? (float)(m.emissiveFactor[(size_t)c] * strength) : 0.0f;
+            for (int c = 0; c < 3; c++)
+                if (!std::isfinite(out.albedo[c]) || out.albedo[c] < 0 || out.albedo[c] > 1 ||
+                    !std::isfinite(out.emission[c]) || out.emission[c] < 0)
+                    fail(RADM_ERROR_MALFORMED, where,
+                         "baseColorFactor must be in [0, 1] and emission finite and >= 0");
+            out.albedo_texture = texture_ref(m.pbrMetallicRoughness.baseColorTexture,
+                                             where + "/pbrMetallicRoughness/baseColorTexture");
+            out.emission_texture = texture_ref(m.emissiveTexture, where + "/emissiveTexture");
+            out.double_sided = m.doubleSided ? 1 : 0;
+            copy_name(out.name, m.name);
+            materials.push_back(out);
+        }
+    }
+
+    // ---- whole file ------------------------------------------------------
+
+    static bool keep_image(tinygltf::Image *, const int index, std::string *, std::string *, int, int,
+                           const unsigned char *bytes, int size, void *user)
+    {
+        Loader *self = static_cast<Loader *>(user);
+        if (index < 0) return false;
+        if (self->encoded.size() <= (size_t)index) self->encoded.resize((size_t)index + 1);
+        if (bytes && size > 0) self->encoded[(size_t)index].assign(bytes, bytes + size);
+        return true;
+    }
+
+    static std::string one_line(std::string s)
+    {
+        for (char &c : s)
+            if (c == '\n' || c == '\r') c = ' ';
+        while (!s.empty() && s.back() == ' ') s.pop_back();
+        return s;
+    }
+
+    void load()
+    {
+        radm_gltf::Document doc;
+        radm_gltf::read_document(path, doc);
+        radm_gltf::check_schema(doc.json, [](const std::string &w, const std::string &m) {
+            fail(RADM_ERROR_MALFORMED, w, "%s", m.c_str());
+        });
+        // tinygltf 2.7 cannot decode Draco and refuses a primitive whose
+        // indices accessor has no bufferView, which is how Draco primitives
+        // are written; the indices come from the Draco data, so tinygltf
+        // never sees them. The accessor count is checked against the faces.
+        nlohmann::ordered_json &j = doc.json;
+        if (j.contains("meshes"))
+            for (size_t mi = 0; mi < j["meshes"].size(); mi++) {
+                nlohmann::ordered_json &ps = j["meshes"][mi]["primitives"];
+                for (size_t pi = 0; pi < ps.size(); pi++) {
+                    nlohmann::ordered_json &p = ps[pi];
+                    if (p.contains("extensions") && p["extensions"].contains("KHR_draco_mesh_compression") &&
+                        p.contains("indices")) {
+                        draco_index_accessor[{mi, pi}] = p["indices"].get<int>();
+                        p.erase("indices");
+                    }
+                }
+            }
+        std::string base = path;
+        size_t slash = base.find_last_of('/');
+        base = slash == std::string::npos ? std::string(".") : base.substr(0, slash);
+        tinygltf::TinyGLTF gltf;
+        gltf.SetImageLoader(keep_image, this);
+        std::string error, warning;
+        std::string text = j.dump();
+        bool ok;
+        if (doc.binary) {
+            std::vector<unsigned char> glb = radm_gltf::glb_bytes(text, doc.has_bin ? &doc.bin : nullptr);
+            ok = gltf.LoadBinaryFromMemory(&model, &error, &warning, glb.data(), (unsigned)glb.size(), base);
+        } else {
+            ok = gltf.LoadASCIIFromString(&model, &error, &warning, text.c_str(), (unsigned)text.size(), base);
+        }
+        if (!ok || !error.empty()) {
+            std::string msg = one_line(error.empty() ? warning : error);
+            if (msg.empty()) msg = "tinygltf cannot parse it";
+            fail(RADM_ERROR_MALFORMED, "", "%s", msg.c_str());
+        }
+        for (size_t i = 0; i < model.buffers.size(); i++)
+            if (model.buffers[i].data.empty())
+                fail(RADM_ERROR_IO, ptr("buffers", i), "buffer data is missing");
+        for (const std::string &req : model.extensionsRequired)
+            if (req != "KHR_draco_mesh_compression" && req != "KHR_texture_transform" &&
+                req != "KHR_materials_emissive_strength" && req != "KHR_lights_punctual")
+                fail(RADM_ERROR_UNSUPPORTED, "/extensionsRequired",
+                     "required extension %s is not supported", req.c_str());
+        read_materials();
+        check_graph();
+        std::vector<int> roots;
+        if (!model.scenes.empty()) {
+            int si = model.defaultScene >= 0 ? model.defaultScene : 0;
+            if ((size_t)si >= model.scenes.size())
+                fail(RADM_ERROR_MALFORMED, "/scene", "scene %d does not exist", si);
+            roots = model.scenes[(size_t)si].nodes;
+            std::string where = ptr("scenes", (size_t)si) + "/nodes";
+            std::vector<char> seen(model.nodes.size(), 0);
+            for (int r : roots) {
+                if (r < 0 || (size_t)r >= model.nodes.size())
+                    fail(RADM_ERROR_MALFORMED, where, "node %d does not exist", r);
+                if (seen[(size_t)r]++)
+                    fail(RADM_ERROR_MALFORMED, where, "node %d is listed twice", r);
+            }
+        } else if (!model.nodes.empty()) {
+            warn("no scene: every root node is used");
+            std::vector<char> child(model.nodes.size(), 0);
+            for (const tinygltf::Node &n : model.nodes)
+                for (int c : n.children) child[(size_t)c] = 1;
+            for (size_t i = 0; i < model.nodes.size(); i++)
+                if (!child[i]) roots.push_back((int)i);
+        }
+        for (int r : roots) visit((size_t)r, identity(), 0);
+    }
+
+    template <class T>
+    static T *copy_out(const std::vector<T> &v)
+    {
+        if (v.empty()) return nullptr;
+        T *p = (T *)malloc(v.size() * sizeof(T));
+        if (!p) throw std::bad_alloc();
+        memcpy(p, v.data(), v.size() * sizeof(T));
+        return p;
+    }
+
+    radm_scene *result()
+    {
+        if (need_default_material) {
+            radm_material d{};
+            d.albedo[0] = d.albedo[1] = d.albedo[2] = 1.0f;
+            d.albedo_texture.texture = d.emission_texture.texture = -1;
+            d.albedo_texture.transform[0] = d.albedo_texture.transform[3] = 1.0f;
+            d.emission_texture.transform[0] = d.emission_texture.transform[3] = 1.0f;
+            snprintf(d.name, sizeof d.name, "default");
+            materials.push_back(d);
+        }
+        radm_scene *s = (radm_scene *)calloc(1, sizeof *s);
+        if (!s) throw std::bad_alloc();
+        try {
+            s->triangle_count = (uint32_t)mat.size();
+            s->positions = copy_out(pos);
+            s->normals = copy_out(nrm);
+            for (int k = 0; k < 2; k++) s->uv[k] = has_uv[k] ? copy_out(uv[k]) : nullptr;
+            s->material = copy_out(mat);
+            s->node = copy_out(node);
+            s->mesh = copy_out(mesh);
+            s->primitive = copy_out(prim);
+            s->material_count = (uint32_t)materials.size();
+            s->materials = copy_out(materials);
+            s->light_count = (uint32_t)lights.size();
+            s->lights = copy_out(lights);
+            s->camera_count = (uint32_t)cameras.size();
+            s->cameras = copy_out(cameras);
+            s->texture_count = (uint32_t)textures.size();
+            s->textures = copy_out(textures);
+        } catch (...) {
+            radm_scene_free(s);
+            throw;
+        }
+        textures.clear();  // the scene owns the pixels now
+        for (int c = 0; c < 3; c++) s->bounds_min[c] = s->bounds_max[c] = 0.0f;
+        for (size_t i = 0; i < pos.size(); i++) {
+            int c = (int)(i % 3);
+            if (i < 3 || pos[i] < s->bounds_min[c]) s->bounds_min[c] = pos[i];
+            if (i < 3 || pos[i] > s->bounds_max[c]) s->bounds_max[c] = pos[i];
+        }
+        s->warning_count = warnings;
+        s->degenerate_count = degenerate;
+        s->skipped_primitive_count = skipped;
+        return s;
+    }
+};
+
+}  // namespace
+
+extern "C" radm_result radm_scene_load(const char *path, const radm_scene_load_options *opts,
+                                       radm_scene **out, radm_error *err)
+{
+    if (out) *out = nullptr;
+    if (!path || !out)
+        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, path ? path : "", "", UINT64_MAX,
+                              "radm_scene_load needs a path and an output pointer");
+    try {
+        Loader loader;
+        loader.path = path;
+        loader.opts = opts;
+        loader.load();
+        *out = loader.result();
+        return RADM_OK;
+    } catch (const Failure &f) {
+        return radm_error_set(err, f.code, path, f.where.c_str(), UINT64_MAX, "%s", f.message.c_str());
+    } catch (const std::bad_alloc &) {
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, path, "", UINT64_MAX, "out of memory");
+    } catch (const std::exception &e) {
+        return radm_error_set(err, RADM_ERROR_MALFORMED, path, "", UINT64_MAX, "%s", e.what());
+    } catch (...) {
+        return radm_error_set(err, RADM_ERROR_MALFORMED, path, "", UINT64_MAX, "unknown failure");
+    }
+}
