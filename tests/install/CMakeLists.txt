@@ -1,0 +1,25 @@
+# The install tree (INTERFACE.md): `cmake --install` into a fresh prefix has
+# bin/radm, the headers, libradm, radm.pc and the CMake package, and a small
+# program outside the project builds and runs against it, once through
+# find_package(radm) and once through pkg-config.
+if(NOT TARGET radm_tool)
+  return()
+endif()
+set(extra "")
+if(RADM_SANITIZE)
+  string(APPEND extra " -fsanitize=${RADM_SANITIZE}")
+endif()
+if(RADM_FUZZ)
+  string(APPEND extra " -fsanitize=fuzzer-no-link")
+endif()
+add_test(NAME install_tree
+         COMMAND ${CMAKE_COMMAND}
+           -DBUILD_DIR=${PROJECT_BINARY_DIR}
+           -DPREFIX=${CMAKE_CURRENT_BINARY_DIR}/prefix
+           -DWORK=${CMAKE_CURRENT_BINARY_DIR}/consumers
+           -DCONSUMER=${CMAKE_CURRENT_SOURCE_DIR}/consumer
+           -DCC=${CMAKE_C_COMPILER}
+           -DGENERATOR=${CMAKE_GENERATOR}
+           "-DEXTRA_FLAGS=${extra}"
+           -P ${CMAKE_CURRENT_SOURCE_DIR}/install_check.cmake)
+set_tests_properties(install_tree PROPERTIES LABELS install TIMEOUT 300)
