@@ -2,6 +2,17 @@
 # the float64 reference solver, and compression into the container.
 file(GLOB_RECURSE RADM_BAKE_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/src/*.c ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+
+# Debian's libsquish.pc has an empty prefix, so its Cflags name "/include",
+# which does not exist and makes CMake refuse to generate; drop that entry.
+if(TARGET PkgConfig::SQUISH)
+  get_target_property(_radm_squish_inc PkgConfig::SQUISH INTERFACE_INCLUDE_DIRECTORIES)
+  if(_radm_squish_inc)
+    list(FILTER _radm_squish_inc EXCLUDE REGEX "^/include/?$")
+    set_target_properties(PkgConfig::SQUISH PROPERTIES INTERFACE_INCLUDE_DIRECTORIES "${_radm_squish_inc}")
+  endif()
+endif()
+
 if(RADM_BAKE_SOURCES)
   add_library(radm_bake STATIC ${RADM_BAKE_SOURCES})
   target_include_directories(radm_bake PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include

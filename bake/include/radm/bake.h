@@ -1,0 +1,87 @@
+/* radm/bake.h: the whole bake from a scene to the transfer, in stages, with
+ * options, a resource guard, stage timings and a progress callback. The
+ * `radm bake` command is a thin layer on this (plus compression and the
+ * container). The library never prints. */
+#ifndef RADM_BAKE_H
+#define RADM_BAKE_H
+
+#include <stdint.h>
+#include "radm/formfactor.h"
+#include "radm/linalg.h"
+#include "radm/patches.h"
+#include "radm/result.h"
+#include "radm/scene.h"
+#include "radm/transfer.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Called on the calling thread: stage is one of "voxelise", "embree",
+ * "form factors", "transfer", "analysis"; fraction 0..1 within the stage
+ * (0 once when it starts, 1 once when it ends, in between where known). */
+typedef void (*radm_bake_progress_fn)(void *user, const char *stage, double fraction);
+
+/* Zero-initialised means defaults. */
+typedef struct radm_bake_options {
+    double voxel_size;          /* metres; 0 = search for target_patches */
+    uint32_t target_patches;    /* default 1024 */
+    int bounces;                /* 0 = 3; RADM_BOUNCES_INF for (I - M)^-1 - I */
+    int threads;                /* 0 = all cores (form factors and BLAS) */
+    uint64_t max_memory;        /* bytes; 0 = what the machine has available */
+    radm_precision precision;   /* transfer precision, default float32 */
+    int ff_quality;             /* 0/1 default, 2 more quadrature and rays */
+    int force_rgb;              /* three channels even for grey scenes */
+    int no_analysis;            /* skip spectral radius / truncation */
+    radm_bake_progress_fn progress;
+    void *progress_user;
+} radm_bake_options;
+
+#define RADM_BAKE_MAX_STAGES 8
+
+typedef struct radm_bake_stage {
+    const char *name;           /* static string */
+    double seconds;             /* wall clock */
+    uint64_t peak_rss;          /* bytes, process peak (getrusage) at the stage's end */
+} radm_bake_stage;
+
+typedef struct radm_bake_result {
+    radm_patch_set patches;     /* sorted; the order of F's and T's rows */
+    float *F;                   /* n x n, reciprocal, rows <= 1 */
+    radm_ff_stats ff;
+    radm_transfer transfer;     /* T per channel, spectral radius, truncation */
+    radm_bake_stage stages[RADM_BAKE_MAX_STAGES];
+    int stage_count;
+    double seconds_total;
+    uint64_t bytes_needed;      /* the guard's estimate */
+    uint64_t bytes_available;   /* the limit it compared against */
+} radm_bake_result;
+
+/* Bytes a bake of n patches needs at its peak (F, T per channel, transfer
+ * work matrices, patch list, Embree's copy of the triangles). */
+uint64_t radm_bake_bytes(uint32_t n, uint32_t triangles, int channels, const radm_bake_options *opts);
+
+/* Memory this process may use: MemAvailable from /proc/meminfo, else
+ * physical pages * page size. */
+uint64_t radm_available_memory(void);
+
+/* The guard: RADM_ERROR_TOO_LARGE with the numbers in err when
+ * radm_bake_bytes exceeds opts->max_memory (if set) or the available
+ * memory; RADM_OK otherwise. Allocates nothing. *needed / *limit filled
+ * when not NULL. */
+radm_result radm_bake_check(uint32_t n, uint32_t triangles, int channels, const radm_bake_options *opts,
+                            uint64_t *needed, uint64_t *limit, radm_error *err);
+
+/* Runs voxelise -> (guard) -> embree -> form factors -> transfer ->
+ * analysis. On failure returns the code, fills err (the guard's refusal
+ * comes before any N^2 allocation) and leaves *out freed but with the
+ * stages that ran and patches.count filled, so a caller can report them. */
+radm_result radm_bake_run(const radm_scene *scene, const radm_bake_options *opts,
+                          radm_bake_result *out, radm_error *err);
+
+void radm_bake_result_free(radm_bake_result *r);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

@@ -1,0 +1,81 @@
+/* radm/transfer.h: the multi-bounce transfer T per colour channel.
+ *
+ * M_c = diag(albedo_c) F. For n bounces T_c = M + M^2 + ... + M^n, by Horner
+ * (T = M (I + M (I + ...))): n - 1 GEMMs. For infinite bounces
+ * T_c = (I - M)^-1 - I = (I - M)^-1 M, by one LU factorisation of I - M and a
+ * solve with M as the right-hand sides (stable: partial pivoting; I - M is
+ * diagonally dominant whenever the rows of M sum below 1). At run time
+ * B = D + T D. When every albedo is grey one channel is computed and stored.
+ *
+ * Precision: RADM_PRECISION_FLOAT32 by default (tests measure its error
+ * against the float64 reference: below 1e-3 relative on the albedo-0.99
+ * closed box), RADM_PRECISION_FLOAT64 on request. Everything goes through
+ * radm/linalg.h. */
+#ifndef RADM_TRANSFER_H
+#define RADM_TRANSFER_H
+
+#include <stdint.h>
+#include "radm/linalg.h"
+#include "radm/patches.h"
+#include "radm/result.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define RADM_BOUNCES_INF (-1)        /* infinite bounces: (I - M)^-1 - I */
+#define RADM_TRUNCATION_WARN 0.05    /* callers warn when truncation is above this */
+
+typedef struct radm_transfer_options {
+    int bounces;               /* >= 1, or RADM_BOUNCES_INF; 0 = default 3 */
+    radm_precision precision;  /* default float32 */
+    int threads;               /* BLAS threads; 0 = leave the BLAS default */
+    int force_rgb;             /* 1: three channels even when all albedos are grey */
+    int no_analysis;           /* 1: skip spectral radius and truncation (call
+                                  radm_transfer_analyse yourself, e.g. to time it apart) */
+} radm_transfer_options;
+
+typedef struct radm_transfer {
+    uint32_t n;
+    int channels;               /* 1 (grey) or 3 */
+    int bounces;                /* as computed (RADM_BOUNCES_INF for infinite) */
+    float *T[3];                /* n x n row-major each; T[1], T[2] NULL when channels == 1 */
+    double spectral_radius;     /* max over channels of rho(M_c) */
+    double channel_radius[3];
+    double truncation;          /* share of the infinite-bounce indirect energy left out; 0 for inf */
+    int truncation_estimated;   /* 1 when the measured series did not converge and the tail was
+                                   extrapolated geometrically with the spectral radius */
+    int truncation_uniform_d;   /* 1 when measured with D = 1 (the scene emits nothing) */
+} radm_transfer;
+
+/* Bytes the transfer needs at its peak for n patches (T plus temporaries). */
+uint64_t radm_transfer_bytes(uint32_t n, int channels, const radm_transfer_options *opts);
+
+/* Computes T from F (n x n, as radm_formfactor_compute leaves it) and the
+ * patch albedos; also the spectral radius and the truncation (see
+ * radm_transfer_analyse). *out is zeroed on failure. */
+radm_result radm_transfer_compute(const float *F, const radm_patch_set *set,
+                                  const radm_transfer_options *opts, radm_transfer *out,
+                                  radm_error *err);
+
+/* The spectral radius of M_c and the truncation of `bounces` bounces,
+ * measured: with D = the patches' emission (or 1 where nothing emits),
+ * truncation = sum_c ||sum_{k>n} M_c^k D_c||_1 / sum_c ||sum_{k>=1} M_c^k D_c||_1
+ * by repeated products with F until the terms fall below 1e-6 of the sum
+ * (2000 at most; then the rest is extrapolated as a geometric series with
+ * rho and *estimated is set). Works from F alone: no N^2 temporaries. */
+radm_result radm_transfer_analyse(const float *F, const radm_patch_set *set, int channels,
+                                  int bounces, double radius[3], double *spectral_radius,
+                                  double *truncation, int *estimated, int *uniform_d,
+                                  radm_error *err);
+
+/* B = D + T D for one patch vector per channel (D and B: n x 3, float64
+ * accumulation; a grey transfer applies T[0] to all three channels). */
+void radm_transfer_apply(const radm_transfer *t, const float *D, double *B);
+
+void radm_transfer_free(radm_transfer *t);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

@@ -1,0 +1,191 @@
+/* The bake facade: stages, timings, the memory guard. */
+#include "radm/bake.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/resource.h>
+#include <time.h>
+#include <unistd.h>
+
+static double now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static uint64_t peak_rss(void)
+{
+    struct rusage ru;
+    if (getrusage(RUSAGE_SELF, &ru) != 0) return 0;
+    return (uint64_t)ru.ru_maxrss * 1024u; /* Linux: kilobytes */
+}
+
+uint64_t radm_available_memory(void)
+{
+    FILE *f = fopen("/proc/meminfo", "r");
+    if (f) {
+        char line[256];
+        unsigned long long kb = 0;
+        int found = 0;
+        while (fgets(line, sizeof line, f))
+            if (sscanf(line, "MemAvailable: %llu kB", &kb) == 1) {
+                found = 1;
+                break;
+            }
+        fclose(f);
+        if (found) return (uint64_t)kb * 1024u;
+    }
+    long pages = sysconf(_SC_PHYS_PAGES), psz = sysconf(_SC_PAGESIZE);
+    if (pages > 0 && psz > 0) return (uint64_t)pages * (uint64_t)psz;
+    return UINT64_MAX;
+}
+
+uint64_t radm_bake_bytes(uint32_t n, uint32_t triangles, int channels, const radm_bake_options *opts)
+{
+    radm_transfer_options to = {0};
+    if (opts) to.precision = opts->precision;
+    uint64_t nn = (uint64_t)n * n;
+    uint64_t bytes = nn * 4u;                                  /* F */
+    bytes += radm_transfer_bytes(n, channels, &to);            /* T + work */
+    bytes += (uint64_t)n * (sizeof(radm_patch) + 512u);         /* patches, form-factor geometry */
+    bytes += (uint64_t)triangles * 256u;                       /* Embree's BVH and buffers */
+    return bytes;
+}
+
+radm_result radm_bake_check(uint32_t n, uint32_t triangles, int channels, const radm_bake_options *opts,
+                            uint64_t *needed, uint64_t *limit, radm_error *err)
+{
+    uint64_t need = radm_bake_bytes(n, triangles, channels, opts);
+    uint64_t avail = radm_available_memory();
+    uint64_t lim = avail;
+    int from_opt = 0;
+    if (opts && opts->max_memory && opts->max_memory < lim) {
+        lim = opts->max_memory;
+        from_opt = 1;
+    }
+    if (needed) *needed = need;
+    if (limit) *limit = lim;
+    if (need > lim)
+        return radm_error_set(err, RADM_ERROR_TOO_LARGE, "", "resource guard", UINT64_MAX,
+                              "%u patches x %d channel(s) need %.1f MiB, over the %s of %.1f MiB",
+                              n, channels, (double)need / 1048576.0,
+                              from_opt ? "--max-memory limit" : "available memory",
+                              (double)lim / 1048576.0);
+    return RADM_OK;
+}
+
+typedef struct stage_clock {
+    radm_bake_result *r;
+    const radm_bake_options *o;
+    double t0;
+} stage_clock;
+
+static void stage_begin(stage_clock *sc, const char *name)
+{
+    sc->t0 = now_s();
+    if (sc->o->progress) sc->o->progress(sc->o->progress_user, name, 0.0);
+}
+
+static void stage_end(stage_clock *sc, const char *name)
+{
+    radm_bake_result *r = sc->r;
+    if (r->stage_count < RADM_BAKE_MAX_STAGES) {
+        radm_bake_stage *s = &r->stages[r->stage_count++];
+        s->name = name;
+        s->seconds = now_s() - sc->t0;
+        s->peak_rss = peak_rss();
+        r->seconds_total += s->seconds;
+    }
+    if (sc->o->progress) sc->o->progress(sc->o->progress_user, name, 1.0);
+}
+
+typedef struct ff_progress {
+    const radm_bake_options *o;
+} ff_progress;
+
+static void ff_progress_cb(void *user, double frac)
+{
+    ff_progress *p = user;
+    if (frac > 0 && frac < 1) p->o->progress(p->o->progress_user, "form factors", frac);
+}
+
+radm_result radm_bake_run(const radm_scene *scene, const radm_bake_options *opts,
+                          radm_bake_result *out, radm_error *err)
+{
+    memset(out, 0, sizeof *out);
+    radm_bake_options o = {0};
+    if (opts) o = *opts;
+    if (o.threads <= 0) o.threads = radm_cpu_count();
+    if (!scene)
+        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "bake", UINT64_MAX, "no scene");
+    stage_clock sc = {out, &o, 0};
+
+    stage_begin(&sc, "voxelise");
+    radm_patch_options po = {0};
+    po.voxel_size = o.voxel_size;
+    po.target_patches = o.target_patches;
+    radm_result r = radm_patches_build(scene, &po, &out->patches, err);
+    stage_end(&sc, "voxelise");
+    if (r) return r;
+    uint32_t n = out->patches.count;
+    int channels = (out->patches.grey && !o.force_rgb) ? 1 : 3;
+
+    r = radm_bake_check(n, scene->triangle_count, channels, &o, &out->bytes_needed,
+                        &out->bytes_available, err);
+    if (r) return r;
+
+    stage_begin(&sc, "embree");
+    radm_ff_options fo = {0};
+    fo.quality = o.ff_quality;
+    radm_ff_context *ctx = NULL;
+    r = radm_ff_context_create(scene, &out->patches, &fo, &ctx, err);
+    stage_end(&sc, "embree");
+    if (r) return r;
+
+    stage_begin(&sc, "form factors");
+    out->F = malloc((n ? (size_t)n * n : 1) * sizeof(float));
+    if (!out->F) {
+        radm_ff_context_destroy(ctx);
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "form factors", UINT64_MAX,
+                              "%zu bytes for F", (size_t)n * n * sizeof(float));
+    }
+    ff_progress fp = {&o};
+    r = radm_formfactor_compute(ctx, o.threads, out->F, &out->ff, o.progress ? ff_progress_cb : NULL,
+                                &fp, err);
+    radm_ff_context_destroy(ctx);
+    stage_end(&sc, "form factors");
+    if (r) return r;
+
+    stage_begin(&sc, "transfer");
+    radm_transfer_options to = {0};
+    to.bounces = o.bounces;
+    to.precision = o.precision;
+    to.threads = o.threads;
+    to.force_rgb = o.force_rgb;
+    to.no_analysis = 1;
+    r = radm_transfer_compute(out->F, &out->patches, &to, &out->transfer, err);
+    stage_end(&sc, "transfer");
+    if (r) return r;
+
+    if (!o.no_analysis) {
+        stage_begin(&sc, "analysis");
+        radm_transfer *t = &out->transfer;
+        r = radm_transfer_analyse(out->F, &out->patches, t->channels, t->bounces, t->channel_radius,
+                                  &t->spectral_radius, &t->truncation, &t->truncation_estimated,
+                                  &t->truncation_uniform_d, err);
+        stage_end(&sc, "analysis");
+        if (r) return r;
+    }
+    return RADM_OK;
+}
+
+void radm_bake_result_free(radm_bake_result *r)
+{
+    if (!r) return;
+    radm_patches_free(&r->patches);
+    free(r->F);
+    radm_transfer_free(&r->transfer);
+    r->F = NULL;
+}
