@@ -39,7 +39,11 @@ add_test(NAME scenes_cornell_committed
          COMMAND ${SCENE_CHECK} committed ${SCENEGEN} ${PROJECT_SOURCE_DIR} ${SCENE_OUT}/committed)
 add_test(NAME scenes_determinism
          COMMAND ${SCENE_CHECK} determinism ${SCENEGEN} ${PROJECT_SOURCE_DIR} ${SCENE_OUT}/determinism)
-set_tests_properties(scenes_cornell_committed scenes_determinism PROPERTIES LABELS scenes)
+add_test(NAME scenes_validator_rejects
+         COMMAND ${SCENE_CHECK} rejects ${SCENEGEN} ${PROJECT_SOURCE_DIR} ${SCENE_OUT}/rejects)
+set_tests_properties(scenes_validator_rejects PROPERTIES SKIP_RETURN_CODE 77)
+set_tests_properties(scenes_cornell_committed scenes_determinism scenes_validator_rejects
+                     PROPERTIES LABELS scenes)
 
 # The generator's exit codes: usage errors are 2, --help is 0.
 function(scene_status name code)

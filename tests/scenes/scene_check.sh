@@ -9,6 +9,10 @@
 #       compares their bytes with the committed copies.
 #   scene_check.sh determinism SCENEGEN SRCROOT OUTDIR
 #       writes several scenes twice and compares the bytes of both runs.
+#   scene_check.sh rejects SCENEGEN SRCROOT OUTDIR
+#       the validator script itself fails on a warning (an unexpected
+#       property) and on an error (the .bin missing), so a clean pass means
+#       something.
 #   scene_check.sh status SCENEGEN SRCROOT OUTDIR CODE -- ARGS...
 #       runs SCENEGEN ARGS and expects exit status CODE.
 #
@@ -20,17 +24,21 @@ shift 4
 
 fail() { echo "FAIL: $*" >&2; exit 1; }
 
-case $mode in
-validate)
-  file=$1
-  shift
-  [ "${1:-}" = "--" ] && shift
+need_node() {
   if ! command -v node >/dev/null 2>&1; then
     echo "SKIP: node not found (scripts/setup.sh installs it)"; exit 77
   fi
   if [ ! -d "$src/tools/node/node_modules/gltf-validator" ]; then
     echo "SKIP: $src/tools/node/node_modules/gltf-validator missing (run scripts/setup.sh)"; exit 77
   fi
+}
+
+case $mode in
+validate)
+  file=$1
+  shift
+  [ "${1:-}" = "--" ] && shift
+  need_node
   mkdir -p "$out" || exit 1
   rm -f "$out/$file"
   "$gen" "$@" -o "$out/$file" || fail "radm-scenegen $* -o $out/$file exited $?"
@@ -66,6 +74,22 @@ determinism)
   [ $n -eq 10 ] || fail "expected 10 files per run, got $n"
   echo "$n files identical over two runs"
   ;;
+rejects)
+  need_node
+  mkdir -p "$out" || exit 1
+  "$gen" cornell -o "$out/good.gltf" || fail "radm-scenegen exited $?"
+  sed 's/"version":"2.0",/"version":"2.0","unexpected":1,/' "$out/good.gltf" > "$out/warning.gltf"
+  cp "$out/good.bin" "$out/warning.bin" 2>/dev/null
+  grep -q '"unexpected":1' "$out/warning.gltf" || fail "could not plant the unexpected property"
+  node "$src/tools/node/validate.mjs" "$out/warning.gltf"
+  rc=$?
+  [ $rc -eq 1 ] || fail "validate.mjs passed a file with a warning (exit $rc, want 1)"
+  rm -f "$out/good.bin"
+  node "$src/tools/node/validate.mjs" "$out/good.gltf"
+  rc=$?
+  [ $rc -eq 1 ] || fail "validate.mjs passed a glTF whose .bin is missing (exit $rc, want 1)"
+  echo "validate.mjs rejects a warning and a missing buffer"
+  ;;
 status)
   want=$1
   shift
@@ -77,7 +101,7 @@ status)
   echo "radm-scenegen $* exited $rc as expected"
   ;;
 *)
-  echo "usage: scene_check.sh validate|committed|determinism|status SCENEGEN SRCROOT OUTDIR ..." >&2
+  echo "usage: scene_check.sh validate|committed|determinism|rejects|status SCENEGEN SRCROOT OUTDIR ..." >&2
   exit 2
   ;;
 esac
