@@ -7,6 +7,8 @@
  * subtraction (never by an addition that could wrap) before it is used. */
 #include "radm/container.h"
 
+#include "radm/bc1.h"
+
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -58,6 +60,7 @@ static const problem_row problem_table[RADM_PROBLEM_MAX_ENUM] = {
     [RADM_PROBLEM_TDIR_SIZE] = {RADM_ERROR_INCONSISTENT, "tile-directory-size", "8.3"},
     [RADM_PROBLEM_TDIR_ENTRY] = {RADM_ERROR_MALFORMED, "tile-entry", "8.3"},
     [RADM_PROBLEM_DENS_LAYOUT] = {RADM_ERROR_MALFORMED, "dense-layout", "8.4"},
+    [RADM_PROBLEM_DENS_PADDING] = {RADM_ERROR_MALFORMED, "dense-padding-texels", "8.1"},
     [RADM_PROBLEM_SPRS_SIZE] = {RADM_ERROR_INCONSISTENT, "sparse-size", "10"},
     [RADM_PROBLEM_SPRS_ROWS] = {RADM_ERROR_MALFORMED, "sparse-rows", "10"},
     [RADM_PROBLEM_SPRS_COLS] = {RADM_ERROR_MALFORMED, "sparse-columns", "10"},
@@ -721,6 +724,36 @@ static int check_tiles(checker *c, const radm_section_info *td, const radm_secti
                "DENS has %llu bytes, its tiles end at %llu", (unsigned long long)dn->size,
                (unsigned long long)prev_end);
     }
+    /* Texels past M (rows and columns M..Mp-1) must decode to black, so a
+     * shader that sums whole texture rows adds nothing from them. */
+    uint32_t msize = a->meta.matrix_size;
+    if (ok && dn && msize % 4 != 0) {
+        uint32_t ts = a->meta.tile_size, last_block = (a->padded_size - 4) / 4;
+        for (uint32_t t = 0; t < tiles; t++) {
+            const uint8_t *e = td->data + (uint64_t)t * RADM_TILE_ENTRY_SIZE;
+            if (!(rd32(e + 12) & RADM_TILE_PRESENT)) continue;
+            uint32_t tx = t % a->tiles_x, ty = t / a->tiles_x, tw, th;
+            radm_tile_extent(a, tx, ty, &tw, &th);
+            for (uint32_t by = 0; by < th / 4; by++)
+                for (uint32_t bx = 0; bx < tw / 4; bx++) {
+                    uint32_t gbx = tx * (ts / 4) + bx, gby = ty * (ts / 4) + by;
+                    if (gbx != last_block && gby != last_block) continue;
+                    uint64_t boff = rd64(e) + ((uint64_t)by * (tw / 4) + bx) * 8;
+                    uint8_t rgb[16][3];
+                    radm_bc1_decode_block(dn->data + boff, (radm_bc1_decoder)a->meta.bc1_decoder, rgb);
+                    for (uint32_t texel = 0; texel < 16; texel++) {
+                        uint32_t col = gbx * 4 + texel % 4, row = gby * 4 + texel / 4;
+                        if ((col >= msize || row >= msize) && (rgb[texel][0] | rgb[texel][1] | rgb[texel][2])) {
+                            ok = 0;
+                            REPORT(c, RADM_PROBLEM_DENS_PADDING, "section DENS", dn->offset + boff,
+                                   "texel (%u, %u) is padding (M = %u) but decodes to (%u, %u, %u), not black", col,
+                                   row, msize, rgb[texel][0], rgb[texel][1], rgb[texel][2]);
+                            break;
+                        }
+                    }
+                }
+        }
+    }
     if (ok && dn) {
         a->tiles = (const radm_tile_entry *)(const void *)td->data;
         a->dense = dn->data;
@@ -959,23 +992,12 @@ static int check_stats(checker *c, const radm_section_info *s)
     return ok;
 }
 
-static void run_checks(checker *c)
+/* The sections that hang off META, in dependency order. */
+static void check_matrix_sections(checker *c, const radm_section_info *meta, const radm_section_info *ptch,
+                                  const radm_section_info *perm, const radm_section_info *tdir,
+                                  const radm_section_info *dens)
 {
-    if (!check_container(c) || c->stopped) return;
-    int missing = 0;
-    const radm_section_info *meta = require_section(c, RADM_SECTION_META, &missing);
-    const radm_section_info *ptch = require_section(c, RADM_SECTION_PTCH, &missing);
-    const radm_section_info *perm = require_section(c, RADM_SECTION_PERM, &missing);
-    const radm_section_info *tdir = require_section(c, RADM_SECTION_TDIR, &missing);
-    const radm_section_info *dens = require_section(c, RADM_SECTION_DENS, &missing);
-    if (c->stopped) return;
-    /* Optional sections do not depend on META: check them even without it. */
-    const radm_section_info *prov = section_of(c->a, RADM_SECTION_PROV);
-    const radm_section_info *stat = section_of(c->a, RADM_SECTION_STAT);
-    if (prov) check_provenance(c, prov);
-    if (c->stopped) return;
-    if (stat) check_stats(c, stat);
-    if (c->stopped || !meta || !check_meta(c, meta) || c->stopped) return;
+    if (!meta || !check_meta(c, meta) || c->stopped) return;
     int patches_ok = ptch && check_patches(c, ptch);
     if (c->stopped) return;
     int perm_ok = perm && check_perm(c, perm, patches_ok);
@@ -987,6 +1009,26 @@ static void run_checks(checker *c)
     if (c->stopped) return;
     const radm_section_info *emit = section_of(c->a, RADM_SECTION_EMIT);
     if (emit) check_emitters(c, emit, perm_ok && patches_ok);
+}
+
+static void run_checks(checker *c)
+{
+    if (!check_container(c) || c->stopped) return;
+    int missing = 0;
+    const radm_section_info *meta = require_section(c, RADM_SECTION_META, &missing);
+    const radm_section_info *ptch = require_section(c, RADM_SECTION_PTCH, &missing);
+    const radm_section_info *perm = require_section(c, RADM_SECTION_PERM, &missing);
+    const radm_section_info *tdir = require_section(c, RADM_SECTION_TDIR, &missing);
+    const radm_section_info *dens = require_section(c, RADM_SECTION_DENS, &missing);
+    if (c->stopped) return;
+    check_matrix_sections(c, meta, ptch, perm, tdir, dens);
+    if (c->stopped) return;
+    /* PROV and STAT do not depend on META: checked even when it is broken. */
+    const radm_section_info *prov = section_of(c->a, RADM_SECTION_PROV);
+    if (prov) check_provenance(c, prov);
+    if (c->stopped) return;
+    const radm_section_info *stat = section_of(c->a, RADM_SECTION_STAT);
+    if (stat) check_stats(c, stat);
 }
 
 radm_result radm_parse(const void *data, size_t size, radm_asset *out, radm_error *err)

@@ -1,0 +1,401 @@
+/* test_container: round trip through the writer and parser, every truncated
+ * length, every single-bit flip, absurd sizes, the worked example of SPEC.md
+ * 9.5, the voxel-face lookup, and the atomic file write. */
+#include <dirent.h>
+#include <errno.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "check.h"
+#include "golden.h"
+#include "radm/bc1.h"
+#include "radm/container.h"
+#include "radm/logcode.h"
+#include "synth.h"
+
+static uint8_t *build(const synth_params *p, synth *s, size_t *size)
+{
+    CHECK_EQ_INT(synth_make(s, p), 0);
+    uint8_t *bytes = NULL;
+    radm_error err = {0};
+    CHECK_EQ_INT(radm_write_memory(&s->desc, &bytes, size, &err), RADM_OK);
+    return bytes;
+}
+
+static const synth_params rgb = {7, 40, 7, 3, 8, 1, 3, 3, 5, 1, 1};
+
+static void roundtrip_one(const synth_params *p)
+{
+    synth s;
+    size_t size = 0;
+    uint8_t *bytes = build(p, &s, &size);
+    radm_asset *a = calloc(1, sizeof *a);
+    radm_error err = {0};
+    CHECK_EQ_INT(radm_parse(bytes, size, a, &err), RADM_OK);
+    if (err.code) fprintf(stderr, "%s / %s\n", err.where, err.message);
+    const radm_meta *m = &a->meta;
+    CHECK(memcmp(m, &s.desc.meta, sizeof *m) == 0);
+    CHECK(memcmp(a->patches, s.patches, (size_t)m->patch_count * sizeof *s.patches) == 0);
+    CHECK(m->matrix_size == 0 || memcmp(a->perm, s.perm, (size_t)m->matrix_size * 4) == 0);
+    CHECK_EQ_INT(a->size % 64, 0);
+    /* Every payload 64-aligned, so a mmapped tile is a GL upload as is. */
+    for (uint32_t i = 0; i < a->section_count; i++) CHECK_EQ_INT(a->sections[i].offset % 64, 0);
+    uint32_t absent = 0;
+    for (uint32_t ty = 0; ty < a->tiles_y; ty++)
+        for (uint32_t tx = 0; tx < a->tiles_x; tx++) {
+            size_t nb = 0;
+            const uint8_t *blk = radm_tile_blocks(a, tx, ty, &nb);
+            const uint8_t *want = s.tiles[ty * a->tiles_x + tx];
+            if (!want) {
+                CHECK(blk == NULL);
+                absent++;
+                continue;
+            }
+            uint32_t tw, th;
+            radm_tile_extent(a, tx, ty, &tw, &th);
+            CHECK_EQ_INT(nb, (tw / 4) * (th / 4) * 8);
+            CHECK(blk && memcmp(blk, want, nb) == 0);
+            CHECK_EQ_INT(((uintptr_t)blk - (uintptr_t)bytes) % 64, 0);
+        }
+    if (p->absent_every > 1 && a->tiles_x > 1) CHECK(absent > 0);
+    /* Entries: dense from the writer's own blocks + logcode, plus sparse. */
+    double max_diff = 0;
+    for (uint32_t r = 0; r < m->matrix_size; r++)
+        for (uint32_t c = 0; c < m->matrix_size; c++) {
+            uint32_t tx = c / m->tile_size, ty = r / m->tile_size;
+            const uint8_t *tile = s.tiles[ty * a->tiles_x + tx];
+            uint8_t rgbv[3] = {0, 0, 0};
+            if (tile) {
+                uint32_t tw, th;
+                radm_tile_extent(a, tx, ty, &tw, &th);
+                uint32_t x = c % m->tile_size, y = r % m->tile_size;
+                radm_bc1_decode_texel(tile + ((y / 4) * (tw / 4) + x / 4) * 8, (radm_bc1_decoder)m->bc1_decoder,
+                                      (y % 4) * 4 + x % 4, rgbv);
+            }
+            for (uint32_t ch = 0; ch < m->channel_count; ch++) {
+                uint8_t q = m->channel_count == 1 ? rgbv[1] : rgbv[ch];
+                float dense = radm_logcode_decode(q, m->channel[ch].vmax, m->channel[ch].log_range);
+                float sparse = 0;
+                if (s.row_start)
+                    for (uint32_t k = s.row_start[r]; k < s.row_start[r + 1]; k++)
+                        if (s.col[k] == c) sparse = s.value[(size_t)k * m->channel_count + ch];
+                CHECK_EQ_INT(radm_decode_dense(a, r, c, ch) == dense, 1);
+                CHECK_EQ_INT(radm_decode_sparse(a, r, c, ch) == sparse, 1);
+                double d = fabs((double)radm_decode_entry(a, r, c, ch) - ((double)dense + sparse));
+                if (d > max_diff) max_diff = d;
+            }
+        }
+    CHECK_LE(max_diff, 1e-7);
+    if (s.row_start) CHECK_EQ_INT(a->sparse_nnz, s.row_start[m->matrix_size]);
+    CHECK_EQ_INT(a->emitter_count, s.desc.emitter_count);
+    if (a->emitter_count)
+        CHECK(memcmp(a->emitter_ff, s.emit_ff, (size_t)a->emitter_count * m->matrix_size * 4) == 0);
+    if (p->provenance) {
+        CHECK(a->has_provenance);
+        CHECK(a->tool_version_len == strlen(s.desc.tool_version) &&
+              memcmp(a->tool_version, s.desc.tool_version, a->tool_version_len) == 0);
+        CHECK(memcmp(a->scene_hash, s.desc.scene_hash, 32) == 0);
+    }
+    if (p->stats) {
+        CHECK_EQ_INT(a->stat_count, 4);
+        CHECK_EQ_STR(a->stats[1].name, "radiosity_rel_rms");
+        CHECK_NEAR(a->stats[1].value, 0.0061, 0);
+    }
+    CHECK_EQ_INT(radm_validate(bytes, size, NULL, NULL), 0);
+    /* Deterministic: same description, same bytes. */
+    uint8_t *again = NULL;
+    size_t size2 = 0;
+    CHECK_EQ_INT(radm_write_memory(&s.desc, &again, &size2, &err), RADM_OK);
+    CHECK(size2 == size && memcmp(again, bytes, size) == 0);
+    free(again);
+    free(a);
+    free(bytes);
+    synth_free(&s);
+}
+
+static void test_roundtrip(void)
+{
+    roundtrip_one(&rgb);
+    for (uint64_t seed = 1; seed <= 6; seed++) {
+        synth_params p = {seed, 20 + (uint32_t)seed * 13, (uint32_t)(seed % 4), seed % 2 ? 3 : 1,
+                          4u * (uint32_t)(1 + seed % 5), (uint32_t)(1 + seed % 4), (int)(seed % 3),
+                          (int)(seed % 4), (int)(seed % 3) * 3, (int)(seed % 2), (int)(seed % 2)};
+        roundtrip_one(&p);
+    }
+}
+
+static void test_every_truncation_rejected(void)
+{
+    synth s;
+    size_t size = 0;
+    uint8_t *bytes = build(&rgb, &s, &size);
+    radm_asset *a = calloc(1, sizeof *a);
+    size_t rejected = 0;
+    for (size_t len = 0; len < size; len++) {
+        /* A fresh allocation of exactly len bytes: ASan sees any over-read. */
+        uint8_t *cut = malloc(len ? len : 1);
+        memcpy(cut, bytes, len);
+        radm_error err = {0};
+        radm_result r = radm_parse(cut, len, a, &err);
+        if (r != RADM_OK) rejected++;
+        CHECK_MSG(r != RADM_OK, "length %zu accepted", len);
+        CHECK_MSG(r == RADM_ERROR_TRUNCATED || len < 64, "length %zu: code %d, %s", len, r, err.message);
+        CHECK(err.message[0] != '\0');
+        if (len % 97 == 0) CHECK(radm_validate(cut, len, NULL, NULL) > 0);
+        free(cut);
+    }
+    CHECK_EQ_INT(rejected, size);
+    free(a);
+    free(bytes);
+    synth_free(&s);
+}
+
+static void test_every_bit_flip_detected(void)
+{
+    synth s;
+    size_t size = 0;
+    uint8_t *bytes = build(&rgb, &s, &size);
+    radm_asset *a = calloc(1, sizeof *a);
+    uint8_t *copy = malloc(size);
+    size_t missed = 0;
+    for (size_t i = 0; i < size; i++)
+        for (int bit = 0; bit < 8; bit++) {
+            memcpy(copy, bytes, size);
+            copy[i] ^= (uint8_t)(1u << bit);
+            radm_error err = {0};
+            if (radm_parse(copy, size, a, &err) == RADM_OK) {
+                if (missed < 5) fprintf(stderr, "flip of byte %zu bit %d not detected\n", i, bit);
+                missed++;
+            }
+        }
+    CHECK_EQ_INT(missed, 0);
+    free(copy);
+    free(a);
+    free(bytes);
+    synth_free(&s);
+}
+
+static void test_worked_example(void)
+{
+    uint8_t *bytes = NULL;
+    size_t size = 0;
+    CHECK_EQ_INT(golden_worked_example(&bytes, &size), 0);
+    radm_asset a;
+    radm_error err = {0};
+    CHECK_EQ_INT(radm_parse(bytes, size, &a, &err), RADM_OK);
+    /* SPEC.md 9.5: storage (2, 1) is patch order T[3][0]. */
+    CHECK_EQ_INT(a.perm[2], 3);
+    CHECK_EQ_INT(a.perm[1], 0);
+    uint8_t texel[3];
+    radm_bc1_decode_texel(a.dense, RADM_BC1_DECODER_D3D10, 9, texel);
+    CHECK_EQ_INT(texel[0], 214);
+    CHECK_EQ_INT(texel[1], 213);
+    CHECK_EQ_INT(texel[2], 170);
+    CHECK_NEAR(radm_decode_dense(&a, 2, 1, 0), 3.592001157812774e-04, 1e-12);
+    CHECK_NEAR(radm_decode_dense(&a, 2, 1, 1), 3.256556228734553e-04, 1e-12);
+    CHECK_NEAR(radm_decode_dense(&a, 2, 1, 2), 4.8073893594846595e-06, 1e-14);
+    CHECK_NEAR(radm_decode_entry(&a, 2, 1, 0), 0.1253592073917389, 1e-9);
+    CHECK_NEAR(radm_decode_entry(&a, 2, 1, 1), 0.25032564997673035, 1e-9);
+    CHECK_NEAR(radm_decode_entry(&a, 2, 1, 2), 0.5000048279762268, 1e-9);
+    /* Texel t = 0 (index 1): c1 = (132, 130, 0); t = 15 (index 3): c3. */
+    CHECK_NEAR(radm_decode_entry(&a, 0, 0, 0), 1.1586425330278871e-07, 1e-15);
+    CHECK_EQ_INT(radm_decode_entry(&a, 0, 0, 2), 0); /* code 0 is exactly 0 */
+    CHECK_NEAR(radm_decode_entry(&a, 0, 1, 0), 0.02f, 0); /* index 0: white, code 255 = vmax */
+    /* The same texel under the other rules (SPEC.md 9.2). */
+    radm_bc1_decode_texel(a.dense, RADM_BC1_DECODER_NVIDIA, 9, texel);
+    CHECK_EQ_INT(texel[0], 214);
+    CHECK_EQ_INT(texel[1], 216);
+    CHECK_EQ_INT(texel[2], 170);
+    radm_bc1_decode_texel(a.dense, RADM_BC1_DECODER_AMD, 9, texel);
+    CHECK_EQ_INT(texel[0], 215);
+    radm_bc1_decode_texel(a.dense, RADM_BC1_DECODER_MESA, 9, texel);
+    CHECK_EQ_INT(texel[0], 214);
+    /* Patch centre: voxel (1,0,0) +y face: x = 0 + 1.5*0.5, y = 0.5, z = 0.25. */
+    float ctr[3];
+    radm_patch_center(&a.meta, &a.patches[2], ctr);
+    CHECK_NEAR(ctr[0], 0.75, 1e-7);
+    CHECK_NEAR(ctr[1], 0.5, 1e-7);
+    CHECK_NEAR(ctr[2], 0.25, 1e-7);
+    CHECK_EQ_INT(radm_find_patch(&a, 1, 0, 0, RADM_AXIS_NEG_Y), 3);
+    CHECK_EQ_INT(radm_find_patch(&a, 0, 0, 0, RADM_AXIS_POS_Y), 0);
+    CHECK_EQ_INT(radm_find_patch(&a, 0, 0, 0, RADM_AXIS_POS_X), -1);
+    CHECK_EQ_INT(radm_find_patch(&a, 2, 0, 0, RADM_AXIS_POS_Y), -1);
+    free(bytes);
+}
+
+static void test_find_patch_all(void)
+{
+    synth s;
+    size_t size = 0;
+    uint8_t *bytes = build(&rgb, &s, &size);
+    radm_asset *a = calloc(1, sizeof *a);
+    CHECK_EQ_INT(radm_parse(bytes, size, a, NULL), RADM_OK);
+    for (uint32_t i = 0; i < a->meta.patch_count; i++) {
+        const radm_patch *p = &a->patches[i];
+        CHECK_EQ_INT(radm_find_patch(a, p->voxel[0], p->voxel[1], p->voxel[2], p->axis), i);
+    }
+    free(a);
+    free(bytes);
+    synth_free(&s);
+}
+
+typedef struct collected {
+    size_t count;
+    radm_problem_id ids[16];
+    char spec[16][8];
+} collected;
+
+static void collect(void *user, const radm_problem *p)
+{
+    collected *c = user;
+    if (c->count < 16) {
+        c->ids[c->count] = p->id;
+        snprintf(c->spec[c->count], sizeof c->spec[0], "%s", p->spec);
+    }
+    c->count++;
+}
+
+static void test_validate_reports_every_problem(void)
+{
+    synth s;
+    size_t size = 0;
+    uint8_t *bytes = build(&rgb, &s, &size);
+    radm_asset a0;
+    CHECK_EQ_INT(radm_parse(bytes, size, &a0, NULL), RADM_OK);
+    uint64_t meta = radm_find_section(&a0, RADM_SECTION_META)->offset;
+    uint64_t stat = radm_find_section(&a0, RADM_SECTION_STAT)->offset;
+    /* Three independent problems: a reserved META field, a bad tile size, a
+     * statistic name. */
+    bytes[meta + 36] = 1;
+    bytes[meta + 32] = 6;
+    bytes[stat] = 'Q';
+    synth_fix_crcs(bytes, size);
+    collected c = {0};
+    size_t n = radm_validate(bytes, size, collect, &c);
+    CHECK_EQ_INT(n, 3);
+    CHECK_EQ_INT(c.count, 3);
+    int saw_stat = 0, saw_meta = 0;
+    for (size_t i = 0; i < c.count && i < 16; i++) {
+        if (c.ids[i] == RADM_PROBLEM_STAT_FIELD) saw_stat = 1;
+        if (c.ids[i] == RADM_PROBLEM_META_FIELD) {
+            saw_meta++;
+            CHECK_EQ_STR(c.spec[i], "5");
+        }
+    }
+    CHECK(saw_stat);
+    CHECK_EQ_INT(saw_meta, 2);
+    radm_asset a;
+    radm_error err = {0};
+    CHECK_EQ_INT(radm_parse(bytes, size, &a, &err), RADM_ERROR_MALFORMED);
+    CHECK_EQ_INT(err.offset, meta + 32);
+    CHECK(strstr(err.where, "META") != NULL);
+    free(bytes);
+    synth_free(&s);
+}
+
+static void test_absurd_sizes(void)
+{
+    /* A 64-byte header that announces a directory of the maximum size far
+     * past the end, and sizes near 2^64: refused from the header alone. */
+    uint8_t *h = calloc(1, 128);
+    memcpy(h, radm_magic, 8);
+    h[8] = 1;
+    h[16] = 64;                       /* 64 sections */
+    for (int i = 24; i < 32; i++) h[i] = 0xFF;
+    h[24] = 0xC0;                     /* directory offset 2^64 - 64 */
+    for (int i = 32; i < 40; i++) h[i] = 0xFF;
+    synth_fix_crcs(h, 64);
+    radm_asset a;
+    radm_error err = {0};
+    CHECK_EQ_INT(radm_parse(h, 64, &a, &err), RADM_ERROR_TRUNCATED);
+    CHECK(radm_validate(h, 64, NULL, NULL) >= 1);
+    /* One entry whose offset + size wraps: rejected without reading it. */
+    memset(h, 0, 128);
+    memcpy(h, radm_magic, 8);
+    h[8] = 1;
+    h[16] = 1;
+    h[24] = 64;
+    h[32] = 128;
+    h[64] = 'M'; h[65] = 'E'; h[66] = 'T'; h[67] = 'A'; h[68] = 1;
+    h[64 + 8] = 64; /* offset 64, size 2^64-64 */
+    for (int i = 16; i < 24; i++) h[64 + i] = 0xFF;
+    h[64 + 16] = 0xC0;
+    synth_fix_crcs(h, 128);
+    memset(&err, 0, sizeof err);
+    CHECK_EQ_INT(radm_parse(h, 128, &a, &err), RADM_ERROR_TRUNCATED);
+    CHECK(strstr(err.message, "past the end") != NULL);
+    free(h);
+    /* The writer refuses what the spec forbids. */
+    synth s;
+    CHECK_EQ_INT(synth_make(&s, &rgb), 0);
+    radm_patch tmp = s.patches[0];
+    s.patches[0] = s.patches[1];
+    s.patches[1] = tmp;
+    uint8_t *out = NULL;
+    size_t out_size = 0;
+    memset(&err, 0, sizeof err);
+    CHECK_EQ_INT(radm_write_memory(&s.desc, &out, &out_size, &err), RADM_ERROR_INVALID_ARGUMENT);
+    CHECK(out == NULL);
+    CHECK(strstr(err.where, "PTCH") != NULL);
+    synth_free(&s);
+}
+
+static void test_files_atomic(void)
+{
+    char dir[] = "/tmp/radm-container-XXXXXX";
+    CHECK(mkdtemp(dir) != NULL);
+    char path[512];
+    snprintf(path, sizeof path, "%s/out.radm", dir);
+    synth s;
+    CHECK_EQ_INT(synth_make(&s, &rgb), 0);
+    radm_error err = {0};
+    CHECK_EQ_INT(radm_write_file(path, &s.desc, &err), RADM_OK);
+    radm_file_bytes fb, rb;
+    CHECK_EQ_INT(radm_file_map(path, &fb, &err), RADM_OK);
+    CHECK_EQ_INT(radm_file_read(path, &rb, &err), RADM_OK);
+    CHECK(fb.size == rb.size && memcmp(fb.data, rb.data, fb.size) == 0);
+    radm_asset a;
+    CHECK_EQ_INT(radm_parse(fb.data, fb.size, &a, &err), RADM_OK);
+    CHECK_EQ_INT(a.meta.patch_count, 40);
+    radm_file_unmap(&fb);
+    radm_file_unmap(&rb);
+    /* Only the final file is left in the folder: no temporary. */
+    DIR *d = opendir(dir);
+    int entries = 0;
+    for (struct dirent *e; d && (e = readdir(d));)
+        if (e->d_name[0] != '.') entries++;
+    if (d) closedir(d);
+    CHECK_EQ_INT(entries, 1);
+    /* A failed write (folder missing) leaves nothing and says where. */
+    char bad[600];
+    snprintf(bad, sizeof bad, "%s/missing/x.radm", dir);
+    memset(&err, 0, sizeof err);
+    CHECK_EQ_INT(radm_write_file(bad, &s.desc, &err), RADM_ERROR_IO);
+    CHECK_EQ_STR(err.file, bad);
+    memset(&err, 0, sizeof err);
+    CHECK_EQ_INT(radm_file_map(bad, &fb, &err), RADM_ERROR_IO);
+    /* Overwrite keeps the name whole. */
+    CHECK_EQ_INT(radm_write_file_atomic(path, "abc", 3, &err), RADM_OK);
+    struct stat st;
+    CHECK(stat(path, &st) == 0 && st.st_size == 3);
+    unlink(path);
+    rmdir(dir);
+    synth_free(&s);
+}
+
+static void test_problem_table(void)
+{
+    for (int id = 1; id < RADM_PROBLEM_MAX_ENUM; id++) {
+        CHECK(strcmp(radm_problem_name((radm_problem_id)id), "unknown") != 0);
+        for (int j = 1; j < id; j++)
+            CHECK(strcmp(radm_problem_name((radm_problem_id)id), radm_problem_name((radm_problem_id)j)) != 0);
+    }
+    CHECK_EQ_STR(radm_problem_spec(RADM_PROBLEM_SECTION_CRC), "4.3");
+    CHECK_EQ_INT(radm_crc32(0, "123456789", 9), 0xCBF43926u); /* the CRC-32 check value */
+}
+
+RADM_TESTS(test_roundtrip, test_every_truncation_rejected, test_every_bit_flip_detected, test_worked_example,
+           test_find_patch_all, test_validate_reports_every_problem, test_absurd_sizes, test_files_atomic,
+           test_problem_table)

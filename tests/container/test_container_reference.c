@@ -1,0 +1,59 @@
+/* test_container_reference: the reference decoder written from SPEC.md alone
+ * (formats/radm/reference/radm_ref.py, Python standard library only) decodes
+ * every entry of real files; each must equal radm_decode_entry. */
+#include <stdlib.h>
+#include <string.h>
+
+#include "check.h"
+#include "radm/container.h"
+
+static void compare_file(const char *name)
+{
+    char path[4096], out[4096], cmd[12288];
+    snprintf(path, sizeof path, "%s/radm/%s", RADM_TEST_DATA, name);
+    snprintf(out, sizeof out, "ref-%s.txt", name);
+    snprintf(cmd, sizeof cmd, "\"%s\" \"%s\" dump \"%s\" > \"%s\"", RADM_PYTHON, RADM_REFERENCE, path, out);
+    CHECK_EQ_INT(system(cmd), 0);
+    radm_file_bytes fb;
+    radm_error err = {0};
+    CHECK_EQ_INT(radm_file_read(path, &fb, &err), RADM_OK);
+    radm_asset *a = calloc(1, sizeof *a);
+    CHECK_EQ_INT(radm_parse(fb.data, fb.size, a, &err), RADM_OK);
+    FILE *f = fopen(out, "r");
+    CHECK(f != NULL);
+    if (!f) return;
+    const radm_meta *m = &a->meta;
+    uint64_t want = (uint64_t)m->matrix_size * m->matrix_size * m->channel_count, seen = 0, exact = 0;
+    double max_rel = 0;
+    unsigned r, c, ch, pr, pc;
+    double v;
+    while (fscanf(f, "%u %u %u %u %u %lg", &r, &c, &ch, &pr, &pc, &v) == 6) {
+        CHECK(r < m->matrix_size && c < m->matrix_size && ch < m->channel_count);
+        if (!(r < m->matrix_size && c < m->matrix_size && ch < m->channel_count)) break;
+        /* The reference prints patch order too: perm must agree. */
+        CHECK(pr == a->perm[r] && pc == a->perm[c]);
+        double lib = radm_decode_entry(a, r, c, ch);
+        if (lib == v) exact++;
+        double scale = fabs(lib) > fabs(v) ? fabs(lib) : fabs(v);
+        double rel = scale > 0 ? fabs(lib - v) / scale : 0;
+        if (rel > max_rel) max_rel = rel;
+        CHECK_MSG(rel <= 1e-6, "%s: entry (%u, %u, %u): library %.9g, reference %.9g", name, r, c, ch, lib, v);
+        seen++;
+    }
+    fclose(f);
+    CHECK_EQ_INT(seen, want);
+    fprintf(stderr, "%s: %llu entries, %llu bit-identical, max relative difference %.3g\n", name,
+            (unsigned long long)seen, (unsigned long long)exact, max_rel);
+    free(a);
+    radm_file_unmap(&fb);
+}
+
+static void test_reference_agrees(void)
+{
+    compare_file("worked_example.radm");
+    compare_file("valid_grey.radm");
+    compare_file("valid_rgb.radm");
+    compare_file("valid_unknown_optional.radm");
+}
+
+RADM_TESTS(test_reference_agrees)
