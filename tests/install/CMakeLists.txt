@@ -23,3 +23,19 @@ add_test(NAME install_tree
            "-DEXTRA_FLAGS=${extra}"
            -P ${CMAKE_CURRENT_SOURCE_DIR}/install_check.cmake)
 set_tests_properties(install_tree PROPERTIES LABELS install TIMEOUT 300)
+
+# An engine reads radm.pc with plain pkg-config; after `--prefix P` it must
+# still point into P (the .pc has to be relocatable, not name the prefix of
+# configure time).
+add_test(NAME install_pkgconfig_relocatable
+         COMMAND ${CMAKE_COMMAND}
+           -DBUILD_DIR=${PROJECT_BINARY_DIR}
+           -DPREFIX=${CMAKE_CURRENT_BINARY_DIR}/prefix-pc
+           -DWORK=${CMAKE_CURRENT_BINARY_DIR}/consumer-pc
+           -DCONSUMER=${CMAKE_CURRENT_SOURCE_DIR}/consumer
+           -DCC=${CMAKE_C_COMPILER}
+           -DGENERATOR=${CMAKE_GENERATOR}
+           "-DEXTRA_FLAGS=${extra}"
+           -DMODE=relocatable-pc
+           -P ${CMAKE_CURRENT_SOURCE_DIR}/install_check.cmake)
+set_tests_properties(install_pkgconfig_relocatable PROPERTIES LABELS install TIMEOUT 120)

@@ -3,13 +3,22 @@
 # prefix only: one with find_package(radm), one with pkg-config.
 #
 #   cmake -DBUILD_DIR=... -DPREFIX=... -DWORK=... -DCONSUMER=... -DCC=...
-#         -DGENERATOR=... [-DEXTRA_FLAGS=...] -P install_check.cmake
+#         -DGENERATOR=... [-DEXTRA_FLAGS=...] [-DMODE=full|relocatable-pc]
+#         -P install_check.cmake
+#
+# MODE full (the default) does all of it, reading the .pc with pkgconf's
+# --define-prefix; MODE relocatable-pc checks only that plain `pkg-config`
+# (as an engine's build runs it, with PKG_CONFIG_PATH=PREFIX/lib/pkgconfig)
+# points into PREFIX when the tree was installed with --prefix.
 foreach(v BUILD_DIR PREFIX WORK CONSUMER CC GENERATOR)
   if(NOT DEFINED ${v})
     message(FATAL_ERROR "install_check.cmake: -D${v}= missing")
   endif()
 endforeach()
 separate_arguments(extra UNIX_COMMAND "${EXTRA_FLAGS}")
+if(NOT DEFINED MODE)
+  set(MODE full)
+endif()
 
 function(run what)
   execute_process(COMMAND ${ARGN} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
@@ -21,6 +30,27 @@ endfunction()
 
 file(REMOVE_RECURSE "${PREFIX}" "${WORK}")
 run("cmake --install" ${CMAKE_COMMAND} --install "${BUILD_DIR}" --prefix "${PREFIX}")
+
+find_program(PKG_CONFIG pkg-config REQUIRED)
+if(MODE STREQUAL "relocatable-pc")
+  file(GLOB pcdir "${PREFIX}/lib*/pkgconfig")
+  set(ENV{PKG_CONFIG_PATH} "${pcdir}")
+  set(ENV{PKG_CONFIG_LIBDIR} "${pcdir}")
+  run("pkg-config radm" ${PKG_CONFIG} --cflags --libs radm)
+  string(FIND "${run_out}" "${PREFIX}" at)
+  if(at EQUAL -1)
+    message(FATAL_ERROR "pkg-config --cflags --libs radm on a tree installed with --prefix ${PREFIX} "
+            "gives '${run_out}', which points elsewhere: radm.pc names the configure-time prefix. "
+            "Fix: in cmake/radm.pc.in (and radm-gl.pc.in) write prefix=\${pcfiledir}/../.. "
+            "(pkgconf expands it to the .pc's folder) instead of @CMAKE_INSTALL_PREFIX@.")
+  endif()
+  separate_arguments(pcflags UNIX_COMMAND "${run_out}")
+  file(MAKE_DIRECTORY "${WORK}")
+  run("consumer build (plain pkg-config)" ${CC} ${extra} "${CONSUMER}/main.c" -o "${WORK}/radm_consumer" ${pcflags} -lm)
+  run("consumer run (plain pkg-config)" "${WORK}/radm_consumer")
+  message(STATUS "plain pkg-config consumer: ${run_out}")
+  return()
+endif()
 
 # The tree.
 set(missing "")
@@ -53,7 +83,6 @@ message(STATUS "find_package consumer: ${run_out}")
 # Consumer 2: pkg-config. The .pc is written for CMAKE_INSTALL_PREFIX at
 # configure time; --define-prefix (pkgconf) relocates it to where it lies,
 # as it does for any tree installed with --prefix.
-find_program(PKG_CONFIG pkg-config REQUIRED)
 file(GLOB pcdir "${PREFIX}/lib*/pkgconfig")
 set(ENV{PKG_CONFIG_PATH} "${pcdir}")
 set(ENV{PKG_CONFIG_LIBDIR} "${pcdir}")
