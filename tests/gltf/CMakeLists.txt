@@ -2,6 +2,70 @@
 if(NOT TARGET radm_gltf)
   return()
 endif()
+
+# gltf_probe FILE...: radm_scene_load on each file, one line each; exit 1 on
+# any rejection. Used by the rejection tests so that they do not depend on
+# `radm info` being wired to the importer.
 add_executable(radm_gltf_probe gltf_probe.c)
 target_link_libraries(radm_gltf_probe PRIVATE radm_gltf)
 radm_defaults(radm_gltf_probe)
+
+radm_add_test(gltf_sha256 SOURCES test_sha256.c LIBS radm_gltf LABELS gltf)
+radm_add_test(gltf_import SOURCES test_gltf_import.c LIBS radm_gltf radm LABELS gltf TIMEOUT 120)
+
+set(ASSIMP_GLTF /usr/share/assimp/models/glTF2)
+set(GLTF_NODE_DIR ${PROJECT_SOURCE_DIR}/tools/node)
+find_program(RADM_NODE node)
+
+# A Draco copy of the Cornell box, made by glTF-Transform in the test set-up
+# (the fixture), imported by gltf_import's test_cornell_draco.
+if(RADM_NODE AND EXISTS ${GLTF_NODE_DIR}/node_modules/.bin/gltf-transform
+   AND EXISTS ${PROJECT_SOURCE_DIR}/examples/cornell/cornell.gltf)
+  add_test(NAME gltf_cornell_draco_make
+           COMMAND ${GLTF_NODE_DIR}/node_modules/.bin/gltf-transform draco
+                   ${PROJECT_SOURCE_DIR}/examples/cornell/cornell.gltf
+                   ${CMAKE_CURRENT_BINARY_DIR}/cornell-draco.gltf)
+  set_tests_properties(gltf_cornell_draco_make PROPERTIES FIXTURES_SETUP gltf_cornell_draco LABELS gltf)
+  set_tests_properties(gltf_import PROPERTIES FIXTURES_REQUIRED gltf_cornell_draco)
+endif()
+
+# The baked-glTF writer and the extension checks (radm_validate_gltf lives in
+# tools/radm/gltf_cli.c; it is compiled into this test with the CLI helpers).
+if(TARGET radm_cli)
+  radm_add_test(gltf_write SOURCES test_gltf_write.c ${PROJECT_SOURCE_DIR}/tools/radm/gltf_cli.c
+                LIBS radm_gltf radm_cli radm LABELS gltf TIMEOUT 120)
+  target_include_directories(gltf_write PRIVATE ${PROJECT_SOURCE_DIR}/tools/radm)
+  if(RADM_NODE AND EXISTS ${GLTF_NODE_DIR}/validate.mjs AND EXISTS ${GLTF_NODE_DIR}/node_modules/gltf-validator)
+    # The Khronos validator on what gltf_write wrote: zero errors, zero warnings.
+    add_test(NAME gltf_write_validator
+             COMMAND ${RADM_NODE} ${GLTF_NODE_DIR}/validate.mjs
+                     ${CMAKE_CURRENT_BINARY_DIR}/baked/cornell-baked.gltf
+                     ${CMAKE_CURRENT_BINARY_DIR}/baked/box-baked.glb)
+    set_tests_properties(gltf_write PROPERTIES FIXTURES_SETUP gltf_baked)
+    set_tests_properties(gltf_write_validator PROPERTIES FIXTURES_REQUIRED gltf_baked LABELS gltf)
+  endif()
+endif()
+
+# `radm info` on the assimp files: right counts for the valid ones, exit 1
+# and a message naming the file for the broken ones. Only once the
+# integrator has wired the glTF half in (RADM_HAVE_GLTF_CLI).
+if(TARGET radm_tool)
+  get_target_property(_defs radm_tool COMPILE_DEFINITIONS)
+  if(_defs MATCHES "RADM_HAVE_GLTF_CLI")
+    foreach(bad IndexOutOfRange/IndexOutOfRange.gltf MissingBin/BoxTextured.gltf
+                BoxWithInfinites-glTF-Binary/BoxWithInfinites.glb SchemaFailures/sceneWrongType.gltf
+                RecursiveNodes/RecursiveNodes.gltf IncorrectVertexArrays/Cube.gltf
+                wrongTypes/badArray.gltf wrongTypes/badUint.gltf)
+      string(REGEX REPLACE "[/.]" "_" tname ${bad})
+      add_test(NAME gltf_info_rejects_${tname}
+               COMMAND ${CMAKE_COMMAND} -DRADM=$<TARGET_FILE:radm_tool> -DFILE=${ASSIMP_GLTF}/${bad}
+                       -P ${CMAKE_CURRENT_SOURCE_DIR}/info_rejects.cmake)
+      set_tests_properties(gltf_info_rejects_${tname} PROPERTIES LABELS gltf)
+    endforeach()
+    add_test(NAME gltf_info_box_json
+             COMMAND ${CMAKE_COMMAND} -DRADM=$<TARGET_FILE:radm_tool>
+                     -DFILE=${ASSIMP_GLTF}/BoxTextured-glTF-Binary/BoxTextured.glb
+                     -P ${CMAKE_CURRENT_SOURCE_DIR}/info_box.cmake)
+    set_tests_properties(gltf_info_box_json PROPERTIES LABELS gltf)
+  endif()
+endif()

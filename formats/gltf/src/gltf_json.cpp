@@ -3,6 +3,7 @@
 // baked glTF. Every extern "C" entry point catches all exceptions.
 #include "gltf_json.hpp"
 
+#include "radm/container.h"
 #include "radm/gltf_write.h"
 #include "radm/sha256.h"
 
@@ -16,9 +17,6 @@
 #include <fstream>
 #include <new>
 
-#include <fcntl.h>
-#include <sys/stat.h>
-#include <unistd.h>
 
 namespace fs = std::filesystem;
 using json = nlohmann::ordered_json;
@@ -417,49 +415,8 @@ std::string folder_of(const char *path)
     return p.string();
 }
 
-// The atomic write: a temporary file beside the target, fsync, rename, and an
-// fsync of the folder so the rename itself survives a crash. (A shared
-// radm_write_file_atomic did not exist in formats/radm when this was written.)
-void write_atomic(const char *path, const std::vector<unsigned char> &bytes)
-{
-    std::string tmpl = std::string(path) + ".tmp-XXXXXX";
-    std::vector<char> name(tmpl.begin(), tmpl.end());
-    name.push_back('\0');
-    int fd = mkstemp(name.data());
-    if (fd < 0) fail(RADM_ERROR_IO, "", "cannot create a temporary file beside it: %s", strerror(errno));
-    size_t done = 0;
-    while (done < bytes.size()) {
-        ssize_t n = write(fd, bytes.data() + done, bytes.size() - done);
-        if (n < 0 && errno == EINTR) continue;
-        if (n <= 0) {
-            int e = errno;
-            close(fd);
-            unlink(name.data());
-            fail(RADM_ERROR_IO, "", "write failed: %s", strerror(e));
-        }
-        done += (size_t)n;
-    }
-    if (fchmod(fd, 0644) != 0 || fsync(fd) != 0) {
-        int e = errno;
-        close(fd);
-        unlink(name.data());
-        fail(RADM_ERROR_IO, "", "fsync failed: %s", strerror(e));
-    }
-    close(fd);
-    if (rename(name.data(), path) != 0) {
-        int e = errno;
-        unlink(name.data());
-        fail(RADM_ERROR_IO, "", "rename failed: %s", strerror(e));
-    }
-    std::string dir = folder_of(path);
-    int dfd = open(dir.c_str(), O_RDONLY);
-    if (dfd >= 0) {
-        fsync(dfd);
-        close(dfd);
-    }
-}
-
-void write_baked(const char *in_path, const char *out_path, const radm_gltf_transfer_ref *ref)
+// The bytes of the baked glTF; the caller writes them atomically.
+std::vector<unsigned char> baked_bytes(const char *in_path, const char *out_path, const radm_gltf_transfer_ref *ref)
 {
     if (!ref || !ref->uri || !*ref->uri) fail(RADM_ERROR_INVALID_ARGUMENT, "", "no .radm uri given");
     if (!(ref->voxel_size > 0) || !std::isfinite(ref->voxel_size) || ref->patch_count == 0 ||
@@ -530,7 +487,7 @@ void write_baked(const char *in_path, const char *out_path, const radm_gltf_tran
         std::string text = j.dump(2) + "\n";
         bytes.assign(text.begin(), text.end());
     }
-    write_atomic(out_path, bytes);
+    return bytes;
 }
 
 void check_transfer(const Document &doc, const char *path, radm_gltf_transfer_info *info, Checker &c)
@@ -644,14 +601,13 @@ extern "C" radm_result radm_gltf_write_baked(const char *in_path, const char *ou
 {
     if (!in_path || !out_path)
         return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "", UINT64_MAX, "needs in and out paths");
-    const char *current = in_path;
     try {
-        write_baked(in_path, out_path, ref);
-        return RADM_OK;
+        std::vector<unsigned char> bytes = baked_bytes(in_path, out_path, ref);
+        // The container library's atomic write: temporary file in the same
+        // folder, fsync, rename, fsync of the folder.
+        return radm_write_file_atomic(out_path, bytes.data(), bytes.size(), err);
     } catch (const Failure &f) {
-        // Failures while writing name the output; everything else the input.
-        if (f.code == RADM_ERROR_IO && f.where.empty() && f.message.find("open") == std::string::npos) current = out_path;
-        return to_error(err, current, f);
+        return to_error(err, in_path, f);
     } catch (const std::bad_alloc &) {
         return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, in_path, "", UINT64_MAX, "out of memory");
     } catch (const std::exception &e) {
