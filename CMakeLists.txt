@@ -66,6 +66,11 @@ write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/radmConfigVersion.c
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/radmConfig.cmake
               ${CMAKE_CURRENT_BINARY_DIR}/radmConfigVersion.cmake
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/radm)
+# The .pc files name the prefix relative to where they are installed, so the
+# tree stays usable after `cmake --install --prefix P` to any P.
+file(RELATIVE_PATH RADM_PC_RELATIVE_PREFIX
+     ${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_LIBDIR}/pkgconfig ${CMAKE_INSTALL_PREFIX})
+string(REGEX REPLACE "/$" "" RADM_PC_RELATIVE_PREFIX "${RADM_PC_RELATIVE_PREFIX}")
 configure_file(cmake/radm.pc.in ${CMAKE_CURRENT_BINARY_DIR}/radm.pc @ONLY)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/radm.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
 if(RADM_BUILD_GL)
