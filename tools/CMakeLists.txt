@@ -1,3 +1,6 @@
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/render/CMakeLists.txt)
+  add_subdirectory(render)   # radm_render: ray-cast display and the path tracer (Embree)
+endif()
 add_subdirectory(radm)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/scenegen/scenegen.c)
   add_subdirectory(scenegen)
