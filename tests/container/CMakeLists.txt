@@ -61,12 +61,12 @@ if(TARGET radm_tool)
   add_test(NAME container_validate_json
            COMMAND ${CMAKE_COMMAND} -DCMD=$<TARGET_FILE:radm_tool>
                    -DARGS=validate|--json|${RADM_TEST_DATA}/radm/valid_rgb.radm|${RADM_TEST_DATA}/radm/patch_unsorted.radm
-                   -DWANT=1 -DEXPECT=\"valid\":false.*\"problems\":.*\"where\":\"6.2.*PTCH
+                   -DWANT=1 -DEXPECT=\"where\":\"spec.6.2..section.PTCH.*\"valid\":false
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
   add_test(NAME container_info_json
            COMMAND ${CMAKE_COMMAND} -DCMD=$<TARGET_FILE:radm_tool>
                    -DARGS=info|--json|${RADM_TEST_DATA}/radm/valid_rgb.radm
-                   -DWANT=0 -DEXPECT=\"patches\":40.*\"channels\":3.*\"bounces\":3.*\"file_bytes\":.*\"sections\":.*\"name\":\"META\"
+                   -DWANT=0 -DEXPECT=\"file_bytes\":7040.*\"patches\":40.*\"channels\":3,\"bounces\":3.*\"sections\":.*\"name\":\"META\"
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
   set_tests_properties(container_validate_json container_info_json PROPERTIES LABELS container)
 endif()
