@@ -172,7 +172,8 @@ radm_result radm_bake_run(const radm_scene *scene, const radm_bake_options *opts
     if (!o.no_analysis) {
         stage_begin(&sc, "analysis");
         radm_transfer *t = &out->transfer;
-        r = radm_transfer_analyse(out->F, &out->patches, t->channels, t->bounces, t->channel_radius,
+        r = radm_transfer_analyse(out->F, &out->patches, t->channels, t->bounces, o.threads,
+                                  t->channel_radius,
                                   &t->spectral_radius, &t->truncation, &t->truncation_estimated,
                                   &t->truncation_uniform_d, err);
         stage_end(&sc, "analysis");

@@ -3,7 +3,8 @@
  * pthreads, reciprocity and the row-sum clamp. */
 #include "radm/formfactor.h"
 
-#include <embree3/rtcore.h>
+#include "rtscene.h"
+
 #include <math.h>
 #include <pthread.h>
 #include <stdlib.h>
@@ -25,11 +26,9 @@ struct radm_ff_context {
     uint32_t n;
     ff_patch *p;
     float *area;       /* radm_patch.area of each patch */
-    RTCDevice device;
-    RTCScene scene;
+    radm_rt rt;
     int visibility;
     int quality;
-    int embree_err;    /* set by Embree's error callback while building */
 };
 
 #define RADM_PI 3.14159265358979323846
@@ -185,27 +184,6 @@ static double ff_pair(const ff_patch *ri, const ff_patch *sj, int quality, int *
 
 /* ---- visibility ---------------------------------------------------------- */
 
-static int blocked(RTCScene scene, const double a[3], const double b[3])
-{
-    struct RTCIntersectContext ictx;
-    rtcInitIntersectContext(&ictx);
-    struct RTCRay ray;
-    ray.org_x = (float)a[0];
-    ray.org_y = (float)a[1];
-    ray.org_z = (float)a[2];
-    ray.dir_x = (float)(b[0] - a[0]);
-    ray.dir_y = (float)(b[1] - a[1]);
-    ray.dir_z = (float)(b[2] - a[2]);
-    ray.tnear = 0.0f;
-    ray.tfar = 1.0f;
-    ray.time = 0.0f;
-    ray.mask = 0xFFFFFFFFu;
-    ray.id = 0;
-    ray.flags = 0;
-    rtcOccluded1(scene, &ictx, &ray);
-    return ray.tfar < 0.0f;
-}
-
 uint64_t radm_formfactor_rows(const radm_ff_context *ctx, uint32_t r0, uint32_t r1, float *rows)
 {
     uint64_t rays = 0;
@@ -224,13 +202,13 @@ uint64_t radm_formfactor_rows(const radm_ff_context *ctx, uint32_t r0, uint32_t 
             if (f > 0 && ctx->visibility) {
                 if (!nearp) {
                     rays++;
-                    if (blocked(ctx->scene, ri->rep, sj->rep)) f = 0;
+                    if (radm_rt_blocked(&ctx->rt, ri->rep, sj->rep)) f = 0;
                 } else {
                     int open = 0, tot = 0;
                     for (int a = 0; a < ri->nvis; a++)
                         for (int b = 0; b < sj->nvis; b++) {
                             tot++;
-                            if (!blocked(ctx->scene, ri->vis[a], sj->vis[b])) open++;
+                            if (!radm_rt_blocked(&ctx->rt, ri->vis[a], sj->vis[b])) open++;
                         }
                     rays += (uint64_t)tot;
                     f *= (double)open / (double)tot;
@@ -243,13 +221,6 @@ uint64_t radm_formfactor_rows(const radm_ff_context *ctx, uint32_t r0, uint32_t 
 }
 
 /* ---- context ------------------------------------------------------------- */
-
-static void embree_error(void *user, enum RTCError code, const char *str)
-{
-    (void)str;
-    int *flag = user;
-    if (code != RTC_ERROR_NONE) *flag = (int)code;
-}
 
 radm_result radm_ff_context_create(const radm_scene *scene, const radm_patch_set *set,
                                    const radm_ff_options *opts, radm_ff_context **out,
@@ -303,48 +274,11 @@ radm_result radm_ff_context_create(const radm_scene *scene, const radm_patch_set
         }
     }
     if (c->visibility) {
-        c->device = rtcNewDevice("threads=1");
-        if (!c->device) {
+        radm_result r = radm_rt_build(&c->rt, scene, set->origin, h, err);
+        if (r) {
             radm_ff_context_destroy(c);
-            return radm_error_set(err, RADM_ERROR_UNSUPPORTED, "", "embree", UINT64_MAX,
-                                  "rtcNewDevice failed (error %d)", (int)rtcGetDeviceError(NULL));
+            return r;
         }
-        rtcSetDeviceErrorFunction(c->device, embree_error, &c->embree_err);
-        c->scene = rtcNewScene(c->device);
-        rtcSetSceneBuildQuality(c->scene, RTC_BUILD_QUALITY_HIGH);
-        uint32_t nt = scene->triangle_count;
-        if (nt) {
-            RTCGeometry g = rtcNewGeometry(c->device, RTC_GEOMETRY_TYPE_TRIANGLE);
-            float *vb = rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
-                                                3 * sizeof(float), (size_t)nt * 3);
-            unsigned *ib = rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
-                                                   3 * sizeof(unsigned), nt);
-            if (!vb || !ib) {
-                rtcReleaseGeometry(g);
-                radm_ff_context_destroy(c);
-                return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "embree", UINT64_MAX,
-                                      "embree buffers for %u triangles", nt);
-            }
-            for (size_t v = 0; v < (size_t)nt * 3; v++)
-                for (int d = 0; d < 3; d++)
-                    vb[3 * v + d] = (float)(((double)scene->positions[3 * v + d] - set->origin[d]) / h);
-            for (size_t t = 0; t < nt; t++) {
-                ib[3 * t] = (unsigned)(3 * t);
-                ib[3 * t + 1] = (unsigned)(3 * t + 1);
-                ib[3 * t + 2] = (unsigned)(3 * t + 2);
-            }
-            rtcCommitGeometry(g);
-            rtcAttachGeometry(c->scene, g);
-            rtcReleaseGeometry(g);
-        }
-        rtcCommitScene(c->scene);
-        if (c->embree_err) {
-            int code = c->embree_err;
-            radm_ff_context_destroy(c);
-            return radm_error_set(err, RADM_ERROR_UNSUPPORTED, "", "embree", UINT64_MAX,
-                                  "embree error %d while building the scene", code);
-        }
-        rtcSetDeviceErrorFunction(c->device, NULL, NULL);
     }
     *out = c;
     return RADM_OK;
@@ -353,8 +287,7 @@ radm_result radm_ff_context_create(const radm_scene *scene, const radm_patch_set
 void radm_ff_context_destroy(radm_ff_context *ctx)
 {
     if (!ctx) return;
-    if (ctx->scene) rtcReleaseScene(ctx->scene);
-    if (ctx->device) rtcReleaseDevice(ctx->device);
+    radm_rt_release(&ctx->rt);
     free(ctx->p);
     free(ctx->area);
     free(ctx);

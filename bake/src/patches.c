@@ -2,6 +2,8 @@
  * reduction of the clipped pieces into one rectangle per (voxel, face). */
 #include "radm/patches.h"
 
+#include "rtscene.h"
+
 #include <float.h>
 #include <math.h>
 #include <stdlib.h>
@@ -10,6 +12,7 @@
 typedef struct piece_rec {
     uint64_t key;          /* voxel linear index * 6 + axis code */
     uint32_t tri, seq;     /* for a deterministic reduction order */
+    uint32_t part;         /* which side of a wall inside the voxel (see split_parts) */
     double area;           /* voxel units^2 */
     double cen[3];         /* centroid * area */
     double nrm[3];         /* unit normal * area, oriented to the face side */
@@ -40,6 +43,7 @@ static int rec_cmp(const void *a, const void *b)
 {
     const piece_rec *x = a, *y = b;
     if (x->key != y->key) return x->key < y->key ? -1 : 1;
+    if (x->part != y->part) return x->part < y->part ? -1 : 1;
     if (x->tri != y->tri) return x->tri < y->tri ? -1 : 1;
     if (x->seq != y->seq) return x->seq < y->seq ? -1 : 1;
     return 0;
@@ -168,6 +172,50 @@ static void add_piece(tri_ctx *tc, const double (*poly)[3], int n, int64_t i, in
     uint64_t lin = ((uint64_t)k * dims[1] + (uint64_t)j) * dims[0] + (uint64_t)i;
     r->key = lin * 6u + (uint64_t)code;
     r->tri = tc->t;
+}
+
+/* A voxel face can hold surface from both sides of a wall thinner than the
+ * voxel (the floors of two rooms under their shared wall). Pieces of one
+ * (voxel, face) join the first part whose first piece they see (a ray between
+ * the centroids, a thousandth of a voxel off the surface, against the
+ * original triangles); otherwise they start a new part. Each part becomes
+ * its own patch, so light cannot leak through the wall via a shared patch. */
+static void split_parts(piece_rec *v, size_t n, const radm_rt *rt)
+{
+    size_t a = 0;
+    while (a < n) {
+        size_t b = a + 1;
+        while (b < n && v[b].key == v[a].key) b++;
+        if (b - a > 1) {
+            size_t first[256];
+            uint32_t parts = 0;
+            for (size_t k = a; k < b; k++) {
+                double pk[3], nk = 0;
+                for (int d = 0; d < 3; d++) nk += v[k].nrm[d] * v[k].nrm[d];
+                nk = nk > 0 ? 1e-3 / sqrt(nk) : 0;
+                for (int d = 0; d < 3; d++) pk[d] = v[k].cen[d] / v[k].area + nk * v[k].nrm[d];
+                uint32_t found = UINT32_MAX;
+                for (uint32_t q = 0; q < parts && found == UINT32_MAX; q++) {
+                    const piece_rec *f = &v[first[q]];
+                    double pf[3], nf = 0;
+                    for (int d = 0; d < 3; d++) nf += f->nrm[d] * f->nrm[d];
+                    nf = nf > 0 ? 1e-3 / sqrt(nf) : 0;
+                    for (int d = 0; d < 3; d++) pf[d] = f->cen[d] / f->area + nf * f->nrm[d];
+                    if (!radm_rt_blocked(rt, pk, pf)) found = q;
+                }
+                if (found == UINT32_MAX) {
+                    if (parts < 256) {
+                        first[parts] = k;
+                        found = parts++;
+                    } else {
+                        found = parts - 1;
+                    }
+                }
+                v[k].part = found;
+            }
+        }
+        a = b;
+    }
 }
 
 static int mat_textured(const radm_scene *s, uint32_t m)
@@ -330,10 +378,22 @@ static radm_result build_at(const radm_scene *s, double h, const double bmin[3],
         }
     }
     out->pieces = recs.n;
-    if (recs.n) qsort(recs.v, recs.n, sizeof *recs.v, rec_cmp);
+    if (recs.n) {
+        qsort(recs.v, recs.n, sizeof *recs.v, rec_cmp);
+        radm_rt rt;
+        radm_result rr = radm_rt_build(&rt, s, out->origin, h, err);
+        if (rr) {
+            free(recs.v);
+            return rr;
+        }
+        split_parts(recs.v, recs.n, &rt);
+        radm_rt_release(&rt);
+        qsort(recs.v, recs.n, sizeof *recs.v, rec_cmp);
+    }
+#define SAME_PATCH(x, y) ((x).key == (y).key && (x).part == (y).part)
     size_t np = 0;
     for (size_t a = 0; a < recs.n; a++)
-        if (a == 0 || recs.v[a].key != recs.v[a - 1].key) np++;
+        if (a == 0 || !SAME_PATCH(recs.v[a], recs.v[a - 1])) np++;
     if (np > UINT32_MAX / 2) {
         free(recs.v);
         return radm_error_set(err, RADM_ERROR_TOO_LARGE, "", "voxelise", UINT64_MAX,
@@ -353,7 +413,7 @@ static radm_result build_at(const radm_scene *s, double h, const double bmin[3],
         memset(&acc, 0, sizeof acc);
         acc.tmin[0] = acc.tmin[1] = DBL_MAX;
         acc.tmax[0] = acc.tmax[1] = -DBL_MAX;
-        while (b < recs.n && recs.v[b].key == recs.v[a].key) {
+        while (b < recs.n && SAME_PATCH(recs.v[b], recs.v[a])) {
             const piece_rec *r = &recs.v[b];
             acc.area += r->area;
             for (int d = 0; d < 3; d++) {
@@ -377,6 +437,7 @@ static radm_result build_at(const radm_scene *s, double h, const double bmin[3],
         int code = (int)(key % 6u);
         uint64_t lin = key / 6u;
         P->axis = (uint8_t)code;
+        P->part = (uint8_t)recs.v[a].part;
         P->voxel[0] = (int32_t)(lin % out->dims[0]);
         P->voxel[1] = (int32_t)((lin / out->dims[0]) % out->dims[1]);
         P->voxel[2] = (int32_t)(lin / ((uint64_t)out->dims[0] * out->dims[1]));
@@ -495,15 +556,20 @@ int32_t radm_patches_find(const radm_patch_set *set, int32_t i, int32_t j, int32
         return -1;
     uint64_t want = (((uint64_t)k * set->dims[1] + (uint64_t)j) * set->dims[0] + (uint64_t)i) * 6u +
                     (uint64_t)axis;
-    uint32_t lo = 0, hi = set->count;
+    uint32_t lo = 0, hi = set->count; /* lower bound: the first part of that face */
     while (lo < hi) {
         uint32_t mid = lo + (hi - lo) / 2;
         const radm_patch *p = &set->patches[mid];
         uint64_t key = (((uint64_t)p->voxel[2] * set->dims[1] + (uint64_t)p->voxel[1]) * set->dims[0] +
                         (uint64_t)p->voxel[0]) * 6u + p->axis;
-        if (key == want) return (int32_t)mid;
         if (key < want) lo = mid + 1;
         else hi = mid;
+    }
+    if (lo < set->count) {
+        const radm_patch *p = &set->patches[lo];
+        uint64_t key = (((uint64_t)p->voxel[2] * set->dims[1] + (uint64_t)p->voxel[1]) * set->dims[0] +
+                        (uint64_t)p->voxel[0]) * 6u + p->axis;
+        if (key == want) return (int32_t)lo;
     }
     return -1;
 }
@@ -521,24 +587,33 @@ int32_t radm_patches_lookup(const radm_patch_set *set, const float p[3], const f
         if (!(x > -2.0 && x < (double)set->dims[d] + 2.0)) return -1;
         v[d] = (int32_t)x;
     }
-    int32_t hit = radm_patches_find(set, v[0], v[1], v[2], axis);
-    if (hit >= 0) return hit;
-    /* Neighbours: the surface point may sit in a voxel whose piece was
-     * assigned to a slightly different voxel by the clipping; nearest wins. */
-    double bestd = DBL_MAX;
+    /* The voxel itself first (any of its parts: the nearest surface point
+     * wins), then the 26 neighbours: the surface point may sit in a voxel
+     * whose piece went to the neighbour by the clipping. */
+    double bestd = 1e300;
     int32_t best = -1;
-    for (int dk = -1; dk <= 1; dk++)
-        for (int dj = -1; dj <= 1; dj++)
-            for (int di = -1; di <= 1; di++) {
-                int32_t q = radm_patches_find(set, v[0] + di, v[1] + dj, v[2] + dk, axis);
-                if (q < 0) continue;
-                const float *c = set->patches[q].point;
-                double d2 = 0;
-                for (int d = 0; d < 3; d++) d2 += ((double)c[d] - p[d]) * ((double)c[d] - p[d]);
-                if (d2 < bestd) {
-                    bestd = d2;
-                    best = q;
+    for (int ring = 0; ring < 2 && best < 0; ring++)
+        for (int dk = -1; dk <= 1; dk++)
+            for (int dj = -1; dj <= 1; dj++)
+                for (int di = -1; di <= 1; di++) {
+                    int centre = !di && !dj && !dk;
+                    if (ring == 0 ? !centre : centre) continue;
+                    int32_t q = radm_patches_find(set, v[0] + di, v[1] + dj, v[2] + dk, axis);
+                    for (; q >= 0 && (uint32_t)q < set->count; q++) {
+                        const radm_patch *P = &set->patches[q];
+                        if (P->voxel[0] != v[0] + di || P->voxel[1] != v[1] + dj ||
+                            P->voxel[2] != v[2] + dk || P->axis != axis)
+                            break;
+                        for (int k = 0; k < P->vis_count; k++) {
+                            double d2 = 0;
+                            for (int d = 0; d < 3; d++)
+                                d2 += ((double)P->vis[k][d] - p[d]) * ((double)P->vis[k][d] - p[d]);
+                            if (d2 < bestd) {
+                                bestd = d2;
+                                best = q;
+                            }
+                        }
+                    }
                 }
-            }
     return best;
 }

@@ -36,7 +36,7 @@ radm_result radm_reference_solve(const float *F, const radm_patch_set *set, cons
                 int ch = passes == 1 ? (int)k : c;
                 rhs[(size_t)i * nrhs + k] = D ? D[(size_t)i * 3 + ch] : (double)set->patches[i].emission[ch];
             }
-        r = radm_la_dsolve(n, A, nrhs, rhs, err);
+        r = radm_la_dsolve(n, A, nrhs, rhs, 0, err);
         if (r) break;
         for (uint32_t i = 0; i < n; i++)
             for (uint32_t k = 0; k < nrhs; k++) {

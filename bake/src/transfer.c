@@ -32,7 +32,7 @@ static void add_identity_f(float *A, uint32_t n, float s)
 }
 
 static radm_result channel_f32(const float *F, const radm_patch_set *set, int c, int bounces,
-                               float *T, float *W1, float *W2, radm_error *err)
+                               float *T, float *W1, float *W2, int threads, radm_error *err)
 {
     uint32_t n = set->count;
     size_t nn = (size_t)n * n;
@@ -45,19 +45,20 @@ static radm_result channel_f32(const float *F, const radm_patch_set *set, int c,
         memcpy(T, W1, nn * sizeof(float));
         for (size_t k = 0; k < nn; k++) W1[k] = -W1[k];
         add_identity_f(W1, n, 1.0f);
-        return radm_la_ssolve(n, W1, n, T, err);
+        return radm_la_ssolve(n, W1, n, T, threads, err);
     }
     memcpy(T, W1, nn * sizeof(float));
     for (int k = 2; k <= bounces; k++) {
         memcpy(W2, T, nn * sizeof(float));
         add_identity_f(W2, n, 1.0f);
-        radm_la_sgemm(n, 1.0f, W1, W2, 0.0f, T);
+        radm_la_sgemm(n, 1.0f, W1, W2, 0.0f, T, threads);
     }
     return RADM_OK;
 }
 
 static radm_result channel_f64(const float *F, const radm_patch_set *set, int c, int bounces,
-                               float *T, double *W1, double *W2, double *W3, radm_error *err)
+                               float *T, double *W1, double *W2, double *W3, int threads,
+                               radm_error *err)
 {
     uint32_t n = set->count;
     size_t nn = (size_t)n * n;
@@ -69,14 +70,14 @@ static radm_result channel_f64(const float *F, const radm_patch_set *set, int c,
         memcpy(W3, W1, nn * sizeof(double));
         for (size_t k = 0; k < nn; k++) W1[k] = -W1[k];
         for (uint32_t i = 0; i < n; i++) W1[(size_t)i * n + i] += 1.0;
-        radm_result r = radm_la_dsolve(n, W1, n, W3, err);
+        radm_result r = radm_la_dsolve(n, W1, n, W3, threads, err);
         if (r) return r;
     } else {
         memcpy(W3, W1, nn * sizeof(double));
         for (int k = 2; k <= bounces; k++) {
             memcpy(W2, W3, nn * sizeof(double));
             for (uint32_t i = 0; i < n; i++) W2[(size_t)i * n + i] += 1.0;
-            radm_la_dgemm(n, 1.0, W1, W2, 0.0, W3);
+            radm_la_dgemm(n, 1.0, W1, W2, 0.0, W3, threads);
         }
     }
     for (size_t k = 0; k < nn; k++) T[k] = (float)W3[k];
@@ -84,9 +85,9 @@ static radm_result channel_f64(const float *F, const radm_patch_set *set, int c,
 }
 
 radm_result radm_transfer_analyse(const float *F, const radm_patch_set *set, int channels,
-                                  int bounces, double radius[3], double *spectral_radius,
-                                  double *truncation, int *estimated, int *uniform_d,
-                                  radm_error *err)
+                                  int bounces, int threads, double radius[3],
+                                  double *spectral_radius, double *truncation, int *estimated,
+                                  int *uniform_d, radm_error *err)
 {
     uint32_t n = set->count;
     int nc = channels;
@@ -127,7 +128,7 @@ radm_result radm_transfer_analyse(const float *F, const radm_patch_set *set, int
         int all = 1;
         for (int c = 0; c < nc; c++) all = all && pdone[c] && sdone[c];
         if (all) break;
-        radm_la_sgemm_nk(n, (uint32_t)cols, F, X, Y);
+        radm_la_sgemm_nk(n, (uint32_t)cols, F, X, Y, threads);
         for (int c = 0; c < nc; c++) {
             double np = 0, ns = 0;
             for (uint32_t i = 0; i < n; i++) {
@@ -200,7 +201,6 @@ radm_result radm_transfer_compute(const float *F, const radm_patch_set *set,
     out->channels = nc;
     out->bounces = o.bounces;
     if (!n) return RADM_OK;
-    radm_la_set_threads(o.threads);
     size_t nn = (size_t)n * n;
     for (int c = 0; c < nc; c++) {
         out->T[c] = malloc(nn * sizeof(float));
@@ -216,7 +216,7 @@ radm_result radm_transfer_compute(const float *F, const radm_patch_set *set,
                *W3 = malloc(nn * sizeof(double));
         if (!W1 || !W2 || !W3) r = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "transfer", UINT64_MAX,
                                                   "float64 work matrices for %u patches", n);
-        for (int c = 0; c < nc && !r; c++) r = channel_f64(F, set, c, o.bounces, out->T[c], W1, W2, W3, err);
+        for (int c = 0; c < nc && !r; c++) r = channel_f64(F, set, c, o.bounces, out->T[c], W1, W2, W3, o.threads, err);
         free(W1);
         free(W2);
         free(W3);
@@ -224,12 +224,12 @@ radm_result radm_transfer_compute(const float *F, const radm_patch_set *set,
         float *W1 = malloc(nn * sizeof(float)), *W2 = malloc(nn * sizeof(float));
         if (!W1 || !W2) r = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "transfer", UINT64_MAX,
                                            "work matrices for %u patches", n);
-        for (int c = 0; c < nc && !r; c++) r = channel_f32(F, set, c, o.bounces, out->T[c], W1, W2, err);
+        for (int c = 0; c < nc && !r; c++) r = channel_f32(F, set, c, o.bounces, out->T[c], W1, W2, o.threads, err);
         free(W1);
         free(W2);
     }
     if (!r && !o.no_analysis)
-        r = radm_transfer_analyse(F, set, nc, o.bounces, out->channel_radius, &out->spectral_radius,
+        r = radm_transfer_analyse(F, set, nc, o.bounces, o.threads, out->channel_radius, &out->spectral_radius,
                                   &out->truncation, &out->truncation_estimated,
                                   &out->truncation_uniform_d, err);
     if (r) {

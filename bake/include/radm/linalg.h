@@ -3,7 +3,13 @@
  * Every dense product and factorisation of the transfer and the reference
  * solver goes through these calls (OpenBLAS and its LAPACK today), so a later
  * distributed build can swap in ScaLAPACK behind the same signatures. All
- * matrices are square n x n, row-major, contiguous. */
+ * matrices are square n x n, row-major, contiguous.
+ *
+ * Determinism: the work is cut into a FIXED set of blocks (independent of the
+ * thread count), each computed by a single-threaded BLAS/LAPACK call, and the
+ * blocks are spread over `threads` pthreads. The bytes of every result are
+ * therefore the same for any thread count (OpenBLAS's own threading is not:
+ * it changes the summation order with the thread count). */
 #ifndef RADM_LINALG_H
 #define RADM_LINALG_H
 
@@ -19,22 +25,21 @@ typedef enum radm_precision {
     RADM_PRECISION_FLOAT64 = 1  /* products and LU in float64, T rounded to float32 at the end */
 } radm_precision;
 
-/* C = alpha * A * B + beta * C (n x n). */
-void radm_la_sgemm(uint32_t n, float alpha, const float *A, const float *B, float beta, float *C);
-void radm_la_dgemm(uint32_t n, double alpha, const double *A, const double *B, double beta, double *C);
+/* C = alpha * A * B + beta * C (n x n), `threads` pthreads (0 = all cores). */
+void radm_la_sgemm(uint32_t n, float alpha, const float *A, const float *B, float beta, float *C,
+                   int threads);
+void radm_la_dgemm(uint32_t n, double alpha, const double *A, const double *B, double beta, double *C,
+                   int threads);
 
 /* Y = A * X with X and Y n x k row-major (k small: several vectors at once). */
-void radm_la_sgemm_nk(uint32_t n, uint32_t k, const float *A, const float *X, float *Y);
+void radm_la_sgemm_nk(uint32_t n, uint32_t k, const float *A, const float *X, float *Y, int threads);
 
-/* Solves A X = B in place by LU with partial pivoting (getrf + getrs):
- * A (n x n) is overwritten by its factors, B (n x nrhs, row-major) by X.
- * RADM_ERROR_INCONSISTENT when A is singular (err says at which pivot),
- * RADM_ERROR_OUT_OF_MEMORY when scratch cannot be allocated. */
-radm_result radm_la_ssolve(uint32_t n, float *A, uint32_t nrhs, float *B, radm_error *err);
-radm_result radm_la_dsolve(uint32_t n, double *A, uint32_t nrhs, double *B, radm_error *err);
-
-/* Threads the BLAS may use (0 = leave as it is). */
-void radm_la_set_threads(int threads);
+/* Solves A X = B in place by LU with partial pivoting (getrf, then getrs on
+ * fixed blocks of right-hand sides in parallel): A (n x n) is overwritten by
+ * its factors, B (n x nrhs, row-major) by X. RADM_ERROR_INCONSISTENT when A is
+ * singular, RADM_ERROR_OUT_OF_MEMORY when scratch cannot be allocated. */
+radm_result radm_la_ssolve(uint32_t n, float *A, uint32_t nrhs, float *B, int threads, radm_error *err);
+radm_result radm_la_dsolve(uint32_t n, double *A, uint32_t nrhs, double *B, int threads, radm_error *err);
 
 #ifdef __cplusplus
 }

@@ -4,7 +4,10 @@
  * through with non-zero area gets the piece of it inside the voxel, by exact
  * polygon clipping). Each piece is assigned to the voxel face its normal
  * points through most (dominant axis and sign; both signs for double-sided
- * materials), and every (voxel, face) that receives surface becomes a patch.
+ * materials), and every (voxel, face) that receives surface becomes a patch;
+ * when a wall thinner than the voxel separates surface on the same face (two
+ * rooms' floors under their shared wall), each side becomes its own patch
+ * ("part", found by rays against the triangles), so no light leaks.
  *
  * A patch is an axis-aligned rectangle: the voxel face square clipped to the
  * tangent bounding box of the surface it stands for, placed at the plane
@@ -37,7 +40,7 @@ typedef struct radm_patch {
     uint8_t axis;          /* 0..5 */
     uint8_t flags;         /* RADM_PATCH_* */
     uint8_t vis_count;     /* 1..4 visibility points in vis[] */
-    uint8_t reserved;
+    uint8_t part;          /* 0.. when a wall inside the voxel splits the face's surface */
     float albedo[3];       /* area-weighted, textures sampled */
     float emission[3];     /* area-weighted, textures sampled (W/m^2/sr units of the scene) */
     float point[3];        /* area-weighted centroid of the surface (world, metres) */
@@ -52,7 +55,7 @@ typedef struct radm_patch {
 
 typedef struct radm_patch_set {
     uint32_t count;
-    radm_patch *patches;   /* sorted by (voxel linear index, axis) */
+    radm_patch *patches;   /* sorted by (voxel linear index, axis, part) */
     double voxel_size;     /* metres */
     double origin[3];      /* world position of voxel (0,0,0)'s minimum corner */
     uint32_t dims[3];      /* grid size in voxels */
@@ -82,12 +85,14 @@ void radm_patches_free(radm_patch_set *set);
 
 /* The patch that covers the world point p on a surface with normal n (any
  * length): the voxel containing p, the face the normal points through most;
- * when that (voxel, face) has no patch the 26 neighbouring voxels are tried,
- * nearest first. Returns the index into set->patches or -1. Binary search in
- * the sorted list: O(log N). */
+ * among that face's parts, the one with the nearest surface point; when the
+ * (voxel, face) has no patch the 26 neighbouring voxels are tried, nearest
+ * point wins. Returns the index into set->patches or -1. Binary search in the
+ * sorted list: O(log N). */
 int32_t radm_patches_lookup(const radm_patch_set *set, const float p[3], const float n[3]);
 
-/* Index of the patch for (voxel i, j, k, axis), or -1. */
+/* Index of the first patch (part 0) for (voxel i, j, k, axis), or -1; its
+ * other parts, if any, follow it directly. */
 int32_t radm_patches_find(const radm_patch_set *set, int32_t i, int32_t j, int32_t k, int axis);
 
 #ifdef __cplusplus

@@ -29,7 +29,7 @@ extern "C" {
 typedef struct radm_transfer_options {
     int bounces;               /* >= 1, or RADM_BOUNCES_INF; 0 = default 3 */
     radm_precision precision;  /* default float32 */
-    int threads;               /* BLAS threads; 0 = leave the BLAS default */
+    int threads;               /* pthreads for the products (0 = all cores); bytes do not depend on it */
     int force_rgb;             /* 1: three channels even when all albedos are grey */
     int no_analysis;           /* 1: skip spectral radius and truncation (call
                                   radm_transfer_analyse yourself, e.g. to time it apart) */
@@ -65,9 +65,9 @@ radm_result radm_transfer_compute(const float *F, const radm_patch_set *set,
  * (2000 at most; then the rest is extrapolated as a geometric series with
  * rho and *estimated is set). Works from F alone: no N^2 temporaries. */
 radm_result radm_transfer_analyse(const float *F, const radm_patch_set *set, int channels,
-                                  int bounces, double radius[3], double *spectral_radius,
-                                  double *truncation, int *estimated, int *uniform_d,
-                                  radm_error *err);
+                                  int bounces, int threads, double radius[3],
+                                  double *spectral_radius, double *truncation, int *estimated,
+                                  int *uniform_d, radm_error *err);
 
 /* B = D + T D for one patch vector per channel (D and B: n x 3, float64
  * accumulation; a grey transfer applies T[0] to all three channels). */

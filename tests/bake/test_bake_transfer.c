@@ -1,0 +1,347 @@
+/* Transfer and reference solver: stiff box, scales, sealed rooms, extremes,
+ * precision, determinism, the memory guard. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "check.h"
+#include "radm/bake.h"
+#include "radm/reference.h"
+#include "scenes.h"
+
+static int bake(const radm_scene *s, double h, int bounces, radm_precision prec, int threads,
+                radm_bake_result *r)
+{
+    radm_bake_options o = {0};
+    o.voxel_size = h;
+    o.bounces = bounces;
+    o.precision = prec;
+    o.threads = threads;
+    radm_error err = {0};
+    radm_result rc = radm_bake_run(s, &o, r, &err);
+    if (rc) fprintf(stderr, "  bake failed: %s: %s\n", radm_result_string(rc), err.message);
+    return rc == RADM_OK;
+}
+
+static double *emission_d(const radm_patch_set *ps, float **Df)
+{
+    double *D = malloc(sizeof(double) * 3 * (ps->count ? ps->count : 1));
+    *Df = malloc(sizeof(float) * 3 * (ps->count ? ps->count : 1));
+    for (uint32_t i = 0; i < ps->count; i++)
+        for (int c = 0; c < 3; c++) {
+            D[3 * i + c] = ps->patches[i].emission[c];
+            (*Df)[3 * i + c] = ps->patches[i].emission[c];
+        }
+    return D;
+}
+
+static int all_finite_f(const float *v, size_t n)
+{
+    for (size_t k = 0; k < n; k++)
+        if (!isfinite(v[k])) return 0;
+    return 1;
+}
+
+/* Max over patches of |a - b| / max|b| per channel. */
+static double max_rel(const double *a, const double *b, uint32_t n)
+{
+    double worst = 0;
+    for (int c = 0; c < 3; c++) {
+        double mx = 0;
+        for (uint32_t i = 0; i < n; i++) mx = fmax(mx, fabs(b[3 * i + c]));
+        if (!(mx > 0)) continue;
+        for (uint32_t i = 0; i < n; i++) worst = fmax(worst, fabs(a[3 * i + c] - b[3 * i + c]) / mx);
+    }
+    return worst;
+}
+
+static radm_scene *stiff_box(void)
+{
+    radm_scene *s = ts_new();
+    uint32_t w = ts_material(s, 0.99f, 0.99f, 0.99f, 0, 0, 0, 0);
+    uint32_t l = ts_material(s, 0.99f, 0.99f, 0.99f, 1.0f, 1.0f, 1.0f, 0);
+    double mn[3] = {0, 0, 0}, mx[3] = {1, 1, 1};
+    ts_box(s, mn, mx, w, 1);
+    double li[4][3] = {{0.4, 0.999, 0.4}, {0.6, 0.999, 0.4}, {0.6, 0.999, 0.6}, {0.4, 0.999, 0.6}};
+    double below[3] = {0.5, 0, 0.5};
+    ts_quad(s, li[0], li[1], li[2], li[3], l, below);
+    return s;
+}
+
+static void test_stiff_box(void)
+{
+    radm_scene *s = stiff_box();
+    radm_bake_result inf, b3, inf64;
+    CHECK(bake(s, 1.0 / 7.0, RADM_BOUNCES_INF, RADM_PRECISION_FLOAT32, 2, &inf));
+    CHECK(bake(s, 1.0 / 7.0, RADM_BOUNCES_INF, RADM_PRECISION_FLOAT64, 2, &inf64));
+    CHECK(bake(s, 1.0 / 7.0, 3, RADM_PRECISION_FLOAT32, 2, &b3));
+    uint32_t n = inf.patches.count;
+    CHECK(n > 200);
+    CHECK_EQ_INT(inf.transfer.channels, 1);
+    float *Df;
+    double *D = emission_d(&inf.patches, &Df);
+    double *Bref = malloc(sizeof(double) * 3 * n), *B = malloc(sizeof(double) * 3 * n),
+           *B64 = malloc(sizeof(double) * 3 * n), *B3 = malloc(sizeof(double) * 3 * n);
+    radm_error err = {0};
+    CHECK_EQ_INT(radm_reference_solve(inf.F, &inf.patches, D, Bref, &err), RADM_OK);
+    radm_transfer_apply(&inf.transfer, Df, B);
+    radm_transfer_apply(&inf64.transfer, Df, B64);
+    radm_transfer_apply(&b3.transfer, Df, B3);
+    double e32 = max_rel(B, Bref, n), e64 = max_rel(B64, Bref, n), e3 = max_rel(B3, Bref, n);
+    fprintf(stderr, "  stiff box N=%u rho=%.5f: inf float32 rel %.2e, float64 rel %.2e; 3 bounces rel %.3f, "
+            "truncation %.3f (estimated %d)\n", n, inf.transfer.spectral_radius, e32, e64, e3,
+            b3.transfer.truncation, b3.transfer.truncation_estimated);
+    CHECK(e32 < 1e-3);
+    CHECK(e64 < 1e-6);
+    CHECK(inf.transfer.spectral_radius > 0.97 && inf.transfer.spectral_radius < 0.99 + 1e-6);
+    CHECK_EQ_INT(inf.transfer.truncation == 0.0, 1);
+    CHECK(b3.transfer.truncation > 0.5);   /* 3 bounces leave most of the light out here */
+    CHECK(b3.transfer.truncation > RADM_TRUNCATION_WARN);
+    /* The measured truncation agrees with what the exact solution says. */
+    double ind_ref = 0, ind_3 = 0;
+    for (uint32_t k = 0; k < 3 * n; k++) {
+        ind_ref += Bref[k] - D[k];
+        ind_3 += B3[k] - D[k];
+    }
+    CHECK_NEAR(b3.transfer.truncation, 1.0 - ind_3 / ind_ref, 0.01);
+    free(D);
+    free(Df);
+    free(Bref);
+    free(B);
+    free(B64);
+    free(B3);
+    radm_bake_result_free(&inf);
+    radm_bake_result_free(&inf64);
+    radm_bake_result_free(&b3);
+    ts_free(s);
+}
+
+static void test_series_precision(void)
+{
+    /* float32 Horner against float64 Horner: the measured product error. */
+    radm_scene *s = ts_cornell(1e-3);
+    radm_bake_result a, b;
+    CHECK(bake(s, 0.07, 3, RADM_PRECISION_FLOAT32, 2, &a));
+    CHECK(bake(s, 0.07, 3, RADM_PRECISION_FLOAT64, 2, &b));
+    uint32_t n = a.patches.count;
+    CHECK_EQ_INT(a.transfer.channels, 3);
+    double worst = 0, mx = 0;
+    for (int c = 0; c < 3; c++)
+        for (size_t k = 0; k < (size_t)n * n; k++) {
+            worst = fmax(worst, fabs((double)a.transfer.T[c][k] - b.transfer.T[c][k]));
+            mx = fmax(mx, b.transfer.T[c][k]);
+        }
+    fprintf(stderr, "  cornell N=%u 3 bounces: float32 vs float64 max |dT| / max T = %.2e; rho %.4f trunc %.4f\n",
+            n, worst / mx, a.transfer.spectral_radius, a.transfer.truncation);
+    CHECK(worst / mx < 1e-5);
+    radm_bake_result_free(&a);
+    radm_bake_result_free(&b);
+    ts_free(s);
+}
+
+static void test_cornell_scales(void)
+{
+    const double f[3] = {1e-6, 1e-3, 1e4 / 556.0}; /* ~0.56 mm, 0.55 m, 10 km */
+    double *B[3] = {0};
+    uint32_t n[3] = {0};
+    for (int k = 0; k < 3; k++) {
+        radm_scene *s = ts_cornell(f[k]);
+        radm_bake_result r;
+        CHECK(bake(s, 0.08 * f[k] / 1e-3, RADM_BOUNCES_INF, RADM_PRECISION_FLOAT32, 2, &r));
+        n[k] = r.patches.count;
+        float *Df;
+        double *D = emission_d(&r.patches, &Df);
+        B[k] = malloc(sizeof(double) * 3 * n[k]);
+        radm_transfer_apply(&r.transfer, Df, B[k]);
+        CHECK(all_finite_f(r.F, (size_t)n[k] * n[k]));
+        free(D);
+        free(Df);
+        radm_bake_result_free(&r);
+        ts_free(s);
+    }
+    CHECK_EQ_INT(n[0], n[1]);
+    CHECK_EQ_INT(n[2], n[1]);
+    if (n[0] == n[1] && n[1] == n[2]) {
+        double e0 = max_rel(B[0], B[1], n[1]), e2 = max_rel(B[2], B[1], n[1]);
+        fprintf(stderr, "  cornell N=%u: 1 mm vs 0.55 m %.2e, 10 km vs 0.55 m %.2e (max rel)\n", n[1], e0, e2);
+        CHECK(e0 < 0.01);
+        CHECK(e2 < 0.01);
+    }
+    for (int k = 0; k < 3; k++) free(B[k]);
+}
+
+static void test_sealed_rooms(void)
+{
+    radm_scene *s = ts_two_rooms(0.02); /* wall 0.02 m, voxels 0.1 m */
+    for (int pass = 0; pass < 2; pass++) {
+        radm_bake_result r;
+        CHECK(bake(s, 0.1, pass ? RADM_BOUNCES_INF : 3, RADM_PRECISION_FLOAT32, 2, &r));
+        uint32_t n = r.patches.count;
+        float *Df;
+        double *D = emission_d(&r.patches, &Df);
+        double *B = malloc(sizeof(double) * 3 * n), *Bref = malloc(sizeof(double) * 3 * n);
+        radm_transfer_apply(&r.transfer, Df, B);
+        radm_error err = {0};
+        CHECK_EQ_INT(radm_reference_solve(r.F, &r.patches, D, Bref, &err), RADM_OK);
+        uint32_t dark = 0, lit_nonzero = 0, both_sides = 0;
+        for (uint32_t i = 0; i < n; i++) {
+            const radm_patch *P = &r.patches.patches[i];
+            /* The dark room's surfaces face into x > 1.02 (its wall at 1.02 faces +x). */
+            int in_dark = P->point[0] > 1.01f;
+            for (int c = 0; c < 3; c++) {
+                if (in_dark && (B[3 * i + c] != 0.0 || Bref[3 * i + c] != 0.0)) dark++;
+                if (!in_dark && B[3 * i + c] > 0) lit_nonzero++;
+            }
+            if (in_dark && P->axis == 0 && P->point[0] < 1.05f) both_sides++;
+        }
+        /* The shared wall: its two sides share voxels but keep their own patches. */
+        uint32_t shared = 0;
+        for (uint32_t i = 0; i < n; i++) {
+            const radm_patch *P = &r.patches.patches[i];
+            if (P->axis == 0 && P->point[0] > 1.01f && P->point[0] < 1.05f) {
+                if (radm_patches_find(&r.patches, P->voxel[0], P->voxel[1], P->voxel[2], 1) >= 0) shared++;
+            }
+        }
+        CHECK_EQ_INT(dark, 0);
+        CHECK(lit_nonzero > 100);
+        CHECK(both_sides > 50);
+        CHECK(shared > 50);
+        free(D);
+        free(Df);
+        free(B);
+        free(Bref);
+        radm_bake_result_free(&r);
+    }
+    ts_free(s);
+}
+
+static void test_black_scene(void)
+{
+    radm_scene *s = ts_new();
+    uint32_t m = ts_material(s, 0, 0, 0, 0, 0, 0, 0);
+    double mn[3] = {0, 0, 0}, mx[3] = {1, 1, 1};
+    ts_box(s, mn, mx, m, 1);
+    radm_bake_result r;
+    CHECK(bake(s, 0.2, 3, RADM_PRECISION_FLOAT32, 2, &r));
+    uint32_t n = r.patches.count;
+    CHECK(n > 0);
+    uint32_t nonzero = 0, notblack = 0;
+    for (size_t k = 0; k < (size_t)n * n; k++)
+        if (r.transfer.T[0][k] != 0.0f) nonzero++;
+    for (uint32_t i = 0; i < n; i++)
+        if (!(r.patches.patches[i].flags & RADM_PATCH_BLACK)) notblack++;
+    CHECK_EQ_INT(nonzero, 0);
+    CHECK_EQ_INT(notblack, 0);
+    CHECK_EQ_INT(r.transfer.spectral_radius == 0.0, 1);
+    CHECK_EQ_INT(r.transfer.truncation == 0.0, 1);
+    CHECK(all_finite_f(r.F, (size_t)n * n));
+    radm_bake_result_free(&r);
+    CHECK(bake(s, 0.2, RADM_BOUNCES_INF, RADM_PRECISION_FLOAT32, 2, &r));
+    nonzero = 0;
+    for (size_t k = 0; k < (size_t)r.patches.count * r.patches.count; k++)
+        if (r.transfer.T[0][k] != 0.0f) nonzero++;
+    CHECK_EQ_INT(nonzero, 0);
+    radm_bake_result_free(&r);
+    ts_free(s);
+}
+
+static void test_single_patch_and_odd_n(void)
+{
+    radm_scene *s = ts_new();
+    uint32_t m = ts_material(s, 0.5f, 0.5f, 0.5f, 1, 1, 1, 0);
+    double up[3] = {0, 0, 5};
+    double q[4][3] = {{0.01, 0.01, 0.02}, {0.03, 0.01, 0.02}, {0.03, 0.03, 0.02}, {0.01, 0.03, 0.02}};
+    ts_quad(s, q[0], q[1], q[2], q[3], m, up);
+    radm_bake_result r;
+    CHECK(bake(s, 1.0, RADM_BOUNCES_INF, RADM_PRECISION_FLOAT32, 2, &r));
+    CHECK_EQ_INT(r.patches.count, 1);
+    if (r.patches.count == 1) {
+        CHECK_EQ_INT(r.F[0] == 0.0f, 1);
+        CHECK_EQ_INT(r.transfer.T[0][0] == 0.0f, 1);
+        CHECK_NEAR(r.patches.patches[0].surface_area, 4e-4, 1e-9);
+        CHECK_NEAR(r.patches.patches[0].emission[0], 1.0, 1e-6);
+    }
+    radm_bake_result_free(&r);
+    ts_free(s);
+
+    /* A 0.25 m square with 0.1 m voxels: 3 x 3 = 9 patches, not a multiple of 4. */
+    s = ts_new();
+    m = ts_material(s, 0.5f, 0.5f, 0.5f, 0, 0, 0, 0);
+    uint32_t l = ts_material(s, 0.5f, 0.5f, 0.5f, 2, 2, 2, 0);
+    double a[4][3] = {{0, 0, 0}, {0.25, 0, 0}, {0.25, 0.25, 0}, {0, 0.25, 0}};
+    double b[4][3] = {{0, 0, 0.3}, {0.25, 0, 0.3}, {0.25, 0.25, 0.3}, {0, 0.25, 0.3}};
+    double down[3] = {0.1, 0.1, -5};
+    ts_quad(s, a[0], a[1], a[2], a[3], m, up);
+    ts_quad(s, b[0], b[1], b[2], b[3], l, down);
+    CHECK(bake(s, 0.1, 3, RADM_PRECISION_FLOAT32, 1, &r));
+    fprintf(stderr, "  odd scene N=%u\n", r.patches.count);
+    CHECK(r.patches.count % 4 != 0);
+    CHECK(all_finite_f(r.transfer.T[0], (size_t)r.patches.count * r.patches.count));
+    float *Df;
+    double *D = emission_d(&r.patches, &Df), *B = malloc(sizeof(double) * 3 * r.patches.count),
+           *Bref = malloc(sizeof(double) * 3 * r.patches.count);
+    radm_error err = {0};
+    CHECK_EQ_INT(radm_reference_solve(r.F, &r.patches, D, Bref, &err), RADM_OK);
+    radm_transfer_apply(&r.transfer, Df, B);
+    CHECK(max_rel(B, Bref, r.patches.count) < 1e-3); /* two facing squares: 3 bounces nearly all */
+    free(D);
+    free(Df);
+    free(B);
+    free(Bref);
+    radm_bake_result_free(&r);
+    ts_free(s);
+}
+
+static void test_threads_identical(void)
+{
+    radm_scene *s = ts_cornell(1e-3);
+    for (int pass = 0; pass < 2; pass++) {
+        radm_bake_result a, b;
+        int bounces = pass ? RADM_BOUNCES_INF : 3;
+        CHECK(bake(s, 0.07, bounces, RADM_PRECISION_FLOAT32, 1, &a));
+        CHECK(bake(s, 0.07, bounces, RADM_PRECISION_FLOAT32, 2, &b));
+        size_t nn = (size_t)a.patches.count * a.patches.count;
+        CHECK_EQ_INT(a.patches.count, b.patches.count);
+        CHECK(memcmp(a.F, b.F, nn * sizeof(float)) == 0);
+        for (int c = 0; c < a.transfer.channels; c++)
+            CHECK_MSG(memcmp(a.transfer.T[c], b.transfer.T[c], nn * sizeof(float)) == 0,
+                      "T channel %d differs between 1 and 2 threads (bounces %d)", c, bounces);
+        CHECK_EQ_INT(a.transfer.spectral_radius == b.transfer.spectral_radius, 1);
+        radm_bake_result_free(&a);
+        radm_bake_result_free(&b);
+    }
+    ts_free(s);
+}
+
+static void test_memory_guard(void)
+{
+    radm_bake_options o = {0};
+    radm_error err = {0};
+    uint64_t need = 0, lim = 0;
+    /* 10^6 patches: 4 TB of F alone; refused by arithmetic, nothing allocated. */
+    CHECK_EQ_INT(radm_bake_check(1000000u, 100, 3, &o, &need, &lim, &err), RADM_ERROR_TOO_LARGE);
+    CHECK(need > 4000000000000ull);
+    CHECK(strstr(err.message, "MiB") != NULL);
+    o.max_memory = 1u << 20;
+    memset(&err, 0, sizeof err);
+    CHECK_EQ_INT(radm_bake_check(1000u, 100, 1, &o, &need, &lim, &err), RADM_ERROR_TOO_LARGE);
+    CHECK_EQ_INT(lim, 1u << 20);
+    CHECK(strstr(err.message, "max-memory") != NULL);
+    o.max_memory = 0;
+    CHECK_EQ_INT(radm_bake_check(1000u, 100, 1, &o, &need, &lim, NULL), RADM_OK);
+    /* Through the whole bake: refused after voxelising, before any N^2 buffer. */
+    radm_scene *s = ts_cornell(1e-3);
+    radm_bake_options bo = {0};
+    bo.voxel_size = 0.05;
+    bo.max_memory = 1u << 20;
+    radm_bake_result r;
+    memset(&err, 0, sizeof err);
+    CHECK_EQ_INT(radm_bake_run(s, &bo, &r, &err), RADM_ERROR_TOO_LARGE);
+    CHECK(r.F == NULL);
+    CHECK(r.patches.count > 0);
+    radm_bake_result_free(&r);
+    ts_free(s);
+}
+
+RADM_TESTS(test_stiff_box, test_series_precision, test_cornell_scales, test_sealed_rooms,
+           test_black_scene, test_single_patch_and_odd_n, test_threads_identical, test_memory_guard)
