@@ -116,9 +116,12 @@ static void add_piece(tri_ctx *tc, const double (*poly)[3], int n, int64_t i, in
                       const uint32_t dims[3], piece_rec *r)
 {
     memset(r, 0, sizeof *r);
+    /* Dominant axis; near-ties (a 45-degree surface) go to the lower axis so
+     * that rounding in the normals of a finely tessellated surface does not
+     * scatter its pieces over two faces. */
+    double amax = fmax(fabs(tc->n[0]), fmax(fabs(tc->n[1]), fabs(tc->n[2])));
     int a = 0;
-    for (int d = 1; d < 3; d++)
-        if (fabs(tc->n[d]) > fabs(tc->n[a])) a = d;
+    while (a < 2 && fabs(tc->n[a]) < amax * (1.0 - 1e-5)) a++;
     int t1 = (a + 1) % 3, t2 = (a + 2) % 3;
     double vc[3] = {(double)i + 0.5, (double)j + 0.5, (double)k + 0.5};
     r->tmin[0] = r->tmin[1] = DBL_MAX;
@@ -432,6 +435,13 @@ static radm_result build_at(const radm_scene *s, double h, const double bmin[3],
             }
             b++;
         }
+        if (acc.area < 1e-6) {
+            /* A sliver where a surface grazes a voxel: a millionth of a face
+             * carries nothing measurable and only makes the patch list depend
+             * on how the surface is tessellated. */
+            a = b;
+            continue;
+        }
         radm_patch *P = &out->patches[pi++];
         uint64_t key = recs.v[a].key;
         int code = (int)(key % 6u);
@@ -480,7 +490,7 @@ static radm_result build_at(const radm_scene *s, double h, const double bmin[3],
         P->vis_count = (uint8_t)nv;
         a = b;
     }
-    out->count = (uint32_t)np;
+    out->count = (uint32_t)pi;
     free(recs.v);
     return RADM_OK;
 }
@@ -577,9 +587,9 @@ int32_t radm_patches_find(const radm_patch_set *set, int32_t i, int32_t j, int32
 int32_t radm_patches_lookup(const radm_patch_set *set, const float p[3], const float n[3])
 {
     if (!set || !set->count || !(set->voxel_size > 0)) return -1;
+    double amax = fmax(fabs(n[0]), fmax(fabs(n[1]), fabs(n[2])));
     int a = 0;
-    for (int d = 1; d < 3; d++)
-        if (fabsf(n[d]) > fabsf(n[a])) a = d;
+    while (a < 2 && fabs(n[a]) < amax * (1.0 - 1e-5)) a++;
     int axis = 2 * a + (n[a] > 0 ? 0 : 1);
     int32_t v[3];
     for (int d = 0; d < 3; d++) {
@@ -604,10 +614,11 @@ int32_t radm_patches_lookup(const radm_patch_set *set, const float p[3], const f
                         if (P->voxel[0] != v[0] + di || P->voxel[1] != v[1] + dj ||
                             P->voxel[2] != v[2] + dk || P->axis != axis)
                             break;
-                        for (int k = 0; k < P->vis_count; k++) {
+                        for (int k = -1; k < P->vis_count; k++) {
+                            const float *c = k < 0 ? P->point : P->vis[k];
                             double d2 = 0;
                             for (int d = 0; d < 3; d++)
-                                d2 += ((double)P->vis[k][d] - p[d]) * ((double)P->vis[k][d] - p[d]);
+                                d2 += ((double)c[d] - p[d]) * ((double)c[d] - p[d]);
                             if (d2 < bestd) {
                                 bestd = d2;
                                 best = q;

@@ -6,6 +6,8 @@ if(TARGET radm_bake)
 
   radm_add_test(test_bake_formfactor SOURCES test_bake_formfactor.c
                 LIBS radm_bake radm_test_scenes)
+  radm_add_test(test_bake_patches SOURCES test_bake_patches.c
+                LIBS radm_bake radm_test_scenes)
   radm_add_test(test_bake_transfer SOURCES test_bake_transfer.c
                 LIBS radm_bake radm_test_scenes)
 endif()
