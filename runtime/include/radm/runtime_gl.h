@@ -1,0 +1,120 @@
+/* radm/runtime_gl.h: the OpenGL 3.3 core runtime. The dense part of the
+ * transfer lives in the GPU as BC1 compressed textures (one per present
+ * tile, uploaded straight from the asset's bytes: never decompressed on the
+ * CPU); the texture units decode it each frame.
+ *
+ *     radm_gl *gl;
+ *     radm_gl_create(&asset, my_get_proc, my_user, &gl, &err); // context current
+ *     // each frame: fill a GL buffer with N * 3 float32 (patch order), then
+ *     uint32_t tex;
+ *     radm_gl_solve(gl, direct_buffer, &tex, &err);
+ *     // tex: GL_RGBA32F, patch p at texel (p % width, p / width), rgb = B
+ *
+ * The library links no GL library: every GL function comes from the
+ * get_proc callback the engine passes (eglGetProcAddress, glfwGetProcAddress,
+ * SDL_GL_GetProcAddress, ...), and GL names are plain uint32_t here so this
+ * header needs no GL header. Every call needs the creating context current.
+ *
+ * A frame is three draws of a full-viewport triangle into float targets:
+ * (1) gather the direct light into storage order (the permutation folded in
+ * through a buffer texture), (2) one pass over the matrix: one fragment per
+ * storage row, looping over the columns of the present tiles of its tile row
+ * (texelFetch on the BC1 texture, code = round(v * 255), log decode through a
+ * 256-entry float texture), up to 14 tiles per draw, additive blending across
+ * the draws of one tile row, (3) per patch: the sparse row gathered from
+ * buffer textures, the feed (B = E + D + T x or D + T x) and the scatter back
+ * to patch order. It computes what radm_runtime_solve computes (radm/runtime.h)
+ * to float rounding, given a GPU whose BC1 decoder follows the file's rule.
+ *
+ * GL state: a call saves and restores the framebuffer binding, viewport,
+ * program, vertex array, active texture unit and the blend, depth, scissor,
+ * stencil and cull enables. It changes the texture bindings of units 0 to 15
+ * (GL_TEXTURE_2D and GL_TEXTURE_BUFFER), the GL_TEXTURE_BUFFER and
+ * GL_PIXEL_UNPACK_BUFFER buffer bindings (left 0) and the blend function. */
+#ifndef RADM_RUNTIME_GL_H
+#define RADM_RUNTIME_GL_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "radm/container.h"
+#include "radm/result.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Returns the address of GL function `name` (NULL when missing). */
+typedef void *(*radm_gl_get_proc)(void *user, const char *name);
+
+typedef struct radm_gl radm_gl;
+
+/* Loads the GL functions it needs through get_proc, checks the context
+ * (GL >= 3.3; BC1 through GL_EXT_texture_compression_s3tc or
+ * GL_COMPRESSED_RGB_S3TC_DXT1_EXT in GL_COMPRESSED_TEXTURE_FORMATS;
+ * GL_MAX_TEXTURE_SIZE >= the tile size and the target sizes;
+ * GL_MAX_TEXTURE_BUFFER_SIZE >= the sparse part; 16 texture units), and only
+ * then uploads: each present tile with glCompressedTexImage2D(
+ * GL_COMPRESSED_RGB_S3TC_DXT1_EXT) from the asset's memory, the permutation,
+ * emission and sparse part into buffer textures, the log tables, and builds
+ * the shaders. Missing functions or limits fail with RADM_ERROR_GL and a
+ * message naming what is missing, before anything is uploaded. The asset
+ * must outlive the call only (GL keeps its own copies); it must be one
+ * radm_parse accepted. Clears pending GL errors first so that it can tell
+ * its own. */
+radm_result radm_gl_create(const radm_asset *asset, radm_gl_get_proc get_proc, void *user,
+                           radm_gl **out, radm_error *err);
+
+/* radm_parse(data, size, asset) then radm_gl_create: a damaged file is
+ * refused before any GL call (get_proc is not even called). *asset is the
+ * caller's storage for the parsed views. */
+radm_result radm_gl_load_memory(const void *data, size_t size, radm_asset *asset,
+                                radm_gl_get_proc get_proc, void *user, radm_gl **out,
+                                radm_error *err);
+
+/* Deletes every GL object it made; NULL is allowed. */
+void radm_gl_destroy(radm_gl *gl);
+
+/* One frame. direct_buffer: a GL buffer object holding at least N * 3
+ * float32 (R, G, B per patch, patch order: the D of the file's feed, as
+ * radm_direct_light computes), or 0 for the runtime's own buffer filled by
+ * radm_gl_set_direct. Writes the radiosity into the output texture
+ * (*out_texture, may be NULL). Returns RADM_ERROR_GL when the buffer is too
+ * small or GL reports an error. */
+radm_result radm_gl_solve(radm_gl *gl, uint32_t direct_buffer, uint32_t *out_texture,
+                          radm_error *err);
+
+/* Uploads direct[N * 3] (patch order) into the runtime's own direct buffer. */
+radm_result radm_gl_set_direct(radm_gl *gl, const float *direct, radm_error *err);
+
+/* The runtime's own direct buffer (GL buffer name). */
+uint32_t radm_gl_direct_buffer(const radm_gl *gl);
+
+/* The output texture (GL_RGBA32F, width x height texels): patch p's
+ * radiosity is texel (p % width, p / width), rgb; alpha is 1. */
+uint32_t radm_gl_output_texture(const radm_gl *gl);
+void radm_gl_output_size(const radm_gl *gl, uint32_t *width, uint32_t *height);
+
+/* Reads the output texture back (glReadPixels) into radiosity[N * 3]: a
+ * helper for tests and tools, not for a frame loop (it stalls the GPU). */
+radm_result radm_gl_read_radiosity(radm_gl *gl, float *radiosity, radm_error *err);
+
+/* GPU memory held: the compressed image sizes of the tile textures as GL
+ * reports them (GL_TEXTURE_COMPRESSED_IMAGE_SIZE), plus the buffers and
+ * float textures. */
+size_t radm_gl_memory_bytes(const radm_gl *gl);
+
+/* The compressed bytes of the tile textures alone (as GL reports them). */
+size_t radm_gl_dense_bytes(const radm_gl *gl);
+
+/* The GL texture of tile (tile_x, tile_y), 0 for an absent tile (tests). */
+uint32_t radm_gl_tile_texture(const radm_gl *gl, uint32_t tile_x, uint32_t tile_y);
+
+/* GL_RENDERER and GL_VERSION of the context it was created on. */
+const char *radm_gl_renderer(const radm_gl *gl);
+const char *radm_gl_version(const radm_gl *gl);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

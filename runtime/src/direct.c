@@ -1,0 +1,210 @@
+/* direct.c: the direct light per patch for KHR_lights_punctual lights and
+ * emissive patches, with shadows by a voxel DDA (radm/runtime.h). */
+#include <math.h>
+#include <stdint.h>
+#include <string.h>
+
+#include "radm/runtime.h"
+#include "runtime_internal.h"
+
+static const float axis_normal[RADM_AXIS_COUNT][3] = {
+    {1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+
+/* Amanatides-Woo march of the segment a -> b through the grid. Returns 0 at
+ * the first opaque voxel, 1 when none is crossed. The voxel holding a (when
+ * skip_start) and the voxel holding b (when skip_end) do not count. */
+static int march(const radm_runtime *rt, const double a[3], const double b[3], int skip_start,
+                 int skip_end)
+{
+    const radm_meta *meta = &radm_runtime_asset(rt)->meta;
+    const double h = meta->voxel_size;
+    double ga[3], d[3], t0 = 0.0, t1 = 1.0;
+    int64_t dims[3], start[3], end[3], v[3], step[3];
+    double tmax[3], tdelta[3];
+    for (int k = 0; k < 3; k++) {
+        dims[k] = meta->grid_dims[k];
+        ga[k] = (a[k] - meta->grid_origin[k]) / h;
+        d[k] = (b[k] - meta->grid_origin[k]) / h - ga[k];
+        start[k] = (int64_t)floor(ga[k]);
+        end[k] = (int64_t)floor(ga[k] + d[k]);
+    }
+    /* Clip to the grid box [0, dims]. */
+    for (int k = 0; k < 3; k++) {
+        if (d[k] == 0.0) {
+            if (ga[k] < 0.0 || ga[k] >= (double)dims[k]) return 1;
+            continue;
+        }
+        double ta = (0.0 - ga[k]) / d[k], tb = ((double)dims[k] - ga[k]) / d[k];
+        if (ta > tb) { double s = ta; ta = tb; tb = s; }
+        if (ta > t0) t0 = ta;
+        if (tb < t1) t1 = tb;
+    }
+    if (!(t0 < t1)) return 1;
+    for (int k = 0; k < 3; k++) {
+        double p = ga[k] + d[k] * t0;
+        v[k] = (int64_t)floor(p);
+        if (v[k] < 0) v[k] = 0;
+        if (v[k] >= dims[k]) v[k] = dims[k] - 1;
+        if (d[k] > 0.0) {
+            step[k] = 1;
+            tmax[k] = ((double)(v[k] + 1) - ga[k]) / d[k];
+            tdelta[k] = 1.0 / d[k];
+        } else if (d[k] < 0.0) {
+            step[k] = -1;
+            tmax[k] = ((double)v[k] - ga[k]) / d[k];
+            tdelta[k] = -1.0 / d[k];
+        } else {
+            step[k] = 0;
+            tmax[k] = INFINITY;
+            tdelta[k] = INFINITY;
+        }
+    }
+    const uint64_t dx = (uint64_t)dims[0], dy = (uint64_t)dims[1];
+    const int64_t limit = dims[0] + dims[1] + dims[2] + 3;
+    for (int64_t n = 0; n < limit; n++) {
+        const int at_start = v[0] == start[0] && v[1] == start[1] && v[2] == start[2];
+        const int at_end = v[0] == end[0] && v[1] == end[1] && v[2] == end[2];
+        if (!(skip_start && at_start) && !(skip_end && at_end)) {
+            const uint64_t linear = (uint64_t)v[0] + dx * ((uint64_t)v[1] + dy * (uint64_t)v[2]);
+            if (radm_runtime_occupied_(rt, linear)) return 0;
+        }
+        if (at_end) break;
+        int k = tmax[0] < tmax[1] ? (tmax[0] < tmax[2] ? 0 : 2) : (tmax[1] < tmax[2] ? 1 : 2);
+        if (tmax[k] > t1) break;
+        v[k] += step[k];
+        if (v[k] < 0 || v[k] >= dims[k]) break;
+        tmax[k] += tdelta[k];
+    }
+    return 1;
+}
+
+int radm_runtime_visible(const radm_runtime *rt, const float a[3], const float b[3])
+{
+    const double da[3] = {a[0], a[1], a[2]}, db[3] = {b[0], b[1], b[2]};
+    return march(rt, da, db, 1, 1);
+}
+
+static int finite3(const float v[3])
+{
+    return isfinite(v[0]) && isfinite(v[1]) && isfinite(v[2]);
+}
+
+static radm_result check_light(const radm_light *l, uint32_t i, radm_error *err)
+{
+    const char *bad = NULL;
+    if (l->type <= RADM_LIGHT_INVALID || l->type >= RADM_LIGHT_MAX_ENUM) bad = "type";
+    else if (!finite3(l->color) || l->color[0] < 0 || l->color[1] < 0 || l->color[2] < 0) bad = "color";
+    else if (!isfinite(l->intensity) || l->intensity < 0) bad = "intensity";
+    else if (l->type != RADM_LIGHT_DIRECTIONAL && !finite3(l->position)) bad = "position";
+    else if (l->type != RADM_LIGHT_POINT &&
+             (!finite3(l->direction) ||
+              l->direction[0] * l->direction[0] + l->direction[1] * l->direction[1] +
+                      l->direction[2] * l->direction[2] <= 0.0f))
+        bad = "direction";
+    else if (l->type != RADM_LIGHT_DIRECTIONAL && (!isfinite(l->range) || l->range < 0)) bad = "range";
+    else if (l->type == RADM_LIGHT_SPOT &&
+             (!isfinite(l->inner_cone) || !isfinite(l->outer_cone) || l->inner_cone < 0 ||
+              l->outer_cone <= l->inner_cone || l->outer_cone > 1.5707964f))
+        bad = "cone angles";
+    if (bad)
+        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "light", UINT64_MAX,
+                              "light %u: invalid %s", i, bad);
+    return RADM_OK;
+}
+
+radm_result radm_direct_light(const radm_runtime *rt, const radm_light *lights,
+                              uint32_t light_count, uint32_t flags, float *direct,
+                              radm_error *err)
+{
+    const radm_asset *a = radm_runtime_asset(rt);
+    const radm_meta *meta = &a->meta;
+    const int feed_direct = meta->feed == RADM_FEED_DIRECT;
+    const int emissive = feed_direct && !(flags & RADM_DIRECT_NO_EMISSIVE);
+    const int shadows = !(flags & RADM_DIRECT_NO_SHADOWS);
+    for (uint32_t i = 0; i < light_count; i++) {
+        radm_result r = check_light(&lights[i], i, err);
+        if (r != RADM_OK) return r;
+    }
+    if (emissive && a->emitter_count == 0) {
+        for (uint32_t p = 0; p < meta->patch_count; p++)
+            if (a->patches[p].flags & RADM_PATCH_EMITTER)
+                return radm_error_set(err, RADM_ERROR_UNSUPPORTED, "", "section EMIT", UINT64_MAX,
+                                      "feed 'direct' needs the emitter columns to light from emissive "
+                                      "patches (patch %u is emissive); pass RADM_DIRECT_NO_EMISSIVE "
+                                      "or the engine's own direct light", p);
+    }
+    /* A shadow ray to a directional light runs to beyond the grid. */
+    const double reach = 4.0 * meta->voxel_size *
+                         ((double)meta->grid_dims[0] + meta->grid_dims[1] + meta->grid_dims[2] + 1);
+    for (uint32_t p = 0; p < meta->patch_count; p++) {
+        const radm_patch *pa = &a->patches[p];
+        const float *n = axis_normal[pa->axis < RADM_AXIS_COUNT ? pa->axis : 0];
+        float cf[3];
+        double c[3], o[3], irr[3] = {0, 0, 0};
+        radm_patch_center(meta, pa, cf);
+        for (int k = 0; k < 3; k++) {
+            c[k] = cf[k];
+            /* Start just inside the voxel in front of the face. */
+            o[k] = c[k] + 1e-3 * meta->voxel_size * n[k];
+        }
+        for (uint32_t i = 0; i < light_count; i++) {
+            const radm_light *l = &lights[i];
+            double L[3], dist = 0.0, atten = 1.0;
+            if (l->type == RADM_LIGHT_DIRECTIONAL) {
+                double len = sqrt((double)l->direction[0] * l->direction[0] +
+                                  (double)l->direction[1] * l->direction[1] +
+                                  (double)l->direction[2] * l->direction[2]);
+                for (int k = 0; k < 3; k++) L[k] = -l->direction[k] / len;
+            } else {
+                for (int k = 0; k < 3; k++) L[k] = l->position[k] - c[k];
+                dist = sqrt(L[0] * L[0] + L[1] * L[1] + L[2] * L[2]);
+                if (dist <= 0.0) continue;
+                for (int k = 0; k < 3; k++) L[k] /= dist;
+                atten = 1.0 / (dist * dist);
+                if (l->range > 0.0f) {
+                    double q = dist / l->range;
+                    double w = 1.0 - q * q * q * q;
+                    w = w < 0.0 ? 0.0 : w;
+                    atten *= w * w;
+                }
+                if (l->type == RADM_LIGHT_SPOT) {
+                    double dl = sqrt((double)l->direction[0] * l->direction[0] +
+                                     (double)l->direction[1] * l->direction[1] +
+                                     (double)l->direction[2] * l->direction[2]);
+                    double cd = -(L[0] * l->direction[0] + L[1] * l->direction[1] +
+                                  L[2] * l->direction[2]) / dl;
+                    double co = cos((double)l->outer_cone), ci = cos((double)l->inner_cone);
+                    double s = (cd - co) / fmax(1e-3, ci - co);
+                    s = s < 0.0 ? 0.0 : s > 1.0 ? 1.0 : s;
+                    atten *= s * s;
+                }
+            }
+            double cosine = L[0] * n[0] + L[1] * n[1] + L[2] * n[2];
+            if (cosine <= 0.0 || atten <= 0.0) continue;
+            if (shadows) {
+                double b[3];
+                int skip_end = l->type != RADM_LIGHT_DIRECTIONAL;
+                for (int k = 0; k < 3; k++)
+                    b[k] = l->type == RADM_LIGHT_DIRECTIONAL ? o[k] + L[k] * reach : l->position[k];
+                if (!march(rt, o, b, 0, skip_end)) continue;
+            }
+            for (int k = 0; k < 3; k++) irr[k] += (double)l->color[k] * l->intensity * cosine * atten;
+        }
+        if (emissive) {
+            uint32_t s = radm_runtime_storage_index_(rt, p);
+            if (s != UINT32_MAX) {
+                for (uint32_t e = 0; e < a->emitter_count; e++) {
+                    const double f = a->emitter_ff[(size_t)e * meta->matrix_size + s];
+                    const radm_patch *em = &a->patches[a->perm[a->emitter_index[e]]];
+                    for (int k = 0; k < 3; k++) irr[k] += f * em->emission[k];
+                }
+            }
+        }
+        for (int k = 0; k < 3; k++) {
+            double v = pa->albedo[k] * irr[k];
+            if (!feed_direct) v += pa->emission[k];
+            direct[(size_t)p * 3 + k] = (float)v;
+        }
+    }
+    return RADM_OK;
+}

@@ -1,0 +1,498 @@
+/* runtime.c: the CPU runtime (radm/runtime.h): BC1 palette tables, the
+ * per-frame kernel, the persistent thread pool. */
+#include "radm/runtime.h"
+
+#include <assert.h>
+#include <math.h>
+#include <pthread.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "radm/bc1.h"
+#include "radm/logcode.h"
+#include "runtime_internal.h"
+
+#define MAX_THREADS 64u
+
+/* A present tile as the kernel walks it. */
+typedef struct tile_ref {
+    const uint8_t *blocks; /* NULL: absent */
+    uint32_t blocks_x;     /* blocks per block row */
+} tile_ref;
+
+typedef struct worker {
+    struct radm_runtime *rt;
+    uint32_t index;
+    pthread_t thread;
+} worker;
+
+struct radm_runtime {
+    const radm_asset *asset;
+    uint32_t n, m, mp, channels, ts, tiles_x, tiles_y;
+    int feed_direct;
+    uint32_t *inverse;       /* N: patch -> storage index, UINT32_MAX outside the matrix */
+    uint32_t *outside;       /* patches outside the matrix */
+    uint32_t outside_count;
+    /* Float palette tables: [mode][v0][v1][4] for the R (5-bit), G (6-bit)
+     * and B (5-bit) endpoint channels, the log decode folded in. For a grey
+     * file only the G table is used, and its value goes to all three lanes. */
+    float *tab_r, *tab_g, *tab_b;
+    tile_ref *tiles;         /* tiles_y * tiles_x */
+    float *x;                /* mp * 4: direct light in storage order, lane 3 zero */
+    uint64_t *occupied;      /* sorted unique voxel linear indices (i + X*(j + Y*k)) */
+    uint32_t occupied_count;
+    size_t heap_bytes, asset_bytes;
+    /* Pool. */
+    uint32_t threads;
+    uint32_t *row_block_start; /* threads + 1: block-row ranges */
+    worker *workers;
+    uint32_t started;
+    pthread_mutex_t lock;
+    pthread_cond_t start_cond, done_cond;
+    int pool_ready;
+    uint64_t generation;
+    uint32_t pending;
+    int stop;
+    /* The job of the current frame. */
+    const float *job_direct;
+    float *job_out;
+    int job_full; /* 1: B = (E) + D + T x; 0: T x only */
+};
+
+/* ---- palette tables ----------------------------------------------------------- */
+
+/* Fills the table of one endpoint channel (k: 0 red, 1 green, 2 blue) from
+ * radm_bc1_palette itself, so the runtime decodes by exactly the rule the
+ * container library implements. Every rule is per channel: a channel's four
+ * palette values depend only on that channel's two endpoints and the mode
+ * (c0 > c1), so endpoints are crafted with the other channels chosen to force
+ * the mode. Combinations no block can have (red v0 < v1 in 4-colour mode)
+ * are filled too but never read. */
+static void build_table(float *tab, int k, radm_bc1_decoder rule, const float *lut)
+{
+    const int bits = k == 1 ? 6 : 5;
+    const int levels = 1 << bits;
+    const int shift = k == 0 ? 11 : k == 1 ? 5 : 0;
+    for (int mode = 0; mode < 2; mode++) {
+        for (int v0 = 0; v0 < levels; v0++) {
+            for (int v1 = 0; v1 < levels; v1++) {
+                unsigned c0 = (unsigned)v0 << shift, c1 = (unsigned)v1 << shift;
+                uint8_t pal[4][3];
+                if (k == 0) {
+                    if (mode && v0 == v1) c0 |= 1u << 5;
+                } else if (mode) {
+                    c0 |= 1u << 11;
+                } else {
+                    c1 |= 1u << 11;
+                }
+                radm_bc1_palette((uint16_t)c0, (uint16_t)c1, rule, pal);
+                float *dst = tab + ((((size_t)mode << (2 * bits)) | ((size_t)v0 << bits) | (size_t)v1) * 4);
+                for (int e = 0; e < 4; e++) dst[e] = lut[pal[e][k]];
+            }
+        }
+    }
+}
+
+/* ---- the kernel ----------------------------------------------------------------- */
+
+/* acc[i][c] += sum_j T[r0 + i][c0 + j] x[c0 + j][c] for one 4x4 block. */
+static inline void block_madd(const radm_runtime *rt, const uint8_t *b, const float *x,
+                              float acc[4][4])
+{
+    const unsigned c0 = (unsigned)b[0] | ((unsigned)b[1] << 8);
+    const unsigned c1 = (unsigned)b[2] | ((unsigned)b[3] << 8);
+    const uint32_t idx = (uint32_t)b[4] | ((uint32_t)b[5] << 8) | ((uint32_t)b[6] << 16) |
+                         ((uint32_t)b[7] << 24);
+    const unsigned mode = c0 > c1;
+    float pal[4][4];
+    /* c0 = c1 = 0 in 3-colour mode: every texel is code 0 or black, i.e. 0. */
+    if ((c0 | c1) == 0) return;
+    const float *pg = rt->tab_g + (((mode << 12) | (((c0 >> 5) & 63u) << 6) | ((c1 >> 5) & 63u)) * 4);
+    if (rt->channels == 3) {
+        const float *pr = rt->tab_r + (((mode << 10) | ((c0 >> 11) << 5) | (c1 >> 11)) * 4);
+        const float *pb = rt->tab_b + (((mode << 10) | ((c0 & 31u) << 5) | (c1 & 31u)) * 4);
+        for (int e = 0; e < 4; e++) {
+            pal[e][0] = pr[e];
+            pal[e][1] = pg[e];
+            pal[e][2] = pb[e];
+            pal[e][3] = 0.0f;
+        }
+    } else {
+        for (int e = 0; e < 4; e++) {
+            pal[e][0] = pg[e];
+            pal[e][1] = pg[e];
+            pal[e][2] = pg[e];
+            pal[e][3] = 0.0f;
+        }
+    }
+    for (int i = 0; i < 4; i++) {
+        const unsigned row = idx >> (8 * i);
+        for (int j = 0; j < 4; j++) {
+            const float *p = pal[(row >> (2 * j)) & 3u];
+            const float *xj = x + 4 * j;
+            for (int c = 0; c < 4; c++) acc[i][c] += p[c] * xj[c];
+        }
+    }
+}
+
+/* The rows of block rows [br0, br1): dense, sparse, then the output. */
+static void run_rows(radm_runtime *rt, uint32_t br0, uint32_t br1)
+{
+    const radm_asset *a = rt->asset;
+    const float *x = rt->x;
+    const radm_patch *patches = a->patches;
+    for (uint32_t br = br0; br < br1; br++) {
+        float acc[4][4] = {{0}};
+        const uint32_t r0 = br * 4;
+        const uint32_t ty = r0 / rt->ts;
+        const uint32_t local = (r0 - ty * rt->ts) / 4;
+        const tile_ref *row_tiles = rt->tiles + (size_t)ty * rt->tiles_x;
+        for (uint32_t tx = 0; tx < rt->tiles_x; tx++) {
+            const tile_ref *t = &row_tiles[tx];
+            if (!t->blocks) continue;
+            const uint8_t *b = t->blocks + (size_t)local * t->blocks_x * 8;
+            const float *xc = x + (size_t)tx * rt->ts * 4;
+            for (uint32_t bx = 0; bx < t->blocks_x; bx++) block_madd(rt, b + 8 * bx, xc + 16 * bx, acc);
+        }
+        for (uint32_t i = 0; i < 4; i++) {
+            const uint32_t s = r0 + i;
+            if (s >= rt->m) break;
+            if (a->has_sparse) {
+                const uint32_t k0 = a->sparse_row_start[s], k1 = a->sparse_row_start[s + 1];
+                for (uint32_t k = k0; k < k1; k++) {
+                    const float *xs = x + (size_t)a->sparse_col[k] * 4;
+                    if (rt->channels == 3) {
+                        const float *v = a->sparse_value + (size_t)k * 3;
+                        for (int c = 0; c < 3; c++) acc[i][c] += v[c] * xs[c];
+                    } else {
+                        const float v = a->sparse_value[k];
+                        for (int c = 0; c < 3; c++) acc[i][c] += v * xs[c];
+                    }
+                }
+            }
+            const uint32_t p = a->perm[s];
+            float *out = rt->job_out + (size_t)p * 3;
+            if (rt->job_full) {
+                const float *d = rt->job_direct + (size_t)p * 3;
+                for (int c = 0; c < 3; c++) {
+                    float base = d[c];
+                    if (rt->feed_direct) base += patches[p].emission[c];
+                    out[c] = base + acc[i][c];
+                }
+            } else {
+                for (int c = 0; c < 3; c++) out[c] = acc[i][c];
+            }
+        }
+    }
+}
+
+static void run_share(radm_runtime *rt, uint32_t index)
+{
+    run_rows(rt, rt->row_block_start[index], rt->row_block_start[index + 1]);
+}
+
+static void *worker_main(void *arg)
+{
+    worker *w = arg;
+    radm_runtime *rt = w->rt;
+    uint64_t seen = 0;
+    for (;;) {
+        pthread_mutex_lock(&rt->lock);
+        while (rt->generation == seen && !rt->stop) pthread_cond_wait(&rt->start_cond, &rt->lock);
+        if (rt->stop) {
+            pthread_mutex_unlock(&rt->lock);
+            break;
+        }
+        seen = rt->generation;
+        pthread_mutex_unlock(&rt->lock);
+        run_share(rt, w->index);
+        pthread_mutex_lock(&rt->lock);
+        if (--rt->pending == 0) pthread_cond_signal(&rt->done_cond);
+        pthread_mutex_unlock(&rt->lock);
+    }
+    return NULL;
+}
+
+static void run_frame(radm_runtime *rt, const float *direct, float *out, int full)
+{
+    const radm_asset *a = rt->asset;
+    assert(direct && out && direct != out);
+    /* Gather x in storage order before any row needs any column. */
+    for (uint32_t s = 0; s < rt->m; s++) {
+        const float *d = direct + (size_t)a->perm[s] * 3;
+        float *xs = rt->x + (size_t)s * 4;
+        xs[0] = d[0];
+        xs[1] = d[1];
+        xs[2] = d[2];
+    }
+    rt->job_direct = direct;
+    rt->job_out = out;
+    rt->job_full = full;
+    if (rt->started) {
+        pthread_mutex_lock(&rt->lock);
+        rt->pending = rt->started;
+        rt->generation++;
+        pthread_cond_broadcast(&rt->start_cond);
+        pthread_mutex_unlock(&rt->lock);
+    }
+    run_share(rt, 0);
+    if (rt->started) {
+        pthread_mutex_lock(&rt->lock);
+        while (rt->pending) pthread_cond_wait(&rt->done_cond, &rt->lock);
+        pthread_mutex_unlock(&rt->lock);
+    }
+    for (uint32_t i = 0; i < rt->outside_count; i++) {
+        const uint32_t p = rt->outside[i];
+        for (int c = 0; c < 3; c++) {
+            float v = 0.0f;
+            if (full) {
+                v = direct[(size_t)p * 3 + c];
+                if (rt->feed_direct) v += a->patches[p].emission[c];
+            }
+            out[(size_t)p * 3 + c] = v;
+        }
+    }
+}
+
+void radm_runtime_solve(radm_runtime *rt, const float *direct, float *radiosity)
+{
+    run_frame(rt, direct, radiosity, 1);
+}
+
+void radm_runtime_transfer(radm_runtime *rt, const float *direct, float *out)
+{
+    run_frame(rt, direct, out, 0);
+}
+
+/* ---- create / destroy ------------------------------------------------------------ */
+
+static int cmp_u64(const void *pa, const void *pb)
+{
+    uint64_t a = *(const uint64_t *)pa, b = *(const uint64_t *)pb;
+    return a < b ? -1 : a > b;
+}
+
+static void *counted_calloc(radm_runtime *rt, size_t count, size_t size)
+{
+    if (count && size > SIZE_MAX / count) return NULL;
+    void *p = calloc(count ? count : 1, size);
+    if (p) rt->heap_bytes += count * size;
+    return p;
+}
+
+radm_result radm_runtime_create(const radm_asset *asset, uint32_t threads, radm_runtime **out,
+                                radm_error *err)
+{
+    assert(asset && out);
+    *out = NULL;
+    const radm_meta *meta = &asset->meta;
+    if (meta->dense_codec != RADM_CODEC_BC1)
+        return radm_error_set(err, RADM_ERROR_UNSUPPORTED, "", "section META", UINT64_MAX,
+                              "dense codec %u is not BC1", meta->dense_codec);
+    if (!radm_bc1_decoder_valid((int)meta->bc1_decoder))
+        return radm_error_set(err, RADM_ERROR_UNSUPPORTED, "", "section META", UINT64_MAX,
+                              "unknown BC1 decoder rule %u", meta->bc1_decoder);
+    if (meta->channel_count != 1 && meta->channel_count != 3)
+        return radm_error_set(err, RADM_ERROR_UNSUPPORTED, "", "section META", UINT64_MAX,
+                              "channel count %u (1 or 3 supported)", meta->channel_count);
+    if (meta->feed != RADM_FEED_DIRECT && meta->feed != RADM_FEED_EMISSION)
+        return radm_error_set(err, RADM_ERROR_UNSUPPORTED, "", "section META", UINT64_MAX,
+                              "unknown feed %u", meta->feed);
+    radm_runtime *rt = calloc(1, sizeof *rt);
+    if (!rt) return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "runtime", UINT64_MAX, "out of memory");
+    rt->heap_bytes = sizeof *rt;
+    rt->asset = asset;
+    rt->n = meta->patch_count;
+    rt->m = meta->matrix_size;
+    rt->mp = asset->padded_size;
+    rt->channels = meta->channel_count;
+    rt->ts = meta->tile_size;
+    rt->tiles_x = asset->tiles_x;
+    rt->tiles_y = asset->tiles_y;
+    rt->feed_direct = meta->feed == RADM_FEED_DIRECT;
+
+    rt->inverse = counted_calloc(rt, rt->n, sizeof *rt->inverse);
+    rt->tab_g = counted_calloc(rt, 2u * 64 * 64 * 4, sizeof(float));
+    if (rt->channels == 3) {
+        rt->tab_r = counted_calloc(rt, 2u * 32 * 32 * 4, sizeof(float));
+        rt->tab_b = counted_calloc(rt, 2u * 32 * 32 * 4, sizeof(float));
+    }
+    rt->tiles = counted_calloc(rt, (size_t)rt->tiles_x * rt->tiles_y, sizeof *rt->tiles);
+    rt->x = counted_calloc(rt, (size_t)rt->mp * 4 + 16, sizeof(float));
+    rt->occupied = counted_calloc(rt, rt->n, sizeof *rt->occupied);
+    if (!rt->inverse || !rt->tab_g || (rt->channels == 3 && (!rt->tab_r || !rt->tab_b)) ||
+        !rt->tiles || !rt->x || !rt->occupied) {
+        radm_runtime_destroy(rt);
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "runtime", UINT64_MAX,
+                              "out of memory for a runtime of %u patches", meta->patch_count);
+    }
+
+    /* Permutation and the patches outside the matrix. */
+    for (uint32_t p = 0; p < rt->n; p++) rt->inverse[p] = UINT32_MAX;
+    for (uint32_t s = 0; s < rt->m; s++) rt->inverse[asset->perm[s]] = s;
+    rt->outside_count = rt->n - rt->m;
+    rt->outside = counted_calloc(rt, rt->outside_count, sizeof *rt->outside);
+    if (!rt->outside) {
+        radm_runtime_destroy(rt);
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "runtime", UINT64_MAX, "out of memory");
+    }
+    for (uint32_t p = 0, k = 0; p < rt->n; p++)
+        if (rt->inverse[p] == UINT32_MAX && k < rt->outside_count) rt->outside[k++] = p;
+
+    /* Palette tables with the log decode folded in. */
+    {
+        float lut[3][256];
+        const radm_bc1_decoder rule = (radm_bc1_decoder)meta->bc1_decoder;
+        memset(lut, 0, sizeof lut);
+        for (uint32_t c = 0; c < 3; c++)
+            if (c < rt->channels)
+                radm_logcode_table(meta->channel[c].vmax, meta->channel[c].log_range, &lut[c][0]);
+        if (rt->channels == 3) {
+            build_table(rt->tab_r, 0, rule, lut[0]);
+            build_table(rt->tab_g, 1, rule, lut[1]);
+            build_table(rt->tab_b, 2, rule, lut[2]);
+        } else {
+            /* Grey: the value is in the G code (SPEC.md 9). */
+            build_table(rt->tab_g, 1, rule, lut[0]);
+        }
+    }
+
+    /* Tiles. */
+    for (uint32_t ty = 0; ty < rt->tiles_y; ty++) {
+        for (uint32_t tx = 0; tx < rt->tiles_x; tx++) {
+            size_t bytes = 0;
+            uint32_t w = 0, h = 0;
+            tile_ref *t = &rt->tiles[(size_t)ty * rt->tiles_x + tx];
+            t->blocks = radm_tile_blocks(asset, tx, ty, &bytes);
+            radm_tile_extent(asset, tx, ty, &w, &h);
+            t->blocks_x = w / 4;
+            rt->asset_bytes += bytes;
+        }
+    }
+    rt->asset_bytes += (size_t)rt->m * sizeof(uint32_t);
+    if (asset->has_sparse)
+        rt->asset_bytes += (size_t)(rt->m + 1) * 4 + (size_t)asset->sparse_nnz * 4 * (1 + rt->channels);
+
+    /* Occupancy for the shadow march. */
+    {
+        const uint64_t dx = meta->grid_dims[0], dy = meta->grid_dims[1];
+        for (uint32_t p = 0; p < rt->n; p++) {
+            const radm_patch *pa = &asset->patches[p];
+            rt->occupied[p] = pa->voxel[0] + dx * (pa->voxel[1] + dy * (uint64_t)pa->voxel[2]);
+        }
+        qsort(rt->occupied, rt->n, sizeof *rt->occupied, cmp_u64);
+        uint32_t k = 0;
+        for (uint32_t p = 0; p < rt->n; p++)
+            if (k == 0 || rt->occupied[k - 1] != rt->occupied[p]) rt->occupied[k++] = rt->occupied[p];
+        rt->occupied_count = k;
+    }
+
+    /* Threads: block rows split evenly (the work per block row is about the
+     * same: every row crosses all column tiles). */
+    if (threads == 0) {
+        long online = sysconf(_SC_NPROCESSORS_ONLN);
+        threads = online > 0 ? (uint32_t)online : 1u;
+    }
+    if (threads > MAX_THREADS) threads = MAX_THREADS;
+    const uint32_t block_rows = rt->mp / 4;
+    if (threads > block_rows && block_rows > 0) threads = block_rows;
+    if (threads == 0) threads = 1;
+    rt->threads = threads;
+    rt->row_block_start = counted_calloc(rt, threads + 1, sizeof *rt->row_block_start);
+    rt->workers = counted_calloc(rt, threads, sizeof *rt->workers);
+    if (!rt->row_block_start || !rt->workers) {
+        radm_runtime_destroy(rt);
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "runtime", UINT64_MAX, "out of memory");
+    }
+    for (uint32_t t = 0; t <= threads; t++)
+        rt->row_block_start[t] = (uint32_t)((uint64_t)block_rows * t / threads);
+    if (pthread_mutex_init(&rt->lock, NULL) != 0) {
+        radm_runtime_destroy(rt);
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "runtime", UINT64_MAX, "no mutex");
+    }
+    if (pthread_cond_init(&rt->start_cond, NULL) != 0) {
+        pthread_mutex_destroy(&rt->lock);
+        radm_runtime_destroy(rt);
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "runtime", UINT64_MAX, "no condition variable");
+    }
+    if (pthread_cond_init(&rt->done_cond, NULL) != 0) {
+        pthread_cond_destroy(&rt->start_cond);
+        pthread_mutex_destroy(&rt->lock);
+        radm_runtime_destroy(rt);
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "runtime", UINT64_MAX, "no condition variable");
+    }
+    rt->pool_ready = 1;
+    for (uint32_t t = 1; t < threads; t++) {
+        worker *w = &rt->workers[t];
+        w->rt = rt;
+        w->index = t;
+        if (pthread_create(&w->thread, NULL, worker_main, w) != 0) {
+            radm_runtime_destroy(rt);
+            return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "runtime", UINT64_MAX,
+                                  "could not start worker thread %u", t);
+        }
+        rt->started++;
+    }
+    *out = rt;
+    return RADM_OK;
+}
+
+void radm_runtime_destroy(radm_runtime *rt)
+{
+    if (!rt) return;
+    if (rt->pool_ready) {
+        pthread_mutex_lock(&rt->lock);
+        rt->stop = 1;
+        pthread_cond_broadcast(&rt->start_cond);
+        pthread_mutex_unlock(&rt->lock);
+        for (uint32_t t = 1; t <= rt->started; t++) pthread_join(rt->workers[t].thread, NULL);
+        pthread_cond_destroy(&rt->done_cond);
+        pthread_cond_destroy(&rt->start_cond);
+        pthread_mutex_destroy(&rt->lock);
+    }
+    free(rt->inverse);
+    free(rt->outside);
+    free(rt->tab_r);
+    free(rt->tab_g);
+    free(rt->tab_b);
+    free(rt->tiles);
+    free(rt->x);
+    free(rt->occupied);
+    free(rt->row_block_start);
+    free(rt->workers);
+    free(rt);
+}
+
+const radm_asset *radm_runtime_asset(const radm_runtime *rt)
+{
+    return rt->asset;
+}
+
+uint32_t radm_runtime_threads(const radm_runtime *rt)
+{
+    return rt->threads;
+}
+
+size_t radm_runtime_memory_bytes(const radm_runtime *rt)
+{
+    return rt->heap_bytes + rt->asset_bytes;
+}
+
+/* ---- shared with direct.c ----------------------------------------------------------- */
+
+int radm_runtime_occupied_(const radm_runtime *rt, uint64_t linear)
+{
+    uint32_t lo = 0, hi = rt->occupied_count;
+    while (lo < hi) {
+        uint32_t mid = lo + (hi - lo) / 2;
+        if (rt->occupied[mid] < linear) lo = mid + 1;
+        else hi = mid;
+    }
+    return lo < rt->occupied_count && rt->occupied[lo] == linear;
+}
+
+uint32_t radm_runtime_storage_index_(const radm_runtime *rt, uint32_t patch)
+{
+    return rt->inverse[patch];
+}

@@ -1,0 +1,870 @@
+/* runtime_gl.c: the OpenGL 3.3 core runtime (radm/runtime_gl.h). */
+#include "radm/runtime_gl.h"
+
+#include <assert.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <GL/glcorearb.h>
+
+#include "radm/logcode.h"
+
+#ifndef GL_COMPRESSED_RGB_S3TC_DXT1_EXT
+#define GL_COMPRESSED_RGB_S3TC_DXT1_EXT 0x83F0
+#endif
+
+/* Tiles one draw of the matrix pass samples (units 2..15; 0 and 1 hold the
+ * direct light and the log table). 16 units is GL 3.3's guaranteed minimum. */
+#define SLOTS 14
+#define OUT_WIDTH_MAX 1024u
+
+/* The GL functions the runtime calls, loaded through the engine's get_proc. */
+#define RADM_GL_FUNCTIONS(X)                                                   \
+    X(PFNGLGETERRORPROC, GetError)                                             \
+    X(PFNGLGETSTRINGPROC, GetString)                                           \
+    X(PFNGLGETSTRINGIPROC, GetStringi)                                         \
+    X(PFNGLGETINTEGERVPROC, GetIntegerv)                                       \
+    X(PFNGLGETTEXLEVELPARAMETERIVPROC, GetTexLevelParameteriv)                 \
+    X(PFNGLGENTEXTURESPROC, GenTextures)                                       \
+    X(PFNGLDELETETEXTURESPROC, DeleteTextures)                                 \
+    X(PFNGLBINDTEXTUREPROC, BindTexture)                                       \
+    X(PFNGLTEXPARAMETERIPROC, TexParameteri)                                   \
+    X(PFNGLTEXIMAGE2DPROC, TexImage2D)                                         \
+    X(PFNGLCOMPRESSEDTEXIMAGE2DPROC, CompressedTexImage2D)                     \
+    X(PFNGLTEXBUFFERPROC, TexBuffer)                                           \
+    X(PFNGLACTIVETEXTUREPROC, ActiveTexture)                                   \
+    X(PFNGLGENBUFFERSPROC, GenBuffers)                                         \
+    X(PFNGLDELETEBUFFERSPROC, DeleteBuffers)                                   \
+    X(PFNGLBINDBUFFERPROC, BindBuffer)                                         \
+    X(PFNGLBUFFERDATAPROC, BufferData)                                         \
+    X(PFNGLBUFFERSUBDATAPROC, BufferSubData)                                   \
+    X(PFNGLGETBUFFERPARAMETERIVPROC, GetBufferParameteriv)                     \
+    X(PFNGLCREATESHADERPROC, CreateShader)                                     \
+    X(PFNGLSHADERSOURCEPROC, ShaderSource)                                     \
+    X(PFNGLCOMPILESHADERPROC, CompileShader)                                   \
+    X(PFNGLGETSHADERIVPROC, GetShaderiv)                                       \
+    X(PFNGLGETSHADERINFOLOGPROC, GetShaderInfoLog)                             \
+    X(PFNGLDELETESHADERPROC, DeleteShader)                                     \
+    X(PFNGLCREATEPROGRAMPROC, CreateProgram)                                   \
+    X(PFNGLATTACHSHADERPROC, AttachShader)                                     \
+    X(PFNGLLINKPROGRAMPROC, LinkProgram)                                       \
+    X(PFNGLGETPROGRAMIVPROC, GetProgramiv)                                     \
+    X(PFNGLGETPROGRAMINFOLOGPROC, GetProgramInfoLog)                           \
+    X(PFNGLUSEPROGRAMPROC, UseProgram)                                         \
+    X(PFNGLDELETEPROGRAMPROC, DeleteProgram)                                   \
+    X(PFNGLGETUNIFORMLOCATIONPROC, GetUniformLocation)                         \
+    X(PFNGLUNIFORM1IPROC, Uniform1i)                                           \
+    X(PFNGLUNIFORM1IVPROC, Uniform1iv)                                         \
+    X(PFNGLGENFRAMEBUFFERSPROC, GenFramebuffers)                               \
+    X(PFNGLDELETEFRAMEBUFFERSPROC, DeleteFramebuffers)                         \
+    X(PFNGLBINDFRAMEBUFFERPROC, BindFramebuffer)                               \
+    X(PFNGLFRAMEBUFFERTEXTURE2DPROC, FramebufferTexture2D)                     \
+    X(PFNGLCHECKFRAMEBUFFERSTATUSPROC, CheckFramebufferStatus)                 \
+    X(PFNGLGENVERTEXARRAYSPROC, GenVertexArrays)                               \
+    X(PFNGLDELETEVERTEXARRAYSPROC, DeleteVertexArrays)                         \
+    X(PFNGLBINDVERTEXARRAYPROC, BindVertexArray)                               \
+    X(PFNGLDRAWARRAYSPROC, DrawArrays)                                         \
+    X(PFNGLVIEWPORTPROC, Viewport)                                             \
+    X(PFNGLENABLEPROC, Enable)                                                 \
+    X(PFNGLDISABLEPROC, Disable)                                               \
+    X(PFNGLISENABLEDPROC, IsEnabled)                                           \
+    X(PFNGLBLENDFUNCPROC, BlendFunc)                                           \
+    X(PFNGLBLENDEQUATIONPROC, BlendEquation)                                   \
+    X(PFNGLCOLORMASKPROC, ColorMask)                                           \
+    X(PFNGLCLEARCOLORPROC, ClearColor)                                         \
+    X(PFNGLCLEARPROC, Clear)                                                   \
+    X(PFNGLREADPIXELSPROC, ReadPixels)                                         \
+    X(PFNGLPIXELSTOREIPROC, PixelStorei)
+
+typedef struct gl_api {
+#define RADM_GL_FIELD(type, name) type name;
+    RADM_GL_FUNCTIONS(RADM_GL_FIELD)
+#undef RADM_GL_FIELD
+} gl_api;
+
+/* The present tiles of one tile row, in groups of at most SLOTS per draw. */
+typedef struct tile_tex {
+    GLuint texture;
+    uint32_t tx, width;
+} tile_tex;
+
+struct radm_gl {
+    gl_api f;
+    uint32_t n, m, mp, ts, tiles_x, tiles_y, channels, feed_direct;
+    uint32_t out_w, out_h;
+    GLuint *tile_textures;   /* tiles_y * tiles_x, 0 when absent */
+    tile_tex *row_tiles;     /* the present tiles, row by row */
+    uint32_t *row_first;     /* tiles_y + 1: index into row_tiles */
+    GLuint tex_lut, tex_x, tex_acc, tex_out;
+    GLuint fbo_x, fbo_acc, fbo_out, vao;
+    GLuint buf_direct, buf_perm, buf_inverse, buf_emission, buf_row_start, buf_col, buf_val;
+    GLuint tbo_direct, tbo_perm, tbo_inverse, tbo_emission, tbo_row_start, tbo_col, tbo_val;
+    GLuint attached_direct;  /* the buffer tbo_direct currently views */
+    GLuint prog_gather, prog_dense, prog_final;
+    GLint loc_count, loc_w, loc_tx;
+    int has_sparse;
+    size_t dense_bytes, other_bytes;
+    float *readback;         /* out_w * out_h * 4 */
+    char renderer[128], version[128];
+};
+
+/* ---- small helpers -------------------------------------------------------- */
+
+#define gl_fail(err, where, ...) radm_error_set((err), RADM_ERROR_GL, "", (where), UINT64_MAX, __VA_ARGS__)
+
+static radm_result check_gl_error(radm_gl *gl, const char *where, radm_error *err)
+{
+    GLenum e = gl->f.GetError();
+    if (e == GL_NO_ERROR) return RADM_OK;
+    while (gl->f.GetError() != GL_NO_ERROR) {}
+    return radm_error_set(err, RADM_ERROR_GL, "", where, UINT64_MAX, "GL error 0x%04x during %s",
+                          (unsigned)e, where);
+}
+
+static int has_s3tc(const gl_api *f)
+{
+    GLint count = 0;
+    f->GetIntegerv(GL_NUM_EXTENSIONS, &count);
+    for (GLint i = 0; i < count; i++) {
+        const char *e = (const char *)f->GetStringi(GL_EXTENSIONS, (GLuint)i);
+        if (e && (strcmp(e, "GL_EXT_texture_compression_s3tc") == 0 ||
+                  strcmp(e, "GL_EXT_texture_compression_dxt1") == 0))
+            return 1;
+    }
+    GLint formats = 0;
+    f->GetIntegerv(GL_NUM_COMPRESSED_TEXTURE_FORMATS, &formats);
+    if (formats > 0 && formats < 4096) {
+        GLint list[4096];
+        f->GetIntegerv(GL_COMPRESSED_TEXTURE_FORMATS, list);
+        for (GLint i = 0; i < formats; i++)
+            if (list[i] == GL_COMPRESSED_RGB_S3TC_DXT1_EXT) return 1;
+    }
+    return 0;
+}
+
+/* ---- shaders ---------------------------------------------------------------- */
+
+static const char vs_source[] =
+    "#version 330 core\n"
+    "void main() {\n"
+    "    vec2 p = vec2(gl_VertexID == 1 ? 3.0 : -1.0, gl_VertexID == 2 ? 3.0 : -1.0);\n"
+    "    gl_Position = vec4(p, 0.0, 1.0);\n"
+    "}\n";
+
+static const char fs_gather[] =
+    "#version 330 core\n"
+    "uniform samplerBuffer u_direct;\n"
+    "uniform isamplerBuffer u_perm;\n"
+    "uniform int u_m;\n"
+    "uniform int u_ts;\n"
+    "layout(location = 0) out vec4 o;\n"
+    "void main() {\n"
+    "    ivec2 f = ivec2(gl_FragCoord.xy);\n"
+    "    int s = f.y * u_ts + f.x;\n"
+    "    vec3 d = vec3(0.0);\n"
+    "    if (s < u_m) {\n"
+    "        int p = texelFetch(u_perm, s).r;\n"
+    "        d = vec3(texelFetch(u_direct, 3 * p).r, texelFetch(u_direct, 3 * p + 1).r,\n"
+    "                 texelFetch(u_direct, 3 * p + 2).r);\n"
+    "    }\n"
+    "    o = vec4(d, 0.0);\n"
+    "}\n";
+
+/* The matrix pass; the tile samplers and their calls are generated below
+ * because GLSL 3.30 indexes sampler arrays only with constants. */
+static const char fs_dense_head[] =
+    "#version 330 core\n"
+    "uniform sampler2D u_x;\n"
+    "uniform sampler2D u_lut;\n"
+    "uniform int u_count;\n"
+    "uniform int u_w[14];\n"
+    "uniform int u_tx[14];\n"
+    "layout(location = 0) out vec4 o;\n"
+    "vec3 decode(vec3 t) {\n"
+    "    ivec3 q = ivec3(t * 255.0 + 0.5);\n"
+    "#ifdef RADM_GREY\n"
+    "    return vec3(texelFetch(u_lut, ivec2(q.g, 0), 0).r);\n"
+    "#else\n"
+    "    return vec3(texelFetch(u_lut, ivec2(q.r, 0), 0).r, texelFetch(u_lut, ivec2(q.g, 0), 0).g,\n"
+    "                texelFetch(u_lut, ivec2(q.b, 0), 0).b);\n"
+    "#endif\n"
+    "}\n"
+    "vec3 tile_sum(sampler2D t, int w, int tx, int row) {\n"
+    "    vec3 acc = vec3(0.0);\n"
+    "    for (int c = 0; c < w; c++)\n"
+    "        acc += decode(texelFetch(t, ivec2(c, row), 0).rgb) * texelFetch(u_x, ivec2(c, tx), 0).rgb;\n"
+    "    return acc;\n"
+    "}\n";
+
+static const char fs_final[] =
+    "#version 330 core\n"
+    "uniform samplerBuffer u_direct;\n"
+    "uniform isamplerBuffer u_inverse;\n"
+    "uniform samplerBuffer u_emission;\n"
+    "uniform isamplerBuffer u_row_start;\n"
+    "uniform isamplerBuffer u_col;\n"
+    "uniform samplerBuffer u_val;\n"
+    "uniform sampler2D u_acc;\n"
+    "uniform sampler2D u_x;\n"
+    "uniform int u_n;\n"
+    "uniform int u_w;\n"
+    "uniform int u_ts;\n"
+    "uniform int u_feed_direct;\n"
+    "uniform int u_has_sparse;\n"
+    "uniform int u_channels;\n"
+    "layout(location = 0) out vec4 o;\n"
+    "void main() {\n"
+    "    ivec2 f = ivec2(gl_FragCoord.xy);\n"
+    "    int p = f.y * u_w + f.x;\n"
+    "    if (p >= u_n) { o = vec4(0.0); return; }\n"
+    "    vec3 b = vec3(texelFetch(u_direct, 3 * p).r, texelFetch(u_direct, 3 * p + 1).r,\n"
+    "                  texelFetch(u_direct, 3 * p + 2).r);\n"
+    "    if (u_feed_direct != 0) b += texelFetch(u_emission, p).rgb;\n"
+    "    int s = texelFetch(u_inverse, p).r;\n"
+    "    if (s >= 0) {\n"
+    "        vec3 acc = texelFetch(u_acc, ivec2(s % u_ts, s / u_ts), 0).rgb;\n"
+    "        if (u_has_sparse != 0) {\n"
+    "            int k1 = texelFetch(u_row_start, s + 1).r;\n"
+    "            for (int k = texelFetch(u_row_start, s).r; k < k1; k++) {\n"
+    "                int col = texelFetch(u_col, k).r;\n"
+    "                vec3 v = u_channels == 3 ? vec3(texelFetch(u_val, 3 * k).r,\n"
+    "                    texelFetch(u_val, 3 * k + 1).r, texelFetch(u_val, 3 * k + 2).r)\n"
+    "                    : vec3(texelFetch(u_val, k).r);\n"
+    "                acc += v * texelFetch(u_x, ivec2(col % u_ts, col / u_ts), 0).rgb;\n"
+    "            }\n"
+    "        }\n"
+    "        b += acc;\n"
+    "    }\n"
+    "    o = vec4(b, 1.0);\n"
+    "}\n";
+
+static radm_result compile(radm_gl *gl, GLenum type, const char *const *parts, GLsizei count,
+                           const char *what, GLuint *out, radm_error *err)
+{
+    GLuint sh = gl->f.CreateShader(type);
+    GLint ok = 0;
+    gl->f.ShaderSource(sh, count, parts, NULL);
+    gl->f.CompileShader(sh);
+    gl->f.GetShaderiv(sh, GL_COMPILE_STATUS, &ok);
+    if (!ok) {
+        char log[200] = {0};
+        gl->f.GetShaderInfoLog(sh, (GLsizei)sizeof log - 1, NULL, log);
+        for (char *c = log; *c; c++)
+            if (*c == '\n') *c = ' ';
+        gl->f.DeleteShader(sh);
+        return radm_error_set(err, RADM_ERROR_GL, "", "shader", UINT64_MAX,
+                              "the %s shader does not compile: %s", what, log);
+    }
+    *out = sh;
+    return RADM_OK;
+}
+
+static radm_result build_program(radm_gl *gl, const char *const *fs_parts, GLsizei fs_count,
+                                 const char *what, GLuint *out, radm_error *err)
+{
+    const char *vs_parts[1] = {vs_source};
+    GLuint vs = 0, fs = 0;
+    radm_result r = compile(gl, GL_VERTEX_SHADER, vs_parts, 1, "vertex", &vs, err);
+    if (r != RADM_OK) return r;
+    r = compile(gl, GL_FRAGMENT_SHADER, fs_parts, fs_count, what, &fs, err);
+    if (r != RADM_OK) {
+        gl->f.DeleteShader(vs);
+        return r;
+    }
+    GLuint prog = gl->f.CreateProgram();
+    GLint ok = 0;
+    gl->f.AttachShader(prog, vs);
+    gl->f.AttachShader(prog, fs);
+    gl->f.LinkProgram(prog);
+    gl->f.DeleteShader(vs);
+    gl->f.DeleteShader(fs);
+    gl->f.GetProgramiv(prog, GL_LINK_STATUS, &ok);
+    if (!ok) {
+        char log[200] = {0};
+        gl->f.GetProgramInfoLog(prog, (GLsizei)sizeof log - 1, NULL, log);
+        for (char *c = log; *c; c++)
+            if (*c == '\n') *c = ' ';
+        gl->f.DeleteProgram(prog);
+        return radm_error_set(err, RADM_ERROR_GL, "", "shader", UINT64_MAX,
+                              "the %s program does not link: %s", what, log);
+    }
+    *out = prog;
+    return RADM_OK;
+}
+
+static void set_int(radm_gl *gl, GLuint prog, const char *name, GLint v)
+{
+    GLint loc = gl->f.GetUniformLocation(prog, name);
+    if (loc >= 0) gl->f.Uniform1i(loc, v);
+}
+
+/* ---- objects ------------------------------------------------------------------ */
+
+static GLuint make_float_texture(radm_gl *gl, uint32_t w, uint32_t h, const float *data)
+{
+    GLuint t = 0;
+    gl->f.GenTextures(1, &t);
+    gl->f.BindTexture(GL_TEXTURE_2D, t);
+    gl->f.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+    gl->f.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    gl->f.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAX_LEVEL, 0);
+    gl->f.TexImage2D(GL_TEXTURE_2D, 0, GL_RGBA32F, (GLsizei)w, (GLsizei)h, 0, GL_RGBA, GL_FLOAT, data);
+    gl->other_bytes += (size_t)w * h * 16;
+    return t;
+}
+
+static GLuint make_fbo(radm_gl *gl, GLuint texture)
+{
+    GLuint f = 0;
+    gl->f.GenFramebuffers(1, &f);
+    gl->f.BindFramebuffer(GL_FRAMEBUFFER, f);
+    gl->f.FramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, texture, 0);
+    return f;
+}
+
+/* A buffer and a buffer texture viewing it (at least 16 bytes, so that an
+ * empty part still gives a valid texture). */
+static void make_tbo(radm_gl *gl, const void *data, size_t bytes, GLenum format, GLuint *buffer,
+                     GLuint *texture)
+{
+    static const uint32_t zeros[4] = {0, 0, 0, 0};
+    if (bytes == 0) {
+        data = zeros;
+        bytes = sizeof zeros;
+    }
+    gl->f.GenBuffers(1, buffer);
+    gl->f.BindBuffer(GL_TEXTURE_BUFFER, *buffer);
+    gl->f.BufferData(GL_TEXTURE_BUFFER, (GLsizeiptr)bytes, data, data ? GL_STATIC_DRAW : GL_DYNAMIC_DRAW);
+    gl->f.GenTextures(1, texture);
+    gl->f.BindTexture(GL_TEXTURE_BUFFER, *texture);
+    gl->f.TexBuffer(GL_TEXTURE_BUFFER, format, *buffer);
+    gl->f.BindBuffer(GL_TEXTURE_BUFFER, 0);
+    gl->other_bytes += bytes;
+}
+
+/* Saved engine state (see the header). */
+typedef struct gl_state {
+    GLint draw_fbo, read_fbo, program, vao, active, viewport[4];
+    GLboolean blend, depth, scissor, stencil, cull;
+} gl_state;
+
+static void save_state(radm_gl *gl, gl_state *s)
+{
+    gl->f.GetIntegerv(GL_DRAW_FRAMEBUFFER_BINDING, &s->draw_fbo);
+    gl->f.GetIntegerv(GL_READ_FRAMEBUFFER_BINDING, &s->read_fbo);
+    gl->f.GetIntegerv(GL_CURRENT_PROGRAM, &s->program);
+    gl->f.GetIntegerv(GL_VERTEX_ARRAY_BINDING, &s->vao);
+    gl->f.GetIntegerv(GL_ACTIVE_TEXTURE, &s->active);
+    gl->f.GetIntegerv(GL_VIEWPORT, s->viewport);
+    s->blend = gl->f.IsEnabled(GL_BLEND);
+    s->depth = gl->f.IsEnabled(GL_DEPTH_TEST);
+    s->scissor = gl->f.IsEnabled(GL_SCISSOR_TEST);
+    s->stencil = gl->f.IsEnabled(GL_STENCIL_TEST);
+    s->cull = gl->f.IsEnabled(GL_CULL_FACE);
+    gl->f.Disable(GL_DEPTH_TEST);
+    gl->f.Disable(GL_SCISSOR_TEST);
+    gl->f.Disable(GL_STENCIL_TEST);
+    gl->f.Disable(GL_CULL_FACE);
+    gl->f.Disable(GL_BLEND);
+}
+
+static void restore_enable(radm_gl *gl, GLenum cap, GLboolean on)
+{
+    if (on) gl->f.Enable(cap);
+    else gl->f.Disable(cap);
+}
+
+static void restore_state(radm_gl *gl, const gl_state *s)
+{
+    gl->f.BindFramebuffer(GL_DRAW_FRAMEBUFFER, (GLuint)s->draw_fbo);
+    gl->f.BindFramebuffer(GL_READ_FRAMEBUFFER, (GLuint)s->read_fbo);
+    gl->f.UseProgram((GLuint)s->program);
+    gl->f.BindVertexArray((GLuint)s->vao);
+    gl->f.ActiveTexture((GLenum)s->active);
+    gl->f.Viewport(s->viewport[0], s->viewport[1], s->viewport[2], s->viewport[3]);
+    restore_enable(gl, GL_BLEND, s->blend);
+    restore_enable(gl, GL_DEPTH_TEST, s->depth);
+    restore_enable(gl, GL_SCISSOR_TEST, s->scissor);
+    restore_enable(gl, GL_STENCIL_TEST, s->stencil);
+    restore_enable(gl, GL_CULL_FACE, s->cull);
+}
+
+static void bind_unit(radm_gl *gl, GLuint unit, GLenum target, GLuint texture)
+{
+    gl->f.ActiveTexture(GL_TEXTURE0 + unit);
+    gl->f.BindTexture(target, texture);
+}
+
+/* ---- create ------------------------------------------------------------------- */
+
+static radm_result upload(radm_gl *gl, const radm_asset *a, radm_error *err)
+{
+    const radm_meta *meta = &a->meta;
+    radm_result r;
+    gl->f.BindBuffer(GL_PIXEL_UNPACK_BUFFER, 0);
+    gl->f.PixelStorei(GL_UNPACK_ALIGNMENT, 4);
+    gl->f.ActiveTexture(GL_TEXTURE0);
+
+    /* Dense tiles: straight from the asset's bytes. */
+    uint32_t k = 0;
+    for (uint32_t ty = 0; ty < gl->tiles_y; ty++) {
+        gl->row_first[ty] = k;
+        for (uint32_t tx = 0; tx < gl->tiles_x; tx++) {
+            size_t bytes = 0;
+            uint32_t w = 0, h = 0;
+            const uint8_t *blocks = radm_tile_blocks(a, tx, ty, &bytes);
+            if (!blocks) continue;
+            radm_tile_extent(a, tx, ty, &w, &h);
+            GLuint t = 0;
+            GLint compressed = 0, size = 0;
+            gl->f.GenTextures(1, &t);
+            gl->f.BindTexture(GL_TEXTURE_2D, t);
+            gl->f.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+            gl->f.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+            gl->f.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAX_LEVEL, 0);
+            gl->f.CompressedTexImage2D(GL_TEXTURE_2D, 0, GL_COMPRESSED_RGB_S3TC_DXT1_EXT, (GLsizei)w,
+                                       (GLsizei)h, 0, (GLsizei)bytes, blocks);
+            gl->tile_textures[(size_t)ty * gl->tiles_x + tx] = t;
+            gl->f.GetTexLevelParameteriv(GL_TEXTURE_2D, 0, GL_TEXTURE_COMPRESSED, &compressed);
+            gl->f.GetTexLevelParameteriv(GL_TEXTURE_2D, 0, GL_TEXTURE_COMPRESSED_IMAGE_SIZE, &size);
+            if ((r = check_gl_error(gl, "glCompressedTexImage2D", err)) != RADM_OK) return r;
+            if (!compressed)
+                return radm_error_set(err, RADM_ERROR_GL, "", "tile", UINT64_MAX,
+                                      "tile (%u, %u) was not kept compressed by the GL", tx, ty);
+            gl->dense_bytes += (size_t)size;
+            gl->row_tiles[k].texture = t;
+            gl->row_tiles[k].tx = tx;
+            gl->row_tiles[k].width = w;
+            k++;
+        }
+    }
+    gl->row_first[gl->tiles_y] = k;
+
+    /* Log tables: texel q = (R, G, B) decoded value of code q. */
+    {
+        float lut[3][256], texels[256 * 4];
+        memset(lut, 0, sizeof lut);
+        for (uint32_t c = 0; c < 3; c++)
+            if (c < gl->channels)
+                radm_logcode_table(meta->channel[c].vmax, meta->channel[c].log_range, &lut[c][0]);
+        for (int q = 0; q < 256; q++) {
+            for (int c = 0; c < 3; c++) texels[q * 4 + c] = gl->channels == 3 ? lut[c][q] : lut[0][q];
+            texels[q * 4 + 3] = 0.0f;
+        }
+        gl->tex_lut = make_float_texture(gl, 256, 1, texels);
+    }
+    gl->tex_x = make_float_texture(gl, gl->ts, gl->tiles_y, NULL);
+    gl->tex_acc = make_float_texture(gl, gl->ts, gl->tiles_y, NULL);
+    gl->tex_out = make_float_texture(gl, gl->out_w, gl->out_h, NULL);
+    gl->fbo_x = make_fbo(gl, gl->tex_x);
+    gl->fbo_acc = make_fbo(gl, gl->tex_acc);
+    gl->fbo_out = make_fbo(gl, gl->tex_out);
+    gl->f.BindFramebuffer(GL_FRAMEBUFFER, gl->fbo_out);
+    if (gl->f.CheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+        return gl_fail(err, "framebuffer", "%s", "a GL_RGBA32F texture is not a complete render target");
+    gl->f.GenVertexArrays(1, &gl->vao);
+
+    /* Buffers: the permutation both ways, emission, the sparse part. */
+    {
+        int32_t *inverse = malloc((size_t)gl->n * 4);
+        float *emission = malloc((size_t)gl->n * 16);
+        if (!inverse || !emission) {
+            free(inverse);
+            free(emission);
+            return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "runtime", UINT64_MAX, "out of memory");
+        }
+        for (uint32_t p = 0; p < gl->n; p++) {
+            inverse[p] = -1;
+            for (int c = 0; c < 3; c++) emission[p * 4 + c] = a->patches[p].emission[c];
+            emission[p * 4 + 3] = 0.0f;
+        }
+        for (uint32_t s = 0; s < gl->m; s++) inverse[a->perm[s]] = (int32_t)s;
+        make_tbo(gl, a->perm, (size_t)gl->m * 4, GL_R32I, &gl->buf_perm, &gl->tbo_perm);
+        make_tbo(gl, inverse, (size_t)gl->n * 4, GL_R32I, &gl->buf_inverse, &gl->tbo_inverse);
+        make_tbo(gl, emission, (size_t)gl->n * 16, GL_RGBA32F, &gl->buf_emission, &gl->tbo_emission);
+        free(inverse);
+        free(emission);
+    }
+    if (a->has_sparse) {
+        make_tbo(gl, a->sparse_row_start, (size_t)(gl->m + 1) * 4, GL_R32I, &gl->buf_row_start,
+                 &gl->tbo_row_start);
+        make_tbo(gl, a->sparse_col, (size_t)a->sparse_nnz * 4, GL_R32I, &gl->buf_col, &gl->tbo_col);
+        make_tbo(gl, a->sparse_value, (size_t)a->sparse_nnz * 4 * gl->channels, GL_R32F, &gl->buf_val,
+                 &gl->tbo_val);
+    } else {
+        make_tbo(gl, NULL, 0, GL_R32I, &gl->buf_row_start, &gl->tbo_row_start);
+        make_tbo(gl, NULL, 0, GL_R32I, &gl->buf_col, &gl->tbo_col);
+        make_tbo(gl, NULL, 0, GL_R32F, &gl->buf_val, &gl->tbo_val);
+    }
+    make_tbo(gl, NULL, (size_t)gl->n * 12, GL_R32F, &gl->buf_direct, &gl->tbo_direct);
+    gl->attached_direct = gl->buf_direct;
+    if ((r = check_gl_error(gl, "upload", err)) != RADM_OK) return r;
+
+    /* Programs. */
+    {
+        const char *parts[1] = {fs_gather};
+        if ((r = build_program(gl, parts, 1, "gather", &gl->prog_gather, err)) != RADM_OK) return r;
+    }
+    {
+        const char *parts[1] = {fs_final};
+        if ((r = build_program(gl, parts, 1, "final", &gl->prog_final, err)) != RADM_OK) return r;
+    }
+    {
+        char decls[SLOTS * 40], calls[SLOTS * 96 + 128];
+        size_t dl = 0, cl = 0;
+        for (int s = 0; s < SLOTS; s++) {
+            dl += (size_t)snprintf(decls + dl, sizeof decls - dl, "uniform sampler2D u_tile%d;\n", s);
+        }
+        cl += (size_t)snprintf(calls + cl, sizeof calls - cl,
+                               "void main() {\n    int row = int(gl_FragCoord.x);\n    vec3 acc = vec3(0.0);\n");
+        for (int s = 0; s < SLOTS; s++)
+            cl += (size_t)snprintf(calls + cl, sizeof calls - cl,
+                                   "    if (u_count > %d) acc += tile_sum(u_tile%d, u_w[%d], u_tx[%d], row);\n",
+                                   s, s, s, s);
+        snprintf(calls + cl, sizeof calls - cl, "    o = vec4(acc, 0.0);\n}\n");
+        /* #version must come first: the grey switch goes after it. */
+        const char *head_rest = strchr(fs_dense_head, '\n') + 1;
+        const char *parts[5] = {"#version 330 core\n", gl->channels == 1 ? "#define RADM_GREY 1\n" : "\n",
+                                head_rest, decls, calls};
+        if ((r = build_program(gl, parts, 5, "matrix", &gl->prog_dense, err)) != RADM_OK) return r;
+    }
+    gl->f.UseProgram(gl->prog_gather);
+    set_int(gl, gl->prog_gather, "u_direct", 0);
+    set_int(gl, gl->prog_gather, "u_perm", 1);
+    set_int(gl, gl->prog_gather, "u_m", (GLint)gl->m);
+    set_int(gl, gl->prog_gather, "u_ts", (GLint)gl->ts);
+    gl->f.UseProgram(gl->prog_dense);
+    set_int(gl, gl->prog_dense, "u_x", 0);
+    set_int(gl, gl->prog_dense, "u_lut", 1);
+    for (int s = 0; s < SLOTS; s++) {
+        char name[32];
+        snprintf(name, sizeof name, "u_tile%d", s);
+        set_int(gl, gl->prog_dense, name, 2 + s);
+    }
+    gl->loc_count = gl->f.GetUniformLocation(gl->prog_dense, "u_count");
+    gl->loc_w = gl->f.GetUniformLocation(gl->prog_dense, "u_w");
+    gl->loc_tx = gl->f.GetUniformLocation(gl->prog_dense, "u_tx");
+    gl->f.UseProgram(gl->prog_final);
+    set_int(gl, gl->prog_final, "u_direct", 0);
+    set_int(gl, gl->prog_final, "u_inverse", 1);
+    set_int(gl, gl->prog_final, "u_emission", 2);
+    set_int(gl, gl->prog_final, "u_row_start", 3);
+    set_int(gl, gl->prog_final, "u_col", 4);
+    set_int(gl, gl->prog_final, "u_val", 5);
+    set_int(gl, gl->prog_final, "u_acc", 6);
+    set_int(gl, gl->prog_final, "u_x", 7);
+    set_int(gl, gl->prog_final, "u_n", (GLint)gl->n);
+    set_int(gl, gl->prog_final, "u_w", (GLint)gl->out_w);
+    set_int(gl, gl->prog_final, "u_ts", (GLint)gl->ts);
+    set_int(gl, gl->prog_final, "u_feed_direct", (GLint)gl->feed_direct);
+    set_int(gl, gl->prog_final, "u_has_sparse", gl->has_sparse);
+    set_int(gl, gl->prog_final, "u_channels", (GLint)gl->channels);
+    gl->f.UseProgram(0);
+    return check_gl_error(gl, "shader setup", err);
+}
+
+radm_result radm_gl_create(const radm_asset *asset, radm_gl_get_proc get_proc, void *user,
+                           radm_gl **out, radm_error *err)
+{
+    assert(asset && get_proc && out);
+    *out = NULL;
+    const radm_meta *meta = &asset->meta;
+    /* What needs no GL first. */
+    if (meta->dense_codec != RADM_CODEC_BC1 || (meta->channel_count != 1 && meta->channel_count != 3) ||
+        (meta->feed != RADM_FEED_DIRECT && meta->feed != RADM_FEED_EMISSION))
+        return radm_error_set(err, RADM_ERROR_UNSUPPORTED, "", "section META", UINT64_MAX,
+                              "codec %u, %u channels, feed %u: not what this runtime evaluates",
+                              meta->dense_codec, meta->channel_count, meta->feed);
+    if (meta->patch_count > (uint32_t)INT32_MAX / 4u)
+        return radm_error_set(err, RADM_ERROR_TOO_LARGE, "", "section META", UINT64_MAX,
+                              "%u patches: too many for 32-bit GL indices", meta->patch_count);
+
+    gl_api f;
+    memset(&f, 0, sizeof f);
+#define RADM_GL_LOAD(type, name)                                                           \
+    {                                                                                      \
+        union { void *ptr; type fn; } u_;                                                  \
+        u_.ptr = get_proc(user, "gl" #name);                                               \
+        if (!u_.ptr)                                                                       \
+            return gl_fail(err, "GL", "the GL function %s is missing (needs OpenGL 3.3)",  \
+                           "gl" #name);                                                    \
+        f.name = u_.fn;                                                                    \
+    }
+    RADM_GL_FUNCTIONS(RADM_GL_LOAD)
+#undef RADM_GL_LOAD
+
+    for (int i = 0; i < 64 && f.GetError() != GL_NO_ERROR; i++) {}
+    const char *version = (const char *)f.GetString(GL_VERSION);
+    const char *renderer = (const char *)f.GetString(GL_RENDERER);
+    int major = 0, minor = 0;
+    if (!version || sscanf(version, "%d.%d", &major, &minor) != 2)
+        return gl_fail(err, "GL", "GL_VERSION '%s' is not desktop OpenGL (needs 3.3 core)",
+                       version ? version : "(none)");
+    if (major < 3 || (major == 3 && minor < 3))
+        return gl_fail(err, "GL", "OpenGL %s is older than 3.3", version);
+    if (!has_s3tc(&f))
+        return gl_fail(err, "GL",
+                       "BC1 textures are not supported: no GL_EXT_texture_compression_s3tc and no "
+                       "GL_COMPRESSED_RGB_S3TC_DXT1_EXT in GL_COMPRESSED_TEXTURE_FORMATS (%s)",
+                       renderer ? renderer : "unknown renderer");
+    GLint max_tex = 0, max_tbo = 0, units = 0;
+    f.GetIntegerv(GL_MAX_TEXTURE_SIZE, &max_tex);
+    f.GetIntegerv(GL_MAX_TEXTURE_BUFFER_SIZE, &max_tbo);
+    f.GetIntegerv(GL_MAX_TEXTURE_IMAGE_UNITS, &units);
+    const uint32_t n = meta->patch_count, m = meta->matrix_size, ts = meta->tile_size;
+    const uint32_t out_w = n < OUT_WIDTH_MAX ? n : OUT_WIDTH_MAX;
+    const uint32_t out_h = (n + out_w - 1) / out_w;
+    uint64_t need_tbo = (uint64_t)n * 3;
+    if (asset->has_sparse && (uint64_t)asset->sparse_nnz * meta->channel_count > need_tbo)
+        need_tbo = (uint64_t)asset->sparse_nnz * meta->channel_count;
+    if ((uint64_t)m + 1 > need_tbo) need_tbo = (uint64_t)m + 1;
+    char why[160];
+    if ((uint32_t)max_tex < ts || (uint32_t)max_tex < asset->tiles_y || (uint32_t)max_tex < out_h) {
+        snprintf(why, sizeof why, "GL_MAX_TEXTURE_SIZE %d is below the tile size %u or the target heights (%u, %u)",
+                 max_tex, ts, asset->tiles_y, out_h);
+        return gl_fail(err, "GL", "%s", why);
+    }
+    if ((uint64_t)max_tbo < need_tbo) {
+        snprintf(why, sizeof why, "GL_MAX_TEXTURE_BUFFER_SIZE %d is below the %llu texels needed", max_tbo,
+                 (unsigned long long)need_tbo);
+        return gl_fail(err, "GL", "%s", why);
+    }
+    if (units < 16) {
+        snprintf(why, sizeof why, "GL_MAX_TEXTURE_IMAGE_UNITS %d is below 16", units);
+        return gl_fail(err, "GL", "%s", why);
+    }
+
+    radm_gl *gl = calloc(1, sizeof *gl);
+    if (!gl) return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "runtime", UINT64_MAX, "out of memory");
+    gl->f = f;
+    gl->n = n;
+    gl->m = m;
+    gl->mp = asset->padded_size;
+    gl->ts = ts;
+    gl->tiles_x = asset->tiles_x;
+    gl->tiles_y = asset->tiles_y;
+    gl->channels = meta->channel_count;
+    gl->feed_direct = meta->feed == RADM_FEED_DIRECT;
+    gl->has_sparse = asset->has_sparse;
+    gl->out_w = out_w;
+    gl->out_h = out_h;
+    snprintf(gl->renderer, sizeof gl->renderer, "%s", renderer ? renderer : "");
+    snprintf(gl->version, sizeof gl->version, "%s", version);
+    gl->tile_textures = calloc((size_t)gl->tiles_x * gl->tiles_y + 1, sizeof *gl->tile_textures);
+    gl->row_tiles = calloc((size_t)gl->tiles_x * gl->tiles_y + 1, sizeof *gl->row_tiles);
+    gl->row_first = calloc((size_t)gl->tiles_y + 1, sizeof *gl->row_first);
+    gl->readback = malloc((size_t)out_w * out_h * 16);
+    if (!gl->tile_textures || !gl->row_tiles || !gl->row_first || !gl->readback) {
+        radm_gl_destroy(gl);
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "runtime", UINT64_MAX, "out of memory");
+    }
+    gl_state st;
+    save_state(gl, &st);
+    radm_result r = upload(gl, asset, err);
+    gl->f.BindTexture(GL_TEXTURE_BUFFER, 0);
+    gl->f.BindTexture(GL_TEXTURE_2D, 0);
+    restore_state(gl, &st);
+    if (r != RADM_OK) {
+        radm_gl_destroy(gl);
+        return r;
+    }
+    *out = gl;
+    return RADM_OK;
+}
+
+radm_result radm_gl_load_memory(const void *data, size_t size, radm_asset *asset,
+                                radm_gl_get_proc get_proc, void *user, radm_gl **out,
+                                radm_error *err)
+{
+    *out = NULL;
+    radm_result r = radm_parse(data, size, asset, err);
+    if (r != RADM_OK) return r;
+    return radm_gl_create(asset, get_proc, user, out, err);
+}
+
+void radm_gl_destroy(radm_gl *gl)
+{
+    if (!gl) return;
+    if (gl->f.DeleteTextures) {
+        for (size_t i = 0; gl->tile_textures && i < (size_t)gl->tiles_x * gl->tiles_y; i++)
+            if (gl->tile_textures[i]) gl->f.DeleteTextures(1, &gl->tile_textures[i]);
+        GLuint tex[] = {gl->tex_lut, gl->tex_x, gl->tex_acc, gl->tex_out, gl->tbo_direct, gl->tbo_perm,
+                        gl->tbo_inverse, gl->tbo_emission, gl->tbo_row_start, gl->tbo_col, gl->tbo_val};
+        GLuint buf[] = {gl->buf_direct, gl->buf_perm, gl->buf_inverse, gl->buf_emission,
+                        gl->buf_row_start, gl->buf_col, gl->buf_val};
+        GLuint fbo[] = {gl->fbo_x, gl->fbo_acc, gl->fbo_out};
+        for (size_t i = 0; i < sizeof tex / sizeof tex[0]; i++)
+            if (tex[i]) gl->f.DeleteTextures(1, &tex[i]);
+        for (size_t i = 0; i < sizeof buf / sizeof buf[0]; i++)
+            if (buf[i]) gl->f.DeleteBuffers(1, &buf[i]);
+        for (size_t i = 0; i < sizeof fbo / sizeof fbo[0]; i++)
+            if (fbo[i]) gl->f.DeleteFramebuffers(1, &fbo[i]);
+        if (gl->vao) gl->f.DeleteVertexArrays(1, &gl->vao);
+        if (gl->prog_gather) gl->f.DeleteProgram(gl->prog_gather);
+        if (gl->prog_dense) gl->f.DeleteProgram(gl->prog_dense);
+        if (gl->prog_final) gl->f.DeleteProgram(gl->prog_final);
+    }
+    free(gl->tile_textures);
+    free(gl->row_tiles);
+    free(gl->row_first);
+    free(gl->readback);
+    free(gl);
+}
+
+/* ---- per frame ------------------------------------------------------------------ */
+
+radm_result radm_gl_set_direct(radm_gl *gl, const float *direct, radm_error *err)
+{
+    gl->f.BindBuffer(GL_TEXTURE_BUFFER, gl->buf_direct);
+    gl->f.BufferSubData(GL_TEXTURE_BUFFER, 0, (GLsizeiptr)((size_t)gl->n * 12), direct);
+    gl->f.BindBuffer(GL_TEXTURE_BUFFER, 0);
+    return check_gl_error(gl, "radm_gl_set_direct", err);
+}
+
+radm_result radm_gl_solve(radm_gl *gl, uint32_t direct_buffer, uint32_t *out_texture, radm_error *err)
+{
+    const GLuint buffer = direct_buffer ? direct_buffer : gl->buf_direct;
+    if (buffer != gl->attached_direct) {
+        GLint size = 0;
+        gl->f.BindBuffer(GL_TEXTURE_BUFFER, buffer);
+        gl->f.GetBufferParameteriv(GL_TEXTURE_BUFFER, GL_BUFFER_SIZE, &size);
+        gl->f.BindBuffer(GL_TEXTURE_BUFFER, 0);
+        if (gl->f.GetError() != GL_NO_ERROR || (uint64_t)size < (uint64_t)gl->n * 12)
+            return radm_error_set(err, RADM_ERROR_GL, "", "radm_gl_solve", UINT64_MAX,
+                                  "direct buffer %u holds %d bytes, needs %u patches * 12", buffer, size,
+                                  gl->n);
+        gl->f.BindTexture(GL_TEXTURE_BUFFER, gl->tbo_direct);
+        gl->f.TexBuffer(GL_TEXTURE_BUFFER, GL_R32F, buffer);
+        gl->attached_direct = buffer;
+    }
+    gl_state st;
+    save_state(gl, &st);
+    gl->f.BindVertexArray(gl->vao);
+    gl->f.ColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+
+    /* (1) Direct light into storage order. */
+    gl->f.BindFramebuffer(GL_FRAMEBUFFER, gl->fbo_x);
+    gl->f.Viewport(0, 0, (GLsizei)gl->ts, (GLsizei)gl->tiles_y);
+    gl->f.UseProgram(gl->prog_gather);
+    bind_unit(gl, 0, GL_TEXTURE_BUFFER, gl->tbo_direct);
+    bind_unit(gl, 1, GL_TEXTURE_BUFFER, gl->tbo_perm);
+    gl->f.DrawArrays(GL_TRIANGLES, 0, 3);
+
+    /* (2) The matrix: per tile row, groups of present tiles, summed by blending. */
+    gl->f.BindFramebuffer(GL_FRAMEBUFFER, gl->fbo_acc);
+    gl->f.Viewport(0, 0, (GLsizei)gl->ts, (GLsizei)gl->tiles_y);
+    gl->f.ClearColor(0.0f, 0.0f, 0.0f, 0.0f);
+    gl->f.Clear(GL_COLOR_BUFFER_BIT);
+    gl->f.UseProgram(gl->prog_dense);
+    bind_unit(gl, 0, GL_TEXTURE_BUFFER, 0);
+    bind_unit(gl, 1, GL_TEXTURE_BUFFER, 0);
+    bind_unit(gl, 0, GL_TEXTURE_2D, gl->tex_x);
+    bind_unit(gl, 1, GL_TEXTURE_2D, gl->tex_lut);
+    gl->f.Enable(GL_BLEND);
+    gl->f.BlendEquation(GL_FUNC_ADD);
+    gl->f.BlendFunc(GL_ONE, GL_ONE);
+    for (uint32_t ty = 0; ty < gl->tiles_y; ty++) {
+        const uint32_t first = gl->row_first[ty], last = gl->row_first[ty + 1];
+        const uint32_t rows = (ty + 1) * gl->ts <= gl->mp ? gl->ts : gl->mp - ty * gl->ts;
+        gl->f.Viewport(0, (GLint)ty, (GLsizei)rows, 1);
+        for (uint32_t g = first; g < last; g += SLOTS) {
+            GLint count = (GLint)(last - g < SLOTS ? last - g : SLOTS);
+            GLint w[SLOTS] = {0}, tx[SLOTS] = {0};
+            for (GLint s = 0; s < count; s++) {
+                const tile_tex *t = &gl->row_tiles[g + (uint32_t)s];
+                w[s] = (GLint)t->width;
+                tx[s] = (GLint)t->tx;
+                bind_unit(gl, 2 + (GLuint)s, GL_TEXTURE_2D, t->texture);
+            }
+            gl->f.Uniform1i(gl->loc_count, count);
+            gl->f.Uniform1iv(gl->loc_w, SLOTS, w);
+            gl->f.Uniform1iv(gl->loc_tx, SLOTS, tx);
+            gl->f.DrawArrays(GL_TRIANGLES, 0, 3);
+        }
+    }
+    gl->f.Disable(GL_BLEND);
+
+    /* (3) Sparse rows, the feed, back to patch order. */
+    gl->f.BindFramebuffer(GL_FRAMEBUFFER, gl->fbo_out);
+    gl->f.Viewport(0, 0, (GLsizei)gl->out_w, (GLsizei)gl->out_h);
+    gl->f.UseProgram(gl->prog_final);
+    bind_unit(gl, 0, GL_TEXTURE_2D, 0);
+    bind_unit(gl, 1, GL_TEXTURE_2D, 0);
+    bind_unit(gl, 0, GL_TEXTURE_BUFFER, gl->tbo_direct);
+    bind_unit(gl, 1, GL_TEXTURE_BUFFER, gl->tbo_inverse);
+    bind_unit(gl, 2, GL_TEXTURE_2D, 0);
+    bind_unit(gl, 3, GL_TEXTURE_2D, 0);
+    bind_unit(gl, 4, GL_TEXTURE_2D, 0);
+    bind_unit(gl, 5, GL_TEXTURE_2D, 0);
+    bind_unit(gl, 2, GL_TEXTURE_BUFFER, gl->tbo_emission);
+    bind_unit(gl, 3, GL_TEXTURE_BUFFER, gl->tbo_row_start);
+    bind_unit(gl, 4, GL_TEXTURE_BUFFER, gl->tbo_col);
+    bind_unit(gl, 5, GL_TEXTURE_BUFFER, gl->tbo_val);
+    bind_unit(gl, 6, GL_TEXTURE_2D, gl->tex_acc);
+    bind_unit(gl, 7, GL_TEXTURE_2D, gl->tex_x);
+    gl->f.DrawArrays(GL_TRIANGLES, 0, 3);
+    for (GLuint u = 0; u < 8; u++) {
+        bind_unit(gl, u, GL_TEXTURE_BUFFER, 0);
+        bind_unit(gl, u, GL_TEXTURE_2D, 0);
+    }
+    restore_state(gl, &st);
+    if (out_texture) *out_texture = gl->tex_out;
+    return check_gl_error(gl, "radm_gl_solve", err);
+}
+
+radm_result radm_gl_read_radiosity(radm_gl *gl, float *radiosity, radm_error *err)
+{
+    GLint read_fbo = 0;
+    gl->f.GetIntegerv(GL_READ_FRAMEBUFFER_BINDING, &read_fbo);
+    gl->f.BindFramebuffer(GL_READ_FRAMEBUFFER, gl->fbo_out);
+    gl->f.BindBuffer(GL_PIXEL_PACK_BUFFER, 0);
+    gl->f.PixelStorei(GL_PACK_ALIGNMENT, 4);
+    gl->f.ReadPixels(0, 0, (GLsizei)gl->out_w, (GLsizei)gl->out_h, GL_RGBA, GL_FLOAT, gl->readback);
+    gl->f.BindFramebuffer(GL_READ_FRAMEBUFFER, (GLuint)read_fbo);
+    for (uint32_t p = 0; p < gl->n; p++)
+        for (int c = 0; c < 3; c++) radiosity[(size_t)p * 3 + c] = gl->readback[(size_t)p * 4 + c];
+    return check_gl_error(gl, "radm_gl_read_radiosity", err);
+}
+
+uint32_t radm_gl_direct_buffer(const radm_gl *gl)
+{
+    return gl->buf_direct;
+}
+
+uint32_t radm_gl_output_texture(const radm_gl *gl)
+{
+    return gl->tex_out;
+}
+
+void radm_gl_output_size(const radm_gl *gl, uint32_t *width, uint32_t *height)
+{
+    if (width) *width = gl->out_w;
+    if (height) *height = gl->out_h;
+}
+
+size_t radm_gl_memory_bytes(const radm_gl *gl)
+{
+    return gl->dense_bytes + gl->other_bytes;
+}
+
+size_t radm_gl_dense_bytes(const radm_gl *gl)
+{
+    return gl->dense_bytes;
+}
+
+uint32_t radm_gl_tile_texture(const radm_gl *gl, uint32_t tile_x, uint32_t tile_y)
+{
+    assert(tile_x < gl->tiles_x && tile_y < gl->tiles_y);
+    return gl->tile_textures[(size_t)tile_y * gl->tiles_x + tile_x];
+}
+
+const char *radm_gl_renderer(const radm_gl *gl)
+{
+    return gl->renderer;
+}
+
+const char *radm_gl_version(const radm_gl *gl)
+{
+    return gl->version;
+}

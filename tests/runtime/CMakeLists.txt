@@ -1,0 +1,27 @@
+# Runtime tests: the CPU runtime against the container's entry decode, the GL
+# runtime against the CPU one under Mesa llvmpipe (headless EGL), and the
+# benchmarks (label "bench": run them by hand, see docs/BENCHMARKS.md).
+radm_add_test(runtime_cpu SOURCES test_runtime_cpu.c synth.c LIBS radm_gl radm Threads::Threads)
+
+set(RADM_GL_CONTEXT_SRC ${PROJECT_SOURCE_DIR}/tools/radm/gl_context.c)
+if(TARGET PkgConfig::EGL AND TARGET PkgConfig::EPOXY AND EXISTS ${RADM_GL_CONTEXT_SRC})
+  radm_add_test(runtime_gl SOURCES test_runtime_gl.c synth.c ${RADM_GL_CONTEXT_SRC}
+                LIBS radm_gl radm PkgConfig::EGL PkgConfig::EPOXY Threads::Threads
+                LABELS gl TIMEOUT 300)
+  target_include_directories(runtime_gl PRIVATE ${PROJECT_SOURCE_DIR}/tools/radm)
+  # Mesa's software rasteriser through EGL's surfaceless platform: what CI has.
+  set_tests_properties(runtime_gl PROPERTIES ENVIRONMENT "LIBGL_ALWAYS_SOFTWARE=1;EGL_PLATFORM=surfaceless")
+endif()
+
+if(TARGET PkgConfig::OPENBLAS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench_runtime.c)
+  add_executable(radm_bench_runtime bench_runtime.c synth.c)
+  target_link_libraries(radm_bench_runtime PRIVATE radm_gl radm PkgConfig::OPENBLAS Threads::Threads m)
+  radm_defaults(radm_bench_runtime)
+  if(TARGET PkgConfig::EGL AND TARGET PkgConfig::EPOXY AND EXISTS ${RADM_GL_CONTEXT_SRC}
+     AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench_gl.c)
+    add_executable(radm_bench_gl bench_gl.c synth.c ${RADM_GL_CONTEXT_SRC})
+    target_include_directories(radm_bench_gl PRIVATE ${PROJECT_SOURCE_DIR}/tools/radm)
+    target_link_libraries(radm_bench_gl PRIVATE radm_gl radm PkgConfig::EGL PkgConfig::EPOXY Threads::Threads m)
+    radm_defaults(radm_bench_gl)
+  endif()
+endif()

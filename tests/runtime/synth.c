@@ -1,0 +1,204 @@
+/* synth.c: synthetic .radm files (see synth.h). */
+#include "synth.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+uint64_t synth_next(uint64_t *state)
+{
+    uint64_t z = (*state += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+}
+
+double synth_uniform(uint64_t *state)
+{
+    return (double)(synth_next(state) >> 11) * (1.0 / 9007199254740992.0);
+}
+
+/* A random block; texels past m (padding) get index 3 of a 3-colour block,
+ * which every rule decodes to black. */
+static void random_block(uint8_t *b, uint64_t *rng, uint32_t row0, uint32_t col0, uint32_t m)
+{
+    uint64_t r = synth_next(rng);
+    uint16_t c0 = (uint16_t)r, c1 = (uint16_t)(r >> 16);
+    uint32_t idx = (uint32_t)(r >> 32);
+    int padding = row0 + 4 > m || col0 + 4 > m;
+    /* Energy-free blocks are common in real matrices. */
+    if ((synth_next(rng) & 15u) == 0) c0 = c1 = 0;
+    if (padding && c0 > c1) {
+        uint16_t t = c0;
+        c0 = c1;
+        c1 = t;
+    }
+    if (padding)
+        for (uint32_t t = 0; t < 16; t++)
+            if (row0 + t / 4 >= m || col0 + t % 4 >= m) idx |= 3u << (2 * t);
+    b[0] = (uint8_t)c0;
+    b[1] = (uint8_t)(c0 >> 8);
+    b[2] = (uint8_t)c1;
+    b[3] = (uint8_t)(c1 >> 8);
+    b[4] = (uint8_t)idx;
+    b[5] = (uint8_t)(idx >> 8);
+    b[6] = (uint8_t)(idx >> 16);
+    b[7] = (uint8_t)(idx >> 24);
+}
+
+radm_result synth_write(const synth_options *o, uint8_t **out, size_t *size, radm_error *err)
+{
+    uint64_t rng = o->seed * 2654435761u + 1;
+    const uint32_t n = o->n, m = o->m, ch = o->channels;
+    radm_write_desc d;
+    memset(&d, 0, sizeof d);
+    radm_meta *meta = &d.meta;
+    uint32_t g = 1;
+    while ((uint64_t)g * g * g < n) g++;
+    meta->patch_count = n;
+    meta->matrix_size = m;
+    meta->channel_count = ch;
+    meta->bounces = 3;
+    meta->feed = o->feed;
+    meta->split = RADM_SPLIT_CLAMP;
+    meta->dense_codec = RADM_CODEC_BC1;
+    meta->bc1_decoder = o->decoder;
+    meta->tile_size = o->tile_size;
+    meta->voxel_size = 0.1f;
+    for (int k = 0; k < 3; k++) {
+        meta->grid_dims[k] = g;
+        meta->bounds_max[k] = 0.1f * (float)g;
+    }
+    for (uint32_t c = 0; c < ch; c++) {
+        meta->channel[c].vmax = 0.02f + 0.01f * (float)c;
+        meta->channel[c].log_range = c == 1 ? 25.0f : 18.5f;
+        meta->channel[c].threshold = meta->channel[c].vmax;
+    }
+
+    radm_patch *patches = calloc(n, sizeof *patches);
+    uint32_t *perm = calloc(m ? m : 1, sizeof *perm);
+    uint32_t *in = calloc(n, sizeof *in);
+    const uint32_t tiles_edge = radm_tiles_per_edge(m, o->tile_size);
+    const size_t tiles = (size_t)tiles_edge * tiles_edge;
+    const uint8_t **tile_ptr = calloc(tiles ? tiles : 1, sizeof *tile_ptr);
+    uint8_t *blocks = NULL;
+    uint32_t *row_start = NULL, *col = NULL, *emit_index = NULL;
+    float *val = NULL, *ff = NULL;
+    radm_result r = RADM_ERROR_OUT_OF_MEMORY;
+    if (!patches || !perm || !in || !tile_ptr) goto done;
+
+    /* Patches: one per voxel in linear order (so sorted), axes cycling;
+     * the first m of a shuffled order are in the matrix. */
+    for (uint32_t p = 0; p < n; p++) {
+        radm_patch *pa = &patches[p];
+        pa->voxel[0] = p % g;
+        pa->voxel[1] = (p / g) % g;
+        pa->voxel[2] = p / (g * g);
+        pa->axis = (uint8_t)(p % 6);
+        for (int c = 0; c < 3; c++) pa->albedo[c] = (float)(0.2 + 0.7 * synth_uniform(&rng));
+        in[p] = p;
+    }
+    for (uint32_t i = n; i > 1; i--) {
+        uint32_t j = (uint32_t)(synth_next(&rng) % i), t = in[i - 1];
+        in[i - 1] = in[j];
+        in[j] = t;
+    }
+    for (uint32_t s = 0; s < m; s++) {
+        perm[s] = in[s];
+        patches[in[s]].flags |= RADM_PATCH_IN_MATRIX;
+    }
+    /* Emitters: storage indices spread over the matrix, increasing. */
+    uint32_t k_emit = o->emitters < m ? o->emitters : m;
+    if (k_emit) {
+        emit_index = calloc(k_emit, sizeof *emit_index);
+        ff = calloc((size_t)k_emit * m, sizeof *ff);
+        if (!emit_index || !ff) goto done;
+        for (uint32_t e = 0; e < k_emit; e++) {
+            emit_index[e] = (uint32_t)((uint64_t)e * m / k_emit);
+            radm_patch *pa = &patches[perm[emit_index[e]]];
+            pa->flags |= RADM_PATCH_EMITTER;
+            pa->emission[0] = 17.0f;
+            pa->emission[1] = 12.0f;
+            pa->emission[2] = 4.0f;
+            for (uint32_t s = 0; s < m; s++)
+                ff[(size_t)e * m + s] = s == emit_index[e] ? 0.0f : (float)(0.01 * synth_uniform(&rng));
+        }
+        d.emitter_count = k_emit;
+        d.emitter_index = emit_index;
+        d.emitter_ff = ff;
+    }
+
+    /* Dense tiles. */
+    size_t total_blocks = 0;
+    radm_asset shape;
+    memset(&shape, 0, sizeof shape);
+    shape.meta = *meta;
+    shape.padded_size = (m + 3) & ~3u;
+    shape.tiles_x = shape.tiles_y = tiles_edge;
+    for (size_t t = 0; t < tiles; t++) {
+        uint32_t w, h;
+        radm_tile_extent(&shape, (uint32_t)(t % tiles_edge), (uint32_t)(t / tiles_edge), &w, &h);
+        total_blocks += (size_t)(w / 4) * (h / 4);
+    }
+    blocks = malloc(total_blocks * 8 + 8);
+    if (!blocks) goto done;
+    size_t at = 0;
+    for (size_t t = 0; t < tiles; t++) {
+        uint32_t tx = (uint32_t)(t % tiles_edge), ty = (uint32_t)(t / tiles_edge), w, h;
+        radm_tile_extent(&shape, tx, ty, &w, &h);
+        if (synth_uniform(&rng) < o->absent) continue;
+        tile_ptr[t] = blocks + at * 8;
+        for (uint32_t by = 0; by < h / 4; by++)
+            for (uint32_t bx = 0; bx < w / 4; bx++, at++)
+                random_block(blocks + at * 8, &rng, ty * o->tile_size + by * 4, tx * o->tile_size + bx * 4, m);
+    }
+    d.tile_blocks = tile_ptr;
+
+    /* Sparse part: a few strong entries per row (the near field). */
+    if (o->sparse && m > 0) {
+        row_start = calloc((size_t)m + 1, sizeof *row_start);
+        col = calloc((size_t)m * 3, sizeof *col);
+        val = calloc((size_t)m * 3 * ch, sizeof *val);
+        if (!row_start || !col || !val) goto done;
+        uint32_t nnz = 0;
+        for (uint32_t s = 0; s < m; s++) {
+            row_start[s] = nnz;
+            uint32_t c = (uint32_t)(synth_next(&rng) % m);
+            uint32_t count = (uint32_t)(synth_next(&rng) % 4);
+            for (uint32_t k = 0; k < count && c < m; k++) {
+                col[nnz] = c;
+                for (uint32_t q = 0; q < ch; q++) val[(size_t)nnz * ch + q] = (float)(0.05 * synth_uniform(&rng));
+                nnz++;
+                c += 1 + (uint32_t)(synth_next(&rng) % 7);
+                if (nnz >= m * 3) break;
+            }
+            if (nnz >= m * 3) {
+                for (uint32_t s2 = s + 1; s2 <= m; s2++) row_start[s2] = nnz;
+                break;
+            }
+        }
+        row_start[m] = nnz;
+        if (nnz > 0) {
+            d.sparse_row_start = row_start;
+            d.sparse_col = col;
+            d.sparse_value = val;
+        }
+    }
+    d.patches = patches;
+    d.perm = perm;
+    r = radm_write_memory(&d, out, size, err);
+done:
+    if (r == RADM_ERROR_OUT_OF_MEMORY && !(err && err->code))
+        radm_error_set(err, r, "", "synth", UINT64_MAX, "out of memory");
+    free(patches);
+    free(perm);
+    free(in);
+    free(tile_ptr);
+    free(blocks);
+    free(row_start);
+    free(col);
+    free(val);
+    free(emit_index);
+    free(ff);
+    return r;
+}

@@ -1,0 +1,405 @@
+/* test_runtime_cpu.c: the CPU runtime against the container library's own
+ * entry decode (radm_decode_entry, which follows the spec's rule), exactly
+ * per entry and to float rounding for whole frames; the direct-light helper
+ * against closed-form values with and without shadows. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "check.h"
+#include "radm/container.h"
+#include "radm/runtime.h"
+#include "synth.h"
+
+typedef struct loaded {
+    uint8_t *bytes;
+    size_t size;
+    radm_asset asset;
+} loaded;
+
+static int load_synth(const synth_options *o, loaded *l)
+{
+    radm_error err;
+    memset(&err, 0, sizeof err);
+    memset(l, 0, sizeof *l);
+    radm_result r = synth_write(o, &l->bytes, &l->size, &err);
+    CHECK_MSG(r == RADM_OK, "synth_write: %s", err.message);
+    if (r != RADM_OK) return 0;
+    r = radm_parse(l->bytes, l->size, &l->asset, &err);
+    CHECK_MSG(r == RADM_OK, "radm_parse: %s", err.message);
+    return r == RADM_OK;
+}
+
+/* Every entry of T, one column at a time: with x = e_c the transfer returns
+ * column c, and 1 * T + 0 + ... is exact, so the runtime's palette tables
+ * must give exactly radm_decode_entry's value under every decoder rule. */
+static void check_entries_exact(uint32_t decoder, uint32_t channels, uint32_t tile_size)
+{
+    synth_options o = {.n = 45, .m = 37, .channels = channels, .tile_size = tile_size,
+                       .decoder = decoder, .feed = RADM_FEED_DIRECT, .absent = tile_size < 37 ? 0.2 : 0.0,
+                       .sparse = 1,
+                       .seed = decoder * 10 + channels};
+    loaded l;
+    if (!load_synth(&o, &l)) return;
+    radm_runtime *rt = NULL;
+    radm_error err;
+    memset(&err, 0, sizeof err);
+    CHECK_EQ_INT(radm_runtime_create(&l.asset, 2, &rt, &err), RADM_OK);
+    if (!rt) {
+        free(l.bytes);
+        return;
+    }
+    float *direct = calloc((size_t)o.n * 3, sizeof(float));
+    float *out = calloc((size_t)o.n * 3, sizeof(float));
+    int mismatches = 0, nonzero = 0;
+    for (uint32_t c = 0; c < o.m; c++) {
+        const uint32_t pc = l.asset.perm[c];
+        for (int k = 0; k < 3; k++) direct[pc * 3 + k] = 1.0f;
+        radm_runtime_transfer(rt, direct, out);
+        for (int k = 0; k < 3; k++) direct[pc * 3 + k] = 0.0f;
+        for (uint32_t r = 0; r < o.m; r++) {
+            const uint32_t pr = l.asset.perm[r];
+            for (uint32_t k = 0; k < 3; k++) {
+                float want = radm_decode_entry(&l.asset, r, c, channels == 3 ? k : 0);
+                if (want != 0.0f) nonzero++;
+                if (out[pr * 3 + k] != want && mismatches++ < 5)
+                    CHECK_FAIL_("decoder %u ch %u: T[%u][%u][%u] = %.9g, runtime %.9g", decoder, channels,
+                                r, c, k, (double)want, (double)out[pr * 3 + k]);
+            }
+        }
+        for (uint32_t p = 0; p < o.n; p++)
+            if (l.asset.patches[p].flags & RADM_PATCH_IN_MATRIX) continue;
+            else
+                for (int k = 0; k < 3; k++) CHECK(out[p * 3 + k] == 0.0f);
+    }
+    CHECK_EQ_INT(mismatches, 0);
+    CHECK_MSG(nonzero > (int)(o.m * o.m), "decoder %u ch %u ts %u: only %d nonzero entries", decoder,
+              channels, tile_size, nonzero); /* the matrix is not trivially empty */
+    free(direct);
+    free(out);
+    radm_runtime_destroy(rt);
+    free(l.bytes);
+}
+
+static void test_entries_exact_every_rule(void)
+{
+    for (uint32_t rule = 1; rule <= 4; rule++) {
+        check_entries_exact(rule, 3, 8);
+        check_entries_exact(rule, 1, 12);
+    }
+    check_entries_exact(4, 3, 64); /* one tile larger than the matrix */
+}
+
+/* A whole frame against a float64 evaluation of the same entries. */
+static void check_frame(uint32_t channels, uint32_t feed, uint32_t threads)
+{
+    synth_options o = {.n = 300, .m = 261, .channels = channels, .tile_size = 32,
+                       .decoder = 4, .feed = feed, .absent = 0.3, .sparse = 1, .emitters = 3,
+                       .seed = 77 + channels + feed};
+    loaded l;
+    if (!load_synth(&o, &l)) return;
+    radm_runtime *rt = NULL;
+    radm_error err;
+    memset(&err, 0, sizeof err);
+    CHECK_EQ_INT(radm_runtime_create(&l.asset, threads, &rt, &err), RADM_OK);
+    if (!rt) {
+        free(l.bytes);
+        return;
+    }
+    CHECK(radm_runtime_threads(rt) == threads);
+    uint64_t rng = 5;
+    float *direct = malloc((size_t)o.n * 3 * sizeof(float));
+    float *out = malloc((size_t)o.n * 3 * sizeof(float));
+    double *want = calloc((size_t)o.n * 3, sizeof(double));
+    for (size_t i = 0; i < (size_t)o.n * 3; i++) direct[i] = (float)(10.0 * synth_uniform(&rng));
+    for (uint32_t p = 0; p < o.n; p++)
+        for (int k = 0; k < 3; k++) {
+            want[p * 3 + k] = direct[p * 3 + k];
+            if (feed == RADM_FEED_DIRECT) want[p * 3 + k] += l.asset.patches[p].emission[k];
+        }
+    for (uint32_t r = 0; r < o.m; r++)
+        for (uint32_t c = 0; c < o.m; c++)
+            for (uint32_t k = 0; k < 3; k++)
+                want[l.asset.perm[r] * 3 + k] += (double)radm_decode_entry(&l.asset, r, c, channels == 3 ? k : 0) *
+                                                 direct[l.asset.perm[c] * 3 + k];
+    radm_runtime_solve(rt, direct, out);
+    double worst = 0.0;
+    for (size_t i = 0; i < (size_t)o.n * 3; i++) {
+        double e = fabs(out[i] - want[i]) / fmax(fabs(want[i]), 1e-30);
+        if (e > worst) worst = e;
+    }
+    /* float32 sums of a few hundred non-negative terms. */
+    CHECK_LE(worst, 2e-6);
+    /* The same frame again: the pool reruns with the same result. */
+    float *again = malloc((size_t)o.n * 3 * sizeof(float));
+    radm_runtime_solve(rt, direct, again);
+    CHECK(memcmp(out, again, (size_t)o.n * 3 * sizeof(float)) == 0);
+    CHECK(radm_runtime_memory_bytes(rt) > 0);
+    free(again);
+    free(direct);
+    free(out);
+    free(want);
+    radm_runtime_destroy(rt);
+    free(l.bytes);
+}
+
+static void test_frame_vs_float64(void)
+{
+    check_frame(3, RADM_FEED_DIRECT, 1);
+    check_frame(3, RADM_FEED_EMISSION, 2);
+    check_frame(1, RADM_FEED_DIRECT, 3);
+}
+
+/* The thread count changes nothing, bit for bit. */
+static void test_threads_deterministic(void)
+{
+    synth_options o = {.n = 500, .m = 500, .channels = 3, .tile_size = 64, .decoder = 1,
+                       .feed = RADM_FEED_DIRECT, .absent = 0.1, .sparse = 1, .seed = 9};
+    loaded l;
+    if (!load_synth(&o, &l)) return;
+    radm_runtime *a = NULL, *b = NULL;
+    radm_error err;
+    memset(&err, 0, sizeof err);
+    CHECK_EQ_INT(radm_runtime_create(&l.asset, 1, &a, &err), RADM_OK);
+    CHECK_EQ_INT(radm_runtime_create(&l.asset, 4, &b, &err), RADM_OK);
+    if (a && b) {
+        uint64_t rng = 1;
+        float *direct = malloc((size_t)o.n * 12), *ra = malloc((size_t)o.n * 12), *rb = malloc((size_t)o.n * 12);
+        for (size_t i = 0; i < (size_t)o.n * 3; i++) direct[i] = (float)synth_uniform(&rng);
+        radm_runtime_solve(a, direct, ra);
+        radm_runtime_solve(b, direct, rb);
+        CHECK(memcmp(ra, rb, (size_t)o.n * 12) == 0);
+        free(direct);
+        free(ra);
+        free(rb);
+    }
+    radm_runtime_destroy(a);
+    radm_runtime_destroy(b);
+    free(l.bytes);
+}
+
+/* ---- direct light --------------------------------------------------------------- */
+
+/* A 10 x 10 floor (voxels y = 0, faces +Y) under a 2 x 2 slab at y = 3
+ * (faces -Y), voxel 0.1 m; no transfer (every tile absent). */
+typedef struct room {
+    radm_patch patches[104];
+    uint32_t perm[104];
+    uint8_t *bytes;
+    size_t size;
+    radm_asset asset;
+} room;
+
+static int build_room(room *rm, uint32_t feed, int with_emitter)
+{
+    radm_write_desc d;
+    memset(&d, 0, sizeof d);
+    memset(rm, 0, sizeof *rm);
+    uint32_t n = 0;
+    for (uint32_t k = 0; k < 10; k++)
+        for (uint32_t i = 0; i < 10; i++) {
+            radm_patch *p = &rm->patches[n++];
+            p->voxel[0] = i;
+            p->voxel[2] = k;
+            p->axis = RADM_AXIS_POS_Y;
+            p->albedo[0] = 0.5f;
+            p->albedo[1] = 0.25f;
+            p->albedo[2] = 1.0f;
+        }
+    /* Sorted by (voxel index, axis): the slab (y = 3) comes after the floor
+     * in k-major order only if its k rows are later; build it in order. */
+    radm_patch slab[4];
+    memset(slab, 0, sizeof slab);
+    for (uint32_t q = 0; q < 4; q++) {
+        slab[q].voxel[0] = 4 + q % 2;
+        slab[q].voxel[1] = 3;
+        slab[q].voxel[2] = 4 + q / 2;
+        slab[q].axis = RADM_AXIS_NEG_Y;
+        slab[q].albedo[0] = slab[q].albedo[1] = slab[q].albedo[2] = 0.5f;
+        if (with_emitter) {
+            slab[q].emission[0] = slab[q].emission[1] = slab[q].emission[2] = 2.0f;
+            slab[q].flags |= RADM_PATCH_EMITTER;
+        }
+    }
+    /* Linear index = i + 10*(j + 10*k): floor (j = 0) then the slab, per k. */
+    radm_patch sorted[104];
+    uint32_t at = 0;
+    for (uint32_t k = 0; k < 10; k++) {
+        for (uint32_t i = 0; i < 10; i++) sorted[at++] = rm->patches[k * 10 + i];
+        for (uint32_t q = 0; q < 4; q++)
+            if (slab[q].voxel[2] == k) sorted[at++] = slab[q];
+    }
+    memcpy(rm->patches, sorted, sizeof sorted);
+    for (uint32_t p = 0; p < 104; p++) {
+        rm->patches[p].flags |= RADM_PATCH_IN_MATRIX;
+        rm->perm[p] = p;
+    }
+    d.meta.patch_count = 104;
+    d.meta.matrix_size = 104;
+    d.meta.channel_count = 1;
+    d.meta.bounces = 3;
+    d.meta.feed = feed;
+    d.meta.split = RADM_SPLIT_CLAMP;
+    d.meta.dense_codec = RADM_CODEC_BC1;
+    d.meta.bc1_decoder = 4;
+    d.meta.tile_size = 64;
+    d.meta.voxel_size = 0.1f;
+    d.meta.grid_dims[0] = d.meta.grid_dims[1] = d.meta.grid_dims[2] = 10;
+    d.meta.bounds_max[0] = d.meta.bounds_max[1] = d.meta.bounds_max[2] = 1.0f;
+    d.meta.channel[0].vmax = 0.1f;
+    d.meta.channel[0].log_range = 25.0f;
+    const uint8_t *tiles[4] = {NULL, NULL, NULL, NULL};
+    d.tile_blocks = tiles;
+    d.patches = rm->patches;
+    d.perm = rm->perm;
+    uint32_t emit_index[4];
+    static float ff[4 * 104];
+    if (with_emitter) {
+        uint32_t e = 0;
+        for (uint32_t s = 0; s < 104; s++)
+            if (rm->patches[s].flags & RADM_PATCH_EMITTER) emit_index[e++] = s;
+        for (uint32_t q = 0; q < 4 * 104; q++) ff[q] = 0.001f * (float)(q % 7);
+        for (uint32_t q = 0; q < 4; q++) ff[q * 104 + emit_index[q]] = 0.0f;
+        d.emitter_count = 4;
+        d.emitter_index = emit_index;
+        d.emitter_ff = ff;
+    }
+    radm_error err;
+    memset(&err, 0, sizeof err);
+    radm_result r = radm_write_memory(&d, &rm->bytes, &rm->size, &err);
+    CHECK_MSG(r == RADM_OK, "write: %s", err.message);
+    if (r != RADM_OK) return 0;
+    r = radm_parse(rm->bytes, rm->size, &rm->asset, &err);
+    CHECK_MSG(r == RADM_OK, "parse: %s", err.message);
+    return r == RADM_OK;
+}
+
+static int64_t floor_patch(const room *rm, uint32_t i, uint32_t k)
+{
+    return radm_find_patch(&rm->asset, i, 0, k, RADM_AXIS_POS_Y);
+}
+
+static void test_direct_light_shadows(void)
+{
+    room rm;
+    if (!build_room(&rm, RADM_FEED_DIRECT, 0)) return;
+    radm_runtime *rt = NULL;
+    radm_error err;
+    memset(&err, 0, sizeof err);
+    CHECK_EQ_INT(radm_runtime_create(&rm.asset, 1, &rt, &err), RADM_OK);
+    if (!rt) return;
+    float direct[104 * 3];
+    /* Sun straight down, 1000 lux, white. */
+    radm_light sun = {.type = RADM_LIGHT_DIRECTIONAL, .direction = {0, -1, 0}, .color = {1, 1, 1},
+                      .intensity = 1000.0f};
+    CHECK_EQ_INT(radm_direct_light(rt, &sun, 1, 0, direct, &err), RADM_OK);
+    int64_t lit = floor_patch(&rm, 1, 1), shaded = floor_patch(&rm, 4, 5);
+    CHECK(lit >= 0 && shaded >= 0);
+    if (lit >= 0 && shaded >= 0) {
+        CHECK_NEAR(direct[lit * 3 + 0], 500.0, 1e-3);
+        CHECK_NEAR(direct[lit * 3 + 1], 250.0, 1e-3);
+        CHECK_NEAR(direct[lit * 3 + 2], 1000.0, 1e-3);
+        CHECK_EQ_INT(direct[shaded * 3 + 0] == 0.0f, 1);
+        /* Without shadows the shaded patch is lit like any other. */
+        CHECK_EQ_INT(radm_direct_light(rt, &sun, 1, RADM_DIRECT_NO_SHADOWS, direct, &err), RADM_OK);
+        CHECK_NEAR(direct[shaded * 3 + 0], 500.0, 1e-3);
+    }
+    /* The slab faces down: the sun never reaches its faces. */
+    int64_t slab = radm_find_patch(&rm.asset, 4, 3, 4, RADM_AXIS_NEG_Y);
+    CHECK(slab >= 0);
+    if (slab >= 0) {
+        CHECK_EQ_INT(radm_direct_light(rt, &sun, 1, 0, direct, &err), RADM_OK);
+        CHECK(direct[slab * 3] == 0.0f);
+    }
+    /* A point light of 10 cd at (0.15, 0.5, 0.15): patch (1, 1) has its face
+     * centre at (0.15, 0.1, 0.15), straight below at 0.4 m. */
+    radm_light bulb = {.type = RADM_LIGHT_POINT, .position = {0.15f, 0.5f, 0.15f}, .color = {1, 1, 1},
+                       .intensity = 10.0f};
+    CHECK_EQ_INT(radm_direct_light(rt, &bulb, 1, 0, direct, &err), RADM_OK);
+    if (lit >= 0) CHECK_REL(direct[lit * 3], 0.5 * 10.0 / (0.4 * 0.4), 1e-5);
+    /* Patch (3, 1): centre (0.35, 0.1, 0.15): d = (0.2, 0.4, 0), cos = 0.4/|d|. */
+    int64_t side = floor_patch(&rm, 3, 1);
+    if (side >= 0) {
+        double d2 = 0.2 * 0.2 + 0.4 * 0.4;
+        CHECK_REL(direct[side * 3], 0.5 * 10.0 * (0.4 / sqrt(d2)) / d2, 1e-5);
+    }
+    /* With a range of 0.5 m the KHR window (1 - (d/r)^4)^2 applies. */
+    bulb.range = 0.5f;
+    CHECK_EQ_INT(radm_direct_light(rt, &bulb, 1, 0, direct, &err), RADM_OK);
+    if (lit >= 0) {
+        double q = 0.4 / 0.5, w = 1 - q * q * q * q;
+        CHECK_REL(direct[lit * 3], 0.5 * 10.0 / 0.16 * w * w, 1e-5);
+    }
+    /* A bulb above the slab: the floor right below the slab is in its shadow. */
+    radm_light above = {.type = RADM_LIGHT_POINT, .position = {0.5f, 0.75f, 0.5f}, .color = {1, 1, 1},
+                        .intensity = 10.0f};
+    CHECK_EQ_INT(radm_direct_light(rt, &above, 1, 0, direct, &err), RADM_OK);
+    if (shaded >= 0 && lit >= 0) {
+        CHECK(direct[shaded * 3] == 0.0f);
+        CHECK(direct[lit * 3] > 0.0f);
+    }
+    /* A spot pointing down with a 10 degree cone lights (1, 1) only. */
+    radm_light spot = {.type = RADM_LIGHT_SPOT, .position = {0.15f, 0.5f, 0.15f}, .direction = {0, -1, 0},
+                       .color = {1, 1, 1}, .intensity = 10.0f, .inner_cone = 0.1f, .outer_cone = 0.17f};
+    CHECK_EQ_INT(radm_direct_light(rt, &spot, 1, 0, direct, &err), RADM_OK);
+    if (lit >= 0 && side >= 0) {
+        CHECK_REL(direct[lit * 3], 0.5 * 10.0 / 0.16, 1e-5);
+        CHECK(direct[side * 3] == 0.0f);
+    }
+    /* Bad lights are refused with the light's number. */
+    radm_light bad = spot;
+    bad.outer_cone = 0.05f;
+    memset(&err, 0, sizeof err);
+    CHECK_EQ_INT(radm_direct_light(rt, &bad, 1, 0, direct, &err), RADM_ERROR_INVALID_ARGUMENT);
+    CHECK(strstr(err.message, "cone") != NULL);
+    bad = sun;
+    bad.intensity = NAN;
+    CHECK_EQ_INT(radm_direct_light(rt, &bad, 1, 0, direct, &err), RADM_ERROR_INVALID_ARGUMENT);
+    /* The march itself: across the slab is blocked, beside it is not. */
+    const float a0[3] = {0.45f, 0.15f, 0.45f}, b0[3] = {0.45f, 0.65f, 0.45f};
+    const float a1[3] = {0.15f, 0.15f, 0.15f}, b1[3] = {0.15f, 0.65f, 0.15f};
+    CHECK_EQ_INT(radm_runtime_visible(rt, a0, b0), 0);
+    CHECK_EQ_INT(radm_runtime_visible(rt, a1, b1), 1);
+    radm_runtime_destroy(rt);
+    free(rm.bytes);
+}
+
+/* Emissive patches light the others through the emitter columns (feed
+ * direct), or are the D themselves (feed emission). */
+static void test_direct_light_emitters(void)
+{
+    room rm;
+    if (!build_room(&rm, RADM_FEED_DIRECT, 1)) return;
+    radm_runtime *rt = NULL;
+    radm_error err;
+    memset(&err, 0, sizeof err);
+    CHECK_EQ_INT(radm_runtime_create(&rm.asset, 1, &rt, &err), RADM_OK);
+    if (!rt) return;
+    float direct[104 * 3], out[104 * 3];
+    CHECK_EQ_INT(radm_direct_light(rt, NULL, 0, 0, direct, &err), RADM_OK);
+    const radm_asset *a = &rm.asset;
+    for (uint32_t p = 0; p < 104; p++) {
+        double irr = 0.0;
+        for (uint32_t e = 0; e < a->emitter_count; e++)
+            irr += (double)a->emitter_ff[e * 104 + p] * a->patches[a->perm[a->emitter_index[e]]].emission[0];
+        CHECK_NEAR(direct[p * 3 + 1], a->patches[p].albedo[1] * irr, 1e-6);
+    }
+    /* With no transfer, B = E + D. */
+    radm_runtime_solve(rt, direct, out);
+    for (uint32_t p = 0; p < 104; p++)
+        CHECK_NEAR(out[p * 3], a->patches[p].emission[0] + direct[p * 3], 1e-6);
+    radm_runtime_destroy(rt);
+    free(rm.bytes);
+
+    /* Feed emission: D = E (+ albedo * lights). */
+    if (!build_room(&rm, RADM_FEED_EMISSION, 1)) return;
+    CHECK_EQ_INT(radm_runtime_create(&rm.asset, 1, &rt, &err), RADM_OK);
+    if (!rt) return;
+    CHECK_EQ_INT(radm_direct_light(rt, NULL, 0, 0, direct, &err), RADM_OK);
+    for (uint32_t p = 0; p < 104; p++) CHECK(direct[p * 3] == rm.asset.patches[p].emission[0]);
+    radm_runtime_destroy(rt);
+    free(rm.bytes);
+}
+
+RADM_TESTS(test_entries_exact_every_rule, test_frame_vs_float64, test_threads_deterministic,
+           test_direct_light_shadows, test_direct_light_emitters)

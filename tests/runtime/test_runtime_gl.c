@@ -1,0 +1,447 @@
+/* test_runtime_gl.c: the GL runtime under Mesa llvmpipe (headless EGL):
+ * the same radiosity as the CPU runtime, the tiles kept compressed at the
+ * file's byte size, refusals before any GL call or upload, and the Mesa BC1
+ * rule of radm/bc1.h against llvmpipe's own texel values. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <epoxy/gl.h>
+
+#include "check.h"
+#include "gl_context.h"
+#include "radm/bc1.h"
+#include "radm/container.h"
+#include "radm/runtime.h"
+#include "radm/runtime_gl.h"
+#include "synth.h"
+
+static radm_gl_context *ctx;
+
+static int have_context(void)
+{
+    if (ctx) return 1;
+    radm_error err;
+    memset(&err, 0, sizeof err);
+    radm_result r = radm_gl_context_create(&ctx, &err);
+    CHECK_MSG(r == RADM_OK, "no headless GL context: %s", err.message);
+    return r == RADM_OK;
+}
+
+typedef struct loaded {
+    uint8_t *bytes;
+    size_t size;
+    radm_asset asset;
+} loaded;
+
+static int load_synth(const synth_options *o, loaded *l)
+{
+    radm_error err;
+    memset(&err, 0, sizeof err);
+    memset(l, 0, sizeof *l);
+    radm_result r = synth_write(o, &l->bytes, &l->size, &err);
+    CHECK_MSG(r == RADM_OK, "synth_write: %s", err.message);
+    if (r != RADM_OK) return 0;
+    r = radm_parse(l->bytes, l->size, &l->asset, &err);
+    CHECK_MSG(r == RADM_OK, "radm_parse: %s", err.message);
+    return r == RADM_OK;
+}
+
+/* ---- GL against CPU ------------------------------------------------------------ */
+
+static double compare(const float *a, const float *b, size_t count)
+{
+    double scale = 0.0, worst = 0.0;
+    for (size_t i = 0; i < count; i++) scale = fmax(scale, fabs(a[i]));
+    for (size_t i = 0; i < count; i++) {
+        double m = fmax(fmax(fabs(a[i]), fabs(b[i])), 1e-6 * scale);
+        double e = m > 0 ? fabs(a[i] - b[i]) / m : 0.0;
+        if (!(e <= worst)) worst = isnan(e) ? INFINITY : e;
+    }
+    return worst;
+}
+
+static void check_gl_vs_cpu(const synth_options *o)
+{
+    loaded l;
+    if (!have_context() || !load_synth(o, &l)) return;
+    radm_error err;
+    memset(&err, 0, sizeof err);
+    radm_runtime *rt = NULL;
+    radm_gl *gl = NULL;
+    CHECK_EQ_INT(radm_runtime_create(&l.asset, 2, &rt, &err), RADM_OK);
+    radm_result r = radm_gl_create(&l.asset, radm_gl_context_get_proc, NULL, &gl, &err);
+    CHECK_MSG(r == RADM_OK, "radm_gl_create: %s (%s)", err.message, err.where);
+    if (rt && gl) {
+        const size_t count = (size_t)o->n * 3;
+        float *direct = malloc(count * 4), *cpu = malloc(count * 4), *gpu = malloc(count * 4);
+        uint64_t rng = o->seed + 100;
+        for (int frame = 0; frame < 2; frame++) {
+            for (size_t i = 0; i < count; i++) direct[i] = (float)(5.0 * synth_uniform(&rng));
+            radm_runtime_solve(rt, direct, cpu);
+            uint32_t tex = 0;
+            CHECK_EQ_INT(radm_gl_set_direct(gl, direct, &err), RADM_OK);
+            CHECK_EQ_INT(radm_gl_solve(gl, 0, &tex, &err), RADM_OK);
+            CHECK(tex == radm_gl_output_texture(gl) && tex != 0);
+            memset(gpu, 0, count * 4);
+            CHECK_EQ_INT(radm_gl_read_radiosity(gl, gpu, &err), RADM_OK);
+            double worst = compare(cpu, gpu, count);
+            CHECK_MSG(worst <= 1e-3, "n %u m %u ch %u ts %u: GL vs CPU relative difference %.3g",
+                      o->n, o->m, o->channels, o->tile_size, worst);
+        }
+        /* The engine's own buffer instead of the runtime's. */
+        GLuint buf = 0;
+        glGenBuffers(1, &buf);
+        glBindBuffer(GL_ARRAY_BUFFER, buf);
+        glBufferData(GL_ARRAY_BUFFER, (GLsizeiptr)(count * 4), direct, GL_STATIC_DRAW);
+        glBindBuffer(GL_ARRAY_BUFFER, 0);
+        CHECK_EQ_INT(radm_gl_solve(gl, buf, NULL, &err), RADM_OK);
+        CHECK_EQ_INT(radm_gl_read_radiosity(gl, gpu, &err), RADM_OK);
+        CHECK_LE(compare(cpu, gpu, count), 1e-3);
+        /* A buffer too small is refused. */
+        GLuint small = 0;
+        glGenBuffers(1, &small);
+        glBindBuffer(GL_ARRAY_BUFFER, small);
+        glBufferData(GL_ARRAY_BUFFER, 12, direct, GL_STATIC_DRAW);
+        glBindBuffer(GL_ARRAY_BUFFER, 0);
+        memset(&err, 0, sizeof err);
+        CHECK_EQ_INT(radm_gl_solve(gl, small, NULL, &err), RADM_ERROR_GL);
+        glDeleteBuffers(1, &buf);
+        glDeleteBuffers(1, &small);
+        free(direct);
+        free(cpu);
+        free(gpu);
+    }
+    radm_gl_destroy(gl);
+    radm_runtime_destroy(rt);
+    free(l.bytes);
+}
+
+static void test_gl_matches_cpu(void)
+{
+    /* Sparse part, emitters, patches outside the matrix, M not a multiple of 4. */
+    synth_options a = {.n = 300, .m = 261, .channels = 3, .tile_size = 32, .decoder = 4,
+                       .feed = RADM_FEED_DIRECT, .absent = 0.3, .sparse = 1, .emitters = 3, .seed = 1};
+    /* Grey, 25 tiles per row: two draws per tile row summed by blending. */
+    synth_options b = {.n = 120, .m = 100, .channels = 1, .tile_size = 4, .decoder = 4,
+                       .feed = RADM_FEED_DIRECT, .absent = 0.2, .sparse = 1, .seed = 2};
+    /* Feed emission, no sparse part, one tile. */
+    synth_options c = {.n = 64, .m = 64, .channels = 3, .tile_size = 64, .decoder = 4,
+                       .feed = RADM_FEED_EMISSION, .absent = 0.0, .sparse = 0, .seed = 3};
+    /* More patches than one output row (1024), most outside the matrix. */
+    synth_options d = {.n = 1100, .m = 300, .channels = 3, .tile_size = 128, .decoder = 4,
+                       .feed = RADM_FEED_DIRECT, .absent = 0.25, .sparse = 1, .seed = 4};
+    check_gl_vs_cpu(&a);
+    check_gl_vs_cpu(&b);
+    check_gl_vs_cpu(&c);
+    check_gl_vs_cpu(&d);
+}
+
+/* ---- the textures stay compressed ---------------------------------------------------- */
+
+static void test_gl_textures_compressed(void)
+{
+    synth_options o = {.n = 200, .m = 200, .channels = 3, .tile_size = 64, .decoder = 4,
+                       .feed = RADM_FEED_DIRECT, .absent = 0.3, .sparse = 1, .seed = 11};
+    loaded l;
+    if (!have_context() || !load_synth(&o, &l)) return;
+    radm_error err;
+    memset(&err, 0, sizeof err);
+    radm_gl *gl = NULL;
+    CHECK_EQ_INT(radm_gl_create(&l.asset, radm_gl_context_get_proc, NULL, &gl, &err), RADM_OK);
+    if (gl) {
+        size_t file_bytes = 0;
+        int present = 0, absent = 0;
+        for (uint32_t ty = 0; ty < l.asset.tiles_y; ty++)
+            for (uint32_t tx = 0; tx < l.asset.tiles_x; tx++) {
+                size_t bytes = 0;
+                const uint8_t *blocks = radm_tile_blocks(&l.asset, tx, ty, &bytes);
+                GLuint tex = radm_gl_tile_texture(gl, tx, ty);
+                if (!blocks) {
+                    CHECK(tex == 0);
+                    absent++;
+                    continue;
+                }
+                present++;
+                file_bytes += bytes;
+                GLint compressed = 0, size = 0, format = 0;
+                glBindTexture(GL_TEXTURE_2D, tex);
+                glGetTexLevelParameteriv(GL_TEXTURE_2D, 0, GL_TEXTURE_COMPRESSED, &compressed);
+                glGetTexLevelParameteriv(GL_TEXTURE_2D, 0, GL_TEXTURE_COMPRESSED_IMAGE_SIZE, &size);
+                glGetTexLevelParameteriv(GL_TEXTURE_2D, 0, GL_TEXTURE_INTERNAL_FORMAT, &format);
+                CHECK_EQ_INT(compressed, GL_TRUE);
+                CHECK_EQ_INT(size, (long long)bytes);
+                CHECK_EQ_INT(format, GL_COMPRESSED_RGB_S3TC_DXT1_EXT);
+            }
+        glBindTexture(GL_TEXTURE_2D, 0);
+        CHECK(present > 0 && absent > 0);
+        CHECK_EQ_INT(radm_gl_dense_bytes(gl), (long long)file_bytes);
+        CHECK(radm_gl_memory_bytes(gl) > file_bytes);
+        CHECK_EQ_INT(glGetError(), GL_NO_ERROR);
+    }
+    radm_gl_destroy(gl);
+    free(l.bytes);
+}
+
+/* ---- refusals ---------------------------------------------------------------------- */
+
+static int proc_calls;
+static int upload_calls;
+static int hide_s3tc;
+static GLint fake_max_texture;
+static PFNGLGETSTRINGIPROC real_get_stringi;
+static PFNGLGETINTEGERVPROC real_get_integerv;
+static PFNGLCOMPRESSEDTEXIMAGE2DPROC real_compressed;
+static const char *missing_function;
+
+static void *counting_proc(void *user, const char *name)
+{
+    (void)user;
+    proc_calls++;
+    return radm_gl_context_get_proc(NULL, name);
+}
+
+static const GLubyte *APIENTRY wrap_get_stringi(GLenum name, GLuint index)
+{
+    const GLubyte *s = real_get_stringi(name, index);
+    if (hide_s3tc && name == GL_EXTENSIONS && s && (strstr((const char *)s, "s3tc") || strstr((const char *)s, "dxt1")))
+        return (const GLubyte *)"GL_RADM_hidden";
+    return s;
+}
+
+static void APIENTRY wrap_get_integerv(GLenum pname, GLint *data)
+{
+    if (hide_s3tc && pname == GL_NUM_COMPRESSED_TEXTURE_FORMATS) {
+        *data = 0;
+        return;
+    }
+    real_get_integerv(pname, data);
+    if (fake_max_texture && pname == GL_MAX_TEXTURE_SIZE) *data = fake_max_texture;
+}
+
+static void APIENTRY wrap_compressed(GLenum target, GLint level, GLenum format, GLsizei w, GLsizei h,
+                                     GLint border, GLsizei size, const void *data)
+{
+    upload_calls++;
+    real_compressed(target, level, format, w, h, border, size, data);
+}
+
+/* A context as an engine without S3TC (or with small limits) would show it. */
+static void *wrapping_proc(void *user, const char *name)
+{
+    (void)user;
+    union { void *ptr; PFNGLGETSTRINGIPROC s; PFNGLGETINTEGERVPROC i; PFNGLCOMPRESSEDTEXIMAGE2DPROC c; } u;
+    if (missing_function && strcmp(name, missing_function) == 0) return NULL;
+    u.ptr = radm_gl_context_get_proc(NULL, name);
+    if (strcmp(name, "glGetStringi") == 0) {
+        real_get_stringi = u.s;
+        u.s = wrap_get_stringi;
+    } else if (strcmp(name, "glGetIntegerv") == 0) {
+        real_get_integerv = u.i;
+        u.i = wrap_get_integerv;
+    } else if (strcmp(name, "glCompressedTexImage2D") == 0) {
+        real_compressed = u.c;
+        u.c = wrap_compressed;
+    }
+    return u.ptr;
+}
+
+static void test_gl_damaged_refused_before_gl(void)
+{
+    synth_options o = {.n = 100, .m = 90, .channels = 3, .tile_size = 32, .decoder = 4,
+                       .feed = RADM_FEED_DIRECT, .absent = 0.0, .sparse = 1, .seed = 21};
+    loaded l;
+    if (!have_context() || !load_synth(&o, &l)) return;
+    radm_error err;
+    radm_asset asset;
+    radm_gl *gl = NULL;
+    uint8_t *bad = malloc(l.size);
+    /* One flipped bit in the dense blocks (its checksum), a truncated file,
+     * a wrong magic. */
+    const radm_section_info *dens = radm_find_section(&l.asset, RADM_SECTION_DENS);
+    CHECK(dens != NULL);
+    size_t flip = dens ? (size_t)dens->offset + 17 : l.size / 2;
+    const size_t cut[3] = {l.size, l.size - 64, l.size};
+    for (int k = 0; k < 3; k++) {
+        memcpy(bad, l.bytes, l.size);
+        if (k == 0) bad[flip] ^= 0x10;
+        if (k == 2) bad[1] = 'X';
+        memset(&err, 0, sizeof err);
+        proc_calls = 0;
+        radm_result r = radm_gl_load_memory(bad, cut[k], &asset, counting_proc, NULL, &gl, &err);
+        CHECK(r != RADM_OK);
+        CHECK(gl == NULL);
+        CHECK_EQ_INT(proc_calls, 0);
+        CHECK(err.message[0] != '\0');
+    }
+    /* The intact file through the same door works. */
+    memset(&err, 0, sizeof err);
+    proc_calls = 0;
+    CHECK_EQ_INT(radm_gl_load_memory(l.bytes, l.size, &asset, counting_proc, NULL, &gl, &err), RADM_OK);
+    CHECK(proc_calls > 0);
+    radm_gl_destroy(gl);
+    free(bad);
+    free(l.bytes);
+}
+
+static void test_gl_missing_s3tc(void)
+{
+    synth_options o = {.n = 100, .m = 100, .channels = 3, .tile_size = 32, .decoder = 4,
+                       .feed = RADM_FEED_DIRECT, .absent = 0.0, .sparse = 0, .seed = 31};
+    loaded l;
+    if (!have_context() || !load_synth(&o, &l)) return;
+    radm_error err;
+    radm_gl *gl = NULL;
+
+    hide_s3tc = 1;
+    upload_calls = 0;
+    memset(&err, 0, sizeof err);
+    CHECK_EQ_INT(radm_gl_create(&l.asset, wrapping_proc, NULL, &gl, &err), RADM_ERROR_GL);
+    CHECK(gl == NULL);
+    CHECK_MSG(strstr(err.message, "BC1") && strstr(err.message, "GL_EXT_texture_compression_s3tc"),
+              "message: %s", err.message);
+    CHECK_EQ_INT(upload_calls, 0);
+    hide_s3tc = 0;
+
+    fake_max_texture = 16;
+    memset(&err, 0, sizeof err);
+    CHECK_EQ_INT(radm_gl_create(&l.asset, wrapping_proc, NULL, &gl, &err), RADM_ERROR_GL);
+    CHECK_MSG(strstr(err.message, "GL_MAX_TEXTURE_SIZE") != NULL, "message: %s", err.message);
+    CHECK_EQ_INT(upload_calls, 0);
+    fake_max_texture = 0;
+
+    missing_function = "glTexBuffer";
+    memset(&err, 0, sizeof err);
+    CHECK_EQ_INT(radm_gl_create(&l.asset, wrapping_proc, NULL, &gl, &err), RADM_ERROR_GL);
+    CHECK_MSG(strstr(err.message, "glTexBuffer") != NULL, "message: %s", err.message);
+    missing_function = NULL;
+
+    /* Unhidden, the same wrapper uploads every tile. */
+    memset(&err, 0, sizeof err);
+    CHECK_EQ_INT(radm_gl_create(&l.asset, wrapping_proc, NULL, &gl, &err), RADM_OK);
+    CHECK_EQ_INT(upload_calls, (long long)l.asset.tiles_x * l.asset.tiles_y);
+    radm_gl_destroy(gl);
+    free(l.bytes);
+}
+
+/* ---- the Mesa rule against llvmpipe ------------------------------------------------- */
+
+static const char *const fetch_vs =
+    "#version 330 core\n"
+    "void main() {\n"
+    "    vec2 p = vec2(gl_VertexID == 1 ? 3.0 : -1.0, gl_VertexID == 2 ? 3.0 : -1.0);\n"
+    "    gl_Position = vec4(p, 0.0, 1.0);\n"
+    "}\n";
+static const char *const fetch_fs =
+    "#version 330 core\n"
+    "uniform sampler2D t;\n"
+    "layout(location = 0) out vec4 o;\n"
+    "void main() { o = vec4(texelFetch(t, ivec2(gl_FragCoord.xy), 0).rgb * 255.0, 1.0); }\n";
+
+static GLuint fetch_program(void)
+{
+    GLuint vs = glCreateShader(GL_VERTEX_SHADER), fs = glCreateShader(GL_FRAGMENT_SHADER);
+    glShaderSource(vs, 1, &fetch_vs, NULL);
+    glShaderSource(fs, 1, &fetch_fs, NULL);
+    glCompileShader(vs);
+    glCompileShader(fs);
+    GLuint p = glCreateProgram();
+    glAttachShader(p, vs);
+    glAttachShader(p, fs);
+    glLinkProgram(p);
+    glDeleteShader(vs);
+    glDeleteShader(fs);
+    GLint ok = 0;
+    glGetProgramiv(p, GL_LINK_STATUS, &ok);
+    CHECK(ok);
+    return p;
+}
+
+static void test_gl_mesa_rule_matches_llvmpipe(void)
+{
+    if (!have_context()) return;
+    enum { W = 128, BLOCKS = (W / 4) * (W / 4) };
+    uint8_t *blocks = malloc(BLOCKS * 8);
+    float *texels = malloc((size_t)W * W * 16);
+    GLuint prog = fetch_program(), tex = 0, target = 0, fbo = 0, vao = 0;
+    glGenVertexArrays(1, &vao);
+    glGenTextures(1, &tex);
+    glGenTextures(1, &target);
+    glBindTexture(GL_TEXTURE_2D, target);
+    glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA32F, W, W, 0, GL_RGBA, GL_FLOAT, NULL);
+    glGenFramebuffers(1, &fbo);
+    glBindFramebuffer(GL_FRAMEBUFFER, fbo);
+    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, target, 0);
+    CHECK_EQ_INT(glCheckFramebufferStatus(GL_FRAMEBUFFER), GL_FRAMEBUFFER_COMPLETE);
+    uint64_t rng = 12345;
+    long long mismatch[5] = {0}, texels_seen = 0;
+    for (int batch = 0; batch < 8; batch++) {
+        for (int b = 0; b < BLOCKS; b++) {
+            uint64_t r = synth_next(&rng);
+            memcpy(blocks + b * 8, &r, 8);
+            /* Corner cases: equal endpoints, 3-colour mode, extremes. */
+            if (b % 16 == 1) memcpy(blocks + b * 8 + 2, blocks + b * 8, 2);
+            if (b % 16 == 2) { blocks[b * 8 + 0] = 0; blocks[b * 8 + 1] = 0; blocks[b * 8 + 2] = 0xFF; blocks[b * 8 + 3] = 0xFF; }
+            if (b % 16 == 3) { blocks[b * 8 + 0] = 0xFF; blocks[b * 8 + 1] = 0xFF; blocks[b * 8 + 2] = 0; blocks[b * 8 + 3] = 0; }
+        }
+        glBindTexture(GL_TEXTURE_2D, tex);
+        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAX_LEVEL, 0);
+        glCompressedTexImage2D(GL_TEXTURE_2D, 0, GL_COMPRESSED_RGB_S3TC_DXT1_EXT, W, W, 0, BLOCKS * 8, blocks);
+        glBindFramebuffer(GL_FRAMEBUFFER, fbo);
+        glViewport(0, 0, W, W);
+        glUseProgram(prog);
+        glUniform1i(glGetUniformLocation(prog, "t"), 0);
+        glActiveTexture(GL_TEXTURE0);
+        glBindVertexArray(vao);
+        glDrawArrays(GL_TRIANGLES, 0, 3);
+        glReadPixels(0, 0, W, W, GL_RGBA, GL_FLOAT, texels);
+        for (int b = 0; b < BLOCKS; b++) {
+            const int bx = b % (W / 4), by = b / (W / 4);
+            for (int rule = 1; rule <= 4; rule++) {
+                uint8_t rgb[16][3];
+                radm_bc1_decode_block(blocks + b * 8, (radm_bc1_decoder)rule, rgb);
+                for (int t = 0; t < 16; t++) {
+                    const float *v = texels + (((size_t)(by * 4 + t / 4) * W) + (size_t)(bx * 4 + t % 4)) * 4;
+                    for (int c = 0; c < 3; c++) {
+                        long code = lrintf(v[c]);
+                        if (code != rgb[t][c]) {
+                            if (rule == RADM_BC1_DECODER_MESA && mismatch[rule] < 5)
+                                CHECK_FAIL_("block %02x%02x%02x%02x %02x%02x%02x%02x texel %d ch %d: llvmpipe %ld, mesa rule %d",
+                                            blocks[b * 8], blocks[b * 8 + 1], blocks[b * 8 + 2], blocks[b * 8 + 3],
+                                            blocks[b * 8 + 4], blocks[b * 8 + 5], blocks[b * 8 + 6], blocks[b * 8 + 7],
+                                            t, c, code, rgb[t][c]);
+                            mismatch[rule]++;
+                        }
+                    }
+                }
+            }
+        }
+        texels_seen += (long long)W * W;
+    }
+    fprintf(stderr, "llvmpipe BC1 texels: %lld; differing channels: d3d10 %lld, nvidia %lld, amd %lld, mesa %lld\n",
+            texels_seen, mismatch[1], mismatch[2], mismatch[3], mismatch[4]);
+    CHECK_EQ_INT(mismatch[RADM_BC1_DECODER_MESA], 0);
+    /* The comparison can tell rules apart: the D3D10 rounding is not Mesa's. */
+    CHECK(mismatch[RADM_BC1_DECODER_D3D10] > 0);
+    CHECK_EQ_INT(glGetError(), GL_NO_ERROR);
+    glBindFramebuffer(GL_FRAMEBUFFER, 0);
+    glDeleteFramebuffers(1, &fbo);
+    glDeleteTextures(1, &tex);
+    glDeleteTextures(1, &target);
+    glDeleteVertexArrays(1, &vao);
+    glDeleteProgram(prog);
+    free(blocks);
+    free(texels);
+}
+
+static void test_gl_release_context(void)
+{
+    CHECK(ctx != NULL);
+    radm_gl_context_destroy(ctx);
+    ctx = NULL;
+}
+
+RADM_TESTS(test_gl_matches_cpu, test_gl_textures_compressed, test_gl_damaged_refused_before_gl,
+           test_gl_missing_s3tc, test_gl_mesa_rule_matches_llvmpipe, test_gl_release_context)
