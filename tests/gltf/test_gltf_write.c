@@ -25,8 +25,9 @@ static unsigned char *slurp(const char *path, size_t *n)
     fseek(f, 0, SEEK_END);
     long len = ftell(f);
     fseek(f, 0, SEEK_SET);
-    unsigned char *p = malloc(len > 0 ? (size_t)len : 1);
+    unsigned char *p = malloc((len > 0 ? (size_t)len : 0) + 1); /* NUL-terminated for strstr */
     *n = fread(p, 1, (size_t)len, f);
+    p[*n] = 0;
     fclose(f);
     return p;
 }

@@ -415,6 +415,18 @@ std::string folder_of(const char *path)
     return p.string();
 }
 
+// The shortest decimal that reads back as the same float, as a double: so
+// 0.04f is written "0.04", not "0.03999999910593033".
+double short_float(float f)
+{
+    char buf[32];
+    for (int prec = 1; prec <= 9; prec++) {
+        snprintf(buf, sizeof buf, "%.*g", prec, (double)f);
+        if ((float)strtod(buf, nullptr) == f) break;
+    }
+    return strtod(buf, nullptr);
+}
+
 // The bytes of the baked glTF; the caller writes them atomically.
 std::vector<unsigned char> baked_bytes(const char *in_path, const char *out_path, const radm_gltf_transfer_ref *ref)
 {
@@ -461,8 +473,9 @@ std::vector<unsigned char> baked_bytes(const char *in_path, const char *out_path
     char hex[65];
     radm_sha256_hex(ref->sha256, hex);
     ext["sha256"] = hex;
-    ext["gridOrigin"] = json::array({ref->grid_origin[0], ref->grid_origin[1], ref->grid_origin[2]});
-    ext["voxelSize"] = ref->voxel_size;
+    ext["gridOrigin"] = json::array({short_float(ref->grid_origin[0]), short_float(ref->grid_origin[1]),
+                                     short_float(ref->grid_origin[2])});
+    ext["voxelSize"] = short_float(ref->voxel_size);
     ext["gridDims"] = json::array({ref->grid_dims[0], ref->grid_dims[1], ref->grid_dims[2]});
     ext["patchCount"] = ref->patch_count;
     json list = json::array();
