@@ -1,0 +1,721 @@
+/* compress.c: threshold split, log encoding, BC1 tiles and the sparse part
+ * (radm/compress.h), plus the decode back and the error figures. */
+#include "radm/compress.h"
+
+#include <math.h>
+#include <pthread.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "radm/logcode.h"
+
+#define DEFAULT_TILE 4096u
+#define DEFAULT_BUDGET 0.53
+#define SAMPLE_ENTRIES 2000000u /* entries looked at for quantiles */
+#define TRIAL_BLOCK_ROWS 24u    /* block rows encoded per trial */
+
+static double now_seconds(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* Everything one block needs; read-only while workers run. */
+typedef struct enc_ctx {
+    const float *const *T;
+    uint32_t m, channels, padded, bw; /* bw: blocks per image row */
+    const uint32_t *perm;
+    radm_split_rule split;
+    float thr;
+    float vmax[3], L[3];
+    float tables[3][256];  /* per IMAGE channel (grey: all three are channel 0's) */
+    float weight[3];       /* per image channel */
+    radm_bc1_encoder encoder;
+    radm_bc1_decoder rule;
+    float *colw;           /* per storage column (padded entries 0): sender weight,
+                              mean 1 over the m columns; NULL: all 1 */
+} enc_ctx;
+
+/* Per block-row tallies, reduced in row order so any thread count gives the
+ * same doubles. */
+typedef struct row_tally {
+    double sum_dense[3], sum_dec[3];
+    uint64_t above[3], below[3], flushed[3], negative[3];
+} row_tally;
+
+static int image_channel_of(uint32_t channels, int c) { return channels == 3 ? c : 1; }
+
+/* Splits one entry: t[c] the original (negatives as 0), dense[c] what the
+ * dense part keeps, sparse[c] what the sparse part stores; returns 1 when the
+ * entry goes to the sparse part. */
+static int split_entry(const enc_ctx *x, const float t[3], float dense[3], float sparse[3])
+{
+    float e = 0.0f;
+    for (uint32_t c = 0; c < x->channels; c++) e = t[c] > e ? t[c] : e;
+    int sp = e > x->thr;
+    for (uint32_t c = 0; c < x->channels; c++) {
+        if (!sp) { dense[c] = t[c]; sparse[c] = 0.0f; }
+        else if (x->split == RADM_SPLIT_ZERO) { dense[c] = 0.0f; sparse[c] = t[c]; }
+        else {
+            dense[c] = t[c] < x->thr ? t[c] : x->thr;
+            sparse[c] = t[c] > x->thr ? t[c] - x->thr : 0.0f;
+        }
+    }
+    return sp;
+}
+
+static void read_entry(const enc_ctx *x, uint32_t r, uint32_t col, float t[3], uint64_t *neg)
+{
+    size_t off = (size_t)x->perm[r] * x->m + x->perm[col];
+    for (uint32_t c = 0; c < x->channels; c++) {
+        float v = x->T[c][off];
+        if (v < 0.0f) { v = 0.0f; if (neg) neg[c]++; }
+        t[c] = v;
+    }
+}
+
+/* Encodes block row by (all blocks across) into dst (bw * 8 bytes). */
+static radm_result encode_block_row(const enc_ctx *x, uint32_t by, uint8_t *dst,
+                                    row_tally *tally)
+{
+    memset(tally, 0, sizeof *tally);
+    for (uint32_t bx = 0; bx < x->bw; bx++) {
+        uint8_t codes[16][3];
+        float lin[16][3];
+        for (int ty = 0; ty < 4; ty++)
+            for (int tx = 0; tx < 4; tx++) {
+                int t = ty * 4 + tx;
+                uint32_t r = by * 4 + (uint32_t)ty, col = bx * 4 + (uint32_t)tx;
+                float tv[3] = {0, 0, 0}, dense[3] = {0, 0, 0}, sparse[3];
+                if (r < x->m && col < x->m) {
+                    read_entry(x, r, col, tv, tally->negative);
+                    split_entry(x, tv, dense, sparse);
+                }
+                for (uint32_t c = 0; c < x->channels; c++) {
+                    int above, below, flushed;
+                    uint8_t q = radm_logcode_encode(dense[c], x->vmax[c], x->L[c], &above, &below,
+                                                    &flushed);
+                    tally->above[c] += (uint64_t)above;
+                    tally->below[c] += (uint64_t)(below && !flushed);
+                    tally->flushed[c] += (uint64_t)flushed;
+                    tally->sum_dense[c] += dense[c];
+                    if (x->channels == 3) { codes[t][c] = q; lin[t][c] = dense[c]; }
+                    else {
+                        codes[t][0] = codes[t][1] = codes[t][2] = q;
+                        lin[t][0] = lin[t][1] = lin[t][2] = dense[0];
+                    }
+                }
+            }
+        uint8_t *blk = dst + (size_t)bx * 8;
+        radm_result res = radm_bc1_encode_block(x->encoder, x->rule, (const uint8_t(*)[3])codes,
+                                                (const float(*)[3])lin, x->tables, x->weight,
+                                                x->colw ? x->colw + (size_t)bx * 4 : NULL, blk);
+        if (res != RADM_OK) return res;
+        uint8_t dec[16][3];
+        radm_bc1_decode_block(blk, x->rule, dec);
+        for (int t = 0; t < 16; t++)
+            for (uint32_t c = 0; c < x->channels; c++) {
+                int k = image_channel_of(x->channels, (int)c);
+                tally->sum_dec[c] += x->tables[k][dec[t][k]];
+            }
+    }
+    return RADM_OK;
+}
+
+typedef struct worker {
+    const enc_ctx *x;
+    uint8_t *image;       /* bh * bw blocks */
+    row_tally *tallies;   /* per block row */
+    uint32_t first, step, rows;
+    radm_result result;
+} worker;
+
+static void *worker_main(void *arg)
+{
+    worker *w = arg;
+    w->result = RADM_OK;
+    for (uint32_t by = w->first; by < w->rows; by += w->step) {
+        radm_result r = encode_block_row(w->x, by, w->image + (size_t)by * w->x->bw * 8,
+                                         &w->tallies[by]);
+        if (r != RADM_OK) { w->result = r; break; }
+    }
+    return NULL;
+}
+
+static radm_result encode_all(const enc_ctx *x, unsigned threads, uint8_t *image,
+                              row_tally *tallies)
+{
+    uint32_t bh = x->padded / 4;
+    if (threads < 1) threads = 1;
+    if (threads > 64) threads = 64;
+    if (threads > bh) threads = bh;
+    worker w[64];
+    pthread_t th[64];
+    int started[64] = {0};
+    for (unsigned i = 0; i < threads; i++) {
+        w[i] = (worker){x, image, tallies, i, threads, bh, RADM_OK};
+        if (i > 0) started[i] = pthread_create(&th[i], NULL, worker_main, &w[i]) == 0;
+    }
+    worker_main(&w[0]);
+    radm_result r = w[0].result;
+    for (unsigned i = 1; i < threads; i++) {
+        if (started[i]) pthread_join(th[i], NULL);
+        else worker_main(&w[i]); /* no thread: do its share here, same bytes */
+        if (r == RADM_OK) r = w[i].result;
+    }
+    return r;
+}
+
+static void set_tables(enc_ctx *x)
+{
+    float t[3][256];
+    for (uint32_t c = 0; c < x->channels; c++) radm_logcode_table(x->vmax[c], x->L[c], t[c]);
+    for (int k = 0; k < 3; k++) {
+        int dc = x->channels == 3 ? k : 0;
+        memcpy(x->tables[k], t[dc], sizeof t[dc]);
+        x->weight[k] = (x->channels == 3 || k == 1) ? 1.0f : 0.0f;
+    }
+}
+
+/* ---- choosing the threshold and the log range ---------------------------- */
+
+static int cmp_float_desc(const void *a, const void *b)
+{
+    float x = *(const float *)a, y = *(const float *)b;
+    return (x < y) - (x > y);
+}
+
+typedef struct trial_result {
+    double err;   /* sqrt(rel_fro^2 + rel_rad^2) on the sampled rows */
+    double bytes; /* estimated payload bytes */
+} trial_result;
+
+/* Encodes the sampled block rows with x and measures the error of dense +
+ * sparse against T on their full rows (D = 1 for the radiosity part). */
+static radm_result trial(const enc_ctx *x, uint64_t nnz, trial_result *out)
+{
+    uint32_t bh = x->padded / 4;
+    uint32_t step = bh > TRIAL_BLOCK_ROWS ? bh / TRIAL_BLOCK_ROWS : 1;
+    uint8_t *row = malloc((size_t)x->bw * 8);
+    if (!row) return RADM_ERROR_OUT_OF_MEMORY;
+    double fro_e = 0, fro_r = 0, rad_e = 0, rad_r = 0;
+    for (uint32_t by = step / 2; by < bh; by += step) {
+        row_tally tally;
+        radm_result r = encode_block_row(x, by, row, &tally);
+        if (r != RADM_OK) { free(row); return r; }
+        for (int ty = 0; ty < 4; ty++) {
+            uint32_t rr = by * 4 + (uint32_t)ty;
+            if (rr >= x->m) break;
+            double be[3] = {0, 0, 0}, br[3] = {1, 1, 1}; /* B = D + T D with D = weight */
+            for (uint32_t bx = 0; bx < x->bw; bx++) {
+                uint8_t dec[16][3];
+                radm_bc1_decode_block(row + (size_t)bx * 8, x->rule, dec);
+                for (int tx = 0; tx < 4; tx++) {
+                    uint32_t col = bx * 4 + (uint32_t)tx;
+                    if (col >= x->m) break;
+                    float tv[3], dense[3], sparse[3];
+                    read_entry(x, rr, col, tv, NULL);
+                    split_entry(x, tv, dense, sparse);
+                    for (uint32_t c = 0; c < x->channels; c++) {
+                        int k = image_channel_of(x->channels, (int)c);
+                        double d = (double)x->tables[k][dec[ty * 4 + tx][k]] + sparse[c];
+                        double e = d - tv[c];
+                        fro_e += e * e;
+                        fro_r += (double)tv[c] * tv[c];
+                        double wj = x->colw ? x->colw[col] : 1.0;
+                        be[c] += wj * e;
+                        br[c] += wj * tv[c];
+                    }
+                }
+            }
+            for (uint32_t c = 0; c < x->channels; c++) { rad_e += be[c] * be[c]; rad_r += br[c] * br[c]; }
+        }
+    }
+    free(row);
+    double rf = fro_r > 0 ? fro_e / fro_r : 0, rr2 = rad_r > 0 ? rad_e / rad_r : 0;
+    out->err = sqrt(rf + rr2);
+    double dense_bytes = (double)x->padded * x->padded / 2.0;
+    out->bytes = dense_bytes + (nnz ? (double)nnz * (4.0 + 4.0 * x->channels) + 4.0 * (x->m + 1.0) : 0.0);
+    return RADM_OK;
+}
+
+/* Per-channel max of the dense part and the sparse count of every candidate
+ * threshold, in one exact pass over T. */
+static void dense_stats(const enc_ctx *x, const float *thr, int n_thr, float (*vmax)[3], uint64_t *nnz)
+{
+    for (int i = 0; i < n_thr; i++) {
+        nnz[i] = 0;
+        for (int c = 0; c < 3; c++) vmax[i][c] = 0.0f;
+    }
+    float tmax[3] = {0, 0, 0};
+    for (uint32_t r = 0; r < x->m; r++)
+        for (uint32_t col = 0; col < x->m; col++) {
+            float tv[3], e = 0.0f;
+            read_entry(x, r, col, tv, NULL);
+            for (uint32_t c = 0; c < x->channels; c++) {
+                e = tv[c] > e ? tv[c] : e;
+                tmax[c] = tv[c] > tmax[c] ? tv[c] : tmax[c];
+            }
+            for (int i = 0; i < n_thr; i++) {
+                if (e > thr[i]) { nnz[i]++; continue; }
+                if (x->split == RADM_SPLIT_ZERO)
+                    for (uint32_t c = 0; c < x->channels; c++)
+                        vmax[i][c] = tv[c] > vmax[i][c] ? tv[c] : vmax[i][c];
+            }
+        }
+    if (x->split != RADM_SPLIT_ZERO)
+        for (int i = 0; i < n_thr; i++)
+            for (uint32_t c = 0; c < x->channels; c++) vmax[i][c] = tmax[c] < thr[i] ? tmax[c] : thr[i];
+}
+
+/* Candidate smallest-kept values of each channel: quantiles of the positive
+ * dense values (from a deterministic sample). */
+#define N_LFRAC 4
+static const double lfrac[N_LFRAC] = {0.0, 1e-4, 1e-3, 1e-2};
+
+static radm_result fitted_ranges(enc_ctx *x, float Lc[N_LFRAC][3])
+{
+    size_t total = (size_t)x->m * x->m;
+    size_t stride = total > SAMPLE_ENTRIES ? total / SAMPLE_ENTRIES : 1;
+    float *s = malloc((total / stride + 1) * sizeof *s);
+    if (!s) return RADM_ERROR_OUT_OF_MEMORY;
+    for (uint32_t c = 0; c < x->channels; c++) {
+        size_t n = 0;
+        float minpos = INFINITY;
+        for (size_t e = 0; e < total; e += stride) {
+            uint32_t r = (uint32_t)(e / x->m), col = (uint32_t)(e % x->m);
+            float tv[3], dense[3], sparse[3];
+            read_entry(x, r, col, tv, NULL);
+            split_entry(x, tv, dense, sparse);
+            if (dense[c] > 0.0f) s[n++] = dense[c];
+        }
+        /* fraction 0: the smallest positive value of the sample */
+        for (size_t i = 0; i < n; i++) minpos = s[i] < minpos ? s[i] : minpos;
+        qsort(s, n, sizeof *s, cmp_float_desc);
+        for (int k = 0; k < N_LFRAC; k++) {
+            float vmin = minpos;
+            if (k > 0 && n > 0) {
+                size_t at = (size_t)((1.0 - lfrac[k]) * (double)(n - 1));
+                vmin = s[at];
+            }
+            double L = 25.0;
+            if (x->vmax[c] > 0.0f && vmin > 0.0f && vmin < x->vmax[c])
+                L = log((double)x->vmax[c] / (double)vmin) * 255.0 / 254.0;
+            if (L < 0.5) L = 0.5;
+            if (L > 80.0) L = 80.0;
+            Lc[k][c] = (float)L;
+        }
+    }
+    free(s);
+    return RADM_OK;
+}
+
+/* ---- the whole compression ---------------------------------------------- */
+
+#define FAIL(err, code, ...) radm_error_set(err, code, "", "compress", UINT64_MAX, __VA_ARGS__)
+
+static radm_result compress_main(const float *const *T, uint32_t m, uint32_t channels,
+                                 const uint32_t *perm, const radm_compress_options *options,
+                                 radm_compressed *out, radm_error *err, float **colw_holder)
+{
+    double t0 = now_seconds();
+    radm_compress_options opt;
+    memset(&opt, 0, sizeof opt);
+    if (options) opt = *options;
+    if (!out) return FAIL(err, RADM_ERROR_INVALID_ARGUMENT, "no output") ;
+    memset(out, 0, sizeof *out);
+    if (!T || m == 0 || (channels != 1 && channels != 3))
+        return FAIL(err, RADM_ERROR_INVALID_ARGUMENT, "need T, m > 0 and 1 or 3 channels (m %u, channels %u)",
+                    m, channels);
+    if (m > (1u << 29))
+        return FAIL(err, RADM_ERROR_TOO_LARGE, "m %u is above the limit %u", m, 1u << 29);
+    for (uint32_t c = 0; c < channels; c++)
+        if (!T[c]) return FAIL(err, RADM_ERROR_INVALID_ARGUMENT, "channel %u is missing", c);
+    if (opt.split == RADM_SPLIT_DEFAULT) opt.split = RADM_SPLIT_ZERO;
+    if (opt.log_range == RADM_LOG_RANGE_DEFAULT) opt.log_range = RADM_LOG_RANGE_FITTED;
+    if (opt.encoder == RADM_BC1_ENCODER_DEFAULT) opt.encoder = RADM_BC1_ENCODER_RADM;
+    if (opt.decoder == RADM_BC1_DECODER_INVALID) opt.decoder = RADM_BC1_DECODER_D3D10;
+    if (opt.max_bytes_per_entry <= 0.0) opt.max_bytes_per_entry = DEFAULT_BUDGET;
+    if ((int)opt.split < 0 || opt.split >= RADM_SPLIT_MAX_ENUM || (int)opt.log_range < 0 ||
+        opt.log_range >= RADM_LOG_RANGE_MAX_ENUM || (int)opt.encoder < 0 ||
+        opt.encoder >= RADM_BC1_ENCODER_MAX_ENUM || !radm_bc1_decoder_valid((int)opt.decoder) ||
+        !(opt.threshold >= 0.0) || opt.tile_size % 4 != 0 || opt.tile_size > 16384)
+        return FAIL(err, RADM_ERROR_INVALID_ARGUMENT,
+                    "bad option (split %u, threshold sign/NaN, tile size %u, or enum %u)",
+                    (uint32_t)opt.split, opt.tile_size, (uint32_t)opt.encoder);
+
+    /* NaN or Inf is a bake error, never encoded: say where. */
+    for (uint32_t c = 0; c < channels; c++)
+        for (size_t e = 0; e < (size_t)m * m; e++)
+            if (!isfinite(T[c][e])) {
+                radm_error_set(err, RADM_ERROR_NOT_FINITE, "", "transfer", UINT64_MAX,
+                               "channel %u row %u column %u is %s", c, (uint32_t)(e / m),
+                               (uint32_t)(e % m), isnan(T[c][e]) ? "NaN" : "infinite");
+                return RADM_ERROR_NOT_FINITE;
+            }
+
+    out->m = m;
+    out->channels = channels;
+    out->padded = (m + 3u) & ~3u;
+    out->perm = malloc((size_t)m * sizeof *out->perm);
+    if (!out->perm) return FAIL(err, RADM_ERROR_OUT_OF_MEMORY, "no memory for %u patches", m);
+    if (perm) {
+        uint8_t *seen = calloc(m, 1);
+        if (!seen) return FAIL(err, RADM_ERROR_OUT_OF_MEMORY, "no memory");
+        for (uint32_t s = 0; s < m; s++) {
+            if (perm[s] >= m || seen[perm[s]]) {
+                free(seen);
+                return FAIL(err, RADM_ERROR_INVALID_ARGUMENT,
+                            "perm is not a permutation (position %u holds %u, m %u)", s, perm[s], m);
+            }
+            seen[perm[s]] = 1;
+            out->perm[s] = perm[s];
+        }
+        free(seen);
+    } else {
+        for (uint32_t s = 0; s < m; s++) out->perm[s] = s;
+    }
+
+    enc_ctx x;
+    memset(&x, 0, sizeof x);
+    x.T = T; x.m = m; x.channels = channels; x.padded = out->padded; x.bw = out->padded / 4;
+    x.perm = out->perm; x.split = opt.split; x.encoder = opt.encoder; x.rule = opt.decoder;
+    if (opt.sender_weight) {
+        double sum = 0.0;
+        for (uint32_t j = 0; j < m; j++) {
+            float w = opt.sender_weight[j];
+            if (!isfinite(w) || w < 0.0f)
+                return FAIL(err, RADM_ERROR_INVALID_ARGUMENT, "sender weight of patch %u is not finite and >= 0", j);
+            sum += w;
+        }
+        if (sum > 0.0) {
+            x.colw = calloc(out->padded, sizeof *x.colw);
+            if (!x.colw) return FAIL(err, RADM_ERROR_OUT_OF_MEMORY, "no memory");
+            *colw_holder = x.colw; /* freed by radm_compress on every path */
+            for (uint32_t sidx = 0; sidx < m; sidx++)
+                x.colw[sidx] = (float)((double)opt.sender_weight[out->perm[sidx]] * m / sum);
+        }
+    }
+
+    /* Threshold candidates: +INFINITY (nothing sparse) and the values above
+     * which a given fraction of the entries lie (max over channels). */
+    float thr_cand[6];
+    int n_thr = 0;
+    if (opt.threshold > 0.0) {
+        thr_cand[n_thr++] = isinf(opt.threshold) ? INFINITY : (float)opt.threshold;
+    } else {
+        static const double frac[4] = {1e-4, 5e-4, 2e-3, 0.0};
+        size_t total = (size_t)m * m;
+        size_t stride = total > SAMPLE_ENTRIES ? total / SAMPLE_ENTRIES : 1;
+        size_t n = 0;
+        float *s = malloc((total / stride + 1) * sizeof *s);
+        if (!s) return FAIL(err, RADM_ERROR_OUT_OF_MEMORY, "no memory");
+        for (size_t e = 0; e < total; e += stride) {
+            float v = 0.0f;
+            for (uint32_t c = 0; c < channels; c++) v = T[c][e] > v ? T[c][e] : v;
+            s[n++] = v;
+        }
+        qsort(s, n, sizeof *s, cmp_float_desc);
+        thr_cand[n_thr++] = INFINITY;
+        for (int k = 0; k < 3; k++) {
+            size_t at = (size_t)(frac[k] * (double)n);
+            if (at < n && s[at] > 0.0f && s[at] < thr_cand[n_thr - 1]) thr_cand[n_thr++] = s[at];
+        }
+        free(s);
+    }
+
+    /* For each threshold the best log range on the trial rows; then the
+     * threshold with the least error times bytes within the byte budget. */
+    double best_score = INFINITY, best_bytes = INFINITY;
+    int have_best = 0, have_in_budget = 0;
+    float best_thr = thr_cand[0], best_L[3] = {25, 25, 25}, best_vmax[3] = {0, 0, 0};
+    radm_bc1_encoder final_encoder = x.encoder;
+    x.encoder = RADM_BC1_ENCODER_STB; /* trials compare settings, fast encoder suffices */
+    float cand_vmax[6][3];
+    uint64_t cand_nnz[6];
+    dense_stats(&x, thr_cand, n_thr, cand_vmax, cand_nnz);
+    for (int i = 0; i < n_thr; i++) {
+        uint64_t nnz = cand_nnz[i];
+        x.thr = thr_cand[i];
+        for (uint32_t c = 0; c < channels; c++) x.vmax[c] = cand_vmax[i][c];
+        float Lc[N_LFRAC][3];
+        int nL = 1;
+        if (opt.log_range == RADM_LOG_RANGE_PAPER) {
+            for (uint32_t c = 0; c < channels; c++) Lc[0][c] = RADM_LOGCODE_PAPER_RANGE;
+        } else {
+            radm_result r = fitted_ranges(&x, Lc);
+            if (r != RADM_OK) return FAIL(err, r, "no memory");
+            nL = N_LFRAC;
+        }
+        double e_best = INFINITY;
+        int k_best = 0;
+        trial_result tr = {0, 0};
+        for (int k = 0; k < nL && (n_thr > 1 || nL > 1); k++) {
+            for (uint32_t c = 0; c < channels; c++) x.L[c] = Lc[k][c];
+            set_tables(&x);
+            radm_result r = trial(&x, nnz, &tr);
+            if (r != RADM_OK) return FAIL(err, r, "trial encode failed");
+            if (tr.err < e_best) { e_best = tr.err; k_best = k; }
+        }
+        if (n_thr == 1 && nL == 1) e_best = 0.0;
+        double bytes = (double)out->padded * out->padded / 2.0 +
+                       (nnz ? (double)nnz * (4.0 + 4.0 * channels) + 4.0 * (m + 1.0) : 0.0);
+        int in_budget = bytes <= opt.max_bytes_per_entry * (double)m * (double)m;
+        double score = e_best * bytes;
+        int take = 0;
+        if (!have_best) take = 1;
+        else if (in_budget && !have_in_budget) take = 1;
+        else if (in_budget == have_in_budget) {
+            if (in_budget) take = score < best_score;
+            else take = bytes < best_bytes;
+        }
+        if (nnz > UINT32_MAX) take = 0;
+        if (take) {
+            have_best = 1; have_in_budget = in_budget;
+            best_score = score; best_bytes = bytes; best_thr = x.thr;
+            for (uint32_t c = 0; c < channels; c++) { best_L[c] = Lc[k_best][c]; best_vmax[c] = x.vmax[c]; }
+        }
+    }
+    if (!have_best)
+        return FAIL(err, RADM_ERROR_TOO_LARGE, "more than 2^32 - 1 sparse entries");
+    x.encoder = final_encoder;
+    x.thr = best_thr;
+    for (uint32_t c = 0; c < channels; c++) { x.L[c] = best_L[c]; x.vmax[c] = best_vmax[c]; }
+    set_tables(&x);
+
+    /* The full encode, block rows over threads. */
+    uint32_t bh = out->padded / 4;
+    uint8_t *image = malloc((size_t)bh * x.bw * 8);
+    row_tally *tallies = calloc(bh, sizeof *tallies);
+    if (!image || !tallies) {
+        free(image); free(tallies);
+        return FAIL(err, RADM_ERROR_OUT_OF_MEMORY, "no memory for %u x %u blocks", bh, bh);
+    }
+    radm_result r = encode_all(&x, opt.threads ? opt.threads : 1u, image, tallies);
+    if (r != RADM_OK) {
+        free(image); free(tallies);
+        return FAIL(err, r, "BC1 encoder %u failed or is not in this build", (uint32_t)x.encoder);
+    }
+    double sd[3] = {0, 0, 0}, sdec[3] = {0, 0, 0};
+    for (uint32_t by = 0; by < bh; by++)
+        for (uint32_t c = 0; c < channels; c++) {
+            sd[c] += tallies[by].sum_dense[c];
+            sdec[c] += tallies[by].sum_dec[c];
+            out->above_vmax[c] += tallies[by].above[c];
+            out->below_range[c] += tallies[by].below[c];
+            out->flushed_zero[c] += tallies[by].flushed[c];
+            out->negative[c] += tallies[by].negative[c];
+        }
+    free(tallies);
+    /* exp() of a symmetric log-domain error is biased upwards (and the
+     * clamps move it too): scale vmax so the decoded dense part keeps the
+     * original total per channel. The table is linear in vmax, so this is an
+     * exact rescale of every decoded value. */
+    for (uint32_t c = 0; c < channels; c++) {
+        double s = 1.0;
+        if (!opt.no_bias_correction && sdec[c] > 0.0 && sd[c] > 0.0) {
+            s = sd[c] / sdec[c];
+            if (s < 0.8 || s > 1.25) s = 1.0;
+        }
+        out->bias_scale[c] = s;
+        out->vmax[c] = (float)((double)x.vmax[c] * s);
+        out->log_range[c] = x.L[c];
+    }
+
+    /* Tiles: cut the block image; a tile whose blocks all decode to zero in
+     * the stored channels is left out. */
+    uint32_t ts = opt.tile_size ? opt.tile_size : DEFAULT_TILE;
+    if (ts > out->padded) ts = out->padded;
+    out->tile_size = ts;
+    out->tiles_per_side = (out->padded + ts - 1) / ts;
+    size_t ntiles = (size_t)out->tiles_per_side * out->tiles_per_side;
+    out->tile_present = calloc(ntiles, 1);
+    out->tile_offset = malloc(ntiles * sizeof *out->tile_offset);
+    out->blocks = malloc((size_t)bh * x.bw * 8);
+    if (!out->tile_present || !out->tile_offset || !out->blocks) {
+        free(image);
+        return FAIL(err, RADM_ERROR_OUT_OF_MEMORY, "no memory for tiles");
+    }
+    uint64_t off = 0;
+    for (uint32_t ty = 0; ty < out->tiles_per_side; ty++)
+        for (uint32_t tx = 0; tx < out->tiles_per_side; tx++) {
+            size_t ti = (size_t)ty * out->tiles_per_side + tx;
+            uint32_t bx0 = tx * ts / 4, by0 = ty * ts / 4;
+            uint32_t bx1 = (tx * ts + ts < out->padded ? tx * ts + ts : out->padded) / 4;
+            uint32_t by1 = (ty * ts + ts < out->padded ? ty * ts + ts : out->padded) / 4;
+            int nonzero = 0;
+            for (uint32_t by = by0; by < by1 && !nonzero; by++)
+                for (uint32_t bx = bx0; bx < bx1 && !nonzero; bx++) {
+                    uint8_t dec[16][3];
+                    radm_bc1_decode_block(image + ((size_t)by * x.bw + bx) * 8, x.rule, dec);
+                    for (int t = 0; t < 16 && !nonzero; t++)
+                        for (uint32_t c = 0; c < channels; c++)
+                            if (dec[t][image_channel_of(channels, (int)c)]) nonzero = 1;
+                }
+            if (!nonzero) { out->tile_offset[ti] = UINT64_MAX; continue; }
+            out->tile_present[ti] = 1;
+            out->tile_offset[ti] = off;
+            for (uint32_t by = by0; by < by1; by++) {
+                size_t n = (size_t)(bx1 - bx0) * 8;
+                memcpy(out->blocks + off, image + ((size_t)by * x.bw + bx0) * 8, n);
+                off += n;
+            }
+        }
+    out->blocks_bytes = off;
+    free(image);
+
+    /* Sparse part (CSR over storage rows). */
+    if (!isinf(x.thr)) {
+        uint64_t nnz = 0;
+        out->row_start = malloc(((size_t)m + 1) * sizeof *out->row_start);
+        if (!out->row_start) return FAIL(err, RADM_ERROR_OUT_OF_MEMORY, "no memory");
+        for (uint32_t rr = 0; rr < m; rr++) {
+            out->row_start[rr] = (uint32_t)nnz;
+            for (uint32_t col = 0; col < m; col++) {
+                float tv[3], dense[3], sparse[3];
+                read_entry(&x, rr, col, tv, NULL);
+                nnz += (uint64_t)split_entry(&x, tv, dense, sparse);
+            }
+        }
+        out->row_start[m] = (uint32_t)nnz;
+        if (nnz == 0) {
+            free(out->row_start);
+            out->row_start = NULL;
+        } else {
+            out->nnz = (uint32_t)nnz;
+            out->col = malloc((size_t)nnz * sizeof *out->col);
+            out->value = malloc((size_t)nnz * channels * sizeof *out->value);
+            if (!out->col || !out->value)
+                return FAIL(err, RADM_ERROR_OUT_OF_MEMORY, "no memory for %u sparse entries",
+                            (uint32_t)nnz);
+            size_t k = 0;
+            for (uint32_t rr = 0; rr < m; rr++)
+                for (uint32_t col = 0; col < m; col++) {
+                    float tv[3], dense[3], sparse[3];
+                    read_entry(&x, rr, col, tv, NULL);
+                    if (!split_entry(&x, tv, dense, sparse)) continue;
+                    out->col[k] = col;
+                    for (uint32_t c = 0; c < channels; c++) out->value[k * channels + c] = sparse[c];
+                    k++;
+                }
+        }
+    }
+    out->split = x.split;
+    out->threshold = out->nnz ? x.thr : INFINITY;
+    out->decoder = x.rule;
+    out->encoder = x.encoder;
+    out->seconds = now_seconds() - t0;
+    return RADM_OK;
+}
+
+radm_result radm_compress(const float *const *T, uint32_t m, uint32_t channels,
+                          const uint32_t *perm, const radm_compress_options *options,
+                          radm_compressed *out, radm_error *err)
+{
+    float *colw = NULL;
+    radm_result r = compress_main(T, m, channels, perm, options, out, err, &colw);
+    free(colw);
+    return r;
+}
+
+void radm_compressed_free(radm_compressed *c)
+{
+    if (!c) return;
+    free(c->perm); free(c->tile_present); free(c->tile_offset); free(c->blocks);
+    free(c->row_start); free(c->col); free(c->value);
+    memset(c, 0, sizeof *c);
+}
+
+uint64_t radm_compressed_bytes(const radm_compressed *c)
+{
+    uint64_t b = c->blocks_bytes;
+    if (c->nnz) b += 4ull * (c->m + 1ull) + 4ull * c->nnz + 4ull * c->nnz * c->channels;
+    return b;
+}
+
+radm_result radm_compressed_decode(const radm_compressed *c, float *const *out)
+{
+    if (!c || !out || !c->perm) return RADM_ERROR_INVALID_ARGUMENT;
+    for (uint32_t ch = 0; ch < c->channels; ch++) {
+        if (!out[ch]) return RADM_ERROR_INVALID_ARGUMENT;
+        memset(out[ch], 0, (size_t)c->m * c->m * sizeof(float));
+    }
+    float tab[3][256];
+    for (uint32_t ch = 0; ch < c->channels; ch++) radm_logcode_table(c->vmax[ch], c->log_range[ch], tab[ch]);
+    const uint32_t ts = c->tile_size, m = c->m;
+    for (uint32_t ty = 0; ty < c->tiles_per_side; ty++)
+        for (uint32_t tx = 0; tx < c->tiles_per_side; tx++) {
+            size_t ti = (size_t)ty * c->tiles_per_side + tx;
+            if (!c->tile_present[ti]) continue;
+            uint32_t x0 = tx * ts, y0 = ty * ts;
+            uint32_t w = (x0 + ts < c->padded ? ts : c->padded - x0) / 4;
+            uint32_t h = (y0 + ts < c->padded ? ts : c->padded - y0) / 4;
+            const uint8_t *blk = c->blocks + c->tile_offset[ti];
+            for (uint32_t by = 0; by < h; by++)
+                for (uint32_t bx = 0; bx < w; bx++, blk += 8) {
+                    uint8_t dec[16][3];
+                    radm_bc1_decode_block(blk, c->decoder, dec);
+                    for (int t = 0; t < 16; t++) {
+                        uint32_t r = y0 + by * 4 + (uint32_t)(t / 4), col = x0 + bx * 4 + (uint32_t)(t % 4);
+                        if (r >= m || col >= m) continue;
+                        size_t o = (size_t)c->perm[r] * m + c->perm[col];
+                        for (uint32_t ch = 0; ch < c->channels; ch++)
+                            out[ch][o] = tab[ch][dec[t][image_channel_of(c->channels, (int)ch)]];
+                    }
+                }
+        }
+    for (uint32_t r = 0; r < m && c->nnz; r++)
+        for (uint32_t k = c->row_start[r]; k < c->row_start[r + 1]; k++) {
+            size_t o = (size_t)c->perm[r] * m + c->perm[c->col[k]];
+            for (uint32_t ch = 0; ch < c->channels; ch++) out[ch][o] += c->value[(size_t)k * c->channels + ch];
+        }
+    return RADM_OK;
+}
+
+int radm_transfer_is_grey(const float *const *T, uint32_t m)
+{
+    size_t n = (size_t)m * m;
+    return memcmp(T[0], T[1], n * sizeof(float)) == 0 && memcmp(T[0], T[2], n * sizeof(float)) == 0;
+}
+
+double radm_transfer_rel_fro(const float *const *T, const float *const *Td, uint32_t m,
+                             uint32_t channels)
+{
+    double e = 0.0, r = 0.0;
+    for (uint32_t c = 0; c < channels; c++)
+        for (size_t i = 0; i < (size_t)m * m; i++) {
+            double d = (double)Td[c][i] - (double)T[c][i];
+            e += d * d;
+            r += (double)T[c][i] * T[c][i];
+        }
+    if (r == 0.0) return e == 0.0 ? 0.0 : INFINITY;
+    return sqrt(e / r);
+}
+
+void radm_radiosity_error(const float *const *T, const float *const *Td, uint32_t m,
+                          uint32_t channels, const float *const *D, double *rel_rms,
+                          double *worst)
+{
+    double *B = calloc((size_t)m * 2, sizeof *B);
+    double *E = B ? B + m : NULL;
+    double se = 0.0, sr = 0.0, bmax = 0.0, w = 0.0;
+    if (!B) { if (rel_rms) *rel_rms = NAN; if (worst) *worst = NAN; return; }
+    for (uint32_t c = 0; c < channels; c++)
+        for (uint32_t i = 0; i < m; i++) {
+            double b = D[c][i], bd = D[c][i];
+            const float *tr = T[c] + (size_t)i * m, *dr = Td[c] + (size_t)i * m;
+            for (uint32_t j = 0; j < m; j++) { b += (double)tr[j] * D[c][j]; bd += (double)dr[j] * D[c][j]; }
+            se += (bd - b) * (bd - b);
+            sr += b * b;
+            B[i] += b * b;
+            E[i] += (bd - b) * (bd - b);
+        }
+    for (uint32_t i = 0; i < m; i++) bmax = fmax(bmax, sqrt(B[i]));
+    for (uint32_t i = 0; i < m; i++)
+        if (sqrt(B[i]) > 1e-3 * bmax && bmax > 0) w = fmax(w, sqrt(E[i] / B[i]));
+    if (rel_rms) *rel_rms = sr > 0 ? sqrt(se / sr) : (se > 0 ? INFINITY : 0.0);
+    if (worst) *worst = w;
+    free(B);
+}

@@ -1,0 +1,309 @@
+/* test_compress.c: the compression pipeline on a small synthetic Cornell-like
+ * transfer: decoded error within the benchmark's bounds, bytes identical for
+ * any thread count, the leave-out rules, the split rules, NaN refused, the
+ * orders are permutations. */
+#include <math.h>
+#include <string.h>
+
+#include "check.h"
+#include "radm/compress.h"
+#include "synth.h"
+
+static synth_scene scene;      /* colour */
+static synth_scene grey_scene; /* grey albedo */
+
+static void ensure_scenes(void)
+{
+    if (scene.m == 0) CHECK(synth_build(&scene, 420, 0) == 0);
+    if (grey_scene.m == 0) CHECK(synth_build(&grey_scene, 300, 1) == 0);
+}
+
+static radm_result run(const synth_scene *s, uint32_t channels, const radm_compress_options *o,
+                       radm_compressed *c, double *fro, double *rms, double *worst)
+{
+    uint32_t m = s->m;
+    uint32_t *perm = malloc(m * sizeof *perm);
+    radm_error err;
+    memset(&err, 0, sizeof err);
+    radm_result r = radm_reorder(RADM_ORDER_SPATIAL, m, (const float(*)[3])s->centre, s->axis, NULL, 0,
+                                 perm, &err);
+    /* the scene's own direct light as the sender weight, as radm bake has it */
+    radm_compress_options oo;
+    memset(&oo, 0, sizeof oo);
+    if (o) oo = *o;
+    float *w = malloc(m * sizeof *w);
+    for (uint32_t j = 0; j < m; j++)
+        w[j] = sqrtf(s->D[0][j] * s->D[0][j] + s->D[1][j] * s->D[1][j] + s->D[2][j] * s->D[2][j]);
+    if (!oo.sender_weight) oo.sender_weight = w;
+    if (r == RADM_OK) r = radm_compress((const float *const *)s->T, m, channels, perm, &oo, c, &err);
+    free(w);
+    free(perm);
+    if (r != RADM_OK) return r;
+    float *dec[3] = {NULL, NULL, NULL};
+    for (uint32_t k = 0; k < channels; k++) dec[k] = malloc((size_t)m * m * sizeof(float));
+    radm_compressed_decode(c, dec);
+    if (fro) *fro = radm_transfer_rel_fro((const float *const *)s->T, (const float *const *)dec, m, channels);
+    radm_radiosity_error((const float *const *)s->T, (const float *const *)dec, m, channels,
+                         (const float *const *)s->D, rms, worst);
+    for (uint32_t k = 0; k < channels; k++) free(dec[k]);
+    return RADM_OK;
+}
+
+/* The defaults on the small box (about 400 patches): radiosity RMS under the
+ * benchmark's 0.6% target and at most 0.53 byte per entry (plus a little for
+ * the padding of a small N, hence 0.56). The worst patch gets 15% here, not
+ * the 10% of the 4k target: at this size one ceiling patch next to the lamp
+ * sends over half of all direct light, so one entry's BC1 error sets a dim
+ * patch's whole indirect light (measured 12.4%; 2.7% at N = 980). */
+static void test_default_error_bounds(void)
+{
+    ensure_scenes();
+    radm_compressed c;
+    double fro, rms, worst;
+    CHECK_EQ_INT(run(&scene, 3, NULL, &c, &fro, &rms, &worst), RADM_OK);
+    double bpe = (double)radm_compressed_bytes(&c) / ((double)scene.m * scene.m);
+    CHECK_MSG(rms < 0.006, "radiosity RMS %g >= 0.6%%", rms);
+    CHECK_MSG(worst < 0.15, "worst patch %g >= 15%%", worst);
+    CHECK_MSG(fro < 0.2, "transfer rel fro %g >= 0.2", fro);
+    CHECK_MSG(bpe <= 0.56, "bytes per entry %g > 0.56", bpe);
+    CHECK_EQ_INT(c.channels, 3);
+    CHECK_EQ_INT(c.padded % 4, 0);
+    CHECK_EQ_INT(c.split, RADM_SPLIT_ZERO);
+    CHECK_EQ_INT(c.decoder, RADM_BC1_DECODER_D3D10);
+    CHECK(c.log_range[0] > 0.0f && c.log_range[0] < 25.0f);
+    /* the fitted range beats the paper's 25 */
+    radm_compress_options o;
+    memset(&o, 0, sizeof o);
+    o.log_range = RADM_LOG_RANGE_PAPER;
+    radm_compressed p;
+    double rms25;
+    CHECK_EQ_INT(run(&scene, 3, &o, &p, NULL, &rms25, NULL), RADM_OK);
+    CHECK(p.log_range[1] == 25.0f);
+    CHECK_MSG(rms < rms25, "fitted %g not better than L=25 %g", rms, rms25);
+    radm_compressed_free(&p);
+    radm_compressed_free(&c);
+}
+
+static void test_threads_same_bytes(void)
+{
+    ensure_scenes();
+    radm_compress_options o;
+    memset(&o, 0, sizeof o);
+    radm_compressed a, b;
+    o.threads = 1;
+    CHECK_EQ_INT(run(&scene, 3, &o, &a, NULL, NULL, NULL), RADM_OK);
+    o.threads = 3;
+    CHECK_EQ_INT(run(&scene, 3, &o, &b, NULL, NULL, NULL), RADM_OK);
+    CHECK_EQ_INT(a.blocks_bytes, b.blocks_bytes);
+    CHECK(memcmp(a.blocks, b.blocks, a.blocks_bytes) == 0);
+    CHECK_EQ_INT(a.nnz, b.nnz);
+    CHECK(a.nnz == 0 || memcmp(a.value, b.value, (size_t)a.nnz * 3 * sizeof(float)) == 0);
+    CHECK(memcmp(a.vmax, b.vmax, sizeof a.vmax) == 0);
+    radm_compressed_free(&a);
+    radm_compressed_free(&b);
+}
+
+/* A grey scene stores one channel (its codes in G) and decodes as well. */
+static void test_grey_one_channel(void)
+{
+    ensure_scenes();
+    CHECK(radm_transfer_is_grey((const float *const *)grey_scene.T, grey_scene.m));
+    CHECK(!radm_transfer_is_grey((const float *const *)scene.T, scene.m));
+    radm_compressed c;
+    double rms, worst;
+    CHECK_EQ_INT(run(&grey_scene, 1, NULL, &c, NULL, &rms, &worst), RADM_OK);
+    CHECK_EQ_INT(c.channels, 1);
+    CHECK_MSG(rms < 0.006, "grey radiosity RMS %g", rms);
+    CHECK_MSG(worst < 0.15, "grey worst %g", worst);
+    if (c.nnz) CHECK(c.value[c.nnz - 1] >= 0.0f);
+    radm_compressed_free(&c);
+}
+
+/* No sparse part when nothing is above the threshold. */
+static void test_no_sparse_above_max(void)
+{
+    ensure_scenes();
+    float mx = 0;
+    for (int k = 0; k < 3; k++)
+        for (size_t e = 0; e < (size_t)scene.m * scene.m; e++) mx = scene.T[k][e] > mx ? scene.T[k][e] : mx;
+    radm_compress_options o;
+    memset(&o, 0, sizeof o);
+    o.threshold = (double)mx * 1.01;
+    radm_compressed c;
+    CHECK_EQ_INT(run(&scene, 3, &o, &c, NULL, NULL, NULL), RADM_OK);
+    CHECK_EQ_INT(c.nnz, 0);
+    CHECK(c.row_start == NULL && c.col == NULL && c.value == NULL);
+    CHECK(isinf(c.threshold));
+    CHECK_EQ_INT(radm_compressed_bytes(&c), c.blocks_bytes);
+    radm_compressed_free(&c);
+}
+
+/* Tiles without transfer are left out: a block-diagonal T (two rooms that
+ * do not see each other) with 16-texel tiles leaves the off-diagonal tiles
+ * out and decodes them as exact zeros. */
+static void test_empty_tiles_absent(void)
+{
+    const uint32_t m = 64;
+    float *T = calloc((size_t)m * m, sizeof *T);
+    for (uint32_t i = 0; i < m; i++)
+        for (uint32_t j = 0; j < m; j++)
+            if ((i < 32) == (j < 32) && i != j) T[(size_t)i * m + j] = 0.01f / (1.0f + (float)abs((int)i - (int)j));
+    const float *Tp[1] = {T};
+    radm_compress_options o;
+    memset(&o, 0, sizeof o);
+    o.tile_size = 16;
+    radm_compressed c;
+    radm_error err;
+    memset(&err, 0, sizeof err);
+    CHECK_EQ_INT(radm_compress(Tp, m, 1, NULL, &o, &c, &err), RADM_OK);
+    CHECK_EQ_INT(c.tiles_per_side, 4);
+    int present = 0;
+    for (int t = 0; t < 16; t++) {
+        int ty = t / 4, tx = t % 4;
+        int diag = (ty < 2) == (tx < 2);
+        present += c.tile_present[t];
+        CHECK_MSG(c.tile_present[t] == diag, "tile %d,%d present %d", tx, ty, c.tile_present[t]);
+        if (!c.tile_present[t]) CHECK(c.tile_offset[t] == UINT64_MAX);
+    }
+    CHECK_EQ_INT(c.blocks_bytes, (uint64_t)present * 16 * 8);
+    float *D = calloc((size_t)m * m, sizeof *D);
+    float *Dp[1] = {D};
+    radm_compressed_decode(&c, Dp);
+    for (uint32_t i = 0; i < 32; i++)
+        for (uint32_t j = 32; j < m; j++) CHECK(D[(size_t)i * m + j] == 0.0f && D[(size_t)j * m + i] == 0.0f);
+    CHECK(radm_transfer_rel_fro(Tp, (const float *const *)Dp, m, 1) < 0.1);
+    free(D);
+    free(T);
+    radm_compressed_free(&c);
+}
+
+/* Both split rules: clamp keeps min(T, thr) dense and the residual sparse;
+ * zero stores the whole entry sparse. Both decode within bounds. */
+static void test_split_rules(void)
+{
+    ensure_scenes();
+    const uint32_t m = scene.m;
+    radm_compress_options o;
+    memset(&o, 0, sizeof o);
+    /* an explicit threshold with some entries above it */
+    float mx = 0;
+    for (size_t e = 0; e < (size_t)m * m; e++) mx = scene.T[0][e] > mx ? scene.T[0][e] : mx;
+    o.threshold = 0.3 * mx;
+    for (int rule = RADM_SPLIT_ZERO; rule <= RADM_SPLIT_CLAMP; rule++) {
+        o.split = (radm_split_rule)rule;
+        radm_compressed c;
+        double rms;
+        CHECK_EQ_INT(run(&scene, 3, &o, &c, NULL, &rms, NULL), RADM_OK);
+        CHECK(c.nnz > 0);
+        CHECK(c.threshold == (float)o.threshold);
+        CHECK_MSG(rms < 0.01, "split %d rms %g", rule, rms);
+        for (uint32_t k = 0; k < 3; k++) CHECK(c.vmax[k] <= (float)o.threshold * 1.25f);
+        /* the first sparse entry against T */
+        uint32_t r = 0;
+        while (c.row_start[r + 1] == 0) r++;
+        uint32_t col = c.col[0];
+        size_t off = (size_t)c.perm[r] * m + c.perm[col];
+        for (uint32_t k = 0; k < 3; k++) {
+            float t = scene.T[k][off];
+            float want = rule == RADM_SPLIT_ZERO ? t : (t > (float)o.threshold ? t - (float)o.threshold : 0.0f);
+            CHECK_NEAR(c.value[k], want, 1e-7);
+        }
+        /* CSR columns strictly increasing within rows */
+        for (uint32_t rr = 0; rr < m; rr++)
+            for (uint32_t k = c.row_start[rr] + 1; k < c.row_start[rr + 1]; k++) CHECK(c.col[k] > c.col[k - 1]);
+        radm_compressed_free(&c);
+    }
+}
+
+static void test_not_finite_refused(void)
+{
+    const uint32_t m = 8;
+    float T[64];
+    for (int i = 0; i < 64; i++) T[i] = 0.01f;
+    T[8 * 3 + 5] = NAN;
+    const float *Tp[1] = {T};
+    radm_compressed c;
+    radm_error err;
+    memset(&err, 0, sizeof err);
+    CHECK_EQ_INT(radm_compress(Tp, m, 1, NULL, NULL, &c, &err), RADM_ERROR_NOT_FINITE);
+    CHECK(strstr(err.message, "row 3 column 5") != NULL);
+    CHECK(c.blocks == NULL);
+    radm_compressed_free(&c);
+    T[8 * 3 + 5] = INFINITY;
+    memset(&err, 0, sizeof err);
+    CHECK_EQ_INT(radm_compress(Tp, m, 1, NULL, NULL, &c, &err), RADM_ERROR_NOT_FINITE);
+    radm_compressed_free(&c);
+    /* bad arguments */
+    memset(&err, 0, sizeof err);
+    CHECK_EQ_INT(radm_compress(Tp, m, 2, NULL, NULL, &c, &err), RADM_ERROR_INVALID_ARGUMENT);
+    radm_compress_options o;
+    memset(&o, 0, sizeof o);
+    o.threshold = -1.0;
+    T[8 * 3 + 5] = 0.0f;
+    memset(&err, 0, sizeof err);
+    CHECK_EQ_INT(radm_compress(Tp, m, 1, NULL, &o, &c, &err), RADM_ERROR_INVALID_ARGUMENT);
+    uint32_t bad[8] = {0, 1, 2, 3, 4, 5, 6, 6};
+    memset(&err, 0, sizeof err);
+    CHECK_EQ_INT(radm_compress(Tp, m, 1, bad, NULL, &c, &err), RADM_ERROR_INVALID_ARGUMENT);
+    radm_compressed_free(&c);
+}
+
+/* N not a multiple of 4: the padding decodes away and zeros stay zero. */
+static void test_odd_size(void)
+{
+    const uint32_t m = 13;
+    float T[169];
+    for (uint32_t i = 0; i < m; i++)
+        for (uint32_t j = 0; j < m; j++) T[i * m + j] = (i == j) ? 0.0f : 0.02f * (float)(1 + (i + j) % 5);
+    const float *Tp[1] = {T};
+    radm_compressed c;
+    radm_error err;
+    memset(&err, 0, sizeof err);
+    CHECK_EQ_INT(radm_compress(Tp, m, 1, NULL, NULL, &c, &err), RADM_OK);
+    CHECK_EQ_INT(c.padded, 16);
+    float D[169];
+    float *Dp[1] = {D};
+    radm_compressed_decode(&c, Dp);
+    for (uint32_t i = 0; i < m; i++) CHECK(D[i * m + i] == 0.0f);
+    double fro = radm_transfer_rel_fro(Tp, (const float *const *)Dp, m, 1);
+    /* five distinct levels and zeros in 4x4 blocks: more than BC1's four
+     * palette entries, measured 0.116 */
+    CHECK_MSG(fro < 0.15, "rel fro %g", fro);
+    radm_compressed_free(&c);
+}
+
+static void test_orders_are_permutations(void)
+{
+    ensure_scenes();
+    const uint32_t m = scene.m;
+    uint32_t *perm = malloc(m * sizeof *perm);
+    uint8_t *seen = malloc(m);
+    for (int o = RADM_ORDER_NONE; o <= RADM_ORDER_SIMILARITY; o++) {
+        radm_error err;
+        memset(&err, 0, sizeof err);
+        CHECK_EQ_INT(radm_reorder((radm_order)o, m, (const float(*)[3])scene.centre, scene.axis,
+                                  (const float *const *)scene.T, 3, perm, &err), RADM_OK);
+        memset(seen, 0, m);
+        int ok = 1;
+        for (uint32_t s = 0; s < m; s++) {
+            if (perm[s] >= m || seen[perm[s]]) ok = 0;
+            else seen[perm[s]] = 1;
+        }
+        CHECK_MSG(ok, "order %s is not a permutation", radm_order_name((radm_order)o));
+    }
+    /* spatial: patches of one axis are contiguous */
+    radm_error err;
+    memset(&err, 0, sizeof err);
+    radm_reorder(RADM_ORDER_SPATIAL, m, (const float(*)[3])scene.centre, scene.axis, NULL, 0, perm, &err);
+    int changes = 0;
+    for (uint32_t s = 1; s < m; s++) changes += scene.axis[perm[s]] != scene.axis[perm[s - 1]];
+    CHECK_EQ_INT(changes, 4);
+    free(perm);
+    free(seen);
+    synth_free(&scene);
+    synth_free(&grey_scene);
+}
+
+RADM_TESTS(test_default_error_bounds, test_threads_same_bytes, test_grey_one_channel,
+           test_no_sparse_above_max, test_empty_tiles_absent, test_split_rules,
+           test_not_finite_refused, test_odd_size, test_orders_are_permutations)
