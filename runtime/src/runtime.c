@@ -13,6 +13,13 @@
 #include "radm/logcode.h"
 #include "runtime_internal.h"
 
+#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
+#include <immintrin.h>
+#define RADM_RUNTIME_AVX2 1
+#else
+#define RADM_RUNTIME_AVX2 0
+#endif
+
 #define MAX_THREADS 64u
 
 /* A present tile as the kernel walks it. */
@@ -40,6 +47,9 @@ struct radm_runtime {
     float *tab_r, *tab_g, *tab_b;
     tile_ref *tiles;         /* tiles_y * tiles_x */
     float *x;                /* mp * 4: direct light in storage order, lane 3 zero */
+    float *xc;               /* 3 * xc_stride: the same, channel-major (the AVX2 kernel) */
+    uint32_t xc_stride;
+    int simd;                /* 1: the AVX2 kernel */
     uint64_t *occupied;      /* sorted unique voxel linear indices (i + X*(j + Y*k)) */
     uint32_t occupied_count;
     size_t heap_bytes, asset_bytes;
@@ -136,6 +146,103 @@ static inline void block_madd(const radm_runtime *rt, const uint8_t *b, const fl
     }
 }
 
+/* The dense part of block row br, the portable way: acc[i][c] for rows
+ * 4*br + i, columns left to right. */
+static void dense_block_row(const radm_runtime *rt, uint32_t br, float acc[4][4])
+{
+    const uint32_t r0 = br * 4;
+    const uint32_t ty = r0 / rt->ts;
+    const uint32_t local = (r0 - ty * rt->ts) / 4;
+    const tile_ref *row_tiles = rt->tiles + (size_t)ty * rt->tiles_x;
+    memset(acc, 0, sizeof(float) * 16);
+    for (uint32_t tx = 0; tx < rt->tiles_x; tx++) {
+        const tile_ref *t = &row_tiles[tx];
+        if (!t->blocks) continue;
+        const uint8_t *b = t->blocks + (size_t)local * t->blocks_x * 8;
+        const float *xc = rt->x + (size_t)tx * rt->ts * 4;
+        for (uint32_t bx = 0; bx < t->blocks_x; bx++) block_madd(rt, b + 8 * bx, xc + 16 * bx, acc);
+    }
+}
+
+#if RADM_RUNTIME_AVX2
+/* The same with AVX2, channel-major: per block and channel, the row pair's
+ * 8 palette values are one in-lane permute (vpermilps uses the low 2 bits
+ * of each index lane, so the BC1 index word only needs shifting) times the
+ * block's 4 columns of x, fused into 8 lane accumulators; the lanes of a
+ * row are added at the end of the block row. A fixed order as well, so the
+ * result does not depend on the thread count. */
+__attribute__((target("avx2,fma"))) static inline __m256 bcast4(const float *p)
+{
+    return _mm256_broadcast_ps((const __m128 *)(const void *)p);
+}
+
+__attribute__((target("avx2,fma"))) static float hsum4(__m128 v)
+{
+    float l[4];
+    _mm_storeu_ps(l, v);
+    return (l[0] + l[1]) + (l[2] + l[3]);
+}
+
+__attribute__((target("avx2,fma"))) static void dense_block_row_avx2(const radm_runtime *rt, uint32_t br,
+                                                                      float acc[4][4])
+{
+    const uint32_t r0 = br * 4;
+    const uint32_t ty = r0 / rt->ts;
+    const uint32_t local = (r0 - ty * rt->ts) / 4;
+    const tile_ref *row_tiles = rt->tiles + (size_t)ty * rt->tiles_x;
+    const __m256i sh0 = _mm256_setr_epi32(0, 2, 4, 6, 8, 10, 12, 14);
+    const __m256i sh1 = _mm256_setr_epi32(16, 18, 20, 22, 24, 26, 28, 30);
+    const float *xr = rt->xc, *xg = rt->xc + rt->xc_stride, *xb = rt->xc + 2 * (size_t)rt->xc_stride;
+    __m256 a[3][2];
+    for (int c = 0; c < 3; c++) a[c][0] = a[c][1] = _mm256_setzero_ps();
+    const int rgb = rt->channels == 3;
+    for (uint32_t tx = 0; tx < rt->tiles_x; tx++) {
+        const tile_ref *t = &row_tiles[tx];
+        if (!t->blocks) continue;
+        const uint8_t *b = t->blocks + (size_t)local * t->blocks_x * 8;
+        const size_t col0 = (size_t)tx * rt->ts;
+        for (uint32_t bx = 0; bx < t->blocks_x; bx++, b += 8) {
+            uint16_t e[2];
+            uint32_t idx;
+            memcpy(e, b, 4);
+            memcpy(&idx, b + 4, 4);
+            const unsigned c0 = e[0], c1 = e[1];
+            if ((c0 | c1) == 0) continue;
+            const unsigned mode = c0 > c1;
+            const size_t col = col0 + 4 * (size_t)bx;
+            const __m256i vi = _mm256_set1_epi32((int)idx);
+            const __m256i i0 = _mm256_srlv_epi32(vi, sh0), i1 = _mm256_srlv_epi32(vi, sh1);
+            const __m256 x0 = bcast4(xr + col), x1 = bcast4(xg + col), x2 = bcast4(xb + col);
+            const __m256 pg = bcast4(rt->tab_g + (((mode << 12) | (((c0 >> 5) & 63u) << 6) | ((c1 >> 5) & 63u)) * 4));
+            if (rgb) {
+                const __m256 pr = bcast4(rt->tab_r + (((mode << 10) | ((c0 >> 11) << 5) | (c1 >> 11)) * 4));
+                const __m256 pb = bcast4(rt->tab_b + (((mode << 10) | ((c0 & 31u) << 5) | (c1 & 31u)) * 4));
+                a[0][0] = _mm256_fmadd_ps(_mm256_permutevar_ps(pr, i0), x0, a[0][0]);
+                a[0][1] = _mm256_fmadd_ps(_mm256_permutevar_ps(pr, i1), x0, a[0][1]);
+                a[1][0] = _mm256_fmadd_ps(_mm256_permutevar_ps(pg, i0), x1, a[1][0]);
+                a[1][1] = _mm256_fmadd_ps(_mm256_permutevar_ps(pg, i1), x1, a[1][1]);
+                a[2][0] = _mm256_fmadd_ps(_mm256_permutevar_ps(pb, i0), x2, a[2][0]);
+                a[2][1] = _mm256_fmadd_ps(_mm256_permutevar_ps(pb, i1), x2, a[2][1]);
+            } else {
+                const __m256 v0 = _mm256_permutevar_ps(pg, i0), v1 = _mm256_permutevar_ps(pg, i1);
+                a[0][0] = _mm256_fmadd_ps(v0, x0, a[0][0]);
+                a[0][1] = _mm256_fmadd_ps(v1, x0, a[0][1]);
+                a[1][0] = _mm256_fmadd_ps(v0, x1, a[1][0]);
+                a[1][1] = _mm256_fmadd_ps(v1, x1, a[1][1]);
+                a[2][0] = _mm256_fmadd_ps(v0, x2, a[2][0]);
+                a[2][1] = _mm256_fmadd_ps(v1, x2, a[2][1]);
+            }
+        }
+    }
+    for (int c = 0; c < 3; c++)
+        for (int p = 0; p < 2; p++) {
+            acc[2 * p][c] = hsum4(_mm256_castps256_ps128(a[c][p]));
+            acc[2 * p + 1][c] = hsum4(_mm256_extractf128_ps(a[c][p], 1));
+        }
+    for (int i = 0; i < 4; i++) acc[i][3] = 0.0f;
+}
+#endif
+
 /* The rows of block rows [br0, br1): dense, sparse, then the output. */
 static void run_rows(radm_runtime *rt, uint32_t br0, uint32_t br1)
 {
@@ -143,18 +250,13 @@ static void run_rows(radm_runtime *rt, uint32_t br0, uint32_t br1)
     const float *x = rt->x;
     const radm_patch *patches = a->patches;
     for (uint32_t br = br0; br < br1; br++) {
-        float acc[4][4] = {{0}};
+        float acc[4][4];
         const uint32_t r0 = br * 4;
-        const uint32_t ty = r0 / rt->ts;
-        const uint32_t local = (r0 - ty * rt->ts) / 4;
-        const tile_ref *row_tiles = rt->tiles + (size_t)ty * rt->tiles_x;
-        for (uint32_t tx = 0; tx < rt->tiles_x; tx++) {
-            const tile_ref *t = &row_tiles[tx];
-            if (!t->blocks) continue;
-            const uint8_t *b = t->blocks + (size_t)local * t->blocks_x * 8;
-            const float *xc = x + (size_t)tx * rt->ts * 4;
-            for (uint32_t bx = 0; bx < t->blocks_x; bx++) block_madd(rt, b + 8 * bx, xc + 16 * bx, acc);
-        }
+#if RADM_RUNTIME_AVX2
+        if (rt->simd) dense_block_row_avx2(rt, br, acc);
+        else
+#endif
+            dense_block_row(rt, br, acc);
         for (uint32_t i = 0; i < 4; i++) {
             const uint32_t s = r0 + i;
             if (s >= rt->m) break;
@@ -225,6 +327,9 @@ static void run_frame(radm_runtime *rt, const float *direct, float *out, int ful
         xs[0] = d[0];
         xs[1] = d[1];
         xs[2] = d[2];
+        rt->xc[s] = d[0];
+        rt->xc[rt->xc_stride + s] = d[1];
+        rt->xc[2 * (size_t)rt->xc_stride + s] = d[2];
     }
     rt->job_direct = direct;
     rt->job_out = out;
@@ -320,13 +425,25 @@ radm_result radm_runtime_create(const radm_asset *asset, uint32_t threads, radm_
     }
     rt->tiles = counted_calloc(rt, (size_t)rt->tiles_x * rt->tiles_y, sizeof *rt->tiles);
     rt->x = counted_calloc(rt, (size_t)rt->mp * 4 + 16, sizeof(float));
+    rt->xc_stride = rt->mp + 16;
+    rt->xc = counted_calloc(rt, (size_t)rt->xc_stride * 3, sizeof(float));
     rt->occupied = counted_calloc(rt, rt->n, sizeof *rt->occupied);
     if (!rt->inverse || !rt->tab_g || (rt->channels == 3 && (!rt->tab_r || !rt->tab_b)) ||
-        !rt->tiles || !rt->x || !rt->occupied) {
+        !rt->tiles || !rt->x || !rt->xc || !rt->occupied) {
         radm_runtime_destroy(rt);
         return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "runtime", UINT64_MAX,
                               "out of memory for a runtime of %u patches", meta->patch_count);
     }
+
+    /* The AVX2 kernel where the processor has it; RADM_RUNTIME_SIMD=0 in the
+     * environment forces the portable one (tests run both). */
+#if RADM_RUNTIME_AVX2
+    {
+        const char *env = getenv("RADM_RUNTIME_SIMD");
+        rt->simd = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") &&
+                   !(env && env[0] == '0');
+    }
+#endif
 
     /* Permutation and the patches outside the matrix. */
     for (uint32_t p = 0; p < rt->n; p++) rt->inverse[p] = UINT32_MAX;
@@ -458,6 +575,7 @@ void radm_runtime_destroy(radm_runtime *rt)
     free(rt->tab_b);
     free(rt->tiles);
     free(rt->x);
+    free(rt->xc);
     free(rt->occupied);
     free(rt->row_block_start);
     free(rt->workers);

@@ -2,6 +2,9 @@
 # runtime against the CPU one under Mesa llvmpipe (headless EGL), and the
 # benchmarks (label "bench": run them by hand, see docs/BENCHMARKS.md).
 radm_add_test(runtime_cpu SOURCES test_runtime_cpu.c synth.c LIBS radm_gl radm Threads::Threads)
+# The same program on the portable kernel (the AVX2 one is the default where the CPU has it).
+add_test(NAME runtime_cpu_portable COMMAND runtime_cpu)
+set_tests_properties(runtime_cpu_portable PROPERTIES ENVIRONMENT "RADM_RUNTIME_SIMD=0")
 
 set(RADM_GL_CONTEXT_SRC ${PROJECT_SOURCE_DIR}/tools/radm/gl_context.c)
 if(TARGET PkgConfig::EGL AND TARGET PkgConfig::EPOXY AND EXISTS ${RADM_GL_CONTEXT_SRC})

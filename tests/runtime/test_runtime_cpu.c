@@ -178,6 +178,48 @@ static void test_threads_deterministic(void)
     free(l.bytes);
 }
 
+/* The AVX2 kernel (where the processor has it) and the portable one give the
+ * same frame to float rounding, and each alone passes the tests above
+ * (ctest runs this program twice, once with RADM_RUNTIME_SIMD=0). */
+static void test_simd_matches_portable(void)
+{
+    synth_options o = {.n = 400, .m = 397, .channels = 3, .tile_size = 64, .decoder = 2,
+                       .feed = RADM_FEED_DIRECT, .absent = 0.1, .sparse = 1, .seed = 19};
+    for (uint32_t ch = 1; ch <= 3; ch += 2) {
+        o.channels = ch;
+        loaded l;
+        if (!load_synth(&o, &l)) return;
+        radm_runtime *a = NULL, *b = NULL;
+        radm_error err;
+        memset(&err, 0, sizeof err);
+        const char *saved = getenv("RADM_RUNTIME_SIMD");
+        char keep[8] = "";
+        if (saved) snprintf(keep, sizeof keep, "%s", saved);
+        setenv("RADM_RUNTIME_SIMD", "0", 1);
+        CHECK_EQ_INT(radm_runtime_create(&l.asset, 2, &a, &err), RADM_OK);
+        if (saved) setenv("RADM_RUNTIME_SIMD", keep, 1);
+        else unsetenv("RADM_RUNTIME_SIMD");
+        CHECK_EQ_INT(radm_runtime_create(&l.asset, 2, &b, &err), RADM_OK);
+        if (a && b) {
+            uint64_t rng = 8;
+            float *direct = malloc((size_t)o.n * 12), *ra = malloc((size_t)o.n * 12), *rb = malloc((size_t)o.n * 12);
+            for (size_t i = 0; i < (size_t)o.n * 3; i++) direct[i] = (float)synth_uniform(&rng);
+            radm_runtime_solve(a, direct, ra);
+            radm_runtime_solve(b, direct, rb);
+            double worst = 0;
+            for (size_t i = 0; i < (size_t)o.n * 3; i++)
+                worst = fmax(worst, fabs(ra[i] - rb[i]) / fmax(fabs(ra[i]), 1e-30));
+            CHECK_LE(worst, 1e-6);
+            free(direct);
+            free(ra);
+            free(rb);
+        }
+        radm_runtime_destroy(a);
+        radm_runtime_destroy(b);
+        free(l.bytes);
+    }
+}
+
 /* ---- direct light --------------------------------------------------------------- */
 
 /* A 10 x 10 floor (voxels y = 0, faces +Y) under a 2 x 2 slab at y = 3
@@ -402,4 +444,5 @@ static void test_direct_light_emitters(void)
 }
 
 RADM_TESTS(test_entries_exact_every_rule, test_frame_vs_float64, test_threads_deterministic,
+           test_simd_matches_portable,
            test_direct_light_shadows, test_direct_light_emitters)
