@@ -40,7 +40,8 @@ if(TARGET radm_cli)
     add_test(NAME gltf_write_validator
              COMMAND ${RADM_NODE} ${GLTF_NODE_DIR}/validate.mjs
                      ${CMAKE_CURRENT_BINARY_DIR}/baked/cornell-baked.gltf
-                     ${CMAKE_CURRENT_BINARY_DIR}/baked/box-baked.glb)
+                     ${CMAKE_CURRENT_BINARY_DIR}/baked/box-baked.glb
+                     ${CMAKE_CURRENT_BINARY_DIR}/baked/box-embedded.glb)
     set_tests_properties(gltf_write PROPERTIES FIXTURES_SETUP gltf_baked)
     set_tests_properties(gltf_write_validator PROPERTIES FIXTURES_REQUIRED gltf_baked LABELS gltf)
   endif()

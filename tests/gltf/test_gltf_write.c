@@ -238,6 +238,31 @@ static void test_glb_keeps_bin_chunk(void)
     radm_scene_free(s);
     problems p;
     CHECK_MSG(validate("baked/box-baked.glb", &p) == 0, "%s", p.all);
+    /* The .radm embedded in the BIN chunk through a bufferView. */
+    size_t rn = 0;
+    unsigned char *radm = slurp("baked/box.radm", &rn);
+    radm_gltf_transfer_ref emb = ref;
+    emb.uri = NULL;
+    emb.embed = radm;
+    CHECK(radm_gltf_write_baked(in, "baked/box-embedded.glb", &emb, &err) == RADM_OK);
+    radm_gltf_transfer_info info;
+    CHECK_EQ_INT(radm_gltf_check("baked/box-embedded.glb", &info, NULL, NULL), 0);
+    CHECK(info.buffer_view >= 0);
+    CHECK_EQ_STR(info.uri, "");
+    uint8_t *back = NULL;
+    uint64_t back_n = 0;
+    CHECK(radm_gltf_embedded_radm("baked/box-embedded.glb", &back, &back_n, &err) == RADM_OK);
+    CHECK(back && back_n == rn && memcmp(back, radm, rn) == 0);
+    free(back);
+    CHECK_MSG(validate("baked/box-embedded.glb", &p) == 0, "%s", p.all);
+    s = load("baked/box-embedded.glb");
+    if (s) CHECK_EQ_INT(s->triangle_count, 12);
+    radm_scene_free(s);
+    emb.sha256[0] ^= 1;
+    CHECK(radm_gltf_write_baked(in, "baked/box-embedded-bad.glb", &emb, &err) == RADM_OK);
+    CHECK(validate("baked/box-embedded-bad.glb", &p) == 1);
+    CHECK_EQ_STR(p.first_where, "/extensions/RADM_radiosity_transfer/sha256");
+    free(radm);
     /* A .glb input cannot become a .gltf here. */
     memset(&err, 0, sizeof err);
     CHECK(radm_gltf_write_baked(in, "baked/box-baked-as.gltf", &ref, &err) == RADM_ERROR_INVALID_ARGUMENT);
@@ -265,6 +290,16 @@ static void test_draco_and_unknown_extensions_kept(void)
     char *text = (char *)slurp("baked/engine-baked.gltf", &n);
     CHECK(text && strstr(text, "\"KHR_draco_mesh_compression\"") != NULL);
     free(text);
+
+    /* Grid numbers are written as the shortest decimals of the floats. */
+    ref.voxel_size = 0.04f;
+    ref.node_count = 1;
+    CHECK(radm_gltf_write_baked(ASSIMP "BoxTextured-glTF-Binary/BoxTextured.glb", "baked/short.glb", &ref, &err) == RADM_OK);
+    text = (char *)slurp("baked/short.glb", &n);
+    CHECK(text && strstr(text + 20, "\"voxelSize\":0.04,") != NULL);
+    free(text);
+    ref.voxel_size = voxel;
+    ref.node_count = 3;
 
     /* An unknown extension and extras pass through untouched. */
     const char *custom = "{\"asset\":{\"version\":\"2.0\",\"extras\":{\"k\":[1,2.5,\"x\"]}},"

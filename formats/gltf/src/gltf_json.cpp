@@ -430,7 +430,8 @@ double short_float(float f)
 // The bytes of the baked glTF; the caller writes them atomically.
 std::vector<unsigned char> baked_bytes(const char *in_path, const char *out_path, const radm_gltf_transfer_ref *ref)
 {
-    if (!ref || !ref->uri || !*ref->uri) fail(RADM_ERROR_INVALID_ARGUMENT, "", "no .radm uri given");
+    if (!ref || (!ref->embed && (!ref->uri || !*ref->uri)))
+        fail(RADM_ERROR_INVALID_ARGUMENT, "", "no .radm uri (or embedded bytes) given");
     if (!(ref->voxel_size > 0) || !std::isfinite(ref->voxel_size) || ref->patch_count == 0 ||
         !ref->grid_dims[0] || !ref->grid_dims[1] || !ref->grid_dims[2] || (ref->node_count && !ref->nodes))
         fail(RADM_ERROR_INVALID_ARGUMENT, "", "voxel size, grid dims, patch count or nodes are not valid");
@@ -468,7 +469,29 @@ std::vector<unsigned char> baked_bytes(const char *in_path, const char *out_path
         }
 
     json ext = json::object();
-    ext["uri"] = ref->uri;
+    if (ref->embed) {
+        if (!doc.binary) fail(RADM_ERROR_INVALID_ARGUMENT, "", "only a .glb can embed the .radm");
+        if (!j.contains("buffers")) j["buffers"] = json::array();
+        if (j["buffers"].empty()) {
+            j["buffers"].push_back(json::object({{"byteLength", 0}}));
+            doc.has_bin = true;
+            doc.bin.clear();
+        }
+        if (j["buffers"][0].contains("uri") || !doc.has_bin)
+            fail(RADM_ERROR_INVALID_ARGUMENT, "/buffers/0", "buffer 0 is not the GLB BIN chunk; cannot embed");
+        // 8-byte alignment so a reader can hand the bytes to radm_parse in place.
+        size_t offset = (doc.bin.size() + 7) & ~(size_t)7;
+        if (ref->byte_length > 0xFFFFFFFFull - offset) fail(RADM_ERROR_TOO_LARGE, "", "the .radm does not fit a GLB");
+        doc.bin.resize(offset, 0);
+        const unsigned char *src = static_cast<const unsigned char *>(ref->embed);
+        doc.bin.insert(doc.bin.end(), src, src + ref->byte_length);
+        j["buffers"][0]["byteLength"] = doc.bin.size();
+        if (!j.contains("bufferViews")) j["bufferViews"] = json::array();
+        j["bufferViews"].push_back(json::object({{"buffer", 0}, {"byteOffset", offset}, {"byteLength", ref->byte_length}}));
+        ext["bufferView"] = j["bufferViews"].size() - 1;
+    } else {
+        ext["uri"] = ref->uri;
+    }
     ext["byteLength"] = ref->byte_length;
     char hex[65];
     radm_sha256_hex(ref->sha256, hex);

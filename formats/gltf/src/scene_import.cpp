@@ -1011,6 +1011,9 @@ extern "C" radm_result radm_scene_load(const char *path, const radm_scene_load_o
         *out = loader.result();
         return RADM_OK;
     } catch (const Failure &f) {
+        // A JSON pointer too long for radm_error.where goes whole into the message.
+        if (f.where.size() >= sizeof err->where)
+            return radm_error_set(err, f.code, path, "", UINT64_MAX, "%s: %s", f.where.c_str(), f.message.c_str());
         return radm_error_set(err, f.code, path, f.where.c_str(), UINT64_MAX, "%s", f.message.c_str());
     } catch (const std::bad_alloc &) {
         return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, path, "", UINT64_MAX, "out of memory");

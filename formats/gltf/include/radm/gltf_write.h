@@ -22,6 +22,10 @@ typedef struct radm_gltf_transfer_ref {
     uint32_t patch_count;     /* patches in the .radm, >= 1 */
     const uint32_t *nodes;    /* glTF node indices whose primitives took part */
     uint32_t node_count;
+    /* Optional, .glb output only: the .radm's byte_length bytes. When set,
+     * they are appended to the BIN chunk (8-byte aligned) and referenced by
+     * a new bufferView instead of uri (uri may then be NULL). */
+    const void *embed;
 } radm_gltf_transfer_ref;
 
 /* Writes out_path: the glTF at in_path unchanged (every property, unknown
