@@ -11,6 +11,7 @@ target_link_libraries(radm_gltf_probe PRIVATE radm_gltf)
 radm_defaults(radm_gltf_probe)
 
 radm_add_test(gltf_sha256 SOURCES test_sha256.c LIBS radm_gltf LABELS gltf)
+radm_add_test(gltf_mutate SOURCES test_gltf_mutate.c LIBS radm_gltf LABELS gltf TIMEOUT 600)
 radm_add_test(gltf_import SOURCES test_gltf_import.c LIBS radm_gltf radm LABELS gltf TIMEOUT 120)
 
 set(ASSIMP_GLTF /usr/share/assimp/models/glTF2)
