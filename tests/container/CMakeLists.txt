@@ -70,3 +70,8 @@ if(TARGET radm_tool)
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
   set_tests_properties(container_validate_json container_info_json PROPERTIES LABELS container)
 endif()
+
+# Parse/validate throughput (not a test): radm_container_bench_parse [MiB]
+add_executable(radm_container_bench_parse bench_parse.c)
+target_link_libraries(radm_container_bench_parse PRIVATE radm_container_testkit radm)
+radm_defaults(radm_container_bench_parse)

@@ -17,17 +17,57 @@ static void count_problem(void *user, const radm_problem *p)
     *n += strlen(p->name) + strlen(p->spec) + strlen(p->where) + strlen(p->message) > 0;
 }
 
+static uint32_t get32(const uint8_t *p)
+{
+    return (uint32_t)p[0] | ((uint32_t)p[1] << 8) | ((uint32_t)p[2] << 16) | ((uint32_t)p[3] << 24);
+}
+
+static uint64_t get64(const uint8_t *p) { return (uint64_t)get32(p) | ((uint64_t)get32(p + 4) << 32); }
+
+static void put32(uint8_t *p, uint32_t v)
+{
+    for (int i = 0; i < 4; i++) p[i] = (uint8_t)(v >> (8 * i));
+}
+
+/* Random mutations almost never keep the CRCs right, so most inputs would
+ * stop at the first checksum: a second pass recomputes them (and the header's
+ * file_size) to let the fuzzer reach the section checks and the decoders. */
+static void fix_crcs(uint8_t *b, size_t size)
+{
+    if (size < RADM_HEADER_SIZE) return;
+    uint32_t count = get32(b + 16);
+    uint64_t dir = get64(b + 24);
+    if (count <= RADM_MAX_SECTIONS && dir <= size && (uint64_t)count * 32 <= size - dir) {
+        for (uint32_t i = 0; i < count; i++) {
+            uint8_t *e = b + dir + 32 * (uint64_t)i;
+            uint64_t off = get64(e + 8), sz = get64(e + 16);
+            if (off <= size && sz <= size - off) put32(e + 24, radm_crc32(0, b + off, (size_t)sz));
+        }
+        put32(b + 40, radm_crc32(0, b + dir, (size_t)count * 32));
+    }
+    put32(b + 60, radm_crc32(0, b, 60));
+}
+
+static void one_input(uint8_t *copy, size_t size);
+
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
-    /* radm_parse wants 8-byte aligned bytes (zero-copy views): copy. */
     uint8_t *copy = malloc(size ? size : 1);
     if (!copy) return 0;
     if (size) memcpy(copy, data, size);
+    one_input(copy, size);
+    if (size) memcpy(copy, data, size);
+    fix_crcs(copy, size);
+    one_input(copy, size);
+    free(copy);
+    return 0;
+}
+
+static void one_input(uint8_t *copy, size_t size)
+{
+    /* copy is a malloc'd (8-byte aligned) copy: radm_parse wants aligned bytes. */
     radm_asset *a = malloc(sizeof *a);
-    if (!a) {
-        free(copy);
-        return 0;
-    }
+    if (!a) return;
     radm_error err = {0};
     radm_result r = radm_parse(copy, size, a, &err);
     size_t problems = 0;
@@ -57,6 +97,4 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         if (!(sum == sum)) abort(); /* decoded values are finite by construction */
     }
     free(a);
-    free(copy);
-    return 0;
 }
