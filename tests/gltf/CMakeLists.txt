@@ -44,6 +44,16 @@ if(TARGET radm_cli)
                      ${CMAKE_CURRENT_BINARY_DIR}/baked/box-baked.glb
                      ${CMAKE_CURRENT_BINARY_DIR}/baked/box-embedded.glb)
     set_tests_properties(gltf_write PROPERTIES FIXTURES_SETUP gltf_baked)
+    # The extension's JSON schema (ajv) on its example and on what was written.
+    if(EXISTS ${GLTF_NODE_DIR}/node_modules/ajv)
+      add_test(NAME gltf_extension_schema
+               COMMAND ${RADM_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/schema_check.cjs
+                       ${PROJECT_SOURCE_DIR}/formats/gltf/extension/RADM_radiosity_transfer/schema
+                       ${GLTF_NODE_DIR}/node_modules
+                       ${CMAKE_CURRENT_BINARY_DIR}/baked/box-baked.gltf
+                       ${CMAKE_CURRENT_BINARY_DIR}/baked/box-embedded.glb)
+      set_tests_properties(gltf_extension_schema PROPERTIES FIXTURES_REQUIRED gltf_baked LABELS gltf)
+    endif()
     set_tests_properties(gltf_write_validator PROPERTIES FIXTURES_REQUIRED gltf_baked LABELS gltf)
   endif()
 endif()
