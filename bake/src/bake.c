@@ -76,15 +76,23 @@ radm_result radm_bake_check(uint32_t n, uint32_t triangles, int channels, const 
     return RADM_OK;
 }
 
+static double cpu_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
 typedef struct stage_clock {
     radm_bake_result *r;
     const radm_bake_options *o;
-    double t0;
+    double t0, c0;
 } stage_clock;
 
 static void stage_begin(stage_clock *sc, const char *name)
 {
     sc->t0 = now_s();
+    sc->c0 = cpu_s();
     if (sc->o->progress) sc->o->progress(sc->o->progress_user, name, 0.0);
 }
 
@@ -95,6 +103,7 @@ static void stage_end(stage_clock *sc, const char *name)
         radm_bake_stage *s = &r->stages[r->stage_count++];
         s->name = name;
         s->seconds = now_s() - sc->t0;
+        s->cpu_seconds = cpu_s() - sc->c0;
         s->peak_rss = peak_rss();
         r->seconds_total += s->seconds;
     }
@@ -120,7 +129,7 @@ radm_result radm_bake_run(const radm_scene *scene, const radm_bake_options *opts
     if (o.threads <= 0) o.threads = radm_cpu_count();
     if (!scene)
         return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "bake", UINT64_MAX, "no scene");
-    stage_clock sc = {out, &o, 0};
+    stage_clock sc = {out, &o, 0, 0};
 
     stage_begin(&sc, "voxelise");
     radm_patch_options po = {0};

@@ -109,6 +109,43 @@ void radm_la_sgemm_nk(uint32_t n, uint32_t k, const float *A, const float *X, fl
     gemm_any(n, k, 0, 1.0, A, X, 0.0, Y, threads);
 }
 
+typedef struct sym_ctx {
+    uint32_t n, tiles;
+    const float *A, *B, *C0;
+    float *C;
+} sym_ctx;
+
+static void sym_block(void *p, uint32_t t)
+{
+    sym_ctx *g = p;
+    /* task t -> lower tile (ti, tj), tj <= ti, row-major over ti (not I/J: complex.h) */
+    uint32_t ti = 0;
+    while ((ti + 1) * (ti + 2) / 2 <= t) ti++;
+    uint32_t tj = t - ti * (ti + 1) / 2;
+    uint32_t n = g->n, r0 = ti * RADM_LA_BLOCK, c0 = tj * RADM_LA_BLOCK;
+    uint32_t rm = n - r0 < RADM_LA_BLOCK ? n - r0 : RADM_LA_BLOCK;
+    uint32_t cm = n - c0 < RADM_LA_BLOCK ? n - c0 : RADM_LA_BLOCK;
+    for (uint32_t i = 0; i < rm; i++)
+        memcpy(g->C + (size_t)(r0 + i) * n + c0, g->C0 + (size_t)(r0 + i) * n + c0, cm * sizeof(float));
+    cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, (int)rm, (int)cm, (int)n, 1.0f,
+                g->A + (size_t)r0 * n, (int)n, g->B + c0, (int)n, 1.0f, g->C + (size_t)r0 * n + c0, (int)n);
+    /* Mirror: the upper tile (tj, ti), or the upper half of a diagonal tile. */
+    for (uint32_t i = 0; i < rm; i++)
+        for (uint32_t j = 0; j < cm; j++) {
+            if (ti == tj && j >= i) break;
+            g->C[(size_t)(c0 + j) * n + r0 + i] = g->C[(size_t)(r0 + i) * n + c0 + j];
+        }
+}
+
+void radm_la_sgemm_sym(uint32_t n, const float *A, const float *B, const float *C0, float *C,
+                       int threads)
+{
+    if (!n) return;
+    uint32_t tiles = (n + RADM_LA_BLOCK - 1) / RADM_LA_BLOCK;
+    sym_ctx g = {n, tiles, A, B, C0, C};
+    la_run(sym_block, &g, tiles * (tiles + 1) / 2, threads);
+}
+
 typedef struct getrs_ctx {
     int dbl, n, nrhs;
     const void *A;

@@ -20,10 +20,16 @@ uint64_t radm_transfer_bytes(uint32_t n, int channels, const radm_transfer_optio
     /* T for every channel (float) + two n x n work matrices of the working
      * precision (M and the Horner temporary, or I - M and the solution) + a
      * double output when working in float64 (before rounding to T). */
-    uint64_t bytes = nn * 4u * (uint64_t)channels + 2u * nn * elt;
+    uint64_t bytes = nn * 4u * (uint64_t)channels + 3u * nn * elt; /* + K for the symmetric series */
     if (o.precision == RADM_PRECISION_FLOAT64) bytes += nn * 8u;
     bytes += nn * elt; /* getrs right-hand side transpose scratch */
     return bytes;
+}
+
+/* Patch area in voxel faces (1 for interior patches): scale-free numbers. */
+static double vox_area(const radm_patch_set *set, uint32_t i)
+{
+    return (double)set->patches[i].area / (set->voxel_size * set->voxel_size);
 }
 
 static void add_identity_f(float *A, uint32_t n, float s)
@@ -31,8 +37,9 @@ static void add_identity_f(float *A, uint32_t n, float s)
     for (uint32_t i = 0; i < n; i++) A[(size_t)i * n + i] += s;
 }
 
-static radm_result channel_f32(const float *F, const radm_patch_set *set, int c, int bounces,
-                               float *T, float *W1, float *W2, int threads, radm_error *err)
+static radm_result channel_f32(const float *F, const float *K, const radm_patch_set *set, int c,
+                               int bounces, float *T, float *W1, float *W2, int threads,
+                               radm_error *err)
 {
     uint32_t n = set->count;
     size_t nn = (size_t)n * n;
@@ -46,6 +53,29 @@ static radm_result channel_f32(const float *F, const radm_patch_set *set, int c,
         for (size_t k = 0; k < nn; k++) W1[k] = -W1[k];
         add_identity_f(W1, n, 1.0f);
         return radm_la_ssolve(n, W1, n, T, threads, err);
+    }
+    if (K && bounces >= 2) {
+        /* Symmetric Horner: with K = A F symmetric (reciprocity) and
+         * W = diag(albedo / area), M = W K and M + ... + M^n = W H_n where
+         * H_1 = K, H_{k+1} = K + H_k M is symmetric: each step is a half GEMM. */
+        for (uint32_t i = 0; i < n; i++) {
+            double w = (double)set->patches[i].albedo[c] / vox_area(set, i);
+            for (uint32_t j = 0; j < n; j++) W1[(size_t)i * n + j] = (float)(w * K[(size_t)i * n + j]);
+        }
+        float *H = T, *Hn = W2;
+        memcpy(H, K, nn * sizeof(float));
+        for (int k = 2; k <= bounces; k++) {
+            radm_la_sgemm_sym(n, H, W1, K, Hn, threads);
+            float *sw = H;
+            H = Hn;
+            Hn = sw;
+        }
+        if (H != T) memcpy(T, H, nn * sizeof(float));
+        for (uint32_t i = 0; i < n; i++) {
+            float w = (float)((double)set->patches[i].albedo[c] / vox_area(set, i));
+            for (uint32_t j = 0; j < n; j++) T[(size_t)i * n + j] *= w;
+        }
+        return RADM_OK;
     }
     memcpy(T, W1, nn * sizeof(float));
     for (int k = 2; k <= bounces; k++) {
@@ -221,10 +251,25 @@ radm_result radm_transfer_compute(const float *F, const radm_patch_set *set,
         free(W2);
         free(W3);
     } else {
-        float *W1 = malloc(nn * sizeof(float)), *W2 = malloc(nn * sizeof(float));
+        float *W1 = malloc(nn * sizeof(float)), *W2 = malloc(nn * sizeof(float)), *K = NULL;
         if (!W1 || !W2) r = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "transfer", UINT64_MAX,
                                            "work matrices for %u patches", n);
-        for (int c = 0; c < nc && !r; c++) r = channel_f32(F, set, c, o.bounces, out->T[c], W1, W2, o.threads, err);
+        int areas_ok = 1;
+        for (uint32_t i = 0; i < n; i++)
+            if (!(set->patches[i].area > 0)) areas_ok = 0;
+        if (!r && o.bounces >= 2 && areas_ok) {
+            K = malloc(nn * sizeof(float));
+            if (K) /* K = A F, made exactly symmetric */
+                for (uint32_t i = 0; i < n; i++)
+                    for (uint32_t j = 0; j <= i; j++) {
+                        float v = (float)(0.5 * (vox_area(set, i) * F[(size_t)i * n + j] +
+                                                 vox_area(set, j) * F[(size_t)j * n + i]));
+                        K[(size_t)i * n + j] = K[(size_t)j * n + i] = v;
+                    }
+        }
+        for (int c = 0; c < nc && !r; c++)
+            r = channel_f32(F, K, set, c, o.bounces, out->T[c], W1, W2, o.threads, err);
+        free(K);
         free(W1);
         free(W2);
     }

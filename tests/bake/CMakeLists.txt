@@ -11,3 +11,10 @@ if(TARGET radm_bake)
   radm_add_test(test_bake_transfer SOURCES test_bake_transfer.c
                 LIBS radm_bake radm_test_scenes)
 endif()
+
+# The benchmark program (docs/BENCHMARKS.md "Bake"); built, not run by ctest.
+if(TARGET radm_bake)
+  add_executable(bench_bake bench_bake.c)
+  target_link_libraries(bench_bake PRIVATE radm_bake radm_test_scenes m)
+  radm_defaults(bench_bake)
+endif()

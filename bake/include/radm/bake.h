@@ -42,6 +42,8 @@ typedef struct radm_bake_options {
 typedef struct radm_bake_stage {
     const char *name;           /* static string */
     double seconds;             /* wall clock */
+    double cpu_seconds;         /* process CPU time (all threads): on a shared machine the
+                                   honest measure of work, wall / cpu shows the contention */
     uint64_t peak_rss;          /* bytes, process peak (getrusage) at the stage's end */
 } radm_bake_stage;
 

@@ -31,6 +31,13 @@ void radm_la_sgemm(uint32_t n, float alpha, const float *A, const float *B, floa
 void radm_la_dgemm(uint32_t n, double alpha, const double *A, const double *B, double beta, double *C,
                    int threads);
 
+/* C = C0 + A * B for products the caller knows to be symmetric (as
+ * K + H (W K) with K, H symmetric and W diagonal): only the lower block
+ * triangle is multiplied and mirrored, half the flops of a GEMM, and C comes
+ * out exactly symmetric. C0 may equal neither A, B nor C. */
+void radm_la_sgemm_sym(uint32_t n, const float *A, const float *B, const float *C0, float *C,
+                       int threads);
+
 /* Y = A * X with X and Y n x k row-major (k small: several vectors at once). */
 void radm_la_sgemm_nk(uint32_t n, uint32_t k, const float *A, const float *X, float *Y, int threads);
 

@@ -1,7 +1,11 @@
 /* radm/transfer.h: the multi-bounce transfer T per colour channel.
  *
- * M_c = diag(albedo_c) F. For n bounces T_c = M + M^2 + ... + M^n, by Horner
- * (T = M (I + M (I + ...))): n - 1 GEMMs. For infinite bounces
+ * M_c = diag(albedo_c) F. For n bounces T_c = M + M^2 + ... + M^n, by a
+ * symmetric Horner scheme: reciprocity makes K = A F symmetric (A the patch
+ * areas), M = W K with W = diag(albedo / A), and T = W H_n with H_1 = K,
+ * H_{k+1} = K + H_k M symmetric, so each of the n - 1 products needs only
+ * its lower block triangle (radm_la_sgemm_sym: half a GEMM) and T costs
+ * (n - 1) n^3 flops per channel instead of 2 (n - 1) n^3. For infinite bounces
  * T_c = (I - M)^-1 - I = (I - M)^-1 M, by one LU factorisation of I - M and a
  * solve with M as the right-hand sides (stable: partial pivoting; I - M is
  * diagonally dominant whenever the rows of M sum below 1). At run time
