@@ -102,7 +102,8 @@ struct radm_gl {
     GLuint tbo_direct, tbo_perm, tbo_inverse, tbo_emission, tbo_row_start, tbo_col, tbo_val;
     GLuint attached_direct;  /* the buffer tbo_direct currently views */
     GLuint prog_gather, prog_dense, prog_final;
-    GLint loc_count, loc_w, loc_tx;
+    GLint loc_count, loc_w, loc_tx, loc_y0;
+    uint32_t parts;          /* column parts per tile: fragments per row of a draw */
     int has_sparse;
     size_t dense_bytes, other_bytes;
     float *readback;         /* out_w * out_h * 4 */
@@ -180,6 +181,8 @@ static const char fs_dense_head[] =
     "uniform int u_count;\n"
     "uniform int u_w[14];\n"
     "uniform int u_tx[14];\n"
+    "uniform int u_parts;\n"
+    "uniform int u_y0;\n"
     "layout(location = 0) out vec4 o;\n"
     "vec3 decode(vec3 t) {\n"
     "    ivec3 q = ivec3(t * 255.0 + 0.5);\n"
@@ -192,7 +195,9 @@ static const char fs_dense_head[] =
     "}\n"
     "vec3 tile_sum(sampler2D t, int w, int tx, int row) {\n"
     "    vec3 acc = vec3(0.0);\n"
-    "    for (int c = 0; c < w; c++)\n"
+    "    int part = int(gl_FragCoord.y) - u_y0;\n"
+    "    int c1 = (part + 1) * w / u_parts;\n"
+    "    for (int c = part * w / u_parts; c < c1; c++)\n"
     "        acc += decode(texelFetch(t, ivec2(c, row), 0).rgb) * texelFetch(u_x, ivec2(c, tx), 0).rgb;\n"
     "    return acc;\n"
     "}\n";
@@ -213,6 +218,7 @@ static const char fs_final[] =
     "uniform int u_feed_direct;\n"
     "uniform int u_has_sparse;\n"
     "uniform int u_channels;\n"
+    "uniform int u_parts;\n"
     "layout(location = 0) out vec4 o;\n"
     "void main() {\n"
     "    ivec2 f = ivec2(gl_FragCoord.xy);\n"
@@ -223,7 +229,9 @@ static const char fs_final[] =
     "    if (u_feed_direct != 0) b += texelFetch(u_emission, p).rgb;\n"
     "    int s = texelFetch(u_inverse, p).r;\n"
     "    if (s >= 0) {\n"
-    "        vec3 acc = texelFetch(u_acc, ivec2(s % u_ts, s / u_ts), 0).rgb;\n"
+    "        vec3 acc = vec3(0.0);\n"
+    "        for (int q = 0; q < u_parts; q++)\n"
+    "            acc += texelFetch(u_acc, ivec2(s % u_ts, (s / u_ts) * u_parts + q), 0).rgb;\n"
     "        if (u_has_sparse != 0) {\n"
     "            int k1 = texelFetch(u_row_start, s + 1).r;\n"
     "            for (int k = texelFetch(u_row_start, s).r; k < k1; k++) {\n"
@@ -455,7 +463,7 @@ static radm_result upload(radm_gl *gl, const radm_asset *a, radm_error *err)
         gl->tex_lut = make_float_texture(gl, 256, 1, texels);
     }
     gl->tex_x = make_float_texture(gl, gl->ts, gl->tiles_y, NULL);
-    gl->tex_acc = make_float_texture(gl, gl->ts, gl->tiles_y, NULL);
+    gl->tex_acc = make_float_texture(gl, gl->ts, gl->tiles_y * gl->parts, NULL);
     gl->tex_out = make_float_texture(gl, gl->out_w, gl->out_h, NULL);
     gl->fbo_x = make_fbo(gl, gl->tex_x);
     gl->fbo_acc = make_fbo(gl, gl->tex_acc);
@@ -545,6 +553,8 @@ static radm_result upload(radm_gl *gl, const radm_asset *a, radm_error *err)
     gl->loc_count = gl->f.GetUniformLocation(gl->prog_dense, "u_count");
     gl->loc_w = gl->f.GetUniformLocation(gl->prog_dense, "u_w");
     gl->loc_tx = gl->f.GetUniformLocation(gl->prog_dense, "u_tx");
+    gl->loc_y0 = gl->f.GetUniformLocation(gl->prog_dense, "u_y0");
+    set_int(gl, gl->prog_dense, "u_parts", (GLint)gl->parts);
     gl->f.UseProgram(gl->prog_final);
     set_int(gl, gl->prog_final, "u_direct", 0);
     set_int(gl, gl->prog_final, "u_inverse", 1);
@@ -560,6 +570,7 @@ static radm_result upload(radm_gl *gl, const radm_asset *a, radm_error *err)
     set_int(gl, gl->prog_final, "u_feed_direct", (GLint)gl->feed_direct);
     set_int(gl, gl->prog_final, "u_has_sparse", gl->has_sparse);
     set_int(gl, gl->prog_final, "u_channels", (GLint)gl->channels);
+    set_int(gl, gl->prog_final, "u_parts", (GLint)gl->parts);
     gl->f.UseProgram(0);
     return check_gl_error(gl, "shader setup", err);
 }
@@ -619,10 +630,14 @@ radm_result radm_gl_create(const radm_asset *asset, radm_gl_get_proc get_proc, v
     if (asset->has_sparse && (uint64_t)asset->sparse_nnz * meta->channel_count > need_tbo)
         need_tbo = (uint64_t)asset->sparse_nnz * meta->channel_count;
     if ((uint64_t)m + 1 > need_tbo) need_tbo = (uint64_t)m + 1;
+    /* Each row's columns of a tile are split over `parts` fragments (summed in
+     * the last pass), so that a draw has enough fragments to fill a GPU. */
+    uint32_t parts = ts / 16;
+    parts = parts < 1 ? 1 : parts > 16 ? 16 : parts;
     char why[160];
-    if ((uint32_t)max_tex < ts || (uint32_t)max_tex < asset->tiles_y || (uint32_t)max_tex < out_h) {
+    if ((uint32_t)max_tex < ts || (uint64_t)max_tex < (uint64_t)asset->tiles_y * parts || (uint32_t)max_tex < out_h) {
         snprintf(why, sizeof why, "GL_MAX_TEXTURE_SIZE %d is below the tile size %u or the target heights (%u, %u)",
-                 max_tex, ts, asset->tiles_y, out_h);
+                 max_tex, ts, asset->tiles_y * parts, out_h);
         return gl_fail(err, "GL", "%s", why);
     }
     if ((uint64_t)max_tbo < need_tbo) {
@@ -649,6 +664,7 @@ radm_result radm_gl_create(const radm_asset *asset, radm_gl_get_proc get_proc, v
     gl->has_sparse = asset->has_sparse;
     gl->out_w = out_w;
     gl->out_h = out_h;
+    gl->parts = parts;
     snprintf(gl->renderer, sizeof gl->renderer, "%s", renderer ? renderer : "");
     snprintf(gl->version, sizeof gl->version, "%s", version);
     gl->tile_textures = calloc((size_t)gl->tiles_x * gl->tiles_y + 1, sizeof *gl->tile_textures);
@@ -753,7 +769,7 @@ radm_result radm_gl_solve(radm_gl *gl, uint32_t direct_buffer, uint32_t *out_tex
 
     /* (2) The matrix: per tile row, groups of present tiles, summed by blending. */
     gl->f.BindFramebuffer(GL_FRAMEBUFFER, gl->fbo_acc);
-    gl->f.Viewport(0, 0, (GLsizei)gl->ts, (GLsizei)gl->tiles_y);
+    gl->f.Viewport(0, 0, (GLsizei)gl->ts, (GLsizei)(gl->tiles_y * gl->parts));
     gl->f.ClearColor(0.0f, 0.0f, 0.0f, 0.0f);
     gl->f.Clear(GL_COLOR_BUFFER_BIT);
     gl->f.UseProgram(gl->prog_dense);
@@ -767,7 +783,8 @@ radm_result radm_gl_solve(radm_gl *gl, uint32_t direct_buffer, uint32_t *out_tex
     for (uint32_t ty = 0; ty < gl->tiles_y; ty++) {
         const uint32_t first = gl->row_first[ty], last = gl->row_first[ty + 1];
         const uint32_t rows = (ty + 1) * gl->ts <= gl->mp ? gl->ts : gl->mp - ty * gl->ts;
-        gl->f.Viewport(0, (GLint)ty, (GLsizei)rows, 1);
+        gl->f.Viewport(0, (GLint)(ty * gl->parts), (GLsizei)rows, (GLsizei)gl->parts);
+        gl->f.Uniform1i(gl->loc_y0, (GLint)(ty * gl->parts));
         for (uint32_t g = first; g < last; g += SLOTS) {
             GLint count = (GLint)(last - g < SLOTS ? last - g : SLOTS);
             GLint w[SLOTS] = {0}, tx[SLOTS] = {0};

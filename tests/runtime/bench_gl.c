@@ -1,0 +1,284 @@
+/* bench_gl.c: per-frame time and GPU memory of the GL runtime (BC1 tiles,
+ * radm/runtime_gl.h) against a classical GL radiosity solver (float32 F in a
+ * GL_R32F texture, three Jacobi bounces B <- D + rho F B, one fragment per
+ * patch and pass), in the same run and context, on synthetic .radm files with
+ * the real layout (synth.h). Also the largest relative difference between the
+ * GL runtime and the CPU runtime on the same frame.
+ *
+ *     radm_bench_gl [--frames K] [--absent F] [--no-classical] [N ...]
+ *
+ * Headless EGL (gl_context.h: RADM_EGL_PLATFORM=device picks a GPU).
+ * Times are wall-clock per frame with glFinish, median of K. Not run by ctest. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include <epoxy/gl.h>
+
+#include "gl_context.h"
+#include "radm/container.h"
+#include "radm/runtime.h"
+#include "radm/runtime_gl.h"
+#include "synth.h"
+
+static double now_s(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return x < y ? -1 : x > y;
+}
+
+static double median(double *v, int n)
+{
+    qsort(v, (size_t)n, sizeof *v, cmp_double);
+    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+static const char *const vs_src =
+    "#version 330 core\n"
+    "void main() {\n"
+    "    vec2 p = vec2(gl_VertexID == 1 ? 3.0 : -1.0, gl_VertexID == 2 ? 3.0 : -1.0);\n"
+    "    gl_Position = vec4(p, 0.0, 1.0);\n"
+    "}\n";
+
+/* One Jacobi bounce: B'[r] = D[r] + rho[r] * sum_c F[r][c] B[c]. Vectors are
+ * W x H RGBA32F textures, patch r at (r % W, r / W). */
+static const char *const fs_src =
+    "#version 330 core\n"
+    "uniform sampler2D u_f;\n"
+    "uniform sampler2D u_b;\n"
+    "uniform sampler2D u_d;\n"
+    "uniform sampler2D u_rho;\n"
+    "uniform int u_n;\n"
+    "uniform int u_w;\n"
+    "layout(location = 0) out vec4 o;\n"
+    "void main() {\n"
+    "    ivec2 f = ivec2(gl_FragCoord.xy);\n"
+    "    int r = f.y * u_w + f.x;\n"
+    "    if (r >= u_n) { o = vec4(0.0); return; }\n"
+    "    vec3 acc = vec3(0.0);\n"
+    "    for (int c = 0; c < u_n; c++)\n"
+    "        acc += texelFetch(u_f, ivec2(c, r), 0).r * texelFetch(u_b, ivec2(c % u_w, c / u_w), 0).rgb;\n"
+    "    o = vec4(texelFetch(u_d, f, 0).rgb + texelFetch(u_rho, f, 0).rgb * acc, 1.0);\n"
+    "}\n";
+
+static GLuint program(void)
+{
+    GLuint vs = glCreateShader(GL_VERTEX_SHADER), fs = glCreateShader(GL_FRAGMENT_SHADER);
+    glShaderSource(vs, 1, &vs_src, NULL);
+    glShaderSource(fs, 1, &fs_src, NULL);
+    glCompileShader(vs);
+    glCompileShader(fs);
+    GLuint p = glCreateProgram();
+    glAttachShader(p, vs);
+    glAttachShader(p, fs);
+    glLinkProgram(p);
+    glDeleteShader(vs);
+    glDeleteShader(fs);
+    return p;
+}
+
+static GLuint texture(GLenum internal, GLsizei w, GLsizei h, GLenum format, const void *data)
+{
+    GLuint t;
+    glGenTextures(1, &t);
+    glBindTexture(GL_TEXTURE_2D, t);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAX_LEVEL, 0);
+    glTexImage2D(GL_TEXTURE_2D, 0, (GLint)internal, w, h, 0, format, GL_FLOAT, data);
+    return t;
+}
+
+/* The classical solver's median frame time (ms), or a negative number when
+ * F does not fit. *bytes: its GPU memory. */
+static double classical(uint32_t n, const float *direct, int frames, size_t *bytes)
+{
+    GLint max_tex = 0;
+    glGetIntegerv(GL_MAX_TEXTURE_SIZE, &max_tex);
+    if ((GLint)n > max_tex) return -1.0;
+    const uint32_t w = n < 1024 ? n : 1024, h = (n + w - 1) / w;
+    float *F = malloc((size_t)n * n * 4);
+    float *d4 = calloc((size_t)w * h * 4, 4), *rho4 = calloc((size_t)w * h * 4, 4);
+    if (!F || !d4 || !rho4) {
+        free(F);
+        free(d4);
+        free(rho4);
+        return -1.0;
+    }
+    uint32_t lcg = 1;
+    const float scale = 1.6f / (float)n;
+    for (size_t i = 0; i < (size_t)n * n; i++) {
+        lcg = lcg * 1664525u + 1013904223u;
+        F[i] = (float)(lcg >> 8) * (1.0f / 16777216.0f) * scale;
+    }
+    for (uint32_t p = 0; p < n; p++)
+        for (int c = 0; c < 3; c++) {
+            d4[p * 4 + c] = direct[p * 3 + c];
+            rho4[p * 4 + c] = 0.2f + 0.7f * (float)((p * 7 + (uint32_t)c * 3) % 10) / 10.0f;
+        }
+    while (glGetError() != GL_NO_ERROR) {}
+    GLuint tf = texture(GL_R32F, (GLsizei)n, (GLsizei)n, GL_RED, F);
+    free(F);
+    if (glGetError() != GL_NO_ERROR) {
+        glDeleteTextures(1, &tf);
+        free(d4);
+        free(rho4);
+        return -1.0;
+    }
+    GLuint td = texture(GL_RGBA32F, (GLsizei)w, (GLsizei)h, GL_RGBA, d4);
+    GLuint tr = texture(GL_RGBA32F, (GLsizei)w, (GLsizei)h, GL_RGBA, rho4);
+    GLuint tb[2] = {texture(GL_RGBA32F, (GLsizei)w, (GLsizei)h, GL_RGBA, d4),
+                    texture(GL_RGBA32F, (GLsizei)w, (GLsizei)h, GL_RGBA, NULL)};
+    GLuint tc = texture(GL_RGBA32F, (GLsizei)w, (GLsizei)h, GL_RGBA, NULL);
+    GLuint fbo[2], vao, prog = program();
+    glGenFramebuffers(2, fbo);
+    glGenVertexArrays(1, &vao);
+    GLuint targets[2] = {tb[1], tc};
+    for (int i = 0; i < 2; i++) {
+        glBindFramebuffer(GL_FRAMEBUFFER, fbo[i]);
+        glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, targets[i], 0);
+    }
+    glUseProgram(prog);
+    glUniform1i(glGetUniformLocation(prog, "u_f"), 0);
+    glUniform1i(glGetUniformLocation(prog, "u_b"), 1);
+    glUniform1i(glGetUniformLocation(prog, "u_d"), 2);
+    glUniform1i(glGetUniformLocation(prog, "u_rho"), 3);
+    glUniform1i(glGetUniformLocation(prog, "u_n"), (GLint)n);
+    glUniform1i(glGetUniformLocation(prog, "u_w"), (GLint)w);
+    glBindVertexArray(vao);
+    glViewport(0, 0, (GLsizei)w, (GLsizei)h);
+    glActiveTexture(GL_TEXTURE0);
+    glBindTexture(GL_TEXTURE_2D, tf);
+    glActiveTexture(GL_TEXTURE2);
+    glBindTexture(GL_TEXTURE_2D, td);
+    glActiveTexture(GL_TEXTURE3);
+    glBindTexture(GL_TEXTURE_2D, tr);
+    double *t = malloc(sizeof(double) * (size_t)(frames + 1));
+    for (int f = 0; f <= frames; f++) {
+        glFinish();
+        double t0 = now_s();
+        /* B0 = D (tb[0]); bounce 1 -> tb[1], bounce 2 -> tc, bounce 3 -> tb[1]. */
+        const GLuint src[3] = {tb[0], tb[1], tc};
+        const GLuint dst_fbo[3] = {fbo[0], fbo[1], fbo[0]};
+        for (int b = 0; b < 3; b++) {
+            glBindFramebuffer(GL_FRAMEBUFFER, dst_fbo[b]);
+            glActiveTexture(GL_TEXTURE1);
+            glBindTexture(GL_TEXTURE_2D, src[b]);
+            glDrawArrays(GL_TRIANGLES, 0, 3);
+        }
+        glFinish();
+        t[f] = now_s() - t0;
+    }
+    double ms = median(t + 1, frames) * 1e3;
+    *bytes = (size_t)n * n * 4 + (size_t)w * h * 16 * 5;
+    glBindFramebuffer(GL_FRAMEBUFFER, 0);
+    glDeleteFramebuffers(2, fbo);
+    glDeleteVertexArrays(1, &vao);
+    glDeleteProgram(prog);
+    GLuint all[6] = {tf, td, tr, tb[0], tb[1], tc};
+    glDeleteTextures(6, all);
+    free(t);
+    free(d4);
+    free(rho4);
+    return ms;
+}
+
+int main(int argc, char **argv)
+{
+    uint32_t sizes[16], size_count = 0;
+    int frames = 5, with_classical = 1;
+    double absent = 0.0;
+    for (int i = 1; i < argc; i++) {
+        if (strcmp(argv[i], "--frames") == 0 && i + 1 < argc) frames = atoi(argv[++i]);
+        else if (strcmp(argv[i], "--absent") == 0 && i + 1 < argc) absent = atof(argv[++i]);
+        else if (strcmp(argv[i], "--no-classical") == 0) with_classical = 0;
+        else if (size_count < 16 && atoi(argv[i]) > 0) sizes[size_count++] = (uint32_t)atoi(argv[i]);
+        else {
+            fprintf(stderr, "usage: radm_bench_gl [--frames K] [--absent F] [--no-classical] [N ...]\n");
+            return 2;
+        }
+    }
+    if (size_count == 0) {
+        sizes[0] = 1024;
+        sizes[1] = 2048;
+        size_count = 2;
+    }
+    if (frames < 1 || frames > 1000) frames = 5;
+    radm_gl_context *ctx = NULL;
+    radm_error err;
+    memset(&err, 0, sizeof err);
+    if (radm_gl_context_create(&ctx, &err) != RADM_OK) {
+        fprintf(stderr, "radm_bench_gl: %s\n", err.message);
+        return 1;
+    }
+    printf("GL: %s | %s | EGL platform %s\n", (const char *)glGetString(GL_RENDERER),
+           (const char *)glGetString(GL_VERSION), radm_gl_context_platform(ctx));
+    printf("frames %d (median, glFinish), absent tile fraction %.2f, 3 channels, tile 256, mesa rule\n\n", frames,
+           absent);
+    printf("| N | GL runtime ms | classical GL ms (3 bounces) | speed-up | runtime GPU MiB | classical GPU MiB | memory ratio | max rel. diff GL vs CPU runtime |\n");
+    printf("| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n");
+    for (uint32_t si = 0; si < size_count; si++) {
+        const uint32_t n = sizes[si];
+        synth_options o = {.n = n, .m = n, .channels = 3, .tile_size = 256, .decoder = 4,
+                           .feed = RADM_FEED_DIRECT, .absent = absent, .sparse = 1, .seed = n};
+        uint8_t *bytes = NULL;
+        size_t size = 0;
+        radm_asset asset;
+        radm_gl *gl = NULL;
+        radm_runtime *rt = NULL;
+        if (synth_write(&o, &bytes, &size, &err) != RADM_OK || radm_parse(bytes, size, &asset, &err) != RADM_OK ||
+            radm_gl_create(&asset, radm_gl_context_get_proc, NULL, &gl, &err) != RADM_OK ||
+            radm_runtime_create(&asset, 0, &rt, &err) != RADM_OK) {
+            fprintf(stderr, "N %u: %s\n", n, err.message);
+            return 1;
+        }
+        const size_t vec = (size_t)n * 3;
+        float *direct = malloc(vec * 4), *cpu = malloc(vec * 4), *gpu = malloc(vec * 4);
+        uint64_t rng = 3;
+        for (size_t i = 0; i < vec; i++) direct[i] = (float)synth_uniform(&rng);
+        radm_gl_set_direct(gl, direct, &err);
+        double *t = malloc(sizeof(double) * (size_t)(frames + 1));
+        for (int f = 0; f <= frames; f++) {
+            glFinish();
+            double t0 = now_s();
+            radm_gl_solve(gl, 0, NULL, &err);
+            glFinish();
+            t[f] = now_s() - t0;
+        }
+        double ms = median(t + 1, frames) * 1e3;
+        radm_gl_read_radiosity(gl, gpu, &err);
+        radm_runtime_solve(rt, direct, cpu);
+        double worst = 0.0, scale = 0.0;
+        for (size_t i = 0; i < vec; i++) scale = fmax(scale, fabs(cpu[i]));
+        for (size_t i = 0; i < vec; i++)
+            worst = fmax(worst, fabs(cpu[i] - gpu[i]) / fmax(fmax(fabs(cpu[i]), 1e-6 * scale), 1e-30));
+        size_t gl_bytes = radm_gl_memory_bytes(gl);
+        radm_gl_destroy(gl);
+        radm_runtime_destroy(rt);
+        free(bytes);
+        size_t cl_bytes = 0;
+        double cms = with_classical ? classical(n, direct, frames, &cl_bytes) : -1.0;
+        if (cms > 0)
+            printf("| %u | %.3f | %.3f | %.1fx | %.1f | %.1f | 1/%.1f | %.1e |\n", n, ms, cms, cms / ms,
+                   (double)gl_bytes / 1048576.0, (double)cl_bytes / 1048576.0, (double)cl_bytes / (double)gl_bytes,
+                   worst);
+        else
+            printf("| %u | %.3f | (not run) | | %.1f | | | %.1e |\n", n, ms, (double)gl_bytes / 1048576.0, worst);
+        fflush(stdout);
+        free(direct);
+        free(cpu);
+        free(gpu);
+        free(t);
+    }
+    radm_gl_context_destroy(ctx);
+    return 0;
+}
