@@ -5,7 +5,11 @@
  * the real layout (synth.h). Also the largest relative difference between the
  * GL runtime and the CPU runtime on the same frame.
  *
- *     radm_bench_gl [--frames K] [--absent F] [--no-classical] [N ...]
+ *     radm_bench_gl [--frames K] [--absent F] [--decoder R] [--no-classical] [N ...]
+ *
+ * --decoder: the BC1 rule the synthetic files name (radm_bc1_decoder: 1 d3d10,
+ * 2 nvidia, 3 amd, 4 mesa; default 4). The CPU runtime decodes by it, the GPU
+ * by its hardware, so the last column shows how far the two rules apart are.
  *
  * Headless EGL (gl_context.h: RADM_EGL_PLATFORM=device picks a GPU).
  * Times are wall-clock per frame with glFinish, median of K. Not run by ctest. */
@@ -18,6 +22,7 @@
 #include <epoxy/gl.h>
 
 #include "gl_context.h"
+#include "radm/bc1.h"
 #include "radm/container.h"
 #include "radm/runtime.h"
 #include "radm/runtime_gl.h"
@@ -196,14 +201,16 @@ int main(int argc, char **argv)
 {
     uint32_t sizes[16], size_count = 0;
     int frames = 5, with_classical = 1;
+    uint32_t decoder = 4;
     double absent = 0.0;
     for (int i = 1; i < argc; i++) {
         if (strcmp(argv[i], "--frames") == 0 && i + 1 < argc) frames = atoi(argv[++i]);
         else if (strcmp(argv[i], "--absent") == 0 && i + 1 < argc) absent = atof(argv[++i]);
         else if (strcmp(argv[i], "--no-classical") == 0) with_classical = 0;
+        else if (strcmp(argv[i], "--decoder") == 0 && i + 1 < argc) decoder = (uint32_t)atoi(argv[++i]);
         else if (size_count < 16 && atoi(argv[i]) > 0) sizes[size_count++] = (uint32_t)atoi(argv[i]);
         else {
-            fprintf(stderr, "usage: radm_bench_gl [--frames K] [--absent F] [--no-classical] [N ...]\n");
+            fprintf(stderr, "usage: radm_bench_gl [--frames K] [--absent F] [--decoder R] [--no-classical] [N ...]\n");
             return 2;
         }
     }
@@ -222,13 +229,13 @@ int main(int argc, char **argv)
     }
     printf("GL: %s | %s | EGL platform %s\n", (const char *)glGetString(GL_RENDERER),
            (const char *)glGetString(GL_VERSION), radm_gl_context_platform(ctx));
-    printf("frames %d (median, glFinish), absent tile fraction %.2f, 3 channels, tile 256, mesa rule\n\n", frames,
-           absent);
+    printf("frames %d (median, glFinish), absent tile fraction %.2f, 3 channels, tile 256, BC1 rule %s\n\n",
+           frames, absent, radm_bc1_decoder_name((int)decoder));
     printf("| N | GL runtime ms | classical GL ms (3 bounces) | speed-up | runtime GPU MiB | classical GPU MiB | memory ratio | max rel. diff GL vs CPU runtime |\n");
     printf("| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n");
     for (uint32_t si = 0; si < size_count; si++) {
         const uint32_t n = sizes[si];
-        synth_options o = {.n = n, .m = n, .channels = 3, .tile_size = 256, .decoder = 4,
+        synth_options o = {.n = n, .m = n, .channels = 3, .tile_size = 256, .decoder = decoder,
                            .feed = RADM_FEED_DIRECT, .absent = absent, .sparse = 1, .seed = n};
         uint8_t *bytes = NULL;
         size_t size = 0;
