@@ -462,8 +462,10 @@ static radm_result upload(radm_gl *gl, const radm_asset *a, radm_error *err)
         }
         gl->tex_lut = make_float_texture(gl, 256, 1, texels);
     }
-    gl->tex_x = make_float_texture(gl, gl->ts, gl->tiles_y, NULL);
-    gl->tex_acc = make_float_texture(gl, gl->ts, gl->tiles_y * gl->parts, NULL);
+    /* At least one texel row, so that an empty matrix (M = 0) still has
+     * complete targets. */
+    gl->tex_x = make_float_texture(gl, gl->ts, gl->tiles_y ? gl->tiles_y : 1, NULL);
+    gl->tex_acc = make_float_texture(gl, gl->ts, gl->tiles_y ? gl->tiles_y * gl->parts : 1, NULL);
     gl->tex_out = make_float_texture(gl, gl->out_w, gl->out_h, NULL);
     gl->fbo_x = make_fbo(gl, gl->tex_x);
     gl->fbo_acc = make_fbo(gl, gl->tex_acc);
@@ -761,7 +763,7 @@ radm_result radm_gl_solve(radm_gl *gl, uint32_t direct_buffer, uint32_t *out_tex
 
     /* (1) Direct light into storage order. */
     gl->f.BindFramebuffer(GL_FRAMEBUFFER, gl->fbo_x);
-    gl->f.Viewport(0, 0, (GLsizei)gl->ts, (GLsizei)gl->tiles_y);
+    gl->f.Viewport(0, 0, (GLsizei)gl->ts, (GLsizei)(gl->tiles_y ? gl->tiles_y : 1));
     gl->f.UseProgram(gl->prog_gather);
     bind_unit(gl, 0, GL_TEXTURE_BUFFER, gl->tbo_direct);
     bind_unit(gl, 1, GL_TEXTURE_BUFFER, gl->tbo_perm);
@@ -769,7 +771,7 @@ radm_result radm_gl_solve(radm_gl *gl, uint32_t direct_buffer, uint32_t *out_tex
 
     /* (2) The matrix: per tile row, groups of present tiles, summed by blending. */
     gl->f.BindFramebuffer(GL_FRAMEBUFFER, gl->fbo_acc);
-    gl->f.Viewport(0, 0, (GLsizei)gl->ts, (GLsizei)(gl->tiles_y * gl->parts));
+    gl->f.Viewport(0, 0, (GLsizei)gl->ts, (GLsizei)(gl->tiles_y ? gl->tiles_y * gl->parts : 1));
     gl->f.ClearColor(0.0f, 0.0f, 0.0f, 0.0f);
     gl->f.Clear(GL_COLOR_BUFFER_BIT);
     gl->f.UseProgram(gl->prog_dense);

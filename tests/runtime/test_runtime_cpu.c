@@ -220,6 +220,35 @@ static void test_simd_matches_portable(void)
     }
 }
 
+/* Every patch outside the matrix (M = 0) or a single patch: B = (E +) D. */
+static void test_degenerate_sizes(void)
+{
+    const uint32_t ns[2] = {10, 1}, ms[2] = {0, 1};
+    for (int k = 0; k < 2; k++) {
+        synth_options o = {.n = ns[k], .m = ms[k], .channels = 3, .tile_size = 4, .decoder = 4,
+                           .feed = RADM_FEED_DIRECT, .seed = 40 + (uint64_t)k};
+        loaded l;
+        if (!load_synth(&o, &l)) return;
+        radm_runtime *rt = NULL;
+        radm_error err;
+        memset(&err, 0, sizeof err);
+        CHECK_EQ_INT(radm_runtime_create(&l.asset, 0, &rt, &err), RADM_OK);
+        if (rt) {
+            float direct[30], out[30];
+            for (int i = 0; i < 30; i++) direct[i] = (float)i;
+            radm_runtime_solve(rt, direct, out);
+            for (uint32_t p = 0; p < o.n; p++)
+                for (int c = 0; c < 3; c++) {
+                    double want = direct[p * 3 + c] + l.asset.patches[p].emission[c];
+                    if (o.m == 1) want += (double)radm_decode_entry(&l.asset, 0, 0, (uint32_t)c) * direct[p * 3 + c];
+                    CHECK_NEAR(out[p * 3 + c], want, 1e-5 * (1 + fabs(want)));
+                }
+        }
+        radm_runtime_destroy(rt);
+        free(l.bytes);
+    }
+}
+
 /* ---- direct light --------------------------------------------------------------- */
 
 /* A 10 x 10 floor (voxels y = 0, faces +Y) under a 2 x 2 slab at y = 3
@@ -444,5 +473,5 @@ static void test_direct_light_emitters(void)
 }
 
 RADM_TESTS(test_entries_exact_every_rule, test_frame_vs_float64, test_threads_deterministic,
-           test_simd_matches_portable,
+           test_simd_matches_portable, test_degenerate_sizes,
            test_direct_light_shadows, test_direct_light_emitters)

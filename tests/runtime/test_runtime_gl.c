@@ -102,7 +102,7 @@ static void check_gl_vs_cpu(const synth_options *o)
         GLuint small = 0;
         glGenBuffers(1, &small);
         glBindBuffer(GL_ARRAY_BUFFER, small);
-        glBufferData(GL_ARRAY_BUFFER, 12, direct, GL_STATIC_DRAW);
+        glBufferData(GL_ARRAY_BUFFER, (GLsizeiptr)(count * 4 - 4), direct, GL_STATIC_DRAW);
         glBindBuffer(GL_ARRAY_BUFFER, 0);
         memset(&err, 0, sizeof err);
         CHECK_EQ_INT(radm_gl_solve(gl, small, NULL, &err), RADM_ERROR_GL);
@@ -131,6 +131,14 @@ static void test_gl_matches_cpu(void)
     /* More patches than one output row (1024), most outside the matrix. */
     synth_options d = {.n = 1100, .m = 300, .channels = 3, .tile_size = 128, .decoder = 4,
                        .feed = RADM_FEED_DIRECT, .absent = 0.25, .sparse = 1, .seed = 4};
+    /* No matrix at all (every patch outside it): B = E + D. */
+    synth_options e = {.n = 10, .m = 0, .channels = 3, .tile_size = 16, .decoder = 4,
+                       .feed = RADM_FEED_DIRECT, .seed = 5};
+    /* One patch. */
+    synth_options f = {.n = 1, .m = 1, .channels = 1, .tile_size = 4, .decoder = 4,
+                       .feed = RADM_FEED_EMISSION, .seed = 6};
+    check_gl_vs_cpu(&e);
+    check_gl_vs_cpu(&f);
     check_gl_vs_cpu(&a);
     check_gl_vs_cpu(&b);
     check_gl_vs_cpu(&c);
