@@ -376,6 +376,10 @@ radm_result radm_formfactor_compute(const radm_ff_context *ctx, int threads, flo
     for (uint32_t i = 0; i < n; i++) areas[i] = ctx->area[i];
     radm_formfactor_finish(F, n, areas, &st);
     free(areas);
+    for (size_t k = 0; k < (size_t)n * n; k++)
+        if (!isfinite(F[k]) || F[k] < 0)
+            return radm_error_set(err, RADM_ERROR_NOT_FINITE, "", "form factors", UINT64_MAX,
+                                  "F(%zu, %zu) = %g", k / n, k % n, (double)F[k]);
     if (progress) progress(user, 1.0);
     if (stats) *stats = st;
     return RADM_OK;
