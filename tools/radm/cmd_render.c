@@ -1,0 +1,169 @@
+/* radm render SCENE -o IMAGE: an image of a baked scene, direct light per
+ * pixel plus the indirect light the .radm's transfer gives on the CPU or GL
+ * runtime (radm/render.h radm_render_baked). */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "cli.h"
+#include "json.h"
+#include "radm/image.h"
+#include "radm/render.h"
+#include "radm/scene.h"
+#ifdef RADM_RENDER_HAVE_GL_CONTEXT
+#include "gl_context.h"
+#endif
+
+static const char usage[] =
+    "radm render SCENE -o IMAGE [--backend cpu|gl] [--width W] [--height H] [--camera N]\n"
+    "                   [--exposure X] [--threads N] [--json] [--quiet]";
+
+static int run(int argc, char **argv)
+{
+    const char *cmd = "render", *in = NULL, *out = NULL, *backend = "cpu";
+    long width = 256, height = 256, camera = 0, threads = 0, area = 8;
+    double exposure = 1.0;
+    int json = 0, quiet = 0, camera_given = 0;
+    for (int i = 1; i < argc; i++) {
+        int r;
+        if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) {
+            printf("usage: %s\n\n"
+                   "Draws a baked scene (a glTF with the RADM_radiosity_transfer extension, as\n"
+                   "`radm bake` writes it) from its camera: per pixel, direct light with shadows\n"
+                   "(punctual lights by shadow rays, emissive surfaces by a fixed stratified\n"
+                   "pattern), plus the indirect light of the .radm's patches, interpolated\n"
+                   "smoothly between neighbouring patches and times the surface albedo, plus\n"
+                   "emission. Values are in the pipeline's unit (pi x radiance), as\n"
+                   "`radm pathtrace` writes them. IMAGE: .exr (linear) or .png (sRGB, times\n"
+                   "--exposure, clamped).\n\n"
+                   "  -o IMAGE          output image (.exr or .png)\n"
+                   "  --backend cpu|gl  which runtime evaluates the transfer (default cpu); gl\n"
+                   "                    uses a headless EGL context; nothing else changes\n"
+                   "  --width W, --height H   image size (default 256 x 256)\n"
+                   "  --camera N        camera index (default 0)\n"
+                   "  --area-samples K  K x K fixed points on the emitters (default 8)\n"
+                   "  --exposure X      PNG only: multiply before encoding (default 1)\n"
+                   "  --threads N       threads of the CPU runtime and the ray casting\n"
+                   "  --json            one JSON object on stdout\n"
+                   "  --quiet           no warnings\n\n"
+                   "exit status: 0 written, 1 not a baked scene / .radm missing or damaged,\n"
+                   "2 usage error, 3 resources\n",
+                   usage);
+            return RADM_EXIT_OK;
+        }
+        if (radm_cli_flag(argv, &i, "--json")) { json = 1; continue; }
+        if (radm_cli_flag(argv, &i, "--quiet")) { quiet = 1; continue; }
+        if ((r = radm_cli_string(argc, argv, &i, "-o", &out)) != 0) { if (r < 0) return RADM_EXIT_USAGE; continue; }
+        if ((r = radm_cli_string(argc, argv, &i, "--backend", &backend)) != 0) { if (r < 0) return RADM_EXIT_USAGE; continue; }
+        if ((r = radm_cli_int(argc, argv, &i, "--width", 1, 16384, &width)) != 0) { if (r < 0) return RADM_EXIT_USAGE; continue; }
+        if ((r = radm_cli_int(argc, argv, &i, "--height", 1, 16384, &height)) != 0) { if (r < 0) return RADM_EXIT_USAGE; continue; }
+        if ((r = radm_cli_int(argc, argv, &i, "--camera", 0, 1 << 20, &camera)) != 0) { if (r < 0) return RADM_EXIT_USAGE; camera_given = 1; continue; }
+        if ((r = radm_cli_int(argc, argv, &i, "--area-samples", 1, 64, &area)) != 0) { if (r < 0) return RADM_EXIT_USAGE; continue; }
+        if ((r = radm_cli_int(argc, argv, &i, "--threads", 0, 64, &threads)) != 0) { if (r < 0) return RADM_EXIT_USAGE; continue; }
+        if ((r = radm_cli_double(argc, argv, &i, "--exposure", 0.0, 1e30, &exposure)) != 0) { if (r < 0) return RADM_EXIT_USAGE; continue; }
+        if (argv[i][0] == '-' && argv[i][1] != '\0')
+            return radm_cli_usage(cmd, usage, "unknown option '%s'", argv[i]);
+        if (in)
+            return radm_cli_usage(cmd, usage, "one SCENE only");
+        in = argv[i];
+    }
+    if (!in)
+        return radm_cli_usage(cmd, usage, "no SCENE given");
+    if (!out)
+        return radm_cli_usage(cmd, usage, "no output image given (-o IMAGE)");
+    if (radm_image_format_of(out) == RADM_IMAGE_UNKNOWN)
+        return radm_cli_usage(cmd, usage, "%s: the output must end in .exr or .png", out);
+    radm_render_backend be;
+    if (strcmp(backend, "cpu") == 0)
+        be = RADM_RENDER_CPU;
+    else if (strcmp(backend, "gl") == 0)
+        be = RADM_RENDER_GL;
+    else
+        return radm_cli_usage(cmd, usage, "--backend must be cpu or gl, not '%s'", backend);
+
+    radm_error err;
+    memset(&err, 0, sizeof err);
+    radm_scene *scene = NULL;
+    radm_scene_load_options lo = {quiet, 0};
+    if (radm_scene_load(in, &lo, &scene, &err) != RADM_OK)
+        return radm_cli_report(cmd, &err);
+    if (camera_given && (scene->camera_count == 0 || (uint32_t)camera >= scene->camera_count)) {
+        radm_cli_errorf(cmd, "%s: /cameras: camera %ld does not exist (the scene has %u)", in,
+                        camera, scene->camera_count);
+        radm_scene_free(scene);
+        return RADM_EXIT_REJECTED;
+    }
+    const size_t n = (size_t)width * (size_t)height * 3;
+    float *rgb = malloc(sizeof(float) * n);
+    if (!rgb) {
+        radm_cli_errorf(cmd, "out of memory for a %ldx%ld image (%zu bytes)", width, height,
+                        sizeof(float) * n);
+        radm_scene_free(scene);
+        return RADM_EXIT_RESOURCES;
+    }
+    radm_render_options ro;
+    memset(&ro, 0, sizeof ro);
+    ro.width = (uint32_t)width;
+    ro.height = (uint32_t)height;
+    ro.camera = scene->camera_count ? (int32_t)camera : -1;
+    ro.backend = be;
+    ro.threads = (uint32_t)threads;
+    ro.area_samples = (uint32_t)area;
+    radm_result r = RADM_OK;
+    const char *gl_platform = NULL;
+#ifdef RADM_RENDER_HAVE_GL_CONTEXT
+    radm_gl_context *ctx = NULL;
+    if (be == RADM_RENDER_GL) {
+        r = radm_gl_context_create(&ctx, &err);
+        if (r == RADM_OK) {
+            ro.gl_get_proc = radm_gl_context_get_proc;
+            gl_platform = radm_gl_context_platform(ctx);
+        }
+    }
+#else
+    if (be == RADM_RENDER_GL)
+        r = radm_error_set(&err, RADM_ERROR_GL, "", "EGL", UINT64_MAX,
+                           "this radm was built without the headless GL context");
+#endif
+    radm_render_stats st;
+    memset(&st, 0, sizeof st);
+    if (r == RADM_OK)
+        r = radm_render_baked(in, scene, &ro, rgb, &st, &err);
+#ifdef RADM_RENDER_HAVE_GL_CONTEXT
+    radm_gl_context_destroy(ctx);
+#endif
+    if (r == RADM_OK)
+        r = radm_image_write(out, rgb, ro.width, ro.height, (float)exposure, &err);
+    free(rgb);
+    if (r != RADM_OK) {
+        radm_scene_free(scene);
+        return radm_cli_report(cmd, &err);
+    }
+    if (json) {
+        radm_json j;
+        radm_json_begin(&j, stdout);
+        radm_json_kstring(&j, "scene", in);
+        radm_json_kstring(&j, "radm", st.radm_path);
+        radm_json_kstring(&j, "output", out);
+        radm_json_kstring(&j, "backend", be == RADM_RENDER_GL ? "gl" : "cpu");
+        if (gl_platform)
+            radm_json_kstring(&j, "gl_platform", gl_platform);
+        radm_json_kuint(&j, "width", ro.width);
+        radm_json_kuint(&j, "height", ro.height);
+        radm_json_kint(&j, "camera", ro.camera);
+        radm_json_kuint(&j, "patches", st.patches);
+        radm_json_kstring(&j, "feed", st.feed == 2 ? "direct" : "emission");
+        radm_json_knumber(&j, "solve_ms", st.solve_ms);
+        radm_json_knumber(&j, "seconds", st.seconds);
+        float mean[3] = {(float)st.mean[0], (float)st.mean[1], (float)st.mean[2]};
+        radm_json_kvec3(&j, "mean", mean);
+        radm_json_end(&j);
+    } else if (!quiet) {
+        fprintf(stderr, "radm render: wrote %s (%ux%u, %s backend, %u patches, %.2f s)\n", out,
+                ro.width, ro.height, be == RADM_RENDER_GL ? "gl" : "cpu", st.patches, st.seconds);
+    }
+    radm_scene_free(scene);
+    return RADM_EXIT_OK;
+}
+
+const radm_command radm_cmd_render = {"render", "image of a baked scene: direct light plus the .radm's indirect light", run};

@@ -1,0 +1,23 @@
+# radm_render: the ray-cast display of a baked scene and the path tracer
+# (Embree 3). The GL backend of `radm render` uses the runtime's GL path
+# through a context the caller makes (tools/radm/gl_context.c).
+file(GLOB RADM_RENDER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.c)
+add_library(radm_render STATIC ${RADM_RENDER_SOURCES})
+target_include_directories(radm_render PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(radm_render PUBLIC radm radm_gltf PRIVATE embree Threads::Threads m)
+if(TARGET radm_gl)
+  target_link_libraries(radm_render PUBLIC radm_gl)
+endif()
+radm_defaults(radm_render)
+if(TARGET radm_gl)
+  target_compile_definitions(radm_render PRIVATE RADM_RENDER_HAVE_RUNTIME=1)
+endif()
+# The headless EGL context of the tools (owned by the runtime side), built
+# here so `radm render --backend gl` can make one; the tests do the same.
+set(RADM_RENDER_GL_CONTEXT ${PROJECT_SOURCE_DIR}/tools/radm/gl_context.c)
+if(TARGET radm_gl AND TARGET PkgConfig::EGL AND EXISTS ${RADM_RENDER_GL_CONTEXT})
+  target_sources(radm_render PRIVATE ${RADM_RENDER_GL_CONTEXT})
+  target_include_directories(radm_render PUBLIC ${PROJECT_SOURCE_DIR}/tools/radm)
+  target_link_libraries(radm_render PUBLIC PkgConfig::EGL)
+  target_compile_definitions(radm_render PUBLIC RADM_RENDER_HAVE_GL_CONTEXT=1)
+endif()

@@ -1,0 +1,335 @@
+/* baked.c: the display of a baked scene (radm/render.h radm_render_baked).
+ *
+ * What a pixel shows, with x its visible point, a(x) the albedo there
+ * (textures included) and e(x) its emission:
+ *
+ *     pixel = e(x) + a(x) * (E_direct(x) + E_indirect(x))
+ *
+ * E_direct is computed per pixel, sharp: punctual lights by shadow rays and,
+ * for a feed-direct file, the emitters by a fixed stratified pattern (the
+ * same k x k points on the emitters for every pixel: smooth, no noise).
+ *
+ * E_indirect comes from the patches. The runtime's frame gives the patch
+ * radiosity B (radm/runtime.h):
+ *     feed direct:    B = E + D + T x,  D = albedo * (punctual + emitter irradiance)
+ *     feed emission:  B = D + T x,      D = E + albedo * punctual irradiance
+ * so what is not direct light is T x = B - E - D (feed direct) or B - D
+ * (feed emission). T = M + M^2 + ... starts with M = diag(albedo) F, so
+ * T x is an exitance: the patch's albedo times the irradiance that reaches
+ * it by interreflection. Dividing by the patch albedo gives that irradiance,
+ * which is spread over the surface by bilinear interpolation between the
+ * faces of neighbouring voxels with the same orientation, and multiplied by
+ * the pixel's own albedo (so textures keep their detail). With feed
+ * emission, T x also holds the first bounce of the emitters' light (M E): it
+ * is then the emitters' only path into the image, and the per-pixel emitter
+ * term is left out so that nothing is counted twice. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "radm/container.h"
+#include "radm/gltf_write.h"
+#include "rt.h"
+#include "transfer_eval.h"
+
+typedef struct bk_job {
+    const rt_scene *rt;
+    const radm_asset *asset;
+    const float *irr;          /* indirect irradiance per patch, N * 3 */
+    rt_camera cam;
+    uint32_t width, height, area_side;
+    int area_direct;           /* add the emitters per pixel (feed direct) */
+    float *rgb;
+} bk_job;
+
+/* Truncating string copy (the error record's fields are shorter than paths). */
+static void copy_str(char *dst, size_t size, const char *src)
+{
+    size_t n = strlen(src);
+    if (n >= size)
+        n = size - 1;
+    memcpy(dst, src, n);
+    dst[n] = 0;
+}
+
+/* The patch of axis on the face of voxel column (c[u], c[w]) nearest the
+ * surface along the normal dimension: the voxel holding x first, then the
+ * two beside it (a surface on a voxel boundary belongs to either). */
+static int64_t find_near(const radm_asset *a, int64_t v[3], int dim, uint32_t axis)
+{
+    static const int order[3] = {0, -1, 1};
+    const radm_meta *m = &a->meta;
+    for (int k = 0; k < 3; k++)
+        if (k != dim && (v[k] < 0 || v[k] >= (int64_t)m->grid_dims[k]))
+            return -1;
+    for (int o = 0; o < 3; o++) {
+        int64_t c = v[dim] + order[o];
+        if (c < 0 || c >= (int64_t)m->grid_dims[dim])
+            continue;
+        uint32_t q[3] = {(uint32_t)v[0], (uint32_t)v[1], (uint32_t)v[2]};
+        q[dim] = (uint32_t)c;
+        int64_t p = radm_find_patch(a, q[0], q[1], q[2], axis);
+        if (p >= 0)
+            return p;
+    }
+    return -1;
+}
+
+/* Indirect irradiance at p (normal n) from the patches, bilinear over the
+ * 2 x 2 nearest face centres of the same orientation; missing neighbours
+ * drop out and the weights are renormalised; with none of the four, the
+ * nearest ring of 3 x 3 faces is averaged; with none there either, 0. */
+static void indirect_at(const bk_job *j, const float p[3], const float n[3], float out[3])
+{
+    const radm_asset *a = j->asset;
+    const radm_meta *m = &a->meta;
+    int dim = 0;
+    for (int k = 1; k < 3; k++)
+        if (fabsf(n[k]) > fabsf(n[dim]))
+            dim = k;
+    const uint32_t axis = (uint32_t)(2 * dim + (n[dim] < 0.0f ? 1 : 0));
+    const int u = (dim + 1) % 3, w = (dim + 2) % 3;
+    double g[3];
+    for (int k = 0; k < 3; k++)
+        g[k] = ((double)p[k] - m->grid_origin[k]) / m->voxel_size;
+    /* Into the solid a little: the surface's own voxel lies behind it. */
+    const double inward = n[dim] < 0.0f ? 1e-3 : -1e-3;
+    int64_t v[3];
+    v[dim] = (int64_t)floor(g[dim] + inward);
+    const double fu = g[u] - 0.5, fw = g[w] - 0.5;
+    const int64_t bu = (int64_t)floor(fu), bw = (int64_t)floor(fw);
+    const double tu = fu - (double)bu, tw = fw - (double)bw;
+    double acc[3] = {0, 0, 0}, wsum = 0.0;
+    for (int du = 0; du < 2; du++)
+        for (int dw = 0; dw < 2; dw++) {
+            v[u] = bu + du;
+            v[w] = bw + dw;
+            int64_t q = find_near(a, v, dim, axis);
+            if (q < 0)
+                continue;
+            double wt = (du ? tu : 1.0 - tu) * (dw ? tw : 1.0 - tw);
+            for (int k = 0; k < 3; k++)
+                acc[k] += wt * j->irr[(size_t)q * 3 + (size_t)k];
+            wsum += wt;
+        }
+    if (wsum <= 1e-6) {
+        wsum = 0.0;
+        acc[0] = acc[1] = acc[2] = 0.0;
+        const int64_t cu = (int64_t)floor(g[u]), cw = (int64_t)floor(g[w]);
+        for (int du = -1; du <= 1; du++)
+            for (int dw = -1; dw <= 1; dw++) {
+                v[u] = cu + du;
+                v[w] = cw + dw;
+                int64_t q = find_near(a, v, dim, axis);
+                if (q < 0)
+                    continue;
+                for (int k = 0; k < 3; k++)
+                    acc[k] += j->irr[(size_t)q * 3 + (size_t)k];
+                wsum += 1.0;
+            }
+    }
+    for (int k = 0; k < 3; k++)
+        out[k] = wsum > 0.0 ? (float)(acc[k] / wsum) : 0.0f;
+}
+
+static void emitter_irradiance(const bk_job *j, const float p[3], const float n[3], float out[3])
+{
+    const rt_scene *rt = j->rt;
+    double acc[3] = {0, 0, 0};
+    float o[3];
+    rt_offset(rt, p, n, o);
+    const uint32_t k = j->area_side;
+    for (uint32_t a = 0; a < k; a++)
+        for (uint32_t b = 0; b < k; b++) {
+            rt_light_sample ls;
+            if (!rt_sample_emitter(rt, (a + 0.5) / k, (b + 0.5) / k, &ls))
+                continue;
+            float wv[3];
+            for (int c = 0; c < 3; c++)
+                wv[c] = ls.p[c] - o[c];
+            float d2 = rt_dot(wv, wv), dist = sqrtf(d2);
+            if (!(dist > 0.0f))
+                continue;
+            for (int c = 0; c < 3; c++)
+                wv[c] /= dist;
+            float cx = rt_dot(n, wv), cy = -rt_dot(ls.n, wv);
+            if (rt->s->materials[rt->s->material[ls.tri]].double_sided)
+                cy = fabsf(cy);
+            if (cx <= 0.0f || cy <= 0.0f || !rt_visible(rt, o, wv, dist * (1.0f - 1e-4f)))
+                continue;
+            float le[3];
+            radm_scene_emission_at(rt->s, ls.tri, ls.b1, ls.b2, le);
+            double g = (double)cx * cy / (RT_PI * d2 * ls.pdf_area);
+            for (int c = 0; c < 3; c++)
+                acc[c] += le[c] * g;
+        }
+    for (int c = 0; c < 3; c++)
+        out[c] = (float)(acc[c] / ((double)k * k));
+}
+
+static void bk_row(void *user, uint32_t row)
+{
+    const bk_job *j = user;
+    const rt_scene *rt = j->rt;
+    for (uint32_t x = 0; x < j->width; x++) {
+        double px[3] = {0, 0, 0};
+        /* 2 x 2 fixed sub-pixel positions: anti-aliased edges, no noise. */
+        for (int s = 0; s < 4; s++) {
+            float o[3], d[3];
+            rt_camera_ray(&j->cam, j->width, j->height, x + 0.25 + 0.5 * (s & 1),
+                          row + 0.25 + 0.5 * (s >> 1), o, d);
+            rt_hit h;
+            if (!rt_intersect(rt, o, d, INFINITY, &h))
+                continue;
+            float e[3], alb[3], irr[3], ea[3] = {0, 0, 0}, ind[3];
+            rt_emission_seen(rt, &h, d, e);
+            radm_scene_albedo_at(rt->s, h.tri, h.b1, h.b2, alb);
+            rt_punctual_irradiance(rt, h.p, h.ng, irr);
+            if (j->area_direct)
+                emitter_irradiance(j, h.p, h.ng, ea);
+            indirect_at(j, h.p, h.ng, ind);
+            for (int k = 0; k < 3; k++)
+                px[k] += e[k] + alb[k] * (irr[k] + ea[k] + ind[k]);
+        }
+        for (int k = 0; k < 3; k++)
+            j->rgb[((size_t)row * j->width + x) * 3 + (size_t)k] = (float)(px[k] * 0.25);
+    }
+}
+
+radm_result radm_render_baked(const char *gltf_path, const radm_scene *scene,
+                              const radm_render_options *opts, float *rgb,
+                              radm_render_stats *stats, radm_error *err)
+{
+    struct timespec t0, t1;
+    clock_gettime(CLOCK_MONOTONIC, &t0);
+    radm_render_options o = *opts;
+    if (!o.width)
+        o.width = 256;
+    if (!o.height)
+        o.height = 256;
+    if (!o.area_samples)
+        o.area_samples = 8;
+    if (o.camera >= 0 && (uint32_t)o.camera >= scene->camera_count && scene->camera_count)
+        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, gltf_path, "camera", UINT64_MAX,
+                              "camera %d does not exist (the scene has %u)", o.camera,
+                              scene->camera_count);
+
+    /* The extension and its .radm. */
+    radm_gltf_transfer_info info;
+    (void)radm_gltf_check(gltf_path, &info, NULL, NULL);
+    if (!info.present)
+        return radm_error_set(err, RADM_ERROR_SCENE, gltf_path, "/extensions", UINT64_MAX,
+                              "not a baked scene: no RADM_radiosity_transfer extension "
+                              "(run `radm bake` first)");
+    radm_file_bytes bytes;
+    memset(&bytes, 0, sizeof bytes);
+    uint8_t *embedded = NULL;
+    radm_result r;
+    const char *radm_path = info.radm_path;
+    if (info.buffer_view >= 0) {
+        uint64_t size = 0;
+        r = radm_gltf_embedded_radm(gltf_path, &embedded, &size, err);
+        if (r != RADM_OK)
+            return r;
+        bytes.data = embedded;
+        bytes.size = (size_t)size;
+        radm_path = gltf_path;
+    } else {
+        r = radm_file_map(info.radm_path, &bytes, err);
+        if (r != RADM_OK) {
+            if (err && !err->where[0])
+                copy_str(err->where, sizeof err->where, "RADM_radiosity_transfer/uri");
+            return r;
+        }
+    }
+    radm_asset asset;
+    r = radm_parse(bytes.data, bytes.size, &asset, err);
+    if (r != RADM_OK) {
+        if (err && !err->file[0])
+            copy_str(err->file, sizeof err->file, radm_path);
+        goto out_bytes;
+    }
+
+    const uint32_t n = asset.meta.patch_count;
+    float *ind = malloc(sizeof(float) * 3 * (size_t)n);
+    te_light *lights = calloc(scene->light_count ? scene->light_count : 1, sizeof *lights);
+    if (!ind || !lights) {
+        free(ind);
+        free(lights);
+        r = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, radm_path, "render", UINT64_MAX,
+                           "out of memory for %u patches", n);
+        goto out_bytes;
+    }
+    for (uint32_t i = 0; i < scene->light_count; i++) {
+        const radm_light *l = &scene->lights[i];
+        lights[i].type = l->type == RADM_LIGHT_POINT ? TE_POINT
+                         : l->type == RADM_LIGHT_SPOT ? TE_SPOT : TE_DIRECTIONAL;
+        memcpy(lights[i].position, l->position, sizeof l->position);
+        memcpy(lights[i].direction, l->direction, sizeof l->direction);
+        memcpy(lights[i].color, l->color, sizeof l->color);
+        lights[i].intensity = l->intensity;
+        lights[i].range = l->range;
+        lights[i].inner_cone = l->inner_cone;
+        lights[i].outer_cone = l->outer_cone;
+    }
+    double solve_ms = 0.0;
+    r = te_indirect(&asset, lights, scene->light_count, &o, ind, &solve_ms, err);
+    free(lights);
+    if (r != RADM_OK) {
+        if (err && !err->file[0])
+            copy_str(err->file, sizeof err->file, radm_path);
+        free(ind);
+        goto out_bytes;
+    }
+    /* Exitance T x back to the irradiance that produced it. */
+    for (uint32_t p = 0; p < n; p++)
+        for (int k = 0; k < 3; k++) {
+            float al = asset.patches[p].albedo[k];
+            size_t i = (size_t)p * 3 + (size_t)k;
+            ind[i] = al > 1e-4f ? ind[i] / al : 0.0f;
+        }
+
+    rt_scene rt;
+    r = rt_create(scene, &rt, err);
+    if (r != RADM_OK) {
+        free(ind);
+        goto out_bytes;
+    }
+    bk_job j;
+    memset(&j, 0, sizeof j);
+    j.rt = &rt;
+    j.asset = &asset;
+    j.irr = ind;
+    j.width = o.width;
+    j.height = o.height;
+    j.area_side = o.area_samples;
+    j.area_direct = asset.meta.feed == RADM_FEED_DIRECT;
+    j.rgb = rgb;
+    rt_camera_setup(scene, o.camera, o.width, o.height, &j.cam);
+    rt_parallel_rows(o.height, o.threads, bk_row, &j);
+    rt_destroy(&rt);
+    free(ind);
+
+    if (stats) {
+        memset(stats, 0, sizeof *stats);
+        stats->patches = n;
+        stats->feed = asset.meta.feed;
+        stats->solve_ms = solve_ms;
+        double mean[3] = {0, 0, 0};
+        for (size_t i = 0; i < (size_t)o.width * o.height * 3; i++)
+            mean[i % 3] += rgb[i];
+        for (int k = 0; k < 3; k++)
+            stats->mean[k] = mean[k] / ((double)o.width * o.height);
+        copy_str(stats->radm_path, sizeof stats->radm_path, radm_path);
+        clock_gettime(CLOCK_MONOTONIC, &t1);
+        stats->seconds = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
+    }
+out_bytes:
+    if (embedded)
+        free(embedded);
+    else
+        radm_file_unmap(&bytes);
+    return r;
+}

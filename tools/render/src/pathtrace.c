@@ -1,0 +1,261 @@
+/* pathtrace.c: the unbiased reference (radm/render.h radm_pathtrace).
+ *
+ * Estimator, in the pipeline's unit (pi times radiance): at each diffuse
+ * vertex of albedo a,
+ *   punctual lights:  a * I cos / d^2 with a shadow ray (a delta light:
+ *                     only this strategy can find it);
+ *   emitters, two strategies combined by multiple importance sampling
+ *   (power heuristic), each unbiased for the same integral, so the weighted
+ *   sum is too:
+ *     light sampling: one point chosen by power, a * e * cos_x cos_y /
+ *                     (pi d^2 pdf_area) * w_light;
+ *     BSDF sampling:  the cosine-sampled continuation ray, when it hits an
+ *                     emitter's front, adds throughput * e * w_bsdf;
+ *   with pdf_light = pdf_area d^2 / cos_y and pdf_bsdf = cos_x / pi in solid
+ *   angle. BSDF sampling carries the light of emitters close to the point
+ *   (corners of a glowing room), where light sampling's 1/d^2 is noisy.
+ * The path continues with throughput *= a. Camera rays count emission
+ * with weight 1. */
+#include <math.h>
+#include <stdatomic.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "rt.h"
+
+typedef struct pt_job {
+    const rt_scene *rt;
+    const radm_pathtrace_options *o;
+    rt_camera cam;
+    uint32_t width, height, spp_a, spp_b, rr_depth;
+    uint64_t seed_a, seed_b;
+    float *a, *b;
+    uint64_t *rays;     /* per row */
+    atomic_uint rows_done;
+} pt_job;
+
+static void onb(const float n[3], float t[3], float bt[3])
+{
+    /* Duff et al. 2017, branchless orthonormal basis. */
+    float sign = n[2] >= 0.0f ? 1.0f : -1.0f;
+    float a = -1.0f / (sign + n[2]), b = n[0] * n[1] * a;
+    t[0] = 1.0f + sign * n[0] * n[0] * a;
+    t[1] = sign * b;
+    t[2] = -sign * n[0];
+    bt[0] = b;
+    bt[1] = sign + n[1] * n[1] * a;
+    bt[2] = -n[1];
+}
+
+static void trace_sample(const pt_job *j, rt_rng *rng, double px, double py, float out[3],
+                         uint64_t *rays)
+{
+    const rt_scene *rt = j->rt;
+    float o[3], d[3];
+    rt_camera_ray(&j->cam, j->width, j->height, px, py, o, d);
+    double L[3] = {0, 0, 0}, thr[3] = {1, 1, 1};
+    rt_hit h;
+    (*rays)++;
+    if (!rt_intersect(rt, o, d, INFINITY, &h)) {
+        out[0] = out[1] = out[2] = 0.0f;
+        return;
+    }
+    float e[3];
+    rt_emission_seen(rt, &h, d, e);
+    for (int k = 0; k < 3; k++)
+        L[k] += e[k];
+    for (uint32_t depth = 0; depth < 4096; depth++) {
+        float alb[3], p[3];
+        radm_scene_albedo_at(rt->s, h.tri, h.b1, h.b2, alb);
+        float n[3] = {h.ng[0], h.ng[1], h.ng[2]};
+        rt_offset(rt, h.p, n, p);
+        if (rt->s->light_count) {
+            float irr[3];
+            rt_punctual_irradiance(rt, h.p, n, irr);
+            *rays += rt->s->light_count;
+            for (int k = 0; k < 3; k++)
+                L[k] += thr[k] * alb[k] * irr[k];
+        }
+        rt_light_sample ls;
+        double u1 = rt_rng_next(rng), u2 = rt_rng_next(rng);
+        if (rt_sample_emitter(rt, u1, u2, &ls)) {
+            float w[3];
+            for (int k = 0; k < 3; k++)
+                w[k] = ls.p[k] - p[k];
+            float d2 = rt_dot(w, w), dist = sqrtf(d2);
+            if (dist > 0.0f) {
+                for (int k = 0; k < 3; k++)
+                    w[k] /= dist;
+                float cx = rt_dot(n, w), cy = -rt_dot(ls.n, w);
+                const radm_material *lm = &rt->s->materials[rt->s->material[ls.tri]];
+                if (lm->double_sided)
+                    cy = fabsf(cy);
+                if (cx > 0.0f && cy > 0.0f) {
+                    (*rays)++;
+                    if (rt_visible(rt, p, w, dist * (1.0f - 1e-4f))) {
+                        float le[3];
+                        radm_scene_emission_at(rt->s, ls.tri, ls.b1, ls.b2, le);
+                        double g = (double)cx * cy / (RT_PI * d2 * ls.pdf_area);
+                        double pl = ls.pdf_area * d2 / cy, pb = cx / RT_PI;
+                        g *= pl * pl / (pl * pl + pb * pb);
+                        for (int k = 0; k < 3; k++)
+                            L[k] += thr[k] * alb[k] * le[k] * g;
+                    }
+                }
+            }
+        }
+        for (int k = 0; k < 3; k++)
+            thr[k] *= alb[k];
+        if (depth + 1 >= j->rr_depth) {
+            double q = fmax(thr[0], fmax(thr[1], thr[2]));
+            q = q > 0.95 ? 0.95 : q;
+            if (!(rt_rng_next(rng) < q))
+                break;
+            for (int k = 0; k < 3; k++)
+                thr[k] /= q;
+        }
+        double r1 = rt_rng_next(rng), r2 = rt_rng_next(rng);
+        double rr = sqrt(r1), phi = 2.0 * RT_PI * r2;
+        float lx = (float)(rr * cos(phi)), ly = (float)(rr * sin(phi));
+        float lz = (float)sqrt(fmax(0.0, 1.0 - r1));
+        float t[3], bt[3];
+        onb(n, t, bt);
+        for (int k = 0; k < 3; k++)
+            d[k] = lx * t[k] + ly * bt[k] + lz * n[k];
+        (*rays)++;
+        if (!rt_intersect(rt, p, d, INFINITY, &h))
+            break;
+        if (rt->emit_pdf_area[h.tri] > 0.0) {
+            rt_emission_seen(rt, &h, d, e);
+            if (e[0] > 0.0f || e[1] > 0.0f || e[2] > 0.0f) {
+                double cy = fabs((double)rt_dot(h.ng, d)), cx = rt_dot(n, d);
+                double pl = rt->emit_pdf_area[h.tri] * (double)h.t * h.t / fmax(cy, 1e-12);
+                double pb = cx / RT_PI, wb = pb * pb / (pb * pb + pl * pl);
+                for (int k = 0; k < 3; k++)
+                    L[k] += thr[k] * e[k] * wb;
+            }
+        }
+    }
+    for (int k = 0; k < 3; k++)
+        out[k] = (float)L[k];
+}
+
+static void render_half(const pt_job *j, uint32_t row, uint32_t spp, uint64_t seed, float *img,
+                        uint64_t *rays)
+{
+    for (uint32_t x = 0; x < j->width; x++) {
+        const uint64_t pixel = (uint64_t)row * j->width + x;
+        rt_rng rng;
+        rt_rng_seed(&rng, pixel, seed);
+        double acc[3] = {0, 0, 0};
+        for (uint32_t s = 0; s < spp; s++) {
+            double jx = rt_rng_next(&rng), jy = rt_rng_next(&rng);
+            float v[3];
+            trace_sample(j, &rng, x + jx, row + jy, v, rays);
+            for (int k = 0; k < 3; k++)
+                acc[k] += v[k];
+        }
+        for (int k = 0; k < 3; k++)
+            img[pixel * 3 + (uint64_t)k] = spp ? (float)(acc[k] / spp) : 0.0f;
+    }
+}
+
+static void pt_row(void *user, uint32_t row)
+{
+    pt_job *j = user;
+    uint64_t rays = 0;
+    render_half(j, row, j->spp_a, j->seed_a, j->a, &rays);
+    if (j->spp_b)
+        render_half(j, row, j->spp_b, j->seed_b, j->b, &rays);
+    j->rays[row] = rays;
+    unsigned done = atomic_fetch_add(&j->rows_done, 1u) + 1u;
+    if (j->o->progress)
+        j->o->progress(j->o->progress_user, done, j->height);
+}
+
+radm_result radm_pathtrace(const radm_scene *scene, const radm_pathtrace_options *opts,
+                           float *rgb, radm_pathtrace_stats *stats, radm_error *err)
+{
+    struct timespec t0, t1;
+    clock_gettime(CLOCK_MONOTONIC, &t0);
+    radm_pathtrace_options o = *opts;
+    if (!o.width)
+        o.width = 256;
+    if (!o.height)
+        o.height = 256;
+    if (!o.spp)
+        o.spp = 64;
+    if (!o.rr_depth)
+        o.rr_depth = 3;
+    if (o.camera >= 0 && (uint32_t)o.camera >= scene->camera_count && scene->camera_count)
+        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "camera", UINT64_MAX,
+                              "camera %d does not exist (the scene has %u)", o.camera,
+                              scene->camera_count);
+    rt_scene rt;
+    radm_result r = rt_create(scene, &rt, err);
+    if (r != RADM_OK)
+        return r;
+    const size_t n = (size_t)o.width * o.height * 3;
+    pt_job j;
+    memset(&j, 0, sizeof j);
+    j.rt = &rt;
+    j.o = &o;
+    j.width = o.width;
+    j.height = o.height;
+    j.rr_depth = o.rr_depth;
+    j.spp_a = (o.spp + 1) / 2;
+    j.spp_b = o.spp / 2;
+    j.seed_a = o.seed;
+    j.seed_b = o.seed * 0x9E3779B97F4A7C15ull + 0xD1B54A32D192ED03ull;
+    j.a = malloc(sizeof(float) * n);
+    j.b = calloc(n, sizeof(float));
+    j.rays = calloc(o.height, sizeof(uint64_t));
+    if (!j.a || !j.b || !j.rays) {
+        free(j.a);
+        free(j.b);
+        free(j.rays);
+        rt_destroy(&rt);
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "pathtrace", UINT64_MAX,
+                              "out of memory for a %ux%u image", o.width, o.height);
+    }
+    atomic_init(&j.rows_done, 0u);
+    rt_camera_setup(scene, o.camera, o.width, o.height, &j.cam);
+    rt_parallel_rows(o.height, o.threads, pt_row, &j);
+
+    double sd = 0.0, si = 0.0, mean[3] = {0, 0, 0};
+    for (size_t i = 0; i < n; i++) {
+        double v = ((double)j.a[i] * j.spp_a + (double)j.b[i] * j.spp_b) / o.spp;
+        rgb[i] = (float)v;
+        double diff = (double)j.a[i] - j.b[i];
+        sd += diff * diff;
+        si += v * v;
+        mean[i % 3] += v;
+    }
+    if (stats) {
+        memset(stats, 0, sizeof *stats);
+        stats->spp_a = j.spp_a;
+        stats->spp_b = j.spp_b;
+        if (j.spp_b && si > 0.0) {
+            double rel = sqrt(sd / si);
+            /* Each half's noise is rms(A - B) / sqrt(2); when the halves
+             * have equal counts the average of both has half the variance
+             * of one, so the output's noise is rms(A - B) / 2. */
+            stats->noise_half_rel = rel / sqrt(2.0);
+            stats->noise_rel = rel / 2.0;
+        } else {
+            stats->noise_half_rel = stats->noise_rel = -1.0;
+        }
+        for (int k = 0; k < 3; k++)
+            stats->mean[k] = mean[k] / ((double)o.width * o.height);
+        for (uint32_t y = 0; y < o.height; y++)
+            stats->rays += j.rays[y];
+        clock_gettime(CLOCK_MONOTONIC, &t1);
+        stats->seconds = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
+    }
+    free(j.a);
+    free(j.b);
+    free(j.rays);
+    rt_destroy(&rt);
+    return RADM_OK;
+}

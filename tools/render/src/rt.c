@@ -1,0 +1,439 @@
+/* rt.c: the Embree scene, camera, emitters, punctual lights, RNG and the
+ * row-parallel loop shared by the path tracer and the baked display. */
+#include "rt.h"
+
+#include <math.h>
+#include <pthread.h>
+#include <stdatomic.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+typedef struct rt_err_box { int code; } rt_err_box;
+
+static void rt_error_fn(void *user, enum RTCError code, const char *str)
+{
+    (void)str;
+    rt_err_box *b = user;
+    if (b && !b->code)
+        b->code = (int)code;
+}
+
+
+radm_result rt_create(const radm_scene *s, rt_scene *rt, radm_error *err)
+{
+    memset(rt, 0, sizeof *rt);
+    rt->s = s;
+    if (s->triangle_count == 0)
+        return radm_error_set(err, RADM_ERROR_SCENE, "", "scene", UINT64_MAX,
+                              "the scene has no triangles to render");
+    rt->device = rtcNewDevice("threads=1");
+    if (!rt->device)
+        return radm_error_set(err, RADM_ERROR_UNSUPPORTED, "", "Embree", UINT64_MAX,
+                              "rtcNewDevice failed (error %d)", (int)rtcGetDeviceError(NULL));
+    rt_err_box box = {0};
+    rtcSetDeviceErrorFunction(rt->device, rt_error_fn, &box);
+    RTCGeometry g = rtcNewGeometry(rt->device, RTC_GEOMETRY_TYPE_TRIANGLE);
+    float *v = g ? rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                           3 * sizeof(float), (size_t)s->triangle_count * 3)
+                 : NULL;
+    unsigned *ix = g ? rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                               3 * sizeof(unsigned), s->triangle_count)
+                     : NULL;
+    if (!g || !v || !ix) {
+        if (g)
+            rtcReleaseGeometry(g);
+        rtcSetDeviceErrorFunction(rt->device, NULL, NULL);
+        rtcReleaseDevice(rt->device);
+        rt->device = NULL;
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "Embree", UINT64_MAX,
+                              "cannot make the Embree geometry (error %d)", box.code);
+    }
+    memcpy(v, s->positions, sizeof(float) * 9 * (size_t)s->triangle_count);
+    for (uint32_t t = 0; t < s->triangle_count * 3; t++)
+        ix[t] = t;
+    rtcCommitGeometry(g);
+    rt->scene = rtcNewScene(rt->device);
+    rtcSetSceneBuildQuality(rt->scene, RTC_BUILD_QUALITY_HIGH);
+    rtcAttachGeometry(rt->scene, g);
+    rtcReleaseGeometry(g);
+    rtcCommitScene(rt->scene);
+    rtcSetDeviceErrorFunction(rt->device, NULL, NULL);
+    if (box.code) {
+        rt_destroy(rt);
+        return radm_error_set(err, RADM_ERROR_UNSUPPORTED, "", "Embree", UINT64_MAX,
+                              "building the Embree scene failed (error %d)", box.code);
+    }
+
+    float ext = 0.0f;
+    for (int k = 0; k < 3; k++)
+        ext = fmaxf(ext, fmaxf(fabsf(s->bounds_min[k]), fabsf(s->bounds_max[k])));
+    rt->scale = ext > 0.0f ? ext : 1.0f;
+
+    rt->area = malloc(sizeof(float) * s->triangle_count);
+    rt->emitter = malloc(sizeof(uint32_t) * s->triangle_count);
+    rt->emitter_cdf = malloc(sizeof(double) * s->triangle_count);
+    rt->emit_pdf_area = calloc(s->triangle_count, sizeof(double));
+    if (!rt->area || !rt->emitter || !rt->emitter_cdf || !rt->emit_pdf_area) {
+        rt_destroy(rt);
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "render", UINT64_MAX,
+                              "out of memory for %u triangles", s->triangle_count);
+    }
+    double total = 0.0;
+    for (uint32_t t = 0; t < s->triangle_count; t++) {
+        const float *p = s->positions + (size_t)t * 9;
+        double e1[3], e2[3], c[3];
+        for (int k = 0; k < 3; k++) {
+            e1[k] = (double)p[3 + k] - p[k];
+            e2[k] = (double)p[6 + k] - p[k];
+        }
+        c[0] = e1[1] * e2[2] - e1[2] * e2[1];
+        c[1] = e1[2] * e2[0] - e1[0] * e2[2];
+        c[2] = e1[0] * e2[1] - e1[1] * e2[0];
+        double a = 0.5 * sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]);
+        rt->area[t] = (float)a;
+        const radm_material *m = &s->materials[s->material[t]];
+        /* Power by the emission factor: a texture only scales it within
+         * [0, factor], so the pdf stays positive wherever light comes out. */
+        double lum = 0.2126 * m->emission[0] + 0.7152 * m->emission[1] + 0.0722 * m->emission[2];
+        double mx = fmax(m->emission[0], fmax(m->emission[1], m->emission[2]));
+        if (mx > 0.0 && a > 0.0) {
+            double w = a * (lum > 0.0 ? lum : mx);
+            total += w;
+            rt->emitter[rt->emitter_count] = t;
+            rt->emitter_cdf[rt->emitter_count] = total;
+            rt->emitter_count++;
+        }
+    }
+    rt->emitter_total = total;
+    for (uint32_t i = 0; i < rt->emitter_count; i++) {
+        const uint32_t t = rt->emitter[i];
+        double w = rt->emitter_cdf[i] - (i ? rt->emitter_cdf[i - 1] : 0.0);
+        rt->emit_pdf_area[t] = w / total / (double)rt->area[t];
+    }
+    for (uint32_t i = 0; i < rt->emitter_count; i++)
+        rt->emitter_cdf[i] /= total;
+    if (rt->emitter_count)
+        rt->emitter_cdf[rt->emitter_count - 1] = 1.0;
+    return RADM_OK;
+}
+
+void rt_destroy(rt_scene *rt)
+{
+    if (rt->scene)
+        rtcReleaseScene(rt->scene);
+    if (rt->device)
+        rtcReleaseDevice(rt->device);
+    free(rt->area);
+    free(rt->emitter);
+    free(rt->emitter_cdf);
+    free(rt->emit_pdf_area);
+    memset(rt, 0, sizeof *rt);
+}
+
+static void normalize3(float v[3])
+{
+    float l = sqrtf(rt_dot(v, v));
+    if (l > 0.0f)
+        for (int k = 0; k < 3; k++)
+            v[k] /= l;
+}
+
+int rt_intersect(const rt_scene *rt, const float o[3], const float d[3], float tmax, rt_hit *h)
+{
+    struct RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    struct RTCRayHit rh;
+    rh.ray.org_x = o[0];
+    rh.ray.org_y = o[1];
+    rh.ray.org_z = o[2];
+    rh.ray.dir_x = d[0];
+    rh.ray.dir_y = d[1];
+    rh.ray.dir_z = d[2];
+    rh.ray.tnear = 0.0f;
+    rh.ray.tfar = tmax;
+    rh.ray.mask = 0xFFFFFFFFu;
+    rh.ray.flags = 0;
+    rh.ray.time = 0.0f;
+    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+    rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+    rtcIntersect1(rt->scene, &ctx, &rh);
+    if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID)
+        return 0;
+    const radm_scene *s = rt->s;
+    h->tri = rh.hit.primID;
+    h->t = rh.ray.tfar;
+    h->b1 = rh.hit.u;
+    h->b2 = rh.hit.v;
+    for (int k = 0; k < 3; k++)
+        h->p[k] = o[k] + d[k] * h->t;
+    h->ng[0] = rh.hit.Ng_x;
+    h->ng[1] = rh.hit.Ng_y;
+    h->ng[2] = rh.hit.Ng_z;
+    normalize3(h->ng);
+    const float *n = s->normals + (size_t)h->tri * 9;
+    const float b0 = 1.0f - h->b1 - h->b2;
+    for (int k = 0; k < 3; k++)
+        h->ns_front[k] = b0 * n[k] + h->b1 * n[3 + k] + h->b2 * n[6 + k];
+    normalize3(h->ns_front);
+    if (rt_dot(h->ns_front, h->ns_front) == 0.0f)
+        memcpy(h->ns_front, h->ng, sizeof h->ng);
+    if (rt_dot(h->ng, d) > 0.0f)
+        for (int k = 0; k < 3; k++)
+            h->ng[k] = -h->ng[k];
+    return 1;
+}
+
+int rt_visible(const rt_scene *rt, const float o[3], const float d[3], float tmax)
+{
+    struct RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    struct RTCRay r;
+    r.org_x = o[0];
+    r.org_y = o[1];
+    r.org_z = o[2];
+    r.dir_x = d[0];
+    r.dir_y = d[1];
+    r.dir_z = d[2];
+    r.tnear = 0.0f;
+    r.tfar = tmax;
+    r.mask = 0xFFFFFFFFu;
+    r.flags = 0;
+    r.time = 0.0f;
+    rtcOccluded1(rt->scene, &ctx, &r);
+    return r.tfar >= 0.0f;
+}
+
+void rt_emission_seen(const rt_scene *rt, const rt_hit *h, const float d[3], float out[3])
+{
+    const radm_material *m = &rt->s->materials[rt->s->material[h->tri]];
+    if (!m->double_sided && rt_dot(h->ns_front, d) >= 0.0f) {
+        out[0] = out[1] = out[2] = 0.0f;
+        return;
+    }
+    radm_scene_emission_at(rt->s, h->tri, h->b1, h->b2, out);
+}
+
+int rt_sample_emitter(const rt_scene *rt, double u, double v, rt_light_sample *ls)
+{
+    if (rt->emitter_count == 0)
+        return 0;
+    uint32_t lo = 0, hi = rt->emitter_count - 1;
+    while (lo < hi) {
+        uint32_t mid = (lo + hi) / 2;
+        if (rt->emitter_cdf[mid] > u)
+            hi = mid;
+        else
+            lo = mid + 1;
+    }
+    double c0 = lo ? rt->emitter_cdf[lo - 1] : 0.0, w = rt->emitter_cdf[lo] - c0;
+    double uu = w > 0.0 ? (u - c0) / w : 0.5;
+    uu = uu < 0.0 ? 0.0 : uu > 1.0 ? 1.0 : uu;
+    const uint32_t t = rt->emitter[lo];
+    /* Square to triangle (sqrt mapping), uniform in area. */
+    double su = sqrt(uu);
+    float b1 = (float)(su * (1.0 - v)), b2 = (float)(su * v);
+    const float *p = rt->s->positions + (size_t)t * 9, *n = rt->s->normals + (size_t)t * 9;
+    const float b0 = 1.0f - b1 - b2;
+    for (int k = 0; k < 3; k++) {
+        ls->p[k] = b0 * p[k] + b1 * p[3 + k] + b2 * p[6 + k];
+        ls->n[k] = b0 * n[k] + b1 * n[3 + k] + b2 * n[6 + k];
+    }
+    normalize3(ls->n);
+    ls->tri = t;
+    ls->b1 = b1;
+    ls->b2 = b2;
+    ls->pdf_area = w / (double)rt->area[t];
+    return 1;
+}
+
+void rt_offset(const rt_scene *rt, const float p[3], const float n[3], float out[3])
+{
+    const float eps = 1e-4f * rt->scale;
+    for (int k = 0; k < 3; k++)
+        out[k] = p[k] + n[k] * eps;
+}
+
+void rt_punctual_irradiance(const rt_scene *rt, const float p[3], const float n[3], float out[3])
+{
+    const radm_scene *s = rt->s;
+    double irr[3] = {0, 0, 0};
+    float o[3];
+    rt_offset(rt, p, n, o);
+    for (uint32_t i = 0; i < s->light_count; i++) {
+        const radm_light *l = &s->lights[i];
+        double L[3], dist = INFINITY, atten = 1.0;
+        if (l->type == RADM_LIGHT_DIRECTIONAL) {
+            for (int k = 0; k < 3; k++)
+                L[k] = -l->direction[k];
+        } else {
+            for (int k = 0; k < 3; k++)
+                L[k] = (double)l->position[k] - p[k];
+            dist = sqrt(L[0] * L[0] + L[1] * L[1] + L[2] * L[2]);
+            if (!(dist > 0.0))
+                continue;
+            atten = 1.0 / (dist * dist);
+            if (l->range > 0.0f) {
+                double q = dist / l->range, w = 1.0 - q * q * q * q;
+                w = w < 0.0 ? 0.0 : w;
+                atten *= w * w;
+            }
+        }
+        double len = sqrt(L[0] * L[0] + L[1] * L[1] + L[2] * L[2]);
+        if (!(len > 0.0))
+            continue;
+        for (int k = 0; k < 3; k++)
+            L[k] /= len;
+        if (l->type == RADM_LIGHT_SPOT) {
+            double cd = -(L[0] * l->direction[0] + L[1] * l->direction[1] + L[2] * l->direction[2]);
+            double co = cos((double)l->outer_cone), ci = cos((double)l->inner_cone);
+            double sm = (cd - co) / fmax(1e-3, ci - co);
+            sm = sm < 0.0 ? 0.0 : sm > 1.0 ? 1.0 : sm;
+            atten *= sm * sm;
+        }
+        double cosine = L[0] * n[0] + L[1] * n[1] + L[2] * n[2];
+        if (cosine <= 0.0 || atten <= 0.0)
+            continue;
+        float dir[3] = {(float)L[0], (float)L[1], (float)L[2]};
+        float tmax = isfinite(dist) ? (float)dist * (1.0f - 1e-4f) : INFINITY;
+        if (!rt_visible(rt, o, dir, tmax))
+            continue;
+        for (int k = 0; k < 3; k++)
+            irr[k] += (double)l->color[k] * l->intensity * cosine * atten;
+    }
+    for (int k = 0; k < 3; k++)
+        out[k] = (float)irr[k];
+}
+
+void rt_camera_setup(const radm_scene *s, int32_t index, uint32_t width, uint32_t height,
+                     rt_camera *cam)
+{
+    memset(cam, 0, sizeof *cam);
+    cam->aspect = (float)width / (float)height;
+    if (index >= 0 && (uint32_t)index < s->camera_count) {
+        const radm_camera *c = &s->cameras[index];
+        const float *m = c->world;
+        for (int k = 0; k < 3; k++) {
+            cam->right[k] = m[k];
+            cam->up[k] = m[4 + k];
+            cam->fwd[k] = -m[8 + k];
+            cam->origin[k] = m[12 + k];
+        }
+        normalize3(cam->right);
+        normalize3(cam->up);
+        normalize3(cam->fwd);
+        cam->perspective = c->perspective;
+        cam->tan_half = tanf(c->yfov * 0.5f);
+        cam->xmag = c->xmag;
+        cam->ymag = c->ymag;
+        return;
+    }
+    /* No camera: look at the bounds from +Z, the whole box in a 40 degree view. */
+    float c[3], r = 0.0f;
+    for (int k = 0; k < 3; k++) {
+        c[k] = 0.5f * (s->bounds_min[k] + s->bounds_max[k]);
+        r = fmaxf(r, 0.5f * (s->bounds_max[k] - s->bounds_min[k]));
+    }
+    cam->perspective = 1;
+    cam->tan_half = tanf(0.35f);
+    cam->right[0] = 1.0f;
+    cam->up[1] = 1.0f;
+    cam->fwd[2] = -1.0f;
+    cam->origin[0] = c[0];
+    cam->origin[1] = c[1];
+    cam->origin[2] = c[2] + r + r / cam->tan_half;
+}
+
+void rt_camera_ray(const rt_camera *cam, uint32_t width, uint32_t height, double x, double y,
+                   float o[3], float d[3])
+{
+    const float sx = (float)(2.0 * x / width - 1.0), sy = (float)(1.0 - 2.0 * y / height);
+    if (cam->perspective) {
+        const float a = sx * cam->tan_half * cam->aspect, b = sy * cam->tan_half;
+        for (int k = 0; k < 3; k++) {
+            o[k] = cam->origin[k];
+            d[k] = cam->fwd[k] + a * cam->right[k] + b * cam->up[k];
+        }
+        normalize3(d);
+    } else {
+        for (int k = 0; k < 3; k++) {
+            o[k] = cam->origin[k] + sx * cam->xmag * cam->right[k] + sy * cam->ymag * cam->up[k];
+            d[k] = cam->fwd[k];
+        }
+    }
+}
+
+/* splitmix64, to turn (pixel, seed) into well-mixed PCG state. */
+static uint64_t mix64(uint64_t z)
+{
+    z += 0x9E3779B97F4A7C15ull;
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+}
+
+void rt_rng_seed(rt_rng *r, uint64_t seq, uint64_t seed)
+{
+    r->state = 0;
+    r->inc = (mix64(seq ^ mix64(seed)) << 1) | 1u;
+    (void)rt_rng_next(r);
+    r->state += mix64(seed + 0x632BE59BD9B4E019ull * (seq + 1));
+    (void)rt_rng_next(r);
+}
+
+double rt_rng_next(rt_rng *r)
+{
+    uint64_t old = r->state;
+    r->state = old * 6364136223846793005ull + r->inc;
+    uint32_t xs = (uint32_t)(((old >> 18) ^ old) >> 27);
+    uint32_t rot = (uint32_t)(old >> 59);
+    uint32_t v = (xs >> rot) | (xs << ((32u - rot) & 31u));
+    return (double)v * (1.0 / 4294967296.0);
+}
+
+typedef struct rows_job {
+    uint32_t rows;
+    atomic_uint next;
+    void (*fn)(void *user, uint32_t row);
+    void *user;
+} rows_job;
+
+static void *rows_worker(void *arg)
+{
+    rows_job *j = arg;
+    for (;;) {
+        uint32_t r = atomic_fetch_add(&j->next, 1u);
+        if (r >= j->rows)
+            break;
+        j->fn(j->user, r);
+    }
+    return NULL;
+}
+
+uint32_t rt_default_threads(void)
+{
+    long n = sysconf(_SC_NPROCESSORS_ONLN);
+    return n < 1 ? 1u : n > 64 ? 64u : (uint32_t)n;
+}
+
+void rt_parallel_rows(uint32_t rows, uint32_t threads, void (*fn)(void *user, uint32_t row),
+                      void *user)
+{
+    rows_job j;
+    j.rows = rows;
+    atomic_init(&j.next, 0u);
+    j.fn = fn;
+    j.user = user;
+    if (threads == 0)
+        threads = rt_default_threads();
+    if (threads > 64)
+        threads = 64;
+    pthread_t tid[64];
+    uint32_t started = 0;
+    for (uint32_t i = 1; i < threads; i++)
+        if (pthread_create(&tid[started], NULL, rows_worker, &j) == 0)
+            started++;
+    rows_worker(&j);
+    for (uint32_t i = 0; i < started; i++)
+        pthread_join(tid[i], NULL);
+}

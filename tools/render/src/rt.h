@@ -1,0 +1,97 @@
+/* rt.h: what the path tracer and the baked display share: an Embree scene
+ * over the imported triangles, the camera, the emitter table sampled by
+ * power, punctual-light evaluation, a small RNG and a row-parallel loop.
+ * Includes radm/scene.h (never radm/runtime.h: both name radm_light). */
+#ifndef RADM_RENDER_RT_H
+#define RADM_RENDER_RT_H
+
+#include <stdint.h>
+#include <embree3/rtcore.h>
+
+#include "radm/render.h"
+#include "radm/scene.h"
+
+#define RT_PI 3.14159265358979323846
+
+typedef struct rt_scene {
+    const radm_scene *s;
+    RTCDevice device;
+    RTCScene scene;
+    /* Emissive triangles, sampled by power (luminance of the emission
+     * factor times area): cdf[i] = sum of weights up to and including i,
+     * normalised to cdf[count-1] = 1. */
+    uint32_t emitter_count;
+    uint32_t *emitter;
+    double *emitter_cdf;
+    double emitter_total;     /* sum of weights before normalising */
+    float *area;              /* per triangle */
+    double *emit_pdf_area;    /* per triangle: pdf per unit area of choosing a point on it, 0 if none */
+    float scale;              /* scene size, for ray offsets */
+} rt_scene;
+
+radm_result rt_create(const radm_scene *s, rt_scene *rt, radm_error *err);
+void rt_destroy(rt_scene *rt);
+
+/* A surface hit. */
+typedef struct rt_hit {
+    uint32_t tri;
+    float t, b1, b2;
+    float p[3];
+    float ng[3];      /* unit geometric normal, facing the incoming ray */
+    float ns_front[3];/* unit interpolated shading normal (the emitting side) */
+} rt_hit;
+
+int rt_intersect(const rt_scene *rt, const float o[3], const float d[3], float tmax, rt_hit *h);
+/* 1 when the segment o + t d, t in (0, tmax), hits nothing. */
+int rt_visible(const rt_scene *rt, const float o[3], const float d[3], float tmax);
+
+/* Emission seen from direction -d (d: from the viewer toward the surface):
+ * the material's emission at the hit when d comes from its front side. */
+void rt_emission_seen(const rt_scene *rt, const rt_hit *h, const float d[3], float out[3]);
+
+/* A point on an emitter from two uniform numbers (u picks the triangle by
+ * power and is rescaled to stay stratified): point, its front normal, the
+ * triangle, barycentrics and the pdf per unit area of the whole choice. */
+typedef struct rt_light_sample {
+    float p[3], n[3];
+    uint32_t tri;
+    float b1, b2;
+    double pdf_area;
+} rt_light_sample;
+int rt_sample_emitter(const rt_scene *rt, double u, double v, rt_light_sample *ls);
+
+/* Direct irradiance times nothing (no albedo) at point p with normal n from
+ * all punctual lights, with shadow rays. The KHR range window and spot cone
+ * as radm_direct_light evaluates them. */
+void rt_punctual_irradiance(const rt_scene *rt, const float p[3], const float n[3], float out[3]);
+
+/* Camera ray through (px + jx, py + jy) of a width x height image. */
+typedef struct rt_camera {
+    int perspective;
+    float origin[3], right[3], up[3], fwd[3];
+    float tan_half, aspect, xmag, ymag;
+} rt_camera;
+void rt_camera_setup(const radm_scene *s, int32_t index, uint32_t width, uint32_t height,
+                     rt_camera *cam);
+void rt_camera_ray(const rt_camera *cam, uint32_t width, uint32_t height, double x, double y,
+                   float o[3], float d[3]);
+
+/* Offset of a ray origin off a surface. */
+void rt_offset(const rt_scene *rt, const float p[3], const float n[3], float out[3]);
+
+/* PCG32. */
+typedef struct rt_rng { uint64_t state, inc; } rt_rng;
+void rt_rng_seed(rt_rng *r, uint64_t seq, uint64_t seed);
+double rt_rng_next(rt_rng *r); /* [0, 1) */
+
+/* Runs fn(user, row) for every row in [0, rows) on threads workers. */
+void rt_parallel_rows(uint32_t rows, uint32_t threads, void (*fn)(void *user, uint32_t row),
+                      void *user);
+uint32_t rt_default_threads(void);
+
+static inline float rt_dot(const float a[3], const float b[3])
+{
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+
+#endif

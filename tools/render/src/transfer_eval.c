@@ -1,0 +1,109 @@
+/* transfer_eval.c: the transfer evaluated by the runtime (CPU or GL). */
+#include "transfer_eval.h"
+
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#ifdef RADM_RENDER_HAVE_RUNTIME
+#include "radm/runtime.h"
+#include "radm/runtime_gl.h"
+
+static double now_ms(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec * 1e3 + (double)t.tv_nsec * 1e-6;
+}
+
+radm_result te_indirect(const radm_asset *asset, const te_light *lights, uint32_t light_count,
+                        const radm_render_options *opts, float *indirect, double *solve_ms,
+                        radm_error *err)
+{
+    const uint32_t n = asset->meta.patch_count;
+    radm_light *rl = calloc(light_count ? light_count : 1, sizeof *rl);
+    float *direct = malloc(sizeof(float) * 3 * (size_t)n);
+    float *b = malloc(sizeof(float) * 3 * (size_t)n);
+    radm_runtime *rt = NULL;
+    radm_result r = RADM_OK;
+    if (!rl || !direct || !b) {
+        r = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "render", UINT64_MAX,
+                           "out of memory for %u patches", n);
+        goto done;
+    }
+    for (uint32_t i = 0; i < light_count; i++) {
+        const te_light *l = &lights[i];
+        rl[i].type = l->type == TE_POINT ? RADM_LIGHT_POINT
+                     : l->type == TE_SPOT ? RADM_LIGHT_SPOT : RADM_LIGHT_DIRECTIONAL;
+        memcpy(rl[i].position, l->position, sizeof rl[i].position);
+        memcpy(rl[i].direction, l->direction, sizeof rl[i].direction);
+        memcpy(rl[i].color, l->color, sizeof rl[i].color);
+        rl[i].intensity = l->intensity;
+        rl[i].range = l->range;
+        rl[i].inner_cone = l->inner_cone;
+        rl[i].outer_cone = l->outer_cone;
+    }
+    /* The CPU runtime computes D for both backends (the helper lives there). */
+    r = radm_runtime_create(asset, opts->threads, &rt, err);
+    if (r == RADM_OK)
+        r = radm_direct_light(rt, rl, light_count, 0, direct, err);
+    if (r != RADM_OK)
+        goto done;
+    if (opts->backend == RADM_RENDER_GL) {
+        if (!opts->gl_get_proc) {
+            r = radm_error_set(err, RADM_ERROR_GL, "", "render", UINT64_MAX,
+                               "the GL backend needs a GL context");
+            goto done;
+        }
+        radm_gl *gl = NULL;
+        r = radm_gl_create(asset, opts->gl_get_proc, opts->gl_user, &gl, err);
+        if (r == RADM_OK)
+            r = radm_gl_set_direct(gl, direct, err);
+        if (r == RADM_OK) {
+            double t0 = now_ms();
+            r = radm_gl_solve(gl, 0, NULL, err);
+            if (r == RADM_OK)
+                r = radm_gl_read_radiosity(gl, b, err);
+            *solve_ms = now_ms() - t0;
+        }
+        radm_gl_destroy(gl);
+        if (r != RADM_OK)
+            goto done;
+    } else {
+        double t0 = now_ms();
+        radm_runtime_solve(rt, direct, b);
+        *solve_ms = now_ms() - t0;
+    }
+    /* What is left after taking out what the display computes per pixel. */
+    const int feed_direct = asset->meta.feed == RADM_FEED_DIRECT;
+    for (uint32_t p = 0; p < n; p++)
+        for (int k = 0; k < 3; k++) {
+            size_t i = (size_t)p * 3 + (size_t)k;
+            float v = b[i] - direct[i] - (feed_direct ? asset->patches[p].emission[k] : 0.0f);
+            indirect[i] = v > 0.0f ? v : 0.0f;
+        }
+done:
+    radm_runtime_destroy(rt);
+    free(rl);
+    free(direct);
+    free(b);
+    return r;
+}
+
+#else
+
+radm_result te_indirect(const radm_asset *asset, const te_light *lights, uint32_t light_count,
+                        const radm_render_options *opts, float *indirect, double *solve_ms,
+                        radm_error *err)
+{
+    (void)asset;
+    (void)lights;
+    (void)light_count;
+    (void)opts;
+    (void)indirect;
+    (void)solve_ms;
+    return radm_error_set(err, RADM_ERROR_UNSUPPORTED, "", "render", UINT64_MAX,
+                          "this build has no runtime library (radm_gl)");
+}
+
+#endif

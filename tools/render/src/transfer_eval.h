@@ -1,0 +1,29 @@
+/* transfer_eval.h: the runtime side of the baked display, kept apart from
+ * radm/scene.h because radm/runtime.h names its own radm_light. */
+#ifndef RADM_RENDER_TRANSFER_EVAL_H
+#define RADM_RENDER_TRANSFER_EVAL_H
+
+#include <stdint.h>
+#include "radm/container.h"
+#include "radm/render.h"
+#include "radm/result.h"
+
+/* A punctual light in neutral form (KHR_lights_punctual, world space). */
+typedef enum te_light_type { TE_POINT = 0, TE_SPOT = 1, TE_DIRECTIONAL = 2 } te_light_type;
+typedef struct te_light {
+    te_light_type type;
+    float position[3], direction[3], color[3];
+    float intensity, range, inner_cone, outer_cone;
+} te_light;
+
+/* Evaluates one frame of the transfer under the lights on the chosen
+ * backend and returns, per patch (indirect[N * 3], patch order), the part
+ * of its radiosity that is not direct light: B - E - D for feed direct,
+ * B - D for feed emission (see baked.c for why). D comes from
+ * radm_direct_light with shadows on the CPU for both backends, so the
+ * backend only decides who computes T x. solve_ms: the solve's time. */
+radm_result te_indirect(const radm_asset *asset, const te_light *lights, uint32_t light_count,
+                        const radm_render_options *opts, float *indirect, double *solve_ms,
+                        radm_error *err);
+
+#endif
