@@ -25,6 +25,7 @@ static double now(void)
 typedef struct variant {
     const char *name;
     radm_order order;
+    int shuffled; /* a fixed pseudo-random permutation: an unordered patch list */
     radm_compress_options opt;
 } variant;
 
@@ -57,9 +58,10 @@ int main(int argc, char **argv)
         v[nv].name = "default"; nv++;
         v[nv].name = "order none"; v[nv].order = RADM_ORDER_NONE; nv++;
         v[nv].name = "order similarity"; v[nv].order = RADM_ORDER_SIMILARITY; nv++;
+        v[nv].name = "order random"; v[nv].order = RADM_ORDER_NONE; v[nv].shuffled = 1; nv++;
         v[nv].name = "encoder stb"; v[nv].opt.encoder = RADM_BC1_ENCODER_STB; nv++;
         if (!quick) { v[nv].name = "encoder squish"; v[nv].opt.encoder = RADM_BC1_ENCODER_SQUISH; nv++; }
-        v[nv].name = "split zero"; v[nv].opt.split = RADM_SPLIT_ZERO; nv++;
+        v[nv].name = "split clamp"; v[nv].opt.split = RADM_SPLIT_CLAMP; nv++;
         v[nv].name = "L = 25"; v[nv].opt.log_range = RADM_LOG_RANGE_PAPER; nv++;
         v[nv].name = "no sparse"; v[nv].opt.threshold = INFINITY; nv++;
         v[nv].name = "no bias fix"; v[nv].opt.no_bias_correction = 1; nv++;
@@ -86,6 +88,17 @@ int main(int argc, char **argv)
             if (radm_reorder(v[i].order, m, (const float(*)[3])s.centre, s.axis, (const float *const *)s.T,
                              3, perm, &err) != RADM_OK) { fprintf(stderr, "reorder: %s\n", err.message); return 1; }
             double t_order = now() - t0;
+            if (v[i].shuffled) {
+                /* the synthetic patches come wall by wall in raster order,
+                 * which is itself a spatial order; a shuffle shows what an
+                 * unordered patch list costs */
+                uint64_t st = 0x9e3779b97f4a7c15ull;
+                for (uint32_t k = m - 1; k > 0; k--) {
+                    st = st * 6364136223846793005ull + 1442695040888963407ull;
+                    uint32_t r = (uint32_t)((st >> 33) % (k + 1));
+                    uint32_t t = perm[k]; perm[k] = perm[r]; perm[r] = t;
+                }
+            }
             v[i].opt.threads = threads;
             radm_compressed c;
             if (radm_compress((const float *const *)s.T, m, 3, perm, &v[i].opt, &c, &err) != RADM_OK) {
@@ -99,12 +112,31 @@ int main(int argc, char **argv)
                                  (const float *const *)s.D, &rms, &worst);
             double bytes = (double)radm_compressed_bytes(&c), nn = (double)m * m;
             printf("| %u | %s | %s | %s | %.1f/%.1f/%.1f | %s | %s | %s%.3g | %.0f | 1/%.2f | 1/%.2f | %.3f | %.4f | %.3f%% | %.2f%% | %.2f | %.2f |\n",
-                   m, v[i].name, radm_order_name(v[i].order), c.split == RADM_SPLIT_ZERO ? "zero" : "clamp",
+                   m, v[i].name, v[i].shuffled ? "random" : radm_order_name(v[i].order), c.split == RADM_SPLIT_ZERO ? "zero" : "clamp",
                    c.log_range[0], c.log_range[1], c.log_range[2], radm_bc1_encoder_name(c.encoder),
                    radm_bc1_decoder_name(c.decoder), c.nnz ? "" : "none ", c.nnz ? (double)c.threshold : 0.0,
                    bytes, 4.0 * nn / bytes, 12.0 * nn / bytes, bytes / nn, fro, 100.0 * rms,
                    100.0 * worst, t_order, c.seconds);
             fflush(stdout);
+            if (i == 0) {
+                /* the same bytes read by a GPU whose rule differs from the one
+                 * the encoder assumed */
+                static const radm_bc1_decoder other[3] = {RADM_BC1_DECODER_MESA, RADM_BC1_DECODER_NVIDIA,
+                                                          RADM_BC1_DECODER_AMD};
+                radm_bc1_decoder enc_rule = c.decoder;
+                for (int r = 0; r < 3; r++) {
+                    c.decoder = other[r];
+                    radm_compressed_decode(&c, dec);
+                    double f2 = radm_transfer_rel_fro((const float *const *)s.T, (const float *const *)dec, m, 3);
+                    double rms2, worst2;
+                    radm_radiosity_error((const float *const *)s.T, (const float *const *)dec, m, 3,
+                                         (const float *const *)s.D, &rms2, &worst2);
+                    printf("| %u | default, read as %s | | | | | %s->%s | | | | | | %.4f | %.3f%% | %.2f%% | | |\n", m,
+                           radm_bc1_decoder_name(other[r]), radm_bc1_decoder_name(enc_rule),
+                           radm_bc1_decoder_name(other[r]), f2, 100.0 * rms2, 100.0 * worst2);
+                }
+                c.decoder = enc_rule;
+            }
             radm_compressed_free(&c);
         }
         free(perm);
