@@ -369,13 +369,9 @@ radm_result radm_formfactor_compute(const radm_ff_context *ctx, int threads, flo
     for (int t = 0; t < started; t++) pthread_join(tid[t], NULL);
     pthread_mutex_destroy(&job.lock);
     st.rays = rays + job.rays;
-    float *areas = malloc((n ? n : 1) * sizeof(float));
-    if (!areas) return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "form factors", UINT64_MAX, "out of memory");
     /* The published patch areas: equal areas (all interior patches) then
      * give bit-exact symmetry, and reciprocity holds for the areas callers see. */
-    for (uint32_t i = 0; i < n; i++) areas[i] = ctx->area[i];
-    radm_formfactor_finish(F, n, areas, &st);
-    free(areas);
+    radm_formfactor_finish(F, n, ctx->area, &st);
     for (size_t k = 0; k < (size_t)n * n; k++)
         if (!isfinite(F[k]) || F[k] < 0)
             return radm_error_set(err, RADM_ERROR_NOT_FINITE, "", "form factors", UINT64_MAX,
