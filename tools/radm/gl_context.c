@@ -150,7 +150,11 @@ void radm_gl_context_destroy(radm_gl_context *ctx)
     eglMakeCurrent(ctx->display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
     if (ctx->surface != EGL_NO_SURFACE) eglDestroySurface(ctx->display, ctx->surface);
     eglDestroyContext(ctx->display, ctx->context);
-    eglTerminate(ctx->display);
+    /* No eglTerminate: an EGL display is process-wide (the next create gets
+     * the same one back and eglInitialize is then a no-op), and Mesa's
+     * terminate unloads the driver leaking its state, which LeakSanitizer
+     * reports in every test run under ASan. */
+    eglReleaseThread();
     free(ctx);
 }
 

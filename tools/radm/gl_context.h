@@ -24,8 +24,8 @@ typedef struct radm_gl_context radm_gl_context;
  * (RADM_ERROR_GL, where = "EGL") with what failed on every platform tried. */
 radm_result radm_gl_context_create(radm_gl_context **out, radm_error *err);
 
-/* Releases the context (and the display) made by radm_gl_context_create;
- * NULL is allowed. */
+/* Releases the context made by radm_gl_context_create (the EGL display stays
+ * initialised for the process: see gl_context.c); NULL is allowed. */
 void radm_gl_context_destroy(radm_gl_context *ctx);
 
 /* eglGetProcAddress in the shape radm_gl_create() takes (user is ignored). */

@@ -17,11 +17,12 @@
  *
  * A frame is three draws of a full-viewport triangle into float targets:
  * (1) gather the direct light into storage order (the permutation folded in
- * through a buffer texture), (2) one pass over the matrix: one fragment per
- * storage row, looping over the columns of the present tiles of its tile row
- * (texelFetch on the BC1 texture, code = round(v * 255), log decode through a
- * 256-entry float texture), up to 14 tiles per draw, additive blending across
- * the draws of one tile row, (3) per patch: the sparse row gathered from
+ * through a buffer texture), (2) one pass over the matrix: per storage row,
+ * P fragments (P = tile_size / 16, 1..16) each looping over 1/P of the
+ * columns of every present tile of its tile row (texelFetch on the BC1
+ * texture, code = round(v * 255), log decode through a 256-entry float
+ * texture), up to 14 tiles per draw, additive blending across the draws of
+ * one tile row, (3) per patch: the P partial sums, the sparse row gathered from
  * buffer textures, the feed (B = E + D + T x or D + T x) and the scatter back
  * to patch order. It computes what radm_runtime_solve computes (radm/runtime.h)
  * to float rounding, given a GPU whose BC1 decoder follows the file's rule.
