@@ -166,6 +166,9 @@ typedef struct checker {
     int stop_first;
     int stopped;
     radm_error *err;
+    /* Types whose directory entry was refused: not reported missing again. */
+    uint32_t broken_types[RADM_MAX_SECTIONS];
+    uint32_t broken_count;
 } checker;
 
 /* Reports one problem. Returns 1 when the checker must stop now. */
@@ -349,6 +352,7 @@ static int check_container(checker *c)
             REPORT(c, RADM_PROBLEM_SECTION_ALIGN, where, eoff + 8,
                    "payload offset %llu is not a multiple of 64", (unsigned long long)s.offset);
             ok = 0;
+            c->broken_types[c->broken_count++] = s.type;
             continue;
         }
         if (s.offset > c->size || s.size > c->size - s.offset) {
@@ -357,6 +361,7 @@ static int check_container(checker *c)
                    (unsigned long long)s.offset, (unsigned long long)s.size,
                    (unsigned long long)c->size);
             ok = 0;
+            c->broken_types[c->broken_count++] = s.type;
             continue;
         }
         if (s.offset < prev_end) {
@@ -364,9 +369,11 @@ static int check_container(checker *c)
                    "payload at %llu overlaps what comes before it (which ends at %llu)",
                    (unsigned long long)s.offset, (unsigned long long)prev_end);
             ok = 0;
+            c->broken_types[c->broken_count++] = s.type;
             continue;
         }
-        if (!all_zero(d + prev_end, s.offset - prev_end, &nz))
+        /* After a refused entry the gap may hold its payload: not padding. */
+        if (ok && !all_zero(d + prev_end, s.offset - prev_end, &nz))
             REPORT(c, RADM_PROBLEM_PADDING, "padding", prev_end + nz, "padding byte is not zero");
         prev_end = s.offset + s.size;
         s.data = d + s.offset;
@@ -410,6 +417,8 @@ static int check_container(checker *c)
 static const radm_section_info *require_section(checker *c, uint32_t type, int *missing_reported)
 {
     const radm_section_info *s = section_of(c->a, type);
+    for (uint32_t i = 0; i < c->broken_count; i++)
+        if (c->broken_types[i] == type) return NULL; /* already reported */
     if (!s) {
         char name[5];
         radm_fourcc_string(type, name);
@@ -1044,7 +1053,7 @@ radm_result radm_parse(const void *data, size_t size, radm_asset *out, radm_erro
                               "data must be 8-byte aligned for zero-copy views");
     /* A caller's err that already holds an error must not hide this result. */
     radm_error mine = {0};
-    checker c = {data, size, out, NULL, NULL, 0, 1, 0, &mine};
+    checker c = {.d = data, .size = size, .a = out, .stop_first = 1, .err = &mine};
     run_checks(&c);
     if (mine.code != RADM_OK) {
         if (err && err->code == RADM_OK) *err = mine;
@@ -1066,7 +1075,7 @@ size_t radm_validate(const void *data, size_t size, radm_problem_callback callba
     }
     radm_asset *a = calloc(1, sizeof *a);
     radm_error err = {0};
-    checker c = {data, size, a, callback, user, 0, 0, 0, &err};
+    checker c = {.d = data, .size = size, .a = a, .cb = callback, .user = user, .err = &err};
     if (!a) {
         radm_problem p = {RADM_PROBLEM_TOO_MANY, RADM_ERROR_OUT_OF_MEMORY, "out-of-memory", "", "file",
                           UINT64_MAX, "no memory to validate"};
