@@ -7,6 +7,7 @@
 #include "radm/scene.h"
 
 #include "gltf_json.hpp"
+#include "radm/container.h"
 
 #include <tiny_gltf.h>
 
@@ -703,6 +704,48 @@ struct Loader {
         }
     }
 
+    static uint32_t be32(const unsigned char *p)
+    {
+        return (uint32_t)p[0] << 24 | (uint32_t)p[1] << 16 | (uint32_t)p[2] << 8 | (uint32_t)p[3];
+    }
+
+    static bool png_complete(const std::vector<unsigned char> &b, std::string &why)
+    {
+        size_t at = 8;
+        bool first = true;
+        while (b.size() - at >= 12) {
+            uint32_t len = be32(&b[at]);
+            if (len > b.size() - at - 12) {
+                why = "PNG chunk at byte " + std::to_string(at) + " runs past the end of the image data";
+                return false;
+            }
+            if (first && memcmp(&b[at + 4], "IHDR", 4) != 0) {
+                why = "PNG does not start with IHDR";
+                return false;
+            }
+            first = false;
+            uint32_t crc = radm_crc32(0, &b[at + 4], (size_t)len + 4);
+            if (crc != be32(&b[at + 8 + len])) {
+                why = "PNG chunk at byte " + std::to_string(at) + " fails its CRC";
+                return false;
+            }
+            if (memcmp(&b[at + 4], "IEND", 4) == 0) return true;
+            at += 12 + (size_t)len;
+        }
+        why = "PNG ends before its IEND chunk (truncated)";
+        return false;
+    }
+
+    static bool jpeg_complete(const std::vector<unsigned char> &b, std::string &why)
+    {
+        // EOI (FF D9) at the end, allowing a little trailing padding.
+        size_t from = b.size() > 64 ? b.size() - 64 : 2;
+        for (size_t i = b.size(); i-- > from + 1;)
+            if (b[i - 1] == 0xFF && b[i] == 0xD9) return true;
+        why = "JPEG ends without its EOI marker (truncated)";
+        return false;
+    }
+
     int decode_texture(int ti, const std::string &from)
     {
         if (ti < 0 || (size_t)ti >= model.textures.size())
@@ -724,6 +767,12 @@ struct Loader {
         else if (bytes.size() >= 3 && bytes[0] == 0xFF && bytes[1] == 0xD8 && bytes[2] == 0xFF) name = "image.jpg";
         if (!name)
             fail(RADM_ERROR_UNSUPPORTED, iw, "not a PNG or JPEG image (%zu bytes)", bytes.size());
+        // OpenImageIO 2.4's PNG reader leaks (and libpng prints) when the
+        // stream ends early or a chunk is damaged, so the chunk structure
+        // and CRCs are checked here first; a JPEG must end with its EOI.
+        std::string why;
+        if (name[6] == 'p' ? !png_complete(bytes, why) : !jpeg_complete(bytes, why))
+            fail(RADM_ERROR_MALFORMED, iw, "%s", why.c_str());
         OIIO::Filesystem::IOMemReader reader(const_cast<unsigned char *>(bytes.data()), bytes.size());
         auto in = OIIO::ImageInput::open(name, nullptr, &reader);
         if (!in) fail(RADM_ERROR_MALFORMED, iw, "OpenImageIO cannot open it: %s", OIIO::geterror().c_str());
