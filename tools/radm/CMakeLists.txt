@@ -18,11 +18,12 @@ target_include_directories(radm_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(radm_cli PUBLIC radm)
 radm_defaults(radm_cli)
 
-# gltf_cli.c: the glTF halves of info/validate (gltf_cli.h), built with the importer.
-set(RADM_TOOL_EXTRA "")
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/gltf_cli.c)
-  list(APPEND RADM_TOOL_EXTRA gltf_cli.c)
-endif()
+# The tool's own modules: every other .c here (the glTF halves of
+# info/validate, the bake pipeline, the headless GL context, ...).
+file(GLOB RADM_TOOL_EXTRA RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} CONFIGURE_DEPENDS
+     ${CMAKE_CURRENT_SOURCE_DIR}/*.c)
+list(REMOVE_ITEM RADM_TOOL_EXTRA main.c cli.c json.c progress.c)
+list(FILTER RADM_TOOL_EXTRA EXCLUDE REGEX "^cmd_")
 add_executable(radm_tool main.c ${RADM_CMD_SOURCES} ${RADM_TOOL_EXTRA})
 set_target_properties(radm_tool PROPERTIES OUTPUT_NAME radm)
 target_include_directories(radm_tool PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
@@ -42,6 +43,9 @@ if(TARGET radm_gl)
 endif()
 if(TARGET radm_render)
   target_link_libraries(radm_tool PRIVATE radm_render)
+endif()
+if(RADM_TOOL_EXTRA MATCHES "gl_context.c")
+  target_link_libraries(radm_tool PRIVATE PkgConfig::EGL)
 endif()
 if(TARGET radm_image)
   target_link_libraries(radm_tool PRIVATE radm_image)
