@@ -3,6 +3,7 @@
  * per entry and to float rounding for whole frames; the direct-light helper
  * against closed-form values with and without shadows. */
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -141,6 +142,58 @@ static void check_frame(uint32_t channels, uint32_t feed, uint32_t threads)
     free(want);
     radm_runtime_destroy(rt);
     free(l.bytes);
+}
+
+/* The frame check on an asset, against float64 sums of radm_decode_entry. */
+static void check_asset_frame(const radm_asset *a, const char *name)
+{
+    const uint32_t n = a->meta.patch_count, m = a->meta.matrix_size, ch = a->meta.channel_count;
+    radm_runtime *rt = NULL;
+    radm_error err;
+    memset(&err, 0, sizeof err);
+    CHECK_EQ_INT(radm_runtime_create(a, 0, &rt, &err), RADM_OK);
+    if (!rt) return;
+    float *direct = malloc((size_t)n * 12), *out = malloc((size_t)n * 12);
+    double *want = calloc((size_t)n * 3, sizeof(double));
+    uint64_t rng = 17;
+    for (size_t i = 0; i < (size_t)n * 3; i++) direct[i] = (float)synth_uniform(&rng);
+    for (uint32_t p = 0; p < n; p++)
+        for (int k = 0; k < 3; k++)
+            want[p * 3 + k] = direct[p * 3 + k] + (a->meta.feed == RADM_FEED_DIRECT ? a->patches[p].emission[k] : 0.0f);
+    for (uint32_t r = 0; r < m; r++)
+        for (uint32_t c = 0; c < m; c++)
+            for (uint32_t k = 0; k < 3; k++)
+                want[a->perm[r] * 3 + k] += (double)radm_decode_entry(a, r, c, ch == 3 ? k : 0) * direct[a->perm[c] * 3 + k];
+    radm_runtime_solve(rt, direct, out);
+    double worst = 0.0;
+    for (size_t i = 0; i < (size_t)n * 3; i++) worst = fmax(worst, fabs(out[i] - want[i]) / fmax(fabs(want[i]), 1e-30));
+    /* float32 sums over M terms: M * 2^-24 bounds the relative error. */
+    CHECK_MSG(worst <= fmax(2e-6, 1.2e-7 * m), "%s: CPU runtime vs float64 %.3g", name, worst);
+    free(direct);
+    free(out);
+    free(want);
+    radm_runtime_destroy(rt);
+}
+
+/* Baked files too: RADM_RUNTIME_TEST_FILES="a.radm:b.radm". */
+static void test_frame_on_files(void)
+{
+    const char *list = getenv("RADM_RUNTIME_TEST_FILES");
+    if (!list || !*list) return;
+    char buf[4096];
+    snprintf(buf, sizeof buf, "%s", list);
+    for (char *path = strtok(buf, ":"); path; path = strtok(NULL, ":")) {
+        radm_file_bytes bytes;
+        radm_asset asset;
+        radm_error err;
+        memset(&bytes, 0, sizeof bytes);
+        memset(&err, 0, sizeof err);
+        radm_result r = radm_file_map(path, &bytes, &err);
+        if (r == RADM_OK) r = radm_parse(bytes.data, bytes.size, &asset, &err);
+        CHECK_MSG(r == RADM_OK, "%s: %s", path, err.message);
+        if (r == RADM_OK) check_asset_frame(&asset, path);
+        radm_file_unmap(&bytes);
+    }
 }
 
 static void test_frame_vs_float64(void)
@@ -472,6 +525,6 @@ static void test_direct_light_emitters(void)
     free(rm.bytes);
 }
 
-RADM_TESTS(test_entries_exact_every_rule, test_frame_vs_float64, test_threads_deterministic,
+RADM_TESTS(test_entries_exact_every_rule, test_frame_vs_float64, test_frame_on_files, test_threads_deterministic,
            test_simd_matches_portable, test_degenerate_sizes,
            test_direct_light_shadows, test_direct_light_emitters)

@@ -61,16 +61,30 @@ static double compare(const float *a, const float *b, size_t count)
     return worst;
 }
 
-static void check_gl_vs_cpu(const synth_options *o)
+typedef struct case_info {
+    uint32_t n, m, channels, tile_size;
+    uint64_t seed;
+} case_info;
+
+static void check_asset(const radm_asset *asset, const case_info *o);
+
+static void check_gl_vs_cpu(const synth_options *so)
 {
     loaded l;
-    if (!have_context() || !load_synth(o, &l)) return;
+    if (!have_context() || !load_synth(so, &l)) return;
+    case_info o = {so->n, so->m, so->channels, so->tile_size, so->seed};
+    check_asset(&l.asset, &o);
+    free(l.bytes);
+}
+
+static void check_asset(const radm_asset *asset, const case_info *o)
+{
     radm_error err;
     memset(&err, 0, sizeof err);
     radm_runtime *rt = NULL;
     radm_gl *gl = NULL;
-    CHECK_EQ_INT(radm_runtime_create(&l.asset, 2, &rt, &err), RADM_OK);
-    radm_result r = radm_gl_create(&l.asset, radm_gl_context_get_proc, NULL, &gl, &err);
+    CHECK_EQ_INT(radm_runtime_create(asset, 2, &rt, &err), RADM_OK);
+    radm_result r = radm_gl_create(asset, radm_gl_context_get_proc, NULL, &gl, &err);
     CHECK_MSG(r == RADM_OK, "radm_gl_create: %s (%s)", err.message, err.where);
     if (rt && gl) {
         const size_t count = (size_t)o->n * 3;
@@ -114,7 +128,33 @@ static void check_gl_vs_cpu(const synth_options *o)
     }
     radm_gl_destroy(gl);
     radm_runtime_destroy(rt);
-    free(l.bytes);
+}
+
+/* Baked files too: RADM_RUNTIME_TEST_FILES="a.radm:b.radm" (the integrator
+ * points it at the baked Cornell box). */
+static void test_gl_matches_cpu_on_files(void)
+{
+    const char *list = getenv("RADM_RUNTIME_TEST_FILES");
+    if (!list || !*list || !have_context()) return;
+    char buf[4096];
+    snprintf(buf, sizeof buf, "%s", list);
+    for (char *path = strtok(buf, ":"); path; path = strtok(NULL, ":")) {
+        radm_file_bytes bytes;
+        radm_asset asset;
+        radm_error err;
+        memset(&bytes, 0, sizeof bytes);
+        memset(&err, 0, sizeof err);
+        radm_result r = radm_file_map(path, &bytes, &err);
+        if (r == RADM_OK) r = radm_parse(bytes.data, bytes.size, &asset, &err);
+        CHECK_MSG(r == RADM_OK, "%s: %s", path, err.message);
+        if (r == RADM_OK) {
+            case_info o = {asset.meta.patch_count, asset.meta.matrix_size, asset.meta.channel_count,
+                           asset.meta.tile_size, 7};
+            fprintf(stderr, "checking %s (N %u, M %u, BC1 rule %u)\n", path, o.n, o.m, asset.meta.bc1_decoder);
+            check_asset(&asset, &o);
+        }
+        radm_file_unmap(&bytes);
+    }
 }
 
 static void test_gl_matches_cpu(void)
@@ -451,5 +491,5 @@ static void test_gl_release_context(void)
     ctx = NULL;
 }
 
-RADM_TESTS(test_gl_matches_cpu, test_gl_textures_compressed, test_gl_damaged_refused_before_gl,
+RADM_TESTS(test_gl_matches_cpu, test_gl_matches_cpu_on_files, test_gl_textures_compressed, test_gl_damaged_refused_before_gl,
            test_gl_missing_s3tc, test_gl_mesa_rule_matches_llvmpipe, test_gl_release_context)
