@@ -120,6 +120,12 @@ static void ff_progress_cb(void *user, double frac)
     if (frac > 0 && frac < 1) p->o->progress(p->o->progress_user, "form factors", frac);
 }
 
+static void tr_progress_cb(void *user, double frac)
+{
+    ff_progress *p = user;
+    if (frac > 0 && frac < 1) p->o->progress(p->o->progress_user, "transfer", frac);
+}
+
 radm_result radm_bake_run(const radm_scene *scene, const radm_bake_options *opts,
                           radm_bake_result *out, radm_error *err)
 {
@@ -174,6 +180,8 @@ radm_result radm_bake_run(const radm_scene *scene, const radm_bake_options *opts
     to.threads = o.threads;
     to.force_rgb = o.force_rgb;
     to.no_analysis = 1;
+    to.progress = o.progress ? tr_progress_cb : NULL;
+    to.progress_user = &fp;
     r = radm_transfer_compute(out->F, &out->patches, &to, &out->transfer, err);
     stage_end(&sc, "transfer");
     if (r) return r;

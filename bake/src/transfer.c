@@ -246,7 +246,10 @@ radm_result radm_transfer_compute(const float *F, const radm_patch_set *set,
                *W3 = malloc(nn * sizeof(double));
         if (!W1 || !W2 || !W3) r = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "transfer", UINT64_MAX,
                                                   "float64 work matrices for %u patches", n);
-        for (int c = 0; c < nc && !r; c++) r = channel_f64(F, set, c, o.bounces, out->T[c], W1, W2, W3, o.threads, err);
+        for (int c = 0; c < nc && !r; c++) {
+            r = channel_f64(F, set, c, o.bounces, out->T[c], W1, W2, W3, o.threads, err);
+            if (o.progress) o.progress(o.progress_user, (double)(c + 1) / nc);
+        }
         free(W1);
         free(W2);
         free(W3);
@@ -267,8 +270,10 @@ radm_result radm_transfer_compute(const float *F, const radm_patch_set *set,
                         K[(size_t)i * n + j] = K[(size_t)j * n + i] = v;
                     }
         }
-        for (int c = 0; c < nc && !r; c++)
+        for (int c = 0; c < nc && !r; c++) {
             r = channel_f32(F, K, set, c, o.bounces, out->T[c], W1, W2, o.threads, err);
+            if (o.progress) o.progress(o.progress_user, (double)(c + 1) / nc);
+        }
         free(K);
         free(W1);
         free(W2);

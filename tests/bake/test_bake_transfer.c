@@ -343,5 +343,61 @@ static void test_memory_guard(void)
     ts_free(s);
 }
 
-RADM_TESTS(test_stiff_box, test_series_precision, test_cornell_scales, test_sealed_rooms,
+typedef struct prog_log {
+    char names[64][16];
+    double frac[64];
+    int count;
+} prog_log;
+
+static void on_progress(void *user, const char *stage, double fraction)
+{
+    prog_log *l = user;
+    if (l->count < 64) {
+        snprintf(l->names[l->count], sizeof l->names[0], "%s", stage);
+        l->frac[l->count++] = fraction;
+    }
+}
+
+static void test_progress_and_stages(void)
+{
+    radm_scene *s = ts_cornell(1e-3);
+    prog_log log;
+    memset(&log, 0, sizeof log);
+    radm_bake_options o = {0};
+    o.target_patches = 400;
+    o.progress = on_progress;
+    o.progress_user = &log;
+    radm_bake_result r;
+    radm_error err = {0};
+    CHECK_EQ_INT(radm_bake_run(s, &o, &r, &err), RADM_OK);
+    static const char *want[5] = {"voxelise", "embree", "form factors", "transfer", "analysis"};
+    CHECK_EQ_INT(r.stage_count, 5);
+    for (int k = 0; k < r.stage_count && k < 5; k++) {
+        CHECK_EQ_STR(r.stages[k].name, want[k]);
+        CHECK(r.stages[k].seconds >= 0 && r.stages[k].peak_rss > 0);
+    }
+    /* Every stage reports 0 first and 1 last, fractions never go back. */
+    int stage = -1;
+    double last = -1;
+    for (int k = 0; k < log.count; k++) {
+        if (log.frac[k] == 0.0) {
+            stage++;
+            CHECK(stage < 5);
+            if (stage < 5) CHECK_EQ_STR(log.names[k], want[stage]);
+            last = 0;
+            continue;
+        }
+        CHECK(stage >= 0 && stage < 5);
+        if (stage >= 0 && stage < 5) CHECK_EQ_STR(log.names[k], want[stage]);
+        CHECK(log.frac[k] >= last && log.frac[k] <= 1.0);
+        last = log.frac[k];
+    }
+    CHECK_EQ_INT(stage, 4);
+    CHECK(r.patches.count > 300 && r.patches.count < 500);
+    CHECK(r.transfer.truncation > RADM_TRUNCATION_WARN); /* Cornell at 3 bounces: warn */
+    radm_bake_result_free(&r);
+    ts_free(s);
+}
+
+RADM_TESTS(test_stiff_box, test_progress_and_stages, test_series_precision, test_cornell_scales, test_sealed_rooms,
            test_black_scene, test_single_patch_and_odd_n, test_threads_identical, test_memory_guard)

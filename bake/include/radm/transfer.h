@@ -35,6 +35,8 @@ typedef struct radm_transfer_options {
     radm_precision precision;  /* default float32 */
     int threads;               /* pthreads for the products (0 = all cores); bytes do not depend on it */
     int force_rgb;             /* 1: three channels even when all albedos are grey */
+    void (*progress)(void *user, double fraction); /* after each channel; may be NULL */
+    void *progress_user;
     int no_analysis;           /* 1: skip spectral radius and truncation (call
                                   radm_transfer_analyse yourself, e.g. to time it apart) */
 } radm_transfer_options;
