@@ -1,6 +1,7 @@
 /* The bake facade: stages, timings, the memory guard. */
 #include "radm/bake.h"
 
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -136,12 +137,40 @@ radm_result radm_bake_run(const radm_scene *scene, const radm_bake_options *opts
     if (!scene)
         return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "bake", UINT64_MAX, "no scene");
     stage_clock sc = {out, &o, 0, 0};
+    radm_result r;
+
+    /* Guard before voxelising: the expected N is the target, or the surface
+     * area over the voxel face area; refuse at once when even 80% of it would
+     * not fit, instead of after minutes of work. */
+    {
+        double expect = o.target_patches ? (double)o.target_patches : 1024.0;
+        if (o.voxel_size > 0) {
+            double area = 0;
+            for (uint32_t t = 0; t < scene->triangle_count; t++) {
+                const float *p = scene->positions + 9 * (size_t)t;
+                double e1[3] = {p[3] - p[0], p[4] - p[1], p[5] - p[2]};
+                double e2[3] = {p[6] - p[0], p[7] - p[1], p[8] - p[2]};
+                double c0 = e1[1] * e2[2] - e1[2] * e2[1], c1 = e1[2] * e2[0] - e1[0] * e2[2],
+                       c2 = e1[0] * e2[1] - e1[1] * e2[0];
+                area += 0.5 * sqrt(c0 * c0 + c1 * c1 + c2 * c2);
+            }
+            expect = area / (o.voxel_size * o.voxel_size);
+        }
+        if (expect * 0.8 > 4.0e9) expect = 4.0e9 / 0.8;
+        uint32_t n0 = (uint32_t)(expect * 0.8);
+        int ch0 = o.force_rgb ? 3 : 1;
+        if (n0 > 1) {
+            r = radm_bake_check(n0, scene->triangle_count, ch0, &o, &out->bytes_needed,
+                                &out->bytes_available, err);
+            if (r) return r;
+        }
+    }
 
     stage_begin(&sc, "voxelise");
     radm_patch_options po = {0};
     po.voxel_size = o.voxel_size;
     po.target_patches = o.target_patches;
-    radm_result r = radm_patches_build(scene, &po, &out->patches, err);
+    r = radm_patches_build(scene, &po, &out->patches, err);
     stage_end(&sc, "voxelise");
     if (r) return r;
     uint32_t n = out->patches.count;

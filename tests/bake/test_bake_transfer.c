@@ -338,7 +338,16 @@ static void test_memory_guard(void)
     memset(&err, 0, sizeof err);
     CHECK_EQ_INT(radm_bake_run(s, &bo, &r, &err), RADM_ERROR_TOO_LARGE);
     CHECK(r.F == NULL);
-    CHECK(r.patches.count > 0);
+    CHECK(strstr(err.message, "max-memory") != NULL);
+    radm_bake_result_free(&r);
+    /* A target of 10^6 patches is refused before voxelising: no patches made. */
+    bo.voxel_size = 0;
+    bo.target_patches = 1000000;
+    bo.max_memory = 0;
+    memset(&err, 0, sizeof err);
+    CHECK_EQ_INT(radm_bake_run(s, &bo, &r, &err), RADM_ERROR_TOO_LARGE);
+    CHECK_EQ_INT(r.patches.count, 0);
+    CHECK_EQ_INT(r.stage_count, 0);
     radm_bake_result_free(&r);
     ts_free(s);
 }
