@@ -272,6 +272,37 @@ static void test_odd_size(void)
     radm_compressed_free(&c);
 }
 
+/* Edge tiles are clipped to the padded size; the cut into tiles changes
+ * nothing in the decoded transfer. */
+static void test_clipped_tiles(void)
+{
+    const uint32_t m = 18; /* padded 20: tiles of 8 give 8, 8, 4 */
+    float T[18 * 18], A[18 * 18], B[18 * 18];
+    for (uint32_t i = 0; i < m; i++)
+        for (uint32_t j = 0; j < m; j++) T[i * m + j] = i == j ? 0.0f : 0.01f / (1.0f + (float)((i * 7 + j * 3) % 11));
+    const float *Tp[1] = {T};
+    float *Ap[1] = {A}, *Bp[1] = {B};
+    radm_compress_options o;
+    memset(&o, 0, sizeof o);
+    o.threshold = INFINITY;
+    radm_compressed a, b;
+    radm_error err;
+    memset(&err, 0, sizeof err);
+    CHECK_EQ_INT(radm_compress(Tp, m, 1, NULL, &o, &a, &err), RADM_OK);
+    o.tile_size = 8;
+    CHECK_EQ_INT(radm_compress(Tp, m, 1, NULL, &o, &b, &err), RADM_OK);
+    CHECK_EQ_INT(a.tiles_per_side, 1);
+    CHECK_EQ_INT(b.tiles_per_side, 3);
+    CHECK_EQ_INT(b.blocks_bytes, a.blocks_bytes); /* every tile has transfer */
+    /* tile (2, 0) is 4 wide and 8 high: 2 blocks; tile (2, 2) one block */
+    CHECK_EQ_INT(b.tile_offset[2 * 3 + 2], b.blocks_bytes - 8);
+    radm_compressed_decode(&a, Ap);
+    radm_compressed_decode(&b, Bp);
+    CHECK(memcmp(A, B, sizeof A) == 0);
+    radm_compressed_free(&a);
+    radm_compressed_free(&b);
+}
+
 static void test_orders_are_permutations(void)
 {
     ensure_scenes();
@@ -306,4 +337,5 @@ static void test_orders_are_permutations(void)
 
 RADM_TESTS(test_default_error_bounds, test_threads_same_bytes, test_grey_one_channel,
            test_no_sparse_above_max, test_empty_tiles_absent, test_split_rules,
-           test_not_finite_refused, test_odd_size, test_orders_are_permutations)
+           test_not_finite_refused, test_odd_size, test_clipped_tiles,
+           test_orders_are_permutations)
