@@ -74,10 +74,13 @@ uint64_t radm_available_memory(void);
 radm_result radm_bake_check(uint32_t n, uint32_t triangles, int channels, const radm_bake_options *opts,
                             uint64_t *needed, uint64_t *limit, radm_error *err);
 
-/* Runs voxelise -> (guard) -> embree -> form factors -> transfer ->
- * analysis. On failure returns the code, fills err (the guard's refusal
- * comes before any N^2 allocation) and leaves *out freed but with the
- * stages that ran and patches.count filled, so a caller can report them. */
+/* Runs (guard on the expected N) -> voxelise -> (guard on the real N) ->
+ * embree -> form factors -> transfer -> analysis. The first guard uses the
+ * target count, or the surface area / voxel_size^2, so a hopeless request is
+ * refused at once; the second comes before any N^2 allocation. On failure
+ * returns the code and fills err; *out keeps what was made so far (stages
+ * that ran, the patches) and must still be released with
+ * radm_bake_result_free. scene and opts are only read. */
 radm_result radm_bake_run(const radm_scene *scene, const radm_bake_options *opts,
                           radm_bake_result *out, radm_error *err);
 
