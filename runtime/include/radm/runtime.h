@@ -18,9 +18,10 @@
  * get B = D (+ E). A 1-channel file applies its one matrix to R, G and B.
  *
  * Exactness: the dense entries are exactly the ones radm_decode_entry()
- * gives; each block of 4 x 4 entries is decoded once per frame into a
- * palette of 4 floats per channel and applied to 4 columns of x. Sums run in
- * float32 in a fixed order (columns left to right, dense then sparse), so a
+ * gives (the palette tables are built from radm_bc1_palette and
+ * radm_logcode_table at create); each block of 4 x 4 entries is decoded once
+ * per frame into a palette of 4 floats per channel and applied to 4 columns
+ * of x. Sums run in float32 in a fixed order (dense then sparse), so a
  * frame's result does not depend on the thread count.
  *
  * The asset (and the bytes it views) must outlive the runtime: the dense
@@ -45,6 +46,9 @@ typedef struct radm_runtime radm_runtime;
  * processors (at most 64). Allocates every buffer a frame needs here, starts
  * the persistent thread pool, and checks what radm_parse cannot know to be
  * usable here (the dense codec and decoder rule are ones this build decodes).
+ * On x86 processors with AVX2 and FMA the frame kernel uses them (the sums
+ * then run in a different but equally fixed order); the environment variable
+ * RADM_RUNTIME_SIMD=0, read here, forces the portable kernel.
  * Returns RADM_ERROR_UNSUPPORTED / RADM_ERROR_OUT_OF_MEMORY with err filled. */
 radm_result radm_runtime_create(const radm_asset *asset, uint32_t threads, radm_runtime **out,
                                 radm_error *err);
@@ -107,6 +111,8 @@ typedef struct radm_light {
  * patch (direct[N * 3], patch order):
  *   RADM_FEED_DIRECT:   D = albedo * (sum of the lights' irradiance
  *                        + sum over emitter columns of F[p][e] * E[e]);
+ *                        patches outside the matrix have no emitter column
+ *                        entries and get the lights' part only;
  *   RADM_FEED_EMISSION: D = E + albedo * (sum of the lights' irradiance).
  * Each light is evaluated at the patch's face centre with its outward normal;
  * shadows come from a 3-D DDA march through the voxel grid from the face
