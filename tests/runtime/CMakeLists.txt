@@ -1,6 +1,9 @@
 # Runtime tests: the CPU runtime against the container's entry decode, the GL
 # runtime against the CPU one under Mesa llvmpipe (headless EGL), and the
 # benchmarks (label "bench": run them by hand, see docs/BENCHMARKS.md).
+if(NOT TARGET radm_gl)
+  return() # RADM_BUILD_GL=OFF: no runtime to test
+endif()
 radm_add_test(runtime_cpu SOURCES test_runtime_cpu.c synth.c LIBS radm_gl radm Threads::Threads)
 # The same program on the portable kernel (the AVX2 one is the default where the CPU has it).
 add_test(NAME runtime_cpu_portable COMMAND runtime_cpu)
