@@ -36,6 +36,7 @@ if(TARGET radm_cli)
   radm_add_test(gltf_write SOURCES test_gltf_write.c ${PROJECT_SOURCE_DIR}/tools/radm/gltf_cli.c
                 LIBS radm_gltf radm_cli radm LABELS gltf TIMEOUT 120)
   target_include_directories(gltf_write PRIVATE ${PROJECT_SOURCE_DIR}/tools/radm)
+  set_tests_properties(gltf_write PROPERTIES FIXTURES_SETUP gltf_baked)
   if(RADM_NODE AND EXISTS ${GLTF_NODE_DIR}/validate.mjs AND EXISTS ${GLTF_NODE_DIR}/node_modules/gltf-validator)
     # The Khronos validator on what gltf_write wrote: zero errors, zero warnings.
     add_test(NAME gltf_write_validator
@@ -43,7 +44,6 @@ if(TARGET radm_cli)
                      ${CMAKE_CURRENT_BINARY_DIR}/baked/cornell-baked.gltf
                      ${CMAKE_CURRENT_BINARY_DIR}/baked/box-baked.glb
                      ${CMAKE_CURRENT_BINARY_DIR}/baked/box-embedded.glb)
-    set_tests_properties(gltf_write PROPERTIES FIXTURES_SETUP gltf_baked)
     # The extension's JSON schema (ajv) on its example and on what was written.
     if(EXISTS ${GLTF_NODE_DIR}/node_modules/ajv)
       add_test(NAME gltf_extension_schema
@@ -79,5 +79,21 @@ if(TARGET radm_tool)
                      -DFILE=${ASSIMP_GLTF}/BoxTextured-glTF-Binary/BoxTextured.glb
                      -P ${CMAKE_CURRENT_SOURCE_DIR}/info_box.cmake)
     set_tests_properties(gltf_info_box_json PROPERTIES LABELS gltf)
+    if(TARGET gltf_write)
+      # The baked Cornell box when examples/cornell exists, else the box.
+      if(EXISTS ${PROJECT_SOURCE_DIR}/examples/cornell/cornell.gltf)
+        set(_baked cornell-baked.gltf)
+        set(_radm cornell-baked.radm)
+      else()
+        set(_baked box-baked.glb)
+        set(_radm box.radm)
+      endif()
+      add_test(NAME gltf_validate_cli_moved_radm
+               COMMAND ${CMAKE_COMMAND} -DRADM=$<TARGET_FILE:radm_tool>
+                       -DGLTF=${CMAKE_CURRENT_BINARY_DIR}/baked/${_baked}
+                       -DRADMFILE=${CMAKE_CURRENT_BINARY_DIR}/baked/${_radm}
+                       -P ${CMAKE_CURRENT_SOURCE_DIR}/validate_moved.cmake)
+      set_tests_properties(gltf_validate_cli_moved_radm PROPERTIES LABELS gltf FIXTURES_REQUIRED gltf_baked)
+    endif()
   endif()
 endif()

@@ -415,8 +415,6 @@ static size_t make_png(const uint8_t *rgb, uint32_t w, uint32_t h, uint8_t *out)
     be32(ihdr, w);
     be32(ihdr + 4, h);
     ihdr[8] = 8; ihdr[9] = 2; ihdr[10] = 0; ihdr[11] = 0; ihdr[12] = 0;
-    const uint8_t *chunks[2] = {ihdr, NULL};
-    (void)chunks;
     /* IHDR */
     be32(out + o, 13);
     memcpy(out + o + 4, "IHDR", 4);
