@@ -309,6 +309,18 @@ void radm_transfer_apply(const radm_transfer *t, const float *D, double *B)
         }
 }
 
+void radm_transfer_direct_emission(const float *F, const radm_patch_set *set, double *D)
+{
+    uint32_t n = set->count;
+    for (uint32_t i = 0; i < n; i++) {
+        const float *row = F + (size_t)i * n;
+        double acc[3] = {0, 0, 0};
+        for (uint32_t j = 0; j < n; j++)
+            for (int c = 0; c < 3; c++) acc[c] += (double)row[j] * set->patches[j].emission[c];
+        for (int c = 0; c < 3; c++) D[(size_t)i * 3 + c] = set->patches[i].albedo[c] * acc[c];
+    }
+}
+
 void radm_transfer_free(radm_transfer *t)
 {
     if (!t) return;

@@ -93,6 +93,19 @@ static void test_stiff_box(void)
             b3.transfer.truncation, b3.transfer.truncation_estimated);
     CHECK(e32 < 1e-3);
     CHECK(e64 < 1e-6);
+    /* Way (b): B = E + D + T D with D = diag(rho) F E, the first bounce exact. */
+    double *Db = malloc(sizeof(double) * 3 * n), *Bb = malloc(sizeof(double) * 3 * n);
+    float *Dbf = malloc(sizeof(float) * 3 * n);
+    radm_transfer_direct_emission(inf.F, &inf.patches, Db);
+    for (uint32_t k = 0; k < 3 * n; k++) Dbf[k] = (float)Db[k];
+    radm_transfer_apply(&inf.transfer, Dbf, Bb);
+    for (uint32_t k = 0; k < 3 * n; k++) Bb[k] += D[k];
+    double eb = max_rel(Bb, Bref, n);
+    fprintf(stderr, "  way (b) E + D + T D vs reference: rel %.2e\n", eb);
+    CHECK(eb < 1e-3);
+    free(Db);
+    free(Bb);
+    free(Dbf);
     CHECK(inf.transfer.spectral_radius > 0.97 && inf.transfer.spectral_radius < 0.99 + 1e-6);
     CHECK_EQ_INT(inf.transfer.truncation == 0.0, 1);
     CHECK(b3.transfer.truncation > 0.5);   /* 3 bounces leave most of the light out here */

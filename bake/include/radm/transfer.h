@@ -79,6 +79,12 @@ radm_result radm_transfer_analyse(const float *F, const radm_patch_set *set, int
  * accumulation; a grey transfer applies T[0] to all three channels). */
 void radm_transfer_apply(const radm_transfer *t, const float *D, double *B);
 
+/* The first bounce of the patches' own emission, exactly (no matrix
+ * compression): D_c = diag(albedo_c) F E_c, n x 3 doubles. For the
+ * mission's way (b) the runtime then evaluates B = E + D + T D, with D here
+ * plus the punctual lights' direct light (computed by the caller). */
+void radm_transfer_direct_emission(const float *F, const radm_patch_set *set, double *D);
+
 void radm_transfer_free(radm_transfer *t);
 
 #ifdef __cplusplus
