@@ -1,5 +1,8 @@
 # The outside contract of the `radm` command itself (../shared/INTERFACE.md):
 # help, version and the usage-error exit status.
+if(NOT TARGET radm_tool)
+  return()  # engine-only build (RADM_BUILD_TOOLS=OFF): no command to test
+endif()
 set(RADM_BIN $<TARGET_FILE:radm_tool>)
 add_test(NAME cli_help COMMAND ${RADM_BIN} --help)
 set_tests_properties(cli_help PROPERTIES PASS_REGULAR_EXPRESSION "usage: radm COMMAND")
