@@ -304,7 +304,7 @@ class Radm:
             need(len(p) == 40 + a + b and a >= 1 and b"\0" not in p[40:], "12.1", None, "PROV")
         s = self.sections.get(b"STAT")
         if s is not None:
-            need(len(s) % 32 == 0 and len(s) > 0, "12.2", None, "STAT size")
+            need(len(s) % 32 == 0 and 0 < len(s) <= 32 * 256, "12.2", None, "STAT size")
             names = set()
             for i in range(len(s) // 32):
                 raw = s[32 * i:32 * i + 24]

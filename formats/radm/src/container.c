@@ -955,9 +955,11 @@ static int check_provenance(checker *c, const radm_section_info *s)
 static int check_stats(checker *c, const radm_section_info *s)
 {
     const char *w = "section STAT";
-    if (s->size == 0 || s->size % RADM_STAT_SIZE != 0 || s->size / RADM_STAT_SIZE > 0xFFFFFFFFu) {
-        problem(c, RADM_PROBLEM_STAT_FIELD, w, s->offset, "STAT has %llu bytes, not a positive multiple of 32",
-                (unsigned long long)s->size);
+    /* The cap keeps the name-uniqueness check (quadratic) cheap on any input. */
+    if (s->size == 0 || s->size % RADM_STAT_SIZE != 0 || s->size / RADM_STAT_SIZE > RADM_MAX_STATS) {
+        problem(c, RADM_PROBLEM_STAT_FIELD, w, s->offset,
+                "STAT has %llu bytes, not a positive multiple of 32 up to %u entries",
+                (unsigned long long)s->size, RADM_MAX_STATS);
         return 0;
     }
     uint32_t n = (uint32_t)(s->size / RADM_STAT_SIZE);

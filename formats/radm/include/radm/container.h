@@ -46,7 +46,8 @@ extern const uint8_t radm_magic[RADM_MAGIC_SIZE]; /* 89 52 41 44 4D 0D 0A 1A */
 #define RADM_META_SIZE 144u             /* [5] */
 #define RADM_PATCH_SIZE 40u             /* [6] */
 #define RADM_TILE_ENTRY_SIZE 16u        /* [8] */
-#define RADM_STAT_SIZE 32u              /* [12] */
+#define RADM_STAT_SIZE 32u              /* [12.2] */
+#define RADM_MAX_STATS 256u             /* [12.2] entries in STAT at most */
 #define RADM_MAX_TILE_SIZE 16384u       /* [5] */
 #define RADM_MAX_GRID_DIM (1u << 20)    /* [5] so voxel linear indices fit 60 bits */
 #define RADM_BOUNCES_INFINITE 0xFFFFFFFFu
