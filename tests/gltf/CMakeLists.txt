@@ -10,6 +10,17 @@ add_executable(radm_gltf_probe gltf_probe.c)
 target_link_libraries(radm_gltf_probe PRIVATE radm_gltf)
 radm_defaults(radm_gltf_probe)
 
+# libFuzzer target (clang, -DRADM_FUZZ=ON): `radm_fuzz_gltf -max_len=65536
+# /usr/share/assimp/models/glTF2/...`. gltf_mutate replays truncations and
+# mutations of real files under the normal test runner.
+if(RADM_FUZZ)
+  add_executable(radm_fuzz_gltf fuzz_gltf_import.c)
+  target_link_libraries(radm_fuzz_gltf PRIVATE radm_gltf)
+  target_compile_options(radm_fuzz_gltf PRIVATE -fsanitize=fuzzer)
+  target_link_options(radm_fuzz_gltf PRIVATE -fsanitize=fuzzer)
+  radm_defaults(radm_fuzz_gltf)
+endif()
+
 radm_add_test(gltf_sha256 SOURCES test_sha256.c LIBS radm_gltf LABELS gltf)
 radm_add_test(gltf_mutate SOURCES test_gltf_mutate.c LIBS radm_gltf LABELS gltf TIMEOUT 600)
 radm_add_test(gltf_import SOURCES test_gltf_import.c LIBS radm_gltf radm LABELS gltf TIMEOUT 120)
