@@ -291,8 +291,8 @@ const char *radm_problem_spec(radm_problem_id id);
 
 /* The BC1 blocks of tile (tile_x, tile_y): a view into the DENS payload, in
  * row-major block order, ready for glCompressedTexImage2D. Sets *bytes to
- * their size. Returns NULL (and *bytes = 0) for an absent (all-zero) tile.
- * Asserts the tile coordinates are in range. */
+ * their size. Returns NULL (and *bytes = 0) for an absent (all-zero) tile
+ * and for coordinates outside tiles_x x tiles_y. */
 const uint8_t *radm_tile_blocks(const radm_asset *asset, uint32_t tile_x, uint32_t tile_y,
                                 size_t *bytes);
 
