@@ -1,0 +1,79 @@
+/* imgdiff.c: `radm_test_imgdiff A B [--rms X] [--max Y] [--size WxH]`:
+ * reads two images through radm_image (OpenImageIO), prints their
+ * difference as one line of JSON, and exits 1 when the sizes differ or the
+ * relative RMS difference exceeds X or the largest per-value difference
+ * exceeds Y (both relative to the RMS of B). Values as the files hold them
+ * (linear for EXR). */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "radm/image.h"
+
+int main(int argc, char **argv)
+{
+    if (argc < 3) {
+        fprintf(stderr, "usage: radm_test_imgdiff A B [--rms X] [--max Y] [--size WxH]\n");
+        return 2;
+    }
+    double rms_tol = INFINITY, max_tol = INFINITY;
+    unsigned want_w = 0, want_h = 0;
+    for (int i = 3; i + 1 < argc; i += 2) {
+        if (strcmp(argv[i], "--rms") == 0)
+            rms_tol = atof(argv[i + 1]);
+        else if (strcmp(argv[i], "--max") == 0)
+            max_tol = atof(argv[i + 1]);
+        else if (strcmp(argv[i], "--size") == 0 && sscanf(argv[i + 1], "%ux%u", &want_w, &want_h) == 2)
+            ;
+        else {
+            fprintf(stderr, "imgdiff: bad option %s\n", argv[i]);
+            return 2;
+        }
+    }
+    float *a = NULL, *b = NULL;
+    uint32_t aw, ah, bw, bh;
+    radm_error err;
+    memset(&err, 0, sizeof err);
+    char buf[600];
+    if (radm_image_read(argv[1], &a, &aw, &ah, &err) != RADM_OK ||
+        radm_image_read(argv[2], &b, &bw, &bh, &err) != RADM_OK) {
+        fprintf(stderr, "imgdiff: %s\n", radm_error_format(&err, buf, sizeof buf));
+        return 1;
+    }
+    int bad = 0;
+    if (aw != bw || ah != bh || (want_w && (aw != want_w || ah != want_h))) {
+        fprintf(stderr, "imgdiff: sizes %ux%u and %ux%u (want %ux%u)\n", aw, ah, bw, bh, want_w,
+                want_h);
+        return 1;
+    }
+    const size_t n = (size_t)aw * ah * 3;
+    double sd = 0.0, sb = 0.0, mx = 0.0;
+    size_t at = 0;
+    for (size_t i = 0; i < n; i++) {
+        double d = (double)a[i] - b[i];
+        sd += d * d;
+        sb += (double)b[i] * b[i];
+        if (fabs(d) > mx || d != d) {
+            mx = d != d ? INFINITY : fabs(d);
+            at = i;
+        }
+    }
+    const double ref = sqrt(sb / (double)n);
+    const double rel_rms = ref > 0.0 ? sqrt(sd / (double)n) / ref : (sd > 0.0 ? INFINITY : 0.0);
+    const double max_rel = ref > 0.0 ? mx / ref : (mx > 0.0 ? INFINITY : 0.0);
+    printf("{\"width\":%u,\"height\":%u,\"rel_rms\":%.6g,\"max_rel\":%.6g,\"max_at\":[%zu,%zu,%zu]}\n",
+           aw, ah, rel_rms, max_rel, (at / 3) % aw, (at / 3) / aw, at % 3);
+    if (!(rel_rms <= rms_tol)) {
+        fprintf(stderr, "imgdiff: relative RMS difference %.6g above %.6g\n", rel_rms, rms_tol);
+        bad = 1;
+    }
+    if (!(max_rel <= max_tol)) {
+        fprintf(stderr, "imgdiff: largest difference %.6g (relative to the RMS) above %.6g\n",
+                max_rel, max_tol);
+        bad = 1;
+    }
+    free(a);
+    free(b);
+    return bad;
+}
