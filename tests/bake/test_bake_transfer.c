@@ -421,5 +421,58 @@ static void test_progress_and_stages(void)
     ts_free(s);
 }
 
-RADM_TESTS(test_stiff_box, test_progress_and_stages, test_series_precision, test_cornell_scales, test_sealed_rooms,
+/* Known limit: a floor and ceiling slab running under the shared wall put
+ * one triangle piece on both sides of it inside the wall's voxels; that piece
+ * is one patch, so a little light crosses (measured 0.6% of the lit room's
+ * mean at the worst dark patch). Separate floors per room (test_sealed_rooms)
+ * leak exactly nothing. This guards the bound until pieces are cut by walls. */
+static void test_shared_slab_leak_bound(void)
+{
+    radm_scene *s = ts_new();
+    uint32_t w = ts_material(s, 0.8f, 0.8f, 0.8f, 0, 0, 0, 0), l = ts_material(s, 0.8f, 0.8f, 0.8f, 5, 5, 5, 0);
+    double c1[3] = {0.5, 0.5, 0.5}, c2[3] = {1.52, 0.5, 0.5};
+    double fl[4][3] = {{0, 0, 0}, {2.02, 0, 0}, {2.02, 0, 1}, {0, 0, 1}};
+    double ce[4][3] = {{0, 1, 0}, {2.02, 1, 0}, {2.02, 1, 1}, {0, 1, 1}};
+    double bk[4][3] = {{0, 0, 1}, {2.02, 0, 1}, {2.02, 1, 1}, {0, 1, 1}};
+    double fr[4][3] = {{0, 0, 0}, {2.02, 0, 0}, {2.02, 1, 0}, {0, 1, 0}};
+    double x0[4][3] = {{0, 0, 0}, {0, 1, 0}, {0, 1, 1}, {0, 0, 1}};
+    double x3[4][3] = {{2.02, 0, 0}, {2.02, 1, 0}, {2.02, 1, 1}, {2.02, 0, 1}};
+    double wa[4][3] = {{1, 0, 0}, {1, 1, 0}, {1, 1, 1}, {1, 0, 1}};
+    double wb[4][3] = {{1.02, 0, 0}, {1.02, 1, 0}, {1.02, 1, 1}, {1.02, 0, 1}};
+    double li[4][3] = {{0.4, 0.99, 0.4}, {0.6, 0.99, 0.4}, {0.6, 0.99, 0.6}, {0.4, 0.99, 0.6}};
+    double below[3] = {0.5, 0, 0.5};
+    ts_quad(s, fl[0], fl[1], fl[2], fl[3], w, c1);
+    ts_quad(s, ce[0], ce[1], ce[2], ce[3], w, c1);
+    ts_quad(s, bk[0], bk[1], bk[2], bk[3], w, c1);
+    ts_quad(s, fr[0], fr[1], fr[2], fr[3], w, c1);
+    ts_quad(s, x0[0], x0[1], x0[2], x0[3], w, c1);
+    ts_quad(s, x3[0], x3[1], x3[2], x3[3], w, c2);
+    ts_quad(s, wa[0], wa[1], wa[2], wa[3], w, c1);
+    ts_quad(s, wb[0], wb[1], wb[2], wb[3], w, c2);
+    ts_quad(s, li[0], li[1], li[2], li[3], l, below);
+    radm_bake_result r;
+    CHECK(bake(s, 0.1, RADM_BOUNCES_INF, RADM_PRECISION_FLOAT32, 2, &r));
+    uint32_t n = r.patches.count;
+    float *Df;
+    double *D = emission_d(&r.patches, &Df), *B = malloc(sizeof(double) * 3 * n);
+    radm_transfer_apply(&r.transfer, Df, B);
+    double dmax = 0, lit = 0;
+    int nl = 0;
+    for (uint32_t i = 0; i < n; i++) {
+        const radm_patch *P = &r.patches.patches[i];
+        if (P->point[0] > 1.03f) dmax = fmax(dmax, B[3 * i]);
+        else if (P->point[0] < 0.99f && P->emission[0] == 0) lit += B[3 * i], nl++;
+    }
+    double ratio = nl ? dmax / (lit / nl) : 1;
+    fprintf(stderr, "  shared slab: worst dark patch / lit mean = %.2e\n", ratio);
+    CHECK(ratio < 0.01);
+    CHECK(lit > 0);
+    free(D);
+    free(Df);
+    free(B);
+    radm_bake_result_free(&r);
+    ts_free(s);
+}
+
+RADM_TESTS(test_stiff_box, test_progress_and_stages, test_series_precision, test_cornell_scales, test_sealed_rooms, test_shared_slab_leak_bound,
            test_black_scene, test_single_patch_and_odd_n, test_threads_identical, test_memory_guard)
