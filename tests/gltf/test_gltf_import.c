@@ -554,6 +554,31 @@ static void test_texture_known_mean(void)
     radm_texture_sample(&s->textures[0], 0.125f, 0.25f, px);
     for (int c = 0; c < 3; c++) CHECK_NEAR(px[c], srgb_to_linear(rgb[c] / 255.0), 1e-5);
     radm_scene_free(s);
+
+    /* An image that is neither PNG nor JPEG (a GIF header here): one
+     * warning, and the material keeps its factor alone. */
+    FILE *f = fopen("textured.gltf", "rb");
+    char *text = calloc(1, 65536);
+    size_t n = f ? fread(text, 1, 65535, f) : 0;
+    if (f) fclose(f);
+    char *img = strstr(text, "data:image/png;base64,");
+    CHECK(n > 0 && img != NULL);
+    if (img) {
+        memcpy(img + strlen("data:image/png;base64,"), "R0lGODlh", 8);
+        write_text("gif.gltf", text);
+        s = load("gif.gltf", &err);
+        CHECK_MSG(s != NULL, "%s", err.message);
+        if (s) {
+            CHECK_EQ_INT(s->texture_count, 0);
+            CHECK_EQ_INT(s->materials[0].albedo_texture.texture, -1);
+            CHECK(s->warning_count >= 1);
+            float out[3];
+            radm_scene_albedo_at(s, 0, 0.3f, 0.3f, out);
+            CHECK_NEAR(out[0], 0.5, 1e-6);
+            radm_scene_free(s);
+        }
+    }
+    free(text);
 }
 
 static void test_texcoord_set_and_transform(void)

@@ -765,8 +765,13 @@ struct Loader {
         const char *name = nullptr;
         if (bytes.size() >= 8 && memcmp(bytes.data(), "\x89PNG\r\n\x1a\n", 8) == 0) name = "image.png";
         else if (bytes.size() >= 3 && bytes[0] == 0xFF && bytes[1] == 0xD8 && bytes[2] == 0xFF) name = "image.jpg";
-        if (!name)
-            fail(RADM_ERROR_UNSUPPORTED, iw, "not a PNG or JPEG image (%zu bytes)", bytes.size());
+        if (!name) {
+            // KTX2, WebP and the like come with extensions this importer
+            // does not decode: the material keeps its factor alone.
+            warn("%s is not a PNG or JPEG image (%zu bytes); the material's factor is used alone",
+                 iw.c_str(), bytes.size());
+            return -1;
+        }
         // OpenImageIO 2.4's PNG reader leaks (and libpng prints) when the
         // stream ends early or a chunk is damaged, so the chunk structure
         // and CRCs are checked here first; a JPEG must end with its EOI.
