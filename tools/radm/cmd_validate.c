@@ -60,12 +60,14 @@ static void on_gltf_problem(void *user, const char *file, const char *where, con
 static void validate_one(sink *s, const char *path)
 {
     s->file = path;
+    size_t before = s->problems;
     if (radm_cli_has_ext(path, ".gltf") || radm_cli_has_ext(path, ".glb")) {
 #ifdef RADM_HAVE_GLTF_CLI
         radm_validate_gltf(path, on_gltf_problem, s);
 #else
         emit(s, path, "file", "glTF support not built into this radm", NULL);
 #endif
+        if (s->problems == before && !s->json && !s->quiet) printf("%s: valid\n", path);
         return;
     }
     radm_file_bytes fb;
@@ -74,7 +76,6 @@ static void validate_one(sink *s, const char *path)
         emit(s, path, "file", err.message[0] ? err.message : radm_result_string(err.code), "io");
         return;
     }
-    size_t before = s->problems;
     radm_validate(fb.data, fb.size, on_problem, s);
     radm_file_unmap(&fb);
     if (s->problems == before && !s->json && !s->quiet) printf("%s: valid\n", path);
