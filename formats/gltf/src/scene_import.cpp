@@ -82,7 +82,7 @@ struct Loader {
     std::vector<radm_material> materials;
     std::vector<radm_texture> textures;
     std::vector<int> texture_map;  // glTF texture -> index in textures, -1 not yet
-    std::vector<radm_light> lights;
+    std::vector<radm_scene_light> lights;
     std::vector<radm_camera> cameras;
     uint32_t warnings = 0, degenerate = 0, skipped = 0;
     bool need_default_material = false;
@@ -667,10 +667,10 @@ struct Loader {
     {
         const tinygltf::Light &l = model.lights[li];
         std::string where = "/extensions/KHR_lights_punctual/lights/" + std::to_string(li);
-        radm_light out{};
-        if (l.type == "point") out.type = RADM_LIGHT_POINT;
-        else if (l.type == "spot") out.type = RADM_LIGHT_SPOT;
-        else if (l.type == "directional") out.type = RADM_LIGHT_DIRECTIONAL;
+        radm_scene_light out{};
+        if (l.type == "point") out.type = RADM_SCENE_LIGHT_POINT;
+        else if (l.type == "spot") out.type = RADM_SCENE_LIGHT_SPOT;
+        else if (l.type == "directional") out.type = RADM_SCENE_LIGHT_DIRECTIONAL;
         else fail(RADM_ERROR_MALFORMED, where + "/type", "unknown light type \"%s\"", l.type.c_str());
         for (int c = 0; c < 3; c++) out.color[c] = l.color.size() >= 3 ? (float)l.color[(size_t)c] : 1.0f;
         out.intensity = (float)l.intensity;
