@@ -50,7 +50,7 @@ uint64_t radm_bake_bytes(uint32_t n, uint32_t triangles, int channels, const rad
     uint64_t nn = (uint64_t)n * n;
     uint64_t bytes = nn * 4u;                                  /* F */
     bytes += radm_transfer_bytes(n, channels, &to);            /* T + work */
-    bytes += (uint64_t)n * (sizeof(radm_patch) + 512u);         /* patches, form-factor geometry */
+    bytes += (uint64_t)n * (sizeof(radm_bake_patch) + 512u);         /* patches, form-factor geometry */
     bytes += (uint64_t)triangles * 256u;                       /* Embree's BVH and buffers */
     return bytes;
 }

@@ -25,7 +25,7 @@ typedef struct ff_patch {
 struct radm_ff_context {
     uint32_t n;
     ff_patch *p;
-    float *area;       /* radm_patch.area of each patch */
+    float *area;       /* radm_bake_patch.area of each patch */
     radm_rt rt;
     int visibility;
     int quality;
@@ -243,7 +243,7 @@ radm_result radm_ff_context_create(const radm_scene *scene, const radm_patch_set
     double h = set->voxel_size;
     const double off = 1e-3; /* voxel units: off the surface, on the patch's side */
     for (uint32_t i = 0; i < set->count; i++) {
-        const radm_patch *P = &set->patches[i];
+        const radm_bake_patch *P = &set->patches[i];
         ff_patch *q = &c->p[i];
         c->area[i] = P->area;
         q->ax = P->axis / 2;

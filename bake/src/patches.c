@@ -402,7 +402,7 @@ static radm_result build_at(const radm_scene *s, double h, const double bmin[3],
         return radm_error_set(err, RADM_ERROR_TOO_LARGE, "", "voxelise", UINT64_MAX,
                               "%zu patches is too many", np);
     }
-    out->patches = np ? calloc(np, sizeof(radm_patch)) : NULL;
+    out->patches = np ? calloc(np, sizeof(radm_bake_patch)) : NULL;
     if (np && !out->patches) {
         free(recs.v);
         return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "voxelise", UINT64_MAX,
@@ -442,7 +442,7 @@ static radm_result build_at(const radm_scene *s, double h, const double bmin[3],
             a = b;
             continue;
         }
-        radm_patch *P = &out->patches[pi++];
+        radm_bake_patch *P = &out->patches[pi++];
         uint64_t key = recs.v[a].key;
         int code = (int)(key % 6u);
         uint64_t lin = key / 6u;
@@ -569,14 +569,14 @@ int32_t radm_patches_find(const radm_patch_set *set, int32_t i, int32_t j, int32
     uint32_t lo = 0, hi = set->count; /* lower bound: the first part of that face */
     while (lo < hi) {
         uint32_t mid = lo + (hi - lo) / 2;
-        const radm_patch *p = &set->patches[mid];
+        const radm_bake_patch *p = &set->patches[mid];
         uint64_t key = (((uint64_t)p->voxel[2] * set->dims[1] + (uint64_t)p->voxel[1]) * set->dims[0] +
                         (uint64_t)p->voxel[0]) * 6u + p->axis;
         if (key < want) lo = mid + 1;
         else hi = mid;
     }
     if (lo < set->count) {
-        const radm_patch *p = &set->patches[lo];
+        const radm_bake_patch *p = &set->patches[lo];
         uint64_t key = (((uint64_t)p->voxel[2] * set->dims[1] + (uint64_t)p->voxel[1]) * set->dims[0] +
                         (uint64_t)p->voxel[0]) * 6u + p->axis;
         if (key == want) return (int32_t)lo;
@@ -610,7 +610,7 @@ int32_t radm_patches_lookup(const radm_patch_set *set, const float p[3], const f
                     if (ring == 0 ? !centre : centre) continue;
                     int32_t q = radm_patches_find(set, v[0] + di, v[1] + dj, v[2] + dk, axis);
                     for (; q >= 0 && (uint32_t)q < set->count; q++) {
-                        const radm_patch *P = &set->patches[q];
+                        const radm_bake_patch *P = &set->patches[q];
                         if (P->voxel[0] != v[0] + di || P->voxel[1] != v[1] + dj ||
                             P->voxel[2] != v[2] + dk || P->axis != axis)
                             break;

@@ -140,7 +140,7 @@ radm_result radm_transfer_analyse(const float *F, const radm_patch_set *set, int
     for (int c = 0; c < nc; c++) {
         double sum = 0;
         for (uint32_t i = 0; i < n; i++) {
-            const radm_patch *P = &set->patches[i];
+            const radm_bake_patch *P = &set->patches[i];
             double d = 1.0;
             if (set->has_emission)
                 d = nc == 1 ? (double)P->emission[0] + P->emission[1] + P->emission[2] : P->emission[c];

@@ -8,7 +8,7 @@
 #include "radm/patches.h"
 #include "scenes.h"
 
-static uint64_t key_of(const radm_patch_set *ps, const radm_patch *p)
+static uint64_t key_of(const radm_patch_set *ps, const radm_bake_patch *p)
 {
     return (((((uint64_t)p->voxel[2] * ps->dims[1] + (uint64_t)p->voxel[1]) * ps->dims[0] +
               (uint64_t)p->voxel[0]) * 6u + p->axis) << 8) | p->part;
@@ -26,7 +26,7 @@ static void test_order_and_lookup(void)
     uint32_t unordered = 0, lookfail = 0, badarea = 0;
     double total_rect = 0, total_surf = 0;
     for (uint32_t i = 0; i < ps.count; i++) {
-        const radm_patch *p = &ps.patches[i];
+        const radm_bake_patch *p = &ps.patches[i];
         if (i && !(key_of(&ps, &ps.patches[i - 1]) < key_of(&ps, p))) unordered++;
         if (radm_patches_lookup(&ps, p->point, p->normal) != (int32_t)i) lookfail++;
         if (!(p->area > 0 && p->area <= 0.05 * 0.05 * (1 + 1e-5))) badarea++;
@@ -60,7 +60,7 @@ static void test_thin_wall_two_sides(void)
     CHECK_EQ_INT(radm_patches_build(s, &po, &ps, &err), RADM_OK);
     uint32_t px = 0, mxn = 0, same_voxel = 0;
     for (uint32_t i = 0; i < ps.count; i++) {
-        const radm_patch *p = &ps.patches[i];
+        const radm_bake_patch *p = &ps.patches[i];
         if (p->axis == 0) {
             px++;
             if (radm_patches_find(&ps, p->voxel[0], p->voxel[1], p->voxel[2], 1) >= 0) same_voxel++;
@@ -105,7 +105,7 @@ static void test_tilted_and_tiny(void)
     CHECK_REL(sb, want, 1e-5);
     if (a.count == b.count) {
         for (uint32_t i = 0; i < a.count; i++) {
-            const radm_patch *x = &a.patches[i], *y = &b.patches[i];
+            const radm_bake_patch *x = &a.patches[i], *y = &b.patches[i];
             CHECK_EQ_INT(x->axis, y->axis);
             CHECK_REL(x->surface_area, y->surface_area, 1e-4);
             CHECK_NEAR(x->albedo[1], 0.6, 1e-6);

@@ -198,7 +198,7 @@ static void test_sealed_rooms(void)
         CHECK_EQ_INT(radm_reference_solve(r.F, &r.patches, D, Bref, &err), RADM_OK);
         uint32_t dark = 0, lit_nonzero = 0, both_sides = 0;
         for (uint32_t i = 0; i < n; i++) {
-            const radm_patch *P = &r.patches.patches[i];
+            const radm_bake_patch *P = &r.patches.patches[i];
             /* The dark room's surfaces face into x > 1.02 (its wall at 1.02 faces +x). */
             int in_dark = P->point[0] > 1.01f;
             for (int c = 0; c < 3; c++) {
@@ -210,7 +210,7 @@ static void test_sealed_rooms(void)
         /* The shared wall: its two sides share voxels but keep their own patches. */
         uint32_t shared = 0;
         for (uint32_t i = 0; i < n; i++) {
-            const radm_patch *P = &r.patches.patches[i];
+            const radm_bake_patch *P = &r.patches.patches[i];
             if (P->axis == 0 && P->point[0] > 1.01f && P->point[0] < 1.05f) {
                 if (radm_patches_find(&r.patches, P->voxel[0], P->voxel[1], P->voxel[2], 1) >= 0) shared++;
             }
@@ -459,7 +459,7 @@ static void test_shared_slab_leak_bound(void)
     double dmax = 0, lit = 0;
     int nl = 0;
     for (uint32_t i = 0; i < n; i++) {
-        const radm_patch *P = &r.patches.patches[i];
+        const radm_bake_patch *P = &r.patches.patches[i];
         if (P->point[0] > 1.03f) dmax = fmax(dmax, B[3 * i]);
         else if (P->point[0] < 0.99f && P->emission[0] == 0) lit += B[3 * i], nl++;
     }

@@ -190,7 +190,7 @@ static void test_split_rules(void)
     for (size_t e = 0; e < (size_t)m * m; e++) mx = scene.T[0][e] > mx ? scene.T[0][e] : mx;
     o.threshold = 0.3 * mx;
     for (int rule = RADM_SPLIT_ZERO; rule <= RADM_SPLIT_CLAMP; rule++) {
-        o.split = (radm_split_rule)rule;
+        o.split = (radm_split)rule;
         radm_compressed c;
         double rms;
         CHECK_EQ_INT(run(&scene, 3, &o, &c, NULL, &rms, NULL), RADM_OK);

@@ -26,7 +26,7 @@ static uint32_t merge_groups(const radm_patch_set *ps, uint32_t *group)
 {
     uint32_t m = 0;
     for (uint32_t i = 0; i < ps->count; i++) {
-        const radm_patch *p = &ps->patches[i], *q = i ? &ps->patches[i - 1] : NULL;
+        const radm_bake_patch *p = &ps->patches[i], *q = i ? &ps->patches[i - 1] : NULL;
         if (q && memcmp(p->voxel, q->voxel, sizeof p->voxel) == 0 && p->axis == q->axis)
             group[i] = m - 1;
         else
@@ -71,7 +71,7 @@ radm_result mb_bake(const char *scene_path, uint32_t target, mb_result *out, rad
             garea[group[i]] += ps->patches[i].area;
         merged = calloc(m, sizeof(mb_patch));
         for (uint32_t i = 0; i < n0; i++) {
-            const radm_patch *p = &ps->patches[i];
+            const radm_bake_patch *p = &ps->patches[i];
             mb_patch *g = &merged[group[i]];
             wrow[i] = p->area / garea[group[i]];
             for (int d = 0; d < 3; d++) {

@@ -3,7 +3,7 @@
  *
  * Pipeline (radm_compress): one symmetric permutation (radm_reorder) puts the
  * M x M matrix in storage order; a threshold splits it into a dense part and a
- * sparse part (radm_split_rule); each channel of the dense part is log encoded
+ * sparse part (radm_split); each channel of the dense part is log encoded
  * (radm/logcode.h) with its own vmax and log range L; the log codes form an
  * image (row = storage row = image y, column = image x, padded with zeros to a
  * multiple of 4; channels 0,1,2 -> R,G,B; a grey transfer has one channel and
@@ -24,6 +24,7 @@
 #include <stdint.h>
 
 #include "radm/bc1.h"
+#include "radm/container.h"
 #include "radm/result.h"
 
 #ifdef __cplusplus
@@ -55,15 +56,13 @@ const char *radm_order_name(radm_order order);
 
 /* ---- compression options ------------------------------------------------ */
 
-typedef enum radm_split_rule {
-    RADM_SPLIT_DEFAULT = 0, /* = RADM_SPLIT_ZERO (measured: equal radiosity RMS, lower
-                               transfer and worst-patch error; docs/BENCHMARKS.md) */
-    RADM_SPLIT_ZERO = 1,    /* the paper: an entry above the threshold is zeroed in
-                               the dense part and stored whole in the sparse part */
-    RADM_SPLIT_CLAMP = 2,   /* the dense part keeps min(T, threshold) per channel,
-                               the sparse part only the residual T - threshold */
-    RADM_SPLIT_MAX_ENUM
-} radm_split_rule;
+/* The split rule is the container's radm_split (radm/container.h): one
+ * name per concept. In the options 0 means the default, RADM_SPLIT_ZERO
+ * (measured: equal radiosity RMS, lower transfer and worst-patch error;
+ * docs/BENCHMARKS.md). RADM_SPLIT_ZERO is the paper's rule (an entry above
+ * the threshold is zeroed in the dense part and stored whole in the sparse
+ * part); RADM_SPLIT_CLAMP keeps min(T, threshold) per channel dense and only
+ * the residual T - threshold sparse. */
 
 typedef enum radm_log_range {
     RADM_LOG_RANGE_DEFAULT = 0, /* = RADM_LOG_RANGE_FITTED */
@@ -86,7 +85,7 @@ typedef enum radm_bc1_encoder {
 
 /* Zero-initialised options are the defaults. */
 typedef struct radm_compress_options {
-    radm_split_rule split;
+    radm_split split;
     /* 0: auto (threshold among quantiles of the entries, by measured error times
      * bytes, under max_bytes_per_entry); > 0: explicit (an entry goes to the
      * sparse part when any channel is above it); +INFINITY: nothing sparse.
@@ -118,7 +117,7 @@ typedef struct radm_compressed {
     uint32_t padded;         /* m rounded up to a multiple of 4: the image size */
     uint32_t tile_size;      /* tile edge in texels (edge tiles clipped to padded) */
     uint32_t tiles_per_side; /* ceil(padded / tile_size) */
-    radm_split_rule split;   /* the rule used (never DEFAULT) */
+    radm_split split;   /* the rule used (never DEFAULT) */
     float threshold;         /* the threshold used (+INFINITY when nothing sparse) */
     radm_bc1_decoder decoder;/* the decoding rule the blocks were encoded for */
     radm_bc1_encoder encoder;/* the encoder used */

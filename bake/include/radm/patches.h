@@ -35,7 +35,7 @@ extern "C" {
 #define RADM_PATCH_BLACK 1u   /* albedo 0 in every channel: reflects nothing */
 
 /* Axis codes: 0 +x, 1 -x, 2 +y, 3 -y, 4 +z, 5 -z (the outward normal). */
-typedef struct radm_patch {
+typedef struct radm_bake_patch {
     int32_t voxel[3];      /* integer voxel (i, j, k) */
     uint8_t axis;          /* 0..5 */
     uint8_t flags;         /* RADM_PATCH_* */
@@ -51,11 +51,11 @@ typedef struct radm_patch {
     float area;            /* rectangle area, m^2 (voxel_size^2 for interior patches) */
     float surface_area;    /* area of the triangles it stands for, m^2 */
     float vis[4][3];       /* surface points (per face quadrant) for visibility rays, world */
-} radm_patch;
+} radm_bake_patch;
 
 typedef struct radm_patch_set {
     uint32_t count;
-    radm_patch *patches;   /* sorted by (voxel linear index, axis, part) */
+    radm_bake_patch *patches;   /* sorted by (voxel linear index, axis, part) */
     double voxel_size;     /* metres */
     double origin[3];      /* world position of voxel (0,0,0)'s minimum corner */
     uint32_t dims[3];      /* grid size in voxels */

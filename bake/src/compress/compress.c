@@ -27,7 +27,7 @@ typedef struct enc_ctx {
     const float *const *T;
     uint32_t m, channels, padded, bw; /* bw: blocks per image row */
     const uint32_t *perm;
-    radm_split_rule split;
+    radm_split split;
     float thr;
     float vmax[3], L[3];
     float tables[3][256];  /* per IMAGE channel (grey: all three are channel 0's) */
@@ -333,7 +333,7 @@ static radm_result compress_main(const float *const *T, uint32_t m, uint32_t cha
         return FAIL(err, RADM_ERROR_TOO_LARGE, "m %u is above the limit %u", m, 1u << 29);
     for (uint32_t c = 0; c < channels; c++)
         if (!T[c]) return FAIL(err, RADM_ERROR_INVALID_ARGUMENT, "channel %u is missing", c);
-    if (opt.split == RADM_SPLIT_DEFAULT) opt.split = RADM_SPLIT_ZERO;
+    if (opt.split == 0) opt.split = RADM_SPLIT_ZERO;
     if (opt.log_range == RADM_LOG_RANGE_DEFAULT) opt.log_range = RADM_LOG_RANGE_FITTED;
     if (opt.encoder == RADM_BC1_ENCODER_DEFAULT) opt.encoder = RADM_BC1_ENCODER_RADM;
     if (opt.decoder == RADM_BC1_DECODER_INVALID) opt.decoder = RADM_BC1_DECODER_D3D10;

@@ -41,6 +41,7 @@ typedef struct bk_job {
     rt_camera cam;
     uint32_t width, height, area_side;
     int area_direct;           /* add the emitters per pixel (feed direct) */
+    int direct_only;
     float *rgb;
 } bk_job;
 
@@ -189,7 +190,10 @@ static void bk_row(void *user, uint32_t row)
             rt_punctual_irradiance(rt, h.p, h.ng, irr);
             if (j->area_direct)
                 emitter_irradiance(j, h.p, h.ng, ea);
-            indirect_at(j, h.p, h.ng, ind);
+            if (j->direct_only)
+                ind[0] = ind[1] = ind[2] = 0.0f;
+            else
+                indirect_at(j, h.p, h.ng, ind);
             for (int k = 0; k < 3; k++)
                 px[k] += e[k] + alb[k] * (irr[k] + ea[k] + ind[k]);
         }
@@ -263,9 +267,9 @@ radm_result radm_render_baked(const char *gltf_path, const radm_scene *scene,
         goto out_bytes;
     }
     for (uint32_t i = 0; i < scene->light_count; i++) {
-        const radm_light *l = &scene->lights[i];
-        lights[i].type = l->type == RADM_LIGHT_POINT ? TE_POINT
-                         : l->type == RADM_LIGHT_SPOT ? TE_SPOT : TE_DIRECTIONAL;
+        const radm_scene_light *l = &scene->lights[i];
+        lights[i].type = l->type == RADM_SCENE_LIGHT_POINT ? TE_POINT
+                         : l->type == RADM_SCENE_LIGHT_SPOT ? TE_SPOT : TE_DIRECTIONAL;
         memcpy(lights[i].position, l->position, sizeof l->position);
         memcpy(lights[i].direction, l->direction, sizeof l->direction);
         memcpy(lights[i].color, l->color, sizeof l->color);
@@ -306,6 +310,7 @@ radm_result radm_render_baked(const char *gltf_path, const radm_scene *scene,
     j.height = o.height;
     j.area_side = o.area_samples;
     j.area_direct = asset.meta.feed == RADM_FEED_DIRECT;
+    j.direct_only = o.direct_only;
     j.rgb = rgb;
     rt_camera_setup(scene, o.camera, o.width, o.height, &j.cam);
     rt_parallel_rows(o.height, o.threads, bk_row, &j);

@@ -261,9 +261,9 @@ void rt_punctual_irradiance(const rt_scene *rt, const float p[3], const float n[
     float o[3];
     rt_offset(rt, p, n, o);
     for (uint32_t i = 0; i < s->light_count; i++) {
-        const radm_light *l = &s->lights[i];
+        const radm_scene_light *l = &s->lights[i];
         double L[3], dist = INFINITY, atten = 1.0;
-        if (l->type == RADM_LIGHT_DIRECTIONAL) {
+        if (l->type == RADM_SCENE_LIGHT_DIRECTIONAL) {
             for (int k = 0; k < 3; k++)
                 L[k] = -l->direction[k];
         } else {
@@ -284,7 +284,7 @@ void rt_punctual_irradiance(const rt_scene *rt, const float p[3], const float n[
             continue;
         for (int k = 0; k < 3; k++)
             L[k] /= len;
-        if (l->type == RADM_LIGHT_SPOT) {
+        if (l->type == RADM_SCENE_LIGHT_SPOT) {
             double cd = -(L[0] * l->direction[0] + L[1] * l->direction[1] + L[2] * l->direction[2]);
             double co = cos((double)l->outer_cone), ci = cos((double)l->inner_cone);
             double sm = (cd - co) / fmax(1e-3, ci - co);
