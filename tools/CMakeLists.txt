@@ -1,6 +1,9 @@
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/render/CMakeLists.txt)
   add_subdirectory(render)   # radm_render: ray-cast display and the path tracer (Embree)
 endif()
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/report/CMakeLists.txt)
+  add_subdirectory(report)   # radm_report: variants, classical baseline, plots
+endif()
 add_subdirectory(radm)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/scenegen/scenegen.c)
   add_subdirectory(scenegen)

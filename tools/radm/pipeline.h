@@ -1,0 +1,77 @@
+/* pipeline.h: scene -> .radm bytes, the whole bake as `radm bake` and
+ * `radm report` run it: patches, form factors and transfer (bake/), the
+ * patches that take part in the matrix, reordering and compression
+ * (bake/compress), emitter columns, the container (formats/radm), and the
+ * error figures of ../shared/INTERFACE.md measured through the real CPU
+ * runtime (runtime/).
+ *
+ * Which patches are in the matrix: a patch has a row and a column of T when
+ * it can exchange light: its form-factor row is not all zero (it sees some
+ * surface), and it reflects (albedo > 0 in some channel) or emits. The rest
+ * (albedo-0 surfaces, enclosed pieces such as the floor under a block) stay
+ * in the patch list, so lookups and shadows still see them, but cost no
+ * matrix bytes. */
+#ifndef RADM_PIPELINE_H
+#define RADM_PIPELINE_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "radm/bake.h"
+#include "radm/compress.h"
+#include "radm/container.h"
+#include "radm/result.h"
+#include "radm/scene.h"
+
+typedef struct radm_pipeline_options {
+    radm_bake_options bake;         /* voxel size / patch target, bounces, threads, memory */
+    radm_compress_options compress; /* split, threshold, log range, encoder, decoder, tiles */
+    radm_order order;               /* storage order (0: spatial) */
+    radm_feed feed;                 /* 0: RADM_FEED_DIRECT (measured better: MISSION.md) */
+    int skip_exact;                 /* 1: no float64 exact solution (saves O(n^3)) */
+    const char *options_text;       /* recorded in PROV (NULL: none) */
+    const char *tool_version;       /* recorded in PROV (NULL: no PROV section) */
+    uint8_t scene_hash[32];         /* SHA-256 of the input file, for PROV */
+} radm_pipeline_options;
+
+typedef struct radm_pipeline_errors {
+    double transfer_rel_fro;    /* ||Td - T||_F / ||T||_F, decoded vs uncompressed */
+    double radiosity_rel_rms;   /* runtime's B (decoded T) vs B with the uncompressed T,
+                                   relative RMS over patches and channels, scene's lights */
+    double radiosity_max_rel;   /* worst patch (|B| > 1e-3 max |B|), same comparison */
+    double exact_rel_rms;       /* runtime's B vs the exact float64 infinite-bounce solution */
+    double exact_max_rel;
+    double uncompressed_exact_rel_rms; /* B with the uncompressed T (truncation only) vs exact */
+} radm_pipeline_errors;
+
+typedef struct radm_pipeline_result {
+    radm_bake_result bake;      /* patches, F, T (patch order, all n patches) */
+    radm_compressed comp;       /* the dense and sparse parts (storage order over M) */
+    uint32_t n;                 /* patches */
+    uint32_t m;                 /* patches in the matrix */
+    uint32_t channels;
+    uint32_t emitters;          /* emitter columns written */
+    uint8_t *file;              /* the .radm bytes (malloc'd) */
+    size_t file_size;
+    radm_pipeline_errors error;
+    float *direct;              /* n x 3: D of the scene's own lights (patch order) */
+    float *radiosity;           /* n x 3: what the runtime computes from it */
+    double seconds_matrix;      /* choosing the in-matrix patches, copying T */
+    double seconds_order;
+    double seconds_compress;
+    double seconds_write;       /* container serialisation (both passes) */
+    double seconds_verify;      /* runtime + error figures + exact solution */
+} radm_pipeline_result;
+
+/* Runs the whole bake. On failure returns the code with err filled; *r may
+ * hold partial results (free it with radm_pipeline_result_free either way). */
+radm_result radm_pipeline_run(const radm_scene *scene, const radm_pipeline_options *opts,
+                              radm_pipeline_result *r, radm_error *err);
+
+void radm_pipeline_result_free(radm_pipeline_result *r);
+
+/* The scene's KHR_lights_punctual lights as the runtime takes them. lights
+ * must hold scene->light_count entries. */
+void radm_pipeline_scene_lights(const radm_scene *scene, radm_light *lights);
+
+#endif
