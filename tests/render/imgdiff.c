@@ -3,7 +3,10 @@
  * difference as one line of JSON, and exits 1 when the sizes differ or the
  * relative RMS difference exceeds X or the largest per-value difference
  * exceeds Y (both relative to the RMS of B). Values as the files hold them
- * (linear for EXR). */
+ * (linear for EXR). --clamp C clamps both to [0, C] first (what a display
+ * with that white point shows: keeps a tiny bright light from dominating);
+ * --skip-above T leaves out the pixels where A or B exceeds T in some channel
+ * (the emitters themselves, to compare the light on the surfaces). */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -14,16 +17,20 @@
 int main(int argc, char **argv)
 {
     if (argc < 3) {
-        fprintf(stderr, "usage: radm_test_imgdiff A B [--rms X] [--max Y] [--size WxH]\n");
+        fprintf(stderr, "usage: radm_test_imgdiff A B [--rms X] [--max Y] [--clamp C] [--skip-above T] [--size WxH]\n");
         return 2;
     }
-    double rms_tol = INFINITY, max_tol = INFINITY;
+    double rms_tol = INFINITY, max_tol = INFINITY, clamp = INFINITY, skip = INFINITY;
     unsigned want_w = 0, want_h = 0;
     for (int i = 3; i + 1 < argc; i += 2) {
         if (strcmp(argv[i], "--rms") == 0)
             rms_tol = atof(argv[i + 1]);
         else if (strcmp(argv[i], "--max") == 0)
             max_tol = atof(argv[i + 1]);
+        else if (strcmp(argv[i], "--skip-above") == 0)
+            skip = atof(argv[i + 1]);
+        else if (strcmp(argv[i], "--clamp") == 0)
+            clamp = atof(argv[i + 1]);
         else if (strcmp(argv[i], "--size") == 0 && sscanf(argv[i + 1], "%ux%u", &want_w, &want_h) == 2)
             ;
         else {
@@ -49,21 +56,28 @@ int main(int argc, char **argv)
     }
     const size_t n = (size_t)aw * ah * 3;
     double sd = 0.0, sb = 0.0, mx = 0.0;
-    size_t at = 0;
+    size_t at = 0, used = 0;
     for (size_t i = 0; i < n; i++) {
-        double d = (double)a[i] - b[i];
+        const float *pa = a + (i / 3) * 3, *pb = b + (i / 3) * 3;
+        if (pa[0] > skip || pa[1] > skip || pa[2] > skip || pb[0] > skip || pb[1] > skip ||
+            pb[2] > skip)
+            continue;
+        used++;
+        double va = fmin(a[i], clamp), vb = fmin(b[i], clamp);
+        double d = va - vb;
         sd += d * d;
-        sb += (double)b[i] * b[i];
+        sb += vb * vb;
         if (fabs(d) > mx || d != d) {
             mx = d != d ? INFINITY : fabs(d);
             at = i;
         }
     }
-    const double ref = sqrt(sb / (double)n);
-    const double rel_rms = ref > 0.0 ? sqrt(sd / (double)n) / ref : (sd > 0.0 ? INFINITY : 0.0);
+    const double cnt = used ? (double)used : 1.0;
+    const double ref = sqrt(sb / cnt);
+    const double rel_rms = ref > 0.0 ? sqrt(sd / cnt) / ref : (sd > 0.0 ? INFINITY : 0.0);
     const double max_rel = ref > 0.0 ? mx / ref : (mx > 0.0 ? INFINITY : 0.0);
-    printf("{\"width\":%u,\"height\":%u,\"rel_rms\":%.6g,\"max_rel\":%.6g,\"max_at\":[%zu,%zu,%zu]}\n",
-           aw, ah, rel_rms, max_rel, (at / 3) % aw, (at / 3) / aw, at % 3);
+    printf("{\"width\":%u,\"height\":%u,\"values\":%zu,\"rel_rms\":%.6g,\"max_rel\":%.6g,\"max_at\":[%zu,%zu,%zu]}\n",
+           aw, ah, used, rel_rms, max_rel, (at / 3) % aw, (at / 3) / aw, at % 3);
     if (!(rel_rms <= rms_tol)) {
         fprintf(stderr, "imgdiff: relative RMS difference %.6g above %.6g\n", rel_rms, rms_tol);
         bad = 1;

@@ -41,26 +41,15 @@ int main(int argc, char **argv)
         target += 4;
     }
     const uint32_t n = b.n;
-    uint32_t dups = 0;
-    for (uint32_t i = 1; i < n; i++)
-        if (memcmp(b.patches[i].voxel, b.patches[i - 1].voxel, sizeof b.patches[i].voxel) == 0 &&
-            b.patches[i].axis == b.patches[i - 1].axis)
-            dups++;
-    if (dups) {
-        /* The container has one patch per voxel face; the bake splits a face
-         * whose surface a wall cuts in two. */
-        fprintf(stderr, "minibake: %u of %u patches still share a voxel face (voxel %.4f m)\n",
-                dups, n, b.voxel_size);
-        mb_free(&b);
-        return 1;
-    }
-
     radm_patch *P = calloc(n, sizeof *P);
     for (uint32_t i = 0; i < n; i++) {
         memcpy(P[i].voxel, b.patches[i].voxel, sizeof P[i].voxel);
         P[i].axis = (uint8_t)b.patches[i].axis;
         memcpy(P[i].albedo, b.patches[i].albedo, sizeof P[i].albedo);
         memcpy(P[i].emission, b.patches[i].emission, sizeof P[i].emission);
+        memcpy(P[i].point, b.patches[i].point, sizeof P[i].point);
+        P[i].part = (uint8_t)b.patches[i].part;
+        P[i].area = b.patches[i].area;
         P[i].flags = RADM_PATCH_IN_MATRIX;
         if (P[i].emission[0] > 0 || P[i].emission[1] > 0 || P[i].emission[2] > 0)
             P[i].flags |= RADM_PATCH_EMITTER;

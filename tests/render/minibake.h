@@ -1,7 +1,7 @@
 /* minibake.h: a small baker for the render tests, from the bake and
  * compression libraries straight to a baked glTF + .radm, used only until
- * (and beside) `radm bake`. Two translation units because radm/patches.h and
- * radm/compress.h name types that radm/container.h also names. */
+ * (and beside) `radm bake`. Two translation units because radm/compress.h
+ * names enum values that radm/container.h also names. */
 #ifndef RADM_TEST_MINIBAKE_H
 #define RADM_TEST_MINIBAKE_H
 
@@ -10,8 +10,8 @@
 
 typedef struct mb_patch {
     uint32_t voxel[3];
-    uint32_t axis;
-    float albedo[3], emission[3];
+    uint32_t axis, part;
+    float albedo[3], emission[3], point[3], area;
 } mb_patch;
 
 typedef struct mb_result {

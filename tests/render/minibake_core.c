@@ -13,36 +13,7 @@
 typedef struct mb_keep {
     radm_bake_result bake;
     radm_compressed comp;
-    float *T[3];     /* merged transfer, m x m */
-    float *F;        /* merged form factors */
 } mb_keep;
-
-/* The container keeps one patch per voxel face; the bake may cut a face in
- * parts (a wall through the voxel). Parts are merged for this fixture:
- * a merged receiver's row is the area-weighted mean of its parts' rows
- * (its exitance is their mean), a merged sender's column the sum of its
- * parts' columns (they send the same exitance). group[i] = merged index. */
-static uint32_t merge_groups(const radm_patch_set *ps, uint32_t *group)
-{
-    uint32_t m = 0;
-    for (uint32_t i = 0; i < ps->count; i++) {
-        const radm_bake_patch *p = &ps->patches[i], *q = i ? &ps->patches[i - 1] : NULL;
-        if (q && memcmp(p->voxel, q->voxel, sizeof p->voxel) == 0 && p->axis == q->axis)
-            group[i] = m - 1;
-        else
-            group[i] = m++;
-    }
-    return m;
-}
-
-static void merge_matrix(const float *A, uint32_t n, const uint32_t *group, const double *wrow,
-                         uint32_t m, float *out)
-{
-    memset(out, 0, sizeof(float) * (size_t)m * m);
-    for (uint32_t i = 0; i < n; i++)
-        for (uint32_t j = 0; j < n; j++)
-            out[(size_t)group[i] * m + group[j]] += (float)(wrow[i] * A[(size_t)i * n + j]);
-}
 
 radm_result mb_bake(const char *scene_path, uint32_t target, mb_result *out, radm_error *err)
 {
@@ -60,52 +31,38 @@ radm_result mb_bake(const char *scene_path, uint32_t target, mb_result *out, rad
     bo.threads = 2;
     r = radm_bake_run(scene, &bo, &k->bake, err);
     uint32_t m = 0;
-    mb_patch *merged = NULL;
+    mb_patch *merged = NULL; /* the patches in the neutral form minibake.c writes */
     if (r == RADM_OK) {
         const radm_patch_set *ps = &k->bake.patches;
         const uint32_t n0 = ps->count;
-        uint32_t *group = malloc(sizeof(uint32_t) * n0);
-        m = merge_groups(ps, group);
-        double *garea = calloc(m, sizeof(double)), *wrow = malloc(sizeof(double) * n0);
-        for (uint32_t i = 0; i < n0; i++)
-            garea[group[i]] += ps->patches[i].area;
+        m = n0;
         merged = calloc(m, sizeof(mb_patch));
-        for (uint32_t i = 0; i < n0; i++) {
-            const radm_bake_patch *p = &ps->patches[i];
-            mb_patch *g = &merged[group[i]];
-            wrow[i] = p->area / garea[group[i]];
+        for (uint32_t g = 0; g < m; g++) {
+            const radm_bake_patch *p = &ps->patches[g];
             for (int d = 0; d < 3; d++) {
-                g->voxel[d] = (uint32_t)p->voxel[d];
-                g->albedo[d] += (float)(wrow[i] * p->albedo[d]);
-                g->emission[d] += (float)(wrow[i] * p->emission[d]);
+                merged[g].voxel[d] = (uint32_t)p->voxel[d];
+                merged[g].albedo[d] = p->albedo[d];
+                merged[g].emission[d] = p->emission[d];
+                merged[g].point[d] = p->point[d];
             }
-            g->axis = p->axis;
+            merged[g].axis = p->axis;
+            merged[g].part = p->part;
+            merged[g].area = p->area;
         }
-        const int ch = k->bake.transfer.channels;
-        for (int c = 0; c < ch; c++) {
-            k->T[c] = malloc(sizeof(float) * (size_t)m * m);
-            merge_matrix(k->bake.transfer.T[c], n0, group, wrow, m, k->T[c]);
-        }
-        k->F = malloc(sizeof(float) * (size_t)m * m);
-        merge_matrix(k->bake.F, n0, group, wrow, m, k->F);
-        free(garea);
-        free(wrow);
         const uint32_t n = m;
         float (*centre)[3] = calloc(n, sizeof(float) * 3);
         uint8_t *axis = malloc(n);
         uint32_t *perm = malloc(sizeof(uint32_t) * n);
-        for (uint32_t i = 0; i < n0; i++) {
-            for (int d = 0; d < 3; d++)
-                centre[group[i]][d] = (float)(ps->origin[d] + (merged[group[i]].voxel[d] + 0.5) * ps->voxel_size);
-            axis[group[i]] = ps->patches[i].axis;
+        for (uint32_t g = 0; g < m; g++) {
+            memcpy(centre[g], ps->patches[g].point, sizeof centre[g]);
+            axis[g] = ps->patches[g].axis;
         }
-        free(group);
         r = radm_reorder(RADM_ORDER_SPATIAL, n, (const float(*)[3])centre, axis, NULL, 0, perm, err);
         if (r == RADM_OK) {
             radm_compress_options co;
             memset(&co, 0, sizeof co);
             co.threads = 2;
-            const float *T[3] = {k->T[0], k->T[1], k->T[2]};
+            const float *T[3] = {k->bake.transfer.T[0], k->bake.transfer.T[1], k->bake.transfer.T[2]};
             r = radm_compress(T, n, (uint32_t)k->bake.transfer.channels, perm, &co, &k->comp, err);
         }
         free(centre);
@@ -128,7 +85,7 @@ radm_result mb_bake(const char *scene_path, uint32_t target, mb_result *out, rad
         memcpy(out->bounds_max, scene->bounds_max, sizeof out->bounds_max);
         out->patches = merged;
         merged = NULL;
-        out->F = k->F;
+        out->F = k->bake.F;
         out->perm = c->perm;
         memcpy(out->vmax, c->vmax, sizeof out->vmax);
         memcpy(out->log_range, c->log_range, sizeof out->log_range);
@@ -145,9 +102,6 @@ radm_result mb_bake(const char *scene_path, uint32_t target, mb_result *out, rad
     } else {
         radm_bake_result_free(&k->bake);
         radm_compressed_free(&k->comp);
-        for (int c = 0; c < 3; c++)
-            free(k->T[c]);
-        free(k->F);
         free(k);
     }
     free(merged);
@@ -161,9 +115,6 @@ void mb_free(mb_result *r)
     if (k) {
         radm_bake_result_free(&k->bake);
         radm_compressed_free(&k->comp);
-        for (int c = 0; c < 3; c++)
-            free(k->T[c]);
-        free(k->F);
         free(k);
     }
     free(r->patches);

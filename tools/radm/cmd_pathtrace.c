@@ -15,7 +15,7 @@
 
 static const char usage[] =
     "radm pathtrace SCENE -o IMAGE [--spp N] [--width W] [--height H] [--camera N]\n"
-    "                      [--seed S] [--threads N] [--exposure X] [--json] [--quiet]";
+    "                      [--seed S] [--threads N] [--max-depth K] [--exposure X] [--json] [--quiet]";
 
 typedef struct pt_progress {
     pthread_mutex_t lock;
@@ -34,7 +34,7 @@ static void on_progress(void *user, uint64_t done, uint64_t total)
 static int run(int argc, char **argv)
 {
     const char *cmd = "pathtrace", *in = NULL, *out = NULL;
-    long spp = 64, width = 256, height = 256, camera = 0, threads = 0;
+    long spp = 64, width = 256, height = 256, camera = 0, threads = 0, max_depth = 0;
     double seed = 1.0, exposure = 1.0;
     int json = 0, quiet = 0, camera_given = 0;
     for (int i = 1; i < argc; i++) {
@@ -55,6 +55,9 @@ static int run(int argc, char **argv)
                    "  --camera N     camera index (default 0; a default view without cameras)\n"
                    "  --seed S       random seed (default 1)\n"
                    "  --threads N    worker threads (default: all cores)\n"
+                   "  --max-depth K  gather light at the first K surface points only (biased on\n"
+                   "                 purpose: 1 = direct light, 1 + B = B indirect bounces, to\n"
+                   "                 compare with a B-bounce transfer); default 0 = unlimited\n"
                    "  --exposure X   PNG only: multiply before encoding (default 1)\n"
                    "  --json         one JSON object on stdout\n"
                    "  --quiet        no progress or warnings\n\n"
@@ -70,6 +73,7 @@ static int run(int argc, char **argv)
         if ((r = radm_cli_int(argc, argv, &i, "--height", 1, 16384, &height)) != 0) { if (r < 0) return RADM_EXIT_USAGE; continue; }
         if ((r = radm_cli_int(argc, argv, &i, "--camera", 0, 1 << 20, &camera)) != 0) { if (r < 0) return RADM_EXIT_USAGE; camera_given = 1; continue; }
         if ((r = radm_cli_int(argc, argv, &i, "--threads", 0, 64, &threads)) != 0) { if (r < 0) return RADM_EXIT_USAGE; continue; }
+        if ((r = radm_cli_int(argc, argv, &i, "--max-depth", 0, 1 << 16, &max_depth)) != 0) { if (r < 0) return RADM_EXIT_USAGE; continue; }
         if ((r = radm_cli_double(argc, argv, &i, "--seed", 0.0, 9007199254740992.0, &seed)) != 0) { if (r < 0) return RADM_EXIT_USAGE; continue; }
         if ((r = radm_cli_double(argc, argv, &i, "--exposure", 0.0, 1e30, &exposure)) != 0) { if (r < 0) return RADM_EXIT_USAGE; continue; }
         if (argv[i][0] == '-' && argv[i][1] != '\0')
@@ -113,6 +117,7 @@ static int run(int argc, char **argv)
     po.spp = (uint32_t)spp;
     po.seed = (uint64_t)seed;
     po.threads = (uint32_t)threads;
+    po.max_depth = (uint32_t)max_depth;
     pt_progress pp;
     pthread_mutex_init(&pp.lock, NULL);
     radm_progress_begin(&pp.p, "pathtrace", (uint64_t)height, quiet);
@@ -140,6 +145,7 @@ static int run(int argc, char **argv)
         radm_json_kuint(&j, "height", po.height);
         radm_json_kuint(&j, "spp", po.spp);
         radm_json_kuint(&j, "seed", po.seed);
+        radm_json_kuint(&j, "max_depth", po.max_depth);
         radm_json_kint(&j, "camera", po.camera);
         radm_json_kuint(&j, "triangles", scene->triangle_count);
         radm_json_kuint(&j, "rays", st.rays);
@@ -152,11 +158,16 @@ static int run(int argc, char **argv)
             radm_json_knumber(&j, "rel_rms", st.noise_rel);
             radm_json_knumber(&j, "half_rel_rms", st.noise_half_rel);
         } else {
+            radm_json_key(&j, "surface_rel_rms");
+            radm_json_null(&j);
             radm_json_key(&j, "rel_rms");
             radm_json_null(&j);
             radm_json_key(&j, "half_rel_rms");
             radm_json_null(&j);
         }
+        if (st.noise_rel >= 0.0 && st.noise_surface_rel >= 0.0)
+            radm_json_knumber(&j, "surface_rel_rms", st.noise_surface_rel);
+        radm_json_kuint(&j, "emitter_pixels", st.emitter_pixels);
         radm_json_object_end(&j);
         float mean[3] = {(float)st.mean[0], (float)st.mean[1], (float)st.mean[2]};
         radm_json_kvec3(&j, "mean", mean);
@@ -165,7 +176,8 @@ static int run(int argc, char **argv)
         fprintf(stderr, "radm pathtrace: wrote %s (%ux%u, %u spp, %.2f s", out, po.width, po.height,
                 po.spp, st.seconds);
         if (st.noise_rel >= 0.0)
-            fprintf(stderr, ", noise %.3g%% relative RMS", 100.0 * st.noise_rel);
+            fprintf(stderr, ", noise %.3g%% relative RMS, %.3g%% on the surfaces", 100.0 * st.noise_rel,
+                    100.0 * st.noise_surface_rel);
         fprintf(stderr, ")\n");
     }
     radm_scene_free(scene);

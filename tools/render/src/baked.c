@@ -55,50 +55,68 @@ static void copy_str(char *dst, size_t size, const char *src)
     dst[n] = 0;
 }
 
-/* The patch of axis on the face of voxel column (c[u], c[w]) nearest the
- * surface along the normal dimension: the voxel holding x first, then the
- * two beside it (a surface on a voxel boundary belongs to either). */
-static int64_t find_near(const radm_asset *a, int64_t v[3], int dim, uint32_t axis)
+/* Among the parts of one voxel face (a wall through the voxel cuts its
+ * surface in pieces), the one whose surface centroid is nearest p. */
+static int64_t nearest_part(const radm_asset *a, int64_t first, const double p[3])
 {
-    static const int order[3] = {0, -1, 1};
+    const radm_patch *f = &a->patches[first];
+    int64_t best = first;
+    double best_d = INFINITY;
+    for (int64_t q = first; q < (int64_t)a->meta.patch_count; q++) {
+        const radm_patch *c = &a->patches[q];
+        if (q > first && (memcmp(c->voxel, f->voxel, sizeof c->voxel) != 0 || c->axis != f->axis))
+            break;
+        double d = 0.0;
+        for (int k = 0; k < 3; k++)
+            d += ((double)c->point[k] - p[k]) * ((double)c->point[k] - p[k]);
+        if (d < best_d) {
+            best_d = d;
+            best = q;
+        }
+    }
+    return best;
+}
+
+/* The patch of axis on the face of voxel column (v[u], v[w]) nearest the
+ * surface along the normal dimension: the voxel holding x first, then the
+ * ones beside it (a surface on a voxel boundary belongs to either; a
+ * tilted surface's voxel staircase wanders off its own voxel); of its
+ * parts, the one nearest the world point p. */
+static int64_t find_near(const radm_asset *a, int64_t v[3], int dim, uint32_t axis,
+                         const double p[3])
+{
+    static const int order[5] = {0, -1, 1, -2, 2};
     const radm_meta *m = &a->meta;
     for (int k = 0; k < 3; k++)
         if (k != dim && (v[k] < 0 || v[k] >= (int64_t)m->grid_dims[k]))
             return -1;
-    for (int o = 0; o < 3; o++) {
+    for (int o = 0; o < 5; o++) {
         int64_t c = v[dim] + order[o];
         if (c < 0 || c >= (int64_t)m->grid_dims[dim])
             continue;
         uint32_t q[3] = {(uint32_t)v[0], (uint32_t)v[1], (uint32_t)v[2]};
         q[dim] = (uint32_t)c;
-        int64_t p = radm_find_patch(a, q[0], q[1], q[2], axis);
-        if (p >= 0)
-            return p;
+        int64_t f = radm_find_patch(a, q[0], q[1], q[2], axis);
+        if (f >= 0)
+            return nearest_part(a, f, p);
     }
     return -1;
 }
 
-/* Indirect irradiance at p (normal n) from the patches, bilinear over the
- * 2 x 2 nearest face centres of the same orientation; missing neighbours
- * drop out and the weights are renormalised; with none of the four, the
- * nearest ring of 3 x 3 faces is averaged; with none there either, 0. */
-static void indirect_at(const bk_job *j, const float p[3], const float n[3], float out[3])
+/* The indirect irradiance the faces of one orientation (dim, negative)
+ * give at p: bilinear over the 2 x 2 nearest face centres; missing
+ * neighbours drop out and the weights are renormalised; with none of the
+ * four, the mean of the 3 x 3 faces around; 0 when none is found (returns 0
+ * then, 1 otherwise). */
+static int indirect_axis(const bk_job *j, const double g[3], const double p[3], int dim,
+                         int negative, double out[3])
 {
     const radm_asset *a = j->asset;
-    const radm_meta *m = &a->meta;
-    int dim = 0;
-    for (int k = 1; k < 3; k++)
-        if (fabsf(n[k]) > fabsf(n[dim]))
-            dim = k;
-    const uint32_t axis = (uint32_t)(2 * dim + (n[dim] < 0.0f ? 1 : 0));
+    const uint32_t axis = (uint32_t)(2 * dim + negative);
     const int u = (dim + 1) % 3, w = (dim + 2) % 3;
-    double g[3];
-    for (int k = 0; k < 3; k++)
-        g[k] = ((double)p[k] - m->grid_origin[k]) / m->voxel_size;
     /* Into the solid a little: the surface's own voxel lies behind it. */
-    const double inward = n[dim] < 0.0f ? 1e-3 : -1e-3;
     int64_t v[3];
-    v[dim] = (int64_t)floor(g[dim] + inward);
+    v[dim] = (int64_t)floor(g[dim] + (negative ? 1e-3 : -1e-3));
     const double fu = g[u] - 0.5, fw = g[w] - 0.5;
     const int64_t bu = (int64_t)floor(fu), bw = (int64_t)floor(fw);
     const double tu = fu - (double)bu, tw = fw - (double)bw;
@@ -107,7 +125,7 @@ static void indirect_at(const bk_job *j, const float p[3], const float n[3], flo
         for (int dw = 0; dw < 2; dw++) {
             v[u] = bu + du;
             v[w] = bw + dw;
-            int64_t q = find_near(a, v, dim, axis);
+            int64_t q = find_near(a, v, dim, axis, p);
             if (q < 0)
                 continue;
             double wt = (du ? tu : 1.0 - tu) * (dw ? tw : 1.0 - tw);
@@ -123,13 +141,45 @@ static void indirect_at(const bk_job *j, const float p[3], const float n[3], flo
             for (int dw = -1; dw <= 1; dw++) {
                 v[u] = cu + du;
                 v[w] = cw + dw;
-                int64_t q = find_near(a, v, dim, axis);
+                int64_t q = find_near(a, v, dim, axis, p);
                 if (q < 0)
                     continue;
                 for (int k = 0; k < 3; k++)
                     acc[k] += j->irr[(size_t)q * 3 + (size_t)k];
                 wsum += 1.0;
             }
+    }
+    if (wsum <= 0.0)
+        return 0;
+    for (int k = 0; k < 3; k++)
+        out[k] = acc[k] / wsum;
+    return 1;
+}
+
+/* Indirect irradiance at p with normal n. An axis-aligned surface reads the
+ * faces of its own orientation. A tilted one is a voxel staircase whose
+ * faces point along each axis its normal has a part in: the orientations
+ * are blended by |n_k| (those with no face nearby drop out), which turns
+ * smoothly into the single orientation as the surface straightens. */
+static void indirect_at(const bk_job *j, const float p[3], const float n[3], float out[3])
+{
+    const radm_meta *m = &j->asset->meta;
+    double g[3], pw[3];
+    for (int k = 0; k < 3; k++) {
+        pw[k] = p[k];
+        g[k] = ((double)p[k] - m->grid_origin[k]) / m->voxel_size;
+    }
+    double acc[3] = {0, 0, 0}, wsum = 0.0;
+    for (int dim = 0; dim < 3; dim++) {
+        const double wt = fabs((double)n[dim]);
+        if (wt < 0.2)
+            continue;
+        double v[3];
+        if (!indirect_axis(j, g, pw, dim, n[dim] < 0.0f, v))
+            continue;
+        for (int k = 0; k < 3; k++)
+            acc[k] += wt * v[k];
+        wsum += wt;
     }
     for (int k = 0; k < 3; k++)
         out[k] = wsum > 0.0 ? (float)(acc[k] / wsum) : 0.0f;

@@ -28,7 +28,8 @@ typedef struct pt_job {
     const rt_scene *rt;
     const radm_pathtrace_options *o;
     rt_camera cam;
-    uint32_t width, height, spp_a, spp_b, rr_depth;
+    uint32_t width, height, spp_a, spp_b, rr_depth, max_depth;
+    uint8_t *sees_emitter; /* per pixel: some camera ray hit emission */
     uint64_t seed_a, seed_b;
     float *a, *b;
     uint64_t *rays;     /* per row */
@@ -49,7 +50,7 @@ static void onb(const float n[3], float t[3], float bt[3])
 }
 
 static void trace_sample(const pt_job *j, rt_rng *rng, double px, double py, float out[3],
-                         uint64_t *rays)
+                         uint64_t *rays, int *saw_emitter)
 {
     const rt_scene *rt = j->rt;
     float o[3], d[3];
@@ -65,7 +66,12 @@ static void trace_sample(const pt_job *j, rt_rng *rng, double px, double py, flo
     rt_emission_seen(rt, &h, d, e);
     for (int k = 0; k < 3; k++)
         L[k] += e[k];
+    if (e[0] > 0.0f || e[1] > 0.0f || e[2] > 0.0f)
+        *saw_emitter = 1;
     for (uint32_t depth = 0; depth < 4096; depth++) {
+        /* At the last vertex of a depth-limited path light sampling carries
+         * the emitters alone (weight 1): no BSDF-sampled ray follows. */
+        const int last = j->max_depth && depth + 1 >= j->max_depth;
         float alb[3], p[3];
         radm_scene_albedo_at(rt->s, h.tri, h.b1, h.b2, alb);
         float n[3] = {h.ng[0], h.ng[1], h.ng[2]};
@@ -98,13 +104,16 @@ static void trace_sample(const pt_job *j, rt_rng *rng, double px, double py, flo
                         radm_scene_emission_at(rt->s, ls.tri, ls.b1, ls.b2, le);
                         double g = (double)cx * cy / (RT_PI * d2 * ls.pdf_area);
                         double pl = ls.pdf_area * d2 / cy, pb = cx / RT_PI;
-                        g *= pl * pl / (pl * pl + pb * pb);
+                        if (!last)
+                            g *= pl * pl / (pl * pl + pb * pb);
                         for (int k = 0; k < 3; k++)
                             L[k] += thr[k] * alb[k] * le[k] * g;
                     }
                 }
             }
         }
+        if (last)
+            break;
         for (int k = 0; k < 3; k++)
             thr[k] *= alb[k];
         if (depth + 1 >= j->rr_depth) {
@@ -149,15 +158,18 @@ static void render_half(const pt_job *j, uint32_t row, uint32_t spp, uint64_t se
         rt_rng rng;
         rt_rng_seed(&rng, pixel, seed);
         double acc[3] = {0, 0, 0};
+        int saw = 0;
         for (uint32_t s = 0; s < spp; s++) {
             double jx = rt_rng_next(&rng), jy = rt_rng_next(&rng);
             float v[3];
-            trace_sample(j, &rng, x + jx, row + jy, v, rays);
+            trace_sample(j, &rng, x + jx, row + jy, v, rays, &saw);
             for (int k = 0; k < 3; k++)
                 acc[k] += v[k];
         }
         for (int k = 0; k < 3; k++)
             img[pixel * 3 + (uint64_t)k] = spp ? (float)(acc[k] / spp) : 0.0f;
+        if (saw)
+            j->sees_emitter[pixel] = 1;
     }
 }
 
@@ -204,6 +216,7 @@ radm_result radm_pathtrace(const radm_scene *scene, const radm_pathtrace_options
     j.width = o.width;
     j.height = o.height;
     j.rr_depth = o.rr_depth;
+    j.max_depth = o.max_depth;
     j.spp_a = (o.spp + 1) / 2;
     j.spp_b = o.spp / 2;
     j.seed_a = o.seed;
@@ -211,7 +224,9 @@ radm_result radm_pathtrace(const radm_scene *scene, const radm_pathtrace_options
     j.a = malloc(sizeof(float) * n);
     j.b = calloc(n, sizeof(float));
     j.rays = calloc(o.height, sizeof(uint64_t));
-    if (!j.a || !j.b || !j.rays) {
+    j.sees_emitter = calloc((size_t)o.width * o.height, 1);
+    if (!j.a || !j.b || !j.rays || !j.sees_emitter) {
+        free(j.sees_emitter);
         free(j.a);
         free(j.b);
         free(j.rays);
@@ -223,13 +238,20 @@ radm_result radm_pathtrace(const radm_scene *scene, const radm_pathtrace_options
     rt_camera_setup(scene, o.camera, o.width, o.height, &j.cam);
     rt_parallel_rows(o.height, o.threads, pt_row, &j);
 
-    double sd = 0.0, si = 0.0, mean[3] = {0, 0, 0};
+    double sd = 0.0, si = 0.0, sd_s = 0.0, si_s = 0.0, mean[3] = {0, 0, 0};
+    uint32_t emitter_pixels = 0;
     for (size_t i = 0; i < n; i++) {
         double v = ((double)j.a[i] * j.spp_a + (double)j.b[i] * j.spp_b) / o.spp;
         rgb[i] = (float)v;
         double diff = (double)j.a[i] - j.b[i];
         sd += diff * diff;
         si += v * v;
+        if (!j.sees_emitter[i / 3]) {
+            sd_s += diff * diff;
+            si_s += v * v;
+        } else if (i % 3 == 0) {
+            emitter_pixels++;
+        }
         mean[i % 3] += v;
     }
     if (stats) {
@@ -246,6 +268,10 @@ radm_result radm_pathtrace(const radm_scene *scene, const radm_pathtrace_options
         } else {
             stats->noise_half_rel = stats->noise_rel = -1.0;
         }
+        /* The emitters are the brightest pixels by far (17 against 0.2 in
+         * the Cornell box) and would hide the noise on the surfaces. */
+        stats->noise_surface_rel = j.spp_b && si_s > 0.0 ? sqrt(sd_s / si_s) / 2.0 : -1.0;
+        stats->emitter_pixels = emitter_pixels;
         for (int k = 0; k < 3; k++)
             stats->mean[k] = mean[k] / ((double)o.width * o.height);
         for (uint32_t y = 0; y < o.height; y++)
@@ -256,6 +282,7 @@ radm_result radm_pathtrace(const radm_scene *scene, const radm_pathtrace_options
     free(j.a);
     free(j.b);
     free(j.rays);
+    free(j.sees_emitter);
     rt_destroy(&rt);
     return RADM_OK;
 }

@@ -32,6 +32,9 @@ typedef struct radm_pathtrace_options {
     uint64_t seed;
     uint32_t threads;         /* 0 = online processors */
     uint32_t rr_depth;        /* bounces before Russian roulette, 0 = 3 */
+    uint32_t max_depth;       /* 0 = unbiased (no limit); k = light gathered at the first k
+                                 surface points only: 1 = direct light, 1 + b = b bounces of
+                                 indirect light (to compare with a b-bounce transfer) */
     /* Optional progress: rows finished out of total, called from workers. */
     void (*progress)(void *user, uint64_t done, uint64_t total);
     void *progress_user;
@@ -41,6 +44,8 @@ typedef struct radm_pathtrace_stats {
     uint32_t spp_a, spp_b;    /* samples of the two halves (seed, derived seed) */
     double noise_half_rel;    /* rel. RMS noise of one half: rms(A-B)/sqrt(2)/rms(image); -1 if spp < 2 */
     double noise_rel;         /* of the output image (both halves): rms(A-B)/2/rms(image) */
+    double noise_surface_rel; /* as noise_rel over the pixels that see no emitter directly */
+    uint32_t emitter_pixels;  /* pixels left out of noise_surface_rel */
     double mean[3];           /* mean pixel value per channel */
     uint64_t rays;
     double seconds;
@@ -77,7 +82,8 @@ typedef struct radm_render_options {
     radm_render_get_proc gl_get_proc; /* GL backend: required */
     void *gl_user;
     uint32_t threads;         /* CPU runtime and ray casting; 0 = online processors */
-    uint32_t area_samples;    /* side of the fixed stratified pattern for emitters, 0 = 16 (256) */
+    uint32_t area_samples;    /* side of the fixed stratified pattern for emitters, 0 = 8 (64) */
+    int direct_only;          /* leave out the patches' indirect light (to see what it adds) */
 } radm_render_options;
 
 typedef struct radm_render_stats {
