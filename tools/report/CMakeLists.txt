@@ -1,0 +1,22 @@
+# radm_report: the evidence behind `radm report` and `radm demo`: the
+# classical baseline (CPU OpenBLAS and GL), the variant runner and the
+# report writer, and a small raster plotter with its own bitmap font.
+file(GLOB RADM_REPORT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.c)
+add_library(radm_report STATIC ${RADM_REPORT_SOURCES})
+target_include_directories(radm_report PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+                           PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(radm_report PUBLIC radm PRIVATE PkgConfig::OPENBLAS Threads::Threads m)
+foreach(lib radm_render radm_image radm_gl radm_bake radm_gltf)
+  if(TARGET ${lib})
+    target_link_libraries(radm_report PUBLIC ${lib})
+  endif()
+endforeach()
+if(TARGET PkgConfig::EPOXY)
+  target_link_libraries(radm_report PUBLIC PkgConfig::EPOXY)
+endif()
+if(TARGET PkgConfig::EGL)
+  target_link_libraries(radm_report PUBLIC PkgConfig::EGL)
+endif()
+# The report runs the whole bake as `radm bake` does (tools/radm/pipeline.h).
+target_include_directories(radm_report PUBLIC ${PROJECT_SOURCE_DIR}/tools/radm)
+radm_defaults(radm_report)
