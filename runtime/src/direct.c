@@ -142,10 +142,19 @@ radm_result radm_direct_light(const radm_runtime *rt, const radm_light *lights,
         float cf[3];
         double c[3], o[3], irr[3] = {0, 0, 0};
         radm_patch_center(meta, pa, cf);
+        const int ax = pa->axis / 2; /* the coordinate the normal runs along */
         for (int k = 0; k < 3; k++) {
-            c[k] = cf[k];
-            /* Start just inside the voxel in front of the face. */
-            o[k] = c[k] + 1e-3 * meta->voxel_size * n[k];
+            /* Lights are evaluated at the surface (the patch's point, the
+             * centroid of what it stands for; parts of one face differ),
+             * lifted off it a little along the normal. */
+            c[k] = (double)pa->point[k] + 1e-3 * meta->voxel_size * n[k];
+            /* The shadow ray starts at the same place moved onto the face
+             * rectangle and just in front of it, i.e. inside the voxel in
+             * front of the face: the point itself may lie inside its own
+             * (occupied) voxel or up to half a voxel beside it. */
+            const double lo = (double)meta->grid_origin[k] + ((double)pa->voxel[k] + 1e-3) * meta->voxel_size;
+            const double hi = lo + (1.0 - 2e-3) * meta->voxel_size;
+            o[k] = k == ax ? (double)cf[k] + 1e-3 * meta->voxel_size * n[k] : fmin(fmax(c[k], lo), hi);
         }
         for (uint32_t i = 0; i < light_count; i++) {
             const radm_light *l = &lights[i];

@@ -66,7 +66,7 @@ if(TARGET radm_tool)
   add_test(NAME container_info_json
            COMMAND ${CMAKE_COMMAND} -DCMD=$<TARGET_FILE:radm_tool>
                    -DARGS=info|--json|${RADM_TEST_DATA}/radm/valid_rgb.radm
-                   -DWANT=0 -DEXPECT=\"file_bytes\":7040.*\"patches\":40.*\"channels\":3,\"bounces\":3.*\"sections\":.*\"name\":\"META\"
+                   -DWANT=0 -DEXPECT=\"file_bytes\":7680.*\"patches\":40.*\"channels\":3,\"bounces\":3.*\"sections\":.*\"name\":\"META\"
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
   set_tests_properties(container_validate_json container_info_json PROPERTIES LABELS container)
 endif()

@@ -33,6 +33,8 @@ static const golden_file files[] = {
     {"tile_size_bad.radm", 0, RADM_PROBLEM_META_FIELD, "tile_size 6"},
     {"meta_reserved.radm", 0, RADM_PROBLEM_META_FIELD, "META reserved0 = 1"},
     {"patch_unsorted.radm", 0, RADM_PROBLEM_PTCH_ORDER, "patches 0 and 1 swapped"},
+    {"patch_part_gap.radm", 0, RADM_PROBLEM_PTCH_PART, "patch 0 has part 1 (its face has no part 0)"},
+    {"patch_point_outside.radm", 0, RADM_PROBLEM_PTCH_POINT, "patch 0's point x 1.5 voxels past its voxel grown by half a voxel"},
     {"perm_duplicate.radm", 0, RADM_PROBLEM_PERM_VALUE, "perm[1] = perm[0]"},
     {"tile_entry.radm", 0, RADM_PROBLEM_TDIR_ENTRY, "first present tile 8 bytes too large"},
     {"dense_padding.radm", 0, RADM_PROBLEM_DENS_PADDING, "a texel past M decodes to non-black"},
@@ -115,6 +117,9 @@ int golden_worked_example(uint8_t **bytes, size_t *size)
         patches[i].axis = axes[i];
         patches[i].flags = RADM_PATCH_IN_MATRIX;
         for (int c = 0; c < 3; c++) patches[i].albedo[c] = 0.5f;
+        /* Whole faces: the point is the face centre, the area the face's. */
+        radm_patch_center(m, &patches[i], patches[i].point);
+        patches[i].area = 0.25f;
     }
     static const uint32_t perm[4] = {2, 0, 3, 1};
     /* One block: c0 = 0xFFFF (white), c1 = 0x8400 (r5 16, g6 32, b5 0):
@@ -212,6 +217,14 @@ int golden_build(size_t index, uint8_t **bytes, size_t *size)
         memcpy(tmp, b + ptch, RADM_PATCH_SIZE);
         memcpy(b + ptch, b + ptch + RADM_PATCH_SIZE, RADM_PATCH_SIZE);
         memcpy(b + ptch + RADM_PATCH_SIZE, tmp, RADM_PATCH_SIZE);
+    }
+    else if (!strcmp(name, "patch_part_gap.radm")) b[ptch + 14] = 1;
+    else if (!strcmp(name, "patch_point_outside.radm")) {
+        /* x = origin + (voxel + 3) * size: 1.5 voxels past the grown box. */
+        float x = a->meta.grid_origin[0] + ((float)rd32(b + ptch) + 3.0f) * a->meta.voxel_size;
+        uint32_t u;
+        memcpy(&u, &x, sizeof u);
+        wr32(b + ptch + 40, u);
     }
     else if (!strcmp(name, "perm_duplicate.radm")) wr32(b + perm + 4, rd32(b + perm));
     else if (!strcmp(name, "tile_entry.radm")) wr32(b + tdir + 8, rd32(b + tdir + 8) + 8);

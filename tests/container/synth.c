@@ -44,29 +44,47 @@ int synth_make(synth *s, const synth_params *p)
         m->channel[c].log_range = 25.0f - 3.0f * (float)c;
         m->channel[c].threshold = m->channel[c].vmax;
     }
-    /* Patches: walk voxels in linear order, pick faces at random: sorted by
-     * construction. */
+    /* Patches: walk voxels in linear order, pick faces at random, and split
+     * some faces in two parts (a thin wall across the face): sorted by
+     * construction. Points are the face centre (one part) or the centres of
+     * the two halves; areas the whole face, or the halves' 0.6 / 0.4 (a part
+     * after the third patch, so damaged files that swap patches 0 and 1 show
+     * only the order problem). */
     s->patches = calloc(n ? n : 1, sizeof *s->patches);
     if (!s->patches) return -1;
     uint32_t made = 0, in = 0;
+    const float h = m->voxel_size;
     for (uint32_t v = 0; v < 512 && made < n; v++) {
         for (uint8_t axis = 0; axis < 6 && made < n; axis++) {
             if (synth_rand(&st) % 4 != 0) continue;
-            radm_patch *q = &s->patches[made];
-            q->voxel[0] = v % 8;
-            q->voxel[1] = (v / 8) % 8;
-            q->voxel[2] = v / 64;
-            q->axis = axis;
-            for (int c = 0; c < 3; c++) q->albedo[c] = 0.2f + 0.7f * unit(&st);
-            if (p->emitters && made % (uint32_t)p->emitters == 1) {
-                q->flags |= RADM_PATCH_EMITTER;
-                for (int c = 0; c < 3; c++) q->emission[c] = 1.0f + (float)c;
+            uint32_t parts = made >= 3 && synth_rand(&st) % 5 == 0 && made + 1 < n ? 2 : 1;
+            for (uint32_t part = 0; part < parts; part++) {
+                radm_patch *q = &s->patches[made];
+                q->voxel[0] = v % 8;
+                q->voxel[1] = (v / 8) % 8;
+                q->voxel[2] = v / 64;
+                q->axis = axis;
+                q->part = (uint8_t)part;
+                radm_patch_center(m, q, q->point);
+                q->area = h * h;
+                if (parts == 2) {
+                    /* The wall runs across the first axis along the face. */
+                    int lat = (axis / 2 + 1) % 3;
+                    float share = part == 0 ? 0.6f : 0.4f;
+                    q->point[lat] += (part == 0 ? -0.5f + 0.3f : 0.5f - 0.2f) * h;
+                    q->area = share * h * h;
+                }
+                for (int c = 0; c < 3; c++) q->albedo[c] = 0.2f + 0.7f * unit(&st);
+                if (p->emitters && made % (uint32_t)p->emitters == 1) {
+                    q->flags |= RADM_PATCH_EMITTER;
+                    for (int c = 0; c < 3; c++) q->emission[c] = 1.0f + (float)c;
+                }
+                if (!(p->out_every && made % p->out_every == p->out_every - 1)) {
+                    q->flags |= RADM_PATCH_IN_MATRIX;
+                    in++;
+                }
+                made++;
             }
-            if (!(p->out_every && made % p->out_every == p->out_every - 1)) {
-                q->flags |= RADM_PATCH_IN_MATRIX;
-                in++;
-            }
-            made++;
         }
     }
     if (made < n) return -1;

@@ -3,6 +3,7 @@
  * 9.5, the voxel-face lookup, and the atomic file write. */
 #include <dirent.h>
 #include <errno.h>
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
@@ -232,10 +233,20 @@ static void test_find_patch_all(void)
     uint8_t *bytes = build(&rgb, &s, &size);
     radm_asset *a = calloc(1, sizeof *a);
     CHECK_EQ_INT(radm_parse(bytes, size, a, NULL), RADM_OK);
+    static const float normal[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+    uint32_t split = 0;
     for (uint32_t i = 0; i < a->meta.patch_count; i++) {
         const radm_patch *p = &a->patches[i];
-        CHECK_EQ_INT(radm_find_patch(a, p->voxel[0], p->voxel[1], p->voxel[2], p->axis), i);
+        /* radm_find_patch gives part 0; the parts follow it. */
+        CHECK_EQ_INT(radm_find_patch(a, p->voxel[0], p->voxel[1], p->voxel[2], p->axis), i - p->part);
+        if (p->part) split++;
+        /* By point: the synthetic points lie on the face, which floor() puts
+         * in the neighbour for a + face: step a quarter voxel back in. */
+        float q[3];
+        for (int d = 0; d < 3; d++) q[d] = p->point[d] - 0.25f * a->meta.voxel_size * normal[p->axis][d];
+        CHECK_EQ_INT(radm_lookup_patch(a, q, normal[p->axis]), i);
     }
+    CHECK(split > 0); /* the synthetic set has split faces */
     free(a);
     free(bytes);
     synth_free(&s);
@@ -293,6 +304,153 @@ static void test_validate_reports_every_problem(void)
     CHECK(strstr(err.where, "META") != NULL);
     free(bytes);
     synth_free(&s);
+}
+
+/* A 2 x 1 x 1 grid, voxel 0.5 m: the +y face of voxel 0 split by a thin wall
+ * at x = 0.2 into part 0 (x 0..0.2) and part 1 (x 0.2..0.5), and the whole +y
+ * face of voxel 1. */
+static void parts_desc(radm_write_desc *d, radm_patch patches[3], uint32_t perm[3])
+{
+    memset(d, 0, sizeof *d);
+    radm_meta *m = &d->meta;
+    m->patch_count = 3;
+    m->matrix_size = 3;
+    m->channel_count = 1;
+    m->bounces = 1;
+    m->feed = RADM_FEED_EMISSION;
+    m->split = RADM_SPLIT_ZERO;
+    m->dense_codec = RADM_CODEC_BC1;
+    m->bc1_decoder = 1;
+    m->tile_size = 4;
+    m->voxel_size = 0.5f;
+    m->grid_dims[0] = 2;
+    m->grid_dims[1] = 1;
+    m->grid_dims[2] = 1;
+    m->bounds_max[0] = 1.0f;
+    m->bounds_max[1] = 0.5f;
+    m->bounds_max[2] = 0.5f;
+    m->channel[0].vmax = 0.1f;
+    m->channel[0].log_range = 20.0f;
+    memset(patches, 0, 3 * sizeof *patches);
+    static const float point[3][3] = {{0.1f, 0.5f, 0.25f}, {0.35f, 0.5f, 0.25f}, {0.75f, 0.5f, 0.25f}};
+    static const float area[3] = {0.1f, 0.15f, 0.25f};
+    for (int i = 0; i < 3; i++) {
+        patches[i].voxel[0] = i == 2;
+        patches[i].axis = RADM_AXIS_POS_Y;
+        patches[i].part = (uint8_t)(i == 1);
+        patches[i].flags = RADM_PATCH_IN_MATRIX;
+        patches[i].albedo[0] = patches[i].albedo[1] = patches[i].albedo[2] = 0.5f;
+        memcpy(patches[i].point, point[i], sizeof point[i]);
+        patches[i].area = area[i];
+        perm[i] = (uint32_t)i;
+    }
+    static const uint8_t *const tiles[1] = {NULL};
+    d->patches = patches;
+    d->perm = perm;
+    d->tile_blocks = tiles;
+}
+
+/* The first problem radm_validate reports after setting the 4 bytes at
+ * record offset field of patch index to value (CRCs fixed). */
+static radm_problem_id patch_problem(uint32_t index, uint32_t field, const void *value, size_t len)
+{
+    radm_write_desc d;
+    radm_patch patches[3];
+    uint32_t perm[3];
+    parts_desc(&d, patches, perm);
+    uint8_t *bytes = NULL;
+    size_t size = 0;
+    radm_error err = {0};
+    CHECK_EQ_INT(radm_write_memory(&d, &bytes, &size, &err), RADM_OK);
+    if (!bytes) return RADM_PROBLEM_MAX_ENUM;
+    radm_asset a;
+    CHECK_EQ_INT(radm_parse(bytes, size, &a, NULL), RADM_OK);
+    uint64_t ptch = radm_find_section(&a, RADM_SECTION_PTCH)->offset;
+    memcpy(bytes + ptch + (uint64_t)index * RADM_PATCH_SIZE + field, value, len);
+    synth_fix_crcs(bytes, size);
+    collected c = {0};
+    radm_validate(bytes, size, collect, &c);
+    radm_problem_id first = c.count ? c.ids[0] : RADM_PROBLEM_NONE;
+    /* radm_parse stops at the same problem. */
+    CHECK_EQ_INT(radm_parse(bytes, size, &a, &err) == RADM_OK, first == RADM_PROBLEM_NONE);
+    free(bytes);
+    return first;
+}
+
+static void test_parts_point_area(void)
+{
+    radm_write_desc d;
+    radm_patch patches[3];
+    uint32_t perm[3];
+    parts_desc(&d, patches, perm);
+    uint8_t *bytes = NULL;
+    size_t size = 0;
+    radm_error err = {0};
+    /* Two patches on one voxel face with parts 0 and 1: accepted. */
+    CHECK_EQ_INT(radm_write_memory(&d, &bytes, &size, &err), RADM_OK);
+    radm_asset a;
+    CHECK_EQ_INT(radm_parse(bytes, size, &a, &err), RADM_OK);
+    CHECK_EQ_INT(radm_find_patch(&a, 0, 0, 0, RADM_AXIS_POS_Y), 0);
+    CHECK_EQ_INT(radm_find_patch(&a, 1, 0, 0, RADM_AXIS_POS_Y), 2);
+    /* By point: the part whose point is nearest. */
+    const float up[3] = {0, 1, 0}, tilted[3] = {0.3f, 0.8f, -0.2f}, down[3] = {0, -1, 0}, zero[3] = {0, 0, 0};
+    const float p0[3] = {0.05f, 0.4f, 0.1f}, p1[3] = {0.3f, 0.45f, 0.4f}, p2[3] = {0.9f, 0.2f, 0.25f};
+    const float mid_left[3] = {0.2f, 0.3f, 0.25f}, outside[3] = {1.01f, 0.3f, 0.25f};
+    CHECK_EQ_INT(radm_lookup_patch(&a, p0, up), 0);
+    CHECK_EQ_INT(radm_lookup_patch(&a, p1, up), 1);
+    CHECK_EQ_INT(radm_lookup_patch(&a, p1, tilted), 1); /* the axis nearest n is +y */
+    CHECK_EQ_INT(radm_lookup_patch(&a, mid_left, up), 0); /* 0.1 from part 0, 0.15 from part 1 */
+    CHECK_EQ_INT(radm_lookup_patch(&a, p2, up), 2);
+    CHECK_EQ_INT(radm_lookup_patch(&a, p0, down), -1);    /* no -y patch there */
+    CHECK_EQ_INT(radm_lookup_patch(&a, outside, up), -1); /* past the grid */
+    CHECK_EQ_INT(radm_lookup_patch(&a, p0, zero), -1);
+    free(bytes);
+
+    /* The writer refuses a gap in the parts and a repeated key. */
+    patches[1].part = 2;
+    bytes = NULL;
+    CHECK_EQ_INT(radm_write_memory(&d, &bytes, &size, &err), RADM_ERROR_INVALID_ARGUMENT);
+    CHECK(bytes == NULL);
+    patches[1].part = 0;
+    CHECK_EQ_INT(radm_write_memory(&d, &bytes, &size, &err), RADM_ERROR_INVALID_ARGUMENT);
+    CHECK(bytes == NULL);
+
+    /* Each rule, planted in the bytes. */
+    uint8_t u8v = 2;
+    CHECK_EQ_INT(patch_problem(1, 14, &u8v, 1), RADM_PROBLEM_PTCH_PART);  /* 0, 2: gap */
+    u8v = 1;
+    CHECK_EQ_INT(patch_problem(0, 14, &u8v, 1), RADM_PROBLEM_PTCH_PART);  /* face starts at 1 */
+    CHECK_EQ_INT(patch_problem(2, 14, &u8v, 1), RADM_PROBLEM_PTCH_PART);  /* lone face part 1 */
+    u8v = 0;
+    CHECK_EQ_INT(patch_problem(1, 14, &u8v, 1), RADM_PROBLEM_PTCH_ORDER); /* key twice */
+    u8v = 1;
+    CHECK_EQ_INT(patch_problem(1, 15, &u8v, 1), RADM_PROBLEM_PTCH_FIELD); /* reserved */
+    /* Voxel 0 grown by half a voxel is x in [-0.25, 0.75]. */
+    float f = -0.25f;
+    CHECK_EQ_INT(patch_problem(0, 40, &f, 4), RADM_PROBLEM_NONE);
+    f = 0.75f;
+    CHECK_EQ_INT(patch_problem(1, 40, &f, 4), RADM_PROBLEM_NONE);
+    f = -0.26f;
+    CHECK_EQ_INT(patch_problem(0, 40, &f, 4), RADM_PROBLEM_PTCH_POINT);
+    f = 0.76f;
+    CHECK_EQ_INT(patch_problem(1, 40, &f, 4), RADM_PROBLEM_PTCH_POINT);
+    f = 1.01f; /* z past voxel 1's grown box [-0.25, 0.75] */
+    CHECK_EQ_INT(patch_problem(2, 48, &f, 4), RADM_PROBLEM_PTCH_POINT);
+    f = NAN;
+    CHECK_EQ_INT(patch_problem(2, 44, &f, 4), RADM_PROBLEM_PTCH_NOT_FINITE);
+    /* Area in (0, 0.25 (1 + 1e-4)]. */
+    f = 0.25f * (1.0f + 5e-5f);
+    CHECK_EQ_INT(patch_problem(2, 52, &f, 4), RADM_PROBLEM_NONE);
+    f = 0.25f * 1.001f;
+    CHECK_EQ_INT(patch_problem(2, 52, &f, 4), RADM_PROBLEM_PTCH_AREA);
+    f = 0.0f;
+    CHECK_EQ_INT(patch_problem(0, 52, &f, 4), RADM_PROBLEM_PTCH_AREA);
+    f = -0.1f;
+    CHECK_EQ_INT(patch_problem(0, 52, &f, 4), RADM_PROBLEM_PTCH_AREA);
+    f = INFINITY;
+    CHECK_EQ_INT(patch_problem(0, 52, &f, 4), RADM_PROBLEM_PTCH_NOT_FINITE);
+    CHECK_EQ_STR(radm_problem_name(RADM_PROBLEM_PTCH_PART), "patch-part");
+    CHECK_EQ_STR(radm_problem_spec(RADM_PROBLEM_PTCH_PART), "6.2");
 }
 
 static void test_absurd_sizes(void)
@@ -397,5 +555,5 @@ static void test_problem_table(void)
 }
 
 RADM_TESTS(test_roundtrip, test_every_truncation_rejected, test_every_bit_flip_detected, test_worked_example,
-           test_find_patch_all, test_validate_reports_every_problem, test_absurd_sizes, test_files_atomic,
-           test_problem_table)
+           test_find_patch_all, test_validate_reports_every_problem, test_parts_point_area, test_absurd_sizes,
+           test_files_atomic, test_problem_table)

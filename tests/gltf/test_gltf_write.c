@@ -68,8 +68,12 @@ static int write_radm(const char *path, uint32_t *patch_count, float origin[3], 
     memset(patches, 0, sizeof patches);
     patches[0].voxel[0] = 0; patches[0].axis = RADM_AXIS_POS_Y; patches[0].flags = RADM_PATCH_IN_MATRIX;
     patches[1].voxel[0] = 1; patches[1].axis = RADM_AXIS_POS_Y; patches[1].flags = RADM_PATCH_IN_MATRIX;
-    for (int p = 0; p < 2; p++)
+    for (int p = 0; p < 2; p++) {
         for (int c = 0; c < 3; c++) patches[p].albedo[c] = 0.5f;
+        /* Whole faces: the point is the face centre, the area the face's. */
+        radm_patch_center(m, &patches[p], patches[p].point);
+        patches[p].area = m->voxel_size * m->voxel_size;
+    }
     uint32_t perm[2] = {0, 1};
     static uint8_t block[8];
     const uint8_t *tiles[1] = {block};

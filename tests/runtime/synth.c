@@ -95,6 +95,9 @@ radm_result synth_write(const synth_options *o, uint8_t **out, size_t *size, rad
         pa->voxel[1] = (p / g) % g;
         pa->voxel[2] = p / (g * g);
         pa->axis = (uint8_t)(p % 6);
+        /* Whole faces: the point is the face centre, the area the face's. */
+        radm_patch_center(meta, pa, pa->point);
+        pa->area = meta->voxel_size * meta->voxel_size;
         for (int c = 0; c < 3; c++) pa->albedo[c] = (float)(0.2 + 0.7 * synth_uniform(&rng));
         in[p] = p;
     }

@@ -314,7 +314,8 @@ typedef struct room {
     radm_asset asset;
 } room;
 
-static int build_room(room *rm, uint32_t feed, int with_emitter)
+/* point_dx moves the point of floor patch (1, 1) along x (0: face centre). */
+static int build_room_ex(room *rm, uint32_t feed, int with_emitter, float point_dx)
 {
     radm_write_desc d;
     memset(&d, 0, sizeof d);
@@ -372,6 +373,13 @@ static int build_room(room *rm, uint32_t feed, int with_emitter)
     d.meta.bounds_max[0] = d.meta.bounds_max[1] = d.meta.bounds_max[2] = 1.0f;
     d.meta.channel[0].vmax = 0.1f;
     d.meta.channel[0].log_range = 25.0f;
+    /* Whole faces: the point is the face centre, the area the face's. */
+    for (uint32_t p = 0; p < 104; p++) {
+        radm_patch_center(&d.meta, &rm->patches[p], rm->patches[p].point);
+        rm->patches[p].area = d.meta.voxel_size * d.meta.voxel_size;
+        if (rm->patches[p].voxel[0] == 1 && rm->patches[p].voxel[1] == 0 && rm->patches[p].voxel[2] == 1)
+            rm->patches[p].point[0] += point_dx;
+    }
     const uint8_t *tiles[4] = {NULL, NULL, NULL, NULL};
     d.tile_blocks = tiles;
     d.patches = rm->patches;
@@ -396,6 +404,11 @@ static int build_room(room *rm, uint32_t feed, int with_emitter)
     r = radm_parse(rm->bytes, rm->size, &rm->asset, &err);
     CHECK_MSG(r == RADM_OK, "parse: %s", err.message);
     return r == RADM_OK;
+}
+
+static int build_room(room *rm, uint32_t feed, int with_emitter)
+{
+    return build_room_ex(rm, feed, with_emitter, 0.0f);
 }
 
 static int64_t floor_patch(const room *rm, uint32_t i, uint32_t k)
@@ -435,24 +448,26 @@ static void test_direct_light_shadows(void)
         CHECK_EQ_INT(radm_direct_light(rt, &sun, 1, 0, direct, &err), RADM_OK);
         CHECK(direct[slab * 3] == 0.0f);
     }
-    /* A point light of 10 cd at (0.15, 0.5, 0.15): patch (1, 1) has its face
-     * centre at (0.15, 0.1, 0.15), straight below at 0.4 m. */
+    /* A point light of 10 cd at (0.15, 0.5, 0.15): patch (1, 1) has its
+     * point at (0.15, 0.1, 0.15); lights are evaluated 1e-3 voxel above it,
+     * straight below the bulb at 0.4 - 1e-4 m. */
+    const double hy = 0.4 - 1e-4;
     radm_light bulb = {.type = RADM_LIGHT_POINT, .position = {0.15f, 0.5f, 0.15f}, .color = {1, 1, 1},
                        .intensity = 10.0f};
     CHECK_EQ_INT(radm_direct_light(rt, &bulb, 1, 0, direct, &err), RADM_OK);
-    if (lit >= 0) CHECK_REL(direct[lit * 3], 0.5 * 10.0 / (0.4 * 0.4), 1e-5);
-    /* Patch (3, 1): centre (0.35, 0.1, 0.15): d = (0.2, 0.4, 0), cos = 0.4/|d|. */
+    if (lit >= 0) CHECK_REL(direct[lit * 3], 0.5 * 10.0 / (hy * hy), 1e-5);
+    /* Patch (3, 1): point (0.35, 0.1, 0.15): d = (0.2, hy, 0), cos = hy/|d|. */
     int64_t side = floor_patch(&rm, 3, 1);
     if (side >= 0) {
-        double d2 = 0.2 * 0.2 + 0.4 * 0.4;
-        CHECK_REL(direct[side * 3], 0.5 * 10.0 * (0.4 / sqrt(d2)) / d2, 1e-5);
+        double d2 = 0.2 * 0.2 + hy * hy;
+        CHECK_REL(direct[side * 3], 0.5 * 10.0 * (hy / sqrt(d2)) / d2, 1e-5);
     }
     /* With a range of 0.5 m the KHR window (1 - (d/r)^4)^2 applies. */
     bulb.range = 0.5f;
     CHECK_EQ_INT(radm_direct_light(rt, &bulb, 1, 0, direct, &err), RADM_OK);
     if (lit >= 0) {
-        double q = 0.4 / 0.5, w = 1 - q * q * q * q;
-        CHECK_REL(direct[lit * 3], 0.5 * 10.0 / 0.16 * w * w, 1e-5);
+        double q = hy / 0.5, w = 1 - q * q * q * q;
+        CHECK_REL(direct[lit * 3], 0.5 * 10.0 / (hy * hy) * w * w, 1e-5);
     }
     /* A bulb above the slab: the floor right below the slab is in its shadow. */
     radm_light above = {.type = RADM_LIGHT_POINT, .position = {0.5f, 0.75f, 0.5f}, .color = {1, 1, 1},
@@ -467,7 +482,7 @@ static void test_direct_light_shadows(void)
                        .color = {1, 1, 1}, .intensity = 10.0f, .inner_cone = 0.1f, .outer_cone = 0.17f};
     CHECK_EQ_INT(radm_direct_light(rt, &spot, 1, 0, direct, &err), RADM_OK);
     if (lit >= 0 && side >= 0) {
-        CHECK_REL(direct[lit * 3], 0.5 * 10.0 / 0.16, 1e-5);
+        CHECK_REL(direct[lit * 3], 0.5 * 10.0 / (hy * hy), 1e-5);
         CHECK(direct[side * 3] == 0.0f);
     }
     /* Bad lights are refused with the light's number. */
@@ -525,6 +540,44 @@ static void test_direct_light_emitters(void)
     free(rm.bytes);
 }
 
+/* Lights are evaluated at the patch's point, not at its face centre: a patch
+ * whose point is 0.04 m off the centre, under a bulb above that point, gets
+ * the straight-down value, also when the point lies beside its face (up to
+ * half a voxel is allowed), where the shadow ray still starts in front of
+ * the patch's own face. */
+static void test_direct_light_at_point(void)
+{
+    const float dxs[2] = {0.04f, -0.09f};
+    for (int t = 0; t < 2; t++) {
+        room rm;
+        if (!build_room_ex(&rm, RADM_FEED_DIRECT, 0, dxs[t])) return;
+        radm_runtime *rt = NULL;
+        radm_error err;
+        memset(&err, 0, sizeof err);
+        CHECK_EQ_INT(radm_runtime_create(&rm.asset, 1, &rt, &err), RADM_OK);
+        if (!rt) {
+            free(rm.bytes);
+            return;
+        }
+        float direct[104 * 3];
+        radm_light bulb = {.type = RADM_LIGHT_POINT, .position = {0.15f + dxs[t], 0.5f, 0.15f},
+                           .color = {1, 1, 1}, .intensity = 10.0f};
+        CHECK_EQ_INT(radm_direct_light(rt, &bulb, 1, 0, direct, &err), RADM_OK);
+        int64_t p = floor_patch(&rm, 1, 1);
+        CHECK(p >= 0);
+        const double hy = 0.4 - 1e-4;
+        if (p >= 0) CHECK_REL(direct[p * 3], 0.5 * 10.0 / (hy * hy), 1e-5);
+        /* The lookup by point finds it while the point is inside its voxel
+         * (only that voxel is searched). */
+        if (p >= 0 && t == 0) {
+            const float up[3] = {0, 1, 0}, q[3] = {rm.asset.patches[p].point[0], 0.05f, 0.15f};
+            CHECK_EQ_INT(radm_lookup_patch(&rm.asset, q, up), p);
+        }
+        radm_runtime_destroy(rt);
+        free(rm.bytes);
+    }
+}
+
 RADM_TESTS(test_entries_exact_every_rule, test_frame_vs_float64, test_frame_on_files, test_threads_deterministic,
            test_simd_matches_portable, test_degenerate_sizes,
-           test_direct_light_shadows, test_direct_light_emitters)
+           test_direct_light_shadows, test_direct_light_emitters, test_direct_light_at_point)

@@ -92,7 +92,14 @@ static void one_input(uint8_t *copy, size_t size)
             float c[3];
             radm_patch_center(m, &a->patches[i], c);
             const radm_patch *p = &a->patches[i];
-            if (radm_find_patch(a, p->voxel[0], p->voxel[1], p->voxel[2], p->axis) != (int64_t)i) abort();
+            /* The face lookup gives part 0; the parts follow it. */
+            if (radm_find_patch(a, p->voxel[0], p->voxel[1], p->voxel[2], p->axis) != (int64_t)i - p->part)
+                abort();
+            /* The point lookup lands on a patch of the voxel holding the
+             * point (not always this one: points may lie half a voxel out). */
+            static const float nrm[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+            int64_t q = radm_lookup_patch(a, p->point, nrm[p->axis]);
+            if (q < -1 || q >= (int64_t)m->patch_count || (q >= 0 && a->patches[q].axis != p->axis)) abort();
         }
         if (!(sum == sum)) abort(); /* decoded values are finite by construction */
     }

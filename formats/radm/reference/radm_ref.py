@@ -201,22 +201,37 @@ class Radm:
 
     def read_patches(self):
         p = self.sections[b"PTCH"]
-        need(len(p) == 40 * self.N, "6.1", None, "PTCH size")
+        need(len(p) == 56 * self.N, "6.1", None, "PTCH size")
         self.patches = []
-        prev = -1
+        prev = None
         inm = 0
+        h = self.voxel
         for i in range(self.N):
-            vi, vj, vk, axis, flags, res = struct.unpack_from("<3IBBH", p, 40 * i)
-            alb = struct.unpack_from("<3f", p, 40 * i + 16)
-            em = struct.unpack_from("<3f", p, 40 * i + 28)
+            r = 56 * i
+            vi, vj, vk, axis, flags, part, res = struct.unpack_from("<3IBBBB", p, r)
+            alb = struct.unpack_from("<3f", p, r + 16)
+            em = struct.unpack_from("<3f", p, r + 28)
+            pt = struct.unpack_from("<3f", p, r + 40)
+            area = struct.unpack_from("<f", p, r + 52)[0]
             need(vi < self.dims[0] and vj < self.dims[1] and vk < self.dims[2], "6.1", i, "voxel")
             need(axis < 6 and flags & ~3 == 0 and res == 0, "6.1", i, "axis/flags/reserved")
             need(all(finite(a) and 0 <= a <= 1 for a in alb), "6.1", i, "albedo")
             need(all(finite(e) and e >= 0 for e in em), "6.1", i, "emission")
             need(bool(flags & 1) == any(e > 0 for e in em), "6.1", i, "emitter flag")
-            key = ((vk * self.dims[1] + vj) * self.dims[0] + vi) * 6 + axis
-            need(key > prev, "6.2", i, "patch order")
-            prev = key
+            # SPEC 6.1: the point inside the voxel box grown by half a voxel.
+            need(all(finite(x) for x in pt), "6.1", i, "point not finite")
+            for d, v in enumerate((vi, vj, vk)):
+                lo = self.origin[d] + (v - 0.5) * h
+                hi = self.origin[d] + (v + 1.5) * h
+                tol = 1e-4 * h + 1e-6 * max(abs(lo), abs(hi))
+                need(lo - tol <= pt[d] <= hi + tol, "6.1", i, "point[%d] %r outside [%r, %r]" % (d, pt[d], lo, hi))
+            need(finite(area) and 0 < area <= h * h * (1 + 1e-4), "6.1", i, "area %r" % area)
+            # SPEC 6.2: strictly increasing (voxel_linear, axis, part); parts 0..k-1.
+            face = ((vk * self.dims[1] + vj) * self.dims[0] + vi) * 8 + axis
+            need(prev is None or (face, part) > prev, "6.2", i, "patch order")
+            want = prev[1] + 1 if prev is not None and prev[0] == face else 0
+            need(part == want, "6.2", i, "part %d, the face's next part is %d" % (part, want))
+            prev = (face, part)
             inm += (flags >> 1) & 1
             self.patches.append(flags)
         need(inm == self.M, "6.1", None, "in-matrix count")

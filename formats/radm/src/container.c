@@ -71,6 +71,9 @@ static const problem_row problem_table[RADM_PROBLEM_MAX_ENUM] = {
     [RADM_PROBLEM_PROV_FIELD] = {RADM_ERROR_MALFORMED, "provenance", "12.1"},
     [RADM_PROBLEM_STAT_FIELD] = {RADM_ERROR_MALFORMED, "statistics", "12.2"},
     [RADM_PROBLEM_TOO_MANY] = {RADM_ERROR_MALFORMED, "too-many-problems", ""},
+    [RADM_PROBLEM_PTCH_PART] = {RADM_ERROR_MALFORMED, "patch-part", "6.2"},
+    [RADM_PROBLEM_PTCH_POINT] = {RADM_ERROR_MALFORMED, "patch-point", "6.1"},
+    [RADM_PROBLEM_PTCH_AREA] = {RADM_ERROR_MALFORMED, "patch-area", "6.1"},
 };
 
 const char *radm_problem_name(radm_problem_id id)
@@ -507,10 +510,28 @@ static int check_meta(checker *c, const radm_section_info *s)
     return 1;
 }
 
+_Static_assert(sizeof(radm_patch) == RADM_PATCH_SIZE, "radm_patch is the on-disk PTCH record");
+
+/* The (voxel, axis) half of the sort key as one integer (voxel_linear < 2^60,
+ * so * 8 + axis fits 63 bits); the part is compared after it. */
+static uint64_t face_key(const radm_meta *m, uint32_t i, uint32_t j, uint32_t k, uint32_t axis)
+{
+    return (((uint64_t)k * m->grid_dims[1] + j) * m->grid_dims[0] + i) * 8u + axis;
+}
+
 static uint64_t voxel_key(const radm_meta *m, const radm_patch *p)
 {
-    return (((uint64_t)p->voxel[2] * m->grid_dims[1] + p->voxel[1]) * m->grid_dims[0] + p->voxel[0]) *
-               8u + p->axis;
+    return face_key(m, p->voxel[0], p->voxel[1], p->voxel[2], p->axis);
+}
+
+/* SPEC 6.1: the box point must lie in, per coordinate, in binary64. */
+static void point_box(const radm_meta *m, const radm_patch *p, int d, double *lo, double *hi)
+{
+    const double h = m->voxel_size, o = m->grid_origin[d];
+    double a = o + ((double)p->voxel[d] - 0.5) * h, b = o + ((double)p->voxel[d] + 1.5) * h;
+    double tol = 1e-4 * h + 1e-6 * fmax(fabs(a), fabs(b));
+    *lo = a - tol;
+    *hi = b + tol;
 }
 
 /* PTCH [6] */
@@ -528,6 +549,8 @@ static int check_patches(checker *c, const radm_section_info *s)
     int ok = 1;
     uint32_t in_matrix = 0;
     uint64_t prev_key = 0;
+    unsigned prev_part = 0;
+    int have_prev = 0;
     for (uint32_t i = 0; i < m->patch_count; i++) {
         radm_patch p;
         memcpy(&p, s->data + (uint64_t)i * RADM_PATCH_SIZE, sizeof p);
@@ -549,7 +572,34 @@ static int check_patches(checker *c, const radm_section_info *s)
         }
         if (p.reserved != 0) {
             ok = 0;
-            REPORT(c, RADM_PROBLEM_PTCH_FIELD, w, o + 14, "patch %u: reserved field is not zero", i);
+            REPORT(c, RADM_PROBLEM_PTCH_FIELD, w, o + 15, "patch %u: reserved field is not zero", i);
+        }
+        for (int d = 0; d < 3; d++) {
+            if (!is_finite_f(p.point[d])) {
+                ok = 0;
+                REPORT(c, RADM_PROBLEM_PTCH_NOT_FINITE, w, o + 40 + 4 * d, "patch %u: point is not finite", i);
+                continue;
+            }
+            if (!rec_ok) continue; /* no box for a voxel outside the grid */
+            double lo, hi;
+            point_box(m, &p, d, &lo, &hi);
+            if (!((double)p.point[d] >= lo && (double)p.point[d] <= hi)) {
+                ok = 0;
+                REPORT(c, RADM_PROBLEM_PTCH_POINT, w, o + 40 + 4 * d,
+                       "patch %u: point[%d] %.9g is outside its voxel grown by half a voxel [%.9g, %.9g]", i, d,
+                       (double)p.point[d], lo, hi);
+            }
+        }
+        if (!is_finite_f(p.area)) {
+            ok = 0;
+            REPORT(c, RADM_PROBLEM_PTCH_NOT_FINITE, w, o + 52, "patch %u: area is not finite", i);
+        } else {
+            const double face = (double)m->voxel_size * (double)m->voxel_size;
+            if (!(p.area > 0.0f && (double)p.area <= face * (1.0 + 1e-4))) {
+                ok = 0;
+                REPORT(c, RADM_PROBLEM_PTCH_AREA, w, o + 52,
+                       "patch %u: area %.9g is outside (0, voxel_size^2 = %.9g]", i, (double)p.area, face);
+            }
         }
         int emits = 0;
         for (int ch = 0; ch < 3; ch++) {
@@ -584,13 +634,24 @@ static int check_patches(checker *c, const radm_section_info *s)
             continue;
         }
         uint64_t key = voxel_key(m, &p);
-        if (i > 0 && key <= prev_key) {
+        if (have_prev && (key < prev_key || (key == prev_key && p.part <= prev_part))) {
             ok = 0;
             REPORT(c, RADM_PROBLEM_PTCH_ORDER, w, o,
-                   "patch %u is %s the one before it in (voxel index, axis) order", i,
-                   key == prev_key ? "a duplicate of" : "not after");
+                   "patch %u is %s the one before it in (voxel index, axis, part) order", i,
+                   key == prev_key && p.part == prev_part ? "a duplicate of" : "not after");
+        } else {
+            /* Parts of one face are 0, 1, 2, ... without a gap. */
+            unsigned want_part = have_prev && key == prev_key ? prev_part + 1u : 0u;
+            if (p.part != want_part) {
+                ok = 0;
+                REPORT(c, RADM_PROBLEM_PTCH_PART, w, o + 14,
+                       "patch %u: part %u of voxel (%u, %u, %u) axis %u should be %u (parts are 0..k-1)", i,
+                       p.part, p.voxel[0], p.voxel[1], p.voxel[2], p.axis, want_part);
+            }
         }
         prev_key = key;
+        prev_part = p.part;
+        have_prev = 1;
     }
     if (in_matrix != m->matrix_size) {
         ok = 0;
@@ -612,7 +673,7 @@ static int check_perm(checker *c, const radm_section_info *s, int patches_ok)
                 (unsigned long long)s->size, m->matrix_size, (unsigned long long)want);
         return 0;
     }
-    /* N is bounded by the PTCH payload present (40 bytes a patch), so this
+    /* N is bounded by the PTCH payload present (56 bytes a patch), so this
      * bitmap is at most 1/320 of the file. */
     uint8_t *seen = calloc((size_t)m->patch_count / 8 + 1, 1);
     if (!seen) {
@@ -1117,25 +1178,58 @@ void radm_patch_center(const radm_meta *meta, const radm_patch *patch, float out
                          ((double)patch->voxel[d] + 0.5 + 0.5 * n[d]) * (double)meta->voxel_size);
 }
 
+/* The first patch whose (voxel, axis) key is >= key: parts follow it. */
+static uint32_t lower_bound_face(const radm_asset *asset, uint64_t key)
+{
+    uint32_t lo = 0, hi = asset->meta.patch_count;
+    while (lo < hi) {
+        uint32_t mid = lo + (hi - lo) / 2;
+        if (voxel_key(&asset->meta, &asset->patches[mid]) < key) lo = mid + 1;
+        else hi = mid;
+    }
+    return lo;
+}
+
 int64_t radm_find_patch(const radm_asset *asset, uint32_t i, uint32_t j, uint32_t k, uint32_t axis)
 {
     const radm_meta *m = &asset->meta;
     if (!asset->patches || i >= m->grid_dims[0] || j >= m->grid_dims[1] || k >= m->grid_dims[2] || axis >= 6)
         return -1;
-    radm_patch probe;
-    memset(&probe, 0, sizeof probe);
-    probe.voxel[0] = i;
-    probe.voxel[1] = j;
-    probe.voxel[2] = k;
-    probe.axis = (uint8_t)axis;
-    uint64_t key = voxel_key(m, &probe);
-    uint32_t lo = 0, hi = m->patch_count;
-    while (lo < hi) {
-        uint32_t mid = lo + (hi - lo) / 2;
-        uint64_t km = voxel_key(m, &asset->patches[mid]);
-        if (km == key) return mid;
-        if (km < key) lo = mid + 1;
-        else hi = mid;
-    }
+    uint64_t key = face_key(m, i, j, k, axis);
+    uint32_t at = lower_bound_face(asset, key);
+    /* Parts start at 0 (checked by radm_parse), so the first match is part 0. */
+    if (at < m->patch_count && voxel_key(m, &asset->patches[at]) == key) return at;
     return -1;
+}
+
+int64_t radm_lookup_patch(const radm_asset *asset, const float p[3], const float n[3])
+{
+    const radm_meta *m = &asset->meta;
+    if (!asset->patches || !p || !n) return -1;
+    uint32_t v[3];
+    for (int d = 0; d < 3; d++) {
+        if (!is_finite_f(p[d]) || !is_finite_f(n[d])) return -1;
+        double g = floor(((double)p[d] - (double)m->grid_origin[d]) / (double)m->voxel_size);
+        if (!(g >= 0.0 && g < (double)m->grid_dims[d])) return -1;
+        v[d] = (uint32_t)g;
+    }
+    int best = 0;
+    for (int d = 1; d < 3; d++)
+        if (fabsf(n[d]) > fabsf(n[best])) best = d;
+    if (n[best] == 0.0f) return -1;
+    uint32_t axis = (uint32_t)(2 * best + (n[best] < 0.0f));
+    uint64_t key = face_key(m, v[0], v[1], v[2], axis);
+    int64_t found = -1;
+    double nearest = INFINITY;
+    for (uint32_t at = lower_bound_face(asset, key);
+         at < m->patch_count && voxel_key(m, &asset->patches[at]) == key; at++) {
+        const float *q = asset->patches[at].point;
+        double d2 = 0.0;
+        for (int d = 0; d < 3; d++) d2 += ((double)q[d] - p[d]) * ((double)q[d] - p[d]);
+        if (d2 < nearest) { /* strict: a tie keeps the lower part */
+            nearest = d2;
+            found = at;
+        }
+    }
+    return found;
 }

@@ -44,7 +44,7 @@ extern const uint8_t radm_magic[RADM_MAGIC_SIZE]; /* 89 52 41 44 4D 0D 0A 1A */
 #define RADM_ALIGN 64u                  /* [2] every payload starts at a multiple */
 #define RADM_MAX_SECTIONS 64u           /* [3] section_count limit */
 #define RADM_META_SIZE 144u             /* [5] */
-#define RADM_PATCH_SIZE 40u             /* [6] */
+#define RADM_PATCH_SIZE 56u             /* [6] */
 #define RADM_TILE_ENTRY_SIZE 16u        /* [8] */
 #define RADM_STAT_SIZE 32u              /* [12.2] */
 #define RADM_MAX_STATS 256u             /* [12.2] entries in STAT at most */
@@ -124,14 +124,21 @@ typedef struct radm_meta {
     radm_channel_params channel[3]; /* entries >= channel_count are all zero */
 } radm_meta;
 
-/* PTCH [6]: one 40-byte record per patch, sorted by (voxel linear index, axis). */
+/* PTCH [6]: one 56-byte record per patch, sorted strictly by (voxel linear
+ * index, axis, part). A patch is the part of one voxel face's surface on one
+ * side of any wall thinner than a voxel: parts of a face are numbered 0..k-1. */
 typedef struct radm_patch {
     uint32_t voxel[3];   /* i, j, k < grid_dims */
     uint8_t axis;        /* RADM_AXIS_* */
     uint8_t flags;       /* RADM_PATCH_EMITTER | RADM_PATCH_IN_MATRIX */
-    uint16_t reserved;   /* 0 */
+    uint8_t part;        /* 0..k-1 among the patches of this (voxel, axis) */
+    uint8_t reserved;    /* 0 */
     float albedo[3];     /* [0, 1] */
     float emission[3];   /* >= 0, exitance in the radiosity's unit */
+    float point[3];      /* metres: area-weighted centroid of the patch's surface,
+                          * inside the voxel box grown by half a voxel; what a
+                          * runtime lights (not the face centre) */
+    float area;          /* m^2, in (0, voxel_size^2 (1 + 1e-4)]: the face clipped to the surface */
 } radm_patch;
 
 /* TDIR [8]: one 16-byte entry per tile, tiles in row-major tile order. */
@@ -261,6 +268,9 @@ typedef enum radm_problem_id {
     RADM_PROBLEM_PROV_FIELD,
     RADM_PROBLEM_STAT_FIELD,
     RADM_PROBLEM_TOO_MANY,
+    RADM_PROBLEM_PTCH_PART,     /* parts of one voxel face not numbered 0..k-1 */
+    RADM_PROBLEM_PTCH_POINT,    /* point outside its voxel grown by half a voxel */
+    RADM_PROBLEM_PTCH_AREA,     /* area not in (0, voxel_size^2 (1 + 1e-4)] */
     RADM_PROBLEM_MAX_ENUM
 } radm_problem_id;
 
@@ -313,13 +323,25 @@ float radm_decode_entry(const radm_asset *asset, uint32_t row, uint32_t col, uin
 float radm_decode_dense_with(const radm_asset *asset, uint32_t row, uint32_t col, uint32_t channel,
                              int bc1_decoder);
 
-/* The centre of a patch in metres: grid_origin + (voxel + 0.5) * voxel_size,
- * moved half a voxel along its axis (the face centre). */
+/* The centre of a patch's voxel face in metres: grid_origin + (voxel + 0.5)
+ * * voxel_size, moved half a voxel along its axis. Derived from the key alone;
+ * for lighting use patch->point, the centroid of the surface the patch stands
+ * for (parts of one face share a face centre but not a point). */
 void radm_patch_center(const radm_meta *meta, const radm_patch *patch, float out[3]);
 
-/* The patch on the face of voxel (i, j, k) facing axis, by binary search of
- * the sorted patch list: its index, or -1 when there is none. */
+/* Part 0 of the face of voxel (i, j, k) facing axis, by binary search of the
+ * sorted patch list: its index, or -1 when there is none. The other parts
+ * of that face, when any, follow it in the list. */
 int64_t radm_find_patch(const radm_asset *asset, uint32_t i, uint32_t j, uint32_t k, uint32_t axis);
+
+/* The patch of a surface point p (metres) with normal n (SPEC.md 6.2): the
+ * voxel floor((p - grid_origin) / voxel_size), the axis nearest n (largest
+ * |n| component, its sign; ties go to the lower of x, y, z), and among the
+ * parts of that (voxel, axis) the one whose point is nearest p (ties: the
+ * lower part). Only that voxel is searched, not its neighbours. Returns the
+ * patch index, or -1 when p is outside the grid, p or n is not finite, n is
+ * zero, or that voxel face has no patch. */
+int64_t radm_lookup_patch(const radm_asset *asset, const float p[3], const float n[3]);
 
 /* The section with the given type, or NULL. */
 const radm_section_info *radm_find_section(const radm_asset *asset, uint32_t type);
