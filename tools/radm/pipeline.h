@@ -21,6 +21,7 @@
 #include "radm/compress.h"
 #include "radm/container.h"
 #include "radm/result.h"
+#include "radm/runtime.h"
 #include "radm/scene.h"
 
 typedef struct radm_pipeline_options {

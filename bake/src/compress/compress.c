@@ -76,6 +76,46 @@ static void read_entry(const enc_ctx *x, uint32_t r, uint32_t col, float t[3], u
     }
 }
 
+/* SPEC 8.1: texels past M (the padding of the last block row and column)
+ * must decode to exactly black. An encoder minimising the error may put a
+ * colour there (their error weight is nothing); then the block goes to the
+ * 3-colour mode (c0 <= c1), whose index 3 is black on every rule, with the
+ * other texels re-indexed to the nearest of the three colours in the linear
+ * domain the radiosity sees. Only edge blocks can need it. */
+static void force_padding_black(const enc_ctx *x, uint8_t blk[8], const uint16_t pad,
+                                const float lin[16][3])
+{
+    uint8_t dec[16][3];
+    radm_bc1_decode_block(blk, x->rule, dec);
+    int bad = 0;
+    for (int t = 0; t < 16; t++)
+        if ((pad >> t & 1u) && (dec[t][0] | dec[t][1] | dec[t][2])) bad = 1;
+    if (!bad) return;
+    uint16_t c0 = (uint16_t)(blk[0] | blk[1] << 8), c1 = (uint16_t)(blk[2] | blk[3] << 8);
+    if (c0 > c1) { uint16_t tmp = c0; c0 = c1; c1 = tmp; }
+    uint8_t pal[4][3];
+    radm_bc1_palette(c0, c1, x->rule, pal);
+    uint32_t idx = 0;
+    for (int t = 0; t < 16; t++) {
+        uint32_t best = 3;
+        if (!(pad >> t & 1u)) {
+            double best_e = INFINITY;
+            for (uint32_t i = 0; i < 4; i++) {
+                double e = 0;
+                for (int k = 0; k < 3; k++) {
+                    double d = (double)x->tables[k][pal[i][k]] - (double)lin[t][k];
+                    e += (double)x->weight[k] * d * d;
+                }
+                if (e < best_e) { best_e = e; best = i; }
+            }
+        }
+        idx |= best << (2 * t);
+    }
+    blk[0] = (uint8_t)(c0 & 0xff); blk[1] = (uint8_t)(c0 >> 8);
+    blk[2] = (uint8_t)(c1 & 0xff); blk[3] = (uint8_t)(c1 >> 8);
+    for (int b = 0; b < 4; b++) blk[4 + b] = (uint8_t)(idx >> (8 * b));
+}
+
 /* Encodes block row by (all blocks across) into dst (bw * 8 bytes). */
 static radm_result encode_block_row(const enc_ctx *x, uint32_t by, uint8_t *dst,
                                     row_tally *tally)
@@ -84,6 +124,7 @@ static radm_result encode_block_row(const enc_ctx *x, uint32_t by, uint8_t *dst,
     for (uint32_t bx = 0; bx < x->bw; bx++) {
         uint8_t codes[16][3];
         float lin[16][3];
+        uint16_t pad = 0;
         for (int ty = 0; ty < 4; ty++)
             for (int tx = 0; tx < 4; tx++) {
                 int t = ty * 4 + tx;
@@ -92,6 +133,8 @@ static radm_result encode_block_row(const enc_ctx *x, uint32_t by, uint8_t *dst,
                 if (r < x->m && col < x->m) {
                     read_entry(x, r, col, tv, tally->negative);
                     split_entry(x, tv, dense, sparse);
+                } else {
+                    pad |= (uint16_t)(1u << t);
                 }
                 for (uint32_t c = 0; c < x->channels; c++) {
                     int above, below, flushed;
@@ -113,6 +156,7 @@ static radm_result encode_block_row(const enc_ctx *x, uint32_t by, uint8_t *dst,
                                                 (const float(*)[3])lin, x->tables, x->weight,
                                                 x->colw ? x->colw + (size_t)bx * 4 : NULL, blk);
         if (res != RADM_OK) return res;
+        if (pad) force_padding_black(x, blk, pad, (const float(*)[3])lin);
         uint8_t dec[16][3];
         radm_bc1_decode_block(blk, x->rule, dec);
         for (int t = 0; t < 16; t++)
