@@ -76,6 +76,19 @@ if(PART STREQUAL "render")
   message(STATUS "cpu vs stored: ${OUT}")
   run(0 ${RADM} render cb.gltf -o cpu.png --width 64 --height 64 --exposure 3 --quiet)
   run(0 ${IMGDIFF} cpu.png cpu.png --size 64x64)
+  # With `radm bake` (when this radm has it): the same scene baked by the
+  # command renders like the fixture's bake, within what two bakes of the
+  # same patch model may differ by.
+  execute_process(COMMAND ${RADM} bake --help RESULT_VARIABLE has_bake OUTPUT_QUIET ERROR_QUIET)
+  if(has_bake EQUAL 0)
+    file(MAKE_DIRECTORY ${WORK}/bake)
+    run(0 ${RADM} bake ${SCENE} -o ${WORK}/bake/cb.gltf --patches 580 --quiet)
+    run(0 ${RADM} render ${WORK}/bake/cb.gltf -o ${WORK}/bake/cpu.exr --width 64 --height 64 --quiet)
+    run(0 ${IMGDIFF} ${WORK}/bake/cpu.exr cpu.exr --size 64x64 --rms 0.1 --skip-above 0.5)
+    message(STATUS "radm bake + render vs the fixture's: ${OUT}")
+  else()
+    message(STATUS "this radm has no bake command: the radm bake comparison did not run")
+  endif()
   # A missing .radm is refused and named.
   file(RENAME ${WORK}/cb.radm ${WORK}/cb.radm.away)
   run(1 ${RADM} render cb.gltf -o m.png)
