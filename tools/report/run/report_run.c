@@ -1,0 +1,722 @@
+/* report_run.c: the report's variant runner (radm/report.h). Built only when
+ * the bake pipeline (tools/radm/pipeline.c) is in the tree. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/utsname.h>
+#include <unistd.h>
+
+#include <cblas.h>
+
+#include "pipeline.h"
+#include "radm/classical.h"
+#include "radm/image.h"
+#include "radm/logcode.h"
+#include "radm/reference.h"
+#include "radm/render.h"
+#include "radm/runtime.h"
+#include "radm/runtime_gl.h"
+#include "radm/scene.h"
+#include "report_internal.h"
+
+#if defined(RADM_RENDER_HAVE_GL_CONTEXT)
+#include <epoxy/gl.h>
+#include "gl_context.h"
+#define HAVE_GL 1
+#else
+#define HAVE_GL 0
+#endif
+
+typedef struct run_ctx {
+    const radm_scene *scene;
+    radm_report_options o;
+    radm_report *rep;
+    uint32_t row_cap;
+    uint32_t n;
+    double *exact;          /* n x 3, E + exact B */
+    float *E;               /* n x 3 emission */
+    float *albedo;          /* n x 3 */
+    float *B;               /* n x 3 scratch */
+    float *ref;             /* reference image */
+    float *img;             /* scratch image */
+    float *img_method, *img_classical;
+    int gl_ok;
+#if HAVE_GL
+    radm_gl_context *gl;
+#endif
+} run_ctx;
+
+/* "what (detail)" to the progress callback. */
+static void progress(run_ctx *c, const char *what, const char *detail)
+{
+    if (!c->o.progress)
+        return;
+    char buf[200];
+    snprintf(buf, sizeof buf, "%s (%s)", what, detail);
+    c->o.progress(c->o.progress_user, buf);
+}
+
+static radm_report_row *new_row(run_ctx *c, const char *method, const char *backend, int bounces,
+                                const char *order, const char *sparse)
+{
+    radm_report *r = c->rep;
+    if (r->row_count == c->row_cap) {
+        uint32_t cap = c->row_cap ? c->row_cap * 2 : 32;
+        radm_report_row *rows = realloc(r->rows, cap * sizeof *rows);
+        if (!rows)
+            return NULL;
+        r->rows = rows;
+        c->row_cap = cap;
+    }
+    radm_report_row *row = &r->rows[r->row_count++];
+    memset(row, 0, sizeof *row);
+    snprintf(row->method, sizeof row->method, "%s", method);
+    snprintf(row->backend, sizeof row->backend, "%s", backend);
+    row->bounces = bounces;
+    snprintf(row->order, sizeof row->order, "%s", order);
+    snprintf(row->sparse, sizeof row->sparse, "%s", sparse);
+    row->rel_rms_vs_reference = NAN;
+    row->transfer_rel_fro = NAN;
+    const char *bn = bounces < 0 ? "inf" : NULL;
+    char bb[16];
+    if (!bn) {
+        snprintf(bb, sizeof bb, "%d", bounces);
+        bn = bb;
+    }
+    if (strcmp(method, "classical") == 0)
+        snprintf(row->label, sizeof row->label, "k=%d", bounces);
+    else if (strcmp(method, "bc1") == 0)
+        snprintf(row->label, sizeof row->label, "%.2s%s %s", order,
+                 strcmp(sparse, "none") == 0 ? "" : "+s", bn);
+    else
+        snprintf(row->label, sizeof row->label, "%s %s", method, bn);
+    return row;
+}
+
+/* Error of B (n x 3, float) against the exact solution. */
+static void exact_errors(run_ctx *c, const float *B, radm_report_row *row)
+{
+    const size_t v = (size_t)c->n * 3;
+    row->rel_rms_vs_exact = radm_report_rel_rms(B, c->exact, v);
+    double top = 0.0, worst = 0.0;
+    for (uint32_t p = 0; p < c->n; p++) {
+        double s = 0;
+        for (int k = 0; k < 3; k++)
+            s += c->exact[p * 3 + k] * c->exact[p * 3 + k];
+        top = fmax(top, sqrt(s));
+    }
+    for (uint32_t p = 0; p < c->n; p++) {
+        double s = 0, d = 0;
+        for (int k = 0; k < 3; k++) {
+            s += c->exact[p * 3 + k] * c->exact[p * 3 + k];
+            double e = (double)B[p * 3 + k] - c->exact[p * 3 + k];
+            d += e * e;
+        }
+        if (sqrt(s) > 1e-3 * top)
+            worst = fmax(worst, sqrt(d / s));
+    }
+    row->max_rel_vs_exact = worst;
+}
+
+/* The render of radiosity B (n x 3) against the reference: into c->img. */
+static void image_error(run_ctx *c, const radm_asset *asset, const float *B, const float *D,
+                        radm_report_row *row, float **keep)
+{
+#ifdef RADM_REPORT_HAVE_RENDER_PATCHES
+    const size_t v = (size_t)c->n * 3;
+    float *ind = malloc(v * sizeof(float));
+    if (!ind)
+        return;
+    for (size_t i = 0; i < v; i++)
+        ind[i] = B[i] - c->E[i] - D[i];
+    radm_render_options ro;
+    memset(&ro, 0, sizeof ro);
+    ro.width = c->o.width;
+    ro.height = c->o.height;
+    ro.camera = c->scene->camera_count ? 0 : -1;
+    ro.threads = (uint32_t)c->o.threads;
+    radm_error err;
+    memset(&err, 0, sizeof err);
+    if (radm_render_patches(c->scene, asset, ind, &ro, c->img, NULL, &err) == RADM_OK) {
+        const size_t px = (size_t)c->o.width * c->o.height * 3;
+        double num = 0, den = 0;
+        for (size_t i = 0; i < px; i++) {
+            double d = (double)c->img[i] - c->ref[i];
+            num += d * d;
+            den += (double)c->ref[i] * c->ref[i];
+        }
+        row->rel_rms_vs_reference = den > 0 ? sqrt(num / den) : NAN;
+        if (keep && !*keep) {
+            *keep = malloc(px * sizeof(float));
+            if (*keep)
+                memcpy(*keep, c->img, px * sizeof(float));
+        }
+    }
+    free(ind);
+#else
+    (void)c;
+    (void)asset;
+    (void)B;
+    (void)D;
+    (void)row;
+    (void)keep;
+#endif
+}
+
+/* ---- the rows --------------------------------------------------------------- */
+
+static void run_classical(run_ctx *c, const radm_pipeline_result *pr, const radm_asset *asset,
+                          double ff_seconds)
+{
+    const uint32_t n = c->n;
+    radm_classical *cl = NULL;
+    radm_error err;
+    if (radm_classical_create(pr->bake.F, n, c->albedo, c->o.threads, &cl, &err) != RADM_OK)
+        return;
+    double *t = malloc(sizeof(double) * (size_t)c->o.frames);
+    for (int k = 1; k <= c->o.classical_max && t; k++) {
+        radm_report_row *row = new_row(c, "classical", "cpu", k, "-", "-");
+        if (!row)
+            break;
+        radm_classical_solve(cl, pr->direct, c->E, k, c->B); /* warm-up */
+        for (int f = 0; f < c->o.frames; f++) {
+            double t0 = radm_report_now();
+            radm_classical_solve(cl, pr->direct, c->E, k, c->B);
+            t[f] = radm_report_now() - t0;
+        }
+        row->ms_per_frame = radm_report_median(t, c->o.frames) * 1e3;
+        row->bytes = (uint64_t)n * n * 4;
+        row->bake_seconds = ff_seconds;
+        exact_errors(c, c->B, row);
+        image_error(c, asset, c->B, pr->direct, row,
+                    k == c->o.classical_max ? &c->img_classical : NULL);
+    }
+    radm_classical_destroy(cl);
+#if HAVE_GL
+    if (c->gl_ok) {
+        radm_classical_gl *g = NULL;
+        if (radm_classical_gl_create(pr->bake.F, n, c->albedo, &g, &err) == RADM_OK) {
+            for (int k = 1; k <= c->o.classical_max && t; k++) {
+                radm_report_row *row = new_row(c, "classical", "gl", k, "-", "-");
+                if (!row)
+                    break;
+                int ok = radm_classical_gl_solve(g, pr->direct, c->E, k, &err) == RADM_OK;
+                for (int f = 0; f < c->o.frames && ok; f++) {
+                    double t0 = radm_report_now();
+                    ok = radm_classical_gl_solve(g, pr->direct, c->E, k, &err) == RADM_OK;
+                    t[f] = radm_report_now() - t0;
+                }
+                if (!ok || radm_classical_gl_read(g, c->B, &err) != RADM_OK) {
+                    c->rep->row_count--;
+                    break;
+                }
+                row->ms_per_frame = radm_report_median(t, c->o.frames) * 1e3;
+                row->bytes = (uint64_t)n * n * 4;
+                row->bake_seconds = ff_seconds;
+                exact_errors(c, c->B, row);
+                /* GL's B equals the CPU's to float rounding: same image error. */
+                row->rel_rms_vs_reference = c->rep->rows[c->rep->row_count - 1 - (uint32_t)c->o.classical_max].rel_rms_vs_reference;
+            }
+            radm_classical_gl_destroy(g);
+        }
+    }
+#endif
+    free(t);
+}
+
+/* B = E + D + T D with the uncompressed float32 T (n x n per channel). */
+static void run_float32(run_ctx *c, const radm_pipeline_result *pr, const radm_asset *asset,
+                        double bake_seconds)
+{
+    const uint32_t n = c->n;
+    const radm_transfer *tr = &pr->bake.transfer;
+    radm_report_row *row = new_row(c, "float32", "cpu", tr->bounces, "-", "-");
+    if (!row)
+        return;
+    double *t = malloc(sizeof(double) * (size_t)c->o.frames);
+    float *y = malloc(sizeof(float) * 3 * n);
+    if (!t || !y) {
+        free(t);
+        free(y);
+        c->rep->row_count--;
+        return;
+    }
+    for (int f = -1; f < c->o.frames; f++) {
+        double t0 = radm_report_now();
+        if (tr->channels == 1) {
+            cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, (int)n, 3, (int)n, 1.0f, tr->T[0],
+                        (int)n, pr->direct, 3, 0.0f, y, 3);
+        } else {
+            for (int k = 0; k < 3; k++)
+                cblas_sgemv(CblasRowMajor, CblasNoTrans, (int)n, (int)n, 1.0f, tr->T[k], (int)n,
+                            pr->direct + k, 3, 0.0f, y + k, 3);
+        }
+        for (size_t i = 0; i < (size_t)n * 3; i++)
+            c->B[i] = c->E[i] + pr->direct[i] + y[i];
+        if (f >= 0)
+            t[f] = radm_report_now() - t0;
+    }
+    row->ms_per_frame = radm_report_median(t, c->o.frames) * 1e3;
+    row->bytes = (uint64_t)tr->channels * n * n * 4;
+    row->bake_seconds = bake_seconds;
+    row->transfer_rel_fro = 0.0;
+    exact_errors(c, c->B, row);
+    image_error(c, asset, c->B, pr->direct, row, NULL);
+    free(t);
+    free(y);
+}
+
+/* The dense part as 8-bit log codes per entry (no BC1), decoded through the
+ * file's table each frame, plus the file's sparse part. */
+static void run_log8(run_ctx *c, const radm_pipeline_result *pr, const radm_asset *asset,
+                     double bake_seconds)
+{
+    const uint32_t n = c->n, m = asset->meta.matrix_size, ch = asset->meta.channel_count;
+    const radm_transfer *tr = &pr->bake.transfer;
+    const uint32_t *P = asset->perm;
+    uint8_t *code = malloc((size_t)m * m * ch);
+    float *xs = malloc(sizeof(float) * 3 * (m ? m : 1)), *ys = malloc(sizeof(float) * 3 * (m ? m : 1));
+    double *t = malloc(sizeof(double) * (size_t)c->o.frames);
+    float table[3][256];
+    if (!code || !xs || !ys || !t || m == 0)
+        goto out;
+    for (uint32_t k = 0; k < ch; k++)
+        radm_logcode_table(asset->meta.channel[k].vmax, asset->meta.channel[k].log_range, table[k]);
+    /* Encode: storage (s, u) holds T[P[s]][P[u]]. */
+    for (uint32_t s = 0; s < m; s++) {
+        uint32_t sp = asset->has_sparse ? asset->sparse_row_start[s] : 0;
+        const uint32_t se = asset->has_sparse ? asset->sparse_row_start[s + 1] : 0;
+        for (uint32_t u = 0; u < m; u++) {
+            int in_sparse = 0;
+            while (sp < se && asset->sparse_col[sp] < u)
+                sp++;
+            if (sp < se && asset->sparse_col[sp] == u)
+                in_sparse = 1;
+            for (uint32_t k = 0; k < ch; k++) {
+                float v = tr->T[tr->channels == 1 ? 0 : k][(size_t)P[s] * n + P[u]];
+                const float thr = asset->meta.channel[k].threshold;
+                if (in_sparse)
+                    v = asset->meta.split == RADM_SPLIT_CLAMP ? fminf(v, thr) : 0.0f;
+                code[((size_t)s * m + u) * ch + k] =
+                    radm_logcode_encode(v, asset->meta.channel[k].vmax,
+                                        asset->meta.channel[k].log_range, NULL, NULL, NULL);
+            }
+        }
+    }
+    /* The first bake of each bounce count: spatial order, automatic sparse part. */
+    radm_report_row *row = new_row(c, "log8", "cpu", tr->bounces, "spatial",
+                                   asset->has_sparse ? "auto" : "none");
+    if (!row)
+        goto out;
+    double num = 0, den = 0;
+    for (int f = -1; f < c->o.frames; f++) {
+        double t0 = radm_report_now();
+        for (uint32_t u = 0; u < m; u++)
+            for (int k = 0; k < 3; k++)
+                xs[u * 3 + k] = pr->direct[(size_t)P[u] * 3 + k];
+        for (uint32_t s = 0; s < m; s++) {
+            float acc[3] = {0, 0, 0};
+            const uint8_t *q = code + (size_t)s * m * ch;
+            if (ch == 3) {
+                for (uint32_t u = 0; u < m; u++) {
+                    acc[0] += table[0][q[u * 3]] * xs[u * 3];
+                    acc[1] += table[1][q[u * 3 + 1]] * xs[u * 3 + 1];
+                    acc[2] += table[2][q[u * 3 + 2]] * xs[u * 3 + 2];
+                }
+            } else {
+                for (uint32_t u = 0; u < m; u++) {
+                    const float w = table[0][q[u]];
+                    acc[0] += w * xs[u * 3];
+                    acc[1] += w * xs[u * 3 + 1];
+                    acc[2] += w * xs[u * 3 + 2];
+                }
+            }
+            if (asset->has_sparse)
+                for (uint32_t e = asset->sparse_row_start[s]; e < asset->sparse_row_start[s + 1]; e++) {
+                    const uint32_t u = asset->sparse_col[e];
+                    for (int k = 0; k < 3; k++)
+                        acc[k] += asset->sparse_value[(size_t)e * ch + (ch == 3 ? (uint32_t)k : 0)] * xs[u * 3 + k];
+                }
+            for (int k = 0; k < 3; k++)
+                ys[s * 3 + k] = acc[k];
+        }
+        for (size_t i = 0; i < (size_t)n * 3; i++)
+            c->B[i] = c->E[i] + pr->direct[i];
+        for (uint32_t s = 0; s < m; s++)
+            for (int k = 0; k < 3; k++)
+                c->B[(size_t)P[s] * 3 + k] += ys[s * 3 + k];
+        if (f >= 0)
+            t[f] = radm_report_now() - t0;
+    }
+    /* Decoded vs uncompressed T (Frobenius over the matrix part). */
+    for (uint32_t s = 0; s < m; s++) {
+        const uint32_t sb = asset->has_sparse ? asset->sparse_row_start[s] : 0;
+        const uint32_t se = asset->has_sparse ? asset->sparse_row_start[s + 1] : 0;
+        uint32_t sp = sb;
+        for (uint32_t u = 0; u < m; u++) {
+            while (sp < se && asset->sparse_col[sp] < u)
+                sp++;
+            for (uint32_t k = 0; k < ch; k++) {
+                double v = tr->T[tr->channels == 1 ? 0 : k][(size_t)P[s] * n + P[u]];
+                double d = table[k][code[((size_t)s * m + u) * ch + k]];
+                if (sp < se && asset->sparse_col[sp] == u)
+                    d += asset->sparse_value[(size_t)sp * ch + k];
+                num += (d - v) * (d - v);
+                den += v * v;
+            }
+        }
+    }
+    row->transfer_rel_fro = den > 0 ? sqrt(num / den) : 0.0;
+    row->ms_per_frame = radm_report_median(t, c->o.frames) * 1e3;
+    row->bytes = (uint64_t)m * m * ch +
+                 (asset->has_sparse ? (uint64_t)(m + 1) * 4 + (uint64_t)asset->sparse_nnz * (4 + 4 * ch) : 0);
+    row->bake_seconds = bake_seconds;
+    exact_errors(c, c->B, row);
+    image_error(c, asset, c->B, pr->direct, row, NULL);
+out:
+    free(code);
+    free(xs);
+    free(ys);
+    free(t);
+}
+
+/* The .radm through the CPU runtime and the GL runtime. */
+static void run_bc1(run_ctx *c, const radm_pipeline_result *pr, const radm_asset *asset,
+                    double bake_seconds, const char *order, const char *sparse, int headline)
+{
+    const int bounces = pr->bake.transfer.bounces;
+    radm_error err;
+    memset(&err, 0, sizeof err);
+    radm_runtime *rt = NULL;
+    double *t = malloc(sizeof(double) * (size_t)c->o.frames);
+    if (!t || radm_runtime_create(asset, (uint32_t)c->o.threads, &rt, &err) != RADM_OK) {
+        free(t);
+        return;
+    }
+    radm_report_row *row = new_row(c, "bc1", "cpu", bounces, order, sparse);
+    if (!row) {
+        radm_runtime_destroy(rt);
+        free(t);
+        return;
+    }
+    radm_runtime_solve(rt, pr->direct, c->B);
+    for (int f = 0; f < c->o.frames; f++) {
+        double t0 = radm_report_now();
+        radm_runtime_solve(rt, pr->direct, c->B);
+        t[f] = radm_report_now() - t0;
+    }
+    radm_runtime_destroy(rt);
+    row->ms_per_frame = radm_report_median(t, c->o.frames) * 1e3;
+    row->bytes = radm_compressed_bytes(&pr->comp);
+    row->bake_seconds = bake_seconds;
+    row->transfer_rel_fro = pr->error.transfer_rel_fro;
+    exact_errors(c, c->B, row);
+    image_error(c, asset, c->B, pr->direct, row, headline ? &c->img_method : NULL);
+    const double image_err = row->rel_rms_vs_reference;
+#if HAVE_GL
+    if (c->gl_ok) {
+        radm_gl *gl = NULL;
+        if (radm_gl_create(asset, radm_gl_context_get_proc, NULL, &gl, &err) == RADM_OK) {
+            int ok = radm_gl_set_direct(gl, pr->direct, &err) == RADM_OK &&
+                     radm_gl_solve(gl, 0, NULL, &err) == RADM_OK;
+            for (int f = 0; f < c->o.frames && ok; f++) {
+                glFinish();
+                double t0 = radm_report_now();
+                ok = radm_gl_set_direct(gl, pr->direct, &err) == RADM_OK &&
+                     radm_gl_solve(gl, 0, NULL, &err) == RADM_OK;
+                glFinish();
+                t[f] = radm_report_now() - t0;
+            }
+            float *g = malloc(sizeof(float) * 3 * c->n);
+            if (ok && g && radm_gl_read_radiosity(gl, g, &err) == RADM_OK) {
+                radm_report_row *gr = new_row(c, "bc1", "gl", bounces, order, sparse);
+                if (gr) {
+                    gr->ms_per_frame = radm_report_median(t, c->o.frames) * 1e3;
+                    gr->bytes = radm_compressed_bytes(&pr->comp);
+                    gr->bake_seconds = bake_seconds;
+                    gr->transfer_rel_fro = pr->error.transfer_rel_fro;
+                    exact_errors(c, g, gr);
+                    gr->rel_rms_vs_reference = image_err;
+                    double scale = 0, worst = 0;
+                    for (size_t i = 0; i < (size_t)c->n * 3; i++)
+                        scale = fmax(scale, fabs(c->B[i]));
+                    for (size_t i = 0; i < (size_t)c->n * 3; i++)
+                        worst = fmax(worst, fabs((double)g[i] - c->B[i]) / fmax(fabs(c->B[i]), 1e-3 * scale));
+                    c->rep->gl_cpu_max_diff = fmax(c->rep->gl_cpu_max_diff, worst);
+                    if (!c->rep->gl_renderer[0])
+                        snprintf(c->rep->gl_renderer, sizeof c->rep->gl_renderer, "%s | %s",
+                                 radm_gl_renderer(gl), radm_gl_version(gl));
+                }
+            }
+            free(g);
+            radm_gl_destroy(gl);
+        }
+    }
+#endif
+    free(t);
+}
+
+/* ---- the whole report --------------------------------------------------------- */
+
+static void machine_text(char *buf, size_t size, int threads)
+{
+    char cpu[128] = "unknown CPU";
+    FILE *f = fopen("/proc/cpuinfo", "r");
+    if (f) {
+        char line[256];
+        while (fgets(line, sizeof line, f))
+            if (strncmp(line, "model name", 10) == 0) {
+                char *p = strchr(line, ':');
+                if (p) {
+                    p++;
+                    while (*p == ' ')
+                        p++;
+                    p[strcspn(p, "\n")] = 0;
+                    snprintf(cpu, sizeof cpu, "%s", p);
+                }
+                break;
+            }
+        fclose(f);
+    }
+    struct utsname u;
+    const long cores = sysconf(_SC_NPROCESSORS_ONLN);
+    if (uname(&u) == 0)
+        snprintf(buf, size, "%s, %ld cores online, %d threads used, %s %s", cpu, cores, threads,
+                 u.sysname, u.release);
+    else
+        snprintf(buf, size, "%s, %ld cores online, %d threads used", cpu, cores, threads);
+}
+
+radm_result radm_report_run(const radm_scene *scene, const radm_report_options *opts,
+                            const char *out_dir, radm_report *rep, radm_error *err)
+{
+    memset(rep, 0, sizeof *rep);
+    const double t_start = radm_report_now();
+    run_ctx c;
+    memset(&c, 0, sizeof c);
+    c.scene = scene;
+    c.o = *opts;
+    c.rep = rep;
+    if (!c.o.patches)
+        c.o.patches = 1000;
+    if (!c.o.spp)
+        c.o.spp = 512;
+    if (!c.o.width)
+        c.o.width = 160;
+    if (!c.o.height)
+        c.o.height = 160;
+    if (c.o.frames <= 0)
+        c.o.frames = 9;
+    if (c.o.classical_max <= 0)
+        c.o.classical_max = 3;
+    if (c.o.threads <= 0) {
+        long k = sysconf(_SC_NPROCESSORS_ONLN);
+        c.o.threads = k > 0 ? (int)(k > 64 ? 64 : k) : 1;
+    }
+    machine_text(rep->machine, sizeof rep->machine, c.o.threads);
+    const size_t px = (size_t)c.o.width * c.o.height * 3;
+    c.ref = malloc(px * sizeof(float));
+    c.img = malloc(px * sizeof(float));
+    if (!c.ref || !c.img) {
+        free(c.ref);
+        free(c.img);
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "report", UINT64_MAX,
+                              "out of memory for %u x %u images", c.o.width, c.o.height);
+    }
+
+    /* The path-traced reference. */
+    progress(&c, "path-tracing the reference", "two seeds");
+    radm_pathtrace_options po;
+    memset(&po, 0, sizeof po);
+    po.width = c.o.width;
+    po.height = c.o.height;
+    po.camera = scene->camera_count ? 0 : -1;
+    po.spp = c.o.spp;
+    po.seed = 1;
+    po.threads = (uint32_t)c.o.threads;
+    radm_pathtrace_stats ps;
+    radm_result r = radm_pathtrace(scene, &po, c.ref, &ps, err);
+    if (r != RADM_OK)
+        goto out;
+    rep->spp = c.o.spp;
+    rep->width = c.o.width;
+    rep->height = c.o.height;
+    rep->reference_noise = ps.noise_rel;
+    rep->reference_noise_surface = ps.noise_surface_rel;
+    rep->reference_seconds = ps.seconds;
+    {
+        char path[1200];
+        snprintf(path, sizeof path, "%s/reference.exr", out_dir);
+        r = radm_image_write_exr(path, c.ref, c.o.width, c.o.height, err);
+        if (r != RADM_OK)
+            goto out;
+    }
+
+#if HAVE_GL
+    if (!c.o.no_gl) {
+        radm_error gerr;
+        memset(&gerr, 0, sizeof gerr);
+        c.gl_ok = radm_gl_context_create(&c.gl, &gerr) == RADM_OK;
+    }
+#endif
+
+    static const struct {
+        radm_order order;
+        int sparse;
+    } configs[6] = {{RADM_ORDER_SPATIAL, 1}, {RADM_ORDER_SPATIAL, 0}, {RADM_ORDER_NONE, 1},
+                    {RADM_ORDER_NONE, 0},    {RADM_ORDER_SIMILARITY, 1}, {RADM_ORDER_SIMILARITY, 0}};
+    const int config_count = c.o.quick ? 2 : 6;
+    const int bounce_set[2] = {3, RADM_BOUNCES_INF};
+    for (int bi = 0; bi < 2; bi++) {
+        for (int ci = 0; ci < config_count; ci++) {
+            radm_pipeline_options pipe;
+            memset(&pipe, 0, sizeof pipe);
+            pipe.bake.target_patches = c.o.patches;
+            pipe.bake.bounces = bounce_set[bi];
+            pipe.bake.threads = c.o.threads;
+            pipe.compress.threads = (unsigned)c.o.threads;
+            pipe.compress.threshold = configs[ci].sparse ? 0.0 : INFINITY;
+            pipe.order = configs[ci].order;
+            pipe.feed = RADM_FEED_DIRECT;
+            pipe.skip_exact = 1;
+            char what[96];
+            snprintf(what, sizeof what, "%s bounces, order %s, %s", bi ? "inf" : "3",
+                     radm_order_name(configs[ci].order), configs[ci].sparse ? "sparse auto" : "no sparse");
+            progress(&c, "baking", what);
+            radm_pipeline_result pr;
+            memset(&pr, 0, sizeof pr);
+            const double t0 = radm_report_now();
+            r = radm_pipeline_run(scene, &pipe, &pr, err);
+            const double bake_s = radm_report_now() - t0;
+            if (r != RADM_OK) {
+                radm_pipeline_result_free(&pr);
+                goto out;
+            }
+            radm_asset asset;
+            r = radm_parse(pr.file, pr.file_size, &asset, err);
+            if (r != RADM_OK) {
+                radm_pipeline_result_free(&pr);
+                goto out;
+            }
+            if (!c.exact) {
+                /* Once: the exact float64 solution (same patches every bake). */
+                const uint32_t n = pr.n;
+                c.n = n;
+                rep->n = n;
+                rep->m = pr.m;
+                rep->channels = pr.channels;
+                c.exact = malloc(sizeof(double) * 3 * n);
+                c.E = malloc(sizeof(float) * 3 * n);
+                c.albedo = malloc(sizeof(float) * 3 * n);
+                c.B = malloc(sizeof(float) * 3 * n);
+                double *Dd = malloc(sizeof(double) * 3 * n);
+                if (!c.exact || !c.E || !c.albedo || !c.B || !Dd) {
+                    free(Dd);
+                    radm_pipeline_result_free(&pr);
+                    r = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "report", UINT64_MAX,
+                                       "out of memory for %u patches", n);
+                    goto out;
+                }
+                for (uint32_t p = 0; p < n; p++)
+                    for (int k = 0; k < 3; k++) {
+                        c.E[p * 3 + k] = pr.bake.patches.patches[p].emission[k];
+                        c.albedo[p * 3 + k] = pr.bake.patches.patches[p].albedo[k];
+                        Dd[p * 3 + k] = pr.direct[p * 3 + k];
+                    }
+                progress(&c, "exact float64 solution", "LU");
+                r = radm_reference_solve(pr.bake.F, &pr.bake.patches, Dd, c.exact, err);
+                free(Dd);
+                if (r != RADM_OK) {
+                    radm_pipeline_result_free(&pr);
+                    goto out;
+                }
+                for (size_t i = 0; i < (size_t)n * 3; i++)
+                    c.exact[i] += c.E[i];
+                rep->spectral_radius = pr.bake.transfer.spectral_radius;
+                /* The image floor: the exact patch solution rendered. */
+                radm_report_row floor_row;
+                memset(&floor_row, 0, sizeof floor_row);
+                floor_row.rel_rms_vs_reference = NAN;
+                float *Bx = malloc(sizeof(float) * 3 * n);
+                if (Bx) {
+                    for (size_t i = 0; i < (size_t)n * 3; i++)
+                        Bx[i] = (float)c.exact[i];
+                    image_error(&c, &asset, Bx, pr.direct, &floor_row, NULL);
+                    free(Bx);
+                }
+                rep->image_floor = floor_row.rel_rms_vs_reference;
+            } else if (pr.n != c.n) {
+                radm_pipeline_result_free(&pr);
+                r = radm_error_set(err, RADM_ERROR_INCONSISTENT, "", "report", UINT64_MAX,
+                                   "bakes of the same scene gave %u and %u patches", c.n, pr.n);
+                goto out;
+            }
+            if (bi == 0 && ci == 0)
+                rep->truncation3 = pr.bake.transfer.truncation;
+            progress(&c, "timing", what);
+            const char *order = radm_order_name(configs[ci].order);
+            const char *sparse = configs[ci].sparse ? "auto" : "none";
+            run_bc1(&c, &pr, &asset, bake_s, order, sparse, bi == 1 && ci == 0);
+            if (ci == 0) {
+                const double transfer_s = pr.bake.seconds_total;
+                run_float32(&c, &pr, &asset, transfer_s);
+                run_log8(&c, &pr, &asset, bake_s);
+                if (bi == 0) {
+                    double ff_s = 0.0;
+                    for (int s = 0; s < pr.bake.stage_count; s++)
+                        if (strcmp(pr.bake.stages[s].name, "transfer") != 0 &&
+                            strcmp(pr.bake.stages[s].name, "analysis") != 0)
+                            ff_s += pr.bake.stages[s].seconds;
+                    run_classical(&c, &pr, &asset, ff_s);
+                }
+            }
+            radm_pipeline_result_free(&pr);
+        }
+    }
+    rep->seconds = radm_report_now() - t_start;
+    progress(&c, "writing the report", out_dir);
+    {
+        radm_report_images img;
+        memset(&img, 0, sizeof img);
+        img.width = c.o.width;
+        img.height = c.o.height;
+        img.reference = c.ref;
+        img.method = c.img_method;
+        img.classical = c.img_classical;
+        img.method_name = "bc1 spatial+sparse, inf bounces";
+        static char cname[48];
+        snprintf(cname, sizeof cname, "classical, %d bounces", c.o.classical_max);
+        img.classical_name = cname;
+        for (uint32_t i = 0; i < rep->row_count; i++) {
+            const radm_report_row *w = &rep->rows[i];
+            if (strcmp(w->method, "bc1") == 0 && w->bounces < 0 && strcmp(w->order, "spatial") == 0 &&
+                strcmp(w->sparse, "auto") == 0 && strcmp(w->backend, "cpu") == 0)
+                img.method_error = w->rel_rms_vs_reference;
+            if (strcmp(w->method, "classical") == 0 && w->bounces == c.o.classical_max &&
+                strcmp(w->backend, "cpu") == 0)
+                img.classical_error = w->rel_rms_vs_reference;
+        }
+        r = radm_report_write(rep, &c.o, &img, out_dir, err);
+    }
+out:
+#if HAVE_GL
+    if (c.gl)
+        radm_gl_context_destroy(c.gl);
+#endif
+    free(c.ref);
+    free(c.img);
+    free(c.img_method);
+    free(c.img_classical);
+    free(c.exact);
+    free(c.E);
+    free(c.albedo);
+    free(c.B);
+    return r;
+}
+
+void radm_report_free(radm_report *rep)
+{
+    free(rep->rows);
+    memset(rep, 0, sizeof *rep);
+}
