@@ -8,6 +8,11 @@ radm_add_test(runtime_cpu SOURCES test_runtime_cpu.c synth.c LIBS radm_gl radm T
 # The same program on the portable kernel (the AVX2 one is the default where the CPU has it).
 add_test(NAME runtime_cpu_portable COMMAND runtime_cpu)
 set_tests_properties(runtime_cpu_portable PROPERTIES ENVIRONMENT "RADM_RUNTIME_SIMD=0")
+if(RADM_FIXTURE_DIR)
+  set_tests_properties(runtime_cpu runtime_cpu_portable PROPERTIES FIXTURES_REQUIRED cornell_baked)
+  set_property(TEST runtime_cpu APPEND PROPERTY ENVIRONMENT "RADM_RUNTIME_TEST_FILES=${RADM_FIXTURE_DIR}/cornell.radm")
+  set_property(TEST runtime_cpu_portable APPEND PROPERTY ENVIRONMENT "RADM_RUNTIME_TEST_FILES=${RADM_FIXTURE_DIR}/cornell.radm")
+endif()
 
 set(RADM_GL_CONTEXT_SRC ${PROJECT_SOURCE_DIR}/tools/radm/gl_context.c)
 if(TARGET PkgConfig::EGL AND TARGET PkgConfig::EPOXY AND EXISTS ${RADM_GL_CONTEXT_SRC})
@@ -17,6 +22,11 @@ if(TARGET PkgConfig::EGL AND TARGET PkgConfig::EPOXY AND EXISTS ${RADM_GL_CONTEX
   target_include_directories(runtime_gl PRIVATE ${PROJECT_SOURCE_DIR}/tools/radm)
   # Mesa's software rasteriser through EGL's surfaceless platform: what CI has.
   set_tests_properties(runtime_gl PROPERTIES ENVIRONMENT "LIBGL_ALWAYS_SOFTWARE=1;EGL_PLATFORM=surfaceless")
+  # and on the baked Cornell box (issue 7: GL and CPU within 1e-3 there)
+  if(RADM_FIXTURE_DIR)
+    set_tests_properties(runtime_gl PROPERTIES FIXTURES_REQUIRED cornell_baked
+      ENVIRONMENT "LIBGL_ALWAYS_SOFTWARE=1;EGL_PLATFORM=surfaceless;RADM_RUNTIME_TEST_FILES=${RADM_FIXTURE_DIR}/cornell.radm")
+  endif()
 endif()
 
 if(TARGET PkgConfig::OPENBLAS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench_runtime.c)
