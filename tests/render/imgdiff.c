@@ -6,7 +6,12 @@
  * (linear for EXR). --clamp C clamps both to [0, C] first (what a display
  * with that white point shows: keeps a tiny bright light from dominating);
  * --skip-above T leaves out the pixels where A or B exceeds T in some channel
- * (the emitters themselves, to compare the light on the surfaces). */
+ * (the emitters themselves, to compare the light on the surfaces).
+ * --smooth X0,Y0,X1,Y1 --max-jump J: in that pixel box, the largest second
+ * difference of (A - B) along rows and columns, |v[x-1] - 2 v[x] + v[x+1]|,
+ * relative to the box's mean of (A - B), must be <= J (A = full render, B =
+ * its direct light only: the indirect light must have no voxel steps; a
+ * gradient has no second difference, a step has one as large as itself). */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -21,12 +26,19 @@ int main(int argc, char **argv)
         return 2;
     }
     double rms_tol = INFINITY, max_tol = INFINITY, clamp = INFINITY, skip = INFINITY;
-    unsigned want_w = 0, want_h = 0;
+    unsigned want_w = 0, want_h = 0, box[4] = {0, 0, 0, 0};
+    int smooth = 0;
+    double max_jump = INFINITY;
     for (int i = 3; i + 1 < argc; i += 2) {
         if (strcmp(argv[i], "--rms") == 0)
             rms_tol = atof(argv[i + 1]);
         else if (strcmp(argv[i], "--max") == 0)
             max_tol = atof(argv[i + 1]);
+        else if (strcmp(argv[i], "--smooth") == 0 &&
+                 sscanf(argv[i + 1], "%u,%u,%u,%u", &box[0], &box[1], &box[2], &box[3]) == 4)
+            smooth = 1;
+        else if (strcmp(argv[i], "--max-jump") == 0)
+            max_jump = atof(argv[i + 1]);
         else if (strcmp(argv[i], "--skip-above") == 0)
             skip = atof(argv[i + 1]);
         else if (strcmp(argv[i], "--clamp") == 0)
@@ -53,6 +65,43 @@ int main(int argc, char **argv)
         fprintf(stderr, "imgdiff: sizes %ux%u and %ux%u (want %ux%u)\n", aw, ah, bw, bh, want_w,
                 want_h);
         return 1;
+    }
+    if (smooth) {
+        if (box[2] >= aw || box[3] >= ah || box[0] >= box[2] || box[1] >= box[3]) {
+            fprintf(stderr, "imgdiff: box outside the %ux%u image\n", aw, ah);
+            return 2;
+        }
+        double mean = 0.0, jump = 0.0;
+        unsigned cnt = 0;
+        for (unsigned y = box[1]; y <= box[3]; y++)
+            for (unsigned x = box[0]; x <= box[2]; x++, cnt++)
+                for (int c = 0; c < 3; c++) {
+                    size_t i = ((size_t)y * aw + x) * 3 + (size_t)c;
+                    mean += (double)a[i] - b[i];
+                }
+        mean /= 3.0 * cnt;
+        for (unsigned y = box[1]; y <= box[3]; y++)
+            for (unsigned x = box[0]; x <= box[2]; x++)
+                for (int c = 0; c < 3; c++) {
+                    size_t i = ((size_t)y * aw + x) * 3 + (size_t)c;
+                    double v = (double)a[i] - b[i];
+                    const size_t dx = 3, dy = (size_t)aw * 3;
+                    if (x > box[0] && x < box[2])
+                        jump = fmax(jump, fabs((double)a[i - dx] - b[i - dx] - 2.0 * v +
+                                               ((double)a[i + dx] - b[i + dx])));
+                    if (y > box[1] && y < box[3])
+                        jump = fmax(jump, fabs((double)a[i - dy] - b[i - dy] - 2.0 * v +
+                                               ((double)a[i + dy] - b[i + dy])));
+                }
+        double rel = mean > 0.0 ? jump / mean : INFINITY;
+        printf("{\"box_mean\":%.6g,\"max_second_diff_rel\":%.6g}\n", mean, rel);
+        free(a);
+        free(b);
+        if (!(rel <= max_jump)) {
+            fprintf(stderr, "imgdiff: largest second difference %.6g of the mean above %.6g\n", rel, max_jump);
+            return 1;
+        }
+        return 0;
     }
     const size_t n = (size_t)aw * ah * 3;
     double sd = 0.0, sb = 0.0, mx = 0.0;

@@ -74,6 +74,15 @@ if(PART STREQUAL "render")
   # Against the stored image (tests/data/render; see its README).
   run(0 ${IMGDIFF} cpu.exr ${REFERENCE} --size 64x64 --rms 0.02 --max 0.3)
   message(STATUS "cpu vs stored: ${OUT}")
+  # Smooth indirect light: on the back wall the indirect part (full minus
+  # direct-only) has no voxel steps; without interpolation the same measure
+  # sees them (so it can fail).
+  run(0 ${RADM} render cb.gltf -o direct.exr --width 64 --height 64 --direct-only --quiet)
+  run(0 ${RADM} render cb.gltf -o nearest.exr --width 64 --height 64 --nearest-patch --quiet)
+  run(0 ${IMGDIFF} cpu.exr direct.exr --smooth 35,16,47,35 --max-jump 0.15)
+  message(STATUS "indirect light on the back wall, interpolated: ${OUT}")
+  run(1 ${IMGDIFF} nearest.exr direct.exr --smooth 35,16,47,35 --max-jump 0.15)
+  message(STATUS "the same without interpolation: ${OUT}")
   run(0 ${RADM} render cb.gltf -o cpu.png --width 64 --height 64 --exposure 3 --quiet)
   run(0 ${IMGDIFF} cpu.png cpu.png --size 64x64)
   # With `radm bake` (when this radm has it): the same scene baked by the

@@ -16,14 +16,15 @@
 
 static const char usage[] =
     "radm render SCENE -o IMAGE [--backend cpu|gl] [--width W] [--height H] [--camera N]\n"
-    "                   [--area-samples K] [--direct-only] [--exposure X] [--threads N] [--json] [--quiet]";
+    "                   [--area-samples K] [--direct-only] [--nearest-patch] [--exposure X]\n"
+    "                   [--threads N] [--json] [--quiet]";
 
 static int run(int argc, char **argv)
 {
     const char *cmd = "render", *in = NULL, *out = NULL, *backend = "cpu";
     long width = 256, height = 256, camera = 0, threads = 0, area = 8;
     double exposure = 1.0;
-    int json = 0, quiet = 0, camera_given = 0, direct_only = 0;
+    int json = 0, quiet = 0, camera_given = 0, direct_only = 0, nearest = 0;
     for (int i = 1; i < argc; i++) {
         int r;
         if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) {
@@ -43,6 +44,8 @@ static int run(int argc, char **argv)
                    "  --camera N        camera index (default 0)\n"
                    "  --area-samples K  K x K fixed points on the emitters (default 8)\n"
                    "  --direct-only     leave out the indirect light (to see what the .radm adds)\n"
+                   "  --nearest-patch   no interpolation: each point takes its own patch's light\n"
+                   "                    (shows the voxel blocks the default hides)\n"
                    "  --exposure X      PNG only: multiply before encoding (default 1)\n"
                    "  --threads N       threads of the CPU runtime and the ray casting\n"
                    "  --json            one JSON object on stdout\n"
@@ -55,6 +58,7 @@ static int run(int argc, char **argv)
         if (radm_cli_flag(argv, &i, "--json")) { json = 1; continue; }
         if (radm_cli_flag(argv, &i, "--quiet")) { quiet = 1; continue; }
         if (radm_cli_flag(argv, &i, "--direct-only")) { direct_only = 1; continue; }
+        if (radm_cli_flag(argv, &i, "--nearest-patch")) { nearest = 1; continue; }
         if ((r = radm_cli_string(argc, argv, &i, "-o", &out)) != 0) { if (r < 0) return RADM_EXIT_USAGE; continue; }
         if ((r = radm_cli_string(argc, argv, &i, "--backend", &backend)) != 0) { if (r < 0) return RADM_EXIT_USAGE; continue; }
         if ((r = radm_cli_int(argc, argv, &i, "--width", 1, 16384, &width)) != 0) { if (r < 0) return RADM_EXIT_USAGE; continue; }
@@ -112,6 +116,7 @@ static int run(int argc, char **argv)
     ro.threads = (uint32_t)threads;
     ro.area_samples = (uint32_t)area;
     ro.direct_only = direct_only;
+    ro.nearest_patch = nearest;
     radm_result r = RADM_OK;
     const char *gl_platform = NULL;
 #ifdef RADM_RENDER_HAVE_GL_CONTEXT

@@ -42,6 +42,7 @@ typedef struct bk_job {
     uint32_t width, height, area_side;
     int area_direct;           /* add the emitters per pixel (feed direct) */
     int direct_only;
+    int nearest;
     float *rgb;
 } bk_job;
 
@@ -121,6 +122,16 @@ static int indirect_axis(const bk_job *j, const double g[3], const double p[3], 
     const int64_t bu = (int64_t)floor(fu), bw = (int64_t)floor(fw);
     const double tu = fu - (double)bu, tw = fw - (double)bw;
     double acc[3] = {0, 0, 0}, wsum = 0.0;
+    if (j->nearest) {
+        v[u] = (int64_t)floor(g[u]);
+        v[w] = (int64_t)floor(g[w]);
+        int64_t q = find_near(a, v, dim, axis, p);
+        if (q < 0)
+            return 0;
+        for (int k = 0; k < 3; k++)
+            out[k] = j->irr[(size_t)q * 3 + (size_t)k];
+        return 1;
+    }
     for (int du = 0; du < 2; du++)
         for (int dw = 0; dw < 2; dw++) {
             v[u] = bu + du;
@@ -170,9 +181,13 @@ static void indirect_at(const bk_job *j, const float p[3], const float n[3], flo
         g[k] = ((double)p[k] - m->grid_origin[k]) / m->voxel_size;
     }
     double acc[3] = {0, 0, 0}, wsum = 0.0;
+    int major = 0;
+    for (int k = 1; k < 3; k++)
+        if (fabsf(n[k]) > fabsf(n[major]))
+            major = k;
     for (int dim = 0; dim < 3; dim++) {
         const double wt = fabs((double)n[dim]);
-        if (wt < 0.2)
+        if (wt < 0.2 || (j->nearest && dim != major))
             continue;
         double v[3];
         if (!indirect_axis(j, g, pw, dim, n[dim] < 0.0f, v))
@@ -361,6 +376,7 @@ radm_result radm_render_baked(const char *gltf_path, const radm_scene *scene,
     j.area_side = o.area_samples;
     j.area_direct = asset.meta.feed == RADM_FEED_DIRECT;
     j.direct_only = o.direct_only;
+    j.nearest = o.nearest_patch;
     j.rgb = rgb;
     rt_camera_setup(scene, o.camera, o.width, o.height, &j.cam);
     rt_parallel_rows(o.height, o.threads, bk_row, &j);

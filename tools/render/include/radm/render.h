@@ -84,6 +84,8 @@ typedef struct radm_render_options {
     uint32_t threads;         /* CPU runtime and ray casting; 0 = online processors */
     uint32_t area_samples;    /* side of the fixed stratified pattern for emitters, 0 = 8 (64) */
     int direct_only;          /* leave out the patches' indirect light (to see what it adds) */
+    int nearest_patch;        /* indirect light of the one patch under each point, no
+                                 interpolation (shows the voxel blocks it hides; tests) */
 } radm_render_options;
 
 typedef struct radm_render_stats {
