@@ -37,3 +37,11 @@ endif()
 # The report runs the whole bake as `radm bake` does (tools/radm/pipeline.h).
 target_include_directories(radm_report PUBLIC ${PROJECT_SOURCE_DIR}/tools/radm)
 radm_defaults(radm_report)
+# For `radm demo` (tools/radm/cmd_demo.c, in the radm executable, which links
+# this library): where the built-in scene is, and whether `radm bake` exists.
+include(GNUInstallDirs)
+target_compile_definitions(radm_report PUBLIC RADM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                           RADM_DATA_DIR="${CMAKE_INSTALL_FULL_DATADIR}/radm")
+if(EXISTS ${PROJECT_SOURCE_DIR}/tools/radm/cmd_bake.c)
+  target_compile_definitions(radm_report PUBLIC RADM_REPORT_HAVE_BAKE_CMD=1)
+endif()

@@ -262,7 +262,13 @@ radm_result radm_plot_scatter(const char *path, const radm_plot *plot,
     radm_result r = radm_canvas_create(&c, W, H, 0xFFFFFF, err);
     if (r != RADM_OK)
         return r;
-    const int left = 110, right = 30, top = 56, bottom = 84;
+    /* The legend sits right of the frame, so it never hides a point. */
+    int legend_w = 0;
+    for (uint32_t s = 0; s < plot->series_count; s++) {
+        int w = radm_canvas_text_width(plot->series[s], 2);
+        legend_w = w > legend_w ? w : legend_w;
+    }
+    const int left = 110, right = plot->series_count ? legend_w + 56 : 30, top = 56, bottom = 84;
     const int pw = (int)W - left - right, ph = (int)H - top - bottom;
     if (pw < 50 || ph < 50) {
         radm_canvas_free(&c);
@@ -323,19 +329,11 @@ radm_result radm_plot_scatter(const char *path, const radm_plot *plot,
             x = PX(p->x) - 8 - radm_canvas_text_width(p->label, 1);
         radm_canvas_text(&c, x, y, p->label, 1, 0x303030, 0);
     }
-    /* Legend, top right inside the frame. */
-    int ly = top + 10, lw = 0;
+    /* Legend, right of the frame. */
     for (uint32_t s = 0; s < plot->series_count; s++) {
-        int w = radm_canvas_text_width(plot->series[s], 2);
-        lw = w > lw ? w : lw;
-    }
-    if (plot->series_count) {
-        int lx = left + pw - lw - 40;
-        radm_canvas_rect(&c, lx - 8, ly - 6, lw + 44, (int)plot->series_count * 22 + 6, 0xFFFFFF);
-        for (uint32_t s = 0; s < plot->series_count; s++) {
-            marker(&c, lx + 6, ly + 7 + (int)s * 22, (int)s, plot->series_color[s]);
-            radm_canvas_text(&c, lx + 20, ly + (int)s * 22, plot->series[s], 2, 0x000000, 0);
-        }
+        const int lx = left + pw + 16, ly = top + 4 + (int)s * 22;
+        marker(&c, lx + 6, ly + 7, (int)s, plot->series_color[s]);
+        radm_canvas_text(&c, lx + 20, ly, plot->series[s], 2, 0x000000, 0);
     }
 #undef PX
 #undef PY

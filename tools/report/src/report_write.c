@@ -72,7 +72,7 @@ static void setup_plot(radm_plot *p)
                                                "8-bit log T CPU", "BC1 .radm CPU", "BC1 .radm GL"};
     static const uint32_t colors[S_COUNT] = {0xD62728, 0xFF7F0E, 0x2CA02C, 0x9467BD, 0x1F77B4, 0x17BECF};
     memset(p, 0, sizeof *p);
-    p->width = 1000;
+    p->width = 1200;
     p->height = 700;
     p->log_x = p->log_y = 1;
     p->series_count = S_COUNT;

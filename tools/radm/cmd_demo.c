@@ -1,0 +1,176 @@
+/* radm demo [-o DIR]: the main job on the built-in Cornell box, as a user
+ * runs it: `radm bake`, `radm render` and `radm report` (the same command
+ * functions, in this process), then where the outputs are.
+ *
+ * The scene: $RADM_DEMO_SCENE when set; else the source tree's
+ * examples/cornell/cornell.gltf (RADM_SOURCE_DIR, compiled in by
+ * tools/report/CMakeLists.txt); else the installed copy under
+ * RADM_DATA_DIR/examples/cornell/cornell.gltf. */
+#include <errno.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "cli.h"
+#include "json.h"
+
+static const char usage[] =
+    "radm demo [-o DIR] [--patches N] [--spp N] [--quick] [--json] [--quiet]";
+
+#if defined(RADM_REPORT_HAVE_RUNNER) && defined(RADM_REPORT_HAVE_BAKE_CMD)
+extern const radm_command radm_cmd_bake;
+extern const radm_command radm_cmd_render;
+extern const radm_command radm_cmd_report;
+#define HAVE_DEMO 1
+#else
+#define HAVE_DEMO 0
+#endif
+
+static int exists(const char *path)
+{
+    struct stat st;
+    return stat(path, &st) == 0 && S_ISREG(st.st_mode);
+}
+
+/* The built-in scene (see the file comment), or NULL. */
+static const char *find_scene(char *buf, size_t size)
+{
+    const char *env = getenv("RADM_DEMO_SCENE");
+    if (env && env[0])
+        return env;
+#ifdef RADM_SOURCE_DIR
+    snprintf(buf, size, "%s/examples/cornell/cornell.gltf", RADM_SOURCE_DIR);
+    if (exists(buf))
+        return buf;
+#endif
+#ifdef RADM_DATA_DIR
+    snprintf(buf, size, "%s/examples/cornell/cornell.gltf", RADM_DATA_DIR);
+    if (exists(buf))
+        return buf;
+#endif
+    (void)buf;
+    (void)size;
+    return NULL;
+}
+
+#if HAVE_DEMO
+static int step(const radm_command *c, int argc, char **argv, int quiet)
+{
+    if (!quiet)
+        fprintf(stderr, "radm demo: radm");
+    for (int i = 0; i < argc && !quiet; i++)
+        fprintf(stderr, " %s", argv[i]);
+    if (!quiet)
+        fprintf(stderr, "\n");
+    return c->run(argc, argv);
+}
+#endif
+
+static int run(int argc, char **argv)
+{
+    const char *cmd = "demo", *out = "demo-out";
+    long patches = 1000, spp = 512;
+    int json = 0, quiet = 0, quick = 0;
+    for (int i = 1; i < argc; i++) {
+        int r;
+        if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) {
+            printf("usage: %s\n\n"
+                   "The main job on the built-in Cornell box (examples/cornell/cornell.gltf):\n"
+                   "  1. radm bake --bounces inf -> DIR/cornell-baked.gltf + DIR/cornell-baked.radm\n"
+                   "  2. radm render  -> DIR/render.png (direct light + the .radm's indirect light)\n"
+                   "  3. radm report  -> DIR/report/report.md, results.csv, PNG plots and images\n"
+                   "then prints where the outputs are. About 2 minutes on 2 cores.\n"
+                   "The scene is $RADM_DEMO_SCENE when set, else the source tree's or the\n"
+                   "installed examples/cornell/cornell.gltf.\n\n"
+                   "  -o DIR         output folder (default demo-out)\n"
+                   "  --patches N    target patch count (default 1000)\n"
+                   "  --spp N        path-traced reference samples per pixel (default 512)\n"
+                   "  --quick        a small, fast run (300 patches, 64 spp, small images)\n"
+                   "  --json         one JSON object on stdout (the output paths)\n"
+                   "  --quiet        no progress\n\n"
+                   "exit status: 0 done, 1 a step failed, 2 usage error, 3 resources\n",
+                   usage);
+            return RADM_EXIT_OK;
+        }
+        if (radm_cli_flag(argv, &i, "--json")) { json = 1; continue; }
+        if (radm_cli_flag(argv, &i, "--quiet")) { quiet = 1; continue; }
+        if (radm_cli_flag(argv, &i, "--quick")) { quick = 1; continue; }
+        if ((r = radm_cli_string(argc, argv, &i, "-o", &out)) != 0) { if (r < 0) return RADM_EXIT_USAGE; continue; }
+        if ((r = radm_cli_int(argc, argv, &i, "--patches", 1, 1 << 20, &patches)) != 0) { if (r < 0) return RADM_EXIT_USAGE; continue; }
+        if ((r = radm_cli_int(argc, argv, &i, "--spp", 2, 1 << 20, &spp)) != 0) { if (r < 0) return RADM_EXIT_USAGE; continue; }
+        if (argv[i][0] == '-' && argv[i][1] != '\0')
+            return radm_cli_usage(cmd, usage, "unknown option '%s'", argv[i]);
+        return radm_cli_usage(cmd, usage, "unexpected argument '%s'", argv[i]);
+    }
+    char scene_buf[1024];
+    const char *scene = find_scene(scene_buf, sizeof scene_buf);
+    if (!scene) {
+        radm_cli_errorf(cmd, "the built-in scene examples/cornell/cornell.gltf was not found "
+                             "(set RADM_DEMO_SCENE to a glTF file)");
+        return RADM_EXIT_REJECTED;
+    }
+#if !HAVE_DEMO
+    (void)json;
+    (void)quiet;
+    (void)quick;
+    radm_cli_errorf(cmd, "this build has no bake pipeline or no `radm bake`: no demo");
+    return RADM_EXIT_REJECTED;
+#else
+    if (mkdir(out, 0777) != 0 && errno != EEXIST) {
+        radm_cli_errorf(cmd, "%s: cannot create the output folder (%s)", out, strerror(errno));
+        return RADM_EXIT_REJECTED;
+    }
+    if (quick) {
+        patches = patches == 1000 ? 300 : patches;
+        spp = spp == 512 ? 64 : spp;
+    }
+    const double t0 = radm_cli_now();
+    char baked[1200], image[1200], report_dir[1200], pbuf[32], sbuf[32];
+    snprintf(baked, sizeof baked, "%s/cornell-baked.gltf", out);
+    snprintf(image, sizeof image, "%s/render.png", out);
+    snprintf(report_dir, sizeof report_dir, "%s/report", out);
+    snprintf(pbuf, sizeof pbuf, "%ld", patches);
+    snprintf(sbuf, sizeof sbuf, "%ld", spp);
+    /* Infinite bounces: the same bytes and frame time as 3, none of the light left out. */
+    char *bake_argv[] = {"bake", (char *)scene, "-o", baked, "--patches", pbuf, "--bounces", "inf", "--quiet"};
+    int rc = step(&radm_cmd_bake, 9, bake_argv, quiet);
+    if (rc != 0)
+        return rc;
+    char *render_argv[] = {"render", baked, "-o", image, "--width", "320", "--height", "320", "--quiet"};
+    rc = step(&radm_cmd_render, 9, render_argv, quiet);
+    if (rc != 0)
+        return rc;
+    char *report_argv[12] = {"report", (char *)scene, "-o", report_dir, "--patches", pbuf, "--spp", sbuf};
+    int report_argc = 8;
+    if (quick)
+        report_argv[report_argc++] = "--quick";
+    if (quiet)
+        report_argv[report_argc++] = "--quiet";
+    rc = step(&radm_cmd_report, report_argc, report_argv, quiet);
+    if (rc != 0)
+        return rc;
+    const double secs = radm_cli_now() - t0;
+    if (json) {
+        radm_json j;
+        radm_json_begin(&j, stdout);
+        radm_json_kstring(&j, "scene", scene);
+        radm_json_kstring(&j, "baked", baked);
+        radm_json_kstring(&j, "render", image);
+        radm_json_kstring(&j, "report", report_dir);
+        radm_json_knumber(&j, "seconds", secs);
+        radm_json_end(&j);
+    } else {
+        printf("radm demo: done in %.0f s. Outputs:\n"
+               "  baked scene   %s (+ its .radm beside it)\n"
+               "  render        %s\n"
+               "  report        %s/report.md (table and conclusions), %s/results.csv\n"
+               "  figures       %s/error_vs_time.png, error_vs_bytes.png, image_error_vs_time.png, images.png\n",
+               secs, baked, image, report_dir, report_dir, report_dir);
+    }
+    return RADM_EXIT_OK;
+#endif
+}
+
+const radm_command radm_cmd_demo = {"demo", "the main job on the built-in Cornell box: bake, render, report", run};
