@@ -27,7 +27,8 @@ endif()
 if(TARGET radm_tool AND TARGET radm_test_imgdiff)
   set(RADM_RENDER_CLI -DRADM=$<TARGET_FILE:radm_tool> -DIMGDIFF=$<TARGET_FILE:radm_test_imgdiff>
       -DSCENE=${PROJECT_SOURCE_DIR}/examples/cornell/cornell.gltf
-      -DREFERENCE=${RADM_TEST_DATA}/render/cornell-minibake-64.exr)
+      -DREFERENCE=${RADM_TEST_DATA}/render/cornell-minibake-64.exr
+      -DBAKE_REFERENCE=${RADM_TEST_DATA}/render/cornell-bake-64.exr)
   add_test(NAME render_cli_pathtrace COMMAND ${CMAKE_COMMAND} ${RADM_RENDER_CLI} -DPART=pathtrace
            -DWORK=${CMAKE_CURRENT_BINARY_DIR}/cli_pathtrace -P ${CMAKE_CURRENT_SOURCE_DIR}/render_cli.cmake)
   set_tests_properties(render_cli_pathtrace PROPERTIES LABELS render TIMEOUT 300)

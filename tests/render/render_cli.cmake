@@ -1,6 +1,7 @@
 # `radm pathtrace` and `radm render` as a user runs them. Variables: RADM,
-# MINIBAKE, IMGDIFF, SCENE (the built-in Cornell box), REFERENCE (stored
-# image), WORK (scratch folder), PART (pathtrace | render | gl).
+# MINIBAKE, IMGDIFF, SCENE (the built-in Cornell box), REFERENCE and
+# BAKE_REFERENCE (stored images of the fixture's bake and of `radm bake`'s),
+# WORK (scratch folder), PART (pathtrace | render | gl).
 file(REMOVE_RECURSE ${WORK})
 file(MAKE_DIRECTORY ${WORK})
 
@@ -91,10 +92,13 @@ if(PART STREQUAL "render")
   execute_process(COMMAND ${RADM} bake --help RESULT_VARIABLE has_bake OUTPUT_QUIET ERROR_QUIET)
   if(has_bake EQUAL 0)
     file(MAKE_DIRECTORY ${WORK}/bake)
-    run(0 ${RADM} bake ${SCENE} -o ${WORK}/bake/cb.gltf --patches 580 --quiet)
+    run(0 ${RADM} bake ${SCENE} -o ${WORK}/bake/cb.gltf --patches 600 --quiet)
     run(0 ${RADM} render ${WORK}/bake/cb.gltf -o ${WORK}/bake/cpu.exr --width 64 --height 64 --quiet)
     run(0 ${IMGDIFF} ${WORK}/bake/cpu.exr cpu.exr --size 64x64 --rms 0.1 --skip-above 0.5)
     message(STATUS "radm bake + render vs the fixture's: ${OUT}")
+    # The built-in scene through `radm bake` against its stored image.
+    run(0 ${IMGDIFF} ${WORK}/bake/cpu.exr ${BAKE_REFERENCE} --size 64x64 --rms 0.02 --max 0.3)
+    message(STATUS "radm bake + render vs stored: ${OUT}")
   else()
     message(STATUS "this radm has no bake command: the radm bake comparison did not run")
   endif()
@@ -118,4 +122,12 @@ if(PART STREQUAL "gl")
   message(STATUS "gl: ${OUT}")
   run(0 ${IMGDIFF} gl.exr cpu.exr --size 64x64 --rms 1e-3 --max 5e-3)
   message(STATUS "gl vs cpu: ${OUT}")
+  execute_process(COMMAND ${RADM} bake --help RESULT_VARIABLE has_bake OUTPUT_QUIET ERROR_QUIET)
+  if(has_bake EQUAL 0)
+    run(0 ${RADM} bake ${SCENE} -o ${WORK}/bk.gltf --patches 600 --quiet)
+    run(0 ${RADM} render bk.gltf -o bk-cpu.exr --width 64 --height 64 --quiet)
+    run(0 ${RADM} render bk.gltf -o bk-gl.exr --width 64 --height 64 --backend gl --quiet)
+    run(0 ${IMGDIFF} bk-gl.exr bk-cpu.exr --size 64x64 --rms 1e-3 --max 5e-3)
+    message(STATUS "radm bake: gl vs cpu: ${OUT}")
+  endif()
 endif()
