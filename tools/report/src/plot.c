@@ -175,12 +175,16 @@ static void fit_axis(axis *a, double lo, double hi)
     a->hi = hi;
 }
 
+/* "0.01", "20", "5e5", "1e-6": short tick labels. */
 static void tick_label(char *buf, size_t size, double v)
 {
-    if (v != 0.0 && (fabs(v) < 1e-3 || fabs(v) >= 1e5))
-        snprintf(buf, size, "%.0e", v);
-    else
+    if (v != 0.0 && (fabs(v) < 1e-3 || fabs(v) >= 1e5)) {
+        int e = (int)floor(log10(fabs(v)) + 1e-9);
+        double mant = v / pow(10.0, e);
+        snprintf(buf, size, "%.0fe%d", mant, e);
+    } else {
         snprintf(buf, size, "%g", v);
+    }
 }
 
 /* Tick values (in data units) of an axis into t[], returns the count. */
@@ -320,15 +324,34 @@ radm_result radm_plot_scatter(const char *path, const radm_plot *plot,
                            ? plot->series_color[p->series] : 0x000000;
         marker(&c, PX(p->x), PY(p->y), p->series, col);
     }
-    for (uint32_t i = 0; i < count; i++) {
+    /* Labels step down past the ones already placed, so close points stay readable. */
+    int(*boxes)[4] = malloc(sizeof *boxes * (count ? count : 1));
+    uint32_t placed = 0;
+    for (uint32_t i = 0; i < count && boxes; i++) {
         const radm_plot_point *p = &points[i];
         if (!p->label || !usable(&ax, p->x) || !usable(&ay, p->y))
             continue;
+        const int tw = radm_canvas_text_width(p->label, 1), th = RADM_FONT_H + 2;
         int x = PX(p->x) + 8, y = PY(p->y) - 3;
-        if (x + radm_canvas_text_width(p->label, 1) > left + pw)
-            x = PX(p->x) - 8 - radm_canvas_text_width(p->label, 1);
+        if (x + tw > left + pw)
+            x = PX(p->x) - 8 - tw;
+        for (int tries = 0; tries < 12; tries++) {
+            int hit = 0;
+            for (uint32_t b = 0; b < placed && !hit; b++)
+                hit = x < boxes[b][0] + boxes[b][2] && boxes[b][0] < x + tw && y < boxes[b][1] + boxes[b][3] &&
+                      boxes[b][1] < y + th;
+            if (!hit)
+                break;
+            y += th;
+        }
+        boxes[placed][0] = x;
+        boxes[placed][1] = y;
+        boxes[placed][2] = tw;
+        boxes[placed][3] = th;
+        placed++;
         radm_canvas_text(&c, x, y, p->label, 1, 0x303030, 0);
     }
+    free(boxes);
     /* Legend, right of the frame. */
     for (uint32_t s = 0; s < plot->series_count; s++) {
         const int lx = left + pw + 16, ly = top + 4 + (int)s * 22;

@@ -98,13 +98,18 @@ static radm_result write_plots(const radm_report *rep, const char *dir, radm_err
         pts[i].series = series_of(&rep->rows[i]);
     }
     p.title = "radiosity error against the exact solution vs time per frame";
+    for (uint32_t i = 0; i < rep->row_count; i++)
+        pts[i].label = rep->rows[i].label;
     p.x_label = "ms per frame (median)";
     p.y_label = "rel. RMS error vs exact";
     snprintf(path, sizeof path, "%s/error_vs_time.png", dir);
     r = radm_plot_scatter(path, &p, pts, rep->row_count, err);
     if (r == RADM_OK) {
-        for (uint32_t i = 0; i < rep->row_count; i++)
+        for (uint32_t i = 0; i < rep->row_count; i++) {
             pts[i].x = (double)rep->rows[i].bytes;
+            if (strcmp(rep->rows[i].backend, "gl") == 0)
+                pts[i].label = NULL;
+        }
         p.title = "radiosity error against the exact solution vs matrix bytes";
         p.x_label = "bytes of matrix data read per frame";
         snprintf(path, sizeof path, "%s/error_vs_bytes.png", dir);
