@@ -99,6 +99,18 @@ if(PART STREQUAL "render")
     # The built-in scene through `radm bake` against its stored image.
     run(0 ${IMGDIFF} ${WORK}/bake/cpu.exr ${BAKE_REFERENCE} --size 64x64 --rms 0.02 --max 0.3)
     message(STATUS "radm bake + render vs stored: ${OUT}")
+    # Feed emission: the emitters' light reaches the surfaces through the
+    # transfer only (blurred by the patches, no per-pixel term, so it is not
+    # counted twice): the image stays near the feed-direct one (counting it
+    # twice would put it ~70% above).
+    run(0 ${RADM} bake ${SCENE} -o ${WORK}/bake/cbe.gltf --patches 600 --feed emission --quiet)
+    run(0 ${RADM} render ${WORK}/bake/cbe.gltf -o ${WORK}/bake/cpu-e.exr --width 64 --height 64 --json)
+    string(JSON feed GET "${OUT}" feed)
+    if(NOT feed STREQUAL "emission")
+      message(FATAL_ERROR "render --json: feed ${feed}, expected emission")
+    endif()
+    run(0 ${IMGDIFF} ${WORK}/bake/cpu-e.exr ${WORK}/bake/cpu.exr --size 64x64 --rms 0.25 --skip-above 0.5)
+    message(STATUS "feed emission vs feed direct: ${OUT}")
   else()
     message(STATUS "this radm has no bake command: the radm bake comparison did not run")
   endif()
