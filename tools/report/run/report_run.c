@@ -39,6 +39,7 @@ typedef struct run_ctx {
     float *albedo;          /* n x 3 */
     float *B;               /* n x 3 scratch */
     float *ref;             /* reference image */
+    uint8_t *mask;          /* 1: the pixel sees an emitter (left out of the surface error) */
     float *img;             /* scratch image */
     float *img_method, *img_classical;
     int gl_ok;
@@ -77,6 +78,7 @@ static radm_report_row *new_row(run_ctx *c, const char *method, const char *back
     snprintf(row->order, sizeof row->order, "%s", order);
     snprintf(row->sparse, sizeof row->sparse, "%s", sparse);
     row->rel_rms_vs_reference = NAN;
+    row->rel_rms_vs_reference_all = NAN;
     row->transfer_rel_fro = NAN;
     const char *bn = bounces < 0 ? "inf" : NULL;
     char bb[16];
@@ -140,13 +142,18 @@ static void image_error(run_ctx *c, const radm_asset *asset, const float *B, con
     memset(&err, 0, sizeof err);
     if (radm_render_patches(c->scene, asset, ind, &ro, c->img, NULL, &err) == RADM_OK) {
         const size_t px = (size_t)c->o.width * c->o.height * 3;
-        double num = 0, den = 0;
+        double num = 0, den = 0, num_s = 0, den_s = 0;
         for (size_t i = 0; i < px; i++) {
             double d = (double)c->img[i] - c->ref[i];
             num += d * d;
             den += (double)c->ref[i] * c->ref[i];
+            if (!c->mask[i / 3]) {
+                num_s += d * d;
+                den_s += (double)c->ref[i] * c->ref[i];
+            }
         }
-        row->rel_rms_vs_reference = den > 0 ? sqrt(num / den) : NAN;
+        row->rel_rms_vs_reference_all = den > 0 ? sqrt(num / den) : NAN;
+        row->rel_rms_vs_reference = den_s > 0 ? sqrt(num_s / den_s) : NAN;
         if (keep && !*keep) {
             *keep = malloc(px * sizeof(float));
             if (*keep)
@@ -216,7 +223,9 @@ static void run_classical(run_ctx *c, const radm_pipeline_result *pr, const radm
                 row->bake_seconds = ff_seconds;
                 exact_errors(c, c->B, row);
                 /* GL's B equals the CPU's to float rounding: same image error. */
-                row->rel_rms_vs_reference = c->rep->rows[c->rep->row_count - 1 - (uint32_t)c->o.classical_max].rel_rms_vs_reference;
+                const radm_report_row *twin = &c->rep->rows[c->rep->row_count - 1 - (uint32_t)c->o.classical_max];
+                row->rel_rms_vs_reference = twin->rel_rms_vs_reference;
+                row->rel_rms_vs_reference_all = twin->rel_rms_vs_reference_all;
             }
             radm_classical_gl_destroy(g);
         }
@@ -413,8 +422,8 @@ static void run_bc1(run_ctx *c, const radm_pipeline_result *pr, const radm_asset
     row->transfer_rel_fro = pr->error.transfer_rel_fro;
     exact_errors(c, c->B, row);
     image_error(c, asset, c->B, pr->direct, row, headline ? &c->img_method : NULL);
-    const double image_err = row->rel_rms_vs_reference;
 #if HAVE_GL
+    const double image_err = row->rel_rms_vs_reference, image_err_all = row->rel_rms_vs_reference_all;
     if (c->gl_ok) {
         radm_gl *gl = NULL;
         if (radm_gl_create(asset, radm_gl_context_get_proc, NULL, &gl, &err) == RADM_OK) {
@@ -438,6 +447,7 @@ static void run_bc1(run_ctx *c, const radm_pipeline_result *pr, const radm_asset
                     gr->transfer_rel_fro = pr->error.transfer_rel_fro;
                     exact_errors(c, g, gr);
                     gr->rel_rms_vs_reference = image_err;
+                    gr->rel_rms_vs_reference_all = image_err_all;
                     double scale = 0, worst = 0;
                     for (size_t i = 0; i < (size_t)c->n * 3; i++)
                         scale = fmax(scale, fabs(c->B[i]));
@@ -518,9 +528,11 @@ radm_result radm_report_run(const radm_scene *scene, const radm_report_options *
     const size_t px = (size_t)c.o.width * c.o.height * 3;
     c.ref = malloc(px * sizeof(float));
     c.img = malloc(px * sizeof(float));
-    if (!c.ref || !c.img) {
+    c.mask = calloc(px / 3, 1);
+    if (!c.ref || !c.img || !c.mask) {
         free(c.ref);
         free(c.img);
+        free(c.mask);
         return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "report", UINT64_MAX,
                               "out of memory for %u x %u images", c.o.width, c.o.height);
     }
@@ -535,6 +547,9 @@ radm_result radm_report_run(const radm_scene *scene, const radm_report_options *
     po.spp = c.o.spp;
     po.seed = 1;
     po.threads = (uint32_t)c.o.threads;
+#ifdef RADM_REPORT_HAVE_RENDER_PATCHES
+    po.emitter_mask = c.mask;
+#endif
     radm_pathtrace_stats ps;
     radm_result r = radm_pathtrace(scene, &po, c.ref, &ps, err);
     if (r != RADM_OK)
@@ -545,6 +560,7 @@ radm_result radm_report_run(const radm_scene *scene, const radm_report_options *
     rep->reference_noise = ps.noise_rel;
     rep->reference_noise_surface = ps.noise_surface_rel;
     rep->reference_seconds = ps.seconds;
+    rep->emitter_pixels = ps.emitter_pixels;
     {
         char path[1200];
         snprintf(path, sizeof path, "%s/reference.exr", out_dir);
@@ -684,7 +700,7 @@ radm_result radm_report_run(const radm_scene *scene, const radm_report_options *
         img.reference = c.ref;
         img.method = c.img_method;
         img.classical = c.img_classical;
-        img.method_name = "bc1 spatial+sparse, inf bounces";
+        img.method_name = "BC1 .radm, inf bounces";
         static char cname[48];
         snprintf(cname, sizeof cname, "classical, %d bounces", c.o.classical_max);
         img.classical_name = cname;
@@ -706,6 +722,7 @@ out:
 #endif
     free(c.ref);
     free(c.img);
+    free(c.mask);
     free(c.img_method);
     free(c.img_classical);
     free(c.exact);

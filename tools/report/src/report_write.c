@@ -50,15 +50,15 @@ static radm_result write_csv(const radm_report *rep, const char *dir, radm_error
     if (!f)
         return radm_error_set(err, RADM_ERROR_IO, path, "report", UINT64_MAX, "cannot create the file");
     fprintf(f, "method,backend,bounces,order,sparse,label,n,m,bytes,bake_seconds,ms_per_frame,"
-               "rel_rms_vs_exact,max_rel_vs_exact,rel_rms_vs_reference,transfer_rel_fro\n");
+               "rel_rms_vs_exact,max_rel_vs_exact,rel_rms_vs_reference,rel_rms_vs_reference_all,transfer_rel_fro\n");
     for (uint32_t i = 0; i < rep->row_count; i++) {
         const radm_report_row *r = &rep->rows[i];
         char b[16];
         bounces_text(b, sizeof b, r->bounces);
-        fprintf(f, "%s,%s,%s,%s,%s,%s,%u,%u,%llu,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g\n", r->method, r->backend, b,
-                r->order, r->sparse, r->label, rep->n, rep->m, (unsigned long long)r->bytes, r->bake_seconds,
+        fprintf(f, "%s,%s,%s,%s,%s,%s,%u,%u,%llu,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g\n", r->method, r->backend,
+                b, r->order, r->sparse, r->label, rep->n, rep->m, (unsigned long long)r->bytes, r->bake_seconds,
                 r->ms_per_frame, r->rel_rms_vs_exact, r->max_rel_vs_exact, r->rel_rms_vs_reference,
-                r->transfer_rel_fro);
+                r->rel_rms_vs_reference_all, r->transfer_rel_fro);
     }
     int bad = ferror(f);
     if (fclose(f) != 0 || bad)
@@ -178,7 +178,7 @@ static radm_result write_images(const radm_report_images *img, const char *dir, 
     snprintf(err_text[1], sizeof err_text[1], "rel. RMS %.2f%%", 100.0 * img->classical_error);
     const char *titles[5] = {"path-traced reference", img->method_name ? img->method_name : "method",
                              img->classical_name ? img->classical_name : "classical",
-                             "|method - reference| x4", "|classical - reference| x4"};
+                             "|BC1 - reference| x4", "|classical - reference| x4"};
     const char *notes[5] = {"", err_text[0], err_text[1], err_text[0], err_text[1]};
     radm_canvas c;
     const uint32_t W = 5 * pw + 6 * gap, H = top + ph + bottom;
@@ -189,8 +189,9 @@ static radm_result write_images(const radm_report_images *img, const char *dir, 
     float *big = malloc((size_t)pw * ph * 3 * sizeof(float));
     for (int k = 0; k < 5 && big; k++) {
         const int x0 = (int)(gap + (uint32_t)k * (pw + gap));
-        int tw = radm_canvas_text_width(titles[k], 1);
-        radm_canvas_text(&c, x0 + ((int)pw - tw) / 2, 14, titles[k], 1, 0x000000, 0);
+        const int ts = radm_canvas_text_width(titles[k], 2) <= (int)pw ? 2 : 1;
+        int tw = radm_canvas_text_width(titles[k], ts);
+        radm_canvas_text(&c, x0 + ((int)pw - tw) / 2, ts == 2 ? 12 : 16, titles[k], ts, 0x000000, 0);
         if (!panel[k]) {
             radm_canvas_rect(&c, x0, (int)top, (int)pw, (int)ph, 0xDDDDDD);
             radm_canvas_text(&c, x0 + 8, (int)(top + ph / 2), "not rendered", 1, 0x000000, 0);
@@ -251,7 +252,12 @@ static radm_result write_md(const radm_report *rep, const radm_report_options *o
                "(%s over the pixels that see no emitter), %.1f s.\n",
             rep->width, rep->height, rep->spp, a, b, rep->reference_seconds);
     fprintf(f, "- Image floor: the exact patch solution rendered the same way is %s from the reference "
-               "(the patch model's own discretisation; no variant can go below it by much).\n", cc);
+               "(the patch model's own discretisation and the reference's noise; no variant can go much "
+               "below it).\n", cc);
+    fprintf(f, "- Image errors are over the %u pixels that see no emitter (%u emitter pixels left out: "
+               "they show the emission itself, the same in every variant, and far brighter than the "
+               "surfaces: their anti-aliased edges would hide everything else); the CSV also has the all-pixel figure.\n",
+            rep->width * rep->height - rep->emitter_pixels, rep->emitter_pixels);
     fprintf(f, "- Timing: median of %d frames in one process after one warm-up frame; classical and "
                "float32 by OpenBLAS, BC1 by the radm runtime (CPU: its thread pool; GL: set direct + solve + "
                "glFinish), 8-bit log by a single-threaded C kernel.\n", o->frames > 0 ? o->frames : 9);
@@ -338,16 +344,16 @@ static radm_result write_md(const radm_report *rep, const radm_report_options *o
         pct(a, sizeof a, img->method_error);
         pct(b, sizeof b, img->classical_error);
         pct(cc, sizeof cc, rep->image_floor);
-        pct(d, sizeof d, rep->reference_noise);
+        pct(d, sizeof d, rep->reference_noise_surface);
         const double ratio = img->method_error / img->classical_error;
-        fprintf(f, "- **Image quality.** Against the path-traced reference (noise %s): %s for %s, %s for %s, "
+        fprintf(f, "- **Image quality.** Against the path-traced reference (surface noise %s): %s for %s, %s for %s, "
                    "%s for the exact patch solution. %s\n",
                 d, a, img->method_name, b, img->classical_name, cc,
                 ratio < 1.1 ? "Comparable or better image quality: the paper's claim holds; the remaining "
                               "difference is the patch model (the floor), not the compression."
                             : "The compressed transfer's image is visibly further from the reference than "
                               "classical's: the claim does not hold here.");
-        if (rep->reference_noise > 0.5 * rep->image_floor)
+        if (rep->reference_noise_surface > 0.5 * rep->image_floor)
             fprintf(f, "  The reference's noise is not far below the floor: raise --spp to separate them.\n");
     }
     fprintf(f, "\n## Figures\n\n");

@@ -61,7 +61,8 @@ typedef struct radm_report_row {
     double ms_per_frame;   /* median */
     double rel_rms_vs_exact;
     double max_rel_vs_exact; /* worst patch with |B| > 1e-3 max |B| */
-    double rel_rms_vs_reference; /* image; NaN when no image */
+    double rel_rms_vs_reference; /* image, over the pixels that see no emitter; NaN: no image */
+    double rel_rms_vs_reference_all; /* image, over all pixels (emitter edges included) */
     double transfer_rel_fro;     /* decoded vs uncompressed T (bc1, log8); NaN otherwise */
 } radm_report_row;
 
@@ -75,7 +76,8 @@ typedef struct radm_report {
     double reference_noise;         /* rel. RMS noise of the reference image */
     double reference_noise_surface; /* over pixels that see no emitter */
     double reference_seconds;
-    double image_floor;             /* image error of the exact patch solution */
+    double image_floor;             /* image error of the exact patch solution (surfaces) */
+    uint32_t emitter_pixels;        /* pixels left out of the surface image errors */
     double gl_cpu_max_diff;         /* largest rel. difference GL vs CPU runtime */
     char gl_renderer[128];          /* "" when no GL */
     char machine[256];
