@@ -34,6 +34,12 @@ endif()
 if(TARGET PkgConfig::EGL)
   target_link_libraries(radm_report PUBLIC PkgConfig::EGL)
 endif()
+# The headless GL context (tools/radm/gl_context.c): its own target when the
+# tree has one, else radm_render carries it (RADM_RENDER_HAVE_GL_CONTEXT).
+if(TARGET radm_gl_context AND TARGET PkgConfig::EPOXY)
+  target_link_libraries(radm_report PUBLIC radm_gl_context)
+  target_compile_definitions(radm_report PRIVATE RADM_REPORT_HAVE_GL=1)
+endif()
 # The report runs the whole bake as `radm bake` does (tools/radm/pipeline.h).
 target_include_directories(radm_report PUBLIC ${PROJECT_SOURCE_DIR}/tools/radm)
 radm_defaults(radm_report)

@@ -20,7 +20,7 @@
 #include "radm/scene.h"
 #include "report_internal.h"
 
-#if defined(RADM_RENDER_HAVE_GL_CONTEXT)
+#if defined(RADM_REPORT_HAVE_GL) || defined(RADM_RENDER_HAVE_GL_CONTEXT)
 #include <epoxy/gl.h>
 #include "gl_context.h"
 #define HAVE_GL 1
