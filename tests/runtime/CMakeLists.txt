@@ -14,12 +14,10 @@ if(RADM_FIXTURE_DIR)
   set_property(TEST runtime_cpu_portable APPEND PROPERTY ENVIRONMENT "RADM_RUNTIME_TEST_FILES=${RADM_FIXTURE_DIR}/cornell.radm")
 endif()
 
-set(RADM_GL_CONTEXT_SRC ${PROJECT_SOURCE_DIR}/tools/radm/gl_context.c)
-if(TARGET PkgConfig::EGL AND TARGET PkgConfig::EPOXY AND EXISTS ${RADM_GL_CONTEXT_SRC})
-  radm_add_test(runtime_gl SOURCES test_runtime_gl.c synth.c ${RADM_GL_CONTEXT_SRC}
-                LIBS radm_gl radm PkgConfig::EGL PkgConfig::EPOXY Threads::Threads
+if(TARGET radm_gl_context AND TARGET PkgConfig::EPOXY)
+  radm_add_test(runtime_gl SOURCES test_runtime_gl.c synth.c
+                LIBS radm_gl radm radm_gl_context PkgConfig::EPOXY Threads::Threads
                 LABELS gl TIMEOUT 300)
-  target_include_directories(runtime_gl PRIVATE ${PROJECT_SOURCE_DIR}/tools/radm)
   # Mesa's software rasteriser through EGL's surfaceless platform: what CI has.
   set_tests_properties(runtime_gl PROPERTIES ENVIRONMENT "LIBGL_ALWAYS_SOFTWARE=1;EGL_PLATFORM=surfaceless")
   # and on the baked Cornell box (issue 7: GL and CPU within 1e-3 there)
@@ -33,11 +31,9 @@ if(TARGET PkgConfig::OPENBLAS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench_runti
   add_executable(radm_bench_runtime bench_runtime.c synth.c)
   target_link_libraries(radm_bench_runtime PRIVATE radm_gl radm PkgConfig::OPENBLAS Threads::Threads m)
   radm_defaults(radm_bench_runtime)
-  if(TARGET PkgConfig::EGL AND TARGET PkgConfig::EPOXY AND EXISTS ${RADM_GL_CONTEXT_SRC}
-     AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench_gl.c)
-    add_executable(radm_bench_gl bench_gl.c synth.c ${RADM_GL_CONTEXT_SRC})
-    target_include_directories(radm_bench_gl PRIVATE ${PROJECT_SOURCE_DIR}/tools/radm)
-    target_link_libraries(radm_bench_gl PRIVATE radm_gl radm PkgConfig::EGL PkgConfig::EPOXY Threads::Threads m)
+  if(TARGET radm_gl_context AND TARGET PkgConfig::EPOXY AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench_gl.c)
+    add_executable(radm_bench_gl bench_gl.c synth.c)
+    target_link_libraries(radm_bench_gl PRIVATE radm_gl radm radm_gl_context PkgConfig::EPOXY Threads::Threads m)
     radm_defaults(radm_bench_gl)
   endif()
 endif()

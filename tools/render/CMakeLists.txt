@@ -12,12 +12,9 @@ radm_defaults(radm_render)
 if(TARGET radm_gl)
   target_compile_definitions(radm_render PRIVATE RADM_RENDER_HAVE_RUNTIME=1)
 endif()
-# The headless EGL context of the tools (owned by the runtime side), built
-# here so `radm render --backend gl` can make one; the tests do the same.
-set(RADM_RENDER_GL_CONTEXT ${PROJECT_SOURCE_DIR}/tools/radm/gl_context.c)
-if(TARGET radm_gl AND TARGET PkgConfig::EGL AND EXISTS ${RADM_RENDER_GL_CONTEXT})
-  target_sources(radm_render PRIVATE ${RADM_RENDER_GL_CONTEXT})
-  target_include_directories(radm_render PUBLIC ${PROJECT_SOURCE_DIR}/tools/radm)
-  target_link_libraries(radm_render PUBLIC PkgConfig::EGL)
+# The headless EGL context of the tools (tools/CMakeLists.txt), so
+# `radm render --backend gl` can make one.
+if(TARGET radm_gl_context)
+  target_link_libraries(radm_render PUBLIC radm_gl_context)
   target_compile_definitions(radm_render PUBLIC RADM_RENDER_HAVE_GL_CONTEXT=1)
 endif()
