@@ -43,6 +43,8 @@ typedef struct run_ctx {
     float *img;             /* scratch image */
     float *img_method, *img_classical;
     int gl_ok;
+    int nf;                 /* frames the last timing loop measured */
+    double t_begin;
 #if HAVE_GL
     radm_gl_context *gl;
 #endif
@@ -94,6 +96,30 @@ static radm_report_row *new_row(run_ctx *c, const char *method, const char *back
     else
         snprintf(row->label, sizeof row->label, "%s %s", method, bn);
     return row;
+}
+
+#define RUN_MIN_SECONDS 0.25
+#define RUN_MAX_FRAMES 255
+
+static size_t frame_slots(const run_ctx *c)
+{
+    return (size_t)(c->o.frames > RUN_MAX_FRAMES ? c->o.frames : RUN_MAX_FRAMES);
+}
+
+/* Whether to time frame f (f < 0: a warm-up frame): at least --frames, and
+ * more while the row has run under RUN_MIN_SECONDS, so sub-millisecond rows
+ * get a steadier median on a shared machine. Sets c->nf when it stops. */
+static int timing(run_ctx *c, int f)
+{
+    if (f < 0)
+        return 1;
+    if (f == 0)
+        c->t_begin = radm_report_now();
+    const int go = f < c->o.frames ||
+                   ((size_t)f < frame_slots(c) && radm_report_now() - c->t_begin < RUN_MIN_SECONDS);
+    if (!go)
+        c->nf = f;
+    return go;
 }
 
 /* Error of B (n x 3, float) against the exact solution. */
@@ -181,18 +207,18 @@ static void run_classical(run_ctx *c, const radm_pipeline_result *pr, const radm
     radm_error err;
     if (radm_classical_create(pr->bake.F, n, c->albedo, c->o.threads, &cl, &err) != RADM_OK)
         return;
-    double *t = malloc(sizeof(double) * (size_t)c->o.frames);
+    double *t = malloc(sizeof(double) * frame_slots(c));
     for (int k = 1; k <= c->o.classical_max && t; k++) {
         radm_report_row *row = new_row(c, "classical", "cpu", k, "-", "-");
         if (!row)
             break;
         radm_classical_solve(cl, pr->direct, c->E, k, c->B); /* warm-up */
-        for (int f = 0; f < c->o.frames; f++) {
+        for (int f = 0; timing(c, f); f++) {
             double t0 = radm_report_now();
             radm_classical_solve(cl, pr->direct, c->E, k, c->B);
             t[f] = radm_report_now() - t0;
         }
-        row->ms_per_frame = radm_report_median(t, c->o.frames) * 1e3;
+        row->ms_per_frame = radm_report_median(t, c->nf) * 1e3;
         row->bytes = (uint64_t)n * n * 4;
         row->bake_seconds = ff_seconds;
         exact_errors(c, c->B, row);
@@ -209,7 +235,7 @@ static void run_classical(run_ctx *c, const radm_pipeline_result *pr, const radm
                 if (!row)
                     break;
                 int ok = radm_classical_gl_solve(g, pr->direct, c->E, k, &err) == RADM_OK;
-                for (int f = 0; f < c->o.frames && ok; f++) {
+                for (int f = 0; ok && timing(c, f); f++) {
                     double t0 = radm_report_now();
                     ok = radm_classical_gl_solve(g, pr->direct, c->E, k, &err) == RADM_OK;
                     t[f] = radm_report_now() - t0;
@@ -218,7 +244,7 @@ static void run_classical(run_ctx *c, const radm_pipeline_result *pr, const radm
                     c->rep->row_count--;
                     break;
                 }
-                row->ms_per_frame = radm_report_median(t, c->o.frames) * 1e3;
+                row->ms_per_frame = radm_report_median(t, c->nf) * 1e3;
                 row->bytes = (uint64_t)n * n * 4;
                 row->bake_seconds = ff_seconds;
                 exact_errors(c, c->B, row);
@@ -243,7 +269,7 @@ static void run_float32(run_ctx *c, const radm_pipeline_result *pr, const radm_a
     radm_report_row *row = new_row(c, "float32", "cpu", tr->bounces, "-", "-");
     if (!row)
         return;
-    double *t = malloc(sizeof(double) * (size_t)c->o.frames);
+    double *t = malloc(sizeof(double) * frame_slots(c));
     float *y = malloc(sizeof(float) * 3 * n);
     if (!t || !y) {
         free(t);
@@ -251,7 +277,7 @@ static void run_float32(run_ctx *c, const radm_pipeline_result *pr, const radm_a
         c->rep->row_count--;
         return;
     }
-    for (int f = -1; f < c->o.frames; f++) {
+    for (int f = -1; timing(c, f); f++) {
         double t0 = radm_report_now();
         if (tr->channels == 1) {
             cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, (int)n, 3, (int)n, 1.0f, tr->T[0],
@@ -266,7 +292,7 @@ static void run_float32(run_ctx *c, const radm_pipeline_result *pr, const radm_a
         if (f >= 0)
             t[f] = radm_report_now() - t0;
     }
-    row->ms_per_frame = radm_report_median(t, c->o.frames) * 1e3;
+    row->ms_per_frame = radm_report_median(t, c->nf) * 1e3;
     row->bytes = (uint64_t)tr->channels * n * n * 4;
     row->bake_seconds = bake_seconds;
     row->transfer_rel_fro = 0.0;
@@ -286,7 +312,7 @@ static void run_log8(run_ctx *c, const radm_pipeline_result *pr, const radm_asse
     const uint32_t *P = asset->perm;
     uint8_t *code = malloc((size_t)m * m * ch);
     float *xs = malloc(sizeof(float) * 3 * (m ? m : 1)), *ys = malloc(sizeof(float) * 3 * (m ? m : 1));
-    double *t = malloc(sizeof(double) * (size_t)c->o.frames);
+    double *t = malloc(sizeof(double) * frame_slots(c));
     float table[3][256];
     if (!code || !xs || !ys || !t || m == 0)
         goto out;
@@ -319,7 +345,7 @@ static void run_log8(run_ctx *c, const radm_pipeline_result *pr, const radm_asse
     if (!row)
         goto out;
     double num = 0, den = 0;
-    for (int f = -1; f < c->o.frames; f++) {
+    for (int f = -1; timing(c, f); f++) {
         double t0 = radm_report_now();
         for (uint32_t u = 0; u < m; u++)
             for (int k = 0; k < 3; k++)
@@ -377,7 +403,7 @@ static void run_log8(run_ctx *c, const radm_pipeline_result *pr, const radm_asse
         }
     }
     row->transfer_rel_fro = den > 0 ? sqrt(num / den) : 0.0;
-    row->ms_per_frame = radm_report_median(t, c->o.frames) * 1e3;
+    row->ms_per_frame = radm_report_median(t, c->nf) * 1e3;
     row->bytes = (uint64_t)m * m * ch +
                  (asset->has_sparse ? (uint64_t)(m + 1) * 4 + (uint64_t)asset->sparse_nnz * (4 + 4 * ch) : 0);
     row->bake_seconds = bake_seconds;
@@ -398,7 +424,7 @@ static void run_bc1(run_ctx *c, const radm_pipeline_result *pr, const radm_asset
     radm_error err;
     memset(&err, 0, sizeof err);
     radm_runtime *rt = NULL;
-    double *t = malloc(sizeof(double) * (size_t)c->o.frames);
+    double *t = malloc(sizeof(double) * frame_slots(c));
     if (!t || radm_runtime_create(asset, (uint32_t)c->o.threads, &rt, &err) != RADM_OK) {
         free(t);
         return;
@@ -410,13 +436,13 @@ static void run_bc1(run_ctx *c, const radm_pipeline_result *pr, const radm_asset
         return;
     }
     radm_runtime_solve(rt, pr->direct, c->B);
-    for (int f = 0; f < c->o.frames; f++) {
+    for (int f = 0; timing(c, f); f++) {
         double t0 = radm_report_now();
         radm_runtime_solve(rt, pr->direct, c->B);
         t[f] = radm_report_now() - t0;
     }
     radm_runtime_destroy(rt);
-    row->ms_per_frame = radm_report_median(t, c->o.frames) * 1e3;
+    row->ms_per_frame = radm_report_median(t, c->nf) * 1e3;
     row->bytes = radm_compressed_bytes(&pr->comp);
     row->bake_seconds = bake_seconds;
     row->transfer_rel_fro = pr->error.transfer_rel_fro;
@@ -429,7 +455,7 @@ static void run_bc1(run_ctx *c, const radm_pipeline_result *pr, const radm_asset
         if (radm_gl_create(asset, radm_gl_context_get_proc, NULL, &gl, &err) == RADM_OK) {
             int ok = radm_gl_set_direct(gl, pr->direct, &err) == RADM_OK &&
                      radm_gl_solve(gl, 0, NULL, &err) == RADM_OK;
-            for (int f = 0; f < c->o.frames && ok; f++) {
+            for (int f = 0; ok && timing(c, f); f++) {
                 glFinish();
                 double t0 = radm_report_now();
                 ok = radm_gl_set_direct(gl, pr->direct, &err) == RADM_OK &&
@@ -441,7 +467,7 @@ static void run_bc1(run_ctx *c, const radm_pipeline_result *pr, const radm_asset
             if (ok && g && radm_gl_read_radiosity(gl, g, &err) == RADM_OK) {
                 radm_report_row *gr = new_row(c, "bc1", "gl", bounces, order, sparse);
                 if (gr) {
-                    gr->ms_per_frame = radm_report_median(t, c->o.frames) * 1e3;
+                    gr->ms_per_frame = radm_report_median(t, c->nf) * 1e3;
                     gr->bytes = radm_compressed_bytes(&pr->comp);
                     gr->bake_seconds = bake_seconds;
                     gr->transfer_rel_fro = pr->error.transfer_rel_fro;

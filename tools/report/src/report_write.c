@@ -258,14 +258,16 @@ static radm_result write_md(const radm_report *rep, const radm_report_options *o
                "they show the emission itself, the same in every variant, and far brighter than the "
                "surfaces: their anti-aliased edges would hide everything else); the CSV also has the all-pixel figure.\n",
             rep->width * rep->height - rep->emitter_pixels, rep->emitter_pixels);
-    fprintf(f, "- Timing: median of %d frames in one process after one warm-up frame; classical and "
+    fprintf(f, "- Timing: median over at least %d frames (more, up to 255, until the row has run 0.25 s) "
+               "in one process after one warm-up frame; classical and "
                "float32 by OpenBLAS, BC1 by the radm runtime (CPU: its thread pool; GL: set direct + solve + "
                "glFinish), 8-bit log by a single-threaded C kernel.\n", o->frames > 0 ? o->frames : 9);
     fprintf(f, "- Bytes: the matrix data a frame reads: classical 4 N^2 (float32 F), float32 T "
                "4 N^2 per channel, 8-bit log M^2 per channel + sparse, BC1 its blocks + sparse.\n");
     fprintf(f, "- Errors: radiosity (emission included) relative RMS over patches and channels against "
                "the float64 exact solution; image relative RMS over pixels against the reference. GL rows "
-               "reuse the image error of their CPU twin (their radiosity differs by at most %.1e relative).\n",
+               "reuse the image error of their CPU twin (their radiosity differs by at most %.1e relative: "
+               "float rounding, and the GL driver's own BC1 decoding where it is not the file's rule).\n",
             rep->gl_cpu_max_diff);
     fprintf(f, "- Total report time %.1f s.\n\n", rep->seconds);
 
