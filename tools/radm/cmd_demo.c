@@ -81,7 +81,7 @@ static int run(int argc, char **argv)
                    "  1. radm bake --bounces inf -> DIR/cornell-baked.gltf + DIR/cornell-baked.radm\n"
                    "  2. radm render  -> DIR/render.png (direct light + the .radm's indirect light)\n"
                    "  3. radm report  -> DIR/report/report.md, results.csv, PNG plots and images\n"
-                   "then prints where the outputs are. About 2 minutes on 2 cores.\n"
+                   "then prints where the outputs are. About a minute on 2 cores.\n"
                    "The scene is $RADM_DEMO_SCENE when set, else the source tree's or the\n"
                    "installed examples/cornell/cornell.gltf.\n\n"
                    "  -o DIR         output folder (default demo-out)\n"
