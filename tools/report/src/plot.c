@@ -259,6 +259,11 @@ radm_result radm_plot_scatter(const char *path, const radm_plot *plot,
     if (shown == 0)
         return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, path, "plot", UINT64_MAX,
                               "no plottable point among %u", count);
+    for (uint32_t h = 0; h < plot->hline_count && h < 2; h++)
+        if (usable(&ay, plot->hline[h])) {
+            ylo = fmin(ylo, plot->hline[h]);
+            yhi = fmax(yhi, plot->hline[h]);
+        }
     fit_axis(&ax, xlo, xhi);
     fit_axis(&ay, ylo, yhi);
 
@@ -315,6 +320,17 @@ radm_result radm_plot_scatter(const char *path, const radm_plot *plot,
     if (plot->y_label)
         radm_canvas_text(&c, 14, top + (ph + radm_canvas_text_width(plot->y_label, 2)) / 2,
                          plot->y_label, 2, 0x000000, 1);
+    /* Reference lines (part of the y range): dashed grey, labelled at the left end. */
+    for (uint32_t h = 0; h < plot->hline_count && h < 2; h++) {
+        const double v = plot->hline[h];
+        if (!usable(&ay, v))
+            continue;
+        const int y = PY(v);
+        for (int x = left; x < left + pw; x += 10)
+            radm_canvas_line(&c, x, y, x + 5 < left + pw ? x + 5 : left + pw, y, 0x808080);
+        if (plot->hline_label[h])
+            radm_canvas_text(&c, left + 6, y - 10, plot->hline_label[h], 1, 0x606060, 0);
+    }
     /* Points, then their labels (so a label is never hidden by a marker). */
     for (uint32_t i = 0; i < count; i++) {
         const radm_plot_point *p = &points[i];

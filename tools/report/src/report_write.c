@@ -120,11 +120,17 @@ static radm_result write_plots(const radm_report *rep, const char *dir, radm_err
         for (uint32_t i = 0; i < rep->row_count; i++)
             if (isfinite(rep->rows[i].rel_rms_vs_reference)) {
                 pts[k] = pts[i];
+                pts[k].label = rep->rows[i].label;
                 pts[k].x = rep->rows[i].ms_per_frame;
                 pts[k].y = rep->rows[i].rel_rms_vs_reference;
                 k++;
             }
         p.title = "image error against the path-traced reference vs time per frame";
+        p.hline_count = 2;
+        p.hline[0] = rep->image_floor;
+        p.hline_label[0] = "floor: the exact patch solution rendered";
+        p.hline[1] = rep->reference_noise_surface;
+        p.hline_label[1] = "the reference's own noise (surfaces)";
         p.x_label = "ms per frame (median)";
         p.y_label = "image rel. RMS vs path-traced";
         snprintf(path, sizeof path, "%s/image_error_vs_time.png", dir);

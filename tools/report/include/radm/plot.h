@@ -58,6 +58,9 @@ typedef struct radm_plot {
     uint32_t series_count;
     const char *series[RADM_PLOT_MAX_SERIES];      /* legend names */
     uint32_t series_color[RADM_PLOT_MAX_SERIES];  /* 0xRRGGBB */
+    uint32_t hline_count;      /* dashed horizontal reference lines (at most 2) */
+    double hline[2];           /* y values, included in the axis range */
+    const char *hline_label[2];
 } radm_plot;
 
 /* Draws a scatter plot of the points onto a new canvas and writes it to
