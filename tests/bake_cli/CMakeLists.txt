@@ -1,0 +1,40 @@
+# `radm bake` end to end as a user runs it (bake_cli.py): exit statuses,
+# --json, bytes identical across --threads, leave-out rules, empty tiles,
+# the Khronos validator and `radm validate` on the baked glTF, --bounces inf,
+# NaN-free bakes of the generator's scenes.
+if(NOT TARGET radm_tool OR NOT TARGET radm_scenegen)
+  return()
+endif()
+find_package(Python3 COMPONENTS Interpreter)
+if(NOT Python3_Interpreter_FOUND)
+  message(STATUS "tests/bake_cli: no python3, bake CLI tests not run")
+  return()
+endif()
+
+set(BAKE_CLI_CMD ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/bake_cli.py
+    --radm $<TARGET_FILE:radm_tool> --scenegen $<TARGET_FILE:radm_scenegen>)
+# The Khronos glTF-Validator (tools/node, installed by scripts/setup.sh) when
+# present; the validate case runs without it otherwise.
+find_program(RADM_NODE node)
+set(BAKE_CLI_NODE_DIR ${PROJECT_SOURCE_DIR}/tools/node)
+if(RADM_NODE AND EXISTS ${BAKE_CLI_NODE_DIR}/node_modules/gltf-validator)
+  list(APPEND BAKE_CLI_CMD --node ${RADM_NODE} --validator ${BAKE_CLI_NODE_DIR}/validate.mjs)
+endif()
+# Malformed glTF files from Debian's assimp-testmodels, when installed.
+if(EXISTS /usr/share/assimp/models/glTF2)
+  list(APPEND BAKE_CLI_CMD --assimp-models /usr/share/assimp/models/glTF2)
+endif()
+
+# Over ~15 s on the 2-core machine (Release, under load; each radm start
+# costs ~0.5 s) is labelled slow: usage 17 s, leaveout 19 s, validate 17 s;
+# the others take 3-13 s.
+set(BAKE_CLI_SLOW usage leaveout validate)
+foreach(case usage input memory json threads leaveout tiles validate inf generator)
+  add_test(NAME bake_cli_${case}
+           COMMAND ${BAKE_CLI_CMD} --work ${CMAKE_CURRENT_BINARY_DIR}/${case} ${case})
+  set(labels bake_cli)
+  if(case IN_LIST BAKE_CLI_SLOW)
+    list(APPEND labels slow)
+  endif()
+  set_tests_properties(bake_cli_${case} PROPERTIES LABELS "${labels}" TIMEOUT 300)
+endforeach()

@@ -1,0 +1,383 @@
+"""bake_cli.py: `radm bake` end to end, as a user runs it (issue 5 item 8 and
+issue 6 item 8 at the command level; ../shared/INTERFACE.md): exit statuses,
+the --json object, same bytes whatever --threads, the leave-out rules, and
+the baked glTF against the Khronos validator and `radm validate`.
+
+  python3 bake_cli.py --radm RADM --scenegen SCENEGEN --work DIR
+                      [--node NODE --validator VALIDATE.MJS]
+                      [--assimp-models DIR] CASE
+
+Cases: usage, input, memory, json, threads, leaveout, tiles, validate, inf,
+generator. Exit 0 when every assertion holds; 1 with the failed one on
+stderr otherwise."""
+import argparse
+import json
+import math
+import os
+import shutil
+import subprocess
+import sys
+
+A = None
+CORNELL = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "examples", "cornell", "cornell.gltf")
+
+
+class Failure(Exception):
+    pass
+
+
+def check(cond, what):
+    if not cond:
+        raise Failure(what)
+
+
+def run(want, *cmd, cwd=None):
+    p = subprocess.run([str(c) for c in cmd], cwd=cwd or A.work, capture_output=True, text=True)
+    check(p.returncode == want,
+          "%s: exit %d, expected %d\nstdout: %s\nstderr: %s"
+          % (" ".join(map(str, cmd)), p.returncode, want, p.stdout[-2000:], p.stderr[-2000:]))
+    return p.stdout, p.stderr
+
+
+def w(*names):
+    return os.path.join(A.work, *names)
+
+
+def nothing_written(stem):
+    left = [f for f in os.listdir(A.work) if f.startswith(stem + ".") or f.startswith(stem + "-")]
+    check(not left, "a refused bake left files: %s" % left)
+
+
+def finite_walk(obj, path=""):
+    if isinstance(obj, dict):
+        for k, v in obj.items():
+            finite_walk(v, path + "." + k)
+    elif isinstance(obj, list):
+        for i, v in enumerate(obj):
+            finite_walk(v, "%s[%d]" % (path, i))
+    elif obj is None:
+        check(path == ".compression.threshold", "null (NaN or Inf) at %s" % path)
+    elif isinstance(obj, float):
+        check(math.isfinite(obj), "non-finite number at %s" % path)
+
+
+def one_object(stdout):
+    """Exactly one JSON object on stdout, nothing else."""
+    text = stdout.strip()
+    obj, end = json.JSONDecoder().raw_decode(text)
+    check(end == len(text), "more than one JSON value on stdout: %r" % text[end:end + 80])
+    check(isinstance(obj, dict), "stdout is not a JSON object")
+    return obj
+
+
+def bake(scene, out, *opts, cwd=None):
+    stdout, stderr = run(0, A.radm, "bake", scene, "-o", out, "--json", "--quiet", *opts, cwd=cwd)
+    d = one_object(stdout)
+    finite_walk(d)
+    return d
+
+
+def info(radm):
+    return one_object(run(0, A.radm, "info", "--json", radm)[0])
+
+
+def sections(inf):
+    return [s["name"] for s in inf["sections"]]
+
+
+# --- the cases ---------------------------------------------------------------
+
+def case_usage():
+    """Bad options: exit 2, the usage line on stderr, nothing written."""
+    bad = [["--bounces", "0"], ["--bounces", "-3"], ["--bounces", "many"], ["--bounces"],
+           ["--threshold", "-1"], ["--threshold", "0"], ["--order", "bogus"], ["--split", "half"],
+           ["--log-range", "wide"], ["--encoder", "nvtt"], ["--decoder", "intel"], ["--feed", "both"],
+           ["--patches", "0"], ["--voxel", "-1"], ["--tile", "6"], ["--threads", "0"],
+           ["--max-memory", "lots"], ["--bogus"]]
+    for opts in bad:
+        _, err = run(2, A.radm, "bake", CORNELL, "-o", "u.gltf", *opts)
+        check("usage: radm bake" in err, "%s: no usage on stderr: %s" % (opts, err))
+        check(opts[0] in err, "%s: the message does not name the option: %s" % (opts, err))
+    run(2, A.radm, "bake", CORNELL)                    # no -o
+    run(2, A.radm, "bake", "-o", "u.gltf")             # no input
+    run(2, A.radm, "bake", CORNELL, "-o", "u.txt")     # not .gltf/.glb
+    nothing_written("u")
+    out, _ = run(0, A.radm, "bake", "--help")
+    check(out.startswith("usage: radm bake"), "--help: %s" % out[:80])
+    print("usage: %d bad option sets refused with exit 2" % len(bad))
+
+
+def case_input():
+    """Missing or malformed input: exit 1, the message names the file (and
+    the place), nothing written."""
+    _, err = run(1, A.radm, "bake", w("no-such.gltf"), "-o", "u.gltf")
+    check("no-such.gltf" in err, "missing input: %s" % err)
+    with open(w("trunc.gltf"), "w") as f:
+        f.write('{"asset": {"version": "2.0"}, "meshes": [')
+    _, err = run(1, A.radm, "bake", "trunc.gltf", "-o", "u.gltf")
+    check("trunc.gltf" in err, "truncated JSON: %s" % err)
+    with open(w("empty.gltf"), "w") as f:
+        f.write('{"asset": {"version": "2.0"}}')
+    _, err = run(1, A.radm, "bake", "empty.gltf", "-o", "u.gltf")
+    check("empty.gltf" in err, "a glTF with no triangles: %s" % err)
+    with open(w("notgltf.glb"), "wb") as f:
+        f.write(b"\x00" * 64)
+    _, err = run(1, A.radm, "bake", "notgltf.glb", "-o", "u.gltf")
+    check("notgltf.glb" in err, "a .glb of zeros: %s" % err)
+    # An output folder that does not exist: rejected, naming the output.
+    _, err = run(1, A.radm, "bake", CORNELL, "-o", w("no-dir", "u.gltf"), "--patches", "150")
+    check("no-dir" in err, "unwritable output: %s" % err)
+    n = 0
+    if A.assimp_models and os.path.isdir(A.assimp_models):
+        for rel in ("IndexOutOfRange/IndexOutOfRange.gltf", "IndexOutOfRange/AllIndicesOutOfRange.gltf",
+                    "MissingBin/BoxTextured.gltf", "RecursiveNodes/RecursiveNodes.gltf",
+                    "wrongTypes/badArray.gltf", "wrongTypes/badObject.gltf", "wrongTypes/badString.gltf",
+                    "BoxWithInfinites-glTF-Binary/BoxWithInfinites.glb"):
+            path = os.path.join(A.assimp_models, rel)
+            if not os.path.exists(path):
+                continue
+            _, err = run(1, A.radm, "bake", path, "-o", "u.gltf")
+            # The file, and the place: a JSON pointer or the missing buffer.
+            place = "BoxTextured0.bin" if rel.startswith("MissingBin") else ": /"
+            check(os.path.basename(path) in err and place in err,
+                  "%s: the message names no file and place: %s" % (rel, err))
+            n += 1
+    nothing_written("u")
+    print("input: 5 own malformed inputs and %d assimp ones refused with exit 1" % n)
+
+
+def case_memory():
+    """--max-memory below the need: exit 3 with the numbers, nothing
+    written; a generous limit bakes."""
+    _, err = run(3, A.radm, "bake", CORNELL, "-o", "m.gltf", "--max-memory", "1K", "--patches", "300")
+    check("max-memory" in err and any(c.isdigit() for c in err), "no numbers in the refusal: %s" % err)
+    nothing_written("m")
+    d = bake(CORNELL, "m.gltf", "--max-memory", "1G", "--patches", "150")
+    check(os.path.exists(w("m.gltf")) and os.path.exists(w("m.radm")), "1G limit did not bake")
+    print("memory: refused: %s; 1G: %d patches" % (err.strip(), d["patches"]))
+
+
+INTERFACE_KEYS = ["patches", "channels", "bounces", "bytes", "seconds", "error", "spectral_radius", "truncation"]
+MORE_KEYS = ["matrix_size", "feed", "voxel_size", "form_factors", "compression"]
+ERROR_KEYS = ["transfer_rel_fro", "radiosity_rel_rms", "radiosity_max_rel", "exact_rel_rms", "exact_max_rel",
+              "uncompressed_exact_rel_rms"]
+
+
+def case_json():
+    """--json: one object with the INTERFACE keys; the byte counts are the
+    file's; the sections are the container's."""
+    d = bake(CORNELL, "j.gltf", "--patches", "300")
+    for k in INTERFACE_KEYS + MORE_KEYS:
+        check(k in d, "--json lacks %s" % k)
+    for k in ERROR_KEYS:
+        check(k in d["error"], "--json error lacks %s" % k)
+    for k in ("rowsum_min", "rowsum_mean", "rowsum_max", "rays"):
+        check(k in d["form_factors"], "--json form_factors lacks %s" % k)
+    check(d["bounces"] == 3 and d["feed"] == "direct", "defaults: bounces %r feed %r" % (d["bounces"], d["feed"]))
+    check(d["channels"] == 3, "Cornell box: %d channels" % d["channels"])
+    check(abs(d["patches"] - 300) < 60, "--patches 300 gave %d" % d["patches"])
+    b = d["bytes"]
+    size = os.path.getsize(w("j.radm"))
+    check(b["total"] == size, "bytes.total %d, the file has %d" % (b["total"], size))
+    inf = info(w("j.radm"))
+    for s in inf["sections"]:
+        check(b.get(s["name"]) == s["bytes"], "section %s: --json %r, radm info %d" % (s["name"], b.get(s["name"]), s["bytes"]))
+    for name in ("META", "PTCH", "PERM", "TDIR", "DENS", "PROV", "STAT"):
+        check(name in b, "bytes lacks %s" % name)
+    check(b["float32_F"] == 4 * d["patches"] ** 2, "float32_F %r, %d patches" % (b["float32_F"], d["patches"]))
+    check(b["total"] < b["float32_F"], "the .radm (%d) is not smaller than float32 F (%d)" % (b["total"], b["float32_F"]))
+    s = d["seconds"]
+    check(s["total"] > 0 and all(v >= 0 for v in s.values()), "seconds: %s" % s)
+    check(inf["patches"] == d["patches"] and inf["channels"] == d["channels"] and inf["bounces"] == 3,
+          "radm info disagrees: %s" % {k: inf.get(k) for k in ("patches", "channels", "bounces")})
+    e = d["error"]
+    check(e["transfer_rel_fro"] < 0.3 and e["radiosity_rel_rms"] < 0.02, "Cornell box errors: %s" % e)
+    check(0.3 < d["spectral_radius"] < 0.8 and 0 < d["truncation"] < 0.3, "Cornell rho %g truncation %g"
+          % (d["spectral_radius"], d["truncation"]))
+    ff = d["form_factors"]
+    check(0 <= ff["rowsum_min"] <= ff["rowsum_mean"] <= ff["rowsum_max"] < 1.1, "rowsums %s" % ff)
+    # Without --json, nothing on stdout but the result (no JSON).
+    out, _ = run(0, A.radm, "bake", CORNELL, "-o", "j2.gltf", "--patches", "150", "--quiet")
+    check("{" not in out, "stdout without --json has JSON: %s" % out[:80])
+    print("json: %d patches, %d bytes (float32 F %d), errors %s" % (d["patches"], b["total"], b["float32_F"], e))
+
+
+def case_threads():
+    """Same input and options: the same bytes, .radm and .gltf, for 1 and 2
+    threads."""
+    for t in ("1", "2"):
+        os.makedirs(w("t" + t))
+        bake(CORNELL, "out.gltf", "--patches", "300", "--threads", t, cwd=w("t" + t))
+    for f in ("out.radm", "out.gltf"):
+        with open(w("t1", f), "rb") as a, open(w("t2", f), "rb") as b:
+            check(a.read() == b.read(), "%s differs between --threads 1 and 2" % f)
+    print("threads: out.radm (%d bytes) and out.gltf identical for 1 and 2 threads"
+          % os.path.getsize(w("t1", "out.radm")))
+
+
+def case_leaveout():
+    """Leave-out rules: a grey scene stores 1 channel; --threshold none and
+    a threshold above the largest entry store no SPRS; a scene with no
+    emissive surface stores no EMIT."""
+    run(0, A.scenegen, "cornell", "--grey", "-o", "grey.gltf")
+    d = bake("grey.gltf", "bgrey.gltf", "--patches", "300")
+    inf = info(w("bgrey.radm"))
+    check(d["channels"] == 1 and inf["channels"] == 1 and len(inf["channel_params"]) == 1,
+          "grey Cornell: %d channels (info %d)" % (d["channels"], inf["channels"]))
+    d3 = bake(CORNELL, "bcolour.gltf", "--patches", "300")
+    check(d3["channels"] == 3, "colour Cornell: %d channels" % d3["channels"])
+    # BC1 holds three channels in one texel, so the grey DENS is no smaller
+    # (docs/STABILITY.md); what goes is the 2 channels' parameters.
+    check(d["matrix_size"] == d3["matrix_size"] and d["bytes"]["DENS"] <= d3["bytes"]["DENS"],
+          "grey DENS %d vs colour %d (matrix %d, %d)" % (d["bytes"]["DENS"], d3["bytes"]["DENS"],
+                                                         d["matrix_size"], d3["matrix_size"]))
+    check(len(d["compression"]["vmax"]) == 1 and len(d3["compression"]["vmax"]) == 3, "vmax per channel")
+    dn = bake(CORNELL, "bnone.gltf", "--patches", "300", "--threshold", "none")
+    check("SPRS" not in dn["bytes"] and "SPRS" not in sections(info(w("bnone.radm"))),
+          "--threshold none wrote SPRS")
+    check(dn["compression"]["sparse_entries"] == 0, "--threshold none: %d sparse entries" % dn["compression"]["sparse_entries"])
+    # Above the largest entry (vmax of every channel): no entry is sparse.
+    top = max(d3["compression"]["vmax"]) * 1.5
+    dt = bake(CORNELL, "btop.gltf", "--patches", "300", "--threshold", "%.6g" % top)
+    check("SPRS" not in dt["bytes"] and "SPRS" not in sections(info(w("btop.radm"))),
+          "--threshold %g (above vmax) wrote SPRS" % top)
+    check("SPRS" in d3["bytes"], "the default Cornell bake has no SPRS (nothing to compare)")
+    run(0, A.scenegen, "closed-box", "--light", "point", "-o", "pt.gltf")
+    dp = bake("pt.gltf", "bpt.gltf", "--patches", "300")
+    check("EMIT" not in dp["bytes"] and "EMIT" not in sections(info(w("bpt.radm"))),
+          "no emissive surface but EMIT written")
+    check("EMIT" in d3["bytes"], "the Cornell box (emissive light) has no EMIT")
+    for f in ("bgrey.gltf", "bnone.gltf", "btop.gltf", "bpt.gltf"):
+        run(0, A.radm, "validate", f)
+    print("leaveout: grey %d channel, DENS %d vs colour %d; no SPRS at none and at %g; no EMIT with a point light"
+          % (d["channels"], d["bytes"]["DENS"], d3["bytes"]["DENS"], top))
+
+
+def case_tiles():
+    """Empty tiles are absent: two rooms 0.5 m apart share no light, so with
+    the similarity order and 32-texel tiles the blocks between them are zero
+    and not stored."""
+    run(0, A.scenegen, "two-rooms", "--wall", "0.5", "-o", "rooms.gltf")
+    d = bake("rooms.gltf", "brooms.gltf", "--patches", "300", "--tile", "32", "--order", "similarity")
+    c = d["compression"]
+    inf = info(w("brooms.radm"))
+    check(c["tiles_present"] < c["tiles"], "two rooms: %d of %d tiles present" % (c["tiles_present"], c["tiles"]))
+    check(inf["tiles"]["present"] == c["tiles_present"], "radm info tiles %s" % inf["tiles"])
+    # One BC1 block (4x4) is 8 bytes per channel: DENS holds the present tiles only.
+    check(d["bytes"]["DENS"] < 0.5 * d["matrix_size"] ** 2 * d["channels"],
+          "DENS %d not below the full matrix's %d" % (d["bytes"]["DENS"], d["matrix_size"] ** 2 // 2))
+    check(d["error"]["radiosity_rel_rms"] < 0.02, "two rooms: radiosity_rel_rms %g" % d["error"]["radiosity_rel_rms"])
+    run(0, A.radm, "validate", "brooms.gltf")
+    print("tiles: %d of %d tiles present, DENS %d bytes" % (c["tiles_present"], c["tiles"], d["bytes"]["DENS"]))
+
+
+def case_validate():
+    """The baked glTF: the Khronos validator (0 errors, 0 warnings) and
+    `radm validate` accept it; with its .radm moved away, `radm validate`
+    rejects it, naming the .radm."""
+    run(0, A.scenegen, "cornell", "--embed", "-o", "cb.gltf")
+    bake("cb.gltf", "baked.gltf", "--patches", "300")
+    run(0, A.scenegen, "cornell", "-o", "cbglb.glb")
+    bake("cbglb.glb", "bakedb.glb", "--patches", "150")   # not baked.glb: it would share baked.radm
+    if A.node and A.validator:
+        for f in ("baked.gltf", "bakedb.glb"):
+            out, _ = run(0, A.node, A.validator, f)
+            check("0 errors, 0 warnings" in out, "Khronos validator on %s: %s" % (f, out))
+    out, _ = run(0, A.radm, "validate", "baked.gltf", "bakedb.glb")
+    vj = one_object(run(0, A.radm, "validate", "--json", "baked.gltf")[0])
+    check(vj["valid"] is True and vj["problems"] == [], "validate --json: %s" % vj)
+    # The baked glTF keeps the scene: same triangles, materials, lights.
+    i0 = one_object(run(0, A.radm, "info", "--json", "cb.gltf")[0])
+    i1 = one_object(run(0, A.radm, "info", "--json", "baked.gltf")[0])
+    for k in ("triangles", "materials", "lights", "cameras", "bounds"):
+        check(i0[k] == i1[k], "baked glTF changed %s: %r -> %r" % (k, i0[k], i1[k]))
+    check(i1["radm"] is not None, "radm info does not see the .radm of the baked glTF")
+    os.rename(w("baked.radm"), w("away.radm"))
+    _, err = run(1, A.radm, "validate", "baked.gltf")
+    check("baked.radm" in err, "validate without the .radm: %s" % err)
+    moved = err.strip().splitlines()[0]
+    vj = one_object(run(1, A.radm, "validate", "--json", "baked.gltf")[0])
+    check(vj["valid"] is False and len(vj["problems"]) >= 1, "validate --json without the .radm: %s" % vj)
+    # The .radm alone validates; a damaged copy does not.
+    run(0, A.radm, "validate", "away.radm")
+    with open(w("away.radm"), "rb") as f:
+        data = bytearray(f.read())
+    data[len(data) // 2] ^= 0xFF
+    with open(w("damaged.radm"), "wb") as f:
+        f.write(data)
+    _, err = run(1, A.radm, "validate", "damaged.radm")
+    check("damaged.radm" in err, "damaged .radm: %s" % err)
+    print("validate: Khronos %s; radm validate ok; refused without the .radm: %s"
+          % ("ran" if A.node and A.validator else "not available", moved))
+
+
+def case_inf():
+    """--bounces inf on the Cornell box: truncation 0, no warning, the
+    decoded transfer against the exact float64 solve within its error."""
+    stdout, err = run(0, A.radm, "bake", CORNELL, "-o", "inf.gltf", "--patches", "300", "--bounces", "inf", "--json")
+    d = one_object(stdout)
+    finite_walk(d)
+    check(d["bounces"] == "inf" and d["truncation"] == 0, "inf: bounces %r truncation %r" % (d["bounces"], d["truncation"]))
+    check("leave out" not in err, "inf warns: %s" % err)
+    e = d["error"]
+    check(e["uncompressed_exact_rel_rms"] < 1e-5, "inf: uncompressed vs exact %g" % e["uncompressed_exact_rel_rms"])
+    check(e["exact_rel_rms"] < 0.02, "inf: exact_rel_rms %g" % e["exact_rel_rms"])
+    inf = info(w("inf.radm"))
+    check(inf["bounces"] in ("inf", 0, "infinite") or inf["bounces"] != 3, "radm info bounces %r" % inf["bounces"])
+    stdout, err3 = run(0, A.radm, "bake", CORNELL, "-o", "b3.gltf", "--patches", "300", "--json")
+    d3 = one_object(stdout)
+    check(d3["truncation"] > 0 and "leave out" in err3, "3 bounces: truncation %g, stderr %s" % (d3["truncation"], err3))
+    check(d3["error"]["exact_rel_rms"] > e["exact_rel_rms"], "3 bounces not worse than inf against exact")
+    run(0, A.radm, "validate", "inf.gltf")
+    print("inf: truncation 0, exact_rel_rms %g, uncompressed %g (3 bounces: truncation %g, exact_rel_rms %g); info bounces %r"
+          % (e["exact_rel_rms"], e["uncompressed_exact_rel_rms"], d3["truncation"], d3["error"]["exact_rel_rms"],
+             inf["bounces"]))
+
+
+def case_generator():
+    """NaN-free output on every scene the generator makes (black excepted:
+    a known bug, see tests/stability)."""
+    scenes = [("cornell", []), ("cornell", ["--light", "point"]), ("closed-box", []),
+              ("closed-box", ["--light", "point"]), ("two-rooms", []), ("single-quad", ["--light", "emissive"]),
+              ("box-n", ["--n", "4", "--light", "point"])]
+    for i, (kind, opts) in enumerate(scenes):
+        run(0, A.scenegen, kind, "-o", "g%d.gltf" % i, *opts)
+        d = bake("g%d.gltf" % i, "bg%d.gltf" % i, "--patches", "150")
+        run(0, A.radm, "validate", "bg%d.gltf" % i)
+        print("generator: %s %s: %d patches, radiosity_rel_rms %g" % (kind, " ".join(opts), d["patches"],
+                                                                      d["error"]["radiosity_rel_rms"]))
+
+
+CASES = {"usage": case_usage, "input": case_input, "memory": case_memory, "json": case_json,
+         "threads": case_threads, "leaveout": case_leaveout, "tiles": case_tiles,
+         "validate": case_validate, "inf": case_inf, "generator": case_generator}
+
+
+def main():
+    global A
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--radm", required=True)
+    ap.add_argument("--scenegen", required=True)
+    ap.add_argument("--work", required=True)
+    ap.add_argument("--node")
+    ap.add_argument("--validator")
+    ap.add_argument("--assimp-models")
+    ap.add_argument("case", choices=sorted(CASES))
+    A = ap.parse_args()
+    A.work = os.path.abspath(A.work)
+    A.radm, A.scenegen = os.path.abspath(A.radm), os.path.abspath(A.scenegen)
+    if A.validator:
+        A.validator = os.path.abspath(A.validator)
+    shutil.rmtree(A.work, ignore_errors=True)
+    os.makedirs(A.work)
+    try:
+        CASES[A.case]()
+    except Failure as e:
+        print("FAIL %s: %s" % (A.case, e), file=sys.stderr)
+        return 1
+    print("PASS %s" % A.case)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
