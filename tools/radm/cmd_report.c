@@ -117,16 +117,18 @@ static int run(int argc, char **argv)
     radm_cli_errorf(cmd, "this build has no bake pipeline (tools/radm/pipeline.c): no report");
     return RADM_EXIT_REJECTED;
 #else
-    if (make_dirs(out) != 0) {
-        radm_cli_errorf(cmd, "%s: cannot create the output folder (%s)", out, strerror(errno));
-        return RADM_EXIT_REJECTED;
-    }
     radm_error err;
     memset(&err, 0, sizeof err);
     radm_scene *scene = NULL;
     radm_scene_load_options lo = {quiet, 0};
     if (radm_scene_load(in, &lo, &scene, &err) != RADM_OK)
         return radm_cli_report(cmd, &err);
+    /* The folder only once the scene loaded: a rejected scene leaves nothing behind. */
+    if (make_dirs(out) != 0) {
+        radm_cli_errorf(cmd, "%s: cannot create the output folder (%s)", out, strerror(errno));
+        radm_scene_free(scene);
+        return RADM_EXIT_REJECTED;
+    }
     char command[1400];
     snprintf(command, sizeof command, "radm report %s -o %s --patches %ld --spp %ld --width %ld --height %ld%s%s",
              in, out, patches, spp, width, height, quick ? " --quick" : "", no_gl ? " --no-gl" : "");
