@@ -321,6 +321,19 @@ static radm_result write_md(const radm_report *rep, const radm_report_options *o
                    "needs (the transfer costs one pass for any number of bounces, infinite included: %s ms).\n",
                 s >= 6.0 ? "holds" : "does not hold", binf ? (snprintf(d, sizeof d, "%.3f", binf->ms_per_frame), d) : "n/a");
     }
+    const radm_report_row *f3 = find(rep, "float32", "cpu", 3, NULL, NULL);
+    if (f3 && b3) {
+        const double s = f3->ms_per_frame / b3->ms_per_frame;
+        fprintf(f, "- **Against the uncompressed transfer.** float32 T (3 bounces, %.1fx the BC1 bytes) takes "
+                   "%.3f ms: BC1 is %.1fx %s. %s\n",
+                (double)f3->bytes / (double)b3->bytes, f3->ms_per_frame, s >= 1.0 ? s : 1.0 / s,
+                s >= 1.0 ? "faster" : "slower",
+                s >= 1.0 ? "Reading 0.5 byte per entry instead of 12 pays for the decoding here."
+                         : "At this N the float32 matrices still stream fast enough through OpenBLAS that "
+                           "decoding BC1 costs more than the bytes it saves; BC1's gain here is memory, and "
+                           "its speed edge over a stored T needs an N whose T outgrows the caches and memory "
+                           "bandwidth (or a GPU's texture units doing the decoding).");
+    }
     if (clg && b3g) {
         const double s = clg->ms_per_frame / b3g->ms_per_frame;
         const int soft = strstr(rep->gl_renderer, "llvmpipe") || strstr(rep->gl_renderer, "softpipe");
