@@ -1,0 +1,19 @@
+# `radm view` under a virtual X server (xvfb-run, Debian xvfb + xauth) with
+# Mesa's llvmpipe: screenshots of the baked Cornell box (the cornell_baked
+# fixture of tests/fixtures). Skipped (exit 77) where xvfb-run is missing.
+if(NOT TARGET radm_tool OR NOT TARGET radm_image OR NOT TARGET PkgConfig::GLFW)
+  return()
+endif()
+find_program(RADM_XVFB_RUN xvfb-run)
+set(xvfb "${RADM_XVFB_RUN}")
+if(NOT RADM_XVFB_RUN)
+  set(xvfb "")
+endif()
+radm_add_test(view_screenshot SOURCES test_view.c LIBS radm_image radm LABELS view TIMEOUT 300)
+target_compile_definitions(view_screenshot PRIVATE
+  RADM_VIEW_TOOL="$<TARGET_FILE:radm_tool>" RADM_VIEW_XVFB_RUN="${xvfb}"
+  RADM_VIEW_SCENE="${RADM_FIXTURE_DIR}/cornell.gltf")
+add_dependencies(view_screenshot radm_tool)
+set_tests_properties(view_screenshot PROPERTIES
+  FIXTURES_REQUIRED cornell_baked SKIP_RETURN_CODE 77
+  ENVIRONMENT "LIBGL_ALWAYS_SOFTWARE=1")

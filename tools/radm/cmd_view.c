@@ -1,0 +1,1072 @@
+/* radm view SCENE: a GLFW window (OpenGL 3.3 core) showing a baked scene from
+ * its camera, lit by a point light the keys move; each time the light moves
+ * the per-patch direct light is recomputed (radm_direct_light, with its
+ * voxel shadows) and the runtime (GL or CPU) turns it into the radiosity,
+ * so the indirect light follows the light.
+ *
+ * What a fragment shows, with a(x) the material albedo and e(x) its
+ * emission:  e(x) + a(x) * I(x), where I is the irradiance the patches
+ * carry, (B - E) / albedo per patch (B the runtime's radiosity: direct plus
+ * indirect, E the emission B holds), spread over the surface the way
+ * `radm render` spreads its indirect light (tools/render/src/baked.c):
+ * bilinear between the faces of neighbouring voxels with the surface's
+ * orientation, tilted surfaces blending the orientations by |n_k|. The patch
+ * of a voxel face comes from two 3-D integer textures over the voxel grid
+ * (part 0 of each of the 6 faces per voxel), so the lookup is per fragment.
+ * The runtime's output texture is sampled in place: with --backend gl the
+ * radiosity never leaves the GPU.
+ *
+ * The scene is drawn into a float framebuffer (linear, the pipeline's unit)
+ * and shown through an sRGB-encoding pass; --screenshot reads that float
+ * framebuffer back and writes it with radm_image_write. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define GLFW_INCLUDE_NONE
+#include <GL/glcorearb.h>
+#include <GLFW/glfw3.h>
+
+#include "cli.h"
+#include "json.h"
+#include "radm/container.h"
+#include "radm/gltf_write.h"
+#include "radm/image.h"
+#include "radm/runtime.h"
+#include "radm/runtime_gl.h"
+#include "radm/scene.h"
+
+static const char usage[] =
+    "radm view SCENE [--width W] [--height H] [--light point|emissive] [--backend gl|cpu]\n"
+    "                 [--camera N] [--exposure X] [--screenshot IMAGE [--frames N]] [--json]\n"
+    "                 [--quiet]";
+
+/* ---- GL functions, loaded through glfwGetProcAddress ----------------------- */
+
+#define VIEW_GL_FUNCS(X)                                                                  \
+    X(PFNGLGETSTRINGPROC, GetString) X(PFNGLGETINTEGERVPROC, GetIntegerv)                 \
+    X(PFNGLGETERRORPROC, GetError) X(PFNGLVIEWPORTPROC, Viewport)                         \
+    X(PFNGLCLEARCOLORPROC, ClearColor) X(PFNGLCLEARPROC, Clear) X(PFNGLENABLEPROC, Enable) \
+    X(PFNGLDISABLEPROC, Disable) X(PFNGLCREATESHADERPROC, CreateShader)                   \
+    X(PFNGLSHADERSOURCEPROC, ShaderSource) X(PFNGLCOMPILESHADERPROC, CompileShader)       \
+    X(PFNGLGETSHADERIVPROC, GetShaderiv) X(PFNGLGETSHADERINFOLOGPROC, GetShaderInfoLog)   \
+    X(PFNGLCREATEPROGRAMPROC, CreateProgram) X(PFNGLATTACHSHADERPROC, AttachShader)       \
+    X(PFNGLLINKPROGRAMPROC, LinkProgram) X(PFNGLGETPROGRAMIVPROC, GetProgramiv)           \
+    X(PFNGLGETPROGRAMINFOLOGPROC, GetProgramInfoLog) X(PFNGLDELETESHADERPROC, DeleteShader) \
+    X(PFNGLDELETEPROGRAMPROC, DeleteProgram) X(PFNGLUSEPROGRAMPROC, UseProgram)           \
+    X(PFNGLGETUNIFORMLOCATIONPROC, GetUniformLocation) X(PFNGLUNIFORM1IPROC, Uniform1i)   \
+    X(PFNGLUNIFORM1FPROC, Uniform1f) X(PFNGLUNIFORM3IPROC, Uniform3i)                     \
+    X(PFNGLUNIFORM3FVPROC, Uniform3fv) X(PFNGLUNIFORMMATRIX4FVPROC, UniformMatrix4fv)     \
+    X(PFNGLGENVERTEXARRAYSPROC, GenVertexArrays) X(PFNGLBINDVERTEXARRAYPROC, BindVertexArray) \
+    X(PFNGLDELETEVERTEXARRAYSPROC, DeleteVertexArrays) X(PFNGLGENBUFFERSPROC, GenBuffers) \
+    X(PFNGLBINDBUFFERPROC, BindBuffer) X(PFNGLBUFFERDATAPROC, BufferData)                 \
+    X(PFNGLDELETEBUFFERSPROC, DeleteBuffers)                                              \
+    X(PFNGLVERTEXATTRIBPOINTERPROC, VertexAttribPointer)                                  \
+    X(PFNGLENABLEVERTEXATTRIBARRAYPROC, EnableVertexAttribArray)                          \
+    X(PFNGLGENTEXTURESPROC, GenTextures) X(PFNGLBINDTEXTUREPROC, BindTexture)             \
+    X(PFNGLACTIVETEXTUREPROC, ActiveTexture) X(PFNGLTEXIMAGE2DPROC, TexImage2D)           \
+    X(PFNGLTEXIMAGE3DPROC, TexImage3D) X(PFNGLTEXSUBIMAGE2DPROC, TexSubImage2D)           \
+    X(PFNGLTEXPARAMETERIPROC, TexParameteri) X(PFNGLDELETETEXTURESPROC, DeleteTextures)   \
+    X(PFNGLPIXELSTOREIPROC, PixelStorei) X(PFNGLGENFRAMEBUFFERSPROC, GenFramebuffers)     \
+    X(PFNGLBINDFRAMEBUFFERPROC, BindFramebuffer)                                          \
+    X(PFNGLFRAMEBUFFERTEXTURE2DPROC, FramebufferTexture2D)                                \
+    X(PFNGLCHECKFRAMEBUFFERSTATUSPROC, CheckFramebufferStatus)                            \
+    X(PFNGLDELETEFRAMEBUFFERSPROC, DeleteFramebuffers)                                    \
+    X(PFNGLGENRENDERBUFFERSPROC, GenRenderbuffers)                                        \
+    X(PFNGLBINDRENDERBUFFERPROC, BindRenderbuffer)                                        \
+    X(PFNGLRENDERBUFFERSTORAGEPROC, RenderbufferStorage)                                  \
+    X(PFNGLFRAMEBUFFERRENDERBUFFERPROC, FramebufferRenderbuffer)                          \
+    X(PFNGLDELETERENDERBUFFERSPROC, DeleteRenderbuffers) X(PFNGLDRAWARRAYSPROC, DrawArrays) \
+    X(PFNGLREADPIXELSPROC, ReadPixels) X(PFNGLREADBUFFERPROC, ReadBuffer)                 \
+    X(PFNGLFINISHPROC, Finish)
+
+typedef struct view_gl {
+#define VIEW_GL_MEMBER(type, name) type name;
+    VIEW_GL_FUNCS(VIEW_GL_MEMBER)
+#undef VIEW_GL_MEMBER
+} view_gl;
+
+/* Fills every pointer; returns the name of the first one missing, or NULL. */
+static const char *view_gl_load(view_gl *g)
+{
+#define VIEW_GL_LOAD(type, name)                                \
+    g->name = (type)glfwGetProcAddress("gl" #name);             \
+    if (!g->name)                                               \
+        return "gl" #name;
+    VIEW_GL_FUNCS(VIEW_GL_LOAD)
+#undef VIEW_GL_LOAD
+    return NULL;
+}
+
+/* radm_gl_create's loader shape: function pointer to object pointer, the
+ * conversion POSIX dlsym relies on. */
+static void *view_get_proc(void *user, const char *name)
+{
+    (void)user;
+    union { GLFWglproc fn; void *ptr; } u;
+    u.fn = glfwGetProcAddress(name);
+    return u.ptr;
+}
+
+/* GLFW reports errors through a callback without a user pointer: the last
+ * one is kept here for the one-line message. */
+static char view_glfw_error[256];
+
+static void view_on_glfw_error(int code, const char *description)
+{
+    snprintf(view_glfw_error, sizeof view_glfw_error, "%s (GLFW error 0x%x)",
+             description ? description : "unknown", (unsigned)code);
+}
+
+/* ---- shaders ----------------------------------------------------------------- */
+
+static const char scene_vs[] =
+    "#version 330 core\n"
+    "layout(location = 0) in vec3 a_pos;\n"
+    "layout(location = 1) in vec3 a_nrm;\n"
+    "layout(location = 2) in vec3 a_alb;\n"
+    "layout(location = 3) in vec3 a_emi;\n"
+    "uniform mat4 u_mvp;\n"
+    "out vec3 v_pos; out vec3 v_nrm; out vec3 v_alb; out vec3 v_emi;\n"
+    "void main() {\n"
+    "  v_pos = a_pos; v_nrm = a_nrm; v_alb = a_alb; v_emi = a_emi;\n"
+    "  gl_Position = u_mvp * vec4(a_pos, 1.0);\n"
+    "}\n";
+
+/* The lookup of baked.c (indirect_at / indirect_axis / find_near), per
+ * fragment; the patch of a voxel face is part 0 of that face. */
+static const char scene_fs[] =
+    "#version 330 core\n"
+    "in vec3 v_pos; in vec3 v_nrm; in vec3 v_alb; in vec3 v_emi;\n"
+    "out vec4 o_color;\n"
+    "uniform sampler2D u_b;      // radiosity, patch p at (p % u_bw, p / u_bw)\n"
+    "uniform sampler2D u_emis;   // the emission B holds, same layout\n"
+    "uniform sampler2D u_inva;   // 1 / patch albedo (0 for black patches)\n"
+    "uniform int u_bw;\n"
+    "uniform isampler3D u_idx0;  // patch of faces +x -x +y -y per voxel, -1 none\n"
+    "uniform isampler3D u_idx1;  // faces +z -z\n"
+    "uniform ivec3 u_dims;\n"
+    "uniform vec3 u_origin;\n"
+    "uniform float u_voxel;\n"
+    "uniform float u_emit_in_b;\n"
+    "uniform vec3 u_eye;\n"
+    "int patch_at(ivec3 v, int axis) {\n"
+    "  if (any(lessThan(v, ivec3(0))) || any(greaterThanEqual(v, u_dims))) return -1;\n"
+    "  if (axis < 4) return texelFetch(u_idx0, v, 0)[axis];\n"
+    "  return texelFetch(u_idx1, v, 0)[axis - 4];\n"
+    "}\n"
+    "int find_near(ivec3 v, int dim, int axis) {\n"
+    "  int order[5] = int[5](0, -1, 1, -2, 2);\n"
+    "  for (int o = 0; o < 5; o++) {\n"
+    "    ivec3 q = v; q[dim] += order[o];\n"
+    "    int p = patch_at(q, axis);\n"
+    "    if (p >= 0) return p;\n"
+    "  }\n"
+    "  return -1;\n"
+    "}\n"
+    "vec3 patch_irr(int p) {\n"
+    "  ivec2 t = ivec2(p % u_bw, p / u_bw);\n"
+    "  vec3 b = texelFetch(u_b, t, 0).rgb;\n"
+    "  vec3 e = texelFetch(u_emis, t, 0).rgb;\n"
+    "  return max(b - e * u_emit_in_b, vec3(0.0)) * texelFetch(u_inva, t, 0).rgb;\n"
+    "}\n"
+    "bool axis_irr(vec3 g, int dim, bool neg, out vec3 res) {\n"
+    "  int axis = 2 * dim + (neg ? 1 : 0);\n"
+    "  int u = (dim + 1) % 3, w = (dim + 2) % 3;\n"
+    "  ivec3 v = ivec3(0);\n"
+    "  v[dim] = int(floor(g[dim] + (neg ? 1e-3 : -1e-3)));\n"
+    "  float fu = g[u] - 0.5, fw = g[w] - 0.5;\n"
+    "  int bu = int(floor(fu)), bw = int(floor(fw));\n"
+    "  float tu = fu - floor(fu), tw = fw - floor(fw);\n"
+    "  vec3 acc = vec3(0.0); float ws = 0.0;\n"
+    "  for (int du = 0; du < 2; du++)\n"
+    "    for (int dw = 0; dw < 2; dw++) {\n"
+    "      v[u] = bu + du; v[w] = bw + dw;\n"
+    "      int p = find_near(v, dim, axis);\n"
+    "      if (p < 0) continue;\n"
+    "      float wt = (du == 1 ? tu : 1.0 - tu) * (dw == 1 ? tw : 1.0 - tw);\n"
+    "      acc += wt * patch_irr(p); ws += wt;\n"
+    "    }\n"
+    "  if (ws <= 1e-6) {\n"
+    "    acc = vec3(0.0); ws = 0.0;\n"
+    "    int cu = int(floor(g[u])), cw = int(floor(g[w]));\n"
+    "    for (int du = -1; du <= 1; du++)\n"
+    "      for (int dw = -1; dw <= 1; dw++) {\n"
+    "        v[u] = cu + du; v[w] = cw + dw;\n"
+    "        int p = find_near(v, dim, axis);\n"
+    "        if (p < 0) continue;\n"
+    "        acc += patch_irr(p); ws += 1.0;\n"
+    "      }\n"
+    "  }\n"
+    "  if (ws <= 0.0) return false;\n"
+    "  res = acc / ws;\n"
+    "  return true;\n"
+    "}\n"
+    "void main() {\n"
+    "  vec3 n = normalize(v_nrm);\n"
+    "  if (dot(n, u_eye - v_pos) < 0.0) n = -n;  // the side the eye sees\n"
+    "  vec3 g = (v_pos - u_origin) / u_voxel;\n"
+    "  vec3 acc = vec3(0.0); float ws = 0.0;\n"
+    "  for (int dim = 0; dim < 3; dim++) {\n"
+    "    float wt = abs(n[dim]);\n"
+    "    if (wt < 0.2) continue;\n"
+    "    vec3 r;\n"
+    "    if (axis_irr(g, dim, n[dim] < 0.0, r)) { acc += wt * r; ws += wt; }\n"
+    "  }\n"
+    "  vec3 irr = ws > 0.0 ? acc / ws : vec3(0.0);\n"
+    "  o_color = vec4(v_emi + v_alb * irr, 1.0);\n"
+    "}\n";
+
+/* A marker for the point light: one fat point. */
+static const char marker_vs[] =
+    "#version 330 core\n"
+    "uniform mat4 u_mvp; uniform vec3 u_pos;\n"
+    "void main() { gl_Position = u_mvp * vec4(u_pos, 1.0); gl_PointSize = 6.0; }\n";
+static const char marker_fs[] =
+    "#version 330 core\n"
+    "out vec4 o_color; uniform vec3 u_color;\n"
+    "void main() { o_color = vec4(u_color, 1.0); }\n";
+
+/* The float framebuffer to the window: exposure, clamp, sRGB encode. */
+static const char present_vs[] =
+    "#version 330 core\n"
+    "void main() {\n"
+    "  vec2 p = vec2(float((gl_VertexID << 1) & 2), float(gl_VertexID & 2));\n"
+    "  gl_Position = vec4(p * 2.0 - 1.0, 0.0, 1.0);\n"
+    "}\n";
+static const char present_fs[] =
+    "#version 330 core\n"
+    "out vec4 o_color; uniform sampler2D u_img; uniform float u_exposure;\n"
+    "vec3 enc(vec3 c) {\n"
+    "  c = clamp(c, 0.0, 1.0);\n"
+    "  return mix(c * 12.92, 1.055 * pow(c, vec3(1.0 / 2.4)) - 0.055, step(0.0031308, c));\n"
+    "}\n"
+    "void main() {\n"
+    "  o_color = vec4(enc(texelFetch(u_img, ivec2(gl_FragCoord.xy), 0).rgb * u_exposure), 1.0);\n"
+    "}\n";
+
+/* Compiles and links; on failure fills msg with the log's first line. */
+static GLuint view_program(const view_gl *g, const char *vs, const char *fs, char *msg, size_t size)
+{
+    const char *src[2] = {vs, fs};
+    const GLenum type[2] = {GL_VERTEX_SHADER, GL_FRAGMENT_SHADER};
+    GLuint sh[2] = {0, 0};
+    GLint ok = 0;
+    for (int i = 0; i < 2; i++) {
+        sh[i] = g->CreateShader(type[i]);
+        g->ShaderSource(sh[i], 1, &src[i], NULL);
+        g->CompileShader(sh[i]);
+        g->GetShaderiv(sh[i], GL_COMPILE_STATUS, &ok);
+        if (!ok) {
+            char log[512] = "";
+            g->GetShaderInfoLog(sh[i], sizeof log, NULL, log);
+            log[strcspn(log, "\n")] = 0;
+            snprintf(msg, size, "%s shader does not compile: %s", i ? "fragment" : "vertex", log);
+            g->DeleteShader(sh[0]);
+            if (i)
+                g->DeleteShader(sh[1]);
+            return 0;
+        }
+    }
+    GLuint p = g->CreateProgram();
+    g->AttachShader(p, sh[0]);
+    g->AttachShader(p, sh[1]);
+    g->LinkProgram(p);
+    g->DeleteShader(sh[0]);
+    g->DeleteShader(sh[1]);
+    g->GetProgramiv(p, GL_LINK_STATUS, &ok);
+    if (!ok) {
+        char log[512] = "";
+        g->GetProgramInfoLog(p, sizeof log, NULL, log);
+        log[strcspn(log, "\n")] = 0;
+        snprintf(msg, size, "program does not link: %s", log);
+        g->DeleteProgram(p);
+        return 0;
+    }
+    return p;
+}
+
+/* ---- camera ------------------------------------------------------------------ */
+
+static void mat_mul(const float a[16], const float b[16], float out[16])
+{
+    for (int c = 0; c < 4; c++)
+        for (int r = 0; r < 4; r++) {
+            float s = 0.0f;
+            for (int k = 0; k < 4; k++)
+                s += a[k * 4 + r] * b[c * 4 + k];
+            out[c * 4 + r] = s;
+        }
+}
+
+static void normalize3(float v[3])
+{
+    float l = sqrtf(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+    if (l > 0.0f)
+        for (int k = 0; k < 3; k++)
+            v[k] /= l;
+}
+
+/* World to clip for camera index (or, with none, the bounds seen from +Z as
+ * radm render does); eye gets the camera position. */
+static void view_camera(const radm_scene *s, int32_t index, float aspect, float mvp[16],
+                        float eye[3])
+{
+    float right[3] = {1, 0, 0}, up[3] = {0, 1, 0}, back[3] = {0, 0, 1};
+    float c[3], r = 0.0f, extent = 0.0f;
+    for (int k = 0; k < 3; k++) {
+        c[k] = 0.5f * (s->bounds_min[k] + s->bounds_max[k]);
+        r = fmaxf(r, 0.5f * (s->bounds_max[k] - s->bounds_min[k]));
+    }
+    extent = fmaxf(r, 1e-3f);
+    int perspective = 1;
+    float yfov = 0.7f, znear = 0.0f, zfar = 0.0f, xmag = 1.0f, ymag = 1.0f;
+    if (index >= 0 && (uint32_t)index < s->camera_count) {
+        const radm_camera *cam = &s->cameras[index];
+        for (int k = 0; k < 3; k++) {
+            right[k] = cam->world[k];
+            up[k] = cam->world[4 + k];
+            back[k] = cam->world[8 + k];
+            eye[k] = cam->world[12 + k];
+        }
+        normalize3(right);
+        normalize3(up);
+        normalize3(back);
+        perspective = cam->perspective;
+        yfov = cam->yfov;
+        znear = cam->znear;
+        zfar = cam->zfar;
+        xmag = cam->xmag;
+        ymag = cam->ymag;
+    } else {
+        const float tan_half = tanf(0.35f);
+        eye[0] = c[0];
+        eye[1] = c[1];
+        eye[2] = c[2] + r + r / tan_half;
+    }
+    /* The scene's distance range when the file leaves one open. */
+    float dist = 0.0f;
+    for (int k = 0; k < 3; k++)
+        dist += (eye[k] - c[k]) * (eye[k] - c[k]);
+    dist = sqrtf(dist);
+    if (!(znear > 0.0f))
+        znear = fmaxf(1e-3f * extent, 1e-4f);
+    if (!(zfar > znear))
+        zfar = (dist + 4.0f * extent) * 2.0f;
+    float view[16] = {
+        right[0], up[0], back[0], 0,
+        right[1], up[1], back[1], 0,
+        right[2], up[2], back[2], 0,
+        -(right[0] * eye[0] + right[1] * eye[1] + right[2] * eye[2]),
+        -(up[0] * eye[0] + up[1] * eye[1] + up[2] * eye[2]),
+        -(back[0] * eye[0] + back[1] * eye[1] + back[2] * eye[2]), 1};
+    float proj[16];
+    memset(proj, 0, sizeof proj);
+    if (perspective) {
+        const float f = 1.0f / tanf(0.5f * yfov);
+        proj[0] = f / aspect;
+        proj[5] = f;
+        proj[10] = (zfar + znear) / (znear - zfar);
+        proj[11] = -1.0f;
+        proj[14] = 2.0f * zfar * znear / (znear - zfar);
+    } else {
+        /* The window's aspect wins over xmag, as radm render does with ymag. */
+        (void)xmag;
+        proj[0] = 1.0f / (ymag * aspect);
+        proj[5] = 1.0f / ymag;
+        proj[10] = 2.0f / (znear - zfar);
+        proj[14] = (zfar + znear) / (znear - zfar);
+        proj[15] = 1.0f;
+    }
+    mat_mul(proj, view, mvp);
+}
+
+/* ---- the viewer --------------------------------------------------------------- */
+
+typedef struct view_state {
+    const char *cmd;
+    radm_scene *scene;
+    radm_file_bytes bytes;
+    uint8_t *embedded;
+    radm_asset asset;
+    radm_runtime *rt;
+    radm_gl *rgl;
+    int backend_gl;
+    int emissive;
+    uint32_t n;
+    float *direct, *base, *radiosity, *rgba;
+    radm_light light;
+    float centre[3], half[3];
+    uint32_t bw, bh; /* layout of the radiosity texture */
+    double solve_ms_sum;
+    uint32_t solves;
+} view_state;
+
+/* The light along the screenshot path (and the start of the interactive one):
+ * a circle in the upper part of the scene bounds. */
+static void light_on_path(view_state *v, uint32_t frame)
+{
+    const float t = 0.7f * (float)frame;
+    v->light.position[0] = v->centre[0] + 0.45f * v->half[0] * cosf(t);
+    v->light.position[1] = v->centre[1] + 0.55f * v->half[1];
+    v->light.position[2] = v->centre[2] + 0.45f * v->half[2] * sinf(t);
+}
+
+/* Direct light for the light where it is now, then one frame of the runtime. */
+static radm_result view_relight(view_state *v, GLuint b_tex, const view_gl *g, radm_error *err)
+{
+    radm_result r = radm_direct_light(v->rt, &v->light, 1,
+                                      v->emissive ? 0u : RADM_DIRECT_NO_EMISSIVE, v->direct, err);
+    if (r != RADM_OK)
+        return r;
+    const double t0 = radm_cli_now();
+    if (v->backend_gl) {
+        r = radm_gl_set_direct(v->rgl, v->direct, err);
+        if (r == RADM_OK)
+            r = radm_gl_solve(v->rgl, 0, NULL, err);
+        if (r != RADM_OK)
+            return r;
+    } else {
+        radm_runtime_solve(v->rt, v->direct, v->radiosity);
+        memset(v->rgba, 0, sizeof(float) * 4 * (size_t)v->bw * v->bh);
+        for (uint32_t p = 0; p < v->n; p++) {
+            for (int k = 0; k < 3; k++)
+                v->rgba[(size_t)p * 4 + (size_t)k] = v->radiosity[(size_t)p * 3 + (size_t)k];
+            v->rgba[(size_t)p * 4 + 3] = 1.0f;
+        }
+        g->BindTexture(GL_TEXTURE_2D, b_tex);
+        g->PixelStorei(GL_UNPACK_ALIGNMENT, 4);
+        g->TexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, (GLsizei)v->bw, (GLsizei)v->bh, GL_RGBA, GL_FLOAT,
+                         v->rgba);
+    }
+    v->solve_ms_sum += (radm_cli_now() - t0) * 1e3;
+    v->solves++;
+    return RADM_OK;
+}
+
+static GLuint float_texture(const view_gl *g, GLint internal, uint32_t w, uint32_t h,
+                            GLenum format, const float *data)
+{
+    GLuint t = 0;
+    g->GenTextures(1, &t);
+    g->BindTexture(GL_TEXTURE_2D, t);
+    g->TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+    g->TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    g->TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+    g->TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+    g->PixelStorei(GL_UNPACK_ALIGNMENT, 4);
+    g->TexImage2D(GL_TEXTURE_2D, 0, internal, (GLsizei)w, (GLsizei)h, 0, format, GL_FLOAT, data);
+    return t;
+}
+
+static GLuint int_texture3d(const view_gl *g, const radm_meta *m, const int32_t *data)
+{
+    GLuint t = 0;
+    g->GenTextures(1, &t);
+    g->BindTexture(GL_TEXTURE_3D, t);
+    g->TexParameteri(GL_TEXTURE_3D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+    g->TexParameteri(GL_TEXTURE_3D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    g->PixelStorei(GL_UNPACK_ALIGNMENT, 4);
+    g->TexImage3D(GL_TEXTURE_3D, 0, GL_RGBA32I, (GLsizei)m->grid_dims[0], (GLsizei)m->grid_dims[1],
+                  (GLsizei)m->grid_dims[2], 0, GL_RGBA_INTEGER, GL_INT, data);
+    return t;
+}
+
+typedef struct view_options {
+    const char *in, *shot, *backend, *light;
+    long width, height, frames, camera;
+    double exposure;
+    int json, quiet, camera_given;
+} view_options;
+
+/* Everything after the window exists: GL objects, the loop, the screenshot. */
+static int view_run_gl(view_state *v, const view_options *o, GLFWwindow *win)
+{
+    const char *cmd = v->cmd;
+    view_gl g;
+    const char *missing = view_gl_load(&g);
+    if (missing) {
+        radm_cli_errorf(cmd, "the GL context lacks %s (needs OpenGL 3.3 core)", missing);
+        return RADM_EXIT_REJECTED;
+    }
+    while (g.GetError() != GL_NO_ERROR) {
+    }
+    radm_error err;
+    memset(&err, 0, sizeof err);
+    const radm_meta *m = &v->asset.meta;
+    GLint max3d = 0, max2d = 0;
+    g.GetIntegerv(GL_MAX_3D_TEXTURE_SIZE, &max3d);
+    g.GetIntegerv(GL_MAX_TEXTURE_SIZE, &max2d);
+    for (int k = 0; k < 3; k++)
+        if (m->grid_dims[k] > (uint32_t)max3d) {
+            radm_cli_errorf(cmd, "%s: the voxel grid (%u x %u x %u) exceeds GL_MAX_3D_TEXTURE_SIZE %d",
+                            o->in, m->grid_dims[0], m->grid_dims[1], m->grid_dims[2], max3d);
+            return RADM_EXIT_REJECTED;
+        }
+    const size_t voxels = (size_t)m->grid_dims[0] * m->grid_dims[1] * m->grid_dims[2];
+    if (voxels > ((size_t)1 << 26)) {
+        radm_cli_errorf(cmd, "%s: the voxel grid has %zu voxels; the viewer's face index holds at most %zu",
+                        o->in, voxels, (size_t)1 << 26);
+        return RADM_EXIT_RESOURCES;
+    }
+
+    int rc = RADM_EXIT_REJECTED;
+    GLuint prog = 0, mprog = 0, pprog = 0, vao = 0, evao = 0, vbo = 0, b_tex = 0, emis_tex = 0,
+           inva_tex = 0, idx_tex[2] = {0, 0}, fbo = 0, color = 0, depth = 0;
+    int32_t *idx = NULL;
+    float *vert = NULL, *emis = NULL, *inva = NULL, *shot = NULL, *shot_rgb = NULL;
+    char msg[600] = "";
+
+    if (v->backend_gl) {
+        if (radm_gl_create(&v->asset, view_get_proc, NULL, &v->rgl, &err) != RADM_OK) {
+            rc = radm_cli_report(cmd, &err);
+            goto done;
+        }
+        radm_gl_output_size(v->rgl, &v->bw, &v->bh);
+        b_tex = radm_gl_output_texture(v->rgl);
+    } else {
+        v->bw = v->n < 1024 ? v->n : 1024;
+        v->bh = (v->n + v->bw - 1) / v->bw;
+        if (v->bh > (uint32_t)max2d) {
+            radm_cli_errorf(cmd, "%s: %u patches do not fit a %d-texel texture", o->in, v->n, max2d);
+            goto done;
+        }
+        v->rgba = malloc(sizeof(float) * 4 * (size_t)v->bw * v->bh);
+        if (!v->rgba) {
+            radm_cli_errorf(cmd, "out of memory for %u patches", v->n);
+            rc = RADM_EXIT_RESOURCES;
+            goto done;
+        }
+        b_tex = float_texture(&g, GL_RGBA32F, v->bw, v->bh, GL_RGBA, NULL);
+    }
+
+    /* Per patch, in the radiosity texture's layout: the emission B holds and
+     * 1 / albedo. */
+    const size_t texels = (size_t)v->bw * v->bh;
+    emis = calloc(texels * 4, sizeof(float));
+    inva = calloc(texels * 4, sizeof(float));
+    idx = malloc(sizeof(int32_t) * 8 * voxels);
+    const uint32_t tri = v->scene->triangle_count;
+    vert = malloc(sizeof(float) * 36 * (size_t)(tri ? tri : 1));
+    shot = malloc(sizeof(float) * 4 * (size_t)o->width * (size_t)o->height);
+    shot_rgb = malloc(sizeof(float) * 3 * (size_t)o->width * (size_t)o->height);
+    if (!emis || !inva || !idx || !vert || !shot || !shot_rgb) {
+        radm_cli_errorf(cmd, "out of memory for %u patches, %zu voxels, %u triangles", v->n, voxels, tri);
+        rc = RADM_EXIT_RESOURCES;
+        goto done;
+    }
+    for (uint32_t p = 0; p < v->n; p++) {
+        const radm_patch *pa = &v->asset.patches[p];
+        for (int k = 0; k < 3; k++) {
+            emis[(size_t)p * 4 + (size_t)k] = pa->emission[k];
+            inva[(size_t)p * 4 + (size_t)k] = pa->albedo[k] > 1e-4f ? 1.0f / pa->albedo[k] : 0.0f;
+        }
+    }
+    for (size_t i = 0; i < 8 * voxels; i++)
+        idx[i] = -1;
+    for (uint32_t p = 0; p < v->n; p++) {
+        const radm_patch *pa = &v->asset.patches[p];
+        if (pa->part != 0 || pa->axis >= RADM_AXIS_COUNT)
+            continue;
+        const size_t vox = ((size_t)pa->voxel[2] * m->grid_dims[1] + pa->voxel[1]) * m->grid_dims[0] +
+                           pa->voxel[0];
+        /* Axes 0..3 in the first texture, 4..5 in the second. */
+        const size_t at = pa->axis < 4 ? vox * 4 + pa->axis : 4 * voxels + vox * 4 + (pa->axis - 4u);
+        idx[at] = (int32_t)p;
+    }
+    /* Triangles: position, flat normal (the geometric one, turned toward the
+     * file's normals), material albedo and emission. */
+    for (uint32_t t = 0; t < tri; t++) {
+        const float *pp = &v->scene->positions[(size_t)t * 9];
+        const float *nn = &v->scene->normals[(size_t)t * 9];
+        float e1[3], e2[3], n[3];
+        for (int k = 0; k < 3; k++) {
+            e1[k] = pp[3 + k] - pp[k];
+            e2[k] = pp[6 + k] - pp[k];
+        }
+        n[0] = e1[1] * e2[2] - e1[2] * e2[1];
+        n[1] = e1[2] * e2[0] - e1[0] * e2[2];
+        n[2] = e1[0] * e2[1] - e1[1] * e2[0];
+        normalize3(n);
+        float s = 0.0f;
+        for (int c = 0; c < 3; c++)
+            for (int k = 0; k < 3; k++)
+                s += n[k] * nn[c * 3 + k];
+        if (s < 0.0f)
+            for (int k = 0; k < 3; k++)
+                n[k] = -n[k];
+        const radm_material *mat = &v->scene->materials[v->scene->material[t]];
+        for (int c = 0; c < 3; c++) {
+            float *dst = &vert[((size_t)t * 3 + (size_t)c) * 12];
+            memcpy(dst, &pp[c * 3], sizeof(float) * 3);
+            memcpy(dst + 3, n, sizeof n);
+            memcpy(dst + 6, mat->albedo, sizeof(float) * 3);
+            memcpy(dst + 9, mat->emission, sizeof(float) * 3);
+        }
+    }
+
+    emis_tex = float_texture(&g, GL_RGBA32F, v->bw, v->bh, GL_RGBA, emis);
+    inva_tex = float_texture(&g, GL_RGBA32F, v->bw, v->bh, GL_RGBA, inva);
+    idx_tex[0] = int_texture3d(&g, m, idx);
+    idx_tex[1] = int_texture3d(&g, m, idx + 4 * voxels);
+    g.GenVertexArrays(1, &vao);
+    g.BindVertexArray(vao);
+    g.GenBuffers(1, &vbo);
+    g.BindBuffer(GL_ARRAY_BUFFER, vbo);
+    g.BufferData(GL_ARRAY_BUFFER, (GLsizeiptr)(sizeof(float) * 36 * (size_t)tri), vert, GL_STATIC_DRAW);
+    for (GLuint a = 0; a < 4; a++) {
+        g.VertexAttribPointer(a, 3, GL_FLOAT, GL_FALSE, 12 * sizeof(float),
+                              (const void *)(uintptr_t)(a * 3 * sizeof(float)));
+        g.EnableVertexAttribArray(a);
+    }
+    g.GenVertexArrays(1, &evao);
+
+    /* The float framebuffer the scene is drawn into. */
+    g.GenTextures(1, &color);
+    g.BindTexture(GL_TEXTURE_2D, color);
+    g.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+    g.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    g.TexImage2D(GL_TEXTURE_2D, 0, GL_RGBA32F, (GLsizei)o->width, (GLsizei)o->height, 0, GL_RGBA,
+                 GL_FLOAT, NULL);
+    g.GenRenderbuffers(1, &depth);
+    g.BindRenderbuffer(GL_RENDERBUFFER, depth);
+    g.RenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT24, (GLsizei)o->width, (GLsizei)o->height);
+    g.GenFramebuffers(1, &fbo);
+    g.BindFramebuffer(GL_FRAMEBUFFER, fbo);
+    g.FramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, color, 0);
+    g.FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, depth);
+    if (g.CheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
+        radm_cli_errorf(cmd, "GL: a %ldx%ld RGBA32F framebuffer is not complete here", o->width,
+                        o->height);
+        goto done;
+    }
+    g.BindFramebuffer(GL_FRAMEBUFFER, 0);
+
+    prog = view_program(&g, scene_vs, scene_fs, msg, sizeof msg);
+    if (prog)
+        mprog = view_program(&g, marker_vs, marker_fs, msg, sizeof msg);
+    if (mprog)
+        pprog = view_program(&g, present_vs, present_fs, msg, sizeof msg);
+    if (!pprog) {
+        radm_cli_errorf(cmd, "GL: %s", msg);
+        goto done;
+    }
+    GLenum gerr = g.GetError();
+    if (gerr != GL_NO_ERROR) {
+        radm_cli_errorf(cmd, "GL error 0x%x while uploading the scene", (unsigned)gerr);
+        goto done;
+    }
+
+    float mvp[16], eye[3];
+    view_camera(v->scene, o->camera_given ? (int32_t)o->camera : (v->scene->camera_count ? 0 : -1),
+                (float)o->width / (float)o->height, mvp, eye);
+    const float step = 0.01f * fmaxf(fmaxf(v->half[0], v->half[1]), v->half[2]);
+    light_on_path(v, 0);
+    int need = 1;
+    uint32_t frame = 0;
+    double frame_ms_sum = 0.0, title_at = radm_cli_now();
+    uint32_t title_frames = 0;
+    double title_ms = 0.0;
+    glfwSwapInterval(o->shot ? 0 : 1);
+    for (;;) {
+        const double t0 = radm_cli_now();
+        glfwPollEvents();
+        if (!o->shot && glfwWindowShouldClose(win))
+            break;
+        frame++;
+        if (o->shot) {
+            light_on_path(v, frame);
+            need = 1;
+        } else {
+            static const int keys[6][3] = {
+                {GLFW_KEY_A, GLFW_KEY_LEFT, 0}, {GLFW_KEY_D, GLFW_KEY_RIGHT, 0},
+                {GLFW_KEY_Q, GLFW_KEY_PAGE_DOWN, 1}, {GLFW_KEY_E, GLFW_KEY_PAGE_UP, 1},
+                {GLFW_KEY_W, GLFW_KEY_UP, 2}, {GLFW_KEY_S, GLFW_KEY_DOWN, 2}};
+            for (int k = 0; k < 6; k++)
+                if (glfwGetKey(win, keys[k][0]) == GLFW_PRESS ||
+                    glfwGetKey(win, keys[k][1]) == GLFW_PRESS) {
+                    /* W moves away from the camera (+Z for the Cornell camera's
+                     * view along +Z), A to the left. */
+                    const float sgn = (k & 1) ? 1.0f : -1.0f;
+                    v->light.position[keys[k][2]] += sgn * step;
+                    need = 1;
+                }
+            if (glfwGetKey(win, GLFW_KEY_ESCAPE) == GLFW_PRESS)
+                break;
+        }
+        if (need) {
+            if (view_relight(v, b_tex, &g, &err) != RADM_OK) {
+                rc = radm_cli_report(cmd, &err);
+                goto done;
+            }
+            need = 0;
+        }
+        /* The runtime changes the texture bindings: bind ours every frame. */
+        g.BindFramebuffer(GL_FRAMEBUFFER, fbo);
+        g.Viewport(0, 0, (GLsizei)o->width, (GLsizei)o->height);
+        g.ClearColor(0.0f, 0.0f, 0.0f, 1.0f);
+        g.Clear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+        g.Enable(GL_DEPTH_TEST);
+        g.UseProgram(prog);
+        const GLuint units[5] = {b_tex, emis_tex, inva_tex, idx_tex[0], idx_tex[1]};
+        const char *names[5] = {"u_b", "u_emis", "u_inva", "u_idx0", "u_idx1"};
+        for (int u = 0; u < 5; u++) {
+            g.ActiveTexture(GL_TEXTURE0 + (GLenum)u);
+            g.BindTexture(u < 3 ? GL_TEXTURE_2D : GL_TEXTURE_3D, units[u]);
+            g.Uniform1i(g.GetUniformLocation(prog, names[u]), u);
+        }
+        g.Uniform1i(g.GetUniformLocation(prog, "u_bw"), (GLint)v->bw);
+        g.Uniform3i(g.GetUniformLocation(prog, "u_dims"), (GLint)m->grid_dims[0],
+                    (GLint)m->grid_dims[1], (GLint)m->grid_dims[2]);
+        g.Uniform3fv(g.GetUniformLocation(prog, "u_origin"), 1, m->grid_origin);
+        g.Uniform1f(g.GetUniformLocation(prog, "u_voxel"), m->voxel_size);
+        /* B holds the emission E unless the file feeds emission and the
+         * emitters are left out (then D, and so B, has no E). */
+        g.Uniform1f(g.GetUniformLocation(prog, "u_emit_in_b"),
+                    (m->feed == RADM_FEED_DIRECT || v->emissive) ? 1.0f : 0.0f);
+        g.Uniform3fv(g.GetUniformLocation(prog, "u_eye"), 1, eye);
+        g.UniformMatrix4fv(g.GetUniformLocation(prog, "u_mvp"), 1, GL_FALSE, mvp);
+        g.BindVertexArray(vao);
+        g.DrawArrays(GL_TRIANGLES, 0, (GLsizei)(3 * tri));
+        if (!o->shot) {
+            /* The light itself, in interactive use only (screenshots show
+             * the light's effect, not a marker). */
+            const float mc[3] = {1.0f, 1.0f, 0.2f};
+            g.Enable(GL_PROGRAM_POINT_SIZE);
+            g.UseProgram(mprog);
+            g.UniformMatrix4fv(g.GetUniformLocation(mprog, "u_mvp"), 1, GL_FALSE, mvp);
+            g.Uniform3fv(g.GetUniformLocation(mprog, "u_pos"), 1, v->light.position);
+            g.Uniform3fv(g.GetUniformLocation(mprog, "u_color"), 1, mc);
+            g.BindVertexArray(evao);
+            g.DrawArrays(GL_POINTS, 0, 1);
+        }
+        g.Disable(GL_DEPTH_TEST);
+        /* To the window. */
+        g.BindFramebuffer(GL_FRAMEBUFFER, 0);
+        int fw = 0, fh = 0;
+        glfwGetFramebufferSize(win, &fw, &fh);
+        g.Viewport(0, 0, fw, fh);
+        g.UseProgram(pprog);
+        g.ActiveTexture(GL_TEXTURE0);
+        g.BindTexture(GL_TEXTURE_2D, color);
+        g.Uniform1i(g.GetUniformLocation(pprog, "u_img"), 0);
+        g.Uniform1f(g.GetUniformLocation(pprog, "u_exposure"), (float)o->exposure);
+        g.BindVertexArray(evao);
+        g.DrawArrays(GL_TRIANGLES, 0, 3);
+        glfwSwapBuffers(win);
+        gerr = g.GetError();
+        if (gerr != GL_NO_ERROR) {
+            radm_cli_errorf(cmd, "GL error 0x%x in frame %u", (unsigned)gerr, frame);
+            goto done;
+        }
+        const double ms = (radm_cli_now() - t0) * 1e3;
+        frame_ms_sum += ms;
+        title_ms += ms;
+        title_frames++;
+        if (radm_cli_now() - title_at > 0.25) {
+            char title[160];
+            snprintf(title, sizeof title, "radm view: %.2f ms/frame, solve %.2f ms, %u patches, %s",
+                     title_ms / title_frames, v->solves ? v->solve_ms_sum / v->solves : 0.0, v->n,
+                     v->backend_gl ? "gl" : "cpu");
+            glfwSetWindowTitle(win, title);
+            title_at = radm_cli_now();
+            title_ms = 0.0;
+            title_frames = 0;
+        }
+        if (o->shot && frame >= (uint32_t)o->frames)
+            break;
+    }
+
+    if (o->shot) {
+        g.BindFramebuffer(GL_FRAMEBUFFER, fbo);
+        g.ReadBuffer(GL_COLOR_ATTACHMENT0);
+        g.PixelStorei(GL_PACK_ALIGNMENT, 4);
+        g.ReadPixels(0, 0, (GLsizei)o->width, (GLsizei)o->height, GL_RGBA, GL_FLOAT, shot);
+        g.BindFramebuffer(GL_FRAMEBUFFER, 0);
+        gerr = g.GetError();
+        if (gerr != GL_NO_ERROR) {
+            radm_cli_errorf(cmd, "GL error 0x%x reading the frame back", (unsigned)gerr);
+            goto done;
+        }
+        /* GL's rows run bottom-up; images top-down. */
+        double mean[3] = {0, 0, 0};
+        for (long y = 0; y < o->height; y++)
+            for (long x = 0; x < o->width; x++)
+                for (int k = 0; k < 3; k++) {
+                    float c = shot[((size_t)(o->height - 1 - y) * (size_t)o->width + (size_t)x) * 4 + (size_t)k];
+                    shot_rgb[((size_t)y * (size_t)o->width + (size_t)x) * 3 + (size_t)k] = c;
+                    mean[k] += c;
+                }
+        if (radm_image_write(o->shot, shot_rgb, (uint32_t)o->width, (uint32_t)o->height,
+                             (float)o->exposure, &err) != RADM_OK) {
+            rc = radm_cli_report(cmd, &err);
+            goto done;
+        }
+        const double px = (double)o->width * (double)o->height;
+        if (o->json) {
+            radm_json j;
+            radm_json_begin(&j, stdout);
+            radm_json_kstring(&j, "scene", o->in);
+            radm_json_kstring(&j, "output", o->shot);
+            radm_json_kstring(&j, "backend", v->backend_gl ? "gl" : "cpu");
+            radm_json_kstring(&j, "light", v->emissive ? "emissive" : "point");
+            radm_json_kstring(&j, "gl_renderer", (const char *)g.GetString(GL_RENDERER));
+            radm_json_kuint(&j, "width", (uint64_t)o->width);
+            radm_json_kuint(&j, "height", (uint64_t)o->height);
+            radm_json_kuint(&j, "frames", frame);
+            radm_json_kuint(&j, "patches", v->n);
+            radm_json_knumber(&j, "frame_ms", frame_ms_sum / frame);
+            radm_json_knumber(&j, "solve_ms", v->solves ? v->solve_ms_sum / v->solves : 0.0);
+            float lp[3] = {v->light.position[0], v->light.position[1], v->light.position[2]};
+            radm_json_kvec3(&j, "light_position", lp);
+            float mf[3] = {(float)(mean[0] / px), (float)(mean[1] / px), (float)(mean[2] / px)};
+            radm_json_kvec3(&j, "mean", mf);
+            radm_json_end(&j);
+        } else if (!o->quiet) {
+            fprintf(stderr,
+                    "radm view: wrote %s (%ldx%ld, %u frames, %s backend on %s, %u patches, "
+                    "%.2f ms/frame, solve %.2f ms)\n",
+                    o->shot, o->width, o->height, frame, v->backend_gl ? "gl" : "cpu",
+                    (const char *)g.GetString(GL_RENDERER), v->n, frame_ms_sum / frame,
+                    v->solves ? v->solve_ms_sum / v->solves : 0.0);
+        }
+    }
+    rc = RADM_EXIT_OK;
+done:
+    if (prog)
+        g.DeleteProgram(prog);
+    if (mprog)
+        g.DeleteProgram(mprog);
+    if (pprog)
+        g.DeleteProgram(pprog);
+    if (vbo)
+        g.DeleteBuffers(1, &vbo);
+    if (vao)
+        g.DeleteVertexArrays(1, &vao);
+    if (evao)
+        g.DeleteVertexArrays(1, &evao);
+    if (fbo)
+        g.DeleteFramebuffers(1, &fbo);
+    if (depth)
+        g.DeleteRenderbuffers(1, &depth);
+    GLuint texs[5] = {color, emis_tex, inva_tex, idx_tex[0], idx_tex[1]};
+    for (int i = 0; i < 5; i++)
+        if (texs[i])
+            g.DeleteTextures(1, &texs[i]);
+    if (!v->backend_gl && b_tex)
+        g.DeleteTextures(1, &b_tex);
+    radm_gl_destroy(v->rgl);
+    v->rgl = NULL;
+    free(idx);
+    free(vert);
+    free(emis);
+    free(inva);
+    free(shot);
+    free(shot_rgb);
+    return rc;
+}
+
+/* Loads the scene and its .radm (before any display is opened, so that an
+ * unbaked scene is reported as such even without one). */
+static int view_load(view_state *v, const view_options *o)
+{
+    radm_error err;
+    memset(&err, 0, sizeof err);
+    radm_scene_load_options lo = {o->quiet, 1};
+    if (radm_scene_load(o->in, &lo, &v->scene, &err) != RADM_OK)
+        return radm_cli_report(v->cmd, &err);
+    if (o->camera_given && (uint32_t)o->camera >= v->scene->camera_count) {
+        radm_cli_errorf(v->cmd, "%s: /cameras: camera %ld does not exist (the scene has %u)", o->in,
+                        o->camera, v->scene->camera_count);
+        return RADM_EXIT_REJECTED;
+    }
+    if (v->scene->triangle_count == 0) {
+        radm_cli_errorf(v->cmd, "%s: the scene has no triangles to show", o->in);
+        return RADM_EXIT_REJECTED;
+    }
+    radm_gltf_transfer_info info;
+    (void)radm_gltf_check(o->in, &info, NULL, NULL);
+    if (!info.present) {
+        radm_cli_errorf(v->cmd, "%s: /extensions: not a baked scene: no RADM_radiosity_transfer "
+                        "extension (run `radm bake` first)", o->in);
+        return RADM_EXIT_REJECTED;
+    }
+    const char *radm_path = info.radm_path;
+    if (info.buffer_view >= 0) {
+        uint64_t size = 0;
+        if (radm_gltf_embedded_radm(o->in, &v->embedded, &size, &err) != RADM_OK)
+            return radm_cli_report(v->cmd, &err);
+        v->bytes.data = v->embedded;
+        v->bytes.size = (size_t)size;
+        radm_path = o->in;
+    } else if (radm_file_map(info.radm_path, &v->bytes, &err) != RADM_OK) {
+        return radm_cli_report(v->cmd, &err);
+    }
+    if (radm_parse(v->bytes.data, v->bytes.size, &v->asset, &err) != RADM_OK) {
+        if (!err.file[0]) {
+            /* Truncating copy: the record's field is shorter than a path. */
+            size_t len = strlen(radm_path);
+            if (len >= sizeof err.file)
+                len = sizeof err.file - 1;
+            memcpy(err.file, radm_path, len);
+            err.file[len] = 0;
+        }
+        return radm_cli_report(v->cmd, &err);
+    }
+    if (radm_runtime_create(&v->asset, 0, &v->rt, &err) != RADM_OK)
+        return radm_cli_report(v->cmd, &err);
+    v->n = v->asset.meta.patch_count;
+    v->direct = malloc(sizeof(float) * 3 * (size_t)v->n);
+    v->radiosity = malloc(sizeof(float) * 3 * (size_t)v->n);
+    if (!v->direct || !v->radiosity) {
+        radm_cli_errorf(v->cmd, "out of memory for %u patches", v->n);
+        return RADM_EXIT_RESOURCES;
+    }
+    /* The light: the scene's first point light when it has one, else a
+     * white one whose irradiance is about 1 at the scene's half size. */
+    float r = 0.0f;
+    for (int k = 0; k < 3; k++) {
+        v->centre[k] = 0.5f * (v->scene->bounds_min[k] + v->scene->bounds_max[k]);
+        v->half[k] = fmaxf(0.5f * (v->scene->bounds_max[k] - v->scene->bounds_min[k]), 1e-3f);
+        r = fmaxf(r, v->half[k]);
+    }
+    memset(&v->light, 0, sizeof v->light);
+    v->light.type = RADM_LIGHT_POINT;
+    v->light.color[0] = v->light.color[1] = v->light.color[2] = 1.0f;
+    v->light.intensity = r * r;
+    for (uint32_t i = 0; i < v->scene->light_count; i++)
+        if (v->scene->lights[i].type == RADM_SCENE_LIGHT_POINT) {
+            memcpy(v->light.color, v->scene->lights[i].color, sizeof v->light.color);
+            v->light.intensity = v->scene->lights[i].intensity;
+            v->light.range = v->scene->lights[i].range;
+            break;
+        }
+    return RADM_EXIT_OK;
+}
+
+static void view_free(view_state *v)
+{
+    radm_runtime_destroy(v->rt);
+    if (v->embedded)
+        free(v->embedded);
+    else
+        radm_file_unmap(&v->bytes);
+    radm_scene_free(v->scene);
+    free(v->direct);
+    free(v->radiosity);
+    free(v->rgba);
+}
+
+static int run(int argc, char **argv)
+{
+    const char *cmd = "view";
+    view_options o;
+    memset(&o, 0, sizeof o);
+    o.backend = "gl";
+    o.light = "point";
+    o.width = 640;
+    o.height = 480;
+    o.frames = 60;
+    o.exposure = 1.0;
+    int frames_given = 0;
+    for (int i = 1; i < argc; i++) {
+        int r;
+        if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) {
+            printf("usage: %s\n\n"
+                   "Opens a window (GLFW, OpenGL 3.3 core) showing a baked scene (a glTF with\n"
+                   "the RADM_radiosity_transfer extension, as `radm bake` writes it) from its\n"
+                   "first camera, lit by a point light you move; each move recomputes the\n"
+                   "per-patch direct light (with voxel shadows) and runs the runtime, so the\n"
+                   "indirect light follows. The window title shows the frame and solve times.\n\n"
+                   "Keys: A/D or Left/Right move the light along x, Q/E or PageDown/PageUp\n"
+                   "along y, S/W or Down/Up along z; Esc closes.\n\n"
+                   "  --width W, --height H   window size (default 640 x 480)\n"
+                   "  --light point|emissive  point: the moving point light alone (default);\n"
+                   "                    emissive: the scene's emissive surfaces light it too\n"
+                   "  --backend gl|cpu  which runtime evaluates the transfer (default gl; cpu\n"
+                   "                    uploads the radiosity each time the light moves)\n"
+                   "  --camera N        camera index (default 0)\n"
+                   "  --exposure X      display and PNG scale (default 1)\n"
+                   "  --screenshot IMAGE   render --frames frames moving the light along a fixed\n"
+                   "                    circle, write the last one (.png sRGB, .exr linear), exit\n"
+                   "  --frames N        frames before the screenshot (default 60)\n"
+                   "  --json            with --screenshot: one JSON object on stdout\n"
+                   "  --quiet           no messages besides errors\n\n"
+                   "Needs a display (X11 or Wayland; Xvfb works through xvfb-run).\n"
+                   "exit status: 0 closed / screenshot written, 1 no display, GL too old, not a\n"
+                   "baked scene or .radm missing or damaged, 2 usage error, 3 resources\n",
+                   usage);
+            return RADM_EXIT_OK;
+        }
+        if (radm_cli_flag(argv, &i, "--json")) { o.json = 1; continue; }
+        if (radm_cli_flag(argv, &i, "--quiet")) { o.quiet = 1; continue; }
+        if ((r = radm_cli_string(argc, argv, &i, "--screenshot", &o.shot)) != 0) { if (r < 0) return RADM_EXIT_USAGE; continue; }
+        if ((r = radm_cli_string(argc, argv, &i, "--backend", &o.backend)) != 0) { if (r < 0) return RADM_EXIT_USAGE; continue; }
+        if ((r = radm_cli_string(argc, argv, &i, "--light", &o.light)) != 0) { if (r < 0) return RADM_EXIT_USAGE; continue; }
+        if ((r = radm_cli_int(argc, argv, &i, "--width", 1, 8192, &o.width)) != 0) { if (r < 0) return RADM_EXIT_USAGE; continue; }
+        if ((r = radm_cli_int(argc, argv, &i, "--height", 1, 8192, &o.height)) != 0) { if (r < 0) return RADM_EXIT_USAGE; continue; }
+        if ((r = radm_cli_int(argc, argv, &i, "--frames", 1, 1000000, &o.frames)) != 0) { if (r < 0) return RADM_EXIT_USAGE; frames_given = 1; continue; }
+        if ((r = radm_cli_int(argc, argv, &i, "--camera", 0, 1 << 20, &o.camera)) != 0) { if (r < 0) return RADM_EXIT_USAGE; o.camera_given = 1; continue; }
+        if ((r = radm_cli_double(argc, argv, &i, "--exposure", 0.0, 1e30, &o.exposure)) != 0) { if (r < 0) return RADM_EXIT_USAGE; continue; }
+        if (argv[i][0] == '-' && argv[i][1] != '\0')
+            return radm_cli_usage(cmd, usage, "unknown option '%s'", argv[i]);
+        if (o.in)
+            return radm_cli_usage(cmd, usage, "one SCENE only");
+        o.in = argv[i];
+    }
+    if (!o.in)
+        return radm_cli_usage(cmd, usage, "no SCENE given");
+    if (strcmp(o.backend, "gl") != 0 && strcmp(o.backend, "cpu") != 0)
+        return radm_cli_usage(cmd, usage, "--backend must be gl or cpu, not '%s'", o.backend);
+    if (strcmp(o.light, "point") != 0 && strcmp(o.light, "emissive") != 0)
+        return radm_cli_usage(cmd, usage, "--light must be point or emissive, not '%s'", o.light);
+    if (o.shot && radm_image_format_of(o.shot) == RADM_IMAGE_UNKNOWN)
+        return radm_cli_usage(cmd, usage, "%s: the screenshot must end in .png or .exr", o.shot);
+    if (frames_given && !o.shot)
+        return radm_cli_usage(cmd, usage, "--frames needs --screenshot");
+    if (o.json && !o.shot)
+        return radm_cli_usage(cmd, usage, "--json needs --screenshot (a window prints nothing)");
+
+    view_state v;
+    memset(&v, 0, sizeof v);
+    v.cmd = cmd;
+    v.backend_gl = strcmp(o.backend, "gl") == 0;
+    v.emissive = strcmp(o.light, "emissive") == 0;
+    int rc = view_load(&v, &o);
+    if (rc != RADM_EXIT_OK) {
+        view_free(&v);
+        return rc;
+    }
+
+    glfwSetErrorCallback(view_on_glfw_error);
+    if (!glfwInit()) {
+        radm_cli_errorf(cmd, "no display: cannot open a window (%s)",
+                        view_glfw_error[0] ? view_glfw_error : "glfwInit failed");
+        view_free(&v);
+        return RADM_EXIT_REJECTED;
+    }
+    glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 3);
+    glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 3);
+    glfwWindowHint(GLFW_OPENGL_PROFILE, GLFW_OPENGL_CORE_PROFILE);
+    glfwWindowHint(GLFW_OPENGL_FORWARD_COMPAT, GLFW_TRUE);
+    glfwWindowHint(GLFW_RESIZABLE, GLFW_FALSE);
+    glfwWindowHint(GLFW_SRGB_CAPABLE, GLFW_FALSE);
+    view_glfw_error[0] = 0;
+    GLFWwindow *win = glfwCreateWindow((int)o.width, (int)o.height, "radm view", NULL, NULL);
+    if (!win) {
+        radm_cli_errorf(cmd, "cannot create an OpenGL 3.3 core window (%s)",
+                        view_glfw_error[0] ? view_glfw_error : "the driver offers no GL 3.3 core");
+        glfwTerminate();
+        view_free(&v);
+        return RADM_EXIT_REJECTED;
+    }
+    glfwMakeContextCurrent(win);
+    rc = view_run_gl(&v, &o, win);
+    glfwDestroyWindow(win);
+    glfwTerminate();
+    view_free(&v);
+    return rc;
+}
+
+const radm_command radm_cmd_view = {"view", "window on a baked scene: move the light, the indirect light follows", run};
