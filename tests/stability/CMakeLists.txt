@@ -16,7 +16,7 @@ set(STABILITY_CMD ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/stability.py
 
 # Over ~15 s on the 2-core machine (Release: scale 15 s, light 13 s) is
 # labelled slow (the sanitizer pass skips it); the others take 2-10 s.
-set(STABILITY_CASES stiff-0.9 stiff-0.99 stiff-0.999 scale light near degenerate tiny nolight)
+set(STABILITY_CASES stiff-0.9 stiff-0.99 stiff-0.999 scale light near degenerate tiny nolight sealed)
 set(STABILITY_SLOW scale light)
 
 # Cases that show a bug in code this suite does not own (each described in

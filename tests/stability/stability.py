@@ -7,7 +7,7 @@ exit status asserted. docs/STABILITY.md lists the cases and the numbers.
                        --work DIR CASE
 
 Cases: stiff-0.9, stiff-0.99, stiff-0.999, scale, light, near, degenerate,
-tiny, nolight, and the known-bug cases black, near-emissive,
+tiny, nolight, sealed, and the known-bug cases black, near-emissive,
 scenegen-emission (see CMakeLists.txt). Exit 0 when every assertion holds;
 1 with the failed assertion on stderr otherwise."""
 import argparse
@@ -379,6 +379,36 @@ def case_nolight():
     report("nolight", patches=d["patches"], error=d["error"], image_mean=r["mean"])
 
 
+def case_sealed():
+    """Two closed rooms 1 mm apart (a wall far thinner than a voxel, the
+    classic leak), the left one lit: seen from a camera added inside the
+    sealed right room, no light: direct exactly 0, the indirect light below
+    1e-3 of the lit room's (what BC1 noise may leave), at 3 bounces and inf."""
+    gen("two-rooms", "rooms0.gltf")
+    with open(os.path.join(A.work, "rooms0.gltf")) as f:
+        doc = json.load(f)
+    cam = [n for n in doc["nodes"] if "camera" in n][0]
+    check(cam["translation"][0] < 1, "two-rooms camera not in the left room: %s" % cam)
+    doc["nodes"].append({"name": "camera_right", "camera": cam["camera"], "rotation": cam["rotation"],
+                         "translation": [cam["translation"][0] + 1.001] + cam["translation"][1:]})
+    doc["scenes"][doc.get("scene", 0)]["nodes"].append(len(doc["nodes"]) - 1)
+    with open(os.path.join(A.work, "rooms.gltf"), "w") as f:
+        json.dump(doc, f)
+    out = {}
+    for b in ("3", "inf"):
+        d, _ = bake("rooms.gltf", "b%s.gltf" % b, "--patches", "300", "--bounces", b, "--quiet")
+        validate("b%s.gltf" % b)
+        lit = render("b%s.gltf" % b, "lit%s.exr" % b, 32, "--camera", "0")["mean"][0]
+        dark = render("b%s.gltf" % b, "dark%s.exr" % b, 32, "--camera", "1")["mean"][0]
+        direct = render("b%s.gltf" % b, "darkd%s.exr" % b, 32, "--camera", "1", "--direct-only")["mean"]
+        check(lit > 0, "the lit room is black")
+        check(direct == [0, 0, 0], "direct light in the sealed room: %s" % direct)
+        check(dark <= 1e-3 * lit, "%s bounces: sealed room %g, lit room %g" % (b, dark, lit))
+        out[b] = (lit, dark, d["error"]["exact_rel_rms"])
+        report("sealed-%s" % b, patches=d["patches"], lit_mean=lit, sealed_mean=dark, leak=dark / lit,
+               exact_rel_rms=d["error"]["exact_rel_rms"])
+
+
 def case_black():
     """KNOWN BUG (not in ctest): every albedo 0, one light. Wanted: the bake
     succeeds, the indirect light is 0 (the image with and without the .radm
@@ -422,6 +452,7 @@ CASES = {
     "degenerate": case_degenerate,
     "tiny": case_tiny,
     "nolight": case_nolight,
+    "sealed": case_sealed,
     "black": case_black,
     "near-emissive": case_near_emissive,
     "scenegen-emission": case_scenegen_emission,
