@@ -177,6 +177,43 @@ static void test_cpu_backend_agrees(void)
     free(b.rgb);
 }
 
+/* The indirect light follows the light: (full - direct-only) screenshots,
+ * linear, at two light positions differ, and each holds real light. */
+static void test_indirect_follows(void)
+{
+    CHECK_EQ_INT(shot("gl8.exr", "--frames 8"), 0);
+    CHECK_EQ_INT(shot("d5.exr", "--frames 5 --direct-only"), 0);
+    CHECK_EQ_INT(shot("d8.exr", "--frames 8 --direct-only"), 0);
+    image f5, f8, d5, d8;
+    if (!load("gl5.exr", &f5) || !load("gl8.exr", &f8) || !load("d5.exr", &d5) ||
+        !load("d8.exr", &d8)) {
+        CHECK_MSG(0, "no screenshots");
+        return;
+    }
+    const size_t n = (size_t)f5.w * f5.h * 3;
+    double i5 = 0.0, i8 = 0.0, change = 0.0, neg = 0.0;
+    for (size_t i = 0; i < n; i++) {
+        const double a = (double)f5.rgb[i] - d5.rgb[i], b = (double)f8.rgb[i] - d8.rgb[i];
+        i5 += a;
+        i8 += b;
+        change += fabs(a - b);
+        neg += (a < -1e-4 ? -a : 0.0) + (b < -1e-4 ? -b : 0.0);
+    }
+    i5 /= (double)n;
+    i8 /= (double)n;
+    change /= (double)n;
+    neg /= (double)n;
+    printf("indirect mean: frame 5 %.4f, frame 8 %.4f; mean |change| %.4f; negative part %.2g\n", i5,
+           i8, change, neg);
+    CHECK_MSG(i5 > 0.02 && i8 > 0.02, "the transfer adds little: %.4f, %.4f", i5, i8);
+    CHECK_MSG(change > 0.1 * fmax(i5, i8), "the indirect light hardly changed (%.4f)", change);
+    CHECK_MSG(neg < 1e-3, "the transfer took light away (%.3g)", neg);
+    free(f5.rgb);
+    free(f8.rgb);
+    free(d5.rgb);
+    free(d8.rgb);
+}
+
 static void test_emissive_light(void)
 {
     CHECK_EQ_INT(shot("emissive.png", "--frames 3 --light emissive"), 0);
@@ -190,6 +227,26 @@ static void test_emissive_light(void)
         free(a.rgb);
         free(b.rgb);
     }
+}
+
+/* The window without --screenshot (keys, mouse, marker, title), closed
+ * after --frames; --json reports the frames it drew. */
+static void test_interactive_loop(void)
+{
+    char line[4096];
+    snprintf(line, sizeof line,
+             "'%s' -a '%s' view '%s' --frames 12 --width 160 --height 120 --json >loop.json",
+             xvfb(), RADM_VIEW_TOOL, RADM_VIEW_SCENE);
+    CHECK_EQ_INT(run_status(line), 0);
+    FILE *f = fopen("loop.json", "r");
+    char buf[2048] = "";
+    if (f) {
+        size_t got = fread(buf, 1, sizeof buf - 1, f);
+        buf[got] = 0;
+        fclose(f);
+    }
+    CHECK_MSG(buf[0] == '{' && strstr(buf, "\"frames\":12") != NULL, "json: %s", buf);
+    CHECK_MSG(strstr(buf, "\"frame_ms\":") != NULL, "json: %s", buf);
 }
 
 static void test_errors(void)
@@ -210,6 +267,21 @@ static void test_errors(void)
     }
     CHECK_MSG(strstr(msg, "radm view: no display") != NULL, "message: %s", msg);
     CHECK(access("nodisplay.png", F_OK) != 0);
+    /* A GL older than 3.3 core: exit 1 naming what is missing. */
+    snprintf(line, sizeof line,
+             "MESA_GL_VERSION_OVERRIDE=3.1 '%s' -a '%s' view '%s' --screenshot old.png "
+             "--frames 1 2>old.txt",
+             xvfb(), RADM_VIEW_TOOL, RADM_VIEW_SCENE);
+    CHECK_EQ_INT(run_status(line), 1);
+    f = fopen("old.txt", "r");
+    msg[0] = 0;
+    if (f) {
+        if (!fgets(msg, sizeof msg, f))
+            msg[0] = 0;
+        fclose(f);
+    }
+    CHECK_MSG(strstr(msg, "OpenGL 3.3 core") != NULL, "message: %s", msg);
+    CHECK(access("old.png", F_OK) != 0);
     /* An unbaked scene: exit 1, before any window. */
     snprintf(line, sizeof line, "'%s' view '%s/examples/cornell/cornell.gltf' 2>unbaked.txt",
              RADM_VIEW_TOOL, RADM_SOURCE_ROOT);
@@ -232,4 +304,4 @@ static void test_errors(void)
 }
 
 RADM_TESTS(test_skip_without_xvfb, test_screenshot_shows_the_box, test_moving_light_changes_the_image,
-           test_cpu_backend_agrees, test_emissive_light, test_errors)
+           test_cpu_backend_agrees, test_indirect_follows, test_emissive_light, test_interactive_loop, test_errors)

@@ -39,7 +39,7 @@
 
 static const char usage[] =
     "radm view SCENE [--width W] [--height H] [--light point|emissive] [--backend gl|cpu]\n"
-    "                 [--camera N] [--exposure X] [--screenshot IMAGE [--frames N]] [--json]\n"
+    "                 [--direct-only] [--camera N] [--exposure X] [--screenshot IMAGE [--frames N]] [--json]\n"
     "                 [--quiet]";
 
 /* ---- GL functions, loaded through glfwGetProcAddress ----------------------- */
@@ -311,7 +311,7 @@ static void normalize3(float v[3])
 /* World to clip for camera index (or, with none, the bounds seen from +Z as
  * radm render does); eye gets the camera position. */
 static void view_camera(const radm_scene *s, int32_t index, float aspect, float mvp[16],
-                        float eye[3])
+                        float eye[3], float axes[6])
 {
     float right[3] = {1, 0, 0}, up[3] = {0, 1, 0}, back[3] = {0, 0, 1};
     float c[3], r = 0.0f, extent = 0.0f;
@@ -380,6 +380,8 @@ static void view_camera(const radm_scene *s, int32_t index, float aspect, float 
         proj[15] = 1.0f;
     }
     mat_mul(proj, view, mvp);
+    memcpy(axes, right, sizeof right);
+    memcpy(axes + 3, up, sizeof up);
 }
 
 /* ---- the viewer --------------------------------------------------------------- */
@@ -393,6 +395,7 @@ typedef struct view_state {
     radm_runtime *rt;
     radm_gl *rgl;
     int backend_gl;
+    int direct_only; /* show B = D (+ E): no transfer (then backend_gl is 0) */
     int emissive;
     uint32_t n;
     float *direct, *base, *radiosity, *rgba;
@@ -428,7 +431,17 @@ static radm_result view_relight(view_state *v, GLuint b_tex, const view_gl *g, r
         if (r != RADM_OK)
             return r;
     } else {
-        radm_runtime_solve(v->rt, v->direct, v->radiosity);
+        if (v->direct_only) {
+            /* What B would be without the transfer's T x. */
+            const int with_e = v->asset.meta.feed == RADM_FEED_DIRECT;
+            for (uint32_t p = 0; p < v->n; p++)
+                for (int k = 0; k < 3; k++)
+                    v->radiosity[(size_t)p * 3 + (size_t)k] =
+                        v->direct[(size_t)p * 3 + (size_t)k] +
+                        (with_e ? v->asset.patches[p].emission[k] : 0.0f);
+        } else {
+            radm_runtime_solve(v->rt, v->direct, v->radiosity);
+        }
         memset(v->rgba, 0, sizeof(float) * 4 * (size_t)v->bw * v->bh);
         for (uint32_t p = 0; p < v->n; p++) {
             for (int k = 0; k < 3; k++)
@@ -477,7 +490,7 @@ typedef struct view_options {
     const char *in, *shot, *backend, *light;
     long width, height, frames, camera;
     double exposure;
-    int json, quiet, camera_given;
+    int json, quiet, camera_given, frames_given, direct_only;
 } view_options;
 
 /* Everything after the window exists: GL objects, the loop, the screenshot. */
@@ -658,9 +671,11 @@ static int view_run_gl(view_state *v, const view_options *o, GLFWwindow *win)
         goto done;
     }
 
-    float mvp[16], eye[3];
+    float mvp[16], eye[3], axes[6];
     view_camera(v->scene, o->camera_given ? (int32_t)o->camera : (v->scene->camera_count ? 0 : -1),
-                (float)o->width / (float)o->height, mvp, eye);
+                (float)o->width / (float)o->height, mvp, eye, axes);
+    double mouse_x = 0.0, mouse_y = 0.0;
+    int dragging = 0;
     const float step = 0.01f * fmaxf(fmaxf(v->half[0], v->half[1]), v->half[2]);
     light_on_path(v, 0);
     int need = 1;
@@ -692,6 +707,24 @@ static int view_run_gl(view_state *v, const view_options *o, GLFWwindow *win)
                     v->light.position[keys[k][2]] += sgn * step;
                     need = 1;
                 }
+            /* Dragging with the left button moves the light in the view
+             * plane: the whole window's width is the scene's size. */
+            double mx = 0.0, my = 0.0;
+            glfwGetCursorPos(win, &mx, &my);
+            if (glfwGetMouseButton(win, GLFW_MOUSE_BUTTON_LEFT) == GLFW_PRESS) {
+                if (dragging && (mx != mouse_x || my != mouse_y)) {
+                    const float sx = 200.0f * step * (float)(mx - mouse_x) / (float)o->width;
+                    const float sy = -200.0f * step * (float)(my - mouse_y) / (float)o->width;
+                    for (int k = 0; k < 3; k++)
+                        v->light.position[k] += sx * axes[k] + sy * axes[3 + k];
+                    need = 1;
+                }
+                dragging = 1;
+            } else {
+                dragging = 0;
+            }
+            mouse_x = mx;
+            mouse_y = my;
             if (glfwGetKey(win, GLFW_KEY_ESCAPE) == GLFW_PRESS)
                 break;
         }
@@ -768,16 +801,17 @@ static int view_run_gl(view_state *v, const view_options *o, GLFWwindow *win)
             char title[160];
             snprintf(title, sizeof title, "radm view: %.2f ms/frame, solve %.2f ms, %u patches, %s",
                      title_ms / title_frames, v->solves ? v->solve_ms_sum / v->solves : 0.0, v->n,
-                     v->backend_gl ? "gl" : "cpu");
+                     v->direct_only ? "none" : v->backend_gl ? "gl" : "cpu");
             glfwSetWindowTitle(win, title);
             title_at = radm_cli_now();
             title_ms = 0.0;
             title_frames = 0;
         }
-        if (o->shot && frame >= (uint32_t)o->frames)
+        if ((o->shot || o->frames_given) && frame >= (uint32_t)o->frames)
             break;
     }
 
+    double mean[3] = {0, 0, 0};
     if (o->shot) {
         g.BindFramebuffer(GL_FRAMEBUFFER, fbo);
         g.ReadBuffer(GL_COLOR_ATTACHMENT0);
@@ -790,7 +824,6 @@ static int view_run_gl(view_state *v, const view_options *o, GLFWwindow *win)
             goto done;
         }
         /* GL's rows run bottom-up; images top-down. */
-        double mean[3] = {0, 0, 0};
         for (long y = 0; y < o->height; y++)
             for (long x = 0; x < o->width; x++)
                 for (int k = 0; k < 3; k++) {
@@ -803,34 +836,38 @@ static int view_run_gl(view_state *v, const view_options *o, GLFWwindow *win)
             rc = radm_cli_report(cmd, &err);
             goto done;
         }
-        const double px = (double)o->width * (double)o->height;
-        if (o->json) {
-            radm_json j;
-            radm_json_begin(&j, stdout);
-            radm_json_kstring(&j, "scene", o->in);
+    }
+    const double px = (double)o->width * (double)o->height;
+    const double frame_ms = frame ? frame_ms_sum / frame : 0.0;
+    if (o->json) {
+        radm_json j;
+        radm_json_begin(&j, stdout);
+        radm_json_kstring(&j, "scene", o->in);
+        if (o->shot)
             radm_json_kstring(&j, "output", o->shot);
-            radm_json_kstring(&j, "backend", v->backend_gl ? "gl" : "cpu");
-            radm_json_kstring(&j, "light", v->emissive ? "emissive" : "point");
-            radm_json_kstring(&j, "gl_renderer", (const char *)g.GetString(GL_RENDERER));
-            radm_json_kuint(&j, "width", (uint64_t)o->width);
-            radm_json_kuint(&j, "height", (uint64_t)o->height);
-            radm_json_kuint(&j, "frames", frame);
-            radm_json_kuint(&j, "patches", v->n);
-            radm_json_knumber(&j, "frame_ms", frame_ms_sum / frame);
-            radm_json_knumber(&j, "solve_ms", v->solves ? v->solve_ms_sum / v->solves : 0.0);
-            float lp[3] = {v->light.position[0], v->light.position[1], v->light.position[2]};
-            radm_json_kvec3(&j, "light_position", lp);
+        radm_json_kstring(&j, "backend", v->direct_only ? "none" : v->backend_gl ? "gl" : "cpu");
+        radm_json_kstring(&j, "light", v->emissive ? "emissive" : "point");
+        radm_json_kstring(&j, "gl_renderer", (const char *)g.GetString(GL_RENDERER));
+        radm_json_kuint(&j, "width", (uint64_t)o->width);
+        radm_json_kuint(&j, "height", (uint64_t)o->height);
+        radm_json_kuint(&j, "frames", frame);
+        radm_json_kuint(&j, "patches", v->n);
+        radm_json_knumber(&j, "frame_ms", frame_ms);
+        radm_json_knumber(&j, "solve_ms", v->solves ? v->solve_ms_sum / v->solves : 0.0);
+        float lp[3] = {v->light.position[0], v->light.position[1], v->light.position[2]};
+        radm_json_kvec3(&j, "light_position", lp);
+        if (o->shot) {
             float mf[3] = {(float)(mean[0] / px), (float)(mean[1] / px), (float)(mean[2] / px)};
             radm_json_kvec3(&j, "mean", mf);
-            radm_json_end(&j);
-        } else if (!o->quiet) {
-            fprintf(stderr,
-                    "radm view: wrote %s (%ldx%ld, %u frames, %s backend on %s, %u patches, "
-                    "%.2f ms/frame, solve %.2f ms)\n",
-                    o->shot, o->width, o->height, frame, v->backend_gl ? "gl" : "cpu",
-                    (const char *)g.GetString(GL_RENDERER), v->n, frame_ms_sum / frame,
-                    v->solves ? v->solve_ms_sum / v->solves : 0.0);
         }
+        radm_json_end(&j);
+    } else if (!o->quiet) {
+        fprintf(stderr,
+                "radm view: %s%s%s(%ldx%ld, %u frames, %s backend on %s, %u patches, "
+                "%.2f ms/frame, solve %.2f ms over %u solves)\n",
+                o->shot ? "wrote " : "", o->shot ? o->shot : "", o->shot ? " " : "", o->width, o->height, frame,
+                v->direct_only ? "no" : v->backend_gl ? "gl" : "cpu", (const char *)g.GetString(GL_RENDERER), v->n,
+                frame_ms, v->solves ? v->solve_ms_sum / v->solves : 0.0, v->solves);
     }
     rc = RADM_EXIT_OK;
 done:
@@ -969,7 +1006,6 @@ static int run(int argc, char **argv)
     o.height = 480;
     o.frames = 60;
     o.exposure = 1.0;
-    int frames_given = 0;
     for (int i = 1; i < argc; i++) {
         int r;
         if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) {
@@ -980,18 +1016,22 @@ static int run(int argc, char **argv)
                    "per-patch direct light (with voxel shadows) and runs the runtime, so the\n"
                    "indirect light follows. The window title shows the frame and solve times.\n\n"
                    "Keys: A/D or Left/Right move the light along x, Q/E or PageDown/PageUp\n"
-                   "along y, S/W or Down/Up along z; Esc closes.\n\n"
+                   "along y, S/W or Down/Up along z; dragging with the left mouse button moves\n"
+                   "it in the view plane; Esc closes.\n\n"
                    "  --width W, --height H   window size (default 640 x 480)\n"
                    "  --light point|emissive  point: the moving point light alone (default);\n"
                    "                    emissive: the scene's emissive surfaces light it too\n"
                    "  --backend gl|cpu  which runtime evaluates the transfer (default gl; cpu\n"
                    "                    uploads the radiosity each time the light moves)\n"
+                   "  --direct-only     leave out the transfer: the patches' direct light alone\n"
+                   "                    (what the indirect light adds is the difference)\n"
                    "  --camera N        camera index (default 0)\n"
                    "  --exposure X      display and PNG scale (default 1)\n"
                    "  --screenshot IMAGE   render --frames frames moving the light along a fixed\n"
                    "                    circle, write the last one (.png sRGB, .exr linear), exit\n"
-                   "  --frames N        frames before the screenshot (default 60)\n"
-                   "  --json            with --screenshot: one JSON object on stdout\n"
+                   "  --frames N        frames before the screenshot (default 60); without\n"
+                   "                    --screenshot: close the window after N frames\n"
+                   "  --json            with --screenshot or --frames: one JSON object on stdout\n"
                    "  --quiet           no messages besides errors\n\n"
                    "Needs a display (X11 or Wayland; Xvfb works through xvfb-run).\n"
                    "exit status: 0 closed / screenshot written, 1 no display, GL too old, not a\n"
@@ -1001,12 +1041,13 @@ static int run(int argc, char **argv)
         }
         if (radm_cli_flag(argv, &i, "--json")) { o.json = 1; continue; }
         if (radm_cli_flag(argv, &i, "--quiet")) { o.quiet = 1; continue; }
+        if (radm_cli_flag(argv, &i, "--direct-only")) { o.direct_only = 1; continue; }
         if ((r = radm_cli_string(argc, argv, &i, "--screenshot", &o.shot)) != 0) { if (r < 0) return RADM_EXIT_USAGE; continue; }
         if ((r = radm_cli_string(argc, argv, &i, "--backend", &o.backend)) != 0) { if (r < 0) return RADM_EXIT_USAGE; continue; }
         if ((r = radm_cli_string(argc, argv, &i, "--light", &o.light)) != 0) { if (r < 0) return RADM_EXIT_USAGE; continue; }
         if ((r = radm_cli_int(argc, argv, &i, "--width", 1, 8192, &o.width)) != 0) { if (r < 0) return RADM_EXIT_USAGE; continue; }
         if ((r = radm_cli_int(argc, argv, &i, "--height", 1, 8192, &o.height)) != 0) { if (r < 0) return RADM_EXIT_USAGE; continue; }
-        if ((r = radm_cli_int(argc, argv, &i, "--frames", 1, 1000000, &o.frames)) != 0) { if (r < 0) return RADM_EXIT_USAGE; frames_given = 1; continue; }
+        if ((r = radm_cli_int(argc, argv, &i, "--frames", 1, 1000000, &o.frames)) != 0) { if (r < 0) return RADM_EXIT_USAGE; o.frames_given = 1; continue; }
         if ((r = radm_cli_int(argc, argv, &i, "--camera", 0, 1 << 20, &o.camera)) != 0) { if (r < 0) return RADM_EXIT_USAGE; o.camera_given = 1; continue; }
         if ((r = radm_cli_double(argc, argv, &i, "--exposure", 0.0, 1e30, &o.exposure)) != 0) { if (r < 0) return RADM_EXIT_USAGE; continue; }
         if (argv[i][0] == '-' && argv[i][1] != '\0')
@@ -1023,15 +1064,14 @@ static int run(int argc, char **argv)
         return radm_cli_usage(cmd, usage, "--light must be point or emissive, not '%s'", o.light);
     if (o.shot && radm_image_format_of(o.shot) == RADM_IMAGE_UNKNOWN)
         return radm_cli_usage(cmd, usage, "%s: the screenshot must end in .png or .exr", o.shot);
-    if (frames_given && !o.shot)
-        return radm_cli_usage(cmd, usage, "--frames needs --screenshot");
-    if (o.json && !o.shot)
-        return radm_cli_usage(cmd, usage, "--json needs --screenshot (a window prints nothing)");
+    if (o.json && !o.shot && !o.frames_given)
+        return radm_cli_usage(cmd, usage, "--json needs --screenshot or --frames");
 
     view_state v;
     memset(&v, 0, sizeof v);
     v.cmd = cmd;
-    v.backend_gl = strcmp(o.backend, "gl") == 0;
+    v.direct_only = o.direct_only;
+    v.backend_gl = strcmp(o.backend, "gl") == 0 && !o.direct_only;
     v.emissive = strcmp(o.light, "emissive") == 0;
     int rc = view_load(&v, &o);
     if (rc != RADM_EXIT_OK) {
