@@ -140,16 +140,13 @@ static const char scene_fs[] =
     "#version 330 core\n"
     "in vec3 v_pos; in vec3 v_nrm; in vec3 v_alb; in vec3 v_emi;\n"
     "out vec4 o_color;\n"
-    "uniform sampler2D u_b;      // radiosity, patch p at (p % u_bw, p / u_bw)\n"
-    "uniform sampler2D u_emis;   // the emission B holds, same layout\n"
-    "uniform sampler2D u_inva;   // 1 / patch albedo (0 for black patches)\n"
+    "uniform sampler2D u_irr;    // irradiance per patch at (p % u_bw, p / u_bw)\n"
     "uniform int u_bw;\n"
     "uniform isampler3D u_idx0;  // patch of faces +x -x +y -y per voxel, -1 none\n"
     "uniform isampler3D u_idx1;  // faces +z -z\n"
     "uniform ivec3 u_dims;\n"
     "uniform vec3 u_origin;\n"
     "uniform float u_voxel;\n"
-    "uniform float u_emit_in_b;\n"
     "uniform vec3 u_eye;\n"
     "int patch_at(ivec3 v, int axis) {\n"
     "  if (any(lessThan(v, ivec3(0))) || any(greaterThanEqual(v, u_dims))) return -1;\n"
@@ -166,10 +163,7 @@ static const char scene_fs[] =
     "  return -1;\n"
     "}\n"
     "vec3 patch_irr(int p) {\n"
-    "  ivec2 t = ivec2(p % u_bw, p / u_bw);\n"
-    "  vec3 b = texelFetch(u_b, t, 0).rgb;\n"
-    "  vec3 e = texelFetch(u_emis, t, 0).rgb;\n"
-    "  return max(b - e * u_emit_in_b, vec3(0.0)) * texelFetch(u_inva, t, 0).rgb;\n"
+    "  return texelFetch(u_irr, ivec2(p % u_bw, p / u_bw), 0).rgb;\n"
     "}\n"
     "bool axis_irr(vec3 g, int dim, bool neg, out vec3 res) {\n"
     "  int axis = 2 * dim + (neg ? 1 : 0);\n"
@@ -216,6 +210,21 @@ static const char scene_fs[] =
     "  }\n"
     "  vec3 irr = ws > 0.0 ? acc / ws : vec3(0.0);\n"
     "  o_color = vec4(v_emi + v_alb * irr, 1.0);\n"
+    "}\n";
+
+/* Once per solve, per patch: the irradiance (B - E) / albedo the fragments
+ * interpolate, so that a fragment reads one texel per patch, not three. */
+static const char irr_fs[] =
+    "#version 330 core\n"
+    "out vec4 o_color;\n"
+    "uniform sampler2D u_b;      // radiosity, patch p at (p % width, p / width)\n"
+    "uniform sampler2D u_emis;   // the emission B holds, same layout\n"
+    "uniform sampler2D u_inva;   // 1 / patch albedo (0 for black patches)\n"
+    "uniform float u_emit_in_b;\n"
+    "void main() {\n"
+    "  ivec2 t = ivec2(gl_FragCoord.xy);\n"
+    "  vec3 b = texelFetch(u_b, t, 0).rgb, e = texelFetch(u_emis, t, 0).rgb;\n"
+    "  o_color = vec4(max(b - e * u_emit_in_b, vec3(0.0)) * texelFetch(u_inva, t, 0).rgb, 1.0);\n"
     "}\n";
 
 /* A marker for the point light: one fat point. */
@@ -525,7 +534,7 @@ static int view_run_gl(view_state *v, const view_options *o, GLFWwindow *win)
     }
 
     int rc = RADM_EXIT_REJECTED;
-    GLuint prog = 0, mprog = 0, pprog = 0, vao = 0, evao = 0, vbo = 0, b_tex = 0, emis_tex = 0,
+    GLuint prog = 0, mprog = 0, pprog = 0, iprog = 0, irr_tex = 0, irr_fbo = 0, vao = 0, evao = 0, vbo = 0, b_tex = 0, emis_tex = 0,
            inva_tex = 0, idx_tex[2] = {0, 0}, fbo = 0, color = 0, depth = 0;
     int32_t *idx = NULL;
     float *vert = NULL, *emis = NULL, *inva = NULL, *shot = NULL, *shot_rgb = NULL;
@@ -654,6 +663,14 @@ static int view_run_gl(view_state *v, const view_options *o, GLFWwindow *win)
                         o->height);
         goto done;
     }
+    irr_tex = float_texture(&g, GL_RGBA32F, v->bw, v->bh, GL_RGBA, NULL);
+    g.GenFramebuffers(1, &irr_fbo);
+    g.BindFramebuffer(GL_FRAMEBUFFER, irr_fbo);
+    g.FramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, irr_tex, 0);
+    if (g.CheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
+        radm_cli_errorf(cmd, "GL: a %ux%u RGBA32F framebuffer is not complete here", v->bw, v->bh);
+        goto done;
+    }
     g.BindFramebuffer(GL_FRAMEBUFFER, 0);
 
     prog = view_program(&g, scene_vs, scene_fs, msg, sizeof msg);
@@ -661,7 +678,9 @@ static int view_run_gl(view_state *v, const view_options *o, GLFWwindow *win)
         mprog = view_program(&g, marker_vs, marker_fs, msg, sizeof msg);
     if (mprog)
         pprog = view_program(&g, present_vs, present_fs, msg, sizeof msg);
-    if (!pprog) {
+    if (pprog)
+        iprog = view_program(&g, present_vs, irr_fs, msg, sizeof msg);
+    if (!iprog) {
         radm_cli_errorf(cmd, "GL: %s", msg);
         goto done;
     }
@@ -734,6 +753,24 @@ static int view_run_gl(view_state *v, const view_options *o, GLFWwindow *win)
                 goto done;
             }
             need = 0;
+            /* The patch irradiance for the fragments. */
+            g.BindFramebuffer(GL_FRAMEBUFFER, irr_fbo);
+            g.Viewport(0, 0, (GLsizei)v->bw, (GLsizei)v->bh);
+            g.Disable(GL_DEPTH_TEST);
+            g.UseProgram(iprog);
+            const GLuint pt[3] = {b_tex, emis_tex, inva_tex};
+            const char *pn[3] = {"u_b", "u_emis", "u_inva"};
+            for (int u = 0; u < 3; u++) {
+                g.ActiveTexture(GL_TEXTURE0 + (GLenum)u);
+                g.BindTexture(GL_TEXTURE_2D, pt[u]);
+                g.Uniform1i(g.GetUniformLocation(iprog, pn[u]), u);
+            }
+            /* B holds the emission E unless the file feeds emission and the
+             * emitters are left out (then D, and so B, has no E). */
+            g.Uniform1f(g.GetUniformLocation(iprog, "u_emit_in_b"),
+                        (m->feed == RADM_FEED_DIRECT || v->emissive) ? 1.0f : 0.0f);
+            g.BindVertexArray(evao);
+            g.DrawArrays(GL_TRIANGLES, 0, 3);
         }
         /* The runtime changes the texture bindings: bind ours every frame. */
         g.BindFramebuffer(GL_FRAMEBUFFER, fbo);
@@ -742,11 +779,11 @@ static int view_run_gl(view_state *v, const view_options *o, GLFWwindow *win)
         g.Clear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
         g.Enable(GL_DEPTH_TEST);
         g.UseProgram(prog);
-        const GLuint units[5] = {b_tex, emis_tex, inva_tex, idx_tex[0], idx_tex[1]};
-        const char *names[5] = {"u_b", "u_emis", "u_inva", "u_idx0", "u_idx1"};
-        for (int u = 0; u < 5; u++) {
+        const GLuint units[3] = {irr_tex, idx_tex[0], idx_tex[1]};
+        const char *names[3] = {"u_irr", "u_idx0", "u_idx1"};
+        for (int u = 0; u < 3; u++) {
             g.ActiveTexture(GL_TEXTURE0 + (GLenum)u);
-            g.BindTexture(u < 3 ? GL_TEXTURE_2D : GL_TEXTURE_3D, units[u]);
+            g.BindTexture(u < 1 ? GL_TEXTURE_2D : GL_TEXTURE_3D, units[u]);
             g.Uniform1i(g.GetUniformLocation(prog, names[u]), u);
         }
         g.Uniform1i(g.GetUniformLocation(prog, "u_bw"), (GLint)v->bw);
@@ -754,10 +791,6 @@ static int view_run_gl(view_state *v, const view_options *o, GLFWwindow *win)
                     (GLint)m->grid_dims[1], (GLint)m->grid_dims[2]);
         g.Uniform3fv(g.GetUniformLocation(prog, "u_origin"), 1, m->grid_origin);
         g.Uniform1f(g.GetUniformLocation(prog, "u_voxel"), m->voxel_size);
-        /* B holds the emission E unless the file feeds emission and the
-         * emitters are left out (then D, and so B, has no E). */
-        g.Uniform1f(g.GetUniformLocation(prog, "u_emit_in_b"),
-                    (m->feed == RADM_FEED_DIRECT || v->emissive) ? 1.0f : 0.0f);
         g.Uniform3fv(g.GetUniformLocation(prog, "u_eye"), 1, eye);
         g.UniformMatrix4fv(g.GetUniformLocation(prog, "u_mvp"), 1, GL_FALSE, mvp);
         g.BindVertexArray(vao);
@@ -877,6 +910,10 @@ done:
         g.DeleteProgram(mprog);
     if (pprog)
         g.DeleteProgram(pprog);
+    if (iprog)
+        g.DeleteProgram(iprog);
+    if (irr_fbo)
+        g.DeleteFramebuffers(1, &irr_fbo);
     if (vbo)
         g.DeleteBuffers(1, &vbo);
     if (vao)
@@ -887,8 +924,8 @@ done:
         g.DeleteFramebuffers(1, &fbo);
     if (depth)
         g.DeleteRenderbuffers(1, &depth);
-    GLuint texs[5] = {color, emis_tex, inva_tex, idx_tex[0], idx_tex[1]};
-    for (int i = 0; i < 5; i++)
+    GLuint texs[6] = {color, emis_tex, inva_tex, idx_tex[0], idx_tex[1], irr_tex};
+    for (int i = 0; i < 6; i++)
         if (texs[i])
             g.DeleteTextures(1, &texs[i]);
     if (!v->backend_gl && b_tex)
