@@ -10,9 +10,11 @@
  * indirect, E the emission B holds), spread over the surface the way
  * `radm render` spreads its indirect light (tools/render/src/baked.c):
  * bilinear between the faces of neighbouring voxels with the surface's
- * orientation, tilted surfaces blending the orientations by |n_k|. The patch
- * of a voxel face comes from two 3-D integer textures over the voxel grid
- * (part 0 of each of the 6 faces per voxel), so the lookup is per fragment.
+ * orientation, tilted surfaces blending the orientations by |n_k|, and of
+ * the parts of a face the one whose point is nearest the fragment. The
+ * patch of a voxel face comes from two 3-D integer textures over the voxel
+ * grid (part 0 of each of the 6 faces per voxel; its parts follow it), so
+ * the lookup is per fragment.
  * The runtime's output texture is sampled in place: with --backend gl the
  * radiosity never leaves the GPU.
  *
@@ -141,6 +143,7 @@ static const char scene_fs[] =
     "in vec3 v_pos; in vec3 v_nrm; in vec3 v_alb; in vec3 v_emi;\n"
     "out vec4 o_color;\n"
     "uniform sampler2D u_irr;    // irradiance per patch at (p % u_bw, p / u_bw)\n"
+    "uniform sampler2D u_point;  // xyz: patch point; w: parts of its face (part 0)\n"
     "uniform int u_bw;\n"
     "uniform isampler3D u_idx0;  // patch of faces +x -x +y -y per voxel, -1 none\n"
     "uniform isampler3D u_idx1;  // faces +z -z\n"
@@ -153,17 +156,31 @@ static const char scene_fs[] =
     "  if (axis < 4) return texelFetch(u_idx0, v, 0)[axis];\n"
     "  return texelFetch(u_idx1, v, 0)[axis - 4];\n"
     "}\n"
+    "ivec2 texel(int p) { return ivec2(p % u_bw, p / u_bw); }\n"
+    "// Of the parts of one face (a wall through the voxel cuts it), the one\n"
+    "// whose surface centroid is nearest the fragment.\n"
+    "int nearest_part(int p0) {\n"
+    "  vec4 f = texelFetch(u_point, texel(p0), 0);\n"
+    "  int k = int(f.w), best = p0;\n"
+    "  float bd = dot(f.xyz - v_pos, f.xyz - v_pos);\n"
+    "  for (int j = 1; j < k; j++) {\n"
+    "    vec3 c = texelFetch(u_point, texel(p0 + j), 0).xyz;\n"
+    "    float d = dot(c - v_pos, c - v_pos);\n"
+    "    if (d < bd) { bd = d; best = p0 + j; }\n"
+    "  }\n"
+    "  return best;\n"
+    "}\n"
     "int find_near(ivec3 v, int dim, int axis) {\n"
     "  int order[5] = int[5](0, -1, 1, -2, 2);\n"
     "  for (int o = 0; o < 5; o++) {\n"
     "    ivec3 q = v; q[dim] += order[o];\n"
     "    int p = patch_at(q, axis);\n"
-    "    if (p >= 0) return p;\n"
+    "    if (p >= 0) return nearest_part(p);\n"
     "  }\n"
     "  return -1;\n"
     "}\n"
     "vec3 patch_irr(int p) {\n"
-    "  return texelFetch(u_irr, ivec2(p % u_bw, p / u_bw), 0).rgb;\n"
+    "  return texelFetch(u_irr, texel(p), 0).rgb;\n"
     "}\n"
     "bool axis_irr(vec3 g, int dim, bool neg, out vec3 res) {\n"
     "  int axis = 2 * dim + (neg ? 1 : 0);\n"
@@ -537,7 +554,8 @@ static int view_run_gl(view_state *v, const view_options *o, GLFWwindow *win)
     GLuint prog = 0, mprog = 0, pprog = 0, iprog = 0, irr_tex = 0, irr_fbo = 0, vao = 0, evao = 0, vbo = 0, b_tex = 0, emis_tex = 0,
            inva_tex = 0, idx_tex[2] = {0, 0}, fbo = 0, color = 0, depth = 0;
     int32_t *idx = NULL;
-    float *vert = NULL, *emis = NULL, *inva = NULL, *shot = NULL, *shot_rgb = NULL;
+    GLuint point_tex = 0;
+    float *vert = NULL, *emis = NULL, *inva = NULL, *pinfo = NULL, *shot = NULL, *shot_rgb = NULL;
     char msg[600] = "";
 
     if (v->backend_gl) {
@@ -568,12 +586,13 @@ static int view_run_gl(view_state *v, const view_options *o, GLFWwindow *win)
     const size_t texels = (size_t)v->bw * v->bh;
     emis = calloc(texels * 4, sizeof(float));
     inva = calloc(texels * 4, sizeof(float));
+    pinfo = calloc(texels * 4, sizeof(float));
     idx = malloc(sizeof(int32_t) * 8 * voxels);
     const uint32_t tri = v->scene->triangle_count;
     vert = malloc(sizeof(float) * 36 * (size_t)(tri ? tri : 1));
     shot = malloc(sizeof(float) * 4 * (size_t)o->width * (size_t)o->height);
     shot_rgb = malloc(sizeof(float) * 3 * (size_t)o->width * (size_t)o->height);
-    if (!emis || !inva || !idx || !vert || !shot || !shot_rgb) {
+    if (!emis || !inva || !pinfo || !idx || !vert || !shot || !shot_rgb) {
         radm_cli_errorf(cmd, "out of memory for %u patches, %zu voxels, %u triangles", v->n, voxels, tri);
         rc = RADM_EXIT_RESOURCES;
         goto done;
@@ -583,6 +602,16 @@ static int view_run_gl(view_state *v, const view_options *o, GLFWwindow *win)
         for (int k = 0; k < 3; k++) {
             emis[(size_t)p * 4 + (size_t)k] = pa->emission[k];
             inva[(size_t)p * 4 + (size_t)k] = pa->albedo[k] > 1e-4f ? 1.0f / pa->albedo[k] : 0.0f;
+            pinfo[(size_t)p * 4 + (size_t)k] = pa->point[k];
+        }
+        /* Part 0 records how many parts its face has: they follow it in
+         * the sorted list (radm_find_patch). */
+        if (pa->part == 0) {
+            uint32_t q = p + 1;
+            while (q < v->n && v->asset.patches[q].axis == pa->axis &&
+                   memcmp(v->asset.patches[q].voxel, pa->voxel, sizeof pa->voxel) == 0)
+                q++;
+            pinfo[(size_t)p * 4 + 3] = (float)(q - p);
         }
     }
     for (size_t i = 0; i < 8 * voxels; i++)
@@ -630,6 +659,7 @@ static int view_run_gl(view_state *v, const view_options *o, GLFWwindow *win)
 
     emis_tex = float_texture(&g, GL_RGBA32F, v->bw, v->bh, GL_RGBA, emis);
     inva_tex = float_texture(&g, GL_RGBA32F, v->bw, v->bh, GL_RGBA, inva);
+    point_tex = float_texture(&g, GL_RGBA32F, v->bw, v->bh, GL_RGBA, pinfo);
     idx_tex[0] = int_texture3d(&g, m, idx);
     idx_tex[1] = int_texture3d(&g, m, idx + 4 * voxels);
     g.GenVertexArrays(1, &vao);
@@ -779,11 +809,11 @@ static int view_run_gl(view_state *v, const view_options *o, GLFWwindow *win)
         g.Clear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
         g.Enable(GL_DEPTH_TEST);
         g.UseProgram(prog);
-        const GLuint units[3] = {irr_tex, idx_tex[0], idx_tex[1]};
-        const char *names[3] = {"u_irr", "u_idx0", "u_idx1"};
-        for (int u = 0; u < 3; u++) {
+        const GLuint units[4] = {irr_tex, point_tex, idx_tex[0], idx_tex[1]};
+        const char *names[4] = {"u_irr", "u_point", "u_idx0", "u_idx1"};
+        for (int u = 0; u < 4; u++) {
             g.ActiveTexture(GL_TEXTURE0 + (GLenum)u);
-            g.BindTexture(u < 1 ? GL_TEXTURE_2D : GL_TEXTURE_3D, units[u]);
+            g.BindTexture(u < 2 ? GL_TEXTURE_2D : GL_TEXTURE_3D, units[u]);
             g.Uniform1i(g.GetUniformLocation(prog, names[u]), u);
         }
         g.Uniform1i(g.GetUniformLocation(prog, "u_bw"), (GLint)v->bw);
@@ -924,8 +954,8 @@ done:
         g.DeleteFramebuffers(1, &fbo);
     if (depth)
         g.DeleteRenderbuffers(1, &depth);
-    GLuint texs[6] = {color, emis_tex, inva_tex, idx_tex[0], idx_tex[1], irr_tex};
-    for (int i = 0; i < 6; i++)
+    GLuint texs[7] = {color, emis_tex, inva_tex, idx_tex[0], idx_tex[1], irr_tex, point_tex};
+    for (int i = 0; i < 7; i++)
         if (texs[i])
             g.DeleteTextures(1, &texs[i]);
     if (!v->backend_gl && b_tex)
@@ -936,6 +966,7 @@ done:
     free(vert);
     free(emis);
     free(inva);
+    free(pinfo);
     free(shot);
     free(shot_rgb);
     return rc;
