@@ -55,6 +55,14 @@ uint64_t radm_bake_bytes(uint32_t n, uint32_t triangles, int channels, const rad
     return bytes;
 }
 
+/* "12.3 MiB", or the exact bytes below 1 MiB (a limit of "0.0 MiB" says nothing). */
+static const char *format_bytes(uint64_t bytes, char *buf, size_t size)
+{
+    if (bytes < 1048576u) snprintf(buf, size, "%llu bytes", (unsigned long long)bytes);
+    else snprintf(buf, size, "%.1f MiB", (double)bytes / 1048576.0);
+    return buf;
+}
+
 radm_result radm_bake_check(uint32_t n, uint32_t triangles, int channels, const radm_bake_options *opts,
                             uint64_t *needed, uint64_t *limit, radm_error *err)
 {
@@ -68,12 +76,14 @@ radm_result radm_bake_check(uint32_t n, uint32_t triangles, int channels, const 
     }
     if (needed) *needed = need;
     if (limit) *limit = lim;
-    if (need > lim)
+    if (need > lim) {
+        char a[32], b[32];
         return radm_error_set(err, RADM_ERROR_TOO_LARGE, "", "resource guard", UINT64_MAX,
-                              "%u patches x %d channel(s) need %.1f MiB, over the %s of %.1f MiB",
-                              n, channels, (double)need / 1048576.0,
+                              "%u patches x %d channel(s) need %s, over the %s of %s", n, channels,
+                              format_bytes(need, a, sizeof a),
                               from_opt ? "--max-memory limit" : "available memory",
-                              (double)lim / 1048576.0);
+                              format_bytes(lim, b, sizeof b));
+    }
     return RADM_OK;
 }
 

@@ -125,9 +125,11 @@ radm_result radm_direct_light(const radm_runtime *rt, const radm_light *lights,
         radm_result r = check_light(&lights[i], i, err);
         if (r != RADM_OK) return r;
     }
+    /* Only emitters in the matrix have columns (SPEC 11); one outside it sees
+     * no surface, so it lights nothing and needs none. */
     if (emissive && a->emitter_count == 0) {
         for (uint32_t p = 0; p < meta->patch_count; p++)
-            if (a->patches[p].flags & RADM_PATCH_EMITTER)
+            if ((a->patches[p].flags & RADM_PATCH_EMITTER) && (a->patches[p].flags & RADM_PATCH_IN_MATRIX))
                 return radm_error_set(err, RADM_ERROR_UNSUPPORTED, "", "section EMIT", UINT64_MAX,
                                       "feed 'direct' needs the emitter columns to light from emissive "
                                       "patches (patch %u is emissive); pass RADM_DIRECT_NO_EMISSIVE "

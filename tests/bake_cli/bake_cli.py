@@ -335,9 +335,8 @@ def case_inf():
 
 
 def case_generator():
-    """NaN-free output on every scene the generator makes (black excepted:
-    a known bug, see tests/stability)."""
-    scenes = [("cornell", []), ("cornell", ["--light", "point"]), ("closed-box", []),
+    """NaN-free output on every scene the generator makes."""
+    scenes = [("cornell", []), ("cornell", ["--light", "point"]), ("closed-box", []), ("black", []),
               ("closed-box", ["--light", "point"]), ("two-rooms", []), ("single-quad", ["--light", "emissive"]),
               ("box-n", ["--n", "4", "--light", "point"])]
     for i, (kind, opts) in enumerate(scenes):

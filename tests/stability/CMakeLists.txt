@@ -16,18 +16,9 @@ set(STABILITY_CMD ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/stability.py
 
 # Over ~15 s on the 2-core machine (Release: scale 15 s, light 13 s) is
 # labelled slow (the sanitizer pass skips it); the others take 2-10 s.
-set(STABILITY_CASES stiff-0.9 stiff-0.99 stiff-0.999 scale light near degenerate tiny nolight sealed)
+set(STABILITY_CASES stiff-0.9 stiff-0.99 stiff-0.999 scale light near degenerate tiny nolight sealed
+    black near-emissive scenegen-emission)
 set(STABILITY_SLOW scale light)
-
-# Cases that show a bug in code this suite does not own (each described in
-# stability.py and docs/STABILITY.md, with the command that reproduces it).
-# They are left out of ctest until fixed; -DRADM_STABILITY_KNOWN_BUGS=ON adds
-# them, and once fixed a case moves to STABILITY_CASES.
-set(STABILITY_KNOWN_BUGS black near-emissive scenegen-emission)
-option(RADM_STABILITY_KNOWN_BUGS "add the stability cases that show known bugs" OFF)
-if(RADM_STABILITY_KNOWN_BUGS)
-  list(APPEND STABILITY_CASES ${STABILITY_KNOWN_BUGS})
-endif()
 
 foreach(case ${STABILITY_CASES})
   add_test(NAME stability_${case}

@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "cli.h"
+#include "radm/logcode.h"
 #include "radm/reference.h"
 #include "radm/runtime.h"
 
@@ -260,14 +261,17 @@ radm_result radm_pipeline_run(const radm_scene *scene, const radm_pipeline_optio
         meta->bounds_max[a] = scene->bounds_max[a];
     }
     for (uint32_t c = 0; c < r->channels; c++) {
-        if (m) {
+        if (m && r->comp.vmax[c] > 0) {
             meta->channel[c].vmax = r->comp.vmax[c];
             meta->channel[c].log_range = r->comp.log_range[c];
             /* "nothing sparse" is +inf in the library; the file keeps it finite */
             meta->channel[c].threshold = isfinite(r->comp.threshold) ? r->comp.threshold : FLT_MAX;
         } else {
+            /* no matrix, or a transfer that is all zero (an all-black scene):
+             * every code is 0 and decodes to 0 whatever the scale; the file
+             * still needs a valid one */
             meta->channel[c].vmax = 1.0f;
-            meta->channel[c].log_range = 25.0f;
+            meta->channel[c].log_range = RADM_LOGCODE_PAPER_RANGE;
             meta->channel[c].threshold = FLT_MAX;
         }
     }

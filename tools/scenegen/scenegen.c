@@ -774,7 +774,9 @@ static radm_result sg_serialise(const sg_scene *s, sg_buffer_mode mode, const ch
         sg_printf(json, ",1],\"metallicFactor\":0,\"roughnessFactor\":1}");
         double mx = sg_max3(m->emission);
         if (mx > 0) {
-            sg_rgb f = sg_scaled(m->emission, 1.0 / mx);
+            /* emissiveFactor is at most 1: a brighter emission keeps its colour
+             * there and the rest in KHR_materials_emissive_strength */
+            sg_rgb f = mx > 1.0 ? sg_scaled(m->emission, 1.0 / mx) : m->emission;
             sg_printf(json, ",\"emissiveFactor\":");
             sg_vec3(json, f.r, f.g, f.b);
             if (mx > 1.0) {
