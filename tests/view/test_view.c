@@ -229,6 +229,43 @@ static void test_emissive_light(void)
     }
 }
 
+/* --light scene lights the box as `radm render` does (the ceiling lamp):
+ * same camera, same units, same patch lookup. The viewer's direct light is
+ * per patch (soft shadows) where render's is per pixel, so the match is
+ * close but not exact: relative RMS under 0.2 (measured 0.10 here). */
+static void test_matches_radm_render(void)
+{
+    char line[4096];
+    CHECK_EQ_INT(shot("scene.exr", "--frames 2 --light scene"), 0);
+    snprintf(line, sizeof line, "'%s' render '%s' -o render.exr --width 160 --height 120 --quiet",
+             RADM_VIEW_TOOL, RADM_VIEW_SCENE);
+    CHECK_EQ_INT(run_status(line), 0);
+    image a, b;
+    if (!load("scene.exr", &a) || !load("render.exr", &b)) {
+        CHECK_MSG(0, "no images");
+        return;
+    }
+    CHECK_EQ_INT(a.w, b.w);
+    CHECK_EQ_INT(a.h, b.h);
+    if (a.w == b.w && a.h == b.h) {
+        double num = 0.0, den = 0.0, ma = 0.0, mb = 0.0;
+        const size_t n = (size_t)a.w * a.h * 3;
+        for (size_t i = 0; i < n; i++) {
+            num += ((double)a.rgb[i] - b.rgb[i]) * ((double)a.rgb[i] - b.rgb[i]);
+            den += (double)b.rgb[i] * b.rgb[i];
+            ma += a.rgb[i];
+            mb += b.rgb[i];
+        }
+        const double rel = sqrt(num / (den > 0.0 ? den : 1.0));
+        printf("view --light scene vs radm render: relative RMS %.4f, means %.4f vs %.4f\n", rel,
+               ma / (double)n, mb / (double)n);
+        CHECK_MSG(mb > 0.0 && rel < 0.2, "relative RMS %.4f against radm render", rel);
+        CHECK_MSG(fabs(ma - mb) < 0.05 * mb, "means %.4f vs %.4f", ma / (double)n, mb / (double)n);
+    }
+    free(a.rgb);
+    free(b.rgb);
+}
+
 /* The window without --screenshot (keys, mouse, marker, title), closed
  * after --frames; --json reports the frames it drew. */
 static void test_interactive_loop(void)
@@ -304,4 +341,4 @@ static void test_errors(void)
 }
 
 RADM_TESTS(test_skip_without_xvfb, test_screenshot_shows_the_box, test_moving_light_changes_the_image,
-           test_cpu_backend_agrees, test_indirect_follows, test_emissive_light, test_interactive_loop, test_errors)
+           test_cpu_backend_agrees, test_indirect_follows, test_emissive_light, test_matches_radm_render, test_interactive_loop, test_errors)

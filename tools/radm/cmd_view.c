@@ -40,9 +40,9 @@
 #include "radm/scene.h"
 
 static const char usage[] =
-    "radm view SCENE [--width W] [--height H] [--light point|emissive] [--backend gl|cpu]\n"
-    "                 [--direct-only] [--camera N] [--exposure X] [--screenshot IMAGE [--frames N]] [--json]\n"
-    "                 [--quiet]";
+    "radm view SCENE [--width W] [--height H] [--light point|emissive|scene] [--backend gl|cpu]\n"
+    "                 [--direct-only] [--camera N] [--exposure X]\n"
+    "                 [--screenshot IMAGE] [--frames N] [--json] [--quiet]";
 
 /* ---- GL functions, loaded through glfwGetProcAddress ----------------------- */
 
@@ -422,7 +422,10 @@ typedef struct view_state {
     radm_gl *rgl;
     int backend_gl;
     int direct_only; /* show B = D (+ E): no transfer (then backend_gl is 0) */
-    int emissive;
+    int emissive;    /* the emitters light the scene too */
+    int scene_only;  /* --light scene: the file's own lights, nothing moves */
+    radm_light *lights; /* [0] the moving light, then the scene's (scene_only) */
+    uint32_t light_count;
     uint32_t n;
     float *direct, *base, *radiosity, *rgba;
     radm_light light;
@@ -445,8 +448,12 @@ static void light_on_path(view_state *v, uint32_t frame)
 /* Direct light for the light where it is now, then one frame of the runtime. */
 static radm_result view_relight(view_state *v, GLuint b_tex, const view_gl *g, radm_error *err)
 {
-    radm_result r = radm_direct_light(v->rt, &v->light, 1,
-                                      v->emissive ? 0u : RADM_DIRECT_NO_EMISSIVE, v->direct, err);
+    radm_result r;
+    if (v->scene_only)
+        r = radm_direct_light(v->rt, v->lights, v->light_count, 0u, v->direct, err);
+    else
+        r = radm_direct_light(v->rt, &v->light, 1, v->emissive ? 0u : RADM_DIRECT_NO_EMISSIVE,
+                              v->direct, err);
     if (r != RADM_OK)
         return r;
     const double t0 = radm_cli_now();
@@ -739,7 +746,9 @@ static int view_run_gl(view_state *v, const view_options *o, GLFWwindow *win)
         if (!o->shot && glfwWindowShouldClose(win))
             break;
         frame++;
-        if (o->shot) {
+        if (v->scene_only) {
+            /* Nothing moves: one solve, then frames of the same light. */
+        } else if (o->shot) {
             light_on_path(v, frame);
             need = 1;
         } else {
@@ -825,7 +834,7 @@ static int view_run_gl(view_state *v, const view_options *o, GLFWwindow *win)
         g.UniformMatrix4fv(g.GetUniformLocation(prog, "u_mvp"), 1, GL_FALSE, mvp);
         g.BindVertexArray(vao);
         g.DrawArrays(GL_TRIANGLES, 0, (GLsizei)(3 * tri));
-        if (!o->shot) {
+        if (!o->shot && !v->scene_only) {
             /* The light itself, in interactive use only (screenshots show
              * the light's effect, not a marker). */
             const float mc[3] = {1.0f, 1.0f, 0.2f};
@@ -909,7 +918,7 @@ static int view_run_gl(view_state *v, const view_options *o, GLFWwindow *win)
         if (o->shot)
             radm_json_kstring(&j, "output", o->shot);
         radm_json_kstring(&j, "backend", v->direct_only ? "none" : v->backend_gl ? "gl" : "cpu");
-        radm_json_kstring(&j, "light", v->emissive ? "emissive" : "point");
+        radm_json_kstring(&j, "light", v->scene_only ? "scene" : v->emissive ? "emissive" : "point");
         radm_json_kstring(&j, "gl_renderer", (const char *)g.GetString(GL_RENDERER));
         radm_json_kuint(&j, "width", (uint64_t)o->width);
         radm_json_kuint(&j, "height", (uint64_t)o->height);
@@ -917,8 +926,10 @@ static int view_run_gl(view_state *v, const view_options *o, GLFWwindow *win)
         radm_json_kuint(&j, "patches", v->n);
         radm_json_knumber(&j, "frame_ms", frame_ms);
         radm_json_knumber(&j, "solve_ms", v->solves ? v->solve_ms_sum / v->solves : 0.0);
-        float lp[3] = {v->light.position[0], v->light.position[1], v->light.position[2]};
-        radm_json_kvec3(&j, "light_position", lp);
+        if (!v->scene_only) {
+            float lp[3] = {v->light.position[0], v->light.position[1], v->light.position[2]};
+            radm_json_kvec3(&j, "light_position", lp);
+        }
         if (o->shot) {
             float mf[3] = {(float)(mean[0] / px), (float)(mean[1] / px), (float)(mean[2] / px)};
             radm_json_kvec3(&j, "mean", mf);
@@ -1047,6 +1058,27 @@ static int view_load(view_state *v, const view_options *o)
             v->light.range = v->scene->lights[i].range;
             break;
         }
+    /* The scene's own lights, for --light scene (as radm render lights it). */
+    v->lights = calloc(v->scene->light_count ? v->scene->light_count : 1, sizeof *v->lights);
+    if (!v->lights) {
+        radm_cli_errorf(v->cmd, "out of memory for %u lights", v->scene->light_count);
+        return RADM_EXIT_RESOURCES;
+    }
+    v->light_count = v->scene->light_count;
+    for (uint32_t i = 0; i < v->scene->light_count; i++) {
+        const radm_scene_light *l = &v->scene->lights[i];
+        radm_light *d = &v->lights[i];
+        d->type = l->type == RADM_SCENE_LIGHT_POINT  ? RADM_LIGHT_POINT
+                  : l->type == RADM_SCENE_LIGHT_SPOT ? RADM_LIGHT_SPOT
+                                                     : RADM_LIGHT_DIRECTIONAL;
+        memcpy(d->position, l->position, sizeof d->position);
+        memcpy(d->direction, l->direction, sizeof d->direction);
+        memcpy(d->color, l->color, sizeof d->color);
+        d->intensity = l->intensity;
+        d->range = l->range;
+        d->inner_cone = l->inner_cone;
+        d->outer_cone = l->outer_cone;
+    }
     return RADM_EXIT_OK;
 }
 
@@ -1061,6 +1093,7 @@ static void view_free(view_state *v)
     free(v->direct);
     free(v->radiosity);
     free(v->rgba);
+    free(v->lights);
 }
 
 static int run(int argc, char **argv)
@@ -1087,8 +1120,11 @@ static int run(int argc, char **argv)
                    "along y, S/W or Down/Up along z; dragging with the left mouse button moves\n"
                    "it in the view plane; Esc closes.\n\n"
                    "  --width W, --height H   window size (default 640 x 480)\n"
-                   "  --light point|emissive  point: the moving point light alone (default);\n"
-                   "                    emissive: the scene's emissive surfaces light it too\n"
+                   "  --light point|emissive|scene  point: the moving point light alone\n"
+                   "                    (default); emissive: the scene's emissive surfaces\n"
+                   "                    light it too; scene: only the file's own lights\n"
+                   "                    (KHR_lights_punctual and emitters, as radm render\n"
+                   "                    lights it; nothing moves)\n"
                    "  --backend gl|cpu  which runtime evaluates the transfer (default gl; cpu\n"
                    "                    uploads the radiosity each time the light moves)\n"
                    "  --direct-only     leave out the transfer: the patches' direct light alone\n"
@@ -1128,8 +1164,10 @@ static int run(int argc, char **argv)
         return radm_cli_usage(cmd, usage, "no SCENE given");
     if (strcmp(o.backend, "gl") != 0 && strcmp(o.backend, "cpu") != 0)
         return radm_cli_usage(cmd, usage, "--backend must be gl or cpu, not '%s'", o.backend);
-    if (strcmp(o.light, "point") != 0 && strcmp(o.light, "emissive") != 0)
-        return radm_cli_usage(cmd, usage, "--light must be point or emissive, not '%s'", o.light);
+    if (strcmp(o.light, "point") != 0 && strcmp(o.light, "emissive") != 0 &&
+        strcmp(o.light, "scene") != 0)
+        return radm_cli_usage(cmd, usage, "--light must be point, emissive or scene, not '%s'",
+                              o.light);
     if (o.shot && radm_image_format_of(o.shot) == RADM_IMAGE_UNKNOWN)
         return radm_cli_usage(cmd, usage, "%s: the screenshot must end in .png or .exr", o.shot);
     if (o.json && !o.shot && !o.frames_given)
@@ -1140,7 +1178,8 @@ static int run(int argc, char **argv)
     v.cmd = cmd;
     v.direct_only = o.direct_only;
     v.backend_gl = strcmp(o.backend, "gl") == 0 && !o.direct_only;
-    v.emissive = strcmp(o.light, "emissive") == 0;
+    v.scene_only = strcmp(o.light, "scene") == 0;
+    v.emissive = strcmp(o.light, "emissive") == 0 || v.scene_only;
     int rc = view_load(&v, &o);
     if (rc != RADM_EXIT_OK) {
         view_free(&v);
