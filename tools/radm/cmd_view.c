@@ -337,7 +337,7 @@ static void normalize3(float v[3])
 /* World to clip for camera index (or, with none, the bounds seen from +Z as
  * radm render does); eye gets the camera position. */
 static void view_camera(const radm_scene *s, int32_t index, float aspect, float mvp[16],
-                        float eye[3], float axes[6])
+                        float eye[3], float axes[9])
 {
     float right[3] = {1, 0, 0}, up[3] = {0, 1, 0}, back[3] = {0, 0, 1};
     float c[3], r = 0.0f, extent = 0.0f;
@@ -408,6 +408,8 @@ static void view_camera(const radm_scene *s, int32_t index, float aspect, float 
     mat_mul(proj, view, mvp);
     memcpy(axes, right, sizeof right);
     memcpy(axes + 3, up, sizeof up);
+    for (int k = 0; k < 3; k++)
+        axes[6 + k] = -back[k];
 }
 
 /* ---- the viewer --------------------------------------------------------------- */
@@ -727,7 +729,7 @@ static int view_run_gl(view_state *v, const view_options *o, GLFWwindow *win)
         goto done;
     }
 
-    float mvp[16], eye[3], axes[6];
+    float mvp[16], eye[3], axes[9];
     view_camera(v->scene, o->camera_given ? (int32_t)o->camera : (v->scene->camera_count ? 0 : -1),
                 (float)o->width / (float)o->height, mvp, eye, axes);
     double mouse_x = 0.0, mouse_y = 0.0;
@@ -752,17 +754,18 @@ static int view_run_gl(view_state *v, const view_options *o, GLFWwindow *win)
             light_on_path(v, frame);
             need = 1;
         } else {
+            /* Along the camera's axes: A/D right, Q/E up, S/W forward (away
+             * from the eye); the negative key of each pair first. */
             static const int keys[6][3] = {
                 {GLFW_KEY_A, GLFW_KEY_LEFT, 0}, {GLFW_KEY_D, GLFW_KEY_RIGHT, 0},
                 {GLFW_KEY_Q, GLFW_KEY_PAGE_DOWN, 1}, {GLFW_KEY_E, GLFW_KEY_PAGE_UP, 1},
-                {GLFW_KEY_W, GLFW_KEY_UP, 2}, {GLFW_KEY_S, GLFW_KEY_DOWN, 2}};
+                {GLFW_KEY_S, GLFW_KEY_DOWN, 2}, {GLFW_KEY_W, GLFW_KEY_UP, 2}};
             for (int k = 0; k < 6; k++)
                 if (glfwGetKey(win, keys[k][0]) == GLFW_PRESS ||
                     glfwGetKey(win, keys[k][1]) == GLFW_PRESS) {
-                    /* W moves away from the camera (+Z for the Cornell camera's
-                     * view along +Z), A to the left. */
                     const float sgn = (k & 1) ? 1.0f : -1.0f;
-                    v->light.position[keys[k][2]] += sgn * step;
+                    for (int c = 0; c < 3; c++)
+                        v->light.position[c] += sgn * step * axes[3 * keys[k][2] + c];
                     need = 1;
                 }
             /* Dragging with the left button moves the light in the view
@@ -1116,9 +1119,10 @@ static int run(int argc, char **argv)
                    "first camera, lit by a point light you move; each move recomputes the\n"
                    "per-patch direct light (with voxel shadows) and runs the runtime, so the\n"
                    "indirect light follows. The window title shows the frame and solve times.\n\n"
-                   "Keys: A/D or Left/Right move the light along x, Q/E or PageDown/PageUp\n"
-                   "along y, S/W or Down/Up along z; dragging with the left mouse button moves\n"
-                   "it in the view plane; Esc closes.\n\n"
+                   "Keys (along the camera's axes): A/D or Left/Right move the light left and\n"
+                   "right, Q/E or PageDown/PageUp down and up, S/W or Down/Up toward and away\n"
+                   "from the eye; dragging with the left mouse button moves it in the view\n"
+                   "plane; Esc closes.\n\n"
                    "  --width W, --height H   window size (default 640 x 480)\n"
                    "  --light point|emissive|scene  point: the moving point light alone\n"
                    "                    (default); emissive: the scene's emissive surfaces\n"
@@ -1137,7 +1141,7 @@ static int run(int argc, char **argv)
                    "                    --screenshot: close the window after N frames\n"
                    "  --json            with --screenshot or --frames: one JSON object on stdout\n"
                    "  --quiet           no messages besides errors\n\n"
-                   "Needs a display (X11 or Wayland; Xvfb works through xvfb-run).\n"
+                   "Needs an X display (a virtual one works: xvfb-run -a radm view ...).\n"
                    "exit status: 0 closed / screenshot written, 1 no display, GL too old, not a\n"
                    "baked scene or .radm missing or damaged, 2 usage error, 3 resources\n",
                    usage);
