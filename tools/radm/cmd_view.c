@@ -428,6 +428,8 @@ typedef struct view_state {
     int scene_only;  /* --light scene: the file's own lights, nothing moves */
     radm_light *lights; /* [0] the moving light, then the scene's (scene_only) */
     uint32_t light_count;
+    int has_scene_point;   /* the interactive light starts at the file's first point light */
+    float scene_point[3];
     uint32_t n;
     float *direct, *base, *radiosity, *rgba;
     radm_light light;
@@ -538,7 +540,9 @@ static int view_run_gl(view_state *v, const view_options *o, GLFWwindow *win)
         radm_cli_errorf(cmd, "the GL context lacks %s (needs OpenGL 3.3 core)", missing);
         return RADM_EXIT_REJECTED;
     }
-    while (g.GetError() != GL_NO_ERROR) {
+    /* Errors left by the window system's setup are not ours (bounded: a
+     * lost context keeps reporting one). */
+    for (int i = 0; i < 64 && g.GetError() != GL_NO_ERROR; i++) {
     }
     radm_error err;
     memset(&err, 0, sizeof err);
@@ -553,9 +557,10 @@ static int view_run_gl(view_state *v, const view_options *o, GLFWwindow *win)
             return RADM_EXIT_REJECTED;
         }
     const size_t voxels = (size_t)m->grid_dims[0] * m->grid_dims[1] * m->grid_dims[2];
-    if (voxels > ((size_t)1 << 26)) {
-        radm_cli_errorf(cmd, "%s: the voxel grid has %zu voxels; the viewer's face index holds at most %zu",
-                        o->in, voxels, (size_t)1 << 26);
+    /* 32 bytes per voxel (two RGBA32I texels), on the host and the GPU. */
+    if (voxels > ((size_t)1 << 24)) {
+        radm_cli_errorf(cmd, "%s: the voxel grid has %zu voxels; the viewer's face index holds at most %zu (512 MiB)",
+                        o->in, voxels, (size_t)1 << 24);
         return RADM_EXIT_RESOURCES;
     }
 
@@ -736,6 +741,8 @@ static int view_run_gl(view_state *v, const view_options *o, GLFWwindow *win)
     int dragging = 0;
     const float step = 0.01f * fmaxf(fmaxf(v->half[0], v->half[1]), v->half[2]);
     light_on_path(v, 0);
+    if (v->has_scene_point && !o->shot)
+        memcpy(v->light.position, v->scene_point, sizeof v->scene_point);
     int need = 1;
     uint32_t frame = 0;
     double frame_ms_sum = 0.0, title_at = radm_cli_now();
@@ -1059,6 +1066,8 @@ static int view_load(view_state *v, const view_options *o)
             memcpy(v->light.color, v->scene->lights[i].color, sizeof v->light.color);
             v->light.intensity = v->scene->lights[i].intensity;
             v->light.range = v->scene->lights[i].range;
+            v->has_scene_point = 1;
+            memcpy(v->scene_point, v->scene->lights[i].position, sizeof v->scene_point);
             break;
         }
     /* The scene's own lights, for --light scene (as radm render lights it). */
