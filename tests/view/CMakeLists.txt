@@ -14,6 +14,11 @@ target_compile_definitions(view_screenshot PRIVATE
   RADM_VIEW_TOOL="$<TARGET_FILE:radm_tool>" RADM_VIEW_XVFB_RUN="${xvfb}"
   RADM_VIEW_SCENE="${RADM_FIXTURE_DIR}/cornell.gltf")
 add_dependencies(view_screenshot radm_tool)
+# ASAN_OPTIONS (sanitizer builds only): Mesa's GLX path leaks 112 bytes in
+# two blocks whose allocation frames have no frame pointers (LeakSanitizer
+# shows them unsymbolised, so no suppression can name them); radm's own
+# allocations were checked leak-free by hand (see the commit). The rest of
+# AddressSanitizer and UBSan stays on.
 set_tests_properties(view_screenshot PROPERTIES
   FIXTURES_REQUIRED cornell_baked SKIP_RETURN_CODE 77
-  ENVIRONMENT "LIBGL_ALWAYS_SOFTWARE=1")
+  ENVIRONMENT "LIBGL_ALWAYS_SOFTWARE=1;ASAN_OPTIONS=detect_leaks=0")
