@@ -4,6 +4,11 @@ add_library(radm_test_harness INTERFACE)
 target_include_directories(radm_test_harness INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/harness)
 set(RADM_TEST_DATA ${CMAKE_CURRENT_SOURCE_DIR}/data)
 set(RADM_SOURCE_ROOT ${PROJECT_SOURCE_DIR})
+# Where tests/fixtures bakes the files other areas share (set before any
+# area is read, so each can name them whatever the folder order).
+if(TARGET radm_tool)
+  set(RADM_FIXTURE_DIR ${CMAKE_CURRENT_BINARY_DIR}/fixtures)
+endif()
 
 # radm_add_test(NAME SOURCES... [LIBS ...] [LABELS ...]): a C test program
 # run by ctest from the build folder, with RADM_TEST_DATA and RADM_SOURCE_ROOT

@@ -28,6 +28,10 @@ if(Python3_Interpreter_FOUND)
   target_compile_definitions(test_container_reference PRIVATE
     RADM_PYTHON="${Python3_EXECUTABLE}"
     RADM_REFERENCE="${PROJECT_SOURCE_DIR}/formats/radm/reference/radm_ref.py")
+  if(RADM_FIXTURE_DIR)
+    set_tests_properties(test_container_reference PROPERTIES FIXTURES_REQUIRED cornell_small
+      ENVIRONMENT "RADM_REFERENCE_TEST_FILE=${RADM_FIXTURE_DIR}/cornell-small.radm")
+  endif()
   # The reference's own verdict on every golden file (0 valid, 1 rejected).
   file(GLOB RADM_GOLDEN_FILES CONFIGURE_DEPENDS ${RADM_TEST_DATA}/radm/*.radm)
   foreach(f ${RADM_GOLDEN_FILES})

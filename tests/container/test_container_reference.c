@@ -7,10 +7,9 @@
 #include "check.h"
 #include "radm/container.h"
 
-static void compare_file(const char *name)
+static void compare_path(const char *path, const char *name)
 {
-    char path[4096], out[4096], cmd[12288];
-    snprintf(path, sizeof path, "%s/radm/%s", RADM_TEST_DATA, name);
+    char out[4096], cmd[12288];
     snprintf(out, sizeof out, "ref-%s.txt", name);
     snprintf(cmd, sizeof cmd, "\"%s\" \"%s\" dump \"%s\" > \"%s\"", RADM_PYTHON, RADM_REFERENCE, path, out);
     CHECK_EQ_INT(system(cmd), 0);
@@ -48,6 +47,13 @@ static void compare_file(const char *name)
     radm_file_unmap(&fb);
 }
 
+static void compare_file(const char *name)
+{
+    char path[4096];
+    snprintf(path, sizeof path, "%s/radm/%s", RADM_TEST_DATA, name);
+    compare_path(path, name);
+}
+
 static void test_reference_agrees(void)
 {
     compare_file("worked_example.radm");
@@ -56,4 +62,16 @@ static void test_reference_agrees(void)
     compare_file("valid_unknown_optional.radm");
 }
 
-RADM_TESTS(test_reference_agrees)
+/* A file `radm bake` wrote (RADM_REFERENCE_TEST_FILE, set by ctest from the
+ * small Cornell fixture): the spec must describe what the real writer makes. */
+static void test_reference_agrees_on_baked(void)
+{
+    const char *path = getenv("RADM_REFERENCE_TEST_FILE");
+    if (!path || !*path) {
+        fprintf(stderr, "RADM_REFERENCE_TEST_FILE not set: no baked file to compare\n");
+        return;
+    }
+    compare_path(path, "baked.radm");
+}
+
+RADM_TESTS(test_reference_agrees, test_reference_agrees_on_baked)
