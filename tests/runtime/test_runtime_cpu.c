@@ -11,25 +11,8 @@
 #include "radm/container.h"
 #include "radm/runtime.h"
 #include "synth.h"
+#include "synth_load.h"
 
-typedef struct loaded {
-    uint8_t *bytes;
-    size_t size;
-    radm_asset asset;
-} loaded;
-
-static int load_synth(const synth_options *o, loaded *l)
-{
-    radm_error err;
-    memset(&err, 0, sizeof err);
-    memset(l, 0, sizeof *l);
-    radm_result r = synth_write(o, &l->bytes, &l->size, &err);
-    CHECK_MSG(r == RADM_OK, "synth_write: %s", err.message);
-    if (r != RADM_OK) return 0;
-    r = radm_parse(l->bytes, l->size, &l->asset, &err);
-    CHECK_MSG(r == RADM_OK, "radm_parse: %s", err.message);
-    return r == RADM_OK;
-}
 
 /* Every entry of T, one column at a time: with x = e_c the transfer returns
  * column c, and 1 * T + 0 + ... is exact, so the runtime's palette tables

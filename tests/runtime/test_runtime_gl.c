@@ -15,6 +15,7 @@
 #include "radm/runtime.h"
 #include "radm/runtime_gl.h"
 #include "synth.h"
+#include "synth_load.h"
 
 static radm_gl_context *ctx;
 
@@ -28,24 +29,6 @@ static int have_context(void)
     return r == RADM_OK;
 }
 
-typedef struct loaded {
-    uint8_t *bytes;
-    size_t size;
-    radm_asset asset;
-} loaded;
-
-static int load_synth(const synth_options *o, loaded *l)
-{
-    radm_error err;
-    memset(&err, 0, sizeof err);
-    memset(l, 0, sizeof *l);
-    radm_result r = synth_write(o, &l->bytes, &l->size, &err);
-    CHECK_MSG(r == RADM_OK, "synth_write: %s", err.message);
-    if (r != RADM_OK) return 0;
-    r = radm_parse(l->bytes, l->size, &l->asset, &err);
-    CHECK_MSG(r == RADM_OK, "radm_parse: %s", err.message);
-    return r == RADM_OK;
-}
 
 /* ---- GL against CPU ------------------------------------------------------------ */
 
