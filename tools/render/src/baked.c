@@ -267,6 +267,89 @@ static void bk_row(void *user, uint32_t row)
     }
 }
 
+/* Shades every pixel with the patches' indirect light: exitance (N x 3,
+ * patch order, the part of B that is not direct light) is turned back into
+ * irradiance here; o has its defaults filled. Shared by radm_render_baked
+ * and radm_render_patches. */
+static radm_result shade_patches(const radm_scene *scene, const radm_asset *asset,
+                                 const float *exitance, const radm_render_options *opts,
+                                 float *rgb, radm_error *err)
+{
+    const radm_render_options o = *opts;
+    const uint32_t n = asset->meta.patch_count;
+    float *ind = malloc(sizeof(float) * 3 * (size_t)(n ? n : 1));
+    if (!ind)
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "render", UINT64_MAX,
+                              "out of memory for %u patches", n);
+    /* Exitance T x back to the irradiance that produced it. */
+    for (uint32_t p = 0; p < n; p++)
+        for (int k = 0; k < 3; k++) {
+            float al = asset->patches[p].albedo[k];
+            size_t i = (size_t)p * 3 + (size_t)k;
+            ind[i] = al > 1e-4f ? exitance[i] / al : 0.0f;
+        }
+
+    rt_scene rt;
+    radm_result r = rt_create(scene, &rt, err);
+    if (r != RADM_OK) {
+        free(ind);
+        return r;
+    }
+    bk_job j;
+    memset(&j, 0, sizeof j);
+    j.rt = &rt;
+    j.asset = asset;
+    j.irr = ind;
+    j.width = o.width;
+    j.height = o.height;
+    j.area_side = o.area_samples;
+    j.area_direct = asset->meta.feed == RADM_FEED_DIRECT;
+    j.direct_only = o.direct_only;
+    j.nearest = o.nearest_patch;
+    j.rgb = rgb;
+    rt_camera_setup(scene, o.camera, o.width, o.height, &j.cam);
+    rt_parallel_rows(o.height, o.threads, bk_row, &j);
+    rt_destroy(&rt);
+    free(ind);
+    return RADM_OK;
+}
+
+radm_result radm_render_patches(const radm_scene *scene, const radm_asset *asset,
+                                const float *indirect, const radm_render_options *opts,
+                                float *rgb, radm_render_stats *stats, radm_error *err)
+{
+    struct timespec t0, t1;
+    clock_gettime(CLOCK_MONOTONIC, &t0);
+    if (!scene || !asset || !indirect || !opts || !rgb)
+        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "render", UINT64_MAX,
+                              "radm_render_patches: NULL argument");
+    radm_render_options o = *opts;
+    if (!o.width)
+        o.width = 256;
+    if (!o.height)
+        o.height = 256;
+    if (!o.area_samples)
+        o.area_samples = 8;
+    if (o.camera >= 0 && (uint32_t)o.camera >= scene->camera_count && scene->camera_count)
+        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "camera", UINT64_MAX,
+                              "camera %d does not exist (the scene has %u)", o.camera,
+                              scene->camera_count);
+    radm_result r = shade_patches(scene, asset, indirect, &o, rgb, err);
+    if (r == RADM_OK && stats) {
+        memset(stats, 0, sizeof *stats);
+        stats->patches = asset->meta.patch_count;
+        stats->feed = asset->meta.feed;
+        double mean[3] = {0, 0, 0};
+        for (size_t i = 0; i < (size_t)o.width * o.height * 3; i++)
+            mean[i % 3] += rgb[i];
+        for (int k = 0; k < 3; k++)
+            stats->mean[k] = mean[k] / ((double)o.width * o.height);
+        clock_gettime(CLOCK_MONOTONIC, &t1);
+        stats->seconds = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
+    }
+    return r;
+}
+
 radm_result radm_render_baked(const char *gltf_path, const radm_scene *scene,
                               const radm_render_options *opts, float *rgb,
                               radm_render_stats *stats, radm_error *err)
@@ -352,36 +435,10 @@ radm_result radm_render_baked(const char *gltf_path, const radm_scene *scene,
         free(ind);
         goto out_bytes;
     }
-    /* Exitance T x back to the irradiance that produced it. */
-    for (uint32_t p = 0; p < n; p++)
-        for (int k = 0; k < 3; k++) {
-            float al = asset.patches[p].albedo[k];
-            size_t i = (size_t)p * 3 + (size_t)k;
-            ind[i] = al > 1e-4f ? ind[i] / al : 0.0f;
-        }
-
-    rt_scene rt;
-    r = rt_create(scene, &rt, err);
-    if (r != RADM_OK) {
-        free(ind);
-        goto out_bytes;
-    }
-    bk_job j;
-    memset(&j, 0, sizeof j);
-    j.rt = &rt;
-    j.asset = &asset;
-    j.irr = ind;
-    j.width = o.width;
-    j.height = o.height;
-    j.area_side = o.area_samples;
-    j.area_direct = asset.meta.feed == RADM_FEED_DIRECT;
-    j.direct_only = o.direct_only;
-    j.nearest = o.nearest_patch;
-    j.rgb = rgb;
-    rt_camera_setup(scene, o.camera, o.width, o.height, &j.cam);
-    rt_parallel_rows(o.height, o.threads, bk_row, &j);
-    rt_destroy(&rt);
+    r = shade_patches(scene, &asset, ind, &o, rgb, err);
     free(ind);
+    if (r != RADM_OK)
+        goto out_bytes;
 
     if (stats) {
         memset(stats, 0, sizeof *stats);

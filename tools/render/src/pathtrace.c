@@ -279,6 +279,8 @@ radm_result radm_pathtrace(const radm_scene *scene, const radm_pathtrace_options
         clock_gettime(CLOCK_MONOTONIC, &t1);
         stats->seconds = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
     }
+    if (o.emitter_mask)
+        memcpy(o.emitter_mask, j.sees_emitter, (size_t)o.width * o.height);
     free(j.a);
     free(j.b);
     free(j.rays);

@@ -38,6 +38,9 @@ typedef struct radm_pathtrace_options {
     /* Optional progress: rows finished out of total, called from workers. */
     void (*progress)(void *user, uint64_t done, uint64_t total);
     void *progress_user;
+    /* Optional out, width * height bytes: 1 where some camera ray hit emission
+     * (the pixels noise_surface_rel leaves out), else 0. NULL: not written. */
+    uint8_t *emitter_mask;
 } radm_pathtrace_options;
 
 typedef struct radm_pathtrace_stats {
@@ -105,6 +108,20 @@ typedef struct radm_render_stats {
 radm_result radm_render_baked(const char *gltf_path, const struct radm_scene *scene,
                               const radm_render_options *opts, float *rgb,
                               radm_render_stats *stats, radm_error *err);
+
+struct radm_asset;
+
+/* Renders scene as radm_render_baked does (direct light per pixel, the
+ * patches' indirect light spread over the surfaces), but with the indirect
+ * light given: indirect[N * 3] in patch order is the part of each patch's
+ * radiosity that is not direct light (B - E - D for a feed-direct asset,
+ * B - D for feed emission), from any solver (the report's classical and
+ * uncompressed variants). asset gives the patch grid and the feed; it is
+ * only read. opts->backend is ignored (nothing is solved here); stats has no
+ * solve time or path. */
+radm_result radm_render_patches(const struct radm_scene *scene, const struct radm_asset *asset,
+                                const float *indirect, const radm_render_options *opts,
+                                float *rgb, radm_render_stats *stats, radm_error *err);
 
 #ifdef __cplusplus
 }
