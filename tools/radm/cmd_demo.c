@@ -71,7 +71,7 @@ static int step(const radm_command *c, int argc, char **argv, int quiet)
 static int run(int argc, char **argv)
 {
     const char *cmd = "demo", *out = "demo-out";
-    long patches = 1000, spp = 512;
+    long patches = 1000, spp = 2048;
     int json = 0, quiet = 0, quick = 0;
     for (int i = 1; i < argc; i++) {
         int r;
@@ -86,7 +86,7 @@ static int run(int argc, char **argv)
                    "installed examples/cornell/cornell.gltf.\n\n"
                    "  -o DIR         output folder (default demo-out)\n"
                    "  --patches N    target patch count (default 1000)\n"
-                   "  --spp N        path-traced reference samples per pixel (default 512)\n"
+                   "  --spp N        path-traced reference samples per pixel (default 2048)\n"
                    "  --quick        a small, fast run (300 patches, 64 spp, small images)\n"
                    "  --json         one JSON object on stdout (the output paths)\n"
                    "  --quiet        no progress\n\n"
@@ -124,7 +124,7 @@ static int run(int argc, char **argv)
     }
     if (quick) {
         patches = patches == 1000 ? 300 : patches;
-        spp = spp == 512 ? 64 : spp;
+        spp = spp == 2048 ? 64 : spp;
     }
     const double t0 = radm_cli_now();
     char baked[1200], image[1200], report_dir[1200], pbuf[32], sbuf[32];

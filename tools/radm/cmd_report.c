@@ -47,7 +47,7 @@ static int make_dirs(const char *path)
 static int run(int argc, char **argv)
 {
     const char *cmd = "report", *in = NULL, *out = NULL;
-    long patches = 1000, spp = 512, width = 160, height = 160, frames = 9, kmax = 3, threads = 0;
+    long patches = 1000, spp = 2048, width = 160, height = 160, frames = 9, kmax = 3, threads = 0;
     int json = 0, quiet = 0, quick = 0, no_gl = 0;
     int spp_given = 0, size_given = 0, patches_given = 0;
     for (int i = 1; i < argc; i++) {
@@ -66,7 +66,7 @@ static int run(int argc, char **argv)
                    "DIR/reference.exr. docs/REPORT.md explains how to read it.\n\n"
                    "  -o DIR            output folder (made if missing)\n"
                    "  --patches N       target patch count (default 1000)\n"
-                   "  --spp N           reference samples per pixel (default 512; --quick 64)\n"
+                   "  --spp N           reference samples per pixel (default 2048; --quick 64)\n"
                    "  --width W, --height H   image size (default 160 x 160; --quick 64 x 64)\n"
                    "  --frames K        timed frames per row, median (default 9)\n"
                    "  --classical-max K classical at 1..K bounces (default 3)\n"

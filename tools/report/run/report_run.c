@@ -537,7 +537,7 @@ radm_result radm_report_run(const radm_scene *scene, const radm_report_options *
     if (!c.o.patches)
         c.o.patches = 1000;
     if (!c.o.spp)
-        c.o.spp = 512;
+        c.o.spp = 2048;
     if (!c.o.width)
         c.o.width = 160;
     if (!c.o.height)

@@ -36,7 +36,7 @@ struct radm_scene;
 
 typedef struct radm_report_options {
     uint32_t patches;      /* target patch count; 0: 1000 */
-    uint32_t spp;          /* path-traced reference samples per pixel; 0: 512 */
+    uint32_t spp;          /* path-traced reference samples per pixel; 0: 2048 */
     uint32_t width, height;/* image size; 0: 160 x 160 */
     int frames;            /* timed frames per row (median); 0: 9 */
     int classical_max;     /* classical at 1..K bounces; 0: 3 */
