@@ -1,6 +1,6 @@
 /* bench_runtime.c: per-frame time and memory of the CPU runtime against the
  * classical solver (float32 F, three Jacobi bounces B <- D + rho F B with
- * OpenBLAS cblas_sgemm on F x [N x 3]), in the same run, on synthetic .radm
+ * OpenBLAS sgemm on F x [N x 3], the solver of tools/report), in the same run, on synthetic .radm
  * files with the real layout (random BC1 blocks, tiles, sparse part,
  * permutation: see synth.h).
  *
@@ -13,10 +13,11 @@
 #include <string.h>
 #include <time.h>
 
-#include <cblas.h>
+
 
 #include "radm/container.h"
 #include "radm/runtime.h"
+#include "radm/classical.h"
 #include "synth.h"
 
 void openblas_set_num_threads(int num_threads);
@@ -100,8 +101,8 @@ int main(int argc, char **argv)
         /* Classical: F row-major N x N, rows summing to about 0.8 (a closed
          * room), albedo per patch and channel. */
         float *F = malloc((size_t)n * n * 4);
-        float *rho = malloc(vec * 4), *b = malloc(vec * 4), *y = malloc(vec * 4);
-        if (!F || !rho || !b || !y) {
+        float *rho = malloc(vec * 4), *b = malloc(vec * 4);
+        if (!F || !rho || !b) {
             fprintf(stderr, "N %u: out of memory for the classical F\n", n);
             return 3;
         }
@@ -112,17 +113,22 @@ int main(int argc, char **argv)
             F[i] = (float)(lcg >> 8) * (1.0f / 16777216.0f) * scale;
         }
         for (size_t i = 0; i < vec; i++) rho[i] = 0.2f + 0.7f * (float)synth_uniform(&rng);
-        const size_t cl_bytes = (size_t)n * n * 4 + 4 * vec * 4;
+        /* the report's classical solver (tools/report): the same code that
+         * radm report times against the runtime */
+        radm_classical *cl = NULL;
+        radm_error cerr;
+        memset(&cerr, 0, sizeof cerr);
+        if (radm_classical_create(F, n, rho, 0, &cl, &cerr) != RADM_OK) {
+            fprintf(stderr, "N %u: classical solver: %s\n", n, cerr.message);
+            return 3;
+        }
+        const size_t cl_bytes = radm_classical_bytes(cl);
         for (int f = -1; f < frames; f++) {
             double t0 = now_s();
-            memcpy(b, direct, vec * 4);
-            for (int bounce = 0; bounce < 3; bounce++) {
-                cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, (int)n, 3, (int)n, 1.0f, F, (int)n, b, 3,
-                            0.0f, y, 3);
-                for (size_t i = 0; i < vec; i++) b[i] = direct[i] + rho[i] * y[i];
-            }
+            radm_classical_solve(cl, direct, NULL, 3, b);
             if (f >= 0) t_cl[f] = now_s() - t0;
         }
+        radm_classical_destroy(cl);
         for (size_t i = 0; i < vec; i++) checksum += b[i];
         double mr = median(t_rt, frames) * 1e3, mc = median(t_cl, frames) * 1e3;
         printf("| %u | %.2f | %.2f | %.1fx | %.1f | %.1f | 1/%.1f |\n", n, mr, mc, mc / mr,
@@ -132,7 +138,6 @@ int main(int argc, char **argv)
         free(F);
         free(rho);
         free(b);
-        free(y);
         free(direct);
         free(out);
         free(t_rt);
