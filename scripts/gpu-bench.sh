@@ -35,8 +35,8 @@ fi
 
 mkdir -p "$OUT"
 "$CC" -std=c11 -O3 -D_POSIX_C_SOURCE=200809L -Wall \
-  -I formats/radm/include -I runtime/include -I tools/radm -I tests/runtime \
-  formats/radm/src/*.c runtime/src/*.c tools/radm/gl_context.c \
+  -I formats/radm/include -I runtime/include -I tools/radm -I tests/runtime -I tools/report/include \
+  formats/radm/src/*.c runtime/src/*.c tools/radm/gl_context.c tools/report/src/classical_gl.c \
   tests/runtime/synth.c tests/runtime/bench_gl.c \
   -o "$OUT/radm_bench_gl" -lepoxy -lEGL -lpthread -lm
 

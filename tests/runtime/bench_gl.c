@@ -26,6 +26,7 @@
 #include "radm/container.h"
 #include "radm/runtime.h"
 #include "radm/runtime_gl.h"
+#include "radm/classical.h"
 #include "synth.h"
 
 static double now_s(void)
@@ -47,76 +48,18 @@ static double median(double *v, int n)
     return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
-static const char *const vs_src =
-    "#version 330 core\n"
-    "void main() {\n"
-    "    vec2 p = vec2(gl_VertexID == 1 ? 3.0 : -1.0, gl_VertexID == 2 ? 3.0 : -1.0);\n"
-    "    gl_Position = vec4(p, 0.0, 1.0);\n"
-    "}\n";
-
-/* One Jacobi bounce: B'[r] = D[r] + rho[r] * sum_c F[r][c] B[c]. Vectors are
- * W x H RGBA32F textures, patch r at (r % W, r / W). */
-static const char *const fs_src =
-    "#version 330 core\n"
-    "uniform sampler2D u_f;\n"
-    "uniform sampler2D u_b;\n"
-    "uniform sampler2D u_d;\n"
-    "uniform sampler2D u_rho;\n"
-    "uniform int u_n;\n"
-    "uniform int u_w;\n"
-    "layout(location = 0) out vec4 o;\n"
-    "void main() {\n"
-    "    ivec2 f = ivec2(gl_FragCoord.xy);\n"
-    "    int r = f.y * u_w + f.x;\n"
-    "    if (r >= u_n) { o = vec4(0.0); return; }\n"
-    "    vec3 acc = vec3(0.0);\n"
-    "    for (int c = 0; c < u_n; c++)\n"
-    "        acc += texelFetch(u_f, ivec2(c, r), 0).r * texelFetch(u_b, ivec2(c % u_w, c / u_w), 0).rgb;\n"
-    "    o = vec4(texelFetch(u_d, f, 0).rgb + texelFetch(u_rho, f, 0).rgb * acc, 1.0);\n"
-    "}\n";
-
-static GLuint program(void)
-{
-    GLuint vs = glCreateShader(GL_VERTEX_SHADER), fs = glCreateShader(GL_FRAGMENT_SHADER);
-    glShaderSource(vs, 1, &vs_src, NULL);
-    glShaderSource(fs, 1, &fs_src, NULL);
-    glCompileShader(vs);
-    glCompileShader(fs);
-    GLuint p = glCreateProgram();
-    glAttachShader(p, vs);
-    glAttachShader(p, fs);
-    glLinkProgram(p);
-    glDeleteShader(vs);
-    glDeleteShader(fs);
-    return p;
-}
-
-static GLuint texture(GLenum internal, GLsizei w, GLsizei h, GLenum format, const void *data)
-{
-    GLuint t;
-    glGenTextures(1, &t);
-    glBindTexture(GL_TEXTURE_2D, t);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAX_LEVEL, 0);
-    glTexImage2D(GL_TEXTURE_2D, 0, (GLint)internal, w, h, 0, format, GL_FLOAT, data);
-    return t;
-}
-
 /* The classical solver's median frame time (ms), or a negative number when
- * F does not fit. *bytes: its GPU memory. */
+ * F does not fit. *bytes: its GPU memory. The solver is the report's
+ * (tools/report: radm_classical_gl), the one `radm report` times. */
 static double classical(uint32_t n, const float *direct, int frames, size_t *bytes)
 {
     GLint max_tex = 0;
     glGetIntegerv(GL_MAX_TEXTURE_SIZE, &max_tex);
     if ((GLint)n > max_tex) return -1.0;
-    const uint32_t w = n < 1024 ? n : 1024, h = (n + w - 1) / w;
-    float *F = malloc((size_t)n * n * 4);
-    float *d4 = calloc((size_t)w * h * 4, 4), *rho4 = calloc((size_t)w * h * 4, 4);
-    if (!F || !d4 || !rho4) {
+    float *F = malloc((size_t)n * n * 4), *rho = malloc((size_t)n * 3 * 4);
+    if (!F || !rho) {
         free(F);
-        free(d4);
-        free(rho4);
+        free(rho);
         return -1.0;
     }
     uint32_t lcg = 1;
@@ -126,74 +69,28 @@ static double classical(uint32_t n, const float *direct, int frames, size_t *byt
         F[i] = (float)(lcg >> 8) * (1.0f / 16777216.0f) * scale;
     }
     for (uint32_t p = 0; p < n; p++)
-        for (int c = 0; c < 3; c++) {
-            d4[p * 4 + c] = direct[p * 3 + c];
-            rho4[p * 4 + c] = 0.2f + 0.7f * (float)((p * 7 + (uint32_t)c * 3) % 10) / 10.0f;
-        }
-    while (glGetError() != GL_NO_ERROR) {}
-    GLuint tf = texture(GL_R32F, (GLsizei)n, (GLsizei)n, GL_RED, F);
+        for (int c = 0; c < 3; c++)
+            rho[p * 3 + c] = 0.2f + 0.7f * (float)((p * 7 + (uint32_t)c * 3) % 10) / 10.0f;
+    radm_classical_gl *cl = NULL;
+    radm_error err;
+    memset(&err, 0, sizeof err);
+    radm_result r = radm_classical_gl_create(F, n, rho, &cl, &err);
     free(F);
-    if (glGetError() != GL_NO_ERROR) {
-        glDeleteTextures(1, &tf);
-        free(d4);
-        free(rho4);
+    free(rho);
+    if (r != RADM_OK) {
+        fprintf(stderr, "N %u: classical GL solver: %s\n", n, err.message);
         return -1.0;
     }
-    GLuint td = texture(GL_RGBA32F, (GLsizei)w, (GLsizei)h, GL_RGBA, d4);
-    GLuint tr = texture(GL_RGBA32F, (GLsizei)w, (GLsizei)h, GL_RGBA, rho4);
-    GLuint tb[2] = {texture(GL_RGBA32F, (GLsizei)w, (GLsizei)h, GL_RGBA, d4),
-                    texture(GL_RGBA32F, (GLsizei)w, (GLsizei)h, GL_RGBA, NULL)};
-    GLuint tc = texture(GL_RGBA32F, (GLsizei)w, (GLsizei)h, GL_RGBA, NULL);
-    GLuint fbo[2], vao, prog = program();
-    glGenFramebuffers(2, fbo);
-    glGenVertexArrays(1, &vao);
-    GLuint targets[2] = {tb[1], tc};
-    for (int i = 0; i < 2; i++) {
-        glBindFramebuffer(GL_FRAMEBUFFER, fbo[i]);
-        glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, targets[i], 0);
-    }
-    glUseProgram(prog);
-    glUniform1i(glGetUniformLocation(prog, "u_f"), 0);
-    glUniform1i(glGetUniformLocation(prog, "u_b"), 1);
-    glUniform1i(glGetUniformLocation(prog, "u_d"), 2);
-    glUniform1i(glGetUniformLocation(prog, "u_rho"), 3);
-    glUniform1i(glGetUniformLocation(prog, "u_n"), (GLint)n);
-    glUniform1i(glGetUniformLocation(prog, "u_w"), (GLint)w);
-    glBindVertexArray(vao);
-    glViewport(0, 0, (GLsizei)w, (GLsizei)h);
-    glActiveTexture(GL_TEXTURE0);
-    glBindTexture(GL_TEXTURE_2D, tf);
-    glActiveTexture(GL_TEXTURE2);
-    glBindTexture(GL_TEXTURE_2D, td);
-    glActiveTexture(GL_TEXTURE3);
-    glBindTexture(GL_TEXTURE_2D, tr);
     double *t = malloc(sizeof(double) * (size_t)(frames + 1));
-    for (int f = 0; f <= frames; f++) {
-        glFinish();
+    for (int f = 0; t && f <= frames; f++) {
         double t0 = now_s();
-        /* B0 = D (tb[0]); bounce 1 -> tb[1], bounce 2 -> tc, bounce 3 -> tb[1]. */
-        const GLuint src[3] = {tb[0], tb[1], tc};
-        const GLuint dst_fbo[3] = {fbo[0], fbo[1], fbo[0]};
-        for (int b = 0; b < 3; b++) {
-            glBindFramebuffer(GL_FRAMEBUFFER, dst_fbo[b]);
-            glActiveTexture(GL_TEXTURE1);
-            glBindTexture(GL_TEXTURE_2D, src[b]);
-            glDrawArrays(GL_TRIANGLES, 0, 3);
-        }
-        glFinish();
+        if (radm_classical_gl_solve(cl, direct, NULL, 3, &err) != RADM_OK) break;
         t[f] = now_s() - t0;
     }
-    double ms = median(t + 1, frames) * 1e3;
-    *bytes = (size_t)n * n * 4 + (size_t)w * h * 16 * 5;
-    glBindFramebuffer(GL_FRAMEBUFFER, 0);
-    glDeleteFramebuffers(2, fbo);
-    glDeleteVertexArrays(1, &vao);
-    glDeleteProgram(prog);
-    GLuint all[6] = {tf, td, tr, tb[0], tb[1], tc};
-    glDeleteTextures(6, all);
+    double ms = t ? median(t + 1, frames) * 1e3 : -1.0;
+    *bytes = radm_classical_gl_bytes(cl);
+    radm_classical_gl_destroy(cl);
     free(t);
-    free(d4);
-    free(rho4);
     return ms;
 }
 
