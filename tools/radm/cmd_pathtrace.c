@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "cli.h"
+#include "cli_scene.h"
 #include "json.h"
 #include "progress.h"
 #include "radm/image.h"
@@ -92,20 +93,10 @@ static int run(int argc, char **argv)
     radm_error err;
     memset(&err, 0, sizeof err);
     radm_scene *scene = NULL;
-    radm_scene_load_options lo = {quiet, 0};
-    if (radm_scene_load(in, &lo, &scene, &err) != RADM_OK)
-        return radm_cli_report(cmd, &err);
-    if (camera_given && (scene->camera_count == 0 || (uint32_t)camera >= scene->camera_count)) {
-        radm_cli_errorf(cmd, "%s: /cameras: camera %ld does not exist (the scene has %u)", in,
-                        camera, scene->camera_count);
-        radm_scene_free(scene);
-        return RADM_EXIT_REJECTED;
-    }
-    const size_t n = (size_t)width * (size_t)height * 3;
-    float *rgb = malloc(sizeof(float) * n);
+    int status = radm_cli_load_scene(cmd, in, quiet, camera_given, camera, &scene);
+    if (status != RADM_EXIT_OK) return status;
+    float *rgb = radm_cli_image_alloc(cmd, width, height);
     if (!rgb) {
-        radm_cli_errorf(cmd, "out of memory for a %ldx%ld image (%zu bytes)", width, height,
-                        sizeof(float) * n);
         radm_scene_free(scene);
         return RADM_EXIT_RESOURCES;
     }
