@@ -294,6 +294,8 @@ static int run(int argc, char **argv)
     rc = radm_pipeline_run(scene, &po, &res, &err);
     if (ps.stage[0]) radm_progress_end(&ps.p);
     if (rc != RADM_OK) {
+        /* the libraries know no path: a failure while baking is this input's */
+        if (!err.file[0]) snprintf(err.file, sizeof err.file, "%s", in);
         int status = radm_cli_report("bake", &err);
         radm_pipeline_result_free(&res);
         radm_scene_free(scene);
