@@ -11,9 +11,12 @@ endmacro()
 find_package(Threads REQUIRED)
 
 if(RADM_BUILD_GL OR RADM_BUILD_TOOLS)
-  find_package(OpenGL QUIET COMPONENTS OpenGL EGL)
-  if(NOT TARGET OpenGL::GL AND NOT TARGET OpenGL::OpenGL)
-    radm_missing("OpenGL headers (GL/gl.h)" "libgl-dev")
+  # The runtime and the tools take GL's entry points through a
+  # getProcAddress, so they need the Khronos headers only, not a GL library
+  # (FindOpenGL would also demand GLVND's libOpenGL.so: libopengl-dev).
+  find_path(RADM_GLCOREARB_INCLUDE_DIR GL/glcorearb.h)
+  if(NOT RADM_GLCOREARB_INCLUDE_DIR)
+    radm_missing("OpenGL headers (GL/glcorearb.h)" "libgl-dev")
   endif()
 endif()
 

@@ -8,6 +8,7 @@ if(RADM_RUNTIME_SOURCES)
     $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
   target_link_libraries(radm_gl PUBLIC radm PRIVATE Threads::Threads m)
+  target_include_directories(radm_gl PRIVATE ${RADM_GLCOREARB_INCLUDE_DIR})
   radm_defaults(radm_gl)
   install(TARGETS radm_gl EXPORT radmTargets
           ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}

@@ -14,7 +14,9 @@ DEBIAN_PACKAGES=(
   libembree-dev
   libopenblas-dev
   libsquish-dev
-  libgl-dev libepoxy-dev libegl-dev libegl-mesa0 libgl1-mesa-dri libglfw3-dev
+  libgl-dev libegl-dev              # GL/glcorearb.h, EGL/egl.h (+ GLVND libGL, libEGL)
+  libegl-mesa0 libglx-mesa0 libgl1-mesa-dri  # Mesa: llvmpipe behind EGL and GLX
+  libepoxy-dev libglfw3-dev
   xvfb xauth
   assimp-testmodels                 # real (and broken) glTF files for import tests
   python3                           # the reference decoder from the spec
@@ -42,7 +44,7 @@ else
   echo "setup: all Debian packages present" >&2
 fi
 
-# npm packages for the tests (gltf-validator, @gltf-transform/cli), pinned by
+# npm packages for the tests (gltf-validator, @gltf-transform/cli, ajv), pinned by
 # tools/node/package-lock.json, installed into the project folder.
 if [ ! -d tools/node/node_modules/gltf-validator ] || \
    [ tools/node/package-lock.json -nt tools/node/node_modules/.package-lock.json ]; then
@@ -51,3 +53,8 @@ if [ ! -d tools/node/node_modules/gltf-validator ] || \
 else
   echo "setup: npm packages present" >&2
 fi
+# Every pinned package must run on this node (Debian 12's is 18.20.4).
+node tools/node/check-engines.cjs "$(node --version | sed 's/^v//')" >&2 || {
+  echo "setup: an npm package in tools/node/package-lock.json does not run on node $(node --version)" >&2
+  exit 1
+}

@@ -3,6 +3,13 @@
 add_library(radm_test_harness INTERFACE)
 target_include_directories(radm_test_harness INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/harness)
 set(RADM_TEST_DATA ${CMAKE_CURRENT_SOURCE_DIR}/data)
+# Python 3 (standard library only) drives the end-to-end suites and the
+# spec's reference decoder: no tests without it, rather than fewer.
+find_package(Python3 COMPONENTS Interpreter)
+if(NOT Python3_Interpreter_FOUND)
+  message(FATAL_ERROR "radm: python3 not found (the tests need it). Install the Debian package "
+                      "'python3' (apt-get install python3) or run: bash scripts/setup.sh")
+endif()
 set(RADM_SOURCE_ROOT ${PROJECT_SOURCE_DIR})
 # Where tests/fixtures bakes the files other areas share (set before any
 # area is read, so each can name them whatever the folder order).
@@ -22,6 +29,9 @@ function(radm_add_test name)
     RADM_BINARY_ROOT="${PROJECT_BINARY_DIR}")
   radm_defaults(${name})
   add_test(NAME ${name} COMMAND ${name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  # 77: an optional tool was missing outside CI (check.h REQUIRE); under
+  # CI=true the same test fails instead.
+  set_tests_properties(${name} PROPERTIES SKIP_RETURN_CODE 77)
   if(T_LABELS)
     set_tests_properties(${name} PROPERTIES LABELS "${T_LABELS}")
   endif()

@@ -5,25 +5,18 @@
 if(NOT TARGET radm_tool OR NOT TARGET radm_scenegen)
   return()
 endif()
-find_package(Python3 COMPONENTS Interpreter)
-if(NOT Python3_Interpreter_FOUND)
-  message(STATUS "tests/bake_cli: no python3, bake CLI tests not run")
-  return()
-endif()
 
 set(BAKE_CLI_CMD ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/bake_cli.py
     --radm $<TARGET_FILE:radm_tool> --scenegen $<TARGET_FILE:radm_scenegen>)
-# The Khronos glTF-Validator (tools/node, installed by scripts/setup.sh) when
-# present; the validate case runs without it otherwise.
+# The Khronos glTF-Validator (tools/node) and Debian's assimp-testmodels,
+# both installed by scripts/setup.sh. bake_cli.py checks for them when it
+# runs: missing is a failure under CI=true and "Skipped" (77) elsewhere.
 find_program(RADM_NODE node)
-set(BAKE_CLI_NODE_DIR ${PROJECT_SOURCE_DIR}/tools/node)
-if(RADM_NODE AND EXISTS ${BAKE_CLI_NODE_DIR}/node_modules/gltf-validator)
-  list(APPEND BAKE_CLI_CMD --node ${RADM_NODE} --validator ${BAKE_CLI_NODE_DIR}/validate.mjs)
+if(NOT RADM_NODE)
+  set(RADM_NODE node)
 endif()
-# Malformed glTF files from Debian's assimp-testmodels, when installed.
-if(EXISTS /usr/share/assimp/models/glTF2)
-  list(APPEND BAKE_CLI_CMD --assimp-models /usr/share/assimp/models/glTF2)
-endif()
+list(APPEND BAKE_CLI_CMD --node ${RADM_NODE} --validator ${PROJECT_SOURCE_DIR}/tools/node/validate.mjs
+     --assimp-models /usr/share/assimp/models/glTF2)
 
 # Over ~15 s on the 2-core machine (Release, under load; each radm start
 # costs ~0.5 s) is labelled slow: usage 17 s, leaveout 19 s, validate 17 s;
@@ -36,5 +29,5 @@ foreach(case usage input memory json threads leaveout tiles validate inf generat
   if(case IN_LIST BAKE_CLI_SLOW)
     list(APPEND labels slow)
   endif()
-  set_tests_properties(bake_cli_${case} PROPERTIES LABELS "${labels}" TIMEOUT 300)
+  set_tests_properties(bake_cli_${case} PROPERTIES LABELS "${labels}" TIMEOUT 300 SKIP_RETURN_CODE 77)
 endforeach()

@@ -26,6 +26,22 @@ class Failure(Exception):
     pass
 
 
+SKIPPED = []
+
+
+def require(present, what, hint):
+    """An optional tool: True when present. Missing under CI=true is a
+    failure naming the install hint; elsewhere the case goes on without that
+    part and the program exits 77 at the end (ctest: "Skipped")."""
+    if present:
+        return True
+    if os.environ.get("CI") == "true":
+        raise Failure("%s not found (CI=true: a missing tool fails the test): %s" % (what, hint))
+    print("SKIP: %s not found: %s" % (what, hint))
+    SKIPPED.append(what)
+    return False
+
+
 def check(cond, what):
     if not cond:
         raise Failure(what)
@@ -128,14 +144,14 @@ def case_input():
     _, err = run(1, A.radm, "bake", CORNELL, "-o", w("no-dir", "u.gltf"), "--patches", "150")
     check("no-dir" in err, "unwritable output: %s" % err)
     n = 0
-    if A.assimp_models and os.path.isdir(A.assimp_models):
+    if require(A.assimp_models and os.path.isdir(A.assimp_models), A.assimp_models or "assimp-testmodels",
+               "apt-get install assimp-testmodels, or run bash scripts/setup.sh"):
         for rel in ("IndexOutOfRange/IndexOutOfRange.gltf", "IndexOutOfRange/AllIndicesOutOfRange.gltf",
                     "MissingBin/BoxTextured.gltf", "RecursiveNodes/RecursiveNodes.gltf",
                     "wrongTypes/badArray.gltf", "wrongTypes/badObject.gltf", "wrongTypes/badString.gltf",
                     "BoxWithInfinites-glTF-Binary/BoxWithInfinites.glb"):
             path = os.path.join(A.assimp_models, rel)
-            if not os.path.exists(path):
-                continue
+            check(os.path.exists(path), "%s is missing from assimp-testmodels" % path)
             _, err = run(1, A.radm, "bake", path, "-o", "u.gltf")
             # The file, and the place: a JSON pointer or the missing buffer.
             place = "BoxTextured0.bin" if rel.startswith("MissingBin") else ": /"
@@ -279,7 +295,12 @@ def case_validate():
     bake("cb.gltf", "baked.gltf", "--patches", "300")
     run(0, A.scenegen, "cornell", "-o", "cbglb.glb")
     bake("cbglb.glb", "bakedb.glb", "--patches", "150")   # not baked.glb: it would share baked.radm
-    if A.node and A.validator:
+    have = require(A.node and shutil.which(A.node), A.node or "node",
+                   "apt-get install nodejs npm, or run bash scripts/setup.sh")
+    have = have and require(A.validator and os.path.isfile(A.validator) and
+                            os.path.isdir(os.path.join(os.path.dirname(A.validator), "node_modules", "gltf-validator")),
+                            "tools/node/node_modules/gltf-validator", "run bash scripts/setup.sh (npm ci in tools/node)")
+    if have:
         for f in ("baked.gltf", "bakedb.glb"):
             out, _ = run(0, A.node, A.validator, f)
             check("0 errors, 0 warnings" in out, "Khronos validator on %s: %s" % (f, out))
@@ -308,7 +329,7 @@ def case_validate():
     _, err = run(1, A.radm, "validate", "damaged.radm")
     check("damaged.radm" in err, "damaged .radm: %s" % err)
     print("validate: Khronos %s; radm validate ok; refused without the .radm: %s"
-          % ("ran" if A.node and A.validator else "not available", moved))
+          % ("ran" if have else "not available", moved))
 
 
 def case_inf():
@@ -374,6 +395,9 @@ def main():
     except Failure as e:
         print("FAIL %s: %s" % (A.case, e), file=sys.stderr)
         return 1
+    if SKIPPED:
+        print("SKIP %s: passed without %s" % (A.case, ", ".join(SKIPPED)))
+        return 77
     print("PASS %s" % A.case)
     return 0
 

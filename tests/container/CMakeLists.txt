@@ -21,32 +21,29 @@ add_test(NAME container_fuzz_replay
 set_tests_properties(container_fuzz_replay PROPERTIES LABELS container)
 
 # The reference decoder (Python 3, standard library only) against the library.
-find_package(Python3 COMPONENTS Interpreter)
-if(Python3_Interpreter_FOUND)
-  radm_add_test(test_container_reference SOURCES test_container_reference.c
-                LIBS radm_container_testkit radm LABELS container)
-  target_compile_definitions(test_container_reference PRIVATE
-    RADM_PYTHON="${Python3_EXECUTABLE}"
-    RADM_REFERENCE="${PROJECT_SOURCE_DIR}/formats/radm/reference/radm_ref.py")
-  if(RADM_FIXTURE_DIR)
-    set_tests_properties(test_container_reference PROPERTIES FIXTURES_REQUIRED cornell_small
-      ENVIRONMENT "RADM_REFERENCE_TEST_FILE=${RADM_FIXTURE_DIR}/cornell-small.radm")
-  endif()
-  # The reference's own verdict on every golden file (0 valid, 1 rejected).
-  file(GLOB RADM_GOLDEN_FILES CONFIGURE_DEPENDS ${RADM_TEST_DATA}/radm/*.radm)
-  foreach(f ${RADM_GOLDEN_FILES})
-    get_filename_component(stem ${f} NAME_WE)
-    set(want 1)
-    if(stem MATCHES "^valid_|^worked_example")
-      set(want 0)
-    endif()
-    add_test(NAME container_ref_verdict_${stem}
-             COMMAND ${CMAKE_COMMAND} -DCMD=${Python3_EXECUTABLE}
-                     -DARGS=${PROJECT_SOURCE_DIR}/formats/radm/reference/radm_ref.py|check|${f}
-                     -DWANT=${want} -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
-    set_tests_properties(container_ref_verdict_${stem} PROPERTIES LABELS container)
-  endforeach()
+radm_add_test(test_container_reference SOURCES test_container_reference.c
+              LIBS radm_container_testkit radm LABELS container)
+target_compile_definitions(test_container_reference PRIVATE
+  RADM_PYTHON="${Python3_EXECUTABLE}"
+  RADM_REFERENCE="${PROJECT_SOURCE_DIR}/formats/radm/reference/radm_ref.py")
+if(RADM_FIXTURE_DIR)
+  set_tests_properties(test_container_reference PROPERTIES FIXTURES_REQUIRED cornell_small
+    ENVIRONMENT "RADM_REFERENCE_TEST_FILE=${RADM_FIXTURE_DIR}/cornell-small.radm")
 endif()
+# The reference's own verdict on every golden file (0 valid, 1 rejected).
+file(GLOB RADM_GOLDEN_FILES CONFIGURE_DEPENDS ${RADM_TEST_DATA}/radm/*.radm)
+foreach(f ${RADM_GOLDEN_FILES})
+  get_filename_component(stem ${f} NAME_WE)
+  set(want 1)
+  if(stem MATCHES "^valid_|^worked_example")
+    set(want 0)
+  endif()
+  add_test(NAME container_ref_verdict_${stem}
+           COMMAND ${CMAKE_COMMAND} -DCMD=${Python3_EXECUTABLE}
+                   -DARGS=${PROJECT_SOURCE_DIR}/formats/radm/reference/radm_ref.py|check|${f}
+                   -DWANT=${want} -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
+  set_tests_properties(container_ref_verdict_${stem} PROPERTIES LABELS container)
+endforeach()
 
 # `radm validate` exit codes on the golden files, and `radm info --json`.
 if(TARGET radm_tool)

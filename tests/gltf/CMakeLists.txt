@@ -28,18 +28,32 @@ radm_add_test(gltf_import SOURCES test_gltf_import.c LIBS radm_gltf radm LABELS 
 set(ASSIMP_GLTF /usr/share/assimp/models/glTF2)
 set(GLTF_NODE_DIR ${PROJECT_SOURCE_DIR}/tools/node)
 find_program(RADM_NODE node)
+if(NOT RADM_NODE)
+  set(RADM_NODE node) # require.sh reports it missing at test time
+endif()
+# The optional tools, checked when the test runs (tests/harness/require.sh):
+# a failure under CI=true, "Skipped" elsewhere; the tests always exist.
+set(REQUIRE sh ${PROJECT_SOURCE_DIR}/tests/harness/require.sh)
+set(NPM_HINT "run bash scripts/setup.sh (Debian nodejs + npm, then npm ci in tools/node)")
+set(REQUIRE_NODE -c ${RADM_NODE} "${NPM_HINT}")
+set(REQUIRE_ASSIMP -p ${ASSIMP_GLTF} "apt-get install assimp-testmodels, or run bash scripts/setup.sh")
 
 # A Draco copy of the Cornell box, made by glTF-Transform in the test set-up
 # (the fixture), imported by gltf_import's test_cornell_draco.
-if(RADM_NODE AND EXISTS ${GLTF_NODE_DIR}/node_modules/.bin/gltf-transform
-   AND EXISTS ${PROJECT_SOURCE_DIR}/examples/cornell/cornell.gltf)
-  add_test(NAME gltf_cornell_draco_make
-           COMMAND ${GLTF_NODE_DIR}/node_modules/.bin/gltf-transform draco
-                   ${PROJECT_SOURCE_DIR}/examples/cornell/cornell.gltf
-                   ${CMAKE_CURRENT_BINARY_DIR}/cornell-draco.gltf)
-  set_tests_properties(gltf_cornell_draco_make PROPERTIES FIXTURES_SETUP gltf_cornell_draco LABELS gltf)
-  set_tests_properties(gltf_import PROPERTIES FIXTURES_REQUIRED gltf_cornell_draco)
-endif()
+add_test(NAME gltf_cornell_draco_make
+         COMMAND ${REQUIRE} ${REQUIRE_NODE} -p ${GLTF_NODE_DIR}/node_modules/.bin/gltf-transform "${NPM_HINT}" --
+                 ${RADM_NODE} ${GLTF_NODE_DIR}/node_modules/.bin/gltf-transform draco
+                 ${PROJECT_SOURCE_DIR}/examples/cornell/cornell.gltf
+                 ${CMAKE_CURRENT_BINARY_DIR}/cornell-draco.gltf)
+set_tests_properties(gltf_cornell_draco_make PROPERTIES FIXTURES_SETUP gltf_cornell_draco LABELS gltf
+                     SKIP_RETURN_CODE 77)
+set_tests_properties(gltf_import PROPERTIES FIXTURES_REQUIRED gltf_cornell_draco)
+
+# The npm packages' engines admit Debian 12's Node.js (tools/node/check-engines.cjs).
+add_test(NAME npm_engines
+         COMMAND ${REQUIRE} ${REQUIRE_NODE} -p ${GLTF_NODE_DIR}/node_modules/semver "${NPM_HINT}" --
+                 ${RADM_NODE} ${GLTF_NODE_DIR}/check-engines.cjs)
+set_tests_properties(npm_engines PROPERTIES LABELS gltf SKIP_RETURN_CODE 77)
 
 # The baked-glTF writer and the extension checks (radm_validate_gltf lives in
 # tools/radm/gltf_cli.c; it is compiled into this test with the CLI helpers).
@@ -48,25 +62,23 @@ if(TARGET radm_cli)
                 LIBS radm_gltf radm_cli radm LABELS gltf TIMEOUT 120)
   target_include_directories(gltf_write PRIVATE ${PROJECT_SOURCE_DIR}/tools/radm)
   set_tests_properties(gltf_write PROPERTIES FIXTURES_SETUP gltf_baked)
-  if(RADM_NODE AND EXISTS ${GLTF_NODE_DIR}/validate.mjs AND EXISTS ${GLTF_NODE_DIR}/node_modules/gltf-validator)
-    # The Khronos validator on what gltf_write wrote: zero errors, zero warnings.
-    add_test(NAME gltf_write_validator
-             COMMAND ${RADM_NODE} ${GLTF_NODE_DIR}/validate.mjs
-                     ${CMAKE_CURRENT_BINARY_DIR}/baked/cornell-baked.gltf
-                     ${CMAKE_CURRENT_BINARY_DIR}/baked/box-baked.glb
-                     ${CMAKE_CURRENT_BINARY_DIR}/baked/box-embedded.glb)
-    # The extension's JSON schema (ajv) on its example and on what was written.
-    if(EXISTS ${GLTF_NODE_DIR}/node_modules/ajv)
-      add_test(NAME gltf_extension_schema
-               COMMAND ${RADM_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/schema_check.cjs
-                       ${PROJECT_SOURCE_DIR}/formats/gltf/extension/RADM_radiosity_transfer/schema
-                       ${GLTF_NODE_DIR}/node_modules
-                       ${CMAKE_CURRENT_BINARY_DIR}/baked/box-baked.gltf
-                       ${CMAKE_CURRENT_BINARY_DIR}/baked/box-embedded.glb)
-      set_tests_properties(gltf_extension_schema PROPERTIES FIXTURES_REQUIRED gltf_baked LABELS gltf)
-    endif()
-    set_tests_properties(gltf_write_validator PROPERTIES FIXTURES_REQUIRED gltf_baked LABELS gltf)
-  endif()
+  # The Khronos validator on what gltf_write wrote: zero errors, zero warnings.
+  add_test(NAME gltf_write_validator
+           COMMAND ${REQUIRE} ${REQUIRE_NODE} -p ${GLTF_NODE_DIR}/node_modules/gltf-validator "${NPM_HINT}" --
+                   ${RADM_NODE} ${GLTF_NODE_DIR}/validate.mjs
+                   ${CMAKE_CURRENT_BINARY_DIR}/baked/cornell-baked.gltf
+                   ${CMAKE_CURRENT_BINARY_DIR}/baked/box-baked.glb
+                   ${CMAKE_CURRENT_BINARY_DIR}/baked/box-embedded.glb)
+  # The extension's JSON schema (ajv) on its example and on what was written.
+  add_test(NAME gltf_extension_schema
+           COMMAND ${REQUIRE} ${REQUIRE_NODE} -p ${GLTF_NODE_DIR}/node_modules/ajv "${NPM_HINT}" --
+                   ${RADM_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/schema_check.cjs
+                   ${PROJECT_SOURCE_DIR}/formats/gltf/extension/RADM_radiosity_transfer/schema
+                   ${GLTF_NODE_DIR}/node_modules
+                   ${CMAKE_CURRENT_BINARY_DIR}/baked/box-baked.gltf
+                   ${CMAKE_CURRENT_BINARY_DIR}/baked/box-embedded.glb)
+  set_tests_properties(gltf_write_validator gltf_extension_schema PROPERTIES
+                       FIXTURES_REQUIRED gltf_baked LABELS gltf SKIP_RETURN_CODE 77)
 endif()
 
 # `radm info` on the assimp files: right counts for the valid ones, exit 1
@@ -81,15 +93,15 @@ if(TARGET radm_tool)
                 wrongTypes/badArray.gltf wrongTypes/badUint.gltf)
       string(REGEX REPLACE "[/.]" "_" tname ${bad})
       add_test(NAME gltf_info_rejects_${tname}
-               COMMAND ${CMAKE_COMMAND} -DRADM=$<TARGET_FILE:radm_tool> -DFILE=${ASSIMP_GLTF}/${bad}
+               COMMAND ${REQUIRE} ${REQUIRE_ASSIMP} -- ${CMAKE_COMMAND} -DRADM=$<TARGET_FILE:radm_tool> -DFILE=${ASSIMP_GLTF}/${bad}
                        -P ${CMAKE_CURRENT_SOURCE_DIR}/info_rejects.cmake)
-      set_tests_properties(gltf_info_rejects_${tname} PROPERTIES LABELS gltf)
+      set_tests_properties(gltf_info_rejects_${tname} PROPERTIES LABELS gltf SKIP_RETURN_CODE 77)
     endforeach()
     add_test(NAME gltf_info_box_json
-             COMMAND ${CMAKE_COMMAND} -DRADM=$<TARGET_FILE:radm_tool>
+             COMMAND ${REQUIRE} ${REQUIRE_ASSIMP} -- ${CMAKE_COMMAND} -DRADM=$<TARGET_FILE:radm_tool>
                      -DFILE=${ASSIMP_GLTF}/BoxTextured-glTF-Binary/BoxTextured.glb
                      -P ${CMAKE_CURRENT_SOURCE_DIR}/info_box.cmake)
-    set_tests_properties(gltf_info_box_json PROPERTIES LABELS gltf)
+    set_tests_properties(gltf_info_box_json PROPERTIES LABELS gltf SKIP_RETURN_CODE 77)
     if(TARGET gltf_write)
       # The baked Cornell box when examples/cornell exists, else the box.
       if(EXISTS ${PROJECT_SOURCE_DIR}/examples/cornell/cornell.gltf)

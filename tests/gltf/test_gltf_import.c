@@ -12,6 +12,7 @@
 #include "radm/scene.h"
 
 #define ASSIMP "/usr/share/assimp/models/glTF2/"
+#define ASSIMP_HINT "apt-get install assimp-testmodels, or run bash scripts/setup.sh"
 
 static int file_exists(const char *path)
 {
@@ -129,6 +130,7 @@ static void check_box(const char *path)
 
 static void test_box_textured_three_forms(void)
 {
+    if (!REQUIRE(file_exists(ASSIMP), ASSIMP, ASSIMP_HINT)) return;
     check_box(ASSIMP "BoxTextured-glTF/BoxTextured.gltf");
     check_box(ASSIMP "BoxTextured-glTF-Binary/BoxTextured.glb");
     check_box(ASSIMP "BoxTextured-glTF-Embedded/BoxTextured.gltf");
@@ -141,6 +143,7 @@ static void test_box_textured_three_forms(void)
  * instanced). */
 static void test_2cylinder_engine(void)
 {
+    if (!REQUIRE(file_exists(ASSIMP), ASSIMP, ASSIMP_HINT)) return;
     radm_error err;
     radm_scene *s = load(ASSIMP "2CylinderEngine-glTF-Binary/2CylinderEngine.glb", &err);
     CHECK_MSG(s != NULL, "%s", err.message);
@@ -177,6 +180,7 @@ static void test_2cylinder_engine(void)
 
 static void test_cameras_and_texture_transform_files(void)
 {
+    if (!REQUIRE(file_exists(ASSIMP), ASSIMP, ASSIMP_HINT)) return;
     radm_error err;
     radm_scene *s = load(ASSIMP "cameras/Cameras.gltf", &err);
     CHECK_MSG(s != NULL, "%s", err.message);
@@ -212,6 +216,7 @@ static void expect_reject(const char *path, radm_result code_or_zero)
 
 static void test_assimp_broken_files(void)
 {
+    if (!REQUIRE(file_exists(ASSIMP), ASSIMP, ASSIMP_HINT)) return;
     expect_reject(ASSIMP "IndexOutOfRange/IndexOutOfRange.gltf", RADM_ERROR_MALFORMED);
     expect_reject(ASSIMP "IndexOutOfRange/AllIndicesOutOfRange.gltf", RADM_ERROR_MALFORMED);
     expect_reject(ASSIMP "MissingBin/BoxTextured.gltf", 0);
@@ -672,15 +677,16 @@ static void test_lights_punctual(void)
     radm_scene_free(s);
 }
 
-/* The Cornell box (examples/cornell) and its Draco copy, when both exist. */
+/* The Cornell box (examples/cornell) and its Draco copy (the
+ * gltf_cornell_draco_make fixture, which needs node and glTF-Transform). */
 static void test_cornell_draco(void)
 {
     const char *plain = RADM_SOURCE_ROOT "/examples/cornell/cornell.gltf";
     const char *draco = RADM_BINARY_ROOT "/tests/gltf/cornell-draco.gltf";
-    if (!file_exists(plain) || !file_exists(draco)) {
-        printf("cornell: %s or %s absent; skipped\n", plain, draco);
+    CHECK_MSG(file_exists(plain), "%s is missing from the source tree", plain);
+    if (!REQUIRE(file_exists(draco), draco,
+                 "made by the gltf_cornell_draco_make fixture (node + glTF-Transform: bash scripts/setup.sh)"))
         return;
-    }
     radm_error err;
     radm_scene *a = load(plain, &err);
     CHECK_MSG(a != NULL, "%s", err.message);

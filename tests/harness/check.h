@@ -21,6 +21,7 @@
 #include <string.h>
 
 static int radm_check_failures_;  /* failures in the current test */
+static int radm_check_skipped_;   /* tests that lacked an optional tool (see REQUIRE) */
 
 #define CHECK_FAIL_(...)                                                       \
     do {                                                                       \
@@ -80,6 +81,28 @@ static int radm_check_failures_;  /* failures in the current test */
         if (!(a_ <= b_)) CHECK_FAIL_("%s <= %s failed: %.9g > %.9g", #a, #b, a_, b_); \
     } while (0)
 
+/* An optional tool or file a test needs (node, xvfb-run, a fixture another
+ * tool makes). Present: true. Missing: under CI=true it is a failure that
+ * prints the install hint; elsewhere the line says SKIP and the program
+ * exits 77 at the end (ctest's SKIP_RETURN_CODE: "Skipped", never "Passed").
+ *
+ *     if (!REQUIRE(access(xvfb, X_OK) == 0, xvfb, "apt-get install xvfb xauth")) return; */
+static inline int radm_require_(int present, const char *what, const char *hint, const char *file, int line)
+{
+    if (present) return 1;
+    const char *ci = getenv("CI");
+    if (ci && strcmp(ci, "true") == 0) {
+        fprintf(stderr, "%s:%d: %s not found (CI=true: a missing tool fails): %s\n", file, line,
+                what, hint);
+        radm_check_failures_++;
+    } else {
+        printf("SKIP: %s not found: %s\n", what, hint);
+        radm_check_skipped_++;
+    }
+    return 0;
+}
+#define REQUIRE(present, what, hint) radm_require_((present) ? 1 : 0, (what), (hint), __FILE__, __LINE__)
+
 typedef struct radm_test_case_ {
     const char *name;
     void (*fn)(void);
@@ -101,6 +124,10 @@ static int radm_run_tests_(const radm_test_case_ *tests, int count, int argc, ch
         }
     }
     printf("%d passed, %d failed\n", passed, failed);
+    if (!failed && radm_check_skipped_) {
+        printf("SKIP: %d checks lacked an optional tool (see above)\n", radm_check_skipped_);
+        return 77;
+    }
     return failed ? 1 : 0;
 }
 

@@ -112,10 +112,9 @@ static void test_classical_gl_matches_cpu(void)
     radm_gl_context *ctx = NULL;
     radm_error err;
     memset(&err, 0, sizeof err);
-    if (radm_gl_context_create(&ctx, &err) != RADM_OK) {
-        fprintf(stderr, "no GL context (%s): GL half skipped\n", err.message);
+    if (!REQUIRE(radm_gl_context_create(&ctx, &err) == RADM_OK, "a headless GL context",
+                 "Mesa's EGL and llvmpipe: apt-get install libegl-mesa0 libgl1-mesa-dri"))
         return;
-    }
     const uint32_t n = bake.patches.count;
     radm_classical_gl *g = NULL;
     CHECK_EQ_INT(radm_classical_gl_create(bake.F, n, albedo, &g, &err), RADM_OK);

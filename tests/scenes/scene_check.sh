@@ -16,21 +16,27 @@
 #   scene_check.sh status SCENEGEN SRCROOT OUTDIR CODE -- ARGS...
 #       runs SCENEGEN ARGS and expects exit status CODE.
 #
-# Exit 77 (ctest SKIP_RETURN_CODE) only when node or the npm packages are
-# missing: scripts/setup.sh installs both.
+# When node or the npm packages are missing (scripts/setup.sh installs both):
+# exit 1 under CI=true, where a missing tool is a failure; exit 77 (ctest
+# SKIP_RETURN_CODE, shown as "Skipped") elsewhere.
 set -u
 mode=$1 gen=$2 src=$3 out=$4
 shift 4
 
 fail() { echo "FAIL: $*" >&2; exit 1; }
 
+missing() {
+  if [ "${CI:-}" = "true" ]; then
+    echo "FAIL: $1 not found (CI=true: a missing tool fails the test): $2" >&2; exit 1
+  fi
+  echo "SKIP: $1 not found: $2"; exit 77
+}
+
 need_node() {
-  if ! command -v node >/dev/null 2>&1; then
-    echo "SKIP: node not found (scripts/setup.sh installs it)"; exit 77
-  fi
-  if [ ! -d "$src/tools/node/node_modules/gltf-validator" ]; then
-    echo "SKIP: $src/tools/node/node_modules/gltf-validator missing (run scripts/setup.sh)"; exit 77
-  fi
+  command -v node >/dev/null 2>&1 ||
+    missing node "apt-get install nodejs npm, or run bash scripts/setup.sh"
+  [ -d "$src/tools/node/node_modules/gltf-validator" ] ||
+    missing "$src/tools/node/node_modules/gltf-validator" "run bash scripts/setup.sh (npm ci in tools/node)"
 }
 
 case $mode in

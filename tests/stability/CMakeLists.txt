@@ -4,11 +4,6 @@
 if(NOT TARGET radm_tool OR NOT TARGET radm_scenegen OR NOT TARGET radm_test_imgdiff)
   return()
 endif()
-find_package(Python3 COMPONENTS Interpreter)
-if(NOT Python3_Interpreter_FOUND)
-  message(STATUS "tests/stability: no python3, stability suite not run")
-  return()
-endif()
 
 set(STABILITY_CMD ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/stability.py
     --radm $<TARGET_FILE:radm_tool> --scenegen $<TARGET_FILE:radm_scenegen>

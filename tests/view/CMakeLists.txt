@@ -1,6 +1,7 @@
 # `radm view` under a virtual X server (xvfb-run, Debian xvfb + xauth) with
 # Mesa's llvmpipe: screenshots of the baked Cornell box (the cornell_baked
-# fixture of tests/fixtures). Skipped (exit 77) where xvfb-run is missing.
+# fixture of tests/fixtures). Where xvfb-run is missing: a failure under
+# CI=true, "Skipped" (exit 77) elsewhere.
 if(NOT TARGET radm_tool OR NOT TARGET radm_image OR NOT TARGET PkgConfig::GLFW)
   return()
 endif()

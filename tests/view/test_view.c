@@ -3,8 +3,8 @@
  * (size, not blank, the red wall on the left and the green one on the
  * right), the light moving along its path changes the image, the GL and CPU
  * runtimes give the same picture, and the errors a user can meet (no display,
- * an unbaked scene, usage) exit with the documented status. Exits 77 (ctest
- * SKIP_RETURN_CODE) when xvfb-run is not installed. */
+ * an unbaked scene, usage) exit with the documented status. Without xvfb-run:
+ * a failure under CI=true, exit 77 (ctest "Skipped") elsewhere. */
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -79,10 +79,9 @@ static double mean_abs_diff(const image *a, const image *b)
 
 static void test_skip_without_xvfb(void)
 {
-    if (xvfb()[0] == 0 || access(xvfb(), X_OK) != 0) {
-        printf("SKIP: xvfb-run is not installed (Debian packages xvfb and xauth)\n");
-        exit(77);
-    }
+    if (!REQUIRE(xvfb()[0] != 0 && access(xvfb(), X_OK) == 0, "xvfb-run",
+                 "apt-get install xvfb xauth, or run bash scripts/setup.sh"))
+        exit(radm_check_failures_ ? 1 : 77);
 }
 
 static void test_screenshot_shows_the_box(void)

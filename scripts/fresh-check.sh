@@ -1,0 +1,130 @@
+#!/usr/bin/env bash
+# fresh-check.sh: proves the README's two commands on a clean Debian 12.
+#
+#   sudo bash scripts/fresh-check.sh [--keep] [--root DIR] [--mirror URL]
+#
+# Builds a minbase bookworm root with debootstrap (from Debian's packages,
+# nothing else), copies this tree into it (the files git tracks plus the
+# untracked ones it does not ignore: no build folders, no node_modules), and
+# runs inside it, as root, with no standard input and CI=true:
+#
+#   1. bash .ci/run          (scripts/test.sh: setup, build, every test)
+#   2. bash scripts/demo.sh  (the README's main job)
+#
+# printing the time of each and PASS or FAIL. Exit 0 only when both pass.
+# Too slow for every CI run (about 30 to 60 minutes on 2 cores, most of it
+# apt-get and the two test passes); run it before a change to setup.sh,
+# the CMake files or the npm pins lands. The root is removed at the end
+# unless --keep (then a second run reuses it: skip debootstrap, copy afresh).
+set -euo pipefail
+here=$(cd "$(dirname "$0")/.." && pwd)
+root=/var/tmp/radm-fresh-root
+mirror=http://deb.debian.org/debian
+keep=0
+while [ $# -gt 0 ]; do
+  case $1 in
+  --keep) keep=1; shift ;;
+  --root) root=$2; shift 2 ;;
+  --mirror) mirror=$2; shift 2 ;;
+  -h|--help) sed -n '2,19p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+  *) echo "fresh-check: unknown option $1 (try --help)" >&2; exit 2 ;;
+  esac
+done
+if [ "$(id -u)" -ne 0 ]; then
+  echo "fresh-check: needs root (debootstrap, chroot, mounts): sudo bash $0" >&2
+  exit 2
+fi
+if ! command -v debootstrap >/dev/null 2>&1; then
+  echo "fresh-check: installing debootstrap" >&2
+  DEBIAN_FRONTEND=noninteractive apt-get update -q </dev/null >&2
+  DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends debootstrap </dev/null >&2
+fi
+
+mounted=()
+cleanup() {
+  local m
+  for ((i = ${#mounted[@]} - 1; i >= 0; i--)); do
+    m=${mounted[$i]}
+    umount -l "$m" 2>/dev/null || true
+  done
+  if [ "$keep" -eq 0 ] && [ -d "$root" ]; then
+    rm -rf --one-file-system "$root"
+  fi
+}
+trap cleanup EXIT
+
+now() { date +%s; }
+t0=$(now)
+if [ ! -x "$root/usr/bin/apt-get" ]; then
+  rm -rf --one-file-system "$root"
+  mkdir -p "$root"
+  echo "fresh-check: debootstrap --variant=minbase bookworm $root" >&2
+  debootstrap --variant=minbase bookworm "$root" "$mirror" </dev/null >"$root.debootstrap.log" 2>&1 || {
+    tail -20 "$root.debootstrap.log" >&2
+    echo "fresh-check: debootstrap failed (log: $root.debootstrap.log)" >&2
+    exit 1
+  }
+fi
+# A Debian 12 install's usual sources: the release, its updates, security.
+cat >"$root/etc/apt/sources.list" <<EOF
+deb $mirror bookworm main
+deb $mirror bookworm-updates main
+deb http://deb.debian.org/debian-security bookworm-security main
+EOF
+cp /etc/resolv.conf "$root/etc/resolv.conf"
+for m in proc sys dev dev/pts; do
+  mkdir -p "$root/$m"
+  case $m in
+  proc) mount -t proc proc "$root/proc" ;;
+  sys) mount -t sysfs sys "$root/sys" ;;
+  dev) mount --bind /dev "$root/dev" ;;
+  dev/pts) mount --bind /dev/pts "$root/dev/pts" ;;
+  esac
+  mounted+=("$root/$m")
+done
+t_root=$(( $(now) - t0 ))
+
+# The tree as a clone would have it (tracked + untracked-not-ignored).
+rm -rf "$root/src"
+mkdir -p "$root/src/radm"
+if git -C "$here" rev-parse --git-dir >/dev/null 2>&1; then
+  (cd "$here" && git ls-files -z --cached --others --exclude-standard |
+     xargs -0 -r sh -c 'for f; do [ -e "$f" ] && printf "%s\0" "$f"; done' sh |
+     tar --null -T - -cf -) | tar -C "$root/src/radm" -xf -
+else
+  tar -C "$here" --exclude=./build --exclude=./build-asan --exclude=./tools/node/node_modules \
+      -cf - . | tar -C "$root/src/radm" -xf -
+fi
+echo "fresh-check: tree copied ($(du -sh "$root/src/radm" | cut -f1)) into $root/src/radm" >&2
+
+# Runs one command inside the root with a clean environment and no stdin.
+inside() {
+  chroot "$root" /usr/bin/env -i HOME=/root LANG=C.UTF-8 TERM=dumb CI=true \
+    PATH=/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin \
+    /bin/bash -c "cd /src/radm && $1" </dev/null
+}
+
+status=0
+step() {
+  local name=$1 cmd=$2 log t s rc
+  log="$root.$name.log"
+  t=$(now)
+  echo "fresh-check: $name: $cmd (log: $log)" >&2
+  set +e
+  inside "$cmd" >"$log" 2>&1
+  rc=$?
+  set -e
+  s=$(( $(now) - t ))
+  if [ $rc -eq 0 ]; then
+    printf 'fresh-check: %-10s PASS in %d s\n' "$name" "$s"
+  else
+    tail -40 "$log" >&2
+    printf 'fresh-check: %-10s FAIL (exit %d) in %d s; log: %s\n' "$name" "$rc" "$s" "$log"
+    status=1
+  fi
+}
+printf 'fresh-check: bookworm minbase root ready in %d s\n' "$t_root"
+step ci "bash .ci/run"
+step demo "bash scripts/demo.sh"
+printf 'fresh-check: total %d s\n' "$(( $(now) - t0 ))"
+exit $status
