@@ -1,4 +1,5 @@
-# radm_bake: voxel patches, form factors (Embree), transfer (OpenBLAS),
+# radm_bake: the voxel model (Embree: what each face sees), form factors,
+# transfer (OpenBLAS),
 # the float64 reference solver, and compression into the container.
 file(GLOB_RECURSE RADM_BAKE_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/src/*.c ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
@@ -17,7 +18,8 @@ if(RADM_BAKE_SOURCES)
   add_library(radm_bake STATIC ${RADM_BAKE_SOURCES})
   target_include_directories(radm_bake PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                              PRIVATE ${STB_DXT_INCLUDE_DIR})
-  target_link_libraries(radm_bake PUBLIC radm radm_gltf PRIVATE embree PkgConfig::OPENBLAS
+  # radm_gl: the CPU runtime, through which the pipeline measures the file it wrote
+  target_link_libraries(radm_bake PUBLIC radm radm_gltf radm_gl PRIVATE embree PkgConfig::OPENBLAS
                         PkgConfig::SQUISH Threads::Threads m)
   radm_defaults(radm_bake)
 endif()

@@ -72,6 +72,14 @@ deb $mirror bookworm-updates main
 deb http://deb.debian.org/debian-security bookworm-security main
 EOF
 cp /etc/resolv.conf "$root/etc/resolv.conf"
+# The network's own TLS trust (a proxy that re-signs https, as on the
+# development and CI machines): its extra CA certificates go into the root,
+# where Debian's ca-certificates (installed by setup.sh) picks them up. They
+# belong to the network, not to the project; nothing else is carried over.
+if ls /usr/local/share/ca-certificates/*.crt >/dev/null 2>&1; then
+  mkdir -p "$root/usr/local/share/ca-certificates"
+  cp /usr/local/share/ca-certificates/*.crt "$root/usr/local/share/ca-certificates/"
+fi
 for m in proc sys dev dev/pts; do
   mkdir -p "$root/$m"
   case $m in
@@ -98,8 +106,10 @@ fi
 echo "fresh-check: tree copied ($(du -sh "$root/src/radm" | cut -f1)) into $root/src/radm" >&2
 
 # Runs one command inside the root with a clean environment and no stdin.
+extra_env=()
+[ -n "${NODE_EXTRA_CA_CERTS:-}" ] && extra_env+=("NODE_EXTRA_CA_CERTS=$NODE_EXTRA_CA_CERTS")
 inside() {
-  chroot "$root" /usr/bin/env -i HOME=/root LANG=C.UTF-8 TERM=dumb CI=true \
+  chroot "$root" /usr/bin/env -i HOME=/root LANG=C.UTF-8 TERM=dumb CI=true "${extra_env[@]}" \
     PATH=/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin \
     /bin/bash -c "cd /src/radm && $1" </dev/null
 }

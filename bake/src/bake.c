@@ -9,7 +9,7 @@
 #include <time.h>
 #include <unistd.h>
 
-static double now_s(void)
+double radm_bake_clock(void)
 {
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
@@ -51,7 +51,7 @@ uint64_t radm_bake_bytes(uint32_t n, uint32_t triangles, int channels, const rad
     uint64_t bytes = nn * 4u;                                  /* F */
     bytes += radm_transfer_bytes(n, channels, &to);            /* T + work */
     bytes += (uint64_t)n * (sizeof(radm_bake_patch) + 512u);         /* patches, form-factor geometry */
-    bytes += (uint64_t)triangles * 256u;                       /* Embree's BVH and buffers */
+    bytes += (uint64_t)triangles * 128u;                       /* voxel pieces while voxelising */
     return bytes;
 }
 
@@ -102,7 +102,7 @@ typedef struct stage_clock {
 
 static void stage_begin(stage_clock *sc, const char *name)
 {
-    sc->t0 = now_s();
+    sc->t0 = radm_bake_clock();
     sc->c0 = cpu_s();
     if (sc->o->progress) sc->o->progress(sc->o->progress_user, name, 0.0);
 }
@@ -113,7 +113,7 @@ static void stage_end(stage_clock *sc, const char *name)
     if (r->stage_count < RADM_BAKE_MAX_STAGES) {
         radm_bake_stage *s = &r->stages[r->stage_count++];
         s->name = name;
-        s->seconds = now_s() - sc->t0;
+        s->seconds = radm_bake_clock() - sc->t0;
         s->cpu_seconds = cpu_s() - sc->c0;
         s->peak_rss = peak_rss();
         r->seconds_total += s->seconds;
@@ -125,16 +125,123 @@ typedef struct ff_progress {
     const radm_bake_options *o;
 } ff_progress;
 
-static void ff_progress_cb(void *user, double frac)
+static int cancelled(const radm_bake_options *o)
+{
+    return o->cancel && o->cancel(o->cancel_user);
+}
+
+static int ff_progress_cb(void *user, double frac)
 {
     ff_progress *p = user;
-    if (frac > 0 && frac < 1) p->o->progress(p->o->progress_user, "form factors", frac);
+    if (p->o->progress && frac > 0 && frac < 1) p->o->progress(p->o->progress_user, "form factors", frac);
+    return cancelled(p->o);
 }
+
+#define CHECK_CANCEL(o)                                                                                  \
+    do {                                                                                                 \
+        if (cancelled(o)) return radm_error_set(err, RADM_ERROR_CANCELLED, "", "bake", UINT64_MAX, "cancelled"); \
+    } while (0)
 
 static void tr_progress_cb(void *user, double frac)
 {
     ff_progress *p = user;
     if (frac > 0 && frac < 1) p->o->progress(p->o->progress_user, "transfer", frac);
+}
+
+const char *const radm_bake_plan_stages[6] = {"voxelise", "form factors", "transfer",
+                                               "analysis", "compress", "verify"};
+
+/* The cost model: seconds per unit of work measured with 2 threads on the
+ * 2-core development machine (docs/BENCHMARKS.md "Plan"), scaled by 2 /
+ * threads for the stages that run in parallel. */
+static void estimate(uint32_t n, uint32_t triangles, int channels, int bounces, int threads, double sec[6])
+{
+    const double N = n, N2 = N * N, N3 = N2 * N, k = 2.0 / (threads > 0 ? threads : 1);
+    const double flop = 1.3e-11; /* dense BLAS: 78 GFLOP/s */
+    sec[0] = 3e-6 * triangles + 2e-5 * N;
+    sec[1] = 9e-8 * N2 * k;
+    sec[2] = flop * 2.0 * N3 * channels * (bounces == RADM_BOUNCES_INF ? 1.0 : (double)(bounces > 1 ? bounces - 1 : 0)) * k;
+    sec[3] = 1.5e-7 * N2 * k;
+    sec[4] = 1.8e-7 * N2 * (channels == 1 ? 0.5 : 1.0) * k;
+    sec[5] = bounces == RADM_BOUNCES_INF ? 5e-9 * N2 * channels : flop * N3 * channels * k;
+}
+
+static double plan_total(const double sec[6])
+{
+    double t = 0;
+    for (int k = 0; k < 6; k++) t += sec[k];
+    return t;
+}
+
+radm_result radm_bake_plan_make(const radm_scene *scene, const radm_bake_options *opts, radm_bake_plan *plan,
+                                radm_error *err)
+{
+    memset(plan, 0, sizeof *plan);
+    radm_bake_options o = {0};
+    if (opts) o = *opts;
+    if (o.threads <= 0) o.threads = radm_cpu_count();
+    if (!scene) return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "plan", UINT64_MAX, "no scene");
+    plan->bounces = o.bounces ? o.bounces : RADM_BOUNCES_INF;
+    plan->bytes_available = radm_available_memory();
+    if (o.max_memory && o.max_memory < plan->bytes_available) plan->bytes_available = o.max_memory;
+    double bmin[3] = {1e300, 1e300, 1e300}, bmax[3] = {-1e300, -1e300, -1e300};
+    for (uint32_t t = 0; t < scene->triangle_count; t++) {
+        const float *p = scene->positions + 9 * (size_t)t;
+        for (int v = 0; v < 3; v++)
+            for (int d = 0; d < 3; d++) {
+                bmin[d] = fmin(bmin[d], p[3 * v + d]);
+                bmax[d] = fmax(bmax[d], p[3 * v + d]);
+            }
+        double e1[3] = {p[3] - p[0], p[4] - p[1], p[5] - p[2]}, e2[3] = {p[6] - p[0], p[7] - p[1], p[8] - p[2]};
+        double c0 = e1[1] * e2[2] - e1[2] * e2[1], c1 = e1[2] * e2[0] - e1[0] * e2[2], c2 = e1[0] * e2[1] - e1[1] * e2[0];
+        double a = 0.5 * sqrt(c0 * c0 + c1 * c1 + c2 * c2);
+        if (isfinite(a)) plan->surface_area += a;
+    }
+    for (int d = 0; d < 3; d++) plan->extent[d] = scene->triangle_count ? bmax[d] - bmin[d] : 0.0;
+    const int ch0 = o.force_rgb ? 3 : 1;
+    radm_patch_options po = {0};
+    radm_result r;
+    if (o.voxel_size > 0) {
+        plan->voxel_size = o.voxel_size;
+        plan->reason = "voxel";
+        r = radm_patches_count(scene, o.voxel_size, &po, &plan->patches, plan->dims, err);
+    } else {
+        uint32_t target = o.target_patches;
+        plan->reason = target ? "patches" : "default";
+        if (!target) {
+            /* the default: as many patches as memory and the time budget allow, up to the default */
+            target = RADM_BAKE_DEFAULT_PATCHES;
+            double sec[6];
+            while (target > 256) {
+                estimate(target, scene->triangle_count, 3, plan->bounces, o.threads, sec);
+                int mem_ok = radm_bake_bytes(target, scene->triangle_count, 3, &o) <= plan->bytes_available;
+                int time_ok = plan_total(sec) <= RADM_BAKE_TIME_BUDGET;
+                if (mem_ok && time_ok) break;
+                plan->reason = mem_ok ? "time" : "memory";
+                target = (uint32_t)(target * 0.8);
+            }
+        }
+        plan->target = target;
+        po.target_patches = target;
+        r = radm_patches_choose(scene, &po, &plan->voxel_size, &plan->patches, err);
+        if (r == RADM_OK && plan->voxel_size > 0)
+            r = radm_patches_count(scene, plan->voxel_size, &po, &plan->patches, plan->dims, err);
+    }
+    if (r != RADM_OK) return r;
+    /* the channels are known only after the materials are sampled: grey
+     * scenes are rare, plan for 3 unless forced or the scene is grey */
+    int grey = 1;
+    for (uint32_t m = 0; m < scene->material_count && grey; m++) {
+        const radm_material *mt = &scene->materials[m];
+        if (mt->albedo[0] != mt->albedo[1] || mt->albedo[0] != mt->albedo[2] || mt->albedo_texture.texture >= 0)
+            grey = 0;
+    }
+    plan->channels = (grey && !o.force_rgb) ? 1 : 3;
+    (void)ch0;
+    plan->bytes = radm_bake_bytes(plan->patches, scene->triangle_count, plan->channels, &o);
+    estimate(plan->patches, scene->triangle_count, plan->channels, plan->bounces, o.threads, plan->seconds);
+    plan->seconds_total = plan_total(plan->seconds);
+    return RADM_OK;
 }
 
 radm_result radm_bake_run(const radm_scene *scene, const radm_bake_options *opts,
@@ -148,12 +255,19 @@ radm_result radm_bake_run(const radm_scene *scene, const radm_bake_options *opts
         return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "bake", UINT64_MAX, "no scene");
     stage_clock sc = {out, &o, 0, 0};
     radm_result r;
+    if (!(o.voxel_size > 0) && !o.target_patches) {
+        /* the plan's default voxel size (memory and time allowing) */
+        radm_bake_plan pl;
+        r = radm_bake_plan_make(scene, &o, &pl, err);
+        if (r) return r;
+        o.voxel_size = pl.voxel_size;
+    }
 
     /* Guard before voxelising: the expected N is the target, or the surface
      * area over the voxel face area; refuse at once when even 80% of it would
      * not fit, instead of after minutes of work. */
     {
-        double expect = o.target_patches ? (double)o.target_patches : 1024.0;
+        double expect = o.target_patches ? (double)o.target_patches : (double)RADM_BAKE_DEFAULT_PATCHES;
         if (o.voxel_size > 0) {
             double area = 0;
             for (uint32_t t = 0; t < scene->triangle_count; t++) {
@@ -176,6 +290,7 @@ radm_result radm_bake_run(const radm_scene *scene, const radm_bake_options *opts
         }
     }
 
+    CHECK_CANCEL(&o);
     stage_begin(&sc, "voxelise");
     radm_patch_options po = {0};
     po.voxel_size = o.voxel_size;
@@ -190,15 +305,13 @@ radm_result radm_bake_run(const radm_scene *scene, const radm_bake_options *opts
                         &out->bytes_available, err);
     if (r) return r;
 
-    stage_begin(&sc, "embree");
+    CHECK_CANCEL(&o);
+    stage_begin(&sc, "form factors");
     radm_ff_options fo = {0};
     fo.quality = o.ff_quality;
     radm_ff_context *ctx = NULL;
     r = radm_ff_context_create(scene, &out->patches, &fo, &ctx, err);
-    stage_end(&sc, "embree");
     if (r) return r;
-
-    stage_begin(&sc, "form factors");
     out->F = malloc((n ? (size_t)n * n : 1) * sizeof(float));
     if (!out->F) {
         radm_ff_context_destroy(ctx);
@@ -206,12 +319,13 @@ radm_result radm_bake_run(const radm_scene *scene, const radm_bake_options *opts
                               "%zu bytes for F", (size_t)n * n * sizeof(float));
     }
     ff_progress fp = {&o};
-    r = radm_formfactor_compute(ctx, o.threads, out->F, &out->ff, o.progress ? ff_progress_cb : NULL,
+    r = radm_formfactor_compute(ctx, o.threads, out->F, &out->ff, (o.progress || o.cancel) ? ff_progress_cb : NULL,
                                 &fp, err);
     radm_ff_context_destroy(ctx);
     stage_end(&sc, "form factors");
     if (r) return r;
 
+    CHECK_CANCEL(&o);
     stage_begin(&sc, "transfer");
     radm_transfer_options to = {0};
     to.bounces = o.bounces;
@@ -226,6 +340,7 @@ radm_result radm_bake_run(const radm_scene *scene, const radm_bake_options *opts
     if (r) return r;
 
     if (!o.no_analysis) {
+        CHECK_CANCEL(&o);
         stage_begin(&sc, "analysis");
         radm_transfer *t = &out->transfer;
         r = radm_transfer_analyse(out->F, &out->patches, t->channels, t->bounces, o.threads,

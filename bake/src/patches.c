@@ -1,561 +1,806 @@
-/* Voxel patches: conservative clipping voxelisation of the triangles and the
- * reduction of the clipped pieces into one rectangle per (voxel, face). */
+/* The voxel model (radm/patches.h): the grid, occupancy, the reachable empty
+ * space, and one patch per face between an occupied voxel and a reachable one. */
 #include "radm/patches.h"
 
 #include "rtscene.h"
+#include "surface.h"
+#include "voxgrid.h"
 
 #include <float.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
-typedef struct piece_rec {
-    uint64_t key;          /* voxel linear index * 6 + axis code */
-    uint32_t tri, seq;     /* for a deterministic reduction order */
-    uint32_t part;         /* which side of a wall inside the voxel (see split_parts) */
-    double area;           /* voxel units^2 */
-    double cen[3];         /* centroid * area */
-    double nrm[3];         /* unit normal * area, oriented to the face side */
-    double alb[3], emi[3]; /* * area */
-    double qa[4], qc[4][3];/* per face quadrant: area and centroid * area */
-    double tmin[2], tmax[2];
-} piece_rec;
+#define DEFAULT_TARGET 4096u
+#define DEFAULT_MAX_DIM 4096u
+#define DEFAULT_MAX_VOXELS ((uint64_t)1 << 32)
 
-typedef struct rec_list {
-    piece_rec *v;
-    size_t n, cap;
-} rec_list;
+/* Weight of a back side against a front one in a face's albedo and point. */
+#define BACK_WEIGHT 1e-3
 
-static int rec_push(rec_list *l, const piece_rec *r)
+static const int8_t FACE_DIR[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+
+/* ---- the scene's extent and its axis-aligned planes ------------------------ */
+
+/* An axis-aligned single-sided surface, for the grid offset: the side its
+ * front faces and its coordinate along the axis. */
+typedef struct plane_rec {
+    double x, weight;
+    int axis, sign;
+} plane_rec;
+
+typedef struct scene_info {
+    double bmin[3], bmax[3];
+    double area;          /* one-sided surface area, m^2 */
+    plane_rec *planes;
+    size_t plane_count;
+} scene_info;
+
+static int plane_cmp(const void *a, const void *b)
 {
-    if (l->n == l->cap) {
-        size_t cap = l->cap ? l->cap * 2 : 1024;
-        piece_rec *v = realloc(l->v, cap * sizeof *v);
-        if (!v) return 0;
-        l->v = v;
-        l->cap = cap;
-    }
-    l->v[l->n++] = *r;
-    return 1;
-}
-
-static int rec_cmp(const void *a, const void *b)
-{
-    const piece_rec *x = a, *y = b;
-    if (x->key != y->key) return x->key < y->key ? -1 : 1;
-    if (x->part != y->part) return x->part < y->part ? -1 : 1;
-    if (x->tri != y->tri) return x->tri < y->tri ? -1 : 1;
-    if (x->seq != y->seq) return x->seq < y->seq ? -1 : 1;
+    const plane_rec *x = a, *y = b;
+    if (x->axis != y->axis) return x->axis - y->axis;
+    if (x->sign != y->sign) return x->sign - y->sign;
+    if (x->x != y->x) return x->x < y->x ? -1 : 1;
     return 0;
 }
 
-/* Sutherland-Hodgman against one axis-aligned plane: keeps side*(p[axis] - c) >= 0. */
-static int clip_plane(const double (*in)[3], int n, double (*out)[3], int axis, double c, double side)
+static void scene_info_free(scene_info *si)
 {
-    int m = 0;
-    for (int k = 0; k < n; k++) {
-        const double *a = in[k], *b = in[(k + 1) % n];
-        double da = side * (a[axis] - c), db = side * (b[axis] - c);
-        if (da >= 0) {
-            memcpy(out[m++], a, sizeof(double) * 3);
-        }
-        if ((da >= 0) != (db >= 0)) {
-            double t = da / (da - db);
-            for (int d = 0; d < 3; d++) out[m][d] = a[d] + t * (b[d] - a[d]);
-            out[m][axis] = c; /* exact on the plane: no drift across slabs */
-            m++;
-        }
-    }
-    return m;
+    free(si->planes);
+    memset(si, 0, sizeof *si);
 }
 
-static int clip_slab(const double (*in)[3], int n, double (*out)[3], int axis, double lo)
+static radm_result scene_info_make(const radm_scene *s, scene_info *si, radm_error *err)
 {
-    double tmp[16][3];
-    int m = clip_plane(in, n, tmp, axis, lo, 1.0);
-    if (m < 3) return 0;
-    m = clip_plane((const double (*)[3])tmp, m, out, axis, lo + 1.0, -1.0);
-    return m < 3 ? 0 : m;
-}
-
-static void cross3(const double a[3], const double b[3], double o[3])
-{
-    o[0] = a[1] * b[2] - a[2] * b[1];
-    o[1] = a[2] * b[0] - a[0] * b[2];
-    o[2] = a[0] * b[1] - a[1] * b[0];
-}
-
-static double dot3(const double a[3], const double b[3])
-{
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-}
-
-typedef struct tri_ctx {
-    const radm_scene *scene;
-    uint32_t t;
-    double u[3][3];    /* vertices, voxel units */
-    double n[3];       /* unit normal */
-    double e1[3], e2[3];
-    double d11, d12, d22, inv;
-    int textured;
-    float alb[3], emi[3];
-} tri_ctx;
-
-/* Barycentrics (b1, b2) of point p w.r.t. the triangle (for texture lookup). */
-static void bary(const tri_ctx *tc, const double p[3], float *b1, float *b2)
-{
-    double w[3] = {p[0] - tc->u[0][0], p[1] - tc->u[0][1], p[2] - tc->u[0][2]};
-    double d1 = dot3(w, tc->e1), d2 = dot3(w, tc->e2);
-    double x = (tc->d22 * d1 - tc->d12 * d2) * tc->inv;
-    double y = (tc->d11 * d2 - tc->d12 * d1) * tc->inv;
-    *b1 = (float)x;
-    *b2 = (float)y;
-}
-
-static void add_piece(tri_ctx *tc, const double (*poly)[3], int n, int64_t i, int64_t j, int64_t k,
-                      const uint32_t dims[3], piece_rec *r)
-{
-    memset(r, 0, sizeof *r);
-    /* Dominant axis; near-ties (a 45-degree surface) go to the lower axis so
-     * that rounding in the normals of a finely tessellated surface does not
-     * scatter its pieces over two faces. */
-    double amax = fmax(fabs(tc->n[0]), fmax(fabs(tc->n[1]), fabs(tc->n[2])));
-    int a = 0;
-    while (a < 2 && fabs(tc->n[a]) < amax * (1.0 - 1e-5)) a++;
-    int t1 = (a + 1) % 3, t2 = (a + 2) % 3;
-    double vc[3] = {(double)i + 0.5, (double)j + 0.5, (double)k + 0.5};
-    r->tmin[0] = r->tmin[1] = DBL_MAX;
-    r->tmax[0] = r->tmax[1] = -DBL_MAX;
-    for (int v = 0; v < n; v++) {
-        double p1 = poly[v][t1], p2 = poly[v][t2];
-        if (p1 < r->tmin[0]) r->tmin[0] = p1;
-        if (p1 > r->tmax[0]) r->tmax[0] = p1;
-        if (p2 < r->tmin[1]) r->tmin[1] = p2;
-        if (p2 > r->tmax[1]) r->tmax[1] = p2;
-    }
-    /* Fan triangulation; each sub-triangle sampled with the degree-2 rule at
-     * barycentrics (2/3, 1/6, 1/6): textures are averaged over the piece. */
-    static const double qw[3][3] = {{2.0 / 3, 1.0 / 6, 1.0 / 6}, {1.0 / 6, 2.0 / 3, 1.0 / 6},
-                                    {1.0 / 6, 1.0 / 6, 2.0 / 3}};
-    for (int v = 1; v + 1 < n; v++) {
-        const double *p0 = poly[0], *p1 = poly[v], *p2 = poly[v + 1];
-        double e1[3] = {p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]};
-        double e2[3] = {p2[0] - p0[0], p2[1] - p0[1], p2[2] - p0[2]};
-        double c[3];
-        cross3(e1, e2, c);
-        double ar = 0.5 * sqrt(dot3(c, c));
-        if (!(ar > 0)) continue;
-        for (int s = 0; s < 3; s++) {
-            double p[3];
-            for (int d = 0; d < 3; d++) p[d] = qw[s][0] * p0[d] + qw[s][1] * p1[d] + qw[s][2] * p2[d];
-            double w = ar / 3.0;
-            float alb[3], emi[3];
-            if (tc->textured) {
-                float b1, b2;
-                bary(tc, p, &b1, &b2);
-                radm_scene_albedo_at(tc->scene, tc->t, b1, b2, alb);
-                radm_scene_emission_at(tc->scene, tc->t, b1, b2, emi);
-            } else {
-                memcpy(alb, tc->alb, sizeof alb);
-                memcpy(emi, tc->emi, sizeof emi);
-            }
-            for (int d = 0; d < 3; d++) {
-                r->cen[d] += w * p[d];
-                r->alb[d] += w * alb[d];
-                r->emi[d] += w * emi[d];
-            }
-            int q = (p[t1] >= vc[t1] ? 1 : 0) | (p[t2] >= vc[t2] ? 2 : 0);
-            r->qa[q] += w;
-            for (int d = 0; d < 3; d++) r->qc[q][d] += w * p[d];
-            r->area += w;
-        }
-    }
-    int code = 2 * a + (tc->n[a] > 0 ? 0 : 1);
-    for (int d = 0; d < 3; d++) r->nrm[d] = tc->n[d] * r->area;
-    uint64_t lin = ((uint64_t)k * dims[1] + (uint64_t)j) * dims[0] + (uint64_t)i;
-    r->key = lin * 6u + (uint64_t)code;
-    r->tri = tc->t;
-}
-
-/* A voxel face can hold surface from both sides of a wall thinner than the
- * voxel (the floors of two rooms under their shared wall). Pieces of one
- * (voxel, face) join the first part whose first piece they see (a ray between
- * the centroids, a thousandth of a voxel off the surface, against the
- * original triangles); otherwise they start a new part. Each part becomes
- * its own patch, so light cannot leak through the wall via a shared patch. */
-static void split_parts(piece_rec *v, size_t n, const radm_rt *rt)
-{
-    size_t a = 0;
-    while (a < n) {
-        size_t b = a + 1;
-        while (b < n && v[b].key == v[a].key) b++;
-        if (b - a > 1) {
-            size_t first[256];
-            uint32_t parts = 0;
-            for (size_t k = a; k < b; k++) {
-                double pk[3], nk = 0;
-                for (int d = 0; d < 3; d++) nk += v[k].nrm[d] * v[k].nrm[d];
-                nk = nk > 0 ? 1e-3 / sqrt(nk) : 0;
-                for (int d = 0; d < 3; d++) pk[d] = v[k].cen[d] / v[k].area + nk * v[k].nrm[d];
-                uint32_t found = UINT32_MAX;
-                for (uint32_t q = 0; q < parts && found == UINT32_MAX; q++) {
-                    const piece_rec *f = &v[first[q]];
-                    double pf[3], nf = 0;
-                    for (int d = 0; d < 3; d++) nf += f->nrm[d] * f->nrm[d];
-                    nf = nf > 0 ? 1e-3 / sqrt(nf) : 0;
-                    for (int d = 0; d < 3; d++) pf[d] = f->cen[d] / f->area + nf * f->nrm[d];
-                    if (!radm_rt_blocked(rt, pk, pf)) found = q;
-                }
-                if (found == UINT32_MAX) {
-                    if (parts < 256) {
-                        first[parts] = k;
-                        found = parts++;
-                    } else {
-                        found = parts - 1;
-                    }
-                }
-                v[k].part = found;
-            }
-        }
-        a = b;
-    }
-}
-
-static int mat_textured(const radm_scene *s, uint32_t m)
-{
-    if (m >= s->material_count) return 0;
-    const radm_material *mt = &s->materials[m];
-    return (mt->albedo_texture.texture >= 0 && (uint32_t)mt->albedo_texture.texture < s->texture_count) ||
-           (mt->emission_texture.texture >= 0 && (uint32_t)mt->emission_texture.texture < s->texture_count);
-}
-
-/* Scene bounds from the triangles (not trusted from the struct). */
-static radm_result scene_bounds(const radm_scene *s, double bmin[3], double bmax[3], double *area,
-                                radm_error *err)
-{
+    memset(si, 0, sizeof *si);
     for (int d = 0; d < 3; d++) {
-        bmin[d] = DBL_MAX;
-        bmax[d] = -DBL_MAX;
+        si->bmin[d] = DBL_MAX;
+        si->bmax[d] = -DBL_MAX;
     }
-    *area = 0;
+    si->planes = malloc((s->triangle_count ? s->triangle_count : 1) * sizeof *si->planes);
+    if (!si->planes)
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "voxelise", UINT64_MAX,
+                              "out of memory for %u triangles", s->triangle_count);
     for (uint32_t t = 0; t < s->triangle_count; t++) {
         const float *p = s->positions + 9 * (size_t)t;
-        for (int v = 0; v < 9; v++) {
-            if (!isfinite(p[v]))
+        for (int v = 0; v < 9; v++)
+            if (!isfinite(p[v])) {
+                scene_info_free(si);
                 return radm_error_set(err, RADM_ERROR_NOT_FINITE, "", "triangle", UINT64_MAX,
                                       "triangle %u has a non-finite coordinate", t);
-        }
+            }
         for (int v = 0; v < 3; v++)
             for (int d = 0; d < 3; d++) {
-                if (p[3 * v + d] < bmin[d]) bmin[d] = p[3 * v + d];
-                if (p[3 * v + d] > bmax[d]) bmax[d] = p[3 * v + d];
+                si->bmin[d] = fmin(si->bmin[d], p[3 * v + d]);
+                si->bmax[d] = fmax(si->bmax[d], p[3 * v + d]);
             }
         double e1[3] = {p[3] - p[0], p[4] - p[1], p[5] - p[2]};
         double e2[3] = {p[6] - p[0], p[7] - p[1], p[8] - p[2]};
-        double c[3];
-        cross3(e1, e2, c);
-        int ds = s->material && s->material[t] < s->material_count &&
-                 s->materials[s->material[t]].double_sided;
-        *area += 0.5 * sqrt(dot3(c, c)) * (ds ? 2 : 1);
+        double c[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2],
+                       e1[0] * e2[1] - e1[1] * e2[0]};
+        double len = sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]);
+        if (!(len > 0)) continue;
+        si->area += 0.5 * len;
+        uint32_t m = s->material ? s->material[t] : UINT32_MAX;
+        int ds = m < s->material_count && s->materials[m].double_sided;
+        for (int a = 0; a < 3 && !ds; a++)
+            if (fabs(c[a]) >= len * 0.9999) {
+                plane_rec *q = &si->planes[si->plane_count++];
+                q->axis = a;
+                q->sign = c[a] > 0 ? 1 : -1;
+                q->x = ((double)p[a] + p[3 + a] + p[6 + a]) / 3.0;
+                q->weight = 0.5 * len;
+            }
+    }
+    /* Merge equal planes: real scenes have thousands of triangles per wall. */
+    if (si->plane_count) {
+        qsort(si->planes, si->plane_count, sizeof *si->planes, plane_cmp);
+        size_t k = 0;
+        for (size_t i = 0; i < si->plane_count; i++) {
+            if (k && plane_cmp(&si->planes[k - 1], &si->planes[i]) == 0) si->planes[k - 1].weight += si->planes[i].weight;
+            else si->planes[k++] = si->planes[i];
+        }
+        si->plane_count = k;
     }
     return RADM_OK;
 }
 
-/* Picks the grid offset (fraction of a voxel below the minimum corner) that
- * keeps axis-aligned surfaces farthest from voxel boundaries. */
-static void choose_origin(const radm_scene *s, const double bmin[3], double h, double origin[3])
+/* ---- the grid ---------------------------------------------------------------- */
+
+typedef struct grid_desc {
+    double h, origin[3];
+    uint32_t dims[3];
+} grid_desc;
+
+/* The offset (fraction of a voxel, per axis) that brings axis-aligned
+ * surfaces nearest the face in front of them: a floor just below a voxel
+ * boundary has its patch just above it. A surface within a thousandth of a
+ * boundary counts as far (rounding could put it on either side). */
+static double best_offset(const scene_info *si, int axis, double h)
 {
-    static const double cand[8] = {0.5, 0.381966, 0.618034, 0.292893, 0.707107, 0.447214, 0.552786, 0.25};
-    for (int a = 0; a < 3; a++) {
-        double best = -1;
-        int besti = 0;
-        for (int c = 0; c < 8; c++) {
-            double o = bmin[a] - cand[c] * h;
-            double score = 1.0;
-            for (uint32_t t = 0; t < s->triangle_count; t++) {
-                const float *p = s->positions + 9 * (size_t)t;
-                if (p[a] != p[3 + a] || p[a] != p[6 + a]) continue; /* not facing this axis */
-                double x = ((double)p[a] - o) / h;
-                double f = x - floor(x);
-                double dd = f < 0.5 ? f : 1.0 - f;
-                if (dd < score) score = dd;
-            }
-            if (score > best + 1e-12) {
-                best = score;
-                besti = c;
-            }
+    enum { CANDIDATES = 32 };
+    double best = DBL_MAX, best_o = 0.5;
+    for (int c = 0; c < CANDIDATES; c++) {
+        double o = (c + 0.5) / CANDIDATES, score = 0;
+        for (size_t i = 0; i < si->plane_count; i++) {
+            const plane_rec *q = &si->planes[i];
+            if (q->axis != axis) continue;
+            double u = (q->x - si->bmin[axis]) / h + 1.0 + o;
+            double f = u - floor(u);
+            double disp = q->sign > 0 ? 1.0 - f : f;
+            if (f < 1e-3 || f > 1.0 - 1e-3) disp = 1.0;
+            score += q->weight * disp;
         }
-        origin[a] = bmin[a] - cand[besti] * h;
+        if (score < best - 1e-12 * (1.0 + fabs(best))) {
+            best = score;
+            best_o = o;
+        }
     }
+    return best_o;
 }
 
-static radm_result build_at(const radm_scene *s, double h, const double bmin[3], const double bmax[3],
-                            uint32_t max_dim, radm_patch_set *out, radm_error *err)
+static radm_result grid_make(const scene_info *si, double h, const radm_patch_options *o, grid_desc *g,
+                             radm_error *err)
 {
-    memset(out, 0, sizeof *out);
-    out->voxel_size = h;
-    choose_origin(s, bmin, h, out->origin);
+    memset(g, 0, sizeof *g);
+    g->h = h;
+    uint64_t voxels = 1;
     for (int d = 0; d < 3; d++) {
-        double ext = floor((bmax[d] - out->origin[d]) / h) + 2.0;
-        if (!(ext <= (double)max_dim))
+        g->origin[d] = si->bmin[d] - h * (1.0 + best_offset(si, d, h));
+        double ext = floor((si->bmax[d] - g->origin[d]) / h) + 2.0;
+        if (!(ext <= (double)o->max_dim))
             return radm_error_set(err, RADM_ERROR_TOO_LARGE, "", "voxel grid", UINT64_MAX,
-                                  "voxel size %g m gives %.0f voxels along axis %d (limit %u)", h, ext,
-                                  d, max_dim);
-        out->dims[d] = (uint32_t)ext;
+                                  "voxel size %g m gives %.0f voxels along axis %d (limit %u)", h, ext, d,
+                                  o->max_dim);
+        g->dims[d] = (uint32_t)ext;
+        voxels *= g->dims[d];
     }
-    rec_list recs = {0};
-    for (uint32_t t = 0; t < s->triangle_count; t++) {
-        tri_ctx tc;
-        memset(&tc, 0, sizeof tc);
-        tc.scene = s;
-        tc.t = t;
-        const float *p = s->positions + 9 * (size_t)t;
-        for (int v = 0; v < 3; v++)
-            for (int d = 0; d < 3; d++) tc.u[v][d] = ((double)p[3 * v + d] - out->origin[d]) / h;
-        for (int d = 0; d < 3; d++) {
-            tc.e1[d] = tc.u[1][d] - tc.u[0][d];
-            tc.e2[d] = tc.u[2][d] - tc.u[0][d];
-        }
-        cross3(tc.e1, tc.e2, tc.n);
-        double len = sqrt(dot3(tc.n, tc.n));
-        if (!(len > 0)) continue;
-        for (int d = 0; d < 3; d++) tc.n[d] /= len;
-        tc.d11 = dot3(tc.e1, tc.e1);
-        tc.d12 = dot3(tc.e1, tc.e2);
-        tc.d22 = dot3(tc.e2, tc.e2);
-        double den = tc.d11 * tc.d22 - tc.d12 * tc.d12;
-        tc.inv = den > 0 ? 1.0 / den : 0.0;
-        uint32_t m = s->material ? s->material[t] : 0;
-        int ds = m < s->material_count && s->materials[m].double_sided;
-        tc.textured = mat_textured(s, m);
-        if (m < s->material_count) {
-            memcpy(tc.alb, s->materials[m].albedo, sizeof tc.alb);
-            memcpy(tc.emi, s->materials[m].emission, sizeof tc.emi);
-        } else {
-            tc.alb[0] = tc.alb[1] = tc.alb[2] = 1.0f;
-        }
-        int64_t lo[3], hi[3];
-        for (int d = 0; d < 3; d++) {
-            double mn = fmin(tc.u[0][d], fmin(tc.u[1][d], tc.u[2][d]));
-            double mx = fmax(tc.u[0][d], fmax(tc.u[1][d], tc.u[2][d]));
-            lo[d] = (int64_t)floor(mn);
-            hi[d] = (int64_t)floor(mx);
-            if (lo[d] < 0) lo[d] = 0;
-            if (hi[d] > (int64_t)out->dims[d] - 1) hi[d] = (int64_t)out->dims[d] - 1;
-        }
-        double tri[3][3];
-        memcpy(tri, tc.u, sizeof tri);
-        uint32_t seq = 0;
-        for (int64_t i = lo[0]; i <= hi[0]; i++) {
-            double px[16][3];
-            int nx = clip_slab((const double (*)[3])tri, 3, px, 0, (double)i);
-            if (!nx) continue;
-            for (int64_t j = lo[1]; j <= hi[1]; j++) {
-                double py[16][3];
-                int ny = clip_slab((const double (*)[3])px, nx, py, 1, (double)j);
-                if (!ny) continue;
-                for (int64_t k = lo[2]; k <= hi[2]; k++) {
-                    double pz[16][3];
-                    int nz = clip_slab((const double (*)[3])py, ny, pz, 2, (double)k);
-                    if (!nz) continue;
-                    piece_rec r;
-                    add_piece(&tc, (const double (*)[3])pz, nz, i, j, k, out->dims, &r);
-                    if (!(r.area > 1e-14)) continue;
-                    r.seq = seq++;
-                    int ok = rec_push(&recs, &r);
-                    if (ok && ds) {
-                        /* The back side: same surface, opposite face. */
-                        piece_rec b = r;
-                        b.key = r.key ^ 1u;
-                        for (int d = 0; d < 3; d++) b.nrm[d] = -r.nrm[d];
-                        b.seq = seq++;
-                        ok = rec_push(&recs, &b);
-                    }
-                    if (!ok) {
-                        free(recs.v);
-                        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "voxelise",
-                                              UINT64_MAX, "out of memory for %zu pieces", recs.n);
-                    }
-                }
-            }
-        }
+    if (voxels > o->max_voxels)
+        return radm_error_set(err, RADM_ERROR_TOO_LARGE, "", "voxel grid", UINT64_MAX,
+                              "voxel size %g m gives %u x %u x %u = %llu voxels (limit %llu)", h, g->dims[0],
+                              g->dims[1], g->dims[2], (unsigned long long)voxels,
+                              (unsigned long long)o->max_voxels);
+    return RADM_OK;
+}
+
+/* ---- occupancy and reachability --------------------------------------------- */
+
+typedef struct piece_rec {
+    uint64_t voxel;
+    uint32_t seq;          /* arrival order: the reduction order within a voxel */
+    uint32_t tri;
+    uint8_t double_sided;
+    float area;
+    float normal[3], albedo[3], emission[3], centroid[3];
+} piece_rec;
+
+typedef struct build_ctx {
+    radm_voxgrid grid;
+    piece_rec *v;          /* NULL: occupancy only */
+    size_t n, cap;
+    int keep;
+    uint64_t *seeds;       /* the empty side of emissive pieces, then lights, then cameras */
+    size_t seed_n, seed_cap;
+    uint32_t dark_cameras;
+} build_ctx;
+
+static int push_seed(build_ctx *b, uint64_t lin)
+{
+    if (b->seed_n == b->seed_cap) {
+        size_t cap = b->seed_cap ? 2 * b->seed_cap : 256;
+        uint64_t *v = realloc(b->seeds, cap * sizeof *v);
+        if (!v) return 0;
+        b->seeds = v;
+        b->seed_cap = cap;
     }
-    out->pieces = recs.n;
-    if (recs.n) {
-        qsort(recs.v, recs.n, sizeof *recs.v, rec_cmp);
-        radm_rt rt;
-        radm_result rr = radm_rt_build(&rt, s, out->origin, h, err);
-        if (rr) {
-            free(recs.v);
-            return rr;
-        }
-        split_parts(recs.v, recs.n, &rt);
-        radm_rt_release(&rt);
-        qsort(recs.v, recs.n, sizeof *recs.v, rec_cmp);
+    b->seeds[b->seed_n++] = lin;
+    return 1;
+}
+
+/* An emitter lights the space on its emitting side: the neighbour voxel
+ * along its normal's dominant axis (both sides when double-sided). */
+static int emitter_seeds(build_ctx *b, const radm_piece *p)
+{
+    const radm_voxgrid *g = &b->grid;
+    int a = 0;
+    for (int d = 1; d < 3; d++)
+        if (fabs(p->normal[d]) > fabs(p->normal[a])) a = d;
+    const uint64_t X = g->dims[0], Y = g->dims[1];
+    int64_t v[3] = {(int64_t)(p->voxel % X), (int64_t)((p->voxel / X) % Y), (int64_t)(p->voxel / (X * Y))};
+    for (int side = 0; side < 2; side++) {
+        int sgn = (p->normal[a] > 0 ? 1 : -1) * (side ? -1 : 1);
+        if (side && !p->double_sided) break;
+        int64_t q[3] = {v[0], v[1], v[2]};
+        q[a] += sgn;
+        if (q[a] < 0 || q[a] >= (int64_t)g->dims[a]) continue;
+        if (!push_seed(b, radm_voxgrid_linear(g, (uint64_t)q[0], (uint64_t)q[1], (uint64_t)q[2]))) return 0;
     }
-#define SAME_PATCH(x, y) ((x).key == (y).key && (x).part == (y).part)
-    size_t np = 0;
-    for (size_t a = 0; a < recs.n; a++)
-        if (a == 0 || !SAME_PATCH(recs.v[a], recs.v[a - 1])) np++;
-    if (np > UINT32_MAX / 2) {
-        free(recs.v);
-        return radm_error_set(err, RADM_ERROR_TOO_LARGE, "", "voxelise", UINT64_MAX,
-                              "%zu patches is too many", np);
+    return 1;
+}
+
+static int on_piece(void *user, const radm_piece *p)
+{
+    build_ctx *b = user;
+    radm_voxgrid_set(b->grid.occ, p->voxel);
+    if (p->emissive && !emitter_seeds(b, p)) return 0;
+    if (!b->keep) {
+        b->n++;
+        return 1;
     }
-    out->patches = np ? calloc(np, sizeof(radm_bake_patch)) : NULL;
-    if (np && !out->patches) {
-        free(recs.v);
-        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "voxelise", UINT64_MAX,
-                              "out of memory for %zu patches", np);
+    if (b->n == b->cap) {
+        size_t cap = b->cap ? 2 * b->cap : 4096;
+        piece_rec *v = realloc(b->v, cap * sizeof *v);
+        if (!v) return 0;
+        b->v = v;
+        b->cap = cap;
     }
-    out->grey = 1;
-    size_t a = 0, pi = 0;
-    while (a < recs.n) {
-        size_t b = a;
-        piece_rec acc;
-        memset(&acc, 0, sizeof acc);
-        acc.tmin[0] = acc.tmin[1] = DBL_MAX;
-        acc.tmax[0] = acc.tmax[1] = -DBL_MAX;
-        while (b < recs.n && SAME_PATCH(recs.v[b], recs.v[a])) {
-            const piece_rec *r = &recs.v[b];
-            acc.area += r->area;
+    piece_rec *r = &b->v[b->n];
+    r->voxel = p->voxel;
+    r->seq = (uint32_t)b->n;
+    r->tri = p->tri;
+    r->double_sided = p->double_sided;
+    r->area = (float)p->area;
+    for (int d = 0; d < 3; d++) {
+        r->normal[d] = (float)p->normal[d];
+        r->albedo[d] = (float)p->albedo[d];
+        r->emission[d] = (float)p->emission[d];
+        r->centroid[d] = (float)p->centroid[d];
+    }
+    b->n++;
+    return 1;
+}
+
+static int piece_cmp(const void *a, const void *b)
+{
+    const piece_rec *x = a, *y = b;
+    if (x->voxel != y->voxel) return x->voxel < y->voxel ? -1 : 1;
+    return x->seq < y->seq ? -1 : x->seq > y->seq;
+}
+
+/* The empty voxel a point seeds: its own voxel, or, when surface passes
+ * through that one (a lamp against a ceiling, a camera near a wall at a
+ * coarse voxel size), the empty neighbour across the voxel face nearest the
+ * point (the side it is on). UINT64_MAX when there is none. */
+static uint64_t seed_voxel(const radm_voxgrid *g, const double u[3])
+{
+    int64_t v[3];
+    for (int d = 0; d < 3; d++) {
+        double x = floor(u[d]);
+        if (!(x >= 0 && x < (double)g->dims[d])) return UINT64_MAX;
+        v[d] = (int64_t)x;
+    }
+    uint64_t lin = radm_voxgrid_linear(g, (uint64_t)v[0], (uint64_t)v[1], (uint64_t)v[2]);
+    if (!radm_voxgrid_bit(g->occ, lin)) return lin;
+    uint64_t best = UINT64_MAX;
+    double best_d = 2.0;
+    for (int a = 0; a < 6; a++) {
+        int dim = a / 2;
+        double f = u[dim] - (double)v[dim], dist = (a & 1) ? f : 1.0 - f;
+        int64_t q[3] = {v[0] + FACE_DIR[a][0], v[1] + FACE_DIR[a][1], v[2] + FACE_DIR[a][2]};
+        if (q[dim] < 0 || q[dim] >= (int64_t)g->dims[dim]) continue;
+        uint64_t ql = radm_voxgrid_linear(g, (uint64_t)q[0], (uint64_t)q[1], (uint64_t)q[2]);
+        if (radm_voxgrid_bit(g->occ, ql) || !(dist < best_d)) continue;
+        best_d = dist;
+        best = ql;
+    }
+    return best;
+}
+
+/* A point (world) as a seed: 1 with *lin set (UINT64_MAX: no empty voxel
+ * there), 0 when it lies outside the grid. */
+static int point_seed(const grid_desc *g, const radm_voxgrid *grid, const float *p, uint64_t *lin)
+{
+    double u[3];
+    for (int d = 0; d < 3; d++) {
+        u[d] = ((double)p[d] - g->origin[d]) / g->h;
+        if (!(u[d] >= 0 && u[d] < (double)g->dims[d])) return 0;
+    }
+    *lin = seed_voxel(grid, u);
+    return 1;
+}
+
+/* The space the scene's light and its viewers can be in, in two steps. The
+ * light's: emitters (their seeds came with the pieces), point and spot
+ * lights, and the outside of the grid for a directional light (the sun
+ * comes from outside) or a light outside the grid. Then the cameras': one
+ * standing where no light reaches (a closed box) is counted in
+ * dark_cameras, and its space is added too, so what it sees has patches. A
+ * scene with neither lights nor cameras is seen from the outside. */
+static radm_result flood_scene(const radm_scene *s, const grid_desc *g, build_ctx *b, uint32_t *dark_cameras,
+                               radm_error *err)
+{
+    int outside = 0, ok = 1;
+    *dark_cameras = 0;
+    for (uint32_t i = 0; i < s->light_count && ok; i++) {
+        uint64_t lin;
+        if (s->lights[i].type == RADM_SCENE_LIGHT_DIRECTIONAL || !point_seed(g, &b->grid, s->lights[i].position, &lin))
+            outside = 1;
+        else if (lin != UINT64_MAX)
+            ok = push_seed(b, lin);
+    }
+    int lit = b->seed_n > 0 || outside;
+    if (ok && (lit || !s->camera_count))
+        ok = radm_voxgrid_flood(&b->grid, b->seeds, b->seed_n, lit ? outside : 1);
+    b->seed_n = 0;
+    int cam_outside = 0;
+    for (uint32_t i = 0; i < s->camera_count && ok; i++) {
+        uint64_t lin;
+        const float *cp = s->cameras[i].world + 12;
+        if (!point_seed(g, &b->grid, cp, &lin)) {
+            /* Outside the grid: lit when the light reaches the grid's outer
+             * layer where the camera looks in from (the open front of a
+             * Cornell box), else dark and its outside is added. */
+            uint64_t v[3];
             for (int d = 0; d < 3; d++) {
-                acc.cen[d] += r->cen[d];
-                acc.nrm[d] += r->nrm[d];
-                acc.alb[d] += r->alb[d];
-                acc.emi[d] += r->emi[d];
+                double u = floor(((double)cp[d] - g->origin[d]) / g->h);
+                v[d] = u < 0 ? 0 : u >= (double)g->dims[d] ? g->dims[d] - 1 : (uint64_t)u;
             }
-            for (int q = 0; q < 4; q++) {
-                acc.qa[q] += r->qa[q];
-                for (int d = 0; d < 3; d++) acc.qc[q][d] += r->qc[q][d];
+            if (!outside && !radm_voxgrid_bit(b->grid.reach, radm_voxgrid_linear(&b->grid, v[0], v[1], v[2]))) {
+                (*dark_cameras)++;
+                cam_outside = 1;
             }
-            for (int d = 0; d < 2; d++) {
-                acc.tmin[d] = fmin(acc.tmin[d], r->tmin[d]);
-                acc.tmax[d] = fmax(acc.tmax[d], r->tmax[d]);
-            }
-            b++;
-        }
-        if (acc.area < 1e-6) {
-            /* A sliver where a surface grazes a voxel: a millionth of a face
-             * carries nothing measurable and only makes the patch list depend
-             * on how the surface is tessellated. */
-            a = b;
             continue;
         }
-        radm_bake_patch *P = &out->patches[pi++];
-        uint64_t key = recs.v[a].key;
-        int code = (int)(key % 6u);
-        uint64_t lin = key / 6u;
-        P->axis = (uint8_t)code;
-        P->part = (uint8_t)recs.v[a].part;
-        P->voxel[0] = (int32_t)(lin % out->dims[0]);
-        P->voxel[1] = (int32_t)((lin / out->dims[0]) % out->dims[1]);
-        P->voxel[2] = (int32_t)(lin / ((uint64_t)out->dims[0] * out->dims[1]));
-        int ax = code / 2, t1 = (ax + 1) % 3, t2 = (ax + 2) % 3;
-        double c[3];
-        for (int d = 0; d < 3; d++) c[d] = acc.cen[d] / acc.area;
-        double nl = sqrt(dot3(acc.nrm, acc.nrm));
-        float nrm[3];
-        for (int d = 0; d < 3; d++) nrm[d] = nl > 0 ? (float)(acc.nrm[d] / nl) : 0.0f;
-        if (nl <= 0) nrm[ax] = (code & 1) ? -1.0f : 1.0f;
-        int black = 1;
-        for (int d = 0; d < 3; d++) {
-            P->albedo[d] = (float)(acc.alb[d] / acc.area);
-            P->emission[d] = (float)(acc.emi[d] / acc.area);
-            if (P->albedo[d] > 0) black = 0;
-            if (P->emission[d] > 0) out->has_emission = 1;
-            P->point[d] = (float)(out->origin[d] + h * c[d]);
-            P->normal[d] = nrm[d];
+        if (lin == UINT64_MAX) continue;
+        if (!radm_voxgrid_bit(b->grid.reach, lin)) {
+            (*dark_cameras)++;
+            ok = push_seed(b, lin);
         }
-        if (P->albedo[0] != P->albedo[1] || P->albedo[0] != P->albedo[2]) out->grey = 0;
-        if (black) P->flags |= RADM_PATCH_BLACK;
-        P->rect_min[0] = (float)(out->origin[t1] + h * acc.tmin[0]);
-        P->rect_min[1] = (float)(out->origin[t2] + h * acc.tmin[1]);
-        P->rect_max[0] = (float)(out->origin[t1] + h * acc.tmax[0]);
-        P->rect_max[1] = (float)(out->origin[t2] + h * acc.tmax[1]);
-        P->plane = P->point[ax];
-        P->area = (float)((acc.tmax[0] - acc.tmin[0]) * (acc.tmax[1] - acc.tmin[1]) * h * h);
-        P->surface_area = (float)(acc.area * h * h);
-        int nv = 0;
-        for (int q = 0; q < 4; q++) {
-            if (!(acc.qa[q] > 1e-9 * acc.area)) continue;
-            for (int d = 0; d < 3; d++)
-                P->vis[nv][d] = (float)(out->origin[d] + h * acc.qc[q][d] / acc.qa[q]);
-            nv++;
-        }
-        if (nv == 0) {
-            memcpy(P->vis[0], P->point, sizeof P->point);
-            nv = 1;
-        }
-        P->vis_count = (uint8_t)nv;
-        a = b;
     }
-    out->count = (uint32_t)pi;
-    free(recs.v);
+    if (ok && (b->seed_n || (cam_outside && !outside)))
+        ok = radm_voxgrid_flood(&b->grid, b->seeds, b->seed_n, cam_outside && !outside);
+    if (!ok)
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "voxelise", UINT64_MAX,
+                              "out of memory filling the empty space");
     return RADM_OK;
 }
 
-radm_result radm_patches_build(const radm_scene *scene, const radm_patch_options *opts,
-                               radm_patch_set *out, radm_error *err)
+/* Occupancy (and, with keep, the pieces) and the reachable space of grid g. */
+static radm_result occupy(const radm_scene *s, const grid_desc *g, int keep, build_ctx *b, radm_error *err)
+{
+    memset(b, 0, sizeof *b);
+    b->keep = keep;
+    if (!radm_voxgrid_init(&b->grid, g->dims))
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "voxelise", UINT64_MAX,
+                              "out of memory for a %u x %u x %u grid", g->dims[0], g->dims[1], g->dims[2]);
+    radm_result r = radm_surface_clip(s, g->origin, g->h, g->dims, keep, on_piece, b, err);
+    if (r == RADM_OK) r = flood_scene(s, g, b, &b->dark_cameras, err);
+    free(b->seeds);
+    b->seeds = NULL;
+    if (r != RADM_OK) {
+        radm_voxgrid_free(&b->grid);
+        free(b->v);
+        memset(b, 0, sizeof *b);
+    }
+    return r;
+}
+
+/* Calls fn(user, voxel, axis) for every face between an occupied voxel and a
+ * reachable one, in (voxel, axis) order; counts the cavity faces. */
+typedef int (*face_fn)(void *user, uint64_t voxel, const uint32_t v[3], int axis);
+
+static int each_face(const radm_voxgrid *g, face_fn fn, void *user, uint64_t *cavity)
+{
+    const uint64_t words = (g->count + 63u) / 64u;
+    uint64_t cav = 0;
+    for (uint64_t w = 0; w < words; w++) {
+        uint64_t bits = g->occ[w];
+        while (bits) {
+            int bit = __builtin_ctzll(bits);
+            bits &= bits - 1;
+            uint64_t lin = w * 64u + (uint64_t)bit;
+            uint32_t v[3] = {(uint32_t)(lin % g->dims[0]), (uint32_t)((lin / g->dims[0]) % g->dims[1]),
+                             (uint32_t)(lin / ((uint64_t)g->dims[0] * g->dims[1]))};
+            for (int a = 0; a < 6; a++) {
+                int64_t q[3];
+                int inside = 1;
+                for (int d = 0; d < 3; d++) {
+                    q[d] = (int64_t)v[d] + FACE_DIR[a][d];
+                    if (q[d] < 0 || q[d] >= (int64_t)g->dims[d]) inside = 0;
+                }
+                if (!inside) continue; /* the padding keeps surface off the grid's edge */
+                uint64_t nl = radm_voxgrid_linear(g, (uint64_t)q[0], (uint64_t)q[1], (uint64_t)q[2]);
+                if (radm_voxgrid_bit(g->occ, nl)) continue;
+                if (!radm_voxgrid_bit(g->reach, nl)) {
+                    cav++;
+                    continue;
+                }
+                if (!fn(user, lin, v, a)) return 0;
+            }
+        }
+    }
+    if (cavity) *cavity = cav;
+    return 1;
+}
+
+static int count_face(void *user, uint64_t voxel, const uint32_t v[3], int axis)
+{
+    (void)voxel;
+    (void)v;
+    (void)axis;
+    (*(uint64_t *)user)++;
+    return 1;
+}
+
+/* ---- the patches ------------------------------------------------------------- */
+
+typedef struct face_ctx {
+    const build_ctx *b;
+    const grid_desc *g;
+    radm_patch_set *out;
+    size_t cursor;         /* first piece of the current voxel */
+    size_t (*range)[2];    /* per patch: its voxel's pieces [first, end) */
+} face_ctx;
+
+static int make_face(void *user, uint64_t voxel, const uint32_t v[3], int axis)
+{
+    face_ctx *fc = user;
+    const build_ctx *b = fc->b;
+    while (fc->cursor < b->n && b->v[fc->cursor].voxel < voxel) fc->cursor++;
+    size_t end = fc->cursor;
+    while (end < b->n && b->v[end].voxel == voxel) end++;
+    fc->range[fc->out->count][0] = fc->cursor;
+    fc->range[fc->out->count][1] = end;
+    const int dim = axis / 2;
+    const double sgn = (axis & 1) ? -1.0 : 1.0;
+    double W = 0, A = 0, cov = 0, alb[3] = {0, 0, 0}, albA[3] = {0, 0, 0}, emi[3] = {0, 0, 0};
+    double cen[3] = {0, 0, 0}, cenA[3] = {0, 0, 0};
+    for (size_t k = fc->cursor; k < b->n && b->v[k].voxel == voxel; k++) {
+        const piece_rec *p = &b->v[k];
+        double c = sgn * p->normal[dim];
+        /* The side facing d; a back side (a one-sided surface seen from
+         * behind, which reflects in the path tracer too) only where no
+         * front is: a slab's two sides each keep their own. */
+        double wa = p->area * (fmax(c, 0.0) + BACK_WEIGHT * fmax(-c, 0.0));
+        double we = p->area * (p->double_sided ? fabs(c) : fmax(c, 0.0));
+        W += wa;
+        cov += p->area * fabs(c);
+        A += p->area;
+        for (int d = 0; d < 3; d++) {
+            alb[d] += wa * p->albedo[d];
+            albA[d] += p->area * p->albedo[d];
+            emi[d] += we * p->emission[d];
+            cen[d] += wa * p->centroid[d];
+            cenA[d] += p->area * p->centroid[d];
+        }
+    }
+    radm_bake_patch *P = &fc->out->patches[fc->out->count++];
+    memset(P, 0, sizeof *P);
+    const int edge_on = !(W > 1e-3 * BACK_WEIGHT * A) || !(W > 0);
+    const double h = fc->g->h;
+    int black = 1;
+    for (int d = 0; d < 3; d++) {
+        P->voxel[d] = (int32_t)v[d];
+        double a = edge_on ? (A > 0 ? albA[d] / A : 0.0) : alb[d] / W;
+        double c = edge_on ? (A > 0 ? cenA[d] / A : v[d] + 0.5) : cen[d] / W;
+        P->albedo[d] = (float)a;
+        P->emission[d] = (float)emi[d]; /* flux through a unit face: exitance */
+        P->point[d] = (float)(fc->g->origin[d] + h * c);
+        P->normal[d] = (float)FACE_DIR[axis][d];
+        if (P->albedo[d] > 0) black = 0;
+        if (P->emission[d] > 0) fc->out->has_emission = 1;
+    }
+    P->axis = (uint8_t)axis;
+    P->flags = black ? RADM_BAKE_PATCH_BLACK : 0;
+    P->area = (float)(h * h);
+    P->coverage = (float)cov;
+    if (P->albedo[0] != P->albedo[1] || P->albedo[0] != P->albedo[2]) fc->out->grey = 0;
+    return 1;
+}
+
+/* ---- what a face sees ------------------------------------------------------- */
+
+#define LOOK_RAYS 64
+
+static double radical_inverse(uint32_t i, uint32_t b)
+{
+    double f = 1.0, r = 0.0;
+    while (i > 0) {
+        f /= (double)b;
+        r += f * (double)(i % b);
+        i /= b;
+    }
+    return r;
+}
+
+/* The piece of triangle tri for a hit at x (voxel units): the triangle's piece
+ * in the face's own voxel when it has one (a plane seen at a slant through
+ * the face keeps the material of its part under the face), else the piece in
+ * the voxel x lies in. */
+static const piece_rec *find_piece(const build_ctx *b, const grid_desc *g, const double x[3], uint32_t tri,
+                                   const size_t range[2])
+{
+    for (size_t q = range[0]; q < range[1]; q++)
+        if (b->v[q].tri == tri) return &b->v[q];
+    uint64_t v[3];
+    for (int d = 0; d < 3; d++) {
+        double f = floor(x[d]);
+        if (f < 0) f = 0;
+        if (f > (double)g->dims[d] - 1) f = (double)g->dims[d] - 1;
+        v[d] = (uint64_t)f;
+    }
+    uint64_t want = v[0] + (uint64_t)g->dims[0] * (v[1] + (uint64_t)g->dims[1] * v[2]);
+    size_t lo = 0, hi = b->n;
+    while (lo < hi) { /* first piece of voxel `want` */
+        size_t mid = lo + (hi - lo) / 2;
+        if (b->v[mid].voxel < want) lo = mid + 1;
+        else hi = mid;
+    }
+    for (size_t q = lo; q < b->n && b->v[q].voxel == want; q++)
+        if (b->v[q].tri == tri) return &b->v[q];
+    return NULL;
+}
+
+/* A face stands for the surface seen through it: LOOK_RAYS rays from
+ * low-discrepancy points of the face into its voxel, cosine-distributed about
+ * the inward normal, each stopping at the depth of the voxel's far side
+ * (sideways they may pass under neighbouring faces, as slanting light does).
+ * Every hit takes the hit triangle's piece (in the face's voxel when the
+ * triangle has one there: its material integrated over the piece, so
+ * textures are averaged, not point-sampled): the albedo is the mean
+ * over the hits (depth order and both sides come out right: a banner in
+ * front of a wall hides the wall, a floor's underside shows the floor); the
+ * emission the emitting hits' sum over all rays (the exitance through the
+ * face: E times the form factor from the face to the emitter); the point the
+ * mean hit point, kept inside the voxel (where lighting is evaluated);
+ * coverage the hit fraction.
+ * A face whose rays all miss (surface edge-on to it) keeps the area-weighted
+ * means make_face gave it. */
+static void look(const radm_rt *rt, const build_ctx *b, const grid_desc *g, radm_patch_set *out,
+                 const size_t (*range)[2])
+{
+    for (uint32_t i = 0; i < out->count; i++) {
+        radm_bake_patch *P = &out->patches[i];
+        const int dim = P->axis / 2, t1 = (dim + 1) % 3, t2 = (dim + 2) % 3;
+        const double sgn = (P->axis & 1) ? -1.0 : 1.0;
+        const double plane = (double)P->voxel[dim] + (sgn > 0 ? 1.0 : 0.0);
+        double alb[3] = {0, 0, 0}, emi[3] = {0, 0, 0}, pt[3] = {0, 0, 0};
+        uint32_t hits = 0;
+        for (uint32_t k = 1; k <= LOOK_RAYS; k++) {
+            double o[3], d[3];
+            o[dim] = plane + sgn * 1e-4;
+            o[t1] = (double)P->voxel[t1] + radical_inverse(k, 2);
+            o[t2] = (double)P->voxel[t2] + radical_inverse(k, 3);
+            double u1 = radical_inverse(k, 5), u2 = radical_inverse(k, 7), r = sqrt(u1), ph = 6.283185307179586 * u2;
+            d[t1] = r * cos(ph);
+            d[t2] = r * sin(ph);
+            d[dim] = -sgn * sqrt(fmax(0.0, 1.0 - u1));
+            /* down to the far side of the voxel's layer; sideways it may
+             * pass under the neighbouring faces (light entering this face at
+             * a slant goes there too), at most 6 voxels */
+            double tmax = fmin((1.0 + 1e-4) / fmax(fabs(d[dim]), 1e-9), 6.0);
+            uint32_t tri;
+            double t;
+            float b1, b2;
+            if (!radm_rt_first_hit(rt, o, d, tmax, &tri, &t, &b1, &b2)) continue;
+            double hp[3];
+            for (int c = 0; c < 3; c++) hp[c] = o[c] + t * d[c];
+            const piece_rec *pc = find_piece(b, g, hp, tri, range[i]);
+            if (!pc) continue; /* a sliver under the piece threshold */
+            double front = -(d[0] * pc->normal[0] + d[1] * pc->normal[1] + d[2] * pc->normal[2]);
+            for (int c = 0; c < 3; c++) {
+                alb[c] += pc->albedo[c];
+                if (front > 0 || pc->double_sided) emi[c] += pc->emission[c];
+                pt[c] += hp[c];
+            }
+            hits++;
+        }
+        if (!hits) continue;
+        int black = 1;
+        for (int c = 0; c < 3; c++) {
+            P->albedo[c] = (float)(alb[c] / hits);
+            P->emission[c] = (float)(emi[c] / LOOK_RAYS);
+            /* kept inside the voxel: slanting hits may lie under a neighbour */
+            double pc = fmin(fmax(pt[c] / hits, (double)P->voxel[c] + 1e-3), (double)P->voxel[c] + 1.0 - 1e-3);
+            P->point[c] = (float)(g->origin[c] + g->h * pc);
+            if (P->albedo[c] > 0) black = 0;
+        }
+        P->flags = black ? RADM_BAKE_PATCH_BLACK : 0;
+        P->coverage = (float)hits / LOOK_RAYS;
+    }
+    /* grey and has_emission again: the look changed the materials */
+    out->grey = 1;
+    out->has_emission = 0;
+    for (uint32_t i = 0; i < out->count; i++) {
+        const radm_bake_patch *P = &out->patches[i];
+        if (P->albedo[0] != P->albedo[1] || P->albedo[0] != P->albedo[2]) out->grey = 0;
+        if (P->emission[0] > 0 || P->emission[1] > 0 || P->emission[2] > 0) out->has_emission = 1;
+    }
+}
+
+static radm_result build_at(const radm_scene *s, const grid_desc *g, radm_patch_set *out, radm_error *err)
+{
+    memset(out, 0, sizeof *out);
+    build_ctx b;
+    radm_result r = occupy(s, g, 1, &b, err);
+    if (r != RADM_OK) return r;
+    qsort(b.v, b.n, sizeof *b.v, piece_cmp);
+    uint64_t faces = 0, cavity = 0;
+    each_face(&b.grid, count_face, &faces, &cavity);
+    if (faces > (uint64_t)INT32_MAX / 2) {
+        radm_voxgrid_free(&b.grid);
+        free(b.v);
+        return radm_error_set(err, RADM_ERROR_TOO_LARGE, "", "voxelise", UINT64_MAX,
+                              "%llu patches is too many", (unsigned long long)faces);
+    }
+    out->patches = calloc(faces ? faces : 1, sizeof *out->patches);
+    if (!out->patches) {
+        radm_voxgrid_free(&b.grid);
+        free(b.v);
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "voxelise", UINT64_MAX,
+                              "out of memory for %llu patches", (unsigned long long)faces);
+    }
+    out->voxel_size = g->h;
+    memcpy(out->origin, g->origin, sizeof out->origin);
+    memcpy(out->dims, g->dims, sizeof out->dims);
+    out->grey = 1;
+    out->pieces = b.n;
+    out->cavity_faces = cavity;
+    out->dark_cameras = b.dark_cameras;
+    size_t(*range)[2] = malloc((faces ? faces : 1) * sizeof *range);
+    radm_rt rt;
+    radm_result rr = range ? radm_rt_build(&rt, s, g->origin, g->h, err)
+                           : radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "voxelise", UINT64_MAX, "out of memory");
+    if (rr != RADM_OK) {
+        free(range);
+        radm_voxgrid_free(&b.grid);
+        free(b.v);
+        radm_patches_free(out);
+        return rr;
+    }
+    face_ctx fc = {&b, g, out, 0, range};
+    each_face(&b.grid, make_face, &fc, NULL);
+    look(&rt, &b, g, out, (const size_t(*)[2])range);
+    radm_rt_release(&rt);
+    free(range);
+    for (uint64_t w = 0; w < (b.grid.count + 63u) / 64u; w++) out->occupied += (uint64_t)__builtin_popcountll(b.grid.occ[w]);
+    out->occupancy = b.grid.occ; /* kept: the form factors march through it */
+    free(b.grid.reach);
+    free(b.v);
+    return RADM_OK;
+}
+
+static radm_result count_at(const radm_scene *s, const grid_desc *g, uint32_t *count, radm_error *err)
+{
+    build_ctx b;
+    radm_result r = occupy(s, g, 0, &b, err);
+    if (r != RADM_OK) return r;
+    uint64_t faces = 0;
+    each_face(&b.grid, count_face, &faces, NULL);
+    radm_voxgrid_free(&b.grid);
+    *count = faces > UINT32_MAX ? UINT32_MAX : (uint32_t)faces;
+    return RADM_OK;
+}
+
+/* ---- entry points ------------------------------------------------------------ */
+
+static radm_result prepare(const radm_scene *scene, const radm_patch_options *opts, radm_patch_options *o,
+                           scene_info *si, radm_error *err)
+{
+    memset(si, 0, sizeof *si);
+    if (!scene || (scene->triangle_count && !scene->positions))
+        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "patches", UINT64_MAX, "scene has no positions");
+    memset(o, 0, sizeof *o);
+    if (opts) *o = *opts;
+    if (!o->target_patches) o->target_patches = DEFAULT_TARGET;
+    if (!o->max_dim) o->max_dim = DEFAULT_MAX_DIM;
+    if (!o->max_voxels) o->max_voxels = DEFAULT_MAX_VOXELS;
+    if (o->voxel_size < 0 || !isfinite(o->voxel_size))
+        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "voxel size", UINT64_MAX,
+                              "voxel size %g is not a positive number", o->voxel_size);
+    return scene_info_make(scene, si, err);
+}
+
+/* The search: N ~ 1 / h^2, corrected by the measured count, keeping the
+ * closest to the target (counts only: no materials sampled). */
+static radm_result search(const radm_scene *scene, const radm_patch_options *o, const scene_info *si, double *h_out,
+                          uint32_t *count_out, radm_error *err)
+{
+    double ext = fmax(si->bmax[0] - si->bmin[0], fmax(si->bmax[1] - si->bmin[1], si->bmax[2] - si->bmin[2]));
+    double h = sqrt(2.0 * si->area / (double)o->target_patches);
+    double h_min = ext / (double)(o->max_dim - 4);
+    double best_h = h, best_dev = DBL_MAX;
+    uint32_t best_n = 0;
+    for (int it = 0; it < 10; it++) {
+        if (h < h_min) h = h_min;
+        grid_desc g;
+        uint32_t n = 0;
+        radm_result r = grid_make(si, h, o, &g, err);
+        if (r == RADM_OK) r = count_at(scene, &g, &n, err);
+        if (r != RADM_OK) {
+            if (best_dev < DBL_MAX && r == RADM_ERROR_TOO_LARGE) break; /* finer is impossible: keep the best */
+            return r;
+        }
+        double dev = fabs((double)n - o->target_patches);
+        if (dev < best_dev) {
+            best_dev = dev;
+            best_h = h;
+            best_n = n;
+        }
+        if (best_dev <= 0.02 * o->target_patches || n == 0) break;
+        double nh = h * sqrt((double)n / (double)o->target_patches);
+        if (nh == h) break;
+        h = nh;
+    }
+    if (err) memset(err, 0, sizeof *err);
+    *h_out = best_h;
+    *count_out = best_n;
+    return RADM_OK;
+}
+
+radm_result radm_patches_choose(const radm_scene *scene, const radm_patch_options *opts, double *h,
+                                uint32_t *count, radm_error *err)
+{
+    radm_patch_options o;
+    scene_info si;
+    *h = 0;
+    *count = 0;
+    radm_result r = prepare(scene, opts, &o, &si, err);
+    if (r == RADM_OK && si.area > 0) r = search(scene, &o, &si, h, count, err);
+    scene_info_free(&si);
+    return r;
+}
+
+radm_result radm_patches_count(const radm_scene *scene, double h, const radm_patch_options *opts,
+                               uint32_t *count, uint32_t dims[3], radm_error *err)
+{
+    radm_patch_options o;
+    scene_info si;
+    *count = 0;
+    if (!(h > 0) || !isfinite(h))
+        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "voxel size", UINT64_MAX,
+                              "voxel size %g is not a positive number", h);
+    radm_result r = prepare(scene, opts, &o, &si, err);
+    if (r == RADM_OK && si.area > 0) {
+        grid_desc g;
+        r = grid_make(&si, h, &o, &g, err);
+        if (r == RADM_OK) r = count_at(scene, &g, count, err);
+        if (r == RADM_OK && dims) memcpy(dims, g.dims, sizeof g.dims);
+    }
+    scene_info_free(&si);
+    return r;
+}
+
+radm_result radm_patches_build(const radm_scene *scene, const radm_patch_options *opts, radm_patch_set *out,
+                               radm_error *err)
 {
     if (!out) return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "patches", UINT64_MAX, "no output");
     memset(out, 0, sizeof *out);
-    if (!scene || (scene->triangle_count && !scene->positions))
-        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "patches", UINT64_MAX,
-                              "scene has no positions");
-    radm_patch_options o = {0};
-    if (opts) o = *opts;
-    if (!o.target_patches) o.target_patches = 1024;
-    if (!o.max_dim) o.max_dim = 4096;
-    if (o.voxel_size < 0 || !isfinite(o.voxel_size))
-        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "voxel size", UINT64_MAX,
-                              "voxel size %g is not a positive number", o.voxel_size);
-    double bmin[3], bmax[3], area;
-    radm_result r = scene_bounds(scene, bmin, bmax, &area, err);
-    if (r) return r;
-    if (!(area > 0)) { /* nothing to voxelise */
+    radm_patch_options o;
+    scene_info si;
+    radm_result r = prepare(scene, opts, &o, &si, err);
+    if (r != RADM_OK) return r;
+    if (!(si.area > 0)) { /* nothing to voxelise */
         out->voxel_size = o.voxel_size > 0 ? o.voxel_size : 1.0;
         out->grey = 1;
+        scene_info_free(&si);
         return RADM_OK;
     }
-    if (o.voxel_size > 0) return build_at(scene, o.voxel_size, bmin, bmax, o.max_dim, out, err);
-
-    /* Search: patches ~ area / h^2, corrected by the measured count. */
-    double h = sqrt(area / (double)o.target_patches);
-    double ext = fmax(bmax[0] - bmin[0], fmax(bmax[1] - bmin[1], bmax[2] - bmin[2]));
-    if (h < ext / (double)(o.max_dim - 4)) h = ext / (double)(o.max_dim - 4);
-    radm_patch_set best = {0};
-    double best_dev = DBL_MAX;
-    for (int it = 0; it < 8; it++) {
-        radm_patch_set cur;
-        radm_error e2 = {0};
-        r = build_at(scene, h, bmin, bmax, o.max_dim, &cur, &e2);
-        if (r) {
-            radm_patches_free(&best);
-            if (err && !err->code) *err = e2;
-            return r;
-        }
-        double dev = fabs((double)cur.count - o.target_patches);
-        if (dev < best_dev) {
-            radm_patches_free(&best);
-            best = cur;
-            best_dev = dev;
-        } else {
-            radm_patches_free(&cur);
-        }
-        if (best_dev <= 0.02 * o.target_patches || cur.count == 0) break;
-        double ratio = (double)(cur.count ? cur.count : 1) / (double)o.target_patches;
-        h *= sqrt(ratio);
-    }
-    *out = best;
-    return RADM_OK;
+    double h = o.voxel_size;
+    uint32_t expect = 0;
+    if (!(h > 0)) r = search(scene, &o, &si, &h, &expect, err);
+    grid_desc g;
+    if (r == RADM_OK) r = grid_make(&si, h, &o, &g, err);
+    if (r == RADM_OK) r = build_at(scene, &g, out, err);
+    scene_info_free(&si);
+    if (r != RADM_OK) radm_patches_free(out);
+    return r;
 }
 
 void radm_patches_free(radm_patch_set *set)
 {
     if (!set) return;
     free(set->patches);
+    free(set->occupancy);
     memset(set, 0, sizeof *set);
+}
+
+/* ---- lookups ------------------------------------------------------------------ */
+
+static uint64_t patch_key(const radm_patch_set *set, uint64_t i, uint64_t j, uint64_t k, int axis)
+{
+    return ((k * set->dims[1] + j) * set->dims[0] + i) * 6u + (uint64_t)axis;
 }
 
 int32_t radm_patches_find(const radm_patch_set *set, int32_t i, int32_t j, int32_t k, int axis)
@@ -564,22 +809,15 @@ int32_t radm_patches_find(const radm_patch_set *set, int32_t i, int32_t j, int32
     if (i < 0 || j < 0 || k < 0 || (uint32_t)i >= set->dims[0] || (uint32_t)j >= set->dims[1] ||
         (uint32_t)k >= set->dims[2])
         return -1;
-    uint64_t want = (((uint64_t)k * set->dims[1] + (uint64_t)j) * set->dims[0] + (uint64_t)i) * 6u +
-                    (uint64_t)axis;
-    uint32_t lo = 0, hi = set->count; /* lower bound: the first part of that face */
+    uint64_t want = patch_key(set, (uint64_t)i, (uint64_t)j, (uint64_t)k, axis);
+    uint32_t lo = 0, hi = set->count;
     while (lo < hi) {
         uint32_t mid = lo + (hi - lo) / 2;
         const radm_bake_patch *p = &set->patches[mid];
-        uint64_t key = (((uint64_t)p->voxel[2] * set->dims[1] + (uint64_t)p->voxel[1]) * set->dims[0] +
-                        (uint64_t)p->voxel[0]) * 6u + p->axis;
+        uint64_t key = patch_key(set, (uint64_t)p->voxel[0], (uint64_t)p->voxel[1], (uint64_t)p->voxel[2], p->axis);
+        if (key == want) return (int32_t)mid;
         if (key < want) lo = mid + 1;
         else hi = mid;
-    }
-    if (lo < set->count) {
-        const radm_bake_patch *p = &set->patches[lo];
-        uint64_t key = (((uint64_t)p->voxel[2] * set->dims[1] + (uint64_t)p->voxel[1]) * set->dims[0] +
-                        (uint64_t)p->voxel[0]) * 6u + p->axis;
-        if (key == want) return (int32_t)lo;
     }
     return -1;
 }
@@ -588,43 +826,40 @@ int32_t radm_patches_lookup(const radm_patch_set *set, const float p[3], const f
 {
     if (!set || !set->count || !(set->voxel_size > 0)) return -1;
     double amax = fmax(fabs(n[0]), fmax(fabs(n[1]), fabs(n[2])));
+    if (!(amax > 0)) return -1;
     int a = 0;
     while (a < 2 && fabs(n[a]) < amax * (1.0 - 1e-5)) a++;
-    int axis = 2 * a + (n[a] > 0 ? 0 : 1);
+    int axis = 2 * a + (n[a] > 0 ? 0 : 1), sgn = n[a] > 0 ? 1 : -1;
     int32_t v[3];
     for (int d = 0; d < 3; d++) {
         double x = floor(((double)p[d] - set->origin[d]) / set->voxel_size);
-        if (!(x > -2.0 && x < (double)set->dims[d] + 2.0)) return -1;
+        if (!(x > -4.0 && x < (double)set->dims[d] + 4.0)) return -1;
         v[d] = (int32_t)x;
     }
-    /* The voxel itself first (any of its parts: the nearest surface point
-     * wins), then the 26 neighbours: the surface point may sit in a voxel
-     * whose piece went to the neighbour by the clipping. */
-    double bestd = 1e300;
-    int32_t best = -1;
-    for (int ring = 0; ring < 2 && best < 0; ring++)
-        for (int dk = -1; dk <= 1; dk++)
-            for (int dj = -1; dj <= 1; dj++)
-                for (int di = -1; di <= 1; di++) {
-                    int centre = !di && !dj && !dk;
-                    if (ring == 0 ? !centre : centre) continue;
-                    int32_t q = radm_patches_find(set, v[0] + di, v[1] + dj, v[2] + dk, axis);
-                    for (; q >= 0 && (uint32_t)q < set->count; q++) {
-                        const radm_bake_patch *P = &set->patches[q];
-                        if (P->voxel[0] != v[0] + di || P->voxel[1] != v[1] + dj ||
-                            P->voxel[2] != v[2] + dk || P->axis != axis)
-                            break;
-                        for (int k = -1; k < P->vis_count; k++) {
-                            const float *c = k < 0 ? P->point : P->vis[k];
-                            double d2 = 0;
-                            for (int d = 0; d < 3; d++)
-                                d2 += ((double)c[d] - p[d]) * ((double)c[d] - p[d]);
-                            if (d2 < bestd) {
-                                bestd = d2;
-                                best = q;
-                            }
-                        }
-                    }
-                }
-    return best;
+    /* The voxel itself; then along the normal: ahead (a thick shell whose
+     * outer voxel has the face) and behind (a surface just past its face). */
+    static const int order[5] = {0, 1, -1, 2, -2};
+    for (int o = 0; o < 5; o++) {
+        int32_t q[3] = {v[0], v[1], v[2]};
+        q[a] += sgn * order[o];
+        int32_t f = radm_patches_find(set, q[0], q[1], q[2], axis);
+        if (f >= 0) return f;
+    }
+    return -1;
+}
+
+int radm_patch_visible(const radm_patch_set *set, const double a[3], const double b[3])
+{
+    if (!set || !set->occupancy) return 1;
+    radm_voxgrid g;
+    memcpy(g.dims, set->dims, sizeof g.dims);
+    g.count = (uint64_t)set->dims[0] * set->dims[1] * set->dims[2];
+    g.occ = set->occupancy;
+    g.reach = NULL;
+    double ga[3], gb[3];
+    for (int d = 0; d < 3; d++) {
+        ga[d] = (a[d] - set->origin[d]) / set->voxel_size;
+        gb[d] = (b[d] - set->origin[d]) / set->voxel_size;
+    }
+    return radm_voxgrid_visible(&g, ga, gb);
 }

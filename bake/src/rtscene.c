@@ -84,3 +84,29 @@ int radm_rt_blocked(const radm_rt *rt, const double a[3], const double b[3])
     rtcOccluded1(rt->scene, &ictx, &ray);
     return ray.tfar < 0.0f;
 }
+
+int radm_rt_first_hit(const radm_rt *rt, const double o[3], const double d[3], double tmax, uint32_t *tri,
+                      double *t, float *b1, float *b2)
+{
+    struct RTCIntersectContext ictx;
+    rtcInitIntersectContext(&ictx);
+    struct RTCRayHit rh;
+    memset(&rh, 0, sizeof rh);
+    rh.ray.org_x = (float)o[0];
+    rh.ray.org_y = (float)o[1];
+    rh.ray.org_z = (float)o[2];
+    rh.ray.dir_x = (float)d[0];
+    rh.ray.dir_y = (float)d[1];
+    rh.ray.dir_z = (float)d[2];
+    rh.ray.tnear = 0.0f;
+    rh.ray.tfar = (float)tmax;
+    rh.ray.mask = 0xFFFFFFFFu;
+    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+    rtcIntersect1(rt->scene, &ictx, &rh);
+    if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return 0;
+    *tri = rh.hit.primID;
+    *t = rh.ray.tfar;
+    *b1 = rh.hit.u;
+    *b2 = rh.hit.v;
+    return 1;
+}

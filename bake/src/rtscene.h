@@ -1,6 +1,6 @@
 /* rtscene.h (internal to radm_bake): the Embree 3 scene of the original
- * triangles in voxel units, shared by the voxeliser (to split a voxel face's
- * surface into the parts a wall separates) and the form factors. */
+ * triangles in voxel units, through which each voxel face looks into its
+ * voxel to find the surface it stands for (patches.c). */
 #ifndef RADM_RTSCENE_H
 #define RADM_RTSCENE_H
 
@@ -22,5 +22,10 @@ void radm_rt_release(radm_rt *rt);
 
 /* 1 when the segment a -> b (voxel units, b excluded) hits a triangle. */
 int radm_rt_blocked(const radm_rt *rt, const double a[3], const double b[3]);
+
+/* The first triangle the ray o + t d (voxel units, 0 < t < tmax) meets: 1
+ * with *tri, *t and the barycentrics (b1, b2) of the hit, 0 when none. */
+int radm_rt_first_hit(const radm_rt *rt, const double o[3], const double d[3], double tmax, uint32_t *tri,
+                      double *t, float *b1, float *b2);
 
 #endif

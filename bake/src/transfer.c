@@ -173,7 +173,7 @@ radm_result radm_transfer_analyse(const float *F, const radm_patch_set *set, int
                 /* X's power column has unit 1-norm, so ||M x||_1 estimates rho. */
                 double prev = lam[c];
                 lam[c] = np;
-                if (it > 5 && fabs(lam[c] - prev) <= 1e-7 * lam[c]) pdone[c] = 1;
+                if (it > 5 && fabs(lam[c] - prev) <= 1e-6 * lam[c]) pdone[c] = 1;
                 if (!(np > 0)) pdone[c] = 1, lam[c] = 0;
                 for (uint32_t i = 0; i < n && np > 0; i++) Y[(size_t)i * cols + c] = (float)(Y[(size_t)i * cols + c] / np);
             }
@@ -221,7 +221,7 @@ radm_result radm_transfer_compute(const float *F, const radm_patch_set *set,
     memset(out, 0, sizeof *out);
     radm_transfer_options o = {0};
     if (opts) o = *opts;
-    if (o.bounces == 0) o.bounces = 3;
+    if (o.bounces == 0) o.bounces = RADM_BOUNCES_INF;
     if (o.bounces < 1 && o.bounces != RADM_BOUNCES_INF)
         return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "transfer", UINT64_MAX,
                               "bounces %d: need >= 1 or infinite", o.bounces);

@@ -38,6 +38,7 @@ struct radm_runtime {
     const radm_asset *asset;
     uint32_t n, m, mp, channels, ts, tiles_x, tiles_y;
     int feed_direct;
+    int irradiance_form;     /* the matrix is G (T = diag(albedo) G) */
     uint32_t *inverse;       /* N: patch -> storage index, UINT32_MAX outside the matrix */
     uint32_t *outside;       /* patches outside the matrix */
     uint32_t outside_count;
@@ -67,7 +68,7 @@ struct radm_runtime {
     /* The job of the current frame. */
     const float *job_direct;
     float *job_out;
-    int job_full; /* 1: B = (E) + D + T x; 0: T x only */
+    int job_full; /* 1: B = (E) + D + T x; 0: T x only; -1: the irradiance of T x */
 };
 
 /* ---- palette tables ----------------------------------------------------------- */
@@ -275,15 +276,23 @@ static void run_rows(radm_runtime *rt, uint32_t br0, uint32_t br1)
             }
             const uint32_t p = a->perm[s];
             float *out = rt->job_out + (size_t)p * 3;
-            if (rt->job_full) {
+            /* acc is T x (exitance form) or G x, the irradiance (irradiance
+             * form, T x = albedo * G x) */
+            float tx[3], irr[3];
+            for (int c = 0; c < 3; c++) {
+                const float al = patches[p].albedo[c];
+                tx[c] = rt->irradiance_form ? al * acc[i][c] : acc[i][c];
+                irr[c] = rt->irradiance_form ? acc[i][c] : (al > 1e-4f ? acc[i][c] / al : 0.0f);
+            }
+            if (rt->job_full > 0) {
                 const float *d = rt->job_direct + (size_t)p * 3;
                 for (int c = 0; c < 3; c++) {
                     float base = d[c];
                     if (rt->feed_direct) base += patches[p].emission[c];
-                    out[c] = base + acc[i][c];
+                    out[c] = base + tx[c];
                 }
             } else {
-                for (int c = 0; c < 3; c++) out[c] = acc[i][c];
+                for (int c = 0; c < 3; c++) out[c] = rt->job_full < 0 ? irr[c] : tx[c];
             }
         }
     }
@@ -351,7 +360,7 @@ static void run_frame(radm_runtime *rt, const float *direct, float *out, int ful
         const uint32_t p = rt->outside[i];
         for (int c = 0; c < 3; c++) {
             float v = 0.0f;
-            if (full) {
+            if (full > 0) {
                 v = direct[(size_t)p * 3 + c];
                 if (rt->feed_direct) v += a->patches[p].emission[c];
             }
@@ -363,6 +372,11 @@ static void run_frame(radm_runtime *rt, const float *direct, float *out, int ful
 void radm_runtime_solve(radm_runtime *rt, const float *direct, float *radiosity)
 {
     run_frame(rt, direct, radiosity, 1);
+}
+
+void radm_runtime_irradiance(radm_runtime *rt, const float *direct, float *out)
+{
+    run_frame(rt, direct, out, -1);
 }
 
 void radm_runtime_transfer(radm_runtime *rt, const float *direct, float *out)
@@ -416,6 +430,7 @@ radm_result radm_runtime_create(const radm_asset *asset, uint32_t threads, radm_
     rt->tiles_x = asset->tiles_x;
     rt->tiles_y = asset->tiles_y;
     rt->feed_direct = meta->feed == RADM_FEED_DIRECT;
+    rt->irradiance_form = meta->transfer == RADM_TRANSFER_IRRADIANCE;
 
     rt->inverse = counted_calloc(rt, rt->n, sizeof *rt->inverse);
     rt->tab_g = counted_calloc(rt, 2u * 64 * 64 * 4, sizeof(float));

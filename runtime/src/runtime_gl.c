@@ -91,15 +91,15 @@ typedef struct tile_tex {
 
 struct radm_gl {
     gl_api f;
-    uint32_t n, m, mp, ts, tiles_x, tiles_y, channels, feed_direct;
+    uint32_t n, m, mp, ts, tiles_x, tiles_y, channels, feed_direct, irradiance_form;
     uint32_t out_w, out_h;
     GLuint *tile_textures;   /* tiles_y * tiles_x, 0 when absent */
     tile_tex *row_tiles;     /* the present tiles, row by row */
     uint32_t *row_first;     /* tiles_y + 1: index into row_tiles */
     GLuint tex_lut, tex_x, tex_acc, tex_out;
     GLuint fbo_x, fbo_acc, fbo_out, vao;
-    GLuint buf_direct, buf_perm, buf_inverse, buf_emission, buf_row_start, buf_col, buf_val;
-    GLuint tbo_direct, tbo_perm, tbo_inverse, tbo_emission, tbo_row_start, tbo_col, tbo_val;
+    GLuint buf_direct, buf_perm, buf_inverse, buf_emission, buf_albedo, buf_row_start, buf_col, buf_val;
+    GLuint tbo_direct, tbo_perm, tbo_inverse, tbo_emission, tbo_albedo, tbo_row_start, tbo_col, tbo_val;
     GLuint attached_direct;  /* the buffer tbo_direct currently views */
     GLuint prog_gather, prog_dense, prog_final;
     GLint loc_count, loc_w, loc_tx, loc_y0;
@@ -207,6 +207,7 @@ static const char fs_final[] =
     "uniform samplerBuffer u_direct;\n"
     "uniform isamplerBuffer u_inverse;\n"
     "uniform samplerBuffer u_emission;\n"
+    "uniform samplerBuffer u_albedo;\n"
     "uniform isamplerBuffer u_row_start;\n"
     "uniform isamplerBuffer u_col;\n"
     "uniform samplerBuffer u_val;\n"
@@ -216,6 +217,7 @@ static const char fs_final[] =
     "uniform int u_w;\n"
     "uniform int u_ts;\n"
     "uniform int u_feed_direct;\n"
+    "uniform int u_irradiance;\n"
     "uniform int u_has_sparse;\n"
     "uniform int u_channels;\n"
     "uniform int u_parts;\n"
@@ -242,7 +244,7 @@ static const char fs_final[] =
     "                acc += v * texelFetch(u_x, ivec2(col % u_ts, col / u_ts), 0).rgb;\n"
     "            }\n"
     "        }\n"
-    "        b += acc;\n"
+    "        b += u_irradiance != 0 ? texelFetch(u_albedo, p).rgb * acc : acc;\n"
     "    }\n"
     "    o = vec4(b, 1.0);\n"
     "}\n";
@@ -478,23 +480,29 @@ static radm_result upload(radm_gl *gl, const radm_asset *a, radm_error *err)
     /* Buffers: the permutation both ways, emission, the sparse part. */
     {
         int32_t *inverse = malloc((size_t)gl->n * 4);
-        float *emission = malloc((size_t)gl->n * 16);
-        if (!inverse || !emission) {
+        float *emission = malloc((size_t)gl->n * 16), *albedo = malloc((size_t)gl->n * 16);
+        if (!inverse || !emission || !albedo) {
             free(inverse);
             free(emission);
+            free(albedo);
             return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "runtime", UINT64_MAX, "out of memory");
         }
         for (uint32_t p = 0; p < gl->n; p++) {
             inverse[p] = -1;
-            for (int c = 0; c < 3; c++) emission[p * 4 + c] = a->patches[p].emission[c];
-            emission[p * 4 + 3] = 0.0f;
+            for (int c = 0; c < 3; c++) {
+                emission[p * 4 + c] = a->patches[p].emission[c];
+                albedo[p * 4 + c] = a->patches[p].albedo[c];
+            }
+            emission[p * 4 + 3] = albedo[p * 4 + 3] = 0.0f;
         }
         for (uint32_t s = 0; s < gl->m; s++) inverse[a->perm[s]] = (int32_t)s;
         make_tbo(gl, a->perm, (size_t)gl->m * 4, GL_R32I, &gl->buf_perm, &gl->tbo_perm);
         make_tbo(gl, inverse, (size_t)gl->n * 4, GL_R32I, &gl->buf_inverse, &gl->tbo_inverse);
         make_tbo(gl, emission, (size_t)gl->n * 16, GL_RGBA32F, &gl->buf_emission, &gl->tbo_emission);
+        make_tbo(gl, albedo, (size_t)gl->n * 16, GL_RGBA32F, &gl->buf_albedo, &gl->tbo_albedo);
         free(inverse);
         free(emission);
+        free(albedo);
     }
     if (a->has_sparse) {
         make_tbo(gl, a->sparse_row_start, (size_t)(gl->m + 1) * 4, GL_R32I, &gl->buf_row_start,
@@ -566,6 +574,8 @@ static radm_result upload(radm_gl *gl, const radm_asset *a, radm_error *err)
     set_int(gl, gl->prog_final, "u_val", 5);
     set_int(gl, gl->prog_final, "u_acc", 6);
     set_int(gl, gl->prog_final, "u_x", 7);
+    set_int(gl, gl->prog_final, "u_albedo", 8);
+    set_int(gl, gl->prog_final, "u_irradiance", (GLint)gl->irradiance_form);
     set_int(gl, gl->prog_final, "u_n", (GLint)gl->n);
     set_int(gl, gl->prog_final, "u_w", (GLint)gl->out_w);
     set_int(gl, gl->prog_final, "u_ts", (GLint)gl->ts);
@@ -663,6 +673,7 @@ radm_result radm_gl_create(const radm_asset *asset, radm_gl_get_proc get_proc, v
     gl->tiles_y = asset->tiles_y;
     gl->channels = meta->channel_count;
     gl->feed_direct = meta->feed == RADM_FEED_DIRECT;
+    gl->irradiance_form = meta->transfer == RADM_TRANSFER_IRRADIANCE;
     gl->has_sparse = asset->has_sparse;
     gl->out_w = out_w;
     gl->out_h = out_h;
@@ -708,8 +719,9 @@ void radm_gl_destroy(radm_gl *gl)
         for (size_t i = 0; gl->tile_textures && i < (size_t)gl->tiles_x * gl->tiles_y; i++)
             if (gl->tile_textures[i]) gl->f.DeleteTextures(1, &gl->tile_textures[i]);
         GLuint tex[] = {gl->tex_lut, gl->tex_x, gl->tex_acc, gl->tex_out, gl->tbo_direct, gl->tbo_perm,
-                        gl->tbo_inverse, gl->tbo_emission, gl->tbo_row_start, gl->tbo_col, gl->tbo_val};
-        GLuint buf[] = {gl->buf_direct, gl->buf_perm, gl->buf_inverse, gl->buf_emission,
+                        gl->tbo_inverse, gl->tbo_emission, gl->tbo_albedo, gl->tbo_row_start, gl->tbo_col,
+                        gl->tbo_val};
+        GLuint buf[] = {gl->buf_direct, gl->buf_perm, gl->buf_inverse, gl->buf_emission, gl->buf_albedo,
                         gl->buf_row_start, gl->buf_col, gl->buf_val};
         GLuint fbo[] = {gl->fbo_x, gl->fbo_acc, gl->fbo_out};
         for (size_t i = 0; i < sizeof tex / sizeof tex[0]; i++)
@@ -822,8 +834,9 @@ radm_result radm_gl_solve(radm_gl *gl, uint32_t direct_buffer, uint32_t *out_tex
     bind_unit(gl, 5, GL_TEXTURE_BUFFER, gl->tbo_val);
     bind_unit(gl, 6, GL_TEXTURE_2D, gl->tex_acc);
     bind_unit(gl, 7, GL_TEXTURE_2D, gl->tex_x);
+    bind_unit(gl, 8, GL_TEXTURE_BUFFER, gl->tbo_albedo);
     gl->f.DrawArrays(GL_TRIANGLES, 0, 3);
-    for (GLuint u = 0; u < 8; u++) {
+    for (GLuint u = 0; u < 9; u++) {
         bind_unit(gl, u, GL_TEXTURE_BUFFER, 0);
         bind_unit(gl, u, GL_TEXTURE_2D, 0);
     }

@@ -10,33 +10,97 @@
 
 #define PI 3.14159265358979323846
 
-/* Builds patches at voxel size h and the finished F. */
-static float *make_F(const radm_scene *s, double h, radm_patch_set *ps, radm_ff_stats *st, int threads,
-                     int novis)
+/* A voxel model by hand: a grid of X x Y x Z unit voxels (voxel size 1 m,
+ * origin 0), the occupied voxels given, and every face between an occupied
+ * voxel and an empty one a patch (all empty voxels reachable). What the form
+ * factors see is then exactly these faces, so analytic answers for squares
+ * apply to them directly. */
+typedef struct synth {
+    radm_patch_set ps;
+    uint8_t *occ;
+} synth;
+
+static void synth_init(synth *y, uint32_t X, uint32_t Y, uint32_t Z)
 {
-    radm_patch_options po = {0};
-    po.voxel_size = h;
-    radm_error err = {0};
-    if (radm_patches_build(s, &po, ps, &err) != RADM_OK) return NULL;
+    memset(y, 0, sizeof *y);
+    y->ps.dims[0] = X, y->ps.dims[1] = Y, y->ps.dims[2] = Z;
+    y->ps.voxel_size = 1.0;
+    y->occ = calloc((size_t)X * Y * Z, 1);
+}
+
+static void synth_fill(synth *y, int i0, int j0, int k0, int i1, int j1, int k1)
+{
+    for (int k = k0; k <= k1; k++)
+        for (int j = j0; j <= j1; j++)
+            for (int i = i0; i <= i1; i++) y->occ[(size_t)i + y->ps.dims[0] * ((size_t)j + (size_t)y->ps.dims[1] * k)] = 1;
+}
+
+static int synth_occ(const synth *y, int64_t i, int64_t j, int64_t k)
+{
+    const uint32_t *d = y->ps.dims;
+    if (i < 0 || j < 0 || k < 0 || i >= d[0] || j >= d[1] || k >= d[2]) return 0;
+    return y->occ[(size_t)i + d[0] * ((size_t)j + (size_t)d[1] * k)];
+}
+
+static void synth_finish(synth *y)
+{
+    static const int dir[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+    const uint32_t *d = y->ps.dims;
+    size_t nv = (size_t)d[0] * d[1] * d[2];
+    y->ps.occupancy = calloc((nv + 63) / 64, sizeof(uint64_t));
+    y->ps.patches = calloc(6 * nv, sizeof(radm_bake_patch));
+    for (size_t l = 0; l < nv; l++) {
+        if (!y->occ[l]) continue;
+        y->ps.occupancy[l >> 6] |= (uint64_t)1 << (l & 63);
+        int v[3] = {(int)(l % d[0]), (int)((l / d[0]) % d[1]), (int)(l / ((size_t)d[0] * d[1]))};
+        for (int a = 0; a < 6; a++) {
+            if (synth_occ(y, v[0] + dir[a][0], v[1] + dir[a][1], v[2] + dir[a][2])) continue;
+            radm_bake_patch *p = &y->ps.patches[y->ps.count++];
+            for (int c = 0; c < 3; c++) {
+                p->voxel[c] = v[c];
+                p->albedo[c] = 0.5f;
+                p->normal[c] = (float)dir[a][c];
+                p->point[c] = (float)(v[c] + 0.5 + 0.5 * dir[a][c]);
+            }
+            p->axis = (uint8_t)a;
+            p->area = 1.0f;
+            p->coverage = 1.0f;
+        }
+    }
+}
+
+static void synth_free(synth *y)
+{
+    radm_patches_free(&y->ps);
+    free(y->occ);
+}
+
+static float *synth_F(const synth *y, radm_ff_stats *st, int threads, int novis)
+{
     radm_ff_options fo = {0};
     fo.no_visibility = novis;
     radm_ff_context *ctx = NULL;
-    if (radm_ff_context_create(s, ps, &fo, &ctx, &err) != RADM_OK) return NULL;
-    float *F = malloc(sizeof(float) * (ps->count ? (size_t)ps->count * ps->count : 1));
+    radm_error err = {0};
+    if (radm_ff_context_create(NULL, &y->ps, &fo, &ctx, &err) != RADM_OK) return NULL;
+    float *F = malloc(sizeof(float) * (y->ps.count ? (size_t)y->ps.count * y->ps.count : 1));
     radm_formfactor_compute(ctx, threads, F, st, NULL, NULL, &err);
     radm_ff_context_destroy(ctx);
     return F;
 }
 
-/* Area-weighted F from the patches with axis code a0 to those with a1. */
-static double group_ff(const radm_patch_set *ps, const float *F, int a0, int a1)
+/* F from the group of faces (axis a0, plane coordinate c0) to the group
+ * (a1, c1), per unit area of the first. */
+static double group_ff(const radm_patch_set *ps, const float *F, int a0, int c0, int a1, int c1)
 {
     double num = 0, den = 0;
     for (uint32_t i = 0; i < ps->count; i++) {
-        if (ps->patches[i].axis != a0) continue;
-        den += ps->patches[i].area;
-        for (uint32_t j = 0; j < ps->count; j++)
-            if (ps->patches[j].axis == a1) num += ps->patches[i].area * (double)F[(size_t)i * ps->count + j];
+        const radm_bake_patch *p = &ps->patches[i];
+        if (p->axis != a0 || (int)floorf(p->point[a0 / 2] + 0.5f) != c0) continue;
+        den += 1;
+        for (uint32_t j = 0; j < ps->count; j++) {
+            const radm_bake_patch *q = &ps->patches[j];
+            if (q->axis == a1 && (int)floorf(q->point[a1 / 2] + 0.5f) == c1) num += F[(size_t)i * ps->count + j];
+        }
     }
     return den > 0 ? num / den : 0;
 }
@@ -82,163 +146,208 @@ static void test_point_polygon_exact(void)
     CHECK_NEAR(half, 0.5, 1e-5);
 }
 
+/* Two 6 x 6 voxel slabs facing each other d voxels apart: their facing
+ * faces are parallel 6 x 6 squares, F of Howell C-11 (w = 6, distance d). */
 static void test_parallel_squares(void)
 {
-    const double w = 1.0;
-    const double ds[] = {0.25, 0.5, 1.0, 2.0, 5.0};
+    const int ds[] = {1, 2, 3, 6, 12};
     for (size_t k = 0; k < sizeof ds / sizeof ds[0]; k++) {
-        double d = ds[k];
-        radm_scene *s = ts_new();
-        uint32_t m = ts_material(s, 0.5f, 0.5f, 0.5f, 0, 0, 0, 0);
-        double up[3] = {0.5, 0.5, 100}, down[3] = {0.5, 0.5, -100};
-        double a[4][3] = {{0, 0, 0}, {w, 0, 0}, {w, w, 0}, {0, w, 0}};
-        double b[4][3] = {{0, 0, d}, {w, 0, d}, {w, w, d}, {0, w, d}};
-        ts_quad(s, a[0], a[1], a[2], a[3], m, up);
-        ts_quad(s, b[0], b[1], b[2], b[3], m, down);
-        radm_patch_set ps;
+        int d = ds[k];
+        synth y;
+        synth_init(&y, 8, 8, (uint32_t)(d + 4));
+        synth_fill(&y, 1, 1, 1, 6, 6, 1);
+        synth_fill(&y, 1, 1, d + 2, 6, 6, d + 2);
+        synth_finish(&y);
         radm_ff_stats st;
-        float *F = make_F(s, w / 6.0, &ps, &st, 2, 0);
+        float *F = synth_F(&y, &st, 2, 0);
         CHECK(F != NULL);
         if (F) {
-            double got = group_ff(&ps, F, 4, 5), want = analytic_parallel(w, d);
-            fprintf(stderr, "  parallel d/w=%.2f: F=%.6f analytic %.6f rel %.2e\n", d / w, got, want,
-                    fabs(got - want) / want);
+            /* +z faces of the lower slab lie on z = 2, -z faces of the upper on z = d + 2 */
+            double got = group_ff(&y.ps, F, 4, 2, 5, d + 2), want = analytic_parallel(6, d);
+            double raw = st.raw_rowsum_max;
+            fprintf(stderr, "  parallel 6x6 at %d: F=%.6f analytic %.6f rel %.2e (raw rows max %.4f)\n", d, got,
+                    want, fabs(got - want) / want, raw);
             CHECK_REL(got, want, 5e-3);
         }
         free(F);
-        radm_patches_free(&ps);
-        ts_free(s);
+        synth_free(&y);
     }
 }
 
+/* A 5 x 5 floor and a 5 x 5 wall meeting along an edge (Howell C-14), and
+ * the other direction. */
 static void test_perpendicular_shared_edge(void)
 {
-    radm_scene *s = ts_new();
-    uint32_t m = ts_material(s, 0.5f, 0.5f, 0.5f, 0, 0, 0, 0);
-    double in[3] = {0.5, 0.5, 0.5};
-    double fl[4][3] = {{0, 0, 0}, {1, 0, 0}, {1, 0, 1}, {0, 0, 1}};
-    double wl[4][3] = {{0, 0, 0}, {0, 1, 0}, {0, 1, 1}, {0, 0, 1}};
-    ts_quad(s, fl[0], fl[1], fl[2], fl[3], m, in);
-    ts_quad(s, wl[0], wl[1], wl[2], wl[3], m, in);
-    radm_patch_set ps;
+    synth y;
+    synth_init(&y, 8, 8, 8);
+    synth_fill(&y, 1, 1, 1, 6, 1, 5); /* floor slab y = 1; its +y faces on y = 2, x 2..6 past the wall */
+    synth_fill(&y, 1, 2, 1, 1, 6, 5); /* wall slab x = 1; its +x faces on x = 2 */
+    synth_finish(&y);
     radm_ff_stats st;
-    float *F = make_F(s, 1.0 / 6.0, &ps, &st, 2, 0);
+    float *F = synth_F(&y, &st, 2, 0);
     CHECK(F != NULL);
     if (F) {
-        double got = group_ff(&ps, F, 2, 0), want = analytic_perpendicular(1, 1, 1);
-        fprintf(stderr, "  perpendicular: F=%.6f analytic %.6f rel %.2e\n", got, want, fabs(got - want) / want);
-        CHECK_NEAR(want, 0.20004, 1e-4);
-        CHECK_REL(got, want, 1e-2);
-        /* And the other direction (equal areas): the same. */
-        CHECK_REL(group_ff(&ps, F, 0, 2), want, 1e-2);
+        /* floor faces x 2..6 (5), z 1..5 (5); wall faces y 2..6 (5), z 1..5 (5) */
+        double got = group_ff(&y.ps, F, 2, 2, 0, 2), want = analytic_perpendicular(5, 5, 5);
+        fprintf(stderr, "  perpendicular 5x5: F=%.6f analytic %.6f rel %.2e\n", got, want, fabs(got - want) / want);
+        CHECK_NEAR(analytic_perpendicular(1, 1, 1), 0.20004, 1e-4);
+        CHECK_REL(got, want, 5e-3);
+        CHECK_REL(group_ff(&y.ps, F, 0, 2, 2, 2), want, 5e-3);
     }
     free(F);
-    radm_patches_free(&ps);
-    ts_free(s);
+    synth_free(&y);
 }
 
+/* Faces in one plane see nothing of each other: exactly 0. */
 static void test_coplanar_zero(void)
 {
-    radm_scene *s = ts_new();
-    uint32_t m = ts_material(s, 0.5f, 0.5f, 0.5f, 0, 0, 0, 0);
-    double up[3] = {0.5, 0.5, 10};
-    double a[4][3] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}};
-    double b[4][3] = {{1, 0, 0}, {2, 0, 0}, {2, 1, 0}, {1, 1, 0}};
-    ts_quad(s, a[0], a[1], a[2], a[3], m, up);
-    ts_quad(s, b[0], b[1], b[2], b[3], m, up);
-    radm_patch_set ps;
+    synth y;
+    synth_init(&y, 10, 3, 10);
+    synth_fill(&y, 1, 1, 1, 8, 1, 8);
+    synth_finish(&y);
     radm_ff_stats st;
-    float *F = make_F(s, 0.25, &ps, &st, 2, 0);
+    float *F = synth_F(&y, &st, 2, 0);
     CHECK(F != NULL);
-    for (size_t k = 0; F && k < (size_t)ps.count * ps.count; k++)
-        if (F[k] != 0.0f) {
-            CHECK_MSG(0, "coplanar F[%zu] = %g, want exactly 0", k, (double)F[k]);
-            break;
-        }
-    CHECK(ps.count > 8);
-    free(F);
-    radm_patches_free(&ps);
-    ts_free(s);
-}
-
-static void test_closed_box_rowsum(void)
-{
-    radm_scene *s = ts_new();
-    uint32_t m = ts_material(s, 0.5f, 0.5f, 0.5f, 0, 0, 0, 0);
-    double mn[3] = {0, 0, 0}, mx[3] = {1, 0.8, 1.2};
-    ts_box(s, mn, mx, m, 1);
-    radm_patch_set ps;
-    radm_ff_stats st;
-    float *F = make_F(s, 0.1, &ps, &st, 2, 0);
-    CHECK(F != NULL);
-    if (F) {
-        /* The patch nearest the middle of the floor. */
-        float c[3] = {0.5f, 0.0f, 0.6f}, n[3] = {0, 1, 0};
-        int32_t i = radm_patches_lookup(&ps, c, n);
-        CHECK(i >= 0);
-        if (i >= 0) {
-            double sum = 0;
-            for (uint32_t j = 0; j < ps.count; j++) sum += F[(size_t)i * ps.count + j];
-            CHECK_NEAR(sum, 1.0, 0.01);
-        }
-        fprintf(stderr, "  closed box N=%u row sums min %.5f mean %.5f max %.5f (clamped %u)\n", ps.count,
-                st.rowsum_min, st.rowsum_mean, st.rowsum_max, st.rows_clamped);
-        CHECK_NEAR(st.rowsum_mean, 1.0, 0.01);
-        CHECK(st.rowsum_min > 0.95);
-        for (uint32_t r = 0; r < ps.count; r++) {
-            double sum = 0;
-            for (uint32_t j = 0; j < ps.count; j++) sum += F[(size_t)r * ps.count + j];
-            if (!(sum <= 1.0 + 1e-5)) {
-                CHECK_MSG(0, "row %u sums to %.9g > 1 after the clamp", r, sum);
+    uint32_t up = 0;
+    for (uint32_t i = 0; F && i < y.ps.count; i++) {
+        if (y.ps.patches[i].axis != 2) continue;
+        up++;
+        for (uint32_t j = 0; j < y.ps.count; j++)
+            if (y.ps.patches[j].axis == 2 && F[(size_t)i * y.ps.count + j] != 0.0f) {
+                CHECK_MSG(0, "coplanar F(%u, %u) = %g, want exactly 0", i, j, (double)F[(size_t)i * y.ps.count + j]);
+                i = y.ps.count;
                 break;
             }
+    }
+    CHECK_EQ_INT(up, 64);
+    free(F);
+    synth_free(&y);
+}
+
+/* A closed room (10 x 8 x 12 voxels inside, a block standing in it): every
+ * inward face sees only other faces, so its row sums to 1; the quadrature's
+ * own rows are within half a percent of it; balancing makes them 1 and F
+ * stays symmetric. */
+static void test_closed_box_rowsum(void)
+{
+    synth y;
+    synth_init(&y, 14, 12, 16);
+    synth_fill(&y, 1, 1, 1, 12, 10, 14);
+    /* hollow it out, then a block on the floor */
+    for (int k = 2; k <= 13; k++)
+        for (int j = 2; j <= 9; j++)
+            for (int i = 2; i <= 11; i++) y.occ[(size_t)i + 14 * ((size_t)j + 12 * (size_t)k)] = 0;
+    synth_fill(&y, 4, 2, 4, 6, 4, 7);
+    /* the shell's outside and the block's inside are not "reachable": keep
+     * only faces onto the room (each face's empty neighbour inside it) */
+    synth_finish(&y);
+    uint32_t keep = 0;
+    for (uint32_t i = 0; i < y.ps.count; i++) {
+        const radm_bake_patch *p = &y.ps.patches[i];
+        double c[3] = {p->point[0] + 0.01 * p->normal[0], p->point[1] + 0.01 * p->normal[1], p->point[2] + 0.01 * p->normal[2]};
+        if (c[0] > 2 && c[0] < 12 && c[1] > 2 && c[1] < 10 && c[2] > 2 && c[2] < 14) y.ps.patches[keep++] = *p;
+    }
+    y.ps.count = keep;
+    radm_ff_stats st;
+    float *F = synth_F(&y, &st, 2, 0);
+    CHECK(F != NULL);
+    if (F) {
+        fprintf(stderr, "  closed room N=%u: raw rows %.5f..%.5f (mean %.5f), after balancing %.6f..%.6f, coverage %.4f\n",
+                y.ps.count, st.raw_rowsum_min, st.raw_rowsum_max, st.raw_rowsum_mean, st.rowsum_min, st.rowsum_max,
+                st.coverage_mean);
+        CHECK_NEAR(st.coverage_mean, 1.0, 0);
+        CHECK(st.raw_rowsum_min > 0.98);
+        CHECK(st.raw_rowsum_max < 1.02);
+        CHECK(st.rowsum_min > 0.999 && st.rowsum_max < 1.0 + 1e-4);
+        uint32_t asym = 0;
+        for (uint32_t i = 0; i < y.ps.count; i++)
+            for (uint32_t j = i + 1; j < y.ps.count; j++)
+                asym += F[(size_t)i * y.ps.count + j] != F[(size_t)j * y.ps.count + i];
+        CHECK_EQ_INT(asym, 0);
+    }
+    free(F);
+    synth_free(&y);
+}
+
+/* An open box (no lid) under the sky: coverage is the part of each face's
+ * hemisphere the walls fill; rows sum to it. The floor's centre face sees
+ * the opening as a 10 x 12 rectangle 8 voxels up: its sky share is the
+ * analytic point-to-rectangle form factor (Lambert, at the face centre; the
+ * face's own size changes it by under half a percent here). */
+static void test_open_box_coverage(void)
+{
+    synth y;
+    synth_init(&y, 14, 12, 16);
+    synth_fill(&y, 1, 1, 1, 12, 9, 14);
+    for (int k = 2; k <= 13; k++)
+        for (int j = 2; j <= 9; j++)
+            for (int i = 2; i <= 11; i++) y.occ[(size_t)i + 14 * ((size_t)j + 12 * (size_t)k)] = 0;
+    synth_finish(&y);
+    radm_ff_stats st;
+    float *F = synth_F(&y, &st, 2, 0);
+    CHECK(F != NULL);
+    if (F) {
+        /* the floor face at voxel (6, 1, 7), +y: the centre of the floor */
+        for (uint32_t i = 0; i < y.ps.count; i++) {
+            const radm_bake_patch *p = &y.ps.patches[i];
+            if (p->axis != 2 || p->voxel[0] != 6 || p->voxel[1] != 1 || p->voxel[2] != 7) continue;
+            double sum = 0;
+            for (uint32_t j = 0; j < y.ps.count; j++) sum += F[(size_t)i * y.ps.count + j];
+            double x[3] = {7, 2, 8}, n[3] = {0, 1, 0};
+            double sky[4][3] = {{2, 10, 2}, {12, 10, 2}, {12, 10, 14}, {2, 10, 14}}; /* ccw seen from below */
+            double open = radm_ff_point_polygon(x, n, (const double (*)[3])sky, 4);
+            fprintf(stderr, "  open box: floor centre row %.4f, 1 - sky %.4f\n", sum, 1 - open);
+            CHECK_NEAR(sum, 1 - open, 0.01);
         }
     }
     free(F);
-    radm_patches_free(&ps);
-    ts_free(s);
+    synth_free(&y);
 }
 
+/* The Cornell box's voxel model: F is symmetric (every patch has the same
+ * area) and the same bytes with 1 and 2 threads. */
 static void test_symmetry_and_threads(void)
 {
     radm_scene *s = ts_cornell(1e-3);
-    radm_patch_set ps, ps2;
+    radm_patch_options po = {0};
+    po.voxel_size = 0.06;
+    radm_patch_set ps;
+    radm_error err = {0};
+    CHECK_EQ_INT(radm_patches_build(s, &po, &ps, &err), RADM_OK);
+    radm_ff_options fo = {0};
+    radm_ff_context *ctx = NULL;
+    CHECK_EQ_INT(radm_ff_context_create(s, &ps, &fo, &ctx, &err), RADM_OK);
+    uint32_t n = ps.count;
+    float *F1 = malloc(sizeof(float) * n * n), *F2 = malloc(sizeof(float) * n * n);
     radm_ff_stats st, st2;
-    float *F1 = make_F(s, 0.06, &ps, &st, 1, 0);
-    float *F2 = make_F(s, 0.06, &ps2, &st2, 2, 0);
-    CHECK(F1 && F2);
-    if (F1 && F2) {
-        uint32_t n = ps.count;
-        CHECK_EQ_INT(ps.count, ps2.count);
-        CHECK(memcmp(F1, F2, sizeof(float) * n * n) == 0);
-        uint32_t bad = 0, checked = 0;
-        double worst = 0;
-        for (uint32_t i = 0; i < n; i++)
-            for (uint32_t j = i + 1; j < n; j++) {
-                float ai = ps.patches[i].area, aj = ps.patches[j].area;
-                float fij = F1[(size_t)i * n + j], fji = F1[(size_t)j * n + i];
-                if (ai == aj) {
-                    checked++;
-                    if (fij != fji) bad++;
-                } else {
-                    double kij = (double)ai * fij, kji = (double)aj * fji, mxk = fmax(kij, kji);
-                    if (mxk > 0 && fabs(kij - kji) / mxk > worst) worst = fabs(kij - kji) / mxk;
-                }
-                if (!isfinite(fij) || fij < 0) bad++;
-            }
-        fprintf(stderr, "  cornell N=%u: %u equal-area pairs exactly symmetric, reciprocity worst %.2e, "
-                "raw asymmetry %.2e, rays %llu\n", n, checked, worst, st.max_asymmetry,
-                (unsigned long long)st.rays);
-        CHECK_EQ_INT(bad, 0);
-        CHECK(checked > 1000);
-        CHECK(worst < 1e-5);
-    }
+    CHECK_EQ_INT(radm_formfactor_compute(ctx, 1, F1, &st, NULL, NULL, &err), RADM_OK);
+    CHECK_EQ_INT(radm_formfactor_compute(ctx, 2, F2, &st2, NULL, NULL, &err), RADM_OK);
+    CHECK(memcmp(F1, F2, sizeof(float) * n * n) == 0);
+    uint32_t bad = 0;
+    for (uint32_t i = 0; i < n; i++)
+        for (uint32_t j = i + 1; j < n; j++) {
+            float fij = F1[(size_t)i * n + j], fji = F1[(size_t)j * n + i];
+            if (fij != fji || !isfinite(fij) || fij < 0) bad++;
+        }
+    /* The rows of radm_formfactor_rows are the raw (unbalanced) F. */
+    float *row = malloc(sizeof(float) * n);
+    radm_formfactor_rows(ctx, n / 2, n / 2 + 1, row);
+    double raw = 0;
+    for (uint32_t j = 0; j < n; j++) raw += row[j];
+    fprintf(stderr, "  cornell N=%u: symmetric, raw rows max %.4f, after balancing max %.4f, raw asymmetry "
+            "%.2e, rays %llu\n", n, st.raw_rowsum_max, st.rowsum_max, st.max_asymmetry, (unsigned long long)st.rays);
+    CHECK_EQ_INT(bad, 0);
+    CHECK(n > 1000);
+    CHECK(st.rowsum_max <= 1.0 + 1e-4);
+    CHECK(st.raw_rowsum_max <= 1.0 + RADM_FF_ROWSUM_TOLERANCE * 3);
+    CHECK(raw > 0 && raw <= st.raw_rowsum_max + 1e-6);
+    free(row);
     free(F1);
     free(F2);
+    radm_ff_context_destroy(ctx);
     radm_patches_free(&ps);
-    radm_patches_free(&ps2);
     ts_free(s);
 }
 
 RADM_TESTS(test_point_polygon_exact, test_parallel_squares, test_perpendicular_shared_edge,
-           test_coplanar_zero, test_closed_box_rowsum, test_symmetry_and_threads)
+           test_coplanar_zero, test_closed_box_rowsum, test_open_box_coverage, test_symmetry_and_threads)

@@ -183,9 +183,24 @@ static void test_cornell_scales(void)
     for (int k = 0; k < 3; k++) free(B[k]);
 }
 
+/* A camera at p (looking along -z): it seeds the reachable space, so the room
+ * it stands in gets patches even without a light. */
+static void add_camera(radm_scene *s, float x, float y, float z)
+{
+    s->cameras = calloc(1, sizeof *s->cameras);
+    s->camera_count = 1;
+    radm_camera *c = &s->cameras[0];
+    c->perspective = 1;
+    c->yfov = 0.8f;
+    c->znear = 0.01f;
+    for (int k = 0; k < 16; k++) c->world[k] = (k % 5 == 0) ? 1.0f : 0.0f;
+    c->world[12] = x, c->world[13] = y, c->world[14] = z;
+}
+
 static void test_sealed_rooms(void)
 {
     radm_scene *s = ts_two_rooms(0.02); /* wall 0.02 m, voxels 0.1 m */
+    add_camera(s, 1.5f, 0.5f, 0.5f);     /* in the dark room: its faces exist */
     for (int pass = 0; pass < 2; pass++) {
         radm_bake_result r;
         CHECK(bake(s, 0.1, pass ? RADM_BOUNCES_INF : 3, RADM_PRECISION_FLOAT32, 2, &r));
@@ -219,12 +234,18 @@ static void test_sealed_rooms(void)
         CHECK(lit_nonzero > 100);
         CHECK(both_sides > 50);
         CHECK(shared > 50);
+        uint32_t dark_patches = 0;
+        for (uint32_t i = 0; i < n; i++) dark_patches += r.patches.patches[i].point[0] > 1.01f;
+        CHECK(dark_patches > 400);
         free(D);
         free(Df);
         free(B);
         free(Bref);
         radm_bake_result_free(&r);
     }
+    free(s->cameras);
+    s->cameras = NULL;
+    s->camera_count = 0;
     ts_free(s);
 }
 
@@ -242,7 +263,7 @@ static void test_black_scene(void)
     for (size_t k = 0; k < (size_t)n * n; k++)
         if (r.transfer.T[0][k] != 0.0f) nonzero++;
     for (uint32_t i = 0; i < n; i++)
-        if (!(r.patches.patches[i].flags & RADM_PATCH_BLACK)) notblack++;
+        if (!(r.patches.patches[i].flags & RADM_BAKE_PATCH_BLACK)) notblack++;
     CHECK_EQ_INT(nonzero, 0);
     CHECK_EQ_INT(notblack, 0);
     CHECK_EQ_INT(r.transfer.spectral_radius == 0.0, 1);
@@ -265,27 +286,36 @@ static void test_single_patch_and_odd_n(void)
     double up[3] = {0, 0, 5};
     double q[4][3] = {{0.01, 0.01, 0.02}, {0.03, 0.01, 0.02}, {0.03, 0.03, 0.02}, {0.01, 0.03, 0.02}};
     ts_quad(s, q[0], q[1], q[2], q[3], m, up);
+    /* One occupied voxel: its six faces, which see none of each other (a
+     * convex cube), so F and T are all zero; the +z face emits the quad's
+     * flux over the face, 1 W/m^2 x 4e-4 m^2 / 1 m^2. */
     radm_bake_result r;
     CHECK(bake(s, 1.0, RADM_BOUNCES_INF, RADM_PRECISION_FLOAT32, 2, &r));
-    CHECK_EQ_INT(r.patches.count, 1);
-    if (r.patches.count == 1) {
-        CHECK_EQ_INT(r.F[0] == 0.0f, 1);
-        CHECK_EQ_INT(r.transfer.T[0][0] == 0.0f, 1);
-        CHECK_NEAR(r.patches.patches[0].surface_area, 4e-4, 1e-9);
-        CHECK_NEAR(r.patches.patches[0].emission[0], 1.0, 1e-6);
+    CHECK_EQ_INT(r.patches.count, 6);
+    uint32_t n1 = r.patches.count, nz = 0;
+    for (size_t k = 0; k < (size_t)n1 * n1; k++) nz += r.F[k] != 0.0f || r.transfer.T[0][k] != 0.0f;
+    CHECK_EQ_INT(nz, 0);
+    for (uint32_t i = 0; i < n1; i++) {
+        const radm_bake_patch *P = &r.patches.patches[i];
+        CHECK_NEAR(P->emission[0], P->axis == 4 ? 4e-4 : 0.0, 1e-9);
+        CHECK_NEAR(P->area, 1.0, 0);
     }
     radm_bake_result_free(&r);
     ts_free(s);
 
-    /* A 0.25 m square with 0.1 m voxels: 3 x 3 = 9 patches, not a multiple of 4. */
+    /* Two facing 0.25 m squares with 0.1 m voxels: faces of two 3 x 3 voxel
+     * layers, an odd count (not a multiple of 4). */
     s = ts_new();
     m = ts_material(s, 0.5f, 0.5f, 0.5f, 0, 0, 0, 0);
     uint32_t l = ts_material(s, 0.5f, 0.5f, 0.5f, 2, 2, 2, 0);
     double a[4][3] = {{0, 0, 0}, {0.25, 0, 0}, {0.25, 0.25, 0}, {0, 0.25, 0}};
     double b[4][3] = {{0, 0, 0.3}, {0.25, 0, 0.3}, {0.25, 0.25, 0.3}, {0, 0.25, 0.3}};
+    double c[4][3] = {{0.3, 0, 0.1}, {0.3, 0.05, 0.1}, {0.3, 0.05, 0.15}, {0.3, 0, 0.15}};
+    double side[3] = {0, 0.1, 0.1};
     double down[3] = {0.1, 0.1, -5};
     ts_quad(s, a[0], a[1], a[2], a[3], m, up);
     ts_quad(s, b[0], b[1], b[2], b[3], l, down);
+    ts_quad(s, c[0], c[1], c[2], c[3], m, side); /* one more voxel: six more faces */
     CHECK(bake(s, 0.1, 3, RADM_PRECISION_FLOAT32, 1, &r));
     fprintf(stderr, "  odd scene N=%u\n", r.patches.count);
     CHECK(r.patches.count % 4 != 0);
@@ -387,14 +417,15 @@ static void test_progress_and_stages(void)
     memset(&log, 0, sizeof log);
     radm_bake_options o = {0};
     o.target_patches = 400;
+    o.bounces = 3; /* (the default is inf) */
     o.progress = on_progress;
     o.progress_user = &log;
     radm_bake_result r;
     radm_error err = {0};
     CHECK_EQ_INT(radm_bake_run(s, &o, &r, &err), RADM_OK);
-    static const char *want[5] = {"voxelise", "embree", "form factors", "transfer", "analysis"};
-    CHECK_EQ_INT(r.stage_count, 5);
-    for (int k = 0; k < r.stage_count && k < 5; k++) {
+    static const char *want[4] = {"voxelise", "form factors", "transfer", "analysis"};
+    CHECK_EQ_INT(r.stage_count, 4);
+    for (int k = 0; k < r.stage_count && k < 4; k++) {
         CHECK_EQ_STR(r.stages[k].name, want[k]);
         CHECK(r.stages[k].seconds >= 0 && r.stages[k].peak_rss > 0);
     }
@@ -404,28 +435,26 @@ static void test_progress_and_stages(void)
     for (int k = 0; k < log.count; k++) {
         if (log.frac[k] == 0.0) {
             stage++;
-            CHECK(stage < 5);
-            if (stage < 5) CHECK_EQ_STR(log.names[k], want[stage]);
+            CHECK(stage < 4);
+            if (stage < 4) CHECK_EQ_STR(log.names[k], want[stage]);
             last = 0;
             continue;
         }
-        CHECK(stage >= 0 && stage < 5);
-        if (stage >= 0 && stage < 5) CHECK_EQ_STR(log.names[k], want[stage]);
+        CHECK(stage >= 0 && stage < 4);
+        if (stage >= 0 && stage < 4) CHECK_EQ_STR(log.names[k], want[stage]);
         CHECK(log.frac[k] >= last && log.frac[k] <= 1.0);
         last = log.frac[k];
     }
-    CHECK_EQ_INT(stage, 4);
+    CHECK_EQ_INT(stage, 3);
     CHECK(r.patches.count > 300 && r.patches.count < 500);
     CHECK(r.transfer.truncation > RADM_TRUNCATION_WARN); /* Cornell at 3 bounces: warn */
     radm_bake_result_free(&r);
     ts_free(s);
 }
 
-/* Known limit: a floor and ceiling slab running under the shared wall put
- * one triangle piece on both sides of it inside the wall's voxels; that piece
- * is one patch, so a little light crosses (measured 0.6% of the lit room's
- * mean at the worst dark patch). Separate floors per room (test_sealed_rooms)
- * leak exactly nothing. This guards the bound until pieces are cut by walls. */
+/* A floor and ceiling slab running under the shared wall: the voxels the wall
+ * fills are opaque whatever else passes through them, so the dark room stays
+ * exactly dark (the old clipped-face model leaked 0.6% here). */
 static void test_shared_slab_leak_bound(void)
 {
     radm_scene *s = ts_new();
@@ -465,7 +494,7 @@ static void test_shared_slab_leak_bound(void)
     }
     double ratio = nl ? dmax / (lit / nl) : 1;
     fprintf(stderr, "  shared slab: worst dark patch / lit mean = %.2e\n", ratio);
-    CHECK(ratio < 0.01);
+    CHECK_EQ_INT(ratio == 0.0, 1);
     CHECK(lit > 0);
     free(D);
     free(Df);

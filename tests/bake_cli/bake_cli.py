@@ -14,6 +14,7 @@ import argparse
 import json
 import math
 import os
+import time
 import shutil
 import subprocess
 import sys
@@ -138,11 +139,21 @@ def case_input():
     check("empty.gltf" in err, "a glTF with no triangles: %s" % err)
     with open(w("notgltf.glb"), "wb") as f:
         f.write(b"\x00" * 64)
-    _, err = run(1, A.radm, "bake", "notgltf.glb", "-o", "u.gltf")
+    _, err = run(1, A.radm, "bake", "notgltf.glb", "-o", "u.glb")
     check("notgltf.glb" in err, "a .glb of zeros: %s" % err)
-    # An output folder that does not exist: rejected, naming the output.
-    _, err = run(1, A.radm, "bake", CORNELL, "-o", w("no-dir", "u.gltf"), "--patches", "150")
-    check("no-dir" in err, "unwritable output: %s" % err)
+    # An output folder that does not exist is created; one that cannot be
+    # (a file is in the way) is refused at once, naming the output.
+    run(0, A.radm, "bake", CORNELL, "-o", w("new-dir", "sub", "u.gltf"), "--patches", "150", "--quiet")
+    check(os.path.isfile(w("new-dir", "sub", "u.gltf")) and os.path.isfile(w("new-dir", "sub", "u.radm")),
+          "the output folder was not created")
+    with open(w("a-file"), "w") as f:
+        f.write("x")
+    t0 = time.time()
+    _, err = run(1, A.radm, "bake", CORNELL, "-o", w("a-file", "sub", "u.gltf"), "--patches", "150")
+    check("a-file" in err and time.time() - t0 < 5, "unwritable output folder: %s" % err)
+    # The output's form follows the input's: refused before loading anything.
+    _, err = run(2, A.radm, "bake", CORNELL, "-o", "u.glb")
+    check(".gltf" in err and "u.glb" in err, "gltf in, glb out: %s" % err)
     n = 0
     if require(A.assimp_models and os.path.isdir(A.assimp_models), A.assimp_models or "assimp-testmodels",
                "apt-get install assimp-testmodels, or run bash scripts/setup.sh"):
@@ -152,7 +163,7 @@ def case_input():
                     "BoxWithInfinites-glTF-Binary/BoxWithInfinites.glb"):
             path = os.path.join(A.assimp_models, rel)
             check(os.path.exists(path), "%s is missing from assimp-testmodels" % path)
-            _, err = run(1, A.radm, "bake", path, "-o", "u.gltf")
+            _, err = run(1, A.radm, "bake", path, "-o", "u.glb" if path.endswith(".glb") else "u.gltf")
             # The file, and the place: a JSON pointer or the missing buffer.
             place = "BoxTextured0.bin" if rel.startswith("MissingBin") else ": /"
             check(os.path.basename(path) in err and place in err,
@@ -189,7 +200,7 @@ def case_json():
         check(k in d["error"], "--json error lacks %s" % k)
     for k in ("rowsum_min", "rowsum_mean", "rowsum_max", "rays"):
         check(k in d["form_factors"], "--json form_factors lacks %s" % k)
-    check(d["bounces"] == 3 and d["feed"] == "direct", "defaults: bounces %r feed %r" % (d["bounces"], d["feed"]))
+    check(d["bounces"] == "inf" and d["feed"] == "direct", "defaults: bounces %r feed %r" % (d["bounces"], d["feed"]))
     check(d["channels"] == 3, "Cornell box: %d channels" % d["channels"])
     check(abs(d["patches"] - 300) < 60, "--patches 300 gave %d" % d["patches"])
     b = d["bytes"]
@@ -204,11 +215,11 @@ def case_json():
     check(b["total"] < b["float32_F"], "the .radm (%d) is not smaller than float32 F (%d)" % (b["total"], b["float32_F"]))
     s = d["seconds"]
     check(s["total"] > 0 and all(v >= 0 for v in s.values()), "seconds: %s" % s)
-    check(inf["patches"] == d["patches"] and inf["channels"] == d["channels"] and inf["bounces"] == 3,
+    check(inf["patches"] == d["patches"] and inf["channels"] == d["channels"] and inf["bounces"] in ("inf", "infinite"),
           "radm info disagrees: %s" % {k: inf.get(k) for k in ("patches", "channels", "bounces")})
     e = d["error"]
     check(e["transfer_rel_fro"] < 0.3 and e["radiosity_rel_rms"] < 0.02, "Cornell box errors: %s" % e)
-    check(0.3 < d["spectral_radius"] < 0.8 and 0 < d["truncation"] < 0.3, "Cornell rho %g truncation %g"
+    check(0.3 < d["spectral_radius"] < 0.8 and d["truncation"] == 0, "Cornell rho %g truncation %g"
           % (d["spectral_radius"], d["truncation"]))
     ff = d["form_factors"]
     check(0 <= ff["rowsum_min"] <= ff["rowsum_mean"] <= ff["rowsum_max"] < 1.1, "rowsums %s" % ff)
@@ -257,13 +268,17 @@ def case_leaveout():
     dt = bake(CORNELL, "btop.gltf", "--patches", "300", "--threshold", "%.6g" % top)
     check("SPRS" not in dt["bytes"] and "SPRS" not in sections(info(w("btop.radm"))),
           "--threshold %g (above vmax) wrote SPRS" % top)
-    check("SPRS" in d3["bytes"], "the default Cornell bake has no SPRS (nothing to compare)")
+    # Below the largest entry: the entries above it are stored sparse.
+    low = max(d3["compression"]["vmax"]) * 0.3
+    dl = bake(CORNELL, "blow.gltf", "--patches", "300", "--threshold", "%.6g" % low)
+    check("SPRS" in dl["bytes"] and dl["compression"]["sparse_entries"] > 0,
+          "--threshold %g (below vmax) wrote no SPRS" % low)
     run(0, A.scenegen, "closed-box", "--light", "point", "-o", "pt.gltf")
     dp = bake("pt.gltf", "bpt.gltf", "--patches", "300")
     check("EMIT" not in dp["bytes"] and "EMIT" not in sections(info(w("bpt.radm"))),
           "no emissive surface but EMIT written")
     check("EMIT" in d3["bytes"], "the Cornell box (emissive light) has no EMIT")
-    for f in ("bgrey.gltf", "bnone.gltf", "btop.gltf", "bpt.gltf"):
+    for f in ("bgrey.gltf", "bnone.gltf", "btop.gltf", "blow.gltf", "bpt.gltf"):
         run(0, A.radm, "validate", f)
     print("leaveout: grey %d channel, DENS %d vs colour %d; no SPRS at none and at %g; no EMIT with a point light"
           % (d["channels"], d["bytes"]["DENS"], d3["bytes"]["DENS"], top))
@@ -273,8 +288,19 @@ def case_tiles():
     """Empty tiles are absent: two rooms 0.5 m apart share no light, so with
     the similarity order and 32-texel tiles the blocks between them are zero
     and not stored."""
-    run(0, A.scenegen, "two-rooms", "--wall", "0.5", "-o", "rooms.gltf")
-    d = bake("rooms.gltf", "brooms.gltf", "--patches", "300", "--tile", "32", "--order", "similarity")
+    run(0, A.scenegen, "two-rooms", "--wall", "0.5", "-o", "rooms0.gltf")
+    # A camera in the dark room too, so both rooms have patches (a room no
+    # light or camera is in has none).
+    with open(w("rooms0.gltf")) as f:
+        doc = json.load(f)
+    cam = [n for n in doc["nodes"] if "camera" in n][0]
+    doc["nodes"].append({"name": "camera_right", "camera": cam["camera"], "rotation": cam["rotation"],
+                         "translation": [cam["translation"][0] + 1.5] + cam["translation"][1:]})
+    doc["scenes"][doc.get("scene", 0)]["nodes"].append(len(doc["nodes"]) - 1)
+    with open(w("rooms.gltf"), "w") as f:
+        json.dump(doc, f)
+    shutil.copy(w("rooms0.bin"), w("rooms.bin")) if os.path.exists(w("rooms0.bin")) else None
+    d = bake("rooms.gltf", "brooms.gltf", "--patches", "600", "--tile", "32", "--order", "similarity")
     c = d["compression"]
     inf = info(w("brooms.radm"))
     check(c["tiles_present"] < c["tiles"], "two rooms: %d of %d tiles present" % (c["tiles_present"], c["tiles"]))
@@ -345,7 +371,7 @@ def case_inf():
     check(e["exact_rel_rms"] < 0.02, "inf: exact_rel_rms %g" % e["exact_rel_rms"])
     inf = info(w("inf.radm"))
     check(inf["bounces"] in ("inf", 0, "infinite") or inf["bounces"] != 3, "radm info bounces %r" % inf["bounces"])
-    stdout, err3 = run(0, A.radm, "bake", CORNELL, "-o", "b3.gltf", "--patches", "300", "--json")
+    stdout, err3 = run(0, A.radm, "bake", CORNELL, "-o", "b3.gltf", "--patches", "300", "--bounces", "3", "--json")
     d3 = one_object(stdout)
     check(d3["truncation"] > 0 and "leave out" in err3, "3 bounces: truncation %g, stderr %s" % (d3["truncation"], err3))
     check(d3["error"]["exact_rel_rms"] > e["exact_rel_rms"], "3 bounces not worse than inf against exact")

@@ -31,7 +31,8 @@ static const golden_file files[] = {
     {"patch_count_max.radm", 0, RADM_PROBLEM_PTCH_SIZE, "patch_count 2^31-1 with 40 patches present"},
     {"nan_vmax.radm", 0, RADM_PROBLEM_META_NOT_FINITE, "channel 1 vmax NaN"},
     {"tile_size_bad.radm", 0, RADM_PROBLEM_META_FIELD, "tile_size 6"},
-    {"meta_reserved.radm", 0, RADM_PROBLEM_META_FIELD, "META reserved0 = 1"},
+    {"meta_reserved.radm", 0, RADM_PROBLEM_META_FIELD, "META reserved (offset 92) = 1"},
+    {"meta_transfer_form.radm", 0, RADM_PROBLEM_META_FIELD, "META transfer form 2 (only 0 and 1 exist)"},
     {"patch_unsorted.radm", 0, RADM_PROBLEM_PTCH_ORDER, "patches 0 and 1 swapped"},
     {"patch_part_gap.radm", 0, RADM_PROBLEM_PTCH_PART, "patch 0 has part 1 (its face has no part 0)"},
     {"patch_point_outside.radm", 0, RADM_PROBLEM_PTCH_POINT, "patch 0's point x 1.5 voxels past its voxel grown by half a voxel"},
@@ -211,7 +212,8 @@ int golden_build(size_t index, uint8_t **bytes, size_t *size)
     else if (!strcmp(name, "patch_count_max.radm")) wr32(b + meta, 0x7FFFFFFFu);
     else if (!strcmp(name, "nan_vmax.radm")) wr32(b + meta + 96 + 16, 0x7FC00000u);
     else if (!strcmp(name, "tile_size_bad.radm")) wr32(b + meta + 32, 6);
-    else if (!strcmp(name, "meta_reserved.radm")) wr32(b + meta + 36, 1);
+    else if (!strcmp(name, "meta_reserved.radm")) wr32(b + meta + 92, 1);
+    else if (!strcmp(name, "meta_transfer_form.radm")) wr32(b + meta + 36, 2);
     else if (!strcmp(name, "patch_unsorted.radm")) {
         uint8_t tmp[RADM_PATCH_SIZE];
         memcpy(tmp, b + ptch, RADM_PATCH_SIZE);

@@ -279,7 +279,7 @@ static void test_validate_reports_every_problem(void)
     uint64_t stat = radm_find_section(&a0, RADM_SECTION_STAT)->offset;
     /* Three independent problems: a reserved META field, a bad tile size, a
      * statistic name. */
-    bytes[meta + 36] = 1;
+    bytes[meta + 92] = 1;
     bytes[meta + 32] = 6;
     bytes[stat] = 'Q';
     synth_fix_crcs(bytes, size);

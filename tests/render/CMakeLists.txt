@@ -10,13 +10,6 @@ if(TARGET radm_image)
   radm_add_test(render_image_io SOURCES test_render_image_io.c LIBS radm_image LABELS render)
 endif()
 
-# A small baker from the libraries (until and beside `radm bake`), so the
-# display can be tested end to end on the built-in Cornell box.
-if(TARGET radm_render AND TARGET radm_bake)
-  add_executable(radm_test_minibake minibake.c minibake_core.c)
-  target_link_libraries(radm_test_minibake PRIVATE radm_bake radm_gltf radm m)
-  radm_defaults(radm_test_minibake)
-endif()
 if(TARGET radm_image)
   add_executable(radm_test_imgdiff imgdiff.c)
   target_link_libraries(radm_test_imgdiff PRIVATE radm_image radm m)
@@ -27,13 +20,11 @@ endif()
 if(TARGET radm_tool AND TARGET radm_test_imgdiff)
   set(RADM_RENDER_CLI -DRADM=$<TARGET_FILE:radm_tool> -DIMGDIFF=$<TARGET_FILE:radm_test_imgdiff>
       -DSCENE=${PROJECT_SOURCE_DIR}/examples/cornell/cornell.gltf
-      -DREFERENCE=${RADM_TEST_DATA}/render/cornell-minibake-64.exr
       -DBAKE_REFERENCE=${RADM_TEST_DATA}/render/cornell-bake-64.exr)
   add_test(NAME render_cli_pathtrace COMMAND ${CMAKE_COMMAND} ${RADM_RENDER_CLI} -DPART=pathtrace
            -DWORK=${CMAKE_CURRENT_BINARY_DIR}/cli_pathtrace -P ${CMAKE_CURRENT_SOURCE_DIR}/render_cli.cmake)
   set_tests_properties(render_cli_pathtrace PROPERTIES LABELS render TIMEOUT 300)
-  if(TARGET radm_test_minibake)
-    list(APPEND RADM_RENDER_CLI -DMINIBAKE=$<TARGET_FILE:radm_test_minibake>)
+  if(TRUE)
     add_test(NAME render_cli_baked COMMAND ${CMAKE_COMMAND} ${RADM_RENDER_CLI} -DPART=render
              -DWORK=${CMAKE_CURRENT_BINARY_DIR}/cli_render -P ${CMAKE_CURRENT_SOURCE_DIR}/render_cli.cmake)
     set_tests_properties(render_cli_baked PROPERTIES LABELS render TIMEOUT 300)

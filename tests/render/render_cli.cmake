@@ -1,7 +1,7 @@
 # `radm pathtrace` and `radm render` as a user runs them. Variables: RADM,
-# MINIBAKE, IMGDIFF, SCENE (the built-in Cornell box), REFERENCE and
-# BAKE_REFERENCE (stored images of the fixture's bake and of `radm bake`'s),
-# WORK (scratch folder), PART (pathtrace | render | gl).
+# IMGDIFF, SCENE (the built-in Cornell box), BAKE_REFERENCE (the stored image
+# of its `radm bake --patches 600`), WORK (scratch folder), PART (pathtrace |
+# render | gl).
 file(REMOVE_RECURSE ${WORK})
 file(MAKE_DIRECTORY ${WORK})
 
@@ -65,7 +65,7 @@ if(PART STREQUAL "render" OR PART STREQUAL "gl")
     message(FATAL_ERROR "render wrote an image for an unbaked scene")
   endif()
   run(2 ${RADM} render ${SCENE} -o u.png --backend vulkan)
-  run(0 ${MINIBAKE} ${SCENE} ${WORK}/cb.gltf 580)
+  run(0 ${RADM} bake ${SCENE} -o ${WORK}/cb.gltf --patches 600 --bounces 3 --quiet)
   run(0 ${RADM} render cb.gltf -o cpu.exr --width 64 --height 64 --json)
   string(JSON patches GET "${OUT}" patches)
   message(STATUS "render: ${patches} patches; ${OUT}")
@@ -73,7 +73,7 @@ endif()
 
 if(PART STREQUAL "render")
   # Against the stored image (tests/data/render; see its README).
-  run(0 ${IMGDIFF} cpu.exr ${REFERENCE} --size 64x64 --rms 0.02 --max 0.3)
+  run(0 ${IMGDIFF} cpu.exr ${BAKE_REFERENCE} --size 64x64 --rms 0.02 --max 0.3)
   message(STATUS "cpu vs stored: ${OUT}")
   # Smooth indirect light: on the back wall the indirect part (full minus
   # direct-only) has no voxel steps; without interpolation the same measure
@@ -86,34 +86,20 @@ if(PART STREQUAL "render")
   message(STATUS "the same without interpolation: ${OUT}")
   run(0 ${RADM} render cb.gltf -o cpu.png --width 64 --height 64 --exposure 3 --quiet)
   run(0 ${IMGDIFF} cpu.png cpu.png --size 64x64)
-  # With `radm bake` (when this radm has it): the same scene baked by the
-  # command renders like the fixture's bake, within what two bakes of the
-  # same patch model may differ by.
-  execute_process(COMMAND ${RADM} bake --help RESULT_VARIABLE has_bake OUTPUT_QUIET ERROR_QUIET)
-  if(has_bake EQUAL 0)
-    file(MAKE_DIRECTORY ${WORK}/bake)
-    run(0 ${RADM} bake ${SCENE} -o ${WORK}/bake/cb.gltf --patches 600 --quiet)
-    run(0 ${RADM} render ${WORK}/bake/cb.gltf -o ${WORK}/bake/cpu.exr --width 64 --height 64 --quiet)
-    run(0 ${IMGDIFF} ${WORK}/bake/cpu.exr cpu.exr --size 64x64 --rms 0.1 --skip-above 0.5)
-    message(STATUS "radm bake + render vs the fixture's: ${OUT}")
-    # The built-in scene through `radm bake` against its stored image.
-    run(0 ${IMGDIFF} ${WORK}/bake/cpu.exr ${BAKE_REFERENCE} --size 64x64 --rms 0.02 --max 0.3)
-    message(STATUS "radm bake + render vs stored: ${OUT}")
-    # Feed emission: the emitters' light reaches the surfaces through the
-    # transfer only (blurred by the patches, no per-pixel term, so it is not
-    # counted twice): the image stays near the feed-direct one (counting it
-    # twice would put it ~70% above).
-    run(0 ${RADM} bake ${SCENE} -o ${WORK}/bake/cbe.gltf --patches 600 --feed emission --quiet)
-    run(0 ${RADM} render ${WORK}/bake/cbe.gltf -o ${WORK}/bake/cpu-e.exr --width 64 --height 64 --json)
-    string(JSON feed GET "${OUT}" feed)
-    if(NOT feed STREQUAL "emission")
-      message(FATAL_ERROR "render --json: feed ${feed}, expected emission")
-    endif()
-    run(0 ${IMGDIFF} ${WORK}/bake/cpu-e.exr ${WORK}/bake/cpu.exr --size 64x64 --rms 0.25 --skip-above 0.5)
-    message(STATUS "feed emission vs feed direct: ${OUT}")
-  else()
-    message(STATUS "this radm has no bake command: the radm bake comparison did not run")
+  # Feed emission: the emitters' light reaches the surfaces through the
+  # transfer only (blurred by the patches, from the emitter's voxel faces: at
+  # 600 patches about 30% off per pixel; no per-pixel term, so it is not
+  # counted twice): the image stays near the feed-direct one (counting it
+  # twice would put it ~70% above).
+  file(MAKE_DIRECTORY ${WORK}/bake)
+  run(0 ${RADM} bake ${SCENE} -o ${WORK}/bake/cbe.gltf --patches 600 --bounces 3 --feed emission --quiet)
+  run(0 ${RADM} render ${WORK}/bake/cbe.gltf -o ${WORK}/bake/cpu-e.exr --width 64 --height 64 --json)
+  string(JSON feed GET "${OUT}" feed)
+  if(NOT feed STREQUAL "emission")
+    message(FATAL_ERROR "render --json: feed ${feed}, expected emission")
   endif()
+  run(0 ${IMGDIFF} ${WORK}/bake/cpu-e.exr cpu.exr --size 64x64 --rms 0.4 --skip-above 0.5)
+  message(STATUS "feed emission vs feed direct: ${OUT}")
   # A missing .radm is refused and named.
   file(RENAME ${WORK}/cb.radm ${WORK}/cb.radm.away)
   run(1 ${RADM} render cb.gltf -o m.png)
@@ -134,12 +120,9 @@ if(PART STREQUAL "gl")
   message(STATUS "gl: ${OUT}")
   run(0 ${IMGDIFF} gl.exr cpu.exr --size 64x64 --rms 1e-3 --max 5e-3)
   message(STATUS "gl vs cpu: ${OUT}")
-  execute_process(COMMAND ${RADM} bake --help RESULT_VARIABLE has_bake OUTPUT_QUIET ERROR_QUIET)
-  if(has_bake EQUAL 0)
-    run(0 ${RADM} bake ${SCENE} -o ${WORK}/bk.gltf --patches 600 --quiet)
-    run(0 ${RADM} render bk.gltf -o bk-cpu.exr --width 64 --height 64 --quiet)
-    run(0 ${RADM} render bk.gltf -o bk-gl.exr --width 64 --height 64 --backend gl --quiet)
-    run(0 ${IMGDIFF} bk-gl.exr bk-cpu.exr --size 64x64 --rms 1e-3 --max 5e-3)
-    message(STATUS "radm bake: gl vs cpu: ${OUT}")
-  endif()
+  run(0 ${RADM} bake ${SCENE} -o ${WORK}/bk.gltf --patches 600 --bounces inf --quiet)
+  run(0 ${RADM} render bk.gltf -o bk-cpu.exr --width 64 --height 64 --quiet)
+  run(0 ${RADM} render bk.gltf -o bk-gl.exr --width 64 --height 64 --backend gl --quiet)
+  run(0 ${IMGDIFF} bk-gl.exr bk-cpu.exr --size 64x64 --rms 1e-3 --max 5e-3)
+  message(STATUS "radm bake --bounces inf: gl vs cpu: ${OUT}")
 endif()

@@ -10,7 +10,7 @@ if(TARGET radm_bake AND TARGET radm_gltf)
   set_tests_properties(report_classical PROPERTIES
                        ENVIRONMENT "LIBGL_ALWAYS_SOFTWARE=1;EGL_PLATFORM=surfaceless")
 endif()
-if(TARGET radm_tool AND EXISTS ${PROJECT_SOURCE_DIR}/tools/radm/pipeline.c)
+if(TARGET radm_tool)
   add_test(NAME report_cli COMMAND ${CMAKE_COMMAND} -DRADM=$<TARGET_FILE:radm_tool>
            -DSCENE=${PROJECT_SOURCE_DIR}/examples/cornell/cornell.gltf
            -DOUT=${CMAKE_CURRENT_BINARY_DIR}/report-quick

@@ -143,10 +143,15 @@ static void check_asset_frame(const radm_asset *a, const char *name)
     for (uint32_t p = 0; p < n; p++)
         for (int k = 0; k < 3; k++)
             want[p * 3 + k] = direct[p * 3 + k] + (a->meta.feed == RADM_FEED_DIRECT ? a->patches[p].emission[k] : 0.0f);
+    /* An irradiance-form file stores G: T = diag(albedo) G. */
+    const int irr = a->meta.transfer == RADM_TRANSFER_IRRADIANCE;
     for (uint32_t r = 0; r < m; r++)
-        for (uint32_t c = 0; c < m; c++)
-            for (uint32_t k = 0; k < 3; k++)
-                want[a->perm[r] * 3 + k] += (double)radm_decode_entry(a, r, c, ch == 3 ? k : 0) * direct[a->perm[c] * 3 + k];
+        for (uint32_t k = 0; k < 3; k++) {
+            double acc = 0;
+            for (uint32_t c = 0; c < m; c++)
+                acc += (double)radm_decode_entry(a, r, c, ch == 3 ? k : 0) * direct[a->perm[c] * 3 + k];
+            want[a->perm[r] * 3 + k] += irr ? (double)a->patches[a->perm[r]].albedo[k] * acc : acc;
+        }
     radm_runtime_solve(rt, direct, out);
     double worst = 0.0;
     for (size_t i = 0; i < (size_t)n * 3; i++) worst = fmax(worst, fabs(out[i] - want[i]) / fmax(fabs(want[i]), 1e-30));

@@ -105,7 +105,7 @@ def case_stiff(albedo):
     over the whole). --bounces inf must stay accurate at a = 0.999."""
     a = float(albedo)
     gen("closed-box", "room.gltf", "--albedo", albedo)
-    d3, err3 = bake("room.gltf", "b3.gltf", "--patches", "300")
+    d3, err3 = bake("room.gltf", "b3.gltf", "--patches", "300", "--bounces", "3")
     ff = d3["form_factors"]
     check(abs(ff["rowsum_mean"] - 1) < 1e-3 and ff["rowsum_max"] < 1 + 2e-3 and ff["rowsum_min"] > 1 - 2e-3,
           "closed room rows do not sum to 1: %s" % ff)
@@ -234,36 +234,29 @@ def lid(d):
 
 
 def case_near():
-    """Two unit quads face to face 1e-2 and 1e-4 of a voxel apart; quads
-    touching at an edge (coplanar neighbours and a right angle)."""
-    # 1e-2 voxel apart, the lid emissive: each face sees the other almost
-    # entirely, and the light bounces between them (inf: the exact solve).
-    gltfmini.write("near1e-2.gltf", [{"tris": FLOOR, "albedo": (0.8, 0.8, 0.8)},
-                                     {"tris": lid(1e-2 * VOXEL), "albedo": (0.5, 0.5, 0.5), "emission": (1, 1, 1)}])
-    d, _ = bake("near1e-2.gltf", "bnear1e-2.gltf", "--voxel", str(VOXEL), "--quiet", "--bounces", "inf")
-    ff = d["form_factors"]
-    check(ff["rowsum_max"] <= 1.01, "gap 1e-2 voxel: rowsum_max %g > 1" % ff["rowsum_max"])
-    check(ff["rowsum_mean"] > 0.95, "gap 1e-2 voxel: rowsum_mean %g" % ff["rowsum_mean"])
-    check(d["error"]["exact_rel_rms"] < 0.05, "gap 1e-2 voxel: exact_rel_rms %g" % d["error"]["exact_rel_rms"])
-    check(d["error"]["uncompressed_exact_rel_rms"] < 1e-5, "gap 1e-2 voxel: uncompressed %g" % d["error"]["uncompressed_exact_rel_rms"])
-    validate("bnear1e-2.gltf")
-    render("bnear1e-2.gltf", "near1e-2.exr", 16)
-    report("near-gap-1e-2", patches=d["patches"], matrix_size=d["matrix_size"],
-           rowsum=[ff["rowsum_min"], ff["rowsum_mean"], ff["rowsum_max"]], error=d["error"],
-           spectral_radius=d["spectral_radius"])
-    # 1e-4 voxel apart (a point light beside them): closer than the rays'
-    # start offset (1e-3 voxel), so the faces do not see each other (rows 0):
-    # finite and bounded, the light between them is lost; docs/STABILITY.md
-    # states this limit (and case near-emissive the bug it leads to).
-    gltfmini.write("near1e-4.gltf", [{"tris": FLOOR, "albedo": (0.8, 0.8, 0.8)},
-                                     {"tris": lid(1e-4 * VOXEL), "albedo": (0.5, 0.5, 0.5)}],
-                   light=(1.5, 0.5, 0.5, 1.0))
-    d, _ = bake("near1e-4.gltf", "bnear1e-4.gltf", "--voxel", str(VOXEL), "--quiet")
-    ff = d["form_factors"]
-    check(ff["rowsum_max"] <= 1.01, "gap 1e-4 voxel: rowsum_max %g > 1" % ff["rowsum_max"])
-    validate("bnear1e-4.gltf")
-    report("near-gap-1e-4", patches=d["patches"], matrix_size=d["matrix_size"],
-           rowsum=[ff["rowsum_min"], ff["rowsum_mean"], ff["rowsum_max"]], error=d["error"])
+    """Two unit quads face to face 1e-2 and 1e-4 of a voxel apart, the lid
+    emissive, and quads touching at an edge (coplanar neighbours and a right
+    angle). A gap thinner than a voxel is inside one voxel layer, which the
+    voxel model holds opaque: no face looks into the gap, so the lid's light
+    stays there (no emitter patch, no EMIT), the rows stay <= 1 and nothing
+    divides by a tiny distance."""
+    for gap in ("1e-2", "1e-4"):
+        gltfmini.write("near%s.gltf" % gap, [{"tris": FLOOR, "albedo": (0.8, 0.8, 0.8)},
+                                             {"tris": lid(float(gap) * VOXEL), "albedo": (0.5, 0.5, 0.5),
+                                              "emission": (1, 1, 1)}],
+                       light=(1.5, 0.5, 0.5, 1.0))
+        d, _ = bake("near%s.gltf" % gap, "bnear%s.gltf" % gap, "--voxel", str(VOXEL), "--quiet")
+        ff = d["form_factors"]
+        check(ff["rowsum_max"] <= 1.01 and ff["raw_rowsum_max"] <= 1.01,
+              "gap %s voxel: rows %g (raw %g) > 1" % (gap, ff["rowsum_max"], ff["raw_rowsum_max"]))
+        check(d["compression"]["emitter_columns"] == 0 and "EMIT" not in d["bytes"],
+              "gap %s voxel: the emitter inside the solid layer has a column" % gap)
+        check(d["error"]["exact_rel_rms"] < 0.05, "gap %s voxel: exact_rel_rms %g" % (gap, d["error"]["exact_rel_rms"]))
+        validate("bnear%s.gltf" % gap)
+        render("bnear%s.gltf" % gap, "near%s.exr" % gap, 16)
+        report("near-gap-%s" % gap, patches=d["patches"], matrix_size=d["matrix_size"],
+               rowsum=[ff["rowsum_min"], ff["rowsum_mean"], ff["rowsum_max"]], error=d["error"],
+               spectral_radius=d["spectral_radius"])
     side = gltfmini.quad((1, 0, 0), (1, 0, 1), (2, 0, 1), (2, 0, 0))          # coplanar, shares x = 1
     wall = gltfmini.quad((1, 0, 0), (1, 0, 1), (1, 1, 1), (1, 1, 0))          # x = 1, faces -x
     gltfmini.write("touch.gltf", [{"tris": FLOOR, "albedo": (0.8, 0.8, 0.8)},
@@ -272,10 +265,9 @@ def case_near():
                    light=(0.5, 0.7, 0.5, 1.0))
     d, _ = bake("touch.gltf", "btouch.gltf", "--voxel", str(VOXEL), "--quiet")
     ff = d["form_factors"]
-    check(ff["rowsum_max"] <= 1.01, "touching: rowsum_max %g" % ff["rowsum_max"])
-    # Two unit squares at a right angle sharing an edge: F = 0.2 from one to
-    # the other; over floor, wall and the unseen coplanar side about 0.13.
-    check(0.08 < ff["rowsum_mean"] < 0.2, "touching: rowsum_mean %g" % ff["rowsum_mean"])
+    check(ff["rowsum_max"] <= 1.01 and ff["raw_rowsum_max"] <= 1.01, "touching: rows %s" % ff)
+    # The floor's faces by the wall see it (a right-angle corner: about 0.2 or more).
+    check(ff["rowsum_max"] > 0.15, "touching: no face sees the wall (%s)" % ff)
     check(d["error"]["exact_rel_rms"] < 0.05, "touching: exact_rel_rms %g" % d["error"]["exact_rel_rms"])
     validate("btouch.gltf")
     render("btouch.gltf", "touch.exr", 16)
@@ -284,13 +276,9 @@ def case_near():
 
 
 def case_near_emissive():
-    """KNOWN BUG (not in ctest): the lid 1e-4 of a voxel above the floor is
-    emissive. The faces do not see each other (see case near), so the
-    emitter's column is empty, the bake writes no emitter column and then
-    refuses its own output: exit 1 'section EMIT: feed direct needs the
-    emitter columns ... pass RADM_DIRECT_NO_EMISSIVE', naming no file.
-    Wanted: exit 0 (an emitter that lights nothing is legal) like the 1e-2
-    gap."""
+    """The lid 1e-4 of a voxel above the floor is emissive and no other light
+    is there: the bake succeeds (an emitter that lights nothing is legal;
+    it once refused its own output here for want of an emitter column)."""
     gltfmini.write("nearE.gltf", [{"tris": FLOOR, "albedo": (0.8, 0.8, 0.8)},
                                   {"tris": lid(1e-4 * VOXEL), "albedo": (0.5, 0.5, 0.5), "emission": (1, 1, 1)}])
     d, _ = bake("nearE.gltf", "bnearE.gltf", "--voxel", str(VOXEL), "--quiet")
@@ -336,9 +324,12 @@ def add_camera(path, eye, quat):
 
 
 def case_tiny():
-    """Scenes of 1, 3 and 5 patches: one quad at a voxel larger than it, and
-    the first 3 and 5 faces of a unit cube at a 2 m voxel (one patch a
-    face; 3 and 5 are not multiples of the BC1 block of 4)."""
+    """The smallest voxel models. One quad inside one 2 m voxel: its six
+    faces, which see none of each other (a convex cube), so the matrix is
+    empty (M = 0) and the image is the direct light; the first 3 or 5 faces
+    of a unit cube at 2 m voxels: a handful of voxels. Two small quads facing each other a voxel apart: two voxels
+    whose facing faces see each other, a matrix of 2 (not a multiple of the
+    BC1 block of 4)."""
     for n, kind, opts in ((1, "single-quad", ["--light", "point"]),
                           (3, "box-n", ["--n", "3", "--light", "point"]),
                           (5, "box-n", ["--n", "5", "--light", "point"])):
@@ -348,21 +339,30 @@ def case_tiny():
         else:        # in front of the open side z = 0, looking along +z
             add_camera("t%d.gltf" % n, (0.5, 0.5, -1.2), (0, 1, 0, 0))
         d, _ = bake("t%d.gltf" % n, "bt%d.gltf" % n, "--voxel", "2", "--quiet")
-        check(d["patches"] == n, "%d-patch scene baked into %d patches" % (n, d["patches"]))
-        if n > 1:
-            check(d["matrix_size"] == n, "%d patches, matrix %d" % (n, d["matrix_size"]))
-            ff = d["form_factors"]
-            # n faces of a cube: each sees the others, 0.2 per adjacent face
-            # and 0.2 the opposite: 3 faces (floor, back, side) see 2 adjacent
-            # (0.4); 5 faces see 4 (0.8).
-            want = 0.4 if n == 3 else 0.8
-            check(abs(ff["rowsum_mean"] - want) < 0.02, "%d faces: rowsum_mean %g, want %g" % (n, ff["rowsum_mean"], want))
-            check(d["error"]["radiosity_rel_rms"] < 0.05, "%d patches: radiosity_rel_rms %g" % (n, d["error"]["radiosity_rel_rms"]))
+        if n == 1:  # one voxel: six faces that see none of each other
+            check(d["patches"] == 6 and d["matrix_size"] == 0,
+                  "a quad in one voxel: %d patches, matrix %d" % (d["patches"], d["matrix_size"]))
+            check(d["form_factors"]["rowsum_max"] == 0, "one voxel: its faces see each other %s" % d["form_factors"])
+        else:       # the grid offset that brings its planes to faces may cut the cube over 2 voxels a side
+            check(6 <= d["patches"] <= 24 and d["matrix_size"] <= d["patches"],
+                  "%d faces of a cube: %d patches, matrix %d" % (n, d["patches"], d["matrix_size"]))
         validate("bt%d.gltf" % n)
         r = render("bt%d.gltf" % n, "t%d.exr" % n, 16)
-        check(all(m > 0 for m in r["mean"]), "%d patches: black image %s" % (n, r["mean"]))
+        check(all(m > 0 for m in r["mean"]), "%d faces: black image %s" % (n, r["mean"]))
         report("tiny-%d" % n, patches=d["patches"], matrix_size=d["matrix_size"], error=d["error"],
-               rowsum_mean=d["form_factors"]["rowsum_mean"], bytes=d["bytes"]["total"], image_mean=r["mean"])
+               bytes=d["bytes"]["total"], image_mean=r["mean"])
+    low = gltfmini.quad((0.1, 0.1, 0.1), (0.1, 0.1, 0.4), (0.4, 0.1, 0.4), (0.4, 0.1, 0.1))    # y = 0.1, faces +y
+    high = gltfmini.quad((0.1, 1.1, 0.1), (0.4, 1.1, 0.1), (0.4, 1.1, 0.4), (0.1, 1.1, 0.4))   # y = 1.1, faces -y
+    gltfmini.write("t2.gltf", [{"tris": low, "albedo": (0.8, 0.8, 0.8)},
+                               {"tris": high, "albedo": (0.5, 0.5, 0.5)}],
+                   light=(0.25, 0.6, 0.25, 1.0), camera=(0.25, 0.6, 2.0))
+    d, _ = bake("t2.gltf", "bt2.gltf", "--voxel", "0.5", "--quiet")
+    check(d["patches"] == 12 and d["matrix_size"] == 2, "two voxels: %d patches, matrix %d" % (d["patches"], d["matrix_size"]))
+    check(d["error"]["radiosity_rel_rms"] < 0.05, "two voxels: radiosity_rel_rms %g" % d["error"]["radiosity_rel_rms"])
+    validate("bt2.gltf")
+    r = render("bt2.gltf", "t2.exr", 16)
+    report("tiny-2-voxels", patches=d["patches"], matrix_size=d["matrix_size"], error=d["error"],
+           bytes=d["bytes"]["total"], image_mean=r["mean"])
 
 
 def case_nolight():

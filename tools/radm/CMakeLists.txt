@@ -19,7 +19,7 @@ target_link_libraries(radm_cli PUBLIC radm)
 radm_defaults(radm_cli)
 
 # The tool's own modules: every other .c here (the glTF halves of
-# info/validate, the bake pipeline, the headless GL context, ...).
+# info/validate, the headless GL context, ...).
 file(GLOB RADM_TOOL_EXTRA RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} CONFIGURE_DEPENDS
      ${CMAKE_CURRENT_SOURCE_DIR}/*.c)
 list(REMOVE_ITEM RADM_TOOL_EXTRA main.c cli.c json.c progress.c gl_context.c)

@@ -8,7 +8,7 @@
 #include <stdio.h>
 #include "radm/result.h"
 
-/* Exit statuses of ../shared/INTERFACE.md. */
+/* Exit statuses (docs/CLI.md). */
 enum {
     RADM_EXIT_OK = 0,
     RADM_EXIT_REJECTED = 1,  /* input malformed, inconsistent or unhandled */
@@ -51,6 +51,13 @@ int radm_cli_double(int argc, char **argv, int *i, const char *name, double min,
 
 /* True when the path ends with ext (case-insensitive, ext includes the dot). */
 int radm_cli_has_ext(const char *path, const char *ext);
+/* mkdir -p: creates path and its missing parents. 0 when path is a folder
+ * afterwards, -1 otherwise (errno set). */
+int radm_cli_make_dirs(const char *path);
+/* Creates the folder a file path will be written into (mkdir -p of its
+ * dirname; nothing for a bare name). 0 on success, -1 with errno. */
+int radm_cli_make_parent_dirs(const char *file_path);
+
 /* Seconds from a monotonic clock. */
 double radm_cli_now(void);
 

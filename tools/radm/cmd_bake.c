@@ -1,4 +1,7 @@
-/* radm bake: IN.gltf|glb -> OUT.gltf|glb + OUT-stem.radm beside it. */
+/* radm bake: IN.gltf|glb -> OUT.gltf|glb + OUT-stem.radm beside it, through
+ * the bake library (radm/pipeline.h). Here: the options, the plan printed
+ * before any work, the files, the warnings and the --json object. */
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -7,9 +10,9 @@
 
 #include "cli.h"
 #include "json.h"
-#include "pipeline.h"
 #include "progress.h"
 #include "radm/gltf_write.h"
+#include "radm/pipeline.h"
 #include "radm/sha256.h"
 
 #define USAGE "radm bake IN.(gltf|glb) -o OUT.(gltf|glb) [options]"
@@ -19,19 +22,20 @@ static void print_help(void)
     printf("usage: " USAGE "\n"
            "\n"
            "Bakes the scene's precomputed radiosity transfer: writes OUT (the scene as it\n"
-           "was, plus the RADM_radiosity_transfer extension) and OUT-stem.radm beside it.\n"
-           "Same input and options give the same bytes, whatever --threads.\n"
+           "was, plus the RADM_radiosity_transfer extension) and OUT-stem.radm beside it\n"
+           "(OUT's folder is created). Same input and options give the same bytes,\n"
+           "whatever --threads. Before any work it prints the plan: voxel size, patches,\n"
+           "peak memory and the estimated seconds of each stage.\n"
            "\n"
-           "patches:\n"
-           "  --voxel SIZE        patch edge in metres\n"
-           "  --patches N         about N patches (default 1024; ignored with --voxel)\n"
+           "patches (the exposed faces of the voxels the surface passes through):\n"
+           "  --voxel SIZE        voxel edge in metres\n"
+           "  --patches N         about N patches (ignored with --voxel). Default: about\n"
+           "                      %u, fewer when the memory available or a %.0f s\n"
+           "                      estimated bake do not allow that many\n"
+           "  --plan              print the plan and stop (with --json: as JSON)\n"
            "transfer:\n"
-           "  --bounces N|inf     bounces folded into the matrix (default 3, as the paper).\n"
-           "                      Use inf for bright closed rooms: when the reported\n"
-           "                      truncation (light the series leaves out) is over a few\n"
-           "                      percent, e.g. albedos above about 0.8 in a closed room,\n"
-           "                      where 3 bounces miss most of the light. inf costs the\n"
-           "                      same at run time and the same bytes.\n"
+           "  --bounces N|inf     bounces folded into the matrix (default inf: all of them,\n"
+           "                      at the same run-time cost and bytes; 3 is the paper's)\n"
            "  --feed direct|emission  what the runtime feeds the matrix (default direct:\n"
            "                      the direct light of every light incl. emissive surfaces,\n"
            "                      exactly, outside the matrix; emission: the paper's)\n"
@@ -50,28 +54,50 @@ static void print_help(void)
            "  --threads N         worker threads (default: all cores)\n"
            "  --max-memory SIZE   refuse (exit 3) above SIZE bytes (K, M, G suffixes)\n"
            "  --no-exact          skip the float64 exact solution used for the error figures\n"
-           "  --json              one JSON object on stdout: patches, channels, bounces,\n"
-           "                      bytes, seconds, error, spectral_radius, truncation\n"
-           "  --quiet             no progress on stderr\n"
+           "  --json              one JSON object on stdout (docs/CLI.md lists its keys)\n"
+           "  --quiet             no plan, progress or warnings on stderr\n"
            "\n"
-           "exit status: 0 baked, 1 input rejected, 2 usage error, 3 refused for resources\n");
+           "exit status: 0 baked, 1 input rejected, 2 usage error, 3 refused for resources\n",
+           RADM_BAKE_DEFAULT_PATCHES, RADM_BAKE_TIME_BUDGET);
 }
 
-typedef struct progress_state {
-    radm_progress p;
-    char stage[32];
-    int quiet;
-} progress_state;
+/* ---- options ------------------------------------------------------------------ */
 
-static void on_progress(void *user, const char *stage, double fraction)
+typedef struct bake_args {
+    const char *in, *out;
+    int json, quiet, plan_only;
+    radm_pipeline_options po;
+    char options_text[1024];
+} bake_args;
+
+typedef struct enum_opt {
+    const char *flag;
+    const char *names[5];
+    int values[5];
+} enum_opt;
+
+/* The options whose value is one of a few names; each sets one int field. */
+static const enum_opt ENUMS[] = {
+    {"--order", {"none", "spatial", "similarity"}, {RADM_ORDER_NONE, RADM_ORDER_SPATIAL, RADM_ORDER_SIMILARITY}},
+    {"--split", {"zero", "clamp"}, {RADM_SPLIT_ZERO, RADM_SPLIT_CLAMP}},
+    {"--log-range", {"fit", "paper"}, {RADM_LOG_RANGE_FITTED, RADM_LOG_RANGE_PAPER}},
+    {"--encoder", {"radm", "stb", "squish"}, {RADM_BC1_ENCODER_RADM, RADM_BC1_ENCODER_STB, RADM_BC1_ENCODER_SQUISH}},
+    {"--decoder", {"d3d10", "nvidia", "amd", "mesa"},
+     {RADM_BC1_DECODER_D3D10, RADM_BC1_DECODER_NVIDIA, RADM_BC1_DECODER_AMD, RADM_BC1_DECODER_MESA}},
+    {"--feed", {"direct", "emission"}, {RADM_FEED_DIRECT, RADM_FEED_EMISSION}},
+};
+
+static void set_enum(bake_args *a, int which, int value)
 {
-    progress_state *s = user;
-    if (strcmp(s->stage, stage) != 0) {
-        if (s->stage[0]) radm_progress_end(&s->p);
-        snprintf(s->stage, sizeof s->stage, "%s", stage);
-        radm_progress_begin(&s->p, s->stage, 1000, s->quiet);
+    radm_pipeline_options *po = &a->po;
+    switch (which) {
+    case 0: po->order = (radm_order)value; break;
+    case 1: po->compress.split = (radm_split)value; break;
+    case 2: po->compress.log_range = value; break;
+    case 3: po->compress.encoder = value; break;
+    case 4: po->compress.decoder = value; break;
+    default: po->feed = (radm_feed)value; break;
     }
-    radm_progress_update(&s->p, (uint64_t)(fraction * 1000.0));
 }
 
 static int parse_size(const char *v, uint64_t *out)
@@ -87,6 +113,161 @@ static int parse_size(const char *v, uint64_t *out)
     if (*end) return 0;
     *out = (uint64_t)(x * mul);
     return 1;
+}
+
+/* The options that shape the output go into PROV; --threads, --json,
+ * --quiet and --plan do not (the bytes must not depend on them). */
+static void record_option(bake_args *a, int argc, char **argv, int i)
+{
+    const char *o = argv[i];
+    if (o[0] != '-' || o[1] != '-' || !strcmp(o, "--json") || !strcmp(o, "--quiet") || !strcmp(o, "--plan") ||
+        !strncmp(o, "--threads", 9))
+        return;
+    size_t used = strlen(a->options_text);
+    snprintf(a->options_text + used, sizeof a->options_text - used, "%s%s", used ? " " : "", o);
+    if (!strchr(o, '=') && i + 1 < argc && strcmp(o, "--no-exact")) {
+        used = strlen(a->options_text);
+        snprintf(a->options_text + used, sizeof a->options_text - used, " %s", argv[i + 1]);
+    }
+}
+
+/* The options with a value of their own syntax. 1 taken, 0 not this one,
+ * -1 usage error (printed). */
+static int parse_special(bake_args *a, int argc, char **argv, int *i)
+{
+    const char *v = NULL;
+    int r;
+    radm_pipeline_options *po = &a->po;
+    if ((r = radm_cli_string(argc, argv, i, "--bounces", &v)) != 0) {
+        if (r < 0) return radm_cli_usage("bake", USAGE, "--bounces needs a value"), -1;
+        if (!strcmp(v, "inf") || !strcmp(v, "infinite")) {
+            po->bake.bounces = RADM_BOUNCES_INF;
+            return 1;
+        }
+        char *end = NULL;
+        long b = strtol(v, &end, 10);
+        if (end == v || *end || b < 1 || b > 255)
+            return radm_cli_usage("bake", USAGE, "--bounces wants 1..255 or inf, got '%s'", v), -1;
+        po->bake.bounces = (int)b;
+        return 1;
+    }
+    if ((r = radm_cli_string(argc, argv, i, "--threshold", &v)) != 0) {
+        if (r < 0) return radm_cli_usage("bake", USAGE, "--threshold needs a value"), -1;
+        if (!strcmp(v, "auto")) po->compress.threshold = 0;
+        else if (!strcmp(v, "none")) po->compress.threshold = INFINITY;
+        else {
+            char *end = NULL;
+            double t = strtod(v, &end);
+            if (end == v || *end || !isfinite(t) || t <= 0)
+                return radm_cli_usage("bake", USAGE, "--threshold wants auto, none or a positive number, got '%s'", v),
+                       -1;
+            po->compress.threshold = t;
+        }
+        return 1;
+    }
+    if ((r = radm_cli_string(argc, argv, i, "--max-memory", &v)) != 0) {
+        if (r < 0 || !parse_size(v, &po->bake.max_memory))
+            return radm_cli_usage("bake", USAGE, "--max-memory wants a size such as 2G"), -1;
+        return 1;
+    }
+    for (size_t k = 0; k < sizeof ENUMS / sizeof ENUMS[0]; k++) {
+        if ((r = radm_cli_string(argc, argv, i, ENUMS[k].flag, &v)) == 0) continue;
+        if (r < 0) return radm_cli_usage("bake", USAGE, "%s needs a value", ENUMS[k].flag), -1;
+        char list[96] = "";
+        for (int n = 0; n < 5 && ENUMS[k].names[n]; n++) {
+            if (!strcmp(v, ENUMS[k].names[n])) {
+                set_enum(a, (int)k, ENUMS[k].values[n]);
+                return 1;
+            }
+            snprintf(list + strlen(list), sizeof list - strlen(list), "%s%s", n ? ", " : "", ENUMS[k].names[n]);
+        }
+        return radm_cli_usage("bake", USAGE, "%s wants one of %s, got '%s'", ENUMS[k].flag, list, v), -1;
+    }
+    return 0;
+}
+
+/* 0 parsed, 1 --help printed, or the exit status of a usage error (2). */
+static int parse_args(int argc, char **argv, bake_args *a)
+{
+    memset(a, 0, sizeof *a);
+    for (int i = 1; i < argc; i++) {
+        const char *o = argv[i];
+        int r;
+        long lv;
+        double dv;
+        if (!strcmp(o, "--help") || !strcmp(o, "-h")) {
+            print_help();
+            return 1;
+        }
+        record_option(a, argc, argv, i);
+        if (!strcmp(o, "--json")) { a->json = 1; continue; }
+        if (!strcmp(o, "--quiet")) { a->quiet = 1; continue; }
+        if (!strcmp(o, "--plan")) { a->plan_only = 1; continue; }
+        if (!strcmp(o, "--no-exact")) { a->po.skip_exact = 1; continue; }
+        if ((r = radm_cli_string(argc, argv, &i, "-o", &a->out)) != 0) {
+            if (r < 0) return radm_cli_usage("bake", USAGE, "-o needs a file");
+            continue;
+        }
+        if ((r = radm_cli_double(argc, argv, &i, "--voxel", 1e-12, 1e12, &dv)) != 0) {
+            if (r < 0) return radm_cli_usage("bake", USAGE, "bad --voxel");
+            a->po.bake.voxel_size = dv;
+            continue;
+        }
+        if ((r = radm_cli_int(argc, argv, &i, "--patches", 1, 1L << 22, &lv)) != 0) {
+            if (r < 0) return radm_cli_usage("bake", USAGE, "bad --patches");
+            a->po.bake.target_patches = (uint32_t)lv;
+            continue;
+        }
+        if ((r = radm_cli_int(argc, argv, &i, "--threads", 1, 1024, &lv)) != 0) {
+            if (r < 0) return radm_cli_usage("bake", USAGE, "bad --threads");
+            a->po.bake.threads = (int)lv;
+            continue;
+        }
+        if ((r = radm_cli_int(argc, argv, &i, "--tile", 4, 16384, &lv)) != 0) {
+            if (r < 0 || lv % 4) return radm_cli_usage("bake", USAGE, "--tile wants a multiple of 4 in 4..16384");
+            a->po.compress.tile_size = (uint32_t)lv;
+            continue;
+        }
+        if ((r = parse_special(a, argc, argv, &i)) != 0) {
+            if (r < 0) return RADM_EXIT_USAGE;
+            continue;
+        }
+        if (o[0] == '-' && o[1] != '\0') return radm_cli_usage("bake", USAGE, "unknown option '%s'", o);
+        if (a->in) return radm_cli_usage("bake", USAGE, "one input scene only ('%s' and '%s')", a->in, o);
+        a->in = o;
+    }
+    if (!a->in) return radm_cli_usage("bake", USAGE, "no input scene");
+    if (!radm_cli_has_ext(a->in, ".gltf") && !radm_cli_has_ext(a->in, ".glb"))
+        return radm_cli_usage("bake", USAGE, "the input must be .gltf or .glb: '%s'", a->in);
+    if (a->plan_only) return 0;
+    if (!a->out) return radm_cli_usage("bake", USAGE, "no output (-o OUT.gltf or OUT.glb)");
+    if (!radm_cli_has_ext(a->out, ".gltf") && !radm_cli_has_ext(a->out, ".glb"))
+        return radm_cli_usage("bake", USAGE, "the output must be .gltf or .glb: '%s'", a->out);
+    if (radm_cli_has_ext(a->in, ".glb") != radm_cli_has_ext(a->out, ".glb"))
+        return radm_cli_usage("bake", USAGE, "the output keeps the input's form: %s in, so %s out ('%s')",
+                              radm_cli_has_ext(a->in, ".glb") ? ".glb" : ".gltf",
+                              radm_cli_has_ext(a->in, ".glb") ? ".glb" : ".gltf", a->out);
+    return 0;
+}
+
+/* ---- progress, plan and files ----------------------------------------------------- */
+
+typedef struct progress_state {
+    radm_progress p;
+    char stage[32];
+    int quiet;
+} progress_state;
+
+static void on_progress(void *user, const char *stage, double fraction)
+{
+    progress_state *s = user;
+    if (strcmp(s->stage, stage) != 0) {
+        if (s->stage[0]) radm_progress_end(&s->p);
+        snprintf(s->stage, sizeof s->stage, "%s", stage);
+        radm_progress_begin(&s->p, s->stage, 1000, s->quiet);
+        s->p.prefix = "radm bake";
+    }
+    radm_progress_update(&s->p, (uint64_t)(fraction * 1000.0));
 }
 
 /* OUT-stem.radm beside OUT; uri is its name relative to OUT's folder. */
@@ -112,337 +293,321 @@ static const char *stage_key(const char *name, char *buf, size_t size)
     return buf;
 }
 
-
-static int run(int argc, char **argv)
+static const char *mib(uint64_t bytes, char *buf, size_t size)
 {
-    const char *in = NULL, *out = NULL, *v = NULL;
-    int json = 0, quiet = 0;
-    radm_pipeline_options po;
-    memset(&po, 0, sizeof po);
-    char options_text[1024] = "";
-    for (int i = 1; i < argc; i++) {
-        int r;
-        long lv;
-        double dv;
-        const char *a = argv[i];
-        if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
-            print_help();
-            return RADM_EXIT_OK;
-        }
-        /* The options that shape the output go into PROV; --threads, --json
-         * and --quiet do not (the bytes must not depend on them). */
-        if (a[0] == '-' && a[1] == '-' && strcmp(a, "--json") && strcmp(a, "--quiet") &&
-            strncmp(a, "--threads", 9) != 0) {
-            size_t used = strlen(options_text);
-            snprintf(options_text + used, sizeof options_text - used, "%s%s", used ? " " : "", a);
-            if (!strchr(a, '=') && i + 1 < argc && strcmp(a, "--no-exact")) {
-                used = strlen(options_text);
-                snprintf(options_text + used, sizeof options_text - used, " %s", argv[i + 1]);
-            }
-        }
-        if (strcmp(a, "--json") == 0) { json = 1; continue; }
-        if (strcmp(a, "--quiet") == 0) { quiet = 1; continue; }
-        if (strcmp(a, "--no-exact") == 0) { po.skip_exact = 1; continue; }
-        if ((r = radm_cli_string(argc, argv, &i, "-o", &out)) != 0) {
-            if (r < 0) return radm_cli_usage("bake", USAGE, "-o needs a file");
-            continue;
-        }
-        if ((r = radm_cli_double(argc, argv, &i, "--voxel", 1e-12, 1e12, &dv)) != 0) {
-            if (r < 0) return radm_cli_usage("bake", USAGE, "bad --voxel");
-            po.bake.voxel_size = dv;
-            continue;
-        }
-        if ((r = radm_cli_int(argc, argv, &i, "--patches", 1, 1L << 20, &lv)) != 0) {
-            if (r < 0) return radm_cli_usage("bake", USAGE, "bad --patches");
-            po.bake.target_patches = (uint32_t)lv;
-            continue;
-        }
-        if ((r = radm_cli_int(argc, argv, &i, "--threads", 1, 1024, &lv)) != 0) {
-            if (r < 0) return radm_cli_usage("bake", USAGE, "bad --threads");
-            po.bake.threads = (int)lv;
-            continue;
-        }
-        if ((r = radm_cli_int(argc, argv, &i, "--tile", 4, 16384, &lv)) != 0) {
-            if (r < 0 || lv % 4) return radm_cli_usage("bake", USAGE, "--tile wants a multiple of 4 in 4..16384");
-            po.compress.tile_size = (uint32_t)lv;
-            continue;
-        }
-        if ((r = radm_cli_string(argc, argv, &i, "--bounces", &v)) != 0) {
-            if (r < 0) return radm_cli_usage("bake", USAGE, "--bounces needs a value");
-            if (strcmp(v, "inf") == 0 || strcmp(v, "infinite") == 0) {
-                po.bake.bounces = RADM_BOUNCES_INF;
-            } else {
-                char *end = NULL;
-                long b = strtol(v, &end, 10);
-                if (end == v || *end || b < 1 || b > 255)
-                    return radm_cli_usage("bake", USAGE, "--bounces wants 1..255 or inf, got '%s'", v);
-                po.bake.bounces = (int)b;
-            }
-            continue;
-        }
-        if ((r = radm_cli_string(argc, argv, &i, "--threshold", &v)) != 0) {
-            if (r < 0) return radm_cli_usage("bake", USAGE, "--threshold needs a value");
-            if (strcmp(v, "auto") == 0) {
-                po.compress.threshold = 0;
-            } else if (strcmp(v, "none") == 0) {
-                po.compress.threshold = INFINITY;
-            } else {
-                char *end = NULL;
-                double t = strtod(v, &end);
-                if (end == v || *end || !isfinite(t) || t <= 0)
-                    return radm_cli_usage("bake", USAGE, "--threshold wants auto, none or a positive number, got '%s'", v);
-                po.compress.threshold = t;
-            }
-            continue;
-        }
-        if ((r = radm_cli_string(argc, argv, &i, "--order", &v)) != 0) {
-            if (r < 0) return radm_cli_usage("bake", USAGE, "--order needs a value");
-            if (strcmp(v, "none") == 0) po.order = RADM_ORDER_NONE;
-            else if (strcmp(v, "spatial") == 0) po.order = RADM_ORDER_SPATIAL;
-            else if (strcmp(v, "similarity") == 0) po.order = RADM_ORDER_SIMILARITY;
-            else return radm_cli_usage("bake", USAGE, "--order wants none, spatial or similarity, got '%s'", v);
-            continue;
-        }
-        if ((r = radm_cli_string(argc, argv, &i, "--split", &v)) != 0) {
-            if (r < 0) return radm_cli_usage("bake", USAGE, "--split needs a value");
-            if (strcmp(v, "zero") == 0) po.compress.split = RADM_SPLIT_ZERO;
-            else if (strcmp(v, "clamp") == 0) po.compress.split = RADM_SPLIT_CLAMP;
-            else return radm_cli_usage("bake", USAGE, "--split wants zero or clamp, got '%s'", v);
-            continue;
-        }
-        if ((r = radm_cli_string(argc, argv, &i, "--log-range", &v)) != 0) {
-            if (r < 0) return radm_cli_usage("bake", USAGE, "--log-range needs a value");
-            if (strcmp(v, "fit") == 0) po.compress.log_range = RADM_LOG_RANGE_FITTED;
-            else if (strcmp(v, "paper") == 0) po.compress.log_range = RADM_LOG_RANGE_PAPER;
-            else return radm_cli_usage("bake", USAGE, "--log-range wants fit or paper, got '%s'", v);
-            continue;
-        }
-        if ((r = radm_cli_string(argc, argv, &i, "--encoder", &v)) != 0) {
-            if (r < 0) return radm_cli_usage("bake", USAGE, "--encoder needs a value");
-            if (strcmp(v, "radm") == 0) po.compress.encoder = RADM_BC1_ENCODER_RADM;
-            else if (strcmp(v, "stb") == 0) po.compress.encoder = RADM_BC1_ENCODER_STB;
-            else if (strcmp(v, "squish") == 0) po.compress.encoder = RADM_BC1_ENCODER_SQUISH;
-            else return radm_cli_usage("bake", USAGE, "--encoder wants radm, stb or squish, got '%s'", v);
-            continue;
-        }
-        if ((r = radm_cli_string(argc, argv, &i, "--decoder", &v)) != 0) {
-            if (r < 0) return radm_cli_usage("bake", USAGE, "--decoder needs a value");
-            if (strcmp(v, "d3d10") == 0) po.compress.decoder = RADM_BC1_DECODER_D3D10;
-            else if (strcmp(v, "nvidia") == 0) po.compress.decoder = RADM_BC1_DECODER_NVIDIA;
-            else if (strcmp(v, "amd") == 0) po.compress.decoder = RADM_BC1_DECODER_AMD;
-            else if (strcmp(v, "mesa") == 0) po.compress.decoder = RADM_BC1_DECODER_MESA;
-            else return radm_cli_usage("bake", USAGE, "--decoder wants d3d10, nvidia, amd or mesa, got '%s'", v);
-            continue;
-        }
-        if ((r = radm_cli_string(argc, argv, &i, "--feed", &v)) != 0) {
-            if (r < 0) return radm_cli_usage("bake", USAGE, "--feed needs a value");
-            if (strcmp(v, "direct") == 0) po.feed = RADM_FEED_DIRECT;
-            else if (strcmp(v, "emission") == 0) po.feed = RADM_FEED_EMISSION;
-            else return radm_cli_usage("bake", USAGE, "--feed wants direct or emission, got '%s'", v);
-            continue;
-        }
-        if ((r = radm_cli_string(argc, argv, &i, "--max-memory", &v)) != 0) {
-            if (r < 0 || !parse_size(v, &po.bake.max_memory))
-                return radm_cli_usage("bake", USAGE, "--max-memory wants a size such as 2G");
-            continue;
-        }
-        if (a[0] == '-' && a[1] != '\0')
-            return radm_cli_usage("bake", USAGE, "unknown option '%s'", a);
-        if (in) return radm_cli_usage("bake", USAGE, "one input scene only ('%s' and '%s')", in, a);
-        in = a;
-    }
-    if (!in) return radm_cli_usage("bake", USAGE, "no input scene");
-    if (!out) return radm_cli_usage("bake", USAGE, "no output (-o OUT.gltf or OUT.glb)");
-    if (!radm_cli_has_ext(in, ".gltf") && !radm_cli_has_ext(in, ".glb"))
-        return radm_cli_usage("bake", USAGE, "the input must be .gltf or .glb: '%s'", in);
-    if (!radm_cli_has_ext(out, ".gltf") && !radm_cli_has_ext(out, ".glb"))
-        return radm_cli_usage("bake", USAGE, "the output must be .gltf or .glb: '%s'", out);
-    char radm_path[4096];
-    const char *uri = NULL;
-    if (!radm_path_for(out, radm_path, sizeof radm_path, &uri))
-        return radm_cli_usage("bake", USAGE, "output path too long");
+    if (bytes >= (uint64_t)1 << 30) snprintf(buf, size, "%.1f GiB", (double)bytes / (1u << 30));
+    else snprintf(buf, size, "%.0f MiB", (double)bytes / (1u << 20));
+    return buf;
+}
 
-    double t_start = radm_cli_now();
-    radm_error err;
-    memset(&err, 0, sizeof err);
-    radm_scene_load_options lo = {.quiet = quiet};
-    radm_scene *scene = NULL;
-    radm_result rc = radm_scene_load(in, &lo, &scene, &err);
-    if (rc != RADM_OK) return radm_cli_report("bake", &err);
-    double t_load = radm_cli_now() - t_start;
-    if (scene->triangle_count == 0) {
-        radm_scene_free(scene);
-        radm_cli_errorf("bake", "%s: the scene has no triangles to bake", in);
-        return RADM_EXIT_REJECTED;
-    }
+static void print_plan(const char *in, const radm_bake_plan *pl)
+{
+    char a[32], b[32];
+    static const char *why[] = {"default", "the default, fewer for the memory available",
+                                "the default, fewer for the time budget"};
+    const char *reason = !strcmp(pl->reason, "voxel")     ? "--voxel"
+                         : !strcmp(pl->reason, "patches") ? "--patches"
+                         : !strcmp(pl->reason, "memory")  ? why[1]
+                         : !strcmp(pl->reason, "time")    ? why[2]
+                                                          : why[0];
+    fprintf(stderr, "radm bake: %s: voxel %.3g m (%s; surface %.0f m^2, extent %.3g x %.3g x %.3g m): %u patches, "
+                    "grid %u x %u x %u\n",
+            in, pl->voxel_size, reason, pl->surface_area, pl->extent[0], pl->extent[1], pl->extent[2], pl->patches,
+            pl->dims[0], pl->dims[1], pl->dims[2]);
+    fprintf(stderr, "radm bake: plan: peak memory about %s of %s; about %.0f s (", mib(pl->bytes, a, sizeof a),
+            mib(pl->bytes_available, b, sizeof b), pl->seconds_total);
+    for (int k = 0; k < 6; k++)
+        fprintf(stderr, "%s%s %.2g s", k ? ", " : "", radm_bake_plan_stages[k], pl->seconds[k]);
+    fprintf(stderr, ")\n");
+}
 
-    uint64_t in_size = 0;
-    rc = radm_sha256_file(in, po.scene_hash, &in_size, &err);
-    if (rc != RADM_OK) {
-        radm_scene_free(scene);
-        return radm_cli_report("bake", &err);
-    }
-    po.tool_version = "radm " RADM_VERSION_STRING;
-    po.options_text = options_text;
-    progress_state ps;
-    memset(&ps, 0, sizeof ps);
-    ps.quiet = quiet;
-    po.bake.progress = on_progress;
-    po.bake.progress_user = &ps;
+static void json_plan(radm_json *j, const radm_bake_plan *pl)
+{
+    char key[40];
+    radm_json_knumber(j, "voxel_size", pl->voxel_size);
+    radm_json_kuint(j, "patches", pl->patches);
+    radm_json_kuint(j, "target", pl->target);
+    radm_json_kstring(j, "chosen_by", pl->reason);
+    radm_json_kuint(j, "channels", (uint64_t)pl->channels);
+    radm_json_key(j, "grid");
+    radm_json_array(j);
+    for (int d = 0; d < 3; d++) radm_json_uint(j, pl->dims[d]);
+    radm_json_array_end(j);
+    radm_json_knumber(j, "surface_area", pl->surface_area);
+    radm_json_kuint(j, "bytes", pl->bytes);
+    radm_json_kuint(j, "bytes_available", pl->bytes_available);
+    radm_json_key(j, "seconds");
+    radm_json_object(j);
+    radm_json_knumber(j, "total", pl->seconds_total);
+    for (int k = 0; k < 6; k++) radm_json_knumber(j, stage_key(radm_bake_plan_stages[k], key, sizeof key), pl->seconds[k]);
+    radm_json_object_end(j);
+}
 
-    radm_pipeline_result res;
-    rc = radm_pipeline_run(scene, &po, &res, &err);
-    if (ps.stage[0]) radm_progress_end(&ps.p);
-    if (rc != RADM_OK) {
-        /* the libraries know no path: a failure while baking is this input's */
-        if (!err.file[0]) snprintf(err.file, sizeof err.file, "%s", in);
-        int status = radm_cli_report("bake", &err);
-        radm_pipeline_result_free(&res);
-        radm_scene_free(scene);
-        return status;
+/* Writes the .radm, then the glTF that references it; a failure of the
+ * second takes the first away again, so no half bake stays behind. */
+static radm_result write_outputs(const bake_args *a, const radm_scene *scene, const radm_pipeline_result *res,
+                                 const char *radm_path, const char *uri, radm_error *err)
+{
+    radm_result rc = radm_write_file_atomic(radm_path, res->file, res->file_size, err);
+    if (rc != RADM_OK) return rc;
+    radm_gltf_transfer_ref ref;
+    memset(&ref, 0, sizeof ref);
+    ref.uri = uri;
+    ref.byte_length = res->file_size;
+    radm_sha256_digest(res->file, res->file_size, ref.sha256);
+    const radm_patch_set *set = &res->bake.patches;
+    for (int d = 0; d < 3; d++) {
+        ref.grid_origin[d] = (float)set->origin[d];
+        ref.grid_dims[d] = set->dims[d];
     }
+    ref.voxel_size = (float)set->voxel_size;
+    ref.patch_count = res->n;
+    /* the nodes whose triangles took part: every node that gave triangles */
+    uint32_t *nodes = calloc(scene->triangle_count ? scene->triangle_count : 1, sizeof *nodes);
+    uint32_t nn = 0;
+    for (uint32_t t = 0; nodes && t < scene->triangle_count; t++) {
+        uint32_t nd = scene->node[t], j = 0;
+        while (j < nn && nodes[j] < nd) j++;
+        if (j < nn && nodes[j] == nd) continue;
+        memmove(nodes + j + 1, nodes + j, (nn - j) * sizeof *nodes);
+        nodes[j] = nd;
+        nn++;
+    }
+    ref.nodes = nodes;
+    ref.node_count = nn;
+    rc = radm_gltf_write_baked(a->in, a->out, &ref, err);
+    free(nodes);
+    if (rc != RADM_OK) unlink(radm_path);
+    return rc;
+}
 
-    /* Write the .radm, then the glTF that references it; a failure of the
-     * second takes the first away again, so no half bake stays behind. */
-    double t_write = radm_cli_now();
-    rc = radm_write_file_atomic(radm_path, res.file, res.file_size, &err);
-    if (rc == RADM_OK) {
-        radm_gltf_transfer_ref ref;
-        memset(&ref, 0, sizeof ref);
-        ref.uri = uri;
-        ref.byte_length = res.file_size;
-        radm_sha256_digest(res.file, res.file_size, ref.sha256);
-        const radm_patch_set *set = &res.bake.patches;
-        for (int a = 0; a < 3; a++) {
-            ref.grid_origin[a] = (float)set->origin[a];
-            ref.grid_dims[a] = set->dims[a];
-        }
-        ref.voxel_size = (float)set->voxel_size;
-        ref.patch_count = res.n;
-        /* the nodes whose triangles took part: every node that gave triangles */
-        uint32_t *nodes = calloc(scene->triangle_count, sizeof *nodes);
-        uint32_t nn = 0;
-        if (nodes) {
-            for (uint32_t t = 0; t < scene->triangle_count; t++) {
-                uint32_t nd = scene->node[t];
-                uint32_t j = 0;
-                while (j < nn && nodes[j] < nd) j++;
-                if (j < nn && nodes[j] == nd) continue;
-                memmove(nodes + j + 1, nodes + j, (nn - j) * sizeof *nodes);
-                nodes[j] = nd;
-                nn++;
-            }
-        }
-        ref.nodes = nodes;
-        ref.node_count = nn;
-        rc = radm_gltf_write_baked(in, out, &ref, &err);
-        free(nodes);
-        if (rc != RADM_OK) unlink(radm_path);
-    }
-    double t_end = radm_cli_now();
-    if (rc != RADM_OK) {
-        int status = radm_cli_report("bake", &err);
-        radm_pipeline_result_free(&res);
-        radm_scene_free(scene);
-        return status;
-    }
+/* ---- after the bake: warnings and figures ------------------------------------------- */
 
-    const radm_transfer *tr = &res.bake.transfer;
-    if (tr->truncation > RADM_TRUNCATION_WARN)
+static void warnings(const radm_scene *scene, const radm_pipeline_result *res)
+{
+    const radm_transfer *tr = &res->bake.transfer;
+    const radm_ff_stats *ff = &res->bake.ff;
+    if (tr->bounces != RADM_BOUNCES_INF && tr->truncation > RADM_TRUNCATION_WARN)
         fprintf(stderr,
                 "radm bake: warning: %d bounces leave out %.1f%% of the indirect light "
                 "(spectral radius %.3f); --bounces inf includes all of it at the same cost\n",
                 tr->bounces, 100.0 * tr->truncation, tr->spectral_radius);
+    if (ff->raw_rows_over_tolerance)
+        fprintf(stderr,
+                "radm bake: warning: %u form-factor rows summed to more than 1 + %.2g before balancing "
+                "(largest %.4f): they were scaled to what the voxel model's rays see\n",
+                ff->raw_rows_over_tolerance, RADM_FF_ROWSUM_TOLERANCE, ff->raw_rowsum_max);
+    if (res->bake.patches.dark_cameras)
+        fprintf(stderr,
+                "radm bake: warning: %u camera%s stand%s where no light of the scene reaches (inside a "
+                "closed box?): what %s see%s stays dark\n",
+                res->bake.patches.dark_cameras, res->bake.patches.dark_cameras == 1 ? "" : "s",
+                res->bake.patches.dark_cameras == 1 ? "s" : "", res->bake.patches.dark_cameras == 1 ? "it" : "they",
+                res->bake.patches.dark_cameras == 1 ? "s" : "");
+    int lit = 0;
+    for (size_t i = 0; res->direct && i < (size_t)res->n * 3 && !lit; i++) lit = res->direct[i] > 0;
+    if (!lit && (scene->light_count || res->bake.patches.has_emission))
+        fprintf(stderr, "radm bake: warning: the scene's lights reach no surface: every patch's direct "
+                        "light is 0 (a light outside the model, or facing away?)\n");
+}
 
-    if (json) {
-        radm_asset asset;
-        radm_error perr;
-        memset(&perr, 0, sizeof perr);
-        int parsed = radm_parse(res.file, res.file_size, &asset, &perr) == RADM_OK;
-        radm_json j;
-        char key[40], fourcc[5];
-        radm_json_begin(&j, stdout);
-        radm_json_kstring(&j, "input", in);
-        radm_json_kstring(&j, "output", out);
-        radm_json_kstring(&j, "radm", radm_path);
-        radm_json_kuint(&j, "patches", res.n);
-        radm_json_kuint(&j, "matrix_size", res.m);
-        radm_json_kuint(&j, "channels", res.channels);
-        if (tr->bounces == RADM_BOUNCES_INF) radm_json_kstring(&j, "bounces", "inf");
-        else radm_json_kint(&j, "bounces", tr->bounces);
-        radm_json_kstring(&j, "feed", (po.feed ? po.feed : RADM_FEED_DIRECT) == RADM_FEED_DIRECT ? "direct" : "emission");
-        radm_json_knumber(&j, "voxel_size", res.bake.patches.voxel_size);
-        radm_json_key(&j, "bytes");
-        radm_json_object(&j);
-        radm_json_kuint(&j, "total", res.file_size);
-        if (parsed)
-            for (uint32_t s = 0; s < asset.section_count; s++)
-                radm_json_kuint(&j, radm_fourcc_string(asset.sections[s].type, fourcc), asset.sections[s].size);
-        radm_json_knumber(&j, "per_entry", res.m ? (double)res.file_size / ((double)res.m * res.m) : 0.0);
-        radm_json_kuint(&j, "float32_F", (uint64_t)4 * res.n * res.n);
-        radm_json_object_end(&j);
-        radm_json_key(&j, "seconds");
-        radm_json_object(&j);
-        radm_json_knumber(&j, "total", t_end - t_start);
-        radm_json_knumber(&j, "load", t_load);
-        for (int s = 0; s < res.bake.stage_count; s++)
-            radm_json_knumber(&j, stage_key(res.bake.stages[s].name, key, sizeof key), res.bake.stages[s].seconds);
-        radm_json_knumber(&j, "matrix", res.seconds_matrix);
-        radm_json_knumber(&j, "order", res.seconds_order);
-        radm_json_knumber(&j, "compress", res.seconds_compress);
-        radm_json_knumber(&j, "verify", res.seconds_verify);
-        radm_json_knumber(&j, "write", res.seconds_write + (t_end - t_write));
-        radm_json_object_end(&j);
-        radm_json_key(&j, "error");
-        radm_json_object(&j);
-        radm_json_knumber(&j, "transfer_rel_fro", res.error.transfer_rel_fro);
-        radm_json_knumber(&j, "radiosity_rel_rms", res.error.radiosity_rel_rms);
-        radm_json_knumber(&j, "radiosity_max_rel", res.error.radiosity_max_rel);
-        radm_json_knumber(&j, "exact_rel_rms", res.error.exact_rel_rms);
-        radm_json_knumber(&j, "exact_max_rel", res.error.exact_max_rel);
-        radm_json_knumber(&j, "uncompressed_exact_rel_rms", res.error.uncompressed_exact_rel_rms);
-        radm_json_object_end(&j);
-        radm_json_knumber(&j, "spectral_radius", tr->spectral_radius);
-        radm_json_knumber(&j, "truncation", tr->truncation);
-        radm_json_key(&j, "form_factors");
-        radm_json_object(&j);
-        radm_json_knumber(&j, "rowsum_min", res.bake.ff.rowsum_min);
-        radm_json_knumber(&j, "rowsum_mean", res.bake.ff.rowsum_mean);
-        radm_json_knumber(&j, "rowsum_max", res.bake.ff.rowsum_max);
-        radm_json_kuint(&j, "rays", res.bake.ff.rays);
-        radm_json_object_end(&j);
-        radm_json_key(&j, "compression");
-        radm_json_object(&j);
-        if (res.m) {
-            radm_json_kstring(&j, "encoder", radm_bc1_encoder_name(res.comp.encoder));
-            radm_json_kstring(&j, "split", res.comp.split == RADM_SPLIT_CLAMP ? "clamp" : "zero");
-            radm_json_knumber(&j, "threshold", res.comp.threshold);
-            radm_json_kuint(&j, "sparse_entries", res.comp.nnz);
-            uint32_t present = 0, tiles = res.comp.tiles_per_side * res.comp.tiles_per_side;
-            for (uint32_t t = 0; t < tiles; t++) present += res.comp.tile_present[t];
-            radm_json_kuint(&j, "tiles", tiles);
-            radm_json_kuint(&j, "tiles_present", present);
-            radm_json_key(&j, "vmax");
-            radm_json_array(&j);
-            for (uint32_t c = 0; c < res.channels; c++) radm_json_number(&j, res.comp.vmax[c]);
-            radm_json_array_end(&j);
-            radm_json_key(&j, "log_range");
-            radm_json_array(&j);
-            for (uint32_t c = 0; c < res.channels; c++) radm_json_number(&j, res.comp.log_range[c]);
-            radm_json_array_end(&j);
-        }
-        radm_json_kuint(&j, "emitter_columns", res.emitters);
-        radm_json_object_end(&j);
-        radm_json_end(&j);
-    } else if (!quiet) {
-        fprintf(stderr, "radm bake: %s -> %s + %s: %u patches (%u in the matrix), %u channel%s, %.3g s\n",
-                in, out, radm_path, res.n, res.m, res.channels, res.channels == 1 ? "" : "s",
-                t_end - t_start);
-        fprintf(stderr, "  %zu bytes (%.3f per matrix entry); radiosity error %.3g%% RMS vs the "
-                        "uncompressed transfer, %.3g%% vs the exact solution\n",
-                res.file_size, res.m ? (double)res.file_size / ((double)res.m * res.m) : 0.0,
-                100.0 * res.error.radiosity_rel_rms, 100.0 * res.error.exact_rel_rms);
+static void json_result(const bake_args *a, const radm_pipeline_result *res, const char *radm_path,
+                        const radm_bake_plan *pl, double total, double load, double write)
+{
+    const radm_transfer *tr = &res->bake.transfer;
+    const radm_ff_stats *ff = &res->bake.ff;
+    const radm_patch_set *set = &res->bake.patches;
+    radm_asset asset;
+    radm_error perr;
+    memset(&perr, 0, sizeof perr);
+    int parsed = radm_parse(res->file, res->file_size, &asset, &perr) == RADM_OK;
+    radm_json j;
+    char key[40], fourcc[5];
+    radm_json_begin(&j, stdout);
+    radm_json_kstring(&j, "input", a->in);
+    radm_json_kstring(&j, "output", a->out);
+    radm_json_kstring(&j, "radm", radm_path);
+    radm_json_kuint(&j, "patches", res->n);
+    radm_json_kuint(&j, "matrix_size", res->m);
+    radm_json_kuint(&j, "channels", res->channels);
+    if (tr->bounces == RADM_BOUNCES_INF) radm_json_kstring(&j, "bounces", "inf");
+    else radm_json_kint(&j, "bounces", tr->bounces);
+    radm_json_kstring(&j, "feed", (a->po.feed ? a->po.feed : RADM_FEED_DIRECT) == RADM_FEED_DIRECT ? "direct" : "emission");
+    radm_json_kstring(&j, "transfer_form", "irradiance");
+    radm_json_knumber(&j, "voxel_size", set->voxel_size);
+    radm_json_key(&j, "plan");
+    radm_json_object(&j);
+    json_plan(&j, pl);
+    radm_json_object_end(&j);
+    radm_json_key(&j, "voxels");
+    radm_json_object(&j);
+    radm_json_kuint(&j, "occupied", set->occupied);
+    radm_json_kuint(&j, "cavity_faces", set->cavity_faces);
+    radm_json_kuint(&j, "pieces", set->pieces);
+    radm_json_kuint(&j, "dark_cameras", set->dark_cameras);
+    radm_json_object_end(&j);
+    radm_json_key(&j, "bytes");
+    radm_json_object(&j);
+    radm_json_kuint(&j, "total", res->file_size);
+    for (uint32_t s = 0; parsed && s < asset.section_count; s++)
+        radm_json_kuint(&j, radm_fourcc_string(asset.sections[s].type, fourcc), asset.sections[s].size);
+    radm_json_knumber(&j, "per_entry", res->m ? (double)res->file_size / ((double)res->m * res->m) : 0.0);
+    radm_json_kuint(&j, "float32_F", (uint64_t)4 * res->n * res->n);
+    radm_json_object_end(&j);
+    radm_json_key(&j, "seconds");
+    radm_json_object(&j);
+    radm_json_knumber(&j, "total", total);
+    radm_json_knumber(&j, "load", load);
+    for (int s = 0; s < res->bake.stage_count; s++)
+        radm_json_knumber(&j, stage_key(res->bake.stages[s].name, key, sizeof key), res->bake.stages[s].seconds);
+    radm_json_knumber(&j, "matrix", res->seconds_matrix);
+    radm_json_knumber(&j, "order", res->seconds_order);
+    radm_json_knumber(&j, "compress", res->seconds_compress);
+    radm_json_knumber(&j, "verify", res->seconds_verify);
+    radm_json_knumber(&j, "write", res->seconds_write + write);
+    radm_json_object_end(&j);
+    radm_json_key(&j, "error");
+    radm_json_object(&j);
+    radm_json_knumber(&j, "transfer_rel_fro", res->error.transfer_rel_fro);
+    radm_json_knumber(&j, "radiosity_rel_rms", res->error.radiosity_rel_rms);
+    radm_json_knumber(&j, "radiosity_max_rel", res->error.radiosity_max_rel);
+    radm_json_knumber(&j, "exact_rel_rms", res->error.exact_rel_rms);
+    radm_json_knumber(&j, "exact_max_rel", res->error.exact_max_rel);
+    radm_json_knumber(&j, "uncompressed_exact_rel_rms", res->error.uncompressed_exact_rel_rms);
+    radm_json_knumber(&j, "exact_residual", res->error.exact_residual);
+    radm_json_object_end(&j);
+    radm_json_knumber(&j, "spectral_radius", tr->spectral_radius);
+    radm_json_knumber(&j, "truncation", tr->truncation);
+    radm_json_key(&j, "form_factors");
+    radm_json_object(&j);
+    radm_json_knumber(&j, "rowsum_min", ff->rowsum_min);
+    radm_json_knumber(&j, "rowsum_mean", ff->rowsum_mean);
+    radm_json_knumber(&j, "rowsum_max", ff->rowsum_max);
+    radm_json_kuint(&j, "rows_clamped", ff->rows_clamped);
+    radm_json_knumber(&j, "raw_rowsum_min", ff->raw_rowsum_min);
+    radm_json_knumber(&j, "raw_rowsum_mean", ff->raw_rowsum_mean);
+    radm_json_knumber(&j, "raw_rowsum_max", ff->raw_rowsum_max);
+    radm_json_kuint(&j, "raw_rows_over_tolerance", ff->raw_rows_over_tolerance);
+    radm_json_knumber(&j, "tolerance", RADM_FF_ROWSUM_TOLERANCE);
+    radm_json_knumber(&j, "coverage_mean", ff->coverage_mean);
+    radm_json_knumber(&j, "balance_max", ff->balance_max);
+    radm_json_knumber(&j, "max_asymmetry", ff->max_asymmetry);
+    radm_json_kuint(&j, "rays", ff->rays);
+    radm_json_object_end(&j);
+    radm_json_key(&j, "compression");
+    radm_json_object(&j);
+    if (res->m) {
+        radm_json_kstring(&j, "encoder", radm_bc1_encoder_name(res->comp.encoder));
+        radm_json_kstring(&j, "split", res->comp.split == RADM_SPLIT_CLAMP ? "clamp" : "zero");
+        radm_json_knumber(&j, "threshold", res->comp.threshold);
+        radm_json_kuint(&j, "sparse_entries", res->comp.nnz);
+        uint32_t present = 0, tiles = res->comp.tiles_per_side * res->comp.tiles_per_side;
+        for (uint32_t t = 0; t < tiles; t++) present += res->comp.tile_present[t];
+        radm_json_kuint(&j, "tiles", tiles);
+        radm_json_kuint(&j, "tiles_present", present);
+        radm_json_key(&j, "vmax");
+        radm_json_array(&j);
+        for (uint32_t c = 0; c < res->channels; c++) radm_json_number(&j, res->comp.vmax[c]);
+        radm_json_array_end(&j);
+        radm_json_key(&j, "log_range");
+        radm_json_array(&j);
+        for (uint32_t c = 0; c < res->channels; c++) radm_json_number(&j, res->comp.log_range[c]);
+        radm_json_array_end(&j);
     }
+    radm_json_kuint(&j, "emitter_columns", res->emitters);
+    radm_json_object_end(&j);
+    radm_json_end(&j);
+}
+
+static void print_summary(const bake_args *a, const radm_pipeline_result *res, const char *radm_path, double total)
+{
+    fprintf(stderr, "radm bake: %s -> %s + %s: %u patches (%u in the matrix), %u channel%s, %.3g s\n", a->in, a->out,
+            radm_path, res->n, res->m, res->channels, res->channels == 1 ? "" : "s", total);
+    fprintf(stderr, "  %zu bytes (%.3f per matrix entry); radiosity error %.3g%% RMS vs the "
+                    "uncompressed transfer, %.3g%% vs the exact solution; form-factor rows %.4f..%.4f\n",
+            res->file_size, res->m ? (double)res->file_size / ((double)res->m * res->m) : 0.0,
+            100.0 * res->error.radiosity_rel_rms, 100.0 * res->error.exact_rel_rms, res->bake.ff.rowsum_min,
+            res->bake.ff.rowsum_max);
+}
+
+/* ---- the command ----------------------------------------------------------------- */
+
+static int run(int argc, char **argv)
+{
+    bake_args a;
+    int status = parse_args(argc, argv, &a);
+    if (status == 1) return RADM_EXIT_OK;
+    if (status) return status;
+    char radm_path[4096] = "";
+    const char *uri = NULL;
+    if (!a.plan_only) {
+        if (!radm_path_for(a.out, radm_path, sizeof radm_path, &uri))
+            return radm_cli_usage("bake", USAGE, "output path too long");
+        /* The output folder, before any work: a bake must not fail at its end. */
+        if (radm_cli_make_parent_dirs(a.out) != 0) {
+            radm_cli_errorf("bake", "%s: cannot create the output folder (%s)", a.out, strerror(errno));
+            return RADM_EXIT_REJECTED;
+        }
+    }
+    double t_start = radm_cli_now();
+    radm_error err;
+    memset(&err, 0, sizeof err);
+    radm_scene_load_options lo = {.quiet = a.quiet};
+    radm_scene *scene = NULL;
+    radm_result rc = radm_scene_load(a.in, &lo, &scene, &err);
+    if (rc != RADM_OK) return radm_cli_report("bake", &err);
+    double t_load = radm_cli_now() - t_start;
+    if (scene->triangle_count == 0) {
+        radm_scene_free(scene);
+        radm_cli_errorf("bake", "%s: the scene has no triangles to bake", a.in);
+        return RADM_EXIT_REJECTED;
+    }
+    radm_bake_plan plan;
+    rc = radm_bake_plan_make(scene, &a.po.bake, &plan, &err);
+    if (rc == RADM_OK && !a.quiet) print_plan(a.in, &plan);
+    if (rc == RADM_OK && a.plan_only) {
+        if (a.json) {
+            radm_json j;
+            radm_json_begin(&j, stdout);
+            radm_json_kstring(&j, "input", a.in);
+            json_plan(&j, &plan);
+            radm_json_end(&j);
+        }
+        radm_scene_free(scene);
+        return RADM_EXIT_OK;
+    }
+    if (rc == RADM_OK) rc = radm_sha256_file(a.in, a.po.scene_hash, NULL, &err);
+    if (rc != RADM_OK) {
+        if (!err.file[0]) snprintf(err.file, sizeof err.file, "%s", a.in);
+        radm_scene_free(scene);
+        return radm_cli_report("bake", &err);
+    }
+    /* the plan's voxel size, so the bake does not search again */
+    if (!(a.po.bake.voxel_size > 0)) a.po.bake.voxel_size = plan.voxel_size;
+    a.po.tool_version = "radm " RADM_VERSION_STRING;
+    a.po.options_text = a.options_text;
+    progress_state ps;
+    memset(&ps, 0, sizeof ps);
+    ps.quiet = a.quiet;
+    a.po.bake.progress = on_progress;
+    a.po.bake.progress_user = &ps;
+    radm_pipeline_result res;
+    rc = radm_pipeline_run(scene, &a.po, &res, &err);
+    if (ps.stage[0]) radm_progress_end(&ps.p);
+    double t_write = radm_cli_now();
+    /* the libraries know no path: a failure while baking is this input's */
+    if (rc != RADM_OK && !err.file[0]) snprintf(err.file, sizeof err.file, "%s", a.in);
+    if (rc == RADM_OK) rc = write_outputs(&a, scene, &res, radm_path, uri, &err);
+    double t_end = radm_cli_now();
+    if (rc != RADM_OK) {
+        status = radm_cli_report("bake", &err);
+        radm_pipeline_result_free(&res);
+        radm_scene_free(scene);
+        return status;
+    }
+    if (!a.quiet) warnings(scene, &res);
+    if (a.json) json_result(&a, &res, radm_path, &plan, t_end - t_start, t_load, t_end - t_write);
+    else if (!a.quiet) print_summary(&a, &res, radm_path, t_end - t_start);
     radm_pipeline_result_free(&res);
     radm_scene_free(scene);
     return RADM_EXIT_OK;

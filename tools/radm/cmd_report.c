@@ -23,27 +23,6 @@ static void on_progress(void *user, const char *what)
     fprintf(stderr, "radm report: %s\n", what);
 }
 
-/* mkdir -p for the output folder. */
-static int make_dirs(const char *path)
-{
-    char buf[1024];
-    size_t n = strlen(path);
-    if (n == 0 || n >= sizeof buf)
-        return -1;
-    memcpy(buf, path, n + 1);
-    for (size_t i = 1; i <= n; i++) {
-        if (buf[i] != '/' && buf[i] != 0)
-            continue;
-        char c = buf[i];
-        buf[i] = 0;
-        if (mkdir(buf, 0777) != 0 && errno != EEXIST)
-            return -1;
-        buf[i] = c;
-    }
-    struct stat st;
-    return stat(path, &st) == 0 && S_ISDIR(st.st_mode) ? 0 : -1;
-}
-
 static int run(int argc, char **argv)
 {
     const char *cmd = "report", *in = NULL, *out = NULL;
@@ -124,7 +103,7 @@ static int run(int argc, char **argv)
     if (radm_scene_load(in, &lo, &scene, &err) != RADM_OK)
         return radm_cli_report(cmd, &err);
     /* The folder only once the scene loaded: a rejected scene leaves nothing behind. */
-    if (make_dirs(out) != 0) {
+    if (radm_cli_make_dirs(out) != 0) {
         radm_cli_errorf(cmd, "%s: cannot create the output folder (%s)", out, strerror(errno));
         radm_scene_free(scene);
         return RADM_EXIT_REJECTED;

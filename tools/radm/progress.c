@@ -6,15 +6,17 @@
 
 void radm_progress_begin(radm_progress *p, const char *stage, uint64_t total, int quiet)
 {
+    p->prefix = NULL; /* callers may set it after begin */
     p->stage = stage;
-    p->enabled = !quiet && isatty(2);
+    p->quiet = quiet;
+    p->tty = isatty(2);
     p->start = p->last = radm_cli_now();
     p->total = total ? total : 1;
 }
 
 void radm_progress_update(radm_progress *p, uint64_t done)
 {
-    if (!p->enabled) return;
+    if (p->quiet || !p->tty) return;
     double now = radm_cli_now();
     if (now - p->last < 0.25) return;
     p->last = now;
@@ -22,12 +24,18 @@ void radm_progress_update(radm_progress *p, uint64_t done)
     double elapsed = now - p->start;
     if (elapsed < 1.0) return; /* stages under a second stay silent */
     double eta = frac > 0 ? elapsed * (1.0 - frac) / frac : 0.0;
-    fprintf(stderr, "\r%s: %3.0f%% (ETA %.0f s)   ", p->stage, 100.0 * frac, eta);
+    fprintf(stderr, "\r%s%s%s: %3.0f%% (ETA %.0f s)   ", p->prefix ? p->prefix : "", p->prefix ? ": " : "",
+            p->stage, 100.0 * frac, eta);
 }
 
 void radm_progress_end(radm_progress *p)
 {
-    if (!p->enabled) return;
+    if (p->quiet) return;
     double elapsed = radm_cli_now() - p->start;
-    if (elapsed >= 1.0) fprintf(stderr, "\r%s: done in %.1f s          \n", p->stage, elapsed);
+    if (elapsed < 0.1) {
+        if (p->tty && elapsed >= 1.0) fputc('\n', stderr);
+        return;
+    }
+    fprintf(stderr, "%s%s%s%s: done in %.1f s%s\n", p->tty ? "\r" : "", p->prefix ? p->prefix : "",
+            p->prefix ? ": " : "", p->stage, elapsed, p->tty ? "          " : "");
 }

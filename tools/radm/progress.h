@@ -1,13 +1,18 @@
-/* progress.h: "stage: 42% (ETA 3 s)" on stderr, only when stderr is a
- * terminal and not --quiet; rate-limited so it costs nothing in hot loops. */
+/* progress.h: what long work says on stderr while it runs (not with
+ * --quiet). On a terminal, "stage: 42% (ETA 3 s)" rewritten in place,
+ * rate-limited so it costs nothing in hot loops, then "stage: done in 3.1 s";
+ * elsewhere (a log, CI) only that last line, one per stage, so a redirected
+ * bake still shows where the time went. Stages under a tenth of a second
+ * print nothing. */
 #ifndef RADM_PROGRESS_H
 #define RADM_PROGRESS_H
 
 #include <stdint.h>
 
 typedef struct radm_progress {
+    const char *prefix;   /* "radm bake" etc.; NULL: none */
     const char *stage;
-    int enabled;
+    int quiet, tty;
     double start, last;
     uint64_t total;
 } radm_progress;

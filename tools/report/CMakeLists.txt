@@ -2,24 +2,12 @@
 # classical baseline (CPU OpenBLAS and GL), the variant runner and the
 # report writer, and a small raster plotter with its own bitmap font.
 file(GLOB RADM_REPORT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.c)
-# The variant runner needs the bake pipeline (tools/radm/pipeline.c, linked
-# into the radm executable; tests that run the report compile it in).
-set(RADM_PIPELINE_SRC ${PROJECT_SOURCE_DIR}/tools/radm/pipeline.c)
-if(EXISTS ${RADM_PIPELINE_SRC})
-  list(APPEND RADM_REPORT_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/run/report_run.c)
-endif()
+# The variant runner runs the bake pipeline of bake/ (radm/pipeline.h).
+list(APPEND RADM_REPORT_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/run/report_run.c)
 add_library(radm_report STATIC ${RADM_REPORT_SOURCES})
-if(EXISTS ${RADM_PIPELINE_SRC})
-  target_compile_definitions(radm_report PUBLIC RADM_REPORT_HAVE_RUNNER=1)
-endif()
-# The row images need radm_render_patches (a render of any per-patch radiosity).
-if(EXISTS ${PROJECT_SOURCE_DIR}/tools/render/include/radm/render.h)
-  file(STRINGS ${PROJECT_SOURCE_DIR}/tools/render/include/radm/render.h RADM_RENDER_PATCHES_DECL
-       REGEX "radm_render_patches")
-  if(RADM_RENDER_PATCHES_DECL)
-    target_compile_definitions(radm_report PRIVATE RADM_REPORT_HAVE_RENDER_PATCHES=1)
-  endif()
-endif()
+target_compile_definitions(radm_report PUBLIC RADM_REPORT_HAVE_RUNNER=1)
+# The row images: radm_render_patches (a render of any per-patch radiosity).
+target_compile_definitions(radm_report PRIVATE RADM_REPORT_HAVE_RENDER_PATCHES=1)
 target_include_directories(radm_report PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                            PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(radm_report PUBLIC radm PRIVATE PkgConfig::OPENBLAS Threads::Threads m)
@@ -40,14 +28,10 @@ if(TARGET radm_gl_context AND TARGET PkgConfig::EPOXY)
   target_link_libraries(radm_report PUBLIC radm_gl_context)
   target_compile_definitions(radm_report PRIVATE RADM_REPORT_HAVE_GL=1)
 endif()
-# The report runs the whole bake as `radm bake` does (tools/radm/pipeline.h).
-target_include_directories(radm_report PUBLIC ${PROJECT_SOURCE_DIR}/tools/radm)
 radm_defaults(radm_report)
 # For `radm demo` (tools/radm/cmd_demo.c, in the radm executable, which links
 # this library): where the built-in scene is, and whether `radm bake` exists.
 include(GNUInstallDirs)
 target_compile_definitions(radm_report PUBLIC RADM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                            RADM_DATA_DIR="${CMAKE_INSTALL_FULL_DATADIR}/radm")
-if(EXISTS ${PROJECT_SOURCE_DIR}/tools/radm/cmd_bake.c)
-  target_compile_definitions(radm_report PUBLIC RADM_REPORT_HAVE_BAKE_CMD=1)
-endif()
+target_compile_definitions(radm_report PUBLIC RADM_REPORT_HAVE_BAKE_CMD=1)

@@ -17,16 +17,19 @@
 extern "C" {
 #endif
 
-/* Called on the calling thread: stage is one of "voxelise", "embree",
- * "form factors", "transfer", "analysis"; fraction 0..1 within the stage
+/* Seconds from a monotonic clock (the stage timings). */
+double radm_bake_clock(void);
+
+/* Called on the calling thread: stage is one of "voxelise", "form factors",
+ * "transfer", "analysis" (and the pipeline's "compress", "verify"); fraction 0..1 within the stage
  * (0 once when it starts, 1 once when it ends, in between where known). */
 typedef void (*radm_bake_progress_fn)(void *user, const char *stage, double fraction);
 
 /* Zero-initialised means defaults. */
 typedef struct radm_bake_options {
     double voxel_size;          /* metres; 0 = search for target_patches */
-    uint32_t target_patches;    /* default 1024 */
-    int bounces;                /* 0 = 3; RADM_BOUNCES_INF for (I - M)^-1 - I */
+    uint32_t target_patches;    /* 0 = the plan's default (radm_bake_plan) */
+    int bounces;                /* 0 = infinite ((I - M)^-1 - I); N >= 1: M + ... + M^N */
     int threads;                /* 0 = all cores (form factors and BLAS) */
     uint64_t max_memory;        /* bytes; 0 = what the machine has available */
     radm_precision precision;   /* transfer precision, default float32 */
@@ -35,6 +38,10 @@ typedef struct radm_bake_options {
     int no_analysis;            /* skip spectral radius / truncation */
     radm_bake_progress_fn progress;
     void *progress_user;
+    /* Polled between stages and between blocks of form-factor rows; a
+     * nonzero return stops the bake with RADM_ERROR_CANCELLED. NULL: never. */
+    int (*cancel)(void *user);
+    void *cancel_user;
 } radm_bake_options;
 
 #define RADM_BAKE_MAX_STAGES 8
@@ -60,7 +67,7 @@ typedef struct radm_bake_result {
 } radm_bake_result;
 
 /* Bytes a bake of n patches needs at its peak (F, T per channel, transfer
- * work matrices, patch list, Embree's copy of the triangles). */
+ * work matrices, patch list, the voxel pieces of the triangles). */
 uint64_t radm_bake_bytes(uint32_t n, uint32_t triangles, int channels, const radm_bake_options *opts);
 
 /* Memory this process may use: MemAvailable from /proc/meminfo, else
@@ -74,8 +81,40 @@ uint64_t radm_available_memory(void);
 radm_result radm_bake_check(uint32_t n, uint32_t triangles, int channels, const radm_bake_options *opts,
                             uint64_t *needed, uint64_t *limit, radm_error *err);
 
+/* What a bake of the scene will take, before it runs: the voxel size (given,
+ * or the default chosen from the scene), the patch count it gives (counted
+ * exactly, by voxelising without materials), the peak memory (the guard's
+ * estimate) and the seconds of each stage from a cost model measured on a
+ * 2-core machine (docs/BENCHMARKS.md: "Plan"), scaled by the thread count.
+ * The default voxel size gives about RADM_BAKE_DEFAULT_PATCHES patches, or
+ * fewer when the memory available or RADM_BAKE_TIME_BUDGET seconds of the
+ * estimated bake do not allow that many. */
+#define RADM_BAKE_DEFAULT_PATCHES 8192u
+#define RADM_BAKE_TIME_BUDGET 300.0
+
+typedef struct radm_bake_plan {
+    double voxel_size;          /* metres */
+    uint32_t patches;           /* exposed voxel faces at that size */
+    uint32_t target;            /* what the voxel size was chosen for (0: --voxel given) */
+    uint32_t dims[3];           /* grid */
+    int channels;               /* 1 or 3 */
+    int bounces;
+    uint64_t bytes;             /* peak memory estimate */
+    uint64_t bytes_available;   /* the limit the guard compares against */
+    double seconds[6];          /* voxelise, form factors, transfer, analysis, compress, verify */
+    double seconds_total;
+    double surface_area;        /* m^2, one side */
+    double extent[3];           /* metres */
+    const char *reason;         /* why this default: "default", "memory", "time", "voxel" */
+} radm_bake_plan;
+
+extern const char *const radm_bake_plan_stages[6];
+
+radm_result radm_bake_plan_make(const radm_scene *scene, const radm_bake_options *opts, radm_bake_plan *plan,
+                                radm_error *err);
+
 /* Runs (guard on the expected N) -> voxelise -> (guard on the real N) ->
- * embree -> form factors -> transfer -> analysis. The first guard uses the
+ * form factors -> transfer -> analysis. The first guard uses the
  * target count, or the surface area / voxel_size^2, so a hopeless request is
  * refused at once; the second comes before any N^2 allocation. On failure
  * returns the code and fills err; *out keeps what was made so far (stages

@@ -1,26 +1,33 @@
-/* radm/formfactor.h: the form-factor matrix F of a patch set.
+/* radm/formfactor.h: the form-factor matrix F of the voxel model.
  *
  * F[i*N + j] is the usual radiosity F_ij: the fraction of the energy leaving
  * patch i that arrives at patch j, so that B_i = E_i + rho_i sum_j F_ij B_j
  * (row i = receiver i gathering from senders j).
  *
- * Rule: for receiver i, Gauss-Legendre points on its rectangle; at each, the
- * exact differential-area-to-polygon form factor of sender j's rectangle
- * (Lambert's contour integral), with the sender first clipped to the
- * receiver point's hemisphere; the quadrature order grows as the pair gets
- * closer (distance / size), so touching and near pairs stay accurate where
- * the point-to-point 1/r^2 form blows up. Visibility: rays against the
- * ORIGINAL triangles (Embree 3) between the patches' surface points (one ray
- * for far pairs, up to 16 for near ones), offset a thousandth of a voxel off
- * the surface on the patch's side, so a wall thinner than a voxel blocks.
+ * Every patch is a voxel face of the same area, so reciprocity
+ * A_i F_ij = A_j F_ji makes F symmetric: each pair is computed once, as the
+ * mean of its two directions. Rule per direction: Gauss-Legendre points on
+ * the receiving face; at each, the exact differential-area-to-polygon form
+ * factor of the sending face (Lambert's contour integral) after clipping it
+ * to the point's hemisphere; the order grows as the pair gets closer
+ * (distance / size), so touching and near pairs stay accurate where the
+ * point-to-point 1/r^2 form blows up. Visibility: the march through the
+ * occupied voxels (radm_patch_visible) between points a thousandth of a
+ * voxel in front of the faces: one segment between the centres for far
+ * pairs, the 4 x 4 segments between the quadrant centres for near ones
+ * (distance under 4 voxels), whose open fraction scales F.
  *
- * Rows are computed independently (radm_formfactor_rows), so a block of rows
- * can run anywhere; radm_formfactor_finish then enforces reciprocity
- * (A_i F_ij = A_j F_ji by averaging the two directions: with equal areas F is
- * exactly symmetric) and rows summing to at most 1 (entry-wise division by
- * max(1, s_i, s_j), which keeps reciprocity). Everything runs in voxel units,
- * so F does not depend on the scene's scale; results are bit-identical for
- * any thread count. */
+ * Rows then get what the voxel model says they must sum to: the coverage c_i,
+ * the cosine-weighted fraction of patch i's hemisphere that meets an
+ * occupied voxel (1024 low-discrepancy rays; 1 in a closed room, less where
+ * the sky or an open side shows). A symmetric scaling F_ij <- d_i F_ij d_j
+ * (matrix balancing) brings each row sum to c_i: the quadrature's own rows
+ * are within a few percent of it where faces half hide each other (stats
+ * raw_*), and this keeps energy exact without breaking reciprocity.
+ * radm_formfactor_finish finally scales back any row still over 1 (energy
+ * from nothing), entry-wise by max(1, s_i, s_j), which keeps F symmetric,
+ * and counts it (callers warn beyond RADM_FF_ROWSUM_TOLERANCE). Everything runs in voxel units, so F does not depend on the
+ * scene's scale; results are bit-identical for any thread count. */
 #ifndef RADM_FORMFACTOR_H
 #define RADM_FORMFACTOR_H
 
@@ -34,45 +41,59 @@ extern "C" {
 #endif
 
 typedef struct radm_ff_options {
-    int quality;          /* 0 = default (1); 2 = more receiver points and rays (tests) */
-    int no_visibility;    /* 1: skip the rays (unoccluded analytic F; for tests) */
+    int quality;          /* 0 = default (1); 2 = higher quadrature orders (tests) */
+    int no_visibility;    /* 1: no occlusion (unoccluded analytic F; for tests) */
 } radm_ff_options;
+
+/* Rows may exceed 1 by this much before radm_formfactor_finish scales them:
+ * the stated quadrature and visibility-sampling tolerance. */
+#define RADM_FF_ROWSUM_TOLERANCE 0.01
 
 /* Row-sum spread, computed by radm_formfactor_finish. */
 typedef struct radm_ff_stats {
-    double rowsum_min, rowsum_mean, rowsum_max; /* before the clamp to 1 */
-    uint32_t rows_clamped;                      /* rows that were over 1 */
-    double max_asymmetry;                       /* max |A_i F_ij - A_j F_ji| / max before averaging */
-    uint64_t rays;                              /* visibility rays traced */
+    /* F as the bake uses it (after balancing, before the final clamp to 1) */
+    double rowsum_min, rowsum_mean, rowsum_max;
+    uint32_t rows_clamped;                      /* rows that were over 1 (scaled back to 1) */
+    uint32_t rows_over_tolerance;               /* rows that were over 1 + RADM_FF_ROWSUM_TOLERANCE */
+    /* the quadrature's own rows, before balancing: its accuracy */
+    double raw_rowsum_min, raw_rowsum_mean, raw_rowsum_max;
+    uint32_t raw_rows_over, raw_rows_over_tolerance;
+    double coverage_mean;                       /* mean hemisphere coverage (1 in a closed room) */
+    double balance_max;                         /* largest |d_i - 1| of the balancing */
+    double max_asymmetry;                       /* max |F_ij - F_ji| / max of the two quadratures */
+    uint64_t rays;                              /* segments and rays marched */
 } radm_ff_stats;
 
 typedef struct radm_ff_context radm_ff_context;
 
-/* Builds the Embree scene of the original triangles once (voxel units) and
- * the patch geometry. scene and set must outlive the context. */
+/* The patch geometry (voxel units) and the occupancy to march through.
+ * scene is not used beyond validation (kept for the API); set must outlive
+ * the context. */
 radm_result radm_ff_context_create(const radm_scene *scene, const radm_patch_set *set,
                                    const radm_ff_options *opts, radm_ff_context **out,
                                    radm_error *err);
 void radm_ff_context_destroy(radm_ff_context *ctx);
 
-/* Fills rows [r0, r1) of the raw (unsymmetrised) F into rows, a
- * (r1 - r0) x N row-major float array. Thread-safe on one context (each
- * call only reads the context). Returns the number of rays traced. */
+/* Fills rows [r0, r1) of F (before radm_formfactor_finish) into rows, a
+ * (r1 - r0) x N row-major float array: the same values radm_formfactor_compute
+ * gives those rows before finishing. Thread-safe on one context. Returns the
+ * number of segments marched. */
 uint64_t radm_formfactor_rows(const radm_ff_context *ctx, uint32_t r0, uint32_t r1, float *rows);
 
-/* Progress callback: fraction 0..1 of the rows done; called on the calling
- * thread only. */
-typedef void (*radm_ff_progress_fn)(void *user, double fraction);
+/* Progress callback: fraction 0..1 of the pairs done; called on the calling
+ * thread only. A nonzero return stops the computation (RADM_ERROR_CANCELLED). */
+typedef int (*radm_ff_progress_fn)(void *user, double fraction);
 
-/* All rows with `threads` threads (0 = all cores), in blocks of rows pulled
- * from a shared counter; then radm_formfactor_finish. F: N*N floats. */
+/* All of F with `threads` threads (0 = all cores): each pair once (the upper
+ * triangle, in blocks of rows pulled from a shared counter), mirrored; then
+ * radm_formfactor_finish. F: N*N floats. */
 radm_result radm_formfactor_compute(const radm_ff_context *ctx, int threads, float *F,
                                     radm_ff_stats *stats, radm_ff_progress_fn progress,
                                     void *user, radm_error *err);
 
-/* Reciprocity and the row-sum clamp on a full raw F (see above). areas are
- * the patch rectangle areas (any common unit). Fills the row-sum stats. */
-void radm_formfactor_finish(float *F, uint32_t n, const float *areas, radm_ff_stats *stats);
+/* The row-sum stats, and the clamp of rows over 1 (see above), on a full
+ * symmetric F. */
+void radm_formfactor_finish(float *F, uint32_t n, radm_ff_stats *stats);
 
 /* The exact unoccluded form factor from a differential area at point x
  * (unit normal nx) to a planar polygon (vertices counterclockwise seen from

@@ -31,7 +31,7 @@ extern "C" {
 #define RADM_TRUNCATION_WARN 0.05    /* callers warn when truncation is above this */
 
 typedef struct radm_transfer_options {
-    int bounces;               /* >= 1, or RADM_BOUNCES_INF; 0 = default 3 */
+    int bounces;               /* >= 1, or RADM_BOUNCES_INF; 0 = default: infinite */
     radm_precision precision;  /* default float32 */
     int threads;               /* pthreads for the products (0 = all cores); bytes do not depend on it */
     int force_rgb;             /* 1: three channels even when all albedos are grey */

@@ -167,7 +167,7 @@ class Radm:
         m = self.sections[b"META"]
         need(len(m) == 144, "5", None, "META size")
         (self.N, self.M, self.C, self.bounces, self.feed, self.split, codec, self.rule, self.ts,
-         r0) = struct.unpack_from("<10I", m, 0)
+         self.form) = struct.unpack_from("<10I", m, 0)
         self.voxel = struct.unpack_from("<f", m, 40)[0]
         self.origin = struct.unpack_from("<3f", m, 44)
         self.dims = struct.unpack_from("<3I", m, 56)
@@ -178,7 +178,8 @@ class Radm:
         need(self.feed in (1, 2) and self.split in (1, 2) and codec == 1, "5", 16, "feed/split/codec")
         need(1 <= self.rule <= 4, "5", 28, "bc1_decoder")
         need(4 <= self.ts <= 16384 and self.ts % 4 == 0, "5", 32, "tile_size")
-        need(r0 == 0 and self.u32_of(m, 92) == 0, "5", 36, "reserved")
+        need(self.form in (0, 1), "5", 36, "transfer form")
+        need(self.u32_of(m, 92) == 0, "5", 92, "reserved")
         need(finite(self.voxel) and self.voxel > 0, "5", 40, "voxel_size")
         need(all(finite(x) for x in self.origin + bmin + bmax), "5", 44, "non-finite")
         need(all(1 <= x <= 2**20 for x in self.dims), "5", 56, "grid_dims")

@@ -466,7 +466,8 @@ static int check_meta(checker *c, const radm_section_info *s)
         META_BAD(28, "bc1_decoder %u is outside 1..4", m->bc1_decoder);
     if (m->tile_size < 4 || m->tile_size > RADM_MAX_TILE_SIZE || m->tile_size % 4 != 0)
         META_BAD(32, "tile_size %u is not a multiple of 4 in 4..16384", m->tile_size);
-    if (m->reserved0 != 0) META_BAD(36, "reserved field is not zero");
+    if (m->transfer >= RADM_TRANSFER_MAX_ENUM)
+        META_BAD(36, "transfer form %u is not 0 (exitance) or 1 (irradiance)", m->transfer);
     if (!is_finite_f(m->voxel_size)) META_NF(40, "voxel_size");
     else if (!(m->voxel_size > 0)) META_BAD(40, "voxel_size %g is not > 0", (double)m->voxel_size);
     for (int i = 0; i < 3; i++) {

@@ -66,6 +66,12 @@ void radm_runtime_solve(radm_runtime *rt, const float *direct, float *radiosity)
  * themselves. */
 void radm_runtime_transfer(radm_runtime *rt, const float *direct, float *out);
 
+/* The indirect irradiance per patch, out[N * 3]: what T x is the albedo
+ * times, to multiply by a surface's own (textured) albedo. Read straight from
+ * the matrix for an irradiance-form file (META transfer 1); an exitance-form
+ * file's T x is divided by the patch albedo (0 where that is below 1e-4). */
+void radm_runtime_irradiance(radm_runtime *rt, const float *direct, float *out);
+
 /* The asset the runtime reads. */
 const radm_asset *radm_runtime_asset(const radm_runtime *rt);
 

@@ -78,15 +78,36 @@ static int64_t nearest_part(const radm_asset *a, int64_t first, const double p[3
     return best;
 }
 
+/* 1 when the surface point po (already lifted off its surface) sees the
+ * empty voxel in front of patch q: the segment to that voxel's centre
+ * crosses no triangle. A face behind the surface (a pocket under an arch,
+ * the other side of a thin wall) fails, so its light does not leak in. */
+static int sees_face(const bk_job *j, int64_t q, const float po[3])
+{
+    const radm_meta *m = &j->asset->meta;
+    const radm_patch *pa = &j->asset->patches[q];
+    static const int dir[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+    float t[3], d[3];
+    for (int k = 0; k < 3; k++) {
+        t[k] = (float)(m->grid_origin[k] + m->voxel_size * ((double)pa->voxel[k] + 0.5 + dir[pa->axis][k]));
+        d[k] = t[k] - po[k];
+    }
+    float len = sqrtf(rt_dot(d, d));
+    if (!(len > 0.0f)) return 1;
+    for (int k = 0; k < 3; k++) d[k] /= len;
+    return rt_visible(j->rt, po, d, len);
+}
+
 /* The patch of axis on the face of voxel column (v[u], v[w]) nearest the
- * surface along the normal dimension: the voxel holding x first, then the
- * ones beside it (a surface on a voxel boundary belongs to either; a
- * tilted surface's voxel staircase wanders off its own voxel); of its
- * parts, the one nearest the world point p. */
-static int64_t find_near(const radm_asset *a, int64_t v[3], int dim, uint32_t axis,
-                         const double p[3])
+ * surface along the normal dimension that the point sees: the voxel holding
+ * x first, then the ones beside it (a surface on a voxel boundary belongs to
+ * either; a tilted surface's voxel staircase wanders off its own voxel); of
+ * its parts, the one nearest the world point p. */
+static int64_t find_near(const bk_job *j, int64_t v[3], int dim, uint32_t axis, const double p[3],
+                         const float po[3])
 {
     static const int order[5] = {0, -1, 1, -2, 2};
+    const radm_asset *a = j->asset;
     const radm_meta *m = &a->meta;
     for (int k = 0; k < 3; k++)
         if (k != dim && (v[k] < 0 || v[k] >= (int64_t)m->grid_dims[k]))
@@ -98,8 +119,11 @@ static int64_t find_near(const radm_asset *a, int64_t v[3], int dim, uint32_t ax
         uint32_t q[3] = {(uint32_t)v[0], (uint32_t)v[1], (uint32_t)v[2]};
         q[dim] = (uint32_t)c;
         int64_t f = radm_find_patch(a, q[0], q[1], q[2], axis);
-        if (f >= 0)
-            return nearest_part(a, f, p);
+        if (f < 0)
+            continue;
+        f = nearest_part(a, f, p);
+        if (sees_face(j, f, po))
+            return f;
     }
     return -1;
 }
@@ -109,10 +133,9 @@ static int64_t find_near(const radm_asset *a, int64_t v[3], int dim, uint32_t ax
  * neighbours drop out and the weights are renormalised; with none of the
  * four, the mean of the 3 x 3 faces around; 0 when none is found (returns 0
  * then, 1 otherwise). */
-static int indirect_axis(const bk_job *j, const double g[3], const double p[3], int dim,
+static int indirect_axis(const bk_job *j, const double g[3], const double p[3], const float po[3], int dim,
                          int negative, double out[3])
 {
-    const radm_asset *a = j->asset;
     const uint32_t axis = (uint32_t)(2 * dim + negative);
     const int u = (dim + 1) % 3, w = (dim + 2) % 3;
     /* Into the solid a little: the surface's own voxel lies behind it. */
@@ -125,7 +148,7 @@ static int indirect_axis(const bk_job *j, const double g[3], const double p[3], 
     if (j->nearest) {
         v[u] = (int64_t)floor(g[u]);
         v[w] = (int64_t)floor(g[w]);
-        int64_t q = find_near(a, v, dim, axis, p);
+        int64_t q = find_near(j, v, dim, axis, p, po);
         if (q < 0)
             return 0;
         for (int k = 0; k < 3; k++)
@@ -136,7 +159,7 @@ static int indirect_axis(const bk_job *j, const double g[3], const double p[3], 
         for (int dw = 0; dw < 2; dw++) {
             v[u] = bu + du;
             v[w] = bw + dw;
-            int64_t q = find_near(a, v, dim, axis, p);
+            int64_t q = find_near(j, v, dim, axis, p, po);
             if (q < 0)
                 continue;
             double wt = (du ? tu : 1.0 - tu) * (dw ? tw : 1.0 - tw);
@@ -152,7 +175,7 @@ static int indirect_axis(const bk_job *j, const double g[3], const double p[3], 
             for (int dw = -1; dw <= 1; dw++) {
                 v[u] = cu + du;
                 v[w] = cw + dw;
-                int64_t q = find_near(a, v, dim, axis, p);
+                int64_t q = find_near(j, v, dim, axis, p, po);
                 if (q < 0)
                     continue;
                 for (int k = 0; k < 3; k++)
@@ -175,6 +198,8 @@ static int indirect_axis(const bk_job *j, const double g[3], const double p[3], 
 static void indirect_at(const bk_job *j, const float p[3], const float n[3], float out[3])
 {
     const radm_meta *m = &j->asset->meta;
+    float po[3];
+    rt_offset(j->rt, p, n, po);
     double g[3], pw[3];
     for (int k = 0; k < 3; k++) {
         pw[k] = p[k];
@@ -190,7 +215,7 @@ static void indirect_at(const bk_job *j, const float p[3], const float n[3], flo
         if (wt < 0.2 || (j->nearest && dim != major))
             continue;
         double v[3];
-        if (!indirect_axis(j, g, pw, dim, n[dim] < 0.0f, v))
+        if (!indirect_axis(j, g, pw, po, dim, n[dim] < 0.0f, v))
             continue;
         for (int k = 0; k < 3; k++)
             acc[k] += wt * v[k];

@@ -9,7 +9,7 @@
 
 #include <cblas.h>
 
-#include "pipeline.h"
+#include "radm/pipeline.h"
 #include "radm/classical.h"
 #include "radm/image.h"
 #include "radm/logcode.h"

@@ -74,6 +74,18 @@ typedef enum radm_feed {
     RADM_FEED_MAX_ENUM
 } radm_feed;
 
+/* What the matrix holds (META offset 36). Both give the same radiosity:
+ * exitance: T = sum M^k (the paper's), B = ... + T D;
+ * irradiance: G with T = diag(albedo) G, B = ... + albedo * (G D); G D is the
+ * indirect irradiance itself, so a runtime (and the display) never divides
+ * by an albedo, and the three channels of G differ only by the colour of the
+ * interreflections, which BC1 (one colour line per block) keeps well. */
+typedef enum radm_transfer_form {
+    RADM_TRANSFER_EXITANCE = 0,
+    RADM_TRANSFER_IRRADIANCE = 1,
+    RADM_TRANSFER_MAX_ENUM
+} radm_transfer_form;
+
 typedef enum radm_split {
     RADM_SPLIT_INVALID = 0,
     RADM_SPLIT_ZERO = 1,  /* the paper: above-threshold entries zeroed in the dense part */
@@ -114,7 +126,7 @@ typedef struct radm_meta {
     uint32_t dense_codec;   /* radm_codec: RADM_CODEC_BC1 in v1 */
     uint32_t bc1_decoder;   /* radm_bc1_decoder (radm/bc1.h): what the encoder assumed */
     uint32_t tile_size;     /* texels per tile edge, multiple of 4, 4..16384 */
-    uint32_t reserved0;     /* 0 */
+    uint32_t transfer;      /* radm_transfer_form: 0 exitance (T), 1 irradiance (G) */
     float voxel_size;       /* metres, > 0; also the patch edge length */
     float grid_origin[3];   /* metres */
     uint32_t grid_dims[3];  /* voxels, 1..2^20 each */

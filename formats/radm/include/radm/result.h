@@ -31,6 +31,7 @@ typedef enum radm_result {
     RADM_ERROR_NOT_FINITE = 12,      /* NaN or Inf where a finite number is required */
     RADM_ERROR_GL = 13,              /* the GL context lacks something or failed */
     RADM_ERROR_SCENE = 14,           /* a scene the pipeline cannot handle */
+    RADM_ERROR_CANCELLED = 15,       /* the caller's cancel callback asked to stop */
     RADM_RESULT_MAX_ENUM
 } radm_result;
 

@@ -123,6 +123,25 @@ radm_result radm_render_patches(const struct radm_scene *scene, const struct rad
                                 const float *indirect, const radm_render_options *opts,
                                 float *rgb, radm_render_stats *stats, radm_error *err);
 
+/* A baked render against a path-traced reference of the same view. The
+ * pixels that see an emitter (emitter_mask, from radm_pathtrace) are left
+ * out everywhere. "Indirect" is what is not direct light: render - direct
+ * for the bake, reference - direct for the path tracer (direct: the same
+ * render with direct_only, the exact per-pixel direct light both share). */
+typedef struct radm_compare_figures {
+    double mean_indirect_ratio;     /* mean baked indirect / mean reference indirect */
+    double indirect_share;          /* the reference's indirect / its whole image */
+    double block_rel_rms_with;      /* block x block means: render vs reference, rel. RMS */
+    double block_rel_rms_without;   /* the same for the direct-only render */
+    double error_removed;           /* 1 - with / without: what the baked light fixes */
+    double indirect_block_rel_rms;  /* baked indirect vs reference indirect, blocks */
+    uint32_t block, blocks, surface_pixels, emitter_pixels;
+} radm_compare_figures;
+
+radm_result radm_compare_images(const float *render, const float *direct, const float *reference,
+                                const uint8_t *emitter_mask, uint32_t width, uint32_t height, uint32_t block,
+                                radm_compare_figures *out, radm_error *err);
+
 #ifdef __cplusplus
 }
 #endif

@@ -1,9 +1,12 @@
-/* pipeline.h: scene -> .radm bytes, the whole bake as `radm bake` and
- * `radm report` run it: patches, form factors and transfer (bake/), the
- * patches that take part in the matrix, reordering and compression
- * (bake/compress), emitter columns, the container (formats/radm), and the
- * error figures of ../shared/INTERFACE.md measured through the real CPU
- * runtime (runtime/).
+/* radm/pipeline.h: the bake as a library, scene in, .radm bytes and figures
+ * out: one call, radm_pipeline_run, as `radm bake`, `radm report` and
+ * `radm demo` run it, for a content pipeline to link without the command
+ * line. It runs the voxel model, form factors and transfer (radm/bake.h),
+ * chooses the patches that take part in the matrix, reorders and
+ * compresses it (radm/compress.h), adds the emitter columns, writes the
+ * container (formats/radm) and measures the error figures of docs/CLI.md
+ * through the real CPU runtime (runtime/). Progress and cancellation come
+ * through the callbacks of radm_bake_options; the library never prints.
  *
  * Which patches are in the matrix: a patch has a row and a column of T when
  * it can exchange light: its form-factor row is not all zero (it sees some
@@ -43,6 +46,8 @@ typedef struct radm_pipeline_errors {
     double exact_rel_rms;       /* runtime's B vs the exact float64 infinite-bounce solution */
     double exact_max_rel;
     double uncompressed_exact_rel_rms; /* B with the uncompressed T (truncation only) vs exact */
+    double exact_residual;      /* relative residual of the exact solution: 0 from the float64
+                                   LU (finite bounces), the last refinement step's for inf */
 } radm_pipeline_errors;
 
 typedef struct radm_pipeline_result {

@@ -1,11 +1,12 @@
-#include "pipeline.h"
+/* The bake as a library (radm/pipeline.h): scene in, .radm bytes and the
+ * error figures out. */
+#include "radm/pipeline.h"
 
 #include <float.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
-#include "cli.h"
 #include "radm/logcode.h"
 #include "radm/reference.h"
 #include "radm/runtime.h"
@@ -67,7 +68,7 @@ static radm_patch *container_patches(const radm_patch_set *set, const uint8_t *i
             q->point[a] = p->point[a];
         }
         q->axis = p->axis;
-        q->part = p->part;
+        q->part = 0; /* one patch per voxel face */
         q->area = p->area;
         q->flags = (uint8_t)((is_emitter(p) ? RADM_PATCH_EMITTER : 0) |
                              (in_matrix[i] ? RADM_PATCH_IN_MATRIX : 0));
@@ -132,6 +133,100 @@ static void rel_error(const float *a, const double *b, uint32_t n, double *rms, 
     *worst = w;
 }
 
+/* The matrix the file stores: G with T = diag(albedo_c) G (META transfer =
+ * irradiance). A row with albedo > 0 is T's row over the albedo; a row of
+ * albedo 0 in a channel (T's row is 0 there, nothing is reflected) gets
+ * G = F (I + T), its irradiance: F for the first bounce and F T for the
+ * light that reaches its senders before. sub: matrix index -> patch index;
+ * G[c] (m x m) holds Tsub[c] on entry. to_exitance = 1 turns it back. */
+static void irradiance_form(float *const *G, uint32_t m, uint32_t channels, const uint32_t *sub,
+                            const radm_patch_set *set, const float *F, uint32_t n, int to_exitance)
+{
+    for (uint32_t c = 0; c < channels; c++) {
+        float *Gc = G[c];
+        /* rows of albedo 0 first, from T as it is */
+        for (uint32_t a = 0; a < m && !to_exitance; a++) {
+            if (set->patches[sub[a]].albedo[c] > 0.0f) continue;
+            float *row = Gc + (size_t)a * m;
+            const float *frow = F + (size_t)sub[a] * n;
+            for (uint32_t b = 0; b < m; b++) row[b] = frow[sub[b]];
+            for (uint32_t k = 0; k < m; k++) {
+                const float f = frow[sub[k]];
+                if (f == 0.0f || set->patches[sub[k]].albedo[c] <= 0.0f) continue;
+                const float *trow = Gc + (size_t)k * m; /* still T: its albedo is > 0 */
+                for (uint32_t b = 0; b < m; b++) row[b] += f * trow[b];
+            }
+        }
+        for (uint32_t a = 0; a < m; a++) {
+            const float al = set->patches[sub[a]].albedo[c];
+            float *row = Gc + (size_t)a * m;
+            if (to_exitance) {
+                for (uint32_t b = 0; b < m; b++) row[b] = al > 0.0f ? row[b] * al : 0.0f;
+            } else if (al > 0.0f) {
+                for (uint32_t b = 0; b < m; b++) row[b] /= al;
+            }
+        }
+    }
+}
+
+/* The exact solution x = (I - M)^-1 d (float64) for an infinite-bounce
+ * transfer, by iterative refinement on the float32 one: start from
+ * x = d + albedo G d, then repeat r = d - (x - albedo F x), x += r + albedo G r
+ * (G = F (I - M)^-1 makes I + albedo G the inverse to float32 precision, so
+ * each step gains about six digits). O(m^2) per step instead of the O(m^3)
+ * float64 LU. Patches outside the matrix see nothing: x = d. Returns the
+ * final relative residual ||r|| / ||x||, or -1 when out of memory. */
+static double refine_exact(const float *F, uint32_t n, const radm_patch_set *set, float *const *G,
+                           uint32_t channels, const uint32_t *sub, uint32_t m, const double *d, double *x)
+{
+    memcpy(x, d, sizeof(double) * 3 * n);
+    double *v = malloc(sizeof(double) * 3 * (m ? m : 1)), *r = malloc(sizeof(double) * 3 * (m ? m : 1));
+    if (!v || !r) {
+        free(v);
+        free(r);
+        return -1.0;
+    }
+    double res = 0;
+    for (int it = 0; it < 5; it++) {
+        /* r = d - x + albedo F x over the matrix (on the first pass x = 0: r = d) */
+        for (uint32_t a = 0; a < m; a++)
+            for (int c = 0; c < 3; c++) r[3 * a + c] = d[3 * (size_t)sub[a] + c] - (it ? x[3 * (size_t)sub[a] + c] : 0.0);
+        if (it) {
+            for (uint32_t a = 0; a < m; a++) {
+                const float *frow = F + (size_t)sub[a] * n;
+                double acc[3] = {0, 0, 0};
+                for (uint32_t b = 0; b < m; b++) {
+                    const double f = frow[sub[b]];
+                    for (int c = 0; c < 3; c++) acc[c] += f * x[3 * (size_t)sub[b] + c];
+                }
+                for (int c = 0; c < 3; c++) r[3 * a + c] += set->patches[sub[a]].albedo[c] * acc[c];
+            }
+        }
+        /* x += r + albedo G r */
+        double rn = 0, xn = 0;
+        for (uint32_t a = 0; a < m; a++) {
+            for (int c = 0; c < 3; c++) {
+                const float *grow = G[channels == 1 ? 0 : c] + (size_t)a * m;
+                double acc = 0;
+                for (uint32_t b = 0; b < m; b++) acc += (double)grow[b] * r[3 * b + c];
+                v[3 * a + c] = r[3 * a + c] + set->patches[sub[a]].albedo[c] * acc;
+                rn += r[3 * a + c] * r[3 * a + c];
+            }
+        }
+        for (uint32_t a = 0; a < m; a++)
+            for (int c = 0; c < 3; c++) {
+                double *xi = &x[3 * (size_t)sub[a] + c];
+                *xi = (it ? *xi : 0.0) + v[3 * a + c];
+                xn += *xi * *xi;
+            }
+        res = xn > 0 ? sqrt(rn / xn) : 0.0;
+        if (it && res < 1e-13) break;
+    }
+    free(v);
+    free(r);
+    return res;
+}
+
 radm_result radm_pipeline_run(const radm_scene *scene, const radm_pipeline_options *opts,
                               radm_pipeline_result *r, radm_error *err)
 {
@@ -139,6 +234,14 @@ radm_result radm_pipeline_run(const radm_scene *scene, const radm_pipeline_optio
     radm_feed feed = opts->feed ? opts->feed : RADM_FEED_DIRECT;
     radm_result rc = radm_bake_run(scene, &opts->bake, &r->bake, err);
     if (rc != RADM_OK) return rc;
+    const radm_bake_options *bo = &opts->bake;
+#define PIPELINE_CANCEL()                                                                            \
+    do {                                                                                             \
+        if (bo->cancel && bo->cancel(bo->cancel_user)) {                                             \
+            rc = radm_error_set(err, RADM_ERROR_CANCELLED, NULL, "bake", UINT64_MAX, "cancelled");   \
+            goto done;                                                                               \
+        }                                                                                            \
+    } while (0)
 
     const radm_patch_set *set = &r->bake.patches;
     const radm_transfer *tr = &r->bake.transfer;
@@ -153,6 +256,7 @@ radm_result radm_pipeline_run(const radm_scene *scene, const radm_pipeline_optio
     uint8_t *in_matrix = calloc(n ? n : 1, 1);
     uint32_t *sub = calloc(n ? n : 1, sizeof *sub); /* sub index -> patch index */
     float *Tsub[3] = {NULL, NULL, NULL};
+    int g_form = 0; /* Tsub holds G */
     radm_asset asset;
     radm_runtime *rt = NULL;
     double *bref = NULL, *dexact = NULL, *bexact = NULL;
@@ -165,7 +269,7 @@ radm_result radm_pipeline_run(const radm_scene *scene, const radm_pipeline_optio
     }
 
     /* ---- which patches take part ------------------------------------------ */
-    double t0 = radm_cli_now();
+    double t0 = radm_bake_clock();
     for (uint32_t i = 0; i < n; i++) {
         const radm_bake_patch *p = &set->patches[i];
         if (!reflects(p) && !is_emitter(p)) continue;
@@ -192,16 +296,24 @@ radm_result radm_pipeline_run(const radm_scene *scene, const radm_pipeline_optio
                     Tsub[c][(size_t)a * m + b] = tr->T[c][(size_t)sub[a] * n + sub[b]];
         }
     }
-    r->seconds_matrix = radm_cli_now() - t0;
+    /* The irradiance form (in place: Tsub is T itself when every patch takes
+     * part, and turned back at the end for the callers that read T). */
+    if (m > 0) {
+        irradiance_form(Tsub, m, r->channels, sub, set, F, n, 0);
+        g_form = 1;
+    }
+    r->seconds_matrix = radm_bake_clock() - t0;
 
     /* ---- order and compression -------------------------------------------- */
+    PIPELINE_CANCEL();
+    if (bo->progress) bo->progress(bo->progress_user, "compress", 0.0);
     w.perm = calloc(m ? m : 1, sizeof *w.perm);
     if (!w.perm) {
         rc = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, NULL, "bake", UINT64_MAX, "out of memory");
         goto done;
     }
     if (m > 0) {
-        t0 = radm_cli_now();
+        t0 = radm_bake_clock();
         float(*centre)[3] = malloc((size_t)m * sizeof *centre);
         uint8_t *axis = malloc(m);
         if (!centre || !axis) {
@@ -221,7 +333,7 @@ radm_result radm_pipeline_run(const radm_scene *scene, const radm_pipeline_optio
                                        "out of memory");
         free(centre);
         free(axis);
-        r->seconds_order = radm_cli_now() - t0;
+        r->seconds_order = radm_bake_clock() - t0;
         if (rc != RADM_OK) {
             free(perm_sub);
             goto done;
@@ -235,8 +347,11 @@ radm_result radm_pipeline_run(const radm_scene *scene, const radm_pipeline_optio
         for (uint32_t s = 0; s < m; s++) w.perm[s] = sub[r->comp.perm[s]];
     }
 
+    if (bo->progress) bo->progress(bo->progress_user, "compress", 1.0);
+    PIPELINE_CANCEL();
+
     /* ---- the container ------------------------------------------------------ */
-    t0 = radm_cli_now();
+    t0 = radm_bake_clock();
     w.patches = container_patches(set, in_matrix);
     if (!w.patches) {
         rc = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, NULL, "bake", UINT64_MAX, "out of memory");
@@ -248,6 +363,7 @@ radm_result radm_pipeline_run(const radm_scene *scene, const radm_pipeline_optio
     meta->channel_count = r->channels;
     meta->bounces = tr->bounces == RADM_BOUNCES_INF ? RADM_BOUNCES_INFINITE : (uint32_t)tr->bounces;
     meta->feed = (uint32_t)feed;
+    meta->transfer = RADM_TRANSFER_IRRADIANCE;
     meta->split = m ? (uint32_t)r->comp.split : (uint32_t)RADM_SPLIT_ZERO;
     meta->dense_codec = RADM_CODEC_BC1;
     meta->bc1_decoder = m ? (uint32_t)r->comp.decoder
@@ -328,11 +444,13 @@ radm_result radm_pipeline_run(const radm_scene *scene, const radm_pipeline_optio
         memcpy(w.desc.scene_hash, opts->scene_hash, 32);
     }
     rc = radm_write_memory(&w.desc, &r->file, &r->file_size, err);
-    r->seconds_write = radm_cli_now() - t0;
+    r->seconds_write = radm_bake_clock() - t0;
     if (rc != RADM_OK) goto done;
 
     /* ---- verify through the runtime: the error figures ---------------------- */
-    t0 = radm_cli_now();
+    PIPELINE_CANCEL();
+    if (bo->progress) bo->progress(bo->progress_user, "verify", 0.0);
+    t0 = radm_bake_clock();
     rc = radm_parse(r->file, r->file_size, &asset, err);
     if (rc == RADM_OK) rc = radm_runtime_create(&asset, (uint32_t)(opts->bake.threads > 0 ? opts->bake.threads : 0), &rt, err);
     if (rc != RADM_OK) goto done;
@@ -363,10 +481,10 @@ radm_result radm_pipeline_run(const radm_scene *scene, const radm_pipeline_optio
         for (uint32_t a = 0; a < m; a++) {
             uint32_t i = sub[a];
             for (int c = 0; c < 3; c++) {
-                const float *Trow = Tsub[grey ? 0 : c] + (size_t)a * m;
+                const float *Grow = Tsub[grey ? 0 : c] + (size_t)a * m;
                 double acc = 0;
-                for (uint32_t b = 0; b < m; b++) acc += (double)Trow[b] * r->direct[sub[b] * 3 + c];
-                bref[i * 3 + c] += acc;
+                for (uint32_t b = 0; b < m; b++) acc += (double)Grow[b] * r->direct[sub[b] * 3 + c];
+                bref[i * 3 + c] += (double)set->patches[i].albedo[c] * acc;
             }
         }
         rel_error(r->radiosity, bref, n, &r->error.radiosity_rel_rms, &r->error.radiosity_max_rel);
@@ -405,18 +523,30 @@ radm_result radm_pipeline_run(const radm_scene *scene, const radm_pipeline_optio
                 dexact[i * 3 + c] = d;
             }
         }
-        rc = radm_reference_solve(F, set, dexact, bexact, err);
-        if (rc != RADM_OK) goto done;
+        if (tr->bounces == RADM_BOUNCES_INF && m > 0) {
+            double res = refine_exact(F, n, set, Tsub, r->channels, sub, m, dexact, bexact);
+            if (res < 0) {
+                rc = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, NULL, "exact solution", UINT64_MAX,
+                                    "out of memory");
+                goto done;
+            }
+            r->error.exact_residual = res;
+        } else {
+            rc = radm_reference_solve(F, set, dexact, bexact, err);
+            if (rc != RADM_OK) goto done;
+            r->error.exact_residual = 0;
+        }
         double worst_unused;
         rel_error(r->radiosity, bexact, n, &r->error.exact_rel_rms, &r->error.exact_max_rel);
         float *bref_f = dp; /* reuse: the uncompressed-transfer frame as float */
         for (size_t i = 0; i < (size_t)n * 3; i++) bref_f[i] = (float)bref[i];
         rel_error(bref_f, bexact, n, &r->error.uncompressed_exact_rel_rms, &worst_unused);
     }
-    r->seconds_verify = radm_cli_now() - t0;
+    r->seconds_verify = radm_bake_clock() - t0;
+    if (bo->progress) bo->progress(bo->progress_user, "verify", 1.0);
 
     /* ---- final bytes, with the figures in STAT ------------------------------- */
-    t0 = radm_cli_now();
+    t0 = radm_bake_clock();
     add_stat(&w, "transfer_rel_fro", r->error.transfer_rel_fro);
     add_stat(&w, "radiosity_rel_rms", r->error.radiosity_rel_rms);
     add_stat(&w, "radiosity_max_rel", r->error.radiosity_max_rel);
@@ -432,10 +562,11 @@ radm_result radm_pipeline_run(const radm_scene *scene, const radm_pipeline_optio
     free(r->file);
     r->file = NULL;
     rc = radm_write_memory(&w.desc, &r->file, &r->file_size, err);
-    r->seconds_write += radm_cli_now() - t0;
+    r->seconds_write += radm_bake_clock() - t0;
 
 done:
     radm_runtime_destroy(rt);
+    if (g_form && m == n) irradiance_form(Tsub, m, r->channels, sub, set, F, n, 1);
     if (m != n)
         for (uint32_t c = 0; c < 3; c++) free(Tsub[c]);
     free(in_matrix);
