@@ -92,19 +92,62 @@ struct Loader {
         for (radm_texture &t : textures) free(t.rgb);
     }
 
+    // Warnings are collected and printed once the load ends, one line per
+    // kind: a kind met on many primitives (a CAD model with degenerate
+    // triangles in every mesh) becomes its count, its total and the first
+    // example, instead of a screenful. The same message twice (a mesh
+    // instanced by several nodes) counts once.
+    struct warning_kind {
+        std::string first;
+        std::vector<std::string> seen;
+        uint64_t total = 0;
+    };
+    std::map<std::string, warning_kind> pending;
+    std::vector<std::string> order;
+
     void warn(const char *fmt, ...)
 #if defined(__GNUC__)
         __attribute__((format(printf, 2, 3)))
 #endif
     {
-        warnings++;
-        if (opts && opts->quiet) return;
-        char buf[256];
+        char buf[512];
         va_list ap;
         va_start(ap, fmt);
         vsnprintf(buf, sizeof buf, fmt, ap);
         va_end(ap);
-        fprintf(stderr, "radm: warning: %s: %s\n", path, buf);
+        note("", 0, buf);
+    }
+
+    // kind: what the summary counts (empty: every message its own line);
+    // amount: what the summary adds up (triangles dropped, ...).
+    void note(const std::string &kind, uint64_t amount, const std::string &msg)
+    {
+        const std::string key = kind.empty() ? msg : kind;
+        auto it = pending.find(key);
+        if (it == pending.end()) {
+            order.push_back(key);
+            it = pending.emplace(key, warning_kind()).first;
+            it->second.first = msg;
+        }
+        warning_kind &w = it->second;
+        w.total += amount;
+        warnings++;
+        if (std::find(w.seen.begin(), w.seen.end(), msg) == w.seen.end()) w.seen.push_back(msg);
+    }
+
+    void flush_warnings()
+    {
+        if (!(opts && opts->quiet))
+            for (const std::string &key : order) {
+                const warning_kind &w = pending[key];
+                if (w.seen.size() == 1)
+                    fprintf(stderr, "radm: warning: %s: %s\n", path, w.first.c_str());
+                else
+                    fprintf(stderr, "radm: warning: %s: %zu primitives: %s (%llu in all); the first: %s\n", path,
+                            w.seen.size(), key.c_str(), (unsigned long long)w.total, w.first.c_str());
+            }
+        pending.clear();
+        order.clear();
     }
 
     // ---- accessors -------------------------------------------------------
@@ -512,7 +555,9 @@ struct Loader {
         }
         degenerate += (uint32_t)dropped;
         if (dropped)
-            warn("%s: %zu degenerate triangle%s dropped", where.c_str(), dropped, dropped == 1 ? "" : "s");
+            note("degenerate triangles dropped", dropped,
+                 where + ": " + std::to_string(dropped) + " degenerate triangle" + (dropped == 1 ? "" : "s") +
+                     " dropped");
     }
 
     // ---- nodes -----------------------------------------------------------
@@ -1061,8 +1106,14 @@ extern "C" radm_result radm_scene_load(const char *path, const radm_scene_load_o
         Loader loader;
         loader.path = path;
         loader.opts = opts;
-        loader.load();
-        *out = loader.result();
+        try {
+            loader.load();
+            *out = loader.result();
+        } catch (...) {
+            loader.flush_warnings();
+            throw;
+        }
+        loader.flush_warnings();
         return RADM_OK;
     } catch (const Failure &f) {
         // A JSON pointer too long for radm_error.where goes whole into the message.
