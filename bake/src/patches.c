@@ -183,7 +183,51 @@ typedef struct build_ctx {
     uint64_t *seeds;       /* the empty side of emissive pieces, then lights, then cameras */
     size_t seed_n, seed_cap;
     uint32_t dark_cameras;
+    struct cut_rec {       /* cut-out pieces: (voxel, solid area), reduced after clipping */
+        uint64_t voxel;
+        double solid;
+    } *cuts;
+    size_t cut_n, cut_cap;
 } build_ctx;
+
+/* A voxel holding only cut-out surface (leaves, a fence) is opaque when its
+ * solid area is at least this share of a face; sparser foliage lets light
+ * and sight through (its faces' look rays pass the holes either way). */
+#define CUTOUT_MIN_COVER 0.1
+
+static int push_cut(build_ctx *b, uint64_t voxel, double solid)
+{
+    if (b->cut_n == b->cut_cap) {
+        size_t cap = b->cut_cap ? 2 * b->cut_cap : 1024;
+        struct cut_rec *v = realloc(b->cuts, cap * sizeof *v);
+        if (!v) return 0;
+        b->cuts = v;
+        b->cut_cap = cap;
+    }
+    b->cuts[b->cut_n].voxel = voxel;
+    b->cuts[b->cut_n++].solid = solid;
+    return 1;
+}
+
+static int cut_cmp(const void *a, const void *b)
+{
+    uint64_t x = ((const struct cut_rec *)a)->voxel, y = ((const struct cut_rec *)b)->voxel;
+    return x < y ? -1 : x > y;
+}
+
+/* The cut-out voxels whose solid area adds up to CUTOUT_MIN_COVER become occupied. */
+static void settle_cuts(build_ctx *b)
+{
+    if (!b->cut_n) return;
+    qsort(b->cuts, b->cut_n, sizeof *b->cuts, cut_cmp);
+    for (size_t a = 0; a < b->cut_n;) {
+        size_t e = a;
+        double sum = 0;
+        while (e < b->cut_n && b->cuts[e].voxel == b->cuts[a].voxel) sum += b->cuts[e++].solid;
+        if (sum >= CUTOUT_MIN_COVER) radm_voxgrid_set(b->grid.occ, b->cuts[a].voxel);
+        a = e;
+    }
+}
 
 static int push_seed(build_ctx *b, uint64_t lin)
 {
@@ -222,7 +266,11 @@ static int emitter_seeds(build_ctx *b, const radm_piece *p)
 static int on_piece(void *user, const radm_piece *p)
 {
     build_ctx *b = user;
-    radm_voxgrid_set(b->grid.occ, p->voxel);
+    if (p->cutout) {
+        if (!push_cut(b, p->voxel, p->area * p->solid)) return 0;
+    } else {
+        radm_voxgrid_set(b->grid.occ, p->voxel);
+    }
     if (p->emissive && !emitter_seeds(b, p)) return 0;
     if (!b->keep) {
         b->n++;
@@ -240,7 +288,7 @@ static int on_piece(void *user, const radm_piece *p)
     r->seq = (uint32_t)b->n;
     r->tri = p->tri;
     r->double_sided = p->double_sided;
-    r->area = (float)p->area;
+    r->area = (float)(p->area * p->solid); /* the surface that is there */
     for (int d = 0; d < 3; d++) {
         r->normal[d] = (float)p->normal[d];
         r->albedo[d] = (float)p->albedo[d];
@@ -365,9 +413,12 @@ static radm_result occupy(const radm_scene *s, const grid_desc *g, int keep, bui
         return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "voxelise", UINT64_MAX,
                               "out of memory for a %u x %u x %u grid", g->dims[0], g->dims[1], g->dims[2]);
     radm_result r = radm_surface_clip(s, g->origin, g->h, g->dims, keep, on_piece, b, err);
+    if (r == RADM_OK) settle_cuts(b);
     if (r == RADM_OK) r = flood_scene(s, g, b, &b->dark_cameras, err);
     free(b->seeds);
     b->seeds = NULL;
+    free(b->cuts);
+    b->cuts = NULL;
     if (r != RADM_OK) {
         radm_voxgrid_free(&b->grid);
         free(b->v);

@@ -10,6 +10,24 @@ static void rt_error(void *user, enum RTCError code, const char *str)
     if (code != RTC_ERROR_NONE) *flag = (int)code;
 }
 
+/* Cut-outs (alphaMode MASK or BLEND): hits where alpha says "no surface"
+ * are passed through, so a face looks through a leaf's transparent texels. */
+/* RTCHitN's SOA layout (Ng x, y, z, u, v, primID, ...; Embree's own
+ * accessors are C++ only). */
+#define HIT_U(h, n, i) (((const float *)(h))[3 * (n) + (i)])
+#define HIT_V(h, n, i) (((const float *)(h))[4 * (n) + (i)])
+#define HIT_PRIM(h, n, i) (((const unsigned *)(h))[5 * (n) + (i)])
+
+static void cutout_filter(const struct RTCFilterFunctionNArguments *args)
+{
+    const radm_scene *s = args->geometryUserPtr;
+    for (unsigned i = 0; i < args->N; i++)
+        if (args->valid[i] == -1 &&
+            !radm_scene_solid_at(s, HIT_PRIM(args->hit, args->N, i), HIT_U(args->hit, args->N, i),
+                                 HIT_V(args->hit, args->N, i)))
+            args->valid[i] = 0;
+}
+
 radm_result radm_rt_build(radm_rt *rt, const radm_scene *scene, const double origin[3], double h,
                           radm_error *err)
 {
@@ -41,6 +59,14 @@ radm_result radm_rt_build(radm_rt *rt, const radm_scene *scene, const double ori
             ib[3 * t] = (unsigned)(3 * t);
             ib[3 * t + 1] = (unsigned)(3 * t + 1);
             ib[3 * t + 2] = (unsigned)(3 * t + 2);
+        }
+        int cutouts = 0;
+        for (uint32_t m = 0; m < scene->material_count; m++)
+            cutouts |= scene->materials[m].alpha_mode != RADM_ALPHA_OPAQUE;
+        if (cutouts) {
+            rtcSetGeometryUserData(g, (void *)scene);
+            rtcSetGeometryIntersectFilterFunction(g, cutout_filter);
+            rtcSetGeometryOccludedFilterFunction(g, cutout_filter);
         }
         rtcCommitGeometry(g);
         rtcAttachGeometry(rt->scene, g);

@@ -57,7 +57,7 @@ typedef struct tri_ctx {
     double e1[3], e2[3];
     double d11, d12, d22, inv;
     double texel_density; /* texels per voxel unit^2 of surface; 0 untextured */
-    int double_sided, emissive;
+    int double_sided, emissive, cutout;
     float alb[3], emi[3]; /* the factors, for untextured materials */
 } tri_ctx;
 
@@ -109,6 +109,7 @@ static int tri_setup(tri_ctx *tc, const radm_scene *s, uint32_t t, const double 
         const radm_material *mt = &s->materials[m];
         tc->double_sided = mt->double_sided != 0;
         tc->emissive = mt->emission[0] > 0 || mt->emission[1] > 0 || mt->emission[2] > 0;
+        tc->cutout = mt->alpha_mode != RADM_ALPHA_OPAQUE;
         memcpy(tc->alb, mt->albedo, sizeof tc->alb);
         memcpy(tc->emi, mt->emission, sizeof tc->emi);
         double area = 0.5 * len;
@@ -126,15 +127,24 @@ static int tri_setup(tri_ctx *tc, const radm_scene *s, uint32_t t, const double 
 }
 
 /* Material integral over one sub-triangle: k x k equal sub-triangles, one
- * sample at each centroid (k from the texel footprint, 1 untextured). */
+ * sample at each centroid (k from the texel footprint, 1 untextured). Adds
+ * the solid area (cut-outs: where alpha says surface) and, when sampling,
+ * albedo and emission times it. */
 static void sample_tri(const tri_ctx *tc, const double *p0, const double *p1, const double *p2, double ar,
-                       double alb[3], double emi[3])
+                       int sample, double alb[3], double emi[3], double *solid)
 {
     if (tc->texel_density <= 0) {
-        for (int d = 0; d < 3; d++) {
-            alb[d] += ar * tc->alb[d];
-            emi[d] += ar * tc->emi[d];
+        /* untextured: a cut-out material is all surface or all hole */
+        const double sa = tc->cutout ? (double)radm_scene_solid_at(tc->scene, tc->t, 1.0f / 3, 1.0f / 3) * ar : ar;
+        *solid += sa;
+        for (int d = 0; d < 3 && sample; d++) {
+            alb[d] += sa * tc->alb[d];
+            emi[d] += sa * tc->emi[d];
         }
+        return;
+    }
+    if (!sample && !tc->cutout) {
+        *solid += ar;
         return;
     }
     double texels = ar * tc->texel_density;
@@ -153,6 +163,9 @@ static void sample_tri(const tri_ctx *tc, const double *p0, const double *p1, co
                 for (int d = 0; d < 3; d++) q[d] = p0[d] + sa * inv * (p1[d] - p0[d]) + sb * inv * (p2[d] - p0[d]);
                 float b1, b2, ca[3], ce[3];
                 bary(tc, q, &b1, &b2);
+                if (tc->cutout && !radm_scene_solid_at(tc->scene, tc->t, b1, b2)) continue;
+                *solid += w;
+                if (!sample) continue;
                 radm_scene_albedo_at(tc->scene, tc->t, b1, b2, ca);
                 radm_scene_emission_at(tc->scene, tc->t, b1, b2, ce);
                 for (int d = 0; d < 3; d++) {
@@ -162,10 +175,10 @@ static void sample_tri(const tri_ctx *tc, const double *p0, const double *p1, co
             }
 }
 
-/* Area, centroid and material means of one clipped polygon. */
+/* Area, solid fraction, centroid and material means of one clipped polygon. */
 static void measure(const tri_ctx *tc, const double (*poly)[3], int n, int sample, radm_piece *r)
 {
-    double alb[3] = {0, 0, 0}, emi[3] = {0, 0, 0}, cen[3] = {0, 0, 0}, area = 0;
+    double alb[3] = {0, 0, 0}, emi[3] = {0, 0, 0}, cen[3] = {0, 0, 0}, area = 0, solid = 0;
     for (int v = 1; v + 1 < n; v++) {
         const double *p0 = poly[0], *p1 = poly[v], *p2 = poly[v + 1];
         double e1[3] = {p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]};
@@ -175,15 +188,16 @@ static void measure(const tri_ctx *tc, const double (*poly)[3], int n, int sampl
         double ar = 0.5 * sqrt(dot3(c, c));
         if (!(ar > 0)) continue;
         area += ar;
-        if (!sample) continue;
-        for (int d = 0; d < 3; d++) cen[d] += ar * (p0[d] + p1[d] + p2[d]) / 3.0;
-        sample_tri(tc, p0, p1, p2, ar, alb, emi);
+        if (sample)
+            for (int d = 0; d < 3; d++) cen[d] += ar * (p0[d] + p1[d] + p2[d]) / 3.0;
+        sample_tri(tc, p0, p1, p2, ar, sample, alb, emi, &solid);
     }
     r->area = area;
+    r->solid = area > 0 ? fmin(1.0, solid / area) : 0.0;
     if (sample && area > 0)
         for (int d = 0; d < 3; d++) {
-            r->albedo[d] = alb[d] / area;
-            r->emission[d] = emi[d] / area;
+            r->albedo[d] = solid > 0 ? alb[d] / solid : 0.0;
+            r->emission[d] = solid > 0 ? emi[d] / solid : 0.0;
             r->centroid[d] = cen[d] / area;
         }
 }
@@ -208,6 +222,7 @@ radm_result radm_surface_clip(const radm_scene *s, const double origin[3], doubl
         r.tri = t;
         r.double_sided = (uint8_t)tc.double_sided;
         r.emissive = (uint8_t)tc.emissive;
+        r.cutout = (uint8_t)tc.cutout;
         memcpy(r.normal, tc.n, sizeof r.normal);
         for (int64_t i = lo[0]; i <= hi[0]; i++) {
             double px[16][3];

@@ -4,7 +4,9 @@
  * polygon lying on a voxel boundary belongs to one voxel, the upper one); each
  * piece with area reports its voxel, area, normal and, when sampling, its
  * mean albedo and emission (textures integrated with about one sample per
- * four texels, at least one per piece) and centroid. Coordinates are voxel
+ * four texels, at least one per piece) and centroid. A cut-out material's
+ * alpha is sampled the same way (also without sampling): the solid fraction,
+ * over which albedo and emission are averaged. Coordinates are voxel
  * units relative to the grid origin. Pieces arrive triangle by triangle in
  * index order, so any reduction in arrival order is deterministic. */
 #ifndef RADM_SURFACE_H
@@ -19,9 +21,11 @@ typedef struct radm_piece {
     uint32_t tri;         /* the triangle it came from */
     uint8_t double_sided; /* the material emits on both sides */
     uint8_t emissive;     /* the material's emissive factor is not zero (known without sampling) */
+    uint8_t cutout;       /* the material has cut-outs (alphaMode MASK or BLEND) */
     double area;          /* voxel units^2 */
+    double solid;         /* the fraction of it that is surface (1 unless cutout; sampled always) */
     double normal[3];     /* unit, the triangle's front side */
-    double albedo[3];     /* means over the piece (sampling only) */
+    double albedo[3];     /* means over the piece's solid part (sampling only) */
     double emission[3];
     double centroid[3];   /* voxel units (sampling only) */
 } radm_piece;

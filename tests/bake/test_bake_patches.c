@@ -246,7 +246,7 @@ static void test_texture_average(void)
     enum { W = 64 };
     float px[3 * W];
     for (int i = 0; i < W; i++) px[3 * i] = px[3 * i + 1] = px[3 * i + 2] = (float)i / (W - 1);
-    radm_texture tex = {W, 1, px, RADM_WRAP_CLAMP, RADM_WRAP_CLAMP};
+    radm_texture tex = {W, 1, px, RADM_WRAP_CLAMP, RADM_WRAP_CLAMP, NULL};
     s->textures = &tex;
     s->texture_count = 1;
     radm_patch_set ps;

@@ -394,9 +394,35 @@ def case_generator():
                                                                       d["error"]["radiosity_rel_rms"]))
 
 
+def case_convergence():
+    """The radiosity converges as the voxels shrink: the Cornell box (the
+    measured scene) at about 300 and 1200 patches (4x) and at 4800 (16x),
+    each rendered against one path-traced reference (radm compare, 64 x 64,
+    128 spp, its 2 x 2 blocks hold 512 samples: noise well under the
+    differences): the block error of the indirect light falls at each step
+    and the mean indirect light moves toward the path tracer's, never away."""
+    figs = []
+    ref = None
+    for n in (300, 1200, 4800):
+        d = bake(CORNELL, "conv%d.gltf" % n, "--patches", str(n))
+        opts = ["--width", "64", "--height", "64", "--block", "4", "--json", "--quiet"]
+        opts += ["--reference", ref] if ref else ["--spp", "128"]
+        c = one_object(run(0, A.radm, "compare", "conv%d.gltf" % n, "-o", "cmp%d" % n, *opts)[0])
+        ref = ref or w("cmp%d" % n, "reference.exr")
+        figs.append((d["patches"], c["mean_indirect_ratio"], c["block_rel_rms_with"], c["indirect_block_rel_rms"]))
+    for (n0, r0, e0, i0), (n1, r1, e1, i1) in zip(figs, figs[1:]):
+        check(i1 < i0 and e1 < e0, "%d -> %d patches: indirect block error %.4f -> %.4f, image %.4f -> %.4f"
+              % (n0, n1, i0, i1, e0, e1))
+        check(abs(r1 - 1) <= abs(r0 - 1) + 0.01, "%d -> %d patches: mean indirect ratio %.3f -> %.3f"
+              % (n0, n1, r0, r1))
+    print("convergence: " + "; ".join("%d patches: ratio %.3f, block RMS %.2f%% (indirect %.2f%%)"
+                                      % (n, r, 100 * e, 100 * i) for n, r, e, i in figs))
+
+
 CASES = {"usage": case_usage, "input": case_input, "memory": case_memory, "json": case_json,
          "threads": case_threads, "leaveout": case_leaveout, "tiles": case_tiles,
-         "validate": case_validate, "inf": case_inf, "generator": case_generator}
+         "validate": case_validate, "inf": case_inf, "generator": case_generator,
+         "convergence": case_convergence}
 
 
 def main():

@@ -843,16 +843,26 @@ struct Loader {
         out.rgb = (float *)malloc(n * 3 * sizeof(float));
         if (!out.rgb) throw std::bad_alloc();
         // Colour textures (baseColor, emissive) are sRGB-encoded in glTF; the
-        // alpha channel (when there is one) is ignored here.
+        // alpha channel (4 or 2 channels) is linear and kept for cut-outs.
         for (size_t i = 0; i < n; i++)
             for (int c = 0; c < 3; c++) {
                 float v = px[i * (size_t)nch + (size_t)(nch >= 3 ? c : 0)];
                 out.rgb[i * 3 + (size_t)c] = srgb_to_linear(std::min(std::max(v, 0.0f), 1.0f));
             }
+        if (nch == 4 || nch == 2) {
+            out.alpha = (float *)malloc(n * sizeof(float));
+            if (!out.alpha) {
+                free(out.rgb);
+                throw std::bad_alloc();
+            }
+            for (size_t i = 0; i < n; i++)
+                out.alpha[i] = std::min(std::max(px[i * (size_t)nch + (size_t)(nch - 1)], 0.0f), 1.0f);
+        }
         out.wrap_s = out.wrap_t = RADM_WRAP_REPEAT;
         if (t.sampler >= 0) {
             if ((size_t)t.sampler >= model.samplers.size()) {
                 free(out.rgb);
+                free(out.alpha);
                 fail(RADM_ERROR_MALFORMED, where + "/sampler", "sampler %d does not exist", t.sampler);
             }
             out.wrap_s = wrap_mode(model.samplers[(size_t)t.sampler].wrapS);
@@ -917,6 +927,13 @@ struct Loader {
             radm_material out{};
             const std::vector<double> &bc = m.pbrMetallicRoughness.baseColorFactor;
             for (int c = 0; c < 3; c++) out.albedo[c] = bc.size() >= 3 ? (float)bc[(size_t)c] : 1.0f;
+            out.alpha = bc.size() >= 4 ? (float)bc[3] : 1.0f;
+            out.alpha_mode = m.alphaMode == "MASK" ? RADM_ALPHA_MASK : m.alphaMode == "BLEND" ? RADM_ALPHA_BLEND
+                                                                                             : RADM_ALPHA_OPAQUE;
+            out.alpha_cutoff = (float)m.alphaCutoff;
+            if (!std::isfinite(out.alpha) || out.alpha < 0 || out.alpha > 1 || !std::isfinite(out.alpha_cutoff) ||
+                out.alpha_cutoff < 0)
+                fail(RADM_ERROR_MALFORMED, where, "baseColorFactor alpha must be in [0, 1] and alphaCutoff >= 0");
             double strength = 1.0;
             auto es = m.extensions.find("KHR_materials_emissive_strength");
             if (es != m.extensions.end() && es->second.IsObject() && es->second.Has("emissiveStrength"))
@@ -1051,6 +1068,8 @@ struct Loader {
             radm_material d{};
             d.albedo[0] = d.albedo[1] = d.albedo[2] = 1.0f;
             d.albedo_texture.texture = d.emission_texture.texture = -1;
+            d.alpha = 1.0f;
+            d.alpha_cutoff = 0.5f;
             d.albedo_texture.transform[0] = d.albedo_texture.transform[3] = 1.0f;
             d.emission_texture.transform[0] = d.emission_texture.transform[3] = 1.0f;
             snprintf(d.name, sizeof d.name, "default");

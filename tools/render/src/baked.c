@@ -225,13 +225,11 @@ static void indirect_at(const bk_job *j, const float p[3], const float n[3], flo
         out[k] = wsum > 0.0 ? (float)(acc[k] / wsum) : 0.0f;
 }
 
-static void emitter_irradiance(const bk_job *j, const float p[3], const float n[3], float out[3])
+static void emitter_irradiance_k(const rt_scene *rt, uint32_t k, const float p[3], const float n[3], float out[3])
 {
-    const rt_scene *rt = j->rt;
     double acc[3] = {0, 0, 0};
     float o[3];
     rt_offset(rt, p, n, o);
-    const uint32_t k = j->area_side;
     for (uint32_t a = 0; a < k; a++)
         for (uint32_t b = 0; b < k; b++) {
             rt_light_sample ls;
@@ -258,6 +256,11 @@ static void emitter_irradiance(const bk_job *j, const float p[3], const float n[
         }
     for (int c = 0; c < 3; c++)
         out[c] = (float)(acc[c] / ((double)k * k));
+}
+
+static void emitter_irradiance(const bk_job *j, const float p[3], const float n[3], float out[3])
+{
+    emitter_irradiance_k(j->rt, j->area_side, p, n, out);
 }
 
 static void bk_row(void *user, uint32_t row)
@@ -290,6 +293,38 @@ static void bk_row(void *user, uint32_t row)
         for (int k = 0; k < 3; k++)
             j->rgb[((size_t)row * j->width + x) * 3 + (size_t)k] = (float)(px[k] * 0.25);
     }
+}
+
+/* The direct irradiance at every patch's point (on the surface it stands
+ * for), lifted a thousandth of a voxel along the face's normal, against the
+ * scene's triangles: the punctual lights by shadow rays and, for a
+ * feed-direct file, the emissive triangles by the same fixed k x k pattern
+ * the pixels use. */
+static radm_result patch_direct(const radm_scene *scene, const radm_asset *asset, uint32_t area_side, float *out,
+                                radm_error *err)
+{
+    rt_scene rt;
+    radm_result r = rt_create(scene, &rt, err);
+    if (r != RADM_OK)
+        return r;
+    static const float dir[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+    const float lift = 1e-3f * asset->meta.voxel_size;
+    for (uint32_t p = 0; p < asset->meta.patch_count; p++) {
+        const radm_patch *pa = &asset->patches[p];
+        const float *nrm = dir[pa->axis < 6 ? pa->axis : 0];
+        float q[3];
+        for (int k = 0; k < 3; k++)
+            q[k] = pa->point[k] + lift * nrm[k];
+        rt_punctual_irradiance(&rt, q, nrm, out + (size_t)p * 3);
+        if (asset->meta.feed == RADM_FEED_DIRECT && rt.emitter_count) {
+            float ea[3];
+            emitter_irradiance_k(&rt, area_side, q, nrm, ea);
+            for (int k = 0; k < 3; k++)
+                out[(size_t)p * 3 + k] += ea[k];
+        }
+    }
+    rt_destroy(&rt);
+    return RADM_OK;
 }
 
 /* Shades every pixel with the patches' indirect light: exitance (N x 3,
@@ -451,8 +486,23 @@ radm_result radm_render_baked(const char *gltf_path, const radm_scene *scene,
         lights[i].inner_cone = l->inner_cone;
         lights[i].outer_cone = l->outer_cone;
     }
+    /* The direct light at each patch against the real triangles (the voxel
+     * model's occluders are up to a voxel too big: a sun through a roof
+     * opening would lose much of what it lights; its emitter faces sit up to
+     * a voxel off the lamp). */
+    float *punctual = malloc(sizeof(float) * 3 * (size_t)(n ? n : 1));
+    if (punctual) {
+        r = patch_direct(scene, &asset, o.area_samples, punctual, err);
+        if (r != RADM_OK) {
+            free(punctual);
+            free(ind);
+            free(lights);
+            goto out_bytes;
+        }
+    }
     double solve_ms = 0.0;
-    r = te_indirect(&asset, lights, scene->light_count, &o, ind, &solve_ms, err);
+    r = te_indirect(&asset, lights, scene->light_count, punctual, &o, ind, &solve_ms, err);
+    free(punctual);
     free(lights);
     if (r != RADM_OK) {
         if (err && !err->file[0])

@@ -20,6 +20,25 @@ static void rt_error_fn(void *user, enum RTCError code, const char *str)
 }
 
 
+/* Cut-outs (alphaMode MASK or BLEND): a hit where the texture's alpha says
+ * "no surface" is rejected, for closest hits and shadow rays alike. */
+/* RTCHitN's SOA layout (Ng x, y, z, u, v, primID, ...; Embree's own
+ * accessors are C++ only). */
+#define HIT_U(h, n, i) (((const float *)(h))[3 * (n) + (i)])
+#define HIT_V(h, n, i) (((const float *)(h))[4 * (n) + (i)])
+#define HIT_PRIM(h, n, i) (((const unsigned *)(h))[5 * (n) + (i)])
+
+static void cutout_filter(const struct RTCFilterFunctionNArguments *args)
+{
+    const radm_scene *s = args->geometryUserPtr;
+    for (unsigned i = 0; i < args->N; i++) {
+        if (args->valid[i] != -1) continue;
+        uint32_t t = HIT_PRIM(args->hit, args->N, i);
+        if (!radm_scene_solid_at(s, t, HIT_U(args->hit, args->N, i), HIT_V(args->hit, args->N, i)))
+            args->valid[i] = 0;
+    }
+}
+
 radm_result rt_create(const radm_scene *s, rt_scene *rt, radm_error *err)
 {
     memset(rt, 0, sizeof *rt);
@@ -52,6 +71,14 @@ radm_result rt_create(const radm_scene *s, rt_scene *rt, radm_error *err)
     memcpy(v, s->positions, sizeof(float) * 9 * (size_t)s->triangle_count);
     for (uint32_t t = 0; t < s->triangle_count * 3; t++)
         ix[t] = t;
+    int cutouts = 0;
+    for (uint32_t m = 0; m < s->material_count; m++)
+        cutouts |= s->materials[m].alpha_mode != RADM_ALPHA_OPAQUE;
+    if (cutouts) {
+        rtcSetGeometryUserData(g, (void *)s);
+        rtcSetGeometryIntersectFilterFunction(g, cutout_filter);
+        rtcSetGeometryOccludedFilterFunction(g, cutout_filter);
+    }
     rtcCommitGeometry(g);
     rt->scene = rtcNewScene(rt->device);
     rtcSetSceneBuildQuality(rt->scene, RTC_BUILD_QUALITY_HIGH);

@@ -17,8 +17,8 @@ static double now_ms(void)
 }
 
 radm_result te_indirect(const radm_asset *asset, const te_light *lights, uint32_t light_count,
-                        const radm_render_options *opts, float *indirect, double *solve_ms,
-                        radm_error *err)
+                        const float *punctual, const radm_render_options *opts, float *indirect,
+                        double *solve_ms, radm_error *err)
 {
     const uint32_t n = asset->meta.patch_count;
     radm_light *rl = calloc(light_count ? light_count : 1, sizeof *rl);
@@ -45,10 +45,16 @@ radm_result te_indirect(const radm_asset *asset, const te_light *lights, uint32_
     }
     /* The CPU runtime computes D for both backends (the helper lives there). */
     r = radm_runtime_create(asset, opts->threads, &rt, err);
+    /* Given the direct irradiance, radm_direct_light adds only what the
+     * feed asks besides it: the emission for a feed-emission file. */
     if (r == RADM_OK)
-        r = radm_direct_light(rt, rl, light_count, 0, direct, err);
+        r = radm_direct_light(rt, rl, punctual ? 0 : light_count, punctual ? RADM_DIRECT_NO_EMISSIVE : 0, direct,
+                              err);
     if (r != RADM_OK)
         goto done;
+    for (uint32_t p = 0; punctual && p < n; p++)
+        for (int k = 0; k < 3; k++)
+            direct[(size_t)p * 3 + k] += asset->patches[p].albedo[k] * punctual[(size_t)p * 3 + k];
     if (opts->backend == RADM_RENDER_GL) {
         if (!opts->gl_get_proc) {
             r = radm_error_set(err, RADM_ERROR_GL, "", "render", UINT64_MAX,
@@ -93,9 +99,10 @@ done:
 #else
 
 radm_result te_indirect(const radm_asset *asset, const te_light *lights, uint32_t light_count,
-                        const radm_render_options *opts, float *indirect, double *solve_ms,
-                        radm_error *err)
+                        const float *punctual, const radm_render_options *opts, float *indirect,
+                        double *solve_ms, radm_error *err)
 {
+    (void)punctual;
     (void)asset;
     (void)lights;
     (void)light_count;

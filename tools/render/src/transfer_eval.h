@@ -19,11 +19,15 @@ typedef struct te_light {
 /* Evaluates one frame of the transfer under the lights on the chosen
  * backend and returns, per patch (indirect[N * 3], patch order), the part
  * of its radiosity that is not direct light: B - E - D for feed direct,
- * B - D for feed emission (see baked.c for why). D comes from
- * radm_direct_light with shadows on the CPU for both backends, so the
- * backend only decides who computes T x. solve_ms: the solve's time. */
+ * B - D for feed emission (see baked.c for why). D is computed on the CPU
+ * for both backends, so the backend only decides who computes T x.
+ * punctual[N * 3]: the direct irradiance the caller measured at each patch
+ * against the real geometry (punctual lights, and the emitters for a
+ * feed-direct file); NULL: radm_direct_light's, with shadows through the
+ * voxel model (occluders up to a voxel too big) and the emitter columns.
+ * solve_ms: the solve's time. */
 radm_result te_indirect(const radm_asset *asset, const te_light *lights, uint32_t light_count,
-                        const radm_render_options *opts, float *indirect, double *solve_ms,
-                        radm_error *err);
+                        const float *punctual, const radm_render_options *opts, float *indirect,
+                        double *solve_ms, radm_error *err);
 
 #endif

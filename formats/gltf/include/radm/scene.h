@@ -28,6 +28,7 @@ typedef struct radm_texture {
     uint32_t width, height;
     float *rgb;          /* width*height*3 floats */
     radm_wrap wrap_s, wrap_t;
+    float *alpha;        /* width*height floats (linear, as stored); NULL: no alpha channel */
 } radm_texture;
 
 /* A reference from a material to a texture, with its texcoord set and the
@@ -39,8 +40,18 @@ typedef struct radm_texture_ref {
     float transform[6];
 } radm_texture_ref;
 
+/* glTF alphaMode: what the base colour's alpha means. */
+typedef enum radm_alpha_mode {
+    RADM_ALPHA_OPAQUE = 0,  /* alpha ignored: every point is surface */
+    RADM_ALPHA_MASK = 1,    /* a point is surface where alpha >= alpha_cutoff (cut-outs: leaves, fences) */
+    RADM_ALPHA_BLEND = 2    /* alpha is the fraction of light the surface stops (taken as a mask at 0.5) */
+} radm_alpha_mode;
+
 typedef struct radm_material {
     float albedo[3];           /* baseColorFactor.rgb, linear */
+    float alpha;               /* baseColorFactor.a */
+    radm_alpha_mode alpha_mode;
+    float alpha_cutoff;        /* MASK: 0.5 unless the file says */
     radm_texture_ref albedo_texture;
     float emission[3];         /* emissiveFactor * KHR_materials_emissive_strength */
     radm_texture_ref emission_texture;
@@ -117,6 +128,15 @@ void radm_scene_free(radm_scene *scene);
 /* Bilinear sample of a texture at (u, v) through its wrap modes; NULL-safe:
  * returns 1,1,1 for texture == NULL. */
 void radm_texture_sample(const radm_texture *texture, float u, float v, float out_rgb[3]);
+
+/* Whether the point of triangle t at barycentrics (b1, b2) is surface: 1 for
+ * OPAQUE materials; for MASK, base alpha (factor times texture alpha) >=
+ * the cutoff; for BLEND, alpha >= 0.5 (a ray either stops or passes: the
+ * renderers and the bake treat blended surfaces as stochastic cut-outs at
+ * one half, stated in docs). */
+int radm_scene_solid_at(const radm_scene *scene, uint32_t t, float b1, float b2);
+/* 1 when triangle t's material has cut-outs (MASK or BLEND). */
+int radm_scene_has_cutouts(const radm_scene *scene, uint32_t t);
 
 /* The material's albedo (or emission) at a point of triangle t with
  * barycentrics (b1, b2): factor times texture. */
