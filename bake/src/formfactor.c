@@ -3,6 +3,7 @@
  * once over pthreads, the row check (see radm/formfactor.h). */
 #include "radm/formfactor.h"
 
+#include "bake_math.h"
 #include "voxgrid.h"
 
 #include <math.h>
@@ -41,17 +42,6 @@ int radm_cpu_count(void)
 
 /* ---- analytic part ------------------------------------------------------ */
 
-static double dot3(const double a[3], const double b[3])
-{
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-}
-
-static void cross3(const double a[3], const double b[3], double o[3])
-{
-    o[0] = a[1] * b[2] - a[2] * b[1];
-    o[1] = a[2] * b[0] - a[0] * b[2];
-    o[2] = a[0] * b[1] - a[1] * b[0];
-}
 
 /* Contour integral of an already-clipped polygon (vertices relative to x). */
 static double contour(const double nx[3], const double (*r)[3], int n)
@@ -60,11 +50,11 @@ static double contour(const double nx[3], const double (*r)[3], int n)
     for (int k = 0; k < n; k++) {
         const double *a = r[k], *b = r[(k + 1) % n];
         double c[3];
-        cross3(a, b, c);
-        double cl = sqrt(dot3(c, c));
+        radm_cross3(a, b, c);
+        double cl = sqrt(radm_dot3(c, c));
         if (!(cl > 0)) continue;
-        double th = atan2(cl, dot3(a, b)); /* accurate for small angles, unlike acos */
-        sum += th * dot3(nx, c) / cl;
+        double th = atan2(cl, radm_dot3(a, b)); /* accurate for small angles, unlike acos */
+        sum += th * radm_dot3(nx, c) / cl;
     }
     double f = -sum / (2.0 * RADM_PI);
     return f > 0 ? f : 0.0;
@@ -76,7 +66,7 @@ static int clip_hemi(const double nx[3], const double (*in)[3], int n, double (*
     int m = 0;
     for (int k = 0; k < n; k++) {
         const double *a = in[k], *b = in[(k + 1) % n];
-        double da = dot3(a, nx), db = dot3(b, nx);
+        double da = radm_dot3(a, nx), db = radm_dot3(b, nx);
         if (da >= 0) memcpy(out[m++], a, sizeof(double) * 3);
         if ((da >= 0) != (db >= 0)) {
             double t = da / (da - db);
@@ -100,7 +90,7 @@ double radm_ff_point_polygon(const double x[3], const double nx[3], const double
     double rel[12][3], cl[16][3];
     for (int k = 0; k < n; k++)
         for (int d = 0; d < 3; d++) rel[k][d] = poly[k][d] - x[d];
-    if (!(-dot3(rel[0], np) > 0)) return 0.0; /* x behind or in the polygon's plane */
+    if (!(-radm_dot3(rel[0], np) > 0)) return 0.0; /* x behind or in the polygon's plane */
     int m = clip_hemi(nx, (const double (*)[3])rel, n, cl);
     if (m < 3) return 0.0;
     return contour(nx, (const double (*)[3])cl, m);
@@ -200,7 +190,7 @@ static double kernel_visibility(const radm_ff_context *ctx, const ff_patch *a, c
             double d[3] = {pb[j][0] - pa[i][0], pb[j][1] - pa[i][1], pb[j][2] - pa[i][2]};
             double ca = a->sgn * d[a->ax], cb = -b->sgn * d[b->ax];
             if (!(ca > 0) || !(cb > 0)) continue;
-            double r2 = dot3(d, d);
+            double r2 = radm_dot3(d, d);
             double k = wa[i] * wb[j] * ca * cb / (r2 * r2);
             den += k;
             if (radm_voxgrid_visible(&ctx->grid, pa[i], pb[j])) num += k;
@@ -216,7 +206,7 @@ static double ff_pair(const radm_ff_context *ctx, uint32_t i, uint32_t j, uint64
     const ff_patch *a = &ctx->p[i], *b = &ctx->p[j];
     if (!in_front(a, b) || !in_front(b, a)) return 0.0; /* covers coplanar pairs */
     double dc[3] = {b->c[0] - a->c[0], b->c[1] - a->c[1], b->c[2] - a->c[2]};
-    double dist = sqrt(dot3(dc, dc));
+    double dist = sqrt(radm_dot3(dc, dc));
     int rule, split;
     pick_rule(dist, ctx->quality, &rule, &split);
     double fab = ff_dir(a, b, rule, split), fba = ff_dir(b, a, rule, split);
@@ -323,17 +313,6 @@ void radm_ff_context_destroy(radm_ff_context *ctx)
 
 /* ---- coverage ------------------------------------------------------------ */
 
-/* Radical inverse in base b: the Halton sequence's coordinates. */
-static double halton(uint32_t i, uint32_t b)
-{
-    double f = 1.0, r = 0.0;
-    while (i > 0) {
-        f /= (double)b;
-        r += f * (double)(i % b);
-        i /= b;
-    }
-    return r;
-}
 
 #define COVERAGE_RAYS 2048
 
@@ -349,9 +328,9 @@ static double coverage(const radm_ff_context *ctx, uint32_t i)
     for (uint32_t k = 1; k <= COVERAGE_RAYS; k++) {
         double o[3], d[3];
         o[q->ax] = q->plane + q->sgn * FRONT;
-        o[t1] = q->u0 + halton(k, 2);
-        o[t2] = q->w0 + halton(k, 3);
-        double u1 = halton(k, 5), u2 = halton(k, 7), r = sqrt(u1), ph = 2.0 * RADM_PI * u2;
+        o[t1] = q->u0 + radm_halton(k, 2);
+        o[t2] = q->w0 + radm_halton(k, 3);
+        double u1 = radm_halton(k, 5), u2 = radm_halton(k, 7), r = sqrt(u1), ph = 2.0 * RADM_PI * u2;
         d[t1] = r * cos(ph);
         d[t2] = r * sin(ph);
         d[q->ax] = q->sgn * sqrt(fmax(0.0, 1.0 - u1));
@@ -586,6 +565,12 @@ radm_result radm_formfactor_compute(const radm_ff_context *ctx, int threads, flo
         for (uint32_t i = 0; i < n; i++) cm += job.cov[i];
         st.coverage_mean = n ? cm / n : 0;
         st.balance_max = balance(F, n, job.cov);
+        if (isnan(st.balance_max)) {
+            pthread_mutex_destroy(&job.lock);
+            free(job.cov);
+            return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "form factors", UINT64_MAX,
+                                  "out of memory balancing %u rows", n);
+        }
     }
     pthread_mutex_destroy(&job.lock);
     free(job.cov);
@@ -603,20 +588,22 @@ void radm_formfactor_finish(float *F, uint32_t n, radm_ff_stats *stats)
     uint32_t over, over_tol;
     row_stats(F, n, &mn, &mean, &mx, &over, &over_tol);
     if (over) {
-        double *s = malloc((n ? n : 1) * sizeof(double));
-        if (s) {
-            for (uint32_t i = 0; i < n; i++) {
-                double acc = 0;
-                for (uint32_t j = 0; j < n; j++) acc += F[(size_t)i * n + j];
-                s[i] = acc;
-            }
-            for (uint32_t i = 0; i < n; i++)
-                for (uint32_t j = 0; j < n; j++) {
-                    double dv = fmax(1.0, fmax(s[i] > 1.0 + 1e-6 ? s[i] : 1.0, s[j] > 1.0 + 1e-6 ? s[j] : 1.0));
-                    if (dv > 1.0) F[(size_t)i * n + j] = (float)(F[(size_t)i * n + j] / dv);
-                }
-            free(s);
+        /* The row sums wait on the diagonal (always 0 in F): no allocation. */
+        for (uint32_t i = 0; i < n; i++) {
+            double acc = 0;
+            for (uint32_t j = 0; j < n; j++) acc += F[(size_t)i * n + j];
+            F[(size_t)i * n + i] = (float)acc;
         }
+        for (uint32_t i = 0; i < n; i++) {
+            const double si = F[(size_t)i * n + i];
+            for (uint32_t j = 0; j < n; j++) {
+                if (j == i) continue;
+                const double sj = F[(size_t)j * n + j];
+                double dv = fmax(1.0, fmax(si > 1.0 + 1e-6 ? si : 1.0, sj > 1.0 + 1e-6 ? sj : 1.0));
+                if (dv > 1.0) F[(size_t)i * n + j] = (float)(F[(size_t)i * n + j] / dv);
+            }
+        }
+        for (uint32_t i = 0; i < n; i++) F[(size_t)i * n + i] = 0.0f;
     }
     if (stats) {
         stats->rowsum_min = mn;

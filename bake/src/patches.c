@@ -2,6 +2,7 @@
  * space, and one patch per face between an occupied voxel and a reachable one. */
 #include "radm/patches.h"
 
+#include "bake_math.h"
 #include "rtscene.h"
 #include "surface.h"
 #include "voxgrid.h"
@@ -544,16 +545,6 @@ static int make_face(void *user, uint64_t voxel, const uint32_t v[3], int axis)
 
 #define LOOK_RAYS 64
 
-static double radical_inverse(uint32_t i, uint32_t b)
-{
-    double f = 1.0, r = 0.0;
-    while (i > 0) {
-        f /= (double)b;
-        r += f * (double)(i % b);
-        i /= b;
-    }
-    return r;
-}
 
 /* The piece of triangle tri for a hit at x (voxel units): the triangle's piece
  * in the face's own voxel when it has one (a plane seen at a slant through
@@ -611,9 +602,9 @@ static void look(const radm_rt *rt, const build_ctx *b, const grid_desc *g, radm
         for (uint32_t k = 1; k <= LOOK_RAYS; k++) {
             double o[3], d[3];
             o[dim] = plane + sgn * 1e-4;
-            o[t1] = (double)P->voxel[t1] + radical_inverse(k, 2);
-            o[t2] = (double)P->voxel[t2] + radical_inverse(k, 3);
-            double u1 = radical_inverse(k, 5), u2 = radical_inverse(k, 7), r = sqrt(u1), ph = 6.283185307179586 * u2;
+            o[t1] = (double)P->voxel[t1] + radm_halton(k, 2);
+            o[t2] = (double)P->voxel[t2] + radm_halton(k, 3);
+            double u1 = radm_halton(k, 5), u2 = radm_halton(k, 7), r = sqrt(u1), ph = 6.283185307179586 * u2;
             d[t1] = r * cos(ph);
             d[t2] = r * sin(ph);
             d[dim] = -sgn * sqrt(fmax(0.0, 1.0 - u1));

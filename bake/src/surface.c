@@ -3,20 +3,11 @@
  * surface.h). */
 #include "surface.h"
 
+#include "bake_math.h"
+
 #include <math.h>
 #include <string.h>
 
-static double dot3(const double a[3], const double b[3])
-{
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-}
-
-static void cross3(const double a[3], const double b[3], double o[3])
-{
-    o[0] = a[1] * b[2] - a[2] * b[1];
-    o[1] = a[2] * b[0] - a[0] * b[2];
-    o[2] = a[0] * b[1] - a[1] * b[0];
-}
 
 /* Sutherland-Hodgman against one axis plane. upper = 0 keeps p[axis] >= c,
  * upper = 1 keeps p[axis] < c (strict: a polygon on the plane belongs to the
@@ -64,7 +55,7 @@ typedef struct tri_ctx {
 static void bary(const tri_ctx *tc, const double p[3], float *b1, float *b2)
 {
     double w[3] = {p[0] - tc->u[0][0], p[1] - tc->u[0][1], p[2] - tc->u[0][2]};
-    double d1 = dot3(w, tc->e1), d2 = dot3(w, tc->e2);
+    double d1 = radm_dot3(w, tc->e1), d2 = radm_dot3(w, tc->e2);
     *b1 = (float)((tc->d22 * d1 - tc->d12 * d2) * tc->inv);
     *b2 = (float)((tc->d11 * d2 - tc->d12 * d1) * tc->inv);
 }
@@ -95,13 +86,13 @@ static int tri_setup(tri_ctx *tc, const radm_scene *s, uint32_t t, const double 
         tc->e1[d] = tc->u[1][d] - tc->u[0][d];
         tc->e2[d] = tc->u[2][d] - tc->u[0][d];
     }
-    cross3(tc->e1, tc->e2, tc->n);
-    double len = sqrt(dot3(tc->n, tc->n));
+    radm_cross3(tc->e1, tc->e2, tc->n);
+    double len = sqrt(radm_dot3(tc->n, tc->n));
     if (!(len > 0)) return 0;
     for (int d = 0; d < 3; d++) tc->n[d] /= len;
-    tc->d11 = dot3(tc->e1, tc->e1);
-    tc->d12 = dot3(tc->e1, tc->e2);
-    tc->d22 = dot3(tc->e2, tc->e2);
+    tc->d11 = radm_dot3(tc->e1, tc->e1);
+    tc->d12 = radm_dot3(tc->e1, tc->e2);
+    tc->d22 = radm_dot3(tc->e2, tc->e2);
     double den = tc->d11 * tc->d22 - tc->d12 * tc->d12;
     tc->inv = den > 0 ? 1.0 / den : 0.0;
     uint32_t m = s->material ? s->material[t] : UINT32_MAX;
@@ -184,8 +175,8 @@ static void measure(const tri_ctx *tc, const double (*poly)[3], int n, int sampl
         double e1[3] = {p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]};
         double e2[3] = {p2[0] - p0[0], p2[1] - p0[1], p2[2] - p0[2]};
         double c[3];
-        cross3(e1, e2, c);
-        double ar = 0.5 * sqrt(dot3(c, c));
+        radm_cross3(e1, e2, c);
+        double ar = 0.5 * sqrt(radm_dot3(c, c));
         if (!(ar > 0)) continue;
         area += ar;
         if (sample)

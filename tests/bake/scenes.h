@@ -18,7 +18,7 @@ void ts_quad_split(radm_scene *s, const double p0[3], const double p1[3], const 
                    const double p3[3], uint32_t mat, const double toward[3], int sub);
 /* An axis-aligned box with its faces facing inward (a room) or outward. */
 void ts_box(radm_scene *s, const double mn[3], const double mx[3], uint32_t mat, int inward);
-/* The Cornell box (MISSION.md numbers, millimetres times mm_to_m metres):
+/* The Cornell box (the measured data of examples/cornell/README.md, millimetres times mm_to_m metres):
  * open front, white floor/ceiling/back, red and green walls, two blocks and
  * the light quad just below the ceiling. */
 radm_scene *ts_cornell(double mm_to_m);

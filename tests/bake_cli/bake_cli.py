@@ -1,5 +1,5 @@
 """bake_cli.py: `radm bake` end to end, as a user runs it (issue 5 item 8 and
-issue 6 item 8 at the command level; ../shared/INTERFACE.md): exit statuses,
+at the command level; docs/CLI.md): exit statuses,
 the --json object, same bytes whatever --threads, the leave-out rules, and
 the baked glTF against the Khronos validator and `radm validate`.
 
@@ -169,6 +169,16 @@ def case_input():
             check(os.path.basename(path) in err and place in err,
                   "%s: the message names no file and place: %s" % (rel, err))
             n += 1
+        # A texture file that is missing: a warning that says "not found" with
+        # its path, and the bake goes on with the material's factor.
+        src = os.path.join(A.assimp_models, "BoxTextured-glTF")
+        with open(os.path.join(src, "BoxTextured.gltf")) as f:
+            text = f.read().replace("CesiumLogoFlat.png", "missing_logo.png")
+        with open(w("notex.gltf"), "w") as f:
+            f.write(text)
+        shutil.copy(os.path.join(src, "BoxTextured0.bin"), w("BoxTextured0.bin"))
+        _, err = run(0, A.radm, "bake", "notex.gltf", "--plan")
+        check("missing_logo.png not found" in err, "a missing texture file: %s" % err)
     nothing_written("u")
     print("input: 5 own malformed inputs and %d assimp ones refused with exit 1" % n)
 

@@ -1,4 +1,4 @@
-# The outside contract of the `radm` command itself (../shared/INTERFACE.md):
+# The outside contract of the `radm` command itself (docs/CLI.md):
 # help, version and the usage-error exit status.
 if(NOT TARGET radm_tool)
   return()  # engine-only build (RADM_BUILD_TOOLS=OFF): no command to test

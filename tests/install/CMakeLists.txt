@@ -1,4 +1,4 @@
-# The install tree (INTERFACE.md): `cmake --install` into a fresh prefix has
+# The install tree (docs/CLI.md, "Build and install"): `cmake --install` into a fresh prefix has
 # bin/radm, the headers, libradm, radm.pc and the CMake package, and a small
 # program outside the project builds and runs against it, once through
 # find_package(radm) and once through pkg-config.

@@ -1,5 +1,5 @@
 # install_check.cmake: `cmake --install` of the build into a fresh prefix,
-# then the tree INTERFACE.md promises, then two consumers built against that
+# then the tree docs/CLI.md promises, then two consumers built against that
 # prefix only: one with find_package(radm), one with pkg-config.
 #
 #   cmake -DBUILD_DIR=... -DPREFIX=... -DWORK=... -DCONSUMER=... -DCC=...

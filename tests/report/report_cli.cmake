@@ -1,6 +1,6 @@
 # `radm report --quick` end to end on a small bake of the Cornell box:
 # writes report.md, results.csv and the PNGs; the CSV has the header with the
-# INTERFACE.md columns and one row per variant with finite numbers; the
+# docs/CLI.md columns and one row per variant with finite numbers; the
 # classical k-bounce row equals the float32 k-bounce row (same computation).
 # -DRADM=path/to/radm -DSCENE=cornell.gltf -DOUT=folder
 file(REMOVE_RECURSE ${OUT})

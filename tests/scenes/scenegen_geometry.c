@@ -2,7 +2,7 @@
  * on the scene radm-scenegen builds in memory (the generator's source is
  * included with its main() left out) and on files it writes.
  *
- * Facts: the Cornell bounds and block corners of MISSION.md, unit flat
+ * Facts: the Cornell bounds and block corners of examples/cornell/README.md, unit flat
  * normals, counter-clockwise winding seen from the normal's side, normals
  * into the room, closed surfaces (sum of area * normal is zero for a closed
  * room, the missing face's for an open one), the light and its emission, the
@@ -170,7 +170,7 @@ done:
     sg_scene_free(&s);
 }
 
-/* The blocks: 5 faces, each top corner of MISSION.md present, normals away
+/* The blocks: 5 faces, each top corner of examples/cornell/README.md present, normals away
  * from the block, and closed together with the (missing) bottom. */
 static void check_block(const sg_scene *s, const char *name, const double top[4][3])
 {

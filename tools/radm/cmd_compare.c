@@ -51,20 +51,6 @@ static void help(void)
            usage);
 }
 
-typedef struct cmp_progress {
-    pthread_mutex_t lock;
-    radm_progress p;
-} cmp_progress;
-
-static void on_progress(void *user, uint64_t done, uint64_t total)
-{
-    (void)total;
-    cmp_progress *pp = user;
-    pthread_mutex_lock(&pp->lock);
-    radm_progress_update(&pp->p, done);
-    pthread_mutex_unlock(&pp->lock);
-}
-
 static int cmp_double(const void *a, const void *b)
 {
     double x = *(const double *)a, y = *(const double *)b;
@@ -258,14 +244,12 @@ static int run(int argc, char **argv)
             status = RADM_EXIT_RESOURCES;
             goto done;
         }
-        cmp_progress pp;
-        pthread_mutex_init(&pp.lock, NULL);
-        radm_progress_begin(&pp.p, "compare: path tracing", (uint64_t)h, quiet);
-        po.progress = on_progress;
+        radm_progress_mt pp;
+        radm_progress_mt_begin(&pp, "compare: path tracing", (uint64_t)h, quiet);
+        po.progress = radm_progress_mt_update;
         po.progress_user = &pp;
         r = radm_pathtrace(scene, &po, ref, NULL, &err);
-        radm_progress_end(&pp.p);
-        pthread_mutex_destroy(&pp.lock);
+        radm_progress_mt_end(&pp);
     }
     /* Edge pixels of an emitter are antialiased differently by the two
      * renderers (fixed 2 x 2 against random subpixels) and dwarf everything

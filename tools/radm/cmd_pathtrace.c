@@ -18,20 +18,6 @@ static const char usage[] =
     "radm pathtrace SCENE -o IMAGE [--spp N] [--width W] [--height H] [--camera N]\n"
     "                      [--seed S] [--threads N] [--max-depth K] [--exposure X] [--json] [--quiet]";
 
-typedef struct pt_progress {
-    pthread_mutex_t lock;
-    radm_progress p;
-} pt_progress;
-
-static void on_progress(void *user, uint64_t done, uint64_t total)
-{
-    (void)total;
-    pt_progress *pp = user;
-    pthread_mutex_lock(&pp->lock);
-    radm_progress_update(&pp->p, done);
-    pthread_mutex_unlock(&pp->lock);
-}
-
 static int run(int argc, char **argv)
 {
     const char *cmd = "pathtrace", *in = NULL, *out = NULL;
@@ -109,15 +95,13 @@ static int run(int argc, char **argv)
     po.seed = (uint64_t)seed;
     po.threads = (uint32_t)threads;
     po.max_depth = (uint32_t)max_depth;
-    pt_progress pp;
-    pthread_mutex_init(&pp.lock, NULL);
-    radm_progress_begin(&pp.p, "pathtrace", (uint64_t)height, quiet);
-    po.progress = on_progress;
+    radm_progress_mt pp;
+    radm_progress_mt_begin(&pp, "pathtrace", (uint64_t)height, quiet);
+    po.progress = radm_progress_mt_update;
     po.progress_user = &pp;
     radm_pathtrace_stats st;
     radm_result r = radm_pathtrace(scene, &po, rgb, &st, &err);
-    radm_progress_end(&pp.p);
-    pthread_mutex_destroy(&pp.lock);
+    radm_progress_mt_end(&pp);
     if (r == RADM_OK)
         r = radm_image_write(out, rgb, po.width, po.height, (float)exposure, &err);
     free(rgb);

@@ -35,6 +35,7 @@
 #include "radm/container.h"
 #include "radm/gltf_write.h"
 #include "radm/image.h"
+#include "radm/pipeline.h"
 #include "radm/runtime.h"
 #include "radm/runtime_gl.h"
 #include "radm/scene.h"
@@ -1077,20 +1078,7 @@ static int view_load(view_state *v, const view_options *o)
         return RADM_EXIT_RESOURCES;
     }
     v->light_count = v->scene->light_count;
-    for (uint32_t i = 0; i < v->scene->light_count; i++) {
-        const radm_scene_light *l = &v->scene->lights[i];
-        radm_light *d = &v->lights[i];
-        d->type = l->type == RADM_SCENE_LIGHT_POINT  ? RADM_LIGHT_POINT
-                  : l->type == RADM_SCENE_LIGHT_SPOT ? RADM_LIGHT_SPOT
-                                                     : RADM_LIGHT_DIRECTIONAL;
-        memcpy(d->position, l->position, sizeof d->position);
-        memcpy(d->direction, l->direction, sizeof d->direction);
-        memcpy(d->color, l->color, sizeof d->color);
-        d->intensity = l->intensity;
-        d->range = l->range;
-        d->inner_cone = l->inner_cone;
-        d->outer_cone = l->outer_cone;
-    }
+    radm_pipeline_scene_lights(v->scene, v->lights);
     return RADM_EXIT_OK;
 }
 

@@ -1,7 +1,9 @@
 #include "progress.h"
 #include "cli.h"
 
+#include <pthread.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <unistd.h>
 
 void radm_progress_begin(radm_progress *p, const char *stage, uint64_t total, int quiet)
@@ -38,4 +40,32 @@ void radm_progress_end(radm_progress *p)
     }
     fprintf(stderr, "%s%s%s%s: done in %.1f s%s\n", p->tty ? "\r" : "", p->prefix ? p->prefix : "",
             p->prefix ? ": " : "", p->stage, elapsed, p->tty ? "          " : "");
+}
+
+void radm_progress_mt_begin(radm_progress_mt *m, const char *stage, uint64_t total, int quiet)
+{
+    pthread_mutex_t *lock = malloc(sizeof *lock);
+    if (lock) pthread_mutex_init(lock, NULL);
+    m->lock = lock;
+    radm_progress_begin(&m->p, stage, total, quiet);
+}
+
+void radm_progress_mt_update(void *user, uint64_t done, uint64_t total)
+{
+    (void)total;
+    radm_progress_mt *m = user;
+    if (!m->lock) return; /* no lock, no reports from threads */
+    pthread_mutex_lock(m->lock);
+    radm_progress_update(&m->p, done);
+    pthread_mutex_unlock(m->lock);
+}
+
+void radm_progress_mt_end(radm_progress_mt *m)
+{
+    radm_progress_end(&m->p);
+    if (m->lock) {
+        pthread_mutex_destroy(m->lock);
+        free(m->lock);
+        m->lock = NULL;
+    }
 }

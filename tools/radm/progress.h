@@ -21,4 +21,15 @@ void radm_progress_begin(radm_progress *p, const char *stage, uint64_t total, in
 void radm_progress_update(radm_progress *p, uint64_t done);
 void radm_progress_end(radm_progress *p);
 
+/* The same for work that reports from several threads (the path tracer's
+ * rows): radm_progress_mt_update has the shape of its progress callback. */
+typedef struct radm_progress_mt {
+    void *lock; /* a pthread_mutex_t, allocated by begin */
+    radm_progress p;
+} radm_progress_mt;
+
+void radm_progress_mt_begin(radm_progress_mt *m, const char *stage, uint64_t total, int quiet);
+void radm_progress_mt_update(void *m, uint64_t done, uint64_t total);
+void radm_progress_mt_end(radm_progress_mt *m);
+
 #endif

@@ -8,7 +8,7 @@
  * examples/cornell/ can be compared byte for byte with a fresh run. Files are
  * written atomically (temp file in the same folder, fsync, rename).
  *
- * Geometry facts (MISSION.md, "Facts for test scenes"): the Cornell box in
+ * Geometry facts (examples/cornell/README.md): the Cornell box in
  * millimetres, y up, open at z = 0. Coordinates are kept as integer tenths of
  * a millimetre and turned into metres times --scale only when written, so the
  * same numbers come out on every machine.

@@ -31,7 +31,7 @@ typedef struct radm_pipeline_options {
     radm_bake_options bake;         /* voxel size / patch target, bounces, threads, memory */
     radm_compress_options compress; /* split, threshold, log range, encoder, decoder, tiles */
     radm_order order;               /* storage order (0: spatial) */
-    radm_feed feed;                 /* 0: RADM_FEED_DIRECT (measured better: MISSION.md) */
+    radm_feed feed;                 /* 0: RADM_FEED_DIRECT (measured better: docs/BENCHMARKS.md) */
     int skip_exact;                 /* 1: no float64 exact solution (saves O(n^3)) */
     const char *options_text;       /* recorded in PROV (NULL: none) */
     const char *tool_version;       /* recorded in PROV (NULL: no PROV section) */

@@ -73,6 +73,7 @@ struct Loader {
     const radm_scene_load_options *opts;
     tinygltf::Model model;
     std::vector<std::vector<unsigned char>> encoded;  // per image, as tinygltf read it
+    std::string base;                                 // the glTF's folder (relative URIs)
     std::map<std::pair<size_t, size_t>, int> draco_index_accessor;  // (mesh, primitive) -> indices
 
     // The flattened output.
@@ -810,6 +811,16 @@ struct Loader {
         const char *name = nullptr;
         if (bytes.size() >= 8 && memcmp(bytes.data(), "\x89PNG\r\n\x1a\n", 8) == 0) name = "image.png";
         else if (bytes.size() >= 3 && bytes[0] == 0xFF && bytes[1] == 0xD8 && bytes[2] == 0xFF) name = "image.jpg";
+        const tinygltf::Image &img = model.images[(size_t)t.source];
+        if (bytes.empty() && !img.uri.empty() && img.uri.compare(0, 5, "data:") != 0) {
+            /* an external file tinygltf could not read: say which */
+            std::string file = base + "/" + img.uri;
+            FILE *f = fopen(file.c_str(), "rb");
+            if (f) fclose(f);
+            warn("%s: %s %s; the material's factor is used alone", iw.c_str(), file.c_str(),
+                 f ? "could not be read" : "not found");
+            return -1;
+        }
         if (!name) {
             // KTX2, WebP and the like come with extensions this importer
             // does not decode: the material keeps its factor alone.
@@ -998,7 +1009,7 @@ struct Loader {
                     }
                 }
             }
-        std::string base = path;
+        base = path;
         size_t slash = base.find_last_of('/');
         base = slash == std::string::npos ? std::string(".") : base.substr(0, slash);
         tinygltf::TinyGLTF gltf;

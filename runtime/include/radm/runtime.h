@@ -8,7 +8,7 @@
  *     radm_direct_light(rt, lights, light_count, 0, direct, &err);  // or the engine's own
  *     radm_runtime_solve(rt, direct, radiosity);      // every frame
  *
- * What a frame computes (SPEC.md 9; ../shared/MISSION.md "two ways"), per
+ * What a frame computes (formats/radm/SPEC.md 9 and 13), per
  * colour channel, in patch order: with x = the direct light D permuted into
  * storage order (zero in the padding),
  *     feed RADM_FEED_EMISSION:  B = D + T x            (D includes the emission)

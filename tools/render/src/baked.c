@@ -263,6 +263,59 @@ static void emitter_irradiance(const bk_job *j, const float p[3], const float n[
     emitter_irradiance_k(j->rt, j->area_side, p, n, out);
 }
 
+/* The indirect irradiance at a pixel's point with a near-field gather:
+ * GATHER_RAYS cosine-distributed rays (the centres of a fixed 4 x 4 strata
+ * pattern, the same at every pixel, so the image is smooth and
+ * deterministic) out to a voxel. A ray that meets a surface at distance t
+ * brings, with weight w = (1 - t / voxel)^2, that surface's radiosity
+ * (emission + albedo x (its direct light + its patches' indirect light)),
+ * and with 1 - w the patches' irradiance at the point, as do the rays that
+ * meet nothing: the weight fades to 0 at a voxel, so no step shows where a
+ * ray starts to reach a wall. So what is finer than a voxel (an engine's
+ * fins, the inside of a groove, the gap under a banner) shades itself
+ * instead of taking the voxel's light. */
+#define GATHER_RAYS 16
+
+static void gathered_indirect(const bk_job *j, const rt_hit *h, float out[3])
+{
+    const rt_scene *rt = j->rt;
+    float far[3];
+    indirect_at(j, h->p, h->ng, far);
+    if (j->nearest) {
+        memcpy(out, far, sizeof far);
+        return;
+    }
+    float t[3], bt[3], o[3];
+    rt_onb(h->ng, t, bt);
+    rt_offset(rt, h->p, h->ng, o);
+    const float reach = (float)j->asset->meta.voxel_size;
+    double acc[3] = {0, 0, 0};
+    for (int k = 0; k < GATHER_RAYS; k++) {
+        double u1 = ((k & 3) + 0.5) / 4.0, u2 = ((k >> 2) + 0.5) / 4.0;
+        double r = sqrt(u1), ph = 6.283185307179586 * u2;
+        float lx = (float)(r * cos(ph)), ly = (float)(r * sin(ph)), lz = (float)sqrt(fmax(0.0, 1.0 - u1));
+        float d[3];
+        for (int c = 0; c < 3; c++) d[c] = lx * t[c] + ly * bt[c] + lz * h->ng[c];
+        rt_hit g;
+        if (!rt_intersect(rt, o, d, reach, &g)) {
+            for (int c = 0; c < 3; c++) acc[c] += far[c];
+            continue;
+        }
+        float dd[3] = {g.p[0] - o[0], g.p[1] - o[1], g.p[2] - o[2]};
+        double w = 1.0 - sqrt((double)rt_dot(dd, dd)) / reach;
+        w = w < 0 ? 0 : w * w;
+        float e[3], alb[3], irr[3], ea[3] = {0, 0, 0}, ind[3];
+        rt_emission_seen(rt, &g, d, e);
+        radm_scene_albedo_at(rt->s, g.tri, g.b1, g.b2, alb);
+        rt_punctual_irradiance(rt, g.p, g.ng, irr);
+        if (j->area_direct) emitter_irradiance_k(rt, 2, g.p, g.ng, ea);
+        indirect_at(j, g.p, g.ng, ind);
+        for (int c = 0; c < 3; c++)
+            acc[c] += w * (e[c] + alb[c] * (irr[c] + ea[c] + ind[c])) + (1.0 - w) * far[c];
+    }
+    for (int c = 0; c < 3; c++) out[c] = (float)(acc[c] / GATHER_RAYS);
+}
+
 static void bk_row(void *user, uint32_t row)
 {
     const bk_job *j = user;
@@ -286,7 +339,7 @@ static void bk_row(void *user, uint32_t row)
             if (j->direct_only)
                 ind[0] = ind[1] = ind[2] = 0.0f;
             else
-                indirect_at(j, h.p, h.ng, ind);
+                gathered_indirect(j, &h, ind);
             for (int k = 0; k < 3; k++)
                 px[k] += e[k] + alb[k] * (irr[k] + ea[k] + ind[k]);
         }

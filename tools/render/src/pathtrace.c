@@ -36,19 +36,6 @@ typedef struct pt_job {
     atomic_uint rows_done;
 } pt_job;
 
-static void onb(const float n[3], float t[3], float bt[3])
-{
-    /* Duff et al. 2017, branchless orthonormal basis. */
-    float sign = n[2] >= 0.0f ? 1.0f : -1.0f;
-    float a = -1.0f / (sign + n[2]), b = n[0] * n[1] * a;
-    t[0] = 1.0f + sign * n[0] * n[0] * a;
-    t[1] = sign * b;
-    t[2] = -sign * n[0];
-    bt[0] = b;
-    bt[1] = sign + n[1] * n[1] * a;
-    bt[2] = -n[1];
-}
-
 static void trace_sample(const pt_job *j, rt_rng *rng, double px, double py, float out[3],
                          uint64_t *rays, int *saw_emitter)
 {
@@ -129,7 +116,7 @@ static void trace_sample(const pt_job *j, rt_rng *rng, double px, double py, flo
         float lx = (float)(rr * cos(phi)), ly = (float)(rr * sin(phi));
         float lz = (float)sqrt(fmax(0.0, 1.0 - r1));
         float t[3], bt[3];
-        onb(n, t, bt);
+        rt_onb(n, t, bt);
         for (int k = 0; k < 3; k++)
             d[k] = lx * t[k] + ly * bt[k] + lz * n[k];
         (*rays)++;

@@ -464,3 +464,16 @@ void rt_parallel_rows(uint32_t rows, uint32_t threads, void (*fn)(void *user, ui
     for (uint32_t i = 0; i < started; i++)
         pthread_join(tid[i], NULL);
 }
+
+void rt_onb(const float n[3], float t[3], float bt[3])
+{
+    /* Duff et al. 2017, branchless orthonormal basis. */
+    float sign = n[2] >= 0.0f ? 1.0f : -1.0f;
+    float a = -1.0f / (sign + n[2]), b = n[0] * n[1] * a;
+    t[0] = 1.0f + sign * n[0] * n[0] * a;
+    t[1] = sign * b;
+    t[2] = -sign * n[0];
+    bt[0] = b;
+    bt[1] = sign + n[1] * n[1] * a;
+    bt[2] = -n[1];
+}

@@ -80,6 +80,9 @@ void rt_camera_ray(const rt_camera *cam, uint32_t width, uint32_t height, double
 void rt_offset(const rt_scene *rt, const float p[3], const float n[3], float out[3]);
 
 /* PCG32. */
+/* An orthonormal basis (t, bt, n) around the unit vector n. */
+void rt_onb(const float n[3], float t[3], float bt[3]);
+
 typedef struct rt_rng { uint64_t state, inc; } rt_rng;
 void rt_rng_seed(rt_rng *r, uint64_t seq, uint64_t seed);
 double rt_rng_next(rt_rng *r); /* [0, 1) */
