@@ -14,8 +14,10 @@
 # printing the time of each and PASS or FAIL. Exit 0 only when both pass.
 # Too slow for every CI run (about 30 to 60 minutes on 2 cores, most of it
 # apt-get and the two test passes); run it before a change to setup.sh,
-# the CMake files or the npm pins lands. The root is removed at the end
-# unless --keep (then a second run reuses it: skip debootstrap, copy afresh).
+# the CMake files or the npm pins lands. The root is made afresh and removed
+# at the end; with --keep it stays, and a later --keep run reuses it (skips
+# debootstrap, copies the tree afresh: quicker, but no longer a clean root,
+# and it says so).
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 root=/var/tmp/radm-fresh-root
@@ -55,7 +57,11 @@ trap cleanup EXIT
 
 now() { date +%s; }
 t0=$(now)
-if [ ! -x "$root/usr/bin/apt-get" ]; then
+clean=1
+if [ "$keep" -eq 1 ] && [ -x "$root/usr/bin/apt-get" ]; then
+  clean=0
+  echo "fresh-check: reusing $root (--keep): NOT a clean root" >&2
+else
   rm -rf --one-file-system "$root"
   mkdir -p "$root"
   echo "fresh-check: debootstrap --variant=minbase bookworm $root" >&2
@@ -133,7 +139,11 @@ step() {
     status=1
   fi
 }
-printf 'fresh-check: bookworm minbase root ready in %d s\n' "$t_root"
+if [ "$clean" -eq 1 ]; then
+  printf 'fresh-check: clean bookworm minbase root made in %d s\n' "$t_root"
+else
+  printf 'fresh-check: reused root (not clean) ready in %d s\n' "$t_root"
+fi
 step ci "bash .ci/run"
 step demo "bash scripts/demo.sh"
 printf 'fresh-check: total %d s\n' "$(( $(now) - t0 ))"

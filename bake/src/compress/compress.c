@@ -360,16 +360,13 @@ static radm_result fitted_ranges(enc_ctx *x, float Lc[N_LFRAC][3])
 
 #define FAIL(err, code, ...) radm_error_set(err, code, "", "compress", UINT64_MAX, __VA_ARGS__)
 
-static radm_result compress_main(const float *const *T, uint32_t m, uint32_t channels,
-                                 const uint32_t *perm, const radm_compress_options *options,
-                                 radm_compressed *out, radm_error *err, float **colw_holder)
+/* The options with their defaults filled in, and the arguments checked. */
+static radm_result check_arguments(const float *const *T, uint32_t m, uint32_t channels,
+                                   const radm_compress_options *options, radm_compress_options *opt,
+                                   radm_error *err)
 {
-    double t0 = now_seconds();
-    radm_compress_options opt;
-    memset(&opt, 0, sizeof opt);
-    if (options) opt = *options;
-    if (!out) return FAIL(err, RADM_ERROR_INVALID_ARGUMENT, "no output") ;
-    memset(out, 0, sizeof *out);
+    memset(opt, 0, sizeof *opt);
+    if (options) *opt = *options;
     if (!T || m == 0 || (channels != 1 && channels != 3))
         return FAIL(err, RADM_ERROR_INVALID_ARGUMENT, "need T, m > 0 and 1 or 3 channels (m %u, channels %u)",
                     m, channels);
@@ -377,19 +374,18 @@ static radm_result compress_main(const float *const *T, uint32_t m, uint32_t cha
         return FAIL(err, RADM_ERROR_TOO_LARGE, "m %u is above the limit %u", m, 1u << 29);
     for (uint32_t c = 0; c < channels; c++)
         if (!T[c]) return FAIL(err, RADM_ERROR_INVALID_ARGUMENT, "channel %u is missing", c);
-    if (opt.split == 0) opt.split = RADM_SPLIT_ZERO;
-    if (opt.log_range == RADM_LOG_RANGE_DEFAULT) opt.log_range = RADM_LOG_RANGE_FITTED;
-    if (opt.encoder == RADM_BC1_ENCODER_DEFAULT) opt.encoder = RADM_BC1_ENCODER_RADM;
-    if (opt.decoder == RADM_BC1_DECODER_INVALID) opt.decoder = RADM_BC1_DECODER_D3D10;
-    if (opt.max_bytes_per_entry <= 0.0) opt.max_bytes_per_entry = DEFAULT_BUDGET;
-    if ((int)opt.split < 0 || opt.split >= RADM_SPLIT_MAX_ENUM || (int)opt.log_range < 0 ||
-        opt.log_range >= RADM_LOG_RANGE_MAX_ENUM || (int)opt.encoder < 0 ||
-        opt.encoder >= RADM_BC1_ENCODER_MAX_ENUM || !radm_bc1_decoder_valid((int)opt.decoder) ||
-        !(opt.threshold >= 0.0) || opt.tile_size % 4 != 0 || opt.tile_size > 16384)
+    if (opt->split == 0) opt->split = RADM_SPLIT_ZERO;
+    if (opt->log_range == RADM_LOG_RANGE_DEFAULT) opt->log_range = RADM_LOG_RANGE_FITTED;
+    if (opt->encoder == RADM_BC1_ENCODER_DEFAULT) opt->encoder = RADM_BC1_ENCODER_RADM;
+    if (opt->decoder == RADM_BC1_DECODER_INVALID) opt->decoder = RADM_BC1_DECODER_D3D10;
+    if (opt->max_bytes_per_entry <= 0.0) opt->max_bytes_per_entry = DEFAULT_BUDGET;
+    if ((int)opt->split < 0 || opt->split >= RADM_SPLIT_MAX_ENUM || (int)opt->log_range < 0 ||
+        opt->log_range >= RADM_LOG_RANGE_MAX_ENUM || (int)opt->encoder < 0 ||
+        opt->encoder >= RADM_BC1_ENCODER_MAX_ENUM || !radm_bc1_decoder_valid((int)opt->decoder) ||
+        !(opt->threshold >= 0.0) || opt->tile_size % 4 != 0 || opt->tile_size > 16384)
         return FAIL(err, RADM_ERROR_INVALID_ARGUMENT,
                     "bad option (split %u, threshold sign/NaN, tile size %u, or enum %u)",
-                    (uint32_t)opt.split, opt.tile_size, (uint32_t)opt.encoder);
-
+                    (uint32_t)opt->split, opt->tile_size, (uint32_t)opt->encoder);
     /* NaN or Inf is a bake error, never encoded: say where. */
     for (uint32_t c = 0; c < channels; c++)
         for (size_t e = 0; e < (size_t)m * m; e++)
@@ -399,97 +395,110 @@ static radm_result compress_main(const float *const *T, uint32_t m, uint32_t cha
                                (uint32_t)(e % m), isnan(T[c][e]) ? "NaN" : "infinite");
                 return RADM_ERROR_NOT_FINITE;
             }
+    return RADM_OK;
+}
 
-    out->m = m;
-    out->channels = channels;
-    out->padded = (m + 3u) & ~3u;
+/* out->perm: the caller's permutation (checked) or the identity. */
+static radm_result set_permutation(const uint32_t *perm, uint32_t m, radm_compressed *out, radm_error *err)
+{
     out->perm = malloc((size_t)m * sizeof *out->perm);
     if (!out->perm) return FAIL(err, RADM_ERROR_OUT_OF_MEMORY, "no memory for %u patches", m);
-    if (perm) {
-        uint8_t *seen = calloc(m, 1);
-        if (!seen) return FAIL(err, RADM_ERROR_OUT_OF_MEMORY, "no memory");
-        for (uint32_t s = 0; s < m; s++) {
-            if (perm[s] >= m || seen[perm[s]]) {
-                free(seen);
-                return FAIL(err, RADM_ERROR_INVALID_ARGUMENT,
-                            "perm is not a permutation (position %u holds %u, m %u)", s, perm[s], m);
-            }
-            seen[perm[s]] = 1;
-            out->perm[s] = perm[s];
-        }
-        free(seen);
-    } else {
+    if (!perm) {
         for (uint32_t s = 0; s < m; s++) out->perm[s] = s;
+        return RADM_OK;
     }
-
-    enc_ctx x;
-    memset(&x, 0, sizeof x);
-    x.T = T; x.m = m; x.channels = channels; x.padded = out->padded; x.bw = out->padded / 4;
-    x.perm = out->perm; x.split = opt.split; x.encoder = opt.encoder; x.rule = opt.decoder;
-    if (opt.sender_weight) {
-        double sum = 0.0;
-        for (uint32_t j = 0; j < m; j++) {
-            float w = opt.sender_weight[j];
-            if (!isfinite(w) || w < 0.0f)
-                return FAIL(err, RADM_ERROR_INVALID_ARGUMENT, "sender weight of patch %u is not finite and >= 0", j);
-            sum += w;
+    uint8_t *seen = calloc(m, 1);
+    if (!seen) return FAIL(err, RADM_ERROR_OUT_OF_MEMORY, "no memory");
+    for (uint32_t s = 0; s < m; s++) {
+        if (perm[s] >= m || seen[perm[s]]) {
+            free(seen);
+            return FAIL(err, RADM_ERROR_INVALID_ARGUMENT,
+                        "perm is not a permutation (position %u holds %u, m %u)", s, perm[s], m);
         }
-        if (sum > 0.0) {
-            x.colw = calloc(out->padded, sizeof *x.colw);
-            if (!x.colw) return FAIL(err, RADM_ERROR_OUT_OF_MEMORY, "no memory");
-            *colw_holder = x.colw; /* freed by radm_compress on every path */
-            for (uint32_t sidx = 0; sidx < m; sidx++)
-                x.colw[sidx] = (float)((double)opt.sender_weight[out->perm[sidx]] * m / sum);
-        }
+        seen[perm[s]] = 1;
+        out->perm[s] = perm[s];
     }
+    free(seen);
+    return RADM_OK;
+}
 
-    /* Threshold candidates: +INFINITY (nothing sparse) and the values above
-     * which a given fraction of the entries lie (max over channels). */
-    float thr_cand[6];
-    int n_thr = 0;
-    if (opt.threshold > 0.0) {
-        thr_cand[n_thr++] = isinf(opt.threshold) ? INFINITY : (float)opt.threshold;
-    } else {
-        static const double frac[4] = {1e-4, 5e-4, 2e-3, 0.0};
-        size_t total = (size_t)m * m;
-        size_t stride = total > SAMPLE_ENTRIES ? total / SAMPLE_ENTRIES : 1;
-        size_t n = 0;
-        float *s = malloc((total / stride + 1) * sizeof *s);
-        if (!s) return FAIL(err, RADM_ERROR_OUT_OF_MEMORY, "no memory");
-        for (size_t e = 0; e < total; e += stride) {
-            float v = 0.0f;
-            for (uint32_t c = 0; c < channels; c++) v = T[c][e] > v ? T[c][e] : v;
-            s[n++] = v;
-        }
-        qsort(s, n, sizeof *s, cmp_float_desc);
-        thr_cand[n_thr++] = INFINITY;
-        for (int k = 0; k < 3; k++) {
-            size_t at = (size_t)(frac[k] * (double)n);
-            if (at < n && s[at] > 0.0f && s[at] < thr_cand[n_thr - 1]) thr_cand[n_thr++] = s[at];
-        }
-        free(s);
+/* x->colw: the senders' weights in storage order, normalised to mean 1
+ * (NULL when there are none or they sum to 0). */
+static radm_result set_sender_weights(enc_ctx *x, const float *weight, radm_error *err)
+{
+    if (!weight) return RADM_OK;
+    double sum = 0.0;
+    for (uint32_t j = 0; j < x->m; j++) {
+        float w = weight[j];
+        if (!isfinite(w) || w < 0.0f)
+            return FAIL(err, RADM_ERROR_INVALID_ARGUMENT, "sender weight of patch %u is not finite and >= 0", j);
+        sum += w;
     }
+    if (sum <= 0.0) return RADM_OK;
+    x->colw = calloc(x->padded, sizeof *x->colw);
+    if (!x->colw) return FAIL(err, RADM_ERROR_OUT_OF_MEMORY, "no memory");
+    for (uint32_t sidx = 0; sidx < x->m; sidx++)
+        x->colw[sidx] = (float)((double)weight[x->perm[sidx]] * x->m / sum);
+    return RADM_OK;
+}
 
-    /* For each threshold the best log range on the trial rows; then the
-     * threshold with the least error times bytes within the byte budget. */
+/* Threshold candidates: the caller's, or +INFINITY (nothing sparse) and the
+ * values above which a given fraction of the entries lie (max over
+ * channels, from a deterministic sample). */
+static radm_result threshold_candidates(const enc_ctx *x, double threshold, float thr[6], int *n_thr,
+                                        radm_error *err)
+{
+    *n_thr = 0;
+    if (threshold > 0.0) {
+        thr[(*n_thr)++] = isinf(threshold) ? INFINITY : (float)threshold;
+        return RADM_OK;
+    }
+    static const double frac[3] = {1e-4, 5e-4, 2e-3};
+    size_t total = (size_t)x->m * x->m;
+    size_t stride = total > SAMPLE_ENTRIES ? total / SAMPLE_ENTRIES : 1;
+    size_t n = 0;
+    float *s = malloc((total / stride + 1) * sizeof *s);
+    if (!s) return FAIL(err, RADM_ERROR_OUT_OF_MEMORY, "no memory");
+    for (size_t e = 0; e < total; e += stride) {
+        float v = 0.0f;
+        for (uint32_t c = 0; c < x->channels; c++) v = x->T[c][e] > v ? x->T[c][e] : v;
+        s[n++] = v;
+    }
+    qsort(s, n, sizeof *s, cmp_float_desc);
+    thr[(*n_thr)++] = INFINITY;
+    for (int k = 0; k < 3; k++) {
+        size_t at = (size_t)(frac[k] * (double)n);
+        if (at < n && s[at] > 0.0f && s[at] < thr[*n_thr - 1]) thr[(*n_thr)++] = s[at];
+    }
+    free(s);
+    return RADM_OK;
+}
+
+/* For each threshold the best log range on the trial rows; then the
+ * threshold with the least error times bytes within the byte budget. Leaves
+ * x->thr, x->L, x->vmax and the tables set to the choice. */
+static radm_result choose_settings(enc_ctx *x, const radm_compress_options *opt, const float *thr_cand, int n_thr,
+                                   radm_error *err)
+{
+    const uint32_t m = x->m, channels = x->channels;
     double best_score = INFINITY, best_bytes = INFINITY;
     int have_best = 0, have_in_budget = 0;
     float best_thr = thr_cand[0], best_L[3] = {25, 25, 25}, best_vmax[3] = {0, 0, 0};
-    radm_bc1_encoder final_encoder = x.encoder;
-    x.encoder = RADM_BC1_ENCODER_STB; /* trials compare settings, fast encoder suffices */
+    radm_bc1_encoder final_encoder = x->encoder;
+    x->encoder = RADM_BC1_ENCODER_STB; /* trials compare settings, fast encoder suffices */
     float cand_vmax[6][3];
     uint64_t cand_nnz[6];
-    dense_stats(&x, thr_cand, n_thr, cand_vmax, cand_nnz);
+    dense_stats(x, thr_cand, n_thr, cand_vmax, cand_nnz);
     for (int i = 0; i < n_thr; i++) {
         uint64_t nnz = cand_nnz[i];
-        x.thr = thr_cand[i];
-        for (uint32_t c = 0; c < channels; c++) x.vmax[c] = cand_vmax[i][c];
+        x->thr = thr_cand[i];
+        for (uint32_t c = 0; c < channels; c++) x->vmax[c] = cand_vmax[i][c];
         float Lc[N_LFRAC][3];
         int nL = 1;
-        if (opt.log_range == RADM_LOG_RANGE_PAPER) {
+        if (opt->log_range == RADM_LOG_RANGE_PAPER) {
             for (uint32_t c = 0; c < channels; c++) Lc[0][c] = RADM_LOGCODE_PAPER_RANGE;
         } else {
-            radm_result r = fitted_ranges(&x, Lc);
+            radm_result r = fitted_ranges(x, Lc);
             if (r != RADM_OK) return FAIL(err, r, "no memory");
             nL = N_LFRAC;
         }
@@ -497,16 +506,16 @@ static radm_result compress_main(const float *const *T, uint32_t m, uint32_t cha
         int k_best = 0;
         trial_result tr = {0, 0};
         for (int k = 0; k < nL && (n_thr > 1 || nL > 1); k++) {
-            for (uint32_t c = 0; c < channels; c++) x.L[c] = Lc[k][c];
-            set_tables(&x);
-            radm_result r = trial(&x, nnz, &tr);
+            for (uint32_t c = 0; c < channels; c++) x->L[c] = Lc[k][c];
+            set_tables(x);
+            radm_result r = trial(x, nnz, &tr);
             if (r != RADM_OK) return FAIL(err, r, "trial encode failed");
             if (tr.err < e_best) { e_best = tr.err; k_best = k; }
         }
         if (n_thr == 1 && nL == 1) e_best = 0.0;
-        double bytes = (double)out->padded * out->padded / 2.0 +
+        double bytes = (double)x->padded * x->padded / 2.0 +
                        (nnz ? (double)nnz * (4.0 + 4.0 * channels) + 4.0 * (m + 1.0) : 0.0);
-        int in_budget = bytes <= opt.max_bytes_per_entry * (double)m * (double)m;
+        int in_budget = bytes <= opt->max_bytes_per_entry * (double)m * (double)m;
         double score = e_best * bytes;
         int take = 0;
         if (!have_best) take = 1;
@@ -518,33 +527,40 @@ static radm_result compress_main(const float *const *T, uint32_t m, uint32_t cha
         if (nnz > UINT32_MAX) take = 0;
         if (take) {
             have_best = 1; have_in_budget = in_budget;
-            best_score = score; best_bytes = bytes; best_thr = x.thr;
-            for (uint32_t c = 0; c < channels; c++) { best_L[c] = Lc[k_best][c]; best_vmax[c] = x.vmax[c]; }
+            best_score = score; best_bytes = bytes; best_thr = x->thr;
+            for (uint32_t c = 0; c < channels; c++) { best_L[c] = Lc[k_best][c]; best_vmax[c] = x->vmax[c]; }
         }
     }
     if (!have_best)
         return FAIL(err, RADM_ERROR_TOO_LARGE, "more than 2^32 - 1 sparse entries");
-    x.encoder = final_encoder;
-    x.thr = best_thr;
-    for (uint32_t c = 0; c < channels; c++) { x.L[c] = best_L[c]; x.vmax[c] = best_vmax[c]; }
-    set_tables(&x);
+    x->encoder = final_encoder;
+    x->thr = best_thr;
+    for (uint32_t c = 0; c < channels; c++) { x->L[c] = best_L[c]; x->vmax[c] = best_vmax[c]; }
+    set_tables(x);
+    return RADM_OK;
+}
 
-    /* The full encode, block rows over threads. */
+/* The full encode into *image (block rows over threads), the tallies into
+ * out, and vmax rescaled so the decoded dense part keeps each channel's
+ * total. */
+static radm_result encode_image(const enc_ctx *x, const radm_compress_options *opt, radm_compressed *out,
+                                uint8_t **image, radm_error *err)
+{
     uint32_t bh = out->padded / 4;
-    uint8_t *image = malloc((size_t)bh * x.bw * 8);
+    *image = malloc((size_t)bh * x->bw * 8);
     row_tally *tallies = calloc(bh, sizeof *tallies);
-    if (!image || !tallies) {
-        free(image); free(tallies);
+    if (!*image || !tallies) {
+        free(tallies);
         return FAIL(err, RADM_ERROR_OUT_OF_MEMORY, "no memory for %u x %u blocks", bh, bh);
     }
-    radm_result r = encode_all(&x, opt.threads ? opt.threads : 1u, image, tallies);
+    radm_result r = encode_all(x, opt->threads ? opt->threads : 1u, *image, tallies);
     if (r != RADM_OK) {
-        free(image); free(tallies);
-        return FAIL(err, r, "BC1 encoder %u failed or is not in this build", (uint32_t)x.encoder);
+        free(tallies);
+        return FAIL(err, r, "BC1 encoder %u failed or is not in this build", (uint32_t)x->encoder);
     }
     double sd[3] = {0, 0, 0}, sdec[3] = {0, 0, 0};
     for (uint32_t by = 0; by < bh; by++)
-        for (uint32_t c = 0; c < channels; c++) {
+        for (uint32_t c = 0; c < x->channels; c++) {
             sd[c] += tallies[by].sum_dense[c];
             sdec[c] += tallies[by].sum_dec[c];
             out->above_vmax[c] += tallies[by].above[c];
@@ -557,31 +573,35 @@ static radm_result compress_main(const float *const *T, uint32_t m, uint32_t cha
      * clamps move it too): scale vmax so the decoded dense part keeps the
      * original total per channel. The table is linear in vmax, so this is an
      * exact rescale of every decoded value. */
-    for (uint32_t c = 0; c < channels; c++) {
+    for (uint32_t c = 0; c < x->channels; c++) {
         double s = 1.0;
-        if (!opt.no_bias_correction && sdec[c] > 0.0 && sd[c] > 0.0) {
+        if (!opt->no_bias_correction && sdec[c] > 0.0 && sd[c] > 0.0) {
             s = sd[c] / sdec[c];
             if (s < 0.8 || s > 1.25) s = 1.0;
         }
         out->bias_scale[c] = s;
-        out->vmax[c] = (float)((double)x.vmax[c] * s);
-        out->log_range[c] = x.L[c];
+        out->vmax[c] = (float)((double)x->vmax[c] * s);
+        out->log_range[c] = x->L[c];
     }
+    return RADM_OK;
+}
 
-    /* Tiles: cut the block image; a tile whose blocks all decode to zero in
-     * the stored channels is left out. */
-    uint32_t ts = opt.tile_size ? opt.tile_size : DEFAULT_TILE;
+/* Tiles: cut the block image; a tile whose blocks all decode to zero in the
+ * stored channels is left out. */
+static radm_result cut_tiles(const enc_ctx *x, uint32_t tile_size, const uint8_t *image, radm_compressed *out,
+                             radm_error *err)
+{
+    uint32_t bh = out->padded / 4;
+    uint32_t ts = tile_size ? tile_size : DEFAULT_TILE;
     if (ts > out->padded) ts = out->padded;
     out->tile_size = ts;
     out->tiles_per_side = (out->padded + ts - 1) / ts;
     size_t ntiles = (size_t)out->tiles_per_side * out->tiles_per_side;
     out->tile_present = calloc(ntiles, 1);
     out->tile_offset = malloc(ntiles * sizeof *out->tile_offset);
-    out->blocks = malloc((size_t)bh * x.bw * 8);
-    if (!out->tile_present || !out->tile_offset || !out->blocks) {
-        free(image);
+    out->blocks = malloc((size_t)bh * x->bw * 8);
+    if (!out->tile_present || !out->tile_offset || !out->blocks)
         return FAIL(err, RADM_ERROR_OUT_OF_MEMORY, "no memory for tiles");
-    }
     uint64_t off = 0;
     for (uint32_t ty = 0; ty < out->tiles_per_side; ty++)
         for (uint32_t tx = 0; tx < out->tiles_per_side; tx++) {
@@ -593,63 +613,101 @@ static radm_result compress_main(const float *const *T, uint32_t m, uint32_t cha
             for (uint32_t by = by0; by < by1 && !nonzero; by++)
                 for (uint32_t bx = bx0; bx < bx1 && !nonzero; bx++) {
                     uint8_t dec[16][3];
-                    radm_bc1_decode_block(image + ((size_t)by * x.bw + bx) * 8, x.rule, dec);
+                    radm_bc1_decode_block(image + ((size_t)by * x->bw + bx) * 8, x->rule, dec);
                     for (int t = 0; t < 16 && !nonzero; t++)
-                        for (uint32_t c = 0; c < channels; c++)
-                            if (dec[t][image_channel_of(channels, (int)c)]) nonzero = 1;
+                        for (uint32_t c = 0; c < x->channels; c++)
+                            if (dec[t][image_channel_of(x->channels, (int)c)]) nonzero = 1;
                 }
             if (!nonzero) { out->tile_offset[ti] = UINT64_MAX; continue; }
             out->tile_present[ti] = 1;
             out->tile_offset[ti] = off;
             for (uint32_t by = by0; by < by1; by++) {
                 size_t n = (size_t)(bx1 - bx0) * 8;
-                memcpy(out->blocks + off, image + ((size_t)by * x.bw + bx0) * 8, n);
+                memcpy(out->blocks + off, image + ((size_t)by * x->bw + bx0) * 8, n);
                 off += n;
             }
         }
     out->blocks_bytes = off;
-    free(image);
+    return RADM_OK;
+}
 
-    /* Sparse part (CSR over storage rows). */
-    if (!isinf(x.thr)) {
-        uint64_t nnz = 0;
-        out->row_start = malloc(((size_t)m + 1) * sizeof *out->row_start);
-        if (!out->row_start) return FAIL(err, RADM_ERROR_OUT_OF_MEMORY, "no memory");
-        for (uint32_t rr = 0; rr < m; rr++) {
-            out->row_start[rr] = (uint32_t)nnz;
-            for (uint32_t col = 0; col < m; col++) {
-                float tv[3], dense[3], sparse[3];
-                read_entry(&x, rr, col, tv, NULL);
-                nnz += (uint64_t)split_entry(&x, tv, dense, sparse);
-            }
-        }
-        out->row_start[m] = (uint32_t)nnz;
-        if (nnz == 0) {
-            free(out->row_start);
-            out->row_start = NULL;
-        } else {
-            out->nnz = (uint32_t)nnz;
-            out->col = malloc((size_t)nnz * sizeof *out->col);
-            out->value = malloc((size_t)nnz * channels * sizeof *out->value);
-            if (!out->col || !out->value)
-                return FAIL(err, RADM_ERROR_OUT_OF_MEMORY, "no memory for %u sparse entries",
-                            (uint32_t)nnz);
-            size_t k = 0;
-            for (uint32_t rr = 0; rr < m; rr++)
-                for (uint32_t col = 0; col < m; col++) {
-                    float tv[3], dense[3], sparse[3];
-                    read_entry(&x, rr, col, tv, NULL);
-                    if (!split_entry(&x, tv, dense, sparse)) continue;
-                    out->col[k] = col;
-                    for (uint32_t c = 0; c < channels; c++) out->value[k * channels + c] = sparse[c];
-                    k++;
-                }
+/* The sparse part: CSR over storage rows (nothing when the threshold is
+ * infinite or no entry is above it). */
+static radm_result build_sparse(const enc_ctx *x, radm_compressed *out, radm_error *err)
+{
+    const uint32_t m = x->m;
+    if (isinf(x->thr)) return RADM_OK;
+    uint64_t nnz = 0;
+    out->row_start = malloc(((size_t)m + 1) * sizeof *out->row_start);
+    if (!out->row_start) return FAIL(err, RADM_ERROR_OUT_OF_MEMORY, "no memory");
+    for (uint32_t rr = 0; rr < m; rr++) {
+        out->row_start[rr] = (uint32_t)nnz;
+        for (uint32_t col = 0; col < m; col++) {
+            float tv[3], dense[3], sparse[3];
+            read_entry(x, rr, col, tv, NULL);
+            nnz += (uint64_t)split_entry(x, tv, dense, sparse);
         }
     }
-    out->split = x.split;
-    out->threshold = out->nnz ? x.thr : INFINITY;
-    out->decoder = x.rule;
-    out->encoder = x.encoder;
+    out->row_start[m] = (uint32_t)nnz;
+    if (nnz == 0) {
+        free(out->row_start);
+        out->row_start = NULL;
+        return RADM_OK;
+    }
+    out->nnz = (uint32_t)nnz;
+    out->col = malloc((size_t)nnz * sizeof *out->col);
+    out->value = malloc((size_t)nnz * x->channels * sizeof *out->value);
+    if (!out->col || !out->value)
+        return FAIL(err, RADM_ERROR_OUT_OF_MEMORY, "no memory for %u sparse entries", (uint32_t)nnz);
+    size_t k = 0;
+    for (uint32_t rr = 0; rr < m; rr++)
+        for (uint32_t col = 0; col < m; col++) {
+            float tv[3], dense[3], sparse[3];
+            read_entry(x, rr, col, tv, NULL);
+            if (!split_entry(x, tv, dense, sparse)) continue;
+            out->col[k] = col;
+            for (uint32_t c = 0; c < x->channels; c++) out->value[k * x->channels + c] = sparse[c];
+            k++;
+        }
+    return RADM_OK;
+}
+
+/* ---- the whole compression ---------------------------------------------- */
+
+static radm_result compress_main(const float *const *T, uint32_t m, uint32_t channels,
+                                 const uint32_t *perm, const radm_compress_options *options,
+                                 radm_compressed *out, radm_error *err, enc_ctx *x)
+{
+    double t0 = now_seconds();
+    if (!out) return FAIL(err, RADM_ERROR_INVALID_ARGUMENT, "no output");
+    memset(out, 0, sizeof *out);
+    radm_compress_options opt;
+    radm_result r = check_arguments(T, m, channels, options, &opt, err);
+    if (r != RADM_OK) return r;
+    out->m = m;
+    out->channels = channels;
+    out->padded = (m + 3u) & ~3u;
+    if ((r = set_permutation(perm, m, out, err)) != RADM_OK) return r;
+
+    x->T = T; x->m = m; x->channels = channels; x->padded = out->padded; x->bw = out->padded / 4;
+    x->perm = out->perm; x->split = opt.split; x->encoder = opt.encoder; x->rule = opt.decoder;
+    if ((r = set_sender_weights(x, opt.sender_weight, err)) != RADM_OK) return r;
+
+    float thr_cand[6];
+    int n_thr = 0;
+    if ((r = threshold_candidates(x, opt.threshold, thr_cand, &n_thr, err)) != RADM_OK) return r;
+    if ((r = choose_settings(x, &opt, thr_cand, n_thr, err)) != RADM_OK) return r;
+
+    uint8_t *image = NULL;
+    r = encode_image(x, &opt, out, &image, err);
+    if (r == RADM_OK) r = cut_tiles(x, opt.tile_size, image, out, err);
+    free(image);
+    if (r == RADM_OK) r = build_sparse(x, out, err);
+    if (r != RADM_OK) return r;
+    out->split = x->split;
+    out->threshold = out->nnz ? x->thr : INFINITY;
+    out->decoder = x->rule;
+    out->encoder = x->encoder;
     out->seconds = now_seconds() - t0;
     return RADM_OK;
 }
@@ -658,9 +716,10 @@ radm_result radm_compress(const float *const *T, uint32_t m, uint32_t channels,
                           const uint32_t *perm, const radm_compress_options *options,
                           radm_compressed *out, radm_error *err)
 {
-    float *colw = NULL;
-    radm_result r = compress_main(T, m, channels, perm, options, out, err, &colw);
-    free(colw);
+    enc_ctx x;
+    memset(&x, 0, sizeof x);
+    radm_result r = compress_main(T, m, channels, perm, options, out, err, &x);
+    free(x.colw); /* every path: the context owns the sender weights */
     return r;
 }
 
