@@ -264,17 +264,22 @@ static void emitter_irradiance(const bk_job *j, const float p[3], const float n[
 }
 
 /* The indirect irradiance at a pixel's point with a near-field gather:
- * GATHER_RAYS cosine-distributed rays (the centres of a fixed 4 x 4 strata
+ * GATHER_RAYS cosine-distributed rays (the centres of a fixed 4 x 8 strata
  * pattern, the same at every pixel, so the image is smooth and
- * deterministic) out to a voxel. A ray that meets a surface at distance t
- * brings, with weight w = (1 - t / voxel)^2, that surface's radiosity
- * (emission + albedo x (its direct light + its patches' indirect light)),
- * and with 1 - w the patches' irradiance at the point, as do the rays that
- * meet nothing: the weight fades to 0 at a voxel, so no step shows where a
- * ray starts to reach a wall. So what is finer than a voxel (an engine's
- * fins, the inside of a groove, the gap under a banner) shades itself
- * instead of taking the voxel's light. */
-#define GATHER_RAYS 16
+ * deterministic) out to two voxels. A ray that meets a surface at distance t
+ * brings, with weight w, that surface's radiosity (emission + albedo x (its
+ * direct light + its patches' indirect light)), and with 1 - w the patches'
+ * irradiance at the point, as do the rays that meet nothing. w is 1 within a
+ * voxel (where the voxel model cannot see the surface apart from the point's
+ * own) and falls smoothly (smoothstep) to 0 at two voxels, so no step shows
+ * where a ray starts to reach a wall. So what is finer than a voxel (an
+ * engine's fins, the inside of a groove, the gap under a banner) shades
+ * itself instead of taking the voxel's light. */
+#define GATHER_U 4 /* strata in sin^2 of the angle from the normal */
+#define GATHER_V 8 /* strata in azimuth (4 left a step at a box's edge in the
+                      Cornell box's back wall: 0.18 of the mean where 8 give
+                      0.036, the same as 8 x 8) */
+#define GATHER_RAYS (GATHER_U * GATHER_V)
 
 static void gathered_indirect(const bk_job *j, const rt_hit *h, float out[3])
 {
@@ -288,10 +293,11 @@ static void gathered_indirect(const bk_job *j, const rt_hit *h, float out[3])
     float t[3], bt[3], o[3];
     rt_onb(h->ng, t, bt);
     rt_offset(rt, h->p, h->ng, o);
-    const float reach = (float)j->asset->meta.voxel_size;
+    const double h_vox = j->asset->meta.voxel_size;
+    const float reach = (float)(2.0 * h_vox);
     double acc[3] = {0, 0, 0};
     for (int k = 0; k < GATHER_RAYS; k++) {
-        double u1 = ((k & 3) + 0.5) / 4.0, u2 = ((k >> 2) + 0.5) / 4.0;
+        double u1 = ((k % GATHER_U) + 0.5) / GATHER_U, u2 = ((k / GATHER_U) + 0.5) / GATHER_V;
         double r = sqrt(u1), ph = 6.283185307179586 * u2;
         float lx = (float)(r * cos(ph)), ly = (float)(r * sin(ph)), lz = (float)sqrt(fmax(0.0, 1.0 - u1));
         float d[3];
@@ -302,8 +308,9 @@ static void gathered_indirect(const bk_job *j, const rt_hit *h, float out[3])
             continue;
         }
         float dd[3] = {g.p[0] - o[0], g.p[1] - o[1], g.p[2] - o[2]};
-        double w = 1.0 - sqrt((double)rt_dot(dd, dd)) / reach;
-        w = w < 0 ? 0 : w * w;
+        double sf = sqrt((double)rt_dot(dd, dd)) / h_vox - 1.0;
+        sf = sf < 0 ? 0 : sf > 1 ? 1 : sf;
+        double w = 1.0 - sf * sf * (3.0 - 2.0 * sf);
         float e[3], alb[3], irr[3], ea[3] = {0, 0, 0}, ind[3];
         rt_emission_seen(rt, &g, d, e);
         radm_scene_albedo_at(rt->s, g.tri, g.b1, g.b2, alb);
