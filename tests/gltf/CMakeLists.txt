@@ -97,6 +97,12 @@ if(TARGET radm_tool)
                        -P ${CMAKE_CURRENT_SOURCE_DIR}/info_rejects.cmake)
       set_tests_properties(gltf_info_rejects_${tname} PROPERTIES LABELS gltf SKIP_RETURN_CODE 77)
     endforeach()
+    # glTF 1.0 (assimp-testmodels' glTF folder): one line that says so.
+    add_test(NAME gltf_info_rejects_gltf1
+             COMMAND ${REQUIRE} ${REQUIRE_ASSIMP} -- ${CMAKE_COMMAND} -DRADM=$<TARGET_FILE:radm_tool>
+                     -DFILE=/usr/share/assimp/models/glTF/TwoBoxes/TwoBoxes.gltf "-DWANT=this is glTF 1.0"
+                     -P ${CMAKE_CURRENT_SOURCE_DIR}/info_rejects.cmake)
+    set_tests_properties(gltf_info_rejects_gltf1 PROPERTIES LABELS gltf SKIP_RETURN_CODE 77)
     add_test(NAME gltf_info_box_json
              COMMAND ${REQUIRE} ${REQUIRE_ASSIMP} -- ${CMAKE_COMMAND} -DRADM=$<TARGET_FILE:radm_tool>
                      -DFILE=${ASSIMP_GLTF}/BoxTextured-glTF-Binary/BoxTextured.glb

@@ -1,4 +1,5 @@
-# `radm info FILE` must exit 1 with one line on stderr naming the file.
+# `radm info FILE` must exit 1 with one line on stderr naming the file
+# (and containing WANT when given).
 execute_process(COMMAND ${RADM} info ${FILE} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
 if(NOT rc EQUAL 1)
   message(FATAL_ERROR "radm info ${FILE}: exit ${rc}, want 1\nstdout: ${out}\nstderr: ${err}")
@@ -11,4 +12,10 @@ string(STRIP "${err}" line)
 string(FIND "${line}" "\n" nl)
 if(NOT nl EQUAL -1)
   message(FATAL_ERROR "radm info ${FILE}: more than one line on stderr: ${err}")
+endif()
+if(DEFINED WANT)
+  string(FIND "${err}" "${WANT}" wat)
+  if(wat LESS 0)
+    message(FATAL_ERROR "radm info ${FILE}: the message does not say \"${WANT}\": ${err}")
+  endif()
 endif()

@@ -253,8 +253,22 @@ struct Checker {
             }
     }
 
+    /* glTF 1.0 (version "1.x", or a number in files older than that) has
+     * another schema throughout: one clear line instead of its first clash. */
+    bool gltf1(const json &j)
+    {
+        if (!j.contains("asset") || !j["asset"].is_object() || !j["asset"].contains("version")) return false;
+        const json &v = j["asset"]["version"];
+        if (v.is_number()) return v.get<double>() < 2.0;
+        return v.is_string() && !v.get<std::string>().empty() && v.get<std::string>()[0] == '1';
+    }
+
     void run(const json &j)
     {
+        if (gltf1(j)) {
+            report("/asset/version", "this is glTF 1.0; radm reads glTF 2.0 (convert the file first)");
+            return;
+        }
         if (object(j, "", "asset", true)) string(j["asset"], "/asset", "version", true);
         integer(j, "", "scene", false, 0);
         for (const char *k : {"extensionsUsed", "extensionsRequired"})
