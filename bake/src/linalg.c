@@ -7,6 +7,7 @@
 #include "radm/linalg.h"
 
 #include <cblas.h>
+#include <math.h>
 #include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
@@ -212,3 +213,173 @@ static void getrs_block(void *p, uint32_t b)
 
 RADM_SOLVE_IMPL(radm_la_ssolve, float, sgetrf_, 0)
 RADM_SOLVE_IMPL(radm_la_dsolve, double, dgetrf_, 1)
+
+/* ---- the inverse of a symmetric positive definite matrix ------------------
+ *
+ * Three blocked passes over fixed RADM_LA_BLOCK tiles, each tile operation a
+ * single-threaded BLAS call (or the small serial kernels below), tiles spread
+ * over the pthreads, so the bytes do not depend on the thread count:
+ *   1. Cholesky A = L L^T, left-looking by tile column (the tile's update by
+ *      all the columns left of it is one GEMM);
+ *   2. X = L^-1 in place, tile columns right to left (LAPACK's trtri order:
+ *      a panel is -X_trail L_panel L_JJ^-1, using the already inverted tiles);
+ *   3. A^-1 = X^T X in place, tile rows top to bottom (a row of the result
+ *      needs only the rows of X below it, still untouched).
+ * N^3 flops in all (1/3 each), against 8/3 N^3 for LU and N right-hand
+ * sides, and no second n x n matrix. Row-major lower triangle throughout;
+ * the upper triangle is zeroed after pass 1 and mirrored at the end. */
+
+typedef struct spd_ctx {
+    float *A;
+    uint32_t n, nb, tile; /* the tile column (pass 1, 2) or tile row (pass 3) being done */
+    float *panel;       /* n x RADM_LA_BLOCK scratch (pass 2), RADM_LA_BLOCK x n (pass 3) */
+} spd_ctx;
+
+static uint32_t tile_rows(uint32_t n, uint32_t t)
+{
+    uint32_t r0 = t * RADM_LA_BLOCK;
+    return n - r0 < RADM_LA_BLOCK ? n - r0 : RADM_LA_BLOCK;
+}
+
+/* Serial Cholesky of one diagonal tile (lower, row-major, lda), float64
+ * sums. Returns the first row whose pivot is not positive, or -1. */
+static int tile_potrf(float *a, uint32_t m, uint32_t lda)
+{
+    for (uint32_t j = 0; j < m; j++) {
+        float *rj = a + (size_t)j * lda;
+        double d = rj[j];
+        for (uint32_t k = 0; k < j; k++) d -= (double)rj[k] * rj[k];
+        if (!(d > 0.0)) return (int)j;
+        double ljj = sqrt(d);
+        rj[j] = (float)ljj;
+        for (uint32_t i = j + 1; i < m; i++) {
+            float *ri = a + (size_t)i * lda;
+            double s = ri[j];
+            for (uint32_t k = 0; k < j; k++) s -= (double)ri[k] * rj[k];
+            ri[j] = (float)(s / ljj);
+        }
+    }
+    return -1;
+}
+
+/* Serial inverse of one lower triangular tile in place, float64 sums. */
+static void tile_trtri(float *a, uint32_t m, uint32_t lda, double *col)
+{
+    for (uint32_t j = 0; j < m; j++) {
+        /* column j of X: X_jj = 1 / L_jj, X_ij = -(sum_{k=j}^{i-1} L_ik X_kj) / L_ii */
+        col[j] = 1.0 / a[(size_t)j * lda + j];
+        for (uint32_t i = j + 1; i < m; i++) {
+            const float *ri = a + (size_t)i * lda;
+            double s = 0.0;
+            for (uint32_t k = j; k < i; k++) s += (double)ri[k] * col[k];
+            col[i] = -s / ri[i];
+        }
+        for (uint32_t i = j; i < m; i++) a[(size_t)i * lda + j] = (float)col[i];
+    }
+}
+
+/* Pass 1, tile (ti, tj) below the diagonal: A_IJ -= A_I,<tj A_J,<tj^T, then
+ * A_IJ = A_IJ L_JJ^-T. */
+static void spd_panel_potrf(void *p, uint32_t t)
+{
+    spd_ctx *g = p;
+    uint32_t ti = g->tile + 1 + t, n = g->n, tj = g->tile;
+    uint32_t mi = tile_rows(n, ti), mj = tile_rows(n, tj), k = tj * RADM_LA_BLOCK;
+    float *aij = g->A + (size_t)ti * RADM_LA_BLOCK * n + (size_t)tj * RADM_LA_BLOCK;
+    const float *ljj = g->A + (size_t)tj * RADM_LA_BLOCK * n + (size_t)tj * RADM_LA_BLOCK;
+    if (k)
+        cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasTrans, (int)mi, (int)mj, (int)k, -1.0f,
+                    g->A + (size_t)ti * RADM_LA_BLOCK * n, (int)n, g->A + (size_t)tj * RADM_LA_BLOCK * n,
+                    (int)n, 1.0f, aij, (int)n);
+    cblas_strsm(CblasRowMajor, CblasRight, CblasLower, CblasTrans, CblasNonUnit, (int)mi, (int)mj, 1.0f,
+                ljj, (int)n, aij, (int)n);
+}
+
+/* Pass 2, tile row ti below tj: panel_I = -(X_I,tj+1..ti L_J+1..ti,tj) L_JJ^-1
+ * into the scratch (the original panel is still read by the other rows). */
+static void spd_panel_trtri(void *p, uint32_t t)
+{
+    spd_ctx *g = p;
+    uint32_t ti = g->tile + 1 + t, n = g->n, tj = g->tile;
+    uint32_t mi = tile_rows(n, ti), mj = tile_rows(n, tj);
+    uint32_t k0 = (tj + 1) * RADM_LA_BLOCK, k = ti * RADM_LA_BLOCK + mi - k0;
+    float *out = g->panel + (size_t)(ti * RADM_LA_BLOCK) * RADM_LA_BLOCK;
+    cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, (int)mi, (int)mj, (int)k, -1.0f,
+                g->A + (size_t)ti * RADM_LA_BLOCK * n + k0, (int)n,
+                g->A + (size_t)k0 * n + (size_t)tj * RADM_LA_BLOCK, (int)n, 0.0f, out, RADM_LA_BLOCK);
+    cblas_strsm(CblasRowMajor, CblasRight, CblasLower, CblasNoTrans, CblasNonUnit, (int)mi, (int)mj, 1.0f,
+                g->A + (size_t)tj * RADM_LA_BLOCK * n + (size_t)tj * RADM_LA_BLOCK, (int)n, out, RADM_LA_BLOCK);
+}
+
+/* Pass 3, tile (ti, tj <= ti) of X^T X: sum over the rows K >= ti of
+ * X_KI^T X_KJ, into the row scratch. */
+static void spd_row_lauum(void *p, uint32_t tj)
+{
+    spd_ctx *g = p;
+    uint32_t ti = g->tile, n = g->n;
+    uint32_t mi = tile_rows(n, ti), mj = tile_rows(n, tj), r0 = ti * RADM_LA_BLOCK;
+    cblas_sgemm(CblasRowMajor, CblasTrans, CblasNoTrans, (int)mi, (int)mj, (int)(n - r0), 1.0f,
+                g->A + (size_t)r0 * n + r0, (int)n, g->A + (size_t)r0 * n + (size_t)tj * RADM_LA_BLOCK, (int)n,
+                0.0f, g->panel + (size_t)tj * RADM_LA_BLOCK, (int)n);
+}
+
+radm_result radm_la_sinverse_spd(uint32_t n, float *A, int threads, uint32_t *bad_row, radm_error *err)
+{
+    if (bad_row) *bad_row = UINT32_MAX;
+    if (!n) return RADM_OK;
+    uint32_t nb = (n + RADM_LA_BLOCK - 1) / RADM_LA_BLOCK;
+    size_t scratch = (size_t)n * RADM_LA_BLOCK;
+    float *panel = malloc(sizeof(float) * scratch);
+    double *col = malloc(sizeof(double) * RADM_LA_BLOCK);
+    if (!panel || !col) {
+        free(panel);
+        free(col);
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "linalg", UINT64_MAX,
+                              "scratch for a %u x %u inverse", n, n);
+    }
+    openblas_set_num_threads(1);
+    spd_ctx g = {A, n, nb, 0, panel};
+    /* 1. Cholesky */
+    for (uint32_t tj = 0; tj < nb; tj++) {
+        uint32_t mj = tile_rows(n, tj), r0 = tj * RADM_LA_BLOCK;
+        float *ajj = A + (size_t)r0 * n + r0;
+        if (r0)
+            cblas_ssyrk(CblasRowMajor, CblasLower, CblasNoTrans, (int)mj, (int)r0, -1.0f, A + (size_t)r0 * n,
+                        (int)n, 1.0f, ajj, (int)n);
+        int bad = tile_potrf(ajj, mj, n);
+        if (bad >= 0) {
+            free(panel);
+            free(col);
+            if (bad_row) *bad_row = r0 + (uint32_t)bad;
+            return radm_error_set(err, RADM_ERROR_INCONSISTENT, "", "linalg", UINT64_MAX,
+                                  "the matrix is not positive definite (pivot %u of %u)", r0 + (uint32_t)bad, n);
+        }
+        g.tile = tj;
+        if (tj + 1 < nb) la_run(spd_panel_potrf, &g, nb - tj - 1, threads);
+    }
+    for (uint32_t i = 0; i < n; i++) memset(A + (size_t)i * n + i + 1, 0, sizeof(float) * (n - i - 1));
+    /* 2. X = L^-1 */
+    for (uint32_t tj = nb; tj-- > 0;) {
+        uint32_t mj = tile_rows(n, tj), r0 = tj * RADM_LA_BLOCK;
+        if (tj + 1 < nb) {
+            g.tile = tj;
+            la_run(spd_panel_trtri, &g, nb - tj - 1, threads);
+            for (uint32_t i = r0 + mj; i < n; i++)
+                memcpy(A + (size_t)i * n + r0, panel + (size_t)i * RADM_LA_BLOCK, sizeof(float) * mj);
+        }
+        tile_trtri(A + (size_t)r0 * n + r0, mj, n, col);
+    }
+    /* 3. A^-1 = X^T X */
+    for (uint32_t ti = 0; ti < nb; ti++) {
+        uint32_t mi = tile_rows(n, ti), r0 = ti * RADM_LA_BLOCK;
+        g.tile = ti;
+        la_run(spd_row_lauum, &g, ti + 1, threads);
+        for (uint32_t i = 0; i < mi; i++)
+            memcpy(A + (size_t)(r0 + i) * n, panel + (size_t)i * n, sizeof(float) * (r0 + i + 1));
+    }
+    for (uint32_t i = 0; i < n; i++)
+        for (uint32_t j = i + 1; j < n; j++) A[(size_t)i * n + j] = A[(size_t)j * n + i];
+    free(panel);
+    free(col);
+    return RADM_OK;
+}

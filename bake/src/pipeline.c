@@ -16,11 +16,6 @@ static int is_emitter(const radm_bake_patch *p)
     return p->emission[0] > 0 || p->emission[1] > 0 || p->emission[2] > 0;
 }
 
-static int reflects(const radm_bake_patch *p)
-{
-    return p->albedo[0] > 0 || p->albedo[1] > 0 || p->albedo[2] > 0;
-}
-
 void radm_pipeline_scene_lights(const radm_scene *scene, radm_light *lights)
 {
     for (uint32_t i = 0; i < scene->light_count; i++) {
@@ -268,36 +263,17 @@ radm_result radm_pipeline_run(const radm_scene *scene, const radm_pipeline_optio
         goto done;
     }
 
-    /* ---- which patches take part ------------------------------------------ */
+    /* ---- which patches take part: the transfer's (radm_transfer_select) -- */
     double t0 = radm_bake_clock();
-    for (uint32_t i = 0; i < n; i++) {
-        const radm_bake_patch *p = &set->patches[i];
-        if (!reflects(p) && !is_emitter(p)) continue;
-        const float *row = F + (size_t)i * n;
-        int sees = 0;
-        for (uint32_t j = 0; j < n && !sees; j++) sees = row[j] > 0;
-        if (!sees) continue;
-        in_matrix[i] = 1;
-        sub[m++] = i;
+    m = tr->m;
+    for (uint32_t a = 0; a < m; a++) {
+        sub[a] = tr->index[a];
+        in_matrix[sub[a]] = 1;
     }
     r->m = m;
-    if (m == n) {
-        for (uint32_t c = 0; c < r->channels; c++) Tsub[c] = tr->T[c];
-    } else if (m > 0) {
-        for (uint32_t c = 0; c < r->channels; c++) {
-            Tsub[c] = malloc((size_t)m * m * sizeof(float));
-            if (!Tsub[c]) {
-                rc = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, NULL, "bake", UINT64_MAX,
-                                    "out of memory for the %u x %u matrix", m, m);
-                goto done;
-            }
-            for (uint32_t a = 0; a < m; a++)
-                for (uint32_t b = 0; b < m; b++)
-                    Tsub[c][(size_t)a * m + b] = tr->T[c][(size_t)sub[a] * n + sub[b]];
-        }
-    }
-    /* The irradiance form (in place: Tsub is T itself when every patch takes
-     * part, and turned back at the end for the callers that read T). */
+    for (uint32_t c = 0; c < r->channels; c++) Tsub[c] = tr->T[c];
+    /* The irradiance form (in place in T, turned back at the end for the
+     * callers that read T). */
     if (m > 0) {
         irradiance_form(Tsub, m, r->channels, sub, set, F, n, 0);
         g_form = 1;
@@ -566,9 +542,7 @@ radm_result radm_pipeline_run(const radm_scene *scene, const radm_pipeline_optio
 
 done:
     radm_runtime_destroy(rt);
-    if (g_form && m == n) irradiance_form(Tsub, m, r->channels, sub, set, F, n, 1);
-    if (m != n)
-        for (uint32_t c = 0; c < 3; c++) free(Tsub[c]);
+    if (g_form) irradiance_form(Tsub, m, r->channels, sub, set, F, n, 1);
     free(in_matrix);
     free(sub);
     free(bref);

@@ -86,6 +86,109 @@ static radm_result channel_f32(const float *F, const float *K, const radm_patch_
     return RADM_OK;
 }
 
+/* Below this albedo a patch reflects nothing in the channel for the
+ * symmetric solve (its row of T is 0, its column comes from the product
+ * below): 1e-6 of the light it receives, far under float32's T. */
+#define RADM_TRANSFER_RHO_MIN 1e-6f
+
+/* Infinite bounces through the symmetric form, in T itself. With
+ * v = patch areas, Kh = V^1/2 F V^-1/2 (symmetric by reciprocity, made
+ * exact) and P = diag(albedo) over the reflecting patches R,
+ *   S = P^1/2 Kh P^1/2,  Z = (I - S)^-1 (positive definite: one Cholesky),
+ *   T_RR = C ((I - S)^-1 S) C^-1,  C = V^-1/2 P^1/2,
+ * whose off-diagonal is Z's and whose diagonal is sum_k Z_ik S_ki (no
+ * cancellation against the identity). The rows of the patches outside R
+ * are 0; their columns are (I + T) M: T_Rj = rho F_Rj + T_RR P F_Rj.
+ * N^3 flops against 8/3 N^3 for the LU with N right-hand sides, and no
+ * work matrix. Returns RADM_ERROR_UNSUPPORTED (nothing computed) when too
+ * many patches are outside R for the product to be cheap. */
+static radm_result channel_inf_sym(const float *F, const radm_patch_set *set, const uint32_t *index, uint32_t m,
+                                   int c, float *T, int threads, radm_error *err)
+{
+    uint32_t n = set->count, r = 0, z = 0;
+    /* sub, zs: patch indices (into F) of R and of the rest; ms, mz: their matrix rows */
+    uint32_t *sub = malloc(sizeof *sub * m), *zs = malloc(sizeof *zs * m);
+    uint32_t *ms = malloc(sizeof *ms * m), *mz = malloc(sizeof *mz * m);
+    float *sq = malloc(sizeof *sq * m); /* sqrt(albedo) over R */
+    float *sv = malloc(sizeof *sv * m); /* sqrt(area) over R */
+    if (!sub || !zs || !ms || !mz || !sq || !sv) {
+        free(sub), free(zs), free(ms), free(mz), free(sq), free(sv);
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "transfer", UINT64_MAX, "index for %u patches", m);
+    }
+    for (uint32_t a = 0; a < m; a++) {
+        uint32_t i = index[a];
+        if (set->patches[i].albedo[c] > RADM_TRANSFER_RHO_MIN) ms[r] = a, sub[r++] = i;
+        else mz[z] = a, zs[z++] = i;
+    }
+    if (z > m / 4) {
+        free(ms), free(mz);
+        free(sub), free(zs), free(sq), free(sv);
+        return RADM_ERROR_UNSUPPORTED;
+    }
+    for (uint32_t a = 0; a < r; a++) {
+        sq[a] = sqrtf(set->patches[sub[a]].albedo[c]);
+        sv[a] = (float)sqrt(vox_area(set, sub[a]));
+    }
+    /* S_ab = sqrt(rho_a rho_b) Kh_ab; Kh_ab = (v_a F_ab + v_b F_ba) / (2 sqrt(v_a v_b)) */
+#define KH(a, b) ((double)(sv[a] * sv[a]) * F[(size_t)sub[a] * n + sub[b]] +                    \
+                  (double)(sv[b] * sv[b]) * F[(size_t)sub[b] * n + sub[a]]) /                   \
+                     (2.0 * (double)sv[a] * (double)sv[b])
+    for (uint32_t a = 0; a < r; a++)
+        for (uint32_t b = 0; b <= a; b++) {
+            double sab = (double)sq[a] * sq[b] * (KH(a, b));
+            T[(size_t)a * r + b] = (float)((a == b ? 1.0 : 0.0) - sab);
+        }
+    uint32_t bad = UINT32_MAX;
+    radm_result rc = radm_la_sinverse_spd(r, T, threads, &bad, err);
+    if (rc == RADM_ERROR_INCONSISTENT && bad < r)
+        rc = radm_error_set(err, RADM_ERROR_INCONSISTENT, "", "transfer", UINT64_MAX,
+                            "channel %d: I - albedo F is singular near patch %u (the bounces do not "
+                            "converge: albedo 1 in a closed room?)", c, sub[bad]);
+    if (rc) {
+        free(sub), free(zs), free(ms), free(mz), free(sq), free(sv);
+        return rc;
+    }
+    /* diagonal of (I - S)^-1 S, then T = C Y C^-1 */
+    for (uint32_t a = 0; a < r; a++) {
+        const float *za = T + (size_t)a * r;
+        double d = 0.0;
+        for (uint32_t k = 0; k < r; k++) d += (double)za[k] * sq[k] * sq[a] * (KH(k, a));
+        T[(size_t)a * r + a] = (float)d;
+    }
+#undef KH
+    for (uint32_t a = 0; a < r; a++) {
+        float *ta = T + (size_t)a * r;
+        for (uint32_t b = 0; b < r; b++) ta[b] *= (sq[a] * sv[b]) / (sv[a] * sq[b]);
+    }
+    /* columns of the patches outside R: B = P_R F_RZ, T_RZ = B + T_RR B */
+    float *Bz = NULL, *Tz = NULL;
+    if (z && r) {
+        Bz = malloc(sizeof(float) * (size_t)r * z);
+        Tz = malloc(sizeof(float) * (size_t)r * z);
+        if (!Bz || !Tz) {
+            free(Bz), free(Tz), free(sub), free(zs), free(ms), free(mz), free(sq), free(sv);
+            return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "transfer", UINT64_MAX,
+                                  "%u x %u columns of non-reflecting patches", r, z);
+        }
+        for (uint32_t a = 0; a < r; a++)
+            for (uint32_t q = 0; q < z; q++)
+                Bz[(size_t)a * z + q] = set->patches[sub[a]].albedo[c] * F[(size_t)sub[a] * n + zs[q]];
+        radm_la_sgemm_nk(r, z, T, Bz, Tz, threads);
+        for (size_t k = 0; k < (size_t)r * z; k++) Tz[k] += Bz[k];
+    }
+    /* spread the r x r block over m x m (back to front: every entry moves to
+     * an offset at or after its own), then the zero rows and R x Z columns */
+    if (z) {
+        for (uint32_t a = r; a-- > 0;)
+            for (uint32_t b = r; b-- > 0;) T[(size_t)ms[a] * m + ms[b]] = T[(size_t)a * r + b];
+        for (uint32_t q = 0; q < z; q++) memset(T + (size_t)mz[q] * m, 0, sizeof(float) * m);
+        for (uint32_t a = 0; a < r; a++)
+            for (uint32_t q = 0; q < z; q++) T[(size_t)ms[a] * m + mz[q]] = Tz ? Tz[(size_t)a * z + q] : 0.0f;
+    }
+    free(Bz), free(Tz), free(sub), free(zs), free(ms), free(mz), free(sq), free(sv);
+    return RADM_OK;
+}
+
 static radm_result channel_f64(const float *F, const radm_patch_set *set, int c, int bounces,
                                float *T, double *W1, double *W2, double *W3, int threads,
                                radm_error *err)
@@ -211,7 +314,118 @@ radm_result radm_transfer_analyse(const float *F, const radm_patch_set *set, int
     *truncation = asum > 0 ? tsum / asum : 0.0;
     free(X);
     free(Y);
+    /* An infinite series that does not converge (albedo 1 in a closed room)
+     * leaves float32 rounding as the only thing keeping I - M invertible:
+     * refused rather than returned as huge numbers. */
+    if (bounces == RADM_BOUNCES_INF && rmax > 1.0 - 1e-5)
+        return radm_error_set(err, RADM_ERROR_INCONSISTENT, "", "transfer", UINT64_MAX,
+                              "the bounces do not converge: spectral radius %.6f (albedo 1 in a closed "
+                              "room?); lower the albedos or bake a finite --bounces", rmax);
     return RADM_OK;
+}
+
+/* Which patches exchange light: they reflect (albedo > 0 in a channel) or
+ * emit, and see some surface (a non-zero row of F; by reciprocity the
+ * column is then non-zero too). The rest have rows and columns of T that
+ * are exactly 0 or never met by a non-zero D, so T is computed without
+ * them: index[a] is the patch of matrix row a. */
+static int patch_emits(const radm_bake_patch *p)
+{
+    return p->emission[0] > 0 || p->emission[1] > 0 || p->emission[2] > 0;
+}
+
+static int patch_reflects(const radm_bake_patch *p)
+{
+    return p->albedo[0] > 0 || p->albedo[1] > 0 || p->albedo[2] > 0;
+}
+
+uint32_t radm_transfer_select(const float *F, const radm_patch_set *set, uint32_t *index)
+{
+    uint32_t n = set->count, m = 0;
+    for (uint32_t i = 0; i < n; i++) {
+        const radm_bake_patch *p = &set->patches[i];
+        if (!patch_reflects(p) && !patch_emits(p)) continue;
+        const float *row = F + (size_t)i * n;
+        int sees = 0;
+        for (uint32_t j = 0; j < n && !sees; j++) sees = row[j] > 0;
+        if (sees) index[m++] = i;
+    }
+    return m;
+}
+
+/* The LU, Horner and float64 paths on the matrix patches alone: F and the
+ * patch list compacted (when some patches are left out) for the channels
+ * not done yet. */
+static radm_result dense_channels(const float *F0, const radm_patch_set *set0, const uint32_t *index, uint32_t m,
+                                  const radm_transfer_options *op, int nc, int done[3], float *const *T,
+                                  radm_error *err)
+{
+    radm_transfer_options o = *op;
+    uint32_t n0 = set0->count, n = m;
+    size_t nn = (size_t)n * n;
+    const float *F = F0;
+    radm_patch_set cs = *set0;
+    float *Fs = NULL;
+    if (m < n0) {
+        Fs = malloc(nn * sizeof(float));
+        cs.patches = malloc(sizeof *cs.patches * (m ? m : 1));
+        if (!Fs || !cs.patches) {
+            free(Fs);
+            free(cs.patches);
+            return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "transfer", UINT64_MAX,
+                                  "the %u x %u matrix of the patches that exchange light", m, m);
+        }
+        for (uint32_t a = 0; a < m; a++) {
+            cs.patches[a] = set0->patches[index[a]];
+            for (uint32_t b = 0; b < m; b++) Fs[(size_t)a * m + b] = F0[(size_t)index[a] * n0 + index[b]];
+        }
+        cs.count = m;
+        F = Fs;
+    }
+    const radm_patch_set *set = &cs;
+    radm_result r = RADM_OK;
+    if (o.precision == RADM_PRECISION_FLOAT64) {
+        double *W1 = malloc(nn * sizeof(double)), *W2 = malloc(nn * sizeof(double)),
+               *W3 = malloc(nn * sizeof(double));
+        if (!W1 || !W2 || !W3) r = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "transfer", UINT64_MAX,
+                                                  "float64 work matrices for %u patches", n);
+        for (int c = 0; c < nc && !r; c++) {
+            if (done[c]) continue;
+            r = channel_f64(F, set, c, o.bounces, T[c], W1, W2, W3, o.threads, err);
+            if (o.progress) o.progress(o.progress_user, (double)(c + 1) / nc);
+        }
+        free(W1);
+        free(W2);
+        free(W3);
+    } else {
+        int areas_ok = 1;
+        for (uint32_t i = 0; i < n; i++)
+            if (!(set->patches[i].area > 0)) areas_ok = 0;
+        float *W1 = malloc(nn * sizeof(float)), *W2 = malloc(nn * sizeof(float)), *K = NULL;
+        if (!W1 || !W2) r = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "transfer", UINT64_MAX,
+                                           "work matrices for %u patches", n);
+        if (!r && o.bounces >= 2 && areas_ok) {
+            K = malloc(nn * sizeof(float));
+            if (K) /* K = A F, made exactly symmetric */
+                for (uint32_t i = 0; i < n; i++)
+                    for (uint32_t j = 0; j <= i; j++) {
+                        float v = (float)(0.5 * (vox_area(set, i) * F[(size_t)i * n + j] +
+                                                 vox_area(set, j) * F[(size_t)j * n + i]));
+                        K[(size_t)i * n + j] = K[(size_t)j * n + i] = v;
+                    }
+        }
+        for (int c = 0; c < nc && !r; c++) {
+            if (done[c]) continue;
+            r = channel_f32(F, K, set, c, o.bounces, T[c], W1, W2, o.threads, err);
+            if (o.progress) o.progress(o.progress_user, (double)(c + 1) / nc);
+        }
+        free(K);
+        free(W1);
+        free(W2);
+    }
+    free(Fs);
+    if (cs.patches != set0->patches) free(cs.patches);
+    return r;
 }
 
 radm_result radm_transfer_compute(const float *F, const radm_patch_set *set,
@@ -231,53 +445,37 @@ radm_result radm_transfer_compute(const float *F, const radm_patch_set *set,
     out->channels = nc;
     out->bounces = o.bounces;
     if (!n) return RADM_OK;
-    size_t nn = (size_t)n * n;
+    out->index = malloc(sizeof *out->index * n);
+    if (!out->index)
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "transfer", UINT64_MAX, "index of %u patches", n);
+    uint32_t m = out->m = radm_transfer_select(F, set, out->index);
+    size_t mm = (size_t)m * m;
     for (int c = 0; c < nc; c++) {
-        out->T[c] = malloc(nn * sizeof(float));
+        out->T[c] = malloc((mm ? mm : 1) * sizeof(float));
         if (!out->T[c]) {
             radm_transfer_free(out);
             return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "transfer", UINT64_MAX,
-                                  "T for %u patches", n);
+                                  "T for %u patches", m);
         }
     }
     radm_result r = RADM_OK;
-    if (o.precision == RADM_PRECISION_FLOAT64) {
-        double *W1 = malloc(nn * sizeof(double)), *W2 = malloc(nn * sizeof(double)),
-               *W3 = malloc(nn * sizeof(double));
-        if (!W1 || !W2 || !W3) r = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "transfer", UINT64_MAX,
-                                                  "float64 work matrices for %u patches", n);
-        for (int c = 0; c < nc && !r; c++) {
-            r = channel_f64(F, set, c, o.bounces, out->T[c], W1, W2, W3, o.threads, err);
+    int done[3] = {0, 0, 0}, left = nc;
+    int areas_ok = 1;
+    for (uint32_t a = 0; a < m; a++)
+        if (!(set->patches[out->index[a]].area > 0)) areas_ok = 0;
+    /* Infinite bounces in float32: the symmetric form in T itself, channel
+     * by channel; a channel it does not suit falls back to the LU. */
+    if (o.bounces == RADM_BOUNCES_INF && o.precision == RADM_PRECISION_FLOAT32 && areas_ok && !o.force_lu) {
+        for (int c = 0; c < nc && !r && m; c++) {
+            radm_result q = channel_inf_sym(F, set, out->index, m, c, out->T[c], o.threads, err);
+            if (q == RADM_ERROR_UNSUPPORTED) continue;
+            r = q;
+            done[c] = 1;
+            left--;
             if (o.progress) o.progress(o.progress_user, (double)(c + 1) / nc);
         }
-        free(W1);
-        free(W2);
-        free(W3);
-    } else {
-        float *W1 = malloc(nn * sizeof(float)), *W2 = malloc(nn * sizeof(float)), *K = NULL;
-        if (!W1 || !W2) r = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "transfer", UINT64_MAX,
-                                           "work matrices for %u patches", n);
-        int areas_ok = 1;
-        for (uint32_t i = 0; i < n; i++)
-            if (!(set->patches[i].area > 0)) areas_ok = 0;
-        if (!r && o.bounces >= 2 && areas_ok) {
-            K = malloc(nn * sizeof(float));
-            if (K) /* K = A F, made exactly symmetric */
-                for (uint32_t i = 0; i < n; i++)
-                    for (uint32_t j = 0; j <= i; j++) {
-                        float v = (float)(0.5 * (vox_area(set, i) * F[(size_t)i * n + j] +
-                                                 vox_area(set, j) * F[(size_t)j * n + i]));
-                        K[(size_t)i * n + j] = K[(size_t)j * n + i] = v;
-                    }
-        }
-        for (int c = 0; c < nc && !r; c++) {
-            r = channel_f32(F, K, set, c, o.bounces, out->T[c], W1, W2, o.threads, err);
-            if (o.progress) o.progress(o.progress_user, (double)(c + 1) / nc);
-        }
-        free(K);
-        free(W1);
-        free(W2);
     }
+    if (!r && left && m) r = dense_channels(F, set, out->index, m, &o, nc, done, out->T, err);
     if (!r && !o.no_analysis)
         r = radm_transfer_analyse(F, set, nc, o.bounces, o.threads, out->channel_radius, &out->spectral_radius,
                                   &out->truncation, &out->truncation_estimated,
@@ -287,25 +485,27 @@ radm_result radm_transfer_compute(const float *F, const radm_patch_set *set,
         return r;
     }
     for (int c = 0; c < nc; c++)
-        for (size_t k = 0; k < nn; k++)
+        for (size_t k = 0; k < mm; k++)
             if (!isfinite(out->T[c][k])) {
+                uint32_t i = out->index[k / m], j = out->index[k % m];
                 radm_transfer_free(out);
                 return radm_error_set(err, RADM_ERROR_NOT_FINITE, "", "transfer", UINT64_MAX,
-                                      "T channel %d entry (%zu, %zu) is not finite", c, k / n, k % n);
+                                      "T channel %d entry (%u, %u) is not finite", c, i, j);
             }
     return RADM_OK;
 }
 
 void radm_transfer_apply(const radm_transfer *t, const float *D, double *B)
 {
-    uint32_t n = t->n;
-    for (uint32_t i = 0; i < n; i++)
+    uint32_t n = t->n, m = t->m;
+    for (size_t k = 0; k < (size_t)n * 3; k++) B[k] = D[k];
+    for (uint32_t a = 0; a < m; a++)
         for (int c = 0; c < 3; c++) {
             const float *T = t->T[t->channels == 1 ? 0 : c];
-            const float *row = T + (size_t)i * n;
-            double acc = D[(size_t)i * 3 + c];
-            for (uint32_t j = 0; j < n; j++) acc += (double)row[j] * D[(size_t)j * 3 + c];
-            B[(size_t)i * 3 + c] = acc;
+            const float *row = T + (size_t)a * m;
+            double acc = 0.0;
+            for (uint32_t b = 0; b < m; b++) acc += (double)row[b] * D[(size_t)t->index[b] * 3 + c];
+            B[(size_t)t->index[a] * 3 + c] += acc;
         }
 }
 
@@ -325,5 +525,6 @@ void radm_transfer_free(radm_transfer *t)
 {
     if (!t) return;
     for (int c = 0; c < 3; c++) free(t->T[c]);
+    free(t->index);
     memset(t, 0, sizeof *t);
 }

@@ -136,11 +136,13 @@ static void test_series_precision(void)
     radm_bake_result a, b;
     CHECK(bake(s, 0.07, 3, RADM_PRECISION_FLOAT32, 2, &a));
     CHECK(bake(s, 0.07, 3, RADM_PRECISION_FLOAT64, 2, &b));
-    uint32_t n = a.patches.count;
+    uint32_t n = a.patches.count, m = a.transfer.m;
     CHECK_EQ_INT(a.transfer.channels, 3);
+    CHECK_EQ_INT(b.transfer.m, m);
+    CHECK(m > n / 3);
     double worst = 0, mx = 0;
     for (int c = 0; c < 3; c++)
-        for (size_t k = 0; k < (size_t)n * n; k++) {
+        for (size_t k = 0; k < (size_t)m * m; k++) {
             worst = fmax(worst, fabs((double)a.transfer.T[c][k] - b.transfer.T[c][k]));
             mx = fmax(mx, b.transfer.T[c][k]);
         }
@@ -260,8 +262,9 @@ static void test_black_scene(void)
     uint32_t n = r.patches.count;
     CHECK(n > 0);
     uint32_t nonzero = 0, notblack = 0;
-    for (size_t k = 0; k < (size_t)n * n; k++)
+    for (size_t k = 0; k < (size_t)r.transfer.m * r.transfer.m; k++)
         if (r.transfer.T[0][k] != 0.0f) nonzero++;
+    CHECK_EQ_INT(r.transfer.m, 0); /* nothing reflects or emits: no matrix */
     for (uint32_t i = 0; i < n; i++)
         if (!(r.patches.patches[i].flags & RADM_BAKE_PATCH_BLACK)) notblack++;
     CHECK_EQ_INT(nonzero, 0);
@@ -272,7 +275,7 @@ static void test_black_scene(void)
     radm_bake_result_free(&r);
     CHECK(bake(s, 0.2, RADM_BOUNCES_INF, RADM_PRECISION_FLOAT32, 2, &r));
     nonzero = 0;
-    for (size_t k = 0; k < (size_t)r.patches.count * r.patches.count; k++)
+    for (size_t k = 0; k < (size_t)r.transfer.m * r.transfer.m; k++)
         if (r.transfer.T[0][k] != 0.0f) nonzero++;
     CHECK_EQ_INT(nonzero, 0);
     radm_bake_result_free(&r);
@@ -293,8 +296,9 @@ static void test_single_patch_and_odd_n(void)
     CHECK(bake(s, 1.0, RADM_BOUNCES_INF, RADM_PRECISION_FLOAT32, 2, &r));
     CHECK_EQ_INT(r.patches.count, 6);
     uint32_t n1 = r.patches.count, nz = 0;
-    for (size_t k = 0; k < (size_t)n1 * n1; k++) nz += r.F[k] != 0.0f || r.transfer.T[0][k] != 0.0f;
+    for (size_t k = 0; k < (size_t)n1 * n1; k++) nz += r.F[k] != 0.0f;
     CHECK_EQ_INT(nz, 0);
+    CHECK_EQ_INT(r.transfer.m, 0); /* no face sees another: none exchanges light */
     for (uint32_t i = 0; i < n1; i++) {
         const radm_bake_patch *P = &r.patches.patches[i];
         CHECK_NEAR(P->emission[0], P->axis == 4 ? 4e-4 : 0.0, 1e-9);
@@ -319,7 +323,7 @@ static void test_single_patch_and_odd_n(void)
     CHECK(bake(s, 0.1, 3, RADM_PRECISION_FLOAT32, 1, &r));
     fprintf(stderr, "  odd scene N=%u\n", r.patches.count);
     CHECK(r.patches.count % 4 != 0);
-    CHECK(all_finite_f(r.transfer.T[0], (size_t)r.patches.count * r.patches.count));
+    CHECK(all_finite_f(r.transfer.T[0], (size_t)r.transfer.m * r.transfer.m));
     float *Df;
     double *D = emission_d(&r.patches, &Df), *B = malloc(sizeof(double) * 3 * r.patches.count),
            *Bref = malloc(sizeof(double) * 3 * r.patches.count);
@@ -346,8 +350,10 @@ static void test_threads_identical(void)
         size_t nn = (size_t)a.patches.count * a.patches.count;
         CHECK_EQ_INT(a.patches.count, b.patches.count);
         CHECK(memcmp(a.F, b.F, nn * sizeof(float)) == 0);
+        size_t mm = (size_t)a.transfer.m * a.transfer.m;
+        CHECK_EQ_INT(a.transfer.m, b.transfer.m);
         for (int c = 0; c < a.transfer.channels; c++)
-            CHECK_MSG(memcmp(a.transfer.T[c], b.transfer.T[c], nn * sizeof(float)) == 0,
+            CHECK_MSG(memcmp(a.transfer.T[c], b.transfer.T[c], mm * sizeof(float)) == 0,
                       "T channel %d differs between 1 and 2 threads (bounces %d)", c, bounces);
         CHECK_EQ_INT(a.transfer.spectral_radius == b.transfer.spectral_radius, 1);
         radm_bake_result_free(&a);
@@ -503,5 +509,125 @@ static void test_shared_slab_leak_bound(void)
     ts_free(s);
 }
 
+/* max |a - b| / max |b| over one channel's n x n matrix */
+static double mat_rel(const float *a, const float *b, size_t nn)
+{
+    double mx = 0, d = 0;
+    for (size_t k = 0; k < nn; k++) {
+        mx = fmax(mx, fabs((double)b[k]));
+        d = fmax(d, fabs((double)a[k] - (double)b[k]));
+    }
+    return mx > 0 ? d / mx : d;
+}
+
+/* Infinite bounces: the symmetric Cholesky form (the default) against the
+ * LU with N right-hand sides and the float64 LU, on the Cornell box over
+ * several 256-tiles (n not a multiple of 256), once as baked and once with
+ * patches that reflect nothing in one channel or in all (their T columns
+ * come from the product, their rows are 0). Then a stiff room at albedo
+ * 0.999 and the singular one (albedo 1, closed): a clear error. */
+static void test_inf_symmetric(void)
+{
+    radm_scene *s = ts_cornell(1e-3);
+    radm_bake_result r;
+    CHECK(bake(s, 0.05, RADM_BOUNCES_INF, RADM_PRECISION_FLOAT32, 2, &r));
+    uint32_t n = r.patches.count;
+    CHECK(r.transfer.m > 3 * 256 && r.transfer.m % 256 != 0);
+    for (int pass = 0; pass < 2; pass++) {
+        radm_patch_set set = r.patches;
+        set.patches = malloc(sizeof *set.patches * n);
+        memcpy(set.patches, r.patches.patches, sizeof *set.patches * n);
+        set.grey = 0;
+        uint32_t zeroed = 0;
+        for (uint32_t i = 0; pass && i < n; i++) {
+            if (i % 7 == 3) set.patches[i].albedo[1] = 0.0f, zeroed++;
+            if (i % 31 == 5) set.patches[i].albedo[0] = set.patches[i].albedo[1] = set.patches[i].albedo[2] = 0.0f;
+        }
+        radm_transfer sym, lu, t64;
+        radm_transfer_options o = {0};
+        o.bounces = RADM_BOUNCES_INF;
+        o.threads = 2;
+        o.no_analysis = 1;
+        o.force_rgb = 1;
+        radm_error err = {0};
+        CHECK_EQ_INT(radm_transfer_compute(r.F, &set, &o, &sym, &err), RADM_OK);
+        o.force_lu = 1;
+        CHECK_EQ_INT(radm_transfer_compute(r.F, &set, &o, &lu, &err), RADM_OK);
+        o.force_lu = 0;
+        o.precision = RADM_PRECISION_FLOAT64;
+        CHECK_EQ_INT(radm_transfer_compute(r.F, &set, &o, &t64, &err), RADM_OK);
+        for (int c = 0; c < 3; c++) {
+            size_t mm = (size_t)sym.m * sym.m;
+            double es = mat_rel(sym.T[c], t64.T[c], mm), el = mat_rel(lu.T[c], t64.T[c], mm);
+            fprintf(stderr, "  cornell N=%u %s channel %d: symmetric vs float64 %.2e, LU vs float64 %.2e\n", n,
+                    pass ? "(zeroed albedos)" : "", c, es, el);
+            CHECK(es < 2e-6);
+            /* the inverse rounds a few times more than the LU solve (1e-6 of max T,
+             * far below the 8-bit log step of 0.3%), and never by much more */
+            CHECK(es <= 8.0 * el + 1e-7);
+        }
+        if (pass) {
+            /* a patch that reflects nothing in green has a zero green row */
+            int zero_rows = 1, rows = 0;
+            for (uint32_t a = 0; a < sym.m; a++) {
+                if (sym.index[a] % 7 != 3) continue;
+                rows++;
+                for (uint32_t b = 0; b < sym.m; b++) zero_rows = zero_rows && sym.T[1][(size_t)a * sym.m + b] == 0.0f;
+            }
+            CHECK(zero_rows && rows > 50);
+            CHECK(zeroed > 100);
+        }
+        radm_transfer_free(&sym);
+        radm_transfer_free(&lu);
+        radm_transfer_free(&t64);
+        free(set.patches);
+    }
+    radm_bake_result_free(&r);
+    ts_free(s);
+
+    /* stiff and singular rooms */
+    for (int pass = 0; pass < 2; pass++) {
+        radm_scene *b = ts_new();
+        float a = pass ? 1.0f : 0.999f;
+        uint32_t w = ts_material(b, a, a, a, 0, 0, 0, 0);
+        uint32_t l = ts_material(b, a, a, a, 1.0f, 1.0f, 1.0f, 0);
+        double mn[3] = {0, 0, 0}, mx[3] = {1, 1, 1};
+        ts_box(b, mn, mx, w, 1);
+        double li[4][3] = {{0.4, 0.999, 0.4}, {0.6, 0.999, 0.4}, {0.6, 0.999, 0.6}, {0.4, 0.999, 0.6}};
+        double below[3] = {0.5, 0, 0.5};
+        ts_quad(b, li[0], li[1], li[2], li[3], l, below);
+        radm_bake_options bo = {0};
+        bo.voxel_size = 1.0 / 6.0;
+        bo.bounces = RADM_BOUNCES_INF;
+        bo.threads = 2;
+        radm_bake_result q;
+        radm_error err = {0};
+        radm_result rc = radm_bake_run(b, &bo, &q, &err);
+        if (!pass) {
+            CHECK_EQ_INT(rc, RADM_OK);
+            if (rc == RADM_OK) {
+                radm_transfer t64;
+                radm_transfer_options o = {0};
+                o.bounces = RADM_BOUNCES_INF;
+                o.precision = RADM_PRECISION_FLOAT64;
+                o.no_analysis = 1;
+                CHECK_EQ_INT(radm_transfer_compute(q.F, &q.patches, &o, &t64, &err), RADM_OK);
+                double e = mat_rel(q.transfer.T[0], t64.T[0], (size_t)q.transfer.m * q.transfer.m);
+                fprintf(stderr, "  closed room albedo 0.999 N=%u: symmetric vs float64 %.2e\n", q.patches.count, e);
+                CHECK(e < 1e-3);
+                radm_transfer_free(&t64);
+                radm_bake_result_free(&q);
+            }
+        } else {
+            fprintf(stderr, "  closed room albedo 1: %s: %s\n", radm_result_string(rc), err.message);
+            CHECK(rc != RADM_OK);
+            CHECK(strstr(err.message, "singular") != NULL || strstr(err.message, "converge") != NULL);
+            if (rc == RADM_OK) radm_bake_result_free(&q);
+        }
+        ts_free(b);
+    }
+}
+
 RADM_TESTS(test_stiff_box, test_progress_and_stages, test_series_precision, test_cornell_scales, test_sealed_rooms, test_shared_slab_leak_bound,
-           test_black_scene, test_single_patch_and_odd_n, test_threads_identical, test_memory_guard)
+           test_black_scene, test_single_patch_and_odd_n, test_threads_identical, test_memory_guard,
+           test_inf_symmetric)

@@ -124,7 +124,11 @@ def case_stiff(albedo):
     e = di["error"]
     check(e["exact_rel_rms"] < 0.02, "inf: exact_rel_rms %g >= 2%%" % e["exact_rel_rms"])
     check(e["exact_max_rel"] < 0.05, "inf: exact_max_rel %g >= 5%%" % e["exact_max_rel"])
-    check(e["uncompressed_exact_rel_rms"] < 1e-5, "inf: uncompressed_exact_rel_rms %g" % e["uncompressed_exact_rel_rms"])
+    # float32 rounding in the transfer grows with the condition number of
+    # I - M, 1 / (1 - a): 1e-7 of it (the symmetric inverse gives about half that)
+    bound = 1e-7 / (1 - a)
+    check(e["uncompressed_exact_rel_rms"] < bound, "inf: uncompressed_exact_rel_rms %g >= %g"
+          % (e["uncompressed_exact_rel_rms"], bound))
     check(di["patches"] == d3["patches"] and di["bytes"]["total"] <= 1.1 * d3["bytes"]["total"],
           "inf costs more bytes: %d vs %d" % (di["bytes"]["total"], d3["bytes"]["total"]))
     validate("binf.gltf")

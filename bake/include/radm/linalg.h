@@ -48,6 +48,13 @@ void radm_la_sgemm_nk(uint32_t n, uint32_t k, const float *A, const float *X, fl
 radm_result radm_la_ssolve(uint32_t n, float *A, uint32_t nrhs, float *B, int threads, radm_error *err);
 radm_result radm_la_dsolve(uint32_t n, double *A, uint32_t nrhs, double *B, int threads, radm_error *err);
 
+/* Overwrites the symmetric positive definite A (n x n; only its lower
+ * triangle is read) by its inverse, full and exactly symmetric: blocked
+ * Cholesky, triangular inverse and X^T X in place, N^3 flops and no second
+ * n x n matrix (scratch: n x 256 floats). RADM_ERROR_INCONSISTENT when A is
+ * not positive definite; *bad_row (may be NULL) is then the failing pivot. */
+radm_result radm_la_sinverse_spd(uint32_t n, float *A, int threads, uint32_t *bad_row, radm_error *err);
+
 #ifdef __cplusplus
 }
 #endif

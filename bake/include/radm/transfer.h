@@ -6,10 +6,17 @@
  * H_{k+1} = K + H_k M symmetric, so each of the n - 1 products needs only
  * its lower block triangle (radm_la_sgemm_sym: half a GEMM) and T costs
  * (n - 1) n^3 flops per channel instead of 2 (n - 1) n^3. For infinite bounces
- * T_c = (I - M)^-1 - I = (I - M)^-1 M, by one LU factorisation of I - M and a
- * solve with M as the right-hand sides (stable: partial pivoting; I - M is
- * diagonally dominant whenever the rows of M sum below 1). At run time
- * B = D + T D. When every albedo is grey one channel is computed and stored.
+ * T_c = (I - M)^-1 - I = (I - M)^-1 M through its symmetric form: with
+ * Kh = A^1/2 F A^-1/2 (symmetric by reciprocity) and P = diag(albedo_c),
+ * S = P^1/2 Kh P^1/2 and T = C ((I - S)^-1 - I) C^-1 (C = A^-1/2 P^1/2), so
+ * one in-place Cholesky inverse of I - S (N^3 flops, positive definite when
+ * the series converges) replaces the LU of I - M with M as N right-hand
+ * sides (8/3 N^3 flops and a second matrix; still there, force_lu, and the
+ * fallback when over a quarter of the patches reflect nothing in a
+ * channel). A series that does not converge (spectral radius 1: albedo 1 in
+ * a closed room) is refused. At run time B = D + T D. When every albedo is
+ * grey one channel is computed and stored. T covers the patches that
+ * exchange light (radm_transfer_select) alone.
  *
  * Precision: RADM_PRECISION_FLOAT32 by default (tests measure its error
  * against the float64 reference: below 1e-3 relative on the albedo-0.99
@@ -37,15 +44,21 @@ typedef struct radm_transfer_options {
     int force_rgb;             /* 1: three channels even when all albedos are grey */
     void (*progress)(void *user, double fraction); /* after each channel; may be NULL */
     void *progress_user;
+    int force_lu;              /* 1: infinite bounces by LU with N right-hand sides (the
+                                  method before the symmetric one; for tests and benchmarks) */
     int no_analysis;           /* 1: skip spectral radius and truncation (call
                                   radm_transfer_analyse yourself, e.g. to time it apart) */
 } radm_transfer_options;
 
 typedef struct radm_transfer {
-    uint32_t n;
+    uint32_t n;                 /* patches */
+    uint32_t m;                 /* patches that exchange light (radm_transfer_select) */
+    uint32_t *index;            /* m: the patch of each matrix row and column */
     int channels;               /* 1 (grey) or 3 */
     int bounces;                /* as computed (RADM_BOUNCES_INF for infinite) */
-    float *T[3];                /* n x n row-major each; T[1], T[2] NULL when channels == 1 */
+    float *T[3];                /* m x m row-major each, over index; T[1], T[2] NULL when
+                                   channels == 1. The other patches' rows and columns of
+                                   T are 0 or meet only D = 0 */
     double spectral_radius;     /* max over channels of rho(M_c) */
     double channel_radius[3];
     double truncation;          /* share of the infinite-bounce indirect energy left out; 0 for inf */
@@ -53,6 +66,14 @@ typedef struct radm_transfer {
                                    extrapolated geometrically with the spectral radius */
     int truncation_uniform_d;   /* 1 when measured with D = 1 (the scene emits nothing) */
 } radm_transfer;
+
+/* The patches that exchange light: they reflect (albedo > 0 in some
+ * channel) or emit, and see some surface (a non-zero row of F). Writes
+ * their indices to index (n entries of room) in patch order; returns how
+ * many. T is computed over them alone: the others' rows of T are 0 (they
+ * reflect nothing or receive nothing) and their columns meet only a direct
+ * light of 0 (they neither emit nor reflect, or no one sees them). */
+uint32_t radm_transfer_select(const float *F, const radm_patch_set *set, uint32_t *index);
 
 /* Bytes the transfer needs at its peak for n patches (T plus temporaries). */
 uint64_t radm_transfer_bytes(uint32_t n, int channels, const radm_transfer_options *opts);

@@ -269,31 +269,39 @@ static void run_float32(run_ctx *c, const radm_pipeline_result *pr, const radm_a
     radm_report_row *row = new_row(c, "float32", "cpu", tr->bounces, "-", "-");
     if (!row)
         return;
+    const uint32_t m = tr->m;
     double *t = malloc(sizeof(double) * frame_slots(c));
-    float *y = malloc(sizeof(float) * 3 * n);
-    if (!t || !y) {
+    float *x = malloc(sizeof(float) * 3 * (m ? m : 1)), *y = malloc(sizeof(float) * 3 * (m ? m : 1));
+    if (!t || !x || !y) {
         free(t);
+        free(x);
         free(y);
         c->rep->row_count--;
         return;
     }
     for (int f = -1; timing(c, f); f++) {
         double t0 = radm_report_now();
-        if (tr->channels == 1) {
-            cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, (int)n, 3, (int)n, 1.0f, tr->T[0],
-                        (int)n, pr->direct, 3, 0.0f, y, 3);
-        } else {
+        /* T covers the patches that exchange light (tr->index): gather, multiply, scatter */
+        for (uint32_t a = 0; a < m; a++)
+            memcpy(x + 3 * (size_t)a, pr->direct + 3 * (size_t)tr->index[a], sizeof(float) * 3);
+        if (m && tr->channels == 1) {
+            cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, (int)m, 3, (int)m, 1.0f, tr->T[0],
+                        (int)m, x, 3, 0.0f, y, 3);
+        } else if (m) {
             for (int k = 0; k < 3; k++)
-                cblas_sgemv(CblasRowMajor, CblasNoTrans, (int)n, (int)n, 1.0f, tr->T[k], (int)n,
-                            pr->direct + k, 3, 0.0f, y + k, 3);
+                cblas_sgemv(CblasRowMajor, CblasNoTrans, (int)m, (int)m, 1.0f, tr->T[k], (int)m,
+                            x + k, 3, 0.0f, y + k, 3);
         }
         for (size_t i = 0; i < (size_t)n * 3; i++)
-            c->B[i] = c->E[i] + pr->direct[i] + y[i];
+            c->B[i] = c->E[i] + pr->direct[i];
+        for (uint32_t a = 0; a < m; a++)
+            for (int k = 0; k < 3; k++) c->B[3 * (size_t)tr->index[a] + k] += y[3 * (size_t)a + k];
         if (f >= 0)
             t[f] = radm_report_now() - t0;
     }
+    free(x);
     row->ms_per_frame = radm_report_median(t, c->nf) * 1e3;
-    row->bytes = (uint64_t)tr->channels * n * n * 4;
+    row->bytes = (uint64_t)tr->channels * m * m * 4;
     row->bake_seconds = bake_seconds;
     row->transfer_rel_fro = 0.0;
     exact_errors(c, c->B, row);
@@ -309,12 +317,25 @@ static void run_log8(run_ctx *c, const radm_pipeline_result *pr, const radm_asse
 {
     const uint32_t n = c->n, m = asset->meta.matrix_size, ch = asset->meta.channel_count;
     const radm_transfer *tr = &pr->bake.transfer;
+    /* storage (s, u) holds T[P[s]][P[u]], T's rows over tr->index: Q maps
+     * storage to T's rows */
     const uint32_t *P = asset->perm;
+    int mapped = 1;
+    uint32_t *Q = malloc(sizeof *Q * (m ? m : 1)), *row_of = malloc(sizeof *row_of * (n ? n : 1));
+    const uint32_t tm = tr->m;
+    if (Q && row_of) {
+        for (uint32_t i = 0; i < n; i++) row_of[i] = UINT32_MAX;
+        for (uint32_t a = 0; a < tm; a++) row_of[tr->index[a]] = a;
+        for (uint32_t s = 0; s < m; s++) Q[s] = row_of[P[s]];
+        for (uint32_t s = 0; s < m; s++)
+            if (Q[s] == UINT32_MAX) mapped = 0; /* the file's matrix is the transfer's: never */
+    }
+    free(row_of);
     uint8_t *code = malloc((size_t)m * m * ch);
     float *xs = malloc(sizeof(float) * 3 * (m ? m : 1)), *ys = malloc(sizeof(float) * 3 * (m ? m : 1));
     double *t = malloc(sizeof(double) * frame_slots(c));
     float table[3][256];
-    if (!code || !xs || !ys || !t || m == 0)
+    if (!code || !xs || !ys || !t || !Q || !mapped || m == 0)
         goto out;
     for (uint32_t k = 0; k < ch; k++)
         radm_logcode_table(asset->meta.channel[k].vmax, asset->meta.channel[k].log_range, table[k]);
@@ -329,7 +350,7 @@ static void run_log8(run_ctx *c, const radm_pipeline_result *pr, const radm_asse
             if (sp < se && asset->sparse_col[sp] == u)
                 in_sparse = 1;
             for (uint32_t k = 0; k < ch; k++) {
-                float v = tr->T[tr->channels == 1 ? 0 : k][(size_t)P[s] * n + P[u]];
+                float v = tr->T[tr->channels == 1 ? 0 : k][(size_t)Q[s] * tm + Q[u]];
                 const float thr = asset->meta.channel[k].threshold;
                 if (in_sparse)
                     v = asset->meta.split == RADM_SPLIT_CLAMP ? fminf(v, thr) : 0.0f;
@@ -393,7 +414,7 @@ static void run_log8(run_ctx *c, const radm_pipeline_result *pr, const radm_asse
             while (sp < se && asset->sparse_col[sp] < u)
                 sp++;
             for (uint32_t k = 0; k < ch; k++) {
-                double v = tr->T[tr->channels == 1 ? 0 : k][(size_t)P[s] * n + P[u]];
+                double v = tr->T[tr->channels == 1 ? 0 : k][(size_t)Q[s] * tm + Q[u]];
                 double d = table[k][code[((size_t)s * m + u) * ch + k]];
                 if (sp < se && asset->sparse_col[sp] == u)
                     d += asset->sparse_value[(size_t)sp * ch + k];
@@ -410,6 +431,7 @@ static void run_log8(run_ctx *c, const radm_pipeline_result *pr, const radm_asse
     exact_errors(c, c->B, row);
     image_error(c, asset, c->B, pr->direct, row, NULL);
 out:
+    free(Q);
     free(code);
     free(xs);
     free(ys);
