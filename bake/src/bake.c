@@ -16,7 +16,7 @@ double radm_bake_clock(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-static uint64_t peak_rss(void)
+uint64_t radm_peak_rss(void)
 {
     struct rusage ru;
     if (getrusage(RUSAGE_SELF, &ru) != 0) return 0;
@@ -43,13 +43,20 @@ uint64_t radm_available_memory(void)
     return UINT64_MAX;
 }
 
-uint64_t radm_bake_bytes(uint32_t n, uint32_t triangles, int channels, const radm_bake_options *opts)
+uint64_t radm_bake_bytes(uint32_t n, uint32_t m, uint32_t triangles, int channels, const radm_bake_options *opts)
 {
     radm_transfer_options to = {0};
-    if (opts) to.precision = opts->precision;
-    uint64_t nn = (uint64_t)n * n;
+    if (opts) to.precision = opts->precision, to.bounces = opts->bounces;
+    if (m > n) m = n;
+    uint64_t nn = (uint64_t)n * n, mm = (uint64_t)m * m;
     uint64_t bytes = nn * 4u;                                  /* F */
-    bytes += radm_transfer_bytes(n, channels, &to);            /* T + work */
+    bytes += radm_transfer_bytes(m, channels, &to);            /* T + work, over the matrix */
+    if (m < n && !(to.precision == RADM_PRECISION_FLOAT32 &&
+                   (to.bounces == 0 || to.bounces == RADM_BOUNCES_INF)))
+        bytes += mm * 4u;                                      /* the compacted F of the dense paths */
+    bytes += mm * 4u * (uint64_t)channels + mm;                /* the pipeline's verify: the CPU runtime's
+                                                                  decoded matrix; the BC1 image */
+    bytes += (uint64_t)n * 161u * 8u * (uint64_t)channels;    /* the analysis' Lanczos basis */
     bytes += (uint64_t)n * (sizeof(radm_bake_patch) + 512u);         /* patches, form-factor geometry */
     bytes += (uint64_t)triangles * 128u;                       /* voxel pieces while voxelising */
     return bytes;
@@ -63,10 +70,10 @@ static const char *format_bytes(uint64_t bytes, char *buf, size_t size)
     return buf;
 }
 
-radm_result radm_bake_check(uint32_t n, uint32_t triangles, int channels, const radm_bake_options *opts,
-                            uint64_t *needed, uint64_t *limit, radm_error *err)
+radm_result radm_bake_check(uint32_t n, uint32_t m, uint32_t triangles, int channels,
+                            const radm_bake_options *opts, uint64_t *needed, uint64_t *limit, radm_error *err)
 {
-    uint64_t need = radm_bake_bytes(n, triangles, channels, opts);
+    uint64_t need = radm_bake_bytes(n, m, triangles, channels, opts);
     uint64_t avail = radm_available_memory();
     uint64_t lim = avail;
     int from_opt = 0;
@@ -79,7 +86,8 @@ radm_result radm_bake_check(uint32_t n, uint32_t triangles, int channels, const 
     if (need > lim) {
         char a[32], b[32];
         return radm_error_set(err, RADM_ERROR_TOO_LARGE, "", "resource guard", UINT64_MAX,
-                              "%u patches x %d channel(s) need %s, over the %s of %s", n, channels,
+                              "%u patches (%u exchanging light) x %d channel(s) need %s, over the %s of %s", n,
+                              m, channels,
                               format_bytes(need, a, sizeof a),
                               from_opt ? "--max-memory limit" : "available memory",
                               format_bytes(lim, b, sizeof b));
@@ -115,7 +123,7 @@ static void stage_end(stage_clock *sc, const char *name)
         s->name = name;
         s->seconds = radm_bake_clock() - sc->t0;
         s->cpu_seconds = cpu_s() - sc->c0;
-        s->peak_rss = peak_rss();
+        s->peak_rss = radm_peak_rss();
         r->seconds_total += s->seconds;
     }
     if (sc->o->progress) sc->o->progress(sc->o->progress_user, name, 1.0);
@@ -154,16 +162,18 @@ const char *const radm_bake_plan_stages[6] = {"voxelise", "form factors", "trans
 /* The cost model: seconds per unit of work measured with 2 threads on the
  * 2-core development machine (docs/BENCHMARKS.md "Plan"), scaled by 2 /
  * threads for the stages that run in parallel. */
-static void estimate(uint32_t n, uint32_t triangles, int channels, int bounces, int threads, double sec[6])
+static void estimate(uint32_t n, uint32_t m, uint32_t triangles, int channels, int bounces, int threads,
+                     double sec[6])
 {
-    const double N = n, N2 = N * N, N3 = N2 * N, k = 2.0 / (threads > 0 ? threads : 1);
+    const double N = n, N2 = N * N, M = m, M2 = M * M, M3 = M2 * M, k = 2.0 / (threads > 0 ? threads : 1);
     const double flop = 1.3e-11; /* dense BLAS: 78 GFLOP/s */
     sec[0] = 3e-6 * triangles + 2e-5 * N;
     sec[1] = 9e-8 * N2 * k;
-    sec[2] = flop * 2.0 * N3 * channels * (bounces == RADM_BOUNCES_INF ? 1.0 : (double)(bounces > 1 ? bounces - 1 : 0)) * k;
+    /* infinite: the symmetric inverse, M^3 per channel; n bounces: n - 1 half GEMMs of 2 M^3 */
+    sec[2] = flop * M3 * channels * (bounces == RADM_BOUNCES_INF ? 1.0 : 2.0 * (double)(bounces > 1 ? bounces - 1 : 0)) * k;
     sec[3] = 1.5e-7 * N2 * k;
-    sec[4] = 1.8e-7 * N2 * (channels == 1 ? 0.5 : 1.0) * k;
-    sec[5] = bounces == RADM_BOUNCES_INF ? 5e-9 * N2 * channels : flop * N3 * channels * k;
+    sec[4] = 1.8e-7 * M2 * (channels == 1 ? 0.5 : 1.0) * k;
+    sec[5] = bounces == RADM_BOUNCES_INF ? 5e-9 * M2 * channels : flop * M3 * channels * k;
 }
 
 static double plan_total(const double sec[6])
@@ -204,7 +214,7 @@ radm_result radm_bake_plan_make(const radm_scene *scene, const radm_bake_options
     if (o.voxel_size > 0) {
         plan->voxel_size = o.voxel_size;
         plan->reason = "voxel";
-        r = radm_patches_count(scene, o.voxel_size, &po, &plan->patches, plan->dims, err);
+        r = radm_patches_estimate(scene, o.voxel_size, &po, &plan->patches, &plan->matrix_patches, plan->dims, err);
     } else {
         uint32_t target = o.target_patches;
         plan->reason = target ? "patches" : "default";
@@ -213,8 +223,8 @@ radm_result radm_bake_plan_make(const radm_scene *scene, const radm_bake_options
             target = RADM_BAKE_DEFAULT_PATCHES;
             double sec[6];
             while (target > 256) {
-                estimate(target, scene->triangle_count, 3, plan->bounces, o.threads, sec);
-                int mem_ok = radm_bake_bytes(target, scene->triangle_count, 3, &o) <= plan->bytes_available;
+                estimate(target, target, scene->triangle_count, 3, plan->bounces, o.threads, sec);
+                int mem_ok = radm_bake_bytes(target, target, scene->triangle_count, 3, &o) <= plan->bytes_available;
                 int time_ok = plan_total(sec) <= RADM_BAKE_TIME_BUDGET;
                 if (mem_ok && time_ok) break;
                 plan->reason = mem_ok ? "time" : "memory";
@@ -225,7 +235,8 @@ radm_result radm_bake_plan_make(const radm_scene *scene, const radm_bake_options
         po.target_patches = target;
         r = radm_patches_choose(scene, &po, &plan->voxel_size, &plan->patches, err);
         if (r == RADM_OK && plan->voxel_size > 0)
-            r = radm_patches_count(scene, plan->voxel_size, &po, &plan->patches, plan->dims, err);
+            r = radm_patches_estimate(scene, plan->voxel_size, &po, &plan->patches, &plan->matrix_patches,
+                                      plan->dims, err);
     }
     if (r != RADM_OK) return r;
     /* the channels are known only after the materials are sampled: grey
@@ -238,8 +249,9 @@ radm_result radm_bake_plan_make(const radm_scene *scene, const radm_bake_options
     }
     plan->channels = (grey && !o.force_rgb) ? 1 : 3;
     (void)ch0;
-    plan->bytes = radm_bake_bytes(plan->patches, scene->triangle_count, plan->channels, &o);
-    estimate(plan->patches, scene->triangle_count, plan->channels, plan->bounces, o.threads, plan->seconds);
+    plan->bytes = radm_bake_bytes(plan->patches, plan->matrix_patches, scene->triangle_count, plan->channels, &o);
+    estimate(plan->patches, plan->matrix_patches, scene->triangle_count, plan->channels, plan->bounces, o.threads,
+             plan->seconds);
     plan->seconds_total = plan_total(plan->seconds);
     return RADM_OK;
 }
@@ -284,7 +296,8 @@ radm_result radm_bake_run(const radm_scene *scene, const radm_bake_options *opts
         uint32_t n0 = (uint32_t)(expect * 0.8);
         int ch0 = o.force_rgb ? 3 : 1;
         if (n0 > 1) {
-            r = radm_bake_check(n0, scene->triangle_count, ch0, &o, &out->bytes_needed,
+            /* a lower bound: F alone (which patches exchange light is not known yet) */
+            r = radm_bake_check(n0, 0, scene->triangle_count, ch0, &o, &out->bytes_needed,
                                 &out->bytes_available, err);
             if (r) return r;
         }
@@ -301,7 +314,10 @@ radm_result radm_bake_run(const radm_scene *scene, const radm_bake_options *opts
     uint32_t n = out->patches.count;
     int channels = (out->patches.grey && !o.force_rgb) ? 1 : 3;
 
-    r = radm_bake_check(n, scene->triangle_count, channels, &o, &out->bytes_needed,
+    /* the estimate for the real N, with the faces that see some surface
+     * (64 rays each) for the patches that will exchange light */
+    uint32_t m_est = radm_patches_seeing(&out->patches);
+    r = radm_bake_check(n, m_est, scene->triangle_count, channels, &o, &out->bytes_needed,
                         &out->bytes_available, err);
     if (r) return r;
 

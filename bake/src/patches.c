@@ -703,13 +703,73 @@ static radm_result build_at(const radm_scene *s, const grid_desc *g, radm_patch_
     return RADM_OK;
 }
 
-static radm_result count_at(const radm_scene *s, const grid_desc *g, uint32_t *count, radm_error *err)
+/* A face "sees" when one of SEEING_RAYS cosine-distributed rays from it
+ * meets an occupied voxel: the plan's estimate of the patches whose row of
+ * F is not zero (the form factors' coverage, with fewer rays). */
+#define SEEING_RAYS 64
+
+typedef struct seeing_ctx {
+    const radm_voxgrid *g;
+    uint64_t faces, seeing;
+} seeing_ctx;
+
+static int count_seeing_face(void *user, uint64_t voxel, const uint32_t v[3], int a)
+{
+    (void)voxel;
+    seeing_ctx *c = user;
+    c->faces++;
+    int ax = a / 2, t1 = (ax + 1) % 3, t2 = (ax + 2) % 3;
+    double sgn = FACE_DIR[a][ax];
+    double plane = (double)v[ax] + (sgn > 0 ? 1.0 : 0.0);
+    for (uint32_t k = 1; k <= SEEING_RAYS; k++) {
+        double o[3], d[3];
+        o[ax] = plane + sgn * 1e-3;
+        o[t1] = (double)v[t1] + radm_halton(k, 2);
+        o[t2] = (double)v[t2] + radm_halton(k, 3);
+        double u1 = radm_halton(k, 5), u2 = radm_halton(k, 7), r = sqrt(u1), ph = 6.283185307179586 * u2;
+        d[t1] = r * cos(ph);
+        d[t2] = r * sin(ph);
+        d[ax] = sgn * sqrt(fmax(0.0, 1.0 - u1));
+        if (radm_voxgrid_hit(c->g, o, d)) {
+            c->seeing++;
+            break;
+        }
+    }
+    return 1;
+}
+
+uint32_t radm_patches_seeing(const radm_patch_set *set)
+{
+    if (!set->occupancy || !set->count) return 0;
+    radm_voxgrid g;
+    memset(&g, 0, sizeof g);
+    memcpy(g.dims, set->dims, sizeof g.dims);
+    g.count = (uint64_t)g.dims[0] * g.dims[1] * g.dims[2];
+    g.occ = set->occupancy;
+    seeing_ctx c = {&g, 0, 0};
+    for (uint32_t i = 0; i < set->count; i++) {
+        const radm_bake_patch *P = &set->patches[i];
+        uint32_t v[3] = {(uint32_t)P->voxel[0], (uint32_t)P->voxel[1], (uint32_t)P->voxel[2]};
+        count_seeing_face(&c, 0, v, P->axis);
+    }
+    return (uint32_t)c.seeing;
+}
+
+static radm_result count_at(const radm_scene *s, const grid_desc *g, uint32_t *count, uint32_t *seeing,
+                            radm_error *err)
 {
     build_ctx b;
     radm_result r = occupy(s, g, 0, &b, err);
     if (r != RADM_OK) return r;
     uint64_t faces = 0;
-    each_face(&b.grid, count_face, &faces, NULL);
+    if (seeing) {
+        seeing_ctx c = {&b.grid, 0, 0};
+        each_face(&b.grid, count_seeing_face, &c, NULL);
+        faces = c.faces;
+        *seeing = c.seeing > UINT32_MAX ? UINT32_MAX : (uint32_t)c.seeing;
+    } else {
+        each_face(&b.grid, count_face, &faces, NULL);
+    }
     radm_voxgrid_free(&b.grid);
     *count = faces > UINT32_MAX ? UINT32_MAX : (uint32_t)faces;
     return RADM_OK;
@@ -749,7 +809,7 @@ static radm_result search(const radm_scene *scene, const radm_patch_options *o, 
         grid_desc g;
         uint32_t n = 0;
         radm_result r = grid_make(si, h, o, &g, err);
-        if (r == RADM_OK) r = count_at(scene, &g, &n, err);
+        if (r == RADM_OK) r = count_at(scene, &g, &n, NULL, err);
         if (r != RADM_OK) {
             if (best_dev < DBL_MAX && r == RADM_ERROR_TOO_LARGE) break; /* finer is impossible: keep the best */
             return r;
@@ -787,9 +847,16 @@ radm_result radm_patches_choose(const radm_scene *scene, const radm_patch_option
 radm_result radm_patches_count(const radm_scene *scene, double h, const radm_patch_options *opts,
                                uint32_t *count, uint32_t dims[3], radm_error *err)
 {
+    return radm_patches_estimate(scene, h, opts, count, NULL, dims, err);
+}
+
+radm_result radm_patches_estimate(const radm_scene *scene, double h, const radm_patch_options *opts,
+                                  uint32_t *count, uint32_t *seeing, uint32_t dims[3], radm_error *err)
+{
     radm_patch_options o;
     scene_info si;
     *count = 0;
+    if (seeing) *seeing = 0;
     if (!(h > 0) || !isfinite(h))
         return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "voxel size", UINT64_MAX,
                               "voxel size %g is not a positive number", h);
@@ -797,7 +864,7 @@ radm_result radm_patches_count(const radm_scene *scene, double h, const radm_pat
     if (r == RADM_OK && si.area > 0) {
         grid_desc g;
         r = grid_make(&si, h, &o, &g, err);
-        if (r == RADM_OK) r = count_at(scene, &g, count, err);
+        if (r == RADM_OK) r = count_at(scene, &g, count, seeing, err);
         if (r == RADM_OK && dims) memcpy(dims, g.dims, sizeof g.dims);
     }
     scene_info_free(&si);

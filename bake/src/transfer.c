@@ -17,6 +17,9 @@ uint64_t radm_transfer_bytes(uint32_t n, int channels, const radm_transfer_optio
     if (opts) o = *opts;
     uint64_t nn = (uint64_t)n * n;
     uint64_t elt = o.precision == RADM_PRECISION_FLOAT64 ? 8 : 4;
+    if (o.precision == RADM_PRECISION_FLOAT32 && (o.bounces == 0 || o.bounces == RADM_BOUNCES_INF) && !o.force_lu)
+        /* the symmetric inverse works in T itself: T and an n x 256 panel */
+        return nn * 4u * (uint64_t)channels + (uint64_t)n * 256u * 4u;
     /* T for every channel (float) + two n x n work matrices of the working
      * precision (M and the Horner temporary, or I - M and the solution) + a
      * double output when working in float64 (before rounding to T). */
@@ -217,6 +220,110 @@ static radm_result channel_f64(const float *F, const radm_patch_set *set, int c,
     return RADM_OK;
 }
 
+/* Largest eigenvalue of the symmetric tridiagonal (a, b) of order k by
+ * bisection on Sturm counts. */
+static double tridiag_max(const double *a, const double *b, int k)
+{
+    double lo = INFINITY, hi = -INFINITY;
+    for (int i = 0; i < k; i++) {
+        double r = (i > 0 ? fabs(b[i - 1]) : 0.0) + (i + 1 < k ? fabs(b[i]) : 0.0);
+        lo = fmin(lo, a[i] - r);
+        hi = fmax(hi, a[i] + r);
+    }
+    for (int it = 0; it < 200 && hi - lo > 1e-15 * fmax(1.0, fabs(hi)); it++) {
+        double x = 0.5 * (lo + hi), d = 1.0;
+        int above = 0; /* eigenvalues > x: sign changes of the LDL^T of T - x */
+        for (int i = 0; i < k; i++) {
+            d = (a[i] - x) - (i > 0 ? b[i - 1] * b[i - 1] / d : 0.0);
+            if (d == 0.0) d = -1e-300;
+            if (d > 0) above++;
+        }
+        if (above > 0) lo = x;
+        else hi = x;
+    }
+    return 0.5 * (lo + hi);
+}
+
+/* The spectral radius of M_c = diag(albedo_c) F for every channel at once,
+ * by Lanczos (full reorthogonalisation, float64 vectors) on the symmetric
+ * S_c = P^1/2 V^1/2 F V^-1/2 P^1/2, similar to M_c (reciprocity), whose
+ * largest eigenvalue is the spectral radius (non-negative: Perron). The
+ * extreme eigenvalue converges in tens of products where the power
+ * iteration needed hundreds. Returns 0 when the areas do not allow it
+ * (the caller falls back to the power iteration), 1 when done, -1 when out
+ * of memory. */
+#define RADM_LANCZOS_MAX 160
+static int spectral_radius_lanczos(const float *F, const radm_patch_set *set, int nc, int threads, double lam[3])
+{
+    uint32_t n = set->count;
+    for (uint32_t i = 0; i < n; i++)
+        if (!(set->patches[i].area > 0)) return 0;
+    const int K = RADM_LANCZOS_MAX;
+    double *Q = malloc(sizeof(double) * (size_t)n * nc * (K + 1)); /* basis, per channel contiguous */
+    double *sv = malloc(sizeof(double) * n), *w = malloc(sizeof(double) * (size_t)n * nc);
+    float *X = malloc(sizeof(float) * (size_t)n * nc), *Y = malloc(sizeof(float) * (size_t)n * nc);
+    double *al = malloc(sizeof(double) * nc * K), *be = malloc(sizeof(double) * nc * K);
+    if (!Q || !sv || !w || !X || !Y || !al || !be) {
+        free(Q), free(sv), free(w), free(X), free(Y), free(al), free(be);
+        return -1;
+    }
+#define QV(c, k) (Q + ((size_t)(c) * (K + 1) + (size_t)(k)) * n)
+#define RHO(i, c) ((double)set->patches[i].albedo[nc == 1 ? 0 : (c)])
+    for (uint32_t i = 0; i < n; i++) sv[i] = sqrt(vox_area(set, i));
+    int done[3] = {0, 0, 0};
+    double prev[3] = {-1, -1, -1};
+    for (int c = 0; c < nc; c++) {
+        lam[c] = 0.0;
+        double nrm = 0;
+        for (uint32_t i = 0; i < n; i++) nrm += RHO(i, c) > 0 ? 1.0 : 0.0;
+        if (!(nrm > 0)) done[c] = 1; /* black channel: M = 0 */
+        for (uint32_t i = 0; i < n; i++) QV(c, 0)[i] = RHO(i, c) > 0 ? 1.0 / sqrt(nrm) : 0.0;
+    }
+    for (int k = 0; k < K; k++) {
+        int all = 1;
+        for (int c = 0; c < nc; c++) all = all && done[c];
+        if (all) break;
+        /* Y = F (V^-1/2 P^1/2 q) per channel column, then w = P^1/2 V^1/2 Y */
+        for (uint32_t i = 0; i < n; i++)
+            for (int c = 0; c < nc; c++)
+                X[(size_t)i * nc + c] = done[c] ? 0.0f : (float)(QV(c, k)[i] * sqrt(RHO(i, c)) / sv[i]);
+        radm_la_sgemm_nk(n, (uint32_t)nc, F, X, Y, threads);
+        for (int c = 0; c < nc; c++) {
+            if (done[c]) continue;
+            double *wc = w + (size_t)c * n, *q = QV(c, k), a = 0.0;
+            for (uint32_t i = 0; i < n; i++) {
+                wc[i] = sqrt(RHO(i, c)) * sv[i] * (double)Y[(size_t)i * nc + c];
+                a += wc[i] * q[i];
+            }
+            al[c * K + k] = a;
+            for (int pass = 0; pass < 2; pass++) /* full reorthogonalisation, twice */
+                for (int j = 0; j <= k; j++) {
+                    const double *qj = QV(c, j);
+                    double d = 0.0;
+                    for (uint32_t i = 0; i < n; i++) d += wc[i] * qj[i];
+                    for (uint32_t i = 0; i < n; i++) wc[i] -= d * qj[i];
+                }
+            double b = 0.0;
+            for (uint32_t i = 0; i < n; i++) b += wc[i] * wc[i];
+            b = sqrt(b);
+            be[c * K + k] = b;
+            double th = tridiag_max(al + c * K, be + c * K, k + 1);
+            lam[c] = th > 0 ? th : 0.0;
+            if (b <= 1e-12 * fmax(fabs(th), 1e-300) || (k >= 2 && fabs(th - prev[c]) <= 1e-9 * fabs(th))) {
+                done[c] = 1;
+                continue;
+            }
+            prev[c] = th;
+            double *qn = QV(c, k + 1);
+            for (uint32_t i = 0; i < n; i++) qn[i] = wc[i] / b;
+        }
+    }
+#undef QV
+#undef RHO
+    free(Q), free(sv), free(w), free(X), free(Y), free(al), free(be);
+    return 1;
+}
+
 radm_result radm_transfer_analyse(const float *F, const radm_patch_set *set, int channels,
                                   int bounces, int threads, double radius[3],
                                   double *spectral_radius, double *truncation, int *estimated,
@@ -255,6 +362,14 @@ radm_result radm_transfer_analyse(const float *F, const radm_patch_set *set, int
         if (!(sum > 0)) sdone[c] = 1;
         if (bounces == RADM_BOUNCES_INF) sdone[c] = 1;
     }
+    int lz = spectral_radius_lanczos(F, set, nc, threads, lam);
+    if (lz < 0) {
+        free(X);
+        free(Y);
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "transfer", UINT64_MAX,
+                              "Lanczos vectors for %u patches", n);
+    }
+    for (int c = 0; c < nc && lz; c++) pdone[c] = 1;
     const int max_iter = 2000;
     int it;
     for (it = 1; it <= max_iter; it++) {

@@ -368,16 +368,16 @@ static void test_memory_guard(void)
     radm_error err = {0};
     uint64_t need = 0, lim = 0;
     /* 10^6 patches: 4 TB of F alone; refused by arithmetic, nothing allocated. */
-    CHECK_EQ_INT(radm_bake_check(1000000u, 100, 3, &o, &need, &lim, &err), RADM_ERROR_TOO_LARGE);
+    CHECK_EQ_INT(radm_bake_check(1000000u, 1000000u, 100, 3, &o, &need, &lim, &err), RADM_ERROR_TOO_LARGE);
     CHECK(need > 4000000000000ull);
     CHECK(strstr(err.message, "MiB") != NULL);
     o.max_memory = 1u << 20;
     memset(&err, 0, sizeof err);
-    CHECK_EQ_INT(radm_bake_check(1000u, 100, 1, &o, &need, &lim, &err), RADM_ERROR_TOO_LARGE);
+    CHECK_EQ_INT(radm_bake_check(1000u, 1000u, 100, 1, &o, &need, &lim, &err), RADM_ERROR_TOO_LARGE);
     CHECK_EQ_INT(lim, 1u << 20);
     CHECK(strstr(err.message, "max-memory") != NULL);
     o.max_memory = 0;
-    CHECK_EQ_INT(radm_bake_check(1000u, 100, 1, &o, &need, &lim, NULL), RADM_OK);
+    CHECK_EQ_INT(radm_bake_check(1000u, 1000u, 100, 1, &o, &need, &lim, NULL), RADM_OK);
     /* Through the whole bake: refused after voxelising, before any N^2 buffer. */
     radm_scene *s = ts_cornell(1e-3);
     radm_bake_options bo = {0};

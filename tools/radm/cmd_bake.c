@@ -310,10 +310,10 @@ static void print_plan(const char *in, const radm_bake_plan *pl)
                          : !strcmp(pl->reason, "memory")  ? why[1]
                          : !strcmp(pl->reason, "time")    ? why[2]
                                                           : why[0];
-    fprintf(stderr, "radm bake: %s: voxel %.3g m (%s; surface %.0f m^2, extent %.3g x %.3g x %.3g m): %u patches, "
-                    "grid %u x %u x %u\n",
+    fprintf(stderr, "radm bake: %s: voxel %.3g m (%s; surface %.0f m^2, extent %.3g x %.3g x %.3g m): %u patches "
+                    "(about %u exchanging light), grid %u x %u x %u\n",
             in, pl->voxel_size, reason, pl->surface_area, pl->extent[0], pl->extent[1], pl->extent[2], pl->patches,
-            pl->dims[0], pl->dims[1], pl->dims[2]);
+            pl->matrix_patches, pl->dims[0], pl->dims[1], pl->dims[2]);
     fprintf(stderr, "radm bake: plan: peak memory about %s of %s; about %.0f s (", mib(pl->bytes, a, sizeof a),
             mib(pl->bytes_available, b, sizeof b), pl->seconds_total);
     for (int k = 0; k < 6; k++)
@@ -326,6 +326,7 @@ static void json_plan(radm_json *j, const radm_bake_plan *pl)
     char key[40];
     radm_json_knumber(j, "voxel_size", pl->voxel_size);
     radm_json_kuint(j, "patches", pl->patches);
+    radm_json_kuint(j, "matrix_patches", pl->matrix_patches);
     radm_json_kuint(j, "target", pl->target);
     radm_json_kstring(j, "chosen_by", pl->reason);
     radm_json_kuint(j, "channels", (uint64_t)pl->channels);
@@ -453,6 +454,17 @@ static void json_result(const bake_args *a, const radm_pipeline_result *res, con
         radm_json_kuint(&j, radm_fourcc_string(asset.sections[s].type, fourcc), asset.sections[s].size);
     radm_json_knumber(&j, "per_entry", res->m ? (double)res->file_size / ((double)res->m * res->m) : 0.0);
     radm_json_kuint(&j, "float32_F", (uint64_t)4 * res->n * res->n);
+    radm_json_object_end(&j);
+    radm_json_key(&j, "memory");
+    radm_json_object(&j);
+    radm_json_kuint(&j, "estimate", res->bake.bytes_needed);
+    radm_json_kuint(&j, "available", res->bake.bytes_available);
+    radm_json_kuint(&j, "peak_rss", radm_peak_rss());
+    radm_json_key(&j, "stages");
+    radm_json_object(&j);
+    for (int s = 0; s < res->bake.stage_count; s++)
+        radm_json_kuint(&j, stage_key(res->bake.stages[s].name, key, sizeof key), res->bake.stages[s].peak_rss);
+    radm_json_object_end(&j);
     radm_json_object_end(&j);
     radm_json_key(&j, "seconds");
     radm_json_object(&j);

@@ -66,9 +66,14 @@ typedef struct radm_bake_result {
     uint64_t bytes_available;   /* the limit it compared against */
 } radm_bake_result;
 
-/* Bytes a bake of n patches needs at its peak (F, T per channel, transfer
- * work matrices, patch list, the voxel pieces of the triangles). */
-uint64_t radm_bake_bytes(uint32_t n, uint32_t triangles, int channels, const radm_bake_options *opts);
+/* Bytes a bake of n patches, m of which exchange light (m <= n), needs at
+ * its peak: F (n x n), T per channel and the transfer's work over m, the
+ * pipeline's verify (the CPU runtime's decoded m x m matrix), the analysis'
+ * vectors, the patch list, the voxel pieces of the triangles. */
+uint64_t radm_bake_bytes(uint32_t n, uint32_t m, uint32_t triangles, int channels, const radm_bake_options *opts);
+
+/* The process's peak resident set so far (getrusage), bytes. */
+uint64_t radm_peak_rss(void);
 
 /* Memory this process may use: MemAvailable from /proc/meminfo, else
  * physical pages * page size. */
@@ -78,8 +83,8 @@ uint64_t radm_available_memory(void);
  * radm_bake_bytes exceeds opts->max_memory (if set) or the available
  * memory; RADM_OK otherwise. Allocates nothing. *needed / *limit filled
  * when not NULL. */
-radm_result radm_bake_check(uint32_t n, uint32_t triangles, int channels, const radm_bake_options *opts,
-                            uint64_t *needed, uint64_t *limit, radm_error *err);
+radm_result radm_bake_check(uint32_t n, uint32_t m, uint32_t triangles, int channels,
+                            const radm_bake_options *opts, uint64_t *needed, uint64_t *limit, radm_error *err);
 
 /* What a bake of the scene will take, before it runs: the voxel size (given,
  * or the default chosen from the scene), the patch count it gives (counted
@@ -95,6 +100,8 @@ radm_result radm_bake_check(uint32_t n, uint32_t triangles, int channels, const 
 typedef struct radm_bake_plan {
     double voxel_size;          /* metres */
     uint32_t patches;           /* exposed voxel faces at that size */
+    uint32_t matrix_patches;    /* of those, the faces that see some surface (64 rays each):
+                                   the estimate of the patches that exchange light (T is m x m) */
     uint32_t target;            /* what the voxel size was chosen for (0: --voxel given) */
     uint32_t dims[3];           /* grid */
     int channels;               /* 1 or 3 */
