@@ -73,9 +73,12 @@ static const char *format_bytes(uint64_t bytes, char *buf, size_t size)
 radm_result radm_bake_check(uint32_t n, uint32_t m, uint32_t triangles, int channels,
                             const radm_bake_options *opts, uint64_t *needed, uint64_t *limit, radm_error *err)
 {
-    uint64_t need = radm_bake_bytes(n, m, triangles, channels, opts);
+    /* what the process holds already (libraries, the scene) plus the model,
+     * against what it can reach: the memory available on top of that */
+    uint64_t held = radm_peak_rss();
+    uint64_t need = radm_bake_bytes(n, m, triangles, channels, opts) + held;
     uint64_t avail = radm_available_memory();
-    uint64_t lim = avail;
+    uint64_t lim = avail > UINT64_MAX - held ? UINT64_MAX : avail + held;
     int from_opt = 0;
     if (opts && opts->max_memory && opts->max_memory < lim) {
         lim = opts->max_memory;
@@ -192,7 +195,7 @@ radm_result radm_bake_plan_make(const radm_scene *scene, const radm_bake_options
     if (o.threads <= 0) o.threads = radm_cpu_count();
     if (!scene) return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "plan", UINT64_MAX, "no scene");
     plan->bounces = o.bounces ? o.bounces : RADM_BOUNCES_INF;
-    plan->bytes_available = radm_available_memory();
+    plan->bytes_available = radm_available_memory() + radm_peak_rss();
     if (o.max_memory && o.max_memory < plan->bytes_available) plan->bytes_available = o.max_memory;
     double bmin[3] = {1e300, 1e300, 1e300}, bmax[3] = {-1e300, -1e300, -1e300};
     for (uint32_t t = 0; t < scene->triangle_count; t++) {
@@ -249,7 +252,8 @@ radm_result radm_bake_plan_make(const radm_scene *scene, const radm_bake_options
     }
     plan->channels = (grey && !o.force_rgb) ? 1 : 3;
     (void)ch0;
-    plan->bytes = radm_bake_bytes(plan->patches, plan->matrix_patches, scene->triangle_count, plan->channels, &o);
+    plan->bytes = radm_bake_bytes(plan->patches, plan->matrix_patches, scene->triangle_count, plan->channels, &o) +
+                  radm_peak_rss(); /* + what the process holds already */
     estimate(plan->patches, plan->matrix_patches, scene->triangle_count, plan->channels, plan->bounces, o.threads,
              plan->seconds);
     plan->seconds_total = plan_total(plan->seconds);
