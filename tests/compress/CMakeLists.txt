@@ -7,4 +7,10 @@ if(TARGET radm_bake)
   target_link_libraries(radm_bench_compress PRIVATE radm_bake radm PkgConfig::OPENBLAS m)
   target_compile_definitions(radm_bench_compress PRIVATE SYNTH_CBLAS)
   radm_defaults(radm_bench_compress)
+  # Not a test: `radm_bench_bc1 [--blocks K] [N]` times the BC1 encoders on
+  # real blocks (ENCODER_NOTES.md).
+  add_executable(radm_bench_bc1 bench_bc1.c)
+  target_link_libraries(radm_bench_bc1 PRIVATE radm_bake radm PkgConfig::OPENBLAS Threads::Threads m)
+  target_compile_definitions(radm_bench_bc1 PRIVATE SYNTH_CBLAS)
+  radm_defaults(radm_bench_bc1)
 endif()
