@@ -252,8 +252,8 @@ int main(int argc, char **argv)
         zero += (size_t)z;
     }
     printf("%zu blocks (%zu all zero), rule %s\n\n", s.n, zero, radm_bc1_decoder_name(rule));
-    printf("| encoder | blocks/s, 1 thread | blocks/s, 2 threads | objective | / before | linear rel RMS | 1 = 2 threads |\n");
-    printf("|---|---|---|---|---|---|---|\n");
+    printf("| encoder | blocks/s, 1 thread | blocks/s, 2 threads | objective | / before | linear rel RMS | 1 = 2 threads | bytes digest |\n");
+    printf("|---|---|---|---|---|---|---|---|\n");
     uint8_t *out1 = malloc(s.n * 8), *out2 = malloc(s.n * 8);
     if (!out1 || !out2) return 1;
     double obj_ref = 0.0;
@@ -283,8 +283,11 @@ int main(int argc, char **argv)
         if (enc == ENC_REF) obj_ref = obj;
         char ratio[32] = "";
         if (obj_ref > 0.0) snprintf(ratio, sizeof ratio, "%.4f", obj / obj_ref);
-        printf("| %s | %.0f | %.0f | %.6g | %s | %.5f | %s |\n", enc_name[enc], (double)s.n / t1, (double)s.n / t2,
-               obj, ratio, sqrt(plain / ref_sq), memcmp(out1, out2, s.n * 8) == 0 ? "yes" : "NO");
+        uint64_t digest = 1469598103934665603ull; /* FNV-1a of the blocks: compare runs */
+        for (size_t i = 0; i < s.n * 8; i++) digest = (digest ^ out1[i]) * 1099511628211ull;
+        printf("| %s | %.0f | %.0f | %.6g | %s | %.5f | %s | %016llx |\n", enc_name[enc], (double)s.n / t1,
+               (double)s.n / t2, obj, ratio, sqrt(plain / ref_sq), memcmp(out1, out2, s.n * 8) == 0 ? "yes" : "NO",
+               (unsigned long long)digest);
         fflush(stdout);
     }
     free(out1); free(out2);
