@@ -14,7 +14,8 @@
  * with each block's own indices), its ratio to the old radm encoder's, and
  * the plain relative RMS in the linear domain; and checks that 1 and 2
  * threads give the same bytes. Each time is the best of R runs (default 1):
- * the machine may be shared. */
+ * the machine may be shared; "per CPU s" divides by the process CPU time of
+ * the 1-thread run instead of the wall time (less sensitive to other jobs). */
 #include <math.h>
 #include <pthread.h>
 #include <stdio.h>
@@ -32,6 +33,13 @@ static double now(void)
 {
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static double cpu_now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
@@ -252,8 +260,8 @@ int main(int argc, char **argv)
         zero += (size_t)z;
     }
     printf("%zu blocks (%zu all zero), rule %s\n\n", s.n, zero, radm_bc1_decoder_name(rule));
-    printf("| encoder | blocks/s, 1 thread | blocks/s, 2 threads | objective | / before | linear rel RMS | 1 = 2 threads | bytes digest |\n");
-    printf("|---|---|---|---|---|---|---|---|\n");
+    printf("| encoder | blocks/s, 1 thread | per CPU s, 1 thread | blocks/s, 2 threads | objective | / before | linear rel RMS | 1 = 2 threads | bytes digest |\n");
+    printf("|---|---|---|---|---|---|---|---|---|\n");
     uint8_t *out1 = malloc(s.n * 8), *out2 = malloc(s.n * 8);
     if (!out1 || !out2) return 1;
     double obj_ref = 0.0;
@@ -262,12 +270,16 @@ int main(int argc, char **argv)
         int enc = order[e];
         static const char *short_name[ENC_COUNT] = {"stb", "squish", "before", "radm"};
         if (only && strcmp(only, short_name[enc]) != 0) continue;
-        double t1 = INFINITY, t2 = INFINITY;
+        double t1 = INFINITY, t2 = INFINITY, c1 = INFINITY;
         for (int r = 0; r < repeat || r < 1; r++) {
-            double a1 = encode_set(&s, enc, 1, out1), a2 = encode_set(&s, enc, 2, out2);
+            double u0 = cpu_now();
+            double a1 = encode_set(&s, enc, 1, out1);
+            double u1 = cpu_now() - u0;
+            double a2 = encode_set(&s, enc, 2, out2);
             if (a1 < 0 || a2 < 0) { t1 = t2 = -1.0; break; }
             t1 = a1 < t1 ? a1 : t1;
             t2 = a2 < t2 ? a2 : t2;
+            c1 = u1 < c1 ? u1 : c1;
         }
         if (t1 < 0 || t2 < 0) {
             printf("| %s | failed or not in this build | | | | | |\n", enc_name[enc]);
@@ -285,8 +297,8 @@ int main(int argc, char **argv)
         if (obj_ref > 0.0) snprintf(ratio, sizeof ratio, "%.4f", obj / obj_ref);
         uint64_t digest = 1469598103934665603ull; /* FNV-1a of the blocks: compare runs */
         for (size_t i = 0; i < s.n * 8; i++) digest = (digest ^ out1[i]) * 1099511628211ull;
-        printf("| %s | %.0f | %.0f | %.6g | %s | %.5f | %s | %016llx |\n", enc_name[enc], (double)s.n / t1,
-               (double)s.n / t2, obj, ratio, sqrt(plain / ref_sq), memcmp(out1, out2, s.n * 8) == 0 ? "yes" : "NO",
+        printf("| %s | %.0f | %.0f | %.0f | %.6g | %s | %.5f | %s | %016llx |\n", enc_name[enc], (double)s.n / t1,
+               (double)s.n / c1, (double)s.n / t2, obj, ratio, sqrt(plain / ref_sq), memcmp(out1, out2, s.n * 8) == 0 ? "yes" : "NO",
                (unsigned long long)digest);
         fflush(stdout);
     }

@@ -275,6 +275,25 @@ static inline __attribute__((always_inline)) float cost_sse2(const refine_in *in
     return sqs + RADM_BC1_ROW_BIAS_WEIGHT * bias_of(r[0], r[1], r[2]);
 }
 
+/* The AVX2 cost's end, from the per row pair w_x^2 nearest distances sqr
+ * and selected w_x (P - lin) rs: the sums in the SSE2 version's order. */
+__attribute__((target("avx2"))) static inline float tail_avx2(const __m256 sqr[2], const __m256 rs[3][2], float bound)
+{
+    __m256 s02 = _mm256_add_ps(sqr[0], sqr[1]); /* r0 + r2 | r1 + r3 */
+    float sqs = hsum(_mm_add_ps(_mm256_castps256_ps128(s02), _mm256_extractf128_ps(s02, 1)));
+    if (sqs >= bound) return INFINITY;
+    /* lane sums of each row, (x0 + x1) + (x2 + x3): hadd of rows 0|1 with
+     * rows 2|3 gives x01 x23 of rows 0, 2 | 1, 3; a second hadd of two
+     * channels gives [k: r0 r2, k': r0 r2 | k: r1 r3, k': r1 r3] */
+    __m256 a0 = _mm256_hadd_ps(rs[0][0], rs[0][1]), a1 = _mm256_hadd_ps(rs[1][0], rs[1][1]);
+    __m256 a2 = _mm256_hadd_ps(rs[2][0], rs[2][1]);
+    __m256 s01 = _mm256_hadd_ps(a0, a1), s22 = _mm256_hadd_ps(a2, a2);
+    __m128 lo = _mm256_castps256_ps128(s01), hi = _mm256_extractf128_ps(s01, 1);
+    __m128 lo2 = _mm256_castps256_ps128(s22), hi2 = _mm256_extractf128_ps(s22, 1);
+    return sqs + RADM_BC1_ROW_BIAS_WEIGHT *
+                     bias_of(_mm_unpacklo_ps(lo, hi), _mm_unpackhi_ps(lo, hi), _mm_unpacklo_ps(lo2, hi2));
+}
+
 __attribute__((target("avx2"))) static float cost_avx2(const refine_in *in, uint16_t c0, uint16_t c1,
                                                        float bound, uint32_t *idx_out)
 {
@@ -319,20 +338,109 @@ __attribute__((target("avx2"))) static float cost_avx2(const refine_in *in, uint
             idx |= (uint32_t)(spread2[b0 >> 4] | spread2[b1 >> 4] << 1) << (16 * h + 8);
         }
     }
-    __m256 s02 = _mm256_add_ps(sqr[0], sqr[1]); /* r0 + r2 | r1 + r3 */
-    float sqs = hsum(_mm_add_ps(_mm256_castps256_ps128(s02), _mm256_extractf128_ps(s02, 1)));
-    if (sqs >= bound) return INFINITY;
-    /* lane sums of each row, (x0 + x1) + (x2 + x3): hadd of rows 0|1 with
-     * rows 2|3 gives x01 x23 of rows 0, 2 | 1, 3; a second hadd of two
-     * channels gives [k: r0 r2, k': r0 r2 | k: r1 r3, k': r1 r3] */
-    __m256 a0 = _mm256_hadd_ps(rs[0][0], rs[0][1]), a1 = _mm256_hadd_ps(rs[1][0], rs[1][1]);
-    __m256 a2 = _mm256_hadd_ps(rs[2][0], rs[2][1]);
-    __m256 s01 = _mm256_hadd_ps(a0, a1), s22 = _mm256_hadd_ps(a2, a2);
-    __m128 lo = _mm256_castps256_ps128(s01), hi = _mm256_extractf128_ps(s01, 1);
-    __m128 lo2 = _mm256_castps256_ps128(s22), hi2 = _mm256_extractf128_ps(s22, 1);
     if (idx_out) *idx_out = idx;
-    return sqs + RADM_BC1_ROW_BIAS_WEIGHT *
-                     bias_of(_mm_unpacklo_ps(lo, hi), _mm_unpackhi_ps(lo, hi), _mm_unpacklo_ps(lo2, hi2));
+    return tail_avx2(sqr, rs, bound);
+}
+
+/* ---- moves of one endpoint channel, incrementally (AVX2) ---------------
+ *
+ * Most candidates of the descent differ from the best in one channel of one
+ * endpoint, in the same mode: the other two channels' differences P - lin
+ * and their squares are the best's, bit for bit. The cache keeps them for
+ * the best, so such a move recomputes one channel; the sums then run as in
+ * cost_avx2, so the result is the same float (and the bytes the same as on
+ * the SSE2 path, which always computes everything). */
+typedef struct move_cache {
+    uint32_t pair; /* c0 << 16 | c1 of the cached endpoints */
+    int valid;
+    float d[3][4][2][8] __attribute__((aligned(32))); /* [channel][entry][row pair]: P - lin */
+    float q[3][4][2][8] __attribute__((aligned(32))); /* its squares */
+} move_cache;
+
+/* Palette channel k of (c0, c1) in the scaled linear domain. */
+static inline void palette_channel(const refine_in *in, uint16_t c0, uint16_t c1, int k, float pk[4])
+{
+    const int four = c0 > c1;
+    const int shift = k == 0 ? 11 : k == 1 ? 5 : 0, mask = k == 1 ? 63 : 31;
+    const int v0 = (c0 >> shift) & mask, v1 = (c1 >> shift) & mask;
+    const uint8_t *e23 = k == 1 ? in->lut->g[four][v0][v1] : in->lut->rb[k >> 1][four][v0][v1];
+    int e0 = k == 1 ? (v0 << 2) | (v0 >> 4) : (v0 << 3) | (v0 >> 2);
+    int e1 = k == 1 ? (v1 << 2) | (v1 >> 4) : (v1 << 3) | (v1 >> 2);
+    const float *tab = in->tables[k];
+    pk[0] = in->s[k] * tab[e0];
+    pk[1] = in->s[k] * tab[e1];
+    pk[2] = in->s[k] * tab[e23[0]];
+    pk[3] = in->s[k] * tab[four ? e23[1] : 0];
+}
+
+__attribute__((target("avx2"))) static void cache_build(const refine_in *in, move_cache *mc, uint16_t c0, uint16_t c1)
+{
+    float p[4][3];
+    palette_lin(in, c0, c1, p);
+    for (int h = 0; h < 2; h++)
+        for (int k = 0; k < 3; k++) {
+            __m256 L = _mm256_loadu_ps((const float *)&in->L[k][2 * h]);
+            for (int i = 0; i < 4; i++) {
+                __m256 d = _mm256_sub_ps(_mm256_set1_ps(p[i][k]), L);
+                _mm256_store_ps(mc->d[k][i][h], d);
+                _mm256_store_ps(mc->q[k][i][h], _mm256_mul_ps(d, d));
+            }
+        }
+    mc->pair = (uint32_t)c0 << 16 | c1;
+    mc->valid = 1;
+}
+
+/* The cost of a move of channel k of endpoint e from the cached pair. */
+__attribute__((target("avx2"))) static inline __attribute__((always_inline)) float
+move_k(const refine_in *in, const move_cache *mc, int k, int e, uint16_t c0, uint16_t c1, float bound)
+{
+    float pk[4];
+    palette_channel(in, c0, c1, k, pk);
+    const __m256 cw = _mm256_set_m128(in->cwv, in->cwv), cw2 = _mm256_set_m128(in->cw2v, in->cw2v);
+    __m256 sqr[2], rs[3][2];
+    for (int h = 0; h < 2; h++) {
+        const __m256 Lk = _mm256_loadu_ps((const float *)&in->L[k][2 * h]);
+        __m256 best = _mm256_setzero_ps(), sel[3] = {_mm256_setzero_ps(), _mm256_setzero_ps(), _mm256_setzero_ps()};
+        for (int i = 0; i < 4; i++) {
+            __m256 d[3], q[3];
+            for (int j = 0; j < 3; j++) {
+                d[j] = _mm256_load_ps(mc->d[j][i][h]);
+                q[j] = _mm256_load_ps(mc->q[j][i][h]);
+            }
+            if (i != 1 - e) { /* the other endpoint keeps its colour */
+                d[k] = _mm256_sub_ps(_mm256_set1_ps(pk[i]), Lk);
+                q[k] = _mm256_mul_ps(d[k], d[k]);
+            }
+            __m256 ei = _mm256_add_ps(_mm256_add_ps(q[0], q[1]), q[2]);
+            if (i == 0) {
+                best = ei;
+                for (int j = 0; j < 3; j++) sel[j] = d[j];
+                continue;
+            }
+            __m256 lt = _mm256_cmp_ps(ei, best, _CMP_LT_OQ);
+            best = _mm256_min_ps(ei, best);
+            for (int j = 0; j < 3; j++) sel[j] = _mm256_blendv_ps(sel[j], d[j], lt);
+        }
+        sqr[h] = _mm256_mul_ps(cw2, best);
+        for (int j = 0; j < 3; j++) rs[j][h] = _mm256_mul_ps(cw, sel[j]);
+    }
+    return tail_avx2(sqr, rs, bound);
+}
+
+/* The cost of (c0, c1) by the cache when it is a one-channel move of the
+ * cached pair in the same mode, else in full. */
+__attribute__((target("avx2"))) static float cost_avx2_move(const refine_in *in, const move_cache *mc, uint16_t c0,
+                                                            uint16_t c1, float bound)
+{
+    const uint16_t b0 = (uint16_t)(mc->pair >> 16), b1 = (uint16_t)mc->pair;
+    const uint16_t x0 = c0 ^ b0, x1 = c1 ^ b1, x = x0 | x1;
+    if (mc->valid && (c0 > c1) == (b0 > b1) && (x0 == 0) != (x1 == 0)) {
+        const int e = x0 ? 0 : 1;
+        if ((x & 0xF800u) == x) return move_k(in, mc, 0, e, c0, c1, bound);
+        if ((x & 0x07E0u) == x) return move_k(in, mc, 1, e, c0, c1, bound);
+        if ((x & 0x001Fu) == x) return move_k(in, mc, 2, e, c0, c1, bound);
+    }
+    return cost_avx2(in, c0, c1, bound, NULL);
 }
 
 /* The cost of a candidate (the search needs no indices). */
@@ -341,49 +449,22 @@ static float evaluate(const refine_in *in, uint16_t c0, uint16_t c1, float bound
     return in->avx2 ? cost_avx2(in, c0, c1, bound, NULL) : cost_sse2(in, c0, c1, bound, NULL);
 }
 
+/* The same cost for a candidate near the best (best0, best1): by the move
+ * cache on the AVX2 path (rebuilt when the best moved). */
+static float evaluate_near(const refine_in *in, move_cache *mc, uint16_t best0, uint16_t best1, uint16_t c0,
+                           uint16_t c1, float bound)
+{
+    if (!in->avx2) return cost_sse2(in, c0, c1, bound, NULL);
+    if (!mc->valid || mc->pair != ((uint32_t)best0 << 16 | best1)) cache_build(in, mc, best0, best1);
+    return cost_avx2_move(in, mc, c0, c1, bound);
+}
+
 /* The indices of the chosen endpoints (the same nearest entries the cost
  * took). */
 static void indices(const refine_in *in, uint16_t c0, uint16_t c1, uint32_t *idx)
 {
     if (in->avx2) cost_avx2(in, c0, c1, INFINITY, idx);
     else cost_sse2(in, c0, c1, INFINITY, idx);
-}
-
-/* The candidates scored in one block: a small open-addressing set of the
- * 32-bit (c0 << 16 | c1) words, 0xffffffff marking a free slot (that one
- * pair has its own flag). The search scores far fewer than SEEN_SLOTS / 2
- * candidates; a full set would only stop skipping. */
-#define SEEN_SLOTS 256
-typedef struct seen_set {
-    uint32_t key[SEEN_SLOTS];
-    int n, ffff;
-} seen_set;
-
-static void seen_clear(seen_set *s)
-{
-    memset(s->key, 0xff, sizeof s->key);
-    s->n = s->ffff = 0;
-}
-
-/* Adds (c0, c1); returns 0 if it was there already. */
-static int seen_add(seen_set *s, uint16_t c0, uint16_t c1)
-{
-    uint32_t k = (uint32_t)c0 << 16 | c1;
-    if (k == 0xffffffffu) {
-        int was = s->ffff;
-        s->ffff = 1;
-        return !was;
-    }
-    uint32_t h = (k * 2654435761u) >> 24;
-    for (;;) {
-        if (s->key[h] == k) return 0;
-        if (s->key[h] == 0xffffffffu) break;
-        h = (h + 1) & (SEEN_SLOTS - 1);
-    }
-    if (s->n >= SEEN_SLOTS / 2) return 1;
-    s->key[h] = k;
-    s->n++;
-    return 1;
 }
 
 /* The per-block constants of the cost. */
@@ -446,9 +527,8 @@ static void refine(const refine_in *in, const uint8_t codes[16][3], uint8_t bloc
 {
     uint16_t best0 = (uint16_t)(block[0] | (block[1] << 8));
     uint16_t best1 = (uint16_t)(block[2] | (block[3] << 8));
-    seen_set seen;
-    seen_clear(&seen);
-    seen_add(&seen, best0, best1);
+    move_cache mc;
+    mc.valid = 0;
     float best = evaluate(in, best0, best1, INFINITY);
     if (best == 0.0f) return; /* the given block is exact */
 
@@ -477,44 +557,56 @@ static void refine(const refine_in *in, const uint8_t codes[16][3], uint8_t bloc
         seeds[ns][0] = lo; seeds[ns][1] = hi; ns++;
     }
     for (int s = 0; s < ns; s++) {
-        if (!seen_add(&seen, seeds[s][0], seeds[s][1])) continue;
         float e = evaluate(in, seeds[s][0], seeds[s][1], best);
         if (e < best) { best = e; best0 = seeds[s][0]; best1 = seeds[s][1]; }
     }
 
     /* Coordinate descent: one endpoint channel by +-1 or +-2 at a time, and
      * the swap, until nothing improves (bounded passes keep it predictable).
-     * A candidate already scored in this block is skipped: its cost was not
-     * below the best of then, which only fell since, so scoring it again
-     * could not change anything (the tail of the last pass, after the last
-     * improvement, is all such repeats, and so is each step back). */
+     * Candidates scored before in this block are skipped where that is
+     * known for certain: their cost was not below the best of then, which
+     * only fell since, so they could not be taken (the result is the one
+     * of scoring them). They are the steps back to a value the coordinate
+     * already had in this visit, and, in a pass that has not improved yet,
+     * everything after the position of the previous pass's last
+     * improvement: those were scored from this same best. */
     static const int steps[4] = {-1, 1, -2, 2};
+    int last = -1; /* position (6 * 4 moves, then the swap) of the last improvement */
     for (int pass = 0; pass < 6 && best > 0.0f; pass++) {
-        int improved = 0;
-        for (int e = 0; e < 2; e++) {
-            for (int k = 0; k < 3; k++) {
+        const int stop_after = last; /* the previous pass's last improvement */
+        int improved = 0, done = 0;
+        for (int e = 0; e < 2 && !done; e++) {
+            for (int k = 0; k < 3 && !done; k++) {
                 if (in->weight[k] == 0.0f) continue;
+                const int lim = k == 1 ? 63 : 31;
+                int c[3];
+                unpack565(e == 0 ? best0 : best1, c);
+                int tried[5] = {c[k]}, nt = 1; /* values of this coordinate scored in this visit */
                 for (int s = 0; s < 4; s++) {
-                    int c[3];
+                    const int pos = (e * 3 + k) * 4 + s;
+                    if (pass > 0 && !improved && pos > stop_after) { done = 1; break; }
                     unpack565(e == 0 ? best0 : best1, c);
-                    int lim = k == 1 ? 63 : 31;
                     c[k] += steps[s];
                     if (c[k] < 0 || c[k] > lim) continue;
+                    int again = 0;
+                    for (int i = 0; i < nt; i++) again |= tried[i] == c[k];
+                    if (again) continue;
+                    tried[nt++] = c[k];
                     uint16_t n0 = e == 0 ? pack565(c) : best0;
                     uint16_t n1 = e == 1 ? pack565(c) : best1;
-                    if (!seen_add(&seen, n0, n1)) continue;
-                    float err = evaluate(in, n0, n1, best);
+                    float err = evaluate_near(in, &mc, best0, best1, n0, n1, best);
                     if (err < best) {
-                        best = err; best0 = n0; best1 = n1; improved = 1;
+                        best = err; best0 = n0; best1 = n1; improved = 1; last = pos;
                     }
                 }
             }
         }
-        if (seen_add(&seen, best1, best0)) {
+        if (done) break;
+        if (!(pass > 0 && !improved && 24 > stop_after)) {
             float err = evaluate(in, best1, best0, best);
             if (err < best) {
                 uint16_t t0 = best0;
-                best = err; best0 = best1; best1 = t0; improved = 1;
+                best = err; best0 = best1; best1 = t0; improved = 1; last = 24;
             }
         }
         if (!improved) break;
