@@ -427,20 +427,17 @@ move_k(const refine_in *in, const move_cache *mc, int k, int e, uint16_t c0, uin
     return tail_avx2(sqr, rs, bound);
 }
 
-/* The cost of (c0, c1) by the cache when it is a one-channel move of the
- * cached pair in the same mode, else in full. */
-__attribute__((target("avx2"))) static float cost_avx2_move(const refine_in *in, const move_cache *mc, uint16_t c0,
-                                                            uint16_t c1, float bound)
+/* The cost of (c0, c1), a move of channel k of endpoint e from the cached
+ * pair: by the cache when the mode stays, else in full. */
+__attribute__((target("avx2"))) static float cost_avx2_move(const refine_in *in, const move_cache *mc, int k, int e,
+                                                            uint16_t c0, uint16_t c1, float bound)
 {
-    const uint16_t b0 = (uint16_t)(mc->pair >> 16), b1 = (uint16_t)mc->pair;
-    const uint16_t x0 = c0 ^ b0, x1 = c1 ^ b1, x = x0 | x1;
-    if (mc->valid && (c0 > c1) == (b0 > b1) && (x0 == 0) != (x1 == 0)) {
-        const int e = x0 ? 0 : 1;
-        if ((x & 0xF800u) == x) return move_k(in, mc, 0, e, c0, c1, bound);
-        if ((x & 0x07E0u) == x) return move_k(in, mc, 1, e, c0, c1, bound);
-        if ((x & 0x001Fu) == x) return move_k(in, mc, 2, e, c0, c1, bound);
+    if ((c0 > c1) != ((mc->pair >> 16) > (mc->pair & 0xffffu))) return cost_avx2(in, c0, c1, bound, NULL);
+    switch (k) {
+    case 0: return move_k(in, mc, 0, e, c0, c1, bound);
+    case 1: return move_k(in, mc, 1, e, c0, c1, bound);
+    default: return move_k(in, mc, 2, e, c0, c1, bound);
     }
-    return cost_avx2(in, c0, c1, bound, NULL);
 }
 
 /* The cost of a candidate (the search needs no indices). */
@@ -449,16 +446,16 @@ static float evaluate(const refine_in *in, uint16_t c0, uint16_t c1, float bound
     return in->avx2 ? cost_avx2(in, c0, c1, bound, NULL) : cost_sse2(in, c0, c1, bound, NULL);
 }
 
-/* The same cost for a candidate near the best (best0, best1): by the move
- * cache on the AVX2 path (rebuilt when the best moved). */
-static float evaluate_near(const refine_in *in, move_cache *mc, uint16_t best0, uint16_t best1, uint16_t c0,
-                           uint16_t c1, float bound)
+/* The same cost for (c0, c1), a move of channel k of endpoint e from the
+ * best (best0, best1): by the move cache on the AVX2 path (rebuilt when the
+ * best moved). */
+static float evaluate_move(const refine_in *in, move_cache *mc, uint16_t best0, uint16_t best1, int k, int e,
+                           uint16_t c0, uint16_t c1, float bound)
 {
     if (!in->avx2) return cost_sse2(in, c0, c1, bound, NULL);
     if (!mc->valid || mc->pair != ((uint32_t)best0 << 16 | best1)) cache_build(in, mc, best0, best1);
-    return cost_avx2_move(in, mc, c0, c1, bound);
+    return cost_avx2_move(in, mc, k, e, c0, c1, bound);
 }
-
 /* The indices of the chosen endpoints (the same nearest entries the cost
  * took). */
 static void indices(const refine_in *in, uint16_t c0, uint16_t c1, uint32_t *idx)
@@ -493,34 +490,42 @@ static uint16_t pack565(const int c[3])
     return (uint16_t)((c[0] << 11) | (c[1] << 5) | c[2]);
 }
 
-static void unpack565(uint16_t v, int c[3])
+/* Endpoints from the per-channel code ranges of the texels, in one pass:
+ * r[0] all texels, r[1] the non-zero ones (for the 3-colour mode, whose
+ * index 3 is an exact zero), r[2] and r[3] the same in column `column` only
+ * (when column >= 0). Each as {lo, hi}; {0, 0} when no texel counts. */
+static void range_endpoints(const uint8_t codes[16][3], int column, uint16_t r[4][2])
 {
-    c[0] = (v >> 11) & 31; c[1] = (v >> 5) & 63; c[2] = v & 31;
-}
-
-/* Endpoints from the per-channel code range of the texels (all, or only the
- * non-zero ones for the 3-colour mode whose index 3 is an exact zero). */
-static void range_endpoints(const uint8_t codes[16][3], int nonzero_only, int column,
-                            uint16_t *lo, uint16_t *hi)
-{
-    int mn[3] = {255, 255, 255}, mx[3] = {0, 0, 0}, any = 0;
+    /* A zero texel (all channels 0) only lowers the minimum of the "all"
+     * ranges to 0 and never raises a maximum: so the non-zero minimum, the
+     * maximum and whether a zero texel is there give both ranges. */
+    int mn[2][3] = {{255, 255, 255}, {255, 255, 255}}, mx[2][3] = {{0, 0, 0}, {0, 0, 0}};
+    int zero[2] = {0, 0}, nz[2] = {0, 0}; /* [0]: all texels, [1]: the column */
     for (int t = 0; t < 16; t++) {
-        if (column >= 0 && t % 4 != column) continue;
-        if (nonzero_only && codes[t][0] == 0 && codes[t][1] == 0 && codes[t][2] == 0) continue;
-        any = 1;
-        for (int k = 0; k < 3; k++) {
-            if (codes[t][k] < mn[k]) mn[k] = codes[t][k];
-            if (codes[t][k] > mx[k]) mx[k] = codes[t][k];
+        const int z = (codes[t][0] | codes[t][1] | codes[t][2]) == 0;
+        for (int j = 0; j < 2; j++) {
+            if (j == 1 && t % 4 != column) continue;
+            zero[j] |= z;
+            nz[j] |= !z;
+            for (int k = 0; k < 3; k++) {
+                const int v = codes[t][k];
+                if (!z && v < mn[j][k]) mn[j][k] = v;
+                if (v > mx[j][k]) mx[j][k] = v;
+            }
         }
     }
-    if (!any) { *lo = *hi = 0; return; }
-    int a[3], b[3];
-    for (int k = 0; k < 3; k++) {
-        a[k] = near_ep[k == 1][mn[k]];
-        b[k] = near_ep[k == 1][mx[k]];
+    for (int j = 0; j < 4; j++) {
+        const int g = j >> 1, nonzero_only = j & 1;
+        if (!nz[g] && !(zero[g] && !nonzero_only)) { r[j][0] = r[j][1] = 0; continue; }
+        int a[3], b[3];
+        for (int k = 0; k < 3; k++) {
+            const int lo = nonzero_only || !zero[g] ? mn[g][k] : 0;
+            a[k] = near_ep[k == 1][nz[g] ? lo : 0];
+            b[k] = near_ep[k == 1][mx[g][k]];
+        }
+        r[j][0] = pack565(a);
+        r[j][1] = pack565(b);
     }
-    *lo = pack565(a);
-    *hi = pack565(b);
 }
 
 static void refine(const refine_in *in, const uint8_t codes[16][3], uint8_t block[8])
@@ -535,13 +540,8 @@ static void refine(const refine_in *in, const uint8_t codes[16][3], uint8_t bloc
     /* Seeds: the given block, its swap (the other mode), the code range in
      * 4-colour order, and the range of the non-zero texels in 3-colour order. */
     uint16_t seeds[6][2];
-    uint16_t lo, hi;
     int ns = 0;
     seeds[ns][0] = best1; seeds[ns][1] = best0; ns++;
-    range_endpoints(codes, 0, -1, &lo, &hi);
-    seeds[ns][0] = hi; seeds[ns][1] = lo; ns++;
-    range_endpoints(codes, 1, -1, &lo, &hi);
-    seeds[ns][0] = lo; seeds[ns][1] = hi; ns++;
     /* a column that outweighs the rest of the block (a brightly lit sender)
      * gets the palette to itself */
     int heavy = 0;
@@ -550,11 +550,14 @@ static void refine(const refine_in *in, const uint8_t codes[16][3], uint8_t bloc
         wsum += in->cw[x];
         if (in->cw[x] > in->cw[heavy]) heavy = x;
     }
-    if (in->cw[heavy] > 0.5f * wsum && wsum > 0.0f) {
-        range_endpoints(codes, 0, heavy, &lo, &hi);
-        seeds[ns][0] = hi; seeds[ns][1] = lo; ns++;
-        range_endpoints(codes, 1, heavy, &lo, &hi);
-        seeds[ns][0] = lo; seeds[ns][1] = hi; ns++;
+    const int use_heavy = in->cw[heavy] > 0.5f * wsum && wsum > 0.0f;
+    uint16_t r[4][2];
+    range_endpoints(codes, use_heavy ? heavy : -1, r);
+    seeds[ns][0] = r[0][1]; seeds[ns][1] = r[0][0]; ns++;
+    seeds[ns][0] = r[1][0]; seeds[ns][1] = r[1][1]; ns++;
+    if (use_heavy) {
+        seeds[ns][0] = r[2][1]; seeds[ns][1] = r[2][0]; ns++;
+        seeds[ns][0] = r[3][0]; seeds[ns][1] = r[3][1]; ns++;
     }
     for (int s = 0; s < ns; s++) {
         float e = evaluate(in, seeds[s][0], seeds[s][1], best);
@@ -578,23 +581,22 @@ static void refine(const refine_in *in, const uint8_t codes[16][3], uint8_t bloc
         for (int e = 0; e < 2 && !done; e++) {
             for (int k = 0; k < 3 && !done; k++) {
                 if (in->weight[k] == 0.0f) continue;
-                const int lim = k == 1 ? 63 : 31;
-                int c[3];
-                unpack565(e == 0 ? best0 : best1, c);
-                int tried[5] = {c[k]}, nt = 1; /* values of this coordinate scored in this visit */
+                const int lim = k == 1 ? 63 : 31, sh = k == 0 ? 11 : k == 1 ? 5 : 0;
+                const uint16_t msk = (uint16_t)(lim << sh);
+                int tried[5] = {((e == 0 ? best0 : best1) & msk) >> sh}, nt = 1; /* values scored in this visit */
                 for (int s = 0; s < 4; s++) {
                     const int pos = (e * 3 + k) * 4 + s;
                     if (pass > 0 && !improved && pos > stop_after) { done = 1; break; }
-                    unpack565(e == 0 ? best0 : best1, c);
-                    c[k] += steps[s];
-                    if (c[k] < 0 || c[k] > lim) continue;
+                    const uint16_t w = e == 0 ? best0 : best1;
+                    const int v = ((w & msk) >> sh) + steps[s];
+                    if (v < 0 || v > lim) continue;
                     int again = 0;
-                    for (int i = 0; i < nt; i++) again |= tried[i] == c[k];
+                    for (int i = 0; i < nt; i++) again |= tried[i] == v;
                     if (again) continue;
-                    tried[nt++] = c[k];
-                    uint16_t n0 = e == 0 ? pack565(c) : best0;
-                    uint16_t n1 = e == 1 ? pack565(c) : best1;
-                    float err = evaluate_near(in, &mc, best0, best1, n0, n1, best);
+                    tried[nt++] = v;
+                    const uint16_t nw = (uint16_t)((w & ~msk) | (v << sh));
+                    const uint16_t n0 = e == 0 ? nw : best0, n1 = e == 1 ? nw : best1;
+                    float err = evaluate_move(in, &mc, best0, best1, k, e, n0, n1, best);
                     if (err < best) {
                         best = err; best0 = n0; best1 = n1; improved = 1; last = pos;
                     }
