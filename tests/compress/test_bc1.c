@@ -2,7 +2,10 @@
  * both modes, c0 > c1, c0 == c1, c0 < c1), the encoders' round trips, and the
  * log code's edge cases. */
 #include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "check.h"
 #include "radm/bc1.h"
@@ -200,6 +203,70 @@ static void test_encode_zeros_exact(void)
     }
 }
 
+/* Digest (FNV-1a) of the radm encoder's bytes over pseudo-random smooth
+ * blocks with column weights, every rule, grey and colour weights. */
+static unsigned long long radm_digest(void)
+{
+    float tab[3][256];
+    tables_for(tab, 1.0f, 9.0f);
+    unsigned long long h = 1469598103934665603ull;
+    uint32_t st = 12345u;
+    for (int b = 0; b < 400; b++) {
+        uint8_t codes[16][3];
+        float lin[16][3], cw[4];
+        int base[3], slope[3];
+        for (int k = 0; k < 3; k++) {
+            st = st * 1664525u + 1013904223u; base[k] = 40 + (int)(st >> 25);
+            st = st * 1664525u + 1013904223u; slope[k] = (int)(st >> 28) - 8;
+        }
+        for (int x = 0; x < 4; x++) { st = st * 1664525u + 1013904223u; cw[x] = (float)(st >> 24) / 64.0f; }
+        for (int t = 0; t < 16; t++)
+            for (int k = 0; k < 3; k++) {
+                st = st * 1664525u + 1013904223u;
+                int c = base[k] + slope[k] * (t % 4 + t / 4) + (int)(st >> 30);
+                codes[t][k] = (uint8_t)(b % 7 == 0 && t % 5 == 0 ? 0 : c < 1 ? 1 : c > 255 ? 255 : c);
+                /* the exact value lies between this code and the next */
+                lin[t][k] = codes[t][k] ? tab[k][codes[t][k]] + 0.3f * (tab[k][codes[t][k] < 255 ? codes[t][k] + 1 : 255] - tab[k][codes[t][k]]) : 0.0f;
+            }
+        const float w_colour[3] = {1, 1, 1}, w_grey[3] = {0, 1, 0};
+        uint8_t blk[8];
+        CHECK_EQ_INT(radm_bc1_encode_block(RADM_BC1_ENCODER_RADM, rules[b % 4], (const uint8_t(*)[3])codes,
+                                           (const float(*)[3])lin, tab, b % 3 ? w_colour : w_grey,
+                                           b % 5 ? cw : NULL, blk), RADM_OK);
+        for (int i = 0; i < 8; i++) h = (h ^ blk[i]) * 1099511628211ull;
+    }
+    return h;
+}
+
+/* The radm encoder's SSE2 and AVX2 cost paths give the same bytes: this
+ * process (AVX2 where the CPU has it) against a copy of this test run with
+ * RADM_BC1_SSE2=1 (read once per process, so it has to be another one). */
+static void test_encode_paths_agree(void)
+{
+    unsigned long long mine = radm_digest();
+    if (getenv("RADM_BC1_DIGEST_ONLY")) {
+        printf("radm digest %016llx\n", mine);
+        return;
+    }
+    char exe[4096];
+    ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
+    if (n <= 0) return; /* no /proc: nothing to compare with */
+    exe[n] = 0;
+    char cmd[4200];
+    snprintf(cmd, sizeof cmd, "RADM_BC1_SSE2=1 RADM_BC1_DIGEST_ONLY=1 '%s' test_encode_paths_agree", exe);
+    FILE *f = popen(cmd, "r");
+    CHECK(f != NULL);
+    if (!f) return;
+    char line[256];
+    unsigned long long other = 0;
+    int got = 0;
+    while (fgets(line, sizeof line, f))
+        if (sscanf(line, "radm digest %llx", &other) == 1) got = 1;
+    pclose(f);
+    CHECK_MSG(got, "the SSE2 run printed no digest");
+    CHECK_MSG(other == mine, "SSE2 digest %016llx, this run %016llx", other, mine);
+}
+
 static void test_logcode_decode(void)
 {
     float tab[256];
@@ -246,5 +313,5 @@ static void test_logcode_encode_edges(void)
 
 RADM_TESTS(test_four_colour_red_blue, test_four_colour_green, test_three_colour,
            test_equal_endpoints, test_invalid_rule_and_names, test_encode_constant,
-           test_encode_gradient, test_encode_zeros_exact, test_logcode_decode,
+           test_encode_gradient, test_encode_zeros_exact, test_encode_paths_agree, test_logcode_decode,
            test_logcode_encode_edges)
