@@ -4,6 +4,7 @@
 
 #include <math.h>
 #include <pthread.h>
+#include <stddef.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
@@ -225,10 +226,33 @@ static void set_tables(enc_ctx *x)
 
 /* ---- choosing the threshold and the log range ---------------------------- */
 
-static int cmp_float_desc(const void *a, const void *b)
+/* The value at position k of s[0..n) sorted in descending order (k < n),
+ * by quickselect: the same value a full sort would put there (the samples
+ * are finite), in linear time instead of a sort per quantile set (these
+ * sorts of up to 2M samples, one per channel and threshold candidate, were
+ * most of the compression's serial time once the encoder got fast). s is
+ * reordered; its multiset is kept, so further calls on it stay exact. */
+static float kth_desc(float *s, size_t n, size_t k)
 {
-    float x = *(const float *)a, y = *(const float *)b;
-    return (x < y) - (x > y);
+    ptrdiff_t lo = 0, hi = (ptrdiff_t)n - 1, kk = (ptrdiff_t)k;
+    while (lo < hi) {
+        float a = s[lo], b = s[lo + (hi - lo) / 2], c = s[hi];
+        float piv = a > b ? (b > c ? b : (a > c ? c : a)) : (a > c ? a : (b > c ? c : b));
+        ptrdiff_t i = lo, j = hi;
+        while (i <= j) { /* Hoare: [lo, i) >= piv, (j, hi] <= piv */
+            while (s[i] > piv) i++;
+            while (s[j] < piv) j--;
+            if (i <= j) {
+                float t = s[i]; s[i] = s[j]; s[j] = t;
+                i++;
+                j--;
+            }
+        }
+        if (kk <= j) hi = j;
+        else if (kk >= i) lo = i;
+        else return s[kk]; /* between the parts: equal to the pivot */
+    }
+    return s[kk];
 }
 
 typedef struct trial_result {
@@ -337,12 +361,11 @@ static radm_result fitted_ranges(enc_ctx *x, float Lc[N_LFRAC][3])
         }
         /* fraction 0: the smallest positive value of the sample */
         for (size_t i = 0; i < n; i++) minpos = s[i] < minpos ? s[i] : minpos;
-        qsort(s, n, sizeof *s, cmp_float_desc);
         for (int k = 0; k < N_LFRAC; k++) {
             float vmin = minpos;
             if (k > 0 && n > 0) {
                 size_t at = (size_t)((1.0 - lfrac[k]) * (double)(n - 1));
-                vmin = s[at];
+                vmin = kth_desc(s, n, at);
             }
             double L = 25.0;
             if (x->vmax[c] > 0.0f && vmin > 0.0f && vmin < x->vmax[c])
@@ -464,11 +487,11 @@ static radm_result threshold_candidates(const enc_ctx *x, double threshold, floa
         for (uint32_t c = 0; c < x->channels; c++) v = x->T[c][e] > v ? x->T[c][e] : v;
         s[n++] = v;
     }
-    qsort(s, n, sizeof *s, cmp_float_desc);
     thr[(*n_thr)++] = INFINITY;
     for (int k = 0; k < 3; k++) {
         size_t at = (size_t)(frac[k] * (double)n);
-        if (at < n && s[at] > 0.0f && s[at] < thr[*n_thr - 1]) thr[(*n_thr)++] = s[at];
+        float q = at < n ? kth_desc(s, n, at) : 0.0f;
+        if (at < n && q > 0.0f && q < thr[*n_thr - 1]) thr[(*n_thr)++] = q;
     }
     free(s);
     return RADM_OK;
