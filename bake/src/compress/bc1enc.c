@@ -71,11 +71,11 @@ static void near_init(void)
  * the cost is sum_t w_x^2 |P - lin|^2 + sum_rows |sum_x w_x (P - lin)|^2.
  * It is evaluated for every candidate of the search below, so it is written
  * for speed: float32 (the differences it ranks are far above float32's
- * rounding), SSE2 only (the x86-64 baseline: one path, so the same bytes on
- * every machine and thread count), one 4-lane vector per block row (lane =
+ * rounding), SSE2 (the x86-64 baseline) with an AVX2 twin that computes the
+ * same floats (see cost_sse2), one 4-lane vector per block row (lane =
  * column x, so the column weights are one vector), and the channel weights
  * folded in as sqrt(w) scales of lin and of the palette. Every sum runs in a
- * fixed order. */
+ * fixed order, so the bytes are the same on every machine and thread count. */
 
 /* The palette codes of every endpoint pair, per channel, for one rule, built
  * once from radm_bc1_palette itself (so they are that function's values by
@@ -528,6 +528,9 @@ static void range_endpoints(const uint8_t codes[16][3], int column, uint16_t r[4
     }
 }
 
+/* Refines the given block (stb's) for the cost above: seeds, then a
+ * coordinate descent over the endpoint channels; writes the best endpoints
+ * with their nearest-entry indices into block. */
 static void refine(const refine_in *in, const uint8_t codes[16][3], uint8_t block[8])
 {
     uint16_t best0 = (uint16_t)(block[0] | (block[1] << 8));
@@ -646,6 +649,8 @@ radm_result radm_bc1_encode_block(radm_bc1_encoder encoder, radm_bc1_decoder rul
         if (!lin || !tables || !weight || !radm_bc1_decoder_valid((int)rule)) return RADM_ERROR_INVALID_ARGUMENT;
         refine_in in;
         refine_setup(&in, rule, lin, tables, weight, column_weight);
+        /* stb's block is only the first seed: its plain mode is cheaper than
+         * HIGHQUAL and the refinement ends lower from it (measured) */
         stb_compress_dxt_block(block, rgba, 0, 0);
         refine(&in, codes, block);
         return RADM_OK;
