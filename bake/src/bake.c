@@ -54,8 +54,7 @@ uint64_t radm_bake_bytes(uint32_t n, uint32_t m, uint32_t triangles, int channel
     if (m < n && !(to.precision == RADM_PRECISION_FLOAT32 &&
                    (to.bounces == 0 || to.bounces == RADM_BOUNCES_INF)))
         bytes += mm * 4u;                                      /* the compacted F of the dense paths */
-    bytes += mm * 4u * (uint64_t)channels + mm;                /* the pipeline's verify: the CPU runtime's
-                                                                  decoded matrix; the BC1 image */
+    bytes += mm;                                               /* the BC1 image (twice half a byte) */
     bytes += (uint64_t)n * 161u * 8u * (uint64_t)channels;    /* the analysis' Lanczos basis */
     bytes += (uint64_t)n * (sizeof(radm_bake_patch) + 512u);         /* patches, form-factor geometry */
     bytes += (uint64_t)triangles * 128u;                       /* voxel pieces while voxelising */
@@ -174,7 +173,7 @@ static void estimate(uint32_t n, uint32_t m, uint32_t triangles, int channels, i
     sec[1] = 9e-8 * N2 * k;
     /* infinite: the symmetric inverse, M^3 per channel; n bounces: n - 1 half GEMMs of 2 M^3 */
     sec[2] = flop * M3 * channels * (bounces == RADM_BOUNCES_INF ? 1.0 : 2.0 * (double)(bounces > 1 ? bounces - 1 : 0)) * k;
-    sec[3] = 1.5e-7 * N2 * k;
+    sec[3] = 1.5e-8 * N2 * k; /* Lanczos: tens of products with F */
     sec[4] = 1.8e-7 * M2 * (channels == 1 ? 0.5 : 1.0) * k;
     sec[5] = bounces == RADM_BOUNCES_INF ? 5e-9 * M2 * channels : flop * M3 * channels * k;
 }

@@ -465,17 +465,7 @@ radm_result radm_pipeline_run(const radm_scene *scene, const radm_pipeline_optio
         }
         rel_error(r->radiosity, bref, n, &r->error.radiosity_rel_rms, &r->error.radiosity_max_rel);
         r->error.transfer_rel_fro = 0;
-        if (m) {
-            float *Td[3] = {NULL, NULL, NULL};
-            int ok = 1;
-            for (uint32_t c = 0; c < r->channels; c++) ok &= (Td[c] = malloc((size_t)m * m * sizeof(float))) != NULL;
-            if (ok && radm_compressed_decode(&r->comp, Td) == RADM_OK)
-                r->error.transfer_rel_fro = radm_transfer_rel_fro((const float *const *)Tsub,
-                                                                  (const float *const *)Td, m, r->channels);
-            else
-                r->error.transfer_rel_fro = NAN;
-            for (uint32_t c = 0; c < r->channels; c++) free(Td[c]);
-        }
+        if (m) r->error.transfer_rel_fro = radm_compressed_rel_fro(&r->comp, (const float *const *)Tsub);
     }
 
     /* The exact solution of the same patch model: B = (I - M)^-1 (E + albedo

@@ -178,6 +178,11 @@ radm_result radm_compressed_decode(const radm_compressed *c, float *const *out);
 /* 1 if the three channels of T are bitwise equal (a grey scene: store one). */
 int radm_transfer_is_grey(const float *const *T, uint32_t m);
 
+/* ||decode(c) - T||_F / ||T||_F over the channels (T: m x m per channel in
+ * patch order, as given to radm_compress), decoding one row of blocks at a
+ * time: no m x m copy. NAN when out of memory. */
+double radm_compressed_rel_fro(const radm_compressed *c, const float *const *T);
+
 /* Relative Frobenius error ||Td - T|| / ||T|| over all channels (0 when both
  * are zero, +INFINITY when only T is zero). Float64 accumulation. */
 double radm_transfer_rel_fro(const float *const *T, const float *const *Td, uint32_t m,

@@ -800,6 +800,57 @@ radm_result radm_compressed_decode(const radm_compressed *c, float *const *out)
     return RADM_OK;
 }
 
+double radm_compressed_rel_fro(const radm_compressed *c, const float *const *T)
+{
+    /* One row of blocks at a time (4 storage rows x m, every channel): the
+     * same figure as decoding the whole matrix, without an m x m copy. */
+    if (!c || !T || !c->perm || !c->m) return c && c->m == 0 ? 0.0 : NAN;
+    const uint32_t ts = c->tile_size, m = c->m, nc = c->channels;
+    float *band = malloc(sizeof(float) * 4u * m * nc);
+    if (!band) return NAN;
+    float tab[3][256];
+    for (uint32_t ch = 0; ch < nc; ch++) radm_logcode_table(c->vmax[ch], c->log_range[ch], tab[ch]);
+    double e = 0.0, r = 0.0;
+    for (uint32_t y = 0; y < m; y += 4) {
+        const uint32_t ty = y / ts, y0 = ty * ts, by = (y - y0) / 4, rows = y + 4 < m ? 4 : m - y;
+        memset(band, 0, sizeof(float) * 4u * m * nc);
+        for (uint32_t tx = 0; tx < c->tiles_per_side; tx++) {
+            size_t ti = (size_t)ty * c->tiles_per_side + tx;
+            if (!c->tile_present[ti]) continue;
+            uint32_t x0 = tx * ts;
+            uint32_t w = (x0 + ts < c->padded ? ts : c->padded - x0) / 4;
+            const uint8_t *blk = c->blocks + c->tile_offset[ti] + (size_t)by * w * 8;
+            for (uint32_t bx = 0; bx < w; bx++, blk += 8) {
+                uint8_t dec[16][3];
+                radm_bc1_decode_block(blk, c->decoder, dec);
+                for (int t = 0; t < 16; t++) {
+                    uint32_t rr = (uint32_t)(t / 4), col = x0 + bx * 4 + (uint32_t)(t % 4);
+                    if (rr >= rows || col >= m) continue;
+                    float *o = band + ((size_t)rr * m + col) * nc;
+                    for (uint32_t ch = 0; ch < nc; ch++) o[ch] = tab[ch][dec[t][image_channel_of(nc, (int)ch)]];
+                }
+            }
+        }
+        for (uint32_t rr = 0; rr < rows && c->nnz; rr++)
+            for (uint32_t k = c->row_start[y + rr]; k < c->row_start[y + rr + 1]; k++) {
+                float *o = band + ((size_t)rr * m + c->col[k]) * nc;
+                for (uint32_t ch = 0; ch < nc; ch++) o[ch] += c->value[(size_t)k * nc + ch];
+            }
+        for (uint32_t rr = 0; rr < rows; rr++) {
+            const size_t prow = (size_t)c->perm[y + rr] * m;
+            for (uint32_t col = 0; col < m; col++)
+                for (uint32_t ch = 0; ch < nc; ch++) {
+                    double t = T[ch][prow + c->perm[col]], d = (double)band[((size_t)rr * m + col) * nc + ch] - t;
+                    e += d * d;
+                    r += t * t;
+                }
+        }
+    }
+    free(band);
+    if (r == 0.0) return e == 0.0 ? 0.0 : INFINITY;
+    return sqrt(e / r);
+}
+
 int radm_transfer_is_grey(const float *const *T, uint32_t m)
 {
     size_t n = (size_t)m * m;
