@@ -170,12 +170,12 @@ static void estimate(uint32_t n, uint32_t m, uint32_t triangles, int channels, i
     const double N = n, N2 = N * N, M = m, M2 = M * M, M3 = M2 * M, k = 2.0 / (threads > 0 ? threads : 1);
     const double flop = 1.3e-11; /* dense BLAS: 78 GFLOP/s */
     sec[0] = 3e-6 * triangles + 2e-5 * N;
-    sec[1] = 9e-8 * N2 * k;
+    sec[1] = 1.3e-7 * N2 * k;
     /* infinite: the symmetric inverse, M^3 per channel; n bounces: n - 1 half GEMMs of 2 M^3 */
     sec[2] = flop * M3 * channels * (bounces == RADM_BOUNCES_INF ? 1.0 : 2.0 * (double)(bounces > 1 ? bounces - 1 : 0)) * k;
-    sec[3] = 1.5e-8 * N2 * k; /* Lanczos: tens of products with F */
-    sec[4] = 1.8e-7 * M2 * (channels == 1 ? 0.5 : 1.0) * k;
-    sec[5] = bounces == RADM_BOUNCES_INF ? 5e-9 * M2 * channels : flop * M3 * channels * k;
+    sec[3] = 7e-9 * N2 * k; /* Lanczos: tens of products with F */
+    sec[4] = 2.2e-7 * M2 * (channels == 1 ? 0.5 : 1.0) * k;
+    sec[5] = bounces == RADM_BOUNCES_INF ? 8e-9 * M2 * channels : flop * M3 * channels * k;
 }
 
 static double plan_total(const double sec[6])

@@ -660,6 +660,30 @@ radm_result radm_bc1_encode_block(radm_bc1_encoder encoder, radm_bc1_decoder rul
     }
 }
 
+/* The linear value of every code, vmax exp((q / 255 - 1) L), for the last
+ * few (vmax, L) pairs of this thread: the same doubles as computing them
+ * per entry (the same expression), without two exp per entry. */
+typedef struct logcode_levels_cache {
+    float vmax, L;
+    int valid;
+    double level[256];
+} logcode_levels_cache;
+
+static const double *logcode_levels(float vmax, float L)
+{
+    static _Thread_local logcode_levels_cache cache[4];
+    static _Thread_local int next;
+    for (int k = 0; k < 4; k++)
+        if (cache[k].valid && cache[k].vmax == vmax && cache[k].L == L) return cache[k].level;
+    logcode_levels_cache *c = &cache[next];
+    next = (next + 1) % 4;
+    c->vmax = vmax;
+    c->L = L;
+    c->valid = 1;
+    for (int q = 0; q < 256; q++) c->level[q] = (double)vmax * exp(((double)q / 255.0 - 1.0) * (double)L);
+    return c->level;
+}
+
 uint8_t radm_logcode_encode(float v, float vmax, float L, int *above, int *below,
                             int *flushed)
 {
@@ -675,7 +699,7 @@ uint8_t radm_logcode_encode(float v, float vmax, float L, int *above, int *below
     if (x < 1.0) {
         /* Below the range: code 1 or the exact zero, whichever is nearer in
          * the linear domain (that is the error the radiosity sees). */
-        double v1 = (double)vmax * exp((1.0 / 255.0 - 1.0) * (double)L);
+        double v1 = logcode_levels(vmax, L)[1];
         if (below) *below = 1;
         if ((double)v < 0.5 * v1) {
             if (flushed) *flushed = 1;
@@ -687,7 +711,7 @@ uint8_t radm_logcode_encode(float v, float vmax, float L, int *above, int *below
      * midpoint would round towards the larger value too often). */
     int q = (int)floor(x);
     if (q >= 255) return 255;
-    double lo = (double)vmax * exp(((double)q / 255.0 - 1.0) * (double)L);
-    double hi = (double)vmax * exp(((double)(q + 1) / 255.0 - 1.0) * (double)L);
+    const double *level = logcode_levels(vmax, L);
+    double lo = level[q], hi = level[q + 1];
     return (uint8_t)((double)v - lo <= hi - (double)v ? q : q + 1);
 }
