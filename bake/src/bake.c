@@ -168,7 +168,7 @@ static void estimate(uint32_t n, uint32_t m, uint32_t triangles, int channels, i
                      double sec[6])
 {
     const double N = n, N2 = N * N, M = m, M2 = M * M, M3 = M2 * M, k = 2.0 / (threads > 0 ? threads : 1);
-    const double flop = 1.3e-11; /* dense BLAS: 78 GFLOP/s */
+    const double flop = 1.0e-11; /* dense BLAS: 100 GFLOP/s (the tiles of a large inverse) */
     sec[0] = 3e-6 * triangles + 2e-5 * N;
     sec[1] = 1.3e-7 * N2 * k;
     /* infinite: the symmetric inverse, M^3 per channel; n bounces: n - 1 half GEMMs of 2 M^3 */
@@ -318,7 +318,7 @@ radm_result radm_bake_run(const radm_scene *scene, const radm_bake_options *opts
     int channels = (out->patches.grey && !o.force_rgb) ? 1 : 3;
 
     /* the estimate for the real N, with the faces that see some surface
-     * (64 rays each) for the patches that will exchange light */
+     * (256 rays each) for the patches that will exchange light */
     uint32_t m_est = radm_patches_seeing(&out->patches);
     r = radm_bake_check(n, m_est, scene->triangle_count, channels, &o, &out->bytes_needed,
                         &out->bytes_available, err);

@@ -703,10 +703,10 @@ static radm_result build_at(const radm_scene *s, const grid_desc *g, radm_patch_
     return RADM_OK;
 }
 
-/* A face "sees" when one of SEEING_RAYS cosine-distributed rays from it
+/* A face "sees" when one of SEEING_RAYS rays (uniform over the hemisphere) from it
  * meets an occupied voxel: the plan's estimate of the patches whose row of
  * F is not zero (the form factors' coverage, with fewer rays). */
-#define SEEING_RAYS 64
+#define SEEING_RAYS 256
 
 typedef struct seeing_ctx {
     const radm_voxgrid *g;
@@ -726,10 +726,13 @@ static int count_seeing_face(void *user, uint64_t voxel, const uint32_t v[3], in
         o[ax] = plane + sgn * 1e-3;
         o[t1] = (double)v[t1] + radm_halton(k, 2);
         o[t2] = (double)v[t2] + radm_halton(k, 3);
-        double u1 = radm_halton(k, 5), u2 = radm_halton(k, 7), r = sqrt(u1), ph = 6.283185307179586 * u2;
+        /* uniform over the hemisphere, not cosine: a face that sees surface
+         * only at grazing angles (a roof's outside) still has a row of F */
+        double u1 = radm_halton(k, 5), u2 = radm_halton(k, 7), z = 1.0 - u1, r = sqrt(fmax(0.0, 1.0 - z * z));
+        double ph = 6.283185307179586 * u2;
         d[t1] = r * cos(ph);
         d[t2] = r * sin(ph);
-        d[ax] = sgn * sqrt(fmax(0.0, 1.0 - u1));
+        d[ax] = sgn * z;
         if (radm_voxgrid_hit(c->g, o, d)) {
             c->seeing++;
             break;

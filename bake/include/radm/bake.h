@@ -100,7 +100,7 @@ radm_result radm_bake_check(uint32_t n, uint32_t m, uint32_t triangles, int chan
 typedef struct radm_bake_plan {
     double voxel_size;          /* metres */
     uint32_t patches;           /* exposed voxel faces at that size */
-    uint32_t matrix_patches;    /* of those, the faces that see some surface (64 rays each):
+    uint32_t matrix_patches;    /* of those, the faces that see some surface (256 rays each):
                                    the estimate of the patches that exchange light (T is m x m) */
     uint32_t target;            /* what the voxel size was chosen for (0: --voxel given) */
     uint32_t dims[3];           /* grid */

@@ -101,7 +101,7 @@ radm_result radm_patches_build(const radm_scene *scene, const radm_patch_options
 radm_result radm_patches_count(const radm_scene *scene, double h, const radm_patch_options *opts,
                                uint32_t *count, uint32_t dims[3], radm_error *err);
 
-/* The same, and how many of those faces see some surface (64 rays each
+/* The same, and how many of those faces see some surface (256 rays each
  * into the voxel model): the plan's estimate of the patches that exchange
  * light, over which the transfer is computed. seeing may be NULL. */
 radm_result radm_patches_estimate(const radm_scene *scene, double h, const radm_patch_options *opts,
