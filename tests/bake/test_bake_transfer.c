@@ -616,13 +616,13 @@ static void test_inf_symmetric(void)
                 fprintf(stderr, "  closed room albedo 0.999 N=%u: symmetric vs float64 %.2e\n", q.patches.count, e);
                 CHECK(e < 1e-3);
                 radm_transfer_free(&t64);
-                radm_bake_result_free(&q);
             }
+            radm_bake_result_free(&q);
         } else {
             fprintf(stderr, "  closed room albedo 1: %s: %s\n", radm_result_string(rc), err.message);
             CHECK(rc != RADM_OK);
             CHECK(strstr(err.message, "singular") != NULL || strstr(err.message, "converge") != NULL);
-            if (rc == RADM_OK) radm_bake_result_free(&q);
+            radm_bake_result_free(&q); /* a failed bake keeps what it made so far */
         }
         ts_free(b);
     }
