@@ -11,11 +11,6 @@
 #include "radm/reference.h"
 #include "radm/runtime.h"
 
-static int is_emitter(const radm_bake_patch *p)
-{
-    return p->emission[0] > 0 || p->emission[1] > 0 || p->emission[2] > 0;
-}
-
 void radm_pipeline_scene_lights(const radm_scene *scene, radm_light *lights)
 {
     for (uint32_t i = 0; i < scene->light_count; i++) {
@@ -65,7 +60,7 @@ static radm_patch *container_patches(const radm_patch_set *set, const uint8_t *i
         q->axis = p->axis;
         q->part = 0; /* one patch per voxel face */
         q->area = p->area;
-        q->flags = (uint8_t)((is_emitter(p) ? RADM_PATCH_EMITTER : 0) |
+        q->flags = (uint8_t)((radm_bake_patch_emits(p) ? RADM_PATCH_EMITTER : 0) |
                              (in_matrix[i] ? RADM_PATCH_IN_MATRIX : 0));
     }
     return out;
@@ -249,7 +244,7 @@ radm_result radm_pipeline_run(const radm_scene *scene, const radm_pipeline_optio
     writer_state w;
     memset(&w, 0, sizeof w);
     uint8_t *in_matrix = calloc(n ? n : 1, 1);
-    uint32_t *sub = calloc(n ? n : 1, sizeof *sub); /* sub index -> patch index */
+    const uint32_t *sub = tr->index; /* matrix index -> patch index (the transfer's) */
     float *Tsub[3] = {NULL, NULL, NULL};
     int g_form = 0; /* Tsub holds G */
     radm_asset asset;
@@ -257,7 +252,7 @@ radm_result radm_pipeline_run(const radm_scene *scene, const radm_pipeline_optio
     double *bref = NULL, *dexact = NULL, *bexact = NULL;
     float *dp = NULL;
     radm_light *lights = NULL;
-    if (!in_matrix || !sub) {
+    if (!in_matrix) {
         rc = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, NULL, "bake", UINT64_MAX,
                             "out of memory for %u patches", n);
         goto done;
@@ -266,10 +261,7 @@ radm_result radm_pipeline_run(const radm_scene *scene, const radm_pipeline_optio
     /* ---- which patches take part: the transfer's (radm_transfer_select) -- */
     double t0 = radm_bake_clock();
     m = tr->m;
-    for (uint32_t a = 0; a < m; a++) {
-        sub[a] = tr->index[a];
-        in_matrix[sub[a]] = 1;
-    }
+    for (uint32_t a = 0; a < m; a++) in_matrix[sub[a]] = 1;
     r->m = m;
     for (uint32_t c = 0; c < r->channels; c++) Tsub[c] = tr->T[c];
     /* The irradiance form (in place in T, turned back at the end for the
@@ -390,7 +382,7 @@ radm_result radm_pipeline_run(const radm_scene *scene, const radm_pipeline_optio
      * matrix; without emissive patches (or with feed = emission) none. */
     uint32_t k = 0;
     if (feed == RADM_FEED_DIRECT && set->has_emission) {
-        for (uint32_t s = 0; s < m; s++) k += is_emitter(&set->patches[w.perm[s]]);
+        for (uint32_t s = 0; s < m; s++) k += radm_bake_patch_emits(&set->patches[w.perm[s]]);
         if (k) {
             w.emitter_index = malloc((size_t)k * sizeof *w.emitter_index);
             w.emitter_ff = malloc((size_t)k * m * sizeof *w.emitter_ff);
@@ -402,7 +394,7 @@ radm_result radm_pipeline_run(const radm_scene *scene, const radm_pipeline_optio
             uint32_t e = 0;
             for (uint32_t s = 0; s < m; s++) {
                 uint32_t pe = w.perm[s];
-                if (!is_emitter(&set->patches[pe])) continue;
+                if (!radm_bake_patch_emits(&set->patches[pe])) continue;
                 w.emitter_index[e] = s;
                 for (uint32_t row = 0; row < m; row++)
                     w.emitter_ff[(size_t)e * m + row] = F[(size_t)w.perm[row] * n + pe];
@@ -534,7 +526,6 @@ done:
     radm_runtime_destroy(rt);
     if (g_form) irradiance_form(Tsub, m, r->channels, sub, set, F, n, 1);
     free(in_matrix);
-    free(sub);
     free(bref);
     free(dexact);
     free(bexact);

@@ -444,22 +444,12 @@ radm_result radm_transfer_analyse(const float *F, const radm_patch_set *set, int
  * column is then non-zero too). The rest have rows and columns of T that
  * are exactly 0 or never met by a non-zero D, so T is computed without
  * them: index[a] is the patch of matrix row a. */
-static int patch_emits(const radm_bake_patch *p)
-{
-    return p->emission[0] > 0 || p->emission[1] > 0 || p->emission[2] > 0;
-}
-
-static int patch_reflects(const radm_bake_patch *p)
-{
-    return p->albedo[0] > 0 || p->albedo[1] > 0 || p->albedo[2] > 0;
-}
-
 uint32_t radm_transfer_select(const float *F, const radm_patch_set *set, uint32_t *index)
 {
     uint32_t n = set->count, m = 0;
     for (uint32_t i = 0; i < n; i++) {
         const radm_bake_patch *p = &set->patches[i];
-        if (!patch_reflects(p) && !patch_emits(p)) continue;
+        if (!radm_bake_patch_reflects(p) && !radm_bake_patch_emits(p)) continue;
         const float *row = F + (size_t)i * n;
         int sees = 0;
         for (uint32_t j = 0; j < n && !sees; j++) sees = row[j] > 0;

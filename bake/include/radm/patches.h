@@ -64,6 +64,16 @@ typedef struct radm_bake_patch {
     float coverage;        /* projected surface area / face area (>= 0; can exceed 1) */
 } radm_bake_patch;
 
+static inline int radm_bake_patch_emits(const radm_bake_patch *p)
+{
+    return p->emission[0] > 0 || p->emission[1] > 0 || p->emission[2] > 0;
+}
+
+static inline int radm_bake_patch_reflects(const radm_bake_patch *p)
+{
+    return p->albedo[0] > 0 || p->albedo[1] > 0 || p->albedo[2] > 0;
+}
+
 typedef struct radm_patch_set {
     uint32_t count;
     radm_bake_patch *patches;   /* sorted by (voxel linear index, axis) */
