@@ -23,3 +23,13 @@ if(RADM_BAKE_SOURCES)
                         PkgConfig::SQUISH Threads::Threads m)
   radm_defaults(radm_bake)
 endif()
+
+# radm_distributed: the bake across MPI ranks on ScaLAPACK's grid, for the
+# radm-mpi executable alone (radm/distributed.h; RADM_MPI in cmake/RadmDeps.cmake).
+if(RADM_HAVE_MPI AND TARGET radm_bake)
+  add_library(radm_distributed STATIC distributed/distributed.c)
+  target_include_directories(radm_distributed PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/distributed/include)
+  target_link_libraries(radm_distributed PUBLIC radm_bake MPI::MPI_C PRIVATE PkgConfig::SCALAPACK
+                        PkgConfig::OPENBLAS Threads::Threads m)
+  radm_defaults(radm_distributed)
+endif()

@@ -81,3 +81,25 @@ if(RADM_BUILD_TOOLS)
     radm_missing("stb_dxt.h" "libstb-dev")
   endif()
 endif()
+
+# The distributed bake (`mpirun -n P radm bake --distributed`): MPI and
+# ScaLAPACK, for the separate radm-mpi executable only, so a plain build and
+# the plain radm need neither. AUTO builds it when both are installed, ON
+# requires them, OFF leaves it out.
+set(RADM_MPI AUTO CACHE STRING "Build radm-mpi, the distributed bake (AUTO, ON, OFF)")
+set_property(CACHE RADM_MPI PROPERTY STRINGS AUTO ON OFF)
+set(RADM_HAVE_MPI OFF)
+if(RADM_BUILD_TOOLS AND NOT RADM_MPI STREQUAL "OFF")
+  find_package(MPI QUIET COMPONENTS C)
+  pkg_check_modules(SCALAPACK QUIET IMPORTED_TARGET scalapack-openmpi)
+  if(MPI_C_FOUND AND SCALAPACK_FOUND)
+    set(RADM_HAVE_MPI ON)
+  elseif(RADM_MPI STREQUAL "ON")
+    if(NOT MPI_C_FOUND)
+      radm_missing("MPI (mpi.h, libmpi)" "libopenmpi-dev")
+    endif()
+    radm_missing("ScaLAPACK (scalapack-openmpi.pc)" "libscalapack-openmpi-dev")
+  else()
+    message(STATUS "radm: no MPI + ScaLAPACK (libopenmpi-dev, libscalapack-openmpi-dev): radm-mpi not built")
+  endif()
+endif()

@@ -377,6 +377,8 @@ void radm_bake_result_free(radm_bake_result *r)
     if (!r) return;
     radm_patches_free(&r->patches);
     free(r->F);
+    free(r->emitter_ff);
     radm_transfer_free(&r->transfer);
     r->F = NULL;
+    r->emitter_ff = NULL;
 }

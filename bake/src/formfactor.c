@@ -240,6 +240,12 @@ static double ff_pair(const radm_ff_context *ctx, uint32_t i, uint32_t j, uint64
     return f * kernel_visibility(ctx, a, b, rays);
 }
 
+double radm_formfactor_pair(const radm_ff_context *ctx, uint32_t i, uint32_t j, uint64_t *rays, double *asym)
+{
+    if (i == j) return 0.0;
+    return i < j ? ff_pair(ctx, i, j, rays, asym) : ff_pair(ctx, j, i, rays, asym);
+}
+
 uint64_t radm_formfactor_rows(const radm_ff_context *ctx, uint32_t r0, uint32_t r1, float *rows)
 {
     uint64_t rays = 0;
@@ -320,7 +326,7 @@ void radm_ff_context_destroy(radm_ff_context *ctx)
  * model (the rest leaves the grid: the sky, an open side): what its row of
  * F must sum to. COVERAGE_RAYS rays from Halton points on the face, in
  * Halton cosine-distributed directions; the same pattern for every patch. */
-static double coverage(const radm_ff_context *ctx, uint32_t i)
+double radm_formfactor_coverage(const radm_ff_context *ctx, uint32_t i)
 {
     const ff_patch *q = &ctx->p[i];
     int t1 = (q->ax + 1) % 3, t2 = (q->ax + 2) % 3;
@@ -398,7 +404,7 @@ static uint64_t run_block(ff_job *j, uint32_t r0, uint32_t r1, uint64_t *rays, d
         *rays += upper_rows(j->ctx, r0, r1, j->F, asym);
         for (uint32_t r = r0; r < r1; r++) fin += j->ctx->n - 1 - r;
     } else {
-        for (uint32_t r = r0; r < r1; r++) j->cov[r] = coverage(j->ctx, r);
+        for (uint32_t r = r0; r < r1; r++) j->cov[r] = radm_formfactor_coverage(j->ctx, r);
         *rays += (uint64_t)(r1 - r0) * COVERAGE_RAYS;
     }
     return fin;
@@ -458,6 +464,12 @@ static void run_pass(ff_job *job, int threads, radm_ff_progress_fn progress, voi
  * keep their sum as the target; rows over it (two faces counted where one
  * hides the other within the sampling) or under it are brought to its edge.
  * F stays symmetric. Returns the largest |d_i - 1|. */
+double radm_formfactor_row_target(double rowsum, double coverage)
+{
+    double sig = 2.0 * sqrt(coverage * (1.0 - coverage) / COVERAGE_RAYS);
+    return fmin(fmin(fmax(rowsum, coverage - sig), coverage + sig), 1.0);
+}
+
 static double balance(float *F, uint32_t n, const double *cov)
 {
     double *d = malloc((n ? n : 1) * sizeof *d), *s = malloc((n ? n : 1) * sizeof *s);
@@ -473,8 +485,7 @@ static double balance(float *F, uint32_t n, const double *cov)
         const float *row = F + (size_t)i * n;
         double acc = 0;
         for (uint32_t j = 0; j < n; j++) acc += row[j];
-        double sig = 2.0 * sqrt(cov[i] * (1.0 - cov[i]) / COVERAGE_RAYS);
-        t[i] = fmin(fmin(fmax(acc, cov[i] - sig), cov[i] + sig), 1.0);
+        t[i] = radm_formfactor_row_target(acc, cov[i]);
         d[i] = 1.0;
     }
     for (int it = 0; it < 30; it++) {

@@ -221,9 +221,16 @@ radm_result radm_pipeline_run(const radm_scene *scene, const radm_pipeline_optio
                               radm_pipeline_result *r, radm_error *err)
 {
     memset(r, 0, sizeof *r);
-    radm_feed feed = opts->feed ? opts->feed : RADM_FEED_DIRECT;
     radm_result rc = radm_bake_run(scene, &opts->bake, &r->bake, err);
     if (rc != RADM_OK) return rc;
+    return radm_pipeline_finish(scene, opts, r, err);
+}
+
+radm_result radm_pipeline_finish(const radm_scene *scene, const radm_pipeline_options *opts,
+                                 radm_pipeline_result *r, radm_error *err)
+{
+    radm_feed feed = opts->feed ? opts->feed : RADM_FEED_DIRECT;
+    radm_result rc = RADM_OK;
     const radm_bake_options *bo = &opts->bake;
 #define PIPELINE_CANCEL()                                                                            \
     do {                                                                                             \
@@ -266,7 +273,7 @@ radm_result radm_pipeline_run(const radm_scene *scene, const radm_pipeline_optio
     for (uint32_t c = 0; c < r->channels; c++) Tsub[c] = tr->T[c];
     /* The irradiance form (in place in T, turned back at the end for the
      * callers that read T). */
-    if (m > 0) {
+    if (m > 0 && !tr->irradiance) {
         irradiance_form(Tsub, m, r->channels, sub, set, F, n, 0);
         g_form = 1;
     }
@@ -391,15 +398,35 @@ radm_result radm_pipeline_run(const radm_scene *scene, const radm_pipeline_optio
                                     "out of memory for %u emitter columns", k);
                 goto done;
             }
+            /* F's columns, or (distributed: no F here) the bake's emitter
+             * columns, row e of which is the e-th emitter in matrix order */
+            uint32_t *col_of = NULL;
+            if (!F) {
+                col_of = malloc((size_t)m * sizeof *col_of);
+                if (!col_of || r->bake.emitter_count != k || !r->bake.emitter_ff) {
+                    free(col_of);
+                    rc = radm_error_set(err, col_of ? RADM_ERROR_INVALID_ARGUMENT : RADM_ERROR_OUT_OF_MEMORY, NULL,
+                                        "bake", UINT64_MAX, "the emitter columns are missing");
+                    goto done;
+                }
+                for (uint32_t a = 0, e = 0; a < m; a++)
+                    col_of[a] = radm_bake_patch_emits(&set->patches[sub[a]]) ? e++ : UINT32_MAX;
+            }
             uint32_t e = 0;
             for (uint32_t s = 0; s < m; s++) {
                 uint32_t pe = w.perm[s];
                 if (!radm_bake_patch_emits(&set->patches[pe])) continue;
                 w.emitter_index[e] = s;
-                for (uint32_t row = 0; row < m; row++)
-                    w.emitter_ff[(size_t)e * m + row] = F[(size_t)w.perm[row] * n + pe];
+                if (F) {
+                    for (uint32_t row = 0; row < m; row++)
+                        w.emitter_ff[(size_t)e * m + row] = F[(size_t)w.perm[row] * n + pe];
+                } else {
+                    const float *fe = r->bake.emitter_ff + (size_t)col_of[r->comp.perm[s]] * m;
+                    for (uint32_t row = 0; row < m; row++) w.emitter_ff[(size_t)e * m + row] = fe[r->comp.perm[row]];
+                }
                 e++;
             }
+            free(col_of);
             w.desc.emitter_count = k;
             w.desc.emitter_index = w.emitter_index;
             w.desc.emitter_ff = w.emitter_ff;
@@ -463,7 +490,7 @@ radm_result radm_pipeline_run(const radm_scene *scene, const radm_pipeline_optio
     /* The exact solution of the same patch model: B = (I - M)^-1 (E + albedo
      * * punctual irradiance), float64, all bounces. */
     r->error.exact_rel_rms = r->error.exact_max_rel = r->error.uncompressed_exact_rel_rms = NAN;
-    if (!opts->skip_exact && n > 0) {
+    if (!opts->skip_exact && n > 0 && F) { /* the distributed bake keeps no F here */
         dexact = calloc((size_t)n * 3, sizeof(double));
         bexact = calloc((size_t)n * 3, sizeof(double));
         if (!dexact || !bexact) {

@@ -253,7 +253,7 @@ static double tridiag_max(const double *a, const double *b, int k)
  * (the caller falls back to the power iteration), 1 when done, -1 when out
  * of memory. */
 #define RADM_LANCZOS_MAX 160
-static int spectral_radius_lanczos(const float *F, const radm_patch_set *set, int nc, int threads, double lam[3])
+int radm_transfer_radius_lanczos(const radm_patch_set *set, int nc, radm_transfer_matvec mul, void *user, double lam[3])
 {
     uint32_t n = set->count;
     for (uint32_t i = 0; i < n; i++)
@@ -287,7 +287,7 @@ static int spectral_radius_lanczos(const float *F, const radm_patch_set *set, in
         for (uint32_t i = 0; i < n; i++)
             for (int c = 0; c < nc; c++)
                 X[(size_t)i * nc + c] = done[c] ? 0.0f : (float)(QV(c, k)[i] * sqrt(RHO(i, c)) / sv[i]);
-        radm_la_sgemm_nk(n, (uint32_t)nc, F, X, Y, threads);
+        mul(user, (uint32_t)nc, X, Y);
         for (int c = 0; c < nc; c++) {
             if (done[c]) continue;
             double *wc = w + (size_t)c * n, *q = QV(c, k), a = 0.0;
@@ -324,10 +324,32 @@ static int spectral_radius_lanczos(const float *F, const radm_patch_set *set, in
     return 1;
 }
 
+typedef struct dense_mul {
+    const float *F;
+    uint32_t n;
+    int threads;
+} dense_mul;
+
+static void dense_matvec(void *user, uint32_t cols, const float *X, float *Y)
+{
+    const dense_mul *d = user;
+    radm_la_sgemm_nk(d->n, cols, d->F, X, Y, d->threads);
+}
+
 radm_result radm_transfer_analyse(const float *F, const radm_patch_set *set, int channels,
                                   int bounces, int threads, double radius[3],
                                   double *spectral_radius, double *truncation, int *estimated,
                                   int *uniform_d, radm_error *err)
+{
+    dense_mul dm = {F, set->count, threads};
+    return radm_transfer_analyse_by(set, channels, bounces, dense_matvec, &dm, radius, spectral_radius,
+                                    truncation, estimated, uniform_d, err);
+}
+
+radm_result radm_transfer_analyse_by(const radm_patch_set *set, int channels, int bounces,
+                                     radm_transfer_matvec mul, void *user, double radius[3],
+                                     double *spectral_radius, double *truncation, int *estimated,
+                                     int *uniform_d, radm_error *err)
 {
     uint32_t n = set->count;
     int nc = channels;
@@ -362,7 +384,7 @@ radm_result radm_transfer_analyse(const float *F, const radm_patch_set *set, int
         if (!(sum > 0)) sdone[c] = 1;
         if (bounces == RADM_BOUNCES_INF) sdone[c] = 1;
     }
-    int lz = spectral_radius_lanczos(F, set, nc, threads, lam);
+    int lz = radm_transfer_radius_lanczos(set, nc, mul, user, lam);
     if (lz < 0) {
         free(X);
         free(Y);
@@ -376,7 +398,7 @@ radm_result radm_transfer_analyse(const float *F, const radm_patch_set *set, int
         int all = 1;
         for (int c = 0; c < nc; c++) all = all && pdone[c] && sdone[c];
         if (all) break;
-        radm_la_sgemm_nk(n, (uint32_t)cols, F, X, Y, threads);
+        mul(user, (uint32_t)cols, X, Y);
         for (int c = 0; c < nc; c++) {
             double np = 0, ns = 0;
             for (uint32_t i = 0; i < n; i++) {
@@ -432,10 +454,15 @@ radm_result radm_transfer_analyse(const float *F, const radm_patch_set *set, int
     /* An infinite series that does not converge (albedo 1 in a closed room)
      * leaves float32 rounding as the only thing keeping I - M invertible:
      * refused rather than returned as huge numbers. */
-    if (bounces == RADM_BOUNCES_INF && rmax > 1.0 - 1e-5)
+    return bounces == RADM_BOUNCES_INF ? radm_transfer_converges(rmax, err) : RADM_OK;
+}
+
+radm_result radm_transfer_converges(double spectral_radius, radm_error *err)
+{
+    if (spectral_radius > 1.0 - 1e-5)
         return radm_error_set(err, RADM_ERROR_INCONSISTENT, "", "transfer", UINT64_MAX,
                               "the bounces do not converge: spectral radius %.6f (albedo 1 in a closed "
-                              "room?); lower the albedos or bake a finite --bounces", rmax);
+                              "room?); lower the albedos or bake a finite --bounces", spectral_radius);
     return RADM_OK;
 }
 

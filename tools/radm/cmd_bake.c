@@ -14,6 +14,9 @@
 #include "radm/gltf_write.h"
 #include "radm/pipeline.h"
 #include "radm/sha256.h"
+#ifdef RADM_WITH_MPI
+#include "radm/distributed.h"
+#endif
 
 #define USAGE "radm bake IN.(gltf|glb) -o OUT.(gltf|glb) [options]"
 
@@ -55,6 +58,8 @@ static void print_help(void)
            "  --max-memory SIZE   refuse (exit 3) above SIZE bytes (K, M, G suffixes)\n"
            "  --no-exact          skip the float64 exact solution used for the error figures\n"
            "  --json              one JSON object on stdout (docs/CLI.md lists its keys)\n"
+           "  --distributed       under mpirun: the bake across the job's ranks on MPI +\n"
+           "                      ScaLAPACK (runs radm-mpi; docs/DISTRIBUTED.md)\n"
            "  --quiet             no plan, progress or warnings on stderr\n"
            "\n"
            "exit status: 0 baked, 1 input rejected, 2 usage error, 3 refused for resources\n",
@@ -65,10 +70,18 @@ static void print_help(void)
 
 typedef struct bake_args {
     const char *in, *out;
-    int json, quiet, plan_only;
+    int json, quiet, plan_only, distributed;
     radm_pipeline_options po;
     char options_text[1024];
 } bake_args;
+
+/* Which rank this process is; the identity outside the distributed bake. */
+typedef struct bake_ranks {
+    int on, rank, ranks;
+} bake_ranks;
+
+static void json_ranks(radm_json *j, const bake_ranks *rk, const radm_bake_plan *pl, const radm_bake_options *o,
+                       const void *info);
 
 typedef struct enum_opt {
     const char *flag;
@@ -125,7 +138,7 @@ static void record_option(bake_args *a, int argc, char **argv, int i)
         return;
     size_t used = strlen(a->options_text);
     snprintf(a->options_text + used, sizeof a->options_text - used, "%s%s", used ? " " : "", o);
-    if (!strchr(o, '=') && i + 1 < argc && strcmp(o, "--no-exact")) {
+    if (!strchr(o, '=') && i + 1 < argc && strcmp(o, "--no-exact") && strcmp(o, "--distributed")) {
         used = strlen(a->options_text);
         snprintf(a->options_text + used, sizeof a->options_text - used, " %s", argv[i + 1]);
     }
@@ -204,6 +217,7 @@ static int parse_args(int argc, char **argv, bake_args *a)
         if (!strcmp(o, "--quiet")) { a->quiet = 1; continue; }
         if (!strcmp(o, "--plan")) { a->plan_only = 1; continue; }
         if (!strcmp(o, "--no-exact")) { a->po.skip_exact = 1; continue; }
+        if (!strcmp(o, "--distributed")) { a->distributed = 1; continue; }
         if ((r = radm_cli_string(argc, argv, &i, "-o", &a->out)) != 0) {
             if (r < 0) return radm_cli_usage("bake", USAGE, "-o needs a file");
             continue;
@@ -413,7 +427,8 @@ static void warnings(const radm_scene *scene, const radm_pipeline_result *res)
 }
 
 static void json_result(const bake_args *a, const radm_pipeline_result *res, const char *radm_path,
-                        const radm_bake_plan *pl, double total, double load, double write)
+                        const radm_bake_plan *pl, double total, double load, double write, const bake_ranks *rk,
+                        const void *info)
 {
     const radm_transfer *tr = &res->bake.transfer;
     const radm_ff_stats *ff = &res->bake.ff;
@@ -528,6 +543,7 @@ static void json_result(const bake_args *a, const radm_pipeline_result *res, con
     }
     radm_json_kuint(&j, "emitter_columns", res->emitters);
     radm_json_object_end(&j);
+    if (rk->on) json_ranks(&j, rk, pl, &a->po.bake, info);
     radm_json_end(&j);
 }
 
@@ -542,7 +558,150 @@ static void print_summary(const bake_args *a, const radm_pipeline_result *res, c
             res->bake.ff.rowsum_max);
 }
 
+/* ---- the distributed bake: radm runs radm-mpi in its place ---------------------- */
+
+/* The plain radm links no MPI: `radm bake --distributed` becomes radm-mpi
+ * (beside this executable) with the same arguments, in the same process,
+ * before MPI starts, so mpirun's ranks each run it. */
+#ifndef RADM_WITH_MPI
+static int exec_mpi(int argc, char **argv)
+{
+    char self[4096], path[4096 + 16];
+    ssize_t len = readlink("/proc/self/exe", self, sizeof self - 1);
+    if (len <= 0) {
+        radm_cli_errorf("bake", "--distributed: cannot find this executable (%s)", strerror(errno));
+        return RADM_EXIT_REJECTED;
+    }
+    self[len] = '\0';
+    char *slash = strrchr(self, '/');
+    if (slash) slash[1] = '\0';
+    snprintf(path, sizeof path, "%sradm-mpi", slash ? self : "./");
+    char **args = calloc((size_t)argc + 2, sizeof *args);
+    if (!args) return RADM_EXIT_REJECTED;
+    args[0] = path;
+    for (int i = 0; i < argc; i++) args[i + 1] = argv[i];
+    execv(path, args);
+    radm_cli_errorf("bake", "--distributed needs %s (%s): this radm was built without MPI; install "
+                    "libopenmpi-dev, openmpi-bin and libscalapack-openmpi-dev and rebuild (cmake -DRADM_MPI=ON)",
+                    path, strerror(errno));
+    free(args);
+    return RADM_EXIT_REJECTED;
+}
+#endif
+
+/* A result every rank returns alike (a no-op outside the distributed bake). */
+static radm_result agree(const bake_ranks *rk, radm_result rc, radm_error *err)
+{
+#ifdef RADM_WITH_MPI
+    if (rk->on) return radm_distributed_agree(rc, err);
+#else
+    (void)rk;
+    (void)err;
+#endif
+    return rc;
+}
+
+/* Rank 0 prints the error; the others exit with the same status quietly. */
+static int report(const bake_ranks *rk, const radm_error *err)
+{
+    return rk->rank == 0 ? radm_cli_report("bake", err) : radm_cli_exit_status(err->code);
+}
+
+static void print_plan_ranks(const bake_ranks *rk, const radm_bake_plan *pl, const radm_bake_options *o)
+{
+#ifdef RADM_WITH_MPI
+    uint64_t per, root;
+    int r, c;
+    char x[32], y[32];
+    radm_distributed_grid(rk->ranks, &r, &c);
+    radm_distributed_bytes(pl->patches, pl->matrix_patches, 0, pl->channels, rk->ranks, o, &per, &root);
+    fprintf(stderr, "radm bake: distributed over %d rank%s (grid %d x %d): about %s per rank, %s on rank 0\n",
+            rk->ranks, rk->ranks == 1 ? "" : "s", r, c, mib(per, x, sizeof x), mib(root, y, sizeof y));
+#else
+    (void)rk;
+    (void)pl;
+    (void)o;
+#endif
+}
+
+static void json_ranks(radm_json *j, const bake_ranks *rk, const radm_bake_plan *pl, const radm_bake_options *o,
+                       const void *info_ptr)
+{
+#ifdef RADM_WITH_MPI
+    const radm_distributed_info *info = info_ptr;
+    uint64_t per, root;
+    int r, c;
+    radm_distributed_grid(rk->ranks, &r, &c);
+    radm_distributed_bytes(pl->patches, pl->matrix_patches, 0, pl->channels, rk->ranks, o, &per, &root);
+    radm_json_key(j, "distributed");
+    radm_json_object(j);
+    radm_json_kuint(j, "ranks", (uint64_t)rk->ranks);
+    radm_json_key(j, "grid");
+    radm_json_array(j);
+    radm_json_uint(j, (uint64_t)r);
+    radm_json_uint(j, (uint64_t)c);
+    radm_json_array_end(j);
+    radm_json_kuint(j, "block", RADM_DISTRIBUTED_BLOCK);
+    radm_json_kuint(j, "bytes_per_rank", info ? info->bytes_rank : per);
+    radm_json_kuint(j, "bytes_rank0", info ? info->bytes_root : root);
+    if (info) {
+        radm_json_kuint(j, "threads_per_rank", (uint64_t)info->threads);
+        radm_json_key(j, "peak_rss");
+        radm_json_array(j);
+        for (int k = 0; k < info->ranks && info->peak_rss; k++) radm_json_uint(j, info->peak_rss[k]);
+        radm_json_array_end(j);
+    }
+    radm_json_object_end(j);
+#else
+    (void)j;
+    (void)rk;
+    (void)pl;
+    (void)o;
+    (void)info_ptr;
+#endif
+}
+
 /* ---- the command ----------------------------------------------------------------- */
+
+/* --plan: printed (before), and as JSON. */
+static int plan_only(const bake_args *a, const bake_ranks *rk, const radm_bake_plan *plan)
+{
+    if (a->json && rk->rank == 0) {
+        radm_json j;
+        radm_json_begin(&j, stdout);
+        radm_json_kstring(&j, "input", a->in);
+        json_plan(&j, plan);
+        if (rk->on) json_ranks(&j, rk, plan, &a->po.bake, NULL);
+        radm_json_end(&j);
+    }
+    return RADM_EXIT_OK;
+}
+
+/* The bake itself: one process, or this rank's part of the distributed one. */
+static radm_result bake(const bake_args *a, const bake_ranks *rk, const radm_scene *scene, radm_pipeline_result *res,
+                        void **info, radm_error *err)
+{
+    *info = NULL;
+#ifdef RADM_WITH_MPI
+    if (rk->on) {
+        radm_distributed_info *di = calloc(1, sizeof *di);
+        if (!di) return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "bake", UINT64_MAX, "out of memory");
+        *info = di;
+        return radm_distributed_bake(scene, &a->po, res, di, err);
+    }
+#else
+    (void)rk;
+#endif
+    return radm_pipeline_run(scene, &a->po, res, err);
+}
+
+static void info_free(void *info)
+{
+#ifdef RADM_WITH_MPI
+    radm_distributed_info_free(info);
+#endif
+    free(info);
+}
 
 static int run(int argc, char **argv)
 {
@@ -550,6 +709,16 @@ static int run(int argc, char **argv)
     int status = parse_args(argc, argv, &a);
     if (status == 1) return RADM_EXIT_OK;
     if (status) return status;
+    bake_ranks rk = {0, 0, 1};
+    if (a.distributed) {
+#ifndef RADM_WITH_MPI
+        return exec_mpi(argc, argv);
+#else
+        rk.on = 1;
+        radm_distributed_rank(&rk.rank, &rk.ranks);
+        if (rk.rank) a.quiet = 1, a.json = 0;
+#endif
+    }
     char radm_path[4096] = "";
     const char *uri = NULL;
     if (!a.plan_only) {
@@ -566,33 +735,30 @@ static int run(int argc, char **argv)
     memset(&err, 0, sizeof err);
     radm_scene_load_options lo = {.quiet = a.quiet};
     radm_scene *scene = NULL;
-    radm_result rc = radm_scene_load(a.in, &lo, &scene, &err);
-    if (rc != RADM_OK) return radm_cli_report("bake", &err);
+    radm_result rc = agree(&rk, radm_scene_load(a.in, &lo, &scene, &err), &err);
+    if (rc != RADM_OK) {
+        radm_scene_free(scene);
+        return report(&rk, &err);
+    }
     double t_load = radm_cli_now() - t_start;
     if (scene->triangle_count == 0) {
         radm_scene_free(scene);
-        radm_cli_errorf("bake", "%s: the scene has no triangles to bake", a.in);
+        if (rk.rank == 0) radm_cli_errorf("bake", "%s: the scene has no triangles to bake", a.in);
         return RADM_EXIT_REJECTED;
     }
     radm_bake_plan plan;
-    rc = radm_bake_plan_make(scene, &a.po.bake, &plan, &err);
+    rc = agree(&rk, radm_bake_plan_make(scene, &a.po.bake, &plan, &err), &err);
     if (rc == RADM_OK && !a.quiet) print_plan(a.in, &plan);
+    if (rc == RADM_OK && !a.quiet && rk.on) print_plan_ranks(&rk, &plan, &a.po.bake);
     if (rc == RADM_OK && a.plan_only) {
-        if (a.json) {
-            radm_json j;
-            radm_json_begin(&j, stdout);
-            radm_json_kstring(&j, "input", a.in);
-            json_plan(&j, &plan);
-            radm_json_end(&j);
-        }
         radm_scene_free(scene);
-        return RADM_EXIT_OK;
+        return plan_only(&a, &rk, &plan);
     }
-    if (rc == RADM_OK) rc = radm_sha256_file(a.in, a.po.scene_hash, NULL, &err);
+    if (rc == RADM_OK) rc = agree(&rk, radm_sha256_file(a.in, a.po.scene_hash, NULL, &err), &err);
     if (rc != RADM_OK) {
         if (!err.file[0]) snprintf(err.file, sizeof err.file, "%s", a.in);
         radm_scene_free(scene);
-        return radm_cli_report("bake", &err);
+        return report(&rk, &err);
     }
     /* the plan's voxel size, so the bake does not search again */
     if (!(a.po.bake.voxel_size > 0)) a.po.bake.voxel_size = plan.voxel_size;
@@ -604,25 +770,25 @@ static int run(int argc, char **argv)
     a.po.bake.progress = on_progress;
     a.po.bake.progress_user = &ps;
     radm_pipeline_result res;
-    rc = radm_pipeline_run(scene, &a.po, &res, &err);
+    void *info = NULL;
+    rc = bake(&a, &rk, scene, &res, &info, &err);
     if (ps.stage[0]) radm_progress_end(&ps.p);
     double t_write = radm_cli_now();
     /* the libraries know no path: a failure while baking is this input's */
     if (rc != RADM_OK && !err.file[0]) snprintf(err.file, sizeof err.file, "%s", a.in);
-    if (rc == RADM_OK) rc = write_outputs(&a, scene, &res, radm_path, uri, &err);
+    if (rc == RADM_OK && rk.rank == 0) rc = write_outputs(&a, scene, &res, radm_path, uri, &err);
+    rc = agree(&rk, rc, &err);
     double t_end = radm_cli_now();
-    if (rc != RADM_OK) {
-        status = radm_cli_report("bake", &err);
-        radm_pipeline_result_free(&res);
-        radm_scene_free(scene);
-        return status;
+    if (rc == RADM_OK && rk.rank == 0) {
+        if (!a.quiet) warnings(scene, &res);
+        if (a.json) json_result(&a, &res, radm_path, &plan, t_end - t_start, t_load, t_end - t_write, &rk, info);
+        else if (!a.quiet) print_summary(&a, &res, radm_path, t_end - t_start);
     }
-    if (!a.quiet) warnings(scene, &res);
-    if (a.json) json_result(&a, &res, radm_path, &plan, t_end - t_start, t_load, t_end - t_write);
-    else if (!a.quiet) print_summary(&a, &res, radm_path, t_end - t_start);
+    status = rc == RADM_OK ? RADM_EXIT_OK : report(&rk, &err);
     radm_pipeline_result_free(&res);
+    info_free(info);
     radm_scene_free(scene);
-    return RADM_EXIT_OK;
+    return status;
 }
 
 const radm_command radm_cmd_bake = {"bake", "bake a glTF scene's radiosity transfer into a .radm", run};

@@ -4,6 +4,9 @@
 
 #include "cli.h"
 #include "commands.inc"
+#ifdef RADM_WITH_MPI
+#include <mpi.h>
+#endif
 
 #ifndef RADM_VERSION_STRING
 #define RADM_VERSION_STRING "unknown"
@@ -29,7 +32,27 @@ static void print_help(FILE *out)
             "exit status: 0 success, 1 input rejected, 2 usage error, 3 refused for resources\n");
 }
 
+static int dispatch(int argc, char **argv);
+
+/* radm-mpi (RADM_WITH_MPI): the same commands inside MPI, for the ranks of
+ * `mpirun -n P radm bake --distributed` (the plain radm runs it for them). */
 int main(int argc, char **argv)
+{
+#ifdef RADM_WITH_MPI
+    int provided = 0;
+    if (MPI_Init_thread(&argc, &argv, MPI_THREAD_FUNNELED, &provided) != MPI_SUCCESS) {
+        fprintf(stderr, "radm: MPI did not start\n");
+        return RADM_EXIT_REJECTED;
+    }
+    int status = dispatch(argc, argv);
+    MPI_Finalize();
+    return status;
+#else
+    return dispatch(argc, argv);
+#endif
+}
+
+static int dispatch(int argc, char **argv)
 {
     if (argc < 2) {
         print_help(stderr);

@@ -56,7 +56,13 @@ typedef struct radm_bake_stage {
 
 typedef struct radm_bake_result {
     radm_patch_set patches;     /* sorted; the order of F's and T's rows */
-    float *F;                   /* n x n, reciprocal, rows <= 1 */
+    float *F;                   /* n x n, reciprocal, rows <= 1; NULL from the distributed
+                                   bake, whose F stays spread over the ranks (then
+                                   transfer.irradiance is 1 and emitter_ff holds what the
+                                   container needs of F) */
+    float *emitter_ff;          /* F == NULL: emitter_count x m, the F columns of the matrix's
+                                   emitting patches in matrix order (row e: F[index[a]][emitter e]) */
+    uint32_t emitter_count;
     radm_ff_stats ff;
     radm_transfer transfer;     /* T per channel, spectral radius, truncation */
     radm_bake_stage stages[RADM_BAKE_MAX_STAGES];

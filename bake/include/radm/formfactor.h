@@ -80,6 +80,16 @@ void radm_ff_context_destroy(radm_ff_context *ctx);
  * number of segments marched. */
 uint64_t radm_formfactor_rows(const radm_ff_context *ctx, uint32_t r0, uint32_t r1, float *rows);
 
+/* The building blocks of radm_formfactor_compute, for a caller that holds
+ * F in its own layout (the distributed bake's block-cyclic tiles):
+ * the pair's value before balancing (F_ij = F_ji, 0 for i == j; adds the
+ * segments marched to *rays, raises *asym to the two directions'
+ * disagreement when asym is not NULL), patch i's coverage (the row's target before
+ * the sampling band), and the target a row of sum `rowsum` is balanced to. */
+double radm_formfactor_pair(const radm_ff_context *ctx, uint32_t i, uint32_t j, uint64_t *rays, double *asym);
+double radm_formfactor_coverage(const radm_ff_context *ctx, uint32_t i);
+double radm_formfactor_row_target(double rowsum, double coverage);
+
 /* Progress callback: fraction 0..1 of the pairs done; called on the calling
  * thread only. A nonzero return stops the computation (RADM_ERROR_CANCELLED). */
 typedef int (*radm_ff_progress_fn)(void *user, double fraction);

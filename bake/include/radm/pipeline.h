@@ -74,6 +74,13 @@ typedef struct radm_pipeline_result {
 radm_result radm_pipeline_run(const radm_scene *scene, const radm_pipeline_options *opts,
                               radm_pipeline_result *r, radm_error *err);
 
+/* What follows the bake: the same as radm_pipeline_run after r->bake has
+ * been filled by radm_bake_run or by the distributed bake (radm/distributed.h,
+ * which leaves F NULL, G in the transfer and the emitter columns beside it;
+ * without F the exact solution is skipped). */
+radm_result radm_pipeline_finish(const radm_scene *scene, const radm_pipeline_options *opts,
+                                 radm_pipeline_result *r, radm_error *err);
+
 void radm_pipeline_result_free(radm_pipeline_result *r);
 
 /* The scene's KHR_lights_punctual lights as the runtime takes them. lights

@@ -59,6 +59,8 @@ typedef struct radm_transfer {
     float *T[3];                /* m x m row-major each, over index; T[1], T[2] NULL when
                                    channels == 1. The other patches' rows and columns of
                                    T are 0 or meet only D = 0 */
+    int irradiance;             /* 1: T[c] holds G_c = T_c / albedo_c already (the file's
+                                   irradiance form, as the distributed bake computes it) */
     double spectral_radius;     /* max over channels of rho(M_c) */
     double channel_radius[3];
     double truncation;          /* share of the infinite-bounce indirect energy left out; 0 for inf */
@@ -95,6 +97,27 @@ radm_result radm_transfer_analyse(const float *F, const radm_patch_set *set, int
                                   int bounces, int threads, double radius[3],
                                   double *spectral_radius, double *truncation, int *estimated,
                                   int *uniform_d, radm_error *err);
+
+/* The spectral radius of M_c = diag(albedo_c) F per channel (lam[c]) by
+ * Lanczos on its symmetric form, as radm_transfer_analyse measures it, with
+ * the products Y = F X (X and Y: n x cols row-major, n = set->count) left
+ * to mul: the distributed bake passes its own. Returns 1 when done, 0 when
+ * a patch has no area (no symmetric form), -1 when out of memory. */
+typedef void (*radm_transfer_matvec)(void *user, uint32_t cols, const float *X, float *Y);
+int radm_transfer_radius_lanczos(const radm_patch_set *set, int channels, radm_transfer_matvec mul, void *user,
+                                 double lam[3]);
+
+/* radm_transfer_analyse with the products Y = F X left to mul (see
+ * radm_transfer_radius_lanczos): the distributed bake's, over the patches
+ * that exchange light (the same figures: the others' rows of M are 0). */
+radm_result radm_transfer_analyse_by(const radm_patch_set *set, int channels, int bounces,
+                                     radm_transfer_matvec mul, void *user, double radius[3],
+                                     double *spectral_radius, double *truncation, int *estimated,
+                                     int *uniform_d, radm_error *err);
+
+/* RADM_ERROR_INCONSISTENT ("the bounces do not converge") when an
+ * infinite series with this spectral radius is refused (above 1 - 1e-5). */
+radm_result radm_transfer_converges(double spectral_radius, radm_error *err);
 
 /* B = D + T D for one patch vector per channel (D and B: n x 3, float64
  * accumulation; a grey transfer applies T[0] to all three channels). */

@@ -1,0 +1,972 @@
+/* The bake across MPI ranks on ScaLAPACK's block-cyclic grid
+ * (radm/distributed.h, docs/DISTRIBUTED.md). */
+#include "radm/distributed.h"
+
+#include <math.h>
+#include <mpi.h>
+#include <pthread.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "radm/bake.h"
+#include "radm/formfactor.h"
+#include "radm/transfer.h"
+
+/* ---- ScaLAPACK, BLACS and PBLAS (no C headers in Debian's package) ------ */
+
+void Cblacs_get(int icontxt, int what, int *val);
+void Cblacs_gridinit(int *icontxt, const char *order, int nprow, int npcol);
+void Cblacs_gridinfo(int icontxt, int *nprow, int *npcol, int *myprow, int *mypcol);
+void Cblacs_gridexit(int icontxt);
+int numroc_(const int *n, const int *nb, const int *iproc, const int *isrcproc, const int *nprocs);
+void descinit_(int *desc, const int *m, const int *n, const int *mb, const int *nb, const int *irsrc,
+               const int *icsrc, const int *ictxt, const int *lld, int *info);
+/* Fortran: the hidden length of the CHARACTER argument last */
+void pspotrf_(const char *uplo, const int *n, float *a, const int *ia, const int *ja, const int *desca, int *info,
+              size_t uplo_len);
+void pstrsm_(const char *side, const char *uplo, const char *transa, const char *diag, const int *m, const int *n,
+             const float *alpha, const float *a, const int *ia, const int *ja, const int *desca, float *b,
+             const int *ib, const int *jb, const int *descb);
+void psgemm_(const char *transa, const char *transb, const int *m, const int *n, const int *k, const float *alpha,
+             const float *a, const int *ia, const int *ja, const int *desca, const float *b, const int *ib,
+             const int *jb, const int *descb, const float *beta, float *c, const int *ic, const int *jc,
+             const int *descc);
+void openblas_set_num_threads(int num_threads);
+
+/* ---- the grid ------------------------------------------------------------ */
+
+typedef struct grid {
+    int rank, P, pr, pc, myr, myc;
+    int nb;
+    int ctx;                 /* BLACS context */
+    MPI_Comm row, col, node; /* ranks of my process row, my process column, my node */
+    int threads;
+} grid;
+
+/* A distributed n x n float matrix: NB x NB blocks dealt cyclically over the
+ * grid, column-major local storage as ScaLAPACK keeps it. */
+typedef struct dmat {
+    uint32_t n;
+    int mloc, nloc, lld;
+    int desc[9];
+    float *a;
+} dmat;
+
+static size_t l2g(size_t l, int nb, int me, int np) { return ((l / (size_t)nb) * (size_t)np + (size_t)me) * (size_t)nb + l % (size_t)nb; }
+static int owner(size_t g, int nb, int np) { return (int)((g / (size_t)nb) % (size_t)np); }
+static size_t g2l(size_t g, int nb, int np) { return (g / ((size_t)nb * (size_t)np)) * (size_t)nb + g % (size_t)nb; }
+static int local_count(uint32_t n, int nb, int me, int np)
+{
+    int nn = (int)n, zero = 0;
+    return numroc_(&nn, &nb, &me, &zero, &np);
+}
+static int grid_rank(const grid *g, int r, int c) { return r * g->pc + c; }
+#define AT(M, il, jl) ((M)->a[(size_t)(il) + (size_t)(jl) * (size_t)(M)->lld])
+
+void radm_distributed_grid(int ranks, int *rows, int *cols)
+{
+    int r = 1;
+    for (int k = 1; (long)k * k <= ranks; k++)
+        if (ranks % k == 0) r = k;
+    *rows = r;
+    *cols = ranks / r;
+}
+
+void radm_distributed_rank(int *rank, int *ranks)
+{
+    MPI_Comm_rank(MPI_COMM_WORLD, rank);
+    MPI_Comm_size(MPI_COMM_WORLD, ranks);
+}
+
+/* A small allocation inside a collective step cannot be agreed on without
+ * leaving the others waiting: the job stops with the reason. */
+static void *need(void *p, const char *what)
+{
+    if (!p) {
+        int rank;
+        MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+        fprintf(stderr, "radm bake: rank %d: out of memory for %s; stopping every rank\n", rank, what);
+        MPI_Abort(MPI_COMM_WORLD, 1);
+    }
+    return p;
+}
+
+radm_result radm_distributed_agree(radm_result rc, radm_error *err)
+{
+    int rank, P;
+    radm_distributed_rank(&rank, &P);
+    int mine = rc != RADM_OK ? rank : P, first = P;
+    MPI_Allreduce(&mine, &first, 1, MPI_INT, MPI_MIN, MPI_COMM_WORLD);
+    if (first == P) return RADM_OK;
+    radm_error e;
+    memset(&e, 0, sizeof e);
+    if (rank == first) {
+        if (err) e = *err;
+        e.code = rc;
+    }
+    MPI_Bcast(&e, (int)sizeof e, MPI_BYTE, first, MPI_COMM_WORLD);
+    if (P > 1) {
+        char msg[sizeof e.message + 16];
+        snprintf(msg, sizeof msg, "rank %d: %s", first, e.message);
+        memcpy(e.message, msg, sizeof e.message - 1);
+        e.message[sizeof e.message - 1] = '\0';
+    }
+    if (err) *err = e;
+    return e.code;
+}
+
+static radm_result dmat_alloc(const grid *g, uint32_t n, dmat *m, radm_error *err)
+{
+    memset(m, 0, sizeof *m);
+    m->n = n;
+    m->mloc = local_count(n, g->nb, g->myr, g->pr);
+    m->nloc = local_count(n, g->nb, g->myc, g->pc);
+    m->lld = m->mloc > 1 ? m->mloc : 1;
+    int nn = (int)n, zero = 0, info = 0, nb = g->nb, ctx = g->ctx;
+    if (n) descinit_(m->desc, &nn, &nn, &nb, &nb, &zero, &zero, &ctx, &m->lld, &info);
+    if (info != 0)
+        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "distributed", UINT64_MAX,
+                              "descinit refused a %u x %u matrix (info %d)", n, n, info);
+    size_t count = (size_t)m->lld * (size_t)(m->nloc > 0 ? m->nloc : 1);
+    m->a = calloc(count, sizeof(float));
+    if (!m->a)
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "distributed", UINT64_MAX,
+                              "out of memory for this rank's %d x %d tiles of a %u x %u matrix", m->mloc,
+                              m->nloc, n, n);
+    return RADM_OK;
+}
+
+static void dmat_free(dmat *m)
+{
+    free(m->a);
+    m->a = NULL;
+}
+
+/* ---- reductions, summed in rank order (the same bytes for the same P) ---- */
+
+/* part: mloc x k values (this rank's partial sums over its columns, row il
+ * at part[il * k]); out: n x k, the sums over all columns, on every rank. */
+static void rowsum_full(const grid *g, const double *part, int mloc, uint32_t n, int k, double *out)
+{
+    double *all = need(malloc(sizeof(double) * (size_t)g->pc * (size_t)mloc * k + 1), "a row reduction");
+    MPI_Allgather(part, mloc * k, MPI_DOUBLE, all, mloc * k, MPI_DOUBLE, g->row);
+    double *tot = need(malloc(sizeof(double) * (size_t)mloc * k + 1), "a row reduction");
+    for (size_t i = 0; i < (size_t)mloc * k; i++) {
+        double s = 0;
+        for (int c = 0; c < g->pc; c++) s += all[(size_t)c * mloc * k + i];
+        tot[i] = s;
+    }
+    int *cnt = need(malloc(sizeof(int) * g->pr), "a row reduction"), *dsp = need(malloc(sizeof(int) * g->pr), "a row reduction");
+    int off = 0;
+    for (int r = 0; r < g->pr; r++) {
+        cnt[r] = local_count(n, g->nb, r, g->pr) * k;
+        dsp[r] = off;
+        off += cnt[r];
+    }
+    double *buf = need(malloc(sizeof(double) * (size_t)n * k + 1), "a row reduction");
+    MPI_Allgatherv(tot, mloc * k, MPI_DOUBLE, buf, cnt, dsp, MPI_DOUBLE, g->col);
+    for (int r = 0; r < g->pr; r++)
+        for (int il = 0; il < cnt[r] / k; il++)
+            for (int c = 0; c < k; c++) out[l2g((size_t)il, g->nb, r, g->pr) * k + c] = buf[dsp[r] + il * k + c];
+    free(all);
+    free(tot);
+    free(cnt);
+    free(dsp);
+    free(buf);
+}
+
+/* out = sum_j A_ij x_j over all rows (x, out: n x k row-major, doubles). */
+static void matvec(const grid *g, const dmat *A, const double *x, int k, double *out)
+{
+    double *part = need(calloc((size_t)A->mloc * k + 1, sizeof(double)), "a product");
+    for (int jl = 0; jl < A->nloc; jl++) {
+        size_t j = l2g((size_t)jl, g->nb, g->myc, g->pc);
+        const float *col = &A->a[(size_t)jl * A->lld];
+        for (int il = 0; il < A->mloc; il++)
+            for (int c = 0; c < k; c++) part[(size_t)il * k + c] += (double)col[il] * x[j * k + c];
+    }
+    rowsum_full(g, part, A->mloc, A->n, k, out);
+    free(part);
+}
+
+/* ---- form factors on the tiles ------------------------------------------ */
+
+typedef struct ff_tiles {
+    const grid *g;
+    const radm_ff_context *ctx;
+    dmat *F;
+    pthread_mutex_t lock;
+    int next;               /* next local column */
+    uint64_t rays;
+    double asym;
+} ff_tiles;
+
+static void *ff_tiles_worker(void *arg)
+{
+    ff_tiles *t = arg;
+    uint64_t rays = 0;
+    double asym = 0;
+    for (;;) {
+        pthread_mutex_lock(&t->lock);
+        int j0 = t->next;
+        t->next += 8;
+        pthread_mutex_unlock(&t->lock);
+        if (j0 >= t->F->nloc) break;
+        int j1 = j0 + 8 < t->F->nloc ? j0 + 8 : t->F->nloc;
+        for (int jl = j0; jl < j1; jl++) {
+            uint32_t j = (uint32_t)l2g((size_t)jl, t->g->nb, t->g->myc, t->g->pc);
+            for (int il = 0; il < t->F->mloc; il++) {
+                uint32_t i = (uint32_t)l2g((size_t)il, t->g->nb, t->g->myr, t->g->pr);
+                AT(t->F, il, jl) = (float)radm_formfactor_pair(t->ctx, i, j, &rays, &asym);
+            }
+        }
+    }
+    pthread_mutex_lock(&t->lock);
+    t->rays += rays;
+    if (asym > t->asym) t->asym = asym;
+    pthread_mutex_unlock(&t->lock);
+    return NULL;
+}
+
+/* Runs fn on `threads` threads (the caller one of them). */
+static void run_threads(int threads, void *(*fn)(void *), void *arg)
+{
+    pthread_t tid[256];
+    int started = 0;
+    if (threads > 256) threads = 256;
+    for (int t = 1; t < threads; t++)
+        if (pthread_create(&tid[started], NULL, fn, arg) == 0) started++;
+    fn(arg);
+    for (int t = 0; t < started; t++) pthread_join(tid[t], NULL);
+}
+
+typedef struct cov_job {
+    const radm_ff_context *ctx;
+    uint32_t i0, i1;
+    double *out;
+    pthread_mutex_t lock;
+    uint32_t next;
+} cov_job;
+
+static void *cov_worker(void *arg)
+{
+    cov_job *c = arg;
+    for (;;) {
+        pthread_mutex_lock(&c->lock);
+        uint32_t i = c->next;
+        c->next += 16;
+        pthread_mutex_unlock(&c->lock);
+        if (i >= c->i1) break;
+        uint32_t e = i + 16 < c->i1 ? i + 16 : c->i1;
+        for (; i < e; i++) c->out[i - c->i0] = radm_formfactor_coverage(c->ctx, i);
+    }
+    return NULL;
+}
+
+/* Every patch's coverage, each rank a contiguous slice, gathered to all. */
+static void coverage_all(const grid *g, const radm_ff_context *ctx, uint32_t n, double *cov)
+{
+    int *cnt = need(malloc(sizeof(int) * g->P), "coverage"), *dsp = need(malloc(sizeof(int) * g->P), "coverage");
+    for (int r = 0; r < g->P; r++) {
+        uint32_t a = (uint32_t)((uint64_t)n * r / g->P), b = (uint32_t)((uint64_t)n * (r + 1) / g->P);
+        cnt[r] = (int)(b - a);
+        dsp[r] = (int)a;
+    }
+    cov_job c;
+    memset(&c, 0, sizeof c);
+    c.ctx = ctx;
+    c.i0 = (uint32_t)dsp[g->rank];
+    c.i1 = c.i0 + (uint32_t)cnt[g->rank];
+    c.next = c.i0;
+    c.out = need(malloc(sizeof(double) * (cnt[g->rank] + 1)), "coverage");
+    pthread_mutex_init(&c.lock, NULL);
+    run_threads(g->threads, cov_worker, &c);
+    pthread_mutex_destroy(&c.lock);
+    MPI_Allgatherv(c.out, cnt[g->rank], MPI_DOUBLE, cov, cnt, dsp, MPI_DOUBLE, MPI_COMM_WORLD);
+    free(c.out);
+    free(cnt);
+    free(dsp);
+}
+
+static void row_sums(const grid *g, const dmat *F, double *sums)
+{
+    double *part = need(calloc((size_t)F->mloc + 1, sizeof(double)), "row sums");
+    for (int jl = 0; jl < F->nloc; jl++)
+        for (int il = 0; il < F->mloc; il++) part[il] += AT(F, il, jl);
+    rowsum_full(g, part, F->mloc, F->n, 1, sums);
+    free(part);
+}
+
+static void sum_stats(const double *s, uint32_t n, double *mn, double *mean, double *mx, uint32_t *over,
+                      uint32_t *over_tol)
+{
+    *mn = n ? 1e300 : 0;
+    *mx = *mean = 0;
+    *over = *over_tol = 0;
+    for (uint32_t i = 0; i < n; i++) {
+        *mn = fmin(*mn, s[i]);
+        *mx = fmax(*mx, s[i]);
+        *mean += s[i];
+        if (s[i] > 1.0 + 1e-6) (*over)++;
+        if (s[i] > 1.0 + RADM_FF_ROWSUM_TOLERANCE) (*over_tol)++;
+    }
+    if (n) *mean /= n;
+}
+
+/* radm_formfactor_compute on the tiles: the pairs, the coverage, the
+ * symmetric balancing, the clamp of rows over 1. */
+static radm_result form_factors(const grid *g, const radm_scene *scene, const radm_patch_set *set, int quality,
+                                dmat *F, radm_ff_stats *st, radm_error *err)
+{
+    const uint32_t n = set->count;
+    memset(st, 0, sizeof *st);
+    radm_ff_options fo = {0};
+    fo.quality = quality;
+    radm_ff_context *ctx = NULL;
+    radm_result rc = radm_ff_context_create(scene, set, &fo, &ctx, err);
+    if (rc == RADM_OK) rc = dmat_alloc(g, n, F, err);
+    double *cov = malloc(sizeof(double) * (n + 1)), *s = malloc(sizeof(double) * (n + 1));
+    double *d = malloc(sizeof(double) * (n + 1)), *t = malloc(sizeof(double) * (n + 1));
+    if (rc == RADM_OK && (!cov || !s || !d || !t))
+        rc = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "form factors", UINT64_MAX, "out of memory");
+    rc = radm_distributed_agree(rc, err);
+    if (rc != RADM_OK) goto done;
+
+    ff_tiles ft;
+    memset(&ft, 0, sizeof ft);
+    ft.g = g;
+    ft.ctx = ctx;
+    ft.F = F;
+    pthread_mutex_init(&ft.lock, NULL);
+    run_threads(g->threads, ff_tiles_worker, &ft);
+    pthread_mutex_destroy(&ft.lock);
+    MPI_Allreduce(&ft.rays, &st->rays, 1, MPI_UINT64_T, MPI_SUM, MPI_COMM_WORLD);
+    MPI_Allreduce(&ft.asym, &st->max_asymmetry, 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
+    for (int jl = 0; jl < F->nloc && rc == RADM_OK; jl++)
+        for (int il = 0; il < F->mloc; il++) {
+            float v = AT(F, il, jl);
+            if (!isfinite(v) || v < 0) {
+                rc = radm_error_set(err, RADM_ERROR_NOT_FINITE, "", "form factors", UINT64_MAX, "F(%zu, %zu) = %g",
+                                    l2g((size_t)il, g->nb, g->myr, g->pr), l2g((size_t)jl, g->nb, g->myc, g->pc),
+                                    (double)v);
+                break;
+            }
+        }
+    rc = radm_distributed_agree(rc, err);
+    if (rc != RADM_OK) goto done;
+
+    row_sums(g, F, s);
+    sum_stats(s, n, &st->raw_rowsum_min, &st->raw_rowsum_mean, &st->raw_rowsum_max, &st->raw_rows_over,
+              &st->raw_rows_over_tolerance);
+    /* balancing (radm/formfactor.h): F_ij <- d_i F_ij d_j towards each row's target */
+    coverage_all(g, ctx, n, cov);
+    double cm = 0;
+    for (uint32_t i = 0; i < n; i++) {
+        cm += cov[i];
+        t[i] = radm_formfactor_row_target(s[i], cov[i]);
+        d[i] = 1.0;
+    }
+    st->coverage_mean = n ? cm / n : 0;
+    for (int it = 0; it < 30; it++) {
+        matvec(g, F, d, 1, s);
+        double e = 0;
+        for (uint32_t i = 0; i < n; i++) {
+            s[i] *= d[i];
+            if (!(s[i] > 0) || !(t[i] > 0)) continue;
+            double r = t[i] / s[i];
+            e = fmax(e, fabs(r - 1.0));
+            d[i] *= sqrt(r);
+        }
+        if (e < 1e-5) break;
+    }
+    for (uint32_t i = 0; i < n; i++) st->balance_max = fmax(st->balance_max, fabs(d[i] - 1.0));
+    for (int jl = 0; jl < F->nloc; jl++) {
+        size_t j = l2g((size_t)jl, g->nb, g->myc, g->pc);
+        for (int il = 0; il < F->mloc; il++) {
+            size_t i = l2g((size_t)il, g->nb, g->myr, g->pr);
+            AT(F, il, jl) = (float)((double)AT(F, il, jl) * d[i] * d[j]);
+        }
+    }
+    /* radm_formfactor_finish: the stats, then rows over 1 scaled back */
+    row_sums(g, F, s);
+    sum_stats(s, n, &st->rowsum_min, &st->rowsum_mean, &st->rowsum_max, &st->rows_clamped, &st->rows_over_tolerance);
+    if (st->rows_clamped) {
+        for (uint32_t i = 0; i < n; i++) s[i] = (double)(float)s[i];
+        for (int jl = 0; jl < F->nloc; jl++) {
+            size_t j = l2g((size_t)jl, g->nb, g->myc, g->pc);
+            for (int il = 0; il < F->mloc; il++) {
+                size_t i = l2g((size_t)il, g->nb, g->myr, g->pr);
+                if (i == j) continue;
+                double dv = fmax(1.0, fmax(s[i] > 1.0 + 1e-6 ? s[i] : 1.0, s[j] > 1.0 + 1e-6 ? s[j] : 1.0));
+                if (dv > 1.0) AT(F, il, jl) = (float)(AT(F, il, jl) / dv);
+            }
+        }
+    }
+done:
+    radm_ff_context_destroy(ctx);
+    free(cov);
+    free(s);
+    free(d);
+    free(t);
+    return rc;
+}
+
+/* ---- the matrix over the patches that exchange light --------------------- */
+
+/* radm_transfer_select's rule on the tiles: index (n of room) gets the
+ * patches, in patch order; returns m. */
+static uint32_t select_patches(const grid *g, const dmat *F, const radm_patch_set *set, uint32_t *index)
+{
+    const uint32_t n = set->count;
+    uint8_t *sees = need(calloc(n + 1, 1), "the selection"), *all = need(calloc(n + 1, 1), "the selection");
+    for (int jl = 0; jl < F->nloc; jl++)
+        for (int il = 0; il < F->mloc; il++)
+            if (AT(F, il, jl) > 0) sees[l2g((size_t)il, g->nb, g->myr, g->pr)] = 1;
+    MPI_Allreduce(sees, all, (int)n, MPI_UNSIGNED_CHAR, MPI_MAX, MPI_COMM_WORLD);
+    uint32_t m = 0;
+    for (uint32_t i = 0; i < n; i++) {
+        const radm_bake_patch *p = &set->patches[i];
+        if ((radm_bake_patch_reflects(p) || radm_bake_patch_emits(p)) && all[i]) index[m++] = i;
+    }
+    free(sees);
+    free(all);
+    return m;
+}
+
+/* Fs(a, b) = F(index[a], index[b]), one block row of Fs at a time: every
+ * rank sends what it holds of those rows, in (a, b) order, to the rank that
+ * holds the entry in Fs, which reads them back in the same order. */
+static void redistribute(const grid *g, const dmat *F, const uint32_t *index, uint32_t m, dmat *Fs)
+{
+    const uint32_t n = F->n;
+    uint32_t *inv = need(malloc(sizeof(uint32_t) * (n + 1)), "the redistribution");
+    for (uint32_t i = 0; i < n; i++) inv[i] = UINT32_MAX;
+    for (uint32_t a = 0; a < m; a++) inv[index[a]] = a;
+    int *scnt = need(calloc(g->P, sizeof(int)), "the redistribution"), *sdsp = need(calloc(g->P, sizeof(int)), "x");
+    int *rcnt = need(calloc(g->P, sizeof(int)), "the redistribution"), *rdsp = need(calloc(g->P, sizeof(int)), "x");
+    int *fill = need(calloc(g->P, sizeof(int)), "the redistribution");
+    float *sbuf = need(malloc(sizeof(float) * ((size_t)g->nb * (size_t)(F->nloc + 1))), "the redistribution");
+    float *rbuf = need(malloc(sizeof(float) * ((size_t)g->nb * (size_t)(Fs->nloc + 1))), "the redistribution");
+    for (uint32_t a0 = 0; a0 < m; a0 += (uint32_t)g->nb) {
+        const uint32_t a1 = a0 + (uint32_t)g->nb < m ? a0 + (uint32_t)g->nb : m;
+        const int psr = owner(a0, g->nb, g->pr); /* the process row of Fs holding these rows */
+        memset(scnt, 0, sizeof(int) * g->P);
+        memset(rcnt, 0, sizeof(int) * g->P);
+        for (int pass = 0; pass < 2; pass++) {
+            if (pass) {
+                for (int r = 0, off = 0; r < g->P; r++) sdsp[r] = off, off += scnt[r], fill[r] = 0;
+            }
+            for (uint32_t a = a0; a < a1; a++) {
+                size_t i = index[a];
+                if (owner(i, g->nb, g->pr) != g->myr) continue;
+                size_t il = g2l(i, g->nb, g->pr);
+                for (int jl = 0; jl < F->nloc; jl++) {
+                    uint32_t b = inv[l2g((size_t)jl, g->nb, g->myc, g->pc)];
+                    if (b == UINT32_MAX) continue;
+                    int dest = grid_rank(g, psr, owner(b, g->nb, g->pc));
+                    if (!pass) scnt[dest]++;
+                    else sbuf[sdsp[dest] + fill[dest]++] = AT(F, il, jl);
+                }
+            }
+        }
+        if (g->myr == psr)
+            for (uint32_t a = a0; a < a1; a++) {
+                int sr = owner(index[a], g->nb, g->pr);
+                for (int bl = 0; bl < Fs->nloc; bl++)
+                    rcnt[grid_rank(g, sr, owner(index[l2g((size_t)bl, g->nb, g->myc, g->pc)], g->nb, g->pc))]++;
+            }
+        for (int r = 0, off = 0; r < g->P; r++) rdsp[r] = off, off += rcnt[r], fill[r] = 0;
+        MPI_Alltoallv(sbuf, scnt, sdsp, MPI_FLOAT, rbuf, rcnt, rdsp, MPI_FLOAT, MPI_COMM_WORLD);
+        if (g->myr == psr)
+            for (uint32_t a = a0; a < a1; a++) {
+                int sr = owner(index[a], g->nb, g->pr);
+                size_t al = g2l(a, g->nb, g->pr);
+                for (int bl = 0; bl < Fs->nloc; bl++) {
+                    int src = grid_rank(g, sr, owner(index[l2g((size_t)bl, g->nb, g->myc, g->pc)], g->nb, g->pc));
+                    AT(Fs, al, bl) = rbuf[rdsp[src] + fill[src]++];
+                }
+            }
+    }
+    free(inv);
+    free(scnt);
+    free(sdsp);
+    free(rcnt);
+    free(rdsp);
+    free(fill);
+    free(sbuf);
+    free(rbuf);
+}
+
+/* ---- gathering to rank 0 ------------------------------------------------- */
+
+/* Rank 0 gets A row-major (out[a * n + b] = A(a, b)), one block row at a time. */
+static void gather_rows(const grid *g, const dmat *A, float *out)
+{
+    const uint32_t n = A->n;
+    int *cnt = need(calloc(g->P, sizeof(int)), "the gather"), *dsp = need(calloc(g->P, sizeof(int)), "the gather");
+    float *sbuf = need(malloc(sizeof(float) * ((size_t)g->nb * (size_t)(A->nloc + 1))), "the gather");
+    float *rbuf = g->rank == 0 ? need(malloc(sizeof(float) * ((size_t)g->nb * n + 1)), "the gather") : NULL;
+    for (uint32_t a0 = 0; a0 < n; a0 += (uint32_t)g->nb) {
+        const uint32_t a1 = a0 + (uint32_t)g->nb < n ? a0 + (uint32_t)g->nb : n, h = a1 - a0;
+        const int psr = owner(a0, g->nb, g->pr);
+        int mine = 0;
+        if (g->myr == psr) {
+            size_t al0 = g2l(a0, g->nb, g->pr);
+            for (uint32_t r = 0; r < h; r++)
+                for (int bl = 0; bl < A->nloc; bl++) sbuf[mine++] = AT(A, al0 + r, bl);
+        }
+        if (g->rank == 0) {
+            for (int r = 0, off = 0; r < g->P; r++) {
+                int pr = r / g->pc, pc = r % g->pc;
+                cnt[r] = pr == psr ? (int)h * local_count(n, g->nb, pc, g->pc) : 0;
+                dsp[r] = off;
+                off += cnt[r];
+            }
+        }
+        MPI_Gatherv(sbuf, mine, MPI_FLOAT, rbuf, cnt, dsp, MPI_FLOAT, 0, MPI_COMM_WORLD);
+        if (g->rank == 0)
+            for (int pc = 0; pc < g->pc; pc++) {
+                int src = grid_rank(g, psr, pc), w = local_count(n, g->nb, pc, g->pc);
+                for (uint32_t r = 0; r < h; r++)
+                    for (int bl = 0; bl < w; bl++)
+                        out[(size_t)(a0 + r) * n + l2g((size_t)bl, g->nb, pc, g->pc)] =
+                            rbuf[dsp[src] + (int)r * w + bl];
+            }
+    }
+    free(cnt);
+    free(dsp);
+    free(sbuf);
+    free(rbuf);
+}
+
+/* Rank 0 gets the columns cols[0..k) of A: out[e * n + row] = A(row, cols[e]). */
+static void gather_cols(const grid *g, const dmat *A, const uint32_t *cols, uint32_t k, float *out)
+{
+    const uint32_t n = A->n;
+    size_t mine = 0;
+    for (uint32_t e = 0; e < k; e++) mine += owner(cols[e], g->nb, g->pc) == g->myc ? (size_t)A->mloc : 0;
+    float *sbuf = need(malloc(sizeof(float) * (mine + 1)), "the emitter columns");
+    size_t f = 0;
+    for (uint32_t e = 0; e < k; e++) {
+        if (owner(cols[e], g->nb, g->pc) != g->myc) continue;
+        size_t bl = g2l(cols[e], g->nb, g->pc);
+        for (int il = 0; il < A->mloc; il++) sbuf[f++] = AT(A, il, bl);
+    }
+    int *cnt = need(calloc(g->P, sizeof(int)), "the gather"), *dsp = need(calloc(g->P, sizeof(int)), "the gather");
+    float *rbuf = NULL;
+    if (g->rank == 0) {
+        int off = 0;
+        for (int r = 0; r < g->P; r++) {
+            int pr = r / g->pc, pc = r % g->pc, h = local_count(n, g->nb, pr, g->pr), c = 0;
+            for (uint32_t e = 0; e < k; e++) c += owner(cols[e], g->nb, g->pc) == pc;
+            cnt[r] = c * h;
+            dsp[r] = off;
+            off += cnt[r];
+        }
+        rbuf = need(malloc(sizeof(float) * ((size_t)off + 1)), "the emitter columns");
+    }
+    MPI_Gatherv(sbuf, (int)mine, MPI_FLOAT, rbuf, cnt, dsp, MPI_FLOAT, 0, MPI_COMM_WORLD);
+    if (g->rank == 0)
+        for (int r = 0; r < g->P; r++) {
+            int pr = r / g->pc, pc = r % g->pc, h = local_count(n, g->nb, pr, g->pr);
+            size_t q = (size_t)dsp[r];
+            for (uint32_t e = 0; e < k; e++) {
+                if (owner(cols[e], g->nb, g->pc) != pc) continue;
+                for (int il = 0; il < h; il++) out[(size_t)e * n + l2g((size_t)il, g->nb, pr, g->pr)] = rbuf[q++];
+            }
+        }
+    free(sbuf);
+    free(rbuf);
+    free(cnt);
+    free(dsp);
+}
+
+/* ---- the transfer --------------------------------------------------------- */
+
+typedef struct dist_mul {
+    const grid *g;
+    const dmat *Fs;
+    double *x, *y;
+} dist_mul;
+
+/* Y = Fs X for the Lanczos (X, Y: m x cols row-major floats). */
+static void dist_matvec(void *user, uint32_t cols, const float *X, float *Y)
+{
+    dist_mul *d = user;
+    const size_t len = (size_t)d->Fs->n * cols;
+    double *x = need(malloc(sizeof(double) * (len + 1)), "a product"), *y = need(malloc(sizeof(double) * (len + 1)), "a product");
+    for (size_t i = 0; i < len; i++) x[i] = X[i];
+    matvec(d->g, d->Fs, x, (int)cols, y);
+    for (size_t i = 0; i < len; i++) Y[i] = (float)y[i];
+    free(x);
+    free(y);
+}
+
+static double albedo_of(const radm_bake_patch *p, int nc, int c) { return p->albedo[nc == 1 ? 0 : c]; }
+
+/* G_c over the grid, infinite bounces: G = Fs + Z^T Z, Z = L^-1 P^1/2 Fs,
+ * L L^T = I - P^1/2 Fs P^1/2. */
+static radm_result channel_inf(const grid *g, const dmat *Fs, const radm_bake_patch *const *pp, int nc, int c,
+                               dmat *G, radm_error *err)
+{
+    dmat A, W;
+    memset(&A, 0, sizeof A);
+    memset(&W, 0, sizeof W);
+    radm_result rc = dmat_alloc(g, Fs->n, &A, err);
+    if (rc == RADM_OK) rc = dmat_alloc(g, Fs->n, &W, err);
+    if (rc == RADM_OK) rc = dmat_alloc(g, Fs->n, G, err);
+    rc = radm_distributed_agree(rc, err);
+    if (rc != RADM_OK) goto done;
+    for (int jl = 0; jl < Fs->nloc; jl++) {
+        size_t b = l2g((size_t)jl, g->nb, g->myc, g->pc);
+        double pb = sqrt(albedo_of(pp[b], nc, c));
+        for (int il = 0; il < Fs->mloc; il++) {
+            size_t a = l2g((size_t)il, g->nb, g->myr, g->pr);
+            double pa = sqrt(albedo_of(pp[a], nc, c)), f = AT(Fs, il, jl);
+            AT(&A, il, jl) = (float)((a == b ? 1.0 : 0.0) - pa * f * pb);
+            AT(&W, il, jl) = (float)(pa * f);
+            AT(G, il, jl) = (float)f;
+        }
+    }
+    int m = (int)Fs->n, one = 1, info = 0;
+    const float fone = 1.0f;
+    pspotrf_("L", &m, A.a, &one, &one, A.desc, &info, 1);
+    if (info != 0)
+        rc = radm_error_set(err, RADM_ERROR_INCONSISTENT, "", "transfer", UINT64_MAX,
+                            "the bounces do not converge: I - M is not positive definite at column %d "
+                            "(albedo 1 in a closed room?); lower the albedos or bake a finite --bounces",
+                            info);
+    rc = radm_distributed_agree(rc, err);
+    if (rc != RADM_OK) goto done;
+    pstrsm_("L", "L", "N", "N", &m, &m, &fone, A.a, &one, &one, A.desc, W.a, &one, &one, W.desc);
+    psgemm_("T", "N", &m, &m, &m, &fone, W.a, &one, &one, W.desc, W.a, &one, &one, W.desc, &fone, G->a, &one, &one,
+            G->desc);
+done:
+    dmat_free(&A);
+    dmat_free(&W);
+    return rc;
+}
+
+/* G_c for n bounces: G_1 = Fs, G_{k+1} = Fs + (P Fs)^T G_k. */
+static radm_result channel_series(const grid *g, const dmat *Fs, const radm_bake_patch *const *pp, int nc, int c,
+                                  int bounces, dmat *G, radm_error *err)
+{
+    dmat V, H;
+    memset(&V, 0, sizeof V);
+    memset(&H, 0, sizeof H);
+    radm_result rc = dmat_alloc(g, Fs->n, G, err);
+    if (rc == RADM_OK && bounces > 1) rc = dmat_alloc(g, Fs->n, &V, err);
+    if (rc == RADM_OK && bounces > 1) rc = dmat_alloc(g, Fs->n, &H, err);
+    rc = radm_distributed_agree(rc, err);
+    if (rc != RADM_OK) goto done;
+    size_t count = (size_t)Fs->lld * (size_t)(Fs->nloc > 0 ? Fs->nloc : 1);
+    memcpy(G->a, Fs->a, count * sizeof(float));
+    if (bounces > 1) {
+        for (int jl = 0; jl < Fs->nloc; jl++)
+            for (int il = 0; il < Fs->mloc; il++) {
+                size_t a = l2g((size_t)il, g->nb, g->myr, g->pr);
+                AT(&V, il, jl) = (float)(albedo_of(pp[a], nc, c) * AT(Fs, il, jl));
+            }
+    }
+    int m = (int)Fs->n, one = 1;
+    const float fone = 1.0f;
+    for (int k = 1; k < bounces; k++) {
+        memcpy(H.a, Fs->a, count * sizeof(float));
+        psgemm_("T", "N", &m, &m, &m, &fone, V.a, &one, &one, V.desc, G->a, &one, &one, G->desc, &fone, H.a, &one,
+                &one, H.desc);
+        float *sw = G->a;
+        G->a = H.a;
+        H.a = sw;
+    }
+done:
+    dmat_free(&V);
+    dmat_free(&H);
+    return rc;
+}
+
+/* ---- memory --------------------------------------------------------------- */
+
+void radm_distributed_bytes(uint32_t n, uint32_t m, uint32_t triangles, int channels, int ranks,
+                            const radm_bake_options *opts, uint64_t *rank, uint64_t *root)
+{
+    int pr, pc;
+    radm_distributed_grid(ranks > 0 ? ranks : 1, &pr, &pc);
+    const uint64_t nb = RADM_DISTRIBUTED_BLOCK;
+    /* the largest rank's tiles: its share rounded up to whole blocks */
+    uint64_t rn = ((n + nb * pr - 1) / (nb * pr)) * nb, cn = ((n + nb * pc - 1) / (nb * pc)) * nb;
+    uint64_t rm = ((m + nb * pr - 1) / (nb * pr)) * nb, cm = ((m + nb * pc - 1) / (nb * pc)) * nb;
+    if (rn > n) rn = n;
+    if (cn > n) cn = n;
+    if (rm > m) rm = m;
+    if (cm > m) cm = m;
+    const uint64_t f_local = rn * cn * 4u, m_local = rm * cm * 4u;
+    const int inf = !opts || opts->bounces == 0 || opts->bounces == RADM_BOUNCES_INF;
+    /* form factors: F, then F + Fs during the redistribution */
+    uint64_t ff = f_local + m_local + (uint64_t)n * 8u * 6u + nb * (cn + cm) * 4u;
+    /* transfer: Fs, the channels' G, and A, W (inf) or V, H (series) */
+    uint64_t tr = m_local * (1u + (uint64_t)channels + 2u);
+    uint64_t lanczos = (uint64_t)m * 161u * 8u * (uint64_t)channels + (uint64_t)m * channels * 40u;
+    uint64_t common = (uint64_t)n * (sizeof(radm_bake_patch) + 512u) + (uint64_t)triangles * 128u;
+    uint64_t per = (ff > tr ? ff : tr) + lanczos + common;
+    (void)inf;
+    if (rank) *rank = per;
+    if (root) {
+        /* rank 0 also gathers the channels (m x m each) and finishes: the
+         * pipeline's compression image, the runtime's decoded matrix for the
+         * check, and the emitter columns */
+        uint64_t mm = (uint64_t)m * m;
+        uint64_t fin = mm * 4u * (uint64_t)channels + mm + mm * 4u + (uint64_t)n * 64u;
+        *root = per + fin;
+    }
+}
+
+void radm_distributed_info_free(radm_distributed_info *info)
+{
+    if (!info) return;
+    free(info->peak_rss);
+    info->peak_rss = NULL;
+}
+
+/* The guard per rank and per node: the ranks on one machine share its memory. */
+static radm_result guard(const grid *g, uint64_t need_bytes, const radm_bake_options *o, radm_distributed_info *info,
+                         radm_error *err)
+{
+    uint64_t held = radm_peak_rss(), mine = need_bytes + held, node_need = 0;
+    MPI_Allreduce(&mine, &node_need, 1, MPI_UINT64_T, MPI_SUM, g->node);
+    int node_ranks = 1;
+    MPI_Comm_size(g->node, &node_ranks);
+    uint64_t avail = radm_available_memory(), lim = avail, node_held = 0;
+    MPI_Allreduce(&held, &node_held, 1, MPI_UINT64_T, MPI_SUM, g->node);
+    lim = avail > UINT64_MAX - node_held ? UINT64_MAX : avail + node_held;
+    radm_result rc = RADM_OK;
+    (void)info;
+    if (o->max_memory && mine > o->max_memory)
+        rc = radm_error_set(err, RADM_ERROR_TOO_LARGE, "", "resource guard", UINT64_MAX,
+                            "this rank needs %.1f MiB, over the --max-memory limit of %.1f MiB per rank",
+                            (double)mine / 1048576.0, (double)o->max_memory / 1048576.0);
+    else if (node_need > lim)
+        rc = radm_error_set(err, RADM_ERROR_TOO_LARGE, "", "resource guard", UINT64_MAX,
+                            "the %d ranks on this machine need %.1f MiB, over the available memory of %.1f MiB",
+                            node_ranks, (double)node_need / 1048576.0, (double)lim / 1048576.0);
+    return radm_distributed_agree(rc, err);
+}
+
+/* ---- the bake -------------------------------------------------------------- */
+
+static void stage_mark(radm_bake_result *b, const char *name, double t0)
+{
+    if (b->stage_count >= RADM_BAKE_MAX_STAGES) return;
+    radm_bake_stage *s = &b->stages[b->stage_count++];
+    s->name = name;
+    s->seconds = radm_bake_clock() - t0;
+    s->cpu_seconds = 0;
+    s->peak_rss = radm_peak_rss();
+    b->seconds_total += s->seconds;
+}
+
+static void progress(const radm_bake_options *o, const grid *g, const char *stage, double f)
+{
+    if (g->rank == 0 && o->progress) o->progress(o->progress_user, stage, f);
+}
+
+static int grid_make(grid *g, const radm_bake_options *o, radm_error *err)
+{
+    memset(g, 0, sizeof *g);
+    radm_distributed_rank(&g->rank, &g->P);
+    radm_distributed_grid(g->P, &g->pr, &g->pc);
+    g->myr = g->rank / g->pc;
+    g->myc = g->rank % g->pc;
+    g->nb = RADM_DISTRIBUTED_BLOCK;
+    MPI_Comm_split(MPI_COMM_WORLD, g->myr, g->myc, &g->row);
+    MPI_Comm_split(MPI_COMM_WORLD, g->myc, g->myr, &g->col);
+    MPI_Comm_split_type(MPI_COMM_WORLD, MPI_COMM_TYPE_SHARED, g->rank, MPI_INFO_NULL, &g->node);
+    int node_ranks = 1;
+    MPI_Comm_size(g->node, &node_ranks);
+    g->threads = o->threads > 0 ? o->threads : radm_cpu_count() / node_ranks;
+    if (g->threads < 1) g->threads = 1;
+    Cblacs_get(-1, 0, &g->ctx);
+    Cblacs_gridinit(&g->ctx, "Row", g->pr, g->pc);
+    int r, c, mr, mc;
+    Cblacs_gridinfo(g->ctx, &r, &c, &mr, &mc);
+    radm_result rc = RADM_OK;
+    if (r != g->pr || c != g->pc || mr != g->myr || mc != g->myc)
+        rc = radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "distributed", UINT64_MAX,
+                            "BLACS placed this rank at (%d, %d) of %d x %d, not (%d, %d) of %d x %d", mr, mc, r, c,
+                            g->myr, g->myc, g->pr, g->pc);
+    openblas_set_num_threads(g->threads);
+    return radm_distributed_agree(rc, err) == RADM_OK;
+}
+
+static void grid_free(grid *g)
+{
+    Cblacs_gridexit(g->ctx);
+    MPI_Comm_free(&g->row);
+    MPI_Comm_free(&g->col);
+    MPI_Comm_free(&g->node);
+}
+
+radm_result radm_distributed_bake(const radm_scene *scene, const radm_pipeline_options *opts,
+                                  radm_pipeline_result *r, radm_distributed_info *info, radm_error *err)
+{
+    memset(r, 0, sizeof *r);
+    memset(info, 0, sizeof *info);
+    const radm_bake_options *o = &opts->bake;
+    radm_bake_result *b = &r->bake;
+    grid g;
+    if (!grid_make(&g, o, err)) return err->code;
+    info->rank = g.rank;
+    info->ranks = g.P;
+    info->grid_rows = g.pr;
+    info->grid_cols = g.pc;
+    info->threads = g.threads;
+    dmat F, Fs, G[3];
+    memset(&F, 0, sizeof F);
+    memset(&Fs, 0, sizeof Fs);
+    memset(G, 0, sizeof G);
+    const radm_bake_patch **pp = NULL;
+    radm_patch_set sub_set;
+    memset(&sub_set, 0, sizeof sub_set);
+    radm_result rc = RADM_OK;
+    if (o->precision == RADM_PRECISION_FLOAT64 || !(o->voxel_size > 0)) {
+        rc = radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "distributed", UINT64_MAX,
+                            o->voxel_size > 0 ? "the distributed bake computes in float32 only"
+                                              : "the distributed bake needs the voxel size (the plan's)");
+    }
+    rc = radm_distributed_agree(rc, err);
+    if (rc != RADM_OK) goto done;
+
+    /* ---- voxelise: every rank the same patches -------------------------- */
+    double t0 = radm_bake_clock();
+    progress(o, &g, "voxelise", 0.0);
+    radm_patch_options po = {0};
+    po.voxel_size = o->voxel_size;
+    rc = radm_distributed_agree(radm_patches_build(scene, &po, &b->patches, err), err);
+    if (rc != RADM_OK) goto done;
+    const radm_patch_set *set = &b->patches;
+    const uint32_t n = set->count;
+    const int nc = (set->grey && !o->force_rgb) ? 1 : 3;
+    stage_mark(b, "voxelise", t0);
+    progress(o, &g, "voxelise", 1.0);
+    uint32_t m_est = radm_patches_seeing(set);
+    radm_distributed_bytes(n, m_est, scene->triangle_count, nc, g.P, o, &info->bytes_rank, &info->bytes_root);
+    b->bytes_needed = info->bytes_root;
+    b->bytes_available = radm_available_memory() + radm_peak_rss();
+    rc = guard(&g, g.rank == 0 ? info->bytes_root : info->bytes_rank, o, info, err);
+    if (rc != RADM_OK) goto done;
+
+    /* ---- form factors on the tiles ------------------------------------- */
+    t0 = radm_bake_clock();
+    progress(o, &g, "form factors", 0.0);
+    rc = form_factors(&g, scene, set, o->ff_quality, &F, &b->ff, err);
+    if (rc != RADM_OK) goto done;
+    stage_mark(b, "form factors", t0);
+    progress(o, &g, "form factors", 1.0);
+
+    /* ---- the matrix over the patches that exchange light ---------------- */
+    t0 = radm_bake_clock();
+    radm_transfer *tr = &b->transfer;
+    tr->n = n;
+    tr->channels = nc;
+    tr->bounces = o->bounces ? o->bounces : RADM_BOUNCES_INF;
+    tr->irradiance = 1;
+    tr->index = malloc(sizeof(uint32_t) * (n + 1));
+    if (!tr->index) rc = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "distributed", UINT64_MAX, "out of memory");
+    rc = radm_distributed_agree(rc, err);
+    if (rc != RADM_OK) goto done;
+    const uint32_t m = tr->m = select_patches(&g, &F, set, tr->index);
+    rc = radm_distributed_agree(dmat_alloc(&g, m, &Fs, err), err);
+    if (rc != RADM_OK) goto done;
+    redistribute(&g, &F, tr->index, m, &Fs);
+    dmat_free(&F);
+    pp = malloc(sizeof *pp * (m + 1));
+    sub_set = *set;
+    sub_set.patches = malloc(sizeof(radm_bake_patch) * (m + 1));
+    sub_set.count = m;
+    if (!pp || !sub_set.patches)
+        rc = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "distributed", UINT64_MAX, "out of memory");
+    rc = radm_distributed_agree(rc, err);
+    if (rc != RADM_OK) goto done;
+    for (uint32_t a = 0; a < m; a++) {
+        pp[a] = &set->patches[tr->index[a]];
+        sub_set.patches[a] = set->patches[tr->index[a]];
+    }
+    stage_mark(b, "matrix", t0);
+
+    /* ---- analysis first: a series that does not converge is refused before
+     * its O(m^3) work -------------------------------------------------------- */
+    if (m > 0 && (!o->no_analysis || tr->bounces == RADM_BOUNCES_INF)) {
+        t0 = radm_bake_clock();
+        progress(o, &g, "analysis", 0.0);
+        dist_mul dm = {&g, &Fs, NULL, NULL};
+        rc = radm_transfer_analyse_by(&sub_set, nc, tr->bounces, dist_matvec, &dm, tr->channel_radius,
+                                      &tr->spectral_radius, &tr->truncation, &tr->truncation_estimated,
+                                      &tr->truncation_uniform_d, err);
+        rc = radm_distributed_agree(rc, err);
+        if (rc != RADM_OK) goto done;
+        stage_mark(b, "analysis", t0);
+        progress(o, &g, "analysis", 1.0);
+    }
+
+    /* ---- the transfer on the grid ---------------------------------------- */
+    t0 = radm_bake_clock();
+    progress(o, &g, "transfer", 0.0);
+    for (int c = 0; c < nc && m > 0; c++) {
+        rc = tr->bounces == RADM_BOUNCES_INF ? channel_inf(&g, &Fs, pp, nc, c, &G[c], err)
+                                             : channel_series(&g, &Fs, pp, nc, c, tr->bounces, &G[c], err);
+        if (rc != RADM_OK) goto done;
+        progress(o, &g, "transfer", (c + 1.0) / nc);
+    }
+    stage_mark(b, "transfer", t0);
+    progress(o, &g, "transfer", 1.0);
+
+    /* ---- to rank 0 --------------------------------------------------------- */
+    t0 = radm_bake_clock();
+    uint32_t k = 0, *ecol = malloc(sizeof(uint32_t) * (m + 1));
+    const radm_feed feed = opts->feed ? opts->feed : RADM_FEED_DIRECT;
+    if (ecol && feed == RADM_FEED_DIRECT && set->has_emission)
+        for (uint32_t a = 0; a < m; a++)
+            if (radm_bake_patch_emits(pp[a])) ecol[k++] = a;
+    if (g.rank == 0 && m > 0) {
+        for (int c = 0; c < nc && ecol; c++)
+            if (!(tr->T[c] = malloc(sizeof(float) * (size_t)m * m))) break;
+        if (k) b->emitter_ff = malloc(sizeof(float) * (size_t)k * m);
+        b->emitter_count = k;
+        if (!tr->T[nc - 1] || (k && !b->emitter_ff))
+            rc = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "distributed", UINT64_MAX,
+                                "out of memory gathering %u x %u x %d channel(s) on rank 0", m, m, nc);
+    }
+    if (!ecol) rc = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "distributed", UINT64_MAX, "out of memory");
+    rc = radm_distributed_agree(rc, err);
+    if (rc != RADM_OK) {
+        free(ecol);
+        goto done;
+    }
+    if (m > 0) {
+        for (int c = 0; c < nc; c++) {
+            gather_rows(&g, &G[c], tr->T[c]);
+            dmat_free(&G[c]);
+        }
+        if (k) gather_cols(&g, &Fs, ecol, k, b->emitter_ff);
+    }
+    free(ecol);
+    dmat_free(&Fs);
+    info->seconds_gather = radm_bake_clock() - t0;
+    stage_mark(b, "gather", t0);
+
+    /* ---- rank 0 finishes -------------------------------------------------- */
+    if (g.rank == 0) rc = radm_pipeline_finish(scene, opts, r, err);
+    rc = radm_distributed_agree(rc, err);
+    uint64_t peak = radm_peak_rss();
+    if (g.rank == 0) info->peak_rss = need(calloc((size_t)g.P, sizeof(uint64_t)), "the memory figures");
+    MPI_Gather(&peak, 1, MPI_UINT64_T, info->peak_rss, 1, MPI_UINT64_T, 0, MPI_COMM_WORLD);
+done:
+    dmat_free(&F);
+    dmat_free(&Fs);
+    for (int c = 0; c < 3; c++) dmat_free(&G[c]);
+    free(pp);
+    free(sub_set.patches);
+    grid_free(&g);
+    return rc;
+}
