@@ -14,6 +14,7 @@ DEBIAN_PACKAGES=(
   libembree-dev
   libopenblas-dev
   libsquish-dev
+  libopenmpi-dev openmpi-bin libscalapack-openmpi-dev  # radm-mpi: the distributed bake
   libgl-dev libegl-dev              # GL/glcorearb.h, EGL/egl.h (+ GLVND libGL, libEGL)
   libegl-mesa0 libglx-mesa0 libgl1-mesa-dri  # Mesa: llvmpipe behind EGL and GLX
   libepoxy-dev libglfw3-dev

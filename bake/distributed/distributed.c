@@ -219,6 +219,8 @@ static void *ff_tiles_worker(void *arg)
             uint32_t j = (uint32_t)l2g((size_t)jl, t->g->nb, t->g->myc, t->g->pc);
             for (int il = 0; il < t->F->mloc; il++) {
                 uint32_t i = (uint32_t)l2g((size_t)il, t->g->nb, t->g->myr, t->g->pr);
+                /* the tiles on and above the diagonal; mirror_lower fills the rest */
+                if (i / (uint32_t)t->g->nb > j / (uint32_t)t->g->nb) continue;
                 AT(t->F, il, jl) = (float)radm_formfactor_pair(t->ctx, i, j, &rays, &asym);
             }
         }
@@ -228,6 +230,63 @@ static void *ff_tiles_worker(void *arg)
     if (asym > t->asym) t->asym = asym;
     pthread_mutex_unlock(&t->lock);
     return NULL;
+}
+
+/* The tiles below the diagonal from their mirror images above it (F is
+ * symmetric: each pair is computed once), one block row I at a time: the
+ * ranks of process column I % Pc send their tiles (J, I), J < I, transposed
+ * to the holders of (I, J), in (J, row, column) order, read back alike. */
+static void mirror_lower(const grid *g, dmat *F)
+{
+    const uint32_t n = F->n, nb = (uint32_t)g->nb, blocks = (n + nb - 1) / nb;
+    int *scnt = need(calloc(g->P, sizeof(int)), "the mirror"), *sdsp = need(calloc(g->P, sizeof(int)), "the mirror");
+    int *rcnt = need(calloc(g->P, sizeof(int)), "the mirror"), *rdsp = need(calloc(g->P, sizeof(int)), "the mirror");
+    float *sbuf = need(malloc(sizeof(float) * ((size_t)nb * (size_t)(F->mloc + 1))), "the mirror");
+    float *rbuf = need(malloc(sizeof(float) * ((size_t)nb * (size_t)(F->nloc + 1))), "the mirror");
+    for (uint32_t I = 1; I < blocks; I++) {
+        const uint32_t i0 = I * nb, i1 = i0 + nb < n ? i0 + nb : n;
+        const int rr = (int)(I % (uint32_t)g->pr), rc = (int)(I % (uint32_t)g->pc);
+        memset(scnt, 0, sizeof(int) * g->P);
+        memset(rcnt, 0, sizeof(int) * g->P);
+        for (uint32_t J = 0; J < I; J++) {
+            const uint32_t h = (J * nb + nb < n ? nb : n - J * nb) * (i1 - i0);
+            const int jr = (int)(J % (uint32_t)g->pr), jc = (int)(J % (uint32_t)g->pc);
+            if (g->myc == rc && g->myr == jr) scnt[grid_rank(g, rr, jc)] += (int)h;
+            if (g->myr == rr && g->myc == jc) rcnt[grid_rank(g, jr, rc)] += (int)h;
+        }
+        for (int r = 0, so = 0, ro = 0; r < g->P; r++) sdsp[r] = so, so += scnt[r], rdsp[r] = ro, ro += rcnt[r];
+        /* pack: per destination in J order, the tile (J, I) by its rows j, then columns i */
+        memset(scnt, 0, sizeof(int) * g->P);
+        for (uint32_t J = 0; J < I && g->myc == rc; J++) {
+            if ((int)(J % (uint32_t)g->pr) != g->myr) continue;
+            const int dest = grid_rank(g, rr, (int)(J % (uint32_t)g->pc));
+            const uint32_t j1 = J * nb + nb < n ? J * nb + nb : n;
+            for (uint32_t j = J * nb; j < j1; j++) {
+                size_t jl = g2l(j, g->nb, g->pr);
+                for (uint32_t i = i0; i < i1; i++) sbuf[sdsp[dest] + scnt[dest]++] = AT(F, jl, g2l(i, g->nb, g->pc));
+            }
+        }
+        int total = 0;
+        for (int r = 0; r < g->P; r++) total += rcnt[r];
+        MPI_Alltoallv(sbuf, scnt, sdsp, MPI_FLOAT, rbuf, rcnt, rdsp, MPI_FLOAT, MPI_COMM_WORLD);
+        if (!total) continue;
+        memset(rcnt, 0, sizeof(int) * g->P);
+        for (uint32_t J = 0; J < I; J++) {
+            if ((int)(J % (uint32_t)g->pc) != g->myc || g->myr != rr) continue;
+            const int src = grid_rank(g, (int)(J % (uint32_t)g->pr), rc);
+            const uint32_t j1 = J * nb + nb < n ? J * nb + nb : n;
+            for (uint32_t j = J * nb; j < j1; j++) {
+                size_t jl = g2l(j, g->nb, g->pc);
+                for (uint32_t i = i0; i < i1; i++) AT(F, g2l(i, g->nb, g->pr), jl) = rbuf[rdsp[src] + rcnt[src]++];
+            }
+        }
+    }
+    free(scnt);
+    free(sdsp);
+    free(rcnt);
+    free(rdsp);
+    free(sbuf);
+    free(rbuf);
 }
 
 /* Runs fn on `threads` threads (the caller one of them). */
@@ -342,6 +401,7 @@ static radm_result form_factors(const grid *g, const radm_scene *scene, const ra
     pthread_mutex_init(&ft.lock, NULL);
     run_threads(g->threads, ff_tiles_worker, &ft);
     pthread_mutex_destroy(&ft.lock);
+    mirror_lower(g, F);
     MPI_Allreduce(&ft.rays, &st->rays, 1, MPI_UINT64_T, MPI_SUM, MPI_COMM_WORLD);
     MPI_Allreduce(&ft.asym, &st->max_asymmetry, 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
     for (int jl = 0; jl < F->nloc && rc == RADM_OK; jl++)
@@ -705,17 +765,18 @@ void radm_distributed_bytes(uint32_t n, uint32_t m, uint32_t triangles, int chan
     const int inf = !opts || opts->bounces == 0 || opts->bounces == RADM_BOUNCES_INF;
     /* form factors: F, then F + Fs during the redistribution */
     uint64_t ff = f_local + m_local + (uint64_t)n * 8u * 6u + nb * (cn + cm) * 4u;
-    /* transfer: Fs, the channels' G, and A, W (inf) or V, H (series) */
-    uint64_t tr = m_local * (1u + (uint64_t)channels + 2u);
+    /* transfer: Fs, one channel's G and A, W (inf) or V, H (series); each
+     * channel goes to rank 0 when done */
+    uint64_t tr = m_local * 4u;
     uint64_t lanczos = (uint64_t)m * 161u * 8u * (uint64_t)channels + (uint64_t)m * channels * 40u;
     uint64_t common = (uint64_t)n * (sizeof(radm_bake_patch) + 512u) + (uint64_t)triangles * 128u;
     uint64_t per = (ff > tr ? ff : tr) + lanczos + common;
     (void)inf;
     if (rank) *rank = per;
     if (root) {
-        /* rank 0 also gathers the channels (m x m each) and finishes: the
-         * pipeline's compression image, the runtime's decoded matrix for the
-         * check, and the emitter columns */
+        /* rank 0 also gathers the channels (m x m each), during the transfer,
+         * and finishes: the pipeline's compression image, the runtime's
+         * decoded matrix for the check, and the emitter columns */
         uint64_t mm = (uint64_t)m * m;
         uint64_t fin = mm * 4u * (uint64_t)channels + mm + mm * 4u + (uint64_t)n * 64u;
         *root = per + fin;
@@ -892,7 +953,7 @@ radm_result radm_distributed_bake(const radm_scene *scene, const radm_pipeline_o
         pp[a] = &set->patches[tr->index[a]];
         sub_set.patches[a] = set->patches[tr->index[a]];
     }
-    stage_mark(b, "matrix", t0);
+    stage_mark(b, "redistribute", t0);
 
     /* ---- analysis first: a series that does not converge is refused before
      * its O(m^3) work -------------------------------------------------------- */
@@ -909,20 +970,8 @@ radm_result radm_distributed_bake(const radm_scene *scene, const radm_pipeline_o
         progress(o, &g, "analysis", 1.0);
     }
 
-    /* ---- the transfer on the grid ---------------------------------------- */
-    t0 = radm_bake_clock();
-    progress(o, &g, "transfer", 0.0);
-    for (int c = 0; c < nc && m > 0; c++) {
-        rc = tr->bounces == RADM_BOUNCES_INF ? channel_inf(&g, &Fs, pp, nc, c, &G[c], err)
-                                             : channel_series(&g, &Fs, pp, nc, c, tr->bounces, &G[c], err);
-        if (rc != RADM_OK) goto done;
-        progress(o, &g, "transfer", (c + 1.0) / nc);
-    }
-    stage_mark(b, "transfer", t0);
-    progress(o, &g, "transfer", 1.0);
-
-    /* ---- to rank 0 --------------------------------------------------------- */
-    t0 = radm_bake_clock();
+    /* ---- the transfer on the grid, each channel gathered to rank 0 as it is
+     * done (the other ranks then hold Fs and one channel's work) ---------- */
     uint32_t k = 0, *ecol = malloc(sizeof(uint32_t) * (m + 1));
     const radm_feed feed = opts->feed ? opts->feed : RADM_FEED_DIRECT;
     if (ecol && feed == RADM_FEED_DIRECT && set->has_emission)
@@ -935,7 +984,7 @@ radm_result radm_distributed_bake(const radm_scene *scene, const radm_pipeline_o
         b->emitter_count = k;
         if (!tr->T[nc - 1] || (k && !b->emitter_ff))
             rc = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "distributed", UINT64_MAX,
-                                "out of memory gathering %u x %u x %d channel(s) on rank 0", m, m, nc);
+                                "out of memory for %u x %u x %d channel(s) on rank 0", m, m, nc);
     }
     if (!ecol) rc = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "distributed", UINT64_MAX, "out of memory");
     rc = radm_distributed_agree(rc, err);
@@ -943,13 +992,28 @@ radm_result radm_distributed_bake(const radm_scene *scene, const radm_pipeline_o
         free(ecol);
         goto done;
     }
-    if (m > 0) {
-        for (int c = 0; c < nc; c++) {
-            gather_rows(&g, &G[c], tr->T[c]);
-            dmat_free(&G[c]);
+    t0 = radm_bake_clock();
+    double gathered = 0;
+    progress(o, &g, "transfer", 0.0);
+    for (int c = 0; c < nc && m > 0; c++) {
+        rc = tr->bounces == RADM_BOUNCES_INF ? channel_inf(&g, &Fs, pp, nc, c, &G[c], err)
+                                             : channel_series(&g, &Fs, pp, nc, c, tr->bounces, &G[c], err);
+        if (rc != RADM_OK) {
+            free(ecol);
+            goto done;
         }
-        if (k) gather_cols(&g, &Fs, ecol, k, b->emitter_ff);
+        double tg = radm_bake_clock();
+        gather_rows(&g, &G[c], tr->T[c]);
+        dmat_free(&G[c]);
+        gathered += radm_bake_clock() - tg;
+        progress(o, &g, "transfer", (c + 1.0) / nc);
     }
+    stage_mark(b, "transfer", t0 + gathered);
+    progress(o, &g, "transfer", 1.0);
+
+    /* ---- the emitter columns to rank 0 ----------------------------------- */
+    t0 = radm_bake_clock() - gathered;
+    if (m > 0 && k) gather_cols(&g, &Fs, ecol, k, b->emitter_ff);
     free(ecol);
     dmat_free(&Fs);
     info->seconds_gather = radm_bake_clock() - t0;
