@@ -33,13 +33,13 @@ python3 - "$OUT" "$RANKS" "${sizes[@]}" <<'PY'
 import json, sys
 out, ranks, sizes = sys.argv[1], sys.argv[2].split(), sys.argv[3:]
 M = 2.0 ** 20
-print("| N | M | P | total s | form factors s | matrix s (redistribute) | analysis s | transfer s | gather s | compress s "
-      "| verify s | est. per rank MiB | peak per rank MiB | est. rank 0 MiB | peak rank 0 MiB | transfer vs 1 process |")
-print("| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
+print("| N | M | P | total s | form factors s | matrix s (redistribute) | analysis s | transfer s | slabs s | compress s "
+      "| verify s | est. / peak per rank MiB | est. / peak rank 0 MiB | transfer vs 1 process |")
+print("| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
 for n in sizes:
     s = json.load(open(f"{out}/s{n}.json"))
     t = s["seconds"]
-    print("| %d | %d | 1 process | %.0f | %.1f | %.1f | %.1f | %.1f | – | %.1f | %.1f | – | – | %.0f | %.0f | – |" % (
+    print("| %d | %d | 1 process | %.0f | %.1f | %.1f | %.1f | %.1f | – | %.1f | %.1f | – | %.0f / %.0f | – |" % (
         s["patches"], s["matrix_size"], t["total"], t["form_factors"], t["matrix"], t.get("analysis", 0),
         t["transfer"], t["compress"], t["verify"], s["memory"]["estimate"] / M, s["memory"]["peak_rss"] / M))
     for p in ranks:
@@ -47,9 +47,9 @@ for n in sizes:
         f = json.load(open(f"{out}/p{p}-{n}.diff"))
         t, x = d["seconds"], d["distributed"]
         rest = x["peak_rss"][1:] or [0]
-        print("| %d | %d | %s | %.0f | %.1f | %.1f | %.1f | %.1f | %.1f | %.1f | %.1f | %s | %s | %.0f | %.0f | %.2g |" % (
+        print("| %d | %d | %s | %.0f | %.1f | %.1f | %.1f | %.1f | %.1f | %.1f | %.1f | %s | %.0f / %.0f | %.2g |" % (
             d["patches"], d["matrix_size"], p, t["total"], t["form_factors"], t["redistribute"], t.get("analysis", 0),
-            t["transfer"], t["gather"], t["compress"], t["verify"],
-            "%.0f" % (x["bytes_per_rank"] / M) if int(p) > 1 else "–", "%.0f" % (max(rest) / M) if int(p) > 1 else "–",
+            t["transfer"], t["slabs"], t["compress"], t["verify"],
+            "%.0f / %.0f" % (x["bytes_per_rank"] / M, max(rest) / M) if int(p) > 1 else "–",
             x["bytes_rank0"] / M, x["peak_rss"][0] / M, f["rel_fro"]))
 PY

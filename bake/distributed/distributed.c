@@ -33,6 +33,11 @@ void psgemm_(const char *transa, const char *transb, const int *m, const int *n,
              const float *a, const int *ia, const int *ja, const int *desca, const float *b, const int *ib,
              const int *jb, const int *descb, const float *beta, float *c, const int *ic, const int *jc,
              const int *descc);
+void pssyrk_(const char *uplo, const char *trans, const int *n, const int *k, const float *alpha, const float *a,
+             const int *ia, const int *ja, const int *desca, const float *beta, float *c, const int *ic,
+             const int *jc, const int *descc);
+void pstran_(const int *m, const int *n, const float *alpha, const float *a, const int *ia, const int *ja,
+             const int *desca, const float *beta, float *c, const int *ic, const int *jc, const int *descc);
 void openblas_set_num_threads(int num_threads);
 
 /* ---- the grid ------------------------------------------------------------ */
@@ -561,44 +566,222 @@ static void redistribute(const grid *g, const dmat *F, const uint32_t *index, ui
 
 /* ---- gathering to rank 0 ------------------------------------------------- */
 
-/* Rank 0 gets A row-major (out[a * n + b] = A(a, b)), one block row at a time. */
-static void gather_rows(const grid *g, const dmat *A, float *out)
+/* ---- storage-order row slabs (the compression's layout) ------------------- */
+
+/* Rank k holds storage rows [slab_row(k), slab_row(k + 1)): whole block rows
+ * of 4, in rank order. */
+static uint32_t slab_row(uint32_t m, int k, int P)
 {
-    const uint32_t n = A->n;
-    int *cnt = need(calloc(g->P, sizeof(int)), "the gather"), *dsp = need(calloc(g->P, sizeof(int)), "the gather");
-    float *sbuf = need(malloc(sizeof(float) * ((size_t)g->nb * (size_t)(A->nloc + 1))), "the gather");
-    float *rbuf = g->rank == 0 ? need(malloc(sizeof(float) * ((size_t)g->nb * n + 1)), "the gather") : NULL;
-    for (uint32_t a0 = 0; a0 < n; a0 += (uint32_t)g->nb) {
-        const uint32_t a1 = a0 + (uint32_t)g->nb < n ? a0 + (uint32_t)g->nb : n, h = a1 - a0;
+    uint64_t bh = (m + 3u) / 4u, r = 4u * (bh * (uint64_t)k / (uint64_t)P);
+    return r > m ? m : (uint32_t)r;
+}
+
+/* A (over the matrix indices, on the grid) into this rank's storage-order
+ * rows: slab[(s - r0) * m + t] = A(perm[s], perm[t]), pos = perm^-1. One
+ * block row of A at a time: its holders send each entry, in (a, b) order, to
+ * the rank whose slab has storage row pos[a], which reads them back alike. */
+static void to_slabs(const grid *g, const dmat *A, const uint32_t *pos, float *slab)
+{
+    const uint32_t m = A->n, r0 = slab_row(m, g->rank, g->P);
+    int *owner_of = need(malloc(sizeof(int) * ((size_t)m + 1)), "the slabs");
+    for (int k = 0; k < g->P; k++)
+        for (uint32_t s2 = slab_row(m, k, g->P); s2 < slab_row(m, k + 1, g->P); s2++) owner_of[s2] = k;
+    int *scnt = need(calloc(g->P, sizeof(int)), "the slabs"), *sdsp = need(calloc(g->P, sizeof(int)), "the slabs");
+    int *rcnt = need(calloc(g->P, sizeof(int)), "the slabs"), *rdsp = need(calloc(g->P, sizeof(int)), "the slabs");
+    int *fill = need(calloc(g->P, sizeof(int)), "the slabs");
+    float *sbuf = need(malloc(sizeof(float) * ((size_t)g->nb * (size_t)(A->nloc + 1))), "the slabs");
+    float *rbuf = need(malloc(sizeof(float) * ((size_t)g->nb * (size_t)m + 1)), "the slabs");
+    for (uint32_t a0 = 0; a0 < m; a0 += (uint32_t)g->nb) {
+        const uint32_t a1 = a0 + (uint32_t)g->nb < m ? a0 + (uint32_t)g->nb : m;
         const int psr = owner(a0, g->nb, g->pr);
-        int mine = 0;
-        if (g->myr == psr) {
-            size_t al0 = g2l(a0, g->nb, g->pr);
-            for (uint32_t r = 0; r < h; r++)
-                for (int bl = 0; bl < A->nloc; bl++) sbuf[mine++] = AT(A, al0 + r, bl);
-        }
-        if (g->rank == 0) {
-            for (int r = 0, off = 0; r < g->P; r++) {
-                int pr = r / g->pc, pc = r % g->pc;
-                cnt[r] = pr == psr ? (int)h * local_count(n, g->nb, pc, g->pc) : 0;
-                dsp[r] = off;
-                off += cnt[r];
+        memset(scnt, 0, sizeof(int) * g->P);
+        memset(rcnt, 0, sizeof(int) * g->P);
+        if (g->myr == psr)
+            for (uint32_t a = a0; a < a1; a++) scnt[owner_of[pos[a]]] += A->nloc;
+        for (uint32_t a = a0; a < a1; a++)
+            if (owner_of[pos[a]] == g->rank)
+                for (int pc = 0; pc < g->pc; pc++) rcnt[grid_rank(g, psr, pc)] += local_count(m, g->nb, pc, g->pc);
+        for (int r = 0, so = 0, ro = 0; r < g->P; r++) sdsp[r] = so, so += scnt[r], rdsp[r] = ro, ro += rcnt[r], fill[r] = 0;
+        if (g->myr == psr)
+            for (uint32_t a = a0; a < a1; a++) {
+                const int dest = owner_of[pos[a]];
+                const size_t al = g2l(a, g->nb, g->pr);
+                for (int bl = 0; bl < A->nloc; bl++) sbuf[sdsp[dest] + fill[dest]++] = AT(A, al, bl);
             }
-        }
-        MPI_Gatherv(sbuf, mine, MPI_FLOAT, rbuf, cnt, dsp, MPI_FLOAT, 0, MPI_COMM_WORLD);
-        if (g->rank == 0)
+        for (int r = 0; r < g->P; r++) fill[r] = 0;
+        MPI_Alltoallv(sbuf, scnt, sdsp, MPI_FLOAT, rbuf, rcnt, rdsp, MPI_FLOAT, MPI_COMM_WORLD);
+        for (uint32_t a = a0; a < a1; a++) {
+            if (owner_of[pos[a]] != g->rank) continue;
+            float *row = slab + (size_t)(pos[a] - r0) * m;
             for (int pc = 0; pc < g->pc; pc++) {
-                int src = grid_rank(g, psr, pc), w = local_count(n, g->nb, pc, g->pc);
-                for (uint32_t r = 0; r < h; r++)
-                    for (int bl = 0; bl < w; bl++)
-                        out[(size_t)(a0 + r) * n + l2g((size_t)bl, g->nb, pc, g->pc)] =
-                            rbuf[dsp[src] + (int)r * w + bl];
+                const int src = grid_rank(g, psr, pc), w = local_count(m, g->nb, pc, g->pc);
+                for (int bl = 0; bl < w; bl++) row[pos[l2g((size_t)bl, g->nb, pc, g->pc)]] = rbuf[rdsp[src] + fill[src]++];
             }
+        }
     }
-    free(cnt);
-    free(dsp);
+    free(owner_of);
+    free(scnt);
+    free(sdsp);
+    free(rcnt);
+    free(rdsp);
+    free(fill);
     free(sbuf);
     free(rbuf);
+}
+
+/* ---- the compression's reductions (radm_compress_dist) -------------------- */
+
+static radm_result cb_agree(void *user, radm_result rc)
+{
+    (void)user;
+    return radm_distributed_agree(rc, NULL);
+}
+
+/* v summed over the ranks in rank order, on every rank */
+static void cb_sum(void *user, double *v, int n)
+{
+    const grid *g = user;
+    double *all = need(malloc(sizeof(double) * (size_t)n * g->P + 1), "a reduction");
+    MPI_Allgather(v, n, MPI_DOUBLE, all, n, MPI_DOUBLE, MPI_COMM_WORLD);
+    for (int i = 0; i < n; i++) {
+        double acc = 0;
+        for (int r = 0; r < g->P; r++) acc += all[(size_t)r * n + i];
+        v[i] = acc;
+    }
+    free(all);
+}
+
+static void cb_sum_u64(void *user, uint64_t *v, int n)
+{
+    (void)user;
+    MPI_Allreduce(MPI_IN_PLACE, v, n, MPI_UINT64_T, MPI_SUM, MPI_COMM_WORLD);
+}
+
+static void cb_max(void *user, float *v, int n)
+{
+    (void)user;
+    MPI_Allreduce(MPI_IN_PLACE, v, n, MPI_FLOAT, MPI_MAX, MPI_COMM_WORLD);
+}
+
+/* every rank's bytes concatenated in rank order, to every rank (all) or to
+ * rank 0 (root), in rounds of at most 1 GiB per rank (MPI counts are int) */
+static void *concat(const grid *g, const void *v, size_t bytes, size_t *total, int to_all)
+{
+    uint64_t mine = bytes, *len = need(malloc(sizeof(uint64_t) * g->P), "a gather");
+    MPI_Allgather(&mine, 1, MPI_UINT64_T, len, 1, MPI_UINT64_T, MPI_COMM_WORLD);
+    uint64_t sum = 0, most = 0;
+    for (int r = 0; r < g->P; r++) sum += len[r], most = len[r] > most ? len[r] : most;
+    const int receive = to_all || g->rank == 0;
+    uint8_t *out = receive ? need(malloc(sum + 1), "a gather") : NULL;
+    const uint64_t chunk = (uint64_t)1 << 30;
+    int *cnt = need(calloc(g->P, sizeof(int)), "a gather"), *dsp = need(calloc(g->P, sizeof(int)), "a gather");
+    uint8_t *stage = receive ? need(malloc((size_t)(g->P * (most < chunk ? most : chunk)) + 1), "a gather") : NULL;
+    for (uint64_t off = 0; off < most; off += chunk) {
+        int o = 0;
+        for (int r = 0; r < g->P; r++) {
+            uint64_t left = len[r] > off ? len[r] - off : 0;
+            cnt[r] = (int)(left < chunk ? left : chunk);
+            dsp[r] = o;
+            o += cnt[r];
+        }
+        const uint8_t *src = (const uint8_t *)v + off;
+        if (to_all) MPI_Allgatherv(src, cnt[g->rank], MPI_BYTE, stage, cnt, dsp, MPI_BYTE, MPI_COMM_WORLD);
+        else MPI_Gatherv(src, cnt[g->rank], MPI_BYTE, stage, cnt, dsp, MPI_BYTE, 0, MPI_COMM_WORLD);
+        if (receive) {
+            uint64_t base = 0;
+            for (int r = 0; r < g->P; r++) {
+                memcpy(out + base + off, stage + dsp[r], (size_t)cnt[r]);
+                base += len[r];
+            }
+        }
+    }
+    free(len);
+    free(cnt);
+    free(dsp);
+    free(stage);
+    *total = receive ? (size_t)sum : 0;
+    return out;
+}
+
+static float *cb_all(void *user, const float *v, size_t n, size_t *total)
+{
+    size_t bytes = 0;
+    float *out = concat(user, v, n * sizeof(float), &bytes, 1);
+    *total = bytes / sizeof(float);
+    return out;
+}
+
+static void *cb_root(void *user, const void *v, size_t bytes, size_t *total)
+{
+    return concat(user, v, bytes, total, 0);
+}
+
+/* ---- rank 0's finish, the others serving its products ---------------------- */
+
+typedef struct slabs {
+    const grid *g;
+    uint32_t m, n, r0, r1;
+    int channels;
+    const uint32_t *index;   /* matrix index -> patch */
+    const uint32_t *perm;    /* storage -> matrix index */
+    float *rows[3];          /* (r1 - r0) x m per channel, storage order */
+} slabs;
+
+/* acc (this rank's rows, (r1 - r0) x 3) = G x over its storage rows */
+static void slab_apply(const slabs *sl, const float *x, double *acc)
+{
+    for (uint32_t s2 = sl->r0; s2 < sl->r1; s2++)
+        for (int c = 0; c < 3; c++) {
+            const float *row = sl->rows[sl->channels == 1 ? 0 : c] + (size_t)(s2 - sl->r0) * sl->m;
+            double v = 0;
+            for (uint32_t t = 0; t < sl->m; t++) v += (double)row[t] * x[3 * (size_t)sl->index[sl->perm[t]] + c];
+            acc[3 * (size_t)(s2 - sl->r0) + c] = v;
+        }
+}
+
+enum { SERVE_DONE = 0, SERVE_APPLY = 1 };
+
+/* One product for rank 0's verify: x to every rank, each applies its rows,
+ * rank 0 collects them in matrix order. */
+static void serve_apply(const slabs *sl, float *x, double *acc_matrix)
+{
+    const grid *g = sl->g;
+    MPI_Bcast(x, (int)(3 * sl->n), MPI_FLOAT, 0, MPI_COMM_WORLD);
+    double *mine = need(malloc(sizeof(double) * 3 * ((size_t)(sl->r1 - sl->r0) + 1)), "a product");
+    slab_apply(sl, x, mine);
+    size_t got = 0;
+    double *all = concat(g, mine, sizeof(double) * 3 * (sl->r1 - sl->r0), &got, 0);
+    if (g->rank == 0)
+        for (uint32_t s2 = 0; s2 < sl->m; s2++)
+            for (int c = 0; c < 3; c++) acc_matrix[3 * (size_t)sl->perm[s2] + c] = all[3 * (size_t)s2 + c];
+    free(mine);
+    free(all);
+}
+
+static radm_result root_apply(void *user, const float *x, double *acc, radm_error *err)
+{
+    (void)err;
+    const slabs *sl = user;
+    int cmd = SERVE_APPLY;
+    MPI_Bcast(&cmd, 1, MPI_INT, 0, MPI_COMM_WORLD);
+    float *xc = need(malloc(sizeof(float) * 3 * sl->n + 1), "a product");
+    memcpy(xc, x, sizeof(float) * 3 * sl->n);
+    serve_apply(sl, xc, acc);
+    free(xc);
+    return RADM_OK;
+}
+
+/* The ranks other than 0 while it finishes: a product when asked, until done. */
+static void serve(const slabs *sl)
+{
+    float *x = need(malloc(sizeof(float) * 3 * sl->n + 1), "a product");
+    for (;;) {
+        int cmd = SERVE_DONE;
+        MPI_Bcast(&cmd, 1, MPI_INT, 0, MPI_COMM_WORLD);
+        if (cmd != SERVE_APPLY) break;
+        serve_apply(sl, x, NULL);
+    }
+    free(x);
 }
 
 /* Rank 0 gets the columns cols[0..k) of A: out[e * n + row] = A(row, cols[e]). */
@@ -701,8 +884,16 @@ static radm_result channel_inf(const grid *g, const dmat *Fs, const radm_bake_pa
     rc = radm_distributed_agree(rc, err);
     if (rc != RADM_OK) goto done;
     pstrsm_("L", "L", "N", "N", &m, &m, &fone, A.a, &one, &one, A.desc, W.a, &one, &one, W.desc);
-    psgemm_("T", "N", &m, &m, &m, &fone, W.a, &one, &one, W.desc, W.a, &one, &one, W.desc, &fone, G->a, &one, &one,
-            G->desc);
+    /* Z^T Z into G's lower triangle (half a GEMM), then the upper triangle
+     * from its transpose (A, no longer needed, takes G^T) */
+    pssyrk_("L", "T", &m, &m, &fone, W.a, &one, &one, W.desc, &fone, G->a, &one, &one, G->desc);
+    const float fzero = 0.0f;
+    pstran_(&m, &m, &fone, G->a, &one, &one, G->desc, &fzero, A.a, &one, &one, A.desc);
+    for (int jl = 0; jl < G->nloc; jl++) {
+        size_t b = l2g((size_t)jl, g->nb, g->myc, g->pc);
+        for (int il = 0; il < G->mloc; il++)
+            if (l2g((size_t)il, g->nb, g->myr, g->pr) < b) AT(G, il, jl) = AT(&A, il, jl);
+    }
 done:
     dmat_free(&A);
     dmat_free(&W);
@@ -761,25 +952,31 @@ void radm_distributed_bytes(uint32_t n, uint32_t m, uint32_t triangles, int chan
     if (cn > n) cn = n;
     if (rm > m) rm = m;
     if (cm > m) cm = m;
-    const uint64_t f_local = rn * cn * 4u, m_local = rm * cm * 4u;
-    const int inf = !opts || opts->bounces == 0 || opts->bounces == RADM_BOUNCES_INF;
+    const uint64_t f_local = rn * cn * 4u, m_local = rm * cm * 4u, mm = (uint64_t)m * m;
+    (void)opts;
     /* form factors: F, then F + Fs during the redistribution */
     uint64_t ff = f_local + m_local + (uint64_t)n * 8u * 6u + nb * (cn + cm) * 4u;
-    /* transfer: Fs, one channel's G and A, W (inf) or V, H (series); each
-     * channel goes to rank 0 when done */
-    uint64_t tr = m_local * 4u;
+    /* the storage-order slabs of the channels: whole block rows, rank 0's
+     * share rounded up */
+    const uint64_t rows = m ? 4u * (((m + 3u) / 4u + (uint64_t)ranks - 1u) / (uint64_t)ranks) : 0u;
+    const uint64_t slabs = rows * m * 4u * (uint64_t)channels;
+    /* transfer: Fs, one channel's G and A, W (inf) or V, H (series) beside
+     * the slabs filling up */
+    uint64_t tr = m_local * 4u + slabs;
+    /* compression: the slabs, this rank's BC1 rows, the samples (every
+     * rank's, gathered) */
+    uint64_t cmp = slabs + rows * m / 2u + 2u * 2000000u * 4u;
     uint64_t lanczos = (uint64_t)m * 161u * 8u * (uint64_t)channels + (uint64_t)m * channels * 40u;
     uint64_t common = (uint64_t)n * (sizeof(radm_bake_patch) + 512u) + (uint64_t)triangles * 128u;
-    uint64_t per = (ff > tr ? ff : tr) + lanczos + common;
-    (void)inf;
-    if (rank) *rank = per;
+    uint64_t peak = ff > tr ? ff : tr;
+    peak = peak > cmp ? peak : cmp;
+    if (rank) *rank = peak + lanczos + common;
     if (root) {
-        /* rank 0 also gathers the channels (m x m each), during the transfer,
-         * and finishes: the pipeline's compression image, the runtime's
-         * decoded matrix for the check, and the emitter columns */
-        uint64_t mm = (uint64_t)m * m;
-        uint64_t fin = mm * 4u * (uint64_t)channels + mm + mm * 4u + (uint64_t)n * 64u;
-        *root = per + fin;
+        /* rank 0 also gets the whole BC1 image, cuts it into tiles, writes
+         * and checks the file (about half a byte per entry each), and holds
+         * the emitter columns */
+        uint64_t fin = cmp + 2u * mm + (uint64_t)m * 64u;
+        *root = (peak > fin ? peak : fin) + lanczos + common;
     }
 }
 
@@ -794,7 +991,12 @@ void radm_distributed_info_free(radm_distributed_info *info)
 static radm_result guard(const grid *g, uint64_t need_bytes, const radm_bake_options *o, radm_distributed_info *info,
                          radm_error *err)
 {
-    uint64_t held = radm_peak_rss(), mine = need_bytes + held, node_need = 0;
+    uint64_t held = radm_peak_rss(), mine = need_bytes + held, node_need = 0, top = 0, other = g->rank ? mine : 0;
+    MPI_Allreduce(&other, &top, 1, MPI_UINT64_T, MPI_MAX, MPI_COMM_WORLD);
+    /* what the guard compares: the model plus what each process holds already */
+    info->bytes_rank = g->P > 1 ? top : mine;
+    if (g->rank == 0) info->bytes_root = mine;
+    MPI_Bcast(&info->bytes_root, 1, MPI_UINT64_T, 0, MPI_COMM_WORLD);
     MPI_Allreduce(&mine, &node_need, 1, MPI_UINT64_T, MPI_SUM, g->node);
     int node_ranks = 1;
     MPI_Comm_size(g->node, &node_ranks);
@@ -802,7 +1004,6 @@ static radm_result guard(const grid *g, uint64_t need_bytes, const radm_bake_opt
     MPI_Allreduce(&held, &node_held, 1, MPI_UINT64_T, MPI_SUM, g->node);
     lim = avail > UINT64_MAX - node_held ? UINT64_MAX : avail + node_held;
     radm_result rc = RADM_OK;
-    (void)info;
     if (o->max_memory && mine > o->max_memory)
         rc = radm_error_set(err, RADM_ERROR_TOO_LARGE, "", "resource guard", UINT64_MAX,
                             "this rank needs %.1f MiB, over the --max-memory limit of %.1f MiB per rank",
@@ -894,6 +1095,10 @@ radm_result radm_distributed_bake(const radm_scene *scene, const radm_pipeline_o
         rc = radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "distributed", UINT64_MAX,
                             o->voxel_size > 0 ? "the distributed bake computes in float32 only"
                                               : "the distributed bake needs the voxel size (the plan's)");
+    } else if (opts->order == RADM_ORDER_SIMILARITY) {
+        rc = radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "distributed", UINT64_MAX,
+                            "--order similarity needs the whole matrix in one place; the distributed bake "
+                            "takes none or spatial");
     }
     rc = radm_distributed_agree(rc, err);
     if (rc != RADM_OK) goto done;
@@ -911,10 +1116,11 @@ radm_result radm_distributed_bake(const radm_scene *scene, const radm_pipeline_o
     stage_mark(b, "voxelise", t0);
     progress(o, &g, "voxelise", 1.0);
     uint32_t m_est = radm_patches_seeing(set);
-    radm_distributed_bytes(n, m_est, scene->triangle_count, nc, g.P, o, &info->bytes_rank, &info->bytes_root);
+    uint64_t model_rank = 0, model_root = 0;
+    radm_distributed_bytes(n, m_est, scene->triangle_count, nc, g.P, o, &model_rank, &model_root);
+    rc = guard(&g, g.rank == 0 ? model_root : model_rank, o, info, err);
     b->bytes_needed = info->bytes_root;
     b->bytes_available = radm_available_memory() + radm_peak_rss();
-    rc = guard(&g, g.rank == 0 ? info->bytes_root : info->bytes_rank, o, info, err);
     if (rc != RADM_OK) goto done;
 
     /* ---- form factors on the tiles ------------------------------------- */
@@ -970,61 +1176,105 @@ radm_result radm_distributed_bake(const radm_scene *scene, const radm_pipeline_o
         progress(o, &g, "analysis", 1.0);
     }
 
-    /* ---- the transfer on the grid, each channel gathered to rank 0 as it is
-     * done (the other ranks then hold Fs and one channel's work) ---------- */
+    /* ---- the storage order (every rank the same), each rank's slab of it --- */
+    t0 = radm_bake_clock();
+    slabs sl;
+    memset(&sl, 0, sizeof sl);
+    uint32_t *perm_sub = malloc(sizeof(uint32_t) * (m + 1)), *pos = malloc(sizeof(uint32_t) * (m + 1));
+    sl.g = &g;
+    sl.m = m;
+    sl.n = n;
+    sl.r0 = slab_row(m, g.rank, g.P);
+    sl.r1 = slab_row(m, g.rank + 1, g.P);
+    sl.channels = nc;
+    sl.index = tr->index;
+    sl.perm = perm_sub;
+    for (int c = 0; c < nc; c++) sl.rows[c] = malloc(sizeof(float) * ((size_t)(sl.r1 - sl.r0) * m + 1));
+    if (!perm_sub || !pos || !sl.rows[nc - 1])
+        rc = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "distributed", UINT64_MAX,
+                            "out of memory for this rank's %u of %u rows", sl.r1 - sl.r0, m);
+    if (rc == RADM_OK && m > 0) rc = radm_pipeline_order(set, tr->index, m, opts->order, NULL, (uint32_t)nc, perm_sub, err);
+    rc = radm_distributed_agree(rc, err);
+    if (rc != RADM_OK) goto slabs_done;
+    for (uint32_t s2 = 0; s2 < m; s2++) pos[perm_sub[s2]] = s2;
+    r->seconds_order = radm_bake_clock() - t0;
+
+    /* the emitter columns' room on rank 0 */
     uint32_t k = 0, *ecol = malloc(sizeof(uint32_t) * (m + 1));
     const radm_feed feed = opts->feed ? opts->feed : RADM_FEED_DIRECT;
     if (ecol && feed == RADM_FEED_DIRECT && set->has_emission)
         for (uint32_t a = 0; a < m; a++)
             if (radm_bake_patch_emits(pp[a])) ecol[k++] = a;
-    if (g.rank == 0 && m > 0) {
-        for (int c = 0; c < nc && ecol; c++)
-            if (!(tr->T[c] = malloc(sizeof(float) * (size_t)m * m))) break;
-        if (k) b->emitter_ff = malloc(sizeof(float) * (size_t)k * m);
+    if (g.rank == 0 && k) {
+        b->emitter_ff = malloc(sizeof(float) * (size_t)k * m);
         b->emitter_count = k;
-        if (!tr->T[nc - 1] || (k && !b->emitter_ff))
+        if (!b->emitter_ff)
             rc = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "distributed", UINT64_MAX,
-                                "out of memory for %u x %u x %d channel(s) on rank 0", m, m, nc);
+                                "out of memory for %u emitter columns on rank 0", k);
     }
     if (!ecol) rc = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "distributed", UINT64_MAX, "out of memory");
     rc = radm_distributed_agree(rc, err);
     if (rc != RADM_OK) {
         free(ecol);
-        goto done;
+        goto slabs_done;
     }
+
+    /* ---- the transfer on the grid, each channel moved to the slabs when done */
     t0 = radm_bake_clock();
-    double gathered = 0;
+    double moved = 0;
     progress(o, &g, "transfer", 0.0);
     for (int c = 0; c < nc && m > 0; c++) {
         rc = tr->bounces == RADM_BOUNCES_INF ? channel_inf(&g, &Fs, pp, nc, c, &G[c], err)
                                              : channel_series(&g, &Fs, pp, nc, c, tr->bounces, &G[c], err);
         if (rc != RADM_OK) {
             free(ecol);
-            goto done;
+            goto slabs_done;
         }
-        double tg = radm_bake_clock();
-        gather_rows(&g, &G[c], tr->T[c]);
+        double tm = radm_bake_clock();
+        to_slabs(&g, &G[c], pos, sl.rows[c]);
         dmat_free(&G[c]);
-        gathered += radm_bake_clock() - tg;
+        moved += radm_bake_clock() - tm;
         progress(o, &g, "transfer", (c + 1.0) / nc);
     }
-    stage_mark(b, "transfer", t0 + gathered);
+    stage_mark(b, "transfer", t0 + moved);
     progress(o, &g, "transfer", 1.0);
-
-    /* ---- the emitter columns to rank 0 ----------------------------------- */
-    t0 = radm_bake_clock() - gathered;
+    t0 = radm_bake_clock() - moved;
     if (m > 0 && k) gather_cols(&g, &Fs, ecol, k, b->emitter_ff);
     free(ecol);
     dmat_free(&Fs);
     info->seconds_gather = radm_bake_clock() - t0;
-    stage_mark(b, "gather", t0);
+    stage_mark(b, "slabs", t0);
 
-    /* ---- rank 0 finishes -------------------------------------------------- */
-    if (g.rank == 0) rc = radm_pipeline_finish(scene, opts, r, err);
+    /* ---- compression where the rows live ---------------------------------- */
+    if (m > 0) {
+        progress(o, &g, "compress", 0.0);
+        radm_compress_dist cd = {sl.r0, sl.r1, (const float *const *)sl.rows, g.rank == 0, &g,
+                                 cb_agree, cb_sum, cb_sum_u64, cb_max, cb_all, cb_root};
+        radm_compress_options co = opts->compress;
+        if (!co.threads) co.threads = (unsigned)g.threads;
+        rc = radm_distributed_agree(radm_compress_dist_run(&cd, m, (uint32_t)nc, perm_sub, &co, &r->comp, err), err);
+        r->seconds_compress = r->comp.seconds;
+        progress(o, &g, "compress", 1.0);
+        if (rc != RADM_OK) goto slabs_done;
+    }
+
+    /* ---- rank 0 finishes (container, verify); the others serve its products */
+    if (g.rank == 0) {
+        radm_pipeline_matrix mx = {root_apply, &sl};
+        rc = radm_pipeline_finish_compressed(scene, opts, r, &mx, err);
+        int cmd = SERVE_DONE;
+        MPI_Bcast(&cmd, 1, MPI_INT, 0, MPI_COMM_WORLD);
+    } else {
+        serve(&sl);
+    }
     rc = radm_distributed_agree(rc, err);
     uint64_t peak = radm_peak_rss();
     if (g.rank == 0) info->peak_rss = need(calloc((size_t)g.P, sizeof(uint64_t)), "the memory figures");
     MPI_Gather(&peak, 1, MPI_UINT64_T, info->peak_rss, 1, MPI_UINT64_T, 0, MPI_COMM_WORLD);
+slabs_done:
+    free(perm_sub);
+    free(pos);
+    for (int c = 0; c < 3; c++) free(sl.rows[c]);
 done:
     dmat_free(&F);
     dmat_free(&Fs);

@@ -226,8 +226,35 @@ radm_result radm_pipeline_run(const radm_scene *scene, const radm_pipeline_optio
     return radm_pipeline_finish(scene, opts, r, err);
 }
 
+radm_result radm_pipeline_order(const radm_patch_set *set, const uint32_t *sub, uint32_t m, radm_order order,
+                                const float *const *T, uint32_t channels, uint32_t *perm_sub, radm_error *err)
+{
+    float(*centre)[3] = malloc((size_t)(m ? m : 1) * sizeof *centre);
+    uint8_t *axis = malloc(m ? m : 1);
+    if (!centre || !axis) {
+        free(centre);
+        free(axis);
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, NULL, "order", UINT64_MAX, "out of memory");
+    }
+    for (uint32_t a = 0; a < m; a++) {
+        memcpy(centre[a], set->patches[sub[a]].point, sizeof centre[a]);
+        axis[a] = set->patches[sub[a]].axis;
+    }
+    radm_result rc = radm_reorder(order, m, (const float(*)[3])centre, axis, T, channels, perm_sub, err);
+    free(centre);
+    free(axis);
+    return rc;
+}
+
 radm_result radm_pipeline_finish(const radm_scene *scene, const radm_pipeline_options *opts,
                                  radm_pipeline_result *r, radm_error *err)
+{
+    return radm_pipeline_finish_compressed(scene, opts, r, NULL, err);
+}
+
+radm_result radm_pipeline_finish_compressed(const radm_scene *scene, const radm_pipeline_options *opts,
+                                            radm_pipeline_result *r, const radm_pipeline_matrix *mx,
+                                            radm_error *err)
 {
     radm_feed feed = opts->feed ? opts->feed : RADM_FEED_DIRECT;
     radm_result rc = RADM_OK;
@@ -287,27 +314,13 @@ radm_result radm_pipeline_finish(const radm_scene *scene, const radm_pipeline_op
         rc = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, NULL, "bake", UINT64_MAX, "out of memory");
         goto done;
     }
-    if (m > 0) {
+    if (m > 0 && !mx) {
         t0 = radm_bake_clock();
-        float(*centre)[3] = malloc((size_t)m * sizeof *centre);
-        uint8_t *axis = malloc(m);
-        if (!centre || !axis) {
-            free(centre);
-            free(axis);
-            rc = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, NULL, "bake", UINT64_MAX, "out of memory");
-            goto done;
-        }
-        for (uint32_t a = 0; a < m; a++) {
-            memcpy(centre[a], set->patches[sub[a]].point, sizeof centre[a]);
-            axis[a] = set->patches[sub[a]].axis;
-        }
         uint32_t *perm_sub = malloc((size_t)m * sizeof *perm_sub);
-        rc = perm_sub ? radm_reorder(opts->order, m, (const float(*)[3])centre, axis,
-                                     (const float *const *)Tsub, r->channels, perm_sub, err)
+        rc = perm_sub ? radm_pipeline_order(set, sub, m, opts->order, (const float *const *)Tsub, r->channels,
+                                            perm_sub, err)
                       : radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, NULL, "order", UINT64_MAX,
                                        "out of memory");
-        free(centre);
-        free(axis);
         r->seconds_order = radm_bake_clock() - t0;
         if (rc != RADM_OK) {
             free(perm_sub);
@@ -319,8 +332,8 @@ radm_result radm_pipeline_finish(const radm_scene *scene, const radm_pipeline_op
         r->seconds_compress = r->comp.seconds;
         free(perm_sub);
         if (rc != RADM_OK) goto done;
-        for (uint32_t s = 0; s < m; s++) w.perm[s] = sub[r->comp.perm[s]];
     }
+    for (uint32_t s = 0; s < m; s++) w.perm[s] = sub[r->comp.perm[s]];
 
     if (bo->progress) bo->progress(bo->progress_user, "compress", 1.0);
     PIPELINE_CANCEL();
@@ -473,18 +486,31 @@ radm_result radm_pipeline_finish(const radm_scene *scene, const radm_pipeline_op
                 bref[i * 3 + c] = b;
             }
         }
+        double *acc = mx && m ? malloc(sizeof(double) * 3 * m) : NULL;
+        if (mx && m && (!acc || (rc = mx->apply(mx->user, r->direct, acc, err)) != RADM_OK)) {
+            free(acc);
+            if (rc == RADM_OK)
+                rc = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, NULL, "bake", UINT64_MAX, "out of memory");
+            goto done;
+        }
         for (uint32_t a = 0; a < m; a++) {
             uint32_t i = sub[a];
             for (int c = 0; c < 3; c++) {
-                const float *Grow = Tsub[grey ? 0 : c] + (size_t)a * m;
-                double acc = 0;
-                for (uint32_t b = 0; b < m; b++) acc += (double)Grow[b] * r->direct[sub[b] * 3 + c];
-                bref[i * 3 + c] += (double)set->patches[i].albedo[c] * acc;
+                double v = 0;
+                if (acc) {
+                    v = acc[3 * (size_t)a + c];
+                } else {
+                    const float *Grow = Tsub[grey ? 0 : c] + (size_t)a * m;
+                    for (uint32_t b = 0; b < m; b++) v += (double)Grow[b] * r->direct[sub[b] * 3 + c];
+                }
+                bref[i * 3 + c] += (double)set->patches[i].albedo[c] * v;
             }
         }
+        free(acc);
         rel_error(r->radiosity, bref, n, &r->error.radiosity_rel_rms, &r->error.radiosity_max_rel);
         r->error.transfer_rel_fro = 0;
-        if (m) r->error.transfer_rel_fro = radm_compressed_rel_fro(&r->comp, (const float *const *)Tsub);
+        if (m) r->error.transfer_rel_fro = mx ? r->comp.rows_rel_fro
+                                              : radm_compressed_rel_fro(&r->comp, (const float *const *)Tsub);
     }
 
     /* The exact solution of the same patch model: B = (I - M)^-1 (E + albedo

@@ -109,6 +109,10 @@ def case_agree():
                   % (bounces, p, r["rel_fro"], r["emitters_rel_fro"], 100 * j["error"]["radiosity_rel_rms"],
                      100 * js["error"]["radiosity_rel_rms"], [x >> 20 for x in d["peak_rss"]]))
             check(r["rel_fro"] < TOLERANCE, "P=%d: decoded transfer %.4g from the single-process one" % (p, r["rel_fro"]))
+            # the error figures, measured where the rows live, against the one process's
+            for key in ("transfer_rel_fro", "radiosity_rel_rms"):
+                a, b = j["error"][key], js["error"][key]
+                check(abs(a - b) <= 0.02 * b + 1e-7, "P=%d: %s %.6g, single process %.6g" % (p, key, a, b))
             check(r["emitters_match"] == 1 and r["emitters_rel_fro"] < 1e-6,
                   "P=%d: emitter columns differ: %s" % (p, r))
             check(abs(j["spectral_radius"] - js["spectral_radius"]) < 1e-4,

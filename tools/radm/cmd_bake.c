@@ -615,6 +615,8 @@ static void print_plan_ranks(const bake_ranks *rk, const radm_bake_plan *pl, con
     char x[32], y[32];
     radm_distributed_grid(rk->ranks, &r, &c);
     radm_distributed_bytes(pl->patches, pl->matrix_patches, 0, pl->channels, rk->ranks, o, &per, &root);
+    per += radm_peak_rss(); /* + what each process holds already, as the guard counts */
+    root += radm_peak_rss();
     fprintf(stderr, "radm bake: distributed over %d rank%s (grid %d x %d): about %s per rank, %s on rank 0\n",
             rk->ranks, rk->ranks == 1 ? "" : "s", r, c, mib(per, x, sizeof x), mib(root, y, sizeof y));
 #else
@@ -633,6 +635,8 @@ static void json_ranks(radm_json *j, const bake_ranks *rk, const radm_bake_plan 
     int r, c;
     radm_distributed_grid(rk->ranks, &r, &c);
     radm_distributed_bytes(pl->patches, pl->matrix_patches, 0, pl->channels, rk->ranks, o, &per, &root);
+    per += radm_peak_rss();
+    root += radm_peak_rss();
     radm_json_key(j, "distributed");
     radm_json_object(j);
     radm_json_kuint(j, "ranks", (uint64_t)rk->ranks);

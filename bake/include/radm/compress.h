@@ -150,6 +150,8 @@ typedef struct radm_compressed {
     uint64_t negative[3];
     double bias_scale[3];    /* factor applied to vmax to remove the mean bias (1: none) */
     double seconds;          /* wall time of radm_compress */
+    double rows_rel_fro;     /* radm_compress_dist_run: ||decode - T||_F / ||T||_F, measured
+                                where the rows live; NAN from radm_compress */
 } radm_compressed;
 
 /* Compresses T (channels arrays of m*m float32, patch order) with the
@@ -162,6 +164,41 @@ typedef struct radm_compressed {
 radm_result radm_compress(const float *const *T, uint32_t m, uint32_t channels,
                           const uint32_t *perm, const radm_compress_options *options,
                           radm_compressed *out, radm_error *err);
+
+/* The same compression of a matrix whose storage rows are spread over
+ * processes (the distributed bake): process k holds rows [r0, r1) in
+ * storage order (perm applied to rows and columns), the processes' ranges in
+ * process order tile [0, m). The choices are reductions through the
+ * callbacks (the threshold and log-range candidates are order statistics of
+ * the same samples as radm_compress's, the dense maxima and sparse counts
+ * max and sum, the trials and the bias sums sums in process order), each
+ * process encodes its own block rows, and process 0 gets the BC1 image and
+ * the sparse rows and cuts the tiles: *out is whole there (with
+ * rows_rel_fro, which every process gets); elsewhere it holds the settings
+ * (vmax, log_range, threshold, perm) without blocks or sparse part. The
+ * same P and options give the same bytes; against radm_compress on the
+ * whole matrix the sums' order differs (last-bit differences in vmax). */
+typedef struct radm_compress_dist {
+    uint32_t r0, r1;            /* r0 a multiple of 4; r1 too, or m */
+    const float *const *rows;   /* per channel (r1 - r0) x m */
+    int is_root;                /* 1 on process 0 */
+    void *user;
+    /* the first failing process's result on every process (RADM_OK if none) */
+    radm_result (*agree)(void *user, radm_result rc);
+    /* in place: the sum over the processes (in process order), the max */
+    void (*sum)(void *user, double *v, int n);
+    void (*sum_u64)(void *user, uint64_t *v, int n);
+    void (*max)(void *user, float *v, int n);
+    /* every process's n floats concatenated in process order, on every
+     * process (malloc'd; *total their count) */
+    float *(*all)(void *user, const float *v, size_t n, size_t *total);
+    /* the same for bytes, on process 0 only (NULL elsewhere) */
+    void *(*root)(void *user, const void *v, size_t bytes, size_t *total);
+} radm_compress_dist;
+
+radm_result radm_compress_dist_run(const radm_compress_dist *dist, uint32_t m, uint32_t channels,
+                                   const uint32_t *perm, const radm_compress_options *options,
+                                   radm_compressed *out, radm_error *err);
 
 /* Frees what radm_compress allocated and zeroes *c. NULL is fine. */
 void radm_compressed_free(radm_compressed *c);

@@ -81,6 +81,28 @@ radm_result radm_pipeline_run(const radm_scene *scene, const radm_pipeline_optio
 radm_result radm_pipeline_finish(const radm_scene *scene, const radm_pipeline_options *opts,
                                  radm_pipeline_result *r, radm_error *err);
 
+/* The storage order of the m matrix patches (sub: matrix index -> patch):
+ * radm_reorder over their centres and axes (T only for
+ * RADM_ORDER_SIMILARITY; may be NULL otherwise). perm_sub[s] = matrix index. */
+radm_result radm_pipeline_order(const radm_patch_set *set, const uint32_t *sub, uint32_t m, radm_order order,
+                                const float *const *T, uint32_t channels, uint32_t *perm_sub, radm_error *err);
+
+/* A matrix radm_pipeline_finish_compressed does not hold (the distributed
+ * bake's, spread over the ranks): apply gives acc[3 a + c] = sum_b G_c(a, b)
+ * x[3 index[b] + c] for every matrix row a (x: n x 3, patch order; a grey
+ * matrix applies G_0 to every channel). */
+typedef struct radm_pipeline_matrix {
+    radm_result (*apply)(void *user, const float *x, double *acc, radm_error *err);
+    void *user;
+} radm_pipeline_matrix;
+
+/* radm_pipeline_finish when r->comp has been made already (its perm over
+ * the matrix indices) and the matrix is reached through mx: the container
+ * and the verify; transfer_rel_fro is r->comp.rows_rel_fro. */
+radm_result radm_pipeline_finish_compressed(const radm_scene *scene, const radm_pipeline_options *opts,
+                                            radm_pipeline_result *r, const radm_pipeline_matrix *mx,
+                                            radm_error *err);
+
 void radm_pipeline_result_free(radm_pipeline_result *r);
 
 /* The scene's KHR_lights_punctual lights as the runtime takes them. lights

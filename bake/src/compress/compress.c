@@ -37,7 +37,19 @@ typedef struct enc_ctx {
     radm_bc1_decoder rule;
     float *colw;           /* per storage column (padded entries 0): sender weight,
                               mean 1 over the m columns; NULL: all 1 */
+    /* The rows this process holds: all of them ([0, m), T in patch order),
+     * or with dist a slab of storage rows (radm_compress_dist_run) */
+    const radm_compress_dist *dist;
+    uint32_t r0, r1;       /* storage rows [r0, r1) */
+    uint32_t by0, by1;     /* block rows [by0, by1) */
+    uint32_t *inv;         /* dist: patch -> storage position (the patch-order samples) */
 } enc_ctx;
+
+/* The same result on every process (one process: rc itself). */
+static radm_result agree(const enc_ctx *x, radm_result rc)
+{
+    return x->dist ? x->dist->agree(x->dist->user, rc) : rc;
+}
 
 /* Per block-row tallies, reduced in row order so any thread count gives the
  * same doubles. */
@@ -69,9 +81,10 @@ static int split_entry(const enc_ctx *x, const float t[3], float dense[3], float
 
 static void read_entry(const enc_ctx *x, uint32_t r, uint32_t col, float t[3], uint64_t *neg)
 {
-    size_t off = (size_t)x->perm[r] * x->m + x->perm[col];
+    const float *const *T = x->dist ? x->dist->rows : x->T;
+    size_t off = x->dist ? (size_t)(r - x->r0) * x->m + col : (size_t)x->perm[r] * x->m + x->perm[col];
     for (uint32_t c = 0; c < x->channels; c++) {
-        float v = x->T[c][off];
+        float v = T[c][off];
         if (v < 0.0f) { v = 0.0f; if (neg) neg[c]++; }
         t[c] = v;
     }
@@ -181,9 +194,9 @@ static void *worker_main(void *arg)
 {
     worker *w = arg;
     w->result = RADM_OK;
-    for (uint32_t by = w->first; by < w->rows; by += w->step) {
-        radm_result r = encode_block_row(w->x, by, w->image + (size_t)by * w->x->bw * 8,
-                                         &w->tallies[by]);
+    for (uint32_t by = w->x->by0 + w->first; by < w->rows; by += w->step) {
+        radm_result r = encode_block_row(w->x, by, w->image + (size_t)(by - w->x->by0) * w->x->bw * 8,
+                                         &w->tallies[by - w->x->by0]);
         if (r != RADM_OK) { w->result = r; break; }
     }
     return NULL;
@@ -192,7 +205,7 @@ static void *worker_main(void *arg)
 static radm_result encode_all(const enc_ctx *x, unsigned threads, uint8_t *image,
                               row_tally *tallies)
 {
-    uint32_t bh = x->padded / 4;
+    uint32_t bh = x->by1 - x->by0 > 0 ? x->by1 - x->by0 : 1;
     if (threads < 1) threads = 1;
     if (threads > 64) threads = 64;
     if (threads > bh) threads = bh;
@@ -200,7 +213,7 @@ static radm_result encode_all(const enc_ctx *x, unsigned threads, uint8_t *image
     pthread_t th[64];
     int started[64] = {0};
     for (unsigned i = 0; i < threads; i++) {
-        w[i] = (worker){x, image, tallies, i, threads, bh, RADM_OK};
+        w[i] = (worker){x, image, tallies, i, threads, x->by1, RADM_OK};
         if (i > 0) started[i] = pthread_create(&th[i], NULL, worker_main, &w[i]) == 0;
     }
     worker_main(&w[0]);
@@ -267,12 +280,14 @@ static radm_result trial(const enc_ctx *x, uint64_t nnz, trial_result *out)
     uint32_t bh = x->padded / 4;
     uint32_t step = bh > TRIAL_BLOCK_ROWS ? bh / TRIAL_BLOCK_ROWS : 1;
     uint8_t *row = malloc((size_t)x->bw * 8);
-    if (!row) return RADM_ERROR_OUT_OF_MEMORY;
+    radm_result st = agree(x, row ? RADM_OK : RADM_ERROR_OUT_OF_MEMORY);
+    if (st != RADM_OK) { free(row); return st; }
     double fro_e = 0, fro_r = 0, rad_e = 0, rad_r = 0;
     for (uint32_t by = step / 2; by < bh; by += step) {
+        if (by < x->by0 || by >= x->by1) continue; /* another process's rows */
         row_tally tally;
         radm_result r = encode_block_row(x, by, row, &tally);
-        if (r != RADM_OK) { free(row); return r; }
+        if (r != RADM_OK) { st = r; break; }
         for (int ty = 0; ty < 4; ty++) {
             uint32_t rr = by * 4 + (uint32_t)ty;
             if (rr >= x->m) break;
@@ -302,6 +317,12 @@ static radm_result trial(const enc_ctx *x, uint64_t nnz, trial_result *out)
         }
     }
     free(row);
+    if ((st = agree(x, st)) != RADM_OK) return st;
+    if (x->dist) {
+        double v[4] = {fro_e, fro_r, rad_e, rad_r};
+        x->dist->sum(x->dist->user, v, 4);
+        fro_e = v[0], fro_r = v[1], rad_e = v[2], rad_r = v[3];
+    }
     double rf = fro_r > 0 ? fro_e / fro_r : 0, rr2 = rad_r > 0 ? rad_e / rad_r : 0;
     out->err = sqrt(rf + rr2);
     double dense_bytes = (double)x->padded * x->padded / 2.0;
@@ -318,7 +339,7 @@ static void dense_stats(const enc_ctx *x, const float *thr, int n_thr, float (*v
         for (int c = 0; c < 3; c++) vmax[i][c] = 0.0f;
     }
     float tmax[3] = {0, 0, 0};
-    for (uint32_t r = 0; r < x->m; r++)
+    for (uint32_t r = x->r0; r < x->r1; r++)
         for (uint32_t col = 0; col < x->m; col++) {
             float tv[3], e = 0.0f;
             read_entry(x, r, col, tv, NULL);
@@ -333,6 +354,11 @@ static void dense_stats(const enc_ctx *x, const float *thr, int n_thr, float (*v
                         vmax[i][c] = tv[c] > vmax[i][c] ? tv[c] : vmax[i][c];
             }
         }
+    if (x->dist) { /* max and counts: exact, in any order */
+        x->dist->sum_u64(x->dist->user, nnz, n_thr);
+        x->dist->max(x->dist->user, &vmax[0][0], 3 * n_thr);
+        x->dist->max(x->dist->user, tmax, 3);
+    }
     if (x->split != RADM_SPLIT_ZERO)
         for (int i = 0; i < n_thr; i++)
             for (uint32_t c = 0; c < x->channels; c++) vmax[i][c] = tmax[c] < thr[i] ? tmax[c] : thr[i];
@@ -348,16 +374,29 @@ static radm_result fitted_ranges(enc_ctx *x, float Lc[N_LFRAC][3])
     size_t total = (size_t)x->m * x->m;
     size_t stride = total > SAMPLE_ENTRIES ? total / SAMPLE_ENTRIES : 1;
     float *s = malloc((total / stride + 1) * sizeof *s);
-    if (!s) return RADM_ERROR_OUT_OF_MEMORY;
+    radm_result st = agree(x, s ? RADM_OK : RADM_ERROR_OUT_OF_MEMORY);
+    if (st != RADM_OK) {
+        free(s);
+        return st;
+    }
+    /* the sample: every stride-th entry in storage order, of this process's rows */
+    const size_t e_begin = (size_t)x->r0 * x->m, e_end = (size_t)x->r1 * x->m;
     for (uint32_t c = 0; c < x->channels; c++) {
         size_t n = 0;
         float minpos = INFINITY;
-        for (size_t e = 0; e < total; e += stride) {
+        for (size_t e = (e_begin + stride - 1) / stride * stride; e < e_end; e += stride) {
             uint32_t r = (uint32_t)(e / x->m), col = (uint32_t)(e % x->m);
             float tv[3], dense[3], sparse[3];
             read_entry(x, r, col, tv, NULL);
             split_entry(x, tv, dense, sparse);
             if (dense[c] > 0.0f) s[n++] = dense[c];
+        }
+        if (x->dist) { /* every process's sample: order statistics do not depend on the order */
+            size_t all_n = 0;
+            float *all = x->dist->all(x->dist->user, s, n, &all_n);
+            memcpy(s, all, all_n * sizeof *s);
+            free(all);
+            n = all_n;
         }
         /* fraction 0: the smallest positive value of the sample */
         for (size_t i = 0; i < n; i++) minpos = s[i] < minpos ? s[i] : minpos;
@@ -384,7 +423,7 @@ static radm_result fitted_ranges(enc_ctx *x, float Lc[N_LFRAC][3])
 #define FAIL(err, code, ...) radm_error_set(err, code, "", "compress", UINT64_MAX, __VA_ARGS__)
 
 /* The options with their defaults filled in, and the arguments checked. */
-static radm_result check_arguments(const float *const *T, uint32_t m, uint32_t channels,
+static radm_result check_arguments(const float *const *T, uint32_t m, uint32_t channels, size_t entries,
                                    const radm_compress_options *options, radm_compress_options *opt,
                                    radm_error *err)
 {
@@ -411,7 +450,7 @@ static radm_result check_arguments(const float *const *T, uint32_t m, uint32_t c
                     (uint32_t)opt->split, opt->tile_size, (uint32_t)opt->encoder);
     /* NaN or Inf is a bake error, never encoded: say where. */
     for (uint32_t c = 0; c < channels; c++)
-        for (size_t e = 0; e < (size_t)m * m; e++)
+        for (size_t e = 0; e < entries; e++)
             if (!isfinite(T[c][e])) {
                 radm_error_set(err, RADM_ERROR_NOT_FINITE, "", "transfer", UINT64_MAX,
                                "channel %u row %u column %u is %s", c, (uint32_t)(e / m),
@@ -481,11 +520,33 @@ static radm_result threshold_candidates(const enc_ctx *x, double threshold, floa
     size_t stride = total > SAMPLE_ENTRIES ? total / SAMPLE_ENTRIES : 1;
     size_t n = 0;
     float *s = malloc((total / stride + 1) * sizeof *s);
-    if (!s) return FAIL(err, RADM_ERROR_OUT_OF_MEMORY, "no memory");
-    for (size_t e = 0; e < total; e += stride) {
-        float v = 0.0f;
-        for (uint32_t c = 0; c < x->channels; c++) v = x->T[c][e] > v ? x->T[c][e] : v;
-        s[n++] = v;
+    if (agree(x, s ? RADM_OK : RADM_ERROR_OUT_OF_MEMORY) != RADM_OK) {
+        free(s);
+        return FAIL(err, RADM_ERROR_OUT_OF_MEMORY, "no memory");
+    }
+    if (!x->dist) {
+        for (size_t e = 0; e < total; e += stride) {
+            float v = 0.0f;
+            for (uint32_t c = 0; c < x->channels; c++) v = x->T[c][e] > v ? x->T[c][e] : v;
+            s[n++] = v;
+        }
+    } else {
+        /* the same entries (every stride-th in patch order) from this
+         * process's storage rows, then every process's */
+        for (uint32_t r = x->r0; r < x->r1; r++) {
+            const size_t e0 = (size_t)x->perm[r] * x->m;
+            for (size_t e = (e0 + stride - 1) / stride * stride; e < e0 + x->m; e += stride) {
+                const size_t off = (size_t)(r - x->r0) * x->m + x->inv[e - e0];
+                float v = 0.0f;
+                for (uint32_t c = 0; c < x->channels; c++) v = x->dist->rows[c][off] > v ? x->dist->rows[c][off] : v;
+                s[n++] = v;
+            }
+        }
+        size_t all_n = 0;
+        float *all = x->dist->all(x->dist->user, s, n, &all_n);
+        memcpy(s, all, all_n * sizeof *s);
+        free(all);
+        n = all_n;
     }
     thr[(*n_thr)++] = INFINITY;
     for (int k = 0; k < 3; k++) {
@@ -569,14 +630,15 @@ static radm_result choose_settings(enc_ctx *x, const radm_compress_options *opt,
 static radm_result encode_image(const enc_ctx *x, const radm_compress_options *opt, radm_compressed *out,
                                 uint8_t **image, radm_error *err)
 {
-    uint32_t bh = out->padded / 4;
-    *image = malloc((size_t)bh * x->bw * 8);
-    row_tally *tallies = calloc(bh, sizeof *tallies);
-    if (!*image || !tallies) {
+    uint32_t bh = x->by1 - x->by0; /* this process's block rows */
+    *image = malloc((size_t)(bh ? bh : 1) * x->bw * 8);
+    row_tally *tallies = calloc(bh ? bh : 1, sizeof *tallies);
+    radm_result r = agree(x, *image && tallies ? RADM_OK : RADM_ERROR_OUT_OF_MEMORY);
+    if (r != RADM_OK) {
         free(tallies);
-        return FAIL(err, RADM_ERROR_OUT_OF_MEMORY, "no memory for %u x %u blocks", bh, bh);
+        return FAIL(err, RADM_ERROR_OUT_OF_MEMORY, "no memory for %u x %u blocks", bh, x->bw);
     }
-    radm_result r = encode_all(x, opt->threads ? opt->threads : 1u, *image, tallies);
+    r = agree(x, encode_all(x, opt->threads ? opt->threads : 1u, *image, tallies));
     if (r != RADM_OK) {
         free(tallies);
         return FAIL(err, r, "BC1 encoder %u failed or is not in this build", (uint32_t)x->encoder);
@@ -592,6 +654,14 @@ static radm_result encode_image(const enc_ctx *x, const radm_compress_options *o
             out->negative[c] += tallies[by].negative[c];
         }
     free(tallies);
+    if (x->dist) { /* the processes' sums, in process order */
+        x->dist->sum(x->dist->user, sd, 3);
+        x->dist->sum(x->dist->user, sdec, 3);
+        x->dist->sum_u64(x->dist->user, out->above_vmax, 3);
+        x->dist->sum_u64(x->dist->user, out->below_range, 3);
+        x->dist->sum_u64(x->dist->user, out->flushed_zero, 3);
+        x->dist->sum_u64(x->dist->user, out->negative, 3);
+    }
     /* exp() of a symmetric log-domain error is biased upwards (and the
      * clamps move it too): scale vmax so the decoded dense part keeps the
      * original total per channel. The table is linear in vmax, so this is an
@@ -695,6 +765,140 @@ static radm_result build_sparse(const enc_ctx *x, radm_compressed *out, radm_err
     return RADM_OK;
 }
 
+/* ---- rows spread over processes (radm_compress_dist_run) ------------------ */
+
+/* This process's rows of the sparse part, CSR over [r0, r1). */
+typedef struct local_sparse {
+    uint32_t *count;  /* per row */
+    uint32_t *col;
+    float *value;
+    uint64_t nnz;
+} local_sparse;
+
+static void local_sparse_free(local_sparse *l)
+{
+    free(l->count);
+    free(l->col);
+    free(l->value);
+}
+
+static radm_result local_sparse_build(const enc_ctx *x, local_sparse *l)
+{
+    memset(l, 0, sizeof *l);
+    const uint32_t rows = x->r1 - x->r0;
+    l->count = calloc(rows + 1u, sizeof *l->count);
+    if (!l->count) return RADM_ERROR_OUT_OF_MEMORY;
+    if (isinf(x->thr)) return RADM_OK;
+    for (uint32_t r = x->r0; r < x->r1; r++)
+        for (uint32_t col = 0; col < x->m; col++) {
+            float tv[3], dense[3], sparse[3];
+            read_entry(x, r, col, tv, NULL);
+            l->count[r - x->r0] += (uint32_t)split_entry(x, tv, dense, sparse);
+        }
+    for (uint32_t r = 0; r < rows; r++) l->nnz += l->count[r];
+    l->col = malloc((size_t)(l->nnz + 1) * sizeof *l->col);
+    l->value = malloc((size_t)(l->nnz + 1) * x->channels * sizeof *l->value);
+    if (!l->col || !l->value) return RADM_ERROR_OUT_OF_MEMORY;
+    size_t k = 0;
+    for (uint32_t r = x->r0; r < x->r1; r++)
+        for (uint32_t col = 0; col < x->m; col++) {
+            float tv[3], dense[3], sparse[3];
+            read_entry(x, r, col, tv, NULL);
+            if (!split_entry(x, tv, dense, sparse)) continue;
+            l->col[k] = col;
+            for (uint32_t c = 0; c < x->channels; c++) l->value[k * x->channels + c] = sparse[c];
+            k++;
+        }
+    return RADM_OK;
+}
+
+/* ||decode - T||_F / ||T||_F over every process's rows: this one's block
+ * rows of the image (row-major, bw blocks each) and its sparse rows against
+ * its rows of T, summed over the processes. */
+static double rows_rel_fro(const enc_ctx *x, const radm_compressed *out, const uint8_t *image, const local_sparse *l)
+{
+    const uint32_t m = x->m, nc = x->channels;
+    float tab[3][256];
+    for (uint32_t ch = 0; ch < nc; ch++) radm_logcode_table(out->vmax[ch], out->log_range[ch], tab[ch]);
+    double v[2] = {0.0, 0.0};
+    size_t k = 0;
+    for (uint32_t r = x->r0; r < x->r1; r++) {
+        const uint32_t by = r / 4, ty = r % 4;
+        const uint8_t *blk = image + (size_t)(by - x->by0) * x->bw * 8;
+        const uint32_t *cols = l->col ? l->col + k : NULL;
+        const uint32_t cnt = l->count[r - x->r0];
+        uint32_t next = 0;
+        for (uint32_t bx = 0; bx < x->bw; bx++) {
+            uint8_t dec[16][3];
+            radm_bc1_decode_block(blk + (size_t)bx * 8, x->rule, dec);
+            for (uint32_t tx = 0; tx < 4; tx++) {
+                const uint32_t col = bx * 4 + tx;
+                if (col >= m) break;
+                const float *sp = NULL;
+                if (next < cnt && cols[next] == col) sp = l->value + (k + next++) * nc;
+                for (uint32_t ch = 0; ch < nc; ch++) {
+                    double t = x->dist->rows[ch][(size_t)(r - x->r0) * m + col];
+                    double d = (double)tab[ch][dec[ty * 4 + tx][image_channel_of(nc, (int)ch)]] + (sp ? sp[ch] : 0.0) - t;
+                    v[0] += d * d;
+                    v[1] += t * t;
+                }
+            }
+        }
+        k += cnt;
+    }
+    x->dist->sum(x->dist->user, v, 2);
+    if (v[1] == 0.0) return v[0] == 0.0 ? 0.0 : INFINITY;
+    return sqrt(v[0] / v[1]);
+}
+
+/* After the encode: the error where the rows live, then the image and the
+ * sparse rows to process 0, which cuts the tiles and assembles the CSR. */
+static radm_result dist_finish(const enc_ctx *x, const radm_compress_options *opt, radm_compressed *out,
+                               uint8_t *own, radm_error *err)
+{
+    const radm_compress_dist *d = x->dist;
+    local_sparse l;
+    radm_result r = agree(x, local_sparse_build(x, &l));
+    uint64_t nnz = l.nnz;
+    if (r == RADM_OK) {
+        d->sum_u64(d->user, &nnz, 1);
+        if (nnz > UINT32_MAX) r = RADM_ERROR_TOO_LARGE;
+    }
+    if (r != RADM_OK) {
+        local_sparse_free(&l);
+        return FAIL(err, r, r == RADM_ERROR_TOO_LARGE ? "more than 2^32 - 1 sparse entries" : "no memory");
+    }
+    out->rows_rel_fro = rows_rel_fro(x, out, own, &l);
+    size_t got = 0;
+    uint8_t *image = d->root(d->user, own, (size_t)(x->by1 - x->by0) * x->bw * 8, &got);
+    uint32_t *count = d->root(d->user, l.count, (size_t)(x->r1 - x->r0) * sizeof *l.count, &got);
+    uint32_t *col = d->root(d->user, l.col, (size_t)l.nnz * sizeof *l.col, &got);
+    float *value = d->root(d->user, l.value, (size_t)l.nnz * x->channels * sizeof *l.value, &got);
+    local_sparse_free(&l);
+    r = RADM_OK;
+    if (d->is_root) {
+        r = cut_tiles(x, opt->tile_size, image, out, err);
+        if (r == RADM_OK && nnz) {
+            out->row_start = malloc(((size_t)x->m + 1) * sizeof *out->row_start);
+            if (!out->row_start) r = FAIL(err, RADM_ERROR_OUT_OF_MEMORY, "no memory");
+            for (uint32_t rr = 0, acc = 0; r == RADM_OK && rr <= x->m; rr++) {
+                out->row_start[rr] = acc;
+                if (rr < x->m) acc += count[rr];
+            }
+            out->nnz = (uint32_t)nnz;
+            out->col = col;
+            out->value = value;
+            col = NULL;
+            value = NULL;
+        }
+    }
+    free(image);
+    free(count);
+    free(col);
+    free(value);
+    return agree(x, r);
+}
+
 /* ---- the whole compression ---------------------------------------------- */
 
 static radm_result compress_main(const float *const *T, uint32_t m, uint32_t channels,
@@ -705,16 +909,28 @@ static radm_result compress_main(const float *const *T, uint32_t m, uint32_t cha
     if (!out) return FAIL(err, RADM_ERROR_INVALID_ARGUMENT, "no output");
     memset(out, 0, sizeof *out);
     radm_compress_options opt;
-    radm_result r = check_arguments(T, m, channels, options, &opt, err);
+    const size_t entries = x->dist ? (size_t)(x->dist->r1 - x->dist->r0) * m : (size_t)m * m;
+    radm_result r = agree(x, check_arguments(x->dist ? x->dist->rows : T, m, channels, entries, options, &opt, err));
     if (r != RADM_OK) return r;
     out->m = m;
     out->channels = channels;
     out->padded = (m + 3u) & ~3u;
-    if ((r = set_permutation(perm, m, out, err)) != RADM_OK) return r;
+    out->rows_rel_fro = NAN;
+    if ((r = agree(x, set_permutation(perm, m, out, err))) != RADM_OK) return r;
 
     x->T = T; x->m = m; x->channels = channels; x->padded = out->padded; x->bw = out->padded / 4;
     x->perm = out->perm; x->split = opt.split; x->encoder = opt.encoder; x->rule = opt.decoder;
-    if ((r = set_sender_weights(x, opt.sender_weight, err)) != RADM_OK) return r;
+    x->r0 = x->dist ? x->dist->r0 : 0;
+    x->r1 = x->dist ? x->dist->r1 : m;
+    x->by0 = x->r0 / 4;
+    x->by1 = (x->r1 + 3u) / 4;
+    if (x->dist) {
+        x->inv = malloc((size_t)m * sizeof *x->inv);
+        if ((r = agree(x, x->inv ? RADM_OK : RADM_ERROR_OUT_OF_MEMORY)) != RADM_OK)
+            return FAIL(err, r, "no memory for %u patches", m);
+        for (uint32_t s2 = 0; s2 < m; s2++) x->inv[out->perm[s2]] = s2;
+    }
+    if ((r = agree(x, set_sender_weights(x, opt.sender_weight, err))) != RADM_OK) return r;
 
     float thr_cand[6];
     int n_thr = 0;
@@ -723,9 +939,10 @@ static radm_result compress_main(const float *const *T, uint32_t m, uint32_t cha
 
     uint8_t *image = NULL;
     r = encode_image(x, &opt, out, &image, err);
-    if (r == RADM_OK) r = cut_tiles(x, opt.tile_size, image, out, err);
+    if (r == RADM_OK && x->dist) r = dist_finish(x, &opt, out, image, err);
+    else if (r == RADM_OK) r = cut_tiles(x, opt.tile_size, image, out, err);
     free(image);
-    if (r == RADM_OK) r = build_sparse(x, out, err);
+    if (r == RADM_OK && !x->dist) r = build_sparse(x, out, err);
     if (r != RADM_OK) return r;
     out->split = x->split;
     out->threshold = out->nnz ? x->thr : INFINITY;
@@ -743,6 +960,21 @@ radm_result radm_compress(const float *const *T, uint32_t m, uint32_t channels,
     memset(&x, 0, sizeof x);
     radm_result r = compress_main(T, m, channels, perm, options, out, err, &x);
     free(x.colw); /* every path: the context owns the sender weights */
+    return r;
+}
+
+radm_result radm_compress_dist_run(const radm_compress_dist *dist, uint32_t m, uint32_t channels,
+                                   const uint32_t *perm, const radm_compress_options *options,
+                                   radm_compressed *out, radm_error *err)
+{
+    if (!dist || !dist->rows || dist->r0 > dist->r1 || dist->r1 > m || dist->r0 % 4 || (dist->r1 % 4 && dist->r1 != m))
+        return FAIL(err, RADM_ERROR_INVALID_ARGUMENT, "bad row range for the distributed compression");
+    enc_ctx x;
+    memset(&x, 0, sizeof x);
+    x.dist = dist;
+    radm_result r = compress_main(NULL, m, channels, perm, options, out, err, &x);
+    free(x.colw);
+    free(x.inv);
     return r;
 }
 

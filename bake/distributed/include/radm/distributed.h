@@ -17,13 +17,18 @@
  *   transfer      per channel, in the file's irradiance form
  *                 G = (I - F P)^-1 F = F + Z^T Z with Z = L^-1 P^1/2 F and
  *                 L L^T = I - P^1/2 F P^1/2 (ScaLAPACK pspotrf, PBLAS pstrsm,
- *                 psgemm), or n bounces by Horner G <- F + (P F)^T G
+ *                 pssyrk, pstran), or n bounces by Horner G <- F + (P F)^T G
  *                 (psgemm); the spectral radius by Lanczos
  *                 (radm_transfer_radius_lanczos) with distributed products;
- *   finish        G and the emitter columns are gathered to rank 0, which
- *                 runs radm_pipeline_finish (order, compression, container,
- *                 verify) alone. That stage holds the channels' M x M on
- *                 rank 0: the one part that is not split over the ranks.
+ *   slabs         each channel, when done, moves to the compression's layout:
+ *                 whole block rows of the storage order (the spatial order,
+ *                 the same on every rank), a contiguous slab per rank;
+ *   compression   radm_compress_dist_run: the choices by reductions, each
+ *                 rank encoding its own rows; rank 0 gets the BC1 blocks and
+ *                 the sparse rows, and the emitter columns;
+ *   finish        rank 0 writes the container and runs the verify
+ *                 (radm_pipeline_finish_compressed), the other ranks applying
+ *                 their rows of G to its direct light when it asks.
  *
  * Every reduction is a gather summed in rank order, so the same P and
  * options give the same bytes; a different P gives a different block
@@ -50,11 +55,12 @@ typedef struct radm_distributed_info {
     int rank, ranks;            /* this process, all of them */
     int grid_rows, grid_cols;   /* the Pr x Pc process grid */
     int threads;                /* threads per rank */
-    uint64_t bytes_rank;        /* the estimate per rank (rank 0's own in bytes_root) */
-    uint64_t bytes_root;
+    uint64_t bytes_rank;        /* the guard's estimate for the largest rank other than 0
+                                   (its model plus what the process held already); P = 1: rank 0's */
+    uint64_t bytes_root;        /* the same for rank 0, which also finishes the bake */
     uint64_t *peak_rss;         /* rank 0: ranks entries, each rank's peak RSS at the end
                                    (malloc'd; free with radm_distributed_info_free) */
-    double seconds_gather;      /* G and the emitter columns to rank 0 */
+    double seconds_gather;      /* G to the slabs, the emitter columns to rank 0 */
 } radm_distributed_info;
 
 /* MPI must be initialised (MPI_THREAD_FUNNELED or more). On rank 0 *r is
@@ -77,10 +83,12 @@ void radm_distributed_rank(int *rank, int *ranks);
 void radm_distributed_grid(int ranks, int *rows, int *cols);
 
 /* The per-rank peak memory estimate of a distributed bake of n patches (m
- * exchanging light) over `ranks` ranks: the largest rank's share of F,
- * the transfer's matrices over m and the Lanczos basis; *root adds what
- * rank 0 alone holds to finish (the gathered channels, the compression and
- * the runtime's check). Either output may be NULL. */
+ * exchanging light) over `ranks` ranks: the largest of the stages' (the
+ * rank's tiles of F; the transfer's four matrices over m beside the slabs;
+ * the compression), plus the Lanczos basis and the patches; *root adds
+ * what rank 0 alone holds to finish (the whole BC1 image, the tiles, the
+ * file and its check). Without what the process holds already (the guard
+ * adds it). Either output may be NULL. */
 void radm_distributed_bytes(uint32_t n, uint32_t m, uint32_t triangles, int channels, int ranks,
                             const radm_bake_options *opts, uint64_t *rank, uint64_t *root);
 
