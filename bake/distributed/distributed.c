@@ -956,14 +956,15 @@ void radm_distributed_bytes(uint32_t n, uint32_t m, uint32_t triangles, int chan
     (void)opts;
     /* form factors: F, then F + Fs during the redistribution */
     uint64_t ff = f_local + m_local + (uint64_t)n * 8u * 6u + nb * (cn + cm) * 4u;
-    /* the storage-order slab_bytes of the channels: whole block rows, rank 0's
+    /* the storage-order slabs of the channels: whole block rows, rank 0's
      * share rounded up */
     const uint64_t rows = m ? 4u * (((m + 3u) / 4u + (uint64_t)ranks - 1u) / (uint64_t)ranks) : 0u;
     const uint64_t slab_bytes = rows * m * 4u * (uint64_t)channels;
     /* transfer: Fs, one channel's G and A, W (inf) or V, H (series) beside
-     * the slab_bytes filling up */
-    uint64_t tr = m_local * 4u + slab_bytes;
-    /* compression: the slab_bytes, this rank's BC1 rows, the samples (every
+     * the slabs filling up: the last channel's slab is written (its pages
+     * taken) only once that channel's G is done */
+    uint64_t tr = m_local * 4u + slab_bytes / (uint64_t)channels * (uint64_t)(channels - 1);
+    /* compression: the slabs, this rank's BC1 rows, the samples (every
      * rank's, gathered) */
     uint64_t cmp = slab_bytes + rows * m / 2u + 2u * 2000000u * 4u;
     uint64_t lanczos = (uint64_t)m * 161u * 8u * (uint64_t)channels + (uint64_t)m * channels * 40u;

@@ -308,7 +308,7 @@ radm_result radm_pipeline_finish_compressed(const radm_scene *scene, const radm_
 
     /* ---- order and compression -------------------------------------------- */
     PIPELINE_CANCEL();
-    if (bo->progress) bo->progress(bo->progress_user, "compress", 0.0);
+    if (bo->progress && !mx) bo->progress(bo->progress_user, "compress", 0.0);
     w.perm = calloc(m ? m : 1, sizeof *w.perm);
     if (!w.perm) {
         rc = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, NULL, "bake", UINT64_MAX, "out of memory");
@@ -335,7 +335,7 @@ radm_result radm_pipeline_finish_compressed(const radm_scene *scene, const radm_
     }
     for (uint32_t s = 0; s < m; s++) w.perm[s] = sub[r->comp.perm[s]];
 
-    if (bo->progress) bo->progress(bo->progress_user, "compress", 1.0);
+    if (bo->progress && !mx) bo->progress(bo->progress_user, "compress", 1.0);
     PIPELINE_CANCEL();
 
     /* ---- the container ------------------------------------------------------ */

@@ -43,6 +43,7 @@ typedef struct enc_ctx {
     uint32_t r0, r1;       /* storage rows [r0, r1) */
     uint32_t by0, by1;     /* block rows [by0, by1) */
     uint32_t *inv;         /* dist: patch -> storage position (the patch-order samples) */
+    uint64_t nnz;          /* entries above the chosen threshold (dense_stats' count) */
 } enc_ctx;
 
 /* The same result on every process (one process: rc itself). */
@@ -369,43 +370,73 @@ static void dense_stats(const enc_ctx *x, const float *thr, int n_thr, float (*v
 #define N_LFRAC 4
 static const double lfrac[N_LFRAC] = {0.0, 1e-4, 1e-3, 1e-2};
 
-static radm_result fitted_ranges(enc_ctx *x, float Lc[N_LFRAC][3])
+/* The entries the log-range fit samples (every stride-th in storage order,
+ * of this process's rows), read once for all the threshold candidates. */
+typedef struct fit_sample {
+    float (*tv)[3];
+    size_t n;
+} fit_sample;
+
+static radm_result fit_sample_make(const enc_ctx *x, fit_sample *fs)
 {
     size_t total = (size_t)x->m * x->m;
     size_t stride = total > SAMPLE_ENTRIES ? total / SAMPLE_ENTRIES : 1;
-    float *s = malloc((total / stride + 1) * sizeof *s);
-    radm_result st = agree(x, s ? RADM_OK : RADM_ERROR_OUT_OF_MEMORY);
-    if (st != RADM_OK) {
-        free(s);
+    const size_t e_begin = (size_t)x->r0 * x->m, e_end = (size_t)x->r1 * x->m;
+    fs->n = 0;
+    fs->tv = malloc((total / stride + 1) * sizeof *fs->tv);
+    radm_result st = agree(x, fs->tv ? RADM_OK : RADM_ERROR_OUT_OF_MEMORY);
+    if (st != RADM_OK) return st;
+    for (size_t e = (e_begin + stride - 1) / stride * stride; e < e_end; e += stride)
+        read_entry(x, (uint32_t)(e / x->m), (uint32_t)(e % x->m), fs->tv[fs->n++], NULL);
+    return RADM_OK;
+}
+
+/* Candidate log ranges for the current threshold and vmax: per channel the
+ * quantiles lfrac of the positive dense values of the sample. The
+ * quantiles are taken smallest fraction last, each in the part the previous
+ * selection left below it (quickselect leaves [k + 1, n) <= s[k]): the same
+ * order statistics as separate selections, in a fraction of the work. */
+static radm_result fitted_ranges(enc_ctx *x, const fit_sample *fs, float Lc[N_LFRAC][3])
+{
+    float *s[3] = {NULL, NULL, NULL};
+    size_t n[3] = {0, 0, 0};
+    radm_result st = RADM_OK;
+    for (uint32_t c = 0; c < x->channels; c++)
+        if (!(s[c] = malloc((fs->n + 1) * sizeof *s[c]))) st = RADM_ERROR_OUT_OF_MEMORY;
+    if ((st = agree(x, st)) != RADM_OK) {
+        for (int c = 0; c < 3; c++) free(s[c]);
         return st;
     }
-    /* the sample: every stride-th entry in storage order, of this process's rows */
-    const size_t e_begin = (size_t)x->r0 * x->m, e_end = (size_t)x->r1 * x->m;
+    for (size_t i = 0; i < fs->n; i++) {
+        float dense[3], sparse[3];
+        split_entry(x, fs->tv[i], dense, sparse);
+        for (uint32_t c = 0; c < x->channels; c++)
+            if (dense[c] > 0.0f) s[c][n[c]++] = dense[c];
+    }
     for (uint32_t c = 0; c < x->channels; c++) {
-        size_t n = 0;
-        float minpos = INFINITY;
-        for (size_t e = (e_begin + stride - 1) / stride * stride; e < e_end; e += stride) {
-            uint32_t r = (uint32_t)(e / x->m), col = (uint32_t)(e % x->m);
-            float tv[3], dense[3], sparse[3];
-            read_entry(x, r, col, tv, NULL);
-            split_entry(x, tv, dense, sparse);
-            if (dense[c] > 0.0f) s[n++] = dense[c];
-        }
         if (x->dist) { /* every process's sample: order statistics do not depend on the order */
             size_t all_n = 0;
-            float *all = x->dist->all(x->dist->user, s, n, &all_n);
-            memcpy(s, all, all_n * sizeof *s);
-            free(all);
-            n = all_n;
+            float *all = x->dist->all(x->dist->user, s[c], n[c], &all_n);
+            free(s[c]);
+            s[c] = all;
+            n[c] = all_n;
         }
         /* fraction 0: the smallest positive value of the sample */
-        for (size_t i = 0; i < n; i++) minpos = s[i] < minpos ? s[i] : minpos;
+        float minpos = INFINITY;
+        for (size_t i = 0; i < n[c]; i++) minpos = s[c][i] < minpos ? s[c][i] : minpos;
+        float vmin_k[N_LFRAC];
+        size_t lo = 0; /* s[c][lo..n) holds what is below the last selection */
+        for (int k = N_LFRAC - 1; k >= 1; k--) {
+            vmin_k[k] = minpos;
+            if (n[c] == 0) continue;
+            size_t at = (size_t)((1.0 - lfrac[k]) * (double)(n[c] - 1));
+            if (at < lo) at = lo; /* cannot happen: lfrac falls with k */
+            vmin_k[k] = kth_desc(s[c] + lo, n[c] - lo, at - lo);
+            lo = at + 1 < n[c] ? at + 1 : n[c] - 1;
+        }
+        vmin_k[0] = minpos;
         for (int k = 0; k < N_LFRAC; k++) {
-            float vmin = minpos;
-            if (k > 0 && n > 0) {
-                size_t at = (size_t)((1.0 - lfrac[k]) * (double)(n - 1));
-                vmin = kth_desc(s, n, at);
-            }
+            float vmin = vmin_k[k];
             double L = 25.0;
             if (x->vmax[c] > 0.0f && vmin > 0.0f && vmin < x->vmax[c])
                 L = log((double)x->vmax[c] / (double)vmin) * 255.0 / 254.0;
@@ -414,7 +445,7 @@ static radm_result fitted_ranges(enc_ctx *x, float Lc[N_LFRAC][3])
             Lc[k][c] = (float)L;
         }
     }
-    free(s);
+    for (int c = 0; c < 3; c++) free(s[c]);
     return RADM_OK;
 }
 
@@ -573,8 +604,23 @@ static radm_result choose_settings(enc_ctx *x, const radm_compress_options *opt,
     float cand_vmax[6][3];
     uint64_t cand_nnz[6];
     dense_stats(x, thr_cand, n_thr, cand_vmax, cand_nnz);
+    fit_sample fs = {NULL, 0};
+    if (opt->log_range != RADM_LOG_RANGE_PAPER) {
+        radm_result r = fit_sample_make(x, &fs);
+        if (r != RADM_OK) {
+            free(fs.tv);
+            return FAIL(err, r, "no memory");
+        }
+    }
+    uint64_t best_nnz = 0;
     for (int i = 0; i < n_thr; i++) {
         uint64_t nnz = cand_nnz[i];
+        /* a candidate over the byte budget once one within it is known can
+         * never be taken: no trials for it */
+        double bytes0 = (double)x->padded * x->padded / 2.0 +
+                        (nnz ? (double)nnz * (4.0 + 4.0 * channels) + 4.0 * (m + 1.0) : 0.0);
+        if ((have_in_budget && bytes0 > opt->max_bytes_per_entry * (double)m * (double)m) || nnz > UINT32_MAX)
+            continue;
         x->thr = thr_cand[i];
         for (uint32_t c = 0; c < channels; c++) x->vmax[c] = cand_vmax[i][c];
         float Lc[N_LFRAC][3];
@@ -582,8 +628,11 @@ static radm_result choose_settings(enc_ctx *x, const radm_compress_options *opt,
         if (opt->log_range == RADM_LOG_RANGE_PAPER) {
             for (uint32_t c = 0; c < channels; c++) Lc[0][c] = RADM_LOGCODE_PAPER_RANGE;
         } else {
-            radm_result r = fitted_ranges(x, Lc);
-            if (r != RADM_OK) return FAIL(err, r, "no memory");
+            radm_result r = fitted_ranges(x, &fs, Lc);
+            if (r != RADM_OK) {
+                free(fs.tv);
+                return FAIL(err, r, "no memory");
+            }
             nL = N_LFRAC;
         }
         double e_best = INFINITY;
@@ -593,7 +642,10 @@ static radm_result choose_settings(enc_ctx *x, const radm_compress_options *opt,
             for (uint32_t c = 0; c < channels; c++) x->L[c] = Lc[k][c];
             set_tables(x);
             radm_result r = trial(x, nnz, &tr);
-            if (r != RADM_OK) return FAIL(err, r, "trial encode failed");
+            if (r != RADM_OK) {
+                free(fs.tv);
+                return FAIL(err, r, "trial encode failed");
+            }
             if (tr.err < e_best) { e_best = tr.err; k_best = k; }
         }
         if (n_thr == 1 && nL == 1) e_best = 0.0;
@@ -611,14 +663,16 @@ static radm_result choose_settings(enc_ctx *x, const radm_compress_options *opt,
         if (nnz > UINT32_MAX) take = 0;
         if (take) {
             have_best = 1; have_in_budget = in_budget;
-            best_score = score; best_bytes = bytes; best_thr = x->thr;
+            best_score = score; best_bytes = bytes; best_thr = x->thr; best_nnz = nnz;
             for (uint32_t c = 0; c < channels; c++) { best_L[c] = Lc[k_best][c]; best_vmax[c] = x->vmax[c]; }
         }
     }
+    free(fs.tv);
     if (!have_best)
         return FAIL(err, RADM_ERROR_TOO_LARGE, "more than 2^32 - 1 sparse entries");
     x->encoder = final_encoder;
     x->thr = best_thr;
+    x->nnz = best_nnz;
     for (uint32_t c = 0; c < channels; c++) { x->L[c] = best_L[c]; x->vmax[c] = best_vmax[c]; }
     set_tables(x);
     return RADM_OK;
@@ -728,40 +782,31 @@ static radm_result cut_tiles(const enc_ctx *x, uint32_t tile_size, const uint8_t
  * infinite or no entry is above it). */
 static radm_result build_sparse(const enc_ctx *x, radm_compressed *out, radm_error *err)
 {
+    /* x->nnz is dense_stats' count for the chosen threshold (the same rule as
+     * split_entry): one pass fills the rows */
     const uint32_t m = x->m;
-    if (isinf(x->thr)) return RADM_OK;
-    uint64_t nnz = 0;
+    if (isinf(x->thr) || x->nnz == 0) return RADM_OK;
     out->row_start = malloc(((size_t)m + 1) * sizeof *out->row_start);
-    if (!out->row_start) return FAIL(err, RADM_ERROR_OUT_OF_MEMORY, "no memory");
-    for (uint32_t rr = 0; rr < m; rr++) {
-        out->row_start[rr] = (uint32_t)nnz;
-        for (uint32_t col = 0; col < m; col++) {
-            float tv[3], dense[3], sparse[3];
-            read_entry(x, rr, col, tv, NULL);
-            nnz += (uint64_t)split_entry(x, tv, dense, sparse);
-        }
-    }
-    out->row_start[m] = (uint32_t)nnz;
-    if (nnz == 0) {
-        free(out->row_start);
-        out->row_start = NULL;
-        return RADM_OK;
-    }
-    out->nnz = (uint32_t)nnz;
-    out->col = malloc((size_t)nnz * sizeof *out->col);
-    out->value = malloc((size_t)nnz * x->channels * sizeof *out->value);
-    if (!out->col || !out->value)
-        return FAIL(err, RADM_ERROR_OUT_OF_MEMORY, "no memory for %u sparse entries", (uint32_t)nnz);
+    out->col = malloc((size_t)x->nnz * sizeof *out->col);
+    out->value = malloc((size_t)x->nnz * x->channels * sizeof *out->value);
+    if (!out->row_start || !out->col || !out->value)
+        return FAIL(err, RADM_ERROR_OUT_OF_MEMORY, "no memory for %llu sparse entries", (unsigned long long)x->nnz);
     size_t k = 0;
-    for (uint32_t rr = 0; rr < m; rr++)
+    for (uint32_t rr = 0; rr < m; rr++) {
+        out->row_start[rr] = (uint32_t)k;
         for (uint32_t col = 0; col < m; col++) {
             float tv[3], dense[3], sparse[3];
             read_entry(x, rr, col, tv, NULL);
             if (!split_entry(x, tv, dense, sparse)) continue;
+            if (k == x->nnz) return FAIL(err, RADM_ERROR_INVALID_ARGUMENT, "more sparse entries than counted");
             out->col[k] = col;
             for (uint32_t c = 0; c < x->channels; c++) out->value[k * x->channels + c] = sparse[c];
             k++;
         }
+    }
+    out->row_start[m] = (uint32_t)k;
+    out->nnz = (uint32_t)k;
+    if (k != x->nnz) return FAIL(err, RADM_ERROR_INVALID_ARGUMENT, "fewer sparse entries than counted");
     return RADM_OK;
 }
 
@@ -932,7 +977,7 @@ static radm_result compress_main(const float *const *T, uint32_t m, uint32_t cha
     }
     if ((r = agree(x, set_sender_weights(x, opt.sender_weight, err))) != RADM_OK) return r;
 
-    float thr_cand[6];
+    float thr_cand[6] = {0};
     int n_thr = 0;
     if ((r = threshold_candidates(x, opt.threshold, thr_cand, &n_thr, err)) != RADM_OK) return r;
     if ((r = choose_settings(x, &opt, thr_cand, n_thr, err)) != RADM_OK) return r;
