@@ -54,8 +54,14 @@ uint64_t radm_bake_bytes(uint32_t n, uint32_t m, uint32_t triangles, int channel
     if (m < n && !(to.precision == RADM_PRECISION_FLOAT32 &&
                    (to.bounces == 0 || to.bounces == RADM_BOUNCES_INF)))
         bytes += mm * 4u;                                      /* the compacted F of the dense paths */
-    bytes += mm;                                               /* the BC1 image (twice half a byte) */
-    bytes += (uint64_t)n * 161u * 8u * (uint64_t)channels;    /* the analysis' Lanczos basis */
+    /* what the analysis, then the compression, hold beside F and T: the
+     * Lanczos basis, then the BC1 image (twice half a byte) and the log-range
+     * fit's sample (every stride-th of the m^2 entries: 12 bytes each, and up
+     * to 4 per channel for its per-channel copies) */
+    const uint64_t lanczos = (uint64_t)n * 161u * 8u * (uint64_t)channels;
+    const uint64_t stride = mm > 2000000u ? mm / 2000000u : 1u;
+    const uint64_t compress = mm + (mm / stride + 1u) * (12u + 4u * (uint64_t)channels);
+    bytes += lanczos > compress ? lanczos : compress;
     bytes += (uint64_t)n * (sizeof(radm_bake_patch) + 512u);         /* patches, form-factor geometry */
     bytes += (uint64_t)triangles * 128u;                       /* voxel pieces while voxelising */
     return bytes;
