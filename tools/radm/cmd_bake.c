@@ -551,11 +551,13 @@ static void print_summary(const bake_args *a, const radm_pipeline_result *res, c
 {
     fprintf(stderr, "radm bake: %s -> %s + %s: %u patches (%u in the matrix), %u channel%s, %.3g s\n", a->in, a->out,
             radm_path, res->n, res->m, res->channels, res->channels == 1 ? "" : "s", total);
+    char exact[64] = "no exact solution (--no-exact, or --distributed)";
+    if (isfinite(res->error.exact_rel_rms))
+        snprintf(exact, sizeof exact, "%.3g%% vs the exact solution", 100.0 * res->error.exact_rel_rms);
     fprintf(stderr, "  %zu bytes (%.3f per matrix entry); radiosity error %.3g%% RMS vs the "
-                    "uncompressed transfer, %.3g%% vs the exact solution; form-factor rows %.4f..%.4f\n",
+                    "uncompressed transfer, %s; form-factor rows %.4f..%.4f\n",
             res->file_size, res->m ? (double)res->file_size / ((double)res->m * res->m) : 0.0,
-            100.0 * res->error.radiosity_rel_rms, 100.0 * res->error.exact_rel_rms, res->bake.ff.rowsum_min,
-            res->bake.ff.rowsum_max);
+            100.0 * res->error.radiosity_rel_rms, exact, res->bake.ff.rowsum_min, res->bake.ff.rowsum_max);
 }
 
 /* ---- the distributed bake: radm runs radm-mpi in its place ---------------------- */
