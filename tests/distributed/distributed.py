@@ -14,7 +14,8 @@ Cases:
             same .radm bytes.
   failures  a rank over --max-memory fails every rank (exit 3, the rank
             named); a rank killed mid-bake fails the run; neither leaves a
-            file; a radm without radm-mpi beside it says how to get one.
+            file; the plain radm links no MPI, and one without radm-mpi
+            beside it says how to get it.
 Exit 0 when every assertion holds; 1 with the failed one on stderr."""
 import argparse
 import json
@@ -161,6 +162,10 @@ def case_failures():
     print("killed rank: exit %d; mpirun said: %s" % (p.returncode, " ".join(p.stderr.split())[:300]))
     check(p.returncode != 0, "a killed rank gave exit 0")
     nothing_in("kill")
+    # the plain radm loads no MPI (radm-mpi does)
+    p = subprocess.run(["ldd", A.radm], capture_output=True, text=True)
+    check(p.returncode == 0 and "libmpi" not in p.stdout and "scalapack" not in p.stdout,
+          "the plain radm links MPI or ScaLAPACK:\n%s" % p.stdout)
     # a radm with no radm-mpi beside it
     os.makedirs(w("alone"))
     shutil.copy(A.radm, w("alone", "radm"))
