@@ -457,6 +457,60 @@ static void run_pass(ff_job *job, int threads, radm_ff_progress_fn progress, voi
     if (asym > job->asym) job->asym = asym;
 }
 
+/* out[i] = sum_j F_ij d_j (d NULL: the row sums), float64, each row by one
+ * thread in column order: the same doubles for any thread count. */
+typedef struct rows_job {
+    const float *F;
+    uint32_t n;
+    const double *d;
+    double *out;
+    float *scale_F;        /* not NULL: F_ij <- d_i F_ij d_j instead */
+    pthread_mutex_t lock;
+    uint32_t next;
+} rows_job;
+
+static void *rows_worker(void *arg)
+{
+    rows_job *j = arg;
+    const uint32_t n = j->n;
+    for (;;) {
+        pthread_mutex_lock(&j->lock);
+        uint32_t i0 = j->next;
+        j->next = n - i0 > 64 ? i0 + 64 : n;
+        pthread_mutex_unlock(&j->lock);
+        if (i0 >= n) break;
+        for (uint32_t i = i0; i < i0 + 64 && i < n; i++) {
+            if (j->scale_F) {
+                float *row = j->scale_F + (size_t)i * n;
+                for (uint32_t c = 0; c < n; c++) row[c] = (float)((double)row[c] * j->d[i] * j->d[c]);
+                continue;
+            }
+            const float *row = j->F + (size_t)i * n;
+            double acc = 0;
+            if (j->d)
+                for (uint32_t c = 0; c < n; c++) acc += (double)row[c] * j->d[c];
+            else
+                for (uint32_t c = 0; c < n; c++) acc += row[c];
+            j->out[i] = acc;
+        }
+    }
+    return NULL;
+}
+
+static void rows_run(rows_job *j, int threads)
+{
+    pthread_t tid[64];
+    int started = 0;
+    if (threads > 64) threads = 64;
+    j->next = 0;
+    pthread_mutex_init(&j->lock, NULL);
+    for (int t = 1; t < threads; t++)
+        if (pthread_create(&tid[started], NULL, rows_worker, j) == 0) started++;
+    rows_worker(j);
+    for (int t = 0; t < started; t++) pthread_join(tid[t], NULL);
+    pthread_mutex_destroy(&j->lock);
+}
+
 /* Symmetric scaling F_ij <- d_i F_ij d_j that brings each row sum into the
  * band its coverage allows: c_i +- 2 sigma_i, sigma_i = sqrt(c_i (1 - c_i) /
  * rays) (binomial, an upper bound for the Halton pattern). A closed room has
@@ -470,7 +524,7 @@ double radm_formfactor_row_target(double rowsum, double coverage)
     return fmin(fmin(fmax(rowsum, coverage - sig), coverage + sig), 1.0);
 }
 
-static double balance(float *F, uint32_t n, const double *cov)
+static double balance(float *F, uint32_t n, const double *cov, int threads)
 {
     double *d = malloc((n ? n : 1) * sizeof *d), *s = malloc((n ? n : 1) * sizeof *s);
     double *t = malloc((n ? n : 1) * sizeof *t);
@@ -481,21 +535,21 @@ static double balance(float *F, uint32_t n, const double *cov)
         free(t);
         return NAN;
     }
+    rows_job rj;
+    memset(&rj, 0, sizeof rj);
+    rj.F = F;
+    rj.n = n;
+    rj.out = s;
+    rows_run(&rj, threads); /* s: the row sums */
     for (uint32_t i = 0; i < n; i++) {
-        const float *row = F + (size_t)i * n;
-        double acc = 0;
-        for (uint32_t j = 0; j < n; j++) acc += row[j];
-        t[i] = radm_formfactor_row_target(acc, cov[i]);
+        t[i] = radm_formfactor_row_target(s[i], cov[i]);
         d[i] = 1.0;
     }
     for (int it = 0; it < 30; it++) {
         double err = 0;
-        for (uint32_t i = 0; i < n; i++) {
-            const float *row = F + (size_t)i * n;
-            double acc = 0;
-            for (uint32_t j = 0; j < n; j++) acc += (double)row[j] * d[j];
-            s[i] = d[i] * acc;
-        }
+        rj.d = d;
+        rows_run(&rj, threads);
+        for (uint32_t i = 0; i < n; i++) s[i] *= d[i];
         for (uint32_t i = 0; i < n; i++) {
             if (!(s[i] > 0) || !(t[i] > 0)) continue;
             double r = t[i] / s[i];
@@ -504,11 +558,10 @@ static double balance(float *F, uint32_t n, const double *cov)
         }
         if (err < 1e-5) break;
     }
-    for (uint32_t i = 0; i < n; i++) {
-        worst = fmax(worst, fabs(d[i] - 1.0));
-        float *row = F + (size_t)i * n;
-        for (uint32_t j = 0; j < n; j++) row[j] = (float)((double)row[j] * d[i] * d[j]);
-    }
+    for (uint32_t i = 0; i < n; i++) worst = fmax(worst, fabs(d[i] - 1.0));
+    rj.d = d;
+    rj.scale_F = F;
+    rows_run(&rj, threads);
     free(d);
     free(s);
     free(t);
@@ -575,7 +628,7 @@ radm_result radm_formfactor_compute(const radm_ff_context *ctx, int threads, flo
         double cm = 0;
         for (uint32_t i = 0; i < n; i++) cm += job.cov[i];
         st.coverage_mean = n ? cm / n : 0;
-        st.balance_max = balance(F, n, job.cov);
+        st.balance_max = balance(F, n, job.cov, threads);
         if (isnan(st.balance_max)) {
             pthread_mutex_destroy(&job.lock);
             free(job.cov);
