@@ -182,18 +182,50 @@ static void rowsum_full(const grid *g, const double *part, int mloc, uint32_t n,
     free(buf);
 }
 
+typedef struct matvec_job {
+    const grid *g;
+    const dmat *A;
+    const double *x;
+    int k;
+    double *part;
+    pthread_mutex_t lock;
+    int next;
+} matvec_job;
+
+/* Rows in blocks of 256 per thread, each row summed in column order: the
+ * same doubles for any thread count. */
+static void *matvec_worker(void *arg)
+{
+    matvec_job *mj = arg;
+    const dmat *A = mj->A;
+    const int k = mj->k;
+    for (;;) {
+        pthread_mutex_lock(&mj->lock);
+        int i0 = mj->next;
+        mj->next += 256;
+        pthread_mutex_unlock(&mj->lock);
+        if (i0 >= A->mloc) break;
+        int i1 = i0 + 256 < A->mloc ? i0 + 256 : A->mloc;
+        for (int jl = 0; jl < A->nloc; jl++) {
+            size_t j = l2g((size_t)jl, mj->g->nb, mj->g->myc, mj->g->pc);
+            const float *col = &A->a[(size_t)jl * A->lld];
+            for (int il = i0; il < i1; il++)
+                for (int c = 0; c < k; c++) mj->part[(size_t)il * k + c] += (double)col[il] * mj->x[j * k + c];
+        }
+    }
+    return NULL;
+}
+
+static void run_threads(int threads, void *(*fn)(void *), void *arg);
+
 /* out = sum_j A_ij x_j over all rows (x, out: n x k row-major, doubles). */
 static void matvec(const grid *g, const dmat *A, const double *x, int k, double *out)
 {
-    double *part = need(calloc((size_t)A->mloc * k + 1, sizeof(double)), "a product");
-    for (int jl = 0; jl < A->nloc; jl++) {
-        size_t j = l2g((size_t)jl, g->nb, g->myc, g->pc);
-        const float *col = &A->a[(size_t)jl * A->lld];
-        for (int il = 0; il < A->mloc; il++)
-            for (int c = 0; c < k; c++) part[(size_t)il * k + c] += (double)col[il] * x[j * k + c];
-    }
-    rowsum_full(g, part, A->mloc, A->n, k, out);
-    free(part);
+    matvec_job mj = {g, A, x, k, need(calloc((size_t)A->mloc * k + 1, sizeof(double)), "a product"),
+                     PTHREAD_MUTEX_INITIALIZER, 0};
+    run_threads(g->threads, matvec_worker, &mj);
+    rowsum_full(g, mj.part, A->mloc, A->n, k, out);
+    free(mj.part);
 }
 
 /* ---- form factors on the tiles ------------------------------------------ */
