@@ -4,7 +4,6 @@
 
 #include <math.h>
 #include <mpi.h>
-#include <pthread.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -12,6 +11,7 @@
 
 #include "radm/bake.h"
 #include "radm/formfactor.h"
+#include "radm/linalg.h"
 #include "radm/transfer.h"
 
 /* ---- ScaLAPACK, BLACS and PBLAS (no C headers in Debian's package) ------ */
@@ -188,42 +188,28 @@ typedef struct matvec_job {
     const double *x;
     int k;
     double *part;
-    pthread_mutex_t lock;
-    int next;
 } matvec_job;
 
-/* Rows in blocks of 256 per thread, each row summed in column order: the
- * same doubles for any thread count. */
-static void *matvec_worker(void *arg)
+/* Task t: local rows 256 t .. 256 t + 255, each row summed in column
+ * order: the same doubles for any thread count. */
+static void matvec_task(void *arg, uint32_t t)
 {
     matvec_job *mj = arg;
     const dmat *A = mj->A;
-    const int k = mj->k;
-    for (;;) {
-        pthread_mutex_lock(&mj->lock);
-        int i0 = mj->next;
-        mj->next += 256;
-        pthread_mutex_unlock(&mj->lock);
-        if (i0 >= A->mloc) break;
-        int i1 = i0 + 256 < A->mloc ? i0 + 256 : A->mloc;
-        for (int jl = 0; jl < A->nloc; jl++) {
-            size_t j = l2g((size_t)jl, mj->g->nb, mj->g->myc, mj->g->pc);
-            const float *col = &A->a[(size_t)jl * A->lld];
-            for (int il = i0; il < i1; il++)
-                for (int c = 0; c < k; c++) mj->part[(size_t)il * k + c] += (double)col[il] * mj->x[j * k + c];
-        }
+    const int k = mj->k, i0 = (int)t * 256, i1 = i0 + 256 < A->mloc ? i0 + 256 : A->mloc;
+    for (int jl = 0; jl < A->nloc; jl++) {
+        size_t j = l2g((size_t)jl, mj->g->nb, mj->g->myc, mj->g->pc);
+        const float *col = &A->a[(size_t)jl * A->lld];
+        for (int il = i0; il < i1; il++)
+            for (int c = 0; c < k; c++) mj->part[(size_t)il * k + c] += (double)col[il] * mj->x[j * k + c];
     }
-    return NULL;
 }
-
-static void run_threads(int threads, void *(*fn)(void *), void *arg);
 
 /* out = sum_j A_ij x_j over all rows (x, out: n x k row-major, doubles). */
 static void matvec(const grid *g, const dmat *A, const double *x, int k, double *out)
 {
-    matvec_job mj = {g, A, x, k, need(calloc((size_t)A->mloc * k + 1, sizeof(double)), "a product"),
-                     PTHREAD_MUTEX_INITIALIZER, 0};
-    run_threads(g->threads, matvec_worker, &mj);
+    matvec_job mj = {g, A, x, k, need(calloc((size_t)A->mloc * k + 1, sizeof(double)), "a product")};
+    radm_parallel_for(matvec_task, &mj, (uint32_t)(A->mloc + 255) / 256u, g->threads);
     rowsum_full(g, mj.part, A->mloc, A->n, k, out);
     free(mj.part);
 }
@@ -234,39 +220,24 @@ typedef struct ff_tiles {
     const grid *g;
     const radm_ff_context *ctx;
     dmat *F;
-    pthread_mutex_t lock;
-    int next;               /* next local column */
-    uint64_t rays;
-    double asym;
+    uint64_t *rays;         /* per task */
+    double *asym;           /* per task */
 } ff_tiles;
 
-static void *ff_tiles_worker(void *arg)
+/* Task t: local columns 8 t .. 8 t + 7, their entries on and above the
+ * diagonal's tiles (mirror_lower fills the rest). */
+static void ff_tiles_task(void *arg, uint32_t task)
 {
     ff_tiles *t = arg;
-    uint64_t rays = 0;
-    double asym = 0;
-    for (;;) {
-        pthread_mutex_lock(&t->lock);
-        int j0 = t->next;
-        t->next += 8;
-        pthread_mutex_unlock(&t->lock);
-        if (j0 >= t->F->nloc) break;
-        int j1 = j0 + 8 < t->F->nloc ? j0 + 8 : t->F->nloc;
-        for (int jl = j0; jl < j1; jl++) {
-            uint32_t j = (uint32_t)l2g((size_t)jl, t->g->nb, t->g->myc, t->g->pc);
-            for (int il = 0; il < t->F->mloc; il++) {
-                uint32_t i = (uint32_t)l2g((size_t)il, t->g->nb, t->g->myr, t->g->pr);
-                /* the tiles on and above the diagonal; mirror_lower fills the rest */
-                if (i / (uint32_t)t->g->nb > j / (uint32_t)t->g->nb) continue;
-                AT(t->F, il, jl) = (float)radm_formfactor_pair(t->ctx, i, j, &rays, &asym);
-            }
+    const int j0 = (int)task * 8, j1 = j0 + 8 < t->F->nloc ? j0 + 8 : t->F->nloc;
+    for (int jl = j0; jl < j1; jl++) {
+        uint32_t j = (uint32_t)l2g((size_t)jl, t->g->nb, t->g->myc, t->g->pc);
+        for (int il = 0; il < t->F->mloc; il++) {
+            uint32_t i = (uint32_t)l2g((size_t)il, t->g->nb, t->g->myr, t->g->pr);
+            if (i / (uint32_t)t->g->nb > j / (uint32_t)t->g->nb) continue;
+            AT(t->F, il, jl) = (float)radm_formfactor_pair(t->ctx, i, j, &t->rays[task], &t->asym[task]);
         }
     }
-    pthread_mutex_lock(&t->lock);
-    t->rays += rays;
-    if (asym > t->asym) t->asym = asym;
-    pthread_mutex_unlock(&t->lock);
-    return NULL;
 }
 
 /* The tiles below the diagonal from their mirror images above it (F is
@@ -326,39 +297,18 @@ static void mirror_lower(const grid *g, dmat *F)
     free(rbuf);
 }
 
-/* Runs fn on `threads` threads (the caller one of them). */
-static void run_threads(int threads, void *(*fn)(void *), void *arg)
-{
-    pthread_t tid[256];
-    int started = 0;
-    if (threads > 256) threads = 256;
-    for (int t = 1; t < threads; t++)
-        if (pthread_create(&tid[started], NULL, fn, arg) == 0) started++;
-    fn(arg);
-    for (int t = 0; t < started; t++) pthread_join(tid[t], NULL);
-}
-
 typedef struct cov_job {
     const radm_ff_context *ctx;
     uint32_t i0, i1;
     double *out;
-    pthread_mutex_t lock;
-    uint32_t next;
 } cov_job;
 
-static void *cov_worker(void *arg)
+/* Task t: patches i0 + 16 t .. i0 + 16 t + 15. */
+static void cov_task(void *arg, uint32_t t)
 {
     cov_job *c = arg;
-    for (;;) {
-        pthread_mutex_lock(&c->lock);
-        uint32_t i = c->next;
-        c->next += 16;
-        pthread_mutex_unlock(&c->lock);
-        if (i >= c->i1) break;
-        uint32_t e = i + 16 < c->i1 ? i + 16 : c->i1;
-        for (; i < e; i++) c->out[i - c->i0] = radm_formfactor_coverage(c->ctx, i);
-    }
-    return NULL;
+    for (uint32_t i = c->i0 + 16u * t; i < c->i0 + 16u * t + 16u && i < c->i1; i++)
+        c->out[i - c->i0] = radm_formfactor_coverage(c->ctx, i);
 }
 
 /* Every patch's coverage, each rank a contiguous slice, gathered to all. */
@@ -371,15 +321,11 @@ static void coverage_all(const grid *g, const radm_ff_context *ctx, uint32_t n, 
         dsp[r] = (int)a;
     }
     cov_job c;
-    memset(&c, 0, sizeof c);
     c.ctx = ctx;
     c.i0 = (uint32_t)dsp[g->rank];
     c.i1 = c.i0 + (uint32_t)cnt[g->rank];
-    c.next = c.i0;
     c.out = need(malloc(sizeof(double) * (cnt[g->rank] + 1)), "coverage");
-    pthread_mutex_init(&c.lock, NULL);
-    run_threads(g->threads, cov_worker, &c);
-    pthread_mutex_destroy(&c.lock);
+    radm_parallel_for(cov_task, &c, ((uint32_t)cnt[g->rank] + 15u) / 16u, g->threads);
     MPI_Allgatherv(c.out, cnt[g->rank], MPI_DOUBLE, cov, cnt, dsp, MPI_DOUBLE, MPI_COMM_WORLD);
     free(c.out);
     free(cnt);
@@ -430,17 +376,18 @@ static radm_result form_factors(const grid *g, const radm_scene *scene, const ra
     rc = radm_distributed_agree(rc, err);
     if (rc != RADM_OK) goto done;
 
-    ff_tiles ft;
-    memset(&ft, 0, sizeof ft);
-    ft.g = g;
-    ft.ctx = ctx;
-    ft.F = F;
-    pthread_mutex_init(&ft.lock, NULL);
-    run_threads(g->threads, ff_tiles_worker, &ft);
-    pthread_mutex_destroy(&ft.lock);
+    const uint32_t tasks = (uint32_t)(F->nloc + 7) / 8u;
+    ff_tiles ft = {g, ctx, F, need(calloc(tasks + 1u, sizeof(uint64_t)), "the form factors"),
+                   need(calloc(tasks + 1u, sizeof(double)), "the form factors")};
+    radm_parallel_for(ff_tiles_task, &ft, tasks, g->threads);
     mirror_lower(g, F);
-    MPI_Allreduce(&ft.rays, &st->rays, 1, MPI_UINT64_T, MPI_SUM, MPI_COMM_WORLD);
-    MPI_Allreduce(&ft.asym, &st->max_asymmetry, 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
+    uint64_t rays = 0;
+    double asym = 0;
+    for (uint32_t k = 0; k < tasks; k++) rays += ft.rays[k], asym = fmax(asym, ft.asym[k]);
+    free(ft.rays);
+    free(ft.asym);
+    MPI_Allreduce(&rays, &st->rays, 1, MPI_UINT64_T, MPI_SUM, MPI_COMM_WORLD);
+    MPI_Allreduce(&asym, &st->max_asymmetry, 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
     for (int jl = 0; jl < F->nloc && rc == RADM_OK; jl++)
         for (int il = 0; il < F->mloc; il++) {
             float v = AT(F, il, jl);

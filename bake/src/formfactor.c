@@ -2,6 +2,7 @@
  * Gauss-Legendre receiver points, visibility by the voxel march, each pair
  * once over pthreads, the row check (see radm/formfactor.h). */
 #include "radm/formfactor.h"
+#include "radm/linalg.h"
 
 #include "bake_math.h"
 #include "voxgrid.h"
@@ -465,50 +466,32 @@ typedef struct rows_job {
     const double *d;
     double *out;
     float *scale_F;        /* not NULL: F_ij <- d_i F_ij d_j instead */
-    pthread_mutex_t lock;
-    uint32_t next;
 } rows_job;
 
-static void *rows_worker(void *arg)
+/* Task t: rows 64 t .. 64 t + 63. */
+static void rows_task(void *arg, uint32_t t)
 {
     rows_job *j = arg;
     const uint32_t n = j->n;
-    for (;;) {
-        pthread_mutex_lock(&j->lock);
-        uint32_t i0 = j->next;
-        j->next = n - i0 > 64 ? i0 + 64 : n;
-        pthread_mutex_unlock(&j->lock);
-        if (i0 >= n) break;
-        for (uint32_t i = i0; i < i0 + 64 && i < n; i++) {
-            if (j->scale_F) {
-                float *row = j->scale_F + (size_t)i * n;
-                for (uint32_t c = 0; c < n; c++) row[c] = (float)((double)row[c] * j->d[i] * j->d[c]);
-                continue;
-            }
-            const float *row = j->F + (size_t)i * n;
-            double acc = 0;
-            if (j->d)
-                for (uint32_t c = 0; c < n; c++) acc += (double)row[c] * j->d[c];
-            else
-                for (uint32_t c = 0; c < n; c++) acc += row[c];
-            j->out[i] = acc;
+    for (uint32_t i = t * 64u; i < t * 64u + 64u && i < n; i++) {
+        if (j->scale_F) {
+            float *row = j->scale_F + (size_t)i * n;
+            for (uint32_t c = 0; c < n; c++) row[c] = (float)((double)row[c] * j->d[i] * j->d[c]);
+            continue;
         }
+        const float *row = j->F + (size_t)i * n;
+        double acc = 0;
+        if (j->d)
+            for (uint32_t c = 0; c < n; c++) acc += (double)row[c] * j->d[c];
+        else
+            for (uint32_t c = 0; c < n; c++) acc += row[c];
+        j->out[i] = acc;
     }
-    return NULL;
 }
 
 static void rows_run(rows_job *j, int threads)
 {
-    pthread_t tid[64];
-    int started = 0;
-    if (threads > 64) threads = 64;
-    j->next = 0;
-    pthread_mutex_init(&j->lock, NULL);
-    for (int t = 1; t < threads; t++)
-        if (pthread_create(&tid[started], NULL, rows_worker, j) == 0) started++;
-    rows_worker(j);
-    for (int t = 0; t < started; t++) pthread_join(tid[t], NULL);
-    pthread_mutex_destroy(&j->lock);
+    radm_parallel_for(rows_task, j, (j->n + 63u) / 64u, threads);
 }
 
 /* Symmetric scaling F_ij <- d_i F_ij d_j that brings each row sum into the

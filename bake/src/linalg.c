@@ -44,9 +44,8 @@ static void *la_worker(void *arg)
     return NULL;
 }
 
-static void la_run(void (*fn)(void *, uint32_t), void *ctx, uint32_t count, int threads)
+void radm_parallel_for(void (*fn)(void *ctx, uint32_t task), void *ctx, uint32_t count, int threads)
 {
-    openblas_set_num_threads(1);
     if (threads <= 0) {
         long c = sysconf(_SC_NPROCESSORS_ONLN);
         threads = c > 0 ? (int)c : 1;
@@ -60,6 +59,12 @@ static void la_run(void (*fn)(void *, uint32_t), void *ctx, uint32_t count, int 
         if (pthread_create(&tid[started], NULL, la_worker, &t) == 0) started++;
     la_worker(&t);
     for (int k = 0; k < started; k++) pthread_join(tid[k], NULL);
+}
+
+static void la_run(void (*fn)(void *, uint32_t), void *ctx, uint32_t count, int threads)
+{
+    openblas_set_num_threads(1);
+    radm_parallel_for(fn, ctx, count, threads);
 }
 
 typedef struct gemm_ctx {

@@ -25,6 +25,13 @@ typedef enum radm_precision {
     RADM_PRECISION_FLOAT64 = 1  /* products and LU in float64, T rounded to float32 at the end */
 } radm_precision;
 
+/* fn(ctx, task) for task = 0 .. count - 1, taken in order from a shared
+ * counter by `threads` pthreads (0 = all cores; the caller is one of them).
+ * The pool under every call here, and under the bake's other per-row loops:
+ * results that depend only on the task, not on which thread ran it, are the
+ * same for any thread count. */
+void radm_parallel_for(void (*fn)(void *ctx, uint32_t task), void *ctx, uint32_t count, int threads);
+
 /* C = alpha * A * B + beta * C (n x n), `threads` pthreads (0 = all cores). */
 void radm_la_sgemm(uint32_t n, float alpha, const float *A, const float *B, float beta, float *C,
                    int threads);
