@@ -311,7 +311,75 @@ static void test_logcode_encode_edges(void)
     }
 }
 
+/* The reference the bracket search must reproduce: the code from the log
+ * (floor of the log-domain position), then the nearer of the two levels in
+ * the linear domain; below code 1, 1 or 0 by the half-way value. */
+static uint8_t logcode_by_log(float v, float vmax, float L)
+{
+    if (!(v > 0.0f)) return 0;
+    if (v >= vmax) return 255;
+    double x = 255.0 * (log((double)v / (double)vmax) / (double)L + 1.0);
+    if (x < 1.0) return (double)v < 0.5 * (double)vmax * exp((1.0 / 255.0 - 1.0) * (double)L) ? 0 : 1;
+    int q = (int)floor(x);
+    if (q >= 255) return 255;
+    double lo = (double)vmax * exp(((double)q / 255.0 - 1.0) * (double)L);
+    double hi = (double)vmax * exp(((double)(q + 1) / 255.0 - 1.0) * (double)L);
+    return (uint8_t)((double)v - lo <= hi - (double)v ? q : q + 1);
+}
+
+static void test_logcode_coder_matches_log(void)
+{
+    /* ranges from the fitted ones (a few) to the paper's and wider, vmax
+     * over many decades; values log-uniform over and past the range, and
+     * every level and midpoint exactly, where a rough first guess is most
+     * likely to be off by one */
+    const float vmaxes[] = {1e-6f, 3.7e-3f, 0.5f, 1.0f, 42.0f};
+    const float Ls[] = {0.75f, 4.0f, 13.3f, 25.0f, 60.0f};
+    uint32_t seed = 12345u, bad = 0, n = 0;
+    for (size_t a = 0; a < sizeof vmaxes / sizeof *vmaxes; a++)
+        for (size_t b = 0; b < sizeof Ls / sizeof *Ls; b++) {
+            const float vmax = vmaxes[a], L = Ls[b];
+            radm_logcode_coder c, off_hi, off_lo;
+            radm_logcode_coder_init(&c, vmax, L);
+            CHECK(c.valid);
+            /* the guess only starts the search: guesses codes too high or
+             * too low must give the same codes */
+            off_hi = c;
+            off_hi.guess_b += 7.0f;
+            off_lo = c;
+            off_lo.guess_b -= 7.0f;
+            off_lo.guess_a *= 1.05f;
+            for (int i = 0; i < 20000; i++) {
+                seed = seed * 1664525u + 1013904223u;
+                double u = (double)(seed >> 8) / 16777216.0; /* [0, 1) */
+                float v = (float)((double)vmax * exp(-(double)L * 1.3 * u + 0.1 * (double)L / 255.0));
+                uint8_t want = logcode_by_log(v, vmax, L);
+                bad += radm_logcode_encode_with(&c, v, NULL, NULL, NULL) != want;
+                bad += radm_logcode_encode(v, vmax, L, NULL, NULL, NULL) != want;
+                bad += radm_logcode_encode_with(&off_hi, v, NULL, NULL, NULL) != want;
+                bad += radm_logcode_encode_with(&off_lo, v, NULL, NULL, NULL) != want;
+                n += 4;
+            }
+            for (int q = 1; q < 255; q++) {
+                float lv = (float)c.level[q], mid = (float)(0.5 * (c.level[q] + c.level[q + 1]));
+                const float vs[4] = {lv, nextafterf(lv, 0.0f), mid, nextafterf(mid, INFINITY)};
+                for (int k = 0; k < 4; k++) {
+                    bad += radm_logcode_encode_with(&c, vs[k], NULL, NULL, NULL) != logcode_by_log(vs[k], vmax, L);
+                    n++;
+                }
+            }
+        }
+    CHECK_MSG(bad == 0, "%u of %u codes differ from the log reference", bad, n);
+    /* a coder for an unusable range encodes every value as 0 */
+    radm_logcode_coder c;
+    radm_logcode_coder_init(&c, NAN, 25.0f);
+    CHECK(!c.valid);
+    CHECK_EQ_INT(radm_logcode_encode_with(&c, 0.5f, NULL, NULL, NULL), 0);
+    radm_logcode_coder_init(&c, 1.0f, 0.0f);
+    CHECK_EQ_INT(radm_logcode_encode_with(&c, 0.5f, NULL, NULL, NULL), 0);
+}
+
 RADM_TESTS(test_four_colour_red_blue, test_four_colour_green, test_three_colour,
            test_equal_endpoints, test_invalid_rule_and_names, test_encode_constant,
            test_encode_gradient, test_encode_zeros_exact, test_encode_paths_agree, test_logcode_decode,
-           test_logcode_encode_edges)
+           test_logcode_encode_edges, test_logcode_coder_matches_log)

@@ -254,12 +254,29 @@ radm_result radm_bc1_encode_block(radm_bc1_encoder encoder, radm_bc1_decoder rul
 /* A short name: "stb", "squish", "radm". */
 const char *radm_bc1_encoder_name(radm_bc1_encoder encoder);
 
-/* Log encodes one value v >= 0 for (vmax, L): 0 -> 0; otherwise the nearest
- * code in 1..255 in the log domain, with values above vmax giving 255 (*above
- * set to 1) and values below the code-1 value giving 1 or, when nearer to 0,
- * 0 (*below set to 1, *flushed to 1 for 0). Outputs may be NULL. */
+/* Log encodes one value v >= 0 for (vmax, L): 0 -> 0; otherwise the code in
+ * 1..255 whose decoded value (radm_logcode_table) is nearest to v in the
+ * linear domain among the two codes around v, with values at or above vmax
+ * giving 255 (*above set to 1 when above) and values below the code-1 value
+ * giving 1 or, when nearer to 0, 0 (*below set to 1, *flushed to 1 for 0).
+ * Outputs may be NULL. */
 uint8_t radm_logcode_encode(float v, float vmax, float L, int *above, int *below,
                             int *flushed);
+
+/* The same encoding for one (vmax, L) prepared once: the decoded levels in
+ * double and a first guess of the code; radm_logcode_encode_with gives
+ * exactly radm_logcode_encode's code, without a log per value. A coder whose
+ * vmax or L is not finite and > 0 encodes everything as 0. */
+typedef struct radm_logcode_coder {
+    float vmax, L;
+    int valid;
+    float guess_a, guess_b; /* code ~ guess_a log2(v) + guess_b */
+    double level[256];      /* vmax exp((q / 255 - 1) L) */
+} radm_logcode_coder;
+
+void radm_logcode_coder_init(radm_logcode_coder *coder, float vmax, float L);
+uint8_t radm_logcode_encode_with(const radm_logcode_coder *coder, float v, int *above, int *below,
+                                 int *flushed);
 
 #ifdef __cplusplus
 }

@@ -9,6 +9,7 @@
 #include <stb_dxt.h>
 #include <string.h>
 
+#include "logcode_encode.h"
 #include "squish_shim.h"
 
 /* Weight of the per-block-row bias term against the squared error. Errors
@@ -660,58 +661,39 @@ radm_result radm_bc1_encode_block(radm_bc1_encoder encoder, radm_bc1_decoder rul
     }
 }
 
-/* The linear value of every code, vmax exp((q / 255 - 1) L), for the last
- * few (vmax, L) pairs of this thread: the same doubles as computing them
- * per entry (the same expression), without two exp per entry. */
-typedef struct logcode_levels_cache {
-    float vmax, L;
-    int valid;
-    double level[256];
-} logcode_levels_cache;
-
-static const double *logcode_levels(float vmax, float L)
+void radm_logcode_coder_init(radm_logcode_coder *c, float vmax, float L)
 {
-    static _Thread_local logcode_levels_cache cache[4];
-    static _Thread_local int next;
-    for (int k = 0; k < 4; k++)
-        if (cache[k].valid && cache[k].vmax == vmax && cache[k].L == L) return cache[k].level;
-    logcode_levels_cache *c = &cache[next];
-    next = (next + 1) % 4;
+    memset(c, 0, sizeof *c);
     c->vmax = vmax;
     c->L = L;
-    c->valid = 1;
+    c->valid = vmax > 0.0f && L > 0.0f && isfinite(vmax) && isfinite(L);
+    if (!c->valid) return;
+    /* the same expression as the decode table's, in double */
     for (int q = 0; q < 256; q++) c->level[q] = (double)vmax * exp(((double)q / 255.0 - 1.0) * (double)L);
-    return c->level;
+    /* code ~ a log2(v) + b: only the first guess of the bracket search */
+    c->guess_a = (float)(255.0 * 0.69314718055994530942 / (double)L);
+    c->guess_b = (float)(255.0 - 255.0 * log((double)vmax) / (double)L);
+}
+
+uint8_t radm_logcode_encode_with(const radm_logcode_coder *c, float v, int *above, int *below, int *flushed)
+{
+    return logcode_encode_inline(c, v, above, below, flushed);
 }
 
 uint8_t radm_logcode_encode(float v, float vmax, float L, int *above, int *below,
                             int *flushed)
 {
-    if (above) *above = 0;
-    if (below) *below = 0;
-    if (flushed) *flushed = 0;
-    if (!(v > 0.0f) || !(vmax > 0.0f) || !(L > 0.0f)) return 0;
-    if (v >= vmax) {
-        if (v > vmax && above) *above = 1;
-        return 255;
+    /* the coders of the last few (vmax, L) pairs of this thread */
+    static _Thread_local radm_logcode_coder cache[4];
+    static _Thread_local int next, filled;
+    const radm_logcode_coder *c = NULL;
+    for (int k = 0; k < filled && !c; k++)
+        if (cache[k].vmax == vmax && cache[k].L == L) c = &cache[k];
+    if (!c) {
+        radm_logcode_coder_init(&cache[next], vmax, L);
+        c = &cache[next];
+        next = (next + 1) % 4;
+        if (filled < 4) filled++;
     }
-    double x = 255.0 * (log((double)v / (double)vmax) / (double)L + 1.0);
-    if (x < 1.0) {
-        /* Below the range: code 1 or the exact zero, whichever is nearer in
-         * the linear domain (that is the error the radiosity sees). */
-        double v1 = logcode_levels(vmax, L)[1];
-        if (below) *below = 1;
-        if ((double)v < 0.5 * v1) {
-            if (flushed) *flushed = 1;
-            return 0;
-        }
-        return 1;
-    }
-    /* Nearest code in the linear domain between the two neighbours (the log
-     * midpoint would round towards the larger value too often). */
-    int q = (int)floor(x);
-    if (q >= 255) return 255;
-    const double *level = logcode_levels(vmax, L);
-    double lo = level[q], hi = level[q + 1];
-    return (uint8_t)((double)v - lo <= hi - (double)v ? q : q + 1);
+    return radm_logcode_encode_with(c, v, above, below, flushed);
 }

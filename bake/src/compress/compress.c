@@ -9,7 +9,10 @@
 #include <string.h>
 #include <time.h>
 
+#include "radm/linalg.h"
 #include "radm/logcode.h"
+
+#include "logcode_encode.h"
 
 #define DEFAULT_TILE 4096u
 #define DEFAULT_BUDGET 0.53
@@ -32,6 +35,7 @@ typedef struct enc_ctx {
     float thr;
     float vmax[3], L[3];
     float tables[3][256];  /* per IMAGE channel (grey: all three are channel 0's) */
+    radm_logcode_coder coder[3]; /* per data channel: vmax[c], L[c] */
     float weight[3];       /* per image channel */
     radm_bc1_encoder encoder;
     radm_bc1_decoder rule;
@@ -44,6 +48,7 @@ typedef struct enc_ctx {
     uint32_t by0, by1;     /* block rows [by0, by1) */
     uint32_t *inv;         /* dist: patch -> storage position (the patch-order samples) */
     uint64_t nnz;          /* entries above the chosen threshold (dense_stats' count) */
+    int threads;           /* for radm_parallel_for (>= 1) */
 } enc_ctx;
 
 /* The same result on every process (one process: rc itself). */
@@ -153,8 +158,7 @@ static radm_result encode_block_row(const enc_ctx *x, uint32_t by, uint8_t *dst,
                 }
                 for (uint32_t c = 0; c < x->channels; c++) {
                     int above, below, flushed;
-                    uint8_t q = radm_logcode_encode(dense[c], x->vmax[c], x->L[c], &above, &below,
-                                                    &flushed);
+                    uint8_t q = logcode_encode_inline(&x->coder[c], dense[c], &above, &below, &flushed);
                     tally->above[c] += (uint64_t)above;
                     tally->below[c] += (uint64_t)(below && !flushed);
                     tally->flushed[c] += (uint64_t)flushed;
@@ -230,7 +234,10 @@ static radm_result encode_all(const enc_ctx *x, unsigned threads, uint8_t *image
 static void set_tables(enc_ctx *x)
 {
     float t[3][256];
-    for (uint32_t c = 0; c < x->channels; c++) radm_logcode_table(x->vmax[c], x->L[c], t[c]);
+    for (uint32_t c = 0; c < x->channels; c++) {
+        radm_logcode_table(x->vmax[c], x->L[c], t[c]);
+        radm_logcode_coder_init(&x->coder[c], x->vmax[c], x->L[c]);
+    }
     for (int k = 0; k < 3; k++) {
         int dc = x->channels == 3 ? k : 0;
         memcpy(x->tables[k], t[dc], sizeof t[dc]);
@@ -274,50 +281,86 @@ typedef struct trial_result {
     double bytes; /* estimated payload bytes */
 } trial_result;
 
+/* One sampled block row of a trial: its encode and its four rows' sums. */
+typedef struct trial_row {
+    uint32_t by;
+    double fro_e, fro_r, rad_e, rad_r;
+    radm_result result;
+} trial_row;
+
+typedef struct trial_job {
+    const enc_ctx *x;
+    trial_row *rows;
+    uint8_t *buf; /* bw * 8 bytes per sampled row */
+} trial_job;
+
+static void trial_row_task(void *arg, uint32_t i)
+{
+    const trial_job *j = arg;
+    const enc_ctx *x = j->x;
+    trial_row *t = &j->rows[i];
+    uint8_t *row = j->buf + (size_t)i * x->bw * 8;
+    row_tally tally;
+    t->fro_e = t->fro_r = t->rad_e = t->rad_r = 0.0;
+    t->result = encode_block_row(x, t->by, row, &tally);
+    if (t->result != RADM_OK) return;
+    for (int ty = 0; ty < 4; ty++) {
+        uint32_t rr = t->by * 4 + (uint32_t)ty;
+        if (rr >= x->m) break;
+        double be[3] = {0, 0, 0}, br[3] = {1, 1, 1}; /* B = D + T D with D = weight */
+        for (uint32_t bx = 0; bx < x->bw; bx++) {
+            uint8_t dec[16][3];
+            radm_bc1_decode_block(row + (size_t)bx * 8, x->rule, dec);
+            for (int tx = 0; tx < 4; tx++) {
+                uint32_t col = bx * 4 + (uint32_t)tx;
+                if (col >= x->m) break;
+                float tv[3], dense[3], sparse[3];
+                read_entry(x, rr, col, tv, NULL);
+                split_entry(x, tv, dense, sparse);
+                for (uint32_t c = 0; c < x->channels; c++) {
+                    int k = image_channel_of(x->channels, (int)c);
+                    double d = (double)x->tables[k][dec[ty * 4 + tx][k]] + sparse[c];
+                    double e = d - tv[c];
+                    t->fro_e += e * e;
+                    t->fro_r += (double)tv[c] * tv[c];
+                    double wj = x->colw ? x->colw[col] : 1.0;
+                    be[c] += wj * e;
+                    br[c] += wj * tv[c];
+                }
+            }
+        }
+        for (uint32_t c = 0; c < x->channels; c++) { t->rad_e += be[c] * be[c]; t->rad_r += br[c] * br[c]; }
+    }
+}
+
 /* Encodes the sampled block rows with x and measures the error of dense +
- * sparse against T on their full rows (D = 1 for the radiosity part). */
+ * sparse against T on their full rows (D = 1 for the radiosity part). The
+ * rows run over the threads; their sums are added in row order. */
 static radm_result trial(const enc_ctx *x, uint64_t nnz, trial_result *out)
 {
     uint32_t bh = x->padded / 4;
     uint32_t step = bh > TRIAL_BLOCK_ROWS ? bh / TRIAL_BLOCK_ROWS : 1;
-    uint8_t *row = malloc((size_t)x->bw * 8);
-    radm_result st = agree(x, row ? RADM_OK : RADM_ERROR_OUT_OF_MEMORY);
-    if (st != RADM_OK) { free(row); return st; }
+    uint32_t n = 0;
+    for (uint32_t by = step / 2; by < bh; by += step) n += by >= x->by0 && by < x->by1;
+    trial_row *rows = calloc(n ? n : 1, sizeof *rows);
+    uint8_t *buf = malloc((size_t)(n ? n : 1) * x->bw * 8);
+    radm_result st = agree(x, rows && buf ? RADM_OK : RADM_ERROR_OUT_OF_MEMORY);
+    if (st != RADM_OK) { free(rows); free(buf); return st; }
+    n = 0;
+    for (uint32_t by = step / 2; by < bh; by += step)
+        if (by >= x->by0 && by < x->by1) rows[n++].by = by; /* else another process's rows */
+    trial_job job = {x, rows, buf};
+    radm_parallel_for(trial_row_task, &job, n, x->threads);
     double fro_e = 0, fro_r = 0, rad_e = 0, rad_r = 0;
-    for (uint32_t by = step / 2; by < bh; by += step) {
-        if (by < x->by0 || by >= x->by1) continue; /* another process's rows */
-        row_tally tally;
-        radm_result r = encode_block_row(x, by, row, &tally);
-        if (r != RADM_OK) { st = r; break; }
-        for (int ty = 0; ty < 4; ty++) {
-            uint32_t rr = by * 4 + (uint32_t)ty;
-            if (rr >= x->m) break;
-            double be[3] = {0, 0, 0}, br[3] = {1, 1, 1}; /* B = D + T D with D = weight */
-            for (uint32_t bx = 0; bx < x->bw; bx++) {
-                uint8_t dec[16][3];
-                radm_bc1_decode_block(row + (size_t)bx * 8, x->rule, dec);
-                for (int tx = 0; tx < 4; tx++) {
-                    uint32_t col = bx * 4 + (uint32_t)tx;
-                    if (col >= x->m) break;
-                    float tv[3], dense[3], sparse[3];
-                    read_entry(x, rr, col, tv, NULL);
-                    split_entry(x, tv, dense, sparse);
-                    for (uint32_t c = 0; c < x->channels; c++) {
-                        int k = image_channel_of(x->channels, (int)c);
-                        double d = (double)x->tables[k][dec[ty * 4 + tx][k]] + sparse[c];
-                        double e = d - tv[c];
-                        fro_e += e * e;
-                        fro_r += (double)tv[c] * tv[c];
-                        double wj = x->colw ? x->colw[col] : 1.0;
-                        be[c] += wj * e;
-                        br[c] += wj * tv[c];
-                    }
-                }
-            }
-            for (uint32_t c = 0; c < x->channels; c++) { rad_e += be[c] * be[c]; rad_r += br[c] * br[c]; }
-        }
+    for (uint32_t i = 0; i < n; i++) {
+        if (rows[i].result != RADM_OK && st == RADM_OK) st = rows[i].result;
+        fro_e += rows[i].fro_e;
+        fro_r += rows[i].fro_r;
+        rad_e += rows[i].rad_e;
+        rad_r += rows[i].rad_r;
     }
-    free(row);
+    free(rows);
+    free(buf);
     if ((st = agree(x, st)) != RADM_OK) return st;
     if (x->dist) {
         double v[4] = {fro_e, fro_r, rad_e, rad_r};
@@ -332,29 +375,69 @@ static radm_result trial(const enc_ctx *x, uint64_t nnz, trial_result *out)
 }
 
 /* Per-channel max of the dense part and the sparse count of every candidate
- * threshold, in one exact pass over T. */
-static void dense_stats(const enc_ctx *x, const float *thr, int n_thr, float (*vmax)[3], uint64_t *nnz)
+ * threshold, in one exact pass over T: counts and maxima do not depend on
+ * the order, so T is read as it lies (this process's rows, every column),
+ * in chunks of rows over the threads. */
+#define STATS_ROWS 64u
+typedef struct stats_part {
+    uint64_t nnz[6];
+    float vmax[6][3], tmax[3];
+} stats_part;
+
+typedef struct stats_job {
+    const enc_ctx *x;
+    const float *thr;
+    int n_thr;
+    stats_part *parts;
+} stats_job;
+
+static void stats_task(void *arg, uint32_t task)
+{
+    const stats_job *j = arg;
+    const enc_ctx *x = j->x;
+    const float *const *T = x->dist ? x->dist->rows : x->T;
+    stats_part *p = &j->parts[task];
+    memset(p, 0, sizeof *p);
+    const uint32_t rows = x->r1 - x->r0, r0 = task * STATS_ROWS;
+    const uint32_t r1 = r0 + STATS_ROWS < rows ? r0 + STATS_ROWS : rows;
+    for (size_t e = (size_t)r0 * x->m; e < (size_t)r1 * x->m; e++) {
+        float tv[3], m = 0.0f;
+        for (uint32_t c = 0; c < x->channels; c++) {
+            float v = T[c][e];
+            tv[c] = v > 0.0f ? v : 0.0f; /* negatives as 0, as read_entry */
+            m = tv[c] > m ? tv[c] : m;
+            p->tmax[c] = tv[c] > p->tmax[c] ? tv[c] : p->tmax[c];
+        }
+        for (int i = 0; i < j->n_thr; i++) {
+            if (m > j->thr[i]) { p->nnz[i]++; continue; }
+            if (x->split == RADM_SPLIT_ZERO)
+                for (uint32_t c = 0; c < x->channels; c++)
+                    p->vmax[i][c] = tv[c] > p->vmax[i][c] ? tv[c] : p->vmax[i][c];
+        }
+    }
+}
+
+static radm_result dense_stats(const enc_ctx *x, const float *thr, int n_thr, float (*vmax)[3], uint64_t *nnz)
 {
     for (int i = 0; i < n_thr; i++) {
         nnz[i] = 0;
         for (int c = 0; c < 3; c++) vmax[i][c] = 0.0f;
     }
     float tmax[3] = {0, 0, 0};
-    for (uint32_t r = x->r0; r < x->r1; r++)
-        for (uint32_t col = 0; col < x->m; col++) {
-            float tv[3], e = 0.0f;
-            read_entry(x, r, col, tv, NULL);
-            for (uint32_t c = 0; c < x->channels; c++) {
-                e = tv[c] > e ? tv[c] : e;
-                tmax[c] = tv[c] > tmax[c] ? tv[c] : tmax[c];
-            }
-            for (int i = 0; i < n_thr; i++) {
-                if (e > thr[i]) { nnz[i]++; continue; }
-                if (x->split == RADM_SPLIT_ZERO)
-                    for (uint32_t c = 0; c < x->channels; c++)
-                        vmax[i][c] = tv[c] > vmax[i][c] ? tv[c] : vmax[i][c];
-            }
+    const uint32_t tasks = (x->r1 - x->r0 + STATS_ROWS - 1) / STATS_ROWS;
+    stats_part *parts = malloc((tasks ? tasks : 1) * sizeof *parts);
+    radm_result st = agree(x, parts ? RADM_OK : RADM_ERROR_OUT_OF_MEMORY);
+    if (st != RADM_OK) { free(parts); return st; }
+    stats_job job = {x, thr, n_thr, parts};
+    radm_parallel_for(stats_task, &job, tasks, x->threads);
+    for (uint32_t t = 0; t < tasks; t++)
+        for (uint32_t c = 0; c < x->channels; c++) {
+            tmax[c] = parts[t].tmax[c] > tmax[c] ? parts[t].tmax[c] : tmax[c];
+            for (int i = 0; i < n_thr; i++) vmax[i][c] = parts[t].vmax[i][c] > vmax[i][c] ? parts[t].vmax[i][c] : vmax[i][c];
         }
+    for (uint32_t t = 0; t < tasks; t++)
+        for (int i = 0; i < n_thr; i++) nnz[i] += parts[t].nnz[i];
+    free(parts);
     if (x->dist) { /* max and counts: exact, in any order */
         x->dist->sum_u64(x->dist->user, nnz, n_thr);
         x->dist->max(x->dist->user, &vmax[0][0], 3 * n_thr);
@@ -363,6 +446,7 @@ static void dense_stats(const enc_ctx *x, const float *thr, int n_thr, float (*v
     if (x->split != RADM_SPLIT_ZERO)
         for (int i = 0; i < n_thr; i++)
             for (uint32_t c = 0; c < x->channels; c++) vmax[i][c] = tmax[c] < thr[i] ? tmax[c] : thr[i];
+    return RADM_OK;
 }
 
 /* Candidate smallest-kept values of each channel: quantiles of the positive
@@ -603,7 +687,8 @@ static radm_result choose_settings(enc_ctx *x, const radm_compress_options *opt,
     x->encoder = RADM_BC1_ENCODER_STB; /* trials compare settings, fast encoder suffices */
     float cand_vmax[6][3];
     uint64_t cand_nnz[6];
-    dense_stats(x, thr_cand, n_thr, cand_vmax, cand_nnz);
+    if (dense_stats(x, thr_cand, n_thr, cand_vmax, cand_nnz) != RADM_OK)
+        return FAIL(err, RADM_ERROR_OUT_OF_MEMORY, "no memory");
     fit_sample fs = {NULL, 0};
     if (opt->log_range != RADM_LOG_RANGE_PAPER) {
         radm_result r = fit_sample_make(x, &fs);
@@ -779,34 +864,94 @@ static radm_result cut_tiles(const enc_ctx *x, uint32_t tile_size, const uint8_t
 }
 
 /* The sparse part: CSR over storage rows (nothing when the threshold is
- * infinite or no entry is above it). */
-static radm_result build_sparse(const enc_ctx *x, radm_compressed *out, radm_error *err)
+ * infinite or no entry is above it). Chunks of rows over the threads, each
+ * into its own lists, joined in row order. */
+typedef struct sparse_part {
+    uint32_t *col;
+    float *value;
+    size_t n, cap;
+    radm_result result;
+} sparse_part;
+
+typedef struct sparse_job {
+    const enc_ctx *x;
+    sparse_part *parts;
+    uint32_t *count; /* per storage row */
+} sparse_job;
+
+static void sparse_task(void *arg, uint32_t task)
 {
-    /* x->nnz is dense_stats' count for the chosen threshold (the same rule as
-     * split_entry): one pass fills the rows */
-    const uint32_t m = x->m;
-    if (isinf(x->thr) || x->nnz == 0) return RADM_OK;
-    out->row_start = malloc(((size_t)m + 1) * sizeof *out->row_start);
-    out->col = malloc((size_t)x->nnz * sizeof *out->col);
-    out->value = malloc((size_t)x->nnz * x->channels * sizeof *out->value);
-    if (!out->row_start || !out->col || !out->value)
-        return FAIL(err, RADM_ERROR_OUT_OF_MEMORY, "no memory for %llu sparse entries", (unsigned long long)x->nnz);
-    size_t k = 0;
-    for (uint32_t rr = 0; rr < m; rr++) {
-        out->row_start[rr] = (uint32_t)k;
-        for (uint32_t col = 0; col < m; col++) {
+    const sparse_job *j = arg;
+    const enc_ctx *x = j->x;
+    sparse_part *p = &j->parts[task];
+    const uint32_t r0 = task * STATS_ROWS, r1 = r0 + STATS_ROWS < x->m ? r0 + STATS_ROWS : x->m;
+    for (uint32_t rr = r0; rr < r1; rr++) {
+        uint32_t k = 0;
+        for (uint32_t col = 0; col < x->m; col++) {
             float tv[3], dense[3], sparse[3];
             read_entry(x, rr, col, tv, NULL);
             if (!split_entry(x, tv, dense, sparse)) continue;
-            if (k == x->nnz) return FAIL(err, RADM_ERROR_INVALID_ARGUMENT, "more sparse entries than counted");
-            out->col[k] = col;
-            for (uint32_t c = 0; c < x->channels; c++) out->value[k * x->channels + c] = sparse[c];
+            if (p->n == p->cap) {
+                size_t cap = p->cap ? 2 * p->cap : 256;
+                uint32_t *c2 = realloc(p->col, cap * sizeof *c2);
+                if (c2) p->col = c2;
+                float *v2 = c2 ? realloc(p->value, cap * x->channels * sizeof *v2) : NULL;
+                if (v2) p->value = v2;
+                if (!c2 || !v2) { p->result = RADM_ERROR_OUT_OF_MEMORY; return; }
+                p->cap = cap;
+            }
+            p->col[p->n] = col;
+            for (uint32_t c = 0; c < x->channels; c++) p->value[p->n * x->channels + c] = sparse[c];
+            p->n++;
             k++;
         }
+        j->count[rr] = k;
     }
-    out->row_start[m] = (uint32_t)k;
-    out->nnz = (uint32_t)k;
+}
+
+static radm_result build_sparse(const enc_ctx *x, radm_compressed *out, radm_error *err)
+{
+    /* x->nnz is dense_stats' count for the chosen threshold (the same rule as
+     * split_entry) */
+    const uint32_t m = x->m;
+    if (isinf(x->thr) || x->nnz == 0) return RADM_OK;
+    const uint32_t tasks = (m + STATS_ROWS - 1) / STATS_ROWS;
+    sparse_part *parts = calloc(tasks, sizeof *parts);
+    out->row_start = malloc(((size_t)m + 1) * sizeof *out->row_start);
+    out->col = malloc((size_t)x->nnz * sizeof *out->col);
+    out->value = malloc((size_t)x->nnz * x->channels * sizeof *out->value);
+    radm_result r = RADM_OK;
+    if (!parts || !out->row_start || !out->col || !out->value) {
+        free(parts);
+        return FAIL(err, RADM_ERROR_OUT_OF_MEMORY, "no memory for %llu sparse entries", (unsigned long long)x->nnz);
+    }
+    sparse_job job = {x, parts, out->row_start};
+    radm_parallel_for(sparse_task, &job, tasks, x->threads);
+    size_t k = 0;
+    for (uint32_t t = 0; t < tasks; t++) {
+        if (parts[t].result != RADM_OK) r = FAIL(err, parts[t].result, "no memory for the sparse part");
+        else if (r == RADM_OK && k + parts[t].n > x->nnz)
+            r = FAIL(err, RADM_ERROR_INVALID_ARGUMENT, "more sparse entries than counted");
+        if (r == RADM_OK) {
+            memcpy(out->col + k, parts[t].col, parts[t].n * sizeof *out->col);
+            memcpy(out->value + k * x->channels, parts[t].value, parts[t].n * x->channels * sizeof *out->value);
+            k += parts[t].n;
+        }
+        free(parts[t].col);
+        free(parts[t].value);
+    }
+    free(parts);
+    if (r != RADM_OK) return r;
     if (k != x->nnz) return FAIL(err, RADM_ERROR_INVALID_ARGUMENT, "fewer sparse entries than counted");
+    /* counts to starts, in place */
+    uint32_t acc = 0;
+    for (uint32_t rr = 0; rr < m; rr++) {
+        uint32_t c = out->row_start[rr];
+        out->row_start[rr] = acc;
+        acc += c;
+    }
+    out->row_start[m] = acc;
+    out->nnz = (uint32_t)k;
     return RADM_OK;
 }
 
@@ -965,6 +1110,7 @@ static radm_result compress_main(const float *const *T, uint32_t m, uint32_t cha
 
     x->T = T; x->m = m; x->channels = channels; x->padded = out->padded; x->bw = out->padded / 4;
     x->perm = out->perm; x->split = opt.split; x->encoder = opt.encoder; x->rule = opt.decoder;
+    x->threads = opt.threads ? (int)(opt.threads > 64 ? 64 : opt.threads) : 1;
     x->r0 = x->dist ? x->dist->r0 : 0;
     x->r1 = x->dist ? x->dist->r1 : m;
     x->by0 = x->r0 / 4;
