@@ -554,6 +554,52 @@ static void test_problem_table(void)
     CHECK_EQ_INT(radm_crc32(0, "123456789", 9), 0xCBF43926u); /* the CRC-32 check value */
 }
 
+/* radm_validate on bytes at every alignment and cut anywhere: the same
+ * problems as on aligned bytes plus one memory-align, and valid exactly when
+ * radm_parse accepts (under the sanitizer build: no misaligned access). */
+static void check_validate_agrees(const uint8_t *bytes, size_t size, const char *what)
+{
+    uint8_t *store = malloc(size + 16);
+    if (!store) return;
+    collected base = {0};
+    memcpy(store, bytes, size);
+    const size_t n0 = radm_validate(store, size, collect, &base);
+    radm_asset a;
+    const radm_result r0 = radm_parse(store, size, &a, NULL);
+    CHECK_MSG((n0 == 0) == (r0 == RADM_OK), "%s: validate %zu problems, parse %d", what, n0, (int)r0);
+    for (size_t off = 1; off < 8; off++) {
+        memmove(store + off, bytes, size);
+        collected c = {0};
+        const size_t n = radm_validate(store + off, size, collect, &c);
+        CHECK_MSG(n == n0 + 1 || (n0 >= 1000 && n == n0), "%s at +%zu: %zu problems, aligned %zu", what, off, n, n0);
+        if (n == n0 + 1 && n <= 16) {
+            CHECK(memcmp(c.ids, base.ids, n0 * sizeof *c.ids) == 0);
+            CHECK_EQ_INT(c.ids[n0], RADM_PROBLEM_MEMORY_ALIGN);
+        }
+        CHECK_EQ_INT(radm_parse(store + off, size, &a, NULL), RADM_ERROR_INVALID_ARGUMENT);
+    }
+    free(store);
+}
+
+static void test_validate_any_memory(void)
+{
+    synth s;
+    size_t size = 0;
+    uint8_t *bytes = build(&rgb, &s, &size);
+    check_validate_agrees(bytes, size, "valid file");
+    char what[64];
+    for (size_t cut = 0; cut < size; cut += size / 23 + 1) {
+        snprintf(what, sizeof what, "cut at %zu", cut);
+        check_validate_agrees(bytes, cut, what);
+    }
+    bytes[size / 2] ^= 0x40u; /* a payload bit: a CRC problem */
+    check_validate_agrees(bytes, size, "flipped bit");
+    free(bytes);
+    synth_free(&s);
+    collected c = {0};
+    CHECK_EQ_INT(radm_validate(NULL, 0, collect, &c), 1);
+}
+
 RADM_TESTS(test_roundtrip, test_every_truncation_rejected, test_every_bit_flip_detected, test_worked_example,
            test_find_patch_all, test_validate_reports_every_problem, test_parts_point_area, test_absurd_sizes,
-           test_files_atomic, test_problem_table)
+           test_files_atomic, test_problem_table, test_validate_any_memory)

@@ -74,6 +74,7 @@ static const problem_row problem_table[RADM_PROBLEM_MAX_ENUM] = {
     [RADM_PROBLEM_PTCH_PART] = {RADM_ERROR_MALFORMED, "patch-part", "6.2"},
     [RADM_PROBLEM_PTCH_POINT] = {RADM_ERROR_MALFORMED, "patch-point", "6.1"},
     [RADM_PROBLEM_PTCH_AREA] = {RADM_ERROR_MALFORMED, "patch-area", "6.1"},
+    [RADM_PROBLEM_MEMORY_ALIGN] = {RADM_ERROR_INVALID_ARGUMENT, "memory-align", "2"},
 };
 
 const char *radm_problem_name(radm_problem_id id)
@@ -1137,10 +1138,20 @@ size_t radm_validate(const void *data, size_t size, radm_problem_callback callba
         data = empty;
         size = 0;
     }
+    /* The views the checks read (u32 arrays, structs) need aligned bytes:
+     * unaligned ones are checked as an aligned copy. */
+    const int unaligned = (uintptr_t)data % 8 != 0;
+    void *copy = unaligned ? malloc(size ? size : 1) : NULL;
+    if (copy) {
+        memcpy(copy, data, size);
+        data = copy;
+    }
     radm_asset *a = calloc(1, sizeof *a);
     radm_error err = {0};
     checker c = {.d = data, .size = size, .a = a, .cb = callback, .user = user, .err = &err};
-    if (!a) {
+    if (!a || (unaligned && !copy)) {
+        free(a);
+        free(copy);
         radm_problem p = {RADM_PROBLEM_TOO_MANY, RADM_ERROR_OUT_OF_MEMORY, "out-of-memory", "", "file",
                           UINT64_MAX, "no memory to validate"};
         if (callback) callback(user, &p);
@@ -1154,7 +1165,13 @@ size_t radm_validate(const void *data, size_t size, radm_problem_callback callba
         if (callback) callback(user, &p);
         c.count = 1;
     }
+    if (unaligned)
+        problem(&c, RADM_PROBLEM_MEMORY_ALIGN, "memory", UINT64_MAX,
+                "the bytes lie at an address that is not a multiple of 8: radm_parse needs 8-byte aligned "
+                "memory (malloc's and mmap's are) for its zero-copy views; the file's own checks above ran "
+                "on an aligned copy");
     free(a);
+    free(copy);
     return c.count;
 }
 

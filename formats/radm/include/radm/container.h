@@ -283,6 +283,7 @@ typedef enum radm_problem_id {
     RADM_PROBLEM_PTCH_PART,     /* parts of one voxel face not numbered 0..k-1 */
     RADM_PROBLEM_PTCH_POINT,    /* point outside its voxel grown by half a voxel */
     RADM_PROBLEM_PTCH_AREA,     /* area not in (0, voxel_size^2 (1 + 1e-4)] */
+    RADM_PROBLEM_MEMORY_ALIGN,  /* the bytes are not 8-byte aligned in memory: radm_parse refuses them */
     RADM_PROBLEM_MAX_ENUM
 } radm_problem_id;
 
@@ -302,7 +303,11 @@ typedef void (*radm_problem_callback)(void *user, const radm_problem *problem);
 /* Checks everything radm_parse checks and reports every problem (at most
  * 1000, then one RADM_PROBLEM_TOO_MANY). Checks that depend on a broken
  * structure are skipped rather than guessed. Returns the number of problems
- * reported (0 = valid). callback may be NULL. */
+ * reported: 0 exactly when radm_parse(data, size) succeeds. data may lie at
+ * any address: the file's checks then run on an aligned copy (the same
+ * problems as for aligned bytes), followed by one RADM_PROBLEM_MEMORY_ALIGN,
+ * since radm_parse needs 8-byte aligned memory for its views (a problem of
+ * the call, not of the file). callback may be NULL. */
 size_t radm_validate(const void *data, size_t size, radm_problem_callback callback, void *user);
 
 /* The table behind the ids: short name and spec section for an id. */
