@@ -2,11 +2,13 @@
 # Layout (see docs/ARCHITECTURE.md):
 #   formats/  the .radm container library (libc only) and the glTF I/O shim
 #   bake/     voxel patches, form factors, transfer, compression
-#   runtime/  the CPU and OpenGL runtime (container library + GL only)
+#   runtime/  the CPU and OpenGL runtime libraries (container library + GL only)
 #   tools/    the `radm` command line and the scene generator
 #   tests/    unit, golden, fuzz-replay and end-to-end tests
 cmake_minimum_required(VERSION 3.25)
-project(radm VERSION 0.1.0 LANGUAGES C CXX
+# C only: the installed libraries (container, runtimes) need nothing else;
+# the tools and the bake add C++ for their thin shims (below).
+project(radm VERSION 0.1.0 LANGUAGES C
         DESCRIPTION "Precomputed radiosity transfer in a compact BC1 container")
 
 set(CMAKE_C_STANDARD 11)
@@ -21,10 +23,21 @@ option(RADM_WERROR "Treat compiler warnings as errors" OFF)
 option(RADM_BUILD_TESTS "Build the tests (ctest)" ON)
 option(RADM_BUILD_TOOLS "Build the radm command line and the bake library" ON)
 option(RADM_BUILD_GL "Build the OpenGL runtime library" ON)
+option(RADM_SHARED_LIBS "Build the installed libraries shared (with a soname); OFF: static" ON)
 set(RADM_SANITIZE "" CACHE STRING "Sanitizers to build with, e.g. address,undefined")
 option(RADM_FUZZ "Build libFuzzer targets (needs clang)" OFF)
 
+if(RADM_BUILD_TOOLS)
+  enable_language(CXX) # tinygltf, Draco, OpenImageIO and libsquish shims only
+elseif(RADM_BUILD_TESTS)
+  message(STATUS "radm: RADM_BUILD_TOOLS=OFF, so no tests (they drive the radm command)")
+  set(RADM_BUILD_TESTS OFF)
+endif()
+
 include(GNUInstallDirs)
+# Installed executables find the shared libraries of their own prefix
+# wherever it is moved ($ORIGIN: bin/ and libexec/radm/ beside lib/).
+set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR};$ORIGIN/../../${CMAKE_INSTALL_LIBDIR}")
 include(cmake/RadmDefaults.cmake)
 include(cmake/RadmDeps.cmake)
 
@@ -42,9 +55,7 @@ if(RADM_FUZZ)
 endif()
 
 add_subdirectory(formats)
-if(RADM_BUILD_GL)
-  add_subdirectory(runtime)
-endif()
+add_subdirectory(runtime)
 if(RADM_BUILD_TOOLS)
   add_subdirectory(bake)
   add_subdirectory(tools)
@@ -71,9 +82,24 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/radmConfig.cmake
 file(RELATIVE_PATH RADM_PC_RELATIVE_PREFIX
      ${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_LIBDIR}/pkgconfig ${CMAKE_INSTALL_PREFIX})
 string(REGEX REPLACE "/$" "" RADM_PC_RELATIVE_PREFIX "${RADM_PC_RELATIVE_PREFIX}")
-configure_file(cmake/radm.pc.in ${CMAKE_CURRENT_BINARY_DIR}/radm.pc @ONLY)
-install(FILES ${CMAKE_CURRENT_BINARY_DIR}/radm.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
-if(RADM_BUILD_GL)
-  configure_file(cmake/radm-gl.pc.in ${CMAKE_CURRENT_BINARY_DIR}/radm-gl.pc @ONLY)
-  install(FILES ${CMAKE_CURRENT_BINARY_DIR}/radm-gl.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
+# Shared libraries carry their own dependencies (libm, libpthread); static
+# ones name them in Libs so that `pkg-config --libs` alone links either way.
+if(RADM_SHARED_LIBS)
+  set(RADM_PC_PRIVATE_M "Libs.private: -lm")
+  set(RADM_PC_PRIVATE_M_THREADS "Libs.private: -lm -lpthread")
+  set(RADM_PC_LIBS_M "")
+  set(RADM_PC_LIBS_M_THREADS "")
+else()
+  set(RADM_PC_PRIVATE_M "")
+  set(RADM_PC_PRIVATE_M_THREADS "")
+  set(RADM_PC_LIBS_M " -lm")
+  set(RADM_PC_LIBS_M_THREADS " -lm -lpthread")
 endif()
+set(RADM_PC_FILES radm-container radm-runtime)
+if(RADM_BUILD_GL)
+  list(APPEND RADM_PC_FILES radm-runtime-gl)
+endif()
+foreach(pc ${RADM_PC_FILES})
+  configure_file(cmake/${pc}.pc.in ${CMAKE_CURRENT_BINARY_DIR}/${pc}.pc @ONLY)
+  install(FILES ${CMAKE_CURRENT_BINARY_DIR}/${pc}.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
+endforeach()

@@ -18,8 +18,8 @@ if(RADM_BAKE_SOURCES)
   add_library(radm_bake STATIC ${RADM_BAKE_SOURCES})
   target_include_directories(radm_bake PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                              PRIVATE ${STB_DXT_INCLUDE_DIR})
-  # radm_gl: the CPU runtime, through which the pipeline measures the file it wrote
-  target_link_libraries(radm_bake PUBLIC radm radm_gltf radm_gl PRIVATE embree PkgConfig::OPENBLAS
+  # radm_runtime: the CPU runtime, through which the pipeline measures the file it wrote
+  target_link_libraries(radm_bake PUBLIC radm_container radm_gltf radm_runtime PRIVATE embree PkgConfig::OPENBLAS
                         PkgConfig::SQUISH Threads::Threads m)
   radm_defaults(radm_bake)
 endif()

@@ -13,3 +13,30 @@ function(radm_defaults target)
     endif()
   endif()
 endfunction()
+
+# radm_installed_library(target export_name sources...): one of the libraries
+# an engine links (container, runtime, runtime_gl): shared with a soname
+# (RADM_SHARED_LIBS, the default) or static, the alias radm::export_name for
+# add_subdirectory users and the same name in the installed CMake package.
+# The soname carries major.minor while the major version is 0 (no ABI promise
+# across 0.x minors), the major alone from 1.0 on.
+function(radm_installed_library target export_name)
+  if(RADM_SHARED_LIBS)
+    add_library(${target} SHARED ${ARGN})
+  else()
+    add_library(${target} STATIC ${ARGN})
+  endif()
+  add_library(radm::${export_name} ALIAS ${target})
+  if(PROJECT_VERSION_MAJOR EQUAL 0)
+    set(so ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
+  else()
+    set(so ${PROJECT_VERSION_MAJOR})
+  endif()
+  set_target_properties(${target} PROPERTIES EXPORT_NAME ${export_name}
+                        VERSION ${PROJECT_VERSION} SOVERSION ${so})
+  radm_defaults(${target})
+  install(TARGETS ${target} EXPORT radmTargets
+          ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+          LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+          RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endfunction()

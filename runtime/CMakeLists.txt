@@ -1,17 +1,22 @@
-# radm_gl: the runtime an engine links. CPU path and OpenGL 3.3 path; uses
-# the container library and GL (through a getProcAddress the engine passes)
-# and nothing else.
-file(GLOB RADM_RUNTIME_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.c)
-if(RADM_RUNTIME_SOURCES)
-  add_library(radm_gl ${RADM_RUNTIME_SOURCES})
-  target_include_directories(radm_gl PUBLIC
+# The runtime an engine links, in two libraries over the container library:
+#   radm_runtime     (libradm_runtime):    the CPU path and the direct-light helper
+#   radm_runtime_gl  (libradm_runtime_gl): the OpenGL 3.3 path; GL comes from
+#                    the getProcAddress the engine passes, so it links no GL library
+# Each is shared with a soname by default (RADM_SHARED_LIBS) and needs only a C
+# compiler.
+radm_installed_library(radm_runtime runtime src/runtime.c src/direct.c)
+target_include_directories(radm_runtime PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(radm_runtime PUBLIC radm_container PRIVATE Threads::Threads m)
+install(FILES include/radm/runtime.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/radm)
+
+if(RADM_BUILD_GL)
+  radm_installed_library(radm_runtime_gl runtime_gl src/runtime_gl.c)
+  target_include_directories(radm_runtime_gl PUBLIC
     $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-  target_link_libraries(radm_gl PUBLIC radm PRIVATE Threads::Threads m)
-  target_include_directories(radm_gl PRIVATE ${RADM_GLCOREARB_INCLUDE_DIR})
-  radm_defaults(radm_gl)
-  install(TARGETS radm_gl EXPORT radmTargets
-          ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
-          LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
-  install(DIRECTORY include/radm DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+  target_link_libraries(radm_runtime_gl PUBLIC radm_container PRIVATE m)
+  target_include_directories(radm_runtime_gl PRIVATE ${RADM_GLCOREARB_INCLUDE_DIR})
+  install(FILES include/radm/runtime_gl.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/radm)
 endif()

@@ -1,9 +1,9 @@
 # The headless EGL context of the tools and tests (the runtime library never
 # makes contexts: engines pass their own getProcAddress).
-if(TARGET radm_gl AND TARGET PkgConfig::EGL)
+if(TARGET radm_runtime_gl AND TARGET PkgConfig::EGL)
   add_library(radm_gl_context STATIC radm/gl_context.c)
   target_include_directories(radm_gl_context PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/radm)
-  target_link_libraries(radm_gl_context PUBLIC radm PkgConfig::EGL)
+  target_link_libraries(radm_gl_context PUBLIC radm_container PkgConfig::EGL)
   radm_defaults(radm_gl_context)
 endif()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/render/CMakeLists.txt)

@@ -460,7 +460,12 @@ radm_result radm_pipeline_finish_compressed(const radm_scene *scene, const radm_
     if (bo->progress) bo->progress(bo->progress_user, "verify", 0.0);
     t0 = radm_bake_clock();
     rc = radm_parse(r->file, r->file_size, &asset, err);
-    if (rc == RADM_OK) rc = radm_runtime_create(&asset, (uint32_t)(opts->bake.threads > 0 ? opts->bake.threads : 0), &rt, err);
+    if (rc == RADM_OK) {
+        radm_runtime_options ro = {0};
+        ro.threads = opts->bake.threads > 0 ? (uint32_t)opts->bake.threads : 0u;
+        if (ro.threads > RADM_RUNTIME_MAX_THREADS) ro.threads = RADM_RUNTIME_MAX_THREADS;
+        rc = radm_runtime_create(&asset, &ro, &rt, err);
+    }
     if (rc != RADM_OK) goto done;
     r->direct = calloc((size_t)n * 3, sizeof(float));
     r->radiosity = calloc((size_t)n * 3, sizeof(float));
@@ -474,7 +479,8 @@ radm_result radm_pipeline_finish_compressed(const radm_scene *scene, const radm_
     radm_pipeline_scene_lights(scene, lights);
     rc = radm_direct_light(rt, lights, scene->light_count, 0, r->direct, err);
     if (rc != RADM_OK) goto done;
-    radm_runtime_solve(rt, r->direct, r->radiosity);
+    rc = radm_runtime_solve(rt, r->direct, r->radiosity, err);
+    if (rc != RADM_OK) goto done;
 
     /* The same frame with the uncompressed transfer, in float64. */
     {

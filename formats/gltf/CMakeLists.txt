@@ -5,7 +5,7 @@ file(GLOB RADM_GLTF_SOURCES CONFIGURE_DEPENDS
 if(RADM_GLTF_SOURCES)
   add_library(radm_gltf STATIC ${RADM_GLTF_SOURCES})
   target_include_directories(radm_gltf PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-  target_link_libraries(radm_gltf PUBLIC radm PRIVATE TinyGLTF::TinyGLTF draco::draco
+  target_link_libraries(radm_gltf PUBLIC radm_container PRIVATE TinyGLTF::TinyGLTF draco::draco
                         PkgConfig::OIIO nlohmann_json::nlohmann_json m)
   radm_defaults(radm_gltf)
 endif()

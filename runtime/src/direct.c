@@ -1,11 +1,120 @@
 /* direct.c: the direct light per patch for KHR_lights_punctual lights and
  * emissive patches, with shadows by a voxel DDA (radm/runtime.h). */
+#include <assert.h>
 #include <math.h>
 #include <stdint.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "radm/runtime.h"
 #include "runtime_internal.h"
+
+struct radm_direct {
+    const radm_asset *asset;
+    radm_allocator al;
+    uint32_t *inverse;       /* N: patch -> storage index, UINT32_MAX outside the matrix */
+    uint64_t *occupied;      /* sorted unique voxel linear indices (i + X*(j + Y*k)) */
+    uint32_t occupied_count;
+    size_t heap_bytes;
+};
+
+void *radm_rt_alloc_zero_(const radm_allocator *al, size_t count, size_t size)
+{
+    if (count && size > SIZE_MAX / count) return NULL;
+    size_t bytes = count * size;
+    if (bytes == 0) bytes = 1;
+    void *p = al && al->alloc ? al->alloc(al->user, bytes) : malloc(bytes);
+    if (p) memset(p, 0, bytes);
+    return p;
+}
+
+void radm_rt_release_(const radm_allocator *al, void *ptr)
+{
+    if (!ptr) return;
+    if (al && al->alloc) {
+        if (al->release) al->release(al->user, ptr);
+    } else {
+        free(ptr);
+    }
+}
+
+static int cmp_u64(const void *pa, const void *pb)
+{
+    uint64_t a = *(const uint64_t *)pa, b = *(const uint64_t *)pb;
+    return a < b ? -1 : a > b;
+}
+
+radm_result radm_direct_create(const radm_asset *asset, const radm_allocator *allocator, radm_direct **out,
+                               radm_error *err)
+{
+    assert(asset && out);
+    *out = NULL;
+    radm_allocator al = {0};
+    if (allocator) al = *allocator;
+    if ((al.alloc == NULL) != (al.release == NULL))
+        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "allocator", UINT64_MAX,
+                              "give both alloc and release, or neither");
+    const radm_meta *meta = &asset->meta;
+    const uint32_t n = meta->patch_count;
+    radm_direct *d = radm_rt_alloc_zero_(&al, 1, sizeof *d);
+    if (!d) return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "direct light", UINT64_MAX, "out of memory");
+    d->asset = asset;
+    d->al = al;
+    d->inverse = radm_rt_alloc_zero_(&al, n, sizeof *d->inverse);
+    d->occupied = radm_rt_alloc_zero_(&al, n, sizeof *d->occupied);
+    if (!d->inverse || !d->occupied) {
+        radm_direct_destroy(d);
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "direct light", UINT64_MAX,
+                              "out of memory for %u patches", n);
+    }
+    d->heap_bytes = sizeof *d + (size_t)n * (sizeof *d->inverse + sizeof *d->occupied);
+    for (uint32_t p = 0; p < n; p++) d->inverse[p] = UINT32_MAX;
+    for (uint32_t s = 0; s < meta->matrix_size; s++) d->inverse[asset->perm[s]] = s;
+    /* Occupancy for the shadow march. */
+    const uint64_t dx = meta->grid_dims[0], dy = meta->grid_dims[1];
+    for (uint32_t p = 0; p < n; p++) {
+        const radm_patch *pa = &asset->patches[p];
+        d->occupied[p] = pa->voxel[0] + dx * (pa->voxel[1] + dy * (uint64_t)pa->voxel[2]);
+    }
+    qsort(d->occupied, n, sizeof *d->occupied, cmp_u64);
+    uint32_t k = 0;
+    for (uint32_t p = 0; p < n; p++)
+        if (k == 0 || d->occupied[k - 1] != d->occupied[p]) d->occupied[k++] = d->occupied[p];
+    d->occupied_count = k;
+    *out = d;
+    return RADM_OK;
+}
+
+void radm_direct_destroy(radm_direct *d)
+{
+    if (!d) return;
+    radm_allocator al = d->al;
+    radm_rt_release_(&al, d->inverse);
+    radm_rt_release_(&al, d->occupied);
+    radm_rt_release_(&al, d);
+}
+
+const uint32_t *radm_direct_inverse_(const radm_direct *d)
+{
+    return d->inverse;
+}
+
+size_t radm_direct_heap_bytes_(const radm_direct *d)
+{
+    return d->heap_bytes;
+}
+
+/* 1 when some patch lies on the voxel with linear index i + X*(j + Y*k). */
+static int occupied(const radm_direct *d, uint64_t linear)
+{
+    uint32_t lo = 0, hi = d->occupied_count;
+    while (lo < hi) {
+        uint32_t mid = lo + (hi - lo) / 2;
+        if (d->occupied[mid] < linear) lo = mid + 1;
+        else hi = mid;
+    }
+    return lo < d->occupied_count && d->occupied[lo] == linear;
+}
 
 static const float axis_normal[RADM_AXIS_COUNT][3] = {
     {1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
@@ -13,10 +122,10 @@ static const float axis_normal[RADM_AXIS_COUNT][3] = {
 /* Amanatides-Woo march of the segment a -> b through the grid. Returns 0 at
  * the first opaque voxel, 1 when none is crossed. The voxel holding a (when
  * skip_start) and the voxel holding b (when skip_end) do not count. */
-static int march(const radm_runtime *rt, const double a[3], const double b[3], int skip_start,
+static int march(const radm_direct *dr, const double a[3], const double b[3], int skip_start,
                  int skip_end)
 {
-    const radm_meta *meta = &radm_runtime_asset(rt)->meta;
+    const radm_meta *meta = &dr->asset->meta;
     const double h = meta->voxel_size;
     double ga[3], d[3], t0 = 0.0, t1 = 1.0;
     int64_t dims[3], start[3], end[3], v[3], step[3];
@@ -66,7 +175,7 @@ static int march(const radm_runtime *rt, const double a[3], const double b[3], i
         const int at_end = v[0] == end[0] && v[1] == end[1] && v[2] == end[2];
         if (!(skip_start && at_start) && !(skip_end && at_end)) {
             const uint64_t linear = (uint64_t)v[0] + dx * ((uint64_t)v[1] + dy * (uint64_t)v[2]);
-            if (radm_runtime_occupied_(rt, linear)) return 0;
+            if (occupied(dr, linear)) return 0;
         }
         if (at_end) break;
         int k = tmax[0] < tmax[1] ? (tmax[0] < tmax[2] ? 0 : 2) : (tmax[1] < tmax[2] ? 1 : 2);
@@ -78,10 +187,17 @@ static int march(const radm_runtime *rt, const double a[3], const double b[3], i
     return 1;
 }
 
+int radm_direct_visible(const radm_direct *d, const float a[3], const float b[3])
+{
+    assert(d && a && b);
+    const double da[3] = {a[0], a[1], a[2]}, db[3] = {b[0], b[1], b[2]};
+    return march(d, da, db, 1, 1);
+}
+
 int radm_runtime_visible(const radm_runtime *rt, const float a[3], const float b[3])
 {
-    const double da[3] = {a[0], a[1], a[2]}, db[3] = {b[0], b[1], b[2]};
-    return march(rt, da, db, 1, 1);
+    assert(rt);
+    return radm_direct_visible(radm_runtime_direct(rt), a, b);
 }
 
 static int finite3(const float v[3])
@@ -116,7 +232,15 @@ radm_result radm_direct_light(const radm_runtime *rt, const radm_light *lights,
                               uint32_t light_count, uint32_t flags, float *direct,
                               radm_error *err)
 {
-    const radm_asset *a = radm_runtime_asset(rt);
+    assert(rt);
+    return radm_direct_compute(radm_runtime_direct(rt), lights, light_count, flags, direct, err);
+}
+
+radm_result radm_direct_compute(const radm_direct *dr, const radm_light *lights, uint32_t light_count,
+                                uint32_t flags, float *direct, radm_error *err)
+{
+    assert(dr && direct && (lights || light_count == 0));
+    const radm_asset *a = dr->asset;
     const radm_meta *meta = &a->meta;
     const int feed_direct = meta->feed == RADM_FEED_DIRECT;
     const int emissive = feed_direct && !(flags & RADM_DIRECT_NO_EMISSIVE);
@@ -197,12 +321,12 @@ radm_result radm_direct_light(const radm_runtime *rt, const radm_light *lights,
                 int skip_end = l->type != RADM_LIGHT_DIRECTIONAL;
                 for (int k = 0; k < 3; k++)
                     b[k] = l->type == RADM_LIGHT_DIRECTIONAL ? o[k] + L[k] * reach : l->position[k];
-                if (!march(rt, o, b, 0, skip_end)) continue;
+                if (!march(dr, o, b, 0, skip_end)) continue;
             }
             for (int k = 0; k < 3; k++) irr[k] += (double)l->color[k] * l->intensity * cosine * atten;
         }
         if (emissive) {
-            uint32_t s = radm_runtime_storage_index_(rt, p);
+            uint32_t s = dr->inverse[p];
             if (s != UINT32_MAX) {
                 for (uint32_t e = 0; e < a->emitter_count; e++) {
                     const double f = a->emitter_ff[(size_t)e * meta->matrix_size + s];

@@ -20,7 +20,6 @@
 #define RADM_RUNTIME_AVX2 0
 #endif
 
-#define MAX_THREADS 64u
 
 /* A present tile as the kernel walks it. */
 typedef struct tile_ref {
@@ -39,7 +38,9 @@ struct radm_runtime {
     uint32_t n, m, mp, channels, ts, tiles_x, tiles_y;
     int feed_direct;
     int irradiance_form;     /* the matrix is G (T = diag(albedo) G) */
-    uint32_t *inverse;       /* N: patch -> storage index, UINT32_MAX outside the matrix */
+    radm_allocator al;       /* alloc NULL: malloc */
+    radm_direct *direct;     /* occupancy and storage order (the direct light; inverse) */
+    const uint32_t *inverse; /* N: patch -> storage index, UINT32_MAX outside the matrix (direct's) */
     uint32_t *outside;       /* patches outside the matrix */
     uint32_t outside_count;
     /* Float palette tables: [mode][v0][v1][4] for the R (5-bit), G (6-bit)
@@ -51,8 +52,6 @@ struct radm_runtime {
     float *xc;               /* 3 * xc_stride: the same, channel-major (the AVX2 kernel) */
     uint32_t xc_stride;
     int simd;                /* 1: the AVX2 kernel */
-    uint64_t *occupied;      /* sorted unique voxel linear indices (i + X*(j + Y*k)) */
-    uint32_t occupied_count;
     size_t heap_bytes, asset_bytes;
     /* Pool. */
     uint32_t threads;
@@ -69,6 +68,7 @@ struct radm_runtime {
     const float *job_direct;
     float *job_out;
     int job_full; /* 1: B = (E) + D + T x; 0: T x only; -1: the irradiance of T x */
+    int job_open; /* between radm_runtime_begin and radm_runtime_end */
 };
 
 /* ---- palette tables ----------------------------------------------------------- */
@@ -325,10 +325,30 @@ static void *worker_main(void *arg)
     return NULL;
 }
 
-static void run_frame(radm_runtime *rt, const float *direct, float *out, int full)
+/* The first non-finite value of direct[N * 3], as an error naming it. */
+static radm_result check_direct(const radm_runtime *rt, const float *direct, radm_error *err)
 {
+    for (size_t i = 0; i < (size_t)rt->n * 3; i++)
+        if (!isfinite(direct[i])) {
+            static const char channel[3] = {'R', 'G', 'B'};
+            return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "direct light", UINT64_MAX,
+                                  "patch %zu channel %c is %s: every direct light value must be finite", i / 3,
+                                  channel[i % 3], isnan(direct[i]) ? "NaN" : "infinite");
+        }
+    return RADM_OK;
+}
+
+radm_result radm_runtime_begin(radm_runtime *rt, radm_runtime_output what, const float *direct, float *out,
+                               radm_error *err)
+{
+    assert(rt && direct && out && direct != out);
+    assert(!rt->job_open);
+    if (what != RADM_OUTPUT_RADIOSITY && what != RADM_OUTPUT_TRANSFER && what != RADM_OUTPUT_IRRADIANCE)
+        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "runtime", UINT64_MAX, "unknown output %d",
+                              (int)what);
+    radm_result r = check_direct(rt, direct, err);
+    if (r != RADM_OK) return r;
     const radm_asset *a = rt->asset;
-    assert(direct && out && direct != out);
     /* Gather x in storage order before any row needs any column. */
     for (uint32_t s = 0; s < rt->m; s++) {
         const float *d = direct + (size_t)a->perm[s] * 3;
@@ -342,7 +362,50 @@ static void run_frame(radm_runtime *rt, const float *direct, float *out, int ful
     }
     rt->job_direct = direct;
     rt->job_out = out;
-    rt->job_full = full;
+    rt->job_full = what == RADM_OUTPUT_RADIOSITY ? 1 : what == RADM_OUTPUT_TRANSFER ? 0 : -1;
+    rt->job_open = 1;
+    return RADM_OK;
+}
+
+uint32_t radm_runtime_row_count(const radm_runtime *rt)
+{
+    assert(rt);
+    return rt->mp / 4;
+}
+
+void radm_runtime_solve_rows(radm_runtime *rt, uint32_t first, uint32_t count)
+{
+    assert(rt && rt->job_open);
+    const uint32_t rows = rt->mp / 4;
+    if (first >= rows) return;
+    const uint32_t end = count > rows - first ? rows : first + count;
+    run_rows(rt, first, end);
+}
+
+void radm_runtime_end(radm_runtime *rt)
+{
+    assert(rt && rt->job_open);
+    const radm_asset *a = rt->asset;
+    for (uint32_t i = 0; i < rt->outside_count; i++) {
+        const uint32_t p = rt->outside[i];
+        for (int c = 0; c < 3; c++) {
+            float v = 0.0f;
+            if (rt->job_full > 0) {
+                v = rt->job_direct[(size_t)p * 3 + c];
+                if (rt->feed_direct) v += a->patches[p].emission[c];
+            }
+            rt->job_out[(size_t)p * 3 + c] = v;
+        }
+    }
+    rt->job_open = 0;
+}
+
+/* A frame on the pool: the block rows split evenly over its threads. */
+static radm_result run_frame(radm_runtime *rt, const float *direct, float *out, radm_runtime_output what,
+                             radm_error *err)
+{
+    radm_result r = radm_runtime_begin(rt, what, direct, out, err);
+    if (r != RADM_OK) return r;
     if (rt->started) {
         pthread_mutex_lock(&rt->lock);
         rt->pending = rt->started;
@@ -356,55 +419,53 @@ static void run_frame(radm_runtime *rt, const float *direct, float *out, int ful
         while (rt->pending) pthread_cond_wait(&rt->done_cond, &rt->lock);
         pthread_mutex_unlock(&rt->lock);
     }
-    for (uint32_t i = 0; i < rt->outside_count; i++) {
-        const uint32_t p = rt->outside[i];
-        for (int c = 0; c < 3; c++) {
-            float v = 0.0f;
-            if (full > 0) {
-                v = direct[(size_t)p * 3 + c];
-                if (rt->feed_direct) v += a->patches[p].emission[c];
-            }
-            out[(size_t)p * 3 + c] = v;
-        }
-    }
+    radm_runtime_end(rt);
+    return RADM_OK;
 }
 
-void radm_runtime_solve(radm_runtime *rt, const float *direct, float *radiosity)
+radm_result radm_runtime_solve(radm_runtime *rt, const float *direct, float *radiosity, radm_error *err)
 {
-    run_frame(rt, direct, radiosity, 1);
+    return run_frame(rt, direct, radiosity, RADM_OUTPUT_RADIOSITY, err);
 }
 
-void radm_runtime_irradiance(radm_runtime *rt, const float *direct, float *out)
+radm_result radm_runtime_irradiance(radm_runtime *rt, const float *direct, float *out, radm_error *err)
 {
-    run_frame(rt, direct, out, -1);
+    return run_frame(rt, direct, out, RADM_OUTPUT_IRRADIANCE, err);
 }
 
-void radm_runtime_transfer(radm_runtime *rt, const float *direct, float *out)
+radm_result radm_runtime_transfer(radm_runtime *rt, const float *direct, float *out, radm_error *err)
 {
-    run_frame(rt, direct, out, 0);
+    return run_frame(rt, direct, out, RADM_OUTPUT_TRANSFER, err);
 }
 
 /* ---- create / destroy ------------------------------------------------------------ */
 
-static int cmp_u64(const void *pa, const void *pb)
-{
-    uint64_t a = *(const uint64_t *)pa, b = *(const uint64_t *)pb;
-    return a < b ? -1 : a > b;
-}
-
 static void *counted_calloc(radm_runtime *rt, size_t count, size_t size)
 {
-    if (count && size > SIZE_MAX / count) return NULL;
-    void *p = calloc(count ? count : 1, size);
+    void *p = radm_rt_alloc_zero_(&rt->al, count, size);
     if (p) rt->heap_bytes += count * size;
     return p;
 }
 
-radm_result radm_runtime_create(const radm_asset *asset, uint32_t threads, radm_runtime **out,
+radm_result radm_runtime_create(const radm_asset *asset, const radm_runtime_options *options, radm_runtime **out,
                                 radm_error *err)
 {
     assert(asset && out);
     *out = NULL;
+    radm_runtime_options opt;
+    memset(&opt, 0, sizeof opt);
+    if (options) opt = *options;
+    if (opt.threads > RADM_RUNTIME_MAX_THREADS)
+        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "runtime options", UINT64_MAX,
+                              "threads %u: at most %u (0 = one per processor)", opt.threads,
+                              RADM_RUNTIME_MAX_THREADS);
+    if (opt.kernel != RADM_RUNTIME_KERNEL_AUTO && opt.kernel != RADM_RUNTIME_KERNEL_PORTABLE)
+        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "runtime options", UINT64_MAX,
+                              "unknown kernel %d", (int)opt.kernel);
+    if ((opt.allocator.alloc == NULL) != (opt.allocator.release == NULL))
+        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "runtime options", UINT64_MAX,
+                              "allocator: give both alloc and release, or neither");
+    uint32_t threads = opt.threads;
     const radm_meta *meta = &asset->meta;
     if (meta->dense_codec != RADM_CODEC_BC1)
         return radm_error_set(err, RADM_ERROR_UNSUPPORTED, "", "section META", UINT64_MAX,
@@ -418,8 +479,9 @@ radm_result radm_runtime_create(const radm_asset *asset, uint32_t threads, radm_
     if (meta->feed != RADM_FEED_DIRECT && meta->feed != RADM_FEED_EMISSION)
         return radm_error_set(err, RADM_ERROR_UNSUPPORTED, "", "section META", UINT64_MAX,
                               "unknown feed %u", meta->feed);
-    radm_runtime *rt = calloc(1, sizeof *rt);
+    radm_runtime *rt = radm_rt_alloc_zero_(&opt.allocator, 1, sizeof *rt);
     if (!rt) return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "runtime", UINT64_MAX, "out of memory");
+    rt->al = opt.allocator;
     rt->heap_bytes = sizeof *rt;
     rt->asset = asset;
     rt->n = meta->patch_count;
@@ -432,7 +494,13 @@ radm_result radm_runtime_create(const radm_asset *asset, uint32_t threads, radm_
     rt->feed_direct = meta->feed == RADM_FEED_DIRECT;
     rt->irradiance_form = meta->transfer == RADM_TRANSFER_IRRADIANCE;
 
-    rt->inverse = counted_calloc(rt, rt->n, sizeof *rt->inverse);
+    radm_result dr = radm_direct_create(asset, &rt->al, &rt->direct, err);
+    if (dr != RADM_OK) {
+        radm_runtime_destroy(rt);
+        return dr;
+    }
+    rt->inverse = radm_direct_inverse_(rt->direct);
+    rt->heap_bytes += radm_direct_heap_bytes_(rt->direct);
     rt->tab_g = counted_calloc(rt, 2u * 64 * 64 * 4, sizeof(float));
     if (rt->channels == 3) {
         rt->tab_r = counted_calloc(rt, 2u * 32 * 32 * 4, sizeof(float));
@@ -442,27 +510,20 @@ radm_result radm_runtime_create(const radm_asset *asset, uint32_t threads, radm_
     rt->x = counted_calloc(rt, (size_t)rt->mp * 4 + 16, sizeof(float));
     rt->xc_stride = rt->mp + 16;
     rt->xc = counted_calloc(rt, (size_t)rt->xc_stride * 3, sizeof(float));
-    rt->occupied = counted_calloc(rt, rt->n, sizeof *rt->occupied);
-    if (!rt->inverse || !rt->tab_g || (rt->channels == 3 && (!rt->tab_r || !rt->tab_b)) ||
-        !rt->tiles || !rt->x || !rt->xc || !rt->occupied) {
+    if (!rt->tab_g || (rt->channels == 3 && (!rt->tab_r || !rt->tab_b)) || !rt->tiles || !rt->x || !rt->xc) {
         radm_runtime_destroy(rt);
         return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "runtime", UINT64_MAX,
                               "out of memory for a runtime of %u patches", meta->patch_count);
     }
 
-    /* The AVX2 kernel where the processor has it; RADM_RUNTIME_SIMD=0 in the
-     * environment forces the portable one (tests run both). */
+    /* The AVX2 kernel where the processor has it, unless the portable one
+     * was asked for (tests run both). */
 #if RADM_RUNTIME_AVX2
-    {
-        const char *env = getenv("RADM_RUNTIME_SIMD");
-        rt->simd = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") &&
-                   !(env && env[0] == '0');
-    }
+    rt->simd = opt.kernel == RADM_RUNTIME_KERNEL_AUTO && __builtin_cpu_supports("avx2") &&
+               __builtin_cpu_supports("fma");
 #endif
 
-    /* Permutation and the patches outside the matrix. */
-    for (uint32_t p = 0; p < rt->n; p++) rt->inverse[p] = UINT32_MAX;
-    for (uint32_t s = 0; s < rt->m; s++) rt->inverse[asset->perm[s]] = s;
+    /* The patches outside the matrix. */
     rt->outside_count = rt->n - rt->m;
     rt->outside = counted_calloc(rt, rt->outside_count, sizeof *rt->outside);
     if (!rt->outside) {
@@ -506,27 +567,13 @@ radm_result radm_runtime_create(const radm_asset *asset, uint32_t threads, radm_
     if (asset->has_sparse)
         rt->asset_bytes += (size_t)(rt->m + 1) * 4 + (size_t)asset->sparse_nnz * 4 * (1 + rt->channels);
 
-    /* Occupancy for the shadow march. */
-    {
-        const uint64_t dx = meta->grid_dims[0], dy = meta->grid_dims[1];
-        for (uint32_t p = 0; p < rt->n; p++) {
-            const radm_patch *pa = &asset->patches[p];
-            rt->occupied[p] = pa->voxel[0] + dx * (pa->voxel[1] + dy * (uint64_t)pa->voxel[2]);
-        }
-        qsort(rt->occupied, rt->n, sizeof *rt->occupied, cmp_u64);
-        uint32_t k = 0;
-        for (uint32_t p = 0; p < rt->n; p++)
-            if (k == 0 || rt->occupied[k - 1] != rt->occupied[p]) rt->occupied[k++] = rt->occupied[p];
-        rt->occupied_count = k;
-    }
-
     /* Threads: block rows split evenly (the work per block row is about the
      * same: every row crosses all column tiles). */
     if (threads == 0) {
         long online = sysconf(_SC_NPROCESSORS_ONLN);
         threads = online > 0 ? (uint32_t)online : 1u;
     }
-    if (threads > MAX_THREADS) threads = MAX_THREADS;
+    if (threads > RADM_RUNTIME_MAX_THREADS) threads = RADM_RUNTIME_MAX_THREADS;
     const uint32_t block_rows = rt->mp / 4;
     if (threads > block_rows && block_rows > 0) threads = block_rows;
     if (threads == 0) threads = 1;
@@ -583,49 +630,46 @@ void radm_runtime_destroy(radm_runtime *rt)
         pthread_cond_destroy(&rt->start_cond);
         pthread_mutex_destroy(&rt->lock);
     }
-    free(rt->inverse);
-    free(rt->outside);
-    free(rt->tab_r);
-    free(rt->tab_g);
-    free(rt->tab_b);
-    free(rt->tiles);
-    free(rt->x);
-    free(rt->xc);
-    free(rt->occupied);
-    free(rt->row_block_start);
-    free(rt->workers);
-    free(rt);
+    const radm_allocator al = rt->al;
+    radm_direct_destroy(rt->direct);
+    radm_rt_release_(&al, rt->outside);
+    radm_rt_release_(&al, rt->tab_r);
+    radm_rt_release_(&al, rt->tab_g);
+    radm_rt_release_(&al, rt->tab_b);
+    radm_rt_release_(&al, rt->tiles);
+    radm_rt_release_(&al, rt->x);
+    radm_rt_release_(&al, rt->xc);
+    radm_rt_release_(&al, rt->row_block_start);
+    radm_rt_release_(&al, rt->workers);
+    radm_rt_release_(&al, rt);
 }
 
 const radm_asset *radm_runtime_asset(const radm_runtime *rt)
 {
+    assert(rt);
     return rt->asset;
 }
 
 uint32_t radm_runtime_threads(const radm_runtime *rt)
 {
+    assert(rt);
     return rt->threads;
+}
+
+radm_runtime_kernel radm_runtime_kernel_used(const radm_runtime *rt)
+{
+    assert(rt);
+    return rt->simd ? RADM_RUNTIME_KERNEL_AUTO : RADM_RUNTIME_KERNEL_PORTABLE;
 }
 
 size_t radm_runtime_memory_bytes(const radm_runtime *rt)
 {
+    assert(rt);
     return rt->heap_bytes + rt->asset_bytes;
 }
 
-/* ---- shared with direct.c ----------------------------------------------------------- */
-
-int radm_runtime_occupied_(const radm_runtime *rt, uint64_t linear)
+const radm_direct *radm_runtime_direct(const radm_runtime *rt)
 {
-    uint32_t lo = 0, hi = rt->occupied_count;
-    while (lo < hi) {
-        uint32_t mid = lo + (hi - lo) / 2;
-        if (rt->occupied[mid] < linear) lo = mid + 1;
-        else hi = mid;
-    }
-    return lo < rt->occupied_count && rt->occupied[lo] == linear;
-}
-
-uint32_t radm_runtime_storage_index_(const radm_runtime *rt, uint32_t patch)
-{
-    return rt->inverse[patch];
+    assert(rt);
+    return rt->direct;
 }

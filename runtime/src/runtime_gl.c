@@ -2,12 +2,14 @@
 #include "radm/runtime_gl.h"
 
 #include <assert.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include <GL/glcorearb.h>
 
+#include "radm/bc1.h"
 #include "radm/logcode.h"
 
 #ifndef GL_COMPRESSED_RGB_S3TC_DXT1_EXT
@@ -108,6 +110,9 @@ struct radm_gl {
     size_t dense_bytes, other_bytes;
     float *readback;         /* out_w * out_h * 4 */
     char renderer[128], version[128];
+    /* The driver's BC1 rule, from the probe at create (0: none of the four) */
+    radm_bc1_decoder file_rule, driver_rule;
+    uint32_t probe_mismatch[RADM_BC1_DECODER_MAX_ENUM], probe_values;
 };
 
 /* ---- small helpers -------------------------------------------------------- */
@@ -408,6 +413,111 @@ static void bind_unit(radm_gl *gl, GLuint unit, GLenum target, GLuint texture)
 
 /* ---- create ------------------------------------------------------------------- */
 
+/* ---- the driver's BC1 rule ------------------------------------------------------ */
+
+/* 64 blocks (a 32 x 32 texture) that tell the four rules apart: the
+ * interpolated entries of both modes at many endpoint pairs (a fixed
+ * pseudo-random sequence), plus equal endpoints, the extremes and 3-colour
+ * blocks. Every texel's code (round(v * 255)) is read back. */
+#define PROBE_W 32
+#define PROBE_BLOCKS ((PROBE_W / 4) * (PROBE_W / 4))
+static const char fs_probe[] =
+    "#version 330 core\n"
+    "uniform sampler2D u_t;\n"
+    "layout(location = 0) out vec4 o;\n"
+    "void main() {\n"
+    "    o = vec4(floor(texelFetch(u_t, ivec2(gl_FragCoord.xy), 0).rgb * 255.0 + 0.5), 1.0);\n"
+    "}\n";
+
+static void probe_blocks(uint8_t blocks[PROBE_BLOCKS][8])
+{
+    uint32_t s = 0x2545F491u;
+    for (int b = 0; b < PROBE_BLOCKS; b++) {
+        for (int k = 0; k < 8; k++) {
+            s = s * 1664525u + 1013904223u;
+            blocks[b][k] = (uint8_t)(s >> 24);
+        }
+        uint16_t c0 = (uint16_t)(blocks[b][0] | blocks[b][1] << 8), c1 = (uint16_t)(blocks[b][2] | blocks[b][3] << 8);
+        if (b % 2 == 0 && c0 < c1) { uint16_t t = c0; c0 = c1; c1 = t; }     /* 4-colour */
+        if (b % 2 == 1 && c0 > c1) { uint16_t t = c0; c0 = c1; c1 = t; }     /* 3-colour */
+        if (b == 0) { c0 = 0xFFFFu; c1 = 0x0000u; }
+        if (b == 1) { c0 = 0x0000u; c1 = 0xFFFFu; }
+        if (b == 2) c1 = c0;
+        blocks[b][0] = (uint8_t)c0;
+        blocks[b][1] = (uint8_t)(c0 >> 8);
+        blocks[b][2] = (uint8_t)c1;
+        blocks[b][3] = (uint8_t)(c1 >> 8);
+    }
+}
+
+/* Decodes the probe on this GL and counts, per rule, the channel values it
+ * decodes otherwise. Leaves gl->driver_rule 0 when no rule matches or the
+ * probe cannot run; never fails the create. Called inside upload's saved
+ * state, with the VAO bound. */
+static void probe_rule(radm_gl *gl)
+{
+    uint8_t blocks[PROBE_BLOCKS][8];
+    probe_blocks(blocks);
+    float *texels = malloc((size_t)PROBE_W * PROBE_W * 16);
+    GLuint prog = 0, tex = 0, target = 0, fbo = 0;
+    radm_error ignore = {0};
+    gl->driver_rule = RADM_BC1_DECODER_INVALID;
+    if (!texels) return;
+    const char *parts[1] = {fs_probe};
+    if (build_program(gl, parts, 1, "BC1 probe", &prog, &ignore) == RADM_OK) {
+        gl->f.GenTextures(1, &tex);
+        gl->f.ActiveTexture(GL_TEXTURE0);
+        gl->f.BindTexture(GL_TEXTURE_2D, tex);
+        gl->f.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+        gl->f.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+        gl->f.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAX_LEVEL, 0);
+        gl->f.CompressedTexImage2D(GL_TEXTURE_2D, 0, GL_COMPRESSED_RGB_S3TC_DXT1_EXT, PROBE_W, PROBE_W, 0,
+                                   (GLsizei)sizeof blocks, blocks);
+        const size_t keep = gl->other_bytes;
+        target = make_float_texture(gl, PROBE_W, PROBE_W, NULL);
+        gl->other_bytes = keep; /* deleted below */
+        fbo = make_fbo(gl, target);
+        if (gl->f.CheckFramebufferStatus(GL_FRAMEBUFFER) == GL_FRAMEBUFFER_COMPLETE) {
+            gl->f.Viewport(0, 0, PROBE_W, PROBE_W);
+            gl->f.ColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+            gl->f.UseProgram(prog);
+            set_int(gl, prog, "u_t", 0);
+            gl->f.ActiveTexture(GL_TEXTURE0);
+            gl->f.BindTexture(GL_TEXTURE_2D, tex);
+            gl->f.DrawArrays(GL_TRIANGLES, 0, 3);
+            gl->f.PixelStorei(GL_PACK_ALIGNMENT, 4);
+            gl->f.ReadPixels(0, 0, PROBE_W, PROBE_W, GL_RGBA, GL_FLOAT, texels);
+            if (gl->f.GetError() == GL_NO_ERROR) {
+                gl->probe_values = PROBE_BLOCKS * 16 * 3;
+                for (int rule = RADM_BC1_DECODER_D3D10; rule < RADM_BC1_DECODER_MAX_ENUM; rule++) {
+                    uint32_t bad = 0;
+                    for (int b = 0; b < PROBE_BLOCKS; b++) {
+                        uint8_t rgb[16][3];
+                        radm_bc1_decode_block(blocks[b], (radm_bc1_decoder)rule, rgb);
+                        const int bx = b % (PROBE_W / 4), by = b / (PROBE_W / 4);
+                        for (int t = 0; t < 16; t++) {
+                            const float *v = texels + ((size_t)(by * 4 + t / 4) * PROBE_W + (size_t)(bx * 4 + t % 4)) * 4;
+                            for (int c = 0; c < 3; c++) bad += v[c] != (float)rgb[t][c];
+                        }
+                    }
+                    gl->probe_mismatch[rule] = bad;
+                }
+                /* the file's rule when the driver follows it, else the first that fits */
+                if (radm_bc1_decoder_valid((int)gl->file_rule) && gl->probe_mismatch[gl->file_rule] == 0)
+                    gl->driver_rule = gl->file_rule;
+                for (int rule = RADM_BC1_DECODER_D3D10; rule < RADM_BC1_DECODER_MAX_ENUM && !gl->driver_rule; rule++)
+                    if (gl->probe_mismatch[rule] == 0) gl->driver_rule = (radm_bc1_decoder)rule;
+            }
+        }
+    }
+    for (int i = 0; i < 64 && gl->f.GetError() != GL_NO_ERROR; i++) {}
+    if (fbo) gl->f.DeleteFramebuffers(1, &fbo);
+    if (target) gl->f.DeleteTextures(1, &target);
+    if (tex) gl->f.DeleteTextures(1, &tex);
+    if (prog) gl->f.DeleteProgram(prog);
+    free(texels);
+}
+
 static radm_result upload(radm_gl *gl, const radm_asset *a, radm_error *err)
 {
     const radm_meta *meta = &a->meta;
@@ -674,6 +784,7 @@ radm_result radm_gl_create(const radm_asset *asset, radm_gl_get_proc get_proc, v
     gl->channels = meta->channel_count;
     gl->feed_direct = meta->feed == RADM_FEED_DIRECT;
     gl->irradiance_form = meta->transfer == RADM_TRANSFER_IRRADIANCE;
+    gl->file_rule = (radm_bc1_decoder)meta->bc1_decoder;
     gl->has_sparse = asset->has_sparse;
     gl->out_w = out_w;
     gl->out_h = out_h;
@@ -691,6 +802,11 @@ radm_result radm_gl_create(const radm_asset *asset, radm_gl_get_proc get_proc, v
     gl_state st;
     save_state(gl, &st);
     radm_result r = upload(gl, asset, err);
+    if (r == RADM_OK) {
+        gl->f.BindVertexArray(gl->vao);
+        probe_rule(gl);
+        gl->f.BindFramebuffer(GL_FRAMEBUFFER, 0);
+    }
     gl->f.BindTexture(GL_TEXTURE_BUFFER, 0);
     gl->f.BindTexture(GL_TEXTURE_2D, 0);
     restore_state(gl, &st);
@@ -706,6 +822,7 @@ radm_result radm_gl_load_memory(const void *data, size_t size, radm_asset *asset
                                 radm_gl_get_proc get_proc, void *user, radm_gl **out,
                                 radm_error *err)
 {
+    assert(asset && get_proc && out && (data || size == 0));
     *out = NULL;
     radm_result r = radm_parse(data, size, asset, err);
     if (r != RADM_OK) return r;
@@ -746,6 +863,14 @@ void radm_gl_destroy(radm_gl *gl)
 
 radm_result radm_gl_set_direct(radm_gl *gl, const float *direct, radm_error *err)
 {
+    assert(gl && direct);
+    for (size_t i = 0; i < (size_t)gl->n * 3; i++)
+        if (!isfinite(direct[i])) {
+            static const char channel[3] = {'R', 'G', 'B'};
+            return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "direct light", UINT64_MAX,
+                                  "patch %zu channel %c is %s: every direct light value must be finite", i / 3,
+                                  channel[i % 3], isnan(direct[i]) ? "NaN" : "infinite");
+        }
     gl->f.BindBuffer(GL_TEXTURE_BUFFER, gl->buf_direct);
     gl->f.BufferSubData(GL_TEXTURE_BUFFER, 0, (GLsizeiptr)((size_t)gl->n * 12), direct);
     gl->f.BindBuffer(GL_TEXTURE_BUFFER, 0);
@@ -754,6 +879,7 @@ radm_result radm_gl_set_direct(radm_gl *gl, const float *direct, radm_error *err
 
 radm_result radm_gl_solve(radm_gl *gl, uint32_t direct_buffer, uint32_t *out_texture, radm_error *err)
 {
+    assert(gl);
     const GLuint buffer = direct_buffer ? direct_buffer : gl->buf_direct;
     if (buffer != gl->attached_direct) {
         GLint size = 0;
@@ -847,6 +973,7 @@ radm_result radm_gl_solve(radm_gl *gl, uint32_t direct_buffer, uint32_t *out_tex
 
 radm_result radm_gl_read_radiosity(radm_gl *gl, float *radiosity, radm_error *err)
 {
+    assert(gl && radiosity);
     GLint read_fbo = 0;
     gl->f.GetIntegerv(GL_READ_FRAMEBUFFER_BINDING, &read_fbo);
     gl->f.BindFramebuffer(GL_READ_FRAMEBUFFER, gl->fbo_out);
@@ -861,42 +988,69 @@ radm_result radm_gl_read_radiosity(radm_gl *gl, float *radiosity, radm_error *er
 
 uint32_t radm_gl_direct_buffer(const radm_gl *gl)
 {
+    assert(gl);
     return gl->buf_direct;
 }
 
 uint32_t radm_gl_output_texture(const radm_gl *gl)
 {
+    assert(gl);
     return gl->tex_out;
 }
 
 void radm_gl_output_size(const radm_gl *gl, uint32_t *width, uint32_t *height)
 {
+    assert(gl && width && height);
     if (width) *width = gl->out_w;
     if (height) *height = gl->out_h;
 }
 
 size_t radm_gl_memory_bytes(const radm_gl *gl)
 {
+    assert(gl);
     return gl->dense_bytes + gl->other_bytes;
 }
 
 size_t radm_gl_dense_bytes(const radm_gl *gl)
 {
+    assert(gl);
     return gl->dense_bytes;
 }
 
 uint32_t radm_gl_tile_texture(const radm_gl *gl, uint32_t tile_x, uint32_t tile_y)
 {
+    assert(gl);
     assert(tile_x < gl->tiles_x && tile_y < gl->tiles_y);
     return gl->tile_textures[(size_t)tile_y * gl->tiles_x + tile_x];
 }
 
 const char *radm_gl_renderer(const radm_gl *gl)
 {
+    assert(gl);
     return gl->renderer;
 }
 
 const char *radm_gl_version(const radm_gl *gl)
 {
+    assert(gl);
     return gl->version;
+}
+
+radm_bc1_decoder radm_gl_driver_rule(const radm_gl *gl)
+{
+    assert(gl);
+    return gl->driver_rule;
+}
+
+int radm_gl_rule_matches(const radm_gl *gl)
+{
+    assert(gl);
+    return gl->driver_rule != RADM_BC1_DECODER_INVALID && gl->driver_rule == gl->file_rule;
+}
+
+uint32_t radm_gl_rule_probe(const radm_gl *gl, uint32_t mismatches[RADM_BC1_DECODER_MAX_ENUM])
+{
+    assert(gl && mismatches);
+    for (int r = 0; r < RADM_BC1_DECODER_MAX_ENUM; r++) mismatches[r] = gl->probe_mismatch[r];
+    return gl->probe_values;
 }

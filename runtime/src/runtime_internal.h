@@ -2,14 +2,19 @@
 #ifndef RADM_RUNTIME_INTERNAL_H
 #define RADM_RUNTIME_INTERNAL_H
 
+#include <stddef.h>
 #include <stdint.h>
 
 #include "radm/runtime.h"
 
-/* 1 when some patch lies on the voxel with linear index i + X*(j + Y*k). */
-int radm_runtime_occupied_(const radm_runtime *rt, uint64_t linear);
+/* The allocator's calls, with malloc/free where it has none; alloc_zero
+ * clears what it returns and refuses count * size overflows. */
+void *radm_rt_alloc_zero_(const radm_allocator *al, size_t count, size_t size);
+void radm_rt_release_(const radm_allocator *al, void *ptr);
 
-/* The storage index of a patch, UINT32_MAX when it is outside the matrix. */
-uint32_t radm_runtime_storage_index_(const radm_runtime *rt, uint32_t patch);
+/* The storage index of every patch (UINT32_MAX outside the matrix), and the
+ * heap bytes the radm_direct holds. */
+const uint32_t *radm_direct_inverse_(const radm_direct *d);
+size_t radm_direct_heap_bytes_(const radm_direct *d);
 
 #endif

@@ -1,19 +1,19 @@
 # The .radm container: round trip, truncation, bit flips, absurd sizes, golden
 # files, the reference decoder, the CLI verdicts, and the fuzz-input replay.
 add_library(radm_container_testkit STATIC synth.c golden.c)
-target_link_libraries(radm_container_testkit PUBLIC radm)
+target_link_libraries(radm_container_testkit PUBLIC radm_container)
 radm_defaults(radm_container_testkit)
 
-radm_add_test(test_container SOURCES test_container.c LIBS radm_container_testkit radm LABELS container)
-radm_add_test(test_container_golden SOURCES test_container_golden.c LIBS radm_container_testkit radm LABELS container)
+radm_add_test(test_container SOURCES test_container.c LIBS radm_container_testkit radm_container LABELS container)
+radm_add_test(test_container_golden SOURCES test_container_golden.c LIBS radm_container_testkit radm_container LABELS container)
 
 # Writes tests/data/radm/: radm_container_gen_golden ${RADM_TEST_DATA}/radm
 add_executable(radm_container_gen_golden gen_golden.c)
-target_link_libraries(radm_container_gen_golden PRIVATE radm_container_testkit radm)
+target_link_libraries(radm_container_gen_golden PRIVATE radm_container_testkit radm_container)
 radm_defaults(radm_container_gen_golden)
 
 add_executable(radm_container_fuzz_replay fuzz_replay.c ${PROJECT_SOURCE_DIR}/formats/radm/fuzz/fuzz_parse.c)
-target_link_libraries(radm_container_fuzz_replay PRIVATE radm)
+target_link_libraries(radm_container_fuzz_replay PRIVATE radm_container)
 radm_defaults(radm_container_fuzz_replay)
 add_test(NAME container_fuzz_replay
          COMMAND radm_container_fuzz_replay ${PROJECT_SOURCE_DIR}/formats/radm/fuzz/seeds
@@ -22,7 +22,7 @@ set_tests_properties(container_fuzz_replay PROPERTIES LABELS container)
 
 # The reference decoder (Python 3, standard library only) against the library.
 radm_add_test(test_container_reference SOURCES test_container_reference.c
-              LIBS radm_container_testkit radm LABELS container)
+              LIBS radm_container_testkit radm_container LABELS container)
 target_compile_definitions(test_container_reference PRIVATE
   RADM_PYTHON="${Python3_EXECUTABLE}"
   RADM_REFERENCE="${PROJECT_SOURCE_DIR}/formats/radm/reference/radm_ref.py")
@@ -74,5 +74,5 @@ endif()
 
 # Parse/validate throughput (not a test): radm_container_bench_parse [MiB]
 add_executable(radm_container_bench_parse bench_parse.c)
-target_link_libraries(radm_container_bench_parse PRIVATE radm_container_testkit radm)
+target_link_libraries(radm_container_bench_parse PRIVATE radm_container_testkit radm_container)
 radm_defaults(radm_container_bench_parse)

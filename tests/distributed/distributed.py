@@ -162,13 +162,15 @@ def case_failures():
     print("killed rank: exit %d; mpirun said: %s" % (p.returncode, " ".join(p.stderr.split())[:300]))
     check(p.returncode != 0, "a killed rank gave exit 0")
     nothing_in("kill")
-    # the plain radm loads no MPI (radm-mpi does)
-    p = subprocess.run(["ldd", A.radm], capture_output=True, text=True)
-    check(p.returncode == 0 and "libmpi" not in p.stdout and "scalapack" not in p.stdout,
-          "the plain radm links MPI or ScaLAPACK:\n%s" % p.stdout)
-    # a radm with no radm-mpi beside it
+    # the plain radm, and the radm-full it runs, load no MPI (radm-mpi does)
+    for exe in (A.radm, os.path.join(os.path.dirname(A.radm), "radm-full")):
+        p = subprocess.run(["ldd", exe], capture_output=True, text=True)
+        check(p.returncode == 0 and "libmpi" not in p.stdout and "scalapack" not in p.stdout,
+              "%s links MPI or ScaLAPACK:\n%s" % (exe, p.stdout))
+    # a radm (and the radm-full it runs) with no radm-mpi beside them
     os.makedirs(w("alone"))
     shutil.copy(A.radm, w("alone", "radm"))
+    shutil.copy(os.path.join(os.path.dirname(A.radm), "radm-full"), w("alone", "radm-full"))
     p = run([w("alone", "radm"), "bake", "--distributed", A.scene, "-o", w("alone-out", "s.gltf")], want=1)
     check("radm-mpi" in p.stderr and "RADM_MPI" in p.stderr, "no radm-mpi: %s" % p.stderr)
     nothing_in("alone-out")

@@ -23,7 +23,7 @@ endif()
 
 radm_add_test(gltf_sha256 SOURCES test_sha256.c LIBS radm_gltf LABELS gltf)
 radm_add_test(gltf_mutate SOURCES test_gltf_mutate.c LIBS radm_gltf LABELS gltf TIMEOUT 600)
-radm_add_test(gltf_import SOURCES test_gltf_import.c LIBS radm_gltf radm LABELS gltf TIMEOUT 120)
+radm_add_test(gltf_import SOURCES test_gltf_import.c LIBS radm_gltf radm_container LABELS gltf TIMEOUT 120)
 
 set(ASSIMP_GLTF /usr/share/assimp/models/glTF2)
 set(GLTF_NODE_DIR ${PROJECT_SOURCE_DIR}/tools/node)
@@ -59,7 +59,7 @@ set_tests_properties(npm_engines PROPERTIES LABELS gltf SKIP_RETURN_CODE 77)
 # tools/radm/gltf_cli.c; it is compiled into this test with the CLI helpers).
 if(TARGET radm_cli)
   radm_add_test(gltf_write SOURCES test_gltf_write.c ${PROJECT_SOURCE_DIR}/tools/radm/gltf_cli.c
-                LIBS radm_gltf radm_cli radm LABELS gltf TIMEOUT 120)
+                LIBS radm_gltf radm_cli radm_container LABELS gltf TIMEOUT 120)
   target_include_directories(gltf_write PRIVATE ${PROJECT_SOURCE_DIR}/tools/radm)
   set_tests_properties(gltf_write PROPERTIES FIXTURES_SETUP gltf_baked)
   # The Khronos validator on what gltf_write wrote: zero errors, zero warnings.
@@ -84,8 +84,8 @@ endif()
 # `radm info` on the assimp files: right counts for the valid ones, exit 1
 # and a message naming the file for the broken ones. Only once the
 # integrator has wired the glTF half in (RADM_HAVE_GLTF_CLI).
-if(TARGET radm_tool)
-  get_target_property(_defs radm_tool COMPILE_DEFINITIONS)
+if(TARGET radm_tool AND TARGET radm_full)
+  get_target_property(_defs radm_full COMPILE_DEFINITIONS)
   if(_defs MATCHES "RADM_HAVE_GLTF_CLI")
     foreach(bad IndexOutOfRange/IndexOutOfRange.gltf MissingBin/BoxTextured.gltf
                 BoxWithInfinites-glTF-Binary/BoxWithInfinites.glb SchemaFailures/sceneWrongType.gltf

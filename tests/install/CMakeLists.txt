@@ -1,5 +1,5 @@
 # The install tree (docs/CLI.md, "Build and install"): `cmake --install` into a fresh prefix has
-# bin/radm, the headers, libradm, radm.pc and the CMake package, and a small
+# bin/radm, the headers, the three libraries, their .pc files and the CMake package, and a small
 # program outside the project builds and runs against it, once through
 # find_package(radm) and once through pkg-config.
 if(NOT TARGET radm_tool)
@@ -24,7 +24,7 @@ add_test(NAME install_tree
            -P ${CMAKE_CURRENT_SOURCE_DIR}/install_check.cmake)
 set_tests_properties(install_tree PROPERTIES LABELS install TIMEOUT 300)
 
-# An engine reads radm.pc with plain pkg-config; after `--prefix P` it must
+# An engine reads radm-runtime.pc with plain pkg-config; after `--prefix P` it must
 # still point into P (the .pc has to be relocatable, not name the prefix of
 # configure time).
 add_test(NAME install_pkgconfig_relocatable
@@ -39,3 +39,20 @@ add_test(NAME install_pkgconfig_relocatable
            -DMODE=relocatable-pc
            -P ${CMAKE_CURRENT_SOURCE_DIR}/install_check.cmake)
 set_tests_properties(install_pkgconfig_relocatable PROPERTIES LABELS install TIMEOUT 120)
+
+# A project that takes radm by add_subdirectory, libraries only: C only (no
+# C++ compiler named), the aliases radm::container and radm::runtime, and
+# that build's install with plain pkg-config.
+add_test(NAME install_subdirectory_c_only
+         COMMAND ${CMAKE_COMMAND}
+           -DBUILD_DIR=${PROJECT_BINARY_DIR}
+           -DPREFIX=${CMAKE_CURRENT_BINARY_DIR}/prefix-sub
+           -DWORK=${CMAKE_CURRENT_BINARY_DIR}/consumer-sub
+           -DCONSUMER=${CMAKE_CURRENT_SOURCE_DIR}/consumer
+           -DSOURCE=${PROJECT_SOURCE_DIR}
+           -DCC=${CMAKE_C_COMPILER}
+           -DGENERATOR=${CMAKE_GENERATOR}
+           "-DEXTRA_FLAGS=${extra}"
+           -DMODE=subdirectory
+           -P ${CMAKE_CURRENT_SOURCE_DIR}/install_check.cmake)
+set_tests_properties(install_subdirectory_c_only PROPERTIES LABELS install TIMEOUT 300)

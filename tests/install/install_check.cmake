@@ -3,13 +3,17 @@
 # prefix only: one with find_package(radm), one with pkg-config.
 #
 #   cmake -DBUILD_DIR=... -DPREFIX=... -DWORK=... -DCONSUMER=... -DCC=...
-#         -DGENERATOR=... [-DEXTRA_FLAGS=...] [-DMODE=full|relocatable-pc]
-#         -P install_check.cmake
+#         -DGENERATOR=... [-DEXTRA_FLAGS=...] [-DSOURCE=...]
+#         [-DMODE=full|relocatable-pc|subdirectory] -P install_check.cmake
 #
 # MODE full (the default) does all of it, reading the .pc with pkgconf's
 # --define-prefix; MODE relocatable-pc checks only that plain `pkg-config`
 # (as an engine's build runs it, with PKG_CONFIG_PATH=PREFIX/lib/pkgconfig)
-# points into PREFIX when the tree was installed with --prefix.
+# points into PREFIX when the tree was installed with --prefix, and that
+# `pkg-config --cflags --libs` alone links; MODE subdirectory builds the
+# consumer with add_subdirectory(SOURCE), libraries only, with no C++
+# compiler (CMAKE_CXX_COMPILER names none), then installs that build and
+# links the GL runtime's example against it by pkg-config.
 foreach(v BUILD_DIR PREFIX WORK CONSUMER CC GENERATOR)
   if(NOT DEFINED ${v})
     message(FATAL_ERROR "install_check.cmake: -D${v}= missing")
@@ -29,32 +33,73 @@ function(run what)
 endfunction()
 
 file(REMOVE_RECURSE "${PREFIX}" "${WORK}")
+find_program(PKG_CONFIG pkg-config REQUIRED)
+
+if(MODE STREQUAL "subdirectory")
+  run("consumer configure (add_subdirectory, C only)" ${CMAKE_COMMAND} -S "${CONSUMER}" -B "${WORK}/sub"
+      -G "${GENERATOR}" -DCMAKE_C_COMPILER=${CC} -DCMAKE_CXX_COMPILER=/nonexistent/c++
+      -DCMAKE_BUILD_TYPE=Release "-DCMAKE_C_FLAGS=${EXTRA_FLAGS}" "-DCMAKE_EXE_LINKER_FLAGS=${EXTRA_FLAGS}"
+      "-DCMAKE_SHARED_LINKER_FLAGS=${EXTRA_FLAGS}" -DRADM_SOURCE=${SOURCE} -DCMAKE_INSTALL_PREFIX=${PREFIX})
+  run("consumer build (add_subdirectory)" ${CMAKE_COMMAND} --build "${WORK}/sub")
+  run("consumer run (add_subdirectory)" "${WORK}/sub/radm_consumer")
+  message(STATUS "add_subdirectory consumer: ${run_out}")
+  # that libraries-only build installs the libraries, headers and .pc files
+  run("cmake --install (libraries only)" ${CMAKE_COMMAND} --install "${WORK}/sub/radm" --prefix "${PREFIX}")
+  file(GLOB pcdir "${PREFIX}/lib*/pkgconfig")
+  set(ENV{PKG_CONFIG_PATH} "${pcdir}")
+  set(ENV{PKG_CONFIG_LIBDIR} "${pcdir}")
+  foreach(pc radm-container radm-runtime-gl radm-runtime)
+    run("pkg-config ${pc} (libraries only)" ${PKG_CONFIG} --cflags --libs ${pc})
+  endforeach()
+  separate_arguments(pcflags UNIX_COMMAND "${run_out}")
+  run("consumer build (libraries-only prefix, pkg-config)" ${CC} ${extra} "${CONSUMER}/main.c" -o "${WORK}/pc-lib"
+      ${pcflags} -Wl,-rpath,${PREFIX}/lib)
+  run("consumer run (libraries-only prefix)" "${WORK}/pc-lib")
+  return()
+endif()
+
 run("cmake --install" ${CMAKE_COMMAND} --install "${BUILD_DIR}" --prefix "${PREFIX}")
 
-find_program(PKG_CONFIG pkg-config REQUIRED)
 if(MODE STREQUAL "relocatable-pc")
   file(GLOB pcdir "${PREFIX}/lib*/pkgconfig")
   set(ENV{PKG_CONFIG_PATH} "${pcdir}")
   set(ENV{PKG_CONFIG_LIBDIR} "${pcdir}")
-  run("pkg-config radm" ${PKG_CONFIG} --cflags --libs radm)
+  run("pkg-config radm-runtime" ${PKG_CONFIG} --cflags --libs radm-runtime)
   string(FIND "${run_out}" "${PREFIX}" at)
   if(at EQUAL -1)
-    message(FATAL_ERROR "pkg-config --cflags --libs radm on a tree installed with --prefix ${PREFIX} "
-            "gives '${run_out}', which points elsewhere: radm.pc names the configure-time prefix. "
-            "Fix: in cmake/radm.pc.in (and radm-gl.pc.in) write prefix=\${pcfiledir}/../.. "
+    message(FATAL_ERROR "pkg-config --cflags --libs radm-runtime on a tree installed with --prefix ${PREFIX} "
+            "gives '${run_out}', which points elsewhere: the .pc names the configure-time prefix. "
+            "Fix: in cmake/radm-*.pc.in write prefix=\${pcfiledir}/../.. "
             "(pkgconf expands it to the .pc's folder) instead of @CMAKE_INSTALL_PREFIX@.")
   endif()
   separate_arguments(pcflags UNIX_COMMAND "${run_out}")
   file(MAKE_DIRECTORY "${WORK}")
-  run("consumer build (plain pkg-config)" ${CC} ${extra} "${CONSUMER}/main.c" -o "${WORK}/radm_consumer" ${pcflags} -lm)
+  # exactly the documented line: nothing added after pkg-config's flags but
+  # the run path (the prefix is not a system one)
+  run("consumer build (plain pkg-config)" ${CC} ${extra} "${CONSUMER}/main.c" -o "${WORK}/radm_consumer" ${pcflags}
+      -Wl,-rpath,${PREFIX}/lib)
   run("consumer run (plain pkg-config)" "${WORK}/radm_consumer")
   message(STATUS "plain pkg-config consumer: ${run_out}")
+  # the libraries carry a soname with the version
+  foreach(lib radm_container radm_runtime radm_runtime_gl)
+    file(GLOB so "${PREFIX}/lib*/lib${lib}.so")
+    if(NOT so)
+      message(FATAL_ERROR "no ${PREFIX}/lib/lib${lib}.so")
+    endif()
+    run("readelf ${lib}" readelf -d ${so})
+    if(NOT run_out MATCHES "Library soname: \\[lib${lib}\\.so\\.[0-9]")
+      message(FATAL_ERROR "lib${lib}.so has no versioned soname:\n${run_out}")
+    endif()
+  endforeach()
   return()
 endif()
 
 # The tree.
 set(missing "")
-foreach(pattern bin/radm include/radm/result.h lib*/libradm.* lib*/pkgconfig/radm.pc
+foreach(pattern bin/radm include/radm/result.h include/radm/version.h include/radm/runtime.h
+                include/radm/runtime_gl.h lib*/libradm_container.so.* lib*/libradm_runtime.so.*
+                lib*/libradm_runtime_gl.so.* lib*/pkgconfig/radm-container.pc lib*/pkgconfig/radm-runtime.pc
+                lib*/pkgconfig/radm-runtime-gl.pc
                 lib*/cmake/radm/radmConfig.cmake lib*/cmake/radm/radmConfigVersion.cmake)
   file(GLOB found "${PREFIX}/${pattern}")
   if(NOT found)
@@ -68,6 +113,16 @@ endif()
 run("installed radm --version" "${PREFIX}/bin/radm" --version)
 if(NOT run_out MATCHES "^radm [0-9]+\\.[0-9]+\\.[0-9]+")
   message(FATAL_ERROR "installed radm --version printed: ${run_out}")
+endif()
+# the heavy commands run libexec/radm/radm-full, which finds the prefix's
+# shared libraries through its run path
+run("installed radm bake --help (radm-full)" "${PREFIX}/bin/radm" bake --help)
+if(NOT run_out MATCHES "usage: radm bake")
+  message(FATAL_ERROR "installed radm bake --help printed: ${run_out}")
+endif()
+file(GLOB full "${PREFIX}/libexec/radm/radm-full")
+if(NOT full)
+  message(FATAL_ERROR "no ${PREFIX}/libexec/radm/radm-full")
 endif()
 
 # Consumer 1: find_package(radm) through CMAKE_PREFIX_PATH.
@@ -86,13 +141,14 @@ message(STATUS "find_package consumer: ${run_out}")
 file(GLOB pcdir "${PREFIX}/lib*/pkgconfig")
 set(ENV{PKG_CONFIG_PATH} "${pcdir}")
 set(ENV{PKG_CONFIG_LIBDIR} "${pcdir}")
-run("pkg-config radm" ${PKG_CONFIG} --define-prefix --cflags --libs radm)
+run("pkg-config radm-runtime" ${PKG_CONFIG} --define-prefix --cflags --libs radm-runtime)
 separate_arguments(pcflags UNIX_COMMAND "${run_out}")
 string(FIND "${run_out}" "${PREFIX}" at)
 if(at EQUAL -1)
-  message(FATAL_ERROR "pkg-config radm does not point into ${PREFIX}: ${run_out}")
+  message(FATAL_ERROR "pkg-config radm-runtime does not point into ${PREFIX}: ${run_out}")
 endif()
 file(MAKE_DIRECTORY "${WORK}/pc")
-run("consumer build (pkg-config)" ${CC} ${extra} "${CONSUMER}/main.c" -o "${WORK}/pc/radm_consumer" ${pcflags} -lm)
+run("consumer build (pkg-config)" ${CC} ${extra} "${CONSUMER}/main.c" -o "${WORK}/pc/radm_consumer" ${pcflags}
+    -Wl,-rpath,${PREFIX}/lib)
 run("consumer run (pkg-config)" "${WORK}/pc/radm_consumer")
 message(STATUS "pkg-config consumer: ${run_out}")

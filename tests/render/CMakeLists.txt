@@ -12,7 +12,7 @@ endif()
 
 if(TARGET radm_image)
   add_executable(radm_test_imgdiff imgdiff.c)
-  target_link_libraries(radm_test_imgdiff PRIVATE radm_image radm m)
+  target_link_libraries(radm_test_imgdiff PRIVATE radm_image radm_container m)
   radm_defaults(radm_test_imgdiff)
 endif()
 

@@ -1,22 +1,19 @@
 # Runtime tests: the CPU runtime against the container's entry decode, the GL
 # runtime against the CPU one under Mesa llvmpipe (headless EGL), and the
 # benchmarks (label "bench": run them by hand, see docs/BENCHMARKS.md).
-if(NOT TARGET radm_gl)
-  return() # RADM_BUILD_GL=OFF: no runtime to test
-endif()
-radm_add_test(runtime_cpu SOURCES test_runtime_cpu.c synth.c LIBS radm_gl radm Threads::Threads)
+radm_add_test(runtime_cpu SOURCES test_runtime_cpu.c synth.c LIBS radm_runtime radm_container Threads::Threads)
 # The same program on the portable kernel (the AVX2 one is the default where the CPU has it).
 add_test(NAME runtime_cpu_portable COMMAND runtime_cpu)
-set_tests_properties(runtime_cpu_portable PROPERTIES ENVIRONMENT "RADM_RUNTIME_SIMD=0")
+set_tests_properties(runtime_cpu_portable PROPERTIES ENVIRONMENT "RADM_TEST_PORTABLE=1")
 if(RADM_FIXTURE_DIR)
   set_tests_properties(runtime_cpu runtime_cpu_portable PROPERTIES FIXTURES_REQUIRED cornell_baked)
   set_property(TEST runtime_cpu APPEND PROPERTY ENVIRONMENT "RADM_RUNTIME_TEST_FILES=${RADM_FIXTURE_DIR}/cornell.radm")
   set_property(TEST runtime_cpu_portable APPEND PROPERTY ENVIRONMENT "RADM_RUNTIME_TEST_FILES=${RADM_FIXTURE_DIR}/cornell.radm")
 endif()
 
-if(TARGET radm_gl_context AND TARGET PkgConfig::EPOXY)
+if(TARGET radm_runtime_gl AND TARGET radm_gl_context AND TARGET PkgConfig::EPOXY)
   radm_add_test(runtime_gl SOURCES test_runtime_gl.c synth.c
-                LIBS radm_gl radm radm_gl_context PkgConfig::EPOXY Threads::Threads
+                LIBS radm_runtime_gl radm_runtime radm_container radm_gl_context PkgConfig::EPOXY Threads::Threads
                 LABELS gl TIMEOUT 300)
   # Mesa's software rasteriser through EGL's surfaceless platform: what CI has.
   set_tests_properties(runtime_gl PROPERTIES ENVIRONMENT "LIBGL_ALWAYS_SOFTWARE=1;EGL_PLATFORM=surfaceless")
@@ -29,11 +26,22 @@ endif()
 
 if(TARGET radm_report AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench_runtime.c)
   add_executable(radm_bench_runtime bench_runtime.c synth.c)
-  target_link_libraries(radm_bench_runtime PRIVATE radm_gl radm radm_report Threads::Threads m)
+  target_link_libraries(radm_bench_runtime PRIVATE radm_runtime radm_container radm_report Threads::Threads m)
   radm_defaults(radm_bench_runtime)
-  if(TARGET radm_gl_context AND TARGET PkgConfig::EPOXY AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench_gl.c)
+  if(TARGET radm_runtime_gl AND TARGET radm_gl_context AND TARGET PkgConfig::EPOXY AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench_gl.c)
     add_executable(radm_bench_gl bench_gl.c synth.c)
-    target_link_libraries(radm_bench_gl PRIVATE radm_gl radm radm_gl_context radm_report PkgConfig::EPOXY Threads::Threads m)
+    target_link_libraries(radm_bench_gl PRIVATE radm_runtime_gl radm_runtime radm_container radm_gl_context radm_report PkgConfig::EPOXY Threads::Threads m)
     radm_defaults(radm_bench_gl)
   endif()
+endif()
+
+# The error of a GPU whose BC1 rule is not the file's (docs/BENCHMARKS.md,
+# "BC1 decoder rules"); as a test on the baked box: the file's own rule gives
+# exactly its frame, every other a difference.
+add_executable(radm_bench_rules bench_rules.c)
+target_link_libraries(radm_bench_rules PRIVATE radm_runtime radm_container m)
+radm_defaults(radm_bench_rules)
+if(RADM_FIXTURE_DIR)
+  add_test(NAME runtime_rule_pairs COMMAND radm_bench_rules --check ${RADM_FIXTURE_DIR}/cornell.radm)
+  set_tests_properties(runtime_rule_pairs PROPERTIES FIXTURES_REQUIRED cornell_baked LABELS runtime)
 endif()

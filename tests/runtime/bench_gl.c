@@ -141,7 +141,7 @@ int main(int argc, char **argv)
         radm_runtime *rt = NULL;
         if (synth_write(&o, &bytes, &size, &err) != RADM_OK || radm_parse(bytes, size, &asset, &err) != RADM_OK ||
             radm_gl_create(&asset, radm_gl_context_get_proc, NULL, &gl, &err) != RADM_OK ||
-            radm_runtime_create(&asset, 0, &rt, &err) != RADM_OK) {
+            radm_runtime_create(&asset, NULL, &rt, &err) != RADM_OK) {
             fprintf(stderr, "N %u: %s\n", n, err.message);
             return 1;
         }
@@ -160,7 +160,7 @@ int main(int argc, char **argv)
         }
         double ms = median(t + 1, frames) * 1e3;
         radm_gl_read_radiosity(gl, gpu, &err);
-        radm_runtime_solve(rt, direct, cpu);
+        radm_runtime_solve(rt, direct, cpu, &err);
         double worst = 0.0, scale = 0.0;
         for (size_t i = 0; i < vec; i++) scale = fmax(scale, fabs(cpu[i]));
         for (size_t i = 0; i < vec; i++)

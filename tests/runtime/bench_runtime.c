@@ -77,7 +77,7 @@ int main(int argc, char **argv)
         radm_asset asset;
         radm_runtime *rt = NULL;
         if (synth_write(&o, &bytes, &size, &err) != RADM_OK || radm_parse(bytes, size, &asset, &err) != RADM_OK ||
-            radm_runtime_create(&asset, threads, &rt, &err) != RADM_OK) {
+            radm_runtime_create(&asset, &(radm_runtime_options){.threads = threads}, &rt, &err) != RADM_OK) {
             fprintf(stderr, "N %u: %s\n", n, err.message);
             return 1;
         }
@@ -86,10 +86,10 @@ int main(int argc, char **argv)
         uint64_t rng = 3;
         for (size_t i = 0; i < vec; i++) direct[i] = (float)synth_uniform(&rng);
         double *t_rt = malloc(sizeof(double) * (size_t)frames), *t_cl = malloc(sizeof(double) * (size_t)frames);
-        radm_runtime_solve(rt, direct, out);
+        radm_runtime_solve(rt, direct, out, &err);
         for (int f = 0; f < frames; f++) {
             double t0 = now_s();
-            radm_runtime_solve(rt, direct, out);
+            radm_runtime_solve(rt, direct, out, &err);
             t_rt[f] = now_s() - t0;
         }
         double checksum = 0;

@@ -3,6 +3,7 @@
  * per entry and to float rounding for whole frames; the direct-light helper
  * against closed-form values with and without shadows. */
 #include <math.h>
+#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -17,6 +18,19 @@
 /* Every entry of T, one column at a time: with x = e_c the transfer returns
  * column c, and 1 * T + 0 + ... is exact, so the runtime's palette tables
  * must give exactly radm_decode_entry's value under every decoder rule. */
+/* The runtime every test here makes: the kernel ctest picks for this run
+ * (the program runs twice, once with RADM_TEST_PORTABLE=1; the library
+ * itself reads no environment). */
+static radm_result create_rt(const radm_asset *a, uint32_t threads, radm_runtime **rt, radm_error *err)
+{
+    radm_runtime_options o;
+    memset(&o, 0, sizeof o);
+    o.threads = threads;
+    const char *e = getenv("RADM_TEST_PORTABLE");
+    o.kernel = e && e[0] == '1' ? RADM_RUNTIME_KERNEL_PORTABLE : RADM_RUNTIME_KERNEL_AUTO;
+    return radm_runtime_create(a, &o, rt, err);
+}
+
 static void check_entries_exact(uint32_t decoder, uint32_t channels, uint32_t tile_size)
 {
     synth_options o = {.n = 45, .m = 37, .channels = channels, .tile_size = tile_size,
@@ -28,7 +42,7 @@ static void check_entries_exact(uint32_t decoder, uint32_t channels, uint32_t ti
     radm_runtime *rt = NULL;
     radm_error err;
     memset(&err, 0, sizeof err);
-    CHECK_EQ_INT(radm_runtime_create(&l.asset, 2, &rt, &err), RADM_OK);
+    CHECK_EQ_INT(create_rt(&l.asset, 2, &rt, &err), RADM_OK);
     if (!rt) {
         free(l.bytes);
         return;
@@ -39,7 +53,7 @@ static void check_entries_exact(uint32_t decoder, uint32_t channels, uint32_t ti
     for (uint32_t c = 0; c < o.m; c++) {
         const uint32_t pc = l.asset.perm[c];
         for (int k = 0; k < 3; k++) direct[pc * 3 + k] = 1.0f;
-        radm_runtime_transfer(rt, direct, out);
+        CHECK_EQ_INT(radm_runtime_transfer(rt, direct, out, &err), RADM_OK);
         for (int k = 0; k < 3; k++) direct[pc * 3 + k] = 0.0f;
         for (uint32_t r = 0; r < o.m; r++) {
             const uint32_t pr = l.asset.perm[r];
@@ -85,7 +99,7 @@ static void check_frame(uint32_t channels, uint32_t feed, uint32_t threads)
     radm_runtime *rt = NULL;
     radm_error err;
     memset(&err, 0, sizeof err);
-    CHECK_EQ_INT(radm_runtime_create(&l.asset, threads, &rt, &err), RADM_OK);
+    CHECK_EQ_INT(create_rt(&l.asset, threads, &rt, &err), RADM_OK);
     if (!rt) {
         free(l.bytes);
         return;
@@ -106,7 +120,7 @@ static void check_frame(uint32_t channels, uint32_t feed, uint32_t threads)
             for (uint32_t k = 0; k < 3; k++)
                 want[l.asset.perm[r] * 3 + k] += (double)radm_decode_entry(&l.asset, r, c, channels == 3 ? k : 0) *
                                                  direct[l.asset.perm[c] * 3 + k];
-    radm_runtime_solve(rt, direct, out);
+    CHECK_EQ_INT(radm_runtime_solve(rt, direct, out, &err), RADM_OK);
     double worst = 0.0;
     for (size_t i = 0; i < (size_t)o.n * 3; i++) {
         double e = fabs(out[i] - want[i]) / fmax(fabs(want[i]), 1e-30);
@@ -116,7 +130,7 @@ static void check_frame(uint32_t channels, uint32_t feed, uint32_t threads)
     CHECK_LE(worst, 2e-6);
     /* The same frame again: the pool reruns with the same result. */
     float *again = malloc((size_t)o.n * 3 * sizeof(float));
-    radm_runtime_solve(rt, direct, again);
+    CHECK_EQ_INT(radm_runtime_solve(rt, direct, again, &err), RADM_OK);
     CHECK(memcmp(out, again, (size_t)o.n * 3 * sizeof(float)) == 0);
     CHECK(radm_runtime_memory_bytes(rt) > 0);
     free(again);
@@ -134,7 +148,7 @@ static void check_asset_frame(const radm_asset *a, const char *name)
     radm_runtime *rt = NULL;
     radm_error err;
     memset(&err, 0, sizeof err);
-    CHECK_EQ_INT(radm_runtime_create(a, 0, &rt, &err), RADM_OK);
+    CHECK_EQ_INT(create_rt(a, 0, &rt, &err), RADM_OK);
     if (!rt) return;
     float *direct = malloc((size_t)n * 12), *out = malloc((size_t)n * 12);
     double *want = calloc((size_t)n * 3, sizeof(double));
@@ -152,7 +166,7 @@ static void check_asset_frame(const radm_asset *a, const char *name)
                 acc += (double)radm_decode_entry(a, r, c, ch == 3 ? k : 0) * direct[a->perm[c] * 3 + k];
             want[a->perm[r] * 3 + k] += irr ? (double)a->patches[a->perm[r]].albedo[k] * acc : acc;
         }
-    radm_runtime_solve(rt, direct, out);
+    CHECK_EQ_INT(radm_runtime_solve(rt, direct, out, &err), RADM_OK);
     double worst = 0.0;
     for (size_t i = 0; i < (size_t)n * 3; i++) worst = fmax(worst, fabs(out[i] - want[i]) / fmax(fabs(want[i]), 1e-30));
     /* float32 sums over M terms: M * 2^-24 bounds the relative error. */
@@ -201,14 +215,14 @@ static void test_threads_deterministic(void)
     radm_runtime *a = NULL, *b = NULL;
     radm_error err;
     memset(&err, 0, sizeof err);
-    CHECK_EQ_INT(radm_runtime_create(&l.asset, 1, &a, &err), RADM_OK);
-    CHECK_EQ_INT(radm_runtime_create(&l.asset, 4, &b, &err), RADM_OK);
+    CHECK_EQ_INT(create_rt(&l.asset, 1, &a, &err), RADM_OK);
+    CHECK_EQ_INT(create_rt(&l.asset, 4, &b, &err), RADM_OK);
     if (a && b) {
         uint64_t rng = 1;
         float *direct = malloc((size_t)o.n * 12), *ra = malloc((size_t)o.n * 12), *rb = malloc((size_t)o.n * 12);
         for (size_t i = 0; i < (size_t)o.n * 3; i++) direct[i] = (float)synth_uniform(&rng);
-        radm_runtime_solve(a, direct, ra);
-        radm_runtime_solve(b, direct, rb);
+        CHECK_EQ_INT(radm_runtime_solve(a, direct, ra, &err), RADM_OK);
+        CHECK_EQ_INT(radm_runtime_solve(b, direct, rb, &err), RADM_OK);
         CHECK(memcmp(ra, rb, (size_t)o.n * 12) == 0);
         free(direct);
         free(ra);
@@ -221,7 +235,7 @@ static void test_threads_deterministic(void)
 
 /* The AVX2 kernel (where the processor has it) and the portable one give the
  * same frame to float rounding, and each alone passes the tests above
- * (ctest runs this program twice, once with RADM_RUNTIME_SIMD=0). */
+ * (ctest runs this program twice, once with RADM_TEST_PORTABLE=1). */
 static void test_simd_matches_portable(void)
 {
     synth_options o = {.n = 400, .m = 397, .channels = 3, .tile_size = 64, .decoder = 2,
@@ -233,20 +247,17 @@ static void test_simd_matches_portable(void)
         radm_runtime *a = NULL, *b = NULL;
         radm_error err;
         memset(&err, 0, sizeof err);
-        const char *saved = getenv("RADM_RUNTIME_SIMD");
-        char keep[8] = "";
-        if (saved) snprintf(keep, sizeof keep, "%s", saved);
-        setenv("RADM_RUNTIME_SIMD", "0", 1);
-        CHECK_EQ_INT(radm_runtime_create(&l.asset, 2, &a, &err), RADM_OK);
-        if (saved) setenv("RADM_RUNTIME_SIMD", keep, 1);
-        else unsetenv("RADM_RUNTIME_SIMD");
-        CHECK_EQ_INT(radm_runtime_create(&l.asset, 2, &b, &err), RADM_OK);
+        radm_runtime_options po = {.threads = 2, .kernel = RADM_RUNTIME_KERNEL_PORTABLE};
+        radm_runtime_options ao = {.threads = 2, .kernel = RADM_RUNTIME_KERNEL_AUTO};
+        CHECK_EQ_INT(radm_runtime_create(&l.asset, &po, &a, &err), RADM_OK);
+        CHECK_EQ_INT(radm_runtime_create(&l.asset, &ao, &b, &err), RADM_OK);
+        if (a) CHECK_EQ_INT(radm_runtime_kernel_used(a), RADM_RUNTIME_KERNEL_PORTABLE);
         if (a && b) {
             uint64_t rng = 8;
             float *direct = malloc((size_t)o.n * 12), *ra = malloc((size_t)o.n * 12), *rb = malloc((size_t)o.n * 12);
             for (size_t i = 0; i < (size_t)o.n * 3; i++) direct[i] = (float)synth_uniform(&rng);
-            radm_runtime_solve(a, direct, ra);
-            radm_runtime_solve(b, direct, rb);
+            CHECK_EQ_INT(radm_runtime_solve(a, direct, ra, &err), RADM_OK);
+            CHECK_EQ_INT(radm_runtime_solve(b, direct, rb, &err), RADM_OK);
             double worst = 0;
             for (size_t i = 0; i < (size_t)o.n * 3; i++)
                 worst = fmax(worst, fabs(ra[i] - rb[i]) / fmax(fabs(ra[i]), 1e-30));
@@ -273,11 +284,11 @@ static void test_degenerate_sizes(void)
         radm_runtime *rt = NULL;
         radm_error err;
         memset(&err, 0, sizeof err);
-        CHECK_EQ_INT(radm_runtime_create(&l.asset, 0, &rt, &err), RADM_OK);
+        CHECK_EQ_INT(create_rt(&l.asset, 0, &rt, &err), RADM_OK);
         if (rt) {
             float direct[30], out[30];
             for (int i = 0; i < 30; i++) direct[i] = (float)i;
-            radm_runtime_solve(rt, direct, out);
+            CHECK_EQ_INT(radm_runtime_solve(rt, direct, out, &err), RADM_OK);
             for (uint32_t p = 0; p < o.n; p++)
                 for (int c = 0; c < 3; c++) {
                     double want = direct[p * 3 + c] + l.asset.patches[p].emission[c];
@@ -411,7 +422,7 @@ static void test_direct_light_shadows(void)
     radm_runtime *rt = NULL;
     radm_error err;
     memset(&err, 0, sizeof err);
-    CHECK_EQ_INT(radm_runtime_create(&rm.asset, 1, &rt, &err), RADM_OK);
+    CHECK_EQ_INT(create_rt(&rm.asset, 1, &rt, &err), RADM_OK);
     if (!rt) return;
     float direct[104 * 3];
     /* Sun straight down, 1000 lux, white. */
@@ -500,7 +511,7 @@ static void test_direct_light_emitters(void)
     radm_runtime *rt = NULL;
     radm_error err;
     memset(&err, 0, sizeof err);
-    CHECK_EQ_INT(radm_runtime_create(&rm.asset, 1, &rt, &err), RADM_OK);
+    CHECK_EQ_INT(create_rt(&rm.asset, 1, &rt, &err), RADM_OK);
     if (!rt) return;
     float direct[104 * 3], out[104 * 3];
     CHECK_EQ_INT(radm_direct_light(rt, NULL, 0, 0, direct, &err), RADM_OK);
@@ -512,7 +523,7 @@ static void test_direct_light_emitters(void)
         CHECK_NEAR(direct[p * 3 + 1], a->patches[p].albedo[1] * irr, 1e-6);
     }
     /* With no transfer, B = E + D. */
-    radm_runtime_solve(rt, direct, out);
+    CHECK_EQ_INT(radm_runtime_solve(rt, direct, out, &err), RADM_OK);
     for (uint32_t p = 0; p < 104; p++)
         CHECK_NEAR(out[p * 3], a->patches[p].emission[0] + direct[p * 3], 1e-6);
     radm_runtime_destroy(rt);
@@ -520,7 +531,7 @@ static void test_direct_light_emitters(void)
 
     /* Feed emission: D = E (+ albedo * lights). */
     if (!build_room(&rm, RADM_FEED_EMISSION, 1)) return;
-    CHECK_EQ_INT(radm_runtime_create(&rm.asset, 1, &rt, &err), RADM_OK);
+    CHECK_EQ_INT(create_rt(&rm.asset, 1, &rt, &err), RADM_OK);
     if (!rt) return;
     CHECK_EQ_INT(radm_direct_light(rt, NULL, 0, 0, direct, &err), RADM_OK);
     for (uint32_t p = 0; p < 104; p++) CHECK(direct[p * 3] == rm.asset.patches[p].emission[0]);
@@ -542,7 +553,7 @@ static void test_direct_light_at_point(void)
         radm_runtime *rt = NULL;
         radm_error err;
         memset(&err, 0, sizeof err);
-        CHECK_EQ_INT(radm_runtime_create(&rm.asset, 1, &rt, &err), RADM_OK);
+        CHECK_EQ_INT(create_rt(&rm.asset, 1, &rt, &err), RADM_OK);
         if (!rt) {
             free(rm.bytes);
             return;
@@ -566,6 +577,211 @@ static void test_direct_light_at_point(void)
     }
 }
 
+/* An engine's jobs: begin, rows in any split over any threads, end give
+ * exactly the pool's frame (bit for bit), for every output kind. */
+typedef struct rows_job {
+    radm_runtime *rt;
+    uint32_t first, count;
+} rows_job;
+
+static void *rows_thread(void *arg)
+{
+    rows_job *j = arg;
+    radm_runtime_solve_rows(j->rt, j->first, j->count);
+    return NULL;
+}
+
+static void test_solve_rows_any_split(void)
+{
+    synth_options o = {.n = 300, .m = 277, .channels = 3, .tile_size = 32, .decoder = 3,
+                       .feed = RADM_FEED_DIRECT, .absent = 0.2, .sparse = 1, .seed = 77};
+    loaded l;
+    if (!load_synth(&o, &l)) return;
+    radm_runtime *pool = NULL, *jobs = NULL;
+    radm_error err;
+    memset(&err, 0, sizeof err);
+    CHECK_EQ_INT(create_rt(&l.asset, 3, &pool, &err), RADM_OK);
+    CHECK_EQ_INT(create_rt(&l.asset, 1, &jobs, &err), RADM_OK);
+    if (pool && jobs) {
+        CHECK_EQ_INT(radm_runtime_threads(jobs), 1);
+        const size_t bytes = (size_t)o.n * 12;
+        float *direct = malloc(bytes), *want = malloc(bytes), *got = malloc(bytes);
+        uint64_t rng = 5;
+        for (size_t i = 0; i < (size_t)o.n * 3; i++) direct[i] = (float)synth_uniform(&rng);
+        const uint32_t rows = radm_runtime_row_count(jobs);
+        CHECK_EQ_INT(rows, (o.m + 3) / 4);
+        for (int what = RADM_OUTPUT_RADIOSITY; what <= RADM_OUTPUT_IRRADIANCE; what++) {
+            radm_result r = what == RADM_OUTPUT_RADIOSITY ? radm_runtime_solve(pool, direct, want, &err)
+                            : what == RADM_OUTPUT_TRANSFER ? radm_runtime_transfer(pool, direct, want, &err)
+                                                           : radm_runtime_irradiance(pool, direct, want, &err);
+            CHECK_EQ_INT(r, RADM_OK);
+            /* uneven ranges on four threads of the test's own, then one row
+             * at a time backwards on this one */
+            memset(got, 0xff, bytes);
+            CHECK_EQ_INT(radm_runtime_begin(jobs, (radm_runtime_output)what, direct, got, &err), RADM_OK);
+            const uint32_t cut[5] = {0, 1, rows / 3, rows / 3 + 7, rows};
+            pthread_t th[4];
+            rows_job rj[4];
+            for (int t = 0; t < 4; t++) {
+                rj[t] = (rows_job){jobs, cut[t], cut[t + 1] - cut[t]};
+                CHECK_EQ_INT(pthread_create(&th[t], NULL, rows_thread, &rj[t]), 0);
+            }
+            for (int t = 0; t < 4; t++) pthread_join(th[t], NULL);
+            radm_runtime_end(jobs);
+            CHECK_MSG(memcmp(got, want, bytes) == 0, "output %d: rows on 4 threads differ from the pool's frame", what);
+            memset(got, 0xff, bytes);
+            CHECK_EQ_INT(radm_runtime_begin(jobs, (radm_runtime_output)what, direct, got, &err), RADM_OK);
+            for (uint32_t r1 = rows; r1-- > 0;) radm_runtime_solve_rows(jobs, r1, 1);
+            radm_runtime_solve_rows(jobs, rows, 5); /* past the end: nothing */
+            radm_runtime_end(jobs);
+            CHECK_MSG(memcmp(got, want, bytes) == 0, "output %d: one row at a time differs", what);
+        }
+        /* a bad output kind opens no frame */
+        memset(&err, 0, sizeof err);
+        CHECK_EQ_INT(radm_runtime_begin(jobs, (radm_runtime_output)7, direct, got, &err), RADM_ERROR_INVALID_ARGUMENT);
+        free(direct);
+        free(want);
+        free(got);
+    }
+    radm_runtime_destroy(pool);
+    radm_runtime_destroy(jobs);
+    free(l.bytes);
+}
+
+/* Bad options and bad light: refused with a message, never a silent
+ * change or a NaN frame. */
+static void test_misuse_refused(void)
+{
+    synth_options o = {.n = 40, .m = 33, .channels = 3, .tile_size = 16, .decoder = 1,
+                       .feed = RADM_FEED_DIRECT, .sparse = 1, .seed = 3};
+    loaded l;
+    if (!load_synth(&o, &l)) return;
+    radm_runtime *rt = NULL;
+    radm_error err;
+    memset(&err, 0, sizeof err);
+    radm_runtime_options opt = {.threads = RADM_RUNTIME_MAX_THREADS + 1};
+    CHECK_EQ_INT(radm_runtime_create(&l.asset, &opt, &rt, &err), RADM_ERROR_INVALID_ARGUMENT);
+    CHECK(rt == NULL && strstr(err.message, "threads 65") != NULL);
+    opt = (radm_runtime_options){.threads = 1000};
+    memset(&err, 0, sizeof err);
+    CHECK_EQ_INT(radm_runtime_create(&l.asset, &opt, &rt, &err), RADM_ERROR_INVALID_ARGUMENT);
+    opt = (radm_runtime_options){.kernel = (radm_runtime_kernel)9};
+    memset(&err, 0, sizeof err);
+    CHECK_EQ_INT(radm_runtime_create(&l.asset, &opt, &rt, &err), RADM_ERROR_INVALID_ARGUMENT);
+    opt = (radm_runtime_options){.allocator = {.alloc = NULL, .release = NULL, .user = &opt}};
+    memset(&err, 0, sizeof err);
+    CHECK_EQ_INT(radm_runtime_create(&l.asset, &opt, &rt, &err), RADM_OK);
+    if (rt) {
+        float direct[40 * 3], out[40 * 3], keep[40 * 3];
+        for (int i = 0; i < 120; i++) direct[i] = 0.5f, out[i] = keep[i] = -7.0f;
+        const float bad[3] = {NAN, INFINITY, -INFINITY};
+        for (int k = 0; k < 3; k++) {
+            direct[17 * 3 + 1] = bad[k];
+            memset(&err, 0, sizeof err);
+            CHECK_EQ_INT(radm_runtime_solve(rt, direct, out, &err), RADM_ERROR_INVALID_ARGUMENT);
+            CHECK_MSG(strstr(err.message, "patch 17 channel G") != NULL, "said: %s", err.message);
+            CHECK(memcmp(out, keep, sizeof out) == 0); /* untouched */
+            memset(&err, 0, sizeof err);
+            CHECK_EQ_INT(radm_runtime_begin(rt, RADM_OUTPUT_TRANSFER, direct, out, &err), RADM_ERROR_INVALID_ARGUMENT);
+        }
+        direct[17 * 3 + 1] = 0.5f;
+        CHECK_EQ_INT(radm_runtime_solve(rt, direct, out, &err), RADM_OK);
+        for (int i = 0; i < 120; i++) CHECK(isfinite(out[i]));
+    }
+    radm_runtime_destroy(rt);
+    free(l.bytes);
+}
+
+/* Allocator callbacks: every allocation of the runtime and its direct-light
+ * helper goes through them and is given back; a failing one gives
+ * RADM_ERROR_OUT_OF_MEMORY with nothing leaked. */
+typedef struct counting {
+    long live, calls, fail_at;
+} counting;
+
+static void *count_alloc(void *user, size_t size)
+{
+    counting *c = user;
+    if (c->fail_at >= 0 && c->calls++ == c->fail_at) return NULL;
+    if (c->fail_at < 0) c->calls++;
+    c->live++;
+    return malloc(size);
+}
+
+static void count_release(void *user, void *ptr)
+{
+    counting *c = user;
+    c->live--;
+    free(ptr);
+}
+
+static void test_allocator_callbacks(void)
+{
+    synth_options o = {.n = 60, .m = 50, .channels = 3, .tile_size = 16, .decoder = 2,
+                       .feed = RADM_FEED_DIRECT, .sparse = 1, .seed = 8};
+    loaded l;
+    if (!load_synth(&o, &l)) return;
+    counting c = {0, 0, -1};
+    radm_runtime_options opt = {.threads = 2, .allocator = {count_alloc, count_release, &c}};
+    radm_runtime *rt = NULL;
+    radm_error err;
+    memset(&err, 0, sizeof err);
+    CHECK_EQ_INT(radm_runtime_create(&l.asset, &opt, &rt, &err), RADM_OK);
+    const long total = c.calls;
+    CHECK(total >= 8 && c.live == total);
+    radm_runtime_destroy(rt);
+    CHECK_EQ_INT(c.live, 0);
+    /* each allocation failing in turn */
+    for (long k = 0; k < total; k++) {
+        c = (counting){0, 0, k};
+        opt.allocator.user = &c;
+        rt = NULL;
+        memset(&err, 0, sizeof err);
+        CHECK_EQ_INT(radm_runtime_create(&l.asset, &opt, &rt, &err), RADM_ERROR_OUT_OF_MEMORY);
+        CHECK(rt == NULL);
+        CHECK_MSG(c.live == 0, "allocation %ld failing leaks %ld blocks", k, c.live);
+    }
+    /* only one of the two callbacks */
+    opt.allocator.release = NULL;
+    memset(&err, 0, sizeof err);
+    CHECK_EQ_INT(radm_runtime_create(&l.asset, &opt, &rt, &err), RADM_ERROR_INVALID_ARGUMENT);
+    free(l.bytes);
+}
+
+/* The direct-light helper from the asset alone (no runtime, no pool) gives
+ * the runtime's numbers. */
+static void test_direct_from_asset(void)
+{
+    room rm;
+    if (!build_room(&rm, RADM_FEED_DIRECT, 1)) return;
+    radm_runtime *rt = NULL;
+    radm_direct *d = NULL;
+    radm_error err;
+    memset(&err, 0, sizeof err);
+    CHECK_EQ_INT(create_rt(&rm.asset, 2, &rt, &err), RADM_OK);
+    CHECK_EQ_INT(radm_direct_create(&rm.asset, NULL, &d, &err), RADM_OK);
+    if (rt && d) {
+        const uint32_t n = rm.asset.meta.patch_count;
+        float *a = calloc((size_t)n * 3, sizeof *a), *b = calloc((size_t)n * 3, sizeof *b);
+        radm_light ls[2] = {{.type = RADM_LIGHT_DIRECTIONAL, .direction = {0.3f, -1, 0.2f}, .color = {1, 0.5f, 0.2f},
+                             .intensity = 800.0f},
+                            {.type = RADM_LIGHT_POINT, .position = {0.25f, 0.45f, 0.3f}, .color = {1, 1, 1},
+                             .intensity = 5.0f}};
+        CHECK_EQ_INT(radm_direct_light(rt, ls, 2, 0, a, &err), RADM_OK);
+        CHECK_EQ_INT(radm_direct_compute(d, ls, 2, 0, b, &err), RADM_OK);
+        CHECK(memcmp(a, b, (size_t)n * 12) == 0);
+        const float p0[3] = {0.15f, 0.2f, 0.15f}, p1[3] = {0.45f, 0.2f, 0.45f};
+        CHECK_EQ_INT(radm_direct_visible(d, p0, p1), radm_runtime_visible(rt, p0, p1));
+        free(a);
+        free(b);
+    }
+    radm_direct_destroy(d);
+    radm_direct_destroy(NULL);
+    radm_runtime_destroy(rt);
+    free(rm.bytes);
+}
+
 RADM_TESTS(test_entries_exact_every_rule, test_frame_vs_float64, test_frame_on_files, test_threads_deterministic,
            test_simd_matches_portable, test_degenerate_sizes,
-           test_direct_light_shadows, test_direct_light_emitters, test_direct_light_at_point)
+           test_direct_light_shadows, test_direct_light_emitters, test_direct_light_at_point,
+           test_solve_rows_any_split, test_misuse_refused, test_allocator_callbacks, test_direct_from_asset)

@@ -66,7 +66,7 @@ static void check_asset(const radm_asset *asset, const case_info *o)
     memset(&err, 0, sizeof err);
     radm_runtime *rt = NULL;
     radm_gl *gl = NULL;
-    CHECK_EQ_INT(radm_runtime_create(asset, 2, &rt, &err), RADM_OK);
+    CHECK_EQ_INT(radm_runtime_create(asset, &(radm_runtime_options){.threads = 2}, &rt, &err), RADM_OK);
     radm_result r = radm_gl_create(asset, radm_gl_context_get_proc, NULL, &gl, &err);
     CHECK_MSG(r == RADM_OK, "radm_gl_create: %s (%s)", err.message, err.where);
     if (rt && gl) {
@@ -75,7 +75,7 @@ static void check_asset(const radm_asset *asset, const case_info *o)
         uint64_t rng = o->seed + 100;
         for (int frame = 0; frame < 2; frame++) {
             for (size_t i = 0; i < count; i++) direct[i] = (float)(5.0 * synth_uniform(&rng));
-            radm_runtime_solve(rt, direct, cpu);
+            CHECK_EQ_INT(radm_runtime_solve(rt, direct, cpu, &err), RADM_OK);
             uint32_t tex = 0;
             CHECK_EQ_INT(radm_gl_set_direct(gl, direct, &err), RADM_OK);
             CHECK_EQ_INT(radm_gl_solve(gl, 0, &tex, &err), RADM_OK);
@@ -103,6 +103,20 @@ static void check_asset(const radm_asset *asset, const case_info *o)
         glBindBuffer(GL_ARRAY_BUFFER, 0);
         memset(&err, 0, sizeof err);
         CHECK_EQ_INT(radm_gl_solve(gl, small, NULL, &err), RADM_ERROR_GL);
+        /* A non-finite direct light is refused before the upload, naming
+         * the patch; the last good frame stays. */
+        if (o->n > 2) {
+            direct[2 * 3 + 2] = NAN;
+            memset(&err, 0, sizeof err);
+            CHECK_EQ_INT(radm_gl_set_direct(gl, direct, &err), RADM_ERROR_INVALID_ARGUMENT);
+            CHECK_MSG(strstr(err.message, "patch 2 channel B is NaN") != NULL, "said: %s", err.message);
+            memset(&err, 0, sizeof err);
+            CHECK_EQ_INT(radm_gl_solve(gl, 0, NULL, &err), RADM_OK);
+            CHECK_EQ_INT(radm_gl_read_radiosity(gl, gpu, &err), RADM_OK);
+            int finite = 1;
+            for (size_t i = 0; i < count; i++) finite &= isfinite(gpu[i]) != 0;
+            CHECK(finite);
+        }
         glDeleteBuffers(1, &buf);
         glDeleteBuffers(1, &small);
         free(direct);
@@ -350,7 +364,8 @@ static void test_gl_missing_s3tc(void)
     /* Unhidden, the same wrapper uploads every tile. */
     memset(&err, 0, sizeof err);
     CHECK_EQ_INT(radm_gl_create(&l.asset, wrapping_proc, NULL, &gl, &err), RADM_OK);
-    CHECK_EQ_INT(upload_calls, (long long)l.asset.tiles_x * l.asset.tiles_y);
+    /* every tile, and the 64-block probe of the driver's BC1 rule */
+    CHECK_EQ_INT(upload_calls, (long long)l.asset.tiles_x * l.asset.tiles_y + 1);
     radm_gl_destroy(gl);
     free(l.bytes);
 }
@@ -462,9 +477,45 @@ static void test_gl_mesa_rule_matches_llvmpipe(void)
     glDeleteTextures(1, &tex);
     glDeleteTextures(1, &target);
     glDeleteVertexArrays(1, &vao);
+    glUseProgram(0); /* a deleted program left current would vanish under the runtime's next save/restore */
     glDeleteProgram(prog);
     free(blocks);
     free(texels);
+}
+
+/* The runtime's own probe finds llvmpipe's rule (Mesa's), tells it from the
+ * others, and says whether it is the file's. */
+static void test_gl_rule_probe(void)
+{
+    if (!have_context()) return;
+    for (uint32_t rule = RADM_BC1_DECODER_D3D10; rule < RADM_BC1_DECODER_MAX_ENUM; rule++) {
+        synth_options so = {.n = 40, .m = 36, .channels = 3, .tile_size = 16, .decoder = rule,
+                            .feed = RADM_FEED_DIRECT, .sparse = 1, .seed = 50 + rule};
+        loaded l;
+        if (!load_synth(&so, &l)) return;
+        radm_gl *gl = NULL;
+        radm_error err;
+        memset(&err, 0, sizeof err);
+        CHECK_EQ_INT(glGetError(), GL_NO_ERROR);
+        CHECK_EQ_INT(radm_gl_create(&l.asset, radm_gl_context_get_proc, NULL, &gl, &err), RADM_OK);
+        CHECK_EQ_INT(glGetError(), GL_NO_ERROR);
+        if (gl) {
+            uint32_t mm[RADM_BC1_DECODER_MAX_ENUM];
+            const uint32_t values = radm_gl_rule_probe(gl, mm);
+            CHECK_EQ_INT(values, 64 * 16 * 3);
+            CHECK_EQ_INT(radm_gl_driver_rule(gl), RADM_BC1_DECODER_MESA);
+            CHECK_EQ_INT(radm_gl_rule_matches(gl), rule == RADM_BC1_DECODER_MESA);
+            CHECK_EQ_INT(mm[RADM_BC1_DECODER_MESA], 0);
+            for (int r = RADM_BC1_DECODER_D3D10; r < RADM_BC1_DECODER_MESA; r++)
+                CHECK_MSG(mm[r] > 0, "the probe cannot tell rule %d from Mesa's", r);
+            if (rule == RADM_BC1_DECODER_D3D10)
+                fprintf(stderr, "probe on llvmpipe: %u values; differing: d3d10 %u, nvidia %u, amd %u, mesa %u\n",
+                        values, mm[1], mm[2], mm[3], mm[4]);
+            CHECK_EQ_INT(glGetError(), GL_NO_ERROR);
+        }
+        radm_gl_destroy(gl);
+        free(l.bytes);
+    }
 }
 
 static void test_gl_release_context(void)
@@ -475,4 +526,4 @@ static void test_gl_release_context(void)
 }
 
 RADM_TESTS(test_gl_matches_cpu, test_gl_matches_cpu_on_files, test_gl_textures_compressed, test_gl_damaged_refused_before_gl,
-           test_gl_missing_s3tc, test_gl_mesa_rule_matches_llvmpipe, test_gl_release_context)
+           test_gl_missing_s3tc, test_gl_mesa_rule_matches_llvmpipe, test_gl_rule_probe, test_gl_release_context)

@@ -61,6 +61,6 @@ add_test(NAME scenes_help COMMAND ${SCENEGEN} --help)
 set_tests_properties(scenes_help PROPERTIES PASS_REGULAR_EXPRESSION "^usage: radm-scenegen KIND" LABELS scenes)
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/scenegen_geometry.c)
-  radm_add_test(scenes_geometry SOURCES scenegen_geometry.c LIBS radm LABELS scenes)
+  radm_add_test(scenes_geometry SOURCES scenegen_geometry.c LIBS radm_container LABELS scenes)
   target_include_directories(scenes_geometry PRIVATE ${PROJECT_SOURCE_DIR}/tools/scenegen)
 endif()

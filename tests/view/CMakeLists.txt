@@ -10,7 +10,7 @@ set(xvfb "${RADM_XVFB_RUN}")
 if(NOT RADM_XVFB_RUN)
   set(xvfb "")
 endif()
-radm_add_test(view_screenshot SOURCES test_view.c LIBS radm_image radm LABELS view TIMEOUT 300)
+radm_add_test(view_screenshot SOURCES test_view.c LIBS radm_image radm_container LABELS view TIMEOUT 300)
 target_compile_definitions(view_screenshot PRIVATE
   RADM_VIEW_TOOL="$<TARGET_FILE:radm_tool>" RADM_VIEW_XVFB_RUN="${xvfb}"
   RADM_VIEW_SCENE="${RADM_FIXTURE_DIR}/cornell.gltf")

@@ -12,10 +12,14 @@ foreach(src ${RADM_CMD_SOURCES})
   string(APPEND RADM_CMD_ENTRIES "    &radm_cmd_${name},\n")
 endforeach()
 configure_file(commands.inc.in ${CMAKE_CURRENT_BINARY_DIR}/commands.inc @ONLY)
+# The lean radm's own commands (main.c, RADM_LEAN).
+set(RADM_CMD_DECLS "extern const radm_command radm_cmd_info;\nextern const radm_command radm_cmd_validate;\n")
+set(RADM_CMD_ENTRIES "    &radm_cmd_info,\n    &radm_cmd_validate,\n")
+configure_file(commands.inc.in ${CMAKE_CURRENT_BINARY_DIR}/lean/commands_lean.inc @ONLY)
 
 add_library(radm_cli STATIC cli.c json.c progress.c)
 target_include_directories(radm_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(radm_cli PUBLIC radm)
+target_link_libraries(radm_cli PUBLIC radm_container)
 radm_defaults(radm_cli)
 
 # The tool's own modules: every other .c here (the glTF halves of
@@ -24,16 +28,16 @@ file(GLOB RADM_TOOL_EXTRA RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} CONFIGURE_DEPENDS
      ${CMAKE_CURRENT_SOURCE_DIR}/*.c)
 list(REMOVE_ITEM RADM_TOOL_EXTRA main.c cli.c json.c progress.c gl_context.c)
 list(FILTER RADM_TOOL_EXTRA EXCLUDE REGEX "^cmd_")
-# The tool, once as radm and, with MPI, once more as radm-mpi: the same
+# The tool, as radm-full and, with MPI, once more as radm-mpi: the same
 # sources with RADM_WITH_MPI, which `radm bake --distributed` runs in its
-# place (cmd_bake.c), so the plain radm never loads MPI.
+# place (cmd_bake.c), so radm-full never loads MPI. Both are installed in
+# libexec/radm/, found from bin/radm (radm_cli_exec_helper).
 function(radm_tool_target target output)
   add_executable(${target} main.c ${RADM_CMD_SOURCES} ${RADM_TOOL_EXTRA})
   set_target_properties(${target} PROPERTIES OUTPUT_NAME ${output})
   target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
-  target_compile_definitions(${target} PRIVATE RADM_VERSION_STRING="${PROJECT_VERSION}")
-  target_link_libraries(${target} PRIVATE radm_cli radm m)
-  foreach(lib radm_bake radm_gltf radm_gl radm_render radm_gl_context PkgConfig::GLFW radm_report radm_image)
+  target_link_libraries(${target} PRIVATE radm_cli radm_container m)
+  foreach(lib radm_bake radm_gltf radm_runtime radm_runtime_gl radm_render radm_gl_context PkgConfig::GLFW radm_report radm_image)
     if(TARGET ${lib})
       target_link_libraries(${target} PRIVATE ${lib})
     endif()
@@ -42,11 +46,26 @@ function(radm_tool_target target output)
     target_compile_definitions(${target} PRIVATE RADM_HAVE_GLTF_CLI=1)
   endif()
   radm_defaults(${target})
-  install(TARGETS ${target} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  install(TARGETS ${target} RUNTIME DESTINATION ${CMAKE_INSTALL_LIBEXECDIR}/radm)
 endfunction()
-radm_tool_target(radm_tool radm)
+radm_tool_target(radm_full radm-full)
 if(TARGET radm_distributed)
   radm_tool_target(radm_mpi radm-mpi)
   target_compile_definitions(radm_mpi PRIVATE RADM_WITH_MPI=1)
   target_link_libraries(radm_mpi PRIVATE radm_distributed)
 endif()
+
+# radm itself, lean: validate and info of .radm files on the container
+# library alone (a pipeline runs them per asset: a handful of shared
+# libraries instead of hundreds); everything else runs radm-full.
+add_executable(radm_tool main.c cmd_info.c cmd_validate.c)
+set_target_properties(radm_tool PROPERTIES OUTPUT_NAME radm)
+target_include_directories(radm_tool PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/lean)
+target_compile_definitions(radm_tool PRIVATE RADM_LEAN=1)
+target_link_libraries(radm_tool PRIVATE radm_cli radm_container m)
+radm_defaults(radm_tool)
+add_dependencies(radm_tool radm_full)
+if(TARGET radm_mpi)
+  add_dependencies(radm_tool radm_mpi)
+endif()
+install(TARGETS radm_tool RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -7,6 +7,7 @@
 #include <strings.h>
 #include <sys/stat.h>
 #include <time.h>
+#include <unistd.h>
 
 void radm_cli_errorf(const char *cmd, const char *fmt, ...)
 {
@@ -162,4 +163,38 @@ int radm_cli_make_parent_dirs(const char *file_path)
     memcpy(buf, file_path, n);
     buf[n] = 0;
     return radm_cli_make_dirs(buf);
+}
+
+int radm_cli_exec_helper(const char *cmd, const char *name, int argc, char **argv, const char *fix)
+{
+    char self[4096];
+    ssize_t len = readlink("/proc/self/exe", self, sizeof self - 1);
+    if (len <= 0) {
+        radm_cli_errorf(cmd, "needs %s, but cannot find this executable (%s)", name, strerror(errno));
+        return RADM_EXIT_REJECTED;
+    }
+    self[len] = '\0';
+    char *slash = strrchr(self, '/');
+    if (slash) slash[1] = '\0';
+    char **args = calloc((size_t)argc + 2, sizeof *args);
+    if (!args) {
+        radm_cli_errorf(cmd, "out of memory");
+        return RADM_EXIT_REJECTED;
+    }
+    for (int i = 0; i < argc; i++) args[i + 1] = argv[i];
+    /* beside this executable (the build tree, or bin/ for radm-mpi from
+     * libexec), then the installed layout bin/radm -> libexec/radm/NAME */
+    static const char *const places[] = {"", "../libexec/radm/"};
+    char path[2][4096 + 64];
+    int err[2] = {0, 0};
+    for (int k = 0; k < 2; k++) {
+        snprintf(path[k], sizeof path[k], "%s%s%s", slash ? self : "./", places[k], name);
+        args[0] = path[k];
+        execv(path[k], args);
+        err[k] = errno;
+    }
+    radm_cli_errorf(cmd, "needs %s (%s: %s; %s: %s); %s", name, path[0], strerror(err[0]), path[1], strerror(err[1]),
+                    fix);
+    free(args);
+    return RADM_EXIT_REJECTED;
 }

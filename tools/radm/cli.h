@@ -58,6 +58,13 @@ int radm_cli_make_dirs(const char *path);
  * dirname; nothing for a bare name). 0 on success, -1 with errno. */
 int radm_cli_make_parent_dirs(const char *file_path);
 
+/* Runs the helper executable `name` in this process's place (execv) with
+ * argv[0 .. argc) as its arguments after its own name: the one beside this
+ * executable, else PREFIX/libexec/radm/name for an installed bin/radm. Returns
+ * only when neither runs, after printing "radm CMD: ... needs NAME (PATH):
+ * reason; fix" with `fix`; the status is then 1. */
+int radm_cli_exec_helper(const char *cmd, const char *name, int argc, char **argv, const char *fix);
+
 /* Seconds from a monotonic clock. */
 double radm_cli_now(void);
 

@@ -14,6 +14,7 @@
 #include "radm/gltf_write.h"
 #include "radm/pipeline.h"
 #include "radm/sha256.h"
+#include "radm/version.h"
 #ifdef RADM_WITH_MPI
 #include "radm/distributed.h"
 #endif
@@ -568,26 +569,9 @@ static void print_summary(const bake_args *a, const radm_pipeline_result *res, c
 #ifndef RADM_WITH_MPI
 static int exec_mpi(int argc, char **argv)
 {
-    char self[4096], path[4096 + 16];
-    ssize_t len = readlink("/proc/self/exe", self, sizeof self - 1);
-    if (len <= 0) {
-        radm_cli_errorf("bake", "--distributed: cannot find this executable (%s)", strerror(errno));
-        return RADM_EXIT_REJECTED;
-    }
-    self[len] = '\0';
-    char *slash = strrchr(self, '/');
-    if (slash) slash[1] = '\0';
-    snprintf(path, sizeof path, "%sradm-mpi", slash ? self : "./");
-    char **args = calloc((size_t)argc + 2, sizeof *args);
-    if (!args) return RADM_EXIT_REJECTED;
-    args[0] = path;
-    for (int i = 0; i < argc; i++) args[i + 1] = argv[i];
-    execv(path, args);
-    radm_cli_errorf("bake", "--distributed needs %s (%s): this radm was built without MPI; install "
-                    "libopenmpi-dev, openmpi-bin and libscalapack-openmpi-dev and rebuild (cmake -DRADM_MPI=ON)",
-                    path, strerror(errno));
-    free(args);
-    return RADM_EXIT_REJECTED;
+    return radm_cli_exec_helper("bake", "radm-mpi", argc, argv,
+                                "this radm was built without MPI: install libopenmpi-dev, openmpi-bin and "
+                                "libscalapack-openmpi-dev and rebuild (cmake -DRADM_MPI=ON)");
 }
 #endif
 
@@ -768,7 +752,7 @@ static int run(int argc, char **argv)
     }
     /* the plan's voxel size, so the bake does not search again */
     if (!(a.po.bake.voxel_size > 0)) a.po.bake.voxel_size = plan.voxel_size;
-    a.po.tool_version = "radm " RADM_VERSION_STRING;
+    a.po.tool_version = "radm " RADM_VERSION_STRING; /* the version built with */
     a.po.options_text = a.options_text;
     progress_state ps;
     memset(&ps, 0, sizeof ps);

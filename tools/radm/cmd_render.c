@@ -8,6 +8,7 @@
 #include "cli.h"
 #include "cli_scene.h"
 #include "json.h"
+#include "radm/bc1.h"
 #include "radm/image.h"
 #include "radm/render.h"
 #include "radm/scene.h"
@@ -156,10 +157,21 @@ static int run(int argc, char **argv)
         radm_json_kuint(&j, "patches", st.patches);
         radm_json_kstring(&j, "feed", st.feed == 2 ? "direct" : "emission");
         radm_json_knumber(&j, "solve_ms", st.solve_ms);
+        radm_json_kstring(&j, "decoder", radm_bc1_decoder_name((int)st.file_rule));
+        if (be == RADM_RENDER_GL)
+            radm_json_kstring(&j, "gl_decoder", st.driver_rule ? radm_bc1_decoder_name((int)st.driver_rule) : "unknown");
         radm_json_knumber(&j, "seconds", st.seconds);
         float mean[3] = {(float)st.mean[0], (float)st.mean[1], (float)st.mean[2]};
         radm_json_kvec3(&j, "mean", mean);
         radm_json_end(&j);
+    }
+    if (!quiet && be == RADM_RENDER_GL && st.driver_rule != st.file_rule)
+        fprintf(stderr,
+                "radm render: note: this GL driver decodes BC1 by the %s rule, the file was encoded for %s: the GL "
+                "frame differs from the CPU one by that (docs/BENCHMARKS.md); rebake with --decoder %s to match\n",
+                st.driver_rule ? radm_bc1_decoder_name((int)st.driver_rule) : "an unknown",
+                radm_bc1_decoder_name((int)st.file_rule), st.driver_rule ? radm_bc1_decoder_name((int)st.driver_rule) : "RULE");
+    if (json) {
     } else if (!quiet) {
         fprintf(stderr, "radm render: wrote %s (%ux%u, %s backend, %u patches, %.2f s)\n", out,
                 ro.width, ro.height, be == RADM_RENDER_GL ? "gl" : "cpu", st.patches, st.seconds);

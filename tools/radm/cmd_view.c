@@ -37,6 +37,7 @@
 #include "radm/image.h"
 #include "radm/pipeline.h"
 #include "radm/runtime.h"
+#include "radm/bc1.h"
 #include "radm/runtime_gl.h"
 #include "radm/scene.h"
 
@@ -478,7 +479,9 @@ static radm_result view_relight(view_state *v, GLuint b_tex, const view_gl *g, r
                         v->direct[(size_t)p * 3 + (size_t)k] +
                         (with_e ? v->asset.patches[p].emission[k] : 0.0f);
         } else {
-            radm_runtime_solve(v->rt, v->direct, v->radiosity);
+            r = radm_runtime_solve(v->rt, v->direct, v->radiosity, err);
+            if (r != RADM_OK)
+                return r;
         }
         memset(v->rgba, 0, sizeof(float) * 4 * (size_t)v->bw * v->bh);
         for (uint32_t p = 0; p < v->n; p++) {
@@ -580,6 +583,14 @@ static int view_run_gl(view_state *v, const view_options *o, GLFWwindow *win)
         }
         radm_gl_output_size(v->rgl, &v->bw, &v->bh);
         b_tex = radm_gl_output_texture(v->rgl);
+        if (!radm_gl_rule_matches(v->rgl)) {
+            const radm_bc1_decoder dr = radm_gl_driver_rule(v->rgl);
+            fprintf(stderr,
+                    "radm view: note: this GL driver decodes BC1 by the %s rule, the file was encoded for %s: the "
+                    "GL frame differs from the CPU one by that; rebake with --decoder %s to match\n",
+                    dr ? radm_bc1_decoder_name((int)dr) : "an unknown",
+                    radm_bc1_decoder_name((int)v->asset.meta.bc1_decoder), dr ? radm_bc1_decoder_name((int)dr) : "RULE");
+        }
     } else {
         v->bw = v->n < 1024 ? v->n : 1024;
         v->bh = (v->n + v->bw - 1) / v->bw;
@@ -1041,7 +1052,7 @@ static int view_load(view_state *v, const view_options *o)
         }
         return radm_cli_report(v->cmd, &err);
     }
-    if (radm_runtime_create(&v->asset, 0, &v->rt, &err) != RADM_OK)
+    if (radm_runtime_create(&v->asset, NULL, &v->rt, &err) != RADM_OK)
         return radm_cli_report(v->cmd, &err);
     v->n = v->asset.meta.patch_count;
     v->direct = malloc(sizeof(float) * 3 * (size_t)v->n);

@@ -1,15 +1,24 @@
-/* radm: the one command line. Dispatches to the subcommands in cmd_*.c. */
+/* radm: the one command line. Dispatches to the subcommands in cmd_*.c.
+ *
+ * Built three ways (tools/radm/CMakeLists.txt):
+ *   radm       (RADM_LEAN): `validate` and `info` of .radm files, on the
+ *              container library alone, so a pipeline's per-asset check loads
+ *              a handful of shared libraries; every other command, and those
+ *              two for a .gltf/.glb, run radm-full in its place (execv);
+ *   radm-full  every command (Embree, OpenImageIO, tinygltf, GL, ...);
+ *   radm-mpi   radm-full inside MPI, for `radm bake --distributed`. */
 #include <stdio.h>
 #include <string.h>
 
 #include "cli.h"
+#ifdef RADM_LEAN
+#include "commands_lean.inc"
+#else
 #include "commands.inc"
+#endif
+#include "radm/version.h"
 #ifdef RADM_WITH_MPI
 #include <mpi.h>
-#endif
-
-#ifndef RADM_VERSION_STRING
-#define RADM_VERSION_STRING "unknown"
 #endif
 
 static void print_help(FILE *out)
@@ -20,7 +29,7 @@ static void print_help(FILE *out)
             "usage: radm COMMAND [options]   (radm COMMAND --help for each)\n"
             "\n"
             "commands:\n",
-            RADM_VERSION_STRING);
+            radm_version());
     for (int i = 0; radm_commands[i]; i++)
         fprintf(out, "  %-10s %s\n", radm_commands[i]->name, radm_commands[i]->summary);
     fprintf(out,
@@ -52,8 +61,34 @@ int main(int argc, char **argv)
 #endif
 }
 
+#ifdef RADM_LEAN
+/* The lean radm runs a command itself only when it is one of its own and no
+ * argument is a glTF file (their halves need tinygltf). */
+static int runs_here(int argc, char **argv, const radm_command **cmd)
+{
+    *cmd = NULL;
+    for (int i = 0; radm_commands[i]; i++)
+        if (strcmp(radm_commands[i]->name, argv[1]) == 0) *cmd = radm_commands[i];
+    if (!*cmd) return 0;
+    for (int i = 2; i < argc; i++)
+        if (radm_cli_has_ext(argv[i], ".gltf") || radm_cli_has_ext(argv[i], ".glb")) return 0;
+    return 1;
+}
+#endif
+
 static int dispatch(int argc, char **argv)
 {
+#ifdef RADM_LEAN
+    if (argc >= 2 && strcmp(argv[1], "--version") == 0) {
+        printf("radm %s\n", radm_version());
+        return RADM_EXIT_OK;
+    }
+    const radm_command *own = NULL;
+    if (argc >= 2 && runs_here(argc, argv, &own)) return own->run(argc - 1, argv + 1);
+    return radm_cli_exec_helper(argc >= 2 ? argv[1] : "radm", "radm-full", argc - 1, argv + 1,
+                                "it holds every command but validate and info of .radm files: rebuild, or "
+                                "reinstall, radm (cmake --build, cmake --install)");
+#endif
     if (argc < 2) {
         print_help(stderr);
         return RADM_EXIT_USAGE;
@@ -64,7 +99,7 @@ static int dispatch(int argc, char **argv)
         return RADM_EXIT_OK;
     }
     if (strcmp(name, "--version") == 0) {
-        printf("radm %s\n", RADM_VERSION_STRING);
+        printf("radm %s\n", radm_version());
         return RADM_EXIT_OK;
     }
     for (int i = 0; radm_commands[i]; i++) {

@@ -3,5 +3,5 @@
 # not installed.
 add_executable(radm_scenegen scenegen.c)
 set_target_properties(radm_scenegen PROPERTIES OUTPUT_NAME radm-scenegen)
-target_link_libraries(radm_scenegen PRIVATE radm m)
+target_link_libraries(radm_scenegen PRIVATE radm_container m)
 radm_defaults(radm_scenegen)

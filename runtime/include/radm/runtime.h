@@ -4,9 +4,9 @@
  *     radm_file_bytes bytes; radm_asset asset; radm_runtime *rt;
  *     radm_file_map("scene.radm", &bytes, &err);
  *     radm_parse(bytes.data, bytes.size, &asset, &err);
- *     radm_runtime_create(&asset, 0, &rt, &err);      // 0 = one thread per core
+ *     radm_runtime_create(&asset, NULL, &rt, &err);   // NULL: defaults (a pool, one thread per core)
  *     radm_direct_light(rt, lights, light_count, 0, direct, &err);  // or the engine's own
- *     radm_runtime_solve(rt, direct, radiosity);      // every frame
+ *     radm_runtime_solve(rt, direct, radiosity, &err); // every frame
  *
  * What a frame computes (formats/radm/SPEC.md 9 and 13), per
  * colour channel, in patch order: with x = the direct light D permuted into
@@ -21,11 +21,22 @@
  * gives (the palette tables are built from radm_bc1_palette and
  * radm_logcode_table at create); each block of 4 x 4 entries is decoded once
  * per frame into a palette of 4 floats per channel and applied to 4 columns
- * of x. Sums run in float32 in a fixed order (dense then sparse), so a
- * frame's result does not depend on the thread count.
+ * of x. Sums run in float32 in a fixed order (dense then sparse, each row on
+ * its own), so a frame's result depends neither on the thread count nor on
+ * how an engine's jobs split the rows (radm_runtime_solve_rows).
+ *
+ * Threads: a runtime is used from one thread at a time, except for
+ * radm_runtime_solve_rows, which any number of threads may call at once on
+ * disjoint row ranges between radm_runtime_begin and radm_runtime_end.
+ *
+ * Misuse: a NULL runtime, asset or output pointer is a programming error,
+ * caught by assert() in builds without NDEBUG (undefined behaviour with it),
+ * as are calls out of order (solve_rows outside begin/end). Bad data (a
+ * non-finite direct light) is an error result, never undefined behaviour.
  *
  * The asset (and the bytes it views) must outlive the runtime: the dense
- * blocks are read from the asset's memory every frame, never copied. */
+ * blocks are read from the asset's memory every frame, never copied. The
+ * library reads no environment variables. */
 #ifndef RADM_RUNTIME_H
 #define RADM_RUNTIME_H
 
@@ -41,16 +52,47 @@ extern "C" {
 
 typedef struct radm_runtime radm_runtime;
 
+/* The most threads a runtime's pool runs. */
+#define RADM_RUNTIME_MAX_THREADS 64u
+
+/* The frame kernel. */
+typedef enum radm_runtime_kernel {
+    RADM_RUNTIME_KERNEL_AUTO = 0,    /* AVX2 + FMA where the processor has them, else portable */
+    RADM_RUNTIME_KERNEL_PORTABLE = 1 /* plain C (another fixed summation order: results differ
+                                        from AUTO's by float rounding only) */
+} radm_runtime_kernel;
+
+/* Memory callbacks for everything the library allocates (cgltf style):
+ * alloc(user, size) returns size bytes aligned for any type, or NULL;
+ * release(user, ptr) frees what alloc returned (ptr is never NULL). Both NULL:
+ * malloc and free. The threads of the pool are started with pthread_create,
+ * whose own stacks the C library allocates. */
+typedef struct radm_allocator {
+    void *(*alloc)(void *user, size_t size);
+    void (*release)(void *user, void *ptr);
+    void *user;
+} radm_allocator;
+
+/* Options of radm_runtime_create; all-zero (or a NULL pointer) gives the
+ * defaults. */
+typedef struct radm_runtime_options {
+    /* Threads solving a frame in radm_runtime_solve, the caller included:
+     * 0 = one per online processor (at most RADM_RUNTIME_MAX_THREADS, and at
+     * most one per block row); 1 = no pool (the caller alone, or the engine's
+     * job system through radm_runtime_solve_rows); above
+     * RADM_RUNTIME_MAX_THREADS: refused (RADM_ERROR_INVALID_ARGUMENT). */
+    uint32_t threads;
+    radm_runtime_kernel kernel;
+    radm_allocator allocator;
+} radm_runtime_options;
+
 /* Creates a CPU runtime for a parsed asset (radm_parse succeeded on it).
- * threads: worker threads including the caller, 0 = the number of online
- * processors (at most 64). Allocates every buffer a frame needs here, starts
- * the persistent thread pool, and checks what radm_parse cannot know to be
+ * Allocates every buffer a frame needs here, starts the persistent thread
+ * pool (options->threads > 1), and checks what radm_parse cannot know to be
  * usable here (the dense codec and decoder rule are ones this build decodes).
- * On x86 processors with AVX2 and FMA the frame kernel uses them (the sums
- * then run in a different but equally fixed order); the environment variable
- * RADM_RUNTIME_SIMD=0, read here, forces the portable kernel.
- * Returns RADM_ERROR_UNSUPPORTED / RADM_ERROR_OUT_OF_MEMORY with err filled. */
-radm_result radm_runtime_create(const radm_asset *asset, uint32_t threads, radm_runtime **out,
+ * Returns RADM_ERROR_INVALID_ARGUMENT (bad options), RADM_ERROR_UNSUPPORTED or
+ * RADM_ERROR_OUT_OF_MEMORY with err filled, and *out NULL. */
+radm_result radm_runtime_create(const radm_asset *asset, const radm_runtime_options *options, radm_runtime **out,
                                 radm_error *err);
 
 /* Stops the threads and frees everything; NULL is allowed. */
@@ -58,25 +100,67 @@ void radm_runtime_destroy(radm_runtime *rt);
 
 /* One frame: direct[N * 3] in patch order (R, G, B per patch, the D of the
  * file's feed: see radm_direct_light) to radiosity[N * 3] in patch order.
- * direct and radiosity must not overlap. No allocation; blocks until done. */
-void radm_runtime_solve(radm_runtime *rt, const float *direct, float *radiosity);
+ * direct and radiosity must not overlap. No allocation; blocks until done.
+ * A direct light that is not finite is refused (RADM_ERROR_INVALID_ARGUMENT,
+ * naming the first such patch and channel) before anything is computed;
+ * radiosity is then left as it was. */
+radm_result radm_runtime_solve(radm_runtime *rt, const float *direct, float *radiosity, radm_error *err);
 
 /* Only the transfer part: out[N * 3] = T x in patch order (zero for patches
  * outside the matrix): the indirect light, for engines that add D and E
- * themselves. */
-void radm_runtime_transfer(radm_runtime *rt, const float *direct, float *out);
+ * themselves. Errors as radm_runtime_solve. */
+radm_result radm_runtime_transfer(radm_runtime *rt, const float *direct, float *out, radm_error *err);
 
 /* The indirect irradiance per patch, out[N * 3]: what T x is the albedo
  * times, to multiply by a surface's own (textured) albedo. Read straight from
  * the matrix for an irradiance-form file (META transfer 1); an exitance-form
- * file's T x is divided by the patch albedo (0 where that is below 1e-4). */
-void radm_runtime_irradiance(radm_runtime *rt, const float *direct, float *out);
+ * file's T x is divided by the patch albedo (0 where that is below 1e-4).
+ * Errors as radm_runtime_solve. */
+radm_result radm_runtime_irradiance(radm_runtime *rt, const float *direct, float *out, radm_error *err);
+
+/* ---- a frame from the engine's job system --------------------------------------
+ *
+ *     radm_runtime_begin(rt, RADM_OUTPUT_RADIOSITY, direct, radiosity, &err);
+ *     uint32_t rows = radm_runtime_row_count(rt);
+ *     // jobs, on any threads: radm_runtime_solve_rows(rt, first, count) over
+ *     // disjoint ranges covering [0, rows)
+ *     radm_runtime_end(rt);
+ *
+ * gives exactly radm_runtime_solve's result, whatever the ranges. A row
+ * range costs about the same per row (every row crosses all column tiles). */
+
+typedef enum radm_runtime_output {
+    RADM_OUTPUT_RADIOSITY = 0,  /* radm_runtime_solve's B */
+    RADM_OUTPUT_TRANSFER = 1,   /* radm_runtime_transfer's T x */
+    RADM_OUTPUT_IRRADIANCE = 2  /* radm_runtime_irradiance's */
+} radm_runtime_output;
+
+/* Checks direct (as radm_runtime_solve) and gathers it into storage order;
+ * out[N * 3] receives the frame. direct and out must stay valid until
+ * radm_runtime_end. Returns RADM_ERROR_INVALID_ARGUMENT for a bad output kind
+ * or a non-finite direct light (then no frame is open). */
+radm_result radm_runtime_begin(radm_runtime *rt, radm_runtime_output what, const float *direct, float *out,
+                               radm_error *err);
+
+/* The rows of work of a frame (block rows of the matrix: 4 matrix rows each). */
+uint32_t radm_runtime_row_count(const radm_runtime *rt);
+
+/* Rows [first, first + count) of the open frame (clamped to the row count).
+ * Thread-safe against other calls on disjoint ranges; no allocation. */
+void radm_runtime_solve_rows(radm_runtime *rt, uint32_t first, uint32_t count);
+
+/* Closes the frame: the patches outside the matrix, once every row ran. */
+void radm_runtime_end(radm_runtime *rt);
 
 /* The asset the runtime reads. */
 const radm_asset *radm_runtime_asset(const radm_runtime *rt);
 
-/* Worker threads in use (including the caller). */
+/* Threads of radm_runtime_solve (including the caller; 1: no pool). */
 uint32_t radm_runtime_threads(const radm_runtime *rt);
+
+/* The kernel in use (AUTO resolved: RADM_RUNTIME_KERNEL_PORTABLE, or
+ * RADM_RUNTIME_KERNEL_AUTO for the AVX2 one). */
+radm_runtime_kernel radm_runtime_kernel_used(const radm_runtime *rt);
 
 /* Memory a frame touches: the runtime's own heap (tables, vectors, pool)
  * plus the asset bytes it reads each frame (present BC1 tiles, sparse
@@ -113,6 +197,18 @@ typedef struct radm_light {
 #define RADM_DIRECT_NO_SHADOWS 1u  /* skip the visibility march */
 #define RADM_DIRECT_NO_EMISSIVE 2u /* leave out the light of emissive patches */
 
+/* What the direct light needs of an asset (its voxel occupancy and storage
+ * order), built from the parsed asset alone: a GL-only engine needs no CPU
+ * runtime (no pool) for it. The asset must outlive it. allocator may be NULL
+ * (malloc). Returns RADM_ERROR_OUT_OF_MEMORY with err filled. */
+typedef struct radm_direct radm_direct;
+radm_result radm_direct_create(const radm_asset *asset, const radm_allocator *allocator, radm_direct **out,
+                               radm_error *err);
+void radm_direct_destroy(radm_direct *d); /* NULL is allowed */
+
+/* The runtime's own (created with it). */
+const radm_direct *radm_runtime_direct(const radm_runtime *rt);
+
 /* Computes the D that radm_runtime_solve expects for the file's feed, per
  * patch (direct[N * 3], patch order):
  *   RADM_FEED_DIRECT:   D = albedo * (sum of the lights' irradiance
@@ -128,13 +224,18 @@ typedef struct radm_light {
  * Returns RADM_ERROR_INVALID_ARGUMENT for a light with a bad type or non-finite
  * or negative values, and RADM_ERROR_UNSUPPORTED for a feed-direct file with
  * emissive patches but no emitter columns (unless RADM_DIRECT_NO_EMISSIVE). */
+radm_result radm_direct_compute(const radm_direct *d, const radm_light *lights, uint32_t light_count,
+                                uint32_t flags, float *direct, radm_error *err);
+
+/* radm_direct_compute with the runtime's own radm_direct. */
 radm_result radm_direct_light(const radm_runtime *rt, const radm_light *lights,
                               uint32_t light_count, uint32_t flags, float *direct,
                               radm_error *err);
 
 /* 1 when the segment from point a to point b (metres) crosses no opaque
- * voxel other than the voxels containing a and b (the march radm_direct_light
- * uses; exposed for tests and renderers). */
+ * voxel other than the voxels containing a and b (the march the direct
+ * light uses; exposed for tests and renderers). */
+int radm_direct_visible(const radm_direct *d, const float a[3], const float b[3]);
 int radm_runtime_visible(const radm_runtime *rt, const float a[3], const float b[3]);
 
 #ifdef __cplusplus

@@ -27,6 +27,10 @@
  * to patch order. It computes what radm_runtime_solve computes (radm/runtime.h)
  * to float rounding, given a GPU whose BC1 decoder follows the file's rule.
  *
+ * Misuse: a NULL handle or pointer is a programming error, caught by
+ * assert() in builds without NDEBUG. The library reads no environment
+ * variables.
+ *
  * GL state: a call saves and restores the framebuffer binding, viewport,
  * program, vertex array, active texture unit and the blend, depth, scissor,
  * stencil and cull enables. It changes the texture bindings of units 0 to 15
@@ -38,6 +42,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "radm/bc1.h"
 #include "radm/container.h"
 #include "radm/result.h"
 
@@ -85,7 +90,12 @@ void radm_gl_destroy(radm_gl *gl);
 radm_result radm_gl_solve(radm_gl *gl, uint32_t direct_buffer, uint32_t *out_texture,
                           radm_error *err);
 
-/* Uploads direct[N * 3] (patch order) into the runtime's own direct buffer. */
+/* Uploads direct[N * 3] (patch order) into the runtime's own direct buffer,
+ * after checking it: a value that is not finite is refused
+ * (RADM_ERROR_INVALID_ARGUMENT, naming the first such patch and channel) and
+ * nothing is uploaded. A buffer the engine fills itself and passes to
+ * radm_gl_solve is not read back to check (that would stall the GPU): its
+ * non-finite values spread through the frame. */
 radm_result radm_gl_set_direct(radm_gl *gl, const float *direct, radm_error *err);
 
 /* The runtime's own direct buffer (GL buffer name). */
@@ -110,6 +120,31 @@ size_t radm_gl_dense_bytes(const radm_gl *gl);
 
 /* The GL texture of tile (tile_x, tile_y), 0 for an absent tile (tests). */
 uint32_t radm_gl_tile_texture(const radm_gl *gl, uint32_t tile_x, uint32_t tile_y);
+
+/* ---- the driver's BC1 decoding rule --------------------------------------------
+ *
+ * BC1 leaves the interpolated palette entries' rounding to the hardware, and
+ * the file's dense codes were encoded for one rule (META bc1_decoder). At
+ * create the runtime decodes a probe texture of 64 blocks (3072 channel
+ * values: both modes, the extremes, equal endpoints) on the context and
+ * compares it with each rule radm/bc1.h knows. When the driver's rule is not
+ * the file's, the GL frame still runs but differs from the CPU runtime by
+ * the rules' difference (docs/BENCHMARKS.md measures it for every pair, about
+ * 1% of the indirect light); rebake with `radm bake --decoder RULE` to
+ * remove it. */
+
+/* The rule the driver follows (RADM_BC1_DECODER_D3D10 .. MESA; the file's
+ * when several fit), or RADM_BC1_DECODER_INVALID when it follows none of them
+ * or the probe could not run. */
+radm_bc1_decoder radm_gl_driver_rule(const radm_gl *gl);
+
+/* 1 when the driver decodes BC1 by the file's rule, else 0. */
+int radm_gl_rule_matches(const radm_gl *gl);
+
+/* The probe's detail: mismatches[r] = the channel values the driver decodes
+ * otherwise than rule r (index 1..4; 0 unused); returns the values compared
+ * (0 when the probe did not run). */
+uint32_t radm_gl_rule_probe(const radm_gl *gl, uint32_t mismatches[RADM_BC1_DECODER_MAX_ENUM]);
 
 /* GL_RENDERER and GL_VERSION of the context it was created on. */
 const char *radm_gl_renderer(const radm_gl *gl);

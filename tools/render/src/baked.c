@@ -561,7 +561,8 @@ radm_result radm_render_baked(const char *gltf_path, const radm_scene *scene,
         }
     }
     double solve_ms = 0.0;
-    r = te_indirect(&asset, lights, scene->light_count, punctual, &o, ind, &solve_ms, err);
+    uint32_t driver_rule = 0;
+    r = te_indirect(&asset, lights, scene->light_count, punctual, &o, ind, &solve_ms, &driver_rule, err);
     free(punctual);
     free(lights);
     if (r != RADM_OK) {
@@ -578,6 +579,8 @@ radm_result radm_render_baked(const char *gltf_path, const radm_scene *scene,
     if (stats) {
         memset(stats, 0, sizeof *stats);
         stats->patches = n;
+        stats->file_rule = asset.meta.bc1_decoder;
+        stats->driver_rule = driver_rule;
         stats->feed = asset.meta.feed;
         stats->solve_ms = solve_ms;
         double mean[3] = {0, 0, 0};

@@ -18,13 +18,15 @@ static double now_ms(void)
 
 radm_result te_indirect(const radm_asset *asset, const te_light *lights, uint32_t light_count,
                         const float *punctual, const radm_render_options *opts, float *indirect,
-                        double *solve_ms, radm_error *err)
+                        double *solve_ms, uint32_t *driver_rule, radm_error *err)
 {
+    *driver_rule = 0;
     const uint32_t n = asset->meta.patch_count;
     radm_light *rl = calloc(light_count ? light_count : 1, sizeof *rl);
     float *direct = malloc(sizeof(float) * 3 * (size_t)n);
     float *b = malloc(sizeof(float) * 3 * (size_t)n);
     radm_runtime *rt = NULL;
+    radm_direct *own_direct = NULL;
     radm_result r = RADM_OK;
     if (!rl || !direct || !b) {
         r = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "render", UINT64_MAX,
@@ -43,13 +45,23 @@ radm_result te_indirect(const radm_asset *asset, const te_light *lights, uint32_
         rl[i].inner_cone = l->inner_cone;
         rl[i].outer_cone = l->outer_cone;
     }
-    /* The CPU runtime computes D for both backends (the helper lives there). */
-    r = radm_runtime_create(asset, opts->threads, &rt, err);
-    /* Given the direct irradiance, radm_direct_light adds only what the
-     * feed asks besides it: the emission for a feed-emission file. */
+    /* D from the asset alone (radm_direct: no pool) for the GL backend, the
+     * CPU runtime's own for the CPU one. */
+    const radm_direct *dl = NULL;
+    if (opts->backend == RADM_RENDER_GL) {
+        r = radm_direct_create(asset, NULL, &own_direct, err);
+        dl = own_direct;
+    } else {
+        radm_runtime_options ro = {0};
+        ro.threads = opts->threads <= RADM_RUNTIME_MAX_THREADS ? opts->threads : RADM_RUNTIME_MAX_THREADS;
+        r = radm_runtime_create(asset, &ro, &rt, err);
+        if (r == RADM_OK) dl = radm_runtime_direct(rt);
+    }
+    /* Given the direct irradiance, the helper adds only what the feed asks
+     * besides it: the emission for a feed-emission file. */
     if (r == RADM_OK)
-        r = radm_direct_light(rt, rl, punctual ? 0 : light_count, punctual ? RADM_DIRECT_NO_EMISSIVE : 0, direct,
-                              err);
+        r = radm_direct_compute(dl, rl, punctual ? 0 : light_count, punctual ? RADM_DIRECT_NO_EMISSIVE : 0, direct,
+                                err);
     if (r != RADM_OK)
         goto done;
     for (uint32_t p = 0; punctual && p < n; p++)
@@ -64,6 +76,8 @@ radm_result te_indirect(const radm_asset *asset, const te_light *lights, uint32_
         radm_gl *gl = NULL;
         r = radm_gl_create(asset, opts->gl_get_proc, opts->gl_user, &gl, err);
         if (r == RADM_OK)
+            *driver_rule = (uint32_t)radm_gl_driver_rule(gl);
+        if (r == RADM_OK)
             r = radm_gl_set_direct(gl, direct, err);
         if (r == RADM_OK) {
             double t0 = now_ms();
@@ -77,8 +91,10 @@ radm_result te_indirect(const radm_asset *asset, const te_light *lights, uint32_
             goto done;
     } else {
         double t0 = now_ms();
-        radm_runtime_solve(rt, direct, b);
+        r = radm_runtime_solve(rt, direct, b, err);
         *solve_ms = now_ms() - t0;
+        if (r != RADM_OK)
+            goto done;
     }
     /* What is left after taking out what the display computes per pixel. */
     const int feed_direct = asset->meta.feed == RADM_FEED_DIRECT;
@@ -90,6 +106,7 @@ radm_result te_indirect(const radm_asset *asset, const te_light *lights, uint32_
         }
 done:
     radm_runtime_destroy(rt);
+    radm_direct_destroy(own_direct);
     free(rl);
     free(direct);
     free(b);
@@ -100,9 +117,11 @@ done:
 
 radm_result te_indirect(const radm_asset *asset, const te_light *lights, uint32_t light_count,
                         const float *punctual, const radm_render_options *opts, float *indirect,
-                        double *solve_ms, radm_error *err)
+                        double *solve_ms, uint32_t *driver_rule, radm_error *err)
 {
+    *driver_rule = 0;
     (void)punctual;
+    (void)driver_rule;
     (void)asset;
     (void)lights;
     (void)light_count;

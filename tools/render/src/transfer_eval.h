@@ -25,9 +25,10 @@ typedef struct te_light {
  * against the real geometry (punctual lights, and the emitters for a
  * feed-direct file); NULL: radm_direct_light's, with shadows through the
  * voxel model (occluders up to a voxel too big) and the emitter columns.
- * solve_ms: the solve's time. */
+ * solve_ms: the solve's time; driver_rule: for the GL backend the BC1 rule
+ * the driver follows (radm_gl_driver_rule), else 0. */
 radm_result te_indirect(const radm_asset *asset, const te_light *lights, uint32_t light_count,
                         const float *punctual, const radm_render_options *opts, float *indirect,
-                        double *solve_ms, radm_error *err);
+                        double *solve_ms, uint32_t *driver_rule, radm_error *err);
 
 #endif

@@ -447,7 +447,9 @@ static void run_bc1(run_ctx *c, const radm_pipeline_result *pr, const radm_asset
     memset(&err, 0, sizeof err);
     radm_runtime *rt = NULL;
     double *t = malloc(sizeof(double) * frame_slots(c));
-    if (!t || radm_runtime_create(asset, (uint32_t)c->o.threads, &rt, &err) != RADM_OK) {
+    radm_runtime_options ro = {0};
+    ro.threads = c->o.threads > 0 && c->o.threads <= (int)RADM_RUNTIME_MAX_THREADS ? (uint32_t)c->o.threads : 0u;
+    if (!t || radm_runtime_create(asset, &ro, &rt, &err) != RADM_OK) {
         free(t);
         return;
     }
@@ -457,10 +459,14 @@ static void run_bc1(run_ctx *c, const radm_pipeline_result *pr, const radm_asset
         free(t);
         return;
     }
-    radm_runtime_solve(rt, pr->direct, c->B);
+    if (radm_runtime_solve(rt, pr->direct, c->B, &err) != RADM_OK) {
+        radm_runtime_destroy(rt);
+        free(t);
+        return;
+    }
     for (int f = 0; timing(c, f); f++) {
         double t0 = radm_report_now();
-        radm_runtime_solve(rt, pr->direct, c->B);
+        radm_runtime_solve(rt, pr->direct, c->B, &err);
         t[f] = radm_report_now() - t0;
     }
     radm_runtime_destroy(rt);

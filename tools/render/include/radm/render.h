@@ -95,6 +95,9 @@ typedef struct radm_render_stats {
     uint32_t patches;
     uint32_t feed;            /* radm_feed of the file */
     double solve_ms;          /* the runtime's frame (solve) time */
+    uint32_t file_rule;       /* radm_bc1_decoder the file was encoded for */
+    uint32_t driver_rule;     /* GL backend: the one the driver follows (radm_gl_driver_rule;
+                                 0: none of the four); CPU backend: 0 */
     double seconds;
     double mean[3];
     char radm_path[1024];
