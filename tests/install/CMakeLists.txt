@@ -56,3 +56,25 @@ add_test(NAME install_subdirectory_c_only
            -DMODE=subdirectory
            -P ${CMAKE_CURRENT_SOURCE_DIR}/install_check.cmake)
 set_tests_properties(install_subdirectory_c_only PROPERTIES LABELS install TIMEOUT 300)
+
+# The engine example (examples/engine/, docs/ENGINE.md) built against an
+# installed prefix by pkg-config alone and run headless under llvmpipe: 300
+# frames of a moving light through the GL runtime, checked against the CPU
+# runtime, on a file for llvmpipe's BC1 rule and one for another rule.
+if(RADM_FIXTURE_DIR AND TARGET radm_runtime_gl)
+  add_test(NAME install_engine_example
+           COMMAND ${CMAKE_COMMAND}
+             -DBUILD_DIR=${PROJECT_BINARY_DIR}
+             -DPREFIX=${CMAKE_CURRENT_BINARY_DIR}/prefix-engine
+             -DWORK=${CMAKE_CURRENT_BINARY_DIR}/engine
+             -DCONSUMER=${CMAKE_CURRENT_SOURCE_DIR}/consumer
+             -DSOURCE=${PROJECT_SOURCE_DIR}
+             -DCC=${CMAKE_C_COMPILER}
+             -DGENERATOR=${CMAKE_GENERATOR}
+             "-DEXTRA_FLAGS=${extra}"
+             "-DFILES=${RADM_FIXTURE_DIR}/cornell.radm|${RADM_FIXTURE_DIR}/cornell-small.radm"
+             -DMODE=engine-example
+             -P ${CMAKE_CURRENT_SOURCE_DIR}/install_check.cmake)
+  set_tests_properties(install_engine_example PROPERTIES LABELS "install;gl" TIMEOUT 300
+    FIXTURES_REQUIRED "cornell_baked;cornell_small" ENVIRONMENT "LIBGL_ALWAYS_SOFTWARE=1;EGL_PLATFORM=surfaceless")
+endif()

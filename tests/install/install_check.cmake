@@ -35,6 +35,27 @@ endfunction()
 file(REMOVE_RECURSE "${PREFIX}" "${WORK}")
 find_program(PKG_CONFIG pkg-config REQUIRED)
 
+if(MODE STREQUAL "engine-example")
+  # examples/engine/ against the installed prefix, with exactly the line
+  # docs/ENGINE.md gives, then run headless on each -DFILES= .radm
+  run("cmake --install" ${CMAKE_COMMAND} --install "${BUILD_DIR}" --prefix "${PREFIX}")
+  file(GLOB pcdir "${PREFIX}/lib*/pkgconfig")
+  set(ENV{PKG_CONFIG_PATH} "${pcdir}")
+  run("pkg-config (engine)" ${PKG_CONFIG} --cflags --libs radm-runtime-gl radm-runtime egl)
+  separate_arguments(pcflags UNIX_COMMAND "${run_out}")
+  file(GLOB sources "${SOURCE}/examples/engine/*.c")
+  file(MAKE_DIRECTORY "${WORK}")
+  run("engine example build" ${CC} ${extra} ${sources} ${pcflags} -o "${WORK}/engine")
+  file(GLOB libdir "${PREFIX}/lib*")
+  set(ENV{LD_LIBRARY_PATH} "${libdir}")
+  string(REPLACE "|" ";" FILES "${FILES}") # the files, |-separated (a ; would split the argument)
+  foreach(f ${FILES})
+    run("engine example on ${f}" "${WORK}/engine" "${f}" 300)
+    message(STATUS "${run_out}")
+  endforeach()
+  return()
+endif()
+
 if(MODE STREQUAL "subdirectory")
   run("consumer configure (add_subdirectory, C only)" ${CMAKE_COMMAND} -S "${CONSUMER}" -B "${WORK}/sub"
       -G "${GENERATOR}" -DCMAKE_C_COMPILER=${CC} -DCMAKE_CXX_COMPILER=/nonexistent/c++

@@ -182,8 +182,8 @@ int radm_cli_exec_helper(const char *cmd, const char *name, int argc, char **arg
         return RADM_EXIT_REJECTED;
     }
     for (int i = 0; i < argc; i++) args[i + 1] = argv[i];
-    /* beside this executable (the build tree, or bin/ for radm-mpi from
-     * libexec), then the installed layout bin/radm -> libexec/radm/NAME */
+    /* beside this executable (the build tree; radm-full and radm-mpi side by
+     * side in libexec/radm/), then the installed bin/radm -> libexec/radm/NAME */
     static const char *const places[] = {"", "../libexec/radm/"};
     char path[2][4096 + 64];
     int err[2] = {0, 0};

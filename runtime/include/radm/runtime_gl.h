@@ -35,7 +35,8 @@
  * program, vertex array, active texture unit and the blend, depth, scissor,
  * stencil and cull enables. It changes the texture bindings of units 0 to 15
  * (GL_TEXTURE_2D and GL_TEXTURE_BUFFER), the GL_TEXTURE_BUFFER and
- * GL_PIXEL_UNPACK_BUFFER buffer bindings (left 0) and the blend function. */
+ * GL_PIXEL_UNPACK_BUFFER buffer bindings (left 0), the blend function and the
+ * colour mask (all channels on). */
 #ifndef RADM_RUNTIME_GL_H
 #define RADM_RUNTIME_GL_H
 
