@@ -11,6 +11,9 @@
 
 #include "radm/bc1.h"
 #include "radm/logcode.h"
+#include "radm/runtime.h" /* RADM_VOLUME_MAX_VOXELS */
+
+#include "indirect_glsl.h" /* radm_indirect_glsl_source, from radm_indirect.glsl */
 
 #ifndef GL_COMPRESSED_RGB_S3TC_DXT1_EXT
 #define GL_COMPRESSED_RGB_S3TC_DXT1_EXT 0x83F0
@@ -77,7 +80,12 @@
     X(PFNGLCLEARCOLORPROC, ClearColor)                                         \
     X(PFNGLCLEARPROC, Clear)                                                   \
     X(PFNGLREADPIXELSPROC, ReadPixels)                                         \
-    X(PFNGLPIXELSTOREIPROC, PixelStorei)
+    X(PFNGLPIXELSTOREIPROC, PixelStorei)                                       \
+    X(PFNGLDRAWBUFFERSPROC, DrawBuffers)                                       \
+    X(PFNGLFRAMEBUFFERTEXTURELAYERPROC, FramebufferTextureLayer)               \
+    X(PFNGLTEXIMAGE3DPROC, TexImage3D)                                         \
+    X(PFNGLUNIFORM3FPROC, Uniform3f)                                           \
+    X(PFNGLUNIFORM3IPROC, Uniform3i)
 
 typedef struct gl_api {
 #define RADM_GL_FIELD(type, name) type name;
@@ -98,7 +106,15 @@ struct radm_gl {
     GLuint *tile_textures;   /* tiles_y * tiles_x, 0 when absent */
     tile_tex *row_tiles;     /* the present tiles, row by row */
     uint32_t *row_first;     /* tiles_y + 1: index into row_tiles */
-    GLuint tex_lut, tex_x, tex_acc, tex_out;
+    GLuint tex_lut, tex_x, tex_acc, tex_out, tex_irr;
+    /* The irradiance volume (radm_indirect.glsl): 6 RGBA16F 3-D textures,
+     * one per face direction, rgb * coverage and coverage; the faces' patch
+     * lists as buffer textures; filled after every solve by prog_volume. */
+    int volume_ok;
+    uint32_t vol_dims[3];
+    float vol_origin[3], vol_extent[3];
+    GLuint tex_vol[6], fbo_vol, prog_volume;
+    GLuint buf_faces, tbo_faces, buf_list, tbo_list, buf_weight, tbo_weight;
     GLuint fbo_x, fbo_acc, fbo_out, vao;
     GLuint buf_direct, buf_perm, buf_inverse, buf_emission, buf_albedo, buf_row_start, buf_col, buf_val;
     GLuint tbo_direct, tbo_perm, tbo_inverse, tbo_emission, tbo_albedo, tbo_row_start, tbo_col, tbo_val;
@@ -227,9 +243,11 @@ static const char fs_final[] =
     "uniform int u_channels;\n"
     "uniform int u_parts;\n"
     "layout(location = 0) out vec4 o;\n"
+    "layout(location = 1) out vec4 o_irr;\n"
     "void main() {\n"
     "    ivec2 f = ivec2(gl_FragCoord.xy);\n"
     "    int p = f.y * u_w + f.x;\n"
+    "    o_irr = vec4(0.0);\n"
     "    if (p >= u_n) { o = vec4(0.0); return; }\n"
     "    vec3 b = vec3(texelFetch(u_direct, 3 * p).r, texelFetch(u_direct, 3 * p + 1).r,\n"
     "                  texelFetch(u_direct, 3 * p + 2).r);\n"
@@ -249,9 +267,46 @@ static const char fs_final[] =
     "                acc += v * texelFetch(u_x, ivec2(col % u_ts, col / u_ts), 0).rgb;\n"
     "            }\n"
     "        }\n"
-    "        b += u_irradiance != 0 ? texelFetch(u_albedo, p).rgb * acc : acc;\n"
+    "        vec3 al = texelFetch(u_albedo, p).rgb;\n"
+    "        b += u_irradiance != 0 ? al * acc : acc;\n"
+    "        vec3 q = acc / max(al, vec3(1e-4));\n"
+    "        o_irr = vec4(u_irradiance != 0 ? acc : q * vec3(greaterThan(al, vec3(1e-4))), 1.0);\n"
     "    }\n"
     "    o = vec4(b, 1.0);\n"
+    "}\n";
+
+/* The irradiance volume, one z slice per draw: each fragment a voxel, its
+ * six faces the area-weighted mean irradiance of their patches (the lists
+ * built at create), coverage 1 where a face has any. */
+static const char fs_volume[] =
+    "#version 330 core\n"
+    "uniform isamplerBuffer u_faces;\n"
+    "uniform isamplerBuffer u_list;\n"
+    "uniform samplerBuffer u_weight;\n"
+    "uniform sampler2D u_irr;\n"
+    "uniform int u_w;\n"
+    "uniform int u_z;\n"
+    "uniform ivec3 u_dims;\n"
+    "layout(location = 0) out vec4 o0;\n"
+    "layout(location = 1) out vec4 o1;\n"
+    "layout(location = 2) out vec4 o2;\n"
+    "layout(location = 3) out vec4 o3;\n"
+    "layout(location = 4) out vec4 o4;\n"
+    "layout(location = 5) out vec4 o5;\n"
+    "vec4 face(int lin, int axis) {\n"
+    "    ivec2 r = texelFetch(u_faces, lin * 6 + axis).rg;\n"
+    "    vec3 s = vec3(0.0);\n"
+    "    for (int i = 0; i < r.y; i++) {\n"
+    "        int p = texelFetch(u_list, r.x + i).r;\n"
+    "        s += texelFetch(u_weight, r.x + i).r * texelFetch(u_irr, ivec2(p % u_w, p / u_w), 0).rgb;\n"
+    "    }\n"
+    "    return r.y > 0 ? vec4(s, 1.0) : vec4(0.0);\n"
+    "}\n"
+    "void main() {\n"
+    "    ivec2 f = ivec2(gl_FragCoord.xy);\n"
+    "    int lin = f.x + u_dims.x * (f.y + u_dims.y * u_z);\n"
+    "    o0 = face(lin, 0); o1 = face(lin, 1); o2 = face(lin, 2);\n"
+    "    o3 = face(lin, 3); o4 = face(lin, 4); o5 = face(lin, 5);\n"
     "}\n";
 
 static radm_result compile(radm_gl *gl, GLenum type, const char *const *parts, GLsizei count,
@@ -518,6 +573,96 @@ static void probe_rule(radm_gl *gl)
     free(texels);
 }
 
+/* The irradiance volume's objects: the faces' patch lists (each face's
+ * first entry and count, the patches, their area over the face's), the six
+ * 3-D textures and the framebuffer their slices are drawn into. A grid the
+ * GL cannot hold leaves the volume out (volume_ok 0), not the runtime. */
+static radm_result upload_volume(radm_gl *gl, const radm_asset *a, radm_error *err)
+{
+    const radm_meta *m = &a->meta;
+    GLint max3d = 0, max_tbo = 0, max_draw = 0;
+    gl->f.GetIntegerv(GL_MAX_3D_TEXTURE_SIZE, &max3d);
+    gl->f.GetIntegerv(GL_MAX_TEXTURE_BUFFER_SIZE, &max_tbo);
+    gl->f.GetIntegerv(GL_MAX_DRAW_BUFFERS, &max_draw);
+    const uint64_t voxels = (uint64_t)m->grid_dims[0] * m->grid_dims[1] * m->grid_dims[2];
+    for (int k = 0; k < 3; k++)
+        if (m->grid_dims[k] == 0 || m->grid_dims[k] > (uint32_t)max3d) return RADM_OK;
+    if (voxels * 6 > (uint64_t)max_tbo || voxels > RADM_VOLUME_MAX_VOXELS || max_draw < 6) return RADM_OK;
+    const size_t faces = (size_t)voxels * 6;
+    int32_t *range = calloc(faces, 2 * sizeof(int32_t));
+    int32_t *list = malloc(((size_t)gl->n + 1) * sizeof(int32_t));
+    float *area = calloc(faces, sizeof(float)), *weight = malloc(((size_t)gl->n + 1) * sizeof(float));
+    if (!range || !list || !area || !weight) {
+        free(range);
+        free(list);
+        free(area);
+        free(weight);
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "irradiance volume", UINT64_MAX, "out of memory");
+    }
+    /* patches are sorted by (voxel, axis, part): a face's parts are adjacent */
+    for (uint32_t p = 0; p < gl->n; p++) {
+        const radm_patch *pa = &a->patches[p];
+        const size_t f = (size_t)(pa->voxel[0] + (uint64_t)m->grid_dims[0] *
+                                                    (pa->voxel[1] + (uint64_t)m->grid_dims[1] * pa->voxel[2])) * 6 + pa->axis;
+        if (range[f * 2 + 1] == 0) range[f * 2] = (int32_t)p;
+        range[f * 2 + 1]++;
+        area[f] += pa->area;
+        list[p] = (int32_t)p;
+    }
+    for (uint32_t p = 0; p < gl->n; p++) {
+        const radm_patch *pa = &a->patches[p];
+        const size_t f = (size_t)(pa->voxel[0] + (uint64_t)m->grid_dims[0] *
+                                                    (pa->voxel[1] + (uint64_t)m->grid_dims[1] * pa->voxel[2])) * 6 + pa->axis;
+        weight[p] = pa->area / area[f];
+    }
+    make_tbo(gl, range, faces * 8, GL_RG32I, &gl->buf_faces, &gl->tbo_faces);
+    make_tbo(gl, list, (size_t)gl->n * 4, GL_R32I, &gl->buf_list, &gl->tbo_list);
+    make_tbo(gl, weight, (size_t)gl->n * 4, GL_R32F, &gl->buf_weight, &gl->tbo_weight);
+    free(range);
+    free(list);
+    free(area);
+    free(weight);
+    gl->f.GenTextures(6, gl->tex_vol);
+    for (int i = 0; i < 6; i++) {
+        gl->f.BindTexture(GL_TEXTURE_3D, gl->tex_vol[i]);
+        gl->f.TexParameteri(GL_TEXTURE_3D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+        gl->f.TexParameteri(GL_TEXTURE_3D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+        gl->f.TexParameteri(GL_TEXTURE_3D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+        gl->f.TexParameteri(GL_TEXTURE_3D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+        gl->f.TexParameteri(GL_TEXTURE_3D, GL_TEXTURE_WRAP_R, GL_CLAMP_TO_EDGE);
+        gl->f.TexParameteri(GL_TEXTURE_3D, GL_TEXTURE_MAX_LEVEL, 0);
+        gl->f.TexImage3D(GL_TEXTURE_3D, 0, GL_RGBA16F, (GLsizei)m->grid_dims[0], (GLsizei)m->grid_dims[1],
+                         (GLsizei)m->grid_dims[2], 0, GL_RGBA, GL_FLOAT, NULL);
+        gl->other_bytes += (size_t)voxels * 8;
+    }
+    gl->f.BindTexture(GL_TEXTURE_3D, 0);
+    gl->f.GenFramebuffers(1, &gl->fbo_vol);
+    gl->f.BindFramebuffer(GL_FRAMEBUFFER, gl->fbo_vol);
+    for (int i = 0; i < 6; i++)
+        gl->f.FramebufferTextureLayer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0 + (GLenum)i, gl->tex_vol[i], 0, 0);
+    if (gl->f.CheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) return RADM_OK;
+    const char *parts[1] = {fs_volume};
+    radm_result r = build_program(gl, parts, 1, "volume", &gl->prog_volume, err);
+    if (r != RADM_OK) return r;
+    gl->f.UseProgram(gl->prog_volume);
+    set_int(gl, gl->prog_volume, "u_faces", 0);
+    set_int(gl, gl->prog_volume, "u_list", 1);
+    set_int(gl, gl->prog_volume, "u_weight", 2);
+    set_int(gl, gl->prog_volume, "u_irr", 3);
+    set_int(gl, gl->prog_volume, "u_w", (GLint)gl->out_w);
+    GLint loc = gl->f.GetUniformLocation(gl->prog_volume, "u_dims");
+    if (loc >= 0)
+        gl->f.Uniform3i(loc, (GLint)m->grid_dims[0], (GLint)m->grid_dims[1], (GLint)m->grid_dims[2]);
+    gl->f.UseProgram(0);
+    for (int k = 0; k < 3; k++) {
+        gl->vol_dims[k] = m->grid_dims[k];
+        gl->vol_origin[k] = m->grid_origin[k];
+        gl->vol_extent[k] = (float)((double)m->grid_dims[k] * m->voxel_size);
+    }
+    gl->volume_ok = 1;
+    return check_gl_error(gl, "irradiance volume", err);
+}
+
 static radm_result upload(radm_gl *gl, const radm_asset *a, radm_error *err)
 {
     const radm_meta *meta = &a->meta;
@@ -581,8 +726,10 @@ static radm_result upload(radm_gl *gl, const radm_asset *a, radm_error *err)
     gl->tex_out = make_float_texture(gl, gl->out_w, gl->out_h, NULL);
     gl->fbo_x = make_fbo(gl, gl->tex_x);
     gl->fbo_acc = make_fbo(gl, gl->tex_acc);
+    gl->tex_irr = make_float_texture(gl, gl->out_w, gl->out_h, NULL);
     gl->fbo_out = make_fbo(gl, gl->tex_out);
     gl->f.BindFramebuffer(GL_FRAMEBUFFER, gl->fbo_out);
+    gl->f.FramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT1, GL_TEXTURE_2D, gl->tex_irr, 0);
     if (gl->f.CheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
         return gl_fail(err, "framebuffer", "%s", "a GL_RGBA32F texture is not a complete render target");
     gl->f.GenVertexArrays(1, &gl->vao);
@@ -694,7 +841,8 @@ static radm_result upload(radm_gl *gl, const radm_asset *a, radm_error *err)
     set_int(gl, gl->prog_final, "u_channels", (GLint)gl->channels);
     set_int(gl, gl->prog_final, "u_parts", (GLint)gl->parts);
     gl->f.UseProgram(0);
-    return check_gl_error(gl, "shader setup", err);
+    if ((r = check_gl_error(gl, "shader setup", err)) != RADM_OK) return r;
+    return upload_volume(gl, a, err);
 }
 
 radm_result radm_gl_create(const radm_asset *asset, radm_gl_get_proc get_proc, void *user,
@@ -835,12 +983,13 @@ void radm_gl_destroy(radm_gl *gl)
     if (gl->f.DeleteTextures) {
         for (size_t i = 0; gl->tile_textures && i < (size_t)gl->tiles_x * gl->tiles_y; i++)
             if (gl->tile_textures[i]) gl->f.DeleteTextures(1, &gl->tile_textures[i]);
-        GLuint tex[] = {gl->tex_lut, gl->tex_x, gl->tex_acc, gl->tex_out, gl->tbo_direct, gl->tbo_perm,
+        GLuint tex[] = {gl->tex_lut, gl->tex_x, gl->tex_acc, gl->tex_out, gl->tex_irr, gl->tbo_direct, gl->tbo_perm,
                         gl->tbo_inverse, gl->tbo_emission, gl->tbo_albedo, gl->tbo_row_start, gl->tbo_col,
-                        gl->tbo_val};
+                        gl->tbo_val, gl->tbo_faces, gl->tbo_list, gl->tbo_weight, gl->tex_vol[0], gl->tex_vol[1],
+                        gl->tex_vol[2], gl->tex_vol[3], gl->tex_vol[4], gl->tex_vol[5]};
         GLuint buf[] = {gl->buf_direct, gl->buf_perm, gl->buf_inverse, gl->buf_emission, gl->buf_albedo,
-                        gl->buf_row_start, gl->buf_col, gl->buf_val};
-        GLuint fbo[] = {gl->fbo_x, gl->fbo_acc, gl->fbo_out};
+                        gl->buf_row_start, gl->buf_col, gl->buf_val, gl->buf_faces, gl->buf_list, gl->buf_weight};
+        GLuint fbo[] = {gl->fbo_x, gl->fbo_acc, gl->fbo_out, gl->fbo_vol};
         for (size_t i = 0; i < sizeof tex / sizeof tex[0]; i++)
             if (tex[i]) gl->f.DeleteTextures(1, &tex[i]);
         for (size_t i = 0; i < sizeof buf / sizeof buf[0]; i++)
@@ -851,6 +1000,7 @@ void radm_gl_destroy(radm_gl *gl)
         if (gl->prog_gather) gl->f.DeleteProgram(gl->prog_gather);
         if (gl->prog_dense) gl->f.DeleteProgram(gl->prog_dense);
         if (gl->prog_final) gl->f.DeleteProgram(gl->prog_final);
+        if (gl->prog_volume) gl->f.DeleteProgram(gl->prog_volume);
     }
     free(gl->tile_textures);
     free(gl->row_tiles);
@@ -942,8 +1092,13 @@ radm_result radm_gl_solve(radm_gl *gl, uint32_t direct_buffer, uint32_t *out_tex
     }
     gl->f.Disable(GL_BLEND);
 
-    /* (3) Sparse rows, the feed, back to patch order. */
+    /* (3) Sparse rows, the feed, back to patch order; the irradiance per
+     * patch beside it (the volume's input). */
     gl->f.BindFramebuffer(GL_FRAMEBUFFER, gl->fbo_out);
+    {
+        const GLenum two[2] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1};
+        gl->f.DrawBuffers(2, two);
+    }
     gl->f.Viewport(0, 0, (GLsizei)gl->out_w, (GLsizei)gl->out_h);
     gl->f.UseProgram(gl->prog_final);
     bind_unit(gl, 0, GL_TEXTURE_2D, 0);
@@ -965,6 +1120,31 @@ radm_result radm_gl_solve(radm_gl *gl, uint32_t direct_buffer, uint32_t *out_tex
     for (GLuint u = 0; u < 9; u++) {
         bind_unit(gl, u, GL_TEXTURE_BUFFER, 0);
         bind_unit(gl, u, GL_TEXTURE_2D, 0);
+    }
+    /* (4) The irradiance volume, a z slice per draw into the six textures. */
+    if (gl->volume_ok) {
+        static const GLenum six[6] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1, GL_COLOR_ATTACHMENT2,
+                                      GL_COLOR_ATTACHMENT3, GL_COLOR_ATTACHMENT4, GL_COLOR_ATTACHMENT5};
+        gl->f.BindFramebuffer(GL_FRAMEBUFFER, gl->fbo_vol);
+        gl->f.Viewport(0, 0, (GLsizei)gl->vol_dims[0], (GLsizei)gl->vol_dims[1]);
+        gl->f.UseProgram(gl->prog_volume);
+        bind_unit(gl, 0, GL_TEXTURE_BUFFER, gl->tbo_faces);
+        bind_unit(gl, 1, GL_TEXTURE_BUFFER, gl->tbo_list);
+        bind_unit(gl, 2, GL_TEXTURE_BUFFER, gl->tbo_weight);
+        bind_unit(gl, 3, GL_TEXTURE_2D, gl->tex_irr);
+        const GLint loc_z = gl->f.GetUniformLocation(gl->prog_volume, "u_z");
+        for (uint32_t z = 0; z < gl->vol_dims[2]; z++) {
+            for (int i = 0; i < 6; i++)
+                gl->f.FramebufferTextureLayer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0 + (GLenum)i, gl->tex_vol[i], 0,
+                                              (GLint)z);
+            gl->f.DrawBuffers(6, six);
+            gl->f.Uniform1i(loc_z, (GLint)z);
+            gl->f.DrawArrays(GL_TRIANGLES, 0, 3);
+        }
+        for (GLuint u = 0; u < 4; u++) {
+            bind_unit(gl, u, GL_TEXTURE_BUFFER, 0);
+            bind_unit(gl, u, GL_TEXTURE_2D, 0);
+        }
     }
     restore_state(gl, &st);
     if (out_texture) *out_texture = gl->tex_out;
@@ -1053,4 +1233,46 @@ uint32_t radm_gl_rule_probe(const radm_gl *gl, uint32_t mismatches[RADM_BC1_DECO
     assert(gl && mismatches);
     for (int r = 0; r < RADM_BC1_DECODER_MAX_ENUM; r++) mismatches[r] = gl->probe_mismatch[r];
     return gl->probe_values;
+}
+
+uint32_t radm_gl_volume_texture(const radm_gl *gl, uint32_t axis)
+{
+    assert(gl && axis < 6);
+    return gl->volume_ok ? gl->tex_vol[axis] : 0;
+}
+
+radm_result radm_gl_volume_bind(radm_gl *gl, uint32_t program, uint32_t first_unit, radm_error *err)
+{
+    assert(gl);
+    static const char *const names[6] = {"radm_volume_px", "radm_volume_nx", "radm_volume_py",
+                                         "radm_volume_ny", "radm_volume_pz", "radm_volume_nz"};
+    if (!gl->volume_ok)
+        return radm_error_set(err, RADM_ERROR_UNSUPPORTED, "", "radm_gl_volume_bind", UINT64_MAX,
+                              "no irradiance volume: the %u x %u x %u grid exceeds this GL's 3-D texture or "
+                              "texture buffer limits", gl->vol_dims[0], gl->vol_dims[1], gl->vol_dims[2]);
+    GLint units = 0, current = 0, active = 0;
+    gl->f.GetIntegerv(GL_MAX_COMBINED_TEXTURE_IMAGE_UNITS, &units);
+    if ((int64_t)first_unit + 6 > units)
+        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "radm_gl_volume_bind", UINT64_MAX,
+                              "units %u..%u: this GL has %d", first_unit, first_unit + 5, units);
+    gl->f.GetIntegerv(GL_CURRENT_PROGRAM, &current);
+    gl->f.GetIntegerv(GL_ACTIVE_TEXTURE, &active);
+    gl->f.UseProgram(program);
+    for (uint32_t i = 0; i < 6; i++) {
+        gl->f.ActiveTexture(GL_TEXTURE0 + first_unit + i);
+        gl->f.BindTexture(GL_TEXTURE_3D, gl->tex_vol[i]);
+        set_int(gl, program, names[i], (GLint)(first_unit + i));
+    }
+    GLint lo = gl->f.GetUniformLocation(program, "radm_volume_origin");
+    GLint le = gl->f.GetUniformLocation(program, "radm_volume_extent");
+    if (lo >= 0) gl->f.Uniform3f(lo, gl->vol_origin[0], gl->vol_origin[1], gl->vol_origin[2]);
+    if (le >= 0) gl->f.Uniform3f(le, gl->vol_extent[0], gl->vol_extent[1], gl->vol_extent[2]);
+    gl->f.UseProgram((GLuint)current);
+    gl->f.ActiveTexture((GLenum)active);
+    return check_gl_error(gl, "radm_gl_volume_bind", err);
+}
+
+const char *radm_gl_indirect_glsl(void)
+{
+    return radm_indirect_glsl_source;
 }

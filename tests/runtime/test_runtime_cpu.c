@@ -781,7 +781,69 @@ static void test_direct_from_asset(void)
     free(rm.bytes);
 }
 
+/* The irradiance volume against values worked out by hand on the room (a
+ * 10 x 10 floor of +y faces at y = 0, voxel 0.1 m, origin 0, and a 2 x 2
+ * slab of -y faces at voxel height 3): constants stay constant up to the
+ * edges (coverage), a linear ramp is reproduced exactly between centres, the
+ * normal picks the faces, and a direction with no faces nearby drops out. */
+static void test_volume_sampling(void)
+{
+    room rm;
+    if (!build_room(&rm, RADM_FEED_DIRECT, 0)) return;
+    radm_volume *v = NULL;
+    radm_error err;
+    memset(&err, 0, sizeof err);
+    CHECK_EQ_INT(radm_volume_create(&rm.asset, NULL, &v, &err), RADM_OK);
+    if (!v) return;
+    const uint32_t n = rm.asset.meta.patch_count;
+    float irr[104 * 3];
+    /* 1: every patch 1 (the slab 5) */
+    for (uint32_t p = 0; p < n; p++)
+        for (int c = 0; c < 3; c++) irr[p * 3 + c] = rm.asset.patches[p].axis == RADM_AXIS_POS_Y ? 1.0f : 5.0f;
+    CHECK_EQ_INT(radm_volume_update(v, irr, &err), RADM_OK);
+    const float up[3] = {0, 1, 0}, down[3] = {0, -1, 0}, slanted[3] = {0.6f, 0.8f, 0};
+    float out[3];
+    const float corner[3] = {0.01f, 0.05f, 0.01f}, mid[3] = {0.47f, 0.05f, 0.52f};
+    radm_volume_sample(v, corner, up, out);
+    CHECK_NEAR(out[0], 1.0, 1e-6); /* the corner: 1 of 8 centres has a face, not 1/8 */
+    radm_volume_sample(v, mid, up, out);
+    CHECK_NEAR(out[1], 1.0, 1e-6);
+    radm_volume_sample(v, mid, slanted, out); /* no +x faces anywhere: +y alone */
+    CHECK_NEAR(out[2], 1.0, 1e-6);
+    radm_volume_sample(v, mid, down, out); /* the floor has no -y faces; the slab is 3 voxels up */
+    CHECK_NEAR(out[0], 0.0, 1e-9);
+    const float under_slab[3] = {0.5f, 0.33f, 0.5f};
+    radm_volume_sample(v, under_slab, down, out);
+    CHECK_NEAR(out[0], 5.0, 1e-6);
+    /* 2: a ramp along x on the floor, irr = i: trilinear between the centres
+     * (i + 0.5) h reproduces it; z and the height do not matter */
+    for (uint32_t p = 0; p < n; p++)
+        for (int c = 0; c < 3; c++) irr[p * 3 + c] = (float)rm.asset.patches[p].voxel[0];
+    CHECK_EQ_INT(radm_volume_update(v, irr, &err), RADM_OK);
+    for (float x = 0.05f; x <= 0.95f; x += 0.0625f) {
+        const float q[3] = {x, 0.07f, 0.33f};
+        radm_volume_sample(v, q, up, out);
+        CHECK_NEAR(out[0], x / 0.1 - 0.5, 1e-4);
+    }
+    /* a patch's own point in a flat neighbourhood gives its value */
+    const int64_t fp = radm_find_patch(&rm.asset, 6, 0, 2, RADM_AXIS_POS_Y);
+    CHECK(fp >= 0);
+    if (fp >= 0) {
+        float c[3];
+        radm_patch_center(&rm.asset.meta, &rm.asset.patches[fp], c);
+        radm_volume_sample(v, c, up, out);
+        CHECK_NEAR(out[0], 6.0, 1e-4);
+    }
+    /* non-finite irradiance is refused */
+    irr[7] = NAN;
+    memset(&err, 0, sizeof err);
+    CHECK_EQ_INT(radm_volume_update(v, irr, &err), RADM_ERROR_INVALID_ARGUMENT);
+    radm_volume_destroy(v);
+    free(rm.bytes);
+}
+
 RADM_TESTS(test_entries_exact_every_rule, test_frame_vs_float64, test_frame_on_files, test_threads_deterministic,
            test_simd_matches_portable, test_degenerate_sizes,
            test_direct_light_shadows, test_direct_light_emitters, test_direct_light_at_point,
-           test_solve_rows_any_split, test_misuse_refused, test_allocator_callbacks, test_direct_from_asset)
+           test_solve_rows_any_split, test_misuse_refused, test_allocator_callbacks, test_direct_from_asset,
+           test_volume_sampling)

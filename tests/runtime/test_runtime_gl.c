@@ -518,6 +518,151 @@ static void test_gl_rule_probe(void)
     }
 }
 
+/* radm_indirect() in a shader (the installed include, as an engine uses it)
+ * against radm_volume_sample on the CPU runtime's irradiance of the same
+ * frame, at points all over the grid with random normals. */
+static const char probe_vs[] =
+    "#version 330 core\n"
+    "void main() {\n"
+    "    vec2 p = vec2(gl_VertexID == 1 ? 3.0 : -1.0, gl_VertexID == 2 ? 3.0 : -1.0);\n"
+    "    gl_Position = vec4(p, 0.0, 1.0);\n"
+    "}\n";
+static const char probe_fs_main[] =
+    "uniform sampler2D q_pos;\n"
+    "uniform sampler2D q_nrm;\n"
+    "layout(location = 0) out vec4 o;\n"
+    "void main() {\n"
+    "    ivec2 f = ivec2(gl_FragCoord.xy);\n"
+    "    o = vec4(radm_indirect(texelFetch(q_pos, f, 0).xyz, texelFetch(q_nrm, f, 0).xyz), 1.0);\n"
+    "}\n";
+
+static GLuint float_tex(int w, int h, const float *data)
+{
+    GLuint t = 0;
+    glGenTextures(1, &t);
+    glBindTexture(GL_TEXTURE_2D, t);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA32F, w, h, 0, GL_RGBA, GL_FLOAT, data);
+    return t;
+}
+
+static void test_gl_volume_matches_cpu(void)
+{
+    if (!have_context()) return;
+    synth_options so = {.n = 400, .m = 380, .channels = 3, .tile_size = 32, .decoder = RADM_BC1_DECODER_MESA,
+                        .feed = RADM_FEED_DIRECT, .sparse = 1, .seed = 71};
+    loaded l;
+    if (!load_synth(&so, &l)) return;
+    radm_error err;
+    memset(&err, 0, sizeof err);
+    radm_gl *gl = NULL;
+    radm_runtime *rt = NULL;
+    radm_volume *vol = NULL;
+    CHECK_EQ_INT(radm_gl_create(&l.asset, radm_gl_context_get_proc, NULL, &gl, &err), RADM_OK);
+    CHECK_EQ_INT(radm_runtime_create(&l.asset, NULL, &rt, &err), RADM_OK);
+    CHECK_EQ_INT(radm_volume_create(&l.asset, NULL, &vol, &err), RADM_OK);
+    if (!gl || !rt || !vol) goto out;
+    CHECK(radm_gl_volume_texture(gl, 0) != 0);
+    const uint32_t n = l.asset.meta.patch_count;
+    float *direct = malloc(sizeof(float) * 3 * n), *irr = malloc(sizeof(float) * 3 * n);
+    uint64_t rng = 3;
+    for (size_t i = 0; i < (size_t)n * 3; i++) direct[i] = (float)(2.0 * synth_uniform(&rng));
+    CHECK_EQ_INT(radm_runtime_irradiance(rt, direct, irr, &err), RADM_OK);
+    CHECK_EQ_INT(radm_volume_update(vol, irr, &err), RADM_OK);
+    CHECK_EQ_INT(radm_gl_set_direct(gl, direct, &err), RADM_OK);
+    CHECK_EQ_INT(radm_gl_solve(gl, 0, NULL, &err), RADM_OK);
+    enum { W = 32, H = 32 };
+    float *pos = calloc(W * H * 4, sizeof(float)), *nrm = calloc(W * H * 4, sizeof(float)),
+          *got = calloc(W * H * 4, sizeof(float));
+    const radm_meta *m = &l.asset.meta;
+    for (int i = 0; i < W * H; i++) {
+        for (int k = 0; k < 3; k++) {
+            pos[i * 4 + k] = m->grid_origin[k] + (float)((double)m->grid_dims[k] * m->voxel_size * synth_uniform(&rng));
+            nrm[i * 4 + k] = (float)(2.0 * synth_uniform(&rng) - 1.0);
+        }
+        /* a quarter on patch points with their own normals: where surfaces are */
+        if (i % 4 == 0) {
+            const radm_patch *pa = &l.asset.patches[(uint32_t)(synth_uniform(&rng) * n) % n];
+            static const float axis_n[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+            for (int k = 0; k < 3; k++) {
+                pos[i * 4 + k] = pa->point[k];
+                nrm[i * 4 + k] = axis_n[pa->axis % 6][k];
+            }
+        }
+    }
+    /* the shader: the include's text, then a main that evaluates it */
+    const char *fs_parts[3] = {"#version 330 core\n", radm_gl_indirect_glsl(), probe_fs_main};
+    GLuint vs = glCreateShader(GL_VERTEX_SHADER), fs = glCreateShader(GL_FRAGMENT_SHADER);
+    const char *vs_parts[1] = {probe_vs};
+    glShaderSource(vs, 1, vs_parts, NULL);
+    glShaderSource(fs, 3, fs_parts, NULL);
+    glCompileShader(vs);
+    glCompileShader(fs);
+    GLint ok = 0;
+    glGetShaderiv(fs, GL_COMPILE_STATUS, &ok);
+    CHECK_MSG(ok, "radm_indirect.glsl does not compile");
+    GLuint prog = glCreateProgram();
+    glAttachShader(prog, vs);
+    glAttachShader(prog, fs);
+    glLinkProgram(prog);
+    glDeleteShader(vs);
+    glDeleteShader(fs);
+    GLuint tpos = float_tex(W, H, pos), tnrm = float_tex(W, H, nrm), target = float_tex(W, H, NULL), fbo = 0, vao = 0;
+    glGenFramebuffers(1, &fbo);
+    glBindFramebuffer(GL_FRAMEBUFFER, fbo);
+    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, target, 0);
+    glGenVertexArrays(1, &vao);
+    CHECK_EQ_INT(radm_gl_volume_bind(gl, prog, 2, &err), RADM_OK);
+    glUseProgram(prog);
+    glActiveTexture(GL_TEXTURE0);
+    glBindTexture(GL_TEXTURE_2D, tpos);
+    glActiveTexture(GL_TEXTURE1);
+    glBindTexture(GL_TEXTURE_2D, tnrm);
+    glUniform1i(glGetUniformLocation(prog, "q_pos"), 0);
+    glUniform1i(glGetUniformLocation(prog, "q_nrm"), 1);
+    glViewport(0, 0, W, H);
+    glBindVertexArray(vao);
+    glDrawArrays(GL_TRIANGLES, 0, 3);
+    glReadPixels(0, 0, W, H, GL_RGBA, GL_FLOAT, got);
+    CHECK_EQ_INT(glGetError(), GL_NO_ERROR);
+    double mean = 0.0;
+    for (size_t i = 0; i < (size_t)n * 3; i++) mean += fabs(irr[i]);
+    mean /= (double)n * 3;
+    double worst = 0.0;
+    int nonzero = 0;
+    for (int i = 0; i < W * H; i++) {
+        float want[3];
+        radm_volume_sample(vol, &pos[i * 4], &nrm[i * 4], want);
+        for (int k = 0; k < 3; k++) {
+            worst = fmax(worst, fabs((double)got[i * 4 + k] - want[k]) / mean);
+            nonzero += want[k] != 0.0f;
+        }
+    }
+    fprintf(stderr, "volume: GL radm_indirect vs radm_volume_sample at %d points: worst %.3g of the mean irradiance\n",
+            W * H, worst);
+    CHECK(nonzero > W * H / 4);
+    CHECK_LE(worst, 2e-2);
+    glUseProgram(0);
+    glBindFramebuffer(GL_FRAMEBUFFER, 0);
+    glDeleteFramebuffers(1, &fbo);
+    glDeleteVertexArrays(1, &vao);
+    glDeleteTextures(1, &tpos);
+    glDeleteTextures(1, &tnrm);
+    glDeleteTextures(1, &target);
+    glDeleteProgram(prog);
+    free(pos);
+    free(nrm);
+    free(got);
+    free(direct);
+    free(irr);
+out:
+    radm_volume_destroy(vol);
+    radm_runtime_destroy(rt);
+    radm_gl_destroy(gl);
+    free(l.bytes);
+}
+
 static void test_gl_release_context(void)
 {
     CHECK(ctx != NULL);
@@ -526,4 +671,5 @@ static void test_gl_release_context(void)
 }
 
 RADM_TESTS(test_gl_matches_cpu, test_gl_matches_cpu_on_files, test_gl_textures_compressed, test_gl_damaged_refused_before_gl,
-           test_gl_missing_s3tc, test_gl_mesa_rule_matches_llvmpipe, test_gl_rule_probe, test_gl_release_context)
+           test_gl_missing_s3tc, test_gl_mesa_rule_matches_llvmpipe, test_gl_rule_probe, test_gl_volume_matches_cpu,
+           test_gl_release_context)

@@ -238,6 +238,52 @@ radm_result radm_direct_light(const radm_runtime *rt, const radm_light *lights,
 int radm_direct_visible(const radm_direct *d, const float a[3], const float b[3]);
 int radm_runtime_visible(const radm_runtime *rt, const float a[3], const float b[3]);
 
+/* ---- sampling at a point: the irradiance volume -------------------------------
+ *
+ * The patches are voxel faces, so the indirect light can be looked up at any
+ * world position and normal without knowing which patch a surface belongs
+ * to: per voxel and face direction (+x -x +y -y +z -z) the area-weighted mean
+ * indirect irradiance of the patches on that face, with a coverage of 1
+ * where there are any and 0 where not. A sample at (p, n) takes the three
+ * face directions n points along, each filtered trilinearly over the 8 voxel
+ * centres around p with its coverage folded in (sum of weight * coverage *
+ * value over sum of weight * coverage), so empty or solid voxels beside a
+ * surface do not darken it and the other side of a thin wall (whose faces
+ * point the other way) does not leak into it; the three are blended by
+ * n_k^2 among those that have any face nearby. Multiply by the surface's own
+ * albedo for its indirect radiosity. The GL runtime keeps the same volume
+ * as 3-D textures for shaders (radm/runtime_gl.h, radm_indirect.glsl).
+ *
+ *     radm_volume_create(&asset, NULL, &vol, &err);
+ *     radm_runtime_irradiance(rt, direct, irr, &err);  // per patch, each frame
+ *     radm_volume_update(vol, irr, &err);
+ *     radm_volume_sample(vol, position, normal, rgb);   // any number of points
+ *
+ * The volume is dense over the grid (20 bytes per voxel and direction):
+ * grids above RADM_VOLUME_MAX_VOXELS are refused. */
+
+#define RADM_VOLUME_MAX_VOXELS (1ull << 26)
+
+typedef struct radm_volume radm_volume;
+
+radm_result radm_volume_create(const radm_asset *asset, const radm_allocator *allocator, radm_volume **out,
+                               radm_error *err);
+void radm_volume_destroy(radm_volume *volume); /* NULL is allowed */
+
+/* irradiance[N * 3]: per patch, as radm_runtime_irradiance gives it.
+ * Refuses non-finite values (RADM_ERROR_INVALID_ARGUMENT). */
+radm_result radm_volume_update(radm_volume *volume, const float *irradiance, radm_error *err);
+
+/* The filtered indirect irradiance at a world position (metres) for a
+ * surface with the given normal (need not be unit); 0 where no face is near. */
+void radm_volume_sample(const radm_volume *volume, const float position[3], const float normal[3], float out[3]);
+
+/* The grid (X, Y, Z), and the values of one face direction:
+ * [voxel i + X (j + Y k)][4] = rgb, coverage (what the GL textures hold). */
+void radm_volume_dims(const radm_volume *volume, uint32_t dims[3]);
+const float *radm_volume_values(const radm_volume *volume, uint32_t axis);
+size_t radm_volume_memory_bytes(const radm_volume *volume);
+
 #ifdef __cplusplus
 }
 #endif

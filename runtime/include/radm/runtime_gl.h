@@ -15,7 +15,7 @@
  * SDL_GL_GetProcAddress, ...), and GL names are plain uint32_t here so this
  * header needs no GL header. Every call needs the creating context current.
  *
- * A frame is three draws of a full-viewport triangle into float targets:
+ * A frame is draws of a full-viewport triangle into float targets:
  * (1) gather the direct light into storage order (the permutation folded in
  * through a buffer texture), (2) one pass over the matrix: per storage row,
  * P fragments (P = tile_size / 16, 1..16) each looping over 1/P of the
@@ -24,7 +24,9 @@
  * texture), up to 14 tiles per draw, additive blending across the draws of
  * one tile row, (3) per patch: the P partial sums, the sparse row gathered from
  * buffer textures, the feed (B = E + D + T x or D + T x) and the scatter back
- * to patch order. It computes what radm_runtime_solve computes (radm/runtime.h)
+ * to patch order (with the irradiance per patch beside it), (4) the irradiance
+ * volume, one draw per z slice of the voxel grid into six 3-D textures (see
+ * "sampling at a point" below). Passes 1-3 compute what radm_runtime_solve computes (radm/runtime.h)
  * to float rounding, given a GPU whose BC1 decoder follows the file's rule.
  *
  * Misuse: a NULL handle or pointer is a programming error, caught by
@@ -121,6 +123,33 @@ size_t radm_gl_dense_bytes(const radm_gl *gl);
 
 /* The GL texture of tile (tile_x, tile_y), 0 for an absent tile (tests). */
 uint32_t radm_gl_tile_texture(const radm_gl *gl, uint32_t tile_x, uint32_t tile_y);
+
+/* ---- sampling at a point: the irradiance volume ---------------------------------
+ *
+ * Besides the per-patch output texture, every radm_gl_solve also fills the
+ * irradiance volume a shader samples at any world position and normal with
+ * radm_indirect() (radm_indirect.glsl, installed beside this header; its
+ * source is also radm_gl_indirect_glsl()): six GL_RGBA16F 3-D textures, one
+ * per face direction (+x -x +y -y +z -z), a texel per voxel holding the
+ * area-weighted mean indirect irradiance of the patches on that face times
+ * their coverage (1 where there are any, 0 where not) in rgb and the
+ * coverage in a. radm_volume (radm/runtime.h) holds the same on the CPU and
+ * samples it the same way. A grid past the GL's GL_MAX_3D_TEXTURE_SIZE or
+ * texture buffer size has no volume (the texture names are 0). */
+
+/* The volume texture of one face direction (RADM_AXIS_*), 0 when none. */
+uint32_t radm_gl_volume_texture(const radm_gl *gl, uint32_t axis);
+
+/* Binds the six volume textures to texture units first_unit .. first_unit +
+ * 5 (GL_TEXTURE_3D) and sets radm_indirect.glsl's uniforms in program (the
+ * current program and active unit are restored). Call it after each
+ * radm_gl_solve and before drawing with program. RADM_ERROR_UNSUPPORTED
+ * without a volume, RADM_ERROR_INVALID_ARGUMENT for units past the GL's. */
+radm_result radm_gl_volume_bind(radm_gl *gl, uint32_t program, uint32_t first_unit, radm_error *err);
+
+/* The text of radm_indirect.glsl, for engines that build shaders from
+ * strings (static storage). */
+const char *radm_gl_indirect_glsl(void);
 
 /* ---- the driver's BC1 decoding rule --------------------------------------------
  *

@@ -1,0 +1,173 @@
+/* volume.c: the irradiance volume (radm/runtime.h, "sampling at a point"):
+ * per voxel and face direction the indirect irradiance of the patches on
+ * that face, and its sampling at any world position and normal. */
+#include <assert.h>
+#include <math.h>
+#include <stdint.h>
+#include <string.h>
+
+#include "radm/runtime.h"
+#include "runtime_internal.h"
+
+struct radm_volume {
+    const radm_asset *asset;
+    radm_allocator al;
+    uint32_t dims[3];
+    size_t voxels;     /* X * Y * Z */
+    float *value;      /* [axis][voxel][4]: rgb, coverage (0 or 1) */
+    float *face_area;  /* [axis][voxel]: the patches' area on the face (0: none) */
+    size_t heap_bytes;
+};
+
+static size_t face_index(const radm_volume *v, uint32_t axis, uint64_t linear)
+{
+    return (size_t)axis * v->voxels + (size_t)linear;
+}
+
+radm_result radm_volume_create(const radm_asset *asset, const radm_allocator *allocator, radm_volume **out,
+                               radm_error *err)
+{
+    assert(asset && out);
+    *out = NULL;
+    radm_allocator al = {0};
+    if (allocator) al = *allocator;
+    if ((al.alloc == NULL) != (al.release == NULL))
+        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "allocator", UINT64_MAX,
+                              "give both alloc and release, or neither");
+    const radm_meta *m = &asset->meta;
+    const uint64_t voxels = (uint64_t)m->grid_dims[0] * m->grid_dims[1] * m->grid_dims[2];
+    if (voxels == 0 || voxels > RADM_VOLUME_MAX_VOXELS)
+        return radm_error_set(err, RADM_ERROR_TOO_LARGE, "", "irradiance volume", UINT64_MAX,
+                              "a %u x %u x %u voxel grid: the dense volume holds at most %llu voxels",
+                              m->grid_dims[0], m->grid_dims[1], m->grid_dims[2],
+                              (unsigned long long)RADM_VOLUME_MAX_VOXELS);
+    radm_volume *v = radm_rt_alloc_zero_(&al, 1, sizeof *v);
+    if (!v) return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "irradiance volume", UINT64_MAX, "out of memory");
+    v->asset = asset;
+    v->al = al;
+    for (int k = 0; k < 3; k++) v->dims[k] = m->grid_dims[k];
+    v->voxels = (size_t)voxels;
+    v->value = radm_rt_alloc_zero_(&al, v->voxels * RADM_AXIS_COUNT, 4 * sizeof(float));
+    v->face_area = radm_rt_alloc_zero_(&al, v->voxels * RADM_AXIS_COUNT, sizeof(float));
+    if (!v->value || !v->face_area) {
+        radm_volume_destroy(v);
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "irradiance volume", UINT64_MAX,
+                              "out of memory for %llu voxels", (unsigned long long)voxels);
+    }
+    v->heap_bytes = sizeof *v + v->voxels * RADM_AXIS_COUNT * 5 * sizeof(float);
+    for (uint32_t p = 0; p < m->patch_count; p++) {
+        const radm_patch *pa = &asset->patches[p];
+        const uint64_t lin = pa->voxel[0] + (uint64_t)v->dims[0] * (pa->voxel[1] + (uint64_t)v->dims[1] * pa->voxel[2]);
+        v->face_area[face_index(v, pa->axis, lin)] += pa->area;
+    }
+    *out = v;
+    return RADM_OK;
+}
+
+void radm_volume_destroy(radm_volume *v)
+{
+    if (!v) return;
+    const radm_allocator al = v->al;
+    radm_rt_release_(&al, v->value);
+    radm_rt_release_(&al, v->face_area);
+    radm_rt_release_(&al, v);
+}
+
+radm_result radm_volume_update(radm_volume *v, const float *irradiance, radm_error *err)
+{
+    assert(v && irradiance);
+    const radm_asset *a = v->asset;
+    const uint32_t n = a->meta.patch_count;
+    for (size_t i = 0; i < (size_t)n * 3; i++)
+        if (!isfinite(irradiance[i]))
+            return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "irradiance", UINT64_MAX,
+                                  "patch %zu channel %c is not finite", i / 3, "RGB"[i % 3]);
+    memset(v->value, 0, v->voxels * RADM_AXIS_COUNT * 4 * sizeof(float));
+    /* area-weighted mean of the patches (the parts) of each face */
+    for (uint32_t p = 0; p < n; p++) {
+        const radm_patch *pa = &a->patches[p];
+        const uint64_t lin = pa->voxel[0] + (uint64_t)v->dims[0] * (pa->voxel[1] + (uint64_t)v->dims[1] * pa->voxel[2]);
+        const size_t f = face_index(v, pa->axis, lin);
+        const float w = pa->area / v->face_area[f];
+        for (int c = 0; c < 3; c++) v->value[f * 4 + c] += w * irradiance[(size_t)p * 3 + c];
+        v->value[f * 4 + 3] = 1.0f;
+    }
+    return RADM_OK;
+}
+
+/* One face direction at p: the trilinear weights of the 8 voxel centres
+ * around p, each times its coverage, normalised by their sum; centres past
+ * the grid take the edge voxel's (as a GL texture clamped to its edge does:
+ * the GL volume is this one). 0 (and *w 0) when none of the 8 has a patch
+ * on that face. */
+static void sample_axis(const radm_volume *v, uint32_t axis, const double u[3], double out[3], double *w)
+{
+    int64_t i0[3];
+    double f[3];
+    for (int k = 0; k < 3; k++) {
+        const double x = floor(u[k]);
+        i0[k] = (int64_t)x;
+        f[k] = u[k] - x;
+    }
+    double num[3] = {0, 0, 0}, den = 0.0;
+    for (int c = 0; c < 8; c++) {
+        int64_t q[3];
+        double wt = 1.0;
+        for (int k = 0; k < 3; k++) {
+            const int hi = (c >> k) & 1;
+            q[k] = i0[k] + hi;
+            wt *= hi ? f[k] : 1.0 - f[k];
+            /* past the grid: the edge voxel again (GL's CLAMP_TO_EDGE) */
+            q[k] = q[k] < 0 ? 0 : q[k] >= (int64_t)v->dims[k] ? (int64_t)v->dims[k] - 1 : q[k];
+        }
+        if (wt == 0.0) continue;
+        const uint64_t lin = (uint64_t)q[0] + (uint64_t)v->dims[0] * ((uint64_t)q[1] + (uint64_t)v->dims[1] * (uint64_t)q[2]);
+        const float *val = &v->value[face_index(v, axis, lin) * 4];
+        if (val[3] == 0.0f) continue;
+        for (int k = 0; k < 3; k++) num[k] += wt * val[k];
+        den += wt;
+    }
+    *w = den;
+    for (int k = 0; k < 3; k++) out[k] = den > 0.0 ? num[k] / den : 0.0;
+}
+
+void radm_volume_sample(const radm_volume *v, const float position[3], const float normal[3], float out[3])
+{
+    assert(v && position && normal && out);
+    const radm_meta *m = &v->asset->meta;
+    double u[3], nn = 0.0;
+    for (int k = 0; k < 3; k++) {
+        u[k] = ((double)position[k] - m->grid_origin[k]) / m->voxel_size - 0.5; /* voxel-centre coordinates */
+        nn += (double)normal[k] * normal[k];
+    }
+    double acc[3] = {0, 0, 0}, wsum = 0.0;
+    for (int k = 0; nn > 0.0 && k < 3; k++) {
+        const double nk = normal[k] / sqrt(nn), wk = nk * nk;
+        if (wk == 0.0) continue;
+        const uint32_t axis = (uint32_t)(2 * k + (nk < 0.0)); /* +x -x +y -y +z -z */
+        double s[3], cover;
+        sample_axis(v, axis, u, s, &cover);
+        if (cover == 0.0) continue; /* no such face near p: its weight goes to the others */
+        for (int c = 0; c < 3; c++) acc[c] += wk * s[c];
+        wsum += wk;
+    }
+    for (int c = 0; c < 3; c++) out[c] = wsum > 0.0 ? (float)(acc[c] / wsum) : 0.0f;
+}
+
+void radm_volume_dims(const radm_volume *v, uint32_t dims[3])
+{
+    assert(v && dims);
+    for (int k = 0; k < 3; k++) dims[k] = v->dims[k];
+}
+
+const float *radm_volume_values(const radm_volume *v, uint32_t axis)
+{
+    assert(v && axis < RADM_AXIS_COUNT);
+    return v->value + (size_t)axis * v->voxels * 4;
+}
+
+size_t radm_volume_memory_bytes(const radm_volume *v)
+{
+    assert(v);
+    return v->heap_bytes;
+}
