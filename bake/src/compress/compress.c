@@ -932,7 +932,7 @@ static radm_result build_sparse(const enc_ctx *x, radm_compressed *out, radm_err
         if (parts[t].result != RADM_OK) r = FAIL(err, parts[t].result, "no memory for the sparse part");
         else if (r == RADM_OK && k + parts[t].n > x->nnz)
             r = FAIL(err, RADM_ERROR_INVALID_ARGUMENT, "more sparse entries than counted");
-        if (r == RADM_OK) {
+        if (r == RADM_OK && parts[t].n) { /* an empty part has no arrays (memcpy wants them) */
             memcpy(out->col + k, parts[t].col, parts[t].n * sizeof *out->col);
             memcpy(out->value + k * x->channels, parts[t].value, parts[t].n * x->channels * sizeof *out->value);
             k += parts[t].n;
