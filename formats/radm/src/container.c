@@ -1133,7 +1133,7 @@ radm_result radm_parse(const void *data, size_t size, radm_asset *out, radm_erro
 
 size_t radm_validate(const void *data, size_t size, radm_problem_callback callback, void *user)
 {
-    static const uint8_t empty[8];
+    static const uint64_t empty[1]; /* 8-byte aligned: no data is no alignment problem */
     if (!data) {
         data = empty;
         size = 0;
