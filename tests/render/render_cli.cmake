@@ -84,6 +84,19 @@ if(PART STREQUAL "render")
   message(STATUS "indirect light on the back wall, interpolated: ${OUT}")
   run(1 ${IMGDIFF} nearest.exr direct.exr --smooth 35,16,47,35 --max-jump 0.15)
   message(STATUS "the same without interpolation: ${OUT}")
+  # The irradiance volume (what radm_indirect.glsl samples) is trilinear:
+  # continuous, with kinks at the voxel centres, so its largest second
+  # difference on the back wall is about 0.19 (the patch interpolation's
+  # 0.04, the nearest patch's 1.2): held under 0.3. Its image stays near the
+  # patch interpolation's and the stored one.
+  run(0 ${RADM} render cb.gltf -o volume.exr --width 64 --height 64 --indirect volume --quiet)
+  run(0 ${IMGDIFF} volume.exr direct.exr --smooth 35,16,47,35 --max-jump 0.3)
+  message(STATUS "indirect light on the back wall, volume: ${OUT}")
+  run(0 ${IMGDIFF} volume.exr cpu.exr --size 64x64 --rms 0.03 --max 0.3)
+  message(STATUS "volume vs patch interpolation: ${OUT}")
+  run(0 ${IMGDIFF} volume.exr ${BAKE_REFERENCE} --size 64x64 --rms 0.03 --max 0.3)
+  message(STATUS "volume vs stored: ${OUT}")
+  run(2 ${RADM} render cb.gltf -o v.png --indirect voxels)
   run(0 ${RADM} render cb.gltf -o cpu.png --width 64 --height 64 --exposure 3 --quiet)
   run(0 ${IMGDIFF} cpu.png cpu.png --size 64x64)
   # Feed emission: the emitters' light reaches the surfaces through the

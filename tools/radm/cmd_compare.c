@@ -20,7 +20,8 @@
 
 static const char usage[] =
     "radm compare BAKED.gltf|.glb -o DIR [--spp N] [--width W] [--height H] [--camera N]\n"
-    "                    [--block B] [--seed S] [--threads N] [--reference IMAGE.exr] [--json] [--quiet]";
+    "                    [--block B] [--seed S] [--threads N] [--reference IMAGE.exr]\n"
+    "                    [--indirect patches|volume] [--json] [--quiet]";
 
 static void help(void)
 {
@@ -45,6 +46,8 @@ static void help(void)
            "  --seed S        path tracer seed (default 1)\n"
            "  --threads N     worker threads (default: all cores)\n"
            "  --reference F   use this EXR (same size, same camera) instead of path tracing\n"
+           "  --indirect patches|volume  the render's indirect light per point: the patch\n"
+           "                  interpolation (default) or the irradiance volume (radm render)\n"
            "  --json          one JSON object on stdout\n"
            "  --quiet         no progress\n\n"
            "exit status: 0 done, 1 scene rejected, 2 usage error, 3 resources\n",
@@ -122,9 +125,9 @@ static void dilate(uint8_t *mask, uint32_t w, uint32_t h)
 }
 
 static int parse(int argc, char **argv, const char **in, const char **out, const char **refpath, long *v, double *seed,
-                 int *json, int *quiet, int *camera_given)
+                 int *json, int *quiet, int *camera_given, int *volume)
 {
-    const char *cmd = "compare";
+    const char *cmd = "compare", *indirect = NULL;
     for (int i = 1; i < argc; i++) {
         int r;
         if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) {
@@ -135,6 +138,13 @@ static int parse(int argc, char **argv, const char **in, const char **out, const
         if (radm_cli_flag(argv, &i, "--quiet")) { *quiet = 1; continue; }
         if ((r = radm_cli_string(argc, argv, &i, "-o", out)) != 0) { if (r < 0) return RADM_EXIT_USAGE; continue; }
         if ((r = radm_cli_string(argc, argv, &i, "--reference", refpath)) != 0) { if (r < 0) return RADM_EXIT_USAGE; continue; }
+        if ((r = radm_cli_string(argc, argv, &i, "--indirect", &indirect)) != 0) {
+            if (r < 0) return RADM_EXIT_USAGE;
+            if (strcmp(indirect, "volume") != 0 && strcmp(indirect, "patches") != 0)
+                return radm_cli_usage(cmd, usage, "--indirect is 'patches' or 'volume', not '%s'", indirect);
+            *volume = strcmp(indirect, "volume") == 0;
+            continue;
+        }
         static const struct { const char *name; long min, max; } ints[] = {
             {"--spp", 1, 1 << 20}, {"--width", 8, 16384}, {"--height", 8, 16384},
             {"--camera", 0, 1 << 20}, {"--block", 1, 1024}, {"--threads", 0, 64}};
@@ -183,8 +193,8 @@ static int run(int argc, char **argv)
     const char *cmd = "compare", *in = NULL, *out = NULL, *refpath = NULL;
     long v[6] = {256, 256, 256, 0, 8, 0}; /* spp width height camera block threads */
     double seed = 1.0;
-    int json = 0, quiet = 0, camera_given = 0;
-    int pr = parse(argc, argv, &in, &out, &refpath, v, &seed, &json, &quiet, &camera_given);
+    int json = 0, quiet = 0, camera_given = 0, volume = 0;
+    int pr = parse(argc, argv, &in, &out, &refpath, v, &seed, &json, &quiet, &camera_given, &volume);
     if (pr == -1) return RADM_EXIT_OK;
     if (pr) return pr;
     const double t0 = radm_cli_now();
@@ -212,6 +222,7 @@ static int run(int argc, char **argv)
     ro.height = h;
     ro.camera = scene->camera_count ? (int32_t)v[3] : -1;
     ro.threads = (uint32_t)v[5];
+    ro.indirect_volume = volume;
     if (!quiet) fprintf(stderr, "radm compare: rendering %s (%ux%u), with and without its indirect light\n", in, w, h);
     r = radm_render_baked(in, scene, &ro, render, NULL, &err);
     ro.direct_only = 1;

@@ -18,12 +18,13 @@
 
 static const char usage[] =
     "radm render SCENE -o IMAGE [--backend cpu|gl] [--width W] [--height H] [--camera N]\n"
-    "                   [--area-samples K] [--direct-only] [--nearest-patch] [--exposure X]\n"
+    "                   [--area-samples K] [--direct-only] [--nearest-patch] [--indirect patches|volume]\n"
+    "                   [--exposure X]\n"
     "                   [--threads N] [--json] [--quiet]";
 
 static int run(int argc, char **argv)
 {
-    const char *cmd = "render", *in = NULL, *out = NULL, *backend = "cpu";
+    const char *cmd = "render", *in = NULL, *out = NULL, *backend = "cpu", *indirect = "patches";
     long width = 256, height = 256, camera = 0, threads = 0, area = 8;
     double exposure = 1.0;
     int json = 0, quiet = 0, camera_given = 0, direct_only = 0, nearest = 0;
@@ -50,6 +51,9 @@ static int run(int argc, char **argv)
                    "  --area-samples K  K x K fixed points on the emitters (default 8)\n"
                    "  --direct-only     leave out the indirect light (to see what the .radm adds)\n"
                    "  --nearest-patch   no interpolation: each point takes its own patch's light\n"
+                   "  --indirect patches|volume  the indirect light per point by the visibility-tested\n"
+                   "                    patch interpolation (default) or by the irradiance volume\n"
+                   "                    (what radm_indirect.glsl samples on a GPU)\n"
                    "                    (shows the voxel blocks the default hides)\n"
                    "  --exposure X      PNG only: multiply before encoding (default 1)\n"
                    "  --threads N       threads of the CPU runtime and the ray casting\n"
@@ -64,6 +68,7 @@ static int run(int argc, char **argv)
         if (radm_cli_flag(argv, &i, "--quiet")) { quiet = 1; continue; }
         if (radm_cli_flag(argv, &i, "--direct-only")) { direct_only = 1; continue; }
         if (radm_cli_flag(argv, &i, "--nearest-patch")) { nearest = 1; continue; }
+        if ((r = radm_cli_string(argc, argv, &i, "--indirect", &indirect)) != 0) { if (r < 0) return RADM_EXIT_USAGE; continue; }
         if ((r = radm_cli_string(argc, argv, &i, "-o", &out)) != 0) { if (r < 0) return RADM_EXIT_USAGE; continue; }
         if ((r = radm_cli_string(argc, argv, &i, "--backend", &backend)) != 0) { if (r < 0) return RADM_EXIT_USAGE; continue; }
         if ((r = radm_cli_int(argc, argv, &i, "--width", 1, 16384, &width)) != 0) { if (r < 0) return RADM_EXIT_USAGE; continue; }
@@ -112,6 +117,9 @@ static int run(int argc, char **argv)
     ro.area_samples = (uint32_t)area;
     ro.direct_only = direct_only;
     ro.nearest_patch = nearest;
+    if (strcmp(indirect, "volume") == 0) ro.indirect_volume = 1;
+    else if (strcmp(indirect, "patches") != 0)
+        return radm_cli_usage(cmd, usage, "--indirect is 'patches' or 'volume', not '%s'", indirect);
     radm_result r = RADM_OK;
     const char *gl_platform = NULL;
 #ifdef RADM_RENDER_HAVE_GL_CONTEXT

@@ -31,6 +31,7 @@
 
 #include "radm/container.h"
 #include "radm/gltf_write.h"
+#include "radm/runtime.h"
 #include "rt.h"
 #include "transfer_eval.h"
 
@@ -43,6 +44,7 @@ typedef struct bk_job {
     int area_direct;           /* add the emitters per pixel (feed direct) */
     int direct_only;
     int nearest;
+    const radm_volume *vol;    /* non-NULL: the indirect light by the irradiance volume */
     float *rgb;
 } bk_job;
 
@@ -197,6 +199,10 @@ static int indirect_axis(const bk_job *j, const double g[3], const double p[3], 
  * smoothly into the single orientation as the surface straightens. */
 static void indirect_at(const bk_job *j, const float p[3], const float n[3], float out[3])
 {
+    if (j->vol) {
+        radm_volume_sample(j->vol, p, n, out);
+        return;
+    }
     const radm_meta *m = &j->asset->meta;
     float po[3];
     rt_offset(j->rt, p, n, po);
@@ -410,8 +416,21 @@ static radm_result shade_patches(const radm_scene *scene, const radm_asset *asse
         }
 
     rt_scene rt;
-    radm_result r = rt_create(scene, &rt, err);
+    radm_volume *vol = NULL;
+    radm_result r = RADM_OK;
+    if (o.indirect_volume) {
+        r = radm_volume_create(asset, NULL, &vol, err);
+        if (r == RADM_OK)
+            r = radm_volume_update(vol, ind, err);
+        if (r != RADM_OK) {
+            radm_volume_destroy(vol);
+            free(ind);
+            return r;
+        }
+    }
+    r = rt_create(scene, &rt, err);
     if (r != RADM_OK) {
+        radm_volume_destroy(vol);
         free(ind);
         return r;
     }
@@ -426,10 +445,12 @@ static radm_result shade_patches(const radm_scene *scene, const radm_asset *asse
     j.area_direct = asset->meta.feed == RADM_FEED_DIRECT;
     j.direct_only = o.direct_only;
     j.nearest = o.nearest_patch;
+    j.vol = vol;
     j.rgb = rgb;
     rt_camera_setup(scene, o.camera, o.width, o.height, &j.cam);
     rt_parallel_rows(o.height, o.threads, bk_row, &j);
     rt_destroy(&rt);
+    radm_volume_destroy(vol);
     free(ind);
     return RADM_OK;
 }

@@ -89,6 +89,9 @@ typedef struct radm_render_options {
     int direct_only;          /* leave out the patches' indirect light (to see what it adds) */
     int nearest_patch;        /* indirect light of the one patch under each point, no
                                  interpolation (shows the voxel blocks it hides; tests) */
+    int indirect_volume;      /* the indirect light by the irradiance volume (radm_volume_sample,
+                                 what radm_indirect.glsl computes on a GPU) instead of the
+                                 visibility-tested patch interpolation */
 } radm_render_options;
 
 typedef struct radm_render_stats {
