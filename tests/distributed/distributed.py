@@ -154,10 +154,12 @@ def case_failures():
     check("rank 0" in p.stderr and "--max-memory" in p.stderr, "guard message: %s" % p.stderr[-600:])
     check(p.stderr.count("radm bake:") == 1, "the error printed once, by rank 0: %s" % p.stderr[-600:])
     nothing_in("mem")
-    # a rank killed mid-bake: the job fails, nothing is written
+    # a rank killed mid-bake (8 s into a 15 s bake: well past MPI_Init, which
+    # mpirun cannot always tell a death during from a slow start): the job
+    # fails, nothing is written
     opts = ["bake", "--distributed", A.scene, "-o", w("kill", "s.gltf"), "--patches", "6000", "--quiet"]
     cmd = [A.mpirun, "-n", "1", A.radm] + opts + \
-          [":", "-n", "1", "sh", "-c", '(sleep 3; kill -9 $$) & exec "$0" "$@"', A.radm] + opts
+          [":", "-n", "1", "sh", "-c", '(sleep 8; kill -9 $$) & exec "$0" "$@"', A.radm] + opts
     p = run(cmd, want=None)
     print("killed rank: exit %d; mpirun said: %s" % (p.returncode, " ".join(p.stderr.split())[:300]))
     check(p.returncode != 0, "a killed rank gave exit 0")

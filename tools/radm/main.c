@@ -85,6 +85,14 @@ static int dispatch(int argc, char **argv)
     }
     const radm_command *own = NULL;
     if (argc >= 2 && runs_here(argc, argv, &own)) return own->run(argc - 1, argv + 1);
+    /* the distributed bake straight to radm-mpi (radm-full would only pass it
+     * on, after loading its libraries: every rank starts sooner) */
+    if (argc >= 2 && strcmp(argv[1], "bake") == 0)
+        for (int i = 2; i < argc; i++)
+            if (strcmp(argv[i], "--distributed") == 0)
+                return radm_cli_exec_helper("bake", "radm-mpi", argc - 1, argv + 1,
+                                            "this radm was built without MPI: install libopenmpi-dev, openmpi-bin "
+                                            "and libscalapack-openmpi-dev and rebuild (cmake -DRADM_MPI=ON)");
     return radm_cli_exec_helper(argc >= 2 ? argv[1] : "radm", "radm-full", argc - 1, argv + 1,
                                 "it holds every command but validate and info of .radm files: rebuild, or "
                                 "reinstall, radm (cmake --build, cmake --install)");
