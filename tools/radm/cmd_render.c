@@ -85,6 +85,8 @@ static int run(int argc, char **argv)
     }
     if (!in)
         return radm_cli_usage(cmd, usage, "no SCENE given");
+    if (strcmp(indirect, "volume") != 0 && strcmp(indirect, "patches") != 0)
+        return radm_cli_usage(cmd, usage, "--indirect is 'patches' or 'volume', not '%s'", indirect);
     if (!out)
         return radm_cli_usage(cmd, usage, "no output image given (-o IMAGE)");
     if (radm_image_format_of(out) == RADM_IMAGE_UNKNOWN)
@@ -117,9 +119,7 @@ static int run(int argc, char **argv)
     ro.area_samples = (uint32_t)area;
     ro.direct_only = direct_only;
     ro.nearest_patch = nearest;
-    if (strcmp(indirect, "volume") == 0) ro.indirect_volume = 1;
-    else if (strcmp(indirect, "patches") != 0)
-        return radm_cli_usage(cmd, usage, "--indirect is 'patches' or 'volume', not '%s'", indirect);
+    ro.indirect_volume = strcmp(indirect, "volume") == 0;
     radm_result r = RADM_OK;
     const char *gl_platform = NULL;
 #ifdef RADM_RENDER_HAVE_GL_CONTEXT
