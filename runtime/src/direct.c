@@ -28,6 +28,18 @@ void *radm_rt_alloc_zero_(const radm_allocator *al, size_t count, size_t size)
     return p;
 }
 
+radm_result radm_rt_allocator_take_(const radm_allocator *given, radm_allocator *out, radm_error *err)
+{
+    radm_allocator al;
+    memset(&al, 0, sizeof al);
+    if (given) al = *given; /* given may be out itself */
+    *out = al;
+    if ((out->alloc == NULL) != (out->release == NULL))
+        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "allocator", UINT64_MAX,
+                              "give both alloc and release, or neither");
+    return RADM_OK;
+}
+
 void radm_rt_release_(const radm_allocator *al, void *ptr)
 {
     if (!ptr) return;
@@ -49,11 +61,9 @@ radm_result radm_direct_create(const radm_asset *asset, const radm_allocator *al
 {
     assert(asset && out);
     *out = NULL;
-    radm_allocator al = {0};
-    if (allocator) al = *allocator;
-    if ((al.alloc == NULL) != (al.release == NULL))
-        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "allocator", UINT64_MAX,
-                              "give both alloc and release, or neither");
+    radm_allocator al;
+    radm_result ar = radm_rt_allocator_take_(allocator, &al, err);
+    if (ar != RADM_OK) return ar;
     const radm_meta *meta = &asset->meta;
     const uint32_t n = meta->patch_count;
     radm_direct *d = radm_rt_alloc_zero_(&al, 1, sizeof *d);

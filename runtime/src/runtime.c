@@ -325,19 +325,6 @@ static void *worker_main(void *arg)
     return NULL;
 }
 
-/* The first non-finite value of direct[N * 3], as an error naming it. */
-static radm_result check_direct(const radm_runtime *rt, const float *direct, radm_error *err)
-{
-    for (size_t i = 0; i < (size_t)rt->n * 3; i++)
-        if (!isfinite(direct[i])) {
-            static const char channel[3] = {'R', 'G', 'B'};
-            return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "direct light", UINT64_MAX,
-                                  "patch %zu channel %c is %s: every direct light value must be finite", i / 3,
-                                  channel[i % 3], isnan(direct[i]) ? "NaN" : "infinite");
-        }
-    return RADM_OK;
-}
-
 radm_result radm_runtime_begin(radm_runtime *rt, radm_runtime_output what, const float *direct, float *out,
                                radm_error *err)
 {
@@ -346,7 +333,7 @@ radm_result radm_runtime_begin(radm_runtime *rt, radm_runtime_output what, const
     if (what != RADM_OUTPUT_RADIOSITY && what != RADM_OUTPUT_TRANSFER && what != RADM_OUTPUT_IRRADIANCE)
         return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "runtime", UINT64_MAX, "unknown output %d",
                               (int)what);
-    radm_result r = check_direct(rt, direct, err);
+    radm_result r = radm_rt_check_finite_(direct, rt->n, "direct light", err);
     if (r != RADM_OK) return r;
     const radm_asset *a = rt->asset;
     /* Gather x in storage order before any row needs any column. */
@@ -462,9 +449,8 @@ radm_result radm_runtime_create(const radm_asset *asset, const radm_runtime_opti
     if (opt.kernel != RADM_RUNTIME_KERNEL_AUTO && opt.kernel != RADM_RUNTIME_KERNEL_PORTABLE)
         return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "runtime options", UINT64_MAX,
                               "unknown kernel %d", (int)opt.kernel);
-    if ((opt.allocator.alloc == NULL) != (opt.allocator.release == NULL))
-        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "runtime options", UINT64_MAX,
-                              "allocator: give both alloc and release, or neither");
+    radm_result ar = radm_rt_allocator_take_(&opt.allocator, &opt.allocator, err);
+    if (ar != RADM_OK) return ar;
     uint32_t threads = opt.threads;
     const radm_meta *meta = &asset->meta;
     if (meta->dense_codec != RADM_CODEC_BC1)

@@ -13,7 +13,8 @@
 #include "radm/logcode.h"
 #include "radm/runtime.h" /* RADM_VOLUME_MAX_VOXELS */
 
-#include "indirect_glsl.h" /* radm_indirect_glsl_source, from radm_indirect.glsl */
+#include "indirect_glsl.h"
+#include "runtime_internal.h" /* radm_rt_check_finite_ (header only: no CPU runtime linked) */ /* radm_indirect_glsl_source, from radm_indirect.glsl */
 
 #ifndef GL_COMPRESSED_RGB_S3TC_DXT1_EXT
 #define GL_COMPRESSED_RGB_S3TC_DXT1_EXT 0x83F0
@@ -1014,13 +1015,8 @@ void radm_gl_destroy(radm_gl *gl)
 radm_result radm_gl_set_direct(radm_gl *gl, const float *direct, radm_error *err)
 {
     assert(gl && direct);
-    for (size_t i = 0; i < (size_t)gl->n * 3; i++)
-        if (!isfinite(direct[i])) {
-            static const char channel[3] = {'R', 'G', 'B'};
-            return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "direct light", UINT64_MAX,
-                                  "patch %zu channel %c is %s: every direct light value must be finite", i / 3,
-                                  channel[i % 3], isnan(direct[i]) ? "NaN" : "infinite");
-        }
+    radm_result r = radm_rt_check_finite_(direct, gl->n, "direct light", err);
+    if (r != RADM_OK) return r;
     gl->f.BindBuffer(GL_TEXTURE_BUFFER, gl->buf_direct);
     gl->f.BufferSubData(GL_TEXTURE_BUFFER, 0, (GLsizeiptr)((size_t)gl->n * 12), direct);
     gl->f.BindBuffer(GL_TEXTURE_BUFFER, 0);

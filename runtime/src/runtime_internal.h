@@ -2,6 +2,7 @@
 #ifndef RADM_RUNTIME_INTERNAL_H
 #define RADM_RUNTIME_INTERNAL_H
 
+#include <math.h>
 #include <stddef.h>
 #include <stdint.h>
 
@@ -11,6 +12,24 @@
  * clears what it returns and refuses count * size overflows. */
 void *radm_rt_alloc_zero_(const radm_allocator *al, size_t count, size_t size);
 void radm_rt_release_(const radm_allocator *al, void *ptr);
+
+/* *out = the given allocator (or none: malloc); RADM_ERROR_INVALID_ARGUMENT
+ * when only one of its two callbacks is set. */
+radm_result radm_rt_allocator_take_(const radm_allocator *given, radm_allocator *out, radm_error *err);
+
+/* The first non-finite value of values[count * 3] (per patch R, G, B), as
+ * RADM_ERROR_INVALID_ARGUMENT naming the patch and channel; what names the
+ * quantity ("direct light"). The CPU and GL runtimes both refuse with it. */
+static inline radm_result radm_rt_check_finite_(const float *values, uint32_t count, const char *what,
+                                                radm_error *err)
+{
+    for (size_t i = 0; i < (size_t)count * 3; i++)
+        if (!isfinite(values[i]))
+            return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", what, UINT64_MAX,
+                                  "patch %zu channel %c is %s: every %s value must be finite", i / 3, "RGB"[i % 3],
+                                  isnan(values[i]) ? "NaN" : "infinite", what);
+    return RADM_OK;
+}
 
 /* The storage index of every patch (UINT32_MAX outside the matrix), and the
  * heap bytes the radm_direct holds. */

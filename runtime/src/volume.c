@@ -29,11 +29,9 @@ radm_result radm_volume_create(const radm_asset *asset, const radm_allocator *al
 {
     assert(asset && out);
     *out = NULL;
-    radm_allocator al = {0};
-    if (allocator) al = *allocator;
-    if ((al.alloc == NULL) != (al.release == NULL))
-        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "allocator", UINT64_MAX,
-                              "give both alloc and release, or neither");
+    radm_allocator al;
+    radm_result ar = radm_rt_allocator_take_(allocator, &al, err);
+    if (ar != RADM_OK) return ar;
     const radm_meta *m = &asset->meta;
     const uint64_t voxels = (uint64_t)m->grid_dims[0] * m->grid_dims[1] * m->grid_dims[2];
     if (voxels == 0 || voxels > RADM_VOLUME_MAX_VOXELS)
@@ -78,10 +76,8 @@ radm_result radm_volume_update(radm_volume *v, const float *irradiance, radm_err
     assert(v && irradiance);
     const radm_asset *a = v->asset;
     const uint32_t n = a->meta.patch_count;
-    for (size_t i = 0; i < (size_t)n * 3; i++)
-        if (!isfinite(irradiance[i]))
-            return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "irradiance", UINT64_MAX,
-                                  "patch %zu channel %c is not finite", i / 3, "RGB"[i % 3]);
+    radm_result r = radm_rt_check_finite_(irradiance, n, "irradiance", err);
+    if (r != RADM_OK) return r;
     memset(v->value, 0, v->voxels * RADM_AXIS_COUNT * 4 * sizeof(float));
     /* area-weighted mean of the patches (the parts) of each face */
     for (uint32_t p = 0; p < n; p++) {
