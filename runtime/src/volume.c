@@ -78,7 +78,13 @@ radm_result radm_volume_update(radm_volume *v, const float *irradiance, radm_err
     const uint32_t n = a->meta.patch_count;
     radm_result r = radm_rt_check_finite_(irradiance, n, "irradiance", err);
     if (r != RADM_OK) return r;
-    memset(v->value, 0, v->voxels * RADM_AXIS_COUNT * 4 * sizeof(float));
+    /* only faces with patches are ever written (the rest stay zero from
+     * create): clear those, O(N) rather than the whole grid per frame */
+    for (uint32_t p = 0; p < n; p++) {
+        const radm_patch *pa = &a->patches[p];
+        const uint64_t lin = pa->voxel[0] + (uint64_t)v->dims[0] * (pa->voxel[1] + (uint64_t)v->dims[1] * pa->voxel[2]);
+        memset(&v->value[face_index(v, pa->axis, lin) * 4], 0, 4 * sizeof(float));
+    }
     /* area-weighted mean of the patches (the parts) of each face */
     for (uint32_t p = 0; p < n; p++) {
         const radm_patch *pa = &a->patches[p];
