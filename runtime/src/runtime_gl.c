@@ -37,6 +37,7 @@
     X(PFNGLBINDTEXTUREPROC, BindTexture)                                       \
     X(PFNGLTEXPARAMETERIPROC, TexParameteri)                                   \
     X(PFNGLTEXIMAGE2DPROC, TexImage2D)                                         \
+    X(PFNGLTEXSUBIMAGE2DPROC, TexSubImage2D)                                   \
     X(PFNGLCOMPRESSEDTEXIMAGE2DPROC, CompressedTexImage2D)                     \
     X(PFNGLTEXBUFFERPROC, TexBuffer)                                           \
     X(PFNGLACTIVETEXTUREPROC, ActiveTexture)                                   \
@@ -115,6 +116,8 @@ struct radm_gl {
     uint32_t vol_dims[3];
     float vol_origin[3], vol_extent[3];
     GLuint tex_vol[6], fbo_vol, prog_volume;
+    int volume_off;          /* radm_gl_volume_enable(gl, 0): solves leave it as it is */
+    GLuint prog_points;      /* radm_gl_volume_sample_points: made on first use */
     GLuint buf_faces, tbo_faces, buf_list, tbo_list, buf_weight, tbo_weight;
     GLuint fbo_x, fbo_acc, fbo_out, vao;
     GLuint buf_direct, buf_perm, buf_inverse, buf_emission, buf_albedo, buf_row_start, buf_col, buf_val;
@@ -1002,6 +1005,7 @@ void radm_gl_destroy(radm_gl *gl)
         if (gl->prog_dense) gl->f.DeleteProgram(gl->prog_dense);
         if (gl->prog_final) gl->f.DeleteProgram(gl->prog_final);
         if (gl->prog_volume) gl->f.DeleteProgram(gl->prog_volume);
+        if (gl->prog_points) gl->f.DeleteProgram(gl->prog_points);
     }
     free(gl->tile_textures);
     free(gl->row_tiles);
@@ -1118,7 +1122,7 @@ radm_result radm_gl_solve(radm_gl *gl, uint32_t direct_buffer, uint32_t *out_tex
         bind_unit(gl, u, GL_TEXTURE_2D, 0);
     }
     /* (4) The irradiance volume, a z slice per draw into the six textures. */
-    if (gl->volume_ok) {
+    if (gl->volume_ok && !gl->volume_off) {
         static const GLenum six[6] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1, GL_COLOR_ATTACHMENT2,
                                       GL_COLOR_ATTACHMENT3, GL_COLOR_ATTACHMENT4, GL_COLOR_ATTACHMENT5};
         gl->f.BindFramebuffer(GL_FRAMEBUFFER, gl->fbo_vol);
@@ -1266,6 +1270,120 @@ radm_result radm_gl_volume_bind(radm_gl *gl, uint32_t program, uint32_t first_un
     gl->f.UseProgram((GLuint)current);
     gl->f.ActiveTexture((GLenum)active);
     return check_gl_error(gl, "radm_gl_volume_bind", err);
+}
+
+void radm_gl_volume_enable(radm_gl *gl, int enabled)
+{
+    assert(gl);
+    gl->volume_off = !enabled;
+}
+
+/* radm_indirect() exactly as radm_indirect.glsl has it, at the points of
+ * two float textures (one texel per point), into a float target. */
+static const char fs_points_main[] =
+    "uniform sampler2D radm_points_pos;\n"
+    "uniform sampler2D radm_points_nrm;\n"
+    "out vec4 o_irr;\n"
+    "void main() {\n"
+    "    ivec2 f = ivec2(gl_FragCoord.xy);\n"
+    "    o_irr = vec4(radm_indirect(texelFetch(radm_points_pos, f, 0).xyz,\n"
+    "                               texelFetch(radm_points_nrm, f, 0).xyz), 1.0);\n"
+    "}\n";
+
+#define POINTS_W 1024u /* points per row of the staging textures */
+#define POINTS_H 256u  /* rows: 2^18 points per draw */
+
+static GLuint points_texture(radm_gl *gl)
+{
+    GLuint t = 0;
+    gl->f.GenTextures(1, &t);
+    gl->f.BindTexture(GL_TEXTURE_2D, t);
+    gl->f.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+    gl->f.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    gl->f.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAX_LEVEL, 0);
+    gl->f.TexImage2D(GL_TEXTURE_2D, 0, GL_RGBA32F, (GLsizei)POINTS_W, (GLsizei)POINTS_H, 0, GL_RGBA, GL_FLOAT, NULL);
+    return t;
+}
+
+/* One draw: the first count points of position/normal into out. */
+static void sample_chunk(radm_gl *gl, const GLuint tex[2], float *stage, const float *position, const float *normal,
+                         size_t count, float *out)
+{
+    const uint32_t rows = (uint32_t)((count + POINTS_W - 1) / POINTS_W);
+    const float *src[2] = {position, normal};
+    for (int t = 0; t < 2; t++) {
+        memset(stage, 0, (size_t)rows * POINTS_W * 4 * sizeof(float));
+        for (size_t i = 0; i < count; i++)
+            for (int k = 0; k < 3; k++) stage[i * 4 + (size_t)k] = src[t][i * 3 + (size_t)k];
+        bind_unit(gl, 6 + (GLuint)t, GL_TEXTURE_2D, tex[t]);
+        gl->f.TexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, (GLsizei)POINTS_W, (GLsizei)rows, GL_RGBA, GL_FLOAT, stage);
+    }
+    gl->f.Viewport(0, 0, (GLsizei)POINTS_W, (GLsizei)rows);
+    gl->f.DrawArrays(GL_TRIANGLES, 0, 3);
+    gl->f.ReadPixels(0, 0, (GLsizei)POINTS_W, (GLsizei)rows, GL_RGBA, GL_FLOAT, stage);
+    for (size_t i = 0; i < count; i++)
+        for (int k = 0; k < 3; k++) out[i * 3 + (size_t)k] = stage[i * 4 + (size_t)k];
+}
+
+radm_result radm_gl_volume_sample_points(radm_gl *gl, const float *position, const float *normal, size_t count,
+                                         float *out, radm_error *err)
+{
+    assert(gl && (count == 0 || (position && normal && out)));
+    if (!gl->volume_ok)
+        return radm_error_set(err, RADM_ERROR_UNSUPPORTED, "", "radm_gl_volume_sample_points", UINT64_MAX,
+                              "no irradiance volume: the %u x %u x %u grid exceeds this GL's 3-D texture or "
+                              "texture buffer limits", gl->vol_dims[0], gl->vol_dims[1], gl->vol_dims[2]);
+    if (count == 0) return RADM_OK;
+    radm_result r = RADM_OK;
+    if (!gl->prog_points) {
+        const char *parts[3] = {"#version 330 core\n", radm_indirect_glsl_source, fs_points_main};
+        r = build_program(gl, parts, 3, "radm_indirect", &gl->prog_points, err);
+        if (r != RADM_OK) return r;
+    }
+    float *stage = malloc((size_t)POINTS_W * POINTS_H * 4 * sizeof(float));
+    if (!stage)
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "radm_gl_volume_sample_points", UINT64_MAX,
+                              "out of memory");
+    gl_state st;
+    save_state(gl, &st);
+    GLint unpack = 0, pack = 0;
+    gl->f.GetIntegerv(GL_UNPACK_ALIGNMENT, &unpack);
+    gl->f.GetIntegerv(GL_PACK_ALIGNMENT, &pack);
+    gl->f.PixelStorei(GL_UNPACK_ALIGNMENT, 4);
+    gl->f.PixelStorei(GL_PACK_ALIGNMENT, 4);
+    gl->f.BindBuffer(GL_PIXEL_UNPACK_BUFFER, 0);
+    gl->f.BindBuffer(GL_PIXEL_PACK_BUFFER, 0);
+    GLuint tex[3] = {points_texture(gl), points_texture(gl), points_texture(gl)};
+    GLuint fbo = make_fbo(gl, tex[2]);
+    r = radm_gl_volume_bind(gl, gl->prog_points, 0, err);
+    if (r == RADM_OK && gl->f.CheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+        r = radm_error_set(err, RADM_ERROR_GL, "", "radm_gl_volume_sample_points", UINT64_MAX,
+                           "the RGBA32F target is incomplete");
+    if (r == RADM_OK) {
+        gl->f.UseProgram(gl->prog_points);
+        gl->f.BindVertexArray(gl->vao);
+        set_int(gl, gl->prog_points, "radm_points_pos", 6);
+        set_int(gl, gl->prog_points, "radm_points_nrm", 7);
+        bind_unit(gl, 6, GL_TEXTURE_2D, tex[0]);
+        bind_unit(gl, 7, GL_TEXTURE_2D, tex[1]);
+        const size_t chunk = (size_t)POINTS_W * POINTS_H;
+        for (size_t first = 0; first < count; first += chunk) {
+            const size_t c = count - first < chunk ? count - first : chunk;
+            sample_chunk(gl, tex, stage, position + first * 3, normal + first * 3, c, out + first * 3);
+        }
+    }
+    for (GLuint u = 0; u < 8; u++) {
+        bind_unit(gl, u, GL_TEXTURE_3D, 0);
+        bind_unit(gl, u, GL_TEXTURE_2D, 0);
+    }
+    gl->f.DeleteFramebuffers(1, &fbo);
+    gl->f.DeleteTextures(3, tex);
+    gl->f.PixelStorei(GL_UNPACK_ALIGNMENT, unpack);
+    gl->f.PixelStorei(GL_PACK_ALIGNMENT, pack);
+    restore_state(gl, &st);
+    free(stage);
+    if (r != RADM_OK) return r;
+    return check_gl_error(gl, "radm_gl_volume_sample_points", err);
 }
 
 const char *radm_gl_indirect_glsl(void)

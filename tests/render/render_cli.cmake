@@ -97,6 +97,7 @@ if(PART STREQUAL "render")
   run(0 ${IMGDIFF} volume.exr ${BAKE_REFERENCE} --size 64x64 --rms 0.03 --max 0.3)
   message(STATUS "volume vs stored: ${OUT}")
   run(2 ${RADM} render cb.gltf -o v.png --indirect voxels)
+  run(2 ${RADM} render cb.gltf -o v.png --indirect volume --nearest-patch)
   run(0 ${RADM} render cb.gltf -o cpu.png --width 64 --height 64 --exposure 3 --quiet)
   run(0 ${IMGDIFF} cpu.png cpu.png --size 64x64)
   # Feed emission: the emitters' light reaches the surfaces through the
@@ -130,12 +131,45 @@ if(PART STREQUAL "render")
 endif()
 
 if(PART STREQUAL "gl")
+  # --backend gl shades the indirect light exactly as an engine's shader
+  # does: radm_indirect() (the installed include) on the GPU at each
+  # sub-pixel's point and normal. It matches the CPU path (radm_volume_sample
+  # at the same points) to the GL's half floats and BC1 rule.
   run(0 ${RADM} render cb.gltf -o gl.exr --width 64 --height 64 --backend gl --json)
   message(STATUS "gl: ${OUT}")
-  run(0 ${IMGDIFF} gl.exr cpu.exr --size 64x64 --rms 1e-3 --max 5e-3)
-  message(STATUS "gl vs cpu: ${OUT}")
+  string(JSON indirect GET "${OUT}" indirect)
+  if(NOT indirect STREQUAL "volume")
+    message(FATAL_ERROR "render --backend gl: indirect ${indirect}, expected volume (the shader's path)")
+  endif()
+  run(0 ${RADM} render cb.gltf -o cpuv.exr --width 64 --height 64 --indirect volume --quiet)
+  run(0 ${IMGDIFF} gl.exr cpuv.exr --size 64x64 --rms 1e-3 --max 5e-3)
+  message(STATUS "gl radm_indirect vs cpu radm_volume_sample: ${OUT}")
+  # The patch interpolation on either runtime: only the solve differs.
+  run(0 ${RADM} render cb.gltf -o glp.exr --width 64 --height 64 --backend gl --indirect patches --quiet)
+  run(0 ${IMGDIFF} glp.exr cpu.exr --size 64x64 --rms 1e-3 --max 5e-3)
+  message(STATUS "gl vs cpu, patch interpolation: ${OUT}")
+  run(2 ${RADM} render cb.gltf -o n.exr --backend gl --nearest-patch)
+  # Against the path tracer: the GL path's indirect light, block by block,
+  # on a bake fine enough for the transfer itself to hold (at 600 patches
+  # the transfer misses a quarter of the light in the corners, which the
+  # patch interpolation's near-field gather makes up; at 2400 the volume is
+  # within 3% on the mean, 7.5% block RMS; the file encoded for the mesa
+  # rule llvmpipe follows, so GL and CPU agree to half-float rounding).
+  run(0 ${RADM} bake ${SCENE} -o ${WORK}/fine.gltf --patches 2400 --decoder mesa --quiet)
+  run(0 ${RADM} compare fine.gltf -o cmp --backend gl --width 64 --height 64 --spp 64 --block 8 --json --quiet)
+  message(STATUS "gl radm_indirect vs radm pathtrace: ${OUT}")
+  string(JSON backend GET "${OUT}" backend)
+  string(JSON ratio GET "${OUT}" mean_indirect_ratio)
+  string(JSON ind_rms GET "${OUT}" indirect_block_rel_rms)
+  if(NOT backend STREQUAL "gl" OR ratio LESS 0.9 OR ratio GREATER 1.1 OR ind_rms GREATER 0.12)
+    message(FATAL_ERROR "gl vs pathtrace: backend ${backend}, mean indirect ratio ${ratio}, "
+                        "indirect block RMS ${ind_rms} (want 0.9..1.1 and under 0.12)")
+  endif()
+  run(0 ${RADM} render fine.gltf -o fine-cpu.exr --width 64 --height 64 --indirect volume --quiet)
+  run(0 ${IMGDIFF} cmp/render.exr fine-cpu.exr --size 64x64 --rms 2e-4 --max 2e-3)
+  message(STATUS "gl vs cpu, same rule: ${OUT}")
   run(0 ${RADM} bake ${SCENE} -o ${WORK}/bk.gltf --patches 600 --bounces inf --quiet)
-  run(0 ${RADM} render bk.gltf -o bk-cpu.exr --width 64 --height 64 --quiet)
+  run(0 ${RADM} render bk.gltf -o bk-cpu.exr --width 64 --height 64 --indirect volume --quiet)
   run(0 ${RADM} render bk.gltf -o bk-gl.exr --width 64 --height 64 --backend gl --quiet)
   run(0 ${IMGDIFF} bk-gl.exr bk-cpu.exr --size 64x64 --rms 1e-3 --max 5e-3)
   message(STATUS "radm bake --bounces inf: gl vs cpu: ${OUT}")

@@ -644,6 +644,51 @@ static void test_gl_volume_matches_cpu(void)
     CHECK(nonzero > W * H / 4);
     CHECK_LE(worst, 2e-2);
     glUseProgram(0);
+    {
+        /* The tools' helper runs the same include: the same values bit for
+         * bit, and across more points than one draw holds (2^18). */
+        const size_t big = 300000;
+        float *p3 = malloc(big * 3 * sizeof(float)), *n3 = malloc(big * 3 * sizeof(float)),
+              *o3 = malloc(big * 3 * sizeof(float));
+        for (size_t i = 0; i < big; i++)
+            for (int k = 0; k < 3; k++) {
+                p3[i * 3 + k] = pos[(i % (W * H)) * 4 + k];
+                n3[i * 3 + k] = nrm[(i % (W * H)) * 4 + k];
+            }
+        CHECK_EQ_INT(radm_gl_volume_sample_points(gl, p3, n3, big, o3, &err), RADM_OK);
+        size_t same = 0;
+        for (size_t i = 0; i < big; i++)
+            same += memcmp(&o3[i * 3], &got[(i % (W * H)) * 4], 3 * sizeof(float)) == 0;
+        CHECK_MSG(same == big, "radm_gl_volume_sample_points differs from the include at %zu of %zu points",
+                  big - same, big);
+        /* Turned off, a solve leaves the volume as it was; on, it follows. */
+        float *bright = malloc(sizeof(float) * 3 * n), *o2 = malloc(sizeof(float) * 3 * W * H);
+        for (size_t i = 0; i < (size_t)n * 3; i++) bright[i] = 2.0f * direct[i];
+        radm_gl_volume_enable(gl, 0);
+        CHECK_EQ_INT(radm_gl_set_direct(gl, bright, &err), RADM_OK);
+        CHECK_EQ_INT(radm_gl_solve(gl, 0, NULL, &err), RADM_OK);
+        CHECK_EQ_INT(radm_gl_volume_sample_points(gl, p3, n3, (size_t)W * H, o2, &err), RADM_OK);
+        CHECK(memcmp(o2, o3, sizeof(float) * 3 * W * H) == 0);
+        radm_gl_volume_enable(gl, 1);
+        CHECK_EQ_INT(radm_gl_solve(gl, 0, NULL, &err), RADM_OK);
+        CHECK_EQ_INT(radm_gl_volume_sample_points(gl, p3, n3, (size_t)W * H, o2, &err), RADM_OK);
+        double ratio_num = 0.0, ratio_den = 0.0;
+        for (size_t i = 0; i < (size_t)W * H * 3; i++) {
+            ratio_num += o2[i];
+            ratio_den += o3[i];
+        }
+        CHECK_MSG(ratio_den > 0.0 && fabs(ratio_num / ratio_den - 2.0) < 1e-2, "twice the light gives %.4f times",
+                  ratio_den > 0.0 ? ratio_num / ratio_den : 0.0);
+        GLint cur = -1;
+        glGetIntegerv(GL_CURRENT_PROGRAM, &cur);
+        CHECK_EQ_INT(cur, 0);
+        CHECK_EQ_INT(glGetError(), GL_NO_ERROR);
+        free(bright);
+        free(o2);
+        free(p3);
+        free(n3);
+        free(o3);
+    }
     glBindFramebuffer(GL_FRAMEBUFFER, 0);
     glDeleteFramebuffers(1, &fbo);
     glDeleteVertexArrays(1, &vao);

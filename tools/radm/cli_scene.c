@@ -4,6 +4,9 @@
 #include <string.h>
 
 #include "cli.h"
+#ifdef RADM_RENDER_HAVE_GL_CONTEXT
+#include "gl_context.h"
+#endif
 
 int radm_cli_load_scene(const char *cmd, const char *path, int quiet, int camera_given, long camera,
                         radm_scene **out)
@@ -32,4 +35,29 @@ float *radm_cli_image_alloc(const char *cmd, long width, long height)
         radm_cli_errorf(cmd, "out of memory for a %ldx%ld image (%zu bytes)", width, height,
                         sizeof(float) * n);
     return rgb;
+}
+
+void *radm_cli_gl_begin(radm_render_options *opts, const char **platform, radm_error *err)
+{
+#ifdef RADM_RENDER_HAVE_GL_CONTEXT
+    radm_gl_context *ctx = NULL;
+    if (radm_gl_context_create(&ctx, err) != RADM_OK) return NULL;
+    opts->gl_get_proc = radm_gl_context_get_proc;
+    if (platform) *platform = radm_gl_context_platform(ctx);
+    return ctx;
+#else
+    (void)opts;
+    (void)platform;
+    radm_error_set(err, RADM_ERROR_GL, "", "EGL", UINT64_MAX, "this radm was built without the headless GL context");
+    return NULL;
+#endif
+}
+
+void radm_cli_gl_end(void *context)
+{
+#ifdef RADM_RENDER_HAVE_GL_CONTEXT
+    radm_gl_context_destroy(context);
+#else
+    (void)context;
+#endif
 }

@@ -3,6 +3,7 @@
 #ifndef RADM_CLI_SCENE_H
 #define RADM_CLI_SCENE_H
 
+#include "radm/render.h"
 #include "radm/scene.h"
 
 /* Loads path; when camera_given, camera must index one of its cameras.
@@ -14,5 +15,12 @@ int radm_cli_load_scene(const char *cmd, const char *path, int quiet, int camera
 /* width x height x 3 floats, or NULL after "out of memory for a WxH image"
  * on stderr (the caller exits 3). */
 float *radm_cli_image_alloc(const char *cmd, long width, long height);
+
+/* The GL backend of radm_render_baked: a headless EGL context (current on
+ * the calling thread) whose get_proc goes into opts. Returns the context
+ * (release it with radm_cli_gl_end) or NULL with err filled (RADM_ERROR_GL;
+ * also in a build without the EGL context). *platform: "surfaceless", ... */
+void *radm_cli_gl_begin(radm_render_options *opts, const char **platform, radm_error *err);
+void radm_cli_gl_end(void *context);
 
 #endif

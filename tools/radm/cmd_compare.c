@@ -21,12 +21,12 @@
 static const char usage[] =
     "radm compare BAKED.gltf|.glb -o DIR [--spp N] [--width W] [--height H] [--camera N]\n"
     "                    [--block B] [--seed S] [--threads N] [--reference IMAGE.exr]\n"
-    "                    [--indirect patches|volume] [--json] [--quiet]";
+    "                    [--backend cpu|gl] [--indirect volume|patches] [--json] [--quiet]";
 
 static void help(void)
 {
     printf("usage: %s\n\n"
-           "Renders a baked scene (`radm render`, CPU runtime) with and without its baked\n"
+           "Renders a baked scene (`radm render`) with and without its baked\n"
            "indirect light and path-traces the same view (`radm pathtrace`), then measures:\n"
            "  mean indirect ratio   mean of (render - direct) over mean of (reference - direct)\n"
            "  indirect share        the reference's indirect light over its whole image\n"
@@ -46,8 +46,9 @@ static void help(void)
            "  --seed S        path tracer seed (default 1)\n"
            "  --threads N     worker threads (default: all cores)\n"
            "  --reference F   use this EXR (same size, same camera) instead of path tracing\n"
-           "  --indirect patches|volume  the render's indirect light per point: the patch\n"
-           "                  interpolation (default) or the irradiance volume (radm render)\n"
+           "  --backend cpu|gl  the runtime of the render (default cpu), as radm render\n"
+           "  --indirect volume|patches  the render's indirect light per point, as radm render\n"
+           "                  (default: volume with --backend gl, patches with cpu)\n"
            "  --json          one JSON object on stdout\n"
            "  --quiet         no progress\n\n"
            "exit status: 0 done, 1 scene rejected, 2 usage error, 3 resources\n",
@@ -125,9 +126,9 @@ static void dilate(uint8_t *mask, uint32_t w, uint32_t h)
 }
 
 static int parse(int argc, char **argv, const char **in, const char **out, const char **refpath, long *v, double *seed,
-                 int *json, int *quiet, int *camera_given, int *volume)
+                 int *json, int *quiet, int *camera_given, int *volume, int *gl)
 {
-    const char *cmd = "compare", *indirect = NULL;
+    const char *cmd = "compare", *indirect = NULL, *backend = NULL;
     for (int i = 1; i < argc; i++) {
         int r;
         if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) {
@@ -142,7 +143,13 @@ static int parse(int argc, char **argv, const char **in, const char **out, const
             if (r < 0) return RADM_EXIT_USAGE;
             if (strcmp(indirect, "volume") != 0 && strcmp(indirect, "patches") != 0)
                 return radm_cli_usage(cmd, usage, "--indirect is 'patches' or 'volume', not '%s'", indirect);
-            *volume = strcmp(indirect, "volume") == 0;
+            continue;
+        }
+        if ((r = radm_cli_string(argc, argv, &i, "--backend", &backend)) != 0) {
+            if (r < 0) return RADM_EXIT_USAGE;
+            if (strcmp(backend, "cpu") != 0 && strcmp(backend, "gl") != 0)
+                return radm_cli_usage(cmd, usage, "--backend must be cpu or gl, not '%s'", backend);
+            *gl = strcmp(backend, "gl") == 0;
             continue;
         }
         static const struct { const char *name; long min, max; } ints[] = {
@@ -164,16 +171,19 @@ static int parse(int argc, char **argv, const char **in, const char **out, const
     }
     if (!*in) return radm_cli_usage(cmd, usage, "no SCENE given");
     if (!*out) return radm_cli_usage(cmd, usage, "no output folder given (-o DIR)");
+    *volume = indirect ? strcmp(indirect, "volume") == 0 : *gl;
     return 0;
 }
 
 static void print_json(FILE *to, const char *in, const char *out, const radm_compare_figures *f, long spp,
-                       double seconds)
+                       int gl, int volume, double seconds)
 {
     radm_json j;
     radm_json_begin(&j, to);
     radm_json_kstring(&j, "scene", in);
     radm_json_kstring(&j, "output", out);
+    radm_json_kstring(&j, "backend", gl ? "gl" : "cpu");
+    radm_json_kstring(&j, "indirect", volume ? "volume" : "patches");
     radm_json_kuint(&j, "spp", (uint64_t)spp);
     radm_json_kuint(&j, "block", f->block);
     radm_json_kuint(&j, "blocks", f->blocks);
@@ -193,8 +203,8 @@ static int run(int argc, char **argv)
     const char *cmd = "compare", *in = NULL, *out = NULL, *refpath = NULL;
     long v[6] = {256, 256, 256, 0, 8, 0}; /* spp width height camera block threads */
     double seed = 1.0;
-    int json = 0, quiet = 0, camera_given = 0, volume = 0;
-    int pr = parse(argc, argv, &in, &out, &refpath, v, &seed, &json, &quiet, &camera_given, &volume);
+    int json = 0, quiet = 0, camera_given = 0, volume = 0, gl = 0;
+    int pr = parse(argc, argv, &in, &out, &refpath, v, &seed, &json, &quiet, &camera_given, &volume, &gl);
     if (pr == -1) return RADM_EXIT_OK;
     if (pr) return pr;
     const double t0 = radm_cli_now();
@@ -223,10 +233,14 @@ static int run(int argc, char **argv)
     ro.camera = scene->camera_count ? (int32_t)v[3] : -1;
     ro.threads = (uint32_t)v[5];
     ro.indirect_volume = volume;
+    ro.backend = gl ? RADM_RENDER_GL : RADM_RENDER_CPU;
+    void *ctx = NULL;
+    if (gl && !(ctx = radm_cli_gl_begin(&ro, NULL, &err))) r = err.code;
     if (!quiet) fprintf(stderr, "radm compare: rendering %s (%ux%u), with and without its indirect light\n", in, w, h);
-    r = radm_render_baked(in, scene, &ro, render, NULL, &err);
+    if (r == RADM_OK) r = radm_render_baked(in, scene, &ro, render, NULL, &err);
     ro.direct_only = 1;
     if (r == RADM_OK) r = radm_render_baked(in, scene, &ro, direct, NULL, &err);
+    radm_cli_gl_end(ctx);
     /* The reference: path-traced (its emitter mask with it), or given. */
     radm_pathtrace_options po;
     memset(&po, 0, sizeof po);
@@ -288,10 +302,10 @@ static int run(int argc, char **argv)
     snprintf(path, sizeof path, "%s/compare.json", out);
     FILE *jf = fopen(path, "w");
     if (jf) {
-        print_json(jf, in, out, &f, v[0], seconds);
+        print_json(jf, in, out, &f, v[0], gl, volume, seconds);
         fclose(jf);
     }
-    if (json) print_json(stdout, in, out, &f, v[0], seconds);
+    if (json) print_json(stdout, in, out, &f, v[0], gl, volume, seconds);
     else if (!quiet)
         fprintf(stderr,
                 "radm compare: mean indirect ratio %.3f (indirect %.1f%% of the image); %ux%u-block RMS "

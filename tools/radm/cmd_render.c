@@ -12,19 +12,16 @@
 #include "radm/image.h"
 #include "radm/render.h"
 #include "radm/scene.h"
-#ifdef RADM_RENDER_HAVE_GL_CONTEXT
-#include "gl_context.h"
-#endif
 
 static const char usage[] =
     "radm render SCENE -o IMAGE [--backend cpu|gl] [--width W] [--height H] [--camera N]\n"
-    "                   [--area-samples K] [--direct-only] [--nearest-patch] [--indirect patches|volume]\n"
+    "                   [--area-samples K] [--direct-only] [--nearest-patch] [--indirect volume|patches]\n"
     "                   [--exposure X]\n"
     "                   [--threads N] [--json] [--quiet]";
 
 static int run(int argc, char **argv)
 {
-    const char *cmd = "render", *in = NULL, *out = NULL, *backend = "cpu", *indirect = "patches";
+    const char *cmd = "render", *in = NULL, *out = NULL, *backend = "cpu", *indirect = NULL;
     long width = 256, height = 256, camera = 0, threads = 0, area = 8;
     double exposure = 1.0;
     int json = 0, quiet = 0, camera_given = 0, direct_only = 0, nearest = 0;
@@ -35,26 +32,27 @@ static int run(int argc, char **argv)
                    "Draws a baked scene (a glTF with the RADM_radiosity_transfer extension, as\n"
                    "`radm bake` writes it) from its camera: per pixel, direct light with shadows\n"
                    "(punctual lights by shadow rays, emissive surfaces by a fixed stratified\n"
-                   "pattern), plus the indirect light of the .radm's patches, interpolated\n"
-                   "smoothly between neighbouring patches that the point sees, gathered over\n"
-                   "8 fixed rays so that what is finer than a voxel shades itself, and times\n"
-                   "the surface albedo, plus emission. The transfer is fed each patch's direct\n"
-                   "light measured on the scene's triangles. Values are in the pipeline's unit\n"
-                   "(pi x radiance), as\n"
-                   "`radm pathtrace` writes them. IMAGE: .exr (linear) or .png (sRGB, times\n"
-                   "--exposure, clamped).\n\n"
+                   "pattern), plus the indirect light of the .radm, times the surface albedo,\n"
+                   "plus emission. The transfer is fed each patch's direct light measured on the\n"
+                   "scene's triangles. The indirect light per point comes either from the\n"
+                   "irradiance volume, exactly as an engine's shader samples it with\n"
+                   "radm_indirect() (on the GPU with --backend gl, by radm_volume_sample on the\n"
+                   "CPU), or from the patches, interpolated between neighbouring patches the\n"
+                   "point sees and gathered over 32 fixed rays so that what is finer than a\n"
+                   "voxel shades itself (offline quality, CPU shading). Values are in the\n"
+                   "pipeline's unit (pi x radiance), as `radm pathtrace` writes them. IMAGE:\n"
+                   ".exr (linear) or .png (sRGB, times --exposure, clamped).\n\n"
                    "  -o IMAGE          output image (.exr or .png)\n"
                    "  --backend cpu|gl  which runtime evaluates the transfer (default cpu); gl\n"
-                   "                    uses a headless EGL context; nothing else changes\n"
+                   "                    uses a headless EGL context\n"
+                   "  --indirect volume|patches  the indirect light per point (default: volume\n"
+                   "                    with --backend gl, patches with cpu)\n"
                    "  --width W, --height H   image size (default 256 x 256)\n"
                    "  --camera N        camera index (default 0)\n"
                    "  --area-samples K  K x K fixed points on the emitters (default 8)\n"
                    "  --direct-only     leave out the indirect light (to see what the .radm adds)\n"
-                   "  --nearest-patch   no interpolation: each point takes its own patch's light\n"
-                   "  --indirect patches|volume  the indirect light per point by the visibility-tested\n"
-                   "                    patch interpolation (default) or by the irradiance volume\n"
-                   "                    (what radm_indirect.glsl samples on a GPU)\n"
-                   "                    (shows the voxel blocks the default hides)\n"
+                   "  --nearest-patch   with patches: each point takes its own patch's light, no\n"
+                   "                    interpolation (shows the voxel blocks it hides)\n"
                    "  --exposure X      PNG only: multiply before encoding (default 1)\n"
                    "  --threads N       threads of the CPU runtime and the ray casting\n"
                    "  --json            one JSON object on stdout\n"
@@ -85,8 +83,12 @@ static int run(int argc, char **argv)
     }
     if (!in)
         return radm_cli_usage(cmd, usage, "no SCENE given");
+    if (!indirect)
+        indirect = strcmp(backend, "gl") == 0 ? "volume" : "patches";
     if (strcmp(indirect, "volume") != 0 && strcmp(indirect, "patches") != 0)
         return radm_cli_usage(cmd, usage, "--indirect is 'patches' or 'volume', not '%s'", indirect);
+    if (nearest && strcmp(indirect, "volume") == 0)
+        return radm_cli_usage(cmd, usage, "--nearest-patch needs --indirect patches");
     if (!out)
         return radm_cli_usage(cmd, usage, "no output image given (-o IMAGE)");
     if (radm_image_format_of(out) == RADM_IMAGE_UNKNOWN)
@@ -122,27 +124,14 @@ static int run(int argc, char **argv)
     ro.indirect_volume = strcmp(indirect, "volume") == 0;
     radm_result r = RADM_OK;
     const char *gl_platform = NULL;
-#ifdef RADM_RENDER_HAVE_GL_CONTEXT
-    radm_gl_context *ctx = NULL;
-    if (be == RADM_RENDER_GL) {
-        r = radm_gl_context_create(&ctx, &err);
-        if (r == RADM_OK) {
-            ro.gl_get_proc = radm_gl_context_get_proc;
-            gl_platform = radm_gl_context_platform(ctx);
-        }
-    }
-#else
-    if (be == RADM_RENDER_GL)
-        r = radm_error_set(&err, RADM_ERROR_GL, "", "EGL", UINT64_MAX,
-                           "this radm was built without the headless GL context");
-#endif
+    void *ctx = NULL;
+    if (be == RADM_RENDER_GL && !(ctx = radm_cli_gl_begin(&ro, &gl_platform, &err)))
+        r = err.code;
     radm_render_stats st;
     memset(&st, 0, sizeof st);
     if (r == RADM_OK)
         r = radm_render_baked(in, scene, &ro, rgb, &st, &err);
-#ifdef RADM_RENDER_HAVE_GL_CONTEXT
-    radm_gl_context_destroy(ctx);
-#endif
+    radm_cli_gl_end(ctx);
     if (r == RADM_OK)
         r = radm_image_write(out, rgb, ro.width, ro.height, (float)exposure, &err);
     free(rgb);
@@ -157,6 +146,7 @@ static int run(int argc, char **argv)
         radm_json_kstring(&j, "radm", st.radm_path);
         radm_json_kstring(&j, "output", out);
         radm_json_kstring(&j, "backend", be == RADM_RENDER_GL ? "gl" : "cpu");
+        radm_json_kstring(&j, "indirect", indirect);
         if (gl_platform)
             radm_json_kstring(&j, "gl_platform", gl_platform);
         radm_json_kuint(&j, "width", ro.width);
@@ -181,8 +171,9 @@ static int run(int argc, char **argv)
                 radm_bc1_decoder_name((int)st.file_rule), st.driver_rule ? radm_bc1_decoder_name((int)st.driver_rule) : "RULE");
     if (json) {
     } else if (!quiet) {
-        fprintf(stderr, "radm render: wrote %s (%ux%u, %s backend, %u patches, %.2f s)\n", out,
-                ro.width, ro.height, be == RADM_RENDER_GL ? "gl" : "cpu", st.patches, st.seconds);
+        fprintf(stderr, "radm render: wrote %s (%ux%u, %s backend, indirect by the %s, %u patches, %.2f s)\n", out,
+                ro.width, ro.height, be == RADM_RENDER_GL ? "gl" : "cpu",
+                ro.indirect_volume ? "irradiance volume" : "patches", st.patches, st.seconds);
     }
     radm_scene_free(scene);
     return RADM_EXIT_OK;

@@ -147,6 +147,22 @@ uint32_t radm_gl_volume_texture(const radm_gl *gl, uint32_t axis);
  * without a volume, RADM_ERROR_INVALID_ARGUMENT for units past the GL's. */
 radm_result radm_gl_volume_bind(radm_gl *gl, uint32_t program, uint32_t first_unit, radm_error *err);
 
+/* Whether radm_gl_solve fills the volume (the default: 1). An engine that
+ * never samples it turns it off and saves its pass (docs/BENCHMARKS.md
+ * times it); the textures then keep what the last filling solve left. */
+void radm_gl_volume_enable(radm_gl *gl, int enabled);
+
+/* radm_indirect() of radm_indirect.glsl, the same shader text, evaluated on
+ * the GPU at count points (position[count * 3] in metres, normal[count * 3])
+ * into out[count * 3]: what a fragment shader including it computes there.
+ * A helper for tools and tests (`radm render --backend gl` shades its pixels
+ * with it), not for a frame loop: it uploads the points and reads the
+ * results back, which stalls the GPU. The state it touches is restored as
+ * radm_gl_solve restores it; it changes the bindings of units 0 to 7 (left
+ * 0). RADM_ERROR_UNSUPPORTED without a volume. */
+radm_result radm_gl_volume_sample_points(radm_gl *gl, const float *position, const float *normal, size_t count,
+                                         float *out, radm_error *err);
+
 /* The text of radm_indirect.glsl, for engines that build shaders from
  * strings (static storage). */
 const char *radm_gl_indirect_glsl(void);

@@ -46,6 +46,14 @@ typedef struct bk_job {
     int nearest;
     const radm_volume *vol;    /* non-NULL: the indirect light by the irradiance volume */
     float *rgb;
+    /* The GL volume (radm_indirect.glsl on the GPU), a band of rows at a
+     * time: a first pass only casts the camera rays and keeps each
+     * sub-pixel's point and normal (cast_only), the GPU evaluates them, the
+     * second pass casts the same rays again and shades with band_ind. */
+    uint32_t band_y0;
+    int cast_only;
+    float *band_pos, *band_nrm;  /* 3 floats per sub-pixel of the band */
+    const float *band_ind;
 } bk_job;
 
 /* Truncating string copy (the error record's fields are shorter than paths). */
@@ -329,20 +337,28 @@ static void gathered_indirect(const bk_job *j, const rt_hit *h, float out[3])
     for (int c = 0; c < 3; c++) out[c] = (float)(acc[c] / GATHER_RAYS);
 }
 
-static void bk_row(void *user, uint32_t row)
+static void bk_row_at(const bk_job *j, uint32_t row)
 {
-    const bk_job *j = user;
     const rt_scene *rt = j->rt;
     for (uint32_t x = 0; x < j->width; x++) {
         double px[3] = {0, 0, 0};
         /* 2 x 2 fixed sub-pixel positions: anti-aliased edges, no noise. */
         for (int s = 0; s < 4; s++) {
+            const size_t b = (((size_t)(row - j->band_y0) * j->width + x) * 4 + (size_t)s) * 3;
             float o[3], d[3];
             rt_camera_ray(&j->cam, j->width, j->height, x + 0.25 + 0.5 * (s & 1),
                           row + 0.25 + 0.5 * (s >> 1), o, d);
             rt_hit h;
-            if (!rt_intersect(rt, o, d, INFINITY, &h))
+            if (!rt_intersect(rt, o, d, INFINITY, &h)) {
+                if (j->cast_only) /* a zero normal: radm_indirect gives 0 */
+                    for (int k = 0; k < 3; k++) j->band_pos[b + k] = j->band_nrm[b + k] = 0.0f;
                 continue;
+            }
+            if (j->cast_only) {
+                memcpy(&j->band_pos[b], h.p, sizeof h.p);
+                memcpy(&j->band_nrm[b], h.ng, sizeof h.ng);
+                continue;
+            }
             float e[3], alb[3], irr[3], ea[3] = {0, 0, 0}, ind[3];
             rt_emission_seen(rt, &h, d, e);
             radm_scene_albedo_at(rt->s, h.tri, h.b1, h.b2, alb);
@@ -351,6 +367,10 @@ static void bk_row(void *user, uint32_t row)
                 emitter_irradiance(j, h.p, h.ng, ea);
             if (j->direct_only)
                 ind[0] = ind[1] = ind[2] = 0.0f;
+            else if (j->band_ind) /* the GPU's radm_indirect() */
+                memcpy(ind, &j->band_ind[b], sizeof ind);
+            else if (j->vol) /* the engine's path: one sample, nothing gathered */
+                radm_volume_sample(j->vol, h.p, h.ng, ind);
             else
                 gathered_indirect(j, &h, ind);
             for (int k = 0; k < 3; k++)
@@ -359,6 +379,44 @@ static void bk_row(void *user, uint32_t row)
         for (int k = 0; k < 3; k++)
             j->rgb[((size_t)row * j->width + x) * 3 + (size_t)k] = (float)(px[k] * 0.25);
     }
+}
+
+static void bk_row(void *user, uint32_t row)
+{
+    const bk_job *j = user;
+    bk_row_at(j, j->band_y0 + row);
+}
+
+/* The GL volume's display: bands of rows of at most 2^18 sub-pixels, each
+ * cast, evaluated by radm_indirect() on the GPU (te_sample_points) and
+ * shaded. */
+static radm_result shade_gl_volume(bk_job *j, struct radm_gl *gl, uint32_t threads, radm_error *err)
+{
+    const uint32_t rows = (uint32_t)(262144u / (4u * j->width)) ? (uint32_t)(262144u / (4u * j->width)) : 1u;
+    const size_t cap = (size_t)rows * j->width * 4 * 3;
+    float *pos = malloc(cap * sizeof(float)), *nrm = malloc(cap * sizeof(float)), *ind = malloc(cap * sizeof(float));
+    radm_result r = RADM_OK;
+    if (!pos || !nrm || !ind)
+        r = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "render", UINT64_MAX, "out of memory for %u rows", rows);
+    for (uint32_t y0 = 0; r == RADM_OK && y0 < j->height; y0 += rows) {
+        const uint32_t band = j->height - y0 < rows ? j->height - y0 : rows;
+        j->band_y0 = y0;
+        j->band_pos = pos;
+        j->band_nrm = nrm;
+        j->band_ind = NULL;
+        j->cast_only = 1;
+        rt_parallel_rows(band, threads, bk_row, j);
+        r = te_sample_points(gl, pos, nrm, (size_t)band * j->width * 4, ind, err);
+        j->cast_only = 0;
+        j->band_ind = ind;
+        if (r == RADM_OK) rt_parallel_rows(band, threads, bk_row, j);
+    }
+    j->band_y0 = 0;
+    j->band_ind = NULL;
+    free(pos);
+    free(nrm);
+    free(ind);
+    return r;
 }
 
 /* The direct irradiance at every patch's point (on the surface it stands
@@ -399,7 +457,7 @@ static radm_result patch_direct(const radm_scene *scene, const radm_asset *asset
  * and radm_render_patches. */
 static radm_result shade_patches(const radm_scene *scene, const radm_asset *asset,
                                  const float *exitance, const radm_render_options *opts,
-                                 float *rgb, radm_error *err)
+                                 struct radm_gl *gl, float *rgb, radm_error *err)
 {
     const radm_render_options o = *opts;
     const uint32_t n = asset->meta.patch_count;
@@ -418,7 +476,8 @@ static radm_result shade_patches(const radm_scene *scene, const radm_asset *asse
     rt_scene rt;
     radm_volume *vol = NULL;
     radm_result r = RADM_OK;
-    if (o.indirect_volume) {
+    const int gl_volume = gl && o.indirect_volume && !o.direct_only;
+    if (o.indirect_volume && !gl_volume) {
         r = radm_volume_create(asset, NULL, &vol, err);
         if (r == RADM_OK)
             r = radm_volume_update(vol, ind, err);
@@ -448,11 +507,14 @@ static radm_result shade_patches(const radm_scene *scene, const radm_asset *asse
     j.vol = vol;
     j.rgb = rgb;
     rt_camera_setup(scene, o.camera, o.width, o.height, &j.cam);
-    rt_parallel_rows(o.height, o.threads, bk_row, &j);
+    if (gl_volume)
+        r = shade_gl_volume(&j, gl, o.threads, err);
+    else
+        rt_parallel_rows(o.height, o.threads, bk_row, &j);
     rt_destroy(&rt);
     radm_volume_destroy(vol);
     free(ind);
-    return RADM_OK;
+    return r;
 }
 
 radm_result radm_render_patches(const radm_scene *scene, const radm_asset *asset,
@@ -475,7 +537,7 @@ radm_result radm_render_patches(const radm_scene *scene, const radm_asset *asset
         return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "camera", UINT64_MAX,
                               "camera %d does not exist (the scene has %u)", o.camera,
                               scene->camera_count);
-    radm_result r = shade_patches(scene, asset, indirect, &o, rgb, err);
+    radm_result r = shade_patches(scene, asset, indirect, &o, NULL, rgb, err);
     if (r == RADM_OK && stats) {
         memset(stats, 0, sizeof *stats);
         stats->patches = asset->meta.patch_count;
@@ -583,7 +645,8 @@ radm_result radm_render_baked(const char *gltf_path, const radm_scene *scene,
     }
     double solve_ms = 0.0;
     uint32_t driver_rule = 0;
-    r = te_indirect(&asset, lights, scene->light_count, punctual, &o, ind, &solve_ms, &driver_rule, err);
+    struct radm_gl *gl = NULL; /* the GL backend's runtime, kept for radm_indirect() per pixel */
+    r = te_indirect(&asset, lights, scene->light_count, punctual, &o, ind, &solve_ms, &driver_rule, &gl, err);
     free(punctual);
     free(lights);
     if (r != RADM_OK) {
@@ -592,7 +655,8 @@ radm_result radm_render_baked(const char *gltf_path, const radm_scene *scene,
         free(ind);
         goto out_bytes;
     }
-    r = shade_patches(scene, &asset, ind, &o, rgb, err);
+    r = shade_patches(scene, &asset, ind, &o, gl, rgb, err);
+    te_release(gl);
     free(ind);
     if (r != RADM_OK)
         goto out_bytes;

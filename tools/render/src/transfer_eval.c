@@ -18,9 +18,10 @@ static double now_ms(void)
 
 radm_result te_indirect(const radm_asset *asset, const te_light *lights, uint32_t light_count,
                         const float *punctual, const radm_render_options *opts, float *indirect,
-                        double *solve_ms, uint32_t *driver_rule, radm_error *err)
+                        double *solve_ms, uint32_t *driver_rule, radm_gl **keep_gl, radm_error *err)
 {
     *driver_rule = 0;
+    if (keep_gl) *keep_gl = NULL;
     const uint32_t n = asset->meta.patch_count;
     radm_light *rl = calloc(light_count ? light_count : 1, sizeof *rl);
     float *direct = malloc(sizeof(float) * 3 * (size_t)n);
@@ -75,8 +76,10 @@ radm_result te_indirect(const radm_asset *asset, const te_light *lights, uint32_
         }
         radm_gl *gl = NULL;
         r = radm_gl_create(asset, opts->gl_get_proc, opts->gl_user, &gl, err);
-        if (r == RADM_OK)
+        if (r == RADM_OK) {
             *driver_rule = (uint32_t)radm_gl_driver_rule(gl);
+            radm_gl_volume_enable(gl, opts->indirect_volume && !opts->direct_only);
+        }
         if (r == RADM_OK)
             r = radm_gl_set_direct(gl, direct, err);
         if (r == RADM_OK) {
@@ -86,7 +89,10 @@ radm_result te_indirect(const radm_asset *asset, const te_light *lights, uint32_
                 r = radm_gl_read_radiosity(gl, b, err);
             *solve_ms = now_ms() - t0;
         }
-        radm_gl_destroy(gl);
+        if (r == RADM_OK && keep_gl && opts->indirect_volume && !opts->direct_only)
+            *keep_gl = gl;
+        else
+            radm_gl_destroy(gl);
         if (r != RADM_OK)
             goto done;
     } else {
@@ -113,13 +119,42 @@ done:
     return r;
 }
 
+radm_result te_sample_points(radm_gl *gl, const float *position, const float *normal, size_t count, float *out,
+                             radm_error *err)
+{
+    return radm_gl_volume_sample_points(gl, position, normal, count, out, err);
+}
+
+void te_release(radm_gl *gl)
+{
+    radm_gl_destroy(gl);
+}
+
 #else
+
+radm_result te_sample_points(struct radm_gl *gl, const float *position, const float *normal, size_t count,
+                             float *out, radm_error *err)
+{
+    (void)gl;
+    (void)position;
+    (void)normal;
+    (void)count;
+    (void)out;
+    return radm_error_set(err, RADM_ERROR_UNSUPPORTED, "", "render", UINT64_MAX,
+                          "this build has no runtime library (radm_gl)");
+}
+
+void te_release(struct radm_gl *gl)
+{
+    (void)gl;
+}
 
 radm_result te_indirect(const radm_asset *asset, const te_light *lights, uint32_t light_count,
                         const float *punctual, const radm_render_options *opts, float *indirect,
-                        double *solve_ms, uint32_t *driver_rule, radm_error *err)
+                        double *solve_ms, uint32_t *driver_rule, struct radm_gl **keep_gl, radm_error *err)
 {
     *driver_rule = 0;
+    if (keep_gl) *keep_gl = NULL;
     (void)punctual;
     (void)driver_rule;
     (void)asset;
