@@ -229,14 +229,15 @@ static void test_emissive_light(void)
 }
 
 /* --light scene lights the box as `radm render` does (the ceiling lamp):
- * same camera, same units, same patch lookup. The viewer's direct light is
- * per patch (soft shadows) where render's is per pixel, so the match is
- * close but not exact: relative RMS under 0.2 (measured 0.10 here). */
+ * same camera, same units, the same indirect light (radm_indirect() in both:
+ * the viewer's shader, render's --indirect volume). The viewer's direct
+ * light is per patch (voxel shadows) where render's is per pixel, so the
+ * match is close but not exact: relative RMS under 0.2 (measured 0.099). */
 static void test_matches_radm_render(void)
 {
     char line[4096];
     CHECK_EQ_INT(shot("scene.exr", "--frames 2 --light scene"), 0);
-    snprintf(line, sizeof line, "'%s' render '%s' -o render.exr --width 160 --height 120 --quiet",
+    snprintf(line, sizeof line, "'%s' render '%s' -o render.exr --width 160 --height 120 --indirect volume --quiet",
              RADM_VIEW_TOOL, RADM_VIEW_SCENE);
     CHECK_EQ_INT(run_status(line), 0);
     image a, b;

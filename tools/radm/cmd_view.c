@@ -5,18 +5,22 @@
  * so the indirect light follows the light.
  *
  * What a fragment shows, with a(x) the material albedo and e(x) its
- * emission:  e(x) + a(x) * I(x), where I is the irradiance the patches
- * carry, (B - E) / albedo per patch (B the runtime's radiosity: direct plus
- * indirect, E the emission B holds), spread over the surface the way
- * `radm render` spreads its indirect light (tools/render/src/baked.c):
- * bilinear between the faces of neighbouring voxels with the surface's
- * orientation, tilted surfaces blending the orientations by |n_k|, and of
- * the parts of a face the one whose point is nearest the fragment. The
- * patch of a voxel face comes from two 3-D integer textures over the voxel
- * grid (part 0 of each of the 6 faces per voxel; its parts follow it), so
- * the lookup is per fragment.
- * The runtime's output texture is sampled in place: with --backend gl the
- * radiosity never leaves the GPU.
+ * emission:  e(x) + a(x) * (D(x) + radm_indirect(x, n)).
+ * The indirect light is exactly what an engine's shader gets: the installed
+ * radm_indirect.glsl sampling the irradiance volume. With --backend gl the
+ * runtime fills that volume on the GPU each solve (radm_gl_volume_bind) and
+ * the light never leaves it; with --backend cpu the CPU runtime's
+ * irradiance goes through radm_volume and its six face textures are
+ * uploaded in the same layout, so the same shader samples them.
+ * D is the direct irradiance per patch (radm_direct_light, with its voxel
+ * shadows: the viewer has no shadow maps), (D - E) / albedo, spread over the
+ * surface the way `radm render --indirect patches` spreads light
+ * (tools/render/src/baked.c): bilinear between the faces of neighbouring
+ * voxels with the surface's orientation, tilted surfaces blending the
+ * orientations by |n_k|, and of the parts of a face the one whose point is
+ * nearest the fragment. The patch of a voxel face comes from two 3-D
+ * integer textures over the voxel grid (part 0 of each of the 6 faces per
+ * voxel; its parts follow it), so the lookup is per fragment.
  *
  * The scene is drawn into a float framebuffer (linear, the pipeline's unit)
  * and shown through an sRGB-encoding pass; --screenshot reads that float
@@ -139,12 +143,13 @@ static const char scene_vs[] =
     "}\n";
 
 /* The lookup of baked.c (indirect_at / indirect_axis / find_near), per
- * fragment; the patch of a voxel face is part 0 of that face. */
+ * fragment, for the direct light; the patch of a voxel face is part 0 of
+ * that face. It follows radm_indirect.glsl (compiled after its text). */
 static const char scene_fs[] =
-    "#version 330 core\n"
     "in vec3 v_pos; in vec3 v_nrm; in vec3 v_alb; in vec3 v_emi;\n"
     "out vec4 o_color;\n"
-    "uniform sampler2D u_irr;    // irradiance per patch at (p % u_bw, p / u_bw)\n"
+    "uniform sampler2D u_irr;    // direct irradiance per patch at (p % u_bw, p / u_bw)\n"
+    "uniform int u_indirect;     // 0: direct light only\n"
     "uniform sampler2D u_point;  // xyz: patch point; w: parts of its face (part 0)\n"
     "uniform int u_bw;\n"
     "uniform isampler3D u_idx0;  // patch of faces +x -x +y -y per voxel, -1 none\n"
@@ -228,22 +233,8 @@ static const char scene_fs[] =
     "    if (axis_irr(g, dim, n[dim] < 0.0, r)) { acc += wt * r; ws += wt; }\n"
     "  }\n"
     "  vec3 irr = ws > 0.0 ? acc / ws : vec3(0.0);\n"
+    "  if (u_indirect != 0) irr += radm_indirect(v_pos, n);\n"
     "  o_color = vec4(v_emi + v_alb * irr, 1.0);\n"
-    "}\n";
-
-/* Once per solve, per patch: the irradiance (B - E) / albedo the fragments
- * interpolate, so that a fragment reads one texel per patch, not three. */
-static const char irr_fs[] =
-    "#version 330 core\n"
-    "out vec4 o_color;\n"
-    "uniform sampler2D u_b;      // radiosity, patch p at (p % width, p / width)\n"
-    "uniform sampler2D u_emis;   // the emission B holds, same layout\n"
-    "uniform sampler2D u_inva;   // 1 / patch albedo (0 for black patches)\n"
-    "uniform float u_emit_in_b;\n"
-    "void main() {\n"
-    "  ivec2 t = ivec2(gl_FragCoord.xy);\n"
-    "  vec3 b = texelFetch(u_b, t, 0).rgb, e = texelFetch(u_emis, t, 0).rgb;\n"
-    "  o_color = vec4(max(b - e * u_emit_in_b, vec3(0.0)) * texelFetch(u_inva, t, 0).rgb, 1.0);\n"
     "}\n";
 
 /* A marker for the point light: one fat point. */
@@ -277,13 +268,19 @@ static const char present_fs[] =
 /* Compiles and links; on failure fills msg with the log's first line. */
 static GLuint view_program(const view_gl *g, const char *vs, const char *fs, char *msg, size_t size)
 {
-    const char *src[2] = {vs, fs};
+    const char *parts[2][3] = {{vs, "", ""}, {fs, "", ""}};
+    /* the scene's shader: the version line, the include, then scene_fs */
+    if (fs == scene_fs) {
+        parts[1][0] = "#version 330 core\n";
+        parts[1][1] = radm_gl_indirect_glsl();
+        parts[1][2] = scene_fs;
+    }
     const GLenum type[2] = {GL_VERTEX_SHADER, GL_FRAGMENT_SHADER};
     GLuint sh[2] = {0, 0};
     GLint ok = 0;
     for (int i = 0; i < 2; i++) {
         sh[i] = g->CreateShader(type[i]);
-        g->ShaderSource(sh[i], 1, &src[i], NULL);
+        g->ShaderSource(sh[i], 3, parts[i], NULL);
         g->CompileShader(sh[i]);
         g->GetShaderiv(sh[i], GL_COMPILE_STATUS, &ok);
         if (!ok) {
@@ -436,7 +433,9 @@ typedef struct view_state {
     float *direct, *base, *radiosity, *rgba;
     radm_light light;
     float centre[3], half[3];
-    uint32_t bw, bh; /* layout of the radiosity texture */
+    uint32_t bw, bh; /* layout of the per-patch direct irradiance texture */
+    radm_volume *vol;   /* --backend cpu: the irradiance volume, uploaded to vol_tex */
+    GLuint vol_tex[6];
     double solve_ms_sum;
     uint32_t solves;
 } view_state;
@@ -451,8 +450,55 @@ static void light_on_path(view_state *v, uint32_t frame)
     v->light.position[2] = v->centre[2] + 0.45f * v->half[2] * sinf(t);
 }
 
-/* Direct light for the light where it is now, then one frame of the runtime. */
-static radm_result view_relight(view_state *v, GLuint b_tex, const view_gl *g, radm_error *err)
+/* The CPU volume's six face textures, in the GL runtime's layout (RGBA16F,
+ * rgb = irradiance x coverage, a = coverage, linear, clamped to the edge). */
+static void upload_volume(view_state *v, const view_gl *g)
+{
+    uint32_t d[3];
+    radm_volume_dims(v->vol, d);
+    for (uint32_t a = 0; a < 6; a++) {
+        if (!v->vol_tex[a]) {
+            g->GenTextures(1, &v->vol_tex[a]);
+            g->BindTexture(GL_TEXTURE_3D, v->vol_tex[a]);
+            g->TexParameteri(GL_TEXTURE_3D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+            g->TexParameteri(GL_TEXTURE_3D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+            g->TexParameteri(GL_TEXTURE_3D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+            g->TexParameteri(GL_TEXTURE_3D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+            g->TexParameteri(GL_TEXTURE_3D, GL_TEXTURE_WRAP_R, GL_CLAMP_TO_EDGE);
+        }
+        g->BindTexture(GL_TEXTURE_3D, v->vol_tex[a]);
+        g->PixelStorei(GL_UNPACK_ALIGNMENT, 4);
+        g->TexImage3D(GL_TEXTURE_3D, 0, GL_RGBA16F, (GLsizei)d[0], (GLsizei)d[1], (GLsizei)d[2], 0, GL_RGBA,
+                      GL_FLOAT, radm_volume_values(v->vol, a));
+    }
+}
+
+/* Binds the volume radm_indirect() samples to units 4..9 for prog. */
+static radm_result bind_volume(view_state *v, const view_gl *g, GLuint prog, radm_error *err)
+{
+    if (v->backend_gl) return radm_gl_volume_bind(v->rgl, prog, 4, err);
+    static const char *const names[6] = {"radm_volume_px", "radm_volume_nx", "radm_volume_py",
+                                         "radm_volume_ny", "radm_volume_pz", "radm_volume_nz"};
+    const radm_meta *m = &v->asset.meta;
+    /* Direct light only (no volume, u_indirect 0): the samplers still need
+     * units of their own, or they share unit 0 with u_irr's 2-D texture. */
+    for (int a = 0; a < 6; a++) {
+        g->ActiveTexture(GL_TEXTURE4 + (GLenum)a);
+        g->BindTexture(GL_TEXTURE_3D, v->vol ? v->vol_tex[a] : 0);
+        g->Uniform1i(g->GetUniformLocation(prog, names[a]), 4 + a);
+    }
+    const float ext[3] = {(float)(m->grid_dims[0] * m->voxel_size), (float)(m->grid_dims[1] * m->voxel_size),
+                          (float)(m->grid_dims[2] * m->voxel_size)};
+    g->Uniform3fv(g->GetUniformLocation(prog, "radm_volume_origin"), 1, m->grid_origin);
+    g->Uniform3fv(g->GetUniformLocation(prog, "radm_volume_extent"), 1, ext);
+    return RADM_OK;
+}
+
+/* Direct light for the light where it is now, then one frame of the
+ * runtime (its volume filled), then the direct irradiance per patch into
+ * dir_tex: (D - E) / albedo, E where D holds it (feed emission with the
+ * emitters on). */
+static radm_result view_relight(view_state *v, GLuint dir_tex, const view_gl *g, radm_error *err)
 {
     radm_result r;
     if (v->scene_only)
@@ -467,33 +513,28 @@ static radm_result view_relight(view_state *v, GLuint b_tex, const view_gl *g, r
         r = radm_gl_set_direct(v->rgl, v->direct, err);
         if (r == RADM_OK)
             r = radm_gl_solve(v->rgl, 0, NULL, err);
-        if (r != RADM_OK)
-            return r;
-    } else {
-        if (v->direct_only) {
-            /* What B would be without the transfer's T x. */
-            const int with_e = v->asset.meta.feed == RADM_FEED_DIRECT;
-            for (uint32_t p = 0; p < v->n; p++)
-                for (int k = 0; k < 3; k++)
-                    v->radiosity[(size_t)p * 3 + (size_t)k] =
-                        v->direct[(size_t)p * 3 + (size_t)k] +
-                        (with_e ? v->asset.patches[p].emission[k] : 0.0f);
-        } else {
-            r = radm_runtime_solve(v->rt, v->direct, v->radiosity, err);
-            if (r != RADM_OK)
-                return r;
-        }
-        memset(v->rgba, 0, sizeof(float) * 4 * (size_t)v->bw * v->bh);
-        for (uint32_t p = 0; p < v->n; p++) {
-            for (int k = 0; k < 3; k++)
-                v->rgba[(size_t)p * 4 + (size_t)k] = v->radiosity[(size_t)p * 3 + (size_t)k];
-            v->rgba[(size_t)p * 4 + 3] = 1.0f;
-        }
-        g->BindTexture(GL_TEXTURE_2D, b_tex);
-        g->PixelStorei(GL_UNPACK_ALIGNMENT, 4);
-        g->TexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, (GLsizei)v->bw, (GLsizei)v->bh, GL_RGBA, GL_FLOAT,
-                         v->rgba);
+    } else if (v->vol) {
+        r = radm_runtime_irradiance(v->rt, v->direct, v->radiosity, err);
+        if (r == RADM_OK)
+            r = radm_volume_update(v->vol, v->radiosity, err);
+        if (r == RADM_OK)
+            upload_volume(v, g);
     }
+    if (r != RADM_OK)
+        return r;
+    const int e_in_d = v->asset.meta.feed == RADM_FEED_EMISSION && v->emissive;
+    memset(v->rgba, 0, sizeof(float) * 4 * (size_t)v->bw * v->bh);
+    for (uint32_t p = 0; p < v->n; p++) {
+        const radm_patch *pa = &v->asset.patches[p];
+        for (int k = 0; k < 3; k++) {
+            const float d = v->direct[(size_t)p * 3 + (size_t)k] - (e_in_d ? pa->emission[k] : 0.0f);
+            v->rgba[(size_t)p * 4 + (size_t)k] = pa->albedo[k] > 1e-4f ? fmaxf(d, 0.0f) / pa->albedo[k] : 0.0f;
+        }
+        v->rgba[(size_t)p * 4 + 3] = 1.0f;
+    }
+    g->BindTexture(GL_TEXTURE_2D, dir_tex);
+    g->PixelStorei(GL_UNPACK_ALIGNMENT, 4);
+    g->TexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, (GLsizei)v->bw, (GLsizei)v->bh, GL_RGBA, GL_FLOAT, v->rgba);
     v->solve_ms_sum += (radm_cli_now() - t0) * 1e3;
     v->solves++;
     return RADM_OK;
@@ -569,11 +610,11 @@ static int view_run_gl(view_state *v, const view_options *o, GLFWwindow *win)
     }
 
     int rc = RADM_EXIT_REJECTED;
-    GLuint prog = 0, mprog = 0, pprog = 0, iprog = 0, irr_tex = 0, irr_fbo = 0, vao = 0, evao = 0, vbo = 0, b_tex = 0, emis_tex = 0,
-           inva_tex = 0, idx_tex[2] = {0, 0}, fbo = 0, color = 0, depth = 0;
+    GLuint prog = 0, mprog = 0, pprog = 0, vao = 0, evao = 0, vbo = 0, dir_tex = 0, idx_tex[2] = {0, 0}, fbo = 0,
+           color = 0, depth = 0;
     int32_t *idx = NULL;
     GLuint point_tex = 0;
-    float *vert = NULL, *emis = NULL, *inva = NULL, *pinfo = NULL, *shot = NULL, *shot_rgb = NULL;
+    float *vert = NULL, *pinfo = NULL, *shot = NULL, *shot_rgb = NULL;
     char msg[600] = "";
 
     if (v->backend_gl) {
@@ -581,8 +622,6 @@ static int view_run_gl(view_state *v, const view_options *o, GLFWwindow *win)
             rc = radm_cli_report(cmd, &err);
             goto done;
         }
-        radm_gl_output_size(v->rgl, &v->bw, &v->bh);
-        b_tex = radm_gl_output_texture(v->rgl);
         if (!radm_gl_rule_matches(v->rgl)) {
             const radm_bc1_decoder dr = radm_gl_driver_rule(v->rgl);
             fprintf(stderr,
@@ -591,45 +630,42 @@ static int view_run_gl(view_state *v, const view_options *o, GLFWwindow *win)
                     dr ? radm_bc1_decoder_name((int)dr) : "an unknown",
                     radm_bc1_decoder_name((int)v->asset.meta.bc1_decoder), dr ? radm_bc1_decoder_name((int)dr) : "RULE");
         }
-    } else {
-        v->bw = v->n < 1024 ? v->n : 1024;
-        v->bh = (v->n + v->bw - 1) / v->bw;
-        if (v->bh > (uint32_t)max2d) {
-            radm_cli_errorf(cmd, "%s: %u patches do not fit a %d-texel texture", o->in, v->n, max2d);
-            goto done;
-        }
-        v->rgba = malloc(sizeof(float) * 4 * (size_t)v->bw * v->bh);
-        if (!v->rgba) {
-            radm_cli_errorf(cmd, "out of memory for %u patches", v->n);
-            rc = RADM_EXIT_RESOURCES;
-            goto done;
-        }
-        b_tex = float_texture(&g, GL_RGBA32F, v->bw, v->bh, GL_RGBA, NULL);
+    } else if (!v->direct_only && radm_volume_create(&v->asset, NULL, &v->vol, &err) != RADM_OK) {
+        rc = radm_cli_report(cmd, &err);
+        goto done;
     }
+    v->bw = v->n < 1024 ? v->n : 1024;
+    v->bh = (v->n + v->bw - 1) / v->bw;
+    if (v->bh > (uint32_t)max2d) {
+        radm_cli_errorf(cmd, "%s: %u patches do not fit a %d-texel texture", o->in, v->n, max2d);
+        goto done;
+    }
+    v->rgba = malloc(sizeof(float) * 4 * (size_t)v->bw * v->bh);
+    if (!v->rgba) {
+        radm_cli_errorf(cmd, "out of memory for %u patches", v->n);
+        rc = RADM_EXIT_RESOURCES;
+        goto done;
+    }
+    dir_tex = float_texture(&g, GL_RGBA32F, v->bw, v->bh, GL_RGBA, NULL);
 
-    /* Per patch, in the radiosity texture's layout: the emission B holds and
-     * 1 / albedo. */
+    /* Per patch, in the direct texture's layout: its point and the parts of
+     * its face. */
     const size_t texels = (size_t)v->bw * v->bh;
-    emis = calloc(texels * 4, sizeof(float));
-    inva = calloc(texels * 4, sizeof(float));
     pinfo = calloc(texels * 4, sizeof(float));
     idx = malloc(sizeof(int32_t) * 8 * voxels);
     const uint32_t tri = v->scene->triangle_count;
     vert = malloc(sizeof(float) * 36 * (size_t)(tri ? tri : 1));
     shot = malloc(sizeof(float) * 4 * (size_t)o->width * (size_t)o->height);
     shot_rgb = malloc(sizeof(float) * 3 * (size_t)o->width * (size_t)o->height);
-    if (!emis || !inva || !pinfo || !idx || !vert || !shot || !shot_rgb) {
+    if (!pinfo || !idx || !vert || !shot || !shot_rgb) {
         radm_cli_errorf(cmd, "out of memory for %u patches, %zu voxels, %u triangles", v->n, voxels, tri);
         rc = RADM_EXIT_RESOURCES;
         goto done;
     }
     for (uint32_t p = 0; p < v->n; p++) {
         const radm_patch *pa = &v->asset.patches[p];
-        for (int k = 0; k < 3; k++) {
-            emis[(size_t)p * 4 + (size_t)k] = pa->emission[k];
-            inva[(size_t)p * 4 + (size_t)k] = pa->albedo[k] > 1e-4f ? 1.0f / pa->albedo[k] : 0.0f;
+        for (int k = 0; k < 3; k++)
             pinfo[(size_t)p * 4 + (size_t)k] = pa->point[k];
-        }
         /* Part 0 records how many parts its face has: they follow it in
          * the sorted list (radm_find_patch). */
         if (pa->part == 0) {
@@ -683,8 +719,6 @@ static int view_run_gl(view_state *v, const view_options *o, GLFWwindow *win)
         }
     }
 
-    emis_tex = float_texture(&g, GL_RGBA32F, v->bw, v->bh, GL_RGBA, emis);
-    inva_tex = float_texture(&g, GL_RGBA32F, v->bw, v->bh, GL_RGBA, inva);
     point_tex = float_texture(&g, GL_RGBA32F, v->bw, v->bh, GL_RGBA, pinfo);
     idx_tex[0] = int_texture3d(&g, m, idx);
     idx_tex[1] = int_texture3d(&g, m, idx + 4 * voxels);
@@ -719,14 +753,6 @@ static int view_run_gl(view_state *v, const view_options *o, GLFWwindow *win)
                         o->height);
         goto done;
     }
-    irr_tex = float_texture(&g, GL_RGBA32F, v->bw, v->bh, GL_RGBA, NULL);
-    g.GenFramebuffers(1, &irr_fbo);
-    g.BindFramebuffer(GL_FRAMEBUFFER, irr_fbo);
-    g.FramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, irr_tex, 0);
-    if (g.CheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
-        radm_cli_errorf(cmd, "GL: a %ux%u RGBA32F framebuffer is not complete here", v->bw, v->bh);
-        goto done;
-    }
     g.BindFramebuffer(GL_FRAMEBUFFER, 0);
 
     prog = view_program(&g, scene_vs, scene_fs, msg, sizeof msg);
@@ -734,9 +760,7 @@ static int view_run_gl(view_state *v, const view_options *o, GLFWwindow *win)
         mprog = view_program(&g, marker_vs, marker_fs, msg, sizeof msg);
     if (mprog)
         pprog = view_program(&g, present_vs, present_fs, msg, sizeof msg);
-    if (pprog)
-        iprog = view_program(&g, present_vs, irr_fs, msg, sizeof msg);
-    if (!iprog) {
+    if (!pprog) {
         radm_cli_errorf(cmd, "GL: %s", msg);
         goto done;
     }
@@ -809,29 +833,11 @@ static int view_run_gl(view_state *v, const view_options *o, GLFWwindow *win)
                 break;
         }
         if (need) {
-            if (view_relight(v, b_tex, &g, &err) != RADM_OK) {
+            if (view_relight(v, dir_tex, &g, &err) != RADM_OK) {
                 rc = radm_cli_report(cmd, &err);
                 goto done;
             }
             need = 0;
-            /* The patch irradiance for the fragments. */
-            g.BindFramebuffer(GL_FRAMEBUFFER, irr_fbo);
-            g.Viewport(0, 0, (GLsizei)v->bw, (GLsizei)v->bh);
-            g.Disable(GL_DEPTH_TEST);
-            g.UseProgram(iprog);
-            const GLuint pt[3] = {b_tex, emis_tex, inva_tex};
-            const char *pn[3] = {"u_b", "u_emis", "u_inva"};
-            for (int u = 0; u < 3; u++) {
-                g.ActiveTexture(GL_TEXTURE0 + (GLenum)u);
-                g.BindTexture(GL_TEXTURE_2D, pt[u]);
-                g.Uniform1i(g.GetUniformLocation(iprog, pn[u]), u);
-            }
-            /* B holds the emission E unless the file feeds emission and the
-             * emitters are left out (then D, and so B, has no E). */
-            g.Uniform1f(g.GetUniformLocation(iprog, "u_emit_in_b"),
-                        (m->feed == RADM_FEED_DIRECT || v->emissive) ? 1.0f : 0.0f);
-            g.BindVertexArray(evao);
-            g.DrawArrays(GL_TRIANGLES, 0, 3);
         }
         /* The runtime changes the texture bindings: bind ours every frame. */
         g.BindFramebuffer(GL_FRAMEBUFFER, fbo);
@@ -840,7 +846,7 @@ static int view_run_gl(view_state *v, const view_options *o, GLFWwindow *win)
         g.Clear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
         g.Enable(GL_DEPTH_TEST);
         g.UseProgram(prog);
-        const GLuint units[4] = {irr_tex, point_tex, idx_tex[0], idx_tex[1]};
+        const GLuint units[4] = {dir_tex, point_tex, idx_tex[0], idx_tex[1]};
         const char *names[4] = {"u_irr", "u_point", "u_idx0", "u_idx1"};
         for (int u = 0; u < 4; u++) {
             g.ActiveTexture(GL_TEXTURE0 + (GLenum)u);
@@ -853,6 +859,12 @@ static int view_run_gl(view_state *v, const view_options *o, GLFWwindow *win)
         g.Uniform3fv(g.GetUniformLocation(prog, "u_origin"), 1, m->grid_origin);
         g.Uniform1f(g.GetUniformLocation(prog, "u_voxel"), m->voxel_size);
         g.Uniform3fv(g.GetUniformLocation(prog, "u_eye"), 1, eye);
+        g.Uniform1i(g.GetUniformLocation(prog, "u_indirect"), v->direct_only ? 0 : 1);
+        if (bind_volume(v, &g, prog, &err) != RADM_OK) {
+            rc = radm_cli_report(cmd, &err);
+            goto done;
+        }
+        g.UseProgram(prog);
         g.UniformMatrix4fv(g.GetUniformLocation(prog, "u_mvp"), 1, GL_FALSE, mvp);
         g.BindVertexArray(vao);
         g.DrawArrays(GL_TRIANGLES, 0, (GLsizei)(3 * tri));
@@ -973,10 +985,6 @@ done:
         g.DeleteProgram(mprog);
     if (pprog)
         g.DeleteProgram(pprog);
-    if (iprog)
-        g.DeleteProgram(iprog);
-    if (irr_fbo)
-        g.DeleteFramebuffers(1, &irr_fbo);
     if (vbo)
         g.DeleteBuffers(1, &vbo);
     if (vao)
@@ -987,18 +995,18 @@ done:
         g.DeleteFramebuffers(1, &fbo);
     if (depth)
         g.DeleteRenderbuffers(1, &depth);
-    GLuint texs[7] = {color, emis_tex, inva_tex, idx_tex[0], idx_tex[1], irr_tex, point_tex};
-    for (int i = 0; i < 7; i++)
+    GLuint texs[11] = {color,         dir_tex,        idx_tex[0],     idx_tex[1],     point_tex,     v->vol_tex[0],
+                       v->vol_tex[1], v->vol_tex[2],  v->vol_tex[3],  v->vol_tex[4],  v->vol_tex[5]};
+    for (int i = 0; i < 11; i++)
         if (texs[i])
             g.DeleteTextures(1, &texs[i]);
-    if (!v->backend_gl && b_tex)
-        g.DeleteTextures(1, &b_tex);
+    memset(v->vol_tex, 0, sizeof v->vol_tex);
+    radm_volume_destroy(v->vol);
+    v->vol = NULL;
     radm_gl_destroy(v->rgl);
     v->rgl = NULL;
     free(idx);
     free(vert);
-    free(emis);
-    free(inva);
     free(pinfo);
     free(shot);
     free(shot_rgb);
