@@ -206,12 +206,12 @@ int main(int argc, char **argv)
         return 1;
     }
     /* The file: mapped, parsed in place (the views point into the mapping,
-     * which must outlive everything made from the asset). */
+     * which must outlive everything made from the asset); an error names
+     * the file, the section and the byte offset. */
     radm_error err = {0};
     radm_file_bytes bytes;
     radm_asset asset;
-    if (radm_file_map(argv[1], &bytes, &err) != RADM_OK) return fail("map", &err);
-    if (radm_parse(bytes.data, bytes.size, &asset, &err) != RADM_OK) return fail(argv[1], &err);
+    if (radm_file_load(argv[1], &bytes, &asset, &err) != RADM_OK) return fail("load", &err);
     const uint32_t n = asset.meta.patch_count;
     context ctx = {EGL_NO_DISPLAY, EGL_NO_CONTEXT, EGL_NO_SURFACE};
     if (!make_context(&ctx)) {

@@ -519,6 +519,30 @@ static void test_files_atomic(void)
     CHECK_EQ_INT(a.meta.patch_count, 40);
     radm_file_unmap(&fb);
     radm_file_unmap(&rb);
+    /* radm_file_load: the same asset; a damaged file's record names it,
+     * with the parser's section and offset, and nothing stays mapped. */
+    memset(&err, 0, sizeof err);
+    CHECK_EQ_INT(radm_file_load(path, &fb, &a, &err), RADM_OK);
+    CHECK_EQ_INT(a.meta.patch_count, 40);
+    radm_file_unmap(&fb);
+    {
+        char cut[600];
+        snprintf(cut, sizeof cut, "%s/cut.radm", dir);
+        CHECK_EQ_INT(radm_file_read(path, &rb, &err), RADM_OK);
+        CHECK_EQ_INT(radm_write_file_atomic(cut, rb.data, rb.size / 2, &err), RADM_OK);
+        radm_file_unmap(&rb);
+        memset(&err, 0, sizeof err);
+        CHECK_EQ_INT(radm_file_load(cut, &fb, &a, &err), RADM_ERROR_TRUNCATED);
+        CHECK_EQ_STR(err.file, cut);
+        CHECK(err.where[0] != 0);
+        CHECK(fb.data == NULL && fb.size == 0);
+        memset(&err, 0, sizeof err);
+        snprintf(cut, sizeof cut, "%s/none.radm", dir);
+        CHECK_EQ_INT(radm_file_load(cut, &fb, &a, &err), RADM_ERROR_IO);
+        CHECK_EQ_STR(err.file, cut);
+        snprintf(cut, sizeof cut, "%s/cut.radm", dir);
+        unlink(cut);
+    }
     /* Only the final file is left in the folder: no temporary. */
     DIR *d = opendir(dir);
     int entries = 0;

@@ -32,6 +32,10 @@ if(TARGET radm_report AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench_runtime.c)
     add_executable(radm_bench_gl bench_gl.c synth.c)
     target_link_libraries(radm_bench_gl PRIVATE radm_runtime_gl radm_runtime radm_container radm_gl_context radm_report PkgConfig::EPOXY Threads::Threads m)
     radm_defaults(radm_bench_gl)
+    # The irradiance volume's cost per frame and per sample (CPU and GL).
+    add_executable(radm_bench_volume bench_volume.c)
+    target_link_libraries(radm_bench_volume PRIVATE radm_runtime_gl radm_runtime radm_container radm_gl_context PkgConfig::EPOXY m)
+    radm_defaults(radm_bench_volume)
   endif()
 endif()
 

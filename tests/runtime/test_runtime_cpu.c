@@ -839,6 +839,16 @@ static void test_volume_sampling(void)
     memset(&err, 0, sizeof err);
     CHECK_EQ_INT(radm_volume_update(v, irr, &err), RADM_ERROR_INVALID_ARGUMENT);
     radm_volume_destroy(v);
+    /* a grid past RADM_VOLUME_MAX_VOXELS is refused before anything is
+     * allocated (the same patches in a 1024 x 1024 x 128 grid: 2^27) */
+    radm_asset big = rm.asset;
+    big.meta.grid_dims[0] = big.meta.grid_dims[1] = 1024;
+    big.meta.grid_dims[2] = 128;
+    v = (radm_volume *)&big; /* must come back NULL */
+    memset(&err, 0, sizeof err);
+    CHECK_EQ_INT(radm_volume_create(&big, NULL, &v, &err), RADM_ERROR_TOO_LARGE);
+    CHECK(v == NULL);
+    CHECK(strstr(err.message, "1024 x 1024 x 128") != NULL);
     free(rm.bytes);
 }
 

@@ -1046,10 +1046,10 @@ static int view_load(view_state *v, const view_options *o)
         v->bytes.data = v->embedded;
         v->bytes.size = (size_t)size;
         radm_path = o->in;
-    } else if (radm_file_map(info.radm_path, &v->bytes, &err) != RADM_OK) {
+    } else if (radm_file_load(info.radm_path, &v->bytes, &v->asset, &err) != RADM_OK) {
         return radm_cli_report(v->cmd, &err);
     }
-    if (radm_parse(v->bytes.data, v->bytes.size, &v->asset, &err) != RADM_OK) {
+    if (v->embedded && radm_parse(v->bytes.data, v->bytes.size, &v->asset, &err) != RADM_OK) {
         if (!err.file[0]) {
             /* Truncating copy: the record's field is shorter than a path. */
             size_t len = strlen(radm_path);
@@ -1134,7 +1134,9 @@ static int run(int argc, char **argv)
                    "the RADM_radiosity_transfer extension, as `radm bake` writes it) from its\n"
                    "first camera, lit by a point light you move; each move recomputes the\n"
                    "per-patch direct light (with voxel shadows) and runs the runtime, so the\n"
-                   "indirect light follows. The window title shows the frame and solve times.\n\n"
+                   "indirect light follows. Each fragment's indirect light is radm_indirect()\n"
+                   "of the installed radm_indirect.glsl, as an engine's shader samples it.\n"
+                   "The window title shows the frame and solve times.\n\n"
                    "Keys (along the camera's axes): A/D or Left/Right move the light left and\n"
                    "right, Q/E or PageDown/PageUp down and up, S/W or Down/Up toward and away\n"
                    "from the eye; dragging with the left mouse button moves it in the view\n"
@@ -1146,7 +1148,7 @@ static int run(int argc, char **argv)
                    "                    (KHR_lights_punctual and emitters, as radm render\n"
                    "                    lights it; nothing moves)\n"
                    "  --backend gl|cpu  which runtime evaluates the transfer (default gl; cpu\n"
-                   "                    uploads the radiosity each time the light moves)\n"
+                   "                    uploads its irradiance volume each time the light moves)\n"
                    "  --direct-only     leave out the transfer: the patches' direct light alone\n"
                    "                    (what the indirect light adds is the difference)\n"
                    "  --camera N        camera index (default 0)\n"

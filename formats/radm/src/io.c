@@ -102,6 +102,23 @@ radm_result radm_file_read(const char *path, radm_file_bytes *out, radm_error *e
     return RADM_OK;
 }
 
+radm_result radm_file_load(const char *path, radm_file_bytes *bytes, radm_asset *asset, radm_error *err)
+{
+    radm_result r = radm_file_map(path, bytes, err);
+    if (r != RADM_OK) return r;
+    r = radm_parse(bytes->data, bytes->size, asset, err);
+    if (r != RADM_OK) {
+        radm_file_unmap(bytes);
+        if (err) { /* the parser knows the section and offset, not the name */
+            size_t n = path ? strlen(path) : 0;
+            if (n >= sizeof err->file) n = sizeof err->file - 1;
+            if (n) memcpy(err->file, path, n);
+            err->file[n] = 0;
+        }
+    }
+    return r;
+}
+
 void radm_file_unmap(radm_file_bytes *bytes)
 {
     if (!bytes) return;

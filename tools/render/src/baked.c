@@ -591,17 +591,16 @@ radm_result radm_render_baked(const char *gltf_path, const radm_scene *scene,
         bytes.data = embedded;
         bytes.size = (size_t)size;
         radm_path = gltf_path;
-    } else {
-        r = radm_file_map(info.radm_path, &bytes, err);
+    }
+    radm_asset asset;
+    if (!embedded) {
+        r = radm_file_load(info.radm_path, &bytes, &asset, err);
         if (r != RADM_OK) {
             if (err && !err->where[0])
                 copy_str(err->where, sizeof err->where, "RADM_radiosity_transfer/uri");
             return r;
         }
-    }
-    radm_asset asset;
-    r = radm_parse(bytes.data, bytes.size, &asset, err);
-    if (r != RADM_OK) {
+    } else if ((r = radm_parse(bytes.data, bytes.size, &asset, err)) != RADM_OK) {
         if (err && !err->file[0])
             copy_str(err->file, sizeof err->file, radm_path);
         goto out_bytes;

@@ -232,6 +232,12 @@ radm_result radm_file_read(const char *path, radm_file_bytes *out, radm_error *e
 /* Releases what radm_file_map/radm_file_read returned; safe on a zeroed struct. */
 void radm_file_unmap(radm_file_bytes *bytes);
 
+/* radm_file_map then radm_parse: *asset views *bytes, which the caller
+ * releases with radm_file_unmap after the asset's last use. Every error
+ * record names path (err->file): a damaged file's with the section and the
+ * byte offset radm_parse found. On failure nothing stays mapped. */
+radm_result radm_file_load(const char *path, radm_file_bytes *bytes, radm_asset *asset, radm_error *err);
+
 /* ---- validation: every problem, from one table of ids ---------------------- */
 
 typedef enum radm_problem_id {
