@@ -12,6 +12,7 @@ endif()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/report/CMakeLists.txt)
   add_subdirectory(report)   # radm_report: variants, classical baseline, plots
 endif()
+add_subdirectory(bench)      # radm_synth: synthetic .radm files for radm bench and the tests
 add_subdirectory(radm)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/scenegen/scenegen.c)
   add_subdirectory(scenegen)

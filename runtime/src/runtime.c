@@ -49,9 +49,9 @@ struct radm_runtime {
     float *tab_r, *tab_g, *tab_b;
     tile_ref *tiles;         /* tiles_y * tiles_x */
     float *x;                /* mp * 4: direct light in storage order, lane 3 zero */
-    float *xc;               /* 3 * xc_stride: the same, channel-major (the AVX2 kernel) */
+    float *xc;               /* 3 * xc_stride: the same, channel-major (the SIMD kernels) */
     uint32_t xc_stride;
-    int simd;                /* 1: the AVX2 kernel */
+    radm_runtime_kernel kernel; /* resolved: PORTABLE, AVX2 or AVX512 */
     size_t heap_bytes, asset_bytes;
     /* Pool. */
     uint32_t threads;
@@ -242,6 +242,153 @@ __attribute__((target("avx2,fma"))) static void dense_block_row_avx2(const radm_
         }
     for (int i = 0; i < 4; i++) acc[i][3] = 0.0f;
 }
+
+/* The AVX-512 kernel: a whole 4 x 4 block per channel in one register, lane
+ * 4i + j for row i, column j (the palette broadcast to the four 128-bit
+ * lanes, vpermilps picking each lane's entry by the low 2 bits of its
+ * index, x's 4 columns broadcast likewise), so a block is 3 permutes and 3
+ * FMAs. Every lane sees the same FMAs in the same order as the AVX2
+ * kernel's lane for that entry, and the row sums are added as it adds them,
+ * so the two give the same bits. Two block rows of a tile row go together
+ * (x loaded once, two independent chains); each row's sums are as alone. */
+__attribute__((target("avx512f"))) static inline __m512 bcast16(const float *p)
+{
+    return _mm512_broadcast_f32x4(_mm_loadu_ps(p));
+}
+
+__attribute__((target("avx512f"))) static void row_sums_avx512(const __m512 a[3], float acc[4][4])
+{
+    float l[3][16];
+    for (int c = 0; c < 3; c++) _mm512_storeu_ps(l[c], a[c]);
+    for (int i = 0; i < 4; i++) {
+        for (int c = 0; c < 3; c++)
+            acc[i][c] = (l[c][4 * i] + l[c][4 * i + 1]) + (l[c][4 * i + 2] + l[c][4 * i + 3]);
+        acc[i][3] = 0.0f;
+    }
+}
+
+/* The table offsets and index words of 16 consecutive blocks, computed 16
+ * at a time (the scalar arithmetic was most of a block's instructions):
+ * og/or_/ob the G, R and B palette rows (in floats), idx the index word. */
+typedef struct blocks16 {
+    uint32_t og[16], or_[16], ob[16], idx[16];
+} blocks16;
+
+__attribute__((target("avx512f"))) static inline void offsets16_avx512(const uint8_t *b, blocks16 *o)
+{
+    const __m512i lo = _mm512_loadu_si512((const void *)b), hi = _mm512_loadu_si512((const void *)(b + 64));
+    const __m512i even = _mm512_setr_epi32(0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24, 26, 28, 30);
+    const __m512i odd = _mm512_setr_epi32(1, 3, 5, 7, 9, 11, 13, 15, 17, 19, 21, 23, 25, 27, 29, 31);
+    const __m512i ep = _mm512_permutex2var_epi32(lo, even, hi);
+    const __m512i ix = _mm512_permutex2var_epi32(lo, odd, hi);
+    const __m512i m16 = _mm512_set1_epi32(0xffff);
+    const __m512i c0 = _mm512_and_si512(ep, m16), c1 = _mm512_srli_epi32(ep, 16);
+    const __m512i mode = _mm512_maskz_mov_epi32(_mm512_cmpgt_epu32_mask(c0, c1), _mm512_set1_epi32(1));
+    const __m512i m63 = _mm512_set1_epi32(63), m31 = _mm512_set1_epi32(31);
+    const __m512i g = _mm512_or_si512(
+        _mm512_or_si512(_mm512_slli_epi32(mode, 12),
+                        _mm512_slli_epi32(_mm512_and_si512(_mm512_srli_epi32(c0, 5), m63), 6)),
+        _mm512_and_si512(_mm512_srli_epi32(c1, 5), m63));
+    const __m512i r = _mm512_or_si512(_mm512_or_si512(_mm512_slli_epi32(mode, 10),
+                                                      _mm512_slli_epi32(_mm512_srli_epi32(c0, 11), 5)),
+                                      _mm512_srli_epi32(c1, 11));
+    const __m512i bl = _mm512_or_si512(
+        _mm512_or_si512(_mm512_slli_epi32(mode, 10), _mm512_slli_epi32(_mm512_and_si512(c0, m31), 5)),
+        _mm512_and_si512(c1, m31));
+    _mm512_storeu_si512((void *)o->og, _mm512_slli_epi32(g, 2));
+    _mm512_storeu_si512((void *)o->or_, _mm512_slli_epi32(r, 2));
+    _mm512_storeu_si512((void *)o->ob, _mm512_slli_epi32(bl, 2));
+    _mm512_storeu_si512((void *)o->idx, ix);
+}
+
+/* The offsets of one block, as offsets16_avx512 computes them. */
+static inline void offsets1(const uint8_t *b, blocks16 *o, int k)
+{
+    uint16_t e[2];
+    memcpy(e, b, 4);
+    memcpy(&o->idx[k], b + 4, 4);
+    const unsigned c0 = e[0], c1 = e[1], mode = c0 > c1;
+    o->og[k] = ((mode << 12) | (((c0 >> 5) & 63u) << 6) | ((c1 >> 5) & 63u)) * 4;
+    o->or_[k] = ((mode << 10) | ((c0 >> 11) << 5) | (c1 >> 11)) * 4;
+    o->ob[k] = ((mode << 10) | ((c0 & 31u) << 5) | (c1 & 31u)) * 4;
+}
+
+/* Block k of o into one row: a[c] += palette_c[index] * x_c, lane 4i + j. */
+__attribute__((target("avx512f"), always_inline)) static inline void
+block_fma_avx512(const float *tr, const float *tg, const float *tb, int rgb, const blocks16 *o, int k, __m512i sh,
+                 __m512 x0, __m512 x1, __m512 x2, __m512 *a0, __m512 *a1, __m512 *a2)
+{
+    const __m512i vi = _mm512_srlv_epi32(_mm512_set1_epi32((int)o->idx[k]), sh);
+    const __m512 pg = bcast16(tg + o->og[k]);
+    if (rgb) {
+        const __m512 pr = bcast16(tr + o->or_[k]);
+        const __m512 pb = bcast16(tb + o->ob[k]);
+        *a0 = _mm512_fmadd_ps(_mm512_permutevar_ps(pr, vi), x0, *a0);
+        *a1 = _mm512_fmadd_ps(_mm512_permutevar_ps(pg, vi), x1, *a1);
+        *a2 = _mm512_fmadd_ps(_mm512_permutevar_ps(pb, vi), x2, *a2);
+    } else {
+        const __m512 v = _mm512_permutevar_ps(pg, vi);
+        *a0 = _mm512_fmadd_ps(v, x0, *a0);
+        *a1 = _mm512_fmadd_ps(v, x1, *a1);
+        *a2 = _mm512_fmadd_ps(v, x2, *a2);
+    }
+}
+
+/* Block rows br and, when rows is 2, br + 1 of one tile row: two chains
+ * share each column's x and keep the FMA units busy (four chains spilled
+ * the accumulators and ran slower; walking tile by tile through a segment
+ * of rows, each tile's bytes front to back, ran slower still). The next
+ * pair's bytes in each tile are prefetched: a block row is 32 runs of 512
+ * bytes, one per tile, more streams than the hardware prefetchers follow. */
+__attribute__((target("avx512f"))) static void dense_block_rows_avx512(const radm_runtime *rt, uint32_t br,
+                                                                        uint32_t rows, float (*acc)[4][4])
+{
+    const uint32_t r0 = br * 4;
+    const uint32_t ty = r0 / rt->ts;
+    const uint32_t local = (r0 - ty * rt->ts) / 4;
+    const uint32_t ahead = local + 2 * rows < rt->ts / 4 ? 2 * rows : 0; /* block rows to prefetch, this tile row */
+    const tile_ref *row_tiles = rt->tiles + (size_t)ty * rt->tiles_x;
+    const __m512i sh = _mm512_setr_epi32(0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24, 26, 28, 30);
+    const float *xr = rt->xc, *xg = rt->xc + rt->xc_stride, *xb = rt->xc + 2 * (size_t)rt->xc_stride;
+    const int rgb = rt->channels == 3;
+    const float *tg = rt->tab_g, *tr = rgb ? rt->tab_r : tg, *tb = rgb ? rt->tab_b : tg;
+    __m512 a00 = _mm512_setzero_ps(), a01 = a00, a02 = a00, a10 = a00, a11 = a00, a12 = a00;
+    blocks16 o0, o1;
+    for (uint32_t tx = 0; tx < rt->tiles_x; tx++) {
+        const tile_ref *t = &row_tiles[tx];
+        if (!t->blocks) continue;
+        const size_t stride = (size_t)t->blocks_x * 8;
+        const uint8_t *b = t->blocks + (size_t)local * stride;
+        const float *pr = xr + (size_t)tx * rt->ts, *pg = xg + (size_t)tx * rt->ts, *pb = xb + (size_t)tx * rt->ts;
+        for (uint32_t bx0 = 0; bx0 < t->blocks_x; bx0 += 16) {
+            const uint32_t count = t->blocks_x - bx0 < 16 ? t->blocks_x - bx0 : 16;
+            const uint8_t *bb = b + (size_t)bx0 * 8;
+            if (ahead)
+                for (uint32_t q = 0; q < rows; q++) {
+                    _mm_prefetch((const char *)(bb + (ahead + q) * stride), _MM_HINT_T0);
+                    _mm_prefetch((const char *)(bb + (ahead + q) * stride + 64), _MM_HINT_T0);
+                }
+            if (count == 16) {
+                offsets16_avx512(bb, &o0);
+                if (rows == 2) offsets16_avx512(bb + stride, &o1);
+            } else {
+                for (uint32_t k = 0; k < count; k++) {
+                    offsets1(bb + 8 * k, &o0, (int)k);
+                    if (rows == 2) offsets1(bb + stride + 8 * k, &o1, (int)k);
+                }
+            }
+            for (uint32_t k = 0; k < count; k++) {
+                const size_t c = 4 * ((size_t)bx0 + k);
+                const __m512 x0 = bcast16(pr + c), x1 = bcast16(pg + c), x2 = bcast16(pb + c);
+                block_fma_avx512(tr, tg, tb, rgb, &o0, (int)k, sh, x0, x1, x2, &a00, &a01, &a02);
+                if (rows == 2) block_fma_avx512(tr, tg, tb, rgb, &o1, (int)k, sh, x0, x1, x2, &a10, &a11, &a12);
+            }
+        }
+    }
+    const __m512 q0[3] = {a00, a01, a02}, q1[3] = {a10, a11, a12};
+    row_sums_avx512(q0, acc[0]);
+    if (rows == 2) row_sums_avx512(q1, acc[1]);
+}
 #endif
 
 /* The rows of block rows [br0, br1): dense, sparse, then the output. */
@@ -250,12 +397,25 @@ static void run_rows(radm_runtime *rt, uint32_t br0, uint32_t br1)
     const radm_asset *a = rt->asset;
     const float *x = rt->x;
     const radm_patch *patches = a->patches;
+    float group[2][4][4];
+    uint32_t group_br = 0, group_rows = 0; /* group holds block rows group_br .. + group_rows - 1 */
     for (uint32_t br = br0; br < br1; br++) {
         float acc[4][4];
         const uint32_t r0 = br * 4;
 #if RADM_RUNTIME_AVX2
-        if (rt->simd) dense_block_row_avx2(rt, br, acc);
-        else
+        if (rt->kernel == RADM_RUNTIME_KERNEL_AVX512) {
+            if (br >= group_br + group_rows) {
+                /* with the next block row when it is in this range and this tile row */
+                const uint32_t tile_end = (r0 / rt->ts + 1) * (rt->ts / 4);
+                const uint32_t rows = br + 1 < br1 && br + 1 < tile_end ? 2u : 1u;
+                dense_block_rows_avx512(rt, br, rows, group);
+                group_br = br;
+                group_rows = rows;
+            }
+            memcpy(acc, group[br - group_br], sizeof acc);
+        } else if (rt->kernel == RADM_RUNTIME_KERNEL_AVX2) {
+            dense_block_row_avx2(rt, br, acc);
+        } else
 #endif
             dense_block_row(rt, br, acc);
         for (uint32_t i = 0; i < 4; i++) {
@@ -446,7 +606,8 @@ radm_result radm_runtime_create(const radm_asset *asset, const radm_runtime_opti
         return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "runtime options", UINT64_MAX,
                               "threads %u: at most %u (0 = one per processor)", opt.threads,
                               RADM_RUNTIME_MAX_THREADS);
-    if (opt.kernel != RADM_RUNTIME_KERNEL_AUTO && opt.kernel != RADM_RUNTIME_KERNEL_PORTABLE)
+    if (opt.kernel != RADM_RUNTIME_KERNEL_AUTO && opt.kernel != RADM_RUNTIME_KERNEL_PORTABLE &&
+        opt.kernel != RADM_RUNTIME_KERNEL_AVX2 && opt.kernel != RADM_RUNTIME_KERNEL_AVX512)
         return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "runtime options", UINT64_MAX,
                               "unknown kernel %d", (int)opt.kernel);
     radm_result ar = radm_rt_allocator_take_(&opt.allocator, &opt.allocator, err);
@@ -502,12 +663,28 @@ radm_result radm_runtime_create(const radm_asset *asset, const radm_runtime_opti
                               "out of memory for a runtime of %u patches", meta->patch_count);
     }
 
-    /* The AVX2 kernel where the processor has it, unless the portable one
-     * was asked for (tests run both). */
+    /* AUTO: the widest kernel the processor runs (tests run every one). */
+    rt->kernel = RADM_RUNTIME_KERNEL_PORTABLE;
 #if RADM_RUNTIME_AVX2
-    rt->simd = opt.kernel == RADM_RUNTIME_KERNEL_AUTO && __builtin_cpu_supports("avx2") &&
-               __builtin_cpu_supports("fma");
+    const int has_avx2 = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+    const int has_avx512 = has_avx2 && __builtin_cpu_supports("avx512f");
+    if (opt.kernel == RADM_RUNTIME_KERNEL_AUTO)
+        rt->kernel = has_avx512 ? RADM_RUNTIME_KERNEL_AVX512 : has_avx2 ? RADM_RUNTIME_KERNEL_AVX2
+                                                                        : RADM_RUNTIME_KERNEL_PORTABLE;
+    else if ((opt.kernel == RADM_RUNTIME_KERNEL_AVX2 && has_avx2) ||
+             (opt.kernel == RADM_RUNTIME_KERNEL_AVX512 && has_avx512))
+        rt->kernel = opt.kernel;
+#else
+    const int has_avx2 = 0, has_avx512 = 0;
 #endif
+    if (rt->kernel != opt.kernel && opt.kernel != RADM_RUNTIME_KERNEL_AUTO) {
+        radm_runtime_destroy(rt);
+        return radm_error_set(err, RADM_ERROR_UNSUPPORTED, "", "runtime", UINT64_MAX,
+                              "the %s kernel needs a processor with %s (this one has%s%s)",
+                              opt.kernel == RADM_RUNTIME_KERNEL_AVX512 ? "AVX-512" : "AVX2",
+                              opt.kernel == RADM_RUNTIME_KERNEL_AVX512 ? "AVX-512F" : "AVX2 and FMA",
+                              has_avx2 ? " AVX2" : " neither", has_avx512 ? " AVX-512F" : "");
+    }
 
     /* The patches outside the matrix. */
     rt->outside_count = rt->n - rt->m;
@@ -645,7 +822,7 @@ uint32_t radm_runtime_threads(const radm_runtime *rt)
 radm_runtime_kernel radm_runtime_kernel_used(const radm_runtime *rt)
 {
     assert(rt);
-    return rt->simd ? RADM_RUNTIME_KERNEL_AUTO : RADM_RUNTIME_KERNEL_PORTABLE;
+    return rt->kernel;
 }
 
 size_t radm_runtime_memory_bytes(const radm_runtime *rt)

@@ -1,7 +1,7 @@
 # Runtime tests: the CPU runtime against the container's entry decode, the GL
 # runtime against the CPU one under Mesa llvmpipe (headless EGL), and the
 # benchmarks (label "bench": run them by hand, see docs/BENCHMARKS.md).
-radm_add_test(runtime_cpu SOURCES test_runtime_cpu.c synth.c LIBS radm_runtime radm_container Threads::Threads)
+radm_add_test(runtime_cpu SOURCES test_runtime_cpu.c LIBS radm_runtime radm_synth radm_container Threads::Threads)
 # The same program on the portable kernel (the AVX2 one is the default where the CPU has it).
 add_test(NAME runtime_cpu_portable COMMAND runtime_cpu)
 set_tests_properties(runtime_cpu_portable PROPERTIES ENVIRONMENT "RADM_TEST_PORTABLE=1")
@@ -12,8 +12,8 @@ if(RADM_FIXTURE_DIR)
 endif()
 
 if(TARGET radm_runtime_gl AND TARGET radm_gl_context AND TARGET PkgConfig::EPOXY)
-  radm_add_test(runtime_gl SOURCES test_runtime_gl.c synth.c
-                LIBS radm_runtime_gl radm_runtime radm_container radm_gl_context PkgConfig::EPOXY Threads::Threads
+  radm_add_test(runtime_gl SOURCES test_runtime_gl.c
+                LIBS radm_runtime_gl radm_runtime radm_synth radm_container radm_gl_context PkgConfig::EPOXY Threads::Threads
                 LABELS gl TIMEOUT 300)
   # Mesa's software rasteriser through EGL's surfaceless platform: what CI has.
   set_tests_properties(runtime_gl PROPERTIES ENVIRONMENT "LIBGL_ALWAYS_SOFTWARE=1;EGL_PLATFORM=surfaceless")
@@ -24,19 +24,15 @@ if(TARGET radm_runtime_gl AND TARGET radm_gl_context AND TARGET PkgConfig::EPOXY
   endif()
 endif()
 
-if(TARGET radm_report AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench_runtime.c)
-  add_executable(radm_bench_runtime bench_runtime.c synth.c)
-  target_link_libraries(radm_bench_runtime PRIVATE radm_runtime radm_container radm_report Threads::Threads m)
-  radm_defaults(radm_bench_runtime)
-  if(TARGET radm_runtime_gl AND TARGET radm_gl_context AND TARGET PkgConfig::EPOXY AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench_gl.c)
-    add_executable(radm_bench_gl bench_gl.c synth.c)
-    target_link_libraries(radm_bench_gl PRIVATE radm_runtime_gl radm_runtime radm_container radm_gl_context radm_report PkgConfig::EPOXY Threads::Threads m)
-    radm_defaults(radm_bench_gl)
-    # The irradiance volume's cost per frame and per sample (CPU and GL).
-    add_executable(radm_bench_volume bench_volume.c)
-    target_link_libraries(radm_bench_volume PRIVATE radm_runtime_gl radm_runtime radm_container radm_gl_context PkgConfig::EPOXY m)
-    radm_defaults(radm_bench_volume)
-  endif()
+# The GL runtime against a classical GL solver, and the irradiance volume's
+# cost (docs/BENCHMARKS.md; the CPU runtime's benchmark is `radm bench runtime`).
+if(TARGET radm_report AND TARGET radm_runtime_gl AND TARGET radm_gl_context AND TARGET PkgConfig::EPOXY)
+  add_executable(radm_bench_gl bench_gl.c)
+  target_link_libraries(radm_bench_gl PRIVATE radm_runtime_gl radm_runtime radm_synth radm_container radm_gl_context radm_report PkgConfig::EPOXY Threads::Threads m)
+  radm_defaults(radm_bench_gl)
+  add_executable(radm_bench_volume bench_volume.c)
+  target_link_libraries(radm_bench_volume PRIVATE radm_runtime_gl radm_runtime radm_container radm_gl_context PkgConfig::EPOXY m)
+  radm_defaults(radm_bench_volume)
 endif()
 
 # The error of a GPU whose BC1 rule is not the file's (docs/BENCHMARKS.md,
@@ -48,4 +44,12 @@ radm_defaults(radm_bench_rules)
 if(RADM_FIXTURE_DIR)
   add_test(NAME runtime_rule_pairs COMMAND radm_bench_rules --check ${RADM_FIXTURE_DIR}/cornell.radm)
   set_tests_properties(runtime_rule_pairs PROPERTIES FIXTURES_REQUIRED cornell_baked LABELS runtime)
+endif()
+
+# `radm bench runtime`, small (bench_cli.cmake).
+if(TARGET radm_tool)
+  add_test(NAME bench_cli COMMAND ${CMAKE_COMMAND} -DRADM=$<TARGET_FILE:radm_tool>
+           -P ${CMAKE_CURRENT_SOURCE_DIR}/bench_cli.cmake)
+  set_tests_properties(bench_cli PROPERTIES LABELS runtime TIMEOUT 300
+                       ENVIRONMENT "LIBGL_ALWAYS_SOFTWARE=1;EGL_PLATFORM=surfaceless")
 endif()

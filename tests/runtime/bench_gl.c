@@ -27,7 +27,7 @@
 #include "radm/runtime.h"
 #include "radm/runtime_gl.h"
 #include "radm/classical.h"
-#include "synth.h"
+#include "radm/synth.h"
 
 static double now_s(void)
 {
@@ -132,14 +132,14 @@ int main(int argc, char **argv)
     printf("| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n");
     for (uint32_t si = 0; si < size_count; si++) {
         const uint32_t n = sizes[si];
-        synth_options o = {.n = n, .m = n, .channels = 3, .tile_size = 256, .decoder = decoder,
+        radm_synth_options o = {.n = n, .m = n, .channels = 3, .tile_size = 256, .decoder = decoder,
                            .feed = RADM_FEED_DIRECT, .absent = absent, .sparse = 1, .seed = n};
         uint8_t *bytes = NULL;
         size_t size = 0;
         radm_asset asset;
         radm_gl *gl = NULL;
         radm_runtime *rt = NULL;
-        if (synth_write(&o, &bytes, &size, &err) != RADM_OK || radm_parse(bytes, size, &asset, &err) != RADM_OK ||
+        if (radm_synth_write(&o, &bytes, &size, &err) != RADM_OK || radm_parse(bytes, size, &asset, &err) != RADM_OK ||
             radm_gl_create(&asset, radm_gl_context_get_proc, NULL, &gl, &err) != RADM_OK ||
             radm_runtime_create(&asset, NULL, &rt, &err) != RADM_OK) {
             fprintf(stderr, "N %u: %s\n", n, err.message);
@@ -148,7 +148,7 @@ int main(int argc, char **argv)
         const size_t vec = (size_t)n * 3;
         float *direct = malloc(vec * 4), *cpu = malloc(vec * 4), *gpu = malloc(vec * 4);
         uint64_t rng = 3;
-        for (size_t i = 0; i < vec; i++) direct[i] = (float)synth_uniform(&rng);
+        for (size_t i = 0; i < vec; i++) direct[i] = (float)radm_synth_uniform(&rng);
         radm_gl_set_direct(gl, direct, &err);
         double *t = malloc(sizeof(double) * (size_t)(frames + 1));
         for (int f = 0; f <= frames; f++) {

@@ -8,7 +8,7 @@
 
 #include "check.h"
 #include "radm/container.h"
-#include "synth.h"
+#include "radm/synth.h"
 
 typedef struct loaded {
     uint8_t *bytes;
@@ -16,13 +16,13 @@ typedef struct loaded {
     radm_asset asset;
 } loaded;
 
-static int load_synth(const synth_options *o, loaded *l)
+static int load_synth(const radm_synth_options *o, loaded *l)
 {
     radm_error err;
     memset(&err, 0, sizeof err);
     memset(l, 0, sizeof *l);
-    radm_result r = synth_write(o, &l->bytes, &l->size, &err);
-    CHECK_MSG(r == RADM_OK, "synth_write: %s", err.message);
+    radm_result r = radm_synth_write(o, &l->bytes, &l->size, &err);
+    CHECK_MSG(r == RADM_OK, "radm_synth_write: %s", err.message);
     if (r != RADM_OK) return 0;
     r = radm_parse(l->bytes, l->size, &l->asset, &err);
     CHECK_MSG(r == RADM_OK, "radm_parse: %s", err.message);

@@ -11,7 +11,7 @@
 #include "check.h"
 #include "radm/container.h"
 #include "radm/runtime.h"
-#include "synth.h"
+#include "radm/synth.h"
 #include "synth_load.h"
 
 
@@ -33,7 +33,7 @@ static radm_result create_rt(const radm_asset *a, uint32_t threads, radm_runtime
 
 static void check_entries_exact(uint32_t decoder, uint32_t channels, uint32_t tile_size)
 {
-    synth_options o = {.n = 45, .m = 37, .channels = channels, .tile_size = tile_size,
+    radm_synth_options o = {.n = 45, .m = 37, .channels = channels, .tile_size = tile_size,
                        .decoder = decoder, .feed = RADM_FEED_DIRECT, .absent = tile_size < 37 ? 0.2 : 0.0,
                        .sparse = 1,
                        .seed = decoder * 10 + channels};
@@ -91,7 +91,7 @@ static void test_entries_exact_every_rule(void)
 /* A whole frame against a float64 evaluation of the same entries. */
 static void check_frame(uint32_t channels, uint32_t feed, uint32_t threads)
 {
-    synth_options o = {.n = 300, .m = 261, .channels = channels, .tile_size = 32,
+    radm_synth_options o = {.n = 300, .m = 261, .channels = channels, .tile_size = 32,
                        .decoder = 4, .feed = feed, .absent = 0.3, .sparse = 1, .emitters = 3,
                        .seed = 77 + channels + feed};
     loaded l;
@@ -109,7 +109,7 @@ static void check_frame(uint32_t channels, uint32_t feed, uint32_t threads)
     float *direct = malloc((size_t)o.n * 3 * sizeof(float));
     float *out = malloc((size_t)o.n * 3 * sizeof(float));
     double *want = calloc((size_t)o.n * 3, sizeof(double));
-    for (size_t i = 0; i < (size_t)o.n * 3; i++) direct[i] = (float)(10.0 * synth_uniform(&rng));
+    for (size_t i = 0; i < (size_t)o.n * 3; i++) direct[i] = (float)(10.0 * radm_synth_uniform(&rng));
     for (uint32_t p = 0; p < o.n; p++)
         for (int k = 0; k < 3; k++) {
             want[p * 3 + k] = direct[p * 3 + k];
@@ -153,7 +153,7 @@ static void check_asset_frame(const radm_asset *a, const char *name)
     float *direct = malloc((size_t)n * 12), *out = malloc((size_t)n * 12);
     double *want = calloc((size_t)n * 3, sizeof(double));
     uint64_t rng = 17;
-    for (size_t i = 0; i < (size_t)n * 3; i++) direct[i] = (float)synth_uniform(&rng);
+    for (size_t i = 0; i < (size_t)n * 3; i++) direct[i] = (float)radm_synth_uniform(&rng);
     for (uint32_t p = 0; p < n; p++)
         for (int k = 0; k < 3; k++)
             want[p * 3 + k] = direct[p * 3 + k] + (a->meta.feed == RADM_FEED_DIRECT ? a->patches[p].emission[k] : 0.0f);
@@ -208,7 +208,7 @@ static void test_frame_vs_float64(void)
 /* The thread count changes nothing, bit for bit. */
 static void test_threads_deterministic(void)
 {
-    synth_options o = {.n = 500, .m = 500, .channels = 3, .tile_size = 64, .decoder = 1,
+    radm_synth_options o = {.n = 500, .m = 500, .channels = 3, .tile_size = 64, .decoder = 1,
                        .feed = RADM_FEED_DIRECT, .absent = 0.1, .sparse = 1, .seed = 9};
     loaded l;
     if (!load_synth(&o, &l)) return;
@@ -220,7 +220,7 @@ static void test_threads_deterministic(void)
     if (a && b) {
         uint64_t rng = 1;
         float *direct = malloc((size_t)o.n * 12), *ra = malloc((size_t)o.n * 12), *rb = malloc((size_t)o.n * 12);
-        for (size_t i = 0; i < (size_t)o.n * 3; i++) direct[i] = (float)synth_uniform(&rng);
+        for (size_t i = 0; i < (size_t)o.n * 3; i++) direct[i] = (float)radm_synth_uniform(&rng);
         CHECK_EQ_INT(radm_runtime_solve(a, direct, ra, &err), RADM_OK);
         CHECK_EQ_INT(radm_runtime_solve(b, direct, rb, &err), RADM_OK);
         CHECK(memcmp(ra, rb, (size_t)o.n * 12) == 0);
@@ -238,7 +238,7 @@ static void test_threads_deterministic(void)
  * (ctest runs this program twice, once with RADM_TEST_PORTABLE=1). */
 static void test_simd_matches_portable(void)
 {
-    synth_options o = {.n = 400, .m = 397, .channels = 3, .tile_size = 64, .decoder = 2,
+    radm_synth_options o = {.n = 400, .m = 397, .channels = 3, .tile_size = 64, .decoder = 2,
                        .feed = RADM_FEED_DIRECT, .absent = 0.1, .sparse = 1, .seed = 19};
     for (uint32_t ch = 1; ch <= 3; ch += 2) {
         o.channels = ch;
@@ -255,7 +255,7 @@ static void test_simd_matches_portable(void)
         if (a && b) {
             uint64_t rng = 8;
             float *direct = malloc((size_t)o.n * 12), *ra = malloc((size_t)o.n * 12), *rb = malloc((size_t)o.n * 12);
-            for (size_t i = 0; i < (size_t)o.n * 3; i++) direct[i] = (float)synth_uniform(&rng);
+            for (size_t i = 0; i < (size_t)o.n * 3; i++) direct[i] = (float)radm_synth_uniform(&rng);
             CHECK_EQ_INT(radm_runtime_solve(a, direct, ra, &err), RADM_OK);
             CHECK_EQ_INT(radm_runtime_solve(b, direct, rb, &err), RADM_OK);
             double worst = 0;
@@ -272,12 +272,73 @@ static void test_simd_matches_portable(void)
     }
 }
 
+/* The AVX-512 kernel gives the AVX2 kernel's bits (the same FMAs per entry
+ * in the same order), for 1 and 3 channels, tiles with odd block rows in
+ * a thread's range, absent tiles, any thread count; a kernel the processor
+ * lacks is refused. */
+static void test_avx512_matches_avx2(void)
+{
+    if (!__builtin_cpu_supports("avx512f") || !__builtin_cpu_supports("avx2")) {
+        radm_runtime *rt = NULL;
+        radm_error err;
+        radm_synth_options o = {.n = 40, .m = 40, .channels = 3, .tile_size = 8, .decoder = 4, .feed = RADM_FEED_DIRECT,
+                           .seed = 3};
+        loaded l;
+        if (!load_synth(&o, &l)) return;
+        radm_runtime_options ko = {.threads = 1, .kernel = RADM_RUNTIME_KERNEL_AVX512};
+        CHECK_EQ_INT(radm_runtime_create(&l.asset, &ko, &rt, &err), RADM_ERROR_UNSUPPORTED);
+        CHECK(rt == NULL);
+        free(l.bytes);
+        printf("no AVX-512 here: only its refusal is tested\n");
+        return;
+    }
+    static const uint32_t ns[3] = {400, 1000, 77}, ts[3] = {64, 32, 8};
+    for (int k = 0; k < 3; k++)
+        for (uint32_t ch = 1; ch <= 3; ch += 2) {
+            radm_synth_options o = {.n = ns[k], .m = ns[k] - 3, .channels = ch, .tile_size = ts[k], .decoder = 1 + k,
+                               .feed = RADM_FEED_DIRECT, .absent = 0.2, .sparse = 1, .seed = 90 + (uint64_t)k};
+            loaded l;
+            if (!load_synth(&o, &l)) return;
+            radm_runtime *a = NULL, *b = NULL, *c = NULL;
+            radm_error err;
+            memset(&err, 0, sizeof err);
+            radm_runtime_options o2 = {.threads = 1, .kernel = RADM_RUNTIME_KERNEL_AVX2};
+            radm_runtime_options o5 = {.threads = 3, .kernel = RADM_RUNTIME_KERNEL_AVX512};
+            radm_runtime_options oa = {.threads = 2, .kernel = RADM_RUNTIME_KERNEL_AUTO};
+            CHECK_EQ_INT(radm_runtime_create(&l.asset, &o2, &a, &err), RADM_OK);
+            CHECK_EQ_INT(radm_runtime_create(&l.asset, &o5, &b, &err), RADM_OK);
+            CHECK_EQ_INT(radm_runtime_create(&l.asset, &oa, &c, &err), RADM_OK);
+            if (a && b && c) {
+                CHECK_EQ_INT(radm_runtime_kernel_used(a), RADM_RUNTIME_KERNEL_AVX2);
+                CHECK_EQ_INT(radm_runtime_kernel_used(b), RADM_RUNTIME_KERNEL_AVX512);
+                CHECK_EQ_INT(radm_runtime_kernel_used(c), RADM_RUNTIME_KERNEL_AVX512);
+                uint64_t rng = 12 + (uint64_t)k;
+                const size_t n3 = (size_t)o.n * 3;
+                float *direct = malloc(n3 * 4), *ra = malloc(n3 * 4), *rb = malloc(n3 * 4), *rc = malloc(n3 * 4);
+                for (size_t i = 0; i < n3; i++) direct[i] = (float)radm_synth_uniform(&rng);
+                CHECK_EQ_INT(radm_runtime_solve(a, direct, ra, &err), RADM_OK);
+                CHECK_EQ_INT(radm_runtime_solve(b, direct, rb, &err), RADM_OK);
+                CHECK_EQ_INT(radm_runtime_solve(c, direct, rc, &err), RADM_OK);
+                CHECK(memcmp(ra, rb, n3 * 4) == 0);
+                CHECK(memcmp(ra, rc, n3 * 4) == 0);
+                free(direct);
+                free(ra);
+                free(rb);
+                free(rc);
+            }
+            radm_runtime_destroy(a);
+            radm_runtime_destroy(b);
+            radm_runtime_destroy(c);
+            free(l.bytes);
+        }
+}
+
 /* Every patch outside the matrix (M = 0) or a single patch: B = (E +) D. */
 static void test_degenerate_sizes(void)
 {
     const uint32_t ns[2] = {10, 1}, ms[2] = {0, 1};
     for (int k = 0; k < 2; k++) {
-        synth_options o = {.n = ns[k], .m = ms[k], .channels = 3, .tile_size = 4, .decoder = 4,
+        radm_synth_options o = {.n = ns[k], .m = ms[k], .channels = 3, .tile_size = 4, .decoder = 4,
                            .feed = RADM_FEED_DIRECT, .seed = 40 + (uint64_t)k};
         loaded l;
         if (!load_synth(&o, &l)) return;
@@ -593,7 +654,7 @@ static void *rows_thread(void *arg)
 
 static void test_solve_rows_any_split(void)
 {
-    synth_options o = {.n = 300, .m = 277, .channels = 3, .tile_size = 32, .decoder = 3,
+    radm_synth_options o = {.n = 300, .m = 277, .channels = 3, .tile_size = 32, .decoder = 3,
                        .feed = RADM_FEED_DIRECT, .absent = 0.2, .sparse = 1, .seed = 77};
     loaded l;
     if (!load_synth(&o, &l)) return;
@@ -607,7 +668,7 @@ static void test_solve_rows_any_split(void)
         const size_t bytes = (size_t)o.n * 12;
         float *direct = malloc(bytes), *want = malloc(bytes), *got = malloc(bytes);
         uint64_t rng = 5;
-        for (size_t i = 0; i < (size_t)o.n * 3; i++) direct[i] = (float)synth_uniform(&rng);
+        for (size_t i = 0; i < (size_t)o.n * 3; i++) direct[i] = (float)radm_synth_uniform(&rng);
         const uint32_t rows = radm_runtime_row_count(jobs);
         CHECK_EQ_INT(rows, (o.m + 3) / 4);
         for (int what = RADM_OUTPUT_RADIOSITY; what <= RADM_OUTPUT_IRRADIANCE; what++) {
@@ -652,7 +713,7 @@ static void test_solve_rows_any_split(void)
  * change or a NaN frame. */
 static void test_misuse_refused(void)
 {
-    synth_options o = {.n = 40, .m = 33, .channels = 3, .tile_size = 16, .decoder = 1,
+    radm_synth_options o = {.n = 40, .m = 33, .channels = 3, .tile_size = 16, .decoder = 1,
                        .feed = RADM_FEED_DIRECT, .sparse = 1, .seed = 3};
     loaded l;
     if (!load_synth(&o, &l)) return;
@@ -717,7 +778,7 @@ static void count_release(void *user, void *ptr)
 
 static void test_allocator_callbacks(void)
 {
-    synth_options o = {.n = 60, .m = 50, .channels = 3, .tile_size = 16, .decoder = 2,
+    radm_synth_options o = {.n = 60, .m = 50, .channels = 3, .tile_size = 16, .decoder = 2,
                        .feed = RADM_FEED_DIRECT, .sparse = 1, .seed = 8};
     loaded l;
     if (!load_synth(&o, &l)) return;
@@ -853,7 +914,7 @@ static void test_volume_sampling(void)
 }
 
 RADM_TESTS(test_entries_exact_every_rule, test_frame_vs_float64, test_frame_on_files, test_threads_deterministic,
-           test_simd_matches_portable, test_degenerate_sizes,
+           test_simd_matches_portable, test_avx512_matches_avx2, test_degenerate_sizes,
            test_direct_light_shadows, test_direct_light_emitters, test_direct_light_at_point,
            test_solve_rows_any_split, test_misuse_refused, test_allocator_callbacks, test_direct_from_asset,
            test_volume_sampling)

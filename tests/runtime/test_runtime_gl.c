@@ -14,7 +14,7 @@
 #include "radm/container.h"
 #include "radm/runtime.h"
 #include "radm/runtime_gl.h"
-#include "synth.h"
+#include "radm/synth.h"
 #include "synth_load.h"
 
 static radm_gl_context *ctx;
@@ -51,7 +51,7 @@ typedef struct case_info {
 
 static void check_asset(const radm_asset *asset, const case_info *o);
 
-static void check_gl_vs_cpu(const synth_options *so)
+static void check_gl_vs_cpu(const radm_synth_options *so)
 {
     loaded l;
     if (!have_context() || !load_synth(so, &l)) return;
@@ -74,7 +74,7 @@ static void check_asset(const radm_asset *asset, const case_info *o)
         float *direct = malloc(count * 4), *cpu = malloc(count * 4), *gpu = malloc(count * 4);
         uint64_t rng = o->seed + 100;
         for (int frame = 0; frame < 2; frame++) {
-            for (size_t i = 0; i < count; i++) direct[i] = (float)(5.0 * synth_uniform(&rng));
+            for (size_t i = 0; i < count; i++) direct[i] = (float)(5.0 * radm_synth_uniform(&rng));
             CHECK_EQ_INT(radm_runtime_solve(rt, direct, cpu, &err), RADM_OK);
             uint32_t tex = 0;
             CHECK_EQ_INT(radm_gl_set_direct(gl, direct, &err), RADM_OK);
@@ -157,22 +157,22 @@ static void test_gl_matches_cpu_on_files(void)
 static void test_gl_matches_cpu(void)
 {
     /* Sparse part, emitters, patches outside the matrix, M not a multiple of 4. */
-    synth_options a = {.n = 300, .m = 261, .channels = 3, .tile_size = 32, .decoder = 4,
+    radm_synth_options a = {.n = 300, .m = 261, .channels = 3, .tile_size = 32, .decoder = 4,
                        .feed = RADM_FEED_DIRECT, .absent = 0.3, .sparse = 1, .emitters = 3, .seed = 1};
     /* Grey, 25 tiles per row: two draws per tile row summed by blending. */
-    synth_options b = {.n = 120, .m = 100, .channels = 1, .tile_size = 4, .decoder = 4,
+    radm_synth_options b = {.n = 120, .m = 100, .channels = 1, .tile_size = 4, .decoder = 4,
                        .feed = RADM_FEED_DIRECT, .absent = 0.2, .sparse = 1, .seed = 2};
     /* Feed emission, no sparse part, one tile. */
-    synth_options c = {.n = 64, .m = 64, .channels = 3, .tile_size = 64, .decoder = 4,
+    radm_synth_options c = {.n = 64, .m = 64, .channels = 3, .tile_size = 64, .decoder = 4,
                        .feed = RADM_FEED_EMISSION, .absent = 0.0, .sparse = 0, .seed = 3};
     /* More patches than one output row (1024), most outside the matrix. */
-    synth_options d = {.n = 1100, .m = 300, .channels = 3, .tile_size = 128, .decoder = 4,
+    radm_synth_options d = {.n = 1100, .m = 300, .channels = 3, .tile_size = 128, .decoder = 4,
                        .feed = RADM_FEED_DIRECT, .absent = 0.25, .sparse = 1, .seed = 4};
     /* No matrix at all (every patch outside it): B = E + D. */
-    synth_options e = {.n = 10, .m = 0, .channels = 3, .tile_size = 16, .decoder = 4,
+    radm_synth_options e = {.n = 10, .m = 0, .channels = 3, .tile_size = 16, .decoder = 4,
                        .feed = RADM_FEED_DIRECT, .seed = 5};
     /* One patch. */
-    synth_options f = {.n = 1, .m = 1, .channels = 1, .tile_size = 4, .decoder = 4,
+    radm_synth_options f = {.n = 1, .m = 1, .channels = 1, .tile_size = 4, .decoder = 4,
                        .feed = RADM_FEED_EMISSION, .seed = 6};
     check_gl_vs_cpu(&e);
     check_gl_vs_cpu(&f);
@@ -186,7 +186,7 @@ static void test_gl_matches_cpu(void)
 
 static void test_gl_textures_compressed(void)
 {
-    synth_options o = {.n = 200, .m = 200, .channels = 3, .tile_size = 64, .decoder = 4,
+    radm_synth_options o = {.n = 200, .m = 200, .channels = 3, .tile_size = 64, .decoder = 4,
                        .feed = RADM_FEED_DIRECT, .absent = 0.3, .sparse = 1, .seed = 11};
     loaded l;
     if (!have_context() || !load_synth(&o, &l)) return;
@@ -293,7 +293,7 @@ static void *wrapping_proc(void *user, const char *name)
 
 static void test_gl_damaged_refused_before_gl(void)
 {
-    synth_options o = {.n = 100, .m = 90, .channels = 3, .tile_size = 32, .decoder = 4,
+    radm_synth_options o = {.n = 100, .m = 90, .channels = 3, .tile_size = 32, .decoder = 4,
                        .feed = RADM_FEED_DIRECT, .absent = 0.0, .sparse = 1, .seed = 21};
     loaded l;
     if (!have_context() || !load_synth(&o, &l)) return;
@@ -331,7 +331,7 @@ static void test_gl_damaged_refused_before_gl(void)
 
 static void test_gl_missing_s3tc(void)
 {
-    synth_options o = {.n = 100, .m = 100, .channels = 3, .tile_size = 32, .decoder = 4,
+    radm_synth_options o = {.n = 100, .m = 100, .channels = 3, .tile_size = 32, .decoder = 4,
                        .feed = RADM_FEED_DIRECT, .absent = 0.0, .sparse = 0, .seed = 31};
     loaded l;
     if (!have_context() || !load_synth(&o, &l)) return;
@@ -423,7 +423,7 @@ static void test_gl_mesa_rule_matches_llvmpipe(void)
     long long mismatch[5] = {0}, texels_seen = 0;
     for (int batch = 0; batch < 8; batch++) {
         for (int b = 0; b < BLOCKS; b++) {
-            uint64_t r = synth_next(&rng);
+            uint64_t r = radm_synth_next(&rng);
             memcpy(blocks + b * 8, &r, 8);
             /* Corner cases: equal endpoints, 3-colour mode, extremes. */
             if (b % 16 == 1) memcpy(blocks + b * 8 + 2, blocks + b * 8, 2);
@@ -489,7 +489,7 @@ static void test_gl_rule_probe(void)
 {
     if (!have_context()) return;
     for (uint32_t rule = RADM_BC1_DECODER_D3D10; rule < RADM_BC1_DECODER_MAX_ENUM; rule++) {
-        synth_options so = {.n = 40, .m = 36, .channels = 3, .tile_size = 16, .decoder = rule,
+        radm_synth_options so = {.n = 40, .m = 36, .channels = 3, .tile_size = 16, .decoder = rule,
                             .feed = RADM_FEED_DIRECT, .sparse = 1, .seed = 50 + rule};
         loaded l;
         if (!load_synth(&so, &l)) return;
@@ -550,7 +550,7 @@ static GLuint float_tex(int w, int h, const float *data)
 static void test_gl_volume_matches_cpu(void)
 {
     if (!have_context()) return;
-    synth_options so = {.n = 400, .m = 380, .channels = 3, .tile_size = 32, .decoder = RADM_BC1_DECODER_MESA,
+    radm_synth_options so = {.n = 400, .m = 380, .channels = 3, .tile_size = 32, .decoder = RADM_BC1_DECODER_MESA,
                         .feed = RADM_FEED_DIRECT, .sparse = 1, .seed = 71};
     loaded l;
     if (!load_synth(&so, &l)) return;
@@ -567,7 +567,7 @@ static void test_gl_volume_matches_cpu(void)
     const uint32_t n = l.asset.meta.patch_count;
     float *direct = malloc(sizeof(float) * 3 * n), *irr = malloc(sizeof(float) * 3 * n);
     uint64_t rng = 3;
-    for (size_t i = 0; i < (size_t)n * 3; i++) direct[i] = (float)(2.0 * synth_uniform(&rng));
+    for (size_t i = 0; i < (size_t)n * 3; i++) direct[i] = (float)(2.0 * radm_synth_uniform(&rng));
     CHECK_EQ_INT(radm_runtime_irradiance(rt, direct, irr, &err), RADM_OK);
     CHECK_EQ_INT(radm_volume_update(vol, irr, &err), RADM_OK);
     CHECK_EQ_INT(radm_gl_set_direct(gl, direct, &err), RADM_OK);
@@ -578,12 +578,12 @@ static void test_gl_volume_matches_cpu(void)
     const radm_meta *m = &l.asset.meta;
     for (int i = 0; i < W * H; i++) {
         for (int k = 0; k < 3; k++) {
-            pos[i * 4 + k] = m->grid_origin[k] + (float)((double)m->grid_dims[k] * m->voxel_size * synth_uniform(&rng));
-            nrm[i * 4 + k] = (float)(2.0 * synth_uniform(&rng) - 1.0);
+            pos[i * 4 + k] = m->grid_origin[k] + (float)((double)m->grid_dims[k] * m->voxel_size * radm_synth_uniform(&rng));
+            nrm[i * 4 + k] = (float)(2.0 * radm_synth_uniform(&rng) - 1.0);
         }
         /* a quarter on patch points with their own normals: where surfaces are */
         if (i % 4 == 0) {
-            const radm_patch *pa = &l.asset.patches[(uint32_t)(synth_uniform(&rng) * n) % n];
+            const radm_patch *pa = &l.asset.patches[(uint32_t)(radm_synth_uniform(&rng) * n) % n];
             static const float axis_n[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
             for (int k = 0; k < 3; k++) {
                 pos[i * 4 + k] = pa->point[k];

@@ -57,9 +57,13 @@ typedef struct radm_runtime radm_runtime;
 
 /* The frame kernel. */
 typedef enum radm_runtime_kernel {
-    RADM_RUNTIME_KERNEL_AUTO = 0,    /* AVX2 + FMA where the processor has them, else portable */
-    RADM_RUNTIME_KERNEL_PORTABLE = 1 /* plain C (another fixed summation order: results differ
-                                        from AUTO's by float rounding only) */
+    RADM_RUNTIME_KERNEL_AUTO = 0,     /* the widest of the three below the processor runs */
+    RADM_RUNTIME_KERNEL_PORTABLE = 1, /* plain C (another fixed summation order: results differ
+                                         from the SIMD kernels' by float rounding only, tested
+                                         at 1e-6 relative) */
+    RADM_RUNTIME_KERNEL_AVX2 = 2,     /* AVX2 + FMA */
+    RADM_RUNTIME_KERNEL_AVX512 = 3    /* AVX-512F: the same bits as AVX2 (the same FMAs per
+                                         entry in the same order, tested) */
 } radm_runtime_kernel;
 
 /* Memory callbacks for everything the library allocates (cgltf style):
@@ -158,8 +162,8 @@ const radm_asset *radm_runtime_asset(const radm_runtime *rt);
 /* Threads of radm_runtime_solve (including the caller; 1: no pool). */
 uint32_t radm_runtime_threads(const radm_runtime *rt);
 
-/* The kernel in use (AUTO resolved: RADM_RUNTIME_KERNEL_PORTABLE, or
- * RADM_RUNTIME_KERNEL_AUTO for the AVX2 one). */
+/* The kernel in use (AUTO resolved to PORTABLE, AVX2 or AVX512). Asking
+ * for a kernel the processor lacks fails at create (RADM_ERROR_UNSUPPORTED). */
 radm_runtime_kernel radm_runtime_kernel_used(const radm_runtime *rt);
 
 /* Memory a frame touches: the runtime's own heap (tables, vectors, pool)

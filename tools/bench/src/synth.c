@@ -1,11 +1,11 @@
 /* synth.c: synthetic .radm files (see synth.h). */
-#include "synth.h"
+#include "radm/synth.h"
 
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
-uint64_t synth_next(uint64_t *state)
+uint64_t radm_synth_next(uint64_t *state)
 {
     uint64_t z = (*state += 0x9E3779B97F4A7C15ull);
     z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
@@ -13,21 +13,21 @@ uint64_t synth_next(uint64_t *state)
     return z ^ (z >> 31);
 }
 
-double synth_uniform(uint64_t *state)
+double radm_synth_uniform(uint64_t *state)
 {
-    return (double)(synth_next(state) >> 11) * (1.0 / 9007199254740992.0);
+    return (double)(radm_synth_next(state) >> 11) * (1.0 / 9007199254740992.0);
 }
 
 /* A random block; texels past m (padding) get index 3 of a 3-colour block,
  * which every rule decodes to black. */
 static void random_block(uint8_t *b, uint64_t *rng, uint32_t row0, uint32_t col0, uint32_t m)
 {
-    uint64_t r = synth_next(rng);
+    uint64_t r = radm_synth_next(rng);
     uint16_t c0 = (uint16_t)r, c1 = (uint16_t)(r >> 16);
     uint32_t idx = (uint32_t)(r >> 32);
     int padding = row0 + 4 > m || col0 + 4 > m;
     /* Energy-free blocks are common in real matrices. */
-    if ((synth_next(rng) & 15u) == 0) c0 = c1 = 0;
+    if ((radm_synth_next(rng) & 15u) == 0) c0 = c1 = 0;
     if (padding && c0 > c1) {
         uint16_t t = c0;
         c0 = c1;
@@ -46,7 +46,7 @@ static void random_block(uint8_t *b, uint64_t *rng, uint32_t row0, uint32_t col0
     b[7] = (uint8_t)(idx >> 24);
 }
 
-radm_result synth_write(const synth_options *o, uint8_t **out, size_t *size, radm_error *err)
+radm_result radm_synth_write(const radm_synth_options *o, uint8_t **out, size_t *size, radm_error *err)
 {
     uint64_t rng = o->seed * 2654435761u + 1;
     const uint32_t n = o->n, m = o->m, ch = o->channels;
@@ -98,11 +98,11 @@ radm_result synth_write(const synth_options *o, uint8_t **out, size_t *size, rad
         /* Whole faces: the point is the face centre, the area the face's. */
         radm_patch_center(meta, pa, pa->point);
         pa->area = meta->voxel_size * meta->voxel_size;
-        for (int c = 0; c < 3; c++) pa->albedo[c] = (float)(0.2 + 0.7 * synth_uniform(&rng));
+        for (int c = 0; c < 3; c++) pa->albedo[c] = (float)(0.2 + 0.7 * radm_synth_uniform(&rng));
         in[p] = p;
     }
     for (uint32_t i = n; i > 1; i--) {
-        uint32_t j = (uint32_t)(synth_next(&rng) % i), t = in[i - 1];
+        uint32_t j = (uint32_t)(radm_synth_next(&rng) % i), t = in[i - 1];
         in[i - 1] = in[j];
         in[j] = t;
     }
@@ -124,7 +124,7 @@ radm_result synth_write(const synth_options *o, uint8_t **out, size_t *size, rad
             pa->emission[1] = 12.0f;
             pa->emission[2] = 4.0f;
             for (uint32_t s = 0; s < m; s++)
-                ff[(size_t)e * m + s] = s == emit_index[e] ? 0.0f : (float)(0.01 * synth_uniform(&rng));
+                ff[(size_t)e * m + s] = s == emit_index[e] ? 0.0f : (float)(0.01 * radm_synth_uniform(&rng));
         }
         d.emitter_count = k_emit;
         d.emitter_index = emit_index;
@@ -149,7 +149,7 @@ radm_result synth_write(const synth_options *o, uint8_t **out, size_t *size, rad
     for (size_t t = 0; t < tiles; t++) {
         uint32_t tx = (uint32_t)(t % tiles_edge), ty = (uint32_t)(t / tiles_edge), w, h;
         radm_tile_extent(&shape, tx, ty, &w, &h);
-        if (synth_uniform(&rng) < o->absent) continue;
+        if (radm_synth_uniform(&rng) < o->absent) continue;
         tile_ptr[t] = blocks + at * 8;
         for (uint32_t by = 0; by < h / 4; by++)
             for (uint32_t bx = 0; bx < w / 4; bx++, at++)
@@ -166,13 +166,13 @@ radm_result synth_write(const synth_options *o, uint8_t **out, size_t *size, rad
         uint32_t nnz = 0;
         for (uint32_t s = 0; s < m; s++) {
             row_start[s] = nnz;
-            uint32_t c = (uint32_t)(synth_next(&rng) % m);
-            uint32_t count = (uint32_t)(synth_next(&rng) % 4);
+            uint32_t c = (uint32_t)(radm_synth_next(&rng) % m);
+            uint32_t count = (uint32_t)(radm_synth_next(&rng) % 4);
             for (uint32_t k = 0; k < count && c < m; k++) {
                 col[nnz] = c;
-                for (uint32_t q = 0; q < ch; q++) val[(size_t)nnz * ch + q] = (float)(0.05 * synth_uniform(&rng));
+                for (uint32_t q = 0; q < ch; q++) val[(size_t)nnz * ch + q] = (float)(0.05 * radm_synth_uniform(&rng));
                 nnz++;
-                c += 1 + (uint32_t)(synth_next(&rng) % 7);
+                c += 1 + (uint32_t)(radm_synth_next(&rng) % 7);
                 if (nnz >= m * 3) break;
             }
             if (nnz >= m * 3) {

@@ -1,15 +1,16 @@
-/* synth.h: synthetic .radm files with the real layout, for the runtime tests
- * and benchmarks (random BC1 blocks, absent tiles, sparse part, emitter
- * columns, a permutation, patches outside the matrix). */
-#ifndef RADM_TEST_SYNTH_H
-#define RADM_TEST_SYNTH_H
+/* radm/synth.h: synthetic .radm files with the real layout, for `radm bench`
+ * and the runtime tests (random BC1 blocks, absent tiles, sparse part,
+ * emitter columns, a permutation, patches outside the matrix). Internal to
+ * the tools; not installed. */
+#ifndef RADM_SYNTH_H
+#define RADM_SYNTH_H
 
 #include <stddef.h>
 #include <stdint.h>
 
 #include "radm/container.h"
 
-typedef struct synth_options {
+typedef struct radm_synth_options {
     uint32_t n, m;          /* patches, matrix size (m <= n) */
     uint32_t channels;      /* 1 or 3 */
     uint32_t tile_size;     /* multiple of 4 */
@@ -19,14 +20,14 @@ typedef struct synth_options {
     int sparse;             /* 1: about 2 sparse entries per row */
     uint32_t emitters;      /* emissive in-matrix patches (with EMIT columns when > 0) */
     uint64_t seed;
-} synth_options;
+} radm_synth_options;
 
 /* Writes the file into a malloc'd buffer (free() it). Returns RADM_OK or the
  * writer's error. */
-radm_result synth_write(const synth_options *o, uint8_t **out, size_t *size, radm_error *err);
+radm_result radm_synth_write(const radm_synth_options *o, uint8_t **out, size_t *size, radm_error *err);
 
 /* A small deterministic generator (splitmix64). */
-uint64_t synth_next(uint64_t *state);
-double synth_uniform(uint64_t *state); /* [0, 1) */
+uint64_t radm_synth_next(uint64_t *state);
+double radm_synth_uniform(uint64_t *state); /* [0, 1) */
 
 #endif
