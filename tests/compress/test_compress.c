@@ -177,8 +177,12 @@ static void test_empty_tiles_absent(void)
     radm_compressed_free(&c);
 }
 
-/* Both split rules: clamp keeps min(T, thr) dense and the residual sparse;
- * zero stores the whole entry sparse. Both decode within bounds. */
+/* Both split rules: clamp aims the dense part at min(T, thr), zero at 0,
+ * and either way the sparse part stores what the dense decode leaves, so
+ * dense + sparse is T at every stored entry (to binary32 rounding, SPEC 9.4);
+ * before, the stored value was T (zero) or T - thr (clamp) and the dense
+ * decode there (BC1 cannot always reach the encoder's aim) was counted on
+ * top. Both decode within bounds. */
 static void test_split_rules(void)
 {
     ensure_scenes();
@@ -189,6 +193,8 @@ static void test_split_rules(void)
     float mx = 0;
     for (size_t e = 0; e < (size_t)m * m; e++) mx = scene.T[0][e] > mx ? scene.T[0][e] : mx;
     o.threshold = 0.3 * mx;
+    float *D[3];
+    for (int k = 0; k < 3; k++) D[k] = malloc((size_t)m * m * sizeof(float));
     for (int rule = RADM_SPLIT_ZERO; rule <= RADM_SPLIT_CLAMP; rule++) {
         o.split = (radm_split)rule;
         radm_compressed c;
@@ -198,21 +204,32 @@ static void test_split_rules(void)
         CHECK(c.threshold == (float)o.threshold);
         CHECK_MSG(rms < 0.01, "split %d rms %g", rule, rms);
         for (uint32_t k = 0; k < 3; k++) CHECK(c.vmax[k] <= (float)o.threshold * 1.25f);
-        /* the first sparse entry against T */
-        uint32_t r = 0;
-        while (c.row_start[r + 1] == 0) r++;
-        uint32_t col = c.col[0];
-        size_t off = (size_t)c.perm[r] * m + c.perm[col];
-        for (uint32_t k = 0; k < 3; k++) {
-            float t = scene.T[k][off];
-            float want = rule == RADM_SPLIT_ZERO ? t : (t > (float)o.threshold ? t - (float)o.threshold : 0.0f);
-            CHECK_NEAR(c.value[k], want, 1e-7);
-        }
+        CHECK_EQ_INT(radm_compressed_decode(&c, D), RADM_OK);
+        double worst = 0.0, old_worst = 0.0;
+        int negative = 0;
+        for (uint32_t r = 0; r < m; r++)
+            for (uint32_t k = c.row_start[r]; k < c.row_start[r + 1]; k++) {
+                const size_t off = (size_t)c.perm[r] * m + c.perm[c.col[k]];
+                for (uint32_t ch = 0; ch < 3; ch++) {
+                    const double t = scene.T[ch][off], d = D[ch][off], v = c.value[(size_t)k * 3 + ch];
+                    worst = fmax(worst, fabs(d - t) / fmax(t, 1e-30));
+                    /* the old file held T (zero) or T - thr (clamp): off by the
+                     * dense decode there less what it aimed at */
+                    const double dense = d - v, aim = rule == RADM_SPLIT_ZERO ? 0.0 : fmin(t, o.threshold);
+                    old_worst = fmax(old_worst, fabs(dense - aim) / o.threshold);
+                    negative += v < 0.0;
+                }
+            }
+        printf("split %s: %u sparse entries, dense + sparse vs T at them: worst %.3g relative (the old rule: %.3g "
+               "of the threshold); %d negative residuals\n",
+               rule == RADM_SPLIT_ZERO ? "zero" : "clamp", c.nnz, worst, old_worst, negative);
+        CHECK_MSG(worst <= 2.5e-7, "split %d: dense + sparse off T by %.3g at a stored entry", rule, worst);
         /* CSR columns strictly increasing within rows */
         for (uint32_t rr = 0; rr < m; rr++)
             for (uint32_t k = c.row_start[rr] + 1; k < c.row_start[rr + 1]; k++) CHECK(c.col[k] > c.col[k - 1]);
         radm_compressed_free(&c);
     }
+    for (int k = 0; k < 3; k++) free(D[k]);
 }
 
 static void test_not_finite_refused(void)

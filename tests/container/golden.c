@@ -40,7 +40,7 @@ static const golden_file files[] = {
     {"tile_entry.radm", 0, RADM_PROBLEM_TDIR_ENTRY, "first present tile 8 bytes too large"},
     {"dense_padding.radm", 0, RADM_PROBLEM_DENS_PADDING, "a texel past M decodes to non-black"},
     {"sparse_columns.radm", 0, RADM_PROBLEM_SPRS_COLS, "row 0 columns out of order"},
-    {"sparse_negative.radm", 0, RADM_PROBLEM_SPRS_VALUE, "sparse value -1"},
+    {"sparse_nan.radm", 0, RADM_PROBLEM_SPRS_VALUE, "sparse value NaN (any finite value of either sign is valid)"},
     {"emitter_index.radm", 0, RADM_PROBLEM_EMIT_INDEX, "emitter index past M"},
     {"stat_name.radm", 0, RADM_PROBLEM_STAT_FIELD, "statistic name with an upper-case letter"},
 };
@@ -244,9 +244,9 @@ int golden_build(size_t index, uint8_t **bytes, size_t *size)
         wr32(b + c0, rd32(b + c0 + 4));
         wr32(b + c0 + 4, x);
     }
-    else if (!strcmp(name, "sparse_negative.radm")) {
+    else if (!strcmp(name, "sparse_nan.radm")) {
         uint32_t nnz = a->sparse_nnz;
-        wr32(b + sprs + 4 * ((uint64_t)msize + 1) + 4 * (uint64_t)nnz, 0xBF800000u);
+        wr32(b + sprs + 4 * ((uint64_t)msize + 1) + 4 * (uint64_t)nnz, 0x7FC00000u);
     }
     else if (!strcmp(name, "emitter_index.radm")) wr32(b + emit + 8, msize);
     else if (!strcmp(name, "stat_name.radm")) b[stat] = 'T';

@@ -96,6 +96,39 @@ static void read_entry(const enc_ctx *x, uint32_t r, uint32_t col, float t[3], u
     }
 }
 
+/* What the dense part decodes to at storage (r, col) (binary32, per
+ * channel), from the block image of this process's block rows (row-major, bw
+ * blocks each, from block row by0): the sparse part stores T minus this, so
+ * that dense + sparse is T at every stored entry (SPEC 9.4). dec caches the
+ * last block decoded (*at its index, SIZE_MAX none): a row's sparse entries
+ * often share blocks. */
+typedef struct dense_at_cache {
+    size_t at;
+    uint8_t dec[16][3];
+} dense_at_cache;
+
+static void dense_decoded_at(const enc_ctx *x, const uint8_t *image, const float tab[3][256], uint32_t r,
+                             uint32_t col, dense_at_cache *cache, float out[3])
+{
+    const size_t b = (size_t)(r / 4 - x->by0) * x->bw + col / 4;
+    if (cache->at != b) {
+        radm_bc1_decode_block(image + b * 8, x->rule, cache->dec);
+        cache->at = b;
+    }
+    const uint8_t *code = cache->dec[(r % 4) * 4 + col % 4];
+    for (uint32_t c = 0; c < x->channels; c++) out[c] = tab[c][code[image_channel_of(x->channels, (int)c)]];
+}
+
+/* The sparse values of entry t at (r, col): the residual after the dense
+ * part's decode (any sign; float32 rounding aside, dense + sparse = t). */
+static void sparse_residual(const enc_ctx *x, const uint8_t *image, const float tab[3][256], uint32_t r,
+                            uint32_t col, const float t[3], dense_at_cache *cache, float *value)
+{
+    float d[3];
+    dense_decoded_at(x, image, tab, r, col, cache, d);
+    for (uint32_t c = 0; c < x->channels; c++) value[c] = t[c] - d[c];
+}
+
 /* SPEC 8.1: texels past M (the padding of the last block row and column)
  * must decode to exactly black. An encoder minimising the error may put a
  * colour there (their error weight is nothing); then the block goes to the
@@ -877,6 +910,8 @@ typedef struct sparse_job {
     const enc_ctx *x;
     sparse_part *parts;
     uint32_t *count; /* per storage row */
+    const uint8_t *image;
+    float tab[3][256];
 } sparse_job;
 
 static void sparse_task(void *arg, uint32_t task)
@@ -885,6 +920,7 @@ static void sparse_task(void *arg, uint32_t task)
     const enc_ctx *x = j->x;
     sparse_part *p = &j->parts[task];
     const uint32_t r0 = task * STATS_ROWS, r1 = r0 + STATS_ROWS < x->m ? r0 + STATS_ROWS : x->m;
+    dense_at_cache cache = {SIZE_MAX, {{0}}};
     for (uint32_t rr = r0; rr < r1; rr++) {
         uint32_t k = 0;
         for (uint32_t col = 0; col < x->m; col++) {
@@ -901,7 +937,8 @@ static void sparse_task(void *arg, uint32_t task)
                 p->cap = cap;
             }
             p->col[p->n] = col;
-            for (uint32_t c = 0; c < x->channels; c++) p->value[p->n * x->channels + c] = sparse[c];
+            sparse_residual(x, j->image, j->tab, rr, col, tv, &cache, &p->value[p->n * x->channels]);
+            (void)sparse;
             p->n++;
             k++;
         }
@@ -909,7 +946,7 @@ static void sparse_task(void *arg, uint32_t task)
     }
 }
 
-static radm_result build_sparse(const enc_ctx *x, radm_compressed *out, radm_error *err)
+static radm_result build_sparse(const enc_ctx *x, const uint8_t *image, radm_compressed *out, radm_error *err)
 {
     /* x->nnz is dense_stats' count for the chosen threshold (the same rule as
      * split_entry) */
@@ -925,7 +962,8 @@ static radm_result build_sparse(const enc_ctx *x, radm_compressed *out, radm_err
         free(parts);
         return FAIL(err, RADM_ERROR_OUT_OF_MEMORY, "no memory for %llu sparse entries", (unsigned long long)x->nnz);
     }
-    sparse_job job = {x, parts, out->row_start};
+    sparse_job job = {x, parts, out->row_start, image, {{0}}};
+    for (uint32_t ch = 0; ch < x->channels; ch++) radm_logcode_table(out->vmax[ch], out->log_range[ch], job.tab[ch]);
     radm_parallel_for(sparse_task, &job, tasks, x->threads);
     size_t k = 0;
     for (uint32_t t = 0; t < tasks; t++) {
@@ -972,7 +1010,8 @@ static void local_sparse_free(local_sparse *l)
     free(l->value);
 }
 
-static radm_result local_sparse_build(const enc_ctx *x, local_sparse *l)
+static radm_result local_sparse_build(const enc_ctx *x, const uint8_t *image, const radm_compressed *out,
+                                      local_sparse *l)
 {
     memset(l, 0, sizeof *l);
     const uint32_t rows = x->r1 - x->r0;
@@ -989,6 +1028,9 @@ static radm_result local_sparse_build(const enc_ctx *x, local_sparse *l)
     l->col = malloc((size_t)(l->nnz + 1) * sizeof *l->col);
     l->value = malloc((size_t)(l->nnz + 1) * x->channels * sizeof *l->value);
     if (!l->col || !l->value) return RADM_ERROR_OUT_OF_MEMORY;
+    float tab[3][256];
+    for (uint32_t ch = 0; ch < x->channels; ch++) radm_logcode_table(out->vmax[ch], out->log_range[ch], tab[ch]);
+    dense_at_cache cache = {SIZE_MAX, {{0}}};
     size_t k = 0;
     for (uint32_t r = x->r0; r < x->r1; r++)
         for (uint32_t col = 0; col < x->m; col++) {
@@ -996,7 +1038,7 @@ static radm_result local_sparse_build(const enc_ctx *x, local_sparse *l)
             read_entry(x, r, col, tv, NULL);
             if (!split_entry(x, tv, dense, sparse)) continue;
             l->col[k] = col;
-            for (uint32_t c = 0; c < x->channels; c++) l->value[k * x->channels + c] = sparse[c];
+            sparse_residual(x, image, tab, r, col, tv, &cache, &l->value[k * x->channels]);
             k++;
         }
     return RADM_OK;
@@ -1048,7 +1090,7 @@ static radm_result dist_finish(const enc_ctx *x, const radm_compress_options *op
 {
     const radm_compress_dist *d = x->dist;
     local_sparse l;
-    radm_result r = agree(x, local_sparse_build(x, &l));
+    radm_result r = agree(x, local_sparse_build(x, own, out, &l));
     uint64_t nnz = l.nnz;
     if (r == RADM_OK) {
         d->sum_u64(d->user, &nnz, 1);
@@ -1132,8 +1174,9 @@ static radm_result compress_main(const float *const *T, uint32_t m, uint32_t cha
     r = encode_image(x, &opt, out, &image, err);
     if (r == RADM_OK && x->dist) r = dist_finish(x, &opt, out, image, err);
     else if (r == RADM_OK) r = cut_tiles(x, opt.tile_size, image, out, err);
+    /* the sparse part after the dense one: it stores what the dense decode leaves */
+    if (r == RADM_OK && !x->dist) r = build_sparse(x, image, out, err);
     free(image);
-    if (r == RADM_OK && !x->dist) r = build_sparse(x, out, err);
     if (r != RADM_OK) return r;
     out->split = x->split;
     out->threshold = out->nnz ? x->thr : INFINITY;

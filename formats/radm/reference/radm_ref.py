@@ -295,7 +295,7 @@ class Radm:
                 need(col[k] < M and (k == rs[r] or col[k] > col[k - 1]), "10", k, "columns")
                 for c in range(C):
                     v = val[k * C + c]
-                    need(finite(v) and v >= 0, "10", k, "value")
+                    need(finite(v), "10", k, "value")
                     self.sparse[(r, col[k], c)] = v
 
     def read_emit(self):

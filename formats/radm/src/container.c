@@ -892,9 +892,9 @@ static int check_sparse(checker *c, const radm_section_info *s)
     uint64_t nval = (uint64_t)nnz * m->channel_count;
     for (uint64_t k = 0; k < nval; k++) {
         float v = rdf32(val + 4 * k);
-        if (!is_finite_f(v) || !(v >= 0)) {
+        if (!is_finite_f(v)) { /* any sign: the residual after the dense decode (SPEC 10) */
             ok = 0;
-            REPORT(c, RADM_PROBLEM_SPRS_VALUE, w, val_off + 4 * k, "value %llu (%g) is not finite and >= 0",
+            REPORT(c, RADM_PROBLEM_SPRS_VALUE, w, val_off + 4 * k, "value %llu (%g) is not finite",
                    (unsigned long long)k, (double)v);
         }
     }
