@@ -21,7 +21,7 @@ if(secs GREATER 60)
   message(FATAL_ERROR "radm report --quick took ${secs} s (limit 60)")
 endif()
 foreach(f report.md results.csv error_vs_time.png error_vs_bytes.png image_error_vs_time.png
-          images.png reference.exr)
+          images.png reference.exr memory_speed.png matrix_none.png matrix_spatial.png)
   if(NOT EXISTS ${OUT}/${f})
     message(FATAL_ERROR "missing ${OUT}/${f}")
   endif()
@@ -34,6 +34,13 @@ foreach(s "## Results" "## Against the paper's claims" "Reference: path-traced" 
   endif()
 endforeach()
 
+# The reordering figures' measure is stated for both orders (at this small
+# N the two are close: 0.71 and 0.74 decades; at 2000 patches 0.46 and 0.21).
+string(REGEX MATCH "patch order ([0-9.]+); spatial ([0-9.]+);" steps "${md}")
+if(NOT steps OR NOT CMAKE_MATCH_1 GREATER 0 OR NOT CMAKE_MATCH_2 GREATER 0)
+  message(FATAL_ERROR "report.md: no neighbour steps for the two orders: '${steps}'")
+endif()
+message(STATUS "neighbour steps (decades): patch order ${CMAKE_MATCH_1}, spatial ${CMAKE_MATCH_2}")
 file(STRINGS ${OUT}/results.csv lines)
 list(GET lines 0 header)
 string(REPLACE "," ";" cols "${header}")

@@ -552,10 +552,57 @@ static void machine_text(char *buf, size_t size, int threads)
         snprintf(buf, size, "%s, %ld cores online, %d threads used", cpu, cores, threads);
 }
 
+/* The matrix as the file stores it (storage order, by the file's
+ * permutation), and for the spatial bake also in patch order (the order
+ * before any reordering): matrix_ORDER.png. */
+static radm_result matrix_figures(run_ctx *c, const radm_pipeline_result *pr, const radm_asset *asset,
+                                  radm_order order, const char *out_dir, radm_report *rep, radm_error *err)
+{
+    (void)c;
+    const radm_transfer *tr = &pr->bake.transfer;
+    const uint32_t m = tr->m, n = pr->n;
+    /* the identity order is drawn from the spatial bake, as "before" */
+    if (m == 0 || asset->meta.matrix_size != m || order == RADM_ORDER_NONE) return RADM_OK;
+    uint32_t *row_of = malloc(sizeof *row_of * (n ? n : 1)), *Q = malloc(sizeof *Q * m);
+    if (!row_of || !Q) {
+        free(row_of);
+        free(Q);
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, out_dir, "report", UINT64_MAX, "out of memory");
+    }
+    for (uint32_t i = 0; i < n; i++) row_of[i] = UINT32_MAX;
+    for (uint32_t a = 0; a < m; a++) row_of[tr->index[a]] = a;
+    int ok = 1;
+    for (uint32_t s = 0; s < m; s++) {
+        Q[s] = row_of[asset->perm[s]];
+        ok &= Q[s] != UINT32_MAX;
+    }
+    radm_result r = RADM_OK;
+    const float *const *T = (const float *const *)tr->T;
+    for (int pass = 0; ok && r == RADM_OK && pass < 2; pass++) {
+        const int identity = pass == 1;
+        if (identity && order != RADM_ORDER_SPATIAL) break;
+        if (identity)
+            for (uint32_t s = 0; s < m; s++) Q[s] = s;
+        const char *name = identity ? "none" : radm_order_name(order);
+        const int slot = identity || order == RADM_ORDER_NONE ? 0 : order == RADM_ORDER_SPATIAL ? 1 : 2;
+        char path[4200], title[96];
+        snprintf(path, sizeof path, "%s/matrix_%s.png", out_dir, name);
+        snprintf(title, sizeof title, "%s: %u x %u, log scale, 6 decades",
+                 identity ? "patch order (before reordering)" : name, m, m);
+        radm_report_matrix_stats st;
+        r = radm_report_matrix_figure(path, title, T, tr->channels, m, Q, &st, err);
+        if (r == RADM_OK) rep->neighbour_decades[slot] = st.neighbour_decades;
+    }
+    free(row_of);
+    free(Q);
+    return r;
+}
+
 radm_result radm_report_run(const radm_scene *scene, const radm_report_options *opts,
                             const char *out_dir, radm_report *rep, radm_error *err)
 {
     memset(rep, 0, sizeof *rep);
+    for (int k = 0; k < 3; k++) rep->neighbour_decades[k] = NAN;
     const double t_start = radm_report_now();
     run_ctx c;
     memset(&c, 0, sizeof c);
@@ -724,6 +771,13 @@ radm_result radm_report_run(const radm_scene *scene, const radm_report_options *
             }
             if (bi == 0 && ci == 0)
                 rep->truncation3 = pr.bake.transfer.truncation;
+            if (bi == 0 && configs[ci].sparse) {
+                r = matrix_figures(&c, &pr, &asset, configs[ci].order, out_dir, rep, err);
+                if (r != RADM_OK) {
+                    radm_pipeline_result_free(&pr);
+                    goto out;
+                }
+            }
             progress(&c, "timing", what);
             const char *order = radm_order_name(configs[ci].order);
             const char *sparse = configs[ci].sparse ? "auto" : "none";

@@ -19,6 +19,25 @@ radm_result radm_report_write(const radm_report *rep, const radm_report_options 
                               const radm_report_images *img, const char *out_dir,
                               radm_error *err);
 
+/* The matrix figure: T (channels arrays, m x m row-major over the
+ * transfer's rows) drawn in storage order (storage s is T's row
+ * row_of_storage[s]), log-scaled over six decades below its largest entry,
+ * at most 384 pixels a side (a pixel: the largest entry it covers). stats:
+ * the largest entry and the mean |log10| step between horizontally adjacent
+ * non-zero entries in storage order (what the reordering lowers). */
+typedef struct radm_report_matrix_stats {
+    double vmax;
+    double neighbour_decades;
+} radm_report_matrix_stats;
+
+radm_result radm_report_matrix_figure(const char *path, const char *title, const float *const *T, int channels,
+                                      uint32_t m, const uint32_t *row_of_storage, radm_report_matrix_stats *stats,
+                                      radm_error *err);
+
+/* Memory and speed side by side: bytes a frame reads and CPU ms per frame
+ * per method at three bounces (BC1 once per order), as bars. */
+radm_result radm_report_memory_speed_figure(const char *path, const radm_report *rep, radm_error *err);
+
 /* Relative RMS of a against b over count values: sqrt(sum (a-b)^2 / sum b^2). */
 double radm_report_rel_rms(const float *a, const double *b, size_t count);
 

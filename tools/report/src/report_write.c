@@ -379,7 +379,21 @@ static radm_result write_md(const radm_report *rep, const radm_report_options *o
     }
     fprintf(f, "\n## Figures\n\n");
     fprintf(f, "![error against time](error_vs_time.png)\n\n![error against bytes](error_vs_bytes.png)\n\n"
-               "![image error against time](image_error_vs_time.png)\n\n![images](images.png)\n");
+               "![image error against time](image_error_vs_time.png)\n\n![images](images.png)\n\n");
+    fprintf(f, "### Memory and speed\n\nThe matrix data a frame reads and the CPU time per frame, per method at "
+               "three bounces, side by side (the paper's chart; the numbers are the table's):\n\n"
+               "![memory and speed](memory_speed.png)\n\n");
+    fprintf(f, "### The matrix before and after reordering\n\nThe transfer as the file stores it, log-scaled over "
+               "six decades below its largest entry (black: zero), in patch order and in each order the bake can "
+               "choose. BC1 codes 4 x 4 blocks with one palette each, so the smaller the steps between "
+               "neighbouring entries the less it loses. Mean step between horizontally adjacent non-zero entries, "
+               "in decades:");
+    static const char *const names[3] = {"patch order", "spatial", "similarity"};
+    for (int k = 0; k < 3; k++)
+        if (isfinite(rep->neighbour_decades[k])) fprintf(f, " %s %.3f;", names[k], rep->neighbour_decades[k]);
+    fprintf(f, "\n\n![patch order](matrix_none.png) ![spatial order](matrix_spatial.png)");
+    if (isfinite(rep->neighbour_decades[2])) fprintf(f, " ![similarity order](matrix_similarity.png)");
+    fprintf(f, "\n");
     int bad = ferror(f);
     if (fclose(f) != 0 || bad)
         return radm_error_set(err, RADM_ERROR_IO, path, "report", UINT64_MAX, "write failed");
@@ -393,6 +407,11 @@ radm_result radm_report_write(const radm_report *rep, const radm_report_options 
     radm_result r = write_csv(rep, out_dir, err);
     if (r == RADM_OK && rep->row_count)
         r = write_plots(rep, out_dir, err);
+    if (r == RADM_OK && rep->row_count) {
+        char path[4200];
+        snprintf(path, sizeof path, "%s/memory_speed.png", out_dir);
+        r = radm_report_memory_speed_figure(path, rep, err);
+    }
     if (r == RADM_OK && img->reference)
         r = write_images(img, out_dir, err);
     if (r == RADM_OK)

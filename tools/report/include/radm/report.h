@@ -82,12 +82,17 @@ typedef struct radm_report {
     char gl_renderer[128];          /* "" when no GL */
     char machine[256];
     double seconds;
+    /* The matrix figures (matrix_ORDER.png): mean |log10| step between
+     * horizontally adjacent non-zero entries in storage order, by order
+     * (patch order, spatial, similarity); NaN where not drawn. */
+    double neighbour_decades[3];
 } radm_report;
 
 /* Runs every row on scene (loaded from opts->scene_path) and writes
  * out_dir/report.md, results.csv, error_vs_time.png, error_vs_bytes.png,
- * image_error_vs_time.png, images.png, reference.exr and the row images'
- * PNGs. out_dir must exist. *rep is filled (free with radm_report_free,
+ * image_error_vs_time.png, images.png, memory_speed.png, matrix_none.png,
+ * matrix_spatial.png (and matrix_similarity.png without quick),
+ * reference.exr and the row images' PNGs. out_dir must exist. *rep is filled (free with radm_report_free,
  * also after a failure). */
 radm_result radm_report_run(const struct radm_scene *scene, const radm_report_options *opts,
                             const char *out_dir, radm_report *rep, radm_error *err);
