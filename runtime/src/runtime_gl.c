@@ -375,7 +375,8 @@ static void set_int(radm_gl *gl, GLuint prog, const char *name, GLint v)
 
 /* ---- objects ------------------------------------------------------------------ */
 
-static GLuint make_float_texture(radm_gl *gl, uint32_t w, uint32_t h, const float *data)
+/* An RGBA32F texture, nearest, one level (not counted in the memory figure). */
+static GLuint float_texture(radm_gl *gl, uint32_t w, uint32_t h, const float *data)
 {
     GLuint t = 0;
     gl->f.GenTextures(1, &t);
@@ -384,8 +385,14 @@ static GLuint make_float_texture(radm_gl *gl, uint32_t w, uint32_t h, const floa
     gl->f.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
     gl->f.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAX_LEVEL, 0);
     gl->f.TexImage2D(GL_TEXTURE_2D, 0, GL_RGBA32F, (GLsizei)w, (GLsizei)h, 0, GL_RGBA, GL_FLOAT, data);
-    gl->other_bytes += (size_t)w * h * 16;
     return t;
+}
+
+/* The same, counted in radm_gl_memory_bytes (the runtime's own targets). */
+static GLuint make_float_texture(radm_gl *gl, uint32_t w, uint32_t h, const float *data)
+{
+    gl->other_bytes += (size_t)w * h * 16;
+    return float_texture(gl, w, h, data);
 }
 
 static GLuint make_fbo(radm_gl *gl, GLuint texture)
@@ -1293,17 +1300,6 @@ static const char fs_points_main[] =
 #define POINTS_W 1024u /* points per row of the staging textures */
 #define POINTS_H 256u  /* rows: 2^18 points per draw */
 
-static GLuint points_texture(radm_gl *gl)
-{
-    GLuint t = 0;
-    gl->f.GenTextures(1, &t);
-    gl->f.BindTexture(GL_TEXTURE_2D, t);
-    gl->f.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
-    gl->f.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
-    gl->f.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAX_LEVEL, 0);
-    gl->f.TexImage2D(GL_TEXTURE_2D, 0, GL_RGBA32F, (GLsizei)POINTS_W, (GLsizei)POINTS_H, 0, GL_RGBA, GL_FLOAT, NULL);
-    return t;
-}
 
 /* One draw: the first count points of position/normal into out. */
 static void sample_chunk(radm_gl *gl, const GLuint tex[2], float *stage, const float *position, const float *normal,
@@ -1353,7 +1349,8 @@ radm_result radm_gl_volume_sample_points(radm_gl *gl, const float *position, con
     gl->f.PixelStorei(GL_PACK_ALIGNMENT, 4);
     gl->f.BindBuffer(GL_PIXEL_UNPACK_BUFFER, 0);
     gl->f.BindBuffer(GL_PIXEL_PACK_BUFFER, 0);
-    GLuint tex[3] = {points_texture(gl), points_texture(gl), points_texture(gl)};
+    GLuint tex[3] = {float_texture(gl, POINTS_W, POINTS_H, NULL), float_texture(gl, POINTS_W, POINTS_H, NULL),
+                     float_texture(gl, POINTS_W, POINTS_H, NULL)};
     GLuint fbo = make_fbo(gl, tex[2]);
     r = radm_gl_volume_bind(gl, gl->prog_points, 0, err);
     if (r == RADM_OK && gl->f.CheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
