@@ -76,3 +76,9 @@ endif()
 add_executable(radm_container_bench_parse bench_parse.c)
 target_link_libraries(radm_container_bench_parse PRIVATE radm_container_testkit radm_container)
 radm_defaults(radm_container_bench_parse)
+
+# SPEC.md's appendix is the worked example file, byte for byte.
+add_test(NAME spec_worked_example_dump
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/spec_dump.py
+                 ${PROJECT_SOURCE_DIR}/formats/radm/SPEC.md ${RADM_TEST_DATA}/radm/worked_example.radm)
+set_tests_properties(spec_worked_example_dump PROPERTIES LABELS container)
