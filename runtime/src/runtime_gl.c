@@ -14,7 +14,8 @@
 #include "radm/runtime.h" /* RADM_VOLUME_MAX_VOXELS */
 
 #include "indirect_glsl.h"
-#include "runtime_internal.h" /* radm_rt_check_finite_ (header only: no CPU runtime linked) */ /* radm_indirect_glsl_source, from radm_indirect.glsl */
+#include "runtime_internal.h" /* radm_rt_check_finite_ (header only: no CPU runtime linked) */
+#include "volume_faces.h"    /* the volume's face lists, as the CPU volume has them */ /* radm_indirect_glsl_source, from radm_indirect.glsl */
 
 #ifndef GL_COMPRESSED_RGB_S3TC_DXT1_EXT
 #define GL_COMPRESSED_RGB_S3TC_DXT1_EXT 0x83F0
@@ -588,6 +589,18 @@ static void probe_rule(radm_gl *gl)
  * first entry and count, the patches, their area over the face's), the six
  * 3-D textures and the framebuffer their slices are drawn into. A grid the
  * GL cannot hold leaves the volume out (volume_ok 0), not the runtime. */
+static void *faces_calloc(const void *ctx, size_t count, size_t size)
+{
+    (void)ctx;
+    return calloc(count ? count : 1, size ? size : 1);
+}
+
+static void faces_free(const void *ctx, void *ptr)
+{
+    (void)ctx;
+    free(ptr);
+}
+
 static radm_result upload_volume(radm_gl *gl, const radm_asset *a, radm_error *err)
 {
     const radm_meta *m = &a->meta;
@@ -600,39 +613,27 @@ static radm_result upload_volume(radm_gl *gl, const radm_asset *a, radm_error *e
         if (m->grid_dims[k] == 0 || m->grid_dims[k] > (uint32_t)max3d) return RADM_OK;
     if (voxels * 6 > (uint64_t)max_tbo || voxels > RADM_VOLUME_MAX_VOXELS || max_draw < 6) return RADM_OK;
     const size_t faces = (size_t)voxels * 6;
+    /* the same face lists as the CPU volume (runtime_internal.h), as buffer
+     * textures: per slot (first entry, count), per entry the patch and its
+     * weight */
+    radm_faces_ fl;
+    const radm_faces_mem_ heap = {faces_calloc, faces_free, NULL};
+    radm_result lr = radm_faces_build_(a, &heap, &fl, err);
+    if (lr != RADM_OK) return lr;
     int32_t *range = calloc(faces, 2 * sizeof(int32_t));
-    int32_t *list = malloc(((size_t)gl->n + 1) * sizeof(int32_t));
-    float *area = calloc(faces, sizeof(float)), *weight = malloc(((size_t)gl->n + 1) * sizeof(float));
-    if (!range || !list || !area || !weight) {
-        free(range);
-        free(list);
-        free(area);
-        free(weight);
+    if (!range) {
+        radm_faces_free_(&heap, &fl);
         return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "irradiance volume", UINT64_MAX, "out of memory");
     }
-    /* patches are sorted by (voxel, axis, part): a face's parts are adjacent */
-    for (uint32_t p = 0; p < gl->n; p++) {
-        const radm_patch *pa = &a->patches[p];
-        const size_t f = (size_t)(pa->voxel[0] + (uint64_t)m->grid_dims[0] *
-                                                    (pa->voxel[1] + (uint64_t)m->grid_dims[1] * pa->voxel[2])) * 6 + pa->axis;
-        if (range[f * 2 + 1] == 0) range[f * 2] = (int32_t)p;
-        range[f * 2 + 1]++;
-        area[f] += pa->area;
-        list[p] = (int32_t)p;
-    }
-    for (uint32_t p = 0; p < gl->n; p++) {
-        const radm_patch *pa = &a->patches[p];
-        const size_t f = (size_t)(pa->voxel[0] + (uint64_t)m->grid_dims[0] *
-                                                    (pa->voxel[1] + (uint64_t)m->grid_dims[1] * pa->voxel[2])) * 6 + pa->axis;
-        weight[p] = pa->area / area[f];
+    for (uint32_t i = 0; i < fl.slots; i++) {
+        range[fl.slot[i] * 2] = (int32_t)fl.first[i];
+        range[fl.slot[i] * 2 + 1] = (int32_t)(fl.first[i + 1] - fl.first[i]);
     }
     make_tbo(gl, range, faces * 8, GL_RG32I, &gl->buf_faces, &gl->tbo_faces);
-    make_tbo(gl, list, (size_t)gl->n * 4, GL_R32I, &gl->buf_list, &gl->tbo_list);
-    make_tbo(gl, weight, (size_t)gl->n * 4, GL_R32F, &gl->buf_weight, &gl->tbo_weight);
+    make_tbo(gl, fl.patch, (size_t)fl.entries * 4, GL_R32I, &gl->buf_list, &gl->tbo_list);
+    make_tbo(gl, fl.weight, (size_t)fl.entries * 4, GL_R32F, &gl->buf_weight, &gl->tbo_weight);
     free(range);
-    free(list);
-    free(area);
-    free(weight);
+    radm_faces_free_(&heap, &fl);
     gl->f.GenTextures(6, gl->tex_vol);
     for (int i = 0; i < 6; i++) {
         gl->f.BindTexture(GL_TEXTURE_3D, gl->tex_vol[i]);

@@ -36,4 +36,5 @@ static inline radm_result radm_rt_check_finite_(const float *values, uint32_t co
 const uint32_t *radm_direct_inverse_(const radm_direct *d);
 size_t radm_direct_heap_bytes_(const radm_direct *d);
 
+
 #endif

@@ -8,6 +8,7 @@
 
 #include "radm/runtime.h"
 #include "runtime_internal.h"
+#include "volume_faces.h"
 
 struct radm_volume {
     const radm_asset *asset;
@@ -15,13 +16,25 @@ struct radm_volume {
     uint32_t dims[3];
     size_t voxels;     /* X * Y * Z */
     float *value;      /* [axis][voxel][4]: rgb, coverage (0 or 1) */
-    float *face_area;  /* [axis][voxel]: the patches' area on the face (0: none) */
+    radm_faces_ faces;
     size_t heap_bytes;
 };
 
 static size_t face_index(const radm_volume *v, uint32_t axis, uint64_t linear)
 {
     return (size_t)axis * v->voxels + (size_t)linear;
+}
+
+/* ---- the CPU volume --------------------------------------------------------------- */
+
+static void *faces_zalloc(const void *ctx, size_t count, size_t size)
+{
+    return radm_rt_alloc_zero_((const radm_allocator *)ctx, count, size);
+}
+
+static void faces_release(const void *ctx, void *ptr)
+{
+    radm_rt_release_((const radm_allocator *)ctx, ptr);
 }
 
 radm_result radm_volume_create(const radm_asset *asset, const radm_allocator *allocator, radm_volume **out,
@@ -46,18 +59,20 @@ radm_result radm_volume_create(const radm_asset *asset, const radm_allocator *al
     for (int k = 0; k < 3; k++) v->dims[k] = m->grid_dims[k];
     v->voxels = (size_t)voxels;
     v->value = radm_rt_alloc_zero_(&al, v->voxels * RADM_AXIS_COUNT, 4 * sizeof(float));
-    v->face_area = radm_rt_alloc_zero_(&al, v->voxels * RADM_AXIS_COUNT, sizeof(float));
-    if (!v->value || !v->face_area) {
+    if (!v->value) {
         radm_volume_destroy(v);
         return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "irradiance volume", UINT64_MAX,
                               "out of memory for %llu voxels", (unsigned long long)voxels);
     }
-    v->heap_bytes = sizeof *v + v->voxels * RADM_AXIS_COUNT * 5 * sizeof(float);
-    for (uint32_t p = 0; p < m->patch_count; p++) {
-        const radm_patch *pa = &asset->patches[p];
-        const uint64_t lin = pa->voxel[0] + (uint64_t)v->dims[0] * (pa->voxel[1] + (uint64_t)v->dims[1] * pa->voxel[2]);
-        v->face_area[face_index(v, pa->axis, lin)] += pa->area;
+    const radm_faces_mem_ mem = {faces_zalloc, faces_release, &v->al};
+    radm_result r = radm_faces_build_(asset, &mem, &v->faces, err);
+    if (r != RADM_OK) {
+        radm_volume_destroy(v);
+        return r;
     }
+    v->heap_bytes = sizeof *v + v->voxels * RADM_AXIS_COUNT * 4 * sizeof(float) +
+                    (size_t)v->faces.slots * (sizeof(uint64_t) + sizeof(uint32_t)) +
+                    (size_t)v->faces.entries * (sizeof(uint32_t) + sizeof(float));
     *out = v;
     return RADM_OK;
 }
@@ -66,33 +81,28 @@ void radm_volume_destroy(radm_volume *v)
 {
     if (!v) return;
     const radm_allocator al = v->al;
+    const radm_faces_mem_ mem = {faces_zalloc, faces_release, &al};
+    radm_faces_free_(&mem, &v->faces);
     radm_rt_release_(&al, v->value);
-    radm_rt_release_(&al, v->face_area);
     radm_rt_release_(&al, v);
 }
 
 radm_result radm_volume_update(radm_volume *v, const float *irradiance, radm_error *err)
 {
     assert(v && irradiance);
-    const radm_asset *a = v->asset;
-    const uint32_t n = a->meta.patch_count;
+    const uint32_t n = v->asset->meta.patch_count;
     radm_result r = radm_rt_check_finite_(irradiance, n, "irradiance", err);
     if (r != RADM_OK) return r;
-    /* only faces with patches are ever written (the rest stay zero from
-     * create): clear those, O(N) rather than the whole grid per frame */
-    for (uint32_t p = 0; p < n; p++) {
-        const radm_patch *pa = &a->patches[p];
-        const uint64_t lin = pa->voxel[0] + (uint64_t)v->dims[0] * (pa->voxel[1] + (uint64_t)v->dims[1] * pa->voxel[2]);
-        memset(&v->value[face_index(v, pa->axis, lin) * 4], 0, 4 * sizeof(float));
-    }
-    /* area-weighted mean of the patches (the parts) of each face */
-    for (uint32_t p = 0; p < n; p++) {
-        const radm_patch *pa = &a->patches[p];
-        const uint64_t lin = pa->voxel[0] + (uint64_t)v->dims[0] * (pa->voxel[1] + (uint64_t)v->dims[1] * pa->voxel[2]);
-        const size_t f = face_index(v, pa->axis, lin);
-        const float w = pa->area / v->face_area[f];
-        for (int c = 0; c < 3; c++) v->value[f * 4 + c] += w * irradiance[(size_t)p * 3 + c];
-        v->value[f * 4 + 3] = 1.0f;
+    /* every listed slot is written each frame; the others stay zero from create */
+    const radm_faces_ *f = &v->faces;
+    for (uint32_t i = 0; i < f->slots; i++) {
+        const uint64_t s = f->slot[i];
+        float *val = &v->value[face_index(v, (uint32_t)(s % 6), s / 6) * 4];
+        float acc[3] = {0, 0, 0};
+        for (uint32_t e = f->first[i]; e < f->first[i + 1]; e++)
+            for (int c = 0; c < 3; c++) acc[c] += f->weight[e] * irradiance[(size_t)f->patch[e] * 3 + c];
+        for (int c = 0; c < 3; c++) val[c] = acc[c];
+        val[3] = 1.0f;
     }
     return RADM_OK;
 }

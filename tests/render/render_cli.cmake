@@ -151,9 +151,9 @@ if(PART STREQUAL "gl")
   run(2 ${RADM} render cb.gltf -o n.exr --backend gl --nearest-patch)
   # Against the path tracer: the GL path's indirect light, block by block,
   # on a bake fine enough for the transfer itself to hold (at 600 patches
-  # the transfer misses a quarter of the light in the corners, which the
+  # the transfer misses a fifth of the light in the corners, which the
   # patch interpolation's near-field gather makes up; at 2400 the volume is
-  # within 3% on the mean, 7.5% block RMS; the file encoded for the mesa
+  # within 1% on the mean, 8% block RMS; the file encoded for the mesa
   # rule llvmpipe follows, so GL and CPU agree to half-float rounding).
   run(0 ${RADM} bake ${SCENE} -o ${WORK}/fine.gltf --patches 2400 --decoder mesa --quiet)
   run(0 ${RADM} compare fine.gltf -o cmp --backend gl --width 64 --height 64 --spp 64 --block 8 --json --quiet)

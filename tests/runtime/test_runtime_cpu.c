@@ -846,7 +846,8 @@ static void test_direct_from_asset(void)
  * 10 x 10 floor of +y faces at y = 0, voxel 0.1 m, origin 0, and a 2 x 2
  * slab of -y faces at voxel height 3): constants stay constant up to the
  * edges (coverage), a linear ramp is reproduced exactly between centres, the
- * normal picks the faces, and a direction with no faces nearby drops out. */
+ * normal picks the faces, the ring of listed faces around the slab lends it
+ * one voxel further, and a direction with no faces nearby drops out. */
 static void test_volume_sampling(void)
 {
     room rm;
@@ -876,6 +877,15 @@ static void test_volume_sampling(void)
     const float under_slab[3] = {0.5f, 0.33f, 0.5f};
     radm_volume_sample(v, under_slab, down, out);
     CHECK_NEAR(out[0], 5.0, 1e-6);
+    /* the ring: the -y slot of the voxel beside the slab (3, 3, 4), which
+     * has no patch, takes its in-plane neighbours' mean (the slab: 5), so a
+     * surface there facing down reads the slab's light; two voxels past the
+     * slab (2, 3, 4) nothing is listed and the sample is 0 */
+    const float beside[3] = {0.35f, 0.35f, 0.45f}, past[3] = {0.25f, 0.35f, 0.45f};
+    radm_volume_sample(v, beside, down, out);
+    CHECK_NEAR(out[0], 5.0, 1e-6);
+    radm_volume_sample(v, past, down, out);
+    CHECK_NEAR(out[0], 0.0, 1e-9);
     /* 2: a ramp along x on the floor, irr = i: trilinear between the centres
      * (i + 0.5) h reproduces it; z and the height do not matter */
     for (uint32_t p = 0; p < n; p++)

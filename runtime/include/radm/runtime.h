@@ -248,7 +248,11 @@ int radm_runtime_visible(const radm_runtime *rt, const float a[3], const float b
  * world position and normal without knowing which patch a surface belongs
  * to: per voxel and face direction (+x -x +y -y +z -z) the area-weighted mean
  * indirect irradiance of the patches on that face, with a coverage of 1
- * where there are any and 0 where not. A sample at (p, n) takes the three
+ * where there are any and 0 where not; a face without patches beside faces
+ * of its direction that have some (the 4 voxels across its plane) takes
+ * their mean, with coverage 1, one such ring wide (so a surface whose own
+ * voxel holds no face of its direction, where a box stands on a floor,
+ * reads its neighbours' light). A sample at (p, n) takes the three
  * face directions n points along, each filtered trilinearly over the 8 voxel
  * centres around p with its coverage folded in (sum of weight * coverage *
  * value over sum of weight * coverage), so empty or solid voxels beside a
@@ -263,8 +267,9 @@ int radm_runtime_visible(const radm_runtime *rt, const float a[3], const float b
  *     radm_volume_update(vol, irr, &err);
  *     radm_volume_sample(vol, position, normal, rgb);   // any number of points
  *
- * The volume is dense over the grid (20 bytes per voxel and direction):
- * grids above RADM_VOLUME_MAX_VOXELS are refused. */
+ * The volume is dense over the grid (16 bytes per voxel and direction,
+ * plus the faces' patch lists): grids above RADM_VOLUME_MAX_VOXELS are
+ * refused. */
 
 #define RADM_VOLUME_MAX_VOXELS (1ull << 26)
 

@@ -133,8 +133,10 @@ uint32_t radm_gl_tile_texture(const radm_gl *gl, uint32_t tile_x, uint32_t tile_
  * per face direction (+x -x +y -y +z -z), a texel per voxel holding the
  * area-weighted mean indirect irradiance of the patches on that face times
  * their coverage (1 where there are any, 0 where not) in rgb and the
- * coverage in a. radm_volume (radm/runtime.h) holds the same on the CPU and
- * samples it the same way. A grid past the GL's GL_MAX_3D_TEXTURE_SIZE or
+ * coverage in a (with the ring of radm/runtime.h: a face without patches
+ * beside faces of its direction that have some takes their mean).
+ * radm_volume (radm/runtime.h) holds the same on the CPU, from the same face
+ * lists, and samples it the same way. A grid past the GL's GL_MAX_3D_TEXTURE_SIZE or
  * texture buffer size has no volume (the texture names are 0). */
 
 /* The volume texture of one face direction (RADM_AXIS_*), 0 when none. */
