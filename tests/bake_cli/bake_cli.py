@@ -1,5 +1,5 @@
-"""bake_cli.py: `radm bake` end to end, as a user runs it (issue 5 item 8 and
-at the command level; docs/CLI.md): exit statuses,
+"""bake_cli.py: `radm bake` end to end, as a user runs it (the command
+line's contract: docs/CLI.md): exit statuses,
 the --json object, same bytes whatever --threads, the leave-out rules, and
 the baked glTF against the Khronos validator and `radm validate`.
 

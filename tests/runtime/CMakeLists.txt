@@ -17,7 +17,7 @@ if(TARGET radm_runtime_gl AND TARGET radm_gl_context AND TARGET PkgConfig::EPOXY
                 LABELS gl TIMEOUT 300)
   # Mesa's software rasteriser through EGL's surfaceless platform: what CI has.
   set_tests_properties(runtime_gl PROPERTIES ENVIRONMENT "LIBGL_ALWAYS_SOFTWARE=1;EGL_PLATFORM=surfaceless")
-  # and on the baked Cornell box (issue 7: GL and CPU within 1e-3 there)
+  # and on the baked Cornell box (GL and CPU within 1e-3 there)
   if(RADM_FIXTURE_DIR)
     set_tests_properties(runtime_gl PROPERTIES FIXTURES_REQUIRED cornell_baked
       ENVIRONMENT "LIBGL_ALWAYS_SOFTWARE=1;EGL_PLATFORM=surfaceless;RADM_RUNTIME_TEST_FILES=${RADM_FIXTURE_DIR}/cornell.radm")

@@ -1,4 +1,4 @@
-# The stability suite (issue 8 item 5): `radm bake` on stiff and extreme
+# The stability suite: `radm bake` on stiff and extreme
 # scenes, end to end through the command (stability.py; docs/STABILITY.md has
 # the cases and the measured numbers).
 if(NOT TARGET radm_tool OR NOT TARGET radm_scenegen OR NOT TARGET radm_test_imgdiff)

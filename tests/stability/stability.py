@@ -1,4 +1,4 @@
-"""stability.py: the stability suite (issue 8 item 5), `radm bake` on stiff and
+"""stability.py: the stability suite, `radm bake` on stiff and
 extreme scenes as a user runs it. Each case either is handled, with its error
 stated and asserted against a bound, or refused with a clear message and its
 exit status asserted. docs/STABILITY.md lists the cases and the numbers.
