@@ -575,53 +575,63 @@ typedef struct view_options {
     int json, quiet, camera_given, frames_given, direct_only;
 } view_options;
 
-/* Everything after the window exists: GL objects, the loop, the screenshot. */
-static int view_run_gl(view_state *v, const view_options *o, GLFWwindow *win)
-{
-    const char *cmd = v->cmd;
+/* The viewer's GL objects (everything view_run_gl makes; 0 = not made). */
+typedef struct view_res {
     view_gl g;
-    const char *missing = view_gl_load(&g);
+    GLuint prog, mprog, pprog;          /* scene, light marker, present */
+    GLuint vao, evao, vbo;              /* triangles; an empty one for full-screen draws */
+    GLuint dir_tex, point_tex, idx_tex[2];
+    GLuint fbo, color, depth;           /* the float framebuffer the scene is drawn into */
+    uint32_t tri;
+    float mvp[16], eye[3], axes[9];
+} view_res;
+
+/* The GL functions and the limits the file needs; 0 or an exit status. */
+static int view_check_gl(const view_state *v, const view_options *o, view_res *r)
+{
+    const char *missing = view_gl_load(&r->g);
     if (missing) {
-        radm_cli_errorf(cmd, "the GL context lacks %s (needs OpenGL 3.3 core)", missing);
+        radm_cli_errorf(v->cmd, "the GL context lacks %s (needs OpenGL 3.3 core)", missing);
         return RADM_EXIT_REJECTED;
     }
     /* Errors left by the window system's setup are not ours (bounded: a
      * lost context keeps reporting one). */
-    for (int i = 0; i < 64 && g.GetError() != GL_NO_ERROR; i++) {
+    for (int i = 0; i < 64 && r->g.GetError() != GL_NO_ERROR; i++) {
     }
-    radm_error err;
-    memset(&err, 0, sizeof err);
     const radm_meta *m = &v->asset.meta;
     GLint max3d = 0, max2d = 0;
-    g.GetIntegerv(GL_MAX_3D_TEXTURE_SIZE, &max3d);
-    g.GetIntegerv(GL_MAX_TEXTURE_SIZE, &max2d);
+    r->g.GetIntegerv(GL_MAX_3D_TEXTURE_SIZE, &max3d);
+    r->g.GetIntegerv(GL_MAX_TEXTURE_SIZE, &max2d);
     for (int k = 0; k < 3; k++)
         if (m->grid_dims[k] > (uint32_t)max3d) {
-            radm_cli_errorf(cmd, "%s: the voxel grid (%u x %u x %u) exceeds GL_MAX_3D_TEXTURE_SIZE %d",
-                            o->in, m->grid_dims[0], m->grid_dims[1], m->grid_dims[2], max3d);
+            radm_cli_errorf(v->cmd, "%s: the voxel grid (%u x %u x %u) exceeds GL_MAX_3D_TEXTURE_SIZE %d", o->in,
+                            m->grid_dims[0], m->grid_dims[1], m->grid_dims[2], max3d);
             return RADM_EXIT_REJECTED;
         }
     const size_t voxels = (size_t)m->grid_dims[0] * m->grid_dims[1] * m->grid_dims[2];
     /* 32 bytes per voxel (two RGBA32I texels), on the host and the GPU. */
     if (voxels > ((size_t)1 << 24)) {
-        radm_cli_errorf(cmd, "%s: the voxel grid has %zu voxels; the viewer's face index holds at most %zu (512 MiB)",
+        radm_cli_errorf(v->cmd, "%s: the voxel grid has %zu voxels; the viewer's face index holds at most %zu (512 MiB)",
                         o->in, voxels, (size_t)1 << 24);
         return RADM_EXIT_RESOURCES;
     }
+    const uint32_t bw = v->n < 1024 ? v->n : 1024, bh = (v->n + bw - 1) / bw;
+    if (bh > (uint32_t)max2d) {
+        radm_cli_errorf(v->cmd, "%s: %u patches do not fit a %d-texel texture", o->in, v->n, max2d);
+        return RADM_EXIT_REJECTED;
+    }
+    return 0;
+}
 
-    int rc = RADM_EXIT_REJECTED;
-    GLuint prog = 0, mprog = 0, pprog = 0, vao = 0, evao = 0, vbo = 0, dir_tex = 0, idx_tex[2] = {0, 0}, fbo = 0,
-           color = 0, depth = 0;
-    int32_t *idx = NULL;
-    GLuint point_tex = 0;
-    float *vert = NULL, *pinfo = NULL, *shot = NULL, *shot_rgb = NULL;
-    char msg[600] = "";
-
+/* The runtime that lights the volume (GL, or the CPU volume uploaded) and
+ * the per-patch direct irradiance texture; 0 or an exit status. */
+static int view_make_runtime(view_state *v, view_res *r)
+{
+    radm_error err;
+    memset(&err, 0, sizeof err);
     if (v->backend_gl) {
-        if (radm_gl_create(&v->asset, view_get_proc, NULL, &v->rgl, &err) != RADM_OK) {
-            rc = radm_cli_report(cmd, &err);
-            goto done;
-        }
+        if (radm_gl_create(&v->asset, view_get_proc, NULL, &v->rgl, &err) != RADM_OK)
+            return radm_cli_report(v->cmd, &err);
         if (!radm_gl_rule_matches(v->rgl)) {
             const radm_bc1_decoder dr = radm_gl_driver_rule(v->rgl);
             fprintf(stderr,
@@ -631,36 +641,33 @@ static int view_run_gl(view_state *v, const view_options *o, GLFWwindow *win)
                     radm_bc1_decoder_name((int)v->asset.meta.bc1_decoder), dr ? radm_bc1_decoder_name((int)dr) : "RULE");
         }
     } else if (!v->direct_only && radm_volume_create(&v->asset, NULL, &v->vol, &err) != RADM_OK) {
-        rc = radm_cli_report(cmd, &err);
-        goto done;
+        return radm_cli_report(v->cmd, &err);
     }
     v->bw = v->n < 1024 ? v->n : 1024;
     v->bh = (v->n + v->bw - 1) / v->bw;
-    if (v->bh > (uint32_t)max2d) {
-        radm_cli_errorf(cmd, "%s: %u patches do not fit a %d-texel texture", o->in, v->n, max2d);
-        goto done;
-    }
     v->rgba = malloc(sizeof(float) * 4 * (size_t)v->bw * v->bh);
     if (!v->rgba) {
-        radm_cli_errorf(cmd, "out of memory for %u patches", v->n);
-        rc = RADM_EXIT_RESOURCES;
-        goto done;
+        radm_cli_errorf(v->cmd, "out of memory for %u patches", v->n);
+        return RADM_EXIT_RESOURCES;
     }
-    dir_tex = float_texture(&g, GL_RGBA32F, v->bw, v->bh, GL_RGBA, NULL);
+    r->dir_tex = float_texture(&r->g, GL_RGBA32F, v->bw, v->bh, GL_RGBA, NULL);
+    return 0;
+}
 
-    /* Per patch, in the direct texture's layout: its point and the parts of
-     * its face. */
-    const size_t texels = (size_t)v->bw * v->bh;
-    pinfo = calloc(texels * 4, sizeof(float));
-    idx = malloc(sizeof(int32_t) * 8 * voxels);
-    const uint32_t tri = v->scene->triangle_count;
-    vert = malloc(sizeof(float) * 36 * (size_t)(tri ? tri : 1));
-    shot = malloc(sizeof(float) * 4 * (size_t)o->width * (size_t)o->height);
-    shot_rgb = malloc(sizeof(float) * 3 * (size_t)o->width * (size_t)o->height);
-    if (!pinfo || !idx || !vert || !shot || !shot_rgb) {
-        radm_cli_errorf(cmd, "out of memory for %u patches, %zu voxels, %u triangles", v->n, voxels, tri);
-        rc = RADM_EXIT_RESOURCES;
-        goto done;
+/* Per patch, in the direct texture's layout, its point and the parts of its
+ * face; per voxel the patch of each face (part 0; -1 none) in two 3-D
+ * integer textures. 0 or an exit status. */
+static int view_upload_patches(const view_state *v, view_res *r)
+{
+    const radm_meta *m = &v->asset.meta;
+    const size_t voxels = (size_t)m->grid_dims[0] * m->grid_dims[1] * m->grid_dims[2];
+    float *pinfo = calloc((size_t)v->bw * v->bh * 4, sizeof(float));
+    int32_t *idx = malloc(sizeof(int32_t) * 8 * voxels);
+    if (!pinfo || !idx) {
+        free(pinfo);
+        free(idx);
+        radm_cli_errorf(v->cmd, "out of memory for %u patches and %zu voxels", v->n, voxels);
+        return RADM_EXIT_RESOURCES;
     }
     for (uint32_t p = 0; p < v->n; p++) {
         const radm_patch *pa = &v->asset.patches[p];
@@ -688,8 +695,24 @@ static int view_run_gl(view_state *v, const view_options *o, GLFWwindow *win)
         const size_t at = pa->axis < 4 ? vox * 4 + pa->axis : 4 * voxels + vox * 4 + (pa->axis - 4u);
         idx[at] = (int32_t)p;
     }
-    /* Triangles: position, flat normal (the geometric one, turned toward the
-     * file's normals), material albedo and emission. */
+    r->point_tex = float_texture(&r->g, GL_RGBA32F, v->bw, v->bh, GL_RGBA, pinfo);
+    r->idx_tex[0] = int_texture3d(&r->g, m, idx);
+    r->idx_tex[1] = int_texture3d(&r->g, m, idx + 4 * voxels);
+    free(pinfo);
+    free(idx);
+    return 0;
+}
+
+/* The triangles as a vertex buffer: position, flat normal (the geometric
+ * one, turned toward the file's normals), material albedo and emission. */
+static int view_upload_triangles(const view_state *v, view_res *r)
+{
+    const uint32_t tri = v->scene->triangle_count;
+    float *vert = malloc(sizeof(float) * 36 * (size_t)(tri ? tri : 1));
+    if (!vert) {
+        radm_cli_errorf(v->cmd, "out of memory for %u triangles", tri);
+        return RADM_EXIT_RESOURCES;
+    }
     for (uint32_t t = 0; t < tri; t++) {
         const float *pp = &v->scene->positions[(size_t)t * 9];
         const float *nn = &v->scene->normals[(size_t)t * 9];
@@ -718,72 +741,298 @@ static int view_run_gl(view_state *v, const view_options *o, GLFWwindow *win)
             memcpy(dst + 9, mat->emission, sizeof(float) * 3);
         }
     }
-
-    point_tex = float_texture(&g, GL_RGBA32F, v->bw, v->bh, GL_RGBA, pinfo);
-    idx_tex[0] = int_texture3d(&g, m, idx);
-    idx_tex[1] = int_texture3d(&g, m, idx + 4 * voxels);
-    g.GenVertexArrays(1, &vao);
-    g.BindVertexArray(vao);
-    g.GenBuffers(1, &vbo);
-    g.BindBuffer(GL_ARRAY_BUFFER, vbo);
-    g.BufferData(GL_ARRAY_BUFFER, (GLsizeiptr)(sizeof(float) * 36 * (size_t)tri), vert, GL_STATIC_DRAW);
+    const view_gl *g = &r->g;
+    r->tri = tri;
+    g->GenVertexArrays(1, &r->vao);
+    g->BindVertexArray(r->vao);
+    g->GenBuffers(1, &r->vbo);
+    g->BindBuffer(GL_ARRAY_BUFFER, r->vbo);
+    g->BufferData(GL_ARRAY_BUFFER, (GLsizeiptr)(sizeof(float) * 36 * (size_t)tri), vert, GL_STATIC_DRAW);
     for (GLuint a = 0; a < 4; a++) {
-        g.VertexAttribPointer(a, 3, GL_FLOAT, GL_FALSE, 12 * sizeof(float),
-                              (const void *)(uintptr_t)(a * 3 * sizeof(float)));
-        g.EnableVertexAttribArray(a);
+        g->VertexAttribPointer(a, 3, GL_FLOAT, GL_FALSE, 12 * sizeof(float),
+                               (const void *)(uintptr_t)(a * 3 * sizeof(float)));
+        g->EnableVertexAttribArray(a);
     }
-    g.GenVertexArrays(1, &evao);
+    g->GenVertexArrays(1, &r->evao);
+    free(vert);
+    return 0;
+}
 
-    /* The float framebuffer the scene is drawn into. */
-    g.GenTextures(1, &color);
-    g.BindTexture(GL_TEXTURE_2D, color);
-    g.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
-    g.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
-    g.TexImage2D(GL_TEXTURE_2D, 0, GL_RGBA32F, (GLsizei)o->width, (GLsizei)o->height, 0, GL_RGBA,
-                 GL_FLOAT, NULL);
-    g.GenRenderbuffers(1, &depth);
-    g.BindRenderbuffer(GL_RENDERBUFFER, depth);
-    g.RenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT24, (GLsizei)o->width, (GLsizei)o->height);
-    g.GenFramebuffers(1, &fbo);
-    g.BindFramebuffer(GL_FRAMEBUFFER, fbo);
-    g.FramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, color, 0);
-    g.FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, depth);
-    if (g.CheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
-        radm_cli_errorf(cmd, "GL: a %ldx%ld RGBA32F framebuffer is not complete here", o->width,
-                        o->height);
-        goto done;
+/* The float framebuffer and the three programs; 0 or an exit status. */
+static int view_make_targets(const view_state *v, const view_options *o, view_res *r)
+{
+    const view_gl *g = &r->g;
+    g->GenTextures(1, &r->color);
+    g->BindTexture(GL_TEXTURE_2D, r->color);
+    g->TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+    g->TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    g->TexImage2D(GL_TEXTURE_2D, 0, GL_RGBA32F, (GLsizei)o->width, (GLsizei)o->height, 0, GL_RGBA, GL_FLOAT, NULL);
+    g->GenRenderbuffers(1, &r->depth);
+    g->BindRenderbuffer(GL_RENDERBUFFER, r->depth);
+    g->RenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT24, (GLsizei)o->width, (GLsizei)o->height);
+    g->GenFramebuffers(1, &r->fbo);
+    g->BindFramebuffer(GL_FRAMEBUFFER, r->fbo);
+    g->FramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, r->color, 0);
+    g->FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, r->depth);
+    if (g->CheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
+        radm_cli_errorf(v->cmd, "GL: a %ldx%ld RGBA32F framebuffer is not complete here", o->width, o->height);
+        return RADM_EXIT_REJECTED;
     }
-    g.BindFramebuffer(GL_FRAMEBUFFER, 0);
-
-    prog = view_program(&g, scene_vs, scene_fs, msg, sizeof msg);
-    if (prog)
-        mprog = view_program(&g, marker_vs, marker_fs, msg, sizeof msg);
-    if (mprog)
-        pprog = view_program(&g, present_vs, present_fs, msg, sizeof msg);
-    if (!pprog) {
-        radm_cli_errorf(cmd, "GL: %s", msg);
-        goto done;
+    g->BindFramebuffer(GL_FRAMEBUFFER, 0);
+    char msg[600] = "";
+    r->prog = view_program(g, scene_vs, scene_fs, msg, sizeof msg);
+    if (r->prog)
+        r->mprog = view_program(g, marker_vs, marker_fs, msg, sizeof msg);
+    if (r->mprog)
+        r->pprog = view_program(g, present_vs, present_fs, msg, sizeof msg);
+    if (!r->pprog) {
+        radm_cli_errorf(v->cmd, "GL: %s", msg);
+        return RADM_EXIT_REJECTED;
     }
-    GLenum gerr = g.GetError();
+    const GLenum gerr = g->GetError();
     if (gerr != GL_NO_ERROR) {
-        radm_cli_errorf(cmd, "GL error 0x%x while uploading the scene", (unsigned)gerr);
-        goto done;
+        radm_cli_errorf(v->cmd, "GL error 0x%x while uploading the scene", (unsigned)gerr);
+        return RADM_EXIT_REJECTED;
     }
+    return 0;
+}
 
-    float mvp[16], eye[3], axes[9];
+/* The interactive light: keys along the camera's axes (A/D right, Q/E up,
+ * S/W forward, away from the eye; the negative key of each pair first) and
+ * dragging with the left button in the view plane (the window's width is
+ * the scene's size). Returns 1 when the light moved, -1 on Esc. */
+typedef struct view_input {
+    double mouse_x, mouse_y;
+    int dragging;
+    float step;
+} view_input;
+
+static int view_move_light(view_state *v, const view_options *o, const view_res *r, GLFWwindow *win, view_input *in)
+{
+    static const int keys[6][3] = {{GLFW_KEY_A, GLFW_KEY_LEFT, 0},      {GLFW_KEY_D, GLFW_KEY_RIGHT, 0},
+                                   {GLFW_KEY_Q, GLFW_KEY_PAGE_DOWN, 1}, {GLFW_KEY_E, GLFW_KEY_PAGE_UP, 1},
+                                   {GLFW_KEY_S, GLFW_KEY_DOWN, 2},      {GLFW_KEY_W, GLFW_KEY_UP, 2}};
+    int moved = 0;
+    for (int k = 0; k < 6; k++)
+        if (glfwGetKey(win, keys[k][0]) == GLFW_PRESS || glfwGetKey(win, keys[k][1]) == GLFW_PRESS) {
+            const float sgn = (k & 1) ? 1.0f : -1.0f;
+            for (int c = 0; c < 3; c++)
+                v->light.position[c] += sgn * in->step * r->axes[3 * keys[k][2] + c];
+            moved = 1;
+        }
+    double mx = 0.0, my = 0.0;
+    glfwGetCursorPos(win, &mx, &my);
+    if (glfwGetMouseButton(win, GLFW_MOUSE_BUTTON_LEFT) == GLFW_PRESS) {
+        if (in->dragging && (mx != in->mouse_x || my != in->mouse_y)) {
+            const float sx = 200.0f * in->step * (float)(mx - in->mouse_x) / (float)o->width;
+            const float sy = -200.0f * in->step * (float)(my - in->mouse_y) / (float)o->width;
+            for (int k = 0; k < 3; k++)
+                v->light.position[k] += sx * r->axes[k] + sy * r->axes[3 + k];
+            moved = 1;
+        }
+        in->dragging = 1;
+    } else {
+        in->dragging = 0;
+    }
+    in->mouse_x = mx;
+    in->mouse_y = my;
+    return glfwGetKey(win, GLFW_KEY_ESCAPE) == GLFW_PRESS ? -1 : moved;
+}
+
+/* One frame: the scene into the float framebuffer (the runtime changes the
+ * texture bindings, so ours are bound every frame), the light's marker in
+ * interactive use, then to the window. RADM_OK or the volume's bind error. */
+static radm_result view_draw(view_state *v, const view_options *o, const view_res *r, GLFWwindow *win,
+                             radm_error *err)
+{
+    const view_gl *g = &r->g;
+    const radm_meta *m = &v->asset.meta;
+    g->BindFramebuffer(GL_FRAMEBUFFER, r->fbo);
+    g->Viewport(0, 0, (GLsizei)o->width, (GLsizei)o->height);
+    g->ClearColor(0.0f, 0.0f, 0.0f, 1.0f);
+    g->Clear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+    g->Enable(GL_DEPTH_TEST);
+    g->UseProgram(r->prog);
+    const GLuint units[4] = {r->dir_tex, r->point_tex, r->idx_tex[0], r->idx_tex[1]};
+    const char *names[4] = {"u_irr", "u_point", "u_idx0", "u_idx1"};
+    for (int u = 0; u < 4; u++) {
+        g->ActiveTexture(GL_TEXTURE0 + (GLenum)u);
+        g->BindTexture(u < 2 ? GL_TEXTURE_2D : GL_TEXTURE_3D, units[u]);
+        g->Uniform1i(g->GetUniformLocation(r->prog, names[u]), u);
+    }
+    g->Uniform1i(g->GetUniformLocation(r->prog, "u_bw"), (GLint)v->bw);
+    g->Uniform3i(g->GetUniformLocation(r->prog, "u_dims"), (GLint)m->grid_dims[0], (GLint)m->grid_dims[1],
+                 (GLint)m->grid_dims[2]);
+    g->Uniform3fv(g->GetUniformLocation(r->prog, "u_origin"), 1, m->grid_origin);
+    g->Uniform1f(g->GetUniformLocation(r->prog, "u_voxel"), m->voxel_size);
+    g->Uniform3fv(g->GetUniformLocation(r->prog, "u_eye"), 1, r->eye);
+    g->Uniform1i(g->GetUniformLocation(r->prog, "u_indirect"), v->direct_only ? 0 : 1);
+    if (bind_volume(v, g, r->prog, err) != RADM_OK) return err->code;
+    g->UseProgram(r->prog);
+    g->UniformMatrix4fv(g->GetUniformLocation(r->prog, "u_mvp"), 1, GL_FALSE, r->mvp);
+    g->BindVertexArray(r->vao);
+    g->DrawArrays(GL_TRIANGLES, 0, (GLsizei)(3 * r->tri));
+    if (!o->shot && !v->scene_only) {
+        /* The light itself, in interactive use only (screenshots show the
+         * light's effect, not a marker). */
+        const float mc[3] = {1.0f, 1.0f, 0.2f};
+        g->Enable(GL_PROGRAM_POINT_SIZE);
+        g->UseProgram(r->mprog);
+        g->UniformMatrix4fv(g->GetUniformLocation(r->mprog, "u_mvp"), 1, GL_FALSE, r->mvp);
+        g->Uniform3fv(g->GetUniformLocation(r->mprog, "u_pos"), 1, v->light.position);
+        g->Uniform3fv(g->GetUniformLocation(r->mprog, "u_color"), 1, mc);
+        g->BindVertexArray(r->evao);
+        g->DrawArrays(GL_POINTS, 0, 1);
+    }
+    g->Disable(GL_DEPTH_TEST);
+    /* To the window. */
+    g->BindFramebuffer(GL_FRAMEBUFFER, 0);
+    int fw = 0, fh = 0;
+    glfwGetFramebufferSize(win, &fw, &fh);
+    g->Viewport(0, 0, fw, fh);
+    g->UseProgram(r->pprog);
+    g->ActiveTexture(GL_TEXTURE0);
+    g->BindTexture(GL_TEXTURE_2D, r->color);
+    g->Uniform1i(g->GetUniformLocation(r->pprog, "u_img"), 0);
+    g->Uniform1f(g->GetUniformLocation(r->pprog, "u_exposure"), (float)o->exposure);
+    g->BindVertexArray(r->evao);
+    g->DrawArrays(GL_TRIANGLES, 0, 3);
+    glfwSwapBuffers(win);
+    return RADM_OK;
+}
+
+/* The float framebuffer back, top-down, into the screenshot (mean per
+ * channel into mean); 0 or an exit status. */
+static int view_write_shot(const view_state *v, const view_options *o, const view_res *r, double mean[3])
+{
+    const view_gl *g = &r->g;
+    const size_t px = (size_t)o->width * (size_t)o->height;
+    float *shot = malloc(sizeof(float) * 4 * px), *rgb = malloc(sizeof(float) * 3 * px);
+    if (!shot || !rgb) {
+        free(shot);
+        free(rgb);
+        radm_cli_errorf(v->cmd, "out of memory for a %ldx%ld screenshot", o->width, o->height);
+        return RADM_EXIT_RESOURCES;
+    }
+    g->BindFramebuffer(GL_FRAMEBUFFER, r->fbo);
+    g->ReadBuffer(GL_COLOR_ATTACHMENT0);
+    g->PixelStorei(GL_PACK_ALIGNMENT, 4);
+    g->ReadPixels(0, 0, (GLsizei)o->width, (GLsizei)o->height, GL_RGBA, GL_FLOAT, shot);
+    g->BindFramebuffer(GL_FRAMEBUFFER, 0);
+    const GLenum gerr = g->GetError();
+    int rc = 0;
+    if (gerr != GL_NO_ERROR) {
+        radm_cli_errorf(v->cmd, "GL error 0x%x reading the frame back", (unsigned)gerr);
+        rc = RADM_EXIT_REJECTED;
+    } else {
+        /* GL's rows run bottom-up; images top-down. */
+        for (long y = 0; y < o->height; y++)
+            for (long x = 0; x < o->width; x++)
+                for (int k = 0; k < 3; k++) {
+                    const float c = shot[((size_t)(o->height - 1 - y) * (size_t)o->width + (size_t)x) * 4 + (size_t)k];
+                    rgb[((size_t)y * (size_t)o->width + (size_t)x) * 3 + (size_t)k] = c;
+                    mean[k] += c;
+                }
+        radm_error err;
+        memset(&err, 0, sizeof err);
+        if (radm_image_write(o->shot, rgb, (uint32_t)o->width, (uint32_t)o->height, (float)o->exposure, &err) !=
+            RADM_OK)
+            rc = radm_cli_report(v->cmd, &err);
+    }
+    free(shot);
+    free(rgb);
+    return rc;
+}
+
+/* The --json object or the one-line summary. */
+static void view_report(const view_state *v, const view_options *o, const view_res *r, uint32_t frames,
+                        double frame_ms, const double mean[3])
+{
+    const double px = (double)o->width * (double)o->height;
+    const char *backend = v->direct_only ? "none" : v->backend_gl ? "gl" : "cpu";
+    const char *renderer = (const char *)r->g.GetString(GL_RENDERER);
+    const double solve_ms = v->solves ? v->solve_ms_sum / v->solves : 0.0;
+    if (o->json) {
+        radm_json j;
+        radm_json_begin(&j, stdout);
+        radm_json_kstring(&j, "scene", o->in);
+        if (o->shot)
+            radm_json_kstring(&j, "output", o->shot);
+        radm_json_kstring(&j, "backend", backend);
+        radm_json_kstring(&j, "light", v->scene_only ? "scene" : v->emissive ? "emissive" : "point");
+        radm_json_kstring(&j, "gl_renderer", renderer);
+        radm_json_kuint(&j, "width", (uint64_t)o->width);
+        radm_json_kuint(&j, "height", (uint64_t)o->height);
+        radm_json_kuint(&j, "frames", frames);
+        radm_json_kuint(&j, "patches", v->n);
+        radm_json_knumber(&j, "frame_ms", frame_ms);
+        radm_json_knumber(&j, "solve_ms", solve_ms);
+        if (!v->scene_only) {
+            float lp[3] = {v->light.position[0], v->light.position[1], v->light.position[2]};
+            radm_json_kvec3(&j, "light_position", lp);
+        }
+        if (o->shot) {
+            float mf[3] = {(float)(mean[0] / px), (float)(mean[1] / px), (float)(mean[2] / px)};
+            radm_json_kvec3(&j, "mean", mf);
+        }
+        radm_json_end(&j);
+    } else if (!o->quiet) {
+        fprintf(stderr,
+                "radm view: %s%s%s(%ldx%ld, %u frames, %s backend on %s, %u patches, "
+                "%.2f ms/frame, solve %.2f ms over %u solves)\n",
+                o->shot ? "wrote " : "", o->shot ? o->shot : "", o->shot ? " " : "", o->width, o->height, frames,
+                v->direct_only ? "no" : backend, renderer, v->n, frame_ms, solve_ms, v->solves);
+    }
+}
+
+static void view_release(view_state *v, view_res *r)
+{
+    const view_gl *g = &r->g;
+    const GLuint progs[3] = {r->prog, r->mprog, r->pprog};
+    for (int i = 0; i < 3; i++)
+        if (progs[i]) g->DeleteProgram(progs[i]);
+    if (r->vbo) g->DeleteBuffers(1, &r->vbo);
+    if (r->vao) g->DeleteVertexArrays(1, &r->vao);
+    if (r->evao) g->DeleteVertexArrays(1, &r->evao);
+    if (r->fbo) g->DeleteFramebuffers(1, &r->fbo);
+    if (r->depth) g->DeleteRenderbuffers(1, &r->depth);
+    const GLuint texs[11] = {r->color,      r->dir_tex,    r->idx_tex[0], r->idx_tex[1], r->point_tex,  v->vol_tex[0],
+                             v->vol_tex[1], v->vol_tex[2], v->vol_tex[3], v->vol_tex[4], v->vol_tex[5]};
+    for (int i = 0; i < 11; i++)
+        if (texs[i]) g->DeleteTextures(1, &texs[i]);
+    memset(v->vol_tex, 0, sizeof v->vol_tex);
+    radm_volume_destroy(v->vol);
+    v->vol = NULL;
+    radm_gl_destroy(v->rgl);
+    v->rgl = NULL;
+}
+
+/* Everything after the window exists: GL objects, the loop, the screenshot. */
+static int view_run_gl(view_state *v, const view_options *o, GLFWwindow *win)
+{
+    view_res r;
+    memset(&r, 0, sizeof r);
+    int rc = view_check_gl(v, o, &r);
+    if (rc) return rc; /* nothing made yet (and r.g may be incomplete) */
+    rc = view_make_runtime(v, &r);
+    if (!rc) rc = view_upload_patches(v, &r);
+    if (!rc) rc = view_upload_triangles(v, &r);
+    if (!rc) rc = view_make_targets(v, o, &r);
+    if (rc) {
+        view_release(v, &r);
+        return rc;
+    }
+    radm_error err;
+    memset(&err, 0, sizeof err);
     view_camera(v->scene, o->camera_given ? (int32_t)o->camera : (v->scene->camera_count ? 0 : -1),
-                (float)o->width / (float)o->height, mvp, eye, axes);
-    double mouse_x = 0.0, mouse_y = 0.0;
-    int dragging = 0;
-    const float step = 0.01f * fmaxf(fmaxf(v->half[0], v->half[1]), v->half[2]);
+                (float)o->width / (float)o->height, r.mvp, r.eye, r.axes);
+    view_input in = {0.0, 0.0, 0, 0.01f * fmaxf(fmaxf(v->half[0], v->half[1]), v->half[2])};
     light_on_path(v, 0);
     if (v->has_scene_point && !o->shot)
         memcpy(v->light.position, v->scene_point, sizeof v->scene_point);
     int need = 1;
-    uint32_t frame = 0;
-    double frame_ms_sum = 0.0, title_at = radm_cli_now();
-    uint32_t title_frames = 0;
-    double title_ms = 0.0;
+    uint32_t frame = 0, title_frames = 0;
+    double frame_ms_sum = 0.0, title_at = radm_cli_now(), title_ms = 0.0;
     glfwSwapInterval(o->shot ? 0 : 1);
     for (;;) {
         const double t0 = radm_cli_now();
@@ -797,107 +1046,26 @@ static int view_run_gl(view_state *v, const view_options *o, GLFWwindow *win)
             light_on_path(v, frame);
             need = 1;
         } else {
-            /* Along the camera's axes: A/D right, Q/E up, S/W forward (away
-             * from the eye); the negative key of each pair first. */
-            static const int keys[6][3] = {
-                {GLFW_KEY_A, GLFW_KEY_LEFT, 0}, {GLFW_KEY_D, GLFW_KEY_RIGHT, 0},
-                {GLFW_KEY_Q, GLFW_KEY_PAGE_DOWN, 1}, {GLFW_KEY_E, GLFW_KEY_PAGE_UP, 1},
-                {GLFW_KEY_S, GLFW_KEY_DOWN, 2}, {GLFW_KEY_W, GLFW_KEY_UP, 2}};
-            for (int k = 0; k < 6; k++)
-                if (glfwGetKey(win, keys[k][0]) == GLFW_PRESS ||
-                    glfwGetKey(win, keys[k][1]) == GLFW_PRESS) {
-                    const float sgn = (k & 1) ? 1.0f : -1.0f;
-                    for (int c = 0; c < 3; c++)
-                        v->light.position[c] += sgn * step * axes[3 * keys[k][2] + c];
-                    need = 1;
-                }
-            /* Dragging with the left button moves the light in the view
-             * plane: the whole window's width is the scene's size. */
-            double mx = 0.0, my = 0.0;
-            glfwGetCursorPos(win, &mx, &my);
-            if (glfwGetMouseButton(win, GLFW_MOUSE_BUTTON_LEFT) == GLFW_PRESS) {
-                if (dragging && (mx != mouse_x || my != mouse_y)) {
-                    const float sx = 200.0f * step * (float)(mx - mouse_x) / (float)o->width;
-                    const float sy = -200.0f * step * (float)(my - mouse_y) / (float)o->width;
-                    for (int k = 0; k < 3; k++)
-                        v->light.position[k] += sx * axes[k] + sy * axes[3 + k];
-                    need = 1;
-                }
-                dragging = 1;
-            } else {
-                dragging = 0;
-            }
-            mouse_x = mx;
-            mouse_y = my;
-            if (glfwGetKey(win, GLFW_KEY_ESCAPE) == GLFW_PRESS)
-                break;
+            const int moved = view_move_light(v, o, &r, win, &in);
+            if (moved < 0) break;
+            need |= moved;
         }
         if (need) {
-            if (view_relight(v, dir_tex, &g, &err) != RADM_OK) {
-                rc = radm_cli_report(cmd, &err);
-                goto done;
+            if (view_relight(v, r.dir_tex, &r.g, &err) != RADM_OK) {
+                rc = radm_cli_report(v->cmd, &err);
+                break;
             }
             need = 0;
         }
-        /* The runtime changes the texture bindings: bind ours every frame. */
-        g.BindFramebuffer(GL_FRAMEBUFFER, fbo);
-        g.Viewport(0, 0, (GLsizei)o->width, (GLsizei)o->height);
-        g.ClearColor(0.0f, 0.0f, 0.0f, 1.0f);
-        g.Clear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
-        g.Enable(GL_DEPTH_TEST);
-        g.UseProgram(prog);
-        const GLuint units[4] = {dir_tex, point_tex, idx_tex[0], idx_tex[1]};
-        const char *names[4] = {"u_irr", "u_point", "u_idx0", "u_idx1"};
-        for (int u = 0; u < 4; u++) {
-            g.ActiveTexture(GL_TEXTURE0 + (GLenum)u);
-            g.BindTexture(u < 2 ? GL_TEXTURE_2D : GL_TEXTURE_3D, units[u]);
-            g.Uniform1i(g.GetUniformLocation(prog, names[u]), u);
+        if (view_draw(v, o, &r, win, &err) != RADM_OK) {
+            rc = radm_cli_report(v->cmd, &err);
+            break;
         }
-        g.Uniform1i(g.GetUniformLocation(prog, "u_bw"), (GLint)v->bw);
-        g.Uniform3i(g.GetUniformLocation(prog, "u_dims"), (GLint)m->grid_dims[0],
-                    (GLint)m->grid_dims[1], (GLint)m->grid_dims[2]);
-        g.Uniform3fv(g.GetUniformLocation(prog, "u_origin"), 1, m->grid_origin);
-        g.Uniform1f(g.GetUniformLocation(prog, "u_voxel"), m->voxel_size);
-        g.Uniform3fv(g.GetUniformLocation(prog, "u_eye"), 1, eye);
-        g.Uniform1i(g.GetUniformLocation(prog, "u_indirect"), v->direct_only ? 0 : 1);
-        if (bind_volume(v, &g, prog, &err) != RADM_OK) {
-            rc = radm_cli_report(cmd, &err);
-            goto done;
-        }
-        g.UseProgram(prog);
-        g.UniformMatrix4fv(g.GetUniformLocation(prog, "u_mvp"), 1, GL_FALSE, mvp);
-        g.BindVertexArray(vao);
-        g.DrawArrays(GL_TRIANGLES, 0, (GLsizei)(3 * tri));
-        if (!o->shot && !v->scene_only) {
-            /* The light itself, in interactive use only (screenshots show
-             * the light's effect, not a marker). */
-            const float mc[3] = {1.0f, 1.0f, 0.2f};
-            g.Enable(GL_PROGRAM_POINT_SIZE);
-            g.UseProgram(mprog);
-            g.UniformMatrix4fv(g.GetUniformLocation(mprog, "u_mvp"), 1, GL_FALSE, mvp);
-            g.Uniform3fv(g.GetUniformLocation(mprog, "u_pos"), 1, v->light.position);
-            g.Uniform3fv(g.GetUniformLocation(mprog, "u_color"), 1, mc);
-            g.BindVertexArray(evao);
-            g.DrawArrays(GL_POINTS, 0, 1);
-        }
-        g.Disable(GL_DEPTH_TEST);
-        /* To the window. */
-        g.BindFramebuffer(GL_FRAMEBUFFER, 0);
-        int fw = 0, fh = 0;
-        glfwGetFramebufferSize(win, &fw, &fh);
-        g.Viewport(0, 0, fw, fh);
-        g.UseProgram(pprog);
-        g.ActiveTexture(GL_TEXTURE0);
-        g.BindTexture(GL_TEXTURE_2D, color);
-        g.Uniform1i(g.GetUniformLocation(pprog, "u_img"), 0);
-        g.Uniform1f(g.GetUniformLocation(pprog, "u_exposure"), (float)o->exposure);
-        g.BindVertexArray(evao);
-        g.DrawArrays(GL_TRIANGLES, 0, 3);
-        glfwSwapBuffers(win);
-        gerr = g.GetError();
+        const GLenum gerr = r.g.GetError();
         if (gerr != GL_NO_ERROR) {
-            radm_cli_errorf(cmd, "GL error 0x%x in frame %u", (unsigned)gerr, frame);
-            goto done;
+            radm_cli_errorf(v->cmd, "GL error 0x%x in frame %u", (unsigned)gerr, frame);
+            rc = RADM_EXIT_REJECTED;
+            break;
         }
         const double ms = (radm_cli_now() - t0) * 1e3;
         frame_ms_sum += ms;
@@ -916,100 +1084,10 @@ static int view_run_gl(view_state *v, const view_options *o, GLFWwindow *win)
         if ((o->shot || o->frames_given) && frame >= (uint32_t)o->frames)
             break;
     }
-
     double mean[3] = {0, 0, 0};
-    if (o->shot) {
-        g.BindFramebuffer(GL_FRAMEBUFFER, fbo);
-        g.ReadBuffer(GL_COLOR_ATTACHMENT0);
-        g.PixelStorei(GL_PACK_ALIGNMENT, 4);
-        g.ReadPixels(0, 0, (GLsizei)o->width, (GLsizei)o->height, GL_RGBA, GL_FLOAT, shot);
-        g.BindFramebuffer(GL_FRAMEBUFFER, 0);
-        gerr = g.GetError();
-        if (gerr != GL_NO_ERROR) {
-            radm_cli_errorf(cmd, "GL error 0x%x reading the frame back", (unsigned)gerr);
-            goto done;
-        }
-        /* GL's rows run bottom-up; images top-down. */
-        for (long y = 0; y < o->height; y++)
-            for (long x = 0; x < o->width; x++)
-                for (int k = 0; k < 3; k++) {
-                    float c = shot[((size_t)(o->height - 1 - y) * (size_t)o->width + (size_t)x) * 4 + (size_t)k];
-                    shot_rgb[((size_t)y * (size_t)o->width + (size_t)x) * 3 + (size_t)k] = c;
-                    mean[k] += c;
-                }
-        if (radm_image_write(o->shot, shot_rgb, (uint32_t)o->width, (uint32_t)o->height,
-                             (float)o->exposure, &err) != RADM_OK) {
-            rc = radm_cli_report(cmd, &err);
-            goto done;
-        }
-    }
-    const double px = (double)o->width * (double)o->height;
-    const double frame_ms = frame ? frame_ms_sum / frame : 0.0;
-    if (o->json) {
-        radm_json j;
-        radm_json_begin(&j, stdout);
-        radm_json_kstring(&j, "scene", o->in);
-        if (o->shot)
-            radm_json_kstring(&j, "output", o->shot);
-        radm_json_kstring(&j, "backend", v->direct_only ? "none" : v->backend_gl ? "gl" : "cpu");
-        radm_json_kstring(&j, "light", v->scene_only ? "scene" : v->emissive ? "emissive" : "point");
-        radm_json_kstring(&j, "gl_renderer", (const char *)g.GetString(GL_RENDERER));
-        radm_json_kuint(&j, "width", (uint64_t)o->width);
-        radm_json_kuint(&j, "height", (uint64_t)o->height);
-        radm_json_kuint(&j, "frames", frame);
-        radm_json_kuint(&j, "patches", v->n);
-        radm_json_knumber(&j, "frame_ms", frame_ms);
-        radm_json_knumber(&j, "solve_ms", v->solves ? v->solve_ms_sum / v->solves : 0.0);
-        if (!v->scene_only) {
-            float lp[3] = {v->light.position[0], v->light.position[1], v->light.position[2]};
-            radm_json_kvec3(&j, "light_position", lp);
-        }
-        if (o->shot) {
-            float mf[3] = {(float)(mean[0] / px), (float)(mean[1] / px), (float)(mean[2] / px)};
-            radm_json_kvec3(&j, "mean", mf);
-        }
-        radm_json_end(&j);
-    } else if (!o->quiet) {
-        fprintf(stderr,
-                "radm view: %s%s%s(%ldx%ld, %u frames, %s backend on %s, %u patches, "
-                "%.2f ms/frame, solve %.2f ms over %u solves)\n",
-                o->shot ? "wrote " : "", o->shot ? o->shot : "", o->shot ? " " : "", o->width, o->height, frame,
-                v->direct_only ? "no" : v->backend_gl ? "gl" : "cpu", (const char *)g.GetString(GL_RENDERER), v->n,
-                frame_ms, v->solves ? v->solve_ms_sum / v->solves : 0.0, v->solves);
-    }
-    rc = RADM_EXIT_OK;
-done:
-    if (prog)
-        g.DeleteProgram(prog);
-    if (mprog)
-        g.DeleteProgram(mprog);
-    if (pprog)
-        g.DeleteProgram(pprog);
-    if (vbo)
-        g.DeleteBuffers(1, &vbo);
-    if (vao)
-        g.DeleteVertexArrays(1, &vao);
-    if (evao)
-        g.DeleteVertexArrays(1, &evao);
-    if (fbo)
-        g.DeleteFramebuffers(1, &fbo);
-    if (depth)
-        g.DeleteRenderbuffers(1, &depth);
-    GLuint texs[11] = {color,         dir_tex,        idx_tex[0],     idx_tex[1],     point_tex,     v->vol_tex[0],
-                       v->vol_tex[1], v->vol_tex[2],  v->vol_tex[3],  v->vol_tex[4],  v->vol_tex[5]};
-    for (int i = 0; i < 11; i++)
-        if (texs[i])
-            g.DeleteTextures(1, &texs[i]);
-    memset(v->vol_tex, 0, sizeof v->vol_tex);
-    radm_volume_destroy(v->vol);
-    v->vol = NULL;
-    radm_gl_destroy(v->rgl);
-    v->rgl = NULL;
-    free(idx);
-    free(vert);
-    free(pinfo);
-    free(shot);
-    free(shot_rgb);
+    if (!rc && o->shot) rc = view_write_shot(v, o, &r, mean);
+    if (!rc) view_report(v, o, &r, frame, frame ? frame_ms_sum / frame : 0.0, mean);
+    view_release(v, &r);
     return rc;
 }
 
