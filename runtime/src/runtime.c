@@ -337,8 +337,8 @@ block_fma_avx512(const float *tr, const float *tg, const float *tb, int rgb, con
 /* Block rows br and, when rows is 2, br + 1 of one tile row: two chains
  * share each column's x and keep the FMA units busy (four chains spilled
  * the accumulators and ran slower; walking tile by tile through a segment
- * of rows, each tile's bytes front to back, ran slower still). The next
- * pair's bytes in each tile are prefetched: a block row is 32 runs of 512
+ * of rows, each tile's bytes front to back, ran slower still). The pair
+ * after next is prefetched in every tile: a block row is 32 runs of 512
  * bytes, one per tile, more streams than the hardware prefetchers follow. */
 __attribute__((target("avx512f"))) static void dense_block_rows_avx512(const radm_runtime *rt, uint32_t br,
                                                                         uint32_t rows, float (*acc)[4][4])
@@ -346,7 +346,8 @@ __attribute__((target("avx512f"))) static void dense_block_rows_avx512(const rad
     const uint32_t r0 = br * 4;
     const uint32_t ty = r0 / rt->ts;
     const uint32_t local = (r0 - ty * rt->ts) / 4;
-    const uint32_t ahead = local + 2 * rows < rt->ts / 4 ? 2 * rows : 0; /* block rows to prefetch, this tile row */
+    /* the pair after next (block rows local + 2 rows ..), when it is in this tile row */
+    const uint32_t ahead = local + 3 * rows <= rt->ts / 4 ? 2 * rows : 0;
     const tile_ref *row_tiles = rt->tiles + (size_t)ty * rt->tiles_x;
     const __m512i sh = _mm512_setr_epi32(0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24, 26, 28, 30);
     const float *xr = rt->xc, *xg = rt->xc + rt->xc_stride, *xb = rt->xc + 2 * (size_t)rt->xc_stride;
@@ -397,8 +398,10 @@ static void run_rows(radm_runtime *rt, uint32_t br0, uint32_t br1)
     const radm_asset *a = rt->asset;
     const float *x = rt->x;
     const radm_patch *patches = a->patches;
+#if RADM_RUNTIME_AVX2
     float group[2][4][4];
     uint32_t group_br = 0, group_rows = 0; /* group holds block rows group_br .. + group_rows - 1 */
+#endif
     for (uint32_t br = br0; br < br1; br++) {
         float acc[4][4];
         const uint32_t r0 = br * 4;

@@ -620,6 +620,10 @@ static radm_result upload_volume(radm_gl *gl, const radm_asset *a, radm_error *e
     const radm_faces_mem_ heap = {faces_calloc, faces_free, NULL};
     radm_result lr = radm_faces_build_(a, &heap, &fl, err);
     if (lr != RADM_OK) return lr;
+    if ((uint64_t)fl.entries > (uint64_t)max_tbo || fl.entries > (uint32_t)INT32_MAX) { /* no volume, as for a big grid */
+        radm_faces_free_(&heap, &fl);
+        return RADM_OK;
+    }
     int32_t *range = calloc(faces, 2 * sizeof(int32_t));
     if (!range) {
         radm_faces_free_(&heap, &fl);
@@ -1343,13 +1347,21 @@ radm_result radm_gl_volume_sample_points(radm_gl *gl, const float *position, con
                               "out of memory");
     gl_state st;
     save_state(gl, &st);
-    GLint unpack = 0, pack = 0;
-    gl->f.GetIntegerv(GL_UNPACK_ALIGNMENT, &unpack);
-    gl->f.GetIntegerv(GL_PACK_ALIGNMENT, &pack);
-    gl->f.PixelStorei(GL_UNPACK_ALIGNMENT, 4);
-    gl->f.PixelStorei(GL_PACK_ALIGNMENT, 4);
+    /* the pixel transfer state the uploads and the read-back use, saved and
+     * set to plain rows */
+    static const GLenum store[8] = {GL_UNPACK_ALIGNMENT,  GL_PACK_ALIGNMENT,  GL_UNPACK_ROW_LENGTH,
+                                    GL_PACK_ROW_LENGTH,   GL_UNPACK_SKIP_ROWS, GL_PACK_SKIP_ROWS,
+                                    GL_UNPACK_SKIP_PIXELS, GL_PACK_SKIP_PIXELS};
+    GLint saved[8], pack_buf = 0, unpack_buf = 0;
+    for (int i = 0; i < 8; i++) {
+        gl->f.GetIntegerv(store[i], &saved[i]);
+        gl->f.PixelStorei(store[i], i < 2 ? 4 : 0);
+    }
+    gl->f.GetIntegerv(GL_PIXEL_PACK_BUFFER_BINDING, &pack_buf);
+    gl->f.GetIntegerv(GL_PIXEL_UNPACK_BUFFER_BINDING, &unpack_buf);
     gl->f.BindBuffer(GL_PIXEL_UNPACK_BUFFER, 0);
     gl->f.BindBuffer(GL_PIXEL_PACK_BUFFER, 0);
+    gl->f.ActiveTexture(GL_TEXTURE6); /* the staging textures are made on a unit of the documented range */
     GLuint tex[3] = {float_texture(gl, POINTS_W, POINTS_H, NULL), float_texture(gl, POINTS_W, POINTS_H, NULL),
                      float_texture(gl, POINTS_W, POINTS_H, NULL)};
     GLuint fbo = make_fbo(gl, tex[2]);
@@ -1376,8 +1388,9 @@ radm_result radm_gl_volume_sample_points(radm_gl *gl, const float *position, con
     }
     gl->f.DeleteFramebuffers(1, &fbo);
     gl->f.DeleteTextures(3, tex);
-    gl->f.PixelStorei(GL_UNPACK_ALIGNMENT, unpack);
-    gl->f.PixelStorei(GL_PACK_ALIGNMENT, pack);
+    for (int i = 0; i < 8; i++) gl->f.PixelStorei(store[i], saved[i]);
+    gl->f.BindBuffer(GL_PIXEL_PACK_BUFFER, (GLuint)pack_buf);
+    gl->f.BindBuffer(GL_PIXEL_UNPACK_BUFFER, (GLuint)unpack_buf);
     restore_state(gl, &st);
     free(stage);
     if (r != RADM_OK) return r;

@@ -9,7 +9,11 @@
  * own voxel holds no face of its orientation (where a box meets the floor,
  * where a wall ends in a voxel another surface fills) then reads its
  * neighbours' light instead of none. The ring stays in one orientation, so
- * the far side of a thin wall (the other orientation) never lends it light.
+ * the far side of a thin wall (the other orientation) never lends it light,
+ * and a slot with faces on both of its sides along one direction (a wall
+ * one voxel thick between two floors) is left empty, so the two floors do
+ * not mix. What it can still carry: one voxel of a surface's light along
+ * itself past a wall's end.
  * Header-only (static functions): the two libraries share no object code. */
 #ifndef RADM_VOLUME_FACES_H
 #define RADM_VOLUME_FACES_H
@@ -55,15 +59,22 @@ static inline uint32_t radm_faces_ring_(size_t s, const uint32_t dims[3], const 
     const size_t lin = s / 6;
     const int64_t v[3] = {(int64_t)(lin % dims[0]), (int64_t)(lin / dims[0] % dims[1]),
                           (int64_t)(lin / dims[0] / dims[1])};
-    uint32_t k = 0;
+    uint32_t k = 0, sides = 0;
     for (int q = 0; q < 4; q++) {
         int64_t c[3] = {v[0], v[1], v[2]};
         c[u] += step[q][0];
         c[w] += step[q][1];
         if (c[u] < 0 || c[w] < 0 || c[u] >= (int64_t)dims[u] || c[w] >= (int64_t)dims[w]) continue;
         const size_t t = ((size_t)c[0] + (size_t)dims[0] * ((size_t)c[1] + (size_t)dims[1] * (size_t)c[2])) * 6 + axis;
-        if (own[t]) out[k++] = t;
+        if (own[t]) {
+            out[k++] = t;
+            sides |= 1u << q;
+        }
     }
+    /* faces on both sides along one direction: the slot is most likely a
+     * wall one voxel thick between two surfaces (two rooms' floors), whose
+     * light must not mix; left empty */
+    if ((sides & 3u) == 3u || (sides & 12u) == 12u) return 0;
     return k;
 }
 

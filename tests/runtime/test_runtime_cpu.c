@@ -9,6 +9,7 @@
 #include <string.h>
 
 #include "check.h"
+#include "volume_faces.h" /* the volume's face lists (internal, header-only) */
 #include "radm/container.h"
 #include "radm/runtime.h"
 #include "radm/synth.h"
@@ -923,8 +924,58 @@ static void test_volume_sampling(void)
     free(rm.bytes);
 }
 
+/* The face lists on hand-made patch sets (only the grid and the patches are
+ * read): a face's parts average by area; an empty slot beside faces on one
+ * side takes their mean; one with faces on both sides along a direction (a
+ * wall one voxel thick between two floors) stays empty. */
+static void *test_zalloc(const void *ctx, size_t count, size_t size)
+{
+    (void)ctx;
+    return calloc(count ? count : 1, size ? size : 1);
+}
+static void test_release(const void *ctx, void *ptr)
+{
+    (void)ctx;
+    free(ptr);
+}
+
+static void test_face_lists_ring(void)
+{
+    const radm_faces_mem_ mem = {test_zalloc, test_release, NULL};
+    radm_patch p[3];
+    memset(p, 0, sizeof p);
+    radm_asset a;
+    memset(&a, 0, sizeof a);
+    a.patches = p;
+    /* +y faces at x = 0 (two parts, areas 1 and 3) and x = 2 of a 4 x 1 x 1 grid */
+    p[0].voxel[0] = 0, p[0].axis = RADM_AXIS_POS_Y, p[0].area = 1.0f;
+    p[1].voxel[0] = 0, p[1].axis = RADM_AXIS_POS_Y, p[1].part = 1, p[1].area = 3.0f;
+    p[2].voxel[0] = 2, p[2].axis = RADM_AXIS_POS_Y, p[2].area = 2.0f;
+    a.meta.patch_count = 3;
+    a.meta.grid_dims[0] = 4;
+    a.meta.grid_dims[1] = a.meta.grid_dims[2] = 1;
+    radm_faces_ f;
+    radm_error err;
+    memset(&err, 0, sizeof err);
+    CHECK_EQ_INT(radm_faces_build_(&a, &mem, &f, &err), RADM_OK);
+    /* listed: x = 0 (own), x = 2 (own), x = 3 (beside x = 2 only); x = 1 has
+     * faces on both sides along x and stays empty */
+    CHECK_EQ_INT(f.slots, 3);
+    if (f.slots == 3) {
+        const uint64_t want[3] = {0 * 6 + RADM_AXIS_POS_Y, 2 * 6 + RADM_AXIS_POS_Y, 3 * 6 + RADM_AXIS_POS_Y};
+        for (int i = 0; i < 3; i++) CHECK(f.slot[i] == want[i]);
+        CHECK_EQ_INT(f.first[1] - f.first[0], 2);
+        CHECK_NEAR(f.weight[f.first[0]], 0.25, 1e-7);
+        CHECK_NEAR(f.weight[f.first[0] + 1], 0.75, 1e-7);
+        CHECK_EQ_INT(f.first[3] - f.first[2], 1);
+        CHECK_EQ_INT(f.patch[f.first[2]], 2);
+        CHECK_NEAR(f.weight[f.first[2]], 1.0, 1e-7);
+    }
+    radm_faces_free_(&mem, &f);
+}
+
 RADM_TESTS(test_entries_exact_every_rule, test_frame_vs_float64, test_frame_on_files, test_threads_deterministic,
            test_simd_matches_portable, test_avx512_matches_avx2, test_degenerate_sizes,
            test_direct_light_shadows, test_direct_light_emitters, test_direct_light_at_point,
            test_solve_rows_any_split, test_misuse_refused, test_allocator_callbacks, test_direct_from_asset,
-           test_volume_sampling)
+           test_volume_sampling, test_face_lists_ring)

@@ -7,8 +7,9 @@
  *                       processor runs is timed too)
  *   classical_ms        three Jacobi bounces over float32 F (OpenBLAS: the
  *                       baseline `radm report` times)
- *   float32_ms          one pass of an uncompressed float32 T over the three
- *                       channels (what the compressed matrix replaces)
+ *   float32_ms          one pass of an uncompressed float32 T, three N x N
+ *                       matrices for three channels (what the compressed
+ *                       matrix replaces): three passes over F with OpenBLAS
  *   bandwidth_floor_ms  a plain read of as many bytes as the runtime reads per
  *                       frame (radm_runtime_memory_bytes), by as many threads
  *   gl_ms               the GL runtime's frame (volume pass off), when a
@@ -49,7 +50,9 @@ typedef struct floor_pool {
     size_t words;
     uint32_t threads;
     pthread_barrier_t start, done;
-    int quit;
+    pthread_mutex_t lock; /* the workers wait on ready until every one exists */
+    pthread_cond_t ready_cond;
+    int ready, quit;
     volatile uint64_t sink[BENCH_MAX_THREADS * 8];
     pthread_t tid[BENCH_MAX_THREADS];
 } floor_pool;
@@ -77,6 +80,11 @@ static void floor_read(floor_pool *p, uint32_t t)
 static void *floor_worker(void *arg)
 {
     floor_arg *a = arg;
+    pthread_mutex_lock(&a->p->lock);
+    while (!a->p->ready) pthread_cond_wait(&a->p->ready_cond, &a->p->lock);
+    const int quit = a->p->quit;
+    pthread_mutex_unlock(&a->p->lock);
+    if (quit) return NULL;
     for (;;) {
         pthread_barrier_wait(&a->p->start);
         if (a->p->quit) return NULL;
@@ -164,12 +172,33 @@ static int bench_threads(const char *cmd, const bench_data *d, uint32_t threads,
     p->data = d->floor_bytes;
     p->words = d->bytes / 8;
     p->threads = threads;
-    pthread_barrier_init(&p->start, NULL, threads);
-    pthread_barrier_init(&p->done, NULL, threads);
-    for (uint32_t t = 1; t < threads; t++) {
+    pthread_mutex_init(&p->lock, NULL);
+    pthread_cond_init(&p->ready_cond, NULL);
+    uint32_t started = 1;
+    for (uint32_t t = 1; t < threads; t++, started++) {
         args[t].p = p;
         args[t].index = t;
-        pthread_create(&p->tid[t], NULL, floor_worker, &args[t]);
+        if (pthread_create(&p->tid[t], NULL, floor_worker, &args[t]) != 0) break;
+    }
+    int ok = started == threads && pthread_barrier_init(&p->start, NULL, threads) == 0;
+    if (ok && pthread_barrier_init(&p->done, NULL, threads) != 0) {
+        pthread_barrier_destroy(&p->start);
+        ok = 0;
+    }
+    pthread_mutex_lock(&p->lock);
+    p->ready = 1;
+    p->quit = !ok;
+    pthread_cond_broadcast(&p->ready_cond);
+    pthread_mutex_unlock(&p->lock);
+    if (!ok) { /* the workers that exist see quit and end */
+        for (uint32_t t = 1; t < started; t++) pthread_join(p->tid[t], NULL);
+        pthread_mutex_destroy(&p->lock);
+        pthread_cond_destroy(&p->ready_cond);
+        free(p);
+        radm_classical_destroy(cl);
+        for (int k = 0; k < 4; k++) radm_runtime_destroy(rt[k]);
+        radm_cli_errorf(cmd, "could not start %u threads for the floor read", threads);
+        return RADM_EXIT_RESOURCES;
     }
     double t_rt[BENCH_MAX_FRAMES], t_fl[BENCH_MAX_FRAMES], t_32[BENCH_MAX_FRAMES], t_cl[BENCH_MAX_FRAMES],
         t_k[4][BENCH_MAX_FRAMES];
@@ -186,7 +215,7 @@ static int bench_threads(const char *cmd, const bench_data *d, uint32_t threads,
         const double b = radm_cli_now() - t0;
         sweep_cache(d);
         t0 = radm_cli_now();
-        radm_classical_solve(cl, d->direct, NULL, 1, d->out);
+        for (int ch = 0; ch < 3; ch++) radm_classical_solve(cl, d->direct, NULL, 1, d->out); /* 3 N^2 floats */
         const double c = radm_cli_now() - t0;
         for (int k = 1; k < 4; k++) {
             if (!rt[k]) continue;
@@ -212,6 +241,8 @@ static int bench_threads(const char *cmd, const bench_data *d, uint32_t threads,
     for (uint32_t t = 1; t < threads; t++) pthread_join(p->tid[t], NULL);
     pthread_barrier_destroy(&p->start);
     pthread_barrier_destroy(&p->done);
+    pthread_mutex_destroy(&p->lock);
+    pthread_cond_destroy(&p->ready_cond);
     free(p);
     run->runtime_ms = 1e3 * median(t_rt, frames);
     run->floor_ms = 1e3 * median(t_fl, frames);

@@ -252,7 +252,9 @@ int radm_runtime_visible(const radm_runtime *rt, const float a[3], const float b
  * of its direction that have some (the 4 voxels across its plane) takes
  * their mean, with coverage 1, one such ring wide (so a surface whose own
  * voxel holds no face of its direction, where a box stands on a floor,
- * reads its neighbours' light). A sample at (p, n) takes the three
+ * reads its neighbours' light), unless it has such faces on both sides
+ * along one direction (a wall one voxel thick between two floors: they
+ * must not mix). A sample at (p, n) takes the three
  * face directions n points along, each filtered trilinearly over the 8 voxel
  * centres around p with its coverage folded in (sum of weight * coverage *
  * value over sum of weight * coverage), so empty or solid voxels beside a

@@ -391,8 +391,10 @@ static radm_result write_md(const radm_report *rep, const radm_report_options *o
     static const char *const names[3] = {"patch order", "spatial", "similarity"};
     for (int k = 0; k < 3; k++)
         if (isfinite(rep->neighbour_decades[k])) fprintf(f, " %s %.3f;", names[k], rep->neighbour_decades[k]);
-    fprintf(f, "\n\n![patch order](matrix_none.png) ![spatial order](matrix_spatial.png)");
-    if (isfinite(rep->neighbour_decades[2])) fprintf(f, " ![similarity order](matrix_similarity.png)");
+    fprintf(f, "\n\n");
+    static const char *const files[3] = {"matrix_none.png", "matrix_spatial.png", "matrix_similarity.png"};
+    for (int k = 0; k < 3; k++) /* the pictures that were drawn (an empty matrix has none) */
+        if (isfinite(rep->neighbour_decades[k])) fprintf(f, "![%s](%s) ", names[k], files[k]);
     fprintf(f, "\n");
     int bad = ferror(f);
     if (fclose(f) != 0 || bad)
