@@ -266,15 +266,12 @@ static const char present_fs[] =
     "}\n";
 
 /* Compiles and links; on failure fills msg with the log's first line. */
-static GLuint view_program(const view_gl *g, const char *vs, const char *fs, char *msg, size_t size)
+static GLuint view_program(const view_gl *g, const char *vs, const char *fs_head, const char *fs, char *msg,
+                           size_t size)
 {
-    const char *parts[2][3] = {{vs, "", ""}, {fs, "", ""}};
-    /* the scene's shader: the version line, the include, then scene_fs */
-    if (fs == scene_fs) {
-        parts[1][0] = "#version 330 core\n";
-        parts[1][1] = radm_gl_indirect_glsl();
-        parts[1][2] = scene_fs;
-    }
+    /* fs_head (may be NULL) comes before fs: the scene's shader is the
+     * version line and the include, then scene_fs */
+    const char *parts[2][3] = {{vs, "", ""}, {fs_head ? "#version 330 core\n" : "", fs_head ? fs_head : "", fs}};
     const GLenum type[2] = {GL_VERTEX_SHADER, GL_FRAGMENT_SHADER};
     GLuint sh[2] = {0, 0};
     GLint ok = 0;
@@ -780,11 +777,11 @@ static int view_make_targets(const view_state *v, const view_options *o, view_re
     }
     g->BindFramebuffer(GL_FRAMEBUFFER, 0);
     char msg[600] = "";
-    r->prog = view_program(g, scene_vs, scene_fs, msg, sizeof msg);
+    r->prog = view_program(g, scene_vs, radm_gl_indirect_glsl(), scene_fs, msg, sizeof msg);
     if (r->prog)
-        r->mprog = view_program(g, marker_vs, marker_fs, msg, sizeof msg);
+        r->mprog = view_program(g, marker_vs, NULL, marker_fs, msg, sizeof msg);
     if (r->mprog)
-        r->pprog = view_program(g, present_vs, present_fs, msg, sizeof msg);
+        r->pprog = view_program(g, present_vs, NULL, present_fs, msg, sizeof msg);
     if (!r->pprog) {
         radm_cli_errorf(v->cmd, "GL: %s", msg);
         return RADM_EXIT_REJECTED;

@@ -67,8 +67,10 @@ typedef struct row_tally {
 static int image_channel_of(uint32_t channels, int c) { return channels == 3 ? c : 1; }
 
 /* Splits one entry: t[c] the original (negatives as 0), dense[c] what the
- * dense part keeps, sparse[c] what the sparse part stores; returns 1 when the
- * entry goes to the sparse part. */
+ * encoder aims the dense part at, sparse[c] what would complete that aim;
+ * returns 1 when the entry goes to the sparse part. (The file stores the
+ * residual after the dense decode instead, sparse_residual; the threshold
+ * trials still estimate with sparse[c].) */
 static int split_entry(const enc_ctx *x, const float t[3], float dense[3], float sparse[3])
 {
     float e = 0.0f;
@@ -938,7 +940,6 @@ static void sparse_task(void *arg, uint32_t task)
             }
             p->col[p->n] = col;
             sparse_residual(x, j->image, j->tab, rr, col, tv, &cache, &p->value[p->n * x->channels]);
-            (void)sparse;
             p->n++;
             k++;
         }
