@@ -1,8 +1,11 @@
 # radm_bake: the voxel model (Embree: what each face sees), form factors,
 # transfer (OpenBLAS),
 # the float64 reference solver, and compression into the container.
-file(GLOB_RECURSE RADM_BAKE_SOURCES CONFIGURE_DEPENDS
-  ${CMAKE_CURRENT_SOURCE_DIR}/src/*.c ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+set(RADM_BAKE_SOURCES
+  src/bake.c src/formfactor.c src/linalg.c src/patches.c src/pipeline.c src/reference.c src/rtscene.c
+  src/surface.c src/transfer.c src/voxgrid.c
+  src/compress/bc1enc.c src/compress/compress.c src/compress/reorder.c src/compress/squish_shim.cpp
+  src/compress/stb_dxt_impl.c)
 
 # Debian's libsquish.pc has an empty prefix, so its Cflags name "/include",
 # which does not exist and makes CMake refuse to generate; drop that entry.
@@ -14,15 +17,13 @@ if(TARGET PkgConfig::SQUISH)
   endif()
 endif()
 
-if(RADM_BAKE_SOURCES)
-  add_library(radm_bake STATIC ${RADM_BAKE_SOURCES})
-  target_include_directories(radm_bake PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
-                             PRIVATE ${STB_DXT_INCLUDE_DIR})
-  # radm_runtime: the CPU runtime, through which the pipeline measures the file it wrote
-  target_link_libraries(radm_bake PUBLIC radm_container radm_gltf radm_runtime PRIVATE embree PkgConfig::OPENBLAS
-                        PkgConfig::SQUISH Threads::Threads m)
-  radm_defaults(radm_bake)
-endif()
+add_library(radm_bake STATIC ${RADM_BAKE_SOURCES})
+target_include_directories(radm_bake PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+                           PRIVATE ${STB_DXT_INCLUDE_DIR})
+# radm_runtime: the CPU runtime, through which the pipeline measures the file it wrote
+target_link_libraries(radm_bake PUBLIC radm_container radm_gltf radm_runtime PRIVATE embree PkgConfig::OPENBLAS
+                      PkgConfig::SQUISH Threads::Threads m)
+radm_defaults(radm_bake)
 
 # radm_distributed: the bake across MPI ranks on ScaLAPACK's grid, for the
 # radm-mpi executable alone (radm/distributed.h; RADM_MPI in cmake/RadmDeps.cmake).

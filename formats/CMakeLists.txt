@@ -1,7 +1,5 @@
 add_subdirectory(radm)   # the .radm container library: libc only
 if(RADM_BUILD_TOOLS)
   add_subdirectory(gltf) # glTF import/export shim (tinygltf, Draco, OpenImageIO)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/image/CMakeLists.txt)
-    add_subdirectory(image) # PNG (OpenImageIO shim) and EXR (OpenEXR) images
-  endif()
+  add_subdirectory(image) # PNG (OpenImageIO shim) and EXR (OpenEXR) images
 endif()

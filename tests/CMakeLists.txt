@@ -40,10 +40,8 @@ function(radm_add_test name)
   endif()
 endfunction()
 
-file(GLOB RADM_TEST_DIRS LIST_DIRECTORIES true CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*)
-list(SORT RADM_TEST_DIRS)
-foreach(dir ${RADM_TEST_DIRS})
-  if(IS_DIRECTORY ${dir} AND EXISTS ${dir}/CMakeLists.txt)
-    add_subdirectory(${dir})
-  endif()
+# One folder per area; fixtures/ holds the bakes other tests share (ctest fixtures).
+foreach(dir bake bake_cli cli compress container distributed fixtures gltf install render report runtime scenes
+            stability view)
+  add_subdirectory(${dir})
 endforeach()

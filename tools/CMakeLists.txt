@@ -6,14 +6,8 @@ if(TARGET radm_runtime_gl AND TARGET PkgConfig::EGL)
   target_link_libraries(radm_gl_context PUBLIC radm_container PkgConfig::EGL)
   radm_defaults(radm_gl_context)
 endif()
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/render/CMakeLists.txt)
-  add_subdirectory(render)   # radm_render: ray-cast display and the path tracer (Embree)
-endif()
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/report/CMakeLists.txt)
-  add_subdirectory(report)   # radm_report: variants, classical baseline, plots
-endif()
+add_subdirectory(render)     # radm_render: ray-cast display and the path tracer (Embree)
+add_subdirectory(report)     # radm_report: variants, classical baseline, plots
 add_subdirectory(bench)      # radm_synth: synthetic .radm files for radm bench and the tests
 add_subdirectory(radm)
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/scenegen/scenegen.c)
-  add_subdirectory(scenegen)
-endif()
+add_subdirectory(scenegen)   # radm-scenegen: the generated test scenes

@@ -1,7 +1,7 @@
 # radm_container (libradm_container): the .radm container (spec: SPEC.md
 # beside this file). Depends on nothing but libc and libm; installed for
 # engines, shared with a soname by default (RADM_SHARED_LIBS).
-file(GLOB RADM_CONTAINER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.c)
+set(RADM_CONTAINER_SOURCES src/bc1.c src/container.c src/entry.c src/io.c src/logcode.c src/result.c src/version.c src/writer.c)
 configure_file(include/radm/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/include/radm/version.h @ONLY)
 radm_installed_library(radm_container container ${RADM_CONTAINER_SOURCES})
 target_include_directories(radm_container PUBLIC

@@ -109,14 +109,8 @@ if(TARGET radm_tool AND TARGET radm_full)
                      -P ${CMAKE_CURRENT_SOURCE_DIR}/info_box.cmake)
     set_tests_properties(gltf_info_box_json PROPERTIES LABELS gltf SKIP_RETURN_CODE 77)
     if(TARGET gltf_write)
-      # The baked Cornell box when examples/cornell exists, else the box.
-      if(EXISTS ${PROJECT_SOURCE_DIR}/examples/cornell/cornell.gltf)
-        set(_baked cornell-baked.gltf)
-        set(_radm cornell-baked.radm)
-      else()
-        set(_baked box-baked.glb)
-        set(_radm box.radm)
-      endif()
+      set(_baked cornell-baked.gltf)
+      set(_radm cornell-baked.radm)
       add_test(NAME gltf_validate_cli_moved_radm
                COMMAND ${CMAKE_COMMAND} -DRADM=$<TARGET_FILE:radm_tool>
                        -DGLTF=${CMAKE_CURRENT_BINARY_DIR}/baked/${_baked}

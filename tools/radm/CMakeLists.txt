@@ -1,13 +1,13 @@
 # The one command line, `radm`. Each subcommand lives in its own cmd_NAME.c
 # and defines `const radm_command radm_cmd_NAME`; the table in main.c is
-# generated from the file list, so adding a subcommand touches no shared file.
-file(GLOB RADM_CMD_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.c)
-list(SORT RADM_CMD_SOURCES)
+# generated from this list (in the order `radm --help` shows them), so adding
+# a subcommand is its file and one word here.
+set(RADM_COMMANDS bake bench compare demo info pathtrace render report validate view)
+set(RADM_CMD_SOURCES "")
 set(RADM_CMD_DECLS "")
 set(RADM_CMD_ENTRIES "")
-foreach(src ${RADM_CMD_SOURCES})
-  get_filename_component(stem ${src} NAME_WE)
-  string(REGEX REPLACE "^cmd_" "" name ${stem})
+foreach(name ${RADM_COMMANDS})
+  list(APPEND RADM_CMD_SOURCES cmd_${name}.c)
   string(APPEND RADM_CMD_DECLS "extern const radm_command radm_cmd_${name};\n")
   string(APPEND RADM_CMD_ENTRIES "    &radm_cmd_${name},\n")
 endforeach()
@@ -22,12 +22,9 @@ target_include_directories(radm_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(radm_cli PUBLIC radm_container)
 radm_defaults(radm_cli)
 
-# The tool's own modules: every other .c here (the glTF halves of
-# info/validate, the headless GL context, ...).
-file(GLOB RADM_TOOL_EXTRA RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} CONFIGURE_DEPENDS
-     ${CMAKE_CURRENT_SOURCE_DIR}/*.c)
-list(REMOVE_ITEM RADM_TOOL_EXTRA main.c cli.c json.c progress.c gl_context.c)
-list(FILTER RADM_TOOL_EXTRA EXCLUDE REGEX "^cmd_")
+# The tool's own modules: the scene options of the commands that read glTF
+# and the glTF halves of info/validate.
+set(RADM_TOOL_EXTRA cli_scene.c gltf_cli.c)
 # The tool, as radm-full and, with MPI, once more as radm-mpi: the same
 # sources with RADM_WITH_MPI, which `radm bake --distributed` runs in its
 # place (cmd_bake.c), so radm-full never loads MPI. Both are installed in
@@ -42,9 +39,7 @@ function(radm_tool_target target output)
       target_link_libraries(${target} PRIVATE ${lib})
     endif()
   endforeach()
-  if(RADM_TOOL_EXTRA MATCHES "gltf_cli.c")
-    target_compile_definitions(${target} PRIVATE RADM_HAVE_GLTF_CLI=1)
-  endif()
+  target_compile_definitions(${target} PRIVATE RADM_HAVE_GLTF_CLI=1)
   radm_defaults(${target})
   install(TARGETS ${target} RUNTIME DESTINATION ${CMAKE_INSTALL_LIBEXECDIR}/radm)
 endfunction()

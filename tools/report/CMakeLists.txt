@@ -1,9 +1,9 @@
 # radm_report: the evidence behind `radm report` and `radm demo`: the
 # classical baseline (CPU OpenBLAS and GL), the variant runner and the
 # report writer, and a small raster plotter with its own bitmap font.
-file(GLOB RADM_REPORT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.c)
-# The variant runner runs the bake pipeline of bake/ (radm/pipeline.h).
-list(APPEND RADM_REPORT_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/run/report_run.c)
+# The variant runner (run/) runs the bake pipeline of bake/ (radm/pipeline.h).
+set(RADM_REPORT_SOURCES src/classical_cpu.c src/classical_gl.c src/figures.c src/font.c src/plot.c
+  src/report_util.c src/report_write.c run/report_run.c)
 add_library(radm_report STATIC ${RADM_REPORT_SOURCES})
 target_compile_definitions(radm_report PUBLIC RADM_REPORT_HAVE_RUNNER=1)
 # The row images: radm_render_patches (a render of any per-patch radiosity).
