@@ -4,6 +4,9 @@
 # under strict C11.
 function(radm_defaults target)
   target_compile_definitions(${target} PRIVATE _POSIX_C_SOURCE=200809L)
+  # common/radm_common.h: the clock, the thread-count rule, vector products
+  # (header-only, private to the build, never installed).
+  target_include_directories(${target} PRIVATE ${PROJECT_SOURCE_DIR}/common)
   if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")
     target_compile_options(${target} PRIVATE
       -Wall -Wextra -Wshadow -Wpointer-arith -Wformat=2 -Wundef

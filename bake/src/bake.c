@@ -1,5 +1,6 @@
 /* The bake facade: stages, timings, the memory guard. */
 #include "radm/bake.h"
+#include "radm_common.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -11,9 +12,7 @@
 
 double radm_bake_clock(void)
 {
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+    return radm_monotonic_seconds();
 }
 
 uint64_t radm_peak_rss(void)

@@ -915,7 +915,7 @@ static uint64_t patch_key(const radm_patch_set *set, uint64_t i, uint64_t j, uin
     return ((k * set->dims[1] + j) * set->dims[0] + i) * 6u + (uint64_t)axis;
 }
 
-int32_t radm_patches_find(const radm_patch_set *set, int32_t i, int32_t j, int32_t k, int axis)
+int64_t radm_patches_find(const radm_patch_set *set, int32_t i, int32_t j, int32_t k, int axis)
 {
     if (!set || !set->count || axis < 0 || axis > 5) return -1;
     if (i < 0 || j < 0 || k < 0 || (uint32_t)i >= set->dims[0] || (uint32_t)j >= set->dims[1] ||
@@ -927,37 +927,28 @@ int32_t radm_patches_find(const radm_patch_set *set, int32_t i, int32_t j, int32
         uint32_t mid = lo + (hi - lo) / 2;
         const radm_bake_patch *p = &set->patches[mid];
         uint64_t key = patch_key(set, (uint64_t)p->voxel[0], (uint64_t)p->voxel[1], (uint64_t)p->voxel[2], p->axis);
-        if (key == want) return (int32_t)mid;
+        if (key == want) return mid;
         if (key < want) lo = mid + 1;
         else hi = mid;
     }
     return -1;
 }
 
-int32_t radm_patches_lookup(const radm_patch_set *set, const float p[3], const float n[3])
+int64_t radm_patches_lookup(const radm_patch_set *set, const float p[3], const float n[3])
 {
-    if (!set || !set->count || !(set->voxel_size > 0)) return -1;
-    double amax = fmax(fabs(n[0]), fmax(fabs(n[1]), fabs(n[2])));
-    if (!(amax > 0)) return -1;
-    int a = 0;
-    while (a < 2 && fabs(n[a]) < amax * (1.0 - 1e-5)) a++;
-    int axis = 2 * a + (n[a] > 0 ? 0 : 1), sgn = n[a] > 0 ? 1 : -1;
+    if (!set || !set->count || !(set->voxel_size > 0) || !p || !n) return -1;
     int32_t v[3];
     for (int d = 0; d < 3; d++) {
-        double x = floor(((double)p[d] - set->origin[d]) / set->voxel_size);
-        if (!(x > -4.0 && x < (double)set->dims[d] + 4.0)) return -1;
-        v[d] = (int32_t)x;
+        if (!isfinite(p[d]) || !isfinite(n[d])) return -1;
+        const double g = floor(((double)p[d] - set->origin[d]) / set->voxel_size);
+        if (!(g >= 0.0 && g < (double)set->dims[d])) return -1;
+        v[d] = (int32_t)g;
     }
-    /* The voxel itself; then along the normal: ahead (a thick shell whose
-     * outer voxel has the face) and behind (a surface just past its face). */
-    static const int order[5] = {0, 1, -1, 2, -2};
-    for (int o = 0; o < 5; o++) {
-        int32_t q[3] = {v[0], v[1], v[2]};
-        q[a] += sgn * order[o];
-        int32_t f = radm_patches_find(set, q[0], q[1], q[2], axis);
-        if (f >= 0) return f;
-    }
-    return -1;
+    int best = 0;
+    for (int d = 1; d < 3; d++)
+        if (fabsf(n[d]) > fabsf(n[best])) best = d;
+    if (n[best] == 0.0f) return -1;
+    return radm_patches_find(set, v[0], v[1], v[2], 2 * best + (n[best] < 0.0f));
 }
 
 int radm_patch_visible(const radm_patch_set *set, const double a[3], const double b[3])

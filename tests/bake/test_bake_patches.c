@@ -44,7 +44,7 @@ static void test_faces_of_occupied_voxels(void)
     for (uint32_t i = 0; i < ps.count; i++) {
         const radm_bake_patch *p = &ps.patches[i];
         if (i && !(key_of(&ps, &ps.patches[i - 1]) < key_of(&ps, p))) unordered++;
-        if (radm_patches_lookup(&ps, p->point, p->normal) != (int32_t)i) lookfail++;
+        if (radm_patches_lookup(&ps, p->point, p->normal) != (int64_t)i) lookfail++;
         if (p->area != (float)(0.05 * 0.05)) badarea++;
         /* A patch is a face between an occupied voxel and an empty one. */
         const int *d = DIR[p->axis];

@@ -128,14 +128,15 @@ radm_result radm_patches_choose(const radm_scene *scene, const radm_patch_option
 /* Frees the patch array and the occupancy; the set is zeroed. NULL-safe. */
 void radm_patches_free(radm_patch_set *set);
 
-/* The patch for a surface point p with normal n (any length): the face of
- * the voxel holding p that n points through most, else (a surface deeper in
- * an occupied shell, or just past the face) the same axis in the voxels
- * 1, 2 steps behind and ahead along it. -1 when none. O(log N). */
-int32_t radm_patches_lookup(const radm_patch_set *set, const float p[3], const float n[3]);
+/* The patch for a surface point p with normal n (any length), by the rule
+ * of SPEC.md 6.2 that radm_lookup_patch applies to a file: the face of the
+ * voxel holding p along the axis nearest n (largest |n| component, ties to
+ * the lower of x, y, z). -1 when p is outside the grid, p or n is not
+ * finite, n is zero, or that face has no patch. O(log N). */
+int64_t radm_patches_lookup(const radm_patch_set *set, const float p[3], const float n[3]);
 
 /* Index of the patch (voxel i, j, k, axis), or -1. */
-int32_t radm_patches_find(const radm_patch_set *set, int32_t i, int32_t j, int32_t k, int axis);
+int64_t radm_patches_find(const radm_patch_set *set, int32_t i, int32_t j, int32_t k, int axis);
 
 /* 1 when the segment between two world points crosses no occupied voxel (the
  * visibility every form factor uses). */

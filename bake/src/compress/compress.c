@@ -13,18 +13,12 @@
 #include "radm/logcode.h"
 
 #include "logcode_encode.h"
+#include "radm_common.h"
 
 #define DEFAULT_TILE 4096u
 #define DEFAULT_BUDGET 0.53
 #define SAMPLE_ENTRIES 2000000u /* entries looked at for quantiles */
 #define TRIAL_BLOCK_ROWS 24u    /* block rows encoded per trial */
-
-static double now_seconds(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 
 /* Everything one block needs; read-only while workers run. */
 typedef struct enc_ctx {
@@ -1138,7 +1132,7 @@ static radm_result compress_main(const float *const *T, uint32_t m, uint32_t cha
                                  const uint32_t *perm, const radm_compress_options *options,
                                  radm_compressed *out, radm_error *err, enc_ctx *x)
 {
-    double t0 = now_seconds();
+    double t0 = radm_monotonic_seconds();
     if (!out) return FAIL(err, RADM_ERROR_INVALID_ARGUMENT, "no output");
     memset(out, 0, sizeof *out);
     radm_compress_options opt;
@@ -1183,7 +1177,7 @@ static radm_result compress_main(const float *const *T, uint32_t m, uint32_t cha
     out->threshold = out->nnz ? x->thr : INFINITY;
     out->decoder = x->rule;
     out->encoder = x->encoder;
-    out->seconds = now_seconds() - t0;
+    out->seconds = radm_monotonic_seconds() - t0;
     return RADM_OK;
 }
 

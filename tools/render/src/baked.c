@@ -34,6 +34,7 @@
 #include "radm/runtime.h"
 #include "rt.h"
 #include "transfer_eval.h"
+#include "radm_common.h"
 
 typedef struct bk_job {
     const rt_scene *rt;
@@ -521,8 +522,7 @@ radm_result radm_render_patches(const radm_scene *scene, const radm_asset *asset
                                 const float *indirect, const radm_render_options *opts,
                                 float *rgb, radm_render_stats *stats, radm_error *err)
 {
-    struct timespec t0, t1;
-    clock_gettime(CLOCK_MONOTONIC, &t0);
+    const double t0 = radm_monotonic_seconds();
     if (!scene || !asset || !indirect || !opts || !rgb)
         return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "render", UINT64_MAX,
                               "radm_render_patches: NULL argument");
@@ -547,8 +547,7 @@ radm_result radm_render_patches(const radm_scene *scene, const radm_asset *asset
             mean[i % 3] += rgb[i];
         for (int k = 0; k < 3; k++)
             stats->mean[k] = mean[k] / ((double)o.width * o.height);
-        clock_gettime(CLOCK_MONOTONIC, &t1);
-        stats->seconds = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
+        stats->seconds = radm_monotonic_seconds() - t0;
     }
     return r;
 }
@@ -557,8 +556,7 @@ radm_result radm_render_baked(const char *gltf_path, const radm_scene *scene,
                               const radm_render_options *opts, float *rgb,
                               radm_render_stats *stats, radm_error *err)
 {
-    struct timespec t0, t1;
-    clock_gettime(CLOCK_MONOTONIC, &t0);
+    const double t0 = radm_monotonic_seconds();
     radm_render_options o = *opts;
     if (!o.width)
         o.width = 256;
@@ -673,8 +671,7 @@ radm_result radm_render_baked(const char *gltf_path, const radm_scene *scene,
         for (int k = 0; k < 3; k++)
             stats->mean[k] = mean[k] / ((double)o.width * o.height);
         copy_str(stats->radm_path, sizeof stats->radm_path, radm_path);
-        clock_gettime(CLOCK_MONOTONIC, &t1);
-        stats->seconds = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
+        stats->seconds = radm_monotonic_seconds() - t0;
     }
 out_bytes:
     if (embedded)

@@ -23,6 +23,7 @@
 #include <time.h>
 
 #include "rt.h"
+#include "radm_common.h"
 
 typedef struct pt_job {
     const rt_scene *rt;
@@ -176,8 +177,7 @@ static void pt_row(void *user, uint32_t row)
 radm_result radm_pathtrace(const radm_scene *scene, const radm_pathtrace_options *opts,
                            float *rgb, radm_pathtrace_stats *stats, radm_error *err)
 {
-    struct timespec t0, t1;
-    clock_gettime(CLOCK_MONOTONIC, &t0);
+    const double t0 = radm_monotonic_seconds();
     radm_pathtrace_options o = *opts;
     if (!o.width)
         o.width = 256;
@@ -263,8 +263,7 @@ radm_result radm_pathtrace(const radm_scene *scene, const radm_pathtrace_options
             stats->mean[k] = mean[k] / ((double)o.width * o.height);
         for (uint32_t y = 0; y < o.height; y++)
             stats->rays += j.rays[y];
-        clock_gettime(CLOCK_MONOTONIC, &t1);
-        stats->seconds = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
+        stats->seconds = radm_monotonic_seconds() - t0;
     }
     if (o.emitter_mask)
         memcpy(o.emitter_mask, j.sees_emitter, (size_t)o.width * o.height);

@@ -1,13 +1,13 @@
 /* rt.c: the Embree scene, camera, emitters, punctual lights, RNG and the
  * row-parallel loop shared by the path tracer and the baked display. */
 #include "rt.h"
+#include "radm_common.h"
 
 #include <math.h>
 #include <pthread.h>
 #include <stdatomic.h>
 #include <stdlib.h>
 #include <string.h>
-#include <unistd.h>
 
 typedef struct rt_err_box { int code; } rt_err_box;
 
@@ -439,8 +439,8 @@ static void *rows_worker(void *arg)
 
 uint32_t rt_default_threads(void)
 {
-    long n = sysconf(_SC_NPROCESSORS_ONLN);
-    return n < 1 ? 1u : n > 64 ? 64u : (uint32_t)n;
+    const uint32_t n = radm_online_processors();
+    return n > 64 ? 64u : n;
 }
 
 void rt_parallel_rows(uint32_t rows, uint32_t threads, void (*fn)(void *user, uint32_t row),

@@ -1,5 +1,6 @@
 /* transfer_eval.c: the transfer evaluated by the runtime (CPU or GL). */
 #include "transfer_eval.h"
+#include "radm_common.h"
 
 #include <stdlib.h>
 #include <string.h>
@@ -8,13 +9,6 @@
 #ifdef RADM_RENDER_HAVE_RUNTIME
 #include "radm/runtime.h"
 #include "radm/runtime_gl.h"
-
-static double now_ms(void)
-{
-    struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
-    return (double)t.tv_sec * 1e3 + (double)t.tv_nsec * 1e-6;
-}
 
 radm_result te_indirect(const radm_asset *asset, const te_light *lights, uint32_t light_count,
                         const float *punctual, const radm_render_options *opts, float *indirect,
@@ -83,11 +77,11 @@ radm_result te_indirect(const radm_asset *asset, const te_light *lights, uint32_
         if (r == RADM_OK)
             r = radm_gl_set_direct(gl, direct, err);
         if (r == RADM_OK) {
-            double t0 = now_ms();
+            double t0 = radm_monotonic_seconds();
             r = radm_gl_solve(gl, 0, NULL, err);
             if (r == RADM_OK)
                 r = radm_gl_read_radiosity(gl, b, err);
-            *solve_ms = now_ms() - t0;
+            *solve_ms = 1e3 * (radm_monotonic_seconds() - t0);
         }
         if (r == RADM_OK && keep_gl && opts->indirect_volume && !opts->direct_only)
             *keep_gl = gl;
@@ -96,9 +90,9 @@ radm_result te_indirect(const radm_asset *asset, const te_light *lights, uint32_
         if (r != RADM_OK)
             goto done;
     } else {
-        double t0 = now_ms();
+        double t0 = radm_monotonic_seconds();
         r = radm_runtime_solve(rt, direct, b, err);
-        *solve_ms = now_ms() - t0;
+        *solve_ms = 1e3 * (radm_monotonic_seconds() - t0);
         if (r != RADM_OK)
             goto done;
     }

@@ -1,0 +1,48 @@
+/* radm_common.h: the few helpers every part of the project shares, header-only
+ * and never installed (target radm_common): the monotonic clock, the thread
+ * count rule and the 3-vector products. One definition each, so that a
+ * "0 threads" or a timing means the same in the bake, the runtime and the
+ * tools. */
+#ifndef RADM_COMMON_H
+#define RADM_COMMON_H
+
+#include <stdint.h>
+#include <time.h>
+#include <unistd.h>
+
+/* Seconds on CLOCK_MONOTONIC: for durations only (the origin is arbitrary). */
+static inline double radm_monotonic_seconds(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* The processors online now, at least 1. */
+static inline uint32_t radm_online_processors(void)
+{
+    const long n = sysconf(_SC_NPROCESSORS_ONLN);
+    return n > 0 ? (uint32_t)(n < 4096 ? n : 4096) : 1u;
+}
+
+/* The project's one rule for a `threads` option: 0 means one thread per
+ * online processor, any other value is taken as given. Results never depend
+ * on it, only the time they take. */
+static inline uint32_t radm_threads_resolve(uint32_t threads)
+{
+    return threads ? threads : radm_online_processors();
+}
+
+static inline double radm_dot3(const double a[3], const double b[3])
+{
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+
+static inline void radm_cross3(const double a[3], const double b[3], double o[3])
+{
+    o[0] = a[1] * b[2] - a[2] * b[1];
+    o[1] = a[2] * b[0] - a[0] * b[2];
+    o[2] = a[0] * b[1] - a[1] * b[0];
+}
+
+#endif
