@@ -597,26 +597,23 @@ static void *counted_calloc(radm_runtime *rt, size_t count, size_t size)
     return p;
 }
 
-radm_result radm_runtime_create(const radm_asset *asset, const radm_runtime_options *options, radm_runtime **out,
-                                radm_error *err)
+/* The options a runtime can be made with. */
+static radm_result check_options(const radm_runtime_options *opt, radm_error *err)
 {
-    assert(asset && out);
-    *out = NULL;
-    radm_runtime_options opt;
-    memset(&opt, 0, sizeof opt);
-    if (options) opt = *options;
-    if (opt.threads > RADM_RUNTIME_MAX_THREADS)
+    if (opt->threads > RADM_RUNTIME_MAX_THREADS)
         return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "runtime options", UINT64_MAX,
-                              "threads %u: at most %u (0 = one per processor)", opt.threads,
+                              "threads %u: at most %u (0 = one per processor)", opt->threads,
                               RADM_RUNTIME_MAX_THREADS);
-    if (opt.kernel != RADM_RUNTIME_KERNEL_AUTO && opt.kernel != RADM_RUNTIME_KERNEL_PORTABLE &&
-        opt.kernel != RADM_RUNTIME_KERNEL_AVX2 && opt.kernel != RADM_RUNTIME_KERNEL_AVX512)
+    if (opt->kernel != RADM_RUNTIME_KERNEL_AUTO && opt->kernel != RADM_RUNTIME_KERNEL_PORTABLE &&
+        opt->kernel != RADM_RUNTIME_KERNEL_AVX2 && opt->kernel != RADM_RUNTIME_KERNEL_AVX512)
         return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "runtime options", UINT64_MAX,
-                              "unknown kernel %d", (int)opt.kernel);
-    radm_result ar = radm_rt_allocator_take_(&opt.allocator, &opt.allocator, err);
-    if (ar != RADM_OK) return ar;
-    uint32_t threads = opt.threads;
-    const radm_meta *meta = &asset->meta;
+                              "unknown kernel %d", (int)opt->kernel);
+    return RADM_OK;
+}
+
+/* What of META this runtime evaluates. */
+static radm_result check_meta_supported(const radm_meta *meta, radm_error *err)
+{
     if (meta->dense_codec != RADM_CODEC_BC1)
         return radm_error_set(err, RADM_ERROR_UNSUPPORTED, "", "section META", UINT64_MAX,
                               "dense codec %u is not BC1", meta->dense_codec);
@@ -629,6 +626,175 @@ radm_result radm_runtime_create(const radm_asset *asset, const radm_runtime_opti
     if (meta->feed != RADM_FEED_DIRECT && meta->feed != RADM_FEED_EMISSION)
         return radm_error_set(err, RADM_ERROR_UNSUPPORTED, "", "section META", UINT64_MAX,
                               "unknown feed %u", meta->feed);
+    return RADM_OK;
+}
+
+/* The direct light's occupancy and the per-frame buffers: palette tables,
+ * tile references, x in both layouts. */
+static radm_result alloc_buffers(radm_runtime *rt, radm_error *err)
+{
+    radm_result dr = radm_direct_create(rt->asset, &rt->al, &rt->direct, err);
+    if (dr != RADM_OK) return dr;
+    rt->inverse = radm_direct_inverse_(rt->direct);
+    rt->heap_bytes += radm_direct_heap_bytes_(rt->direct);
+    rt->tab_g = counted_calloc(rt, 2u * 64 * 64 * 4, sizeof(float));
+    if (rt->channels == 3) {
+        rt->tab_r = counted_calloc(rt, 2u * 32 * 32 * 4, sizeof(float));
+        rt->tab_b = counted_calloc(rt, 2u * 32 * 32 * 4, sizeof(float));
+    }
+    rt->tiles = counted_calloc(rt, (size_t)rt->tiles_x * rt->tiles_y, sizeof *rt->tiles);
+    rt->x = counted_calloc(rt, (size_t)rt->mp * 4 + 16, sizeof(float));
+    rt->xc_stride = rt->mp + 16;
+    rt->xc = counted_calloc(rt, (size_t)rt->xc_stride * 3, sizeof(float));
+    if (!rt->tab_g || (rt->channels == 3 && (!rt->tab_r || !rt->tab_b)) || !rt->tiles || !rt->x || !rt->xc)
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "runtime", UINT64_MAX,
+                              "out of memory for a runtime of %u patches", rt->asset->meta.patch_count);
+    return RADM_OK;
+}
+
+/* AUTO: the widest kernel the processor runs (tests run every one). */
+static radm_result pick_kernel(radm_runtime *rt, radm_runtime_kernel asked, radm_error *err)
+{
+    rt->kernel = RADM_RUNTIME_KERNEL_PORTABLE;
+#if RADM_RUNTIME_AVX2
+    const int has_avx2 = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+    const int has_avx512 = has_avx2 && __builtin_cpu_supports("avx512f");
+    if (asked == RADM_RUNTIME_KERNEL_AUTO)
+        rt->kernel = has_avx512 ? RADM_RUNTIME_KERNEL_AVX512 : has_avx2 ? RADM_RUNTIME_KERNEL_AVX2
+                                                                        : RADM_RUNTIME_KERNEL_PORTABLE;
+    else if ((asked == RADM_RUNTIME_KERNEL_AVX2 && has_avx2) ||
+             (asked == RADM_RUNTIME_KERNEL_AVX512 && has_avx512))
+        rt->kernel = asked;
+#else
+    const int has_avx2 = 0, has_avx512 = 0;
+#endif
+    if (rt->kernel != asked && asked != RADM_RUNTIME_KERNEL_AUTO)
+        return radm_error_set(err, RADM_ERROR_UNSUPPORTED, "", "runtime", UINT64_MAX,
+                              "the %s kernel needs a processor with %s (this one has%s%s)",
+                              asked == RADM_RUNTIME_KERNEL_AVX512 ? "AVX-512" : "AVX2",
+                              asked == RADM_RUNTIME_KERNEL_AVX512 ? "AVX-512F" : "AVX2 and FMA",
+                              has_avx2 ? " AVX2" : " neither", has_avx512 ? " AVX-512F" : "");
+    return RADM_OK;
+}
+
+/* The patches outside the matrix. */
+static radm_result list_outside(radm_runtime *rt, radm_error *err)
+{
+    rt->outside_count = rt->n - rt->m;
+    rt->outside = counted_calloc(rt, rt->outside_count, sizeof *rt->outside);
+    if (!rt->outside) return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "runtime", UINT64_MAX, "out of memory");
+    for (uint32_t p = 0, k = 0; p < rt->n; p++)
+        if (rt->inverse[p] == UINT32_MAX && k < rt->outside_count) rt->outside[k++] = p;
+    return RADM_OK;
+}
+
+/* Palette tables with the log decode folded in. */
+static void fill_tables(radm_runtime *rt)
+{
+    const radm_meta *meta = &rt->asset->meta;
+    float lut[3][256];
+    const radm_bc1_decoder rule = (radm_bc1_decoder)meta->bc1_decoder;
+    memset(lut, 0, sizeof lut);
+    for (uint32_t c = 0; c < 3; c++)
+        if (c < rt->channels)
+            radm_logcode_table(meta->channel[c].vmax, meta->channel[c].log_range, &lut[c][0]);
+    if (rt->channels == 3) {
+        build_table(rt->tab_r, 0, rule, lut[0]);
+        build_table(rt->tab_g, 1, rule, lut[1]);
+        build_table(rt->tab_b, 2, rule, lut[2]);
+    } else {
+        /* Grey: the value is in the G code (SPEC.md 9). */
+        build_table(rt->tab_g, 1, rule, lut[0]);
+    }
+}
+
+/* Tiles: where each one's blocks are, and the asset bytes the runtime reads. */
+static void map_tiles(radm_runtime *rt)
+{
+    const radm_asset *asset = rt->asset;
+    for (uint32_t ty = 0; ty < rt->tiles_y; ty++) {
+        for (uint32_t tx = 0; tx < rt->tiles_x; tx++) {
+            size_t bytes = 0;
+            uint32_t w = 0, h = 0;
+            tile_ref *t = &rt->tiles[(size_t)ty * rt->tiles_x + tx];
+            t->blocks = radm_tile_blocks(asset, tx, ty, &bytes);
+            radm_tile_extent(asset, tx, ty, &w, &h);
+            t->blocks_x = w / 4;
+            rt->asset_bytes += bytes;
+        }
+    }
+    rt->asset_bytes += (size_t)rt->m * sizeof(uint32_t);
+    if (asset->has_sparse)
+        rt->asset_bytes += (size_t)(rt->m + 1) * 4 + (size_t)asset->sparse_nnz * 4 * (1 + rt->channels);
+}
+
+/* The pool's lock and conditions; each one made is unmade on a later failure,
+ * as pool_ready (which tells destroy to) is not yet set. */
+static radm_result init_sync(radm_runtime *rt, radm_error *err)
+{
+    if (pthread_mutex_init(&rt->lock, NULL) != 0)
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "runtime", UINT64_MAX, "no mutex");
+    if (pthread_cond_init(&rt->start_cond, NULL) != 0) {
+        pthread_mutex_destroy(&rt->lock);
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "runtime", UINT64_MAX, "no condition variable");
+    }
+    if (pthread_cond_init(&rt->done_cond, NULL) != 0) {
+        pthread_cond_destroy(&rt->start_cond);
+        pthread_mutex_destroy(&rt->lock);
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "runtime", UINT64_MAX, "no condition variable");
+    }
+    return RADM_OK;
+}
+
+/* Threads: block rows split evenly (the work per block row is about the
+ * same: every row crosses all column tiles). */
+static radm_result start_pool(radm_runtime *rt, uint32_t threads, radm_error *err)
+{
+    if (threads == 0) {
+        long online = sysconf(_SC_NPROCESSORS_ONLN);
+        threads = online > 0 ? (uint32_t)online : 1u;
+    }
+    if (threads > RADM_RUNTIME_MAX_THREADS) threads = RADM_RUNTIME_MAX_THREADS;
+    const uint32_t block_rows = rt->mp / 4;
+    if (threads > block_rows && block_rows > 0) threads = block_rows;
+    if (threads == 0) threads = 1;
+    rt->threads = threads;
+    rt->row_block_start = counted_calloc(rt, threads + 1, sizeof *rt->row_block_start);
+    rt->workers = counted_calloc(rt, threads, sizeof *rt->workers);
+    if (!rt->row_block_start || !rt->workers)
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "runtime", UINT64_MAX, "out of memory");
+    for (uint32_t t = 0; t <= threads; t++)
+        rt->row_block_start[t] = (uint32_t)((uint64_t)block_rows * t / threads);
+    radm_result r = init_sync(rt, err);
+    if (r != RADM_OK) return r;
+    rt->pool_ready = 1;
+    for (uint32_t t = 1; t < threads; t++) {
+        worker *w = &rt->workers[t];
+        w->rt = rt;
+        w->index = t;
+        if (pthread_create(&w->thread, NULL, worker_main, w) != 0)
+            return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "runtime", UINT64_MAX,
+                                  "could not start worker thread %u", t);
+        rt->started++;
+    }
+    return RADM_OK;
+}
+
+radm_result radm_runtime_create(const radm_asset *asset, const radm_runtime_options *options, radm_runtime **out,
+                                radm_error *err)
+{
+    assert(asset && out);
+    *out = NULL;
+    radm_runtime_options opt;
+    memset(&opt, 0, sizeof opt);
+    if (options) opt = *options;
+    radm_result r = check_options(&opt, err);
+    if (r != RADM_OK) return r;
+    r = radm_rt_allocator_take_(&opt.allocator, &opt.allocator, err);
+    if (r != RADM_OK) return r;
+    const radm_meta *meta = &asset->meta;
+    r = check_meta_supported(meta, err);
+    if (r != RADM_OK) return r;
     radm_runtime *rt = radm_rt_alloc_zero_(&opt.allocator, 1, sizeof *rt);
     if (!rt) return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "runtime", UINT64_MAX, "out of memory");
     rt->al = opt.allocator;
@@ -644,140 +810,19 @@ radm_result radm_runtime_create(const radm_asset *asset, const radm_runtime_opti
     rt->feed_direct = meta->feed == RADM_FEED_DIRECT;
     rt->irradiance_form = meta->transfer == RADM_TRANSFER_IRRADIANCE;
 
-    radm_result dr = radm_direct_create(asset, &rt->al, &rt->direct, err);
-    if (dr != RADM_OK) {
+    /* On a failure destroy undoes what was made: a zeroed field is nothing to
+     * free, and the pool is torn down once pool_ready is set. */
+    r = alloc_buffers(rt, err);
+    if (r == RADM_OK) r = pick_kernel(rt, opt.kernel, err);
+    if (r == RADM_OK) r = list_outside(rt, err);
+    if (r == RADM_OK) {
+        fill_tables(rt);
+        map_tiles(rt);
+        r = start_pool(rt, opt.threads, err);
+    }
+    if (r != RADM_OK) {
         radm_runtime_destroy(rt);
-        return dr;
-    }
-    rt->inverse = radm_direct_inverse_(rt->direct);
-    rt->heap_bytes += radm_direct_heap_bytes_(rt->direct);
-    rt->tab_g = counted_calloc(rt, 2u * 64 * 64 * 4, sizeof(float));
-    if (rt->channels == 3) {
-        rt->tab_r = counted_calloc(rt, 2u * 32 * 32 * 4, sizeof(float));
-        rt->tab_b = counted_calloc(rt, 2u * 32 * 32 * 4, sizeof(float));
-    }
-    rt->tiles = counted_calloc(rt, (size_t)rt->tiles_x * rt->tiles_y, sizeof *rt->tiles);
-    rt->x = counted_calloc(rt, (size_t)rt->mp * 4 + 16, sizeof(float));
-    rt->xc_stride = rt->mp + 16;
-    rt->xc = counted_calloc(rt, (size_t)rt->xc_stride * 3, sizeof(float));
-    if (!rt->tab_g || (rt->channels == 3 && (!rt->tab_r || !rt->tab_b)) || !rt->tiles || !rt->x || !rt->xc) {
-        radm_runtime_destroy(rt);
-        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "runtime", UINT64_MAX,
-                              "out of memory for a runtime of %u patches", meta->patch_count);
-    }
-
-    /* AUTO: the widest kernel the processor runs (tests run every one). */
-    rt->kernel = RADM_RUNTIME_KERNEL_PORTABLE;
-#if RADM_RUNTIME_AVX2
-    const int has_avx2 = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
-    const int has_avx512 = has_avx2 && __builtin_cpu_supports("avx512f");
-    if (opt.kernel == RADM_RUNTIME_KERNEL_AUTO)
-        rt->kernel = has_avx512 ? RADM_RUNTIME_KERNEL_AVX512 : has_avx2 ? RADM_RUNTIME_KERNEL_AVX2
-                                                                        : RADM_RUNTIME_KERNEL_PORTABLE;
-    else if ((opt.kernel == RADM_RUNTIME_KERNEL_AVX2 && has_avx2) ||
-             (opt.kernel == RADM_RUNTIME_KERNEL_AVX512 && has_avx512))
-        rt->kernel = opt.kernel;
-#else
-    const int has_avx2 = 0, has_avx512 = 0;
-#endif
-    if (rt->kernel != opt.kernel && opt.kernel != RADM_RUNTIME_KERNEL_AUTO) {
-        radm_runtime_destroy(rt);
-        return radm_error_set(err, RADM_ERROR_UNSUPPORTED, "", "runtime", UINT64_MAX,
-                              "the %s kernel needs a processor with %s (this one has%s%s)",
-                              opt.kernel == RADM_RUNTIME_KERNEL_AVX512 ? "AVX-512" : "AVX2",
-                              opt.kernel == RADM_RUNTIME_KERNEL_AVX512 ? "AVX-512F" : "AVX2 and FMA",
-                              has_avx2 ? " AVX2" : " neither", has_avx512 ? " AVX-512F" : "");
-    }
-
-    /* The patches outside the matrix. */
-    rt->outside_count = rt->n - rt->m;
-    rt->outside = counted_calloc(rt, rt->outside_count, sizeof *rt->outside);
-    if (!rt->outside) {
-        radm_runtime_destroy(rt);
-        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "runtime", UINT64_MAX, "out of memory");
-    }
-    for (uint32_t p = 0, k = 0; p < rt->n; p++)
-        if (rt->inverse[p] == UINT32_MAX && k < rt->outside_count) rt->outside[k++] = p;
-
-    /* Palette tables with the log decode folded in. */
-    {
-        float lut[3][256];
-        const radm_bc1_decoder rule = (radm_bc1_decoder)meta->bc1_decoder;
-        memset(lut, 0, sizeof lut);
-        for (uint32_t c = 0; c < 3; c++)
-            if (c < rt->channels)
-                radm_logcode_table(meta->channel[c].vmax, meta->channel[c].log_range, &lut[c][0]);
-        if (rt->channels == 3) {
-            build_table(rt->tab_r, 0, rule, lut[0]);
-            build_table(rt->tab_g, 1, rule, lut[1]);
-            build_table(rt->tab_b, 2, rule, lut[2]);
-        } else {
-            /* Grey: the value is in the G code (SPEC.md 9). */
-            build_table(rt->tab_g, 1, rule, lut[0]);
-        }
-    }
-
-    /* Tiles. */
-    for (uint32_t ty = 0; ty < rt->tiles_y; ty++) {
-        for (uint32_t tx = 0; tx < rt->tiles_x; tx++) {
-            size_t bytes = 0;
-            uint32_t w = 0, h = 0;
-            tile_ref *t = &rt->tiles[(size_t)ty * rt->tiles_x + tx];
-            t->blocks = radm_tile_blocks(asset, tx, ty, &bytes);
-            radm_tile_extent(asset, tx, ty, &w, &h);
-            t->blocks_x = w / 4;
-            rt->asset_bytes += bytes;
-        }
-    }
-    rt->asset_bytes += (size_t)rt->m * sizeof(uint32_t);
-    if (asset->has_sparse)
-        rt->asset_bytes += (size_t)(rt->m + 1) * 4 + (size_t)asset->sparse_nnz * 4 * (1 + rt->channels);
-
-    /* Threads: block rows split evenly (the work per block row is about the
-     * same: every row crosses all column tiles). */
-    if (threads == 0) {
-        long online = sysconf(_SC_NPROCESSORS_ONLN);
-        threads = online > 0 ? (uint32_t)online : 1u;
-    }
-    if (threads > RADM_RUNTIME_MAX_THREADS) threads = RADM_RUNTIME_MAX_THREADS;
-    const uint32_t block_rows = rt->mp / 4;
-    if (threads > block_rows && block_rows > 0) threads = block_rows;
-    if (threads == 0) threads = 1;
-    rt->threads = threads;
-    rt->row_block_start = counted_calloc(rt, threads + 1, sizeof *rt->row_block_start);
-    rt->workers = counted_calloc(rt, threads, sizeof *rt->workers);
-    if (!rt->row_block_start || !rt->workers) {
-        radm_runtime_destroy(rt);
-        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "runtime", UINT64_MAX, "out of memory");
-    }
-    for (uint32_t t = 0; t <= threads; t++)
-        rt->row_block_start[t] = (uint32_t)((uint64_t)block_rows * t / threads);
-    if (pthread_mutex_init(&rt->lock, NULL) != 0) {
-        radm_runtime_destroy(rt);
-        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "runtime", UINT64_MAX, "no mutex");
-    }
-    if (pthread_cond_init(&rt->start_cond, NULL) != 0) {
-        pthread_mutex_destroy(&rt->lock);
-        radm_runtime_destroy(rt);
-        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "runtime", UINT64_MAX, "no condition variable");
-    }
-    if (pthread_cond_init(&rt->done_cond, NULL) != 0) {
-        pthread_cond_destroy(&rt->start_cond);
-        pthread_mutex_destroy(&rt->lock);
-        radm_runtime_destroy(rt);
-        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "runtime", UINT64_MAX, "no condition variable");
-    }
-    rt->pool_ready = 1;
-    for (uint32_t t = 1; t < threads; t++) {
-        worker *w = &rt->workers[t];
-        w->rt = rt;
-        w->index = t;
-        if (pthread_create(&w->thread, NULL, worker_main, w) != 0) {
-            radm_runtime_destroy(rt);
-            return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "runtime", UINT64_MAX,
-                                  "could not start worker thread %u", t);
-        }
-        rt->started++;
+        return r;
     }
     *out = rt;
     return RADM_OK;

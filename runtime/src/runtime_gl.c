@@ -679,15 +679,10 @@ static radm_result upload_volume(radm_gl *gl, const radm_asset *a, radm_error *e
     return check_gl_error(gl, "irradiance volume", err);
 }
 
-static radm_result upload(radm_gl *gl, const radm_asset *a, radm_error *err)
+/* Dense tiles: straight from the asset's bytes. */
+static radm_result upload_tiles(radm_gl *gl, const radm_asset *a, radm_error *err)
 {
-    const radm_meta *meta = &a->meta;
     radm_result r;
-    gl->f.BindBuffer(GL_PIXEL_UNPACK_BUFFER, 0);
-    gl->f.PixelStorei(GL_UNPACK_ALIGNMENT, 4);
-    gl->f.ActiveTexture(GL_TEXTURE0);
-
-    /* Dense tiles: straight from the asset's bytes. */
     uint32_t k = 0;
     for (uint32_t ty = 0; ty < gl->tiles_y; ty++) {
         gl->row_first[ty] = k;
@@ -721,20 +716,28 @@ static radm_result upload(radm_gl *gl, const radm_asset *a, radm_error *err)
         }
     }
     gl->row_first[gl->tiles_y] = k;
+    return RADM_OK;
+}
 
-    /* Log tables: texel q = (R, G, B) decoded value of code q. */
-    {
-        float lut[3][256], texels[256 * 4];
-        memset(lut, 0, sizeof lut);
-        for (uint32_t c = 0; c < 3; c++)
-            if (c < gl->channels)
-                radm_logcode_table(meta->channel[c].vmax, meta->channel[c].log_range, &lut[c][0]);
-        for (int q = 0; q < 256; q++) {
-            for (int c = 0; c < 3; c++) texels[q * 4 + c] = gl->channels == 3 ? lut[c][q] : lut[0][q];
-            texels[q * 4 + 3] = 0.0f;
-        }
-        gl->tex_lut = make_float_texture(gl, 256, 1, texels);
+/* Log tables: texel q = (R, G, B) decoded value of code q. */
+static void upload_lut(radm_gl *gl, const radm_meta *meta)
+{
+    float lut[3][256], texels[256 * 4];
+    memset(lut, 0, sizeof lut);
+    for (uint32_t c = 0; c < 3; c++)
+        if (c < gl->channels)
+            radm_logcode_table(meta->channel[c].vmax, meta->channel[c].log_range, &lut[c][0]);
+    for (int q = 0; q < 256; q++) {
+        for (int c = 0; c < 3; c++) texels[q * 4 + c] = gl->channels == 3 ? lut[c][q] : lut[0][q];
+        texels[q * 4 + 3] = 0.0f;
     }
+    gl->tex_lut = make_float_texture(gl, 256, 1, texels);
+}
+
+/* The passes' render targets: x, the accumulator, the output with the
+ * irradiance as its second attachment. */
+static radm_result make_targets(radm_gl *gl, radm_error *err)
+{
     /* At least one texel row, so that an empty matrix (M = 0) still has
      * complete targets. */
     gl->tex_x = make_float_texture(gl, gl->ts, gl->tiles_y ? gl->tiles_y : 1, NULL);
@@ -748,35 +751,43 @@ static radm_result upload(radm_gl *gl, const radm_asset *a, radm_error *err)
     gl->f.FramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT1, GL_TEXTURE_2D, gl->tex_irr, 0);
     if (gl->f.CheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
         return gl_fail(err, "framebuffer", "%s", "a GL_RGBA32F texture is not a complete render target");
-    gl->f.GenVertexArrays(1, &gl->vao);
+    return RADM_OK;
+}
 
-    /* Buffers: the permutation both ways, emission, the sparse part. */
-    {
-        int32_t *inverse = malloc((size_t)gl->n * 4);
-        float *emission = malloc((size_t)gl->n * 16), *albedo = malloc((size_t)gl->n * 16);
-        if (!inverse || !emission || !albedo) {
-            free(inverse);
-            free(emission);
-            free(albedo);
-            return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "runtime", UINT64_MAX, "out of memory");
-        }
-        for (uint32_t p = 0; p < gl->n; p++) {
-            inverse[p] = -1;
-            for (int c = 0; c < 3; c++) {
-                emission[p * 4 + c] = a->patches[p].emission[c];
-                albedo[p * 4 + c] = a->patches[p].albedo[c];
-            }
-            emission[p * 4 + 3] = albedo[p * 4 + 3] = 0.0f;
-        }
-        for (uint32_t s = 0; s < gl->m; s++) inverse[a->perm[s]] = (int32_t)s;
-        make_tbo(gl, a->perm, (size_t)gl->m * 4, GL_R32I, &gl->buf_perm, &gl->tbo_perm);
-        make_tbo(gl, inverse, (size_t)gl->n * 4, GL_R32I, &gl->buf_inverse, &gl->tbo_inverse);
-        make_tbo(gl, emission, (size_t)gl->n * 16, GL_RGBA32F, &gl->buf_emission, &gl->tbo_emission);
-        make_tbo(gl, albedo, (size_t)gl->n * 16, GL_RGBA32F, &gl->buf_albedo, &gl->tbo_albedo);
+/* Buffers: the permutation both ways, emission, albedo. */
+static radm_result upload_patch_buffers(radm_gl *gl, const radm_asset *a, radm_error *err)
+{
+    int32_t *inverse = malloc((size_t)gl->n * 4);
+    float *emission = malloc((size_t)gl->n * 16), *albedo = malloc((size_t)gl->n * 16);
+    if (!inverse || !emission || !albedo) {
         free(inverse);
         free(emission);
         free(albedo);
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "runtime", UINT64_MAX, "out of memory");
     }
+    for (uint32_t p = 0; p < gl->n; p++) {
+        inverse[p] = -1;
+        for (int c = 0; c < 3; c++) {
+            emission[p * 4 + c] = a->patches[p].emission[c];
+            albedo[p * 4 + c] = a->patches[p].albedo[c];
+        }
+        emission[p * 4 + 3] = albedo[p * 4 + 3] = 0.0f;
+    }
+    for (uint32_t s = 0; s < gl->m; s++) inverse[a->perm[s]] = (int32_t)s;
+    make_tbo(gl, a->perm, (size_t)gl->m * 4, GL_R32I, &gl->buf_perm, &gl->tbo_perm);
+    make_tbo(gl, inverse, (size_t)gl->n * 4, GL_R32I, &gl->buf_inverse, &gl->tbo_inverse);
+    make_tbo(gl, emission, (size_t)gl->n * 16, GL_RGBA32F, &gl->buf_emission, &gl->tbo_emission);
+    make_tbo(gl, albedo, (size_t)gl->n * 16, GL_RGBA32F, &gl->buf_albedo, &gl->tbo_albedo);
+    free(inverse);
+    free(emission);
+    free(albedo);
+    return RADM_OK;
+}
+
+/* The sparse part, or empty buffers in its place so that the final pass's
+ * samplers are complete. */
+static void upload_sparse(radm_gl *gl, const radm_asset *a)
+{
     if (a->has_sparse) {
         make_tbo(gl, a->sparse_row_start, (size_t)(gl->m + 1) * 4, GL_R32I, &gl->buf_row_start,
                  &gl->tbo_row_start);
@@ -788,11 +799,34 @@ static radm_result upload(radm_gl *gl, const radm_asset *a, radm_error *err)
         make_tbo(gl, NULL, 0, GL_R32I, &gl->buf_col, &gl->tbo_col);
         make_tbo(gl, NULL, 0, GL_R32F, &gl->buf_val, &gl->tbo_val);
     }
-    make_tbo(gl, NULL, (size_t)gl->n * 12, GL_R32F, &gl->buf_direct, &gl->tbo_direct);
-    gl->attached_direct = gl->buf_direct;
-    if ((r = check_gl_error(gl, "upload", err)) != RADM_OK) return r;
+}
 
-    /* Programs. */
+/* The matrix pass: one sampler per slot, the slots' sums unrolled. */
+static radm_result build_matrix_program(radm_gl *gl, radm_error *err)
+{
+    char decls[SLOTS * 40], calls[SLOTS * 96 + 128];
+    size_t dl = 0, cl = 0;
+    for (int s = 0; s < SLOTS; s++) {
+        dl += (size_t)snprintf(decls + dl, sizeof decls - dl, "uniform sampler2D u_tile%d;\n", s);
+    }
+    cl += (size_t)snprintf(calls + cl, sizeof calls - cl,
+                           "void main() {\n    int row = int(gl_FragCoord.x);\n    vec3 acc = vec3(0.0);\n");
+    for (int s = 0; s < SLOTS; s++)
+        cl += (size_t)snprintf(calls + cl, sizeof calls - cl,
+                               "    if (u_count > %d) acc += tile_sum(u_tile%d, u_w[%d], u_tx[%d], row);\n",
+                               s, s, s, s);
+    snprintf(calls + cl, sizeof calls - cl, "    o = vec4(acc, 0.0);\n}\n");
+    /* #version must come first: the grey switch goes after it. */
+    const char *head_rest = strchr(fs_dense_head, '\n') + 1;
+    const char *parts[5] = {"#version 330 core\n", gl->channels == 1 ? "#define RADM_GREY 1\n" : "\n",
+                            head_rest, decls, calls};
+    return build_program(gl, parts, 5, "matrix", &gl->prog_dense, err);
+}
+
+/* Programs. */
+static radm_result build_programs(radm_gl *gl, radm_error *err)
+{
+    radm_result r;
     {
         const char *parts[1] = {fs_gather};
         if ((r = build_program(gl, parts, 1, "gather", &gl->prog_gather, err)) != RADM_OK) return r;
@@ -801,25 +835,12 @@ static radm_result upload(radm_gl *gl, const radm_asset *a, radm_error *err)
         const char *parts[1] = {fs_final};
         if ((r = build_program(gl, parts, 1, "final", &gl->prog_final, err)) != RADM_OK) return r;
     }
-    {
-        char decls[SLOTS * 40], calls[SLOTS * 96 + 128];
-        size_t dl = 0, cl = 0;
-        for (int s = 0; s < SLOTS; s++) {
-            dl += (size_t)snprintf(decls + dl, sizeof decls - dl, "uniform sampler2D u_tile%d;\n", s);
-        }
-        cl += (size_t)snprintf(calls + cl, sizeof calls - cl,
-                               "void main() {\n    int row = int(gl_FragCoord.x);\n    vec3 acc = vec3(0.0);\n");
-        for (int s = 0; s < SLOTS; s++)
-            cl += (size_t)snprintf(calls + cl, sizeof calls - cl,
-                                   "    if (u_count > %d) acc += tile_sum(u_tile%d, u_w[%d], u_tx[%d], row);\n",
-                                   s, s, s, s);
-        snprintf(calls + cl, sizeof calls - cl, "    o = vec4(acc, 0.0);\n}\n");
-        /* #version must come first: the grey switch goes after it. */
-        const char *head_rest = strchr(fs_dense_head, '\n') + 1;
-        const char *parts[5] = {"#version 330 core\n", gl->channels == 1 ? "#define RADM_GREY 1\n" : "\n",
-                                head_rest, decls, calls};
-        if ((r = build_program(gl, parts, 5, "matrix", &gl->prog_dense, err)) != RADM_OK) return r;
-    }
+    return build_matrix_program(gl, err);
+}
+
+/* Each program's samplers on their texture units, and its constants. */
+static void set_uniforms(radm_gl *gl)
+{
     gl->f.UseProgram(gl->prog_gather);
     set_int(gl, gl->prog_gather, "u_direct", 0);
     set_int(gl, gl->prog_gather, "u_perm", 1);
@@ -857,6 +878,25 @@ static radm_result upload(radm_gl *gl, const radm_asset *a, radm_error *err)
     set_int(gl, gl->prog_final, "u_channels", (GLint)gl->channels);
     set_int(gl, gl->prog_final, "u_parts", (GLint)gl->parts);
     gl->f.UseProgram(0);
+}
+
+static radm_result upload(radm_gl *gl, const radm_asset *a, radm_error *err)
+{
+    radm_result r;
+    gl->f.BindBuffer(GL_PIXEL_UNPACK_BUFFER, 0);
+    gl->f.PixelStorei(GL_UNPACK_ALIGNMENT, 4);
+    gl->f.ActiveTexture(GL_TEXTURE0);
+    if ((r = upload_tiles(gl, a, err)) != RADM_OK) return r;
+    upload_lut(gl, &a->meta);
+    if ((r = make_targets(gl, err)) != RADM_OK) return r;
+    gl->f.GenVertexArrays(1, &gl->vao);
+    if ((r = upload_patch_buffers(gl, a, err)) != RADM_OK) return r;
+    upload_sparse(gl, a);
+    make_tbo(gl, NULL, (size_t)gl->n * 12, GL_R32F, &gl->buf_direct, &gl->tbo_direct);
+    gl->attached_direct = gl->buf_direct;
+    if ((r = check_gl_error(gl, "upload", err)) != RADM_OK) return r;
+    if ((r = build_programs(gl, err)) != RADM_OK) return r;
+    set_uniforms(gl);
     if ((r = check_gl_error(gl, "shader setup", err)) != RADM_OK) return r;
     return upload_volume(gl, a, err);
 }

@@ -260,9 +260,9 @@ static const known_section *known_of(uint32_t type)
     return NULL;
 }
 
-/* Header [3] and directory [4]. Returns 1 when the directory could be read
- * (its entries are then in c->a->sections, each with a range inside the file). */
-static int check_container(checker *c)
+/* Header [3]. Returns 0 when the checker must stop or nothing after the
+ * header can be trusted. */
+static int check_header(checker *c)
 {
     const uint8_t *d = c->d;
     radm_asset *a = c->a;
@@ -303,118 +303,166 @@ static int check_container(checker *c)
         REPORT(c, RADM_PROBLEM_TRAILING_DATA, "header", 32,
                "header says the file has %llu bytes, %llu are present",
                (unsigned long long)file_size, (unsigned long long)c->size);
-    uint32_t count = rd32(d + 16);
-    if (count > RADM_MAX_SECTIONS) {
+    return 1;
+}
+
+/* The directory as a whole [3, 4.2, 4.3]: its count, its place inside the
+ * file, its CRC, the padding before it. Returns 0 when the checker must stop
+ * or the directory cannot be read; else *count and *dir_off locate it. */
+static int check_directory(checker *c, uint32_t *count, uint64_t *dir_off)
+{
+    const uint8_t *d = c->d;
+    *count = rd32(d + 16);
+    if (*count > RADM_MAX_SECTIONS) {
         problem(c, RADM_PROBLEM_SECTION_COUNT, "header", 16, "%u sections, at most %u allowed",
-                count, RADM_MAX_SECTIONS);
+                *count, RADM_MAX_SECTIONS);
         return 0;
     }
-    uint64_t dir_off = rd64(d + 24);
-    uint64_t dir_size = (uint64_t)count * RADM_DIR_ENTRY_SIZE;
-    if (dir_off % RADM_ALIGN != 0 || dir_off < RADM_HEADER_SIZE) {
+    *dir_off = rd64(d + 24);
+    uint64_t dir_size = (uint64_t)*count * RADM_DIR_ENTRY_SIZE;
+    if (*dir_off % RADM_ALIGN != 0 || *dir_off < RADM_HEADER_SIZE) {
         problem(c, RADM_PROBLEM_DIRECTORY_RANGE, "header", 24,
                 "directory offset %llu is not a multiple of 64 after the header",
-                (unsigned long long)dir_off);
+                (unsigned long long)*dir_off);
         return 0;
     }
-    if (dir_off > c->size || dir_size > c->size - dir_off) {
+    if (*dir_off > c->size || dir_size > c->size - *dir_off) {
         problem(c, RADM_PROBLEM_DIRECTORY_RANGE, "header", 24,
                 "directory [%llu, +%llu) runs past the end of the file (%llu bytes)",
-                (unsigned long long)dir_off, (unsigned long long)dir_size,
+                (unsigned long long)*dir_off, (unsigned long long)dir_size,
                 (unsigned long long)c->size);
         return 0;
     }
-    uint32_t dir_crc = radm_crc32(0, d + dir_off, (size_t)dir_size);
+    uint32_t dir_crc = radm_crc32(0, d + *dir_off, (size_t)dir_size);
     if (dir_crc != rd32(d + 40))
-        REPORT(c, RADM_PROBLEM_DIRECTORY_CRC, "directory", dir_off,
+        REPORT(c, RADM_PROBLEM_DIRECTORY_CRC, "directory", *dir_off,
                "directory CRC-32 is %08x, its bytes give %08x", rd32(d + 40), dir_crc);
-    if (!all_zero(d + RADM_HEADER_SIZE, dir_off - RADM_HEADER_SIZE, &nz))
+    uint64_t nz;
+    if (!all_zero(d + RADM_HEADER_SIZE, *dir_off - RADM_HEADER_SIZE, &nz))
         REPORT(c, RADM_PROBLEM_PADDING, "padding", RADM_HEADER_SIZE + nz, "padding byte is not zero");
+    return 1;
+}
+
+/* An entry whose range was refused: its type is not reported missing again,
+ * and the layout's end is not checked. Returns 1: the checker goes on. */
+static int refuse_entry(checker *c, uint32_t type, int *ok)
+{
+    *ok = 0;
+    c->broken_types[c->broken_count++] = type;
+    return 1;
+}
+
+/* A placed entry's type [4.4] and payload CRC [4.3]; it joins c->a->sections
+ * unless it repeats a known type. Returns 0 when the checker must stop. */
+static int check_entry_type(checker *c, const radm_section_info *s, const char *where, const char *name, uint64_t eoff)
+{
+    radm_asset *a = c->a;
+    const known_section *k = known_of(s->type);
+    if (k) {
+        if (section_of(a, s->type)) {
+            REPORT(c, RADM_PROBLEM_SECTION_DUPLICATE, where, eoff,
+                   "a second %s section", name);
+            return 1;
+        }
+        if (s->flags != k->flags)
+            REPORT(c, RADM_PROBLEM_SECTION_FLAGS, where, eoff + 4,
+                   "%s must have flags %u, has %u", name, k->flags, s->flags);
+    } else if (s->flags & RADM_SECTION_FLAG_REQUIRED) {
+        REPORT(c, RADM_PROBLEM_UNKNOWN_REQUIRED, where, eoff,
+               "unknown section %s is marked required: this reader cannot use the file", name);
+    }
+    uint32_t crc = radm_crc32(0, s->data, (size_t)s->size);
+    if (crc != s->crc) {
+        char w2[32];
+        snprintf(w2, sizeof w2, "section %s", name);
+        REPORT(c, RADM_PROBLEM_SECTION_CRC, w2, s->offset,
+               "payload CRC-32 is %08x in the directory, the bytes give %08x", s->crc, crc);
+    }
+    a->sections[a->section_count++] = *s;
+    return 1;
+}
+
+/* Directory entry i [4.1, 4.2]: its reserved fields and its payload's range,
+ * which must come after *prev_end. Returns 0 when the checker must stop. */
+static int check_entry(checker *c, uint64_t dir_off, uint32_t i, uint64_t *prev_end, int *ok)
+{
+    const uint8_t *d = c->d;
+    const uint8_t *e = d + dir_off + (uint64_t)i * RADM_DIR_ENTRY_SIZE;
+    uint64_t eoff = dir_off + (uint64_t)i * RADM_DIR_ENTRY_SIZE;
+    radm_section_info s;
+    s.type = rd32(e);
+    s.flags = rd32(e + 4);
+    s.offset = rd64(e + 8);
+    s.size = rd64(e + 16);
+    s.crc = rd32(e + 24);
+    s.data = NULL;
+    char name[5], where[32];
+    snprintf(where, sizeof where, "directory entry %u (%s)", i, radm_fourcc_string(s.type, name));
+    if (rd32(e + 28) != 0)
+        REPORT(c, RADM_PROBLEM_SECTION_RESERVED, where, eoff + 28, "reserved field is not zero");
+    if (s.flags & ~RADM_SECTION_FLAG_REQUIRED)
+        REPORT(c, RADM_PROBLEM_SECTION_RESERVED, where, eoff + 4,
+               "flags %08x: only bit 0 (required) is defined", s.flags);
+    if (s.offset % RADM_ALIGN != 0) {
+        REPORT(c, RADM_PROBLEM_SECTION_ALIGN, where, eoff + 8,
+               "payload offset %llu is not a multiple of 64", (unsigned long long)s.offset);
+        return refuse_entry(c, s.type, ok);
+    }
+    if (s.offset > c->size || s.size > c->size - s.offset) {
+        REPORT(c, RADM_PROBLEM_SECTION_RANGE, where, eoff + 8,
+               "payload [%llu, +%llu) runs past the end of the file (%llu bytes)",
+               (unsigned long long)s.offset, (unsigned long long)s.size,
+               (unsigned long long)c->size);
+        return refuse_entry(c, s.type, ok);
+    }
+    if (s.offset < *prev_end) {
+        REPORT(c, RADM_PROBLEM_SECTION_ORDER, where, eoff + 8,
+               "payload at %llu overlaps what comes before it (which ends at %llu)",
+               (unsigned long long)s.offset, (unsigned long long)*prev_end);
+        return refuse_entry(c, s.type, ok);
+    }
+    /* After a refused entry the gap may hold its payload: not padding. */
+    uint64_t nz;
+    if (*ok && !all_zero(d + *prev_end, s.offset - *prev_end, &nz))
+        REPORT(c, RADM_PROBLEM_PADDING, "padding", *prev_end + nz, "padding byte is not zero");
+    *prev_end = s.offset + s.size;
+    s.data = d + s.offset;
+    return check_entry_type(c, &s, where, name, eoff);
+}
+
+/* After the last payload [2, 3]: the size field is its end rounded up to 64,
+ * and the bytes up to there are zero. Returns 0 when the checker must stop. */
+static int check_layout_end(checker *c, uint64_t prev_end)
+{
+    const uint8_t *d = c->d;
+    uint64_t padded = (prev_end + RADM_ALIGN - 1) / RADM_ALIGN * RADM_ALIGN;
+    uint64_t declared = rd64(d + 32);
+    if (declared != padded)
+        REPORT(c, RADM_PROBLEM_FILE_SIZE, "header", 32,
+               "file size field %llu, the layout ends at %llu (last payload end rounded up to 64)",
+               (unsigned long long)declared, (unsigned long long)padded);
+    uint64_t tail = (c->size < padded ? c->size : padded) - prev_end;
+    uint64_t nz;
+    if (!all_zero(d + prev_end, tail, &nz))
+        REPORT(c, RADM_PROBLEM_PADDING, "padding", prev_end + nz, "padding byte is not zero");
+    return 1;
+}
+
+/* Header [3] and directory [4]. Returns 1 when the directory could be read
+ * (its entries are then in c->a->sections, each with a range inside the file). */
+static int check_container(checker *c)
+{
+    uint32_t count;
+    uint64_t dir_off;
+    if (!check_header(c) || !check_directory(c, &count, &dir_off)) return 0;
 
     /* Entries: ranges in increasing order, each after the one before. */
     int ok = 1;
-    uint64_t prev_end = dir_off + dir_size;
-    a->section_count = 0;
-    for (uint32_t i = 0; i < count; i++) {
-        const uint8_t *e = d + dir_off + (uint64_t)i * RADM_DIR_ENTRY_SIZE;
-        uint64_t eoff = dir_off + (uint64_t)i * RADM_DIR_ENTRY_SIZE;
-        radm_section_info s;
-        s.type = rd32(e);
-        s.flags = rd32(e + 4);
-        s.offset = rd64(e + 8);
-        s.size = rd64(e + 16);
-        s.crc = rd32(e + 24);
-        s.data = NULL;
-        char name[5], where[32];
-        snprintf(where, sizeof where, "directory entry %u (%s)", i, radm_fourcc_string(s.type, name));
-        if (rd32(e + 28) != 0)
-            REPORT(c, RADM_PROBLEM_SECTION_RESERVED, where, eoff + 28, "reserved field is not zero");
-        if (s.flags & ~RADM_SECTION_FLAG_REQUIRED)
-            REPORT(c, RADM_PROBLEM_SECTION_RESERVED, where, eoff + 4,
-                   "flags %08x: only bit 0 (required) is defined", s.flags);
-        if (s.offset % RADM_ALIGN != 0) {
-            REPORT(c, RADM_PROBLEM_SECTION_ALIGN, where, eoff + 8,
-                   "payload offset %llu is not a multiple of 64", (unsigned long long)s.offset);
-            ok = 0;
-            c->broken_types[c->broken_count++] = s.type;
-            continue;
-        }
-        if (s.offset > c->size || s.size > c->size - s.offset) {
-            REPORT(c, RADM_PROBLEM_SECTION_RANGE, where, eoff + 8,
-                   "payload [%llu, +%llu) runs past the end of the file (%llu bytes)",
-                   (unsigned long long)s.offset, (unsigned long long)s.size,
-                   (unsigned long long)c->size);
-            ok = 0;
-            c->broken_types[c->broken_count++] = s.type;
-            continue;
-        }
-        if (s.offset < prev_end) {
-            REPORT(c, RADM_PROBLEM_SECTION_ORDER, where, eoff + 8,
-                   "payload at %llu overlaps what comes before it (which ends at %llu)",
-                   (unsigned long long)s.offset, (unsigned long long)prev_end);
-            ok = 0;
-            c->broken_types[c->broken_count++] = s.type;
-            continue;
-        }
-        /* After a refused entry the gap may hold its payload: not padding. */
-        if (ok && !all_zero(d + prev_end, s.offset - prev_end, &nz))
-            REPORT(c, RADM_PROBLEM_PADDING, "padding", prev_end + nz, "padding byte is not zero");
-        prev_end = s.offset + s.size;
-        s.data = d + s.offset;
-        const known_section *k = known_of(s.type);
-        if (k) {
-            if (section_of(a, s.type)) {
-                REPORT(c, RADM_PROBLEM_SECTION_DUPLICATE, where, eoff,
-                       "a second %s section", name);
-                continue;
-            }
-            if (s.flags != k->flags)
-                REPORT(c, RADM_PROBLEM_SECTION_FLAGS, where, eoff + 4,
-                       "%s must have flags %u, has %u", name, k->flags, s.flags);
-        } else if (s.flags & RADM_SECTION_FLAG_REQUIRED) {
-            REPORT(c, RADM_PROBLEM_UNKNOWN_REQUIRED, where, eoff,
-                   "unknown section %s is marked required: this reader cannot use the file", name);
-        }
-        uint32_t crc = radm_crc32(0, s.data, (size_t)s.size);
-        if (crc != s.crc) {
-            char w2[32];
-            snprintf(w2, sizeof w2, "section %s", name);
-            REPORT(c, RADM_PROBLEM_SECTION_CRC, w2, s.offset,
-                   "payload CRC-32 is %08x in the directory, the bytes give %08x", s.crc, crc);
-        }
-        a->sections[a->section_count++] = s;
-    }
-    if (ok && prev_end <= c->size) {
-        uint64_t padded = (prev_end + RADM_ALIGN - 1) / RADM_ALIGN * RADM_ALIGN;
-        uint64_t declared = rd64(d + 32);
-        if (declared != padded)
-            REPORT(c, RADM_PROBLEM_FILE_SIZE, "header", 32,
-                   "file size field %llu, the layout ends at %llu (last payload end rounded up to 64)",
-                   (unsigned long long)declared, (unsigned long long)padded);
-        uint64_t tail = (c->size < padded ? c->size : padded) - prev_end;
-        if (!all_zero(d + prev_end, tail, &nz))
-            REPORT(c, RADM_PROBLEM_PADDING, "padding", prev_end + nz, "padding byte is not zero");
-    }
+    uint64_t prev_end = dir_off + (uint64_t)count * RADM_DIR_ENTRY_SIZE;
+    c->a->section_count = 0;
+    for (uint32_t i = 0; i < count; i++)
+        if (!check_entry(c, dir_off, i, &prev_end, &ok)) return 0;
+    if (ok && prev_end <= c->size) return check_layout_end(c, prev_end);
     return 1;
 }
 
@@ -536,6 +584,139 @@ static void point_box(const radm_meta *m, const radm_patch *p, int d, double *lo
     *hi = b + tol;
 }
 
+/* Patch i's grid cell and record fields [6.1]. Clears *rec_ok when the voxel
+ * or the axis gives the patch no place (no box, no sort key). Returns 0 when
+ * the checker must stop. */
+static int check_patch_fields(checker *c, const char *w, const radm_patch *p, uint32_t i, uint64_t o, int *ok,
+                              int *rec_ok)
+{
+    const radm_meta *m = &c->a->meta;
+    for (int d = 0; d < 3; d++)
+        if (p->voxel[d] >= m->grid_dims[d]) {
+            *rec_ok = 0;
+            REPORT(c, RADM_PROBLEM_PTCH_FIELD, w, o + 4 * d,
+                   "patch %u: voxel[%d] %u is outside the grid (%u)", i, d, p->voxel[d], m->grid_dims[d]);
+        }
+    if (p->axis >= RADM_AXIS_COUNT) {
+        *rec_ok = 0;
+        REPORT(c, RADM_PROBLEM_PTCH_FIELD, w, o + 12, "patch %u: axis %u is outside 0..5", i, p->axis);
+    }
+    if (p->flags & ~(RADM_PATCH_EMITTER | RADM_PATCH_IN_MATRIX)) {
+        *ok = 0;
+        REPORT(c, RADM_PROBLEM_PTCH_FIELD, w, o + 13, "patch %u: flags %02x use reserved bits", i, p->flags);
+    }
+    if (p->reserved != 0) {
+        *ok = 0;
+        REPORT(c, RADM_PROBLEM_PTCH_FIELD, w, o + 15, "patch %u: reserved field is not zero", i);
+    }
+    return 1;
+}
+
+/* Patch i's point, inside its voxel's box when it has one, and its area
+ * [6.1]. Returns 0 when the checker must stop. */
+static int check_patch_geometry(checker *c, const char *w, const radm_patch *p, uint32_t i, uint64_t o, int *ok,
+                                int rec_ok)
+{
+    const radm_meta *m = &c->a->meta;
+    for (int d = 0; d < 3; d++) {
+        if (!is_finite_f(p->point[d])) {
+            *ok = 0;
+            REPORT(c, RADM_PROBLEM_PTCH_NOT_FINITE, w, o + 40 + 4 * d, "patch %u: point is not finite", i);
+            continue;
+        }
+        if (!rec_ok) continue; /* no box for a voxel outside the grid */
+        double lo, hi;
+        point_box(m, p, d, &lo, &hi);
+        if (!((double)p->point[d] >= lo && (double)p->point[d] <= hi)) {
+            *ok = 0;
+            REPORT(c, RADM_PROBLEM_PTCH_POINT, w, o + 40 + 4 * d,
+                   "patch %u: point[%d] %.9g is outside its voxel grown by half a voxel [%.9g, %.9g]", i, d,
+                   (double)p->point[d], lo, hi);
+        }
+    }
+    if (!is_finite_f(p->area)) {
+        *ok = 0;
+        REPORT(c, RADM_PROBLEM_PTCH_NOT_FINITE, w, o + 52, "patch %u: area is not finite", i);
+    } else {
+        const double face = (double)m->voxel_size * (double)m->voxel_size;
+        if (!(p->area > 0.0f && (double)p->area <= face * (1.0 + 1e-4))) {
+            *ok = 0;
+            REPORT(c, RADM_PROBLEM_PTCH_AREA, w, o + 52,
+                   "patch %u: area %.9g is outside (0, voxel_size^2 = %.9g]", i, (double)p->area, face);
+        }
+    }
+    return 1;
+}
+
+/* Patch i's albedo and emission, and its emitter flag against the emission
+ * [6.1]. Returns 0 when the checker must stop. */
+static int check_patch_light(checker *c, const char *w, const radm_patch *p, uint32_t i, uint64_t o, int *ok)
+{
+    int emits = 0;
+    for (int ch = 0; ch < 3; ch++) {
+        if (!is_finite_f(p->albedo[ch])) {
+            *ok = 0;
+            REPORT(c, RADM_PROBLEM_PTCH_NOT_FINITE, w, o + 16 + 4 * ch, "patch %u: albedo is not finite", i);
+        } else if (!(p->albedo[ch] >= 0 && p->albedo[ch] <= 1)) {
+            *ok = 0;
+            REPORT(c, RADM_PROBLEM_PTCH_FIELD, w, o + 16 + 4 * ch,
+                   "patch %u: albedo %g is outside [0, 1]", i, (double)p->albedo[ch]);
+        }
+        if (!is_finite_f(p->emission[ch])) {
+            *ok = 0;
+            REPORT(c, RADM_PROBLEM_PTCH_NOT_FINITE, w, o + 28 + 4 * ch, "patch %u: emission is not finite", i);
+        } else if (!(p->emission[ch] >= 0)) {
+            *ok = 0;
+            REPORT(c, RADM_PROBLEM_PTCH_FIELD, w, o + 28 + 4 * ch,
+                   "patch %u: emission %g is negative", i, (double)p->emission[ch]);
+        } else if (p->emission[ch] > 0) {
+            emits = 1;
+        }
+    }
+    if (emits != !!(p->flags & RADM_PATCH_EMITTER)) {
+        *ok = 0;
+        REPORT(c, RADM_PROBLEM_PTCH_FIELD, w, o + 13,
+               "patch %u: emitter flag %d but emission is %s", i, !!(p->flags & RADM_PATCH_EMITTER),
+               emits ? "positive" : "zero");
+    }
+    return 1;
+}
+
+/* The last placed patch, which the next must follow in sort order. */
+typedef struct patch_order {
+    uint64_t prev_key;
+    unsigned prev_part;
+    int have_prev;
+} patch_order;
+
+/* Patch i after the one before it in (voxel index, axis, part) order, parts
+ * without a gap [6.2]. Returns 0 when the checker must stop. */
+static int check_patch_order(checker *c, const char *w, const radm_patch *p, uint32_t i, uint64_t o, int *ok,
+                             patch_order *po)
+{
+    const radm_meta *m = &c->a->meta;
+    uint64_t key = voxel_key(m, p);
+    if (po->have_prev && (key < po->prev_key || (key == po->prev_key && p->part <= po->prev_part))) {
+        *ok = 0;
+        REPORT(c, RADM_PROBLEM_PTCH_ORDER, w, o,
+               "patch %u is %s the one before it in (voxel index, axis, part) order", i,
+               key == po->prev_key && p->part == po->prev_part ? "a duplicate of" : "not after");
+    } else {
+        /* Parts of one face are 0, 1, 2, ... without a gap. */
+        unsigned want_part = po->have_prev && key == po->prev_key ? po->prev_part + 1u : 0u;
+        if (p->part != want_part) {
+            *ok = 0;
+            REPORT(c, RADM_PROBLEM_PTCH_PART, w, o + 14,
+                   "patch %u: part %u of voxel (%u, %u, %u) axis %u should be %u (parts are 0..k-1)", i,
+                   p->part, p->voxel[0], p->voxel[1], p->voxel[2], p->axis, want_part);
+        }
+    }
+    po->prev_key = key;
+    po->prev_part = p->part;
+    po->have_prev = 1;
+    return 1;
+}
+
 /* PTCH [6] */
 static int check_patches(checker *c, const radm_section_info *s)
 {
@@ -550,110 +731,21 @@ static int check_patches(checker *c, const radm_section_info *s)
     }
     int ok = 1;
     uint32_t in_matrix = 0;
-    uint64_t prev_key = 0;
-    unsigned prev_part = 0;
-    int have_prev = 0;
+    patch_order po = {0, 0, 0};
     for (uint32_t i = 0; i < m->patch_count; i++) {
         radm_patch p;
         memcpy(&p, s->data + (uint64_t)i * RADM_PATCH_SIZE, sizeof p);
         uint64_t o = s->offset + (uint64_t)i * RADM_PATCH_SIZE;
         int rec_ok = 1;
-        for (int d = 0; d < 3; d++)
-            if (p.voxel[d] >= m->grid_dims[d]) {
-                rec_ok = 0;
-                REPORT(c, RADM_PROBLEM_PTCH_FIELD, w, o + 4 * d,
-                       "patch %u: voxel[%d] %u is outside the grid (%u)", i, d, p.voxel[d], m->grid_dims[d]);
-            }
-        if (p.axis >= RADM_AXIS_COUNT) {
-            rec_ok = 0;
-            REPORT(c, RADM_PROBLEM_PTCH_FIELD, w, o + 12, "patch %u: axis %u is outside 0..5", i, p.axis);
-        }
-        if (p.flags & ~(RADM_PATCH_EMITTER | RADM_PATCH_IN_MATRIX)) {
-            ok = 0;
-            REPORT(c, RADM_PROBLEM_PTCH_FIELD, w, o + 13, "patch %u: flags %02x use reserved bits", i, p.flags);
-        }
-        if (p.reserved != 0) {
-            ok = 0;
-            REPORT(c, RADM_PROBLEM_PTCH_FIELD, w, o + 15, "patch %u: reserved field is not zero", i);
-        }
-        for (int d = 0; d < 3; d++) {
-            if (!is_finite_f(p.point[d])) {
-                ok = 0;
-                REPORT(c, RADM_PROBLEM_PTCH_NOT_FINITE, w, o + 40 + 4 * d, "patch %u: point is not finite", i);
-                continue;
-            }
-            if (!rec_ok) continue; /* no box for a voxel outside the grid */
-            double lo, hi;
-            point_box(m, &p, d, &lo, &hi);
-            if (!((double)p.point[d] >= lo && (double)p.point[d] <= hi)) {
-                ok = 0;
-                REPORT(c, RADM_PROBLEM_PTCH_POINT, w, o + 40 + 4 * d,
-                       "patch %u: point[%d] %.9g is outside its voxel grown by half a voxel [%.9g, %.9g]", i, d,
-                       (double)p.point[d], lo, hi);
-            }
-        }
-        if (!is_finite_f(p.area)) {
-            ok = 0;
-            REPORT(c, RADM_PROBLEM_PTCH_NOT_FINITE, w, o + 52, "patch %u: area is not finite", i);
-        } else {
-            const double face = (double)m->voxel_size * (double)m->voxel_size;
-            if (!(p.area > 0.0f && (double)p.area <= face * (1.0 + 1e-4))) {
-                ok = 0;
-                REPORT(c, RADM_PROBLEM_PTCH_AREA, w, o + 52,
-                       "patch %u: area %.9g is outside (0, voxel_size^2 = %.9g]", i, (double)p.area, face);
-            }
-        }
-        int emits = 0;
-        for (int ch = 0; ch < 3; ch++) {
-            if (!is_finite_f(p.albedo[ch])) {
-                ok = 0;
-                REPORT(c, RADM_PROBLEM_PTCH_NOT_FINITE, w, o + 16 + 4 * ch, "patch %u: albedo is not finite", i);
-            } else if (!(p.albedo[ch] >= 0 && p.albedo[ch] <= 1)) {
-                ok = 0;
-                REPORT(c, RADM_PROBLEM_PTCH_FIELD, w, o + 16 + 4 * ch,
-                       "patch %u: albedo %g is outside [0, 1]", i, (double)p.albedo[ch]);
-            }
-            if (!is_finite_f(p.emission[ch])) {
-                ok = 0;
-                REPORT(c, RADM_PROBLEM_PTCH_NOT_FINITE, w, o + 28 + 4 * ch, "patch %u: emission is not finite", i);
-            } else if (!(p.emission[ch] >= 0)) {
-                ok = 0;
-                REPORT(c, RADM_PROBLEM_PTCH_FIELD, w, o + 28 + 4 * ch,
-                       "patch %u: emission %g is negative", i, (double)p.emission[ch]);
-            } else if (p.emission[ch] > 0) {
-                emits = 1;
-            }
-        }
-        if (emits != !!(p.flags & RADM_PATCH_EMITTER)) {
-            ok = 0;
-            REPORT(c, RADM_PROBLEM_PTCH_FIELD, w, o + 13,
-                   "patch %u: emitter flag %d but emission is %s", i, !!(p.flags & RADM_PATCH_EMITTER),
-                   emits ? "positive" : "zero");
-        }
+        if (!check_patch_fields(c, w, &p, i, o, &ok, &rec_ok)) return 0;
+        if (!check_patch_geometry(c, w, &p, i, o, &ok, rec_ok)) return 0;
+        if (!check_patch_light(c, w, &p, i, o, &ok)) return 0;
         if (p.flags & RADM_PATCH_IN_MATRIX) in_matrix++;
         if (!rec_ok) {
             ok = 0;
             continue;
         }
-        uint64_t key = voxel_key(m, &p);
-        if (have_prev && (key < prev_key || (key == prev_key && p.part <= prev_part))) {
-            ok = 0;
-            REPORT(c, RADM_PROBLEM_PTCH_ORDER, w, o,
-                   "patch %u is %s the one before it in (voxel index, axis, part) order", i,
-                   key == prev_key && p.part == prev_part ? "a duplicate of" : "not after");
-        } else {
-            /* Parts of one face are 0, 1, 2, ... without a gap. */
-            unsigned want_part = have_prev && key == prev_key ? prev_part + 1u : 0u;
-            if (p.part != want_part) {
-                ok = 0;
-                REPORT(c, RADM_PROBLEM_PTCH_PART, w, o + 14,
-                       "patch %u: part %u of voxel (%u, %u, %u) axis %u should be %u (parts are 0..k-1)", i,
-                       p.part, p.voxel[0], p.voxel[1], p.voxel[2], p.axis, want_part);
-            }
-        }
-        prev_key = key;
-        prev_part = p.part;
-        have_prev = 1;
+        if (!check_patch_order(c, w, &p, i, o, &ok, &po)) return 0;
     }
     if (in_matrix != m->matrix_size) {
         ok = 0;

@@ -46,19 +46,28 @@ static uint64_t align64(uint64_t v, int *ok)
     return r / RADM_ALIGN * RADM_ALIGN;
 }
 
-radm_result radm_write_memory(const radm_write_desc *desc, uint8_t **out, size_t *out_size, radm_error *err)
+/* A file's layout: its sections in directory order, each with its place, and
+ * what the payload writers need again. */
+typedef struct layout {
+    out_section sec[RADM_MAX_SECTIONS + 16];
+    uint32_t count;
+    radm_asset shape; /* meta and tile grid only: what radm_tile_extent reads */
+    uint32_t tiles_edge;
+    uint64_t tiles;
+    uint32_t nnz;     /* SPRS entries */
+    size_t tool_len, opt_len;
+    uint64_t total;
+    int ok;           /* cleared by any size that overflowed */
+} layout;
+
+#define BAD(...) radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, NULL, "radm_write_desc", UINT64_MAX, __VA_ARGS__)
+
+/* Every count in the description has the array it counts. */
+static radm_result check_desc(const radm_write_desc *desc, uint64_t tiles, radm_error *err)
 {
-    if (!desc || !out || !out_size)
-        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, NULL, "radm_write_memory", UINT64_MAX,
-                              "no description or no output");
-    *out = NULL;
-    *out_size = 0;
     const radm_meta *m = &desc->meta;
     const uint32_t n = m->patch_count, msize = m->matrix_size;
     const uint32_t ch = m->channel_count;
-    const uint32_t tiles_edge = radm_tiles_per_edge(msize, m->tile_size);
-    const uint64_t tiles = (uint64_t)tiles_edge * tiles_edge;
-#define BAD(...) radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, NULL, "radm_write_desc", UINT64_MAX, __VA_ARGS__)
     if (n && !desc->patches) return BAD("patch_count %u but no patches", n);
     if (msize && !desc->perm) return BAD("matrix_size %u but no perm", msize);
     if (tiles && !desc->tile_blocks) return BAD("%llu tiles but no tile_blocks", (unsigned long long)tiles);
@@ -70,43 +79,54 @@ radm_result radm_write_memory(const radm_write_desc *desc, uint8_t **out, size_t
     if (desc->extra_count && !desc->extras) return BAD("extra_count without extras");
     if (ch != 1 && ch != 3) return BAD("channel_count %u is neither 1 nor 3", ch);
     if (desc->extra_count > RADM_MAX_SECTIONS) return BAD("too many extra sections");
+    return RADM_OK;
+}
 
-    out_section sec[RADM_MAX_SECTIONS + 16];
+/* The BC1 bytes of tile t: 8 for each 4x4 block of its extent. */
+static uint64_t tile_bytes(const layout *l, uint64_t t)
+{
+    uint32_t tw, th;
+    radm_tile_extent(&l->shape, (uint32_t)(t % l->tiles_edge), (uint32_t)(t / l->tiles_edge), &tw, &th);
+    return (uint64_t)(tw / 4) * (th / 4) * 8;
+}
+
+/* Tile offsets inside DENS: each present tile at the next multiple of 64. */
+static uint64_t dens_size(const radm_write_desc *desc, layout *l)
+{
+    uint64_t size = 0;
+    for (uint64_t t = 0; t < l->tiles; t++) {
+        if (!desc->tile_blocks[t]) continue;
+        size = add_ok(align64(size, &l->ok), tile_bytes(l, t), &l->ok);
+    }
+    return size;
+}
+
+/* The sections the description asks for, in directory order, with their sizes. */
+static radm_result list_sections(const radm_write_desc *desc, layout *l, radm_error *err)
+{
+    const radm_meta *m = &desc->meta;
+    const uint32_t n = m->patch_count, msize = m->matrix_size;
+    const uint32_t ch = m->channel_count;
+    out_section *sec = l->sec;
     uint32_t count = 0;
-    int ok = 1;
     sec[count++] = (out_section){RADM_SECTION_META, 1, 0, RADM_META_SIZE};
     sec[count++] = (out_section){RADM_SECTION_PTCH, 1, 0, (uint64_t)n * RADM_PATCH_SIZE};
     sec[count++] = (out_section){RADM_SECTION_PERM, 1, 0, (uint64_t)msize * 4};
-    sec[count++] = (out_section){RADM_SECTION_TDIR, 1, 0, tiles * RADM_TILE_ENTRY_SIZE};
-    /* Tile offsets inside DENS: each present tile at the next multiple of 64. */
-    uint64_t dens_size = 0;
-    radm_asset shape;
-    memset(&shape, 0, sizeof shape);
-    shape.meta = *m;
-    shape.padded_size = (uint32_t)(((uint64_t)msize + 3) & ~(uint64_t)3);
-    shape.tiles_x = shape.tiles_y = tiles_edge;
-    for (uint64_t t = 0; t < tiles; t++) {
-        if (!desc->tile_blocks[t]) continue;
-        uint32_t tw, th;
-        radm_tile_extent(&shape, (uint32_t)(t % tiles_edge), (uint32_t)(t / tiles_edge), &tw, &th);
-        dens_size = add_ok(align64(dens_size, &ok), (uint64_t)(tw / 4) * (th / 4) * 8, &ok);
-    }
-    sec[count++] = (out_section){RADM_SECTION_DENS, 1, 0, dens_size};
-    uint32_t nnz = 0;
+    sec[count++] = (out_section){RADM_SECTION_TDIR, 1, 0, l->tiles * RADM_TILE_ENTRY_SIZE};
+    sec[count++] = (out_section){RADM_SECTION_DENS, 1, 0, dens_size(desc, l)};
     if (desc->sparse_row_start) {
-        nnz = desc->sparse_row_start[msize];
+        l->nnz = desc->sparse_row_start[msize];
         sec[count++] = (out_section){RADM_SECTION_SPRS, 1, 0,
-                                     ((uint64_t)msize + 1) * 4 + (uint64_t)nnz * 4 * (1 + ch)};
+                                     ((uint64_t)msize + 1) * 4 + (uint64_t)l->nnz * 4 * (1 + ch)};
     }
     if (desc->emitter_count)
         sec[count++] = (out_section){RADM_SECTION_EMIT, 1, 0,
                                      8 + (uint64_t)desc->emitter_count * 4 * (1 + (uint64_t)msize)};
-    size_t tool_len = 0, opt_len = 0;
     if (desc->tool_version) {
-        tool_len = strlen(desc->tool_version);
-        opt_len = desc->options ? strlen(desc->options) : 0;
-        if (tool_len > 0xFFFFFFFFu || opt_len > 0xFFFFFFFFu) return BAD("provenance text too long");
-        sec[count++] = (out_section){RADM_SECTION_PROV, 0, 0, 40 + (uint64_t)tool_len + opt_len};
+        l->tool_len = strlen(desc->tool_version);
+        l->opt_len = desc->options ? strlen(desc->options) : 0;
+        if (l->tool_len > 0xFFFFFFFFu || l->opt_len > 0xFFFFFFFFu) return BAD("provenance text too long");
+        sec[count++] = (out_section){RADM_SECTION_PROV, 0, 0, 40 + (uint64_t)l->tool_len + l->opt_len};
     }
     if (desc->stat_count)
         sec[count++] = (out_section){RADM_SECTION_STAT, 0, 0, (uint64_t)desc->stat_count * RADM_STAT_SIZE};
@@ -115,45 +135,57 @@ radm_result radm_write_memory(const radm_write_desc *desc, uint8_t **out, size_t
         sec[count++] = (out_section){desc->extras[i].type, desc->extras[i].flags, 0, desc->extras[i].size};
     }
     if (count > RADM_MAX_SECTIONS) return BAD("%u sections, at most %u", count, RADM_MAX_SECTIONS);
+    l->count = count;
+    return RADM_OK;
+}
 
-    uint64_t pos = align64(RADM_HEADER_SIZE + (uint64_t)count * RADM_DIR_ENTRY_SIZE, &ok);
-    for (uint32_t i = 0; i < count; i++) {
-        pos = align64(pos, &ok);
-        sec[i].offset = pos;
-        pos = add_ok(pos, sec[i].size, &ok);
+#undef BAD
+
+/* Payload offsets after the header and directory, each at the next multiple
+ * of 64, and the file size. */
+static void place_sections(layout *l)
+{
+    uint64_t pos = align64(RADM_HEADER_SIZE + (uint64_t)l->count * RADM_DIR_ENTRY_SIZE, &l->ok);
+    for (uint32_t i = 0; i < l->count; i++) {
+        pos = align64(pos, &l->ok);
+        l->sec[i].offset = pos;
+        pos = add_ok(pos, l->sec[i].size, &l->ok);
     }
-    uint64_t total = align64(pos, &ok);
-    if (!ok || total > (uint64_t)SIZE_MAX)
-        return radm_error_set(err, RADM_ERROR_TOO_LARGE, NULL, "radm_write_memory", UINT64_MAX,
-                              "the file would exceed the address space");
-    uint8_t *buf = calloc(1, (size_t)total);
-    if (!buf)
-        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, NULL, "radm_write_memory", UINT64_MAX,
-                              "no memory for %llu bytes", (unsigned long long)total);
+    l->total = align64(pos, &l->ok);
+}
 
-    for (uint32_t i = 0; i < count; i++) {
+/* TDIR's entries and DENS's tiles together: an entry holds its tile's offset. */
+static void write_tiles(const radm_write_desc *desc, const layout *l, uint8_t *tdir, uint8_t *dens)
+{
+    int ok = 1; /* the same sums as dens_size, which found them in range */
+    uint64_t at = 0;
+    for (uint64_t t = 0; t < l->tiles; t++) {
+        if (!desc->tile_blocks[t]) continue;
+        uint32_t bytes = (uint32_t)tile_bytes(l, t);
+        at = align64(at, &ok);
+        wr64(tdir + t * RADM_TILE_ENTRY_SIZE, at);
+        wr32(tdir + t * RADM_TILE_ENTRY_SIZE + 8, bytes);
+        wr32(tdir + t * RADM_TILE_ENTRY_SIZE + 12, RADM_TILE_PRESENT);
+        memcpy(dens + at, desc->tile_blocks[t], bytes);
+        at += bytes;
+    }
+}
+
+/* Each payload at its place; the extras, which the switch does not know, last. */
+static void write_payloads(const radm_write_desc *desc, const layout *l, uint8_t *buf)
+{
+    const radm_meta *m = &desc->meta;
+    const uint32_t n = m->patch_count, msize = m->matrix_size;
+    const uint32_t ch = m->channel_count, nnz = l->nnz;
+    const size_t tool_len = l->tool_len, opt_len = l->opt_len;
+    const out_section *sec = l->sec;
+    for (uint32_t i = 0; i < l->count; i++) {
         uint8_t *p = buf + sec[i].offset;
         switch (sec[i].type) {
         case RADM_SECTION_META: memcpy(p, m, RADM_META_SIZE); break;
         case RADM_SECTION_PTCH: if (n) memcpy(p, desc->patches, (size_t)sec[i].size); break;
         case RADM_SECTION_PERM: if (msize) memcpy(p, desc->perm, (size_t)sec[i].size); break;
-        case RADM_SECTION_TDIR: {
-            uint64_t at = 0;
-            uint8_t *dens = buf + sec[i + 1].offset; /* DENS follows TDIR */
-            for (uint64_t t = 0; t < tiles; t++) {
-                if (!desc->tile_blocks[t]) continue;
-                uint32_t tw, th;
-                radm_tile_extent(&shape, (uint32_t)(t % tiles_edge), (uint32_t)(t / tiles_edge), &tw, &th);
-                uint32_t bytes = (tw / 4) * (th / 4) * 8;
-                at = align64(at, &ok);
-                wr64(p + t * RADM_TILE_ENTRY_SIZE, at);
-                wr32(p + t * RADM_TILE_ENTRY_SIZE + 8, bytes);
-                wr32(p + t * RADM_TILE_ENTRY_SIZE + 12, RADM_TILE_PRESENT);
-                memcpy(dens + at, desc->tile_blocks[t], bytes);
-                at += bytes;
-            }
-            break;
-        }
+        case RADM_SECTION_TDIR: write_tiles(desc, l, p, buf + sec[i + 1].offset); break; /* DENS follows TDIR */
         case RADM_SECTION_DENS: break; /* filled with TDIR */
         case RADM_SECTION_SPRS: {
             size_t rows = ((size_t)msize + 1) * 4;
@@ -183,44 +215,87 @@ radm_result radm_write_memory(const radm_write_desc *desc, uint8_t **out, size_t
         }
     }
     for (uint32_t i = 0; i < desc->extra_count; i++) {
-        const out_section *s = &sec[count - desc->extra_count + i];
+        const out_section *s = &sec[l->count - desc->extra_count + i];
         if (s->size) memcpy(buf + s->offset, desc->extras[i].data, (size_t)s->size);
     }
+}
+
+/* The directory, then the header: each CRC covers bytes already final. */
+static void write_directory_and_header(const layout *l, uint8_t *buf)
+{
+    const uint32_t count = l->count;
     uint8_t *dir = buf + RADM_HEADER_SIZE;
     for (uint32_t i = 0; i < count; i++) {
         uint8_t *e = dir + (size_t)i * RADM_DIR_ENTRY_SIZE;
-        wr32(e, sec[i].type);
-        wr32(e + 4, sec[i].flags);
-        wr64(e + 8, sec[i].offset);
-        wr64(e + 16, sec[i].size);
-        wr32(e + 24, radm_crc32(0, buf + sec[i].offset, (size_t)sec[i].size));
+        wr32(e, l->sec[i].type);
+        wr32(e + 4, l->sec[i].flags);
+        wr64(e + 8, l->sec[i].offset);
+        wr64(e + 16, l->sec[i].size);
+        wr32(e + 24, radm_crc32(0, buf + l->sec[i].offset, (size_t)l->sec[i].size));
     }
     memcpy(buf, radm_magic, RADM_MAGIC_SIZE);
     wr32(buf + 8, RADM_VERSION);
     wr32(buf + 16, count);
     wr64(buf + 24, RADM_HEADER_SIZE);
-    wr64(buf + 32, total);
+    wr64(buf + 32, l->total);
     wr32(buf + 40, radm_crc32(0, dir, (size_t)count * RADM_DIR_ENTRY_SIZE));
     wr32(buf + 60, radm_crc32(0, buf, 60));
+}
 
+/* Parses the finished bytes, so that no file radm_parse would refuse leaves
+ * the writer. */
+static radm_result check_output(const uint8_t *buf, uint64_t total, radm_error *err)
+{
     radm_asset *check = malloc(sizeof *check);
-    if (!check) {
-        free(buf);
+    if (!check)
         return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, NULL, "radm_write_memory", UINT64_MAX, "no memory");
-    }
     radm_error perr = {0};
     radm_result r = radm_parse(buf, (size_t)total, check, &perr);
     free(check);
-    if (r != RADM_OK && r != RADM_ERROR_UNSUPPORTED) {
-        free(buf);
+    if (r != RADM_OK && r != RADM_ERROR_UNSUPPORTED)
         return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, NULL, perr.where, perr.offset,
                               "the description breaks the spec: %s", perr.message);
-    }
     /* UNSUPPORTED: an extra section the caller marked required; the bytes
      * are as asked (tests write such files on purpose). */
-#undef BAD
+    return RADM_OK;
+}
+
+radm_result radm_write_memory(const radm_write_desc *desc, uint8_t **out, size_t *out_size, radm_error *err)
+{
+    if (!desc || !out || !out_size)
+        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, NULL, "radm_write_memory", UINT64_MAX,
+                              "no description or no output");
+    *out = NULL;
+    *out_size = 0;
+    layout l;
+    memset(&l, 0, sizeof l);
+    l.ok = 1;
+    l.shape.meta = desc->meta;
+    l.tiles_edge = radm_tiles_per_edge(desc->meta.matrix_size, desc->meta.tile_size);
+    l.tiles = (uint64_t)l.tiles_edge * l.tiles_edge;
+    l.shape.padded_size = (uint32_t)(((uint64_t)desc->meta.matrix_size + 3) & ~(uint64_t)3);
+    l.shape.tiles_x = l.shape.tiles_y = l.tiles_edge;
+    radm_result r = check_desc(desc, l.tiles, err);
+    if (r == RADM_OK) r = list_sections(desc, &l, err);
+    if (r != RADM_OK) return r;
+
+    place_sections(&l);
+    if (!l.ok || l.total > (uint64_t)SIZE_MAX)
+        return radm_error_set(err, RADM_ERROR_TOO_LARGE, NULL, "radm_write_memory", UINT64_MAX,
+                              "the file would exceed the address space");
+    uint8_t *buf = calloc(1, (size_t)l.total);
+    if (!buf)
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, NULL, "radm_write_memory", UINT64_MAX,
+                              "no memory for %llu bytes", (unsigned long long)l.total);
+    write_payloads(desc, &l, buf);
+    write_directory_and_header(&l, buf);
+    r = check_output(buf, l.total, err);
+    if (r != RADM_OK) {
+        free(buf);
+        return r;
+    }
     *out = buf;
-    *out_size = (size_t)total;
+    *out_size = (size_t)l.total;
     return RADM_OK;
 }
 
