@@ -8,6 +8,7 @@
 #include "radm/container.h"
 
 #include "radm/bc1.h"
+#include "layout.h"
 
 #include <math.h>
 #include <stdarg.h>
@@ -276,31 +277,31 @@ static int check_header(checker *c)
         problem(c, RADM_PROBLEM_BAD_MAGIC, "header", 0, "magic bytes do not match a .radm file");
         return 0;
     }
-    a->version = rd32(d + 8);
+    a->version = rd32(d + RADM_HDR(version));
     if (a->version != RADM_VERSION) {
-        problem(c, RADM_PROBLEM_VERSION, "header", 8, "version %u, this reader knows version %u",
+        problem(c, RADM_PROBLEM_VERSION, "header", RADM_HDR(version), "version %u, this reader knows version %u",
                 a->version, RADM_VERSION);
         return 0;
     }
-    uint32_t header_crc = radm_crc32(0, d, 60);
-    if (header_crc != rd32(d + 60))
-        REPORT(c, RADM_PROBLEM_HEADER_CRC, "header", 60,
-               "header CRC-32 is %08x, bytes 0..59 give %08x", rd32(d + 60), header_crc);
-    if (rd32(d + 12) != 0)
-        REPORT(c, RADM_PROBLEM_HEADER_RESERVED, "header", 12, "flags %08x: no flags are defined in v1",
-               rd32(d + 12));
-    if (rd32(d + 20) != 0)
-        REPORT(c, RADM_PROBLEM_HEADER_RESERVED, "header", 20, "reserved field is not zero");
+    uint32_t header_crc = radm_crc32(0, d, RADM_HDR(header_crc));
+    if (header_crc != rd32(d + RADM_HDR(header_crc)))
+        REPORT(c, RADM_PROBLEM_HEADER_CRC, "header", RADM_HDR(header_crc),
+               "header CRC-32 is %08x, bytes 0..59 give %08x", rd32(d + RADM_HDR(header_crc)), header_crc);
+    if (rd32(d + RADM_HDR(flags)) != 0)
+        REPORT(c, RADM_PROBLEM_HEADER_RESERVED, "header", RADM_HDR(flags), "flags %08x: no flags are defined in v1",
+               rd32(d + RADM_HDR(flags)));
+    if (rd32(d + RADM_HDR(reserved0)) != 0)
+        REPORT(c, RADM_PROBLEM_HEADER_RESERVED, "header", RADM_HDR(reserved0), "reserved field is not zero");
     uint64_t nz;
-    if (!all_zero(d + 44, 16, &nz))
-        REPORT(c, RADM_PROBLEM_HEADER_RESERVED, "header", 44 + nz, "reserved bytes are not zero");
-    uint64_t file_size = rd64(d + 32);
+    if (!all_zero(d + RADM_HDR(reserved1), 16, &nz))
+        REPORT(c, RADM_PROBLEM_HEADER_RESERVED, "header", RADM_HDR(reserved1) + nz, "reserved bytes are not zero");
+    uint64_t file_size = rd64(d + RADM_HDR(file_size));
     if (file_size > c->size)
-        REPORT(c, RADM_PROBLEM_FILE_SIZE, "header", 32,
+        REPORT(c, RADM_PROBLEM_FILE_SIZE, "header", RADM_HDR(file_size),
                "header says the file has %llu bytes, only %llu are present (truncated)",
                (unsigned long long)file_size, (unsigned long long)c->size);
     else if (file_size < c->size)
-        REPORT(c, RADM_PROBLEM_TRAILING_DATA, "header", 32,
+        REPORT(c, RADM_PROBLEM_TRAILING_DATA, "header", RADM_HDR(file_size),
                "header says the file has %llu bytes, %llu are present",
                (unsigned long long)file_size, (unsigned long long)c->size);
     return 1;
@@ -312,31 +313,31 @@ static int check_header(checker *c)
 static int check_directory(checker *c, uint32_t *count, uint64_t *dir_off)
 {
     const uint8_t *d = c->d;
-    *count = rd32(d + 16);
+    *count = rd32(d + RADM_HDR(section_count));
     if (*count > RADM_MAX_SECTIONS) {
-        problem(c, RADM_PROBLEM_SECTION_COUNT, "header", 16, "%u sections, at most %u allowed",
+        problem(c, RADM_PROBLEM_SECTION_COUNT, "header", RADM_HDR(section_count), "%u sections, at most %u allowed",
                 *count, RADM_MAX_SECTIONS);
         return 0;
     }
-    *dir_off = rd64(d + 24);
+    *dir_off = rd64(d + RADM_HDR(directory_offset));
     uint64_t dir_size = (uint64_t)*count * RADM_DIR_ENTRY_SIZE;
     if (*dir_off % RADM_ALIGN != 0 || *dir_off < RADM_HEADER_SIZE) {
-        problem(c, RADM_PROBLEM_DIRECTORY_RANGE, "header", 24,
+        problem(c, RADM_PROBLEM_DIRECTORY_RANGE, "header", RADM_HDR(directory_offset),
                 "directory offset %llu is not a multiple of 64 after the header",
                 (unsigned long long)*dir_off);
         return 0;
     }
     if (*dir_off > c->size || dir_size > c->size - *dir_off) {
-        problem(c, RADM_PROBLEM_DIRECTORY_RANGE, "header", 24,
+        problem(c, RADM_PROBLEM_DIRECTORY_RANGE, "header", RADM_HDR(directory_offset),
                 "directory [%llu, +%llu) runs past the end of the file (%llu bytes)",
                 (unsigned long long)*dir_off, (unsigned long long)dir_size,
                 (unsigned long long)c->size);
         return 0;
     }
     uint32_t dir_crc = radm_crc32(0, d + *dir_off, (size_t)dir_size);
-    if (dir_crc != rd32(d + 40))
+    if (dir_crc != rd32(d + RADM_HDR(directory_crc)))
         REPORT(c, RADM_PROBLEM_DIRECTORY_CRC, "directory", *dir_off,
-               "directory CRC-32 is %08x, its bytes give %08x", rd32(d + 40), dir_crc);
+               "directory CRC-32 is %08x, its bytes give %08x", rd32(d + RADM_HDR(directory_crc)), dir_crc);
     uint64_t nz;
     if (!all_zero(d + RADM_HEADER_SIZE, *dir_off - RADM_HEADER_SIZE, &nz))
         REPORT(c, RADM_PROBLEM_PADDING, "padding", RADM_HEADER_SIZE + nz, "padding byte is not zero");
@@ -365,7 +366,7 @@ static int check_entry_type(checker *c, const radm_section_info *s, const char *
             return 1;
         }
         if (s->flags != k->flags)
-            REPORT(c, RADM_PROBLEM_SECTION_FLAGS, where, eoff + 4,
+            REPORT(c, RADM_PROBLEM_SECTION_FLAGS, where, eoff + RADM_DIR(flags),
                    "%s must have flags %u, has %u", name, k->flags, s->flags);
     } else if (s->flags & RADM_SECTION_FLAG_REQUIRED) {
         REPORT(c, RADM_PROBLEM_UNKNOWN_REQUIRED, where, eoff,
@@ -390,33 +391,33 @@ static int check_entry(checker *c, uint64_t dir_off, uint32_t i, uint64_t *prev_
     const uint8_t *e = d + dir_off + (uint64_t)i * RADM_DIR_ENTRY_SIZE;
     uint64_t eoff = dir_off + (uint64_t)i * RADM_DIR_ENTRY_SIZE;
     radm_section_info s;
-    s.type = rd32(e);
-    s.flags = rd32(e + 4);
-    s.offset = rd64(e + 8);
-    s.size = rd64(e + 16);
-    s.crc = rd32(e + 24);
+    s.type = rd32(e + RADM_DIR(type));
+    s.flags = rd32(e + RADM_DIR(flags));
+    s.offset = rd64(e + RADM_DIR(offset));
+    s.size = rd64(e + RADM_DIR(size));
+    s.crc = rd32(e + RADM_DIR(crc));
     s.data = NULL;
     char name[5], where[32];
     snprintf(where, sizeof where, "directory entry %u (%s)", i, radm_fourcc_string(s.type, name));
-    if (rd32(e + 28) != 0)
-        REPORT(c, RADM_PROBLEM_SECTION_RESERVED, where, eoff + 28, "reserved field is not zero");
+    if (rd32(e + RADM_DIR(reserved)) != 0)
+        REPORT(c, RADM_PROBLEM_SECTION_RESERVED, where, eoff + RADM_DIR(reserved), "reserved field is not zero");
     if (s.flags & ~RADM_SECTION_FLAG_REQUIRED)
-        REPORT(c, RADM_PROBLEM_SECTION_RESERVED, where, eoff + 4,
+        REPORT(c, RADM_PROBLEM_SECTION_RESERVED, where, eoff + RADM_DIR(flags),
                "flags %08x: only bit 0 (required) is defined", s.flags);
     if (s.offset % RADM_ALIGN != 0) {
-        REPORT(c, RADM_PROBLEM_SECTION_ALIGN, where, eoff + 8,
+        REPORT(c, RADM_PROBLEM_SECTION_ALIGN, where, eoff + RADM_DIR(offset),
                "payload offset %llu is not a multiple of 64", (unsigned long long)s.offset);
         return refuse_entry(c, s.type, ok);
     }
     if (s.offset > c->size || s.size > c->size - s.offset) {
-        REPORT(c, RADM_PROBLEM_SECTION_RANGE, where, eoff + 8,
+        REPORT(c, RADM_PROBLEM_SECTION_RANGE, where, eoff + RADM_DIR(offset),
                "payload [%llu, +%llu) runs past the end of the file (%llu bytes)",
                (unsigned long long)s.offset, (unsigned long long)s.size,
                (unsigned long long)c->size);
         return refuse_entry(c, s.type, ok);
     }
     if (s.offset < *prev_end) {
-        REPORT(c, RADM_PROBLEM_SECTION_ORDER, where, eoff + 8,
+        REPORT(c, RADM_PROBLEM_SECTION_ORDER, where, eoff + RADM_DIR(offset),
                "payload at %llu overlaps what comes before it (which ends at %llu)",
                (unsigned long long)s.offset, (unsigned long long)*prev_end);
         return refuse_entry(c, s.type, ok);
@@ -436,9 +437,9 @@ static int check_layout_end(checker *c, uint64_t prev_end)
 {
     const uint8_t *d = c->d;
     uint64_t padded = (prev_end + RADM_ALIGN - 1) / RADM_ALIGN * RADM_ALIGN;
-    uint64_t declared = rd64(d + 32);
+    uint64_t declared = rd64(d + RADM_HDR(file_size));
     if (declared != padded)
-        REPORT(c, RADM_PROBLEM_FILE_SIZE, "header", 32,
+        REPORT(c, RADM_PROBLEM_FILE_SIZE, "header", RADM_HDR(file_size),
                "file size field %llu, the layout ends at %llu (last payload end rounded up to 64)",
                (unsigned long long)declared, (unsigned long long)padded);
     uint64_t tail = (c->size < padded ? c->size : padded) - prev_end;
@@ -498,59 +499,59 @@ static int check_meta(checker *c, const radm_section_info *s)
 #define META_BAD(off, ...) do { ok = 0; REPORT(c, RADM_PROBLEM_META_FIELD, w, o + (off), __VA_ARGS__); } while (0)
 #define META_NF(off, name) do { ok = 0; REPORT(c, RADM_PROBLEM_META_NOT_FINITE, w, o + (off), "%s is not finite", name); } while (0)
     if (m->patch_count < 1 || m->patch_count > 0x7FFFFFFFu)
-        META_BAD(0, "patch_count %u is outside 1..2^31-1", m->patch_count);
+        META_BAD(offsetof(radm_meta, patch_count), "patch_count %u is outside 1..2^31-1", m->patch_count);
     if (m->matrix_size > m->patch_count)
-        META_BAD(4, "matrix_size %u exceeds patch_count %u", m->matrix_size, m->patch_count);
+        META_BAD(offsetof(radm_meta, matrix_size), "matrix_size %u exceeds patch_count %u", m->matrix_size, m->patch_count);
     if (m->channel_count != 1 && m->channel_count != 3)
-        META_BAD(8, "channel_count %u is neither 1 nor 3", m->channel_count);
+        META_BAD(offsetof(radm_meta, channel_count), "channel_count %u is neither 1 nor 3", m->channel_count);
     if (!((m->bounces >= 1 && m->bounces <= 255) || m->bounces == RADM_BOUNCES_INFINITE))
-        META_BAD(12, "bounces %u is neither 1..255 nor 0xFFFFFFFF (infinite)", m->bounces);
+        META_BAD(offsetof(radm_meta, bounces), "bounces %u is neither 1..255 nor 0xFFFFFFFF (infinite)", m->bounces);
     if (m->feed != RADM_FEED_EMISSION && m->feed != RADM_FEED_DIRECT)
-        META_BAD(16, "feed %u is neither 1 (emission) nor 2 (direct)", m->feed);
+        META_BAD(offsetof(radm_meta, feed), "feed %u is neither 1 (emission) nor 2 (direct)", m->feed);
     if (m->split != RADM_SPLIT_ZERO && m->split != RADM_SPLIT_CLAMP)
-        META_BAD(20, "split %u is neither 1 (zero) nor 2 (clamp)", m->split);
+        META_BAD(offsetof(radm_meta, split), "split %u is neither 1 (zero) nor 2 (clamp)", m->split);
     if (m->dense_codec != RADM_CODEC_BC1)
-        META_BAD(24, "dense_codec %u: version 1 defines only 1 (BC1)", m->dense_codec);
+        META_BAD(offsetof(radm_meta, dense_codec), "dense_codec %u: version 1 defines only 1 (BC1)", m->dense_codec);
     if (m->bc1_decoder < 1 || m->bc1_decoder > 4)
-        META_BAD(28, "bc1_decoder %u is outside 1..4", m->bc1_decoder);
+        META_BAD(offsetof(radm_meta, bc1_decoder), "bc1_decoder %u is outside 1..4", m->bc1_decoder);
     if (m->tile_size < 4 || m->tile_size > RADM_MAX_TILE_SIZE || m->tile_size % 4 != 0)
-        META_BAD(32, "tile_size %u is not a multiple of 4 in 4..16384", m->tile_size);
+        META_BAD(offsetof(radm_meta, tile_size), "tile_size %u is not a multiple of 4 in 4..16384", m->tile_size);
     if (m->transfer >= RADM_TRANSFER_MAX_ENUM)
-        META_BAD(36, "transfer form %u is not 0 (exitance) or 1 (irradiance)", m->transfer);
-    if (!is_finite_f(m->voxel_size)) META_NF(40, "voxel_size");
-    else if (!(m->voxel_size > 0)) META_BAD(40, "voxel_size %g is not > 0", (double)m->voxel_size);
+        META_BAD(offsetof(radm_meta, transfer), "transfer form %u is not 0 (exitance) or 1 (irradiance)", m->transfer);
+    if (!is_finite_f(m->voxel_size)) META_NF(offsetof(radm_meta, voxel_size), "voxel_size");
+    else if (!(m->voxel_size > 0)) META_BAD(offsetof(radm_meta, voxel_size), "voxel_size %g is not > 0", (double)m->voxel_size);
     for (int i = 0; i < 3; i++) {
-        if (!is_finite_f(m->grid_origin[i])) META_NF(44 + 4 * i, "grid_origin");
+        if (!is_finite_f(m->grid_origin[i])) META_NF(offsetof(radm_meta, grid_origin) + 4 * i, "grid_origin");
         if (m->grid_dims[i] < 1 || m->grid_dims[i] > RADM_MAX_GRID_DIM)
-            META_BAD(56 + 4 * i, "grid_dims[%d] %u is outside 1..2^20", i, m->grid_dims[i]);
-        if (!is_finite_f(m->bounds_min[i])) META_NF(68 + 4 * i, "bounds_min");
-        if (!is_finite_f(m->bounds_max[i])) META_NF(80 + 4 * i, "bounds_max");
+            META_BAD(offsetof(radm_meta, grid_dims) + 4 * i, "grid_dims[%d] %u is outside 1..2^20", i, m->grid_dims[i]);
+        if (!is_finite_f(m->bounds_min[i])) META_NF(offsetof(radm_meta, bounds_min) + 4 * i, "bounds_min");
+        if (!is_finite_f(m->bounds_max[i])) META_NF(offsetof(radm_meta, bounds_max) + 4 * i, "bounds_max");
         if (is_finite_f(m->bounds_min[i]) && is_finite_f(m->bounds_max[i]) &&
             m->bounds_min[i] > m->bounds_max[i])
-            META_BAD(68 + 4 * i, "bounds_min[%d] %g > bounds_max %g", i, (double)m->bounds_min[i],
+            META_BAD(offsetof(radm_meta, bounds_min) + 4 * i, "bounds_min[%d] %g > bounds_max %g", i, (double)m->bounds_min[i],
                      (double)m->bounds_max[i]);
     }
-    if (m->reserved1 != 0) META_BAD(92, "reserved field is not zero");
+    if (m->reserved1 != 0) META_BAD(offsetof(radm_meta, reserved1), "reserved field is not zero");
     uint32_t nch = m->channel_count == 1 ? 1 : 3;
     for (uint32_t ch = 0; ch < 3; ch++) {
         const radm_channel_params *cp = &m->channel[ch];
-        uint64_t co = 96 + 16 * ch;
+        uint64_t co = offsetof(radm_meta, channel) + sizeof(radm_channel_params) * ch;
         if (ch >= nch) {
             uint64_t nz;
-            if (!all_zero(p + co, 16, &nz))
+            if (!all_zero(p + co, sizeof(radm_channel_params), &nz))
                 META_BAD(co + nz, "channel %u is unused (channel_count %u) and must be all zero", ch,
                          m->channel_count);
             continue;
         }
-        if (!is_finite_f(cp->vmax)) META_NF(co, "vmax");
-        else if (!(cp->vmax > 0)) META_BAD(co, "channel %u vmax %g is not > 0", ch, (double)cp->vmax);
-        if (!is_finite_f(cp->log_range)) META_NF(co + 4, "log_range");
+        if (!is_finite_f(cp->vmax)) META_NF(co + offsetof(radm_channel_params, vmax), "vmax");
+        else if (!(cp->vmax > 0)) META_BAD(co + offsetof(radm_channel_params, vmax), "channel %u vmax %g is not > 0", ch, (double)cp->vmax);
+        if (!is_finite_f(cp->log_range)) META_NF(co + offsetof(radm_channel_params, log_range), "log_range");
         else if (!(cp->log_range > 0))
-            META_BAD(co + 4, "channel %u log_range %g is not > 0", ch, (double)cp->log_range);
-        if (!is_finite_f(cp->threshold)) META_NF(co + 8, "threshold");
+            META_BAD(co + offsetof(radm_channel_params, log_range), "channel %u log_range %g is not > 0", ch, (double)cp->log_range);
+        if (!is_finite_f(cp->threshold)) META_NF(co + offsetof(radm_channel_params, threshold), "threshold");
         else if (!(cp->threshold >= 0))
-            META_BAD(co + 8, "channel %u threshold %g is negative", ch, (double)cp->threshold);
-        if (cp->reserved != 0) META_BAD(co + 12, "reserved field is not zero");
+            META_BAD(co + offsetof(radm_channel_params, threshold), "channel %u threshold %g is negative", ch, (double)cp->threshold);
+        if (cp->reserved != 0) META_BAD(co + offsetof(radm_channel_params, reserved), "reserved field is not zero");
     }
 #undef META_BAD
 #undef META_NF
@@ -560,7 +561,6 @@ static int check_meta(checker *c, const radm_section_info *s)
     return 1;
 }
 
-_Static_assert(sizeof(radm_patch) == RADM_PATCH_SIZE, "radm_patch is the on-disk PTCH record");
 
 /* The (voxel, axis) half of the sort key as one integer (voxel_linear < 2^60,
  * so * 8 + axis fits 63 bits); the part is compared after it. */
@@ -594,16 +594,16 @@ static int check_patch_fields(checker *c, const char *w, const radm_patch *p, ui
     for (int d = 0; d < 3; d++)
         if (p->voxel[d] >= m->grid_dims[d]) {
             *rec_ok = 0;
-            REPORT(c, RADM_PROBLEM_PTCH_FIELD, w, o + 4 * d,
+            REPORT(c, RADM_PROBLEM_PTCH_FIELD, w, o + offsetof(radm_patch, voxel) + 4 * d,
                    "patch %u: voxel[%d] %u is outside the grid (%u)", i, d, p->voxel[d], m->grid_dims[d]);
         }
     if (p->axis >= RADM_AXIS_COUNT) {
         *rec_ok = 0;
-        REPORT(c, RADM_PROBLEM_PTCH_FIELD, w, o + 12, "patch %u: axis %u is outside 0..5", i, p->axis);
+        REPORT(c, RADM_PROBLEM_PTCH_FIELD, w, o + offsetof(radm_patch, axis), "patch %u: axis %u is outside 0..5", i, p->axis);
     }
     if (p->flags & ~(RADM_PATCH_EMITTER | RADM_PATCH_IN_MATRIX)) {
         *ok = 0;
-        REPORT(c, RADM_PROBLEM_PTCH_FIELD, w, o + 13, "patch %u: flags %02x use reserved bits", i, p->flags);
+        REPORT(c, RADM_PROBLEM_PTCH_FIELD, w, o + offsetof(radm_patch, flags), "patch %u: flags %02x use reserved bits", i, p->flags);
     }
     if (p->reserved != 0) {
         *ok = 0;
@@ -831,12 +831,12 @@ static int check_tiles(checker *c, const radm_section_info *td, const radm_secti
     for (uint64_t t = 0; t < tiles; t++) {
         const uint8_t *e = td->data + t * RADM_TILE_ENTRY_SIZE;
         uint64_t o = td->offset + t * RADM_TILE_ENTRY_SIZE;
-        uint64_t off = rd64(e);
-        uint32_t size = rd32(e + 8), flags = rd32(e + 12);
+        uint64_t off = rd64(e + RADM_TILE(offset));
+        uint32_t size = rd32(e + RADM_TILE(size)), flags = rd32(e + RADM_TILE(flags));
         uint32_t tx = (uint32_t)(t % a->tiles_x), ty = (uint32_t)(t / a->tiles_x);
         if (flags & ~RADM_TILE_PRESENT) {
             ok = 0;
-            REPORT(c, RADM_PROBLEM_TDIR_ENTRY, w, o + 12, "tile (%u, %u): flags %08x use reserved bits", tx, ty, flags);
+            REPORT(c, RADM_PROBLEM_TDIR_ENTRY, w, o + RADM_TILE(flags), "tile (%u, %u): flags %08x use reserved bits", tx, ty, flags);
         }
         if (!(flags & RADM_TILE_PRESENT)) {
             if (off != 0 || size != 0) {
@@ -850,7 +850,7 @@ static int check_tiles(checker *c, const radm_section_info *td, const radm_secti
         uint64_t bytes = (uint64_t)(tw / 4) * (th / 4) * 8;
         if (size != bytes) {
             ok = 0;
-            REPORT(c, RADM_PROBLEM_TDIR_ENTRY, w, o + 8, "tile (%u, %u) has %u bytes, its %ux%u texels need %llu",
+            REPORT(c, RADM_PROBLEM_TDIR_ENTRY, w, o + RADM_TILE(size), "tile (%u, %u) has %u bytes, its %ux%u texels need %llu",
                    tx, ty, size, tw, th, (unsigned long long)bytes);
             continue;
         }
@@ -893,7 +893,7 @@ static int check_tiles(checker *c, const radm_section_info *td, const radm_secti
         uint32_t ts = a->meta.tile_size, last_block = (a->padded_size - 4) / 4;
         for (uint32_t t = 0; t < tiles; t++) {
             const uint8_t *e = td->data + (uint64_t)t * RADM_TILE_ENTRY_SIZE;
-            if (!(rd32(e + 12) & RADM_TILE_PRESENT)) continue;
+            if (!(rd32(e + RADM_TILE(flags)) & RADM_TILE_PRESENT)) continue;
             uint32_t tx = t % a->tiles_x, ty = t / a->tiles_x, tw, th;
             radm_tile_extent(a, tx, ty, &tw, &th);
             for (uint32_t by = 0; by < th / 4; by++)
@@ -1007,26 +1007,26 @@ static int check_emitters(checker *c, const radm_section_info *s, int perm_ok)
     const radm_meta *m = &a->meta;
     const char *w = "section EMIT";
     if (s->size < 8) {
-        problem(c, RADM_PROBLEM_EMIT_SIZE, w, s->offset, "EMIT has %llu bytes, its header needs 8",
-                (unsigned long long)s->size);
+        problem(c, RADM_PROBLEM_EMIT_SIZE, w, s->offset, "EMIT has %llu bytes, its header needs %u",
+                (unsigned long long)s->size, (unsigned)sizeof(radm_disk_emit));
         return 0;
     }
-    uint32_t k = rd32(s->data);
+    uint32_t k = rd32(s->data + offsetof(radm_disk_emit, count));
     int ok = 1;
-    if (rd32(s->data + 4) != 0) {
+    if (rd32(s->data + offsetof(radm_disk_emit, reserved)) != 0) {
         ok = 0;
-        REPORT(c, RADM_PROBLEM_EMIT_SIZE, w, s->offset + 4, "reserved field is not zero");
+        REPORT(c, RADM_PROBLEM_EMIT_SIZE, w, s->offset + offsetof(radm_disk_emit, reserved), "reserved field is not zero");
     }
-    uint64_t want = 8 + (uint64_t)k * 4 * (1 + (uint64_t)m->matrix_size);
+    uint64_t want = sizeof(radm_disk_emit) + (uint64_t)k * 4 * (1 + (uint64_t)m->matrix_size);
     if (k == 0 || s->size != want) {
         problem(c, RADM_PROBLEM_EMIT_SIZE, w, s->offset, "EMIT has %llu bytes, K %u and M %u need %llu (K >= 1)",
                 (unsigned long long)s->size, k, m->matrix_size, (unsigned long long)want);
         return 0;
     }
-    const uint8_t *idx = s->data + 8;
+    const uint8_t *idx = s->data + sizeof(radm_disk_emit);
     for (uint32_t e = 0; e < k; e++) {
         uint32_t v = rd32(idx + 4 * (uint64_t)e);
-        uint64_t o = s->offset + 8 + 4 * (uint64_t)e;
+        uint64_t o = s->offset + sizeof(radm_disk_emit) + 4 * (uint64_t)e;
         if (v >= m->matrix_size) {
             ok = 0;
             REPORT(c, RADM_PROBLEM_EMIT_INDEX, w, o, "emitter %u: storage index %u is past M %u", e, v, m->matrix_size);
@@ -1075,15 +1075,15 @@ static int check_emitters(checker *c, const radm_section_info *s, int perm_ok)
 static int check_provenance(checker *c, const radm_section_info *s)
 {
     const char *w = "section PROV";
-    if (s->size < 40) {
-        problem(c, RADM_PROBLEM_PROV_FIELD, w, s->offset, "PROV has %llu bytes, its header needs 40",
-                (unsigned long long)s->size);
+    if (s->size < sizeof(radm_disk_prov)) {
+        problem(c, RADM_PROBLEM_PROV_FIELD, w, s->offset, "PROV has %llu bytes, its header needs %u",
+                (unsigned long long)s->size, (unsigned)sizeof(radm_disk_prov));
         return 0;
     }
-    uint32_t a_len = rd32(s->data), b_len = rd32(s->data + 4);
-    if (s->size != 40 + (uint64_t)a_len + b_len) {
+    uint32_t a_len = rd32(s->data + RADM_PROV(tool_length)), b_len = rd32(s->data + RADM_PROV(options_length));
+    if (s->size != sizeof(radm_disk_prov) + (uint64_t)a_len + b_len) {
         problem(c, RADM_PROBLEM_PROV_FIELD, w, s->offset, "PROV has %llu bytes, its lengths (%u, %u) need %llu",
-                (unsigned long long)s->size, a_len, b_len, (unsigned long long)(40 + (uint64_t)a_len + b_len));
+                (unsigned long long)s->size, a_len, b_len, (unsigned long long)(sizeof(radm_disk_prov) + (uint64_t)a_len + b_len));
         return 0;
     }
     int ok = 1;
@@ -1091,13 +1091,13 @@ static int check_provenance(checker *c, const radm_section_info *s)
         ok = 0;
         REPORT(c, RADM_PROBLEM_PROV_FIELD, w, s->offset, "tool_version is empty");
     }
-    if (memchr(s->data + 40, 0, (size_t)a_len + b_len)) {
+    if (memchr(s->data + sizeof(radm_disk_prov), 0, (size_t)a_len + b_len)) {
         ok = 0;
-        REPORT(c, RADM_PROBLEM_PROV_FIELD, w, s->offset + 40, "text holds a NUL byte");
+        REPORT(c, RADM_PROBLEM_PROV_FIELD, w, s->offset + sizeof(radm_disk_prov), "text holds a NUL byte");
     }
     if (ok) {
         c->a->has_provenance = 1;
-        c->a->scene_hash = s->data + 8;
+        c->a->scene_hash = s->data + RADM_PROV(scene_hash);
         c->a->tool_version = (const char *)s->data + 40;
         c->a->tool_version_len = a_len;
         c->a->options = (const char *)s->data + 40 + a_len;
@@ -1142,11 +1142,11 @@ static int check_stats(checker *c, const radm_section_info *s)
                 REPORT(c, RADM_PROBLEM_STAT_FIELD, w, o, "statistic %u: name repeats statistic %u", i, j);
             }
         double v;
-        uint64_t u = rd64(e + 24);
+        uint64_t u = rd64(e + RADM_STAT(value));
         memcpy(&v, &u, sizeof v);
         if (!isfinite(v)) {
             ok = 0;
-            REPORT(c, RADM_PROBLEM_STAT_FIELD, w, o + 24, "statistic %u: value is not finite", i);
+            REPORT(c, RADM_PROBLEM_STAT_FIELD, w, o + RADM_STAT(value), "statistic %u: value is not finite", i);
         }
     }
     if (ok) {

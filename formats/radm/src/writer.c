@@ -5,6 +5,8 @@
  * would refuse. */
 #include "radm/container.h"
 
+#include "layout.h"
+
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -121,12 +123,12 @@ static radm_result list_sections(const radm_write_desc *desc, layout *l, radm_er
     }
     if (desc->emitter_count)
         sec[count++] = (out_section){RADM_SECTION_EMIT, 1, 0,
-                                     8 + (uint64_t)desc->emitter_count * 4 * (1 + (uint64_t)msize)};
+                                     sizeof(radm_disk_emit) + (uint64_t)desc->emitter_count * 4 * (1 + (uint64_t)msize)};
     if (desc->tool_version) {
         l->tool_len = strlen(desc->tool_version);
         l->opt_len = desc->options ? strlen(desc->options) : 0;
         if (l->tool_len > 0xFFFFFFFFu || l->opt_len > 0xFFFFFFFFu) return BAD("provenance text too long");
-        sec[count++] = (out_section){RADM_SECTION_PROV, 0, 0, 40 + (uint64_t)l->tool_len + l->opt_len};
+        sec[count++] = (out_section){RADM_SECTION_PROV, 0, 0, sizeof(radm_disk_prov) + (uint64_t)l->tool_len + l->opt_len};
     }
     if (desc->stat_count)
         sec[count++] = (out_section){RADM_SECTION_STAT, 0, 0, (uint64_t)desc->stat_count * RADM_STAT_SIZE};
@@ -198,17 +200,17 @@ static void write_payloads(const radm_write_desc *desc, const layout *l, uint8_t
         }
         case RADM_SECTION_EMIT: {
             uint32_t k = desc->emitter_count;
-            wr32(p, k);
-            memcpy(p + 8, desc->emitter_index, (size_t)k * 4);
-            if (msize) memcpy(p + 8 + (size_t)k * 4, desc->emitter_ff, (size_t)k * msize * 4);
+            wr32(p + offsetof(radm_disk_emit, count), k);
+            memcpy(p + sizeof(radm_disk_emit), desc->emitter_index, (size_t)k * 4);
+            if (msize) memcpy(p + sizeof(radm_disk_emit) + (size_t)k * 4, desc->emitter_ff, (size_t)k * msize * 4);
             break;
         }
         case RADM_SECTION_PROV:
-            wr32(p, (uint32_t)tool_len);
-            wr32(p + 4, (uint32_t)opt_len);
-            memcpy(p + 8, desc->scene_hash, 32);
-            memcpy(p + 40, desc->tool_version, tool_len);
-            if (opt_len) memcpy(p + 40 + tool_len, desc->options, opt_len);
+            wr32(p + RADM_PROV(tool_length), (uint32_t)tool_len);
+            wr32(p + RADM_PROV(options_length), (uint32_t)opt_len);
+            memcpy(p + RADM_PROV(scene_hash), desc->scene_hash, sizeof(((radm_disk_prov *)0)->scene_hash));
+            memcpy(p + sizeof(radm_disk_prov), desc->tool_version, tool_len);
+            if (opt_len) memcpy(p + sizeof(radm_disk_prov) + tool_len, desc->options, opt_len);
             break;
         case RADM_SECTION_STAT: memcpy(p, desc->stats, (size_t)sec[i].size); break;
         default: break;
@@ -227,19 +229,19 @@ static void write_directory_and_header(const layout *l, uint8_t *buf)
     uint8_t *dir = buf + RADM_HEADER_SIZE;
     for (uint32_t i = 0; i < count; i++) {
         uint8_t *e = dir + (size_t)i * RADM_DIR_ENTRY_SIZE;
-        wr32(e, l->sec[i].type);
-        wr32(e + 4, l->sec[i].flags);
-        wr64(e + 8, l->sec[i].offset);
-        wr64(e + 16, l->sec[i].size);
-        wr32(e + 24, radm_crc32(0, buf + l->sec[i].offset, (size_t)l->sec[i].size));
+        wr32(e + RADM_DIR(type), l->sec[i].type);
+        wr32(e + RADM_DIR(flags), l->sec[i].flags);
+        wr64(e + RADM_DIR(offset), l->sec[i].offset);
+        wr64(e + RADM_DIR(size), l->sec[i].size);
+        wr32(e + RADM_DIR(crc), radm_crc32(0, buf + l->sec[i].offset, (size_t)l->sec[i].size));
     }
-    memcpy(buf, radm_magic, RADM_MAGIC_SIZE);
-    wr32(buf + 8, RADM_VERSION);
-    wr32(buf + 16, count);
-    wr64(buf + 24, RADM_HEADER_SIZE);
-    wr64(buf + 32, l->total);
-    wr32(buf + 40, radm_crc32(0, dir, (size_t)count * RADM_DIR_ENTRY_SIZE));
-    wr32(buf + 60, radm_crc32(0, buf, 60));
+    memcpy(buf + RADM_HDR(magic), radm_magic, RADM_MAGIC_SIZE);
+    wr32(buf + RADM_HDR(version), RADM_VERSION);
+    wr32(buf + RADM_HDR(section_count), count);
+    wr64(buf + RADM_HDR(directory_offset), RADM_HEADER_SIZE);
+    wr64(buf + RADM_HDR(file_size), l->total);
+    wr32(buf + RADM_HDR(directory_crc), radm_crc32(0, dir, (size_t)count * RADM_DIR_ENTRY_SIZE));
+    wr32(buf + RADM_HDR(header_crc), radm_crc32(0, buf, RADM_HDR(header_crc)));
 }
 
 /* Parses the finished bytes, so that no file radm_parse would refuse leaves
