@@ -310,36 +310,44 @@ static void run_float32(run_ctx *c, const radm_pipeline_result *pr, const radm_a
     free(y);
 }
 
-/* The dense part as 8-bit log codes per entry (no BC1), decoded through the
- * file's table each frame, plus the file's sparse part. */
-static void run_log8(run_ctx *c, const radm_pipeline_result *pr, const radm_asset *asset,
-                     double bake_seconds)
+/* The file's dense part re-coded as one 8-bit log code per entry (no BC1):
+ * storage (s, u) holds T[P[s]][P[u]], P the file's permutation. */
+typedef struct log8_matrix {
+    uint32_t m, ch;
+    uint32_t *Q;          /* storage index -> T's row (T's rows are over tr->index) */
+    uint8_t *code;        /* m x m x ch */
+    float table[3][256];  /* the file's decoding table per channel */
+} log8_matrix;
+
+/* Q for the file's permutation; NULL when out of memory or when a stored
+ * patch has no row in T (the file's matrix is the transfer's: never). */
+static uint32_t *storage_rows(const radm_transfer *tr, const radm_asset *asset, uint32_t n)
 {
-    const uint32_t n = c->n, m = asset->meta.matrix_size, ch = asset->meta.channel_count;
-    const radm_transfer *tr = &pr->bake.transfer;
-    /* storage (s, u) holds T[P[s]][P[u]], T's rows over tr->index: Q maps
-     * storage to T's rows */
-    const uint32_t *P = asset->perm;
-    int mapped = 1;
+    const uint32_t m = asset->meta.matrix_size;
     uint32_t *Q = malloc(sizeof *Q * (m ? m : 1)), *row_of = malloc(sizeof *row_of * (n ? n : 1));
-    const uint32_t tm = tr->m;
-    if (Q && row_of) {
+    int mapped = Q && row_of;
+    if (mapped) {
         for (uint32_t i = 0; i < n; i++) row_of[i] = UINT32_MAX;
-        for (uint32_t a = 0; a < tm; a++) row_of[tr->index[a]] = a;
-        for (uint32_t s = 0; s < m; s++) Q[s] = row_of[P[s]];
+        for (uint32_t a = 0; a < tr->m; a++) row_of[tr->index[a]] = a;
+        for (uint32_t s = 0; s < m; s++) Q[s] = row_of[asset->perm[s]];
         for (uint32_t s = 0; s < m; s++)
-            if (Q[s] == UINT32_MAX) mapped = 0; /* the file's matrix is the transfer's: never */
+            if (Q[s] == UINT32_MAX) mapped = 0;
     }
     free(row_of);
-    uint8_t *code = malloc((size_t)m * m * ch);
-    float *xs = malloc(sizeof(float) * 3 * (m ? m : 1)), *ys = malloc(sizeof(float) * 3 * (m ? m : 1));
-    double *t = malloc(sizeof(double) * frame_slots(c));
-    float table[3][256];
-    if (!code || !xs || !ys || !t || !Q || !mapped || m == 0)
-        goto out;
+    if (!mapped) {
+        free(Q);
+        return NULL;
+    }
+    return Q;
+}
+
+/* The codes of T, the entries the file's sparse part holds split off as the
+ * file splits them (clamped to the threshold, or zero). */
+static void log8_encode(log8_matrix *L8, const radm_transfer *tr, const radm_asset *asset)
+{
+    const uint32_t m = L8->m, ch = L8->ch, tm = tr->m;
     for (uint32_t k = 0; k < ch; k++)
-        radm_logcode_table(asset->meta.channel[k].vmax, asset->meta.channel[k].log_range, table[k]);
-    /* Encode: storage (s, u) holds T[P[s]][P[u]]. */
+        radm_logcode_table(asset->meta.channel[k].vmax, asset->meta.channel[k].log_range, L8->table[k]);
     for (uint32_t s = 0; s < m; s++) {
         uint32_t sp = asset->has_sparse ? asset->sparse_row_start[s] : 0;
         const uint32_t se = asset->has_sparse ? asset->sparse_row_start[s + 1] : 0;
@@ -350,62 +358,74 @@ static void run_log8(run_ctx *c, const radm_pipeline_result *pr, const radm_asse
             if (sp < se && asset->sparse_col[sp] == u)
                 in_sparse = 1;
             for (uint32_t k = 0; k < ch; k++) {
-                float v = tr->T[tr->channels == 1 ? 0 : k][(size_t)Q[s] * tm + Q[u]];
+                float v = tr->T[tr->channels == 1 ? 0 : k][(size_t)L8->Q[s] * tm + L8->Q[u]];
                 const float thr = asset->meta.channel[k].threshold;
                 if (in_sparse)
                     v = asset->meta.split == RADM_SPLIT_CLAMP ? fminf(v, thr) : 0.0f;
-                code[((size_t)s * m + u) * ch + k] =
+                L8->code[((size_t)s * m + u) * ch + k] =
                     radm_logcode_encode(v, asset->meta.channel[k].vmax,
                                         asset->meta.channel[k].log_range, NULL, NULL, NULL);
             }
         }
     }
-    /* The first bake of each bounce count: spatial order, automatic sparse part. */
-    radm_report_row *row = new_row(c, "log8", "cpu", tr->bounces, "spatial",
-                                   asset->has_sparse ? "auto" : "none");
-    if (!row)
-        goto out;
-    double num = 0, den = 0;
-    for (int f = -1; timing(c, f); f++) {
-        double t0 = radm_report_now();
-        for (uint32_t u = 0; u < m; u++)
-            for (int k = 0; k < 3; k++)
-                xs[u * 3 + k] = pr->direct[(size_t)P[u] * 3 + k];
-        for (uint32_t s = 0; s < m; s++) {
-            float acc[3] = {0, 0, 0};
-            const uint8_t *q = code + (size_t)s * m * ch;
-            if (ch == 3) {
-                for (uint32_t u = 0; u < m; u++) {
-                    acc[0] += table[0][q[u * 3]] * xs[u * 3];
-                    acc[1] += table[1][q[u * 3 + 1]] * xs[u * 3 + 1];
-                    acc[2] += table[2][q[u * 3 + 2]] * xs[u * 3 + 2];
-                }
-            } else {
-                for (uint32_t u = 0; u < m; u++) {
-                    const float w = table[0][q[u]];
-                    acc[0] += w * xs[u * 3];
-                    acc[1] += w * xs[u * 3 + 1];
-                    acc[2] += w * xs[u * 3 + 2];
-                }
-            }
-            if (asset->has_sparse)
-                for (uint32_t e = asset->sparse_row_start[s]; e < asset->sparse_row_start[s + 1]; e++) {
-                    const uint32_t u = asset->sparse_col[e];
-                    for (int k = 0; k < 3; k++)
-                        acc[k] += asset->sparse_value[(size_t)e * ch + (ch == 3 ? (uint32_t)k : 0)] * xs[u * 3 + k];
-                }
-            for (int k = 0; k < 3; k++)
-                ys[s * 3 + k] = acc[k];
+}
+
+/* Storage row s of the decoded matrix (dense codes plus the file's sparse
+ * part) times the gathered direct light xs, into acc. */
+static void log8_row(const log8_matrix *L8, const radm_asset *asset, uint32_t s, const float *xs, float *acc)
+{
+    const uint32_t m = L8->m, ch = L8->ch;
+    const uint8_t *q = L8->code + (size_t)s * m * ch;
+    acc[0] = acc[1] = acc[2] = 0.0f;
+    if (ch == 3) {
+        for (uint32_t u = 0; u < m; u++) {
+            acc[0] += L8->table[0][q[u * 3]] * xs[u * 3];
+            acc[1] += L8->table[1][q[u * 3 + 1]] * xs[u * 3 + 1];
+            acc[2] += L8->table[2][q[u * 3 + 2]] * xs[u * 3 + 2];
         }
-        for (size_t i = 0; i < (size_t)n * 3; i++)
-            c->B[i] = c->E[i] + pr->direct[i];
-        for (uint32_t s = 0; s < m; s++)
-            for (int k = 0; k < 3; k++)
-                c->B[(size_t)P[s] * 3 + k] += ys[s * 3 + k];
-        if (f >= 0)
-            t[f] = radm_report_now() - t0;
+    } else {
+        for (uint32_t u = 0; u < m; u++) {
+            const float w = L8->table[0][q[u]];
+            acc[0] += w * xs[u * 3];
+            acc[1] += w * xs[u * 3 + 1];
+            acc[2] += w * xs[u * 3 + 2];
+        }
     }
-    /* Decoded vs uncompressed T (Frobenius over the matrix part). */
+    if (asset->has_sparse)
+        for (uint32_t e = asset->sparse_row_start[s]; e < asset->sparse_row_start[s + 1]; e++) {
+            const uint32_t u = asset->sparse_col[e];
+            for (int k = 0; k < 3; k++)
+                acc[k] += asset->sparse_value[(size_t)e * ch + (ch == 3 ? (uint32_t)k : 0)] * xs[u * 3 + k];
+        }
+}
+
+/* One frame: B = E + D + T D with the decoded T, into c->B (xs, ys: m x 3
+ * scratch). */
+static void log8_frame(run_ctx *c, const log8_matrix *L8, const radm_pipeline_result *pr, const radm_asset *asset,
+                       float *xs, float *ys)
+{
+    const uint32_t m = L8->m, *P = asset->perm;
+    for (uint32_t u = 0; u < m; u++)
+        for (int k = 0; k < 3; k++)
+            xs[u * 3 + k] = pr->direct[(size_t)P[u] * 3 + k];
+    for (uint32_t s = 0; s < m; s++) {
+        float acc[3];
+        log8_row(L8, asset, s, xs, acc);
+        for (int k = 0; k < 3; k++)
+            ys[s * 3 + k] = acc[k];
+    }
+    for (size_t i = 0; i < (size_t)c->n * 3; i++)
+        c->B[i] = c->E[i] + pr->direct[i];
+    for (uint32_t s = 0; s < m; s++)
+        for (int k = 0; k < 3; k++)
+            c->B[(size_t)P[s] * 3 + k] += ys[s * 3 + k];
+}
+
+/* Decoded vs uncompressed T (Frobenius over the matrix part). */
+static double log8_transfer_error(const log8_matrix *L8, const radm_transfer *tr, const radm_asset *asset)
+{
+    const uint32_t m = L8->m, ch = L8->ch, tm = tr->m;
+    double num = 0, den = 0;
     for (uint32_t s = 0; s < m; s++) {
         const uint32_t sb = asset->has_sparse ? asset->sparse_row_start[s] : 0;
         const uint32_t se = asset->has_sparse ? asset->sparse_row_start[s + 1] : 0;
@@ -414,8 +434,8 @@ static void run_log8(run_ctx *c, const radm_pipeline_result *pr, const radm_asse
             while (sp < se && asset->sparse_col[sp] < u)
                 sp++;
             for (uint32_t k = 0; k < ch; k++) {
-                double v = tr->T[tr->channels == 1 ? 0 : k][(size_t)Q[s] * tm + Q[u]];
-                double d = table[k][code[((size_t)s * m + u) * ch + k]];
+                double v = tr->T[tr->channels == 1 ? 0 : k][(size_t)L8->Q[s] * tm + L8->Q[u]];
+                double d = L8->table[k][L8->code[((size_t)s * m + u) * ch + k]];
                 if (sp < se && asset->sparse_col[sp] == u)
                     d += asset->sparse_value[(size_t)sp * ch + k];
                 num += (d - v) * (d - v);
@@ -423,7 +443,38 @@ static void run_log8(run_ctx *c, const radm_pipeline_result *pr, const radm_asse
             }
         }
     }
-    row->transfer_rel_fro = den > 0 ? sqrt(num / den) : 0.0;
+    return den > 0 ? sqrt(num / den) : 0.0;
+}
+
+/* The dense part as 8-bit log codes per entry (no BC1), decoded through the
+ * file's table each frame, plus the file's sparse part. */
+static void run_log8(run_ctx *c, const radm_pipeline_result *pr, const radm_asset *asset,
+                     double bake_seconds)
+{
+    const radm_transfer *tr = &pr->bake.transfer;
+    log8_matrix L8;
+    L8.m = asset->meta.matrix_size;
+    L8.ch = asset->meta.channel_count;
+    const uint32_t m = L8.m, ch = L8.ch;
+    L8.Q = storage_rows(tr, asset, c->n);
+    L8.code = malloc((size_t)m * m * ch);
+    float *xs = malloc(sizeof(float) * 3 * (m ? m : 1)), *ys = malloc(sizeof(float) * 3 * (m ? m : 1));
+    double *t = malloc(sizeof(double) * frame_slots(c));
+    if (!L8.code || !xs || !ys || !t || !L8.Q || m == 0)
+        goto out;
+    log8_encode(&L8, tr, asset);
+    /* The first bake of each bounce count: spatial order, automatic sparse part. */
+    radm_report_row *row = new_row(c, "log8", "cpu", tr->bounces, "spatial",
+                                   asset->has_sparse ? "auto" : "none");
+    if (!row)
+        goto out;
+    for (int f = -1; timing(c, f); f++) {
+        double t0 = radm_report_now();
+        log8_frame(c, &L8, pr, asset, xs, ys);
+        if (f >= 0)
+            t[f] = radm_report_now() - t0;
+    }
+    row->transfer_rel_fro = log8_transfer_error(&L8, tr, asset);
     row->ms_per_frame = radm_report_median(t, c->nf) * 1e3;
     row->bytes = (uint64_t)m * m * ch +
                  (asset->has_sparse ? (uint64_t)(m + 1) * 4 + (uint64_t)asset->sparse_nnz * (4 + 4 * ch) : 0);
@@ -431,8 +482,8 @@ static void run_log8(run_ctx *c, const radm_pipeline_result *pr, const radm_asse
     exact_errors(c, c->B, row);
     image_error(c, asset, c->B, pr->direct, row, NULL);
 out:
-    free(Q);
-    free(code);
+    free(L8.Q);
+    free(L8.code);
     free(xs);
     free(ys);
     free(t);
@@ -598,6 +649,264 @@ static radm_result matrix_figures(run_ctx *c, const radm_pipeline_result *pr, co
     return r;
 }
 
+/* The options with the defaults of radm/report.h where left 0. */
+static void fill_defaults(radm_report_options *o)
+{
+    if (!o->patches)
+        o->patches = 1000;
+    if (!o->spp)
+        o->spp = 2048;
+    if (!o->width)
+        o->width = 160;
+    if (!o->height)
+        o->height = 160;
+    if (o->frames <= 0)
+        o->frames = 9;
+    if (o->classical_max <= 0)
+        o->classical_max = 3;
+    if (o->threads <= 0) {
+        long k = sysconf(_SC_NPROCESSORS_ONLN);
+        o->threads = k > 0 ? (int)(k > 64 ? 64 : k) : 1;
+    }
+}
+
+/* The reference, the scratch render and the emitter mask; none on failure. */
+static radm_result alloc_images(run_ctx *c, radm_error *err)
+{
+    const size_t px = (size_t)c->o.width * c->o.height * 3;
+    c->ref = malloc(px * sizeof(float));
+    c->img = malloc(px * sizeof(float));
+    c->mask = calloc(px / 3, 1);
+    if (c->ref && c->img && c->mask)
+        return RADM_OK;
+    free(c->ref);
+    free(c->img);
+    free(c->mask);
+    c->ref = c->img = NULL;
+    c->mask = NULL;
+    return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "report", UINT64_MAX,
+                          "out of memory for %u x %u images", c->o.width, c->o.height);
+}
+
+/* The path-traced reference into c->ref (and which pixels see an emitter),
+ * its figures into the report, and reference.exr. */
+static radm_result trace_reference(run_ctx *c, const char *out_dir, radm_error *err)
+{
+    progress(c, "path-tracing the reference", "two seeds");
+    radm_pathtrace_options po;
+    memset(&po, 0, sizeof po);
+    po.width = c->o.width;
+    po.height = c->o.height;
+    po.camera = c->scene->camera_count ? 0 : -1;
+    po.spp = c->o.spp;
+    po.seed = 1;
+    po.threads = (uint32_t)c->o.threads;
+#ifdef RADM_REPORT_HAVE_RENDER_PATCHES
+    po.emitter_mask = c->mask;
+#endif
+    radm_pathtrace_stats ps;
+    radm_result r = radm_pathtrace(c->scene, &po, c->ref, &ps, err);
+    if (r != RADM_OK)
+        return r;
+    radm_report *rep = c->rep;
+    rep->spp = c->o.spp;
+    rep->width = c->o.width;
+    rep->height = c->o.height;
+    rep->reference_noise = ps.noise_rel;
+    rep->reference_noise_surface = ps.noise_surface_rel;
+    rep->reference_seconds = ps.seconds;
+    rep->emitter_pixels = ps.emitter_pixels;
+    char path[1200];
+    snprintf(path, sizeof path, "%s/reference.exr", out_dir);
+    return radm_image_write_exr(path, c->ref, c->o.width, c->o.height, err);
+}
+
+/* The bakes, per bounce count (3, infinite): the first is the headline one,
+ * and the one float32, log8 and classical reuse; --quick keeps two. */
+typedef struct bake_config {
+    radm_order order;
+    int sparse;
+} bake_config;
+
+static const bake_config bake_configs[6] = {{RADM_ORDER_SPATIAL, 1}, {RADM_ORDER_SPATIAL, 0},
+                                            {RADM_ORDER_NONE, 1},    {RADM_ORDER_NONE, 0},
+                                            {RADM_ORDER_SIMILARITY, 1}, {RADM_ORDER_SIMILARITY, 0}};
+static const int bake_bounces[2] = {3, RADM_BOUNCES_INF};
+
+/* The image floor: the exact patch solution rendered as every row is. */
+static void measure_image_floor(run_ctx *c, const radm_pipeline_result *pr, const radm_asset *asset)
+{
+    radm_report_row floor_row;
+    memset(&floor_row, 0, sizeof floor_row);
+    floor_row.rel_rms_vs_reference = NAN;
+    float *Bx = malloc(sizeof(float) * 3 * c->n);
+    if (Bx) {
+        for (size_t i = 0; i < (size_t)c->n * 3; i++)
+            Bx[i] = (float)c->exact[i];
+        image_error(c, asset, Bx, pr->direct, &floor_row, NULL);
+        free(Bx);
+    }
+    c->rep->image_floor = floor_row.rel_rms_vs_reference;
+}
+
+/* Once, from the first bake (every bake has the same patches): the emission,
+ * the albedo, the exact float64 solution and the image floor. */
+static radm_result solve_exact(run_ctx *c, const radm_pipeline_result *pr, const radm_asset *asset,
+                               radm_error *err)
+{
+    const uint32_t n = pr->n;
+    radm_report *rep = c->rep;
+    c->n = n;
+    rep->n = n;
+    rep->m = pr->m;
+    rep->channels = pr->channels;
+    c->exact = malloc(sizeof(double) * 3 * n);
+    c->E = malloc(sizeof(float) * 3 * n);
+    c->albedo = malloc(sizeof(float) * 3 * n);
+    c->B = malloc(sizeof(float) * 3 * n);
+    double *Dd = malloc(sizeof(double) * 3 * n);
+    if (!c->exact || !c->E || !c->albedo || !c->B || !Dd) {
+        free(Dd);
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "report", UINT64_MAX,
+                              "out of memory for %u patches", n);
+    }
+    for (uint32_t p = 0; p < n; p++)
+        for (int k = 0; k < 3; k++) {
+            c->E[p * 3 + k] = pr->bake.patches.patches[p].emission[k];
+            c->albedo[p * 3 + k] = pr->bake.patches.patches[p].albedo[k];
+            Dd[p * 3 + k] = pr->direct[p * 3 + k];
+        }
+    progress(c, "exact float64 solution", "LU");
+    radm_result r = radm_reference_solve(pr->bake.F, &pr->bake.patches, Dd, c->exact, err);
+    free(Dd);
+    if (r != RADM_OK)
+        return r;
+    for (size_t i = 0; i < (size_t)n * 3; i++)
+        c->exact[i] += c->E[i];
+    rep->spectral_radius = pr->bake.transfer.spectral_radius;
+    measure_image_floor(c, pr, asset);
+    return RADM_OK;
+}
+
+/* Seconds of the form factors alone: every stage but the transfer and its
+ * analysis (what classical needs before its first frame). */
+static double form_factor_seconds(const radm_pipeline_result *pr)
+{
+    double s = 0.0;
+    for (int i = 0; i < pr->bake.stage_count; i++)
+        if (strcmp(pr->bake.stages[i].name, "transfer") != 0 && strcmp(pr->bake.stages[i].name, "analysis") != 0)
+            s += pr->bake.stages[i].seconds;
+    return s;
+}
+
+/* The rows of one bake: BC1 always; on the first bake of each bounce count
+ * also float32 and log8, and classical once. */
+static void run_rows(run_ctx *c, const radm_pipeline_result *pr, const radm_asset *asset, double bake_s, int bi,
+                     int ci)
+{
+    const bake_config *cfg = &bake_configs[ci];
+    const char *order = radm_order_name(cfg->order);
+    const char *sparse = cfg->sparse ? "auto" : "none";
+    run_bc1(c, pr, asset, bake_s, order, sparse, bi == 1 && ci == 0);
+    if (ci != 0)
+        return;
+    run_float32(c, pr, asset, pr->bake.seconds_total);
+    run_log8(c, pr, asset, bake_s);
+    if (bi == 0)
+        run_classical(c, pr, asset, form_factor_seconds(pr));
+}
+
+/* Bake bi, ci (bake_bounces, bake_configs) and time its rows; the first bake
+ * also solves the exact solution, the sparse ones of 3 bounces draw the
+ * matrix figures. */
+static radm_result bake_and_run(run_ctx *c, int bi, int ci, const char *out_dir, radm_error *err)
+{
+    const bake_config *cfg = &bake_configs[ci];
+    radm_pipeline_options pipe;
+    memset(&pipe, 0, sizeof pipe);
+    pipe.bake.target_patches = c->o.patches;
+    pipe.bake.bounces = bake_bounces[bi];
+    pipe.bake.threads = c->o.threads;
+    pipe.compress.threads = (unsigned)c->o.threads;
+    pipe.compress.threshold = cfg->sparse ? 0.0 : INFINITY;
+    pipe.order = cfg->order;
+    pipe.feed = RADM_FEED_DIRECT;
+    pipe.skip_exact = 1;
+    char what[96];
+    snprintf(what, sizeof what, "%s bounces, order %s, %s", bi ? "inf" : "3", radm_order_name(cfg->order),
+             cfg->sparse ? "sparse auto" : "no sparse");
+    progress(c, "baking", what);
+    radm_pipeline_result pr;
+    memset(&pr, 0, sizeof pr);
+    const double t0 = radm_report_now();
+    radm_result r = radm_pipeline_run(c->scene, &pipe, &pr, err);
+    const double bake_s = radm_report_now() - t0;
+    radm_asset asset;
+    if (r == RADM_OK)
+        r = radm_parse(pr.file, pr.file_size, &asset, err);
+    if (r == RADM_OK && !c->exact)
+        r = solve_exact(c, &pr, &asset, err);
+    else if (r == RADM_OK && pr.n != c->n)
+        r = radm_error_set(err, RADM_ERROR_INCONSISTENT, "", "report", UINT64_MAX,
+                           "bakes of the same scene gave %u and %u patches", c->n, pr.n);
+    if (r == RADM_OK && bi == 0 && ci == 0)
+        c->rep->truncation3 = pr.bake.transfer.truncation;
+    if (r == RADM_OK && bi == 0 && cfg->sparse)
+        r = matrix_figures(c, &pr, &asset, cfg->order, out_dir, c->rep, err);
+    if (r == RADM_OK) {
+        progress(c, "timing", what);
+        run_rows(c, &pr, &asset, bake_s, bi, ci);
+    }
+    radm_pipeline_result_free(&pr);
+    return r;
+}
+
+/* report.md, results.csv and the figures, with the renders of the headline
+ * BC1 row and of classical at its most bounces. */
+static radm_result write_report(run_ctx *c, const char *out_dir, radm_error *err)
+{
+    const radm_report *rep = c->rep;
+    progress(c, "writing the report", out_dir);
+    radm_report_images img;
+    memset(&img, 0, sizeof img);
+    img.width = c->o.width;
+    img.height = c->o.height;
+    img.reference = c->ref;
+    img.method = c->img_method;
+    img.classical = c->img_classical;
+    img.method_name = "BC1 .radm, inf bounces";
+    static char cname[48];
+    snprintf(cname, sizeof cname, "classical, %d bounces", c->o.classical_max);
+    img.classical_name = cname;
+    for (uint32_t i = 0; i < rep->row_count; i++) {
+        const radm_report_row *w = &rep->rows[i];
+        if (strcmp(w->method, "bc1") == 0 && w->bounces < 0 && strcmp(w->order, "spatial") == 0 &&
+            strcmp(w->sparse, "auto") == 0 && strcmp(w->backend, "cpu") == 0)
+            img.method_error = w->rel_rms_vs_reference;
+        if (strcmp(w->method, "classical") == 0 && w->bounces == c->o.classical_max &&
+            strcmp(w->backend, "cpu") == 0)
+            img.classical_error = w->rel_rms_vs_reference;
+    }
+    return radm_report_write(rep, &c->o, &img, out_dir, err);
+}
+
+static void free_ctx(run_ctx *c)
+{
+#if HAVE_GL
+    if (c->gl)
+        radm_gl_context_destroy(c->gl);
+#endif
+    free(c->ref);
+    free(c->img);
+    free(c->mask);
+    free(c->img_method);
+    free(c->img_classical);
+    free(c->exact);
+    free(c->E);
+    free(c->albedo);
+    free(c->B);
+}
+
 radm_result radm_report_run(const radm_scene *scene, const radm_report_options *opts,
                             const char *out_dir, radm_report *rep, radm_error *err)
 {
@@ -609,234 +918,28 @@ radm_result radm_report_run(const radm_scene *scene, const radm_report_options *
     c.scene = scene;
     c.o = *opts;
     c.rep = rep;
-    if (!c.o.patches)
-        c.o.patches = 1000;
-    if (!c.o.spp)
-        c.o.spp = 2048;
-    if (!c.o.width)
-        c.o.width = 160;
-    if (!c.o.height)
-        c.o.height = 160;
-    if (c.o.frames <= 0)
-        c.o.frames = 9;
-    if (c.o.classical_max <= 0)
-        c.o.classical_max = 3;
-    if (c.o.threads <= 0) {
-        long k = sysconf(_SC_NPROCESSORS_ONLN);
-        c.o.threads = k > 0 ? (int)(k > 64 ? 64 : k) : 1;
-    }
+    fill_defaults(&c.o);
     machine_text(rep->machine, sizeof rep->machine, c.o.threads);
-    const size_t px = (size_t)c.o.width * c.o.height * 3;
-    c.ref = malloc(px * sizeof(float));
-    c.img = malloc(px * sizeof(float));
-    c.mask = calloc(px / 3, 1);
-    if (!c.ref || !c.img || !c.mask) {
-        free(c.ref);
-        free(c.img);
-        free(c.mask);
-        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "report", UINT64_MAX,
-                              "out of memory for %u x %u images", c.o.width, c.o.height);
-    }
-
-    /* The path-traced reference. */
-    progress(&c, "path-tracing the reference", "two seeds");
-    radm_pathtrace_options po;
-    memset(&po, 0, sizeof po);
-    po.width = c.o.width;
-    po.height = c.o.height;
-    po.camera = scene->camera_count ? 0 : -1;
-    po.spp = c.o.spp;
-    po.seed = 1;
-    po.threads = (uint32_t)c.o.threads;
-#ifdef RADM_REPORT_HAVE_RENDER_PATCHES
-    po.emitter_mask = c.mask;
-#endif
-    radm_pathtrace_stats ps;
-    radm_result r = radm_pathtrace(scene, &po, c.ref, &ps, err);
+    radm_result r = alloc_images(&c, err);
     if (r != RADM_OK)
-        goto out;
-    rep->spp = c.o.spp;
-    rep->width = c.o.width;
-    rep->height = c.o.height;
-    rep->reference_noise = ps.noise_rel;
-    rep->reference_noise_surface = ps.noise_surface_rel;
-    rep->reference_seconds = ps.seconds;
-    rep->emitter_pixels = ps.emitter_pixels;
-    {
-        char path[1200];
-        snprintf(path, sizeof path, "%s/reference.exr", out_dir);
-        r = radm_image_write_exr(path, c.ref, c.o.width, c.o.height, err);
-        if (r != RADM_OK)
-            goto out;
-    }
-
+        return r;
+    r = trace_reference(&c, out_dir, err);
 #if HAVE_GL
-    if (!c.o.no_gl) {
+    if (r == RADM_OK && !c.o.no_gl) {
         radm_error gerr;
         memset(&gerr, 0, sizeof gerr);
         c.gl_ok = radm_gl_context_create(&c.gl, &gerr) == RADM_OK;
     }
 #endif
-
-    static const struct {
-        radm_order order;
-        int sparse;
-    } configs[6] = {{RADM_ORDER_SPATIAL, 1}, {RADM_ORDER_SPATIAL, 0}, {RADM_ORDER_NONE, 1},
-                    {RADM_ORDER_NONE, 0},    {RADM_ORDER_SIMILARITY, 1}, {RADM_ORDER_SIMILARITY, 0}};
     const int config_count = c.o.quick ? 2 : 6;
-    const int bounce_set[2] = {3, RADM_BOUNCES_INF};
-    for (int bi = 0; bi < 2; bi++) {
-        for (int ci = 0; ci < config_count; ci++) {
-            radm_pipeline_options pipe;
-            memset(&pipe, 0, sizeof pipe);
-            pipe.bake.target_patches = c.o.patches;
-            pipe.bake.bounces = bounce_set[bi];
-            pipe.bake.threads = c.o.threads;
-            pipe.compress.threads = (unsigned)c.o.threads;
-            pipe.compress.threshold = configs[ci].sparse ? 0.0 : INFINITY;
-            pipe.order = configs[ci].order;
-            pipe.feed = RADM_FEED_DIRECT;
-            pipe.skip_exact = 1;
-            char what[96];
-            snprintf(what, sizeof what, "%s bounces, order %s, %s", bi ? "inf" : "3",
-                     radm_order_name(configs[ci].order), configs[ci].sparse ? "sparse auto" : "no sparse");
-            progress(&c, "baking", what);
-            radm_pipeline_result pr;
-            memset(&pr, 0, sizeof pr);
-            const double t0 = radm_report_now();
-            r = radm_pipeline_run(scene, &pipe, &pr, err);
-            const double bake_s = radm_report_now() - t0;
-            if (r != RADM_OK) {
-                radm_pipeline_result_free(&pr);
-                goto out;
-            }
-            radm_asset asset;
-            r = radm_parse(pr.file, pr.file_size, &asset, err);
-            if (r != RADM_OK) {
-                radm_pipeline_result_free(&pr);
-                goto out;
-            }
-            if (!c.exact) {
-                /* Once: the exact float64 solution (same patches every bake). */
-                const uint32_t n = pr.n;
-                c.n = n;
-                rep->n = n;
-                rep->m = pr.m;
-                rep->channels = pr.channels;
-                c.exact = malloc(sizeof(double) * 3 * n);
-                c.E = malloc(sizeof(float) * 3 * n);
-                c.albedo = malloc(sizeof(float) * 3 * n);
-                c.B = malloc(sizeof(float) * 3 * n);
-                double *Dd = malloc(sizeof(double) * 3 * n);
-                if (!c.exact || !c.E || !c.albedo || !c.B || !Dd) {
-                    free(Dd);
-                    radm_pipeline_result_free(&pr);
-                    r = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "report", UINT64_MAX,
-                                       "out of memory for %u patches", n);
-                    goto out;
-                }
-                for (uint32_t p = 0; p < n; p++)
-                    for (int k = 0; k < 3; k++) {
-                        c.E[p * 3 + k] = pr.bake.patches.patches[p].emission[k];
-                        c.albedo[p * 3 + k] = pr.bake.patches.patches[p].albedo[k];
-                        Dd[p * 3 + k] = pr.direct[p * 3 + k];
-                    }
-                progress(&c, "exact float64 solution", "LU");
-                r = radm_reference_solve(pr.bake.F, &pr.bake.patches, Dd, c.exact, err);
-                free(Dd);
-                if (r != RADM_OK) {
-                    radm_pipeline_result_free(&pr);
-                    goto out;
-                }
-                for (size_t i = 0; i < (size_t)n * 3; i++)
-                    c.exact[i] += c.E[i];
-                rep->spectral_radius = pr.bake.transfer.spectral_radius;
-                /* The image floor: the exact patch solution rendered. */
-                radm_report_row floor_row;
-                memset(&floor_row, 0, sizeof floor_row);
-                floor_row.rel_rms_vs_reference = NAN;
-                float *Bx = malloc(sizeof(float) * 3 * n);
-                if (Bx) {
-                    for (size_t i = 0; i < (size_t)n * 3; i++)
-                        Bx[i] = (float)c.exact[i];
-                    image_error(&c, &asset, Bx, pr.direct, &floor_row, NULL);
-                    free(Bx);
-                }
-                rep->image_floor = floor_row.rel_rms_vs_reference;
-            } else if (pr.n != c.n) {
-                radm_pipeline_result_free(&pr);
-                r = radm_error_set(err, RADM_ERROR_INCONSISTENT, "", "report", UINT64_MAX,
-                                   "bakes of the same scene gave %u and %u patches", c.n, pr.n);
-                goto out;
-            }
-            if (bi == 0 && ci == 0)
-                rep->truncation3 = pr.bake.transfer.truncation;
-            if (bi == 0 && configs[ci].sparse) {
-                r = matrix_figures(&c, &pr, &asset, configs[ci].order, out_dir, rep, err);
-                if (r != RADM_OK) {
-                    radm_pipeline_result_free(&pr);
-                    goto out;
-                }
-            }
-            progress(&c, "timing", what);
-            const char *order = radm_order_name(configs[ci].order);
-            const char *sparse = configs[ci].sparse ? "auto" : "none";
-            run_bc1(&c, &pr, &asset, bake_s, order, sparse, bi == 1 && ci == 0);
-            if (ci == 0) {
-                const double transfer_s = pr.bake.seconds_total;
-                run_float32(&c, &pr, &asset, transfer_s);
-                run_log8(&c, &pr, &asset, bake_s);
-                if (bi == 0) {
-                    double ff_s = 0.0;
-                    for (int s = 0; s < pr.bake.stage_count; s++)
-                        if (strcmp(pr.bake.stages[s].name, "transfer") != 0 &&
-                            strcmp(pr.bake.stages[s].name, "analysis") != 0)
-                            ff_s += pr.bake.stages[s].seconds;
-                    run_classical(&c, &pr, &asset, ff_s);
-                }
-            }
-            radm_pipeline_result_free(&pr);
-        }
+    for (int bi = 0; r == RADM_OK && bi < 2; bi++)
+        for (int ci = 0; r == RADM_OK && ci < config_count; ci++)
+            r = bake_and_run(&c, bi, ci, out_dir, err);
+    if (r == RADM_OK) {
+        rep->seconds = radm_report_now() - t_start;
+        r = write_report(&c, out_dir, err);
     }
-    rep->seconds = radm_report_now() - t_start;
-    progress(&c, "writing the report", out_dir);
-    {
-        radm_report_images img;
-        memset(&img, 0, sizeof img);
-        img.width = c.o.width;
-        img.height = c.o.height;
-        img.reference = c.ref;
-        img.method = c.img_method;
-        img.classical = c.img_classical;
-        img.method_name = "BC1 .radm, inf bounces";
-        static char cname[48];
-        snprintf(cname, sizeof cname, "classical, %d bounces", c.o.classical_max);
-        img.classical_name = cname;
-        for (uint32_t i = 0; i < rep->row_count; i++) {
-            const radm_report_row *w = &rep->rows[i];
-            if (strcmp(w->method, "bc1") == 0 && w->bounces < 0 && strcmp(w->order, "spatial") == 0 &&
-                strcmp(w->sparse, "auto") == 0 && strcmp(w->backend, "cpu") == 0)
-                img.method_error = w->rel_rms_vs_reference;
-            if (strcmp(w->method, "classical") == 0 && w->bounces == c.o.classical_max &&
-                strcmp(w->backend, "cpu") == 0)
-                img.classical_error = w->rel_rms_vs_reference;
-        }
-        r = radm_report_write(rep, &c.o, &img, out_dir, err);
-    }
-out:
-#if HAVE_GL
-    if (c.gl)
-        radm_gl_context_destroy(c.gl);
-#endif
-    free(c.ref);
-    free(c.img);
-    free(c.mask);
-    free(c.img_method);
-    free(c.img_classical);
-    free(c.exact);
-    free(c.E);
-    free(c.albedo);
-    free(c.B);
+    free_ctx(&c);
     return r;
 }
 

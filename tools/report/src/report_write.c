@@ -233,15 +233,11 @@ static void pct(char *buf, size_t size, double v)
         snprintf(buf, size, "%.3f%%", 100.0 * v);
 }
 
-static radm_result write_md(const radm_report *rep, const radm_report_options *o,
-                            const radm_report_images *img, const char *dir, radm_error *err)
+/* report.md's setup section: the scene, the machine, the reference and how
+ * each figure is measured. */
+static void md_setup(FILE *f, const radm_report *rep, const radm_report_options *o)
 {
-    char path[1200];
-    snprintf(path, sizeof path, "%s/report.md", dir);
-    FILE *f = fopen(path, "w");
-    if (!f)
-        return radm_error_set(err, RADM_ERROR_IO, path, "report", UINT64_MAX, "cannot create the file");
-    char a[32], b[32], cc[32], d[32];
+    char a[32], b[32], cc[32];
     fprintf(f, "# radm report: %s\n\n", o->scene_path ? o->scene_path : "scene");
     fprintf(f, "Regenerate: `%s`. How to read it: docs/REPORT.md.\n\n", o->command ? o->command : "radm report");
     fprintf(f, "## Setup\n\n");
@@ -262,7 +258,8 @@ static radm_result write_md(const radm_report *rep, const radm_report_options *o
                "below it).\n", cc);
     fprintf(f, "- Image errors are over the %u pixels that see no emitter (%u emitter pixels left out: "
                "they show the emission itself, the same in every variant, and far brighter than the "
-               "surfaces: their anti-aliased edges would hide everything else); the CSV also has the all-pixel figure.\n",
+               "surfaces: their anti-aliased edges would hide everything else); "
+               "the CSV also has the all-pixel figure.\n",
             rep->width * rep->height - rep->emitter_pixels, rep->emitter_pixels);
     fprintf(f, "- Timing: median over at least %d frames (more, up to 255, until the row has run 0.25 s) "
                "in one process after one warm-up frame; classical and "
@@ -276,14 +273,18 @@ static radm_result write_md(const radm_report *rep, const radm_report_options *o
                "float rounding, and the GL driver's own BC1 decoding where it is not the file's rule).\n",
             rep->gl_cpu_max_diff);
     fprintf(f, "- Total report time %.1f s.\n\n", rep->seconds);
+}
 
+/* report.md's table: one line per row, as results.csv. */
+static void md_results(FILE *f, const radm_report *rep)
+{
     fprintf(f, "## Results\n\n");
     fprintf(f, "| method | backend | bounces | order | sparse | bytes | bake s | ms/frame | rel. RMS vs exact "
                "| worst patch | image vs reference | T rel. Fro |\n");
     fprintf(f, "| --- | --- | ---: | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n");
     for (uint32_t i = 0; i < rep->row_count; i++) {
         const radm_report_row *r = &rep->rows[i];
-        char bt[16], tf[32];
+        char bt[16], tf[32], a[32], b[32], cc[32];
         bounces_text(bt, sizeof bt, r->bounces);
         pct(a, sizeof a, r->rel_rms_vs_exact);
         pct(b, sizeof b, r->max_rel_vs_exact);
@@ -296,87 +297,147 @@ static radm_result write_md(const radm_report *rep, const radm_report_options *o
                 r->backend, bt, r->order, r->sparse, (unsigned long long)r->bytes, r->bake_seconds,
                 r->ms_per_frame, a, b, cc, tf);
     }
+}
 
+/* The rows the claims compare: classical at K bounces and at one (CPU and
+ * GL), BC1 in spatial order with its sparse part at 3 and infinite bounces,
+ * float32 at 3; NULL where the run has none. */
+typedef struct claim_rows {
+    int K;
+    const radm_report_row *cl, *cl1, *clg, *b3, *binf, *b3g, *f3;
+} claim_rows;
+
+static claim_rows find_claim_rows(const radm_report *rep, const radm_report_options *o)
+{
+    claim_rows c;
+    c.K = o->classical_max > 0 ? o->classical_max : 3;
+    c.cl = find(rep, "classical", "cpu", c.K, NULL, NULL);
+    c.cl1 = find(rep, "classical", "cpu", 1, NULL, NULL);
+    c.b3 = find(rep, "bc1", "cpu", 3, "spatial", "auto");
+    c.binf = find(rep, "bc1", "cpu", -1, "spatial", "auto");
+    c.clg = find(rep, "classical", "gl", c.K, NULL, NULL);
+    c.b3g = find(rep, "bc1", "gl", 3, "spatial", "auto");
+    c.f3 = find(rep, "float32", "cpu", 3, NULL, NULL);
+    return c;
+}
+
+/* The paper's 6x, on the CPU: BC1 against classical at K bounces and at one. */
+static void claim_cpu_speed(FILE *f, const claim_rows *c)
+{
+    const radm_report_row *cl = c->cl, *cl1 = c->cl1, *b3 = c->b3, *binf = c->binf;
+    char d[32];
+    const double s = cl->ms_per_frame / b3->ms_per_frame;
+    fprintf(f, "- **Speed, CPU.** BC1 .radm (3 bounces, spatial order, sparse part) %.3f ms per frame "
+               "against classical at %d bounces %.3f ms: **%.1fx %s**. ",
+            b3->ms_per_frame, c->K, cl->ms_per_frame, s >= 1.0 ? s : 1.0 / s, s >= 1.0 ? "faster" : "slower");
+    if (cl1)
+        fprintf(f, "Against a single classical bounce (%.3f ms) it is %.1fx %s. ", cl1->ms_per_frame,
+                cl1->ms_per_frame >= b3->ms_per_frame ? cl1->ms_per_frame / b3->ms_per_frame
+                                                      : b3->ms_per_frame / cl1->ms_per_frame,
+                cl1->ms_per_frame >= b3->ms_per_frame ? "faster" : "slower");
+    fprintf(f, "The paper's 6x %s on this CPU at this N; the gap grows with the bounce count classical "
+               "needs (the transfer costs one pass for any number of bounces, infinite included: %s ms).\n",
+            s >= 6.0 ? "holds" : "does not hold",
+            binf ? (snprintf(d, sizeof d, "%.3f", binf->ms_per_frame), d) : "n/a");
+}
+
+/* BC1 against the uncompressed float32 transfer it was made from. */
+static void claim_float32(FILE *f, const claim_rows *c)
+{
+    const radm_report_row *f3 = c->f3, *b3 = c->b3;
+    const double s = f3->ms_per_frame / b3->ms_per_frame;
+    fprintf(f, "- **Against the uncompressed transfer.** float32 T (3 bounces, %.1fx the BC1 bytes) takes "
+               "%.3f ms: BC1 is %.1fx %s. %s\n",
+            (double)f3->bytes / (double)b3->bytes, f3->ms_per_frame, s >= 1.0 ? s : 1.0 / s,
+            s >= 1.0 ? "faster" : "slower",
+            s >= 1.0 ? "Reading 0.5 byte per entry instead of 12 pays for the decoding here."
+                     : "At this N the float32 matrices still stream fast enough through OpenBLAS that "
+                       "decoding BC1 costs more than the bytes it saves; BC1's gain here is memory, and "
+                       "its speed edge over a stored T needs an N whose T outgrows the caches and memory "
+                       "bandwidth (or a GPU's texture units doing the decoding).");
+}
+
+/* The paper's 6x on GL, with a word where GL is a software rasteriser. */
+static void claim_gl_speed(FILE *f, const radm_report *rep, const claim_rows *c)
+{
+    const double s = c->clg->ms_per_frame / c->b3g->ms_per_frame;
+    const int soft = strstr(rep->gl_renderer, "llvmpipe") || strstr(rep->gl_renderer, "softpipe");
+    fprintf(f, "- **Speed, GL.** %.3f ms against classical GL at %d bounces %.3f ms: %.1fx %s%s\n",
+            c->b3g->ms_per_frame, c->K, c->clg->ms_per_frame, s >= 1.0 ? s : 1.0 / s, s >= 1.0 ? "faster" : "slower",
+            soft ? ". This GL is a software rasteriser (Mesa llvmpipe), not a GPU: the texture units "
+                   "that decode BC1 for free on a GPU are emulated on the CPU here, so this says nothing "
+                   "for or against the paper's GPU figure." : ".");
+}
+
+/* The paper's "half the memory". */
+static void claim_memory(FILE *f, const claim_rows *c)
+{
+    const double mr = (double)c->b3->bytes / (double)c->cl->bytes;
+    fprintf(f, "- **Memory.** The BC1 transfer with its sparse part is %llu bytes for three channels against "
+               "%llu bytes of float32 F: %.2f of it (1/%.1f). The paper's \"half the memory\" %s.\n",
+            (unsigned long long)c->b3->bytes, (unsigned long long)c->cl->bytes, mr, 1.0 / mr,
+            mr <= 0.5 ? "holds (with room to spare)" : "does not hold here");
+}
+
+/* The patch errors of BC1 (both bounce counts) and classical at K. */
+static void claim_accuracy(FILE *f, const claim_rows *c)
+{
+    char a[32], b[32], cc[32];
+    pct(a, sizeof a, c->binf->rel_rms_vs_exact);
+    pct(b, sizeof b, c->cl->rel_rms_vs_exact);
+    pct(cc, sizeof cc, c->b3 ? c->b3->rel_rms_vs_exact : NAN);
+    fprintf(f, "- **Accuracy (patches).** BC1 with infinite bounces is %s from the exact solution, BC1 with "
+               "3 bounces %s, classical at %d bounces %s: ", a, cc, c->K, b);
+    fprintf(f, "%s\n", c->binf->rel_rms_vs_exact < c->cl->rel_rms_vs_exact
+                           ? "the compressed infinite-bounce transfer is more accurate than the classical "
+                             "solver at the bounce count it was timed at (its error is the truncation)."
+                           : "classical is the more accurate here.");
+}
+
+/* The paper's "comparable image quality", against the floor and the noise. */
+static void claim_image(FILE *f, const radm_report *rep, const radm_report_images *img)
+{
+    char a[32], b[32], cc[32], d[32];
+    pct(a, sizeof a, img->method_error);
+    pct(b, sizeof b, img->classical_error);
+    pct(cc, sizeof cc, rep->image_floor);
+    pct(d, sizeof d, rep->reference_noise_surface);
+    const double ratio = img->method_error / img->classical_error;
+    fprintf(f, "- **Image quality.** Against the path-traced reference (surface noise %s): %s for %s, %s for %s, "
+               "%s for the exact patch solution. %s\n",
+            d, a, img->method_name, b, img->classical_name, cc,
+            ratio < 1.1 ? "Comparable or better image quality: the paper's claim holds; the remaining "
+                          "difference is the patch model (the floor), not the compression."
+                        : "The compressed transfer's image is visibly further from the reference than "
+                          "classical's: the claim does not hold here.");
+    if (rep->reference_noise_surface > 0.5 * rep->image_floor)
+        fprintf(f, "  The reference's noise is not far below the floor: raise --spp to separate them.\n");
+}
+
+/* report.md's claims section: each claim the rows it needs allow. */
+static void md_claims(FILE *f, const radm_report *rep, const radm_report_options *o, const radm_report_images *img)
+{
     fprintf(f, "\n## Against the paper's claims\n\n");
     fprintf(f, "The paper claims the compressed transfer is 6x faster than classical radiosity on the GPU, "
                "takes half the memory, and gives comparable image quality. Here, with the numbers above:\n\n");
-    const int K = o->classical_max > 0 ? o->classical_max : 3;
-    const radm_report_row *cl = find(rep, "classical", "cpu", K, NULL, NULL);
-    const radm_report_row *cl1 = find(rep, "classical", "cpu", 1, NULL, NULL);
-    const radm_report_row *b3 = find(rep, "bc1", "cpu", 3, "spatial", "auto");
-    const radm_report_row *binf = find(rep, "bc1", "cpu", -1, "spatial", "auto");
-    const radm_report_row *clg = find(rep, "classical", "gl", K, NULL, NULL);
-    const radm_report_row *b3g = find(rep, "bc1", "gl", 3, "spatial", "auto");
-    if (cl && b3) {
-        const double s = cl->ms_per_frame / b3->ms_per_frame;
-        fprintf(f, "- **Speed, CPU.** BC1 .radm (3 bounces, spatial order, sparse part) %.3f ms per frame "
-                   "against classical at %d bounces %.3f ms: **%.1fx %s**. ",
-                b3->ms_per_frame, K, cl->ms_per_frame, s >= 1.0 ? s : 1.0 / s, s >= 1.0 ? "faster" : "slower");
-        if (cl1)
-            fprintf(f, "Against a single classical bounce (%.3f ms) it is %.1fx %s. ", cl1->ms_per_frame,
-                    cl1->ms_per_frame >= b3->ms_per_frame ? cl1->ms_per_frame / b3->ms_per_frame
-                                                          : b3->ms_per_frame / cl1->ms_per_frame,
-                    cl1->ms_per_frame >= b3->ms_per_frame ? "faster" : "slower");
-        fprintf(f, "The paper's 6x %s on this CPU at this N; the gap grows with the bounce count classical "
-                   "needs (the transfer costs one pass for any number of bounces, infinite included: %s ms).\n",
-                s >= 6.0 ? "holds" : "does not hold", binf ? (snprintf(d, sizeof d, "%.3f", binf->ms_per_frame), d) : "n/a");
-    }
-    const radm_report_row *f3 = find(rep, "float32", "cpu", 3, NULL, NULL);
-    if (f3 && b3) {
-        const double s = f3->ms_per_frame / b3->ms_per_frame;
-        fprintf(f, "- **Against the uncompressed transfer.** float32 T (3 bounces, %.1fx the BC1 bytes) takes "
-                   "%.3f ms: BC1 is %.1fx %s. %s\n",
-                (double)f3->bytes / (double)b3->bytes, f3->ms_per_frame, s >= 1.0 ? s : 1.0 / s,
-                s >= 1.0 ? "faster" : "slower",
-                s >= 1.0 ? "Reading 0.5 byte per entry instead of 12 pays for the decoding here."
-                         : "At this N the float32 matrices still stream fast enough through OpenBLAS that "
-                           "decoding BC1 costs more than the bytes it saves; BC1's gain here is memory, and "
-                           "its speed edge over a stored T needs an N whose T outgrows the caches and memory "
-                           "bandwidth (or a GPU's texture units doing the decoding).");
-    }
-    if (clg && b3g) {
-        const double s = clg->ms_per_frame / b3g->ms_per_frame;
-        const int soft = strstr(rep->gl_renderer, "llvmpipe") || strstr(rep->gl_renderer, "softpipe");
-        fprintf(f, "- **Speed, GL.** %.3f ms against classical GL at %d bounces %.3f ms: %.1fx %s%s\n",
-                b3g->ms_per_frame, K, clg->ms_per_frame, s >= 1.0 ? s : 1.0 / s, s >= 1.0 ? "faster" : "slower",
-                soft ? ". This GL is a software rasteriser (Mesa llvmpipe), not a GPU: the texture units "
-                       "that decode BC1 for free on a GPU are emulated on the CPU here, so this says nothing "
-                       "for or against the paper's GPU figure." : ".");
-    }
-    if (cl && b3) {
-        const double mr = (double)b3->bytes / (double)cl->bytes;
-        fprintf(f, "- **Memory.** The BC1 transfer with its sparse part is %llu bytes for three channels against "
-                   "%llu bytes of float32 F: %.2f of it (1/%.1f). The paper's \"half the memory\" %s.\n",
-                (unsigned long long)b3->bytes, (unsigned long long)cl->bytes, mr, 1.0 / mr,
-                mr <= 0.5 ? "holds (with room to spare)" : "does not hold here");
-    }
-    if (cl && binf) {
-        pct(a, sizeof a, binf->rel_rms_vs_exact);
-        pct(b, sizeof b, cl->rel_rms_vs_exact);
-        pct(cc, sizeof cc, b3 ? b3->rel_rms_vs_exact : NAN);
-        fprintf(f, "- **Accuracy (patches).** BC1 with infinite bounces is %s from the exact solution, BC1 with "
-                   "3 bounces %s, classical at %d bounces %s: ", a, cc, K, b);
-        fprintf(f, "%s\n", binf->rel_rms_vs_exact < cl->rel_rms_vs_exact
-                               ? "the compressed infinite-bounce transfer is more accurate than the classical "
-                                 "solver at the bounce count it was timed at (its error is the truncation)."
-                               : "classical is the more accurate here.");
-    }
-    if (isfinite(img->method_error) && isfinite(img->classical_error) && img->method) {
-        pct(a, sizeof a, img->method_error);
-        pct(b, sizeof b, img->classical_error);
-        pct(cc, sizeof cc, rep->image_floor);
-        pct(d, sizeof d, rep->reference_noise_surface);
-        const double ratio = img->method_error / img->classical_error;
-        fprintf(f, "- **Image quality.** Against the path-traced reference (surface noise %s): %s for %s, %s for %s, "
-                   "%s for the exact patch solution. %s\n",
-                d, a, img->method_name, b, img->classical_name, cc,
-                ratio < 1.1 ? "Comparable or better image quality: the paper's claim holds; the remaining "
-                              "difference is the patch model (the floor), not the compression."
-                            : "The compressed transfer's image is visibly further from the reference than "
-                              "classical's: the claim does not hold here.");
-        if (rep->reference_noise_surface > 0.5 * rep->image_floor)
-            fprintf(f, "  The reference's noise is not far below the floor: raise --spp to separate them.\n");
-    }
+    const claim_rows c = find_claim_rows(rep, o);
+    if (c.cl && c.b3)
+        claim_cpu_speed(f, &c);
+    if (c.f3 && c.b3)
+        claim_float32(f, &c);
+    if (c.clg && c.b3g)
+        claim_gl_speed(f, rep, &c);
+    if (c.cl && c.b3)
+        claim_memory(f, &c);
+    if (c.cl && c.binf)
+        claim_accuracy(f, &c);
+    if (isfinite(img->method_error) && isfinite(img->classical_error) && img->method)
+        claim_image(f, rep, img);
+}
+
+/* report.md's figures section, with the reordering's measure per order. */
+static void md_figures(FILE *f, const radm_report *rep)
+{
     fprintf(f, "\n## Figures\n\n");
     fprintf(f, "![error against time](error_vs_time.png)\n\n![error against bytes](error_vs_bytes.png)\n\n"
                "![image error against time](image_error_vs_time.png)\n\n![images](images.png)\n\n");
@@ -396,6 +457,20 @@ static radm_result write_md(const radm_report *rep, const radm_report_options *o
     for (int k = 0; k < 3; k++) /* the pictures that were drawn (an empty matrix has none) */
         if (isfinite(rep->neighbour_decades[k])) fprintf(f, "![%s](%s) ", names[k], files[k]);
     fprintf(f, "\n");
+}
+
+static radm_result write_md(const radm_report *rep, const radm_report_options *o,
+                            const radm_report_images *img, const char *dir, radm_error *err)
+{
+    char path[1200];
+    snprintf(path, sizeof path, "%s/report.md", dir);
+    FILE *f = fopen(path, "w");
+    if (!f)
+        return radm_error_set(err, RADM_ERROR_IO, path, "report", UINT64_MAX, "cannot create the file");
+    md_setup(f, rep, o);
+    md_results(f, rep);
+    md_claims(f, rep, o, img);
+    md_figures(f, rep);
     int bad = ferror(f);
     if (fclose(f) != 0 || bad)
         return radm_error_set(err, RADM_ERROR_IO, path, "report", UINT64_MAX, "write failed");

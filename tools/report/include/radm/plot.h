@@ -2,7 +2,8 @@
  * to the tools; not installed): an 8-bit RGB canvas with lines, rectangles,
  * text in a built-in 5 x 7 bitmap font (scaled by an integer factor),
  * float images blitted in (sRGB-encoded, with exposure), and a scatter plot
- * with linear or log axes, ticks, labelled points and a legend. Saved as
+ * with linear or log axes, ticks, labelled points and a legend, its texts
+ * laid out so that none overlaps another or a marker. Saved as
  * PNG through radm/image.h (the canvas's sRGB bytes come out unchanged). */
 #ifndef RADM_PLOT_H
 #define RADM_PLOT_H
@@ -69,6 +70,29 @@ typedef struct radm_plot {
  * RADM_ERROR_INVALID_ARGUMENT when no point is plottable. */
 radm_result radm_plot_scatter(const char *path, const radm_plot *plot,
                               const radm_plot_point *points, uint32_t count, radm_error *err);
+
+/* Where radm_plot_scatter puts things, in canvas pixels (row 0 at the top).
+ * Every text (title, axis and tick labels, legend, reference-line labels,
+ * point labels, the numbers of points whose label went to the numbered list
+ * under the legend, and that list) is placed only where it meets no other
+ * text, no marker and no line, inside the frame or wholly outside it: a
+ * point label beside its marker where there is room, else up to 64 pixels
+ * away with a leader line, else numbered. */
+enum { RADM_PLOT_BOX_FRAME, RADM_PLOT_BOX_TEXT, RADM_PLOT_BOX_MARKER };
+
+typedef struct radm_plot_box {
+    int x, y, w, h;
+    int kind;  /* RADM_PLOT_BOX_* (the frame: its lines' outer edge) */
+    int point; /* the point a marker or a text is of; -1: none (legend, axes, titles) */
+} radm_plot_box;
+
+/* The layout radm_plot_scatter would draw, without drawing it: the frame
+ * first, then the texts, then the markers (legend ones included). Fills
+ * boxes[0 .. min(capacity, *box_count)); *box_count: how many there are.
+ * Errors as radm_plot_scatter's (no file named). */
+radm_result radm_plot_scatter_layout(const radm_plot *plot, const radm_plot_point *points, uint32_t count,
+                                     radm_plot_box *boxes, uint32_t capacity, uint32_t *box_count,
+                                     radm_error *err);
 
 #ifdef __cplusplus
 }
