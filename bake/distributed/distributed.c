@@ -1049,218 +1049,298 @@ static void grid_free(grid *g)
     MPI_Comm_free(&g->node);
 }
 
+/* What the stages of the distributed bake share on each rank. */
+typedef struct dist_bake {
+    const radm_scene *scene;
+    const radm_pipeline_options *opts;
+    const radm_bake_options *o;
+    radm_pipeline_result *r;
+    radm_distributed_info *info;
+    grid g;
+    dmat F, Fs, G[3];
+    const radm_bake_patch **pp; /* matrix index -> patch */
+    radm_patch_set sub_set;     /* the matrix patches */
+    uint32_t n, m;
+    int nc;
+    slabs sl;
+    uint32_t *perm_sub, *pos; /* storage -> matrix index, and back */
+    uint32_t *ecol, k;        /* the matrix indices of the emitter columns */
+} dist_bake;
+
+static void dist_bake_free(dist_bake *d)
+{
+    free(d->perm_sub);
+    free(d->pos);
+    free(d->ecol);
+    for (int c = 0; c < 3; c++) free(d->sl.rows[c]);
+    dmat_free(&d->F);
+    dmat_free(&d->Fs);
+    for (int c = 0; c < 3; c++) dmat_free(&d->G[c]);
+    free(d->pp);
+    free(d->sub_set.patches);
+    grid_free(&d->g);
+}
+
+/* The options the distributed bake cannot follow. */
+static radm_result check_options(const radm_pipeline_options *opts, radm_error *err)
+{
+    const radm_bake_options *o = &opts->bake;
+    if (o->precision == RADM_PRECISION_FLOAT64 || !(o->voxel_size > 0))
+        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "distributed", UINT64_MAX,
+                              o->voxel_size > 0 ? "the distributed bake computes in float32 only"
+                                                : "the distributed bake needs the voxel size (the plan's)");
+    if (opts->order == RADM_ORDER_SIMILARITY)
+        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "distributed", UINT64_MAX,
+                              "--order similarity needs the whole matrix in one place; the distributed bake "
+                              "takes none or spatial");
+    return RADM_OK;
+}
+
+static radm_result out_of_memory(radm_error *err)
+{
+    return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "distributed", UINT64_MAX, "out of memory");
+}
+
+/* Voxelise (every rank the same patches), then the memory guard on the model's figures. */
+static radm_result voxelise(dist_bake *d, radm_error *err)
+{
+    const radm_bake_options *o = d->o;
+    radm_bake_result *b = &d->r->bake;
+    double t0 = radm_bake_clock();
+    progress(o, &d->g, "voxelise", 0.0);
+    radm_patch_options po = {0};
+    po.voxel_size = o->voxel_size;
+    radm_result rc = radm_distributed_agree(radm_patches_build(d->scene, &po, &b->patches, err), err);
+    if (rc != RADM_OK) return rc;
+    const radm_patch_set *set = &b->patches;
+    d->n = set->count;
+    d->nc = (set->grey && !o->force_rgb) ? 1 : 3;
+    stage_mark(b, "voxelise", t0);
+    progress(o, &d->g, "voxelise", 1.0);
+    uint32_t m_est = radm_patches_seeing(set);
+    uint64_t model_rank = 0, model_root = 0;
+    radm_distributed_bytes(d->n, m_est, d->scene->triangle_count, d->nc, d->g.P, o, &model_rank, &model_root);
+    rc = guard(&d->g, d->g.rank == 0 ? model_root : model_rank, o, d->info, err);
+    b->bytes_needed = d->info->bytes_root;
+    b->bytes_available = radm_available_memory() + radm_peak_rss();
+    return rc;
+}
+
+/* The matrix over the patches that exchange light: their form factors Fs
+ * on the grid (F freed), their patches in pp and sub_set. */
+static radm_result matrix_patches(dist_bake *d, radm_error *err)
+{
+    radm_bake_result *b = &d->r->bake;
+    const radm_patch_set *set = &b->patches;
+    double t0 = radm_bake_clock();
+    radm_transfer *tr = &b->transfer;
+    tr->n = d->n;
+    tr->channels = d->nc;
+    tr->bounces = d->o->bounces ? d->o->bounces : RADM_BOUNCES_INF;
+    tr->irradiance = 1;
+    tr->index = malloc(sizeof(uint32_t) * (d->n + 1));
+    radm_result rc = radm_distributed_agree(tr->index ? RADM_OK : out_of_memory(err), err);
+    if (rc != RADM_OK) return rc;
+    const uint32_t m = d->m = tr->m = select_patches(&d->g, &d->F, set, tr->index);
+    rc = radm_distributed_agree(dmat_alloc(&d->g, m, &d->Fs, err), err);
+    if (rc != RADM_OK) return rc;
+    redistribute(&d->g, &d->F, tr->index, m, &d->Fs);
+    dmat_free(&d->F);
+    d->pp = malloc(sizeof *d->pp * (m + 1));
+    d->sub_set = *set;
+    d->sub_set.patches = malloc(sizeof(radm_bake_patch) * (m + 1));
+    d->sub_set.count = m;
+    rc = radm_distributed_agree(d->pp && d->sub_set.patches ? RADM_OK : out_of_memory(err), err);
+    if (rc != RADM_OK) return rc;
+    for (uint32_t a = 0; a < m; a++) {
+        d->pp[a] = &set->patches[tr->index[a]];
+        d->sub_set.patches[a] = set->patches[tr->index[a]];
+    }
+    stage_mark(b, "redistribute", t0);
+    return RADM_OK;
+}
+
+/* Analysis first: a series that does not converge is refused before its
+ * O(m^3) work. */
+static radm_result analyse(dist_bake *d, radm_error *err)
+{
+    radm_bake_result *b = &d->r->bake;
+    radm_transfer *tr = &b->transfer;
+    if (d->m == 0 || (d->o->no_analysis && tr->bounces != RADM_BOUNCES_INF)) return RADM_OK;
+    double t0 = radm_bake_clock();
+    progress(d->o, &d->g, "analysis", 0.0);
+    dist_mul dm = {&d->g, &d->Fs, NULL, NULL};
+    radm_result rc = radm_transfer_analyse_by(&d->sub_set, d->nc, tr->bounces, dist_matvec, &dm, tr->channel_radius,
+                                              &tr->spectral_radius, &tr->truncation, &tr->truncation_estimated,
+                                              &tr->truncation_uniform_d, err);
+    rc = radm_distributed_agree(rc, err);
+    if (rc != RADM_OK) return rc;
+    stage_mark(b, "analysis", t0);
+    progress(d->o, &d->g, "analysis", 1.0);
+    return RADM_OK;
+}
+
+/* The storage order (every rank the same), each rank's slab of it. */
+static radm_result storage_order(dist_bake *d, radm_error *err)
+{
+    const grid *g = &d->g;
+    const uint32_t m = d->m;
+    const uint32_t *index = d->r->bake.transfer.index;
+    double t0 = radm_bake_clock();
+    slabs *sl = &d->sl;
+    d->perm_sub = malloc(sizeof(uint32_t) * (m + 1));
+    d->pos = malloc(sizeof(uint32_t) * (m + 1));
+    sl->g = g;
+    sl->m = m;
+    sl->n = d->n;
+    sl->r0 = slab_row(m, g->rank, g->P);
+    sl->r1 = slab_row(m, g->rank + 1, g->P);
+    sl->channels = d->nc;
+    sl->index = index;
+    sl->perm = d->perm_sub;
+    for (int c = 0; c < d->nc; c++) sl->rows[c] = malloc(sizeof(float) * ((size_t)(sl->r1 - sl->r0) * m + 1));
+    radm_result rc = RADM_OK;
+    if (!d->perm_sub || !d->pos || !sl->rows[d->nc - 1])
+        rc = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "distributed", UINT64_MAX,
+                            "out of memory for this rank's %u of %u rows", sl->r1 - sl->r0, m);
+    if (rc == RADM_OK && m > 0)
+        rc = radm_pipeline_order(&d->r->bake.patches, index, m, d->opts->order, NULL, (uint32_t)d->nc, d->perm_sub,
+                                 err);
+    rc = radm_distributed_agree(rc, err);
+    if (rc != RADM_OK) return rc;
+    for (uint32_t s2 = 0; s2 < m; s2++) d->pos[d->perm_sub[s2]] = s2;
+    d->r->seconds_order = radm_bake_clock() - t0;
+    return RADM_OK;
+}
+
+/* The emitter columns' room on rank 0. */
+static radm_result emitter_room(dist_bake *d, radm_error *err)
+{
+    radm_bake_result *b = &d->r->bake;
+    const uint32_t m = d->m;
+    radm_result rc = RADM_OK;
+    d->ecol = malloc(sizeof(uint32_t) * (m + 1));
+    const radm_feed feed = d->opts->feed ? d->opts->feed : RADM_FEED_DIRECT;
+    if (d->ecol && feed == RADM_FEED_DIRECT && b->patches.has_emission)
+        for (uint32_t a = 0; a < m; a++)
+            if (radm_bake_patch_emits(d->pp[a])) d->ecol[d->k++] = a;
+    if (d->g.rank == 0 && d->k) {
+        b->emitter_ff = malloc(sizeof(float) * (size_t)d->k * m);
+        b->emitter_count = d->k;
+        if (!b->emitter_ff)
+            rc = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "distributed", UINT64_MAX,
+                                "out of memory for %u emitter columns on rank 0", d->k);
+    }
+    if (!d->ecol) rc = out_of_memory(err);
+    return radm_distributed_agree(rc, err);
+}
+
+/* The transfer on the grid, each channel moved to the slabs when done; then
+ * the emitter columns to rank 0 and Fs gone. */
+static radm_result transfer_to_slabs(dist_bake *d, radm_error *err)
+{
+    const radm_bake_options *o = d->o;
+    radm_bake_result *b = &d->r->bake;
+    const radm_transfer *tr = &b->transfer;
+    const int nc = d->nc;
+    double t0 = radm_bake_clock();
+    double moved = 0;
+    progress(o, &d->g, "transfer", 0.0);
+    for (int c = 0; c < nc && d->m > 0; c++) {
+        radm_result rc = tr->bounces == RADM_BOUNCES_INF
+                             ? channel_inf(&d->g, &d->Fs, d->pp, nc, c, &d->G[c], err)
+                             : channel_series(&d->g, &d->Fs, d->pp, nc, c, tr->bounces, &d->G[c], err);
+        if (rc != RADM_OK) return rc;
+        double tm = radm_bake_clock();
+        to_slabs(&d->g, &d->G[c], d->pos, d->sl.rows[c]);
+        dmat_free(&d->G[c]);
+        moved += radm_bake_clock() - tm;
+        progress(o, &d->g, "transfer", (c + 1.0) / nc);
+    }
+    stage_mark(b, "transfer", t0 + moved);
+    progress(o, &d->g, "transfer", 1.0);
+    t0 = radm_bake_clock() - moved;
+    if (d->m > 0 && d->k) gather_cols(&d->g, &d->Fs, d->ecol, d->k, b->emitter_ff);
+    free(d->ecol);
+    d->ecol = NULL;
+    dmat_free(&d->Fs);
+    d->info->seconds_gather = radm_bake_clock() - t0;
+    stage_mark(b, "slabs", t0);
+    return RADM_OK;
+}
+
+/* Compression where the rows live. */
+static radm_result compress_slabs(dist_bake *d, radm_error *err)
+{
+    radm_pipeline_result *r = d->r;
+    if (d->m == 0) return RADM_OK;
+    progress(d->o, &d->g, "compress", 0.0);
+    radm_compress_dist cd = {d->sl.r0, d->sl.r1, (const float *const *)d->sl.rows, d->g.rank == 0, &d->g,
+                             cb_agree, cb_sum, cb_sum_u64, cb_max, cb_all, cb_root};
+    radm_compress_options co = d->opts->compress;
+    if (!co.threads) co.threads = (unsigned)d->g.threads;
+    radm_result rc = radm_distributed_agree(
+        radm_compress_dist_run(&cd, d->m, (uint32_t)d->nc, d->perm_sub, &co, &r->comp, err), err);
+    r->seconds_compress = r->comp.seconds;
+    progress(d->o, &d->g, "compress", 1.0);
+    return rc;
+}
+
+/* Rank 0 finishes (container, verify); the others serve its products. Then
+ * every rank's peak memory to rank 0. */
+static radm_result finish_and_serve(dist_bake *d, radm_error *err)
+{
+    const grid *g = &d->g;
+    radm_result rc = RADM_OK;
+    if (g->rank == 0) {
+        radm_pipeline_matrix mx = {root_apply, &d->sl};
+        rc = radm_pipeline_finish_compressed(d->scene, d->opts, d->r, &mx, err);
+        int cmd = SERVE_DONE;
+        MPI_Bcast(&cmd, 1, MPI_INT, 0, MPI_COMM_WORLD);
+    } else {
+        serve(&d->sl);
+    }
+    rc = radm_distributed_agree(rc, err);
+    uint64_t peak = radm_peak_rss();
+    if (g->rank == 0) d->info->peak_rss = need(calloc((size_t)g->P, sizeof(uint64_t)), "the memory figures");
+    MPI_Gather(&peak, 1, MPI_UINT64_T, d->info->peak_rss, 1, MPI_UINT64_T, 0, MPI_COMM_WORLD);
+    return rc;
+}
+
 radm_result radm_distributed_bake(const radm_scene *scene, const radm_pipeline_options *opts,
                                   radm_pipeline_result *r, radm_distributed_info *info, radm_error *err)
 {
     memset(r, 0, sizeof *r);
     memset(info, 0, sizeof *info);
-    const radm_bake_options *o = &opts->bake;
-    radm_bake_result *b = &r->bake;
-    grid g;
-    if (!grid_make(&g, o, err)) return err->code;
-    info->rank = g.rank;
-    info->ranks = g.P;
-    info->grid_rows = g.pr;
-    info->grid_cols = g.pc;
-    info->threads = g.threads;
-    dmat F, Fs, G[3];
-    memset(&F, 0, sizeof F);
-    memset(&Fs, 0, sizeof Fs);
-    memset(G, 0, sizeof G);
-    const radm_bake_patch **pp = NULL;
-    radm_patch_set sub_set;
-    memset(&sub_set, 0, sizeof sub_set);
-    radm_result rc = RADM_OK;
-    if (o->precision == RADM_PRECISION_FLOAT64 || !(o->voxel_size > 0)) {
-        rc = radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "distributed", UINT64_MAX,
-                            o->voxel_size > 0 ? "the distributed bake computes in float32 only"
-                                              : "the distributed bake needs the voxel size (the plan's)");
-    } else if (opts->order == RADM_ORDER_SIMILARITY) {
-        rc = radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "distributed", UINT64_MAX,
-                            "--order similarity needs the whole matrix in one place; the distributed bake "
-                            "takes none or spatial");
-    }
-    rc = radm_distributed_agree(rc, err);
-    if (rc != RADM_OK) goto done;
-
-    /* ---- voxelise: every rank the same patches -------------------------- */
-    double t0 = radm_bake_clock();
-    progress(o, &g, "voxelise", 0.0);
-    radm_patch_options po = {0};
-    po.voxel_size = o->voxel_size;
-    rc = radm_distributed_agree(radm_patches_build(scene, &po, &b->patches, err), err);
-    if (rc != RADM_OK) goto done;
-    const radm_patch_set *set = &b->patches;
-    const uint32_t n = set->count;
-    const int nc = (set->grey && !o->force_rgb) ? 1 : 3;
-    stage_mark(b, "voxelise", t0);
-    progress(o, &g, "voxelise", 1.0);
-    uint32_t m_est = radm_patches_seeing(set);
-    uint64_t model_rank = 0, model_root = 0;
-    radm_distributed_bytes(n, m_est, scene->triangle_count, nc, g.P, o, &model_rank, &model_root);
-    rc = guard(&g, g.rank == 0 ? model_root : model_rank, o, info, err);
-    b->bytes_needed = info->bytes_root;
-    b->bytes_available = radm_available_memory() + radm_peak_rss();
-    if (rc != RADM_OK) goto done;
+    dist_bake d;
+    memset(&d, 0, sizeof d);
+    d.scene = scene;
+    d.opts = opts;
+    d.o = &opts->bake;
+    d.r = r;
+    d.info = info;
+    if (!grid_make(&d.g, d.o, err)) return err->code;
+    info->rank = d.g.rank;
+    info->ranks = d.g.P;
+    info->grid_rows = d.g.pr;
+    info->grid_cols = d.g.pc;
+    info->threads = d.g.threads;
+    radm_result rc = radm_distributed_agree(check_options(opts, err), err);
+    if (rc != RADM_OK || (rc = voxelise(&d, err)) != RADM_OK) goto done;
 
     /* ---- form factors on the tiles ------------------------------------- */
-    t0 = radm_bake_clock();
-    progress(o, &g, "form factors", 0.0);
-    rc = form_factors(&g, scene, set, o->ff_quality, &F, &b->ff, err);
+    double t0 = radm_bake_clock();
+    progress(d.o, &d.g, "form factors", 0.0);
+    rc = form_factors(&d.g, scene, &r->bake.patches, d.o->ff_quality, &d.F, &r->bake.ff, err);
     if (rc != RADM_OK) goto done;
-    stage_mark(b, "form factors", t0);
-    progress(o, &g, "form factors", 1.0);
+    stage_mark(&r->bake, "form factors", t0);
+    progress(d.o, &d.g, "form factors", 1.0);
 
-    /* ---- the matrix over the patches that exchange light ---------------- */
-    t0 = radm_bake_clock();
-    radm_transfer *tr = &b->transfer;
-    tr->n = n;
-    tr->channels = nc;
-    tr->bounces = o->bounces ? o->bounces : RADM_BOUNCES_INF;
-    tr->irradiance = 1;
-    tr->index = malloc(sizeof(uint32_t) * (n + 1));
-    if (!tr->index) rc = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "distributed", UINT64_MAX, "out of memory");
-    rc = radm_distributed_agree(rc, err);
-    if (rc != RADM_OK) goto done;
-    const uint32_t m = tr->m = select_patches(&g, &F, set, tr->index);
-    rc = radm_distributed_agree(dmat_alloc(&g, m, &Fs, err), err);
-    if (rc != RADM_OK) goto done;
-    redistribute(&g, &F, tr->index, m, &Fs);
-    dmat_free(&F);
-    pp = malloc(sizeof *pp * (m + 1));
-    sub_set = *set;
-    sub_set.patches = malloc(sizeof(radm_bake_patch) * (m + 1));
-    sub_set.count = m;
-    if (!pp || !sub_set.patches)
-        rc = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "distributed", UINT64_MAX, "out of memory");
-    rc = radm_distributed_agree(rc, err);
-    if (rc != RADM_OK) goto done;
-    for (uint32_t a = 0; a < m; a++) {
-        pp[a] = &set->patches[tr->index[a]];
-        sub_set.patches[a] = set->patches[tr->index[a]];
-    }
-    stage_mark(b, "redistribute", t0);
-
-    /* ---- analysis first: a series that does not converge is refused before
-     * its O(m^3) work -------------------------------------------------------- */
-    if (m > 0 && (!o->no_analysis || tr->bounces == RADM_BOUNCES_INF)) {
-        t0 = radm_bake_clock();
-        progress(o, &g, "analysis", 0.0);
-        dist_mul dm = {&g, &Fs, NULL, NULL};
-        rc = radm_transfer_analyse_by(&sub_set, nc, tr->bounces, dist_matvec, &dm, tr->channel_radius,
-                                      &tr->spectral_radius, &tr->truncation, &tr->truncation_estimated,
-                                      &tr->truncation_uniform_d, err);
-        rc = radm_distributed_agree(rc, err);
-        if (rc != RADM_OK) goto done;
-        stage_mark(b, "analysis", t0);
-        progress(o, &g, "analysis", 1.0);
-    }
-
-    /* ---- the storage order (every rank the same), each rank's slab of it --- */
-    t0 = radm_bake_clock();
-    slabs sl;
-    memset(&sl, 0, sizeof sl);
-    uint32_t *perm_sub = malloc(sizeof(uint32_t) * (m + 1)), *pos = malloc(sizeof(uint32_t) * (m + 1));
-    sl.g = &g;
-    sl.m = m;
-    sl.n = n;
-    sl.r0 = slab_row(m, g.rank, g.P);
-    sl.r1 = slab_row(m, g.rank + 1, g.P);
-    sl.channels = nc;
-    sl.index = tr->index;
-    sl.perm = perm_sub;
-    for (int c = 0; c < nc; c++) sl.rows[c] = malloc(sizeof(float) * ((size_t)(sl.r1 - sl.r0) * m + 1));
-    if (!perm_sub || !pos || !sl.rows[nc - 1])
-        rc = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "distributed", UINT64_MAX,
-                            "out of memory for this rank's %u of %u rows", sl.r1 - sl.r0, m);
-    if (rc == RADM_OK && m > 0) rc = radm_pipeline_order(set, tr->index, m, opts->order, NULL, (uint32_t)nc, perm_sub, err);
-    rc = radm_distributed_agree(rc, err);
-    if (rc != RADM_OK) goto slabs_done;
-    for (uint32_t s2 = 0; s2 < m; s2++) pos[perm_sub[s2]] = s2;
-    r->seconds_order = radm_bake_clock() - t0;
-
-    /* the emitter columns' room on rank 0 */
-    uint32_t k = 0, *ecol = malloc(sizeof(uint32_t) * (m + 1));
-    const radm_feed feed = opts->feed ? opts->feed : RADM_FEED_DIRECT;
-    if (ecol && feed == RADM_FEED_DIRECT && set->has_emission)
-        for (uint32_t a = 0; a < m; a++)
-            if (radm_bake_patch_emits(pp[a])) ecol[k++] = a;
-    if (g.rank == 0 && k) {
-        b->emitter_ff = malloc(sizeof(float) * (size_t)k * m);
-        b->emitter_count = k;
-        if (!b->emitter_ff)
-            rc = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "distributed", UINT64_MAX,
-                                "out of memory for %u emitter columns on rank 0", k);
-    }
-    if (!ecol) rc = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "distributed", UINT64_MAX, "out of memory");
-    rc = radm_distributed_agree(rc, err);
-    if (rc != RADM_OK) {
-        free(ecol);
-        goto slabs_done;
-    }
-
-    /* ---- the transfer on the grid, each channel moved to the slabs when done */
-    t0 = radm_bake_clock();
-    double moved = 0;
-    progress(o, &g, "transfer", 0.0);
-    for (int c = 0; c < nc && m > 0; c++) {
-        rc = tr->bounces == RADM_BOUNCES_INF ? channel_inf(&g, &Fs, pp, nc, c, &G[c], err)
-                                             : channel_series(&g, &Fs, pp, nc, c, tr->bounces, &G[c], err);
-        if (rc != RADM_OK) {
-            free(ecol);
-            goto slabs_done;
-        }
-        double tm = radm_bake_clock();
-        to_slabs(&g, &G[c], pos, sl.rows[c]);
-        dmat_free(&G[c]);
-        moved += radm_bake_clock() - tm;
-        progress(o, &g, "transfer", (c + 1.0) / nc);
-    }
-    stage_mark(b, "transfer", t0 + moved);
-    progress(o, &g, "transfer", 1.0);
-    t0 = radm_bake_clock() - moved;
-    if (m > 0 && k) gather_cols(&g, &Fs, ecol, k, b->emitter_ff);
-    free(ecol);
-    dmat_free(&Fs);
-    info->seconds_gather = radm_bake_clock() - t0;
-    stage_mark(b, "slabs", t0);
-
-    /* ---- compression where the rows live ---------------------------------- */
-    if (m > 0) {
-        progress(o, &g, "compress", 0.0);
-        radm_compress_dist cd = {sl.r0, sl.r1, (const float *const *)sl.rows, g.rank == 0, &g,
-                                 cb_agree, cb_sum, cb_sum_u64, cb_max, cb_all, cb_root};
-        radm_compress_options co = opts->compress;
-        if (!co.threads) co.threads = (unsigned)g.threads;
-        rc = radm_distributed_agree(radm_compress_dist_run(&cd, m, (uint32_t)nc, perm_sub, &co, &r->comp, err), err);
-        r->seconds_compress = r->comp.seconds;
-        progress(o, &g, "compress", 1.0);
-        if (rc != RADM_OK) goto slabs_done;
-    }
-
-    /* ---- rank 0 finishes (container, verify); the others serve its products */
-    if (g.rank == 0) {
-        radm_pipeline_matrix mx = {root_apply, &sl};
-        rc = radm_pipeline_finish_compressed(scene, opts, r, &mx, err);
-        int cmd = SERVE_DONE;
-        MPI_Bcast(&cmd, 1, MPI_INT, 0, MPI_COMM_WORLD);
-    } else {
-        serve(&sl);
-    }
-    rc = radm_distributed_agree(rc, err);
-    uint64_t peak = radm_peak_rss();
-    if (g.rank == 0) info->peak_rss = need(calloc((size_t)g.P, sizeof(uint64_t)), "the memory figures");
-    MPI_Gather(&peak, 1, MPI_UINT64_T, info->peak_rss, 1, MPI_UINT64_T, 0, MPI_COMM_WORLD);
-slabs_done:
-    free(perm_sub);
-    free(pos);
-    for (int c = 0; c < 3; c++) free(sl.rows[c]);
+    if ((rc = matrix_patches(&d, err)) != RADM_OK || (rc = analyse(&d, err)) != RADM_OK) goto done;
+    if ((rc = storage_order(&d, err)) != RADM_OK || (rc = emitter_room(&d, err)) != RADM_OK) goto done;
+    if ((rc = transfer_to_slabs(&d, err)) != RADM_OK || (rc = compress_slabs(&d, err)) != RADM_OK) goto done;
+    rc = finish_and_serve(&d, err);
 done:
-    dmat_free(&F);
-    dmat_free(&Fs);
-    for (int c = 0; c < 3; c++) dmat_free(&G[c]);
-    free(pp);
-    free(sub_set.patches);
-    grid_free(&g);
+    dist_bake_free(&d);
     return rc;
 }

@@ -252,124 +252,146 @@ radm_result radm_pipeline_finish(const radm_scene *scene, const radm_pipeline_op
     return radm_pipeline_finish_compressed(scene, opts, r, NULL, err);
 }
 
-radm_result radm_pipeline_finish_compressed(const radm_scene *scene, const radm_pipeline_options *opts,
-                                            radm_pipeline_result *r, const radm_pipeline_matrix *mx,
-                                            radm_error *err)
-{
-    radm_feed feed = opts->feed ? opts->feed : RADM_FEED_DIRECT;
-    radm_result rc = RADM_OK;
-    const radm_bake_options *bo = &opts->bake;
-#define PIPELINE_CANCEL()                                                                            \
-    do {                                                                                             \
-        if (bo->cancel && bo->cancel(bo->cancel_user)) {                                             \
-            rc = radm_error_set(err, RADM_ERROR_CANCELLED, NULL, "bake", UINT64_MAX, "cancelled");   \
-            goto done;                                                                               \
-        }                                                                                            \
-    } while (0)
-
-    const radm_patch_set *set = &r->bake.patches;
-    const radm_transfer *tr = &r->bake.transfer;
-    const uint32_t n = set->count;
-    const float *F = r->bake.F;
-    uint32_t m = 0;
-    r->n = n;
-    r->channels = (uint32_t)tr->channels;
-
+/* What the stages of radm_pipeline_finish_compressed share. */
+typedef struct finish_state {
+    const radm_scene *scene;
+    const radm_pipeline_options *opts;
+    const radm_pipeline_matrix *mx;
+    radm_pipeline_result *r;
+    radm_feed feed;
+    const radm_patch_set *set;
+    const radm_transfer *tr;
+    const float *F;
+    const uint32_t *sub; /* matrix index -> patch index (the transfer's) */
+    uint32_t n, m;
+    uint8_t *in_matrix;
+    float *Tsub[3];
+    int g_form; /* Tsub holds G */
     writer_state w;
-    memset(&w, 0, sizeof w);
-    uint8_t *in_matrix = calloc(n ? n : 1, 1);
-    const uint32_t *sub = tr->index; /* matrix index -> patch index (the transfer's) */
-    float *Tsub[3] = {NULL, NULL, NULL};
-    int g_form = 0; /* Tsub holds G */
     radm_asset asset;
-    radm_runtime *rt = NULL;
-    double *bref = NULL, *dexact = NULL, *bexact = NULL;
-    float *dp = NULL;
-    radm_light *lights = NULL;
-    if (!in_matrix) {
-        rc = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, NULL, "bake", UINT64_MAX,
-                            "out of memory for %u patches", n);
-        goto done;
-    }
+    radm_runtime *rt;
+    double *bref;
+    float *dp;
+    radm_light *lights;
+} finish_state;
 
-    /* ---- which patches take part: the transfer's (radm_transfer_select) -- */
+static void finish_state_free(finish_state *f)
+{
+    radm_runtime_destroy(f->rt);
+    if (f->g_form) irradiance_form(f->Tsub, f->m, f->r->channels, f->sub, f->set, f->F, f->n, 1);
+    free(f->in_matrix);
+    free(f->bref);
+    free(f->dp);
+    free(f->lights);
+    writer_state_free(&f->w);
+}
+
+/* RADM_ERROR_CANCELLED when the caller's callback asks the bake to stop. */
+static radm_result check_cancel(const radm_bake_options *bo, radm_error *err)
+{
+    if (bo->cancel && bo->cancel(bo->cancel_user))
+        return radm_error_set(err, RADM_ERROR_CANCELLED, NULL, "bake", UINT64_MAX, "cancelled");
+    return RADM_OK;
+}
+
+static radm_result out_of_memory(radm_error *err)
+{
+    return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, NULL, "bake", UINT64_MAX, "out of memory");
+}
+
+/* Which patches take part: the transfer's (radm_transfer_select). */
+static void take_matrix(finish_state *f)
+{
+    radm_pipeline_result *r = f->r;
     double t0 = radm_bake_clock();
-    m = tr->m;
-    for (uint32_t a = 0; a < m; a++) in_matrix[sub[a]] = 1;
-    r->m = m;
-    for (uint32_t c = 0; c < r->channels; c++) Tsub[c] = tr->T[c];
+    f->m = f->tr->m;
+    for (uint32_t a = 0; a < f->m; a++) f->in_matrix[f->sub[a]] = 1;
+    r->m = f->m;
+    for (uint32_t c = 0; c < r->channels; c++) f->Tsub[c] = f->tr->T[c];
     /* The irradiance form (in place in T, turned back at the end for the
      * callers that read T). */
-    if (m > 0 && !tr->irradiance) {
-        irradiance_form(Tsub, m, r->channels, sub, set, F, n, 0);
-        g_form = 1;
+    if (f->m > 0 && !f->tr->irradiance) {
+        irradiance_form(f->Tsub, f->m, r->channels, f->sub, f->set, f->F, f->n, 0);
+        f->g_form = 1;
     }
     r->seconds_matrix = radm_bake_clock() - t0;
+}
 
-    /* ---- order and compression -------------------------------------------- */
-    PIPELINE_CANCEL();
-    if (bo->progress && !mx) bo->progress(bo->progress_user, "compress", 0.0);
-    w.perm = calloc(m ? m : 1, sizeof *w.perm);
-    if (!w.perm) {
-        rc = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, NULL, "bake", UINT64_MAX, "out of memory");
-        goto done;
-    }
-    if (m > 0 && !mx) {
-        t0 = radm_bake_clock();
-        uint32_t *perm_sub = malloc((size_t)m * sizeof *perm_sub);
-        rc = perm_sub ? radm_pipeline_order(set, sub, m, opts->order, (const float *const *)Tsub, r->channels,
-                                            perm_sub, err)
-                      : radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, NULL, "order", UINT64_MAX,
-                                       "out of memory");
-        r->seconds_order = radm_bake_clock() - t0;
-        if (rc != RADM_OK) {
-            free(perm_sub);
-            goto done;
-        }
-        radm_compress_options co = opts->compress;
-        if (!co.threads) co.threads = (unsigned)(opts->bake.threads > 0 ? opts->bake.threads : radm_cpu_count());
-        rc = radm_compress((const float *const *)Tsub, m, r->channels, perm_sub, &co, &r->comp, err);
-        r->seconds_compress = r->comp.seconds;
+/* The storage order and the compression of the matrix held here into r->comp. */
+static radm_result compress_matrix(finish_state *f, radm_error *err)
+{
+    const radm_pipeline_options *opts = f->opts;
+    radm_pipeline_result *r = f->r;
+    const uint32_t m = f->m;
+    double t0 = radm_bake_clock();
+    uint32_t *perm_sub = malloc((size_t)m * sizeof *perm_sub);
+    radm_result rc = perm_sub ? radm_pipeline_order(f->set, f->sub, m, opts->order, (const float *const *)f->Tsub,
+                                                    r->channels, perm_sub, err)
+                              : radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, NULL, "order", UINT64_MAX,
+                                               "out of memory");
+    r->seconds_order = radm_bake_clock() - t0;
+    if (rc != RADM_OK) {
         free(perm_sub);
-        if (rc != RADM_OK) goto done;
+        return rc;
     }
-    for (uint32_t s = 0; s < m; s++) w.perm[s] = sub[r->comp.perm[s]];
+    radm_compress_options co = opts->compress;
+    if (!co.threads) co.threads = (unsigned)(opts->bake.threads > 0 ? opts->bake.threads : radm_cpu_count());
+    rc = radm_compress((const float *const *)f->Tsub, m, r->channels, perm_sub, &co, &r->comp, err);
+    r->seconds_compress = r->comp.seconds;
+    free(perm_sub);
+    return rc;
+}
 
-    if (bo->progress && !mx) bo->progress(bo->progress_user, "compress", 1.0);
-    PIPELINE_CANCEL();
-
-    /* ---- the container ------------------------------------------------------ */
-    t0 = radm_bake_clock();
-    w.patches = container_patches(set, in_matrix);
-    if (!w.patches) {
-        rc = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, NULL, "bake", UINT64_MAX, "out of memory");
-        goto done;
+/* Order and compression (unless the caller has compressed already), and the
+ * storage -> patch permutation the container keeps. */
+static radm_result order_and_compress(finish_state *f, radm_error *err)
+{
+    const radm_bake_options *bo = &f->opts->bake;
+    if (bo->progress && !f->mx) bo->progress(bo->progress_user, "compress", 0.0);
+    f->w.perm = calloc(f->m ? f->m : 1, sizeof *f->w.perm);
+    if (!f->w.perm) return out_of_memory(err);
+    if (f->m > 0 && !f->mx) {
+        radm_result rc = compress_matrix(f, err);
+        if (rc != RADM_OK) return rc;
     }
-    radm_meta *meta = &w.desc.meta;
-    meta->patch_count = n;
+    for (uint32_t s = 0; s < f->m; s++) f->w.perm[s] = f->sub[f->r->comp.perm[s]];
+
+    if (bo->progress && !f->mx) bo->progress(bo->progress_user, "compress", 1.0);
+    return RADM_OK;
+}
+
+/* META: the grid, the bounds and the compression's parameters (valid ones
+ * without a matrix). */
+static void fill_meta(const finish_state *f, radm_meta *meta)
+{
+    const radm_pipeline_result *r = f->r;
+    const radm_compressed *comp = &r->comp;
+    const radm_patch_set *set = f->set;
+    const uint32_t m = f->m;
+    meta->patch_count = f->n;
     meta->matrix_size = m;
     meta->channel_count = r->channels;
-    meta->bounces = tr->bounces == RADM_BOUNCES_INF ? RADM_BOUNCES_INFINITE : (uint32_t)tr->bounces;
-    meta->feed = (uint32_t)feed;
+    meta->bounces = f->tr->bounces == RADM_BOUNCES_INF ? RADM_BOUNCES_INFINITE : (uint32_t)f->tr->bounces;
+    meta->feed = (uint32_t)f->feed;
     meta->transfer = RADM_TRANSFER_IRRADIANCE;
-    meta->split = m ? (uint32_t)r->comp.split : (uint32_t)RADM_SPLIT_ZERO;
+    meta->split = m ? (uint32_t)comp->split : (uint32_t)RADM_SPLIT_ZERO;
     meta->dense_codec = RADM_CODEC_BC1;
-    meta->bc1_decoder = m ? (uint32_t)r->comp.decoder
-                          : (uint32_t)(opts->compress.decoder ? opts->compress.decoder : RADM_BC1_DECODER_D3D10);
-    meta->tile_size = m ? r->comp.tile_size : 4;
+    meta->bc1_decoder = m ? (uint32_t)comp->decoder
+                          : (uint32_t)(f->opts->compress.decoder ? f->opts->compress.decoder : RADM_BC1_DECODER_D3D10);
+    meta->tile_size = m ? comp->tile_size : 4;
     meta->voxel_size = (float)set->voxel_size;
     for (int a = 0; a < 3; a++) {
         meta->grid_origin[a] = (float)set->origin[a];
         meta->grid_dims[a] = set->dims[a];
-        meta->bounds_min[a] = scene->bounds_min[a];
-        meta->bounds_max[a] = scene->bounds_max[a];
+        meta->bounds_min[a] = f->scene->bounds_min[a];
+        meta->bounds_max[a] = f->scene->bounds_max[a];
     }
     for (uint32_t c = 0; c < r->channels; c++) {
-        if (m && r->comp.vmax[c] > 0) {
-            meta->channel[c].vmax = r->comp.vmax[c];
-            meta->channel[c].log_range = r->comp.log_range[c];
+        if (m && comp->vmax[c] > 0) {
+            meta->channel[c].vmax = comp->vmax[c];
+            meta->channel[c].log_range = comp->log_range[c];
             /* "nothing sparse" is +inf in the library; the file keeps it finite */
-            meta->channel[c].threshold = isfinite(r->comp.threshold) ? r->comp.threshold : FLT_MAX;
+            meta->channel[c].threshold = isfinite(comp->threshold) ? comp->threshold : FLT_MAX;
         } else {
             /* no matrix, or a transfer that is all zero (an all-black scene):
              * every code is 0 and decodes to 0 whatever the scale; the file
@@ -379,217 +401,310 @@ radm_result radm_pipeline_finish_compressed(const radm_scene *scene, const radm_
             meta->channel[c].threshold = FLT_MAX;
         }
     }
-    w.desc.patches = w.patches;
-    w.desc.perm = w.perm;
-    if (m) {
-        uint32_t tiles = r->comp.tiles_per_side * r->comp.tiles_per_side;
-        w.tiles = calloc(tiles, sizeof *w.tiles);
-        if (!w.tiles) {
-            rc = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, NULL, "bake", UINT64_MAX, "out of memory");
-            goto done;
-        }
-        for (uint32_t t = 0; t < tiles; t++)
-            if (r->comp.tile_present[t]) w.tiles[t] = r->comp.blocks + r->comp.tile_offset[t];
-        w.desc.tile_blocks = w.tiles;
-        if (r->comp.nnz) {
-            w.desc.sparse_row_start = r->comp.row_start;
-            w.desc.sparse_col = r->comp.col;
-            w.desc.sparse_value = r->comp.value;
-        }
+}
+
+/* The dense tiles present and the sparse part, as the writer takes them. */
+static radm_result attach_matrix(writer_state *w, const radm_compressed *comp, radm_error *err)
+{
+    uint32_t tiles = comp->tiles_per_side * comp->tiles_per_side;
+    w->tiles = calloc(tiles, sizeof *w->tiles);
+    if (!w->tiles) return out_of_memory(err);
+    for (uint32_t t = 0; t < tiles; t++)
+        if (comp->tile_present[t]) w->tiles[t] = comp->blocks + comp->tile_offset[t];
+    w->desc.tile_blocks = w->tiles;
+    if (comp->nnz) {
+        w->desc.sparse_row_start = comp->row_start;
+        w->desc.sparse_col = comp->col;
+        w->desc.sparse_value = comp->value;
     }
-    /* Emitter columns: with feed = direct the runtime computes the direct light
-     * of emissive surfaces from these exact form factors, outside the lossy
-     * matrix; without emissive patches (or with feed = emission) none. */
+    return RADM_OK;
+}
+
+/* Emitter columns: with feed = direct the runtime computes the direct light
+ * of emissive surfaces from these exact form factors, outside the lossy
+ * matrix; without emissive patches (or with feed = emission) none. *count:
+ * the columns written. */
+static radm_result attach_emitter_columns(finish_state *f, uint32_t *count, radm_error *err)
+{
+    writer_state *w = &f->w;
+    const radm_pipeline_result *r = f->r;
+    const radm_patch_set *set = f->set;
+    const uint32_t m = f->m, n = f->n;
+    const float *F = f->F;
     uint32_t k = 0;
-    if (feed == RADM_FEED_DIRECT && set->has_emission) {
-        for (uint32_t s = 0; s < m; s++) k += radm_bake_patch_emits(&set->patches[w.perm[s]]);
-        if (k) {
-            w.emitter_index = malloc((size_t)k * sizeof *w.emitter_index);
-            w.emitter_ff = malloc((size_t)k * m * sizeof *w.emitter_ff);
-            if (!w.emitter_index || !w.emitter_ff) {
-                rc = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, NULL, "bake", UINT64_MAX,
-                                    "out of memory for %u emitter columns", k);
-                goto done;
-            }
-            /* F's columns, or (distributed: no F here) the bake's emitter
-             * columns, row e of which is the e-th emitter in matrix order */
-            uint32_t *col_of = NULL;
-            if (!F) {
-                col_of = malloc((size_t)m * sizeof *col_of);
-                if (!col_of || r->bake.emitter_count != k || !r->bake.emitter_ff) {
-                    free(col_of);
-                    rc = radm_error_set(err, col_of ? RADM_ERROR_INVALID_ARGUMENT : RADM_ERROR_OUT_OF_MEMORY, NULL,
-                                        "bake", UINT64_MAX, "the emitter columns are missing");
-                    goto done;
-                }
-                for (uint32_t a = 0, e = 0; a < m; a++)
-                    col_of[a] = radm_bake_patch_emits(&set->patches[sub[a]]) ? e++ : UINT32_MAX;
-            }
-            uint32_t e = 0;
-            for (uint32_t s = 0; s < m; s++) {
-                uint32_t pe = w.perm[s];
-                if (!radm_bake_patch_emits(&set->patches[pe])) continue;
-                w.emitter_index[e] = s;
-                if (F) {
-                    for (uint32_t row = 0; row < m; row++)
-                        w.emitter_ff[(size_t)e * m + row] = F[(size_t)w.perm[row] * n + pe];
-                } else {
-                    const float *fe = r->bake.emitter_ff + (size_t)col_of[r->comp.perm[s]] * m;
-                    for (uint32_t row = 0; row < m; row++) w.emitter_ff[(size_t)e * m + row] = fe[r->comp.perm[row]];
-                }
-                e++;
-            }
+    *count = 0;
+    if (f->feed != RADM_FEED_DIRECT || !set->has_emission) return RADM_OK;
+    for (uint32_t s = 0; s < m; s++) k += radm_bake_patch_emits(&set->patches[w->perm[s]]);
+    *count = k;
+    if (!k) return RADM_OK;
+    w->emitter_index = malloc((size_t)k * sizeof *w->emitter_index);
+    w->emitter_ff = malloc((size_t)k * m * sizeof *w->emitter_ff);
+    if (!w->emitter_index || !w->emitter_ff)
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, NULL, "bake", UINT64_MAX,
+                              "out of memory for %u emitter columns", k);
+    /* F's columns, or (distributed: no F here) the bake's emitter
+     * columns, row e of which is the e-th emitter in matrix order */
+    uint32_t *col_of = NULL;
+    if (!F) {
+        col_of = malloc((size_t)m * sizeof *col_of);
+        if (!col_of || r->bake.emitter_count != k || !r->bake.emitter_ff) {
             free(col_of);
-            w.desc.emitter_count = k;
-            w.desc.emitter_index = w.emitter_index;
-            w.desc.emitter_ff = w.emitter_ff;
+            return radm_error_set(err, col_of ? RADM_ERROR_INVALID_ARGUMENT : RADM_ERROR_OUT_OF_MEMORY, NULL,
+                                  "bake", UINT64_MAX, "the emitter columns are missing");
         }
+        for (uint32_t a = 0, e = 0; a < m; a++)
+            col_of[a] = radm_bake_patch_emits(&set->patches[f->sub[a]]) ? e++ : UINT32_MAX;
     }
+    uint32_t e = 0;
+    for (uint32_t s = 0; s < m; s++) {
+        uint32_t pe = w->perm[s];
+        if (!radm_bake_patch_emits(&set->patches[pe])) continue;
+        w->emitter_index[e] = s;
+        if (F) {
+            for (uint32_t row = 0; row < m; row++)
+                w->emitter_ff[(size_t)e * m + row] = F[(size_t)w->perm[row] * n + pe];
+        } else {
+            const float *fe = r->bake.emitter_ff + (size_t)col_of[r->comp.perm[s]] * m;
+            for (uint32_t row = 0; row < m; row++) w->emitter_ff[(size_t)e * m + row] = fe[r->comp.perm[row]];
+        }
+        e++;
+    }
+    free(col_of);
+    w->desc.emitter_count = k;
+    w->desc.emitter_index = w->emitter_index;
+    w->desc.emitter_ff = w->emitter_ff;
+    return RADM_OK;
+}
+
+/* The container, first without the error figures: the verify reads it. */
+static radm_result write_container(finish_state *f, radm_error *err)
+{
+    const radm_pipeline_options *opts = f->opts;
+    radm_pipeline_result *r = f->r;
+    writer_state *w = &f->w;
+    double t0 = radm_bake_clock();
+    w->patches = container_patches(f->set, f->in_matrix);
+    if (!w->patches) return out_of_memory(err);
+    fill_meta(f, &w->desc.meta);
+    w->desc.patches = w->patches;
+    w->desc.perm = w->perm;
+    radm_result rc = RADM_OK;
+    if (f->m && (rc = attach_matrix(w, &r->comp, err)) != RADM_OK) return rc;
+    uint32_t k = 0;
+    if ((rc = attach_emitter_columns(f, &k, err)) != RADM_OK) return rc;
     r->emitters = k;
     if (opts->tool_version) {
-        w.desc.tool_version = opts->tool_version;
-        w.desc.options = opts->options_text;
-        memcpy(w.desc.scene_hash, opts->scene_hash, 32);
+        w->desc.tool_version = opts->tool_version;
+        w->desc.options = opts->options_text;
+        memcpy(w->desc.scene_hash, opts->scene_hash, 32);
     }
-    rc = radm_write_memory(&w.desc, &r->file, &r->file_size, err);
+    rc = radm_write_memory(&w->desc, &r->file, &r->file_size, err);
     r->seconds_write = radm_bake_clock() - t0;
-    if (rc != RADM_OK) goto done;
+    return rc;
+}
 
-    /* ---- verify through the runtime: the error figures ---------------------- */
-    PIPELINE_CANCEL();
-    if (bo->progress) bo->progress(bo->progress_user, "verify", 0.0);
-    t0 = radm_bake_clock();
-    rc = radm_parse(r->file, r->file_size, &asset, err);
+/* The file through the real runtime: D of the scene's lights and its B. */
+static radm_result run_runtime(finish_state *f, radm_error *err)
+{
+    const radm_scene *scene = f->scene;
+    radm_pipeline_result *r = f->r;
+    const uint32_t n = f->n;
+    radm_result rc = radm_parse(r->file, r->file_size, &f->asset, err);
     if (rc == RADM_OK) {
         radm_runtime_options ro = {0};
-        ro.threads = opts->bake.threads > 0 ? (uint32_t)opts->bake.threads : 0u;
+        ro.threads = f->opts->bake.threads > 0 ? (uint32_t)f->opts->bake.threads : 0u;
         if (ro.threads > RADM_RUNTIME_MAX_THREADS) ro.threads = RADM_RUNTIME_MAX_THREADS;
-        rc = radm_runtime_create(&asset, &ro, &rt, err);
+        rc = radm_runtime_create(&f->asset, &ro, &f->rt, err);
     }
-    if (rc != RADM_OK) goto done;
+    if (rc != RADM_OK) return rc;
     r->direct = calloc((size_t)n * 3, sizeof(float));
     r->radiosity = calloc((size_t)n * 3, sizeof(float));
-    bref = calloc((size_t)n * 3, sizeof(double));
-    dp = calloc((size_t)n * 3, sizeof(float));
-    lights = calloc(scene->light_count ? scene->light_count : 1, sizeof *lights);
-    if (!r->direct || !r->radiosity || !bref || !dp || !lights) {
-        rc = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, NULL, "bake", UINT64_MAX, "out of memory");
+    f->bref = calloc((size_t)n * 3, sizeof(double));
+    f->dp = calloc((size_t)n * 3, sizeof(float));
+    f->lights = calloc(scene->light_count ? scene->light_count : 1, sizeof *f->lights);
+    if (!r->direct || !r->radiosity || !f->bref || !f->dp || !f->lights) return out_of_memory(err);
+    radm_pipeline_scene_lights(scene, f->lights);
+    rc = radm_direct_light(f->rt, f->lights, scene->light_count, 0, r->direct, err);
+    if (rc != RADM_OK) return rc;
+    return radm_runtime_solve(f->rt, r->direct, r->radiosity, err);
+}
+
+/* The same frame with the uncompressed transfer, in float64. */
+static radm_result error_vs_uncompressed(finish_state *f, radm_error *err)
+{
+    radm_pipeline_result *r = f->r;
+    const radm_patch_set *set = f->set;
+    const radm_pipeline_matrix *mx = f->mx;
+    const uint32_t n = f->n, m = f->m;
+    const uint32_t *sub = f->sub;
+    double *bref = f->bref;
+    radm_result rc = RADM_OK;
+    const int grey = r->channels == 1;
+    for (uint32_t i = 0; i < n; i++) {
+        for (int c = 0; c < 3; c++) {
+            double b = r->direct[i * 3 + c];
+            if (f->feed == RADM_FEED_DIRECT) b += set->patches[i].emission[c];
+            bref[i * 3 + c] = b;
+        }
+    }
+    double *acc = mx && m ? malloc(sizeof(double) * 3 * m) : NULL;
+    if (mx && m && (!acc || (rc = mx->apply(mx->user, r->direct, acc, err)) != RADM_OK)) {
+        free(acc);
+        return rc == RADM_OK ? out_of_memory(err) : rc;
+    }
+    for (uint32_t a = 0; a < m; a++) {
+        uint32_t i = sub[a];
+        for (int c = 0; c < 3; c++) {
+            double v = 0;
+            if (acc) {
+                v = acc[3 * (size_t)a + c];
+            } else {
+                const float *Grow = f->Tsub[grey ? 0 : c] + (size_t)a * m;
+                for (uint32_t b = 0; b < m; b++) v += (double)Grow[b] * r->direct[sub[b] * 3 + c];
+            }
+            bref[i * 3 + c] += (double)set->patches[i].albedo[c] * v;
+        }
+    }
+    free(acc);
+    rel_error(r->radiosity, bref, n, &r->error.radiosity_rel_rms, &r->error.radiosity_max_rel);
+    r->error.transfer_rel_fro = 0;
+    if (m) r->error.transfer_rel_fro = mx ? r->comp.rows_rel_fro
+                                          : radm_compressed_rel_fro(&r->comp, (const float *const *)f->Tsub);
+    return RADM_OK;
+}
+
+/* bexact = (I - M)^-1 dexact: refined on the transfer for infinite bounces,
+ * the float64 reference solve otherwise. */
+static radm_result solve_exact(finish_state *f, const double *dexact, double *bexact, radm_error *err)
+{
+    radm_pipeline_result *r = f->r;
+    if (f->tr->bounces == RADM_BOUNCES_INF && f->m > 0) {
+        double res = refine_exact(f->F, f->n, f->set, f->Tsub, r->channels, f->sub, f->m, dexact, bexact);
+        if (res < 0)
+            return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, NULL, "exact solution", UINT64_MAX,
+                                  "out of memory");
+        r->error.exact_residual = res;
+        return RADM_OK;
+    }
+    radm_result rc = radm_reference_solve(f->F, f->set, dexact, bexact, err);
+    if (rc != RADM_OK) return rc;
+    r->error.exact_residual = 0;
+    return RADM_OK;
+}
+
+/* The exact solution of the same patch model: B = (I - M)^-1 (E + albedo
+ * * punctual irradiance), float64, all bounces. */
+static radm_result error_vs_exact(finish_state *f, radm_error *err)
+{
+    radm_pipeline_result *r = f->r;
+    const uint32_t n = f->n;
+    r->error.exact_rel_rms = r->error.exact_max_rel = r->error.uncompressed_exact_rel_rms = NAN;
+    if (f->opts->skip_exact || n == 0 || !f->F) return RADM_OK; /* the distributed bake keeps no F here */
+    double *dexact = calloc((size_t)n * 3, sizeof(double));
+    double *bexact = calloc((size_t)n * 3, sizeof(double));
+    radm_result rc = RADM_OK;
+    if (!dexact || !bexact) {
+        rc = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, NULL, "exact solution", UINT64_MAX, "out of memory");
         goto done;
     }
-    radm_pipeline_scene_lights(scene, lights);
-    rc = radm_direct_light(rt, lights, scene->light_count, 0, r->direct, err);
+    rc = radm_direct_light(f->rt, f->lights, f->scene->light_count, RADM_DIRECT_NO_EMISSIVE, f->dp, err);
     if (rc != RADM_OK) goto done;
-    rc = radm_runtime_solve(rt, r->direct, r->radiosity, err);
+    for (uint32_t i = 0; i < n; i++) {
+        for (int c = 0; c < 3; c++) {
+            double d = f->dp[i * 3 + c];
+            /* feed = emission already includes E in its D */
+            if (f->feed == RADM_FEED_DIRECT) d += f->set->patches[i].emission[c];
+            dexact[i * 3 + c] = d;
+        }
+    }
+    rc = solve_exact(f, dexact, bexact, err);
     if (rc != RADM_OK) goto done;
-
-    /* The same frame with the uncompressed transfer, in float64. */
-    {
-        const int grey = r->channels == 1;
-        for (uint32_t i = 0; i < n; i++) {
-            for (int c = 0; c < 3; c++) {
-                double b = r->direct[i * 3 + c];
-                if (feed == RADM_FEED_DIRECT) b += set->patches[i].emission[c];
-                bref[i * 3 + c] = b;
-            }
-        }
-        double *acc = mx && m ? malloc(sizeof(double) * 3 * m) : NULL;
-        if (mx && m && (!acc || (rc = mx->apply(mx->user, r->direct, acc, err)) != RADM_OK)) {
-            free(acc);
-            if (rc == RADM_OK)
-                rc = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, NULL, "bake", UINT64_MAX, "out of memory");
-            goto done;
-        }
-        for (uint32_t a = 0; a < m; a++) {
-            uint32_t i = sub[a];
-            for (int c = 0; c < 3; c++) {
-                double v = 0;
-                if (acc) {
-                    v = acc[3 * (size_t)a + c];
-                } else {
-                    const float *Grow = Tsub[grey ? 0 : c] + (size_t)a * m;
-                    for (uint32_t b = 0; b < m; b++) v += (double)Grow[b] * r->direct[sub[b] * 3 + c];
-                }
-                bref[i * 3 + c] += (double)set->patches[i].albedo[c] * v;
-            }
-        }
-        free(acc);
-        rel_error(r->radiosity, bref, n, &r->error.radiosity_rel_rms, &r->error.radiosity_max_rel);
-        r->error.transfer_rel_fro = 0;
-        if (m) r->error.transfer_rel_fro = mx ? r->comp.rows_rel_fro
-                                              : radm_compressed_rel_fro(&r->comp, (const float *const *)Tsub);
-    }
-
-    /* The exact solution of the same patch model: B = (I - M)^-1 (E + albedo
-     * * punctual irradiance), float64, all bounces. */
-    r->error.exact_rel_rms = r->error.exact_max_rel = r->error.uncompressed_exact_rel_rms = NAN;
-    if (!opts->skip_exact && n > 0 && F) { /* the distributed bake keeps no F here */
-        dexact = calloc((size_t)n * 3, sizeof(double));
-        bexact = calloc((size_t)n * 3, sizeof(double));
-        if (!dexact || !bexact) {
-            rc = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, NULL, "exact solution", UINT64_MAX,
-                                "out of memory");
-            goto done;
-        }
-        rc = radm_direct_light(rt, lights, scene->light_count, RADM_DIRECT_NO_EMISSIVE, dp, err);
-        if (rc != RADM_OK) goto done;
-        for (uint32_t i = 0; i < n; i++) {
-            for (int c = 0; c < 3; c++) {
-                double d = dp[i * 3 + c];
-                /* feed = emission already includes E in its D */
-                if (feed == RADM_FEED_DIRECT) d += set->patches[i].emission[c];
-                dexact[i * 3 + c] = d;
-            }
-        }
-        if (tr->bounces == RADM_BOUNCES_INF && m > 0) {
-            double res = refine_exact(F, n, set, Tsub, r->channels, sub, m, dexact, bexact);
-            if (res < 0) {
-                rc = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, NULL, "exact solution", UINT64_MAX,
-                                    "out of memory");
-                goto done;
-            }
-            r->error.exact_residual = res;
-        } else {
-            rc = radm_reference_solve(F, set, dexact, bexact, err);
-            if (rc != RADM_OK) goto done;
-            r->error.exact_residual = 0;
-        }
-        double worst_unused;
-        rel_error(r->radiosity, bexact, n, &r->error.exact_rel_rms, &r->error.exact_max_rel);
-        float *bref_f = dp; /* reuse: the uncompressed-transfer frame as float */
-        for (size_t i = 0; i < (size_t)n * 3; i++) bref_f[i] = (float)bref[i];
-        rel_error(bref_f, bexact, n, &r->error.uncompressed_exact_rel_rms, &worst_unused);
-    }
-    r->seconds_verify = radm_bake_clock() - t0;
-    if (bo->progress) bo->progress(bo->progress_user, "verify", 1.0);
-
-    /* ---- final bytes, with the figures in STAT ------------------------------- */
-    t0 = radm_bake_clock();
-    add_stat(&w, "transfer_rel_fro", r->error.transfer_rel_fro);
-    add_stat(&w, "radiosity_rel_rms", r->error.radiosity_rel_rms);
-    add_stat(&w, "radiosity_max_rel", r->error.radiosity_max_rel);
-    add_stat(&w, "exact_rel_rms", r->error.exact_rel_rms);
-    add_stat(&w, "exact_max_rel", r->error.exact_max_rel);
-    add_stat(&w, "spectral_radius", tr->spectral_radius);
-    add_stat(&w, "truncation", tr->truncation);
-    add_stat(&w, "ff_rowsum_min", r->bake.ff.rowsum_min);
-    add_stat(&w, "ff_rowsum_mean", r->bake.ff.rowsum_mean);
-    add_stat(&w, "ff_rowsum_max", r->bake.ff.rowsum_max);
-    radm_runtime_destroy(rt);
-    rt = NULL;
-    free(r->file);
-    r->file = NULL;
-    rc = radm_write_memory(&w.desc, &r->file, &r->file_size, err);
-    r->seconds_write += radm_bake_clock() - t0;
-
+    double worst_unused;
+    rel_error(r->radiosity, bexact, n, &r->error.exact_rel_rms, &r->error.exact_max_rel);
+    float *bref_f = f->dp; /* reuse: the uncompressed-transfer frame as float */
+    for (size_t i = 0; i < (size_t)n * 3; i++) bref_f[i] = (float)f->bref[i];
+    rel_error(bref_f, bexact, n, &r->error.uncompressed_exact_rel_rms, &worst_unused);
 done:
-    radm_runtime_destroy(rt);
-    if (g_form) irradiance_form(Tsub, m, r->channels, sub, set, F, n, 1);
-    free(in_matrix);
-    free(bref);
     free(dexact);
     free(bexact);
-    free(dp);
-    free(lights);
-    writer_state_free(&w);
+    return rc;
+}
+
+/* Verify through the runtime: the error figures. */
+static radm_result verify(finish_state *f, radm_error *err)
+{
+    const radm_bake_options *bo = &f->opts->bake;
+    if (bo->progress) bo->progress(bo->progress_user, "verify", 0.0);
+    double t0 = radm_bake_clock();
+    radm_result rc = run_runtime(f, err);
+    if (rc == RADM_OK) rc = error_vs_uncompressed(f, err);
+    if (rc == RADM_OK) rc = error_vs_exact(f, err);
+    if (rc != RADM_OK) return rc;
+    f->r->seconds_verify = radm_bake_clock() - t0;
+    if (bo->progress) bo->progress(bo->progress_user, "verify", 1.0);
+    return RADM_OK;
+}
+
+/* Final bytes, with the figures in STAT. */
+static radm_result write_final(finish_state *f, radm_error *err)
+{
+    radm_pipeline_result *r = f->r;
+    const radm_transfer *tr = f->tr;
+    writer_state *w = &f->w;
+    double t0 = radm_bake_clock();
+    add_stat(w, "transfer_rel_fro", r->error.transfer_rel_fro);
+    add_stat(w, "radiosity_rel_rms", r->error.radiosity_rel_rms);
+    add_stat(w, "radiosity_max_rel", r->error.radiosity_max_rel);
+    add_stat(w, "exact_rel_rms", r->error.exact_rel_rms);
+    add_stat(w, "exact_max_rel", r->error.exact_max_rel);
+    add_stat(w, "spectral_radius", tr->spectral_radius);
+    add_stat(w, "truncation", tr->truncation);
+    add_stat(w, "ff_rowsum_min", r->bake.ff.rowsum_min);
+    add_stat(w, "ff_rowsum_mean", r->bake.ff.rowsum_mean);
+    add_stat(w, "ff_rowsum_max", r->bake.ff.rowsum_max);
+    radm_runtime_destroy(f->rt);
+    f->rt = NULL;
+    free(r->file);
+    r->file = NULL;
+    radm_result rc = radm_write_memory(&w->desc, &r->file, &r->file_size, err);
+    r->seconds_write += radm_bake_clock() - t0;
+    return rc;
+}
+
+radm_result radm_pipeline_finish_compressed(const radm_scene *scene, const radm_pipeline_options *opts,
+                                            radm_pipeline_result *r, const radm_pipeline_matrix *mx,
+                                            radm_error *err)
+{
+    const radm_bake_options *bo = &opts->bake;
+    finish_state f;
+    memset(&f, 0, sizeof f);
+    f.scene = scene;
+    f.opts = opts;
+    f.mx = mx;
+    f.r = r;
+    f.feed = opts->feed ? opts->feed : RADM_FEED_DIRECT;
+    f.set = &r->bake.patches;
+    f.tr = &r->bake.transfer;
+    f.F = r->bake.F;
+    f.sub = f.tr->index;
+    f.n = f.set->count;
+    r->n = f.n;
+    r->channels = (uint32_t)f.tr->channels;
+
+    radm_result rc = RADM_OK;
+    f.in_matrix = calloc(f.n ? f.n : 1, 1);
+    if (!f.in_matrix) {
+        rc = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, NULL, "bake", UINT64_MAX,
+                            "out of memory for %u patches", f.n);
+        goto done;
+    }
+    take_matrix(&f);
+    if ((rc = check_cancel(bo, err)) != RADM_OK || (rc = order_and_compress(&f, err)) != RADM_OK) goto done;
+    if ((rc = check_cancel(bo, err)) != RADM_OK || (rc = write_container(&f, err)) != RADM_OK) goto done;
+    if ((rc = check_cancel(bo, err)) != RADM_OK || (rc = verify(&f, err)) != RADM_OK) goto done;
+    rc = write_final(&f, err);
+
+done:
+    finish_state_free(&f);
     return rc;
 }

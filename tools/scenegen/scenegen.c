@@ -667,27 +667,32 @@ static void sg_uri(sg_buf *b, const char *name)
 
 typedef enum sg_buffer_mode { SG_BUFFER_FILE, SG_BUFFER_EMBED, SG_BUFFER_GLB } sg_buffer_mode;
 
-/* Lays out the binary buffer (per primitive: positions, normals, indices,
- * each 4-byte aligned) into bin and writes the glTF JSON into json. bin_uri
- * is the .bin's relative name for SG_BUFFER_FILE. */
-static radm_result sg_serialise(const sg_scene *s, sg_buffer_mode mode, const char *bin_uri,
-                                sg_buf *json, sg_buf *bin, radm_error *err)
+/* Where each primitive's positions, normals and indices lie in the binary buffer. */
+typedef struct sg_views {
+    size_t off[SG_MAX_PRIMS][3], len[SG_MAX_PRIMS][3];
+} sg_views;
+
+/* Fills bin in sg_serialise's layout and notes where each view lies. */
+static void sg_layout_bin(const sg_scene *s, sg_buf *bin, sg_views *v)
 {
-    size_t view_off[SG_MAX_PRIMS][3], view_len[SG_MAX_PRIMS][3];
     for (int i = 0; i < s->nprim; i++) {
         const sg_prim *p = &s->prim[i];
-        view_off[i][0] = bin->len;
+        v->off[i][0] = bin->len;
         for (uint32_t k = 0; k < p->nvert * 3; k++) sg_put_f32le(bin, p->pos[k]);
-        view_len[i][0] = bin->len - view_off[i][0];
-        view_off[i][1] = bin->len;
+        v->len[i][0] = bin->len - v->off[i][0];
+        v->off[i][1] = bin->len;
         for (uint32_t k = 0; k < p->nvert * 3; k++) sg_put_f32le(bin, p->nrm[k]);
-        view_len[i][1] = bin->len - view_off[i][1];
-        view_off[i][2] = bin->len;
+        v->len[i][1] = bin->len - v->off[i][1];
+        v->off[i][2] = bin->len;
         for (uint32_t k = 0; k < p->nidx; k++) sg_put_u16le(bin, p->idx[k]);
-        view_len[i][2] = bin->len - view_off[i][2];
+        v->len[i][2] = bin->len - v->off[i][2];
         sg_pad(bin, 0);
     }
+}
 
+/* asset, extensionsUsed and the point light's KHR_lights_punctual entry. */
+static void sg_json_asset(const sg_scene *s, sg_buf *json)
+{
     int emissive_strength = 0;
     for (int i = 0; i < s->nmat; i++)
         if (sg_max3(s->mat[i].emission) > 1.0) emissive_strength = 1;
@@ -710,7 +715,11 @@ static radm_result sg_serialise(const sg_scene *s, sg_buffer_mode mode, const ch
         sg_num(json, s->point_intensity);
         sg_printf(json, "}]}},\n");
     }
+}
 
+/* The scene and its nodes. */
+static void sg_json_nodes(const sg_scene *s, sg_buf *json)
+{
     /* nodes: one per mesh, then the camera, then the point light */
     int nnodes = s->nmesh + s->has_camera + s->has_point;
     sg_printf(json, "\"scene\":0,\n\"scenes\":[{\"name\":\"scene\",\"nodes\":[");
@@ -734,7 +743,10 @@ static radm_result sg_serialise(const sg_scene *s, sg_buffer_mode mode, const ch
         sg_printf(json, ",\"extensions\":{\"KHR_lights_punctual\":{\"light\":0}}}\n");
     }
     sg_printf(json, "],\n");
+}
 
+static void sg_json_cameras(const sg_scene *s, sg_buf *json)
+{
     if (s->has_camera) {
         sg_printf(json, "\"cameras\":[{\"name\":\"camera\",\"type\":\"perspective\",\"perspective\":"
                         "{\"aspectRatio\":1,\"yfov\":");
@@ -745,7 +757,11 @@ static radm_result sg_serialise(const sg_scene *s, sg_buffer_mode mode, const ch
         sg_num(json, s->cam_zfar);
         sg_printf(json, "}}],\n");
     }
+}
 
+/* One mesh per name, its primitives pointing at their three accessors each. */
+static void sg_json_meshes(const sg_scene *s, sg_buf *json)
+{
     sg_printf(json, "\"meshes\":[\n");
     for (int i = 0; i < s->nmesh; i++) {
         const sg_mesh *m = &s->mesh[i];
@@ -760,7 +776,12 @@ static radm_result sg_serialise(const sg_scene *s, sg_buffer_mode mode, const ch
         }
         sg_printf(json, "]}%s\n", i + 1 < s->nmesh ? "," : "");
     }
-    sg_printf(json, "],\n\"materials\":[\n");
+    sg_printf(json, "],\n");
+}
+
+static void sg_json_materials(const sg_scene *s, sg_buf *json)
+{
+    sg_printf(json, "\"materials\":[\n");
     for (int i = 0; i < s->nmat; i++) {
         const sg_material *m = &s->mat[i];
         sg_printf(json, "{\"name\":");
@@ -788,8 +809,24 @@ static radm_result sg_serialise(const sg_scene *s, sg_buffer_mode mode, const ch
         }
         sg_printf(json, "}%s\n", i + 1 < s->nmat ? "," : "");
     }
+    sg_printf(json, "],\n");
+}
 
-    sg_printf(json, "],\n\"accessors\":[\n");
+/* Three floats as a JSON array, each the shortest that reads back as itself. */
+static void sg_f32_list3(sg_buf *b, const float *v)
+{
+    sg_put(b, "[", 1);
+    for (int k = 0; k < 3; k++) {
+        if (k) sg_put(b, ",", 1);
+        sg_num_f32(b, v[k]);
+    }
+    sg_put(b, "]", 1);
+}
+
+/* Three accessors per primitive (positions with their bounds, normals, indices). */
+static void sg_json_accessors(const sg_scene *s, sg_buf *json)
+{
+    sg_printf(json, "\"accessors\":[\n");
     for (int i = 0; i < s->nprim; i++) {
         const sg_prim *p = &s->prim[i];
         float lo[3] = {FLT_MAX, FLT_MAX, FLT_MAX}, hi[3] = {-FLT_MAX, -FLT_MAX, -FLT_MAX};
@@ -799,28 +836,29 @@ static radm_result sg_serialise(const sg_scene *s, sg_buffer_mode mode, const ch
                 if (c < lo[k]) lo[k] = c;
                 if (c > hi[k]) hi[k] = c;
             }
-        sg_printf(json, "{\"bufferView\":%d,\"componentType\":5126,\"count\":%u,\"type\":\"VEC3\",\"min\":[",
+        sg_printf(json, "{\"bufferView\":%d,\"componentType\":5126,\"count\":%u,\"type\":\"VEC3\",\"min\":",
                   3 * i, p->nvert);
-        for (int k = 0; k < 3; k++) {
-            if (k) sg_put(json, ",", 1);
-            sg_num_f32(json, lo[k]);
-        }
-        sg_printf(json, "],\"max\":[");
-        for (int k = 0; k < 3; k++) {
-            if (k) sg_put(json, ",", 1);
-            sg_num_f32(json, hi[k]);
-        }
-        sg_printf(json, "]},\n");
+        sg_f32_list3(json, lo);
+        sg_printf(json, ",\"max\":");
+        sg_f32_list3(json, hi);
+        sg_printf(json, "},\n");
         sg_printf(json, "{\"bufferView\":%d,\"componentType\":5126,\"count\":%u,\"type\":\"VEC3\"},\n",
                   3 * i + 1, p->nvert);
         sg_printf(json, "{\"bufferView\":%d,\"componentType\":5123,\"count\":%u,\"type\":\"SCALAR\"}%s\n",
                   3 * i + 2, p->nidx, i + 1 < s->nprim ? "," : "");
     }
-    sg_printf(json, "],\n\"bufferViews\":[\n");
+    sg_printf(json, "],\n");
+}
+
+/* The buffer views and the one buffer: beside the .gltf, embedded, or the GLB's own. */
+static void sg_json_buffers(const sg_scene *s, const sg_views *v, sg_buffer_mode mode, const char *bin_uri,
+                            sg_buf *json, const sg_buf *bin)
+{
+    sg_printf(json, "\"bufferViews\":[\n");
     for (int i = 0; i < s->nprim; i++)
         for (int k = 0; k < 3; k++)
             sg_printf(json, "{\"buffer\":0,\"byteOffset\":%zu,\"byteLength\":%zu,\"target\":%d}%s\n",
-                      view_off[i][k], view_len[i][k], k < 2 ? 34962 : 34963,
+                      v->off[i][k], v->len[i][k], k < 2 ? 34962 : 34963,
                       i + 1 < s->nprim || k < 2 ? "," : "");
     sg_printf(json, "],\n\"buffers\":[{\"byteLength\":%zu", bin->len);
     if (mode == SG_BUFFER_FILE) {
@@ -833,6 +871,23 @@ static radm_result sg_serialise(const sg_scene *s, sg_buffer_mode mode, const ch
         sg_printf(json, "\"");
     }
     sg_printf(json, "}]\n}\n");
+}
+
+/* Lays out the binary buffer (per primitive: positions, normals, indices,
+ * each 4-byte aligned) into bin and writes the glTF JSON into json. bin_uri
+ * is the .bin's relative name for SG_BUFFER_FILE. */
+static radm_result sg_serialise(const sg_scene *s, sg_buffer_mode mode, const char *bin_uri,
+                                sg_buf *json, sg_buf *bin, radm_error *err)
+{
+    sg_views views;
+    sg_layout_bin(s, bin, &views);
+    sg_json_asset(s, json);
+    sg_json_nodes(s, json);
+    sg_json_cameras(s, json);
+    sg_json_meshes(s, json);
+    sg_json_materials(s, json);
+    sg_json_accessors(s, json);
+    sg_json_buffers(s, &views, mode, bin_uri, json, bin);
     if (json->oom || bin->oom)
         return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "glTF", UINT64_MAX,
                               "out of memory writing the glTF");
