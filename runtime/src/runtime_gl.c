@@ -9,6 +9,8 @@
 
 #include <GL/glcorearb.h>
 
+#include "radm_gl_table.h"
+
 #include "radm/bc1.h"
 #include "radm/logcode.h"
 #include "radm/runtime.h" /* RADM_VOLUME_MAX_VOXELS */
@@ -90,11 +92,7 @@
     X(PFNGLUNIFORM3FPROC, Uniform3f)                                           \
     X(PFNGLUNIFORM3IPROC, Uniform3i)
 
-typedef struct gl_api {
-#define RADM_GL_FIELD(type, name) type name;
-    RADM_GL_FUNCTIONS(RADM_GL_FIELD)
-#undef RADM_GL_FIELD
-} gl_api;
+RADM_GL_TABLE(gl_api, RADM_GL_FUNCTIONS)
 
 /* The present tiles of one tile row, in groups of at most SLOTS per draw. */
 typedef struct tile_tex {
@@ -919,17 +917,8 @@ radm_result radm_gl_create(const radm_asset *asset, radm_gl_get_proc get_proc, v
 
     gl_api f;
     memset(&f, 0, sizeof f);
-#define RADM_GL_LOAD(type, name)                                                           \
-    {                                                                                      \
-        union { void *ptr; type fn; } u_;                                                  \
-        u_.ptr = get_proc(user, "gl" #name);                                               \
-        if (!u_.ptr)                                                                       \
-            return gl_fail(err, "GL", "the GL function %s is missing (needs OpenGL 3.3)",  \
-                           "gl" #name);                                                    \
-        f.name = u_.fn;                                                                    \
-    }
-    RADM_GL_FUNCTIONS(RADM_GL_LOAD)
-#undef RADM_GL_LOAD
+    const char *missing = gl_api_load(&f, get_proc, user);
+    if (missing) return gl_fail(err, "GL", "the GL function %s is missing (needs OpenGL 3.3)", missing);
 
     for (int i = 0; i < 64 && f.GetError() != GL_NO_ERROR; i++) {}
     const char *version = (const char *)f.GetString(GL_VERSION);
