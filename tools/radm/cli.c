@@ -112,6 +112,49 @@ int radm_cli_double(int argc, char **argv, int *i, const char *name, double min,
     return 1;
 }
 
+int radm_cli_parse_option(const radm_cli_spec *spec, int argc, char **argv, int *i)
+{
+    for (size_t k = 0; k < spec->option_count; k++) {
+        const radm_cli_option *o = &spec->options[k];
+        int r;
+        if (o->flag) r = radm_cli_flag(argv, i, o->name);
+        else if (o->string) r = radm_cli_string(argc, argv, i, o->name, o->string);
+        else if (o->integer) r = radm_cli_int(argc, argv, i, o->name, (long)o->min, (long)o->max, o->integer);
+        else r = radm_cli_double(argc, argv, i, o->name, o->min, o->max, o->number);
+        if (r == 0) continue;
+        if (r < 0) {
+            if (o->bad) radm_cli_usage(spec->cmd, spec->usage, "%s", o->bad);
+            return -1;
+        }
+        if (o->flag) *o->flag = 1;
+        if (o->given) *o->given = 1;
+        return 1;
+    }
+    return 0;
+}
+
+int radm_cli_parse(const radm_cli_spec *spec, int argc, char **argv)
+{
+    for (int i = 1; i < argc; i++) {
+        const char *arg = argv[i];
+        if (spec->help && (strcmp(arg, "--help") == 0 || strcmp(arg, "-h") == 0)) {
+            printf("usage: %s\n\n%s", spec->usage, spec->help);
+            return RADM_CLI_HELP;
+        }
+        int r = radm_cli_parse_option(spec, argc, argv, &i);
+        if (r == 0 && spec->other) r = spec->other(spec->user, argc, argv, &i);
+        if (r < 0) return RADM_EXIT_USAGE;
+        if (r > 0) continue;
+        if (arg[0] == '-' && arg[1] != '\0') return radm_cli_usage(spec->cmd, spec->usage, "unknown option '%s'", arg);
+        if (!spec->operand) return radm_cli_usage(spec->cmd, spec->usage, "unexpected argument '%s'", arg);
+        if (*spec->operand) return radm_cli_usage(spec->cmd, spec->usage, "one %s only", spec->operand_name);
+        *spec->operand = arg;
+    }
+    if (spec->operand && !*spec->operand)
+        return radm_cli_usage(spec->cmd, spec->usage, "no %s given", spec->operand_name);
+    return RADM_EXIT_OK;
+}
+
 int radm_cli_has_ext(const char *path, const char *ext)
 {
     size_t n = strlen(path), m = strlen(ext);

@@ -4,6 +4,7 @@
 #define RADM_CLI_H
 
 #include <stdarg.h>
+#include <stddef.h>
 #include <stdint.h>
 #include <stdio.h>
 #include "radm/result.h"
@@ -48,6 +49,58 @@ int radm_cli_flag(char **argv, int *i, const char *name);
 int radm_cli_string(int argc, char **argv, int *i, const char *name, const char **out);
 int radm_cli_int(int argc, char **argv, int *i, const char *name, long min, long max, long *out);
 int radm_cli_double(int argc, char **argv, int *i, const char *name, double min, double max, double *out);
+
+/* Option tables: the same helpers driven by one row per option, so that a
+ * command lists its options once instead of one parsing call each. A row
+ * names the option and where its value goes: exactly one of flag, string,
+ * integer and number is set (the compiler then checks the variable's type).
+ * Written with designated fields:
+ *   {"--width", .integer = &width, .min = 1, .max = 16384},
+ *   {"--camera", .integer = &camera, .min = 0, .max = 1 << 20, .given = &camera_given},
+ * A value is stored only when it is good, so a variable keeps its default
+ * until the option is given. */
+typedef struct radm_cli_option {
+    const char *name;     /* "--width", "-o" */
+    int *flag;            /* takes no value; set to 1 */
+    const char **string;  /* the value as given (radm_cli_string) */
+    long *integer;        /* a whole number in min..max (radm_cli_int) */
+    double *number;       /* a finite number in min..max (radm_cli_double) */
+    double min, max;      /* integer and number ranges, both ends included */
+    int *given;           /* when not NULL: set to 1 once the option is read */
+    const char *bad;      /* when not NULL: a usage error with this message follows a missing or bad value */
+} radm_cli_option;
+
+#define RADM_CLI_COUNT(table) (sizeof(table) / sizeof((table)[0]))
+
+/* What radm_cli_parse needs of a command. */
+typedef struct radm_cli_spec {
+    const char *cmd;    /* "render": the name in messages */
+    const char *usage;  /* the usage text usage errors print */
+    const char *help;   /* printed after "usage: USAGE" and a blank line for --help and -h; NULL: no --help */
+    const radm_cli_option *options;
+    size_t option_count;
+    /* The options a row cannot hold (a value checked where it is read, so
+     * that the first bad argument is the one reported), in radm_cli_string's
+     * protocol: 1 taken, 0 not one of them, -1 usage error printed. NULL: none. */
+    int (*other)(void *user, int argc, char **argv, int *i);
+    void *user;
+    const char **operand;      /* the one operand (NULL until given); NULL: the command takes none */
+    const char *operand_name;  /* "SCENE": "one SCENE only", "no SCENE given" */
+} radm_cli_spec;
+
+/* radm_cli_parse's status after --help: the command returns RADM_EXIT_OK. */
+#define RADM_CLI_HELP (-1)
+
+/* argv[*i] against spec's rows: 1 when it is one of them (its value stored,
+ * *given set, *i past the value), 0 when none, -1 on a missing or bad value
+ * (after printing the message, and spec's usage error when the row has bad). */
+int radm_cli_parse_option(const radm_cli_spec *spec, int argc, char **argv, int *i);
+/* The whole command line argv[1 .. argc), in order: --help (-h) when spec
+ * has help, the rows, spec->other, then the operand; anything else starting
+ * with '-' (but "-" itself) is an unknown option. RADM_EXIT_OK when parsed
+ * (and the operand given), RADM_CLI_HELP after printing the help, or
+ * RADM_EXIT_USAGE after printing why. */
+int radm_cli_parse(const radm_cli_spec *spec, int argc, char **argv);
 
 /* True when the path ends with ext (case-insensitive, ext includes the dot). */
 int radm_cli_has_ext(const char *path, const char *ext);

@@ -204,53 +204,44 @@ static int parse_special(bake_args *a, int argc, char **argv, int *i)
 static int parse_args(int argc, char **argv, bake_args *a)
 {
     memset(a, 0, sizeof *a);
+    static const char tile_bad[] = "--tile wants a multiple of 4 in 4..16384";
+    long patches = 0, threads = 0, tile = 0;
+    /* bake's own usage error follows the value's message (bad) */
+    const radm_cli_option options[] = {
+        {"--json", .flag = &a->json},
+        {"--quiet", .flag = &a->quiet},
+        {"--plan", .flag = &a->plan_only},
+        {"--no-exact", .flag = &a->po.skip_exact},
+        {"--distributed", .flag = &a->distributed},
+        {"-o", .string = &a->out, .bad = "-o needs a file"},
+        {"--voxel", .number = &a->po.bake.voxel_size, .min = 1e-12, .max = 1e12, .bad = "bad --voxel"},
+        {"--patches", .integer = &patches, .min = 1, .max = 1L << 22, .bad = "bad --patches"},
+        {"--threads", .integer = &threads, .min = 1, .max = 1024, .bad = "bad --threads"},
+        {"--tile", .integer = &tile, .min = 4, .max = 16384, .bad = tile_bad},
+    };
+    const radm_cli_spec spec = {.cmd = "bake", .usage = USAGE, .options = options,
+                                .option_count = RADM_CLI_COUNT(options)};
     for (int i = 1; i < argc; i++) {
         const char *o = argv[i];
-        int r;
-        long lv;
-        double dv;
         if (!strcmp(o, "--help") || !strcmp(o, "-h")) {
             print_help();
             return 1;
         }
         record_option(a, argc, argv, i);
-        if (!strcmp(o, "--json")) { a->json = 1; continue; }
-        if (!strcmp(o, "--quiet")) { a->quiet = 1; continue; }
-        if (!strcmp(o, "--plan")) { a->plan_only = 1; continue; }
-        if (!strcmp(o, "--no-exact")) { a->po.skip_exact = 1; continue; }
-        if (!strcmp(o, "--distributed")) { a->distributed = 1; continue; }
-        if ((r = radm_cli_string(argc, argv, &i, "-o", &a->out)) != 0) {
-            if (r < 0) return radm_cli_usage("bake", USAGE, "-o needs a file");
-            continue;
-        }
-        if ((r = radm_cli_double(argc, argv, &i, "--voxel", 1e-12, 1e12, &dv)) != 0) {
-            if (r < 0) return radm_cli_usage("bake", USAGE, "bad --voxel");
-            a->po.bake.voxel_size = dv;
-            continue;
-        }
-        if ((r = radm_cli_int(argc, argv, &i, "--patches", 1, 1L << 22, &lv)) != 0) {
-            if (r < 0) return radm_cli_usage("bake", USAGE, "bad --patches");
-            a->po.bake.target_patches = (uint32_t)lv;
-            continue;
-        }
-        if ((r = radm_cli_int(argc, argv, &i, "--threads", 1, 1024, &lv)) != 0) {
-            if (r < 0) return radm_cli_usage("bake", USAGE, "bad --threads");
-            a->po.bake.threads = (int)lv;
-            continue;
-        }
-        if ((r = radm_cli_int(argc, argv, &i, "--tile", 4, 16384, &lv)) != 0) {
-            if (r < 0 || lv % 4) return radm_cli_usage("bake", USAGE, "--tile wants a multiple of 4 in 4..16384");
-            a->po.compress.tile_size = (uint32_t)lv;
-            continue;
-        }
-        if ((r = parse_special(a, argc, argv, &i)) != 0) {
-            if (r < 0) return RADM_EXIT_USAGE;
-            continue;
-        }
+        int r = radm_cli_parse_option(&spec, argc, argv, &i);
+        if (r == 0) r = parse_special(a, argc, argv, &i);
+        if (r < 0) return RADM_EXIT_USAGE;
+        /* only --tile changes tile: one that is no multiple of 4 is refused
+         * where it is read, so the first bad argument is the one reported */
+        if (r > 0 && tile % 4) return radm_cli_usage("bake", USAGE, "%s", tile_bad);
+        if (r > 0) continue;
         if (o[0] == '-' && o[1] != '\0') return radm_cli_usage("bake", USAGE, "unknown option '%s'", o);
         if (a->in) return radm_cli_usage("bake", USAGE, "one input scene only ('%s' and '%s')", a->in, o);
         a->in = o;
     }
+    a->po.bake.target_patches = (uint32_t)patches;
+    a->po.bake.threads = (int)threads;
+    a->po.compress.tile_size = (uint32_t)tile;
     if (!a->in) return radm_cli_usage("bake", USAGE, "no input scene");
     if (!radm_cli_has_ext(a->in, ".gltf") && !radm_cli_has_ext(a->in, ".glb"))
         return radm_cli_usage("bake", USAGE, "the input must be .gltf or .glb: '%s'", a->in);
@@ -427,19 +418,121 @@ static void warnings(const radm_scene *scene, const radm_pipeline_result *res)
                         "light is 0 (a light outside the model, or facing away?)\n");
 }
 
+/* "bytes" (the file's sections) and "memory" (estimate, peak per stage). */
+static void json_sizes(radm_json *j, const radm_pipeline_result *res)
+{
+    radm_asset asset;
+    radm_error perr;
+    memset(&perr, 0, sizeof perr);
+    int parsed = radm_parse(res->file, res->file_size, &asset, &perr) == RADM_OK;
+    char key[40], fourcc[5];
+    radm_json_key(j, "bytes");
+    radm_json_object(j);
+    radm_json_kuint(j, "total", res->file_size);
+    for (uint32_t s = 0; parsed && s < asset.section_count; s++)
+        radm_json_kuint(j, radm_fourcc_string(asset.sections[s].type, fourcc), asset.sections[s].size);
+    radm_json_knumber(j, "per_entry", res->m ? (double)res->file_size / ((double)res->m * res->m) : 0.0);
+    radm_json_kuint(j, "float32_F", (uint64_t)4 * res->n * res->n);
+    radm_json_object_end(j);
+    radm_json_key(j, "memory");
+    radm_json_object(j);
+    radm_json_kuint(j, "estimate", res->bake.bytes_needed);
+    radm_json_kuint(j, "available", res->bake.bytes_available);
+    radm_json_kuint(j, "peak_rss", radm_peak_rss());
+    radm_json_key(j, "stages");
+    radm_json_object(j);
+    for (int s = 0; s < res->bake.stage_count; s++)
+        radm_json_kuint(j, stage_key(res->bake.stages[s].name, key, sizeof key), res->bake.stages[s].peak_rss);
+    radm_json_object_end(j);
+    radm_json_object_end(j);
+}
+
+static void json_seconds(radm_json *j, const radm_pipeline_result *res, double total, double load, double write)
+{
+    char key[40];
+    radm_json_key(j, "seconds");
+    radm_json_object(j);
+    radm_json_knumber(j, "total", total);
+    radm_json_knumber(j, "load", load);
+    for (int s = 0; s < res->bake.stage_count; s++)
+        radm_json_knumber(j, stage_key(res->bake.stages[s].name, key, sizeof key), res->bake.stages[s].seconds);
+    radm_json_knumber(j, "matrix", res->seconds_matrix);
+    radm_json_knumber(j, "order", res->seconds_order);
+    radm_json_knumber(j, "compress", res->seconds_compress);
+    radm_json_knumber(j, "verify", res->seconds_verify);
+    radm_json_knumber(j, "write", res->seconds_write + write);
+    radm_json_object_end(j);
+}
+
+/* "error", the transfer's spectral radius and truncation, "form_factors". */
+static void json_accuracy(radm_json *j, const radm_pipeline_result *res)
+{
+    const radm_transfer *tr = &res->bake.transfer;
+    const radm_ff_stats *ff = &res->bake.ff;
+    radm_json_key(j, "error");
+    radm_json_object(j);
+    radm_json_knumber(j, "transfer_rel_fro", res->error.transfer_rel_fro);
+    radm_json_knumber(j, "radiosity_rel_rms", res->error.radiosity_rel_rms);
+    radm_json_knumber(j, "radiosity_max_rel", res->error.radiosity_max_rel);
+    radm_json_knumber(j, "exact_rel_rms", res->error.exact_rel_rms);
+    radm_json_knumber(j, "exact_max_rel", res->error.exact_max_rel);
+    radm_json_knumber(j, "uncompressed_exact_rel_rms", res->error.uncompressed_exact_rel_rms);
+    radm_json_knumber(j, "exact_residual", res->error.exact_residual);
+    radm_json_object_end(j);
+    radm_json_knumber(j, "spectral_radius", tr->spectral_radius);
+    radm_json_knumber(j, "truncation", tr->truncation);
+    radm_json_key(j, "form_factors");
+    radm_json_object(j);
+    radm_json_knumber(j, "rowsum_min", ff->rowsum_min);
+    radm_json_knumber(j, "rowsum_mean", ff->rowsum_mean);
+    radm_json_knumber(j, "rowsum_max", ff->rowsum_max);
+    radm_json_kuint(j, "rows_clamped", ff->rows_clamped);
+    radm_json_knumber(j, "raw_rowsum_min", ff->raw_rowsum_min);
+    radm_json_knumber(j, "raw_rowsum_mean", ff->raw_rowsum_mean);
+    radm_json_knumber(j, "raw_rowsum_max", ff->raw_rowsum_max);
+    radm_json_kuint(j, "raw_rows_over_tolerance", ff->raw_rows_over_tolerance);
+    radm_json_knumber(j, "tolerance", RADM_FF_ROWSUM_TOLERANCE);
+    radm_json_knumber(j, "coverage_mean", ff->coverage_mean);
+    radm_json_knumber(j, "balance_max", ff->balance_max);
+    radm_json_knumber(j, "max_asymmetry", ff->max_asymmetry);
+    radm_json_kuint(j, "rays", ff->rays);
+    radm_json_object_end(j);
+}
+
+/* "compression": the encoding parameters (none for an empty matrix). */
+static void json_compression(radm_json *j, const radm_pipeline_result *res)
+{
+    radm_json_key(j, "compression");
+    radm_json_object(j);
+    if (res->m) {
+        radm_json_kstring(j, "encoder", radm_bc1_encoder_name(res->comp.encoder));
+        radm_json_kstring(j, "split", res->comp.split == RADM_SPLIT_CLAMP ? "clamp" : "zero");
+        radm_json_knumber(j, "threshold", res->comp.threshold);
+        radm_json_kuint(j, "sparse_entries", res->comp.nnz);
+        uint32_t present = 0, tiles = res->comp.tiles_per_side * res->comp.tiles_per_side;
+        for (uint32_t t = 0; t < tiles; t++) present += res->comp.tile_present[t];
+        radm_json_kuint(j, "tiles", tiles);
+        radm_json_kuint(j, "tiles_present", present);
+        radm_json_key(j, "vmax");
+        radm_json_array(j);
+        for (uint32_t c = 0; c < res->channels; c++) radm_json_number(j, res->comp.vmax[c]);
+        radm_json_array_end(j);
+        radm_json_key(j, "log_range");
+        radm_json_array(j);
+        for (uint32_t c = 0; c < res->channels; c++) radm_json_number(j, res->comp.log_range[c]);
+        radm_json_array_end(j);
+    }
+    radm_json_kuint(j, "emitter_columns", res->emitters);
+    radm_json_object_end(j);
+}
+
 static void json_result(const bake_args *a, const radm_pipeline_result *res, const char *radm_path,
                         const radm_bake_plan *pl, double total, double load, double write, const bake_ranks *rk,
                         const void *info)
 {
     const radm_transfer *tr = &res->bake.transfer;
-    const radm_ff_stats *ff = &res->bake.ff;
     const radm_patch_set *set = &res->bake.patches;
-    radm_asset asset;
-    radm_error perr;
-    memset(&perr, 0, sizeof perr);
-    int parsed = radm_parse(res->file, res->file_size, &asset, &perr) == RADM_OK;
     radm_json j;
-    char key[40], fourcc[5];
     radm_json_begin(&j, stdout);
     radm_json_kstring(&j, "input", a->in);
     radm_json_kstring(&j, "output", a->out);
@@ -449,7 +542,8 @@ static void json_result(const bake_args *a, const radm_pipeline_result *res, con
     radm_json_kuint(&j, "channels", res->channels);
     if (tr->bounces == RADM_BOUNCES_INF) radm_json_kstring(&j, "bounces", "inf");
     else radm_json_kint(&j, "bounces", tr->bounces);
-    radm_json_kstring(&j, "feed", (a->po.feed ? a->po.feed : RADM_FEED_DIRECT) == RADM_FEED_DIRECT ? "direct" : "emission");
+    const radm_feed feed = a->po.feed ? a->po.feed : RADM_FEED_DIRECT;
+    radm_json_kstring(&j, "feed", feed == RADM_FEED_DIRECT ? "direct" : "emission");
     radm_json_kstring(&j, "transfer_form", "irradiance");
     radm_json_knumber(&j, "voxel_size", set->voxel_size);
     radm_json_key(&j, "plan");
@@ -463,87 +557,10 @@ static void json_result(const bake_args *a, const radm_pipeline_result *res, con
     radm_json_kuint(&j, "pieces", set->pieces);
     radm_json_kuint(&j, "dark_cameras", set->dark_cameras);
     radm_json_object_end(&j);
-    radm_json_key(&j, "bytes");
-    radm_json_object(&j);
-    radm_json_kuint(&j, "total", res->file_size);
-    for (uint32_t s = 0; parsed && s < asset.section_count; s++)
-        radm_json_kuint(&j, radm_fourcc_string(asset.sections[s].type, fourcc), asset.sections[s].size);
-    radm_json_knumber(&j, "per_entry", res->m ? (double)res->file_size / ((double)res->m * res->m) : 0.0);
-    radm_json_kuint(&j, "float32_F", (uint64_t)4 * res->n * res->n);
-    radm_json_object_end(&j);
-    radm_json_key(&j, "memory");
-    radm_json_object(&j);
-    radm_json_kuint(&j, "estimate", res->bake.bytes_needed);
-    radm_json_kuint(&j, "available", res->bake.bytes_available);
-    radm_json_kuint(&j, "peak_rss", radm_peak_rss());
-    radm_json_key(&j, "stages");
-    radm_json_object(&j);
-    for (int s = 0; s < res->bake.stage_count; s++)
-        radm_json_kuint(&j, stage_key(res->bake.stages[s].name, key, sizeof key), res->bake.stages[s].peak_rss);
-    radm_json_object_end(&j);
-    radm_json_object_end(&j);
-    radm_json_key(&j, "seconds");
-    radm_json_object(&j);
-    radm_json_knumber(&j, "total", total);
-    radm_json_knumber(&j, "load", load);
-    for (int s = 0; s < res->bake.stage_count; s++)
-        radm_json_knumber(&j, stage_key(res->bake.stages[s].name, key, sizeof key), res->bake.stages[s].seconds);
-    radm_json_knumber(&j, "matrix", res->seconds_matrix);
-    radm_json_knumber(&j, "order", res->seconds_order);
-    radm_json_knumber(&j, "compress", res->seconds_compress);
-    radm_json_knumber(&j, "verify", res->seconds_verify);
-    radm_json_knumber(&j, "write", res->seconds_write + write);
-    radm_json_object_end(&j);
-    radm_json_key(&j, "error");
-    radm_json_object(&j);
-    radm_json_knumber(&j, "transfer_rel_fro", res->error.transfer_rel_fro);
-    radm_json_knumber(&j, "radiosity_rel_rms", res->error.radiosity_rel_rms);
-    radm_json_knumber(&j, "radiosity_max_rel", res->error.radiosity_max_rel);
-    radm_json_knumber(&j, "exact_rel_rms", res->error.exact_rel_rms);
-    radm_json_knumber(&j, "exact_max_rel", res->error.exact_max_rel);
-    radm_json_knumber(&j, "uncompressed_exact_rel_rms", res->error.uncompressed_exact_rel_rms);
-    radm_json_knumber(&j, "exact_residual", res->error.exact_residual);
-    radm_json_object_end(&j);
-    radm_json_knumber(&j, "spectral_radius", tr->spectral_radius);
-    radm_json_knumber(&j, "truncation", tr->truncation);
-    radm_json_key(&j, "form_factors");
-    radm_json_object(&j);
-    radm_json_knumber(&j, "rowsum_min", ff->rowsum_min);
-    radm_json_knumber(&j, "rowsum_mean", ff->rowsum_mean);
-    radm_json_knumber(&j, "rowsum_max", ff->rowsum_max);
-    radm_json_kuint(&j, "rows_clamped", ff->rows_clamped);
-    radm_json_knumber(&j, "raw_rowsum_min", ff->raw_rowsum_min);
-    radm_json_knumber(&j, "raw_rowsum_mean", ff->raw_rowsum_mean);
-    radm_json_knumber(&j, "raw_rowsum_max", ff->raw_rowsum_max);
-    radm_json_kuint(&j, "raw_rows_over_tolerance", ff->raw_rows_over_tolerance);
-    radm_json_knumber(&j, "tolerance", RADM_FF_ROWSUM_TOLERANCE);
-    radm_json_knumber(&j, "coverage_mean", ff->coverage_mean);
-    radm_json_knumber(&j, "balance_max", ff->balance_max);
-    radm_json_knumber(&j, "max_asymmetry", ff->max_asymmetry);
-    radm_json_kuint(&j, "rays", ff->rays);
-    radm_json_object_end(&j);
-    radm_json_key(&j, "compression");
-    radm_json_object(&j);
-    if (res->m) {
-        radm_json_kstring(&j, "encoder", radm_bc1_encoder_name(res->comp.encoder));
-        radm_json_kstring(&j, "split", res->comp.split == RADM_SPLIT_CLAMP ? "clamp" : "zero");
-        radm_json_knumber(&j, "threshold", res->comp.threshold);
-        radm_json_kuint(&j, "sparse_entries", res->comp.nnz);
-        uint32_t present = 0, tiles = res->comp.tiles_per_side * res->comp.tiles_per_side;
-        for (uint32_t t = 0; t < tiles; t++) present += res->comp.tile_present[t];
-        radm_json_kuint(&j, "tiles", tiles);
-        radm_json_kuint(&j, "tiles_present", present);
-        radm_json_key(&j, "vmax");
-        radm_json_array(&j);
-        for (uint32_t c = 0; c < res->channels; c++) radm_json_number(&j, res->comp.vmax[c]);
-        radm_json_array_end(&j);
-        radm_json_key(&j, "log_range");
-        radm_json_array(&j);
-        for (uint32_t c = 0; c < res->channels; c++) radm_json_number(&j, res->comp.log_range[c]);
-        radm_json_array_end(&j);
-    }
-    radm_json_kuint(&j, "emitter_columns", res->emitters);
-    radm_json_object_end(&j);
+    json_sizes(&j, res);
+    json_seconds(&j, res, total, load, write);
+    json_accuracy(&j, res);
+    json_compression(&j, res);
     if (rk->on) json_ranks(&j, rk, pl, &a->po.bake, info);
     radm_json_end(&j);
 }

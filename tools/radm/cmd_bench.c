@@ -45,7 +45,14 @@ static const char usage[] =
 
 /* ---- the floor: a plain parallel read -------------------------------------------- */
 
-typedef struct floor_pool {
+typedef struct floor_pool floor_pool;
+
+typedef struct floor_arg {
+    floor_pool *p;
+    uint32_t index;
+} floor_arg;
+
+struct floor_pool {
     const uint64_t *data;
     size_t words;
     uint32_t threads;
@@ -55,12 +62,8 @@ typedef struct floor_pool {
     int ready, quit;
     volatile uint64_t sink[BENCH_MAX_THREADS * 8];
     pthread_t tid[BENCH_MAX_THREADS];
-} floor_pool;
-
-typedef struct floor_arg {
-    floor_pool *p;
-    uint32_t index;
-} floor_arg;
+    floor_arg arg[BENCH_MAX_THREADS]; /* each worker's, alive as long as it */
+};
 
 static void floor_read(floor_pool *p, uint32_t t)
 {
@@ -136,13 +139,13 @@ static void sweep_cache(const bench_data *d)
 
 static const char *const kernel_names[4] = {"auto", "portable", "avx2", "avx512"};
 
-static int bench_threads(const char *cmd, const bench_data *d, uint32_t threads, int frames, bench_run *run)
+/* The runtimes at `threads` threads (rt[0] the AUTO kernel, rt[1..3] each
+ * kernel, NULL where the processor lacks it) and the classical solver. */
+static int bench_open(const char *cmd, const bench_data *d, uint32_t threads, bench_run *run, radm_runtime *rt[4],
+                      radm_classical **cl)
 {
     radm_error err;
     memset(&err, 0, sizeof err);
-    memset(run, 0, sizeof *run);
-    run->threads = threads;
-    radm_runtime *rt[4] = {NULL, NULL, NULL, NULL};
     for (int k = 1; k < 4; k++) {
         radm_runtime_options o = {0};
         o.threads = threads;
@@ -152,22 +155,26 @@ static int bench_threads(const char *cmd, const bench_data *d, uint32_t threads,
     }
     radm_runtime_options ao = {0};
     ao.threads = threads;
-    if (radm_runtime_create(&d->asset, &ao, &rt[0], &err) != RADM_OK) {
-        for (int k = 1; k < 4; k++) radm_runtime_destroy(rt[k]);
+    if (radm_runtime_create(&d->asset, &ao, &rt[0], &err) != RADM_OK ||
+        radm_classical_create(d->F, d->n, d->albedo, (int)threads, cl, &err) != RADM_OK)
         return radm_cli_report(cmd, &err);
-    }
-    radm_classical *cl = NULL;
-    if (radm_classical_create(d->F, d->n, d->albedo, (int)threads, &cl, &err) != RADM_OK) {
-        for (int k = 0; k < 4; k++) radm_runtime_destroy(rt[k]);
-        return radm_cli_report(cmd, &err);
-    }
+    return RADM_EXIT_OK;
+}
+
+static void bench_close(radm_runtime *rt[4], radm_classical *cl)
+{
+    radm_classical_destroy(cl);
+    for (int k = 0; k < 4; k++) radm_runtime_destroy(rt[k]);
+}
+
+/* The floor read's threads - 1 workers (the caller is thread 0), waiting at the
+ * start barrier; NULL (printed) when they cannot all start. */
+static floor_pool *floor_start(const char *cmd, const bench_data *d, uint32_t threads)
+{
     floor_pool *p = calloc(1, sizeof *p);
-    floor_arg args[BENCH_MAX_THREADS];
     if (!p) {
-        radm_classical_destroy(cl);
-        for (int k = 0; k < 4; k++) radm_runtime_destroy(rt[k]);
         radm_cli_errorf(cmd, "out of memory");
-        return RADM_EXIT_RESOURCES;
+        return NULL;
     }
     p->data = d->floor_bytes;
     p->words = d->bytes / 8;
@@ -176,9 +183,9 @@ static int bench_threads(const char *cmd, const bench_data *d, uint32_t threads,
     pthread_cond_init(&p->ready_cond, NULL);
     uint32_t started = 1;
     for (uint32_t t = 1; t < threads; t++, started++) {
-        args[t].p = p;
-        args[t].index = t;
-        if (pthread_create(&p->tid[t], NULL, floor_worker, &args[t]) != 0) break;
+        p->arg[t].p = p;
+        p->arg[t].index = t;
+        if (pthread_create(&p->tid[t], NULL, floor_worker, &p->arg[t]) != 0) break;
     }
     int ok = started == threads && pthread_barrier_init(&p->start, NULL, threads) == 0;
     if (ok && pthread_barrier_init(&p->done, NULL, threads) != 0) {
@@ -190,16 +197,36 @@ static int bench_threads(const char *cmd, const bench_data *d, uint32_t threads,
     p->quit = !ok;
     pthread_cond_broadcast(&p->ready_cond);
     pthread_mutex_unlock(&p->lock);
-    if (!ok) { /* the workers that exist see quit and end */
-        for (uint32_t t = 1; t < started; t++) pthread_join(p->tid[t], NULL);
-        pthread_mutex_destroy(&p->lock);
-        pthread_cond_destroy(&p->ready_cond);
-        free(p);
-        radm_classical_destroy(cl);
-        for (int k = 0; k < 4; k++) radm_runtime_destroy(rt[k]);
-        radm_cli_errorf(cmd, "could not start %u threads for the floor read", threads);
-        return RADM_EXIT_RESOURCES;
-    }
+    if (ok) return p;
+    /* the workers that exist see quit and end */
+    for (uint32_t t = 1; t < started; t++) pthread_join(p->tid[t], NULL);
+    pthread_mutex_destroy(&p->lock);
+    pthread_cond_destroy(&p->ready_cond);
+    free(p);
+    radm_cli_errorf(cmd, "could not start %u threads for the floor read", threads);
+    return NULL;
+}
+
+static void floor_stop(floor_pool *p)
+{
+    p->quit = 1;
+    pthread_barrier_wait(&p->start);
+    for (uint32_t t = 1; t < p->threads; t++) pthread_join(p->tid[t], NULL);
+    pthread_barrier_destroy(&p->start);
+    pthread_barrier_destroy(&p->done);
+    pthread_mutex_destroy(&p->lock);
+    pthread_cond_destroy(&p->ready_cond);
+    free(p);
+}
+
+/* The timed frames, each after a cache sweep: the runtime, the floor, the
+ * float32 pass and every other kernel interleaved, then classical; the
+ * medians go into run. */
+static void time_frames(const bench_data *d, radm_runtime *const rt[4], radm_classical *cl, floor_pool *p,
+                        int frames, bench_run *run)
+{
+    radm_error err;
+    memset(&err, 0, sizeof err);
     double t_rt[BENCH_MAX_FRAMES], t_fl[BENCH_MAX_FRAMES], t_32[BENCH_MAX_FRAMES], t_cl[BENCH_MAX_FRAMES],
         t_k[4][BENCH_MAX_FRAMES];
     for (int f = -1; f < frames; f++) { /* frame -1 warms every path up */
@@ -236,23 +263,30 @@ static int bench_threads(const char *cmd, const bench_data *d, uint32_t threads,
         radm_classical_solve(cl, d->direct, NULL, 3, d->out);
         if (f >= 0) t_cl[f] = radm_cli_now() - t0;
     }
-    p->quit = 1;
-    pthread_barrier_wait(&p->start);
-    for (uint32_t t = 1; t < threads; t++) pthread_join(p->tid[t], NULL);
-    pthread_barrier_destroy(&p->start);
-    pthread_barrier_destroy(&p->done);
-    pthread_mutex_destroy(&p->lock);
-    pthread_cond_destroy(&p->ready_cond);
-    free(p);
     run->runtime_ms = 1e3 * median(t_rt, frames);
     run->floor_ms = 1e3 * median(t_fl, frames);
     run->float32_ms = 1e3 * median(t_32, frames);
     run->classical_ms = 1e3 * median(t_cl, frames);
     for (int k = 1; k < 4; k++)
         if (rt[k]) run->kernel_ms[k] = 1e3 * median(t_k[k], frames);
-    radm_classical_destroy(cl);
-    for (int k = 0; k < 4; k++) radm_runtime_destroy(rt[k]);
-    return RADM_EXIT_OK;
+}
+
+static int bench_threads(const char *cmd, const bench_data *d, uint32_t threads, int frames, bench_run *run)
+{
+    memset(run, 0, sizeof *run);
+    run->threads = threads;
+    radm_runtime *rt[4] = {NULL, NULL, NULL, NULL};
+    radm_classical *cl = NULL;
+    int status = bench_open(cmd, d, threads, run, rt, &cl);
+    floor_pool *p = status == RADM_EXIT_OK ? floor_start(cmd, d, threads) : NULL;
+    if (p) {
+        time_frames(d, rt, cl, p, frames, run);
+        floor_stop(p);
+    } else if (status == RADM_EXIT_OK) {
+        status = RADM_EXIT_RESOURCES;
+    }
+    bench_close(rt, cl);
+    return status;
 }
 
 /* The GL runtime's frame (volume off: the same work as the CPU frame), or
@@ -416,92 +450,118 @@ static int bench_setup(const char *cmd, uint32_t n, bench_data *d, uint8_t **fil
     return RADM_EXIT_OK;
 }
 
-static int run(int argc, char **argv)
+static const char help[] =
+    "Times the CPU runtime's frame on a synthetic .radm of N patches (the real\n"
+    "layout: random BC1 blocks, a sparse part, a permutation) against, in the\n"
+    "same run: classical radiosity (three Jacobi bounces over float32 F with\n"
+    "OpenBLAS), one pass of an uncompressed float32 transfer (three N x N\n"
+    "matrices, one per channel), and a plain read of as many bytes as the\n"
+    "runtime's frame reads (the machine's floor for\n"
+    "it); per thread count, every kernel the processor runs, and the GL\n"
+    "runtime when a headless context exists.\n\n"
+    "  --patches N      matrix size (default 8192; the classical F takes 4 N^2 bytes)\n"
+    "  --frames K       frames per measurement, the median is kept (default 9)\n"
+    "  --threads LIST   thread counts, e.g. 1,2 (default: 1 and all processors)\n"
+    "  --no-gl          leave out the GL runtime\n"
+    "  --json           one JSON object on stdout: runtime_ms, classical_ms,\n"
+    "                   float32_ms, bandwidth_floor_ms, bytes, threads (the\n"
+    "                   largest count), runs[] per count, gl_ms\n"
+    "  --quiet          no progress\n\n"
+    "exit status: 0 done, 2 usage error, 3 out of memory\n";
+
+typedef struct bench_args {
+    long n, frames;
+    int json, quiet, no_gl;
+    uint32_t threads[8], count;
+} bench_args;
+
+/* RADM_EXIT_OK, RADM_CLI_HELP or a usage error's status. The help is
+ * `radm bench --help` (on stdout, and with exit 2 for a bare `radm bench`);
+ * after `runtime` every argument is an option. */
+static int parse_args(int argc, char **argv, bench_args *a)
 {
     const char *cmd = "bench";
     if (argc < 2 || strcmp(argv[1], "--help") == 0 || strcmp(argv[1], "-h") == 0) {
-        printf("usage: %s\n\n"
-               "Times the CPU runtime's frame on a synthetic .radm of N patches (the real\n"
-               "layout: random BC1 blocks, a sparse part, a permutation) against, in the\n"
-               "same run: classical radiosity (three Jacobi bounces over float32 F with\n"
-               "OpenBLAS), one pass of an uncompressed float32 transfer (three N x N\n"
-               "matrices, one per channel), and a plain read of as many bytes as the\n"
-               "runtime's frame reads (the machine's floor for\n"
-               "it); per thread count, every kernel the processor runs, and the GL\n"
-               "runtime when a headless context exists.\n\n"
-               "  --patches N      matrix size (default 8192; the classical F takes 4 N^2 bytes)\n"
-               "  --frames K       frames per measurement, the median is kept (default 9)\n"
-               "  --threads LIST   thread counts, e.g. 1,2 (default: 1 and all processors)\n"
-               "  --no-gl          leave out the GL runtime\n"
-               "  --json           one JSON object on stdout: runtime_ms, classical_ms,\n"
-               "                   float32_ms, bandwidth_floor_ms, bytes, threads (the\n"
-               "                   largest count), runs[] per count, gl_ms\n"
-               "  --quiet          no progress\n\n"
-               "exit status: 0 done, 2 usage error, 3 out of memory\n",
-               usage);
-        return argc < 2 ? RADM_EXIT_USAGE : RADM_EXIT_OK;
+        printf("usage: %s\n\n%s", usage, help);
+        return argc < 2 ? RADM_EXIT_USAGE : RADM_CLI_HELP;
     }
     if (strcmp(argv[1], "runtime") != 0)
         return radm_cli_usage(cmd, usage, "the benchmark is 'runtime', not '%s'", argv[1]);
-    long n = 8192, frames = 9;
+    *a = (bench_args){.n = 8192, .frames = 9};
     const char *tlist = NULL;
-    int json = 0, quiet = 0, no_gl = 0;
+    const radm_cli_option options[] = {
+        {"--json", .flag = &a->json},
+        {"--quiet", .flag = &a->quiet},
+        {"--no-gl", .flag = &a->no_gl},
+        {"--patches", .integer = &a->n, .min = 16, .max = 65536},
+        {"--frames", .integer = &a->frames, .min = 1, .max = BENCH_MAX_FRAMES - 1},
+        {"--threads", .string = &tlist},
+    };
+    const radm_cli_spec spec = {.cmd = cmd, .usage = usage, .options = options,
+                                .option_count = RADM_CLI_COUNT(options)};
     for (int i = 2; i < argc; i++) {
-        int r;
-        if (radm_cli_flag(argv, &i, "--json")) { json = 1; continue; }
-        if (radm_cli_flag(argv, &i, "--quiet")) { quiet = 1; continue; }
-        if (radm_cli_flag(argv, &i, "--no-gl")) { no_gl = 1; continue; }
-        if ((r = radm_cli_int(argc, argv, &i, "--patches", 16, 65536, &n)) != 0) { if (r < 0) return RADM_EXIT_USAGE; continue; }
-        if ((r = radm_cli_int(argc, argv, &i, "--frames", 1, BENCH_MAX_FRAMES - 1, &frames)) != 0) { if (r < 0) return RADM_EXIT_USAGE; continue; }
-        if ((r = radm_cli_string(argc, argv, &i, "--threads", &tlist)) != 0) { if (r < 0) return RADM_EXIT_USAGE; continue; }
-        return radm_cli_usage(cmd, usage, "unknown option '%s'", argv[i]);
+        const int r = radm_cli_parse_option(&spec, argc, argv, &i);
+        if (r < 0) return RADM_EXIT_USAGE;
+        if (r == 0) return radm_cli_usage(cmd, usage, "unknown option '%s'", argv[i]);
     }
-    uint32_t threads[8], count = 0;
-    if (tlist) {
-        const int st = parse_threads(cmd, tlist, threads, &count);
-        if (st) return st;
-    } else {
-        long cpus = sysconf(_SC_NPROCESSORS_ONLN);
-        cpus = cpus < 1 ? 1 : cpus > BENCH_MAX_THREADS ? BENCH_MAX_THREADS : cpus;
-        threads[count++] = 1;
-        if (cpus > 1) threads[count++] = (uint32_t)cpus;
+    if (tlist) return parse_threads(cmd, tlist, a->threads, &a->count);
+    long cpus = sysconf(_SC_NPROCESSORS_ONLN);
+    cpus = cpus < 1 ? 1 : cpus > BENCH_MAX_THREADS ? BENCH_MAX_THREADS : cpus;
+    a->threads[a->count++] = 1;
+    if (cpus > 1) a->threads[a->count++] = (uint32_t)cpus;
+    return RADM_EXIT_OK;
+}
+
+/* The bytes a frame reads (from a probe runtime), the kernel AUTO picks, and
+ * the floor's and the sweep's buffers (freed by the caller). */
+static int bench_buffers(const char *cmd, bench_data *d, const char **kernel, uint64_t **floor_bytes,
+                         uint64_t **sweep)
+{
+    radm_runtime *probe = NULL;
+    radm_error err;
+    if (radm_runtime_create(&d->asset, &(radm_runtime_options){.threads = 1}, &probe, &err) == RADM_OK) {
+        d->bytes = radm_runtime_memory_bytes(probe);
+        *kernel = kernel_names[radm_runtime_kernel_used(probe)];
     }
+    radm_runtime_destroy(probe);
+    *floor_bytes = malloc(d->bytes + 64);
+    *sweep = malloc(BENCH_SWEEP);
+    if (!*floor_bytes || !*sweep) {
+        radm_cli_errorf(cmd, "out of memory");
+        return RADM_EXIT_RESOURCES;
+    }
+    memset(*floor_bytes, 1, d->bytes + 64);
+    memset(*sweep, 2, BENCH_SWEEP);
+    d->floor_bytes = *floor_bytes;
+    d->sweep = *sweep;
+    return RADM_EXIT_OK;
+}
+
+static int run(int argc, char **argv)
+{
+    const char *cmd = "bench";
+    bench_args a;
+    int status = parse_args(argc, argv, &a);
+    if (status != RADM_EXIT_OK)
+        return status == RADM_CLI_HELP ? RADM_EXIT_OK : status;
     bench_data d;
     uint8_t *file = NULL;
-    int status = bench_setup(cmd, (uint32_t)n, &d, &file);
+    status = bench_setup(cmd, (uint32_t)a.n, &d, &file);
     bench_run runs[8];
     char renderer[128] = "";
     double gl_ms = -1.0;
     const char *kernel = "portable";
     uint64_t *floor_bytes = NULL, *sweep = NULL;
-    if (status == RADM_EXIT_OK) {
-        radm_runtime *probe = NULL;
-        radm_error err;
-        if (radm_runtime_create(&d.asset, &(radm_runtime_options){.threads = 1}, &probe, &err) == RADM_OK) {
-            d.bytes = radm_runtime_memory_bytes(probe);
-            kernel = kernel_names[radm_runtime_kernel_used(probe)];
-        }
-        radm_runtime_destroy(probe);
-        floor_bytes = malloc(d.bytes + 64);
-        sweep = malloc(BENCH_SWEEP);
-        if (!floor_bytes || !sweep) {
-            radm_cli_errorf(cmd, "out of memory");
-            status = RADM_EXIT_RESOURCES;
-        } else {
-            memset(floor_bytes, 1, d.bytes + 64);
-            memset(sweep, 2, BENCH_SWEEP);
-            d.floor_bytes = floor_bytes;
-            d.sweep = sweep;
-        }
+    if (status == RADM_EXIT_OK) status = bench_buffers(cmd, &d, &kernel, &floor_bytes, &sweep);
+    for (uint32_t i = 0; status == RADM_EXIT_OK && i < a.count; i++) {
+        if (!a.quiet)
+            fprintf(stderr, "radm bench: %ld patches, %u thread%s\n", a.n, a.threads[i], a.threads[i] > 1 ? "s" : "");
+        status = bench_threads(cmd, &d, a.threads[i], (int)a.frames, &runs[i]);
     }
-    for (uint32_t i = 0; status == RADM_EXIT_OK && i < count; i++) {
-        if (!quiet) fprintf(stderr, "radm bench: %ld patches, %u thread%s\n", n, threads[i], threads[i] > 1 ? "s" : "");
-        status = bench_threads(cmd, &d, threads[i], (int)frames, &runs[i]);
-    }
-    if (status == RADM_EXIT_OK && !no_gl) gl_ms = bench_gl(&d, (int)frames, renderer, sizeof renderer);
+    if (status == RADM_EXIT_OK && !a.no_gl) gl_ms = bench_gl(&d, (int)a.frames, renderer, sizeof renderer);
     if (status == RADM_EXIT_OK) {
-        if (json) print_json(runs, count, &d, gl_ms, renderer, (int)frames, kernel);
-        else print_table(runs, count, &d, gl_ms, renderer, (int)frames);
+        if (a.json) print_json(runs, a.count, &d, gl_ms, renderer, (int)a.frames, kernel);
+        else print_table(runs, a.count, &d, gl_ms, renderer, (int)a.frames);
     }
     free(floor_bytes);
     free(sweep);

@@ -23,37 +23,33 @@ static const char usage[] =
     "                    [--block B] [--seed S] [--threads N] [--reference IMAGE.exr]\n"
     "                    [--backend cpu|gl] [--indirect volume|patches] [--json] [--quiet]";
 
-static void help(void)
-{
-    printf("usage: %s\n\n"
-           "Renders a baked scene (`radm render`) with and without its baked\n"
-           "indirect light and path-traces the same view (`radm pathtrace`), then measures:\n"
-           "  mean indirect ratio   mean of (render - direct) over mean of (reference - direct)\n"
-           "  indirect share        the reference's indirect light over its whole image\n"
-           "  block RMS with/without  relative RMS over B x B pixel block means of the render\n"
-           "                        with the baked indirect light, and of the direct-only one,\n"
-           "                        against the reference; error removed = 1 - with / without\n"
-           "Pixels that see an emitter directly, and their neighbours, are left out of\n"
-           "every figure.\n"
-           "Writes DIR/compare.png (render | path traced | baked indirect | path-traced\n"
-           "indirect; the indirect halves brightened to the same scale), DIR/render.exr,\n"
-           "DIR/direct.exr, DIR/reference.exr and DIR/compare.json. DIR is created.\n\n"
-           "  -o DIR          output folder\n"
-           "  --spp N         reference samples per pixel (default 256)\n"
-           "  --width W, --height H   image size (default 256 x 256)\n"
-           "  --camera N      camera index (default 0)\n"
-           "  --block B       block edge in pixels (default 8)\n"
-           "  --seed S        path tracer seed (default 1)\n"
-           "  --threads N     worker threads (default: all cores)\n"
-           "  --reference F   use this EXR (same size, same camera) instead of path tracing\n"
-           "  --backend cpu|gl  the runtime of the render (default cpu), as radm render\n"
-           "  --indirect volume|patches  the render's indirect light per point, as radm render\n"
-           "                  (default: volume with --backend gl, patches with cpu)\n"
-           "  --json          one JSON object on stdout\n"
-           "  --quiet         no progress\n\n"
-           "exit status: 0 done, 1 scene rejected, 2 usage error, 3 resources\n",
-           usage);
-}
+static const char help[] =
+    "Renders a baked scene (`radm render`) with and without its baked\n"
+    "indirect light and path-traces the same view (`radm pathtrace`), then measures:\n"
+    "  mean indirect ratio   mean of (render - direct) over mean of (reference - direct)\n"
+    "  indirect share        the reference's indirect light over its whole image\n"
+    "  block RMS with/without  relative RMS over B x B pixel block means of the render\n"
+    "                        with the baked indirect light, and of the direct-only one,\n"
+    "                        against the reference; error removed = 1 - with / without\n"
+    "Pixels that see an emitter directly, and their neighbours, are left out of\n"
+    "every figure.\n"
+    "Writes DIR/compare.png (render | path traced | baked indirect | path-traced\n"
+    "indirect; the indirect halves brightened to the same scale), DIR/render.exr,\n"
+    "DIR/direct.exr, DIR/reference.exr and DIR/compare.json. DIR is created.\n\n"
+    "  -o DIR          output folder\n"
+    "  --spp N         reference samples per pixel (default 256)\n"
+    "  --width W, --height H   image size (default 256 x 256)\n"
+    "  --camera N      camera index (default 0)\n"
+    "  --block B       block edge in pixels (default 8)\n"
+    "  --seed S        path tracer seed (default 1)\n"
+    "  --threads N     worker threads (default: all cores)\n"
+    "  --reference F   use this EXR (same size, same camera) instead of path tracing\n"
+    "  --backend cpu|gl  the runtime of the render (default cpu), as radm render\n"
+    "  --indirect volume|patches  the render's indirect light per point, as radm render\n"
+    "                  (default: volume with --backend gl, patches with cpu)\n"
+    "  --json          one JSON object on stdout\n"
+    "  --quiet         no progress\n\n"
+    "exit status: 0 done, 1 scene rejected, 2 usage error, 3 resources\n";
 
 static int cmp_double(const void *a, const void *b)
 {
@@ -125,54 +121,65 @@ static void dilate(uint8_t *mask, uint32_t w, uint32_t h)
     free(m);
 }
 
-static int parse(int argc, char **argv, const char **in, const char **out, const char **refpath, long *v, double *seed,
-                 int *json, int *quiet, int *camera_given, int *volume, int *gl)
+typedef struct compare_args {
+    const char *in, *out, *refpath, *indirect, *backend;
+    long spp, width, height, camera, block, threads;
+    double seed;
+    int json, quiet, camera_given, volume, gl;
+} compare_args;
+
+/* --indirect and --backend, checked where they are read (radm_cli_spec's
+ * other): the first bad argument is the one reported. */
+static int parse_choice(void *user, int argc, char **argv, int *i)
 {
-    const char *cmd = "compare", *indirect = NULL, *backend = NULL;
-    for (int i = 1; i < argc; i++) {
-        int r;
-        if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) {
-            help();
+    compare_args *a = user;
+    int r;
+    if ((r = radm_cli_string(argc, argv, i, "--indirect", &a->indirect)) != 0) {
+        if (r < 0) return -1;
+        if (strcmp(a->indirect, "volume") != 0 && strcmp(a->indirect, "patches") != 0) {
+            radm_cli_usage("compare", usage, "--indirect is 'patches' or 'volume', not '%s'", a->indirect);
             return -1;
         }
-        if (radm_cli_flag(argv, &i, "--json")) { *json = 1; continue; }
-        if (radm_cli_flag(argv, &i, "--quiet")) { *quiet = 1; continue; }
-        if ((r = radm_cli_string(argc, argv, &i, "-o", out)) != 0) { if (r < 0) return RADM_EXIT_USAGE; continue; }
-        if ((r = radm_cli_string(argc, argv, &i, "--reference", refpath)) != 0) { if (r < 0) return RADM_EXIT_USAGE; continue; }
-        if ((r = radm_cli_string(argc, argv, &i, "--indirect", &indirect)) != 0) {
-            if (r < 0) return RADM_EXIT_USAGE;
-            if (strcmp(indirect, "volume") != 0 && strcmp(indirect, "patches") != 0)
-                return radm_cli_usage(cmd, usage, "--indirect is 'patches' or 'volume', not '%s'", indirect);
-            continue;
-        }
-        if ((r = radm_cli_string(argc, argv, &i, "--backend", &backend)) != 0) {
-            if (r < 0) return RADM_EXIT_USAGE;
-            if (strcmp(backend, "cpu") != 0 && strcmp(backend, "gl") != 0)
-                return radm_cli_usage(cmd, usage, "--backend must be cpu or gl, not '%s'", backend);
-            *gl = strcmp(backend, "gl") == 0;
-            continue;
-        }
-        static const struct { const char *name; long min, max; } ints[] = {
-            {"--spp", 1, 1 << 20}, {"--width", 8, 16384}, {"--height", 8, 16384},
-            {"--camera", 0, 1 << 20}, {"--block", 1, 1024}, {"--threads", 0, 64}};
-        int matched = 0;
-        for (int k = 0; k < 6 && !matched; k++) {
-            if ((r = radm_cli_int(argc, argv, &i, ints[k].name, ints[k].min, ints[k].max, &v[k])) != 0) {
-                if (r < 0) return RADM_EXIT_USAGE;
-                if (k == 3) *camera_given = 1;
-                matched = 1;
-            }
-        }
-        if (matched) continue;
-        if ((r = radm_cli_double(argc, argv, &i, "--seed", 0.0, 9007199254740992.0, seed)) != 0) { if (r < 0) return RADM_EXIT_USAGE; continue; }
-        if (argv[i][0] == '-' && argv[i][1] != '\0') return radm_cli_usage(cmd, usage, "unknown option '%s'", argv[i]);
-        if (*in) return radm_cli_usage(cmd, usage, "one SCENE only");
-        *in = argv[i];
+        return 1;
     }
-    if (!*in) return radm_cli_usage(cmd, usage, "no SCENE given");
-    if (!*out) return radm_cli_usage(cmd, usage, "no output folder given (-o DIR)");
-    *volume = indirect ? strcmp(indirect, "volume") == 0 : *gl;
+    if ((r = radm_cli_string(argc, argv, i, "--backend", &a->backend)) != 0) {
+        if (r < 0) return -1;
+        if (strcmp(a->backend, "cpu") != 0 && strcmp(a->backend, "gl") != 0) {
+            radm_cli_usage("compare", usage, "--backend must be cpu or gl, not '%s'", a->backend);
+            return -1;
+        }
+        a->gl = strcmp(a->backend, "gl") == 0;
+        return 1;
+    }
     return 0;
+}
+
+/* RADM_EXIT_OK, RADM_CLI_HELP or a usage error's status. */
+static int parse_args(int argc, char **argv, compare_args *a)
+{
+    const char *cmd = "compare";
+    *a = (compare_args){.spp = 256, .width = 256, .height = 256, .block = 8, .seed = 1.0};
+    const radm_cli_option options[] = {
+        {"--json", .flag = &a->json},
+        {"--quiet", .flag = &a->quiet},
+        {"-o", .string = &a->out},
+        {"--reference", .string = &a->refpath},
+        {"--spp", .integer = &a->spp, .min = 1, .max = 1 << 20},
+        {"--width", .integer = &a->width, .min = 8, .max = 16384},
+        {"--height", .integer = &a->height, .min = 8, .max = 16384},
+        {"--camera", .integer = &a->camera, .min = 0, .max = 1 << 20, .given = &a->camera_given},
+        {"--block", .integer = &a->block, .min = 1, .max = 1024},
+        {"--threads", .integer = &a->threads, .min = 0, .max = 64},
+        {"--seed", .number = &a->seed, .min = 0.0, .max = 9007199254740992.0},
+    };
+    const radm_cli_spec spec = {.cmd = cmd, .usage = usage, .help = help, .options = options,
+                                .option_count = RADM_CLI_COUNT(options), .other = parse_choice, .user = a,
+                                .operand = &a->in, .operand_name = "SCENE"};
+    int status = radm_cli_parse(&spec, argc, argv);
+    if (status != RADM_EXIT_OK) return status;
+    if (!a->out) return radm_cli_usage(cmd, usage, "no output folder given (-o DIR)");
+    a->volume = a->indirect ? strcmp(a->indirect, "volume") == 0 : a->gl;
+    return RADM_EXIT_OK;
 }
 
 static void print_json(FILE *to, const char *in, const char *out, const radm_compare_figures *f, long spp,
@@ -198,126 +205,164 @@ static void print_json(FILE *to, const char *in, const char *out, const radm_com
     radm_json_end(&j);
 }
 
-static int run(int argc, char **argv)
+/* The images compare works on (NULL until made), all w x h. */
+typedef struct compare_images {
+    uint32_t w, h;
+    float *render, *direct, *ref;
+    uint8_t *mask; /* 1: the pixel sees an emitter, left out of every figure */
+} compare_images;
+
+/* The baked render with and without its indirect light. */
+static radm_result render_both(const compare_args *a, const radm_scene *scene, compare_images *im, radm_error *err)
 {
-    const char *cmd = "compare", *in = NULL, *out = NULL, *refpath = NULL;
-    long v[6] = {256, 256, 256, 0, 8, 0}; /* spp width height camera block threads */
-    double seed = 1.0;
-    int json = 0, quiet = 0, camera_given = 0, volume = 0, gl = 0;
-    int pr = parse(argc, argv, &in, &out, &refpath, v, &seed, &json, &quiet, &camera_given, &volume, &gl);
-    if (pr == -1) return RADM_EXIT_OK;
-    if (pr) return pr;
-    const double t0 = radm_cli_now();
-    radm_scene *scene = NULL;
-    int status = radm_cli_load_scene(cmd, in, quiet, camera_given, v[3], &scene);
-    if (status != RADM_EXIT_OK) return status;
-    if (radm_cli_make_dirs(out) != 0) {
-        radm_cli_errorf(cmd, "%s: cannot create the output folder (%s)", out, strerror(errno));
-        radm_scene_free(scene);
-        return RADM_EXIT_REJECTED;
-    }
-    const uint32_t w = (uint32_t)v[1], h = (uint32_t)v[2];
-    float *render = radm_cli_image_alloc(cmd, w, h), *direct = radm_cli_image_alloc(cmd, w, h), *ref = NULL;
-    uint8_t *mask = calloc((size_t)w * h, 1);
-    radm_error err;
-    memset(&err, 0, sizeof err);
-    radm_result r = RADM_OK;
-    if (!render || !direct || !mask) {
-        status = RADM_EXIT_RESOURCES;
-        goto done;
-    }
     radm_render_options ro;
     memset(&ro, 0, sizeof ro);
-    ro.width = w;
-    ro.height = h;
-    ro.camera = scene->camera_count ? (int32_t)v[3] : -1;
-    ro.threads = (uint32_t)v[5];
-    ro.indirect_volume = volume;
-    ro.backend = gl ? RADM_RENDER_GL : RADM_RENDER_CPU;
+    ro.width = im->w;
+    ro.height = im->h;
+    ro.camera = scene->camera_count ? (int32_t)a->camera : -1;
+    ro.threads = (uint32_t)a->threads;
+    ro.indirect_volume = a->volume;
+    ro.backend = a->gl ? RADM_RENDER_GL : RADM_RENDER_CPU;
+    radm_result r = RADM_OK;
     void *ctx = NULL;
-    if (gl && !(ctx = radm_cli_gl_begin(&ro, NULL, &err))) r = err.code;
-    if (!quiet) fprintf(stderr, "radm compare: rendering %s (%ux%u), with and without its indirect light\n", in, w, h);
-    if (r == RADM_OK) r = radm_render_baked(in, scene, &ro, render, NULL, &err);
+    if (a->gl && !(ctx = radm_cli_gl_begin(&ro, NULL, err))) r = err->code;
+    if (!a->quiet)
+        fprintf(stderr, "radm compare: rendering %s (%ux%u), with and without its indirect light\n", a->in, im->w,
+                im->h);
+    if (r == RADM_OK) r = radm_render_baked(a->in, scene, &ro, im->render, NULL, err);
     ro.direct_only = 1;
-    if (r == RADM_OK) r = radm_render_baked(in, scene, &ro, direct, NULL, &err);
+    if (r == RADM_OK) r = radm_render_baked(a->in, scene, &ro, im->direct, NULL, err);
     radm_cli_gl_end(ctx);
-    /* The reference: path-traced (its emitter mask with it), or given. */
+    return r;
+}
+
+/* The reference: path-traced into im->ref (its emitter mask with it), or
+ * read from --reference into a new im->ref. */
+static radm_result make_reference(const compare_args *a, const radm_scene *scene, compare_images *im, radm_error *err)
+{
     radm_pathtrace_options po;
     memset(&po, 0, sizeof po);
-    po.width = w;
-    po.height = h;
-    po.camera = ro.camera;
-    po.spp = (uint32_t)v[0];
-    po.seed = (uint64_t)seed;
-    po.threads = (uint32_t)v[5];
-    po.emitter_mask = mask;
-    if (r == RADM_OK && refpath) {
-        uint32_t rw, rh;
-        r = radm_image_read(refpath, &ref, &rw, &rh, &err);
-        if (r == RADM_OK && (rw != w || rh != h))
-            r = radm_error_set(&err, RADM_ERROR_INVALID_ARGUMENT, refpath, "reference", UINT64_MAX,
-                               "the reference is %ux%u, the comparison %ux%u", rw, rh, w, h);
-        /* the emitter mask still comes from the scene: 16 samples per pixel */
-        float *tmp = r == RADM_OK ? radm_cli_image_alloc(cmd, w, h) : NULL;
-        po.spp = 16;
-        if (tmp) r = radm_pathtrace(scene, &po, tmp, NULL, &err);
-        free(tmp);
-        po.spp = (uint32_t)v[0];
-    } else if (r == RADM_OK) {
-        ref = radm_cli_image_alloc(cmd, w, h);
-        if (!ref) {
-            status = RADM_EXIT_RESOURCES;
-            goto done;
-        }
+    po.width = im->w;
+    po.height = im->h;
+    po.camera = scene->camera_count ? (int32_t)a->camera : -1;
+    po.spp = (uint32_t)a->spp;
+    po.seed = (uint64_t)a->seed;
+    po.threads = (uint32_t)a->threads;
+    po.emitter_mask = im->mask;
+    radm_result r;
+    if (!a->refpath) {
         radm_progress_mt pp;
-        radm_progress_mt_begin(&pp, "compare: path tracing", (uint64_t)h, quiet);
+        radm_progress_mt_begin(&pp, "compare: path tracing", (uint64_t)im->h, a->quiet);
         po.progress = radm_progress_mt_update;
         po.progress_user = &pp;
-        r = radm_pathtrace(scene, &po, ref, NULL, &err);
+        r = radm_pathtrace(scene, &po, im->ref, NULL, err);
         radm_progress_mt_end(&pp);
+        return r;
     }
+    uint32_t rw, rh;
+    r = radm_image_read(a->refpath, &im->ref, &rw, &rh, err);
+    if (r == RADM_OK && (rw != im->w || rh != im->h))
+        r = radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, a->refpath, "reference", UINT64_MAX,
+                           "the reference is %ux%u, the comparison %ux%u", rw, rh, im->w, im->h);
+    /* the emitter mask still comes from the scene: 16 samples per pixel */
+    float *tmp = r == RADM_OK ? radm_cli_image_alloc("compare", im->w, im->h) : NULL;
+    po.spp = 16;
+    if (tmp) r = radm_pathtrace(scene, &po, tmp, NULL, err);
+    free(tmp);
+    return r;
+}
+
+/* The figures, then DIR's images: render.exr, direct.exr, reference.exr and
+ * the panels of compare.png. */
+static radm_result measure_and_write(const compare_args *a, compare_images *im, radm_compare_figures *f,
+                                     radm_error *err)
+{
     /* Edge pixels of an emitter are antialiased differently by the two
      * renderers (fixed 2 x 2 against random subpixels) and dwarf everything
      * else: the mask grows by one pixel. */
-    if (r == RADM_OK) dilate(mask, w, h);
-    radm_compare_figures f;
-    if (r == RADM_OK) r = radm_compare_images(render, direct, ref, mask, w, h, (uint32_t)v[4], &f, &err);
+    dilate(im->mask, im->w, im->h);
+    radm_result r = radm_compare_images(im->render, im->direct, im->ref, im->mask, im->w, im->h, (uint32_t)a->block,
+                                        f, err);
     char path[4200];
     static const char *names[3] = {"render.exr", "direct.exr", "reference.exr"};
-    const float *imgs[3] = {render, direct, ref};
+    const float *imgs[3] = {im->render, im->direct, im->ref};
     for (int k = 0; k < 3 && r == RADM_OK; k++) {
-        snprintf(path, sizeof path, "%s/%s", out, names[k]);
-        r = radm_image_write_exr(path, imgs[k], w, h, &err);
+        snprintf(path, sizeof path, "%s/%s", a->out, names[k]);
+        r = radm_image_write_exr(path, imgs[k], im->w, im->h, err);
     }
     if (r == RADM_OK) {
-        snprintf(path, sizeof path, "%s/compare.png", out);
-        r = write_panels(path, render, direct, ref, mask, w, h, &err);
+        snprintf(path, sizeof path, "%s/compare.png", a->out);
+        r = write_panels(path, im->render, im->direct, im->ref, im->mask, im->w, im->h, err);
     }
-    if (r != RADM_OK) {
-        if (!err.file[0]) snprintf(err.file, sizeof err.file, "%s", in);
-        status = radm_cli_report(cmd, &err);
-        goto done;
-    }
-    const double seconds = radm_cli_now() - t0;
-    snprintf(path, sizeof path, "%s/compare.json", out);
+    return r;
+}
+
+/* DIR/compare.json, then the same on stdout (--json) or the summary line. */
+static void print_results(const compare_args *a, const radm_compare_figures *f, double seconds)
+{
+    char path[4200];
+    snprintf(path, sizeof path, "%s/compare.json", a->out);
     FILE *jf = fopen(path, "w");
     if (jf) {
-        print_json(jf, in, out, &f, v[0], gl, volume, seconds);
+        print_json(jf, a->in, a->out, f, a->spp, a->gl, a->volume, seconds);
         fclose(jf);
     }
-    if (json) print_json(stdout, in, out, &f, v[0], gl, volume, seconds);
-    else if (!quiet)
+    if (a->json) print_json(stdout, a->in, a->out, f, a->spp, a->gl, a->volume, seconds);
+    else if (!a->quiet)
         fprintf(stderr,
                 "radm compare: mean indirect ratio %.3f (indirect %.1f%% of the image); %ux%u-block RMS "
                 "%.2f%% with the baked indirect light, %.2f%% without (%.0f%% of the error removed); "
                 "wrote %s/compare.png (%.1f s)\n",
-                f.mean_indirect_ratio, 100.0 * f.indirect_share, f.block, f.block, 100.0 * f.block_rel_rms_with,
-                100.0 * f.block_rel_rms_without, 100.0 * f.error_removed, out, seconds);
+                f->mean_indirect_ratio, 100.0 * f->indirect_share, f->block, f->block, 100.0 * f->block_rel_rms_with,
+                100.0 * f->block_rel_rms_without, 100.0 * f->error_removed, a->out, seconds);
+}
+
+static int run(int argc, char **argv)
+{
+    const char *cmd = "compare";
+    compare_args a;
+    int status = parse_args(argc, argv, &a);
+    if (status != RADM_EXIT_OK)
+        return status == RADM_CLI_HELP ? RADM_EXIT_OK : status;
+    const double t0 = radm_cli_now();
+    radm_scene *scene = NULL;
+    status = radm_cli_load_scene(cmd, a.in, a.quiet, a.camera_given, a.camera, &scene);
+    if (status != RADM_EXIT_OK) return status;
+    if (radm_cli_make_dirs(a.out) != 0) {
+        radm_cli_errorf(cmd, "%s: cannot create the output folder (%s)", a.out, strerror(errno));
+        radm_scene_free(scene);
+        return RADM_EXIT_REJECTED;
+    }
+    compare_images im = {(uint32_t)a.width, (uint32_t)a.height, NULL, NULL, NULL, NULL};
+    im.render = radm_cli_image_alloc(cmd, im.w, im.h);
+    im.direct = radm_cli_image_alloc(cmd, im.w, im.h);
+    im.mask = calloc((size_t)im.w * im.h, 1);
+    radm_error err;
+    memset(&err, 0, sizeof err);
+    radm_compare_figures f;
+    radm_result r = RADM_OK;
+    if (!im.render || !im.direct || !im.mask) {
+        status = RADM_EXIT_RESOURCES;
+        goto done;
+    }
+    r = render_both(&a, scene, &im, &err);
+    if (r == RADM_OK && !a.refpath && !(im.ref = radm_cli_image_alloc(cmd, im.w, im.h))) {
+        status = RADM_EXIT_RESOURCES;
+        goto done;
+    }
+    if (r == RADM_OK) r = make_reference(&a, scene, &im, &err);
+    if (r == RADM_OK) r = measure_and_write(&a, &im, &f, &err);
+    if (r != RADM_OK) {
+        if (!err.file[0]) snprintf(err.file, sizeof err.file, "%s", a.in);
+        status = radm_cli_report(cmd, &err);
+        goto done;
+    }
+    print_results(&a, &f, radm_cli_now() - t0);
 done:
-    free(render);
-    free(direct);
-    free(ref);
-    free(mask);
+    free(im.render);
+    free(im.direct);
+    free(im.ref);
+    free(im.mask);
     radm_scene_free(scene);
     return status;
 }

@@ -68,42 +68,78 @@ static int step(const radm_command *c, int argc, char **argv, int quiet)
 }
 #endif
 
+static const char help[] =
+    "The main job on the built-in Cornell box (examples/cornell/cornell.gltf):\n"
+    "  1. radm bake --bounces inf -> DIR/cornell-baked.gltf + DIR/cornell-baked.radm\n"
+    "  2. radm render  -> DIR/render.png (direct light + the .radm's indirect light)\n"
+    "  3. radm report  -> DIR/report/report.md, results.csv, PNG plots and images\n"
+    "then prints where the outputs are. About a minute on 2 cores.\n"
+    "The scene is $RADM_DEMO_SCENE when set, else the source tree's or the\n"
+    "installed examples/cornell/cornell.gltf.\n\n"
+    "  -o DIR         output folder (default demo-out)\n"
+    "  --patches N    target patch count (default 1000)\n"
+    "  --spp N        path-traced reference samples per pixel (default 2048)\n"
+    "  --quick        a small, fast run (300 patches, 64 spp, small images)\n"
+    "  --json         one JSON object on stdout (the output paths)\n"
+    "  --quiet        no progress\n\n"
+    "exit status: 0 done, 1 a step failed, 2 usage error, 3 resources\n";
+
+typedef struct demo_args {
+    const char *out;
+    long patches, spp;
+    int json, quiet, quick;
+} demo_args;
+
+/* RADM_EXIT_OK, RADM_CLI_HELP or a usage error's status. */
+static int parse_args(int argc, char **argv, demo_args *a)
+{
+    *a = (demo_args){.out = "demo-out", .patches = 1000, .spp = 2048};
+    const radm_cli_option options[] = {
+        {"--json", .flag = &a->json},
+        {"--quiet", .flag = &a->quiet},
+        {"--quick", .flag = &a->quick},
+        {"-o", .string = &a->out},
+        {"--patches", .integer = &a->patches, .min = 1, .max = 1 << 20},
+        {"--spp", .integer = &a->spp, .min = 2, .max = 1 << 20},
+    };
+    const radm_cli_spec spec = {.cmd = "demo", .usage = usage, .help = help, .options = options,
+                                .option_count = RADM_CLI_COUNT(options)};
+    return radm_cli_parse(&spec, argc, argv);
+}
+
+#if HAVE_DEMO
+/* bake, render and report into DIR, each as a user types it. */
+static int demo_steps(const demo_args *a, const char *scene, char *baked, char *image, char *report_dir)
+{
+    char pbuf[32], sbuf[32];
+    snprintf(pbuf, sizeof pbuf, "%ld", a->patches);
+    snprintf(sbuf, sizeof sbuf, "%ld", a->spp);
+    /* Infinite bounces: the same bytes and frame time as 3, none of the light left out. */
+    char *bake_argv[] = {"bake", (char *)scene, "-o", baked, "--patches", pbuf, "--bounces", "inf", "--quiet"};
+    int rc = step(&radm_cmd_bake, 9, bake_argv, a->quiet);
+    if (rc != 0)
+        return rc;
+    char *render_argv[] = {"render", baked, "-o", image, "--width", "320", "--height", "320", "--quiet"};
+    rc = step(&radm_cmd_render, 9, render_argv, a->quiet);
+    if (rc != 0)
+        return rc;
+    char *report_argv[12] = {"report", (char *)scene, "-o", report_dir, "--patches", pbuf, "--spp", sbuf};
+    int report_argc = 8;
+    if (a->quick)
+        report_argv[report_argc++] = "--quick";
+    if (a->quiet)
+        report_argv[report_argc++] = "--quiet";
+    return step(&radm_cmd_report, report_argc, report_argv, a->quiet);
+}
+#endif
+
 static int run(int argc, char **argv)
 {
-    const char *cmd = "demo", *out = "demo-out";
-    long patches = 1000, spp = 2048;
-    int json = 0, quiet = 0, quick = 0;
-    for (int i = 1; i < argc; i++) {
-        int r;
-        if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) {
-            printf("usage: %s\n\n"
-                   "The main job on the built-in Cornell box (examples/cornell/cornell.gltf):\n"
-                   "  1. radm bake --bounces inf -> DIR/cornell-baked.gltf + DIR/cornell-baked.radm\n"
-                   "  2. radm render  -> DIR/render.png (direct light + the .radm's indirect light)\n"
-                   "  3. radm report  -> DIR/report/report.md, results.csv, PNG plots and images\n"
-                   "then prints where the outputs are. About a minute on 2 cores.\n"
-                   "The scene is $RADM_DEMO_SCENE when set, else the source tree's or the\n"
-                   "installed examples/cornell/cornell.gltf.\n\n"
-                   "  -o DIR         output folder (default demo-out)\n"
-                   "  --patches N    target patch count (default 1000)\n"
-                   "  --spp N        path-traced reference samples per pixel (default 2048)\n"
-                   "  --quick        a small, fast run (300 patches, 64 spp, small images)\n"
-                   "  --json         one JSON object on stdout (the output paths)\n"
-                   "  --quiet        no progress\n\n"
-                   "exit status: 0 done, 1 a step failed, 2 usage error, 3 resources\n",
-                   usage);
-            return RADM_EXIT_OK;
-        }
-        if (radm_cli_flag(argv, &i, "--json")) { json = 1; continue; }
-        if (radm_cli_flag(argv, &i, "--quiet")) { quiet = 1; continue; }
-        if (radm_cli_flag(argv, &i, "--quick")) { quick = 1; continue; }
-        if ((r = radm_cli_string(argc, argv, &i, "-o", &out)) != 0) { if (r < 0) return RADM_EXIT_USAGE; continue; }
-        if ((r = radm_cli_int(argc, argv, &i, "--patches", 1, 1 << 20, &patches)) != 0) { if (r < 0) return RADM_EXIT_USAGE; continue; }
-        if ((r = radm_cli_int(argc, argv, &i, "--spp", 2, 1 << 20, &spp)) != 0) { if (r < 0) return RADM_EXIT_USAGE; continue; }
-        if (argv[i][0] == '-' && argv[i][1] != '\0')
-            return radm_cli_usage(cmd, usage, "unknown option '%s'", argv[i]);
-        return radm_cli_usage(cmd, usage, "unexpected argument '%s'", argv[i]);
-    }
+    const char *cmd = "demo";
+    demo_args a;
+    int status = parse_args(argc, argv, &a);
+    if (status != RADM_EXIT_OK)
+        return status == RADM_CLI_HELP ? RADM_EXIT_OK : status;
     char scene_buf[1024];
     const char *scene = find_scene(scene_buf, sizeof scene_buf);
     if (!scene) {
@@ -112,47 +148,27 @@ static int run(int argc, char **argv)
         return RADM_EXIT_REJECTED;
     }
 #if !HAVE_DEMO
-    (void)json;
-    (void)quiet;
-    (void)quick;
     radm_cli_errorf(cmd, "this build has no bake pipeline or no `radm bake`: no demo");
     return RADM_EXIT_REJECTED;
 #else
-    if (mkdir(out, 0777) != 0 && errno != EEXIST) {
-        radm_cli_errorf(cmd, "%s: cannot create the output folder (%s)", out, strerror(errno));
+    if (mkdir(a.out, 0777) != 0 && errno != EEXIST) {
+        radm_cli_errorf(cmd, "%s: cannot create the output folder (%s)", a.out, strerror(errno));
         return RADM_EXIT_REJECTED;
     }
-    if (quick) {
-        patches = patches == 1000 ? 300 : patches;
-        spp = spp == 2048 ? 64 : spp;
+    if (a.quick) {
+        a.patches = a.patches == 1000 ? 300 : a.patches;
+        a.spp = a.spp == 2048 ? 64 : a.spp;
     }
     const double t0 = radm_cli_now();
-    char baked[1200], image[1200], report_dir[1200], pbuf[32], sbuf[32];
-    snprintf(baked, sizeof baked, "%s/cornell-baked.gltf", out);
-    snprintf(image, sizeof image, "%s/render.png", out);
-    snprintf(report_dir, sizeof report_dir, "%s/report", out);
-    snprintf(pbuf, sizeof pbuf, "%ld", patches);
-    snprintf(sbuf, sizeof sbuf, "%ld", spp);
-    /* Infinite bounces: the same bytes and frame time as 3, none of the light left out. */
-    char *bake_argv[] = {"bake", (char *)scene, "-o", baked, "--patches", pbuf, "--bounces", "inf", "--quiet"};
-    int rc = step(&radm_cmd_bake, 9, bake_argv, quiet);
-    if (rc != 0)
-        return rc;
-    char *render_argv[] = {"render", baked, "-o", image, "--width", "320", "--height", "320", "--quiet"};
-    rc = step(&radm_cmd_render, 9, render_argv, quiet);
-    if (rc != 0)
-        return rc;
-    char *report_argv[12] = {"report", (char *)scene, "-o", report_dir, "--patches", pbuf, "--spp", sbuf};
-    int report_argc = 8;
-    if (quick)
-        report_argv[report_argc++] = "--quick";
-    if (quiet)
-        report_argv[report_argc++] = "--quiet";
-    rc = step(&radm_cmd_report, report_argc, report_argv, quiet);
+    char baked[1200], image[1200], report_dir[1200];
+    snprintf(baked, sizeof baked, "%s/cornell-baked.gltf", a.out);
+    snprintf(image, sizeof image, "%s/render.png", a.out);
+    snprintf(report_dir, sizeof report_dir, "%s/report", a.out);
+    int rc = demo_steps(&a, scene, baked, image, report_dir);
     if (rc != 0)
         return rc;
     const double secs = radm_cli_now() - t0;
-    if (json) {
+    if (a.json) {
         radm_json j;
         radm_json_begin(&j, stdout);
         radm_json_kstring(&j, "scene", scene);

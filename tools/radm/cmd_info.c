@@ -175,29 +175,24 @@ static void print_text(const char *path, const radm_asset *a)
         printf("  stat             %s = %.6g\n", a->stats[i].name, a->stats[i].value);
 }
 
+static const char help[] =
+    "For a .radm: header, sections (offset, bytes, checksum), patch and matrix size,\n"
+    "channels, bounces, feed, the encoding parameters and bytes per matrix entry.\n"
+    "For a .gltf/.glb: what the importer sees and the .radm it references.\n\n"
+    "  --json    one JSON object on stdout (keys: patches, channels, bounces,\n"
+    "            file_bytes, sections [{name, offset, bytes}], ...)\n\n"
+    "exit status: 0 shown, 1 the file is rejected, 2 usage error\n";
+
 static int run(int argc, char **argv)
 {
     int json = 0;
     const char *path = NULL;
-    for (int i = 1; i < argc; i++) {
-        if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) {
-            printf("usage: %s\n\n"
-                   "For a .radm: header, sections (offset, bytes, checksum), patch and matrix size,\n"
-                   "channels, bounces, feed, the encoding parameters and bytes per matrix entry.\n"
-                   "For a .gltf/.glb: what the importer sees and the .radm it references.\n\n"
-                   "  --json    one JSON object on stdout (keys: patches, channels, bounces,\n"
-                   "            file_bytes, sections [{name, offset, bytes}], ...)\n\n"
-                   "exit status: 0 shown, 1 the file is rejected, 2 usage error\n",
-                   usage);
-            return RADM_EXIT_OK;
-        }
-        if (strcmp(argv[i], "--json") == 0) json = 1;
-        else if (argv[i][0] == '-' && argv[i][1] != '\0')
-            return radm_cli_usage("info", usage, "unknown option '%s'", argv[i]);
-        else if (path) return radm_cli_usage("info", usage, "one FILE only");
-        else path = argv[i];
-    }
-    if (!path) return radm_cli_usage("info", usage, "no FILE given");
+    const radm_cli_option options[] = {{"--json", .flag = &json}};
+    const radm_cli_spec spec = {.cmd = "info", .usage = usage, .help = help, .options = options,
+                                .option_count = RADM_CLI_COUNT(options), .operand = &path, .operand_name = "FILE"};
+    int status = radm_cli_parse(&spec, argc, argv);
+    if (status != RADM_EXIT_OK)
+        return status == RADM_CLI_HELP ? RADM_EXIT_OK : status;
     if (radm_cli_has_ext(path, ".gltf") || radm_cli_has_ext(path, ".glb")) {
 #ifdef RADM_HAVE_GLTF_CLI
         return radm_info_gltf(path, json);
@@ -212,7 +207,7 @@ static int run(int argc, char **argv)
     radm_asset a;
     if (radm_parse(fb.data, fb.size, &a, &err) != RADM_OK) {
         snprintf(err.file, sizeof err.file, "%s", path);
-        int status = radm_cli_report("info", &err);
+        status = radm_cli_report("info", &err);
         radm_file_unmap(&fb);
         return status;
     }

@@ -1190,105 +1190,85 @@ static void view_free(view_state *v)
     free(v->lights);
 }
 
-static int run(int argc, char **argv)
+static const char help[] =
+    "Opens a window (GLFW, OpenGL 3.3 core) showing a baked scene (a glTF with\n"
+    "the RADM_radiosity_transfer extension, as `radm bake` writes it) from its\n"
+    "first camera, lit by a point light you move; each move recomputes the\n"
+    "per-patch direct light (with voxel shadows) and runs the runtime, so the\n"
+    "indirect light follows. Each fragment's indirect light is radm_indirect()\n"
+    "of the installed radm_indirect.glsl, as an engine's shader samples it.\n"
+    "The window title shows the frame and solve times.\n\n"
+    "Keys (along the camera's axes): A/D or Left/Right move the light left and\n"
+    "right, Q/E or PageDown/PageUp down and up, S/W or Down/Up toward and away\n"
+    "from the eye; dragging with the left mouse button moves it in the view\n"
+    "plane; Esc closes.\n\n"
+    "  --width W, --height H   window size (default 640 x 480)\n"
+    "  --light point|emissive|scene  point: the moving point light alone\n"
+    "                    (default); emissive: the scene's emissive surfaces\n"
+    "                    light it too; scene: only the file's own lights\n"
+    "                    (KHR_lights_punctual and emitters, as radm render\n"
+    "                    lights it; nothing moves)\n"
+    "  --backend gl|cpu  which runtime evaluates the transfer (default gl; cpu\n"
+    "                    uploads its irradiance volume each time the light moves)\n"
+    "  --direct-only     leave out the transfer: the patches' direct light alone\n"
+    "                    (what the indirect light adds is the difference)\n"
+    "  --camera N        camera index (default 0)\n"
+    "  --exposure X      display and PNG scale (default 1)\n"
+    "  --screenshot IMAGE   render --frames frames moving the light along a fixed\n"
+    "                    circle, write the last one (.png sRGB, .exr linear), exit\n"
+    "  --frames N        frames before the screenshot (default 60); without\n"
+    "                    --screenshot: close the window after N frames\n"
+    "  --json            with --screenshot or --frames: one JSON object on stdout\n"
+    "  --quiet           no messages besides errors\n\n"
+    "Needs an X display (a virtual one works: xvfb-run -a radm view ...).\n"
+    "exit status: 0 closed / screenshot written, 1 no display, GL too old, not a\n"
+    "baked scene or .radm missing or damaged, 2 usage error, 3 resources\n";
+
+/* RADM_EXIT_OK, RADM_CLI_HELP or a usage error's status. */
+static int parse_args(int argc, char **argv, view_options *o)
 {
     const char *cmd = "view";
-    view_options o;
-    memset(&o, 0, sizeof o);
-    o.backend = "gl";
-    o.light = "point";
-    o.width = 640;
-    o.height = 480;
-    o.frames = 60;
-    o.exposure = 1.0;
-    for (int i = 1; i < argc; i++) {
-        int r;
-        if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) {
-            printf("usage: %s\n\n"
-                   "Opens a window (GLFW, OpenGL 3.3 core) showing a baked scene (a glTF with\n"
-                   "the RADM_radiosity_transfer extension, as `radm bake` writes it) from its\n"
-                   "first camera, lit by a point light you move; each move recomputes the\n"
-                   "per-patch direct light (with voxel shadows) and runs the runtime, so the\n"
-                   "indirect light follows. Each fragment's indirect light is radm_indirect()\n"
-                   "of the installed radm_indirect.glsl, as an engine's shader samples it.\n"
-                   "The window title shows the frame and solve times.\n\n"
-                   "Keys (along the camera's axes): A/D or Left/Right move the light left and\n"
-                   "right, Q/E or PageDown/PageUp down and up, S/W or Down/Up toward and away\n"
-                   "from the eye; dragging with the left mouse button moves it in the view\n"
-                   "plane; Esc closes.\n\n"
-                   "  --width W, --height H   window size (default 640 x 480)\n"
-                   "  --light point|emissive|scene  point: the moving point light alone\n"
-                   "                    (default); emissive: the scene's emissive surfaces\n"
-                   "                    light it too; scene: only the file's own lights\n"
-                   "                    (KHR_lights_punctual and emitters, as radm render\n"
-                   "                    lights it; nothing moves)\n"
-                   "  --backend gl|cpu  which runtime evaluates the transfer (default gl; cpu\n"
-                   "                    uploads its irradiance volume each time the light moves)\n"
-                   "  --direct-only     leave out the transfer: the patches' direct light alone\n"
-                   "                    (what the indirect light adds is the difference)\n"
-                   "  --camera N        camera index (default 0)\n"
-                   "  --exposure X      display and PNG scale (default 1)\n"
-                   "  --screenshot IMAGE   render --frames frames moving the light along a fixed\n"
-                   "                    circle, write the last one (.png sRGB, .exr linear), exit\n"
-                   "  --frames N        frames before the screenshot (default 60); without\n"
-                   "                    --screenshot: close the window after N frames\n"
-                   "  --json            with --screenshot or --frames: one JSON object on stdout\n"
-                   "  --quiet           no messages besides errors\n\n"
-                   "Needs an X display (a virtual one works: xvfb-run -a radm view ...).\n"
-                   "exit status: 0 closed / screenshot written, 1 no display, GL too old, not a\n"
-                   "baked scene or .radm missing or damaged, 2 usage error, 3 resources\n",
-                   usage);
-            return RADM_EXIT_OK;
-        }
-        if (radm_cli_flag(argv, &i, "--json")) { o.json = 1; continue; }
-        if (radm_cli_flag(argv, &i, "--quiet")) { o.quiet = 1; continue; }
-        if (radm_cli_flag(argv, &i, "--direct-only")) { o.direct_only = 1; continue; }
-        if ((r = radm_cli_string(argc, argv, &i, "--screenshot", &o.shot)) != 0) { if (r < 0) return RADM_EXIT_USAGE; continue; }
-        if ((r = radm_cli_string(argc, argv, &i, "--backend", &o.backend)) != 0) { if (r < 0) return RADM_EXIT_USAGE; continue; }
-        if ((r = radm_cli_string(argc, argv, &i, "--light", &o.light)) != 0) { if (r < 0) return RADM_EXIT_USAGE; continue; }
-        if ((r = radm_cli_int(argc, argv, &i, "--width", 1, 8192, &o.width)) != 0) { if (r < 0) return RADM_EXIT_USAGE; continue; }
-        if ((r = radm_cli_int(argc, argv, &i, "--height", 1, 8192, &o.height)) != 0) { if (r < 0) return RADM_EXIT_USAGE; continue; }
-        if ((r = radm_cli_int(argc, argv, &i, "--frames", 1, 1000000, &o.frames)) != 0) { if (r < 0) return RADM_EXIT_USAGE; o.frames_given = 1; continue; }
-        if ((r = radm_cli_int(argc, argv, &i, "--camera", 0, 1 << 20, &o.camera)) != 0) { if (r < 0) return RADM_EXIT_USAGE; o.camera_given = 1; continue; }
-        if ((r = radm_cli_double(argc, argv, &i, "--exposure", 0.0, 1e30, &o.exposure)) != 0) { if (r < 0) return RADM_EXIT_USAGE; continue; }
-        if (argv[i][0] == '-' && argv[i][1] != '\0')
-            return radm_cli_usage(cmd, usage, "unknown option '%s'", argv[i]);
-        if (o.in)
-            return radm_cli_usage(cmd, usage, "one SCENE only");
-        o.in = argv[i];
-    }
-    if (!o.in)
-        return radm_cli_usage(cmd, usage, "no SCENE given");
-    if (strcmp(o.backend, "gl") != 0 && strcmp(o.backend, "cpu") != 0)
-        return radm_cli_usage(cmd, usage, "--backend must be gl or cpu, not '%s'", o.backend);
-    if (strcmp(o.light, "point") != 0 && strcmp(o.light, "emissive") != 0 &&
-        strcmp(o.light, "scene") != 0)
+    *o = (view_options){.backend = "gl", .light = "point", .width = 640, .height = 480, .frames = 60, .exposure = 1.0};
+    const radm_cli_option options[] = {
+        {"--json", .flag = &o->json},
+        {"--quiet", .flag = &o->quiet},
+        {"--direct-only", .flag = &o->direct_only},
+        {"--screenshot", .string = &o->shot},
+        {"--backend", .string = &o->backend},
+        {"--light", .string = &o->light},
+        {"--width", .integer = &o->width, .min = 1, .max = 8192},
+        {"--height", .integer = &o->height, .min = 1, .max = 8192},
+        {"--frames", .integer = &o->frames, .min = 1, .max = 1000000, .given = &o->frames_given},
+        {"--camera", .integer = &o->camera, .min = 0, .max = 1 << 20, .given = &o->camera_given},
+        {"--exposure", .number = &o->exposure, .min = 0.0, .max = 1e30},
+    };
+    const radm_cli_spec spec = {.cmd = cmd, .usage = usage, .help = help, .options = options,
+                                .option_count = RADM_CLI_COUNT(options), .operand = &o->in, .operand_name = "SCENE"};
+    int status = radm_cli_parse(&spec, argc, argv);
+    if (status != RADM_EXIT_OK)
+        return status;
+    if (strcmp(o->backend, "gl") != 0 && strcmp(o->backend, "cpu") != 0)
+        return radm_cli_usage(cmd, usage, "--backend must be gl or cpu, not '%s'", o->backend);
+    if (strcmp(o->light, "point") != 0 && strcmp(o->light, "emissive") != 0 &&
+        strcmp(o->light, "scene") != 0)
         return radm_cli_usage(cmd, usage, "--light must be point, emissive or scene, not '%s'",
-                              o.light);
-    if (o.shot && radm_image_format_of(o.shot) == RADM_IMAGE_UNKNOWN)
-        return radm_cli_usage(cmd, usage, "%s: the screenshot must end in .png or .exr", o.shot);
-    if (o.json && !o.shot && !o.frames_given)
+                              o->light);
+    if (o->shot && radm_image_format_of(o->shot) == RADM_IMAGE_UNKNOWN)
+        return radm_cli_usage(cmd, usage, "%s: the screenshot must end in .png or .exr", o->shot);
+    if (o->json && !o->shot && !o->frames_given)
         return radm_cli_usage(cmd, usage, "--json needs --screenshot or --frames");
+    return RADM_EXIT_OK;
+}
 
-    view_state v;
-    memset(&v, 0, sizeof v);
-    v.cmd = cmd;
-    v.direct_only = o.direct_only;
-    v.backend_gl = strcmp(o.backend, "gl") == 0 && !o.direct_only;
-    v.scene_only = strcmp(o.light, "scene") == 0;
-    v.emissive = strcmp(o.light, "emissive") == 0 || v.scene_only;
-    int rc = view_load(&v, &o);
-    if (rc != RADM_EXIT_OK) {
-        view_free(&v);
-        return rc;
-    }
-
+/* The window with an OpenGL 3.3 core context, current; NULL (printed, GLFW
+ * terminated) when there is no display or no such context. */
+static GLFWwindow *view_open_window(const char *cmd, const view_options *o)
+{
     glfwSetErrorCallback(view_on_glfw_error);
     if (!glfwInit()) {
         radm_cli_errorf(cmd, "no display: cannot open a window (%s)",
                         view_glfw_error[0] ? view_glfw_error : "glfwInit failed");
-        view_free(&v);
-        return RADM_EXIT_REJECTED;
+        return NULL;
     }
     glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 3);
     glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 3);
@@ -1297,18 +1277,40 @@ static int run(int argc, char **argv)
     glfwWindowHint(GLFW_RESIZABLE, GLFW_FALSE);
     glfwWindowHint(GLFW_SRGB_CAPABLE, GLFW_FALSE);
     view_glfw_error[0] = 0;
-    GLFWwindow *win = glfwCreateWindow((int)o.width, (int)o.height, "radm view", NULL, NULL);
+    GLFWwindow *win = glfwCreateWindow((int)o->width, (int)o->height, "radm view", NULL, NULL);
     if (!win) {
         radm_cli_errorf(cmd, "cannot create an OpenGL 3.3 core window (%s)",
                         view_glfw_error[0] ? view_glfw_error : "the driver offers no GL 3.3 core");
         glfwTerminate();
-        view_free(&v);
-        return RADM_EXIT_REJECTED;
+        return NULL;
     }
     glfwMakeContextCurrent(win);
-    rc = view_run_gl(&v, &o, win);
-    glfwDestroyWindow(win);
-    glfwTerminate();
+    return win;
+}
+
+static int run(int argc, char **argv)
+{
+    const char *cmd = "view";
+    view_options o;
+    int rc = parse_args(argc, argv, &o);
+    if (rc != RADM_EXIT_OK)
+        return rc == RADM_CLI_HELP ? RADM_EXIT_OK : rc;
+    view_state v;
+    memset(&v, 0, sizeof v);
+    v.cmd = cmd;
+    v.direct_only = o.direct_only;
+    v.backend_gl = strcmp(o.backend, "gl") == 0 && !o.direct_only;
+    v.scene_only = strcmp(o.light, "scene") == 0;
+    v.emissive = strcmp(o.light, "emissive") == 0 || v.scene_only;
+    rc = view_load(&v, &o);
+    GLFWwindow *win = rc == RADM_EXIT_OK ? view_open_window(cmd, &o) : NULL;
+    if (win) {
+        rc = view_run_gl(&v, &o, win);
+        glfwDestroyWindow(win);
+        glfwTerminate();
+    } else if (rc == RADM_EXIT_OK) {
+        rc = RADM_EXIT_REJECTED;
+    }
     view_free(&v);
     return rc;
 }
