@@ -34,6 +34,8 @@
 #include <GL/glcorearb.h>
 #include <GLFW/glfw3.h>
 
+#include "radm_gl_table.h"
+
 #include "cli.h"
 #include "json.h"
 #include "radm/container.h"
@@ -89,24 +91,6 @@ static const char usage[] =
     X(PFNGLREADPIXELSPROC, ReadPixels) X(PFNGLREADBUFFERPROC, ReadBuffer)                 \
     X(PFNGLFINISHPROC, Finish)
 
-typedef struct view_gl {
-#define VIEW_GL_MEMBER(type, name) type name;
-    VIEW_GL_FUNCS(VIEW_GL_MEMBER)
-#undef VIEW_GL_MEMBER
-} view_gl;
-
-/* Fills every pointer; returns the name of the first one missing, or NULL. */
-static const char *view_gl_load(view_gl *g)
-{
-#define VIEW_GL_LOAD(type, name)                                \
-    g->name = (type)glfwGetProcAddress("gl" #name);             \
-    if (!g->name)                                               \
-        return "gl" #name;
-    VIEW_GL_FUNCS(VIEW_GL_LOAD)
-#undef VIEW_GL_LOAD
-    return NULL;
-}
-
 /* radm_gl_create's loader shape: function pointer to object pointer, the
  * conversion POSIX dlsym relies on. */
 static void *view_get_proc(void *user, const char *name)
@@ -116,6 +100,9 @@ static void *view_get_proc(void *user, const char *name)
     u.fn = glfwGetProcAddress(name);
     return u.ptr;
 }
+
+/* The viewer's own GL calls, loaded as the GL runtime loads its own. */
+RADM_GL_TABLE(view_gl, VIEW_GL_FUNCS)
 
 /* GLFW reports errors through a callback without a user pointer: the last
  * one is kept here for the one-line message. */
@@ -586,7 +573,7 @@ typedef struct view_res {
 /* The GL functions and the limits the file needs; 0 or an exit status. */
 static int view_check_gl(const view_state *v, const view_options *o, view_res *r)
 {
-    const char *missing = view_gl_load(&r->g);
+    const char *missing = view_gl_load(&r->g, view_get_proc, NULL);
     if (missing) {
         radm_cli_errorf(v->cmd, "the GL context lacks %s (needs OpenGL 3.3 core)", missing);
         return RADM_EXIT_REJECTED;
