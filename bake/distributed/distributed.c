@@ -13,6 +13,7 @@
 #include "radm/formfactor.h"
 #include "radm/linalg.h"
 #include "radm/transfer.h"
+#include "radm_common.h"
 
 /* ---- ScaLAPACK, BLACS and PBLAS (no C headers in Debian's package) ------ */
 
@@ -47,7 +48,7 @@ typedef struct grid {
     int nb;
     int ctx;                 /* BLACS context */
     MPI_Comm row, col, node; /* ranks of my process row, my process column, my node */
-    int threads;
+    uint32_t threads;
 } grid;
 
 /* A distributed n x n float matrix: NB x NB blocks dealt cyclically over the
@@ -881,7 +882,7 @@ done:
 
 /* G_c for n bounces: G_1 = Fs, G_{k+1} = Fs + (P Fs)^T G_k. */
 static radm_result channel_series(const grid *g, const dmat *Fs, const radm_bake_patch *const *pp, int nc, int c,
-                                  int bounces, dmat *G, radm_error *err)
+                                  uint32_t bounces, dmat *G, radm_error *err)
 {
     dmat V, H;
     memset(&V, 0, sizeof V);
@@ -902,7 +903,7 @@ static radm_result channel_series(const grid *g, const dmat *Fs, const radm_bake
     }
     int m = (int)Fs->n, one = 1;
     const float fone = 1.0f;
-    for (int k = 1; k < bounces; k++) {
+    for (uint32_t k = 1; k < bounces; k++) {
         memcpy(H.a, Fs->a, count * sizeof(float));
         psgemm_("T", "N", &m, &m, &m, &fone, V.a, &one, &one, V.desc, G->a, &one, &one, G->desc, &fone, H.a, &one,
                 &one, H.desc);
@@ -1026,7 +1027,8 @@ static int grid_make(grid *g, const radm_bake_options *o, radm_error *err)
     MPI_Comm_split_type(MPI_COMM_WORLD, MPI_COMM_TYPE_SHARED, g->rank, MPI_INFO_NULL, &g->node);
     int node_ranks = 1;
     MPI_Comm_size(g->node, &node_ranks);
-    g->threads = o->threads > 0 ? o->threads : radm_cpu_count() / node_ranks;
+    /* 0: the node's processors shared among its ranks */
+    g->threads = o->threads ? o->threads : radm_online_processors() / (uint32_t)(node_ranks > 0 ? node_ranks : 1);
     if (g->threads < 1) g->threads = 1;
     Cblacs_get(-1, 0, &g->ctx);
     Cblacs_gridinit(&g->ctx, "Row", g->pr, g->pc);
@@ -1037,7 +1039,7 @@ static int grid_make(grid *g, const radm_bake_options *o, radm_error *err)
         rc = radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "distributed", UINT64_MAX,
                             "BLACS placed this rank at (%d, %d) of %d x %d, not (%d, %d) of %d x %d", mr, mc, r, c,
                             g->myr, g->myc, g->pr, g->pc);
-    openblas_set_num_threads(g->threads);
+    openblas_set_num_threads((int)g->threads);
     return radm_distributed_agree(rc, err) == RADM_OK;
 }
 
@@ -1136,7 +1138,7 @@ static radm_result matrix_patches(dist_bake *d, radm_error *err)
     radm_transfer *tr = &b->transfer;
     tr->n = d->n;
     tr->channels = d->nc;
-    tr->bounces = d->o->bounces ? d->o->bounces : RADM_BOUNCES_INF;
+    tr->bounces = d->o->bounces ? d->o->bounces : RADM_BOUNCES_INFINITE;
     tr->irradiance = 1;
     tr->index = malloc(sizeof(uint32_t) * (d->n + 1));
     radm_result rc = radm_distributed_agree(tr->index ? RADM_OK : out_of_memory(err), err);
@@ -1166,7 +1168,7 @@ static radm_result analyse(dist_bake *d, radm_error *err)
 {
     radm_bake_result *b = &d->r->bake;
     radm_transfer *tr = &b->transfer;
-    if (d->m == 0 || (d->o->no_analysis && tr->bounces != RADM_BOUNCES_INF)) return RADM_OK;
+    if (d->m == 0 || (d->o->no_analysis && tr->bounces != RADM_BOUNCES_INFINITE)) return RADM_OK;
     double t0 = radm_bake_clock();
     progress(d->o, &d->g, "analysis", 0.0);
     dist_mul dm = {&d->g, &d->Fs, NULL, NULL};
@@ -1247,7 +1249,7 @@ static radm_result transfer_to_slabs(dist_bake *d, radm_error *err)
     double moved = 0;
     progress(o, &d->g, "transfer", 0.0);
     for (int c = 0; c < nc && d->m > 0; c++) {
-        radm_result rc = tr->bounces == RADM_BOUNCES_INF
+        radm_result rc = tr->bounces == RADM_BOUNCES_INFINITE
                              ? channel_inf(&d->g, &d->Fs, d->pp, nc, c, &d->G[c], err)
                              : channel_series(&d->g, &d->Fs, d->pp, nc, c, tr->bounces, &d->G[c], err);
         if (rc != RADM_OK) return rc;
@@ -1278,7 +1280,7 @@ static radm_result compress_slabs(dist_bake *d, radm_error *err)
     radm_compress_dist cd = {d->sl.r0, d->sl.r1, (const float *const *)d->sl.rows, d->g.rank == 0, &d->g,
                              cb_agree, cb_sum, cb_sum_u64, cb_max, cb_all, cb_root};
     radm_compress_options co = d->opts->compress;
-    if (!co.threads) co.threads = (unsigned)d->g.threads;
+    if (!co.threads) co.threads = d->g.threads;
     radm_result rc = radm_distributed_agree(
         radm_compress_dist_run(&cd, d->m, (uint32_t)d->nc, d->perm_sub, &co, &r->comp, err), err);
     r->seconds_compress = r->comp.seconds;

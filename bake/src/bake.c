@@ -51,7 +51,7 @@ uint64_t radm_bake_bytes(uint32_t n, uint32_t m, uint32_t triangles, int channel
     uint64_t bytes = nn * 4u;                                  /* F */
     bytes += radm_transfer_bytes(m, channels, &to);            /* T + work, over the matrix */
     if (m < n && !(to.precision == RADM_PRECISION_FLOAT32 &&
-                   (to.bounces == 0 || to.bounces == RADM_BOUNCES_INF)))
+                   (to.bounces == 0 || to.bounces == RADM_BOUNCES_INFINITE)))
         bytes += mm * 4u;                                      /* the compacted F of the dense paths */
     /* what the analysis, then the compression, hold beside F and T: the
      * Lanczos basis, then the BC1 image (twice half a byte) and the log-range
@@ -169,18 +169,18 @@ const char *const radm_bake_plan_stages[6] = {"voxelise", "form factors", "trans
 /* The cost model: seconds per unit of work measured with 2 threads on the
  * 2-core development machine (docs/BENCHMARKS.md "Plan"), scaled by 2 /
  * threads for the stages that run in parallel. */
-static void estimate(uint32_t n, uint32_t m, uint32_t triangles, int channels, int bounces, int threads,
+static void estimate(uint32_t n, uint32_t m, uint32_t triangles, int channels, uint32_t bounces, uint32_t threads,
                      double sec[6])
 {
-    const double N = n, N2 = N * N, M = m, M2 = M * M, M3 = M2 * M, k = 2.0 / (threads > 0 ? threads : 1);
+    const double N = n, N2 = N * N, M = m, M2 = M * M, M3 = M2 * M, k = 2.0 / (threads > 0 ? threads : 1u);
     const double flop = 1.0e-11; /* dense BLAS: 100 GFLOP/s (the tiles of a large inverse) */
     sec[0] = 3e-6 * triangles + 2e-5 * N;
     sec[1] = 1.3e-7 * N2 * k;
     /* infinite: the symmetric inverse, M^3 per channel; n bounces: n - 1 half GEMMs of 2 M^3 */
-    sec[2] = flop * M3 * channels * (bounces == RADM_BOUNCES_INF ? 1.0 : 2.0 * (double)(bounces > 1 ? bounces - 1 : 0)) * k;
+    sec[2] = flop * M3 * channels * (bounces == RADM_BOUNCES_INFINITE ? 1.0 : 2.0 * (double)(bounces > 1 ? bounces - 1 : 0)) * k;
     sec[3] = 7e-9 * N2 * k; /* Lanczos: tens of products with F */
     sec[4] = 2.2e-7 * M2 * (channels == 1 ? 0.5 : 1.0) * k;
-    sec[5] = bounces == RADM_BOUNCES_INF ? 8e-9 * M2 * channels : flop * M3 * channels * k;
+    sec[5] = bounces == RADM_BOUNCES_INFINITE ? 8e-9 * M2 * channels : flop * M3 * channels * k;
 }
 
 static double plan_total(const double sec[6])
@@ -196,9 +196,9 @@ radm_result radm_bake_plan_make(const radm_scene *scene, const radm_bake_options
     memset(plan, 0, sizeof *plan);
     radm_bake_options o = {0};
     if (opts) o = *opts;
-    if (o.threads <= 0) o.threads = radm_cpu_count();
+    o.threads = radm_threads_resolve(o.threads);
     if (!scene) return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "plan", UINT64_MAX, "no scene");
-    plan->bounces = o.bounces ? o.bounces : RADM_BOUNCES_INF;
+    plan->bounces = o.bounces ? o.bounces : RADM_BOUNCES_INFINITE;
     plan->bytes_available = radm_available_memory() + radm_peak_rss();
     if (o.max_memory && o.max_memory < plan->bytes_available) plan->bytes_available = o.max_memory;
     double bmin[3] = {1e300, 1e300, 1e300}, bmax[3] = {-1e300, -1e300, -1e300};
@@ -270,7 +270,7 @@ radm_result radm_bake_run(const radm_scene *scene, const radm_bake_options *opts
     memset(out, 0, sizeof *out);
     radm_bake_options o = {0};
     if (opts) o = *opts;
-    if (o.threads <= 0) o.threads = radm_cpu_count();
+    o.threads = radm_threads_resolve(o.threads);
     if (!scene)
         return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "bake", UINT64_MAX, "no scene");
     stage_clock sc = {out, &o, 0, 0};

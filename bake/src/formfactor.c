@@ -11,7 +11,6 @@
 #include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
-#include <unistd.h>
 
 typedef struct ff_patch {
     double v[4][3];    /* the face, counterclockwise about its outward normal (voxel units) */
@@ -34,12 +33,6 @@ struct radm_ff_context {
 #define RADM_PI 3.14159265358979323846
 #define FRONT 1e-3     /* voxel units: visibility points in front of the face */
 #define NEAR 8.0       /* voxel units: pairs closer than this get 16 segments */
-
-int radm_cpu_count(void)
-{
-    long c = sysconf(_SC_NPROCESSORS_ONLN);
-    return c > 0 ? (int)c : 1;
-}
 
 /* ---- analytic part ------------------------------------------------------ */
 
@@ -427,12 +420,12 @@ static void *ff_worker(void *arg)
 
 /* Runs one pass over `threads` threads, the caller included (it reports
  * progress during the pair pass). */
-static void run_pass(ff_job *job, int threads, radm_ff_progress_fn progress, void *user)
+static void run_pass(ff_job *job, uint32_t threads, radm_ff_progress_fn progress, void *user)
 {
     job->next = 0;
     pthread_t tid[256];
     int started = 0;
-    for (int t = 1; t < threads; t++) {
+    for (uint32_t t = 1; t < threads; t++) {
         if (pthread_create(&tid[started], NULL, ff_worker, job) != 0) break;
         started++;
     }
@@ -489,7 +482,7 @@ static void rows_task(void *arg, uint32_t t)
     }
 }
 
-static void rows_run(rows_job *j, int threads)
+static void rows_run(rows_job *j, uint32_t threads)
 {
     radm_parallel_for(rows_task, j, (j->n + 63u) / 64u, threads);
 }
@@ -507,7 +500,7 @@ double radm_formfactor_row_target(double rowsum, double coverage)
     return fmin(fmin(fmax(rowsum, coverage - sig), coverage + sig), 1.0);
 }
 
-static double balance(float *F, uint32_t n, const double *cov, int threads)
+static double balance(float *F, uint32_t n, const double *cov, uint32_t threads)
 {
     double *d = malloc((n ? n : 1) * sizeof *d), *s = malloc((n ? n : 1) * sizeof *s);
     double *t = malloc((n ? n : 1) * sizeof *t);
@@ -569,14 +562,14 @@ static void row_stats(const float *F, uint32_t n, double *mn, double *mean, doub
     if (n) *mean /= n;
 }
 
-radm_result radm_formfactor_compute(const radm_ff_context *ctx, int threads, float *F,
+radm_result radm_formfactor_compute(const radm_ff_context *ctx, uint32_t threads, float *F,
                                     radm_ff_stats *stats, radm_ff_progress_fn progress,
                                     void *user, radm_error *err)
 {
     radm_ff_stats st;
     memset(&st, 0, sizeof st);
     const uint32_t n = ctx->n;
-    if (threads <= 0) threads = radm_cpu_count();
+    threads = radm_threads_resolve(threads);
     if (threads > 256) threads = 256;
     ff_job job;
     memset(&job, 0, sizeof job);

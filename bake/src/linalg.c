@@ -5,13 +5,13 @@
  * Parallelism is ours (fixed blocks over pthreads, BLAS single-threaded) so
  * results do not depend on the thread count. */
 #include "radm/linalg.h"
+#include "radm_common.h"
 
 #include <cblas.h>
 #include <math.h>
 #include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
-#include <unistd.h>
 
 /* Fortran LAPACK prototypes (declared here: no lapacke dependency). */
 void sgetrf_(const int *m, const int *n, float *a, const int *lda, int *ipiv, int *info);
@@ -44,24 +44,21 @@ static void *la_worker(void *arg)
     return NULL;
 }
 
-void radm_parallel_for(void (*fn)(void *ctx, uint32_t task), void *ctx, uint32_t count, int threads)
+void radm_parallel_for(void (*fn)(void *ctx, uint32_t task), void *ctx, uint32_t count, uint32_t threads)
 {
-    if (threads <= 0) {
-        long c = sysconf(_SC_NPROCESSORS_ONLN);
-        threads = c > 0 ? (int)c : 1;
-    }
-    if ((uint32_t)threads > count) threads = (int)count;
+    threads = radm_threads_resolve(threads);
+    if (threads > count) threads = count;
     if (threads > 64) threads = 64;
     la_tasks t = {fn, ctx, count, 0, PTHREAD_MUTEX_INITIALIZER};
     pthread_t tid[64];
     int started = 0;
-    for (int k = 1; k < threads; k++)
+    for (uint32_t k = 1; k < threads; k++)
         if (pthread_create(&tid[started], NULL, la_worker, &t) == 0) started++;
     la_worker(&t);
     for (int k = 0; k < started; k++) pthread_join(tid[k], NULL);
 }
 
-static void la_run(void (*fn)(void *, uint32_t), void *ctx, uint32_t count, int threads)
+static void la_run(void (*fn)(void *, uint32_t), void *ctx, uint32_t count, uint32_t threads)
 {
     openblas_set_num_threads(1);
     radm_parallel_for(fn, ctx, count, threads);
@@ -91,7 +88,7 @@ static void gemm_block(void *p, uint32_t b)
 }
 
 static void gemm_any(uint32_t n, uint32_t k, int dbl, double alpha, const void *A, const void *B,
-                     double beta, void *C, int threads)
+                     double beta, void *C, uint32_t threads)
 {
     if (!n || !k) return;
     gemm_ctx g = {n, k, dbl, alpha, beta, A, B, C};
@@ -99,18 +96,18 @@ static void gemm_any(uint32_t n, uint32_t k, int dbl, double alpha, const void *
 }
 
 void radm_la_sgemm(uint32_t n, float alpha, const float *A, const float *B, float beta, float *C,
-                   int threads)
+                   uint32_t threads)
 {
     gemm_any(n, n, 0, alpha, A, B, beta, C, threads);
 }
 
 void radm_la_dgemm(uint32_t n, double alpha, const double *A, const double *B, double beta, double *C,
-                   int threads)
+                   uint32_t threads)
 {
     gemm_any(n, n, 1, alpha, A, B, beta, C, threads);
 }
 
-void radm_la_sgemm_nk(uint32_t n, uint32_t k, const float *A, const float *X, float *Y, int threads)
+void radm_la_sgemm_nk(uint32_t n, uint32_t k, const float *A, const float *X, float *Y, uint32_t threads)
 {
     gemm_any(n, k, 0, 1.0, A, X, 0.0, Y, threads);
 }
@@ -144,7 +141,7 @@ static void sym_block(void *p, uint32_t t)
 }
 
 void radm_la_sgemm_sym(uint32_t n, const float *A, const float *B, const float *C0, float *C,
-                       int threads)
+                       uint32_t threads)
 {
     if (!n) return;
     uint32_t tiles = (n + RADM_LA_BLOCK - 1) / RADM_LA_BLOCK;
@@ -179,7 +176,7 @@ static void getrs_block(void *p, uint32_t b)
 }
 
 #define RADM_SOLVE_IMPL(NAME, T, GETRF, DBL)                                                     \
-    radm_result NAME(uint32_t n, T *A, uint32_t nrhs, T *B, int threads, radm_error *err)        \
+    radm_result NAME(uint32_t n, T *A, uint32_t nrhs, T *B, uint32_t threads, radm_error *err)        \
     {                                                                                           \
         if (!n || !nrhs) return RADM_OK;                                                        \
         if (n > 46340u || nrhs > 46340u)                                                        \
@@ -328,7 +325,7 @@ static void spd_row_lauum(void *p, uint32_t tj)
                 0.0f, g->panel + (size_t)tj * RADM_LA_BLOCK, (int)n);
 }
 
-radm_result radm_la_sinverse_spd(uint32_t n, float *A, int threads, uint32_t *bad_row, radm_error *err)
+radm_result radm_la_sinverse_spd(uint32_t n, float *A, uint32_t threads, uint32_t *bad_row, radm_error *err)
 {
     if (bad_row) *bad_row = UINT32_MAX;
     if (!n) return RADM_OK;

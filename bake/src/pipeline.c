@@ -335,7 +335,7 @@ static radm_result compress_matrix(finish_state *f, radm_error *err)
         return rc;
     }
     radm_compress_options co = opts->compress;
-    if (!co.threads) co.threads = (unsigned)(opts->bake.threads > 0 ? opts->bake.threads : radm_cpu_count());
+    if (!co.threads) co.threads = opts->bake.threads;
     rc = radm_compress((const float *const *)f->Tsub, m, r->channels, perm_sub, &co, &r->comp, err);
     r->seconds_compress = r->comp.seconds;
     free(perm_sub);
@@ -371,7 +371,7 @@ static void fill_meta(const finish_state *f, radm_meta *meta)
     meta->patch_count = f->n;
     meta->matrix_size = m;
     meta->channel_count = r->channels;
-    meta->bounces = f->tr->bounces == RADM_BOUNCES_INF ? RADM_BOUNCES_INFINITE : (uint32_t)f->tr->bounces;
+    meta->bounces = f->tr->bounces == RADM_BOUNCES_INFINITE ? RADM_BOUNCES_INFINITE : (uint32_t)f->tr->bounces;
     meta->feed = (uint32_t)f->feed;
     meta->transfer = RADM_TRANSFER_IRRADIANCE;
     meta->split = m ? (uint32_t)comp->split : (uint32_t)RADM_SPLIT_ZERO;
@@ -512,7 +512,7 @@ static radm_result run_runtime(finish_state *f, radm_error *err)
     radm_result rc = radm_parse(r->file, r->file_size, &f->asset, err);
     if (rc == RADM_OK) {
         radm_runtime_options ro = {0};
-        ro.threads = f->opts->bake.threads > 0 ? (uint32_t)f->opts->bake.threads : 0u;
+        ro.threads = f->opts->bake.threads;
         if (ro.threads > RADM_RUNTIME_MAX_THREADS) ro.threads = RADM_RUNTIME_MAX_THREADS;
         rc = radm_runtime_create(&f->asset, &ro, &f->rt, err);
     }
@@ -578,7 +578,7 @@ static radm_result error_vs_uncompressed(finish_state *f, radm_error *err)
 static radm_result solve_exact(finish_state *f, const double *dexact, double *bexact, radm_error *err)
 {
     radm_pipeline_result *r = f->r;
-    if (f->tr->bounces == RADM_BOUNCES_INF && f->m > 0) {
+    if (f->tr->bounces == RADM_BOUNCES_INFINITE && f->m > 0) {
         double res = refine_exact(f->F, f->n, f->set, f->Tsub, r->channels, f->sub, f->m, dexact, bexact);
         if (res < 0)
             return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, NULL, "exact solution", UINT64_MAX,

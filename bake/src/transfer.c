@@ -17,7 +17,7 @@ uint64_t radm_transfer_bytes(uint32_t n, int channels, const radm_transfer_optio
     if (opts) o = *opts;
     uint64_t nn = (uint64_t)n * n;
     uint64_t elt = o.precision == RADM_PRECISION_FLOAT64 ? 8 : 4;
-    if (o.precision == RADM_PRECISION_FLOAT32 && (o.bounces == 0 || o.bounces == RADM_BOUNCES_INF) && !o.force_lu)
+    if (o.precision == RADM_PRECISION_FLOAT32 && (o.bounces == 0 || o.bounces == RADM_BOUNCES_INFINITE) && !o.force_lu)
         /* the symmetric inverse works in T itself: T and an n x 256 panel */
         return nn * 4u * (uint64_t)channels + (uint64_t)n * 256u * 4u;
     /* T for every channel (float) + two n x n work matrices of the working
@@ -41,7 +41,7 @@ static void add_identity_f(float *A, uint32_t n, float s)
 }
 
 static radm_result channel_f32(const float *F, const float *K, const radm_patch_set *set, int c,
-                               int bounces, float *T, float *W1, float *W2, int threads,
+                               uint32_t bounces, float *T, float *W1, float *W2, uint32_t threads,
                                radm_error *err)
 {
     uint32_t n = set->count;
@@ -50,7 +50,7 @@ static radm_result channel_f32(const float *F, const float *K, const radm_patch_
         float rho = set->patches[i].albedo[c];
         for (uint32_t j = 0; j < n; j++) W1[(size_t)i * n + j] = rho * F[(size_t)i * n + j];
     }
-    if (bounces == RADM_BOUNCES_INF) {
+    if (bounces == RADM_BOUNCES_INFINITE) {
         /* (I - M) X = M */
         memcpy(T, W1, nn * sizeof(float));
         for (size_t k = 0; k < nn; k++) W1[k] = -W1[k];
@@ -67,7 +67,7 @@ static radm_result channel_f32(const float *F, const float *K, const radm_patch_
         }
         float *H = T, *Hn = W2;
         memcpy(H, K, nn * sizeof(float));
-        for (int k = 2; k <= bounces; k++) {
+        for (uint32_t k = 2; k <= bounces; k++) {
             radm_la_sgemm_sym(n, H, W1, K, Hn, threads);
             float *sw = H;
             H = Hn;
@@ -81,7 +81,7 @@ static radm_result channel_f32(const float *F, const float *K, const radm_patch_
         return RADM_OK;
     }
     memcpy(T, W1, nn * sizeof(float));
-    for (int k = 2; k <= bounces; k++) {
+    for (uint32_t k = 2; k <= bounces; k++) {
         memcpy(W2, T, nn * sizeof(float));
         add_identity_f(W2, n, 1.0f);
         radm_la_sgemm(n, 1.0f, W1, W2, 0.0f, T, threads);
@@ -106,7 +106,7 @@ static radm_result channel_f32(const float *F, const float *K, const radm_patch_
  * work matrix. Returns RADM_ERROR_UNSUPPORTED (nothing computed) when too
  * many patches are outside R for the product to be cheap. */
 static radm_result channel_inf_sym(const float *F, const radm_patch_set *set, const uint32_t *index, uint32_t m,
-                                   int c, float *T, int threads, radm_error *err)
+                                   int c, float *T, uint32_t threads, radm_error *err)
 {
     uint32_t n = set->count, r = 0, z = 0;
     /* sub, zs: patch indices (into F) of R and of the rest; ms, mz: their matrix rows */
@@ -192,8 +192,8 @@ static radm_result channel_inf_sym(const float *F, const radm_patch_set *set, co
     return RADM_OK;
 }
 
-static radm_result channel_f64(const float *F, const radm_patch_set *set, int c, int bounces,
-                               float *T, double *W1, double *W2, double *W3, int threads,
+static radm_result channel_f64(const float *F, const radm_patch_set *set, int c, uint32_t bounces,
+                               float *T, double *W1, double *W2, double *W3, uint32_t threads,
                                radm_error *err)
 {
     uint32_t n = set->count;
@@ -202,7 +202,7 @@ static radm_result channel_f64(const float *F, const radm_patch_set *set, int c,
         double rho = set->patches[i].albedo[c];
         for (uint32_t j = 0; j < n; j++) W1[(size_t)i * n + j] = rho * F[(size_t)i * n + j];
     }
-    if (bounces == RADM_BOUNCES_INF) {
+    if (bounces == RADM_BOUNCES_INFINITE) {
         memcpy(W3, W1, nn * sizeof(double));
         for (size_t k = 0; k < nn; k++) W1[k] = -W1[k];
         for (uint32_t i = 0; i < n; i++) W1[(size_t)i * n + i] += 1.0;
@@ -210,7 +210,7 @@ static radm_result channel_f64(const float *F, const radm_patch_set *set, int c,
         if (r) return r;
     } else {
         memcpy(W3, W1, nn * sizeof(double));
-        for (int k = 2; k <= bounces; k++) {
+        for (uint32_t k = 2; k <= bounces; k++) {
             memcpy(W2, W3, nn * sizeof(double));
             for (uint32_t i = 0; i < n; i++) W2[(size_t)i * n + i] += 1.0;
             radm_la_dgemm(n, 1.0, W1, W2, 0.0, W3, threads);
@@ -327,7 +327,7 @@ int radm_transfer_radius_lanczos(const radm_patch_set *set, int nc, radm_transfe
 typedef struct dense_mul {
     const float *F;
     uint32_t n;
-    int threads;
+    uint32_t threads;
 } dense_mul;
 
 static void dense_matvec(void *user, uint32_t cols, const float *X, float *Y)
@@ -337,7 +337,7 @@ static void dense_matvec(void *user, uint32_t cols, const float *X, float *Y)
 }
 
 radm_result radm_transfer_analyse(const float *F, const radm_patch_set *set, int channels,
-                                  int bounces, int threads, double radius[3],
+                                  uint32_t bounces, uint32_t threads, double radius[3],
                                   double *spectral_radius, double *truncation, int *estimated,
                                   int *uniform_d, radm_error *err)
 {
@@ -346,7 +346,7 @@ radm_result radm_transfer_analyse(const float *F, const radm_patch_set *set, int
                                     truncation, estimated, uniform_d, err);
 }
 
-radm_result radm_transfer_analyse_by(const radm_patch_set *set, int channels, int bounces,
+radm_result radm_transfer_analyse_by(const radm_patch_set *set, int channels, uint32_t bounces,
                                      radm_transfer_matvec mul, void *user, double radius[3],
                                      double *spectral_radius, double *truncation, int *estimated,
                                      int *uniform_d, radm_error *err)
@@ -382,7 +382,7 @@ radm_result radm_transfer_analyse_by(const radm_patch_set *set, int channels, in
         }
         scale[c] = 1.0;
         if (!(sum > 0)) sdone[c] = 1;
-        if (bounces == RADM_BOUNCES_INF) sdone[c] = 1;
+        if (bounces == RADM_BOUNCES_INFINITE) sdone[c] = 1;
     }
     int lz = radm_transfer_radius_lanczos(set, nc, mul, user, lam);
     if (lz < 0) {
@@ -392,8 +392,8 @@ radm_result radm_transfer_analyse_by(const radm_patch_set *set, int channels, in
                               "Lanczos vectors for %u patches", n);
     }
     for (int c = 0; c < nc && lz; c++) pdone[c] = 1;
-    const int max_iter = 2000;
-    int it;
+    const uint32_t max_iter = 2000;
+    uint32_t it;
     for (it = 1; it <= max_iter; it++) {
         int all = 1;
         for (int c = 0; c < nc; c++) all = all && pdone[c] && sdone[c];
@@ -435,7 +435,7 @@ radm_result radm_transfer_analyse_by(const radm_patch_set *set, int channels, in
     }
     double rmax = 0, tsum = 0, asum = 0;
     for (int c = 0; c < nc; c++) {
-        if (!sdone[c] && bounces != RADM_BOUNCES_INF) {
+        if (!sdone[c] && bounces != RADM_BOUNCES_INFINITE) {
             double r = lam[c];
             *estimated = 1;
             if (r < 1.0) tail[c] += last[c] * r / (1.0 - r), total[c] += last[c] * r / (1.0 - r);
@@ -454,7 +454,7 @@ radm_result radm_transfer_analyse_by(const radm_patch_set *set, int channels, in
     /* An infinite series that does not converge (albedo 1 in a closed room)
      * leaves float32 rounding as the only thing keeping I - M invertible:
      * refused rather than returned as huge numbers. */
-    return bounces == RADM_BOUNCES_INF ? radm_transfer_converges(rmax, err) : RADM_OK;
+    return bounces == RADM_BOUNCES_INFINITE ? radm_transfer_converges(rmax, err) : RADM_OK;
 }
 
 radm_result radm_transfer_converges(double spectral_radius, radm_error *err)
@@ -567,10 +567,10 @@ radm_result radm_transfer_compute(const float *F, const radm_patch_set *set,
     memset(out, 0, sizeof *out);
     radm_transfer_options o = {0};
     if (opts) o = *opts;
-    if (o.bounces == 0) o.bounces = RADM_BOUNCES_INF;
-    if (o.bounces < 1 && o.bounces != RADM_BOUNCES_INF)
+    if (o.bounces == 0) o.bounces = RADM_BOUNCES_INFINITE;
+    if (o.bounces > 255 && o.bounces != RADM_BOUNCES_INFINITE)
         return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "transfer", UINT64_MAX,
-                              "bounces %d: need >= 1 or infinite", o.bounces);
+                              "bounces %u: need 1..255 or infinite", o.bounces);
     uint32_t n = set->count;
     int nc = pick_channels(set, &o);
     out->n = n;
@@ -597,7 +597,7 @@ radm_result radm_transfer_compute(const float *F, const radm_patch_set *set,
         if (!(set->patches[out->index[a]].area > 0)) areas_ok = 0;
     /* Infinite bounces in float32: the symmetric form in T itself, channel
      * by channel; a channel it does not suit falls back to the LU. */
-    if (o.bounces == RADM_BOUNCES_INF && o.precision == RADM_PRECISION_FLOAT32 && areas_ok && !o.force_lu) {
+    if (o.bounces == RADM_BOUNCES_INFINITE && o.precision == RADM_PRECISION_FLOAT32 && areas_ok && !o.force_lu) {
         for (int c = 0; c < nc && !r && m; c++) {
             radm_result q = channel_inf_sym(F, set, out->index, m, c, out->T[c], o.threads, err);
             if (q == RADM_ERROR_UNSUPPORTED) continue;

@@ -7,11 +7,11 @@
 #include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
-#include <unistd.h>
 
 #include "radm/bc1.h"
 #include "radm/logcode.h"
 #include "runtime_internal.h"
+#include "radm_common.h"
 
 #if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
 #include <immintrin.h>
@@ -750,10 +750,7 @@ static radm_result init_sync(radm_runtime *rt, radm_error *err)
  * same: every row crosses all column tiles). */
 static radm_result start_pool(radm_runtime *rt, uint32_t threads, radm_error *err)
 {
-    if (threads == 0) {
-        long online = sysconf(_SC_NPROCESSORS_ONLN);
-        threads = online > 0 ? (uint32_t)online : 1u;
-    }
+    threads = radm_threads_resolve(threads);
     if (threads > RADM_RUNTIME_MAX_THREADS) threads = RADM_RUNTIME_MAX_THREADS;
     const uint32_t block_rows = rt->mp / 4;
     if (threads > block_rows && block_rows > 0) threads = block_rows;

@@ -16,6 +16,7 @@
 #include "radm/bake.h"
 #include "radm/reference.h"
 #include "scenes.h"
+#include "radm_common.h"
 
 int main(int argc, char **argv)
 {
@@ -26,8 +27,8 @@ int main(int argc, char **argv)
         if (!strcmp(argv[i], "--patches") && i + 1 < argc) o.target_patches = (uint32_t)atoi(argv[++i]);
         else if (!strcmp(argv[i], "--bounces") && i + 1 < argc) {
             i++;
-            o.bounces = !strcmp(argv[i], "inf") ? RADM_BOUNCES_INF : atoi(argv[i]);
-        } else if (!strcmp(argv[i], "--threads") && i + 1 < argc) o.threads = atoi(argv[++i]);
+            o.bounces = !strcmp(argv[i], "inf") ? RADM_BOUNCES_INFINITE : (uint32_t)atoi(argv[i]);
+        } else if (!strcmp(argv[i], "--threads") && i + 1 < argc) o.threads = (uint32_t)atoi(argv[++i]);
         else if (!strcmp(argv[i], "--precision") && i + 1 < argc)
             o.precision = atoi(argv[++i]) == 64 ? RADM_PRECISION_FLOAT64 : RADM_PRECISION_FLOAT32;
         else if (!strcmp(argv[i], "--reference")) reference = 1;
@@ -46,9 +47,9 @@ int main(int argc, char **argv)
         return 3;
     }
     uint32_t n = r.patches.count;
-    printf("N=%u voxel=%.4f m channels=%d bounces=%s(%d) threads=%d precision=%s\n", n, r.patches.voxel_size,
-           r.transfer.channels, o.bounces == RADM_BOUNCES_INF ? "inf" : "finite", o.bounces ? o.bounces : 3,
-           o.threads ? o.threads : radm_cpu_count(), o.precision == RADM_PRECISION_FLOAT64 ? "float64" : "float32");
+    printf("N=%u voxel=%.4f m channels=%d bounces=%s(%u) threads=%u precision=%s\n", n, r.patches.voxel_size,
+           r.transfer.channels, o.bounces == RADM_BOUNCES_INFINITE ? "inf" : "finite", r.transfer.bounces,
+           radm_threads_resolve(o.threads), o.precision == RADM_PRECISION_FLOAT64 ? "float64" : "float32");
     for (int k = 0; k < r.stage_count; k++)
         printf("  %-13s %8.3f s wall %8.3f s cpu   peak RSS %7.1f MiB\n", r.stages[k].name,
                r.stages[k].seconds, r.stages[k].cpu_seconds, (double)r.stages[k].peak_rss / 1048576.0);

@@ -72,8 +72,8 @@ static void test_stiff_box(void)
 {
     radm_scene *s = stiff_box();
     radm_bake_result inf, b3, inf64;
-    CHECK(bake(s, 1.0 / 7.0, RADM_BOUNCES_INF, RADM_PRECISION_FLOAT32, 2, &inf));
-    CHECK(bake(s, 1.0 / 7.0, RADM_BOUNCES_INF, RADM_PRECISION_FLOAT64, 2, &inf64));
+    CHECK(bake(s, 1.0 / 7.0, RADM_BOUNCES_INFINITE, RADM_PRECISION_FLOAT32, 2, &inf));
+    CHECK(bake(s, 1.0 / 7.0, RADM_BOUNCES_INFINITE, RADM_PRECISION_FLOAT64, 2, &inf64));
     CHECK(bake(s, 1.0 / 7.0, 3, RADM_PRECISION_FLOAT32, 2, &b3));
     uint32_t n = inf.patches.count;
     CHECK(n > 200);
@@ -162,7 +162,7 @@ static void test_cornell_scales(void)
     for (int k = 0; k < 3; k++) {
         radm_scene *s = ts_cornell(f[k]);
         radm_bake_result r;
-        CHECK(bake(s, 0.08 * f[k] / 1e-3, RADM_BOUNCES_INF, RADM_PRECISION_FLOAT32, 2, &r));
+        CHECK(bake(s, 0.08 * f[k] / 1e-3, RADM_BOUNCES_INFINITE, RADM_PRECISION_FLOAT32, 2, &r));
         n[k] = r.patches.count;
         float *Df;
         double *D = emission_d(&r.patches, &Df);
@@ -205,7 +205,7 @@ static void test_sealed_rooms(void)
     add_camera(s, 1.5f, 0.5f, 0.5f);     /* in the dark room: its faces exist */
     for (int pass = 0; pass < 2; pass++) {
         radm_bake_result r;
-        CHECK(bake(s, 0.1, pass ? RADM_BOUNCES_INF : 3, RADM_PRECISION_FLOAT32, 2, &r));
+        CHECK(bake(s, 0.1, pass ? RADM_BOUNCES_INFINITE : 3, RADM_PRECISION_FLOAT32, 2, &r));
         uint32_t n = r.patches.count;
         float *Df;
         double *D = emission_d(&r.patches, &Df);
@@ -273,7 +273,7 @@ static void test_black_scene(void)
     CHECK_EQ_INT(r.transfer.truncation == 0.0, 1);
     CHECK(all_finite_f(r.F, (size_t)n * n));
     radm_bake_result_free(&r);
-    CHECK(bake(s, 0.2, RADM_BOUNCES_INF, RADM_PRECISION_FLOAT32, 2, &r));
+    CHECK(bake(s, 0.2, RADM_BOUNCES_INFINITE, RADM_PRECISION_FLOAT32, 2, &r));
     nonzero = 0;
     for (size_t k = 0; k < (size_t)r.transfer.m * r.transfer.m; k++)
         if (r.transfer.T[0][k] != 0.0f) nonzero++;
@@ -293,7 +293,7 @@ static void test_single_patch_and_odd_n(void)
      * convex cube), so F and T are all zero; the +z face emits the quad's
      * flux over the face, 1 W/m^2 x 4e-4 m^2 / 1 m^2. */
     radm_bake_result r;
-    CHECK(bake(s, 1.0, RADM_BOUNCES_INF, RADM_PRECISION_FLOAT32, 2, &r));
+    CHECK(bake(s, 1.0, RADM_BOUNCES_INFINITE, RADM_PRECISION_FLOAT32, 2, &r));
     CHECK_EQ_INT(r.patches.count, 6);
     uint32_t n1 = r.patches.count, nz = 0;
     for (size_t k = 0; k < (size_t)n1 * n1; k++) nz += r.F[k] != 0.0f;
@@ -344,7 +344,7 @@ static void test_threads_identical(void)
     radm_scene *s = ts_cornell(1e-3);
     for (int pass = 0; pass < 2; pass++) {
         radm_bake_result a, b;
-        int bounces = pass ? RADM_BOUNCES_INF : 3;
+        int bounces = pass ? RADM_BOUNCES_INFINITE : 3;
         CHECK(bake(s, 0.07, bounces, RADM_PRECISION_FLOAT32, 1, &a));
         CHECK(bake(s, 0.07, bounces, RADM_PRECISION_FLOAT32, 2, &b));
         size_t nn = (size_t)a.patches.count * a.patches.count;
@@ -486,7 +486,7 @@ static void test_shared_slab_leak_bound(void)
     ts_quad(s, wb[0], wb[1], wb[2], wb[3], w, c2);
     ts_quad(s, li[0], li[1], li[2], li[3], l, below);
     radm_bake_result r;
-    CHECK(bake(s, 0.1, RADM_BOUNCES_INF, RADM_PRECISION_FLOAT32, 2, &r));
+    CHECK(bake(s, 0.1, RADM_BOUNCES_INFINITE, RADM_PRECISION_FLOAT32, 2, &r));
     uint32_t n = r.patches.count;
     float *Df;
     double *D = emission_d(&r.patches, &Df), *B = malloc(sizeof(double) * 3 * n);
@@ -530,7 +530,7 @@ static void test_inf_symmetric(void)
 {
     radm_scene *s = ts_cornell(1e-3);
     radm_bake_result r;
-    CHECK(bake(s, 0.05, RADM_BOUNCES_INF, RADM_PRECISION_FLOAT32, 2, &r));
+    CHECK(bake(s, 0.05, RADM_BOUNCES_INFINITE, RADM_PRECISION_FLOAT32, 2, &r));
     uint32_t n = r.patches.count;
     CHECK(r.transfer.m > 3 * 256 && r.transfer.m % 256 != 0);
     for (int pass = 0; pass < 2; pass++) {
@@ -545,7 +545,7 @@ static void test_inf_symmetric(void)
         }
         radm_transfer sym, lu, t64;
         radm_transfer_options o = {0};
-        o.bounces = RADM_BOUNCES_INF;
+        o.bounces = RADM_BOUNCES_INFINITE;
         o.threads = 2;
         o.no_analysis = 1;
         o.force_rgb = 1;
@@ -598,7 +598,7 @@ static void test_inf_symmetric(void)
         ts_quad(b, li[0], li[1], li[2], li[3], l, below);
         radm_bake_options bo = {0};
         bo.voxel_size = 1.0 / 6.0;
-        bo.bounces = RADM_BOUNCES_INF;
+        bo.bounces = RADM_BOUNCES_INFINITE;
         bo.threads = 2;
         radm_bake_result q;
         radm_error err = {0};
@@ -608,7 +608,7 @@ static void test_inf_symmetric(void)
             if (rc == RADM_OK) {
                 radm_transfer t64;
                 radm_transfer_options o = {0};
-                o.bounces = RADM_BOUNCES_INF;
+                o.bounces = RADM_BOUNCES_INFINITE;
                 o.precision = RADM_PRECISION_FLOAT64;
                 o.no_analysis = 1;
                 CHECK_EQ_INT(radm_transfer_compute(q.F, &q.patches, &o, &t64, &err), RADM_OK);

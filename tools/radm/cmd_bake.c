@@ -155,7 +155,7 @@ static int parse_special(bake_args *a, int argc, char **argv, int *i)
     if ((r = radm_cli_string(argc, argv, i, "--bounces", &v)) != 0) {
         if (r < 0) return radm_cli_usage("bake", USAGE, "--bounces needs a value"), -1;
         if (!strcmp(v, "inf") || !strcmp(v, "infinite")) {
-            po->bake.bounces = RADM_BOUNCES_INF;
+            po->bake.bounces = RADM_BOUNCES_INFINITE;
             return 1;
         }
         char *end = NULL;
@@ -240,7 +240,7 @@ static int parse_args(int argc, char **argv, bake_args *a)
         a->in = o;
     }
     a->po.bake.target_patches = (uint32_t)patches;
-    a->po.bake.threads = (int)threads;
+    a->po.bake.threads = (uint32_t)threads;
     a->po.compress.tile_size = (uint32_t)tile;
     if (!a->in) return radm_cli_usage("bake", USAGE, "no input scene");
     if (!radm_cli_has_ext(a->in, ".gltf") && !radm_cli_has_ext(a->in, ".glb"))
@@ -394,9 +394,9 @@ static void warnings(const radm_scene *scene, const radm_pipeline_result *res)
 {
     const radm_transfer *tr = &res->bake.transfer;
     const radm_ff_stats *ff = &res->bake.ff;
-    if (tr->bounces != RADM_BOUNCES_INF && tr->truncation > RADM_TRUNCATION_WARN)
+    if (tr->bounces != RADM_BOUNCES_INFINITE && tr->truncation > RADM_TRUNCATION_WARN)
         fprintf(stderr,
-                "radm bake: warning: %d bounces leave out %.1f%% of the indirect light "
+                "radm bake: warning: %u bounces leave out %.1f%% of the indirect light "
                 "(spectral radius %.3f); --bounces inf includes all of it at the same cost\n",
                 tr->bounces, 100.0 * tr->truncation, tr->spectral_radius);
     if (ff->raw_rows_over_tolerance)
@@ -540,8 +540,8 @@ static void json_result(const bake_args *a, const radm_pipeline_result *res, con
     radm_json_kuint(&j, "patches", res->n);
     radm_json_kuint(&j, "matrix_size", res->m);
     radm_json_kuint(&j, "channels", res->channels);
-    if (tr->bounces == RADM_BOUNCES_INF) radm_json_kstring(&j, "bounces", "inf");
-    else radm_json_kint(&j, "bounces", tr->bounces);
+    if (tr->bounces == RADM_BOUNCES_INFINITE) radm_json_kstring(&j, "bounces", "inf");
+    else radm_json_kuint(&j, "bounces", tr->bounces);
     const radm_feed feed = a->po.feed ? a->po.feed : RADM_FEED_DIRECT;
     radm_json_kstring(&j, "feed", feed == RADM_FEED_DIRECT ? "direct" : "emission");
     radm_json_kstring(&j, "transfer_form", "irradiance");

@@ -24,7 +24,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <unistd.h>
 
 #include "cli.h"
 #include "json.h"
@@ -35,6 +34,7 @@
 #ifdef RADM_RENDER_HAVE_GL_CONTEXT
 #include "gl_context.h"
 #include "radm/runtime_gl.h"
+#include "radm_common.h"
 #endif
 
 static const char usage[] =
@@ -156,7 +156,7 @@ static int bench_open(const char *cmd, const bench_data *d, uint32_t threads, be
     radm_runtime_options ao = {0};
     ao.threads = threads;
     if (radm_runtime_create(&d->asset, &ao, &rt[0], &err) != RADM_OK ||
-        radm_classical_create(d->F, d->n, d->albedo, (int)threads, cl, &err) != RADM_OK)
+        radm_classical_create(d->F, d->n, d->albedo, threads, cl, &err) != RADM_OK)
         return radm_cli_report(cmd, &err);
     return RADM_EXIT_OK;
 }
@@ -505,10 +505,10 @@ static int parse_args(int argc, char **argv, bench_args *a)
         if (r == 0) return radm_cli_usage(cmd, usage, "unknown option '%s'", argv[i]);
     }
     if (tlist) return parse_threads(cmd, tlist, a->threads, &a->count);
-    long cpus = sysconf(_SC_NPROCESSORS_ONLN);
-    cpus = cpus < 1 ? 1 : cpus > BENCH_MAX_THREADS ? BENCH_MAX_THREADS : cpus;
+    uint32_t cpus = radm_online_processors();
+    if (cpus > BENCH_MAX_THREADS) cpus = BENCH_MAX_THREADS;
     a->threads[a->count++] = 1;
-    if (cpus > 1) a->threads[a->count++] = (uint32_t)cpus;
+    if (cpus > 1) a->threads[a->count++] = cpus;
     return RADM_EXIT_OK;
 }
 

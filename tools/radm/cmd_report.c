@@ -158,7 +158,7 @@ static int make_report(const report_args *a, radm_report *rep)
     o.classical_max = (int)a->kmax;
     o.quick = a->quick;
     o.no_gl = a->no_gl;
-    o.threads = (int)a->threads;
+    o.threads = (uint32_t)a->threads;
     o.scene_path = a->in;
     o.command = command;
     if (!a->quiet && isatty(2))

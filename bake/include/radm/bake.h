@@ -29,8 +29,8 @@ typedef void (*radm_bake_progress_fn)(void *user, const char *stage, double frac
 typedef struct radm_bake_options {
     double voxel_size;          /* metres; 0 = search for target_patches */
     uint32_t target_patches;    /* 0 = the plan's default (radm_bake_plan) */
-    int bounces;                /* 0 = infinite ((I - M)^-1 - I); N >= 1: M + ... + M^N */
-    int threads;                /* 0 = all cores (form factors and BLAS) */
+    uint32_t bounces;           /* 0 or RADM_BOUNCES_INFINITE = infinite ((I - M)^-1 - I); 1..255: M + ... + M^N */
+    uint32_t threads;           /* 0 = one per online processor (form factors and BLAS) */
     uint64_t max_memory;        /* bytes; 0 = what the machine has available */
     radm_precision precision;   /* transfer precision, default float32 */
     int ff_quality;             /* 0/1 default, 2 more quadrature and rays */
@@ -111,7 +111,7 @@ typedef struct radm_bake_plan {
     uint32_t target;            /* what the voxel size was chosen for (0: --voxel given) */
     uint32_t dims[3];           /* grid */
     int channels;               /* 1 or 3 */
-    int bounces;
+    uint32_t bounces;           /* 1..255 or RADM_BOUNCES_INFINITE */
     uint64_t bytes;             /* peak memory estimate */
     uint64_t bytes_available;   /* the limit the guard compares against */
     double seconds[6];          /* voxelise, form factors, transfer, analysis, compress, verify */

@@ -96,7 +96,8 @@ typedef struct radm_compress_options {
     radm_bc1_decoder decoder;   /* 0: RADM_BC1_DECODER_D3D10 */
     uint32_t tile_size;         /* multiple of 4, <= 16384; 0: 4096 (or the padded size
                                    if smaller) */
-    unsigned threads;           /* worker threads; 0: 1 */
+    uint32_t threads;           /* worker threads; 0: one per online processor; the bytes never
+                                   depend on it */
     int no_bias_correction;     /* nonzero: keep vmax as fitted (see radm_compressed) */
     double max_bytes_per_entry; /* budget for the auto threshold (dense + sparse bytes
                                    per matrix entry, M^2 entries); 0: 0.53 */

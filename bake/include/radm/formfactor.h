@@ -94,10 +94,10 @@ double radm_formfactor_row_target(double rowsum, double coverage);
  * thread only. A nonzero return stops the computation (RADM_ERROR_CANCELLED). */
 typedef int (*radm_ff_progress_fn)(void *user, double fraction);
 
-/* All of F with `threads` threads (0 = all cores): each pair once (the upper
+/* All of F with `threads` threads (0 = one per online processor): each pair once (the upper
  * triangle, in blocks of rows pulled from a shared counter), mirrored; then
  * radm_formfactor_finish. F: N*N floats. */
-radm_result radm_formfactor_compute(const radm_ff_context *ctx, int threads, float *F,
+radm_result radm_formfactor_compute(const radm_ff_context *ctx, uint32_t threads, float *F,
                                     radm_ff_stats *stats, radm_ff_progress_fn progress,
                                     void *user, radm_error *err);
 
@@ -111,8 +111,6 @@ void radm_formfactor_finish(float *F, uint32_t n, radm_ff_stats *stats);
  * Exposed for the tests (analytic checks). */
 double radm_ff_point_polygon(const double x[3], const double nx[3], const double (*poly)[3], int n);
 
-/* Number of cores online (at least 1). */
-int radm_cpu_count(void);
 
 #ifdef __cplusplus
 }

@@ -26,6 +26,7 @@
 #define RADM_TRANSFER_H
 
 #include <stdint.h>
+#include "radm/container.h" /* RADM_BOUNCES_INFINITE */
 #include "radm/linalg.h"
 #include "radm/patches.h"
 #include "radm/result.h"
@@ -34,13 +35,12 @@
 extern "C" {
 #endif
 
-#define RADM_BOUNCES_INF (-1)        /* infinite bounces: (I - M)^-1 - I */
 #define RADM_TRUNCATION_WARN 0.05    /* callers warn when truncation is above this */
 
 typedef struct radm_transfer_options {
-    int bounces;               /* >= 1, or RADM_BOUNCES_INF; 0 = default: infinite */
+    uint32_t bounces;          /* 1..255, or RADM_BOUNCES_INFINITE ((I - M)^-1 - I); 0 = default: infinite */
     radm_precision precision;  /* default float32 */
-    int threads;               /* pthreads for the products (0 = all cores); bytes do not depend on it */
+    uint32_t threads;          /* pthreads for the products (0 = one per online processor); bytes do not depend on it */
     int force_rgb;             /* 1: three channels even when all albedos are grey */
     void (*progress)(void *user, double fraction); /* after each channel; may be NULL */
     void *progress_user;
@@ -55,7 +55,7 @@ typedef struct radm_transfer {
     uint32_t m;                 /* patches that exchange light (radm_transfer_select) */
     uint32_t *index;            /* m: the patch of each matrix row and column */
     int channels;               /* 1 (grey) or 3 */
-    int bounces;                /* as computed (RADM_BOUNCES_INF for infinite) */
+    uint32_t bounces;           /* as computed (RADM_BOUNCES_INFINITE for infinite) */
     float *T[3];                /* m x m row-major each, over index; T[1], T[2] NULL when
                                    channels == 1. The other patches' rows and columns of
                                    T are 0 or meet only D = 0 */
@@ -94,7 +94,7 @@ radm_result radm_transfer_compute(const float *F, const radm_patch_set *set,
  * (2000 at most; then the rest is extrapolated as a geometric series with
  * rho and *estimated is set). Works from F alone: no N^2 temporaries. */
 radm_result radm_transfer_analyse(const float *F, const radm_patch_set *set, int channels,
-                                  int bounces, int threads, double radius[3],
+                                  uint32_t bounces, uint32_t threads, double radius[3],
                                   double *spectral_radius, double *truncation, int *estimated,
                                   int *uniform_d, radm_error *err);
 
@@ -110,7 +110,7 @@ int radm_transfer_radius_lanczos(const radm_patch_set *set, int channels, radm_t
 /* radm_transfer_analyse with the products Y = F X left to mul (see
  * radm_transfer_radius_lanczos): the distributed bake's, over the patches
  * that exchange light (the same figures: the others' rows of M are 0). */
-radm_result radm_transfer_analyse_by(const radm_patch_set *set, int channels, int bounces,
+radm_result radm_transfer_analyse_by(const radm_patch_set *set, int channels, uint32_t bounces,
                                      radm_transfer_matvec mul, void *user, double radius[3],
                                      double *spectral_radius, double *truncation, int *estimated,
                                      int *uniform_d, radm_error *err);

@@ -42,7 +42,7 @@ typedef struct enc_ctx {
     uint32_t by0, by1;     /* block rows [by0, by1) */
     uint32_t *inv;         /* dist: patch -> storage position (the patch-order samples) */
     uint64_t nnz;          /* entries above the chosen threshold (dense_stats' count) */
-    int threads;           /* for radm_parallel_for (>= 1) */
+    uint32_t threads;      /* for radm_parallel_for and encode_all: 1..64 */
 } enc_ctx;
 
 /* The same result on every process (one process: rc itself). */
@@ -236,13 +236,13 @@ static void *worker_main(void *arg)
     return NULL;
 }
 
-static radm_result encode_all(const enc_ctx *x, unsigned threads, uint8_t *image,
+static radm_result encode_all(const enc_ctx *x, uint32_t threads, uint8_t *image,
                               row_tally *tallies)
 {
     uint32_t bh = x->by1 - x->by0 > 0 ? x->by1 - x->by0 : 1;
-    if (threads < 1) threads = 1;
-    if (threads > 64) threads = 64;
     if (threads > bh) threads = bh;
+    if (threads > 64) threads = 64;
+    if (threads < 1) threads = 1;
     worker w[64];
     pthread_t th[64];
     int started[64] = {0};
@@ -806,7 +806,7 @@ static radm_result encode_image(const enc_ctx *x, const radm_compress_options *o
         free(tallies);
         return FAIL(err, RADM_ERROR_OUT_OF_MEMORY, "no memory for %u x %u blocks", bh, x->bw);
     }
-    r = agree(x, encode_all(x, opt->threads ? opt->threads : 1u, *image, tallies));
+    r = agree(x, encode_all(x, x->threads, *image, tallies));
     if (r != RADM_OK) {
         free(tallies);
         return FAIL(err, r, "BC1 encoder %u failed or is not in this build", (uint32_t)x->encoder);
@@ -1147,7 +1147,8 @@ static radm_result compress_main(const float *const *T, uint32_t m, uint32_t cha
 
     x->T = T; x->m = m; x->channels = channels; x->padded = out->padded; x->bw = out->padded / 4;
     x->perm = out->perm; x->split = opt.split; x->encoder = opt.encoder; x->rule = opt.decoder;
-    x->threads = opt.threads ? (int)(opt.threads > 64 ? 64 : opt.threads) : 1;
+    x->threads = radm_threads_resolve(opt.threads);
+    if (x->threads > 64) x->threads = 64;
     x->r0 = x->dist ? x->dist->r0 : 0;
     x->r1 = x->dist ? x->dist->r1 : m;
     x->by0 = x->r0 / 4;

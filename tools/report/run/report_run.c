@@ -5,7 +5,6 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/utsname.h>
-#include <unistd.h>
 
 #include <cblas.h>
 
@@ -18,6 +17,7 @@
 #include "radm/runtime.h"
 #include "radm/runtime_gl.h"
 #include "radm/scene.h"
+#include "radm_common.h"
 #include "report_internal.h"
 
 #if defined(RADM_REPORT_HAVE_GL) || defined(RADM_RENDER_HAVE_GL_CONTEXT)
@@ -60,7 +60,7 @@ static void progress(run_ctx *c, const char *what, const char *detail)
     c->o.progress(c->o.progress_user, buf);
 }
 
-static radm_report_row *new_row(run_ctx *c, const char *method, const char *backend, int bounces,
+static radm_report_row *new_row(run_ctx *c, const char *method, const char *backend, uint32_t bounces,
                                 const char *order, const char *sparse)
 {
     radm_report *r = c->rep;
@@ -76,20 +76,20 @@ static radm_report_row *new_row(run_ctx *c, const char *method, const char *back
     memset(row, 0, sizeof *row);
     snprintf(row->method, sizeof row->method, "%s", method);
     snprintf(row->backend, sizeof row->backend, "%s", backend);
-    row->bounces = bounces;
+    row->bounces = bounces == RADM_BOUNCES_INFINITE ? -1 : (int)bounces;
     snprintf(row->order, sizeof row->order, "%s", order);
     snprintf(row->sparse, sizeof row->sparse, "%s", sparse);
     row->rel_rms_vs_reference = NAN;
     row->rel_rms_vs_reference_all = NAN;
     row->transfer_rel_fro = NAN;
-    const char *bn = bounces < 0 ? "inf" : NULL;
+    const char *bn = bounces == RADM_BOUNCES_INFINITE ? "inf" : NULL;
     char bb[16];
     if (!bn) {
-        snprintf(bb, sizeof bb, "%d", bounces);
+        snprintf(bb, sizeof bb, "%u", bounces);
         bn = bb;
     }
     if (strcmp(method, "classical") == 0)
-        snprintf(row->label, sizeof row->label, "k=%d", bounces);
+        snprintf(row->label, sizeof row->label, "k=%u", bounces);
     else if (strcmp(method, "bc1") == 0)
         snprintf(row->label, sizeof row->label, "%.2s%s %s", order,
                  strcmp(sparse, "none") == 0 ? "" : "+s", bn);
@@ -163,7 +163,7 @@ static void image_error(run_ctx *c, const radm_asset *asset, const float *B, con
     ro.width = c->o.width;
     ro.height = c->o.height;
     ro.camera = c->scene->camera_count ? 0 : -1;
-    ro.threads = (uint32_t)c->o.threads;
+    ro.threads = c->o.threads;
     radm_error err;
     memset(&err, 0, sizeof err);
     if (radm_render_patches(c->scene, asset, ind, &ro, c->img, NULL, &err) == RADM_OK) {
@@ -493,13 +493,13 @@ out:
 static void run_bc1(run_ctx *c, const radm_pipeline_result *pr, const radm_asset *asset,
                     double bake_seconds, const char *order, const char *sparse, int headline)
 {
-    const int bounces = pr->bake.transfer.bounces;
+    const uint32_t bounces = pr->bake.transfer.bounces;
     radm_error err;
     memset(&err, 0, sizeof err);
     radm_runtime *rt = NULL;
     double *t = malloc(sizeof(double) * frame_slots(c));
     radm_runtime_options ro = {0};
-    ro.threads = c->o.threads > 0 && c->o.threads <= (int)RADM_RUNTIME_MAX_THREADS ? (uint32_t)c->o.threads : 0u;
+    ro.threads = c->o.threads <= RADM_RUNTIME_MAX_THREADS ? c->o.threads : 0u;
     if (!t || radm_runtime_create(asset, &ro, &rt, &err) != RADM_OK) {
         free(t);
         return;
@@ -574,7 +574,7 @@ static void run_bc1(run_ctx *c, const radm_pipeline_result *pr, const radm_asset
 
 /* ---- the whole report --------------------------------------------------------- */
 
-static void machine_text(char *buf, size_t size, int threads)
+static void machine_text(char *buf, size_t size, uint32_t threads)
 {
     char cpu[128] = "unknown CPU";
     FILE *f = fopen("/proc/cpuinfo", "r");
@@ -595,12 +595,12 @@ static void machine_text(char *buf, size_t size, int threads)
         fclose(f);
     }
     struct utsname u;
-    const long cores = sysconf(_SC_NPROCESSORS_ONLN);
+    const uint32_t cores = radm_online_processors();
     if (uname(&u) == 0)
-        snprintf(buf, size, "%s, %ld cores online, %d threads used, %s %s", cpu, cores, threads,
+        snprintf(buf, size, "%s, %u cores online, %u threads used, %s %s", cpu, cores, threads,
                  u.sysname, u.release);
     else
-        snprintf(buf, size, "%s, %ld cores online, %d threads used", cpu, cores, threads);
+        snprintf(buf, size, "%s, %u cores online, %u threads used", cpu, cores, threads);
 }
 
 /* The matrix as the file stores it (storage order, by the file's
@@ -664,10 +664,8 @@ static void fill_defaults(radm_report_options *o)
         o->frames = 9;
     if (o->classical_max <= 0)
         o->classical_max = 3;
-    if (o->threads <= 0) {
-        long k = sysconf(_SC_NPROCESSORS_ONLN);
-        o->threads = k > 0 ? (int)(k > 64 ? 64 : k) : 1;
-    }
+    o->threads = radm_threads_resolve(o->threads);
+    if (o->threads > 64) o->threads = 64;
 }
 
 /* The reference, the scratch render and the emitter mask; none on failure. */
@@ -700,7 +698,7 @@ static radm_result trace_reference(run_ctx *c, const char *out_dir, radm_error *
     po.camera = c->scene->camera_count ? 0 : -1;
     po.spp = c->o.spp;
     po.seed = 1;
-    po.threads = (uint32_t)c->o.threads;
+    po.threads = c->o.threads;
 #ifdef RADM_REPORT_HAVE_RENDER_PATCHES
     po.emitter_mask = c->mask;
 #endif
@@ -731,7 +729,7 @@ typedef struct bake_config {
 static const bake_config bake_configs[6] = {{RADM_ORDER_SPATIAL, 1}, {RADM_ORDER_SPATIAL, 0},
                                             {RADM_ORDER_NONE, 1},    {RADM_ORDER_NONE, 0},
                                             {RADM_ORDER_SIMILARITY, 1}, {RADM_ORDER_SIMILARITY, 0}};
-static const int bake_bounces[2] = {3, RADM_BOUNCES_INF};
+static const uint32_t bake_bounces[2] = {3, RADM_BOUNCES_INFINITE};
 
 /* The image floor: the exact patch solution rendered as every row is. */
 static void measure_image_floor(run_ctx *c, const radm_pipeline_result *pr, const radm_asset *asset)
@@ -827,7 +825,7 @@ static radm_result bake_and_run(run_ctx *c, int bi, int ci, const char *out_dir,
     pipe.bake.target_patches = c->o.patches;
     pipe.bake.bounces = bake_bounces[bi];
     pipe.bake.threads = c->o.threads;
-    pipe.compress.threads = (unsigned)c->o.threads;
+    pipe.compress.threads = c->o.threads;
     pipe.compress.threshold = cfg->sparse ? 0.0 : INFINITY;
     pipe.order = cfg->order;
     pipe.feed = RADM_FEED_DIRECT;

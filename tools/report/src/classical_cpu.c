@@ -5,6 +5,7 @@
 #include <cblas.h>
 
 #include "radm/classical.h"
+#include "radm_common.h"
 
 void openblas_set_num_threads(int num_threads);
 
@@ -16,7 +17,7 @@ struct radm_classical {
     float *y;      /* n x 3: F B_j */
 };
 
-radm_result radm_classical_create(const float *F, uint32_t n, const float *albedo, int threads,
+radm_result radm_classical_create(const float *F, uint32_t n, const float *albedo, uint32_t threads,
                                   radm_classical **out, radm_error *err)
 {
     *out = NULL;
@@ -38,8 +39,7 @@ radm_result radm_classical_create(const float *F, uint32_t n, const float *albed
     memcpy(c->albedo, albedo, vec * sizeof(float));
     c->F = F;
     c->n = n;
-    if (threads > 0)
-        openblas_set_num_threads(threads);
+    openblas_set_num_threads((int)radm_threads_resolve(threads));
     *out = c;
     return RADM_OK;
 }

@@ -54,7 +54,7 @@ extern "C" {
 typedef struct radm_distributed_info {
     int rank, ranks;            /* this process, all of them */
     int grid_rows, grid_cols;   /* the Pr x Pc process grid */
-    int threads;                /* threads per rank */
+    uint32_t threads;           /* threads per rank */
     uint64_t bytes_rank;        /* the guard's estimate for the largest rank other than 0
                                    (its model plus what the process held already); P = 1: rank 0's */
     uint64_t bytes_root;        /* the same for rank 0, which also finishes the bake */

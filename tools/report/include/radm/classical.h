@@ -28,9 +28,9 @@ typedef struct radm_classical radm_classical;
 
 /* CPU solver over F (n x n float32, row-major; kept by pointer: it must
  * outlive the solver) and albedo (n x 3, copied). threads: OpenBLAS threads
- * (0: leave OpenBLAS's setting). RADM_ERROR_INVALID_ARGUMENT for n == 0 or
+ * (0: one per online processor). RADM_ERROR_INVALID_ARGUMENT for n == 0 or
  * NULL arrays, RADM_ERROR_OUT_OF_MEMORY. */
-radm_result radm_classical_create(const float *F, uint32_t n, const float *albedo, int threads,
+radm_result radm_classical_create(const float *F, uint32_t n, const float *albedo, uint32_t threads,
                                   radm_classical **out, radm_error *err);
 
 /* One frame: direct (n x 3) and emission (n x 3, NULL: none) to radiosity

@@ -42,7 +42,7 @@ typedef struct radm_report_options {
     int classical_max;     /* classical at 1..K bounces; 0: 3 */
     int quick;             /* spatial order only (with and without sparse) */
     int no_gl;             /* skip the GL rows even when a context can be made */
-    int threads;           /* 0: online processors */
+    uint32_t threads;      /* 0: one per online processor (at most 64) */
     const char *scene_path;/* for the report text */
     const char *command;   /* the command line that made it, for the report text */
     void (*progress)(void *user, const char *what);
