@@ -9,7 +9,7 @@
 #include "radm/reference.h"
 #include "scenes.h"
 
-static int bake(const radm_scene *s, double h, int bounces, radm_precision prec, int threads,
+static int bake(const radm_scene *s, double h, uint32_t bounces, radm_precision prec, uint32_t threads,
                 radm_bake_result *r)
 {
     radm_bake_options o = {0};
@@ -344,7 +344,7 @@ static void test_threads_identical(void)
     radm_scene *s = ts_cornell(1e-3);
     for (int pass = 0; pass < 2; pass++) {
         radm_bake_result a, b;
-        int bounces = pass ? RADM_BOUNCES_INFINITE : 3;
+        uint32_t bounces = pass ? RADM_BOUNCES_INFINITE : 3u;
         CHECK(bake(s, 0.07, bounces, RADM_PRECISION_FLOAT32, 1, &a));
         CHECK(bake(s, 0.07, bounces, RADM_PRECISION_FLOAT32, 2, &b));
         size_t nn = (size_t)a.patches.count * a.patches.count;
@@ -354,7 +354,7 @@ static void test_threads_identical(void)
         CHECK_EQ_INT(a.transfer.m, b.transfer.m);
         for (int c = 0; c < a.transfer.channels; c++)
             CHECK_MSG(memcmp(a.transfer.T[c], b.transfer.T[c], mm * sizeof(float)) == 0,
-                      "T channel %d differs between 1 and 2 threads (bounces %d)", c, bounces);
+                      "T channel %d differs between 1 and 2 threads (bounces %u)", c, bounces);
         CHECK_EQ_INT(a.transfer.spectral_radius == b.transfer.spectral_radius, 1);
         radm_bake_result_free(&a);
         radm_bake_result_free(&b);
