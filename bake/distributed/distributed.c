@@ -1003,7 +1003,7 @@ static void stage_mark(radm_bake_result *b, const char *name, double t0)
     if (b->stage_count >= RADM_BAKE_MAX_STAGES) return;
     radm_bake_stage *s = &b->stages[b->stage_count++];
     s->name = name;
-    s->seconds = radm_bake_clock() - t0;
+    s->seconds = radm_monotonic_seconds() - t0;
     s->cpu_seconds = 0;
     s->peak_rss = radm_peak_rss();
     b->seconds_total += s->seconds;
@@ -1108,7 +1108,7 @@ static radm_result voxelise(dist_bake *d, radm_error *err)
 {
     const radm_bake_options *o = d->o;
     radm_bake_result *b = &d->r->bake;
-    double t0 = radm_bake_clock();
+    double t0 = radm_monotonic_seconds();
     progress(o, &d->g, "voxelise", 0.0);
     radm_patch_options po = {0};
     po.voxel_size = o->voxel_size;
@@ -1134,7 +1134,7 @@ static radm_result matrix_patches(dist_bake *d, radm_error *err)
 {
     radm_bake_result *b = &d->r->bake;
     const radm_patch_set *set = &b->patches;
-    double t0 = radm_bake_clock();
+    double t0 = radm_monotonic_seconds();
     radm_transfer *tr = &b->transfer;
     tr->n = d->n;
     tr->channels = d->nc;
@@ -1169,7 +1169,7 @@ static radm_result analyse(dist_bake *d, radm_error *err)
     radm_bake_result *b = &d->r->bake;
     radm_transfer *tr = &b->transfer;
     if (d->m == 0 || (d->o->no_analysis && tr->bounces != RADM_BOUNCES_INFINITE)) return RADM_OK;
-    double t0 = radm_bake_clock();
+    double t0 = radm_monotonic_seconds();
     progress(d->o, &d->g, "analysis", 0.0);
     dist_mul dm = {&d->g, &d->Fs, NULL, NULL};
     radm_result rc = radm_transfer_analyse_by(&d->sub_set, d->nc, tr->bounces, dist_matvec, &dm, tr->channel_radius,
@@ -1188,7 +1188,7 @@ static radm_result storage_order(dist_bake *d, radm_error *err)
     const grid *g = &d->g;
     const uint32_t m = d->m;
     const uint32_t *index = d->r->bake.transfer.index;
-    double t0 = radm_bake_clock();
+    double t0 = radm_monotonic_seconds();
     slabs *sl = &d->sl;
     d->perm_sub = malloc(sizeof(uint32_t) * (m + 1));
     d->pos = malloc(sizeof(uint32_t) * (m + 1));
@@ -1211,7 +1211,7 @@ static radm_result storage_order(dist_bake *d, radm_error *err)
     rc = radm_distributed_agree(rc, err);
     if (rc != RADM_OK) return rc;
     for (uint32_t s2 = 0; s2 < m; s2++) d->pos[d->perm_sub[s2]] = s2;
-    d->r->seconds_order = radm_bake_clock() - t0;
+    d->r->seconds_order = radm_monotonic_seconds() - t0;
     return RADM_OK;
 }
 
@@ -1245,7 +1245,7 @@ static radm_result transfer_to_slabs(dist_bake *d, radm_error *err)
     radm_bake_result *b = &d->r->bake;
     const radm_transfer *tr = &b->transfer;
     const int nc = d->nc;
-    double t0 = radm_bake_clock();
+    double t0 = radm_monotonic_seconds();
     double moved = 0;
     progress(o, &d->g, "transfer", 0.0);
     for (int c = 0; c < nc && d->m > 0; c++) {
@@ -1253,20 +1253,20 @@ static radm_result transfer_to_slabs(dist_bake *d, radm_error *err)
                              ? channel_inf(&d->g, &d->Fs, d->pp, nc, c, &d->G[c], err)
                              : channel_series(&d->g, &d->Fs, d->pp, nc, c, tr->bounces, &d->G[c], err);
         if (rc != RADM_OK) return rc;
-        double tm = radm_bake_clock();
+        double tm = radm_monotonic_seconds();
         to_slabs(&d->g, &d->G[c], d->pos, d->sl.rows[c]);
         dmat_free(&d->G[c]);
-        moved += radm_bake_clock() - tm;
+        moved += radm_monotonic_seconds() - tm;
         progress(o, &d->g, "transfer", (c + 1.0) / nc);
     }
     stage_mark(b, "transfer", t0 + moved);
     progress(o, &d->g, "transfer", 1.0);
-    t0 = radm_bake_clock() - moved;
+    t0 = radm_monotonic_seconds() - moved;
     if (d->m > 0 && d->k) gather_cols(&d->g, &d->Fs, d->ecol, d->k, b->emitter_ff);
     free(d->ecol);
     d->ecol = NULL;
     dmat_free(&d->Fs);
-    d->info->seconds_gather = radm_bake_clock() - t0;
+    d->info->seconds_gather = radm_monotonic_seconds() - t0;
     stage_mark(b, "slabs", t0);
     return RADM_OK;
 }
@@ -1331,7 +1331,7 @@ radm_result radm_distributed_bake(const radm_scene *scene, const radm_pipeline_o
     if (rc != RADM_OK || (rc = voxelise(&d, err)) != RADM_OK) goto done;
 
     /* ---- form factors on the tiles ------------------------------------- */
-    double t0 = radm_bake_clock();
+    double t0 = radm_monotonic_seconds();
     progress(d.o, &d.g, "form factors", 0.0);
     rc = form_factors(&d.g, scene, &r->bake.patches, d.o->ff_quality, &d.F, &r->bake.ff, err);
     if (rc != RADM_OK) goto done;

@@ -10,11 +10,6 @@
 #include <time.h>
 #include <unistd.h>
 
-double radm_bake_clock(void)
-{
-    return radm_monotonic_seconds();
-}
-
 uint64_t radm_peak_rss(void)
 {
     struct rusage ru;
@@ -117,7 +112,7 @@ typedef struct stage_clock {
 
 static void stage_begin(stage_clock *sc, const char *name)
 {
-    sc->t0 = radm_bake_clock();
+    sc->t0 = radm_monotonic_seconds();
     sc->c0 = cpu_s();
     if (sc->o->progress) sc->o->progress(sc->o->progress_user, name, 0.0);
 }
@@ -128,7 +123,7 @@ static void stage_end(stage_clock *sc, const char *name)
     if (r->stage_count < RADM_BAKE_MAX_STAGES) {
         radm_bake_stage *s = &r->stages[r->stage_count++];
         s->name = name;
-        s->seconds = radm_bake_clock() - sc->t0;
+        s->seconds = radm_monotonic_seconds() - sc->t0;
         s->cpu_seconds = cpu_s() - sc->c0;
         s->peak_rss = radm_peak_rss();
         r->seconds_total += s->seconds;

@@ -10,6 +10,7 @@
 #include "radm/logcode.h"
 #include "radm/reference.h"
 #include "radm/runtime.h"
+#include "radm_common.h"
 
 void radm_pipeline_scene_lights(const radm_scene *scene, radm_light *lights)
 {
@@ -303,7 +304,7 @@ static radm_result out_of_memory(radm_error *err)
 static void take_matrix(finish_state *f)
 {
     radm_pipeline_result *r = f->r;
-    double t0 = radm_bake_clock();
+    double t0 = radm_monotonic_seconds();
     f->m = f->tr->m;
     for (uint32_t a = 0; a < f->m; a++) f->in_matrix[f->sub[a]] = 1;
     r->m = f->m;
@@ -314,7 +315,7 @@ static void take_matrix(finish_state *f)
         irradiance_form(f->Tsub, f->m, r->channels, f->sub, f->set, f->F, f->n, 0);
         f->g_form = 1;
     }
-    r->seconds_matrix = radm_bake_clock() - t0;
+    r->seconds_matrix = radm_monotonic_seconds() - t0;
 }
 
 /* The storage order and the compression of the matrix held here into r->comp. */
@@ -323,13 +324,13 @@ static radm_result compress_matrix(finish_state *f, radm_error *err)
     const radm_pipeline_options *opts = f->opts;
     radm_pipeline_result *r = f->r;
     const uint32_t m = f->m;
-    double t0 = radm_bake_clock();
+    double t0 = radm_monotonic_seconds();
     uint32_t *perm_sub = malloc((size_t)m * sizeof *perm_sub);
     radm_result rc = perm_sub ? radm_pipeline_order(f->set, f->sub, m, opts->order, (const float *const *)f->Tsub,
                                                     r->channels, perm_sub, err)
                               : radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, NULL, "order", UINT64_MAX,
                                                "out of memory");
-    r->seconds_order = radm_bake_clock() - t0;
+    r->seconds_order = radm_monotonic_seconds() - t0;
     if (rc != RADM_OK) {
         free(perm_sub);
         return rc;
@@ -482,7 +483,7 @@ static radm_result write_container(finish_state *f, radm_error *err)
     const radm_pipeline_options *opts = f->opts;
     radm_pipeline_result *r = f->r;
     writer_state *w = &f->w;
-    double t0 = radm_bake_clock();
+    double t0 = radm_monotonic_seconds();
     w->patches = container_patches(f->set, f->in_matrix);
     if (!w->patches) return out_of_memory(err);
     fill_meta(f, &w->desc.meta);
@@ -499,7 +500,7 @@ static radm_result write_container(finish_state *f, radm_error *err)
         memcpy(w->desc.scene_hash, opts->scene_hash, 32);
     }
     rc = radm_write_memory(&w->desc, &r->file, &r->file_size, err);
-    r->seconds_write = radm_bake_clock() - t0;
+    r->seconds_write = radm_monotonic_seconds() - t0;
     return rc;
 }
 
@@ -635,12 +636,12 @@ static radm_result verify(finish_state *f, radm_error *err)
 {
     const radm_bake_options *bo = &f->opts->bake;
     if (bo->progress) bo->progress(bo->progress_user, "verify", 0.0);
-    double t0 = radm_bake_clock();
+    double t0 = radm_monotonic_seconds();
     radm_result rc = run_runtime(f, err);
     if (rc == RADM_OK) rc = error_vs_uncompressed(f, err);
     if (rc == RADM_OK) rc = error_vs_exact(f, err);
     if (rc != RADM_OK) return rc;
-    f->r->seconds_verify = radm_bake_clock() - t0;
+    f->r->seconds_verify = radm_monotonic_seconds() - t0;
     if (bo->progress) bo->progress(bo->progress_user, "verify", 1.0);
     return RADM_OK;
 }
@@ -651,7 +652,7 @@ static radm_result write_final(finish_state *f, radm_error *err)
     radm_pipeline_result *r = f->r;
     const radm_transfer *tr = f->tr;
     writer_state *w = &f->w;
-    double t0 = radm_bake_clock();
+    double t0 = radm_monotonic_seconds();
     add_stat(w, "transfer_rel_fro", r->error.transfer_rel_fro);
     add_stat(w, "radiosity_rel_rms", r->error.radiosity_rel_rms);
     add_stat(w, "radiosity_max_rel", r->error.radiosity_max_rel);
@@ -667,7 +668,7 @@ static radm_result write_final(finish_state *f, radm_error *err)
     free(r->file);
     r->file = NULL;
     radm_result rc = radm_write_memory(&w->desc, &r->file, &r->file_size, err);
-    r->seconds_write += radm_bake_clock() - t0;
+    r->seconds_write += radm_monotonic_seconds() - t0;
     return rc;
 }
 

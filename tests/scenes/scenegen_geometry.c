@@ -65,7 +65,7 @@ static void mesh_area_normal(const sg_scene *s, int mesh, double sum[3], double 
                 e1[k] = (double)v[1][k] - v[0][k];
                 e2[k] = (double)v[2][k] - v[0][k];
             }
-            sg_cross(e1, e2, c);
+            radm_cross3(e1, e2, c);
             double len = sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]);
             double nn = sqrt((double)n[0][0] * n[0][0] + (double)n[0][1] * n[0][1] +
                              (double)n[0][2] * n[0][2]);

@@ -161,13 +161,6 @@ int radm_cli_has_ext(const char *path, const char *ext)
     return n >= m && strcasecmp(path + n - m, ext) == 0;
 }
 
-double radm_cli_now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
 int radm_cli_make_dirs(const char *path)
 {
     char buf[4096];

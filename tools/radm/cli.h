@@ -8,6 +8,7 @@
 #include <stdint.h>
 #include <stdio.h>
 #include "radm/result.h"
+#include "radm_common.h" /* radm_monotonic_seconds */
 
 /* Exit statuses (docs/CLI.md). */
 enum {
@@ -118,7 +119,5 @@ int radm_cli_make_parent_dirs(const char *file_path);
  * reason; fix" with `fix`; the status is then 1. */
 int radm_cli_exec_helper(const char *cmd, const char *name, int argc, char **argv, const char *fix);
 
-/* Seconds from a monotonic clock. */
-double radm_cli_now(void);
 
 #endif

@@ -737,7 +737,7 @@ static int run(int argc, char **argv)
             return RADM_EXIT_REJECTED;
         }
     }
-    double t_start = radm_cli_now();
+    double t_start = radm_monotonic_seconds();
     radm_error err;
     memset(&err, 0, sizeof err);
     radm_scene_load_options lo = {.quiet = a.quiet};
@@ -747,7 +747,7 @@ static int run(int argc, char **argv)
         radm_scene_free(scene);
         return report(&rk, &err);
     }
-    double t_load = radm_cli_now() - t_start;
+    double t_load = radm_monotonic_seconds() - t_start;
     if (scene->triangle_count == 0) {
         radm_scene_free(scene);
         if (rk.rank == 0) radm_cli_errorf("bake", "%s: the scene has no triangles to bake", a.in);
@@ -780,12 +780,12 @@ static int run(int argc, char **argv)
     void *info = NULL;
     rc = bake(&a, &rk, scene, &res, &info, &err);
     if (ps.stage[0]) radm_progress_end(&ps.p);
-    double t_write = radm_cli_now();
+    double t_write = radm_monotonic_seconds();
     /* the libraries know no path: a failure while baking is this input's */
     if (rc != RADM_OK && !err.file[0]) snprintf(err.file, sizeof err.file, "%s", a.in);
     if (rc == RADM_OK && rk.rank == 0) rc = write_outputs(&a, scene, &res, radm_path, uri, &err);
     rc = agree(&rk, rc, &err);
-    double t_end = radm_cli_now();
+    double t_end = radm_monotonic_seconds();
     if (rc == RADM_OK && rk.rank == 0) {
         if (!a.quiet) warnings(scene, &res);
         if (a.json) json_result(&a, &res, radm_path, &plan, t_end - t_start, t_load, t_end - t_write, &rk, info);

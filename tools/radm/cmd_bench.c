@@ -231,25 +231,25 @@ static void time_frames(const bench_data *d, radm_runtime *const rt[4], radm_cla
         t_k[4][BENCH_MAX_FRAMES];
     for (int f = -1; f < frames; f++) { /* frame -1 warms every path up */
         sweep_cache(d);
-        double t0 = radm_cli_now();
+        double t0 = radm_monotonic_seconds();
         radm_runtime_solve(rt[0], d->direct, d->out, &err);
-        const double a = radm_cli_now() - t0;
+        const double a = radm_monotonic_seconds() - t0;
         sweep_cache(d);
-        t0 = radm_cli_now();
+        t0 = radm_monotonic_seconds();
         pthread_barrier_wait(&p->start);
         floor_read(p, 0);
         pthread_barrier_wait(&p->done);
-        const double b = radm_cli_now() - t0;
+        const double b = radm_monotonic_seconds() - t0;
         sweep_cache(d);
-        t0 = radm_cli_now();
+        t0 = radm_monotonic_seconds();
         for (int ch = 0; ch < 3; ch++) radm_classical_solve(cl, d->direct, NULL, 1, d->out); /* 3 N^2 floats */
-        const double c = radm_cli_now() - t0;
+        const double c = radm_monotonic_seconds() - t0;
         for (int k = 1; k < 4; k++) {
             if (!rt[k]) continue;
             sweep_cache(d);
-            t0 = radm_cli_now();
+            t0 = radm_monotonic_seconds();
             radm_runtime_solve(rt[k], d->direct, d->out, &err);
-            if (f >= 0) t_k[k][f] = radm_cli_now() - t0;
+            if (f >= 0) t_k[k][f] = radm_monotonic_seconds() - t0;
         }
         if (f >= 0) {
             t_rt[f] = a;
@@ -259,9 +259,9 @@ static void time_frames(const bench_data *d, radm_runtime *const rt[4], radm_cla
     }
     for (int f = -1; f < frames; f++) {
         sweep_cache(d);
-        const double t0 = radm_cli_now();
+        const double t0 = radm_monotonic_seconds();
         radm_classical_solve(cl, d->direct, NULL, 3, d->out);
-        if (f >= 0) t_cl[f] = radm_cli_now() - t0;
+        if (f >= 0) t_cl[f] = radm_monotonic_seconds() - t0;
     }
     run->runtime_ms = 1e3 * median(t_rt, frames);
     run->floor_ms = 1e3 * median(t_fl, frames);
@@ -310,10 +310,10 @@ static double bench_gl(const bench_data *d, int frames, char *renderer, size_t s
         int ok = 1;
         for (int f = -1; f < frames && ok; f++) {
             finish();
-            const double t0 = radm_cli_now();
+            const double t0 = radm_monotonic_seconds();
             ok = radm_gl_solve(gl, 0, NULL, &err) == RADM_OK;
             finish();
-            if (f >= 0) t[f] = radm_cli_now() - t0;
+            if (f >= 0) t[f] = radm_monotonic_seconds() - t0;
         }
         if (ok) ms = 1e3 * median(t, frames);
     }

@@ -324,7 +324,7 @@ static int run(int argc, char **argv)
     int status = parse_args(argc, argv, &a);
     if (status != RADM_EXIT_OK)
         return status == RADM_CLI_HELP ? RADM_EXIT_OK : status;
-    const double t0 = radm_cli_now();
+    const double t0 = radm_monotonic_seconds();
     radm_scene *scene = NULL;
     status = radm_cli_load_scene(cmd, a.in, a.quiet, a.camera_given, a.camera, &scene);
     if (status != RADM_EXIT_OK) return status;
@@ -357,7 +357,7 @@ static int run(int argc, char **argv)
         status = radm_cli_report(cmd, &err);
         goto done;
     }
-    print_results(&a, &f, radm_cli_now() - t0);
+    print_results(&a, &f, radm_monotonic_seconds() - t0);
 done:
     free(im.render);
     free(im.direct);

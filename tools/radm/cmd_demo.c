@@ -159,7 +159,7 @@ static int run(int argc, char **argv)
         a.patches = a.patches == 1000 ? 300 : a.patches;
         a.spp = a.spp == 2048 ? 64 : a.spp;
     }
-    const double t0 = radm_cli_now();
+    const double t0 = radm_monotonic_seconds();
     char baked[1200], image[1200], report_dir[1200];
     snprintf(baked, sizeof baked, "%s/cornell-baked.gltf", a.out);
     snprintf(image, sizeof image, "%s/render.png", a.out);
@@ -167,7 +167,7 @@ static int run(int argc, char **argv)
     int rc = demo_steps(&a, scene, baked, image, report_dir);
     if (rc != 0)
         return rc;
-    const double secs = radm_cli_now() - t0;
+    const double secs = radm_monotonic_seconds() - t0;
     if (a.json) {
         radm_json j;
         radm_json_begin(&j, stdout);

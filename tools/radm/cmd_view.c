@@ -492,7 +492,7 @@ static radm_result view_relight(view_state *v, GLuint dir_tex, const view_gl *g,
                               v->direct, err);
     if (r != RADM_OK)
         return r;
-    const double t0 = radm_cli_now();
+    const double t0 = radm_monotonic_seconds();
     if (v->backend_gl) {
         r = radm_gl_set_direct(v->rgl, v->direct, err);
         if (r == RADM_OK)
@@ -519,7 +519,7 @@ static radm_result view_relight(view_state *v, GLuint dir_tex, const view_gl *g,
     g->BindTexture(GL_TEXTURE_2D, dir_tex);
     g->PixelStorei(GL_UNPACK_ALIGNMENT, 4);
     g->TexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, (GLsizei)v->bw, (GLsizei)v->bh, GL_RGBA, GL_FLOAT, v->rgba);
-    v->solve_ms_sum += (radm_cli_now() - t0) * 1e3;
+    v->solve_ms_sum += (radm_monotonic_seconds() - t0) * 1e3;
     v->solves++;
     return RADM_OK;
 }
@@ -1016,10 +1016,10 @@ static int view_run_gl(view_state *v, const view_options *o, GLFWwindow *win)
         memcpy(v->light.position, v->scene_point, sizeof v->scene_point);
     int need = 1;
     uint32_t frame = 0, title_frames = 0;
-    double frame_ms_sum = 0.0, title_at = radm_cli_now(), title_ms = 0.0;
+    double frame_ms_sum = 0.0, title_at = radm_monotonic_seconds(), title_ms = 0.0;
     glfwSwapInterval(o->shot ? 0 : 1);
     for (;;) {
-        const double t0 = radm_cli_now();
+        const double t0 = radm_monotonic_seconds();
         glfwPollEvents();
         if (!o->shot && glfwWindowShouldClose(win))
             break;
@@ -1051,17 +1051,17 @@ static int view_run_gl(view_state *v, const view_options *o, GLFWwindow *win)
             rc = RADM_EXIT_REJECTED;
             break;
         }
-        const double ms = (radm_cli_now() - t0) * 1e3;
+        const double ms = (radm_monotonic_seconds() - t0) * 1e3;
         frame_ms_sum += ms;
         title_ms += ms;
         title_frames++;
-        if (radm_cli_now() - title_at > 0.25) {
+        if (radm_monotonic_seconds() - title_at > 0.25) {
             char title[160];
             snprintf(title, sizeof title, "radm view: %.2f ms/frame, solve %.2f ms, %u patches, %s",
                      title_ms / title_frames, v->solves ? v->solve_ms_sum / v->solves : 0.0, v->n,
                      v->direct_only ? "none" : v->backend_gl ? "gl" : "cpu");
             glfwSetWindowTitle(win, title);
-            title_at = radm_cli_now();
+            title_at = radm_monotonic_seconds();
             title_ms = 0.0;
             title_frames = 0;
         }

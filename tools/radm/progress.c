@@ -5,6 +5,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <unistd.h>
+#include "radm_common.h" /* radm_monotonic_seconds */
 
 void radm_progress_begin(radm_progress *p, const char *stage, uint64_t total, int quiet)
 {
@@ -12,14 +13,14 @@ void radm_progress_begin(radm_progress *p, const char *stage, uint64_t total, in
     p->stage = stage;
     p->quiet = quiet;
     p->tty = isatty(2);
-    p->start = p->last = radm_cli_now();
+    p->start = p->last = radm_monotonic_seconds();
     p->total = total ? total : 1;
 }
 
 void radm_progress_update(radm_progress *p, uint64_t done)
 {
     if (p->quiet || !p->tty) return;
-    double now = radm_cli_now();
+    double now = radm_monotonic_seconds();
     if (now - p->last < 0.25) return;
     p->last = now;
     double frac = (double)done / (double)p->total;
@@ -33,7 +34,7 @@ void radm_progress_update(radm_progress *p, uint64_t done)
 void radm_progress_end(radm_progress *p)
 {
     if (p->quiet) return;
-    double elapsed = radm_cli_now() - p->start;
+    double elapsed = radm_monotonic_seconds() - p->start;
     if (elapsed < 0.1) {
         if (p->tty && elapsed >= 1.0) fputc('\n', stderr);
         return;

@@ -35,6 +35,8 @@
 
 #include "radm/result.h"
 
+#include "radm_common.h" /* radm_cross3 */
+
 #define SG_MAX_MATERIALS 8
 #define SG_MAX_PRIMS 16
 #define SG_MAX_MESHES 8
@@ -122,12 +124,6 @@ static int sg_reserve(sg_prim *p, uint32_t addv, uint32_t addi)
     return 1;
 }
 
-static void sg_cross(const double a[3], const double b[3], double out[3])
-{
-    out[0] = a[1] * b[2] - a[2] * b[1];
-    out[1] = a[2] * b[0] - a[0] * b[2];
-    out[2] = a[0] * b[1] - a[1] * b[0];
-}
 
 /* Adds the planar convex quad q (corners in order around it) to p, facing the
  * side hint points to: the corner order is reversed if needed so that the
@@ -145,7 +141,7 @@ static void sg_add_quad(sg_scene *s, int prim, double q[4][3], const double hint
         e1[k] = q[1][k] - q[0][k];
         e2[k] = q[2][k] - q[0][k];
     }
-    sg_cross(e1, e2, n);
+    radm_cross3(e1, e2, n);
     int flip = n[0] * hint[0] + n[1] * hint[1] + n[2] * hint[2] < 0;
     double len = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
     for (int k = 0; k < 3; k++) n[k] = (flip ? -n[k] : n[k]) / len;

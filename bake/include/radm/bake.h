@@ -17,9 +17,6 @@
 extern "C" {
 #endif
 
-/* Seconds from a monotonic clock (the stage timings). */
-double radm_bake_clock(void);
-
 /* Called on the calling thread: stage is one of "voxelise", "form factors",
  * "transfer", "analysis" (and the pipeline's "compress", "verify"); fraction 0..1 within the stage
  * (0 once when it starts, 1 once when it ends, in between where known). */

@@ -114,9 +114,9 @@ static int timing(run_ctx *c, int f)
     if (f < 0)
         return 1;
     if (f == 0)
-        c->t_begin = radm_report_now();
+        c->t_begin = radm_monotonic_seconds();
     const int go = f < c->o.frames ||
-                   ((size_t)f < frame_slots(c) && radm_report_now() - c->t_begin < RUN_MIN_SECONDS);
+                   ((size_t)f < frame_slots(c) && radm_monotonic_seconds() - c->t_begin < RUN_MIN_SECONDS);
     if (!go)
         c->nf = f;
     return go;
@@ -214,9 +214,9 @@ static void run_classical(run_ctx *c, const radm_pipeline_result *pr, const radm
             break;
         radm_classical_solve(cl, pr->direct, c->E, k, c->B); /* warm-up */
         for (int f = 0; timing(c, f); f++) {
-            double t0 = radm_report_now();
+            double t0 = radm_monotonic_seconds();
             radm_classical_solve(cl, pr->direct, c->E, k, c->B);
-            t[f] = radm_report_now() - t0;
+            t[f] = radm_monotonic_seconds() - t0;
         }
         row->ms_per_frame = radm_report_median(t, c->nf) * 1e3;
         row->bytes = (uint64_t)n * n * 4;
@@ -236,9 +236,9 @@ static void run_classical(run_ctx *c, const radm_pipeline_result *pr, const radm
                     break;
                 int ok = radm_classical_gl_solve(g, pr->direct, c->E, k, &err) == RADM_OK;
                 for (int f = 0; ok && timing(c, f); f++) {
-                    double t0 = radm_report_now();
+                    double t0 = radm_monotonic_seconds();
                     ok = radm_classical_gl_solve(g, pr->direct, c->E, k, &err) == RADM_OK;
-                    t[f] = radm_report_now() - t0;
+                    t[f] = radm_monotonic_seconds() - t0;
                 }
                 if (!ok || radm_classical_gl_read(g, c->B, &err) != RADM_OK) {
                     c->rep->row_count--;
@@ -280,7 +280,7 @@ static void run_float32(run_ctx *c, const radm_pipeline_result *pr, const radm_a
         return;
     }
     for (int f = -1; timing(c, f); f++) {
-        double t0 = radm_report_now();
+        double t0 = radm_monotonic_seconds();
         /* T covers the patches that exchange light (tr->index): gather, multiply, scatter */
         for (uint32_t a = 0; a < m; a++)
             memcpy(x + 3 * (size_t)a, pr->direct + 3 * (size_t)tr->index[a], sizeof(float) * 3);
@@ -297,7 +297,7 @@ static void run_float32(run_ctx *c, const radm_pipeline_result *pr, const radm_a
         for (uint32_t a = 0; a < m; a++)
             for (int k = 0; k < 3; k++) c->B[3 * (size_t)tr->index[a] + k] += y[3 * (size_t)a + k];
         if (f >= 0)
-            t[f] = radm_report_now() - t0;
+            t[f] = radm_monotonic_seconds() - t0;
     }
     free(x);
     row->ms_per_frame = radm_report_median(t, c->nf) * 1e3;
@@ -469,10 +469,10 @@ static void run_log8(run_ctx *c, const radm_pipeline_result *pr, const radm_asse
     if (!row)
         goto out;
     for (int f = -1; timing(c, f); f++) {
-        double t0 = radm_report_now();
+        double t0 = radm_monotonic_seconds();
         log8_frame(c, &L8, pr, asset, xs, ys);
         if (f >= 0)
-            t[f] = radm_report_now() - t0;
+            t[f] = radm_monotonic_seconds() - t0;
     }
     row->transfer_rel_fro = log8_transfer_error(&L8, tr, asset);
     row->ms_per_frame = radm_report_median(t, c->nf) * 1e3;
@@ -516,9 +516,9 @@ static void run_bc1(run_ctx *c, const radm_pipeline_result *pr, const radm_asset
         return;
     }
     for (int f = 0; timing(c, f); f++) {
-        double t0 = radm_report_now();
+        double t0 = radm_monotonic_seconds();
         radm_runtime_solve(rt, pr->direct, c->B, &err);
-        t[f] = radm_report_now() - t0;
+        t[f] = radm_monotonic_seconds() - t0;
     }
     radm_runtime_destroy(rt);
     row->ms_per_frame = radm_report_median(t, c->nf) * 1e3;
@@ -536,11 +536,11 @@ static void run_bc1(run_ctx *c, const radm_pipeline_result *pr, const radm_asset
                      radm_gl_solve(gl, 0, NULL, &err) == RADM_OK;
             for (int f = 0; ok && timing(c, f); f++) {
                 glFinish();
-                double t0 = radm_report_now();
+                double t0 = radm_monotonic_seconds();
                 ok = radm_gl_set_direct(gl, pr->direct, &err) == RADM_OK &&
                      radm_gl_solve(gl, 0, NULL, &err) == RADM_OK;
                 glFinish();
-                t[f] = radm_report_now() - t0;
+                t[f] = radm_monotonic_seconds() - t0;
             }
             float *g = malloc(sizeof(float) * 3 * c->n);
             if (ok && g && radm_gl_read_radiosity(gl, g, &err) == RADM_OK) {
@@ -836,9 +836,9 @@ static radm_result bake_and_run(run_ctx *c, int bi, int ci, const char *out_dir,
     progress(c, "baking", what);
     radm_pipeline_result pr;
     memset(&pr, 0, sizeof pr);
-    const double t0 = radm_report_now();
+    const double t0 = radm_monotonic_seconds();
     radm_result r = radm_pipeline_run(c->scene, &pipe, &pr, err);
-    const double bake_s = radm_report_now() - t0;
+    const double bake_s = radm_monotonic_seconds() - t0;
     radm_asset asset;
     if (r == RADM_OK)
         r = radm_parse(pr.file, pr.file_size, &asset, err);
@@ -910,7 +910,7 @@ radm_result radm_report_run(const radm_scene *scene, const radm_report_options *
 {
     memset(rep, 0, sizeof *rep);
     for (int k = 0; k < 3; k++) rep->neighbour_decades[k] = NAN;
-    const double t_start = radm_report_now();
+    const double t_start = radm_monotonic_seconds();
     run_ctx c;
     memset(&c, 0, sizeof c);
     c.scene = scene;
@@ -934,7 +934,7 @@ radm_result radm_report_run(const radm_scene *scene, const radm_report_options *
         for (int ci = 0; r == RADM_OK && ci < config_count; ci++)
             r = bake_and_run(&c, bi, ci, out_dir, err);
     if (r == RADM_OK) {
-        rep->seconds = radm_report_now() - t_start;
+        rep->seconds = radm_monotonic_seconds() - t_start;
         r = write_report(&c, out_dir, err);
     }
     free_ctx(&c);

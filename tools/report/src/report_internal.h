@@ -4,6 +4,7 @@
 #define RADM_REPORT_INTERNAL_H
 
 #include "radm/report.h"
+#include "radm_common.h" /* radm_monotonic_seconds */
 
 typedef struct radm_report_images {
     uint32_t width, height;
@@ -44,7 +45,5 @@ double radm_report_rel_rms(const float *a, const double *b, size_t count);
 /* Median of v[0..n) (sorts v). */
 double radm_report_median(double *v, int n);
 
-/* Monotonic seconds. */
-double radm_report_now(void);
 
 #endif
