@@ -19,14 +19,9 @@
 static const char usage[] =
     "radm demo [-o DIR] [--patches N] [--spp N] [--quick] [--json] [--quiet]";
 
-#if defined(RADM_REPORT_HAVE_RUNNER) && defined(RADM_REPORT_HAVE_BAKE_CMD)
 extern const radm_command radm_cmd_bake;
 extern const radm_command radm_cmd_render;
 extern const radm_command radm_cmd_report;
-#define HAVE_DEMO 1
-#else
-#define HAVE_DEMO 0
-#endif
 
 static int exists(const char *path)
 {
@@ -55,7 +50,6 @@ static const char *find_scene(char *buf, size_t size)
     return NULL;
 }
 
-#if HAVE_DEMO
 static int step(const radm_command *c, int argc, char **argv, int quiet)
 {
     if (!quiet)
@@ -66,7 +60,6 @@ static int step(const radm_command *c, int argc, char **argv, int quiet)
         fprintf(stderr, "\n");
     return c->run(argc, argv);
 }
-#endif
 
 static const char help[] =
     "The main job on the built-in Cornell box (examples/cornell/cornell.gltf):\n"
@@ -107,7 +100,6 @@ static int parse_args(int argc, char **argv, demo_args *a)
     return radm_cli_parse(&spec, argc, argv);
 }
 
-#if HAVE_DEMO
 /* bake, render and report into DIR, each as a user types it. */
 static int demo_steps(const demo_args *a, const char *scene, char *baked, char *image, char *report_dir)
 {
@@ -131,7 +123,6 @@ static int demo_steps(const demo_args *a, const char *scene, char *baked, char *
         report_argv[report_argc++] = "--quiet";
     return step(&radm_cmd_report, report_argc, report_argv, a->quiet);
 }
-#endif
 
 static int run(int argc, char **argv)
 {
@@ -147,10 +138,6 @@ static int run(int argc, char **argv)
                              "(set RADM_DEMO_SCENE to a glTF file)");
         return RADM_EXIT_REJECTED;
     }
-#if !HAVE_DEMO
-    radm_cli_errorf(cmd, "this build has no bake pipeline or no `radm bake`: no demo");
-    return RADM_EXIT_REJECTED;
-#else
     if (mkdir(a.out, 0777) != 0 && errno != EEXIST) {
         radm_cli_errorf(cmd, "%s: cannot create the output folder (%s)", a.out, strerror(errno));
         return RADM_EXIT_REJECTED;
@@ -186,7 +173,6 @@ static int run(int argc, char **argv)
                secs, baked, image, report_dir, report_dir, report_dir);
     }
     return RADM_EXIT_OK;
-#endif
 }
 
 const radm_command radm_cmd_demo = {"demo", "the main job on the built-in Cornell box: bake, render, report", run};

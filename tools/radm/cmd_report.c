@@ -86,7 +86,6 @@ static int parse_args(int argc, char **argv, report_args *a)
     return RADM_EXIT_OK;
 }
 
-#ifdef RADM_REPORT_HAVE_RUNNER
 static void on_progress(void *user, const char *what)
 {
     (void)user;
@@ -171,7 +170,6 @@ static int make_report(const report_args *a, radm_report *rep)
     }
     return RADM_EXIT_OK;
 }
-#endif
 
 static int run(int argc, char **argv)
 {
@@ -179,10 +177,6 @@ static int run(int argc, char **argv)
     int status = parse_args(argc, argv, &a);
     if (status != RADM_EXIT_OK)
         return status == RADM_CLI_HELP ? RADM_EXIT_OK : status;
-#ifndef RADM_REPORT_HAVE_RUNNER
-    radm_cli_errorf("report", "this build has no bake pipeline (tools/radm/pipeline.c): no report");
-    return RADM_EXIT_REJECTED;
-#else
     radm_report rep;
     status = make_report(&a, &rep);
     if (status != RADM_EXIT_OK)
@@ -194,7 +188,6 @@ static int run(int argc, char **argv)
                 rep.row_count, rep.seconds, a.out, a.out, a.out);
     radm_report_free(&rep);
     return RADM_EXIT_OK;
-#endif
 }
 
 const radm_command radm_cmd_report = {"report", "error-against-run-time report: report.md, results.csv, PNG plots", run};

@@ -5,9 +5,6 @@
 set(RADM_REPORT_SOURCES src/classical_cpu.c src/classical_gl.c src/figures.c src/font.c src/plot.c
   src/report_util.c src/report_write.c run/report_run.c)
 add_library(radm_report STATIC ${RADM_REPORT_SOURCES})
-target_compile_definitions(radm_report PUBLIC RADM_REPORT_HAVE_RUNNER=1)
-# The row images: radm_render_patches (a render of any per-patch radiosity).
-target_compile_definitions(radm_report PRIVATE RADM_REPORT_HAVE_RENDER_PATCHES=1)
 target_include_directories(radm_report PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                            PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(radm_report PUBLIC radm_container PRIVATE PkgConfig::OPENBLAS Threads::Threads m)
@@ -30,8 +27,7 @@ if(TARGET radm_gl_context AND TARGET PkgConfig::EPOXY)
 endif()
 radm_defaults(radm_report)
 # For `radm demo` (tools/radm/cmd_demo.c, in the radm executable, which links
-# this library): where the built-in scene is, and whether `radm bake` exists.
+# this library): where the built-in scene is.
 include(GNUInstallDirs)
 target_compile_definitions(radm_report PUBLIC RADM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                            RADM_DATA_DIR="${CMAKE_INSTALL_FULL_DATADIR}/radm")
-target_compile_definitions(radm_report PUBLIC RADM_REPORT_HAVE_BAKE_CMD=1)

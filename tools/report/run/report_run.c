@@ -151,7 +151,6 @@ static void exact_errors(run_ctx *c, const float *B, radm_report_row *row)
 static void image_error(run_ctx *c, const radm_asset *asset, const float *B, const float *D,
                         radm_report_row *row, float **keep)
 {
-#ifdef RADM_REPORT_HAVE_RENDER_PATCHES
     const size_t v = (size_t)c->n * 3;
     float *ind = malloc(v * sizeof(float));
     if (!ind)
@@ -187,14 +186,6 @@ static void image_error(run_ctx *c, const radm_asset *asset, const float *B, con
         }
     }
     free(ind);
-#else
-    (void)c;
-    (void)asset;
-    (void)B;
-    (void)D;
-    (void)row;
-    (void)keep;
-#endif
 }
 
 /* ---- the rows --------------------------------------------------------------- */
@@ -699,9 +690,7 @@ static radm_result trace_reference(run_ctx *c, const char *out_dir, radm_error *
     po.spp = c->o.spp;
     po.seed = 1;
     po.threads = c->o.threads;
-#ifdef RADM_REPORT_HAVE_RENDER_PATCHES
     po.emitter_mask = c->mask;
-#endif
     radm_pathtrace_stats ps;
     radm_result r = radm_pathtrace(c->scene, &po, c->ref, &ps, err);
     if (r != RADM_OK)
