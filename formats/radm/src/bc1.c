@@ -3,12 +3,12 @@
 
 #include <string.h>
 
-int radm_bc1_decoder_valid(int rule)
+int radm_bc1_decoder_valid(radm_bc1_decoder rule)
 {
     return rule > RADM_BC1_DECODER_INVALID && rule < RADM_BC1_DECODER_MAX_ENUM;
 }
 
-const char *radm_bc1_decoder_name(int rule)
+const char *radm_bc1_decoder_name(radm_bc1_decoder rule)
 {
     switch (rule) {
     case RADM_BC1_DECODER_D3D10: return "d3d10";

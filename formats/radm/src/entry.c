@@ -10,7 +10,7 @@
 #include "radm/logcode.h"
 
 float radm_decode_dense_with(const radm_asset *asset, uint32_t row, uint32_t col, uint32_t channel,
-                             int bc1_decoder)
+                             radm_bc1_decoder bc1_decoder)
 {
     const radm_meta *m = &asset->meta;
     assert(row < m->matrix_size && col < m->matrix_size);
@@ -34,7 +34,7 @@ float radm_decode_dense_with(const radm_asset *asset, uint32_t row, uint32_t col
 
 float radm_decode_dense(const radm_asset *asset, uint32_t row, uint32_t col, uint32_t channel)
 {
-    return radm_decode_dense_with(asset, row, col, channel, (int)asset->meta.bc1_decoder);
+    return radm_decode_dense_with(asset, row, col, channel, (radm_bc1_decoder)asset->meta.bc1_decoder);
 }
 
 float radm_decode_sparse(const radm_asset *asset, uint32_t row, uint32_t col, uint32_t channel)

@@ -66,11 +66,11 @@ typedef enum radm_bc1_decoder {
 } radm_bc1_decoder;
 
 /* 1 if rule is one of the four real rules above, else 0. */
-int radm_bc1_decoder_valid(int rule);
+int radm_bc1_decoder_valid(radm_bc1_decoder rule);
 
 /* A short constant name ("d3d10", "nvidia", "amd", "mesa"; "invalid" for
  * anything else). */
-const char *radm_bc1_decoder_name(int rule);
+const char *radm_bc1_decoder_name(radm_bc1_decoder rule);
 
 /* The four palette colours (8 bits per channel, R G B) of endpoints c0, c1
  * under rule; entry 3 is black in 3-colour mode (c0 <= c1). An invalid rule

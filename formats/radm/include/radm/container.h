@@ -28,6 +28,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "radm/bc1.h"
 #include "radm/result.h"
 
 #ifdef __cplusplus
@@ -344,7 +345,7 @@ float radm_decode_sparse(const radm_asset *asset, uint32_t row, uint32_t col, ui
 float radm_decode_entry(const radm_asset *asset, uint32_t row, uint32_t col, uint32_t channel);
 /* As radm_decode_dense but under an explicit decoder rule (radm_bc1_decoder). */
 float radm_decode_dense_with(const radm_asset *asset, uint32_t row, uint32_t col, uint32_t channel,
-                             int bc1_decoder);
+                             radm_bc1_decoder bc1_decoder);
 
 /* The centre of a patch's voxel face in metres: grid_origin + (voxel + 0.5)
  * * voxel_size, moved half a voxel along its axis. Derived from the key alone;

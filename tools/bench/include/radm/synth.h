@@ -14,8 +14,8 @@ typedef struct radm_synth_options {
     uint32_t n, m;          /* patches, matrix size (m <= n) */
     uint32_t channels;      /* 1 or 3 */
     uint32_t tile_size;     /* multiple of 4 */
-    uint32_t decoder;       /* radm_bc1_decoder */
-    uint32_t feed;          /* radm_feed */
+    radm_bc1_decoder decoder;
+    radm_feed feed;
     double absent;          /* fraction of tiles left out, 0..1 */
     int sparse;             /* 1: about 2 sparse entries per row */
     uint32_t emitters;      /* emissive in-matrix patches (with EMIT columns when > 0) */

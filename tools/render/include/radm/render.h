@@ -17,6 +17,7 @@
 #define RADM_RENDER_H
 
 #include <stdint.h>
+#include "radm/container.h" /* radm_feed, radm_bc1_decoder */
 #include "radm/result.h"
 
 #ifdef __cplusplus
@@ -96,9 +97,9 @@ typedef struct radm_render_options {
 
 typedef struct radm_render_stats {
     uint32_t patches;
-    uint32_t feed;            /* radm_feed of the file */
+    radm_feed feed;           /* of the file */
     double solve_ms;          /* the runtime's frame (solve) time */
-    uint32_t file_rule;       /* radm_bc1_decoder the file was encoded for */
+    radm_bc1_decoder file_rule; /* the rule the file was encoded for */
     uint32_t driver_rule;     /* GL backend: the one the driver follows (radm_gl_driver_rule;
                                  0: none of the four); CPU backend: 0 */
     double seconds;
