@@ -2,6 +2,8 @@
  * space, and one patch per face between an occupied voxel and a reachable one. */
 #include "radm/patches.h"
 
+#include "radm/container.h" /* radm_voxel_face */
+
 #include "bake_math.h"
 #include "rtscene.h"
 #include "surface.h"
@@ -936,19 +938,10 @@ int64_t radm_patches_find(const radm_patch_set *set, int32_t i, int32_t j, int32
 
 int64_t radm_patches_lookup(const radm_patch_set *set, const float p[3], const float n[3])
 {
-    if (!set || !set->count || !(set->voxel_size > 0) || !p || !n) return -1;
-    int32_t v[3];
-    for (int d = 0; d < 3; d++) {
-        if (!isfinite(p[d]) || !isfinite(n[d])) return -1;
-        const double g = floor(((double)p[d] - set->origin[d]) / set->voxel_size);
-        if (!(g >= 0.0 && g < (double)set->dims[d])) return -1;
-        v[d] = (int32_t)g;
-    }
-    int best = 0;
-    for (int d = 1; d < 3; d++)
-        if (fabsf(n[d]) > fabsf(n[best])) best = d;
-    if (n[best] == 0.0f) return -1;
-    return radm_patches_find(set, v[0], v[1], v[2], 2 * best + (n[best] < 0.0f));
+    if (!set || !set->count) return -1;
+    uint32_t v[3], axis;
+    if (!radm_voxel_face(set->origin, set->voxel_size, set->dims, p, n, v, &axis)) return -1;
+    return radm_patches_find(set, (int32_t)v[0], (int32_t)v[1], (int32_t)v[2], (int)axis);
 }
 
 int radm_patch_visible(const radm_patch_set *set, const double a[3], const double b[3])

@@ -624,6 +624,34 @@ static void test_validate_any_memory(void)
     CHECK_EQ_INT(radm_validate(NULL, 0, collect, &c), 1);
 }
 
-RADM_TESTS(test_roundtrip, test_every_truncation_rejected, test_every_bit_flip_detected, test_worked_example,
+/* SPEC.md 6.2 steps 1 and 2 by hand: the voxel, the axis, ties, and the
+ * cases with no face. */
+static void test_voxel_face(void)
+{
+    const double origin[3] = {-1.0, 0.0, 2.0};
+    const uint32_t dims[3] = {4, 3, 2};
+    uint32_t v[3] = {9, 9, 9}, axis = 9;
+    const float up[3] = {0.1f, 0.9f, -0.2f};
+    const float q[3] = {0.25f, 1.25f, 2.5f};
+    CHECK_EQ_INT(radm_voxel_face(origin, 0.5, dims, q, up, v, &axis), 1);
+    CHECK(v[0] == 2 && v[1] == 2 && v[2] == 1);
+    CHECK_EQ_INT((int)axis, 2); /* +y */
+    const float down[3] = {0.3f, -0.3f, -0.3f}; /* a three-way tie in magnitude: x, the lowest */
+    CHECK_EQ_INT(radm_voxel_face(origin, 0.5, dims, q, down, v, &axis), 1);
+    CHECK_EQ_INT((int)axis, 0);
+    const float negz[3] = {0.0f, 0.1f, -0.7f};
+    CHECK_EQ_INT(radm_voxel_face(origin, 0.5, dims, q, negz, v, &axis), 1);
+    CHECK_EQ_INT((int)axis, 5);
+    const float zero[3] = {0.0f, 0.0f, 0.0f}, nan3[3] = {NAN, 0.0f, 0.0f};
+    const float below[3] = {-1.01f, 1.25f, 2.5f};
+    CHECK_EQ_INT(radm_voxel_face(origin, 0.5, dims, q, zero, v, &axis), 0);
+    CHECK_EQ_INT(radm_voxel_face(origin, 0.5, dims, nan3, up, v, &axis), 0);
+    CHECK_EQ_INT(radm_voxel_face(origin, 0.5, dims, below, up, v, &axis), 0);
+    const float past[3] = {0.25f, 1.75f, 2.5f}; /* y: 1.75 / 0.5 = 3.5, past dims[1] = 3 */
+    CHECK_EQ_INT(radm_voxel_face(origin, 0.5, dims, past, up, v, &axis), 0);
+    CHECK_EQ_INT(radm_voxel_face(origin, 0.0, dims, q, up, v, &axis), 0);
+}
+
+RADM_TESTS(test_voxel_face, test_roundtrip, test_every_truncation_rejected, test_every_bit_flip_detected, test_worked_example,
            test_find_patch_all, test_validate_reports_every_problem, test_parts_point_area, test_absurd_sizes,
            test_files_atomic, test_problem_table, test_validate_any_memory)

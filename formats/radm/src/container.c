@@ -1312,22 +1312,31 @@ int64_t radm_find_patch(const radm_asset *asset, uint32_t i, uint32_t j, uint32_
     return -1;
 }
 
-int64_t radm_lookup_patch(const radm_asset *asset, const float p[3], const float n[3])
+int radm_voxel_face(const double origin[3], double voxel_size, const uint32_t dims[3], const float p[3],
+                    const float n[3], uint32_t voxel[3], uint32_t *axis)
 {
-    const radm_meta *m = &asset->meta;
-    if (!asset->patches || !p || !n) return -1;
-    uint32_t v[3];
+    if (!p || !n || !(voxel_size > 0.0)) return 0;
     for (int d = 0; d < 3; d++) {
-        if (!is_finite_f(p[d]) || !is_finite_f(n[d])) return -1;
-        double g = floor(((double)p[d] - (double)m->grid_origin[d]) / (double)m->voxel_size);
-        if (!(g >= 0.0 && g < (double)m->grid_dims[d])) return -1;
-        v[d] = (uint32_t)g;
+        if (!is_finite_f(p[d]) || !is_finite_f(n[d])) return 0;
+        const double g = floor(((double)p[d] - origin[d]) / voxel_size);
+        if (!(g >= 0.0 && g < (double)dims[d])) return 0;
+        voxel[d] = (uint32_t)g;
     }
     int best = 0;
     for (int d = 1; d < 3; d++)
         if (fabsf(n[d]) > fabsf(n[best])) best = d;
-    if (n[best] == 0.0f) return -1;
-    uint32_t axis = (uint32_t)(2 * best + (n[best] < 0.0f));
+    if (n[best] == 0.0f) return 0;
+    *axis = (uint32_t)(2 * best + (n[best] < 0.0f));
+    return 1;
+}
+
+int64_t radm_lookup_patch(const radm_asset *asset, const float p[3], const float n[3])
+{
+    const radm_meta *m = &asset->meta;
+    if (!asset->patches) return -1;
+    const double origin[3] = {m->grid_origin[0], m->grid_origin[1], m->grid_origin[2]};
+    uint32_t v[3], axis;
+    if (!radm_voxel_face(origin, m->voxel_size, m->grid_dims, p, n, v, &axis)) return -1;
     uint64_t key = face_key(m, v[0], v[1], v[2], axis);
     int64_t found = -1;
     double nearest = INFINITY;

@@ -367,6 +367,15 @@ int64_t radm_find_patch(const radm_asset *asset, uint32_t i, uint32_t j, uint32_
  * zero, or that voxel face has no patch. */
 int64_t radm_lookup_patch(const radm_asset *asset, const float p[3], const float n[3]);
 
+/* The voxel face of SPEC.md 6.2 for a point p with normal n on any grid of
+ * dims voxels of edge voxel_size from origin: the voxel floor((p - origin) /
+ * voxel_size) into voxel[3] and the axis nearest n into *axis (largest |n|
+ * component, its sign; ties go to the lower of x, y, z). Returns 0 when p is
+ * outside the grid, p or n is not finite, or n is zero. radm_lookup_patch
+ * and the bake's patch lookup both find their patch through it. */
+int radm_voxel_face(const double origin[3], double voxel_size, const uint32_t dims[3], const float p[3],
+                    const float n[3], uint32_t voxel[3], uint32_t *axis);
+
 /* The section with the given type, or NULL. */
 const radm_section_info *radm_find_section(const radm_asset *asset, uint32_t type);
 /* "META" etc. for a fourcc, into buf[5]; non-printable bytes become '?'. */
