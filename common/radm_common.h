@@ -28,15 +28,9 @@ static inline uint32_t radm_online_processors(void)
 /* The project's one rule for a `threads` option: 0 means one thread per
  * online processor, any other value is taken as given. Results never depend
  * on it, only the time they take. */
-static inline uint32_t radm_threads_resolve(uint32_t threads)
-{
-    return threads ? threads : radm_online_processors();
-}
+static inline uint32_t radm_threads_resolve(uint32_t threads) { return threads ? threads : radm_online_processors(); }
 
-static inline double radm_dot3(const double a[3], const double b[3])
-{
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-}
+static inline double radm_dot3(const double a[3], const double b[3]) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
 static inline void radm_cross3(const double a[3], const double b[3], double o[3])
 {

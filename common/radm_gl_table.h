@@ -12,25 +12,28 @@
 
 /* Object pointer to function pointer through a union: the conversion POSIX
  * dlsym relies on, which ISO C leaves undefined for a cast. */
-#define RADM_GL_TABLE_LOAD(type, name)                   \
-    {                                                    \
-        union { void *ptr; type fn; } u_;                \
-        u_.ptr = get_proc(user, "gl" #name);             \
-        if (!u_.ptr) return "gl" #name;                  \
-        t->name = u_.fn;                                 \
+#define RADM_GL_TABLE_LOAD(type, name)       \
+    {                                        \
+        union {                              \
+            void *ptr;                       \
+            type fn;                         \
+        } u_;                                \
+        u_.ptr = get_proc(user, "gl" #name); \
+        if (!u_.ptr) return "gl" #name;      \
+        t->name = u_.fn;                     \
     }
 
 /* typedef struct NAME { ... } NAME; and
  * static const char *NAME##_load(NAME *t, get_proc, user): fills every
  * pointer and returns NULL, or returns the name of the first one missing. */
-#define RADM_GL_TABLE(NAME, LIST)                                                                  \
-    typedef struct NAME {                                                                          \
-        LIST(RADM_GL_TABLE_FIELD)                                                                  \
-    } NAME;                                                                                        \
+#define RADM_GL_TABLE(NAME, LIST)                                                                        \
+    typedef struct NAME {                                                                                \
+        LIST(RADM_GL_TABLE_FIELD)                                                                        \
+    } NAME;                                                                                              \
     static const char *NAME##_load(NAME *t, void *(*get_proc)(void *user, const char *name), void *user) \
-    {                                                                                              \
-        LIST(RADM_GL_TABLE_LOAD)                                                                   \
-        return NULL;                                                                               \
+    {                                                                                                    \
+        LIST(RADM_GL_TABLE_LOAD)                                                                         \
+        return NULL;                                                                                     \
     }
 
 #endif

@@ -22,8 +22,8 @@ void Cblacs_gridinit(int *icontxt, const char *order, int nprow, int npcol);
 void Cblacs_gridinfo(int icontxt, int *nprow, int *npcol, int *myprow, int *mypcol);
 void Cblacs_gridexit(int icontxt);
 int numroc_(const int *n, const int *nb, const int *iproc, const int *isrcproc, const int *nprocs);
-void descinit_(int *desc, const int *m, const int *n, const int *mb, const int *nb, const int *irsrc,
-               const int *icsrc, const int *ictxt, const int *lld, int *info);
+void descinit_(int *desc, const int *m, const int *n, const int *mb, const int *nb, const int *irsrc, const int *icsrc,
+               const int *ictxt, const int *lld, int *info);
 /* Fortran: the hidden length of the CHARACTER argument last */
 void pspotrf_(const char *uplo, const int *n, float *a, const int *ia, const int *ja, const int *desca, int *info,
               size_t uplo_len);
@@ -35,8 +35,8 @@ void psgemm_(const char *transa, const char *transb, const int *m, const int *n,
              const int *jb, const int *descb, const float *beta, float *c, const int *ic, const int *jc,
              const int *descc);
 void pssyrk_(const char *uplo, const char *trans, const int *n, const int *k, const float *alpha, const float *a,
-             const int *ia, const int *ja, const int *desca, const float *beta, float *c, const int *ic,
-             const int *jc, const int *descc);
+             const int *ia, const int *ja, const int *desca, const float *beta, float *c, const int *ic, const int *jc,
+             const int *descc);
 void pstran_(const int *m, const int *n, const float *alpha, const float *a, const int *ia, const int *ja,
              const int *desca, const float *beta, float *c, const int *ic, const int *jc, const int *descc);
 void openblas_set_num_threads(int num_threads);
@@ -60,7 +60,10 @@ typedef struct dmat {
     float *a;
 } dmat;
 
-static size_t l2g(size_t l, int nb, int me, int np) { return ((l / (size_t)nb) * (size_t)np + (size_t)me) * (size_t)nb + l % (size_t)nb; }
+static size_t l2g(size_t l, int nb, int me, int np)
+{
+    return ((l / (size_t)nb) * (size_t)np + (size_t)me) * (size_t)nb + l % (size_t)nb;
+}
 static int owner(size_t g, int nb, int np) { return (int)((g / (size_t)nb) % (size_t)np); }
 static size_t g2l(size_t g, int nb, int np) { return (g / ((size_t)nb * (size_t)np)) * (size_t)nb + g % (size_t)nb; }
 static int local_count(uint32_t n, int nb, int me, int np)
@@ -139,8 +142,8 @@ static radm_result dmat_alloc(const grid *g, uint32_t n, dmat *m, radm_error *er
     m->a = calloc(count, sizeof(float));
     if (!m->a)
         return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "distributed", UINT64_MAX,
-                              "out of memory for this rank's %d x %d tiles of a %u x %u matrix", m->mloc,
-                              m->nloc, n, n);
+                              "out of memory for this rank's %d x %d tiles of a %u x %u matrix", m->mloc, m->nloc, n,
+                              n);
     return RADM_OK;
 }
 
@@ -164,7 +167,8 @@ static void rowsum_full(const grid *g, const double *part, int mloc, uint32_t n,
         for (int c = 0; c < g->pc; c++) s += all[(size_t)c * mloc * k + i];
         tot[i] = s;
     }
-    int *cnt = need(malloc(sizeof(int) * g->pr), "a row reduction"), *dsp = need(malloc(sizeof(int) * g->pr), "a row reduction");
+    int *cnt = need(malloc(sizeof(int) * g->pr), "a row reduction"),
+        *dsp = need(malloc(sizeof(int) * g->pr), "a row reduction");
     int off = 0;
     for (int r = 0; r < g->pr; r++) {
         cnt[r] = local_count(n, g->nb, r, g->pr) * k;
@@ -221,8 +225,8 @@ typedef struct ff_tiles {
     const grid *g;
     const radm_ff_context *ctx;
     dmat *F;
-    uint64_t *rays;         /* per task */
-    double *asym;           /* per task */
+    uint64_t *rays; /* per task */
+    double *asym;   /* per task */
 } ff_tiles;
 
 /* Task t: local columns 8 t .. 8 t + 7, their entries on and above the
@@ -360,8 +364,8 @@ static void sum_stats(const double *s, uint32_t n, double *mn, double *mean, dou
 
 /* radm_formfactor_compute on the tiles: the pairs, the coverage, the
  * symmetric balancing, the clamp of rows over 1. */
-static radm_result form_factors(const grid *g, const radm_scene *scene, const radm_patch_set *set, int quality,
-                                dmat *F, radm_ff_stats *st, radm_error *err)
+static radm_result form_factors(const grid *g, const radm_scene *scene, const radm_patch_set *set, int quality, dmat *F,
+                                radm_ff_stats *st, radm_error *err)
 {
     const uint32_t n = set->count;
     memset(st, 0, sizeof *st);
@@ -511,8 +515,10 @@ static void redistribute(const grid *g, const dmat *F, const uint32_t *index, ui
                     uint32_t b = inv[l2g((size_t)jl, g->nb, g->myc, g->pc)];
                     if (b == UINT32_MAX) continue;
                     int dest = grid_rank(g, psr, owner(b, g->nb, g->pc));
-                    if (!pass) scnt[dest]++;
-                    else sbuf[sdsp[dest] + fill[dest]++] = AT(F, il, jl);
+                    if (!pass)
+                        scnt[dest]++;
+                    else
+                        sbuf[sdsp[dest] + fill[dest]++] = AT(F, il, jl);
                 }
             }
         }
@@ -581,7 +587,8 @@ static void to_slabs(const grid *g, const dmat *A, const uint32_t *pos, float *s
         for (uint32_t a = a0; a < a1; a++)
             if (owner_of[pos[a]] == g->rank)
                 for (int pc = 0; pc < g->pc; pc++) rcnt[grid_rank(g, psr, pc)] += local_count(m, g->nb, pc, g->pc);
-        for (int r = 0, so = 0, ro = 0; r < g->P; r++) sdsp[r] = so, so += scnt[r], rdsp[r] = ro, ro += rcnt[r], fill[r] = 0;
+        for (int r = 0, so = 0, ro = 0; r < g->P; r++)
+            sdsp[r] = so, so += scnt[r], rdsp[r] = ro, ro += rcnt[r], fill[r] = 0;
         if (g->myr == psr)
             for (uint32_t a = a0; a < a1; a++) {
                 const int dest = owner_of[pos[a]];
@@ -595,7 +602,8 @@ static void to_slabs(const grid *g, const dmat *A, const uint32_t *pos, float *s
             float *row = slab + (size_t)(pos[a] - r0) * m;
             for (int pc = 0; pc < g->pc; pc++) {
                 const int src = grid_rank(g, psr, pc), w = local_count(m, g->nb, pc, g->pc);
-                for (int bl = 0; bl < w; bl++) row[pos[l2g((size_t)bl, g->nb, pc, g->pc)]] = rbuf[rdsp[src] + fill[src]++];
+                for (int bl = 0; bl < w; bl++)
+                    row[pos[l2g((size_t)bl, g->nb, pc, g->pc)]] = rbuf[rdsp[src] + fill[src]++];
             }
         }
     }
@@ -665,8 +673,10 @@ static void *concat(const grid *g, const void *v, size_t bytes, size_t *total, i
             o += cnt[r];
         }
         const uint8_t *src = (const uint8_t *)v + off;
-        if (to_all) MPI_Allgatherv(src, cnt[g->rank], MPI_BYTE, stage, cnt, dsp, MPI_BYTE, MPI_COMM_WORLD);
-        else MPI_Gatherv(src, cnt[g->rank], MPI_BYTE, stage, cnt, dsp, MPI_BYTE, 0, MPI_COMM_WORLD);
+        if (to_all)
+            MPI_Allgatherv(src, cnt[g->rank], MPI_BYTE, stage, cnt, dsp, MPI_BYTE, MPI_COMM_WORLD);
+        else
+            MPI_Gatherv(src, cnt[g->rank], MPI_BYTE, stage, cnt, dsp, MPI_BYTE, 0, MPI_COMM_WORLD);
         if (receive) {
             uint64_t base = 0;
             for (int r = 0; r < g->P; r++) {
@@ -702,9 +712,9 @@ typedef struct slabs {
     const grid *g;
     uint32_t m, n, r0, r1;
     int channels;
-    const uint32_t *index;   /* matrix index -> patch */
-    const uint32_t *perm;    /* storage -> matrix index */
-    float *rows[3];          /* (r1 - r0) x m per channel, storage order */
+    const uint32_t *index; /* matrix index -> patch */
+    const uint32_t *perm;  /* storage -> matrix index */
+    float *rows[3];        /* (r1 - r0) x m per channel, storage order */
 } slabs;
 
 /* acc (this rank's rows, (r1 - r0) x 3) = G x over its storage rows */
@@ -819,7 +829,8 @@ static void dist_matvec(void *user, uint32_t cols, const float *X, float *Y)
 {
     dist_mul *d = user;
     const size_t len = (size_t)d->Fs->n * cols;
-    double *x = need(malloc(sizeof(double) * (len + 1)), "a product"), *y = need(malloc(sizeof(double) * (len + 1)), "a product");
+    double *x = need(malloc(sizeof(double) * (len + 1)), "a product"),
+           *y = need(malloc(sizeof(double) * (len + 1)), "a product");
     for (size_t i = 0; i < len; i++) x[i] = X[i];
     matvec(d->g, d->Fs, x, (int)cols, y);
     for (size_t i = 0; i < len; i++) Y[i] = (float)y[i];
@@ -831,8 +842,8 @@ static double albedo_of(const radm_bake_patch *p, int nc, int c) { return p->alb
 
 /* G_c over the grid, infinite bounces: G = Fs + Z^T Z, Z = L^-1 P^1/2 Fs,
  * L L^T = I - P^1/2 Fs P^1/2. */
-static radm_result channel_inf(const grid *g, const dmat *Fs, const radm_bake_patch *const *pp, int nc, int c,
-                               dmat *G, radm_error *err)
+static radm_result channel_inf(const grid *g, const dmat *Fs, const radm_bake_patch *const *pp, int nc, int c, dmat *G,
+                               radm_error *err)
 {
     dmat A, W;
     memset(&A, 0, sizeof A);
@@ -905,8 +916,8 @@ static radm_result channel_series(const grid *g, const dmat *Fs, const radm_bake
     const float fone = 1.0f;
     for (uint32_t k = 1; k < bounces; k++) {
         memcpy(H.a, Fs->a, count * sizeof(float));
-        psgemm_("T", "N", &m, &m, &m, &fone, V.a, &one, &one, V.desc, G->a, &one, &one, G->desc, &fone, H.a, &one,
-                &one, H.desc);
+        psgemm_("T", "N", &m, &m, &m, &fone, V.a, &one, &one, V.desc, G->a, &one, &one, G->desc, &fone, H.a, &one, &one,
+                H.desc);
         float *sw = G->a;
         G->a = H.a;
         H.a = sw;
@@ -1206,8 +1217,8 @@ static radm_result storage_order(dist_bake *d, radm_error *err)
         rc = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "distributed", UINT64_MAX,
                             "out of memory for this rank's %u of %u rows", sl->r1 - sl->r0, m);
     if (rc == RADM_OK && m > 0)
-        rc = radm_pipeline_order(&d->r->bake.patches, index, m, d->opts->order, NULL, (uint32_t)d->nc, d->perm_sub,
-                                 err);
+        rc =
+            radm_pipeline_order(&d->r->bake.patches, index, m, d->opts->order, NULL, (uint32_t)d->nc, d->perm_sub, err);
     rc = radm_distributed_agree(rc, err);
     if (rc != RADM_OK) return rc;
     for (uint32_t s2 = 0; s2 < m; s2++) d->pos[d->perm_sub[s2]] = s2;
@@ -1277,8 +1288,10 @@ static radm_result compress_slabs(dist_bake *d, radm_error *err)
     radm_pipeline_result *r = d->r;
     if (d->m == 0) return RADM_OK;
     progress(d->o, &d->g, "compress", 0.0);
-    radm_compress_dist cd = {d->sl.r0, d->sl.r1, (const float *const *)d->sl.rows, d->g.rank == 0, &d->g,
-                             cb_agree, cb_sum, cb_sum_u64, cb_max, cb_all, cb_root};
+    radm_compress_dist cd = {d->sl.r0,       d->sl.r1,   (const float *const *)d->sl.rows,
+                             d->g.rank == 0, &d->g,      cb_agree,
+                             cb_sum,         cb_sum_u64, cb_max,
+                             cb_all,         cb_root};
     radm_compress_options co = d->opts->compress;
     if (!co.threads) co.threads = d->g.threads;
     radm_result rc = radm_distributed_agree(
@@ -1309,8 +1322,8 @@ static radm_result finish_and_serve(dist_bake *d, radm_error *err)
     return rc;
 }
 
-radm_result radm_distributed_bake(const radm_scene *scene, const radm_pipeline_options *opts,
-                                  radm_pipeline_result *r, radm_distributed_info *info, radm_error *err)
+radm_result radm_distributed_bake(const radm_scene *scene, const radm_pipeline_options *opts, radm_pipeline_result *r,
+                                  radm_distributed_info *info, radm_error *err)
 {
     memset(r, 0, sizeof *r);
     memset(info, 0, sizeof *info);

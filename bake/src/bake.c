@@ -43,11 +43,10 @@ uint64_t radm_bake_bytes(uint32_t n, uint32_t m, uint32_t triangles, int channel
     if (opts) to.precision = opts->precision, to.bounces = opts->bounces;
     if (m > n) m = n;
     uint64_t nn = (uint64_t)n * n, mm = (uint64_t)m * m;
-    uint64_t bytes = nn * 4u;                                  /* F */
-    bytes += radm_transfer_bytes(m, channels, &to);            /* T + work, over the matrix */
-    if (m < n && !(to.precision == RADM_PRECISION_FLOAT32 &&
-                   (to.bounces == 0 || to.bounces == RADM_BOUNCES_INFINITE)))
-        bytes += mm * 4u;                                      /* the compacted F of the dense paths */
+    uint64_t bytes = nn * 4u;                       /* F */
+    bytes += radm_transfer_bytes(m, channels, &to); /* T + work, over the matrix */
+    if (m < n && !(to.precision == RADM_PRECISION_FLOAT32 && (to.bounces == 0 || to.bounces == RADM_BOUNCES_INFINITE)))
+        bytes += mm * 4u; /* the compacted F of the dense paths */
     /* what the analysis, then the compression, hold beside F and T: the
      * Lanczos basis, then the BC1 image (twice half a byte) and the log-range
      * fit's sample (every stride-th of the m^2 entries: 12 bytes each, and up
@@ -56,21 +55,23 @@ uint64_t radm_bake_bytes(uint32_t n, uint32_t m, uint32_t triangles, int channel
     const uint64_t stride = mm > 2000000u ? mm / 2000000u : 1u;
     const uint64_t compress = mm + (mm / stride + 1u) * (12u + 4u * (uint64_t)channels);
     bytes += lanczos > compress ? lanczos : compress;
-    bytes += (uint64_t)n * (sizeof(radm_bake_patch) + 512u);         /* patches, form-factor geometry */
-    bytes += (uint64_t)triangles * 128u;                       /* voxel pieces while voxelising */
+    bytes += (uint64_t)n * (sizeof(radm_bake_patch) + 512u); /* patches, form-factor geometry */
+    bytes += (uint64_t)triangles * 128u;                     /* voxel pieces while voxelising */
     return bytes;
 }
 
 /* "12.3 MiB", or the exact bytes below 1 MiB (a limit of "0.0 MiB" says nothing). */
 static const char *format_bytes(uint64_t bytes, char *buf, size_t size)
 {
-    if (bytes < 1048576u) snprintf(buf, size, "%llu bytes", (unsigned long long)bytes);
-    else snprintf(buf, size, "%.1f MiB", (double)bytes / 1048576.0);
+    if (bytes < 1048576u)
+        snprintf(buf, size, "%llu bytes", (unsigned long long)bytes);
+    else
+        snprintf(buf, size, "%.1f MiB", (double)bytes / 1048576.0);
     return buf;
 }
 
-radm_result radm_bake_check(uint32_t n, uint32_t m, uint32_t triangles, int channels,
-                            const radm_bake_options *opts, uint64_t *needed, uint64_t *limit, radm_error *err)
+radm_result radm_bake_check(uint32_t n, uint32_t m, uint32_t triangles, int channels, const radm_bake_options *opts,
+                            uint64_t *needed, uint64_t *limit, radm_error *err)
 {
     /* what the process holds already (libraries, the scene) plus the model,
      * against what it can reach: the memory available on top of that */
@@ -88,11 +89,9 @@ radm_result radm_bake_check(uint32_t n, uint32_t m, uint32_t triangles, int chan
     if (need > lim) {
         char a[32], b[32];
         return radm_error_set(err, RADM_ERROR_TOO_LARGE, "", "resource guard", UINT64_MAX,
-                              "%u patches (%u exchanging light) x %d channel(s) need %s, over the %s of %s", n,
-                              m, channels,
-                              format_bytes(need, a, sizeof a),
-                              from_opt ? "--max-memory limit" : "available memory",
-                              format_bytes(lim, b, sizeof b));
+                              "%u patches (%u exchanging light) x %d channel(s) need %s, over the %s of %s", n, m,
+                              channels, format_bytes(need, a, sizeof a),
+                              from_opt ? "--max-memory limit" : "available memory", format_bytes(lim, b, sizeof b));
     }
     return RADM_OK;
 }
@@ -135,10 +134,7 @@ typedef struct ff_progress {
     const radm_bake_options *o;
 } ff_progress;
 
-static int cancelled(const radm_bake_options *o)
-{
-    return o->cancel && o->cancel(o->cancel_user);
-}
+static int cancelled(const radm_bake_options *o) { return o->cancel && o->cancel(o->cancel_user); }
 
 static int ff_progress_cb(void *user, double frac)
 {
@@ -147,8 +143,8 @@ static int ff_progress_cb(void *user, double frac)
     return cancelled(p->o);
 }
 
-#define CHECK_CANCEL(o)                                                                                  \
-    do {                                                                                                 \
+#define CHECK_CANCEL(o)                                                                                          \
+    do {                                                                                                         \
         if (cancelled(o)) return radm_error_set(err, RADM_ERROR_CANCELLED, "", "bake", UINT64_MAX, "cancelled"); \
     } while (0)
 
@@ -158,8 +154,7 @@ static void tr_progress_cb(void *user, double frac)
     if (frac > 0 && frac < 1) p->o->progress(p->o->progress_user, "transfer", frac);
 }
 
-const char *const radm_bake_plan_stages[6] = {"voxelise", "form factors", "transfer",
-                                               "analysis", "compress", "verify"};
+const char *const radm_bake_plan_stages[6] = {"voxelise", "form factors", "transfer", "analysis", "compress", "verify"};
 
 /* The cost model: seconds per unit of work measured with 2 threads on the
  * 2-core development machine (docs/BENCHMARKS.md "Plan"), scaled by 2 /
@@ -172,7 +167,8 @@ static void estimate(uint32_t n, uint32_t m, uint32_t triangles, int channels, u
     sec[0] = 3e-6 * triangles + 2e-5 * N;
     sec[1] = 1.3e-7 * N2 * k;
     /* infinite: the symmetric inverse, M^3 per channel; n bounces: n - 1 half GEMMs of 2 M^3 */
-    sec[2] = flop * M3 * channels * (bounces == RADM_BOUNCES_INFINITE ? 1.0 : 2.0 * (double)(bounces > 1 ? bounces - 1 : 0)) * k;
+    sec[2] = flop * M3 * channels *
+             (bounces == RADM_BOUNCES_INFINITE ? 1.0 : 2.0 * (double)(bounces > 1 ? bounces - 1 : 0)) * k;
     sec[3] = 7e-9 * N2 * k; /* Lanczos: tens of products with F */
     sec[4] = 2.2e-7 * M2 * (channels == 1 ? 0.5 : 1.0) * k;
     sec[5] = bounces == RADM_BOUNCES_INFINITE ? 8e-9 * M2 * channels : flop * M3 * channels * k;
@@ -205,7 +201,8 @@ radm_result radm_bake_plan_make(const radm_scene *scene, const radm_bake_options
                 bmax[d] = fmax(bmax[d], p[3 * v + d]);
             }
         double e1[3] = {p[3] - p[0], p[4] - p[1], p[5] - p[2]}, e2[3] = {p[6] - p[0], p[7] - p[1], p[8] - p[2]};
-        double c0 = e1[1] * e2[2] - e1[2] * e2[1], c1 = e1[2] * e2[0] - e1[0] * e2[2], c2 = e1[0] * e2[1] - e1[1] * e2[0];
+        double c0 = e1[1] * e2[2] - e1[2] * e2[1], c1 = e1[2] * e2[0] - e1[0] * e2[2],
+               c2 = e1[0] * e2[1] - e1[1] * e2[0];
         double a = 0.5 * sqrt(c0 * c0 + c1 * c1 + c2 * c2);
         if (isfinite(a)) plan->surface_area += a;
     }
@@ -237,8 +234,8 @@ radm_result radm_bake_plan_make(const radm_scene *scene, const radm_bake_options
         po.target_patches = target;
         r = radm_patches_choose(scene, &po, &plan->voxel_size, &plan->patches, err);
         if (r == RADM_OK && plan->voxel_size > 0)
-            r = radm_patches_estimate(scene, plan->voxel_size, &po, &plan->patches, &plan->matrix_patches,
-                                      plan->dims, err);
+            r = radm_patches_estimate(scene, plan->voxel_size, &po, &plan->patches, &plan->matrix_patches, plan->dims,
+                                      err);
     }
     if (r != RADM_OK) return r;
     /* the channels are known only after the materials are sampled: grey
@@ -259,15 +256,14 @@ radm_result radm_bake_plan_make(const radm_scene *scene, const radm_bake_options
     return RADM_OK;
 }
 
-radm_result radm_bake_run(const radm_scene *scene, const radm_bake_options *opts,
-                          radm_bake_result *out, radm_error *err)
+radm_result radm_bake_run(const radm_scene *scene, const radm_bake_options *opts, radm_bake_result *out,
+                          radm_error *err)
 {
     memset(out, 0, sizeof *out);
     radm_bake_options o = {0};
     if (opts) o = *opts;
     o.threads = radm_threads_resolve(o.threads);
-    if (!scene)
-        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "bake", UINT64_MAX, "no scene");
+    if (!scene) return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "bake", UINT64_MAX, "no scene");
     stage_clock sc = {out, &o, 0, 0};
     radm_result r;
     if (!(o.voxel_size > 0) && !o.target_patches) {
@@ -300,8 +296,7 @@ radm_result radm_bake_run(const radm_scene *scene, const radm_bake_options *opts
         int ch0 = o.force_rgb ? 3 : 1;
         if (n0 > 1) {
             /* a lower bound: F alone (which patches exchange light is not known yet) */
-            r = radm_bake_check(n0, 0, scene->triangle_count, ch0, &o, &out->bytes_needed,
-                                &out->bytes_available, err);
+            r = radm_bake_check(n0, 0, scene->triangle_count, ch0, &o, &out->bytes_needed, &out->bytes_available, err);
             if (r) return r;
         }
     }
@@ -320,8 +315,7 @@ radm_result radm_bake_run(const radm_scene *scene, const radm_bake_options *opts
     /* the estimate for the real N, with the faces that see some surface
      * (256 rays each) for the patches that will exchange light */
     uint32_t m_est = radm_patches_seeing(&out->patches);
-    r = radm_bake_check(n, m_est, scene->triangle_count, channels, &o, &out->bytes_needed,
-                        &out->bytes_available, err);
+    r = radm_bake_check(n, m_est, scene->triangle_count, channels, &o, &out->bytes_needed, &out->bytes_available, err);
     if (r) return r;
 
     CHECK_CANCEL(&o);
@@ -334,12 +328,12 @@ radm_result radm_bake_run(const radm_scene *scene, const radm_bake_options *opts
     out->F = malloc((n ? (size_t)n * n : 1) * sizeof(float));
     if (!out->F) {
         radm_ff_context_destroy(ctx);
-        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "form factors", UINT64_MAX,
-                              "%zu bytes for F", (size_t)n * n * sizeof(float));
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "form factors", UINT64_MAX, "%zu bytes for F",
+                              (size_t)n * n * sizeof(float));
     }
     ff_progress fp = {&o};
-    r = radm_formfactor_compute(ctx, o.threads, out->F, &out->ff, (o.progress || o.cancel) ? ff_progress_cb : NULL,
-                                &fp, err);
+    r = radm_formfactor_compute(ctx, o.threads, out->F, &out->ff, (o.progress || o.cancel) ? ff_progress_cb : NULL, &fp,
+                                err);
     radm_ff_context_destroy(ctx);
     stage_end(&sc, "form factors");
     if (r) return r;
@@ -362,8 +356,7 @@ radm_result radm_bake_run(const radm_scene *scene, const radm_bake_options *opts
         CHECK_CANCEL(&o);
         stage_begin(&sc, "analysis");
         radm_transfer *t = &out->transfer;
-        r = radm_transfer_analyse(out->F, &out->patches, t->channels, t->bounces, o.threads,
-                                  t->channel_radius,
+        r = radm_transfer_analyse(out->F, &out->patches, t->channels, t->bounces, o.threads, t->channel_radius,
                                   &t->spectral_radius, &t->truncation, &t->truncation_estimated,
                                   &t->truncation_uniform_d, err);
         stage_end(&sc, "analysis");

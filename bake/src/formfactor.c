@@ -13,13 +13,13 @@
 #include <string.h>
 
 typedef struct ff_patch {
-    double v[4][3];    /* the face, counterclockwise about its outward normal (voxel units) */
-    double c[3];       /* face centre */
-    double u0, w0;     /* minimum corner in the tangent axes (the face spans +1 in each) */
+    double v[4][3]; /* the face, counterclockwise about its outward normal (voxel units) */
+    double c[3];    /* face centre */
+    double u0, w0;  /* minimum corner in the tangent axes (the face spans +1 in each) */
     double plane;
-    int ax, sgn;       /* axis 0..2, +1/-1 */
-    double vis[4][3];  /* quadrant centres, a thousandth of a voxel in front */
-    double rep[3];     /* the centre, likewise */
+    int ax, sgn;      /* axis 0..2, +1/-1 */
+    double vis[4][3]; /* quadrant centres, a thousandth of a voxel in front */
+    double rep[3];    /* the centre, likewise */
 } ff_patch;
 
 struct radm_ff_context {
@@ -31,8 +31,8 @@ struct radm_ff_context {
 };
 
 #define RADM_PI 3.14159265358979323846
-#define FRONT 1e-3     /* voxel units: visibility points in front of the face */
-#define NEAR 8.0       /* voxel units: pairs closer than this get 16 segments */
+#define FRONT   1e-3 /* voxel units: visibility points in front of the face */
+#define NEAR    8.0  /* voxel units: pairs closer than this get 16 segments */
 
 /* ---- analytic part ------------------------------------------------------ */
 
@@ -85,9 +85,9 @@ double radm_ff_point_polygon(const double x[3], const double nx[3], const double
     for (int k = 0; k < n; k++)
         for (int d = 0; d < 3; d++) rel[k][d] = poly[k][d] - x[d];
     if (!(-radm_dot3(rel[0], np) > 0)) return 0.0; /* x behind or in the polygon's plane */
-    int m = clip_hemi(nx, (const double (*)[3])rel, n, cl);
+    int m = clip_hemi(nx, (const double(*)[3])rel, n, cl);
     if (m < 3) return 0.0;
-    return contour(nx, (const double (*)[3])cl, m);
+    return contour(nx, (const double(*)[3])cl, m);
 }
 
 /* Gauss-Legendre nodes and weights on [0, 1]. */
@@ -100,26 +100,35 @@ static const gl_rule GL[5] = {
     {1, {0.5}, {1.0}},
     {2, {0.2113248654051871, 0.7886751345948129}, {0.5, 0.5}},
     {3, {0.1127016653792583, 0.5, 0.8872983346207417}, {0.2777777777777778, 0.4444444444444444, 0.2777777777777778}},
-    {5, {0.0469100770306680, 0.2307653449471585, 0.5, 0.7692346550528415, 0.9530899229693320},
+    {5,
+     {0.0469100770306680, 0.2307653449471585, 0.5, 0.7692346550528415, 0.9530899229693320},
      {0.1184634425280945, 0.2393143352496832, 0.2844444444444444, 0.2393143352496832, 0.1184634425280945}},
-    {8, {0.0198550717512319, 0.1016667612931866, 0.2372337950418355, 0.4082826787521751,
-         0.5917173212478249, 0.7627662049581645, 0.8983332387068134, 0.9801449282487681},
-     {0.0506142681451881, 0.1111905172266872, 0.1568533229389436, 0.1813418916891810,
-      0.1813418916891810, 0.1568533229389436, 0.1111905172266872, 0.0506142681451881}},
+    {8,
+     {0.0198550717512319, 0.1016667612931866, 0.2372337950418355, 0.4082826787521751, 0.5917173212478249,
+      0.7627662049581645, 0.8983332387068134, 0.9801449282487681},
+     {0.0506142681451881, 0.1111905172266872, 0.1568533229389436, 0.1813418916891810, 0.1813418916891810,
+      0.1568533229389436, 0.1111905172266872, 0.0506142681451881}},
 };
 
 /* Quadrature order for a pair at centre distance dist (voxel units; the
  * faces have size 1). */
 static void pick_rule(double dist, int quality, int *rule, int *split)
 {
-    if (dist > 8) *rule = 0, *split = 1;
-    else if (dist > 4) *rule = 1, *split = 1;
-    else if (dist > 2.5) *rule = 2, *split = 1;
-    else if (dist > 1.5) *rule = 3, *split = 1;
-    else *rule = 4, *split = 2;
+    if (dist > 8)
+        *rule = 0, *split = 1;
+    else if (dist > 4)
+        *rule = 1, *split = 1;
+    else if (dist > 2.5)
+        *rule = 2, *split = 1;
+    else if (dist > 1.5)
+        *rule = 3, *split = 1;
+    else
+        *rule = 4, *split = 2;
     if (quality >= 2) {
-        if (*rule < 4) (*rule)++;
-        else *split *= 2;
+        if (*rule < 4)
+            (*rule)++;
+        else
+            *split *= 2;
     }
 }
 
@@ -151,9 +160,9 @@ static double ff_dir(const ff_patch *ri, const ff_patch *sj, int rule, int split
                     double rel[4][3], cl[8][3];
                     for (int k = 0; k < 4; k++)
                         for (int d = 0; d < 3; d++) rel[k][d] = sj->v[k][d] - x[d];
-                    int m = clip_hemi(nx, (const double (*)[3])rel, 4, cl);
+                    int m = clip_hemi(nx, (const double(*)[3])rel, 4, cl);
                     if (m < 3) continue;
-                    sum += g->w[a] * g->w[b] * contour(nx, (const double (*)[3])cl, m);
+                    sum += g->w[a] * g->w[b] * contour(nx, (const double(*)[3])cl, m);
                 }
     return sum / (double)(split * split);
 }
@@ -254,9 +263,8 @@ uint64_t radm_formfactor_rows(const radm_ff_context *ctx, uint32_t r0, uint32_t 
 
 /* ---- context ------------------------------------------------------------- */
 
-radm_result radm_ff_context_create(const radm_scene *scene, const radm_patch_set *set,
-                                   const radm_ff_options *opts, radm_ff_context **out,
-                                   radm_error *err)
+radm_result radm_ff_context_create(const radm_scene *scene, const radm_patch_set *set, const radm_ff_options *opts,
+                                   radm_ff_context **out, radm_error *err)
 {
     (void)scene;
     *out = NULL;
@@ -345,7 +353,7 @@ typedef struct ff_job {
     const radm_ff_context *ctx;
     float *F;
     double *cov;
-    int pass;              /* 0 pairs (upper triangle), 1 coverage */
+    int pass; /* 0 pairs (upper triangle), 1 coverage */
     pthread_mutex_t lock;
     uint32_t next, block;
     uint64_t done_pairs, total_pairs;
@@ -458,7 +466,7 @@ typedef struct rows_job {
     uint32_t n;
     const double *d;
     double *out;
-    float *scale_F;        /* not NULL: F_ij <- d_i F_ij d_j instead */
+    float *scale_F; /* not NULL: F_ij <- d_i F_ij d_j instead */
 } rows_job;
 
 /* Task t: rows 64 t .. 64 t + 63. */
@@ -482,10 +490,7 @@ static void rows_task(void *arg, uint32_t t)
     }
 }
 
-static void rows_run(rows_job *j, uint32_t threads)
-{
-    radm_parallel_for(rows_task, j, (j->n + 63u) / 64u, threads);
-}
+static void rows_run(rows_job *j, uint32_t threads) { radm_parallel_for(rows_task, j, (j->n + 63u) / 64u, threads); }
 
 /* Symmetric scaling F_ij <- d_i F_ij d_j that brings each row sum into the
  * band its coverage allows: c_i +- 2 sigma_i, sigma_i = sqrt(c_i (1 - c_i) /
@@ -562,9 +567,8 @@ static void row_stats(const float *F, uint32_t n, double *mn, double *mean, doub
     if (n) *mean /= n;
 }
 
-radm_result radm_formfactor_compute(const radm_ff_context *ctx, uint32_t threads, float *F,
-                                    radm_ff_stats *stats, radm_ff_progress_fn progress,
-                                    void *user, radm_error *err)
+radm_result radm_formfactor_compute(const radm_ff_context *ctx, uint32_t threads, float *F, radm_ff_stats *stats,
+                                    radm_ff_progress_fn progress, void *user, radm_error *err)
 {
     radm_ff_stats st;
     memset(&st, 0, sizeof st);
@@ -578,8 +582,7 @@ radm_result radm_formfactor_compute(const radm_ff_context *ctx, uint32_t threads
     job.block = 8;
     job.total_pairs = n ? (uint64_t)n * (n - 1) / 2 : 0;
     job.cov = malloc((n ? n : 1) * sizeof *job.cov);
-    if (!job.cov)
-        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "form factors", UINT64_MAX, "out of memory");
+    if (!job.cov) return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "form factors", UINT64_MAX, "out of memory");
     pthread_mutex_init(&job.lock, NULL);
     run_pass(&job, threads, progress, user);
     if (job.cancelled) {
@@ -593,8 +596,8 @@ radm_result radm_formfactor_compute(const radm_ff_context *ctx, uint32_t threads
         if (!isfinite(F[k]) || F[k] < 0) {
             free(job.cov);
             pthread_mutex_destroy(&job.lock);
-            return radm_error_set(err, RADM_ERROR_NOT_FINITE, "", "form factors", UINT64_MAX,
-                                  "F(%zu, %zu) = %g", k / n, k % n, (double)F[k]);
+            return radm_error_set(err, RADM_ERROR_NOT_FINITE, "", "form factors", UINT64_MAX, "F(%zu, %zu) = %g", k / n,
+                                  k % n, (double)F[k]);
         }
     row_stats(F, n, &st.raw_rowsum_min, &st.raw_rowsum_mean, &st.raw_rowsum_max, &st.raw_rows_over,
               &st.raw_rows_over_tolerance);

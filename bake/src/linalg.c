@@ -15,11 +15,11 @@
 
 /* Fortran LAPACK prototypes (declared here: no lapacke dependency). */
 void sgetrf_(const int *m, const int *n, float *a, const int *lda, int *ipiv, int *info);
-void sgetrs_(const char *trans, const int *n, const int *nrhs, const float *a, const int *lda,
-             const int *ipiv, float *b, const int *ldb, int *info);
+void sgetrs_(const char *trans, const int *n, const int *nrhs, const float *a, const int *lda, const int *ipiv,
+             float *b, const int *ldb, int *info);
 void dgetrf_(const int *m, const int *n, double *a, const int *lda, int *ipiv, int *info);
-void dgetrs_(const char *trans, const int *n, const int *nrhs, const double *a, const int *lda,
-             const int *ipiv, double *b, const int *ldb, int *info);
+void dgetrs_(const char *trans, const int *n, const int *nrhs, const double *a, const int *lda, const int *ipiv,
+             double *b, const int *ldb, int *info);
 
 #define RADM_LA_BLOCK 256u /* rows (or right-hand sides) per task: fixed, for determinism */
 
@@ -87,22 +87,20 @@ static void gemm_block(void *p, uint32_t b)
                     (float *)g->C + (size_t)r0 * g->k, k);
 }
 
-static void gemm_any(uint32_t n, uint32_t k, int dbl, double alpha, const void *A, const void *B,
-                     double beta, void *C, uint32_t threads)
+static void gemm_any(uint32_t n, uint32_t k, int dbl, double alpha, const void *A, const void *B, double beta, void *C,
+                     uint32_t threads)
 {
     if (!n || !k) return;
     gemm_ctx g = {n, k, dbl, alpha, beta, A, B, C};
     la_run(gemm_block, &g, (n + RADM_LA_BLOCK - 1) / RADM_LA_BLOCK, threads);
 }
 
-void radm_la_sgemm(uint32_t n, float alpha, const float *A, const float *B, float beta, float *C,
-                   uint32_t threads)
+void radm_la_sgemm(uint32_t n, float alpha, const float *A, const float *B, float beta, float *C, uint32_t threads)
 {
     gemm_any(n, n, 0, alpha, A, B, beta, C, threads);
 }
 
-void radm_la_dgemm(uint32_t n, double alpha, const double *A, const double *B, double beta, double *C,
-                   uint32_t threads)
+void radm_la_dgemm(uint32_t n, double alpha, const double *A, const double *B, double beta, double *C, uint32_t threads)
 {
     gemm_any(n, n, 1, alpha, A, B, beta, C, threads);
 }
@@ -130,8 +128,8 @@ static void sym_block(void *p, uint32_t t)
     uint32_t cm = n - c0 < RADM_LA_BLOCK ? n - c0 : RADM_LA_BLOCK;
     for (uint32_t i = 0; i < rm; i++)
         memcpy(g->C + (size_t)(r0 + i) * n + c0, g->C0 + (size_t)(r0 + i) * n + c0, cm * sizeof(float));
-    cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, (int)rm, (int)cm, (int)n, 1.0f,
-                g->A + (size_t)r0 * n, (int)n, g->B + c0, (int)n, 1.0f, g->C + (size_t)r0 * n + c0, (int)n);
+    cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, (int)rm, (int)cm, (int)n, 1.0f, g->A + (size_t)r0 * n,
+                (int)n, g->B + c0, (int)n, 1.0f, g->C + (size_t)r0 * n + c0, (int)n);
     /* Mirror: the upper tile (tj, ti), or the upper half of a diagonal tile. */
     for (uint32_t i = 0; i < rm; i++)
         for (uint32_t j = 0; j < cm; j++) {
@@ -140,8 +138,7 @@ static void sym_block(void *p, uint32_t t)
         }
 }
 
-void radm_la_sgemm_sym(uint32_t n, const float *A, const float *B, const float *C0, float *C,
-                       uint32_t threads)
+void radm_la_sgemm_sym(uint32_t n, const float *A, const float *B, const float *C0, float *C, uint32_t threads)
 {
     if (!n) return;
     uint32_t tiles = (n + RADM_LA_BLOCK - 1) / RADM_LA_BLOCK;
@@ -175,42 +172,42 @@ static void getrs_block(void *p, uint32_t b)
     }
 }
 
-#define RADM_SOLVE_IMPL(NAME, T, GETRF, DBL)                                                     \
-    radm_result NAME(uint32_t n, T *A, uint32_t nrhs, T *B, uint32_t threads, radm_error *err)        \
-    {                                                                                           \
-        if (!n || !nrhs) return RADM_OK;                                                        \
-        if (n > 46340u || nrhs > 46340u)                                                        \
-            return radm_error_set(err, RADM_ERROR_TOO_LARGE, "", "linalg", UINT64_MAX,          \
-                                  "%u x %u is beyond 32-bit LAPACK indexing", n, nrhs);         \
-        int nn = (int)n, info = 0;                                                              \
-        int *ipiv = malloc(sizeof(int) * n);                                                    \
-        T *bt = malloc(sizeof(T) * (size_t)n * nrhs);                                           \
-        if (!ipiv || !bt) {                                                                     \
-            free(ipiv);                                                                         \
-            free(bt);                                                                           \
-            return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "linalg", UINT64_MAX,      \
-                                  "scratch for a %u x %u solve", n, nrhs);                      \
-        }                                                                                       \
-        openblas_set_num_threads(1);                                                            \
-        GETRF(&nn, &nn, A, &nn, ipiv, &info);                                                   \
-        if (info != 0) {                                                                        \
-            free(ipiv);                                                                         \
-            free(bt);                                                                           \
-            return radm_error_set(err, info > 0 ? RADM_ERROR_INCONSISTENT : RADM_ERROR_INVALID_ARGUMENT, \
-                                  "", "linalg", UINT64_MAX, "LU factorisation failed (info %d)", info); \
-        }                                                                                       \
-        for (size_t i = 0; i < n; i++)                                                          \
-            for (size_t j = 0; j < nrhs; j++) bt[j * n + i] = B[i * nrhs + j];                  \
-        getrs_ctx g = {DBL, nn, (int)nrhs, A, ipiv, bt, 0, PTHREAD_MUTEX_INITIALIZER};          \
-        la_run(getrs_block, &g, (nrhs + RADM_LA_BLOCK - 1) / RADM_LA_BLOCK, threads);           \
-        for (size_t i = 0; i < n; i++)                                                          \
-            for (size_t j = 0; j < nrhs; j++) B[i * nrhs + j] = bt[j * n + i];                  \
-        free(ipiv);                                                                             \
-        free(bt);                                                                               \
-        if (g.info != 0)                                                                        \
-            return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "linalg", UINT64_MAX,   \
-                                  "LU solve failed (info %d)", g.info);                         \
-        return RADM_OK;                                                                         \
+#define RADM_SOLVE_IMPL(NAME, T, GETRF, DBL)                                                                           \
+    radm_result NAME(uint32_t n, T *A, uint32_t nrhs, T *B, uint32_t threads, radm_error *err)                         \
+    {                                                                                                                  \
+        if (!n || !nrhs) return RADM_OK;                                                                               \
+        if (n > 46340u || nrhs > 46340u)                                                                               \
+            return radm_error_set(err, RADM_ERROR_TOO_LARGE, "", "linalg", UINT64_MAX,                                 \
+                                  "%u x %u is beyond 32-bit LAPACK indexing", n, nrhs);                                \
+        int nn = (int)n, info = 0;                                                                                     \
+        int *ipiv = malloc(sizeof(int) * n);                                                                           \
+        T *bt = malloc(sizeof(T) * (size_t)n * nrhs);                                                                  \
+        if (!ipiv || !bt) {                                                                                            \
+            free(ipiv);                                                                                                \
+            free(bt);                                                                                                  \
+            return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "linalg", UINT64_MAX,                             \
+                                  "scratch for a %u x %u solve", n, nrhs);                                             \
+        }                                                                                                              \
+        openblas_set_num_threads(1);                                                                                   \
+        GETRF(&nn, &nn, A, &nn, ipiv, &info);                                                                          \
+        if (info != 0) {                                                                                               \
+            free(ipiv);                                                                                                \
+            free(bt);                                                                                                  \
+            return radm_error_set(err, info > 0 ? RADM_ERROR_INCONSISTENT : RADM_ERROR_INVALID_ARGUMENT, "", "linalg", \
+                                  UINT64_MAX, "LU factorisation failed (info %d)", info);                              \
+        }                                                                                                              \
+        for (size_t i = 0; i < n; i++)                                                                                 \
+            for (size_t j = 0; j < nrhs; j++) bt[j * n + i] = B[i * nrhs + j];                                         \
+        getrs_ctx g = {DBL, nn, (int)nrhs, A, ipiv, bt, 0, PTHREAD_MUTEX_INITIALIZER};                                 \
+        la_run(getrs_block, &g, (nrhs + RADM_LA_BLOCK - 1) / RADM_LA_BLOCK, threads);                                  \
+        for (size_t i = 0; i < n; i++)                                                                                 \
+            for (size_t j = 0; j < nrhs; j++) B[i * nrhs + j] = bt[j * n + i];                                         \
+        free(ipiv);                                                                                                    \
+        free(bt);                                                                                                      \
+        if (g.info != 0)                                                                                               \
+            return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "linalg", UINT64_MAX,                          \
+                                  "LU solve failed (info %d)", g.info);                                                \
+        return RADM_OK;                                                                                                \
     }
 
 RADM_SOLVE_IMPL(radm_la_ssolve, float, sgetrf_, 0)
@@ -234,7 +231,7 @@ RADM_SOLVE_IMPL(radm_la_dsolve, double, dgetrf_, 1)
 typedef struct spd_ctx {
     float *A;
     uint32_t n, nb, tile; /* the tile column (pass 1, 2) or tile row (pass 3) being done */
-    float *panel;       /* n x RADM_LA_BLOCK scratch (pass 2), RADM_LA_BLOCK x n (pass 3) */
+    float *panel;         /* n x RADM_LA_BLOCK scratch (pass 2), RADM_LA_BLOCK x n (pass 3) */
 } spd_ctx;
 
 static uint32_t tile_rows(uint32_t n, uint32_t t)
@@ -291,10 +288,10 @@ static void spd_panel_potrf(void *p, uint32_t t)
     const float *ljj = g->A + (size_t)tj * RADM_LA_BLOCK * n + (size_t)tj * RADM_LA_BLOCK;
     if (k)
         cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasTrans, (int)mi, (int)mj, (int)k, -1.0f,
-                    g->A + (size_t)ti * RADM_LA_BLOCK * n, (int)n, g->A + (size_t)tj * RADM_LA_BLOCK * n,
-                    (int)n, 1.0f, aij, (int)n);
-    cblas_strsm(CblasRowMajor, CblasRight, CblasLower, CblasTrans, CblasNonUnit, (int)mi, (int)mj, 1.0f,
-                ljj, (int)n, aij, (int)n);
+                    g->A + (size_t)ti * RADM_LA_BLOCK * n, (int)n, g->A + (size_t)tj * RADM_LA_BLOCK * n, (int)n, 1.0f,
+                    aij, (int)n);
+    cblas_strsm(CblasRowMajor, CblasRight, CblasLower, CblasTrans, CblasNonUnit, (int)mi, (int)mj, 1.0f, ljj, (int)n,
+                aij, (int)n);
 }
 
 /* Pass 2, tile row ti below tj: panel_I = -(X_I,tj+1..ti L_J+1..ti,tj) L_JJ^-1
@@ -307,8 +304,8 @@ static void spd_panel_trtri(void *p, uint32_t t)
     uint32_t k0 = (tj + 1) * RADM_LA_BLOCK, k = ti * RADM_LA_BLOCK + mi - k0;
     float *out = g->panel + (size_t)(ti * RADM_LA_BLOCK) * RADM_LA_BLOCK;
     cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, (int)mi, (int)mj, (int)k, -1.0f,
-                g->A + (size_t)ti * RADM_LA_BLOCK * n + k0, (int)n,
-                g->A + (size_t)k0 * n + (size_t)tj * RADM_LA_BLOCK, (int)n, 0.0f, out, RADM_LA_BLOCK);
+                g->A + (size_t)ti * RADM_LA_BLOCK * n + k0, (int)n, g->A + (size_t)k0 * n + (size_t)tj * RADM_LA_BLOCK,
+                (int)n, 0.0f, out, RADM_LA_BLOCK);
     cblas_strsm(CblasRowMajor, CblasRight, CblasLower, CblasNoTrans, CblasNonUnit, (int)mi, (int)mj, 1.0f,
                 g->A + (size_t)tj * RADM_LA_BLOCK * n + (size_t)tj * RADM_LA_BLOCK, (int)n, out, RADM_LA_BLOCK);
 }
@@ -321,8 +318,8 @@ static void spd_row_lauum(void *p, uint32_t tj)
     uint32_t ti = g->tile, n = g->n;
     uint32_t mi = tile_rows(n, ti), mj = tile_rows(n, tj), r0 = ti * RADM_LA_BLOCK;
     cblas_sgemm(CblasRowMajor, CblasTrans, CblasNoTrans, (int)mi, (int)mj, (int)(n - r0), 1.0f,
-                g->A + (size_t)r0 * n + r0, (int)n, g->A + (size_t)r0 * n + (size_t)tj * RADM_LA_BLOCK, (int)n,
-                0.0f, g->panel + (size_t)tj * RADM_LA_BLOCK, (int)n);
+                g->A + (size_t)r0 * n + r0, (int)n, g->A + (size_t)r0 * n + (size_t)tj * RADM_LA_BLOCK, (int)n, 0.0f,
+                g->panel + (size_t)tj * RADM_LA_BLOCK, (int)n);
 }
 
 radm_result radm_la_sinverse_spd(uint32_t n, float *A, uint32_t threads, uint32_t *bad_row, radm_error *err)
@@ -336,8 +333,8 @@ radm_result radm_la_sinverse_spd(uint32_t n, float *A, uint32_t threads, uint32_
     if (!panel || !col) {
         free(panel);
         free(col);
-        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "linalg", UINT64_MAX,
-                              "scratch for a %u x %u inverse", n, n);
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "linalg", UINT64_MAX, "scratch for a %u x %u inverse",
+                              n, n);
     }
     openblas_set_num_threads(1);
     spd_ctx g = {A, n, nb, 0, panel};
@@ -346,8 +343,8 @@ radm_result radm_la_sinverse_spd(uint32_t n, float *A, uint32_t threads, uint32_
         uint32_t mj = tile_rows(n, tj), r0 = tj * RADM_LA_BLOCK;
         float *ajj = A + (size_t)r0 * n + r0;
         if (r0)
-            cblas_ssyrk(CblasRowMajor, CblasLower, CblasNoTrans, (int)mj, (int)r0, -1.0f, A + (size_t)r0 * n,
-                        (int)n, 1.0f, ajj, (int)n);
+            cblas_ssyrk(CblasRowMajor, CblasLower, CblasNoTrans, (int)mj, (int)r0, -1.0f, A + (size_t)r0 * n, (int)n,
+                        1.0f, ajj, (int)n);
         int bad = tile_potrf(ajj, mj, n);
         if (bad >= 0) {
             free(panel);

@@ -14,8 +14,8 @@
 #include <stdlib.h>
 #include <string.h>
 
-#define DEFAULT_TARGET 4096u
-#define DEFAULT_MAX_DIM 4096u
+#define DEFAULT_TARGET     4096u
+#define DEFAULT_MAX_DIM    4096u
 #define DEFAULT_MAX_VOXELS ((uint64_t)1 << 32)
 
 /* Weight of a back side against a front one in a face's albedo and point. */
@@ -34,7 +34,7 @@ typedef struct plane_rec {
 
 typedef struct scene_info {
     double bmin[3], bmax[3];
-    double area;          /* one-sided surface area, m^2 */
+    double area; /* one-sided surface area, m^2 */
     plane_rec *planes;
     size_t plane_count;
 } scene_info;
@@ -80,8 +80,7 @@ static radm_result scene_info_make(const radm_scene *s, scene_info *si, radm_err
             }
         double e1[3] = {p[3] - p[0], p[4] - p[1], p[5] - p[2]};
         double e2[3] = {p[6] - p[0], p[7] - p[1], p[8] - p[2]};
-        double c[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2],
-                       e1[0] * e2[1] - e1[1] * e2[0]};
+        double c[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]};
         double len = sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]);
         if (!(len > 0)) continue;
         si->area += 0.5 * len;
@@ -101,8 +100,10 @@ static radm_result scene_info_make(const radm_scene *s, scene_info *si, radm_err
         qsort(si->planes, si->plane_count, sizeof *si->planes, plane_cmp);
         size_t k = 0;
         for (size_t i = 0; i < si->plane_count; i++) {
-            if (k && plane_cmp(&si->planes[k - 1], &si->planes[i]) == 0) si->planes[k - 1].weight += si->planes[i].weight;
-            else si->planes[k++] = si->planes[i];
+            if (k && plane_cmp(&si->planes[k - 1], &si->planes[i]) == 0)
+                si->planes[k - 1].weight += si->planes[i].weight;
+            else
+                si->planes[k++] = si->planes[i];
         }
         si->plane_count = k;
     }
@@ -143,8 +144,7 @@ static double best_offset(const scene_info *si, int axis, double h)
     return best_o;
 }
 
-static radm_result grid_make(const scene_info *si, double h, const radm_patch_options *o, grid_desc *g,
-                             radm_error *err)
+static radm_result grid_make(const scene_info *si, double h, const radm_patch_options *o, grid_desc *g, radm_error *err)
 {
     memset(g, 0, sizeof *g);
     g->h = h;
@@ -154,16 +154,14 @@ static radm_result grid_make(const scene_info *si, double h, const radm_patch_op
         double ext = floor((si->bmax[d] - g->origin[d]) / h) + 2.0;
         if (!(ext <= (double)o->max_dim))
             return radm_error_set(err, RADM_ERROR_TOO_LARGE, "", "voxel grid", UINT64_MAX,
-                                  "voxel size %g m gives %.0f voxels along axis %d (limit %u)", h, ext, d,
-                                  o->max_dim);
+                                  "voxel size %g m gives %.0f voxels along axis %d (limit %u)", h, ext, d, o->max_dim);
         g->dims[d] = (uint32_t)ext;
         voxels *= g->dims[d];
     }
     if (voxels > o->max_voxels)
         return radm_error_set(err, RADM_ERROR_TOO_LARGE, "", "voxel grid", UINT64_MAX,
                               "voxel size %g m gives %u x %u x %u = %llu voxels (limit %llu)", h, g->dims[0],
-                              g->dims[1], g->dims[2], (unsigned long long)voxels,
-                              (unsigned long long)o->max_voxels);
+                              g->dims[1], g->dims[2], (unsigned long long)voxels, (unsigned long long)o->max_voxels);
     return RADM_OK;
 }
 
@@ -171,7 +169,7 @@ static radm_result grid_make(const scene_info *si, double h, const radm_patch_op
 
 typedef struct piece_rec {
     uint64_t voxel;
-    uint32_t seq;          /* arrival order: the reduction order within a voxel */
+    uint32_t seq; /* arrival order: the reduction order within a voxel */
     uint32_t tri;
     uint8_t double_sided;
     float area;
@@ -180,16 +178,16 @@ typedef struct piece_rec {
 
 typedef struct build_ctx {
     radm_voxgrid grid;
-    piece_rec *v;          /* NULL: occupancy only */
+    piece_rec *v; /* NULL: occupancy only */
     size_t n, cap;
     int keep;
-    uint64_t *seeds;       /* the empty side of emissive pieces, then lights, then cameras */
+    uint64_t *seeds; /* the empty side of emissive pieces, then lights, then cameras */
     size_t seed_n, seed_cap;
     uint32_t dark_cameras;
-    struct cut_rec {       /* cut-out pieces: (voxel, solid area), reduced after clipping */
+    struct cut_rec { /* cut-out pieces: (voxel, solid area), reduced after clipping */
         uint64_t voxel;
         double solid;
-    } *cuts;
+    } * cuts;
     size_t cut_n, cut_cap;
 } build_ctx;
 
@@ -371,8 +369,7 @@ static radm_result flood_scene(const radm_scene *s, const grid_desc *g, build_ct
             ok = push_seed(b, lin);
     }
     int lit = b->seed_n > 0 || outside;
-    if (ok && (lit || !s->camera_count))
-        ok = radm_voxgrid_flood(&b->grid, b->seeds, b->seed_n, lit ? outside : 1);
+    if (ok && (lit || !s->camera_count)) ok = radm_voxgrid_flood(&b->grid, b->seeds, b->seed_n, lit ? outside : 1);
     b->seed_n = 0;
     int cam_outside = 0;
     for (uint32_t i = 0; i < s->camera_count && ok; i++) {
@@ -483,8 +480,8 @@ typedef struct face_ctx {
     const build_ctx *b;
     const grid_desc *g;
     radm_patch_set *out;
-    size_t cursor;         /* first piece of the current voxel */
-    size_t (*range)[2];    /* per patch: its voxel's pieces [first, end) */
+    size_t cursor;      /* first piece of the current voxel */
+    size_t (*range)[2]; /* per patch: its voxel's pieces [first, end) */
 } face_ctx;
 
 static int make_face(void *user, uint64_t voxel, const uint32_t v[3], int axis)
@@ -568,8 +565,10 @@ static const piece_rec *find_piece(const build_ctx *b, const grid_desc *g, const
     size_t lo = 0, hi = b->n;
     while (lo < hi) { /* first piece of voxel `want` */
         size_t mid = lo + (hi - lo) / 2;
-        if (b->v[mid].voxel < want) lo = mid + 1;
-        else hi = mid;
+        if (b->v[mid].voxel < want)
+            lo = mid + 1;
+        else
+            hi = mid;
     }
     for (size_t q = lo; q < b->n && b->v[q].voxel == want; q++)
         if (b->v[q].tri == tri) return &b->v[q];
@@ -665,8 +664,8 @@ static radm_result build_at(const radm_scene *s, const grid_desc *g, radm_patch_
     if (faces > (uint64_t)INT32_MAX / 2) {
         radm_voxgrid_free(&b.grid);
         free(b.v);
-        return radm_error_set(err, RADM_ERROR_TOO_LARGE, "", "voxelise", UINT64_MAX,
-                              "%llu patches is too many", (unsigned long long)faces);
+        return radm_error_set(err, RADM_ERROR_TOO_LARGE, "", "voxelise", UINT64_MAX, "%llu patches is too many",
+                              (unsigned long long)faces);
     }
     out->patches = calloc(faces ? faces : 1, sizeof *out->patches);
     if (!out->patches) {
@@ -698,7 +697,8 @@ static radm_result build_at(const radm_scene *s, const grid_desc *g, radm_patch_
     look(&rt, &b, g, out, (const size_t(*)[2])range);
     radm_rt_release(&rt);
     free(range);
-    for (uint64_t w = 0; w < (b.grid.count + 63u) / 64u; w++) out->occupied += (uint64_t)__builtin_popcountll(b.grid.occ[w]);
+    for (uint64_t w = 0; w < (b.grid.count + 63u) / 64u; w++)
+        out->occupied += (uint64_t)__builtin_popcountll(b.grid.occ[w]);
     out->occupancy = b.grid.occ; /* kept: the form factors march through it */
     free(b.grid.reach);
     free(b.v);
@@ -760,8 +760,7 @@ uint32_t radm_patches_seeing(const radm_patch_set *set)
     return (uint32_t)c.seeing;
 }
 
-static radm_result count_at(const radm_scene *s, const grid_desc *g, uint32_t *count, uint32_t *seeing,
-                            radm_error *err)
+static radm_result count_at(const radm_scene *s, const grid_desc *g, uint32_t *count, uint32_t *seeing, radm_error *err)
 {
     build_ctx b;
     radm_result r = occupy(s, g, 0, &b, err);
@@ -836,8 +835,8 @@ static radm_result search(const radm_scene *scene, const radm_patch_options *o, 
     return RADM_OK;
 }
 
-radm_result radm_patches_choose(const radm_scene *scene, const radm_patch_options *opts, double *h,
-                                uint32_t *count, radm_error *err)
+radm_result radm_patches_choose(const radm_scene *scene, const radm_patch_options *opts, double *h, uint32_t *count,
+                                radm_error *err)
 {
     radm_patch_options o;
     scene_info si;
@@ -849,14 +848,14 @@ radm_result radm_patches_choose(const radm_scene *scene, const radm_patch_option
     return r;
 }
 
-radm_result radm_patches_count(const radm_scene *scene, double h, const radm_patch_options *opts,
-                               uint32_t *count, uint32_t dims[3], radm_error *err)
+radm_result radm_patches_count(const radm_scene *scene, double h, const radm_patch_options *opts, uint32_t *count,
+                               uint32_t dims[3], radm_error *err)
 {
     return radm_patches_estimate(scene, h, opts, count, NULL, dims, err);
 }
 
-radm_result radm_patches_estimate(const radm_scene *scene, double h, const radm_patch_options *opts,
-                                  uint32_t *count, uint32_t *seeing, uint32_t dims[3], radm_error *err)
+radm_result radm_patches_estimate(const radm_scene *scene, double h, const radm_patch_options *opts, uint32_t *count,
+                                  uint32_t *seeing, uint32_t dims[3], radm_error *err)
 {
     radm_patch_options o;
     scene_info si;
@@ -930,8 +929,10 @@ int64_t radm_patches_find(const radm_patch_set *set, int32_t i, int32_t j, int32
         const radm_bake_patch *p = &set->patches[mid];
         uint64_t key = patch_key(set, (uint64_t)p->voxel[0], (uint64_t)p->voxel[1], (uint64_t)p->voxel[2], p->axis);
         if (key == want) return mid;
-        if (key < want) lo = mid + 1;
-        else hi = mid;
+        if (key < want)
+            lo = mid + 1;
+        else
+            hi = mid;
     }
     return -1;
 }

@@ -61,8 +61,8 @@ static radm_patch *container_patches(const radm_patch_set *set, const uint8_t *i
         q->axis = p->axis;
         q->part = 0; /* one patch per voxel face */
         q->area = p->area;
-        q->flags = (uint8_t)((radm_bake_patch_emits(p) ? RADM_PATCH_EMITTER : 0) |
-                             (in_matrix[i] ? RADM_PATCH_IN_MATRIX : 0));
+        q->flags =
+            (uint8_t)((radm_bake_patch_emits(p) ? RADM_PATCH_EMITTER : 0) | (in_matrix[i] ? RADM_PATCH_IN_MATRIX : 0));
     }
     return out;
 }
@@ -70,7 +70,7 @@ static radm_patch *container_patches(const radm_patch_set *set, const uint8_t *i
 typedef struct writer_state {
     radm_write_desc desc;
     radm_patch *patches;
-    uint32_t *perm;            /* storage -> patch index */
+    uint32_t *perm; /* storage -> patch index */
     const uint8_t **tiles;
     uint32_t *emitter_index;
     float *emitter_ff;
@@ -167,8 +167,8 @@ static void irradiance_form(float *const *G, uint32_t m, uint32_t channels, cons
  * each step gains about six digits). O(m^2) per step instead of the O(m^3)
  * float64 LU. Patches outside the matrix see nothing: x = d. Returns the
  * final relative residual ||r|| / ||x||, or -1 when out of memory. */
-static double refine_exact(const float *F, uint32_t n, const radm_patch_set *set, float *const *G,
-                           uint32_t channels, const uint32_t *sub, uint32_t m, const double *d, double *x)
+static double refine_exact(const float *F, uint32_t n, const radm_patch_set *set, float *const *G, uint32_t channels,
+                           const uint32_t *sub, uint32_t m, const double *d, double *x)
 {
     memcpy(x, d, sizeof(double) * 3 * n);
     double *v = malloc(sizeof(double) * 3 * (m ? m : 1)), *r = malloc(sizeof(double) * 3 * (m ? m : 1));
@@ -181,7 +181,8 @@ static double refine_exact(const float *F, uint32_t n, const radm_patch_set *set
     for (int it = 0; it < 5; it++) {
         /* r = d - x + albedo F x over the matrix (on the first pass x = 0: r = d) */
         for (uint32_t a = 0; a < m; a++)
-            for (int c = 0; c < 3; c++) r[3 * a + c] = d[3 * (size_t)sub[a] + c] - (it ? x[3 * (size_t)sub[a] + c] : 0.0);
+            for (int c = 0; c < 3; c++)
+                r[3 * a + c] = d[3 * (size_t)sub[a] + c] - (it ? x[3 * (size_t)sub[a] + c] : 0.0);
         if (it) {
             for (uint32_t a = 0; a < m; a++) {
                 const float *frow = F + (size_t)sub[a] * n;
@@ -218,8 +219,8 @@ static double refine_exact(const float *F, uint32_t n, const radm_patch_set *set
     return res;
 }
 
-radm_result radm_pipeline_run(const radm_scene *scene, const radm_pipeline_options *opts,
-                              radm_pipeline_result *r, radm_error *err)
+radm_result radm_pipeline_run(const radm_scene *scene, const radm_pipeline_options *opts, radm_pipeline_result *r,
+                              radm_error *err)
 {
     memset(r, 0, sizeof *r);
     radm_result rc = radm_bake_run(scene, &opts->bake, &r->bake, err);
@@ -247,8 +248,8 @@ radm_result radm_pipeline_order(const radm_patch_set *set, const uint32_t *sub, 
     return rc;
 }
 
-radm_result radm_pipeline_finish(const radm_scene *scene, const radm_pipeline_options *opts,
-                                 radm_pipeline_result *r, radm_error *err)
+radm_result radm_pipeline_finish(const radm_scene *scene, const radm_pipeline_options *opts, radm_pipeline_result *r,
+                                 radm_error *err)
 {
     return radm_pipeline_finish_compressed(scene, opts, r, NULL, err);
 }
@@ -326,10 +327,10 @@ static radm_result compress_matrix(finish_state *f, radm_error *err)
     const uint32_t m = f->m;
     double t0 = radm_monotonic_seconds();
     uint32_t *perm_sub = malloc((size_t)m * sizeof *perm_sub);
-    radm_result rc = perm_sub ? radm_pipeline_order(f->set, f->sub, m, opts->order, (const float *const *)f->Tsub,
-                                                    r->channels, perm_sub, err)
-                              : radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, NULL, "order", UINT64_MAX,
-                                               "out of memory");
+    radm_result rc = perm_sub
+                         ? radm_pipeline_order(f->set, f->sub, m, opts->order, (const float *const *)f->Tsub,
+                                               r->channels, perm_sub, err)
+                         : radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, NULL, "order", UINT64_MAX, "out of memory");
     r->seconds_order = radm_monotonic_seconds() - t0;
     if (rc != RADM_OK) {
         free(perm_sub);
@@ -450,8 +451,8 @@ static radm_result attach_emitter_columns(finish_state *f, uint32_t *count, radm
         col_of = malloc((size_t)m * sizeof *col_of);
         if (!col_of || r->bake.emitter_count != k || !r->bake.emitter_ff) {
             free(col_of);
-            return radm_error_set(err, col_of ? RADM_ERROR_INVALID_ARGUMENT : RADM_ERROR_OUT_OF_MEMORY, NULL,
-                                  "bake", UINT64_MAX, "the emitter columns are missing");
+            return radm_error_set(err, col_of ? RADM_ERROR_INVALID_ARGUMENT : RADM_ERROR_OUT_OF_MEMORY, NULL, "bake",
+                                  UINT64_MAX, "the emitter columns are missing");
         }
         for (uint32_t a = 0, e = 0; a < m; a++)
             col_of[a] = radm_bake_patch_emits(&set->patches[f->sub[a]]) ? e++ : UINT32_MAX;
@@ -569,8 +570,9 @@ static radm_result error_vs_uncompressed(finish_state *f, radm_error *err)
     free(acc);
     rel_error(r->radiosity, bref, n, &r->error.radiosity_rel_rms, &r->error.radiosity_max_rel);
     r->error.transfer_rel_fro = 0;
-    if (m) r->error.transfer_rel_fro = mx ? r->comp.rows_rel_fro
-                                          : radm_compressed_rel_fro(&r->comp, (const float *const *)f->Tsub);
+    if (m)
+        r->error.transfer_rel_fro =
+            mx ? r->comp.rows_rel_fro : radm_compressed_rel_fro(&r->comp, (const float *const *)f->Tsub);
     return RADM_OK;
 }
 
@@ -582,8 +584,7 @@ static radm_result solve_exact(finish_state *f, const double *dexact, double *be
     if (f->tr->bounces == RADM_BOUNCES_INFINITE && f->m > 0) {
         double res = refine_exact(f->F, f->n, f->set, f->Tsub, r->channels, f->sub, f->m, dexact, bexact);
         if (res < 0)
-            return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, NULL, "exact solution", UINT64_MAX,
-                                  "out of memory");
+            return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, NULL, "exact solution", UINT64_MAX, "out of memory");
         r->error.exact_residual = res;
         return RADM_OK;
     }
@@ -673,8 +674,7 @@ static radm_result write_final(finish_state *f, radm_error *err)
 }
 
 radm_result radm_pipeline_finish_compressed(const radm_scene *scene, const radm_pipeline_options *opts,
-                                            radm_pipeline_result *r, const radm_pipeline_matrix *mx,
-                                            radm_error *err)
+                                            radm_pipeline_result *r, const radm_pipeline_matrix *mx, radm_error *err)
 {
     const radm_bake_options *bo = &opts->bake;
     finish_state f;
@@ -695,8 +695,8 @@ radm_result radm_pipeline_finish_compressed(const radm_scene *scene, const radm_
     radm_result rc = RADM_OK;
     f.in_matrix = calloc(f.n ? f.n : 1, 1);
     if (!f.in_matrix) {
-        rc = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, NULL, "bake", UINT64_MAX,
-                            "out of memory for %u patches", f.n);
+        rc = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, NULL, "bake", UINT64_MAX, "out of memory for %u patches",
+                            f.n);
         goto done;
     }
     take_matrix(&f);

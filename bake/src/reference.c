@@ -7,8 +7,7 @@
 
 #include "radm/linalg.h"
 
-radm_result radm_reference_solve(const float *F, const radm_patch_set *set, const double *D,
-                                 double *B, radm_error *err)
+radm_result radm_reference_solve(const float *F, const radm_patch_set *set, const double *D, double *B, radm_error *err)
 {
     uint32_t n = set->count;
     if (!n) return RADM_OK;

@@ -14,38 +14,35 @@ static void rt_error(void *user, enum RTCError code, const char *str)
  * are passed through, so a face looks through a leaf's transparent texels. */
 /* RTCHitN's SOA layout (Ng x, y, z, u, v, primID, ...; Embree's own
  * accessors are C++ only). */
-#define HIT_U(h, n, i) (((const float *)(h))[3 * (n) + (i)])
-#define HIT_V(h, n, i) (((const float *)(h))[4 * (n) + (i)])
+#define HIT_U(h, n, i)    (((const float *)(h))[3 * (n) + (i)])
+#define HIT_V(h, n, i)    (((const float *)(h))[4 * (n) + (i)])
 #define HIT_PRIM(h, n, i) (((const unsigned *)(h))[5 * (n) + (i)])
 
 static void cutout_filter(const struct RTCFilterFunctionNArguments *args)
 {
     const radm_scene *s = args->geometryUserPtr;
     for (unsigned i = 0; i < args->N; i++)
-        if (args->valid[i] == -1 &&
-            !radm_scene_solid_at(s, HIT_PRIM(args->hit, args->N, i), HIT_U(args->hit, args->N, i),
-                                 HIT_V(args->hit, args->N, i)))
+        if (args->valid[i] == -1 && !radm_scene_solid_at(s, HIT_PRIM(args->hit, args->N, i),
+                                                         HIT_U(args->hit, args->N, i), HIT_V(args->hit, args->N, i)))
             args->valid[i] = 0;
 }
 
-radm_result radm_rt_build(radm_rt *rt, const radm_scene *scene, const double origin[3], double h,
-                          radm_error *err)
+radm_result radm_rt_build(radm_rt *rt, const radm_scene *scene, const double origin[3], double h, radm_error *err)
 {
     memset(rt, 0, sizeof *rt);
     rt->device = rtcNewDevice("threads=1");
     if (!rt->device)
-        return radm_error_set(err, RADM_ERROR_UNSUPPORTED, "", "embree", UINT64_MAX,
-                              "rtcNewDevice failed (error %d)", (int)rtcGetDeviceError(NULL));
+        return radm_error_set(err, RADM_ERROR_UNSUPPORTED, "", "embree", UINT64_MAX, "rtcNewDevice failed (error %d)",
+                              (int)rtcGetDeviceError(NULL));
     rtcSetDeviceErrorFunction(rt->device, rt_error, &rt->error);
     rt->scene = rtcNewScene(rt->device);
     rtcSetSceneBuildQuality(rt->scene, RTC_BUILD_QUALITY_HIGH);
     uint32_t nt = scene->triangle_count;
     if (nt) {
         RTCGeometry g = rtcNewGeometry(rt->device, RTC_GEOMETRY_TYPE_TRIANGLE);
-        float *vb = rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
-                                            3 * sizeof(float), (size_t)nt * 3);
-        unsigned *ib = rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
-                                               3 * sizeof(unsigned), nt);
+        float *vb =
+            rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), (size_t)nt * 3);
+        unsigned *ib = rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), nt);
         if (!vb || !ib) {
             rtcReleaseGeometry(g);
             radm_rt_release(rt);
@@ -53,8 +50,7 @@ radm_result radm_rt_build(radm_rt *rt, const radm_scene *scene, const double ori
                                   "embree buffers for %u triangles", nt);
         }
         for (size_t v = 0; v < (size_t)nt * 3; v++)
-            for (int d = 0; d < 3; d++)
-                vb[3 * v + d] = (float)(((double)scene->positions[3 * v + d] - origin[d]) / h);
+            for (int d = 0; d < 3; d++) vb[3 * v + d] = (float)(((double)scene->positions[3 * v + d] - origin[d]) / h);
         for (size_t t = 0; t < nt; t++) {
             ib[3 * t] = (unsigned)(3 * t);
             ib[3 * t + 1] = (unsigned)(3 * t + 1);
@@ -111,8 +107,8 @@ int radm_rt_blocked(const radm_rt *rt, const double a[3], const double b[3])
     return ray.tfar < 0.0f;
 }
 
-int radm_rt_first_hit(const radm_rt *rt, const double o[3], const double d[3], double tmax, uint32_t *tri,
-                      double *t, float *b1, float *b2)
+int radm_rt_first_hit(const radm_rt *rt, const double o[3], const double d[3], double tmax, uint32_t *tri, double *t,
+                      float *b1, float *b2)
 {
     struct RTCIntersectContext ictx;
     rtcInitIntersectContext(&ictx);

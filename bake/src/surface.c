@@ -36,15 +36,15 @@ static int clip_slab(const double (*in)[3], int n, double (*out)[3], int axis, d
     double tmp[16][3];
     int m = clip_plane(in, n, tmp, axis, lo, 0);
     if (m < 3) return 0;
-    m = clip_plane((const double (*)[3])tmp, m, out, axis, lo + 1.0, 1);
+    m = clip_plane((const double(*)[3])tmp, m, out, axis, lo + 1.0, 1);
     return m < 3 ? 0 : m;
 }
 
 typedef struct tri_ctx {
     const radm_scene *scene;
     uint32_t t;
-    double u[3][3];      /* vertices, voxel units */
-    double n[3];         /* unit normal */
+    double u[3][3]; /* vertices, voxel units */
+    double n[3];    /* unit normal */
     double e1[3], e2[3];
     double d11, d12, d22, inv;
     double texel_density; /* texels per voxel unit^2 of surface; 0 untextured */
@@ -121,8 +121,8 @@ static int tri_setup(tri_ctx *tc, const radm_scene *s, uint32_t t, const double 
  * sample at each centroid (k from the texel footprint, 1 untextured). Adds
  * the solid area (cut-outs: where alpha says surface) and, when sampling,
  * albedo and emission times it. */
-static void sample_tri(const tri_ctx *tc, const double *p0, const double *p1, const double *p2, double ar,
-                       int sample, double alb[3], double emi[3], double *solid)
+static void sample_tri(const tri_ctx *tc, const double *p0, const double *p1, const double *p2, double ar, int sample,
+                       double alb[3], double emi[3], double *solid)
 {
     if (tc->texel_density <= 0) {
         /* untextured: a cut-out material is all surface or all hole */
@@ -193,8 +193,8 @@ static void measure(const tri_ctx *tc, const double (*poly)[3], int n, int sampl
         }
 }
 
-radm_result radm_surface_clip(const radm_scene *s, const double origin[3], double h, const uint32_t dims[3],
-                              int sample, radm_piece_fn fn, void *user, radm_error *err)
+radm_result radm_surface_clip(const radm_scene *s, const double origin[3], double h, const uint32_t dims[3], int sample,
+                              radm_piece_fn fn, void *user, radm_error *err)
 {
     for (uint32_t t = 0; t < s->triangle_count; t++) {
         tri_ctx tc;
@@ -217,17 +217,17 @@ radm_result radm_surface_clip(const radm_scene *s, const double origin[3], doubl
         memcpy(r.normal, tc.n, sizeof r.normal);
         for (int64_t i = lo[0]; i <= hi[0]; i++) {
             double px[16][3];
-            int nx = clip_slab((const double (*)[3])tc.u, 3, px, 0, (double)i);
+            int nx = clip_slab((const double(*)[3])tc.u, 3, px, 0, (double)i);
             if (!nx) continue;
             for (int64_t j = lo[1]; j <= hi[1]; j++) {
                 double py[16][3];
-                int ny = clip_slab((const double (*)[3])px, nx, py, 1, (double)j);
+                int ny = clip_slab((const double(*)[3])px, nx, py, 1, (double)j);
                 if (!ny) continue;
                 for (int64_t k = lo[2]; k <= hi[2]; k++) {
                     double pz[16][3];
-                    int nz = clip_slab((const double (*)[3])py, ny, pz, 2, (double)k);
+                    int nz = clip_slab((const double(*)[3])py, ny, pz, 2, (double)k);
                     if (!nz) continue;
-                    measure(&tc, (const double (*)[3])pz, nz, sample, &r);
+                    measure(&tc, (const double(*)[3])pz, nz, sample, &r);
                     if (!(r.area >= RADM_PIECE_MIN_AREA)) continue;
                     r.voxel = (uint64_t)i + (uint64_t)dims[0] * ((uint64_t)j + (uint64_t)dims[1] * (uint64_t)k);
                     if (!fn(user, &r))

@@ -27,7 +27,7 @@ typedef struct radm_piece {
     double normal[3];     /* unit, the triangle's front side */
     double albedo[3];     /* means over the piece's solid part (sampling only) */
     double emission[3];
-    double centroid[3];   /* voxel units (sampling only) */
+    double centroid[3]; /* voxel units (sampling only) */
 } radm_piece;
 
 /* Returns 0 to stop (out of memory in the callee); radm_surface_clip then
@@ -41,7 +41,7 @@ typedef int (*radm_piece_fn)(void *user, const radm_piece *piece);
 
 /* Clips every triangle of s into the grid (origin, h, dims) and calls fn per
  * piece. sample = 0 skips materials and centroids (occupancy only). */
-radm_result radm_surface_clip(const radm_scene *s, const double origin[3], double h, const uint32_t dims[3],
-                              int sample, radm_piece_fn fn, void *user, radm_error *err);
+radm_result radm_surface_clip(const radm_scene *s, const double origin[3], double h, const uint32_t dims[3], int sample,
+                              radm_piece_fn fn, void *user, radm_error *err);
 
 #endif

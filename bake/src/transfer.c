@@ -40,9 +40,8 @@ static void add_identity_f(float *A, uint32_t n, float s)
     for (uint32_t i = 0; i < n; i++) A[(size_t)i * n + i] += s;
 }
 
-static radm_result channel_f32(const float *F, const float *K, const radm_patch_set *set, int c,
-                               uint32_t bounces, float *T, float *W1, float *W2, uint32_t threads,
-                               radm_error *err)
+static radm_result channel_f32(const float *F, const float *K, const radm_patch_set *set, int c, uint32_t bounces,
+                               float *T, float *W1, float *W2, uint32_t threads, radm_error *err)
 {
     uint32_t n = set->count;
     size_t nn = (size_t)n * n;
@@ -105,8 +104,8 @@ static radm_result channel_f32(const float *F, const float *K, const radm_patch_
  * N^3 flops against 8/3 N^3 for the LU with N right-hand sides, and no
  * work matrix. Returns RADM_ERROR_UNSUPPORTED (nothing computed) when too
  * many patches are outside R for the product to be cheap. */
-static radm_result channel_inf_sym(const float *F, const radm_patch_set *set, const uint32_t *index, uint32_t m,
-                                   int c, float *T, uint32_t threads, radm_error *err)
+static radm_result channel_inf_sym(const float *F, const radm_patch_set *set, const uint32_t *index, uint32_t m, int c,
+                                   float *T, uint32_t threads, radm_error *err)
 {
     uint32_t n = set->count, r = 0, z = 0;
     /* sub, zs: patch indices (into F) of R and of the rest; ms, mz: their matrix rows */
@@ -120,8 +119,10 @@ static radm_result channel_inf_sym(const float *F, const radm_patch_set *set, co
     }
     for (uint32_t a = 0; a < m; a++) {
         uint32_t i = index[a];
-        if (set->patches[i].albedo[c] > RADM_TRANSFER_RHO_MIN) ms[r] = a, sub[r++] = i;
-        else mz[z] = a, zs[z++] = i;
+        if (set->patches[i].albedo[c] > RADM_TRANSFER_RHO_MIN)
+            ms[r] = a, sub[r++] = i;
+        else
+            mz[z] = a, zs[z++] = i;
     }
     if (z > m / 4) {
         free(ms), free(mz);
@@ -133,9 +134,10 @@ static radm_result channel_inf_sym(const float *F, const radm_patch_set *set, co
         sv[a] = (float)sqrt(vox_area(set, sub[a]));
     }
     /* S_ab = sqrt(rho_a rho_b) Kh_ab; Kh_ab = (v_a F_ab + v_b F_ba) / (2 sqrt(v_a v_b)) */
-#define KH(a, b) ((double)(sv[a] * sv[a]) * F[(size_t)sub[a] * n + sub[b]] +                    \
-                  (double)(sv[b] * sv[b]) * F[(size_t)sub[b] * n + sub[a]]) /                   \
-                     (2.0 * (double)sv[a] * (double)sv[b])
+#define KH(a, b)                                                 \
+    ((double)(sv[a] * sv[a]) * F[(size_t)sub[a] * n + sub[b]] +  \
+     (double)(sv[b] * sv[b]) * F[(size_t)sub[b] * n + sub[a]]) / \
+        (2.0 * (double)sv[a] * (double)sv[b])
     for (uint32_t a = 0; a < r; a++)
         for (uint32_t b = 0; b <= a; b++) {
             double sab = (double)sq[a] * sq[b] * (KH(a, b));
@@ -146,7 +148,8 @@ static radm_result channel_inf_sym(const float *F, const radm_patch_set *set, co
     if (rc == RADM_ERROR_INCONSISTENT && bad < r)
         rc = radm_error_set(err, RADM_ERROR_INCONSISTENT, "", "transfer", UINT64_MAX,
                             "channel %d: I - albedo F is singular near patch %u (the bounces do not "
-                            "converge: albedo 1 in a closed room?)", c, sub[bad]);
+                            "converge: albedo 1 in a closed room?)",
+                            c, sub[bad]);
     if (rc) {
         free(sub), free(zs), free(ms), free(mz), free(sq), free(sv);
         return rc;
@@ -192,9 +195,8 @@ static radm_result channel_inf_sym(const float *F, const radm_patch_set *set, co
     return RADM_OK;
 }
 
-static radm_result channel_f64(const float *F, const radm_patch_set *set, int c, uint32_t bounces,
-                               float *T, double *W1, double *W2, double *W3, uint32_t threads,
-                               radm_error *err)
+static radm_result channel_f64(const float *F, const radm_patch_set *set, int c, uint32_t bounces, float *T, double *W1,
+                               double *W2, double *W3, uint32_t threads, radm_error *err)
 {
     uint32_t n = set->count;
     size_t nn = (size_t)n * n;
@@ -238,8 +240,10 @@ static double tridiag_max(const double *a, const double *b, int k)
             if (d == 0.0) d = -1e-300;
             if (d > 0) above++;
         }
-        if (above > 0) lo = x;
-        else hi = x;
+        if (above > 0)
+            lo = x;
+        else
+            hi = x;
     }
     return 0.5 * (lo + hi);
 }
@@ -267,7 +271,7 @@ int radm_transfer_radius_lanczos(const radm_patch_set *set, int nc, radm_transfe
         free(Q), free(sv), free(w), free(X), free(Y), free(al), free(be);
         return -1;
     }
-#define QV(c, k) (Q + ((size_t)(c) * (K + 1) + (size_t)(k)) * n)
+#define QV(c, k)  (Q + ((size_t)(c) * (K + 1) + (size_t)(k)) * n)
 #define RHO(i, c) ((double)set->patches[i].albedo[nc == 1 ? 0 : (c)])
     for (uint32_t i = 0; i < n; i++) sv[i] = sqrt(vox_area(set, i));
     int done[3] = {0, 0, 0};
@@ -336,20 +340,18 @@ static void dense_matvec(void *user, uint32_t cols, const float *X, float *Y)
     radm_la_sgemm_nk(d->n, cols, d->F, X, Y, d->threads);
 }
 
-radm_result radm_transfer_analyse(const float *F, const radm_patch_set *set, int channels,
-                                  uint32_t bounces, uint32_t threads, double radius[3],
-                                  double *spectral_radius, double *truncation, int *estimated,
-                                  int *uniform_d, radm_error *err)
+radm_result radm_transfer_analyse(const float *F, const radm_patch_set *set, int channels, uint32_t bounces,
+                                  uint32_t threads, double radius[3], double *spectral_radius, double *truncation,
+                                  int *estimated, int *uniform_d, radm_error *err)
 {
     dense_mul dm = {F, set->count, threads};
-    return radm_transfer_analyse_by(set, channels, bounces, dense_matvec, &dm, radius, spectral_radius,
-                                    truncation, estimated, uniform_d, err);
+    return radm_transfer_analyse_by(set, channels, bounces, dense_matvec, &dm, radius, spectral_radius, truncation,
+                                    estimated, uniform_d, err);
 }
 
 radm_result radm_transfer_analyse_by(const radm_patch_set *set, int channels, uint32_t bounces,
-                                     radm_transfer_matvec mul, void *user, double radius[3],
-                                     double *spectral_radius, double *truncation, int *estimated,
-                                     int *uniform_d, radm_error *err)
+                                     radm_transfer_matvec mul, void *user, double radius[3], double *spectral_radius,
+                                     double *truncation, int *estimated, int *uniform_d, radm_error *err)
 {
     uint32_t n = set->count;
     int nc = channels;
@@ -415,7 +417,8 @@ radm_result radm_transfer_analyse_by(const radm_patch_set *set, int channels, ui
                 lam[c] = np;
                 if (it > 5 && fabs(lam[c] - prev) <= 1e-6 * lam[c]) pdone[c] = 1;
                 if (!(np > 0)) pdone[c] = 1, lam[c] = 0;
-                for (uint32_t i = 0; i < n && np > 0; i++) Y[(size_t)i * cols + c] = (float)(Y[(size_t)i * cols + c] / np);
+                for (uint32_t i = 0; i < n && np > 0; i++)
+                    Y[(size_t)i * cols + c] = (float)(Y[(size_t)i * cols + c] / np);
             }
             if (!sdone[c]) {
                 double term = scale[c] * ns; /* ||M^k D||_1: nonnegative, so norms add */
@@ -425,7 +428,8 @@ radm_result radm_transfer_analyse_by(const radm_patch_set *set, int channels, ui
                 if (!(ns > 0) || (it > bounces && term <= 1e-6 * total[c])) sdone[c] = 1;
                 if (ns > 0) {
                     scale[c] *= ns; /* renormalise: no float underflow on long series */
-                    for (uint32_t i = 0; i < n; i++) Y[(size_t)i * cols + nc + c] = (float)(Y[(size_t)i * cols + nc + c] / ns);
+                    for (uint32_t i = 0; i < n; i++)
+                        Y[(size_t)i * cols + nc + c] = (float)(Y[(size_t)i * cols + nc + c] / ns);
                 }
             }
         }
@@ -438,8 +442,10 @@ radm_result radm_transfer_analyse_by(const radm_patch_set *set, int channels, ui
         if (!sdone[c] && bounces != RADM_BOUNCES_INFINITE) {
             double r = lam[c];
             *estimated = 1;
-            if (r < 1.0) tail[c] += last[c] * r / (1.0 - r), total[c] += last[c] * r / (1.0 - r);
-            else tail[c] = total[c] = 1.0; /* divergent: everything is "left out" */
+            if (r < 1.0)
+                tail[c] += last[c] * r / (1.0 - r), total[c] += last[c] * r / (1.0 - r);
+            else
+                tail[c] = total[c] = 1.0; /* divergent: everything is "left out" */
         }
         radius[c] = lam[c];
         if (lam[c] > rmax) rmax = lam[c];
@@ -462,7 +468,8 @@ radm_result radm_transfer_converges(double spectral_radius, radm_error *err)
     if (spectral_radius > 1.0 - 1e-5)
         return radm_error_set(err, RADM_ERROR_INCONSISTENT, "", "transfer", UINT64_MAX,
                               "the bounces do not converge: spectral radius %.6f (albedo 1 in a closed "
-                              "room?); lower the albedos or bake a finite --bounces", spectral_radius);
+                              "room?); lower the albedos or bake a finite --bounces",
+                              spectral_radius);
     return RADM_OK;
 }
 
@@ -517,10 +524,10 @@ static radm_result dense_channels(const float *F0, const radm_patch_set *set0, c
     const radm_patch_set *set = &cs;
     radm_result r = RADM_OK;
     if (o.precision == RADM_PRECISION_FLOAT64) {
-        double *W1 = malloc(nn * sizeof(double)), *W2 = malloc(nn * sizeof(double)),
-               *W3 = malloc(nn * sizeof(double));
-        if (!W1 || !W2 || !W3) r = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "transfer", UINT64_MAX,
-                                                  "float64 work matrices for %u patches", n);
+        double *W1 = malloc(nn * sizeof(double)), *W2 = malloc(nn * sizeof(double)), *W3 = malloc(nn * sizeof(double));
+        if (!W1 || !W2 || !W3)
+            r = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "transfer", UINT64_MAX,
+                               "float64 work matrices for %u patches", n);
         for (int c = 0; c < nc && !r; c++) {
             if (done[c]) continue;
             r = channel_f64(F, set, c, o.bounces, T[c], W1, W2, W3, o.threads, err);
@@ -534,8 +541,9 @@ static radm_result dense_channels(const float *F0, const radm_patch_set *set0, c
         for (uint32_t i = 0; i < n; i++)
             if (!(set->patches[i].area > 0)) areas_ok = 0;
         float *W1 = malloc(nn * sizeof(float)), *W2 = malloc(nn * sizeof(float)), *K = NULL;
-        if (!W1 || !W2) r = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "transfer", UINT64_MAX,
-                                           "work matrices for %u patches", n);
+        if (!W1 || !W2)
+            r = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "transfer", UINT64_MAX,
+                               "work matrices for %u patches", n);
         if (!r && o.bounces >= 2 && areas_ok) {
             K = malloc(nn * sizeof(float));
             if (K) /* K = A F, made exactly symmetric */
@@ -560,9 +568,8 @@ static radm_result dense_channels(const float *F0, const radm_patch_set *set0, c
     return r;
 }
 
-radm_result radm_transfer_compute(const float *F, const radm_patch_set *set,
-                                  const radm_transfer_options *opts, radm_transfer *out,
-                                  radm_error *err)
+radm_result radm_transfer_compute(const float *F, const radm_patch_set *set, const radm_transfer_options *opts,
+                                  radm_transfer *out, radm_error *err)
 {
     memset(out, 0, sizeof *out);
     radm_transfer_options o = {0};
@@ -586,8 +593,7 @@ radm_result radm_transfer_compute(const float *F, const radm_patch_set *set,
         out->T[c] = malloc((mm ? mm : 1) * sizeof(float));
         if (!out->T[c]) {
             radm_transfer_free(out);
-            return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "transfer", UINT64_MAX,
-                                  "T for %u patches", m);
+            return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "transfer", UINT64_MAX, "T for %u patches", m);
         }
     }
     radm_result r = RADM_OK;
@@ -610,8 +616,7 @@ radm_result radm_transfer_compute(const float *F, const radm_patch_set *set,
     if (!r && left && m) r = dense_channels(F, set, out->index, m, &o, nc, done, out->T, err);
     if (!r && !o.no_analysis)
         r = radm_transfer_analyse(F, set, nc, o.bounces, o.threads, out->channel_radius, &out->spectral_radius,
-                                  &out->truncation, &out->truncation_estimated,
-                                  &out->truncation_uniform_d, err);
+                                  &out->truncation, &out->truncation_estimated, &out->truncation_uniform_d, err);
     if (r) {
         radm_transfer_free(out);
         return r;

@@ -6,10 +6,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-uint64_t radm_voxgrid_bytes(uint64_t voxels)
-{
-    return 2u * ((voxels + 63u) / 64u) * sizeof(uint64_t);
-}
+uint64_t radm_voxgrid_bytes(uint64_t voxels) { return 2u * ((voxels + 63u) / 64u) * sizeof(uint64_t); }
 
 int radm_voxgrid_init(radm_voxgrid *g, const uint32_t dims[3])
 {

@@ -16,9 +16,9 @@
 
 typedef struct radm_voxgrid {
     uint32_t dims[3];
-    uint64_t count;     /* dims[0] * dims[1] * dims[2] */
-    uint64_t *occ;      /* bit per voxel: surface passes through it */
-    uint64_t *reach;    /* bit per voxel: empty and reachable from a seed */
+    uint64_t count;  /* dims[0] * dims[1] * dims[2] */
+    uint64_t *occ;   /* bit per voxel: surface passes through it */
+    uint64_t *reach; /* bit per voxel: empty and reachable from a seed */
 } radm_voxgrid;
 
 static inline uint64_t radm_voxgrid_linear(const radm_voxgrid *g, uint64_t i, uint64_t j, uint64_t k)
@@ -31,10 +31,7 @@ static inline int radm_voxgrid_bit(const uint64_t *bits, uint64_t lin)
     return (int)((bits[lin >> 6] >> (lin & 63u)) & 1u);
 }
 
-static inline void radm_voxgrid_set(uint64_t *bits, uint64_t lin)
-{
-    bits[lin >> 6] |= (uint64_t)1 << (lin & 63u);
-}
+static inline void radm_voxgrid_set(uint64_t *bits, uint64_t lin) { bits[lin >> 6] |= (uint64_t)1 << (lin & 63u); }
 
 /* Bytes the two bit arrays of a grid of `voxels` voxels take. */
 uint64_t radm_voxgrid_bytes(uint64_t voxels);

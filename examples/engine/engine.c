@@ -46,29 +46,46 @@ static void *get_proc(void *user, const char *name)
 }
 
 /* The GL functions this program calls itself (the runtime loads its own). */
-#define GL_FUNCS(X)                                                                                       \
-    X(PFNGLCREATESHADERPROC, CreateShader) X(PFNGLSHADERSOURCEPROC, ShaderSource)                         \
-    X(PFNGLCOMPILESHADERPROC, CompileShader) X(PFNGLGETSHADERIVPROC, GetShaderiv)                         \
-    X(PFNGLGETSHADERINFOLOGPROC, GetShaderInfoLog) X(PFNGLDELETESHADERPROC, DeleteShader)                 \
-    X(PFNGLCREATEPROGRAMPROC, CreateProgram) X(PFNGLATTACHSHADERPROC, AttachShader)                       \
-    X(PFNGLLINKPROGRAMPROC, LinkProgram) X(PFNGLGETPROGRAMIVPROC, GetProgramiv)                           \
-    X(PFNGLUSEPROGRAMPROC, UseProgram) X(PFNGLDELETEPROGRAMPROC, DeleteProgram)                           \
-    X(PFNGLGETUNIFORMLOCATIONPROC, GetUniformLocation) X(PFNGLUNIFORM1IPROC, Uniform1i)                   \
-    X(PFNGLGENTEXTURESPROC, GenTextures) X(PFNGLDELETETEXTURESPROC, DeleteTextures)                       \
-    X(PFNGLBINDTEXTUREPROC, BindTexture) X(PFNGLTEXPARAMETERIPROC, TexParameteri)                         \
-    X(PFNGLTEXIMAGE2DPROC, TexImage2D) X(PFNGLACTIVETEXTUREPROC, ActiveTexture)                           \
-    X(PFNGLGENFRAMEBUFFERSPROC, GenFramebuffers) X(PFNGLDELETEFRAMEBUFFERSPROC, DeleteFramebuffers)       \
-    X(PFNGLBINDFRAMEBUFFERPROC, BindFramebuffer) X(PFNGLFRAMEBUFFERTEXTURE2DPROC, FramebufferTexture2D)   \
-    X(PFNGLGENVERTEXARRAYSPROC, GenVertexArrays) X(PFNGLDELETEVERTEXARRAYSPROC, DeleteVertexArrays)       \
-    X(PFNGLBINDVERTEXARRAYPROC, BindVertexArray) X(PFNGLVIEWPORTPROC, Viewport)                           \
-    X(PFNGLDRAWARRAYSPROC, DrawArrays) X(PFNGLREADPIXELSPROC, ReadPixels)
+#define GL_FUNCS(X)                                        \
+    X(PFNGLCREATESHADERPROC, CreateShader)                 \
+    X(PFNGLSHADERSOURCEPROC, ShaderSource)                 \
+    X(PFNGLCOMPILESHADERPROC, CompileShader)               \
+    X(PFNGLGETSHADERIVPROC, GetShaderiv)                   \
+    X(PFNGLGETSHADERINFOLOGPROC, GetShaderInfoLog)         \
+    X(PFNGLDELETESHADERPROC, DeleteShader)                 \
+    X(PFNGLCREATEPROGRAMPROC, CreateProgram)               \
+    X(PFNGLATTACHSHADERPROC, AttachShader)                 \
+    X(PFNGLLINKPROGRAMPROC, LinkProgram)                   \
+    X(PFNGLGETPROGRAMIVPROC, GetProgramiv)                 \
+    X(PFNGLUSEPROGRAMPROC, UseProgram)                     \
+    X(PFNGLDELETEPROGRAMPROC, DeleteProgram)               \
+    X(PFNGLGETUNIFORMLOCATIONPROC, GetUniformLocation)     \
+    X(PFNGLUNIFORM1IPROC, Uniform1i)                       \
+    X(PFNGLGENTEXTURESPROC, GenTextures)                   \
+    X(PFNGLDELETETEXTURESPROC, DeleteTextures)             \
+    X(PFNGLBINDTEXTUREPROC, BindTexture)                   \
+    X(PFNGLTEXPARAMETERIPROC, TexParameteri)               \
+    X(PFNGLTEXIMAGE2DPROC, TexImage2D)                     \
+    X(PFNGLACTIVETEXTUREPROC, ActiveTexture)               \
+    X(PFNGLGENFRAMEBUFFERSPROC, GenFramebuffers)           \
+    X(PFNGLDELETEFRAMEBUFFERSPROC, DeleteFramebuffers)     \
+    X(PFNGLBINDFRAMEBUFFERPROC, BindFramebuffer)           \
+    X(PFNGLFRAMEBUFFERTEXTURE2DPROC, FramebufferTexture2D) \
+    X(PFNGLGENVERTEXARRAYSPROC, GenVertexArrays)           \
+    X(PFNGLDELETEVERTEXARRAYSPROC, DeleteVertexArrays)     \
+    X(PFNGLBINDVERTEXARRAYPROC, BindVertexArray)           \
+    X(PFNGLVIEWPORTPROC, Viewport)                         \
+    X(PFNGLDRAWARRAYSPROC, DrawArrays)                     \
+    X(PFNGLREADPIXELSPROC, ReadPixels)
 #define GL_FIELD(type, name) type name;
-static struct { GL_FUNCS(GL_FIELD) } g;
-#define GL_LOAD(type, name)                                                                               \
-    {                                                                                                     \
-        void *p_ = get_proc(NULL, "gl" #name);                                                            \
-        if (!p_) return 0;                                                                                \
-        memcpy(&g.name, &p_, sizeof p_);                                                                  \
+static struct {
+    GL_FUNCS(GL_FIELD)
+} g;
+#define GL_LOAD(type, name)                    \
+    {                                          \
+        void *p_ = get_proc(NULL, "gl" #name); \
+        if (!p_) return 0;                     \
+        memcpy(&g.name, &p_, sizeof p_);       \
     }
 
 static int load_gl(void)
@@ -157,9 +174,9 @@ static int make_context(context *out)
     EGLConfig config;
     const EGLint config_attribs[] = {EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT, EGL_SURFACE_TYPE,
                                      pbuffer ? EGL_PBUFFER_BIT : 0, EGL_NONE};
-    const EGLint context_attribs[] = {EGL_CONTEXT_MAJOR_VERSION, 3, EGL_CONTEXT_MINOR_VERSION, 3,
-                                      EGL_CONTEXT_OPENGL_PROFILE_MASK, EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT,
-                                      EGL_NONE};
+    const EGLint context_attribs[] = {
+        EGL_CONTEXT_MAJOR_VERSION,           3,       EGL_CONTEXT_MINOR_VERSION, 3, EGL_CONTEXT_OPENGL_PROFILE_MASK,
+        EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT, EGL_NONE};
     if (d == EGL_NO_DISPLAY || !eglInitialize(d, &major, &minor) || !eglBindAPI(EGL_OPENGL_API) ||
         !eglChooseConfig(d, config_attribs, &config, 1, &count) || count < 1)
         return 0;
@@ -202,7 +219,8 @@ int main(int argc, char **argv)
     const int frames = argc > 2 ? atoi(argv[2]) : 300;
     /* The headers this was built with and the library it runs with. */
     if (radm_version_number() >> 8 != RADM_VERSION_NUMBER >> 8) {
-        fprintf(stderr, "engine: built with radm %s headers, running libradm %s\n", RADM_VERSION_STRING, radm_version());
+        fprintf(stderr, "engine: built with radm %s headers, running libradm %s\n", RADM_VERSION_STRING,
+                radm_version());
         return 1;
     }
     /* The file: mapped, parsed in place (the views point into the mapping,
@@ -344,7 +362,8 @@ int main(int argc, char **argv)
             g.ReadPixels(0, 0, qw, qh, GL_RGBA, GL_FLOAT, qout);
             g.BindFramebuffer(GL_FRAMEBUFFER, 0);
             g.UseProgram(0);
-            if (radm_runtime_irradiance(cpu, direct, irr, &err) != RADM_OK || radm_volume_update(vol, irr, &err) != RADM_OK)
+            if (radm_runtime_irradiance(cpu, direct, irr, &err) != RADM_OK ||
+                radm_volume_update(vol, irr, &err) != RADM_OK)
                 return fail("CPU volume", &err);
             double v2 = 0.0, w2 = 0.0;
             for (uint32_t p = 0; p < n; p++) {
@@ -364,8 +383,9 @@ int main(int argc, char **argv)
                    f + 1, r2 > 0 ? e2 / r2 : 0.0, w2 > 0 ? v2 / w2 : 0.0, tol * tol, ok ? "ok" : "FAIL");
         }
     }
-    printf("engine: %d frames, per frame: direct light %.3f ms (CPU), GL upload + solve %.3f ms (%s); %d checks, %d failed\n",
-           frames, direct_ms / frames, gl_ms / frames, radm_gl_renderer(gl), checks, bad);
+    printf(
+        "engine: %d frames, per frame: direct light %.3f ms (CPU), GL upload + solve %.3f ms (%s); %d checks, %d failed\n",
+        frames, direct_ms / frames, gl_ms / frames, radm_gl_renderer(gl), checks, bad);
     free(direct);
     free(gpu);
     free(ref);

@@ -12,8 +12,8 @@
 struct radm_direct {
     const radm_asset *asset;
     radm_allocator al;
-    uint32_t *inverse;       /* N: patch -> storage index, UINT32_MAX outside the matrix */
-    uint64_t *occupied;      /* sorted unique voxel linear indices (i + X*(j + Y*k)) */
+    uint32_t *inverse;  /* N: patch -> storage index, UINT32_MAX outside the matrix */
+    uint64_t *occupied; /* sorted unique voxel linear indices (i + X*(j + Y*k)) */
     uint32_t occupied_count;
     size_t heap_bytes;
 };
@@ -104,15 +104,9 @@ void radm_direct_destroy(radm_direct *d)
     radm_rt_release_(&al, d);
 }
 
-const uint32_t *radm_direct_inverse_(const radm_direct *d)
-{
-    return d->inverse;
-}
+const uint32_t *radm_direct_inverse_(const radm_direct *d) { return d->inverse; }
 
-size_t radm_direct_heap_bytes_(const radm_direct *d)
-{
-    return d->heap_bytes;
-}
+size_t radm_direct_heap_bytes_(const radm_direct *d) { return d->heap_bytes; }
 
 /* 1 when some patch lies on the voxel with linear index i + X*(j + Y*k). */
 static int occupied(const radm_direct *d, uint64_t linear)
@@ -120,20 +114,21 @@ static int occupied(const radm_direct *d, uint64_t linear)
     uint32_t lo = 0, hi = d->occupied_count;
     while (lo < hi) {
         uint32_t mid = lo + (hi - lo) / 2;
-        if (d->occupied[mid] < linear) lo = mid + 1;
-        else hi = mid;
+        if (d->occupied[mid] < linear)
+            lo = mid + 1;
+        else
+            hi = mid;
     }
     return lo < d->occupied_count && d->occupied[lo] == linear;
 }
 
-static const float axis_normal[RADM_AXIS_COUNT][3] = {
-    {1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+static const float axis_normal[RADM_AXIS_COUNT][3] = {{1, 0, 0},  {-1, 0, 0}, {0, 1, 0},
+                                                      {0, -1, 0}, {0, 0, 1},  {0, 0, -1}};
 
 /* Amanatides-Woo march of the segment a -> b through the grid. Returns 0 at
  * the first opaque voxel, 1 when none is crossed. The voxel holding a (when
  * skip_start) and the voxel holding b (when skip_end) do not count. */
-static int march(const radm_direct *dr, const double a[3], const double b[3], int skip_start,
-                 int skip_end)
+static int march(const radm_direct *dr, const double a[3], const double b[3], int skip_start, int skip_end)
 {
     const radm_meta *meta = &dr->asset->meta;
     const double h = meta->voxel_size;
@@ -154,7 +149,11 @@ static int march(const radm_direct *dr, const double a[3], const double b[3], in
             continue;
         }
         double ta = (0.0 - ga[k]) / d[k], tb = ((double)dims[k] - ga[k]) / d[k];
-        if (ta > tb) { double s = ta; ta = tb; tb = s; }
+        if (ta > tb) {
+            double s = ta;
+            ta = tb;
+            tb = s;
+        }
         if (ta > t0) t0 = ta;
         if (tb < t1) t1 = tb;
     }
@@ -210,44 +209,44 @@ int radm_runtime_visible(const radm_runtime *rt, const float a[3], const float b
     return radm_direct_visible(radm_runtime_direct(rt), a, b);
 }
 
-static int finite3(const float v[3])
-{
-    return isfinite(v[0]) && isfinite(v[1]) && isfinite(v[2]);
-}
+static int finite3(const float v[3]) { return isfinite(v[0]) && isfinite(v[1]) && isfinite(v[2]); }
 
 static radm_result check_light(const radm_light *l, uint32_t i, radm_error *err)
 {
     const char *bad = NULL;
-    if (l->type <= RADM_LIGHT_INVALID || l->type >= RADM_LIGHT_MAX_ENUM) bad = "type";
-    else if (!finite3(l->color) || l->color[0] < 0 || l->color[1] < 0 || l->color[2] < 0) bad = "color";
-    else if (!isfinite(l->intensity) || l->intensity < 0) bad = "intensity";
-    else if (l->type != RADM_LIGHT_DIRECTIONAL && !finite3(l->position)) bad = "position";
+    if (l->type <= RADM_LIGHT_INVALID || l->type >= RADM_LIGHT_MAX_ENUM)
+        bad = "type";
+    else if (!finite3(l->color) || l->color[0] < 0 || l->color[1] < 0 || l->color[2] < 0)
+        bad = "color";
+    else if (!isfinite(l->intensity) || l->intensity < 0)
+        bad = "intensity";
+    else if (l->type != RADM_LIGHT_DIRECTIONAL && !finite3(l->position))
+        bad = "position";
     else if (l->type != RADM_LIGHT_POINT &&
-             (!finite3(l->direction) ||
-              l->direction[0] * l->direction[0] + l->direction[1] * l->direction[1] +
-                      l->direction[2] * l->direction[2] <= 0.0f))
+             (!finite3(l->direction) || l->direction[0] * l->direction[0] + l->direction[1] * l->direction[1] +
+                                                l->direction[2] * l->direction[2] <=
+                                            0.0f))
         bad = "direction";
-    else if (l->type != RADM_LIGHT_DIRECTIONAL && (!isfinite(l->range) || l->range < 0)) bad = "range";
-    else if (l->type == RADM_LIGHT_SPOT &&
-             (!isfinite(l->inner_cone) || !isfinite(l->outer_cone) || l->inner_cone < 0 ||
-              l->outer_cone <= l->inner_cone || l->outer_cone > 1.5707964f))
+    else if (l->type != RADM_LIGHT_DIRECTIONAL && (!isfinite(l->range) || l->range < 0))
+        bad = "range";
+    else if (l->type == RADM_LIGHT_SPOT && (!isfinite(l->inner_cone) || !isfinite(l->outer_cone) || l->inner_cone < 0 ||
+                                            l->outer_cone <= l->inner_cone || l->outer_cone > 1.5707964f))
         bad = "cone angles";
     if (bad)
-        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "light", UINT64_MAX,
-                              "light %u: invalid %s", i, bad);
+        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "light", UINT64_MAX, "light %u: invalid %s", i,
+                              bad);
     return RADM_OK;
 }
 
-radm_result radm_direct_light(const radm_runtime *rt, const radm_light *lights,
-                              uint32_t light_count, uint32_t flags, float *direct,
-                              radm_error *err)
+radm_result radm_direct_light(const radm_runtime *rt, const radm_light *lights, uint32_t light_count, uint32_t flags,
+                              float *direct, radm_error *err)
 {
     assert(rt);
     return radm_direct_compute(radm_runtime_direct(rt), lights, light_count, flags, direct, err);
 }
 
-radm_result radm_direct_compute(const radm_direct *dr, const radm_light *lights, uint32_t light_count,
-                                uint32_t flags, float *direct, radm_error *err)
+radm_result radm_direct_compute(const radm_direct *dr, const radm_light *lights, uint32_t light_count, uint32_t flags,
+                                float *direct, radm_error *err)
 {
     assert(dr && direct && (lights || light_count == 0));
     const radm_asset *a = dr->asset;
@@ -267,11 +266,12 @@ radm_result radm_direct_compute(const radm_direct *dr, const radm_light *lights,
                 return radm_error_set(err, RADM_ERROR_UNSUPPORTED, "", "section EMIT", UINT64_MAX,
                                       "feed 'direct' needs the emitter columns to light from emissive "
                                       "patches (patch %u is emissive); pass RADM_DIRECT_NO_EMISSIVE "
-                                      "or the engine's own direct light", p);
+                                      "or the engine's own direct light",
+                                      p);
     }
     /* A shadow ray to a directional light runs to beyond the grid. */
-    const double reach = 4.0 * meta->voxel_size *
-                         ((double)meta->grid_dims[0] + meta->grid_dims[1] + meta->grid_dims[2] + 1);
+    const double reach =
+        4.0 * meta->voxel_size * ((double)meta->grid_dims[0] + meta->grid_dims[1] + meta->grid_dims[2] + 1);
     for (uint32_t p = 0; p < meta->patch_count; p++) {
         const radm_patch *pa = &a->patches[p];
         const float *n = axis_normal[pa->axis < RADM_AXIS_COUNT ? pa->axis : 0];
@@ -296,9 +296,9 @@ radm_result radm_direct_compute(const radm_direct *dr, const radm_light *lights,
             const radm_light *l = &lights[i];
             double L[3], dist = 0.0, atten = 1.0;
             if (l->type == RADM_LIGHT_DIRECTIONAL) {
-                double len = sqrt((double)l->direction[0] * l->direction[0] +
-                                  (double)l->direction[1] * l->direction[1] +
-                                  (double)l->direction[2] * l->direction[2]);
+                double len =
+                    sqrt((double)l->direction[0] * l->direction[0] + (double)l->direction[1] * l->direction[1] +
+                         (double)l->direction[2] * l->direction[2]);
                 for (int k = 0; k < 3; k++) L[k] = -l->direction[k] / len;
             } else {
                 for (int k = 0; k < 3; k++) L[k] = l->position[k] - c[k];
@@ -313,11 +313,10 @@ radm_result radm_direct_compute(const radm_direct *dr, const radm_light *lights,
                     atten *= w * w;
                 }
                 if (l->type == RADM_LIGHT_SPOT) {
-                    double dl = sqrt((double)l->direction[0] * l->direction[0] +
-                                     (double)l->direction[1] * l->direction[1] +
-                                     (double)l->direction[2] * l->direction[2]);
-                    double cd = -(L[0] * l->direction[0] + L[1] * l->direction[1] +
-                                  L[2] * l->direction[2]) / dl;
+                    double dl =
+                        sqrt((double)l->direction[0] * l->direction[0] + (double)l->direction[1] * l->direction[1] +
+                             (double)l->direction[2] * l->direction[2]);
+                    double cd = -(L[0] * l->direction[0] + L[1] * l->direction[1] + L[2] * l->direction[2]) / dl;
                     double co = cos((double)l->outer_cone), ci = cos((double)l->inner_cone);
                     double s = (cd - co) / fmax(1e-3, ci - co);
                     s = s < 0.0 ? 0.0 : s > 1.0 ? 1.0 : s;

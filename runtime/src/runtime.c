@@ -47,9 +47,9 @@ struct radm_runtime {
      * and B (5-bit) endpoint channels, the log decode folded in. For a grey
      * file only the G table is used, and its value goes to all three lanes. */
     float *tab_r, *tab_g, *tab_b;
-    tile_ref *tiles;         /* tiles_y * tiles_x */
-    float *x;                /* mp * 4: direct light in storage order, lane 3 zero */
-    float *xc;               /* 3 * xc_stride: the same, channel-major (the SIMD kernels) */
+    tile_ref *tiles; /* tiles_y * tiles_x */
+    float *x;        /* mp * 4: direct light in storage order, lane 3 zero */
+    float *xc;       /* 3 * xc_stride: the same, channel-major (the SIMD kernels) */
     uint32_t xc_stride;
     radm_runtime_kernel kernel; /* resolved: PORTABLE, AVX2 or AVX512 */
     size_t heap_bytes, asset_bytes;
@@ -108,13 +108,11 @@ static void build_table(float *tab, int k, radm_bc1_decoder rule, const float *l
 /* ---- the kernel ----------------------------------------------------------------- */
 
 /* acc[i][c] += sum_j T[r0 + i][c0 + j] x[c0 + j][c] for one 4x4 block. */
-static inline void block_madd(const radm_runtime *rt, const uint8_t *b, const float *x,
-                              float acc[4][4])
+static inline void block_madd(const radm_runtime *rt, const uint8_t *b, const float *x, float acc[4][4])
 {
     const unsigned c0 = (unsigned)b[0] | ((unsigned)b[1] << 8);
     const unsigned c1 = (unsigned)b[2] | ((unsigned)b[3] << 8);
-    const uint32_t idx = (uint32_t)b[4] | ((uint32_t)b[5] << 8) | ((uint32_t)b[6] << 16) |
-                         ((uint32_t)b[7] << 24);
+    const uint32_t idx = (uint32_t)b[4] | ((uint32_t)b[5] << 8) | ((uint32_t)b[6] << 16) | ((uint32_t)b[7] << 24);
     const unsigned mode = c0 > c1;
     float pal[4][4];
     /* c0 = c1 = 0 in 3-colour mode: every texel is code 0 or black, i.e. 0. */
@@ -185,7 +183,7 @@ __attribute__((target("avx2,fma"))) static float hsum4(__m128 v)
 }
 
 __attribute__((target("avx2,fma"))) static void dense_block_row_avx2(const radm_runtime *rt, uint32_t br,
-                                                                      float acc[4][4])
+                                                                     float acc[4][4])
 {
     const uint32_t r0 = br * 4;
     const uint32_t ty = r0 / rt->ts;
@@ -261,8 +259,7 @@ __attribute__((target("avx512f"))) static void row_sums_avx512(const __m512 a[3]
     float l[3][16];
     for (int c = 0; c < 3; c++) _mm512_storeu_ps(l[c], a[c]);
     for (int i = 0; i < 4; i++) {
-        for (int c = 0; c < 3; c++)
-            acc[i][c] = (l[c][4 * i] + l[c][4 * i + 1]) + (l[c][4 * i + 2] + l[c][4 * i + 3]);
+        for (int c = 0; c < 3; c++) acc[i][c] = (l[c][4 * i] + l[c][4 * i + 1]) + (l[c][4 * i + 2] + l[c][4 * i + 3]);
         acc[i][3] = 0.0f;
     }
 }
@@ -285,16 +282,16 @@ __attribute__((target("avx512f"))) static inline void offsets16_avx512(const uin
     const __m512i c0 = _mm512_and_si512(ep, m16), c1 = _mm512_srli_epi32(ep, 16);
     const __m512i mode = _mm512_maskz_mov_epi32(_mm512_cmpgt_epu32_mask(c0, c1), _mm512_set1_epi32(1));
     const __m512i m63 = _mm512_set1_epi32(63), m31 = _mm512_set1_epi32(31);
-    const __m512i g = _mm512_or_si512(
-        _mm512_or_si512(_mm512_slli_epi32(mode, 12),
-                        _mm512_slli_epi32(_mm512_and_si512(_mm512_srli_epi32(c0, 5), m63), 6)),
-        _mm512_and_si512(_mm512_srli_epi32(c1, 5), m63));
-    const __m512i r = _mm512_or_si512(_mm512_or_si512(_mm512_slli_epi32(mode, 10),
-                                                      _mm512_slli_epi32(_mm512_srli_epi32(c0, 11), 5)),
-                                      _mm512_srli_epi32(c1, 11));
-    const __m512i bl = _mm512_or_si512(
-        _mm512_or_si512(_mm512_slli_epi32(mode, 10), _mm512_slli_epi32(_mm512_and_si512(c0, m31), 5)),
-        _mm512_and_si512(c1, m31));
+    const __m512i g =
+        _mm512_or_si512(_mm512_or_si512(_mm512_slli_epi32(mode, 12),
+                                        _mm512_slli_epi32(_mm512_and_si512(_mm512_srli_epi32(c0, 5), m63), 6)),
+                        _mm512_and_si512(_mm512_srli_epi32(c1, 5), m63));
+    const __m512i r =
+        _mm512_or_si512(_mm512_or_si512(_mm512_slli_epi32(mode, 10), _mm512_slli_epi32(_mm512_srli_epi32(c0, 11), 5)),
+                        _mm512_srli_epi32(c1, 11));
+    const __m512i bl =
+        _mm512_or_si512(_mm512_or_si512(_mm512_slli_epi32(mode, 10), _mm512_slli_epi32(_mm512_and_si512(c0, m31), 5)),
+                        _mm512_and_si512(c1, m31));
     _mm512_storeu_si512((void *)o->og, _mm512_slli_epi32(g, 2));
     _mm512_storeu_si512((void *)o->or_, _mm512_slli_epi32(r, 2));
     _mm512_storeu_si512((void *)o->ob, _mm512_slli_epi32(bl, 2));
@@ -341,7 +338,7 @@ block_fma_avx512(const float *tr, const float *tg, const float *tb, int rgb, con
  * after next is prefetched in every tile: a block row is 32 runs of 512
  * bytes, one per tile, more streams than the hardware prefetchers follow. */
 __attribute__((target("avx512f"))) static void dense_block_rows_avx512(const radm_runtime *rt, uint32_t br,
-                                                                        uint32_t rows, float (*acc)[4][4])
+                                                                       uint32_t rows, float (*acc)[4][4])
 {
     const uint32_t r0 = br * 4;
     const uint32_t ty = r0 / rt->ts;
@@ -602,12 +599,11 @@ static radm_result check_options(const radm_runtime_options *opt, radm_error *er
 {
     if (opt->threads > RADM_RUNTIME_MAX_THREADS)
         return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "runtime options", UINT64_MAX,
-                              "threads %u: at most %u (0 = one per processor)", opt->threads,
-                              RADM_RUNTIME_MAX_THREADS);
+                              "threads %u: at most %u (0 = one per processor)", opt->threads, RADM_RUNTIME_MAX_THREADS);
     if (opt->kernel != RADM_RUNTIME_KERNEL_AUTO && opt->kernel != RADM_RUNTIME_KERNEL_PORTABLE &&
         opt->kernel != RADM_RUNTIME_KERNEL_AVX2 && opt->kernel != RADM_RUNTIME_KERNEL_AVX512)
-        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "runtime options", UINT64_MAX,
-                              "unknown kernel %d", (int)opt->kernel);
+        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "runtime options", UINT64_MAX, "unknown kernel %d",
+                              (int)opt->kernel);
     return RADM_OK;
 }
 
@@ -615,8 +611,8 @@ static radm_result check_options(const radm_runtime_options *opt, radm_error *er
 static radm_result check_meta_supported(const radm_meta *meta, radm_error *err)
 {
     if (meta->dense_codec != RADM_CODEC_BC1)
-        return radm_error_set(err, RADM_ERROR_UNSUPPORTED, "", "section META", UINT64_MAX,
-                              "dense codec %u is not BC1", meta->dense_codec);
+        return radm_error_set(err, RADM_ERROR_UNSUPPORTED, "", "section META", UINT64_MAX, "dense codec %u is not BC1",
+                              meta->dense_codec);
     if (!radm_bc1_decoder_valid((int)meta->bc1_decoder))
         return radm_error_set(err, RADM_ERROR_UNSUPPORTED, "", "section META", UINT64_MAX,
                               "unknown BC1 decoder rule %u", meta->bc1_decoder);
@@ -624,8 +620,8 @@ static radm_result check_meta_supported(const radm_meta *meta, radm_error *err)
         return radm_error_set(err, RADM_ERROR_UNSUPPORTED, "", "section META", UINT64_MAX,
                               "channel count %u (1 or 3 supported)", meta->channel_count);
     if (meta->feed != RADM_FEED_DIRECT && meta->feed != RADM_FEED_EMISSION)
-        return radm_error_set(err, RADM_ERROR_UNSUPPORTED, "", "section META", UINT64_MAX,
-                              "unknown feed %u", meta->feed);
+        return radm_error_set(err, RADM_ERROR_UNSUPPORTED, "", "section META", UINT64_MAX, "unknown feed %u",
+                              meta->feed);
     return RADM_OK;
 }
 
@@ -660,10 +656,10 @@ static radm_result pick_kernel(radm_runtime *rt, radm_runtime_kernel asked, radm
     const int has_avx2 = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
     const int has_avx512 = has_avx2 && __builtin_cpu_supports("avx512f");
     if (asked == RADM_RUNTIME_KERNEL_AUTO)
-        rt->kernel = has_avx512 ? RADM_RUNTIME_KERNEL_AVX512 : has_avx2 ? RADM_RUNTIME_KERNEL_AVX2
-                                                                        : RADM_RUNTIME_KERNEL_PORTABLE;
-    else if ((asked == RADM_RUNTIME_KERNEL_AVX2 && has_avx2) ||
-             (asked == RADM_RUNTIME_KERNEL_AVX512 && has_avx512))
+        rt->kernel = has_avx512 ? RADM_RUNTIME_KERNEL_AVX512
+                     : has_avx2 ? RADM_RUNTIME_KERNEL_AVX2
+                                : RADM_RUNTIME_KERNEL_PORTABLE;
+    else if ((asked == RADM_RUNTIME_KERNEL_AVX2 && has_avx2) || (asked == RADM_RUNTIME_KERNEL_AVX512 && has_avx512))
         rt->kernel = asked;
 #else
     const int has_avx2 = 0, has_avx512 = 0;
@@ -696,8 +692,7 @@ static void fill_tables(radm_runtime *rt)
     const radm_bc1_decoder rule = (radm_bc1_decoder)meta->bc1_decoder;
     memset(lut, 0, sizeof lut);
     for (uint32_t c = 0; c < 3; c++)
-        if (c < rt->channels)
-            radm_logcode_table(meta->channel[c].vmax, meta->channel[c].log_range, &lut[c][0]);
+        if (c < rt->channels) radm_logcode_table(meta->channel[c].vmax, meta->channel[c].log_range, &lut[c][0]);
     if (rt->channels == 3) {
         build_table(rt->tab_r, 0, rule, lut[0]);
         build_table(rt->tab_g, 1, rule, lut[1]);
@@ -760,8 +755,7 @@ static radm_result start_pool(radm_runtime *rt, uint32_t threads, radm_error *er
     rt->workers = counted_calloc(rt, threads, sizeof *rt->workers);
     if (!rt->row_block_start || !rt->workers)
         return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "runtime", UINT64_MAX, "out of memory");
-    for (uint32_t t = 0; t <= threads; t++)
-        rt->row_block_start[t] = (uint32_t)((uint64_t)block_rows * t / threads);
+    for (uint32_t t = 0; t <= threads; t++) rt->row_block_start[t] = (uint32_t)((uint64_t)block_rows * t / threads);
     radm_result r = init_sync(rt, err);
     if (r != RADM_OK) return r;
     rt->pool_ready = 1;

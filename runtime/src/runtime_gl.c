@@ -15,9 +15,9 @@
 #include "radm/logcode.h"
 #include "radm/runtime.h" /* RADM_VOLUME_MAX_VOXELS */
 
-#include "indirect_glsl.h"
+#include "indirect_glsl.h"    /* radm_indirect_glsl_source, from radm_indirect.glsl */
 #include "runtime_internal.h" /* radm_rt_check_finite_ (header only: no CPU runtime linked) */
-#include "volume_faces.h"    /* the volume's face lists, as the CPU volume has them */ /* radm_indirect_glsl_source, from radm_indirect.glsl */
+#include "volume_faces.h"     /* the volume's face lists, as the CPU volume has them */
 
 #ifndef GL_COMPRESSED_RGB_S3TC_DXT1_EXT
 #define GL_COMPRESSED_RGB_S3TC_DXT1_EXT 0x83F0
@@ -25,71 +25,71 @@
 
 /* Tiles one draw of the matrix pass samples (units 2..15; 0 and 1 hold the
  * direct light and the log table). 16 units is GL 3.3's guaranteed minimum. */
-#define SLOTS 14
+#define SLOTS         14
 #define OUT_WIDTH_MAX 1024u
 
 /* The GL functions the runtime calls, loaded through the engine's get_proc. */
-#define RADM_GL_FUNCTIONS(X)                                                   \
-    X(PFNGLGETERRORPROC, GetError)                                             \
-    X(PFNGLGETSTRINGPROC, GetString)                                           \
-    X(PFNGLGETSTRINGIPROC, GetStringi)                                         \
-    X(PFNGLGETINTEGERVPROC, GetIntegerv)                                       \
-    X(PFNGLGETTEXLEVELPARAMETERIVPROC, GetTexLevelParameteriv)                 \
-    X(PFNGLGENTEXTURESPROC, GenTextures)                                       \
-    X(PFNGLDELETETEXTURESPROC, DeleteTextures)                                 \
-    X(PFNGLBINDTEXTUREPROC, BindTexture)                                       \
-    X(PFNGLTEXPARAMETERIPROC, TexParameteri)                                   \
-    X(PFNGLTEXIMAGE2DPROC, TexImage2D)                                         \
-    X(PFNGLTEXSUBIMAGE2DPROC, TexSubImage2D)                                   \
-    X(PFNGLCOMPRESSEDTEXIMAGE2DPROC, CompressedTexImage2D)                     \
-    X(PFNGLTEXBUFFERPROC, TexBuffer)                                           \
-    X(PFNGLACTIVETEXTUREPROC, ActiveTexture)                                   \
-    X(PFNGLGENBUFFERSPROC, GenBuffers)                                         \
-    X(PFNGLDELETEBUFFERSPROC, DeleteBuffers)                                   \
-    X(PFNGLBINDBUFFERPROC, BindBuffer)                                         \
-    X(PFNGLBUFFERDATAPROC, BufferData)                                         \
-    X(PFNGLBUFFERSUBDATAPROC, BufferSubData)                                   \
-    X(PFNGLGETBUFFERPARAMETERIVPROC, GetBufferParameteriv)                     \
-    X(PFNGLCREATESHADERPROC, CreateShader)                                     \
-    X(PFNGLSHADERSOURCEPROC, ShaderSource)                                     \
-    X(PFNGLCOMPILESHADERPROC, CompileShader)                                   \
-    X(PFNGLGETSHADERIVPROC, GetShaderiv)                                       \
-    X(PFNGLGETSHADERINFOLOGPROC, GetShaderInfoLog)                             \
-    X(PFNGLDELETESHADERPROC, DeleteShader)                                     \
-    X(PFNGLCREATEPROGRAMPROC, CreateProgram)                                   \
-    X(PFNGLATTACHSHADERPROC, AttachShader)                                     \
-    X(PFNGLLINKPROGRAMPROC, LinkProgram)                                       \
-    X(PFNGLGETPROGRAMIVPROC, GetProgramiv)                                     \
-    X(PFNGLGETPROGRAMINFOLOGPROC, GetProgramInfoLog)                           \
-    X(PFNGLUSEPROGRAMPROC, UseProgram)                                         \
-    X(PFNGLDELETEPROGRAMPROC, DeleteProgram)                                   \
-    X(PFNGLGETUNIFORMLOCATIONPROC, GetUniformLocation)                         \
-    X(PFNGLUNIFORM1IPROC, Uniform1i)                                           \
-    X(PFNGLUNIFORM1IVPROC, Uniform1iv)                                         \
-    X(PFNGLGENFRAMEBUFFERSPROC, GenFramebuffers)                               \
-    X(PFNGLDELETEFRAMEBUFFERSPROC, DeleteFramebuffers)                         \
-    X(PFNGLBINDFRAMEBUFFERPROC, BindFramebuffer)                               \
-    X(PFNGLFRAMEBUFFERTEXTURE2DPROC, FramebufferTexture2D)                     \
-    X(PFNGLCHECKFRAMEBUFFERSTATUSPROC, CheckFramebufferStatus)                 \
-    X(PFNGLGENVERTEXARRAYSPROC, GenVertexArrays)                               \
-    X(PFNGLDELETEVERTEXARRAYSPROC, DeleteVertexArrays)                         \
-    X(PFNGLBINDVERTEXARRAYPROC, BindVertexArray)                               \
-    X(PFNGLDRAWARRAYSPROC, DrawArrays)                                         \
-    X(PFNGLVIEWPORTPROC, Viewport)                                             \
-    X(PFNGLENABLEPROC, Enable)                                                 \
-    X(PFNGLDISABLEPROC, Disable)                                               \
-    X(PFNGLISENABLEDPROC, IsEnabled)                                           \
-    X(PFNGLBLENDFUNCPROC, BlendFunc)                                           \
-    X(PFNGLBLENDEQUATIONPROC, BlendEquation)                                   \
-    X(PFNGLCOLORMASKPROC, ColorMask)                                           \
-    X(PFNGLCLEARCOLORPROC, ClearColor)                                         \
-    X(PFNGLCLEARPROC, Clear)                                                   \
-    X(PFNGLREADPIXELSPROC, ReadPixels)                                         \
-    X(PFNGLPIXELSTOREIPROC, PixelStorei)                                       \
-    X(PFNGLDRAWBUFFERSPROC, DrawBuffers)                                       \
-    X(PFNGLFRAMEBUFFERTEXTURELAYERPROC, FramebufferTextureLayer)               \
-    X(PFNGLTEXIMAGE3DPROC, TexImage3D)                                         \
-    X(PFNGLUNIFORM3FPROC, Uniform3f)                                           \
+#define RADM_GL_FUNCTIONS(X)                                     \
+    X(PFNGLGETERRORPROC, GetError)                               \
+    X(PFNGLGETSTRINGPROC, GetString)                             \
+    X(PFNGLGETSTRINGIPROC, GetStringi)                           \
+    X(PFNGLGETINTEGERVPROC, GetIntegerv)                         \
+    X(PFNGLGETTEXLEVELPARAMETERIVPROC, GetTexLevelParameteriv)   \
+    X(PFNGLGENTEXTURESPROC, GenTextures)                         \
+    X(PFNGLDELETETEXTURESPROC, DeleteTextures)                   \
+    X(PFNGLBINDTEXTUREPROC, BindTexture)                         \
+    X(PFNGLTEXPARAMETERIPROC, TexParameteri)                     \
+    X(PFNGLTEXIMAGE2DPROC, TexImage2D)                           \
+    X(PFNGLTEXSUBIMAGE2DPROC, TexSubImage2D)                     \
+    X(PFNGLCOMPRESSEDTEXIMAGE2DPROC, CompressedTexImage2D)       \
+    X(PFNGLTEXBUFFERPROC, TexBuffer)                             \
+    X(PFNGLACTIVETEXTUREPROC, ActiveTexture)                     \
+    X(PFNGLGENBUFFERSPROC, GenBuffers)                           \
+    X(PFNGLDELETEBUFFERSPROC, DeleteBuffers)                     \
+    X(PFNGLBINDBUFFERPROC, BindBuffer)                           \
+    X(PFNGLBUFFERDATAPROC, BufferData)                           \
+    X(PFNGLBUFFERSUBDATAPROC, BufferSubData)                     \
+    X(PFNGLGETBUFFERPARAMETERIVPROC, GetBufferParameteriv)       \
+    X(PFNGLCREATESHADERPROC, CreateShader)                       \
+    X(PFNGLSHADERSOURCEPROC, ShaderSource)                       \
+    X(PFNGLCOMPILESHADERPROC, CompileShader)                     \
+    X(PFNGLGETSHADERIVPROC, GetShaderiv)                         \
+    X(PFNGLGETSHADERINFOLOGPROC, GetShaderInfoLog)               \
+    X(PFNGLDELETESHADERPROC, DeleteShader)                       \
+    X(PFNGLCREATEPROGRAMPROC, CreateProgram)                     \
+    X(PFNGLATTACHSHADERPROC, AttachShader)                       \
+    X(PFNGLLINKPROGRAMPROC, LinkProgram)                         \
+    X(PFNGLGETPROGRAMIVPROC, GetProgramiv)                       \
+    X(PFNGLGETPROGRAMINFOLOGPROC, GetProgramInfoLog)             \
+    X(PFNGLUSEPROGRAMPROC, UseProgram)                           \
+    X(PFNGLDELETEPROGRAMPROC, DeleteProgram)                     \
+    X(PFNGLGETUNIFORMLOCATIONPROC, GetUniformLocation)           \
+    X(PFNGLUNIFORM1IPROC, Uniform1i)                             \
+    X(PFNGLUNIFORM1IVPROC, Uniform1iv)                           \
+    X(PFNGLGENFRAMEBUFFERSPROC, GenFramebuffers)                 \
+    X(PFNGLDELETEFRAMEBUFFERSPROC, DeleteFramebuffers)           \
+    X(PFNGLBINDFRAMEBUFFERPROC, BindFramebuffer)                 \
+    X(PFNGLFRAMEBUFFERTEXTURE2DPROC, FramebufferTexture2D)       \
+    X(PFNGLCHECKFRAMEBUFFERSTATUSPROC, CheckFramebufferStatus)   \
+    X(PFNGLGENVERTEXARRAYSPROC, GenVertexArrays)                 \
+    X(PFNGLDELETEVERTEXARRAYSPROC, DeleteVertexArrays)           \
+    X(PFNGLBINDVERTEXARRAYPROC, BindVertexArray)                 \
+    X(PFNGLDRAWARRAYSPROC, DrawArrays)                           \
+    X(PFNGLVIEWPORTPROC, Viewport)                               \
+    X(PFNGLENABLEPROC, Enable)                                   \
+    X(PFNGLDISABLEPROC, Disable)                                 \
+    X(PFNGLISENABLEDPROC, IsEnabled)                             \
+    X(PFNGLBLENDFUNCPROC, BlendFunc)                             \
+    X(PFNGLBLENDEQUATIONPROC, BlendEquation)                     \
+    X(PFNGLCOLORMASKPROC, ColorMask)                             \
+    X(PFNGLCLEARCOLORPROC, ClearColor)                           \
+    X(PFNGLCLEARPROC, Clear)                                     \
+    X(PFNGLREADPIXELSPROC, ReadPixels)                           \
+    X(PFNGLPIXELSTOREIPROC, PixelStorei)                         \
+    X(PFNGLDRAWBUFFERSPROC, DrawBuffers)                         \
+    X(PFNGLFRAMEBUFFERTEXTURELAYERPROC, FramebufferTextureLayer) \
+    X(PFNGLTEXIMAGE3DPROC, TexImage3D)                           \
+    X(PFNGLUNIFORM3FPROC, Uniform3f)                             \
     X(PFNGLUNIFORM3IPROC, Uniform3i)
 
 RADM_GL_TABLE(gl_api, RADM_GL_FUNCTIONS)
@@ -104,9 +104,9 @@ struct radm_gl {
     gl_api f;
     uint32_t n, m, mp, ts, tiles_x, tiles_y, channels, feed_direct, irradiance_form;
     uint32_t out_w, out_h;
-    GLuint *tile_textures;   /* tiles_y * tiles_x, 0 when absent */
-    tile_tex *row_tiles;     /* the present tiles, row by row */
-    uint32_t *row_first;     /* tiles_y + 1: index into row_tiles */
+    GLuint *tile_textures; /* tiles_y * tiles_x, 0 when absent */
+    tile_tex *row_tiles;   /* the present tiles, row by row */
+    uint32_t *row_first;   /* tiles_y + 1: index into row_tiles */
     GLuint tex_lut, tex_x, tex_acc, tex_out, tex_irr;
     /* The irradiance volume (radm_indirect.glsl): 6 RGBA16F 3-D textures,
      * one per face direction, rgb * coverage and coverage; the faces' patch
@@ -115,19 +115,19 @@ struct radm_gl {
     uint32_t vol_dims[3];
     float vol_origin[3], vol_extent[3];
     GLuint tex_vol[6], fbo_vol, prog_volume;
-    int volume_off;          /* radm_gl_volume_enable(gl, 0): solves leave it as it is */
-    GLuint prog_points;      /* radm_gl_volume_sample_points: made on first use */
+    int volume_off;     /* radm_gl_volume_enable(gl, 0): solves leave it as it is */
+    GLuint prog_points; /* radm_gl_volume_sample_points: made on first use */
     GLuint buf_faces, tbo_faces, buf_list, tbo_list, buf_weight, tbo_weight;
     GLuint fbo_x, fbo_acc, fbo_out, vao;
     GLuint buf_direct, buf_perm, buf_inverse, buf_emission, buf_albedo, buf_row_start, buf_col, buf_val;
     GLuint tbo_direct, tbo_perm, tbo_inverse, tbo_emission, tbo_albedo, tbo_row_start, tbo_col, tbo_val;
-    GLuint attached_direct;  /* the buffer tbo_direct currently views */
+    GLuint attached_direct; /* the buffer tbo_direct currently views */
     GLuint prog_gather, prog_dense, prog_final;
     GLint loc_count, loc_w, loc_tx, loc_y0;
-    uint32_t parts;          /* column parts per tile: fragments per row of a draw */
+    uint32_t parts; /* column parts per tile: fragments per row of a draw */
     int has_sparse;
     size_t dense_bytes, other_bytes;
-    float *readback;         /* out_w * out_h * 4 */
+    float *readback; /* out_w * out_h * 4 */
     char renderer[128], version[128];
     /* The driver's BC1 rule, from the probe at create (0: none of the four) */
     radm_bc1_decoder file_rule, driver_rule;
@@ -143,8 +143,7 @@ static radm_result check_gl_error(radm_gl *gl, const char *where, radm_error *er
     GLenum e = gl->f.GetError();
     if (e == GL_NO_ERROR) return RADM_OK;
     while (gl->f.GetError() != GL_NO_ERROR) {}
-    return radm_error_set(err, RADM_ERROR_GL, "", where, UINT64_MAX, "GL error 0x%04x during %s",
-                          (unsigned)e, where);
+    return radm_error_set(err, RADM_ERROR_GL, "", where, UINT64_MAX, "GL error 0x%04x during %s", (unsigned)e, where);
 }
 
 static int has_s3tc(const gl_api *f)
@@ -153,8 +152,8 @@ static int has_s3tc(const gl_api *f)
     f->GetIntegerv(GL_NUM_EXTENSIONS, &count);
     for (GLint i = 0; i < count; i++) {
         const char *e = (const char *)f->GetStringi(GL_EXTENSIONS, (GLuint)i);
-        if (e && (strcmp(e, "GL_EXT_texture_compression_s3tc") == 0 ||
-                  strcmp(e, "GL_EXT_texture_compression_dxt1") == 0))
+        if (e &&
+            (strcmp(e, "GL_EXT_texture_compression_s3tc") == 0 || strcmp(e, "GL_EXT_texture_compression_dxt1") == 0))
             return 1;
     }
     GLint formats = 0;
@@ -312,8 +311,8 @@ static const char fs_volume[] =
     "    o3 = face(lin, 3); o4 = face(lin, 4); o5 = face(lin, 5);\n"
     "}\n";
 
-static radm_result compile(radm_gl *gl, GLenum type, const char *const *parts, GLsizei count,
-                           const char *what, GLuint *out, radm_error *err)
+static radm_result compile(radm_gl *gl, GLenum type, const char *const *parts, GLsizei count, const char *what,
+                           GLuint *out, radm_error *err)
 {
     GLuint sh = gl->f.CreateShader(type);
     GLint ok = 0;
@@ -326,15 +325,15 @@ static radm_result compile(radm_gl *gl, GLenum type, const char *const *parts, G
         for (char *c = log; *c; c++)
             if (*c == '\n') *c = ' ';
         gl->f.DeleteShader(sh);
-        return radm_error_set(err, RADM_ERROR_GL, "", "shader", UINT64_MAX,
-                              "the %s shader does not compile: %s", what, log);
+        return radm_error_set(err, RADM_ERROR_GL, "", "shader", UINT64_MAX, "the %s shader does not compile: %s", what,
+                              log);
     }
     *out = sh;
     return RADM_OK;
 }
 
-static radm_result build_program(radm_gl *gl, const char *const *fs_parts, GLsizei fs_count,
-                                 const char *what, GLuint *out, radm_error *err)
+static radm_result build_program(radm_gl *gl, const char *const *fs_parts, GLsizei fs_count, const char *what,
+                                 GLuint *out, radm_error *err)
 {
     const char *vs_parts[1] = {vs_source};
     GLuint vs = 0, fs = 0;
@@ -359,8 +358,8 @@ static radm_result build_program(radm_gl *gl, const char *const *fs_parts, GLsiz
         for (char *c = log; *c; c++)
             if (*c == '\n') *c = ' ';
         gl->f.DeleteProgram(prog);
-        return radm_error_set(err, RADM_ERROR_GL, "", "shader", UINT64_MAX,
-                              "the %s program does not link: %s", what, log);
+        return radm_error_set(err, RADM_ERROR_GL, "", "shader", UINT64_MAX, "the %s program does not link: %s", what,
+                              log);
     }
     *out = prog;
     return RADM_OK;
@@ -405,8 +404,7 @@ static GLuint make_fbo(radm_gl *gl, GLuint texture)
 
 /* A buffer and a buffer texture viewing it (at least 16 bytes, so that an
  * empty part still gives a valid texture). */
-static void make_tbo(radm_gl *gl, const void *data, size_t bytes, GLenum format, GLuint *buffer,
-                     GLuint *texture)
+static void make_tbo(radm_gl *gl, const void *data, size_t bytes, GLenum format, GLuint *buffer, GLuint *texture)
 {
     static const uint32_t zeros[4] = {0, 0, 0, 0};
     if (bytes == 0) {
@@ -451,8 +449,10 @@ static void save_state(radm_gl *gl, gl_state *s)
 
 static void restore_enable(radm_gl *gl, GLenum cap, GLboolean on)
 {
-    if (on) gl->f.Enable(cap);
-    else gl->f.Disable(cap);
+    if (on)
+        gl->f.Enable(cap);
+    else
+        gl->f.Disable(cap);
 }
 
 static void restore_state(radm_gl *gl, const gl_state *s)
@@ -484,7 +484,7 @@ static void bind_unit(radm_gl *gl, GLuint unit, GLenum target, GLuint texture)
  * interpolated entries of both modes at many endpoint pairs (a fixed
  * pseudo-random sequence), plus equal endpoints, the extremes and 3-colour
  * blocks. Every texel's code (round(v * 255)) is read back. */
-#define PROBE_W 32
+#define PROBE_W      32
 #define PROBE_BLOCKS ((PROBE_W / 4) * (PROBE_W / 4))
 static const char fs_probe[] =
     "#version 330 core\n"
@@ -503,10 +503,24 @@ static void probe_blocks(uint8_t blocks[PROBE_BLOCKS][8])
             blocks[b][k] = (uint8_t)(s >> 24);
         }
         uint16_t c0 = (uint16_t)(blocks[b][0] | blocks[b][1] << 8), c1 = (uint16_t)(blocks[b][2] | blocks[b][3] << 8);
-        if (b % 2 == 0 && c0 < c1) { uint16_t t = c0; c0 = c1; c1 = t; }     /* 4-colour */
-        if (b % 2 == 1 && c0 > c1) { uint16_t t = c0; c0 = c1; c1 = t; }     /* 3-colour */
-        if (b == 0) { c0 = 0xFFFFu; c1 = 0x0000u; }
-        if (b == 1) { c0 = 0x0000u; c1 = 0xFFFFu; }
+        if (b % 2 == 0 && c0 < c1) {
+            uint16_t t = c0;
+            c0 = c1;
+            c1 = t;
+        } /* 4-colour */
+        if (b % 2 == 1 && c0 > c1) {
+            uint16_t t = c0;
+            c0 = c1;
+            c1 = t;
+        } /* 3-colour */
+        if (b == 0) {
+            c0 = 0xFFFFu;
+            c1 = 0x0000u;
+        }
+        if (b == 1) {
+            c0 = 0x0000u;
+            c1 = 0xFFFFu;
+        }
         if (b == 2) c1 = c0;
         blocks[b][0] = (uint8_t)c0;
         blocks[b][1] = (uint8_t)(c0 >> 8);
@@ -561,7 +575,8 @@ static void probe_rule(radm_gl *gl)
                         radm_bc1_decode_block(blocks[b], (radm_bc1_decoder)rule, rgb);
                         const int bx = b % (PROBE_W / 4), by = b / (PROBE_W / 4);
                         for (int t = 0; t < 16; t++) {
-                            const float *v = texels + ((size_t)(by * 4 + t / 4) * PROBE_W + (size_t)(bx * 4 + t % 4)) * 4;
+                            const float *v =
+                                texels + ((size_t)(by * 4 + t / 4) * PROBE_W + (size_t)(bx * 4 + t % 4)) * 4;
                             for (int c = 0; c < 3; c++) bad += v[c] != (float)rgb[t][c];
                         }
                     }
@@ -618,7 +633,8 @@ static radm_result upload_volume(radm_gl *gl, const radm_asset *a, radm_error *e
     const radm_faces_mem_ heap = {faces_calloc, faces_free, NULL};
     radm_result lr = radm_faces_build_(a, &heap, &fl, err);
     if (lr != RADM_OK) return lr;
-    if ((uint64_t)fl.entries > (uint64_t)max_tbo || fl.entries > (uint32_t)INT32_MAX) { /* no volume, as for a big grid */
+    if ((uint64_t)fl.entries > (uint64_t)max_tbo ||
+        fl.entries > (uint32_t)INT32_MAX) { /* no volume, as for a big grid */
         radm_faces_free_(&heap, &fl);
         return RADM_OK;
     }
@@ -665,8 +681,7 @@ static radm_result upload_volume(radm_gl *gl, const radm_asset *a, radm_error *e
     set_int(gl, gl->prog_volume, "u_irr", 3);
     set_int(gl, gl->prog_volume, "u_w", (GLint)gl->out_w);
     GLint loc = gl->f.GetUniformLocation(gl->prog_volume, "u_dims");
-    if (loc >= 0)
-        gl->f.Uniform3i(loc, (GLint)m->grid_dims[0], (GLint)m->grid_dims[1], (GLint)m->grid_dims[2]);
+    if (loc >= 0) gl->f.Uniform3i(loc, (GLint)m->grid_dims[0], (GLint)m->grid_dims[1], (GLint)m->grid_dims[2]);
     gl->f.UseProgram(0);
     for (int k = 0; k < 3; k++) {
         gl->vol_dims[k] = m->grid_dims[k];
@@ -697,8 +712,8 @@ static radm_result upload_tiles(radm_gl *gl, const radm_asset *a, radm_error *er
             gl->f.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
             gl->f.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
             gl->f.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAX_LEVEL, 0);
-            gl->f.CompressedTexImage2D(GL_TEXTURE_2D, 0, GL_COMPRESSED_RGB_S3TC_DXT1_EXT, (GLsizei)w,
-                                       (GLsizei)h, 0, (GLsizei)bytes, blocks);
+            gl->f.CompressedTexImage2D(GL_TEXTURE_2D, 0, GL_COMPRESSED_RGB_S3TC_DXT1_EXT, (GLsizei)w, (GLsizei)h, 0,
+                                       (GLsizei)bytes, blocks);
             gl->tile_textures[(size_t)ty * gl->tiles_x + tx] = t;
             gl->f.GetTexLevelParameteriv(GL_TEXTURE_2D, 0, GL_TEXTURE_COMPRESSED, &compressed);
             gl->f.GetTexLevelParameteriv(GL_TEXTURE_2D, 0, GL_TEXTURE_COMPRESSED_IMAGE_SIZE, &size);
@@ -723,8 +738,7 @@ static void upload_lut(radm_gl *gl, const radm_meta *meta)
     float lut[3][256], texels[256 * 4];
     memset(lut, 0, sizeof lut);
     for (uint32_t c = 0; c < 3; c++)
-        if (c < gl->channels)
-            radm_logcode_table(meta->channel[c].vmax, meta->channel[c].log_range, &lut[c][0]);
+        if (c < gl->channels) radm_logcode_table(meta->channel[c].vmax, meta->channel[c].log_range, &lut[c][0]);
     for (int q = 0; q < 256; q++) {
         for (int c = 0; c < 3; c++) texels[q * 4 + c] = gl->channels == 3 ? lut[c][q] : lut[0][q];
         texels[q * 4 + 3] = 0.0f;
@@ -787,11 +801,9 @@ static radm_result upload_patch_buffers(radm_gl *gl, const radm_asset *a, radm_e
 static void upload_sparse(radm_gl *gl, const radm_asset *a)
 {
     if (a->has_sparse) {
-        make_tbo(gl, a->sparse_row_start, (size_t)(gl->m + 1) * 4, GL_R32I, &gl->buf_row_start,
-                 &gl->tbo_row_start);
+        make_tbo(gl, a->sparse_row_start, (size_t)(gl->m + 1) * 4, GL_R32I, &gl->buf_row_start, &gl->tbo_row_start);
         make_tbo(gl, a->sparse_col, (size_t)a->sparse_nnz * 4, GL_R32I, &gl->buf_col, &gl->tbo_col);
-        make_tbo(gl, a->sparse_value, (size_t)a->sparse_nnz * 4 * gl->channels, GL_R32F, &gl->buf_val,
-                 &gl->tbo_val);
+        make_tbo(gl, a->sparse_value, (size_t)a->sparse_nnz * 4 * gl->channels, GL_R32F, &gl->buf_val, &gl->tbo_val);
     } else {
         make_tbo(gl, NULL, 0, GL_R32I, &gl->buf_row_start, &gl->tbo_row_start);
         make_tbo(gl, NULL, 0, GL_R32I, &gl->buf_col, &gl->tbo_col);
@@ -810,14 +822,14 @@ static radm_result build_matrix_program(radm_gl *gl, radm_error *err)
     cl += (size_t)snprintf(calls + cl, sizeof calls - cl,
                            "void main() {\n    int row = int(gl_FragCoord.x);\n    vec3 acc = vec3(0.0);\n");
     for (int s = 0; s < SLOTS; s++)
-        cl += (size_t)snprintf(calls + cl, sizeof calls - cl,
-                               "    if (u_count > %d) acc += tile_sum(u_tile%d, u_w[%d], u_tx[%d], row);\n",
-                               s, s, s, s);
+        cl +=
+            (size_t)snprintf(calls + cl, sizeof calls - cl,
+                             "    if (u_count > %d) acc += tile_sum(u_tile%d, u_w[%d], u_tx[%d], row);\n", s, s, s, s);
     snprintf(calls + cl, sizeof calls - cl, "    o = vec4(acc, 0.0);\n}\n");
     /* #version must come first: the grey switch goes after it. */
     const char *head_rest = strchr(fs_dense_head, '\n') + 1;
-    const char *parts[5] = {"#version 330 core\n", gl->channels == 1 ? "#define RADM_GREY 1\n" : "\n",
-                            head_rest, decls, calls};
+    const char *parts[5] = {"#version 330 core\n", gl->channels == 1 ? "#define RADM_GREY 1\n" : "\n", head_rest, decls,
+                            calls};
     return build_program(gl, parts, 5, "matrix", &gl->prog_dense, err);
 }
 
@@ -899,8 +911,8 @@ static radm_result upload(radm_gl *gl, const radm_asset *a, radm_error *err)
     return upload_volume(gl, a, err);
 }
 
-radm_result radm_gl_create(const radm_asset *asset, radm_gl_get_proc get_proc, void *user,
-                           radm_gl **out, radm_error *err)
+radm_result radm_gl_create(const radm_asset *asset, radm_gl_get_proc get_proc, void *user, radm_gl **out,
+                           radm_error *err)
 {
     assert(asset && get_proc && out);
     *out = NULL;
@@ -909,8 +921,8 @@ radm_result radm_gl_create(const radm_asset *asset, radm_gl_get_proc get_proc, v
     if (meta->dense_codec != RADM_CODEC_BC1 || (meta->channel_count != 1 && meta->channel_count != 3) ||
         (meta->feed != RADM_FEED_DIRECT && meta->feed != RADM_FEED_EMISSION))
         return radm_error_set(err, RADM_ERROR_UNSUPPORTED, "", "section META", UINT64_MAX,
-                              "codec %u, %u channels, feed %u: not what this runtime evaluates",
-                              meta->dense_codec, meta->channel_count, meta->feed);
+                              "codec %u, %u channels, feed %u: not what this runtime evaluates", meta->dense_codec,
+                              meta->channel_count, meta->feed);
     if (meta->patch_count > (uint32_t)INT32_MAX / 4u)
         return radm_error_set(err, RADM_ERROR_TOO_LARGE, "", "section META", UINT64_MAX,
                               "%u patches: too many for 32-bit GL indices", meta->patch_count);
@@ -927,8 +939,7 @@ radm_result radm_gl_create(const radm_asset *asset, radm_gl_get_proc get_proc, v
     if (!version || sscanf(version, "%d.%d", &major, &minor) != 2)
         return gl_fail(err, "GL", "GL_VERSION '%s' is not desktop OpenGL (needs 3.3 core)",
                        version ? version : "(none)");
-    if (major < 3 || (major == 3 && minor < 3))
-        return gl_fail(err, "GL", "OpenGL %s is older than 3.3", version);
+    if (major < 3 || (major == 3 && minor < 3)) return gl_fail(err, "GL", "OpenGL %s is older than 3.3", version);
     if (!has_s3tc(&f))
         return gl_fail(err, "GL",
                        "BC1 textures are not supported: no GL_EXT_texture_compression_s3tc and no "
@@ -1011,9 +1022,8 @@ radm_result radm_gl_create(const radm_asset *asset, radm_gl_get_proc get_proc, v
     return RADM_OK;
 }
 
-radm_result radm_gl_load_memory(const void *data, size_t size, radm_asset *asset,
-                                radm_gl_get_proc get_proc, void *user, radm_gl **out,
-                                radm_error *err)
+radm_result radm_gl_load_memory(const void *data, size_t size, radm_asset *asset, radm_gl_get_proc get_proc, void *user,
+                                radm_gl **out, radm_error *err)
 {
     assert(asset && get_proc && out && (data || size == 0));
     *out = NULL;
@@ -1028,12 +1038,14 @@ void radm_gl_destroy(radm_gl *gl)
     if (gl->f.DeleteTextures) {
         for (size_t i = 0; gl->tile_textures && i < (size_t)gl->tiles_x * gl->tiles_y; i++)
             if (gl->tile_textures[i]) gl->f.DeleteTextures(1, &gl->tile_textures[i]);
-        GLuint tex[] = {gl->tex_lut, gl->tex_x, gl->tex_acc, gl->tex_out, gl->tex_irr, gl->tbo_direct, gl->tbo_perm,
-                        gl->tbo_inverse, gl->tbo_emission, gl->tbo_albedo, gl->tbo_row_start, gl->tbo_col,
-                        gl->tbo_val, gl->tbo_faces, gl->tbo_list, gl->tbo_weight, gl->tex_vol[0], gl->tex_vol[1],
-                        gl->tex_vol[2], gl->tex_vol[3], gl->tex_vol[4], gl->tex_vol[5]};
-        GLuint buf[] = {gl->buf_direct, gl->buf_perm, gl->buf_inverse, gl->buf_emission, gl->buf_albedo,
-                        gl->buf_row_start, gl->buf_col, gl->buf_val, gl->buf_faces, gl->buf_list, gl->buf_weight};
+        GLuint tex[] = {gl->tex_lut,       gl->tex_x,      gl->tex_acc,     gl->tex_out,      gl->tex_irr,
+                        gl->tbo_direct,    gl->tbo_perm,   gl->tbo_inverse, gl->tbo_emission, gl->tbo_albedo,
+                        gl->tbo_row_start, gl->tbo_col,    gl->tbo_val,     gl->tbo_faces,    gl->tbo_list,
+                        gl->tbo_weight,    gl->tex_vol[0], gl->tex_vol[1],  gl->tex_vol[2],   gl->tex_vol[3],
+                        gl->tex_vol[4],    gl->tex_vol[5]};
+        GLuint buf[] = {gl->buf_direct, gl->buf_perm,      gl->buf_inverse, gl->buf_emission,
+                        gl->buf_albedo, gl->buf_row_start, gl->buf_col,     gl->buf_val,
+                        gl->buf_faces,  gl->buf_list,      gl->buf_weight};
         GLuint fbo[] = {gl->fbo_x, gl->fbo_acc, gl->fbo_out, gl->fbo_vol};
         for (size_t i = 0; i < sizeof tex / sizeof tex[0]; i++)
             if (tex[i]) gl->f.DeleteTextures(1, &tex[i]);
@@ -1079,8 +1091,7 @@ radm_result radm_gl_solve(radm_gl *gl, uint32_t direct_buffer, uint32_t *out_tex
         gl->f.BindBuffer(GL_TEXTURE_BUFFER, 0);
         if (gl->f.GetError() != GL_NO_ERROR || (uint64_t)size < (uint64_t)gl->n * 12)
             return radm_error_set(err, RADM_ERROR_GL, "", "radm_gl_solve", UINT64_MAX,
-                                  "direct buffer %u holds %d bytes, needs %u patches * 12", buffer, size,
-                                  gl->n);
+                                  "direct buffer %u holds %d bytes, needs %u patches * 12", buffer, size, gl->n);
         gl->f.BindTexture(GL_TEXTURE_BUFFER, gl->tbo_direct);
         gl->f.TexBuffer(GL_TEXTURE_BUFFER, GL_R32F, buffer);
         gl->attached_direct = buffer;
@@ -1290,7 +1301,8 @@ radm_result radm_gl_volume_bind(radm_gl *gl, uint32_t program, uint32_t first_un
     if (!gl->volume_ok)
         return radm_error_set(err, RADM_ERROR_UNSUPPORTED, "", "radm_gl_volume_bind", UINT64_MAX,
                               "no irradiance volume: the %u x %u x %u grid exceeds this GL's 3-D texture or "
-                              "texture buffer limits", gl->vol_dims[0], gl->vol_dims[1], gl->vol_dims[2]);
+                              "texture buffer limits",
+                              gl->vol_dims[0], gl->vol_dims[1], gl->vol_dims[2]);
     GLint units = 0, current = 0, active = 0;
     gl->f.GetIntegerv(GL_MAX_COMBINED_TEXTURE_IMAGE_UNITS, &units);
     if ((int64_t)first_unit + 6 > units)
@@ -1362,7 +1374,8 @@ radm_result radm_gl_volume_sample_points(radm_gl *gl, const float *position, con
     if (!gl->volume_ok)
         return radm_error_set(err, RADM_ERROR_UNSUPPORTED, "", "radm_gl_volume_sample_points", UINT64_MAX,
                               "no irradiance volume: the %u x %u x %u grid exceeds this GL's 3-D texture or "
-                              "texture buffer limits", gl->vol_dims[0], gl->vol_dims[1], gl->vol_dims[2]);
+                              "texture buffer limits",
+                              gl->vol_dims[0], gl->vol_dims[1], gl->vol_dims[2]);
     if (count == 0) return RADM_OK;
     radm_result r = RADM_OK;
     if (!gl->prog_points) {
@@ -1378,9 +1391,8 @@ radm_result radm_gl_volume_sample_points(radm_gl *gl, const float *position, con
     save_state(gl, &st);
     /* the pixel transfer state the uploads and the read-back use, saved and
      * set to plain rows */
-    static const GLenum store[8] = {GL_UNPACK_ALIGNMENT,  GL_PACK_ALIGNMENT,  GL_UNPACK_ROW_LENGTH,
-                                    GL_PACK_ROW_LENGTH,   GL_UNPACK_SKIP_ROWS, GL_PACK_SKIP_ROWS,
-                                    GL_UNPACK_SKIP_PIXELS, GL_PACK_SKIP_PIXELS};
+    static const GLenum store[8] = {GL_UNPACK_ALIGNMENT, GL_PACK_ALIGNMENT, GL_UNPACK_ROW_LENGTH,  GL_PACK_ROW_LENGTH,
+                                    GL_UNPACK_SKIP_ROWS, GL_PACK_SKIP_ROWS, GL_UNPACK_SKIP_PIXELS, GL_PACK_SKIP_PIXELS};
     GLint saved[8], pack_buf = 0, unpack_buf = 0;
     for (int i = 0; i < 8; i++) {
         gl->f.GetIntegerv(store[i], &saved[i]);
@@ -1426,7 +1438,4 @@ radm_result radm_gl_volume_sample_points(radm_gl *gl, const float *position, con
     return check_gl_error(gl, "radm_gl_volume_sample_points", err);
 }
 
-const char *radm_gl_indirect_glsl(void)
-{
-    return radm_indirect_glsl_source;
-}
+const char *radm_gl_indirect_glsl(void) { return radm_indirect_glsl_source; }

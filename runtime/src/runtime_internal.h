@@ -20,8 +20,7 @@ radm_result radm_rt_allocator_take_(const radm_allocator *given, radm_allocator 
 /* The first non-finite value of values[count * 3] (per patch R, G, B), as
  * RADM_ERROR_INVALID_ARGUMENT naming the patch and channel; what names the
  * quantity ("direct light"). The CPU and GL runtimes both refuse with it. */
-static inline radm_result radm_rt_check_finite_(const float *values, uint32_t count, const char *what,
-                                                radm_error *err)
+static inline radm_result radm_rt_check_finite_(const float *values, uint32_t count, const char *what, radm_error *err)
 {
     for (size_t i = 0; i < (size_t)count * 3; i++)
         if (!isfinite(values[i]))

@@ -14,8 +14,8 @@ struct radm_volume {
     const radm_asset *asset;
     radm_allocator al;
     uint32_t dims[3];
-    size_t voxels;     /* X * Y * Z */
-    float *value;      /* [axis][voxel][4]: rgb, coverage (0 or 1) */
+    size_t voxels; /* X * Y * Z */
+    float *value;  /* [axis][voxel][4]: rgb, coverage (0 or 1) */
     radm_faces_ faces;
     size_t heap_bytes;
 };
@@ -32,10 +32,7 @@ static void *faces_zalloc(const void *ctx, size_t count, size_t size)
     return radm_rt_alloc_zero_((const radm_allocator *)ctx, count, size);
 }
 
-static void faces_release(const void *ctx, void *ptr)
-{
-    radm_rt_release_((const radm_allocator *)ctx, ptr);
-}
+static void faces_release(const void *ctx, void *ptr) { radm_rt_release_((const radm_allocator *)ctx, ptr); }
 
 radm_result radm_volume_create(const radm_asset *asset, const radm_allocator *allocator, radm_volume **out,
                                radm_error *err)
@@ -49,9 +46,8 @@ radm_result radm_volume_create(const radm_asset *asset, const radm_allocator *al
     const uint64_t voxels = (uint64_t)m->grid_dims[0] * m->grid_dims[1] * m->grid_dims[2];
     if (voxels == 0 || voxels > RADM_VOLUME_MAX_VOXELS)
         return radm_error_set(err, RADM_ERROR_TOO_LARGE, "", "irradiance volume", UINT64_MAX,
-                              "a %u x %u x %u voxel grid: the dense volume holds at most %llu voxels",
-                              m->grid_dims[0], m->grid_dims[1], m->grid_dims[2],
-                              (unsigned long long)RADM_VOLUME_MAX_VOXELS);
+                              "a %u x %u x %u voxel grid: the dense volume holds at most %llu voxels", m->grid_dims[0],
+                              m->grid_dims[1], m->grid_dims[2], (unsigned long long)RADM_VOLUME_MAX_VOXELS);
     radm_volume *v = radm_rt_alloc_zero_(&al, 1, sizeof *v);
     if (!v) return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "irradiance volume", UINT64_MAX, "out of memory");
     v->asset = asset;
@@ -133,7 +129,8 @@ static void sample_axis(const radm_volume *v, uint32_t axis, const double u[3], 
             q[k] = q[k] < 0 ? 0 : q[k] >= (int64_t)v->dims[k] ? (int64_t)v->dims[k] - 1 : q[k];
         }
         if (wt == 0.0) continue;
-        const uint64_t lin = (uint64_t)q[0] + (uint64_t)v->dims[0] * ((uint64_t)q[1] + (uint64_t)v->dims[1] * (uint64_t)q[2]);
+        const uint64_t lin =
+            (uint64_t)q[0] + (uint64_t)v->dims[0] * ((uint64_t)q[1] + (uint64_t)v->dims[1] * (uint64_t)q[2]);
         const float *val = &v->value[face_index(v, axis, lin) * 4];
         if (val[3] == 0.0f) continue;
         for (int k = 0; k < 3; k++) num[k] += wt * val[k];

@@ -25,11 +25,11 @@
 #include "radm/result.h"
 
 typedef struct radm_faces_ {
-    uint32_t slots;    /* listed slots */
-    uint64_t *slot;    /* slots: voxel linear * 6 + axis, increasing */
-    uint32_t *first;   /* slots + 1: entries of slot i are first[i] .. first[i + 1] - 1 */
-    uint32_t *patch;   /* entries */
-    float *weight;     /* entries: they sum to 1 per slot */
+    uint32_t slots;  /* listed slots */
+    uint64_t *slot;  /* slots: voxel linear * 6 + axis, increasing */
+    uint32_t *first; /* slots + 1: entries of slot i are first[i] .. first[i + 1] - 1 */
+    uint32_t *patch; /* entries */
+    float *weight;   /* entries: they sum to 1 per slot */
     uint32_t entries;
 } radm_faces_;
 

@@ -24,17 +24,21 @@ int main(int argc, char **argv)
     o.target_patches = 1024;
     int reference = 0;
     for (int i = 1; i < argc; i++) {
-        if (!strcmp(argv[i], "--patches") && i + 1 < argc) o.target_patches = (uint32_t)atoi(argv[++i]);
+        if (!strcmp(argv[i], "--patches") && i + 1 < argc)
+            o.target_patches = (uint32_t)atoi(argv[++i]);
         else if (!strcmp(argv[i], "--bounces") && i + 1 < argc) {
             i++;
             o.bounces = !strcmp(argv[i], "inf") ? RADM_BOUNCES_INFINITE : (uint32_t)atoi(argv[i]);
-        } else if (!strcmp(argv[i], "--threads") && i + 1 < argc) o.threads = (uint32_t)atoi(argv[++i]);
+        } else if (!strcmp(argv[i], "--threads") && i + 1 < argc)
+            o.threads = (uint32_t)atoi(argv[++i]);
         else if (!strcmp(argv[i], "--precision") && i + 1 < argc)
             o.precision = atoi(argv[++i]) == 64 ? RADM_PRECISION_FLOAT64 : RADM_PRECISION_FLOAT32;
-        else if (!strcmp(argv[i], "--reference")) reference = 1;
+        else if (!strcmp(argv[i], "--reference"))
+            reference = 1;
         else {
-            fprintf(stderr, "usage: bench_bake [--patches N] [--bounces N|inf] [--threads N] "
-                            "[--precision 32|64] [--reference]\n");
+            fprintf(stderr,
+                    "usage: bench_bake [--patches N] [--bounces N|inf] [--threads N] "
+                    "[--precision 32|64] [--reference]\n");
             return 2;
         }
     }
@@ -51,12 +55,12 @@ int main(int argc, char **argv)
            r.transfer.channels, o.bounces == RADM_BOUNCES_INFINITE ? "inf" : "finite", r.transfer.bounces,
            radm_threads_resolve(o.threads), o.precision == RADM_PRECISION_FLOAT64 ? "float64" : "float32");
     for (int k = 0; k < r.stage_count; k++)
-        printf("  %-13s %8.3f s wall %8.3f s cpu   peak RSS %7.1f MiB\n", r.stages[k].name,
-               r.stages[k].seconds, r.stages[k].cpu_seconds, (double)r.stages[k].peak_rss / 1048576.0);
+        printf("  %-13s %8.3f s wall %8.3f s cpu   peak RSS %7.1f MiB\n", r.stages[k].name, r.stages[k].seconds,
+               r.stages[k].cpu_seconds, (double)r.stages[k].peak_rss / 1048576.0);
     printf("  %-13s %8.3f s   (guard estimate %.1f MiB)\n", "total", r.seconds_total,
            (double)r.bytes_needed / 1048576.0);
-    printf("  F row sums min %.4f mean %.4f max %.4f, rows clamped %u, rays %llu\n", r.ff.rowsum_min,
-           r.ff.rowsum_mean, r.ff.rowsum_max, r.ff.rows_clamped, (unsigned long long)r.ff.rays);
+    printf("  F row sums min %.4f mean %.4f max %.4f, rows clamped %u, rays %llu\n", r.ff.rowsum_min, r.ff.rowsum_mean,
+           r.ff.rowsum_max, r.ff.rows_clamped, (unsigned long long)r.ff.rays);
     printf("  spectral radius %.4f, truncation %.4f%s\n", r.transfer.spectral_radius, r.transfer.truncation,
            r.transfer.truncation_estimated ? " (extrapolated)" : "");
     if (reference) {

@@ -6,10 +6,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-radm_scene *ts_new(void)
-{
-    return calloc(1, sizeof(radm_scene));
-}
+radm_scene *ts_new(void) { return calloc(1, sizeof(radm_scene)); }
 
 void ts_free(radm_scene *s)
 {
@@ -24,8 +21,7 @@ void ts_free(radm_scene *s)
     free(s);
 }
 
-uint32_t ts_material(radm_scene *s, float r, float g, float b, float er, float eg, float eb,
-                     int double_sided)
+uint32_t ts_material(radm_scene *s, float r, float g, float b, float er, float eg, float eb, int double_sided)
 {
     s->materials = realloc(s->materials, sizeof(radm_material) * (s->material_count + 1));
     radm_material *m = &s->materials[s->material_count];
@@ -71,14 +67,14 @@ static void add_tri(radm_scene *s, const double a[3], const double b[3], const d
     s->triangle_count = t + 1;
 }
 
-void ts_quad(radm_scene *s, const double p0[3], const double p1[3], const double p2[3],
-             const double p3[3], uint32_t mat, const double toward[3])
+void ts_quad(radm_scene *s, const double p0[3], const double p1[3], const double p2[3], const double p3[3],
+             uint32_t mat, const double toward[3])
 {
     ts_quad_split(s, p0, p1, p2, p3, mat, toward, 1);
 }
 
-void ts_quad_split(radm_scene *s, const double p0[3], const double p1[3], const double p2[3],
-                   const double p3[3], uint32_t mat, const double toward[3], int sub)
+void ts_quad_split(radm_scene *s, const double p0[3], const double p1[3], const double p2[3], const double p3[3],
+                   uint32_t mat, const double toward[3], int sub)
 {
     double e1[3], e2[3], n[3], c[3];
     for (int d = 0; d < 3; d++) {
@@ -98,14 +94,16 @@ void ts_quad_split(radm_scene *s, const double p0[3], const double p1[3], const 
     }
     for (int a = 0; a < sub; a++)
         for (int b = 0; b < sub; b++) {
-            double uv[4][2] = {{(double)a / sub, (double)b / sub}, {(double)(a + 1) / sub, (double)b / sub},
-                               {(double)(a + 1) / sub, (double)(b + 1) / sub}, {(double)a / sub, (double)(b + 1) / sub}};
+            double uv[4][2] = {{(double)a / sub, (double)b / sub},
+                               {(double)(a + 1) / sub, (double)b / sub},
+                               {(double)(a + 1) / sub, (double)(b + 1) / sub},
+                               {(double)a / sub, (double)(b + 1) / sub}};
             double P[4][3];
             for (int k = 0; k < 4; k++)
                 for (int d = 0; d < 3; d++) {
                     double u = uv[k][0], v = uv[k][1];
-                    P[k][d] = (1 - u) * (1 - v) * q[0][d] + u * (1 - v) * q[1][d] + u * v * q[2][d] +
-                              (1 - u) * v * q[3][d];
+                    P[k][d] =
+                        (1 - u) * (1 - v) * q[0][d] + u * (1 - v) * q[1][d] + u * v * q[2][d] + (1 - u) * v * q[3][d];
                 }
             add_tri(s, P[0], P[1], P[2], mat);
             add_tri(s, P[0], P[2], P[3], mat);
@@ -172,10 +170,16 @@ radm_scene *ts_cornell(double f)
     double li[4][3] = {{213 * f, ly, 227 * f}, {343 * f, ly, 227 * f}, {343 * f, ly, 332 * f}, {213 * f, ly, 332 * f}};
     double below[3] = {278 * f, 0, 280 * f};
     ts_quad(s, li[0], li[1], li[2], li[3], light, below);
-    double sb[4][3] = {{130 * f, 165 * f, 65 * f}, {82 * f, 165 * f, 225 * f}, {240 * f, 165 * f, 272 * f}, {290 * f, 165 * f, 114 * f}};
-    block(s, (const double (*)[3])sb, white);
-    double tb[4][3] = {{423 * f, 330 * f, 247 * f}, {265 * f, 330 * f, 296 * f}, {314 * f, 330 * f, 456 * f}, {472 * f, 330 * f, 406 * f}};
-    block(s, (const double (*)[3])tb, white);
+    double sb[4][3] = {{130 * f, 165 * f, 65 * f},
+                       {82 * f, 165 * f, 225 * f},
+                       {240 * f, 165 * f, 272 * f},
+                       {290 * f, 165 * f, 114 * f}};
+    block(s, (const double(*)[3])sb, white);
+    double tb[4][3] = {{423 * f, 330 * f, 247 * f},
+                       {265 * f, 330 * f, 296 * f},
+                       {314 * f, 330 * f, 456 * f},
+                       {472 * f, 330 * f, 406 * f}};
+    block(s, (const double(*)[3])tb, white);
     return s;
 }
 

@@ -7,15 +7,14 @@
 
 radm_scene *ts_new(void);
 void ts_free(radm_scene *s);
-uint32_t ts_material(radm_scene *s, float r, float g, float b, float er, float eg, float eb,
-                     int double_sided);
+uint32_t ts_material(radm_scene *s, float r, float g, float b, float er, float eg, float eb, int double_sided);
 /* A planar quad p0 p1 p2 p3 (in order around it) whose front faces the
  * point `toward` (its winding is chosen so). */
-void ts_quad(radm_scene *s, const double p0[3], const double p1[3], const double p2[3],
-             const double p3[3], uint32_t mat, const double toward[3]);
+void ts_quad(radm_scene *s, const double p0[3], const double p1[3], const double p2[3], const double p3[3],
+             uint32_t mat, const double toward[3]);
 /* The same quad cut into sub x sub quads (small triangles). */
-void ts_quad_split(radm_scene *s, const double p0[3], const double p1[3], const double p2[3],
-                   const double p3[3], uint32_t mat, const double toward[3], int sub);
+void ts_quad_split(radm_scene *s, const double p0[3], const double p1[3], const double p2[3], const double p3[3],
+                   uint32_t mat, const double toward[3], int sub);
 /* An axis-aligned box with its faces facing inward (a room) or outward. */
 void ts_box(radm_scene *s, const double mn[3], const double mx[3], uint32_t mat, int inward);
 /* The Cornell box (the measured data of examples/cornell/README.md, millimetres times mm_to_m metres):

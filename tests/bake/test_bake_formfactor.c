@@ -32,7 +32,8 @@ static void synth_fill(synth *y, int i0, int j0, int k0, int i1, int j1, int k1)
 {
     for (int k = k0; k <= k1; k++)
         for (int j = j0; j <= j1; j++)
-            for (int i = i0; i <= i1; i++) y->occ[(size_t)i + y->ps.dims[0] * ((size_t)j + (size_t)y->ps.dims[1] * k)] = 1;
+            for (int i = i0; i <= i1; i++)
+                y->occ[(size_t)i + y->ps.dims[0] * ((size_t)j + (size_t)y->ps.dims[1] * k)] = 1;
 }
 
 static int synth_occ(const synth *y, int64_t i, int64_t j, int64_t k)
@@ -131,18 +132,19 @@ static void test_point_polygon_exact(void)
     double sq[4][3] = {{-1, -1, 1}, {-1, 1, 1}, {1, 1, 1}, {1, -1, 1}}; /* ccw seen from below (normal -z) */
     double x[3] = {0, 0, 0}, n[3] = {0, 0, 1};
     double A = 1.0, B = 1.0; /* half sides over distance */
-    double corner = (A / sqrt(1 + A * A) * atan(B / sqrt(1 + A * A)) + B / sqrt(1 + B * B) * atan(A / sqrt(1 + B * B))) / (2 * PI);
-    CHECK_REL(radm_ff_point_polygon(x, n, (const double (*)[3])sq, 4), 4 * corner, 1e-12);
+    double corner =
+        (A / sqrt(1 + A * A) * atan(B / sqrt(1 + A * A)) + B / sqrt(1 + B * B) * atan(A / sqrt(1 + B * B))) / (2 * PI);
+    CHECK_REL(radm_ff_point_polygon(x, n, (const double(*)[3])sq, 4), 4 * corner, 1e-12);
     /* Behind the polygon: nothing. */
     double x2[3] = {0, 0, 2};
-    CHECK_EQ_INT(radm_ff_point_polygon(x2, n, (const double (*)[3])sq, 4) == 0.0, 1);
+    CHECK_EQ_INT(radm_ff_point_polygon(x2, n, (const double(*)[3])sq, 4) == 0.0, 1);
     /* A huge polygon covering the hemisphere: ~1. */
     double big[4][3] = {{-1e6, -1e6, 1}, {-1e6, 1e6, 1}, {1e6, 1e6, 1}, {1e6, -1e6, 1}};
-    CHECK_NEAR(radm_ff_point_polygon(x, n, (const double (*)[3])big, 4), 1.0, 1e-5);
+    CHECK_NEAR(radm_ff_point_polygon(x, n, (const double(*)[3])big, 4), 1.0, 1e-5);
     /* A polygon straddling the receiver's plane gets clipped: the half above
      * a tilted receiver... a vertical square through the point sees half. */
     double n2[3] = {1, 0, 0};
-    double half = radm_ff_point_polygon(x, n2, (const double (*)[3])big, 4);
+    double half = radm_ff_point_polygon(x, n2, (const double(*)[3])big, 4);
     CHECK_NEAR(half, 0.5, 1e-5);
 }
 
@@ -165,8 +167,8 @@ static void test_parallel_squares(void)
             /* +z faces of the lower slab lie on z = 2, -z faces of the upper on z = d + 2 */
             double got = group_ff(&y.ps, F, 4, 2, 5, d + 2), want = analytic_parallel(6, d);
             double raw = st.raw_rowsum_max;
-            fprintf(stderr, "  parallel 6x6 at %d: F=%.6f analytic %.6f rel %.2e (raw rows max %.4f)\n", d, got,
-                    want, fabs(got - want) / want, raw);
+            fprintf(stderr, "  parallel 6x6 at %d: F=%.6f analytic %.6f rel %.2e (raw rows max %.4f)\n", d, got, want,
+                    fabs(got - want) / want, raw);
             CHECK_REL(got, want, 5e-3);
         }
         free(F);
@@ -244,7 +246,8 @@ static void test_closed_box_rowsum(void)
     uint32_t keep = 0;
     for (uint32_t i = 0; i < y.ps.count; i++) {
         const radm_bake_patch *p = &y.ps.patches[i];
-        double c[3] = {p->point[0] + 0.01 * p->normal[0], p->point[1] + 0.01 * p->normal[1], p->point[2] + 0.01 * p->normal[2]};
+        double c[3] = {p->point[0] + 0.01 * p->normal[0], p->point[1] + 0.01 * p->normal[1],
+                       p->point[2] + 0.01 * p->normal[2]};
         if (c[0] > 2 && c[0] < 12 && c[1] > 2 && c[1] < 10 && c[2] > 2 && c[2] < 14) y.ps.patches[keep++] = *p;
     }
     y.ps.count = keep;
@@ -252,7 +255,8 @@ static void test_closed_box_rowsum(void)
     float *F = synth_F(&y, &st, 2, 0);
     CHECK(F != NULL);
     if (F) {
-        fprintf(stderr, "  closed room N=%u: raw rows %.5f..%.5f (mean %.5f), after balancing %.6f..%.6f, coverage %.4f\n",
+        fprintf(stderr,
+                "  closed room N=%u: raw rows %.5f..%.5f (mean %.5f), after balancing %.6f..%.6f, coverage %.4f\n",
                 y.ps.count, st.raw_rowsum_min, st.raw_rowsum_max, st.raw_rowsum_mean, st.rowsum_min, st.rowsum_max,
                 st.coverage_mean);
         CHECK_NEAR(st.coverage_mean, 1.0, 0);
@@ -295,7 +299,7 @@ static void test_open_box_coverage(void)
             for (uint32_t j = 0; j < y.ps.count; j++) sum += F[(size_t)i * y.ps.count + j];
             double x[3] = {7, 2, 8}, n[3] = {0, 1, 0};
             double sky[4][3] = {{2, 10, 2}, {12, 10, 2}, {12, 10, 14}, {2, 10, 14}}; /* ccw seen from below */
-            double open = radm_ff_point_polygon(x, n, (const double (*)[3])sky, 4);
+            double open = radm_ff_point_polygon(x, n, (const double(*)[3])sky, 4);
             fprintf(stderr, "  open box: floor centre row %.4f, 1 - sky %.4f\n", sum, 1 - open);
             CHECK_NEAR(sum, 1 - open, 0.01);
         }
@@ -334,8 +338,10 @@ static void test_symmetry_and_threads(void)
     radm_formfactor_rows(ctx, n / 2, n / 2 + 1, row);
     double raw = 0;
     for (uint32_t j = 0; j < n; j++) raw += row[j];
-    fprintf(stderr, "  cornell N=%u: symmetric, raw rows max %.4f, after balancing max %.4f, raw asymmetry "
-            "%.2e, rays %llu\n", n, st.raw_rowsum_max, st.rowsum_max, st.max_asymmetry, (unsigned long long)st.rays);
+    fprintf(stderr,
+            "  cornell N=%u: symmetric, raw rows max %.4f, after balancing max %.4f, raw asymmetry "
+            "%.2e, rays %llu\n",
+            n, st.raw_rowsum_max, st.rowsum_max, st.max_asymmetry, (unsigned long long)st.rays);
     CHECK_EQ_INT(bad, 0);
     CHECK(n > 1000);
     CHECK(st.rowsum_max <= 1.0 + 1e-4);
@@ -349,5 +355,5 @@ static void test_symmetry_and_threads(void)
     ts_free(s);
 }
 
-RADM_TESTS(test_point_polygon_exact, test_parallel_squares, test_perpendicular_shared_edge,
-           test_coplanar_zero, test_closed_box_rowsum, test_open_box_coverage, test_symmetry_and_threads)
+RADM_TESTS(test_point_polygon_exact, test_parallel_squares, test_perpendicular_shared_edge, test_coplanar_zero,
+           test_closed_box_rowsum, test_open_box_coverage, test_symmetry_and_threads)

@@ -13,8 +13,8 @@ static const int DIR[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 
 
 static uint64_t key_of(const radm_patch_set *ps, const radm_bake_patch *p)
 {
-    return (((uint64_t)p->voxel[2] * ps->dims[1] + (uint64_t)p->voxel[1]) * ps->dims[0] + (uint64_t)p->voxel[0]) *
-               6u + p->axis;
+    return (((uint64_t)p->voxel[2] * ps->dims[1] + (uint64_t)p->voxel[1]) * ps->dims[0] + (uint64_t)p->voxel[0]) * 6u +
+           p->axis;
 }
 
 static int occupied(const radm_patch_set *ps, int64_t i, int64_t j, int64_t k)
@@ -177,7 +177,7 @@ static void test_one_sided_plane_back(void)
         }
     }
     CHECK_EQ_INT(top, bottom);
-    CHECK(top >= 100 && top <= 121);  /* 10 x 10 voxels, 11 x 11 where the grid is offset */
+    CHECK(top >= 100 && top <= 121); /* 10 x 10 voxels, 11 x 11 where the grid is offset */
     /* the plane's area as the faces see it, from either side (faces at the
      * rim see past the edge, the more the deeper the plane in their voxels) */
     fprintf(stderr, "  one-sided plane: coverage x face area %.3f from above, %.3f from below\n", ctop, cbottom);
@@ -291,8 +291,8 @@ static void test_target_and_scale(void)
         radm_patches_free(&ps);
         ts_free(s);
     }
-    fprintf(stderr, "  target 1500: %u %u %u patches, voxel %.4f %.4f %.4f mm-units\n", counts[0], counts[1],
-            counts[2], sizes[0], sizes[1], sizes[2]);
+    fprintf(stderr, "  target 1500: %u %u %u patches, voxel %.4f %.4f %.4f mm-units\n", counts[0], counts[1], counts[2],
+            sizes[0], sizes[1], sizes[2]);
     CHECK(fabs((double)counts[1] - 1500) < 0.1 * 1500);
     CHECK_EQ_INT(counts[0], counts[1]);
     CHECK_EQ_INT(counts[2], counts[1]);
@@ -353,6 +353,6 @@ static void test_bad_input(void)
     ts_free(e);
 }
 
-RADM_TESTS(test_faces_of_occupied_voxels, test_thin_wall_two_sides, test_reachable_space,
-           test_one_sided_plane_back, test_tessellation_independent, test_texture_average,
-           test_target_and_scale, test_deterministic, test_bad_input)
+RADM_TESTS(test_faces_of_occupied_voxels, test_thin_wall_two_sides, test_reachable_space, test_one_sided_plane_back,
+           test_tessellation_independent, test_texture_average, test_target_and_scale, test_deterministic,
+           test_bad_input)

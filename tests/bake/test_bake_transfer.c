@@ -88,9 +88,10 @@ static void test_stiff_box(void)
     radm_transfer_apply(&inf64.transfer, Df, B64);
     radm_transfer_apply(&b3.transfer, Df, B3);
     double e32 = max_rel(B, Bref, n), e64 = max_rel(B64, Bref, n), e3 = max_rel(B3, Bref, n);
-    fprintf(stderr, "  stiff box N=%u rho=%.5f: inf float32 rel %.2e, float64 rel %.2e; 3 bounces rel %.3f, "
-            "truncation %.3f (estimated %d)\n", n, inf.transfer.spectral_radius, e32, e64, e3,
-            b3.transfer.truncation, b3.transfer.truncation_estimated);
+    fprintf(stderr,
+            "  stiff box N=%u rho=%.5f: inf float32 rel %.2e, float64 rel %.2e; 3 bounces rel %.3f, "
+            "truncation %.3f (estimated %d)\n",
+            n, inf.transfer.spectral_radius, e32, e64, e3, b3.transfer.truncation, b3.transfer.truncation_estimated);
     CHECK(e32 < 1e-3);
     CHECK(e64 < 1e-6);
     /* Way (b): B = E + D + T D with D = diag(rho) F E, the first bounce exact. */
@@ -108,7 +109,7 @@ static void test_stiff_box(void)
     free(Dbf);
     CHECK(inf.transfer.spectral_radius > 0.97 && inf.transfer.spectral_radius < 0.99 + 1e-6);
     CHECK_EQ_INT(inf.transfer.truncation == 0.0, 1);
-    CHECK(b3.transfer.truncation > 0.5);   /* 3 bounces leave most of the light out here */
+    CHECK(b3.transfer.truncation > 0.5); /* 3 bounces leave most of the light out here */
     CHECK(b3.transfer.truncation > RADM_TRUNCATION_WARN);
     /* The measured truncation agrees with what the exact solution says. */
     double ind_ref = 0, ind_3 = 0;
@@ -146,8 +147,8 @@ static void test_series_precision(void)
             worst = fmax(worst, fabs((double)a.transfer.T[c][k] - b.transfer.T[c][k]));
             mx = fmax(mx, b.transfer.T[c][k]);
         }
-    fprintf(stderr, "  cornell N=%u 3 bounces: float32 vs float64 max |dT| / max T = %.2e; rho %.4f trunc %.4f\n",
-            n, worst / mx, a.transfer.spectral_radius, a.transfer.truncation);
+    fprintf(stderr, "  cornell N=%u 3 bounces: float32 vs float64 max |dT| / max T = %.2e; rho %.4f trunc %.4f\n", n,
+            worst / mx, a.transfer.spectral_radius, a.transfer.truncation);
     CHECK(worst / mx < 1e-5);
     radm_bake_result_free(&a);
     radm_bake_result_free(&b);
@@ -202,7 +203,7 @@ static void add_camera(radm_scene *s, float x, float y, float z)
 static void test_sealed_rooms(void)
 {
     radm_scene *s = ts_two_rooms(0.02); /* wall 0.02 m, voxels 0.1 m */
-    add_camera(s, 1.5f, 0.5f, 0.5f);     /* in the dark room: its faces exist */
+    add_camera(s, 1.5f, 0.5f, 0.5f);    /* in the dark room: its faces exist */
     for (int pass = 0; pass < 2; pass++) {
         radm_bake_result r;
         CHECK(bake(s, 0.1, pass ? RADM_BOUNCES_INFINITE : 3, RADM_PRECISION_FLOAT32, 2, &r));
@@ -495,8 +496,10 @@ static void test_shared_slab_leak_bound(void)
     int nl = 0;
     for (uint32_t i = 0; i < n; i++) {
         const radm_bake_patch *P = &r.patches.patches[i];
-        if (P->point[0] > 1.03f) dmax = fmax(dmax, B[3 * i]);
-        else if (P->point[0] < 0.99f && P->emission[0] == 0) lit += B[3 * i], nl++;
+        if (P->point[0] > 1.03f)
+            dmax = fmax(dmax, B[3 * i]);
+        else if (P->point[0] < 0.99f && P->emission[0] == 0)
+            lit += B[3 * i], nl++;
     }
     double ratio = nl ? dmax / (lit / nl) : 1;
     fprintf(stderr, "  shared slab: worst dark patch / lit mean = %.2e\n", ratio);
@@ -628,6 +631,6 @@ static void test_inf_symmetric(void)
     }
 }
 
-RADM_TESTS(test_stiff_box, test_progress_and_stages, test_series_precision, test_cornell_scales, test_sealed_rooms, test_shared_slab_leak_bound,
-           test_black_scene, test_single_patch_and_odd_n, test_threads_identical, test_memory_guard,
-           test_inf_symmetric)
+RADM_TESTS(test_stiff_box, test_progress_and_stages, test_series_precision, test_cornell_scales, test_sealed_rooms,
+           test_shared_slab_leak_bound, test_black_scene, test_single_patch_and_odd_n, test_threads_identical,
+           test_memory_guard, test_inf_symmetric)

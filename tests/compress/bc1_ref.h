@@ -16,10 +16,14 @@
 
 static void ref_put_block(uint8_t block[8], uint16_t c0, uint16_t c1, uint32_t idx)
 {
-    block[0] = (uint8_t)(c0 & 0xff); block[1] = (uint8_t)(c0 >> 8);
-    block[2] = (uint8_t)(c1 & 0xff); block[3] = (uint8_t)(c1 >> 8);
-    block[4] = (uint8_t)(idx & 0xff); block[5] = (uint8_t)((idx >> 8) & 0xff);
-    block[6] = (uint8_t)((idx >> 16) & 0xff); block[7] = (uint8_t)(idx >> 24);
+    block[0] = (uint8_t)(c0 & 0xff);
+    block[1] = (uint8_t)(c0 >> 8);
+    block[2] = (uint8_t)(c1 & 0xff);
+    block[3] = (uint8_t)(c1 >> 8);
+    block[4] = (uint8_t)(idx & 0xff);
+    block[5] = (uint8_t)((idx >> 8) & 0xff);
+    block[6] = (uint8_t)((idx >> 16) & 0xff);
+    block[7] = (uint8_t)(idx >> 24);
 }
 
 typedef struct ref_refine_in {
@@ -54,7 +58,10 @@ static double ref_evaluate(const ref_refine_in *in, uint16_t c0, uint16_t c1, ui
                     double d = (double)P[i][k] - (double)in->lin[t][k];
                     e += in->weight[k] * d * d;
                 }
-                if (e < best) { best = e; bi = i; }
+                if (e < best) {
+                    best = e;
+                    bi = i;
+                }
             }
             sq += (double)in->cw[x] * in->cw[x] * best;
             for (int k = 0; k < 3; k++) rowe[k] += in->cw[x] * ((double)P[bi][k] - (double)in->lin[t][k]);
@@ -73,25 +80,26 @@ static int ref_nearest_endpoint(int v8, int bits)
     for (int v = 0; v < n; v++) {
         int e = bits == 5 ? ((v << 3) | (v >> 2)) : ((v << 2) | (v >> 4));
         int d = e > v8 ? e - v8 : v8 - e;
-        if (d < bd) { bd = d; best = v; }
+        if (d < bd) {
+            bd = d;
+            best = v;
+        }
     }
     return best;
 }
 
-static uint16_t ref_pack565(const int c[3])
-{
-    return (uint16_t)((c[0] << 11) | (c[1] << 5) | c[2]);
-}
+static uint16_t ref_pack565(const int c[3]) { return (uint16_t)((c[0] << 11) | (c[1] << 5) | c[2]); }
 
 static void ref_unpack565(uint16_t v, int c[3])
 {
-    c[0] = (v >> 11) & 31; c[1] = (v >> 5) & 63; c[2] = v & 31;
+    c[0] = (v >> 11) & 31;
+    c[1] = (v >> 5) & 63;
+    c[2] = v & 31;
 }
 
 /* Endpoints from the per-channel code range of the texels (all, or only the
  * non-zero ones for the 3-colour mode whose index 3 is an exact zero). */
-static void ref_range_endpoints(const uint8_t codes[16][3], int nonzero_only, int column,
-                            uint16_t *lo, uint16_t *hi)
+static void ref_range_endpoints(const uint8_t codes[16][3], int nonzero_only, int column, uint16_t *lo, uint16_t *hi)
 {
     int mn[3] = {255, 255, 255}, mx[3] = {0, 0, 0}, any = 0;
     for (int t = 0; t < 16; t++) {
@@ -103,7 +111,10 @@ static void ref_range_endpoints(const uint8_t codes[16][3], int nonzero_only, in
             if (codes[t][k] > mx[k]) mx[k] = codes[t][k];
         }
     }
-    if (!any) { *lo = *hi = 0; return; }
+    if (!any) {
+        *lo = *hi = 0;
+        return;
+    }
     int a[3], b[3];
     for (int k = 0; k < 3; k++) {
         int bits = k == 1 ? 6 : 5;
@@ -127,11 +138,17 @@ static void ref_refine(const ref_refine_in *in, const uint8_t codes[16][3], uint
     uint16_t seeds[6][2];
     uint16_t lo, hi;
     int ns = 0;
-    seeds[ns][0] = best1; seeds[ns][1] = best0; ns++;
+    seeds[ns][0] = best1;
+    seeds[ns][1] = best0;
+    ns++;
     ref_range_endpoints(codes, 0, -1, &lo, &hi);
-    seeds[ns][0] = hi; seeds[ns][1] = lo; ns++;
+    seeds[ns][0] = hi;
+    seeds[ns][1] = lo;
+    ns++;
     ref_range_endpoints(codes, 1, -1, &lo, &hi);
-    seeds[ns][0] = lo; seeds[ns][1] = hi; ns++;
+    seeds[ns][0] = lo;
+    seeds[ns][1] = hi;
+    ns++;
     /* a column that outweighs the rest of the block (a brightly lit sender)
      * gets the palette to itself */
     int heavy = 0;
@@ -142,14 +159,23 @@ static void ref_refine(const ref_refine_in *in, const uint8_t codes[16][3], uint
     }
     if (in->cw[heavy] > 0.5f * wsum && wsum > 0.0f) {
         ref_range_endpoints(codes, 0, heavy, &lo, &hi);
-        seeds[ns][0] = hi; seeds[ns][1] = lo; ns++;
+        seeds[ns][0] = hi;
+        seeds[ns][1] = lo;
+        ns++;
         ref_range_endpoints(codes, 1, heavy, &lo, &hi);
-        seeds[ns][0] = lo; seeds[ns][1] = hi; ns++;
+        seeds[ns][0] = lo;
+        seeds[ns][1] = hi;
+        ns++;
     }
     for (int s = 0; s < ns; s++) {
         uint32_t idx;
         double e = ref_evaluate(in, seeds[s][0], seeds[s][1], &idx);
-        if (e < best) { best = e; best0 = seeds[s][0]; best1 = seeds[s][1]; bidx = idx; }
+        if (e < best) {
+            best = e;
+            best0 = seeds[s][0];
+            best1 = seeds[s][1];
+            bidx = idx;
+        }
     }
 
     /* Coordinate descent: one endpoint channel by +-1 or +-2 at a time, and
@@ -171,7 +197,11 @@ static void ref_refine(const ref_refine_in *in, const uint8_t codes[16][3], uint
                     uint32_t idx;
                     double err = ref_evaluate(in, n0, n1, &idx);
                     if (err < best) {
-                        best = err; best0 = n0; best1 = n1; bidx = idx; improved = 1;
+                        best = err;
+                        best0 = n0;
+                        best1 = n1;
+                        bidx = idx;
+                        improved = 1;
                     }
                 }
             }
@@ -181,7 +211,11 @@ static void ref_refine(const ref_refine_in *in, const uint8_t codes[16][3], uint
             double err = ref_evaluate(in, best1, best0, &idx);
             if (err < best) {
                 uint16_t t0 = best0;
-                best = err; best0 = best1; best1 = t0; bidx = idx; improved = 1;
+                best = err;
+                best0 = best1;
+                best1 = t0;
+                bidx = idx;
+                improved = 1;
             }
         }
         if (!improved) break;

@@ -54,8 +54,8 @@ typedef struct blockset {
 } blockset;
 
 enum { ENC_STB, ENC_SQUISH, ENC_REF, ENC_RADM, ENC_COUNT };
-static const char *enc_name[ENC_COUNT] = {"stb (HIGHQUAL)", "squish (iterative cluster fit)",
-                                          "radm before (9a07bf3)", "radm (this build)"};
+static const char *enc_name[ENC_COUNT] = {"stb (HIGHQUAL)", "squish (iterative cluster fit)", "radm before (9a07bf3)",
+                                          "radm (this build)"};
 
 typedef struct job {
     const blockset *s;
@@ -88,18 +88,24 @@ static void *run_job(void *arg)
             for (int t = 0; t < 16 && allzero; t++)
                 if (codes[t][0] | codes[t][1] | codes[t][2]) allzero = 0;
             if (!allzero) {
-                ref_refine_in in = {s->rule, lin, (const float(*)[256])s->tables, s->weight,
+                ref_refine_in in = {s->rule,
+                                    lin,
+                                    (const float(*)[256])s->tables,
+                                    s->weight,
                                     {s->cw[b][0], s->cw[b][1], s->cw[b][2], s->cw[b][3]}};
                 ref_refine(&in, codes, blk);
             }
             break;
         }
         default:
-            r = radm_bc1_encode_block(RADM_BC1_ENCODER_RADM, s->rule, codes, lin,
-                                      (const float(*)[256])s->tables, s->weight, s->cw[b], blk);
+            r = radm_bc1_encode_block(RADM_BC1_ENCODER_RADM, s->rule, codes, lin, (const float(*)[256])s->tables,
+                                      s->weight, s->cw[b], blk);
             break;
         }
-        if (r != RADM_OK) { j->failed = 1; return NULL; }
+        if (r != RADM_OK) {
+            j->failed = 1;
+            return NULL;
+        }
     }
     return NULL;
 }
@@ -162,8 +168,8 @@ static int build_blocks(uint32_t n_target, radm_bc1_decoder rule, size_t keep, b
         w[j] = sqrtf(sc.D[0][j] * sc.D[0][j] + sc.D[1][j] * sc.D[1][j] + sc.D[2][j] * sc.D[2][j]);
     radm_error err;
     memset(&err, 0, sizeof err);
-    if (radm_reorder(RADM_ORDER_SPATIAL, m, (const float(*)[3])sc.centre, sc.axis, (const float *const *)sc.T, 3,
-                     perm, &err) != RADM_OK)
+    if (radm_reorder(RADM_ORDER_SPATIAL, m, (const float(*)[3])sc.centre, sc.axis, (const float *const *)sc.T, 3, perm,
+                     &err) != RADM_OK)
         return -1;
     /* the settings radm_compress chooses (its trials use stb whatever the
      * final encoder, so stb here gives the same threshold and ranges) */
@@ -220,9 +226,11 @@ static int build_blocks(uint32_t n_target, radm_bc1_decoder rule, size_t keep, b
         for (int x = 0; x < 4; x++) s->cw[b][x] = colw[bx * 4 + (uint32_t)x];
     }
     s->n = b;
-    fprintf(stderr, "m %u (padded %u): %zu of %zu blocks (every %zu-th), threshold %g, L %.2f/%.2f/%.2f\n", m,
-            padded, s->n, total, stride, (double)thr, (double)L[0], (double)L[1], (double)L[2]);
-    free(colw); free(w); free(perm);
+    fprintf(stderr, "m %u (padded %u): %zu of %zu blocks (every %zu-th), threshold %g, L %.2f/%.2f/%.2f\n", m, padded,
+            s->n, total, stride, (double)thr, (double)L[0], (double)L[1], (double)L[2]);
+    free(colw);
+    free(w);
+    free(perm);
     synth_free(&sc);
     return 0;
 }
@@ -235,20 +243,27 @@ int main(int argc, char **argv)
     const char *only = NULL; /* run one encoder only (profiling) */
     int repeat = 1;
     for (int a = 1; a < argc; a++) {
-        if (!strcmp(argv[a], "--blocks") && a + 1 < argc) keep = (size_t)atol(argv[++a]);
-        else if (!strcmp(argv[a], "--only") && a + 1 < argc) only = argv[++a];
-        else if (!strcmp(argv[a], "--repeat") && a + 1 < argc) repeat = atoi(argv[++a]);
+        if (!strcmp(argv[a], "--blocks") && a + 1 < argc)
+            keep = (size_t)atol(argv[++a]);
+        else if (!strcmp(argv[a], "--only") && a + 1 < argc)
+            only = argv[++a];
+        else if (!strcmp(argv[a], "--repeat") && a + 1 < argc)
+            repeat = atoi(argv[++a]);
         else if (!strcmp(argv[a], "--rule") && a + 1 < argc) {
             const char *r = argv[++a];
             rule = !strcmp(r, "nvidia") ? RADM_BC1_DECODER_NVIDIA
-                 : !strcmp(r, "amd")    ? RADM_BC1_DECODER_AMD
-                 : !strcmp(r, "mesa")   ? RADM_BC1_DECODER_MESA
+                   : !strcmp(r, "amd")  ? RADM_BC1_DECODER_AMD
+                   : !strcmp(r, "mesa") ? RADM_BC1_DECODER_MESA
                                         : RADM_BC1_DECODER_D3D10;
-        } else n_target = (uint32_t)atoi(argv[a]);
+        } else
+            n_target = (uint32_t)atoi(argv[a]);
     }
     blockset s;
     memset(&s, 0, sizeof s);
-    if (build_blocks(n_target, rule, keep, &s) != 0) { fprintf(stderr, "building the blocks failed\n"); return 1; }
+    if (build_blocks(n_target, rule, keep, &s) != 0) {
+        fprintf(stderr, "building the blocks failed\n");
+        return 1;
+    }
     size_t zero = 0;
     double ref_sq = 0.0;
     for (size_t b = 0; b < s.n; b++) {
@@ -260,7 +275,8 @@ int main(int argc, char **argv)
         zero += (size_t)z;
     }
     printf("%zu blocks (%zu all zero), rule %s\n\n", s.n, zero, radm_bc1_decoder_name(rule));
-    printf("| encoder | blocks/s, 1 thread | per CPU s, 1 thread | blocks/s, 2 threads | objective | / before | linear rel RMS | 1 = 2 threads | bytes digest |\n");
+    printf(
+        "| encoder | blocks/s, 1 thread | per CPU s, 1 thread | blocks/s, 2 threads | objective | / before | linear rel RMS | 1 = 2 threads | bytes digest |\n");
     printf("|---|---|---|---|---|---|---|---|---|\n");
     uint8_t *out1 = malloc(s.n * 8), *out2 = malloc(s.n * 8);
     if (!out1 || !out2) return 1;
@@ -276,7 +292,10 @@ int main(int argc, char **argv)
             double a1 = encode_set(&s, enc, 1, out1);
             double u1 = cpu_now() - u0;
             double a2 = encode_set(&s, enc, 2, out2);
-            if (a1 < 0 || a2 < 0) { t1 = t2 = -1.0; break; }
+            if (a1 < 0 || a2 < 0) {
+                t1 = t2 = -1.0;
+                break;
+            }
             t1 = a1 < t1 ? a1 : t1;
             t2 = a2 < t2 ? a2 : t2;
             c1 = u1 < c1 ? u1 : c1;
@@ -298,11 +317,14 @@ int main(int argc, char **argv)
         uint64_t digest = 1469598103934665603ull; /* FNV-1a of the blocks: compare runs */
         for (size_t i = 0; i < s.n * 8; i++) digest = (digest ^ out1[i]) * 1099511628211ull;
         printf("| %s | %.0f | %.0f | %.0f | %.6g | %s | %.5f | %s | %016llx |\n", enc_name[enc], (double)s.n / t1,
-               (double)s.n / c1, (double)s.n / t2, obj, ratio, sqrt(plain / ref_sq), memcmp(out1, out2, s.n * 8) == 0 ? "yes" : "NO",
-               (unsigned long long)digest);
+               (double)s.n / c1, (double)s.n / t2, obj, ratio, sqrt(plain / ref_sq),
+               memcmp(out1, out2, s.n * 8) == 0 ? "yes" : "NO", (unsigned long long)digest);
         fflush(stdout);
     }
-    free(out1); free(out2);
-    free(s.codes); free(s.lin); free(s.cw);
+    free(out1);
+    free(out2);
+    free(s.codes);
+    free(s.lin);
+    free(s.cw);
     return 0;
 }

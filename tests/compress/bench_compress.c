@@ -36,18 +36,25 @@ int main(int argc, char **argv)
     const char *only = NULL; /* comma-separated variant names to run */
     int first = 1;
     while (first < argc && argv[first][0] == '-') {
-        if (!strcmp(argv[first], "--threads") && first + 1 < argc) threads = (unsigned)atoi(argv[++first]);
-        else if (!strcmp(argv[first], "--quick")) quick = 1;
-        else if (!strcmp(argv[first], "--only") && first + 1 < argc) only = argv[++first];
+        if (!strcmp(argv[first], "--threads") && first + 1 < argc)
+            threads = (unsigned)atoi(argv[++first]);
+        else if (!strcmp(argv[first], "--quick"))
+            quick = 1;
+        else if (!strcmp(argv[first], "--only") && first + 1 < argc)
+            only = argv[++first];
         first++;
     }
-    printf("| N | variant | order | split | L | encoder | rule | threshold | bytes | / F32 F | / F32 3ch T | B/entry | rel_fro | radiosity RMS | worst patch | reorder s | encode s |\n");
+    printf(
+        "| N | variant | order | split | L | encoder | rule | threshold | bytes | / F32 F | / F32 3ch T | B/entry | rel_fro | radiosity RMS | worst patch | reorder s | encode s |\n");
     printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     for (int a = first; a < argc; a++) {
         uint32_t n = (uint32_t)atoi(argv[a]);
         synth_scene s;
         double tb = now();
-        if (synth_build(&s, n, 0) != 0) { fprintf(stderr, "scene build failed\n"); return 1; }
+        if (synth_build(&s, n, 0) != 0) {
+            fprintf(stderr, "scene build failed\n");
+            return 1;
+        }
         fprintf(stderr, "N %u: scene %.1f s\n", s.m, now() - tb);
         const uint32_t m = s.m;
         float *dec[3];
@@ -55,22 +62,53 @@ int main(int argc, char **argv)
         variant v[20];
         int nv = 0;
         memset(v, 0, sizeof v);
-        v[nv].name = "default"; nv++;
-        v[nv].name = "order none"; v[nv].order = RADM_ORDER_NONE; nv++;
-        v[nv].name = "order similarity"; v[nv].order = RADM_ORDER_SIMILARITY; nv++;
-        v[nv].name = "order random"; v[nv].order = RADM_ORDER_NONE; v[nv].shuffled = 1; nv++;
-        v[nv].name = "encoder stb"; v[nv].opt.encoder = RADM_BC1_ENCODER_STB; nv++;
-        if (!quick) { v[nv].name = "encoder squish"; v[nv].opt.encoder = RADM_BC1_ENCODER_SQUISH; nv++; }
-        v[nv].name = "split clamp"; v[nv].opt.split = RADM_SPLIT_CLAMP; nv++;
-        v[nv].name = "L = 25"; v[nv].opt.log_range = RADM_LOG_RANGE_PAPER; nv++;
-        v[nv].name = "no sparse"; v[nv].opt.threshold = INFINITY; nv++;
-        v[nv].name = "no bias fix"; v[nv].opt.no_bias_correction = 1; nv++;
-        v[nv].name = "rule mesa"; v[nv].opt.decoder = RADM_BC1_DECODER_MESA; nv++;
-        v[nv].name = "rule nvidia"; v[nv].opt.decoder = RADM_BC1_DECODER_NVIDIA; nv++;
-        v[nv].name = "paper (none, zero, 25, stb)"; v[nv].order = RADM_ORDER_NONE;
-        v[nv].opt.split = RADM_SPLIT_ZERO; v[nv].opt.log_range = RADM_LOG_RANGE_PAPER;
-        v[nv].opt.encoder = RADM_BC1_ENCODER_STB; nv++;
-        v[nv].name = "no sender weight"; v[nv].opt.sender_weight = NULL; nv++;
+        v[nv].name = "default";
+        nv++;
+        v[nv].name = "order none";
+        v[nv].order = RADM_ORDER_NONE;
+        nv++;
+        v[nv].name = "order similarity";
+        v[nv].order = RADM_ORDER_SIMILARITY;
+        nv++;
+        v[nv].name = "order random";
+        v[nv].order = RADM_ORDER_NONE;
+        v[nv].shuffled = 1;
+        nv++;
+        v[nv].name = "encoder stb";
+        v[nv].opt.encoder = RADM_BC1_ENCODER_STB;
+        nv++;
+        if (!quick) {
+            v[nv].name = "encoder squish";
+            v[nv].opt.encoder = RADM_BC1_ENCODER_SQUISH;
+            nv++;
+        }
+        v[nv].name = "split clamp";
+        v[nv].opt.split = RADM_SPLIT_CLAMP;
+        nv++;
+        v[nv].name = "L = 25";
+        v[nv].opt.log_range = RADM_LOG_RANGE_PAPER;
+        nv++;
+        v[nv].name = "no sparse";
+        v[nv].opt.threshold = INFINITY;
+        nv++;
+        v[nv].name = "no bias fix";
+        v[nv].opt.no_bias_correction = 1;
+        nv++;
+        v[nv].name = "rule mesa";
+        v[nv].opt.decoder = RADM_BC1_DECODER_MESA;
+        nv++;
+        v[nv].name = "rule nvidia";
+        v[nv].opt.decoder = RADM_BC1_DECODER_NVIDIA;
+        nv++;
+        v[nv].name = "paper (none, zero, 25, stb)";
+        v[nv].order = RADM_ORDER_NONE;
+        v[nv].opt.split = RADM_SPLIT_ZERO;
+        v[nv].opt.log_range = RADM_LOG_RANGE_PAPER;
+        v[nv].opt.encoder = RADM_BC1_ENCODER_STB;
+        nv++;
+        v[nv].name = "no sender weight";
+        v[nv].opt.sender_weight = NULL;
+        nv++;
         float *w = malloc(m * sizeof *w);
         for (uint32_t j = 0; j < m; j++)
             w[j] = sqrtf(s.D[0][j] * s.D[0][j] + s.D[1][j] * s.D[1][j] + s.D[2][j] * s.D[2][j]);
@@ -85,8 +123,11 @@ int main(int argc, char **argv)
             radm_error err;
             memset(&err, 0, sizeof err);
             double t0 = now();
-            if (radm_reorder(v[i].order, m, (const float(*)[3])s.centre, s.axis, (const float *const *)s.T,
-                             3, perm, &err) != RADM_OK) { fprintf(stderr, "reorder: %s\n", err.message); return 1; }
+            if (radm_reorder(v[i].order, m, (const float(*)[3])s.centre, s.axis, (const float *const *)s.T, 3, perm,
+                             &err) != RADM_OK) {
+                fprintf(stderr, "reorder: %s\n", err.message);
+                return 1;
+            }
             double t_order = now() - t0;
             if (v[i].shuffled) {
                 /* the synthetic patches come wall by wall in raster order,
@@ -96,7 +137,9 @@ int main(int argc, char **argv)
                 for (uint32_t k = m - 1; k > 0; k--) {
                     st = st * 6364136223846793005ull + 1442695040888963407ull;
                     uint32_t r = (uint32_t)((st >> 33) % (k + 1));
-                    uint32_t t = perm[k]; perm[k] = perm[r]; perm[r] = t;
+                    uint32_t t = perm[k];
+                    perm[k] = perm[r];
+                    perm[r] = t;
                 }
             }
             v[i].opt.threads = threads;
@@ -108,15 +151,16 @@ int main(int argc, char **argv)
             radm_compressed_decode(&c, dec);
             double fro = radm_transfer_rel_fro((const float *const *)s.T, (const float *const *)dec, m, 3);
             double rms, worst;
-            radm_radiosity_error((const float *const *)s.T, (const float *const *)dec, m, 3,
-                                 (const float *const *)s.D, &rms, &worst);
+            radm_radiosity_error((const float *const *)s.T, (const float *const *)dec, m, 3, (const float *const *)s.D,
+                                 &rms, &worst);
             double bytes = (double)radm_compressed_bytes(&c), nn = (double)m * m;
-            printf("| %u | %s | %s | %s | %.1f/%.1f/%.1f | %s | %s | %s%.3g | %.0f | 1/%.2f | 1/%.2f | %.3f | %.4f | %.3f%% | %.2f%% | %.2f | %.2f |\n",
-                   m, v[i].name, v[i].shuffled ? "random" : radm_order_name(v[i].order), c.split == RADM_SPLIT_ZERO ? "zero" : "clamp",
-                   c.log_range[0], c.log_range[1], c.log_range[2], radm_bc1_encoder_name(c.encoder),
-                   radm_bc1_decoder_name(c.decoder), c.nnz ? "" : "none ", c.nnz ? (double)c.threshold : 0.0,
-                   bytes, 4.0 * nn / bytes, 12.0 * nn / bytes, bytes / nn, fro, 100.0 * rms,
-                   100.0 * worst, t_order, c.seconds);
+            printf(
+                "| %u | %s | %s | %s | %.1f/%.1f/%.1f | %s | %s | %s%.3g | %.0f | 1/%.2f | 1/%.2f | %.3f | %.4f | %.3f%% | %.2f%% | %.2f | %.2f |\n",
+                m, v[i].name, v[i].shuffled ? "random" : radm_order_name(v[i].order),
+                c.split == RADM_SPLIT_ZERO ? "zero" : "clamp", c.log_range[0], c.log_range[1], c.log_range[2],
+                radm_bc1_encoder_name(c.encoder), radm_bc1_decoder_name(c.decoder), c.nnz ? "" : "none ",
+                c.nnz ? (double)c.threshold : 0.0, bytes, 4.0 * nn / bytes, 12.0 * nn / bytes, bytes / nn, fro,
+                100.0 * rms, 100.0 * worst, t_order, c.seconds);
             fflush(stdout);
             if (i == 0) {
                 /* the same bytes read by a GPU whose rule differs from the one

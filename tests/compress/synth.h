@@ -22,14 +22,20 @@ typedef struct synth_scene {
     uint8_t *axis;
     float (*albedo)[3];
     float area;
-    float *T[3];   /* m*m each */
-    float *D[3];   /* m each: albedo times direct irradiance of the lamp */
+    float *T[3]; /* m*m each */
+    float *D[3]; /* m each: albedo times direct irradiance of the lamp */
 } synth_scene;
 
 static void synth_free(synth_scene *s)
 {
-    free(s->centre); free(s->normal); free(s->axis); free(s->albedo);
-    for (int c = 0; c < 3; c++) { free(s->T[c]); free(s->D[c]); }
+    free(s->centre);
+    free(s->normal);
+    free(s->axis);
+    free(s->albedo);
+    for (int c = 0; c < 3; c++) {
+        free(s->T[c]);
+        free(s->D[c]);
+    }
     memset(s, 0, sizeof *s);
 }
 
@@ -42,8 +48,8 @@ static void synth_free(synth_scene *s)
 static void synth_matmul(const float *A, const float *B, float *C, uint32_t m)
 {
 #ifdef SYNTH_CBLAS
-    cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, (int)m, (int)m, (int)m, 1.0f, A, (int)m,
-                B, (int)m, 0.0f, C, (int)m);
+    cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, (int)m, (int)m, (int)m, 1.0f, A, (int)m, B, (int)m, 0.0f, C,
+                (int)m);
     return;
 #endif
     double *row = malloc(m * sizeof *row);
@@ -68,12 +74,16 @@ static int synth_build(synth_scene *s, uint32_t n_target, int grey)
     static const float white[3] = {0.725f, 0.71f, 0.68f}, red[3] = {0.63f, 0.065f, 0.05f},
                        green[3] = {0.14f, 0.45f, 0.091f};
     /* walls: origin, u edge, v edge, normal, axis, albedo */
-    struct wall { float o[3], u[3], v[3], n[3]; uint8_t axis; const float *rho; } walls[5] = {
-        {{0, 0, 0}, {W, 0, 0}, {0, 0, Dp}, {0, 1, 0}, 2, white},       /* floor */
-        {{0, H, 0}, {W, 0, 0}, {0, 0, Dp}, {0, -1, 0}, 3, white},      /* ceiling */
-        {{0, 0, Dp}, {W, 0, 0}, {0, H, 0}, {0, 0, -1}, 5, white},      /* back */
-        {{W, 0, 0}, {0, H, 0}, {0, 0, Dp}, {-1, 0, 0}, 1, red},        /* red wall, x = W */
-        {{0, 0, 0}, {0, H, 0}, {0, 0, Dp}, {1, 0, 0}, 0, green},       /* green wall, x = 0 */
+    struct wall {
+        float o[3], u[3], v[3], n[3];
+        uint8_t axis;
+        const float *rho;
+    } walls[5] = {
+        {{0, 0, 0}, {W, 0, 0}, {0, 0, Dp}, {0, 1, 0}, 2, white},  /* floor */
+        {{0, H, 0}, {W, 0, 0}, {0, 0, Dp}, {0, -1, 0}, 3, white}, /* ceiling */
+        {{0, 0, Dp}, {W, 0, 0}, {0, H, 0}, {0, 0, -1}, 5, white}, /* back */
+        {{W, 0, 0}, {0, H, 0}, {0, 0, Dp}, {-1, 0, 0}, 1, red},   /* red wall, x = W */
+        {{0, 0, 0}, {0, H, 0}, {0, 0, Dp}, {1, 0, 0}, 0, green},  /* green wall, x = 0 */
     };
     memset(s, 0, sizeof *s);
     double total = 2.0 * W * Dp + W * H + 2.0 * H * Dp;
@@ -117,8 +127,14 @@ static int synth_build(synth_scene *s, uint32_t n_target, int grey)
     for (uint32_t i = 0; i < m; i++)
         for (uint32_t j = 0; j < m; j++) {
             double d[3], r2 = 0, ci = 0, cj = 0;
-            for (int k = 0; k < 3; k++) { d[k] = s->centre[j][k] - s->centre[i][k]; r2 += d[k] * d[k]; }
-            for (int k = 0; k < 3; k++) { ci += s->normal[i][k] * d[k]; cj -= s->normal[j][k] * d[k]; }
+            for (int k = 0; k < 3; k++) {
+                d[k] = s->centre[j][k] - s->centre[i][k];
+                r2 += d[k] * d[k];
+            }
+            for (int k = 0; k < 3; k++) {
+                ci += s->normal[i][k] * d[k];
+                cj -= s->normal[j][k] * d[k];
+            }
             double f = 0.0;
             if (i != j && ci > 0 && cj > 0) {
                 double r = sqrt(r2);
@@ -141,20 +157,26 @@ static int synth_build(synth_scene *s, uint32_t n_target, int grey)
             for (uint32_t j = 0; j < m; j++) Mc[(size_t)i * m + j] = s->albedo[i][c] * F[(size_t)i * m + j];
         /* T = M (I + M (I + M)) = M + M^2 + M^3 */
         memcpy(P, Mc, (size_t)m * m * sizeof(float));
-        for (uint32_t i = 0; i < m; i++) P[(size_t)i * m + i] += 1.0f;   /* P = I + M */
-        synth_matmul(Mc, P, Q, m);                                       /* Q = M + M^2 */
-        for (uint32_t i = 0; i < m; i++) Q[(size_t)i * m + i] += 1.0f;   /* Q = I + M + M^2 */
+        for (uint32_t i = 0; i < m; i++) P[(size_t)i * m + i] += 1.0f; /* P = I + M */
+        synth_matmul(Mc, P, Q, m);                                     /* Q = M + M^2 */
+        for (uint32_t i = 0; i < m; i++) Q[(size_t)i * m + i] += 1.0f; /* Q = I + M + M^2 */
         memcpy(P, Mc, (size_t)m * m * sizeof(float));
-        synth_matmul(P, Q, Mc, m);                                       /* T = M + M^2 + M^3 */
+        synth_matmul(P, Q, Mc, m); /* T = M + M^2 + M^3 */
         for (uint32_t i = 0; i < m; i++) {
             double d[3], r2 = 0, ci = 0;
-            for (int k = 0; k < 3; k++) { d[k] = lamp[k] - s->centre[i][k]; r2 += d[k] * d[k]; }
+            for (int k = 0; k < 3; k++) {
+                d[k] = lamp[k] - s->centre[i][k];
+                r2 += d[k] * d[k];
+            }
             for (int k = 0; k < 3; k++) ci += s->normal[i][k] * d[k];
             double e = ci > 0 ? power * (ci / sqrt(r2)) / (4.0 * SYNTH_PI * r2) : 0.0;
             s->D[c][i] = (float)(s->albedo[i][c] * e);
         }
     }
-    free(F); free(P); free(Q); free(area);
+    free(F);
+    free(P);
+    free(Q);
+    free(area);
     return 0;
 }
 

@@ -12,16 +12,21 @@
 #include "radm/compress.h"
 #include "radm/logcode.h"
 
-static const radm_bc1_decoder rules[4] = {RADM_BC1_DECODER_D3D10, RADM_BC1_DECODER_NVIDIA,
-                                          RADM_BC1_DECODER_AMD, RADM_BC1_DECODER_MESA};
+static const radm_bc1_decoder rules[4] = {RADM_BC1_DECODER_D3D10, RADM_BC1_DECODER_NVIDIA, RADM_BC1_DECODER_AMD,
+                                          RADM_BC1_DECODER_MESA};
 
 /* A block with endpoints c0, c1 whose texels 0..3 use indices 0..3 and the
  * rest index 0. */
 static void make_block(uint16_t c0, uint16_t c1, uint8_t b[8])
 {
-    b[0] = (uint8_t)c0; b[1] = (uint8_t)(c0 >> 8);
-    b[2] = (uint8_t)c1; b[3] = (uint8_t)(c1 >> 8);
-    b[4] = 0xE4; b[5] = 0; b[6] = 0; b[7] = 0; /* texel t < 4 -> index t */
+    b[0] = (uint8_t)c0;
+    b[1] = (uint8_t)(c0 >> 8);
+    b[2] = (uint8_t)c1;
+    b[3] = (uint8_t)(c1 >> 8);
+    b[4] = 0xE4;
+    b[5] = 0;
+    b[6] = 0;
+    b[7] = 0; /* texel t < 4 -> index t */
 }
 
 static void expect_palette(uint16_t c0, uint16_t c1, radm_bc1_decoder rule, const uint8_t want[4][3])
@@ -112,8 +117,7 @@ static void tables_for(float tab[3][256], float vmax, float L)
  * encoder under every rule; an all-zero block decodes to exact zeros. */
 static void test_encode_constant(void)
 {
-    static const radm_bc1_encoder enc[3] = {RADM_BC1_ENCODER_STB, RADM_BC1_ENCODER_SQUISH,
-                                            RADM_BC1_ENCODER_RADM};
+    static const radm_bc1_encoder enc[3] = {RADM_BC1_ENCODER_STB, RADM_BC1_ENCODER_SQUISH, RADM_BC1_ENCODER_RADM};
     static const uint8_t consts[4][3] = {{0, 0, 0}, {255, 255, 255}, {132, 101, 74}, {8, 4, 255}};
     float tab[3][256];
     const float w[3] = {1, 1, 1};
@@ -124,15 +128,19 @@ static void test_encode_constant(void)
                 uint8_t codes[16][3], blk[8], out[16][3];
                 float lin[16][3];
                 for (int t = 0; t < 16; t++)
-                    for (int k = 0; k < 3; k++) { codes[t][k] = consts[c][k]; lin[t][k] = tab[k][consts[c][k]]; }
-                CHECK_EQ_INT(radm_bc1_encode_block(enc[e], rules[r], (const uint8_t(*)[3])codes,
-                                                   (const float(*)[3])lin, tab, w, NULL, blk), RADM_OK);
+                    for (int k = 0; k < 3; k++) {
+                        codes[t][k] = consts[c][k];
+                        lin[t][k] = tab[k][consts[c][k]];
+                    }
+                CHECK_EQ_INT(radm_bc1_encode_block(enc[e], rules[r], (const uint8_t(*)[3])codes, (const float(*)[3])lin,
+                                                   tab, w, NULL, blk),
+                             RADM_OK);
                 radm_bc1_decode_block(blk, rules[r], out);
                 for (int t = 0; t < 16; t++)
                     for (int k = 0; k < 3; k++)
                         CHECK_MSG(out[t][k] == consts[c][k], "encoder %s rule %s const %d: %d want %d",
-                                  radm_bc1_encoder_name(enc[e]), radm_bc1_decoder_name(rules[r]), c,
-                                  out[t][k], consts[c][k]);
+                                  radm_bc1_encoder_name(enc[e]), radm_bc1_decoder_name(rules[r]), c, out[t][k],
+                                  consts[c][k]);
             }
 }
 
@@ -157,7 +165,8 @@ static void test_encode_gradient(void)
         for (int e = 1; e <= 3; e++) {
             uint8_t blk[8], out[16][3];
             CHECK_EQ_INT(radm_bc1_encode_block((radm_bc1_encoder)e, rules[r], (const uint8_t(*)[3])codes,
-                                               (const float(*)[3])lin, tab, w, NULL, blk), RADM_OK);
+                                               (const float(*)[3])lin, tab, w, NULL, blk),
+                         RADM_OK);
             radm_bc1_decode_block(blk, rules[r], out);
             int worst = 0;
             double rows[4][3] = {{0}};
@@ -171,8 +180,8 @@ static void test_encode_gradient(void)
                 }
             for (int y = 0; y < 4; y++)
                 for (int k = 0; k < 3; k++) err[e] += rows[y][k] * rows[y][k];
-            CHECK_MSG(worst <= 8, "encoder %d rule %s: worst code error %d > 8", e,
-                      radm_bc1_decoder_name(rules[r]), worst);
+            CHECK_MSG(worst <= 8, "encoder %d rule %s: worst code error %d > 8", e, radm_bc1_decoder_name(rules[r]),
+                      worst);
         }
         CHECK_MSG(err[3] <= err[1] * 1.0000001, "radm %g worse than stb %g", err[3], err[1]);
     }
@@ -194,8 +203,8 @@ static void test_encode_zeros_exact(void)
         }
     for (int r = 0; r < 4; r++) {
         uint8_t blk[8], out[16][3];
-        radm_bc1_encode_block(RADM_BC1_ENCODER_RADM, rules[r], (const uint8_t(*)[3])codes,
-                              (const float(*)[3])lin, tab, w, NULL, blk);
+        radm_bc1_encode_block(RADM_BC1_ENCODER_RADM, rules[r], (const uint8_t(*)[3])codes, (const float(*)[3])lin, tab,
+                              w, NULL, blk);
         radm_bc1_decode_block(blk, rules[r], out);
         for (int t = 0; t < 16; t += 3)
             CHECK_MSG(out[t][0] == 0 && out[t][1] == 0 && out[t][2] == 0, "rule %s texel %d not zero",
@@ -216,23 +225,32 @@ static unsigned long long radm_digest(void)
         float lin[16][3], cw[4];
         int base[3], slope[3];
         for (int k = 0; k < 3; k++) {
-            st = st * 1664525u + 1013904223u; base[k] = 40 + (int)(st >> 25);
-            st = st * 1664525u + 1013904223u; slope[k] = (int)(st >> 28) - 8;
+            st = st * 1664525u + 1013904223u;
+            base[k] = 40 + (int)(st >> 25);
+            st = st * 1664525u + 1013904223u;
+            slope[k] = (int)(st >> 28) - 8;
         }
-        for (int x = 0; x < 4; x++) { st = st * 1664525u + 1013904223u; cw[x] = (float)(st >> 24) / 64.0f; }
+        for (int x = 0; x < 4; x++) {
+            st = st * 1664525u + 1013904223u;
+            cw[x] = (float)(st >> 24) / 64.0f;
+        }
         for (int t = 0; t < 16; t++)
             for (int k = 0; k < 3; k++) {
                 st = st * 1664525u + 1013904223u;
                 int c = base[k] + slope[k] * (t % 4 + t / 4) + (int)(st >> 30);
                 codes[t][k] = (uint8_t)(b % 7 == 0 && t % 5 == 0 ? 0 : c < 1 ? 1 : c > 255 ? 255 : c);
                 /* the exact value lies between this code and the next */
-                lin[t][k] = codes[t][k] ? tab[k][codes[t][k]] + 0.3f * (tab[k][codes[t][k] < 255 ? codes[t][k] + 1 : 255] - tab[k][codes[t][k]]) : 0.0f;
+                lin[t][k] = codes[t][k]
+                                ? tab[k][codes[t][k]] +
+                                      0.3f * (tab[k][codes[t][k] < 255 ? codes[t][k] + 1 : 255] - tab[k][codes[t][k]])
+                                : 0.0f;
             }
         const float w_colour[3] = {1, 1, 1}, w_grey[3] = {0, 1, 0};
         uint8_t blk[8];
         CHECK_EQ_INT(radm_bc1_encode_block(RADM_BC1_ENCODER_RADM, rules[b % 4], (const uint8_t(*)[3])codes,
-                                           (const float(*)[3])lin, tab, b % 3 ? w_colour : w_grey,
-                                           b % 5 ? cw : NULL, blk), RADM_OK);
+                                           (const float(*)[3])lin, tab, b % 3 ? w_colour : w_grey, b % 5 ? cw : NULL,
+                                           blk),
+                     RADM_OK);
         for (int i = 0; i < 8; i++) h = (h ^ blk[i]) * 1099511628211ull;
     }
     return h;
@@ -379,7 +397,6 @@ static void test_logcode_coder_matches_log(void)
     CHECK_EQ_INT(radm_logcode_encode_with(&c, 0.5f, NULL, NULL, NULL), 0);
 }
 
-RADM_TESTS(test_four_colour_red_blue, test_four_colour_green, test_three_colour,
-           test_equal_endpoints, test_invalid_rule_and_names, test_encode_constant,
-           test_encode_gradient, test_encode_zeros_exact, test_encode_paths_agree, test_logcode_decode,
-           test_logcode_encode_edges, test_logcode_coder_matches_log)
+RADM_TESTS(test_four_colour_red_blue, test_four_colour_green, test_three_colour, test_equal_endpoints,
+           test_invalid_rule_and_names, test_encode_constant, test_encode_gradient, test_encode_zeros_exact,
+           test_encode_paths_agree, test_logcode_decode, test_logcode_encode_edges, test_logcode_coder_matches_log)

@@ -18,15 +18,14 @@ static void ensure_scenes(void)
     if (grey_scene.m == 0) CHECK(synth_build(&grey_scene, 300, 1) == 0);
 }
 
-static radm_result run(const synth_scene *s, uint32_t channels, const radm_compress_options *o,
-                       radm_compressed *c, double *fro, double *rms, double *worst)
+static radm_result run(const synth_scene *s, uint32_t channels, const radm_compress_options *o, radm_compressed *c,
+                       double *fro, double *rms, double *worst)
 {
     uint32_t m = s->m;
     uint32_t *perm = malloc(m * sizeof *perm);
     radm_error err;
     memset(&err, 0, sizeof err);
-    radm_result r = radm_reorder(RADM_ORDER_SPATIAL, m, (const float(*)[3])s->centre, s->axis, NULL, 0,
-                                 perm, &err);
+    radm_result r = radm_reorder(RADM_ORDER_SPATIAL, m, (const float(*)[3])s->centre, s->axis, NULL, 0, perm, &err);
     /* the scene's own direct light as the sender weight, as radm bake has it */
     radm_compress_options oo;
     memset(&oo, 0, sizeof oo);
@@ -43,8 +42,8 @@ static radm_result run(const synth_scene *s, uint32_t channels, const radm_compr
     for (uint32_t k = 0; k < channels; k++) dec[k] = malloc((size_t)m * m * sizeof(float));
     radm_compressed_decode(c, dec);
     if (fro) *fro = radm_transfer_rel_fro((const float *const *)s->T, (const float *const *)dec, m, channels);
-    radm_radiosity_error((const float *const *)s->T, (const float *const *)dec, m, channels,
-                         (const float *const *)s->D, rms, worst);
+    radm_radiosity_error((const float *const *)s->T, (const float *const *)dec, m, channels, (const float *const *)s->D,
+                         rms, worst);
     for (uint32_t k = 0; k < channels; k++) free(dec[k]);
     return RADM_OK;
 }
@@ -220,9 +219,10 @@ static void test_split_rules(void)
                     negative += v < 0.0;
                 }
             }
-        printf("split %s: %u sparse entries, dense + sparse vs T at them: worst %.3g relative (the old rule: %.3g "
-               "of the threshold); %d negative residuals\n",
-               rule == RADM_SPLIT_ZERO ? "zero" : "clamp", c.nnz, worst, old_worst, negative);
+        printf(
+            "split %s: %u sparse entries, dense + sparse vs T at them: worst %.3g relative (the old rule: %.3g "
+            "of the threshold); %d negative residuals\n",
+            rule == RADM_SPLIT_ZERO ? "zero" : "clamp", c.nnz, worst, old_worst, negative);
         CHECK_MSG(worst <= 2.5e-7, "split %d: dense + sparse off T by %.3g at a stored entry", rule, worst);
         /* CSR columns strictly increasing within rows */
         for (uint32_t rr = 0; rr < m; rr++)
@@ -330,12 +330,15 @@ static void test_orders_are_permutations(void)
         radm_error err;
         memset(&err, 0, sizeof err);
         CHECK_EQ_INT(radm_reorder((radm_order)o, m, (const float(*)[3])scene.centre, scene.axis,
-                                  (const float *const *)scene.T, 3, perm, &err), RADM_OK);
+                                  (const float *const *)scene.T, 3, perm, &err),
+                     RADM_OK);
         memset(seen, 0, m);
         int ok = 1;
         for (uint32_t s = 0; s < m; s++) {
-            if (perm[s] >= m || seen[perm[s]]) ok = 0;
-            else seen[perm[s]] = 1;
+            if (perm[s] >= m || seen[perm[s]])
+                ok = 0;
+            else
+                seen[perm[s]] = 1;
         }
         CHECK_MSG(ok, "order %s is not a permutation", radm_order_name((radm_order)o));
     }
@@ -352,7 +355,6 @@ static void test_orders_are_permutations(void)
     synth_free(&grey_scene);
 }
 
-RADM_TESTS(test_default_error_bounds, test_threads_same_bytes, test_grey_one_channel,
-           test_no_sparse_above_max, test_empty_tiles_absent, test_split_rules,
-           test_not_finite_refused, test_odd_size, test_clipped_tiles,
+RADM_TESTS(test_default_error_bounds, test_threads_same_bytes, test_grey_one_channel, test_no_sparse_above_max,
+           test_empty_tiles_absent, test_split_rules, test_not_finite_refused, test_odd_size, test_clipped_tiles,
            test_orders_are_permutations)

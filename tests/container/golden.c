@@ -35,7 +35,8 @@ static const golden_file files[] = {
     {"meta_transfer_form.radm", 0, RADM_PROBLEM_META_FIELD, "META transfer form 2 (only 0 and 1 exist)"},
     {"patch_unsorted.radm", 0, RADM_PROBLEM_PTCH_ORDER, "patches 0 and 1 swapped"},
     {"patch_part_gap.radm", 0, RADM_PROBLEM_PTCH_PART, "patch 0 has part 1 (its face has no part 0)"},
-    {"patch_point_outside.radm", 0, RADM_PROBLEM_PTCH_POINT, "patch 0's point x 1.5 voxels past its voxel grown by half a voxel"},
+    {"patch_point_outside.radm", 0, RADM_PROBLEM_PTCH_POINT,
+     "patch 0's point x 1.5 voxels past its voxel grown by half a voxel"},
     {"perm_duplicate.radm", 0, RADM_PROBLEM_PERM_VALUE, "perm[1] = perm[0]"},
     {"tile_entry.radm", 0, RADM_PROBLEM_TDIR_ENTRY, "first present tile 8 bytes too large"},
     {"dense_padding.radm", 0, RADM_PROBLEM_DENS_PADDING, "a texel past M decodes to non-black"},
@@ -185,72 +186,104 @@ int golden_build(size_t index, uint8_t **bytes, size_t *size)
     uint32_t ent_perm = 2, ent_dens = 4, ent_ptch = 1;
     uint8_t *dir = b + 64;
     int fix = 1;
-    if (!strcmp(name, "bad_magic.radm")) { b[1] = 'X'; fix = 0; }
-    else if (!strcmp(name, "bad_version.radm")) wr32(b + 8, 2);
-    else if (!strcmp(name, "header_crc.radm")) { b[60] ^= 0x10; fix = 0; }
-    else if (!strcmp(name, "truncated.radm")) { n /= 2; fix = 0; }
-    else if (!strcmp(name, "trailing_data.radm")) {
+    if (!strcmp(name, "bad_magic.radm")) {
+        b[1] = 'X';
+        fix = 0;
+    } else if (!strcmp(name, "bad_version.radm"))
+        wr32(b + 8, 2);
+    else if (!strcmp(name, "header_crc.radm")) {
+        b[60] ^= 0x10;
+        fix = 0;
+    } else if (!strcmp(name, "truncated.radm")) {
+        n /= 2;
+        fix = 0;
+    } else if (!strcmp(name, "trailing_data.radm")) {
         uint8_t *nb = realloc(b, n + 64);
-        if (!nb) { free(a); free(b); return -1; }
+        if (!nb) {
+            free(a);
+            free(b);
+            return -1;
+        }
         b = nb;
         memset(b + n, 0, 64);
         n += 64;
         fix = 0;
-    }
-    else if (!strcmp(name, "directory_crc.radm")) { dir[28] ^= 1; fix = 0; }
-    else if (!strcmp(name, "section_crc.radm")) { b[stat + 24] ^= 1; fix = 0; }
-    else if (!strcmp(name, "padding.radm")) { b[64 + 32 * a->section_count] = 0x5A; fix = 0; }
-    else if (!strcmp(name, "overlap.radm")) wr64(dir + 32 * ent_perm + 8, ptch);
-    else if (!strcmp(name, "offset_past_end.radm")) wr64(dir + 32 * ent_dens + 16, 1ull << 63);
-    else if (!strcmp(name, "size_overflow.radm")) wr64(dir + 32 * ent_ptch + 16, UINT64_MAX - 63);
-    else if (!strcmp(name, "section_count_huge.radm")) wr32(b + 16, 1000);
+    } else if (!strcmp(name, "directory_crc.radm")) {
+        dir[28] ^= 1;
+        fix = 0;
+    } else if (!strcmp(name, "section_crc.radm")) {
+        b[stat + 24] ^= 1;
+        fix = 0;
+    } else if (!strcmp(name, "padding.radm")) {
+        b[64 + 32 * a->section_count] = 0x5A;
+        fix = 0;
+    } else if (!strcmp(name, "overlap.radm"))
+        wr64(dir + 32 * ent_perm + 8, ptch);
+    else if (!strcmp(name, "offset_past_end.radm"))
+        wr64(dir + 32 * ent_dens + 16, 1ull << 63);
+    else if (!strcmp(name, "size_overflow.radm"))
+        wr64(dir + 32 * ent_ptch + 16, UINT64_MAX - 63);
+    else if (!strcmp(name, "section_count_huge.radm"))
+        wr32(b + 16, 1000);
     else if (!strcmp(name, "missing_section.radm")) {
         wr32(dir + 32 * ent_perm, RADM_FOURCC('Z', 'Z', 'Z', 'Z'));
         wr32(dir + 32 * ent_perm + 4, 0);
-    }
-    else if (!strcmp(name, "patch_count_2p31.radm")) wr32(b + meta, 0x80000000u);
-    else if (!strcmp(name, "patch_count_max.radm")) wr32(b + meta, 0x7FFFFFFFu);
-    else if (!strcmp(name, "nan_vmax.radm")) wr32(b + meta + 96 + 16, 0x7FC00000u);
-    else if (!strcmp(name, "tile_size_bad.radm")) wr32(b + meta + 32, 6);
-    else if (!strcmp(name, "meta_reserved.radm")) wr32(b + meta + 92, 1);
-    else if (!strcmp(name, "meta_transfer_form.radm")) wr32(b + meta + 36, 2);
+    } else if (!strcmp(name, "patch_count_2p31.radm"))
+        wr32(b + meta, 0x80000000u);
+    else if (!strcmp(name, "patch_count_max.radm"))
+        wr32(b + meta, 0x7FFFFFFFu);
+    else if (!strcmp(name, "nan_vmax.radm"))
+        wr32(b + meta + 96 + 16, 0x7FC00000u);
+    else if (!strcmp(name, "tile_size_bad.radm"))
+        wr32(b + meta + 32, 6);
+    else if (!strcmp(name, "meta_reserved.radm"))
+        wr32(b + meta + 92, 1);
+    else if (!strcmp(name, "meta_transfer_form.radm"))
+        wr32(b + meta + 36, 2);
     else if (!strcmp(name, "patch_unsorted.radm")) {
         uint8_t tmp[RADM_PATCH_SIZE];
         memcpy(tmp, b + ptch, RADM_PATCH_SIZE);
         memcpy(b + ptch, b + ptch + RADM_PATCH_SIZE, RADM_PATCH_SIZE);
         memcpy(b + ptch + RADM_PATCH_SIZE, tmp, RADM_PATCH_SIZE);
-    }
-    else if (!strcmp(name, "patch_part_gap.radm")) b[ptch + 14] = 1;
+    } else if (!strcmp(name, "patch_part_gap.radm"))
+        b[ptch + 14] = 1;
     else if (!strcmp(name, "patch_point_outside.radm")) {
         /* x = origin + (voxel + 3) * size: 1.5 voxels past the grown box. */
         float x = a->meta.grid_origin[0] + ((float)rd32(b + ptch) + 3.0f) * a->meta.voxel_size;
         uint32_t u;
         memcpy(&u, &x, sizeof u);
         wr32(b + ptch + 40, u);
-    }
-    else if (!strcmp(name, "perm_duplicate.radm")) wr32(b + perm + 4, rd32(b + perm));
-    else if (!strcmp(name, "tile_entry.radm")) wr32(b + tdir + 8, rd32(b + tdir + 8) + 8);
+    } else if (!strcmp(name, "perm_duplicate.radm"))
+        wr32(b + perm + 4, rd32(b + perm));
+    else if (!strcmp(name, "tile_entry.radm"))
+        wr32(b + tdir + 8, rd32(b + tdir + 8) + 8);
     else if (!strcmp(name, "dense_padding.radm")) {
         /* The last tile (4x4 texels, one block) has column and row 35 as
          * padding: put it in 4-colour mode with white endpoints first. */
         uint64_t last = tdir + (uint64_t)(a->tiles_x * a->tiles_y - 1) * RADM_TILE_ENTRY_SIZE;
         uint64_t off = dens + (uint64_t)b[last] + ((uint64_t)b[last + 1] << 8);
-        b[off] = 0xFF; b[off + 1] = 0xFF; b[off + 2] = 0x00; b[off + 3] = 0x00;
+        b[off] = 0xFF;
+        b[off + 1] = 0xFF;
+        b[off + 2] = 0x00;
+        b[off + 3] = 0x00;
         memset(b + off + 4, 0, 4);
-    }
-    else if (!strcmp(name, "sparse_columns.radm")) {
+    } else if (!strcmp(name, "sparse_columns.radm")) {
         uint64_t c0 = sprs + 4 * ((uint64_t)msize + 1);
         uint32_t x = rd32(b + c0);
         wr32(b + c0, rd32(b + c0 + 4));
         wr32(b + c0 + 4, x);
-    }
-    else if (!strcmp(name, "sparse_nan.radm")) {
+    } else if (!strcmp(name, "sparse_nan.radm")) {
         uint32_t nnz = a->sparse_nnz;
         wr32(b + sprs + 4 * ((uint64_t)msize + 1) + 4 * (uint64_t)nnz, 0x7FC00000u);
+    } else if (!strcmp(name, "emitter_index.radm"))
+        wr32(b + emit + 8, msize);
+    else if (!strcmp(name, "stat_name.radm"))
+        b[stat] = 'T';
+    else {
+        free(a);
+        free(b);
+        return -1;
     }
-    else if (!strcmp(name, "emitter_index.radm")) wr32(b + emit + 8, msize);
-    else if (!strcmp(name, "stat_name.radm")) b[stat] = 'T';
-    else { free(a); free(b); return -1; }
     if (fix) synth_fix_crcs(b, n);
     free(a);
     *bytes = b;

@@ -10,10 +10,10 @@
 #include "radm/container.h"
 
 typedef struct golden_file {
-    const char *name;           /* file name without folder, e.g. "valid_rgb.radm" */
-    int valid;                  /* 1: radm validate must accept it */
-    radm_problem_id first;      /* when invalid: the first problem reported */
-    const char *what;           /* one line: what the file shows */
+    const char *name;      /* file name without folder, e.g. "valid_rgb.radm" */
+    int valid;             /* 1: radm validate must accept it */
+    radm_problem_id first; /* when invalid: the first problem reported */
+    const char *what;      /* one line: what the file shows */
 } golden_file;
 
 size_t golden_count(void);

@@ -129,9 +129,12 @@ int synth_make(synth *s, const synth_params *p)
                     c0 = c1;
                     c1 = tmp;
                 }
-                blk[0] = (uint8_t)c0; blk[1] = (uint8_t)(c0 >> 8);
-                blk[2] = (uint8_t)c1; blk[3] = (uint8_t)(c1 >> 8);
-                uint32_t idx = (uint32_t)blk[4] | (uint32_t)blk[5] << 8 | (uint32_t)blk[6] << 16 | (uint32_t)blk[7] << 24;
+                blk[0] = (uint8_t)c0;
+                blk[1] = (uint8_t)(c0 >> 8);
+                blk[2] = (uint8_t)c1;
+                blk[3] = (uint8_t)(c1 >> 8);
+                uint32_t idx =
+                    (uint32_t)blk[4] | (uint32_t)blk[5] << 8 | (uint32_t)blk[6] << 16 | (uint32_t)blk[7] << 24;
                 for (uint32_t texel = 0; texel < 16; texel++)
                     if (gx + texel % 4 >= in || gy + texel / 4 >= in) idx |= 3u << (2 * texel);
                 for (int i = 0; i < 4; i++) blk[4 + i] = (uint8_t)(idx >> (8 * i));
@@ -153,8 +156,7 @@ int synth_make(synth *s, const synth_params *p)
             uint32_t c0 = (uint32_t)(synth_rand(&st) % stride);
             for (uint32_t e = 0; e < per; e++) {
                 s->col[nnz] = c0 + e * stride;
-                for (uint32_t c = 0; c < p->channels; c++)
-                    s->value[(size_t)nnz * p->channels + c] = 0.05f * unit(&st);
+                for (uint32_t c = 0; c < p->channels; c++) s->value[(size_t)nnz * p->channels + c] = 0.05f * unit(&st);
                 nnz++;
             }
         }

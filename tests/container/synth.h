@@ -10,14 +10,14 @@
 
 typedef struct synth_params {
     uint64_t seed;
-    uint32_t patches;      /* N */
-    uint32_t out_every;    /* every out_every-th patch is left out of the matrix (0: none) */
-    uint32_t channels;     /* 1 or 3 */
+    uint32_t patches;   /* N */
+    uint32_t out_every; /* every out_every-th patch is left out of the matrix (0: none) */
+    uint32_t channels;  /* 1 or 3 */
     uint32_t tile_size;
     uint32_t bc1_decoder;
-    int absent_every;      /* every absent_every-th tile is absent (0: none) */
-    int sparse_per_row;    /* sparse entries per row (0: no SPRS) */
-    int emitters;          /* every emitters-th patch emits (0: none); EMIT when > 0 */
+    int absent_every;   /* every absent_every-th tile is absent (0: none) */
+    int sparse_per_row; /* sparse entries per row (0: no SPRS) */
+    int emitters;       /* every emitters-th patch emits (0: none); EMIT when > 0 */
     int provenance;
     int stats;
 } synth_params;

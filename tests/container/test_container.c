@@ -91,8 +91,7 @@ static void roundtrip_one(const synth_params *p)
     CHECK_LE(max_diff, 1e-7);
     if (s.row_start) CHECK_EQ_INT(a->sparse_nnz, s.row_start[m->matrix_size]);
     CHECK_EQ_INT(a->emitter_count, s.desc.emitter_count);
-    if (a->emitter_count)
-        CHECK(memcmp(a->emitter_ff, s.emit_ff, (size_t)a->emitter_count * m->matrix_size * 4) == 0);
+    if (a->emitter_count) CHECK(memcmp(a->emitter_ff, s.emit_ff, (size_t)a->emitter_count * m->matrix_size * 4) == 0);
     if (p->provenance) {
         CHECK(a->has_provenance);
         CHECK(a->tool_version_len == strlen(s.desc.tool_version) &&
@@ -120,9 +119,17 @@ static void test_roundtrip(void)
 {
     roundtrip_one(&rgb);
     for (uint64_t seed = 1; seed <= 6; seed++) {
-        synth_params p = {seed, 20 + (uint32_t)seed * 13, (uint32_t)(seed % 4), seed % 2 ? 3 : 1,
-                          4u * (uint32_t)(1 + seed % 5), (uint32_t)(1 + seed % 4), (int)(seed % 3),
-                          (int)(seed % 4), (int)(seed % 3) * 3, (int)(seed % 2), (int)(seed % 2)};
+        synth_params p = {seed,
+                          20 + (uint32_t)seed * 13,
+                          (uint32_t)(seed % 4),
+                          seed % 2 ? 3 : 1,
+                          4u * (uint32_t)(1 + seed % 5),
+                          (uint32_t)(1 + seed % 4),
+                          (int)(seed % 3),
+                          (int)(seed % 4),
+                          (int)(seed % 3) * 3,
+                          (int)(seed % 2),
+                          (int)(seed % 2)};
         roundtrip_one(&p);
     }
 }
@@ -202,7 +209,7 @@ static void test_worked_example(void)
     CHECK_NEAR(radm_decode_entry(&a, 2, 1, 2), 0.5000048279762268, 1e-9);
     /* Texel t = 0 (index 1): c1 = (132, 130, 0); t = 15 (index 3): c3. */
     CHECK_NEAR(radm_decode_entry(&a, 0, 0, 0), 1.1586425330278871e-07, 1e-15);
-    CHECK_EQ_INT(radm_decode_entry(&a, 0, 0, 2), 0); /* code 0 is exactly 0 */
+    CHECK_EQ_INT(radm_decode_entry(&a, 0, 0, 2), 0);      /* code 0 is exactly 0 */
     CHECK_NEAR(radm_decode_entry(&a, 0, 1, 0), 0.02f, 0); /* index 0: white, code 255 = vmax */
     /* The same texel under the other rules (SPEC.md 9.2). */
     radm_bc1_decode_texel(a.dense, RADM_BC1_DECODER_NVIDIA, 9, texel);
@@ -398,7 +405,7 @@ static void test_parts_point_area(void)
     const float mid_left[3] = {0.2f, 0.3f, 0.25f}, outside[3] = {1.01f, 0.3f, 0.25f};
     CHECK_EQ_INT(radm_lookup_patch(&a, p0, up), 0);
     CHECK_EQ_INT(radm_lookup_patch(&a, p1, up), 1);
-    CHECK_EQ_INT(radm_lookup_patch(&a, p1, tilted), 1); /* the axis nearest n is +y */
+    CHECK_EQ_INT(radm_lookup_patch(&a, p1, tilted), 1);   /* the axis nearest n is +y */
     CHECK_EQ_INT(radm_lookup_patch(&a, mid_left, up), 0); /* 0.1 from part 0, 0.15 from part 1 */
     CHECK_EQ_INT(radm_lookup_patch(&a, p2, up), 2);
     CHECK_EQ_INT(radm_lookup_patch(&a, p0, down), -1);    /* no -y patch there */
@@ -417,10 +424,10 @@ static void test_parts_point_area(void)
 
     /* Each rule, planted in the bytes. */
     uint8_t u8v = 2;
-    CHECK_EQ_INT(patch_problem(1, 14, &u8v, 1), RADM_PROBLEM_PTCH_PART);  /* 0, 2: gap */
+    CHECK_EQ_INT(patch_problem(1, 14, &u8v, 1), RADM_PROBLEM_PTCH_PART); /* 0, 2: gap */
     u8v = 1;
-    CHECK_EQ_INT(patch_problem(0, 14, &u8v, 1), RADM_PROBLEM_PTCH_PART);  /* face starts at 1 */
-    CHECK_EQ_INT(patch_problem(2, 14, &u8v, 1), RADM_PROBLEM_PTCH_PART);  /* lone face part 1 */
+    CHECK_EQ_INT(patch_problem(0, 14, &u8v, 1), RADM_PROBLEM_PTCH_PART); /* face starts at 1 */
+    CHECK_EQ_INT(patch_problem(2, 14, &u8v, 1), RADM_PROBLEM_PTCH_PART); /* lone face part 1 */
     u8v = 0;
     CHECK_EQ_INT(patch_problem(1, 14, &u8v, 1), RADM_PROBLEM_PTCH_ORDER); /* key twice */
     u8v = 1;
@@ -460,9 +467,9 @@ static void test_absurd_sizes(void)
     uint8_t *h = calloc(1, 128);
     memcpy(h, radm_magic, 8);
     h[8] = 1;
-    h[16] = 64;                       /* 64 sections */
+    h[16] = 64; /* 64 sections */
     for (int i = 24; i < 32; i++) h[i] = 0xFF;
-    h[24] = 0xC0;                     /* directory offset 2^64 - 64 */
+    h[24] = 0xC0; /* directory offset 2^64 - 64 */
     for (int i = 32; i < 40; i++) h[i] = 0xFF;
     synth_fix_crcs(h, 64);
     radm_asset a;
@@ -476,7 +483,11 @@ static void test_absurd_sizes(void)
     h[16] = 1;
     h[24] = 64;
     h[32] = 128;
-    h[64] = 'M'; h[65] = 'E'; h[66] = 'T'; h[67] = 'A'; h[68] = 1;
+    h[64] = 'M';
+    h[65] = 'E';
+    h[66] = 'T';
+    h[67] = 'A';
+    h[68] = 1;
     h[64 + 8] = 64; /* offset 64, size 2^64-64 */
     for (int i = 16; i < 24; i++) h[64 + i] = 0xFF;
     h[64 + 16] = 0xC0;
@@ -635,7 +646,7 @@ static void test_voxel_face(void)
     const float q[3] = {0.25f, 1.25f, 2.5f};
     CHECK_EQ_INT(radm_voxel_face(origin, 0.5, dims, q, up, v, &axis), 1);
     CHECK(v[0] == 2 && v[1] == 2 && v[2] == 1);
-    CHECK_EQ_INT((int)axis, 2); /* +y */
+    CHECK_EQ_INT((int)axis, 2);                 /* +y */
     const float down[3] = {0.3f, -0.3f, -0.3f}; /* a three-way tie in magnitude: x, the lowest */
     CHECK_EQ_INT(radm_voxel_face(origin, 0.5, dims, q, down, v, &axis), 1);
     CHECK_EQ_INT((int)axis, 0);
@@ -652,6 +663,6 @@ static void test_voxel_face(void)
     CHECK_EQ_INT(radm_voxel_face(origin, 0.0, dims, q, up, v, &axis), 0);
 }
 
-RADM_TESTS(test_voxel_face, test_roundtrip, test_every_truncation_rejected, test_every_bit_flip_detected, test_worked_example,
-           test_find_patch_all, test_validate_reports_every_problem, test_parts_point_area, test_absurd_sizes,
-           test_files_atomic, test_problem_table, test_validate_any_memory)
+RADM_TESTS(test_voxel_face, test_roundtrip, test_every_truncation_rejected, test_every_bit_flip_detected,
+           test_worked_example, test_find_patch_all, test_validate_reports_every_problem, test_parts_point_area,
+           test_absurd_sizes, test_files_atomic, test_problem_table, test_validate_any_memory)

@@ -39,8 +39,7 @@ static void test_golden_files(void)
         radm_error err = {0};
         CHECK_MSG(radm_file_read(path, &fb, &err) == RADM_OK, "%s: %s", g->name, err.message);
         CHECK_MSG(fb.size == built_size && memcmp(fb.data, built, built_size) == 0,
-                  "%s: committed bytes differ from the generator (regenerate with radm_container_gen_golden)",
-                  g->name);
+                  "%s: committed bytes differ from the generator (regenerate with radm_container_gen_golden)", g->name);
         first_problem f = {0};
         size_t n = radm_validate(fb.data, fb.size, keep_first, &f);
         radm_asset *a = calloc(1, sizeof *a);

@@ -97,10 +97,11 @@ int main(int argc, char **argv)
             eden += x * x;
         }
     }
-    printf("{\"same_patches\": 1, \"matrix_a\": %u, \"matrix_b\": %u, \"rel_fro\": %.9g, \"max_abs\": %.9g, "
-           "\"emitters\": %u, \"emitters_match\": %d, \"emitters_rel_fro\": %.9g}\n",
-           ma, mb, den > 0 ? sqrt(num / den) : (num > 0 ? INFINITY : 0.0), max_abs, a.emitter_count,
-           emitters_match, eden > 0 ? sqrt(enum_ / eden) : 0.0);
+    printf(
+        "{\"same_patches\": 1, \"matrix_a\": %u, \"matrix_b\": %u, \"rel_fro\": %.9g, \"max_abs\": %.9g, "
+        "\"emitters\": %u, \"emitters_match\": %d, \"emitters_rel_fro\": %.9g}\n",
+        ma, mb, den > 0 ? sqrt(num / den) : (num > 0 ? INFINITY : 0.0), max_abs, a.emitter_count, emitters_match,
+        eden > 0 ? sqrt(enum_ / eden) : 0.0);
     free(pos_b);
     free(da);
     free(db);

@@ -20,11 +20,12 @@ int main(int argc, char **argv)
             status = 1;
             continue;
         }
-        printf("%s: triangles %u materials %u textures %u lights %u cameras %u "
-               "bounds [%g %g %g] [%g %g %g] warnings %u\n",
-               argv[i], s->triangle_count, s->material_count, s->texture_count, s->light_count,
-               s->camera_count, s->bounds_min[0], s->bounds_min[1], s->bounds_min[2],
-               s->bounds_max[0], s->bounds_max[1], s->bounds_max[2], s->warning_count);
+        printf(
+            "%s: triangles %u materials %u textures %u lights %u cameras %u "
+            "bounds [%g %g %g] [%g %g %g] warnings %u\n",
+            argv[i], s->triangle_count, s->material_count, s->texture_count, s->light_count, s->camera_count,
+            s->bounds_min[0], s->bounds_min[1], s->bounds_min[2], s->bounds_max[0], s->bounds_max[1], s->bounds_max[2],
+            s->warning_count);
         radm_scene_free(s);
     }
     return status;

@@ -11,7 +11,7 @@
 #include "radm/container.h"
 #include "radm/scene.h"
 
-#define ASSIMP "/usr/share/assimp/models/glTF2/"
+#define ASSIMP      "/usr/share/assimp/models/glTF2/"
 #define ASSIMP_HINT "apt-get install assimp-testmodels, or run bash scripts/setup.sh"
 
 static int file_exists(const char *path)
@@ -77,8 +77,8 @@ typedef struct tri_buffer {
 /* Writes a glTF with one mesh of one primitive: POSITION accessor 0 (count
  * 4, VEC3), indices accessor 1 (count n_idx). The node part and extra
  * accessor fields come from the caller. */
-static void write_simple(const char *path, const tri_buffer *b, int n_idx, const char *nodes,
-                         const char *pos_extra, const char *mode)
+static void write_simple(const char *path, const tri_buffer *b, int n_idx, const char *nodes, const char *pos_extra,
+                         const char *mode)
 {
     char *uri = data_uri(b, sizeof *b, "application/octet-stream");
     size_t cap = strlen(uri) + 4096;
@@ -210,8 +210,9 @@ static void expect_reject(const char *path, radm_result code_or_zero)
     radm_scene_free(s);
     CHECK_EQ_STR(err.file, path);
     CHECK_MSG(err.message[0] != '\0' && strchr(err.message, '\n') == NULL, "%s: message \"%s\"", path, err.message);
-    if (code_or_zero) CHECK_MSG(err.code == code_or_zero, "%s: code %d (%s), want %d: %s", path, err.code,
-                                radm_result_string(err.code), code_or_zero, err.message);
+    if (code_or_zero)
+        CHECK_MSG(err.code == code_or_zero, "%s: code %d (%s), want %d: %s", path, err.code,
+                  radm_result_string(err.code), code_or_zero, err.message);
 }
 
 static void test_assimp_broken_files(void)
@@ -275,7 +276,8 @@ static void test_own_malformed_files(void)
     write_simple("past_buffer.gltf", &b, 6, node, ",\"byteOffset\":4", "");
     expect_reject("past_buffer.gltf", RADM_ERROR_TRUNCATED);
 
-    write_simple("cycle.gltf", &b, 6, "\"nodes\":[{\"mesh\":0,\"children\":[1]},{\"children\":[2]},{\"children\":[1]}]", "", "");
+    write_simple("cycle.gltf", &b, 6, "\"nodes\":[{\"mesh\":0,\"children\":[1]},{\"children\":[2]},{\"children\":[1]}]",
+                 "", "");
     expect_reject("cycle.gltf", RADM_ERROR_MALFORMED);
 
     write_simple("two_parents.gltf", &b, 6, "\"nodes\":[{\"mesh\":0,\"children\":[2]},{\"children\":[2]},{}]", "", "");
@@ -347,8 +349,8 @@ static void test_normals_inverse_transpose(void)
     struct {
         float pos[3][3];
         float nrm[3][3];
-    } buf = {{{1, 0, 0}, {0, 1, 0}, {0, 1, 1}}, {{0.70710678f, 0.70710678f, 0}, {0.70710678f, 0.70710678f, 0},
-                                                {0.70710678f, 0.70710678f, 0}}};
+    } buf = {{{1, 0, 0}, {0, 1, 0}, {0, 1, 1}},
+             {{0.70710678f, 0.70710678f, 0}, {0.70710678f, 0.70710678f, 0}, {0.70710678f, 0.70710678f, 0}}};
     char *uri = data_uri(&buf, sizeof buf, "application/octet-stream");
     char j[4096];
     snprintf(j, sizeof j,
@@ -406,7 +408,10 @@ static void test_degenerate_and_modes(void)
 
 static void be32(uint8_t *p, uint32_t v)
 {
-    p[0] = (uint8_t)(v >> 24); p[1] = (uint8_t)(v >> 16); p[2] = (uint8_t)(v >> 8); p[3] = (uint8_t)v;
+    p[0] = (uint8_t)(v >> 24);
+    p[1] = (uint8_t)(v >> 16);
+    p[2] = (uint8_t)(v >> 8);
+    p[3] = (uint8_t)v;
 }
 
 /* An RGB8 PNG with stored (uncompressed) deflate blocks: small enough to
@@ -419,7 +424,11 @@ static size_t make_png(const uint8_t *rgb, uint32_t w, uint32_t h, uint8_t *out)
     uint8_t ihdr[13];
     be32(ihdr, w);
     be32(ihdr + 4, h);
-    ihdr[8] = 8; ihdr[9] = 2; ihdr[10] = 0; ihdr[11] = 0; ihdr[12] = 0;
+    ihdr[8] = 8;
+    ihdr[9] = 2;
+    ihdr[10] = 0;
+    ihdr[11] = 0;
+    ihdr[12] = 0;
     /* IHDR */
     be32(out + o, 13);
     memcpy(out + o + 4, "IHDR", 4);
@@ -436,10 +445,13 @@ static size_t make_png(const uint8_t *rgb, uint32_t w, uint32_t h, uint8_t *out)
     /* zlib: header, one stored block (raw_n < 65536), adler32 */
     size_t z = 0;
     uint8_t *zl = malloc(raw_n + 16);
-    zl[z++] = 0x78; zl[z++] = 0x01;
+    zl[z++] = 0x78;
+    zl[z++] = 0x01;
     zl[z++] = 1;
-    zl[z++] = (uint8_t)(raw_n & 255); zl[z++] = (uint8_t)(raw_n >> 8);
-    zl[z++] = (uint8_t)(~raw_n & 255); zl[z++] = (uint8_t)((~raw_n >> 8) & 255);
+    zl[z++] = (uint8_t)(raw_n & 255);
+    zl[z++] = (uint8_t)(raw_n >> 8);
+    zl[z++] = (uint8_t)(~raw_n & 255);
+    zl[z++] = (uint8_t)((~raw_n >> 8) & 255);
     memcpy(zl + z, raw, raw_n);
     z += raw_n;
     uint32_t a = 1, bsum = 0;
@@ -463,10 +475,7 @@ static size_t make_png(const uint8_t *rgb, uint32_t w, uint32_t h, uint8_t *out)
     return o;
 }
 
-static double srgb_to_linear(double c)
-{
-    return c <= 0.04045 ? c / 12.92 : pow((c + 0.055) / 1.055, 2.4);
-}
+static double srgb_to_linear(double c) { return c <= 0.04045 ? c / 12.92 : pow((c + 0.055) / 1.055, 2.4); }
 
 /* A unit quad with TEXCOORD_0 = position.xy and TEXCOORD_1 = (0.75, 0.75)
  * everywhere, a 4x2 texture, and the given material JSON. */
@@ -486,20 +495,21 @@ static void write_textured(const char *path, const uint8_t *rgb, const char *mat
     char *buri = data_uri(&buf, sizeof buf, "application/octet-stream");
     char *iuri = data_uri(png, png_n, "image/png");
     char j[8192];
-    snprintf(j, sizeof j,
-             "{\"asset\":{\"version\":\"2.0\"},\"extensionsUsed\":[\"KHR_texture_transform\",\"KHR_materials_emissive_strength\"],"
-             "\"scenes\":[{\"nodes\":[0]}],\"nodes\":[{\"mesh\":0}],"
-             "\"meshes\":[{\"primitives\":[{\"attributes\":{\"POSITION\":0,\"TEXCOORD_0\":1,\"TEXCOORD_1\":2},"
-             "\"indices\":3,\"material\":0}]}],"
-             "\"materials\":[%s],\"textures\":[{\"source\":0}],\"images\":[{\"uri\":\"%s\"}],"
-             "\"buffers\":[{\"byteLength\":%zu,\"uri\":\"%s\"}],"
-             "\"bufferViews\":[{\"buffer\":0,\"byteLength\":48},{\"buffer\":0,\"byteOffset\":48,\"byteLength\":32},"
-             "{\"buffer\":0,\"byteOffset\":80,\"byteLength\":32},{\"buffer\":0,\"byteOffset\":112,\"byteLength\":12}],"
-             "\"accessors\":[{\"bufferView\":0,\"componentType\":5126,\"count\":4,\"type\":\"VEC3\"},"
-             "{\"bufferView\":1,\"componentType\":5126,\"count\":4,\"type\":\"VEC2\"},"
-             "{\"bufferView\":2,\"componentType\":5126,\"count\":4,\"type\":\"VEC2\"},"
-             "{\"bufferView\":3,\"componentType\":5123,\"count\":6,\"type\":\"SCALAR\"}]}",
-             material, iuri, sizeof buf, buri);
+    snprintf(
+        j, sizeof j,
+        "{\"asset\":{\"version\":\"2.0\"},\"extensionsUsed\":[\"KHR_texture_transform\",\"KHR_materials_emissive_strength\"],"
+        "\"scenes\":[{\"nodes\":[0]}],\"nodes\":[{\"mesh\":0}],"
+        "\"meshes\":[{\"primitives\":[{\"attributes\":{\"POSITION\":0,\"TEXCOORD_0\":1,\"TEXCOORD_1\":2},"
+        "\"indices\":3,\"material\":0}]}],"
+        "\"materials\":[%s],\"textures\":[{\"source\":0}],\"images\":[{\"uri\":\"%s\"}],"
+        "\"buffers\":[{\"byteLength\":%zu,\"uri\":\"%s\"}],"
+        "\"bufferViews\":[{\"buffer\":0,\"byteLength\":48},{\"buffer\":0,\"byteOffset\":48,\"byteLength\":32},"
+        "{\"buffer\":0,\"byteOffset\":80,\"byteLength\":32},{\"buffer\":0,\"byteOffset\":112,\"byteLength\":12}],"
+        "\"accessors\":[{\"bufferView\":0,\"componentType\":5126,\"count\":4,\"type\":\"VEC3\"},"
+        "{\"bufferView\":1,\"componentType\":5126,\"count\":4,\"type\":\"VEC2\"},"
+        "{\"bufferView\":2,\"componentType\":5126,\"count\":4,\"type\":\"VEC2\"},"
+        "{\"bufferView\":3,\"componentType\":5123,\"count\":6,\"type\":\"SCALAR\"}]}",
+        material, iuri, sizeof buf, buri);
     free(buri);
     free(iuri);
     write_text(path, j);
@@ -517,8 +527,10 @@ static void quad_mean(const radm_scene *s, int emission, double out[3])
         for (int a = 0; a < n; a++)
             for (int b = 0; a + b < n; b++) {
                 float b1 = (a + 1.0f / 3) / n, b2 = (b + 1.0f / 3) / n, rgb[3];
-                if (emission) radm_scene_emission_at(s, t, b1, b2, rgb);
-                else radm_scene_albedo_at(s, t, b1, b2, rgb);
+                if (emission)
+                    radm_scene_emission_at(s, t, b1, b2, rgb);
+                else
+                    radm_scene_albedo_at(s, t, b1, b2, rgb);
                 for (int c = 0; c < 3; c++) out[c] += rgb[c];
                 count++;
             }
@@ -710,12 +722,18 @@ static void test_cornell_draco(void)
             for (uint32_t t = 0; t < s->triangle_count; t++) {
                 const float *p = s->positions + (size_t)t * 9;
                 double e1[3], e2[3];
-                for (int c = 0; c < 3; c++) { e1[c] = p[3 + c] - p[c]; e2[c] = p[6 + c] - p[c]; }
+                for (int c = 0; c < 3; c++) {
+                    e1[c] = p[3 + c] - p[c];
+                    e2[c] = p[6 + c] - p[c];
+                }
                 double x = e1[1] * e2[2] - e1[2] * e2[1], y = e1[2] * e2[0] - e1[0] * e2[2],
                        z = e1[0] * e2[1] - e1[1] * e2[0];
                 area += 0.5 * sqrt(x * x + y * y + z * z);
             }
-            if (pass) area_b = area; else area_a = area;
+            if (pass)
+                area_b = area;
+            else
+                area_a = area;
         }
         CHECK_NEAR(area_b, area_a, 1e-3 * area_a);
     }

@@ -38,8 +38,7 @@ static radm_scene *load(const char *path)
     opts.quiet = 1;
     radm_scene *s = NULL;
     radm_error err = {0};
-    if (radm_scene_load(path, &opts, &s, &err) != RADM_OK)
-        CHECK_MSG(0, "%s: %s: %s", path, err.where, err.message);
+    if (radm_scene_load(path, &opts, &s, &err) != RADM_OK) CHECK_MSG(0, "%s: %s: %s", path, err.where, err.message);
     return s;
 }
 
@@ -59,15 +58,26 @@ static int write_radm(const char *path, uint32_t *patch_count, float origin[3], 
     m->tile_size = 4;
     m->bc1_decoder = 1;
     m->voxel_size = 0.5f;
-    m->grid_origin[0] = -0.5f; m->grid_origin[1] = -0.25f; m->grid_origin[2] = 0.0f;
-    m->grid_dims[0] = 2; m->grid_dims[1] = 1; m->grid_dims[2] = 1;
-    m->bounds_min[0] = -0.5f; m->bounds_max[0] = 0.5f; m->bounds_max[1] = 0.25f; m->bounds_max[2] = 0.5f;
+    m->grid_origin[0] = -0.5f;
+    m->grid_origin[1] = -0.25f;
+    m->grid_origin[2] = 0.0f;
+    m->grid_dims[0] = 2;
+    m->grid_dims[1] = 1;
+    m->grid_dims[2] = 1;
+    m->bounds_min[0] = -0.5f;
+    m->bounds_max[0] = 0.5f;
+    m->bounds_max[1] = 0.25f;
+    m->bounds_max[2] = 0.5f;
     m->channel[0].vmax = 1.0f;
     m->channel[0].log_range = 8.0f;
     radm_patch patches[2];
     memset(patches, 0, sizeof patches);
-    patches[0].voxel[0] = 0; patches[0].axis = RADM_AXIS_POS_Y; patches[0].flags = RADM_PATCH_IN_MATRIX;
-    patches[1].voxel[0] = 1; patches[1].axis = RADM_AXIS_POS_Y; patches[1].flags = RADM_PATCH_IN_MATRIX;
+    patches[0].voxel[0] = 0;
+    patches[0].axis = RADM_AXIS_POS_Y;
+    patches[0].flags = RADM_PATCH_IN_MATRIX;
+    patches[1].voxel[0] = 1;
+    patches[1].axis = RADM_AXIS_POS_Y;
+    patches[1].flags = RADM_PATCH_IN_MATRIX;
     for (int p = 0; p < 2; p++) {
         for (int c = 0; c < 3; c++) patches[p].albedo[c] = 0.5f;
         /* Whole faces: the point is the face centre, the area the face's. */
@@ -138,7 +148,8 @@ static void test_box_gltf_to_other_folder(void)
     memcpy(ref.grid_dims, dims, sizeof ref.grid_dims);
     radm_error err = {0};
     /* External .bin and .png stay where they are: the URIs are rewritten. */
-    radm_result r = radm_gltf_write_baked(ASSIMP "BoxTextured-glTF/BoxTextured.gltf", "baked/box-baked.gltf", &ref, &err);
+    radm_result r =
+        radm_gltf_write_baked(ASSIMP "BoxTextured-glTF/BoxTextured.gltf", "baked/box-baked.gltf", &ref, &err);
     CHECK_MSG(r == RADM_OK, "%s: %s", err.file, err.message);
     radm_scene *a = load(ASSIMP "BoxTextured-glTF/BoxTextured.gltf");
     radm_scene *b = load("baked/box-baked.gltf");
@@ -298,7 +309,8 @@ static void test_draco_and_unknown_extensions_kept(void)
     /* Grid numbers are written as the shortest decimals of the floats. */
     ref.voxel_size = 0.04f;
     ref.node_count = 1;
-    CHECK(radm_gltf_write_baked(ASSIMP "BoxTextured-glTF-Binary/BoxTextured.glb", "baked/short.glb", &ref, &err) == RADM_OK);
+    CHECK(radm_gltf_write_baked(ASSIMP "BoxTextured-glTF-Binary/BoxTextured.glb", "baked/short.glb", &ref, &err) ==
+          RADM_OK);
     text = (char *)slurp("baked/short.glb", &n);
     CHECK(text && strstr(text + 20, "\"voxelSize\":0.04,") != NULL);
     free(text);
@@ -306,9 +318,10 @@ static void test_draco_and_unknown_extensions_kept(void)
     ref.node_count = 3;
 
     /* An unknown extension and extras pass through untouched. */
-    const char *custom = "{\"asset\":{\"version\":\"2.0\",\"extras\":{\"k\":[1,2.5,\"x\"]}},"
-                         "\"extensionsUsed\":[\"VENDOR_thing\"],\"extensions\":{\"VENDOR_thing\":{\"a\":1}},"
-                         "\"scenes\":[{\"nodes\":[0]}],\"nodes\":[{\"name\":\"n\",\"extensions\":{\"VENDOR_thing\":{\"b\":0.1}}}]}";
+    const char *custom =
+        "{\"asset\":{\"version\":\"2.0\",\"extras\":{\"k\":[1,2.5,\"x\"]}},"
+        "\"extensionsUsed\":[\"VENDOR_thing\"],\"extensions\":{\"VENDOR_thing\":{\"a\":1}},"
+        "\"scenes\":[{\"nodes\":[0]}],\"nodes\":[{\"name\":\"n\",\"extensions\":{\"VENDOR_thing\":{\"b\":0.1}}}]}";
     FILE *f = fopen("baked/custom.gltf", "wb");
     fputs(custom, f);
     fclose(f);
@@ -325,7 +338,8 @@ static void test_draco_and_unknown_extensions_kept(void)
     uint32_t bad = 5;
     ref.nodes = &bad;
     memset(&err, 0, sizeof err);
-    CHECK(radm_gltf_write_baked("baked/custom.gltf", "baked/custom-bad.gltf", &ref, &err) == RADM_ERROR_INVALID_ARGUMENT);
+    CHECK(radm_gltf_write_baked("baked/custom.gltf", "baked/custom-bad.gltf", &ref, &err) ==
+          RADM_ERROR_INVALID_ARGUMENT);
 }
 
 static void test_extension_schema_rules(void)
@@ -356,8 +370,8 @@ static void test_extension_schema_rules(void)
         CHECK_MSG(n >= 1 && strstr(p.all, cases[i].where) != NULL, "case %zu: %d problems\n%s", i, n, p.all);
         if (i == 0) {
             /* Every rule broken is reported, not only the first. */
-            const char *want[] = {"/byteLength", "/sha256", "/gridOrigin", "/voxelSize", "/gridDims/2",
-                                  "/patchCount", "/nodes/0"};
+            const char *want[] = {"/byteLength", "/sha256",     "/gridOrigin", "/voxelSize",
+                                  "/gridDims/2", "/patchCount", "/nodes/0"};
             for (size_t k = 0; k < sizeof want / sizeof want[0]; k++)
                 CHECK_MSG(strstr(p.all, want[k]) != NULL, "missing %s in\n%s", want[k], p.all);
         }

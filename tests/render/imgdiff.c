@@ -62,8 +62,7 @@ int main(int argc, char **argv)
     }
     int bad = 0;
     if (aw != bw || ah != bh || (want_w && (aw != want_w || ah != want_h))) {
-        fprintf(stderr, "imgdiff: sizes %ux%u and %ux%u (want %ux%u)\n", aw, ah, bw, bh, want_w,
-                want_h);
+        fprintf(stderr, "imgdiff: sizes %ux%u and %ux%u (want %ux%u)\n", aw, ah, bw, bh, want_w, want_h);
         return 1;
     }
     if (smooth) {
@@ -87,11 +86,11 @@ int main(int argc, char **argv)
                     double v = (double)a[i] - b[i];
                     const size_t dx = 3, dy = (size_t)aw * 3;
                     if (x > box[0] && x < box[2])
-                        jump = fmax(jump, fabs((double)a[i - dx] - b[i - dx] - 2.0 * v +
-                                               ((double)a[i + dx] - b[i + dx])));
+                        jump =
+                            fmax(jump, fabs((double)a[i - dx] - b[i - dx] - 2.0 * v + ((double)a[i + dx] - b[i + dx])));
                     if (y > box[1] && y < box[3])
-                        jump = fmax(jump, fabs((double)a[i - dy] - b[i - dy] - 2.0 * v +
-                                               ((double)a[i + dy] - b[i + dy])));
+                        jump =
+                            fmax(jump, fabs((double)a[i - dy] - b[i - dy] - 2.0 * v + ((double)a[i + dy] - b[i + dy])));
                 }
         double rel = mean > 0.0 ? jump / mean : INFINITY;
         printf("{\"box_mean\":%.6g,\"max_second_diff_rel\":%.6g}\n", mean, rel);
@@ -108,9 +107,7 @@ int main(int argc, char **argv)
     size_t at = 0, used = 0;
     for (size_t i = 0; i < n; i++) {
         const float *pa = a + (i / 3) * 3, *pb = b + (i / 3) * 3;
-        if (pa[0] > skip || pa[1] > skip || pa[2] > skip || pb[0] > skip || pb[1] > skip ||
-            pb[2] > skip)
-            continue;
+        if (pa[0] > skip || pa[1] > skip || pa[2] > skip || pb[0] > skip || pb[1] > skip || pb[2] > skip) continue;
         used++;
         double va = fmin(a[i], clamp), vb = fmin(b[i], clamp);
         double d = va - vb;
@@ -132,8 +129,7 @@ int main(int argc, char **argv)
         bad = 1;
     }
     if (!(max_rel <= max_tol)) {
-        fprintf(stderr, "imgdiff: largest difference %.6g (relative to the RMS) above %.6g\n",
-                max_rel, max_tol);
+        fprintf(stderr, "imgdiff: largest difference %.6g (relative to the RMS) above %.6g\n", max_rel, max_tol);
         bad = 1;
     }
     free(a);

@@ -17,9 +17,9 @@ static float *gradient(uint32_t w, uint32_t h)
     for (uint32_t y = 0; y < h; y++)
         for (uint32_t x = 0; x < w; x++) {
             float *p = img + ((size_t)y * w + x) * 3;
-            p[0] = (float)x / (float)(w - 1);          /* 0..1 */
-            p[1] = 4.0f * (float)y / (float)(h - 1);   /* 0..4: beyond the PNG's range */
-            p[2] = 1e-3f * (float)(x + y * w);         /* small values: EXR keeps them */
+            p[0] = (float)x / (float)(w - 1);        /* 0..1 */
+            p[1] = 4.0f * (float)y / (float)(h - 1); /* 0..4: beyond the PNG's range */
+            p[2] = 1e-3f * (float)(x + y * w);       /* small values: EXR keeps them */
         }
     return img;
 }
@@ -31,10 +31,8 @@ static int count_files(const char *prefix)
     int n = 0;
     struct dirent *e;
     while (d && (e = readdir(d)) != NULL)
-        if (strncmp(e->d_name, prefix, strlen(prefix)) == 0)
-            n++;
-    if (d)
-        closedir(d);
+        if (strncmp(e->d_name, prefix, strlen(prefix)) == 0) n++;
+    if (d) closedir(d);
     return n;
 }
 
@@ -54,8 +52,7 @@ static void test_exr_round_trip(void)
     if (back && bw == w && bh == h) {
         size_t bad = 0;
         for (size_t i = 0; i < (size_t)w * h * 3; i++)
-            if (back[i] != img[i])
-                bad++;
+            if (back[i] != img[i]) bad++;
         CHECK_MSG(bad == 0, "%zu of %u values differ after the EXR round trip", bad, w * h * 3);
     }
     free(back);

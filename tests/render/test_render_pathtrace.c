@@ -19,8 +19,7 @@ static void set_camera(radm_scene *s, float x, float y, float z, float yfov)
     c->perspective = 1;
     c->yfov = yfov;
     c->znear = 0.01f;
-    for (int k = 0; k < 16; k++)
-        c->world[k] = (k % 5 == 0) ? 1.0f : 0.0f;
+    for (int k = 0; k < 16; k++) c->world[k] = (k % 5 == 0) ? 1.0f : 0.0f;
     c->world[12] = x;
     c->world[13] = y;
     c->world[14] = z;
@@ -50,8 +49,7 @@ static radm_scene *furnace(float a, float e)
 static double rel_rms_to(const float *img, size_t n, double want)
 {
     double s = 0.0;
-    for (size_t i = 0; i < n; i++)
-        s += ((double)img[i] - want) * ((double)img[i] - want);
+    for (size_t i = 0; i < n; i++) s += ((double)img[i] - want) * ((double)img[i] - want);
     return sqrt(s / (double)n) / want;
 }
 
@@ -74,20 +72,20 @@ static void test_furnace_converges(void)
     CHECK_EQ_INT(radm_pathtrace(s, &o, img, &st, &err), RADM_OK);
     const size_t n = (size_t)w * h * 3;
     double mean = 0.0;
-    for (size_t i = 0; i < n; i++)
-        mean += img[i];
+    for (size_t i = 0; i < n; i++) mean += img[i];
     mean /= (double)n;
     double err_rel = rel_rms_to(img, n, 1.0);
-    fprintf(stderr, "furnace a=0.5 e=0.5: mean %.5f (exact 1), pixel rel RMS error %.4f, "
-                    "estimated noise %.4f, %llu rays, %.2f s\n",
+    fprintf(stderr,
+            "furnace a=0.5 e=0.5: mean %.5f (exact 1), pixel rel RMS error %.4f, "
+            "estimated noise %.4f, %llu rays, %.2f s\n",
             mean, err_rel, st.noise_rel, (unsigned long long)st.rays, st.seconds);
     /* The mean over 3072 values has noise err_rel / sqrt(n): 5 sigma. */
     CHECK_NEAR(mean, 1.0, 5.0 * err_rel / sqrt((double)n) + 1e-4);
     CHECK(err_rel < 0.05);
     /* The two-seed estimate must measure the real error (both are RMS over
      * many pixels: within 25%). */
-    CHECK_MSG(st.noise_rel > 0.75 * err_rel && st.noise_rel < 1.25 * err_rel,
-              "noise estimate %.4f vs real error %.4f", st.noise_rel, err_rel);
+    CHECK_MSG(st.noise_rel > 0.75 * err_rel && st.noise_rel < 1.25 * err_rel, "noise estimate %.4f vs real error %.4f",
+              st.noise_rel, err_rel);
     CHECK_EQ_INT(st.spp_a, 128);
     CHECK_EQ_INT(st.spp_b, 128);
     free(img);
@@ -99,15 +97,16 @@ static void test_furnace_converges(void)
     o.spp = 128;
     CHECK_EQ_INT(radm_pathtrace(s, &o, img, &st, &err), RADM_OK);
     mean = 0.0;
-    for (size_t i = 0; i < n; i++)
-        mean += img[i];
+    for (size_t i = 0; i < n; i++) mean += img[i];
     mean /= (double)n;
     err_rel = rel_rms_to(img, n, 1.0);
-    fprintf(stderr, "furnace a=0.8 e=0.2: mean %.5f (exact 1), pixel rel RMS error %.4f, "
-                    "estimated noise %.4f\n", mean, err_rel, st.noise_rel);
+    fprintf(stderr,
+            "furnace a=0.8 e=0.2: mean %.5f (exact 1), pixel rel RMS error %.4f, "
+            "estimated noise %.4f\n",
+            mean, err_rel, st.noise_rel);
     CHECK_NEAR(mean, 1.0, 5.0 * err_rel / sqrt((double)n) + 1e-4);
-    CHECK_MSG(st.noise_rel > 0.75 * err_rel && st.noise_rel < 1.25 * err_rel,
-              "noise estimate %.4f vs real error %.4f", st.noise_rel, err_rel);
+    CHECK_MSG(st.noise_rel > 0.75 * err_rel && st.noise_rel < 1.25 * err_rel, "noise estimate %.4f vs real error %.4f",
+              st.noise_rel, err_rel);
     free(img);
     free_scene(s);
 }
@@ -134,9 +133,9 @@ static void test_point_light_units(void)
     set_camera(s, 0, 3.0f, 0, 0.5f);
     float *w = s->cameras[0].world;
     memset(w, 0, 16 * sizeof(float));
-    w[0] = 1;             /* right = +X */
-    w[6] = -1;            /* up (column 1) = -Z */
-    w[9] = 1;             /* back (column 2) = +Y, so it looks along -Y */
+    w[0] = 1;  /* right = +X */
+    w[6] = -1; /* up (column 1) = -Z */
+    w[9] = 1;  /* back (column 2) = +Y, so it looks along -Y */
     w[13] = 3.0f;
     w[15] = 1;
     /* The light itself is a point: it hides nothing. */
@@ -176,8 +175,7 @@ static void test_deterministic_over_threads(void)
     cw[10] = -1.0f;
     const uint32_t w = 24, h = 20;
     const size_t n = (size_t)w * h * 3;
-    float *a = malloc(sizeof(float) * n), *b = malloc(sizeof(float) * n),
-          *c = malloc(sizeof(float) * n);
+    float *a = malloc(sizeof(float) * n), *b = malloc(sizeof(float) * n), *c = malloc(sizeof(float) * n);
     radm_pathtrace_options o;
     memset(&o, 0, sizeof o);
     o.width = w;
@@ -199,8 +197,7 @@ static void test_deterministic_over_threads(void)
     CHECK_EQ_INT(radm_pathtrace(s, &o, c, NULL, &err), RADM_OK);
     CHECK(memcmp(a, c, sizeof(float) * n) != 0);
     double lit = 0.0;
-    for (size_t i = 0; i < n; i++)
-        lit += a[i];
+    for (size_t i = 0; i < n; i++) lit += a[i];
     CHECK(lit > 0.0);
     free(a);
     free(b);
@@ -224,5 +221,4 @@ static void test_bad_camera(void)
     free_scene(s);
 }
 
-RADM_TESTS(test_furnace_converges, test_point_light_units, test_deterministic_over_threads,
-           test_bad_camera)
+RADM_TESTS(test_furnace_converges, test_point_light_units, test_deterministic_over_threads, test_bad_camera)

@@ -28,8 +28,7 @@ static double rel_rms(const float *a, const double *b, size_t n)
 
 static int setup(void)
 {
-    if (bake.F)
-        return 1;
+    if (bake.F) return 1;
     radm_error err;
     memset(&err, 0, sizeof err);
     radm_scene_load_options lo = {1, 0};
@@ -66,8 +65,7 @@ static int setup(void)
 static void test_classical_equals_transfer(void)
 {
     CHECK(setup());
-    if (!bake.F)
-        return;
+    if (!bake.F) return;
     const uint32_t n = bake.patches.count;
     radm_error err;
     radm_classical *cl = NULL;
@@ -84,8 +82,7 @@ static void test_classical_equals_transfer(void)
         to.no_analysis = 1;
         CHECK_EQ_INT(radm_transfer_compute(bake.F, &bake.patches, &to, &t, &err), RADM_OK);
         radm_transfer_apply(&t, direct, bt);
-        for (size_t i = 0; i < (size_t)n * 3; i++)
-            bt[i] += emission[i];
+        for (size_t i = 0; i < (size_t)n * 3; i++) bt[i] += emission[i];
         radm_classical_solve(cl, direct, emission, k, b);
         double e = rel_rms(b, bt, (size_t)n * 3);
         fprintf(stderr, "k = %d: classical vs transfer rel RMS %.3g\n", k, e);
@@ -94,8 +91,7 @@ static void test_classical_equals_transfer(void)
     }
     /* 0 bounces: B = E + D; more bounces add light. */
     radm_classical_solve(cl, direct, emission, 0, b);
-    for (size_t i = 0; i < (size_t)n * 3; i++)
-        CHECK_NEAR(b[i], direct[i] + emission[i], 1e-6);
+    for (size_t i = 0; i < (size_t)n * 3; i++) CHECK_NEAR(b[i], direct[i] + emission[i], 1e-6);
     CHECK(radm_classical_bytes(cl) >= (size_t)n * n * 4);
     radm_classical_destroy(cl);
     CHECK_EQ_INT(radm_classical_create(NULL, n, albedo, 0, &cl, &err), RADM_ERROR_INVALID_ARGUMENT);
@@ -107,8 +103,7 @@ static void test_classical_equals_transfer(void)
 static void test_classical_gl_matches_cpu(void)
 {
     CHECK(setup());
-    if (!bake.F)
-        return;
+    if (!bake.F) return;
     radm_gl_context *ctx = NULL;
     radm_error err;
     memset(&err, 0, sizeof err);
@@ -126,8 +121,7 @@ static void test_classical_gl_matches_cpu(void)
         CHECK_EQ_INT(radm_classical_gl_solve(g, direct, emission, k, &err), RADM_OK);
         CHECK_EQ_INT(radm_classical_gl_read(g, b, &err), RADM_OK);
         radm_classical_solve(cl, direct, emission, k, a);
-        for (size_t i = 0; i < (size_t)n * 3; i++)
-            ad[i] = a[i];
+        for (size_t i = 0; i < (size_t)n * 3; i++) ad[i] = a[i];
         double e = rel_rms(b, ad, (size_t)n * 3);
         fprintf(stderr, "k = %d: GL vs CPU classical rel RMS %.3g\n", k, e);
         CHECK_LE(e, 1e-5);

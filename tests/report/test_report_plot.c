@@ -15,8 +15,7 @@ static int has_color(const float *rgb, uint32_t w, uint32_t h, uint32_t color)
     const float r = (float)(color >> 16 & 255) / 255.0f, g = (float)(color >> 8 & 255) / 255.0f,
                 b = (float)(color & 255) / 255.0f;
     for (size_t i = 0; i < (size_t)w * h; i++)
-        if (fabsf(rgb[i * 3] - r) < 0.01f && fabsf(rgb[i * 3 + 1] - g) < 0.01f &&
-            fabsf(rgb[i * 3 + 2] - b) < 0.01f)
+        if (fabsf(rgb[i * 3] - r) < 0.01f && fabsf(rgb[i * 3 + 1] - g) < 0.01f && fabsf(rgb[i * 3 + 2] - b) < 0.01f)
             return 1;
     return 0;
 }
@@ -37,8 +36,8 @@ static void test_scatter_png(void)
     p.series[1] = "bc1";
     p.series_color[0] = 0xD62728;
     p.series_color[1] = 0x1F77B4;
-    radm_plot_point pts[4] = {{0.5, 0.1, "k=1", 0}, {1.5, 0.02, "k=3", 0},
-                              {0.2, 0.004, "spatial", 1}, {-1.0, 0.1, "dropped", 1}};
+    radm_plot_point pts[4] = {
+        {0.5, 0.1, "k=1", 0}, {1.5, 0.02, "k=3", 0}, {0.2, 0.004, "spatial", 1}, {-1.0, 0.1, "dropped", 1}};
     radm_error err;
     memset(&err, 0, sizeof err);
     CHECK_EQ_INT(radm_plot_scatter(path, &p, pts, 4, &err), RADM_OK);
@@ -78,8 +77,7 @@ static void check_layout(const radm_plot *p, const radm_plot_point *pts, uint32_
     radm_error err;
     memset(&err, 0, sizeof err);
     CHECK(box != NULL);
-    if (!box)
-        return;
+    if (!box) return;
     CHECK_EQ_INT(radm_plot_scatter_layout(p, pts, n, box, cap, &count, &err), RADM_OK);
     CHECK(count > 1 && count <= cap);
     if (count < 2 || count > cap) {
@@ -92,16 +90,15 @@ static void check_layout(const radm_plot *p, const radm_plot_point *pts, uint32_
     int overlaps = 0, crossings = 0, off_canvas = 0;
     for (uint32_t i = 1; i < count; i++) {
         const radm_plot_box *t = &box[i];
-        if (t->kind != RADM_PLOT_BOX_TEXT)
-            continue;
+        if (t->kind != RADM_PLOT_BOX_TEXT) continue;
         for (uint32_t j = 1; j < count; j++)
             if (j != i && (j > i || box[j].kind != RADM_PLOT_BOX_TEXT) && boxes_meet(t, &box[j])) {
                 if (overlaps++ < 5)
                     fprintf(stderr, "text %d,%d %dx%d meets box %d,%d %dx%d\n", t->x, t->y, t->w, t->h, box[j].x,
                             box[j].y, box[j].w, box[j].h);
             }
-        const int inside = t->x >= inner.x && t->y >= inner.y && t->x + t->w <= inner.x + inner.w &&
-                           t->y + t->h <= inner.y + inner.h;
+        const int inside =
+            t->x >= inner.x && t->y >= inner.y && t->x + t->w <= inner.x + inner.w && t->y + t->h <= inner.y + inner.h;
         crossings += !inside && boxes_meet(t, frame);
         off_canvas += t->x < 0 || t->y < 0 || t->x + t->w > (int)p->width || t->y + t->h > (int)p->height;
     }
@@ -119,8 +116,8 @@ static void check_layout(const radm_plot *p, const radm_plot_point *pts, uint32_
 
 static void crowded_plot(radm_plot *p)
 {
-    static const char *const names[6] = {"classical CPU", "classical GL", "float32 T CPU", "8-bit log T CPU",
-                                         "BC1 .radm CPU", "BC1 .radm GL"};
+    static const char *const names[6] = {"classical CPU",   "classical GL",  "float32 T CPU",
+                                         "8-bit log T CPU", "BC1 .radm CPU", "BC1 .radm GL"};
     memset(p, 0, sizeof *p);
     p->width = 1200;
     p->height = 700;
@@ -143,18 +140,40 @@ static void crowded_plot(radm_plot *p)
 /* The error against time of a whole report (300 patches, every order, GL):
  * two clusters of a dozen markers, several on top of each other. */
 static const radm_plot_point report_rows[] = {
-    {0.068018, 0.0243134, "sp+s 3", 4},   {0.708881, 0.0249355, "sp+s 3", 5},  {0.002364, 0.0237978, "float32 3", 2},
-    {0.011272, 0.0239791, "log8 3", 3},   {0.036229, 0.0744341, "k=1", 0},     {0.075343, 0.0420926, "k=2", 0},
-    {0.107874, 0.0237978, "k=3", 0},      {0.945858, 0.0744341, "k=1", 1},     {1.88131, 0.0420926, "k=2", 1},
-    {3.32729, 0.0237978, "k=3", 1},       {0.016511, 0.0243134, "sp 3", 4},    {0.747714, 0.0249355, "sp 3", 5},
-    {0.016712, 0.0290201, "no+s 3", 4},   {0.833642, 0.0292683, "no+s 3", 5},  {0.01618, 0.0290201, "no 3", 4},
-    {0.757582, 0.0292683, "no 3", 5},     {0.01626, 0.0237395, "si+s 3", 4},   {0.901024, 0.0246229, "si+s 3", 5},
-    {0.019597, 0.0237395, "si 3", 4},     {0.99902, 0.0246229, "si 3", 5},     {0.02059, 0.0128584, "sp+s inf", 4},
-    {0.926753, 0.012675, "sp+s inf", 5},  {0.002695, 2.50222e-08, "float32 inf", 2},
-    {0.013616, 0.000676219, "log8 inf", 3}, {0.02065, 0.0128584, "sp inf", 4}, {0.984743, 0.012675, "sp inf", 5},
-    {0.020508, 0.0170237, "no+s inf", 4}, {0.688312, 0.0171022, "no+s inf", 5}, {0.016431, 0.0170237, "no inf", 4},
-    {0.93619, 0.0171022, "no inf", 5},    {0.019588, 0.00742664, "si+s inf", 4}, {1.02811, 0.00741481, "si+s inf", 5},
-    {0.016422, 0.00742664, "si inf", 4},  {0.848304, 0.00741481, "si inf", 5},
+    {0.068018, 0.0243134, "sp+s 3", 4},
+    {0.708881, 0.0249355, "sp+s 3", 5},
+    {0.002364, 0.0237978, "float32 3", 2},
+    {0.011272, 0.0239791, "log8 3", 3},
+    {0.036229, 0.0744341, "k=1", 0},
+    {0.075343, 0.0420926, "k=2", 0},
+    {0.107874, 0.0237978, "k=3", 0},
+    {0.945858, 0.0744341, "k=1", 1},
+    {1.88131, 0.0420926, "k=2", 1},
+    {3.32729, 0.0237978, "k=3", 1},
+    {0.016511, 0.0243134, "sp 3", 4},
+    {0.747714, 0.0249355, "sp 3", 5},
+    {0.016712, 0.0290201, "no+s 3", 4},
+    {0.833642, 0.0292683, "no+s 3", 5},
+    {0.01618, 0.0290201, "no 3", 4},
+    {0.757582, 0.0292683, "no 3", 5},
+    {0.01626, 0.0237395, "si+s 3", 4},
+    {0.901024, 0.0246229, "si+s 3", 5},
+    {0.019597, 0.0237395, "si 3", 4},
+    {0.99902, 0.0246229, "si 3", 5},
+    {0.02059, 0.0128584, "sp+s inf", 4},
+    {0.926753, 0.012675, "sp+s inf", 5},
+    {0.002695, 2.50222e-08, "float32 inf", 2},
+    {0.013616, 0.000676219, "log8 inf", 3},
+    {0.02065, 0.0128584, "sp inf", 4},
+    {0.984743, 0.012675, "sp inf", 5},
+    {0.020508, 0.0170237, "no+s inf", 4},
+    {0.688312, 0.0171022, "no+s inf", 5},
+    {0.016431, 0.0170237, "no inf", 4},
+    {0.93619, 0.0171022, "no inf", 5},
+    {0.019588, 0.00742664, "si+s inf", 4},
+    {1.02811, 0.00741481, "si+s inf", 5},
+    {0.016422, 0.00742664, "si inf", 4},
+    {0.848304, 0.00741481, "si inf", 5},
 };
 
 /* Crowded plots: a whole report's points with reference lines through a
@@ -164,7 +183,7 @@ static const radm_plot_point report_rows[] = {
  * labels are left out, never overlapped. */
 static void test_labels_apart(void)
 {
-    static const char *const labels[12] = {"sp+s 3", "sp 3", "no+s 3", "no 3", "si+s 3", "si 3",
+    static const char *const labels[12] = {"sp+s 3",   "sp 3",   "no+s 3",   "no 3",   "si+s 3",   "si 3",
                                            "sp+s inf", "sp inf", "no+s inf", "no inf", "si+s inf", "si inf"};
     radm_plot p;
     crowded_plot(&p);
@@ -189,8 +208,7 @@ static void test_labels_apart(void)
         many[i].label = labels[i % 12];
         many[i].series = i % 6;
     }
-    if (many)
-        check_layout(&p, many, M, 0);
+    if (many) check_layout(&p, many, M, 0);
     free(many);
     p.width = 320;
     p.height = 240;

@@ -69,8 +69,7 @@ static double classical(uint32_t n, const float *direct, int frames, size_t *byt
         F[i] = (float)(lcg >> 8) * (1.0f / 16777216.0f) * scale;
     }
     for (uint32_t p = 0; p < n; p++)
-        for (int c = 0; c < 3; c++)
-            rho[p * 3 + c] = 0.2f + 0.7f * (float)((p * 7 + (uint32_t)c * 3) % 10) / 10.0f;
+        for (int c = 0; c < 3; c++) rho[p * 3 + c] = 0.2f + 0.7f * (float)((p * 7 + (uint32_t)c * 3) % 10) / 10.0f;
     radm_classical_gl *cl = NULL;
     radm_error err;
     memset(&err, 0, sizeof err);
@@ -101,11 +100,16 @@ int main(int argc, char **argv)
     uint32_t decoder = 4;
     double absent = 0.0;
     for (int i = 1; i < argc; i++) {
-        if (strcmp(argv[i], "--frames") == 0 && i + 1 < argc) frames = atoi(argv[++i]);
-        else if (strcmp(argv[i], "--absent") == 0 && i + 1 < argc) absent = atof(argv[++i]);
-        else if (strcmp(argv[i], "--no-classical") == 0) with_classical = 0;
-        else if (strcmp(argv[i], "--decoder") == 0 && i + 1 < argc) decoder = (uint32_t)atoi(argv[++i]);
-        else if (size_count < 16 && atoi(argv[i]) > 0) sizes[size_count++] = (uint32_t)atoi(argv[i]);
+        if (strcmp(argv[i], "--frames") == 0 && i + 1 < argc)
+            frames = atoi(argv[++i]);
+        else if (strcmp(argv[i], "--absent") == 0 && i + 1 < argc)
+            absent = atof(argv[++i]);
+        else if (strcmp(argv[i], "--no-classical") == 0)
+            with_classical = 0;
+        else if (strcmp(argv[i], "--decoder") == 0 && i + 1 < argc)
+            decoder = (uint32_t)atoi(argv[++i]);
+        else if (size_count < 16 && atoi(argv[i]) > 0)
+            sizes[size_count++] = (uint32_t)atoi(argv[i]);
         else {
             fprintf(stderr, "usage: radm_bench_gl [--frames K] [--absent F] [--decoder R] [--no-classical] [N ...]\n");
             return 2;
@@ -126,14 +130,22 @@ int main(int argc, char **argv)
     }
     printf("GL: %s | %s | EGL platform %s\n", (const char *)glGetString(GL_RENDERER),
            (const char *)glGetString(GL_VERSION), radm_gl_context_platform(ctx));
-    printf("frames %d (median, glFinish), absent tile fraction %.2f, 3 channels, tile 256, BC1 rule %s\n\n",
-           frames, absent, radm_bc1_decoder_name((int)decoder));
-    printf("| N | GL runtime ms | classical GL ms (3 bounces) | speed-up | runtime GPU MiB | classical GPU MiB | memory ratio | max rel. diff GL vs CPU runtime |\n");
+    printf("frames %d (median, glFinish), absent tile fraction %.2f, 3 channels, tile 256, BC1 rule %s\n\n", frames,
+           absent, radm_bc1_decoder_name((int)decoder));
+    printf(
+        "| N | GL runtime ms | classical GL ms (3 bounces) | speed-up | runtime GPU MiB | classical GPU MiB | memory ratio | max rel. diff GL vs CPU runtime |\n");
     printf("| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n");
     for (uint32_t si = 0; si < size_count; si++) {
         const uint32_t n = sizes[si];
-        radm_synth_options o = {.n = n, .m = n, .channels = 3, .tile_size = 256, .decoder = decoder,
-                           .feed = RADM_FEED_DIRECT, .absent = absent, .sparse = 1, .seed = n};
+        radm_synth_options o = {.n = n,
+                                .m = n,
+                                .channels = 3,
+                                .tile_size = 256,
+                                .decoder = decoder,
+                                .feed = RADM_FEED_DIRECT,
+                                .absent = absent,
+                                .sparse = 1,
+                                .seed = n};
         uint8_t *bytes = NULL;
         size_t size = 0;
         radm_asset asset;

@@ -44,7 +44,8 @@ int main(int argc, char **argv)
         radm_file_bytes bytes;
         radm_asset asset;
         radm_error err = {0};
-        if (radm_file_map(argv[i], &bytes, &err) != RADM_OK || radm_parse(bytes.data, bytes.size, &asset, &err) != RADM_OK) {
+        if (radm_file_map(argv[i], &bytes, &err) != RADM_OK ||
+            radm_parse(bytes.data, bytes.size, &asset, &err) != RADM_OK) {
             fprintf(stderr, "radm_bench_rules: %s: %s\n", argv[i], err.message);
             return 1;
         }
@@ -55,8 +56,8 @@ int main(int argc, char **argv)
         /* a light from above the scene's box: a directional sun, no shadows
          * (the comparison is of the matrix, not of the light) */
         radm_runtime *rt = NULL;
-        radm_light sun = {.type = RADM_LIGHT_DIRECTIONAL, .direction = {0.3f, -1.0f, 0.2f}, .color = {1, 1, 1},
-                          .intensity = 1.0f};
+        radm_light sun = {
+            .type = RADM_LIGHT_DIRECTIONAL, .direction = {0.3f, -1.0f, 0.2f}, .color = {1, 1, 1}, .intensity = 1.0f};
         if (!direct || !want || !got || radm_runtime_create(&asset, NULL, &rt, &err) != RADM_OK ||
             radm_direct_light(rt, &sun, 1, RADM_DIRECT_NO_SHADOWS | RADM_DIRECT_NO_EMISSIVE, direct, &err) != RADM_OK) {
             fprintf(stderr, "radm_bench_rules: %s: %s\n", argv[i], err.message);
@@ -86,8 +87,8 @@ int main(int argc, char **argv)
                 worst = fmax(worst, pe);
             }
             const double rms = ref2 > 0 ? sqrt(e2 / ref2) : 0.0, wr = mean > 0 ? worst / mean : 0.0;
-            printf("| %s | %s | %.3f%% | %.2f%% |\n", radm_bc1_decoder_name((int)file_rule), radm_bc1_decoder_name((int)rule),
-                   100.0 * rms, 100.0 * wr);
+            printf("| %s | %s | %.3f%% | %.2f%% |\n", radm_bc1_decoder_name((int)file_rule),
+                   radm_bc1_decoder_name((int)rule), 100.0 * rms, 100.0 * wr);
             if (rule == file_rule ? rms != 0.0 : !(rms > 0.0)) bad = 1;
         }
         free(direct);

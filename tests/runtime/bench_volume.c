@@ -230,9 +230,10 @@ static int bench_file(const char *path, int k, int have_gl)
             time_gl_solve(gl, k, &off, &on);
             const GLuint prog[2] = {pass_program(0), pass_program(1)};
             if (prog[0] && prog[1]) time_pass(gl, prog, k, &plain, &fetch);
-            printf("  gl: solve without the volume %.2f ms, with it %.2f ms (+%.2f); %dx%d pass: %.2f ms plain, "
-                   "%.2f ms with radm_indirect (+%.2f)\n",
-                   off, on, on - off, PASS_W, PASS_H, plain, fetch, fetch - plain);
+            printf(
+                "  gl: solve without the volume %.2f ms, with it %.2f ms (+%.2f); %dx%d pass: %.2f ms plain, "
+                "%.2f ms with radm_indirect (+%.2f)\n",
+                off, on, on - off, PASS_W, PASS_H, plain, fetch, fetch - plain);
             for (int f = 0; f < 2; f++)
                 if (prog[f]) glDeleteProgram(prog[f]);
         }
@@ -263,8 +264,10 @@ int main(int argc, char **argv)
     radm_error err;
     radm_gl_context *ctx = NULL;
     const int have_gl = radm_gl_context_create(&ctx, &err) == RADM_OK;
-    if (have_gl) printf("GL: %s\n", (const char *)glGetString(GL_RENDERER));
-    else fprintf(stderr, "no GL context (%s): CPU only\n", err.message);
+    if (have_gl)
+        printf("GL: %s\n", (const char *)glGetString(GL_RENDERER));
+    else
+        fprintf(stderr, "no GL context (%s): CPU only\n", err.message);
     int rc = 0;
     for (int i = first; i < argc; i++) rc |= bench_file(argv[i], k, have_gl);
     radm_gl_context_destroy(ctx);

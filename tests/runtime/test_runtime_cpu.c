@@ -34,10 +34,15 @@ static radm_result create_rt(const radm_asset *a, uint32_t threads, radm_runtime
 
 static void check_entries_exact(uint32_t decoder, uint32_t channels, uint32_t tile_size)
 {
-    radm_synth_options o = {.n = 45, .m = 37, .channels = channels, .tile_size = tile_size,
-                       .decoder = decoder, .feed = RADM_FEED_DIRECT, .absent = tile_size < 37 ? 0.2 : 0.0,
-                       .sparse = 1,
-                       .seed = decoder * 10 + channels};
+    radm_synth_options o = {.n = 45,
+                            .m = 37,
+                            .channels = channels,
+                            .tile_size = tile_size,
+                            .decoder = decoder,
+                            .feed = RADM_FEED_DIRECT,
+                            .absent = tile_size < 37 ? 0.2 : 0.0,
+                            .sparse = 1,
+                            .seed = decoder * 10 + channels};
     loaded l;
     if (!load_synth(&o, &l)) return;
     radm_runtime *rt = NULL;
@@ -62,18 +67,19 @@ static void check_entries_exact(uint32_t decoder, uint32_t channels, uint32_t ti
                 float want = radm_decode_entry(&l.asset, r, c, channels == 3 ? k : 0);
                 if (want != 0.0f) nonzero++;
                 if (out[pr * 3 + k] != want && mismatches++ < 5)
-                    CHECK_FAIL_("decoder %u ch %u: T[%u][%u][%u] = %.9g, runtime %.9g", decoder, channels,
-                                r, c, k, (double)want, (double)out[pr * 3 + k]);
+                    CHECK_FAIL_("decoder %u ch %u: T[%u][%u][%u] = %.9g, runtime %.9g", decoder, channels, r, c, k,
+                                (double)want, (double)out[pr * 3 + k]);
             }
         }
         for (uint32_t p = 0; p < o.n; p++)
-            if (l.asset.patches[p].flags & RADM_PATCH_IN_MATRIX) continue;
+            if (l.asset.patches[p].flags & RADM_PATCH_IN_MATRIX)
+                continue;
             else
                 for (int k = 0; k < 3; k++) CHECK(out[p * 3 + k] == 0.0f);
     }
     CHECK_EQ_INT(mismatches, 0);
-    CHECK_MSG(nonzero > (int)(o.m * o.m), "decoder %u ch %u ts %u: only %d nonzero entries", decoder,
-              channels, tile_size, nonzero); /* the matrix is not trivially empty */
+    CHECK_MSG(nonzero > (int)(o.m * o.m), "decoder %u ch %u ts %u: only %d nonzero entries", decoder, channels,
+              tile_size, nonzero); /* the matrix is not trivially empty */
     free(direct);
     free(out);
     radm_runtime_destroy(rt);
@@ -92,9 +98,16 @@ static void test_entries_exact_every_rule(void)
 /* A whole frame against a float64 evaluation of the same entries. */
 static void check_frame(uint32_t channels, uint32_t feed, uint32_t threads)
 {
-    radm_synth_options o = {.n = 300, .m = 261, .channels = channels, .tile_size = 32,
-                       .decoder = 4, .feed = feed, .absent = 0.3, .sparse = 1, .emitters = 3,
-                       .seed = 77 + channels + feed};
+    radm_synth_options o = {.n = 300,
+                            .m = 261,
+                            .channels = channels,
+                            .tile_size = 32,
+                            .decoder = 4,
+                            .feed = feed,
+                            .absent = 0.3,
+                            .sparse = 1,
+                            .emitters = 3,
+                            .seed = 77 + channels + feed};
     loaded l;
     if (!load_synth(&o, &l)) return;
     radm_runtime *rt = NULL;
@@ -119,8 +132,8 @@ static void check_frame(uint32_t channels, uint32_t feed, uint32_t threads)
     for (uint32_t r = 0; r < o.m; r++)
         for (uint32_t c = 0; c < o.m; c++)
             for (uint32_t k = 0; k < 3; k++)
-                want[l.asset.perm[r] * 3 + k] += (double)radm_decode_entry(&l.asset, r, c, channels == 3 ? k : 0) *
-                                                 direct[l.asset.perm[c] * 3 + k];
+                want[l.asset.perm[r] * 3 + k] +=
+                    (double)radm_decode_entry(&l.asset, r, c, channels == 3 ? k : 0) * direct[l.asset.perm[c] * 3 + k];
     CHECK_EQ_INT(radm_runtime_solve(rt, direct, out, &err), RADM_OK);
     double worst = 0.0;
     for (size_t i = 0; i < (size_t)o.n * 3; i++) {
@@ -209,8 +222,15 @@ static void test_frame_vs_float64(void)
 /* The thread count changes nothing, bit for bit. */
 static void test_threads_deterministic(void)
 {
-    radm_synth_options o = {.n = 500, .m = 500, .channels = 3, .tile_size = 64, .decoder = 1,
-                       .feed = RADM_FEED_DIRECT, .absent = 0.1, .sparse = 1, .seed = 9};
+    radm_synth_options o = {.n = 500,
+                            .m = 500,
+                            .channels = 3,
+                            .tile_size = 64,
+                            .decoder = 1,
+                            .feed = RADM_FEED_DIRECT,
+                            .absent = 0.1,
+                            .sparse = 1,
+                            .seed = 9};
     loaded l;
     if (!load_synth(&o, &l)) return;
     radm_runtime *a = NULL, *b = NULL;
@@ -239,8 +259,15 @@ static void test_threads_deterministic(void)
  * (ctest runs this program twice, once with RADM_TEST_PORTABLE=1). */
 static void test_simd_matches_portable(void)
 {
-    radm_synth_options o = {.n = 400, .m = 397, .channels = 3, .tile_size = 64, .decoder = 2,
-                       .feed = RADM_FEED_DIRECT, .absent = 0.1, .sparse = 1, .seed = 19};
+    radm_synth_options o = {.n = 400,
+                            .m = 397,
+                            .channels = 3,
+                            .tile_size = 64,
+                            .decoder = 2,
+                            .feed = RADM_FEED_DIRECT,
+                            .absent = 0.1,
+                            .sparse = 1,
+                            .seed = 19};
     for (uint32_t ch = 1; ch <= 3; ch += 2) {
         o.channels = ch;
         loaded l;
@@ -282,8 +309,8 @@ static void test_avx512_matches_avx2(void)
     if (!__builtin_cpu_supports("avx512f") || !__builtin_cpu_supports("avx2")) {
         radm_runtime *rt = NULL;
         radm_error err;
-        radm_synth_options o = {.n = 40, .m = 40, .channels = 3, .tile_size = 8, .decoder = 4, .feed = RADM_FEED_DIRECT,
-                           .seed = 3};
+        radm_synth_options o = {
+            .n = 40, .m = 40, .channels = 3, .tile_size = 8, .decoder = 4, .feed = RADM_FEED_DIRECT, .seed = 3};
         loaded l;
         if (!load_synth(&o, &l)) return;
         radm_runtime_options ko = {.threads = 1, .kernel = RADM_RUNTIME_KERNEL_AVX512};
@@ -296,8 +323,15 @@ static void test_avx512_matches_avx2(void)
     static const uint32_t ns[3] = {400, 1000, 77}, ts[3] = {64, 32, 8};
     for (int k = 0; k < 3; k++)
         for (uint32_t ch = 1; ch <= 3; ch += 2) {
-            radm_synth_options o = {.n = ns[k], .m = ns[k] - 3, .channels = ch, .tile_size = ts[k], .decoder = 1 + k,
-                               .feed = RADM_FEED_DIRECT, .absent = 0.2, .sparse = 1, .seed = 90 + (uint64_t)k};
+            radm_synth_options o = {.n = ns[k],
+                                    .m = ns[k] - 3,
+                                    .channels = ch,
+                                    .tile_size = ts[k],
+                                    .decoder = 1 + k,
+                                    .feed = RADM_FEED_DIRECT,
+                                    .absent = 0.2,
+                                    .sparse = 1,
+                                    .seed = 90 + (uint64_t)k};
             loaded l;
             if (!load_synth(&o, &l)) return;
             radm_runtime *a = NULL, *b = NULL, *c = NULL;
@@ -339,8 +373,13 @@ static void test_degenerate_sizes(void)
 {
     const uint32_t ns[2] = {10, 1}, ms[2] = {0, 1};
     for (int k = 0; k < 2; k++) {
-        radm_synth_options o = {.n = ns[k], .m = ms[k], .channels = 3, .tile_size = 4, .decoder = 4,
-                           .feed = RADM_FEED_DIRECT, .seed = 40 + (uint64_t)k};
+        radm_synth_options o = {.n = ns[k],
+                                .m = ms[k],
+                                .channels = 3,
+                                .tile_size = 4,
+                                .decoder = 4,
+                                .feed = RADM_FEED_DIRECT,
+                                .seed = 40 + (uint64_t)k};
         loaded l;
         if (!load_synth(&o, &l)) return;
         radm_runtime *rt = NULL;
@@ -467,10 +506,7 @@ static int build_room_ex(room *rm, uint32_t feed, int with_emitter, float point_
     return r == RADM_OK;
 }
 
-static int build_room(room *rm, uint32_t feed, int with_emitter)
-{
-    return build_room_ex(rm, feed, with_emitter, 0.0f);
-}
+static int build_room(room *rm, uint32_t feed, int with_emitter) { return build_room_ex(rm, feed, with_emitter, 0.0f); }
 
 static int64_t floor_patch(const room *rm, uint32_t i, uint32_t k)
 {
@@ -488,8 +524,8 @@ static void test_direct_light_shadows(void)
     if (!rt) return;
     float direct[104 * 3];
     /* Sun straight down, 1000 lux, white. */
-    radm_light sun = {.type = RADM_LIGHT_DIRECTIONAL, .direction = {0, -1, 0}, .color = {1, 1, 1},
-                      .intensity = 1000.0f};
+    radm_light sun = {
+        .type = RADM_LIGHT_DIRECTIONAL, .direction = {0, -1, 0}, .color = {1, 1, 1}, .intensity = 1000.0f};
     CHECK_EQ_INT(radm_direct_light(rt, &sun, 1, 0, direct, &err), RADM_OK);
     int64_t lit = floor_patch(&rm, 1, 1), shaded = floor_patch(&rm, 4, 5);
     CHECK(lit >= 0 && shaded >= 0);
@@ -513,8 +549,8 @@ static void test_direct_light_shadows(void)
      * point at (0.15, 0.1, 0.15); lights are evaluated 1e-3 voxel above it,
      * straight below the bulb at 0.4 - 1e-4 m. */
     const double hy = 0.4 - 1e-4;
-    radm_light bulb = {.type = RADM_LIGHT_POINT, .position = {0.15f, 0.5f, 0.15f}, .color = {1, 1, 1},
-                       .intensity = 10.0f};
+    radm_light bulb = {
+        .type = RADM_LIGHT_POINT, .position = {0.15f, 0.5f, 0.15f}, .color = {1, 1, 1}, .intensity = 10.0f};
     CHECK_EQ_INT(radm_direct_light(rt, &bulb, 1, 0, direct, &err), RADM_OK);
     if (lit >= 0) CHECK_REL(direct[lit * 3], 0.5 * 10.0 / (hy * hy), 1e-5);
     /* Patch (3, 1): point (0.35, 0.1, 0.15): d = (0.2, hy, 0), cos = hy/|d|. */
@@ -531,16 +567,21 @@ static void test_direct_light_shadows(void)
         CHECK_REL(direct[lit * 3], 0.5 * 10.0 / (hy * hy) * w * w, 1e-5);
     }
     /* A bulb above the slab: the floor right below the slab is in its shadow. */
-    radm_light above = {.type = RADM_LIGHT_POINT, .position = {0.5f, 0.75f, 0.5f}, .color = {1, 1, 1},
-                        .intensity = 10.0f};
+    radm_light above = {
+        .type = RADM_LIGHT_POINT, .position = {0.5f, 0.75f, 0.5f}, .color = {1, 1, 1}, .intensity = 10.0f};
     CHECK_EQ_INT(radm_direct_light(rt, &above, 1, 0, direct, &err), RADM_OK);
     if (shaded >= 0 && lit >= 0) {
         CHECK(direct[shaded * 3] == 0.0f);
         CHECK(direct[lit * 3] > 0.0f);
     }
     /* A spot pointing down with a 10 degree cone lights (1, 1) only. */
-    radm_light spot = {.type = RADM_LIGHT_SPOT, .position = {0.15f, 0.5f, 0.15f}, .direction = {0, -1, 0},
-                       .color = {1, 1, 1}, .intensity = 10.0f, .inner_cone = 0.1f, .outer_cone = 0.17f};
+    radm_light spot = {.type = RADM_LIGHT_SPOT,
+                       .position = {0.15f, 0.5f, 0.15f},
+                       .direction = {0, -1, 0},
+                       .color = {1, 1, 1},
+                       .intensity = 10.0f,
+                       .inner_cone = 0.1f,
+                       .outer_cone = 0.17f};
     CHECK_EQ_INT(radm_direct_light(rt, &spot, 1, 0, direct, &err), RADM_OK);
     if (lit >= 0 && side >= 0) {
         CHECK_REL(direct[lit * 3], 0.5 * 10.0 / (hy * hy), 1e-5);
@@ -586,8 +627,7 @@ static void test_direct_light_emitters(void)
     }
     /* With no transfer, B = E + D. */
     CHECK_EQ_INT(radm_runtime_solve(rt, direct, out, &err), RADM_OK);
-    for (uint32_t p = 0; p < 104; p++)
-        CHECK_NEAR(out[p * 3], a->patches[p].emission[0] + direct[p * 3], 1e-6);
+    for (uint32_t p = 0; p < 104; p++) CHECK_NEAR(out[p * 3], a->patches[p].emission[0] + direct[p * 3], 1e-6);
     radm_runtime_destroy(rt);
     free(rm.bytes);
 
@@ -621,8 +661,10 @@ static void test_direct_light_at_point(void)
             return;
         }
         float direct[104 * 3];
-        radm_light bulb = {.type = RADM_LIGHT_POINT, .position = {0.15f + dxs[t], 0.5f, 0.15f},
-                           .color = {1, 1, 1}, .intensity = 10.0f};
+        radm_light bulb = {.type = RADM_LIGHT_POINT,
+                           .position = {0.15f + dxs[t], 0.5f, 0.15f},
+                           .color = {1, 1, 1},
+                           .intensity = 10.0f};
         CHECK_EQ_INT(radm_direct_light(rt, &bulb, 1, 0, direct, &err), RADM_OK);
         int64_t p = floor_patch(&rm, 1, 1);
         CHECK(p >= 0);
@@ -655,8 +697,15 @@ static void *rows_thread(void *arg)
 
 static void test_solve_rows_any_split(void)
 {
-    radm_synth_options o = {.n = 300, .m = 277, .channels = 3, .tile_size = 32, .decoder = 3,
-                       .feed = RADM_FEED_DIRECT, .absent = 0.2, .sparse = 1, .seed = 77};
+    radm_synth_options o = {.n = 300,
+                            .m = 277,
+                            .channels = 3,
+                            .tile_size = 32,
+                            .decoder = 3,
+                            .feed = RADM_FEED_DIRECT,
+                            .absent = 0.2,
+                            .sparse = 1,
+                            .seed = 77};
     loaded l;
     if (!load_synth(&o, &l)) return;
     radm_runtime *pool = NULL, *jobs = NULL;
@@ -673,7 +722,7 @@ static void test_solve_rows_any_split(void)
         const uint32_t rows = radm_runtime_row_count(jobs);
         CHECK_EQ_INT(rows, (o.m + 3) / 4);
         for (int what = RADM_OUTPUT_RADIOSITY; what <= RADM_OUTPUT_IRRADIANCE; what++) {
-            radm_result r = what == RADM_OUTPUT_RADIOSITY ? radm_runtime_solve(pool, direct, want, &err)
+            radm_result r = what == RADM_OUTPUT_RADIOSITY  ? radm_runtime_solve(pool, direct, want, &err)
                             : what == RADM_OUTPUT_TRANSFER ? radm_runtime_transfer(pool, direct, want, &err)
                                                            : radm_runtime_irradiance(pool, direct, want, &err);
             CHECK_EQ_INT(r, RADM_OK);
@@ -714,8 +763,14 @@ static void test_solve_rows_any_split(void)
  * change or a NaN frame. */
 static void test_misuse_refused(void)
 {
-    radm_synth_options o = {.n = 40, .m = 33, .channels = 3, .tile_size = 16, .decoder = 1,
-                       .feed = RADM_FEED_DIRECT, .sparse = 1, .seed = 3};
+    radm_synth_options o = {.n = 40,
+                            .m = 33,
+                            .channels = 3,
+                            .tile_size = 16,
+                            .decoder = 1,
+                            .feed = RADM_FEED_DIRECT,
+                            .sparse = 1,
+                            .seed = 3};
     loaded l;
     if (!load_synth(&o, &l)) return;
     radm_runtime *rt = NULL;
@@ -779,8 +834,14 @@ static void count_release(void *user, void *ptr)
 
 static void test_allocator_callbacks(void)
 {
-    radm_synth_options o = {.n = 60, .m = 50, .channels = 3, .tile_size = 16, .decoder = 2,
-                       .feed = RADM_FEED_DIRECT, .sparse = 1, .seed = 8};
+    radm_synth_options o = {.n = 60,
+                            .m = 50,
+                            .channels = 3,
+                            .tile_size = 16,
+                            .decoder = 2,
+                            .feed = RADM_FEED_DIRECT,
+                            .sparse = 1,
+                            .seed = 8};
     loaded l;
     if (!load_synth(&o, &l)) return;
     counting c = {0, 0, -1};
@@ -825,10 +886,12 @@ static void test_direct_from_asset(void)
     if (rt && d) {
         const uint32_t n = rm.asset.meta.patch_count;
         float *a = calloc((size_t)n * 3, sizeof *a), *b = calloc((size_t)n * 3, sizeof *b);
-        radm_light ls[2] = {{.type = RADM_LIGHT_DIRECTIONAL, .direction = {0.3f, -1, 0.2f}, .color = {1, 0.5f, 0.2f},
-                             .intensity = 800.0f},
-                            {.type = RADM_LIGHT_POINT, .position = {0.25f, 0.45f, 0.3f}, .color = {1, 1, 1},
-                             .intensity = 5.0f}};
+        radm_light ls[2] = {
+            {.type = RADM_LIGHT_DIRECTIONAL,
+             .direction = {0.3f, -1, 0.2f},
+             .color = {1, 0.5f, 0.2f},
+             .intensity = 800.0f},
+            {.type = RADM_LIGHT_POINT, .position = {0.25f, 0.45f, 0.3f}, .color = {1, 1, 1}, .intensity = 5.0f}};
         CHECK_EQ_INT(radm_direct_light(rt, ls, 2, 0, a, &err), RADM_OK);
         CHECK_EQ_INT(radm_direct_compute(d, ls, 2, 0, b, &err), RADM_OK);
         CHECK(memcmp(a, b, (size_t)n * 12) == 0);
@@ -975,7 +1038,6 @@ static void test_face_lists_ring(void)
 }
 
 RADM_TESTS(test_entries_exact_every_rule, test_frame_vs_float64, test_frame_on_files, test_threads_deterministic,
-           test_simd_matches_portable, test_avx512_matches_avx2, test_degenerate_sizes,
-           test_direct_light_shadows, test_direct_light_emitters, test_direct_light_at_point,
-           test_solve_rows_any_split, test_misuse_refused, test_allocator_callbacks, test_direct_from_asset,
-           test_volume_sampling, test_face_lists_ring)
+           test_simd_matches_portable, test_avx512_matches_avx2, test_degenerate_sizes, test_direct_light_shadows,
+           test_direct_light_emitters, test_direct_light_at_point, test_solve_rows_any_split, test_misuse_refused,
+           test_allocator_callbacks, test_direct_from_asset, test_volume_sampling, test_face_lists_ring)

@@ -83,8 +83,8 @@ static void check_asset(const radm_asset *asset, const case_info *o)
             memset(gpu, 0, count * 4);
             CHECK_EQ_INT(radm_gl_read_radiosity(gl, gpu, &err), RADM_OK);
             double worst = compare(cpu, gpu, count);
-            CHECK_MSG(worst <= 1e-3, "n %u m %u ch %u ts %u: GL vs CPU relative difference %.3g",
-                      o->n, o->m, o->channels, o->tile_size, worst);
+            CHECK_MSG(worst <= 1e-3, "n %u m %u ch %u ts %u: GL vs CPU relative difference %.3g", o->n, o->m,
+                      o->channels, o->tile_size, worst);
         }
         /* The engine's own buffer instead of the runtime's. */
         GLuint buf = 0;
@@ -157,23 +157,52 @@ static void test_gl_matches_cpu_on_files(void)
 static void test_gl_matches_cpu(void)
 {
     /* Sparse part, emitters, patches outside the matrix, M not a multiple of 4. */
-    radm_synth_options a = {.n = 300, .m = 261, .channels = 3, .tile_size = 32, .decoder = 4,
-                       .feed = RADM_FEED_DIRECT, .absent = 0.3, .sparse = 1, .emitters = 3, .seed = 1};
+    radm_synth_options a = {.n = 300,
+                            .m = 261,
+                            .channels = 3,
+                            .tile_size = 32,
+                            .decoder = 4,
+                            .feed = RADM_FEED_DIRECT,
+                            .absent = 0.3,
+                            .sparse = 1,
+                            .emitters = 3,
+                            .seed = 1};
     /* Grey, 25 tiles per row: two draws per tile row summed by blending. */
-    radm_synth_options b = {.n = 120, .m = 100, .channels = 1, .tile_size = 4, .decoder = 4,
-                       .feed = RADM_FEED_DIRECT, .absent = 0.2, .sparse = 1, .seed = 2};
+    radm_synth_options b = {.n = 120,
+                            .m = 100,
+                            .channels = 1,
+                            .tile_size = 4,
+                            .decoder = 4,
+                            .feed = RADM_FEED_DIRECT,
+                            .absent = 0.2,
+                            .sparse = 1,
+                            .seed = 2};
     /* Feed emission, no sparse part, one tile. */
-    radm_synth_options c = {.n = 64, .m = 64, .channels = 3, .tile_size = 64, .decoder = 4,
-                       .feed = RADM_FEED_EMISSION, .absent = 0.0, .sparse = 0, .seed = 3};
+    radm_synth_options c = {.n = 64,
+                            .m = 64,
+                            .channels = 3,
+                            .tile_size = 64,
+                            .decoder = 4,
+                            .feed = RADM_FEED_EMISSION,
+                            .absent = 0.0,
+                            .sparse = 0,
+                            .seed = 3};
     /* More patches than one output row (1024), most outside the matrix. */
-    radm_synth_options d = {.n = 1100, .m = 300, .channels = 3, .tile_size = 128, .decoder = 4,
-                       .feed = RADM_FEED_DIRECT, .absent = 0.25, .sparse = 1, .seed = 4};
+    radm_synth_options d = {.n = 1100,
+                            .m = 300,
+                            .channels = 3,
+                            .tile_size = 128,
+                            .decoder = 4,
+                            .feed = RADM_FEED_DIRECT,
+                            .absent = 0.25,
+                            .sparse = 1,
+                            .seed = 4};
     /* No matrix at all (every patch outside it): B = E + D. */
-    radm_synth_options e = {.n = 10, .m = 0, .channels = 3, .tile_size = 16, .decoder = 4,
-                       .feed = RADM_FEED_DIRECT, .seed = 5};
+    radm_synth_options e = {
+        .n = 10, .m = 0, .channels = 3, .tile_size = 16, .decoder = 4, .feed = RADM_FEED_DIRECT, .seed = 5};
     /* One patch. */
-    radm_synth_options f = {.n = 1, .m = 1, .channels = 1, .tile_size = 4, .decoder = 4,
-                       .feed = RADM_FEED_EMISSION, .seed = 6};
+    radm_synth_options f = {
+        .n = 1, .m = 1, .channels = 1, .tile_size = 4, .decoder = 4, .feed = RADM_FEED_EMISSION, .seed = 6};
     check_gl_vs_cpu(&e);
     check_gl_vs_cpu(&f);
     check_gl_vs_cpu(&a);
@@ -186,8 +215,15 @@ static void test_gl_matches_cpu(void)
 
 static void test_gl_textures_compressed(void)
 {
-    radm_synth_options o = {.n = 200, .m = 200, .channels = 3, .tile_size = 64, .decoder = 4,
-                       .feed = RADM_FEED_DIRECT, .absent = 0.3, .sparse = 1, .seed = 11};
+    radm_synth_options o = {.n = 200,
+                            .m = 200,
+                            .channels = 3,
+                            .tile_size = 64,
+                            .decoder = 4,
+                            .feed = RADM_FEED_DIRECT,
+                            .absent = 0.3,
+                            .sparse = 1,
+                            .seed = 11};
     loaded l;
     if (!have_context() || !load_synth(&o, &l)) return;
     radm_error err;
@@ -264,8 +300,8 @@ static void APIENTRY wrap_get_integerv(GLenum pname, GLint *data)
     if (fake_max_texture && pname == GL_MAX_TEXTURE_SIZE) *data = fake_max_texture;
 }
 
-static void APIENTRY wrap_compressed(GLenum target, GLint level, GLenum format, GLsizei w, GLsizei h,
-                                     GLint border, GLsizei size, const void *data)
+static void APIENTRY wrap_compressed(GLenum target, GLint level, GLenum format, GLsizei w, GLsizei h, GLint border,
+                                     GLsizei size, const void *data)
 {
     upload_calls++;
     real_compressed(target, level, format, w, h, border, size, data);
@@ -275,7 +311,12 @@ static void APIENTRY wrap_compressed(GLenum target, GLint level, GLenum format, 
 static void *wrapping_proc(void *user, const char *name)
 {
     (void)user;
-    union { void *ptr; PFNGLGETSTRINGIPROC s; PFNGLGETINTEGERVPROC i; PFNGLCOMPRESSEDTEXIMAGE2DPROC c; } u;
+    union {
+        void *ptr;
+        PFNGLGETSTRINGIPROC s;
+        PFNGLGETINTEGERVPROC i;
+        PFNGLCOMPRESSEDTEXIMAGE2DPROC c;
+    } u;
     if (missing_function && strcmp(name, missing_function) == 0) return NULL;
     u.ptr = radm_gl_context_get_proc(NULL, name);
     if (strcmp(name, "glGetStringi") == 0) {
@@ -293,8 +334,15 @@ static void *wrapping_proc(void *user, const char *name)
 
 static void test_gl_damaged_refused_before_gl(void)
 {
-    radm_synth_options o = {.n = 100, .m = 90, .channels = 3, .tile_size = 32, .decoder = 4,
-                       .feed = RADM_FEED_DIRECT, .absent = 0.0, .sparse = 1, .seed = 21};
+    radm_synth_options o = {.n = 100,
+                            .m = 90,
+                            .channels = 3,
+                            .tile_size = 32,
+                            .decoder = 4,
+                            .feed = RADM_FEED_DIRECT,
+                            .absent = 0.0,
+                            .sparse = 1,
+                            .seed = 21};
     loaded l;
     if (!have_context() || !load_synth(&o, &l)) return;
     radm_error err;
@@ -331,8 +379,15 @@ static void test_gl_damaged_refused_before_gl(void)
 
 static void test_gl_missing_s3tc(void)
 {
-    radm_synth_options o = {.n = 100, .m = 100, .channels = 3, .tile_size = 32, .decoder = 4,
-                       .feed = RADM_FEED_DIRECT, .absent = 0.0, .sparse = 0, .seed = 31};
+    radm_synth_options o = {.n = 100,
+                            .m = 100,
+                            .channels = 3,
+                            .tile_size = 32,
+                            .decoder = 4,
+                            .feed = RADM_FEED_DIRECT,
+                            .absent = 0.0,
+                            .sparse = 0,
+                            .seed = 31};
     loaded l;
     if (!have_context() || !load_synth(&o, &l)) return;
     radm_error err;
@@ -343,8 +398,8 @@ static void test_gl_missing_s3tc(void)
     memset(&err, 0, sizeof err);
     CHECK_EQ_INT(radm_gl_create(&l.asset, wrapping_proc, NULL, &gl, &err), RADM_ERROR_GL);
     CHECK(gl == NULL);
-    CHECK_MSG(strstr(err.message, "BC1") && strstr(err.message, "GL_EXT_texture_compression_s3tc"),
-              "message: %s", err.message);
+    CHECK_MSG(strstr(err.message, "BC1") && strstr(err.message, "GL_EXT_texture_compression_s3tc"), "message: %s",
+              err.message);
     CHECK_EQ_INT(upload_calls, 0);
     hide_s3tc = 0;
 
@@ -427,8 +482,18 @@ static void test_gl_mesa_rule_matches_llvmpipe(void)
             memcpy(blocks + b * 8, &r, 8);
             /* Corner cases: equal endpoints, 3-colour mode, extremes. */
             if (b % 16 == 1) memcpy(blocks + b * 8 + 2, blocks + b * 8, 2);
-            if (b % 16 == 2) { blocks[b * 8 + 0] = 0; blocks[b * 8 + 1] = 0; blocks[b * 8 + 2] = 0xFF; blocks[b * 8 + 3] = 0xFF; }
-            if (b % 16 == 3) { blocks[b * 8 + 0] = 0xFF; blocks[b * 8 + 1] = 0xFF; blocks[b * 8 + 2] = 0; blocks[b * 8 + 3] = 0; }
+            if (b % 16 == 2) {
+                blocks[b * 8 + 0] = 0;
+                blocks[b * 8 + 1] = 0;
+                blocks[b * 8 + 2] = 0xFF;
+                blocks[b * 8 + 3] = 0xFF;
+            }
+            if (b % 16 == 3) {
+                blocks[b * 8 + 0] = 0xFF;
+                blocks[b * 8 + 1] = 0xFF;
+                blocks[b * 8 + 2] = 0;
+                blocks[b * 8 + 3] = 0;
+            }
         }
         glBindTexture(GL_TEXTURE_2D, tex);
         glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
@@ -454,10 +519,11 @@ static void test_gl_mesa_rule_matches_llvmpipe(void)
                         long code = lrintf(v[c]);
                         if (code != rgb[t][c]) {
                             if (rule == RADM_BC1_DECODER_MESA && mismatch[rule] < 5)
-                                CHECK_FAIL_("block %02x%02x%02x%02x %02x%02x%02x%02x texel %d ch %d: llvmpipe %ld, mesa rule %d",
-                                            blocks[b * 8], blocks[b * 8 + 1], blocks[b * 8 + 2], blocks[b * 8 + 3],
-                                            blocks[b * 8 + 4], blocks[b * 8 + 5], blocks[b * 8 + 6], blocks[b * 8 + 7],
-                                            t, c, code, rgb[t][c]);
+                                CHECK_FAIL_(
+                                    "block %02x%02x%02x%02x %02x%02x%02x%02x texel %d ch %d: llvmpipe %ld, mesa rule %d",
+                                    blocks[b * 8], blocks[b * 8 + 1], blocks[b * 8 + 2], blocks[b * 8 + 3],
+                                    blocks[b * 8 + 4], blocks[b * 8 + 5], blocks[b * 8 + 6], blocks[b * 8 + 7], t, c,
+                                    code, rgb[t][c]);
                             mismatch[rule]++;
                         }
                     }
@@ -489,8 +555,14 @@ static void test_gl_rule_probe(void)
 {
     if (!have_context()) return;
     for (uint32_t rule = RADM_BC1_DECODER_D3D10; rule < RADM_BC1_DECODER_MAX_ENUM; rule++) {
-        radm_synth_options so = {.n = 40, .m = 36, .channels = 3, .tile_size = 16, .decoder = rule,
-                            .feed = RADM_FEED_DIRECT, .sparse = 1, .seed = 50 + rule};
+        radm_synth_options so = {.n = 40,
+                                 .m = 36,
+                                 .channels = 3,
+                                 .tile_size = 16,
+                                 .decoder = rule,
+                                 .feed = RADM_FEED_DIRECT,
+                                 .sparse = 1,
+                                 .seed = 50 + rule};
         loaded l;
         if (!load_synth(&so, &l)) return;
         radm_gl *gl = NULL;
@@ -550,8 +622,14 @@ static GLuint float_tex(int w, int h, const float *data)
 static void test_gl_volume_matches_cpu(void)
 {
     if (!have_context()) return;
-    radm_synth_options so = {.n = 400, .m = 380, .channels = 3, .tile_size = 32, .decoder = RADM_BC1_DECODER_MESA,
-                        .feed = RADM_FEED_DIRECT, .sparse = 1, .seed = 71};
+    radm_synth_options so = {.n = 400,
+                             .m = 380,
+                             .channels = 3,
+                             .tile_size = 32,
+                             .decoder = RADM_BC1_DECODER_MESA,
+                             .feed = RADM_FEED_DIRECT,
+                             .sparse = 1,
+                             .seed = 71};
     loaded l;
     if (!load_synth(&so, &l)) return;
     radm_error err;
@@ -578,7 +656,8 @@ static void test_gl_volume_matches_cpu(void)
     const radm_meta *m = &l.asset.meta;
     for (int i = 0; i < W * H; i++) {
         for (int k = 0; k < 3; k++) {
-            pos[i * 4 + k] = m->grid_origin[k] + (float)((double)m->grid_dims[k] * m->voxel_size * radm_synth_uniform(&rng));
+            pos[i * 4 + k] =
+                m->grid_origin[k] + (float)((double)m->grid_dims[k] * m->voxel_size * radm_synth_uniform(&rng));
             nrm[i * 4 + k] = (float)(2.0 * radm_synth_uniform(&rng) - 1.0);
         }
         /* a quarter on patch points with their own normals: where surfaces are */
@@ -657,10 +736,9 @@ static void test_gl_volume_matches_cpu(void)
             }
         CHECK_EQ_INT(radm_gl_volume_sample_points(gl, p3, n3, big, o3, &err), RADM_OK);
         size_t same = 0;
-        for (size_t i = 0; i < big; i++)
-            same += memcmp(&o3[i * 3], &got[(i % (W * H)) * 4], 3 * sizeof(float)) == 0;
-        CHECK_MSG(same == big, "radm_gl_volume_sample_points differs from the include at %zu of %zu points",
-                  big - same, big);
+        for (size_t i = 0; i < big; i++) same += memcmp(&o3[i * 3], &got[(i % (W * H)) * 4], 3 * sizeof(float)) == 0;
+        CHECK_MSG(same == big, "radm_gl_volume_sample_points differs from the include at %zu of %zu points", big - same,
+                  big);
         /* Turned off, a solve leaves the volume as it was; on, it follows. */
         float *bright = malloc(sizeof(float) * 3 * n), *o2 = malloc(sizeof(float) * 3 * W * H);
         for (size_t i = 0; i < (size_t)n * 3; i++) bright[i] = 2.0f * direct[i];
@@ -715,6 +793,6 @@ static void test_gl_release_context(void)
     ctx = NULL;
 }
 
-RADM_TESTS(test_gl_matches_cpu, test_gl_matches_cpu_on_files, test_gl_textures_compressed, test_gl_damaged_refused_before_gl,
-           test_gl_missing_s3tc, test_gl_mesa_rule_matches_llvmpipe, test_gl_rule_probe, test_gl_volume_matches_cpu,
-           test_gl_release_context)
+RADM_TESTS(test_gl_matches_cpu, test_gl_matches_cpu_on_files, test_gl_textures_compressed,
+           test_gl_damaged_refused_before_gl, test_gl_missing_s3tc, test_gl_mesa_rule_matches_llvmpipe,
+           test_gl_rule_probe, test_gl_volume_matches_cpu, test_gl_release_context)

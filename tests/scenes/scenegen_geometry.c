@@ -67,8 +67,7 @@ static void mesh_area_normal(const sg_scene *s, int mesh, double sum[3], double 
             }
             radm_cross3(e1, e2, c);
             double len = sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]);
-            double nn = sqrt((double)n[0][0] * n[0][0] + (double)n[0][1] * n[0][1] +
-                             (double)n[0][2] * n[0][2]);
+            double nn = sqrt((double)n[0][0] * n[0][0] + (double)n[0][1] * n[0][1] + (double)n[0][2] * n[0][2]);
             CHECK_NEAR(nn, 1.0, 1e-6);
             for (int k = 0; k < 3; k++) {
                 CHECK(n[1][k] == n[0][k] && n[2][k] == n[0][k]);
@@ -106,8 +105,8 @@ static void normals_face(const sg_scene *s, int mesh, const double c[3], int tow
         for (uint32_t t = 0; t < pr->nidx; t += 3) {
             const float *v = pr->pos + 3 * pr->idx[t], *n = pr->nrm + 3 * pr->idx[t];
             double d = (c[0] - v[0]) * n[0] + (c[1] - v[1]) * n[1] + (c[2] - v[2]) * n[2];
-            CHECK_MSG(towards ? d > 0 : d < 0, "mesh %s triangle %u: normal faces the wrong way (%g)",
-                      m->name, t / 3, d);
+            CHECK_MSG(towards ? d > 0 : d < 0, "mesh %s triangle %u: normal faces the wrong way (%g)", m->name, t / 3,
+                      d);
         }
     }
 }
@@ -448,6 +447,5 @@ static void test_written_files(void)
     CHECK_EQ_INT(sg_main(7, argv4), 2);
 }
 
-RADM_TESTS(test_cornell_bounds_and_walls, test_cornell_blocks, test_cornell_light,
-           test_cornell_scaled_and_grey, test_closed_box, test_two_rooms, test_tiny_scenes,
-           test_written_files)
+RADM_TESTS(test_cornell_bounds_and_walls, test_cornell_blocks, test_cornell_light, test_cornell_scaled_and_grey,
+           test_closed_box, test_two_rooms, test_tiny_scenes, test_written_files)

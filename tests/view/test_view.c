@@ -15,10 +15,7 @@
 #error "RADM_VIEW_TOOL (the radm executable) must be defined"
 #endif
 
-static const char *xvfb(void)
-{
-    return RADM_VIEW_XVFB_RUN;
-}
+static const char *xvfb(void) { return RADM_VIEW_XVFB_RUN; }
 
 /* Runs a shell command line; its exit status (-1 when it did not exit). */
 static int run_status(const char *line)
@@ -26,8 +23,7 @@ static int run_status(const char *line)
     fflush(stdout);
     fflush(stderr);
     int st = system(line);
-    if (st == -1 || !WIFEXITED(st))
-        return -1;
+    if (st == -1 || !WIFEXITED(st)) return -1;
     return WEXITSTATUS(st);
 }
 
@@ -35,9 +31,8 @@ static int run_status(const char *line)
 static int shot(const char *out, const char *extra)
 {
     char line[4096];
-    snprintf(line, sizeof line,
-             "'%s' -a '%s' view '%s' --screenshot '%s' --width 160 --height 120 --quiet %s",
-             xvfb(), RADM_VIEW_TOOL, RADM_VIEW_SCENE, out, extra);
+    snprintf(line, sizeof line, "'%s' -a '%s' view '%s' --screenshot '%s' --width 160 --height 120 --quiet %s", xvfb(),
+             RADM_VIEW_TOOL, RADM_VIEW_SCENE, out, extra);
     return run_status(line);
 }
 
@@ -63,8 +58,7 @@ static double mean_cols(const image *im, uint32_t x0, uint32_t x1, int c)
 {
     double s = 0.0;
     for (uint32_t y = 0; y < im->h; y++)
-        for (uint32_t x = x0; x < x1; x++)
-            s += im->rgb[((size_t)y * im->w + x) * 3 + (size_t)c];
+        for (uint32_t x = x0; x < x1; x++) s += im->rgb[((size_t)y * im->w + x) * 3 + (size_t)c];
     return s / ((double)im->h * (double)(x1 - x0));
 }
 
@@ -72,8 +66,7 @@ static double mean_abs_diff(const image *a, const image *b)
 {
     double s = 0.0;
     const size_t n = (size_t)a->w * a->h * 3;
-    for (size_t i = 0; i < n; i++)
-        s += fabs((double)a->rgb[i] - (double)b->rgb[i]);
+    for (size_t i = 0; i < n; i++) s += fabs((double)a->rgb[i] - (double)b->rgb[i]);
     return s / (double)n;
 }
 
@@ -96,11 +89,9 @@ static void test_screenshot_shows_the_box(void)
     CHECK_EQ_INT(im.h, 120);
     double mean = 0.0, var = 0.0;
     const size_t n = (size_t)im.w * im.h * 3;
-    for (size_t i = 0; i < n; i++)
-        mean += im.rgb[i];
+    for (size_t i = 0; i < n; i++) mean += im.rgb[i];
     mean /= (double)n;
-    for (size_t i = 0; i < n; i++)
-        var += (im.rgb[i] - mean) * (im.rgb[i] - mean);
+    for (size_t i = 0; i < n; i++) var += (im.rgb[i] - mean) * (im.rgb[i] - mean);
     var /= (double)n;
     printf("screenshot mean %.3f, standard deviation %.3f\n", mean, sqrt(var));
     CHECK_MSG(mean > 0.08 && mean < 0.9, "mean %.3f: blank or saturated", mean);
@@ -162,12 +153,10 @@ static void test_cpu_backend_agrees(void)
         for (size_t i = 0; i < n; i++) {
             m += a.rgb[i];
             double e = fabs((double)a.rgb[i] - (double)b.rgb[i]) / (fabs((double)b.rgb[i]) + 1e-3);
-            if (e > worst)
-                worst = e;
+            if (e > worst) worst = e;
         }
         m /= (double)n;
-        printf("gl vs cpu runtime (linear): mean |difference| %.3g of mean %.3f, worst relative %.3g\n",
-               d, m, worst);
+        printf("gl vs cpu runtime (linear): mean |difference| %.3g of mean %.3f, worst relative %.3g\n", d, m, worst);
         CHECK_MSG(m > 0.05, "a dark EXR screenshot (mean %.3f)", m);
         CHECK_MSG(d < 1e-3 * m, "gl and cpu screenshots differ by %.3g (mean %.3f)", d, m);
         CHECK_MSG(worst < 1e-2, "gl and cpu differ by %.3g relative at worst", worst);
@@ -184,8 +173,7 @@ static void test_indirect_follows(void)
     CHECK_EQ_INT(shot("d5.exr", "--frames 5 --direct-only"), 0);
     CHECK_EQ_INT(shot("d8.exr", "--frames 8 --direct-only"), 0);
     image f5, f8, d5, d8;
-    if (!load("gl5.exr", &f5) || !load("gl8.exr", &f8) || !load("d5.exr", &d5) ||
-        !load("d8.exr", &d8)) {
+    if (!load("gl5.exr", &f5) || !load("gl8.exr", &f8) || !load("d5.exr", &d5) || !load("d8.exr", &d8)) {
         CHECK_MSG(0, "no screenshots");
         return;
     }
@@ -202,8 +190,7 @@ static void test_indirect_follows(void)
     i8 /= (double)n;
     change /= (double)n;
     neg /= (double)n;
-    printf("indirect mean: frame 5 %.4f, frame 8 %.4f; mean |change| %.4f; negative part %.2g\n", i5,
-           i8, change, neg);
+    printf("indirect mean: frame 5 %.4f, frame 8 %.4f; mean |change| %.4f; negative part %.2g\n", i5, i8, change, neg);
     CHECK_MSG(i5 > 0.02 && i8 > 0.02, "the transfer adds little: %.4f, %.4f", i5, i8);
     CHECK_MSG(change > 0.1 * fmax(i5, i8), "the indirect light hardly changed (%.4f)", change);
     CHECK_MSG(neg < 1e-3, "the transfer took light away (%.3g)", neg);
@@ -257,8 +244,8 @@ static void test_matches_radm_render(void)
             mb += b.rgb[i];
         }
         const double rel = sqrt(num / (den > 0.0 ? den : 1.0));
-        printf("view --light scene vs radm render: relative RMS %.4f, means %.4f vs %.4f\n", rel,
-               ma / (double)n, mb / (double)n);
+        printf("view --light scene vs radm render: relative RMS %.4f, means %.4f vs %.4f\n", rel, ma / (double)n,
+               mb / (double)n);
         CHECK_MSG(mb > 0.0 && rel < 0.2, "relative RMS %.4f against radm render", rel);
         CHECK_MSG(fabs(ma - mb) < 0.05 * mb, "means %.4f vs %.4f", ma / (double)n, mb / (double)n);
     }
@@ -271,9 +258,8 @@ static void test_matches_radm_render(void)
 static void test_interactive_loop(void)
 {
     char line[4096];
-    snprintf(line, sizeof line,
-             "'%s' -a '%s' view '%s' --frames 12 --width 160 --height 120 --json >loop.json",
-             xvfb(), RADM_VIEW_TOOL, RADM_VIEW_SCENE);
+    snprintf(line, sizeof line, "'%s' -a '%s' view '%s' --frames 12 --width 160 --height 120 --json >loop.json", xvfb(),
+             RADM_VIEW_TOOL, RADM_VIEW_SCENE);
     CHECK_EQ_INT(run_status(line), 0);
     FILE *f = fopen("loop.json", "r");
     char buf[2048] = "";
@@ -298,8 +284,7 @@ static void test_errors(void)
     FILE *f = fopen("nodisplay.txt", "r");
     char msg[512] = "";
     if (f) {
-        if (!fgets(msg, sizeof msg, f))
-            msg[0] = 0;
+        if (!fgets(msg, sizeof msg, f)) msg[0] = 0;
         fclose(f);
     }
     CHECK_MSG(strstr(msg, "radm view: no display") != NULL, "message: %s", msg);
@@ -313,32 +298,29 @@ static void test_errors(void)
     f = fopen("old.txt", "r");
     msg[0] = 0;
     if (f) {
-        if (!fgets(msg, sizeof msg, f))
-            msg[0] = 0;
+        if (!fgets(msg, sizeof msg, f)) msg[0] = 0;
         fclose(f);
     }
     CHECK_MSG(strstr(msg, "OpenGL 3.3 core") != NULL, "message: %s", msg);
     CHECK(access("old.png", F_OK) != 0);
     /* An unbaked scene: exit 1, before any window. */
-    snprintf(line, sizeof line, "'%s' view '%s/examples/cornell/cornell.gltf' 2>unbaked.txt",
-             RADM_VIEW_TOOL, RADM_SOURCE_ROOT);
+    snprintf(line, sizeof line, "'%s' view '%s/examples/cornell/cornell.gltf' 2>unbaked.txt", RADM_VIEW_TOOL,
+             RADM_SOURCE_ROOT);
     CHECK_EQ_INT(run_status(line), 1);
     f = fopen("unbaked.txt", "r");
     msg[0] = 0;
     if (f) {
-        if (!fgets(msg, sizeof msg, f))
-            msg[0] = 0;
+        if (!fgets(msg, sizeof msg, f)) msg[0] = 0;
         fclose(f);
     }
     CHECK_MSG(strstr(msg, "not a baked scene") != NULL, "message: %s", msg);
     /* Usage errors exit 2. */
-    snprintf(line, sizeof line, "'%s' view '%s' --backend vulkan 2>/dev/null", RADM_VIEW_TOOL,
-             RADM_VIEW_SCENE);
+    snprintf(line, sizeof line, "'%s' view '%s' --backend vulkan 2>/dev/null", RADM_VIEW_TOOL, RADM_VIEW_SCENE);
     CHECK_EQ_INT(run_status(line), 2);
-    snprintf(line, sizeof line, "'%s' view '%s' --screenshot x.jpg 2>/dev/null", RADM_VIEW_TOOL,
-             RADM_VIEW_SCENE);
+    snprintf(line, sizeof line, "'%s' view '%s' --screenshot x.jpg 2>/dev/null", RADM_VIEW_TOOL, RADM_VIEW_SCENE);
     CHECK_EQ_INT(run_status(line), 2);
 }
 
 RADM_TESTS(test_skip_without_xvfb, test_screenshot_shows_the_box, test_moving_light_changes_the_image,
-           test_cpu_backend_agrees, test_indirect_follows, test_emissive_light, test_matches_radm_render, test_interactive_loop, test_errors)
+           test_cpu_backend_agrees, test_indirect_follows, test_emissive_light, test_matches_radm_render,
+           test_interactive_loop, test_errors)

@@ -51,10 +51,7 @@ int radm_cli_usage(const char *cmd, const char *usage, const char *fmt, ...)
     return RADM_EXIT_USAGE;
 }
 
-int radm_cli_flag(char **argv, int *i, const char *name)
-{
-    return strcmp(argv[*i], name) == 0;
-}
+int radm_cli_flag(char **argv, int *i, const char *name) { return strcmp(argv[*i], name) == 0; }
 
 /* Matches "--name" (value in the next argument) or "--name=value". */
 static int take_value(int argc, char **argv, int *i, const char *name, const char **value)
@@ -117,10 +114,14 @@ int radm_cli_parse_option(const radm_cli_spec *spec, int argc, char **argv, int 
     for (size_t k = 0; k < spec->option_count; k++) {
         const radm_cli_option *o = &spec->options[k];
         int r;
-        if (o->flag) r = radm_cli_flag(argv, i, o->name);
-        else if (o->string) r = radm_cli_string(argc, argv, i, o->name, o->string);
-        else if (o->integer) r = radm_cli_int(argc, argv, i, o->name, (long)o->min, (long)o->max, o->integer);
-        else r = radm_cli_double(argc, argv, i, o->name, o->min, o->max, o->number);
+        if (o->flag)
+            r = radm_cli_flag(argv, i, o->name);
+        else if (o->string)
+            r = radm_cli_string(argc, argv, i, o->name, o->string);
+        else if (o->integer)
+            r = radm_cli_int(argc, argv, i, o->name, (long)o->min, (long)o->max, o->integer);
+        else
+            r = radm_cli_double(argc, argv, i, o->name, o->min, o->max, o->number);
         if (r == 0) continue;
         if (r < 0) {
             if (o->bad) radm_cli_usage(spec->cmd, spec->usage, "%s", o->bad);

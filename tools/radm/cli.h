@@ -13,14 +13,14 @@
 /* Exit statuses (docs/CLI.md). */
 enum {
     RADM_EXIT_OK = 0,
-    RADM_EXIT_REJECTED = 1,  /* input malformed, inconsistent or unhandled */
+    RADM_EXIT_REJECTED = 1, /* input malformed, inconsistent or unhandled */
     RADM_EXIT_USAGE = 2,
-    RADM_EXIT_RESOURCES = 3  /* refused for memory or disk, with the numbers */
+    RADM_EXIT_RESOURCES = 3 /* refused for memory or disk, with the numbers */
 };
 
 typedef struct radm_command {
     const char *name;
-    const char *summary;   /* one line for `radm --help` */
+    const char *summary;               /* one line for `radm --help` */
     int (*run)(int argc, char **argv); /* argv[0] is the subcommand name */
 } radm_command;
 
@@ -61,23 +61,23 @@ int radm_cli_double(int argc, char **argv, int *i, const char *name, double min,
  * A value is stored only when it is good, so a variable keeps its default
  * until the option is given. */
 typedef struct radm_cli_option {
-    const char *name;     /* "--width", "-o" */
-    int *flag;            /* takes no value; set to 1 */
-    const char **string;  /* the value as given (radm_cli_string) */
-    long *integer;        /* a whole number in min..max (radm_cli_int) */
-    double *number;       /* a finite number in min..max (radm_cli_double) */
-    double min, max;      /* integer and number ranges, both ends included */
-    int *given;           /* when not NULL: set to 1 once the option is read */
-    const char *bad;      /* when not NULL: a usage error with this message follows a missing or bad value */
+    const char *name;    /* "--width", "-o" */
+    int *flag;           /* takes no value; set to 1 */
+    const char **string; /* the value as given (radm_cli_string) */
+    long *integer;       /* a whole number in min..max (radm_cli_int) */
+    double *number;      /* a finite number in min..max (radm_cli_double) */
+    double min, max;     /* integer and number ranges, both ends included */
+    int *given;          /* when not NULL: set to 1 once the option is read */
+    const char *bad;     /* when not NULL: a usage error with this message follows a missing or bad value */
 } radm_cli_option;
 
 #define RADM_CLI_COUNT(table) (sizeof(table) / sizeof((table)[0]))
 
 /* What radm_cli_parse needs of a command. */
 typedef struct radm_cli_spec {
-    const char *cmd;    /* "render": the name in messages */
-    const char *usage;  /* the usage text usage errors print */
-    const char *help;   /* printed after "usage: USAGE" and a blank line for --help and -h; NULL: no --help */
+    const char *cmd;   /* "render": the name in messages */
+    const char *usage; /* the usage text usage errors print */
+    const char *help;  /* printed after "usage: USAGE" and a blank line for --help and -h; NULL: no --help */
     const radm_cli_option *options;
     size_t option_count;
     /* The options a row cannot hold (a value checked where it is read, so
@@ -85,8 +85,8 @@ typedef struct radm_cli_spec {
      * protocol: 1 taken, 0 not one of them, -1 usage error printed. NULL: none. */
     int (*other)(void *user, int argc, char **argv, int *i);
     void *user;
-    const char **operand;      /* the one operand (NULL until given); NULL: the command takes none */
-    const char *operand_name;  /* "SCENE": "one SCENE only", "no SCENE given" */
+    const char **operand;     /* the one operand (NULL until given); NULL: the command takes none */
+    const char *operand_name; /* "SCENE": "one SCENE only", "no SCENE given" */
 } radm_cli_spec;
 
 /* radm_cli_parse's status after --help: the command returns RADM_EXIT_OK. */

@@ -8,8 +8,7 @@
 #include "gl_context.h"
 #endif
 
-int radm_cli_load_scene(const char *cmd, const char *path, int quiet, int camera_given, long camera,
-                        radm_scene **out)
+int radm_cli_load_scene(const char *cmd, const char *path, int quiet, int camera_given, long camera, radm_scene **out)
 {
     radm_error err;
     memset(&err, 0, sizeof err);
@@ -18,8 +17,8 @@ int radm_cli_load_scene(const char *cmd, const char *path, int quiet, int camera
     radm_scene *scene = NULL;
     if (radm_scene_load(path, &lo, &scene, &err) != RADM_OK) return radm_cli_report(cmd, &err);
     if (camera_given && (scene->camera_count == 0 || (uint32_t)camera >= scene->camera_count)) {
-        radm_cli_errorf(cmd, "%s: /cameras: camera %ld does not exist (the scene has %u)", path,
-                        camera, scene->camera_count);
+        radm_cli_errorf(cmd, "%s: /cameras: camera %ld does not exist (the scene has %u)", path, camera,
+                        scene->camera_count);
         radm_scene_free(scene);
         return RADM_EXIT_REJECTED;
     }
@@ -31,9 +30,7 @@ float *radm_cli_image_alloc(const char *cmd, long width, long height)
 {
     const size_t n = (size_t)width * (size_t)height * 3;
     float *rgb = malloc(sizeof(float) * n);
-    if (!rgb)
-        radm_cli_errorf(cmd, "out of memory for a %ldx%ld image (%zu bytes)", width, height,
-                        sizeof(float) * n);
+    if (!rgb) radm_cli_errorf(cmd, "out of memory for a %ldx%ld image (%zu bytes)", width, height, sizeof(float) * n);
     return rgb;
 }
 

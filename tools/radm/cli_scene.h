@@ -9,8 +9,7 @@
 /* Loads path; when camera_given, camera must index one of its cameras.
  * On failure prints one line naming the file and the place and returns the
  * exit status (1); on success returns 0 with *out set. */
-int radm_cli_load_scene(const char *cmd, const char *path, int quiet, int camera_given, long camera,
-                        radm_scene **out);
+int radm_cli_load_scene(const char *cmd, const char *path, int quiet, int camera_given, long camera, radm_scene **out);
 
 /* width x height x 3 floats, or NULL after "out of memory for a WxH image"
  * on stderr (the caller exits 3). */

@@ -23,7 +23,8 @@
 
 static void print_help(void)
 {
-    printf("usage: " USAGE "\n"
+    printf("usage: " USAGE
+           "\n"
            "\n"
            "Bakes the scene's precomputed radiosity transfer: writes OUT (the scene as it\n"
            "was, plus the RADM_radiosity_transfer extension) and OUT-stem.radm beside it\n"
@@ -96,7 +97,8 @@ static const enum_opt ENUMS[] = {
     {"--split", {"zero", "clamp"}, {RADM_SPLIT_ZERO, RADM_SPLIT_CLAMP}},
     {"--log-range", {"fit", "paper"}, {RADM_LOG_RANGE_FITTED, RADM_LOG_RANGE_PAPER}},
     {"--encoder", {"radm", "stb", "squish"}, {RADM_BC1_ENCODER_RADM, RADM_BC1_ENCODER_STB, RADM_BC1_ENCODER_SQUISH}},
-    {"--decoder", {"d3d10", "nvidia", "amd", "mesa"},
+    {"--decoder",
+     {"d3d10", "nvidia", "amd", "mesa"},
      {RADM_BC1_DECODER_D3D10, RADM_BC1_DECODER_NVIDIA, RADM_BC1_DECODER_AMD, RADM_BC1_DECODER_MESA}},
     {"--feed", {"direct", "emission"}, {RADM_FEED_DIRECT, RADM_FEED_EMISSION}},
 };
@@ -120,9 +122,12 @@ static int parse_size(const char *v, uint64_t *out)
     double x = strtod(v, &end);
     if (end == v || !isfinite(x) || x <= 0) return 0;
     double mul = 1;
-    if (*end == 'K' || *end == 'k') mul = 1024.0, end++;
-    else if (*end == 'M' || *end == 'm') mul = 1024.0 * 1024.0, end++;
-    else if (*end == 'G' || *end == 'g') mul = 1024.0 * 1024.0 * 1024.0, end++;
+    if (*end == 'K' || *end == 'k')
+        mul = 1024.0, end++;
+    else if (*end == 'M' || *end == 'm')
+        mul = 1024.0 * 1024.0, end++;
+    else if (*end == 'G' || *end == 'g')
+        mul = 1024.0 * 1024.0 * 1024.0, end++;
     if (*end == 'B' || *end == 'b') end++;
     if (*end) return 0;
     *out = (uint64_t)(x * mul);
@@ -167,8 +172,10 @@ static int parse_special(bake_args *a, int argc, char **argv, int *i)
     }
     if ((r = radm_cli_string(argc, argv, i, "--threshold", &v)) != 0) {
         if (r < 0) return radm_cli_usage("bake", USAGE, "--threshold needs a value"), -1;
-        if (!strcmp(v, "auto")) po->compress.threshold = 0;
-        else if (!strcmp(v, "none")) po->compress.threshold = INFINITY;
+        if (!strcmp(v, "auto"))
+            po->compress.threshold = 0;
+        else if (!strcmp(v, "none"))
+            po->compress.threshold = INFINITY;
         else {
             char *end = NULL;
             double t = strtod(v, &end);
@@ -219,8 +226,8 @@ static int parse_args(int argc, char **argv, bake_args *a)
         {"--threads", .integer = &threads, .min = 1, .max = 1024, .bad = "bad --threads"},
         {"--tile", .integer = &tile, .min = 4, .max = 16384, .bad = tile_bad},
     };
-    const radm_cli_spec spec = {.cmd = "bake", .usage = USAGE, .options = options,
-                                .option_count = RADM_CLI_COUNT(options)};
+    const radm_cli_spec spec = {
+        .cmd = "bake", .usage = USAGE, .options = options, .option_count = RADM_CLI_COUNT(options)};
     for (int i = 1; i < argc; i++) {
         const char *o = argv[i];
         if (!strcmp(o, "--help") || !strcmp(o, "-h")) {
@@ -301,8 +308,10 @@ static const char *stage_key(const char *name, char *buf, size_t size)
 
 static const char *mib(uint64_t bytes, char *buf, size_t size)
 {
-    if (bytes >= (uint64_t)1 << 30) snprintf(buf, size, "%.1f GiB", (double)bytes / (1u << 30));
-    else snprintf(buf, size, "%.0f MiB", (double)bytes / (1u << 20));
+    if (bytes >= (uint64_t)1 << 30)
+        snprintf(buf, size, "%.1f GiB", (double)bytes / (1u << 30));
+    else
+        snprintf(buf, size, "%.0f MiB", (double)bytes / (1u << 20));
     return buf;
 }
 
@@ -316,14 +325,14 @@ static void print_plan(const char *in, const radm_bake_plan *pl)
                          : !strcmp(pl->reason, "memory")  ? why[1]
                          : !strcmp(pl->reason, "time")    ? why[2]
                                                           : why[0];
-    fprintf(stderr, "radm bake: %s: voxel %.3g m (%s; surface %.0f m^2, extent %.3g x %.3g x %.3g m): %u patches "
-                    "(about %u exchanging light), grid %u x %u x %u\n",
+    fprintf(stderr,
+            "radm bake: %s: voxel %.3g m (%s; surface %.0f m^2, extent %.3g x %.3g x %.3g m): %u patches "
+            "(about %u exchanging light), grid %u x %u x %u\n",
             in, pl->voxel_size, reason, pl->surface_area, pl->extent[0], pl->extent[1], pl->extent[2], pl->patches,
             pl->matrix_patches, pl->dims[0], pl->dims[1], pl->dims[2]);
     fprintf(stderr, "radm bake: plan: peak memory about %s of %s; about %.0f s (", mib(pl->bytes, a, sizeof a),
             mib(pl->bytes_available, b, sizeof b), pl->seconds_total);
-    for (int k = 0; k < 6; k++)
-        fprintf(stderr, "%s%s %.2g s", k ? ", " : "", radm_bake_plan_stages[k], pl->seconds[k]);
+    for (int k = 0; k < 6; k++) fprintf(stderr, "%s%s %.2g s", k ? ", " : "", radm_bake_plan_stages[k], pl->seconds[k]);
     fprintf(stderr, ")\n");
 }
 
@@ -346,7 +355,8 @@ static void json_plan(radm_json *j, const radm_bake_plan *pl)
     radm_json_key(j, "seconds");
     radm_json_object(j);
     radm_json_knumber(j, "total", pl->seconds_total);
-    for (int k = 0; k < 6; k++) radm_json_knumber(j, stage_key(radm_bake_plan_stages[k], key, sizeof key), pl->seconds[k]);
+    for (int k = 0; k < 6; k++)
+        radm_json_knumber(j, stage_key(radm_bake_plan_stages[k], key, sizeof key), pl->seconds[k]);
     radm_json_object_end(j);
 }
 
@@ -414,8 +424,9 @@ static void warnings(const radm_scene *scene, const radm_pipeline_result *res)
     int lit = 0;
     for (size_t i = 0; res->direct && i < (size_t)res->n * 3 && !lit; i++) lit = res->direct[i] > 0;
     if (!lit && (scene->light_count || res->bake.patches.has_emission))
-        fprintf(stderr, "radm bake: warning: the scene's lights reach no surface: every patch's direct "
-                        "light is 0 (a light outside the model, or facing away?)\n");
+        fprintf(stderr,
+                "radm bake: warning: the scene's lights reach no surface: every patch's direct "
+                "light is 0 (a light outside the model, or facing away?)\n");
 }
 
 /* "bytes" (the file's sections) and "memory" (estimate, peak per stage). */
@@ -540,8 +551,10 @@ static void json_result(const bake_args *a, const radm_pipeline_result *res, con
     radm_json_kuint(&j, "patches", res->n);
     radm_json_kuint(&j, "matrix_size", res->m);
     radm_json_kuint(&j, "channels", res->channels);
-    if (tr->bounces == RADM_BOUNCES_INFINITE) radm_json_kstring(&j, "bounces", "inf");
-    else radm_json_kuint(&j, "bounces", tr->bounces);
+    if (tr->bounces == RADM_BOUNCES_INFINITE)
+        radm_json_kstring(&j, "bounces", "inf");
+    else
+        radm_json_kuint(&j, "bounces", tr->bounces);
     const radm_feed feed = a->po.feed ? a->po.feed : RADM_FEED_DIRECT;
     radm_json_kstring(&j, "feed", feed == RADM_FEED_DIRECT ? "direct" : "emission");
     radm_json_kstring(&j, "transfer_form", "irradiance");
@@ -572,8 +585,9 @@ static void print_summary(const bake_args *a, const radm_pipeline_result *res, c
     char exact[64] = "no exact solution (--no-exact, or --distributed)";
     if (isfinite(res->error.exact_rel_rms))
         snprintf(exact, sizeof exact, "%.3g%% vs the exact solution", 100.0 * res->error.exact_rel_rms);
-    fprintf(stderr, "  %zu bytes (%.3f per matrix entry); radiosity error %.3g%% RMS vs the "
-                    "uncompressed transfer, %s; form-factor rows %.4f..%.4f\n",
+    fprintf(stderr,
+            "  %zu bytes (%.3f per matrix entry); radiosity error %.3g%% RMS vs the "
+            "uncompressed transfer, %s; form-factor rows %.4f..%.4f\n",
             res->file_size, res->m ? (double)res->file_size / ((double)res->m * res->m) : 0.0,
             100.0 * res->error.radiosity_rel_rms, exact, res->bake.ff.rowsum_min, res->bake.ff.rowsum_max);
 }
@@ -788,8 +802,10 @@ static int run(int argc, char **argv)
     double t_end = radm_monotonic_seconds();
     if (rc == RADM_OK && rk.rank == 0) {
         if (!a.quiet) warnings(scene, &res);
-        if (a.json) json_result(&a, &res, radm_path, &plan, t_end - t_start, t_load, t_end - t_write, &rk, info);
-        else if (!a.quiet) print_summary(&a, &res, radm_path, t_end - t_start);
+        if (a.json)
+            json_result(&a, &res, radm_path, &plan, t_end - t_start, t_load, t_end - t_write, &rk, info);
+        else if (!a.quiet)
+            print_summary(&a, &res, radm_path, t_end - t_start);
     }
     status = rc == RADM_OK ? RADM_EXIT_OK : report(&rk, &err);
     radm_pipeline_result_free(&res);

@@ -41,7 +41,7 @@ static const char usage[] =
     "radm bench runtime [--patches N] [--frames K] [--threads T[,T...]] [--no-gl] [--json] [--quiet]";
 
 #define BENCH_MAX_THREADS 8
-#define BENCH_MAX_FRAMES 101
+#define BENCH_MAX_FRAMES  101
 
 /* ---- the floor: a plain parallel read -------------------------------------------- */
 
@@ -222,8 +222,8 @@ static void floor_stop(floor_pool *p)
 /* The timed frames, each after a cache sweep: the runtime, the floor, the
  * float32 pass and every other kernel interleaved, then classical; the
  * medians go into run. */
-static void time_frames(const bench_data *d, radm_runtime *const rt[4], radm_classical *cl, floor_pool *p,
-                        int frames, bench_run *run)
+static void time_frames(const bench_data *d, radm_runtime *const rt[4], radm_classical *cl, floor_pool *p, int frames,
+                        bench_run *run)
 {
     radm_error err;
     memset(&err, 0, sizeof err);
@@ -341,34 +341,37 @@ static int parse_threads(const char *cmd, const char *list, uint32_t *out, uint3
                                   BENCH_MAX_THREADS, list);
         out[(*count)++] = (uint32_t)v;
         c = *end == ',' ? end + 1 : end;
-        if (*end && *end != ',')
-            return radm_cli_usage(cmd, usage, "--threads: '%s' is not a list of counts", list);
+        if (*end && *end != ',') return radm_cli_usage(cmd, usage, "--threads: '%s' is not a list of counts", list);
     }
     return *count ? 0 : radm_cli_usage(cmd, usage, "--threads: no count given");
 }
 
-static void print_table(const bench_run *runs, uint32_t count, const bench_data *d, double gl_ms,
-                        const char *renderer, int frames)
+static void print_table(const bench_run *runs, uint32_t count, const bench_data *d, double gl_ms, const char *renderer,
+                        int frames)
 {
-    printf("radm bench runtime: %u patches (synthetic, 3 channels, tile 256, mesa rule), %zu bytes a frame reads, "
-           "median of %d frames\n\n",
-           d->n, d->bytes, frames);
-    printf("| threads | runtime ms | portable | avx2 | avx512 | classical ms (3 bounces) | float32 T ms | floor ms | "
-           "vs classical | vs floor |\n| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n");
+    printf(
+        "radm bench runtime: %u patches (synthetic, 3 channels, tile 256, mesa rule), %zu bytes a frame reads, "
+        "median of %d frames\n\n",
+        d->n, d->bytes, frames);
+    printf(
+        "| threads | runtime ms | portable | avx2 | avx512 | classical ms (3 bounces) | float32 T ms | floor ms | "
+        "vs classical | vs floor |\n| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n");
     for (uint32_t i = 0; i < count; i++) {
         const bench_run *r = &runs[i];
         printf("| %u | %.2f |", r->threads, r->runtime_ms);
         for (int k = 1; k < 4; k++)
-            if (r->kernel_ms[k] >= 0) printf(" %.2f |", r->kernel_ms[k]);
-            else printf(" - |");
+            if (r->kernel_ms[k] >= 0)
+                printf(" %.2f |", r->kernel_ms[k]);
+            else
+                printf(" - |");
         printf(" %.2f | %.2f | %.2f | %.1fx | %.2fx |\n", r->classical_ms, r->float32_ms, r->floor_ms,
                r->classical_ms / r->runtime_ms, r->runtime_ms / r->floor_ms);
     }
     if (gl_ms >= 0) printf("\nGL runtime (%s): %.2f ms a frame\n", renderer, gl_ms);
 }
 
-static void print_json(const bench_run *runs, uint32_t count, const bench_data *d, double gl_ms,
-                       const char *renderer, int frames, const char *kernel)
+static void print_json(const bench_run *runs, uint32_t count, const bench_data *d, double gl_ms, const char *renderer,
+                       int frames, const char *kernel)
 {
     const bench_run *top = &runs[0];
     for (uint32_t i = 1; i < count; i++)
@@ -417,8 +420,14 @@ static int bench_setup(const char *cmd, uint32_t n, bench_data *d, uint8_t **fil
     memset(&err, 0, sizeof err);
     memset(d, 0, sizeof *d);
     d->n = n;
-    radm_synth_options so = {.n = n, .m = n, .channels = 3, .tile_size = 256, .decoder = RADM_BC1_DECODER_MESA,
-                             .feed = RADM_FEED_DIRECT, .sparse = 1, .seed = n};
+    radm_synth_options so = {.n = n,
+                             .m = n,
+                             .channels = 3,
+                             .tile_size = 256,
+                             .decoder = RADM_BC1_DECODER_MESA,
+                             .feed = RADM_FEED_DIRECT,
+                             .sparse = 1,
+                             .seed = n};
     size_t size = 0;
     if (radm_synth_write(&so, file, &size, &err) != RADM_OK || radm_parse(*file, size, &d->asset, &err) != RADM_OK)
         return radm_cli_report(cmd, &err);
@@ -497,8 +506,8 @@ static int parse_args(int argc, char **argv, bench_args *a)
         {"--frames", .integer = &a->frames, .min = 1, .max = BENCH_MAX_FRAMES - 1},
         {"--threads", .string = &tlist},
     };
-    const radm_cli_spec spec = {.cmd = cmd, .usage = usage, .options = options,
-                                .option_count = RADM_CLI_COUNT(options)};
+    const radm_cli_spec spec = {
+        .cmd = cmd, .usage = usage, .options = options, .option_count = RADM_CLI_COUNT(options)};
     for (int i = 2; i < argc; i++) {
         const int r = radm_cli_parse_option(&spec, argc, argv, &i);
         if (r < 0) return RADM_EXIT_USAGE;
@@ -514,8 +523,7 @@ static int parse_args(int argc, char **argv, bench_args *a)
 
 /* The bytes a frame reads (from a probe runtime), the kernel AUTO picks, and
  * the floor's and the sweep's buffers (freed by the caller). */
-static int bench_buffers(const char *cmd, bench_data *d, const char **kernel, uint64_t **floor_bytes,
-                         uint64_t **sweep)
+static int bench_buffers(const char *cmd, bench_data *d, const char **kernel, uint64_t **floor_bytes, uint64_t **sweep)
 {
     radm_runtime *probe = NULL;
     radm_error err;
@@ -542,8 +550,7 @@ static int run(int argc, char **argv)
     const char *cmd = "bench";
     bench_args a;
     int status = parse_args(argc, argv, &a);
-    if (status != RADM_EXIT_OK)
-        return status == RADM_CLI_HELP ? RADM_EXIT_OK : status;
+    if (status != RADM_EXIT_OK) return status == RADM_CLI_HELP ? RADM_EXIT_OK : status;
     bench_data d;
     uint8_t *file = NULL;
     status = bench_setup(cmd, (uint32_t)a.n, &d, &file);
@@ -560,8 +567,10 @@ static int run(int argc, char **argv)
     }
     if (status == RADM_EXIT_OK && !a.no_gl) gl_ms = bench_gl(&d, (int)a.frames, renderer, sizeof renderer);
     if (status == RADM_EXIT_OK) {
-        if (a.json) print_json(runs, a.count, &d, gl_ms, renderer, (int)a.frames, kernel);
-        else print_table(runs, a.count, &d, gl_ms, renderer, (int)a.frames);
+        if (a.json)
+            print_json(runs, a.count, &d, gl_ms, renderer, (int)a.frames, kernel);
+        else
+            print_table(runs, a.count, &d, gl_ms, renderer, (int)a.frames);
     }
     free(floor_bytes);
     free(sweep);
@@ -573,4 +582,6 @@ static int run(int argc, char **argv)
     return status;
 }
 
-const radm_command radm_cmd_bench = {"bench", "benchmarks: `radm bench runtime` times the CPU runtime against classical radiosity and the machine's floor", run};
+const radm_command radm_cmd_bench = {
+    "bench",
+    "benchmarks: `radm bench runtime` times the CPU runtime against classical radiosity and the machine's floor", run};

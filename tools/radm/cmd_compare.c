@@ -93,8 +93,8 @@ static radm_result write_panels(const char *path, const float *render, const flo
             size_t p = (size_t)y * w + x;
             for (int k = 0; k < 3; k++) {
                 size_t q = 3 * p + (size_t)k;
-                float v[4] = {(float)(render[q] * sf), (float)(ref[q] * sf),
-                              (float)((render[q] - direct[q]) * si), (float)((ref[q] - direct[q]) * si)};
+                float v[4] = {(float)(render[q] * sf), (float)(ref[q] * sf), (float)((render[q] - direct[q]) * si),
+                              (float)((ref[q] - direct[q]) * si)};
                 for (int c = 0; c < 4; c++) out[3 * ((size_t)y * 4 * w + (size_t)c * w + x) + (size_t)k] = v[c];
             }
         }
@@ -172,9 +172,15 @@ static int parse_args(int argc, char **argv, compare_args *a)
         {"--threads", .integer = &a->threads, .min = 0, .max = 64},
         {"--seed", .number = &a->seed, .min = 0.0, .max = 9007199254740992.0},
     };
-    const radm_cli_spec spec = {.cmd = cmd, .usage = usage, .help = help, .options = options,
-                                .option_count = RADM_CLI_COUNT(options), .other = parse_choice, .user = a,
-                                .operand = &a->in, .operand_name = "SCENE"};
+    const radm_cli_spec spec = {.cmd = cmd,
+                                .usage = usage,
+                                .help = help,
+                                .options = options,
+                                .option_count = RADM_CLI_COUNT(options),
+                                .other = parse_choice,
+                                .user = a,
+                                .operand = &a->in,
+                                .operand_name = "SCENE"};
     int status = radm_cli_parse(&spec, argc, argv);
     if (status != RADM_EXIT_OK) return status;
     if (!a->out) return radm_cli_usage(cmd, usage, "no output folder given (-o DIR)");
@@ -182,8 +188,8 @@ static int parse_args(int argc, char **argv, compare_args *a)
     return RADM_EXIT_OK;
 }
 
-static void print_json(FILE *to, const char *in, const char *out, const radm_compare_figures *f, long spp,
-                       int gl, int volume, double seconds)
+static void print_json(FILE *to, const char *in, const char *out, const radm_compare_figures *f, long spp, int gl,
+                       int volume, double seconds)
 {
     radm_json j;
     radm_json_begin(&j, to);
@@ -281,8 +287,8 @@ static radm_result measure_and_write(const compare_args *a, compare_images *im, 
      * renderers (fixed 2 x 2 against random subpixels) and dwarf everything
      * else: the mask grows by one pixel. */
     dilate(im->mask, im->w, im->h);
-    radm_result r = radm_compare_images(im->render, im->direct, im->ref, im->mask, im->w, im->h, (uint32_t)a->block,
-                                        f, err);
+    radm_result r =
+        radm_compare_images(im->render, im->direct, im->ref, im->mask, im->w, im->h, (uint32_t)a->block, f, err);
     char path[4200];
     static const char *names[3] = {"render.exr", "direct.exr", "reference.exr"};
     const float *imgs[3] = {im->render, im->direct, im->ref};
@@ -307,7 +313,8 @@ static void print_results(const compare_args *a, const radm_compare_figures *f, 
         print_json(jf, a->in, a->out, f, a->spp, a->gl, a->volume, seconds);
         fclose(jf);
     }
-    if (a->json) print_json(stdout, a->in, a->out, f, a->spp, a->gl, a->volume, seconds);
+    if (a->json)
+        print_json(stdout, a->in, a->out, f, a->spp, a->gl, a->volume, seconds);
     else if (!a->quiet)
         fprintf(stderr,
                 "radm compare: mean indirect ratio %.3f (indirect %.1f%% of the image); %ux%u-block RMS "
@@ -322,8 +329,7 @@ static int run(int argc, char **argv)
     const char *cmd = "compare";
     compare_args a;
     int status = parse_args(argc, argv, &a);
-    if (status != RADM_EXIT_OK)
-        return status == RADM_CLI_HELP ? RADM_EXIT_OK : status;
+    if (status != RADM_EXIT_OK) return status == RADM_CLI_HELP ? RADM_EXIT_OK : status;
     const double t0 = radm_monotonic_seconds();
     radm_scene *scene = NULL;
     status = radm_cli_load_scene(cmd, a.in, a.quiet, a.camera_given, a.camera, &scene);
@@ -367,4 +373,5 @@ done:
     return status;
 }
 
-const radm_command radm_cmd_compare = {"compare", "a baked render against a path-traced reference: indirect ratio, block RMS", run};
+const radm_command radm_cmd_compare = {
+    "compare", "a baked render against a path-traced reference: indirect ratio, block RMS", run};

@@ -16,8 +16,7 @@
 #include "cli.h"
 #include "json.h"
 
-static const char usage[] =
-    "radm demo [-o DIR] [--patches N] [--spp N] [--quick] [--json] [--quiet]";
+static const char usage[] = "radm demo [-o DIR] [--patches N] [--spp N] [--quick] [--json] [--quiet]";
 
 extern const radm_command radm_cmd_bake;
 extern const radm_command radm_cmd_render;
@@ -33,17 +32,14 @@ static int exists(const char *path)
 static const char *find_scene(char *buf, size_t size)
 {
     const char *env = getenv("RADM_DEMO_SCENE");
-    if (env && env[0])
-        return env;
+    if (env && env[0]) return env;
 #ifdef RADM_SOURCE_DIR
     snprintf(buf, size, "%s/examples/cornell/cornell.gltf", RADM_SOURCE_DIR);
-    if (exists(buf))
-        return buf;
+    if (exists(buf)) return buf;
 #endif
 #ifdef RADM_DATA_DIR
     snprintf(buf, size, "%s/examples/cornell/cornell.gltf", RADM_DATA_DIR);
-    if (exists(buf))
-        return buf;
+    if (exists(buf)) return buf;
 #endif
     (void)buf;
     (void)size;
@@ -52,12 +48,9 @@ static const char *find_scene(char *buf, size_t size)
 
 static int step(const radm_command *c, int argc, char **argv, int quiet)
 {
-    if (!quiet)
-        fprintf(stderr, "radm demo: radm");
-    for (int i = 0; i < argc && !quiet; i++)
-        fprintf(stderr, " %s", argv[i]);
-    if (!quiet)
-        fprintf(stderr, "\n");
+    if (!quiet) fprintf(stderr, "radm demo: radm");
+    for (int i = 0; i < argc && !quiet; i++) fprintf(stderr, " %s", argv[i]);
+    if (!quiet) fprintf(stderr, "\n");
     return c->run(argc, argv);
 }
 
@@ -95,8 +88,8 @@ static int parse_args(int argc, char **argv, demo_args *a)
         {"--patches", .integer = &a->patches, .min = 1, .max = 1 << 20},
         {"--spp", .integer = &a->spp, .min = 2, .max = 1 << 20},
     };
-    const radm_cli_spec spec = {.cmd = "demo", .usage = usage, .help = help, .options = options,
-                                .option_count = RADM_CLI_COUNT(options)};
+    const radm_cli_spec spec = {
+        .cmd = "demo", .usage = usage, .help = help, .options = options, .option_count = RADM_CLI_COUNT(options)};
     return radm_cli_parse(&spec, argc, argv);
 }
 
@@ -109,18 +102,14 @@ static int demo_steps(const demo_args *a, const char *scene, char *baked, char *
     /* Infinite bounces: the same bytes and frame time as 3, none of the light left out. */
     char *bake_argv[] = {"bake", (char *)scene, "-o", baked, "--patches", pbuf, "--bounces", "inf", "--quiet"};
     int rc = step(&radm_cmd_bake, 9, bake_argv, a->quiet);
-    if (rc != 0)
-        return rc;
+    if (rc != 0) return rc;
     char *render_argv[] = {"render", baked, "-o", image, "--width", "320", "--height", "320", "--quiet"};
     rc = step(&radm_cmd_render, 9, render_argv, a->quiet);
-    if (rc != 0)
-        return rc;
+    if (rc != 0) return rc;
     char *report_argv[12] = {"report", (char *)scene, "-o", report_dir, "--patches", pbuf, "--spp", sbuf};
     int report_argc = 8;
-    if (a->quick)
-        report_argv[report_argc++] = "--quick";
-    if (a->quiet)
-        report_argv[report_argc++] = "--quiet";
+    if (a->quick) report_argv[report_argc++] = "--quick";
+    if (a->quiet) report_argv[report_argc++] = "--quiet";
     return step(&radm_cmd_report, report_argc, report_argv, a->quiet);
 }
 
@@ -129,13 +118,13 @@ static int run(int argc, char **argv)
     const char *cmd = "demo";
     demo_args a;
     int status = parse_args(argc, argv, &a);
-    if (status != RADM_EXIT_OK)
-        return status == RADM_CLI_HELP ? RADM_EXIT_OK : status;
+    if (status != RADM_EXIT_OK) return status == RADM_CLI_HELP ? RADM_EXIT_OK : status;
     char scene_buf[1024];
     const char *scene = find_scene(scene_buf, sizeof scene_buf);
     if (!scene) {
-        radm_cli_errorf(cmd, "the built-in scene examples/cornell/cornell.gltf was not found "
-                             "(set RADM_DEMO_SCENE to a glTF file)");
+        radm_cli_errorf(cmd,
+                        "the built-in scene examples/cornell/cornell.gltf was not found "
+                        "(set RADM_DEMO_SCENE to a glTF file)");
         return RADM_EXIT_REJECTED;
     }
     if (mkdir(a.out, 0777) != 0 && errno != EEXIST) {
@@ -152,8 +141,7 @@ static int run(int argc, char **argv)
     snprintf(image, sizeof image, "%s/render.png", a.out);
     snprintf(report_dir, sizeof report_dir, "%s/report", a.out);
     int rc = demo_steps(&a, scene, baked, image, report_dir);
-    if (rc != 0)
-        return rc;
+    if (rc != 0) return rc;
     const double secs = radm_monotonic_seconds() - t0;
     if (a.json) {
         radm_json j;
@@ -165,12 +153,13 @@ static int run(int argc, char **argv)
         radm_json_knumber(&j, "seconds", secs);
         radm_json_end(&j);
     } else {
-        printf("radm demo: done in %.0f s. Outputs:\n"
-               "  baked scene   %s (+ its .radm beside it)\n"
-               "  render        %s\n"
-               "  report        %s/report.md (table and conclusions), %s/results.csv\n"
-               "  figures       %s/error_vs_time.png, error_vs_bytes.png, image_error_vs_time.png, images.png\n",
-               secs, baked, image, report_dir, report_dir, report_dir);
+        printf(
+            "radm demo: done in %.0f s. Outputs:\n"
+            "  baked scene   %s (+ its .radm beside it)\n"
+            "  render        %s\n"
+            "  report        %s/report.md (table and conclusions), %s/results.csv\n"
+            "  figures       %s/error_vs_time.png, error_vs_bytes.png, image_error_vs_time.png, images.png\n",
+            secs, baked, image, report_dir, report_dir, report_dir);
     }
     return RADM_EXIT_OK;
 }

@@ -52,8 +52,10 @@ static void print_json(const char *path, const radm_asset *a)
     radm_json_kuint(&j, "patches", m->patch_count);
     radm_json_kuint(&j, "matrix_size", m->matrix_size);
     radm_json_kuint(&j, "channels", m->channel_count);
-    if (m->bounces == RADM_BOUNCES_INFINITE) radm_json_kstring(&j, "bounces", "inf");
-    else radm_json_kuint(&j, "bounces", m->bounces);
+    if (m->bounces == RADM_BOUNCES_INFINITE)
+        radm_json_kstring(&j, "bounces", "inf");
+    else
+        radm_json_kuint(&j, "bounces", m->bounces);
     radm_json_kstring(&j, "feed", feed_name(m->feed));
     radm_json_kstring(&j, "split", split_name(m->split));
     radm_json_kstring(&j, "dense_codec", "bc1");
@@ -136,11 +138,13 @@ static void print_text(const char *path, const radm_asset *a)
     const radm_meta *m = &a->meta;
     double entries = (double)m->matrix_size * m->matrix_size;
     printf("%s: .radm version %u, %llu bytes\n", path, a->version, (unsigned long long)a->size);
-    printf("  patches N        %u (matrix M %u: %u patches neither send nor receive)\n", m->patch_count,
-           m->matrix_size, m->patch_count - m->matrix_size);
+    printf("  patches N        %u (matrix M %u: %u patches neither send nor receive)\n", m->patch_count, m->matrix_size,
+           m->patch_count - m->matrix_size);
     printf("  channels         %u%s\n", m->channel_count, m->channel_count == 1 ? " (grey)" : " (RGB)");
-    if (m->bounces == RADM_BOUNCES_INFINITE) printf("  bounces          infinite ((I - M)^-1 - I)\n");
-    else printf("  bounces          %u\n", m->bounces);
+    if (m->bounces == RADM_BOUNCES_INFINITE)
+        printf("  bounces          infinite ((I - M)^-1 - I)\n");
+    else
+        printf("  bounces          %u\n", m->bounces);
     printf("  feed             %s (%s)\n", feed_name(m->feed),
            m->feed == RADM_FEED_DIRECT ? "B = E + D + T D, D = albedo * direct light" : "B = D + T D, D = emission");
     printf("  split            %s\n", split_name(m->split));
@@ -154,9 +158,8 @@ static void print_text(const char *path, const radm_asset *a)
     printf("  grid             origin (%g, %g, %g) m, %u x %u x %u voxels of %g m\n", (double)m->grid_origin[0],
            (double)m->grid_origin[1], (double)m->grid_origin[2], m->grid_dims[0], m->grid_dims[1], m->grid_dims[2],
            (double)m->voxel_size);
-    printf("  bounds           (%g, %g, %g) .. (%g, %g, %g) m\n", (double)m->bounds_min[0],
-           (double)m->bounds_min[1], (double)m->bounds_min[2], (double)m->bounds_max[0], (double)m->bounds_max[1],
-           (double)m->bounds_max[2]);
+    printf("  bounds           (%g, %g, %g) .. (%g, %g, %g) m\n", (double)m->bounds_min[0], (double)m->bounds_min[1],
+           (double)m->bounds_min[2], (double)m->bounds_max[0], (double)m->bounds_max[1], (double)m->bounds_max[2]);
     if (entries > 0)
         printf("  bytes per entry  dense %.4f, sparse %.4f, whole file %.4f (all channels)\n",
                (double)section_bytes(a, RADM_SECTION_DENS) / entries,
@@ -165,8 +168,8 @@ static void print_text(const char *path, const radm_asset *a)
     for (uint32_t i = 0; i < a->section_count; i++) {
         char name[5];
         printf("    %s  offset %10llu  bytes %10llu  crc32 %08x%s\n", radm_fourcc_string(a->sections[i].type, name),
-               (unsigned long long)a->sections[i].offset, (unsigned long long)a->sections[i].size,
-               a->sections[i].crc, a->sections[i].flags & 1 ? "  required" : "");
+               (unsigned long long)a->sections[i].offset, (unsigned long long)a->sections[i].size, a->sections[i].crc,
+               a->sections[i].flags & 1 ? "  required" : "");
     }
     if (a->has_provenance)
         printf("  provenance       %.*s; options: %.*s\n", (int)a->tool_version_len, a->tool_version,
@@ -188,11 +191,15 @@ static int run(int argc, char **argv)
     int json = 0;
     const char *path = NULL;
     const radm_cli_option options[] = {{"--json", .flag = &json}};
-    const radm_cli_spec spec = {.cmd = "info", .usage = usage, .help = help, .options = options,
-                                .option_count = RADM_CLI_COUNT(options), .operand = &path, .operand_name = "FILE"};
+    const radm_cli_spec spec = {.cmd = "info",
+                                .usage = usage,
+                                .help = help,
+                                .options = options,
+                                .option_count = RADM_CLI_COUNT(options),
+                                .operand = &path,
+                                .operand_name = "FILE"};
     int status = radm_cli_parse(&spec, argc, argv);
-    if (status != RADM_EXIT_OK)
-        return status == RADM_CLI_HELP ? RADM_EXIT_OK : status;
+    if (status != RADM_EXIT_OK) return status == RADM_CLI_HELP ? RADM_EXIT_OK : status;
     if (radm_cli_has_ext(path, ".gltf") || radm_cli_has_ext(path, ".glb")) {
 #ifdef RADM_HAVE_GLTF_CLI
         return radm_info_gltf(path, json);
@@ -211,8 +218,10 @@ static int run(int argc, char **argv)
         radm_file_unmap(&fb);
         return status;
     }
-    if (json) print_json(path, &a);
-    else print_text(path, &a);
+    if (json)
+        print_json(path, &a);
+    else
+        print_text(path, &a);
     radm_file_unmap(&fb);
     return RADM_EXIT_OK;
 }

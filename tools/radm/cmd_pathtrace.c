@@ -66,20 +66,24 @@ static int parse_args(int argc, char **argv, pathtrace_args *a)
         {"--seed", .number = &a->seed, .min = 0.0, .max = 9007199254740992.0},
         {"--exposure", .number = &a->exposure, .min = 0.0, .max = 1e30},
     };
-    const radm_cli_spec spec = {.cmd = cmd, .usage = usage, .help = help, .options = options,
-                                .option_count = RADM_CLI_COUNT(options), .operand = &a->in, .operand_name = "SCENE"};
+    const radm_cli_spec spec = {.cmd = cmd,
+                                .usage = usage,
+                                .help = help,
+                                .options = options,
+                                .option_count = RADM_CLI_COUNT(options),
+                                .operand = &a->in,
+                                .operand_name = "SCENE"};
     int status = radm_cli_parse(&spec, argc, argv);
     if (status != RADM_EXIT_OK) return status;
-    if (!a->out)
-        return radm_cli_usage(cmd, usage, "no output image given (-o IMAGE)");
+    if (!a->out) return radm_cli_usage(cmd, usage, "no output image given (-o IMAGE)");
     if (radm_image_format_of(a->out) == RADM_IMAGE_UNKNOWN)
         return radm_cli_usage(cmd, usage, "%s: the output must end in .exr or .png", a->out);
     return RADM_EXIT_OK;
 }
 
 /* Traces into rgb (progress on stderr) and writes the image. */
-static radm_result trace_image(const pathtrace_args *a, const radm_scene *scene, float *rgb,
-                               radm_pathtrace_options *po, radm_pathtrace_stats *st, radm_error *err)
+static radm_result trace_image(const pathtrace_args *a, const radm_scene *scene, float *rgb, radm_pathtrace_options *po,
+                               radm_pathtrace_stats *st, radm_error *err)
 {
     memset(po, 0, sizeof *po);
     po->width = (uint32_t)a->width;
@@ -98,8 +102,7 @@ static radm_result trace_image(const pathtrace_args *a, const radm_scene *scene,
     /* the progress lived on this stack */
     po->progress = NULL;
     po->progress_user = NULL;
-    if (r == RADM_OK)
-        r = radm_image_write(a->out, rgb, po->width, po->height, (float)a->exposure, err);
+    if (r == RADM_OK) r = radm_image_write(a->out, rgb, po->width, po->height, (float)a->exposure, err);
     return r;
 }
 
@@ -154,8 +157,7 @@ static int run(int argc, char **argv)
     const char *cmd = "pathtrace";
     pathtrace_args a;
     int status = parse_args(argc, argv, &a);
-    if (status != RADM_EXIT_OK)
-        return status == RADM_CLI_HELP ? RADM_EXIT_OK : status;
+    if (status != RADM_EXIT_OK) return status == RADM_CLI_HELP ? RADM_EXIT_OK : status;
     radm_error err;
     memset(&err, 0, sizeof err);
     radm_scene *scene = NULL;
@@ -171,8 +173,7 @@ static int run(int argc, char **argv)
     radm_result r = trace_image(&a, scene, rgb, &po, &st, &err);
     free(rgb);
     if (r != RADM_OK) {
-        if (!err.file[0])
-            snprintf(err.file, sizeof err.file, "%s", a.in);
+        if (!err.file[0]) snprintf(err.file, sizeof err.file, "%s", a.in);
         radm_scene_free(scene);
         return radm_cli_report(cmd, &err);
     }

@@ -79,18 +79,21 @@ static int parse_args(int argc, char **argv, render_args *a)
         {"--threads", .integer = &a->threads, .min = 0, .max = 64},
         {"--exposure", .number = &a->exposure, .min = 0.0, .max = 1e30},
     };
-    const radm_cli_spec spec = {.cmd = cmd, .usage = usage, .help = help, .options = options,
-                                .option_count = RADM_CLI_COUNT(options), .operand = &a->in, .operand_name = "SCENE"};
+    const radm_cli_spec spec = {.cmd = cmd,
+                                .usage = usage,
+                                .help = help,
+                                .options = options,
+                                .option_count = RADM_CLI_COUNT(options),
+                                .operand = &a->in,
+                                .operand_name = "SCENE"};
     int status = radm_cli_parse(&spec, argc, argv);
     if (status != RADM_EXIT_OK) return status;
-    if (!a->indirect)
-        a->indirect = strcmp(a->backend, "gl") == 0 ? "volume" : "patches";
+    if (!a->indirect) a->indirect = strcmp(a->backend, "gl") == 0 ? "volume" : "patches";
     if (strcmp(a->indirect, "volume") != 0 && strcmp(a->indirect, "patches") != 0)
         return radm_cli_usage(cmd, usage, "--indirect is 'patches' or 'volume', not '%s'", a->indirect);
     if (a->nearest && strcmp(a->indirect, "volume") == 0)
         return radm_cli_usage(cmd, usage, "--nearest-patch needs --indirect patches");
-    if (!a->out)
-        return radm_cli_usage(cmd, usage, "no output image given (-o IMAGE)");
+    if (!a->out) return radm_cli_usage(cmd, usage, "no output image given (-o IMAGE)");
     if (radm_image_format_of(a->out) == RADM_IMAGE_UNKNOWN)
         return radm_cli_usage(cmd, usage, "%s: the output must end in .exr or .png", a->out);
     if (strcmp(a->backend, "cpu") == 0)
@@ -119,14 +122,11 @@ static radm_result render_image(const render_args *a, const radm_scene *scene, f
     ro->indirect_volume = strcmp(a->indirect, "volume") == 0;
     radm_result r = RADM_OK;
     void *ctx = NULL;
-    if (a->be == RADM_RENDER_GL && !(ctx = radm_cli_gl_begin(ro, gl_platform, err)))
-        r = err->code;
+    if (a->be == RADM_RENDER_GL && !(ctx = radm_cli_gl_begin(ro, gl_platform, err))) r = err->code;
     memset(st, 0, sizeof *st);
-    if (r == RADM_OK)
-        r = radm_render_baked(a->in, scene, ro, rgb, st, err);
+    if (r == RADM_OK) r = radm_render_baked(a->in, scene, ro, rgb, st, err);
     radm_cli_gl_end(ctx);
-    if (r == RADM_OK)
-        r = radm_image_write(a->out, rgb, ro->width, ro->height, (float)a->exposure, err);
+    if (r == RADM_OK) r = radm_image_write(a->out, rgb, ro->width, ro->height, (float)a->exposure, err);
     return r;
 }
 
@@ -140,8 +140,7 @@ static void print_json(const render_args *a, const radm_render_options *ro, cons
     radm_json_kstring(&j, "output", a->out);
     radm_json_kstring(&j, "backend", a->be == RADM_RENDER_GL ? "gl" : "cpu");
     radm_json_kstring(&j, "indirect", a->indirect);
-    if (gl_platform)
-        radm_json_kstring(&j, "gl_platform", gl_platform);
+    if (gl_platform) radm_json_kstring(&j, "gl_platform", gl_platform);
     radm_json_kuint(&j, "width", ro->width);
     radm_json_kuint(&j, "height", ro->height);
     radm_json_kint(&j, "camera", ro->camera);
@@ -168,8 +167,7 @@ static void print_text(const render_args *a, const radm_render_options *ro, cons
                 st->driver_rule ? radm_bc1_decoder_name((int)st->driver_rule) : "an unknown",
                 radm_bc1_decoder_name((int)st->file_rule),
                 st->driver_rule ? radm_bc1_decoder_name((int)st->driver_rule) : "RULE");
-    if (a->json || a->quiet)
-        return;
+    if (a->json || a->quiet) return;
     fprintf(stderr, "radm render: wrote %s (%ux%u, %s backend, indirect by the %s, %u patches, %.2f s)\n", a->out,
             ro->width, ro->height, a->be == RADM_RENDER_GL ? "gl" : "cpu",
             ro->indirect_volume ? "irradiance volume" : "patches", st->patches, st->seconds);
@@ -180,8 +178,7 @@ static int run(int argc, char **argv)
     const char *cmd = "render";
     render_args a;
     int status = parse_args(argc, argv, &a);
-    if (status != RADM_EXIT_OK)
-        return status == RADM_CLI_HELP ? RADM_EXIT_OK : status;
+    if (status != RADM_EXIT_OK) return status == RADM_CLI_HELP ? RADM_EXIT_OK : status;
     radm_error err;
     memset(&err, 0, sizeof err);
     radm_scene *scene = NULL;
@@ -201,11 +198,11 @@ static int run(int argc, char **argv)
         radm_scene_free(scene);
         return radm_cli_report(cmd, &err);
     }
-    if (a.json)
-        print_json(&a, &ro, &st, gl_platform);
+    if (a.json) print_json(&a, &ro, &st, gl_platform);
     print_text(&a, &ro, &st);
     radm_scene_free(scene);
     return RADM_EXIT_OK;
 }
 
-const radm_command radm_cmd_render = {"render", "image of a baked scene: direct light plus the .radm's indirect light", run};
+const radm_command radm_cmd_render = {"render", "image of a baked scene: direct light plus the .radm's indirect light",
+                                      run};

@@ -69,19 +69,20 @@ static int parse_args(int argc, char **argv, report_args *a)
         {"--classical-max", .integer = &a->kmax, .min = 1, .max = 64},
         {"--threads", .integer = &a->threads, .min = 0, .max = 64},
     };
-    const radm_cli_spec spec = {.cmd = cmd, .usage = usage, .help = help, .options = options,
-                                .option_count = RADM_CLI_COUNT(options), .operand = &a->in, .operand_name = "SCENE"};
+    const radm_cli_spec spec = {.cmd = cmd,
+                                .usage = usage,
+                                .help = help,
+                                .options = options,
+                                .option_count = RADM_CLI_COUNT(options),
+                                .operand = &a->in,
+                                .operand_name = "SCENE"};
     int status = radm_cli_parse(&spec, argc, argv);
     if (status != RADM_EXIT_OK) return status;
-    if (!a->out)
-        return radm_cli_usage(cmd, usage, "no output folder given (-o DIR)");
+    if (!a->out) return radm_cli_usage(cmd, usage, "no output folder given (-o DIR)");
     if (a->quick) {
-        if (!spp_given)
-            a->spp = 64;
-        if (!size_given)
-            a->width = a->height = 64;
-        if (!patches_given)
-            a->patches = 300;
+        if (!spp_given) a->spp = 64;
+        if (!size_given) a->width = a->height = 64;
+        if (!patches_given) a->patches = 300;
     }
     return RADM_EXIT_OK;
 }
@@ -135,8 +136,7 @@ static int make_report(const report_args *a, radm_report *rep)
     memset(&err, 0, sizeof err);
     radm_scene *scene = NULL;
     radm_scene_load_options lo = {a->quiet, 0};
-    if (radm_scene_load(a->in, &lo, &scene, &err) != RADM_OK)
-        return radm_cli_report(cmd, &err);
+    if (radm_scene_load(a->in, &lo, &scene, &err) != RADM_OK) return radm_cli_report(cmd, &err);
     /* The folder only once the scene loaded: a rejected scene leaves nothing behind. */
     if (radm_cli_make_dirs(a->out) != 0) {
         radm_cli_errorf(cmd, "%s: cannot create the output folder (%s)", a->out, strerror(errno));
@@ -160,8 +160,7 @@ static int make_report(const report_args *a, radm_report *rep)
     o.threads = (uint32_t)a->threads;
     o.scene_path = a->in;
     o.command = command;
-    if (!a->quiet && isatty(2))
-        o.progress = on_progress;
+    if (!a->quiet && isatty(2)) o.progress = on_progress;
     radm_result r = radm_report_run(scene, &o, a->out, rep, &err);
     radm_scene_free(scene);
     if (r != RADM_OK) {
@@ -175,19 +174,18 @@ static int run(int argc, char **argv)
 {
     report_args a;
     int status = parse_args(argc, argv, &a);
-    if (status != RADM_EXIT_OK)
-        return status == RADM_CLI_HELP ? RADM_EXIT_OK : status;
+    if (status != RADM_EXIT_OK) return status == RADM_CLI_HELP ? RADM_EXIT_OK : status;
     radm_report rep;
     status = make_report(&a, &rep);
-    if (status != RADM_EXIT_OK)
-        return status;
+    if (status != RADM_EXIT_OK) return status;
     if (a.json)
         print_json(&a, &rep);
     else if (!a.quiet)
-        fprintf(stderr, "radm report: %u rows in %.1f s: %s/report.md, %s/results.csv, %s/*.png\n",
-                rep.row_count, rep.seconds, a.out, a.out, a.out);
+        fprintf(stderr, "radm report: %u rows in %.1f s: %s/report.md, %s/results.csv, %s/*.png\n", rep.row_count,
+                rep.seconds, a.out, a.out, a.out);
     radm_report_free(&rep);
     return RADM_EXIT_OK;
 }
 
-const radm_command radm_cmd_report = {"report", "error-against-run-time report: report.md, results.csv, PNG plots", run};
+const radm_command radm_cmd_report = {"report", "error-against-run-time report: report.md, results.csv, PNG plots",
+                                      run};

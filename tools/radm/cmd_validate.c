@@ -16,7 +16,7 @@
 static const char usage[] = "radm validate [--json] [--quiet] FILE...";
 
 typedef struct sink {
-    radm_json *json;  /* NULL: text on stderr */
+    radm_json *json; /* NULL: text on stderr */
     const char *file;
     size_t problems;
     int quiet;
@@ -33,8 +33,8 @@ static void emit(sink *s, const char *file, const char *where, const char *messa
         if (id) radm_json_kstring(s->json, "id", id);
         radm_json_object_end(s->json);
     } else {
-        fprintf(stderr, "radm validate: %s: %s: %s%s%s%s\n", file, where, message, id ? " [" : "",
-                id ? id : "", id ? "]" : "");
+        fprintf(stderr, "radm validate: %s: %s: %s%s%s%s\n", file, where, message, id ? " [" : "", id ? id : "",
+                id ? "]" : "");
     }
 }
 
@@ -86,19 +86,22 @@ static int run(int argc, char **argv)
     int json = 0, quiet = 0, first_file = 0, files = 0;
     for (int i = 1; i < argc; i++) {
         if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) {
-            printf("usage: %s\n\n"
-                   "Checks .radm files against formats/radm/SPEC.md (every rule: sizes, checksums,\n"
-                   "reserved fields, padding, finite floats, sorted patches, the permutation, tiles,\n"
-                   "the sparse part) and .gltf/.glb files with the .radm they reference. Every\n"
-                   "problem is listed, each with the spec section and byte offset it concerns.\n\n"
-                   "  --json    one JSON object on stdout: {\"valid\", \"problems\": [{file, where, message, id}]}\n"
-                   "  --quiet   no \"FILE: valid\" lines\n\n"
-                   "exit status: 0 all valid, 1 a problem was found, 2 usage error\n",
-                   usage);
+            printf(
+                "usage: %s\n\n"
+                "Checks .radm files against formats/radm/SPEC.md (every rule: sizes, checksums,\n"
+                "reserved fields, padding, finite floats, sorted patches, the permutation, tiles,\n"
+                "the sparse part) and .gltf/.glb files with the .radm they reference. Every\n"
+                "problem is listed, each with the spec section and byte offset it concerns.\n\n"
+                "  --json    one JSON object on stdout: {\"valid\", \"problems\": [{file, where, message, id}]}\n"
+                "  --quiet   no \"FILE: valid\" lines\n\n"
+                "exit status: 0 all valid, 1 a problem was found, 2 usage error\n",
+                usage);
             return RADM_EXIT_OK;
         }
-        if (strcmp(argv[i], "--json") == 0) json = 1;
-        else if (strcmp(argv[i], "--quiet") == 0) quiet = 1;
+        if (strcmp(argv[i], "--json") == 0)
+            json = 1;
+        else if (strcmp(argv[i], "--quiet") == 0)
+            quiet = 1;
         else if (strcmp(argv[i], "--") == 0) {
             if (!first_file) first_file = i + 1;
             files += argc - i - 1;
@@ -138,5 +141,5 @@ static int run(int argc, char **argv)
     return s.problems ? RADM_EXIT_REJECTED : RADM_EXIT_OK;
 }
 
-const radm_command radm_cmd_validate = {"validate", "check .radm/.gltf/.glb files against the spec, listing every problem",
-                                        run};
+const radm_command radm_cmd_validate = {"validate",
+                                        "check .radm/.gltf/.glb files against the spec, listing every problem", run};

@@ -54,41 +54,65 @@ static const char usage[] =
 
 /* ---- GL functions, loaded through glfwGetProcAddress ----------------------- */
 
-#define VIEW_GL_FUNCS(X)                                                                  \
-    X(PFNGLGETSTRINGPROC, GetString) X(PFNGLGETINTEGERVPROC, GetIntegerv)                 \
-    X(PFNGLGETERRORPROC, GetError) X(PFNGLVIEWPORTPROC, Viewport)                         \
-    X(PFNGLCLEARCOLORPROC, ClearColor) X(PFNGLCLEARPROC, Clear) X(PFNGLENABLEPROC, Enable) \
-    X(PFNGLDISABLEPROC, Disable) X(PFNGLCREATESHADERPROC, CreateShader)                   \
-    X(PFNGLSHADERSOURCEPROC, ShaderSource) X(PFNGLCOMPILESHADERPROC, CompileShader)       \
-    X(PFNGLGETSHADERIVPROC, GetShaderiv) X(PFNGLGETSHADERINFOLOGPROC, GetShaderInfoLog)   \
-    X(PFNGLCREATEPROGRAMPROC, CreateProgram) X(PFNGLATTACHSHADERPROC, AttachShader)       \
-    X(PFNGLLINKPROGRAMPROC, LinkProgram) X(PFNGLGETPROGRAMIVPROC, GetProgramiv)           \
-    X(PFNGLGETPROGRAMINFOLOGPROC, GetProgramInfoLog) X(PFNGLDELETESHADERPROC, DeleteShader) \
-    X(PFNGLDELETEPROGRAMPROC, DeleteProgram) X(PFNGLUSEPROGRAMPROC, UseProgram)           \
-    X(PFNGLGETUNIFORMLOCATIONPROC, GetUniformLocation) X(PFNGLUNIFORM1IPROC, Uniform1i)   \
-    X(PFNGLUNIFORM1FPROC, Uniform1f) X(PFNGLUNIFORM3IPROC, Uniform3i)                     \
-    X(PFNGLUNIFORM3FVPROC, Uniform3fv) X(PFNGLUNIFORMMATRIX4FVPROC, UniformMatrix4fv)     \
-    X(PFNGLGENVERTEXARRAYSPROC, GenVertexArrays) X(PFNGLBINDVERTEXARRAYPROC, BindVertexArray) \
-    X(PFNGLDELETEVERTEXARRAYSPROC, DeleteVertexArrays) X(PFNGLGENBUFFERSPROC, GenBuffers) \
-    X(PFNGLBINDBUFFERPROC, BindBuffer) X(PFNGLBUFFERDATAPROC, BufferData)                 \
-    X(PFNGLDELETEBUFFERSPROC, DeleteBuffers)                                              \
-    X(PFNGLVERTEXATTRIBPOINTERPROC, VertexAttribPointer)                                  \
-    X(PFNGLENABLEVERTEXATTRIBARRAYPROC, EnableVertexAttribArray)                          \
-    X(PFNGLGENTEXTURESPROC, GenTextures) X(PFNGLBINDTEXTUREPROC, BindTexture)             \
-    X(PFNGLACTIVETEXTUREPROC, ActiveTexture) X(PFNGLTEXIMAGE2DPROC, TexImage2D)           \
-    X(PFNGLTEXIMAGE3DPROC, TexImage3D) X(PFNGLTEXSUBIMAGE2DPROC, TexSubImage2D)           \
-    X(PFNGLTEXPARAMETERIPROC, TexParameteri) X(PFNGLDELETETEXTURESPROC, DeleteTextures)   \
-    X(PFNGLPIXELSTOREIPROC, PixelStorei) X(PFNGLGENFRAMEBUFFERSPROC, GenFramebuffers)     \
-    X(PFNGLBINDFRAMEBUFFERPROC, BindFramebuffer)                                          \
-    X(PFNGLFRAMEBUFFERTEXTURE2DPROC, FramebufferTexture2D)                                \
-    X(PFNGLCHECKFRAMEBUFFERSTATUSPROC, CheckFramebufferStatus)                            \
-    X(PFNGLDELETEFRAMEBUFFERSPROC, DeleteFramebuffers)                                    \
-    X(PFNGLGENRENDERBUFFERSPROC, GenRenderbuffers)                                        \
-    X(PFNGLBINDRENDERBUFFERPROC, BindRenderbuffer)                                        \
-    X(PFNGLRENDERBUFFERSTORAGEPROC, RenderbufferStorage)                                  \
-    X(PFNGLFRAMEBUFFERRENDERBUFFERPROC, FramebufferRenderbuffer)                          \
-    X(PFNGLDELETERENDERBUFFERSPROC, DeleteRenderbuffers) X(PFNGLDRAWARRAYSPROC, DrawArrays) \
-    X(PFNGLREADPIXELSPROC, ReadPixels) X(PFNGLREADBUFFERPROC, ReadBuffer)                 \
+#define VIEW_GL_FUNCS(X)                                         \
+    X(PFNGLGETSTRINGPROC, GetString)                             \
+    X(PFNGLGETINTEGERVPROC, GetIntegerv)                         \
+    X(PFNGLGETERRORPROC, GetError)                               \
+    X(PFNGLVIEWPORTPROC, Viewport)                               \
+    X(PFNGLCLEARCOLORPROC, ClearColor)                           \
+    X(PFNGLCLEARPROC, Clear)                                     \
+    X(PFNGLENABLEPROC, Enable)                                   \
+    X(PFNGLDISABLEPROC, Disable)                                 \
+    X(PFNGLCREATESHADERPROC, CreateShader)                       \
+    X(PFNGLSHADERSOURCEPROC, ShaderSource)                       \
+    X(PFNGLCOMPILESHADERPROC, CompileShader)                     \
+    X(PFNGLGETSHADERIVPROC, GetShaderiv)                         \
+    X(PFNGLGETSHADERINFOLOGPROC, GetShaderInfoLog)               \
+    X(PFNGLCREATEPROGRAMPROC, CreateProgram)                     \
+    X(PFNGLATTACHSHADERPROC, AttachShader)                       \
+    X(PFNGLLINKPROGRAMPROC, LinkProgram)                         \
+    X(PFNGLGETPROGRAMIVPROC, GetProgramiv)                       \
+    X(PFNGLGETPROGRAMINFOLOGPROC, GetProgramInfoLog)             \
+    X(PFNGLDELETESHADERPROC, DeleteShader)                       \
+    X(PFNGLDELETEPROGRAMPROC, DeleteProgram)                     \
+    X(PFNGLUSEPROGRAMPROC, UseProgram)                           \
+    X(PFNGLGETUNIFORMLOCATIONPROC, GetUniformLocation)           \
+    X(PFNGLUNIFORM1IPROC, Uniform1i)                             \
+    X(PFNGLUNIFORM1FPROC, Uniform1f)                             \
+    X(PFNGLUNIFORM3IPROC, Uniform3i)                             \
+    X(PFNGLUNIFORM3FVPROC, Uniform3fv)                           \
+    X(PFNGLUNIFORMMATRIX4FVPROC, UniformMatrix4fv)               \
+    X(PFNGLGENVERTEXARRAYSPROC, GenVertexArrays)                 \
+    X(PFNGLBINDVERTEXARRAYPROC, BindVertexArray)                 \
+    X(PFNGLDELETEVERTEXARRAYSPROC, DeleteVertexArrays)           \
+    X(PFNGLGENBUFFERSPROC, GenBuffers)                           \
+    X(PFNGLBINDBUFFERPROC, BindBuffer)                           \
+    X(PFNGLBUFFERDATAPROC, BufferData)                           \
+    X(PFNGLDELETEBUFFERSPROC, DeleteBuffers)                     \
+    X(PFNGLVERTEXATTRIBPOINTERPROC, VertexAttribPointer)         \
+    X(PFNGLENABLEVERTEXATTRIBARRAYPROC, EnableVertexAttribArray) \
+    X(PFNGLGENTEXTURESPROC, GenTextures)                         \
+    X(PFNGLBINDTEXTUREPROC, BindTexture)                         \
+    X(PFNGLACTIVETEXTUREPROC, ActiveTexture)                     \
+    X(PFNGLTEXIMAGE2DPROC, TexImage2D)                           \
+    X(PFNGLTEXIMAGE3DPROC, TexImage3D)                           \
+    X(PFNGLTEXSUBIMAGE2DPROC, TexSubImage2D)                     \
+    X(PFNGLTEXPARAMETERIPROC, TexParameteri)                     \
+    X(PFNGLDELETETEXTURESPROC, DeleteTextures)                   \
+    X(PFNGLPIXELSTOREIPROC, PixelStorei)                         \
+    X(PFNGLGENFRAMEBUFFERSPROC, GenFramebuffers)                 \
+    X(PFNGLBINDFRAMEBUFFERPROC, BindFramebuffer)                 \
+    X(PFNGLFRAMEBUFFERTEXTURE2DPROC, FramebufferTexture2D)       \
+    X(PFNGLCHECKFRAMEBUFFERSTATUSPROC, CheckFramebufferStatus)   \
+    X(PFNGLDELETEFRAMEBUFFERSPROC, DeleteFramebuffers)           \
+    X(PFNGLGENRENDERBUFFERSPROC, GenRenderbuffers)               \
+    X(PFNGLBINDRENDERBUFFERPROC, BindRenderbuffer)               \
+    X(PFNGLRENDERBUFFERSTORAGEPROC, RenderbufferStorage)         \
+    X(PFNGLFRAMEBUFFERRENDERBUFFERPROC, FramebufferRenderbuffer) \
+    X(PFNGLDELETERENDERBUFFERSPROC, DeleteRenderbuffers)         \
+    X(PFNGLDRAWARRAYSPROC, DrawArrays)                           \
+    X(PFNGLREADPIXELSPROC, ReadPixels)                           \
+    X(PFNGLREADBUFFERPROC, ReadBuffer)                           \
     X(PFNGLFINISHPROC, Finish)
 
 /* radm_gl_create's loader shape: function pointer to object pointer, the
@@ -96,7 +120,10 @@ static const char usage[] =
 static void *view_get_proc(void *user, const char *name)
 {
     (void)user;
-    union { GLFWglproc fn; void *ptr; } u;
+    union {
+        GLFWglproc fn;
+        void *ptr;
+    } u;
     u.fn = glfwGetProcAddress(name);
     return u.ptr;
 }
@@ -110,8 +137,8 @@ static char view_glfw_error[256];
 
 static void view_on_glfw_error(int code, const char *description)
 {
-    snprintf(view_glfw_error, sizeof view_glfw_error, "%s (GLFW error 0x%x)",
-             description ? description : "unknown", (unsigned)code);
+    snprintf(view_glfw_error, sizeof view_glfw_error, "%s (GLFW error 0x%x)", description ? description : "unknown",
+             (unsigned)code);
 }
 
 /* ---- shaders ----------------------------------------------------------------- */
@@ -273,8 +300,7 @@ static GLuint view_program(const view_gl *g, const char *vs, const char *fs_head
             log[strcspn(log, "\n")] = 0;
             snprintf(msg, size, "%s shader does not compile: %s", i ? "fragment" : "vertex", log);
             g->DeleteShader(sh[0]);
-            if (i)
-                g->DeleteShader(sh[1]);
+            if (i) g->DeleteShader(sh[1]);
             return 0;
         }
     }
@@ -303,8 +329,7 @@ static void mat_mul(const float a[16], const float b[16], float out[16])
     for (int c = 0; c < 4; c++)
         for (int r = 0; r < 4; r++) {
             float s = 0.0f;
-            for (int k = 0; k < 4; k++)
-                s += a[k * 4 + r] * b[c * 4 + k];
+            for (int k = 0; k < 4; k++) s += a[k * 4 + r] * b[c * 4 + k];
             out[c * 4 + r] = s;
         }
 }
@@ -313,14 +338,12 @@ static void normalize3(float v[3])
 {
     float l = sqrtf(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
     if (l > 0.0f)
-        for (int k = 0; k < 3; k++)
-            v[k] /= l;
+        for (int k = 0; k < 3; k++) v[k] /= l;
 }
 
 /* World to clip for camera index (or, with none, the bounds seen from +Z as
  * radm render does); eye gets the camera position. */
-static void view_camera(const radm_scene *s, int32_t index, float aspect, float mvp[16],
-                        float eye[3], float axes[9])
+static void view_camera(const radm_scene *s, int32_t index, float aspect, float mvp[16], float eye[3], float axes[9])
 {
     float right[3] = {1, 0, 0}, up[3] = {0, 1, 0}, back[3] = {0, 0, 1};
     float c[3], r = 0.0f, extent = 0.0f;
@@ -356,20 +379,26 @@ static void view_camera(const radm_scene *s, int32_t index, float aspect, float 
     }
     /* The scene's distance range when the file leaves one open. */
     float dist = 0.0f;
-    for (int k = 0; k < 3; k++)
-        dist += (eye[k] - c[k]) * (eye[k] - c[k]);
+    for (int k = 0; k < 3; k++) dist += (eye[k] - c[k]) * (eye[k] - c[k]);
     dist = sqrtf(dist);
-    if (!(znear > 0.0f))
-        znear = fmaxf(1e-3f * extent, 1e-4f);
-    if (!(zfar > znear))
-        zfar = (dist + 4.0f * extent) * 2.0f;
-    float view[16] = {
-        right[0], up[0], back[0], 0,
-        right[1], up[1], back[1], 0,
-        right[2], up[2], back[2], 0,
-        -(right[0] * eye[0] + right[1] * eye[1] + right[2] * eye[2]),
-        -(up[0] * eye[0] + up[1] * eye[1] + up[2] * eye[2]),
-        -(back[0] * eye[0] + back[1] * eye[1] + back[2] * eye[2]), 1};
+    if (!(znear > 0.0f)) znear = fmaxf(1e-3f * extent, 1e-4f);
+    if (!(zfar > znear)) zfar = (dist + 4.0f * extent) * 2.0f;
+    float view[16] = {right[0],
+                      up[0],
+                      back[0],
+                      0,
+                      right[1],
+                      up[1],
+                      back[1],
+                      0,
+                      right[2],
+                      up[2],
+                      back[2],
+                      0,
+                      -(right[0] * eye[0] + right[1] * eye[1] + right[2] * eye[2]),
+                      -(up[0] * eye[0] + up[1] * eye[1] + up[2] * eye[2]),
+                      -(back[0] * eye[0] + back[1] * eye[1] + back[2] * eye[2]),
+                      1};
     float proj[16];
     memset(proj, 0, sizeof proj);
     if (perspective) {
@@ -391,8 +420,7 @@ static void view_camera(const radm_scene *s, int32_t index, float aspect, float 
     mat_mul(proj, view, mvp);
     memcpy(axes, right, sizeof right);
     memcpy(axes + 3, up, sizeof up);
-    for (int k = 0; k < 3; k++)
-        axes[6 + k] = -back[k];
+    for (int k = 0; k < 3; k++) axes[6 + k] = -back[k];
 }
 
 /* ---- the viewer --------------------------------------------------------------- */
@@ -406,19 +434,19 @@ typedef struct view_state {
     radm_runtime *rt;
     radm_gl *rgl;
     int backend_gl;
-    int direct_only; /* show B = D (+ E): no transfer (then backend_gl is 0) */
-    int emissive;    /* the emitters light the scene too */
-    int scene_only;  /* --light scene: the file's own lights, nothing moves */
+    int direct_only;    /* show B = D (+ E): no transfer (then backend_gl is 0) */
+    int emissive;       /* the emitters light the scene too */
+    int scene_only;     /* --light scene: the file's own lights, nothing moves */
     radm_light *lights; /* [0] the moving light, then the scene's (scene_only) */
     uint32_t light_count;
-    int has_scene_point;   /* the interactive light starts at the file's first point light */
+    int has_scene_point; /* the interactive light starts at the file's first point light */
     float scene_point[3];
     uint32_t n;
     float *direct, *base, *radiosity, *rgba;
     radm_light light;
     float centre[3], half[3];
-    uint32_t bw, bh; /* layout of the per-patch direct irradiance texture */
-    radm_volume *vol;   /* --backend cpu: the irradiance volume, uploaded to vol_tex */
+    uint32_t bw, bh;  /* layout of the per-patch direct irradiance texture */
+    radm_volume *vol; /* --backend cpu: the irradiance volume, uploaded to vol_tex */
     GLuint vol_tex[6];
     double solve_ms_sum;
     uint32_t solves;
@@ -452,8 +480,8 @@ static void upload_volume(view_state *v, const view_gl *g)
         }
         g->BindTexture(GL_TEXTURE_3D, v->vol_tex[a]);
         g->PixelStorei(GL_UNPACK_ALIGNMENT, 4);
-        g->TexImage3D(GL_TEXTURE_3D, 0, GL_RGBA16F, (GLsizei)d[0], (GLsizei)d[1], (GLsizei)d[2], 0, GL_RGBA,
-                      GL_FLOAT, radm_volume_values(v->vol, a));
+        g->TexImage3D(GL_TEXTURE_3D, 0, GL_RGBA16F, (GLsizei)d[0], (GLsizei)d[1], (GLsizei)d[2], 0, GL_RGBA, GL_FLOAT,
+                      radm_volume_values(v->vol, a));
     }
 }
 
@@ -488,24 +516,18 @@ static radm_result view_relight(view_state *v, GLuint dir_tex, const view_gl *g,
     if (v->scene_only)
         r = radm_direct_light(v->rt, v->lights, v->light_count, 0u, v->direct, err);
     else
-        r = radm_direct_light(v->rt, &v->light, 1, v->emissive ? 0u : RADM_DIRECT_NO_EMISSIVE,
-                              v->direct, err);
-    if (r != RADM_OK)
-        return r;
+        r = radm_direct_light(v->rt, &v->light, 1, v->emissive ? 0u : RADM_DIRECT_NO_EMISSIVE, v->direct, err);
+    if (r != RADM_OK) return r;
     const double t0 = radm_monotonic_seconds();
     if (v->backend_gl) {
         r = radm_gl_set_direct(v->rgl, v->direct, err);
-        if (r == RADM_OK)
-            r = radm_gl_solve(v->rgl, 0, NULL, err);
+        if (r == RADM_OK) r = radm_gl_solve(v->rgl, 0, NULL, err);
     } else if (v->vol) {
         r = radm_runtime_irradiance(v->rt, v->direct, v->radiosity, err);
-        if (r == RADM_OK)
-            r = radm_volume_update(v->vol, v->radiosity, err);
-        if (r == RADM_OK)
-            upload_volume(v, g);
+        if (r == RADM_OK) r = radm_volume_update(v->vol, v->radiosity, err);
+        if (r == RADM_OK) upload_volume(v, g);
     }
-    if (r != RADM_OK)
-        return r;
+    if (r != RADM_OK) return r;
     const int e_in_d = v->asset.meta.feed == RADM_FEED_EMISSION && v->emissive;
     memset(v->rgba, 0, sizeof(float) * 4 * (size_t)v->bw * v->bh);
     for (uint32_t p = 0; p < v->n; p++) {
@@ -524,8 +546,7 @@ static radm_result view_relight(view_state *v, GLuint dir_tex, const view_gl *g,
     return RADM_OK;
 }
 
-static GLuint float_texture(const view_gl *g, GLint internal, uint32_t w, uint32_t h,
-                            GLenum format, const float *data)
+static GLuint float_texture(const view_gl *g, GLint internal, uint32_t w, uint32_t h, GLenum format, const float *data)
 {
     GLuint t = 0;
     g->GenTextures(1, &t);
@@ -562,10 +583,10 @@ typedef struct view_options {
 /* The viewer's GL objects (everything view_run_gl makes; 0 = not made). */
 typedef struct view_res {
     view_gl g;
-    GLuint prog, mprog, pprog;          /* scene, light marker, present */
-    GLuint vao, evao, vbo;              /* triangles; an empty one for full-screen draws */
+    GLuint prog, mprog, pprog; /* scene, light marker, present */
+    GLuint vao, evao, vbo;     /* triangles; an empty one for full-screen draws */
     GLuint dir_tex, point_tex, idx_tex[2];
-    GLuint fbo, color, depth;           /* the float framebuffer the scene is drawn into */
+    GLuint fbo, color, depth; /* the float framebuffer the scene is drawn into */
     uint32_t tri;
     float mvp[16], eye[3], axes[9];
 } view_res;
@@ -580,8 +601,7 @@ static int view_check_gl(const view_state *v, const view_options *o, view_res *r
     }
     /* Errors left by the window system's setup are not ours (bounded: a
      * lost context keeps reporting one). */
-    for (int i = 0; i < 64 && r->g.GetError() != GL_NO_ERROR; i++) {
-    }
+    for (int i = 0; i < 64 && r->g.GetError() != GL_NO_ERROR; i++) {}
     const radm_meta *m = &v->asset.meta;
     GLint max3d = 0, max2d = 0;
     r->g.GetIntegerv(GL_MAX_3D_TEXTURE_SIZE, &max3d);
@@ -595,8 +615,9 @@ static int view_check_gl(const view_state *v, const view_options *o, view_res *r
     const size_t voxels = (size_t)m->grid_dims[0] * m->grid_dims[1] * m->grid_dims[2];
     /* 32 bytes per voxel (two RGBA32I texels), on the host and the GPU. */
     if (voxels > ((size_t)1 << 24)) {
-        radm_cli_errorf(v->cmd, "%s: the voxel grid has %zu voxels; the viewer's face index holds at most %zu (512 MiB)",
-                        o->in, voxels, (size_t)1 << 24);
+        radm_cli_errorf(v->cmd,
+                        "%s: the voxel grid has %zu voxels; the viewer's face index holds at most %zu (512 MiB)", o->in,
+                        voxels, (size_t)1 << 24);
         return RADM_EXIT_RESOURCES;
     }
     const uint32_t bw = v->n < 1024 ? v->n : 1024, bh = (v->n + bw - 1) / bw;
@@ -622,7 +643,8 @@ static int view_make_runtime(view_state *v, view_res *r)
                     "radm view: note: this GL driver decodes BC1 by the %s rule, the file was encoded for %s: the "
                     "GL frame differs from the CPU one by that; rebake with --decoder %s to match\n",
                     dr ? radm_bc1_decoder_name((int)dr) : "an unknown",
-                    radm_bc1_decoder_name((int)v->asset.meta.bc1_decoder), dr ? radm_bc1_decoder_name((int)dr) : "RULE");
+                    radm_bc1_decoder_name((int)v->asset.meta.bc1_decoder),
+                    dr ? radm_bc1_decoder_name((int)dr) : "RULE");
         }
     } else if (!v->direct_only && radm_volume_create(&v->asset, NULL, &v->vol, &err) != RADM_OK) {
         return radm_cli_report(v->cmd, &err);
@@ -655,8 +677,7 @@ static int view_upload_patches(const view_state *v, view_res *r)
     }
     for (uint32_t p = 0; p < v->n; p++) {
         const radm_patch *pa = &v->asset.patches[p];
-        for (int k = 0; k < 3; k++)
-            pinfo[(size_t)p * 4 + (size_t)k] = pa->point[k];
+        for (int k = 0; k < 3; k++) pinfo[(size_t)p * 4 + (size_t)k] = pa->point[k];
         /* Part 0 records how many parts its face has: they follow it in
          * the sorted list (radm_find_patch). */
         if (pa->part == 0) {
@@ -667,14 +688,11 @@ static int view_upload_patches(const view_state *v, view_res *r)
             pinfo[(size_t)p * 4 + 3] = (float)(q - p);
         }
     }
-    for (size_t i = 0; i < 8 * voxels; i++)
-        idx[i] = -1;
+    for (size_t i = 0; i < 8 * voxels; i++) idx[i] = -1;
     for (uint32_t p = 0; p < v->n; p++) {
         const radm_patch *pa = &v->asset.patches[p];
-        if (pa->part != 0 || pa->axis >= RADM_AXIS_COUNT)
-            continue;
-        const size_t vox = ((size_t)pa->voxel[2] * m->grid_dims[1] + pa->voxel[1]) * m->grid_dims[0] +
-                           pa->voxel[0];
+        if (pa->part != 0 || pa->axis >= RADM_AXIS_COUNT) continue;
+        const size_t vox = ((size_t)pa->voxel[2] * m->grid_dims[1] + pa->voxel[1]) * m->grid_dims[0] + pa->voxel[0];
         /* Axes 0..3 in the first texture, 4..5 in the second. */
         const size_t at = pa->axis < 4 ? vox * 4 + pa->axis : 4 * voxels + vox * 4 + (pa->axis - 4u);
         idx[at] = (int32_t)p;
@@ -711,11 +729,9 @@ static int view_upload_triangles(const view_state *v, view_res *r)
         normalize3(n);
         float s = 0.0f;
         for (int c = 0; c < 3; c++)
-            for (int k = 0; k < 3; k++)
-                s += n[k] * nn[c * 3 + k];
+            for (int k = 0; k < 3; k++) s += n[k] * nn[c * 3 + k];
         if (s < 0.0f)
-            for (int k = 0; k < 3; k++)
-                n[k] = -n[k];
+            for (int k = 0; k < 3; k++) n[k] = -n[k];
         const radm_material *mat = &v->scene->materials[v->scene->material[t]];
         for (int c = 0; c < 3; c++) {
             float *dst = &vert[((size_t)t * 3 + (size_t)c) * 12];
@@ -765,10 +781,8 @@ static int view_make_targets(const view_state *v, const view_options *o, view_re
     g->BindFramebuffer(GL_FRAMEBUFFER, 0);
     char msg[600] = "";
     r->prog = view_program(g, scene_vs, radm_gl_indirect_glsl(), scene_fs, msg, sizeof msg);
-    if (r->prog)
-        r->mprog = view_program(g, marker_vs, NULL, marker_fs, msg, sizeof msg);
-    if (r->mprog)
-        r->pprog = view_program(g, present_vs, NULL, present_fs, msg, sizeof msg);
+    if (r->prog) r->mprog = view_program(g, marker_vs, NULL, marker_fs, msg, sizeof msg);
+    if (r->mprog) r->pprog = view_program(g, present_vs, NULL, present_fs, msg, sizeof msg);
     if (!r->pprog) {
         radm_cli_errorf(v->cmd, "GL: %s", msg);
         return RADM_EXIT_REJECTED;
@@ -800,8 +814,7 @@ static int view_move_light(view_state *v, const view_options *o, const view_res 
     for (int k = 0; k < 6; k++)
         if (glfwGetKey(win, keys[k][0]) == GLFW_PRESS || glfwGetKey(win, keys[k][1]) == GLFW_PRESS) {
             const float sgn = (k & 1) ? 1.0f : -1.0f;
-            for (int c = 0; c < 3; c++)
-                v->light.position[c] += sgn * in->step * r->axes[3 * keys[k][2] + c];
+            for (int c = 0; c < 3; c++) v->light.position[c] += sgn * in->step * r->axes[3 * keys[k][2] + c];
             moved = 1;
         }
     double mx = 0.0, my = 0.0;
@@ -810,8 +823,7 @@ static int view_move_light(view_state *v, const view_options *o, const view_res 
         if (in->dragging && (mx != in->mouse_x || my != in->mouse_y)) {
             const float sx = 200.0f * in->step * (float)(mx - in->mouse_x) / (float)o->width;
             const float sy = -200.0f * in->step * (float)(my - in->mouse_y) / (float)o->width;
-            for (int k = 0; k < 3; k++)
-                v->light.position[k] += sx * r->axes[k] + sy * r->axes[3 + k];
+            for (int k = 0; k < 3; k++) v->light.position[k] += sx * r->axes[k] + sy * r->axes[3 + k];
             moved = 1;
         }
         in->dragging = 1;
@@ -826,8 +838,7 @@ static int view_move_light(view_state *v, const view_options *o, const view_res 
 /* One frame: the scene into the float framebuffer (the runtime changes the
  * texture bindings, so ours are bound every frame), the light's marker in
  * interactive use, then to the window. RADM_OK or the volume's bind error. */
-static radm_result view_draw(view_state *v, const view_options *o, const view_res *r, GLFWwindow *win,
-                             radm_error *err)
+static radm_result view_draw(view_state *v, const view_options *o, const view_res *r, GLFWwindow *win, radm_error *err)
 {
     const view_gl *g = &r->g;
     const radm_meta *m = &v->asset.meta;
@@ -929,8 +940,8 @@ static int view_write_shot(const view_state *v, const view_options *o, const vie
 }
 
 /* The --json object or the one-line summary. */
-static void view_report(const view_state *v, const view_options *o, const view_res *r, uint32_t frames,
-                        double frame_ms, const double mean[3])
+static void view_report(const view_state *v, const view_options *o, const view_res *r, uint32_t frames, double frame_ms,
+                        const double mean[3])
 {
     const double px = (double)o->width * (double)o->height;
     const char *backend = v->direct_only ? "none" : v->backend_gl ? "gl" : "cpu";
@@ -940,8 +951,7 @@ static void view_report(const view_state *v, const view_options *o, const view_r
         radm_json j;
         radm_json_begin(&j, stdout);
         radm_json_kstring(&j, "scene", o->in);
-        if (o->shot)
-            radm_json_kstring(&j, "output", o->shot);
+        if (o->shot) radm_json_kstring(&j, "output", o->shot);
         radm_json_kstring(&j, "backend", backend);
         radm_json_kstring(&j, "light", v->scene_only ? "scene" : v->emissive ? "emissive" : "point");
         radm_json_kstring(&j, "gl_renderer", renderer);
@@ -980,7 +990,7 @@ static void view_release(view_state *v, view_res *r)
     if (r->evao) g->DeleteVertexArrays(1, &r->evao);
     if (r->fbo) g->DeleteFramebuffers(1, &r->fbo);
     if (r->depth) g->DeleteRenderbuffers(1, &r->depth);
-    const GLuint texs[11] = {r->color,      r->dir_tex,    r->idx_tex[0], r->idx_tex[1], r->point_tex,  v->vol_tex[0],
+    const GLuint texs[11] = {r->color,      r->dir_tex,    r->idx_tex[0], r->idx_tex[1], r->point_tex, v->vol_tex[0],
                              v->vol_tex[1], v->vol_tex[2], v->vol_tex[3], v->vol_tex[4], v->vol_tex[5]};
     for (int i = 0; i < 11; i++)
         if (texs[i]) g->DeleteTextures(1, &texs[i]);
@@ -1012,8 +1022,7 @@ static int view_run_gl(view_state *v, const view_options *o, GLFWwindow *win)
                 (float)o->width / (float)o->height, r.mvp, r.eye, r.axes);
     view_input in = {0.0, 0.0, 0, 0.01f * fmaxf(fmaxf(v->half[0], v->half[1]), v->half[2])};
     light_on_path(v, 0);
-    if (v->has_scene_point && !o->shot)
-        memcpy(v->light.position, v->scene_point, sizeof v->scene_point);
+    if (v->has_scene_point && !o->shot) memcpy(v->light.position, v->scene_point, sizeof v->scene_point);
     int need = 1;
     uint32_t frame = 0, title_frames = 0;
     double frame_ms_sum = 0.0, title_at = radm_monotonic_seconds(), title_ms = 0.0;
@@ -1021,8 +1030,7 @@ static int view_run_gl(view_state *v, const view_options *o, GLFWwindow *win)
     for (;;) {
         const double t0 = radm_monotonic_seconds();
         glfwPollEvents();
-        if (!o->shot && glfwWindowShouldClose(win))
-            break;
+        if (!o->shot && glfwWindowShouldClose(win)) break;
         frame++;
         if (v->scene_only) {
             /* Nothing moves: one solve, then frames of the same light. */
@@ -1059,14 +1067,15 @@ static int view_run_gl(view_state *v, const view_options *o, GLFWwindow *win)
             char title[160];
             snprintf(title, sizeof title, "radm view: %.2f ms/frame, solve %.2f ms, %u patches, %s",
                      title_ms / title_frames, v->solves ? v->solve_ms_sum / v->solves : 0.0, v->n,
-                     v->direct_only ? "none" : v->backend_gl ? "gl" : "cpu");
+                     v->direct_only  ? "none"
+                     : v->backend_gl ? "gl"
+                                     : "cpu");
             glfwSetWindowTitle(win, title);
             title_at = radm_monotonic_seconds();
             title_ms = 0.0;
             title_frames = 0;
         }
-        if ((o->shot || o->frames_given) && frame >= (uint32_t)o->frames)
-            break;
+        if ((o->shot || o->frames_given) && frame >= (uint32_t)o->frames) break;
     }
     double mean[3] = {0, 0, 0};
     if (!rc && o->shot) rc = view_write_shot(v, o, &r, mean);
@@ -1082,11 +1091,10 @@ static int view_load(view_state *v, const view_options *o)
     radm_error err;
     memset(&err, 0, sizeof err);
     radm_scene_load_options lo = {o->quiet, 1};
-    if (radm_scene_load(o->in, &lo, &v->scene, &err) != RADM_OK)
-        return radm_cli_report(v->cmd, &err);
+    if (radm_scene_load(o->in, &lo, &v->scene, &err) != RADM_OK) return radm_cli_report(v->cmd, &err);
     if (o->camera_given && (uint32_t)o->camera >= v->scene->camera_count) {
-        radm_cli_errorf(v->cmd, "%s: /cameras: camera %ld does not exist (the scene has %u)", o->in,
-                        o->camera, v->scene->camera_count);
+        radm_cli_errorf(v->cmd, "%s: /cameras: camera %ld does not exist (the scene has %u)", o->in, o->camera,
+                        v->scene->camera_count);
         return RADM_EXIT_REJECTED;
     }
     if (v->scene->triangle_count == 0) {
@@ -1096,15 +1104,16 @@ static int view_load(view_state *v, const view_options *o)
     radm_gltf_transfer_info info;
     (void)radm_gltf_check(o->in, &info, NULL, NULL);
     if (!info.present) {
-        radm_cli_errorf(v->cmd, "%s: /extensions: not a baked scene: no RADM_radiosity_transfer "
-                        "extension (run `radm bake` first)", o->in);
+        radm_cli_errorf(v->cmd,
+                        "%s: /extensions: not a baked scene: no RADM_radiosity_transfer "
+                        "extension (run `radm bake` first)",
+                        o->in);
         return RADM_EXIT_REJECTED;
     }
     const char *radm_path = info.radm_path;
     if (info.buffer_view >= 0) {
         uint64_t size = 0;
-        if (radm_gltf_embedded_radm(o->in, &v->embedded, &size, &err) != RADM_OK)
-            return radm_cli_report(v->cmd, &err);
+        if (radm_gltf_embedded_radm(o->in, &v->embedded, &size, &err) != RADM_OK) return radm_cli_report(v->cmd, &err);
         v->bytes.data = v->embedded;
         v->bytes.size = (size_t)size;
         radm_path = o->in;
@@ -1115,15 +1124,13 @@ static int view_load(view_state *v, const view_options *o)
         if (!err.file[0]) {
             /* Truncating copy: the record's field is shorter than a path. */
             size_t len = strlen(radm_path);
-            if (len >= sizeof err.file)
-                len = sizeof err.file - 1;
+            if (len >= sizeof err.file) len = sizeof err.file - 1;
             memcpy(err.file, radm_path, len);
             err.file[len] = 0;
         }
         return radm_cli_report(v->cmd, &err);
     }
-    if (radm_runtime_create(&v->asset, NULL, &v->rt, &err) != RADM_OK)
-        return radm_cli_report(v->cmd, &err);
+    if (radm_runtime_create(&v->asset, NULL, &v->rt, &err) != RADM_OK) return radm_cli_report(v->cmd, &err);
     v->n = v->asset.meta.patch_count;
     v->direct = malloc(sizeof(float) * 3 * (size_t)v->n);
     v->radiosity = malloc(sizeof(float) * 3 * (size_t)v->n);
@@ -1229,17 +1236,19 @@ static int parse_args(int argc, char **argv, view_options *o)
         {"--camera", .integer = &o->camera, .min = 0, .max = 1 << 20, .given = &o->camera_given},
         {"--exposure", .number = &o->exposure, .min = 0.0, .max = 1e30},
     };
-    const radm_cli_spec spec = {.cmd = cmd, .usage = usage, .help = help, .options = options,
-                                .option_count = RADM_CLI_COUNT(options), .operand = &o->in, .operand_name = "SCENE"};
+    const radm_cli_spec spec = {.cmd = cmd,
+                                .usage = usage,
+                                .help = help,
+                                .options = options,
+                                .option_count = RADM_CLI_COUNT(options),
+                                .operand = &o->in,
+                                .operand_name = "SCENE"};
     int status = radm_cli_parse(&spec, argc, argv);
-    if (status != RADM_EXIT_OK)
-        return status;
+    if (status != RADM_EXIT_OK) return status;
     if (strcmp(o->backend, "gl") != 0 && strcmp(o->backend, "cpu") != 0)
         return radm_cli_usage(cmd, usage, "--backend must be gl or cpu, not '%s'", o->backend);
-    if (strcmp(o->light, "point") != 0 && strcmp(o->light, "emissive") != 0 &&
-        strcmp(o->light, "scene") != 0)
-        return radm_cli_usage(cmd, usage, "--light must be point, emissive or scene, not '%s'",
-                              o->light);
+    if (strcmp(o->light, "point") != 0 && strcmp(o->light, "emissive") != 0 && strcmp(o->light, "scene") != 0)
+        return radm_cli_usage(cmd, usage, "--light must be point, emissive or scene, not '%s'", o->light);
     if (o->shot && radm_image_format_of(o->shot) == RADM_IMAGE_UNKNOWN)
         return radm_cli_usage(cmd, usage, "%s: the screenshot must end in .png or .exr", o->shot);
     if (o->json && !o->shot && !o->frames_given)
@@ -1280,8 +1289,7 @@ static int run(int argc, char **argv)
     const char *cmd = "view";
     view_options o;
     int rc = parse_args(argc, argv, &o);
-    if (rc != RADM_EXIT_OK)
-        return rc == RADM_CLI_HELP ? RADM_EXIT_OK : rc;
+    if (rc != RADM_EXIT_OK) return rc == RADM_CLI_HELP ? RADM_EXIT_OK : rc;
     view_state v;
     memset(&v, 0, sizeof v);
     v.cmd = cmd;

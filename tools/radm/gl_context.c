@@ -40,8 +40,7 @@ static EGLDisplay open_display(const char *platform)
         return get_platform_display(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, NULL);
     }
     if (strcmp(platform, "device") == 0) {
-        PFNEGLQUERYDEVICESEXTPROC query_devices =
-            (PFNEGLQUERYDEVICESEXTPROC)eglGetProcAddress("eglQueryDevicesEXT");
+        PFNEGLQUERYDEVICESEXTPROC query_devices = (PFNEGLQUERYDEVICESEXTPROC)eglGetProcAddress("eglQueryDevicesEXT");
         EGLDeviceEXT devices[16];
         EGLint count = 0;
         if (!has_extension(client, "EGL_EXT_platform_device") || !query_devices) return EGL_NO_DISPLAY;
@@ -73,24 +72,19 @@ static int try_platform(radm_gl_context *ctx, const char *platform, char *why, s
     }
     const char *dext = eglQueryString(d, EGL_EXTENSIONS);
     if (!pbuffer && !has_extension(dext, "EGL_KHR_surfaceless_context")) pbuffer = 1;
-    const EGLint config_attribs[] = {
-        EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT,
-        EGL_SURFACE_TYPE, pbuffer ? EGL_PBUFFER_BIT : 0,
-        EGL_NONE};
-    if (!eglBindAPI(EGL_OPENGL_API) ||
-        !eglChooseConfig(d, config_attribs, &config, 1, &count) || count < 1) {
+    const EGLint config_attribs[] = {EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT, EGL_SURFACE_TYPE,
+                                     pbuffer ? EGL_PBUFFER_BIT : 0, EGL_NONE};
+    if (!eglBindAPI(EGL_OPENGL_API) || !eglChooseConfig(d, config_attribs, &config, 1, &count) || count < 1) {
         snprintf(why, why_size, "%s: no OpenGL config", platform);
         eglTerminate(d);
         return 0;
     }
     const EGLint context_attribs[] = {
-        EGL_CONTEXT_MAJOR_VERSION, 3, EGL_CONTEXT_MINOR_VERSION, 3,
-        EGL_CONTEXT_OPENGL_PROFILE_MASK, EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT,
-        EGL_NONE};
+        EGL_CONTEXT_MAJOR_VERSION,           3,       EGL_CONTEXT_MINOR_VERSION, 3, EGL_CONTEXT_OPENGL_PROFILE_MASK,
+        EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT, EGL_NONE};
     EGLContext c = eglCreateContext(d, config, EGL_NO_CONTEXT, context_attribs);
     if (c == EGL_NO_CONTEXT) {
-        snprintf(why, why_size, "%s: no OpenGL 3.3 core context (0x%x)", platform,
-                 (unsigned)eglGetError());
+        snprintf(why, why_size, "%s: no OpenGL 3.3 core context (0x%x)", platform, (unsigned)eglGetError());
         eglTerminate(d);
         return 0;
     }
@@ -140,8 +134,8 @@ radm_result radm_gl_context_create(radm_gl_context **out, radm_error *err)
         }
     }
     free(ctx);
-    return radm_error_set(err, RADM_ERROR_GL, "", "EGL", UINT64_MAX,
-                          "no headless OpenGL 3.3 core context: %s; %s; %s", why[0], why[1], why[2]);
+    return radm_error_set(err, RADM_ERROR_GL, "", "EGL", UINT64_MAX, "no headless OpenGL 3.3 core context: %s; %s; %s",
+                          why[0], why[1], why[2]);
 }
 
 void radm_gl_context_destroy(radm_gl_context *ctx)
@@ -162,12 +156,12 @@ void *radm_gl_context_get_proc(void *user, const char *name)
 {
     (void)user;
     /* Function pointer to object pointer: the conversion POSIX dlsym relies on. */
-    union { __eglMustCastToProperFunctionPointerType fn; void *ptr; } u;
+    union {
+        __eglMustCastToProperFunctionPointerType fn;
+        void *ptr;
+    } u;
     u.fn = eglGetProcAddress(name);
     return u.ptr;
 }
 
-const char *radm_gl_context_platform(const radm_gl_context *ctx)
-{
-    return ctx ? ctx->platform : "";
-}
+const char *radm_gl_context_platform(const radm_gl_context *ctx) { return ctx ? ctx->platform : ""; }

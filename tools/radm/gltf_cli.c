@@ -55,8 +55,7 @@ static void ref_state(const radm_gltf_transfer_info *info, const char *gltf, rad
         st->bytes = size;
     } else {
         radm_error err = {0};
-        if (!info->radm_path[0] || radm_sha256_file(info->radm_path, digest, &st->bytes, &err) != RADM_OK)
-            return;
+        if (!info->radm_path[0] || radm_sha256_file(info->radm_path, digest, &st->bytes, &err) != RADM_OK) return;
     }
     st->present = 1;
     radm_sha256_hex(digest, st->sha256);
@@ -98,13 +97,15 @@ int radm_info_gltf(const char *path, int json)
             radm_json_null(&j);
         } else {
             radm_json_object(&j);
-            if (info.buffer_view >= 0) radm_json_kint(&j, "bufferView", info.buffer_view);
-            else radm_json_kstring(&j, "uri", info.uri);
+            if (info.buffer_view >= 0)
+                radm_json_kint(&j, "bufferView", info.buffer_view);
+            else
+                radm_json_kstring(&j, "uri", info.uri);
             radm_json_kuint(&j, "bytes", info.byte_length);
             radm_json_kstring(&j, "sha256", info.sha256);
             radm_json_kbool(&j, "present", st.present);
-            radm_json_kbool(&j, "matches", st.present && st.bytes == info.byte_length &&
-                                               strcmp(st.sha256, info.sha256) == 0);
+            radm_json_kbool(&j, "matches",
+                            st.present && st.bytes == info.byte_length && strcmp(st.sha256, info.sha256) == 0);
             radm_json_kuint(&j, "patches", info.patch_count);
             radm_json_knumber(&j, "voxel_size", info.voxel_size);
             radm_json_kuint(&j, "nodes", info.node_count);
@@ -116,18 +117,19 @@ int radm_info_gltf(const char *path, int json)
         printf("  triangles   %u (%u degenerate dropped, %u primitives skipped)\n", s->triangle_count,
                s->degenerate_count, s->skipped_primitive_count);
         printf("  materials   %u\n", s->material_count);
-        printf("  lights      %u (%u punctual, %u emissive materials)\n", s->light_count + emissive,
-               s->light_count, emissive);
+        printf("  lights      %u (%u punctual, %u emissive materials)\n", s->light_count + emissive, s->light_count,
+               emissive);
         printf("  cameras     %u\n", s->camera_count);
-        printf("  bounds      [%g %g %g] .. [%g %g %g] m\n", s->bounds_min[0], s->bounds_min[1],
-               s->bounds_min[2], s->bounds_max[0], s->bounds_max[1], s->bounds_max[2]);
+        printf("  bounds      [%g %g %g] .. [%g %g %g] m\n", s->bounds_min[0], s->bounds_min[1], s->bounds_min[2],
+               s->bounds_max[0], s->bounds_max[1], s->bounds_max[2]);
         if (info.present)
             printf("  radm        %s, %llu bytes, sha256 %s, %s\n",
-                   info.buffer_view >= 0 ? "(embedded bufferView)" : info.uri,
-                   (unsigned long long)info.byte_length, info.sha256,
+                   info.buffer_view >= 0 ? "(embedded bufferView)" : info.uri, (unsigned long long)info.byte_length,
+                   info.sha256,
                    !st.present ? "MISSING"
-                   : (st.bytes == info.byte_length && strcmp(st.sha256, info.sha256) == 0) ? "present"
-                                                                                           : "present but does not match");
+                   : (st.bytes == info.byte_length && strcmp(st.sha256, info.sha256) == 0)
+                       ? "present"
+                       : "present but does not match");
         else
             printf("  radm        none (not baked)\n");
     }
@@ -165,10 +167,7 @@ static void problem(check_ctx *c, const char *file, const char *where, const cha
     if (c->report) c->report(c->user, file, where, msg);
 }
 
-static int close_enough(double a, double b)
-{
-    return fabs(a - b) <= 1e-6 * (fabs(a) > 1 ? fabs(a) : 1);
-}
+static int close_enough(double a, double b) { return fabs(a - b) <= 1e-6 * (fabs(a) > 1 ? fabs(a) : 1); }
 
 /* The .radm's header against what the extension says. */
 static void check_radm_bytes(check_ctx *c, const radm_gltf_transfer_info *info, const char *radm_name,
@@ -194,8 +193,8 @@ static void check_radm_bytes(check_ctx *c, const radm_gltf_transfer_info *info, 
     }
     const radm_meta *m = &asset.meta;
     if (m->patch_count != info->patch_count)
-        problem(c, c->path, EXT_WHERE "/patchCount", "patchCount is %u but the .radm has %u patches",
-                info->patch_count, m->patch_count);
+        problem(c, c->path, EXT_WHERE "/patchCount", "patchCount is %u but the .radm has %u patches", info->patch_count,
+                m->patch_count);
     for (int k = 0; k < 3; k++) {
         if (m->grid_dims[k] != info->grid_dims[k]) {
             char where[64];
@@ -206,13 +205,13 @@ static void check_radm_bytes(check_ctx *c, const radm_gltf_transfer_info *info, 
         if (!close_enough(m->grid_origin[k], info->grid_origin[k])) {
             char where[64];
             snprintf(where, sizeof where, EXT_WHERE "/gridOrigin/%d", k);
-            problem(c, c->path, where, "gridOrigin[%d] is %g but the .radm says %g", k,
-                    (double)info->grid_origin[k], (double)m->grid_origin[k]);
+            problem(c, c->path, where, "gridOrigin[%d] is %g but the .radm says %g", k, (double)info->grid_origin[k],
+                    (double)m->grid_origin[k]);
         }
     }
     if (!close_enough(m->voxel_size, info->voxel_size))
-        problem(c, c->path, EXT_WHERE "/voxelSize", "voxelSize is %g but the .radm says %g",
-                (double)info->voxel_size, (double)m->voxel_size);
+        problem(c, c->path, EXT_WHERE "/voxelSize", "voxelSize is %g but the .radm says %g", (double)info->voxel_size,
+                (double)m->voxel_size);
 }
 
 int radm_validate_gltf(const char *path, radm_problem_fn report, void *user)
@@ -227,8 +226,7 @@ int radm_validate_gltf(const char *path, radm_problem_fn report, void *user)
         opts.quiet = 1;
         radm_scene *s = NULL;
         radm_error err = {0};
-        if (radm_scene_load(path, &opts, &s, &err) != RADM_OK)
-            problem(&c, path, err.where, "%s", err.message);
+        if (radm_scene_load(path, &opts, &s, &err) != RADM_OK) problem(&c, path, err.where, "%s", err.message);
         radm_scene_free(s);
     }
     if (!info.present) return c.count;

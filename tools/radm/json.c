@@ -56,8 +56,10 @@ static void write_string(FILE *out, const char *s)
         case '\r': fputs("\\r", out); break;
         case '\t': fputs("\\t", out); break;
         default:
-            if (*p < 0x20) fprintf(out, "\\u%04x", *p);
-            else fputc(*p, out);
+            if (*p < 0x20)
+                fprintf(out, "\\u%04x", *p);
+            else
+                fputc(*p, out);
         }
     }
     fputc('"', out);
@@ -85,8 +87,10 @@ void radm_json_string(radm_json *j, const char *s)
 void radm_json_number(radm_json *j, double v)
 {
     sep(j);
-    if (isfinite(v)) fprintf(j->out, "%.9g", v);
-    else fputs("null", j->out);
+    if (isfinite(v))
+        fprintf(j->out, "%.9g", v);
+    else
+        fputs("null", j->out);
 }
 
 void radm_json_uint(radm_json *j, uint64_t v)
@@ -113,11 +117,31 @@ void radm_json_null(radm_json *j)
     fputs("null", j->out);
 }
 
-void radm_json_kstring(radm_json *j, const char *key, const char *s) { radm_json_key(j, key); radm_json_string(j, s); }
-void radm_json_knumber(radm_json *j, const char *key, double v) { radm_json_key(j, key); radm_json_number(j, v); }
-void radm_json_kuint(radm_json *j, const char *key, uint64_t v) { radm_json_key(j, key); radm_json_uint(j, v); }
-void radm_json_kint(radm_json *j, const char *key, int64_t v) { radm_json_key(j, key); radm_json_int(j, v); }
-void radm_json_kbool(radm_json *j, const char *key, int v) { radm_json_key(j, key); radm_json_bool(j, v); }
+void radm_json_kstring(radm_json *j, const char *key, const char *s)
+{
+    radm_json_key(j, key);
+    radm_json_string(j, s);
+}
+void radm_json_knumber(radm_json *j, const char *key, double v)
+{
+    radm_json_key(j, key);
+    radm_json_number(j, v);
+}
+void radm_json_kuint(radm_json *j, const char *key, uint64_t v)
+{
+    radm_json_key(j, key);
+    radm_json_uint(j, v);
+}
+void radm_json_kint(radm_json *j, const char *key, int64_t v)
+{
+    radm_json_key(j, key);
+    radm_json_int(j, v);
+}
+void radm_json_kbool(radm_json *j, const char *key, int v)
+{
+    radm_json_key(j, key);
+    radm_json_bool(j, v);
+}
 
 void radm_json_kvec3(radm_json *j, const char *key, const float v[3])
 {

@@ -13,15 +13,15 @@ typedef struct radm_json {
     int after_key;
 } radm_json;
 
-void radm_json_begin(radm_json *j, FILE *out);      /* opens the top-level object */
-void radm_json_end(radm_json *j);                   /* closes it and writes a newline */
-void radm_json_key(radm_json *j, const char *key);  /* the next value belongs to key */
-void radm_json_object(radm_json *j);                /* { */
-void radm_json_object_end(radm_json *j);            /* } */
-void radm_json_array(radm_json *j);                 /* [ */
-void radm_json_array_end(radm_json *j);             /* ] */
+void radm_json_begin(radm_json *j, FILE *out);     /* opens the top-level object */
+void radm_json_end(radm_json *j);                  /* closes it and writes a newline */
+void radm_json_key(radm_json *j, const char *key); /* the next value belongs to key */
+void radm_json_object(radm_json *j);               /* { */
+void radm_json_object_end(radm_json *j);           /* } */
+void radm_json_array(radm_json *j);                /* [ */
+void radm_json_array_end(radm_json *j);            /* ] */
 void radm_json_string(radm_json *j, const char *s);
-void radm_json_number(radm_json *j, double v);      /* %.9g; NaN/Inf -> null */
+void radm_json_number(radm_json *j, double v); /* %.9g; NaN/Inf -> null */
 void radm_json_uint(radm_json *j, uint64_t v);
 void radm_json_int(radm_json *j, int64_t v);
 void radm_json_bool(radm_json *j, int v);

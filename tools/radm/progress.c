@@ -27,8 +27,8 @@ void radm_progress_update(radm_progress *p, uint64_t done)
     double elapsed = now - p->start;
     if (elapsed < 1.0) return; /* stages under a second stay silent */
     double eta = frac > 0 ? elapsed * (1.0 - frac) / frac : 0.0;
-    fprintf(stderr, "\r%s%s%s: %3.0f%% (ETA %.0f s)   ", p->prefix ? p->prefix : "", p->prefix ? ": " : "",
-            p->stage, 100.0 * frac, eta);
+    fprintf(stderr, "\r%s%s%s: %3.0f%% (ETA %.0f s)   ", p->prefix ? p->prefix : "", p->prefix ? ": " : "", p->stage,
+            100.0 * frac, eta);
 }
 
 void radm_progress_end(radm_progress *p)

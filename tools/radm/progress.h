@@ -10,7 +10,7 @@
 #include <stdint.h>
 
 typedef struct radm_progress {
-    const char *prefix;   /* "radm bake" etc.; NULL: none */
+    const char *prefix; /* "radm bake" etc.; NULL: none */
     const char *stage;
     int quiet, tty;
     double start, last;

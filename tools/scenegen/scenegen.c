@@ -38,8 +38,8 @@
 #include "radm_common.h" /* radm_cross3 */
 
 #define SG_MAX_MATERIALS 8
-#define SG_MAX_PRIMS 16
-#define SG_MAX_MESHES 8
+#define SG_MAX_PRIMS     16
+#define SG_MAX_MESHES    8
 
 typedef struct sg_rgb {
     double r, g, b;
@@ -190,8 +190,7 @@ enum { SG_FLOOR, SG_CEILING, SG_BACK, SG_FRONT, SG_XLO, SG_XHI, SG_NFACES };
 
 /* The six faces of the box [lo, hi], facing inward; face f goes to primitive
  * prims[f], or is left out when prims[f] < 0. */
-static void sg_add_box_inside(sg_scene *s, const int prims[SG_NFACES], const double lo[3],
-                              const double hi[3])
+static void sg_add_box_inside(sg_scene *s, const int prims[SG_NFACES], const double lo[3], const double hi[3])
 {
     for (int f = 0; f < SG_NFACES; f++) {
         if (prims[f] < 0) continue;
@@ -211,8 +210,7 @@ static void sg_add_box_inside(sg_scene *s, const int prims[SG_NFACES], const dou
 }
 
 /* A horizontal rectangle x0..x1 by z0..z1 at height y, facing hint_y. */
-static void sg_add_hrect(sg_scene *s, int prim, double x0, double x1, double z0, double z1,
-                         double y, double hint_y)
+static void sg_add_hrect(sg_scene *s, int prim, double x0, double x1, double z0, double z1, double y, double hint_y)
 {
     double q[4][3] = {{x0, y, z0}, {x1, y, z0}, {x1, y, z1}, {x0, y, z1}};
     double hint[3] = {0, hint_y, 0};
@@ -220,10 +218,7 @@ static void sg_add_hrect(sg_scene *s, int prim, double x0, double x1, double z0,
 }
 
 /* tenths of a millimetre -> metres times scale */
-static double sg_tmm(int tenths, double scale)
-{
-    return (double)tenths * scale / 10000.0;
-}
+static double sg_tmm(int tenths, double scale) { return (double)tenths * scale / 10000.0; }
 
 /* A Cornell block: the top corners (tenths of a mm, in order around the top)
  * and its height; four sides and the top, facing away from the block. */
@@ -260,10 +255,7 @@ static sg_rgb sg_grey(double a)
 }
 
 /* The grey of equal luminance (Rec. 709 / sRGB primaries, linear). */
-static sg_rgb sg_luminance_grey(sg_rgb c)
-{
-    return sg_grey(0.2126 * c.r + 0.7152 * c.g + 0.0722 * c.b);
-}
+static sg_rgb sg_luminance_grey(sg_rgb c) { return sg_grey(0.2126 * c.r + 0.7152 * c.g + 0.0722 * c.b); }
 
 static sg_rgb sg_albedo_for(const sg_options *o, sg_rgb measured)
 {
@@ -288,16 +280,15 @@ static double sg_max3(sg_rgb c)
  * width and depth) a ten-thousandth of the room's height below its ceiling,
  * facing down; or a point light at the room's centre with the same total
  * power (Phi = pi * L * A for the patch, I = Phi / (4 pi) for the point). */
-static void sg_add_room_light(sg_scene *s, sg_light light, const double lo[3], const double hi[3],
-                              sg_rgb radiance, sg_rgb base)
+static void sg_add_room_light(sg_scene *s, sg_light light, const double lo[3], const double hi[3], sg_rgb radiance,
+                              sg_rgb base)
 {
     double w = (hi[0] - lo[0]) / 5, d = (hi[2] - lo[2]) / 5;
     double cx = (lo[0] + hi[0]) / 2, cz = (lo[2] + hi[2]) / 2;
     if (light == SG_LIGHT_EMISSIVE) {
         int m = sg_add_material(s, "light", base, radiance);
         int p = sg_add_prim(s, m);
-        sg_add_hrect(s, p, cx - w / 2, cx + w / 2, cz - d / 2, cz + d / 2,
-                     hi[1] - (hi[1] - lo[1]) * 1e-4, -1.0);
+        sg_add_hrect(s, p, cx - w / 2, cx + w / 2, cz - d / 2, cz + d / 2, hi[1] - (hi[1] - lo[1]) * 1e-4, -1.0);
         sg_add_mesh(s, "light", p, 1);
     } else if (light == SG_LIGHT_POINT) {
         double mx = sg_max3(radiance);
@@ -369,8 +360,7 @@ static void sg_build_cornell(sg_scene *s, const sg_options *o)
          * ceiling (y = 548.7), facing down. */
         int ml = sg_add_material(s, "light", sg_albedo_for(o, white), radiance);
         int pl = sg_add_prim(s, ml);
-        sg_add_hrect(s, pl, sg_tmm(2130, k), sg_tmm(3430, k), sg_tmm(2270, k), sg_tmm(3320, k),
-                     sg_tmm(5487, k), -1.0);
+        sg_add_hrect(s, pl, sg_tmm(2130, k), sg_tmm(3430, k), sg_tmm(2270, k), sg_tmm(3320, k), sg_tmm(5487, k), -1.0);
         sg_add_mesh(s, "light", pl, 1);
     }
 
@@ -385,15 +375,9 @@ static void sg_build_cornell(sg_scene *s, const sg_options *o)
     s->cam_zfar = sg_tmm(100000, k);
 }
 
-static double sg_size(const sg_options *o)
-{
-    return (o->size > 0 ? o->size : 1.0) * o->scale;
-}
+static double sg_size(const sg_options *o) { return (o->size > 0 ? o->size : 1.0) * o->scale; }
 
-static double sg_albedo_or(const sg_options *o, double dflt)
-{
-    return o->albedo >= 0 ? o->albedo : dflt;
-}
+static double sg_albedo_or(const sg_options *o, double dflt) { return o->albedo >= 0 ? o->albedo : dflt; }
 
 /* A closed cube room; "black" is the same with every albedo 0. */
 static void sg_build_closed_box(sg_scene *s, const sg_options *o, int black)
@@ -405,8 +389,8 @@ static void sg_build_closed_box(sg_scene *s, const sg_options *o, int black)
     const double lo[3] = {0, 0, 0}, hi[3] = {L, L, L};
     sg_add_box_inside(s, faces, lo, hi);
     sg_add_mesh(s, "room", p, 1);
-    sg_add_room_light(s, o->light == SG_LIGHT_DEFAULT ? SG_LIGHT_EMISSIVE : o->light, lo, hi,
-                      sg_grey(o->emission), sg_grey(a));
+    sg_add_room_light(s, o->light == SG_LIGHT_DEFAULT ? SG_LIGHT_EMISSIVE : o->light, lo, hi, sg_grey(o->emission),
+                      sg_grey(a));
     sg_room_camera(s, lo, hi);
 }
 
@@ -428,8 +412,8 @@ static void sg_build_two_rooms(sg_scene *s, const sg_options *o)
     const double lo2[3] = {L + t, 0, 0}, hi2[3] = {2 * L + t, L, L};
     sg_add_box_inside(s, fr, lo2, hi2);
     sg_add_mesh(s, "right_room", pr, 1);
-    sg_add_room_light(s, o->light == SG_LIGHT_DEFAULT ? SG_LIGHT_EMISSIVE : o->light, lo1, hi1,
-                      sg_grey(o->emission), sg_grey(a));
+    sg_add_room_light(s, o->light == SG_LIGHT_DEFAULT ? SG_LIGHT_EMISSIVE : o->light, lo1, hi1, sg_grey(o->emission),
+                      sg_grey(a));
     sg_room_camera(s, lo1, hi1);
 }
 
@@ -442,8 +426,8 @@ static void sg_build_single_quad(sg_scene *s, const sg_options *o)
     sg_add_hrect(s, p, 0, L, 0, L, 0, 1.0);
     sg_add_mesh(s, "quad", p, 1);
     const double lo[3] = {0, 0, 0}, hi[3] = {L, L, L};
-    sg_add_room_light(s, o->light == SG_LIGHT_DEFAULT ? SG_LIGHT_NONE : o->light, lo, hi,
-                      sg_grey(o->emission), sg_grey(sg_albedo_or(o, 0.9)));
+    sg_add_room_light(s, o->light == SG_LIGHT_DEFAULT ? SG_LIGHT_NONE : o->light, lo, hi, sg_grey(o->emission),
+                      sg_grey(sg_albedo_or(o, 0.9)));
 }
 
 /* The first n inward faces of the cube [0, L]^3 in the order floor, back,
@@ -459,8 +443,8 @@ static void sg_build_box_n(sg_scene *s, const sg_options *o)
     const double lo[3] = {0, 0, 0}, hi[3] = {L, L, L};
     sg_add_box_inside(s, faces, lo, hi);
     sg_add_mesh(s, "box", p, 1);
-    sg_add_room_light(s, o->light == SG_LIGHT_DEFAULT ? SG_LIGHT_NONE : o->light, lo, hi,
-                      sg_grey(o->emission), sg_grey(a));
+    sg_add_room_light(s, o->light == SG_LIGHT_DEFAULT ? SG_LIGHT_NONE : o->light, lo, hi, sg_grey(o->emission),
+                      sg_grey(a));
 }
 
 static void sg_scene_free(sg_scene *s)
@@ -478,14 +462,21 @@ static void sg_scene_free(sg_scene *s)
 static radm_result sg_build(sg_scene *s, const sg_options *o, radm_error *err)
 {
     memset(s, 0, sizeof *s);
-    if (strcmp(o->kind, "cornell") == 0) sg_build_cornell(s, o);
-    else if (strcmp(o->kind, "closed-box") == 0) sg_build_closed_box(s, o, 0);
-    else if (strcmp(o->kind, "black") == 0) sg_build_closed_box(s, o, 1);
-    else if (strcmp(o->kind, "two-rooms") == 0) sg_build_two_rooms(s, o);
-    else if (strcmp(o->kind, "single-quad") == 0) sg_build_single_quad(s, o);
-    else if (strcmp(o->kind, "box-n") == 0) sg_build_box_n(s, o);
-    else return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "KIND", UINT64_MAX,
-                               "unknown scene kind '%s'", o->kind);
+    if (strcmp(o->kind, "cornell") == 0)
+        sg_build_cornell(s, o);
+    else if (strcmp(o->kind, "closed-box") == 0)
+        sg_build_closed_box(s, o, 0);
+    else if (strcmp(o->kind, "black") == 0)
+        sg_build_closed_box(s, o, 1);
+    else if (strcmp(o->kind, "two-rooms") == 0)
+        sg_build_two_rooms(s, o);
+    else if (strcmp(o->kind, "single-quad") == 0)
+        sg_build_single_quad(s, o);
+    else if (strcmp(o->kind, "box-n") == 0)
+        sg_build_box_n(s, o);
+    else
+        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "KIND", UINT64_MAX, "unknown scene kind '%s'",
+                              o->kind);
     if (s->oom) {
         sg_scene_free(s);
         return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "geometry", UINT64_MAX,
@@ -528,7 +519,8 @@ static void sg_pad(sg_buf *b, unsigned char with)
 #if defined(__GNUC__)
 __attribute__((format(printf, 2, 3)))
 #endif
-static void sg_printf(sg_buf *b, const char *fmt, ...)
+static void
+sg_printf(sg_buf *b, const char *fmt, ...)
 {
     char small[512];
     va_list ap;
@@ -617,9 +609,12 @@ static void sg_str(sg_buf *b, const char *s)
     sg_put(b, "\"", 1);
     for (; *s; s++) {
         unsigned char c = (unsigned char)*s;
-        if (c == '"' || c == '\\') sg_printf(b, "\\%c", c);
-        else if (c < 0x20) sg_printf(b, "\\u%04x", c);
-        else sg_put(b, &c, 1);
+        if (c == '"' || c == '\\')
+            sg_printf(b, "\\%c", c);
+        else if (c < 0x20)
+            sg_printf(b, "\\u%04x", c);
+        else
+            sg_put(b, &c, 1);
     }
     sg_put(b, "\"", 1);
 }
@@ -653,8 +648,8 @@ static void sg_uri(sg_buf *b, const char *name)
 {
     for (; *name; name++) {
         unsigned char c = (unsigned char)*name;
-        if ((c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '-' ||
-            c == '.' || c == '_' || c == '~')
+        if ((c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '-' || c == '.' ||
+            c == '_' || c == '~')
             sg_put(b, &c, 1);
         else
             sg_printf(b, "%%%02X", c);
@@ -693,8 +688,9 @@ static void sg_json_asset(const sg_scene *s, sg_buf *json)
     for (int i = 0; i < s->nmat; i++)
         if (sg_max3(s->mat[i].emission) > 1.0) emissive_strength = 1;
 
-    sg_printf(json, "{\n\"asset\":{\"version\":\"2.0\",\"generator\":\"radm-scenegen\","
-                    "\"extras\":{\"radm_scenegen\":");
+    sg_printf(json,
+              "{\n\"asset\":{\"version\":\"2.0\",\"generator\":\"radm-scenegen\","
+              "\"extras\":{\"radm_scenegen\":");
     sg_str(json, s->args);
     sg_printf(json, ",\"units\":\"metres\"}},\n");
     if (emissive_strength || s->has_point) {
@@ -704,8 +700,9 @@ static void sg_json_asset(const sg_scene *s, sg_buf *json)
         sg_printf(json, "],\n");
     }
     if (s->has_point) {
-        sg_printf(json, "\"extensions\":{\"KHR_lights_punctual\":{\"lights\":[{\"name\":\"light\","
-                        "\"type\":\"point\",\"color\":");
+        sg_printf(json,
+                  "\"extensions\":{\"KHR_lights_punctual\":{\"lights\":[{\"name\":\"light\","
+                  "\"type\":\"point\",\"color\":");
         sg_vec3(json, s->point_color.r, s->point_color.g, s->point_color.b);
         sg_printf(json, ",\"intensity\":");
         sg_num(json, s->point_intensity);
@@ -744,8 +741,9 @@ static void sg_json_nodes(const sg_scene *s, sg_buf *json)
 static void sg_json_cameras(const sg_scene *s, sg_buf *json)
 {
     if (s->has_camera) {
-        sg_printf(json, "\"cameras\":[{\"name\":\"camera\",\"type\":\"perspective\",\"perspective\":"
-                        "{\"aspectRatio\":1,\"yfov\":");
+        sg_printf(json,
+                  "\"cameras\":[{\"name\":\"camera\",\"type\":\"perspective\",\"perspective\":"
+                  "{\"aspectRatio\":1,\"yfov\":");
         sg_num(json, s->cam_yfov);
         sg_printf(json, ",\"znear\":");
         sg_num(json, s->cam_znear);
@@ -766,8 +764,9 @@ static void sg_json_meshes(const sg_scene *s, sg_buf *json)
         sg_printf(json, ",\"primitives\":[");
         for (int j = 0; j < m->nprims; j++) {
             int p = m->first_prim + j;
-            sg_printf(json, "%s{\"attributes\":{\"POSITION\":%d,\"NORMAL\":%d},\"indices\":%d,"
-                            "\"material\":%d,\"mode\":4}",
+            sg_printf(json,
+                      "%s{\"attributes\":{\"POSITION\":%d,\"NORMAL\":%d},\"indices\":%d,"
+                      "\"material\":%d,\"mode\":4}",
                       j ? "," : "", 3 * p, 3 * p + 1, 3 * p + 2, s->prim[p].material);
         }
         sg_printf(json, "]}%s\n", i + 1 < s->nmesh ? "," : "");
@@ -797,8 +796,9 @@ static void sg_json_materials(const sg_scene *s, sg_buf *json)
             sg_printf(json, ",\"emissiveFactor\":");
             sg_vec3(json, f.r, f.g, f.b);
             if (mx > 1.0) {
-                sg_printf(json, ",\"extensions\":{\"KHR_materials_emissive_strength\":"
-                                "{\"emissiveStrength\":");
+                sg_printf(json,
+                          ",\"extensions\":{\"KHR_materials_emissive_strength\":"
+                          "{\"emissiveStrength\":");
                 sg_num(json, mx);
                 sg_printf(json, "}}");
             }
@@ -832,16 +832,16 @@ static void sg_json_accessors(const sg_scene *s, sg_buf *json)
                 if (c < lo[k]) lo[k] = c;
                 if (c > hi[k]) hi[k] = c;
             }
-        sg_printf(json, "{\"bufferView\":%d,\"componentType\":5126,\"count\":%u,\"type\":\"VEC3\",\"min\":",
-                  3 * i, p->nvert);
+        sg_printf(json, "{\"bufferView\":%d,\"componentType\":5126,\"count\":%u,\"type\":\"VEC3\",\"min\":", 3 * i,
+                  p->nvert);
         sg_f32_list3(json, lo);
         sg_printf(json, ",\"max\":");
         sg_f32_list3(json, hi);
         sg_printf(json, "},\n");
-        sg_printf(json, "{\"bufferView\":%d,\"componentType\":5126,\"count\":%u,\"type\":\"VEC3\"},\n",
-                  3 * i + 1, p->nvert);
-        sg_printf(json, "{\"bufferView\":%d,\"componentType\":5123,\"count\":%u,\"type\":\"SCALAR\"}%s\n",
-                  3 * i + 2, p->nidx, i + 1 < s->nprim ? "," : "");
+        sg_printf(json, "{\"bufferView\":%d,\"componentType\":5126,\"count\":%u,\"type\":\"VEC3\"},\n", 3 * i + 1,
+                  p->nvert);
+        sg_printf(json, "{\"bufferView\":%d,\"componentType\":5123,\"count\":%u,\"type\":\"SCALAR\"}%s\n", 3 * i + 2,
+                  p->nidx, i + 1 < s->nprim ? "," : "");
     }
     sg_printf(json, "],\n");
 }
@@ -853,9 +853,8 @@ static void sg_json_buffers(const sg_scene *s, const sg_views *v, sg_buffer_mode
     sg_printf(json, "\"bufferViews\":[\n");
     for (int i = 0; i < s->nprim; i++)
         for (int k = 0; k < 3; k++)
-            sg_printf(json, "{\"buffer\":0,\"byteOffset\":%zu,\"byteLength\":%zu,\"target\":%d}%s\n",
-                      v->off[i][k], v->len[i][k], k < 2 ? 34962 : 34963,
-                      i + 1 < s->nprim || k < 2 ? "," : "");
+            sg_printf(json, "{\"buffer\":0,\"byteOffset\":%zu,\"byteLength\":%zu,\"target\":%d}%s\n", v->off[i][k],
+                      v->len[i][k], k < 2 ? 34962 : 34963, i + 1 < s->nprim || k < 2 ? "," : "");
     sg_printf(json, "],\n\"buffers\":[{\"byteLength\":%zu", bin->len);
     if (mode == SG_BUFFER_FILE) {
         sg_printf(json, ",\"uri\":\"");
@@ -872,8 +871,8 @@ static void sg_json_buffers(const sg_scene *s, const sg_views *v, sg_buffer_mode
 /* Lays out the binary buffer (per primitive: positions, normals, indices,
  * each 4-byte aligned) into bin and writes the glTF JSON into json. bin_uri
  * is the .bin's relative name for SG_BUFFER_FILE. */
-static radm_result sg_serialise(const sg_scene *s, sg_buffer_mode mode, const char *bin_uri,
-                                sg_buf *json, sg_buf *bin, radm_error *err)
+static radm_result sg_serialise(const sg_scene *s, sg_buffer_mode mode, const char *bin_uri, sg_buf *json, sg_buf *bin,
+                                radm_error *err)
 {
     sg_views views;
     sg_layout_bin(s, bin, &views);
@@ -885,8 +884,7 @@ static radm_result sg_serialise(const sg_scene *s, sg_buffer_mode mode, const ch
     sg_json_accessors(s, json);
     sg_json_buffers(s, &views, mode, bin_uri, json, bin);
     if (json->oom || bin->oom)
-        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "glTF", UINT64_MAX,
-                              "out of memory writing the glTF");
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "glTF", UINT64_MAX, "out of memory writing the glTF");
     return RADM_OK;
 }
 
@@ -894,8 +892,7 @@ static radm_result sg_serialise(const sg_scene *s, sg_buffer_mode mode, const ch
 
 /* Writes data to path through a temp file in the same folder, fsync and
  * rename: a reader never sees a half-written scene. */
-static radm_result sg_write_atomic(const char *path, const unsigned char *data, size_t len,
-                                   radm_error *err)
+static radm_result sg_write_atomic(const char *path, const unsigned char *data, size_t len, radm_error *err)
 {
     size_t n = strlen(path);
     char *tmp = malloc(n + 16);
@@ -915,8 +912,10 @@ static radm_result sg_write_atomic(const char *path, const unsigned char *data, 
     for (size_t off = 0; ok && off < len;) {
         ssize_t w = write(fd, data + off, len - off);
         if (w < 0 && errno == EINTR) continue;
-        if (w <= 0) ok = 0;
-        else off += (size_t)w;
+        if (w <= 0)
+            ok = 0;
+        else
+            off += (size_t)w;
     }
     if (ok && fsync(fd) != 0) ok = 0;
     int saved = errno;
@@ -950,9 +949,7 @@ static radm_result sg_generate(const sg_options *o, const char *args, radm_error
     radm_result r = sg_build(&s, o, err);
     if (r != RADM_OK) return r;
     snprintf(s.args, sizeof s.args, "%s", args);
-    sg_buffer_mode mode = sg_ends_with(o->out, ".glb") ? SG_BUFFER_GLB
-                          : o->embed                   ? SG_BUFFER_EMBED
-                                                       : SG_BUFFER_FILE;
+    sg_buffer_mode mode = sg_ends_with(o->out, ".glb") ? SG_BUFFER_GLB : o->embed ? SG_BUFFER_EMBED : SG_BUFFER_FILE;
     /* OUT.gltf -> OUT.bin beside it (any other name: OUT + ".bin") */
     size_t n = strlen(o->out);
     char *bin_path = malloc(n + 8);
@@ -979,8 +976,7 @@ static radm_result sg_generate(const sg_options *o, const char *args, radm_error
         sg_put_u32le(&glb, (uint32_t)bin.len);
         sg_put_u32le(&glb, 0x004E4942u); /* "BIN\0" */
         sg_put(&glb, bin.data, bin.len);
-        r = glb.oom ? radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, o->out, "GLB", UINT64_MAX,
-                                     "out of memory")
+        r = glb.oom ? radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, o->out, "GLB", UINT64_MAX, "out of memory")
                     : sg_write_atomic(o->out, glb.data, glb.len, err);
     } else if (r == RADM_OK) {
         /* the buffer first, so the glTF never names a .bin that is not there */
@@ -1032,7 +1028,8 @@ static const char sg_usage_text[] =
 #if defined(__GNUC__)
 __attribute__((format(printf, 1, 2)))
 #endif
-static int sg_usage_error(const char *fmt, ...)
+static int
+sg_usage_error(const char *fmt, ...)
 {
     va_list ap;
     va_start(ap, fmt);
@@ -1072,8 +1069,8 @@ static int sg_main(int argc, char **argv)
         const char *a = argv[i];
         const char *val = NULL;
         int takes = strcmp(a, "-o") == 0 || strcmp(a, "--scale") == 0 || strcmp(a, "--albedo") == 0 ||
-                    strcmp(a, "--emission") == 0 || strcmp(a, "--light") == 0 ||
-                    strcmp(a, "--size") == 0 || strcmp(a, "--wall") == 0 || strcmp(a, "--n") == 0;
+                    strcmp(a, "--emission") == 0 || strcmp(a, "--light") == 0 || strcmp(a, "--size") == 0 ||
+                    strcmp(a, "--wall") == 0 || strcmp(a, "--n") == 0;
         if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
             fputs(sg_usage_text, stdout);
             return 0;
@@ -1084,12 +1081,13 @@ static int sg_main(int argc, char **argv)
         }
         /* Remember what made the scene (all but the output name). */
         if (strcmp(a, "-o") != 0) {
-            int w = snprintf(args + alen, sizeof args - alen, "%s%s%s%s", alen ? " " : "", a,
-                             val ? " " : "", val ? val : "");
+            int w = snprintf(args + alen, sizeof args - alen, "%s%s%s%s", alen ? " " : "", a, val ? " " : "",
+                             val ? val : "");
             if (w < 0 || (size_t)w >= sizeof args - alen) return sg_usage_error("%s", "too many arguments");
             alen += (size_t)w;
         }
-        if (strcmp(a, "-o") == 0) o.out = val;
+        if (strcmp(a, "-o") == 0)
+            o.out = val;
         else if (strcmp(a, "--scale") == 0) {
             if (!sg_parse_num(val, 1e-9, 1e9, &o.scale) || o.scale <= 0)
                 return sg_usage_error("--scale wants a number > 0, not '%s'", val);
@@ -1114,15 +1112,24 @@ static int sg_main(int argc, char **argv)
             o.n = (int)v;
             n_given = 1;
         } else if (strcmp(a, "--light") == 0) {
-            if (strcmp(val, "emissive") == 0) o.light = SG_LIGHT_EMISSIVE;
-            else if (strcmp(val, "point") == 0) o.light = SG_LIGHT_POINT;
-            else if (strcmp(val, "none") == 0) o.light = SG_LIGHT_NONE;
-            else return sg_usage_error("--light wants emissive, point or none, not '%s'", val);
-        } else if (strcmp(a, "--grey") == 0) o.grey = 1;
-        else if (strcmp(a, "--embed") == 0) o.embed = 1;
-        else if (a[0] == '-') return sg_usage_error("unknown option %s", a);
-        else if (!o.kind) o.kind = a;
-        else return sg_usage_error("unexpected argument '%s' (one KIND only)", a);
+            if (strcmp(val, "emissive") == 0)
+                o.light = SG_LIGHT_EMISSIVE;
+            else if (strcmp(val, "point") == 0)
+                o.light = SG_LIGHT_POINT;
+            else if (strcmp(val, "none") == 0)
+                o.light = SG_LIGHT_NONE;
+            else
+                return sg_usage_error("--light wants emissive, point or none, not '%s'", val);
+        } else if (strcmp(a, "--grey") == 0)
+            o.grey = 1;
+        else if (strcmp(a, "--embed") == 0)
+            o.embed = 1;
+        else if (a[0] == '-')
+            return sg_usage_error("unknown option %s", a);
+        else if (!o.kind)
+            o.kind = a;
+        else
+            return sg_usage_error("unexpected argument '%s' (one KIND only)", a);
     }
     if (!o.kind) return sg_usage_error("%s", "no KIND given");
     if (!o.out || !o.out[0]) return sg_usage_error("%s", "no output given (-o OUT.gltf)");
@@ -1148,8 +1155,5 @@ static int sg_main(int argc, char **argv)
 }
 
 #ifndef RADM_SCENEGEN_NO_MAIN
-int main(int argc, char **argv)
-{
-    return sg_main(argc, argv);
-}
+int main(int argc, char **argv) { return sg_main(argc, argv); }
 #endif

@@ -24,15 +24,15 @@ typedef void (*radm_bake_progress_fn)(void *user, const char *stage, double frac
 
 /* Zero-initialised means defaults. */
 typedef struct radm_bake_options {
-    double voxel_size;          /* metres; 0 = search for target_patches */
-    uint32_t target_patches;    /* 0 = the plan's default (radm_bake_plan) */
-    uint32_t bounces;           /* 0 or RADM_BOUNCES_INFINITE = infinite ((I - M)^-1 - I); 1..255: M + ... + M^N */
-    uint32_t threads;           /* 0 = one per online processor (form factors and BLAS) */
-    uint64_t max_memory;        /* bytes; 0 = what the machine has available */
-    radm_precision precision;   /* transfer precision, default float32 */
-    int ff_quality;             /* 0/1 default, 2 more quadrature and rays */
-    int force_rgb;              /* three channels even for grey scenes */
-    int no_analysis;            /* skip spectral radius / truncation */
+    double voxel_size;        /* metres; 0 = search for target_patches */
+    uint32_t target_patches;  /* 0 = the plan's default (radm_bake_plan) */
+    uint32_t bounces;         /* 0 or RADM_BOUNCES_INFINITE = infinite ((I - M)^-1 - I); 1..255: M + ... + M^N */
+    uint32_t threads;         /* 0 = one per online processor (form factors and BLAS) */
+    uint64_t max_memory;      /* bytes; 0 = what the machine has available */
+    radm_precision precision; /* transfer precision, default float32 */
+    int ff_quality;           /* 0/1 default, 2 more quadrature and rays */
+    int force_rgb;            /* three channels even for grey scenes */
+    int no_analysis;          /* skip spectral radius / truncation */
     radm_bake_progress_fn progress;
     void *progress_user;
     /* Polled between stages and between blocks of form-factor rows; a
@@ -44,29 +44,29 @@ typedef struct radm_bake_options {
 #define RADM_BAKE_MAX_STAGES 8
 
 typedef struct radm_bake_stage {
-    const char *name;           /* static string */
-    double seconds;             /* wall clock */
-    double cpu_seconds;         /* process CPU time (all threads): on a shared machine the
+    const char *name;   /* static string */
+    double seconds;     /* wall clock */
+    double cpu_seconds; /* process CPU time (all threads): on a shared machine the
                                    honest measure of work, wall / cpu shows the contention */
-    uint64_t peak_rss;          /* bytes, process peak (getrusage) at the stage's end */
+    uint64_t peak_rss;  /* bytes, process peak (getrusage) at the stage's end */
 } radm_bake_stage;
 
 typedef struct radm_bake_result {
-    radm_patch_set patches;     /* sorted; the order of F's and T's rows */
-    float *F;                   /* n x n, reciprocal, rows <= 1; NULL from the distributed
+    radm_patch_set patches; /* sorted; the order of F's and T's rows */
+    float *F;               /* n x n, reciprocal, rows <= 1; NULL from the distributed
                                    bake, whose F stays spread over the ranks (then
                                    transfer.irradiance is 1 and emitter_ff holds what the
                                    container needs of F) */
-    float *emitter_ff;          /* F == NULL: emitter_count x m, the F columns of the matrix's
+    float *emitter_ff;      /* F == NULL: emitter_count x m, the F columns of the matrix's
                                    emitting patches in matrix order (row e: F[index[a]][emitter e]) */
     uint32_t emitter_count;
     radm_ff_stats ff;
-    radm_transfer transfer;     /* T per channel, spectral radius, truncation */
+    radm_transfer transfer; /* T per channel, spectral radius, truncation */
     radm_bake_stage stages[RADM_BAKE_MAX_STAGES];
     int stage_count;
     double seconds_total;
-    uint64_t bytes_needed;      /* the guard's estimate */
-    uint64_t bytes_available;   /* the limit it compared against */
+    uint64_t bytes_needed;    /* the guard's estimate */
+    uint64_t bytes_available; /* the limit it compared against */
 } radm_bake_result;
 
 /* Bytes a bake of n patches, m of which exchange light (m <= n), needs at
@@ -86,8 +86,8 @@ uint64_t radm_available_memory(void);
  * radm_bake_bytes exceeds opts->max_memory (if set) or the available
  * memory; RADM_OK otherwise. Allocates nothing. *needed / *limit filled
  * when not NULL. */
-radm_result radm_bake_check(uint32_t n, uint32_t m, uint32_t triangles, int channels,
-                            const radm_bake_options *opts, uint64_t *needed, uint64_t *limit, radm_error *err);
+radm_result radm_bake_check(uint32_t n, uint32_t m, uint32_t triangles, int channels, const radm_bake_options *opts,
+                            uint64_t *needed, uint64_t *limit, radm_error *err);
 
 /* What a bake of the scene will take, before it runs: the voxel size (given,
  * or the default chosen from the scene), the patch count it gives (counted
@@ -98,24 +98,24 @@ radm_result radm_bake_check(uint32_t n, uint32_t m, uint32_t triangles, int chan
  * fewer when the memory available or RADM_BAKE_TIME_BUDGET seconds of the
  * estimated bake do not allow that many. */
 #define RADM_BAKE_DEFAULT_PATCHES 8192u
-#define RADM_BAKE_TIME_BUDGET 300.0
+#define RADM_BAKE_TIME_BUDGET     300.0
 
 typedef struct radm_bake_plan {
-    double voxel_size;          /* metres */
-    uint32_t patches;           /* exposed voxel faces at that size */
-    uint32_t matrix_patches;    /* of those, the faces that see some surface (256 rays each):
+    double voxel_size;        /* metres */
+    uint32_t patches;         /* exposed voxel faces at that size */
+    uint32_t matrix_patches;  /* of those, the faces that see some surface (256 rays each):
                                    the estimate of the patches that exchange light (T is m x m) */
-    uint32_t target;            /* what the voxel size was chosen for (0: --voxel given) */
-    uint32_t dims[3];           /* grid */
-    int channels;               /* 1 or 3 */
-    uint32_t bounces;           /* 1..255 or RADM_BOUNCES_INFINITE */
-    uint64_t bytes;             /* peak memory estimate */
-    uint64_t bytes_available;   /* the limit the guard compares against */
-    double seconds[6];          /* voxelise, form factors, transfer, analysis, compress, verify */
+    uint32_t target;          /* what the voxel size was chosen for (0: --voxel given) */
+    uint32_t dims[3];         /* grid */
+    int channels;             /* 1 or 3 */
+    uint32_t bounces;         /* 1..255 or RADM_BOUNCES_INFINITE */
+    uint64_t bytes;           /* peak memory estimate */
+    uint64_t bytes_available; /* the limit the guard compares against */
+    double seconds[6];        /* voxelise, form factors, transfer, analysis, compress, verify */
     double seconds_total;
-    double surface_area;        /* m^2, one side */
-    double extent[3];           /* metres */
-    const char *reason;         /* why this default: "default", "memory", "time", "voxel" */
+    double surface_area; /* m^2, one side */
+    double extent[3];    /* metres */
+    const char *reason;  /* why this default: "default", "memory", "time", "voxel" */
 } radm_bake_plan;
 
 extern const char *const radm_bake_plan_stages[6];
@@ -130,8 +130,8 @@ radm_result radm_bake_plan_make(const radm_scene *scene, const radm_bake_options
  * returns the code and fills err; *out keeps what was made so far (stages
  * that ran, the patches) and must still be released with
  * radm_bake_result_free. scene and opts are only read. */
-radm_result radm_bake_run(const radm_scene *scene, const radm_bake_options *opts,
-                          radm_bake_result *out, radm_error *err);
+radm_result radm_bake_run(const radm_scene *scene, const radm_bake_options *opts, radm_bake_result *out,
+                          radm_error *err);
 
 void radm_bake_result_free(radm_bake_result *r);
 

@@ -47,9 +47,8 @@ typedef enum radm_order {
  * channels (1 or 3) by RADM_ORDER_SIMILARITY only (may be NULL otherwise).
  * Returns RADM_ERROR_INVALID_ARGUMENT for m == 0, a missing input, or a
  * non-finite centre; RADM_ERROR_OUT_OF_MEMORY. */
-radm_result radm_reorder(radm_order order, uint32_t m, const float (*centre)[3],
-                         const uint8_t *axis, const float *const *T, uint32_t channels,
-                         uint32_t *perm, radm_error *err);
+radm_result radm_reorder(radm_order order, uint32_t m, const float (*centre)[3], const uint8_t *axis,
+                         const float *const *T, uint32_t channels, uint32_t *perm, radm_error *err);
 
 /* A short name: "none", "spatial", "similarity" (DEFAULT gives "spatial"). */
 const char *radm_order_name(radm_order order);
@@ -113,18 +112,18 @@ typedef struct radm_compress_options {
 /* ---- the compressed transfer -------------------------------------------- */
 
 typedef struct radm_compressed {
-    uint32_t m;              /* patches */
-    uint32_t channels;       /* 1 (grey: the codes are in G) or 3 */
-    uint32_t padded;         /* m rounded up to a multiple of 4: the image size */
-    uint32_t tile_size;      /* tile edge in texels (edge tiles clipped to padded) */
-    uint32_t tiles_per_side; /* ceil(padded / tile_size) */
-    radm_split split;   /* the rule used (never DEFAULT) */
-    float threshold;         /* the threshold used (+INFINITY when nothing sparse) */
-    radm_bc1_decoder decoder;/* the decoding rule the blocks were encoded for */
-    radm_bc1_encoder encoder;/* the encoder used */
-    float vmax[3];           /* per channel (first `channels` used) */
-    float log_range[3];      /* per channel L */
-    uint32_t *perm;          /* m entries: perm[s] = patch index */
+    uint32_t m;               /* patches */
+    uint32_t channels;        /* 1 (grey: the codes are in G) or 3 */
+    uint32_t padded;          /* m rounded up to a multiple of 4: the image size */
+    uint32_t tile_size;       /* tile edge in texels (edge tiles clipped to padded) */
+    uint32_t tiles_per_side;  /* ceil(padded / tile_size) */
+    radm_split split;         /* the rule used (never DEFAULT) */
+    float threshold;          /* the threshold used (+INFINITY when nothing sparse) */
+    radm_bc1_decoder decoder; /* the decoding rule the blocks were encoded for */
+    radm_bc1_encoder encoder; /* the encoder used */
+    float vmax[3];            /* per channel (first `channels` used) */
+    float log_range[3];       /* per channel L */
+    uint32_t *perm;           /* m entries: perm[s] = patch index */
     /* tiles_per_side^2 entries, tile (tx, ty) at ty * tiles_per_side + tx:
      * 1 if present. A present tile's blocks (row-major, 8 bytes each, tile
      * width/4 x height/4 blocks) start at blocks + tile_offset[t]; absent
@@ -149,9 +148,9 @@ typedef struct radm_compressed {
     uint64_t below_range[3];
     uint64_t flushed_zero[3];
     uint64_t negative[3];
-    double bias_scale[3];    /* factor applied to vmax to remove the mean bias (1: none) */
-    double seconds;          /* wall time of radm_compress */
-    double rows_rel_fro;     /* radm_compress_dist_run: ||decode - T||_F / ||T||_F, measured
+    double bias_scale[3]; /* factor applied to vmax to remove the mean bias (1: none) */
+    double seconds;       /* wall time of radm_compress */
+    double rows_rel_fro;  /* radm_compress_dist_run: ||decode - T||_F / ||T||_F, measured
                                 where the rows live; NAN from radm_compress */
 } radm_compressed;
 
@@ -162,9 +161,8 @@ typedef struct radm_compressed {
  * bad option), RADM_ERROR_NOT_FINITE (a NaN or Inf entry: err->where names
  * channel, row and column; nothing is encoded), RADM_ERROR_TOO_LARGE (m above
  * 2^31 / 4 or nnz above 2^32 - 1), RADM_ERROR_OUT_OF_MEMORY. */
-radm_result radm_compress(const float *const *T, uint32_t m, uint32_t channels,
-                          const uint32_t *perm, const radm_compress_options *options,
-                          radm_compressed *out, radm_error *err);
+radm_result radm_compress(const float *const *T, uint32_t m, uint32_t channels, const uint32_t *perm,
+                          const radm_compress_options *options, radm_compressed *out, radm_error *err);
 
 /* The same compression of a matrix whose storage rows are spread over
  * processes (the distributed bake): process k holds rows [r0, r1) in
@@ -180,9 +178,9 @@ radm_result radm_compress(const float *const *T, uint32_t m, uint32_t channels,
  * same P and options give the same bytes; against radm_compress on the
  * whole matrix the sums' order differs (last-bit differences in vmax). */
 typedef struct radm_compress_dist {
-    uint32_t r0, r1;            /* r0 a multiple of 4; r1 too, or m */
-    const float *const *rows;   /* per channel (r1 - r0) x m */
-    int is_root;                /* 1 on process 0 */
+    uint32_t r0, r1;          /* r0 a multiple of 4; r1 too, or m */
+    const float *const *rows; /* per channel (r1 - r0) x m */
+    int is_root;              /* 1 on process 0 */
     void *user;
     /* the first failing process's result on every process (RADM_OK if none) */
     radm_result (*agree)(void *user, radm_result rc);
@@ -197,9 +195,8 @@ typedef struct radm_compress_dist {
     void *(*root)(void *user, const void *v, size_t bytes, size_t *total);
 } radm_compress_dist;
 
-radm_result radm_compress_dist_run(const radm_compress_dist *dist, uint32_t m, uint32_t channels,
-                                   const uint32_t *perm, const radm_compress_options *options,
-                                   radm_compressed *out, radm_error *err);
+radm_result radm_compress_dist_run(const radm_compress_dist *dist, uint32_t m, uint32_t channels, const uint32_t *perm,
+                                   const radm_compress_options *options, radm_compressed *out, radm_error *err);
 
 /* Frees what radm_compress allocated and zeroes *c. NULL is fine. */
 void radm_compressed_free(radm_compressed *c);
@@ -223,17 +220,15 @@ double radm_compressed_rel_fro(const radm_compressed *c, const float *const *T);
 
 /* Relative Frobenius error ||Td - T|| / ||T|| over all channels (0 when both
  * are zero, +INFINITY when only T is zero). Float64 accumulation. */
-double radm_transfer_rel_fro(const float *const *T, const float *const *Td, uint32_t m,
-                             uint32_t channels);
+double radm_transfer_rel_fro(const float *const *T, const float *const *Td, uint32_t m, uint32_t channels);
 
 /* Radiosity error for direct light D (channels arrays of m floats): with
  * B = D + T D and Bd = D + Td D per channel, *rel_rms = sqrt(sum_i sum_c
  * (Bd - B)^2 / sum_i sum_c B^2) and *worst = max over patches i with
  * |B_i| > 1e-3 max_i |B_i| of |Bd_i - B_i| / |B_i| (|.| the norm over
  * channels). Either output may be NULL. Float64 accumulation. */
-void radm_radiosity_error(const float *const *T, const float *const *Td, uint32_t m,
-                          uint32_t channels, const float *const *D, double *rel_rms,
-                          double *worst);
+void radm_radiosity_error(const float *const *T, const float *const *Td, uint32_t m, uint32_t channels,
+                          const float *const *D, double *rel_rms, double *worst);
 
 /* ---- building blocks (used by radm_compress; exposed for tests and the
  * benchmark) ---------------------------------------------------------------- */
@@ -247,9 +242,8 @@ void radm_radiosity_error(const float *const *T, const float *const *Td, uint32_
  * weight and column_weight may be NULL for STB and SQUISH. The radm encoder
  * minimises sum_t w_x^2 |P - lin|^2 + sum_rows |sum_x w_x (P - lin)|^2.
  * Returns RADM_ERROR_UNSUPPORTED when the encoder is not in this build. */
-radm_result radm_bc1_encode_block(radm_bc1_encoder encoder, radm_bc1_decoder rule,
-                                  const uint8_t codes[16][3], const float lin[16][3],
-                                  const float tables[3][256], const float weight[3],
+radm_result radm_bc1_encode_block(radm_bc1_encoder encoder, radm_bc1_decoder rule, const uint8_t codes[16][3],
+                                  const float lin[16][3], const float tables[3][256], const float weight[3],
                                   const float column_weight[4], uint8_t block[8]);
 
 /* A short name: "stb", "squish", "radm". */
@@ -261,8 +255,7 @@ const char *radm_bc1_encoder_name(radm_bc1_encoder encoder);
  * giving 255 (*above set to 1 when above) and values below the code-1 value
  * giving 1 or, when nearer to 0, 0 (*below set to 1, *flushed to 1 for 0).
  * Outputs may be NULL. */
-uint8_t radm_logcode_encode(float v, float vmax, float L, int *above, int *below,
-                            int *flushed);
+uint8_t radm_logcode_encode(float v, float vmax, float L, int *above, int *below, int *flushed);
 
 /* The same encoding for one (vmax, L) prepared once: the decoded levels in
  * double and a first guess of the code; radm_logcode_encode_with gives
@@ -276,8 +269,7 @@ typedef struct radm_logcode_coder {
 } radm_logcode_coder;
 
 void radm_logcode_coder_init(radm_logcode_coder *coder, float vmax, float L);
-uint8_t radm_logcode_encode_with(const radm_logcode_coder *coder, float v, int *above, int *below,
-                                 int *flushed);
+uint8_t radm_logcode_encode_with(const radm_logcode_coder *coder, float v, int *above, int *below, int *flushed);
 
 #ifdef __cplusplus
 }

@@ -41,8 +41,8 @@ extern "C" {
 #endif
 
 typedef struct radm_ff_options {
-    int quality;          /* 0 = default (1); 2 = higher quadrature orders (tests) */
-    int no_visibility;    /* 1: no occlusion (unoccluded analytic F; for tests) */
+    int quality;       /* 0 = default (1); 2 = higher quadrature orders (tests) */
+    int no_visibility; /* 1: no occlusion (unoccluded analytic F; for tests) */
 } radm_ff_options;
 
 /* Rows may exceed 1 by this much before radm_formfactor_finish scales them:
@@ -53,15 +53,15 @@ typedef struct radm_ff_options {
 typedef struct radm_ff_stats {
     /* F as the bake uses it (after balancing, before the final clamp to 1) */
     double rowsum_min, rowsum_mean, rowsum_max;
-    uint32_t rows_clamped;                      /* rows that were over 1 (scaled back to 1) */
-    uint32_t rows_over_tolerance;               /* rows that were over 1 + RADM_FF_ROWSUM_TOLERANCE */
+    uint32_t rows_clamped;        /* rows that were over 1 (scaled back to 1) */
+    uint32_t rows_over_tolerance; /* rows that were over 1 + RADM_FF_ROWSUM_TOLERANCE */
     /* the quadrature's own rows, before balancing: its accuracy */
     double raw_rowsum_min, raw_rowsum_mean, raw_rowsum_max;
     uint32_t raw_rows_over, raw_rows_over_tolerance;
-    double coverage_mean;                       /* mean hemisphere coverage (1 in a closed room) */
-    double balance_max;                         /* largest |d_i - 1| of the balancing */
-    double max_asymmetry;                       /* max |F_ij - F_ji| / max of the two quadratures */
-    uint64_t rays;                              /* segments and rays marched */
+    double coverage_mean; /* mean hemisphere coverage (1 in a closed room) */
+    double balance_max;   /* largest |d_i - 1| of the balancing */
+    double max_asymmetry; /* max |F_ij - F_ji| / max of the two quadratures */
+    uint64_t rays;        /* segments and rays marched */
 } radm_ff_stats;
 
 typedef struct radm_ff_context radm_ff_context;
@@ -69,9 +69,8 @@ typedef struct radm_ff_context radm_ff_context;
 /* The patch geometry (voxel units) and the occupancy to march through.
  * scene is not used beyond validation (kept for the API); set must outlive
  * the context. */
-radm_result radm_ff_context_create(const radm_scene *scene, const radm_patch_set *set,
-                                   const radm_ff_options *opts, radm_ff_context **out,
-                                   radm_error *err);
+radm_result radm_ff_context_create(const radm_scene *scene, const radm_patch_set *set, const radm_ff_options *opts,
+                                   radm_ff_context **out, radm_error *err);
 void radm_ff_context_destroy(radm_ff_context *ctx);
 
 /* Fills rows [r0, r1) of F (before radm_formfactor_finish) into rows, a
@@ -97,9 +96,8 @@ typedef int (*radm_ff_progress_fn)(void *user, double fraction);
 /* All of F with `threads` threads (0 = one per online processor): each pair once (the upper
  * triangle, in blocks of rows pulled from a shared counter), mirrored; then
  * radm_formfactor_finish. F: N*N floats. */
-radm_result radm_formfactor_compute(const radm_ff_context *ctx, uint32_t threads, float *F,
-                                    radm_ff_stats *stats, radm_ff_progress_fn progress,
-                                    void *user, radm_error *err);
+radm_result radm_formfactor_compute(const radm_ff_context *ctx, uint32_t threads, float *F, radm_ff_stats *stats,
+                                    radm_ff_progress_fn progress, void *user, radm_error *err);
 
 /* The row-sum stats, and the clamp of rows over 1 (see above), on a full
  * symmetric F. */

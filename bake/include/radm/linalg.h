@@ -33,8 +33,7 @@ typedef enum radm_precision {
 void radm_parallel_for(void (*fn)(void *ctx, uint32_t task), void *ctx, uint32_t count, uint32_t threads);
 
 /* C = alpha * A * B + beta * C (n x n), `threads` pthreads (0 = one per online processor). */
-void radm_la_sgemm(uint32_t n, float alpha, const float *A, const float *B, float beta, float *C,
-                   uint32_t threads);
+void radm_la_sgemm(uint32_t n, float alpha, const float *A, const float *B, float beta, float *C, uint32_t threads);
 void radm_la_dgemm(uint32_t n, double alpha, const double *A, const double *B, double beta, double *C,
                    uint32_t threads);
 
@@ -42,8 +41,7 @@ void radm_la_dgemm(uint32_t n, double alpha, const double *A, const double *B, d
  * K + H (W K) with K, H symmetric and W diagonal): only the lower block
  * triangle is multiplied and mirrored, half the flops of a GEMM, and C comes
  * out exactly symmetric. C0 may equal neither A, B nor C. */
-void radm_la_sgemm_sym(uint32_t n, const float *A, const float *B, const float *C0, float *C,
-                       uint32_t threads);
+void radm_la_sgemm_sym(uint32_t n, const float *A, const float *B, const float *C0, float *C, uint32_t threads);
 
 /* Y = A * X with X and Y n x k row-major (k small: several vectors at once). */
 void radm_la_sgemm_nk(uint32_t n, uint32_t k, const float *A, const float *X, float *Y, uint32_t threads);

@@ -48,20 +48,20 @@ extern "C" {
 #endif
 
 /* Bake patch flags (not the container's RADM_PATCH_* bits). */
-#define RADM_BAKE_PATCH_BLACK 1u   /* albedo 0 in every channel: reflects nothing */
+#define RADM_BAKE_PATCH_BLACK 1u /* albedo 0 in every channel: reflects nothing */
 
 /* Axis codes: 0 +x, 1 -x, 2 +y, 3 -y, 4 +z, 5 -z (the outward normal). */
 typedef struct radm_bake_patch {
-    int32_t voxel[3];      /* the occupied voxel (i, j, k) whose face it is */
-    uint8_t axis;          /* 0..5 */
-    uint8_t flags;         /* RADM_BAKE_PATCH_* */
+    int32_t voxel[3]; /* the occupied voxel (i, j, k) whose face it is */
+    uint8_t axis;     /* 0..5 */
+    uint8_t flags;    /* RADM_BAKE_PATCH_* */
     uint8_t reserved[2];
-    float albedo[3];       /* projected-area weighted, textures integrated */
-    float emission[3];     /* exitance through the face (the scene's emissive unit) */
-    float point[3];        /* centroid of the surface it stands for (world, metres) */
-    float normal[3];       /* the face's outward unit normal */
-    float area;            /* voxel_size^2 (every patch) */
-    float coverage;        /* projected surface area / face area (>= 0; can exceed 1) */
+    float albedo[3];   /* projected-area weighted, textures integrated */
+    float emission[3]; /* exitance through the face (the scene's emissive unit) */
+    float point[3];    /* centroid of the surface it stands for (world, metres) */
+    float normal[3];   /* the face's outward unit normal */
+    float area;        /* voxel_size^2 (every patch) */
+    float coverage;    /* projected surface area / face area (>= 0; can exceed 1) */
 } radm_bake_patch;
 
 static inline int radm_bake_patch_emits(const radm_bake_patch *p)
@@ -76,24 +76,24 @@ static inline int radm_bake_patch_reflects(const radm_bake_patch *p)
 
 typedef struct radm_patch_set {
     uint32_t count;
-    radm_bake_patch *patches;   /* sorted by (voxel linear index, axis) */
-    double voxel_size;          /* metres */
-    double origin[3];           /* world position of voxel (0,0,0)'s minimum corner */
-    uint32_t dims[3];           /* grid size in voxels (one empty voxel of padding per side) */
-    int grey;                   /* 1 when every patch's albedo has r == g == b */
-    int has_emission;           /* 1 when some patch emits */
-    uint64_t pieces;            /* triangle pieces voxelised (statistics) */
-    uint64_t occupied;          /* occupied voxels */
-    uint64_t cavity_faces;      /* faces onto unreachable empty space, left out */
-    uint32_t dark_cameras;      /* cameras standing where no light reaches (a closed box) */
-    uint64_t *occupancy;        /* bit per voxel (linear i + X (j + Y k)): occupied */
+    radm_bake_patch *patches; /* sorted by (voxel linear index, axis) */
+    double voxel_size;        /* metres */
+    double origin[3];         /* world position of voxel (0,0,0)'s minimum corner */
+    uint32_t dims[3];         /* grid size in voxels (one empty voxel of padding per side) */
+    int grey;                 /* 1 when every patch's albedo has r == g == b */
+    int has_emission;         /* 1 when some patch emits */
+    uint64_t pieces;          /* triangle pieces voxelised (statistics) */
+    uint64_t occupied;        /* occupied voxels */
+    uint64_t cavity_faces;    /* faces onto unreachable empty space, left out */
+    uint32_t dark_cameras;    /* cameras standing where no light reaches (a closed box) */
+    uint64_t *occupancy;      /* bit per voxel (linear i + X (j + Y k)): occupied */
 } radm_patch_set;
 
 typedef struct radm_patch_options {
-    double voxel_size;        /* metres; 0 = choose one for about target_patches */
-    uint32_t target_patches;  /* used when voxel_size == 0 (default 4096) */
-    uint32_t max_dim;         /* refuse grids larger than this per axis (default 4096) */
-    uint64_t max_voxels;      /* refuse grids with more voxels (default 2^33) */
+    double voxel_size;       /* metres; 0 = choose one for about target_patches */
+    uint32_t target_patches; /* used when voxel_size == 0 (default 4096) */
+    uint32_t max_dim;        /* refuse grids larger than this per axis (default 4096) */
+    uint64_t max_voxels;     /* refuse grids with more voxels (default 2^33) */
 } radm_patch_options;
 
 /* Voxelises the scene into patches. Needs finite positions; an empty scene
@@ -103,27 +103,27 @@ typedef struct radm_patch_options {
  * grid over max_dim or max_voxels, RADM_ERROR_OUT_OF_MEMORY. *out is zeroed
  * on failure. When searching by target_patches the result has the count
  * closest to the target among the voxel sizes tried (deterministic). */
-radm_result radm_patches_build(const radm_scene *scene, const radm_patch_options *opts,
-                               radm_patch_set *out, radm_error *err);
+radm_result radm_patches_build(const radm_scene *scene, const radm_patch_options *opts, radm_patch_set *out,
+                               radm_error *err);
 
 /* The exposed-face count at voxel size h without building the patches
  * (occupancy and the flood fill only): what --plan prints. */
-radm_result radm_patches_count(const radm_scene *scene, double h, const radm_patch_options *opts,
-                               uint32_t *count, uint32_t dims[3], radm_error *err);
+radm_result radm_patches_count(const radm_scene *scene, double h, const radm_patch_options *opts, uint32_t *count,
+                               uint32_t dims[3], radm_error *err);
 
 /* The same, and how many of those faces see some surface (256 rays each
  * into the voxel model): the plan's estimate of the patches that exchange
  * light, over which the transfer is computed. seeing may be NULL. */
-radm_result radm_patches_estimate(const radm_scene *scene, double h, const radm_patch_options *opts,
-                                  uint32_t *count, uint32_t *seeing, uint32_t dims[3], radm_error *err);
+radm_result radm_patches_estimate(const radm_scene *scene, double h, const radm_patch_options *opts, uint32_t *count,
+                                  uint32_t *seeing, uint32_t dims[3], radm_error *err);
 
 /* The same estimate for a built set (its occupancy). */
 uint32_t radm_patches_seeing(const radm_patch_set *set);
 
 /* The voxel size the search would choose for target patches, and the count
  * it gives (no materials sampled). */
-radm_result radm_patches_choose(const radm_scene *scene, const radm_patch_options *opts, double *h,
-                                uint32_t *count, radm_error *err);
+radm_result radm_patches_choose(const radm_scene *scene, const radm_patch_options *opts, double *h, uint32_t *count,
+                                radm_error *err);
 
 /* Frees the patch array and the occupancy; the set is zeroed. NULL-safe. */
 void radm_patches_free(radm_patch_set *set);

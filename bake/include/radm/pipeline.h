@@ -39,47 +39,47 @@ typedef struct radm_pipeline_options {
 } radm_pipeline_options;
 
 typedef struct radm_pipeline_errors {
-    double transfer_rel_fro;    /* ||Td - T||_F / ||T||_F, decoded vs uncompressed */
-    double radiosity_rel_rms;   /* runtime's B (decoded T) vs B with the uncompressed T,
+    double transfer_rel_fro;  /* ||Td - T||_F / ||T||_F, decoded vs uncompressed */
+    double radiosity_rel_rms; /* runtime's B (decoded T) vs B with the uncompressed T,
                                    relative RMS over patches and channels, scene's lights */
-    double radiosity_max_rel;   /* worst patch (|B| > 1e-3 max |B|), same comparison */
-    double exact_rel_rms;       /* runtime's B vs the exact float64 infinite-bounce solution */
+    double radiosity_max_rel; /* worst patch (|B| > 1e-3 max |B|), same comparison */
+    double exact_rel_rms;     /* runtime's B vs the exact float64 infinite-bounce solution */
     double exact_max_rel;
     double uncompressed_exact_rel_rms; /* B with the uncompressed T (truncation only) vs exact */
-    double exact_residual;      /* relative residual of the exact solution: 0 from the float64
+    double exact_residual;             /* relative residual of the exact solution: 0 from the float64
                                    LU (finite bounces), the last refinement step's for inf */
 } radm_pipeline_errors;
 
 typedef struct radm_pipeline_result {
-    radm_bake_result bake;      /* patches, F, T (patch order, all n patches) */
-    radm_compressed comp;       /* the dense and sparse parts (storage order over M) */
-    uint32_t n;                 /* patches */
-    uint32_t m;                 /* patches in the matrix */
+    radm_bake_result bake; /* patches, F, T (patch order, all n patches) */
+    radm_compressed comp;  /* the dense and sparse parts (storage order over M) */
+    uint32_t n;            /* patches */
+    uint32_t m;            /* patches in the matrix */
     uint32_t channels;
-    uint32_t emitters;          /* emitter columns written */
-    uint8_t *file;              /* the .radm bytes (malloc'd) */
+    uint32_t emitters; /* emitter columns written */
+    uint8_t *file;     /* the .radm bytes (malloc'd) */
     size_t file_size;
     radm_pipeline_errors error;
-    float *direct;              /* n x 3: D of the scene's own lights (patch order) */
-    float *radiosity;           /* n x 3: what the runtime computes from it */
-    double seconds_matrix;      /* choosing the in-matrix patches, copying T */
+    float *direct;         /* n x 3: D of the scene's own lights (patch order) */
+    float *radiosity;      /* n x 3: what the runtime computes from it */
+    double seconds_matrix; /* choosing the in-matrix patches, copying T */
     double seconds_order;
     double seconds_compress;
-    double seconds_write;       /* container serialisation (both passes) */
-    double seconds_verify;      /* runtime + error figures + exact solution */
+    double seconds_write;  /* container serialisation (both passes) */
+    double seconds_verify; /* runtime + error figures + exact solution */
 } radm_pipeline_result;
 
 /* Runs the whole bake. On failure returns the code with err filled; *r may
  * hold partial results (free it with radm_pipeline_result_free either way). */
-radm_result radm_pipeline_run(const radm_scene *scene, const radm_pipeline_options *opts,
-                              radm_pipeline_result *r, radm_error *err);
+radm_result radm_pipeline_run(const radm_scene *scene, const radm_pipeline_options *opts, radm_pipeline_result *r,
+                              radm_error *err);
 
 /* What follows the bake: the same as radm_pipeline_run after r->bake has
  * been filled by radm_bake_run or by the distributed bake (radm/distributed.h,
  * which leaves F NULL, G in the transfer and the emitter columns beside it;
  * without F the exact solution is skipped). */
-radm_result radm_pipeline_finish(const radm_scene *scene, const radm_pipeline_options *opts,
-                                 radm_pipeline_result *r, radm_error *err);
+radm_result radm_pipeline_finish(const radm_scene *scene, const radm_pipeline_options *opts, radm_pipeline_result *r,
+                                 radm_error *err);
 
 /* The storage order of the m matrix patches (sub: matrix index -> patch):
  * radm_reorder over their centres and axes (T only for
@@ -100,8 +100,7 @@ typedef struct radm_pipeline_matrix {
  * the matrix indices) and the matrix is reached through mx: the container
  * and the verify; transfer_rel_fro is r->comp.rows_rel_fro. */
 radm_result radm_pipeline_finish_compressed(const radm_scene *scene, const radm_pipeline_options *opts,
-                                            radm_pipeline_result *r, const radm_pipeline_matrix *mx,
-                                            radm_error *err);
+                                            radm_pipeline_result *r, const radm_pipeline_matrix *mx, radm_error *err);
 
 void radm_pipeline_result_free(radm_pipeline_result *r);
 

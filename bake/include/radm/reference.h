@@ -20,8 +20,8 @@ extern "C" {
  * or NULL for the patches' emission. B: n x 3 doubles out. O(n^3) time and
  * 8 n^2 bytes. RADM_ERROR_INCONSISTENT if I - M is singular (an albedo-1
  * closed room), RADM_ERROR_OUT_OF_MEMORY, RADM_ERROR_NOT_FINITE. */
-radm_result radm_reference_solve(const float *F, const radm_patch_set *set, const double *D,
-                                 double *B, radm_error *err);
+radm_result radm_reference_solve(const float *F, const radm_patch_set *set, const double *D, double *B,
+                                 radm_error *err);
 
 #ifdef __cplusplus
 }

@@ -35,38 +35,38 @@
 extern "C" {
 #endif
 
-#define RADM_TRUNCATION_WARN 0.05    /* callers warn when truncation is above this */
+#define RADM_TRUNCATION_WARN 0.05 /* callers warn when truncation is above this */
 
 typedef struct radm_transfer_options {
-    uint32_t bounces;          /* 1..255, or RADM_BOUNCES_INFINITE ((I - M)^-1 - I); 0 = default: infinite */
-    radm_precision precision;  /* default float32 */
-    uint32_t threads;          /* pthreads for the products (0 = one per online processor); bytes do not depend on it */
-    int force_rgb;             /* 1: three channels even when all albedos are grey */
+    uint32_t bounces;         /* 1..255, or RADM_BOUNCES_INFINITE ((I - M)^-1 - I); 0 = default: infinite */
+    radm_precision precision; /* default float32 */
+    uint32_t threads;         /* pthreads for the products (0 = one per online processor); bytes do not depend on it */
+    int force_rgb;            /* 1: three channels even when all albedos are grey */
     void (*progress)(void *user, double fraction); /* after each channel; may be NULL */
     void *progress_user;
-    int force_lu;              /* 1: infinite bounces by LU with N right-hand sides (the
+    int force_lu;    /* 1: infinite bounces by LU with N right-hand sides (the
                                   method before the symmetric one; for tests and benchmarks) */
-    int no_analysis;           /* 1: skip spectral radius and truncation (call
+    int no_analysis; /* 1: skip spectral radius and truncation (call
                                   radm_transfer_analyse yourself, e.g. to time it apart) */
 } radm_transfer_options;
 
 typedef struct radm_transfer {
-    uint32_t n;                 /* patches */
-    uint32_t m;                 /* patches that exchange light (radm_transfer_select) */
-    uint32_t *index;            /* m: the patch of each matrix row and column */
-    int channels;               /* 1 (grey) or 3 */
-    uint32_t bounces;           /* as computed (RADM_BOUNCES_INFINITE for infinite) */
-    float *T[3];                /* m x m row-major each, over index; T[1], T[2] NULL when
+    uint32_t n;             /* patches */
+    uint32_t m;             /* patches that exchange light (radm_transfer_select) */
+    uint32_t *index;        /* m: the patch of each matrix row and column */
+    int channels;           /* 1 (grey) or 3 */
+    uint32_t bounces;       /* as computed (RADM_BOUNCES_INFINITE for infinite) */
+    float *T[3];            /* m x m row-major each, over index; T[1], T[2] NULL when
                                    channels == 1. The other patches' rows and columns of
                                    T are 0 or meet only D = 0 */
-    int irradiance;             /* 1: T[c] holds G_c = T_c / albedo_c already (the file's
+    int irradiance;         /* 1: T[c] holds G_c = T_c / albedo_c already (the file's
                                    irradiance form, as the distributed bake computes it) */
-    double spectral_radius;     /* max over channels of rho(M_c) */
+    double spectral_radius; /* max over channels of rho(M_c) */
     double channel_radius[3];
-    double truncation;          /* share of the infinite-bounce indirect energy left out; 0 for inf */
-    int truncation_estimated;   /* 1 when the measured series did not converge and the tail was
+    double truncation;        /* share of the infinite-bounce indirect energy left out; 0 for inf */
+    int truncation_estimated; /* 1 when the measured series did not converge and the tail was
                                    extrapolated geometrically with the spectral radius */
-    int truncation_uniform_d;   /* 1 when measured with D = 1 (the scene emits nothing) */
+    int truncation_uniform_d; /* 1 when measured with D = 1 (the scene emits nothing) */
 } radm_transfer;
 
 /* The patches that exchange light: they reflect (albedo > 0 in some
@@ -83,9 +83,8 @@ uint64_t radm_transfer_bytes(uint32_t n, int channels, const radm_transfer_optio
 /* Computes T from F (n x n, as radm_formfactor_compute leaves it) and the
  * patch albedos; also the spectral radius and the truncation (see
  * radm_transfer_analyse). *out is zeroed on failure. */
-radm_result radm_transfer_compute(const float *F, const radm_patch_set *set,
-                                  const radm_transfer_options *opts, radm_transfer *out,
-                                  radm_error *err);
+radm_result radm_transfer_compute(const float *F, const radm_patch_set *set, const radm_transfer_options *opts,
+                                  radm_transfer *out, radm_error *err);
 
 /* The spectral radius of M_c and the truncation of `bounces` bounces,
  * measured: with D = the patches' emission (or 1 where nothing emits),
@@ -93,10 +92,9 @@ radm_result radm_transfer_compute(const float *F, const radm_patch_set *set,
  * by repeated products with F until the terms fall below 1e-6 of the sum
  * (2000 at most; then the rest is extrapolated as a geometric series with
  * rho and *estimated is set). Works from F alone: no N^2 temporaries. */
-radm_result radm_transfer_analyse(const float *F, const radm_patch_set *set, int channels,
-                                  uint32_t bounces, uint32_t threads, double radius[3],
-                                  double *spectral_radius, double *truncation, int *estimated,
-                                  int *uniform_d, radm_error *err);
+radm_result radm_transfer_analyse(const float *F, const radm_patch_set *set, int channels, uint32_t bounces,
+                                  uint32_t threads, double radius[3], double *spectral_radius, double *truncation,
+                                  int *estimated, int *uniform_d, radm_error *err);
 
 /* The spectral radius of M_c = diag(albedo_c) F per channel (lam[c]) by
  * Lanczos on its symmetric form, as radm_transfer_analyse measures it, with
@@ -111,9 +109,8 @@ int radm_transfer_radius_lanczos(const radm_patch_set *set, int channels, radm_t
  * radm_transfer_radius_lanczos): the distributed bake's, over the patches
  * that exchange light (the same figures: the others' rows of M are 0). */
 radm_result radm_transfer_analyse_by(const radm_patch_set *set, int channels, uint32_t bounces,
-                                     radm_transfer_matvec mul, void *user, double radius[3],
-                                     double *spectral_radius, double *truncation, int *estimated,
-                                     int *uniform_d, radm_error *err);
+                                     radm_transfer_matvec mul, void *user, double radius[3], double *spectral_radius,
+                                     double *truncation, int *estimated, int *uniform_d, radm_error *err);
 
 /* RADM_ERROR_INCONSISTENT ("the bounces do not converge") when an
  * infinite series with this spectral radius is refused (above 1 - 1e-5). */

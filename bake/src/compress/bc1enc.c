@@ -40,10 +40,14 @@ static void to_rgba(const uint8_t codes[16][3], uint8_t rgba[64])
 
 static void put_block(uint8_t block[8], uint16_t c0, uint16_t c1, uint32_t idx)
 {
-    block[0] = (uint8_t)(c0 & 0xff); block[1] = (uint8_t)(c0 >> 8);
-    block[2] = (uint8_t)(c1 & 0xff); block[3] = (uint8_t)(c1 >> 8);
-    block[4] = (uint8_t)(idx & 0xff); block[5] = (uint8_t)((idx >> 8) & 0xff);
-    block[6] = (uint8_t)((idx >> 16) & 0xff); block[7] = (uint8_t)(idx >> 24);
+    block[0] = (uint8_t)(c0 & 0xff);
+    block[1] = (uint8_t)(c0 >> 8);
+    block[2] = (uint8_t)(c1 & 0xff);
+    block[3] = (uint8_t)(c1 >> 8);
+    block[4] = (uint8_t)(idx & 0xff);
+    block[5] = (uint8_t)((idx >> 8) & 0xff);
+    block[6] = (uint8_t)((idx >> 16) & 0xff);
+    block[7] = (uint8_t)(idx >> 24);
 }
 
 /* Nearest 5- or 6-bit endpoint value for an 8-bit target (bit replication;
@@ -59,7 +63,10 @@ static void near_init(void)
             for (int v = 0; v < n; v++) {
                 int e = b ? ((v << 2) | (v >> 4)) : ((v << 3) | (v >> 2));
                 int d = e > v8 ? e - v8 : v8 - e;
-                if (d < bd) { bd = d; best = v; }
+                if (d < bd) {
+                    bd = d;
+                    best = v;
+                }
             }
             near_ep[b][v8] = (uint8_t)best;
         }
@@ -91,8 +98,8 @@ typedef struct pal_lut {
 } pal_lut;
 
 static pal_lut pal_luts[RADM_BC1_DECODER_MAX_ENUM];
-static pthread_once_t pal_once[RADM_BC1_DECODER_MAX_ENUM] = {
-    PTHREAD_ONCE_INIT, PTHREAD_ONCE_INIT, PTHREAD_ONCE_INIT, PTHREAD_ONCE_INIT, PTHREAD_ONCE_INIT};
+static pthread_once_t pal_once[RADM_BC1_DECODER_MAX_ENUM] = {PTHREAD_ONCE_INIT, PTHREAD_ONCE_INIT, PTHREAD_ONCE_INIT,
+                                                             PTHREAD_ONCE_INIT, PTHREAD_ONCE_INIT};
 _Static_assert(RADM_BC1_DECODER_MAX_ENUM == 5, "one pthread_once per rule");
 
 /* One channel's entries for endpoint values a, b (of `bits`, at `shift` in
@@ -103,7 +110,10 @@ static int fill_pair(radm_bc1_decoder rule, int shift, int a, int b, int four, u
 {
     uint16_t c0 = (uint16_t)(a << shift), c1 = (uint16_t)(b << shift);
     if (shift != 11) {
-        if (four) c0 |= 1u << 11; else c1 |= 1u << 11;
+        if (four)
+            c0 |= 1u << 11;
+        else
+            c1 |= 1u << 11;
     } else if (a == b) {
         if (four) c0 |= 1u << 5; /* equal in all else: c0 == c1, 3-colour */
     }
@@ -116,20 +126,19 @@ static int fill_pair(radm_bc1_decoder rule, int shift, int a, int b, int four, u
     return 1;
 }
 
-#define DEFINE_PAL_INIT(R)                                                                 \
-    static void pal_init_##R(void)                                                         \
-    {                                                                                      \
-        pal_lut *p = &pal_luts[R];                                                         \
-        for (int four = 0; four < 2; four++) {                                             \
-            for (int a = 0; a < 32; a++)                                                   \
-                for (int b = 0; b < 32; b++) {                                             \
-                    fill_pair((radm_bc1_decoder)R, 11, a, b, four, p->rb[0][four][a][b]);  \
-                    fill_pair((radm_bc1_decoder)R, 0, a, b, four, p->rb[1][four][a][b]);   \
-                }                                                                          \
-            for (int a = 0; a < 64; a++)                                                   \
-                for (int b = 0; b < 64; b++)                                               \
-                    fill_pair((radm_bc1_decoder)R, 5, a, b, four, p->g[four][a][b]);       \
-        }                                                                                  \
+#define DEFINE_PAL_INIT(R)                                                                                    \
+    static void pal_init_##R(void)                                                                            \
+    {                                                                                                         \
+        pal_lut *p = &pal_luts[R];                                                                            \
+        for (int four = 0; four < 2; four++) {                                                                \
+            for (int a = 0; a < 32; a++)                                                                      \
+                for (int b = 0; b < 32; b++) {                                                                \
+                    fill_pair((radm_bc1_decoder)R, 11, a, b, four, p->rb[0][four][a][b]);                     \
+                    fill_pair((radm_bc1_decoder)R, 0, a, b, four, p->rb[1][four][a][b]);                      \
+                }                                                                                             \
+            for (int a = 0; a < 64; a++)                                                                      \
+                for (int b = 0; b < 64; b++) fill_pair((radm_bc1_decoder)R, 5, a, b, four, p->g[four][a][b]); \
+        }                                                                                                     \
     }
 DEFINE_PAL_INIT(1)
 DEFINE_PAL_INIT(2)
@@ -167,9 +176,9 @@ typedef struct refine_in {
     const pal_lut *lut;
     const float (*tables)[256];
     const float *weight;
-    float s[3];      /* sqrt of the channel weights */
+    float s[3]; /* sqrt of the channel weights */
     float cw[4];
-    __m128 L[3][4];  /* [channel][row]: sqrt(w_k) lin, lane = column */
+    __m128 L[3][4];   /* [channel][row]: sqrt(w_k) lin, lane = column */
     __m128 cwv, cw2v; /* the column weights and their squares */
     int avx2;         /* cost_avx2, else cost_sse2 (the same floats) */
 } refine_in;
@@ -228,8 +237,8 @@ static inline float bias_of(__m128 r0, __m128 r1, __m128 r2)
  * time. Per lane both do the same IEEE operations (no FMA, selections are
  * bit copies); the per-lane sum over rows is (r0 + r2) + (r1 + r3) in
  * both, and a row's four lanes sum as (x0 + x1) + (x2 + x3) in both. */
-static inline __attribute__((always_inline)) float cost_sse2(const refine_in *in, uint16_t c0, uint16_t c1,
-                                                              float bound, uint32_t *idx_out)
+static inline __attribute__((always_inline)) float cost_sse2(const refine_in *in, uint16_t c0, uint16_t c1, float bound,
+                                                             uint32_t *idx_out)
 {
     float p[4][3];
     palette_lin(in, c0, c1, p);
@@ -295,8 +304,8 @@ __attribute__((target("avx2"))) static inline float tail_avx2(const __m256 sqr[2
                      bias_of(_mm_unpacklo_ps(lo, hi), _mm_unpackhi_ps(lo, hi), _mm_unpacklo_ps(lo2, hi2));
 }
 
-__attribute__((target("avx2"))) static float cost_avx2(const refine_in *in, uint16_t c0, uint16_t c1,
-                                                       float bound, uint32_t *idx_out)
+__attribute__((target("avx2"))) static float cost_avx2(const refine_in *in, uint16_t c0, uint16_t c1, float bound,
+                                                       uint32_t *idx_out)
 {
     float p[4][3];
     palette_lin(in, c0, c1, p);
@@ -461,8 +470,10 @@ static float evaluate_move(const refine_in *in, move_cache *mc, uint16_t best0, 
  * took). */
 static void indices(const refine_in *in, uint16_t c0, uint16_t c1, uint32_t *idx)
 {
-    if (in->avx2) cost_avx2(in, c0, c1, INFINITY, idx);
-    else cost_sse2(in, c0, c1, INFINITY, idx);
+    if (in->avx2)
+        cost_avx2(in, c0, c1, INFINITY, idx);
+    else
+        cost_sse2(in, c0, c1, INFINITY, idx);
 }
 
 /* The per-block constants of the cost. */
@@ -486,10 +497,7 @@ static void refine_setup(refine_in *in, radm_bc1_decoder rule, const float lin[1
         }
 }
 
-static uint16_t pack565(const int c[3])
-{
-    return (uint16_t)((c[0] << 11) | (c[1] << 5) | c[2]);
-}
+static uint16_t pack565(const int c[3]) { return (uint16_t)((c[0] << 11) | (c[1] << 5) | c[2]); }
 
 /* Endpoints from the per-channel code ranges of the texels, in one pass:
  * r[0] all texels, r[1] the non-zero ones (for the 3-colour mode, whose
@@ -517,7 +525,10 @@ static void range_endpoints(const uint8_t codes[16][3], int column, uint16_t r[4
     }
     for (int j = 0; j < 4; j++) {
         const int g = j >> 1, nonzero_only = j & 1;
-        if (!nz[g] && !(zero[g] && !nonzero_only)) { r[j][0] = r[j][1] = 0; continue; }
+        if (!nz[g] && !(zero[g] && !nonzero_only)) {
+            r[j][0] = r[j][1] = 0;
+            continue;
+        }
         int a[3], b[3];
         for (int k = 0; k < 3; k++) {
             const int lo = nonzero_only || !zero[g] ? mn[g][k] : 0;
@@ -545,7 +556,9 @@ static void refine(const refine_in *in, const uint8_t codes[16][3], uint8_t bloc
      * 4-colour order, and the range of the non-zero texels in 3-colour order. */
     uint16_t seeds[6][2];
     int ns = 0;
-    seeds[ns][0] = best1; seeds[ns][1] = best0; ns++;
+    seeds[ns][0] = best1;
+    seeds[ns][1] = best0;
+    ns++;
     /* a column that outweighs the rest of the block (a brightly lit sender)
      * gets the palette to itself */
     int heavy = 0;
@@ -557,15 +570,27 @@ static void refine(const refine_in *in, const uint8_t codes[16][3], uint8_t bloc
     const int use_heavy = in->cw[heavy] > 0.5f * wsum && wsum > 0.0f;
     uint16_t r[4][2];
     range_endpoints(codes, use_heavy ? heavy : -1, r);
-    seeds[ns][0] = r[0][1]; seeds[ns][1] = r[0][0]; ns++;
-    seeds[ns][0] = r[1][0]; seeds[ns][1] = r[1][1]; ns++;
+    seeds[ns][0] = r[0][1];
+    seeds[ns][1] = r[0][0];
+    ns++;
+    seeds[ns][0] = r[1][0];
+    seeds[ns][1] = r[1][1];
+    ns++;
     if (use_heavy) {
-        seeds[ns][0] = r[2][1]; seeds[ns][1] = r[2][0]; ns++;
-        seeds[ns][0] = r[3][0]; seeds[ns][1] = r[3][1]; ns++;
+        seeds[ns][0] = r[2][1];
+        seeds[ns][1] = r[2][0];
+        ns++;
+        seeds[ns][0] = r[3][0];
+        seeds[ns][1] = r[3][1];
+        ns++;
     }
     for (int s = 0; s < ns; s++) {
         float e = evaluate(in, seeds[s][0], seeds[s][1], best);
-        if (e < best) { best = e; best0 = seeds[s][0]; best1 = seeds[s][1]; }
+        if (e < best) {
+            best = e;
+            best0 = seeds[s][0];
+            best1 = seeds[s][1];
+        }
     }
 
     /* Coordinate descent: one endpoint channel by +-1 or +-2 at a time, and
@@ -590,7 +615,10 @@ static void refine(const refine_in *in, const uint8_t codes[16][3], uint8_t bloc
                 int tried[5] = {((e == 0 ? best0 : best1) & msk) >> sh}, nt = 1; /* values scored in this visit */
                 for (int s = 0; s < 4; s++) {
                     const int pos = (e * 3 + k) * 4 + s;
-                    if (pass > 0 && !improved && pos > stop_after) { done = 1; break; }
+                    if (pass > 0 && !improved && pos > stop_after) {
+                        done = 1;
+                        break;
+                    }
                     const uint16_t w = e == 0 ? best0 : best1;
                     const int v = ((w & msk) >> sh) + steps[s];
                     if (v < 0 || v > lim) continue;
@@ -602,7 +630,11 @@ static void refine(const refine_in *in, const uint8_t codes[16][3], uint8_t bloc
                     const uint16_t n0 = e == 0 ? nw : best0, n1 = e == 1 ? nw : best1;
                     float err = evaluate_move(in, &mc, best0, best1, k, e, n0, n1, best);
                     if (err < best) {
-                        best = err; best0 = n0; best1 = n1; improved = 1; last = pos;
+                        best = err;
+                        best0 = n0;
+                        best1 = n1;
+                        improved = 1;
+                        last = pos;
                     }
                 }
             }
@@ -612,7 +644,11 @@ static void refine(const refine_in *in, const uint8_t codes[16][3], uint8_t bloc
             float err = evaluate(in, best1, best0, best);
             if (err < best) {
                 uint16_t t0 = best0;
-                best = err; best0 = best1; best1 = t0; improved = 1; last = 24;
+                best = err;
+                best0 = best1;
+                best1 = t0;
+                improved = 1;
+                last = 24;
             }
         }
         if (!improved) break;
@@ -622,9 +658,8 @@ static void refine(const refine_in *in, const uint8_t codes[16][3], uint8_t bloc
     put_block(block, best0, best1, bidx);
 }
 
-radm_result radm_bc1_encode_block(radm_bc1_encoder encoder, radm_bc1_decoder rule,
-                                  const uint8_t codes[16][3], const float lin[16][3],
-                                  const float tables[3][256], const float weight[3],
+radm_result radm_bc1_encode_block(radm_bc1_encoder encoder, radm_bc1_decoder rule, const uint8_t codes[16][3],
+                                  const float lin[16][3], const float tables[3][256], const float weight[3],
                                   const float column_weight[4], uint8_t block[8])
 {
     uint8_t rgba[64];
@@ -639,9 +674,7 @@ radm_result radm_bc1_encode_block(radm_bc1_encoder encoder, radm_bc1_decoder rul
     }
     to_rgba(codes, rgba);
     switch (encoder) {
-    case RADM_BC1_ENCODER_STB:
-        stb_compress_dxt_block(block, rgba, 0, STB_DXT_HIGHQUAL);
-        return RADM_OK;
+    case RADM_BC1_ENCODER_STB: stb_compress_dxt_block(block, rgba, 0, STB_DXT_HIGHQUAL); return RADM_OK;
     case RADM_BC1_ENCODER_SQUISH:
         if (radm_squish_bc1_block(rgba, block) != 0) return RADM_ERROR_UNSUPPORTED;
         return RADM_OK;
@@ -656,8 +689,7 @@ radm_result radm_bc1_encode_block(radm_bc1_encoder encoder, radm_bc1_decoder rul
         refine(&in, codes, block);
         return RADM_OK;
     }
-    default:
-        return RADM_ERROR_INVALID_ARGUMENT;
+    default: return RADM_ERROR_INVALID_ARGUMENT;
     }
 }
 
@@ -680,8 +712,7 @@ uint8_t radm_logcode_encode_with(const radm_logcode_coder *c, float v, int *abov
     return logcode_encode_inline(c, v, above, below, flushed);
 }
 
-uint8_t radm_logcode_encode(float v, float vmax, float L, int *above, int *below,
-                            int *flushed)
+uint8_t radm_logcode_encode(float v, float vmax, float L, int *above, int *below, int *flushed)
 {
     /* the coders of the last few (vmax, L) pairs of this thread */
     static _Thread_local radm_logcode_coder cache[4];

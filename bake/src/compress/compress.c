@@ -15,10 +15,10 @@
 #include "logcode_encode.h"
 #include "radm_common.h"
 
-#define DEFAULT_TILE 4096u
-#define DEFAULT_BUDGET 0.53
-#define SAMPLE_ENTRIES 2000000u /* entries looked at for quantiles */
-#define TRIAL_BLOCK_ROWS 24u    /* block rows encoded per trial */
+#define DEFAULT_TILE     4096u
+#define DEFAULT_BUDGET   0.53
+#define SAMPLE_ENTRIES   2000000u /* entries looked at for quantiles */
+#define TRIAL_BLOCK_ROWS 24u      /* block rows encoded per trial */
 
 /* Everything one block needs; read-only while workers run. */
 typedef struct enc_ctx {
@@ -28,28 +28,25 @@ typedef struct enc_ctx {
     radm_split split;
     float thr;
     float vmax[3], L[3];
-    float tables[3][256];  /* per IMAGE channel (grey: all three are channel 0's) */
+    float tables[3][256];        /* per IMAGE channel (grey: all three are channel 0's) */
     radm_logcode_coder coder[3]; /* per data channel: vmax[c], L[c] */
-    float weight[3];       /* per image channel */
+    float weight[3];             /* per image channel */
     radm_bc1_encoder encoder;
     radm_bc1_decoder rule;
-    float *colw;           /* per storage column (padded entries 0): sender weight,
+    float *colw; /* per storage column (padded entries 0): sender weight,
                               mean 1 over the m columns; NULL: all 1 */
     /* The rows this process holds: all of them ([0, m), T in patch order),
      * or with dist a slab of storage rows (radm_compress_dist_run) */
     const radm_compress_dist *dist;
-    uint32_t r0, r1;       /* storage rows [r0, r1) */
-    uint32_t by0, by1;     /* block rows [by0, by1) */
-    uint32_t *inv;         /* dist: patch -> storage position (the patch-order samples) */
-    uint64_t nnz;          /* entries above the chosen threshold (dense_stats' count) */
-    uint32_t threads;      /* for radm_parallel_for and encode_all: 1..64 */
+    uint32_t r0, r1;   /* storage rows [r0, r1) */
+    uint32_t by0, by1; /* block rows [by0, by1) */
+    uint32_t *inv;     /* dist: patch -> storage position (the patch-order samples) */
+    uint64_t nnz;      /* entries above the chosen threshold (dense_stats' count) */
+    uint32_t threads;  /* for radm_parallel_for and encode_all: 1..64 */
 } enc_ctx;
 
 /* The same result on every process (one process: rc itself). */
-static radm_result agree(const enc_ctx *x, radm_result rc)
-{
-    return x->dist ? x->dist->agree(x->dist->user, rc) : rc;
-}
+static radm_result agree(const enc_ctx *x, radm_result rc) { return x->dist ? x->dist->agree(x->dist->user, rc) : rc; }
 
 /* Per block-row tallies, reduced in row order so any thread count gives the
  * same doubles. */
@@ -71,9 +68,13 @@ static int split_entry(const enc_ctx *x, const float t[3], float dense[3], float
     for (uint32_t c = 0; c < x->channels; c++) e = t[c] > e ? t[c] : e;
     int sp = e > x->thr;
     for (uint32_t c = 0; c < x->channels; c++) {
-        if (!sp) { dense[c] = t[c]; sparse[c] = 0.0f; }
-        else if (x->split == RADM_SPLIT_ZERO) { dense[c] = 0.0f; sparse[c] = t[c]; }
-        else {
+        if (!sp) {
+            dense[c] = t[c];
+            sparse[c] = 0.0f;
+        } else if (x->split == RADM_SPLIT_ZERO) {
+            dense[c] = 0.0f;
+            sparse[c] = t[c];
+        } else {
             dense[c] = t[c] < x->thr ? t[c] : x->thr;
             sparse[c] = t[c] > x->thr ? t[c] - x->thr : 0.0f;
         }
@@ -87,7 +88,10 @@ static void read_entry(const enc_ctx *x, uint32_t r, uint32_t col, float t[3], u
     size_t off = x->dist ? (size_t)(r - x->r0) * x->m + col : (size_t)x->perm[r] * x->m + x->perm[col];
     for (uint32_t c = 0; c < x->channels; c++) {
         float v = T[c][off];
-        if (v < 0.0f) { v = 0.0f; if (neg) neg[c]++; }
+        if (v < 0.0f) {
+            v = 0.0f;
+            if (neg) neg[c]++;
+        }
         t[c] = v;
     }
 }
@@ -103,8 +107,8 @@ typedef struct dense_at_cache {
     uint8_t dec[16][3];
 } dense_at_cache;
 
-static void dense_decoded_at(const enc_ctx *x, const uint8_t *image, const float tab[3][256], uint32_t r,
-                             uint32_t col, dense_at_cache *cache, float out[3])
+static void dense_decoded_at(const enc_ctx *x, const uint8_t *image, const float tab[3][256], uint32_t r, uint32_t col,
+                             dense_at_cache *cache, float out[3])
 {
     const size_t b = (size_t)(r / 4 - x->by0) * x->bw + col / 4;
     if (cache->at != b) {
@@ -117,8 +121,8 @@ static void dense_decoded_at(const enc_ctx *x, const uint8_t *image, const float
 
 /* The sparse values of entry t at (r, col): the residual after the dense
  * part's decode (any sign; float32 rounding aside, dense + sparse = t). */
-static void sparse_residual(const enc_ctx *x, const uint8_t *image, const float tab[3][256], uint32_t r,
-                            uint32_t col, const float t[3], dense_at_cache *cache, float *value)
+static void sparse_residual(const enc_ctx *x, const uint8_t *image, const float tab[3][256], uint32_t r, uint32_t col,
+                            const float t[3], dense_at_cache *cache, float *value)
 {
     float d[3];
     dense_decoded_at(x, image, tab, r, col, cache, d);
@@ -131,8 +135,7 @@ static void sparse_residual(const enc_ctx *x, const uint8_t *image, const float 
  * 3-colour mode (c0 <= c1), whose index 3 is black on every rule, with the
  * other texels re-indexed to the nearest of the three colours in the linear
  * domain the radiosity sees. Only edge blocks can need it. */
-static void force_padding_black(const enc_ctx *x, uint8_t blk[8], const uint16_t pad,
-                                const float lin[16][3])
+static void force_padding_black(const enc_ctx *x, uint8_t blk[8], const uint16_t pad, const float lin[16][3])
 {
     uint8_t dec[16][3];
     radm_bc1_decode_block(blk, x->rule, dec);
@@ -141,7 +144,11 @@ static void force_padding_black(const enc_ctx *x, uint8_t blk[8], const uint16_t
         if ((pad >> t & 1u) && (dec[t][0] | dec[t][1] | dec[t][2])) bad = 1;
     if (!bad) return;
     uint16_t c0 = (uint16_t)(blk[0] | blk[1] << 8), c1 = (uint16_t)(blk[2] | blk[3] << 8);
-    if (c0 > c1) { uint16_t tmp = c0; c0 = c1; c1 = tmp; }
+    if (c0 > c1) {
+        uint16_t tmp = c0;
+        c0 = c1;
+        c1 = tmp;
+    }
     uint8_t pal[4][3];
     radm_bc1_palette(c0, c1, x->rule, pal);
     uint32_t idx = 0;
@@ -155,19 +162,23 @@ static void force_padding_black(const enc_ctx *x, uint8_t blk[8], const uint16_t
                     double d = (double)x->tables[k][pal[i][k]] - (double)lin[t][k];
                     e += (double)x->weight[k] * d * d;
                 }
-                if (e < best_e) { best_e = e; best = i; }
+                if (e < best_e) {
+                    best_e = e;
+                    best = i;
+                }
             }
         }
         idx |= best << (2 * t);
     }
-    blk[0] = (uint8_t)(c0 & 0xff); blk[1] = (uint8_t)(c0 >> 8);
-    blk[2] = (uint8_t)(c1 & 0xff); blk[3] = (uint8_t)(c1 >> 8);
+    blk[0] = (uint8_t)(c0 & 0xff);
+    blk[1] = (uint8_t)(c0 >> 8);
+    blk[2] = (uint8_t)(c1 & 0xff);
+    blk[3] = (uint8_t)(c1 >> 8);
     for (int b = 0; b < 4; b++) blk[4 + b] = (uint8_t)(idx >> (8 * b));
 }
 
 /* Encodes block row by (all blocks across) into dst (bw * 8 bytes). */
-static radm_result encode_block_row(const enc_ctx *x, uint32_t by, uint8_t *dst,
-                                    row_tally *tally)
+static radm_result encode_block_row(const enc_ctx *x, uint32_t by, uint8_t *dst, row_tally *tally)
 {
     memset(tally, 0, sizeof *tally);
     for (uint32_t bx = 0; bx < x->bw; bx++) {
@@ -192,17 +203,18 @@ static radm_result encode_block_row(const enc_ctx *x, uint32_t by, uint8_t *dst,
                     tally->below[c] += (uint64_t)(below && !flushed);
                     tally->flushed[c] += (uint64_t)flushed;
                     tally->sum_dense[c] += dense[c];
-                    if (x->channels == 3) { codes[t][c] = q; lin[t][c] = dense[c]; }
-                    else {
+                    if (x->channels == 3) {
+                        codes[t][c] = q;
+                        lin[t][c] = dense[c];
+                    } else {
                         codes[t][0] = codes[t][1] = codes[t][2] = q;
                         lin[t][0] = lin[t][1] = lin[t][2] = dense[0];
                     }
                 }
             }
         uint8_t *blk = dst + (size_t)bx * 8;
-        radm_result res = radm_bc1_encode_block(x->encoder, x->rule, (const uint8_t(*)[3])codes,
-                                                (const float(*)[3])lin, x->tables, x->weight,
-                                                x->colw ? x->colw + (size_t)bx * 4 : NULL, blk);
+        radm_result res = radm_bc1_encode_block(x->encoder, x->rule, (const uint8_t(*)[3])codes, (const float(*)[3])lin,
+                                                x->tables, x->weight, x->colw ? x->colw + (size_t)bx * 4 : NULL, blk);
         if (res != RADM_OK) return res;
         if (pad) force_padding_black(x, blk, pad, (const float(*)[3])lin);
         uint8_t dec[16][3];
@@ -218,8 +230,8 @@ static radm_result encode_block_row(const enc_ctx *x, uint32_t by, uint8_t *dst,
 
 typedef struct worker {
     const enc_ctx *x;
-    uint8_t *image;       /* bh * bw blocks */
-    row_tally *tallies;   /* per block row */
+    uint8_t *image;     /* bh * bw blocks */
+    row_tally *tallies; /* per block row */
     uint32_t first, step, rows;
     radm_result result;
 } worker;
@@ -229,15 +241,17 @@ static void *worker_main(void *arg)
     worker *w = arg;
     w->result = RADM_OK;
     for (uint32_t by = w->x->by0 + w->first; by < w->rows; by += w->step) {
-        radm_result r = encode_block_row(w->x, by, w->image + (size_t)(by - w->x->by0) * w->x->bw * 8,
-                                         &w->tallies[by - w->x->by0]);
-        if (r != RADM_OK) { w->result = r; break; }
+        radm_result r =
+            encode_block_row(w->x, by, w->image + (size_t)(by - w->x->by0) * w->x->bw * 8, &w->tallies[by - w->x->by0]);
+        if (r != RADM_OK) {
+            w->result = r;
+            break;
+        }
     }
     return NULL;
 }
 
-static radm_result encode_all(const enc_ctx *x, uint32_t threads, uint8_t *image,
-                              row_tally *tallies)
+static radm_result encode_all(const enc_ctx *x, uint32_t threads, uint8_t *image, row_tally *tallies)
 {
     uint32_t bh = x->by1 - x->by0 > 0 ? x->by1 - x->by0 : 1;
     if (threads > bh) threads = bh;
@@ -253,8 +267,10 @@ static radm_result encode_all(const enc_ctx *x, uint32_t threads, uint8_t *image
     worker_main(&w[0]);
     radm_result r = w[0].result;
     for (unsigned i = 1; i < threads; i++) {
-        if (started[i]) pthread_join(th[i], NULL);
-        else worker_main(&w[i]); /* no thread: do its share here, same bytes */
+        if (started[i])
+            pthread_join(th[i], NULL);
+        else
+            worker_main(&w[i]); /* no thread: do its share here, same bytes */
         if (r == RADM_OK) r = w[i].result;
     }
     return r;
@@ -293,14 +309,19 @@ static float kth_desc(float *s, size_t n, size_t k)
             while (s[i] > piv) i++;
             while (s[j] < piv) j--;
             if (i <= j) {
-                float t = s[i]; s[i] = s[j]; s[j] = t;
+                float t = s[i];
+                s[i] = s[j];
+                s[j] = t;
                 i++;
                 j--;
             }
         }
-        if (kk <= j) hi = j;
-        else if (kk >= i) lo = i;
-        else return s[kk]; /* between the parts: equal to the pivot */
+        if (kk <= j)
+            hi = j;
+        else if (kk >= i)
+            lo = i;
+        else
+            return s[kk]; /* between the parts: equal to the pivot */
     }
     return s[kk];
 }
@@ -358,7 +379,10 @@ static void trial_row_task(void *arg, uint32_t i)
                 }
             }
         }
-        for (uint32_t c = 0; c < x->channels; c++) { t->rad_e += be[c] * be[c]; t->rad_r += br[c] * br[c]; }
+        for (uint32_t c = 0; c < x->channels; c++) {
+            t->rad_e += be[c] * be[c];
+            t->rad_r += br[c] * br[c];
+        }
     }
 }
 
@@ -374,7 +398,11 @@ static radm_result trial(const enc_ctx *x, uint64_t nnz, trial_result *out)
     trial_row *rows = calloc(n ? n : 1, sizeof *rows);
     uint8_t *buf = malloc((size_t)(n ? n : 1) * x->bw * 8);
     radm_result st = agree(x, rows && buf ? RADM_OK : RADM_ERROR_OUT_OF_MEMORY);
-    if (st != RADM_OK) { free(rows); free(buf); return st; }
+    if (st != RADM_OK) {
+        free(rows);
+        free(buf);
+        return st;
+    }
     n = 0;
     for (uint32_t by = step / 2; by < bh; by += step)
         if (by >= x->by0 && by < x->by1) rows[n++].by = by; /* else another process's rows */
@@ -438,7 +466,10 @@ static void stats_task(void *arg, uint32_t task)
             p->tmax[c] = tv[c] > p->tmax[c] ? tv[c] : p->tmax[c];
         }
         for (int i = 0; i < j->n_thr; i++) {
-            if (m > j->thr[i]) { p->nnz[i]++; continue; }
+            if (m > j->thr[i]) {
+                p->nnz[i]++;
+                continue;
+            }
             if (x->split == RADM_SPLIT_ZERO)
                 for (uint32_t c = 0; c < x->channels; c++)
                     p->vmax[i][c] = tv[c] > p->vmax[i][c] ? tv[c] : p->vmax[i][c];
@@ -456,13 +487,17 @@ static radm_result dense_stats(const enc_ctx *x, const float *thr, int n_thr, fl
     const uint32_t tasks = (x->r1 - x->r0 + STATS_ROWS - 1) / STATS_ROWS;
     stats_part *parts = malloc((tasks ? tasks : 1) * sizeof *parts);
     radm_result st = agree(x, parts ? RADM_OK : RADM_ERROR_OUT_OF_MEMORY);
-    if (st != RADM_OK) { free(parts); return st; }
+    if (st != RADM_OK) {
+        free(parts);
+        return st;
+    }
     stats_job job = {x, thr, n_thr, parts};
     radm_parallel_for(stats_task, &job, tasks, x->threads);
     for (uint32_t t = 0; t < tasks; t++)
         for (uint32_t c = 0; c < x->channels; c++) {
             tmax[c] = parts[t].tmax[c] > tmax[c] ? parts[t].tmax[c] : tmax[c];
-            for (int i = 0; i < n_thr; i++) vmax[i][c] = parts[t].vmax[i][c] > vmax[i][c] ? parts[t].vmax[i][c] : vmax[i][c];
+            for (int i = 0; i < n_thr; i++)
+                vmax[i][c] = parts[t].vmax[i][c] > vmax[i][c] ? parts[t].vmax[i][c] : vmax[i][c];
         }
     for (uint32_t t = 0; t < tasks; t++)
         for (int i = 0; i < n_thr; i++) nnz[i] += parts[t].nnz[i];
@@ -568,16 +603,14 @@ static radm_result fitted_ranges(enc_ctx *x, const fit_sample *fs, float Lc[N_LF
 
 /* The options with their defaults filled in, and the arguments checked. */
 static radm_result check_arguments(const float *const *T, uint32_t m, uint32_t channels, size_t entries,
-                                   const radm_compress_options *options, radm_compress_options *opt,
-                                   radm_error *err)
+                                   const radm_compress_options *options, radm_compress_options *opt, radm_error *err)
 {
     memset(opt, 0, sizeof *opt);
     if (options) *opt = *options;
     if (!T || m == 0 || (channels != 1 && channels != 3))
-        return FAIL(err, RADM_ERROR_INVALID_ARGUMENT, "need T, m > 0 and 1 or 3 channels (m %u, channels %u)",
-                    m, channels);
-    if (m > (1u << 29))
-        return FAIL(err, RADM_ERROR_TOO_LARGE, "m %u is above the limit %u", m, 1u << 29);
+        return FAIL(err, RADM_ERROR_INVALID_ARGUMENT, "need T, m > 0 and 1 or 3 channels (m %u, channels %u)", m,
+                    channels);
+    if (m > (1u << 29)) return FAIL(err, RADM_ERROR_TOO_LARGE, "m %u is above the limit %u", m, 1u << 29);
     for (uint32_t c = 0; c < channels; c++)
         if (!T[c]) return FAIL(err, RADM_ERROR_INVALID_ARGUMENT, "channel %u is missing", c);
     if (opt->split == 0) opt->split = RADM_SPLIT_ZERO;
@@ -590,15 +623,15 @@ static radm_result check_arguments(const float *const *T, uint32_t m, uint32_t c
         opt->encoder >= RADM_BC1_ENCODER_MAX_ENUM || !radm_bc1_decoder_valid((int)opt->decoder) ||
         !(opt->threshold >= 0.0) || opt->tile_size % 4 != 0 || opt->tile_size > 16384)
         return FAIL(err, RADM_ERROR_INVALID_ARGUMENT,
-                    "bad option (split %u, threshold sign/NaN, tile size %u, or enum %u)",
-                    (uint32_t)opt->split, opt->tile_size, (uint32_t)opt->encoder);
+                    "bad option (split %u, threshold sign/NaN, tile size %u, or enum %u)", (uint32_t)opt->split,
+                    opt->tile_size, (uint32_t)opt->encoder);
     /* NaN or Inf is a bake error, never encoded: say where. */
     for (uint32_t c = 0; c < channels; c++)
         for (size_t e = 0; e < entries; e++)
             if (!isfinite(T[c][e])) {
                 radm_error_set(err, RADM_ERROR_NOT_FINITE, "", "transfer", UINT64_MAX,
-                               "channel %u row %u column %u is %s", c, (uint32_t)(e / m),
-                               (uint32_t)(e % m), isnan(T[c][e]) ? "NaN" : "infinite");
+                               "channel %u row %u column %u is %s", c, (uint32_t)(e / m), (uint32_t)(e % m),
+                               isnan(T[c][e]) ? "NaN" : "infinite");
                 return RADM_ERROR_NOT_FINITE;
             }
     return RADM_OK;
@@ -618,8 +651,8 @@ static radm_result set_permutation(const uint32_t *perm, uint32_t m, radm_compre
     for (uint32_t s = 0; s < m; s++) {
         if (perm[s] >= m || seen[perm[s]]) {
             free(seen);
-            return FAIL(err, RADM_ERROR_INVALID_ARGUMENT,
-                        "perm is not a permutation (position %u holds %u, m %u)", s, perm[s], m);
+            return FAIL(err, RADM_ERROR_INVALID_ARGUMENT, "perm is not a permutation (position %u holds %u, m %u)", s,
+                        perm[s], m);
         }
         seen[perm[s]] = 1;
         out->perm[s] = perm[s];
@@ -643,16 +676,14 @@ static radm_result set_sender_weights(enc_ctx *x, const float *weight, radm_erro
     if (sum <= 0.0) return RADM_OK;
     x->colw = calloc(x->padded, sizeof *x->colw);
     if (!x->colw) return FAIL(err, RADM_ERROR_OUT_OF_MEMORY, "no memory");
-    for (uint32_t sidx = 0; sidx < x->m; sidx++)
-        x->colw[sidx] = (float)((double)weight[x->perm[sidx]] * x->m / sum);
+    for (uint32_t sidx = 0; sidx < x->m; sidx++) x->colw[sidx] = (float)((double)weight[x->perm[sidx]] * x->m / sum);
     return RADM_OK;
 }
 
 /* Threshold candidates: the caller's, or +INFINITY (nothing sparse) and the
  * values above which a given fraction of the entries lie (max over
  * channels, from a deterministic sample). */
-static radm_result threshold_candidates(const enc_ctx *x, double threshold, float thr[6], int *n_thr,
-                                        radm_error *err)
+static radm_result threshold_candidates(const enc_ctx *x, double threshold, float thr[6], int *n_thr, radm_error *err)
 {
     *n_thr = 0;
     if (threshold > 0.0) {
@@ -731,10 +762,9 @@ static radm_result choose_settings(enc_ctx *x, const radm_compress_options *opt,
         uint64_t nnz = cand_nnz[i];
         /* a candidate over the byte budget once one within it is known can
          * never be taken: no trials for it */
-        double bytes0 = (double)x->padded * x->padded / 2.0 +
-                        (nnz ? (double)nnz * (4.0 + 4.0 * channels) + 4.0 * (m + 1.0) : 0.0);
-        if ((have_in_budget && bytes0 > opt->max_bytes_per_entry * (double)m * (double)m) || nnz > UINT32_MAX)
-            continue;
+        double bytes0 =
+            (double)x->padded * x->padded / 2.0 + (nnz ? (double)nnz * (4.0 + 4.0 * channels) + 4.0 * (m + 1.0) : 0.0);
+        if ((have_in_budget && bytes0 > opt->max_bytes_per_entry * (double)m * (double)m) || nnz > UINT32_MAX) continue;
         x->thr = thr_cand[i];
         for (uint32_t c = 0; c < channels; c++) x->vmax[c] = cand_vmax[i][c];
         float Lc[N_LFRAC][3];
@@ -760,34 +790,50 @@ static radm_result choose_settings(enc_ctx *x, const radm_compress_options *opt,
                 free(fs.tv);
                 return FAIL(err, r, "trial encode failed");
             }
-            if (tr.err < e_best) { e_best = tr.err; k_best = k; }
+            if (tr.err < e_best) {
+                e_best = tr.err;
+                k_best = k;
+            }
         }
         if (n_thr == 1 && nL == 1) e_best = 0.0;
-        double bytes = (double)x->padded * x->padded / 2.0 +
-                       (nnz ? (double)nnz * (4.0 + 4.0 * channels) + 4.0 * (m + 1.0) : 0.0);
+        double bytes =
+            (double)x->padded * x->padded / 2.0 + (nnz ? (double)nnz * (4.0 + 4.0 * channels) + 4.0 * (m + 1.0) : 0.0);
         int in_budget = bytes <= opt->max_bytes_per_entry * (double)m * (double)m;
         double score = e_best * bytes;
         int take = 0;
-        if (!have_best) take = 1;
-        else if (in_budget && !have_in_budget) take = 1;
+        if (!have_best)
+            take = 1;
+        else if (in_budget && !have_in_budget)
+            take = 1;
         else if (in_budget == have_in_budget) {
-            if (in_budget) take = score < best_score;
-            else take = bytes < best_bytes;
+            if (in_budget)
+                take = score < best_score;
+            else
+                take = bytes < best_bytes;
         }
         if (nnz > UINT32_MAX) take = 0;
         if (take) {
-            have_best = 1; have_in_budget = in_budget;
-            best_score = score; best_bytes = bytes; best_thr = x->thr; best_nnz = nnz;
-            for (uint32_t c = 0; c < channels; c++) { best_L[c] = Lc[k_best][c]; best_vmax[c] = x->vmax[c]; }
+            have_best = 1;
+            have_in_budget = in_budget;
+            best_score = score;
+            best_bytes = bytes;
+            best_thr = x->thr;
+            best_nnz = nnz;
+            for (uint32_t c = 0; c < channels; c++) {
+                best_L[c] = Lc[k_best][c];
+                best_vmax[c] = x->vmax[c];
+            }
         }
     }
     free(fs.tv);
-    if (!have_best)
-        return FAIL(err, RADM_ERROR_TOO_LARGE, "more than 2^32 - 1 sparse entries");
+    if (!have_best) return FAIL(err, RADM_ERROR_TOO_LARGE, "more than 2^32 - 1 sparse entries");
     x->encoder = final_encoder;
     x->thr = best_thr;
     x->nnz = best_nnz;
-    for (uint32_t c = 0; c < channels; c++) { x->L[c] = best_L[c]; x->vmax[c] = best_vmax[c]; }
+    for (uint32_t c = 0; c < channels; c++) {
+        x->L[c] = best_L[c];
+        x->vmax[c] = best_vmax[c];
+    }
     set_tables(x);
     return RADM_OK;
 }
@@ -879,7 +925,10 @@ static radm_result cut_tiles(const enc_ctx *x, uint32_t tile_size, const uint8_t
                         for (uint32_t c = 0; c < x->channels; c++)
                             if (dec[t][image_channel_of(x->channels, (int)c)]) nonzero = 1;
                 }
-            if (!nonzero) { out->tile_offset[ti] = UINT64_MAX; continue; }
+            if (!nonzero) {
+                out->tile_offset[ti] = UINT64_MAX;
+                continue;
+            }
             out->tile_present[ti] = 1;
             out->tile_offset[ti] = off;
             for (uint32_t by = by0; by < by1; by++) {
@@ -929,7 +978,10 @@ static void sparse_task(void *arg, uint32_t task)
                 if (c2) p->col = c2;
                 float *v2 = c2 ? realloc(p->value, cap * x->channels * sizeof *v2) : NULL;
                 if (v2) p->value = v2;
-                if (!c2 || !v2) { p->result = RADM_ERROR_OUT_OF_MEMORY; return; }
+                if (!c2 || !v2) {
+                    p->result = RADM_ERROR_OUT_OF_MEMORY;
+                    return;
+                }
                 p->cap = cap;
             }
             p->col[p->n] = col;
@@ -962,7 +1014,8 @@ static radm_result build_sparse(const enc_ctx *x, const uint8_t *image, radm_com
     radm_parallel_for(sparse_task, &job, tasks, x->threads);
     size_t k = 0;
     for (uint32_t t = 0; t < tasks; t++) {
-        if (parts[t].result != RADM_OK) r = FAIL(err, parts[t].result, "no memory for the sparse part");
+        if (parts[t].result != RADM_OK)
+            r = FAIL(err, parts[t].result, "no memory for the sparse part");
         else if (r == RADM_OK && k + parts[t].n > x->nnz)
             r = FAIL(err, RADM_ERROR_INVALID_ARGUMENT, "more sparse entries than counted");
         if (r == RADM_OK && parts[t].n) { /* an empty part has no arrays (memcpy wants them) */
@@ -992,7 +1045,7 @@ static radm_result build_sparse(const enc_ctx *x, const uint8_t *image, radm_com
 
 /* This process's rows of the sparse part, CSR over [r0, r1). */
 typedef struct local_sparse {
-    uint32_t *count;  /* per row */
+    uint32_t *count; /* per row */
     uint32_t *col;
     float *value;
     uint64_t nnz;
@@ -1065,7 +1118,8 @@ static double rows_rel_fro(const enc_ctx *x, const radm_compressed *out, const u
                 if (next < cnt && cols[next] == col) sp = l->value + (k + next++) * nc;
                 for (uint32_t ch = 0; ch < nc; ch++) {
                     double t = x->dist->rows[ch][(size_t)(r - x->r0) * m + col];
-                    double d = (double)tab[ch][dec[ty * 4 + tx][image_channel_of(nc, (int)ch)]] + (sp ? sp[ch] : 0.0) - t;
+                    double d =
+                        (double)tab[ch][dec[ty * 4 + tx][image_channel_of(nc, (int)ch)]] + (sp ? sp[ch] : 0.0) - t;
                     v[0] += d * d;
                     v[1] += t * t;
                 }
@@ -1080,8 +1134,8 @@ static double rows_rel_fro(const enc_ctx *x, const radm_compressed *out, const u
 
 /* After the encode: the error where the rows live, then the image and the
  * sparse rows to process 0, which cuts the tiles and assembles the CSR. */
-static radm_result dist_finish(const enc_ctx *x, const radm_compress_options *opt, radm_compressed *out,
-                               uint8_t *own, radm_error *err)
+static radm_result dist_finish(const enc_ctx *x, const radm_compress_options *opt, radm_compressed *out, uint8_t *own,
+                               radm_error *err)
 {
     const radm_compress_dist *d = x->dist;
     local_sparse l;
@@ -1128,9 +1182,9 @@ static radm_result dist_finish(const enc_ctx *x, const radm_compress_options *op
 
 /* ---- the whole compression ---------------------------------------------- */
 
-static radm_result compress_main(const float *const *T, uint32_t m, uint32_t channels,
-                                 const uint32_t *perm, const radm_compress_options *options,
-                                 radm_compressed *out, radm_error *err, enc_ctx *x)
+static radm_result compress_main(const float *const *T, uint32_t m, uint32_t channels, const uint32_t *perm,
+                                 const radm_compress_options *options, radm_compressed *out, radm_error *err,
+                                 enc_ctx *x)
 {
     double t0 = radm_monotonic_seconds();
     if (!out) return FAIL(err, RADM_ERROR_INVALID_ARGUMENT, "no output");
@@ -1145,8 +1199,15 @@ static radm_result compress_main(const float *const *T, uint32_t m, uint32_t cha
     out->rows_rel_fro = NAN;
     if ((r = agree(x, set_permutation(perm, m, out, err))) != RADM_OK) return r;
 
-    x->T = T; x->m = m; x->channels = channels; x->padded = out->padded; x->bw = out->padded / 4;
-    x->perm = out->perm; x->split = opt.split; x->encoder = opt.encoder; x->rule = opt.decoder;
+    x->T = T;
+    x->m = m;
+    x->channels = channels;
+    x->padded = out->padded;
+    x->bw = out->padded / 4;
+    x->perm = out->perm;
+    x->split = opt.split;
+    x->encoder = opt.encoder;
+    x->rule = opt.decoder;
     x->threads = radm_threads_resolve(opt.threads);
     if (x->threads > 64) x->threads = 64;
     x->r0 = x->dist ? x->dist->r0 : 0;
@@ -1168,8 +1229,10 @@ static radm_result compress_main(const float *const *T, uint32_t m, uint32_t cha
 
     uint8_t *image = NULL;
     r = encode_image(x, &opt, out, &image, err);
-    if (r == RADM_OK && x->dist) r = dist_finish(x, &opt, out, image, err);
-    else if (r == RADM_OK) r = cut_tiles(x, opt.tile_size, image, out, err);
+    if (r == RADM_OK && x->dist)
+        r = dist_finish(x, &opt, out, image, err);
+    else if (r == RADM_OK)
+        r = cut_tiles(x, opt.tile_size, image, out, err);
     /* the sparse part after the dense one: it stores what the dense decode leaves */
     if (r == RADM_OK && !x->dist) r = build_sparse(x, image, out, err);
     free(image);
@@ -1182,9 +1245,8 @@ static radm_result compress_main(const float *const *T, uint32_t m, uint32_t cha
     return RADM_OK;
 }
 
-radm_result radm_compress(const float *const *T, uint32_t m, uint32_t channels,
-                          const uint32_t *perm, const radm_compress_options *options,
-                          radm_compressed *out, radm_error *err)
+radm_result radm_compress(const float *const *T, uint32_t m, uint32_t channels, const uint32_t *perm,
+                          const radm_compress_options *options, radm_compressed *out, radm_error *err)
 {
     enc_ctx x;
     memset(&x, 0, sizeof x);
@@ -1193,9 +1255,8 @@ radm_result radm_compress(const float *const *T, uint32_t m, uint32_t channels,
     return r;
 }
 
-radm_result radm_compress_dist_run(const radm_compress_dist *dist, uint32_t m, uint32_t channels,
-                                   const uint32_t *perm, const radm_compress_options *options,
-                                   radm_compressed *out, radm_error *err)
+radm_result radm_compress_dist_run(const radm_compress_dist *dist, uint32_t m, uint32_t channels, const uint32_t *perm,
+                                   const radm_compress_options *options, radm_compressed *out, radm_error *err)
 {
     if (!dist || !dist->rows || dist->r0 > dist->r1 || dist->r1 > m || dist->r0 % 4 || (dist->r1 % 4 && dist->r1 != m))
         return FAIL(err, RADM_ERROR_INVALID_ARGUMENT, "bad row range for the distributed compression");
@@ -1211,8 +1272,13 @@ radm_result radm_compress_dist_run(const radm_compress_dist *dist, uint32_t m, u
 void radm_compressed_free(radm_compressed *c)
 {
     if (!c) return;
-    free(c->perm); free(c->tile_present); free(c->tile_offset); free(c->blocks);
-    free(c->row_start); free(c->col); free(c->value);
+    free(c->perm);
+    free(c->tile_present);
+    free(c->tile_offset);
+    free(c->blocks);
+    free(c->row_start);
+    free(c->col);
+    free(c->value);
     memset(c, 0, sizeof *c);
 }
 
@@ -1319,8 +1385,7 @@ int radm_transfer_is_grey(const float *const *T, uint32_t m)
     return memcmp(T[0], T[1], n * sizeof(float)) == 0 && memcmp(T[0], T[2], n * sizeof(float)) == 0;
 }
 
-double radm_transfer_rel_fro(const float *const *T, const float *const *Td, uint32_t m,
-                             uint32_t channels)
+double radm_transfer_rel_fro(const float *const *T, const float *const *Td, uint32_t m, uint32_t channels)
 {
     double e = 0.0, r = 0.0;
     for (uint32_t c = 0; c < channels; c++)
@@ -1333,19 +1398,25 @@ double radm_transfer_rel_fro(const float *const *T, const float *const *Td, uint
     return sqrt(e / r);
 }
 
-void radm_radiosity_error(const float *const *T, const float *const *Td, uint32_t m,
-                          uint32_t channels, const float *const *D, double *rel_rms,
-                          double *worst)
+void radm_radiosity_error(const float *const *T, const float *const *Td, uint32_t m, uint32_t channels,
+                          const float *const *D, double *rel_rms, double *worst)
 {
     double *B = calloc((size_t)m * 2, sizeof *B);
     double *E = B ? B + m : NULL;
     double se = 0.0, sr = 0.0, bmax = 0.0, w = 0.0;
-    if (!B) { if (rel_rms) *rel_rms = NAN; if (worst) *worst = NAN; return; }
+    if (!B) {
+        if (rel_rms) *rel_rms = NAN;
+        if (worst) *worst = NAN;
+        return;
+    }
     for (uint32_t c = 0; c < channels; c++)
         for (uint32_t i = 0; i < m; i++) {
             double b = D[c][i], bd = D[c][i];
             const float *tr = T[c] + (size_t)i * m, *dr = Td[c] + (size_t)i * m;
-            for (uint32_t j = 0; j < m; j++) { b += (double)tr[j] * D[c][j]; bd += (double)dr[j] * D[c][j]; }
+            for (uint32_t j = 0; j < m; j++) {
+                b += (double)tr[j] * D[c][j];
+                bd += (double)dr[j] * D[c][j];
+            }
             se += (bd - b) * (bd - b);
             sr += b * b;
             B[i] += b * b;

@@ -23,8 +23,7 @@ static inline float logcode_log2_rough(float v)
     return e + t * (1.4385468f + t * (-0.67808149f + t * (0.32363037f - 0.084285093f * t)));
 }
 
-static inline uint8_t logcode_encode_inline(const radm_logcode_coder *c, float v, int *above, int *below,
-                                             int *flushed)
+static inline uint8_t logcode_encode_inline(const radm_logcode_coder *c, float v, int *above, int *below, int *flushed)
 {
     if (above) *above = 0;
     if (below) *below = 0;

@@ -42,16 +42,15 @@ static uint64_t spread3(uint64_t v)
     return v;
 }
 
-static radm_result spatial(uint32_t m, const float (*centre)[3], const uint8_t *axis,
-                           uint32_t *perm, radm_error *err)
+static radm_result spatial(uint32_t m, const float (*centre)[3], const uint8_t *axis, uint32_t *perm, radm_error *err)
 {
     float lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
     for (uint32_t i = 0; i < m; i++)
         for (int k = 0; k < 3; k++) {
             float v = centre[i][k];
             if (!isfinite(v))
-                return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "reorder",
-                                      UINT64_MAX, "patch %u centre is not finite", i);
+                return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "reorder", UINT64_MAX,
+                                      "patch %u centre is not finite", i);
             if (v < lo[k]) lo[k] = v;
             if (v > hi[k]) hi[k] = v;
         }
@@ -59,8 +58,8 @@ static radm_result spatial(uint32_t m, const float (*centre)[3], const uint8_t *
     for (int k = 0; k < 3; k++) ext = fmax(ext, (double)hi[k] - (double)lo[k]);
     if (!(ext > 0.0)) ext = 1.0;
     key_item *items = malloc((size_t)m * sizeof *items);
-    if (!items) return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "reorder", UINT64_MAX,
-                                      "no memory for %u patches", m);
+    if (!items)
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "reorder", UINT64_MAX, "no memory for %u patches", m);
     const double scale = 1048575.0 / ext; /* one cube for all axes: keeps distances */
     for (uint32_t i = 0; i < m; i++) {
         uint64_t q[3];
@@ -85,7 +84,9 @@ static radm_result spatial(uint32_t m, const float (*centre)[3], const uint8_t *
 static float sign_hash(uint32_t k, uint32_t j)
 {
     uint32_t h = k * 0x9e3779b1u ^ (j + 0x7f4a7c15u) * 0x85ebca6bu;
-    h ^= h >> 13; h *= 0xc2b2ae35u; h ^= h >> 16;
+    h ^= h >> 13;
+    h *= 0xc2b2ae35u;
+    h ^= h >> 16;
     return (h & 1u) ? 1.0f : -1.0f;
 }
 
@@ -94,13 +95,15 @@ static float sign_hash(uint32_t k, uint32_t j)
 static double feat_dist(const float *a, const float *b)
 {
     double s = 0.0;
-    for (int k = 0; k < RADM_SIM_DIMS; k++) { double d = (double)a[k] - b[k]; s += d * d; }
+    for (int k = 0; k < RADM_SIM_DIMS; k++) {
+        double d = (double)a[k] - b[k];
+        s += d * d;
+    }
     return sqrt(s);
 }
 
-static radm_result similarity(uint32_t m, const float (*centre)[3], const uint8_t *axis,
-                              const float *const *T, uint32_t channels, uint32_t *perm,
-                              radm_error *err)
+static radm_result similarity(uint32_t m, const float (*centre)[3], const uint8_t *axis, const float *const *T,
+                              uint32_t channels, uint32_t *perm, radm_error *err)
 {
     /* Features: random projections of log(1 + T/s) of each row (rows and
      * columns move together; rows carry the receiver's albedo, columns the
@@ -110,7 +113,9 @@ static radm_result similarity(uint32_t m, const float (*centre)[3], const uint8_
     float *sj = malloc((size_t)m * RADM_SIM_DIMS * sizeof *sj);
     uint8_t *used = calloc(m, 1);
     if (!feat || !sj || !used) {
-        free(feat); free(sj); free(used);
+        free(feat);
+        free(sj);
+        free(used);
         return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "reorder", UINT64_MAX,
                               "no memory for the similarity order of %u patches", m);
     }
@@ -135,7 +140,11 @@ static radm_result similarity(uint32_t m, const float (*centre)[3], const uint8_
     /* Seed: the first patch of the spatial order; then always the nearest
      * unused patch (ties to the lower index). */
     radm_result r = spatial(m, centre, axis, perm, err);
-    if (r != RADM_OK) { free(feat); free(used); return r; }
+    if (r != RADM_OK) {
+        free(feat);
+        free(used);
+        return r;
+    }
     uint32_t cur = perm[0];
     used[cur] = 1;
     perm[0] = cur;
@@ -146,7 +155,10 @@ static radm_result similarity(uint32_t m, const float (*centre)[3], const uint8_
         for (uint32_t j = 0; j < m; j++) {
             if (used[j]) continue;
             double d = feat_dist(a, feat + (size_t)j * RADM_SIM_DIMS);
-            if (d < bd) { bd = d; bj = j; }
+            if (d < bd) {
+                bd = d;
+                bj = j;
+            }
         }
         used[bj] = 1;
         perm[s] = bj;
@@ -165,7 +177,9 @@ static radm_result similarity(uint32_t m, const float (*centre)[3], const uint8_
                 double gain = feat_dist(a, b) + feat_dist(c, d) - feat_dist(a, c) - feat_dist(b, d);
                 if (gain > 1e-9) {
                     for (uint32_t x = i + 1, y = j; x < y; x++, y--) {
-                        uint32_t t = perm[x]; perm[x] = perm[y]; perm[y] = t;
+                        uint32_t t = perm[x];
+                        perm[x] = perm[y];
+                        perm[y] = t;
                     }
                 }
             }
@@ -176,13 +190,11 @@ static radm_result similarity(uint32_t m, const float (*centre)[3], const uint8_
     return RADM_OK;
 }
 
-radm_result radm_reorder(radm_order order, uint32_t m, const float (*centre)[3],
-                         const uint8_t *axis, const float *const *T, uint32_t channels,
-                         uint32_t *perm, radm_error *err)
+radm_result radm_reorder(radm_order order, uint32_t m, const float (*centre)[3], const uint8_t *axis,
+                         const float *const *T, uint32_t channels, uint32_t *perm, radm_error *err)
 {
     if (m == 0 || !perm)
-        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "reorder", UINT64_MAX,
-                              "no patches or no output");
+        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "reorder", UINT64_MAX, "no patches or no output");
     switch (order) {
     case RADM_ORDER_NONE:
         for (uint32_t i = 0; i < m; i++) perm[i] = i;
@@ -199,7 +211,7 @@ radm_result radm_reorder(radm_order order, uint32_t m, const float (*centre)[3],
                                   "the similarity order needs centres and T");
         return similarity(m, centre, axis, T, channels, perm, err);
     default:
-        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "reorder", UINT64_MAX,
-                              "unknown order %d", (int)order);
+        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "reorder", UINT64_MAX, "unknown order %d",
+                              (int)order);
     }
 }

@@ -21,7 +21,8 @@
 namespace fs = std::filesystem;
 using json = nlohmann::ordered_json;
 
-namespace radm_gltf {
+namespace radm_gltf
+{
 
 static const char kExt[] = "RADM_radiosity_transfer";
 // A glTF's JSON is a few MB at most; binaries beyond this are refused
@@ -85,8 +86,7 @@ void read_document(const char *path, Document &doc)
                      "chunk of %u bytes runs past the end (%u bytes)", clen, length);
             const unsigned char *c = &data[at + 8];
             if (!have_json) {
-                if (ctype != 0x4E4F534Au)
-                    fail(RADM_ERROR_MALFORMED, "GLB chunk 0", "first chunk is not JSON");
+                if (ctype != 0x4E4F534Au) fail(RADM_ERROR_MALFORMED, "GLB chunk 0", "first chunk is not JSON");
                 json_begin = c;
                 json_size = clen;
                 have_json = true;
@@ -137,7 +137,8 @@ std::vector<unsigned char> glb_bytes(const std::string &text, const std::vector<
 
 // ---- the core schema's type rules ---------------------------------------
 
-namespace {
+namespace
+{
 
 struct Checker {
     const Report &report;
@@ -145,8 +146,8 @@ struct Checker {
     static bool is_int(const json &v)
     {
         if (v.is_number_integer()) return true;
-        return v.is_number_float() && std::isfinite(v.get<double>()) && v.get<double>() == std::floor(v.get<double>()) &&
-               std::fabs(v.get<double>()) < 9e15;
+        return v.is_number_float() && std::isfinite(v.get<double>()) &&
+               v.get<double>() == std::floor(v.get<double>()) && std::fabs(v.get<double>()) < 9e15;
     }
     static double num(const json &v) { return v.get<double>(); }
 
@@ -157,8 +158,10 @@ struct Checker {
             return;
         }
         const json &v = o[k];
-        if (!is_int(v)) report(w + "/" + k, "must be an integer");
-        else if (num(v) < lo || num(v) > hi) report(w + "/" + k, "is out of range");
+        if (!is_int(v))
+            report(w + "/" + k, "must be an integer");
+        else if (num(v) < lo || num(v) > hi)
+            report(w + "/" + k, "is out of range");
     }
     void number(const json &o, const std::string &w, const char *k, bool required = false, double lo = -INFINITY,
                 double hi = INFINITY)
@@ -168,8 +171,10 @@ struct Checker {
             return;
         }
         const json &v = o[k];
-        if (!v.is_number()) report(w + "/" + k, "must be a number");
-        else if (!(num(v) >= lo && num(v) <= hi)) report(w + "/" + k, "is out of range");
+        if (!v.is_number())
+            report(w + "/" + k, "must be a number");
+        else if (!(num(v) >= lo && num(v) <= hi))
+            report(w + "/" + k, "is out of range");
     }
     void string(const json &o, const std::string &w, const char *k, bool required = false)
     {
@@ -200,12 +205,14 @@ struct Checker {
         if (!o.contains(k)) return;
         const json &v = o[k];
         if (!v.is_array() || (n && v.size() != n) || (!n && v.empty())) {
-            report(w + "/" + k, n ? "must be an array of " + std::to_string(n) + " numbers" : "must be a non-empty array");
+            report(w + "/" + k,
+                   n ? "must be an array of " + std::to_string(n) + " numbers" : "must be a non-empty array");
             return;
         }
         for (size_t i = 0; i < v.size(); i++)
             if (integers ? !(is_int(v[i]) && num(v[i]) >= 0) : !v[i].is_number())
-                report(w + "/" + k + "/" + std::to_string(i), integers ? "must be an integer >= 0" : "must be a number");
+                report(w + "/" + k + "/" + std::to_string(i),
+                       integers ? "must be an integer >= 0" : "must be a number");
     }
     void common(const json &o, const std::string &w)
     {
@@ -240,8 +247,7 @@ struct Checker {
         return &a;
     }
 
-    template <class F>
-    void each(const json &root, const char *k, F f)
+    template <class F> void each(const json &root, const char *k, F f)
     {
         const json *a = array(root, k);
         if (!a) return;
@@ -273,10 +279,12 @@ struct Checker {
         integer(j, "", "scene", false, 0);
         for (const char *k : {"extensionsUsed", "extensionsRequired"})
             if (j.contains(k)) {
-                if (!j[k].is_array()) report(std::string("/") + k, "must be an array of strings");
+                if (!j[k].is_array())
+                    report(std::string("/") + k, "must be an array of strings");
                 else
                     for (size_t i = 0; i < j[k].size(); i++)
-                        if (!j[k][i].is_string()) report(std::string("/") + k + "/" + std::to_string(i), "must be a string");
+                        if (!j[k][i].is_string())
+                            report(std::string("/") + k + "/" + std::to_string(i), "must be a string");
             }
         common(j, "");
         each(j, "accessors", [&](const json &o, const std::string &w) {
@@ -406,7 +414,8 @@ std::string uri_encode(const std::string &s)
 {
     std::string out;
     for (unsigned char c : s) {
-        if (isalnum(c) || strchr("-._~/!$&'()*+,;=:@", c)) out.push_back((char)c);
+        if (isalnum(c) || strchr("-._~/!$&'()*+,;=:@", c))
+            out.push_back((char)c);
         else {
             char b[4];
             snprintf(b, sizeof b, "%%%02X", c);
@@ -446,8 +455,8 @@ std::vector<unsigned char> baked_bytes(const char *in_path, const char *out_path
 {
     if (!ref || (!ref->embed && (!ref->uri || !*ref->uri)))
         fail(RADM_ERROR_INVALID_ARGUMENT, "", "no .radm uri (or embedded bytes) given");
-    if (!(ref->voxel_size > 0) || !std::isfinite(ref->voxel_size) || ref->patch_count == 0 ||
-        !ref->grid_dims[0] || !ref->grid_dims[1] || !ref->grid_dims[2] || (ref->node_count && !ref->nodes))
+    if (!(ref->voxel_size > 0) || !std::isfinite(ref->voxel_size) || ref->patch_count == 0 || !ref->grid_dims[0] ||
+        !ref->grid_dims[1] || !ref->grid_dims[2] || (ref->node_count && !ref->nodes))
         fail(RADM_ERROR_INVALID_ARGUMENT, "", "voxel size, grid dims, patch count or nodes are not valid");
     for (int c = 0; c < 3; c++)
         if (!std::isfinite(ref->grid_origin[c])) fail(RADM_ERROR_INVALID_ARGUMENT, "", "grid origin is not finite");
@@ -458,8 +467,7 @@ std::vector<unsigned char> baked_bytes(const char *in_path, const char *out_path
         if (problems.empty()) problems = w + ": " + m;
     });
     if (!problems.empty()) fail(RADM_ERROR_MALFORMED, "", "input: %s", problems.c_str());
-    bool out_glb = std::string(out_path).size() >= 4 &&
-                   strcasecmp(out_path + strlen(out_path) - 4, ".glb") == 0;
+    bool out_glb = std::string(out_path).size() >= 4 && strcasecmp(out_path + strlen(out_path) - 4, ".glb") == 0;
     if (out_glb != doc.binary)
         fail(RADM_ERROR_INVALID_ARGUMENT, "", "output must have the input's form (%s)", doc.binary ? ".glb" : ".gltf");
     json &j = doc.json;
@@ -501,7 +509,8 @@ std::vector<unsigned char> baked_bytes(const char *in_path, const char *out_path
         doc.bin.insert(doc.bin.end(), src, src + ref->byte_length);
         j["buffers"][0]["byteLength"] = doc.bin.size();
         if (!j.contains("bufferViews")) j["bufferViews"] = json::array();
-        j["bufferViews"].push_back(json::object({{"buffer", 0}, {"byteOffset", offset}, {"byteLength", ref->byte_length}}));
+        j["bufferViews"].push_back(
+            json::object({{"buffer", 0}, {"byteOffset", offset}, {"byteLength", ref->byte_length}}));
         ext["bufferView"] = j["bufferViews"].size() - 1;
     } else {
         ext["uri"] = ref->uri;
@@ -510,8 +519,8 @@ std::vector<unsigned char> baked_bytes(const char *in_path, const char *out_path
     char hex[65];
     radm_sha256_hex(ref->sha256, hex);
     ext["sha256"] = hex;
-    ext["gridOrigin"] = json::array({short_float(ref->grid_origin[0]), short_float(ref->grid_origin[1]),
-                                     short_float(ref->grid_origin[2])});
+    ext["gridOrigin"] = json::array(
+        {short_float(ref->grid_origin[0]), short_float(ref->grid_origin[1]), short_float(ref->grid_origin[2])});
     ext["voxelSize"] = short_float(ref->voxel_size);
     ext["gridDims"] = json::array({ref->grid_dims[0], ref->grid_dims[1], ref->grid_dims[2]});
     ext["patchCount"] = ref->patch_count;
@@ -553,19 +562,23 @@ void check_transfer(const Document &doc, const char *path, radm_gltf_transfer_in
     info->present = 1;
     std::string w = std::string("/extensions/") + kExt;
     const json &e = j["extensions"][kExt];
-    if (!e.is_object()) return;  // reported by the common rules
+    if (!e.is_object()) return; // reported by the common rules
     bool used = false, required = false;
     if (j.contains("extensionsUsed") && j["extensionsUsed"].is_array())
         for (const json &x : j["extensionsUsed"]) used = used || x == kExt;
     if (j.contains("extensionsRequired") && j["extensionsRequired"].is_array())
         for (const json &x : j["extensionsRequired"]) required = required || x == kExt;
     if (!used) c.report("/extensionsUsed", std::string(kExt) + " must be listed in extensionsUsed");
-    if (required) c.report("/extensionsRequired", std::string(kExt) + " must not be required: viewers without it still show the scene");
+    if (required)
+        c.report("/extensionsRequired",
+                 std::string(kExt) + " must not be required: viewers without it still show the scene");
     bool has_uri = e.contains("uri"), has_bv = e.contains("bufferView");
     if (has_uri == has_bv) c.report(w, "exactly one of \"uri\" and \"bufferView\" must be given");
     if (has_uri) {
-        if (!e["uri"].is_string() || e["uri"].get<std::string>().empty()) c.report(w + "/uri", "must be a non-empty string");
-        else if (!is_relative_uri(e["uri"].get<std::string>())) c.report(w + "/uri", "must be a relative URI");
+        if (!e["uri"].is_string() || e["uri"].get<std::string>().empty())
+            c.report(w + "/uri", "must be a non-empty string");
+        else if (!is_relative_uri(e["uri"].get<std::string>()))
+            c.report(w + "/uri", "must be a relative URI");
         else {
             std::string u = e["uri"].get<std::string>();
             snprintf(info->uri, sizeof info->uri, "%s", u.c_str());
@@ -578,22 +591,27 @@ void check_transfer(const Document &doc, const char *path, radm_gltf_transfer_in
         c.integer(e, w, "bufferView", true, 0);
         if (Checker::is_int(e["bufferView"])) {
             size_t n = j.contains("bufferViews") && j["bufferViews"].is_array() ? j["bufferViews"].size() : 0;
-            if ((double)e["bufferView"].get<double>() >= (double)n) c.report(w + "/bufferView", "bufferView does not exist");
-            else info->buffer_view = e["bufferView"].get<int64_t>();
+            if ((double)e["bufferView"].get<double>() >= (double)n)
+                c.report(w + "/bufferView", "bufferView does not exist");
+            else
+                info->buffer_view = e["bufferView"].get<int64_t>();
         }
     }
     c.integer(e, w, "byteLength", true, 1);
     if (e.contains("byteLength") && Checker::is_int(e["byteLength"]) && e["byteLength"].get<double>() >= 1)
         info->byte_length = (uint64_t)e["byteLength"].get<double>();
-    if (!e.contains("sha256")) c.report(w, "required property \"sha256\" is missing");
+    if (!e.contains("sha256"))
+        c.report(w, "required property \"sha256\" is missing");
     else {
         uint8_t d[32];
         if (!e["sha256"].is_string() || !radm_sha256_parse_hex(e["sha256"].get<std::string>().c_str(), d))
             c.report(w + "/sha256", "must be 64 hexadecimal digits");
-        else radm_sha256_hex(d, info->sha256);
+        else
+            radm_sha256_hex(d, info->sha256);
     }
     c.numbers(e, w, "gridOrigin", 3);
-    if (!e.contains("gridOrigin")) c.report(w, "required property \"gridOrigin\" is missing");
+    if (!e.contains("gridOrigin"))
+        c.report(w, "required property \"gridOrigin\" is missing");
     else if (e["gridOrigin"].is_array() && e["gridOrigin"].size() == 3)
         for (int k = 0; k < 3; k++)
             if (e["gridOrigin"][(size_t)k].is_number()) info->grid_origin[k] = e["gridOrigin"][(size_t)k].get<float>();
@@ -602,20 +620,25 @@ void check_transfer(const Document &doc, const char *path, radm_gltf_transfer_in
         info->voxel_size = e["voxelSize"].get<float>();
         if (!(info->voxel_size > 0)) c.report(w + "/voxelSize", "must be greater than 0");
     }
-    if (!e.contains("gridDims")) c.report(w, "required property \"gridDims\" is missing");
-    else if (!e["gridDims"].is_array() || e["gridDims"].size() != 3) c.report(w + "/gridDims", "must be an array of 3 integers");
+    if (!e.contains("gridDims"))
+        c.report(w, "required property \"gridDims\" is missing");
+    else if (!e["gridDims"].is_array() || e["gridDims"].size() != 3)
+        c.report(w + "/gridDims", "must be an array of 3 integers");
     else
         for (size_t k = 0; k < 3; k++) {
             const json &v = e["gridDims"][k];
             if (!Checker::is_int(v) || v.get<double>() < 1 || v.get<double>() > 4294967295.0)
                 c.report(w + "/gridDims/" + std::to_string(k), "must be an integer >= 1");
-            else info->grid_dims[k] = (uint32_t)v.get<double>();
+            else
+                info->grid_dims[k] = (uint32_t)v.get<double>();
         }
     c.integer(e, w, "patchCount", true, 1, 4294967295.0);
     if (e.contains("patchCount") && Checker::is_int(e["patchCount"]) && e["patchCount"].get<double>() >= 1)
         info->patch_count = (uint32_t)e["patchCount"].get<double>();
-    if (!e.contains("nodes")) c.report(w, "required property \"nodes\" is missing");
-    else if (!e["nodes"].is_array()) c.report(w + "/nodes", "must be an array of node indices");
+    if (!e.contains("nodes"))
+        c.report(w, "required property \"nodes\" is missing");
+    else if (!e["nodes"].is_array())
+        c.report(w + "/nodes", "must be an array of node indices");
     else {
         size_t n = j.contains("nodes") && j["nodes"].is_array() ? j["nodes"].size() : 0;
         const json &ns = e["nodes"];
@@ -634,7 +657,7 @@ radm_result to_error(radm_error *err, const char *path, const Failure &f)
     return radm_error_set(err, f.code, path ? path : "", f.where.c_str(), UINT64_MAX, "%s", f.message.c_str());
 }
 
-}  // namespace
+} // namespace
 
 void check_schema(const nlohmann::ordered_json &j, const Report &report)
 {
@@ -642,7 +665,7 @@ void check_schema(const nlohmann::ordered_json &j, const Report &report)
     c.run(j);
 }
 
-}  // namespace radm_gltf
+} // namespace radm_gltf
 
 using namespace radm_gltf;
 
@@ -667,8 +690,7 @@ extern "C" radm_result radm_gltf_write_baked(const char *in_path, const char *ou
     }
 }
 
-extern "C" int radm_gltf_check(const char *path, radm_gltf_transfer_info *info, radm_gltf_problem_fn report,
-                               void *user)
+extern "C" int radm_gltf_check(const char *path, radm_gltf_transfer_info *info, radm_gltf_problem_fn report, void *user)
 {
     radm_gltf_transfer_info scratch;
     if (!info) info = &scratch;
@@ -720,8 +742,10 @@ extern "C" radm_result radm_gltf_embedded_radm(const char *path, uint8_t **data,
         std::string w = "/bufferViews/" + std::to_string(info.buffer_view);
         if (!bv.contains("buffer") || bv["buffer"] != 0 || !doc.has_bin)
             fail(RADM_ERROR_MALFORMED, w, "must lie in the GLB BIN chunk (buffer 0)");
-        uint64_t off = bv.contains("byteOffset") && bv["byteOffset"].is_number_unsigned() ? bv["byteOffset"].get<uint64_t>() : 0;
-        uint64_t len = bv.contains("byteLength") && bv["byteLength"].is_number_unsigned() ? bv["byteLength"].get<uint64_t>() : 0;
+        uint64_t off =
+            bv.contains("byteOffset") && bv["byteOffset"].is_number_unsigned() ? bv["byteOffset"].get<uint64_t>() : 0;
+        uint64_t len =
+            bv.contains("byteLength") && bv["byteLength"].is_number_unsigned() ? bv["byteLength"].get<uint64_t>() : 0;
         if (off > doc.bin.size() || len > doc.bin.size() - off)
             fail(RADM_ERROR_TRUNCATED, w, "lies past the BIN chunk (%zu bytes)", doc.bin.size());
         uint8_t *p = (uint8_t *)malloc(len ? len : 1);

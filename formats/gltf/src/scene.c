@@ -29,16 +29,14 @@ void radm_scene_free(radm_scene *scene)
 static int wrap_index(long i, long n, radm_wrap mode)
 {
     switch (mode) {
-    case RADM_WRAP_CLAMP:
-        return (int)(i < 0 ? 0 : i >= n ? n - 1 : i);
+    case RADM_WRAP_CLAMP: return (int)(i < 0 ? 0 : i >= n ? n - 1 : i);
     case RADM_WRAP_MIRROR: {
         long period = 2 * n;
         long m = ((i % period) + period) % period;
         return (int)(m < n ? m : period - 1 - m);
     }
     case RADM_WRAP_REPEAT:
-    default:
-        return (int)(((i % n) + n) % n);
+    default: return (int)(((i % n) + n) % n);
     }
 }
 
@@ -113,8 +111,7 @@ int radm_scene_solid_at(const radm_scene *s, uint32_t t, float b1, float b2)
     return a >= (m->alpha_mode == RADM_ALPHA_MASK ? m->alpha_cutoff : 0.5f);
 }
 
-static void sample_ref(const radm_scene *s, const radm_texture_ref *ref, uint32_t t, float b1,
-                       float b2, float out[3])
+static void sample_ref(const radm_scene *s, const radm_texture_ref *ref, uint32_t t, float b1, float b2, float out[3])
 {
     out[0] = out[1] = out[2] = 1.0f;
     if (ref->texture < 0 || (uint32_t)ref->texture >= s->texture_count) return;

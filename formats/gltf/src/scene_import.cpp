@@ -30,7 +30,8 @@
 #include <string>
 #include <vector>
 
-namespace {
+namespace
+{
 
 // Counts past these are refused before anything is allocated for them: a
 // scene this pipeline can bake is far below, and a hostile count must not
@@ -40,13 +41,13 @@ const uint64_t kMaxTriangles = 1u << 26;
 const uint64_t kMaxTexels = 1u << 26;
 const int kMaxNodeDepth = 1024;
 
-using radm_gltf::Failure;
 using radm_gltf::fail;
+using radm_gltf::Failure;
 
 std::string ptr(const char *a, size_t i) { return std::string("/") + a + "/" + std::to_string(i); }
 
 struct Mat4 {
-    double m[16];  // column-major
+    double m[16]; // column-major
 };
 
 Mat4 identity()
@@ -72,9 +73,9 @@ struct Loader {
     const char *path;
     const radm_scene_load_options *opts;
     tinygltf::Model model;
-    std::vector<std::vector<unsigned char>> encoded;  // per image, as tinygltf read it
-    std::string base;                                 // the glTF's folder (relative URIs)
-    std::map<std::pair<size_t, size_t>, int> draco_index_accessor;  // (mesh, primitive) -> indices
+    std::vector<std::vector<unsigned char>> encoded;               // per image, as tinygltf read it
+    std::string base;                                              // the glTF's folder (relative URIs)
+    std::map<std::pair<size_t, size_t>, int> draco_index_accessor; // (mesh, primitive) -> indices
 
     // The flattened output.
     std::vector<float> pos, nrm, uv[2];
@@ -82,7 +83,7 @@ struct Loader {
     std::vector<uint32_t> mat, node, mesh, prim;
     std::vector<radm_material> materials;
     std::vector<radm_texture> textures;
-    std::vector<int> texture_map;  // glTF texture -> index in textures, -1 not yet
+    std::vector<int> texture_map; // glTF texture -> index in textures, -1 not yet
     std::vector<radm_scene_light> lights;
     std::vector<radm_camera> cameras;
     uint32_t warnings = 0, degenerate = 0, skipped = 0;
@@ -195,39 +196,34 @@ struct Loader {
         size_t cs = component_size(a.componentType);
         int nc = type_components(a.type);
         if (!cs || !nc)
-            fail(RADM_ERROR_MALFORMED, where, "unsupported componentType %d / type %d",
-                 a.componentType, a.type);
-        if (a.sparse.isSparse)
-            fail(RADM_ERROR_UNSUPPORTED, where + "/sparse", "sparse accessors are not supported");
+            fail(RADM_ERROR_MALFORMED, where, "unsupported componentType %d / type %d", a.componentType, a.type);
+        if (a.sparse.isSparse) fail(RADM_ERROR_UNSUPPORTED, where + "/sparse", "sparse accessors are not supported");
         if (a.count > kMaxVertices)
-            fail(RADM_ERROR_TOO_LARGE, where + "/count", "count %zu is more than the %llu allowed",
-                 a.count, (unsigned long long)kMaxVertices);
+            fail(RADM_ERROR_TOO_LARGE, where + "/count", "count %zu is more than the %llu allowed", a.count,
+                 (unsigned long long)kMaxVertices);
         size_t elem = cs * (size_t)nc;
         *elem_out = elem;
         *stride_out = elem;
         if (a.bufferView < 0) return nullptr;
         if ((size_t)a.bufferView >= model.bufferViews.size())
-            fail(RADM_ERROR_MALFORMED, where + "/bufferView", "bufferView %d does not exist",
-                 a.bufferView);
+            fail(RADM_ERROR_MALFORMED, where + "/bufferView", "bufferView %d does not exist", a.bufferView);
         const tinygltf::BufferView &bv = model.bufferViews[(size_t)a.bufferView];
         const std::string bwhere = ptr("bufferViews", (size_t)a.bufferView);
         if (bv.buffer < 0 || (size_t)bv.buffer >= model.buffers.size())
             fail(RADM_ERROR_MALFORMED, bwhere + "/buffer", "buffer %d does not exist", bv.buffer);
         const tinygltf::Buffer &b = model.buffers[(size_t)bv.buffer];
         if (bv.byteOffset > b.data.size() || bv.byteLength > b.data.size() - bv.byteOffset)
-            fail(RADM_ERROR_TRUNCATED, bwhere,
-                 "bytes %zu..%zu lie past the end of buffer %d (%zu bytes)", bv.byteOffset,
-                 bv.byteOffset + bv.byteLength, bv.buffer, b.data.size());
+            fail(RADM_ERROR_TRUNCATED, bwhere, "bytes %zu..%zu lie past the end of buffer %d (%zu bytes)",
+                 bv.byteOffset, bv.byteOffset + bv.byteLength, bv.buffer, b.data.size());
         size_t stride = bv.byteStride ? bv.byteStride : elem;
         if (stride < elem)
-            fail(RADM_ERROR_MALFORMED, bwhere + "/byteStride",
-                 "byteStride %zu is smaller than the element (%zu bytes)", stride, elem);
+            fail(RADM_ERROR_MALFORMED, bwhere + "/byteStride", "byteStride %zu is smaller than the element (%zu bytes)",
+                 stride, elem);
         *stride_out = stride;
         if (a.count == 0) return b.data.data() + bv.byteOffset;
         if (a.byteOffset > bv.byteLength)
-            fail(RADM_ERROR_TRUNCATED, where + "/byteOffset",
-                 "byteOffset %zu lies past bufferView %d (%zu bytes)", a.byteOffset, a.bufferView,
-                 bv.byteLength);
+            fail(RADM_ERROR_TRUNCATED, where + "/byteOffset", "byteOffset %zu lies past bufferView %d (%zu bytes)",
+                 a.byteOffset, a.bufferView, bv.byteLength);
         size_t room = bv.byteLength - a.byteOffset;
         if (room < elem || (room - elem) / stride < a.count - 1)
             fail(RADM_ERROR_TRUNCATED, where,
@@ -240,22 +236,30 @@ struct Loader {
     static double read_component(const unsigned char *p, int type, bool normalized)
     {
         switch (type) {
-        case TINYGLTF_COMPONENT_TYPE_FLOAT: { float f; memcpy(&f, p, 4); return f; }
+        case TINYGLTF_COMPONENT_TYPE_FLOAT: {
+            float f;
+            memcpy(&f, p, 4);
+            return f;
+        }
         case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: return normalized ? p[0] / 255.0 : p[0];
         case TINYGLTF_COMPONENT_TYPE_BYTE: {
-            int8_t v; memcpy(&v, p, 1);
+            int8_t v;
+            memcpy(&v, p, 1);
             return normalized ? std::max(v / 127.0, -1.0) : v;
         }
         case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: {
-            uint16_t v; memcpy(&v, p, 2);
+            uint16_t v;
+            memcpy(&v, p, 2);
             return normalized ? v / 65535.0 : v;
         }
         case TINYGLTF_COMPONENT_TYPE_SHORT: {
-            int16_t v; memcpy(&v, p, 2);
+            int16_t v;
+            memcpy(&v, p, 2);
             return normalized ? std::max(v / 32767.0, -1.0) : v;
         }
         case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: {
-            uint32_t v; memcpy(&v, p, 4);
+            uint32_t v;
+            memcpy(&v, p, 4);
             return v;
         }
         default: return 0;
@@ -268,15 +272,13 @@ struct Loader {
         const tinygltf::Accessor &a = accessor(index, from);
         const std::string where = ptr("accessors", (size_t)index);
         if (a.type != want_type)
-            fail(RADM_ERROR_MALFORMED, where + "/type", "type %d where %s needs %d", a.type,
-                 from.c_str(), want_type);
+            fail(RADM_ERROR_MALFORMED, where + "/type", "type %d where %s needs %d", a.type, from.c_str(), want_type);
         if (float_only && a.componentType != TINYGLTF_COMPONENT_TYPE_FLOAT)
-            fail(RADM_ERROR_MALFORMED, where + "/componentType",
-                 "componentType %d where %s needs FLOAT (5126)", a.componentType, from.c_str());
+            fail(RADM_ERROR_MALFORMED, where + "/componentType", "componentType %d where %s needs FLOAT (5126)",
+                 a.componentType, from.c_str());
         if (!float_only && a.componentType != TINYGLTF_COMPONENT_TYPE_FLOAT && !a.normalized)
-            fail(RADM_ERROR_MALFORMED, where + "/normalized",
-                 "integer componentType %d must be normalized for %s", a.componentType,
-                 from.c_str());
+            fail(RADM_ERROR_MALFORMED, where + "/normalized", "integer componentType %d must be normalized for %s",
+                 a.componentType, from.c_str());
         size_t stride, elem;
         const unsigned char *p = accessor_bytes(index, &stride, &elem);
         int nc = type_components(a.type);
@@ -285,8 +287,8 @@ struct Loader {
         if (!p) return out;
         for (size_t i = 0; i < a.count; i++)
             for (int c = 0; c < nc; c++)
-                out[i * (size_t)nc + (size_t)c] = (float)read_component(
-                    p + i * stride + (size_t)c * cs, a.componentType, a.normalized);
+                out[i * (size_t)nc + (size_t)c] =
+                    (float)read_component(p + i * stride + (size_t)c * cs, a.componentType, a.normalized);
         return out;
     }
 
@@ -294,21 +296,20 @@ struct Loader {
     {
         const tinygltf::Accessor &a = accessor(index, from);
         const std::string where = ptr("accessors", (size_t)index);
-        if (a.type != TINYGLTF_TYPE_SCALAR)
-            fail(RADM_ERROR_MALFORMED, where + "/type", "indices must be SCALAR");
+        if (a.type != TINYGLTF_TYPE_SCALAR) fail(RADM_ERROR_MALFORMED, where + "/type", "indices must be SCALAR");
         if (a.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE &&
             a.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT &&
             a.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT)
-            fail(RADM_ERROR_MALFORMED, where + "/componentType",
-                 "indices must be unsigned byte, short or int, not %d", a.componentType);
+            fail(RADM_ERROR_MALFORMED, where + "/componentType", "indices must be unsigned byte, short or int, not %d",
+                 a.componentType);
         size_t stride, elem;
         const unsigned char *p = accessor_bytes(index, &stride, &elem);
         std::vector<uint32_t> out(a.count, 0);
         for (size_t i = 0; p && i < a.count; i++) {
             uint32_t v = (uint32_t)read_component(p + i * stride, a.componentType, false);
             if (v >= vertex_count)
-                fail(RADM_ERROR_MALFORMED, where,
-                     "index %u (element %zu) is out of range: %zu vertices", v, i, vertex_count);
+                fail(RADM_ERROR_MALFORMED, where, "index %u (element %zu) is out of range: %zu vertices", v, i,
+                     vertex_count);
             out[i] = v;
         }
         return out;
@@ -345,9 +346,8 @@ struct Loader {
         for (const char *name : {"NORMAL", "TEXCOORD_0", "TEXCOORD_1"}) {
             int i = attribute(p, name);
             if (i >= 0 && model.accessors[(size_t)i].count != g.vertices)
-                fail(RADM_ERROR_INCONSISTENT, where + "/attributes/" + name,
-                     "%zu elements where POSITION has %zu", model.accessors[(size_t)i].count,
-                     g.vertices);
+                fail(RADM_ERROR_INCONSISTENT, where + "/attributes/" + name, "%zu elements where POSITION has %zu",
+                     model.accessors[(size_t)i].count, g.vertices);
         }
         if (p.indices >= 0) {
             g.idx = read_indices(p.indices, g.vertices, where + "/indices");
@@ -359,31 +359,29 @@ struct Loader {
                     size_t mesh_index, size_t prim_index, Geometry &g)
     {
         const std::string ew = where + "/extensions/KHR_draco_mesh_compression";
-        if (!ext.IsObject() || !ext.Has("bufferView") || !ext.Get("bufferView").IsInt() ||
-            !ext.Has("attributes") || !ext.Get("attributes").IsObject())
+        if (!ext.IsObject() || !ext.Has("bufferView") || !ext.Get("bufferView").IsInt() || !ext.Has("attributes") ||
+            !ext.Get("attributes").IsObject())
             fail(RADM_ERROR_MALFORMED, ew, "needs an integer bufferView and an attributes object");
         int bvi = ext.Get("bufferView").GetNumberAsInt();
         if (bvi < 0 || (size_t)bvi >= model.bufferViews.size())
             fail(RADM_ERROR_MALFORMED, ew + "/bufferView", "bufferView %d does not exist", bvi);
         const tinygltf::BufferView &bv = model.bufferViews[(size_t)bvi];
         if (bv.buffer < 0 || (size_t)bv.buffer >= model.buffers.size())
-            fail(RADM_ERROR_MALFORMED, ptr("bufferViews", (size_t)bvi) + "/buffer",
-                 "buffer %d does not exist", bv.buffer);
+            fail(RADM_ERROR_MALFORMED, ptr("bufferViews", (size_t)bvi) + "/buffer", "buffer %d does not exist",
+                 bv.buffer);
         const tinygltf::Buffer &b = model.buffers[(size_t)bv.buffer];
         if (bv.byteOffset > b.data.size() || bv.byteLength > b.data.size() - bv.byteOffset)
-            fail(RADM_ERROR_TRUNCATED, ptr("bufferViews", (size_t)bvi),
-                 "lies past the end of buffer %d (%zu bytes)", bv.buffer, b.data.size());
+            fail(RADM_ERROR_TRUNCATED, ptr("bufferViews", (size_t)bvi), "lies past the end of buffer %d (%zu bytes)",
+                 bv.buffer, b.data.size());
         draco::DecoderBuffer buf;
         buf.Init(reinterpret_cast<const char *>(b.data.data() + bv.byteOffset), bv.byteLength);
         draco::Decoder decoder;
         auto decoded = decoder.DecodeMeshFromBuffer(&buf);
-        if (!decoded.ok())
-            fail(RADM_ERROR_MALFORMED, ew, "Draco cannot decode it: %s",
-                 decoded.status().error_msg());
+        if (!decoded.ok()) fail(RADM_ERROR_MALFORMED, ew, "Draco cannot decode it: %s", decoded.status().error_msg());
         std::unique_ptr<draco::Mesh> dm = std::move(decoded).value();
         if (dm->num_points() > kMaxVertices || dm->num_faces() > kMaxTriangles)
-            fail(RADM_ERROR_TOO_LARGE, ew, "%u points / %u faces is more than allowed",
-                 (unsigned)dm->num_points(), (unsigned)dm->num_faces());
+            fail(RADM_ERROR_TOO_LARGE, ew, "%u points / %u faces is more than allowed", (unsigned)dm->num_points(),
+                 (unsigned)dm->num_faces());
         g.vertices = dm->num_points();
         const tinygltf::Value &attrs = ext.Get("attributes");
         auto get = [&](const char *name, int nc, std::vector<float> &out, bool required) {
@@ -395,17 +393,16 @@ struct Loader {
             if (!v.IsInt()) fail(RADM_ERROR_MALFORMED, ew + "/attributes/" + name, "not an integer id");
             const draco::PointAttribute *att = dm->GetAttributeByUniqueId((uint32_t)v.GetNumberAsInt());
             if (!att)
-                fail(RADM_ERROR_MALFORMED, ew + "/attributes/" + name,
-                     "Draco data has no attribute with id %d", v.GetNumberAsInt());
+                fail(RADM_ERROR_MALFORMED, ew + "/attributes/" + name, "Draco data has no attribute with id %d",
+                     v.GetNumberAsInt());
             if (att->num_components() < nc)
-                fail(RADM_ERROR_MALFORMED, ew + "/attributes/" + name,
-                     "%d components where %d are needed", (int)att->num_components(), nc);
+                fail(RADM_ERROR_MALFORMED, ew + "/attributes/" + name, "%d components where %d are needed",
+                     (int)att->num_components(), nc);
             out.assign(g.vertices * (size_t)nc, 0.0f);
             for (uint32_t i = 0; i < g.vertices; i++) {
                 draco::AttributeValueIndex avi = att->mapped_index(draco::PointIndex(i));
                 if (!att->ConvertValue<float>(avi, (int8_t)nc, &out[(size_t)i * (size_t)nc]))
-                    fail(RADM_ERROR_MALFORMED, ew + "/attributes/" + name,
-                         "value %u cannot be read", i);
+                    fail(RADM_ERROR_MALFORMED, ew + "/attributes/" + name, "value %u cannot be read", i);
             }
         };
         get("POSITION", 3, g.pos, true);
@@ -418,8 +415,7 @@ struct Loader {
             for (int k = 0; k < 3; k++) {
                 uint32_t v = face[k].value();
                 if (v >= g.vertices)
-                    fail(RADM_ERROR_MALFORMED, ew, "face %u refers to point %u of %zu", f.value(), v,
-                         g.vertices);
+                    fail(RADM_ERROR_MALFORMED, ew, "face %u refers to point %u of %zu", f.value(), v, g.vertices);
                 g.idx[(size_t)f.value() * 3 + (size_t)k] = v;
             }
         }
@@ -454,10 +450,10 @@ struct Loader {
             read_plain(p, where, g);
         for (size_t i = 0; i < g.pos.size(); i++)
             if (!std::isfinite(g.pos[i]))
-                fail(RADM_ERROR_NOT_FINITE, where + "/attributes/POSITION",
-                     "vertex %zu has a non-finite coordinate", i / 3);
+                fail(RADM_ERROR_NOT_FINITE, where + "/attributes/POSITION", "vertex %zu has a non-finite coordinate",
+                     i / 3);
         for (float &f : g.nrm)
-            if (!std::isfinite(f)) f = 0.0f;  // falls back to the geometric normal below
+            if (!std::isfinite(f)) f = 0.0f; // falls back to the geometric normal below
         for (int s = 0; s < 2; s++)
             for (size_t i = 0; i < g.uv[s].size(); i++)
                 if (!std::isfinite(g.uv[s][i]))
@@ -468,18 +464,16 @@ struct Loader {
             fail(RADM_ERROR_MALFORMED, where + (g.indexed ? "/indices" : "/attributes/POSITION"),
                  "%zu vertices do not make whole triangles", corners);
         if (pos.size() / 9 + corners / 3 > kMaxTriangles)
-            fail(RADM_ERROR_TOO_LARGE, where, "the scene passes %llu triangles",
-                 (unsigned long long)kMaxTriangles);
+            fail(RADM_ERROR_TOO_LARGE, where, "the scene passes %llu triangles", (unsigned long long)kMaxTriangles);
 
         // Normals go through the inverse transpose of the upper 3x3 (its
         // cofactor matrix: the same up to the determinant's factor, which the
         // normalisation removes and whose sign is handled by det below).
         const double *m = world.m;
-        double a[9] = {m[0], m[1], m[2], m[4], m[5], m[6], m[8], m[9], m[10]};  // columns
-        double cof[9] = {
-            a[4] * a[8] - a[5] * a[7], a[5] * a[6] - a[3] * a[8], a[3] * a[7] - a[4] * a[6],
-            a[2] * a[7] - a[1] * a[8], a[0] * a[8] - a[2] * a[6], a[1] * a[6] - a[0] * a[7],
-            a[1] * a[5] - a[2] * a[4], a[2] * a[3] - a[0] * a[5], a[0] * a[4] - a[1] * a[3]};
+        double a[9] = {m[0], m[1], m[2], m[4], m[5], m[6], m[8], m[9], m[10]}; // columns
+        double cof[9] = {a[4] * a[8] - a[5] * a[7], a[5] * a[6] - a[3] * a[8], a[3] * a[7] - a[4] * a[6],
+                         a[2] * a[7] - a[1] * a[8], a[0] * a[8] - a[2] * a[6], a[1] * a[6] - a[0] * a[7],
+                         a[1] * a[5] - a[2] * a[4], a[2] * a[3] - a[0] * a[5], a[0] * a[4] - a[1] * a[3]};
         double det = a[0] * cof[0] + a[3] * cof[3] + a[6] * cof[6];
         // A mirroring transform reverses the winding; swapping two corners
         // restores counter-clockwise front faces.
@@ -506,17 +500,19 @@ struct Loader {
             double w[3][3];
             for (int k = 0; k < 3; k++) {
                 const float *q = &g.pos[(size_t)v[k] * 3];
-                for (int r = 0; r < 3; r++)
-                    w[k][r] = m[r] * q[0] + m[4 + r] * q[1] + m[8 + r] * q[2] + m[12 + r];
+                for (int r = 0; r < 3; r++) w[k][r] = m[r] * q[0] + m[4 + r] * q[1] + m[8 + r] * q[2] + m[12 + r];
             }
             double e1[3], e2[3], gn[3];
-            for (int r = 0; r < 3; r++) { e1[r] = w[1][r] - w[0][r]; e2[r] = w[2][r] - w[0][r]; }
+            for (int r = 0; r < 3; r++) {
+                e1[r] = w[1][r] - w[0][r];
+                e2[r] = w[2][r] - w[0][r];
+            }
             gn[0] = e1[1] * e2[2] - e1[2] * e2[1];
             gn[1] = e1[2] * e2[0] - e1[0] * e2[2];
             gn[2] = e1[0] * e2[1] - e1[1] * e2[0];
             double gl = std::sqrt(gn[0] * gn[0] + gn[1] * gn[1] + gn[2] * gn[2]);
-            double scale = std::max({std::fabs(e1[0]), std::fabs(e1[1]), std::fabs(e1[2]),
-                                     std::fabs(e2[0]), std::fabs(e2[1]), std::fabs(e2[2])});
+            double scale = std::max({std::fabs(e1[0]), std::fabs(e1[1]), std::fabs(e1[2]), std::fabs(e2[0]),
+                                     std::fabs(e2[1]), std::fabs(e2[2])});
             // Zero area relative to the triangle's own size (also catches
             // repeated indices): it has no normal and scatters no light.
             if (!(gl > 1e-12 * scale * scale) || !std::isfinite(gl)) {
@@ -526,8 +522,8 @@ struct Loader {
             for (int k = 0; k < 3; k++)
                 for (int r = 0; r < 3; r++) {
                     if (!std::isfinite(w[k][r]))
-                        fail(RADM_ERROR_NOT_FINITE, ptr("nodes", node_index),
-                             "the transformed vertex %u is not finite", v[k]);
+                        fail(RADM_ERROR_NOT_FINITE, ptr("nodes", node_index), "the transformed vertex %u is not finite",
+                             v[k]);
                     pos.push_back((float)w[k][r]);
                 }
             for (int k = 0; k < 3; k++) {
@@ -535,8 +531,7 @@ struct Loader {
                 if (!g.nrm.empty()) {
                     const float *q = &g.nrm[(size_t)v[k] * 3];
                     double tn[3];
-                    for (int r = 0; r < 3; r++)
-                        tn[r] = nsign * (cof[r] * q[0] + cof[3 + r] * q[1] + cof[6 + r] * q[2]);
+                    for (int r = 0; r < 3; r++) tn[r] = nsign * (cof[r] * q[0] + cof[3 + r] * q[1] + cof[6 + r] * q[2]);
                     double l = std::sqrt(tn[0] * tn[0] + tn[1] * tn[1] + tn[2] * tn[2]);
                     if (l > 0 && std::isfinite(l))
                         for (int r = 0; r < 3; r++) n[r] = tn[r] / l;
@@ -569,8 +564,7 @@ struct Loader {
         const std::string where = ptr("nodes", i);
         auto finite = [&](const std::vector<double> &v, const char *what) {
             for (double d : v)
-                if (!std::isfinite(d))
-                    fail(RADM_ERROR_NOT_FINITE, where + "/" + what, "has a non-finite value");
+                if (!std::isfinite(d)) fail(RADM_ERROR_NOT_FINITE, where + "/" + what, "has a non-finite value");
         };
         Mat4 r = identity();
         if (!n.matrix.empty()) {
@@ -600,12 +594,14 @@ struct Loader {
             for (size_t k = 0; k < 4; k++) q[k] = n.rotation[k] / l;
         }
         double x = q[0], y = q[1], z = q[2], w = q[3];
-        double rot[9] = {1 - 2 * (y * y + z * z), 2 * (x * y + z * w), 2 * (x * z - y * w),
-                         2 * (x * y - z * w), 1 - 2 * (x * x + z * z), 2 * (y * z + x * w),
-                         2 * (x * z + y * w), 2 * (y * z - x * w), 1 - 2 * (x * x + y * y)};
+        double rot[9] = {1 - 2 * (y * y + z * z), 2 * (x * y + z * w),     2 * (x * z - y * w),
+                         2 * (x * y - z * w),     1 - 2 * (x * x + z * z), 2 * (y * z + x * w),
+                         2 * (x * z + y * w),     2 * (y * z - x * w),     1 - 2 * (x * x + y * y)};
         for (int c = 0; c < 3; c++)
             for (int row = 0; row < 3; row++) r.m[c * 4 + row] = rot[c * 3 + row] * s[c];
-        r.m[12] = t[0]; r.m[13] = t[1]; r.m[14] = t[2];
+        r.m[12] = t[0];
+        r.m[13] = t[1];
+        r.m[14] = t[2];
         return r;
     }
 
@@ -617,18 +613,15 @@ struct Loader {
             for (size_t c = 0; c < model.nodes[i].children.size(); c++) {
                 int child = model.nodes[i].children[c];
                 std::string where = ptr("nodes", i) + "/children/" + std::to_string(c);
-                if (child < 0 || (size_t)child >= n)
-                    fail(RADM_ERROR_MALFORMED, where, "node %d does not exist", child);
-                if ((size_t)child == i)
-                    fail(RADM_ERROR_MALFORMED, where, "node %zu is its own child (a cycle)", i);
+                if (child < 0 || (size_t)child >= n) fail(RADM_ERROR_MALFORMED, where, "node %d does not exist", child);
+                if ((size_t)child == i) fail(RADM_ERROR_MALFORMED, where, "node %zu is its own child (a cycle)", i);
                 if (parent[(size_t)child] >= 0)
-                    fail(RADM_ERROR_MALFORMED, where,
-                         "node %d already has parent %d: the node graph is not a tree", child,
-                         parent[(size_t)child]);
+                    fail(RADM_ERROR_MALFORMED, where, "node %d already has parent %d: the node graph is not a tree",
+                         child, parent[(size_t)child]);
                 parent[(size_t)child] = (int)i;
             }
         // With one parent each, a cycle is a loop of parent links.
-        std::vector<int> state(n, 0);  // 0 unseen, 1 on the current walk, 2 done
+        std::vector<int> state(n, 0); // 0 unseen, 1 on the current walk, 2 done
         for (size_t i = 0; i < n; i++) {
             std::vector<size_t> walk;
             for (size_t j = i;;) {
@@ -676,10 +669,7 @@ struct Loader {
         for (int c : n.children) visit((size_t)c, world, depth + 1);
     }
 
-    static void copy_name(char dst[64], const std::string &s)
-    {
-        snprintf(dst, 64, "%s", s.c_str());
-    }
+    static void copy_name(char dst[64], const std::string &s) { snprintf(dst, 64, "%s", s.c_str()); }
 
     void add_camera(size_t ci, const Mat4 &world)
     {
@@ -714,10 +704,14 @@ struct Loader {
         const tinygltf::Light &l = model.lights[li];
         std::string where = "/extensions/KHR_lights_punctual/lights/" + std::to_string(li);
         radm_scene_light out{};
-        if (l.type == "point") out.type = RADM_SCENE_LIGHT_POINT;
-        else if (l.type == "spot") out.type = RADM_SCENE_LIGHT_SPOT;
-        else if (l.type == "directional") out.type = RADM_SCENE_LIGHT_DIRECTIONAL;
-        else fail(RADM_ERROR_MALFORMED, where + "/type", "unknown light type \"%s\"", l.type.c_str());
+        if (l.type == "point")
+            out.type = RADM_SCENE_LIGHT_POINT;
+        else if (l.type == "spot")
+            out.type = RADM_SCENE_LIGHT_SPOT;
+        else if (l.type == "directional")
+            out.type = RADM_SCENE_LIGHT_DIRECTIONAL;
+        else
+            fail(RADM_ERROR_MALFORMED, where + "/type", "unknown light type \"%s\"", l.type.c_str());
         for (int c = 0; c < 3; c++) out.color[c] = l.color.size() >= 3 ? (float)l.color[(size_t)c] : 1.0f;
         out.intensity = (float)l.intensity;
         out.range = (float)l.range;
@@ -736,10 +730,7 @@ struct Loader {
 
     // ---- materials and textures -----------------------------------------
 
-    static float srgb_to_linear(float c)
-    {
-        return c <= 0.04045f ? c / 12.92f : std::pow((c + 0.055f) / 1.055f, 2.4f);
-    }
+    static float srgb_to_linear(float c) { return c <= 0.04045f ? c / 12.92f : std::pow((c + 0.055f) / 1.055f, 2.4f); }
 
     static radm_wrap wrap_mode(int mode)
     {
@@ -809,8 +800,10 @@ struct Loader {
         const std::vector<unsigned char> &bytes =
             (size_t)t.source < encoded.size() ? encoded[(size_t)t.source] : std::vector<unsigned char>();
         const char *name = nullptr;
-        if (bytes.size() >= 8 && memcmp(bytes.data(), "\x89PNG\r\n\x1a\n", 8) == 0) name = "image.png";
-        else if (bytes.size() >= 3 && bytes[0] == 0xFF && bytes[1] == 0xD8 && bytes[2] == 0xFF) name = "image.jpg";
+        if (bytes.size() >= 8 && memcmp(bytes.data(), "\x89PNG\r\n\x1a\n", 8) == 0)
+            name = "image.png";
+        else if (bytes.size() >= 3 && bytes[0] == 0xFF && bytes[1] == 0xD8 && bytes[2] == 0xFF)
+            name = "image.jpg";
         const tinygltf::Image &img = model.images[(size_t)t.source];
         if (bytes.empty() && !img.uri.empty() && img.uri.compare(0, 5, "data:") != 0) {
             /* an external file tinygltf could not read: say which */
@@ -824,8 +817,8 @@ struct Loader {
         if (!name) {
             // KTX2, WebP and the like come with extensions this importer
             // does not decode: the material keeps its factor alone.
-            warn("%s is not a PNG or JPEG image (%zu bytes); the material's factor is used alone",
-                 iw.c_str(), bytes.size());
+            warn("%s is not a PNG or JPEG image (%zu bytes); the material's factor is used alone", iw.c_str(),
+                 bytes.size());
             return -1;
         }
         // OpenImageIO 2.4's PNG reader leaks (and libpng prints) when the
@@ -840,8 +833,8 @@ struct Loader {
         const OIIO::ImageSpec &spec = in->spec();
         if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0 ||
             (uint64_t)spec.width * (uint64_t)spec.height > kMaxTexels)
-            fail(RADM_ERROR_TOO_LARGE, iw, "%dx%d image is empty or larger than %llu texels", spec.width,
-                 spec.height, (unsigned long long)kMaxTexels);
+            fail(RADM_ERROR_TOO_LARGE, iw, "%dx%d image is empty or larger than %llu texels", spec.width, spec.height,
+                 (unsigned long long)kMaxTexels);
         int nch = spec.nchannels;
         std::vector<float> px((size_t)spec.width * (size_t)spec.height * (size_t)nch);
         if (!in->read_image(0, 0, 0, nch, OIIO::TypeDesc::FLOAT, px.data()))
@@ -939,8 +932,9 @@ struct Loader {
             const std::vector<double> &bc = m.pbrMetallicRoughness.baseColorFactor;
             for (int c = 0; c < 3; c++) out.albedo[c] = bc.size() >= 3 ? (float)bc[(size_t)c] : 1.0f;
             out.alpha = bc.size() >= 4 ? (float)bc[3] : 1.0f;
-            out.alpha_mode = m.alphaMode == "MASK" ? RADM_ALPHA_MASK : m.alphaMode == "BLEND" ? RADM_ALPHA_BLEND
-                                                                                             : RADM_ALPHA_OPAQUE;
+            out.alpha_mode = m.alphaMode == "MASK"    ? RADM_ALPHA_MASK
+                             : m.alphaMode == "BLEND" ? RADM_ALPHA_BLEND
+                                                      : RADM_ALPHA_OPAQUE;
             out.alpha_cutoff = (float)m.alphaCutoff;
             if (!std::isfinite(out.alpha) || out.alpha < 0 || out.alpha > 1 || !std::isfinite(out.alpha_cutoff) ||
                 out.alpha_cutoff < 0)
@@ -954,10 +948,9 @@ struct Loader {
             for (int c = 0; c < 3; c++)
                 if (!std::isfinite(out.albedo[c]) || out.albedo[c] < 0 || out.albedo[c] > 1 ||
                     !std::isfinite(out.emission[c]) || out.emission[c] < 0)
-                    fail(RADM_ERROR_MALFORMED, where,
-                         "baseColorFactor must be in [0, 1] and emission finite and >= 0");
-            out.albedo_texture = texture_ref(m.pbrMetallicRoughness.baseColorTexture,
-                                             where + "/pbrMetallicRoughness/baseColorTexture");
+                    fail(RADM_ERROR_MALFORMED, where, "baseColorFactor must be in [0, 1] and emission finite and >= 0");
+            out.albedo_texture =
+                texture_ref(m.pbrMetallicRoughness.baseColorTexture, where + "/pbrMetallicRoughness/baseColorTexture");
             out.emission_texture = texture_ref(m.emissiveTexture, where + "/emissiveTexture");
             out.double_sided = m.doubleSided ? 1 : 0;
             copy_name(out.name, m.name);
@@ -1029,28 +1022,25 @@ struct Loader {
             fail(RADM_ERROR_MALFORMED, "", "%s", msg.c_str());
         }
         for (size_t i = 0; i < model.buffers.size(); i++)
-            if (model.buffers[i].data.empty())
-                fail(RADM_ERROR_IO, ptr("buffers", i), "buffer data is missing");
+            if (model.buffers[i].data.empty()) fail(RADM_ERROR_IO, ptr("buffers", i), "buffer data is missing");
         for (const std::string &req : model.extensionsRequired)
             if (req != "KHR_draco_mesh_compression" && req != "KHR_texture_transform" &&
                 req != "KHR_materials_emissive_strength" && req != "KHR_lights_punctual")
-                fail(RADM_ERROR_UNSUPPORTED, "/extensionsRequired",
-                     "required extension %s is not supported", req.c_str());
+                fail(RADM_ERROR_UNSUPPORTED, "/extensionsRequired", "required extension %s is not supported",
+                     req.c_str());
         read_materials();
         check_graph();
         std::vector<int> roots;
         if (!model.scenes.empty()) {
             int si = model.defaultScene >= 0 ? model.defaultScene : 0;
-            if ((size_t)si >= model.scenes.size())
-                fail(RADM_ERROR_MALFORMED, "/scene", "scene %d does not exist", si);
+            if ((size_t)si >= model.scenes.size()) fail(RADM_ERROR_MALFORMED, "/scene", "scene %d does not exist", si);
             roots = model.scenes[(size_t)si].nodes;
             std::string where = ptr("scenes", (size_t)si) + "/nodes";
             std::vector<char> seen(model.nodes.size(), 0);
             for (int r : roots) {
                 if (r < 0 || (size_t)r >= model.nodes.size())
                     fail(RADM_ERROR_MALFORMED, where, "node %d does not exist", r);
-                if (seen[(size_t)r]++)
-                    fail(RADM_ERROR_MALFORMED, where, "node %d is listed twice", r);
+                if (seen[(size_t)r]++) fail(RADM_ERROR_MALFORMED, where, "node %d is listed twice", r);
             }
         } else if (!model.nodes.empty()) {
             warn("no scene: every root node is used");
@@ -1063,8 +1053,7 @@ struct Loader {
         for (int r : roots) visit((size_t)r, identity(), 0);
     }
 
-    template <class T>
-    static T *copy_out(const std::vector<T> &v)
+    template <class T> static T *copy_out(const std::vector<T> &v)
     {
         if (v.empty()) return nullptr;
         T *p = (T *)malloc(v.size() * sizeof(T));
@@ -1109,7 +1098,7 @@ struct Loader {
             radm_scene_free(s);
             throw;
         }
-        textures.clear();  // the scene owns the pixels now
+        textures.clear(); // the scene owns the pixels now
         for (int c = 0; c < 3; c++) s->bounds_min[c] = s->bounds_max[c] = 0.0f;
         for (size_t i = 0; i < pos.size(); i++) {
             int c = (int)(i % 3);
@@ -1123,10 +1112,10 @@ struct Loader {
     }
 };
 
-}  // namespace
+} // namespace
 
-extern "C" radm_result radm_scene_load(const char *path, const radm_scene_load_options *opts,
-                                       radm_scene **out, radm_error *err)
+extern "C" radm_result radm_scene_load(const char *path, const radm_scene_load_options *opts, radm_scene **out,
+                                       radm_error *err)
 {
     if (out) *out = nullptr;
     if (!path || !out)

@@ -22,8 +22,8 @@ static void compress(uint32_t h[8], const uint8_t *p)
 {
     uint32_t w[64];
     for (int i = 0; i < 16; i++)
-        w[i] = (uint32_t)p[4 * i] << 24 | (uint32_t)p[4 * i + 1] << 16 |
-               (uint32_t)p[4 * i + 2] << 8 | (uint32_t)p[4 * i + 3];
+        w[i] = (uint32_t)p[4 * i] << 24 | (uint32_t)p[4 * i + 1] << 16 | (uint32_t)p[4 * i + 2] << 8 |
+               (uint32_t)p[4 * i + 3];
     for (int i = 16; i < 64; i++) {
         uint32_t s0 = rotr(w[i - 15], 7) ^ rotr(w[i - 15], 18) ^ (w[i - 15] >> 3);
         uint32_t s1 = rotr(w[i - 2], 17) ^ rotr(w[i - 2], 19) ^ (w[i - 2] >> 10);
@@ -37,11 +37,23 @@ static void compress(uint32_t h[8], const uint8_t *p)
         uint32_t S0 = rotr(a, 2) ^ rotr(a, 13) ^ rotr(a, 22);
         uint32_t maj = (a & b) ^ (a & c) ^ (b & c);
         uint32_t t2 = S0 + maj;
-        hh = g; g = f; f = e; e = d + t1;
-        d = c; c = b; b = a; a = t1 + t2;
+        hh = g;
+        g = f;
+        f = e;
+        e = d + t1;
+        d = c;
+        c = b;
+        b = a;
+        a = t1 + t2;
     }
-    h[0] += a; h[1] += b; h[2] += c; h[3] += d;
-    h[4] += e; h[5] += f; h[6] += g; h[7] += hh;
+    h[0] += a;
+    h[1] += b;
+    h[2] += c;
+    h[3] += d;
+    h[4] += e;
+    h[5] += f;
+    h[6] += g;
+    h[7] += hh;
 }
 
 void radm_sha256_init(radm_sha256 *s)
@@ -110,9 +122,7 @@ void radm_sha256_digest(const void *data, size_t size, uint8_t digest[32])
 radm_result radm_sha256_file(const char *path, uint8_t digest[32], uint64_t *size, radm_error *err)
 {
     FILE *f = fopen(path, "rb");
-    if (!f)
-        return radm_error_set(err, RADM_ERROR_IO, path, "", UINT64_MAX, "cannot open: %s",
-                              strerror(errno));
+    if (!f) return radm_error_set(err, RADM_ERROR_IO, path, "", UINT64_MAX, "cannot open: %s", strerror(errno));
     radm_sha256 s;
     radm_sha256_init(&s);
     uint8_t buf[65536];
@@ -120,8 +130,7 @@ radm_result radm_sha256_file(const char *path, uint8_t digest[32], uint64_t *siz
     while ((n = fread(buf, 1, sizeof buf, f)) > 0) radm_sha256_update(&s, buf, n);
     int bad = ferror(f);
     fclose(f);
-    if (bad)
-        return radm_error_set(err, RADM_ERROR_IO, path, "", s.length, "read failed");
+    if (bad) return radm_error_set(err, RADM_ERROR_IO, path, "", s.length, "read failed");
     if (size) *size = s.length;
     radm_sha256_final(&s, digest);
     return RADM_OK;

@@ -18,39 +18,32 @@ static int has_ext(const char *path, const char *ext)
 
 radm_image_format radm_image_format_of(const char *path)
 {
-    if (!path)
-        return RADM_IMAGE_UNKNOWN;
-    if (has_ext(path, ".png"))
-        return RADM_IMAGE_PNG;
-    if (has_ext(path, ".exr"))
-        return RADM_IMAGE_EXR;
+    if (!path) return RADM_IMAGE_UNKNOWN;
+    if (has_ext(path, ".png")) return RADM_IMAGE_PNG;
+    if (has_ext(path, ".exr")) return RADM_IMAGE_EXR;
     return RADM_IMAGE_UNKNOWN;
 }
 
 float radm_srgb_encode(float x)
 {
-    if (!(x > 0.0f))
-        return 0.0f;
-    if (x >= 1.0f)
-        return 1.0f;
+    if (!(x > 0.0f)) return 0.0f;
+    if (x >= 1.0f) return 1.0f;
     return x <= 0.0031308f ? 12.92f * x : 1.055f * powf(x, 1.0f / 2.4f) - 0.055f;
 }
 
 float radm_srgb_decode(float v)
 {
-    if (!(v > 0.0f))
-        return 0.0f;
-    if (v >= 1.0f)
-        return 1.0f;
+    if (!(v > 0.0f)) return 0.0f;
+    if (v >= 1.0f) return 1.0f;
     return v <= 0.04045f ? v / 12.92f : powf((v + 0.055f) / 1.055f, 2.4f);
 }
 
-radm_result radm_image_write_png(const char *path, const float *rgb, uint32_t width,
-                                 uint32_t height, float exposure, radm_error *err)
+radm_result radm_image_write_png(const char *path, const float *rgb, uint32_t width, uint32_t height, float exposure,
+                                 radm_error *err)
 {
     if (!path || !rgb || width == 0 || height == 0 || width > 65535 || height > 65535)
-        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, path ? path : "", "image",
-                              UINT64_MAX, "bad image size %ux%u", width, height);
+        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, path ? path : "", "image", UINT64_MAX,
+                              "bad image size %ux%u", width, height);
     size_t n = (size_t)width * height * 3;
     uint8_t *px = malloc(n);
     size_t plen = strlen(path);
@@ -58,8 +51,8 @@ radm_result radm_image_write_png(const char *path, const float *rgb, uint32_t wi
     if (!px || !tmp) {
         free(px);
         free(tmp);
-        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, path, "image", UINT64_MAX,
-                              "out of memory for a %ux%u PNG", width, height);
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, path, "image", UINT64_MAX, "out of memory for a %ux%u PNG",
+                              width, height);
     }
     for (size_t i = 0; i < n; i++) {
         float v = rgb[i] * exposure;
@@ -75,29 +68,25 @@ radm_result radm_image_write_png(const char *path, const float *rgb, uint32_t wi
                            "cannot rename the temporary file into place");
     if (r != RADM_OK) {
         remove(tmp);
-        if (err && strcmp(err->file, tmp) == 0)
-            snprintf(err->file, sizeof err->file, "%s", path);
+        if (err && strcmp(err->file, tmp) == 0) snprintf(err->file, sizeof err->file, "%s", path);
     }
     free(tmp);
     return r;
 }
 
-radm_result radm_image_write(const char *path, const float *rgb, uint32_t width, uint32_t height,
-                             float exposure, radm_error *err)
+radm_result radm_image_write(const char *path, const float *rgb, uint32_t width, uint32_t height, float exposure,
+                             radm_error *err)
 {
     switch (radm_image_format_of(path)) {
-    case RADM_IMAGE_PNG:
-        return radm_image_write_png(path, rgb, width, height, exposure, err);
-    case RADM_IMAGE_EXR:
-        return radm_image_write_exr(path, rgb, width, height, err);
+    case RADM_IMAGE_PNG: return radm_image_write_png(path, rgb, width, height, exposure, err);
+    case RADM_IMAGE_EXR: return radm_image_write_exr(path, rgb, width, height, err);
     default:
-        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, path ? path : "", "image",
-                              UINT64_MAX, "unknown image format (want .png or .exr)");
+        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, path ? path : "", "image", UINT64_MAX,
+                              "unknown image format (want .png or .exr)");
     }
 }
 
-radm_result radm_image_read(const char *path, float **rgb, uint32_t *width, uint32_t *height,
-                            radm_error *err)
+radm_result radm_image_read(const char *path, float **rgb, uint32_t *width, uint32_t *height, radm_error *err)
 {
     return radm_oiio_read_rgb(path, rgb, width, height, err);
 }

@@ -10,11 +10,10 @@ extern "C" {
 #endif
 
 /* Writes 8-bit RGB to exactly this path (no atomicity: the caller renames). */
-radm_result radm_oiio_write_rgb8(const char *path, const uint8_t *rgb, uint32_t width,
-                                 uint32_t height, radm_error *err);
+radm_result radm_oiio_write_rgb8(const char *path, const uint8_t *rgb, uint32_t width, uint32_t height,
+                                 radm_error *err);
 /* See radm_image_read. */
-radm_result radm_oiio_read_rgb(const char *path, float **rgb, uint32_t *width, uint32_t *height,
-                               radm_error *err);
+radm_result radm_oiio_read_rgb(const char *path, float **rgb, uint32_t *width, uint32_t *height, radm_error *err);
 
 #ifdef __cplusplus
 }

@@ -10,25 +10,24 @@
 #include <string>
 #include <vector>
 
-namespace {
+namespace
+{
 
 radm_result fail(radm_error *err, radm_result code, const char *path, const std::string &why)
 {
     return radm_error_set(err, code, path, "image", UINT64_MAX, "%s", why.c_str());
 }
 
-}  // namespace
+} // namespace
 
-extern "C" radm_result radm_oiio_write_rgb8(const char *path, const uint8_t *rgb, uint32_t width,
-                                             uint32_t height, radm_error *err)
+extern "C" radm_result radm_oiio_write_rgb8(const char *path, const uint8_t *rgb, uint32_t width, uint32_t height,
+                                            radm_error *err)
 {
     try {
         // By format name, not by extension: the caller writes to a
         // temporary name and renames it.
         auto out = OIIO::ImageOutput::create("png");
-        if (!out)
-            return fail(err, RADM_ERROR_UNSUPPORTED, path,
-                        "OpenImageIO has no PNG writer: " + OIIO::geterror());
+        if (!out) return fail(err, RADM_ERROR_UNSUPPORTED, path, "OpenImageIO has no PNG writer: " + OIIO::geterror());
         OIIO::ImageSpec spec((int)width, (int)height, 3, OIIO::TypeDesc::UINT8);
         spec.attribute("oiio:ColorSpace", "sRGB");
         if (!out->open(path, spec))
@@ -39,8 +38,7 @@ extern "C" radm_result radm_oiio_write_rgb8(const char *path, const uint8_t *rgb
             ok = false;
             why = out->geterror();
         }
-        if (!ok)
-            return fail(err, RADM_ERROR_IO, path, "writing the PNG failed: " + why);
+        if (!ok) return fail(err, RADM_ERROR_IO, path, "writing the PNG failed: " + why);
         return RADM_OK;
     } catch (const std::bad_alloc &) {
         return fail(err, RADM_ERROR_OUT_OF_MEMORY, path, "out of memory writing the PNG");
@@ -51,15 +49,14 @@ extern "C" radm_result radm_oiio_write_rgb8(const char *path, const uint8_t *rgb
     }
 }
 
-extern "C" radm_result radm_oiio_read_rgb(const char *path, float **rgb, uint32_t *width,
-                                           uint32_t *height, radm_error *err)
+extern "C" radm_result radm_oiio_read_rgb(const char *path, float **rgb, uint32_t *width, uint32_t *height,
+                                          radm_error *err)
 {
     *rgb = nullptr;
     *width = *height = 0;
     try {
         auto in = OIIO::ImageInput::open(path);
-        if (!in)
-            return fail(err, RADM_ERROR_IO, path, "cannot read the image: " + OIIO::geterror());
+        if (!in) return fail(err, RADM_ERROR_IO, path, "cannot read the image: " + OIIO::geterror());
         const OIIO::ImageSpec &spec = in->spec();
         const int w = spec.width, h = spec.height, nc = spec.nchannels;
         if (w <= 0 || h <= 0 || nc <= 0 || spec.depth > 1 || (uint64_t)w * (uint64_t)h > (1ull << 28))
@@ -69,12 +66,10 @@ extern "C" radm_result radm_oiio_read_rgb(const char *path, float **rgb, uint32_
             return fail(err, RADM_ERROR_IO, path, "reading the pixels failed: " + in->geterror());
         in->close();
         float *out = (float *)std::malloc(sizeof(float) * 3 * (size_t)w * (size_t)h);
-        if (!out)
-            return fail(err, RADM_ERROR_OUT_OF_MEMORY, path, "out of memory reading the image");
+        if (!out) return fail(err, RADM_ERROR_OUT_OF_MEMORY, path, "out of memory reading the image");
         for (size_t p = 0; p < (size_t)w * (size_t)h; p++) {
             const float *src = &all[p * (size_t)nc];
-            for (int c = 0; c < 3; c++)
-                out[p * 3 + (size_t)c] = nc >= 3 ? src[c] : src[0];
+            for (int c = 0; c < 3; c++) out[p * 3 + (size_t)c] = nc >= 3 ? src[c] : src[0];
         }
         *rgb = out;
         *width = (uint32_t)w;

@@ -93,8 +93,7 @@ static void one_input(uint8_t *copy, size_t size)
             radm_patch_center(m, &a->patches[i], c);
             const radm_patch *p = &a->patches[i];
             /* The face lookup gives part 0; the parts follow it. */
-            if (radm_find_patch(a, p->voxel[0], p->voxel[1], p->voxel[2], p->axis) != (int64_t)i - p->part)
-                abort();
+            if (radm_find_patch(a, p->voxel[0], p->voxel[1], p->voxel[2], p->axis) != (int64_t)i - p->part) abort();
             /* The point lookup lands on a patch of the voxel holding the
              * point (not always this one: points may lie half a voxel out). */
             static const float nrm[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};

@@ -28,14 +28,17 @@ static int nv_green(int e0, int e1, int weight)
     return (256 * e0 + d / 4 + 128 + d * weight) / 256;
 }
 
-void radm_bc1_palette(uint16_t c0, uint16_t c1, radm_bc1_decoder rule,
-                      uint8_t palette[4][3])
+void radm_bc1_palette(uint16_t c0, uint16_t c1, radm_bc1_decoder rule, uint8_t palette[4][3])
 {
     int v0[3], v1[3], e0[3], e1[3];
     memset(palette, 0, 4 * 3);
     if (!radm_bc1_decoder_valid((int)rule)) return;
-    v0[0] = (c0 >> 11) & 31; v0[1] = (c0 >> 5) & 63; v0[2] = c0 & 31;
-    v1[0] = (c1 >> 11) & 31; v1[1] = (c1 >> 5) & 63; v1[2] = c1 & 31;
+    v0[0] = (c0 >> 11) & 31;
+    v0[1] = (c0 >> 5) & 63;
+    v0[2] = c0 & 31;
+    v1[0] = (c1 >> 11) & 31;
+    v1[1] = (c1 >> 5) & 63;
+    v1[2] = c1 & 31;
     for (int k = 0; k < 3; k++) {
         if (k == 1) {
             e0[k] = (v0[k] << 2) | (v0[k] >> 4);
@@ -52,13 +55,19 @@ void radm_bc1_palette(uint16_t c0, uint16_t c1, radm_bc1_decoder rule,
         int a = e0[k], b = e1[k], p2 = 0, p3 = 0;
         switch (rule) {
         case RADM_BC1_DECODER_D3D10:
-            if (four) { p2 = (2 * a + b + 1) / 3; p3 = (a + 2 * b + 1) / 3; }
-            else p2 = (a + b + 1) / 2;
+            if (four) {
+                p2 = (2 * a + b + 1) / 3;
+                p3 = (a + 2 * b + 1) / 3;
+            } else
+                p2 = (a + b + 1) / 2;
             break;
         case RADM_BC1_DECODER_NVIDIA:
             if (k == 1) {
-                if (four) { p2 = nv_green(a, b, 80); p3 = nv_green(b, a, 80); }
-                else p2 = nv_green(a, b, 128);
+                if (four) {
+                    p2 = nv_green(a, b, 80);
+                    p3 = nv_green(b, a, 80);
+                } else
+                    p2 = nv_green(a, b, 128);
             } else {
                 if (four) {
                     p2 = ((2 * v0[k] + v1[k]) * 22) / 8;
@@ -69,12 +78,18 @@ void radm_bc1_palette(uint16_t c0, uint16_t c1, radm_bc1_decoder rule,
             }
             break;
         case RADM_BC1_DECODER_AMD:
-            if (four) { p2 = (43 * a + 21 * b + 32) >> 6; p3 = (21 * a + 43 * b + 32) >> 6; }
-            else p2 = (a + b + 1) >> 1;
+            if (four) {
+                p2 = (43 * a + 21 * b + 32) >> 6;
+                p3 = (21 * a + 43 * b + 32) >> 6;
+            } else
+                p2 = (a + b + 1) >> 1;
             break;
         case RADM_BC1_DECODER_MESA:
-            if (four) { p2 = (171 * a + 85 * b) >> 8; p3 = (86 * a + 170 * b) >> 8; }
-            else p2 = (a + b + 1) >> 1;
+            if (four) {
+                p2 = (171 * a + 85 * b) >> 8;
+                p3 = (86 * a + 170 * b) >> 8;
+            } else
+                p2 = (a + b + 1) >> 1;
             break;
         default: break;
         }
@@ -87,12 +102,10 @@ static void block_fields(const uint8_t block[8], uint16_t *c0, uint16_t *c1, uin
 {
     *c0 = (uint16_t)(block[0] | (block[1] << 8));
     *c1 = (uint16_t)(block[2] | (block[3] << 8));
-    *idx = (uint32_t)block[4] | ((uint32_t)block[5] << 8) | ((uint32_t)block[6] << 16) |
-           ((uint32_t)block[7] << 24);
+    *idx = (uint32_t)block[4] | ((uint32_t)block[5] << 8) | ((uint32_t)block[6] << 16) | ((uint32_t)block[7] << 24);
 }
 
-void radm_bc1_decode_block(const uint8_t block[8], radm_bc1_decoder rule,
-                           uint8_t out_rgb[16][3])
+void radm_bc1_decode_block(const uint8_t block[8], radm_bc1_decoder rule, uint8_t out_rgb[16][3])
 {
     uint16_t c0, c1;
     uint32_t idx;
@@ -107,8 +120,7 @@ void radm_bc1_decode_block(const uint8_t block[8], radm_bc1_decoder rule,
     }
 }
 
-void radm_bc1_decode_texel(const uint8_t block[8], radm_bc1_decoder rule,
-                           unsigned t, uint8_t out_rgb[3])
+void radm_bc1_decode_texel(const uint8_t block[8], radm_bc1_decoder rule, unsigned t, uint8_t out_rgb[3])
 {
     uint16_t c0, c1;
     uint32_t idx;

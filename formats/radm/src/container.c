@@ -97,10 +97,7 @@ static uint32_t rd32(const uint8_t *p)
     return (uint32_t)p[0] | ((uint32_t)p[1] << 8) | ((uint32_t)p[2] << 16) | ((uint32_t)p[3] << 24);
 }
 
-static uint64_t rd64(const uint8_t *p)
-{
-    return (uint64_t)rd32(p) | ((uint64_t)rd32(p + 4) << 32);
-}
+static uint64_t rd64(const uint8_t *p) { return (uint64_t)rd32(p) | ((uint64_t)rd32(p + 4) << 32); }
 
 static float rdf32(const uint8_t *p)
 {
@@ -177,15 +174,13 @@ typedef struct checker {
 } checker;
 
 /* Reports one problem. Returns 1 when the checker must stop now. */
-static int problem(checker *c, radm_problem_id id, const char *where, uint64_t offset,
-                   const char *fmt, ...)
+static int problem(checker *c, radm_problem_id id, const char *where, uint64_t offset, const char *fmt, ...)
 #if defined(__GNUC__)
     __attribute__((format(printf, 5, 6)))
 #endif
     ;
 
-static int problem(checker *c, radm_problem_id id, const char *where, uint64_t offset,
-                   const char *fmt, ...)
+static int problem(checker *c, radm_problem_id id, const char *where, uint64_t offset, const char *fmt, ...)
 {
     if (c->stopped) return 1;
     char msg[256];
@@ -194,8 +189,12 @@ static int problem(checker *c, radm_problem_id id, const char *where, uint64_t o
     vsnprintf(msg, sizeof msg, fmt, ap);
     va_end(ap);
     if (c->count >= MAX_PROBLEMS) {
-        radm_problem p = {RADM_PROBLEM_TOO_MANY, problem_table[RADM_PROBLEM_TOO_MANY].code,
-                          problem_table[RADM_PROBLEM_TOO_MANY].name, "", "file", UINT64_MAX,
+        radm_problem p = {RADM_PROBLEM_TOO_MANY,
+                          problem_table[RADM_PROBLEM_TOO_MANY].code,
+                          problem_table[RADM_PROBLEM_TOO_MANY].name,
+                          "",
+                          "file",
+                          UINT64_MAX,
                           "more problems not listed"};
         if (c->cb) c->cb(c->user, &p);
         c->count++;
@@ -203,8 +202,7 @@ static int problem(checker *c, radm_problem_id id, const char *where, uint64_t o
         return 1;
     }
     c->count++;
-    radm_problem p = {id, problem_table[id].code, problem_table[id].name, problem_table[id].spec,
-                      where, offset, msg};
+    radm_problem p = {id, problem_table[id].code, problem_table[id].name, problem_table[id].spec, where, offset, msg};
     if (c->cb) c->cb(c->user, &p);
     if (c->stop_first) {
         char w[64];
@@ -216,7 +214,10 @@ static int problem(checker *c, radm_problem_id id, const char *where, uint64_t o
     return 0;
 }
 
-#define REPORT(c, ...) do { if (problem((c), __VA_ARGS__)) return 0; } while (0)
+#define REPORT(c, ...)                           \
+    do {                                         \
+        if (problem((c), __VA_ARGS__)) return 0; \
+    } while (0)
 
 static int is_finite_f(float f) { return isfinite(f) != 0; }
 
@@ -268,8 +269,7 @@ static int check_header(checker *c)
     const uint8_t *d = c->d;
     radm_asset *a = c->a;
     if (c->size < RADM_HEADER_SIZE) {
-        problem(c, RADM_PROBLEM_FILE_TOO_SMALL, "header", 0,
-                "file has %llu bytes, the header alone needs %u",
+        problem(c, RADM_PROBLEM_FILE_TOO_SMALL, "header", 0, "file has %llu bytes, the header alone needs %u",
                 (unsigned long long)c->size, RADM_HEADER_SIZE);
         return 0;
     }
@@ -298,12 +298,12 @@ static int check_header(checker *c)
     uint64_t file_size = rd64(d + RADM_HDR(file_size));
     if (file_size > c->size)
         REPORT(c, RADM_PROBLEM_FILE_SIZE, "header", RADM_HDR(file_size),
-               "header says the file has %llu bytes, only %llu are present (truncated)",
-               (unsigned long long)file_size, (unsigned long long)c->size);
+               "header says the file has %llu bytes, only %llu are present (truncated)", (unsigned long long)file_size,
+               (unsigned long long)c->size);
     else if (file_size < c->size)
         REPORT(c, RADM_PROBLEM_TRAILING_DATA, "header", RADM_HDR(file_size),
-               "header says the file has %llu bytes, %llu are present",
-               (unsigned long long)file_size, (unsigned long long)c->size);
+               "header says the file has %llu bytes, %llu are present", (unsigned long long)file_size,
+               (unsigned long long)c->size);
     return 1;
 }
 
@@ -323,21 +323,19 @@ static int check_directory(checker *c, uint32_t *count, uint64_t *dir_off)
     uint64_t dir_size = (uint64_t)*count * RADM_DIR_ENTRY_SIZE;
     if (*dir_off % RADM_ALIGN != 0 || *dir_off < RADM_HEADER_SIZE) {
         problem(c, RADM_PROBLEM_DIRECTORY_RANGE, "header", RADM_HDR(directory_offset),
-                "directory offset %llu is not a multiple of 64 after the header",
-                (unsigned long long)*dir_off);
+                "directory offset %llu is not a multiple of 64 after the header", (unsigned long long)*dir_off);
         return 0;
     }
     if (*dir_off > c->size || dir_size > c->size - *dir_off) {
         problem(c, RADM_PROBLEM_DIRECTORY_RANGE, "header", RADM_HDR(directory_offset),
-                "directory [%llu, +%llu) runs past the end of the file (%llu bytes)",
-                (unsigned long long)*dir_off, (unsigned long long)dir_size,
-                (unsigned long long)c->size);
+                "directory [%llu, +%llu) runs past the end of the file (%llu bytes)", (unsigned long long)*dir_off,
+                (unsigned long long)dir_size, (unsigned long long)c->size);
         return 0;
     }
     uint32_t dir_crc = radm_crc32(0, d + *dir_off, (size_t)dir_size);
     if (dir_crc != rd32(d + RADM_HDR(directory_crc)))
-        REPORT(c, RADM_PROBLEM_DIRECTORY_CRC, "directory", *dir_off,
-               "directory CRC-32 is %08x, its bytes give %08x", rd32(d + RADM_HDR(directory_crc)), dir_crc);
+        REPORT(c, RADM_PROBLEM_DIRECTORY_CRC, "directory", *dir_off, "directory CRC-32 is %08x, its bytes give %08x",
+               rd32(d + RADM_HDR(directory_crc)), dir_crc);
     uint64_t nz;
     if (!all_zero(d + RADM_HEADER_SIZE, *dir_off - RADM_HEADER_SIZE, &nz))
         REPORT(c, RADM_PROBLEM_PADDING, "padding", RADM_HEADER_SIZE + nz, "padding byte is not zero");
@@ -361,13 +359,12 @@ static int check_entry_type(checker *c, const radm_section_info *s, const char *
     const known_section *k = known_of(s->type);
     if (k) {
         if (section_of(a, s->type)) {
-            REPORT(c, RADM_PROBLEM_SECTION_DUPLICATE, where, eoff,
-                   "a second %s section", name);
+            REPORT(c, RADM_PROBLEM_SECTION_DUPLICATE, where, eoff, "a second %s section", name);
             return 1;
         }
         if (s->flags != k->flags)
-            REPORT(c, RADM_PROBLEM_SECTION_FLAGS, where, eoff + RADM_DIR(flags),
-                   "%s must have flags %u, has %u", name, k->flags, s->flags);
+            REPORT(c, RADM_PROBLEM_SECTION_FLAGS, where, eoff + RADM_DIR(flags), "%s must have flags %u, has %u", name,
+                   k->flags, s->flags);
     } else if (s->flags & RADM_SECTION_FLAG_REQUIRED) {
         REPORT(c, RADM_PROBLEM_UNKNOWN_REQUIRED, where, eoff,
                "unknown section %s is marked required: this reader cannot use the file", name);
@@ -411,15 +408,14 @@ static int check_entry(checker *c, uint64_t dir_off, uint32_t i, uint64_t *prev_
     }
     if (s.offset > c->size || s.size > c->size - s.offset) {
         REPORT(c, RADM_PROBLEM_SECTION_RANGE, where, eoff + RADM_DIR(offset),
-               "payload [%llu, +%llu) runs past the end of the file (%llu bytes)",
-               (unsigned long long)s.offset, (unsigned long long)s.size,
-               (unsigned long long)c->size);
+               "payload [%llu, +%llu) runs past the end of the file (%llu bytes)", (unsigned long long)s.offset,
+               (unsigned long long)s.size, (unsigned long long)c->size);
         return refuse_entry(c, s.type, ok);
     }
     if (s.offset < *prev_end) {
         REPORT(c, RADM_PROBLEM_SECTION_ORDER, where, eoff + RADM_DIR(offset),
-               "payload at %llu overlaps what comes before it (which ends at %llu)",
-               (unsigned long long)s.offset, (unsigned long long)*prev_end);
+               "payload at %llu overlaps what comes before it (which ends at %llu)", (unsigned long long)s.offset,
+               (unsigned long long)*prev_end);
         return refuse_entry(c, s.type, ok);
     }
     /* After a refused entry the gap may hold its payload: not padding. */
@@ -475,8 +471,7 @@ static const radm_section_info *require_section(checker *c, uint32_t type, int *
     if (!s) {
         char name[5];
         radm_fourcc_string(type, name);
-        if (!problem(c, RADM_PROBLEM_SECTION_MISSING, "directory", UINT64_MAX,
-                     "required section %s is missing", name))
+        if (!problem(c, RADM_PROBLEM_SECTION_MISSING, "directory", UINT64_MAX, "required section %s is missing", name))
             *missing_reported = 1;
     }
     return s;
@@ -489,19 +484,28 @@ static int check_meta(checker *c, const radm_section_info *s)
     const uint64_t o = s->offset;
     const char *w = "section META";
     if (s->size != RADM_META_SIZE) {
-        problem(c, RADM_PROBLEM_META_SIZE, w, o, "META has %llu bytes, must have %u",
-                (unsigned long long)s->size, RADM_META_SIZE);
+        problem(c, RADM_PROBLEM_META_SIZE, w, o, "META has %llu bytes, must have %u", (unsigned long long)s->size,
+                RADM_META_SIZE);
         return 0;
     }
     radm_meta *m = &c->a->meta;
     memcpy(m, p, sizeof *m);
     int ok = 1;
-#define META_BAD(off, ...) do { ok = 0; REPORT(c, RADM_PROBLEM_META_FIELD, w, o + (off), __VA_ARGS__); } while (0)
-#define META_NF(off, name) do { ok = 0; REPORT(c, RADM_PROBLEM_META_NOT_FINITE, w, o + (off), "%s is not finite", name); } while (0)
+#define META_BAD(off, ...)                                             \
+    do {                                                               \
+        ok = 0;                                                        \
+        REPORT(c, RADM_PROBLEM_META_FIELD, w, o + (off), __VA_ARGS__); \
+    } while (0)
+#define META_NF(off, name)                                                               \
+    do {                                                                                 \
+        ok = 0;                                                                          \
+        REPORT(c, RADM_PROBLEM_META_NOT_FINITE, w, o + (off), "%s is not finite", name); \
+    } while (0)
     if (m->patch_count < 1 || m->patch_count > 0x7FFFFFFFu)
         META_BAD(offsetof(radm_meta, patch_count), "patch_count %u is outside 1..2^31-1", m->patch_count);
     if (m->matrix_size > m->patch_count)
-        META_BAD(offsetof(radm_meta, matrix_size), "matrix_size %u exceeds patch_count %u", m->matrix_size, m->patch_count);
+        META_BAD(offsetof(radm_meta, matrix_size), "matrix_size %u exceeds patch_count %u", m->matrix_size,
+                 m->patch_count);
     if (m->channel_count != 1 && m->channel_count != 3)
         META_BAD(offsetof(radm_meta, channel_count), "channel_count %u is neither 1 nor 3", m->channel_count);
     if (!((m->bounces >= 1 && m->bounces <= 255) || m->bounces == RADM_BOUNCES_INFINITE))
@@ -518,18 +522,19 @@ static int check_meta(checker *c, const radm_section_info *s)
         META_BAD(offsetof(radm_meta, tile_size), "tile_size %u is not a multiple of 4 in 4..16384", m->tile_size);
     if (m->transfer >= RADM_TRANSFER_MAX_ENUM)
         META_BAD(offsetof(radm_meta, transfer), "transfer form %u is not 0 (exitance) or 1 (irradiance)", m->transfer);
-    if (!is_finite_f(m->voxel_size)) META_NF(offsetof(radm_meta, voxel_size), "voxel_size");
-    else if (!(m->voxel_size > 0)) META_BAD(offsetof(radm_meta, voxel_size), "voxel_size %g is not > 0", (double)m->voxel_size);
+    if (!is_finite_f(m->voxel_size))
+        META_NF(offsetof(radm_meta, voxel_size), "voxel_size");
+    else if (!(m->voxel_size > 0))
+        META_BAD(offsetof(radm_meta, voxel_size), "voxel_size %g is not > 0", (double)m->voxel_size);
     for (int i = 0; i < 3; i++) {
         if (!is_finite_f(m->grid_origin[i])) META_NF(offsetof(radm_meta, grid_origin) + 4 * i, "grid_origin");
         if (m->grid_dims[i] < 1 || m->grid_dims[i] > RADM_MAX_GRID_DIM)
             META_BAD(offsetof(radm_meta, grid_dims) + 4 * i, "grid_dims[%d] %u is outside 1..2^20", i, m->grid_dims[i]);
         if (!is_finite_f(m->bounds_min[i])) META_NF(offsetof(radm_meta, bounds_min) + 4 * i, "bounds_min");
         if (!is_finite_f(m->bounds_max[i])) META_NF(offsetof(radm_meta, bounds_max) + 4 * i, "bounds_max");
-        if (is_finite_f(m->bounds_min[i]) && is_finite_f(m->bounds_max[i]) &&
-            m->bounds_min[i] > m->bounds_max[i])
-            META_BAD(offsetof(radm_meta, bounds_min) + 4 * i, "bounds_min[%d] %g > bounds_max %g", i, (double)m->bounds_min[i],
-                     (double)m->bounds_max[i]);
+        if (is_finite_f(m->bounds_min[i]) && is_finite_f(m->bounds_max[i]) && m->bounds_min[i] > m->bounds_max[i])
+            META_BAD(offsetof(radm_meta, bounds_min) + 4 * i, "bounds_min[%d] %g > bounds_max %g", i,
+                     (double)m->bounds_min[i], (double)m->bounds_max[i]);
     }
     if (m->reserved1 != 0) META_BAD(offsetof(radm_meta, reserved1), "reserved field is not zero");
     uint32_t nch = m->channel_count == 1 ? 1 : 3;
@@ -539,18 +544,23 @@ static int check_meta(checker *c, const radm_section_info *s)
         if (ch >= nch) {
             uint64_t nz;
             if (!all_zero(p + co, sizeof(radm_channel_params), &nz))
-                META_BAD(co + nz, "channel %u is unused (channel_count %u) and must be all zero", ch,
-                         m->channel_count);
+                META_BAD(co + nz, "channel %u is unused (channel_count %u) and must be all zero", ch, m->channel_count);
             continue;
         }
-        if (!is_finite_f(cp->vmax)) META_NF(co + offsetof(radm_channel_params, vmax), "vmax");
-        else if (!(cp->vmax > 0)) META_BAD(co + offsetof(radm_channel_params, vmax), "channel %u vmax %g is not > 0", ch, (double)cp->vmax);
-        if (!is_finite_f(cp->log_range)) META_NF(co + offsetof(radm_channel_params, log_range), "log_range");
+        if (!is_finite_f(cp->vmax))
+            META_NF(co + offsetof(radm_channel_params, vmax), "vmax");
+        else if (!(cp->vmax > 0))
+            META_BAD(co + offsetof(radm_channel_params, vmax), "channel %u vmax %g is not > 0", ch, (double)cp->vmax);
+        if (!is_finite_f(cp->log_range))
+            META_NF(co + offsetof(radm_channel_params, log_range), "log_range");
         else if (!(cp->log_range > 0))
-            META_BAD(co + offsetof(radm_channel_params, log_range), "channel %u log_range %g is not > 0", ch, (double)cp->log_range);
-        if (!is_finite_f(cp->threshold)) META_NF(co + offsetof(radm_channel_params, threshold), "threshold");
+            META_BAD(co + offsetof(radm_channel_params, log_range), "channel %u log_range %g is not > 0", ch,
+                     (double)cp->log_range);
+        if (!is_finite_f(cp->threshold))
+            META_NF(co + offsetof(radm_channel_params, threshold), "threshold");
         else if (!(cp->threshold >= 0))
-            META_BAD(co + offsetof(radm_channel_params, threshold), "channel %u threshold %g is negative", ch, (double)cp->threshold);
+            META_BAD(co + offsetof(radm_channel_params, threshold), "channel %u threshold %g is negative", ch,
+                     (double)cp->threshold);
         if (cp->reserved != 0) META_BAD(co + offsetof(radm_channel_params, reserved), "reserved field is not zero");
     }
 #undef META_BAD
@@ -599,11 +609,13 @@ static int check_patch_fields(checker *c, const char *w, const radm_patch *p, ui
         }
     if (p->axis >= RADM_AXIS_COUNT) {
         *rec_ok = 0;
-        REPORT(c, RADM_PROBLEM_PTCH_FIELD, w, o + offsetof(radm_patch, axis), "patch %u: axis %u is outside 0..5", i, p->axis);
+        REPORT(c, RADM_PROBLEM_PTCH_FIELD, w, o + offsetof(radm_patch, axis), "patch %u: axis %u is outside 0..5", i,
+               p->axis);
     }
     if (p->flags & ~(RADM_PATCH_EMITTER | RADM_PATCH_IN_MATRIX)) {
         *ok = 0;
-        REPORT(c, RADM_PROBLEM_PTCH_FIELD, w, o + offsetof(radm_patch, flags), "patch %u: flags %02x use reserved bits", i, p->flags);
+        REPORT(c, RADM_PROBLEM_PTCH_FIELD, w, o + offsetof(radm_patch, flags), "patch %u: flags %02x use reserved bits",
+               i, p->flags);
     }
     if (p->reserved != 0) {
         *ok = 0;
@@ -641,8 +653,8 @@ static int check_patch_geometry(checker *c, const char *w, const radm_patch *p, 
         const double face = (double)m->voxel_size * (double)m->voxel_size;
         if (!(p->area > 0.0f && (double)p->area <= face * (1.0 + 1e-4))) {
             *ok = 0;
-            REPORT(c, RADM_PROBLEM_PTCH_AREA, w, o + 52,
-                   "patch %u: area %.9g is outside (0, voxel_size^2 = %.9g]", i, (double)p->area, face);
+            REPORT(c, RADM_PROBLEM_PTCH_AREA, w, o + 52, "patch %u: area %.9g is outside (0, voxel_size^2 = %.9g]", i,
+                   (double)p->area, face);
         }
     }
     return 1;
@@ -659,25 +671,24 @@ static int check_patch_light(checker *c, const char *w, const radm_patch *p, uin
             REPORT(c, RADM_PROBLEM_PTCH_NOT_FINITE, w, o + 16 + 4 * ch, "patch %u: albedo is not finite", i);
         } else if (!(p->albedo[ch] >= 0 && p->albedo[ch] <= 1)) {
             *ok = 0;
-            REPORT(c, RADM_PROBLEM_PTCH_FIELD, w, o + 16 + 4 * ch,
-                   "patch %u: albedo %g is outside [0, 1]", i, (double)p->albedo[ch]);
+            REPORT(c, RADM_PROBLEM_PTCH_FIELD, w, o + 16 + 4 * ch, "patch %u: albedo %g is outside [0, 1]", i,
+                   (double)p->albedo[ch]);
         }
         if (!is_finite_f(p->emission[ch])) {
             *ok = 0;
             REPORT(c, RADM_PROBLEM_PTCH_NOT_FINITE, w, o + 28 + 4 * ch, "patch %u: emission is not finite", i);
         } else if (!(p->emission[ch] >= 0)) {
             *ok = 0;
-            REPORT(c, RADM_PROBLEM_PTCH_FIELD, w, o + 28 + 4 * ch,
-                   "patch %u: emission %g is negative", i, (double)p->emission[ch]);
+            REPORT(c, RADM_PROBLEM_PTCH_FIELD, w, o + 28 + 4 * ch, "patch %u: emission %g is negative", i,
+                   (double)p->emission[ch]);
         } else if (p->emission[ch] > 0) {
             emits = 1;
         }
     }
     if (emits != !!(p->flags & RADM_PATCH_EMITTER)) {
         *ok = 0;
-        REPORT(c, RADM_PROBLEM_PTCH_FIELD, w, o + 13,
-               "patch %u: emitter flag %d but emission is %s", i, !!(p->flags & RADM_PATCH_EMITTER),
-               emits ? "positive" : "zero");
+        REPORT(c, RADM_PROBLEM_PTCH_FIELD, w, o + 13, "patch %u: emitter flag %d but emission is %s", i,
+               !!(p->flags & RADM_PATCH_EMITTER), emits ? "positive" : "zero");
     }
     return 1;
 }
@@ -698,17 +709,16 @@ static int check_patch_order(checker *c, const char *w, const radm_patch *p, uin
     uint64_t key = voxel_key(m, p);
     if (po->have_prev && (key < po->prev_key || (key == po->prev_key && p->part <= po->prev_part))) {
         *ok = 0;
-        REPORT(c, RADM_PROBLEM_PTCH_ORDER, w, o,
-               "patch %u is %s the one before it in (voxel index, axis, part) order", i,
-               key == po->prev_key && p->part == po->prev_part ? "a duplicate of" : "not after");
+        REPORT(c, RADM_PROBLEM_PTCH_ORDER, w, o, "patch %u is %s the one before it in (voxel index, axis, part) order",
+               i, key == po->prev_key && p->part == po->prev_part ? "a duplicate of" : "not after");
     } else {
         /* Parts of one face are 0, 1, 2, ... without a gap. */
         unsigned want_part = po->have_prev && key == po->prev_key ? po->prev_part + 1u : 0u;
         if (p->part != want_part) {
             *ok = 0;
             REPORT(c, RADM_PROBLEM_PTCH_PART, w, o + 14,
-                   "patch %u: part %u of voxel (%u, %u, %u) axis %u should be %u (parts are 0..k-1)", i,
-                   p->part, p->voxel[0], p->voxel[1], p->voxel[2], p->axis, want_part);
+                   "patch %u: part %u of voxel (%u, %u, %u) axis %u should be %u (parts are 0..k-1)", i, p->part,
+                   p->voxel[0], p->voxel[1], p->voxel[2], p->axis, want_part);
         }
     }
     po->prev_key = key;
@@ -724,9 +734,8 @@ static int check_patches(checker *c, const radm_section_info *s)
     const char *w = "section PTCH";
     uint64_t want = (uint64_t)m->patch_count * RADM_PATCH_SIZE;
     if (s->size != want) {
-        problem(c, RADM_PROBLEM_PTCH_SIZE, w, s->offset,
-                "PTCH has %llu bytes, patch_count %u needs %llu", (unsigned long long)s->size,
-                m->patch_count, (unsigned long long)want);
+        problem(c, RADM_PROBLEM_PTCH_SIZE, w, s->offset, "PTCH has %llu bytes, patch_count %u needs %llu",
+                (unsigned long long)s->size, m->patch_count, (unsigned long long)want);
         return 0;
     }
     int ok = 1;
@@ -749,8 +758,8 @@ static int check_patches(checker *c, const radm_section_info *s)
     }
     if (in_matrix != m->matrix_size) {
         ok = 0;
-        REPORT(c, RADM_PROBLEM_PTCH_MATRIX_COUNT, w, s->offset,
-               "%u patches are flagged in-matrix, matrix_size is %u", in_matrix, m->matrix_size);
+        REPORT(c, RADM_PROBLEM_PTCH_MATRIX_COUNT, w, s->offset, "%u patches are flagged in-matrix, matrix_size is %u",
+               in_matrix, m->matrix_size);
     }
     if (ok) c->a->patches = (const radm_patch *)(const void *)s->data;
     return ok;
@@ -771,8 +780,8 @@ static int check_perm(checker *c, const radm_section_info *s, int patches_ok)
      * bitmap is at most 1/320 of the file. */
     uint8_t *seen = calloc((size_t)m->patch_count / 8 + 1, 1);
     if (!seen) {
-        radm_error_set(c->err, RADM_ERROR_OUT_OF_MEMORY, NULL, w, s->offset,
-                       "no memory for a %u-bit bitmap", m->patch_count);
+        radm_error_set(c->err, RADM_ERROR_OUT_OF_MEMORY, NULL, w, s->offset, "no memory for a %u-bit bitmap",
+                       m->patch_count);
         c->stopped = 1;
         return 0;
     }
@@ -794,8 +803,8 @@ static int check_perm(checker *c, const radm_section_info *s, int patches_ok)
         seen[p / 8] |= (uint8_t)(1u << (p % 8));
         if (patches_ok && !(c->a->patches[p].flags & RADM_PATCH_IN_MATRIX)) {
             ok = 0;
-            problem(c, RADM_PROBLEM_PERM_VALUE, w, o, "storage %u maps to patch %u, which is not flagged in-matrix",
-                    i, p);
+            problem(c, RADM_PROBLEM_PERM_VALUE, w, o, "storage %u maps to patch %u, which is not flagged in-matrix", i,
+                    p);
         }
     }
     free(seen);
@@ -804,8 +813,7 @@ static int check_perm(checker *c, const radm_section_info *s, int patches_ok)
     return ok;
 }
 
-void radm_tile_extent(const radm_asset *asset, uint32_t tile_x, uint32_t tile_y, uint32_t *width,
-                      uint32_t *height)
+void radm_tile_extent(const radm_asset *asset, uint32_t tile_x, uint32_t tile_y, uint32_t *width, uint32_t *height)
 {
     uint32_t ts = asset->meta.tile_size, mp = asset->padded_size;
     uint64_t x0 = (uint64_t)tile_x * ts, y0 = (uint64_t)tile_y * ts;
@@ -821,9 +829,8 @@ static int check_tiles(checker *c, const radm_section_info *td, const radm_secti
     uint64_t tiles = (uint64_t)a->tiles_x * a->tiles_y;
     uint64_t want = tiles * RADM_TILE_ENTRY_SIZE;
     if (td->size != want) {
-        problem(c, RADM_PROBLEM_TDIR_SIZE, w, td->offset,
-                "TDIR has %llu bytes, %u x %u tiles need %llu", (unsigned long long)td->size, a->tiles_x,
-                a->tiles_y, (unsigned long long)want);
+        problem(c, RADM_PROBLEM_TDIR_SIZE, w, td->offset, "TDIR has %llu bytes, %u x %u tiles need %llu",
+                (unsigned long long)td->size, a->tiles_x, a->tiles_y, (unsigned long long)want);
         return 0;
     }
     int ok = 1;
@@ -836,7 +843,8 @@ static int check_tiles(checker *c, const radm_section_info *td, const radm_secti
         uint32_t tx = (uint32_t)(t % a->tiles_x), ty = (uint32_t)(t / a->tiles_x);
         if (flags & ~RADM_TILE_PRESENT) {
             ok = 0;
-            REPORT(c, RADM_PROBLEM_TDIR_ENTRY, w, o + RADM_TILE(flags), "tile (%u, %u): flags %08x use reserved bits", tx, ty, flags);
+            REPORT(c, RADM_PROBLEM_TDIR_ENTRY, w, o + RADM_TILE(flags), "tile (%u, %u): flags %08x use reserved bits",
+                   tx, ty, flags);
         }
         if (!(flags & RADM_TILE_PRESENT)) {
             if (off != 0 || size != 0) {
@@ -850,8 +858,9 @@ static int check_tiles(checker *c, const radm_section_info *td, const radm_secti
         uint64_t bytes = (uint64_t)(tw / 4) * (th / 4) * 8;
         if (size != bytes) {
             ok = 0;
-            REPORT(c, RADM_PROBLEM_TDIR_ENTRY, w, o + RADM_TILE(size), "tile (%u, %u) has %u bytes, its %ux%u texels need %llu",
-                   tx, ty, size, tw, th, (unsigned long long)bytes);
+            REPORT(c, RADM_PROBLEM_TDIR_ENTRY, w, o + RADM_TILE(size),
+                   "tile (%u, %u) has %u bytes, its %ux%u texels need %llu", tx, ty, size, tw, th,
+                   (unsigned long long)bytes);
             continue;
         }
         if (off % RADM_ALIGN != 0) {
@@ -863,8 +872,9 @@ static int check_tiles(checker *c, const radm_section_info *td, const radm_secti
         if (!dn) continue;
         if (off > dn->size || size > dn->size - off) {
             ok = 0;
-            REPORT(c, RADM_PROBLEM_TDIR_ENTRY, w, o, "tile (%u, %u) [%llu, +%u) runs past the DENS payload (%llu bytes)",
-                   tx, ty, (unsigned long long)off, size, (unsigned long long)dn->size);
+            REPORT(c, RADM_PROBLEM_TDIR_ENTRY, w, o,
+                   "tile (%u, %u) [%llu, +%u) runs past the DENS payload (%llu bytes)", tx, ty, (unsigned long long)off,
+                   size, (unsigned long long)dn->size);
             continue;
         }
         if (off < prev_end) {
@@ -970,8 +980,8 @@ static int check_sparse(checker *c, const radm_section_info *s)
             uint32_t cc = rd32(col + 4 * (uint64_t)k);
             if (cc >= m->matrix_size) {
                 ok = 0;
-                REPORT(c, RADM_PROBLEM_SPRS_COLS, w, col_off + 4 * (uint64_t)k,
-                       "row %u: column %u is past M %u", r, cc, m->matrix_size);
+                REPORT(c, RADM_PROBLEM_SPRS_COLS, w, col_off + 4 * (uint64_t)k, "row %u: column %u is past M %u", r, cc,
+                       m->matrix_size);
             } else if (k > b && cc <= rd32(col + 4 * (uint64_t)k - 4)) {
                 ok = 0;
                 REPORT(c, RADM_PROBLEM_SPRS_COLS, w, col_off + 4 * (uint64_t)k,
@@ -1015,7 +1025,8 @@ static int check_emitters(checker *c, const radm_section_info *s, int perm_ok)
     int ok = 1;
     if (rd32(s->data + offsetof(radm_disk_emit, reserved)) != 0) {
         ok = 0;
-        REPORT(c, RADM_PROBLEM_EMIT_SIZE, w, s->offset + offsetof(radm_disk_emit, reserved), "reserved field is not zero");
+        REPORT(c, RADM_PROBLEM_EMIT_SIZE, w, s->offset + offsetof(radm_disk_emit, reserved),
+               "reserved field is not zero");
     }
     uint64_t want = sizeof(radm_disk_emit) + (uint64_t)k * 4 * (1 + (uint64_t)m->matrix_size);
     if (k == 0 || s->size != want) {
@@ -1038,8 +1049,8 @@ static int check_emitters(checker *c, const radm_section_info *s, int perm_ok)
         }
         if (perm_ok && a->patches && !(a->patches[a->perm[v]].flags & RADM_PATCH_EMITTER)) {
             ok = 0;
-            REPORT(c, RADM_PROBLEM_EMIT_INDEX, w, o, "emitter %u: storage %u (patch %u) is not flagged emitter", e,
-                   v, a->perm[v]);
+            REPORT(c, RADM_PROBLEM_EMIT_INDEX, w, o, "emitter %u: storage %u (patch %u) is not flagged emitter", e, v,
+                   a->perm[v]);
         }
     }
     if (perm_ok && a->patches && ok) {
@@ -1048,8 +1059,7 @@ static int check_emitters(checker *c, const radm_section_info *s, int perm_ok)
             if (a->patches[a->perm[r]].flags & RADM_PATCH_EMITTER) emitters++;
         if (emitters != k) {
             ok = 0;
-            REPORT(c, RADM_PROBLEM_EMIT_INDEX, w, s->offset, "EMIT lists %u emitters, the matrix has %u", k,
-                   emitters);
+            REPORT(c, RADM_PROBLEM_EMIT_INDEX, w, s->offset, "EMIT lists %u emitters, the matrix has %u", k, emitters);
         }
     }
     const uint8_t *ff = idx + 4 * (uint64_t)k;
@@ -1083,7 +1093,8 @@ static int check_provenance(checker *c, const radm_section_info *s)
     uint32_t a_len = rd32(s->data + RADM_PROV(tool_length)), b_len = rd32(s->data + RADM_PROV(options_length));
     if (s->size != sizeof(radm_disk_prov) + (uint64_t)a_len + b_len) {
         problem(c, RADM_PROBLEM_PROV_FIELD, w, s->offset, "PROV has %llu bytes, its lengths (%u, %u) need %llu",
-                (unsigned long long)s->size, a_len, b_len, (unsigned long long)(sizeof(radm_disk_prov) + (uint64_t)a_len + b_len));
+                (unsigned long long)s->size, a_len, b_len,
+                (unsigned long long)(sizeof(radm_disk_prov) + (uint64_t)a_len + b_len));
         return 0;
     }
     int ok = 1;
@@ -1113,8 +1124,8 @@ static int check_stats(checker *c, const radm_section_info *s)
     /* The cap keeps the name-uniqueness check (quadratic) cheap on any input. */
     if (s->size == 0 || s->size % RADM_STAT_SIZE != 0 || s->size / RADM_STAT_SIZE > RADM_MAX_STATS) {
         problem(c, RADM_PROBLEM_STAT_FIELD, w, s->offset,
-                "STAT has %llu bytes, not a positive multiple of 32 up to %u entries",
-                (unsigned long long)s->size, RADM_MAX_STATS);
+                "STAT has %llu bytes, not a positive multiple of 32 up to %u entries", (unsigned long long)s->size,
+                RADM_MAX_STATS);
         return 0;
     }
     uint32_t n = (uint32_t)(s->size / RADM_STAT_SIZE);
@@ -1198,8 +1209,7 @@ static void run_checks(checker *c)
 radm_result radm_parse(const void *data, size_t size, radm_asset *out, radm_error *err)
 {
     if (!out || (!data && size)) {
-        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, NULL, "radm_parse", UINT64_MAX,
-                              "no output or no data");
+        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, NULL, "radm_parse", UINT64_MAX, "no output or no data");
     }
     memset(out, 0, sizeof *out);
     if (!host_is_little_endian())
@@ -1244,16 +1254,15 @@ size_t radm_validate(const void *data, size_t size, radm_problem_callback callba
     if (!a || (unaligned && !copy)) {
         free(a);
         free(copy);
-        radm_problem p = {RADM_PROBLEM_TOO_MANY, RADM_ERROR_OUT_OF_MEMORY, "out-of-memory", "", "file",
-                          UINT64_MAX, "no memory to validate"};
+        radm_problem p = {RADM_PROBLEM_TOO_MANY,  RADM_ERROR_OUT_OF_MEMORY, "out-of-memory", "", "file", UINT64_MAX,
+                          "no memory to validate"};
         if (callback) callback(user, &p);
         return 1;
     }
     run_checks(&c);
     if (err.code != RADM_OK && c.count == 0) {
         /* Only an allocation failure sets err in validate mode. */
-        radm_problem p = {RADM_PROBLEM_TOO_MANY, err.code, "out-of-memory", "", err.where, err.offset,
-                          err.message};
+        radm_problem p = {RADM_PROBLEM_TOO_MANY, err.code, "out-of-memory", "", err.where, err.offset, err.message};
         if (callback) callback(user, &p);
         c.count = 1;
     }
@@ -1294,8 +1303,10 @@ static uint32_t lower_bound_face(const radm_asset *asset, uint64_t key)
     uint32_t lo = 0, hi = asset->meta.patch_count;
     while (lo < hi) {
         uint32_t mid = lo + (hi - lo) / 2;
-        if (voxel_key(&asset->meta, &asset->patches[mid]) < key) lo = mid + 1;
-        else hi = mid;
+        if (voxel_key(&asset->meta, &asset->patches[mid]) < key)
+            lo = mid + 1;
+        else
+            hi = mid;
     }
     return lo;
 }
@@ -1303,8 +1314,7 @@ static uint32_t lower_bound_face(const radm_asset *asset, uint64_t key)
 int64_t radm_find_patch(const radm_asset *asset, uint32_t i, uint32_t j, uint32_t k, uint32_t axis)
 {
     const radm_meta *m = &asset->meta;
-    if (!asset->patches || i >= m->grid_dims[0] || j >= m->grid_dims[1] || k >= m->grid_dims[2] || axis >= 6)
-        return -1;
+    if (!asset->patches || i >= m->grid_dims[0] || j >= m->grid_dims[1] || k >= m->grid_dims[2] || axis >= 6) return -1;
     uint64_t key = face_key(m, i, j, k, axis);
     uint32_t at = lower_bound_face(asset, key);
     /* Parts start at 0 (checked by radm_parse), so the first match is part 0. */
@@ -1340,8 +1350,8 @@ int64_t radm_lookup_patch(const radm_asset *asset, const float p[3], const float
     uint64_t key = face_key(m, v[0], v[1], v[2], axis);
     int64_t found = -1;
     double nearest = INFINITY;
-    for (uint32_t at = lower_bound_face(asset, key);
-         at < m->patch_count && voxel_key(m, &asset->patches[at]) == key; at++) {
+    for (uint32_t at = lower_bound_face(asset, key); at < m->patch_count && voxel_key(m, &asset->patches[at]) == key;
+         at++) {
         const float *q = asset->patches[at].point;
         double d2 = 0.0;
         for (int d = 0; d < 3; d++) d2 += ((double)q[d] - p[d]) * ((double)q[d] - p[d]);

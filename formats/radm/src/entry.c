@@ -49,8 +49,10 @@ float radm_decode_sparse(const radm_asset *asset, uint32_t row, uint32_t col, ui
         uint32_t mid = lo + (hi - lo) / 2;
         uint32_t c = asset->sparse_col[mid];
         if (c == col) return asset->sparse_value[(uint64_t)mid * m->channel_count + channel];
-        if (c < col) lo = mid + 1;
-        else hi = mid;
+        if (c < col)
+            lo = mid + 1;
+        else
+            hi = mid;
     }
     return 0.0f;
 }

@@ -40,8 +40,7 @@ static radm_result open_sized(const char *path, int *fd_out, size_t *size_out, r
     if ((uint64_t)st.st_size > (uint64_t)SIZE_MAX) {
         close(fd);
         return radm_error_set(err, RADM_ERROR_TOO_LARGE, path, "open", UINT64_MAX,
-                              "%llu bytes do not fit this process's address space",
-                              (unsigned long long)st.st_size);
+                              "%llu bytes do not fit this process's address space", (unsigned long long)st.st_size);
     }
     *fd_out = fd;
     *size_out = (size_t)st.st_size;
@@ -80,8 +79,7 @@ radm_result radm_file_read(const char *path, radm_file_bytes *out, radm_error *e
     uint8_t *buf = malloc(size ? size : 1);
     if (!buf) {
         close(fd);
-        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, path, "read", UINT64_MAX,
-                              "no memory for %zu bytes", size);
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, path, "read", UINT64_MAX, "no memory for %zu bytes", size);
     }
     size_t got = 0;
     while (got < size) {
@@ -123,8 +121,10 @@ void radm_file_unmap(radm_file_bytes *bytes)
 {
     if (!bytes) return;
     if (bytes->data) {
-        if (bytes->mapped) munmap((void *)bytes->data, bytes->size);
-        else free((void *)bytes->data);
+        if (bytes->mapped)
+            munmap((void *)bytes->data, bytes->size);
+        else
+            free((void *)bytes->data);
     }
     memset(bytes, 0, sizeof *bytes);
 }
@@ -174,8 +174,10 @@ radm_result radm_write_file_atomic(const char *path, const void *bytes, size_t s
         char *slash = strrchr(dir, '/');
         const char *d = ".";
         if (slash) {
-            if (slash == dir) slash[1] = '\0';
-            else *slash = '\0';
+            if (slash == dir)
+                slash[1] = '\0';
+            else
+                *slash = '\0';
             d = dir;
         }
         int dfd = open(d, O_RDONLY);

@@ -17,14 +17,14 @@
 typedef struct radm_disk_header {
     uint8_t magic[RADM_MAGIC_SIZE];
     uint32_t version;
-    uint32_t flags;         /* reserved, 0 */
+    uint32_t flags; /* reserved, 0 */
     uint32_t section_count;
-    uint32_t reserved0;     /* 0 */
+    uint32_t reserved0; /* 0 */
     uint64_t directory_offset;
     uint64_t file_size;
     uint32_t directory_crc;
-    uint8_t reserved1[16];  /* 0 */
-    uint32_t header_crc;    /* of bytes 0 .. offsetof(header_crc) - 1 */
+    uint8_t reserved1[16]; /* 0 */
+    uint32_t header_crc;   /* of bytes 0 .. offsetof(header_crc) - 1 */
 } radm_disk_header;
 
 /* One section directory entry [4.1]: 32 bytes. */
@@ -34,7 +34,7 @@ typedef struct radm_disk_dir_entry {
     uint64_t offset;
     uint64_t size;
     uint32_t crc;
-    uint32_t reserved;      /* 0 */
+    uint32_t reserved; /* 0 */
 } radm_disk_dir_entry;
 
 /* The head of PROV [12.1]; the tool version and the options follow. */
@@ -47,11 +47,11 @@ typedef struct radm_disk_prov {
 /* The head of EMIT [11]; the indices and the form factors follow. */
 typedef struct radm_disk_emit {
     uint32_t count;
-    uint32_t reserved;      /* 0 */
+    uint32_t reserved; /* 0 */
 } radm_disk_emit;
 
-#define RADM_HDR(field) offsetof(radm_disk_header, field)
-#define RADM_DIR(field) offsetof(radm_disk_dir_entry, field)
+#define RADM_HDR(field)  offsetof(radm_disk_header, field)
+#define RADM_DIR(field)  offsetof(radm_disk_dir_entry, field)
 #define RADM_PROV(field) offsetof(radm_disk_prov, field)
 #define RADM_TILE(field) offsetof(radm_tile_entry, field)
 #define RADM_STAT(field) offsetof(radm_stat, field)

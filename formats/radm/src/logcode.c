@@ -3,10 +3,7 @@
 
 #include <math.h>
 
-static int usable(float vmax, float L)
-{
-    return isfinite(vmax) && isfinite(L) && vmax > 0.0f && L > 0.0f;
-}
+static int usable(float vmax, float L) { return isfinite(vmax) && isfinite(L) && vmax > 0.0f && L > 0.0f; }
 
 float radm_logcode_decode(uint8_t q, float vmax, float L)
 {

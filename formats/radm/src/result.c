@@ -37,8 +37,8 @@ static void copy_str(char *dst, size_t size, const char *src)
     dst[n] = '\0';
 }
 
-radm_result radm_error_set(radm_error *err, radm_result code, const char *file,
-                           const char *where, uint64_t offset, const char *fmt, ...)
+radm_result radm_error_set(radm_error *err, radm_result code, const char *file, const char *where, uint64_t offset,
+                           const char *fmt, ...)
 {
     if (!err || err->code != RADM_OK) return code;
     err->code = code;
@@ -62,11 +62,11 @@ char *radm_error_format(const radm_error *err, char *buf, size_t size)
     buf[0] = '\0';
     if (!err) return buf;
     size_t used = 0;
-#define RADM_APPEND(...)                                                        \
-    do {                                                                        \
-        int n_ = snprintf(buf + used, size - used, __VA_ARGS__);                \
-        if (n_ < 0) return buf;                                                 \
-        used += (size_t)n_ < size - used ? (size_t)n_ : size - used - 1;        \
+#define RADM_APPEND(...)                                                 \
+    do {                                                                 \
+        int n_ = snprintf(buf + used, size - used, __VA_ARGS__);         \
+        if (n_ < 0) return buf;                                          \
+        used += (size_t)n_ < size - used ? (size_t)n_ : size - used - 1; \
     } while (0)
     if (err->file[0]) RADM_APPEND("%s: ", err->file);
     if (err->where[0]) {

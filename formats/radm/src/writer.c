@@ -56,10 +56,10 @@ typedef struct layout {
     radm_asset shape; /* meta and tile grid only: what radm_tile_extent reads */
     uint32_t tiles_edge;
     uint64_t tiles;
-    uint32_t nnz;     /* SPRS entries */
+    uint32_t nnz; /* SPRS entries */
     size_t tool_len, opt_len;
     uint64_t total;
-    int ok;           /* cleared by any size that overflowed */
+    int ok; /* cleared by any size that overflowed */
 } layout;
 
 #define BAD(...) radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, NULL, "radm_write_desc", UINT64_MAX, __VA_ARGS__)
@@ -118,17 +118,19 @@ static radm_result list_sections(const radm_write_desc *desc, layout *l, radm_er
     sec[count++] = (out_section){RADM_SECTION_DENS, 1, 0, dens_size(desc, l)};
     if (desc->sparse_row_start) {
         l->nnz = desc->sparse_row_start[msize];
-        sec[count++] = (out_section){RADM_SECTION_SPRS, 1, 0,
-                                     ((uint64_t)msize + 1) * 4 + (uint64_t)l->nnz * 4 * (1 + ch)};
+        sec[count++] =
+            (out_section){RADM_SECTION_SPRS, 1, 0, ((uint64_t)msize + 1) * 4 + (uint64_t)l->nnz * 4 * (1 + ch)};
     }
     if (desc->emitter_count)
-        sec[count++] = (out_section){RADM_SECTION_EMIT, 1, 0,
-                                     sizeof(radm_disk_emit) + (uint64_t)desc->emitter_count * 4 * (1 + (uint64_t)msize)};
+        sec[count++] =
+            (out_section){RADM_SECTION_EMIT, 1, 0,
+                          sizeof(radm_disk_emit) + (uint64_t)desc->emitter_count * 4 * (1 + (uint64_t)msize)};
     if (desc->tool_version) {
         l->tool_len = strlen(desc->tool_version);
         l->opt_len = desc->options ? strlen(desc->options) : 0;
         if (l->tool_len > 0xFFFFFFFFu || l->opt_len > 0xFFFFFFFFu) return BAD("provenance text too long");
-        sec[count++] = (out_section){RADM_SECTION_PROV, 0, 0, sizeof(radm_disk_prov) + (uint64_t)l->tool_len + l->opt_len};
+        sec[count++] =
+            (out_section){RADM_SECTION_PROV, 0, 0, sizeof(radm_disk_prov) + (uint64_t)l->tool_len + l->opt_len};
     }
     if (desc->stat_count)
         sec[count++] = (out_section){RADM_SECTION_STAT, 0, 0, (uint64_t)desc->stat_count * RADM_STAT_SIZE};
@@ -185,10 +187,14 @@ static void write_payloads(const radm_write_desc *desc, const layout *l, uint8_t
         uint8_t *p = buf + sec[i].offset;
         switch (sec[i].type) {
         case RADM_SECTION_META: memcpy(p, m, RADM_META_SIZE); break;
-        case RADM_SECTION_PTCH: if (n) memcpy(p, desc->patches, (size_t)sec[i].size); break;
-        case RADM_SECTION_PERM: if (msize) memcpy(p, desc->perm, (size_t)sec[i].size); break;
+        case RADM_SECTION_PTCH:
+            if (n) memcpy(p, desc->patches, (size_t)sec[i].size);
+            break;
+        case RADM_SECTION_PERM:
+            if (msize) memcpy(p, desc->perm, (size_t)sec[i].size);
+            break;
         case RADM_SECTION_TDIR: write_tiles(desc, l, p, buf + sec[i + 1].offset); break; /* DENS follows TDIR */
-        case RADM_SECTION_DENS: break; /* filled with TDIR */
+        case RADM_SECTION_DENS: break;                                                   /* filled with TDIR */
         case RADM_SECTION_SPRS: {
             size_t rows = ((size_t)msize + 1) * 4;
             memcpy(p, desc->sparse_row_start, rows);

@@ -134,9 +134,9 @@ radm_result radm_runtime_irradiance(radm_runtime *rt, const float *direct, float
  * range costs about the same per row (every row crosses all column tiles). */
 
 typedef enum radm_runtime_output {
-    RADM_OUTPUT_RADIOSITY = 0,  /* radm_runtime_solve's B */
-    RADM_OUTPUT_TRANSFER = 1,   /* radm_runtime_transfer's T x */
-    RADM_OUTPUT_IRRADIANCE = 2  /* radm_runtime_irradiance's */
+    RADM_OUTPUT_RADIOSITY = 0, /* radm_runtime_solve's B */
+    RADM_OUTPUT_TRANSFER = 1,  /* radm_runtime_transfer's T x */
+    RADM_OUTPUT_IRRADIANCE = 2 /* radm_runtime_irradiance's */
 } radm_runtime_output;
 
 /* Checks direct (as radm_runtime_solve) and gathers it into storage order;
@@ -188,17 +188,17 @@ typedef enum radm_light_type {
  * point or spot light, so irradiance = colour * intensity * cos / d^2. */
 typedef struct radm_light {
     radm_light_type type;
-    float position[3];   /* point, spot */
-    float direction[3];  /* directional, spot: where the light travels (need not be unit) */
-    float color[3];      /* linear RGB, times intensity */
+    float position[3];  /* point, spot */
+    float direction[3]; /* directional, spot: where the light travels (need not be unit) */
+    float color[3];     /* linear RGB, times intensity */
     float intensity;
-    float range;         /* point, spot: > 0 windows the falloff to 0 at range; 0 = infinite */
-    float inner_cone;    /* spot: radians, 0 <= inner < outer <= pi/2 */
+    float range;      /* point, spot: > 0 windows the falloff to 0 at range; 0 = infinite */
+    float inner_cone; /* spot: radians, 0 <= inner < outer <= pi/2 */
     float outer_cone;
 } radm_light;
 
 /* Flags of radm_direct_light. */
-#define RADM_DIRECT_NO_SHADOWS 1u  /* skip the visibility march */
+#define RADM_DIRECT_NO_SHADOWS  1u /* skip the visibility march */
 #define RADM_DIRECT_NO_EMISSIVE 2u /* leave out the light of emissive patches */
 
 /* What the direct light needs of an asset (its voxel occupancy and storage
@@ -228,13 +228,12 @@ const radm_direct *radm_runtime_direct(const radm_runtime *rt);
  * Returns RADM_ERROR_INVALID_ARGUMENT for a light with a bad type or non-finite
  * or negative values, and RADM_ERROR_UNSUPPORTED for a feed-direct file with
  * emissive patches but no emitter columns (unless RADM_DIRECT_NO_EMISSIVE). */
-radm_result radm_direct_compute(const radm_direct *d, const radm_light *lights, uint32_t light_count,
-                                uint32_t flags, float *direct, radm_error *err);
+radm_result radm_direct_compute(const radm_direct *d, const radm_light *lights, uint32_t light_count, uint32_t flags,
+                                float *direct, radm_error *err);
 
 /* radm_direct_compute with the runtime's own radm_direct. */
-radm_result radm_direct_light(const radm_runtime *rt, const radm_light *lights,
-                              uint32_t light_count, uint32_t flags, float *direct,
-                              radm_error *err);
+radm_result radm_direct_light(const radm_runtime *rt, const radm_light *lights, uint32_t light_count, uint32_t flags,
+                              float *direct, radm_error *err);
 
 /* 1 when the segment from point a to point b (metres) crosses no opaque
  * voxel other than the voxels containing a and b (the march the direct

@@ -71,15 +71,14 @@ typedef struct radm_gl radm_gl;
  * must outlive the call only (GL keeps its own copies); it must be one
  * radm_parse accepted. Clears pending GL errors first so that it can tell
  * its own. */
-radm_result radm_gl_create(const radm_asset *asset, radm_gl_get_proc get_proc, void *user,
-                           radm_gl **out, radm_error *err);
+radm_result radm_gl_create(const radm_asset *asset, radm_gl_get_proc get_proc, void *user, radm_gl **out,
+                           radm_error *err);
 
 /* radm_parse(data, size, asset) then radm_gl_create: a damaged file is
  * refused before any GL call (get_proc is not even called). *asset is the
  * caller's storage for the parsed views. */
-radm_result radm_gl_load_memory(const void *data, size_t size, radm_asset *asset,
-                                radm_gl_get_proc get_proc, void *user, radm_gl **out,
-                                radm_error *err);
+radm_result radm_gl_load_memory(const void *data, size_t size, radm_asset *asset, radm_gl_get_proc get_proc, void *user,
+                                radm_gl **out, radm_error *err);
 
 /* Deletes every GL object it made; NULL is allowed. */
 void radm_gl_destroy(radm_gl *gl);
@@ -90,8 +89,7 @@ void radm_gl_destroy(radm_gl *gl);
  * radm_gl_set_direct. Writes the radiosity into the output texture
  * (*out_texture, may be NULL). Returns RADM_ERROR_GL when the buffer is too
  * small or GL reports an error. */
-radm_result radm_gl_solve(radm_gl *gl, uint32_t direct_buffer, uint32_t *out_texture,
-                          radm_error *err);
+radm_result radm_gl_solve(radm_gl *gl, uint32_t direct_buffer, uint32_t *out_texture, radm_error *err);
 
 /* Uploads direct[N * 3] (patch order) into the runtime's own direct buffer,
  * after checking it: a value that is not finite is refused

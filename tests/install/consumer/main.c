@@ -22,8 +22,8 @@ int main(void)
     memset(&none, 0, sizeof none);
     radm_error rerr = {0};
     radm_result rr = radm_runtime_create(&none, NULL, &rt, &rerr);
-    printf("radm %s (headers %s) | %s | %s | runtime on an empty asset: %s\n", radm_version(), RADM_VERSION_STRING,
-           s, line, radm_result_string(rr));
+    printf("radm %s (headers %s) | %s | %s | runtime on an empty asset: %s\n", radm_version(), RADM_VERSION_STRING, s,
+           line, radm_result_string(rr));
     return strcmp(s, "truncated data") == 0 && err.code == RADM_ERROR_MALFORMED &&
                    radm_version_number() == RADM_VERSION_NUMBER && rr != RADM_OK && rt == NULL
                ? 0

@@ -39,13 +39,13 @@
 typedef struct bk_job {
     const rt_scene *rt;
     const radm_asset *asset;
-    const float *irr;          /* indirect irradiance per patch, N * 3 */
+    const float *irr; /* indirect irradiance per patch, N * 3 */
     rt_camera cam;
     uint32_t width, height, area_side;
-    int area_direct;           /* add the emitters per pixel (feed direct) */
+    int area_direct; /* add the emitters per pixel (feed direct) */
     int direct_only;
     int nearest;
-    const radm_volume *vol;    /* non-NULL: the indirect light by the irradiance volume */
+    const radm_volume *vol; /* non-NULL: the indirect light by the irradiance volume */
     float *rgb;
     /* The GL volume (radm_indirect.glsl on the GPU), a band of rows at a
      * time: a first pass only casts the camera rays and keeps each
@@ -53,7 +53,7 @@ typedef struct bk_job {
      * second pass casts the same rays again and shades with band_ind. */
     uint32_t band_y0;
     int cast_only;
-    float *band_pos, *band_nrm;  /* 3 floats per sub-pixel of the band */
+    float *band_pos, *band_nrm; /* 3 floats per sub-pixel of the band */
     const float *band_ind;
 } bk_job;
 
@@ -61,8 +61,7 @@ typedef struct bk_job {
 static void copy_str(char *dst, size_t size, const char *src)
 {
     size_t n = strlen(src);
-    if (n >= size)
-        n = size - 1;
+    if (n >= size) n = size - 1;
     memcpy(dst, src, n);
     dst[n] = 0;
 }
@@ -76,11 +75,9 @@ static int64_t nearest_part(const radm_asset *a, int64_t first, const double p[3
     double best_d = INFINITY;
     for (int64_t q = first; q < (int64_t)a->meta.patch_count; q++) {
         const radm_patch *c = &a->patches[q];
-        if (q > first && (memcmp(c->voxel, f->voxel, sizeof c->voxel) != 0 || c->axis != f->axis))
-            break;
+        if (q > first && (memcmp(c->voxel, f->voxel, sizeof c->voxel) != 0 || c->axis != f->axis)) break;
         double d = 0.0;
-        for (int k = 0; k < 3; k++)
-            d += ((double)c->point[k] - p[k]) * ((double)c->point[k] - p[k]);
+        for (int k = 0; k < 3; k++) d += ((double)c->point[k] - p[k]) * ((double)c->point[k] - p[k]);
         if (d < best_d) {
             best_d = d;
             best = q;
@@ -114,27 +111,22 @@ static int sees_face(const bk_job *j, int64_t q, const float po[3])
  * x first, then the ones beside it (a surface on a voxel boundary belongs to
  * either; a tilted surface's voxel staircase wanders off its own voxel); of
  * its parts, the one nearest the world point p. */
-static int64_t find_near(const bk_job *j, int64_t v[3], int dim, uint32_t axis, const double p[3],
-                         const float po[3])
+static int64_t find_near(const bk_job *j, int64_t v[3], int dim, uint32_t axis, const double p[3], const float po[3])
 {
     static const int order[5] = {0, -1, 1, -2, 2};
     const radm_asset *a = j->asset;
     const radm_meta *m = &a->meta;
     for (int k = 0; k < 3; k++)
-        if (k != dim && (v[k] < 0 || v[k] >= (int64_t)m->grid_dims[k]))
-            return -1;
+        if (k != dim && (v[k] < 0 || v[k] >= (int64_t)m->grid_dims[k])) return -1;
     for (int o = 0; o < 5; o++) {
         int64_t c = v[dim] + order[o];
-        if (c < 0 || c >= (int64_t)m->grid_dims[dim])
-            continue;
+        if (c < 0 || c >= (int64_t)m->grid_dims[dim]) continue;
         uint32_t q[3] = {(uint32_t)v[0], (uint32_t)v[1], (uint32_t)v[2]};
         q[dim] = (uint32_t)c;
         int64_t f = radm_find_patch(a, q[0], q[1], q[2], axis);
-        if (f < 0)
-            continue;
+        if (f < 0) continue;
         f = nearest_part(a, f, p);
-        if (sees_face(j, f, po))
-            return f;
+        if (sees_face(j, f, po)) return f;
     }
     return -1;
 }
@@ -160,10 +152,8 @@ static int indirect_axis(const bk_job *j, const double g[3], const double p[3], 
         v[u] = (int64_t)floor(g[u]);
         v[w] = (int64_t)floor(g[w]);
         int64_t q = find_near(j, v, dim, axis, p, po);
-        if (q < 0)
-            return 0;
-        for (int k = 0; k < 3; k++)
-            out[k] = j->irr[(size_t)q * 3 + (size_t)k];
+        if (q < 0) return 0;
+        for (int k = 0; k < 3; k++) out[k] = j->irr[(size_t)q * 3 + (size_t)k];
         return 1;
     }
     for (int du = 0; du < 2; du++)
@@ -171,11 +161,9 @@ static int indirect_axis(const bk_job *j, const double g[3], const double p[3], 
             v[u] = bu + du;
             v[w] = bw + dw;
             int64_t q = find_near(j, v, dim, axis, p, po);
-            if (q < 0)
-                continue;
+            if (q < 0) continue;
             double wt = (du ? tu : 1.0 - tu) * (dw ? tw : 1.0 - tw);
-            for (int k = 0; k < 3; k++)
-                acc[k] += wt * j->irr[(size_t)q * 3 + (size_t)k];
+            for (int k = 0; k < 3; k++) acc[k] += wt * j->irr[(size_t)q * 3 + (size_t)k];
             wsum += wt;
         }
     if (wsum <= 1e-6) {
@@ -187,17 +175,13 @@ static int indirect_axis(const bk_job *j, const double g[3], const double p[3], 
                 v[u] = cu + du;
                 v[w] = cw + dw;
                 int64_t q = find_near(j, v, dim, axis, p, po);
-                if (q < 0)
-                    continue;
-                for (int k = 0; k < 3; k++)
-                    acc[k] += j->irr[(size_t)q * 3 + (size_t)k];
+                if (q < 0) continue;
+                for (int k = 0; k < 3; k++) acc[k] += j->irr[(size_t)q * 3 + (size_t)k];
                 wsum += 1.0;
             }
     }
-    if (wsum <= 0.0)
-        return 0;
-    for (int k = 0; k < 3; k++)
-        out[k] = acc[k] / wsum;
+    if (wsum <= 0.0) return 0;
+    for (int k = 0; k < 3; k++) out[k] = acc[k] / wsum;
     return 1;
 }
 
@@ -223,21 +207,16 @@ static void indirect_at(const bk_job *j, const float p[3], const float n[3], flo
     double acc[3] = {0, 0, 0}, wsum = 0.0;
     int major = 0;
     for (int k = 1; k < 3; k++)
-        if (fabsf(n[k]) > fabsf(n[major]))
-            major = k;
+        if (fabsf(n[k]) > fabsf(n[major])) major = k;
     for (int dim = 0; dim < 3; dim++) {
         const double wt = fabs((double)n[dim]);
-        if (wt < 0.2 || (j->nearest && dim != major))
-            continue;
+        if (wt < 0.2 || (j->nearest && dim != major)) continue;
         double v[3];
-        if (!indirect_axis(j, g, pw, po, dim, n[dim] < 0.0f, v))
-            continue;
-        for (int k = 0; k < 3; k++)
-            acc[k] += wt * v[k];
+        if (!indirect_axis(j, g, pw, po, dim, n[dim] < 0.0f, v)) continue;
+        for (int k = 0; k < 3; k++) acc[k] += wt * v[k];
         wsum += wt;
     }
-    for (int k = 0; k < 3; k++)
-        out[k] = wsum > 0.0 ? (float)(acc[k] / wsum) : 0.0f;
+    for (int k = 0; k < 3; k++) out[k] = wsum > 0.0 ? (float)(acc[k] / wsum) : 0.0f;
 }
 
 static void emitter_irradiance_k(const rt_scene *rt, uint32_t k, const float p[3], const float n[3], float out[3])
@@ -248,29 +227,21 @@ static void emitter_irradiance_k(const rt_scene *rt, uint32_t k, const float p[3
     for (uint32_t a = 0; a < k; a++)
         for (uint32_t b = 0; b < k; b++) {
             rt_light_sample ls;
-            if (!rt_sample_emitter(rt, (a + 0.5) / k, (b + 0.5) / k, &ls))
-                continue;
+            if (!rt_sample_emitter(rt, (a + 0.5) / k, (b + 0.5) / k, &ls)) continue;
             float wv[3];
-            for (int c = 0; c < 3; c++)
-                wv[c] = ls.p[c] - o[c];
+            for (int c = 0; c < 3; c++) wv[c] = ls.p[c] - o[c];
             float d2 = rt_dot(wv, wv), dist = sqrtf(d2);
-            if (!(dist > 0.0f))
-                continue;
-            for (int c = 0; c < 3; c++)
-                wv[c] /= dist;
+            if (!(dist > 0.0f)) continue;
+            for (int c = 0; c < 3; c++) wv[c] /= dist;
             float cx = rt_dot(n, wv), cy = -rt_dot(ls.n, wv);
-            if (rt->s->materials[rt->s->material[ls.tri]].double_sided)
-                cy = fabsf(cy);
-            if (cx <= 0.0f || cy <= 0.0f || !rt_visible(rt, o, wv, dist * (1.0f - 1e-4f)))
-                continue;
+            if (rt->s->materials[rt->s->material[ls.tri]].double_sided) cy = fabsf(cy);
+            if (cx <= 0.0f || cy <= 0.0f || !rt_visible(rt, o, wv, dist * (1.0f - 1e-4f))) continue;
             float le[3];
             radm_scene_emission_at(rt->s, ls.tri, ls.b1, ls.b2, le);
             double g = (double)cx * cy / (RT_PI * d2 * ls.pdf_area);
-            for (int c = 0; c < 3; c++)
-                acc[c] += le[c] * g;
+            for (int c = 0; c < 3; c++) acc[c] += le[c] * g;
         }
-    for (int c = 0; c < 3; c++)
-        out[c] = (float)(acc[c] / ((double)k * k));
+    for (int c = 0; c < 3; c++) out[c] = (float)(acc[c] / ((double)k * k));
 }
 
 static void emitter_irradiance(const bk_job *j, const float p[3], const float n[3], float out[3])
@@ -291,7 +262,8 @@ static void emitter_irradiance(const bk_job *j, const float p[3], const float n[
  * engine's fins, the inside of a groove, the gap under a banner) shades
  * itself instead of taking the voxel's light. */
 #define GATHER_U 4 /* strata in sin^2 of the angle from the normal */
-#define GATHER_V 8 /* strata in azimuth (4 left a step at a box's edge in the
+#define GATHER_V \
+    8 /* strata in azimuth (4 left a step at a box's edge in the
                       Cornell box's back wall: 0.18 of the mean where 8 give
                       0.036, the same as 8 x 8) */
 #define GATHER_RAYS (GATHER_U * GATHER_V)
@@ -332,8 +304,7 @@ static void gathered_indirect(const bk_job *j, const rt_hit *h, float out[3])
         rt_punctual_irradiance(rt, g.p, g.ng, irr);
         if (j->area_direct) emitter_irradiance_k(rt, 2, g.p, g.ng, ea);
         indirect_at(j, g.p, g.ng, ind);
-        for (int c = 0; c < 3; c++)
-            acc[c] += w * (e[c] + alb[c] * (irr[c] + ea[c] + ind[c])) + (1.0 - w) * far[c];
+        for (int c = 0; c < 3; c++) acc[c] += w * (e[c] + alb[c] * (irr[c] + ea[c] + ind[c])) + (1.0 - w) * far[c];
     }
     for (int c = 0; c < 3; c++) out[c] = (float)(acc[c] / GATHER_RAYS);
 }
@@ -347,8 +318,7 @@ static void bk_row_at(const bk_job *j, uint32_t row)
         for (int s = 0; s < 4; s++) {
             const size_t b = (((size_t)(row - j->band_y0) * j->width + x) * 4 + (size_t)s) * 3;
             float o[3], d[3];
-            rt_camera_ray(&j->cam, j->width, j->height, x + 0.25 + 0.5 * (s & 1),
-                          row + 0.25 + 0.5 * (s >> 1), o, d);
+            rt_camera_ray(&j->cam, j->width, j->height, x + 0.25 + 0.5 * (s & 1), row + 0.25 + 0.5 * (s >> 1), o, d);
             rt_hit h;
             if (!rt_intersect(rt, o, d, INFINITY, &h)) {
                 if (j->cast_only) /* a zero normal: radm_indirect gives 0 */
@@ -364,8 +334,7 @@ static void bk_row_at(const bk_job *j, uint32_t row)
             rt_emission_seen(rt, &h, d, e);
             radm_scene_albedo_at(rt->s, h.tri, h.b1, h.b2, alb);
             rt_punctual_irradiance(rt, h.p, h.ng, irr);
-            if (j->area_direct)
-                emitter_irradiance(j, h.p, h.ng, ea);
+            if (j->area_direct) emitter_irradiance(j, h.p, h.ng, ea);
             if (j->direct_only)
                 ind[0] = ind[1] = ind[2] = 0.0f;
             else if (j->band_ind) /* the GPU's radm_indirect() */
@@ -374,11 +343,9 @@ static void bk_row_at(const bk_job *j, uint32_t row)
                 radm_volume_sample(j->vol, h.p, h.ng, ind);
             else
                 gathered_indirect(j, &h, ind);
-            for (int k = 0; k < 3; k++)
-                px[k] += e[k] + alb[k] * (irr[k] + ea[k] + ind[k]);
+            for (int k = 0; k < 3; k++) px[k] += e[k] + alb[k] * (irr[k] + ea[k] + ind[k]);
         }
-        for (int k = 0; k < 3; k++)
-            j->rgb[((size_t)row * j->width + x) * 3 + (size_t)k] = (float)(px[k] * 0.25);
+        for (int k = 0; k < 3; k++) j->rgb[((size_t)row * j->width + x) * 3 + (size_t)k] = (float)(px[k] * 0.25);
     }
 }
 
@@ -430,22 +397,19 @@ static radm_result patch_direct(const radm_scene *scene, const radm_asset *asset
 {
     rt_scene rt;
     radm_result r = rt_create(scene, &rt, err);
-    if (r != RADM_OK)
-        return r;
+    if (r != RADM_OK) return r;
     static const float dir[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
     const float lift = 1e-3f * asset->meta.voxel_size;
     for (uint32_t p = 0; p < asset->meta.patch_count; p++) {
         const radm_patch *pa = &asset->patches[p];
         const float *nrm = dir[pa->axis < 6 ? pa->axis : 0];
         float q[3];
-        for (int k = 0; k < 3; k++)
-            q[k] = pa->point[k] + lift * nrm[k];
+        for (int k = 0; k < 3; k++) q[k] = pa->point[k] + lift * nrm[k];
         rt_punctual_irradiance(&rt, q, nrm, out + (size_t)p * 3);
         if (asset->meta.feed == RADM_FEED_DIRECT && rt.emitter_count) {
             float ea[3];
             emitter_irradiance_k(&rt, area_side, q, nrm, ea);
-            for (int k = 0; k < 3; k++)
-                out[(size_t)p * 3 + k] += ea[k];
+            for (int k = 0; k < 3; k++) out[(size_t)p * 3 + k] += ea[k];
         }
     }
     rt_destroy(&rt);
@@ -456,16 +420,15 @@ static radm_result patch_direct(const radm_scene *scene, const radm_asset *asset
  * patch order, the part of B that is not direct light) is turned back into
  * irradiance here; o has its defaults filled. Shared by radm_render_baked
  * and radm_render_patches. */
-static radm_result shade_patches(const radm_scene *scene, const radm_asset *asset,
-                                 const float *exitance, const radm_render_options *opts,
-                                 struct radm_gl *gl, float *rgb, radm_error *err)
+static radm_result shade_patches(const radm_scene *scene, const radm_asset *asset, const float *exitance,
+                                 const radm_render_options *opts, struct radm_gl *gl, float *rgb, radm_error *err)
 {
     const radm_render_options o = *opts;
     const uint32_t n = asset->meta.patch_count;
     float *ind = malloc(sizeof(float) * 3 * (size_t)(n ? n : 1));
     if (!ind)
-        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "render", UINT64_MAX,
-                              "out of memory for %u patches", n);
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "render", UINT64_MAX, "out of memory for %u patches",
+                              n);
     /* Exitance T x back to the irradiance that produced it. */
     for (uint32_t p = 0; p < n; p++)
         for (int k = 0; k < 3; k++) {
@@ -480,8 +443,7 @@ static radm_result shade_patches(const radm_scene *scene, const radm_asset *asse
     const int gl_volume = gl && o.indirect_volume && !o.direct_only;
     if (o.indirect_volume && !gl_volume) {
         r = radm_volume_create(asset, NULL, &vol, err);
-        if (r == RADM_OK)
-            r = radm_volume_update(vol, ind, err);
+        if (r == RADM_OK) r = radm_volume_update(vol, ind, err);
         if (r != RADM_OK) {
             radm_volume_destroy(vol);
             free(ind);
@@ -518,56 +480,44 @@ static radm_result shade_patches(const radm_scene *scene, const radm_asset *asse
     return r;
 }
 
-radm_result radm_render_patches(const radm_scene *scene, const radm_asset *asset,
-                                const float *indirect, const radm_render_options *opts,
-                                float *rgb, radm_render_stats *stats, radm_error *err)
+radm_result radm_render_patches(const radm_scene *scene, const radm_asset *asset, const float *indirect,
+                                const radm_render_options *opts, float *rgb, radm_render_stats *stats, radm_error *err)
 {
     const double t0 = radm_monotonic_seconds();
     if (!scene || !asset || !indirect || !opts || !rgb)
         return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "render", UINT64_MAX,
                               "radm_render_patches: NULL argument");
     radm_render_options o = *opts;
-    if (!o.width)
-        o.width = 256;
-    if (!o.height)
-        o.height = 256;
-    if (!o.area_samples)
-        o.area_samples = 8;
+    if (!o.width) o.width = 256;
+    if (!o.height) o.height = 256;
+    if (!o.area_samples) o.area_samples = 8;
     if (o.camera >= 0 && (uint32_t)o.camera >= scene->camera_count && scene->camera_count)
         return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "camera", UINT64_MAX,
-                              "camera %d does not exist (the scene has %u)", o.camera,
-                              scene->camera_count);
+                              "camera %d does not exist (the scene has %u)", o.camera, scene->camera_count);
     radm_result r = shade_patches(scene, asset, indirect, &o, NULL, rgb, err);
     if (r == RADM_OK && stats) {
         memset(stats, 0, sizeof *stats);
         stats->patches = asset->meta.patch_count;
         stats->feed = asset->meta.feed;
         double mean[3] = {0, 0, 0};
-        for (size_t i = 0; i < (size_t)o.width * o.height * 3; i++)
-            mean[i % 3] += rgb[i];
-        for (int k = 0; k < 3; k++)
-            stats->mean[k] = mean[k] / ((double)o.width * o.height);
+        for (size_t i = 0; i < (size_t)o.width * o.height * 3; i++) mean[i % 3] += rgb[i];
+        for (int k = 0; k < 3; k++) stats->mean[k] = mean[k] / ((double)o.width * o.height);
         stats->seconds = radm_monotonic_seconds() - t0;
     }
     return r;
 }
 
-radm_result radm_render_baked(const char *gltf_path, const radm_scene *scene,
-                              const radm_render_options *opts, float *rgb,
-                              radm_render_stats *stats, radm_error *err)
+radm_result radm_render_baked(const char *gltf_path, const radm_scene *scene, const radm_render_options *opts,
+                              float *rgb, radm_render_stats *stats, radm_error *err)
 {
     const double t0 = radm_monotonic_seconds();
     radm_render_options o = *opts;
-    if (!o.width)
-        o.width = 256;
-    if (!o.height)
-        o.height = 256;
-    if (!o.area_samples)
-        o.area_samples = 8;
+    if (!o.width) o.width = 256;
+    if (!o.height) o.height = 256;
+    if (!o.area_samples) o.area_samples = 8;
     if (o.camera >= 0 && (uint32_t)o.camera >= scene->camera_count && scene->camera_count)
         return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, gltf_path, "camera", UINT64_MAX,
-                              "camera %d does not exist (the scene has %u)", o.camera,
-                              scene->camera_count);
+                              "camera %d does not exist (the scene has %u)", o.camera, scene->camera_count);
 
     /* The extension and its .radm. */
     radm_gltf_transfer_info info;
@@ -584,8 +534,7 @@ radm_result radm_render_baked(const char *gltf_path, const radm_scene *scene,
     if (info.buffer_view >= 0) {
         uint64_t size = 0;
         r = radm_gltf_embedded_radm(gltf_path, &embedded, &size, err);
-        if (r != RADM_OK)
-            return r;
+        if (r != RADM_OK) return r;
         bytes.data = embedded;
         bytes.size = (size_t)size;
         radm_path = gltf_path;
@@ -594,13 +543,11 @@ radm_result radm_render_baked(const char *gltf_path, const radm_scene *scene,
     if (!embedded) {
         r = radm_file_load(info.radm_path, &bytes, &asset, err);
         if (r != RADM_OK) {
-            if (err && !err->where[0])
-                copy_str(err->where, sizeof err->where, "RADM_radiosity_transfer/uri");
+            if (err && !err->where[0]) copy_str(err->where, sizeof err->where, "RADM_radiosity_transfer/uri");
             return r;
         }
     } else if ((r = radm_parse(bytes.data, bytes.size, &asset, err)) != RADM_OK) {
-        if (err && !err->file[0])
-            copy_str(err->file, sizeof err->file, radm_path);
+        if (err && !err->file[0]) copy_str(err->file, sizeof err->file, radm_path);
         goto out_bytes;
     }
 
@@ -616,8 +563,9 @@ radm_result radm_render_baked(const char *gltf_path, const radm_scene *scene,
     }
     for (uint32_t i = 0; i < scene->light_count; i++) {
         const radm_scene_light *l = &scene->lights[i];
-        lights[i].type = l->type == RADM_SCENE_LIGHT_POINT ? TE_POINT
-                         : l->type == RADM_SCENE_LIGHT_SPOT ? TE_SPOT : TE_DIRECTIONAL;
+        lights[i].type = l->type == RADM_SCENE_LIGHT_POINT  ? TE_POINT
+                         : l->type == RADM_SCENE_LIGHT_SPOT ? TE_SPOT
+                                                            : TE_DIRECTIONAL;
         memcpy(lights[i].position, l->position, sizeof l->position);
         memcpy(lights[i].direction, l->direction, sizeof l->direction);
         memcpy(lights[i].color, l->color, sizeof l->color);
@@ -647,16 +595,14 @@ radm_result radm_render_baked(const char *gltf_path, const radm_scene *scene,
     free(punctual);
     free(lights);
     if (r != RADM_OK) {
-        if (err && !err->file[0])
-            copy_str(err->file, sizeof err->file, radm_path);
+        if (err && !err->file[0]) copy_str(err->file, sizeof err->file, radm_path);
         free(ind);
         goto out_bytes;
     }
     r = shade_patches(scene, &asset, ind, &o, gl, rgb, err);
     te_release(gl);
     free(ind);
-    if (r != RADM_OK)
-        goto out_bytes;
+    if (r != RADM_OK) goto out_bytes;
 
     if (stats) {
         memset(stats, 0, sizeof *stats);
@@ -666,10 +612,8 @@ radm_result radm_render_baked(const char *gltf_path, const radm_scene *scene,
         stats->feed = asset.meta.feed;
         stats->solve_ms = solve_ms;
         double mean[3] = {0, 0, 0};
-        for (size_t i = 0; i < (size_t)o.width * o.height * 3; i++)
-            mean[i % 3] += rgb[i];
-        for (int k = 0; k < 3; k++)
-            stats->mean[k] = mean[k] / ((double)o.width * o.height);
+        for (size_t i = 0; i < (size_t)o.width * o.height * 3; i++) mean[i % 3] += rgb[i];
+        for (int k = 0; k < 3; k++) stats->mean[k] = mean[k] / ((double)o.width * o.height);
         copy_str(stats->radm_path, sizeof stats->radm_path, radm_path);
         stats->seconds = radm_monotonic_seconds() - t0;
     }

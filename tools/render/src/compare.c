@@ -6,15 +6,12 @@
 
 #include "radm/render.h"
 
-static double lum(const float *p)
-{
-    return ((double)p[0] + p[1] + p[2]) / 3.0;
-}
+static double lum(const float *p) { return ((double)p[0] + p[1] + p[2]) / 3.0; }
 
 /* Relative RMS of a against r over the means of block x block pixel tiles,
  * emitter pixels left out of each mean (tiles of emitters only drop out). */
-static double block_rel_rms(const float *a, const float *r, const uint8_t *mask, uint32_t w, uint32_t h,
-                            uint32_t block, uint32_t *blocks)
+static double block_rel_rms(const float *a, const float *r, const uint8_t *mask, uint32_t w, uint32_t h, uint32_t block,
+                            uint32_t *blocks)
 {
     double num = 0, den = 0;
     uint32_t nb = 0;
@@ -70,9 +67,8 @@ radm_result radm_compare_images(const float *render, const float *direct, const 
     out->block = block;
     out->block_rel_rms_with = block_rel_rms(render, reference, emitter_mask, width, height, block, &out->blocks);
     out->block_rel_rms_without = block_rel_rms(direct, reference, emitter_mask, width, height, block, NULL);
-    out->error_removed = out->block_rel_rms_without > 0
-                             ? 1.0 - out->block_rel_rms_with / out->block_rel_rms_without
-                             : NAN;
+    out->error_removed =
+        out->block_rel_rms_without > 0 ? 1.0 - out->block_rel_rms_with / out->block_rel_rms_without : NAN;
     /* The indirect parts alone: baked (render - direct) against the
      * reference's (reference - direct), 8 x 8 blocks. */
     float *ib = malloc(n * 3 * sizeof(float)), *ir = malloc(n * 3 * sizeof(float));

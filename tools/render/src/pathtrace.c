@@ -33,12 +33,12 @@ typedef struct pt_job {
     uint8_t *sees_emitter; /* per pixel: some camera ray hit emission */
     uint64_t seed_a, seed_b;
     float *a, *b;
-    uint64_t *rays;     /* per row */
+    uint64_t *rays; /* per row */
     atomic_uint rows_done;
 } pt_job;
 
-static void trace_sample(const pt_job *j, rt_rng *rng, double px, double py, float out[3],
-                         uint64_t *rays, int *saw_emitter)
+static void trace_sample(const pt_job *j, rt_rng *rng, double px, double py, float out[3], uint64_t *rays,
+                         int *saw_emitter)
 {
     const rt_scene *rt = j->rt;
     float o[3], d[3];
@@ -52,10 +52,8 @@ static void trace_sample(const pt_job *j, rt_rng *rng, double px, double py, flo
     }
     float e[3];
     rt_emission_seen(rt, &h, d, e);
-    for (int k = 0; k < 3; k++)
-        L[k] += e[k];
-    if (e[0] > 0.0f || e[1] > 0.0f || e[2] > 0.0f)
-        *saw_emitter = 1;
+    for (int k = 0; k < 3; k++) L[k] += e[k];
+    if (e[0] > 0.0f || e[1] > 0.0f || e[2] > 0.0f) *saw_emitter = 1;
     for (uint32_t depth = 0; depth < 4096; depth++) {
         /* At the last vertex of a depth-limited path light sampling carries
          * the emitters alone (weight 1): no BSDF-sampled ray follows. */
@@ -68,23 +66,19 @@ static void trace_sample(const pt_job *j, rt_rng *rng, double px, double py, flo
             float irr[3];
             rt_punctual_irradiance(rt, h.p, n, irr);
             *rays += rt->s->light_count;
-            for (int k = 0; k < 3; k++)
-                L[k] += thr[k] * alb[k] * irr[k];
+            for (int k = 0; k < 3; k++) L[k] += thr[k] * alb[k] * irr[k];
         }
         rt_light_sample ls;
         double u1 = rt_rng_next(rng), u2 = rt_rng_next(rng);
         if (rt_sample_emitter(rt, u1, u2, &ls)) {
             float w[3];
-            for (int k = 0; k < 3; k++)
-                w[k] = ls.p[k] - p[k];
+            for (int k = 0; k < 3; k++) w[k] = ls.p[k] - p[k];
             float d2 = rt_dot(w, w), dist = sqrtf(d2);
             if (dist > 0.0f) {
-                for (int k = 0; k < 3; k++)
-                    w[k] /= dist;
+                for (int k = 0; k < 3; k++) w[k] /= dist;
                 float cx = rt_dot(n, w), cy = -rt_dot(ls.n, w);
                 const radm_material *lm = &rt->s->materials[rt->s->material[ls.tri]];
-                if (lm->double_sided)
-                    cy = fabsf(cy);
+                if (lm->double_sided) cy = fabsf(cy);
                 if (cx > 0.0f && cy > 0.0f) {
                     (*rays)++;
                     if (rt_visible(rt, p, w, dist * (1.0f - 1e-4f))) {
@@ -92,25 +86,19 @@ static void trace_sample(const pt_job *j, rt_rng *rng, double px, double py, flo
                         radm_scene_emission_at(rt->s, ls.tri, ls.b1, ls.b2, le);
                         double g = (double)cx * cy / (RT_PI * d2 * ls.pdf_area);
                         double pl = ls.pdf_area * d2 / cy, pb = cx / RT_PI;
-                        if (!last)
-                            g *= pl * pl / (pl * pl + pb * pb);
-                        for (int k = 0; k < 3; k++)
-                            L[k] += thr[k] * alb[k] * le[k] * g;
+                        if (!last) g *= pl * pl / (pl * pl + pb * pb);
+                        for (int k = 0; k < 3; k++) L[k] += thr[k] * alb[k] * le[k] * g;
                     }
                 }
             }
         }
-        if (last)
-            break;
-        for (int k = 0; k < 3; k++)
-            thr[k] *= alb[k];
+        if (last) break;
+        for (int k = 0; k < 3; k++) thr[k] *= alb[k];
         if (depth + 1 >= j->rr_depth) {
             double q = fmax(thr[0], fmax(thr[1], thr[2]));
             q = q > 0.95 ? 0.95 : q;
-            if (!(rt_rng_next(rng) < q))
-                break;
-            for (int k = 0; k < 3; k++)
-                thr[k] /= q;
+            if (!(rt_rng_next(rng) < q)) break;
+            for (int k = 0; k < 3; k++) thr[k] /= q;
         }
         double r1 = rt_rng_next(rng), r2 = rt_rng_next(rng);
         double rr = sqrt(r1), phi = 2.0 * RT_PI * r2;
@@ -118,28 +106,23 @@ static void trace_sample(const pt_job *j, rt_rng *rng, double px, double py, flo
         float lz = (float)sqrt(fmax(0.0, 1.0 - r1));
         float t[3], bt[3];
         rt_onb(n, t, bt);
-        for (int k = 0; k < 3; k++)
-            d[k] = lx * t[k] + ly * bt[k] + lz * n[k];
+        for (int k = 0; k < 3; k++) d[k] = lx * t[k] + ly * bt[k] + lz * n[k];
         (*rays)++;
-        if (!rt_intersect(rt, p, d, INFINITY, &h))
-            break;
+        if (!rt_intersect(rt, p, d, INFINITY, &h)) break;
         if (rt->emit_pdf_area[h.tri] > 0.0) {
             rt_emission_seen(rt, &h, d, e);
             if (e[0] > 0.0f || e[1] > 0.0f || e[2] > 0.0f) {
                 double cy = fabs((double)rt_dot(h.ng, d)), cx = rt_dot(n, d);
                 double pl = rt->emit_pdf_area[h.tri] * (double)h.t * h.t / fmax(cy, 1e-12);
                 double pb = cx / RT_PI, wb = pb * pb / (pb * pb + pl * pl);
-                for (int k = 0; k < 3; k++)
-                    L[k] += thr[k] * e[k] * wb;
+                for (int k = 0; k < 3; k++) L[k] += thr[k] * e[k] * wb;
             }
         }
     }
-    for (int k = 0; k < 3; k++)
-        out[k] = (float)L[k];
+    for (int k = 0; k < 3; k++) out[k] = (float)L[k];
 }
 
-static void render_half(const pt_job *j, uint32_t row, uint32_t spp, uint64_t seed, float *img,
-                        uint64_t *rays)
+static void render_half(const pt_job *j, uint32_t row, uint32_t spp, uint64_t seed, float *img, uint64_t *rays)
 {
     for (uint32_t x = 0; x < j->width; x++) {
         const uint64_t pixel = (uint64_t)row * j->width + x;
@@ -151,13 +134,10 @@ static void render_half(const pt_job *j, uint32_t row, uint32_t spp, uint64_t se
             double jx = rt_rng_next(&rng), jy = rt_rng_next(&rng);
             float v[3];
             trace_sample(j, &rng, x + jx, row + jy, v, rays, &saw);
-            for (int k = 0; k < 3; k++)
-                acc[k] += v[k];
+            for (int k = 0; k < 3; k++) acc[k] += v[k];
         }
-        for (int k = 0; k < 3; k++)
-            img[pixel * 3 + (uint64_t)k] = spp ? (float)(acc[k] / spp) : 0.0f;
-        if (saw)
-            j->sees_emitter[pixel] = 1;
+        for (int k = 0; k < 3; k++) img[pixel * 3 + (uint64_t)k] = spp ? (float)(acc[k] / spp) : 0.0f;
+        if (saw) j->sees_emitter[pixel] = 1;
     }
 }
 
@@ -166,35 +146,27 @@ static void pt_row(void *user, uint32_t row)
     pt_job *j = user;
     uint64_t rays = 0;
     render_half(j, row, j->spp_a, j->seed_a, j->a, &rays);
-    if (j->spp_b)
-        render_half(j, row, j->spp_b, j->seed_b, j->b, &rays);
+    if (j->spp_b) render_half(j, row, j->spp_b, j->seed_b, j->b, &rays);
     j->rays[row] = rays;
     unsigned done = atomic_fetch_add(&j->rows_done, 1u) + 1u;
-    if (j->o->progress)
-        j->o->progress(j->o->progress_user, done, j->height);
+    if (j->o->progress) j->o->progress(j->o->progress_user, done, j->height);
 }
 
-radm_result radm_pathtrace(const radm_scene *scene, const radm_pathtrace_options *opts,
-                           float *rgb, radm_pathtrace_stats *stats, radm_error *err)
+radm_result radm_pathtrace(const radm_scene *scene, const radm_pathtrace_options *opts, float *rgb,
+                           radm_pathtrace_stats *stats, radm_error *err)
 {
     const double t0 = radm_monotonic_seconds();
     radm_pathtrace_options o = *opts;
-    if (!o.width)
-        o.width = 256;
-    if (!o.height)
-        o.height = 256;
-    if (!o.spp)
-        o.spp = 64;
-    if (!o.rr_depth)
-        o.rr_depth = 3;
+    if (!o.width) o.width = 256;
+    if (!o.height) o.height = 256;
+    if (!o.spp) o.spp = 64;
+    if (!o.rr_depth) o.rr_depth = 3;
     if (o.camera >= 0 && (uint32_t)o.camera >= scene->camera_count && scene->camera_count)
         return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "camera", UINT64_MAX,
-                              "camera %d does not exist (the scene has %u)", o.camera,
-                              scene->camera_count);
+                              "camera %d does not exist (the scene has %u)", o.camera, scene->camera_count);
     rt_scene rt;
     radm_result r = rt_create(scene, &rt, err);
-    if (r != RADM_OK)
-        return r;
+    if (r != RADM_OK) return r;
     const size_t n = (size_t)o.width * o.height * 3;
     pt_job j;
     memset(&j, 0, sizeof j);
@@ -259,14 +231,11 @@ radm_result radm_pathtrace(const radm_scene *scene, const radm_pathtrace_options
          * the Cornell box) and would hide the noise on the surfaces. */
         stats->noise_surface_rel = j.spp_b && si_s > 0.0 ? sqrt(sd_s / si_s) / 2.0 : -1.0;
         stats->emitter_pixels = emitter_pixels;
-        for (int k = 0; k < 3; k++)
-            stats->mean[k] = mean[k] / ((double)o.width * o.height);
-        for (uint32_t y = 0; y < o.height; y++)
-            stats->rays += j.rays[y];
+        for (int k = 0; k < 3; k++) stats->mean[k] = mean[k] / ((double)o.width * o.height);
+        for (uint32_t y = 0; y < o.height; y++) stats->rays += j.rays[y];
         stats->seconds = radm_monotonic_seconds() - t0;
     }
-    if (o.emitter_mask)
-        memcpy(o.emitter_mask, j.sees_emitter, (size_t)o.width * o.height);
+    if (o.emitter_mask) memcpy(o.emitter_mask, j.sees_emitter, (size_t)o.width * o.height);
     free(j.a);
     free(j.b);
     free(j.rays);

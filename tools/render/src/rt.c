@@ -9,14 +9,15 @@
 #include <stdlib.h>
 #include <string.h>
 
-typedef struct rt_err_box { int code; } rt_err_box;
+typedef struct rt_err_box {
+    int code;
+} rt_err_box;
 
 static void rt_error_fn(void *user, enum RTCError code, const char *str)
 {
     (void)str;
     rt_err_box *b = user;
-    if (b && !b->code)
-        b->code = (int)code;
+    if (b && !b->code) b->code = (int)code;
 }
 
 
@@ -24,8 +25,8 @@ static void rt_error_fn(void *user, enum RTCError code, const char *str)
  * "no surface" is rejected, for closest hits and shadow rays alike. */
 /* RTCHitN's SOA layout (Ng x, y, z, u, v, primID, ...; Embree's own
  * accessors are C++ only). */
-#define HIT_U(h, n, i) (((const float *)(h))[3 * (n) + (i)])
-#define HIT_V(h, n, i) (((const float *)(h))[4 * (n) + (i)])
+#define HIT_U(h, n, i)    (((const float *)(h))[3 * (n) + (i)])
+#define HIT_V(h, n, i)    (((const float *)(h))[4 * (n) + (i)])
 #define HIT_PRIM(h, n, i) (((const unsigned *)(h))[5 * (n) + (i)])
 
 static void cutout_filter(const struct RTCFilterFunctionNArguments *args)
@@ -34,8 +35,7 @@ static void cutout_filter(const struct RTCFilterFunctionNArguments *args)
     for (unsigned i = 0; i < args->N; i++) {
         if (args->valid[i] != -1) continue;
         uint32_t t = HIT_PRIM(args->hit, args->N, i);
-        if (!radm_scene_solid_at(s, t, HIT_U(args->hit, args->N, i), HIT_V(args->hit, args->N, i)))
-            args->valid[i] = 0;
+        if (!radm_scene_solid_at(s, t, HIT_U(args->hit, args->N, i), HIT_V(args->hit, args->N, i))) args->valid[i] = 0;
     }
 }
 
@@ -44,24 +44,22 @@ radm_result rt_create(const radm_scene *s, rt_scene *rt, radm_error *err)
     memset(rt, 0, sizeof *rt);
     rt->s = s;
     if (s->triangle_count == 0)
-        return radm_error_set(err, RADM_ERROR_SCENE, "", "scene", UINT64_MAX,
-                              "the scene has no triangles to render");
+        return radm_error_set(err, RADM_ERROR_SCENE, "", "scene", UINT64_MAX, "the scene has no triangles to render");
     rt->device = rtcNewDevice("threads=1");
     if (!rt->device)
-        return radm_error_set(err, RADM_ERROR_UNSUPPORTED, "", "Embree", UINT64_MAX,
-                              "rtcNewDevice failed (error %d)", (int)rtcGetDeviceError(NULL));
+        return radm_error_set(err, RADM_ERROR_UNSUPPORTED, "", "Embree", UINT64_MAX, "rtcNewDevice failed (error %d)",
+                              (int)rtcGetDeviceError(NULL));
     rt_err_box box = {0};
     rtcSetDeviceErrorFunction(rt->device, rt_error_fn, &box);
     RTCGeometry g = rtcNewGeometry(rt->device, RTC_GEOMETRY_TYPE_TRIANGLE);
-    float *v = g ? rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
-                                           3 * sizeof(float), (size_t)s->triangle_count * 3)
+    float *v = g ? rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float),
+                                           (size_t)s->triangle_count * 3)
                  : NULL;
-    unsigned *ix = g ? rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
-                                               3 * sizeof(unsigned), s->triangle_count)
+    unsigned *ix = g ? rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned),
+                                               s->triangle_count)
                      : NULL;
     if (!g || !v || !ix) {
-        if (g)
-            rtcReleaseGeometry(g);
+        if (g) rtcReleaseGeometry(g);
         rtcSetDeviceErrorFunction(rt->device, NULL, NULL);
         rtcReleaseDevice(rt->device);
         rt->device = NULL;
@@ -69,11 +67,9 @@ radm_result rt_create(const radm_scene *s, rt_scene *rt, radm_error *err)
                               "cannot make the Embree geometry (error %d)", box.code);
     }
     memcpy(v, s->positions, sizeof(float) * 9 * (size_t)s->triangle_count);
-    for (uint32_t t = 0; t < s->triangle_count * 3; t++)
-        ix[t] = t;
+    for (uint32_t t = 0; t < s->triangle_count * 3; t++) ix[t] = t;
     int cutouts = 0;
-    for (uint32_t m = 0; m < s->material_count; m++)
-        cutouts |= s->materials[m].alpha_mode != RADM_ALPHA_OPAQUE;
+    for (uint32_t m = 0; m < s->material_count; m++) cutouts |= s->materials[m].alpha_mode != RADM_ALPHA_OPAQUE;
     if (cutouts) {
         rtcSetGeometryUserData(g, (void *)s);
         rtcSetGeometryIntersectFilterFunction(g, cutout_filter);
@@ -93,8 +89,7 @@ radm_result rt_create(const radm_scene *s, rt_scene *rt, radm_error *err)
     }
 
     float ext = 0.0f;
-    for (int k = 0; k < 3; k++)
-        ext = fmaxf(ext, fmaxf(fabsf(s->bounds_min[k]), fabsf(s->bounds_max[k])));
+    for (int k = 0; k < 3; k++) ext = fmaxf(ext, fmaxf(fabsf(s->bounds_min[k]), fabsf(s->bounds_max[k])));
     rt->scale = ext > 0.0f ? ext : 1.0f;
 
     rt->area = malloc(sizeof(float) * s->triangle_count);
@@ -103,8 +98,8 @@ radm_result rt_create(const radm_scene *s, rt_scene *rt, radm_error *err)
     rt->emit_pdf_area = calloc(s->triangle_count, sizeof(double));
     if (!rt->area || !rt->emitter || !rt->emitter_cdf || !rt->emit_pdf_area) {
         rt_destroy(rt);
-        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "render", UINT64_MAX,
-                              "out of memory for %u triangles", s->triangle_count);
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "render", UINT64_MAX, "out of memory for %u triangles",
+                              s->triangle_count);
     }
     double total = 0.0;
     for (uint32_t t = 0; t < s->triangle_count; t++) {
@@ -138,19 +133,15 @@ radm_result rt_create(const radm_scene *s, rt_scene *rt, radm_error *err)
         double w = rt->emitter_cdf[i] - (i ? rt->emitter_cdf[i - 1] : 0.0);
         rt->emit_pdf_area[t] = w / total / (double)rt->area[t];
     }
-    for (uint32_t i = 0; i < rt->emitter_count; i++)
-        rt->emitter_cdf[i] /= total;
-    if (rt->emitter_count)
-        rt->emitter_cdf[rt->emitter_count - 1] = 1.0;
+    for (uint32_t i = 0; i < rt->emitter_count; i++) rt->emitter_cdf[i] /= total;
+    if (rt->emitter_count) rt->emitter_cdf[rt->emitter_count - 1] = 1.0;
     return RADM_OK;
 }
 
 void rt_destroy(rt_scene *rt)
 {
-    if (rt->scene)
-        rtcReleaseScene(rt->scene);
-    if (rt->device)
-        rtcReleaseDevice(rt->device);
+    if (rt->scene) rtcReleaseScene(rt->scene);
+    if (rt->device) rtcReleaseDevice(rt->device);
     free(rt->area);
     free(rt->emitter);
     free(rt->emitter_cdf);
@@ -162,8 +153,7 @@ static void normalize3(float v[3])
 {
     float l = sqrtf(rt_dot(v, v));
     if (l > 0.0f)
-        for (int k = 0; k < 3; k++)
-            v[k] /= l;
+        for (int k = 0; k < 3; k++) v[k] /= l;
 }
 
 int rt_intersect(const rt_scene *rt, const float o[3], const float d[3], float tmax, rt_hit *h)
@@ -185,29 +175,24 @@ int rt_intersect(const rt_scene *rt, const float o[3], const float d[3], float t
     rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
     rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
     rtcIntersect1(rt->scene, &ctx, &rh);
-    if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID)
-        return 0;
+    if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return 0;
     const radm_scene *s = rt->s;
     h->tri = rh.hit.primID;
     h->t = rh.ray.tfar;
     h->b1 = rh.hit.u;
     h->b2 = rh.hit.v;
-    for (int k = 0; k < 3; k++)
-        h->p[k] = o[k] + d[k] * h->t;
+    for (int k = 0; k < 3; k++) h->p[k] = o[k] + d[k] * h->t;
     h->ng[0] = rh.hit.Ng_x;
     h->ng[1] = rh.hit.Ng_y;
     h->ng[2] = rh.hit.Ng_z;
     normalize3(h->ng);
     const float *n = s->normals + (size_t)h->tri * 9;
     const float b0 = 1.0f - h->b1 - h->b2;
-    for (int k = 0; k < 3; k++)
-        h->ns_front[k] = b0 * n[k] + h->b1 * n[3 + k] + h->b2 * n[6 + k];
+    for (int k = 0; k < 3; k++) h->ns_front[k] = b0 * n[k] + h->b1 * n[3 + k] + h->b2 * n[6 + k];
     normalize3(h->ns_front);
-    if (rt_dot(h->ns_front, h->ns_front) == 0.0f)
-        memcpy(h->ns_front, h->ng, sizeof h->ng);
+    if (rt_dot(h->ns_front, h->ns_front) == 0.0f) memcpy(h->ns_front, h->ng, sizeof h->ng);
     if (rt_dot(h->ng, d) > 0.0f)
-        for (int k = 0; k < 3; k++)
-            h->ng[k] = -h->ng[k];
+        for (int k = 0; k < 3; k++) h->ng[k] = -h->ng[k];
     return 1;
 }
 
@@ -243,8 +228,7 @@ void rt_emission_seen(const rt_scene *rt, const rt_hit *h, const float d[3], flo
 
 int rt_sample_emitter(const rt_scene *rt, double u, double v, rt_light_sample *ls)
 {
-    if (rt->emitter_count == 0)
-        return 0;
+    if (rt->emitter_count == 0) return 0;
     uint32_t lo = 0, hi = rt->emitter_count - 1;
     while (lo < hi) {
         uint32_t mid = (lo + hi) / 2;
@@ -277,8 +261,7 @@ int rt_sample_emitter(const rt_scene *rt, double u, double v, rt_light_sample *l
 void rt_offset(const rt_scene *rt, const float p[3], const float n[3], float out[3])
 {
     const float eps = 1e-4f * rt->scale;
-    for (int k = 0; k < 3; k++)
-        out[k] = p[k] + n[k] * eps;
+    for (int k = 0; k < 3; k++) out[k] = p[k] + n[k] * eps;
 }
 
 void rt_punctual_irradiance(const rt_scene *rt, const float p[3], const float n[3], float out[3])
@@ -291,14 +274,11 @@ void rt_punctual_irradiance(const rt_scene *rt, const float p[3], const float n[
         const radm_scene_light *l = &s->lights[i];
         double L[3], dist = INFINITY, atten = 1.0;
         if (l->type == RADM_SCENE_LIGHT_DIRECTIONAL) {
-            for (int k = 0; k < 3; k++)
-                L[k] = -l->direction[k];
+            for (int k = 0; k < 3; k++) L[k] = -l->direction[k];
         } else {
-            for (int k = 0; k < 3; k++)
-                L[k] = (double)l->position[k] - p[k];
+            for (int k = 0; k < 3; k++) L[k] = (double)l->position[k] - p[k];
             dist = sqrt(L[0] * L[0] + L[1] * L[1] + L[2] * L[2]);
-            if (!(dist > 0.0))
-                continue;
+            if (!(dist > 0.0)) continue;
             atten = 1.0 / (dist * dist);
             if (l->range > 0.0f) {
                 double q = dist / l->range, w = 1.0 - q * q * q * q;
@@ -307,10 +287,8 @@ void rt_punctual_irradiance(const rt_scene *rt, const float p[3], const float n[
             }
         }
         double len = sqrt(L[0] * L[0] + L[1] * L[1] + L[2] * L[2]);
-        if (!(len > 0.0))
-            continue;
-        for (int k = 0; k < 3; k++)
-            L[k] /= len;
+        if (!(len > 0.0)) continue;
+        for (int k = 0; k < 3; k++) L[k] /= len;
         if (l->type == RADM_SCENE_LIGHT_SPOT) {
             double cd = -(L[0] * l->direction[0] + L[1] * l->direction[1] + L[2] * l->direction[2]);
             double co = cos((double)l->outer_cone), ci = cos((double)l->inner_cone);
@@ -319,21 +297,16 @@ void rt_punctual_irradiance(const rt_scene *rt, const float p[3], const float n[
             atten *= sm * sm;
         }
         double cosine = L[0] * n[0] + L[1] * n[1] + L[2] * n[2];
-        if (cosine <= 0.0 || atten <= 0.0)
-            continue;
+        if (cosine <= 0.0 || atten <= 0.0) continue;
         float dir[3] = {(float)L[0], (float)L[1], (float)L[2]};
         float tmax = isfinite(dist) ? (float)dist * (1.0f - 1e-4f) : INFINITY;
-        if (!rt_visible(rt, o, dir, tmax))
-            continue;
-        for (int k = 0; k < 3; k++)
-            irr[k] += (double)l->color[k] * l->intensity * cosine * atten;
+        if (!rt_visible(rt, o, dir, tmax)) continue;
+        for (int k = 0; k < 3; k++) irr[k] += (double)l->color[k] * l->intensity * cosine * atten;
     }
-    for (int k = 0; k < 3; k++)
-        out[k] = (float)irr[k];
+    for (int k = 0; k < 3; k++) out[k] = (float)irr[k];
 }
 
-void rt_camera_setup(const radm_scene *s, int32_t index, uint32_t width, uint32_t height,
-                     rt_camera *cam)
+void rt_camera_setup(const radm_scene *s, int32_t index, uint32_t width, uint32_t height, rt_camera *cam)
 {
     memset(cam, 0, sizeof *cam);
     cam->aspect = (float)width / (float)height;
@@ -371,8 +344,7 @@ void rt_camera_setup(const radm_scene *s, int32_t index, uint32_t width, uint32_
     cam->origin[2] = c[2] + r + r / cam->tan_half;
 }
 
-void rt_camera_ray(const rt_camera *cam, uint32_t width, uint32_t height, double x, double y,
-                   float o[3], float d[3])
+void rt_camera_ray(const rt_camera *cam, uint32_t width, uint32_t height, double x, double y, float o[3], float d[3])
 {
     const float sx = (float)(2.0 * x / width - 1.0), sy = (float)(1.0 - 2.0 * y / height);
     if (cam->perspective) {
@@ -430,8 +402,7 @@ static void *rows_worker(void *arg)
     rows_job *j = arg;
     for (;;) {
         uint32_t r = atomic_fetch_add(&j->next, 1u);
-        if (r >= j->rows)
-            break;
+        if (r >= j->rows) break;
         j->fn(j->user, r);
     }
     return NULL;
@@ -443,26 +414,21 @@ uint32_t rt_default_threads(void)
     return n > 64 ? 64u : n;
 }
 
-void rt_parallel_rows(uint32_t rows, uint32_t threads, void (*fn)(void *user, uint32_t row),
-                      void *user)
+void rt_parallel_rows(uint32_t rows, uint32_t threads, void (*fn)(void *user, uint32_t row), void *user)
 {
     rows_job j;
     j.rows = rows;
     atomic_init(&j.next, 0u);
     j.fn = fn;
     j.user = user;
-    if (threads == 0)
-        threads = rt_default_threads();
-    if (threads > 64)
-        threads = 64;
+    if (threads == 0) threads = rt_default_threads();
+    if (threads > 64) threads = 64;
     pthread_t tid[64];
     uint32_t started = 0;
     for (uint32_t i = 1; i < threads; i++)
-        if (pthread_create(&tid[started], NULL, rows_worker, &j) == 0)
-            started++;
+        if (pthread_create(&tid[started], NULL, rows_worker, &j) == 0) started++;
     rows_worker(&j);
-    for (uint32_t i = 0; i < started; i++)
-        pthread_join(tid[i], NULL);
+    for (uint32_t i = 0; i < started; i++) pthread_join(tid[i], NULL);
 }
 
 void rt_onb(const float n[3], float t[3], float bt[3])

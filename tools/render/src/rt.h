@@ -23,10 +23,10 @@ typedef struct rt_scene {
     uint32_t emitter_count;
     uint32_t *emitter;
     double *emitter_cdf;
-    double emitter_total;     /* sum of weights before normalising */
-    float *area;              /* per triangle */
-    double *emit_pdf_area;    /* per triangle: pdf per unit area of choosing a point on it, 0 if none */
-    float scale;              /* scene size, for ray offsets */
+    double emitter_total;  /* sum of weights before normalising */
+    float *area;           /* per triangle */
+    double *emit_pdf_area; /* per triangle: pdf per unit area of choosing a point on it, 0 if none */
+    float scale;           /* scene size, for ray offsets */
 } rt_scene;
 
 radm_result rt_create(const radm_scene *s, rt_scene *rt, radm_error *err);
@@ -37,8 +37,8 @@ typedef struct rt_hit {
     uint32_t tri;
     float t, b1, b2;
     float p[3];
-    float ng[3];      /* unit geometric normal, facing the incoming ray */
-    float ns_front[3];/* unit interpolated shading normal (the emitting side) */
+    float ng[3];       /* unit geometric normal, facing the incoming ray */
+    float ns_front[3]; /* unit interpolated shading normal (the emitting side) */
 } rt_hit;
 
 int rt_intersect(const rt_scene *rt, const float o[3], const float d[3], float tmax, rt_hit *h);
@@ -71,10 +71,8 @@ typedef struct rt_camera {
     float origin[3], right[3], up[3], fwd[3];
     float tan_half, aspect, xmag, ymag;
 } rt_camera;
-void rt_camera_setup(const radm_scene *s, int32_t index, uint32_t width, uint32_t height,
-                     rt_camera *cam);
-void rt_camera_ray(const rt_camera *cam, uint32_t width, uint32_t height, double x, double y,
-                   float o[3], float d[3]);
+void rt_camera_setup(const radm_scene *s, int32_t index, uint32_t width, uint32_t height, rt_camera *cam);
+void rt_camera_ray(const rt_camera *cam, uint32_t width, uint32_t height, double x, double y, float o[3], float d[3]);
 
 /* Offset of a ray origin off a surface. */
 void rt_offset(const rt_scene *rt, const float p[3], const float n[3], float out[3]);
@@ -83,18 +81,16 @@ void rt_offset(const rt_scene *rt, const float p[3], const float n[3], float out
 /* An orthonormal basis (t, bt, n) around the unit vector n. */
 void rt_onb(const float n[3], float t[3], float bt[3]);
 
-typedef struct rt_rng { uint64_t state, inc; } rt_rng;
+typedef struct rt_rng {
+    uint64_t state, inc;
+} rt_rng;
 void rt_rng_seed(rt_rng *r, uint64_t seq, uint64_t seed);
 double rt_rng_next(rt_rng *r); /* [0, 1) */
 
 /* Runs fn(user, row) for every row in [0, rows) on threads workers. */
-void rt_parallel_rows(uint32_t rows, uint32_t threads, void (*fn)(void *user, uint32_t row),
-                      void *user);
+void rt_parallel_rows(uint32_t rows, uint32_t threads, void (*fn)(void *user, uint32_t row), void *user);
 uint32_t rt_default_threads(void);
 
-static inline float rt_dot(const float a[3], const float b[3])
-{
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-}
+static inline float rt_dot(const float a[3], const float b[3]) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
 #endif

@@ -10,9 +10,9 @@
 #include "radm/runtime.h"
 #include "radm/runtime_gl.h"
 
-radm_result te_indirect(const radm_asset *asset, const te_light *lights, uint32_t light_count,
-                        const float *punctual, const radm_render_options *opts, float *indirect,
-                        double *solve_ms, uint32_t *driver_rule, radm_gl **keep_gl, radm_error *err)
+radm_result te_indirect(const radm_asset *asset, const te_light *lights, uint32_t light_count, const float *punctual,
+                        const radm_render_options *opts, float *indirect, double *solve_ms, uint32_t *driver_rule,
+                        radm_gl **keep_gl, radm_error *err)
 {
     *driver_rule = 0;
     if (keep_gl) *keep_gl = NULL;
@@ -24,14 +24,14 @@ radm_result te_indirect(const radm_asset *asset, const te_light *lights, uint32_
     radm_direct *own_direct = NULL;
     radm_result r = RADM_OK;
     if (!rl || !direct || !b) {
-        r = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "render", UINT64_MAX,
-                           "out of memory for %u patches", n);
+        r = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "render", UINT64_MAX, "out of memory for %u patches", n);
         goto done;
     }
     for (uint32_t i = 0; i < light_count; i++) {
         const te_light *l = &lights[i];
-        rl[i].type = l->type == TE_POINT ? RADM_LIGHT_POINT
-                     : l->type == TE_SPOT ? RADM_LIGHT_SPOT : RADM_LIGHT_DIRECTIONAL;
+        rl[i].type = l->type == TE_POINT  ? RADM_LIGHT_POINT
+                     : l->type == TE_SPOT ? RADM_LIGHT_SPOT
+                                          : RADM_LIGHT_DIRECTIONAL;
         memcpy(rl[i].position, l->position, sizeof rl[i].position);
         memcpy(rl[i].direction, l->direction, sizeof rl[i].direction);
         memcpy(rl[i].color, l->color, sizeof rl[i].color);
@@ -57,15 +57,13 @@ radm_result te_indirect(const radm_asset *asset, const te_light *lights, uint32_
     if (r == RADM_OK)
         r = radm_direct_compute(dl, rl, punctual ? 0 : light_count, punctual ? RADM_DIRECT_NO_EMISSIVE : 0, direct,
                                 err);
-    if (r != RADM_OK)
-        goto done;
+    if (r != RADM_OK) goto done;
     for (uint32_t p = 0; punctual && p < n; p++)
         for (int k = 0; k < 3; k++)
             direct[(size_t)p * 3 + k] += asset->patches[p].albedo[k] * punctual[(size_t)p * 3 + k];
     if (opts->backend == RADM_RENDER_GL) {
         if (!opts->gl_get_proc) {
-            r = radm_error_set(err, RADM_ERROR_GL, "", "render", UINT64_MAX,
-                               "the GL backend needs a GL context");
+            r = radm_error_set(err, RADM_ERROR_GL, "", "render", UINT64_MAX, "the GL backend needs a GL context");
             goto done;
         }
         radm_gl *gl = NULL;
@@ -74,27 +72,23 @@ radm_result te_indirect(const radm_asset *asset, const te_light *lights, uint32_
             *driver_rule = (uint32_t)radm_gl_driver_rule(gl);
             radm_gl_volume_enable(gl, opts->indirect_volume && !opts->direct_only);
         }
-        if (r == RADM_OK)
-            r = radm_gl_set_direct(gl, direct, err);
+        if (r == RADM_OK) r = radm_gl_set_direct(gl, direct, err);
         if (r == RADM_OK) {
             double t0 = radm_monotonic_seconds();
             r = radm_gl_solve(gl, 0, NULL, err);
-            if (r == RADM_OK)
-                r = radm_gl_read_radiosity(gl, b, err);
+            if (r == RADM_OK) r = radm_gl_read_radiosity(gl, b, err);
             *solve_ms = 1e3 * (radm_monotonic_seconds() - t0);
         }
         if (r == RADM_OK && keep_gl && opts->indirect_volume && !opts->direct_only)
             *keep_gl = gl;
         else
             radm_gl_destroy(gl);
-        if (r != RADM_OK)
-            goto done;
+        if (r != RADM_OK) goto done;
     } else {
         double t0 = radm_monotonic_seconds();
         r = radm_runtime_solve(rt, direct, b, err);
         *solve_ms = 1e3 * (radm_monotonic_seconds() - t0);
-        if (r != RADM_OK)
-            goto done;
+        if (r != RADM_OK) goto done;
     }
     /* What is left after taking out what the display computes per pixel. */
     const int feed_direct = asset->meta.feed == RADM_FEED_DIRECT;
@@ -119,15 +113,12 @@ radm_result te_sample_points(radm_gl *gl, const float *position, const float *no
     return radm_gl_volume_sample_points(gl, position, normal, count, out, err);
 }
 
-void te_release(radm_gl *gl)
-{
-    radm_gl_destroy(gl);
-}
+void te_release(radm_gl *gl) { radm_gl_destroy(gl); }
 
 #else
 
-radm_result te_sample_points(struct radm_gl *gl, const float *position, const float *normal, size_t count,
-                             float *out, radm_error *err)
+radm_result te_sample_points(struct radm_gl *gl, const float *position, const float *normal, size_t count, float *out,
+                             radm_error *err)
 {
     (void)gl;
     (void)position;
@@ -138,14 +129,11 @@ radm_result te_sample_points(struct radm_gl *gl, const float *position, const fl
                           "this build has no runtime library (radm_gl)");
 }
 
-void te_release(struct radm_gl *gl)
-{
-    (void)gl;
-}
+void te_release(struct radm_gl *gl) { (void)gl; }
 
-radm_result te_indirect(const radm_asset *asset, const te_light *lights, uint32_t light_count,
-                        const float *punctual, const radm_render_options *opts, float *indirect,
-                        double *solve_ms, uint32_t *driver_rule, struct radm_gl **keep_gl, radm_error *err)
+radm_result te_indirect(const radm_asset *asset, const te_light *lights, uint32_t light_count, const float *punctual,
+                        const radm_render_options *opts, float *indirect, double *solve_ms, uint32_t *driver_rule,
+                        struct radm_gl **keep_gl, radm_error *err)
 {
     *driver_rule = 0;
     if (keep_gl) *keep_gl = NULL;

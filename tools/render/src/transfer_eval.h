@@ -29,9 +29,9 @@ typedef struct te_light {
  * solve_ms: the solve's time; driver_rule: for the GL backend the BC1 rule
  * the driver follows (radm_gl_driver_rule), else 0. */
 struct radm_gl;
-radm_result te_indirect(const radm_asset *asset, const te_light *lights, uint32_t light_count,
-                        const float *punctual, const radm_render_options *opts, float *indirect,
-                        double *solve_ms, uint32_t *driver_rule, struct radm_gl **keep_gl, radm_error *err);
+radm_result te_indirect(const radm_asset *asset, const te_light *lights, uint32_t light_count, const float *punctual,
+                        const radm_render_options *opts, float *indirect, double *solve_ms, uint32_t *driver_rule,
+                        struct radm_gl **keep_gl, radm_error *err);
 
 /* keep_gl (may be NULL): for the GL backend with opts->indirect_volume,
  * the runtime after the solve, its irradiance volume filled, for
@@ -39,8 +39,8 @@ radm_result te_indirect(const radm_asset *asset, const te_light *lights, uint32_
  * indirect_volume the GL solve leaves the volume out (radm_gl_volume_enable). */
 
 /* radm_gl_volume_sample_points: radm_indirect() on the GPU at count points. */
-radm_result te_sample_points(struct radm_gl *gl, const float *position, const float *normal, size_t count,
-                             float *out, radm_error *err);
+radm_result te_sample_points(struct radm_gl *gl, const float *position, const float *normal, size_t count, float *out,
+                             radm_error *err);
 void te_release(struct radm_gl *gl);
 
 #endif

@@ -34,16 +34,16 @@ typedef struct run_ctx {
     radm_report *rep;
     uint32_t row_cap;
     uint32_t n;
-    double *exact;          /* n x 3, E + exact B */
-    float *E;               /* n x 3 emission */
-    float *albedo;          /* n x 3 */
-    float *B;               /* n x 3 scratch */
-    float *ref;             /* reference image */
-    uint8_t *mask;          /* 1: the pixel sees an emitter (left out of the surface error) */
-    float *img;             /* scratch image */
+    double *exact; /* n x 3, E + exact B */
+    float *E;      /* n x 3 emission */
+    float *albedo; /* n x 3 */
+    float *B;      /* n x 3 scratch */
+    float *ref;    /* reference image */
+    uint8_t *mask; /* 1: the pixel sees an emitter (left out of the surface error) */
+    float *img;    /* scratch image */
     float *img_method, *img_classical;
     int gl_ok;
-    int nf;                 /* frames the last timing loop measured */
+    int nf; /* frames the last timing loop measured */
     double t_begin;
 #if HAVE_GL
     radm_gl_context *gl;
@@ -53,8 +53,7 @@ typedef struct run_ctx {
 /* "what (detail)" to the progress callback. */
 static void progress(run_ctx *c, const char *what, const char *detail)
 {
-    if (!c->o.progress)
-        return;
+    if (!c->o.progress) return;
     char buf[200];
     snprintf(buf, sizeof buf, "%s (%s)", what, detail);
     c->o.progress(c->o.progress_user, buf);
@@ -67,8 +66,7 @@ static radm_report_row *new_row(run_ctx *c, const char *method, const char *back
     if (r->row_count == c->row_cap) {
         uint32_t cap = c->row_cap ? c->row_cap * 2 : 32;
         radm_report_row *rows = realloc(r->rows, cap * sizeof *rows);
-        if (!rows)
-            return NULL;
+        if (!rows) return NULL;
         r->rows = rows;
         c->row_cap = cap;
     }
@@ -91,15 +89,14 @@ static radm_report_row *new_row(run_ctx *c, const char *method, const char *back
     if (strcmp(method, "classical") == 0)
         snprintf(row->label, sizeof row->label, "k=%u", bounces);
     else if (strcmp(method, "bc1") == 0)
-        snprintf(row->label, sizeof row->label, "%.2s%s %s", order,
-                 strcmp(sparse, "none") == 0 ? "" : "+s", bn);
+        snprintf(row->label, sizeof row->label, "%.2s%s %s", order, strcmp(sparse, "none") == 0 ? "" : "+s", bn);
     else
         snprintf(row->label, sizeof row->label, "%s %s", method, bn);
     return row;
 }
 
 #define RUN_MIN_SECONDS 0.25
-#define RUN_MAX_FRAMES 255
+#define RUN_MAX_FRAMES  255
 
 static size_t frame_slots(const run_ctx *c)
 {
@@ -111,14 +108,11 @@ static size_t frame_slots(const run_ctx *c)
  * get a steadier median on a shared machine. Sets c->nf when it stops. */
 static int timing(run_ctx *c, int f)
 {
-    if (f < 0)
-        return 1;
-    if (f == 0)
-        c->t_begin = radm_monotonic_seconds();
-    const int go = f < c->o.frames ||
-                   ((size_t)f < frame_slots(c) && radm_monotonic_seconds() - c->t_begin < RUN_MIN_SECONDS);
-    if (!go)
-        c->nf = f;
+    if (f < 0) return 1;
+    if (f == 0) c->t_begin = radm_monotonic_seconds();
+    const int go =
+        f < c->o.frames || ((size_t)f < frame_slots(c) && radm_monotonic_seconds() - c->t_begin < RUN_MIN_SECONDS);
+    if (!go) c->nf = f;
     return go;
 }
 
@@ -130,8 +124,7 @@ static void exact_errors(run_ctx *c, const float *B, radm_report_row *row)
     double top = 0.0, worst = 0.0;
     for (uint32_t p = 0; p < c->n; p++) {
         double s = 0;
-        for (int k = 0; k < 3; k++)
-            s += c->exact[p * 3 + k] * c->exact[p * 3 + k];
+        for (int k = 0; k < 3; k++) s += c->exact[p * 3 + k] * c->exact[p * 3 + k];
         top = fmax(top, sqrt(s));
     }
     for (uint32_t p = 0; p < c->n; p++) {
@@ -141,22 +134,19 @@ static void exact_errors(run_ctx *c, const float *B, radm_report_row *row)
             double e = (double)B[p * 3 + k] - c->exact[p * 3 + k];
             d += e * e;
         }
-        if (sqrt(s) > 1e-3 * top)
-            worst = fmax(worst, sqrt(d / s));
+        if (sqrt(s) > 1e-3 * top) worst = fmax(worst, sqrt(d / s));
     }
     row->max_rel_vs_exact = worst;
 }
 
 /* The render of radiosity B (n x 3) against the reference: into c->img. */
-static void image_error(run_ctx *c, const radm_asset *asset, const float *B, const float *D,
-                        radm_report_row *row, float **keep)
+static void image_error(run_ctx *c, const radm_asset *asset, const float *B, const float *D, radm_report_row *row,
+                        float **keep)
 {
     const size_t v = (size_t)c->n * 3;
     float *ind = malloc(v * sizeof(float));
-    if (!ind)
-        return;
-    for (size_t i = 0; i < v; i++)
-        ind[i] = B[i] - c->E[i] - D[i];
+    if (!ind) return;
+    for (size_t i = 0; i < v; i++) ind[i] = B[i] - c->E[i] - D[i];
     radm_render_options ro;
     memset(&ro, 0, sizeof ro);
     ro.width = c->o.width;
@@ -181,8 +171,7 @@ static void image_error(run_ctx *c, const radm_asset *asset, const float *B, con
         row->rel_rms_vs_reference = den_s > 0 ? sqrt(num_s / den_s) : NAN;
         if (keep && !*keep) {
             *keep = malloc(px * sizeof(float));
-            if (*keep)
-                memcpy(*keep, c->img, px * sizeof(float));
+            if (*keep) memcpy(*keep, c->img, px * sizeof(float));
         }
     }
     free(ind);
@@ -190,19 +179,16 @@ static void image_error(run_ctx *c, const radm_asset *asset, const float *B, con
 
 /* ---- the rows --------------------------------------------------------------- */
 
-static void run_classical(run_ctx *c, const radm_pipeline_result *pr, const radm_asset *asset,
-                          double ff_seconds)
+static void run_classical(run_ctx *c, const radm_pipeline_result *pr, const radm_asset *asset, double ff_seconds)
 {
     const uint32_t n = c->n;
     radm_classical *cl = NULL;
     radm_error err;
-    if (radm_classical_create(pr->bake.F, n, c->albedo, c->o.threads, &cl, &err) != RADM_OK)
-        return;
+    if (radm_classical_create(pr->bake.F, n, c->albedo, c->o.threads, &cl, &err) != RADM_OK) return;
     double *t = malloc(sizeof(double) * frame_slots(c));
     for (int k = 1; k <= c->o.classical_max && t; k++) {
         radm_report_row *row = new_row(c, "classical", "cpu", k, "-", "-");
-        if (!row)
-            break;
+        if (!row) break;
         radm_classical_solve(cl, pr->direct, c->E, k, c->B); /* warm-up */
         for (int f = 0; timing(c, f); f++) {
             double t0 = radm_monotonic_seconds();
@@ -213,8 +199,7 @@ static void run_classical(run_ctx *c, const radm_pipeline_result *pr, const radm
         row->bytes = (uint64_t)n * n * 4;
         row->bake_seconds = ff_seconds;
         exact_errors(c, c->B, row);
-        image_error(c, asset, c->B, pr->direct, row,
-                    k == c->o.classical_max ? &c->img_classical : NULL);
+        image_error(c, asset, c->B, pr->direct, row, k == c->o.classical_max ? &c->img_classical : NULL);
     }
     radm_classical_destroy(cl);
 #if HAVE_GL
@@ -223,8 +208,7 @@ static void run_classical(run_ctx *c, const radm_pipeline_result *pr, const radm
         if (radm_classical_gl_create(pr->bake.F, n, c->albedo, &g, &err) == RADM_OK) {
             for (int k = 1; k <= c->o.classical_max && t; k++) {
                 radm_report_row *row = new_row(c, "classical", "gl", k, "-", "-");
-                if (!row)
-                    break;
+                if (!row) break;
                 int ok = radm_classical_gl_solve(g, pr->direct, c->E, k, &err) == RADM_OK;
                 for (int f = 0; ok && timing(c, f); f++) {
                     double t0 = radm_monotonic_seconds();
@@ -252,14 +236,12 @@ static void run_classical(run_ctx *c, const radm_pipeline_result *pr, const radm
 }
 
 /* B = E + D + T D with the uncompressed float32 T (n x n per channel). */
-static void run_float32(run_ctx *c, const radm_pipeline_result *pr, const radm_asset *asset,
-                        double bake_seconds)
+static void run_float32(run_ctx *c, const radm_pipeline_result *pr, const radm_asset *asset, double bake_seconds)
 {
     const uint32_t n = c->n;
     const radm_transfer *tr = &pr->bake.transfer;
     radm_report_row *row = new_row(c, "float32", "cpu", tr->bounces, "-", "-");
-    if (!row)
-        return;
+    if (!row) return;
     const uint32_t m = tr->m;
     double *t = malloc(sizeof(double) * frame_slots(c));
     float *x = malloc(sizeof(float) * 3 * (m ? m : 1)), *y = malloc(sizeof(float) * 3 * (m ? m : 1));
@@ -276,19 +258,17 @@ static void run_float32(run_ctx *c, const radm_pipeline_result *pr, const radm_a
         for (uint32_t a = 0; a < m; a++)
             memcpy(x + 3 * (size_t)a, pr->direct + 3 * (size_t)tr->index[a], sizeof(float) * 3);
         if (m && tr->channels == 1) {
-            cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, (int)m, 3, (int)m, 1.0f, tr->T[0],
-                        (int)m, x, 3, 0.0f, y, 3);
+            cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, (int)m, 3, (int)m, 1.0f, tr->T[0], (int)m, x, 3,
+                        0.0f, y, 3);
         } else if (m) {
             for (int k = 0; k < 3; k++)
-                cblas_sgemv(CblasRowMajor, CblasNoTrans, (int)m, (int)m, 1.0f, tr->T[k], (int)m,
-                            x + k, 3, 0.0f, y + k, 3);
+                cblas_sgemv(CblasRowMajor, CblasNoTrans, (int)m, (int)m, 1.0f, tr->T[k], (int)m, x + k, 3, 0.0f, y + k,
+                            3);
         }
-        for (size_t i = 0; i < (size_t)n * 3; i++)
-            c->B[i] = c->E[i] + pr->direct[i];
+        for (size_t i = 0; i < (size_t)n * 3; i++) c->B[i] = c->E[i] + pr->direct[i];
         for (uint32_t a = 0; a < m; a++)
             for (int k = 0; k < 3; k++) c->B[3 * (size_t)tr->index[a] + k] += y[3 * (size_t)a + k];
-        if (f >= 0)
-            t[f] = radm_monotonic_seconds() - t0;
+        if (f >= 0) t[f] = radm_monotonic_seconds() - t0;
     }
     free(x);
     row->ms_per_frame = radm_report_median(t, c->nf) * 1e3;
@@ -305,9 +285,9 @@ static void run_float32(run_ctx *c, const radm_pipeline_result *pr, const radm_a
  * storage (s, u) holds T[P[s]][P[u]], P the file's permutation. */
 typedef struct log8_matrix {
     uint32_t m, ch;
-    uint32_t *Q;          /* storage index -> T's row (T's rows are over tr->index) */
-    uint8_t *code;        /* m x m x ch */
-    float table[3][256];  /* the file's decoding table per channel */
+    uint32_t *Q;         /* storage index -> T's row (T's rows are over tr->index) */
+    uint8_t *code;       /* m x m x ch */
+    float table[3][256]; /* the file's decoding table per channel */
 } log8_matrix;
 
 /* Q for the file's permutation; NULL when out of memory or when a stored
@@ -344,18 +324,14 @@ static void log8_encode(log8_matrix *L8, const radm_transfer *tr, const radm_ass
         const uint32_t se = asset->has_sparse ? asset->sparse_row_start[s + 1] : 0;
         for (uint32_t u = 0; u < m; u++) {
             int in_sparse = 0;
-            while (sp < se && asset->sparse_col[sp] < u)
-                sp++;
-            if (sp < se && asset->sparse_col[sp] == u)
-                in_sparse = 1;
+            while (sp < se && asset->sparse_col[sp] < u) sp++;
+            if (sp < se && asset->sparse_col[sp] == u) in_sparse = 1;
             for (uint32_t k = 0; k < ch; k++) {
                 float v = tr->T[tr->channels == 1 ? 0 : k][(size_t)L8->Q[s] * tm + L8->Q[u]];
                 const float thr = asset->meta.channel[k].threshold;
-                if (in_sparse)
-                    v = asset->meta.split == RADM_SPLIT_CLAMP ? fminf(v, thr) : 0.0f;
-                L8->code[((size_t)s * m + u) * ch + k] =
-                    radm_logcode_encode(v, asset->meta.channel[k].vmax,
-                                        asset->meta.channel[k].log_range, NULL, NULL, NULL);
+                if (in_sparse) v = asset->meta.split == RADM_SPLIT_CLAMP ? fminf(v, thr) : 0.0f;
+                L8->code[((size_t)s * m + u) * ch + k] = radm_logcode_encode(
+                    v, asset->meta.channel[k].vmax, asset->meta.channel[k].log_range, NULL, NULL, NULL);
             }
         }
     }
@@ -397,19 +373,15 @@ static void log8_frame(run_ctx *c, const log8_matrix *L8, const radm_pipeline_re
 {
     const uint32_t m = L8->m, *P = asset->perm;
     for (uint32_t u = 0; u < m; u++)
-        for (int k = 0; k < 3; k++)
-            xs[u * 3 + k] = pr->direct[(size_t)P[u] * 3 + k];
+        for (int k = 0; k < 3; k++) xs[u * 3 + k] = pr->direct[(size_t)P[u] * 3 + k];
     for (uint32_t s = 0; s < m; s++) {
         float acc[3];
         log8_row(L8, asset, s, xs, acc);
-        for (int k = 0; k < 3; k++)
-            ys[s * 3 + k] = acc[k];
+        for (int k = 0; k < 3; k++) ys[s * 3 + k] = acc[k];
     }
-    for (size_t i = 0; i < (size_t)c->n * 3; i++)
-        c->B[i] = c->E[i] + pr->direct[i];
+    for (size_t i = 0; i < (size_t)c->n * 3; i++) c->B[i] = c->E[i] + pr->direct[i];
     for (uint32_t s = 0; s < m; s++)
-        for (int k = 0; k < 3; k++)
-            c->B[(size_t)P[s] * 3 + k] += ys[s * 3 + k];
+        for (int k = 0; k < 3; k++) c->B[(size_t)P[s] * 3 + k] += ys[s * 3 + k];
 }
 
 /* Decoded vs uncompressed T (Frobenius over the matrix part). */
@@ -422,13 +394,11 @@ static double log8_transfer_error(const log8_matrix *L8, const radm_transfer *tr
         const uint32_t se = asset->has_sparse ? asset->sparse_row_start[s + 1] : 0;
         uint32_t sp = sb;
         for (uint32_t u = 0; u < m; u++) {
-            while (sp < se && asset->sparse_col[sp] < u)
-                sp++;
+            while (sp < se && asset->sparse_col[sp] < u) sp++;
             for (uint32_t k = 0; k < ch; k++) {
                 double v = tr->T[tr->channels == 1 ? 0 : k][(size_t)L8->Q[s] * tm + L8->Q[u]];
                 double d = L8->table[k][L8->code[((size_t)s * m + u) * ch + k]];
-                if (sp < se && asset->sparse_col[sp] == u)
-                    d += asset->sparse_value[(size_t)sp * ch + k];
+                if (sp < se && asset->sparse_col[sp] == u) d += asset->sparse_value[(size_t)sp * ch + k];
                 num += (d - v) * (d - v);
                 den += v * v;
             }
@@ -439,8 +409,7 @@ static double log8_transfer_error(const log8_matrix *L8, const radm_transfer *tr
 
 /* The dense part as 8-bit log codes per entry (no BC1), decoded through the
  * file's table each frame, plus the file's sparse part. */
-static void run_log8(run_ctx *c, const radm_pipeline_result *pr, const radm_asset *asset,
-                     double bake_seconds)
+static void run_log8(run_ctx *c, const radm_pipeline_result *pr, const radm_asset *asset, double bake_seconds)
 {
     const radm_transfer *tr = &pr->bake.transfer;
     log8_matrix L8;
@@ -451,19 +420,15 @@ static void run_log8(run_ctx *c, const radm_pipeline_result *pr, const radm_asse
     L8.code = malloc((size_t)m * m * ch);
     float *xs = malloc(sizeof(float) * 3 * (m ? m : 1)), *ys = malloc(sizeof(float) * 3 * (m ? m : 1));
     double *t = malloc(sizeof(double) * frame_slots(c));
-    if (!L8.code || !xs || !ys || !t || !L8.Q || m == 0)
-        goto out;
+    if (!L8.code || !xs || !ys || !t || !L8.Q || m == 0) goto out;
     log8_encode(&L8, tr, asset);
     /* The first bake of each bounce count: spatial order, automatic sparse part. */
-    radm_report_row *row = new_row(c, "log8", "cpu", tr->bounces, "spatial",
-                                   asset->has_sparse ? "auto" : "none");
-    if (!row)
-        goto out;
+    radm_report_row *row = new_row(c, "log8", "cpu", tr->bounces, "spatial", asset->has_sparse ? "auto" : "none");
+    if (!row) goto out;
     for (int f = -1; timing(c, f); f++) {
         double t0 = radm_monotonic_seconds();
         log8_frame(c, &L8, pr, asset, xs, ys);
-        if (f >= 0)
-            t[f] = radm_monotonic_seconds() - t0;
+        if (f >= 0) t[f] = radm_monotonic_seconds() - t0;
     }
     row->transfer_rel_fro = log8_transfer_error(&L8, tr, asset);
     row->ms_per_frame = radm_report_median(t, c->nf) * 1e3;
@@ -481,8 +446,8 @@ out:
 }
 
 /* The .radm through the CPU runtime and the GL runtime. */
-static void run_bc1(run_ctx *c, const radm_pipeline_result *pr, const radm_asset *asset,
-                    double bake_seconds, const char *order, const char *sparse, int headline)
+static void run_bc1(run_ctx *c, const radm_pipeline_result *pr, const radm_asset *asset, double bake_seconds,
+                    const char *order, const char *sparse, int headline)
 {
     const uint32_t bounces = pr->bake.transfer.bounces;
     radm_error err;
@@ -523,13 +488,11 @@ static void run_bc1(run_ctx *c, const radm_pipeline_result *pr, const radm_asset
     if (c->gl_ok) {
         radm_gl *gl = NULL;
         if (radm_gl_create(asset, radm_gl_context_get_proc, NULL, &gl, &err) == RADM_OK) {
-            int ok = radm_gl_set_direct(gl, pr->direct, &err) == RADM_OK &&
-                     radm_gl_solve(gl, 0, NULL, &err) == RADM_OK;
+            int ok = radm_gl_set_direct(gl, pr->direct, &err) == RADM_OK && radm_gl_solve(gl, 0, NULL, &err) == RADM_OK;
             for (int f = 0; ok && timing(c, f); f++) {
                 glFinish();
                 double t0 = radm_monotonic_seconds();
-                ok = radm_gl_set_direct(gl, pr->direct, &err) == RADM_OK &&
-                     radm_gl_solve(gl, 0, NULL, &err) == RADM_OK;
+                ok = radm_gl_set_direct(gl, pr->direct, &err) == RADM_OK && radm_gl_solve(gl, 0, NULL, &err) == RADM_OK;
                 glFinish();
                 t[f] = radm_monotonic_seconds() - t0;
             }
@@ -545,14 +508,13 @@ static void run_bc1(run_ctx *c, const radm_pipeline_result *pr, const radm_asset
                     gr->rel_rms_vs_reference = image_err;
                     gr->rel_rms_vs_reference_all = image_err_all;
                     double scale = 0, worst = 0;
-                    for (size_t i = 0; i < (size_t)c->n * 3; i++)
-                        scale = fmax(scale, fabs(c->B[i]));
+                    for (size_t i = 0; i < (size_t)c->n * 3; i++) scale = fmax(scale, fabs(c->B[i]));
                     for (size_t i = 0; i < (size_t)c->n * 3; i++)
                         worst = fmax(worst, fabs((double)g[i] - c->B[i]) / fmax(fabs(c->B[i]), 1e-3 * scale));
                     c->rep->gl_cpu_max_diff = fmax(c->rep->gl_cpu_max_diff, worst);
                     if (!c->rep->gl_renderer[0])
-                        snprintf(c->rep->gl_renderer, sizeof c->rep->gl_renderer, "%s | %s",
-                                 radm_gl_renderer(gl), radm_gl_version(gl));
+                        snprintf(c->rep->gl_renderer, sizeof c->rep->gl_renderer, "%s | %s", radm_gl_renderer(gl),
+                                 radm_gl_version(gl));
                 }
             }
             free(g);
@@ -576,8 +538,7 @@ static void machine_text(char *buf, size_t size, uint32_t threads)
                 char *p = strchr(line, ':');
                 if (p) {
                     p++;
-                    while (*p == ' ')
-                        p++;
+                    while (*p == ' ') p++;
                     p[strcspn(p, "\n")] = 0;
                     snprintf(cpu, sizeof cpu, "%s", p);
                 }
@@ -588,8 +549,7 @@ static void machine_text(char *buf, size_t size, uint32_t threads)
     struct utsname u;
     const uint32_t cores = radm_online_processors();
     if (uname(&u) == 0)
-        snprintf(buf, size, "%s, %u cores online, %u threads used, %s %s", cpu, cores, threads,
-                 u.sysname, u.release);
+        snprintf(buf, size, "%s, %u cores online, %u threads used, %s %s", cpu, cores, threads, u.sysname, u.release);
     else
         snprintf(buf, size, "%s, %u cores online, %u threads used", cpu, cores, threads);
 }
@@ -597,8 +557,8 @@ static void machine_text(char *buf, size_t size, uint32_t threads)
 /* The matrix as the file stores it (storage order, by the file's
  * permutation), and for the spatial bake also in patch order (the order
  * before any reordering): matrix_ORDER.png. */
-static radm_result matrix_figures(run_ctx *c, const radm_pipeline_result *pr, const radm_asset *asset,
-                                  radm_order order, const char *out_dir, radm_report *rep, radm_error *err)
+static radm_result matrix_figures(run_ctx *c, const radm_pipeline_result *pr, const radm_asset *asset, radm_order order,
+                                  const char *out_dir, radm_report *rep, radm_error *err)
 {
     (void)c;
     const radm_transfer *tr = &pr->bake.transfer;
@@ -643,18 +603,12 @@ static radm_result matrix_figures(run_ctx *c, const radm_pipeline_result *pr, co
 /* The options with the defaults of radm/report.h where left 0. */
 static void fill_defaults(radm_report_options *o)
 {
-    if (!o->patches)
-        o->patches = 1000;
-    if (!o->spp)
-        o->spp = 2048;
-    if (!o->width)
-        o->width = 160;
-    if (!o->height)
-        o->height = 160;
-    if (o->frames <= 0)
-        o->frames = 9;
-    if (o->classical_max <= 0)
-        o->classical_max = 3;
+    if (!o->patches) o->patches = 1000;
+    if (!o->spp) o->spp = 2048;
+    if (!o->width) o->width = 160;
+    if (!o->height) o->height = 160;
+    if (o->frames <= 0) o->frames = 9;
+    if (o->classical_max <= 0) o->classical_max = 3;
     o->threads = radm_threads_resolve(o->threads);
     if (o->threads > 64) o->threads = 64;
 }
@@ -666,15 +620,14 @@ static radm_result alloc_images(run_ctx *c, radm_error *err)
     c->ref = malloc(px * sizeof(float));
     c->img = malloc(px * sizeof(float));
     c->mask = calloc(px / 3, 1);
-    if (c->ref && c->img && c->mask)
-        return RADM_OK;
+    if (c->ref && c->img && c->mask) return RADM_OK;
     free(c->ref);
     free(c->img);
     free(c->mask);
     c->ref = c->img = NULL;
     c->mask = NULL;
-    return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "report", UINT64_MAX,
-                          "out of memory for %u x %u images", c->o.width, c->o.height);
+    return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "report", UINT64_MAX, "out of memory for %u x %u images",
+                          c->o.width, c->o.height);
 }
 
 /* The path-traced reference into c->ref (and which pixels see an emitter),
@@ -693,8 +646,7 @@ static radm_result trace_reference(run_ctx *c, const char *out_dir, radm_error *
     po.emitter_mask = c->mask;
     radm_pathtrace_stats ps;
     radm_result r = radm_pathtrace(c->scene, &po, c->ref, &ps, err);
-    if (r != RADM_OK)
-        return r;
+    if (r != RADM_OK) return r;
     radm_report *rep = c->rep;
     rep->spp = c->o.spp;
     rep->width = c->o.width;
@@ -715,8 +667,8 @@ typedef struct bake_config {
     int sparse;
 } bake_config;
 
-static const bake_config bake_configs[6] = {{RADM_ORDER_SPATIAL, 1}, {RADM_ORDER_SPATIAL, 0},
-                                            {RADM_ORDER_NONE, 1},    {RADM_ORDER_NONE, 0},
+static const bake_config bake_configs[6] = {{RADM_ORDER_SPATIAL, 1},    {RADM_ORDER_SPATIAL, 0},
+                                            {RADM_ORDER_NONE, 1},       {RADM_ORDER_NONE, 0},
                                             {RADM_ORDER_SIMILARITY, 1}, {RADM_ORDER_SIMILARITY, 0}};
 static const uint32_t bake_bounces[2] = {3, RADM_BOUNCES_INFINITE};
 
@@ -728,8 +680,7 @@ static void measure_image_floor(run_ctx *c, const radm_pipeline_result *pr, cons
     floor_row.rel_rms_vs_reference = NAN;
     float *Bx = malloc(sizeof(float) * 3 * c->n);
     if (Bx) {
-        for (size_t i = 0; i < (size_t)c->n * 3; i++)
-            Bx[i] = (float)c->exact[i];
+        for (size_t i = 0; i < (size_t)c->n * 3; i++) Bx[i] = (float)c->exact[i];
         image_error(c, asset, Bx, pr->direct, &floor_row, NULL);
         free(Bx);
     }
@@ -738,8 +689,7 @@ static void measure_image_floor(run_ctx *c, const radm_pipeline_result *pr, cons
 
 /* Once, from the first bake (every bake has the same patches): the emission,
  * the albedo, the exact float64 solution and the image floor. */
-static radm_result solve_exact(run_ctx *c, const radm_pipeline_result *pr, const radm_asset *asset,
-                               radm_error *err)
+static radm_result solve_exact(run_ctx *c, const radm_pipeline_result *pr, const radm_asset *asset, radm_error *err)
 {
     const uint32_t n = pr->n;
     radm_report *rep = c->rep;
@@ -754,8 +704,8 @@ static radm_result solve_exact(run_ctx *c, const radm_pipeline_result *pr, const
     double *Dd = malloc(sizeof(double) * 3 * n);
     if (!c->exact || !c->E || !c->albedo || !c->B || !Dd) {
         free(Dd);
-        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "report", UINT64_MAX,
-                              "out of memory for %u patches", n);
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "report", UINT64_MAX, "out of memory for %u patches",
+                              n);
     }
     for (uint32_t p = 0; p < n; p++)
         for (int k = 0; k < 3; k++) {
@@ -766,10 +716,8 @@ static radm_result solve_exact(run_ctx *c, const radm_pipeline_result *pr, const
     progress(c, "exact float64 solution", "LU");
     radm_result r = radm_reference_solve(pr->bake.F, &pr->bake.patches, Dd, c->exact, err);
     free(Dd);
-    if (r != RADM_OK)
-        return r;
-    for (size_t i = 0; i < (size_t)n * 3; i++)
-        c->exact[i] += c->E[i];
+    if (r != RADM_OK) return r;
+    for (size_t i = 0; i < (size_t)n * 3; i++) c->exact[i] += c->E[i];
     rep->spectral_radius = pr->bake.transfer.spectral_radius;
     measure_image_floor(c, pr, asset);
     return RADM_OK;
@@ -788,19 +736,16 @@ static double form_factor_seconds(const radm_pipeline_result *pr)
 
 /* The rows of one bake: BC1 always; on the first bake of each bounce count
  * also float32 and log8, and classical once. */
-static void run_rows(run_ctx *c, const radm_pipeline_result *pr, const radm_asset *asset, double bake_s, int bi,
-                     int ci)
+static void run_rows(run_ctx *c, const radm_pipeline_result *pr, const radm_asset *asset, double bake_s, int bi, int ci)
 {
     const bake_config *cfg = &bake_configs[ci];
     const char *order = radm_order_name(cfg->order);
     const char *sparse = cfg->sparse ? "auto" : "none";
     run_bc1(c, pr, asset, bake_s, order, sparse, bi == 1 && ci == 0);
-    if (ci != 0)
-        return;
+    if (ci != 0) return;
     run_float32(c, pr, asset, pr->bake.seconds_total);
     run_log8(c, pr, asset, bake_s);
-    if (bi == 0)
-        run_classical(c, pr, asset, form_factor_seconds(pr));
+    if (bi == 0) run_classical(c, pr, asset, form_factor_seconds(pr));
 }
 
 /* Bake bi, ci (bake_bounces, bake_configs) and time its rows; the first bake
@@ -829,17 +774,14 @@ static radm_result bake_and_run(run_ctx *c, int bi, int ci, const char *out_dir,
     radm_result r = radm_pipeline_run(c->scene, &pipe, &pr, err);
     const double bake_s = radm_monotonic_seconds() - t0;
     radm_asset asset;
-    if (r == RADM_OK)
-        r = radm_parse(pr.file, pr.file_size, &asset, err);
+    if (r == RADM_OK) r = radm_parse(pr.file, pr.file_size, &asset, err);
     if (r == RADM_OK && !c->exact)
         r = solve_exact(c, &pr, &asset, err);
     else if (r == RADM_OK && pr.n != c->n)
         r = radm_error_set(err, RADM_ERROR_INCONSISTENT, "", "report", UINT64_MAX,
                            "bakes of the same scene gave %u and %u patches", c->n, pr.n);
-    if (r == RADM_OK && bi == 0 && ci == 0)
-        c->rep->truncation3 = pr.bake.transfer.truncation;
-    if (r == RADM_OK && bi == 0 && cfg->sparse)
-        r = matrix_figures(c, &pr, &asset, cfg->order, out_dir, c->rep, err);
+    if (r == RADM_OK && bi == 0 && ci == 0) c->rep->truncation3 = pr.bake.transfer.truncation;
+    if (r == RADM_OK && bi == 0 && cfg->sparse) r = matrix_figures(c, &pr, &asset, cfg->order, out_dir, c->rep, err);
     if (r == RADM_OK) {
         progress(c, "timing", what);
         run_rows(c, &pr, &asset, bake_s, bi, ci);
@@ -870,8 +812,7 @@ static radm_result write_report(run_ctx *c, const char *out_dir, radm_error *err
         if (strcmp(w->method, "bc1") == 0 && w->bounces < 0 && strcmp(w->order, "spatial") == 0 &&
             strcmp(w->sparse, "auto") == 0 && strcmp(w->backend, "cpu") == 0)
             img.method_error = w->rel_rms_vs_reference;
-        if (strcmp(w->method, "classical") == 0 && w->bounces == c->o.classical_max &&
-            strcmp(w->backend, "cpu") == 0)
+        if (strcmp(w->method, "classical") == 0 && w->bounces == c->o.classical_max && strcmp(w->backend, "cpu") == 0)
             img.classical_error = w->rel_rms_vs_reference;
     }
     return radm_report_write(rep, &c->o, &img, out_dir, err);
@@ -880,8 +821,7 @@ static radm_result write_report(run_ctx *c, const char *out_dir, radm_error *err
 static void free_ctx(run_ctx *c)
 {
 #if HAVE_GL
-    if (c->gl)
-        radm_gl_context_destroy(c->gl);
+    if (c->gl) radm_gl_context_destroy(c->gl);
 #endif
     free(c->ref);
     free(c->img);
@@ -894,8 +834,8 @@ static void free_ctx(run_ctx *c)
     free(c->B);
 }
 
-radm_result radm_report_run(const radm_scene *scene, const radm_report_options *opts,
-                            const char *out_dir, radm_report *rep, radm_error *err)
+radm_result radm_report_run(const radm_scene *scene, const radm_report_options *opts, const char *out_dir,
+                            radm_report *rep, radm_error *err)
 {
     memset(rep, 0, sizeof *rep);
     for (int k = 0; k < 3; k++) rep->neighbour_decades[k] = NAN;
@@ -908,8 +848,7 @@ radm_result radm_report_run(const radm_scene *scene, const radm_report_options *
     fill_defaults(&c.o);
     machine_text(rep->machine, sizeof rep->machine, c.o.threads);
     radm_result r = alloc_images(&c, err);
-    if (r != RADM_OK)
-        return r;
+    if (r != RADM_OK) return r;
     r = trace_reference(&c, out_dir, err);
 #if HAVE_GL
     if (r == RADM_OK && !c.o.no_gl) {
@@ -920,8 +859,7 @@ radm_result radm_report_run(const radm_scene *scene, const radm_report_options *
 #endif
     const int config_count = c.o.quick ? 2 : 6;
     for (int bi = 0; r == RADM_OK && bi < 2; bi++)
-        for (int ci = 0; r == RADM_OK && ci < config_count; ci++)
-            r = bake_and_run(&c, bi, ci, out_dir, err);
+        for (int ci = 0; r == RADM_OK && ci < config_count; ci++) r = bake_and_run(&c, bi, ci, out_dir, err);
     if (r == RADM_OK) {
         rep->seconds = radm_monotonic_seconds() - t_start;
         r = write_report(&c, out_dir, err);

@@ -44,20 +44,17 @@ radm_result radm_classical_create(const float *F, uint32_t n, const float *albed
     return RADM_OK;
 }
 
-void radm_classical_solve(radm_classical *c, const float *direct, const float *emission,
-                          int bounces, float *radiosity)
+void radm_classical_solve(radm_classical *c, const float *direct, const float *emission, int bounces, float *radiosity)
 {
     const size_t vec = (size_t)c->n * 3;
     memcpy(c->b, direct, vec * sizeof(float));
     for (int k = 0; k < bounces; k++) {
         /* Y = F B: one pass over F for all three channels. */
-        cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, (int)c->n, 3, (int)c->n, 1.0f,
-                    c->F, (int)c->n, c->b, 3, 0.0f, c->y, 3);
-        for (size_t i = 0; i < vec; i++)
-            c->b[i] = direct[i] + c->albedo[i] * c->y[i];
+        cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, (int)c->n, 3, (int)c->n, 1.0f, c->F, (int)c->n, c->b, 3,
+                    0.0f, c->y, 3);
+        for (size_t i = 0; i < vec; i++) c->b[i] = direct[i] + c->albedo[i] * c->y[i];
     }
-    for (size_t i = 0; i < vec; i++)
-        radiosity[i] = c->b[i] + (emission ? emission[i] : 0.0f);
+    for (size_t i = 0; i < vec; i++) radiosity[i] = c->b[i] + (emission ? emission[i] : 0.0f);
 }
 
 size_t radm_classical_bytes(const radm_classical *c)
@@ -67,8 +64,7 @@ size_t radm_classical_bytes(const radm_classical *c)
 
 void radm_classical_destroy(radm_classical *c)
 {
-    if (!c)
-        return;
+    if (!c) return;
     free(c->albedo);
     free(c->b);
     free(c->y);

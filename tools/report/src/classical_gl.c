@@ -16,8 +16,8 @@ struct radm_classical_gl {
     GLuint prog, vao;
     GLuint tex_f, tex_d, tex_e, tex_rho, tex_b[2];
     GLuint fbo[2];
-    int last;        /* index into tex_b of the last result */
-    float *staging;  /* w * h * 4 */
+    int last;       /* index into tex_b of the last result */
+    float *staging; /* w * h * 4 */
     GLint u_last;
 };
 
@@ -61,8 +61,8 @@ static radm_result shader(GLenum type, const char *src, GLuint *out, radm_error 
         char log[512];
         glGetShaderInfoLog(s, sizeof log, NULL, log);
         glDeleteShader(s);
-        return radm_error_set(err, RADM_ERROR_GL, "", "classical GL shader", UINT64_MAX,
-                              "shader does not compile: %s", log);
+        return radm_error_set(err, RADM_ERROR_GL, "", "classical GL shader", UINT64_MAX, "shader does not compile: %s",
+                              log);
     }
     *out = s;
     return RADM_OK;
@@ -84,15 +84,13 @@ static GLuint texture(GLenum internal, GLsizei w, GLsizei h, GLenum format, cons
 static void pack(radm_classical_gl *c, const float *v)
 {
     memset(c->staging, 0, (size_t)c->w * c->h * 4 * sizeof(float));
-    if (!v)
-        return;
+    if (!v) return;
     for (uint32_t p = 0; p < c->n; p++)
-        for (int k = 0; k < 3; k++)
-            c->staging[(size_t)p * 4 + (size_t)k] = v[(size_t)p * 3 + (size_t)k];
+        for (int k = 0; k < 3; k++) c->staging[(size_t)p * 4 + (size_t)k] = v[(size_t)p * 3 + (size_t)k];
 }
 
-radm_result radm_classical_gl_create(const float *F, uint32_t n, const float *albedo,
-                                     radm_classical_gl **out, radm_error *err)
+radm_result radm_classical_gl_create(const float *F, uint32_t n, const float *albedo, radm_classical_gl **out,
+                                     radm_error *err)
 {
     *out = NULL;
     if (!F || !albedo || n == 0)
@@ -104,27 +102,21 @@ radm_result radm_classical_gl_create(const float *F, uint32_t n, const float *al
         return radm_error_set(err, RADM_ERROR_GL, "", "classical GL", UINT64_MAX,
                               "F of %u x %u does not fit GL_MAX_TEXTURE_SIZE %d", n, n, max_tex);
     radm_classical_gl *c = calloc(1, sizeof *c);
-    if (!c)
-        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "classical GL", UINT64_MAX,
-                              "out of memory");
+    if (!c) return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "classical GL", UINT64_MAX, "out of memory");
     c->n = n;
     c->w = n < 1024 ? n : 1024;
     c->h = (n + c->w - 1) / c->w;
     c->staging = malloc((size_t)c->w * c->h * 4 * sizeof(float));
     if (!c->staging) {
         free(c);
-        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "classical GL", UINT64_MAX,
-                              "out of memory");
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "classical GL", UINT64_MAX, "out of memory");
     }
-    while (glGetError() != GL_NO_ERROR) {
-    }
+    while (glGetError() != GL_NO_ERROR) {}
     GLuint vs = 0, fs = 0;
     radm_result r = shader(GL_VERTEX_SHADER, vs_src, &vs, err);
-    if (r == RADM_OK)
-        r = shader(GL_FRAGMENT_SHADER, fs_src, &fs, err);
+    if (r == RADM_OK) r = shader(GL_FRAGMENT_SHADER, fs_src, &fs, err);
     if (r != RADM_OK) {
-        if (vs)
-            glDeleteShader(vs);
+        if (vs) glDeleteShader(vs);
         free(c->staging);
         free(c);
         return r;
@@ -139,8 +131,7 @@ radm_result radm_classical_gl_create(const float *F, uint32_t n, const float *al
     glGetProgramiv(c->prog, GL_LINK_STATUS, &ok);
     if (!ok) {
         radm_classical_gl_destroy(c);
-        return radm_error_set(err, RADM_ERROR_GL, "", "classical GL shader", UINT64_MAX,
-                              "program does not link");
+        return radm_error_set(err, RADM_ERROR_GL, "", "classical GL shader", UINT64_MAX, "program does not link");
     }
     const GLsizei w = (GLsizei)c->w, h = (GLsizei)c->h;
     c->tex_f = texture(GL_R32F, (GLsizei)n, (GLsizei)n, GL_RED, F);
@@ -183,8 +174,8 @@ radm_result radm_classical_gl_create(const float *F, uint32_t n, const float *al
     return RADM_OK;
 }
 
-radm_result radm_classical_gl_solve(radm_classical_gl *c, const float *direct,
-                                    const float *emission, int bounces, radm_error *err)
+radm_result radm_classical_gl_solve(radm_classical_gl *c, const float *direct, const float *emission, int bounces,
+                                    radm_error *err)
 {
     const GLsizei w = (GLsizei)c->w, h = (GLsizei)c->h;
     pack(c, direct);
@@ -206,8 +197,7 @@ radm_result radm_classical_gl_solve(radm_classical_gl *c, const float *direct,
     glActiveTexture(GL_TEXTURE4);
     glBindTexture(GL_TEXTURE_2D, c->tex_e);
     /* B_0 = D: the first bounce reads the D texture itself (at least one bounce). */
-    if (bounces < 1)
-        bounces = 1;
+    if (bounces < 1) bounces = 1;
     GLuint src = c->tex_d;
     int dst = 0;
     for (int b = 0; b < bounces; b++) {
@@ -226,8 +216,8 @@ radm_result radm_classical_gl_solve(radm_classical_gl *c, const float *direct,
     glActiveTexture(GL_TEXTURE0);
     GLenum e = glGetError();
     if (e != GL_NO_ERROR)
-        return radm_error_set(err, RADM_ERROR_GL, "", "classical GL", UINT64_MAX,
-                              "GL error 0x%x in a frame", (unsigned)e);
+        return radm_error_set(err, RADM_ERROR_GL, "", "classical GL", UINT64_MAX, "GL error 0x%x in a frame",
+                              (unsigned)e);
     return RADM_OK;
 }
 
@@ -238,11 +228,10 @@ radm_result radm_classical_gl_read(radm_classical_gl *c, float *radiosity, radm_
     glBindFramebuffer(GL_FRAMEBUFFER, 0);
     GLenum e = glGetError();
     if (e != GL_NO_ERROR)
-        return radm_error_set(err, RADM_ERROR_GL, "", "classical GL", UINT64_MAX,
-                              "GL error 0x%x reading the result", (unsigned)e);
+        return radm_error_set(err, RADM_ERROR_GL, "", "classical GL", UINT64_MAX, "GL error 0x%x reading the result",
+                              (unsigned)e);
     for (uint32_t p = 0; p < c->n; p++)
-        for (int k = 0; k < 3; k++)
-            radiosity[(size_t)p * 3 + (size_t)k] = c->staging[(size_t)p * 4 + (size_t)k];
+        for (int k = 0; k < 3; k++) radiosity[(size_t)p * 3 + (size_t)k] = c->staging[(size_t)p * 4 + (size_t)k];
     return RADM_OK;
 }
 
@@ -253,18 +242,13 @@ size_t radm_classical_gl_bytes(const radm_classical_gl *c)
 
 void radm_classical_gl_destroy(radm_classical_gl *c)
 {
-    if (!c)
-        return;
-    if (c->prog)
-        glDeleteProgram(c->prog);
-    if (c->vao)
-        glDeleteVertexArrays(1, &c->vao);
-    if (c->fbo[0])
-        glDeleteFramebuffers(2, c->fbo);
+    if (!c) return;
+    if (c->prog) glDeleteProgram(c->prog);
+    if (c->vao) glDeleteVertexArrays(1, &c->vao);
+    if (c->fbo[0]) glDeleteFramebuffers(2, c->fbo);
     GLuint t[6] = {c->tex_f, c->tex_d, c->tex_e, c->tex_rho, c->tex_b[0], c->tex_b[1]};
     for (int i = 0; i < 6; i++)
-        if (t[i])
-            glDeleteTextures(1, &t[i]);
+        if (t[i]) glDeleteTextures(1, &t[i]);
     free(c->staging);
     free(c);
 }

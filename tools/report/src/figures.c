@@ -9,8 +9,8 @@
 #include "radm/plot.h"
 #include "report_internal.h"
 
-#define MATRIX_SIDE 384  /* pixels of the matrix picture */
-#define MATRIX_DECADES 6 /* the log scale's span below the largest entry */
+#define MATRIX_SIDE    384 /* pixels of the matrix picture */
+#define MATRIX_DECADES 6   /* the log scale's span below the largest entry */
 
 /* Black through purple and orange to pale yellow, u in [0, 1]. */
 static uint32_t ramp(double u)
@@ -100,8 +100,11 @@ static void bar_panel(radm_canvas *c, int x0, int y0, int width, const char *tit
         const int len = vmax > 0.0 ? (int)lrint(room * values[i] / vmax) : 0;
         radm_canvas_rect(c, x0 + label_w, y, len > 1 ? len : 1, bar_h, color);
         char num[48];
-        snprintf(num, sizeof num, values[i] >= 100 ? "%.0f %s" : values[i] >= 1 ? "%.2f %s" : "%.3f %s", values[i],
-                 unit);
+        snprintf(num, sizeof num,
+                 values[i] >= 100 ? "%.0f %s"
+                 : values[i] >= 1 ? "%.2f %s"
+                                  : "%.3f %s",
+                 values[i], unit);
         radm_canvas_text(c, x0 + label_w + (len > 1 ? len : 1) + 6, y + 3, num, 1, 0x202020, 0);
     }
 }
@@ -117,8 +120,10 @@ radm_result radm_report_memory_speed_figure(const char *path, const radm_report 
         const radm_report_row *r = &rep->rows[i];
         if (strcmp(r->backend, "cpu") != 0 || r->bounces != 3) continue;
         if (strcmp(r->method, "bc1") == 0 && strcmp(r->sparse, "auto") != 0) continue;
-        if (strcmp(r->method, "bc1") == 0) snprintf(names[count], sizeof names[count], "BC1, %s order", r->order);
-        else snprintf(names[count], sizeof names[count], "%s", r->method);
+        if (strcmp(r->method, "bc1") == 0)
+            snprintf(names[count], sizeof names[count], "BC1, %s order", r->order);
+        else
+            snprintf(names[count], sizeof names[count], "%s", r->method);
         labels[count] = names[count];
         mib[count] = (double)r->bytes / 1048576.0;
         ms[count] = r->ms_per_frame;

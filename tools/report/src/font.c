@@ -103,7 +103,6 @@ static const unsigned char glyphs[95][7] = {
 
 const unsigned char *radm_font_glyph(int ch)
 {
-    if (ch < 32 || ch > 126)
-        ch = '?';
+    if (ch < 32 || ch > 126) ch = '?';
     return glyphs[ch - 32];
 }

@@ -8,8 +8,7 @@
 #include "radm/image.h"
 #include "radm/plot.h"
 
-radm_result radm_canvas_create(radm_canvas *c, uint32_t width, uint32_t height, uint32_t bg,
-                               radm_error *err)
+radm_result radm_canvas_create(radm_canvas *c, uint32_t width, uint32_t height, uint32_t bg, radm_error *err)
 {
     memset(c, 0, sizeof *c);
     if (width == 0 || height == 0 || width > 16384 || height > 16384)
@@ -33,8 +32,7 @@ void radm_canvas_free(radm_canvas *c)
 
 void radm_canvas_pixel(radm_canvas *c, int x, int y, uint32_t color)
 {
-    if (x < 0 || y < 0 || (uint32_t)x >= c->width || (uint32_t)y >= c->height)
-        return;
+    if (x < 0 || y < 0 || (uint32_t)x >= c->width || (uint32_t)y >= c->height) return;
     uint8_t *p = c->rgb + ((size_t)y * c->width + (size_t)x) * 3;
     p[0] = (uint8_t)(color >> 16);
     p[1] = (uint8_t)(color >> 8);
@@ -49,8 +47,7 @@ void radm_canvas_line(radm_canvas *c, int x0, int y0, int x1, int y1, uint32_t c
     int e = dx + dy;
     for (;;) {
         radm_canvas_pixel(c, x0, y0, color);
-        if (x0 == x1 && y0 == y1)
-            break;
+        if (x0 == x1 && y0 == y1) break;
         int e2 = 2 * e;
         if (e2 >= dy) {
             e += dy;
@@ -66,25 +63,19 @@ void radm_canvas_line(radm_canvas *c, int x0, int y0, int x1, int y1, uint32_t c
 void radm_canvas_rect(radm_canvas *c, int x, int y, int w, int h, uint32_t color)
 {
     for (int j = y; j < y + h; j++)
-        for (int i = x; i < x + w; i++)
-            radm_canvas_pixel(c, i, j, color);
+        for (int i = x; i < x + w; i++) radm_canvas_pixel(c, i, j, color);
 }
 
-int radm_canvas_text_width(const char *s, int scale)
-{
-    return (int)strlen(s) * (RADM_FONT_W + 1) * scale;
-}
+int radm_canvas_text_width(const char *s, int scale) { return (int)strlen(s) * (RADM_FONT_W + 1) * scale; }
 
-int radm_canvas_text(radm_canvas *c, int x, int y, const char *s, int scale, uint32_t color,
-                     int vertical)
+int radm_canvas_text(radm_canvas *c, int x, int y, const char *s, int scale, uint32_t color, int vertical)
 {
     int pen = 0;
     for (const char *q = s; *q; q++) {
         const unsigned char *g = radm_font_glyph((unsigned char)*q);
         for (int row = 0; row < RADM_FONT_H; row++)
             for (int col = 0; col < RADM_FONT_W; col++) {
-                if (!(g[row] & (0x10 >> col)))
-                    continue;
+                if (!(g[row] & (0x10 >> col))) continue;
                 for (int a = 0; a < scale; a++)
                     for (int b = 0; b < scale; b++) {
                         int u = pen + col * scale + a, v = row * scale + b;
@@ -99,18 +90,15 @@ int radm_canvas_text(radm_canvas *c, int x, int y, const char *s, int scale, uin
     return pen;
 }
 
-void radm_canvas_image(radm_canvas *c, int x, int y, const float *rgb, uint32_t w, uint32_t h,
-                       float exposure)
+void radm_canvas_image(radm_canvas *c, int x, int y, const float *rgb, uint32_t w, uint32_t h, float exposure)
 {
     for (uint32_t j = 0; j < h; j++)
         for (uint32_t i = 0; i < w; i++) {
             uint32_t col = 0;
             for (int k = 0; k < 3; k++) {
                 float v = rgb[((size_t)j * w + i) * 3 + (size_t)k] * exposure;
-                if (!(v > 0.0f))
-                    v = 0.0f;
-                if (v > 1.0f)
-                    v = 1.0f;
+                if (!(v > 0.0f)) v = 0.0f;
+                if (v > 1.0f) v = 1.0f;
                 uint32_t q = (uint32_t)lrintf(radm_srgb_encode(v) * 255.0f);
                 col = (col << 8) | (q > 255 ? 255 : q);
             }
@@ -124,14 +112,10 @@ radm_result radm_canvas_write_png(const radm_canvas *c, const char *path, radm_e
      * values of the canvas bytes so they come out as they are. */
     const size_t n = (size_t)c->width * c->height * 3;
     float *lin = malloc(n * sizeof(float));
-    if (!lin)
-        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, path, "plot", UINT64_MAX,
-                              "out of memory");
+    if (!lin) return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, path, "plot", UINT64_MAX, "out of memory");
     float table[256];
-    for (int i = 0; i < 256; i++)
-        table[i] = radm_srgb_decode((float)i / 255.0f);
-    for (size_t i = 0; i < n; i++)
-        lin[i] = table[c->rgb[i]];
+    for (int i = 0; i < 256; i++) table[i] = radm_srgb_decode((float)i / 255.0f);
+    for (size_t i = 0; i < n; i++) lin[i] = table[c->rgb[i]];
     radm_result r = radm_image_write_png(path, lin, c->width, c->height, 1.0f, err);
     free(lin);
     return r;
@@ -144,15 +128,9 @@ typedef struct axis {
     int log;
 } axis;
 
-static double to_unit(const axis *a, double v)
-{
-    return a->log ? log10(v) : v;
-}
+static double to_unit(const axis *a, double v) { return a->log ? log10(v) : v; }
 
-static int usable(const axis *a, double v)
-{
-    return isfinite(v) && (!a->log || v > 0.0);
-}
+static int usable(const axis *a, double v) { return isfinite(v) && (!a->log || v > 0.0); }
 
 /* Range of the data, padded; log axes snap outward to whole decades. */
 static void fit_axis(axis *a, double lo, double hi)
@@ -160,16 +138,13 @@ static void fit_axis(axis *a, double lo, double hi)
     if (a->log) {
         lo = floor(log10(lo) + 1e-9);
         hi = ceil(log10(hi) - 1e-9);
-        if (hi <= lo)
-            hi = lo + 1.0;
+        if (hi <= lo) hi = lo + 1.0;
     } else {
         double pad = (hi - lo) * 0.08;
-        if (!(pad > 0.0))
-            pad = fabs(hi) > 0.0 ? fabs(hi) * 0.1 : 1.0;
+        if (!(pad > 0.0)) pad = fabs(hi) > 0.0 ? fabs(hi) * 0.1 : 1.0;
         lo -= pad;
         hi += pad;
-        if (lo > 0.0 && lo < pad * 3.0)
-            lo = 0.0;
+        if (lo > 0.0 && lo < pad * 3.0) lo = 0.0;
     }
     a->lo = lo;
     a->hi = hi;
@@ -196,17 +171,14 @@ static int ticks(const axis *a, double *t, int max)
         for (double e = a->lo; e <= a->hi + 1e-9 && n < max; e += 1.0) {
             t[n++] = pow(10.0, e);
             if (decades <= 3.0 && e < a->hi - 1e-9) {
-                if (n < max)
-                    t[n++] = 2.0 * pow(10.0, e);
-                if (n < max)
-                    t[n++] = 5.0 * pow(10.0, e);
+                if (n < max) t[n++] = 2.0 * pow(10.0, e);
+                if (n < max) t[n++] = 5.0 * pow(10.0, e);
             }
         }
         return n;
     }
     double span = a->hi - a->lo, raw = span / 6.0, mag = pow(10.0, floor(log10(raw)));
-    double step = raw / mag < 1.5 ? mag : raw / mag < 3.5 ? 2.0 * mag : raw / mag < 7.5 ? 5.0 * mag
-                                                                                       : 10.0 * mag;
+    double step = raw / mag < 1.5 ? mag : raw / mag < 3.5 ? 2.0 * mag : raw / mag < 7.5 ? 5.0 * mag : 10.0 * mag;
     for (double v = ceil(a->lo / step) * step; v <= a->hi + 1e-9 * span && n < max; v += step)
         t[n++] = fabs(v) < 1e-12 * span ? 0.0 : v;
     return n;
@@ -217,18 +189,14 @@ static void marker(radm_canvas *c, int x, int y, int series, uint32_t color)
     /* Shape by series (colour-blind friendly with the colour): square,
      * diamond, triangle, cross, repeating. */
     switch (series % 4) {
-    case 0:
-        radm_canvas_rect(c, x - 4, y - 4, 9, 9, color);
-        break;
+    case 0: radm_canvas_rect(c, x - 4, y - 4, 9, 9, color); break;
     case 1:
         for (int j = -5; j <= 5; j++)
-            for (int i = -5 + abs(j); i <= 5 - abs(j); i++)
-                radm_canvas_pixel(c, x + i, y + j, color);
+            for (int i = -5 + abs(j); i <= 5 - abs(j); i++) radm_canvas_pixel(c, x + i, y + j, color);
         break;
     case 2:
         for (int j = 0; j <= 9; j++)
-            for (int i = -j / 2; i <= j / 2; i++)
-                radm_canvas_pixel(c, x + i, y - 5 + j, color);
+            for (int i = -j / 2; i <= j / 2; i++) radm_canvas_pixel(c, x + i, y - 5 + j, color);
         break;
     default:
         for (int d = -5; d <= 5; d++)
@@ -251,15 +219,15 @@ static void marker(radm_canvas *c, int x, int y, int series, uint32_t color)
  * marker; failing that, the point gets a number the same way, and its label
  * a line in a numbered list under the legend; with no room for that either,
  * the label is left out. The most crowded points choose first. */
-#define MARK_RX 5       /* a marker's reach around its point (the cross, the largest shape) */
-#define MARK_RY 6
-#define TEXT_PAD 2      /* free pixels kept around every text */
-#define LABEL_NEAR 4.0  /* a label this close to its marker needs no leader */
-#define LABEL_FAR 64    /* how far a label may go from its marker */
-#define LABEL_STEP 2    /* the grid of candidate positions, in pixels */
+#define MARK_RX     5 /* a marker's reach around its point (the cross, the largest shape) */
+#define MARK_RY     6
+#define TEXT_PAD    2   /* free pixels kept around every text */
+#define LABEL_NEAR  4.0 /* a label this close to its marker needs no leader */
+#define LABEL_FAR   64  /* how far a label may go from its marker */
+#define LABEL_STEP  2   /* the grid of candidate positions, in pixels */
 #define LABEL_CROWD 40  /* markers this close count as a point's crowd */
-#define MAX_TICKS 64
-#define TEXT_FIXED (3 + RADM_PLOT_MAX_SERIES + 2 * MAX_TICKS + 2) /* texts besides the points' */
+#define MAX_TICKS   64
+#define TEXT_FIXED  (3 + RADM_PLOT_MAX_SERIES + 2 * MAX_TICKS + 2) /* texts besides the points' */
 
 typedef struct text_item {
     radm_plot_box box; /* the pixels it covers */
@@ -267,7 +235,7 @@ typedef struct text_item {
     char own[32];
     int scale, vertical;
     uint32_t color;
-    int leader;        /* a line (x0, y0) - (x1, y1) from near the point to the label */
+    int leader; /* a line (x0, y0) - (x1, y1) from near the point to the label */
     int x0, y0, x1, y1;
 } text_item;
 
@@ -313,10 +281,7 @@ static int py_of(const layout *L, double v)
     return L->top + L->ph - (int)lround((to_unit(&L->ay, v) - L->ay.lo) / (L->ay.hi - L->ay.lo) * L->ph);
 }
 
-static const char *text_of(const text_item *t)
-{
-    return t->s ? t->s : t->own;
-}
+static const char *text_of(const text_item *t) { return t->s ? t->s : t->own; }
 
 /* The pixels a horizontal text covers with its top-left at (x, y) (the
  * advance's trailing blank column left out). */
@@ -328,8 +293,7 @@ static radm_plot_box text_box(int x, int y, const char *s, int scale)
 
 static int boxes_meet(const radm_plot_box *a, const radm_plot_box *b, int pad)
 {
-    return a->x - pad < b->x + b->w && b->x - pad < a->x + a->w && a->y - pad < b->y + b->h &&
-           b->y - pad < a->y + a->h;
+    return a->x - pad < b->x + b->w && b->x - pad < a->x + a->w && a->y - pad < b->y + b->h && b->y - pad < a->y + a->h;
 }
 
 static int box_within(const radm_plot_box *b, int x0, int y0, int x1, int y1)
@@ -337,10 +301,7 @@ static int box_within(const radm_plot_box *b, int x0, int y0, int x1, int y1)
     return b->x >= x0 && b->y >= y0 && b->x + b->w <= x1 && b->y + b->h <= y1;
 }
 
-static int in_canvas(const layout *L, const radm_plot_box *b)
-{
-    return box_within(b, 0, 0, (int)L->W, (int)L->H);
-}
+static int in_canvas(const layout *L, const radm_plot_box *b) { return box_within(b, 0, 0, (int)L->W, (int)L->H); }
 
 /* The empty pixels between two boxes, diagonally by Pythagoras (0 where
  * they meet or touch). */
@@ -362,14 +323,16 @@ static int in_frame(const layout *L, const radm_plot_box *b)
 static int segment_meets_box(int x0, int y0, int x1, int y1, const radm_plot_box *b, int pad)
 {
     const radm_plot_box span = {x0 < x1 ? x0 : x1, y0 < y1 ? y0 : y1, abs(x1 - x0) + 1, abs(y1 - y0) + 1, 0, -1};
-    if (!boxes_meet(&span, b, pad))
-        return 0;
+    if (!boxes_meet(&span, b, pad)) return 0;
     const int n = abs(x1 - x0) > abs(y1 - y0) ? abs(x1 - x0) : abs(y1 - y0);
     for (int i = 0; i <= n; i++) {
         const radm_plot_box p = {n ? x0 + (int)lround((double)(x1 - x0) * i / n) : x0,
-                                 n ? y0 + (int)lround((double)(y1 - y0) * i / n) : y0, 1, 1, 0, -1};
-        if (boxes_meet(&p, b, pad))
-            return 1;
+                                 n ? y0 + (int)lround((double)(y1 - y0) * i / n) : y0,
+                                 1,
+                                 1,
+                                 0,
+                                 -1};
+        if (boxes_meet(&p, b, pad)) return 1;
     }
     return 0;
 }
@@ -398,11 +361,9 @@ static int text_free(const layout *L, const radm_plot_box *b)
             return 0;
     }
     for (uint32_t i = 0; i < L->mark_count; i++)
-        if (boxes_meet(b, &L->mark[i].box, TEXT_PAD))
-            return 0;
+        if (boxes_meet(b, &L->mark[i].box, TEXT_PAD)) return 0;
     for (uint32_t i = 0; i < L->rule_count; i++)
-        if (boxes_meet(b, &L->rule[i], TEXT_PAD))
-            return 0;
+        if (boxes_meet(b, &L->rule[i], TEXT_PAD)) return 0;
     return 1;
 }
 
@@ -413,8 +374,7 @@ static int leader_free(const layout *L, const int *s, const mark_item *own)
 {
     for (uint32_t i = 0; i < L->text_count; i++) {
         const text_item *t = &L->text[i];
-        if (segment_meets_box(s[0], s[1], s[2], s[3], &t->box, 1) || (t->leader && segments_cross(s, t)))
-            return 0;
+        if (segment_meets_box(s[0], s[1], s[2], s[3], &t->box, 1) || (t->leader && segments_cross(s, t))) return 0;
     }
     for (uint32_t i = 0; i < L->mark_count; i++)
         if (!boxes_meet(&L->mark[i].box, &own->box, 0) && segment_meets_box(s[0], s[1], s[2], s[3], &L->mark[i].box, 1))
@@ -424,8 +384,7 @@ static int leader_free(const layout *L, const int *s, const mark_item *own)
 
 static text_item *push_text(layout *L, radm_plot_box b, const char *s, int scale, uint32_t color)
 {
-    if (L->text_count == L->text_cap || !*s)
-        return NULL;
+    if (L->text_count == L->text_cap || !*s) return NULL;
     text_item *t = &L->text[L->text_count++];
     memset(t, 0, sizeof *t);
     t->box = b;
@@ -469,8 +428,7 @@ static radm_result layout_axes(layout *L, const char *path, const radm_plot *plo
     double xlo = INFINITY, xhi = -INFINITY, ylo = INFINITY, yhi = -INFINITY;
     uint32_t shown = 0;
     for (uint32_t i = 0; i < count; i++) {
-        if (!usable(&L->ax, points[i].x) || !usable(&L->ay, points[i].y))
-            continue;
+        if (!usable(&L->ax, points[i].x) || !usable(&L->ay, points[i].y)) continue;
         xlo = fmin(xlo, points[i].x);
         xhi = fmax(xhi, points[i].x);
         ylo = fmin(ylo, points[i].y);
@@ -478,8 +436,8 @@ static radm_result layout_axes(layout *L, const char *path, const radm_plot *plo
         shown++;
     }
     if (shown == 0)
-        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, path, "plot", UINT64_MAX,
-                              "no plottable point among %u", count);
+        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, path, "plot", UINT64_MAX, "no plottable point among %u",
+                              count);
     for (uint32_t h = 0; h < plot->hline_count && h < 2; h++)
         if (usable(&L->ay, plot->hline[h])) {
             ylo = fmin(ylo, plot->hline[h]);
@@ -505,8 +463,8 @@ static radm_result layout_frame(layout *L, const char *path, const radm_plot *pl
     L->pw = (int)L->W - L->left - right;
     L->ph = (int)L->H - L->top - bottom;
     if (L->pw < 50 || L->ph < 50)
-        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, path, "plot", UINT64_MAX,
-                              "plot size %u x %u too small", L->W, L->H);
+        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, path, "plot", UINT64_MAX, "plot size %u x %u too small",
+                              L->W, L->H);
     return RADM_OK;
 }
 
@@ -539,8 +497,7 @@ static void place_titles(layout *L, const radm_plot *plot)
         const radm_plot_box h = text_box(0, 0, plot->y_label, scale);
         const radm_plot_box b = {14, y + scale + 1, h.h, h.w, RADM_PLOT_BOX_TEXT, -1};
         text_item *t = push_text(L, b, plot->y_label, scale, 0x000000);
-        if (t)
-            t->vertical = 1;
+        if (t) t->vertical = 1;
     }
 }
 
@@ -555,10 +512,7 @@ static void place_legend(layout *L, const radm_plot *plot)
     L->list_y = L->top + 4 + (int)plot->series_count * 22 + 8;
 }
 
-static int major_tick(const axis *a, double v)
-{
-    return !a->log || fabs(log10(v) - round(log10(v))) < 1e-6;
-}
+static int major_tick(const axis *a, double v) { return !a->log || fabs(log10(v) - round(log10(v))) < 1e-6; }
 
 /* One axis's tick labels, the decades first: a label that would touch one
  * already placed is left out (its grid line stays), so crowded 2 and 5 ticks
@@ -570,15 +524,13 @@ static void place_ticks(layout *L, int y_axis)
     const int n = y_axis ? L->nyt : L->nxt;
     for (int major = 1; major >= 0; major--)
         for (int i = 0; i < n; i++) {
-            if (major_tick(a, t[i]) != major)
-                continue;
+            if (major_tick(a, t[i]) != major) continue;
             char buf[32];
             tick_label(buf, sizeof buf, t[i]);
             const int tw = radm_canvas_text_width(buf, 2);
             const radm_plot_box b = y_axis ? text_box(L->left - 10 - tw, py_of(L, t[i]) - 7, buf, 2)
                                            : text_box(px_of(L, t[i]) - tw / 2, L->top + L->ph + 12, buf, 2);
-            if (in_canvas(L, &b) && text_free(L, &b))
-                push_copy(L, b, buf, 2, 0x000000);
+            if (in_canvas(L, &b) && text_free(L, &b)) push_copy(L, b, buf, 2, 0x000000);
         }
 }
 
@@ -586,10 +538,9 @@ static void place_marks(layout *L, const radm_plot *plot, const radm_plot_point 
 {
     for (uint32_t i = 0; i < count; i++) {
         const radm_plot_point *p = &points[i];
-        if (!usable(&L->ax, p->x) || !usable(&L->ay, p->y))
-            continue;
-        const uint32_t col = p->series >= 0 && (uint32_t)p->series < plot->series_count
-                                 ? plot->series_color[p->series] : 0x000000;
+        if (!usable(&L->ax, p->x) || !usable(&L->ay, p->y)) continue;
+        const uint32_t col =
+            p->series >= 0 && (uint32_t)p->series < plot->series_count ? plot->series_color[p->series] : 0x000000;
         push_mark(L, px_of(L, p->x), py_of(L, p->y), p->series, col, (int)i);
     }
 }
@@ -617,8 +568,7 @@ static void place_rules(layout *L, const radm_plot *plot)
 static int cmp_spot(const void *a, const void *b)
 {
     const spot *p = a, *q = b;
-    if (p->score != q->score)
-        return p->score < q->score ? -1 : 1;
+    if (p->score != q->score) return p->score < q->score ? -1 : 1;
     return p->y != q->y ? (p->y < q->y ? -1 : 1) : (p->x > q->x) - (p->x < q->x);
 }
 
@@ -636,13 +586,11 @@ static uint32_t candidate_spots(const mark_item *m, int w, int h, spot **out)
         for (int x = x0; x <= x1; x += LABEL_STEP) {
             const radm_plot_box b = {x, y, w, h, 0, -1};
             const double gap = box_gap(&b, &m->box);
-            if (boxes_meet(&b, &m->box, TEXT_PAD) || gap > LABEL_FAR)
-                continue;
+            if (boxes_meet(&b, &m->box, TEXT_PAD) || gap > LABEL_FAR) continue;
             const double off = fabs(y + h / 2.0 - m->y);
             s[n++] = (spot){x, y, gap + (x + w / 2.0 < m->x ? 1.5 : 0.0) + 0.05 * off};
         }
-    if (s)
-        qsort(s, n, sizeof *s, cmp_spot);
+    if (s) qsort(s, n, sizeof *s, cmp_spot);
     *out = s;
     return n;
 }
@@ -666,8 +614,7 @@ static int nearest_to(const layout *L, const radm_plot_box *b, const mark_item *
 {
     const double own = box_gap(b, &m->box);
     for (uint32_t i = 0; i < L->mark_count; i++)
-        if (!boxes_meet(&L->mark[i].box, &m->box, 0) && box_gap(b, &L->mark[i].box) <= own)
-            return 0;
+        if (!boxes_meet(&L->mark[i].box, &m->box, 0) && box_gap(b, &L->mark[i].box) <= own) return 0;
     return 1;
 }
 
@@ -680,16 +627,14 @@ static int find_spot(const layout *L, const mark_item *m, int w, int h, radm_plo
     int found = 0;
     for (uint32_t i = 0; i < n && !found; i++) {
         const radm_plot_box b = {s[i].x, s[i].y, w, h, RADM_PLOT_BOX_TEXT, m->box.point};
-        if (!in_frame(L, &b) || !text_free(L, &b))
-            continue;
+        if (!in_frame(L, &b) || !text_free(L, &b)) continue;
         if (box_gap(&b, &m->box) <= LABEL_NEAR) {
             found = nearest_to(L, &b, m);
         } else {
             leader_of(m, &b, seg);
             found = leader_free(L, seg, m) ? 2 : 0;
         }
-        if (found)
-            *out = b;
+        if (found) *out = b;
     }
     free(s);
     return found;
@@ -721,10 +666,8 @@ static int place_numbered(layout *L, const mark_item *m, const char *s)
     radm_plot_box nb = text_box(L->list_x, L->list_y, num, 1);
     radm_plot_box lb = text_box(L->list_x + radm_canvas_text_width(num, 1) + 6, L->list_y, s, 1);
     nb.point = lb.point = m->box.point;
-    if (!in_canvas(L, &nb) || !in_canvas(L, &lb) || !text_free(L, &nb) || !text_free(L, &lb))
-        return 0;
-    if (!place_label(L, m, num, 1))
-        return 0;
+    if (!in_canvas(L, &nb) || !in_canvas(L, &lb) || !text_free(L, &nb) || !text_free(L, &lb)) return 0;
+    if (!place_label(L, m, num, 1)) return 0;
     push_copy(L, nb, num, 1, 0x303030);
     push_text(L, lb, s, 1, 0x303030);
     L->list_y += RADM_FONT_H + 5;
@@ -735,8 +678,7 @@ static int place_numbered(layout *L, const mark_item *m, const char *s)
 static int cmp_crowd(const void *a, const void *b)
 {
     const mark_item *p = *(const mark_item *const *)a, *q = *(const mark_item *const *)b;
-    if (p->crowd != q->crowd)
-        return p->crowd > q->crowd ? -1 : 1;
+    if (p->crowd != q->crowd) return p->crowd > q->crowd ? -1 : 1;
     return (p->box.point > q->box.point) - (p->box.point < q->box.point);
 }
 
@@ -749,10 +691,8 @@ static void place_point_labels(layout *L, const radm_plot_point *points)
     for (uint32_t k = 0; k < L->mark_count; k++) {
         mark_item *m = &L->mark[k];
         const char *s = m->box.point >= 0 ? points[m->box.point].label : NULL;
-        if (!s || !*s)
-            continue;
-        for (uint32_t i = 0; i < L->mark_count; i++)
-            m->crowd += box_gap(&L->mark[i].box, &m->box) <= LABEL_CROWD;
+        if (!s || !*s) continue;
+        for (uint32_t i = 0; i < L->mark_count; i++) m->crowd += box_gap(&L->mark[i].box, &m->box) <= LABEL_CROWD;
         L->order[L->order_count++] = m;
     }
     qsort(L->order, L->order_count, sizeof *L->order, cmp_crowd);
@@ -760,8 +700,7 @@ static void place_point_labels(layout *L, const radm_plot_point *points)
         for (uint32_t k = 0; k < L->order_count; k++) {
             mark_item *m = L->order[k];
             const char *s = points[m->box.point].label;
-            if (!m->labelled)
-                m->labelled = pass == 0 ? place_label(L, m, s, 0) : place_numbered(L, m, s);
+            if (!m->labelled) m->labelled = pass == 0 ? place_label(L, m, s, 0) : place_numbered(L, m, s);
         }
 }
 
@@ -823,34 +762,29 @@ static void draw_layout(radm_canvas *c, const layout *L)
     /* Reference lines: dashed grey. */
     for (uint32_t h = 0; h < L->rule_count; h++) {
         const int y = L->rule[h].y, end = L->left + L->pw;
-        for (int x = L->left; x < end; x += 10)
-            radm_canvas_line(c, x, y, x + 5 < end ? x + 5 : end, y, 0x808080);
+        for (int x = L->left; x < end; x += 10) radm_canvas_line(c, x, y, x + 5 < end ? x + 5 : end, y, 0x808080);
     }
     for (uint32_t i = 0; i < L->mark_count; i++)
         marker(c, L->mark[i].x, L->mark[i].y, L->mark[i].series, L->mark[i].color);
     for (uint32_t i = 0; i < L->text_count; i++) {
         const text_item *t = &L->text[i];
-        if (t->leader)
-            radm_canvas_line(c, t->x0, t->y0, t->x1, t->y1, 0x808080);
-        radm_canvas_text(c, t->box.x, t->vertical ? t->box.y + t->box.h - 1 : t->box.y, text_of(t), t->scale,
-                         t->color, t->vertical);
+        if (t->leader) radm_canvas_line(c, t->x0, t->y0, t->x1, t->y1, 0x808080);
+        radm_canvas_text(c, t->box.x, t->vertical ? t->box.y + t->box.h - 1 : t->box.y, text_of(t), t->scale, t->color,
+                         t->vertical);
     }
 }
 
-radm_result radm_plot_scatter(const char *path, const radm_plot *plot, const radm_plot_point *points,
-                              uint32_t count, radm_error *err)
+radm_result radm_plot_scatter(const char *path, const radm_plot *plot, const radm_plot_point *points, uint32_t count,
+                              radm_error *err)
 {
     layout L;
     radm_result r = layout_axes(&L, path, plot, points, count, err);
-    if (r != RADM_OK)
-        return r;
+    if (r != RADM_OK) return r;
     radm_canvas c;
     r = radm_canvas_create(&c, L.W, L.H, 0xFFFFFF, err);
-    if (r != RADM_OK)
-        return r;
+    if (r != RADM_OK) return r;
     r = layout_frame(&L, path, plot, err);
-    if (r == RADM_OK)
-        r = layout_place(&L, path, plot, points, count, err);
+    if (r == RADM_OK) r = layout_place(&L, path, plot, points, count, err);
     if (r == RADM_OK) {
         draw_layout(&c, &L);
         r = radm_canvas_write_png(&c, path, err);
@@ -866,22 +800,17 @@ radm_result radm_plot_scatter_layout(const radm_plot *plot, const radm_plot_poin
     layout L;
     *box_count = 0;
     radm_result r = layout_axes(&L, "", plot, points, count, err);
-    if (r == RADM_OK)
-        r = layout_frame(&L, "", plot, err);
-    if (r == RADM_OK)
-        r = layout_place(&L, "", plot, points, count, err);
+    if (r == RADM_OK) r = layout_frame(&L, "", plot, err);
+    if (r == RADM_OK) r = layout_place(&L, "", plot, points, count, err);
     if (r == RADM_OK) {
         const radm_plot_box frame = {L.left, L.top, L.pw + 1, L.ph + 1, RADM_PLOT_BOX_FRAME, -1};
         uint32_t n = 0;
-        if (n < capacity)
-            boxes[n] = frame;
+        if (n < capacity) boxes[n] = frame;
         n++;
         for (uint32_t i = 0; i < L.text_count; i++, n++)
-            if (n < capacity)
-                boxes[n] = L.text[i].box;
+            if (n < capacity) boxes[n] = L.text[i].box;
         for (uint32_t i = 0; i < L.mark_count; i++, n++)
-            if (n < capacity)
-                boxes[n] = L.mark[i].box;
+            if (n < capacity) boxes[n] = L.mark[i].box;
         *box_count = n;
     }
     layout_free(&L);

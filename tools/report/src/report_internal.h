@@ -8,17 +8,16 @@
 
 typedef struct radm_report_images {
     uint32_t width, height;
-    const float *reference;   /* path-traced */
-    const float *method;      /* the headline compressed row's render (NULL: none) */
-    const float *classical;   /* the classical K-bounce row's render (NULL: none) */
+    const float *reference; /* path-traced */
+    const float *method;    /* the headline compressed row's render (NULL: none) */
+    const float *classical; /* the classical K-bounce row's render (NULL: none) */
     const char *method_name, *classical_name;
     double method_error, classical_error;
 } radm_report_images;
 
 /* Writes report.md, results.csv, the plots and images.png into out_dir. */
-radm_result radm_report_write(const radm_report *rep, const radm_report_options *opts,
-                              const radm_report_images *img, const char *out_dir,
-                              radm_error *err);
+radm_result radm_report_write(const radm_report *rep, const radm_report_options *opts, const radm_report_images *img,
+                              const char *out_dir, radm_error *err);
 
 /* The matrix figure: T (channels arrays, m x m row-major over the
  * transfer's rows) drawn in storage order (storage s is T's row

@@ -24,8 +24,7 @@ static int cmp_double(const void *a, const void *b)
 
 double radm_report_median(double *v, int n)
 {
-    if (n <= 0)
-        return NAN;
+    if (n <= 0) return NAN;
     qsort(v, (size_t)n, sizeof *v, cmp_double);
     return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }

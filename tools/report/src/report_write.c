@@ -13,12 +13,9 @@ enum { S_CL_CPU, S_CL_GL, S_F32, S_LOG8, S_BC1_CPU, S_BC1_GL, S_COUNT };
 static int series_of(const radm_report_row *r)
 {
     const int gl = strcmp(r->backend, "gl") == 0;
-    if (strcmp(r->method, "classical") == 0)
-        return gl ? S_CL_GL : S_CL_CPU;
-    if (strcmp(r->method, "float32") == 0)
-        return S_F32;
-    if (strcmp(r->method, "log8") == 0)
-        return S_LOG8;
+    if (strcmp(r->method, "classical") == 0) return gl ? S_CL_GL : S_CL_CPU;
+    if (strcmp(r->method, "float32") == 0) return S_F32;
+    if (strcmp(r->method, "log8") == 0) return S_LOG8;
     return gl ? S_BC1_GL : S_BC1_CPU;
 }
 
@@ -30,8 +27,8 @@ static void bounces_text(char *buf, size_t size, int b)
         snprintf(buf, size, "%d", b);
 }
 
-static const radm_report_row *find(const radm_report *rep, const char *method, const char *backend,
-                                   int bounces, const char *order, const char *sparse)
+static const radm_report_row *find(const radm_report *rep, const char *method, const char *backend, int bounces,
+                                   const char *order, const char *sparse)
 {
     for (uint32_t i = 0; i < rep->row_count; i++) {
         const radm_report_row *r = &rep->rows[i];
@@ -47,28 +44,27 @@ static radm_result write_csv(const radm_report *rep, const char *dir, radm_error
     char path[1200];
     snprintf(path, sizeof path, "%s/results.csv", dir);
     FILE *f = fopen(path, "w");
-    if (!f)
-        return radm_error_set(err, RADM_ERROR_IO, path, "report", UINT64_MAX, "cannot create the file");
-    fprintf(f, "method,backend,bounces,order,sparse,label,n,m,bytes,bake_seconds,ms_per_frame,"
-               "rel_rms_vs_exact,max_rel_vs_exact,rel_rms_vs_reference,rel_rms_vs_reference_all,transfer_rel_fro\n");
+    if (!f) return radm_error_set(err, RADM_ERROR_IO, path, "report", UINT64_MAX, "cannot create the file");
+    fprintf(f,
+            "method,backend,bounces,order,sparse,label,n,m,bytes,bake_seconds,ms_per_frame,"
+            "rel_rms_vs_exact,max_rel_vs_exact,rel_rms_vs_reference,rel_rms_vs_reference_all,transfer_rel_fro\n");
     for (uint32_t i = 0; i < rep->row_count; i++) {
         const radm_report_row *r = &rep->rows[i];
         char b[16];
         bounces_text(b, sizeof b, r->bounces);
-        fprintf(f, "%s,%s,%s,%s,%s,%s,%u,%u,%llu,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g\n", r->method, r->backend,
-                b, r->order, r->sparse, r->label, rep->n, rep->m, (unsigned long long)r->bytes, r->bake_seconds,
+        fprintf(f, "%s,%s,%s,%s,%s,%s,%u,%u,%llu,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g\n", r->method, r->backend, b,
+                r->order, r->sparse, r->label, rep->n, rep->m, (unsigned long long)r->bytes, r->bake_seconds,
                 r->ms_per_frame, r->rel_rms_vs_exact, r->max_rel_vs_exact, r->rel_rms_vs_reference,
                 r->rel_rms_vs_reference_all, r->transfer_rel_fro);
     }
     int bad = ferror(f);
-    if (fclose(f) != 0 || bad)
-        return radm_error_set(err, RADM_ERROR_IO, path, "report", UINT64_MAX, "write failed");
+    if (fclose(f) != 0 || bad) return radm_error_set(err, RADM_ERROR_IO, path, "report", UINT64_MAX, "write failed");
     return RADM_OK;
 }
 
 static void setup_plot(radm_plot *p)
 {
-    static const char *const names[S_COUNT] = {"classical CPU", "classical GL", "float32 T CPU",
+    static const char *const names[S_COUNT] = {"classical CPU",   "classical GL",  "float32 T CPU",
                                                "8-bit log T CPU", "BC1 .radm CPU", "BC1 .radm GL"};
     static const uint32_t colors[S_COUNT] = {0xD62728, 0xFF7F0E, 0x2CA02C, 0x9467BD, 0x1F77B4, 0x17BECF};
     memset(p, 0, sizeof *p);
@@ -85,8 +81,7 @@ static void setup_plot(radm_plot *p)
 static radm_result write_plots(const radm_report *rep, const char *dir, radm_error *err)
 {
     radm_plot_point *pts = calloc(rep->row_count ? rep->row_count : 1, sizeof *pts);
-    if (!pts)
-        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, dir, "report", UINT64_MAX, "out of memory");
+    if (!pts) return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, dir, "report", UINT64_MAX, "out of memory");
     radm_plot p;
     char path[1200];
     radm_result r;
@@ -98,8 +93,7 @@ static radm_result write_plots(const radm_report *rep, const char *dir, radm_err
         pts[i].series = series_of(&rep->rows[i]);
     }
     p.title = "radiosity error against the exact solution vs time per frame";
-    for (uint32_t i = 0; i < rep->row_count; i++)
-        pts[i].label = rep->rows[i].label;
+    for (uint32_t i = 0; i < rep->row_count; i++) pts[i].label = rep->rows[i].label;
     p.x_label = "ms per frame (median)";
     p.y_label = "rel. RMS error vs exact";
     snprintf(path, sizeof path, "%s/error_vs_time.png", dir);
@@ -107,8 +101,7 @@ static radm_result write_plots(const radm_report *rep, const char *dir, radm_err
     if (r == RADM_OK) {
         for (uint32_t i = 0; i < rep->row_count; i++) {
             pts[i].x = (double)rep->rows[i].bytes;
-            if (strcmp(rep->rows[i].backend, "gl") == 0)
-                pts[i].label = NULL;
+            if (strcmp(rep->rows[i].backend, "gl") == 0) pts[i].label = NULL;
         }
         p.title = "radiosity error against the exact solution vs matrix bytes";
         p.x_label = "bytes of matrix data read per frame";
@@ -134,8 +127,7 @@ static radm_result write_plots(const radm_report *rep, const char *dir, radm_err
         p.x_label = "ms per frame (median)";
         p.y_label = "image rel. RMS vs path-traced";
         snprintf(path, sizeof path, "%s/image_error_vs_time.png", dir);
-        if (k)
-            r = radm_plot_scatter(path, &p, pts, k, err);
+        if (k) r = radm_plot_scatter(path, &p, pts, k, err);
     }
     free(pts);
     return r;
@@ -151,8 +143,7 @@ static int cmp_float(const void *a, const void *b)
 static float exposure_of(const float *rgb, size_t count)
 {
     float *v = malloc(count * sizeof(float));
-    if (!v)
-        return 1.0f;
+    if (!v) return 1.0f;
     memcpy(v, rgb, count * sizeof(float));
     qsort(v, count, sizeof(float), cmp_float);
     float p = v[(size_t)((double)(count - 1) * 0.99)];
@@ -170,27 +161,23 @@ static radm_result write_images(const radm_report_images *img, const char *dir, 
     float *diff[2] = {NULL, NULL};
     for (int k = 0; k < 2; k++) {
         const float *src = k ? img->classical : img->method;
-        if (!src)
-            continue;
+        if (!src) continue;
         diff[k] = malloc(px * sizeof(float));
-        if (!diff[k])
-            continue;
-        for (size_t i = 0; i < px; i++)
-            diff[k][i] = fabsf(src[i] - img->reference[i]) * 4.0f;
+        if (!diff[k]) continue;
+        for (size_t i = 0; i < px; i++) diff[k][i] = fabsf(src[i] - img->reference[i]) * 4.0f;
         panel[3 + k] = diff[k];
     }
     char err_text[2][48];
     snprintf(err_text[0], sizeof err_text[0], "rel. RMS %.2f%%", 100.0 * img->method_error);
     snprintf(err_text[1], sizeof err_text[1], "rel. RMS %.2f%%", 100.0 * img->classical_error);
     const char *titles[5] = {"path-traced reference", img->method_name ? img->method_name : "method",
-                             img->classical_name ? img->classical_name : "classical",
-                             "|BC1 - reference| x4", "|classical - reference| x4"};
+                             img->classical_name ? img->classical_name : "classical", "|BC1 - reference| x4",
+                             "|classical - reference| x4"};
     const char *notes[5] = {"", err_text[0], err_text[1], err_text[0], err_text[1]};
     radm_canvas c;
     const uint32_t W = 5 * pw + 6 * gap, H = top + ph + bottom;
     radm_result r = radm_canvas_create(&c, W, H, 0xFFFFFF, err);
-    if (r != RADM_OK)
-        goto out;
+    if (r != RADM_OK) goto out;
     const float exposure = exposure_of(img->reference, px);
     float *big = malloc((size_t)pw * ph * 3 * sizeof(float));
     for (int k = 0; k < 5 && big; k++) {
@@ -241,8 +228,9 @@ static void md_setup(FILE *f, const radm_report *rep, const radm_report_options 
     fprintf(f, "# radm report: %s\n\n", o->scene_path ? o->scene_path : "scene");
     fprintf(f, "Regenerate: `%s`. How to read it: docs/REPORT.md.\n\n", o->command ? o->command : "radm report");
     fprintf(f, "## Setup\n\n");
-    fprintf(f, "- Patches: N = %u (%u in the matrix), %u channel%s; spectral radius of M = diag(albedo) F: "
-               "%.4f; a 3-bounce transfer leaves out %.2f%% of the infinite-bounce indirect light.\n",
+    fprintf(f,
+            "- Patches: N = %u (%u in the matrix), %u channel%s; spectral radius of M = diag(albedo) F: "
+            "%.4f; a 3-bounce transfer leaves out %.2f%% of the infinite-bounce indirect light.\n",
             rep->n, rep->m, rep->channels, rep->channels == 1 ? "" : "s", rep->spectral_radius,
             100.0 * rep->truncation3);
     fprintf(f, "- Machine: %s.\n", rep->machine);
@@ -250,27 +238,35 @@ static void md_setup(FILE *f, const radm_report *rep, const radm_report_options 
     pct(a, sizeof a, rep->reference_noise);
     pct(b, sizeof b, rep->reference_noise_surface);
     pct(cc, sizeof cc, rep->image_floor);
-    fprintf(f, "- Reference: path-traced %u x %u, %u spp (two seeds), its own noise %s relative RMS "
-               "(%s over the pixels that see no emitter), %.1f s.\n",
+    fprintf(f,
+            "- Reference: path-traced %u x %u, %u spp (two seeds), its own noise %s relative RMS "
+            "(%s over the pixels that see no emitter), %.1f s.\n",
             rep->width, rep->height, rep->spp, a, b, rep->reference_seconds);
-    fprintf(f, "- Image floor: the exact patch solution rendered the same way is %s from the reference "
-               "(the patch model's own discretisation and the reference's noise; no variant can go much "
-               "below it).\n", cc);
-    fprintf(f, "- Image errors are over the %u pixels that see no emitter (%u emitter pixels left out: "
-               "they show the emission itself, the same in every variant, and far brighter than the "
-               "surfaces: their anti-aliased edges would hide everything else); "
-               "the CSV also has the all-pixel figure.\n",
+    fprintf(f,
+            "- Image floor: the exact patch solution rendered the same way is %s from the reference "
+            "(the patch model's own discretisation and the reference's noise; no variant can go much "
+            "below it).\n",
+            cc);
+    fprintf(f,
+            "- Image errors are over the %u pixels that see no emitter (%u emitter pixels left out: "
+            "they show the emission itself, the same in every variant, and far brighter than the "
+            "surfaces: their anti-aliased edges would hide everything else); "
+            "the CSV also has the all-pixel figure.\n",
             rep->width * rep->height - rep->emitter_pixels, rep->emitter_pixels);
-    fprintf(f, "- Timing: median over at least %d frames (more, up to 255, until the row has run 0.25 s) "
-               "in one process after one warm-up frame; classical and "
-               "float32 by OpenBLAS, BC1 by the radm runtime (CPU: its thread pool; GL: set direct + solve + "
-               "glFinish), 8-bit log by a single-threaded C kernel.\n", o->frames > 0 ? o->frames : 9);
-    fprintf(f, "- Bytes: the matrix data a frame reads: classical 4 N^2 (float32 F), float32 T "
-               "4 N^2 per channel, 8-bit log M^2 per channel + sparse, BC1 its blocks + sparse.\n");
-    fprintf(f, "- Errors: radiosity (emission included) relative RMS over patches and channels against "
-               "the float64 exact solution; image relative RMS over pixels against the reference. GL rows "
-               "reuse the image error of their CPU twin (their radiosity differs by at most %.1e relative: "
-               "float rounding, and the GL driver's own BC1 decoding where it is not the file's rule).\n",
+    fprintf(f,
+            "- Timing: median over at least %d frames (more, up to 255, until the row has run 0.25 s) "
+            "in one process after one warm-up frame; classical and "
+            "float32 by OpenBLAS, BC1 by the radm runtime (CPU: its thread pool; GL: set direct + solve + "
+            "glFinish), 8-bit log by a single-threaded C kernel.\n",
+            o->frames > 0 ? o->frames : 9);
+    fprintf(f,
+            "- Bytes: the matrix data a frame reads: classical 4 N^2 (float32 F), float32 T "
+            "4 N^2 per channel, 8-bit log M^2 per channel + sparse, BC1 its blocks + sparse.\n");
+    fprintf(f,
+            "- Errors: radiosity (emission included) relative RMS over patches and channels against "
+            "the float64 exact solution; image relative RMS over pixels against the reference. GL rows "
+            "reuse the image error of their CPU twin (their radiosity differs by at most %.1e relative: "
+            "float rounding, and the GL driver's own BC1 decoding where it is not the file's rule).\n",
             rep->gl_cpu_max_diff);
     fprintf(f, "- Total report time %.1f s.\n\n", rep->seconds);
 }
@@ -279,8 +275,9 @@ static void md_setup(FILE *f, const radm_report *rep, const radm_report_options 
 static void md_results(FILE *f, const radm_report *rep)
 {
     fprintf(f, "## Results\n\n");
-    fprintf(f, "| method | backend | bounces | order | sparse | bytes | bake s | ms/frame | rel. RMS vs exact "
-               "| worst patch | image vs reference | T rel. Fro |\n");
+    fprintf(f,
+            "| method | backend | bounces | order | sparse | bytes | bake s | ms/frame | rel. RMS vs exact "
+            "| worst patch | image vs reference | T rel. Fro |\n");
     fprintf(f, "| --- | --- | ---: | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n");
     for (uint32_t i = 0; i < rep->row_count; i++) {
         const radm_report_row *r = &rep->rows[i];
@@ -293,9 +290,8 @@ static void md_results(FILE *f, const radm_report *rep)
             snprintf(tf, sizeof tf, "%.4f", r->transfer_rel_fro);
         else
             snprintf(tf, sizeof tf, "-");
-        fprintf(f, "| %s | %s | %s | %s | %s | %llu | %.2f | %.3f | %s | %s | %s | %s |\n", r->method,
-                r->backend, bt, r->order, r->sparse, (unsigned long long)r->bytes, r->bake_seconds,
-                r->ms_per_frame, a, b, cc, tf);
+        fprintf(f, "| %s | %s | %s | %s | %s | %llu | %.2f | %.3f | %s | %s | %s | %s |\n", r->method, r->backend, bt,
+                r->order, r->sparse, (unsigned long long)r->bytes, r->bake_seconds, r->ms_per_frame, a, b, cc, tf);
     }
 }
 
@@ -327,16 +323,18 @@ static void claim_cpu_speed(FILE *f, const claim_rows *c)
     const radm_report_row *cl = c->cl, *cl1 = c->cl1, *b3 = c->b3, *binf = c->binf;
     char d[32];
     const double s = cl->ms_per_frame / b3->ms_per_frame;
-    fprintf(f, "- **Speed, CPU.** BC1 .radm (3 bounces, spatial order, sparse part) %.3f ms per frame "
-               "against classical at %d bounces %.3f ms: **%.1fx %s**. ",
+    fprintf(f,
+            "- **Speed, CPU.** BC1 .radm (3 bounces, spatial order, sparse part) %.3f ms per frame "
+            "against classical at %d bounces %.3f ms: **%.1fx %s**. ",
             b3->ms_per_frame, c->K, cl->ms_per_frame, s >= 1.0 ? s : 1.0 / s, s >= 1.0 ? "faster" : "slower");
     if (cl1)
         fprintf(f, "Against a single classical bounce (%.3f ms) it is %.1fx %s. ", cl1->ms_per_frame,
                 cl1->ms_per_frame >= b3->ms_per_frame ? cl1->ms_per_frame / b3->ms_per_frame
                                                       : b3->ms_per_frame / cl1->ms_per_frame,
                 cl1->ms_per_frame >= b3->ms_per_frame ? "faster" : "slower");
-    fprintf(f, "The paper's 6x %s on this CPU at this N; the gap grows with the bounce count classical "
-               "needs (the transfer costs one pass for any number of bounces, infinite included: %s ms).\n",
+    fprintf(f,
+            "The paper's 6x %s on this CPU at this N; the gap grows with the bounce count classical "
+            "needs (the transfer costs one pass for any number of bounces, infinite included: %s ms).\n",
             s >= 6.0 ? "holds" : "does not hold",
             binf ? (snprintf(d, sizeof d, "%.3f", binf->ms_per_frame), d) : "n/a");
 }
@@ -346,8 +344,9 @@ static void claim_float32(FILE *f, const claim_rows *c)
 {
     const radm_report_row *f3 = c->f3, *b3 = c->b3;
     const double s = f3->ms_per_frame / b3->ms_per_frame;
-    fprintf(f, "- **Against the uncompressed transfer.** float32 T (3 bounces, %.1fx the BC1 bytes) takes "
-               "%.3f ms: BC1 is %.1fx %s. %s\n",
+    fprintf(f,
+            "- **Against the uncompressed transfer.** float32 T (3 bounces, %.1fx the BC1 bytes) takes "
+            "%.3f ms: BC1 is %.1fx %s. %s\n",
             (double)f3->bytes / (double)b3->bytes, f3->ms_per_frame, s >= 1.0 ? s : 1.0 / s,
             s >= 1.0 ? "faster" : "slower",
             s >= 1.0 ? "Reading 0.5 byte per entry instead of 12 pays for the decoding here."
@@ -366,15 +365,17 @@ static void claim_gl_speed(FILE *f, const radm_report *rep, const claim_rows *c)
             c->b3g->ms_per_frame, c->K, c->clg->ms_per_frame, s >= 1.0 ? s : 1.0 / s, s >= 1.0 ? "faster" : "slower",
             soft ? ". This GL is a software rasteriser (Mesa llvmpipe), not a GPU: the texture units "
                    "that decode BC1 for free on a GPU are emulated on the CPU here, so this says nothing "
-                   "for or against the paper's GPU figure." : ".");
+                   "for or against the paper's GPU figure."
+                 : ".");
 }
 
 /* The paper's "half the memory". */
 static void claim_memory(FILE *f, const claim_rows *c)
 {
     const double mr = (double)c->b3->bytes / (double)c->cl->bytes;
-    fprintf(f, "- **Memory.** The BC1 transfer with its sparse part is %llu bytes for three channels against "
-               "%llu bytes of float32 F: %.2f of it (1/%.1f). The paper's \"half the memory\" %s.\n",
+    fprintf(f,
+            "- **Memory.** The BC1 transfer with its sparse part is %llu bytes for three channels against "
+            "%llu bytes of float32 F: %.2f of it (1/%.1f). The paper's \"half the memory\" %s.\n",
             (unsigned long long)c->b3->bytes, (unsigned long long)c->cl->bytes, mr, 1.0 / mr,
             mr <= 0.5 ? "holds (with room to spare)" : "does not hold here");
 }
@@ -386,12 +387,15 @@ static void claim_accuracy(FILE *f, const claim_rows *c)
     pct(a, sizeof a, c->binf->rel_rms_vs_exact);
     pct(b, sizeof b, c->cl->rel_rms_vs_exact);
     pct(cc, sizeof cc, c->b3 ? c->b3->rel_rms_vs_exact : NAN);
-    fprintf(f, "- **Accuracy (patches).** BC1 with infinite bounces is %s from the exact solution, BC1 with "
-               "3 bounces %s, classical at %d bounces %s: ", a, cc, c->K, b);
-    fprintf(f, "%s\n", c->binf->rel_rms_vs_exact < c->cl->rel_rms_vs_exact
-                           ? "the compressed infinite-bounce transfer is more accurate than the classical "
-                             "solver at the bounce count it was timed at (its error is the truncation)."
-                           : "classical is the more accurate here.");
+    fprintf(f,
+            "- **Accuracy (patches).** BC1 with infinite bounces is %s from the exact solution, BC1 with "
+            "3 bounces %s, classical at %d bounces %s: ",
+            a, cc, c->K, b);
+    fprintf(f, "%s\n",
+            c->binf->rel_rms_vs_exact < c->cl->rel_rms_vs_exact
+                ? "the compressed infinite-bounce transfer is more accurate than the classical "
+                  "solver at the bounce count it was timed at (its error is the truncation)."
+                : "classical is the more accurate here.");
 }
 
 /* The paper's "comparable image quality", against the floor and the noise. */
@@ -403,8 +407,9 @@ static void claim_image(FILE *f, const radm_report *rep, const radm_report_image
     pct(cc, sizeof cc, rep->image_floor);
     pct(d, sizeof d, rep->reference_noise_surface);
     const double ratio = img->method_error / img->classical_error;
-    fprintf(f, "- **Image quality.** Against the path-traced reference (surface noise %s): %s for %s, %s for %s, "
-               "%s for the exact patch solution. %s\n",
+    fprintf(f,
+            "- **Image quality.** Against the path-traced reference (surface noise %s): %s for %s, %s for %s, "
+            "%s for the exact patch solution. %s\n",
             d, a, img->method_name, b, img->classical_name, cc,
             ratio < 1.1 ? "Comparable or better image quality: the paper's claim holds; the remaining "
                           "difference is the patch model (the floor), not the compression."
@@ -418,37 +423,35 @@ static void claim_image(FILE *f, const radm_report *rep, const radm_report_image
 static void md_claims(FILE *f, const radm_report *rep, const radm_report_options *o, const radm_report_images *img)
 {
     fprintf(f, "\n## Against the paper's claims\n\n");
-    fprintf(f, "The paper claims the compressed transfer is 6x faster than classical radiosity on the GPU, "
-               "takes half the memory, and gives comparable image quality. Here, with the numbers above:\n\n");
+    fprintf(f,
+            "The paper claims the compressed transfer is 6x faster than classical radiosity on the GPU, "
+            "takes half the memory, and gives comparable image quality. Here, with the numbers above:\n\n");
     const claim_rows c = find_claim_rows(rep, o);
-    if (c.cl && c.b3)
-        claim_cpu_speed(f, &c);
-    if (c.f3 && c.b3)
-        claim_float32(f, &c);
-    if (c.clg && c.b3g)
-        claim_gl_speed(f, rep, &c);
-    if (c.cl && c.b3)
-        claim_memory(f, &c);
-    if (c.cl && c.binf)
-        claim_accuracy(f, &c);
-    if (isfinite(img->method_error) && isfinite(img->classical_error) && img->method)
-        claim_image(f, rep, img);
+    if (c.cl && c.b3) claim_cpu_speed(f, &c);
+    if (c.f3 && c.b3) claim_float32(f, &c);
+    if (c.clg && c.b3g) claim_gl_speed(f, rep, &c);
+    if (c.cl && c.b3) claim_memory(f, &c);
+    if (c.cl && c.binf) claim_accuracy(f, &c);
+    if (isfinite(img->method_error) && isfinite(img->classical_error) && img->method) claim_image(f, rep, img);
 }
 
 /* report.md's figures section, with the reordering's measure per order. */
 static void md_figures(FILE *f, const radm_report *rep)
 {
     fprintf(f, "\n## Figures\n\n");
-    fprintf(f, "![error against time](error_vs_time.png)\n\n![error against bytes](error_vs_bytes.png)\n\n"
-               "![image error against time](image_error_vs_time.png)\n\n![images](images.png)\n\n");
-    fprintf(f, "### Memory and speed\n\nThe matrix data a frame reads and the CPU time per frame, per method at "
-               "three bounces, side by side (the paper's chart; the numbers are the table's):\n\n"
-               "![memory and speed](memory_speed.png)\n\n");
-    fprintf(f, "### The matrix before and after reordering\n\nThe transfer as the file stores it, log-scaled over "
-               "six decades below its largest entry (black: zero), in patch order and in each order the bake can "
-               "choose. BC1 codes 4 x 4 blocks with one palette each, so the smaller the steps between "
-               "neighbouring entries the less it loses. Mean step between horizontally adjacent non-zero entries, "
-               "in decades:");
+    fprintf(f,
+            "![error against time](error_vs_time.png)\n\n![error against bytes](error_vs_bytes.png)\n\n"
+            "![image error against time](image_error_vs_time.png)\n\n![images](images.png)\n\n");
+    fprintf(f,
+            "### Memory and speed\n\nThe matrix data a frame reads and the CPU time per frame, per method at "
+            "three bounces, side by side (the paper's chart; the numbers are the table's):\n\n"
+            "![memory and speed](memory_speed.png)\n\n");
+    fprintf(f,
+            "### The matrix before and after reordering\n\nThe transfer as the file stores it, log-scaled over "
+            "six decades below its largest entry (black: zero), in patch order and in each order the bake can "
+            "choose. BC1 codes 4 x 4 blocks with one palette each, so the smaller the steps between "
+            "neighbouring entries the less it loses. Mean step between horizontally adjacent non-zero entries, "
+            "in decades:");
     static const char *const names[3] = {"patch order", "spatial", "similarity"};
     for (int k = 0; k < 3; k++)
         if (isfinite(rep->neighbour_decades[k])) fprintf(f, " %s %.3f;", names[k], rep->neighbour_decades[k]);
@@ -459,39 +462,33 @@ static void md_figures(FILE *f, const radm_report *rep)
     fprintf(f, "\n");
 }
 
-static radm_result write_md(const radm_report *rep, const radm_report_options *o,
-                            const radm_report_images *img, const char *dir, radm_error *err)
+static radm_result write_md(const radm_report *rep, const radm_report_options *o, const radm_report_images *img,
+                            const char *dir, radm_error *err)
 {
     char path[1200];
     snprintf(path, sizeof path, "%s/report.md", dir);
     FILE *f = fopen(path, "w");
-    if (!f)
-        return radm_error_set(err, RADM_ERROR_IO, path, "report", UINT64_MAX, "cannot create the file");
+    if (!f) return radm_error_set(err, RADM_ERROR_IO, path, "report", UINT64_MAX, "cannot create the file");
     md_setup(f, rep, o);
     md_results(f, rep);
     md_claims(f, rep, o, img);
     md_figures(f, rep);
     int bad = ferror(f);
-    if (fclose(f) != 0 || bad)
-        return radm_error_set(err, RADM_ERROR_IO, path, "report", UINT64_MAX, "write failed");
+    if (fclose(f) != 0 || bad) return radm_error_set(err, RADM_ERROR_IO, path, "report", UINT64_MAX, "write failed");
     return RADM_OK;
 }
 
-radm_result radm_report_write(const radm_report *rep, const radm_report_options *opts,
-                              const radm_report_images *img, const char *out_dir,
-                              radm_error *err)
+radm_result radm_report_write(const radm_report *rep, const radm_report_options *opts, const radm_report_images *img,
+                              const char *out_dir, radm_error *err)
 {
     radm_result r = write_csv(rep, out_dir, err);
-    if (r == RADM_OK && rep->row_count)
-        r = write_plots(rep, out_dir, err);
+    if (r == RADM_OK && rep->row_count) r = write_plots(rep, out_dir, err);
     if (r == RADM_OK && rep->row_count) {
         char path[4200];
         snprintf(path, sizeof path, "%s/memory_speed.png", out_dir);
         r = radm_report_memory_speed_figure(path, rep, err);
     }
-    if (r == RADM_OK && img->reference)
-        r = write_images(img, out_dir, err);
-    if (r == RADM_OK)
-        r = write_md(rep, opts, img, out_dir, err);
+    if (r == RADM_OK && img->reference) r = write_images(img, out_dir, err);
+    if (r == RADM_OK) r = write_md(rep, opts, img, out_dir, err);
     return r;
 }

@@ -52,23 +52,23 @@ extern "C" {
 #define RADM_DISTRIBUTED_BLOCK 128
 
 typedef struct radm_distributed_info {
-    int rank, ranks;            /* this process, all of them */
-    int grid_rows, grid_cols;   /* the Pr x Pc process grid */
-    uint32_t threads;           /* threads per rank */
-    uint64_t bytes_rank;        /* the guard's estimate for the largest rank other than 0
+    int rank, ranks;          /* this process, all of them */
+    int grid_rows, grid_cols; /* the Pr x Pc process grid */
+    uint32_t threads;         /* threads per rank */
+    uint64_t bytes_rank;      /* the guard's estimate for the largest rank other than 0
                                    (its model plus what the process held already); P = 1: rank 0's */
-    uint64_t bytes_root;        /* the same for rank 0, which also finishes the bake */
-    uint64_t *peak_rss;         /* rank 0: ranks entries, each rank's peak RSS at the end
+    uint64_t bytes_root;      /* the same for rank 0, which also finishes the bake */
+    uint64_t *peak_rss;       /* rank 0: ranks entries, each rank's peak RSS at the end
                                    (malloc'd; free with radm_distributed_info_free) */
-    double seconds_gather;      /* G to the slabs, the emitter columns to rank 0 */
+    double seconds_gather;    /* G to the slabs, the emitter columns to rank 0 */
 } radm_distributed_info;
 
 /* MPI must be initialised (MPI_THREAD_FUNNELED or more). On rank 0 *r is
  * the whole pipeline result as radm_pipeline_run gives it (with F NULL
  * and no exact-solution figures); on the other ranks r->file is NULL.
  * The return code and err are the same on every rank. */
-radm_result radm_distributed_bake(const radm_scene *scene, const radm_pipeline_options *opts,
-                                  radm_pipeline_result *r, radm_distributed_info *info, radm_error *err);
+radm_result radm_distributed_bake(const radm_scene *scene, const radm_pipeline_options *opts, radm_pipeline_result *r,
+                                  radm_distributed_info *info, radm_error *err);
 
 /* Makes a per-rank result collective: when any rank passes rc != RADM_OK,
  * every rank returns the lowest failing rank's code with its err, the

@@ -13,14 +13,14 @@ extern "C" {
 
 /* What the baked glTF records about its .radm. */
 typedef struct radm_gltf_transfer_ref {
-    const char *uri;          /* the .radm, relative to the output glTF's folder */
-    uint64_t byte_length;     /* its size in bytes */
-    uint8_t sha256[32];       /* SHA-256 of its bytes (radm_sha256_file) */
-    float grid_origin[3];     /* metres, world space: corner of voxel (0,0,0) */
-    float voxel_size;         /* metres, > 0 */
-    uint32_t grid_dims[3];    /* voxels along x, y, z, each >= 1 */
-    uint32_t patch_count;     /* patches in the .radm, >= 1 */
-    const uint32_t *nodes;    /* glTF node indices whose primitives took part */
+    const char *uri;       /* the .radm, relative to the output glTF's folder */
+    uint64_t byte_length;  /* its size in bytes */
+    uint8_t sha256[32];    /* SHA-256 of its bytes (radm_sha256_file) */
+    float grid_origin[3];  /* metres, world space: corner of voxel (0,0,0) */
+    float voxel_size;      /* metres, > 0 */
+    uint32_t grid_dims[3]; /* voxels along x, y, z, each >= 1 */
+    uint32_t patch_count;  /* patches in the .radm, >= 1 */
+    const uint32_t *nodes; /* glTF node indices whose primitives took part */
     uint32_t node_count;
     /* Optional, .glb output only: the .radm's byte_length bytes. When set,
      * they are appended to the BIN chunk (8-byte aligned) and referenced by
@@ -37,17 +37,17 @@ typedef struct radm_gltf_transfer_ref {
  * relative buffer and image URIs are rewritten to point at the same files
  * (nothing is copied). Written atomically (temporary file in the same folder,
  * fsync, rename); same input gives the same bytes. */
-radm_result radm_gltf_write_baked(const char *in_path, const char *out_path,
-                                  const radm_gltf_transfer_ref *ref, radm_error *err);
+radm_result radm_gltf_write_baked(const char *in_path, const char *out_path, const radm_gltf_transfer_ref *ref,
+                                  radm_error *err);
 
 /* The extension as read back from a file. */
 typedef struct radm_gltf_transfer_info {
-    int present;              /* 1 when the root carries the extension */
-    char uri[512];            /* as written (empty when bufferView is used) */
-    char radm_path[1024];     /* uri resolved against the glTF's folder */
-    int64_t buffer_view;      /* -1 when uri is used */
+    int present;          /* 1 when the root carries the extension */
+    char uri[512];        /* as written (empty when bufferView is used) */
+    char radm_path[1024]; /* uri resolved against the glTF's folder */
+    int64_t buffer_view;  /* -1 when uri is used */
     uint64_t byte_length;
-    char sha256[65];          /* lowercase hex as written (empty if invalid) */
+    char sha256[65]; /* lowercase hex as written (empty if invalid) */
     float grid_origin[3];
     float voxel_size;
     uint32_t grid_dims[3];
@@ -64,8 +64,7 @@ typedef void (*radm_gltf_problem_fn)(void *user, const char *where, const char *
  * not extensionsRequired). Every problem goes to report (may be NULL).
  * Fills info (zeroed first; present = 0 when there is no extension). Returns
  * the number of problems; a file that cannot be read at all counts as one. */
-int radm_gltf_check(const char *path, radm_gltf_transfer_info *info, radm_gltf_problem_fn report,
-                    void *user);
+int radm_gltf_check(const char *path, radm_gltf_transfer_info *info, radm_gltf_problem_fn report, void *user);
 
 /* The bytes of the .radm a .glb embeds through the extension's bufferView
  * (malloc'd into *data; free it). RADM_ERROR_INVALID_ARGUMENT when the file

@@ -15,45 +15,41 @@
 extern "C" {
 #endif
 
-typedef enum radm_wrap {
-    RADM_WRAP_REPEAT = 0,
-    RADM_WRAP_CLAMP = 1,
-    RADM_WRAP_MIRROR = 2
-} radm_wrap;
+typedef enum radm_wrap { RADM_WRAP_REPEAT = 0, RADM_WRAP_CLAMP = 1, RADM_WRAP_MIRROR = 2 } radm_wrap;
 
 /* A decoded texture in linear light (sRGB already converted where the glTF
  * says the image is colour). Row 0 is the top row of the image, as glTF UVs
  * expect (v = 0 at the top). */
 typedef struct radm_texture {
     uint32_t width, height;
-    float *rgb;          /* width*height*3 floats */
+    float *rgb; /* width*height*3 floats */
     radm_wrap wrap_s, wrap_t;
-    float *alpha;        /* width*height floats (linear, as stored); NULL: no alpha channel */
+    float *alpha; /* width*height floats (linear, as stored); NULL: no alpha channel */
 } radm_texture;
 
 /* A reference from a material to a texture, with its texcoord set and the
  * KHR_texture_transform (identity when absent) as a 2x3 affine matrix:
  * uv' = (m[0]*u + m[2]*v + m[4], m[1]*u + m[3]*v + m[5]). */
 typedef struct radm_texture_ref {
-    int32_t texture;     /* index into radm_scene.textures, -1 when none */
-    uint32_t texcoord;   /* 0 or 1 */
+    int32_t texture;   /* index into radm_scene.textures, -1 when none */
+    uint32_t texcoord; /* 0 or 1 */
     float transform[6];
 } radm_texture_ref;
 
 /* glTF alphaMode: what the base colour's alpha means. */
 typedef enum radm_alpha_mode {
-    RADM_ALPHA_OPAQUE = 0,  /* alpha ignored: every point is surface */
-    RADM_ALPHA_MASK = 1,    /* a point is surface where alpha >= alpha_cutoff (cut-outs: leaves, fences) */
-    RADM_ALPHA_BLEND = 2    /* alpha is the fraction of light the surface stops (taken as a mask at 0.5) */
+    RADM_ALPHA_OPAQUE = 0, /* alpha ignored: every point is surface */
+    RADM_ALPHA_MASK = 1,   /* a point is surface where alpha >= alpha_cutoff (cut-outs: leaves, fences) */
+    RADM_ALPHA_BLEND = 2   /* alpha is the fraction of light the surface stops (taken as a mask at 0.5) */
 } radm_alpha_mode;
 
 typedef struct radm_material {
-    float albedo[3];           /* baseColorFactor.rgb, linear */
-    float alpha;               /* baseColorFactor.a */
+    float albedo[3]; /* baseColorFactor.rgb, linear */
+    float alpha;     /* baseColorFactor.a */
     radm_alpha_mode alpha_mode;
-    float alpha_cutoff;        /* MASK: 0.5 unless the file says */
+    float alpha_cutoff; /* MASK: 0.5 unless the file says */
     radm_texture_ref albedo_texture;
-    float emission[3];         /* emissiveFactor * KHR_materials_emissive_strength */
+    float emission[3]; /* emissiveFactor * KHR_materials_emissive_strength */
     radm_texture_ref emission_texture;
     int double_sided;
     char name[64];
@@ -72,31 +68,31 @@ typedef struct radm_scene_light {
     float color[3];
     float intensity;
     float position[3];
-    float direction[3];  /* unit vector the light points along (-Z of its node) */
-    float range;         /* 0 = infinite */
+    float direction[3];           /* unit vector the light points along (-Z of its node) */
+    float range;                  /* 0 = infinite */
     float inner_cone, outer_cone; /* radians, spot only */
     char name[64];
 } radm_scene_light;
 
 typedef struct radm_camera {
-    int perspective;      /* 1 perspective, 0 orthographic */
-    float yfov;           /* radians (perspective) */
-    float aspect;         /* 0 when the file leaves it to the viewport */
-    float znear, zfar;    /* zfar 0 = infinite */
-    float xmag, ymag;     /* orthographic */
-    float world[16];      /* camera-to-world, column-major; looks along -Z */
+    int perspective;   /* 1 perspective, 0 orthographic */
+    float yfov;        /* radians (perspective) */
+    float aspect;      /* 0 when the file leaves it to the viewport */
+    float znear, zfar; /* zfar 0 = infinite */
+    float xmag, ymag;  /* orthographic */
+    float world[16];   /* camera-to-world, column-major; looks along -Z */
     char name[64];
 } radm_camera;
 
 typedef struct radm_scene {
     uint32_t triangle_count;
-    float *positions;     /* 9 floats per triangle */
-    float *normals;       /* 9 floats per triangle (geometric when the file has none) */
-    float *uv[2];         /* 6 floats per triangle per set; NULL when no primitive has the set */
-    uint32_t *material;   /* per triangle, index into materials */
-    uint32_t *node;       /* per triangle: the glTF node it came from */
-    uint32_t *mesh;       /* per triangle: glTF mesh index */
-    uint32_t *primitive;  /* per triangle: primitive index inside its mesh */
+    float *positions;    /* 9 floats per triangle */
+    float *normals;      /* 9 floats per triangle (geometric when the file has none) */
+    float *uv[2];        /* 6 floats per triangle per set; NULL when no primitive has the set */
+    uint32_t *material;  /* per triangle, index into materials */
+    uint32_t *node;      /* per triangle: the glTF node it came from */
+    uint32_t *mesh;      /* per triangle: glTF mesh index */
+    uint32_t *primitive; /* per triangle: primitive index inside its mesh */
 
     uint32_t material_count;
     radm_material *materials; /* a default (white, 1.0) material is appended when a primitive has none */
@@ -114,15 +110,14 @@ typedef struct radm_scene {
 } radm_scene;
 
 typedef struct radm_scene_load_options {
-    int quiet;            /* no warnings on stderr */
-    int skip_textures;    /* do not decode images (info) */
+    int quiet;         /* no warnings on stderr */
+    int skip_textures; /* do not decode images (info) */
 } radm_scene_load_options;
 
 /* Loads a .gltf or .glb (data URIs and external files, Draco, textures).
  * On failure returns an error code, fills err with the file and place, and
  * leaves *out NULL. opts may be NULL. */
-radm_result radm_scene_load(const char *path, const radm_scene_load_options *opts,
-                            radm_scene **out, radm_error *err);
+radm_result radm_scene_load(const char *path, const radm_scene_load_options *opts, radm_scene **out, radm_error *err);
 void radm_scene_free(radm_scene *scene);
 
 /* Bilinear sample of a texture at (u, v) through its wrap modes; NULL-safe:

@@ -14,9 +14,9 @@ extern "C" {
 /* Streaming state; zero-initialisation is not enough: call radm_sha256_init. */
 typedef struct radm_sha256 {
     uint32_t h[8];
-    uint64_t length;      /* bytes hashed so far */
+    uint64_t length; /* bytes hashed so far */
     uint8_t block[64];
-    uint32_t fill;        /* bytes waiting in block */
+    uint32_t fill; /* bytes waiting in block */
 } radm_sha256;
 
 /* Starts a new hash. */

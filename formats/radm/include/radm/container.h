@@ -37,35 +37,35 @@ extern "C" {
 
 /* ---- constants of the format (SPEC.md section numbers in brackets) ------ */
 
-#define RADM_VERSION 1u                 /* [3] header.version */
+#define RADM_VERSION    1u /* [3] header.version */
 #define RADM_MAGIC_SIZE 8
 extern const uint8_t radm_magic[RADM_MAGIC_SIZE]; /* 89 52 41 44 4D 0D 0A 1A */
-#define RADM_HEADER_SIZE 64u            /* [3] */
-#define RADM_DIR_ENTRY_SIZE 32u         /* [4] */
-#define RADM_ALIGN 64u                  /* [2] every payload starts at a multiple */
-#define RADM_MAX_SECTIONS 64u           /* [3] section_count limit */
-#define RADM_META_SIZE 144u             /* [5] */
-#define RADM_PATCH_SIZE 56u             /* [6] */
-#define RADM_TILE_ENTRY_SIZE 16u        /* [8] */
-#define RADM_STAT_SIZE 32u              /* [12.2] */
-#define RADM_MAX_STATS 256u             /* [12.2] entries in STAT at most */
-#define RADM_MAX_TILE_SIZE 16384u       /* [5] */
-#define RADM_MAX_GRID_DIM (1u << 20)    /* [5] so voxel linear indices fit 60 bits */
+#define RADM_HEADER_SIZE      64u                 /* [3] */
+#define RADM_DIR_ENTRY_SIZE   32u                 /* [4] */
+#define RADM_ALIGN            64u                 /* [2] every payload starts at a multiple */
+#define RADM_MAX_SECTIONS     64u                 /* [3] section_count limit */
+#define RADM_META_SIZE        144u                /* [5] */
+#define RADM_PATCH_SIZE       56u                 /* [6] */
+#define RADM_TILE_ENTRY_SIZE  16u                 /* [8] */
+#define RADM_STAT_SIZE        32u                 /* [12.2] */
+#define RADM_MAX_STATS        256u                /* [12.2] entries in STAT at most */
+#define RADM_MAX_TILE_SIZE    16384u              /* [5] */
+#define RADM_MAX_GRID_DIM     (1u << 20)          /* [5] so voxel linear indices fit 60 bits */
 #define RADM_BOUNCES_INFINITE 0xFFFFFFFFu
 
 /* Section types: four ASCII characters, first character in the lowest byte. */
-#define RADM_FOURCC(a, b, c, d) \
-    ((uint32_t)(uint8_t)(a) | ((uint32_t)(uint8_t)(b) << 8) | \
-     ((uint32_t)(uint8_t)(c) << 16) | ((uint32_t)(uint8_t)(d) << 24))
-#define RADM_SECTION_META RADM_FOURCC('M', 'E', 'T', 'A') /* [5] required */
-#define RADM_SECTION_PTCH RADM_FOURCC('P', 'T', 'C', 'H') /* [6] required */
-#define RADM_SECTION_PERM RADM_FOURCC('P', 'E', 'R', 'M') /* [7] required */
-#define RADM_SECTION_TDIR RADM_FOURCC('T', 'D', 'I', 'R') /* [8] required */
-#define RADM_SECTION_DENS RADM_FOURCC('D', 'E', 'N', 'S') /* [8] required */
-#define RADM_SECTION_SPRS RADM_FOURCC('S', 'P', 'R', 'S') /* [10] required when present */
-#define RADM_SECTION_EMIT RADM_FOURCC('E', 'M', 'I', 'T') /* [11] required when present */
-#define RADM_SECTION_PROV RADM_FOURCC('P', 'R', 'O', 'V') /* [12] optional */
-#define RADM_SECTION_STAT RADM_FOURCC('S', 'T', 'A', 'T') /* [12] optional */
+#define RADM_FOURCC(a, b, c, d)                                                                \
+    ((uint32_t)(uint8_t)(a) | ((uint32_t)(uint8_t)(b) << 8) | ((uint32_t)(uint8_t)(c) << 16) | \
+     ((uint32_t)(uint8_t)(d) << 24))
+#define RADM_SECTION_META          RADM_FOURCC('M', 'E', 'T', 'A') /* [5] required */
+#define RADM_SECTION_PTCH          RADM_FOURCC('P', 'T', 'C', 'H') /* [6] required */
+#define RADM_SECTION_PERM          RADM_FOURCC('P', 'E', 'R', 'M') /* [7] required */
+#define RADM_SECTION_TDIR          RADM_FOURCC('T', 'D', 'I', 'R') /* [8] required */
+#define RADM_SECTION_DENS          RADM_FOURCC('D', 'E', 'N', 'S') /* [8] required */
+#define RADM_SECTION_SPRS          RADM_FOURCC('S', 'P', 'R', 'S') /* [10] required when present */
+#define RADM_SECTION_EMIT          RADM_FOURCC('E', 'M', 'I', 'T') /* [11] required when present */
+#define RADM_SECTION_PROV          RADM_FOURCC('P', 'R', 'O', 'V') /* [12] optional */
+#define RADM_SECTION_STAT          RADM_FOURCC('S', 'T', 'A', 'T') /* [12] optional */
 #define RADM_SECTION_FLAG_REQUIRED 1u
 
 typedef enum radm_feed {
@@ -94,25 +94,28 @@ typedef enum radm_split {
     RADM_SPLIT_MAX_ENUM
 } radm_split;
 
-typedef enum radm_codec {
-    RADM_CODEC_INVALID = 0,
-    RADM_CODEC_BC1 = 1,
-    RADM_CODEC_MAX_ENUM
-} radm_codec;
+typedef enum radm_codec { RADM_CODEC_INVALID = 0, RADM_CODEC_BC1 = 1, RADM_CODEC_MAX_ENUM } radm_codec;
 
 /* Patch axis: the outward normal of the voxel face. */
-enum { RADM_AXIS_POS_X = 0, RADM_AXIS_NEG_X, RADM_AXIS_POS_Y, RADM_AXIS_NEG_Y,
-       RADM_AXIS_POS_Z, RADM_AXIS_NEG_Z, RADM_AXIS_COUNT };
-#define RADM_PATCH_EMITTER 1u   /* patch flag bit 0: emission > 0 in some channel */
+enum {
+    RADM_AXIS_POS_X = 0,
+    RADM_AXIS_NEG_X,
+    RADM_AXIS_POS_Y,
+    RADM_AXIS_NEG_Y,
+    RADM_AXIS_POS_Z,
+    RADM_AXIS_NEG_Z,
+    RADM_AXIS_COUNT
+};
+#define RADM_PATCH_EMITTER   1u /* patch flag bit 0: emission > 0 in some channel */
 #define RADM_PATCH_IN_MATRIX 2u /* patch flag bit 1: the patch has a row/column of T */
-#define RADM_TILE_PRESENT 1u
+#define RADM_TILE_PRESENT    1u
 
 /* ---- section structures ---------------------------------------------------- */
 
 typedef struct radm_channel_params {
-    float vmax;      /* > 0: log code 255 decodes to vmax */
-    float log_range; /* L > 0: code q in 1..255 decodes to vmax * exp((q/255 - 1) * L) */
-    float threshold; /* >= 0: the split threshold of this channel */
+    float vmax;        /* > 0: log code 255 decodes to vmax */
+    float log_range;   /* L > 0: code q in 1..255 decodes to vmax * exp((q/255 - 1) * L) */
+    float threshold;   /* >= 0: the split threshold of this channel */
     uint32_t reserved; /* 0 */
 } radm_channel_params;
 
@@ -133,7 +136,7 @@ typedef struct radm_meta {
     uint32_t grid_dims[3];  /* voxels, 1..2^20 each */
     float bounds_min[3];    /* metres, scene bounds, min <= max */
     float bounds_max[3];
-    uint32_t reserved1;     /* 0 */
+    uint32_t reserved1;             /* 0 */
     radm_channel_params channel[3]; /* entries >= channel_count are all zero */
 } radm_meta;
 
@@ -141,35 +144,35 @@ typedef struct radm_meta {
  * index, axis, part). A patch is the part of one voxel face's surface on one
  * side of any wall thinner than a voxel: parts of a face are numbered 0..k-1. */
 typedef struct radm_patch {
-    uint32_t voxel[3];   /* i, j, k < grid_dims */
-    uint8_t axis;        /* RADM_AXIS_* */
-    uint8_t flags;       /* RADM_PATCH_EMITTER | RADM_PATCH_IN_MATRIX */
-    uint8_t part;        /* 0..k-1 among the patches of this (voxel, axis) */
-    uint8_t reserved;    /* 0 */
-    float albedo[3];     /* [0, 1] */
-    float emission[3];   /* >= 0, exitance in the radiosity's unit */
-    float point[3];      /* metres: area-weighted centroid of the patch's surface,
+    uint32_t voxel[3]; /* i, j, k < grid_dims */
+    uint8_t axis;      /* RADM_AXIS_* */
+    uint8_t flags;     /* RADM_PATCH_EMITTER | RADM_PATCH_IN_MATRIX */
+    uint8_t part;      /* 0..k-1 among the patches of this (voxel, axis) */
+    uint8_t reserved;  /* 0 */
+    float albedo[3];   /* [0, 1] */
+    float emission[3]; /* >= 0, exitance in the radiosity's unit */
+    float point[3];    /* metres: area-weighted centroid of the patch's surface,
                           * inside the voxel box grown by half a voxel; what a
                           * runtime lights (not the face centre) */
-    float area;          /* m^2, in (0, voxel_size^2 (1 + 1e-4)]: the face clipped to the surface */
+    float area;        /* m^2, in (0, voxel_size^2 (1 + 1e-4)]: the face clipped to the surface */
 } radm_patch;
 
 /* TDIR [8]: one 16-byte entry per tile, tiles in row-major tile order. */
 typedef struct radm_tile_entry {
-    uint64_t offset;     /* into the DENS payload, multiple of 64; 0 when absent */
-    uint32_t size;       /* bytes of BC1 blocks: (w/4)*(h/4)*8; 0 when absent */
-    uint32_t flags;      /* RADM_TILE_PRESENT; other bits 0 */
+    uint64_t offset; /* into the DENS payload, multiple of 64; 0 when absent */
+    uint32_t size;   /* bytes of BC1 blocks: (w/4)*(h/4)*8; 0 when absent */
+    uint32_t flags;  /* RADM_TILE_PRESENT; other bits 0 */
 } radm_tile_entry;
 
 /* STAT [12]: one 32-byte named figure. */
 typedef struct radm_stat {
-    char name[24];       /* [a-z0-9_], NUL-padded, at least one character */
-    double value;        /* finite */
+    char name[24]; /* [a-z0-9_], NUL-padded, at least one character */
+    double value;  /* finite */
 } radm_stat;
 
 /* One directory entry as read [4]. */
 typedef struct radm_section_info {
-    uint32_t type;       /* fourcc */
+    uint32_t type; /* fourcc */
     uint32_t flags;
     uint64_t offset;
     uint64_t size;
@@ -185,12 +188,12 @@ typedef struct radm_asset {
     uint32_t section_count;
     radm_section_info sections[RADM_MAX_SECTIONS];
     radm_meta meta;
-    const radm_patch *patches;      /* meta.patch_count */
-    const uint32_t *perm;           /* meta.matrix_size: storage index -> patch index */
-    uint32_t padded_size;           /* Mp = round_up(M, 4) */
-    uint32_t tiles_x, tiles_y;      /* ceil(Mp / tile_size) each */
-    const radm_tile_entry *tiles;   /* tiles_x * tiles_y */
-    const uint8_t *dense;           /* DENS payload */
+    const radm_patch *patches;    /* meta.patch_count */
+    const uint32_t *perm;         /* meta.matrix_size: storage index -> patch index */
+    uint32_t padded_size;         /* Mp = round_up(M, 4) */
+    uint32_t tiles_x, tiles_y;    /* ceil(Mp / tile_size) each */
+    const radm_tile_entry *tiles; /* tiles_x * tiles_y */
+    const uint8_t *dense;         /* DENS payload */
     uint64_t dense_size;
     int has_sparse;
     uint32_t sparse_nnz;
@@ -201,11 +204,11 @@ typedef struct radm_asset {
     const uint32_t *emitter_index;    /* K storage indices, increasing */
     const float *emitter_ff;          /* K * M: F[e][row] = emitter_ff[e * M + row] */
     int has_provenance;
-    const char *tool_version;         /* not NUL-terminated: use the lengths */
+    const char *tool_version; /* not NUL-terminated: use the lengths */
     uint32_t tool_version_len;
     const char *options;
     uint32_t options_len;
-    const uint8_t *scene_hash;        /* 32 bytes */
+    const uint8_t *scene_hash; /* 32 bytes */
     uint32_t stat_count;
     const radm_stat *stats;
 } radm_asset;
@@ -223,7 +226,7 @@ radm_result radm_parse(const void *data, size_t size, radm_asset *out, radm_erro
 typedef struct radm_file_bytes {
     const uint8_t *data;
     size_t size;
-    int mapped;   /* 1: mmap; 0: malloc */
+    int mapped; /* 1: mmap; 0: malloc */
 } radm_file_bytes;
 
 /* Maps path read-only (mmap). An empty file maps to size 0. err->file = path. */
@@ -287,22 +290,22 @@ typedef enum radm_problem_id {
     RADM_PROBLEM_PROV_FIELD,
     RADM_PROBLEM_STAT_FIELD,
     RADM_PROBLEM_TOO_MANY,
-    RADM_PROBLEM_PTCH_PART,     /* parts of one voxel face not numbered 0..k-1 */
-    RADM_PROBLEM_PTCH_POINT,    /* point outside its voxel grown by half a voxel */
-    RADM_PROBLEM_PTCH_AREA,     /* area not in (0, voxel_size^2 (1 + 1e-4)] */
-    RADM_PROBLEM_MEMORY_ALIGN,  /* the bytes are not 8-byte aligned in memory: radm_parse refuses them */
+    RADM_PROBLEM_PTCH_PART,    /* parts of one voxel face not numbered 0..k-1 */
+    RADM_PROBLEM_PTCH_POINT,   /* point outside its voxel grown by half a voxel */
+    RADM_PROBLEM_PTCH_AREA,    /* area not in (0, voxel_size^2 (1 + 1e-4)] */
+    RADM_PROBLEM_MEMORY_ALIGN, /* the bytes are not 8-byte aligned in memory: radm_parse refuses them */
     RADM_PROBLEM_MAX_ENUM
 } radm_problem_id;
 
 /* One reported problem. The strings are valid during the callback only. */
 typedef struct radm_problem {
     radm_problem_id id;
-    radm_result code;       /* the result radm_parse would return for it */
-    const char *name;       /* stable short id, e.g. "section-crc" */
-    const char *spec;       /* SPEC.md section number, e.g. "4.3" */
-    const char *where;      /* "header", "directory", "section PTCH", ... */
-    uint64_t offset;        /* byte offset in the file, UINT64_MAX when none */
-    const char *message;    /* one line */
+    radm_result code;    /* the result radm_parse would return for it */
+    const char *name;    /* stable short id, e.g. "section-crc" */
+    const char *spec;    /* SPEC.md section number, e.g. "4.3" */
+    const char *where;   /* "header", "directory", "section PTCH", ... */
+    uint64_t offset;     /* byte offset in the file, UINT64_MAX when none */
+    const char *message; /* one line */
 } radm_problem;
 
 typedef void (*radm_problem_callback)(void *user, const radm_problem *problem);
@@ -327,12 +330,10 @@ const char *radm_problem_spec(radm_problem_id id);
  * row-major block order, ready for glCompressedTexImage2D. Sets *bytes to
  * their size. Returns NULL (and *bytes = 0) for an absent (all-zero) tile
  * and for coordinates outside tiles_x x tiles_y. */
-const uint8_t *radm_tile_blocks(const radm_asset *asset, uint32_t tile_x, uint32_t tile_y,
-                                size_t *bytes);
+const uint8_t *radm_tile_blocks(const radm_asset *asset, uint32_t tile_x, uint32_t tile_y, size_t *bytes);
 
 /* Texel width and height of tile (tile_x, tile_y) (edge tiles are smaller). */
-void radm_tile_extent(const radm_asset *asset, uint32_t tile_x, uint32_t tile_y,
-                      uint32_t *width, uint32_t *height);
+void radm_tile_extent(const radm_asset *asset, uint32_t tile_x, uint32_t tile_y, uint32_t *width, uint32_t *height);
 
 /* The dense part alone at storage (row, col), channel ch, decoded under the
  * file's bc1_decoder (SPEC.md 9). */
@@ -399,23 +400,23 @@ typedef struct radm_extra_section {
  * layout above; the writer checks the same rules radm_parse does (it
  * parses its own output before returning it). */
 typedef struct radm_write_desc {
-    radm_meta meta;                  /* reserved fields must be zero */
-    const radm_patch *patches;       /* meta.patch_count, sorted (SPEC 6) */
-    const uint32_t *perm;            /* meta.matrix_size */
+    radm_meta meta;            /* reserved fields must be zero */
+    const radm_patch *patches; /* meta.patch_count, sorted (SPEC 6) */
+    const uint32_t *perm;      /* meta.matrix_size */
     /* tiles_x * tiles_y pointers in row-major tile order; NULL = absent tile.
      * A present tile has (w/4)*(h/4) blocks of 8 bytes (radm_tile_extent). */
     const uint8_t *const *tile_blocks;
     /* Sparse part; row_start NULL = no SPRS section. */
     const uint32_t *sparse_row_start; /* M + 1 */
     const uint32_t *sparse_col;
-    const float *sparse_value;        /* nnz * channel_count */
+    const float *sparse_value; /* nnz * channel_count */
     /* Emitter columns; emitter_count 0 = no EMIT section. */
     uint32_t emitter_count;
     const uint32_t *emitter_index;
-    const float *emitter_ff;          /* emitter_count * M */
+    const float *emitter_ff; /* emitter_count * M */
     /* Provenance; tool_version NULL = no PROV section. */
-    const char *tool_version;         /* NUL-terminated */
-    const char *options;              /* NUL-terminated, may be NULL */
+    const char *tool_version; /* NUL-terminated */
+    const char *options;      /* NUL-terminated, may be NULL */
     uint8_t scene_hash[32];
     /* Statistics; stat_count 0 = no STAT section. */
     uint32_t stat_count;
@@ -431,8 +432,7 @@ uint32_t radm_tiles_per_edge(uint32_t matrix_size, uint32_t tile_size);
 /* Serialises desc into a malloc'd buffer (*out, *out_size; free() it).
  * Returns RADM_ERROR_INVALID_ARGUMENT (with err naming the field) when desc
  * breaks a rule of the spec. */
-radm_result radm_write_memory(const radm_write_desc *desc, uint8_t **out, size_t *out_size,
-                              radm_error *err);
+radm_result radm_write_memory(const radm_write_desc *desc, uint8_t **out, size_t *out_size, radm_error *err);
 
 /* radm_write_memory, then radm_write_file_atomic. */
 radm_result radm_write_file(const char *path, const radm_write_desc *desc, radm_error *err);
@@ -440,8 +440,7 @@ radm_result radm_write_file(const char *path, const radm_write_desc *desc, radm_
 /* Writes size bytes to path atomically: a temporary file in the same folder,
  * write, fsync, rename over path, fsync of the folder. On any failure the
  * temporary file is removed and path is untouched. */
-radm_result radm_write_file_atomic(const char *path, const void *bytes, size_t size,
-                                   radm_error *err);
+radm_result radm_write_file_atomic(const char *path, const void *bytes, size_t size, radm_error *err);
 
 #ifdef __cplusplus
 }

@@ -24,14 +24,14 @@ typedef enum radm_result {
     RADM_ERROR_TRUNCATED = 5,        /* data ends before a structure it announces */
     RADM_ERROR_BAD_MAGIC = 6,        /* not a .radm file */
     RADM_ERROR_UNSUPPORTED_VERSION = 7,
-    RADM_ERROR_MALFORMED = 8,        /* a field is out of its valid range */
-    RADM_ERROR_CHECKSUM = 9,         /* a section's checksum does not match */
-    RADM_ERROR_INCONSISTENT = 10,    /* fields disagree with each other */
-    RADM_ERROR_UNSUPPORTED = 11,     /* valid, but needs a feature this build lacks */
-    RADM_ERROR_NOT_FINITE = 12,      /* NaN or Inf where a finite number is required */
-    RADM_ERROR_GL = 13,              /* the GL context lacks something or failed */
-    RADM_ERROR_SCENE = 14,           /* a scene the pipeline cannot handle */
-    RADM_ERROR_CANCELLED = 15,       /* the caller's cancel callback asked to stop */
+    RADM_ERROR_MALFORMED = 8,     /* a field is out of its valid range */
+    RADM_ERROR_CHECKSUM = 9,      /* a section's checksum does not match */
+    RADM_ERROR_INCONSISTENT = 10, /* fields disagree with each other */
+    RADM_ERROR_UNSUPPORTED = 11,  /* valid, but needs a feature this build lacks */
+    RADM_ERROR_NOT_FINITE = 12,   /* NaN or Inf where a finite number is required */
+    RADM_ERROR_GL = 13,           /* the GL context lacks something or failed */
+    RADM_ERROR_SCENE = 14,        /* a scene the pipeline cannot handle */
+    RADM_ERROR_CANCELLED = 15,    /* the caller's cancel callback asked to stop */
     RADM_RESULT_MAX_ENUM
 } radm_result;
 
@@ -40,10 +40,10 @@ typedef enum radm_result {
  * NUL-terminated and may be empty. */
 typedef struct radm_error {
     radm_result code;
-    char file[256];     /* the file being read or written, if any */
-    char where[64];     /* spec section or structure, e.g. "section PTCH" */
-    uint64_t offset;    /* byte offset in the file, or UINT64_MAX when none */
-    char message[256];  /* one line, no trailing newline */
+    char file[256];    /* the file being read or written, if any */
+    char where[64];    /* spec section or structure, e.g. "section PTCH" */
+    uint64_t offset;   /* byte offset in the file, or UINT64_MAX when none */
+    char message[256]; /* one line, no trailing newline */
 } radm_error;
 
 /* A short constant English text for a result code ("truncated data", ...). */
@@ -51,8 +51,8 @@ const char *radm_result_string(radm_result result);
 
 /* Fills err (if not NULL and not already holding an error) and returns code.
  * message is printf-style. offset may be UINT64_MAX for "no offset". */
-radm_result radm_error_set(radm_error *err, radm_result code, const char *file,
-                           const char *where, uint64_t offset, const char *fmt, ...)
+radm_result radm_error_set(radm_error *err, radm_result code, const char *file, const char *where, uint64_t offset,
+                           const char *fmt, ...)
 #if defined(__GNUC__)
     __attribute__((format(printf, 6, 7)))
 #endif

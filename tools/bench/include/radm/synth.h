@@ -11,14 +11,14 @@
 #include "radm/container.h"
 
 typedef struct radm_synth_options {
-    uint32_t n, m;          /* patches, matrix size (m <= n) */
-    uint32_t channels;      /* 1 or 3 */
-    uint32_t tile_size;     /* multiple of 4 */
+    uint32_t n, m;      /* patches, matrix size (m <= n) */
+    uint32_t channels;  /* 1 or 3 */
+    uint32_t tile_size; /* multiple of 4 */
     radm_bc1_decoder decoder;
     radm_feed feed;
-    double absent;          /* fraction of tiles left out, 0..1 */
-    int sparse;             /* 1: about 2 sparse entries per row */
-    uint32_t emitters;      /* emissive in-matrix patches (with EMIT columns when > 0) */
+    double absent;     /* fraction of tiles left out, 0..1 */
+    int sparse;        /* 1: about 2 sparse entries per row */
+    uint32_t emitters; /* emissive in-matrix patches (with EMIT columns when > 0) */
     uint64_t seed;
 } radm_synth_options;
 

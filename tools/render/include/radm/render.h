@@ -27,13 +27,13 @@ extern "C" {
 struct radm_scene;
 
 typedef struct radm_pathtrace_options {
-    uint32_t width, height;   /* 0 = 256 */
-    int32_t camera;           /* index into scene->cameras; -1 or no camera = a default view */
-    uint32_t spp;             /* samples per pixel, 0 = 64 */
+    uint32_t width, height; /* 0 = 256 */
+    int32_t camera;         /* index into scene->cameras; -1 or no camera = a default view */
+    uint32_t spp;           /* samples per pixel, 0 = 64 */
     uint64_t seed;
-    uint32_t threads;         /* 0 = online processors */
-    uint32_t rr_depth;        /* bounces before Russian roulette, 0 = 3 */
-    uint32_t max_depth;       /* 0 = unbiased (no limit); k = light gathered at the first k
+    uint32_t threads;   /* 0 = online processors */
+    uint32_t rr_depth;  /* bounces before Russian roulette, 0 = 3 */
+    uint32_t max_depth; /* 0 = unbiased (no limit); k = light gathered at the first k
                                  surface points only: 1 = direct light, 1 + b = b bounces of
                                  indirect light (to compare with a b-bounce transfer) */
     /* Optional progress: rows finished out of total, called from workers. */
@@ -67,40 +67,37 @@ typedef struct radm_pathtrace_stats {
  * rendered with different seeds; their difference measures the noise
  * (stats). Per-pixel random streams seeded from (pixel index, seed): the
  * same bytes for any thread count. */
-radm_result radm_pathtrace(const struct radm_scene *scene, const radm_pathtrace_options *opts,
-                           float *rgb, radm_pathtrace_stats *stats, radm_error *err);
+radm_result radm_pathtrace(const struct radm_scene *scene, const radm_pathtrace_options *opts, float *rgb,
+                           radm_pathtrace_stats *stats, radm_error *err);
 
-typedef enum radm_render_backend {
-    RADM_RENDER_CPU = 0,
-    RADM_RENDER_GL = 1
-} radm_render_backend;
+typedef enum radm_render_backend { RADM_RENDER_CPU = 0, RADM_RENDER_GL = 1 } radm_render_backend;
 
 /* What the caller must supply for the GL backend: a current GL >= 3.3 core
  * context's getProcAddress (radm/runtime_gl.h radm_gl_get_proc shape). */
 typedef void *(*radm_render_get_proc)(void *user, const char *name);
 
 typedef struct radm_render_options {
-    uint32_t width, height;   /* 0 = 256 */
+    uint32_t width, height; /* 0 = 256 */
     int32_t camera;
     radm_render_backend backend;
     radm_render_get_proc gl_get_proc; /* GL backend: required */
     void *gl_user;
-    uint32_t threads;         /* CPU runtime and ray casting; 0 = online processors */
-    uint32_t area_samples;    /* side of the fixed stratified pattern for emitters, 0 = 8 (64) */
-    int direct_only;          /* leave out the patches' indirect light (to see what it adds) */
-    int nearest_patch;        /* indirect light of the one patch under each point, no
+    uint32_t threads;      /* CPU runtime and ray casting; 0 = online processors */
+    uint32_t area_samples; /* side of the fixed stratified pattern for emitters, 0 = 8 (64) */
+    int direct_only;       /* leave out the patches' indirect light (to see what it adds) */
+    int nearest_patch;     /* indirect light of the one patch under each point, no
                                  interpolation (shows the voxel blocks it hides; tests) */
-    int indirect_volume;      /* the indirect light by the irradiance volume (radm_volume_sample,
+    int indirect_volume;   /* the indirect light by the irradiance volume (radm_volume_sample,
                                  what radm_indirect.glsl computes on a GPU) instead of the
                                  visibility-tested patch interpolation */
 } radm_render_options;
 
 typedef struct radm_render_stats {
     uint32_t patches;
-    radm_feed feed;           /* of the file */
-    double solve_ms;          /* the runtime's frame (solve) time */
+    radm_feed feed;             /* of the file */
+    double solve_ms;            /* the runtime's frame (solve) time */
     radm_bc1_decoder file_rule; /* the rule the file was encoded for */
-    uint32_t driver_rule;     /* GL backend: the one the driver follows (radm_gl_driver_rule;
+    uint32_t driver_rule;       /* GL backend: the one the driver follows (radm_gl_driver_rule;
                                  0: none of the four); CPU backend: 0 */
     double seconds;
     double mean[3];
@@ -112,9 +109,8 @@ typedef struct radm_render_stats {
  * the transfer on the chosen backend under the scene's own lights and shades
  * every pixel. Fails with RADM_ERROR_SCENE naming the glTF when the file has
  * no extension, or the .radm's error when it is missing or damaged. */
-radm_result radm_render_baked(const char *gltf_path, const struct radm_scene *scene,
-                              const radm_render_options *opts, float *rgb,
-                              radm_render_stats *stats, radm_error *err);
+radm_result radm_render_baked(const char *gltf_path, const struct radm_scene *scene, const radm_render_options *opts,
+                              float *rgb, radm_render_stats *stats, radm_error *err);
 
 struct radm_asset;
 
@@ -126,9 +122,8 @@ struct radm_asset;
  * uncompressed variants). asset gives the patch grid and the feed; it is
  * only read. opts->backend is ignored (nothing is solved here); stats has no
  * solve time or path. */
-radm_result radm_render_patches(const struct radm_scene *scene, const struct radm_asset *asset,
-                                const float *indirect, const radm_render_options *opts,
-                                float *rgb, radm_render_stats *stats, radm_error *err);
+radm_result radm_render_patches(const struct radm_scene *scene, const struct radm_asset *asset, const float *indirect,
+                                const radm_render_options *opts, float *rgb, radm_render_stats *stats, radm_error *err);
 
 /* A baked render against a path-traced reference of the same view. The
  * pixels that see an emitter (emitter_mask, from radm_pathtrace) are left
@@ -136,12 +131,12 @@ radm_result radm_render_patches(const struct radm_scene *scene, const struct rad
  * for the bake, reference - direct for the path tracer (direct: the same
  * render with direct_only, the exact per-pixel direct light both share). */
 typedef struct radm_compare_figures {
-    double mean_indirect_ratio;     /* mean baked indirect / mean reference indirect */
-    double indirect_share;          /* the reference's indirect / its whole image */
-    double block_rel_rms_with;      /* block x block means: render vs reference, rel. RMS */
-    double block_rel_rms_without;   /* the same for the direct-only render */
-    double error_removed;           /* 1 - with / without: what the baked light fixes */
-    double indirect_block_rel_rms;  /* baked indirect vs reference indirect, blocks */
+    double mean_indirect_ratio;    /* mean baked indirect / mean reference indirect */
+    double indirect_share;         /* the reference's indirect / its whole image */
+    double block_rel_rms_with;     /* block x block means: render vs reference, rel. RMS */
+    double block_rel_rms_without;  /* the same for the direct-only render */
+    double error_removed;          /* 1 - with / without: what the baked light fixes */
+    double indirect_block_rel_rms; /* baked indirect vs reference indirect, blocks */
     uint32_t block, blocks, surface_pixels, emitter_pixels;
 } radm_compare_figures;
 

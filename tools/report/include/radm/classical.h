@@ -36,8 +36,7 @@ radm_result radm_classical_create(const float *F, uint32_t n, const float *albed
 /* One frame: direct (n x 3) and emission (n x 3, NULL: none) to radiosity
  * (n x 3) after `bounces` >= 0 Jacobi iterations (0: B = E + D). No
  * allocation. */
-void radm_classical_solve(radm_classical *c, const float *direct, const float *emission,
-                          int bounces, float *radiosity);
+void radm_classical_solve(radm_classical *c, const float *direct, const float *emission, int bounces, float *radiosity);
 
 /* Bytes a frame reads: F (4 n^2) plus the solver's vectors. */
 size_t radm_classical_bytes(const radm_classical *c);
@@ -49,16 +48,16 @@ typedef struct radm_classical_gl radm_classical_gl;
 /* GL solver: uploads F (n x n, R32F; n must fit GL_MAX_TEXTURE_SIZE) and the
  * albedo, builds the shader. Needs a current GL >= 3.3 core context.
  * RADM_ERROR_GL naming what failed (shader log, texture too large). */
-radm_result radm_classical_gl_create(const float *F, uint32_t n, const float *albedo,
-                                     radm_classical_gl **out, radm_error *err);
+radm_result radm_classical_gl_create(const float *F, uint32_t n, const float *albedo, radm_classical_gl **out,
+                                     radm_error *err);
 
 /* One frame on the GPU: uploads direct and emission (n x 3), runs `bounces`
  * (>= 1; less is taken as 1)
  * draws and waits for them (glFinish), so the call's wall time is the
  * frame's. The result stays in a texture; read it with
  * radm_classical_gl_read. */
-radm_result radm_classical_gl_solve(radm_classical_gl *c, const float *direct,
-                                    const float *emission, int bounces, radm_error *err);
+radm_result radm_classical_gl_solve(radm_classical_gl *c, const float *direct, const float *emission, int bounces,
+                                    radm_error *err);
 
 /* Reads the last frame's radiosity back (n x 3). */
 radm_result radm_classical_gl_read(radm_classical_gl *c, float *radiosity, radm_error *err);

@@ -21,8 +21,7 @@ typedef struct radm_canvas {
 } radm_canvas;
 
 /* Allocates a canvas filled with colour bg (0xRRGGBB). */
-radm_result radm_canvas_create(radm_canvas *c, uint32_t width, uint32_t height, uint32_t bg,
-                               radm_error *err);
+radm_result radm_canvas_create(radm_canvas *c, uint32_t width, uint32_t height, uint32_t bg, radm_error *err);
 void radm_canvas_free(radm_canvas *c);
 
 /* Drawing; everything is clipped to the canvas. Colours are 0xRRGGBB. */
@@ -32,35 +31,33 @@ void radm_canvas_rect(radm_canvas *c, int x, int y, int w, int h, uint32_t color
 /* Text with its top-left corner at (x, y); scale >= 1; returns its width in
  * pixels. vertical != 0 writes bottom to top (a y-axis label), (x, y) then
  * being the bottom-left. */
-int radm_canvas_text(radm_canvas *c, int x, int y, const char *s, int scale, uint32_t color,
-                     int vertical);
+int radm_canvas_text(radm_canvas *c, int x, int y, const char *s, int scale, uint32_t color, int vertical);
 int radm_canvas_text_width(const char *s, int scale);
 /* A linear float RGB image (w x h, row 0 at the top), times exposure,
  * clamped and sRGB-encoded, with its top-left at (x, y). */
-void radm_canvas_image(radm_canvas *c, int x, int y, const float *rgb, uint32_t w, uint32_t h,
-                       float exposure);
+void radm_canvas_image(radm_canvas *c, int x, int y, const float *rgb, uint32_t w, uint32_t h, float exposure);
 /* Writes the canvas as a PNG (atomic). */
 radm_result radm_canvas_write_png(const radm_canvas *c, const char *path, radm_error *err);
 
 typedef struct radm_plot_point {
-    double x, y;         /* points with a non-finite or (on a log axis) non-positive
+    double x, y;       /* points with a non-finite or (on a log axis) non-positive
                             coordinate are left out */
-    const char *label;   /* drawn beside the point; NULL: none */
-    int series;          /* index into radm_plot.series */
+    const char *label; /* drawn beside the point; NULL: none */
+    int series;        /* index into radm_plot.series */
 } radm_plot_point;
 
 #define RADM_PLOT_MAX_SERIES 8
 
 typedef struct radm_plot {
-    uint32_t width, height;   /* 0: 900 x 640 */
+    uint32_t width, height; /* 0: 900 x 640 */
     const char *title;
     const char *x_label, *y_label;
     int log_x, log_y;
     uint32_t series_count;
-    const char *series[RADM_PLOT_MAX_SERIES];      /* legend names */
-    uint32_t series_color[RADM_PLOT_MAX_SERIES];  /* 0xRRGGBB */
-    uint32_t hline_count;      /* dashed horizontal reference lines (at most 2) */
-    double hline[2];           /* y values, included in the axis range */
+    const char *series[RADM_PLOT_MAX_SERIES];    /* legend names */
+    uint32_t series_color[RADM_PLOT_MAX_SERIES]; /* 0xRRGGBB */
+    uint32_t hline_count;                        /* dashed horizontal reference lines (at most 2) */
+    double hline[2];                             /* y values, included in the axis range */
     const char *hline_label[2];
 } radm_plot;
 
@@ -68,8 +65,8 @@ typedef struct radm_plot {
  * path as PNG. Axis ranges come from the data (log axes snap to decades,
  * with ticks at 1, 2, 5 times each power of ten when few decades are shown).
  * RADM_ERROR_INVALID_ARGUMENT when no point is plottable. */
-radm_result radm_plot_scatter(const char *path, const radm_plot *plot,
-                              const radm_plot_point *points, uint32_t count, radm_error *err);
+radm_result radm_plot_scatter(const char *path, const radm_plot *plot, const radm_plot_point *points, uint32_t count,
+                              radm_error *err);
 
 /* Where radm_plot_scatter puts things, in canvas pixels (row 0 at the top).
  * Every text (title, axis and tick labels, legend, reference-line labels,
@@ -91,8 +88,7 @@ typedef struct radm_plot_box {
  * boxes[0 .. min(capacity, *box_count)); *box_count: how many there are.
  * Errors as radm_plot_scatter's (no file named). */
 radm_result radm_plot_scatter_layout(const radm_plot *plot, const radm_plot_point *points, uint32_t count,
-                                     radm_plot_box *boxes, uint32_t capacity, uint32_t *box_count,
-                                     radm_error *err);
+                                     radm_plot_box *boxes, uint32_t capacity, uint32_t *box_count, radm_error *err);
 
 #ifdef __cplusplus
 }
