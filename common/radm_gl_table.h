@@ -26,14 +26,14 @@
 /* typedef struct NAME { ... } NAME; and
  * static const char *NAME##_load(NAME *t, get_proc, user): fills every
  * pointer and returns NULL, or returns the name of the first one missing. */
-#define RADM_GL_TABLE(NAME, LIST)                                                                        \
-    typedef struct NAME {                                                                                \
-        LIST(RADM_GL_TABLE_FIELD)                                                                        \
-    } NAME;                                                                                              \
-    static const char *NAME##_load(NAME *t, void *(*get_proc)(void *user, const char *name), void *user) \
-    {                                                                                                    \
-        LIST(RADM_GL_TABLE_LOAD)                                                                         \
-        return NULL;                                                                                     \
+#define RADM_GL_TABLE(NAME, LIST)                                                                               \
+    typedef struct NAME {                                                                                       \
+        LIST(RADM_GL_TABLE_FIELD)                                                                               \
+    } NAME;                                                                                                     \
+    static inline const char *NAME##_load(NAME *t, void *(*get_proc)(void *user, const char *name), void *user) \
+    {                                                                                                           \
+        LIST(RADM_GL_TABLE_LOAD)                                                                                \
+        return NULL;                                                                                            \
     }
 
 #endif

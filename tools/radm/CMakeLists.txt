@@ -23,8 +23,8 @@ target_link_libraries(radm_cli PUBLIC radm_container)
 radm_defaults(radm_cli)
 
 # The tool's own modules: the scene options of the commands that read glTF
-# and the glTF halves of info/validate.
-set(RADM_TOOL_EXTRA cli_scene.c gltf_cli.c)
+# the glTF halves of info/validate, and the GL side of `radm view` (view_gl.c).
+set(RADM_TOOL_EXTRA cli_scene.c gltf_cli.c view_gl.c)
 # The tool, as radm-full and, with MPI, once more as radm-mpi: the same
 # sources with RADM_WITH_MPI, which `radm bake --distributed` runs in its
 # place (cmd_bake.c), so radm-full never loads MPI. Both are installed in
