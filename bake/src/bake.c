@@ -238,6 +238,11 @@ radm_result radm_bake_plan_make(const radm_scene *scene, const radm_bake_options
                                       err);
     }
     if (r != RADM_OK) return r;
+    if (plan->patches == 0 && plan->surface_area > 0)
+        return radm_error_set(err, RADM_ERROR_SCENE, "", "voxel size", UINT64_MAX,
+                              "at a voxel of %.3g m the surface fills the grid and leaves no exposed voxel face: "
+                              "nothing to bake (a smaller --voxel, or more --patches)",
+                              plan->voxel_size);
     /* the channels are known only after the materials are sampled: grey
      * scenes are rare, plan for 3 unless forced or the scene is grey */
     int grey = 1;

@@ -799,7 +799,10 @@ static radm_result prepare(const radm_scene *scene, const radm_patch_options *op
 }
 
 /* The search: N ~ 1 / h^2, corrected by the measured count, keeping the
- * closest to the target (counts only: no materials sampled). */
+ * closest to the target (counts only: no materials sampled). A voxel so
+ * coarse that the surface fills the grid leaves no exposed face (N = 0, as
+ * Sponza at 2.3 m): then the next try is half the size, never kept over a
+ * size that has faces. */
 static radm_result search(const radm_scene *scene, const radm_patch_options *o, const scene_info *si, double *h_out,
                           uint32_t *count_out, radm_error *err)
 {
@@ -818,13 +821,19 @@ static radm_result search(const radm_scene *scene, const radm_patch_options *o, 
             if (best_dev < DBL_MAX && r == RADM_ERROR_TOO_LARGE) break; /* finer is impossible: keep the best */
             return r;
         }
+        if (n == 0) {
+            if (best_n == 0) best_h = h;
+            if (h <= h_min) break;
+            h *= 0.5;
+            continue;
+        }
         double dev = fabs((double)n - o->target_patches);
         if (dev < best_dev) {
             best_dev = dev;
             best_h = h;
             best_n = n;
         }
-        if (best_dev <= 0.02 * o->target_patches || n == 0) break;
+        if (best_dev <= 0.02 * o->target_patches) break;
         double nh = h * sqrt((double)n / (double)o->target_patches);
         if (nh == h) break;
         h = nh;
