@@ -4,7 +4,6 @@
 
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
 #ifdef RADM_RENDER_HAVE_RUNTIME
 #include "radm/runtime.h"

@@ -1,7 +1,6 @@
 /* report_util.c: small helpers of the report (report_internal.h). */
 #include <math.h>
 #include <stdlib.h>
-#include <time.h>
 
 #include "report_internal.h"
 
