@@ -21,6 +21,14 @@
 #endif
 
 
+/* What the output of a storage row needs, in storage order. */
+typedef struct row_info {
+    float albedo[3];
+    uint32_t patch; /* perm[s] */
+    float emission[3];
+    uint32_t reserved;
+} row_info;
+
 /* A present tile as the kernel walks it. */
 typedef struct tile_ref {
     const uint8_t *blocks; /* NULL: absent */
@@ -41,6 +49,7 @@ struct radm_runtime {
     radm_allocator al;       /* alloc NULL: malloc */
     radm_direct *direct;     /* occupancy and storage order (the direct light; inverse) */
     const uint32_t *inverse; /* N: patch -> storage index, UINT32_MAX outside the matrix (direct's) */
+    row_info *rows;          /* m: each storage row's patch, albedo and emission */
     uint32_t *outside;       /* patches outside the matrix */
     uint32_t outside_count;
     /* Float palette tables: [mode][v0][v1][4] for the R (5-bit), G (6-bit)
@@ -242,13 +251,15 @@ __attribute__((target("avx2,fma"))) static void dense_block_row_avx2(const radm_
 }
 
 /* The AVX-512 kernel: a whole 4 x 4 block per channel in one register, lane
- * 4i + j for row i, column j (the palette broadcast to the four 128-bit
- * lanes, vpermilps picking each lane's entry by the low 2 bits of its
- * index, x's 4 columns broadcast likewise), so a block is 3 permutes and 3
- * FMAs. Every lane sees the same FMAs in the same order as the AVX2
- * kernel's lane for that entry, and the row sums are added as it adds them,
- * so the two give the same bits. Two block rows of a tile row go together
- * (x loaded once, two independent chains); each row's sums are as alone. */
+ * 4i + j for row i, column j: the palette row loaded into the low lanes,
+ * vpermps picking each lane's entry by its 2-bit index, times x's 4 columns
+ * broadcast to the four 128-bit lanes, so a block is 3 permutes and 3 FMAs.
+ * Every lane sees the same FMAs in the same order as the AVX2 kernel's lane
+ * for that entry, and the row sums are added as it adds them, so the two
+ * give the same bits. Four block rows of a tile row go together (x loaded
+ * once for four, twelve independent chains); each row's sums are as alone.
+ * A column whose four blocks are all zero is skipped (it adds exactly 0, as
+ * the AVX2 kernel's skip of a zero block does). */
 __attribute__((target("avx512f"))) static inline __m512 bcast16(const float *p)
 {
     return _mm512_broadcast_f32x4(_mm_loadu_ps(p));
@@ -271,35 +282,39 @@ typedef struct blocks16 {
     uint32_t og[16], or_[16], ob[16], idx[16];
 } blocks16;
 
-__attribute__((target("avx512f"))) static inline void offsets16_avx512(const uint8_t *b, blocks16 *o)
+/* Fills o for the 16 blocks at b; returns the blocks (bit k: block k) that
+ * are not zero. With ep = c0 | c1 << 16 per block, an offset is
+ * (mode << 12 | v0 << 8 | v1 << 2) for G, whose endpoints are bits 5..10
+ * and 21..26 of ep, and (mode << 12 | v0 << 7 | v1 << 2) for R (bits 11..15,
+ * 27..31) and B (bits 0..4, 16..20): each a shift of ep per endpoint merged
+ * by one vpternlogd ((a & c) | (b & ~c) or (a & c) | b), mode (c0 > c1, as
+ * (c0 << 16) > ep) or'ed in under its mask. */
+__attribute__((target("avx512f"))) static inline uint32_t offsets16_avx512(const uint8_t *b, blocks16 *o)
 {
     const __m512i lo = _mm512_loadu_si512((const void *)b), hi = _mm512_loadu_si512((const void *)(b + 64));
     const __m512i even = _mm512_setr_epi32(0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24, 26, 28, 30);
     const __m512i odd = _mm512_setr_epi32(1, 3, 5, 7, 9, 11, 13, 15, 17, 19, 21, 23, 25, 27, 29, 31);
     const __m512i ep = _mm512_permutex2var_epi32(lo, even, hi);
     const __m512i ix = _mm512_permutex2var_epi32(lo, odd, hi);
-    const __m512i m16 = _mm512_set1_epi32(0xffff);
-    const __m512i c0 = _mm512_and_si512(ep, m16), c1 = _mm512_srli_epi32(ep, 16);
-    const __m512i mode = _mm512_maskz_mov_epi32(_mm512_cmpgt_epu32_mask(c0, c1), _mm512_set1_epi32(1));
-    const __m512i m63 = _mm512_set1_epi32(63), m31 = _mm512_set1_epi32(31);
+    const __mmask16 mode = _mm512_cmpgt_epu32_mask(_mm512_slli_epi32(ep, 16), ep);
     const __m512i g =
-        _mm512_or_si512(_mm512_or_si512(_mm512_slli_epi32(mode, 12),
-                                        _mm512_slli_epi32(_mm512_and_si512(_mm512_srli_epi32(c0, 5), m63), 6)),
-                        _mm512_and_si512(_mm512_srli_epi32(c1, 5), m63));
-    const __m512i r =
-        _mm512_or_si512(_mm512_or_si512(_mm512_slli_epi32(mode, 10), _mm512_slli_epi32(_mm512_srli_epi32(c0, 11), 5)),
-                        _mm512_srli_epi32(c1, 11));
+        _mm512_ternarylogic_epi32(_mm512_slli_epi32(ep, 3), _mm512_srli_epi32(ep, 19), _mm512_set1_epi32(0x3f03), 0xe4);
+    const __m512i r = _mm512_ternarylogic_epi32(
+        _mm512_srli_epi32(ep, 4), _mm512_slli_epi32(_mm512_srli_epi32(ep, 27), 2), _mm512_set1_epi32(0xf80), 0xec);
+    const __m512i e = _mm512_and_si512(ep, _mm512_set1_epi32(0x001f001f));
     const __m512i bl =
-        _mm512_or_si512(_mm512_or_si512(_mm512_slli_epi32(mode, 10), _mm512_slli_epi32(_mm512_and_si512(c0, m31), 5)),
-                        _mm512_and_si512(c1, m31));
-    _mm512_storeu_si512((void *)o->og, _mm512_slli_epi32(g, 2));
-    _mm512_storeu_si512((void *)o->or_, _mm512_slli_epi32(r, 2));
-    _mm512_storeu_si512((void *)o->ob, _mm512_slli_epi32(bl, 2));
+        _mm512_ternarylogic_epi32(_mm512_slli_epi32(e, 7), _mm512_srli_epi32(e, 14), _mm512_set1_epi32(0xf80), 0xec);
+    const __m512i mode14 = _mm512_set1_epi32(1 << 14), mode12 = _mm512_set1_epi32(1 << 12);
+    _mm512_storeu_si512((void *)o->og, _mm512_mask_or_epi32(g, mode, g, mode14));
+    _mm512_storeu_si512((void *)o->or_, _mm512_mask_or_epi32(r, mode, r, mode12));
+    _mm512_storeu_si512((void *)o->ob, _mm512_mask_or_epi32(bl, mode, bl, mode12));
     _mm512_storeu_si512((void *)o->idx, ix);
+    return (uint32_t)_mm512_test_epi32_mask(ep, ep);
 }
 
-/* The offsets of one block, as offsets16_avx512 computes them. */
-static inline void offsets1(const uint8_t *b, blocks16 *o, int k)
+/* The offsets of one block, as offsets16_avx512 computes them; 1 when the
+ * block is not zero. */
+static inline uint32_t offsets1(const uint8_t *b, blocks16 *o, int k)
 {
     uint16_t e[2];
     memcpy(e, b, 4);
@@ -308,95 +323,187 @@ static inline void offsets1(const uint8_t *b, blocks16 *o, int k)
     o->og[k] = ((mode << 12) | (((c0 >> 5) & 63u) << 6) | ((c1 >> 5) & 63u)) * 4;
     o->or_[k] = ((mode << 10) | ((c0 >> 11) << 5) | (c1 >> 11)) * 4;
     o->ob[k] = ((mode << 10) | ((c0 & 31u) << 5) | (c1 & 31u)) * 4;
+    return (c0 | c1) != 0;
 }
 
-/* Block k of o into one row: a[c] += palette_c[index] * x_c, lane 4i + j. */
-__attribute__((target("avx512f"), always_inline)) static inline void
-block_fma_avx512(const float *tr, const float *tg, const float *tb, int rgb, const blocks16 *o, int k, __m512i sh,
-                 __m512 x0, __m512 x1, __m512 x2, __m512 *a0, __m512 *a1, __m512 *a2)
+/* A palette row into the low lanes of a register (vpermps reads lanes 0..3
+ * only): a plain load, no shuffle. */
+__attribute__((target("avx512f"))) static inline __m512 pal16(const float *p)
 {
-    const __m512i vi = _mm512_srlv_epi32(_mm512_set1_epi32((int)o->idx[k]), sh);
-    const __m512 pg = bcast16(tg + o->og[k]);
-    if (rgb) {
-        const __m512 pr = bcast16(tr + o->or_[k]);
-        const __m512 pb = bcast16(tb + o->ob[k]);
-        *a0 = _mm512_fmadd_ps(_mm512_permutevar_ps(pr, vi), x0, *a0);
-        *a1 = _mm512_fmadd_ps(_mm512_permutevar_ps(pg, vi), x1, *a1);
-        *a2 = _mm512_fmadd_ps(_mm512_permutevar_ps(pb, vi), x2, *a2);
+    return _mm512_castps128_ps512(_mm_loadu_ps(p));
+}
+
+/* Block rows per pass: x is loaded once for them, and their 12 accumulators
+ * are independent chains (2 rows a pass took 1.15x the time, 3 rows 1.05x,
+ * N = 8192 on an AVX-512 EPYC). */
+#define RADM_AVX512_ROWS 4
+
+/* A run of at most 16 blocks of one tile, the rows' block rows from bb. */
+typedef struct group16 {
+    const uint8_t *bb;
+    size_t stride;  /* bytes from one block row to the next in this tile */
+    uint32_t count; /* blocks, 1..16 */
+    size_t col;     /* the first column */
+    uint32_t tx, bx0;
+} group16;
+
+/* The group after g in the tile row (absent tiles skipped); 0 at the end. */
+static inline int group_next(const radm_runtime *rt, const tile_ref *row_tiles, uint32_t local, group16 *g)
+{
+    uint32_t tx = g->tx, bx0 = g->bx0 + 16;
+    for (; tx < rt->tiles_x; tx++, bx0 = 0) {
+        const tile_ref *t = &row_tiles[tx];
+        if (!t->blocks || bx0 >= t->blocks_x) continue;
+        g->tx = tx;
+        g->bx0 = bx0;
+        g->stride = (size_t)t->blocks_x * 8;
+        g->bb = t->blocks + (size_t)local * g->stride + (size_t)bx0 * 8;
+        g->count = t->blocks_x - bx0 < 16 ? t->blocks_x - bx0 : 16;
+        g->col = (size_t)tx * rt->ts + 4 * (size_t)bx0;
+        return 1;
+    }
+    return 0;
+}
+
+/* The offsets of a group's blocks; returns the columns (bit k: block k)
+ * where a row's block is not zero. */
+__attribute__((target("avx512f"), always_inline)) static inline uint32_t group_offsets(const group16 *g, const int rows,
+                                                                                       blocks16 *o)
+{
+    uint32_t live = 0;
+    if (g->count == 16) {
+        for (int q = 0; q < rows; q++) live |= offsets16_avx512(g->bb + q * g->stride, &o[q]);
     } else {
-        const __m512 v = _mm512_permutevar_ps(pg, vi);
-        *a0 = _mm512_fmadd_ps(v, x0, *a0);
-        *a1 = _mm512_fmadd_ps(v, x1, *a1);
-        *a2 = _mm512_fmadd_ps(v, x2, *a2);
+        for (uint32_t k = 0; k < g->count; k++)
+            for (int q = 0; q < rows; q++) live |= offsets1(g->bb + q * g->stride + 8 * k, &o[q], (int)k) << k;
+    }
+    return live;
+}
+
+/* ROWS block rows of one group: a[q][c] += palette_c[index] * x_c, lane
+ * 4i + j. RGB and ROWS are constants where it is inlined, so the loop has
+ * no branch but its own. */
+__attribute__((target("avx512f"), always_inline)) static inline void
+blocks_avx512(const blocks16 *o, uint32_t live, const float *xr, const float *xg, const float *xb, const float *tr,
+              const float *tg, const float *tb, const int rgb, const int rows, __m512 (*a)[3])
+{
+    const __m512i sh = _mm512_setr_epi32(0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24, 26, 28, 30);
+    const __m512i m3 = _mm512_set1_epi32(3);
+    for (; live; live &= live - 1) {
+        const uint32_t k = (uint32_t)__builtin_ctz(live);
+        const __m512 x0 = bcast16(xr + 4 * k), x1 = bcast16(xg + 4 * k), x2 = bcast16(xb + 4 * k);
+        for (int q = 0; q < rows; q++) {
+            const __m512i vi = _mm512_and_si512(_mm512_srlv_epi32(_mm512_set1_epi32((int)o[q].idx[k]), sh), m3);
+            if (rgb) {
+                a[q][0] = _mm512_fmadd_ps(_mm512_permutexvar_ps(vi, pal16(tr + o[q].or_[k])), x0, a[q][0]);
+                a[q][1] = _mm512_fmadd_ps(_mm512_permutexvar_ps(vi, pal16(tg + o[q].og[k])), x1, a[q][1]);
+                a[q][2] = _mm512_fmadd_ps(_mm512_permutexvar_ps(vi, pal16(tb + o[q].ob[k])), x2, a[q][2]);
+            } else {
+                const __m512 v = _mm512_permutexvar_ps(vi, pal16(tg + o[q].og[k]));
+                a[q][0] = _mm512_fmadd_ps(v, x0, a[q][0]);
+                a[q][1] = _mm512_fmadd_ps(v, x1, a[q][1]);
+                a[q][2] = _mm512_fmadd_ps(v, x2, a[q][2]);
+            }
+        }
     }
 }
 
-/* Block rows br and, when rows is 2, br + 1 of one tile row: two chains
- * share each column's x and keep the FMA units busy (four chains spilled
- * the accumulators and ran slower; walking tile by tile through a segment
- * of rows, each tile's bytes front to back, ran slower still). The pair
- * after next is prefetched in every tile: a block row is 32 runs of 512
- * bytes, one per tile, more streams than the hardware prefetchers follow. */
-__attribute__((target("avx512f"))) static void dense_block_rows_avx512(const radm_runtime *rt, uint32_t br,
-                                                                       uint32_t rows, float (*acc)[4][4])
+/* ROWS block rows from br of one tile row, group by group. The next group's
+ * offsets are computed before this group's blocks, so their stores are long
+ * done when the loads come (computed just before, the loads waited on them).
+ * The next ROWS block rows' bytes are prefetched in every group, when they
+ * are in this tile row: a block row is one run of bytes per tile, more
+ * streams than the hardware prefetchers follow. */
+__attribute__((target("avx512f"), always_inline)) static inline void
+rows_avx512(const radm_runtime *rt, uint32_t br, const int rgb, const int rows, float (*acc)[4][4])
 {
     const uint32_t r0 = br * 4;
     const uint32_t ty = r0 / rt->ts;
     const uint32_t local = (r0 - ty * rt->ts) / 4;
-    /* the pair after next (block rows local + 2 rows ..), when it is in this tile row */
-    const uint32_t ahead = local + 3 * rows <= rt->ts / 4 ? 2 * rows : 0;
+    const uint32_t ahead = local + 2 * (uint32_t)rows <= rt->ts / 4 ? (uint32_t)rows : 0;
     const tile_ref *row_tiles = rt->tiles + (size_t)ty * rt->tiles_x;
-    const __m512i sh = _mm512_setr_epi32(0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24, 26, 28, 30);
     const float *xr = rt->xc, *xg = rt->xc + rt->xc_stride, *xb = rt->xc + 2 * (size_t)rt->xc_stride;
-    const int rgb = rt->channels == 3;
     const float *tg = rt->tab_g, *tr = rgb ? rt->tab_r : tg, *tb = rgb ? rt->tab_b : tg;
-    __m512 a00 = _mm512_setzero_ps(), a01 = a00, a02 = a00, a10 = a00, a11 = a00, a12 = a00;
-    blocks16 o0, o1;
-    for (uint32_t tx = 0; tx < rt->tiles_x; tx++) {
-        const tile_ref *t = &row_tiles[tx];
-        if (!t->blocks) continue;
-        const size_t stride = (size_t)t->blocks_x * 8;
-        const uint8_t *b = t->blocks + (size_t)local * stride;
-        const float *pr = xr + (size_t)tx * rt->ts, *pg = xg + (size_t)tx * rt->ts, *pb = xb + (size_t)tx * rt->ts;
-        for (uint32_t bx0 = 0; bx0 < t->blocks_x; bx0 += 16) {
-            const uint32_t count = t->blocks_x - bx0 < 16 ? t->blocks_x - bx0 : 16;
-            const uint8_t *bb = b + (size_t)bx0 * 8;
-            if (ahead)
-                for (uint32_t q = 0; q < rows; q++) {
-                    _mm_prefetch((const char *)(bb + (ahead + q) * stride), _MM_HINT_T0);
-                    _mm_prefetch((const char *)(bb + (ahead + q) * stride + 64), _MM_HINT_T0);
-                }
-            if (count == 16) {
-                offsets16_avx512(bb, &o0);
-                if (rows == 2) offsets16_avx512(bb + stride, &o1);
-            } else {
-                for (uint32_t k = 0; k < count; k++) {
-                    offsets1(bb + 8 * k, &o0, (int)k);
-                    if (rows == 2) offsets1(bb + stride + 8 * k, &o1, (int)k);
-                }
+    __m512 a[RADM_AVX512_ROWS][3];
+    for (int q = 0; q < RADM_AVX512_ROWS; q++)
+        for (int c = 0; c < 3; c++) a[q][c] = _mm512_setzero_ps();
+    blocks16 o[2][RADM_AVX512_ROWS];
+    group16 g = {.tx = 0, .bx0 = (uint32_t)-16}, gn;
+    int have = group_next(rt, row_tiles, local, &g), cur = 0;
+    uint32_t live = have ? group_offsets(&g, rows, o[cur]) : 0, live_next = 0;
+    while (have) {
+        gn = g;
+        const int more = group_next(rt, row_tiles, local, &gn);
+        if (more) live_next = group_offsets(&gn, rows, o[cur ^ 1]);
+        if (ahead)
+            for (int q = 0; q < rows; q++) {
+                _mm_prefetch((const char *)(g.bb + (ahead + q) * g.stride), _MM_HINT_T0);
+                _mm_prefetch((const char *)(g.bb + (ahead + q) * g.stride + 64), _MM_HINT_T0);
             }
-            for (uint32_t k = 0; k < count; k++) {
-                const size_t c = 4 * ((size_t)bx0 + k);
-                const __m512 x0 = bcast16(pr + c), x1 = bcast16(pg + c), x2 = bcast16(pb + c);
-                block_fma_avx512(tr, tg, tb, rgb, &o0, (int)k, sh, x0, x1, x2, &a00, &a01, &a02);
-                if (rows == 2) block_fma_avx512(tr, tg, tb, rgb, &o1, (int)k, sh, x0, x1, x2, &a10, &a11, &a12);
-            }
-        }
+        blocks_avx512(o[cur], live, xr + g.col, xg + g.col, xb + g.col, tr, tg, tb, rgb, rows, a);
+        g = gn;
+        have = more;
+        live = live_next;
+        cur ^= 1;
     }
-    const __m512 q0[3] = {a00, a01, a02}, q1[3] = {a10, a11, a12};
-    row_sums_avx512(q0, acc[0]);
-    if (rows == 2) row_sums_avx512(q1, acc[1]);
+    for (int q = 0; q < rows; q++) row_sums_avx512(a[q], acc[q]);
+}
+
+__attribute__((target("avx512f"))) static void dense_block_rows_avx512(const radm_runtime *rt, uint32_t br,
+                                                                       uint32_t rows, float (*acc)[4][4])
+{
+#define RADM_ROWS_CASE(n)                   \
+    case n:                                 \
+        if (rt->channels == 3)              \
+            rows_avx512(rt, br, 1, n, acc); \
+        else                                \
+            rows_avx512(rt, br, 0, n, acc); \
+        break;
+    switch (rows) {
+        RADM_ROWS_CASE(1)
+        RADM_ROWS_CASE(2)
+        RADM_ROWS_CASE(3)
+        RADM_ROWS_CASE(4)
+    }
+#undef RADM_ROWS_CASE
 }
 #endif
+
+/* Storage row s's output from acc (T x, or G x in the irradiance form, for
+ * that row): what the job asks for, into the row's patch. The row's patch,
+ * albedo, emission and direct light are read in storage order (rt->rows,
+ * rt->x), not gathered from the patch list. */
+static inline void row_output(const radm_runtime *rt, uint32_t s, const float acc[4])
+{
+    const row_info *ri = &rt->rows[s];
+    float *out = rt->job_out + (size_t)ri->patch * 3;
+    /* acc is T x (exitance form) or G x, the irradiance (irradiance
+     * form, T x = albedo * G x) */
+    float tx[3], irr[3];
+    for (int c = 0; c < 3; c++) {
+        const float al = ri->albedo[c];
+        tx[c] = rt->irradiance_form ? al * acc[c] : acc[c];
+        irr[c] = rt->irradiance_form ? acc[c] : (al > 1e-4f ? acc[c] / al : 0.0f);
+    }
+    if (rt->job_full > 0) {
+        const float *d = rt->x + (size_t)s * 4; /* the direct light, gathered in storage order */
+        for (int c = 0; c < 3; c++) {
+            float base = d[c];
+            if (rt->feed_direct) base += ri->emission[c];
+            out[c] = base + tx[c];
+        }
+    } else {
+        for (int c = 0; c < 3; c++) out[c] = rt->job_full < 0 ? irr[c] : tx[c];
+    }
+}
 
 /* The rows of block rows [br0, br1): dense, sparse, then the output. */
 static void run_rows(radm_runtime *rt, uint32_t br0, uint32_t br1)
 {
     const radm_asset *a = rt->asset;
     const float *x = rt->x;
-    const radm_patch *patches = a->patches;
 #if RADM_RUNTIME_AVX2
-    float group[2][4][4];
+    float group[RADM_AVX512_ROWS][4][4];
     uint32_t group_br = 0, group_rows = 0; /* group holds block rows group_br .. + group_rows - 1 */
 #endif
     for (uint32_t br = br0; br < br1; br++) {
@@ -405,9 +512,11 @@ static void run_rows(radm_runtime *rt, uint32_t br0, uint32_t br1)
 #if RADM_RUNTIME_AVX2
         if (rt->kernel == RADM_RUNTIME_KERNEL_AVX512) {
             if (br >= group_br + group_rows) {
-                /* with the next block row when it is in this range and this tile row */
+                /* with up to RADM_AVX512_ROWS - 1 more block rows in this range and this tile row */
                 const uint32_t tile_end = (r0 / rt->ts + 1) * (rt->ts / 4);
-                const uint32_t rows = br + 1 < br1 && br + 1 < tile_end ? 2u : 1u;
+                uint32_t rows = RADM_AVX512_ROWS;
+                if (rows > br1 - br) rows = br1 - br;
+                if (rows > tile_end - br) rows = tile_end - br;
                 dense_block_rows_avx512(rt, br, rows, group);
                 group_br = br;
                 group_rows = rows;
@@ -434,26 +543,7 @@ static void run_rows(radm_runtime *rt, uint32_t br0, uint32_t br1)
                     }
                 }
             }
-            const uint32_t p = a->perm[s];
-            float *out = rt->job_out + (size_t)p * 3;
-            /* acc is T x (exitance form) or G x, the irradiance (irradiance
-             * form, T x = albedo * G x) */
-            float tx[3], irr[3];
-            for (int c = 0; c < 3; c++) {
-                const float al = patches[p].albedo[c];
-                tx[c] = rt->irradiance_form ? al * acc[i][c] : acc[i][c];
-                irr[c] = rt->irradiance_form ? acc[i][c] : (al > 1e-4f ? acc[i][c] / al : 0.0f);
-            }
-            if (rt->job_full > 0) {
-                const float *d = rt->job_direct + (size_t)p * 3;
-                for (int c = 0; c < 3; c++) {
-                    float base = d[c];
-                    if (rt->feed_direct) base += patches[p].emission[c];
-                    out[c] = base + tx[c];
-                }
-            } else {
-                for (int c = 0; c < 3; c++) out[c] = rt->job_full < 0 ? irr[c] : tx[c];
-            }
+            row_output(rt, s, acc[i]);
         }
     }
 }
@@ -642,7 +732,8 @@ static radm_result alloc_buffers(radm_runtime *rt, radm_error *err)
     rt->x = counted_calloc(rt, (size_t)rt->mp * 4 + 16, sizeof(float));
     rt->xc_stride = rt->mp + 16;
     rt->xc = counted_calloc(rt, (size_t)rt->xc_stride * 3, sizeof(float));
-    if (!rt->tab_g || (rt->channels == 3 && (!rt->tab_r || !rt->tab_b)) || !rt->tiles || !rt->x || !rt->xc)
+    rt->rows = counted_calloc(rt, (size_t)rt->m + 1, sizeof *rt->rows);
+    if (!rt->tab_g || (rt->channels == 3 && (!rt->tab_r || !rt->tab_b)) || !rt->tiles || !rt->x || !rt->xc || !rt->rows)
         return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "runtime", UINT64_MAX,
                               "out of memory for a runtime of %u patches", rt->asset->meta.patch_count);
     return RADM_OK;
@@ -704,6 +795,19 @@ static void fill_tables(radm_runtime *rt)
 }
 
 /* Tiles: where each one's blocks are, and the asset bytes the runtime reads. */
+/* Each storage row's patch, albedo and emission, in storage order. */
+static void fill_rows(radm_runtime *rt)
+{
+    const radm_asset *asset = rt->asset;
+    for (uint32_t s = 0; s < rt->m; s++) {
+        const uint32_t p = asset->perm[s];
+        row_info *ri = &rt->rows[s];
+        ri->patch = p;
+        memcpy(ri->albedo, asset->patches[p].albedo, sizeof ri->albedo);
+        memcpy(ri->emission, asset->patches[p].emission, sizeof ri->emission);
+    }
+}
+
 static void map_tiles(radm_runtime *rt)
 {
     const radm_asset *asset = rt->asset;
@@ -808,6 +912,7 @@ radm_result radm_runtime_create(const radm_asset *asset, const radm_runtime_opti
     if (r == RADM_OK) r = list_outside(rt, err);
     if (r == RADM_OK) {
         fill_tables(rt);
+        fill_rows(rt);
         map_tiles(rt);
         r = start_pool(rt, opt.threads, err);
     }
@@ -841,6 +946,7 @@ void radm_runtime_destroy(radm_runtime *rt)
     radm_rt_release_(&al, rt->tiles);
     radm_rt_release_(&al, rt->x);
     radm_rt_release_(&al, rt->xc);
+    radm_rt_release_(&al, rt->rows);
     radm_rt_release_(&al, rt->row_block_start);
     radm_rt_release_(&al, rt->workers);
     radm_rt_release_(&al, rt);

@@ -302,7 +302,8 @@ static void test_simd_matches_portable(void)
 
 /* The AVX-512 kernel gives the AVX2 kernel's bits (the same FMAs per entry
  * in the same order), for 1 and 3 channels, tiles with odd block rows in
- * a thread's range, absent tiles, any thread count; a kernel the processor
+ * a thread's range (groups of 1 to 4 block rows), tiles of several groups,
+ * absent tiles, mostly zero blocks, any thread count; a kernel the processor
  * lacks is refused. */
 static void test_avx512_matches_avx2(void)
 {
@@ -320,14 +321,18 @@ static void test_avx512_matches_avx2(void)
         printf("no AVX-512 here: only its refusal is tested\n");
         return;
     }
-    static const uint32_t ns[3] = {400, 1000, 77}, ts[3] = {64, 32, 8};
-    for (int k = 0; k < 3; k++)
+    /* 256: several 16-block groups per tile row; zero: columns whose four
+     * block rows are all zero, which the AVX-512 kernel skips */
+    static const uint32_t ns[5] = {400, 1000, 77, 1100, 600}, ts[5] = {64, 32, 8, 256, 64};
+    static const double zero[5] = {0, 0, 0, 0, 0.9};
+    for (int k = 0; k < 5; k++)
         for (uint32_t ch = 1; ch <= 3; ch += 2) {
             radm_synth_options o = {.n = ns[k],
                                     .m = ns[k] - 3,
                                     .channels = ch,
                                     .tile_size = ts[k],
-                                    .decoder = 1 + k,
+                                    .decoder = 1 + k % 4,
+                                    .zero = zero[k],
                                     .feed = RADM_FEED_DIRECT,
                                     .absent = 0.2,
                                     .sparse = 1,

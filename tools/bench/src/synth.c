@@ -19,15 +19,17 @@ double radm_synth_uniform(uint64_t *state)
 }
 
 /* A random block; texels past m (padding) get index 3 of a 3-colour block,
- * which every rule decodes to black. */
-static void random_block(uint8_t *b, uint64_t *rng, uint32_t row0, uint32_t col0, uint32_t m)
+ * which every rule decodes to black. A block is zero (both endpoints 0) with
+ * probability zero, or 1/16 when zero is 0. */
+static void random_block(uint8_t *b, uint64_t *rng, uint32_t row0, uint32_t col0, uint32_t m, double zero)
 {
     uint64_t r = radm_synth_next(rng);
     uint16_t c0 = (uint16_t)r, c1 = (uint16_t)(r >> 16);
     uint32_t idx = (uint32_t)(r >> 32);
     int padding = row0 + 4 > m || col0 + 4 > m;
     /* Energy-free blocks are common in real matrices. */
-    if ((radm_synth_next(rng) & 15u) == 0) c0 = c1 = 0;
+    const uint64_t z = radm_synth_next(rng);
+    if (zero > 0.0 ? (double)(z >> 11) * (1.0 / 9007199254740992.0) < zero : (z & 15u) == 0) c0 = c1 = 0;
     if (padding && c0 > c1) {
         uint16_t t = c0;
         c0 = c1;
@@ -176,7 +178,8 @@ static int synth_tiles(const radm_synth_options *o, radm_write_desc *d, uint32_t
         sb->tile_ptr[t] = sb->blocks + at * 8;
         for (uint32_t by = 0; by < h / 4; by++)
             for (uint32_t bx = 0; bx < w / 4; bx++, at++)
-                random_block(sb->blocks + at * 8, rng, ty * o->tile_size + by * 4, tx * o->tile_size + bx * 4, m);
+                random_block(sb->blocks + at * 8, rng, ty * o->tile_size + by * 4, tx * o->tile_size + bx * 4, m,
+                             o->zero);
     }
     d->tile_blocks = sb->tile_ptr;
     return 1;

@@ -17,6 +17,7 @@ typedef struct radm_synth_options {
     radm_bc1_decoder decoder;
     radm_feed feed;
     double absent;     /* fraction of tiles left out, 0..1 */
+    double zero;       /* fraction of zero blocks, 0..1 (0: 1/16, as in the bench) */
     int sparse;        /* 1: about 2 sparse entries per row */
     uint32_t emitters; /* emissive in-matrix patches (with EMIT columns when > 0) */
     uint64_t seed;
