@@ -50,6 +50,7 @@ endif()
 # `radm bench runtime`, small (bench_cli.cmake).
 if(TARGET radm_tool)
   add_test(NAME bench_cli COMMAND ${CMAKE_COMMAND} -DRADM=$<TARGET_FILE:radm_tool>
+           -DSEEDS=${PROJECT_SOURCE_DIR}/formats/radm/fuzz/seeds -DBAD=${PROJECT_SOURCE_DIR}/tests/data/radm
            -P ${CMAKE_CURRENT_SOURCE_DIR}/bench_cli.cmake)
   set_tests_properties(bench_cli PROPERTIES LABELS runtime TIMEOUT 300
                        ENVIRONMENT "LIBGL_ALWAYS_SOFTWARE=1;EGL_PLATFORM=surfaceless")

@@ -1,6 +1,7 @@
 # `radm bench runtime` as a user runs it, small: every key of --json there and
-# positive, the per-count runs in order, the usage errors. (Timings are not
-# asserted: docs/BENCHMARKS.md has them.) Variables: RADM.
+# positive, the per-count runs in order, a baked file by --file, the usage
+# errors and a damaged file. (Timings are not asserted: docs/BENCHMARKS.md has
+# them.) Variables: RADM, SEEDS (valid .radm files), BAD (damaged ones).
 function(run want)
   execute_process(COMMAND ${ARGN} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
   if(NOT rc EQUAL want)
@@ -34,6 +35,24 @@ run(0 ${RADM} bench runtime --patches 256 --frames 1 --threads 1 --no-gl --quiet
 if(NOT OUT MATCHES "\\| threads \\| runtime ms")
   message(FATAL_ERROR "bench: no table: ${OUT}")
 endif()
+# a real file: its own N, named in the JSON
+run(0 ${RADM} bench runtime --file ${SEEDS}/valid_rgb.radm --frames 1 --threads 1 --no-gl --json --quiet)
+string(JSON file GET "${OUT}" file)
+string(JSON patches GET "${OUT}" patches)
+string(JSON rt GET "${OUT}" runtime_ms)
+if(NOT file STREQUAL "${SEEDS}/valid_rgb.radm" OR NOT patches GREATER 0 OR NOT rt GREATER 0)
+  message(FATAL_ERROR "bench --file --json: file '${file}', patches ${patches}, runtime_ms ${rt}")
+endif()
+run(0 ${RADM} bench runtime --file ${SEEDS}/valid_grey.radm --frames 1 --threads 2 --no-gl --quiet)
+if(NOT OUT MATCHES "valid_grey.radm, [0-9]+ patches \\(1 channel")
+  message(FATAL_ERROR "bench --file: the table does not name the file: ${OUT}")
+endif()
+run(1 ${RADM} bench runtime --file ${BAD}/header_crc.radm --quiet)
+if(NOT ERR MATCHES "header_crc.radm")
+  message(FATAL_ERROR "bench --file: the error does not name the file: ${ERR}")
+endif()
+run(1 ${RADM} bench runtime --file ${BAD}/no-such-file.radm --quiet)
+run(2 ${RADM} bench runtime --file ${SEEDS}/valid_rgb.radm --patches 64)
 run(2 ${RADM} bench)
 run(2 ${RADM} bench gpu)
 run(2 ${RADM} bench runtime --threads 0)

@@ -38,7 +38,7 @@
 #endif
 
 static const char usage[] =
-    "radm bench runtime [--patches N] [--frames K] [--threads T[,T...]] [--no-gl] [--json] [--quiet]";
+    "radm bench runtime [--patches N | --file F.radm] [--frames K] [--threads T[,T...]] [--no-gl] [--json] [--quiet]";
 
 #define BENCH_MAX_THREADS 8
 #define BENCH_MAX_FRAMES  101
@@ -118,6 +118,7 @@ static double median(double *v, int k)
 
 typedef struct bench_data {
     uint32_t n;
+    const char *path; /* the timed file, NULL: synthetic */
     radm_asset asset;
     const float *F, *albedo, *direct;
     float *out;
@@ -349,10 +350,17 @@ static int parse_threads(const char *cmd, const char *list, uint32_t *out, uint3
 static void print_table(const bench_run *runs, uint32_t count, const bench_data *d, double gl_ms, const char *renderer,
                         int frames)
 {
-    printf(
-        "radm bench runtime: %u patches (synthetic, 3 channels, tile 256, mesa rule), %zu bytes a frame reads, "
-        "median of %d frames\n\n",
-        d->n, d->bytes, frames);
+    if (d->path)
+        printf(
+            "radm bench runtime: %s, %u patches (%u channel%s, tile %u), %zu bytes a frame reads, median of %d "
+            "frames\n\n",
+            d->path, d->n, d->asset.meta.channel_count, d->asset.meta.channel_count > 1 ? "s" : "",
+            d->asset.meta.tile_size, d->bytes, frames);
+    else
+        printf(
+            "radm bench runtime: %u patches (synthetic, 3 channels, tile 256, mesa rule), %zu bytes a frame reads, "
+            "median of %d frames\n\n",
+            d->n, d->bytes, frames);
     printf(
         "| threads | runtime ms | portable | avx2 | avx512 | classical ms (3 bounces) | float32 T ms | floor ms | "
         "vs classical | vs floor |\n| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n");
@@ -379,6 +387,7 @@ static void print_json(const bench_run *runs, uint32_t count, const bench_data *
     radm_json j;
     radm_json_begin(&j, stdout);
     radm_json_kuint(&j, "patches", d->n);
+    if (d->path) radm_json_kstring(&j, "file", d->path);
     radm_json_kuint(&j, "frames", (uint64_t)frames);
     radm_json_kuint(&j, "bytes", d->bytes);
     radm_json_kstring(&j, "kernel", kernel);
@@ -412,14 +421,26 @@ static void print_json(const bench_run *runs, uint32_t count, const bench_data *
     radm_json_end(&j);
 }
 
-/* F (rows summing to about 0.8: a closed room), albedo and direct light for
- * n patches; the runtime's file at n patches. */
-static int bench_setup(const char *cmd, uint32_t n, bench_data *d, uint8_t **file)
+/* The runtime's file: path (loaded into *fb), or a synthetic one of n
+ * patches (into *file). */
+static int bench_asset(const char *cmd, const char *path, uint32_t n, bench_data *d, uint8_t **file,
+                       radm_file_bytes *fb)
 {
     radm_error err;
     memset(&err, 0, sizeof err);
-    memset(d, 0, sizeof *d);
-    d->n = n;
+    if (path) {
+        if (radm_file_load(path, fb, &d->asset, &err) != RADM_OK) return radm_cli_report(cmd, &err);
+        d->path = path;
+        d->n = d->asset.meta.patch_count;
+        if (d->n > 65536) {
+            radm_cli_errorf(
+                cmd,
+                "%s: %u patches: the classical baseline's %u x %u float32 F would take %.0f GiB (at most 65536 patches)",
+                path, d->n, d->n, d->n, (double)d->n * d->n * 4.0 / 1073741824.0);
+            return RADM_EXIT_RESOURCES;
+        }
+        return RADM_EXIT_OK;
+    }
     radm_synth_options so = {.n = n,
                              .m = n,
                              .channels = 3,
@@ -431,6 +452,19 @@ static int bench_setup(const char *cmd, uint32_t n, bench_data *d, uint8_t **fil
     size_t size = 0;
     if (radm_synth_write(&so, file, &size, &err) != RADM_OK || radm_parse(*file, size, &d->asset, &err) != RADM_OK)
         return radm_cli_report(cmd, &err);
+    d->n = n;
+    return RADM_EXIT_OK;
+}
+
+/* The runtime's file (bench_asset), and F (rows summing to about 0.8: a
+ * closed room), albedo and direct light for its N patches. */
+static int bench_setup(const char *cmd, const char *path, uint32_t n_synth, bench_data *d, uint8_t **file,
+                       radm_file_bytes *fb)
+{
+    memset(d, 0, sizeof *d);
+    const int status = bench_asset(cmd, path, n_synth, d, file, fb);
+    if (status != RADM_EXIT_OK) return status;
+    const uint32_t n = d->n;
     float *F = malloc((size_t)n * n * sizeof(float)), *al = malloc((size_t)n * 3 * sizeof(float)),
           *dir = malloc((size_t)n * 3 * sizeof(float));
     d->out = malloc((size_t)n * 3 * sizeof(float));
@@ -461,7 +495,8 @@ static int bench_setup(const char *cmd, uint32_t n, bench_data *d, uint8_t **fil
 
 static const char help[] =
     "Times the CPU runtime's frame on a synthetic .radm of N patches (the real\n"
-    "layout: random BC1 blocks, a sparse part, a permutation) against, in the\n"
+    "layout: random BC1 blocks, a sparse part, a permutation), or on a baked\n"
+    "file, against, in the\n"
     "same run: classical radiosity (three Jacobi bounces over float32 F with\n"
     "OpenBLAS), one pass of an uncompressed float32 transfer (three N x N\n"
     "matrices, one per channel), and a plain read of as many bytes as the\n"
@@ -469,6 +504,8 @@ static const char help[] =
     "it); per thread count, every kernel the processor runs, and the GL\n"
     "runtime when a headless context exists.\n\n"
     "  --patches N      matrix size (default 8192; the classical F takes 4 N^2 bytes)\n"
+    "  --file F.radm    time this file instead (its N patches; classical over a\n"
+    "                   random F of that size, which costs what any F does)\n"
     "  --frames K       frames per measurement, the median is kept (default 9)\n"
     "  --threads LIST   thread counts, e.g. 1,2 (default: 1 and all processors)\n"
     "  --no-gl          leave out the GL runtime\n"
@@ -476,10 +513,11 @@ static const char help[] =
     "                   float32_ms, bandwidth_floor_ms, bytes, threads (the\n"
     "                   largest count), runs[] per count, gl_ms\n"
     "  --quiet          no progress\n\n"
-    "exit status: 0 done, 2 usage error, 3 out of memory\n";
+    "exit status: 0 done, 1 the file does not load, 2 usage error, 3 out of memory\n";
 
 typedef struct bench_args {
     long n, frames;
+    const char *file;
     int json, quiet, no_gl;
     uint32_t threads[8], count;
 } bench_args;
@@ -498,11 +536,13 @@ static int parse_args(int argc, char **argv, bench_args *a)
         return radm_cli_usage(cmd, usage, "the benchmark is 'runtime', not '%s'", argv[1]);
     *a = (bench_args){.n = 8192, .frames = 9};
     const char *tlist = NULL;
+    int patches_given = 0;
     const radm_cli_option options[] = {
         {"--json", .flag = &a->json},
         {"--quiet", .flag = &a->quiet},
         {"--no-gl", .flag = &a->no_gl},
-        {"--patches", .integer = &a->n, .min = 16, .max = 65536},
+        {"--patches", .integer = &a->n, .min = 16, .max = 65536, .given = &patches_given},
+        {"--file", .string = &a->file},
         {"--frames", .integer = &a->frames, .min = 1, .max = BENCH_MAX_FRAMES - 1},
         {"--threads", .string = &tlist},
     };
@@ -513,6 +553,8 @@ static int parse_args(int argc, char **argv, bench_args *a)
         if (r < 0) return RADM_EXIT_USAGE;
         if (r == 0) return radm_cli_usage(cmd, usage, "unknown option '%s'", argv[i]);
     }
+    if (a->file && patches_given)
+        return radm_cli_usage(cmd, usage, "--patches and --file: give one (a file has its N)");
     if (tlist) return parse_threads(cmd, tlist, a->threads, &a->count);
     uint32_t cpus = radm_online_processors();
     if (cpus > BENCH_MAX_THREADS) cpus = BENCH_MAX_THREADS;
@@ -553,7 +595,9 @@ static int run(int argc, char **argv)
     if (status != RADM_EXIT_OK) return status == RADM_CLI_HELP ? RADM_EXIT_OK : status;
     bench_data d;
     uint8_t *file = NULL;
-    status = bench_setup(cmd, (uint32_t)a.n, &d, &file);
+    radm_file_bytes fb;
+    memset(&fb, 0, sizeof fb);
+    status = bench_setup(cmd, a.file, (uint32_t)a.n, &d, &file, &fb);
     bench_run runs[8];
     char renderer[128] = "";
     double gl_ms = -1.0;
@@ -562,7 +606,7 @@ static int run(int argc, char **argv)
     if (status == RADM_EXIT_OK) status = bench_buffers(cmd, &d, &kernel, &floor_bytes, &sweep);
     for (uint32_t i = 0; status == RADM_EXIT_OK && i < a.count; i++) {
         if (!a.quiet)
-            fprintf(stderr, "radm bench: %ld patches, %u thread%s\n", a.n, a.threads[i], a.threads[i] > 1 ? "s" : "");
+            fprintf(stderr, "radm bench: %u patches, %u thread%s\n", d.n, a.threads[i], a.threads[i] > 1 ? "s" : "");
         status = bench_threads(cmd, &d, a.threads[i], (int)a.frames, &runs[i]);
     }
     if (status == RADM_EXIT_OK && !a.no_gl) gl_ms = bench_gl(&d, (int)a.frames, renderer, sizeof renderer);
@@ -579,6 +623,7 @@ static int run(int argc, char **argv)
     free((void *)d.direct);
     free(d.out);
     free(file);
+    radm_file_unmap(&fb);
     return status;
 }
 
