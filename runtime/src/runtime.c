@@ -283,8 +283,8 @@ typedef struct blocks16 {
 } blocks16;
 
 /* Fills o for the 16 blocks at b; returns the blocks (bit k: block k) that
- * are not zero. With ep = c0 | c1 << 16 per block, an offset is
- * (mode << 12 | v0 << 8 | v1 << 2) for G, whose endpoints are bits 5..10
+ * are not zero. With ep = c0 | c1 << 16 per block, an offset (in floats) is
+ * (mode << 14 | v0 << 8 | v1 << 2) for G, whose endpoints are bits 5..10
  * and 21..26 of ep, and (mode << 12 | v0 << 7 | v1 << 2) for R (bits 11..15,
  * 27..31) and B (bits 0..4, 16..20): each a shift of ep per endpoint merged
  * by one vpternlogd ((a & c) | (b & ~c) or (a & c) | b), mode (c0 > c1, as
