@@ -21,12 +21,10 @@
 #endif
 
 
-/* What the output of a storage row needs, in storage order. */
+/* A storage row's patch's albedo and emission, in storage order. */
 typedef struct row_info {
     float albedo[3];
-    uint32_t patch; /* perm[s] */
     float emission[3];
-    uint32_t reserved;
 } row_info;
 
 /* A present tile as the kernel walks it. */
@@ -49,7 +47,7 @@ struct radm_runtime {
     radm_allocator al;       /* alloc NULL: malloc */
     radm_direct *direct;     /* occupancy and storage order (the direct light; inverse) */
     const uint32_t *inverse; /* N: patch -> storage index, UINT32_MAX outside the matrix (direct's) */
-    row_info *rows;          /* m: each storage row's patch, albedo and emission */
+    row_info *rows;          /* m: each storage row's albedo and emission */
     uint32_t *outside;       /* patches outside the matrix */
     uint32_t outside_count;
     /* Float palette tables: [mode][v0][v1][4] for the R (5-bit), G (6-bit)
@@ -470,13 +468,13 @@ __attribute__((target("avx512f"))) static void dense_block_rows_avx512(const rad
 #endif
 
 /* Storage row s's output from acc (T x, or G x in the irradiance form, for
- * that row): what the job asks for, into the row's patch. The row's patch,
- * albedo, emission and direct light are read in storage order (rt->rows,
- * rt->x), not gathered from the patch list. */
+ * that row): what the job asks for, into the row's patch (perm[s]). The
+ * row's albedo, emission and direct light are read in storage order
+ * (rt->rows, rt->x), not gathered from the patch list at perm[s]. */
 static inline void row_output(const radm_runtime *rt, uint32_t s, const float acc[4])
 {
     const row_info *ri = &rt->rows[s];
-    float *out = rt->job_out + (size_t)ri->patch * 3;
+    float *out = rt->job_out + (size_t)rt->asset->perm[s] * 3;
     /* acc is T x (exitance form) or G x, the irradiance (irradiance
      * form, T x = albedo * G x) */
     float tx[3], irr[3];
@@ -795,14 +793,13 @@ static void fill_tables(radm_runtime *rt)
 }
 
 /* Tiles: where each one's blocks are, and the asset bytes the runtime reads. */
-/* Each storage row's patch, albedo and emission, in storage order. */
+/* Each storage row's albedo and emission, in storage order. */
 static void fill_rows(radm_runtime *rt)
 {
     const radm_asset *asset = rt->asset;
     for (uint32_t s = 0; s < rt->m; s++) {
         const uint32_t p = asset->perm[s];
         row_info *ri = &rt->rows[s];
-        ri->patch = p;
         memcpy(ri->albedo, asset->patches[p].albedo, sizeof ri->albedo);
         memcpy(ri->emission, asset->patches[p].emission, sizeof ri->emission);
     }

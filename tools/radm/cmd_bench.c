@@ -41,6 +41,7 @@ static const char usage[] =
     "radm bench runtime [--patches N | --file F.radm] [--frames K] [--threads T[,T...]] [--no-gl] [--json] [--quiet]";
 
 #define BENCH_MAX_THREADS 8
+#define BENCH_MAX_PATCHES 65536u /* the classical F: 16 GiB */
 #define BENCH_MAX_FRAMES  101
 
 /* ---- the floor: a plain parallel read -------------------------------------------- */
@@ -432,11 +433,11 @@ static int bench_asset(const char *cmd, const char *path, uint32_t n, bench_data
         if (radm_file_load(path, fb, &d->asset, &err) != RADM_OK) return radm_cli_report(cmd, &err);
         d->path = path;
         d->n = d->asset.meta.patch_count;
-        if (d->n > 65536) {
+        if (d->n > BENCH_MAX_PATCHES) {
             radm_cli_errorf(
                 cmd,
-                "%s: %u patches: the classical baseline's %u x %u float32 F would take %.0f GiB (at most 65536 patches)",
-                path, d->n, d->n, d->n, (double)d->n * d->n * 4.0 / 1073741824.0);
+                "%s: %u patches: the classical baseline's %u x %u float32 F would take %.0f GiB (at most %u patches)",
+                path, d->n, d->n, d->n, (double)d->n * d->n * 4.0 / 1073741824.0, BENCH_MAX_PATCHES);
             return RADM_EXIT_RESOURCES;
         }
         return RADM_EXIT_OK;
@@ -540,7 +541,7 @@ static int parse_args(int argc, char **argv, bench_args *a)
         {"--json", .flag = &a->json},
         {"--quiet", .flag = &a->quiet},
         {"--no-gl", .flag = &a->no_gl},
-        {"--patches", .integer = &a->n, .min = 16, .max = 65536, .given = &patches_given},
+        {"--patches", .integer = &a->n, .min = 16, .max = BENCH_MAX_PATCHES, .given = &patches_given},
         {"--file", .string = &a->file},
         {"--frames", .integer = &a->frames, .min = 1, .max = BENCH_MAX_FRAMES - 1},
         {"--threads", .string = &tlist},

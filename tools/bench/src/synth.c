@@ -13,10 +13,10 @@ uint64_t radm_synth_next(uint64_t *state)
     return z ^ (z >> 31);
 }
 
-double radm_synth_uniform(uint64_t *state)
-{
-    return (double)(radm_synth_next(state) >> 11) * (1.0 / 9007199254740992.0);
-}
+/* A draw of radm_synth_next as a double in [0, 1). */
+static double unit_interval(uint64_t r) { return (double)(r >> 11) * (1.0 / 9007199254740992.0); }
+
+double radm_synth_uniform(uint64_t *state) { return unit_interval(radm_synth_next(state)); }
 
 /* A random block; texels past m (padding) get index 3 of a 3-colour block,
  * which every rule decodes to black. A block is zero (both endpoints 0) with
@@ -29,7 +29,7 @@ static void random_block(uint8_t *b, uint64_t *rng, uint32_t row0, uint32_t col0
     int padding = row0 + 4 > m || col0 + 4 > m;
     /* Energy-free blocks are common in real matrices. */
     const uint64_t z = radm_synth_next(rng);
-    if (zero > 0.0 ? (double)(z >> 11) * (1.0 / 9007199254740992.0) < zero : (z & 15u) == 0) c0 = c1 = 0;
+    if (zero > 0.0 ? unit_interval(z) < zero : (z & 15u) == 0) c0 = c1 = 0;
     if (padding && c0 > c1) {
         uint16_t t = c0;
         c0 = c1;
