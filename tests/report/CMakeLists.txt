@@ -1,5 +1,5 @@
 # Report tests: the classical baseline against the transfer it must equal,
-# the plotter's PNGs, and `radm report --quick` end to end.
+# the plotter's PNGs, `radm report --quick` and `radm demo` end to end.
 if(NOT TARGET radm_report)
   return()
 endif()
@@ -16,5 +16,9 @@ if(TARGET radm_tool)
            -DOUT=${CMAKE_CURRENT_BINARY_DIR}/report-quick
            -P ${CMAKE_CURRENT_SOURCE_DIR}/report_cli.cmake)
   set_tests_properties(report_cli PROPERTIES LABELS "report;slow" TIMEOUT 180
+                       ENVIRONMENT "LIBGL_ALWAYS_SOFTWARE=1;EGL_PLATFORM=surfaceless")
+  add_test(NAME demo_cli COMMAND ${CMAKE_COMMAND} -DRADM=$<TARGET_FILE:radm_tool>
+           -DOUT=${CMAKE_CURRENT_BINARY_DIR}/demo-quick -P ${CMAKE_CURRENT_SOURCE_DIR}/demo_cli.cmake)
+  set_tests_properties(demo_cli PROPERTIES LABELS "report;slow" TIMEOUT 300
                        ENVIRONMENT "LIBGL_ALWAYS_SOFTWARE=1;EGL_PLATFORM=surfaceless")
 endif()

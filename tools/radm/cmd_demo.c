@@ -65,21 +65,22 @@ static const char help[] =
     "  -o DIR         output folder (default demo-out)\n"
     "  --patches N    target patch count (default 1000)\n"
     "  --spp N        path-traced reference samples per pixel (default 2048)\n"
-    "  --quick        a small, fast run (300 patches, 64 spp, small images)\n"
+    "  --quick        a small, fast run: small images, 300 patches and 64 spp\n"
+    "                 unless --patches or --spp is given\n"
     "  --json         one JSON object on stdout (the output paths)\n"
     "  --quiet        no progress\n\n"
     "exit status: 0 done, 1 a step failed, 2 usage error, 3 resources\n";
 
 typedef struct demo_args {
     const char *out;
-    long patches, spp;
+    long patches, spp; /* 0 until given: the defaults depend on --quick */
     int json, quiet, quick;
 } demo_args;
 
 /* RADM_EXIT_OK, RADM_CLI_HELP or a usage error's status. */
 static int parse_args(int argc, char **argv, demo_args *a)
 {
-    *a = (demo_args){.out = "demo-out", .patches = 1000, .spp = 2048};
+    *a = (demo_args){.out = "demo-out"};
     const radm_cli_option options[] = {
         {"--json", .flag = &a->json},
         {"--quiet", .flag = &a->quiet},
@@ -90,7 +91,11 @@ static int parse_args(int argc, char **argv, demo_args *a)
     };
     const radm_cli_spec spec = {
         .cmd = "demo", .usage = usage, .help = help, .options = options, .option_count = RADM_CLI_COUNT(options)};
-    return radm_cli_parse(&spec, argc, argv);
+    const int status = radm_cli_parse(&spec, argc, argv);
+    /* --quick changes the defaults only: a count given is kept, whatever its value */
+    if (a->patches == 0) a->patches = a->quick ? 300 : 1000;
+    if (a->spp == 0) a->spp = a->quick ? 64 : 2048;
+    return status;
 }
 
 /* bake, render and report into DIR, each as a user types it. */
@@ -130,10 +135,6 @@ static int run(int argc, char **argv)
     if (mkdir(a.out, 0777) != 0 && errno != EEXIST) {
         radm_cli_errorf(cmd, "%s: cannot create the output folder (%s)", a.out, strerror(errno));
         return RADM_EXIT_REJECTED;
-    }
-    if (a.quick) {
-        a.patches = a.patches == 1000 ? 300 : a.patches;
-        a.spp = a.spp == 2048 ? 64 : a.spp;
     }
     const double t0 = radm_monotonic_seconds();
     char baked[1200], image[1200], report_dir[1200];
