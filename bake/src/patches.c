@@ -802,23 +802,37 @@ static radm_result prepare(const radm_scene *scene, const radm_patch_options *op
  * closest to the target (counts only: no materials sampled). A voxel so
  * coarse that the surface fills the grid leaves no exposed face (N = 0, as
  * Sponza at 2.3 m): then the next try is half the size, never kept over a
- * size that has faces. */
+ * size that has faces. Likewise a size whose patches all look at nothing (a
+ * closed box in 2 x 2 x 2 voxels, every one occupied: only the outsides are
+ * exposed): for few patches (SEARCH_SEEING_MAX, or once a size was blind)
+ * each face is ray-tested as the bake's estimate is, and a blind size is
+ * passed over for a finer one while the count stays within 16x the target;
+ * it is kept only when no size tried sees anything (a lone plane, a convex
+ * object seen from outside). */
+#define SEARCH_SEEING_MAX 1024u
 static radm_result search(const radm_scene *scene, const radm_patch_options *o, const scene_info *si, double *h_out,
                           uint32_t *count_out, radm_error *err)
 {
     double ext = fmax(si->bmax[0] - si->bmin[0], fmax(si->bmax[1] - si->bmin[1], si->bmax[2] - si->bmin[2]));
     double h = sqrt(2.0 * si->area / (double)o->target_patches);
     double h_min = ext / (double)(o->max_dim - 4);
-    double best_h = h, best_dev = DBL_MAX;
-    uint32_t best_n = 0;
+    /* A voxel larger than the scene is of no use (two of them already hold
+     * it whatever the grid's offset), so a target below what the scene
+     * allows stops there; it grew without bound (56 m for a 0.56 m box asked
+     * for 4 patches). */
+    const double h_max = ext > 0 ? ext : h;
+    double best_h = h, best_dev = DBL_MAX, blind_h = 0, blind_dev = DBL_MAX;
+    uint32_t best_n = 0, blind_n = 0;
     for (int it = 0; it < 10; it++) {
+        if (h > h_max) h = h_max;
         if (h < h_min) h = h_min;
         grid_desc g;
-        uint32_t n = 0;
+        uint32_t n = 0, seeing = 1; /* assumed above SEARCH_SEEING_MAX */
         radm_result r = grid_make(si, h, o, &g, err);
         if (r == RADM_OK) r = count_at(scene, &g, &n, NULL, err);
+        if (r == RADM_OK && n > 0 && (n <= SEARCH_SEEING_MAX || blind_n)) r = count_at(scene, &g, &n, &seeing, err);
         if (r != RADM_OK) {
-            if (best_dev < DBL_MAX && r == RADM_ERROR_TOO_LARGE) break; /* finer is impossible: keep the best */
+            if ((best_dev < DBL_MAX || blind_n) && r == RADM_ERROR_TOO_LARGE) break; /* finer is impossible */
             return r;
         }
         if (n == 0) {
@@ -828,15 +842,33 @@ static radm_result search(const radm_scene *scene, const radm_patch_options *o, 
             continue;
         }
         double dev = fabs((double)n - o->target_patches);
+        if (seeing == 0) {
+            if (dev < blind_dev) {
+                blind_dev = dev;
+                blind_h = h;
+                blind_n = n;
+            }
+            if (h <= h_min || (double)n > 16.0 * o->target_patches) break;
+            /* finer: by the count when it is below the target, else by a
+             * step small enough not to skip the few coarse sizes that see
+             * (halving went from a blind 0.56 m box to a blind 0.28 m one) */
+            h = n < o->target_patches ? h * sqrt((double)n / (double)o->target_patches) : h * 0.7;
+            continue;
+        }
         if (dev < best_dev) {
             best_dev = dev;
             best_h = h;
             best_n = n;
         }
         if (best_dev <= 0.02 * o->target_patches) break;
+        if (h >= h_max && n > o->target_patches) break; /* the coarsest there is */
         double nh = h * sqrt((double)n / (double)o->target_patches);
         if (nh == h) break;
         h = nh;
+    }
+    if (best_n == 0 && blind_n) {
+        best_h = blind_h;
+        best_n = blind_n;
     }
     if (err) memset(err, 0, sizeof *err);
     *h_out = best_h;

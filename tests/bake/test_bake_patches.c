@@ -310,6 +310,33 @@ static void test_target_and_scale(void)
     ts_free(s);
 }
 
+/* A target below what the scene allows: the search neither grows the voxel
+ * without bound (56 m for this 0.56 m box asked for 4 patches) nor keeps a
+ * size at which no patch sees another (every voxel occupied). */
+static void test_target_below_one_voxel(void)
+{
+    radm_scene *s = ts_cornell(1e-3);
+    const uint32_t targets[3] = {1, 4, 8};
+    for (int k = 0; k < 3; k++) {
+        radm_patch_options po = {0};
+        po.target_patches = targets[k];
+        double h;
+        uint32_t n;
+        radm_error err = {0};
+        CHECK_EQ_INT(radm_patches_choose(s, &po, &h, &n, &err), RADM_OK);
+        fprintf(stderr, "  target %u: voxel %.3f m, %u patches\n", targets[k], h, n);
+        CHECK(h > 0 && h <= 0.56);
+        CHECK(n > 0);
+        if (targets[k] < 4) continue; /* 1: every size tried is blind; the closest count is kept */
+        po.voxel_size = h;
+        radm_patch_set ps;
+        CHECK_EQ_INT(radm_patches_build(s, &po, &ps, &err), RADM_OK);
+        CHECK(radm_patches_seeing(&ps) > 0);
+        radm_patches_free(&ps);
+    }
+    ts_free(s);
+}
+
 static void test_deterministic(void)
 {
     radm_scene *s = ts_cornell(1e-3);
@@ -354,5 +381,5 @@ static void test_bad_input(void)
 }
 
 RADM_TESTS(test_faces_of_occupied_voxels, test_thin_wall_two_sides, test_reachable_space, test_one_sided_plane_back,
-           test_tessellation_independent, test_texture_average, test_target_and_scale, test_deterministic,
-           test_bad_input)
+           test_tessellation_independent, test_texture_average, test_target_and_scale, test_target_below_one_voxel,
+           test_deterministic, test_bad_input)
