@@ -588,7 +588,7 @@ radm_result radm_render_baked(const char *gltf_path, const radm_scene *scene, co
         }
     }
     double solve_ms = 0.0;
-    uint32_t driver_rule = 0;
+    radm_bc1_decoder driver_rule = RADM_BC1_DECODER_INVALID;
     struct radm_gl *gl = NULL; /* the GL backend's runtime, kept for radm_indirect() per pixel */
     r = te_indirect(&asset, lights, scene->light_count, punctual, &o, ind, &solve_ms, &driver_rule, &gl, err);
     free(punctual);

@@ -10,10 +10,10 @@
 #include "radm/runtime_gl.h"
 
 radm_result te_indirect(const radm_asset *asset, const te_light *lights, uint32_t light_count, const float *punctual,
-                        const radm_render_options *opts, float *indirect, double *solve_ms, uint32_t *driver_rule,
-                        radm_gl **keep_gl, radm_error *err)
+                        const radm_render_options *opts, float *indirect, double *solve_ms,
+                        radm_bc1_decoder *driver_rule, radm_gl **keep_gl, radm_error *err)
 {
-    *driver_rule = 0;
+    *driver_rule = RADM_BC1_DECODER_INVALID;
     if (keep_gl) *keep_gl = NULL;
     const uint32_t n = asset->meta.patch_count;
     radm_light *rl = calloc(light_count ? light_count : 1, sizeof *rl);
@@ -68,7 +68,7 @@ radm_result te_indirect(const radm_asset *asset, const te_light *lights, uint32_
         radm_gl *gl = NULL;
         r = radm_gl_create(asset, opts->gl_get_proc, opts->gl_user, &gl, err);
         if (r == RADM_OK) {
-            *driver_rule = (uint32_t)radm_gl_driver_rule(gl);
+            *driver_rule = radm_gl_driver_rule(gl);
             radm_gl_volume_enable(gl, opts->indirect_volume && !opts->direct_only);
         }
         if (r == RADM_OK) r = radm_gl_set_direct(gl, direct, err);
@@ -131,10 +131,10 @@ radm_result te_sample_points(struct radm_gl *gl, const float *position, const fl
 void te_release(struct radm_gl *gl) { (void)gl; }
 
 radm_result te_indirect(const radm_asset *asset, const te_light *lights, uint32_t light_count, const float *punctual,
-                        const radm_render_options *opts, float *indirect, double *solve_ms, uint32_t *driver_rule,
-                        struct radm_gl **keep_gl, radm_error *err)
+                        const radm_render_options *opts, float *indirect, double *solve_ms,
+                        radm_bc1_decoder *driver_rule, struct radm_gl **keep_gl, radm_error *err)
 {
-    *driver_rule = 0;
+    *driver_rule = RADM_BC1_DECODER_INVALID;
     if (keep_gl) *keep_gl = NULL;
     (void)punctual;
     (void)driver_rule;

@@ -94,11 +94,11 @@ typedef struct radm_render_options {
 
 typedef struct radm_render_stats {
     uint32_t patches;
-    radm_feed feed;             /* of the file */
-    double solve_ms;            /* the runtime's frame (solve) time */
-    radm_bc1_decoder file_rule; /* the rule the file was encoded for */
-    uint32_t driver_rule;       /* GL backend: the one the driver follows (radm_gl_driver_rule;
-                                 0: none of the four); CPU backend: 0 */
+    radm_feed feed;               /* of the file */
+    double solve_ms;              /* the runtime's frame (solve) time */
+    radm_bc1_decoder file_rule;   /* the rule the file was encoded for */
+    radm_bc1_decoder driver_rule; /* GL backend: the one the driver follows (radm_gl_driver_rule;
+                                   RADM_BC1_DECODER_INVALID: none of the four); CPU backend: INVALID */
     double seconds;
     double mean[3];
     char radm_path[1024];
