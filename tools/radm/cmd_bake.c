@@ -330,6 +330,11 @@ static void print_plan(const char *in, const radm_bake_plan *pl)
             "(about %u exchanging light), grid %u x %u x %u\n",
             in, pl->voxel_size, reason, pl->surface_area, pl->extent[0], pl->extent[1], pl->extent[2], pl->patches,
             pl->matrix_patches, pl->dims[0], pl->dims[1], pl->dims[2]);
+    if (!strcmp(pl->reason, "patches") && pl->target && pl->patches > 2 * (uint64_t)pl->target)
+        fprintf(
+            stderr,
+            "radm bake: %s: %u patches asked for, %u planned: at coarser voxels they see little or none of each other\n",
+            in, pl->target, pl->patches);
     fprintf(stderr, "radm bake: plan: peak memory about %s of %s; about %.0f s (", mib(pl->bytes, a, sizeof a),
             mib(pl->bytes_available, b, sizeof b), pl->seconds_total);
     for (int k = 0; k < 6; k++) fprintf(stderr, "%s%s %.2g s", k ? ", " : "", radm_bake_plan_stages[k], pl->seconds[k]);
