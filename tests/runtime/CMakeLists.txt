@@ -47,9 +47,14 @@ if(RADM_FIXTURE_DIR)
   set_tests_properties(runtime_rule_pairs PROPERTIES FIXTURES_REQUIRED cornell_baked LABELS runtime)
 endif()
 
-# `radm bench runtime`, small (bench_cli.cmake).
+# `radm bench runtime`, small (bench_cli.cmake); synth_write makes the file
+# over its patch limit.
 if(TARGET radm_tool)
+  add_executable(radm_synth_write synth_write.c)
+  target_link_libraries(radm_synth_write PRIVATE radm_synth radm_container)
+  radm_defaults(radm_synth_write)
   add_test(NAME bench_cli COMMAND ${CMAKE_COMMAND} -DRADM=$<TARGET_FILE:radm_tool>
+           -DSYNTH_WRITE=$<TARGET_FILE:radm_synth_write> -DWORK=${CMAKE_CURRENT_BINARY_DIR}/bench-cli
            -DSEEDS=${PROJECT_SOURCE_DIR}/formats/radm/fuzz/seeds -DBAD=${PROJECT_SOURCE_DIR}/tests/data/radm
            -P ${CMAKE_CURRENT_SOURCE_DIR}/bench_cli.cmake)
   set_tests_properties(bench_cli PROPERTIES LABELS runtime TIMEOUT 300

@@ -1,7 +1,9 @@
 # `radm bench runtime` as a user runs it, small: every key of --json there and
 # positive, the per-count runs in order, a baked file by --file, the usage
-# errors and a damaged file. (Timings are not asserted: docs/BENCHMARKS.md has
-# them.) Variables: RADM, SEEDS (valid .radm files), BAD (damaged ones).
+# errors, a damaged file and one over the patch limit. (Timings are not
+# asserted: docs/BENCHMARKS.md has them.) Variables: RADM, SEEDS (valid .radm
+# files), BAD (damaged ones), SYNTH_WRITE (tests/runtime/synth_write.c), WORK
+# (a scratch folder).
 function(run want)
   execute_process(COMMAND ${ARGN} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
   if(NOT rc EQUAL want)
@@ -52,6 +54,15 @@ if(NOT ERR MATCHES "header_crc.radm")
   message(FATAL_ERROR "bench --file: the error does not name the file: ${ERR}")
 endif()
 run(1 ${RADM} bench runtime --file ${BAD}/no-such-file.radm --quiet)
+# a valid file over the limit (65536 patches: classical's F would take 16 GiB) is refused
+# before anything is allocated, naming the file
+file(MAKE_DIRECTORY ${WORK})
+run(0 ${SYNTH_WRITE} ${WORK}/big.radm 65537 64)
+run(0 ${RADM} validate ${WORK}/big.radm)
+run(3 ${RADM} bench runtime --file ${WORK}/big.radm --quiet)
+if(NOT ERR MATCHES "big.radm: 65537 patches.*at most 65536 patches")
+  message(FATAL_ERROR "bench --file over the limit: ${ERR}")
+endif()
 run(2 ${RADM} bench runtime --file ${SEEDS}/valid_rgb.radm --patches 64)
 run(2 ${RADM} bench)
 run(2 ${RADM} bench gpu)
