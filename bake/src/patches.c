@@ -712,14 +712,13 @@ static radm_result build_at(const radm_scene *s, const grid_desc *g, radm_patch_
 
 typedef struct seeing_ctx {
     const radm_voxgrid *g;
-    uint64_t faces, seeing;
+    uint64_t seeing;
 } seeing_ctx;
 
 static int count_seeing_face(void *user, uint64_t voxel, const uint32_t v[3], int a)
 {
     (void)voxel;
     seeing_ctx *c = user;
-    c->faces++;
     int ax = a / 2, t1 = (ax + 1) % 3, t2 = (ax + 2) % 3;
     double sgn = FACE_DIR[a][ax];
     double plane = (double)v[ax] + (sgn > 0 ? 1.0 : 0.0);
@@ -751,7 +750,7 @@ uint32_t radm_patches_seeing(const radm_patch_set *set)
     memcpy(g.dims, set->dims, sizeof g.dims);
     g.count = (uint64_t)g.dims[0] * g.dims[1] * g.dims[2];
     g.occ = set->occupancy;
-    seeing_ctx c = {&g, 0, 0};
+    seeing_ctx c = {&g, 0};
     for (uint32_t i = 0; i < set->count; i++) {
         const radm_bake_patch *P = &set->patches[i];
         uint32_t v[3] = {(uint32_t)P->voxel[0], (uint32_t)P->voxel[1], (uint32_t)P->voxel[2]};
@@ -760,19 +759,21 @@ uint32_t radm_patches_seeing(const radm_patch_set *set)
     return (uint32_t)c.seeing;
 }
 
-static radm_result count_at(const radm_scene *s, const grid_desc *g, uint32_t *count, uint32_t *seeing, radm_error *err)
+/* The faces at g, and with seeing those that see some surface (ray-tested)
+ * when there are at most seeing_max of them; *seeing is left as it is
+ * otherwise. */
+static radm_result count_at(const radm_scene *s, const grid_desc *g, uint32_t *count, uint32_t *seeing,
+                            uint64_t seeing_max, radm_error *err)
 {
     build_ctx b;
     radm_result r = occupy(s, g, 0, &b, err);
     if (r != RADM_OK) return r;
     uint64_t faces = 0;
-    if (seeing) {
-        seeing_ctx c = {&b.grid, 0, 0};
+    each_face(&b.grid, count_face, &faces, NULL);
+    if (seeing && faces <= seeing_max) {
+        seeing_ctx c = {&b.grid, 0};
         each_face(&b.grid, count_seeing_face, &c, NULL);
-        faces = c.faces;
         *seeing = c.seeing > UINT32_MAX ? UINT32_MAX : (uint32_t)c.seeing;
-    } else {
-        each_face(&b.grid, count_face, &faces, NULL);
     }
     radm_voxgrid_free(&b.grid);
     *count = faces > UINT32_MAX ? UINT32_MAX : (uint32_t)faces;
@@ -829,8 +830,7 @@ static radm_result search(const radm_scene *scene, const radm_patch_options *o, 
         grid_desc g;
         uint32_t n = 0, seeing = 1; /* assumed above SEARCH_SEEING_MAX */
         radm_result r = grid_make(si, h, o, &g, err);
-        if (r == RADM_OK) r = count_at(scene, &g, &n, NULL, err);
-        if (r == RADM_OK && n > 0 && (n <= SEARCH_SEEING_MAX || blind_n)) r = count_at(scene, &g, &n, &seeing, err);
+        if (r == RADM_OK) r = count_at(scene, &g, &n, &seeing, blind_n ? UINT64_MAX : SEARCH_SEEING_MAX, err);
         if (r != RADM_OK) {
             if ((best_dev < DBL_MAX || blind_n) && r == RADM_ERROR_TOO_LARGE) break; /* finer is impossible */
             return r;
@@ -909,7 +909,7 @@ radm_result radm_patches_estimate(const radm_scene *scene, double h, const radm_
     if (r == RADM_OK && si.area > 0) {
         grid_desc g;
         r = grid_make(&si, h, &o, &g, err);
-        if (r == RADM_OK) r = count_at(scene, &g, count, seeing, err);
+        if (r == RADM_OK) r = count_at(scene, &g, count, seeing, UINT64_MAX, err);
         if (r == RADM_OK && dims) memcpy(dims, g.dims, sizeof g.dims);
     }
     scene_info_free(&si);

@@ -236,6 +236,13 @@ def case_json():
     # Without --json, nothing on stdout but the result (no JSON).
     out, _ = run(0, A.radm, "bake", CORNELL, "-o", "j2.gltf", "--patches", "150", "--quiet")
     check("{" not in out, "stdout without --json has JSON: %s" % out[:80])
+    # Far fewer patches asked for than the scene allows: a voxel within the
+    # box, patches that see each other, and the plan says so.
+    out, err = run(0, A.radm, "bake", CORNELL, "--plan", "--json", "--patches", "4")
+    p = one_object(out)
+    check(0 < p["voxel_size"] <= 0.56 and p["matrix_patches"] > 0, "--patches 4: plan %s" % p)
+    _, err = run(0, A.radm, "bake", CORNELL, "--plan", "--patches", "4")
+    check("4 patches asked for, %d planned" % p["patches"] in err, "--patches 4: the plan does not say so: %s" % err)
     print("json: %d patches, %d bytes (float32 F %d), errors %s" % (d["patches"], b["total"], b["float32_F"], e))
 
 

@@ -32,11 +32,8 @@ int main(int argc, char **argv)
         return 1;
     }
     FILE *f = fopen(argv[1], "wb");
-    const int ok = f && fwrite(bytes, 1, size, f) == size;
-    if (f && fclose(f) != 0) {
-        free(bytes);
-        return 1;
-    }
+    int ok = f && fwrite(bytes, 1, size, f) == size;
+    if (f && fclose(f) != 0) ok = 0;
     free(bytes);
     if (!ok) fprintf(stderr, "synth_write: %s: cannot write\n", argv[1]);
     return ok ? 0 : 1;

@@ -147,7 +147,7 @@ static void print_json(const render_args *a, const radm_render_options *ro, cons
     radm_json_kuint(&j, "patches", st->patches);
     radm_json_kstring(&j, "feed", st->feed == 2 ? "direct" : "emission");
     radm_json_knumber(&j, "solve_ms", st->solve_ms);
-    radm_json_kstring(&j, "decoder", radm_bc1_decoder_name((int)st->file_rule));
+    radm_json_kstring(&j, "decoder", radm_bc1_decoder_name(st->file_rule));
     if (a->be == RADM_RENDER_GL)
         radm_json_kstring(&j, "gl_decoder", st->driver_rule ? radm_bc1_decoder_name(st->driver_rule) : "unknown");
     radm_json_knumber(&j, "seconds", st->seconds);
@@ -165,7 +165,7 @@ static void print_text(const render_args *a, const radm_render_options *ro, cons
                 "radm render: note: this GL driver decodes BC1 by the %s rule, the file was encoded for %s: the GL "
                 "frame differs from the CPU one by that (docs/BENCHMARKS.md); rebake with --decoder %s to match\n",
                 st->driver_rule ? radm_bc1_decoder_name(st->driver_rule) : "an unknown",
-                radm_bc1_decoder_name((int)st->file_rule),
+                radm_bc1_decoder_name(st->file_rule),
                 st->driver_rule ? radm_bc1_decoder_name(st->driver_rule) : "RULE");
     if (a->json || a->quiet) return;
     fprintf(stderr, "radm render: wrote %s (%ux%u, %s backend, indirect by the %s, %u patches, %.2f s)\n", a->out,
