@@ -726,6 +726,14 @@ static radm_result threshold_candidates(const enc_ctx *x, double threshold, floa
     for (int k = 0; k < 3; k++) {
         size_t at = (size_t)(frac[k] * (double)n);
         float q = at < n ? kth_desc(s, n, at) : 0.0f;
+        /* midway to the next smaller sample: a threshold equal to an entry
+         * put that entry on either side by float rounding (the distributed
+         * bake's transfer, equal to 1e-7, moved one entry of 0.035 out of
+         * the sparse part: 1.2% of the matrix) */
+        float below = 0.0f;
+        for (size_t e = at + 1; e < n; e++)
+            if (s[e] < q && s[e] > below) below = s[e];
+        if (below > 0.0f) q = 0.5f * (q + below);
         if (at < n && q > 0.0f && q < thr[*n_thr - 1]) thr[(*n_thr)++] = q;
     }
     free(s);
