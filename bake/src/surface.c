@@ -3,7 +3,7 @@
  * surface.h). */
 #include "surface.h"
 
-#include "bake_math.h"
+#include "radm_common.h"
 
 #include <math.h>
 #include <string.h>
@@ -49,6 +49,7 @@ typedef struct tri_ctx {
     double d11, d12, d22, inv;
     double texel_density; /* texels per voxel unit^2 of surface; 0 untextured */
     int double_sided, emissive, cutout;
+    int colours;          /* the scene has vertex colours */
     float alb[3], emi[3]; /* the factors, for untextured materials */
 } tri_ctx;
 
@@ -101,16 +102,23 @@ static int tri_setup(tri_ctx *tc, const radm_scene *s, uint32_t t, const double 
         tc->double_sided = mt->double_sided != 0;
         tc->emissive = mt->emission[0] > 0 || mt->emission[1] > 0 || mt->emission[2] > 0;
         tc->cutout = mt->alpha_mode != RADM_ALPHA_OPAQUE;
-        memcpy(tc->alb, mt->albedo, sizeof tc->alb);
+        radm_material_diffuse_factor(mt, tc->alb);
         memcpy(tc->emi, mt->emission, sizeof tc->emi);
         double area = 0.5 * len;
-        double da = ref_density(s, &mt->albedo_texture, t, area);
-        double de = ref_density(s, &mt->emission_texture, t, area);
-        tc->texel_density = da > de ? da : de;
-        if (tc->texel_density <= 0 &&
-            ((mt->albedo_texture.texture >= 0 && (uint32_t)mt->albedo_texture.texture < s->texture_count) ||
-             (mt->emission_texture.texture >= 0 && (uint32_t)mt->emission_texture.texture < s->texture_count)))
+        const radm_texture_ref *refs[4] = {&mt->albedo_texture, &mt->emission_texture, &mt->metallic_texture,
+                                           &mt->transmission_texture};
+        tc->texel_density = 0;
+        int textured = 0;
+        for (int k = 0; k < 4; k++) {
+            if (k == 2 && !(mt->metallic > 0)) continue;
+            if (k == 3 && !(mt->transmission > 0)) continue;
+            const double dk = ref_density(s, refs[k], t, area);
+            if (dk > tc->texel_density) tc->texel_density = dk;
+            textured |= refs[k]->texture >= 0 && (uint32_t)refs[k]->texture < s->texture_count;
+        }
+        if (tc->texel_density <= 0 && textured)
             tc->texel_density = 1e-300; /* textured, degenerate UVs: one sample per piece */
+        tc->colours = s->colors != NULL;
     } else {
         tc->alb[0] = tc->alb[1] = tc->alb[2] = 1.0f;
     }
@@ -128,8 +136,18 @@ static void sample_tri(const tri_ctx *tc, const double *p0, const double *p1, co
         /* untextured: a cut-out material is all surface or all hole */
         const double sa = tc->cutout ? (double)radm_scene_solid_at(tc->scene, tc->t, 1.0f / 3, 1.0f / 3) * ar : ar;
         *solid += sa;
+        float ca[3] = {tc->alb[0], tc->alb[1], tc->alb[2]};
+        if (sample && tc->colours) {
+            /* vertex colours are linear over the triangle: the sub-triangle's
+             * centroid gives its exact mean */
+            double q[3];
+            float b1, b2;
+            for (int d = 0; d < 3; d++) q[d] = (p0[d] + p1[d] + p2[d]) / 3.0;
+            bary(tc, q, &b1, &b2);
+            radm_scene_albedo_at(tc->scene, tc->t, b1, b2, ca);
+        }
         for (int d = 0; d < 3 && sample; d++) {
-            alb[d] += sa * tc->alb[d];
+            alb[d] += sa * ca[d];
             emi[d] += sa * tc->emi[d];
         }
         return;

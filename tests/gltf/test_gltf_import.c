@@ -388,7 +388,8 @@ static void test_degenerate_and_modes(void)
     if (s) {
         CHECK_EQ_INT(s->triangle_count, 1);
         CHECK_EQ_INT(s->degenerate_count, 1);
-        CHECK_EQ_INT(s->warning_count, 1);
+        /* the degenerate triangle, and the primitive with no material */
+        CHECK_EQ_INT(s->warning_count, 2);
     }
     radm_scene_free(s);
 
@@ -550,7 +551,8 @@ static void test_texture_known_mean(void)
             mean[c] += srgb_to_linear(rgb[i * 3 + c] / 255.0) / 8;
         }
     write_textured("textured.gltf", rgb,
-                   "{\"pbrMetallicRoughness\":{\"baseColorFactor\":[0.5,1,0.8,1],\"baseColorTexture\":{\"index\":0}},"
+                   "{\"pbrMetallicRoughness\":{\"baseColorFactor\":[0.5,1,0.8,1],\"baseColorTexture\":{\"index\":0},"
+                   "\"metallicFactor\":0},"
                    "\"emissiveFactor\":[1,0.5,0.25],\"emissiveTexture\":{\"index\":0},"
                    "\"extensions\":{\"KHR_materials_emissive_strength\":{\"emissiveStrength\":4}}}");
     radm_error err;
@@ -605,8 +607,9 @@ static void test_texcoord_set_and_transform(void)
         for (int c = 0; c < 3; c++) rgb[i * 3 + c] = (uint8_t)(i * 30);
     /* texCoord 1 is (0.75, 0.75) everywhere: the centre of texel (2, 1)
      * is at (0.625, 0.75), texel (3, 1) at (0.875, 0.75): halfway between. */
-    write_textured("texcoord1.gltf", rgb,
-                   "{\"pbrMetallicRoughness\":{\"baseColorTexture\":{\"index\":0,\"texCoord\":1}}}");
+    write_textured(
+        "texcoord1.gltf", rgb,
+        "{\"pbrMetallicRoughness\":{\"metallicFactor\":0,\"baseColorTexture\":{\"index\":0,\"texCoord\":1}}}");
     radm_error err;
     radm_scene *s = load("texcoord1.gltf", &err);
     CHECK_MSG(s != NULL, "%s", err.message);
@@ -621,7 +624,7 @@ static void test_texcoord_set_and_transform(void)
     /* KHR_texture_transform: scale 0 and offset (0.125, 0.25) maps every
      * point to the centre of texel (0, 0). */
     write_textured("transform.gltf", rgb,
-                   "{\"pbrMetallicRoughness\":{\"baseColorTexture\":{\"index\":0,\"extensions\":"
+                   "{\"pbrMetallicRoughness\":{\"metallicFactor\":0,\"baseColorTexture\":{\"index\":0,\"extensions\":"
                    "{\"KHR_texture_transform\":{\"offset\":[0.125,0.25],\"scale\":[0,0]}}}}}");
     s = load("transform.gltf", &err);
     CHECK_MSG(s != NULL, "%s", err.message);
@@ -645,6 +648,136 @@ static void test_texcoord_set_and_transform(void)
         CHECK_NEAR(m[1] * u + m[3] * v + m[5], -1.0, 1e-6);
         radm_scene_free(s);
     }
+}
+
+/* glTF's diffuse term (docs/ARCHITECTURE.md "Materials"): baseColor x
+ * (1 - metallic) x (1 - transmission), the metallic texture's blue channel
+ * and the transmission texture's red channel read linear, COLOR_0
+ * interpolated; glTF's default material (metallic 1) for a primitive with
+ * none; the warnings that name them. */
+static void test_material_diffuse_term(void)
+{
+    uint8_t rgb[4 * 2 * 3];
+    for (int i = 0; i < 8; i++)
+        for (int c = 0; c < 3; c++) rgb[i * 3 + c] = (uint8_t)((i * 37 + c * 60) % 256);
+    /* at texel (0, 0)'s centre: uv (1/8, 1/4) = barycentrics (1/8, 1/4) of triangle 0 (corners 0, 1, 2) */
+    const float b1 = 0.125f, b2 = 0.25f;
+    radm_error err;
+    write_textured("metal_factor.gltf", rgb,
+                   "{\"pbrMetallicRoughness\":{\"baseColorFactor\":[0.8,0.6,0.4,1],\"metallicFactor\":0.25}}");
+    radm_scene *s = load("metal_factor.gltf", &err);
+    CHECK_MSG(s != NULL, "%s", err.message);
+    if (s) {
+        float out[3];
+        radm_scene_albedo_at(s, 0, b1, b2, out);
+        CHECK_NEAR(out[0], 0.8 * 0.75, 1e-6);
+        CHECK_NEAR(out[2], 0.4 * 0.75, 1e-6);
+        radm_scene_free(s);
+    }
+    /* metallicFactor absent: 1 (glTF's default), so without a texture a pure metal */
+    write_textured("metal_default.gltf", rgb, "{\"pbrMetallicRoughness\":{\"baseColorFactor\":[0.8,0.6,0.4,1]}}");
+    s = load("metal_default.gltf", &err);
+    CHECK_MSG(s != NULL, "%s", err.message);
+    if (s) {
+        float out[3];
+        radm_scene_albedo_at(s, 0, b1, b2, out);
+        CHECK_NEAR(out[1], 0.0, 0);
+        radm_scene_free(s);
+    }
+    /* the metallicRoughness texture's blue channel, linear (not sRGB) */
+    write_textured("metal_tex.gltf", rgb,
+                   "{\"pbrMetallicRoughness\":{\"baseColorFactor\":[0.8,0.6,0.4,1],"
+                   "\"metallicRoughnessTexture\":{\"index\":0}}}");
+    s = load("metal_tex.gltf", &err);
+    CHECK_MSG(s != NULL, "%s", err.message);
+    if (s) {
+        float out[3];
+        radm_scene_albedo_at(s, 0, b1, b2, out);
+        const double blue = rgb[2] / 255.0;
+        CHECK_NEAR(out[0], 0.8 * (1.0 - blue), 1e-5);
+        CHECK_NEAR(out[1], 0.6 * (1.0 - blue), 1e-5);
+        radm_scene_free(s);
+    }
+    /* KHR_materials_transmission: factor times the texture's red channel, linear */
+    write_textured("transmission.gltf", rgb,
+                   "{\"pbrMetallicRoughness\":{\"baseColorFactor\":[0.8,0.6,0.4,1],\"metallicFactor\":0},"
+                   "\"extensions\":{\"KHR_materials_transmission\":{\"transmissionFactor\":0.5,"
+                   "\"transmissionTexture\":{\"index\":0}}}}");
+    s = load("transmission.gltf", &err);
+    CHECK_MSG(s != NULL, "%s", err.message);
+    if (s) {
+        float out[3];
+        radm_scene_albedo_at(s, 0, b1, b2, out);
+        const double red = rgb[0] / 255.0;
+        CHECK_NEAR(out[0], 0.8 * (1.0 - 0.5 * red), 1e-5);
+        radm_scene_free(s);
+    }
+    /* a transmission factor out of range is refused, naming the place */
+    write_textured("transmission_bad.gltf", rgb,
+                   "{\"extensions\":{\"KHR_materials_transmission\":{\"transmissionFactor\":2}}}");
+    s = load("transmission_bad.gltf", &err);
+    CHECK(s == NULL);
+    CHECK_MSG(strstr(err.where, "KHR_materials_transmission") != NULL ||
+                  strstr(err.message, "KHR_materials_transmission") != NULL,
+              "where %s: %s", err.where, err.message);
+    radm_scene_free(s);
+    /* the albedo above 0.95 warning */
+    write_textured("white.gltf", rgb,
+                   "{\"name\":\"snow\",\"pbrMetallicRoughness\":{\"metallicFactor\":0,"
+                   "\"baseColorFactor\":[0.97,0.5,0.5,1]}}");
+    s = load("white.gltf", &err);
+    CHECK_MSG(s != NULL, "%s", err.message);
+    if (s) {
+        CHECK_EQ_INT(s->warning_count, 1);
+        radm_scene_free(s);
+    }
+}
+
+/* COLOR_0 multiplies the base colour, interpolated over the triangle; a
+ * primitive with no material takes glTF's default (diffuse albedo 0) with one
+ * warning. */
+static void test_vertex_colours_and_default_material(void)
+{
+    struct {
+        float pos[3][3];
+        float col[3][4];
+        uint16_t idx[3];
+        uint16_t pad;
+    } buf = {{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}, {{1, 0, 0, 1}, {0, 1, 0, 1}, {0, 0, 0.5f, 1}}, {0, 1, 2}, 0};
+    char *buri = data_uri(&buf, sizeof buf, "application/octet-stream");
+    char j[4096];
+    snprintf(j, sizeof j,
+             "{\"asset\":{\"version\":\"2.0\"},\"scenes\":[{\"nodes\":[0,1]}],"
+             "\"nodes\":[{\"mesh\":0},{\"mesh\":1}],"
+             "\"meshes\":[{\"primitives\":[{\"attributes\":{\"POSITION\":0,\"COLOR_0\":1},\"indices\":2,"
+             "\"material\":0}]},{\"primitives\":[{\"attributes\":{\"POSITION\":0},\"indices\":2}]}],"
+             "\"materials\":[{\"pbrMetallicRoughness\":{\"baseColorFactor\":[0.5,0.5,0.5,1],\"metallicFactor\":0}}],"
+             "\"buffers\":[{\"byteLength\":%zu,\"uri\":\"%s\"}],"
+             "\"bufferViews\":[{\"buffer\":0,\"byteLength\":36},{\"buffer\":0,\"byteOffset\":36,\"byteLength\":48},"
+             "{\"buffer\":0,\"byteOffset\":84,\"byteLength\":6}],"
+             "\"accessors\":[{\"bufferView\":0,\"componentType\":5126,\"count\":3,\"type\":\"VEC3\"},"
+             "{\"bufferView\":1,\"componentType\":5126,\"count\":3,\"type\":\"VEC4\"},"
+             "{\"bufferView\":2,\"componentType\":5123,\"count\":3,\"type\":\"SCALAR\"}]}",
+             sizeof buf, buri);
+    free(buri);
+    write_text("colours.gltf", j);
+    radm_error err;
+    radm_scene *s = load("colours.gltf", &err);
+    CHECK_MSG(s != NULL, "%s", err.message);
+    if (!s) return;
+    CHECK_EQ_INT(s->triangle_count, 2);
+    CHECK(s->colors != NULL);
+    float out[3];
+    /* barycentrics (0.25, 0.5): weights 0.25, 0.25, 0.5 of the three corners */
+    radm_scene_albedo_at(s, 0, 0.25f, 0.5f, out);
+    CHECK_NEAR(out[0], 0.5 * 0.25, 1e-6);
+    CHECK_NEAR(out[1], 0.5 * 0.25, 1e-6);
+    CHECK_NEAR(out[2], 0.5 * 0.25, 1e-6);
+    /* the material-less primitive: glTF's default, a metal */
+    radm_scene_albedo_at(s, 1, 0.25f, 0.5f, out);
+    CHECK_NEAR(out[0], 0.0, 0);
+    CHECK_EQ_INT(s->warning_count, 1);
+    radm_scene_free(s);
 }
 
 static void test_lights_punctual(void)
@@ -744,4 +877,5 @@ static void test_cornell_draco(void)
 RADM_TESTS(test_box_textured_three_forms, test_2cylinder_engine, test_cameras_and_texture_transform_files,
            test_assimp_broken_files, test_own_malformed_files, test_transforms_and_winding,
            test_normals_inverse_transpose, test_degenerate_and_modes, test_texture_known_mean,
-           test_texcoord_set_and_transform, test_lights_punctual, test_cornell_draco)
+           test_texcoord_set_and_transform, test_material_diffuse_term, test_vertex_colours_and_default_material,
+           test_lights_punctual, test_cornell_draco)

@@ -15,6 +15,7 @@ void radm_scene_free(radm_scene *scene)
     free(scene->node);
     free(scene->mesh);
     free(scene->primitive);
+    free(scene->colors);
     for (uint32_t i = 0; i < scene->texture_count; i++) {
         free(scene->textures[i].rgb);
         free(scene->textures[i].alpha);
@@ -127,11 +128,86 @@ static void sample_ref(const radm_scene *s, const radm_texture_ref *ref, uint32_
     radm_texture_sample(&s->textures[ref->texture], tu, tv, out);
 }
 
+static int has_texture(const radm_scene *s, const radm_texture_ref *ref)
+{
+    return ref->texture >= 0 && (uint32_t)ref->texture < s->texture_count;
+}
+
+void radm_material_diffuse_factor(const radm_material *m, float out[3])
+{
+    const float keep = (1.0f - m->metallic) * (1.0f - m->transmission);
+    for (int c = 0; c < 3; c++) out[c] = m->albedo[c] * keep;
+}
+
+int radm_scene_albedo_varies(const radm_scene *s, uint32_t t)
+{
+    if (s->colors) return 1;
+    const radm_material *m = &s->materials[s->material[t]];
+    return has_texture(s, &m->albedo_texture) || (m->metallic > 0 && has_texture(s, &m->metallic_texture)) ||
+           (m->transmission > 0 && has_texture(s, &m->transmission_texture));
+}
+
+/* The largest (or, with want_min, smallest) value of each channel of a texture. */
+static void texture_extreme(const radm_scene *s, const radm_texture_ref *ref, int want_min, float out[3])
+{
+    out[0] = out[1] = out[2] = 1.0f;
+    if (!has_texture(s, ref)) return;
+    const radm_texture *t = &s->textures[ref->texture];
+    if (!t->rgb || !t->width || !t->height) return;
+    for (int c = 0; c < 3; c++) out[c] = want_min ? 1.0f : 0.0f;
+    for (size_t i = 0; i < (size_t)t->width * t->height; i++)
+        for (int c = 0; c < 3; c++) {
+            const float v = t->rgb[i * 3 + (size_t)c];
+            out[c] = want_min ? (v < out[c] ? v : out[c]) : (v > out[c] ? v : out[c]);
+        }
+}
+
+void radm_scene_albedo_max(const radm_scene *s, float *out)
+{
+    for (uint32_t m = 0; m < s->material_count; m++) {
+        const radm_material *mt = &s->materials[m];
+        float base[3], met[3], tr[3];
+        texture_extreme(s, &mt->albedo_texture, 0, base);
+        texture_extreme(s, &mt->metallic_texture, 1, met);
+        texture_extreme(s, &mt->transmission_texture, 1, tr);
+        const float keep = (1.0f - mt->metallic * met[2]) * (1.0f - mt->transmission * tr[0]);
+        for (int c = 0; c < 3; c++) out[3 * (size_t)m + c] = mt->albedo[c] * base[c] * keep;
+    }
+    if (!s->colors) return;
+    /* vertex colours scale it by their largest value over the material's triangles */
+    float *cmax = calloc((size_t)s->material_count * 3 + 1, sizeof(float));
+    if (!cmax) return; /* then the bound without colours (they only lower it) */
+    for (uint32_t t = 0; t < s->triangle_count; t++) {
+        const uint32_t m = s->material[t];
+        for (int k = 0; k < 3; k++)
+            for (int c = 0; c < 3; c++) {
+                const float v = s->colors[(size_t)t * 9 + 3 * (size_t)k + (size_t)c];
+                if (v > cmax[3 * (size_t)m + c]) cmax[3 * (size_t)m + c] = v;
+            }
+    }
+    for (size_t k = 0; k < (size_t)s->material_count * 3; k++) out[k] *= cmax[k];
+    free(cmax);
+}
+
 void radm_scene_albedo_at(const radm_scene *s, uint32_t t, float b1, float b2, float out[3])
 {
     const radm_material *m = &s->materials[s->material[t]];
     sample_ref(s, &m->albedo_texture, t, b1, b2, out);
-    for (int c = 0; c < 3; c++) out[c] *= m->albedo[c];
+    float metallic = m->metallic, transmission = m->transmission, tex[3];
+    if (metallic > 0 && has_texture(s, &m->metallic_texture)) {
+        sample_ref(s, &m->metallic_texture, t, b1, b2, tex);
+        metallic *= tex[2];
+    }
+    if (transmission > 0 && has_texture(s, &m->transmission_texture)) {
+        sample_ref(s, &m->transmission_texture, t, b1, b2, tex);
+        transmission *= tex[0];
+    }
+    const float keep = (1.0f - metallic) * (1.0f - transmission);
+    if (s->colors) {
+        const float *q = s->colors + (size_t)t * 9, b0 = 1.0f - b1 - b2;
+        for (int c = 0; c < 3; c++) out[c] *= b0 * q[c] + b1 * q[3 + c] + b2 * q[6 + c];
+    }
+    for (int c = 0; c < 3; c++) out[c] *= m->albedo[c] * keep;
 }
 
 void radm_scene_emission_at(const radm_scene *s, uint32_t t, float b1, float b2, float out[3])

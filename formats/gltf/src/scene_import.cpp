@@ -25,6 +25,7 @@
 #include <cstring>
 #include <limits>
 #include <map>
+#include <set>
 #include <memory>
 #include <new>
 #include <string>
@@ -78,12 +79,12 @@ struct Loader {
     std::map<std::pair<size_t, size_t>, int> draco_index_accessor; // (mesh, primitive) -> indices
 
     // The flattened output.
-    std::vector<float> pos, nrm, uv[2];
-    bool has_uv[2] = {false, false};
+    std::vector<float> pos, nrm, uv[2], col;
+    bool has_uv[2] = {false, false}, has_col = false;
     std::vector<uint32_t> mat, node, mesh, prim;
     std::vector<radm_material> materials;
     std::vector<radm_texture> textures;
-    std::vector<int> texture_map; // glTF texture -> index in textures, -1 not yet
+    std::vector<int> texture_map[2]; // glTF texture -> index in textures, -1 not yet: [0] linear, [1] sRGB colour
     std::vector<radm_scene_light> lights;
     std::vector<radm_camera> cameras;
     uint32_t warnings = 0, degenerate = 0, skipped = 0;
@@ -319,7 +320,7 @@ struct Loader {
 
     struct Geometry {
         size_t vertices = 0;
-        std::vector<float> pos, nrm, uv[2];
+        std::vector<float> pos, nrm, uv[2], col; /* col: COLOR_0's rgb */
         std::vector<uint32_t> idx;
         bool indexed = false;
     };
@@ -343,7 +344,17 @@ struct Loader {
             int it = attribute(p, name.c_str());
             if (it >= 0) g.uv[s] = read_floats(it, TINYGLTF_TYPE_VEC2, false, where + "/attributes/" + name);
         }
-        for (const char *name : {"NORMAL", "TEXCOORD_0", "TEXCOORD_1"}) {
+        int ic = attribute(p, "COLOR_0");
+        if (ic >= 0) {
+            const tinygltf::Accessor &a = accessor(ic, where + "/attributes/COLOR_0");
+            const int type = a.type == TINYGLTF_TYPE_VEC4 ? TINYGLTF_TYPE_VEC4 : TINYGLTF_TYPE_VEC3;
+            std::vector<float> c = read_floats(ic, type, false, where + "/attributes/COLOR_0");
+            const size_t nc = type == TINYGLTF_TYPE_VEC4 ? 4 : 3;
+            g.col.resize(c.size() / nc * 3);
+            for (size_t i = 0; i < c.size() / nc; i++)
+                for (size_t k = 0; k < 3; k++) g.col[i * 3 + k] = c[i * nc + k];
+        }
+        for (const char *name : {"NORMAL", "TEXCOORD_0", "TEXCOORD_1", "COLOR_0"}) {
             int i = attribute(p, name);
             if (i >= 0 && model.accessors[(size_t)i].count != g.vertices)
                 fail(RADM_ERROR_INCONSISTENT, where + "/attributes/" + name, "%zu elements where POSITION has %zu",
@@ -409,6 +420,7 @@ struct Loader {
         get("NORMAL", 3, g.nrm, false);
         get("TEXCOORD_0", 2, g.uv[0], false);
         get("TEXCOORD_1", 2, g.uv[1], false);
+        get("COLOR_0", 3, g.col, false);
         g.idx.resize((size_t)dm->num_faces() * 3);
         for (draco::FaceIndex f(0); f < dm->num_faces(); ++f) {
             const draco::Mesh::Face &face = dm->face(f);
@@ -459,6 +471,18 @@ struct Loader {
                 if (!std::isfinite(g.uv[s][i]))
                     fail(RADM_ERROR_NOT_FINITE, where + "/attributes/TEXCOORD_" + std::to_string(s),
                          "vertex %zu has a non-finite texture coordinate", i / 2);
+        size_t clamped = 0;
+        for (size_t i = 0; i < g.col.size(); i++) {
+            if (!std::isfinite(g.col[i]))
+                fail(RADM_ERROR_NOT_FINITE, where + "/attributes/COLOR_0", "vertex %zu has a non-finite colour", i / 3);
+            if (g.col[i] < 0.0f || g.col[i] > 1.0f) {
+                g.col[i] = std::min(std::max(g.col[i], 0.0f), 1.0f);
+                clamped++;
+            }
+        }
+        if (clamped)
+            note("vertex colours clamped to [0, 1]", clamped,
+                 where + "/attributes/COLOR_0: " + std::to_string(clamped) + " components outside [0, 1] clamped");
         size_t corners = g.indexed ? g.idx.size() : g.vertices;
         if (corners % 3 != 0)
             fail(RADM_ERROR_MALFORMED, where + (g.indexed ? "/indices" : "/attributes/POSITION"),
@@ -493,6 +517,10 @@ struct Loader {
                 has_uv[s] = true;
                 uv[s].assign(pos.size() / 9 * 6, 0.0f);
             }
+        if (!g.col.empty() && !has_col) {
+            has_col = true;
+            col.assign(pos.size() / 9 * 9, 1.0f);
+        }
         for (size_t t = 0; t < corners / 3; t++) {
             uint32_t v[3];
             for (int k = 0; k < 3; k++) v[k] = g.indexed ? g.idx[t * 3 + (size_t)k] : (uint32_t)(t * 3 + (size_t)k);
@@ -544,6 +572,10 @@ struct Loader {
                     for (int c = 0; c < 2; c++)
                         uv[s].push_back(g.uv[s].empty() ? 0.0f : g.uv[s][(size_t)v[k] * 2 + (size_t)c]);
             }
+            if (has_col)
+                for (int k = 0; k < 3; k++)
+                    for (int c = 0; c < 3; c++)
+                        col.push_back(g.col.empty() ? 1.0f : g.col[(size_t)v[k] * 3 + (size_t)c]);
             mat.push_back(material_index);
             node.push_back((uint32_t)node_index);
             mesh.push_back((uint32_t)mesh_index);
@@ -783,11 +815,12 @@ struct Loader {
         return false;
     }
 
-    int decode_texture(int ti, const std::string &from)
+    int decode_texture(int ti, const std::string &from, bool srgb)
     {
         if (ti < 0 || (size_t)ti >= model.textures.size())
             fail(RADM_ERROR_MALFORMED, from + "/index", "texture %d does not exist", ti);
-        if (texture_map[(size_t)ti] >= 0) return texture_map[(size_t)ti];
+        std::vector<int> &map = texture_map[srgb ? 1 : 0];
+        if (map[(size_t)ti] >= 0) return map[(size_t)ti];
         const tinygltf::Texture &t = model.textures[(size_t)ti];
         std::string where = ptr("textures", (size_t)ti);
         if (t.source < 0) {
@@ -846,12 +879,13 @@ struct Loader {
         size_t n = (size_t)out.width * out.height;
         out.rgb = (float *)malloc(n * 3 * sizeof(float));
         if (!out.rgb) throw std::bad_alloc();
-        // Colour textures (baseColor, emissive) are sRGB-encoded in glTF; the
-        // alpha channel (4 or 2 channels) is linear and kept for cut-outs.
+        // Colour textures (baseColor, emissive) are sRGB-encoded in glTF, data
+        // textures (metallicRoughness, transmission) linear; the alpha channel
+        // (4 or 2 channels) is linear and kept for cut-outs.
         for (size_t i = 0; i < n; i++)
             for (int c = 0; c < 3; c++) {
-                float v = px[i * (size_t)nch + (size_t)(nch >= 3 ? c : 0)];
-                out.rgb[i * 3 + (size_t)c] = srgb_to_linear(std::min(std::max(v, 0.0f), 1.0f));
+                float v = std::min(std::max(px[i * (size_t)nch + (size_t)(nch >= 3 ? c : 0)], 0.0f), 1.0f);
+                out.rgb[i * 3 + (size_t)c] = srgb ? srgb_to_linear(v) : v;
             }
         if (nch == 4 || nch == 2) {
             out.alpha = (float *)malloc(n * sizeof(float));
@@ -873,8 +907,8 @@ struct Loader {
             out.wrap_t = wrap_mode(model.samplers[(size_t)t.sampler].wrapT);
         }
         textures.push_back(out);
-        texture_map[(size_t)ti] = (int)textures.size() - 1;
-        return texture_map[(size_t)ti];
+        map[(size_t)ti] = (int)textures.size() - 1;
+        return map[(size_t)ti];
     }
 
     static double number(const tinygltf::Value &v, double fallback)
@@ -882,7 +916,7 @@ struct Loader {
         return v.IsNumber() ? v.GetNumberAsDouble() : fallback;
     }
 
-    radm_texture_ref texture_ref(const tinygltf::TextureInfo &info, const std::string &where)
+    radm_texture_ref texture_ref(const tinygltf::TextureInfo &info, const std::string &where, bool srgb = true)
     {
         radm_texture_ref r{};
         r.texture = -1;
@@ -918,13 +952,32 @@ struct Loader {
                 fail(RADM_ERROR_MALFORMED, where + "/index", "texture %d does not exist", info.index);
             return r;
         }
-        r.texture = decode_texture(info.index, where);
+        r.texture = decode_texture(info.index, where, srgb);
         return r;
+    }
+
+    // A textureInfo inside an extension (tinygltf parses only the core ones).
+    tinygltf::TextureInfo texture_info(const tinygltf::Value &v, const std::string &where)
+    {
+        tinygltf::TextureInfo info;
+        if (!v.IsObject() || !v.Has("index") || !v.Get("index").IsInt())
+            fail(RADM_ERROR_MALFORMED, where + "/index", "a textureInfo needs an integer index");
+        info.index = v.Get("index").GetNumberAsInt();
+        if (v.Has("texCoord")) {
+            if (!v.Get("texCoord").IsInt()) fail(RADM_ERROR_MALFORMED, where + "/texCoord", "not an integer");
+            info.texCoord = v.Get("texCoord").GetNumberAsInt();
+        }
+        if (v.Has("extensions") && v.Get("extensions").IsObject()) {
+            const tinygltf::Value &e = v.Get("extensions");
+            if (e.Has("KHR_texture_transform"))
+                info.extensions["KHR_texture_transform"] = e.Get("KHR_texture_transform");
+        }
+        return info;
     }
 
     void read_materials()
     {
-        texture_map.assign(model.textures.size(), -1);
+        for (auto &m : texture_map) m.assign(model.textures.size(), -1);
         for (size_t i = 0; i < model.materials.size(); i++) {
             const tinygltf::Material &m = model.materials[i];
             std::string where = ptr("materials", i);
@@ -952,6 +1005,26 @@ struct Loader {
             out.albedo_texture =
                 texture_ref(m.pbrMetallicRoughness.baseColorTexture, where + "/pbrMetallicRoughness/baseColorTexture");
             out.emission_texture = texture_ref(m.emissiveTexture, where + "/emissiveTexture");
+            // glTF's diffuse lobe: baseColor x (1 - metallic) x (1 - transmission)
+            out.metallic = (float)m.pbrMetallicRoughness.metallicFactor;
+            if (!std::isfinite(out.metallic) || out.metallic < 0 || out.metallic > 1)
+                fail(RADM_ERROR_MALFORMED, where + "/pbrMetallicRoughness/metallicFactor", "must be in [0, 1]");
+            out.metallic_texture = texture_ref(m.pbrMetallicRoughness.metallicRoughnessTexture,
+                                               where + "/pbrMetallicRoughness/metallicRoughnessTexture", false);
+            out.transmission_texture = texture_ref(tinygltf::TextureInfo(), where);
+            auto tr = m.extensions.find("KHR_materials_transmission");
+            if (tr != m.extensions.end() && tr->second.IsObject()) {
+                const std::string tw = where + "/extensions/KHR_materials_transmission";
+                const tinygltf::Value &v = tr->second;
+                double f = v.Has("transmissionFactor") ? number(v.Get("transmissionFactor"), -1.0) : 0.0;
+                if (!std::isfinite(f) || f < 0 || f > 1)
+                    fail(RADM_ERROR_MALFORMED, tw + "/transmissionFactor", "must be a number in [0, 1]");
+                out.transmission = (float)f;
+                if (v.Has("transmissionTexture"))
+                    out.transmission_texture =
+                        texture_ref(texture_info(v.Get("transmissionTexture"), tw + "/transmissionTexture"),
+                                    tw + "/transmissionTexture", false);
+            }
             out.double_sided = m.doubleSided ? 1 : 0;
             copy_name(out.name, m.name);
             materials.push_back(out);
@@ -1025,7 +1098,8 @@ struct Loader {
             if (model.buffers[i].data.empty()) fail(RADM_ERROR_IO, ptr("buffers", i), "buffer data is missing");
         for (const std::string &req : model.extensionsRequired)
             if (req != "KHR_draco_mesh_compression" && req != "KHR_texture_transform" &&
-                req != "KHR_materials_emissive_strength" && req != "KHR_lights_punctual")
+                req != "KHR_materials_emissive_strength" && req != "KHR_materials_transmission" &&
+                req != "KHR_lights_punctual")
                 fail(RADM_ERROR_UNSUPPORTED, "/extensionsRequired", "required extension %s is not supported",
                      req.c_str());
         read_materials();
@@ -1062,16 +1136,51 @@ struct Loader {
         return p;
     }
 
+    // What of the scene's materials a user should hear about: primitives
+    // with no material (glTF's default material is a rough metal: no
+    // diffuse light at all), and materials whose diffuse albedo passes 0.95
+    // somewhere (the bounces then barely fade: a slow, stiff bake).
+    void warn_materials(const radm_scene *s)
+    {
+        std::vector<std::set<std::pair<uint32_t, uint32_t>>> prims(s->material_count);
+        for (uint32_t t = 0; t < s->triangle_count; t++) prims[s->material[t]].insert({s->mesh[t], s->primitive[t]});
+        std::vector<float> mx((size_t)s->material_count * 3 + 1, 0.0f);
+        radm_scene_albedo_max(s, mx.data());
+        for (uint32_t m = 0; m < s->material_count; m++) {
+            if (prims[m].empty()) continue;
+            const size_t np = prims[m].size();
+            if (need_default_material && m + 1 == s->material_count) {
+                warn(
+                    "%zu primitive%s no material: glTF's default material is a rough metal (metallic 1), whose "
+                    "diffuse albedo is 0, so %s no light in the bake",
+                    np, np == 1 ? " has" : "s have", np == 1 ? "it reflects" : "they reflect");
+                continue;
+            }
+            const float a = std::max({mx[3 * m], mx[3 * m + 1], mx[3 * m + 2]});
+            if (a > 0.95f)
+                warn(
+                    "%s \"%s\" (%zu primitive%s): diffuse albedo up to %.3f: above 0.95 the light barely fades "
+                    "between bounces (slow to converge, and no real material reflects that much)",
+                    ptr("materials", m).c_str(), s->materials[m].name, np, np == 1 ? "" : "s", a);
+        }
+    }
+
     radm_scene *result()
     {
         if (need_default_material) {
+            // glTF's default material: baseColor 1, metallic 1, roughness 1
+            // (a rough metal: no diffuse light at all)
             radm_material d{};
             d.albedo[0] = d.albedo[1] = d.albedo[2] = 1.0f;
-            d.albedo_texture.texture = d.emission_texture.texture = -1;
+            d.metallic = 1.0f;
+            radm_texture_ref *refs[4] = {&d.albedo_texture, &d.emission_texture, &d.metallic_texture,
+                                         &d.transmission_texture};
+            for (radm_texture_ref *r : refs) {
+                r->texture = -1;
+                r->transform[0] = r->transform[3] = 1.0f;
+            }
             d.alpha = 1.0f;
             d.alpha_cutoff = 0.5f;
-            d.albedo_texture.transform[0] = d.albedo_texture.transform[3] = 1.0f;
-            d.emission_texture.transform[0] = d.emission_texture.transform[3] = 1.0f;
             snprintf(d.name, sizeof d.name, "default");
             materials.push_back(d);
         }
@@ -1082,6 +1191,7 @@ struct Loader {
             s->positions = copy_out(pos);
             s->normals = copy_out(nrm);
             for (int k = 0; k < 2; k++) s->uv[k] = has_uv[k] ? copy_out(uv[k]) : nullptr;
+            s->colors = has_col ? copy_out(col) : nullptr;
             s->material = copy_out(mat);
             s->node = copy_out(node);
             s->mesh = copy_out(mesh);
@@ -1099,6 +1209,7 @@ struct Loader {
             throw;
         }
         textures.clear(); // the scene owns the pixels now
+        warn_materials(s);
         for (int c = 0; c < 3; c++) s->bounds_min[c] = s->bounds_max[c] = 0.0f;
         for (size_t i = 0; i < pos.size(); i++) {
             int c = (int)(i % 3);

@@ -43,13 +43,28 @@ typedef enum radm_alpha_mode {
     RADM_ALPHA_BLEND = 2   /* alpha is the fraction of light the surface stops (taken as a mask at 0.5) */
 } radm_alpha_mode;
 
+/* What of glTF's material model the pipeline uses: the diffuse lobe of
+ * glTF's BRDF (metal-rough), whose albedo is
+ *     baseColor x (1 - metallic) x (1 - transmission)
+ * with baseColor = baseColorFactor x baseColorTexture x COLOR_0, metallic =
+ * metallicFactor x the blue channel of metallicRoughnessTexture and
+ * transmission = KHR_materials_transmission's factor x the red channel of
+ * its texture; emission = emissiveFactor x emissiveTexture x
+ * KHR_materials_emissive_strength. The specular lobes (the Fresnel
+ * reflection of dielectrics, metals' coloured reflection, roughness), the
+ * transmitted light itself, clearcoat, sheen and the rest are not part of a
+ * diffuse transfer and are left out. */
 typedef struct radm_material {
     float albedo[3]; /* baseColorFactor.rgb, linear */
     float alpha;     /* baseColorFactor.a */
     radm_alpha_mode alpha_mode;
     float alpha_cutoff; /* MASK: 0.5 unless the file says */
     radm_texture_ref albedo_texture;
-    float emission[3]; /* emissiveFactor * KHR_materials_emissive_strength */
+    float metallic;                        /* metallicFactor: 1 when absent (glTF's default) */
+    radm_texture_ref metallic_texture;     /* metallicRoughnessTexture (linear): metallic in blue */
+    float transmission;                    /* KHR_materials_transmission transmissionFactor, 0 when absent */
+    radm_texture_ref transmission_texture; /* its transmissionTexture (linear): red */
+    float emission[3];                     /* emissiveFactor * KHR_materials_emissive_strength */
     radm_texture_ref emission_texture;
     int double_sided;
     char name[64];
@@ -93,9 +108,12 @@ typedef struct radm_scene {
     uint32_t *node;      /* per triangle: the glTF node it came from */
     uint32_t *mesh;      /* per triangle: glTF mesh index */
     uint32_t *primitive; /* per triangle: primitive index inside its mesh */
+    float *colors;       /* 9 floats per triangle: COLOR_0's rgb (linear); NULL when no primitive has it
+                            (then 1; a primitive without it in a scene that has it: 1 too) */
 
     uint32_t material_count;
-    radm_material *materials; /* a default (white, 1.0) material is appended when a primitive has none */
+    radm_material *materials; /* glTF's default material (baseColor 1, metallic 1: diffuse
+                                   albedo 0) is appended when a primitive has none */
     uint32_t texture_count;
     radm_texture *textures;
     uint32_t light_count;
@@ -133,9 +151,22 @@ int radm_scene_solid_at(const radm_scene *scene, uint32_t t, float b1, float b2)
 /* 1 when triangle t's material has cut-outs (MASK or BLEND). */
 int radm_scene_has_cutouts(const radm_scene *scene, uint32_t t);
 
-/* The material's albedo (or emission) at a point of triangle t with
- * barycentrics (b1, b2): factor times texture. */
+/* The diffuse albedo at a point of triangle t with barycentrics (b1, b2):
+ * baseColor (factor x texture x COLOR_0) x (1 - metallic) x (1 -
+ * transmission), each with its texture (radm_material). The emission:
+ * factor times texture. */
 void radm_scene_albedo_at(const radm_scene *scene, uint32_t t, float b1, float b2, float out_rgb[3]);
+/* The part of a material's diffuse albedo that does not vary over a
+ * surface: baseColorFactor x (1 - metallicFactor) x (1 - transmissionFactor). */
+void radm_material_diffuse_factor(const radm_material *m, float out_rgb[3]);
+/* Per material (out: material_count x 3), the largest diffuse albedo any of
+ * its points can have: the factors with the texture's largest texel (the
+ * smallest metallic and transmission), times the largest vertex colour of
+ * its triangles. */
+void radm_scene_albedo_max(const radm_scene *scene, float *out);
+/* 1 when the albedo varies over triangle t: a texture that changes it, or
+ * vertex colours. */
+int radm_scene_albedo_varies(const radm_scene *scene, uint32_t t);
 void radm_scene_emission_at(const radm_scene *scene, uint32_t t, float b1, float b2, float out_rgb[3]);
 
 #ifdef __cplusplus
