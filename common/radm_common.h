@@ -39,4 +39,18 @@ static inline void radm_cross3(const double a[3], const double b[3], double o[3]
     o[2] = a[0] * b[1] - a[1] * b[0];
 }
 
+/* The radical inverse of i in base b: the Halton sequence's coordinates
+ * (the bake's face rays, and the patch reference that looks through the
+ * same faces). */
+static inline double radm_halton(uint32_t i, uint32_t b)
+{
+    double f = 1.0, r = 0.0;
+    while (i > 0) {
+        f /= (double)b;
+        r += f * (double)(i % b);
+        i /= b;
+    }
+    return r;
+}
+
 #endif

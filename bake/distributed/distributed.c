@@ -221,120 +221,139 @@ static void matvec(const grid *g, const dmat *A, const double *x, int k, double 
 
 /* ---- form factors on the tiles ------------------------------------------ */
 
+/* Each rank traces the rays of the patches of its tiles' rows and columns
+ * (radm_formfactor_trace: each row's own fixed ray pattern, the same
+ * numbers a single process gets), takes the patches' areas from the rays'
+ * column sums (A_i c_i = sum_j A_j a_ji, reduced over the grid) and fills its
+ * tiles with F_ij = (A_i a_ij + A_j a_ji) / (2 A_i), a_ij = row i's hits on j
+ * over the rays: the single process's reciprocity in the same arithmetic. */
 typedef struct ff_tiles {
     const grid *g;
     const radm_ff_context *ctx;
     dmat *F;
-    uint64_t *rays; /* per task */
-    double *asym;   /* per task */
+    int pass;        /* 0: the rows' estimates a_ij; 1: the columns' a_ji, averaged in */
+    double *cov;     /* pass 0, per global patch: its rays' share that landed (this rank's rows) */
+    const double *A; /* pass 1: every patch's area, in faces */
+    uint64_t *lost;  /* per task */
+    double *asym;    /* per task */
 } ff_tiles;
 
-/* Task t: local columns 8 t .. 8 t + 7, their entries on and above the
- * diagonal's tiles (mirror_lower fills the rest). */
+
+/* Task t: local rows (pass 0) or local columns (pass 1) 8 t .. 8 t + 7. */
 static void ff_tiles_task(void *arg, uint32_t task)
 {
     ff_tiles *t = arg;
-    const int j0 = (int)task * 8, j1 = j0 + 8 < t->F->nloc ? j0 + 8 : t->F->nloc;
-    for (int jl = j0; jl < j1; jl++) {
-        uint32_t j = (uint32_t)l2g((size_t)jl, t->g->nb, t->g->myc, t->g->pc);
-        for (int il = 0; il < t->F->mloc; il++) {
-            uint32_t i = (uint32_t)l2g((size_t)il, t->g->nb, t->g->myr, t->g->pr);
-            if (i / (uint32_t)t->g->nb > j / (uint32_t)t->g->nb) continue;
-            AT(t->F, il, jl) = (float)radm_formfactor_pair(t->ctx, i, j, &t->rays[task], &t->asym[task]);
-        }
-    }
-}
-
-/* The tiles below the diagonal from their mirror images above it (F is
- * symmetric: each pair is computed once), one block row I at a time: the
- * ranks of process column I % Pc send their tiles (J, I), J < I, transposed
- * to the holders of (I, J), in (J, row, column) order, read back alike. */
-static void mirror_lower(const grid *g, dmat *F)
-{
-    const uint32_t n = F->n, nb = (uint32_t)g->nb, blocks = (n + nb - 1) / nb;
-    int *scnt = need(calloc(g->P, sizeof(int)), "the mirror"), *sdsp = need(calloc(g->P, sizeof(int)), "the mirror");
-    int *rcnt = need(calloc(g->P, sizeof(int)), "the mirror"), *rdsp = need(calloc(g->P, sizeof(int)), "the mirror");
-    float *sbuf = need(malloc(sizeof(float) * ((size_t)nb * (size_t)(F->mloc + 1))), "the mirror");
-    float *rbuf = need(malloc(sizeof(float) * ((size_t)nb * (size_t)(F->nloc + 1))), "the mirror");
-    for (uint32_t I = 1; I < blocks; I++) {
-        const uint32_t i0 = I * nb, i1 = i0 + nb < n ? i0 + nb : n;
-        const int rr = (int)(I % (uint32_t)g->pr), rc = (int)(I % (uint32_t)g->pc);
-        memset(scnt, 0, sizeof(int) * g->P);
-        memset(rcnt, 0, sizeof(int) * g->P);
-        for (uint32_t J = 0; J < I; J++) {
-            const uint32_t h = (J * nb + nb < n ? nb : n - J * nb) * (i1 - i0);
-            const int jr = (int)(J % (uint32_t)g->pr), jc = (int)(J % (uint32_t)g->pc);
-            if (g->myc == rc && g->myr == jr) scnt[grid_rank(g, rr, jc)] += (int)h;
-            if (g->myr == rr && g->myc == jc) rcnt[grid_rank(g, jr, rc)] += (int)h;
-        }
-        for (int r = 0, so = 0, ro = 0; r < g->P; r++) sdsp[r] = so, so += scnt[r], rdsp[r] = ro, ro += rcnt[r];
-        /* pack: per destination in J order, the tile (J, I) by its rows j, then columns i */
-        memset(scnt, 0, sizeof(int) * g->P);
-        for (uint32_t J = 0; J < I && g->myc == rc; J++) {
-            if ((int)(J % (uint32_t)g->pr) != g->myr) continue;
-            const int dest = grid_rank(g, rr, (int)(J % (uint32_t)g->pc));
-            const uint32_t j1 = J * nb + nb < n ? J * nb + nb : n;
-            for (uint32_t j = J * nb; j < j1; j++) {
-                size_t jl = g2l(j, g->nb, g->pr);
-                for (uint32_t i = i0; i < i1; i++) sbuf[sdsp[dest] + scnt[dest]++] = AT(F, jl, g2l(i, g->nb, g->pc));
+    const grid *g = t->g;
+    dmat *F = t->F;
+    const uint32_t n = F->n, R = radm_ff_rays(t->ctx);
+    uint32_t *target = need(malloc(sizeof(uint32_t) * (R ? R : 1)), "the form factors");
+    float *weight = need(malloc(sizeof(float) * (R ? R : 1)), "the form factors");
+    float *count = need(calloc((size_t)n + 1, sizeof(float)), "the form factors");
+    const int lmax = t->pass ? F->nloc : F->mloc;
+    for (int l = (int)task * 8; l < lmax && l < (int)task * 8 + 8; l++) {
+        const uint32_t i = (uint32_t)l2g((size_t)l, g->nb, t->pass ? g->myc : g->myr, t->pass ? g->pc : g->pr);
+        radm_formfactor_trace(t->ctx, i, target, weight);
+        double landed = 0;
+        for (uint32_t k = 0; k < R; k++) {
+            if (target[k] < n) {
+                count[target[k]] += weight[k];
+                landed += weight[k];
+            } else if (target[k] == RADM_FF_LOST) {
+                t->lost[task]++;
             }
         }
-        int total = 0;
-        for (int r = 0; r < g->P; r++) total += rcnt[r];
-        MPI_Alltoallv(sbuf, scnt, sdsp, MPI_FLOAT, rbuf, rcnt, rdsp, MPI_FLOAT, MPI_COMM_WORLD);
-        if (!total) continue;
-        memset(rcnt, 0, sizeof(int) * g->P);
-        for (uint32_t J = 0; J < I; J++) {
-            if ((int)(J % (uint32_t)g->pc) != g->myc || g->myr != rr) continue;
-            const int src = grid_rank(g, (int)(J % (uint32_t)g->pr), rc);
-            const uint32_t j1 = J * nb + nb < n ? J * nb + nb : n;
-            for (uint32_t j = J * nb; j < j1; j++) {
-                size_t jl = g2l(j, g->nb, g->pc);
-                for (uint32_t i = i0; i < i1; i++) AT(F, g2l(i, g->nb, g->pr), jl) = rbuf[rdsp[src] + rcnt[src]++];
+        if (t->pass == 0) {
+            t->cov[i] = landed / R;
+            for (int jl = 0; jl < F->nloc; jl++) {
+                const size_t j = l2g((size_t)jl, g->nb, g->myc, g->pc);
+                AT(F, l, jl) = count[j] / (float)R;
+            }
+        } else {
+            /* column i: entry (r, i) = (A_r a_ri + A_i a_ir) / (2 A_r), a_ir = count[r] / R */
+            const double floor_v = 8.0 / R, ai = t->A[i];
+            for (int rl = 0; rl < F->mloc; rl++) {
+                const size_t r = l2g((size_t)rl, g->nb, g->myr, g->pr);
+                if (r == i) continue; /* the diagonal is row i's own estimate */
+                const double ar = t->A[r];
+                const double x = ar * AT(F, rl, l), y = ai * (count[r] / (float)R), mx = x > y ? x : y;
+                if (mx > floor_v * fmin(ar, ai)) t->asym[task] = fmax(t->asym[task], fabs(x - y) / mx);
+                AT(F, rl, l) = (float)(0.5 * (x + y) / ar);
             }
         }
+        for (uint32_t k = 0; k < R; k++)
+            if (target[k] < n) count[target[k]] = 0.0f;
     }
-    free(scnt);
-    free(sdsp);
-    free(rcnt);
-    free(rdsp);
-    free(sbuf);
-    free(rbuf);
+    free(target);
+    free(weight);
+    free(count);
 }
 
-typedef struct cov_job {
-    const radm_ff_context *ctx;
-    uint32_t i0, i1;
-    double *out;
-} cov_job;
-
-/* Task t: patches i0 + 16 t .. i0 + 16 t + 15. */
-static void cov_task(void *arg, uint32_t t)
+/* The areas from pass 0's raw tiles (radm/formfactor.h: two steps of
+ * A_i c_i = sum_j A_j a_ji from one face each, within [1/64, 16] faces):
+ * each rank sums its rows into its columns, the process column adds its
+ * rows' parts, the process row puts the columns together. */
+static void areas_from_tiles(const grid *g, const dmat *F, const double *cov, double *A)
 {
-    cov_job *c = arg;
-    for (uint32_t i = c->i0 + 16u * t; i < c->i0 + 16u * t + 16u && i < c->i1; i++)
-        c->out[i - c->i0] = radm_formfactor_coverage(c->ctx, i);
+    const uint32_t n = F->n;
+    double *part = need(calloc((size_t)F->nloc + 1, sizeof(double)), "the areas");
+    double *colsum = need(calloc((size_t)F->nloc + 1, sizeof(double)), "the areas");
+    double *all = need(calloc((size_t)n + 1, sizeof(double)), "the areas");
+    for (uint32_t i = 0; i < n; i++) A[i] = 1.0;
+    for (int step = 0; step < 2; step++) {
+        memset(part, 0, sizeof(double) * (size_t)F->nloc);
+        for (int il = 0; il < F->mloc; il++) { /* rows in order, as the single process */
+            const double aj = A[l2g((size_t)il, g->nb, g->myr, g->pr)];
+            for (int jl = 0; jl < F->nloc; jl++)
+                if (AT(F, il, jl) != 0.0f) part[jl] += aj * AT(F, il, jl);
+        }
+        MPI_Allreduce(part, colsum, F->nloc, MPI_DOUBLE, MPI_SUM, g->col);
+        memset(all, 0, sizeof(double) * n);
+        if (g->myr == 0)
+            for (int jl = 0; jl < F->nloc; jl++) all[l2g((size_t)jl, g->nb, g->myc, g->pc)] = colsum[jl];
+        MPI_Allreduce(MPI_IN_PLACE, all, (int)n, MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
+        for (uint32_t i = 0; i < n; i++)
+            if (cov[i] > 0) A[i] = fmin(fmax(all[i] / cov[i], 1.0 / 64.0), 16.0);
+    }
+    free(part);
+    free(colsum);
+    free(all);
 }
 
-/* Every patch's coverage, each rank a contiguous slice, gathered to all. */
-static void coverage_all(const grid *g, const radm_ff_context *ctx, uint32_t n, double *cov)
+/* Both passes; every patch's coverage summed over the ranks of process
+ * column 0 (each row is traced by the Pc ranks of its process row). */
+static void ff_tiles_run(const grid *g, const radm_ff_context *ctx, dmat *F, double *cov, double *A, uint64_t *lost,
+                         double *asym)
 {
-    int *cnt = need(malloc(sizeof(int) * g->P), "coverage"), *dsp = need(malloc(sizeof(int) * g->P), "coverage");
-    for (int r = 0; r < g->P; r++) {
-        uint32_t a = (uint32_t)((uint64_t)n * r / g->P), b = (uint32_t)((uint64_t)n * (r + 1) / g->P);
-        cnt[r] = (int)(b - a);
-        dsp[r] = (int)a;
+    const uint32_t n = F->n;
+    double *mine = need(calloc((size_t)n + 1, sizeof(double)), "the form factors");
+    uint64_t lsum = 0;
+    double amax = 0;
+    for (int pass = 0; pass < 2; pass++) {
+        const uint32_t tasks = (uint32_t)((pass ? F->nloc : F->mloc) + 7) / 8u;
+        ff_tiles ft = {g,
+                       ctx,
+                       F,
+                       pass,
+                       mine,
+                       A,
+                       need(calloc(tasks + 1u, sizeof(uint64_t)), "the form factors"),
+                       need(calloc(tasks + 1u, sizeof(double)), "the form factors")};
+        radm_parallel_for(ff_tiles_task, &ft, tasks, g->threads);
+        for (uint32_t k = 0; k < tasks; k++) {
+            if (pass == 0 && g->myc == 0) lsum += ft.lost[k];
+            amax = fmax(amax, ft.asym[k]);
+        }
+        free(ft.lost);
+        free(ft.asym);
+        if (pass == 0) {
+            if (g->myc != 0) memset(mine, 0, sizeof(double) * n);
+            MPI_Allreduce(mine, cov, (int)n, MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
+            areas_from_tiles(g, F, cov, A);
+        }
     }
-    cov_job c;
-    c.ctx = ctx;
-    c.i0 = (uint32_t)dsp[g->rank];
-    c.i1 = c.i0 + (uint32_t)cnt[g->rank];
-    c.out = need(malloc(sizeof(double) * (cnt[g->rank] + 1)), "coverage");
-    radm_parallel_for(cov_task, &c, ((uint32_t)cnt[g->rank] + 15u) / 16u, g->threads);
-    MPI_Allgatherv(c.out, cnt[g->rank], MPI_DOUBLE, cov, cnt, dsp, MPI_DOUBLE, MPI_COMM_WORLD);
-    free(c.out);
-    free(cnt);
-    free(dsp);
+    MPI_Allreduce(&lsum, lost, 1, MPI_UINT64_T, MPI_SUM, MPI_COMM_WORLD);
+    MPI_Allreduce(&amax, asym, 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
+    free(mine);
 }
 
 static void row_sums(const grid *g, const dmat *F, double *sums)
@@ -365,7 +384,7 @@ static void sum_stats(const double *s, uint32_t n, double *mn, double *mean, dou
 /* radm_formfactor_compute on the tiles: the pairs, the coverage, the
  * symmetric balancing, the clamp of rows over 1. */
 static radm_result form_factors(const grid *g, const radm_scene *scene, const radm_patch_set *set, int quality, dmat *F,
-                                radm_ff_stats *st, radm_error *err)
+                                double *areas, radm_ff_stats *st, radm_error *err)
 {
     const uint32_t n = set->count;
     memset(st, 0, sizeof *st);
@@ -381,18 +400,9 @@ static radm_result form_factors(const grid *g, const radm_scene *scene, const ra
     rc = radm_distributed_agree(rc, err);
     if (rc != RADM_OK) goto done;
 
-    const uint32_t tasks = (uint32_t)(F->nloc + 7) / 8u;
-    ff_tiles ft = {g, ctx, F, need(calloc(tasks + 1u, sizeof(uint64_t)), "the form factors"),
-                   need(calloc(tasks + 1u, sizeof(double)), "the form factors")};
-    radm_parallel_for(ff_tiles_task, &ft, tasks, g->threads);
-    mirror_lower(g, F);
-    uint64_t rays = 0;
-    double asym = 0;
-    for (uint32_t k = 0; k < tasks; k++) rays += ft.rays[k], asym = fmax(asym, ft.asym[k]);
-    free(ft.rays);
-    free(ft.asym);
-    MPI_Allreduce(&rays, &st->rays, 1, MPI_UINT64_T, MPI_SUM, MPI_COMM_WORLD);
-    MPI_Allreduce(&asym, &st->max_asymmetry, 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
+    memset(F->a, 0, sizeof(float) * (size_t)F->lld * (size_t)(F->nloc ? F->nloc : 1));
+    ff_tiles_run(g, ctx, F, cov, areas, &st->rays_lost, &st->max_asymmetry);
+    st->rays = (uint64_t)n * radm_ff_rays(ctx);
     for (int jl = 0; jl < F->nloc && rc == RADM_OK; jl++)
         for (int il = 0; il < F->mloc; il++) {
             float v = AT(F, il, jl);
@@ -410,11 +420,10 @@ static radm_result form_factors(const grid *g, const radm_scene *scene, const ra
     sum_stats(s, n, &st->raw_rowsum_min, &st->raw_rowsum_mean, &st->raw_rowsum_max, &st->raw_rows_over,
               &st->raw_rows_over_tolerance);
     /* balancing (radm/formfactor.h): F_ij <- d_i F_ij d_j towards each row's target */
-    coverage_all(g, ctx, n, cov);
     double cm = 0;
     for (uint32_t i = 0; i < n; i++) {
         cm += cov[i];
-        t[i] = radm_formfactor_row_target(s[i], cov[i]);
+        t[i] = radm_formfactor_row_target(s[i], cov[i], radm_ff_rays(ctx));
         d[i] = 1.0;
     }
     st->coverage_mean = n ? cm / n : 0;
@@ -447,7 +456,6 @@ static radm_result form_factors(const grid *g, const radm_scene *scene, const ra
             size_t j = l2g((size_t)jl, g->nb, g->myc, g->pc);
             for (int il = 0; il < F->mloc; il++) {
                 size_t i = l2g((size_t)il, g->nb, g->myr, g->pr);
-                if (i == j) continue;
                 double dv = fmax(1.0, fmax(s[i] > 1.0 + 1e-6 ? s[i] : 1.0, s[j] > 1.0 + 1e-6 ? s[j] : 1.0));
                 if (dv > 1.0) AT(F, il, jl) = (float)(AT(F, il, jl) / dv);
             }
@@ -840,10 +848,18 @@ static void dist_matvec(void *user, uint32_t cols, const float *X, float *Y)
 
 static double albedo_of(const radm_bake_patch *p, int nc, int c) { return p->albedo[nc == 1 ? 0 : c]; }
 
-/* G_c over the grid, infinite bounces: G = Fs + Z^T Z, Z = L^-1 P^1/2 Fs,
- * L L^T = I - P^1/2 Fs P^1/2. */
-static radm_result channel_inf(const grid *g, const dmat *Fs, const radm_bake_patch *const *pp, int nc, int c, dmat *G,
-                               radm_error *err)
+/* sqrt of patch a's area in faces: U = diag(u) makes Y = U Fs U^-1
+ * symmetric (A F is, by reciprocity), G = U^-1 G_Y U. */
+static double sqrt_area(const radm_bake_patch *p, double face)
+{
+    const double a = face > 0 ? (double)p->area / face : 1.0;
+    return sqrt(a > 0 ? a : 1.0);
+}
+
+/* G_c over the grid, infinite bounces, on Y = U Fs U^-1: G_Y = Y + Z^T Z,
+ * Z = L^-1 P^1/2 Y, L L^T = I - P^1/2 Y P^1/2; G = U^-1 G_Y U. */
+static radm_result channel_inf(const grid *g, const dmat *Fs, const radm_bake_patch *const *pp, int nc, int c,
+                               double face, dmat *G, radm_error *err)
 {
     dmat A, W;
     memset(&A, 0, sizeof A);
@@ -855,10 +871,10 @@ static radm_result channel_inf(const grid *g, const dmat *Fs, const radm_bake_pa
     if (rc != RADM_OK) goto done;
     for (int jl = 0; jl < Fs->nloc; jl++) {
         size_t b = l2g((size_t)jl, g->nb, g->myc, g->pc);
-        double pb = sqrt(albedo_of(pp[b], nc, c));
+        double pb = sqrt(albedo_of(pp[b], nc, c)), ub = sqrt_area(pp[b], face);
         for (int il = 0; il < Fs->mloc; il++) {
             size_t a = l2g((size_t)il, g->nb, g->myr, g->pr);
-            double pa = sqrt(albedo_of(pp[a], nc, c)), f = AT(Fs, il, jl);
+            double pa = sqrt(albedo_of(pp[a], nc, c)), f = AT(Fs, il, jl) * sqrt_area(pp[a], face) / ub;
             AT(&A, il, jl) = (float)((a == b ? 1.0 : 0.0) - pa * f * pb);
             AT(&W, il, jl) = (float)(pa * f);
             AT(G, il, jl) = (float)f;
@@ -882,8 +898,12 @@ static radm_result channel_inf(const grid *g, const dmat *Fs, const radm_bake_pa
     pstran_(&m, &m, &fone, G->a, &one, &one, G->desc, &fzero, A.a, &one, &one, A.desc);
     for (int jl = 0; jl < G->nloc; jl++) {
         size_t b = l2g((size_t)jl, g->nb, g->myc, g->pc);
-        for (int il = 0; il < G->mloc; il++)
-            if (l2g((size_t)il, g->nb, g->myr, g->pr) < b) AT(G, il, jl) = AT(&A, il, jl);
+        const double ub = sqrt_area(pp[b], face);
+        for (int il = 0; il < G->mloc; il++) {
+            const size_t a = l2g((size_t)il, g->nb, g->myr, g->pr);
+            if (a < b) AT(G, il, jl) = AT(&A, il, jl);
+            AT(G, il, jl) = (float)(AT(G, il, jl) * ub / sqrt_area(pp[a], face)); /* G = U^-1 G_Y U */
+        }
     }
 done:
     dmat_free(&A);
@@ -891,9 +911,10 @@ done:
     return rc;
 }
 
-/* G_c for n bounces: G_1 = Fs, G_{k+1} = Fs + (P Fs)^T G_k. */
+/* G_c for n bounces on Y = U Fs U^-1 (symmetric): G_1 = Y,
+ * G_{k+1} = Y + (P Y)^T G_k; G = U^-1 G_Y U. */
 static radm_result channel_series(const grid *g, const dmat *Fs, const radm_bake_patch *const *pp, int nc, int c,
-                                  uint32_t bounces, dmat *G, radm_error *err)
+                                  uint32_t bounces, double face, dmat *G, radm_error *err)
 {
     dmat V, H;
     memset(&V, 0, sizeof V);
@@ -904,24 +925,39 @@ static radm_result channel_series(const grid *g, const dmat *Fs, const radm_bake
     rc = radm_distributed_agree(rc, err);
     if (rc != RADM_OK) goto done;
     size_t count = (size_t)Fs->lld * (size_t)(Fs->nloc > 0 ? Fs->nloc : 1);
-    memcpy(G->a, Fs->a, count * sizeof(float));
+    dmat Y;
+    memset(&Y, 0, sizeof Y);
+    rc = radm_distributed_agree(dmat_alloc(g, Fs->n, &Y, err), err);
+    if (rc != RADM_OK) goto done;
+    for (int jl = 0; jl < Fs->nloc; jl++) {
+        const double ub = sqrt_area(pp[l2g((size_t)jl, g->nb, g->myc, g->pc)], face);
+        for (int il = 0; il < Fs->mloc; il++)
+            AT(&Y, il, jl) = (float)(AT(Fs, il, jl) * sqrt_area(pp[l2g((size_t)il, g->nb, g->myr, g->pr)], face) / ub);
+    }
+    memcpy(G->a, Y.a, count * sizeof(float));
     if (bounces > 1) {
         for (int jl = 0; jl < Fs->nloc; jl++)
             for (int il = 0; il < Fs->mloc; il++) {
                 size_t a = l2g((size_t)il, g->nb, g->myr, g->pr);
-                AT(&V, il, jl) = (float)(albedo_of(pp[a], nc, c) * AT(Fs, il, jl));
+                AT(&V, il, jl) = (float)(albedo_of(pp[a], nc, c) * AT(&Y, il, jl));
             }
     }
     int m = (int)Fs->n, one = 1;
     const float fone = 1.0f;
     for (uint32_t k = 1; k < bounces; k++) {
-        memcpy(H.a, Fs->a, count * sizeof(float));
+        memcpy(H.a, Y.a, count * sizeof(float));
         psgemm_("T", "N", &m, &m, &m, &fone, V.a, &one, &one, V.desc, G->a, &one, &one, G->desc, &fone, H.a, &one, &one,
                 H.desc);
         float *sw = G->a;
         G->a = H.a;
         H.a = sw;
     }
+    for (int jl = 0; jl < G->nloc; jl++) { /* G = U^-1 G_Y U */
+        const double ub = sqrt_area(pp[l2g((size_t)jl, g->nb, g->myc, g->pc)], face);
+        for (int il = 0; il < G->mloc; il++)
+            AT(G, il, jl) = (float)(AT(G, il, jl) * ub / sqrt_area(pp[l2g((size_t)il, g->nb, g->myr, g->pr)], face));
+    }
+    dmat_free(&Y);
 done:
     dmat_free(&V);
     dmat_free(&H);
@@ -1075,6 +1111,7 @@ typedef struct dist_bake {
     radm_patch_set sub_set;     /* the matrix patches */
     uint32_t n, m;
     int nc;
+    double face; /* voxel_size^2: the patches' areas in faces */
     slabs sl;
     uint32_t *perm_sub, *pos; /* storage -> matrix index, and back */
     uint32_t *ecol, k;        /* the matrix indices of the emitter columns */
@@ -1261,8 +1298,8 @@ static radm_result transfer_to_slabs(dist_bake *d, radm_error *err)
     progress(o, &d->g, "transfer", 0.0);
     for (int c = 0; c < nc && d->m > 0; c++) {
         radm_result rc = tr->bounces == RADM_BOUNCES_INFINITE
-                             ? channel_inf(&d->g, &d->Fs, d->pp, nc, c, &d->G[c], err)
-                             : channel_series(&d->g, &d->Fs, d->pp, nc, c, tr->bounces, &d->G[c], err);
+                             ? channel_inf(&d->g, &d->Fs, d->pp, nc, c, d->face, &d->G[c], err)
+                             : channel_series(&d->g, &d->Fs, d->pp, nc, c, tr->bounces, d->face, &d->G[c], err);
         if (rc != RADM_OK) return rc;
         double tm = radm_monotonic_seconds();
         to_slabs(&d->g, &d->G[c], d->pos, d->sl.rows[c]);
@@ -1346,7 +1383,14 @@ radm_result radm_distributed_bake(const radm_scene *scene, const radm_pipeline_o
     /* ---- form factors on the tiles ------------------------------------- */
     double t0 = radm_monotonic_seconds();
     progress(d.o, &d.g, "form factors", 0.0);
-    rc = form_factors(&d.g, scene, &r->bake.patches, d.o->ff_quality, &d.F, &r->bake.ff, err);
+    double *areas = malloc(sizeof(double) * ((size_t)r->bake.patches.count + 1));
+    rc = radm_distributed_agree(areas ? RADM_OK : out_of_memory(err), err);
+    if (rc == RADM_OK) rc = form_factors(&d.g, scene, &r->bake.patches, d.o->ff_quality, &d.F, areas, &r->bake.ff, err);
+    /* the transfer weighs reciprocity by the surfaces' areas (A F symmetric) */
+    d.face = r->bake.patches.voxel_size * r->bake.patches.voxel_size;
+    for (uint32_t i = 0; rc == RADM_OK && i < r->bake.patches.count; i++)
+        r->bake.patches.patches[i].area = (float)(areas[i] * d.face);
+    free(areas);
     if (rc != RADM_OK) goto done;
     stage_mark(&r->bake, "form factors", t0);
     progress(d.o, &d.g, "form factors", 1.0);

@@ -245,13 +245,33 @@ radm_result radm_bake_plan_make(const radm_scene *scene, const radm_bake_options
                               plan->voxel_size);
     /* the channels are known only after the materials are sampled: grey
      * scenes are rare, plan for 3 unless forced or the scene is grey */
-    int grey = 1;
+    int grey = scene->colors == NULL;
     for (uint32_t m = 0; m < scene->material_count && grey; m++) {
         const radm_material *mt = &scene->materials[m];
         if (mt->albedo[0] != mt->albedo[1] || mt->albedo[0] != mt->albedo[2] || mt->albedo_texture.texture >= 0)
             grey = 0;
     }
     plan->channels = (grey && !o.force_rgb) ? 1 : 3;
+    plan->largest_albedo = 0.0f;
+    plan->largest_albedo_material = UINT32_MAX;
+    float *amax = calloc((size_t)scene->material_count * 3 + 1, sizeof(float));
+    uint8_t *used = calloc((size_t)scene->material_count + 1, 1);
+    if (amax && used) {
+        radm_scene_albedo_max(scene, amax);
+        for (uint32_t t = 0; t < scene->triangle_count; t++) used[scene->material[t]] = 1;
+        for (uint32_t m = 0; m < scene->material_count; m++)
+            for (int c = 0; c < 3 && used[m]; c++)
+                if (plan->largest_albedo_material == UINT32_MAX || amax[3 * (size_t)m + c] > plan->largest_albedo) {
+                    plan->largest_albedo = amax[3 * (size_t)m + c];
+                    plan->largest_albedo_material = m;
+                }
+    }
+    free(amax);
+    free(used);
+    plan->largest_albedo_name[0] = 0;
+    if (plan->largest_albedo_material != UINT32_MAX)
+        snprintf(plan->largest_albedo_name, sizeof plan->largest_albedo_name, "%s",
+                 scene->materials[plan->largest_albedo_material].name);
     (void)ch0;
     plan->bytes = radm_bake_bytes(plan->patches, plan->matrix_patches, scene->triangle_count, plan->channels, &o) +
                   radm_peak_rss(); /* + what the process holds already */
@@ -337,9 +357,15 @@ radm_result radm_bake_run(const radm_scene *scene, const radm_bake_options *opts
                               (size_t)n * n * sizeof(float));
     }
     ff_progress fp = {&o};
-    r = radm_formfactor_compute(ctx, o.threads, out->F, &out->ff, (o.progress || o.cancel) ? ff_progress_cb : NULL, &fp,
-                                err);
+    double *areas = malloc(sizeof(double) * (n ? n : 1));
+    r = areas ? radm_formfactor_compute(ctx, o.threads, out->F, areas, &out->ff,
+                                        (o.progress || o.cancel) ? ff_progress_cb : NULL, &fp, err)
+              : radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "form factors", UINT64_MAX, "out of memory");
     radm_ff_context_destroy(ctx);
+    /* the transfer weighs reciprocity by the surfaces' areas */
+    const double face = out->patches.voxel_size * out->patches.voxel_size;
+    for (uint32_t i = 0; r == RADM_OK && i < n; i++) out->patches.patches[i].area = (float)(areas[i] * face);
+    free(areas);
     stage_end(&sc, "form factors");
     if (r) return r;
 

@@ -1,10 +1,13 @@
-/* Form factors of the voxel model: Lambert's contour integral from
- * Gauss-Legendre receiver points, visibility by the voxel march, each pair
- * once over pthreads, the row check (see radm/formfactor.h). */
+/* Form factors of the patch model by rays against the real triangles (see
+ * radm/formfactor.h): each patch's rays from the surface it stands for,
+ * each hit given to the patch whose surface it lands on, each row once over
+ * pthreads; reciprocity, the balancing to each row's own coverage, the row
+ * check. */
 #include "radm/formfactor.h"
 #include "radm/linalg.h"
 
-#include "bake_math.h"
+#include "radm_common.h"
+#include "rtscene.h"
 #include "voxgrid.h"
 
 #include <math.h>
@@ -12,30 +15,18 @@
 #include <stdlib.h>
 #include <string.h>
 
-typedef struct ff_patch {
-    double v[4][3]; /* the face, counterclockwise about its outward normal (voxel units) */
-    double c[3];    /* face centre */
-    double u0, w0;  /* minimum corner in the tangent axes (the face spans +1 in each) */
-    double plane;
-    int ax, sgn;      /* axis 0..2, +1/-1 */
-    double vis[4][3]; /* quadrant centres, a thousandth of a voxel in front */
-    double rep[3];    /* the centre, likewise */
-} ff_patch;
+#define RADM_PI 3.14159265358979323846
 
 struct radm_ff_context {
     uint32_t n;
-    ff_patch *p;
+    const radm_patch_set *set;
+    const radm_scene *scene;
     radm_voxgrid grid; /* borrows the set's occupancy */
-    int visibility;
-    int quality;
+    radm_rt rt;        /* the scene's triangles in voxel units */
+    uint32_t rays;     /* per patch */
 };
 
-#define RADM_PI 3.14159265358979323846
-#define FRONT   1e-3 /* voxel units: visibility points in front of the face */
-#define NEAR    8.0  /* voxel units: pairs closer than this get 16 segments */
-
-/* ---- analytic part ------------------------------------------------------ */
-
+/* ---- the exact point-to-polygon form factor (the tests' analytic answers) -- */
 
 /* Contour integral of an already-clipped polygon (vertices relative to x). */
 static double contour(const double nx[3], const double (*r)[3], int n)
@@ -90,223 +81,29 @@ double radm_ff_point_polygon(const double x[3], const double nx[3], const double
     return contour(nx, (const double(*)[3])cl, m);
 }
 
-/* Gauss-Legendre nodes and weights on [0, 1]. */
-typedef struct gl_rule {
-    int n;
-    double x[8], w[8];
-} gl_rule;
-
-static const gl_rule GL[5] = {
-    {1, {0.5}, {1.0}},
-    {2, {0.2113248654051871, 0.7886751345948129}, {0.5, 0.5}},
-    {3, {0.1127016653792583, 0.5, 0.8872983346207417}, {0.2777777777777778, 0.4444444444444444, 0.2777777777777778}},
-    {5,
-     {0.0469100770306680, 0.2307653449471585, 0.5, 0.7692346550528415, 0.9530899229693320},
-     {0.1184634425280945, 0.2393143352496832, 0.2844444444444444, 0.2393143352496832, 0.1184634425280945}},
-    {8,
-     {0.0198550717512319, 0.1016667612931866, 0.2372337950418355, 0.4082826787521751, 0.5917173212478249,
-      0.7627662049581645, 0.8983332387068134, 0.9801449282487681},
-     {0.0506142681451881, 0.1111905172266872, 0.1568533229389436, 0.1813418916891810, 0.1813418916891810,
-      0.1568533229389436, 0.1111905172266872, 0.0506142681451881}},
-};
-
-/* Quadrature order for a pair at centre distance dist (voxel units; the
- * faces have size 1). */
-static void pick_rule(double dist, int quality, int *rule, int *split)
-{
-    if (dist > 8)
-        *rule = 0, *split = 1;
-    else if (dist > 4)
-        *rule = 1, *split = 1;
-    else if (dist > 2.5)
-        *rule = 2, *split = 1;
-    else if (dist > 1.5)
-        *rule = 3, *split = 1;
-    else
-        *rule = 4, *split = 2;
-    if (quality >= 2) {
-        if (*rule < 4)
-            (*rule)++;
-        else
-            *split *= 2;
-    }
-}
-
-/* Some of a's corners lie strictly in front of b's plane. */
-static int in_front(const ff_patch *a, const ff_patch *b)
-{
-    for (int k = 0; k < 4; k++)
-        if (b->sgn * (a->v[k][b->ax] - b->plane) > 0) return 1;
-    return 0;
-}
-
-/* The unoccluded F from receiver ri to sender sj by quadrature over ri. */
-static double ff_dir(const ff_patch *ri, const ff_patch *sj, int rule, int split)
-{
-    double nx[3] = {0, 0, 0};
-    nx[ri->ax] = ri->sgn;
-    int t1 = (ri->ax + 1) % 3, t2 = (ri->ax + 2) % 3;
-    const gl_rule *g = &GL[rule];
-    double du = 1.0 / split, sum = 0;
-    for (int su = 0; su < split; su++)
-        for (int sw = 0; sw < split; sw++)
-            for (int a = 0; a < g->n; a++)
-                for (int b = 0; b < g->n; b++) {
-                    double x[3];
-                    x[ri->ax] = ri->plane;
-                    x[t1] = ri->u0 + du * (su + g->x[a]);
-                    x[t2] = ri->w0 + du * (sw + g->x[b]);
-                    if (!(sj->sgn * (x[sj->ax] - sj->plane) > 0)) continue;
-                    double rel[4][3], cl[8][3];
-                    for (int k = 0; k < 4; k++)
-                        for (int d = 0; d < 3; d++) rel[k][d] = sj->v[k][d] - x[d];
-                    int m = clip_hemi(nx, (const double(*)[3])rel, 4, cl);
-                    if (m < 3) continue;
-                    sum += g->w[a] * g->w[b] * contour(nx, (const double(*)[3])cl, m);
-                }
-    return sum / (double)(split * split);
-}
-
-/* The visible fraction of pair (a, b), weighted by cos cos / r^2 between
- * 4 x 4 Gauss points of each face (in front of them by FRONT). */
-static double kernel_visibility(const radm_ff_context *ctx, const ff_patch *a, const ff_patch *b, uint64_t *rays)
-{
-    static const double x4[4] = {0.0694318442029737, 0.3300094782075719, 0.6699905217924281, 0.9305681557970263};
-    static const double w4[4] = {0.1739274225687269, 0.3260725774312731, 0.3260725774312731, 0.1739274225687269};
-    double pa[16][3], pb[16][3], wa[16], wb[16];
-    const ff_patch *f[2] = {a, b};
-    for (int s = 0; s < 2; s++) {
-        const ff_patch *q = f[s];
-        int t1 = (q->ax + 1) % 3, t2 = (q->ax + 2) % 3;
-        for (int u = 0; u < 4; u++)
-            for (int w = 0; w < 4; w++) {
-                double *p = s ? pb[4 * u + w] : pa[4 * u + w];
-                p[q->ax] = q->plane + q->sgn * FRONT;
-                p[t1] = q->u0 + x4[u];
-                p[t2] = q->w0 + x4[w];
-                (s ? wb : wa)[4 * u + w] = w4[u] * w4[w];
-            }
-    }
-    double num = 0, den = 0;
-    for (int i = 0; i < 16; i++)
-        for (int j = 0; j < 16; j++) {
-            double d[3] = {pb[j][0] - pa[i][0], pb[j][1] - pa[i][1], pb[j][2] - pa[i][2]};
-            double ca = a->sgn * d[a->ax], cb = -b->sgn * d[b->ax];
-            if (!(ca > 0) || !(cb > 0)) continue;
-            double r2 = radm_dot3(d, d);
-            double k = wa[i] * wb[j] * ca * cb / (r2 * r2);
-            den += k;
-            if (radm_voxgrid_visible(&ctx->grid, pa[i], pb[j])) num += k;
-        }
-    *rays += 256;
-    return den > 0 ? num / den : 0.0;
-}
-
-/* F_ij = F_ji of the pair (i < j), with the rays it marched and the two
- * directions' disagreement. */
-static double ff_pair(const radm_ff_context *ctx, uint32_t i, uint32_t j, uint64_t *rays, double *asym)
-{
-    const ff_patch *a = &ctx->p[i], *b = &ctx->p[j];
-    if (!in_front(a, b) || !in_front(b, a)) return 0.0; /* covers coplanar pairs */
-    double dc[3] = {b->c[0] - a->c[0], b->c[1] - a->c[1], b->c[2] - a->c[2]};
-    double dist = sqrt(radm_dot3(dc, dc));
-    int rule, split;
-    pick_rule(dist, ctx->quality, &rule, &split);
-    double fab = ff_dir(a, b, rule, split), fba = ff_dir(b, a, rule, split);
-    double f = 0.5 * (fab + fba);
-    if (!(f > 0)) return 0.0;
-    double mx = fab > fba ? fab : fba;
-    if (asym && mx > 1e-3) {
-        double d = fabs(fab - fba) / mx;
-        if (d > *asym) *asym = d;
-    }
-    if (!ctx->visibility) return f;
-    if (dist > NEAR) {
-        /* Far: four segments pairing each quadrant of a with the opposite
-         * one of b. One centre segment overestimates a face sunk in a
-         * concavity, whose centre has the best view of the opening. */
-        static const int pairq[4] = {3, 2, 1, 0};
-        int open = 0;
-        for (int p = 0; p < 4; p++) open += radm_voxgrid_visible(&ctx->grid, a->vis[p], b->vis[pairq[p]]);
-        *rays += 4;
-        return f * (double)open / 4.0;
-    }
-    int open = 0;
-    for (int p = 0; p < 4; p++)
-        for (int q = 0; q < 4; q++) open += radm_voxgrid_visible(&ctx->grid, a->vis[p], b->vis[q]);
-    *rays += 16;
-    if (open == 0) return 0.0;
-    if (open == 16) return f;
-    /* Partly hidden: the open fraction weighted by the point-to-point kernel
-     * cos cos / r^2 over 4 x 4 Gauss points on each face, which puts the
-     * occlusion where the transfer is. */
-    return f * kernel_visibility(ctx, a, b, rays);
-}
-
-double radm_formfactor_pair(const radm_ff_context *ctx, uint32_t i, uint32_t j, uint64_t *rays, double *asym)
-{
-    if (i == j) return 0.0;
-    return i < j ? ff_pair(ctx, i, j, rays, asym) : ff_pair(ctx, j, i, rays, asym);
-}
-
-uint64_t radm_formfactor_rows(const radm_ff_context *ctx, uint32_t r0, uint32_t r1, float *rows)
-{
-    uint64_t rays = 0;
-    uint32_t n = ctx->n;
-    for (uint32_t i = r0; i < r1; i++) {
-        float *row = rows + (size_t)(i - r0) * n;
-        for (uint32_t j = 0; j < n; j++)
-            row[j] = j == i ? 0.0f : (float)(i < j ? ff_pair(ctx, i, j, &rays, NULL) : ff_pair(ctx, j, i, &rays, NULL));
-    }
-    return rays;
-}
-
 /* ---- context ------------------------------------------------------------- */
 
 radm_result radm_ff_context_create(const radm_scene *scene, const radm_patch_set *set, const radm_ff_options *opts,
                                    radm_ff_context **out, radm_error *err)
 {
-    (void)scene;
     *out = NULL;
+    if (!scene || !set)
+        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "form factors", UINT64_MAX,
+                              "the form factors need the scene and its patches");
     radm_ff_context *c = calloc(1, sizeof *c);
-    if (c) c->p = calloc(set->count ? set->count : 1, sizeof *c->p);
-    if (!c || !c->p) {
-        free(c);
-        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "form factors", UINT64_MAX, "out of memory");
-    }
+    if (!c) return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "form factors", UINT64_MAX, "out of memory");
     c->n = set->count;
-    c->visibility = !(opts && opts->no_visibility) && set->occupancy != NULL;
-    c->quality = opts && opts->quality ? opts->quality : 1;
+    c->set = set;
+    c->scene = scene;
+    c->rays = opts && opts->rays ? opts->rays : RADM_FF_DEFAULT_RAYS;
+    if (opts && opts->quality >= 2 && !opts->rays) c->rays *= 4;
     memcpy(c->grid.dims, set->dims, sizeof c->grid.dims);
     c->grid.count = (uint64_t)set->dims[0] * set->dims[1] * set->dims[2];
     c->grid.occ = set->occupancy;
-    static const double quad[4][2] = {{0.25, 0.25}, {0.75, 0.25}, {0.25, 0.75}, {0.75, 0.75}};
-    for (uint32_t i = 0; i < set->count; i++) {
-        const radm_bake_patch *P = &set->patches[i];
-        ff_patch *q = &c->p[i];
-        q->ax = P->axis / 2;
-        q->sgn = (P->axis & 1) ? -1 : 1;
-        int t1 = (q->ax + 1) % 3, t2 = (q->ax + 2) % 3;
-        q->plane = (double)P->voxel[q->ax] + (q->sgn > 0 ? 1.0 : 0.0);
-        q->u0 = P->voxel[t1];
-        q->w0 = P->voxel[t2];
-        double uv[4][2] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
-        for (int k = 0; k < 4; k++) {
-            int kk = q->sgn > 0 ? k : 3 - k; /* t1 x t2 = +axis: counterclockwise for +, reversed for - */
-            q->v[k][q->ax] = q->plane;
-            q->v[k][t1] = q->u0 + uv[kk][0];
-            q->v[k][t2] = q->w0 + uv[kk][1];
-        }
-        q->c[q->ax] = q->plane;
-        q->c[t1] = q->u0 + 0.5;
-        q->c[t2] = q->w0 + 0.5;
-        memcpy(q->rep, q->c, sizeof q->rep);
-        q->rep[q->ax] += q->sgn * FRONT;
-        for (int k = 0; k < 4; k++) {
-            q->vis[k][q->ax] = q->plane + q->sgn * FRONT;
-            q->vis[k][t1] = q->u0 + quad[k][0];
-            q->vis[k][t2] = q->w0 + quad[k][1];
-        }
+    radm_result r = radm_rt_build(&c->rt, scene, set->origin, set->voxel_size, err);
+    if (r != RADM_OK) {
+        free(c);
+        return r;
     }
     *out = c;
     return RADM_OK;
@@ -315,36 +112,292 @@ radm_result radm_ff_context_create(const radm_scene *scene, const radm_patch_set
 void radm_ff_context_destroy(radm_ff_context *ctx)
 {
     if (!ctx) return;
-    free(ctx->p);
+    radm_rt_release(&ctx->rt);
     free(ctx);
 }
 
-/* ---- coverage ------------------------------------------------------------ */
+uint32_t radm_ff_rays(const radm_ff_context *ctx) { return ctx->rays; }
 
+/* ---- where a ray lands ------------------------------------------------------ */
 
-#define COVERAGE_RAYS 2048
-
-/* The cosine-weighted fraction of patch i's hemisphere that meets the voxel
- * model (the rest leaves the grid: the sky, an open side): what its row of
- * F must sum to. COVERAGE_RAYS rays from Halton points on the face, in
- * Halton cosine-distributed directions; the same pattern for every patch. */
-double radm_formfactor_coverage(const radm_ff_context *ctx, uint32_t i)
+static int occupied(const radm_ff_context *ctx, const int64_t v[3])
 {
-    const ff_patch *q = &ctx->p[i];
-    int t1 = (q->ax + 1) % 3, t2 = (q->ax + 2) % 3;
-    uint32_t hit = 0;
-    for (uint32_t k = 1; k <= COVERAGE_RAYS; k++) {
-        double o[3], d[3];
-        o[q->ax] = q->plane + q->sgn * FRONT;
-        o[t1] = q->u0 + radm_halton(k, 2);
-        o[t2] = q->w0 + radm_halton(k, 3);
-        double u1 = radm_halton(k, 5), u2 = radm_halton(k, 7), r = sqrt(u1), ph = 2.0 * RADM_PI * u2;
-        d[t1] = r * cos(ph);
-        d[t2] = r * sin(ph);
-        d[q->ax] = q->sgn * sqrt(fmax(0.0, 1.0 - u1));
-        hit += (uint32_t)radm_voxgrid_hit(&ctx->grid, o, d);
+    const uint32_t *d = ctx->set->dims;
+    for (int k = 0; k < 3; k++)
+        if (v[k] < 0 || v[k] >= (int64_t)d[k]) return 0;
+    if (!ctx->set->occupancy) return 0;
+    return radm_voxgrid_bit(ctx->grid.occ,
+                            radm_voxgrid_linear(&ctx->grid, (uint64_t)v[0], (uint64_t)v[1], (uint64_t)v[2]));
+}
+
+static int64_t find(const radm_ff_context *ctx, int64_t i, int64_t j, int64_t k, int axis)
+{
+    if (i < INT32_MIN || i > INT32_MAX || j < INT32_MIN || j > INT32_MAX || k < INT32_MIN || k > INT32_MAX) return -1;
+    return radm_patches_find(ctx->set, (int32_t)i, (int32_t)j, (int32_t)k, axis);
+}
+
+/* Off a surface by more than float rounding at the grid's far side. */
+static double lift(const double p[3]) { return fmax(1e-3, 5e-7 * (fabs(p[0]) + fabs(p[1]) + fabs(p[2]))); }
+
+/* The face the ray o + t d entered the occupied voxels through last before
+ * t_hit: the crossing from an empty voxel into an occupied one that is a
+ * patch (its empty side reachable). -1 when there is none. */
+static int64_t entry_face(const radm_ff_context *ctx, const double o[3], const double d[3], double t_hit)
+{
+    int64_t v[3], step[3];
+    double tmax[3], tdelta[3];
+    for (int k = 0; k < 3; k++) {
+        v[k] = (int64_t)floor(o[k]);
+        step[k] = d[k] > 0 ? 1 : -1;
+        const double nb = d[k] > 0 ? (double)(v[k] + 1) : (double)v[k];
+        tmax[k] = d[k] != 0 ? (nb - o[k]) / d[k] : INFINITY;
+        tdelta[k] = d[k] != 0 ? fabs(1.0 / d[k]) : INFINITY;
     }
-    return (double)hit / COVERAGE_RAYS;
+    int64_t face = -1;
+    int prev = occupied(ctx, v);
+    const uint64_t limit = (uint64_t)ctx->set->dims[0] + ctx->set->dims[1] + ctx->set->dims[2] + 3;
+    for (uint64_t it = 0; it < limit; it++) {
+        const int ax = tmax[0] < tmax[1] ? (tmax[0] < tmax[2] ? 0 : 2) : (tmax[1] < tmax[2] ? 1 : 2);
+        if (!(tmax[ax] <= t_hit)) break;
+        v[ax] += step[ax];
+        tmax[ax] += tdelta[ax];
+        const int occ = occupied(ctx, v);
+        if (occ && !prev) {
+            /* stepping +ax enters through the voxel's -ax face (axis 2 ax + 1) */
+            const int64_t f = find(ctx, v[0], v[1], v[2], 2 * ax + (step[ax] > 0 ? 1 : 0));
+            if (f >= 0) face = f;
+        }
+        prev = occ;
+    }
+    return face;
+}
+
+/* 1 when the point a (voxel units, just off a surface) sees the centre of the
+ * empty voxel in front of patch f (axis ax, sign sgn) past the real
+ * triangles: the surface faces that patch's side of whatever else shares
+ * its voxel (a lid 2 mm over a floor, both in one voxel layer: the lid's
+ * underside does not belong to the layer's bottom face, the floor is in
+ * between). */
+static int sees_front(const radm_ff_context *ctx, const double a[3], int64_t f, int ax, double sgn)
+{
+    const radm_bake_patch *P = &ctx->set->patches[f];
+    double b[3];
+    for (int k = 0; k < 3; k++) b[k] = (double)P->voxel[k] + 0.5 + (k == ax ? sgn : 0.0);
+    return !radm_rt_blocked(&ctx->rt, a, b);
+}
+
+/* The patch a hit at y (voxel units) on a surface of unit normal n (facing
+ * the ray) belongs to, in the order of radm/formfactor.h; -1 when none. */
+static int64_t landing(const radm_ff_context *ctx, const double o[3], const double d[3], double t, const double y[3],
+                       const double n[3])
+{
+    int ax = 0;
+    for (int k = 1; k < 3; k++)
+        if (fabs(n[k]) > fabs(n[ax])) ax = k;
+    const int axis = 2 * ax + (n[ax] < 0);
+    const double sgn = n[ax] < 0 ? -1.0 : 1.0;
+    int64_t v[3];
+    for (int k = 0; k < 3; k++) v[k] = (int64_t)floor(y[k]);
+    /* its voxel and normal (SPEC 6.2), or that face one or two voxels along
+     * the axis with y behind it (a surface on a voxel boundary, or one a
+     * voxel or two behind the exposed face of its orientation) */
+    static const int along[5] = {0, -1, 1, -2, 2};
+    double a[3];
+    const double off = lift(y);
+    for (int k = 0; k < 3; k++) a[k] = y[k] + off * n[k];
+    for (int q = 0; q < 5; q++) {
+        int64_t w[3] = {v[0], v[1], v[2]};
+        w[ax] += along[q];
+        const double plane = (double)w[ax] + (sgn > 0 ? 1.0 : 0.0);
+        if (sgn * (plane - y[ax]) < -1e-3) continue; /* y in front of that face: not its surface */
+        const int64_t f = find(ctx, w[0], w[1], w[2], axis);
+        if (f >= 0 && sees_front(ctx, a, f, ax, sgn)) return f;
+    }
+    /* else a face of the same orientation in the voxels around, with y
+     * behind it and the empty voxel in front of it in sight of y (the strip
+     * of floor inside a wall's voxel layer, in the corner voxels that have no
+     * exposed face: the floor face next to it stands for it; the sight test
+     * keeps a floor from taking the face of the room behind a thin wall);
+     * the nearest */
+    int64_t cand[27];
+    double cd[27];
+    int nc = 0;
+    for (int dz = -1; dz <= 1; dz++)
+        for (int dy = -1; dy <= 1; dy++)
+            for (int dx = -1; dx <= 1; dx++) {
+                const int64_t w[3] = {v[0] + dx, v[1] + dy, v[2] + dz};
+                const double plane = (double)w[ax] + (sgn > 0 ? 1.0 : 0.0);
+                if (sgn * (plane - y[ax]) < -1e-3) continue;
+                const int64_t f = find(ctx, w[0], w[1], w[2], axis);
+                if (f < 0) continue;
+                double dd = 0;
+                for (int k = 0; k < 3; k++) {
+                    const double c = k == ax ? plane : (double)w[k] + 0.5;
+                    dd += (c - y[k]) * (c - y[k]);
+                }
+                int at = nc++;
+                while (at > 0 && cd[at - 1] > dd) { /* by distance, stable */
+                    cand[at] = cand[at - 1];
+                    cd[at] = cd[at - 1];
+                    at--;
+                }
+                cand[at] = f;
+                cd[at] = dd;
+            }
+    for (int q = 0; q < nc; q++)
+        if (sees_front(ctx, a, cand[q], ax, sgn)) return cand[q];
+    /* buried surface: the face the ray came in through */
+    return entry_face(ctx, o, d, t);
+}
+
+/* ---- a patch's rays ------------------------------------------------------- */
+
+static uint64_t mix64(uint64_t z)
+{
+    z += 0x9E3779B97F4A7C15ull;
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+}
+
+/* Patch i's sample point q (voxel units) and normal: its surface's, or for
+ * an edge-on patch the face's own Halton points with the face's normal. */
+static void sample_point(const radm_ff_context *ctx, uint32_t i, uint32_t q, double p[3], double n[3])
+{
+    const radm_patch_set *s = ctx->set;
+    const radm_bake_patch *P = &s->patches[i];
+    if (P->samples && s->sample_p) {
+        const float *sp = s->sample_p + ((size_t)i * RADM_PATCH_SAMPLES + q % P->samples) * 3;
+        const float *sn = s->sample_n + ((size_t)i * RADM_PATCH_SAMPLES + q % P->samples) * 3;
+        for (int k = 0; k < 3; k++) {
+            p[k] = sp[k];
+            n[k] = sn[k];
+        }
+        return;
+    }
+    const int dim = P->axis / 2, t1 = (dim + 1) % 3, t2 = (dim + 2) % 3;
+    const double sgn = (P->axis & 1) ? -1.0 : 1.0;
+    p[dim] = (double)P->voxel[dim] + (sgn > 0 ? 1.0 : 0.0);
+    p[t1] = (double)P->voxel[t1] + radm_halton(q + 1, 2);
+    p[t2] = (double)P->voxel[t2] + radm_halton(q + 1, 3);
+    n[dim] = sgn;
+    n[t1] = n[t2] = 0.0;
+}
+
+/* The first hit of the ray o + t d: 1 with y, its unit normal facing the
+ * ray and the triangle, 0 for none (or a degenerate triangle). */
+static int first_hit(const radm_ff_context *ctx, const double o[3], const double d[3], double *t, double y[3],
+                     double n[3], uint32_t *tri, float *b1, float *b2)
+{
+    if (!radm_rt_first_hit(&ctx->rt, o, d, 1e30, tri, t, b1, b2)) return 0;
+    const float *q = ctx->scene->positions + 9 * (size_t)*tri;
+    double e1[3], e2[3];
+    for (int c = 0; c < 3; c++) {
+        e1[c] = (double)q[3 + c] - q[c];
+        e2[c] = (double)q[6 + c] - q[c];
+        y[c] = o[c] + *t * d[c];
+    }
+    radm_cross3(e1, e2, n);
+    const double hl = sqrt(radm_dot3(n, n));
+    if (!(hl > 0)) return 0;
+    const double flip = radm_dot3(n, d) > 0 ? -1.0 / hl : 1.0 / hl;
+    for (int c = 0; c < 3; c++) n[c] *= flip;
+    return 1;
+}
+
+/* A cosine-distributed direction about unit n from the pair (u1, u2). */
+static void cosine_dir(const double n[3], double u1, double u2, double d[3])
+{
+    double t1[3], t2[3];
+    const double a[3] = {fabs(n[0]) < 0.9 ? 1.0 : 0.0, fabs(n[0]) < 0.9 ? 0.0 : 1.0, 0.0};
+    radm_cross3(n, a, t1);
+    const double l1 = sqrt(radm_dot3(t1, t1));
+    for (int c = 0; c < 3; c++) t1[c] /= l1;
+    radm_cross3(n, t1, t2);
+    const double r = sqrt(u1), ph = 2.0 * RADM_PI * u2, z = sqrt(fmax(0.0, 1.0 - u1));
+    for (int c = 0; c < 3; c++) d[c] = r * cos(ph) * t1[c] + r * sin(ph) * t2[c] + z * n[c];
+}
+
+/* Reflections carried through surface no patch stands for, at most. */
+#define CARRY_MAX 8
+
+void radm_formfactor_trace(const radm_ff_context *ctx, uint32_t i, uint32_t *target, float *weight)
+{
+    const radm_bake_patch *P = &ctx->set->patches[i];
+    if (ctx->set->sample_p && !P->samples) { /* a face that stands for no surface: no row */
+        for (uint32_t k = 0; k < ctx->rays; k++) {
+            target[k] = RADM_FF_SKY;
+            weight[k] = 0.0f;
+        }
+        return;
+    }
+    const uint32_t S = P->samples && ctx->set->sample_p ? P->samples : RADM_PATCH_SAMPLES;
+    const uint64_t h = mix64(0x5851F42D4C957F2Dull ^ i);
+    double sh[2 + 2 * CARRY_MAX];
+    for (int q = 0; q < 2 + 2 * CARRY_MAX; q++)
+        sh[q] = (double)(mix64(h + 0x9E3779B97F4A7C15ull * (uint64_t)q) >> 11) * (1.0 / 9007199254740992.0);
+    static const uint32_t carry_base[CARRY_MAX][2] = {{11, 13}, {17, 19}, {23, 29}, {31, 37},
+                                                      {41, 43}, {47, 53}, {59, 61}, {67, 71}};
+    for (uint32_t k = 0; k < ctx->rays; k++) {
+        double p[3], n[3], o[3], d[3], y[3], hn[3], t;
+        sample_point(ctx, i, k % S, p, n);
+        double u1 = radm_halton(k + 1, 5) + sh[0], u2 = radm_halton(k + 1, 7) + sh[1];
+        cosine_dir(n, u1 - floor(u1), u2 - floor(u2), d);
+        const double off = lift(p);
+        for (int c = 0; c < 3; c++) o[c] = p[c] + off * n[c];
+        uint32_t tri, out = RADM_FF_LOST;
+        float b1, b2, w = 1.0f;
+        for (int carry = 0;; carry++) {
+            if (!first_hit(ctx, o, d, &t, y, hn, &tri, &b1, &b2)) {
+                out = RADM_FF_SKY;
+                break;
+            }
+            const int64_t j = landing(ctx, o, d, t, y, hn);
+            if (j >= 0) {
+                out = (uint32_t)j;
+                break;
+            }
+            /* surface no patch stands for: its reflection carries the light on */
+            float alb[3];
+            radm_scene_albedo_at(ctx->scene, tri, b1, b2, alb);
+            w *= (alb[0] + alb[1] + alb[2]) / 3.0f;
+            if (!(w > 0.0f)) break;
+            if (carry == CARRY_MAX) { /* still among them: what is left stays with the patch */
+                out = i;
+                break;
+            }
+            u1 = radm_halton(k + 1, carry_base[carry][0]) + sh[2 + 2 * carry];
+            u2 = radm_halton(k + 1, carry_base[carry][1]) + sh[3 + 2 * carry];
+            cosine_dir(hn, u1 - floor(u1), u2 - floor(u2), d);
+            const double off2 = lift(y);
+            for (int c = 0; c < 3; c++) o[c] = y[c] + off2 * hn[c];
+        }
+        target[k] = out;
+        weight[k] = out < RADM_FF_LOST ? w : 0.0f;
+    }
+}
+
+uint64_t radm_formfactor_rows(const radm_ff_context *ctx, uint32_t r0, uint32_t r1, float *rows)
+{
+    const uint32_t n = ctx->n, R = ctx->rays;
+    uint32_t *target = malloc(sizeof(uint32_t) * (R ? R : 1));
+    float *weight = malloc(sizeof(float) * (R ? R : 1));
+    if (!target || !weight) {
+        free(target);
+        free(weight);
+        return 0;
+    }
+    for (uint32_t i = r0; i < r1; i++) {
+        float *row = rows + (size_t)(i - r0) * n;
+        memset(row, 0, sizeof(float) * n);
+        radm_formfactor_trace(ctx, i, target, weight);
+        for (uint32_t k = 0; k < R; k++)
+            if (target[k] < n) row[target[k]] += weight[k];
+        for (uint32_t j = 0; j < n; j++) row[j] /= (float)R;
+    }
+    free(target);
+    free(weight);
+    return (uint64_t)(r1 - r0) * R;
 }
 
 /* ---- threads ------------------------------------------------------------- */
@@ -352,111 +405,68 @@ double radm_formfactor_coverage(const radm_ff_context *ctx, uint32_t i)
 typedef struct ff_job {
     const radm_ff_context *ctx;
     float *F;
-    double *cov;
-    int pass; /* 0 pairs (upper triangle), 1 coverage */
+    double *cov;    /* per row: the share of its rays that landed */
+    uint64_t *lost; /* per row */
     pthread_mutex_t lock;
-    uint32_t next, block;
-    uint64_t done_pairs, total_pairs;
-    uint64_t rays;
-    double asym;
+    uint32_t next;
+    uint32_t done;
     int cancelled;
 } ff_job;
 
-/* Pass 0: rows of the upper triangle hold n - 1 - i pairs, blocks of rows
- * are sized to about the same number of pairs. Pass 1: 64 patches a block. */
-static int job_take(ff_job *j, uint32_t *r0, uint32_t *r1, uint64_t finished)
+#define ROW_BLOCK 16u
+
+static int job_take(ff_job *j, uint32_t *r0, uint32_t *r1, uint32_t finished)
 {
     pthread_mutex_lock(&j->lock);
-    j->done_pairs += finished;
+    j->done += finished;
     const uint32_t n = j->ctx->n;
-    int ok = j->next < n;
+    int ok = j->next < n && !j->cancelled;
     if (ok) {
         *r0 = j->next;
-        uint32_t r = j->next;
-        if (j->pass == 0) {
-            uint64_t want = (uint64_t)j->block * (n > 64 ? n / 2 : 32), got = 0;
-            while (r < n && (got < want || r == j->next)) got += n - 1 - r++;
-        } else {
-            r = n - r > 64 ? r + 64 : n;
-        }
-        *r1 = r;
-        j->next = r;
+        *r1 = n - j->next > ROW_BLOCK ? j->next + ROW_BLOCK : n;
+        j->next = *r1;
     }
     pthread_mutex_unlock(&j->lock);
     return ok;
 }
 
-static uint64_t upper_rows(const radm_ff_context *ctx, uint32_t r0, uint32_t r1, float *F, double *asym)
+/* Rows [r0, r1): each row's rays' weights per patch, as F_ij = landed / R. */
+static void run_rows(ff_job *j, uint32_t r0, uint32_t r1, uint32_t *target, float *weight)
 {
-    uint64_t rays = 0;
-    const uint32_t n = ctx->n;
+    const radm_ff_context *ctx = j->ctx;
+    const uint32_t n = ctx->n, R = ctx->rays;
     for (uint32_t i = r0; i < r1; i++) {
-        float *row = F + (size_t)i * n;
-        row[i] = 0.0f;
-        for (uint32_t j = i + 1; j < n; j++) row[j] = (float)ff_pair(ctx, i, j, &rays, asym);
+        float *row = j->F + (size_t)i * n;
+        radm_formfactor_trace(ctx, i, target, weight);
+        double landed = 0;
+        uint32_t lost = 0;
+        for (uint32_t k = 0; k < R; k++) {
+            if (target[k] < n) {
+                row[target[k]] += weight[k];
+                landed += weight[k];
+            } else if (target[k] == RADM_FF_LOST) {
+                lost++;
+            }
+        }
+        for (uint32_t c = 0; c < n; c++) row[c] /= (float)R;
+        j->cov[i] = landed / R;
+        j->lost[i] = lost;
     }
-    return rays;
-}
-
-/* One block of the current pass; returns the pairs it finished (progress). */
-static uint64_t run_block(ff_job *j, uint32_t r0, uint32_t r1, uint64_t *rays, double *asym)
-{
-    uint64_t fin = 0;
-    if (j->pass == 0) {
-        *rays += upper_rows(j->ctx, r0, r1, j->F, asym);
-        for (uint32_t r = r0; r < r1; r++) fin += j->ctx->n - 1 - r;
-    } else {
-        for (uint32_t r = r0; r < r1; r++) j->cov[r] = radm_formfactor_coverage(j->ctx, r);
-        *rays += (uint64_t)(r1 - r0) * COVERAGE_RAYS;
-    }
-    return fin;
 }
 
 static void *ff_worker(void *arg)
 {
     ff_job *j = arg;
-    uint32_t r0, r1;
-    uint64_t fin = 0, rays = 0;
-    double asym = 0;
-    while (job_take(j, &r0, &r1, fin)) fin = run_block(j, r0, r1, &rays, &asym);
-    pthread_mutex_lock(&j->lock);
-    j->rays += rays;
-    if (asym > j->asym) j->asym = asym;
-    pthread_mutex_unlock(&j->lock);
+    uint32_t *target = malloc(sizeof(uint32_t) * j->ctx->rays);
+    float *weight = malloc(sizeof(float) * j->ctx->rays);
+    uint32_t r0, r1, fin = 0;
+    while (target && weight && job_take(j, &r0, &r1, fin)) {
+        run_rows(j, r0, r1, target, weight);
+        fin = r1 - r0;
+    }
+    free(target);
+    free(weight);
     return NULL;
-}
-
-/* Runs one pass over `threads` threads, the caller included (it reports
- * progress during the pair pass). */
-static void run_pass(ff_job *job, uint32_t threads, radm_ff_progress_fn progress, void *user)
-{
-    job->next = 0;
-    pthread_t tid[256];
-    int started = 0;
-    for (uint32_t t = 1; t < threads; t++) {
-        if (pthread_create(&tid[started], NULL, ff_worker, job) != 0) break;
-        started++;
-    }
-    uint32_t r0, r1;
-    uint64_t fin = 0, rays = 0;
-    double asym = 0;
-    while (job_take(job, &r0, &r1, fin)) {
-        if (progress && job->pass == 0) {
-            pthread_mutex_lock(&job->lock);
-            double frac = job->total_pairs ? (double)job->done_pairs / (double)job->total_pairs : 1.0;
-            pthread_mutex_unlock(&job->lock);
-            if (progress(user, 0.95 * frac)) {
-                pthread_mutex_lock(&job->lock);
-                job->next = job->ctx->n; /* the workers take no more */
-                job->cancelled = 1;
-                pthread_mutex_unlock(&job->lock);
-            }
-        }
-        fin = run_block(job, r0, r1, &rays, &asym);
-    }
-    for (int t = 0; t < started; t++) pthread_join(tid[t], NULL);
-    job->rays += rays;
-    if (asym > job->asym) job->asym = asym;
 }
 
 /* out[i] = sum_j F_ij d_j (d NULL: the row sums), float64, each row by one
@@ -492,20 +502,17 @@ static void rows_task(void *arg, uint32_t t)
 
 static void rows_run(rows_job *j, uint32_t threads) { radm_parallel_for(rows_task, j, (j->n + 63u) / 64u, threads); }
 
-/* Symmetric scaling F_ij <- d_i F_ij d_j that brings each row sum into the
- * band its coverage allows: c_i +- 2 sigma_i, sigma_i = sqrt(c_i (1 - c_i) /
- * rays) (binomial, an upper bound for the Halton pattern). A closed room has
- * c_i = 1, sigma_i = 0: its rows become exactly 1. Rows already in their band
- * keep their sum as the target; rows over it (two faces counted where one
- * hides the other within the sampling) or under it are brought to its edge.
- * F stays symmetric. Returns the largest |d_i - 1|. */
-double radm_formfactor_row_target(double rowsum, double coverage)
+/* The symmetric scaling F_ij <- d_i F_ij d_j that brings each row sum into
+ * the band its own coverage allows: c_i +- 2 sigma_i, sigma_i = sqrt(c_i (1 -
+ * c_i) / rays) (binomial). A closed room has c_i = 1, sigma_i = 0: its rows
+ * become exactly 1. F stays symmetric. */
+double radm_formfactor_row_target(double rowsum, double coverage, uint32_t rays)
 {
-    double sig = 2.0 * sqrt(coverage * (1.0 - coverage) / COVERAGE_RAYS);
+    double sig = rays ? 2.0 * sqrt(fmax(0.0, coverage * (1.0 - coverage)) / rays) : 0.0;
     return fmin(fmin(fmax(rowsum, coverage - sig), coverage + sig), 1.0);
 }
 
-static double balance(float *F, uint32_t n, const double *cov, uint32_t threads)
+static double balance(float *F, uint32_t n, const double *cov, uint32_t rays, uint32_t threads)
 {
     double *d = malloc((n ? n : 1) * sizeof *d), *s = malloc((n ? n : 1) * sizeof *s);
     double *t = malloc((n ? n : 1) * sizeof *t);
@@ -523,7 +530,7 @@ static double balance(float *F, uint32_t n, const double *cov, uint32_t threads)
     rj.out = s;
     rows_run(&rj, threads); /* s: the row sums */
     for (uint32_t i = 0; i < n; i++) {
-        t[i] = radm_formfactor_row_target(s[i], cov[i]);
+        t[i] = radm_formfactor_row_target(s[i], cov[i], rays);
         d[i] = 1.0;
     }
     for (int it = 0; it < 30; it++) {
@@ -567,8 +574,59 @@ static void row_stats(const float *F, uint32_t n, double *mn, double *mean, doub
     if (n) *mean /= n;
 }
 
-radm_result radm_formfactor_compute(const radm_ff_context *ctx, uint32_t threads, float *F, radm_ff_stats *stats,
-                                    radm_ff_progress_fn progress, void *user, radm_error *err)
+/* The area of the surface each patch stands for, in faces, from the rays
+ * themselves: reciprocity A_i a_ij = A_j a_ji summed over j gives
+ * A_i c_i = sum_j A_j a_ji (c_i = sum_j a_ij, the patch's coverage): how
+ * much of the others' rays land on it against how much of its own land on
+ * them. Two steps of that fixed point from one face each (one row order: the
+ * same doubles for any thread count), within [1/64, 16] faces; a patch that
+ * sees nothing keeps one face. The strip of a block's top in an edge voxel
+ * gets a quarter of a face, a slope more than one. */
+#define AREA_STEPS 2
+
+static void areas_from_rays(const float *F, uint32_t n, const double *cov, double *A)
+{
+    double *acc = malloc(sizeof(double) * (n ? n : 1));
+    for (uint32_t i = 0; i < n; i++) A[i] = 1.0;
+    if (!acc) return; /* then every patch is one face */
+    for (int step = 0; step < AREA_STEPS; step++) {
+        memset(acc, 0, sizeof(double) * n);
+        for (uint32_t j = 0; j < n; j++) {
+            const float *row = F + (size_t)j * n;
+            const double aj = A[j];
+            for (uint32_t i = 0; i < n; i++)
+                if (row[i] != 0.0f) acc[i] += aj * row[i];
+        }
+        for (uint32_t i = 0; i < n; i++)
+            if (cov[i] > 0) A[i] = fmin(fmax(acc[i] / cov[i], 1.0 / 64.0), 16.0);
+    }
+    free(acc);
+}
+
+/* Reciprocity A_i F_ij = A_j F_ji: each pair's exchange the mean of its two
+ * directions' estimates, X_ij = (A_i a_ij + A_j a_ji) / 2, and F_ij = X_ij /
+ * A_i; the largest disagreement of the pairs that carry light (of more than
+ * 8 rays). */
+static double symmetrise(const double *A, float *F, uint32_t n, uint32_t rays)
+{
+    double asym = 0;
+    const double floor_v = rays ? 8.0 / rays : 0.0;
+    for (uint32_t i = 0; i < n; i++) {
+        const double ai = A[i];
+        for (uint32_t j = i + 1; j < n; j++) {
+            const double aj = A[j];
+            const double x = ai * F[(size_t)i * n + j], y = aj * F[(size_t)j * n + i], mx = x > y ? x : y;
+            if (mx > floor_v * fmin(ai, aj)) asym = fmax(asym, fabs(x - y) / mx);
+            const double e = 0.5 * (x + y);
+            F[(size_t)i * n + j] = (float)(e / ai);
+            F[(size_t)j * n + i] = (float)(e / aj);
+        }
+    }
+    return asym;
+}
+
+radm_result radm_formfactor_compute(const radm_ff_context *ctx, uint32_t threads, float *F, double *areas,
+                                    radm_ff_stats *stats, radm_ff_progress_fn progress, void *user, radm_error *err)
 {
     radm_ff_stats st;
     memset(&st, 0, sizeof st);
@@ -579,46 +637,78 @@ radm_result radm_formfactor_compute(const radm_ff_context *ctx, uint32_t threads
     memset(&job, 0, sizeof job);
     job.ctx = ctx;
     job.F = F;
-    job.block = 8;
-    job.total_pairs = n ? (uint64_t)n * (n - 1) / 2 : 0;
     job.cov = malloc((n ? n : 1) * sizeof *job.cov);
-    if (!job.cov) return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "form factors", UINT64_MAX, "out of memory");
+    job.lost = malloc((n ? n : 1) * sizeof *job.lost);
+    uint32_t *target = malloc(sizeof(uint32_t) * (ctx->rays ? ctx->rays : 1));
+    float *weight = malloc(sizeof(float) * (ctx->rays ? ctx->rays : 1));
+    if (!job.cov || !job.lost || !target || !weight) {
+        free(job.cov);
+        free(job.lost);
+        free(target);
+        free(weight);
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "form factors", UINT64_MAX, "out of memory");
+    }
+    memset(F, 0, sizeof(float) * (size_t)n * n);
     pthread_mutex_init(&job.lock, NULL);
-    run_pass(&job, threads, progress, user);
+    pthread_t tid[256];
+    int started = 0;
+    for (uint32_t t = 1; t < threads; t++) {
+        if (pthread_create(&tid[started], NULL, ff_worker, &job) != 0) break;
+        started++;
+    }
+    uint32_t r0, r1, fin = 0;
+    while (job_take(&job, &r0, &r1, fin)) {
+        if (progress) {
+            pthread_mutex_lock(&job.lock);
+            const double frac = n ? (double)job.done / n : 1.0;
+            pthread_mutex_unlock(&job.lock);
+            if (progress(user, 0.95 * frac)) {
+                pthread_mutex_lock(&job.lock);
+                job.cancelled = 1;
+                pthread_mutex_unlock(&job.lock);
+                break;
+            }
+        }
+        run_rows(&job, r0, r1, target, weight);
+        fin = r1 - r0;
+    }
+    for (int t = 0; t < started; t++) pthread_join(tid[t], NULL);
+    pthread_mutex_destroy(&job.lock);
+    free(target);
+    free(weight);
     if (job.cancelled) {
         free(job.cov);
-        pthread_mutex_destroy(&job.lock);
+        free(job.lost);
         return radm_error_set(err, RADM_ERROR_CANCELLED, "", "form factors", UINT64_MAX, "cancelled");
     }
-    for (uint32_t i = 0; i < n; i++)
-        for (uint32_t j = i + 1; j < n; j++) F[(size_t)j * n + i] = F[(size_t)i * n + j];
-    for (size_t k = 0; k < (size_t)n * n; k++)
-        if (!isfinite(F[k]) || F[k] < 0) {
-            free(job.cov);
-            pthread_mutex_destroy(&job.lock);
-            return radm_error_set(err, RADM_ERROR_NOT_FINITE, "", "form factors", UINT64_MAX, "F(%zu, %zu) = %g", k / n,
-                                  k % n, (double)F[k]);
-        }
+    double cm = 0;
+    for (uint32_t i = 0; i < n; i++) {
+        cm += job.cov[i];
+        st.rays_lost += job.lost[i];
+    }
+    st.coverage_mean = n ? cm / n : 0;
+    st.rays = (uint64_t)n * ctx->rays;
+    double *A = areas ? areas : malloc(sizeof(double) * (n ? n : 1));
+    if (!A) {
+        free(job.cov);
+        free(job.lost);
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "form factors", UINT64_MAX, "out of memory");
+    }
+    areas_from_rays(F, n, job.cov, A);
+    st.max_asymmetry = symmetrise(A, F, n, ctx->rays);
+    if (A != areas) free(A);
     row_stats(F, n, &st.raw_rowsum_min, &st.raw_rowsum_mean, &st.raw_rowsum_max, &st.raw_rows_over,
               &st.raw_rows_over_tolerance);
-    if (ctx->visibility) {
-        job.pass = 1;
-        run_pass(&job, threads, NULL, NULL);
-        double cm = 0;
-        for (uint32_t i = 0; i < n; i++) cm += job.cov[i];
-        st.coverage_mean = n ? cm / n : 0;
-        st.balance_max = balance(F, n, job.cov, threads);
-        if (isnan(st.balance_max)) {
-            pthread_mutex_destroy(&job.lock);
-            free(job.cov);
-            return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "form factors", UINT64_MAX,
-                                  "out of memory balancing %u rows", n);
-        }
-    }
-    pthread_mutex_destroy(&job.lock);
+    st.balance_max = balance(F, n, job.cov, ctx->rays, threads);
     free(job.cov);
-    st.rays = job.rays;
-    st.max_asymmetry = job.asym;
+    free(job.lost);
+    if (isnan(st.balance_max))
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "form factors", UINT64_MAX,
+                              "out of memory balancing %u rows", n);
+    for (size_t k = 0; k < (size_t)n * n; k++)
+        if (!isfinite(F[k]) || F[k] < 0)
+            return radm_error_set(err, RADM_ERROR_NOT_FINITE, "", "form factors", UINT64_MAX, "F(%zu, %zu) = %g", k / n,
+                                  k % n, (double)F[k]);
     radm_formfactor_finish(F, n, &st);
     if (progress) (void)progress(user, 1.0);
     if (stats) *stats = st;
@@ -630,24 +720,21 @@ void radm_formfactor_finish(float *F, uint32_t n, radm_ff_stats *stats)
     double mn, mean, mx;
     uint32_t over, over_tol;
     row_stats(F, n, &mn, &mean, &mx, &over, &over_tol);
-    if (over) {
-        /* The row sums wait on the diagonal (always 0 in F): no allocation. */
+    double *sum = over ? malloc(sizeof(double) * n) : NULL;
+    if (over && sum) {
         for (uint32_t i = 0; i < n; i++) {
             double acc = 0;
             for (uint32_t j = 0; j < n; j++) acc += F[(size_t)i * n + j];
-            F[(size_t)i * n + i] = (float)acc;
+            sum[i] = (double)(float)acc;
         }
-        for (uint32_t i = 0; i < n; i++) {
-            const double si = F[(size_t)i * n + i];
+        for (uint32_t i = 0; i < n; i++)
             for (uint32_t j = 0; j < n; j++) {
-                if (j == i) continue;
-                const double sj = F[(size_t)j * n + j];
+                const double si = sum[i], sj = sum[j];
                 double dv = fmax(1.0, fmax(si > 1.0 + 1e-6 ? si : 1.0, sj > 1.0 + 1e-6 ? sj : 1.0));
                 if (dv > 1.0) F[(size_t)i * n + j] = (float)(F[(size_t)i * n + j] / dv);
             }
-        }
-        for (uint32_t i = 0; i < n; i++) F[(size_t)i * n + i] = 0.0f;
     }
+    free(sum);
     if (stats) {
         stats->rowsum_min = mn;
         stats->rowsum_max = mx;

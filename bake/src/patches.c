@@ -4,7 +4,7 @@
 
 #include "radm/container.h" /* radm_voxel_face */
 
-#include "bake_math.h"
+#include "radm_common.h"
 #include "rtscene.h"
 #include "surface.h"
 #include "voxgrid.h"
@@ -652,6 +652,110 @@ static void look(const radm_rt *rt, const build_ctx *b, const grid_desc *g, radm
     }
 }
 
+/* The surface behind each face, sampled (radm_patch_set.sample_p): up to
+ * RADM_PATCH_SAMPLES hits of rays from Halton points of the face straight
+ * into its voxel, down to its far side (uniform over the surface behind the
+ * face); when they find fewer (a surface edge-on to the face), the look's
+ * cosine rays' hits behind the face, then any of theirs (a step's riser seen
+ * only at a slant). Each with the hit triangle's normal turned toward the
+ * face, and only the face's own surface (member_of). A face with none (the
+ * side of a floor's voxel layer, the riser of a voxel staircase drawn for a
+ * slope: surface that belongs to another face) has no samples and no row of
+ * F: it stands for nothing. tools/render/src/rt.c rt_patch_surface takes the
+ * same points. */
+#define SAMPLE_TRIES 32u
+
+/* The patch a surface point p (voxel units) with unit normal n belongs to:
+ * its voxel and the axis nearest n (SPEC.md 6.2), or that face one or two
+ * voxels along the axis with p behind it (the form factors' rule,
+ * bake/src/formfactor.c landing); -1 when none. A face samples only its own
+ * surface: one a slanting look ray meets that belongs to another face (a
+ * floor seen through the side face of its layer) would be counted twice. */
+static int64_t member_of(const radm_patch_set *set, const float p[3], const float n[3])
+{
+    int ax = 0;
+    for (int k = 1; k < 3; k++)
+        if (fabsf(n[k]) > fabsf(n[ax])) ax = k;
+    const int axis = 2 * ax + (n[ax] < 0);
+    const double sgn = n[ax] < 0 ? -1.0 : 1.0;
+    static const int along[5] = {0, -1, 1, -2, 2};
+    for (int q = 0; q < 5; q++) {
+        double w[3];
+        for (int k = 0; k < 3; k++) w[k] = floor((double)p[k]);
+        w[ax] += along[q];
+        const double plane = w[ax] + (sgn > 0 ? 1.0 : 0.0);
+        if (sgn * (plane - p[ax]) < -1e-3) continue;
+        if (w[0] < 0 || w[1] < 0 || w[2] < 0 || w[0] > INT32_MAX || w[1] > INT32_MAX || w[2] > INT32_MAX) continue;
+        const int64_t f = radm_patches_find(set, (int32_t)w[0], (int32_t)w[1], (int32_t)w[2], axis);
+        if (f >= 0) return f;
+    }
+    return -1;
+}
+
+static int sample_hit(const radm_rt *rt, const radm_scene *s, const double o[3], const double d[3], double tmax,
+                      float p[3], float n[3])
+{
+    uint32_t tri;
+    double t;
+    float b1, b2;
+    if (!radm_rt_first_hit(rt, o, d, tmax, &tri, &t, &b1, &b2)) return 0;
+    const float *q = s->positions + 9 * (size_t)tri;
+    double e1[3], e2[3], c[3];
+    for (int k = 0; k < 3; k++) {
+        e1[k] = (double)q[3 + k] - q[k];
+        e2[k] = (double)q[6 + k] - q[k];
+    }
+    radm_cross3(e1, e2, c);
+    double l = sqrt(radm_dot3(c, c));
+    if (!(l > 0)) return 0;
+    if (radm_dot3(c, d) > 0) l = -l;
+    for (int k = 0; k < 3; k++) {
+        p[k] = (float)(o[k] + t * d[k]);
+        n[k] = (float)(c[k] / l);
+    }
+    return 1;
+}
+
+static void sample_surfaces(const radm_rt *rt, const radm_scene *s, radm_patch_set *out)
+{
+    for (uint32_t i = 0; i < out->count; i++) {
+        radm_bake_patch *P = &out->patches[i];
+        float *sp = out->sample_p + (size_t)i * RADM_PATCH_SAMPLES * 3;
+        float *sn = out->sample_n + (size_t)i * RADM_PATCH_SAMPLES * 3;
+        const int dim = P->axis / 2, t1 = (dim + 1) % 3, t2 = (dim + 2) % 3;
+        const double sgn = (P->axis & 1) ? -1.0 : 1.0;
+        const double plane = (double)P->voxel[dim] + (sgn > 0 ? 1.0 : 0.0);
+        uint32_t m = 0;
+        for (int pass = 0; pass < 3 && m < RADM_PATCH_SAMPLES; pass++)
+            for (uint32_t k = 1; k <= (pass ? LOOK_RAYS : SAMPLE_TRIES) && m < RADM_PATCH_SAMPLES; k++) {
+                double o[3], d[3] = {0, 0, 0};
+                o[dim] = plane + sgn * 1e-4;
+                o[t1] = (double)P->voxel[t1] + radm_halton(k, 2);
+                o[t2] = (double)P->voxel[t2] + radm_halton(k, 3);
+                double tmax = 1.0 + 1e-4;
+                if (pass == 0) {
+                    d[dim] = -sgn;
+                } else { /* the look's ray */
+                    double u1 = radm_halton(k, 5), u2 = radm_halton(k, 7), r = sqrt(u1), ph = 6.283185307179586 * u2;
+                    d[t1] = r * cos(ph);
+                    d[t2] = r * sin(ph);
+                    d[dim] = -sgn * sqrt(fmax(0.0, 1.0 - u1));
+                    tmax = fmin((1.0 + 1e-4) / fmax(fabs(d[dim]), 1e-9), 6.0);
+                }
+                float hp[3], hn[3];
+                if (!sample_hit(rt, s, o, d, tmax, hp, hn)) continue;
+                const int behind = floor(hp[t1]) == (double)P->voxel[t1] && floor(hp[t2]) == (double)P->voxel[t2];
+                if (pass == 1 && !behind) continue;
+                if (pass == 2 && behind) continue;                  /* taken in pass 1 */
+                if (member_of(out, hp, hn) != (int64_t)i) continue; /* another face's surface */
+                memcpy(sp + 3 * m, hp, sizeof hp);
+                memcpy(sn + 3 * m, hn, sizeof hn);
+                m++;
+            }
+        P->samples = m;
+    }
+}
+
 static radm_result build_at(const radm_scene *s, const grid_desc *g, radm_patch_set *out, radm_error *err)
 {
     memset(out, 0, sizeof *out);
@@ -668,7 +772,10 @@ static radm_result build_at(const radm_scene *s, const grid_desc *g, radm_patch_
                               (unsigned long long)faces);
     }
     out->patches = calloc(faces ? faces : 1, sizeof *out->patches);
-    if (!out->patches) {
+    out->sample_p = calloc((size_t)(faces ? faces : 1) * RADM_PATCH_SAMPLES * 3, sizeof(float));
+    out->sample_n = calloc((size_t)(faces ? faces : 1) * RADM_PATCH_SAMPLES * 3, sizeof(float));
+    if (!out->patches || !out->sample_p || !out->sample_n) {
+        radm_patches_free(out);
         radm_voxgrid_free(&b.grid);
         free(b.v);
         return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "voxelise", UINT64_MAX,
@@ -695,6 +802,7 @@ static radm_result build_at(const radm_scene *s, const grid_desc *g, radm_patch_
     face_ctx fc = {&b, g, out, 0, range};
     each_face(&b.grid, make_face, &fc, NULL);
     look(&rt, &b, g, out, (const size_t(*)[2])range);
+    sample_surfaces(&rt, s, out);
     radm_rt_release(&rt);
     free(range);
     for (uint64_t w = 0; w < (b.grid.count + 63u) / 64u; w++)
@@ -947,6 +1055,8 @@ void radm_patches_free(radm_patch_set *set)
     if (!set) return;
     free(set->patches);
     free(set->occupancy);
+    free(set->sample_p);
+    free(set->sample_n);
     memset(set, 0, sizeof *set);
 }
 

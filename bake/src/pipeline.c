@@ -60,7 +60,11 @@ static radm_patch *container_patches(const radm_patch_set *set, const uint8_t *i
         }
         q->axis = p->axis;
         q->part = 0; /* one patch per voxel face */
-        q->area = p->area;
+        /* the container's area is at most the face's (SPEC 5.2); the bake's
+         * is the surface the patch stands for, which a slope or a rough
+         * surface makes larger */
+        const double face = set->voxel_size * set->voxel_size;
+        q->area = (float)fmin((double)p->area, face);
         q->flags =
             (uint8_t)((radm_bake_patch_emits(p) ? RADM_PATCH_EMITTER : 0) | (in_matrix[i] ? RADM_PATCH_IN_MATRIX : 0));
     }

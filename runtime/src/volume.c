@@ -156,7 +156,10 @@ void radm_volume_sample(const radm_volume *v, const float position[3], const flo
         const uint32_t axis = (uint32_t)(2 * k + (nk < 0.0)); /* +x -x +y -y +z -z */
         double s[3], cover;
         sample_axis(v, axis, u, s, &cover);
-        if (cover == 0.0) continue; /* no such face near p: its weight goes to the others */
+        /* no such face near p (or only at far corners: under 1/64, where a
+         * texture unit's 8-bit filter weights would decide alone; the
+         * include does the same): its weight goes to the others */
+        if (cover < 1.0 / 64.0) continue;
         for (int c = 0; c < 3; c++) acc[c] += wk * s[c];
         wsum += wk;
     }

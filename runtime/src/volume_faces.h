@@ -3,7 +3,11 @@
  * both read, so that the two volumes are one design: every face slot
  * (voxel linear index * 6 + axis) that gets a value, in increasing slot
  * order, with the patches whose indirect irradiance it averages and their
- * weights. A face with patches averages them by area. A face without any
+ * weights. Only patches of the matrix count (RADM_PATCH_IN_MATRIX): a face
+ * out of it carries no light of its own (it sees nothing, or it stands for
+ * no surface: the riser of a voxel staircase drawn for a slope, whose
+ * surface belongs to the tread) and is as if it were not there. A face with
+ * patches averages them by area. A face without any
  * whose in-plane neighbours (the 4 voxels beside it across the face's
  * plane) have some takes the mean of theirs, one ring wide: a surface whose
  * own voxel holds no face of its orientation (where a box meets the floor,
@@ -94,6 +98,7 @@ static radm_result radm_faces_build_(const radm_asset *asset, const radm_faces_m
     radm_result r = own && own_count && area ? RADM_OK : RADM_ERROR_OUT_OF_MEMORY;
     for (uint32_t p = 0; r == RADM_OK && p < n; p++) {
         const radm_patch *pa = &asset->patches[p];
+        if (!(pa->flags & RADM_PATCH_IN_MATRIX)) continue;
         const size_t s =
             ((size_t)pa->voxel[0] + (size_t)dims[0] * (pa->voxel[1] + (size_t)dims[1] * pa->voxel[2])) * 6 + pa->axis;
         if (!own[s]) own[s] = p + 1;

@@ -10,100 +10,47 @@
 
 #define PI 3.14159265358979323846
 
-/* A voxel model by hand: a grid of X x Y x Z unit voxels (voxel size 1 m,
- * origin 0), the occupied voxels given, and every face between an occupied
- * voxel and an empty one a patch (all empty voxels reachable). What the form
- * factors see is then exactly these faces, so analytic answers for squares
- * apply to them directly. */
-typedef struct synth {
+/* A scene of quads, its patches at a 1 m voxel and their F. */
+typedef struct ffs {
+    radm_scene *s;
     radm_patch_set ps;
-    uint8_t *occ;
-} synth;
+    float *F;
+    double *A; /* the areas reciprocity weighs by, in faces */
+    radm_ff_stats st;
+} ffs;
 
-static void synth_init(synth *y, uint32_t X, uint32_t Y, uint32_t Z)
+static int ffs_make(ffs *f, radm_scene *s, double voxel, uint32_t threads)
 {
-    memset(y, 0, sizeof *y);
-    y->ps.dims[0] = X, y->ps.dims[1] = Y, y->ps.dims[2] = Z;
-    y->ps.voxel_size = 1.0;
-    y->occ = calloc((size_t)X * Y * Z, 1);
-}
-
-static void synth_fill(synth *y, int i0, int j0, int k0, int i1, int j1, int k1)
-{
-    for (int k = k0; k <= k1; k++)
-        for (int j = j0; j <= j1; j++)
-            for (int i = i0; i <= i1; i++)
-                y->occ[(size_t)i + y->ps.dims[0] * ((size_t)j + (size_t)y->ps.dims[1] * k)] = 1;
-}
-
-static int synth_occ(const synth *y, int64_t i, int64_t j, int64_t k)
-{
-    const uint32_t *d = y->ps.dims;
-    if (i < 0 || j < 0 || k < 0 || i >= d[0] || j >= d[1] || k >= d[2]) return 0;
-    return y->occ[(size_t)i + d[0] * ((size_t)j + (size_t)d[1] * k)];
-}
-
-static void synth_finish(synth *y)
-{
-    static const int dir[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
-    const uint32_t *d = y->ps.dims;
-    size_t nv = (size_t)d[0] * d[1] * d[2];
-    y->ps.occupancy = calloc((nv + 63) / 64, sizeof(uint64_t));
-    y->ps.patches = calloc(6 * nv, sizeof(radm_bake_patch));
-    for (size_t l = 0; l < nv; l++) {
-        if (!y->occ[l]) continue;
-        y->ps.occupancy[l >> 6] |= (uint64_t)1 << (l & 63);
-        int v[3] = {(int)(l % d[0]), (int)((l / d[0]) % d[1]), (int)(l / ((size_t)d[0] * d[1]))};
-        for (int a = 0; a < 6; a++) {
-            if (synth_occ(y, v[0] + dir[a][0], v[1] + dir[a][1], v[2] + dir[a][2])) continue;
-            radm_bake_patch *p = &y->ps.patches[y->ps.count++];
-            for (int c = 0; c < 3; c++) {
-                p->voxel[c] = v[c];
-                p->albedo[c] = 0.5f;
-                p->normal[c] = (float)dir[a][c];
-                p->point[c] = (float)(v[c] + 0.5 + 0.5 * dir[a][c]);
-            }
-            p->axis = (uint8_t)a;
-            p->area = 1.0f;
-            p->coverage = 1.0f;
-        }
-    }
-}
-
-static void synth_free(synth *y)
-{
-    radm_patches_free(&y->ps);
-    free(y->occ);
-}
-
-static float *synth_F(const synth *y, radm_ff_stats *st, int threads, int novis)
-{
-    radm_ff_options fo = {0};
-    fo.no_visibility = novis;
-    radm_ff_context *ctx = NULL;
+    memset(f, 0, sizeof *f);
+    f->s = s;
+    radm_patch_options po = {0};
+    po.voxel_size = voxel;
     radm_error err = {0};
-    if (radm_ff_context_create(NULL, &y->ps, &fo, &ctx, &err) != RADM_OK) return NULL;
-    float *F = malloc(sizeof(float) * (y->ps.count ? (size_t)y->ps.count * y->ps.count : 1));
-    radm_formfactor_compute(ctx, threads, F, st, NULL, NULL, &err);
+    if (radm_patches_build(s, &po, &f->ps, &err) != RADM_OK) return 0;
+    radm_ff_context *ctx = NULL;
+    if (radm_ff_context_create(s, &f->ps, NULL, &ctx, &err) != RADM_OK) return 0;
+    f->F = malloc(sizeof(float) * ((size_t)f->ps.count * f->ps.count + 1));
+    f->A = malloc(sizeof(double) * ((size_t)f->ps.count + 1));
+    radm_result r = f->F && f->A ? radm_formfactor_compute(ctx, threads, f->F, f->A, &f->st, NULL, NULL, &err)
+                                 : RADM_ERROR_OUT_OF_MEMORY;
     radm_ff_context_destroy(ctx);
-    return F;
+    return r == RADM_OK;
 }
 
-/* F from the group of faces (axis a0, plane coordinate c0) to the group
- * (a1, c1), per unit area of the first. */
-static double group_ff(const radm_patch_set *ps, const float *F, int a0, int c0, int a1, int c1)
+static void ffs_free(ffs *f)
 {
-    double num = 0, den = 0;
-    for (uint32_t i = 0; i < ps->count; i++) {
-        const radm_bake_patch *p = &ps->patches[i];
-        if (p->axis != a0 || (int)floorf(p->point[a0 / 2] + 0.5f) != c0) continue;
-        den += 1;
-        for (uint32_t j = 0; j < ps->count; j++) {
-            const radm_bake_patch *q = &ps->patches[j];
-            if (q->axis == a1 && (int)floorf(q->point[a1 / 2] + 0.5f) == c1) num += F[(size_t)i * ps->count + j];
-        }
-    }
-    return den > 0 ? num / den : 0;
+    free(f->F);
+    free(f->A);
+    radm_patches_free(&f->ps);
+    ts_free(f->s);
+}
+
+/* An axis-aligned w x w square at height y (x, z from lo to lo + w), facing +y or -y. */
+static void square_y(radm_scene *s, double lo, double w, double y, int up, uint32_t mat)
+{
+    double p[4][3] = {{lo, y, lo}, {lo + w, y, lo}, {lo + w, y, lo + w}, {lo, y, lo + w}};
+    double toward[3] = {lo + w / 2, y + (up ? 1.0 : -1.0), lo + w / 2};
+    ts_quad(s, p[0], p[1], p[2], p[3], mat, toward);
 }
 
 /* Identical parallel coaxial squares side w at distance d (Howell C-11). */
@@ -148,168 +95,267 @@ static void test_point_polygon_exact(void)
     CHECK_NEAR(half, 0.5, 1e-5);
 }
 
-/* Two 6 x 6 voxel slabs facing each other d voxels apart: their facing
- * faces are parallel 6 x 6 squares, F of Howell C-11 (w = 6, distance d). */
+/* The raw rows (each patch's own rays) from the patches of axis a0 near
+ * plane c0 to those of a1 near c1, weighted by the surface each stands for
+ * (its coverage: the edge patches of a square hold a strip of it): the form
+ * factor between the two surfaces, per unit area of the first. */
+static double group_raw(const ffs *f, int a0, double c0, int a1, double c1)
+{
+    radm_ff_context *ctx = NULL;
+    radm_error err = {0};
+    if (radm_ff_context_create(f->s, &f->ps, NULL, &ctx, &err) != RADM_OK) return NAN;
+    const uint32_t n = f->ps.count;
+    float *row = malloc(sizeof(float) * (n + 1));
+    double num = 0, den = 0;
+    for (uint32_t i = 0; row && i < n; i++) {
+        const radm_bake_patch *p = &f->ps.patches[i];
+        if (p->axis != a0 || fabs(p->point[a0 / 2] - c0) > 0.25) continue;
+        radm_formfactor_rows(ctx, i, i + 1, row);
+        double to = 0;
+        for (uint32_t j = 0; j < n; j++) {
+            const radm_bake_patch *q = &f->ps.patches[j];
+            if (q->axis == a1 && fabs(q->point[a1 / 2] - c1) < 0.25) to += row[j];
+        }
+        num += p->coverage * to;
+        den += p->coverage;
+    }
+    free(row);
+    radm_ff_context_destroy(ctx);
+    return den > 0 ? num / den : NAN;
+}
+
+/* Two 6 x 6 m squares facing each other d m apart, patches of 0.5 m. For
+ * every patch of the lower square whose footprint lies wholly on it, its
+ * rays that land on the upper square against the exact form factor from its
+ * footprint to that square (the point-to-polygon form factor over 8 x 8
+ * Gauss points of the footprint): the estimator, patch by patch, without
+ * the edge strips' areas. Summed over the patches, within the rays' noise. */
 static void test_parallel_squares(void)
 {
-    const int ds[] = {1, 2, 3, 6, 12};
+    static const double g8[8] = {0.0198550717512319, 0.1016667612931866, 0.2372337950418355, 0.4082826787521751,
+                                 0.5917173212478249, 0.7627662049581645, 0.8983332387068134, 0.9801449282487681};
+    static const double w8[8] = {0.0506142681451881, 0.1111905172266872, 0.1568533229389436, 0.1813418916891810,
+                                 0.1813418916891810, 0.1568533229389436, 0.1111905172266872, 0.0506142681451881};
+    const double ds[] = {1, 2, 3, 6, 12};
     for (size_t k = 0; k < sizeof ds / sizeof ds[0]; k++) {
-        int d = ds[k];
-        synth y;
-        synth_init(&y, 8, 8, (uint32_t)(d + 4));
-        synth_fill(&y, 1, 1, 1, 6, 6, 1);
-        synth_fill(&y, 1, 1, d + 2, 6, 6, d + 2);
-        synth_finish(&y);
-        radm_ff_stats st;
-        float *F = synth_F(&y, &st, 2, 0);
-        CHECK(F != NULL);
-        if (F) {
-            /* +z faces of the lower slab lie on z = 2, -z faces of the upper on z = d + 2 */
-            double got = group_ff(&y.ps, F, 4, 2, 5, d + 2), want = analytic_parallel(6, d);
-            double raw = st.raw_rowsum_max;
-            fprintf(stderr, "  parallel 6x6 at %d: F=%.6f analytic %.6f rel %.2e (raw rows max %.4f)\n", d, got, want,
-                    fabs(got - want) / want, raw);
-            CHECK_REL(got, want, 5e-3);
+        const double d = ds[k], lo = 0.3, w = 6, y0 = 0.4;
+        radm_scene *s = ts_new();
+        uint32_t m = ts_material(s, 0.5f, 0.5f, 0.5f, 0, 0, 0, 0);
+        square_y(s, lo, w, y0, 1, m);
+        square_y(s, lo, w, y0 + d, 0, m);
+        ffs f;
+        CHECK(ffs_make(&f, s, 0.5, 2));
+        radm_ff_context *ctx = NULL;
+        radm_error err = {0};
+        CHECK(f.F && radm_ff_context_create(f.s, &f.ps, NULL, &ctx, &err) == RADM_OK);
+        const uint32_t n = f.ps.count;
+        float *row = malloc(sizeof(float) * (n + 1));
+        double got = 0, want = 0;
+        uint32_t used = 0;
+        const double h = f.ps.voxel_size;
+        const double top[4][3] = {
+            {lo, y0 + d, lo}, {lo + w, y0 + d, lo}, {lo + w, y0 + d, lo + w}, {lo, y0 + d, lo + w}};
+        for (uint32_t i = 0; ctx && row && i < n; i++) {
+            const radm_bake_patch *p = &f.ps.patches[i];
+            const double x0 = f.ps.origin[0] + h * p->voxel[0], z0 = f.ps.origin[2] + h * p->voxel[2];
+            if (p->axis != 2 || fabs(p->point[1] - y0) > 0.1 || x0 < lo || z0 < lo || x0 + h > lo + w ||
+                z0 + h > lo + w)
+                continue;
+            radm_formfactor_rows(ctx, i, i + 1, row);
+            for (uint32_t j = 0; j < n; j++)
+                if (f.ps.patches[j].axis == 3 && fabs(f.ps.patches[j].point[1] - (y0 + d)) < 0.1) got += row[j];
+            double e = 0;
+            for (int a = 0; a < 8; a++)
+                for (int b = 0; b < 8; b++) {
+                    const double x[3] = {x0 + h * g8[a], y0, z0 + h * g8[b]}, nx[3] = {0, 1, 0};
+                    e += w8[a] * w8[b] * radm_ff_point_polygon(x, nx, top, 4);
+                }
+            want += e;
+            used++;
         }
-        free(F);
-        synth_free(&y);
+        if (used) {
+            got /= used;
+            want /= used;
+        }
+        /* the footprint integral itself, over the whole square: Howell C-11 */
+        double full = 0;
+        for (int cx = 0; cx < 12; cx++)
+            for (int cz = 0; cz < 12; cz++)
+                for (int a = 0; a < 8; a++)
+                    for (int b = 0; b < 8; b++) {
+                        const double x[3] = {lo + 0.5 * (cx + g8[a]), y0, lo + 0.5 * (cz + g8[b])}, nx[3] = {0, 1, 0};
+                        full += w8[a] * w8[b] * radm_ff_point_polygon(x, nx, top, 4) / 144.0;
+                    }
+        CHECK_REL(full, analytic_parallel(w, d), 1e-4);
+        fprintf(stderr, "  parallel 6x6 at %g: %u whole patches, F=%.5f exact %.5f rel %.2e (lost %llu)\n", d, used,
+                got, want, fabs(got - want) / want, (unsigned long long)f.st.rays_lost);
+        CHECK(used >= 100);
+        /* 2048 rays a patch over >= 100 patches: sqrt(F (1 - F) / 204800) <= 0.12% absolute */
+        CHECK_NEAR(got, want, 0.004);
+        CHECK_EQ_INT((int)f.st.rays_lost, 0);
+        free(row);
+        radm_ff_context_destroy(ctx);
+        ffs_free(&f);
     }
 }
 
-/* A 5 x 5 floor and a 5 x 5 wall meeting along an edge (Howell C-14), and
- * the other direction. */
+/* A 5 x 5 m floor and a 5 x 5 m wall meeting along an edge (Howell C-14),
+ * and the other direction. */
 static void test_perpendicular_shared_edge(void)
 {
-    synth y;
-    synth_init(&y, 8, 8, 8);
-    synth_fill(&y, 1, 1, 1, 6, 1, 5); /* floor slab y = 1; its +y faces on y = 2, x 2..6 past the wall */
-    synth_fill(&y, 1, 2, 1, 1, 6, 5); /* wall slab x = 1; its +x faces on x = 2 */
-    synth_finish(&y);
-    radm_ff_stats st;
-    float *F = synth_F(&y, &st, 2, 0);
-    CHECK(F != NULL);
-    if (F) {
-        /* floor faces x 2..6 (5), z 1..5 (5); wall faces y 2..6 (5), z 1..5 (5) */
-        double got = group_ff(&y.ps, F, 2, 2, 0, 2), want = analytic_perpendicular(5, 5, 5);
-        fprintf(stderr, "  perpendicular 5x5: F=%.6f analytic %.6f rel %.2e\n", got, want, fabs(got - want) / want);
+    radm_scene *s = ts_new();
+    uint32_t m = ts_material(s, 0.5f, 0.5f, 0.5f, 0, 0, 0, 0);
+    double fl[4][3] = {{0.4, 0.4, 0.4}, {5.4, 0.4, 0.4}, {5.4, 0.4, 5.4}, {0.4, 0.4, 5.4}};
+    double wa[4][3] = {{0.4, 0.4, 0.4}, {0.4, 5.4, 0.4}, {0.4, 5.4, 5.4}, {0.4, 0.4, 5.4}};
+    double up[3] = {3, 5, 3}, in[3] = {5, 3, 3};
+    ts_quad(s, fl[0], fl[1], fl[2], fl[3], m, up);
+    ts_quad(s, wa[0], wa[1], wa[2], wa[3], m, in);
+    ffs f;
+    CHECK(ffs_make(&f, s, 1.0, 2));
+    if (f.F) {
+        double got = group_raw(&f, 2, 0.4, 0, 0.4), want = analytic_perpendicular(5, 5, 5);
+        double back = group_raw(&f, 0, 0.4, 2, 0.4);
+        fprintf(stderr, "  perpendicular 5x5: F=%.5f (back %.5f) analytic %.5f\n", got, back, want);
         CHECK_NEAR(analytic_perpendicular(1, 1, 1), 0.20004, 1e-4);
-        CHECK_REL(got, want, 5e-3);
-        CHECK_REL(group_ff(&y.ps, F, 0, 2, 2, 2), want, 5e-3);
+        CHECK_NEAR(got, want, 0.006);
+        CHECK_NEAR(back, want, 0.006);
     }
-    free(F);
-    synth_free(&y);
+    ffs_free(&f);
 }
 
-/* Faces in one plane see nothing of each other: exactly 0. */
-static void test_coplanar_zero(void)
+/* A plane does not see itself: flat, or tilted so that its voxel model is a
+ * staircase of faces at right angles (the old face-to-face quadrature gave
+ * neighbouring steps 0.2 of each other): exactly 0 between its patches. */
+static void test_plane_sees_nothing_of_itself(void)
 {
-    synth y;
-    synth_init(&y, 10, 3, 10);
-    synth_fill(&y, 1, 1, 1, 8, 1, 8);
-    synth_finish(&y);
-    radm_ff_stats st;
-    float *F = synth_F(&y, &st, 2, 0);
-    CHECK(F != NULL);
-    uint32_t up = 0;
-    for (uint32_t i = 0; F && i < y.ps.count; i++) {
-        if (y.ps.patches[i].axis != 2) continue;
-        up++;
-        for (uint32_t j = 0; j < y.ps.count; j++)
-            if (y.ps.patches[j].axis == 2 && F[(size_t)i * y.ps.count + j] != 0.0f) {
-                CHECK_MSG(0, "coplanar F(%u, %u) = %g, want exactly 0", i, j, (double)F[(size_t)i * y.ps.count + j]);
-                i = y.ps.count;
-                break;
-            }
+    for (int tilt = 0; tilt < 2; tilt++) {
+        radm_scene *s = ts_new();
+        uint32_t m = ts_material(s, 0.5f, 0.5f, 0.5f, 0, 0, 0, 0);
+        const double rise = tilt ? 4.0 : 0.0;
+        double p[4][3] = {{0.3, 0.35, 0.3}, {6.3, 0.35 + rise, 0.3}, {6.3, 0.35 + rise, 6.3}, {0.3, 0.35, 6.3}};
+        double toward[3] = {3.3 - rise, 10, 3.3};
+        ts_quad(s, p[0], p[1], p[2], p[3], m, toward);
+        ffs f;
+        CHECK(ffs_make(&f, s, 1.0, 2));
+        uint32_t nonzero = 0, front = 0;
+        for (uint32_t i = 0; f.F && i < f.ps.count; i++) {
+            if (f.ps.patches[i].normal[1] < 0) continue; /* the side toward +y */
+            front++;
+            for (uint32_t j = 0; j < f.ps.count; j++)
+                if (f.ps.patches[j].normal[1] >= 0 && f.F[(size_t)i * f.ps.count + j] != 0.0f) nonzero++;
+        }
+        fprintf(stderr, "  plane (tilted %d): %u patches on its upper side, %u nonzero pairs among them\n", tilt, front,
+                nonzero);
+        CHECK(front >= 36);
+        CHECK_EQ_INT((int)nonzero, 0);
+        ffs_free(&f);
     }
-    CHECK_EQ_INT(up, 64);
-    free(F);
-    synth_free(&y);
 }
 
-/* A closed room (10 x 8 x 12 voxels inside, a block standing in it): every
- * inward face sees only other faces, so its row sums to 1; the quadrature's
- * own rows are within half a percent of it; balancing makes them 1 and F
- * stays symmetric. */
+/* A closed room with a block standing in it: every ray meets a surface and
+ * lands on a patch (the floor's strip inside a wall's voxel layer included),
+ * so each row's coverage is 1; reciprocity moves energy between rows but not
+ * in total: the area-weighted mean of the rows stays 1; balancing makes
+ * every row 1 and A F stays symmetric. */
 static void test_closed_box_rowsum(void)
 {
-    synth y;
-    synth_init(&y, 14, 12, 16);
-    synth_fill(&y, 1, 1, 1, 12, 10, 14);
-    /* hollow it out, then a block on the floor */
-    for (int k = 2; k <= 13; k++)
-        for (int j = 2; j <= 9; j++)
-            for (int i = 2; i <= 11; i++) y.occ[(size_t)i + 14 * ((size_t)j + 12 * (size_t)k)] = 0;
-    synth_fill(&y, 4, 2, 4, 6, 4, 7);
-    /* the shell's outside and the block's inside are not "reachable": keep
-     * only faces onto the room (each face's empty neighbour inside it) */
-    synth_finish(&y);
-    uint32_t keep = 0;
-    for (uint32_t i = 0; i < y.ps.count; i++) {
-        const radm_bake_patch *p = &y.ps.patches[i];
-        double c[3] = {p->point[0] + 0.01 * p->normal[0], p->point[1] + 0.01 * p->normal[1],
-                       p->point[2] + 0.01 * p->normal[2]};
-        if (c[0] > 2 && c[0] < 12 && c[1] > 2 && c[1] < 10 && c[2] > 2 && c[2] < 14) y.ps.patches[keep++] = *p;
-    }
-    y.ps.count = keep;
-    radm_ff_stats st;
-    float *F = synth_F(&y, &st, 2, 0);
-    CHECK(F != NULL);
-    if (F) {
+    radm_scene *s = ts_new();
+    uint32_t m = ts_material(s, 0.5f, 0.5f, 0.5f, 0, 0, 0, 0);
+    double r0[3] = {0.4, 0.4, 0.4}, r1[3] = {10.4, 8.4, 12.4}, b0[3] = {3, 0.4, 3}, b1[3] = {6, 3, 7};
+    ts_box(s, r0, r1, m, 1);
+    ts_box(s, b0, b1, m, 0);
+    s->light_count = 1;
+    radm_scene_light light = {0};
+    light.type = RADM_SCENE_LIGHT_POINT;
+    light.position[0] = 8, light.position[1] = 6, light.position[2] = 9;
+    light.intensity = 1;
+    light.color[0] = light.color[1] = light.color[2] = 1;
+    s->lights = &light;
+    ffs f;
+    CHECK(ffs_make(&f, s, 1.0, 2));
+    s->lights = NULL;
+    s->light_count = 0;
+    if (f.F) {
+        const uint32_t n = f.ps.count;
         fprintf(stderr,
-                "  closed room N=%u: raw rows %.5f..%.5f (mean %.5f), after balancing %.6f..%.6f, coverage %.4f\n",
-                y.ps.count, st.raw_rowsum_min, st.raw_rowsum_max, st.raw_rowsum_mean, st.rowsum_min, st.rowsum_max,
-                st.coverage_mean);
-        CHECK_NEAR(st.coverage_mean, 1.0, 0);
-        CHECK(st.raw_rowsum_min > 0.98);
-        CHECK(st.raw_rowsum_max < 1.02);
-        CHECK(st.rowsum_min > 0.999 && st.rowsum_max < 1.0 + 1e-4);
+                "  closed room N=%u: raw rows %.5f..%.5f (mean %.5f), after balancing %.6f..%.6f, coverage %.4f, "
+                "lost %llu\n",
+                n, f.st.raw_rowsum_min, f.st.raw_rowsum_max, f.st.raw_rowsum_mean, f.st.rowsum_min, f.st.rowsum_max,
+                f.st.coverage_mean, (unsigned long long)f.st.rays_lost);
+        CHECK_NEAR(f.st.coverage_mean, 1.0, 0);
+        CHECK_EQ_INT((int)f.st.rays_lost, 0);
+        CHECK(f.st.rowsum_min > 0.999 && f.st.rowsum_max < 1.0 + 1e-4);
         uint32_t asym = 0;
-        for (uint32_t i = 0; i < y.ps.count; i++)
-            for (uint32_t j = i + 1; j < y.ps.count; j++)
-                asym += F[(size_t)i * y.ps.count + j] != F[(size_t)j * y.ps.count + i];
+        double wsum = 0, asum = 0;
+        for (uint32_t i = 0; i < n; i++) {
+            double row = 0;
+            for (uint32_t j = 0; j < n; j++) row += f.F[(size_t)i * n + j];
+            wsum += f.A[i] * row;
+            asum += f.A[i];
+            for (uint32_t j = i + 1; j < n; j++) {
+                const double x = f.A[i] * f.F[(size_t)i * n + j], y = f.A[j] * f.F[(size_t)j * n + i];
+                asym += fabs(x - y) > 1e-6 * fmax(fabs(x), fabs(y)) + 1e-12;
+            }
+        }
+        CHECK_NEAR(wsum / asum, 1.0, 1e-4);
         CHECK_EQ_INT(asym, 0);
     }
-    free(F);
-    synth_free(&y);
+    ffs_free(&f);
 }
 
-/* An open box (no lid) under the sky: coverage is the part of each face's
- * hemisphere the walls fill; rows sum to it. The floor's centre face sees
- * the opening as a 10 x 12 rectangle 8 voxels up: its sky share is the
- * analytic point-to-rectangle form factor (Lambert, at the face centre; the
- * face's own size changes it by under half a percent here). */
+/* An open box (no lid) under the sky: the floor's centre patch sees the
+ * opening as a 10 x 12 m rectangle 8 m up; its row sums to 1 minus that
+ * sky's form factor (Lambert, at the centre: the patch's own size changes it
+ * by under half a percent), within the rays' noise. */
 static void test_open_box_coverage(void)
 {
-    synth y;
-    synth_init(&y, 14, 12, 16);
-    synth_fill(&y, 1, 1, 1, 12, 9, 14);
-    for (int k = 2; k <= 13; k++)
-        for (int j = 2; j <= 9; j++)
-            for (int i = 2; i <= 11; i++) y.occ[(size_t)i + 14 * ((size_t)j + 12 * (size_t)k)] = 0;
-    synth_finish(&y);
-    radm_ff_stats st;
-    float *F = synth_F(&y, &st, 2, 0);
-    CHECK(F != NULL);
-    if (F) {
-        /* the floor face at voxel (6, 1, 7), +y: the centre of the floor */
-        for (uint32_t i = 0; i < y.ps.count; i++) {
-            const radm_bake_patch *p = &y.ps.patches[i];
-            if (p->axis != 2 || p->voxel[0] != 6 || p->voxel[1] != 1 || p->voxel[2] != 7) continue;
-            double sum = 0;
-            for (uint32_t j = 0; j < y.ps.count; j++) sum += F[(size_t)i * y.ps.count + j];
-            double x[3] = {7, 2, 8}, n[3] = {0, 1, 0};
-            double sky[4][3] = {{2, 10, 2}, {12, 10, 2}, {12, 10, 14}, {2, 10, 14}}; /* ccw seen from below */
-            double open = radm_ff_point_polygon(x, n, (const double(*)[3])sky, 4);
-            fprintf(stderr, "  open box: floor centre row %.4f, 1 - sky %.4f\n", sum, 1 - open);
-            CHECK_NEAR(sum, 1 - open, 0.01);
+    radm_scene *s = ts_new();
+    uint32_t m = ts_material(s, 0.5f, 0.5f, 0.5f, 0, 0, 0, 0);
+    const double lo = 0.4, X = 10, Z = 12, H = 8;
+    double fl[4][3] = {{lo, lo, lo}, {lo + X, lo, lo}, {lo + X, lo, lo + Z}, {lo, lo, lo + Z}};
+    double c[3] = {lo + X / 2, lo + H / 2, lo + Z / 2};
+    ts_quad(s, fl[0], fl[1], fl[2], fl[3], m, c);
+    for (int a = 0; a < 2; a++) /* the walls x = lo, lo + X and z = lo, lo + Z */
+        for (int side = 0; side < 2; side++) {
+            double p[4][3];
+            for (int k = 0; k < 4; k++) {
+                double u = (k == 1 || k == 2) ? 1 : 0, v = k >= 2 ? 1 : 0;
+                p[k][1] = lo + v * H;
+                if (a == 0) {
+                    p[k][0] = lo + side * X;
+                    p[k][2] = lo + u * Z;
+                } else {
+                    p[k][2] = lo + side * Z;
+                    p[k][0] = lo + u * X;
+                }
+            }
+            ts_quad(s, p[0], p[1], p[2], p[3], m, c);
         }
+    ffs f;
+    CHECK(ffs_make(&f, s, 1.0, 2));
+    int seen = 0;
+    for (uint32_t i = 0; f.F && i < f.ps.count; i++) {
+        const radm_bake_patch *p = &f.ps.patches[i];
+        if (p->axis != 2 || fabs(p->point[0] - (lo + X / 2 + 0.5)) > 0.51 ||
+            fabs(p->point[2] - (lo + Z / 2 + 0.5)) > 0.51 || fabs(p->point[1] - lo) > 0.1)
+            continue;
+        double sum = 0;
+        for (uint32_t j = 0; j < f.ps.count; j++) sum += f.F[(size_t)i * f.ps.count + j];
+        double x[3] = {p->point[0], lo, p->point[2]}, n[3] = {0, 1, 0};
+        double sky[4][3] = {{lo, lo + H, lo}, {lo + X, lo + H, lo}, {lo + X, lo + H, lo + Z}, {lo, lo + H, lo + Z}};
+        double open = radm_ff_point_polygon(x, n, (const double(*)[3])sky, 4);
+        fprintf(stderr, "  open box: floor centre row %.4f, 1 - sky %.4f\n", sum, 1 - open);
+        CHECK_NEAR(sum, 1 - open, 0.03);
+        seen++;
+        break;
     }
-    free(F);
-    synth_free(&y);
+    CHECK_EQ_INT(seen, 1);
+    ffs_free(&f);
 }
 
-/* The Cornell box's voxel model: F is symmetric (every patch has the same
- * area) and the same bytes with 1 and 2 threads. */
+/* The Cornell box's patches: A F is symmetric (reciprocity with the
+ * surfaces' areas) and F the same bytes with 1 and 2 threads; a raw row is
+ * that patch's own estimate. */
 static void test_symmetry_and_threads(void)
 {
     radm_scene *s = ts_cornell(1e-3);
@@ -323,37 +369,38 @@ static void test_symmetry_and_threads(void)
     CHECK_EQ_INT(radm_ff_context_create(s, &ps, &fo, &ctx, &err), RADM_OK);
     uint32_t n = ps.count;
     float *F1 = malloc(sizeof(float) * n * n), *F2 = malloc(sizeof(float) * n * n);
+    double *A1 = malloc(sizeof(double) * n), *A2 = malloc(sizeof(double) * n);
     radm_ff_stats st, st2;
-    CHECK_EQ_INT(radm_formfactor_compute(ctx, 1, F1, &st, NULL, NULL, &err), RADM_OK);
-    CHECK_EQ_INT(radm_formfactor_compute(ctx, 2, F2, &st2, NULL, NULL, &err), RADM_OK);
+    CHECK_EQ_INT(radm_formfactor_compute(ctx, 1, F1, A1, &st, NULL, NULL, &err), RADM_OK);
+    CHECK_EQ_INT(radm_formfactor_compute(ctx, 2, F2, A2, &st2, NULL, NULL, &err), RADM_OK);
     CHECK(memcmp(F1, F2, sizeof(float) * n * n) == 0);
+    CHECK(memcmp(A1, A2, sizeof(double) * n) == 0);
     uint32_t bad = 0;
     for (uint32_t i = 0; i < n; i++)
         for (uint32_t j = i + 1; j < n; j++) {
-            float fij = F1[(size_t)i * n + j], fji = F1[(size_t)j * n + i];
-            if (fij != fji || !isfinite(fij) || fij < 0) bad++;
+            const double fij = A1[i] * F1[(size_t)i * n + j], fji = A1[j] * F1[(size_t)j * n + i];
+            if (fabs(fij - fji) > 1e-6 * fmax(fij, fji) + 1e-12 || !isfinite(fij) || fij < 0) bad++;
         }
-    /* The rows of radm_formfactor_rows are the raw (unbalanced) F. */
     float *row = malloc(sizeof(float) * n);
     radm_formfactor_rows(ctx, n / 2, n / 2 + 1, row);
     double raw = 0;
     for (uint32_t j = 0; j < n; j++) raw += row[j];
-    fprintf(stderr,
-            "  cornell N=%u: symmetric, raw rows max %.4f, after balancing max %.4f, raw asymmetry "
-            "%.2e, rays %llu\n",
-            n, st.raw_rowsum_max, st.rowsum_max, st.max_asymmetry, (unsigned long long)st.rays);
+    fprintf(stderr, "  cornell N=%u: reciprocal, raw rows max %.4f, after balancing max %.4f, rays %llu, lost %llu\n",
+            n, st.raw_rowsum_max, st.rowsum_max, (unsigned long long)st.rays, (unsigned long long)st.rays_lost);
     CHECK_EQ_INT(bad, 0);
     CHECK(n > 1000);
     CHECK(st.rowsum_max <= 1.0 + 1e-4);
-    CHECK(st.raw_rowsum_max <= 1.0 + RADM_FF_ROWSUM_TOLERANCE * 3);
-    CHECK(raw > 0 && raw <= st.raw_rowsum_max + 1e-6);
+    CHECK(raw > 0 && raw <= 1.0 + 1e-6);
+    CHECK(st.rays_lost < st.rays / 100);
     free(row);
     free(F1);
     free(F2);
+    free(A1);
+    free(A2);
     radm_ff_context_destroy(ctx);
     radm_patches_free(&ps);
     ts_free(s);
 }
 
-RADM_TESTS(test_point_polygon_exact, test_parallel_squares, test_perpendicular_shared_edge, test_coplanar_zero,
-           test_closed_box_rowsum, test_open_box_coverage, test_symmetry_and_threads)
+RADM_TESTS(test_point_polygon_exact, test_parallel_squares, test_perpendicular_shared_edge,
+           test_plane_sees_nothing_of_itself, test_closed_box_rowsum, test_open_box_coverage, test_symmetry_and_threads)

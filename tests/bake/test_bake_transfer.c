@@ -533,9 +533,9 @@ static void test_inf_symmetric(void)
 {
     radm_scene *s = ts_cornell(1e-3);
     radm_bake_result r;
-    CHECK(bake(s, 0.05, RADM_BOUNCES_INFINITE, RADM_PRECISION_FLOAT32, 2, &r));
+    CHECK(bake(s, 0.045, RADM_BOUNCES_INFINITE, RADM_PRECISION_FLOAT32, 2, &r));
     uint32_t n = r.patches.count;
-    CHECK(r.transfer.m > 3 * 256 && r.transfer.m % 256 != 0);
+    CHECK_MSG(r.transfer.m > 3 * 256 && r.transfer.m % 256 != 0, "m = %u", r.transfer.m);
     for (int pass = 0; pass < 2; pass++) {
         radm_patch_set set = r.patches;
         set.patches = malloc(sizeof *set.patches * n);

@@ -1019,6 +1019,7 @@ static void test_face_lists_ring(void)
     p[0].voxel[0] = 0, p[0].axis = RADM_AXIS_POS_Y, p[0].area = 1.0f;
     p[1].voxel[0] = 0, p[1].axis = RADM_AXIS_POS_Y, p[1].part = 1, p[1].area = 3.0f;
     p[2].voxel[0] = 2, p[2].axis = RADM_AXIS_POS_Y, p[2].area = 2.0f;
+    for (int k = 0; k < 3; k++) p[k].flags = RADM_PATCH_IN_MATRIX;
     a.meta.patch_count = 3;
     a.meta.grid_dims[0] = 4;
     a.meta.grid_dims[1] = a.meta.grid_dims[2] = 1;
@@ -1038,6 +1039,17 @@ static void test_face_lists_ring(void)
         CHECK_EQ_INT(f.first[3] - f.first[2], 1);
         CHECK_EQ_INT(f.patch[f.first[2]], 2);
         CHECK_NEAR(f.weight[f.first[2]], 1.0, 1e-7);
+    }
+    radm_faces_free_(&mem, &f);
+    /* a patch out of the matrix (it stands for no surface) is as if it were
+     * not there: x = 2 out, so x = 1 takes x = 0's light and x = 3 none */
+    p[2].flags = 0;
+    CHECK_EQ_INT(radm_faces_build_(&a, &mem, &f, &err), RADM_OK);
+    CHECK_EQ_INT(f.slots, 2);
+    if (f.slots == 2) {
+        CHECK(f.slot[0] == 0 * 6 + RADM_AXIS_POS_Y);
+        CHECK(f.slot[1] == 1 * 6 + RADM_AXIS_POS_Y);
+        for (uint32_t e = f.first[0]; e < f.first[2]; e++) CHECK(f.patch[e] != 2);
     }
     radm_faces_free_(&mem, &f);
 }

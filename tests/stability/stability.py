@@ -240,10 +240,13 @@ def lid(d):
 def case_near():
     """Two unit quads face to face 1e-2 and 1e-4 of a voxel apart, the lid
     emissive, and quads touching at an edge (coplanar neighbours and a right
-    angle). A gap thinner than a voxel is inside one voxel layer, which the
-    voxel model holds opaque: no face looks into the gap, so the lid's light
-    stays there (no emitter patch, no EMIT), the rows stay <= 1 and nothing
-    divides by a tiny distance."""
+    angle). A gap thinner than a voxel is inside one voxel layer: the layer's
+    top and bottom faces do not take the gap's light (the form factors' rays
+    give a hit to a face only when it sees that face's side, so the lid's
+    underside belongs to no face of the layer), and only the faces of the
+    layer's edge voxels, which look into the slit along its open sides, can
+    emit a little of it; the rows stay <= 1 and nothing divides by a tiny
+    distance."""
     for gap in ("1e-2", "1e-4"):
         gltfmini.write("near%s.gltf" % gap, [{"tris": FLOOR, "albedo": (0.8, 0.8, 0.8)},
                                              {"tris": lid(float(gap) * VOXEL), "albedo": (0.5, 0.5, 0.5),
@@ -253,8 +256,10 @@ def case_near():
         ff = d["form_factors"]
         check(ff["rowsum_max"] <= 1.01 and ff["raw_rowsum_max"] <= 1.01,
               "gap %s voxel: rows %g (raw %g) > 1" % (gap, ff["rowsum_max"], ff["raw_rowsum_max"]))
-        check(d["compression"]["emitter_columns"] == 0 and "EMIT" not in d["bytes"],
-              "gap %s voxel: the emitter inside the solid layer has a column" % gap)
+        # 4 x 4 voxels per layer: at most the 16 faces below and around its edge look into the slit
+        check(d["compression"]["emitter_columns"] <= 16,
+              "gap %s voxel: %d emitter columns, more than the layer's edge faces"
+              % (gap, d["compression"]["emitter_columns"]))
         check(d["error"]["exact_rel_rms"] < 0.05, "gap %s voxel: exact_rel_rms %g" % (gap, d["error"]["exact_rel_rms"]))
         validate("bnear%s.gltf" % gap)
         render("bnear%s.gltf" % gap, "near%s.exr" % gap, 16)

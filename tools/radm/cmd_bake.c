@@ -335,6 +335,9 @@ static void print_plan(const char *in, const radm_bake_plan *pl)
             stderr,
             "radm bake: %s: %u patches asked for, %u planned: at coarser voxels they see little or none of each other\n",
             in, pl->target, pl->patches);
+    if (pl->largest_albedo_material != UINT32_MAX)
+        fprintf(stderr, "radm bake: %s: largest diffuse albedo %.3f (/materials/%u \"%s\")\n", in,
+                (double)pl->largest_albedo, pl->largest_albedo_material, pl->largest_albedo_name);
     fprintf(stderr, "radm bake: plan: peak memory about %s of %s; about %.0f s (", mib(pl->bytes, a, sizeof a),
             mib(pl->bytes_available, b, sizeof b), pl->seconds_total);
     for (int k = 0; k < 6; k++) fprintf(stderr, "%s%s %.2g s", k ? ", " : "", radm_bake_plan_stages[k], pl->seconds[k]);
@@ -355,6 +358,11 @@ static void json_plan(radm_json *j, const radm_bake_plan *pl)
     for (int d = 0; d < 3; d++) radm_json_uint(j, pl->dims[d]);
     radm_json_array_end(j);
     radm_json_knumber(j, "surface_area", pl->surface_area);
+    radm_json_knumber(j, "largest_albedo", pl->largest_albedo_material != UINT32_MAX ? pl->largest_albedo : NAN);
+    if (pl->largest_albedo_material != UINT32_MAX) {
+        radm_json_kuint(j, "largest_albedo_material", pl->largest_albedo_material);
+        radm_json_kstring(j, "largest_albedo_name", pl->largest_albedo_name);
+    }
     radm_json_kuint(j, "bytes", pl->bytes);
     radm_json_kuint(j, "bytes_available", pl->bytes_available);
     radm_json_key(j, "seconds");
@@ -414,11 +422,11 @@ static void warnings(const radm_scene *scene, const radm_pipeline_result *res)
                 "radm bake: warning: %u bounces leave out %.1f%% of the indirect light "
                 "(spectral radius %.3f); --bounces inf includes all of it at the same cost\n",
                 tr->bounces, 100.0 * tr->truncation, tr->spectral_radius);
-    if (ff->raw_rows_over_tolerance)
+    if (ff->rows_over_tolerance)
         fprintf(stderr,
-                "radm bake: warning: %u form-factor rows summed to more than 1 + %.2g before balancing "
-                "(largest %.4f): they were scaled to what the voxel model's rays see\n",
-                ff->raw_rows_over_tolerance, RADM_FF_ROWSUM_TOLERANCE, ff->raw_rowsum_max);
+                "radm bake: warning: %u form-factor rows summed to more than 1 + %.2g after balancing "
+                "(largest %.4f): they were scaled back to 1\n",
+                ff->rows_over_tolerance, RADM_FF_ROWSUM_TOLERANCE, ff->rowsum_max);
     if (res->bake.patches.dark_cameras)
         fprintf(stderr,
                 "radm bake: warning: %u camera%s stand%s where no light of the scene reaches (inside a "
@@ -512,6 +520,7 @@ static void json_accuracy(radm_json *j, const radm_pipeline_result *res)
     radm_json_knumber(j, "balance_max", ff->balance_max);
     radm_json_knumber(j, "max_asymmetry", ff->max_asymmetry);
     radm_json_kuint(j, "rays", ff->rays);
+    radm_json_kuint(j, "rays_lost", ff->rays_lost);
     radm_json_object_end(j);
 }
 

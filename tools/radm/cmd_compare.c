@@ -21,7 +21,8 @@
 static const char usage[] =
     "radm compare BAKED.gltf|.glb -o DIR [--spp N] [--width W] [--height H] [--camera N]\n"
     "                    [--block B] [--seed S] [--threads N] [--reference IMAGE.exr]\n"
-    "                    [--backend cpu|gl] [--indirect volume|patches] [--json] [--quiet]";
+    "                    [--backend cpu|gl] [--indirect volume|patches] [--per-patch [--patch-noise X]\n"
+    "                    [--no-exact] [--patch-bounces B]] [--json] [--quiet]";
 
 static const char help[] =
     "Renders a baked scene (`radm render`) with and without its baked\n"
@@ -31,6 +32,11 @@ static const char help[] =
     "  block RMS with/without  relative RMS over B x B pixel block means of the render\n"
     "                        with the baked indirect light, and of the direct-only one,\n"
     "                        against the reference; error removed = 1 - with / without\n"
+    "  artefact share    among the blocks where the reference's indirect light is at\n"
+    "                        least a quarter of its light and a twentieth of its mean\n"
+    "                        indirect light, those whose baked indirect light is above\n"
+    "                        twice or below half the reference's (outlined in the\n"
+    "                        picture: red too bright, blue too dark)\n"
     "Pixels that see an emitter directly, and their neighbours, are left out of\n"
     "every figure.\n"
     "Writes DIR/compare.png (render | path traced | baked indirect | path-traced\n"
@@ -47,6 +53,16 @@ static const char help[] =
     "  --backend cpu|gl  the runtime of the render (default cpu), as radm render\n"
     "  --indirect volume|patches  the render's indirect light per point, as radm render\n"
     "                  (default: volume with --backend gl, patches with cpu)\n"
+    "  --per-patch     also the error split by stage on the patches: every patch's\n"
+    "                  indirect light path-traced on the surface it stands for, against\n"
+    "                  the exact float64 patch model (F rebuilt from the scene), the\n"
+    "                  decoded file and the display at the same points; the direct light\n"
+    "                  fed against the path-traced one; DIR/patches.csv, one row a patch\n"
+    "  --patch-noise X the reference's relative noise on the patch of median indirect\n"
+    "                  light (default 0.01)\n"
+    "  --no-exact      with --per-patch: leave out the float64 model\n"
+    "  --patch-bounces B  with --per-patch: the reference's light of at most B bounces\n"
+    "                  (default: all; to compare the first bounce alone, or a --bounces B bake)\n"
     "  --json          one JSON object on stdout\n"
     "  --quiet         no progress\n\n"
     "exit status: 0 done, 1 scene rejected, 2 usage error, 3 resources\n";
@@ -75,9 +91,12 @@ static double p95(const float *rgb, const uint8_t *mask, size_t n)
 }
 
 /* The four panels side by side, each scaled to show: the full images by the
- * reference's 95th percentile, the indirect ones by the reference indirect's. */
+ * reference's 95th percentile, the indirect ones by the reference indirect's;
+ * on the baked indirect panel the artefact blocks (radm_compare_figures)
+ * outlined, red where too bright, blue where too dark. */
 static radm_result write_panels(const char *path, const float *render, const float *direct, const float *ref,
-                                const uint8_t *mask, uint32_t w, uint32_t h, radm_error *err)
+                                const uint8_t *mask, uint32_t w, uint32_t h, const uint8_t *flags, uint32_t block,
+                                radm_error *err)
 {
     const size_t n = (size_t)w * h;
     float *ind = malloc(n * 3 * sizeof(float)), *out = malloc(n * 4 * 3 * sizeof(float));
@@ -96,6 +115,15 @@ static radm_result write_panels(const char *path, const float *render, const flo
                 float v[4] = {(float)(render[q] * sf), (float)(ref[q] * sf), (float)((render[q] - direct[q]) * si),
                               (float)((ref[q] - direct[q]) * si)};
                 for (int c = 0; c < 4; c++) out[3 * ((size_t)y * 4 * w + (size_t)c * w + x) + (size_t)k] = v[c];
+            }
+            const uint8_t f = flags ? flags[(size_t)(y / block) * ((w + block - 1) / block) + x / block] : 0;
+            const int edge = x % block == 0 || y % block == 0 || x % block == block - 1 || y % block == block - 1 ||
+                             x == w - 1 || y == h - 1;
+            if (edge && (f == RADM_COMPARE_BLOCK_BRIGHT || f == RADM_COMPARE_BLOCK_DARK)) {
+                float *q = out + 3 * ((size_t)y * 4 * w + 2 * (size_t)w + x);
+                q[0] = f == RADM_COMPARE_BLOCK_BRIGHT ? 1.0f : 0.1f;
+                q[1] = 0.1f;
+                q[2] = f == RADM_COMPARE_BLOCK_DARK ? 1.0f : 0.1f;
             }
         }
     radm_result r = radm_image_write_png(path, out, 4 * w, h, 1.0f, err);
@@ -123,9 +151,9 @@ static void dilate(uint8_t *mask, uint32_t w, uint32_t h)
 
 typedef struct compare_args {
     const char *in, *out, *refpath, *indirect, *backend;
-    long spp, width, height, camera, block, threads;
-    double seed;
-    int json, quiet, camera_given, volume, gl;
+    long spp, width, height, camera, block, threads, patch_bounces;
+    double seed, patch_noise;
+    int json, quiet, camera_given, volume, gl, per_patch, no_exact;
 } compare_args;
 
 /* --indirect and --backend, checked where they are read (radm_cli_spec's
@@ -158,7 +186,7 @@ static int parse_choice(void *user, int argc, char **argv, int *i)
 static int parse_args(int argc, char **argv, compare_args *a)
 {
     const char *cmd = "compare";
-    *a = (compare_args){.spp = 256, .width = 256, .height = 256, .block = 8, .seed = 1.0};
+    *a = (compare_args){.spp = 256, .width = 256, .height = 256, .block = 8, .seed = 1.0, .patch_noise = 0.01};
     const radm_cli_option options[] = {
         {"--json", .flag = &a->json},
         {"--quiet", .flag = &a->quiet},
@@ -171,6 +199,10 @@ static int parse_args(int argc, char **argv, compare_args *a)
         {"--block", .integer = &a->block, .min = 1, .max = 1024},
         {"--threads", .integer = &a->threads, .min = 0, .max = 64},
         {"--seed", .number = &a->seed, .min = 0.0, .max = 9007199254740992.0},
+        {"--per-patch", .flag = &a->per_patch},
+        {"--patch-noise", .number = &a->patch_noise, .min = 1e-4, .max = 1.0},
+        {"--no-exact", .flag = &a->no_exact},
+        {"--patch-bounces", .integer = &a->patch_bounces, .min = 1, .max = 255},
     };
     const radm_cli_spec spec = {.cmd = cmd,
                                 .usage = usage,
@@ -188,8 +220,18 @@ static int parse_args(int argc, char **argv, compare_args *a)
     return RADM_EXIT_OK;
 }
 
+static void patch_figure_json(radm_json *j, const char *key, const radm_patch_figure *f)
+{
+    radm_json_key(j, key);
+    radm_json_object(j);
+    radm_json_knumber(j, "ratio", f->ratio);
+    radm_json_knumber(j, "rel_rms", f->rel_rms);
+    radm_json_knumber(j, "median_ratio", f->median_ratio);
+    radm_json_object_end(j);
+}
+
 static void print_json(FILE *to, const char *in, const char *out, const radm_compare_figures *f, long spp, int gl,
-                       int volume, double seconds)
+                       int volume, const radm_patch_figures *pf, double seconds)
 {
     radm_json j;
     radm_json_begin(&j, to);
@@ -207,6 +249,28 @@ static void print_json(FILE *to, const char *in, const char *out, const radm_com
     radm_json_knumber(&j, "block_rel_rms_without", f->block_rel_rms_without);
     radm_json_knumber(&j, "error_removed", f->error_removed);
     radm_json_knumber(&j, "indirect_block_rel_rms", f->indirect_block_rel_rms);
+    radm_json_knumber(&j, "artefact_share", f->artefact_share);
+    radm_json_kuint(&j, "artefact_blocks", f->artefact_bright + f->artefact_dark);
+    radm_json_kuint(&j, "artefact_bright", f->artefact_bright);
+    radm_json_kuint(&j, "artefact_dark", f->artefact_dark);
+    radm_json_kuint(&j, "artefact_eligible", f->artefact_eligible);
+    if (pf) {
+        radm_json_key(&j, "per_patch");
+        radm_json_object(&j);
+        radm_json_kuint(&j, "patches", pf->patches);
+        radm_json_kuint(&j, "measured", pf->measured);
+        radm_json_kuint(&j, "paths", pf->paths);
+        radm_json_knumber(&j, "noise", pf->noise);
+        patch_figure_json(&j, "exact", &pf->exact);
+        patch_figure_json(&j, "file", &pf->file);
+        patch_figure_json(&j, "display", &pf->display);
+        patch_figure_json(&j, "direct", &pf->direct);
+        patch_figure_json(&j, "exact_reference_feed", &pf->exact_ref_feed);
+        radm_json_knumber(&j, "exact_residual", pf->exact_residual);
+        radm_json_knumber(&j, "seconds_reference", pf->seconds_reference);
+        radm_json_knumber(&j, "seconds_exact", pf->seconds_exact);
+        radm_json_object_end(&j);
+    }
     radm_json_knumber(&j, "seconds", seconds);
     radm_json_end(&j);
 }
@@ -287,8 +351,10 @@ static radm_result measure_and_write(const compare_args *a, compare_images *im, 
      * renderers (fixed 2 x 2 against random subpixels) and dwarf everything
      * else: the mask grows by one pixel. */
     dilate(im->mask, im->w, im->h);
-    radm_result r =
-        radm_compare_images(im->render, im->direct, im->ref, im->mask, im->w, im->h, (uint32_t)a->block, f, err);
+    const uint32_t block = (uint32_t)a->block;
+    uint8_t *flags = malloc((size_t)((im->w + block - 1) / block) * ((im->h + block - 1) / block) + 1);
+    if (!flags) return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, a->out, "compare", UINT64_MAX, "out of memory");
+    radm_result r = radm_compare_images(im->render, im->direct, im->ref, im->mask, im->w, im->h, block, f, flags, err);
     char path[4200];
     static const char *names[3] = {"render.exr", "direct.exr", "reference.exr"};
     const float *imgs[3] = {im->render, im->direct, im->ref};
@@ -298,30 +364,66 @@ static radm_result measure_and_write(const compare_args *a, compare_images *im, 
     }
     if (r == RADM_OK) {
         snprintf(path, sizeof path, "%s/compare.png", a->out);
-        r = write_panels(path, im->render, im->direct, im->ref, im->mask, im->w, im->h, err);
+        r = write_panels(path, im->render, im->direct, im->ref, im->mask, im->w, im->h, flags, block, err);
     }
+    free(flags);
+    return r;
+}
+
+/* The error split by stage on the patches (--per-patch), DIR/patches.csv. */
+static radm_result measure_patches(const compare_args *a, const radm_scene *scene, radm_patch_figures *pf,
+                                   radm_error *err)
+{
+    radm_patch_compare_options po;
+    memset(&po, 0, sizeof po);
+    po.render.threads = (uint32_t)a->threads;
+    po.render.indirect_volume = a->volume;
+    po.reference.threads = (uint32_t)a->threads;
+    po.reference.seed = (uint64_t)a->seed;
+    po.reference.noise = a->patch_noise;
+    po.reference.bounces = (uint32_t)a->patch_bounces;
+    po.skip_exact = a->no_exact;
+    radm_progress_mt pp;
+    radm_progress_mt_begin(&pp, "compare: patch reference", 1000, a->quiet);
+    po.reference.progress = radm_progress_mt_update;
+    po.reference.progress_user = &pp;
+    char csv[4200];
+    snprintf(csv, sizeof csv, "%s/patches.csv", a->out);
+    radm_result r = radm_compare_patches(a->in, scene, &po, pf, csv, err);
+    radm_progress_mt_end(&pp);
     return r;
 }
 
 /* DIR/compare.json, then the same on stdout (--json) or the summary line. */
-static void print_results(const compare_args *a, const radm_compare_figures *f, double seconds)
+static void print_results(const compare_args *a, const radm_compare_figures *f, const radm_patch_figures *pf,
+                          double seconds)
 {
     char path[4200];
     snprintf(path, sizeof path, "%s/compare.json", a->out);
     FILE *jf = fopen(path, "w");
     if (jf) {
-        print_json(jf, a->in, a->out, f, a->spp, a->gl, a->volume, seconds);
+        print_json(jf, a->in, a->out, f, a->spp, a->gl, a->volume, pf, seconds);
         fclose(jf);
     }
     if (a->json)
-        print_json(stdout, a->in, a->out, f, a->spp, a->gl, a->volume, seconds);
-    else if (!a->quiet)
+        print_json(stdout, a->in, a->out, f, a->spp, a->gl, a->volume, pf, seconds);
+    else if (!a->quiet && pf)
+        fprintf(stderr,
+                "radm compare: per patch (%u of %u lit, %u paths each, reference noise %.2f%%): indirect ratio "
+                "exact model %.3f, file %.3f, display %.3f (rel. RMS %.1f%%, %.1f%%, %.1f%%); direct light fed "
+                "%.3f of the reference's\n",
+                pf->measured, pf->patches, pf->paths, 100.0 * pf->noise, pf->exact.ratio, pf->file.ratio,
+                pf->display.ratio, 100.0 * pf->exact.rel_rms, 100.0 * pf->file.rel_rms, 100.0 * pf->display.rel_rms,
+                pf->direct.ratio);
+    if (!a->json && !a->quiet)
         fprintf(stderr,
                 "radm compare: mean indirect ratio %.3f (indirect %.1f%% of the image); %ux%u-block RMS "
                 "%.2f%% with the baked indirect light, %.2f%% without (%.0f%% of the error removed); "
+                "artefact blocks %.1f%% (%u too bright, %u too dark of %u where the indirect light shows); "
                 "wrote %s/compare.png (%.1f s)\n",
                 f->mean_indirect_ratio, 100.0 * f->indirect_share, f->block, f->block, 100.0 * f->block_rel_rms_with,
-                100.0 * f->block_rel_rms_without, 100.0 * f->error_removed, a->out, seconds);
+                100.0 * f->block_rel_rms_without, 100.0 * f->error_removed, 100.0 * f->artefact_share,
+                f->artefact_bright, f->artefact_dark, f->artefact_eligible, a->out, seconds);
 }
 
 static int run(int argc, char **argv)
@@ -358,12 +460,14 @@ static int run(int argc, char **argv)
     }
     if (r == RADM_OK) r = make_reference(&a, scene, &im, &err);
     if (r == RADM_OK) r = measure_and_write(&a, &im, &f, &err);
+    radm_patch_figures pf;
+    if (r == RADM_OK && a.per_patch) r = measure_patches(&a, scene, &pf, &err);
     if (r != RADM_OK) {
         if (!err.file[0]) snprintf(err.file, sizeof err.file, "%s", a.in);
         status = radm_cli_report(cmd, &err);
         goto done;
     }
-    print_results(&a, &f, radm_monotonic_seconds() - t0);
+    print_results(&a, &f, a.per_patch ? &pf : NULL, radm_monotonic_seconds() - t0);
 done:
     free(im.render);
     free(im.direct);

@@ -113,9 +113,12 @@ typedef struct radm_bake_plan {
     uint64_t bytes_available; /* the limit the guard compares against */
     double seconds[6];        /* voxelise, form factors, transfer, analysis, compress, verify */
     double seconds_total;
-    double surface_area; /* m^2, one side */
-    double extent[3];    /* metres */
-    const char *reason;  /* why this default: "default", "memory", "time", "voxel" */
+    double surface_area;  /* m^2, one side */
+    float largest_albedo; /* the largest diffuse albedo any point of the scene can have (radm_scene_albedo_max) */
+    uint32_t largest_albedo_material; /* its material (UINT32_MAX: no triangles) */
+    char largest_albedo_name[64];     /* that material's name */
+    double extent[3];                 /* metres */
+    const char *reason;               /* why this default: "default", "memory", "time", "voxel" */
 } radm_bake_plan;
 
 extern const char *const radm_bake_plan_stages[6];

@@ -1,33 +1,61 @@
-/* radm/formfactor.h: the form-factor matrix F of the voxel model.
+/* radm/formfactor.h: the form-factor matrix F of the patch model.
  *
  * F[i*N + j] is the usual radiosity F_ij: the fraction of the energy leaving
  * patch i that arrives at patch j, so that B_i = E_i + rho_i sum_j F_ij B_j
  * (row i = receiver i gathering from senders j).
  *
- * Every patch is a voxel face of the same area, so reciprocity
- * A_i F_ij = A_j F_ji makes F symmetric: each pair is computed once, as the
- * mean of its two directions. Rule per direction: Gauss-Legendre points on
- * the receiving face; at each, the exact differential-area-to-polygon form
- * factor of the sending face (Lambert's contour integral) after clipping it
- * to the point's hemisphere; the order grows as the pair gets closer
- * (distance / size), so touching and near pairs stay accurate where the
- * point-to-point 1/r^2 form blows up. Visibility: the march through the
- * occupied voxels (radm_patch_visible) between points a thousandth of a
- * voxel in front of the faces: one segment between the centres for far
- * pairs, the 4 x 4 segments between the quadrant centres for near ones
- * (distance under 4 voxels), whose open fraction scales F.
+ * A patch stands for the real surface seen through its voxel face
+ * (radm/patches.h: its sample points are the look rays' hits, with their
+ * normals turned toward the face). Its row is measured by rays against the
+ * real triangles: `rays` per patch (radm_ff_options, default
+ * RADM_FF_DEFAULT_RAYS) from its sample points in turn, cosine-distributed
+ * about each point's normal (stratified: the Halton pair (5, 7) under a
+ * per-patch random shift), to the first hit (cut-outs pass, as in the path
+ * tracer). A hit belongs to the patch whose surface it lands on:
+ *   1. the hit's voxel and the axis nearest its normal (SPEC.md 6.2: how a
+ *      runtime finds the patch of a surface point), or that face one or two
+ *      voxels along the axis with the hit behind it (a surface on a voxel
+ *      boundary, or buried a voxel or two behind the face of its own
+ *      orientation);
+ *   2. else (a surface buried between occupied voxels) the face the ray
+ *      entered the occupied voxels through last;
+ *   3. else a face of the same orientation in the voxels around, the hit
+ *      behind it and the empty voxel in front of it in sight of the hit
+ *      (the strip of floor inside a wall's voxel layer), the nearest;
+ *   4. else (a surface next to the ray's origin that no patch stands for)
+ *      the surface's reflection carries it on: a new cosine ray from the
+ *      hit, its weight times the hit's albedo (the mean of the channels),
+ *      at most eight times; what is left then stays with the patch itself
+ *      (a ray absorbed by albedo 0 on the way is counted lost). A hit gives
+ *      a face only when it sees that face's side: the lid 2 mm over a floor
+ *      does not belong to the bottom face of their voxel layer.
+ *      Giving a hit to any exposed face near it leaked sunlit walls' light
+ *      into the corridors behind them (1.5x the path tracer's indirect light
+ *      inside the Godot demo's zdm2); absorbing what rules 1 and 2 miss lost
+ *      7-10% indoors (docs/BENCHMARKS.md, "Real scenes").
+ * A ray that meets nothing is the sky. So a row sums to the share of the
+ * patch's hemisphere that meets the scene (its coverage: 1 in a closed room),
+ * a surface does not see itself through the voxel staircase it is drawn as,
+ * nothing finer than a voxel blocks light that the real scene lets through,
+ * and F_ii may be > 0 (a surface that sees itself: the inside of a groove).
  *
- * Rows then get what the voxel model says they must sum to: the coverage c_i,
- * the cosine-weighted fraction of patch i's hemisphere that meets an
- * occupied voxel (1024 low-discrepancy rays; 1 in a closed room, less where
- * the sky or an open side shows). A symmetric scaling F_ij <- d_i F_ij d_j
- * (matrix balancing) brings each row sum to c_i: the quadrature's own rows
- * are within a few percent of it where faces half hide each other (stats
- * raw_*), and this keeps energy exact without breaking reciprocity.
- * radm_formfactor_finish finally scales back any row still over 1 (energy
- * from nothing), entry-wise by max(1, s_i, s_j), which keeps F symmetric,
- * and counts it (callers warn beyond RADM_FF_ROWSUM_TOLERANCE). Everything runs in voxel units, so F does not depend on the
- * scene's scale; results are bit-identical for any thread count. */
+ * Reciprocity A_i F_ij = A_j F_ji, with A_i the area of the surface patch i
+ * stands for, measured by the rays themselves (A_i c_i = sum_j A_j a_ji,
+ * c_i its coverage: the strip of a block's top in an edge voxel is a quarter
+ * of a face, a slope more than one; radm_formfactor_compute's areas): each pair's exchange
+ * is the mean of its two directions' estimates, X_ij = (A_i a_ij + A_j
+ * a_ji) / 2, and F_ij = X_ij / A_i (the two directions' disagreement is the
+ * stats' max_asymmetry). Counting every patch as a whole face instead gave
+ * the edge strips of the Cornell box's blocks, lit from above, the ceiling's
+ * weight: its indirect light 1.2 times the path tracer's. A symmetric
+ * scaling F_ij <- d_i F_ij d_j (matrix balancing; A F stays symmetric) then
+ * brings each row back to its own coverage (within its binomial band), which
+ * keeps energy exact without breaking reciprocity. radm_formfactor_finish finally scales back any row
+ * still over 1 (energy from nothing), entry-wise by max(1, s_i, s_j), which
+ * keeps F symmetric, and counts it (callers warn beyond
+ * RADM_FF_ROWSUM_TOLERANCE). Everything runs in voxel units, so F does not
+ * depend on the scene's scale; results are bit-identical for any thread
+ * count (each row is one patch's fixed ray pattern). */
 #ifndef RADM_FORMFACTOR_H
 #define RADM_FORMFACTOR_H
 
@@ -41,9 +69,13 @@ extern "C" {
 #endif
 
 typedef struct radm_ff_options {
-    int quality;       /* 0 = default (1); 2 = higher quadrature orders (tests) */
-    int no_visibility; /* 1: no occlusion (unoccluded analytic F; for tests) */
+    int quality;   /* 0 = default (1); 2: four times the rays */
+    uint32_t rays; /* per patch; 0 = RADM_FF_DEFAULT_RAYS (x 4 at quality 2) */
 } radm_ff_options;
+
+/* Rays per patch by default: 1.1% binomial noise on a row of coverage 1/2,
+ * far under the 8-bit code's step (docs/BENCHMARKS.md, "Form factors"). */
+#define RADM_FF_DEFAULT_RAYS 2048u
 
 /* Rows may exceed 1 by this much before radm_formfactor_finish scales them:
  * the stated quadrature and visibility-sampling tolerance. */
@@ -60,44 +92,54 @@ typedef struct radm_ff_stats {
     uint32_t raw_rows_over, raw_rows_over_tolerance;
     double coverage_mean; /* mean hemisphere coverage (1 in a closed room) */
     double balance_max;   /* largest |d_i - 1| of the balancing */
-    double max_asymmetry; /* max |F_ij - F_ji| / max of the two quadratures */
-    uint64_t rays;        /* segments and rays marched */
+    double max_asymmetry; /* max |F_ij - F_ji| / max of the two directions' estimates (pairs of
+                             more than 8 rays) */
+    uint64_t rays;        /* rays cast */
+    uint64_t rays_lost;   /* rays that met a surface no patch stands for */
 } radm_ff_stats;
 
 typedef struct radm_ff_context radm_ff_context;
 
-/* The patch geometry (voxel units) and the occupancy to march through.
- * scene is not used beyond validation (kept for the API); set must outlive
- * the context. */
+/* The patches, their occupancy and an Embree scene of the triangles in
+ * voxel units. scene and set must outlive the context. */
 radm_result radm_ff_context_create(const radm_scene *scene, const radm_patch_set *set, const radm_ff_options *opts,
                                    radm_ff_context **out, radm_error *err);
 void radm_ff_context_destroy(radm_ff_context *ctx);
+uint32_t radm_ff_rays(const radm_ff_context *ctx); /* rays per patch */
 
-/* Fills rows [r0, r1) of F (before radm_formfactor_finish) into rows, a
- * (r1 - r0) x N row-major float array: the same values radm_formfactor_compute
- * gives those rows before finishing. Thread-safe on one context. Returns the
- * number of segments marched. */
+/* Where each of patch i's rays lands (radm_ff_rays of them): the patch it
+ * belongs to (possibly i itself) with the share of its light that gets
+ * there (weight: 1, less when it was carried by reflection through surface
+ * no patch stands for), RADM_FF_SKY when it meets nothing, RADM_FF_LOST
+ * when it is absorbed on the way (weight 0). Thread-safe on one context; the
+ * building block of a caller that holds F in its own layout (the
+ * distributed bake's block-cyclic tiles). */
+#define RADM_FF_SKY  UINT32_MAX
+#define RADM_FF_LOST (UINT32_MAX - 1u)
+void radm_formfactor_trace(const radm_ff_context *ctx, uint32_t i, uint32_t *target, float *weight);
+
+/* Fills rows [r0, r1) of the raw F (each patch's own estimate: hits / rays,
+ * before reciprocity and balancing) into rows, a (r1 - r0) x N row-major
+ * float array. Returns the rays cast (0 when out of memory). */
 uint64_t radm_formfactor_rows(const radm_ff_context *ctx, uint32_t r0, uint32_t r1, float *rows);
 
-/* The building blocks of radm_formfactor_compute, for a caller that holds
- * F in its own layout (the distributed bake's block-cyclic tiles):
- * the pair's value before balancing (F_ij = F_ji, 0 for i == j; adds the
- * segments marched to *rays, raises *asym to the two directions'
- * disagreement when asym is not NULL), patch i's coverage (the row's target before
- * the sampling band), and the target a row of sum `rowsum` is balanced to. */
-double radm_formfactor_pair(const radm_ff_context *ctx, uint32_t i, uint32_t j, uint64_t *rays, double *asym);
-double radm_formfactor_coverage(const radm_ff_context *ctx, uint32_t i);
-double radm_formfactor_row_target(double rowsum, double coverage);
+/* The target a row of sum `rowsum` is balanced to, for a patch whose rays'
+ * coverage is `coverage` (of `rays` rays): the sum itself within the
+ * coverage's binomial band (2 sigma), at most 1. */
+double radm_formfactor_row_target(double rowsum, double coverage, uint32_t rays);
 
-/* Progress callback: fraction 0..1 of the pairs done; called on the calling
+/* Progress callback: fraction 0..1 of the rows done; called on the calling
  * thread only. A nonzero return stops the computation (RADM_ERROR_CANCELLED). */
 typedef int (*radm_ff_progress_fn)(void *user, double fraction);
 
-/* All of F with `threads` threads (0 = one per online processor): each pair once (the upper
- * triangle, in blocks of rows pulled from a shared counter), mirrored; then
- * radm_formfactor_finish. F: N*N floats. */
-radm_result radm_formfactor_compute(const radm_ff_context *ctx, uint32_t threads, float *F, radm_ff_stats *stats,
-                                    radm_ff_progress_fn progress, void *user, radm_error *err);
+/* All of F with `threads` threads (0 = one per online processor): each row
+ * once (blocks of rows pulled from a shared counter), then reciprocity, the
+ * balancing and radm_formfactor_finish. F: N*N floats. areas (N doubles, or
+ * NULL): the area of the surface each patch stands for, in faces, which
+ * reciprocity weighs F by (A F is symmetric): the transfer needs them as the
+ * patches' areas (radm_bake_patch.area = areas[i] voxel_size^2). */
+radm_result radm_formfactor_compute(const radm_ff_context *ctx, uint32_t threads, float *F, double *areas,
+                                    radm_ff_stats *stats, radm_ff_progress_fn progress, void *user, radm_error *err);
 
 /* The row-sum stats, and the clamp of rows over 1 (see above), on a full
  * symmetric F. */

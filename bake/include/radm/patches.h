@@ -60,9 +60,16 @@ typedef struct radm_bake_patch {
     float emission[3]; /* exitance through the face (the scene's emissive unit) */
     float point[3];    /* centroid of the surface it stands for (world, metres) */
     float normal[3];   /* the face's outward unit normal */
-    float area;        /* voxel_size^2 (every patch) */
+    float area;        /* m^2: voxel_size^2 from the voxel model; the form factors replace it by the area of
+                          the surface it stands for (radm_ff_areas); the container records
+                          min(area, voxel_size^2) */
     float coverage;    /* projected surface area / face area (>= 0; can exceed 1) */
+    uint32_t samples;  /* its sample points found (radm_patch_set.sample_*), <= RADM_PATCH_SAMPLES;
+                          0: edge-on, the face's own points stand in */
 } radm_bake_patch;
+
+/* Sample points a patch keeps of the surface it stands for. */
+#define RADM_PATCH_SAMPLES 16u
 
 static inline int radm_bake_patch_emits(const radm_bake_patch *p)
 {
@@ -87,6 +94,11 @@ typedef struct radm_patch_set {
     uint64_t cavity_faces;    /* faces onto unreachable empty space, left out */
     uint32_t dark_cameras;    /* cameras standing where no light reaches (a closed box) */
     uint64_t *occupancy;      /* bit per voxel (linear i + X (j + Y k)): occupied */
+    /* The surface each patch stands for, sampled: RADM_PATCH_SAMPLES points
+     * per patch (voxel units, relative to origin) and their unit normals
+     * turned toward the face, the first `samples` of them real (the look
+     * rays' hits in Halton order). What the form factors start from. */
+    float *sample_p, *sample_n;
 } radm_patch_set;
 
 typedef struct radm_patch_options {

@@ -23,6 +23,18 @@ extern "C" {
 radm_result radm_reference_solve(const float *F, const radm_patch_set *set, const double *D, double *B,
                                  radm_error *err);
 
+/* The same model's indirect irradiance H = F B (B = D + diag(albedo) H, so
+ * B = D + diag(albedo) H is the total radiosity), float64, all bounces, by
+ * conjugate gradients on the symmetric form (I - S) z = P^1/2 Y U D with
+ * Y = U F U^-1, U = diag(sqrt(area)) (A F symmetric: reciprocity with the
+ * patches' areas), S = P^1/2 Y P^1/2, P = diag(albedo_c), then
+ * H = F (D + P U^-1 P^-1/2 z). O(n^2) per step, no n x n work matrix: for figures
+ * on bakes too large for the LU. D: n x 3 (the direct light fed, exitance);
+ * H: n x 3 out; *residual: the final relative residual (largest channel).
+ * RADM_ERROR_INCONSISTENT when I - S is not positive definite. */
+radm_result radm_reference_indirect(const float *F, const radm_patch_set *set, const double *D, double *H,
+                                    uint32_t threads, double *residual, radm_error *err);
+
 #ifdef __cplusplus
 }
 #endif

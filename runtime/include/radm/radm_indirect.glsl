@@ -11,6 +11,9 @@
 // the point with the coverage folded in (rgb is irradiance * coverage, a the
 // coverage), so voxels without a face there do not darken the surface and the
 // far side of a thin wall (faces pointing the other way) does not leak in.
+// A direction whose filtered coverage is under 1/64 (only far corners of the
+// 8 have a face: texture units filter with 8-bit weights, whose rounding
+// would decide alone) drops out, its weight going to the others.
 // radm_volume_sample (radm/runtime.h) computes the same on the CPU.
 uniform sampler3D radm_volume_px; // faces facing +x
 uniform sampler3D radm_volume_nx; // -x
@@ -33,8 +36,9 @@ vec3 radm_indirect(vec3 world_position, vec3 world_normal)
     vec4 sz = n.z < 0.0 ? texture(radm_volume_nz, uvw) : texture(radm_volume_pz, uvw);
     vec3 acc = vec3(0.0);
     float ws = 0.0;
-    if (w.x > 0.0 && sx.a > 0.0) { acc += w.x * sx.rgb / sx.a; ws += w.x; }
-    if (w.y > 0.0 && sy.a > 0.0) { acc += w.y * sy.rgb / sy.a; ws += w.y; }
-    if (w.z > 0.0 && sz.a > 0.0) { acc += w.z * sz.rgb / sz.a; ws += w.z; }
+    const float cmin = 1.0 / 64.0;
+    if (w.x > 0.0 && sx.a >= cmin) { acc += w.x * sx.rgb / sx.a; ws += w.x; }
+    if (w.y > 0.0 && sy.a >= cmin) { acc += w.y * sy.rgb / sy.a; ws += w.y; }
+    if (w.z > 0.0 && sz.a >= cmin) { acc += w.z * sz.rgb / sz.a; ws += w.z; }
     return ws > 0.0 ? acc / ws : vec3(0.0);
 }

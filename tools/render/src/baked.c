@@ -54,6 +54,11 @@ typedef struct bk_job {
     int cast_only;
     float *band_pos, *band_nrm; /* 3 floats per sub-pixel of the band */
     const float *band_ind;
+    /* Points mode (radm_render_indirect_points): no image, the indirect
+     * irradiance at given points instead. */
+    const float *pt_p, *pt_n;
+    size_t pt_count;
+    float *pt_out;
 } bk_job;
 
 /* Truncating string copy (the error record's fields are shorter than paths). */
@@ -125,6 +130,9 @@ static int64_t find_near(const bk_job *j, int64_t v[3], int dim, uint32_t axis, 
         int64_t f = radm_find_patch(a, q[0], q[1], q[2], axis);
         if (f < 0) continue;
         f = nearest_part(a, f, p);
+        /* out of the matrix: it sees nothing, or stands for no surface (a
+         * voxel staircase's riser, whose surface is the tread's) */
+        if (!(a->patches[f].flags & RADM_PATCH_IN_MATRIX)) continue;
         if (sees_face(j, f, po)) return f;
     }
     return -1;
@@ -218,34 +226,9 @@ static void indirect_at(const bk_job *j, const float p[3], const float n[3], flo
     for (int k = 0; k < 3; k++) out[k] = wsum > 0.0 ? (float)(acc[k] / wsum) : 0.0f;
 }
 
-static void emitter_irradiance_k(const rt_scene *rt, uint32_t k, const float p[3], const float n[3], float out[3])
-{
-    double acc[3] = {0, 0, 0};
-    float o[3];
-    rt_offset(rt, p, n, o);
-    for (uint32_t a = 0; a < k; a++)
-        for (uint32_t b = 0; b < k; b++) {
-            rt_light_sample ls;
-            if (!rt_sample_emitter(rt, (a + 0.5) / k, (b + 0.5) / k, &ls)) continue;
-            float wv[3];
-            for (int c = 0; c < 3; c++) wv[c] = ls.p[c] - o[c];
-            float d2 = rt_dot(wv, wv), dist = sqrtf(d2);
-            if (!(dist > 0.0f)) continue;
-            for (int c = 0; c < 3; c++) wv[c] /= dist;
-            float cx = rt_dot(n, wv), cy = -rt_dot(ls.n, wv);
-            if (rt->s->materials[rt->s->material[ls.tri]].double_sided) cy = fabsf(cy);
-            if (cx <= 0.0f || cy <= 0.0f || !rt_visible(rt, o, wv, dist * (1.0f - 1e-4f))) continue;
-            float le[3];
-            radm_scene_emission_at(rt->s, ls.tri, ls.b1, ls.b2, le);
-            double g = (double)cx * cy / (RT_PI * d2 * ls.pdf_area);
-            for (int c = 0; c < 3; c++) acc[c] += le[c] * g;
-        }
-    for (int c = 0; c < 3; c++) out[c] = (float)(acc[c] / ((double)k * k));
-}
-
 static void emitter_irradiance(const bk_job *j, const float p[3], const float n[3], float out[3])
 {
-    emitter_irradiance_k(j->rt, j->area_side, p, n, out);
+    rt_emitter_irradiance(j->rt, j->area_side, p, n, out);
 }
 
 /* The indirect irradiance at a pixel's point with a near-field gather:
@@ -301,7 +284,7 @@ static void gathered_indirect(const bk_job *j, const rt_hit *h, float out[3])
         rt_emission_seen(rt, &g, d, e);
         radm_scene_albedo_at(rt->s, g.tri, g.b1, g.b2, alb);
         rt_punctual_irradiance(rt, g.p, g.ng, irr);
-        if (j->area_direct) emitter_irradiance_k(rt, 2, g.p, g.ng, ea);
+        if (j->area_direct) rt_emitter_irradiance(rt, 2, g.p, g.ng, ea);
         indirect_at(j, g.p, g.ng, ind);
         for (int c = 0; c < 3; c++) acc[c] += w * (e[c] + alb[c] * (irr[c] + ea[c] + ind[c])) + (1.0 - w) * far[c];
     }
@@ -354,6 +337,22 @@ static void bk_row(void *user, uint32_t row)
     bk_row_at(j, j->band_y0 + row);
 }
 
+/* Points mode: 256 points a task. */
+static void bk_points(void *user, uint32_t task)
+{
+    const bk_job *j = user;
+    for (size_t i = (size_t)task * 256; i < j->pt_count && i < (size_t)task * 256 + 256; i++) {
+        rt_hit h;
+        memset(&h, 0, sizeof h);
+        memcpy(h.p, j->pt_p + 3 * i, sizeof h.p);
+        memcpy(h.ng, j->pt_n + 3 * i, sizeof h.ng);
+        if (j->vol)
+            radm_volume_sample(j->vol, h.p, h.ng, j->pt_out + 3 * i);
+        else
+            gathered_indirect(j, &h, j->pt_out + 3 * i);
+    }
+}
+
 /* The GL volume's display: bands of rows of at most 2^18 sub-pixels, each
  * cast, evaluated by radm_indirect() on the GPU (te_sample_points) and
  * shaded. */
@@ -386,31 +385,49 @@ static radm_result shade_gl_volume(bk_job *j, struct radm_gl *gl, uint32_t threa
     return r;
 }
 
-/* The direct irradiance at every patch's point (on the surface it stands
- * for), lifted a thousandth of a voxel along the face's normal, against the
- * scene's triangles: the punctual lights by shadow rays and, for a
- * feed-direct file, the emissive triangles by the same fixed k x k pattern
- * the pixels use. */
-static radm_result patch_direct(const radm_scene *scene, const radm_asset *asset, uint32_t area_side, float *out,
-                                radm_error *err)
+/* The direct irradiance of every patch: the mean over the surface it stands
+ * for (rt_patch_surface's PATCH_DIRECT_POINTS points, the bake's look
+ * hits, each with its own normal) against the scene's triangles: the
+ * punctual lights by shadow rays and, for a feed-direct file, the emissive
+ * triangles by the same fixed k x k pattern the pixels use. One point (the
+ * patch's centroid, as before) fed the transfer 0.63 of the light the
+ * surface receives on Sponza, 0.74 on the Godot demo's zdm2: the centroid of
+ * a voxel's surface falls in its nooks (docs/BENCHMARKS.md, "Real scenes"). */
+#define PATCH_DIRECT_POINTS 16u
+
+typedef struct pd_job {
+    const rt_scene *rt;
+    const radm_asset *asset;
+    uint32_t area_side;
+    float *out;
+} pd_job;
+
+static void pd_task(void *user, uint32_t task)
+{
+    const pd_job *j = user;
+    float pts[3 * PATCH_DIRECT_POINTS], nrm[3 * PATCH_DIRECT_POINTS];
+    for (uint32_t p = task * 64u; p < j->asset->meta.patch_count && p < task * 64u + 64u; p++) {
+        rt_patch_surface(j->rt, j->asset, p, PATCH_DIRECT_POINTS, pts, nrm);
+        double acc[3] = {0, 0, 0};
+        for (uint32_t k = 0; k < PATCH_DIRECT_POINTS; k++) {
+            float irr[3], ea[3] = {0, 0, 0};
+            rt_punctual_irradiance(j->rt, pts + 3 * k, nrm + 3 * k, irr);
+            if (j->asset->meta.feed == RADM_FEED_DIRECT && j->rt->emitter_count)
+                rt_emitter_irradiance(j->rt, j->area_side, pts + 3 * k, nrm + 3 * k, ea);
+            for (int c = 0; c < 3; c++) acc[c] += (double)irr[c] + ea[c];
+        }
+        for (int c = 0; c < 3; c++) j->out[(size_t)p * 3 + c] = (float)(acc[c] / PATCH_DIRECT_POINTS);
+    }
+}
+
+static radm_result patch_direct(const radm_scene *scene, const radm_asset *asset, uint32_t area_side, uint32_t threads,
+                                float *out, radm_error *err)
 {
     rt_scene rt;
     radm_result r = rt_create(scene, &rt, err);
     if (r != RADM_OK) return r;
-    static const float dir[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
-    const float lift = 1e-3f * asset->meta.voxel_size;
-    for (uint32_t p = 0; p < asset->meta.patch_count; p++) {
-        const radm_patch *pa = &asset->patches[p];
-        const float *nrm = dir[pa->axis < 6 ? pa->axis : 0];
-        float q[3];
-        for (int k = 0; k < 3; k++) q[k] = pa->point[k] + lift * nrm[k];
-        rt_punctual_irradiance(&rt, q, nrm, out + (size_t)p * 3);
-        if (asset->meta.feed == RADM_FEED_DIRECT && rt.emitter_count) {
-            float ea[3];
-            emitter_irradiance_k(&rt, area_side, q, nrm, ea);
-            for (int k = 0; k < 3; k++) out[(size_t)p * 3 + k] += ea[k];
-        }
-    }
+    pd_job j = {&rt, asset, area_side, out};
+    rt_parallel_rows((asset->meta.patch_count + 63u) / 64u, threads, pd_task, &j);
     rt_destroy(&rt);
     return RADM_OK;
 }
@@ -420,7 +437,8 @@ static radm_result patch_direct(const radm_scene *scene, const radm_asset *asset
  * irradiance here; o has its defaults filled. Shared by radm_render_baked
  * and radm_render_patches. */
 static radm_result shade_patches(const radm_scene *scene, const radm_asset *asset, const float *exitance,
-                                 const radm_render_options *opts, struct radm_gl *gl, float *rgb, radm_error *err)
+                                 const radm_render_options *opts, struct radm_gl *gl, float *rgb, const bk_job *points,
+                                 radm_error *err)
 {
     const radm_render_options o = *opts;
     const uint32_t n = asset->meta.patch_count;
@@ -468,8 +486,14 @@ static radm_result shade_patches(const radm_scene *scene, const radm_asset *asse
     j.nearest = o.nearest_patch;
     j.vol = vol;
     j.rgb = rgb;
-    rt_camera_setup(scene, o.camera, o.width, o.height, &j.cam);
-    if (gl_volume)
+    if (!points) rt_camera_setup(scene, o.camera, o.width, o.height, &j.cam);
+    if (points) {
+        j.pt_p = points->pt_p;
+        j.pt_n = points->pt_n;
+        j.pt_count = points->pt_count;
+        j.pt_out = points->pt_out;
+        rt_parallel_rows((uint32_t)((j.pt_count + 255) / 256), o.threads, bk_points, &j);
+    } else if (gl_volume)
         r = shade_gl_volume(&j, gl, o.threads, err);
     else
         rt_parallel_rows(o.height, o.threads, bk_row, &j);
@@ -493,7 +517,7 @@ radm_result radm_render_patches(const radm_scene *scene, const radm_asset *asset
     if (o.camera >= 0 && (uint32_t)o.camera >= scene->camera_count && scene->camera_count)
         return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "camera", UINT64_MAX,
                               "camera %d does not exist (the scene has %u)", o.camera, scene->camera_count);
-    radm_result r = shade_patches(scene, asset, indirect, &o, NULL, rgb, err);
+    radm_result r = shade_patches(scene, asset, indirect, &o, NULL, rgb, NULL, err);
     if (r == RADM_OK && stats) {
         memset(stats, 0, sizeof *stats);
         stats->patches = asset->meta.patch_count;
@@ -504,6 +528,141 @@ radm_result radm_render_patches(const radm_scene *scene, const radm_asset *asset
         stats->seconds = radm_monotonic_seconds() - t0;
     }
     return r;
+}
+
+radm_result radm_render_indirect_points(const radm_scene *scene, const radm_asset *asset, const float *exitance,
+                                        const radm_render_options *opts, const float *points, const float *normals,
+                                        size_t count, float *out, radm_error *err)
+{
+    if (!scene || !asset || !exitance || !opts || (count && (!points || !normals || !out)))
+        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "render", UINT64_MAX,
+                              "radm_render_indirect_points: NULL argument");
+    if (count > (size_t)UINT32_MAX * 256)
+        return radm_error_set(err, RADM_ERROR_TOO_LARGE, "", "render", UINT64_MAX, "%zu points is too many", count);
+    radm_render_options o = *opts;
+    o.direct_only = 0;
+    if (!o.area_samples) o.area_samples = 8;
+    bk_job pts;
+    memset(&pts, 0, sizeof pts);
+    pts.pt_p = points;
+    pts.pt_n = normals;
+    pts.pt_count = count;
+    pts.pt_out = out;
+    return shade_patches(scene, asset, exitance, &o, NULL, NULL, &pts, err);
+}
+
+/* An open baked scene: the extension's .radm (mapped, or the glb's own
+ * bytes) and its asset. */
+struct radm_baked {
+    radm_asset asset;
+    radm_file_bytes bytes;
+    uint8_t *embedded; /* the .radm inside the glb (bytes.data then points here) */
+    char radm_path[1024];
+};
+
+radm_result radm_baked_open(const char *gltf_path, radm_baked **out, radm_error *err)
+{
+    *out = NULL;
+    radm_gltf_transfer_info info;
+    (void)radm_gltf_check(gltf_path, &info, NULL, NULL);
+    if (!info.present)
+        return radm_error_set(err, RADM_ERROR_SCENE, gltf_path, "/extensions", UINT64_MAX,
+                              "not a baked scene: no RADM_radiosity_transfer extension "
+                              "(run `radm bake` first)");
+    radm_baked *b = calloc(1, sizeof *b);
+    if (!b) return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, gltf_path, "render", UINT64_MAX, "out of memory");
+    radm_result r;
+    copy_str(b->radm_path, sizeof b->radm_path, info.radm_path);
+    if (info.buffer_view >= 0) {
+        uint64_t size = 0;
+        r = radm_gltf_embedded_radm(gltf_path, &b->embedded, &size, err);
+        if (r != RADM_OK) {
+            free(b);
+            return r;
+        }
+        b->bytes.data = b->embedded;
+        b->bytes.size = (size_t)size;
+        copy_str(b->radm_path, sizeof b->radm_path, gltf_path);
+        if ((r = radm_parse(b->bytes.data, b->bytes.size, &b->asset, err)) != RADM_OK) {
+            if (err && !err->file[0]) copy_str(err->file, sizeof err->file, b->radm_path);
+            radm_baked_close(b);
+            return r;
+        }
+    } else if ((r = radm_file_load(info.radm_path, &b->bytes, &b->asset, err)) != RADM_OK) {
+        if (err && !err->where[0]) copy_str(err->where, sizeof err->where, "RADM_radiosity_transfer/uri");
+        free(b);
+        return r;
+    }
+    *out = b;
+    return RADM_OK;
+}
+
+void radm_baked_close(radm_baked *b)
+{
+    if (!b) return;
+    if (b->embedded)
+        free(b->embedded);
+    else
+        radm_file_unmap(&b->bytes);
+    free(b);
+}
+
+const radm_asset *radm_baked_asset(const radm_baked *b) { return &b->asset; }
+const char *radm_baked_radm_path(const radm_baked *b) { return b->radm_path; }
+
+/* The patches' light under the scene's own lights, as the display uses it:
+ * the direct irradiance at each patch measured on the real triangles, the
+ * runtime's frame on it, and what of B is not direct light (exitance). On
+ * the GL backend with the volume wanted, *keep_gl keeps the runtime. */
+static radm_result patch_light(const radm_baked *b, const radm_scene *scene, const radm_render_options *o,
+                               float *exitance, float *direct_irradiance, double *solve_ms,
+                               radm_bc1_decoder *driver_rule, struct radm_gl **keep_gl, radm_error *err)
+{
+    const radm_asset *asset = &b->asset;
+    const uint32_t n = asset->meta.patch_count;
+    te_light *lights = calloc(scene->light_count ? scene->light_count : 1, sizeof *lights);
+    /* The direct light at each patch against the real triangles (the voxel
+     * model's occluders are up to a voxel too big: a sun through a roof
+     * opening would lose much of what it lights; its emitter faces sit up to
+     * a voxel off the lamp). */
+    float *punctual = direct_irradiance ? direct_irradiance : malloc(sizeof(float) * 3 * (size_t)(n ? n : 1));
+    radm_result r = RADM_OK;
+    if (!lights || !punctual)
+        r = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, b->radm_path, "render", UINT64_MAX,
+                           "out of memory for %u patches", n);
+    for (uint32_t i = 0; r == RADM_OK && i < scene->light_count; i++) {
+        const radm_scene_light *l = &scene->lights[i];
+        lights[i].type = l->type == RADM_SCENE_LIGHT_POINT  ? TE_POINT
+                         : l->type == RADM_SCENE_LIGHT_SPOT ? TE_SPOT
+                                                            : TE_DIRECTIONAL;
+        memcpy(lights[i].position, l->position, sizeof l->position);
+        memcpy(lights[i].direction, l->direction, sizeof l->direction);
+        memcpy(lights[i].color, l->color, sizeof l->color);
+        lights[i].intensity = l->intensity;
+        lights[i].range = l->range;
+        lights[i].inner_cone = l->inner_cone;
+        lights[i].outer_cone = l->outer_cone;
+    }
+    if (r == RADM_OK) r = patch_direct(scene, asset, o->area_samples, o->threads, punctual, err);
+    *driver_rule = RADM_BC1_DECODER_INVALID;
+    if (r == RADM_OK)
+        r = te_indirect(asset, lights, scene->light_count, punctual, o, exitance, solve_ms, driver_rule, keep_gl, err);
+    if (r != RADM_OK && err && !err->file[0]) copy_str(err->file, sizeof err->file, b->radm_path);
+    if (punctual != direct_irradiance) free(punctual);
+    free(lights);
+    return r;
+}
+
+radm_result radm_baked_patch_light(const radm_baked *b, const radm_scene *scene, const radm_render_options *opts,
+                                   float *exitance, float *direct_irradiance, radm_error *err)
+{
+    radm_render_options o = *opts;
+    if (!o.area_samples) o.area_samples = 8;
+    o.backend = RADM_RENDER_CPU;
+    o.indirect_volume = 0;
+    double ms = 0;
+    radm_bc1_decoder rule;
+    return patch_light(b, scene, &o, exitance, direct_irradiance, &ms, &rule, NULL, err);
 }
 
 radm_result radm_render_baked(const char *gltf_path, const radm_scene *scene, const radm_render_options *opts,
@@ -517,109 +676,37 @@ radm_result radm_render_baked(const char *gltf_path, const radm_scene *scene, co
     if (o.camera >= 0 && (uint32_t)o.camera >= scene->camera_count && scene->camera_count)
         return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, gltf_path, "camera", UINT64_MAX,
                               "camera %d does not exist (the scene has %u)", o.camera, scene->camera_count);
-
-    /* The extension and its .radm. */
-    radm_gltf_transfer_info info;
-    (void)radm_gltf_check(gltf_path, &info, NULL, NULL);
-    if (!info.present)
-        return radm_error_set(err, RADM_ERROR_SCENE, gltf_path, "/extensions", UINT64_MAX,
-                              "not a baked scene: no RADM_radiosity_transfer extension "
-                              "(run `radm bake` first)");
-    radm_file_bytes bytes;
-    memset(&bytes, 0, sizeof bytes);
-    uint8_t *embedded = NULL;
-    radm_result r;
-    const char *radm_path = info.radm_path;
-    if (info.buffer_view >= 0) {
-        uint64_t size = 0;
-        r = radm_gltf_embedded_radm(gltf_path, &embedded, &size, err);
-        if (r != RADM_OK) return r;
-        bytes.data = embedded;
-        bytes.size = (size_t)size;
-        radm_path = gltf_path;
-    }
-    radm_asset asset;
-    if (!embedded) {
-        r = radm_file_load(info.radm_path, &bytes, &asset, err);
-        if (r != RADM_OK) {
-            if (err && !err->where[0]) copy_str(err->where, sizeof err->where, "RADM_radiosity_transfer/uri");
-            return r;
-        }
-    } else if ((r = radm_parse(bytes.data, bytes.size, &asset, err)) != RADM_OK) {
-        if (err && !err->file[0]) copy_str(err->file, sizeof err->file, radm_path);
-        goto out_bytes;
-    }
-
-    const uint32_t n = asset.meta.patch_count;
-    float *ind = malloc(sizeof(float) * 3 * (size_t)n);
-    te_light *lights = calloc(scene->light_count ? scene->light_count : 1, sizeof *lights);
-    if (!ind || !lights) {
-        free(ind);
-        free(lights);
-        r = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, radm_path, "render", UINT64_MAX,
-                           "out of memory for %u patches", n);
-        goto out_bytes;
-    }
-    for (uint32_t i = 0; i < scene->light_count; i++) {
-        const radm_scene_light *l = &scene->lights[i];
-        lights[i].type = l->type == RADM_SCENE_LIGHT_POINT  ? TE_POINT
-                         : l->type == RADM_SCENE_LIGHT_SPOT ? TE_SPOT
-                                                            : TE_DIRECTIONAL;
-        memcpy(lights[i].position, l->position, sizeof l->position);
-        memcpy(lights[i].direction, l->direction, sizeof l->direction);
-        memcpy(lights[i].color, l->color, sizeof l->color);
-        lights[i].intensity = l->intensity;
-        lights[i].range = l->range;
-        lights[i].inner_cone = l->inner_cone;
-        lights[i].outer_cone = l->outer_cone;
-    }
-    /* The direct light at each patch against the real triangles (the voxel
-     * model's occluders are up to a voxel too big: a sun through a roof
-     * opening would lose much of what it lights; its emitter faces sit up to
-     * a voxel off the lamp). */
-    float *punctual = malloc(sizeof(float) * 3 * (size_t)(n ? n : 1));
-    if (punctual) {
-        r = patch_direct(scene, &asset, o.area_samples, punctual, err);
-        if (r != RADM_OK) {
-            free(punctual);
-            free(ind);
-            free(lights);
-            goto out_bytes;
-        }
+    radm_baked *b = NULL;
+    radm_result r = radm_baked_open(gltf_path, &b, err);
+    if (r != RADM_OK) return r;
+    const radm_asset *asset = &b->asset;
+    const uint32_t n = asset->meta.patch_count;
+    float *ind = malloc(sizeof(float) * 3 * (size_t)(n ? n : 1));
+    if (!ind) {
+        radm_baked_close(b);
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, b->radm_path, "render", UINT64_MAX,
+                              "out of memory for %u patches", n);
     }
     double solve_ms = 0.0;
     radm_bc1_decoder driver_rule = RADM_BC1_DECODER_INVALID;
     struct radm_gl *gl = NULL; /* the GL backend's runtime, kept for radm_indirect() per pixel */
-    r = te_indirect(&asset, lights, scene->light_count, punctual, &o, ind, &solve_ms, &driver_rule, &gl, err);
-    free(punctual);
-    free(lights);
-    if (r != RADM_OK) {
-        if (err && !err->file[0]) copy_str(err->file, sizeof err->file, radm_path);
-        free(ind);
-        goto out_bytes;
-    }
-    r = shade_patches(scene, &asset, ind, &o, gl, rgb, err);
+    r = patch_light(b, scene, &o, ind, NULL, &solve_ms, &driver_rule, &gl, err);
+    if (r == RADM_OK) r = shade_patches(scene, asset, ind, &o, gl, rgb, NULL, err);
     te_release(gl);
     free(ind);
-    if (r != RADM_OK) goto out_bytes;
-
-    if (stats) {
+    if (r == RADM_OK && stats) {
         memset(stats, 0, sizeof *stats);
         stats->patches = n;
-        stats->file_rule = asset.meta.bc1_decoder;
+        stats->file_rule = asset->meta.bc1_decoder;
         stats->driver_rule = driver_rule;
-        stats->feed = asset.meta.feed;
+        stats->feed = asset->meta.feed;
         stats->solve_ms = solve_ms;
         double mean[3] = {0, 0, 0};
         for (size_t i = 0; i < (size_t)o.width * o.height * 3; i++) mean[i % 3] += rgb[i];
         for (int k = 0; k < 3; k++) stats->mean[k] = mean[k] / ((double)o.width * o.height);
-        copy_str(stats->radm_path, sizeof stats->radm_path, radm_path);
+        copy_str(stats->radm_path, sizeof stats->radm_path, b->radm_path);
         stats->seconds = radm_monotonic_seconds() - t0;
     }
-out_bytes:
-    if (embedded)
-        free(embedded);
-    else
-        radm_file_unmap(&bytes);
+    radm_baked_close(b);
     return r;
 }

@@ -41,9 +41,67 @@ static double block_rel_rms(const float *a, const float *r, const uint8_t *mask,
     return den > 0 ? sqrt(num / den) : NAN;
 }
 
+/* The artefact figure (radm/render.h) over block x block tiles. */
+static void artefacts(const float *render, const float *direct, const float *ref, const uint8_t *mask, uint32_t w,
+                      uint32_t h, uint32_t block, radm_compare_figures *out, uint8_t *flags)
+{
+    const uint32_t bw = (w + block - 1) / block, bh = (h + block - 1) / block;
+    double *ir = malloc(sizeof(double) * bw * bh), *ib = malloc(sizeof(double) * bw * bh);
+    double *rr = malloc(sizeof(double) * bw * bh);
+    out->artefact_share = NAN;
+    if (!ir || !ib || !rr) {
+        free(ir), free(ib), free(rr);
+        return;
+    }
+    double mean = 0;
+    uint32_t used = 0;
+    for (uint32_t by = 0; by < bh; by++)
+        for (uint32_t bx = 0; bx < bw; bx++) {
+            double si = 0, sb = 0, sr = 0;
+            uint32_t cnt = 0;
+            for (uint32_t y = by * block; y < by * block + block && y < h; y++)
+                for (uint32_t x = bx * block; x < bx * block + block && x < w; x++) {
+                    const size_t p = (size_t)y * w + x;
+                    if (mask && mask[p]) continue;
+                    const double d = lum(direct + 3 * p);
+                    si += lum(ref + 3 * p) - d;
+                    sb += lum(render + 3 * p) - d;
+                    sr += lum(ref + 3 * p);
+                    cnt++;
+                }
+            const size_t b = (size_t)by * bw + bx;
+            ir[b] = cnt ? si / cnt : NAN;
+            ib[b] = cnt ? sb / cnt : NAN;
+            rr[b] = cnt ? sr / cnt : NAN;
+            if (cnt) {
+                mean += ir[b];
+                used++;
+            }
+        }
+    mean = used ? mean / used : 0;
+    for (size_t b = 0; b < (size_t)bw * bh; b++) {
+        uint8_t f = 0;
+        if (!isnan(ir[b]) && ir[b] >= 0.25 * rr[b] && ir[b] >= 0.05 * mean && ir[b] > 0) {
+            out->artefact_eligible++;
+            f = RADM_COMPARE_BLOCK_OK;
+            if (ib[b] > 2.0 * ir[b]) {
+                out->artefact_bright++;
+                f = RADM_COMPARE_BLOCK_BRIGHT;
+            } else if (ib[b] < 0.5 * ir[b]) {
+                out->artefact_dark++;
+                f = RADM_COMPARE_BLOCK_DARK;
+            }
+        }
+        if (flags) flags[b] = f;
+    }
+    if (out->artefact_eligible)
+        out->artefact_share = (double)(out->artefact_bright + out->artefact_dark) / out->artefact_eligible;
+    free(ir), free(ib), free(rr);
+}
+
 radm_result radm_compare_images(const float *render, const float *direct, const float *reference,
                                 const uint8_t *emitter_mask, uint32_t width, uint32_t height, uint32_t block,
-                                radm_compare_figures *out, radm_error *err)
+                                radm_compare_figures *out, uint8_t *block_flags, radm_error *err)
 {
     memset(out, 0, sizeof *out);
     if (!render || !direct || !reference || !width || !height || !block)
@@ -84,5 +142,6 @@ radm_result radm_compare_images(const float *render, const float *direct, const 
     out->indirect_block_rel_rms = block_rel_rms(ib, ir, emitter_mask, width, height, block, NULL);
     free(ib);
     free(ir);
+    artefacts(render, direct, reference, emitter_mask, width, height, block, out, block_flags);
     return RADM_OK;
 }

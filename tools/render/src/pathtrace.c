@@ -36,37 +36,156 @@ typedef struct pt_job {
     atomic_uint rows_done;
 } pt_job;
 
-static void trace_sample(const pt_job *j, rt_rng *rng, double px, double py, float out[3], uint64_t *rays,
-                         int *saw_emitter)
+/* ---- the punctual lights by two strategies --------------------------------- */
+
+static double light_solid_angle(const radm_scene_light *l)
 {
-    const rt_scene *rt = j->rt;
-    float o[3], d[3];
-    rt_camera_ray(&j->cam, j->width, j->height, px, py, o, d);
-    double L[3] = {0, 0, 0}, thr[3] = {1, 1, 1};
-    rt_hit h;
+    return l->type == RADM_SCENE_LIGHT_SPOT ? 2.0 * RT_PI * (1.0 - cos((double)l->outer_cone)) : 4.0 * RT_PI;
+}
+
+void rt_light_mis_init(const radm_scene *s, rt_light_mis *m)
+{
+    memset(m, 0, sizeof *m);
+    double total = 0;
+    for (uint32_t i = 0; i < s->light_count && m->count < RT_LIGHT_MIS_MAX; i++) {
+        const radm_scene_light *l = &s->lights[i];
+        if (l->type == RADM_SCENE_LIGHT_DIRECTIONAL) continue;
+        double w = (double)l->intensity * (0.2126 * l->color[0] + 0.7152 * l->color[1] + 0.0722 * l->color[2]) *
+                   light_solid_angle(l);
+        if (!(w > 0)) continue;
+        m->index[m->count] = i;
+        m->prob[m->count] = w;
+        total += w;
+        m->cdf[m->count++] = total;
+    }
+    for (uint32_t k = 0; k < m->count; k++) {
+        m->prob[k] /= total;
+        m->cdf[k] /= total;
+    }
+    if (m->count) m->cdf[m->count - 1] = 1.0;
+}
+
+/* pdf per unit area at z (normal nz) of reaching it from light slot k
+ * (a direction uniform over its sphere or cone): prob cos_l / (d^2 solid angle). */
+static double light_area_pdf(const rt_scene *rt, const rt_light_mis *m, uint32_t k, const float z[3], const float nz[3])
+{
+    const radm_scene_light *l = &rt->s->lights[m->index[k]];
+    double w[3], d2 = 0;
+    for (int c = 0; c < 3; c++) {
+        w[c] = (double)z[c] - l->position[c];
+        d2 += w[c] * w[c];
+    }
+    if (!(d2 > 0)) return 0;
+    const double d = sqrt(d2), cz = fabs((w[0] * nz[0] + w[1] * nz[1] + w[2] * nz[2]) / d);
+    if (l->type == RADM_SCENE_LIGHT_SPOT &&
+        (w[0] * l->direction[0] + w[1] * l->direction[1] + w[2] * l->direction[2]) / d < cos((double)l->outer_cone))
+        return 0;
+    return m->prob[k] * cz / (d2 * light_solid_angle(l));
+}
+
+/* pdf per unit area at z (normal nz, facing x) of a cosine-sampled ray from x
+ * (normal nx) ending there. */
+static double gather_area_pdf(const float x[3], const float nx[3], const float z[3], const float nz[3])
+{
+    float w[3] = {z[0] - x[0], z[1] - x[1], z[2] - x[2]};
+    const float r2 = rt_dot(w, w), r = sqrtf(r2);
+    if (!(r > 0.0f)) return 0;
+    const float cx = rt_dot(nx, w) / r, cz = -rt_dot(nz, w) / r;
+    return cx > 0.0f && cz > 0.0f ? (double)cx * cz / (RT_PI * r2) : 0.0;
+}
+
+void rt_light_connect(const rt_scene *rt, const rt_light_mis *m, rt_rng *rng, const float x[3], const float n[3],
+                      double E[3], uint64_t *rays)
+{
+    if (!m->count) return;
+    const double u = rt_rng_next(rng), u1 = rt_rng_next(rng), u2 = rt_rng_next(rng);
+    uint32_t k = 0;
+    while (k + 1 < m->count && u >= m->cdf[k]) k++;
+    const radm_scene_light *l = &rt->s->lights[m->index[k]];
+    /* uniform over the sphere, or the cone about the spot's direction */
+    const double cmin = l->type == RADM_SCENE_LIGHT_SPOT ? cos((double)l->outer_cone) : -1.0;
+    const double ct = 1.0 - u1 * (1.0 - cmin), st = sqrt(fmax(0.0, 1.0 - ct * ct)), ph = 2.0 * RT_PI * u2;
+    float ax[3] = {0, 0, 1}, t[3], bt[3], d[3];
+    if (l->type == RADM_SCENE_LIGHT_SPOT) memcpy(ax, l->direction, sizeof ax);
+    rt_onb(ax, t, bt);
+    for (int c = 0; c < 3; c++) d[c] = (float)(st * cos(ph) * t[c] + st * sin(ph) * bt[c] + ct * ax[c]);
+    rt_hit z;
     (*rays)++;
-    if (!rt_intersect(rt, o, d, INFINITY, &h)) {
-        out[0] = out[1] = out[2] = 0.0f;
+    if (!rt_intersect(rt, l->position, d, INFINITY, &z)) return;
+    /* x on z's lit side (z.ng faces the light), z in front of x */
+    const double pg = gather_area_pdf(x, n, z.p, z.ng);
+    if (!(pg > 0)) return;
+    double e[3];
+    (*rays)++;
+    if (!rt_light_irradiance(rt, m->index[k], z.p, z.ng, e)) return;
+    /* the shadow ray between the two points, each lifted off its surface */
+    float o[3], zo[3], v[3];
+    rt_offset(rt, x, n, o);
+    rt_offset(rt, z.p, z.ng, zo);
+    for (int c = 0; c < 3; c++) v[c] = zo[c] - o[c];
+    const float vl = sqrtf(rt_dot(v, v));
+    if (!(vl > 0.0f)) return;
+    for (int c = 0; c < 3; c++) v[c] /= vl;
+    (*rays)++;
+    if (!rt_visible(rt, o, v, vl * (1.0f - 1e-4f))) return;
+    const double pl = light_area_pdf(rt, m, k, z.p, z.ng);
+    if (!(pl > 0)) return;
+    float alb[3];
+    radm_scene_albedo_at(rt->s, z.tri, z.b1, z.b2, alb);
+    /* f / pl x pl^2 / (pl^2 + pg^2) with f = albedo e pg (pg = cos_x cos_z / (pi r^2)) */
+    const double g = pg * pl / (pl * pl + pg * pg);
+    for (int c = 0; c < 3; c++) E[c] += alb[c] * e[c] * g;
+}
+
+/* The punctual lights' direct light at vertex h (albedo alb) times thr into
+ * L: each light's, weighted against the connection from the previous vertex
+ * (prev, prev_n: NULL when there is none, the camera) when mis is given. */
+static void punctual_at(const rt_scene *rt, const rt_light_mis *mis, const rt_hit *h, const float *prev,
+                        const float *prev_n, const float alb[3], const double thr[3], double L[3], uint64_t *rays)
+{
+    *rays += rt->s->light_count;
+    if (!mis) {
+        float irr[3];
+        rt_punctual_irradiance(rt, h->p, h->ng, irr);
+        for (int k = 0; k < 3; k++) L[k] += thr[k] * alb[k] * irr[k];
         return;
     }
-    float e[3];
-    rt_emission_seen(rt, &h, d, e);
-    for (int k = 0; k < 3; k++) L[k] += e[k];
-    if (e[0] > 0.0f || e[1] > 0.0f || e[2] > 0.0f) *saw_emitter = 1;
+    const double pg = prev ? gather_area_pdf(prev, prev_n, h->p, h->ng) : 0.0;
+    for (uint32_t i = 0, k = 0; i < rt->s->light_count; i++) {
+        const int slot = k < mis->count && mis->index[k] == i;
+        double e[3], w = 1.0;
+        if (slot) {
+            if (prev) {
+                const double pl = light_area_pdf(rt, mis, k, h->p, h->ng);
+                w = pg > 0 ? pg * pg / (pg * pg + pl * pl) : 0.0;
+            }
+            k++;
+        }
+        if (!(w > 0) || !rt_light_irradiance(rt, i, h->p, h->ng, e)) continue;
+        for (int c = 0; c < 3; c++) L[c] += w * thr[c] * alb[c] * e[c];
+    }
+}
+
+/* Adds to L the radiance (pipeline unit) that leaves the surface hit `first`
+ * back along -dir, without that surface's own emission, by one path from it
+ * on (rt.h). */
+void rt_path_radiance_mis(const rt_scene *rt, rt_rng *rng, const rt_hit *first, const float dir[3], uint32_t max_depth,
+                          uint32_t rr_depth, const rt_light_mis *mis, const float *prev, const float *prev_n,
+                          double L[3], uint64_t *rays)
+{
+    double thr[3] = {1, 1, 1};
+    rt_hit h = *first;
+    float d[3] = {dir[0], dir[1], dir[2]}, e[3], pp[3], pn[3];
+    const float *vp = prev, *vn = prev_n; /* the previous vertex (NULL: none) */
     for (uint32_t depth = 0; depth < 4096; depth++) {
         /* At the last vertex of a depth-limited path light sampling carries
          * the emitters alone (weight 1): no BSDF-sampled ray follows. */
-        const int last = j->max_depth && depth + 1 >= j->max_depth;
+        const int last = max_depth && depth + 1 >= max_depth;
         float alb[3], p[3];
         radm_scene_albedo_at(rt->s, h.tri, h.b1, h.b2, alb);
         float n[3] = {h.ng[0], h.ng[1], h.ng[2]};
         rt_offset(rt, h.p, n, p);
-        if (rt->s->light_count) {
-            float irr[3];
-            rt_punctual_irradiance(rt, h.p, n, irr);
-            *rays += rt->s->light_count;
-            for (int k = 0; k < 3; k++) L[k] += thr[k] * alb[k] * irr[k];
-        }
+        if (rt->s->light_count) punctual_at(rt, mis, &h, vp, vn, alb, thr, L, rays);
         rt_light_sample ls;
         double u1 = rt_rng_next(rng), u2 = rt_rng_next(rng);
         if (rt_sample_emitter(rt, u1, u2, &ls)) {
@@ -93,7 +212,13 @@ static void trace_sample(const pt_job *j, rt_rng *rng, double px, double py, flo
         }
         if (last) break;
         for (int k = 0; k < 3; k++) thr[k] *= alb[k];
-        if (depth + 1 >= j->rr_depth) {
+        if (mis && mis->count) {
+            /* the punctual lights' light reflected once more, reached from here */
+            double ec[3] = {0, 0, 0};
+            rt_light_connect(rt, mis, rng, h.p, n, ec, rays);
+            for (int k = 0; k < 3; k++) L[k] += thr[k] * ec[k];
+        }
+        if (depth + 1 >= rr_depth) {
             double q = fmax(thr[0], fmax(thr[1], thr[2]));
             q = q > 0.95 ? 0.95 : q;
             if (!(rt_rng_next(rng) < q)) break;
@@ -107,6 +232,10 @@ static void trace_sample(const pt_job *j, rt_rng *rng, double px, double py, flo
         rt_onb(n, t, bt);
         for (int k = 0; k < 3; k++) d[k] = lx * t[k] + ly * bt[k] + lz * n[k];
         (*rays)++;
+        memcpy(pp, h.p, sizeof pp);
+        memcpy(pn, n, sizeof pn);
+        vp = pp;
+        vn = pn;
         if (!rt_intersect(rt, p, d, INFINITY, &h)) break;
         if (rt->emit_pdf_area[h.tri] > 0.0) {
             rt_emission_seen(rt, &h, d, e);
@@ -118,6 +247,32 @@ static void trace_sample(const pt_job *j, rt_rng *rng, double px, double py, flo
             }
         }
     }
+}
+
+
+void rt_path_radiance(const rt_scene *rt, rt_rng *rng, const rt_hit *first, const float dir[3], uint32_t max_depth,
+                      uint32_t rr_depth, double L[3], uint64_t *rays)
+{
+    rt_path_radiance_mis(rt, rng, first, dir, max_depth, rr_depth, NULL, NULL, NULL, L, rays);
+}
+
+static void trace_sample(const pt_job *j, rt_rng *rng, double px, double py, float out[3], uint64_t *rays,
+                         int *saw_emitter)
+{
+    const rt_scene *rt = j->rt;
+    float o[3], d[3];
+    rt_camera_ray(&j->cam, j->width, j->height, px, py, o, d);
+    rt_hit h;
+    (*rays)++;
+    if (!rt_intersect(rt, o, d, INFINITY, &h)) {
+        out[0] = out[1] = out[2] = 0.0f;
+        return;
+    }
+    float e[3];
+    rt_emission_seen(rt, &h, d, e);
+    if (e[0] > 0.0f || e[1] > 0.0f || e[2] > 0.0f) *saw_emitter = 1;
+    double L[3] = {e[0], e[1], e[2]};
+    rt_path_radiance(rt, rng, &h, d, j->max_depth, j->rr_depth, L, rays);
     for (int k = 0; k < 3; k++) out[k] = (float)L[k];
 }
 

@@ -264,46 +264,161 @@ void rt_offset(const rt_scene *rt, const float p[3], const float n[3], float out
     for (int k = 0; k < 3; k++) out[k] = p[k] + n[k] * eps;
 }
 
-void rt_punctual_irradiance(const rt_scene *rt, const float p[3], const float n[3], float out[3])
+int rt_light_irradiance(const rt_scene *rt, uint32_t i, const float p[3], const float n[3], double out[3])
 {
-    const radm_scene *s = rt->s;
-    double irr[3] = {0, 0, 0};
+    const radm_scene_light *l = &rt->s->lights[i];
+    out[0] = out[1] = out[2] = 0.0;
+    double L[3], dist = INFINITY, atten = 1.0;
+    if (l->type == RADM_SCENE_LIGHT_DIRECTIONAL) {
+        for (int k = 0; k < 3; k++) L[k] = -l->direction[k];
+    } else {
+        for (int k = 0; k < 3; k++) L[k] = (double)l->position[k] - p[k];
+        dist = sqrt(L[0] * L[0] + L[1] * L[1] + L[2] * L[2]);
+        if (!(dist > 0.0)) return 0;
+        atten = 1.0 / (dist * dist);
+        if (l->range > 0.0f) {
+            double q = dist / l->range, w = 1.0 - q * q * q * q;
+            w = w < 0.0 ? 0.0 : w;
+            atten *= w * w;
+        }
+    }
+    double len = sqrt(L[0] * L[0] + L[1] * L[1] + L[2] * L[2]);
+    if (!(len > 0.0)) return 0;
+    for (int k = 0; k < 3; k++) L[k] /= len;
+    if (l->type == RADM_SCENE_LIGHT_SPOT) {
+        double cd = -(L[0] * l->direction[0] + L[1] * l->direction[1] + L[2] * l->direction[2]);
+        double co = cos((double)l->outer_cone), ci = cos((double)l->inner_cone);
+        double sm = (cd - co) / fmax(1e-3, ci - co);
+        sm = sm < 0.0 ? 0.0 : sm > 1.0 ? 1.0 : sm;
+        atten *= sm * sm;
+    }
+    double cosine = L[0] * n[0] + L[1] * n[1] + L[2] * n[2];
+    if (cosine <= 0.0 || atten <= 0.0) return 0;
     float o[3];
     rt_offset(rt, p, n, o);
-    for (uint32_t i = 0; i < s->light_count; i++) {
-        const radm_scene_light *l = &s->lights[i];
-        double L[3], dist = INFINITY, atten = 1.0;
-        if (l->type == RADM_SCENE_LIGHT_DIRECTIONAL) {
-            for (int k = 0; k < 3; k++) L[k] = -l->direction[k];
-        } else {
-            for (int k = 0; k < 3; k++) L[k] = (double)l->position[k] - p[k];
-            dist = sqrt(L[0] * L[0] + L[1] * L[1] + L[2] * L[2]);
-            if (!(dist > 0.0)) continue;
-            atten = 1.0 / (dist * dist);
-            if (l->range > 0.0f) {
-                double q = dist / l->range, w = 1.0 - q * q * q * q;
-                w = w < 0.0 ? 0.0 : w;
-                atten *= w * w;
-            }
-        }
-        double len = sqrt(L[0] * L[0] + L[1] * L[1] + L[2] * L[2]);
-        if (!(len > 0.0)) continue;
-        for (int k = 0; k < 3; k++) L[k] /= len;
-        if (l->type == RADM_SCENE_LIGHT_SPOT) {
-            double cd = -(L[0] * l->direction[0] + L[1] * l->direction[1] + L[2] * l->direction[2]);
-            double co = cos((double)l->outer_cone), ci = cos((double)l->inner_cone);
-            double sm = (cd - co) / fmax(1e-3, ci - co);
-            sm = sm < 0.0 ? 0.0 : sm > 1.0 ? 1.0 : sm;
-            atten *= sm * sm;
-        }
-        double cosine = L[0] * n[0] + L[1] * n[1] + L[2] * n[2];
-        if (cosine <= 0.0 || atten <= 0.0) continue;
-        float dir[3] = {(float)L[0], (float)L[1], (float)L[2]};
-        float tmax = isfinite(dist) ? (float)dist * (1.0f - 1e-4f) : INFINITY;
-        if (!rt_visible(rt, o, dir, tmax)) continue;
-        for (int k = 0; k < 3; k++) irr[k] += (double)l->color[k] * l->intensity * cosine * atten;
+    float dir[3] = {(float)L[0], (float)L[1], (float)L[2]};
+    float tmax = isfinite(dist) ? (float)dist * (1.0f - 1e-4f) : INFINITY;
+    if (!rt_visible(rt, o, dir, tmax)) return 0;
+    for (int k = 0; k < 3; k++) out[k] = (double)l->color[k] * l->intensity * cosine * atten;
+    return 1;
+}
+
+void rt_punctual_irradiance(const rt_scene *rt, const float p[3], const float n[3], float out[3])
+{
+    double irr[3] = {0, 0, 0};
+    for (uint32_t i = 0; i < rt->s->light_count; i++) {
+        double e[3];
+        if (!rt_light_irradiance(rt, i, p, n, e)) continue;
+        for (int k = 0; k < 3; k++) irr[k] += e[k];
     }
     for (int k = 0; k < 3; k++) out[k] = (float)irr[k];
+}
+
+void rt_emitter_irradiance(const rt_scene *rt, uint32_t k, const float p[3], const float n[3], float out[3])
+{
+    double acc[3] = {0, 0, 0};
+    float o[3];
+    rt_offset(rt, p, n, o);
+    for (uint32_t a = 0; a < k; a++)
+        for (uint32_t b = 0; b < k; b++) {
+            rt_light_sample ls;
+            if (!rt_sample_emitter(rt, (a + 0.5) / k, (b + 0.5) / k, &ls)) continue;
+            float wv[3];
+            for (int c = 0; c < 3; c++) wv[c] = ls.p[c] - o[c];
+            float d2 = rt_dot(wv, wv), dist = sqrtf(d2);
+            if (!(dist > 0.0f)) continue;
+            for (int c = 0; c < 3; c++) wv[c] /= dist;
+            float cx = rt_dot(n, wv), cy = -rt_dot(ls.n, wv);
+            if (rt->s->materials[rt->s->material[ls.tri]].double_sided) cy = fabsf(cy);
+            if (cx <= 0.0f || cy <= 0.0f || !rt_visible(rt, o, wv, dist * (1.0f - 1e-4f))) continue;
+            float le[3];
+            radm_scene_emission_at(rt->s, ls.tri, ls.b1, ls.b2, le);
+            double g = (double)cx * cy / (RT_PI * d2 * ls.pdf_area);
+            for (int c = 0; c < 3; c++) acc[c] += le[c] * g;
+        }
+    for (int c = 0; c < 3; c++) out[c] = (float)(acc[c] / ((double)k * k));
+}
+
+/* The patch a surface point (world) with unit normal n belongs to, by the
+ * bake's rule (bake/src/patches.c member_of): its voxel and the axis nearest
+ * n, or that face one or two voxels along the axis with the point behind it;
+ * -1 when none. */
+static int64_t member_of(const radm_asset *asset, const float pw[3], const float n[3])
+{
+    const radm_meta *m = &asset->meta;
+    int ax = 0;
+    for (int k = 1; k < 3; k++)
+        if (fabsf(n[k]) > fabsf(n[ax])) ax = k;
+    const uint32_t axis = (uint32_t)(2 * ax + (n[ax] < 0));
+    const double sgn = n[ax] < 0 ? -1.0 : 1.0;
+    double p[3];
+    for (int k = 0; k < 3; k++) p[k] = ((double)pw[k] - m->grid_origin[k]) / m->voxel_size;
+    static const int along[5] = {0, -1, 1, -2, 2};
+    for (int q = 0; q < 5; q++) {
+        double w[3];
+        for (int k = 0; k < 3; k++) w[k] = floor(p[k]);
+        w[ax] += along[q];
+        const double plane = w[ax] + (sgn > 0 ? 1.0 : 0.0);
+        if (sgn * (plane - p[ax]) < -1e-3) continue;
+        if (w[0] < 0 || w[1] < 0 || w[2] < 0 || w[0] >= m->grid_dims[0] || w[1] >= m->grid_dims[1] ||
+            w[2] >= m->grid_dims[2])
+            continue;
+        const int64_t f = radm_find_patch(asset, (uint32_t)w[0], (uint32_t)w[1], (uint32_t)w[2], axis);
+        if (f >= 0) return f;
+    }
+    return -1;
+}
+
+uint32_t rt_patch_surface(const rt_scene *rt, const radm_asset *asset, uint32_t p, uint32_t count, float *pts,
+                          float *nrm)
+{
+    const radm_meta *m = &asset->meta;
+    const radm_patch *pa = &asset->patches[p];
+    const int dim = pa->axis / 2, t1 = (dim + 1) % 3, t2 = (dim + 2) % 3;
+    const double sgn = (pa->axis & 1) ? -1.0 : 1.0, h = m->voxel_size;
+    const double plane = m->grid_origin[dim] + h * ((double)pa->voxel[dim] + (sgn > 0 ? 1.0 : 0.0));
+    uint32_t found = 0;
+    /* bake/src/patches.c sample_surfaces: straight in, then the look's rays
+     * behind the face, then any of theirs */
+    for (int pass = 0; pass < 3 && found < count; pass++)
+        for (uint32_t k = 1; k <= (pass ? 64u : 32u) && found < count; k++) {
+            float o[3], d[3] = {0, 0, 0};
+            o[dim] = (float)(plane + sgn * 1e-4 * h);
+            o[t1] = (float)(m->grid_origin[t1] + h * ((double)pa->voxel[t1] + radm_halton(k, 2)));
+            o[t2] = (float)(m->grid_origin[t2] + h * ((double)pa->voxel[t2] + radm_halton(k, 3)));
+            double tmax = h * (1.0 + 1e-4);
+            if (pass == 0) {
+                d[dim] = (float)-sgn;
+            } else {
+                double u1 = radm_halton(k, 5), u2 = radm_halton(k, 7), r = sqrt(u1), ph = 6.283185307179586 * u2;
+                d[t1] = (float)(r * cos(ph));
+                d[t2] = (float)(r * sin(ph));
+                d[dim] = (float)(-sgn * sqrt(fmax(0.0, 1.0 - u1)));
+                tmax = h * fmin((1.0 + 1e-4) / fmax(fabs((double)d[dim]), 1e-9), 6.0);
+            }
+            rt_hit hit;
+            if (!rt_intersect(rt, o, d, (float)tmax, &hit)) continue;
+            const int behind = floor(((double)hit.p[t1] - m->grid_origin[t1]) / h) == (double)pa->voxel[t1] &&
+                               floor(((double)hit.p[t2] - m->grid_origin[t2]) / h) == (double)pa->voxel[t2];
+            if ((pass == 1 && !behind) || (pass == 2 && behind)) continue;
+            if (member_of(asset, hit.p, hit.ng) != (int64_t)p) continue; /* another face's surface */
+            memcpy(pts + 3 * found, hit.p, sizeof hit.p);
+            memcpy(nrm + 3 * found, hit.ng, sizeof hit.ng);
+            found++;
+        }
+    /* fewer hits than count: the found ones repeat (none: the face's own points) */
+    for (uint32_t k = found; k < count; k++) {
+        if (found) {
+            memcpy(pts + 3 * k, pts + 3 * (k % found), 3 * sizeof(float));
+            memcpy(nrm + 3 * k, nrm + 3 * (k % found), 3 * sizeof(float));
+            continue;
+        }
+        pts[3 * k + dim] = (float)(plane + sgn * 1e-4 * h);
+        pts[3 * k + t1] = (float)(m->grid_origin[t1] + h * ((double)pa->voxel[t1] + radm_halton(k + 1, 2)));
+        pts[3 * k + t2] = (float)(m->grid_origin[t2] + h * ((double)pa->voxel[t2] + radm_halton(k + 1, 3)));
+        for (int c = 0; c < 3; c++) nrm[3 * k + c] = c == dim ? (float)sgn : 0.0f;
+    }
+    return found;
 }
 
 void rt_camera_setup(const radm_scene *s, int32_t index, uint32_t width, uint32_t height, rt_camera *cam)

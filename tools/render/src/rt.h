@@ -64,6 +64,23 @@ int rt_sample_emitter(const rt_scene *rt, double u, double v, rt_light_sample *l
  * all punctual lights, with shadow rays. The KHR range window and spot cone
  * as radm_direct_light evaluates them. */
 void rt_punctual_irradiance(const rt_scene *rt, const float p[3], const float n[3], float out[3]);
+/* The same from light i alone; returns 0 when it gives nothing there. */
+int rt_light_irradiance(const rt_scene *rt, uint32_t i, const float p[3], const float n[3], double out[3]);
+
+/* Irradiance (no albedo) at p with normal n from the emissive triangles by a
+ * fixed stratified pattern of k x k points chosen by power (the same for
+ * every point: smooth, no noise), with shadow rays. */
+void rt_emitter_irradiance(const rt_scene *rt, uint32_t k, const float p[3], const float n[3], float out[3]);
+
+/* The surface patch p of a baked scene stands for, sampled as the bake
+ * samples it (bake/src/patches.c sample_surfaces: rays from Halton points
+ * of the face straight into its voxel, then the look's cosine rays' hits
+ * behind the face, then any of theirs), their geometric normals turned
+ * toward the face, into pts and nrm (count x 3 each). Returns the hits
+ * found; fewer repeat, none gives the face's own points and normal. */
+struct radm_asset;
+uint32_t rt_patch_surface(const rt_scene *rt, const struct radm_asset *asset, uint32_t p, uint32_t count, float *pts,
+                          float *nrm);
 
 /* Camera ray through (px + jx, py + jy) of a width x height image. */
 typedef struct rt_camera {
@@ -86,6 +103,42 @@ typedef struct rt_rng {
 } rt_rng;
 void rt_rng_seed(rt_rng *r, uint64_t seq, uint64_t seed);
 double rt_rng_next(rt_rng *r); /* [0, 1) */
+
+/* Adds to L the radiance (the pipeline's unit, pi times radiance) leaving
+ * the surface hit `first` back along -dir, by one path from it on (the path
+ * tracer's estimator: punctual lights by shadow rays, emitters by MIS of
+ * light and BSDF sampling, Russian roulette after rr_depth vertices, at most
+ * max_depth vertices when not 0), without that surface's own emission. */
+void rt_path_radiance(const rt_scene *rt, rt_rng *rng, const rt_hit *first, const float dir[3], uint32_t max_depth,
+                      uint32_t rr_depth, double L[3], uint64_t *rays);
+
+/* The point and spot lights for a second strategy: a direction sampled
+ * from a light (chosen by power: intensity x luminance x solid angle),
+ * its first hit z and z's reflected light connected back to a path vertex.
+ * It finds the hot spot a point light makes on a nearby surface, which the
+ * shadow ray at a cosine-sampled vertex finds only as a rare huge sample. */
+#define RT_LIGHT_MIS_MAX 64
+typedef struct rt_light_mis {
+    uint32_t count; /* point and spot lights taken (the first RT_LIGHT_MIS_MAX; others: shadow rays only) */
+    uint32_t index[RT_LIGHT_MIS_MAX];
+    double cdf[RT_LIGHT_MIS_MAX], prob[RT_LIGHT_MIS_MAX];
+} rt_light_mis;
+void rt_light_mis_init(const radm_scene *s, rt_light_mis *m);
+
+/* Adds to E the irradiance at x (normal n) of the punctual lights' light
+ * reflected once, by the light-side strategy, weighted against a cosine
+ * gather from x by the power heuristic. */
+void rt_light_connect(const rt_scene *rt, const rt_light_mis *m, rt_rng *rng, const float x[3], const float n[3],
+                      double E[3], uint64_t *rays);
+
+/* rt_path_radiance with the punctual lights found by both strategies at
+ * every vertex (mis): each vertex's shadow rays weighted against the
+ * connection from the vertex before it (prev, prev_n for `first`: the
+ * caller connects from there with rt_light_connect; NULL: none), and each
+ * vertex that continues connecting itself. */
+void rt_path_radiance_mis(const rt_scene *rt, rt_rng *rng, const rt_hit *first, const float dir[3], uint32_t max_depth,
+                          uint32_t rr_depth, const rt_light_mis *mis, const float *prev, const float *prev_n,
+                          double L[3], uint64_t *rays);
 
 /* Runs fn(user, row) for every row in [0, rows) on threads workers. */
 void rt_parallel_rows(uint32_t rows, uint32_t threads, void (*fn)(void *user, uint32_t row), void *user);

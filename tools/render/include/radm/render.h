@@ -16,6 +16,7 @@
 #ifndef RADM_RENDER_H
 #define RADM_RENDER_H
 
+#include <stddef.h>
 #include <stdint.h>
 #include "radm/container.h" /* radm_feed, radm_bc1_decoder */
 #include "radm/result.h"
@@ -125,6 +126,103 @@ struct radm_asset;
 radm_result radm_render_patches(const struct radm_scene *scene, const struct radm_asset *asset, const float *indirect,
                                 const radm_render_options *opts, float *rgb, radm_render_stats *stats, radm_error *err);
 
+/* An open baked scene: its RADM_radiosity_transfer extension and the .radm
+ * it references (mapped, or the glb's own buffer view), checked as
+ * radm_render_baked checks them. */
+typedef struct radm_baked radm_baked;
+radm_result radm_baked_open(const char *gltf_path, radm_baked **out, radm_error *err);
+void radm_baked_close(radm_baked *b);
+const struct radm_asset *radm_baked_asset(const radm_baked *b);
+const char *radm_baked_radm_path(const radm_baked *b);
+
+/* The patches' light under the scene's own lights, as radm_render_baked
+ * computes it before shading (the CPU runtime): exitance (N x 3, patch
+ * order) is what of each patch's radiosity is not direct light, the
+ * runtime's B - E - D; direct_irradiance (N x 3, or NULL) the direct
+ * irradiance at each patch's point measured on the real triangles, which
+ * (times the albedo) is the D it was fed. */
+radm_result radm_baked_patch_light(const radm_baked *b, const struct radm_scene *scene, const radm_render_options *opts,
+                                   float *exitance, float *direct_irradiance, radm_error *err);
+
+/* The display's indirect irradiance at given surface points (count points
+ * and unit normals, 3 floats each): what radm_render_patches would give a
+ * pixel that sees that point (opts->indirect_volume: the volume's sample;
+ * otherwise the interpolation between patches plus the near-field gather),
+ * from the same exitance (N x 3, patch order). out: count x 3. */
+radm_result radm_render_indirect_points(const struct radm_scene *scene, const struct radm_asset *asset,
+                                        const float *exitance, const radm_render_options *opts, const float *points,
+                                        const float *normals, size_t count, float *out, radm_error *err);
+
+/* The path-traced reference of every patch of a baked scene (patchref.c):
+ * the indirect and the direct irradiance of the real surface the patch
+ * stands for (the points the bake samples it by: the look rays' hits through
+ * its voxel face, rt_patch_surface), by the path tracer's estimator, with as
+ * many paths per patch as bring the patch of median indirect light to the
+ * target noise (relative standard error). */
+typedef struct radm_patch_reference_options {
+    uint32_t threads;              /* 0 = online processors */
+    uint64_t seed;                 /* 0 = 1 */
+    double noise;                  /* target on the patch of median indirect light; 0 = 0.01 */
+    uint32_t min_paths, max_paths; /* per patch: the first pass, the cap; 0 = 256, 16384 */
+    uint32_t bounces;              /* 0 = all; b: only light of at most b bounces */
+    uint32_t area_samples;         /* emitter pattern side for the direct light, 0 = 8 */
+    void (*progress)(void *user, uint64_t done, uint64_t total); /* from workers, in 1/1000; optional */
+    void *progress_user;
+} radm_patch_reference_options;
+
+typedef struct radm_patch_reference {
+    uint32_t count;             /* the asset's patches */
+    float *indirect;            /* count x 3: indirect irradiance (after >= 1 bounce) */
+    float *direct;              /* count x 3: direct irradiance (punctual lights and emitters) */
+    float *noise;               /* count: relative standard error of indirect (luminance); -1 when 0 */
+    float *coverage;            /* count: the share of the gathers that met a surface */
+    uint32_t *points;           /* count: surface points found (0: edge-on, the face's used) */
+    float *sample_p, *sample_n; /* count x samples_per_patch x 3: the points and their normals */
+    uint32_t samples_per_patch;
+    uint32_t paths;      /* per patch */
+    double median_noise; /* of the patch of median indirect light */
+    uint64_t rays;
+    double seconds;
+} radm_patch_reference;
+
+radm_result radm_patch_reference_make(const struct radm_scene *scene, const struct radm_asset *asset,
+                                      const radm_patch_reference_options *opts, radm_patch_reference *out,
+                                      radm_error *err);
+void radm_patch_reference_free(radm_patch_reference *r);
+
+/* The error split by stage on the patches (patchcmp.c): the indirect
+ * irradiance of the exact float64 patch model, of the decoded file and of
+ * the display, each against the path-traced reference of every patch. */
+typedef struct radm_patch_compare_options {
+    radm_render_options render;             /* the display (indirect_volume), threads, area samples */
+    radm_patch_reference_options reference; /* the reference's paths and noise */
+    int skip_exact;                         /* leave out the float64 model (it rebuilds F: N^2 floats) */
+} radm_patch_compare_options;
+
+typedef struct radm_patch_figure {
+    double ratio;        /* sum over patches of the model's over the reference's (luminance) */
+    double rel_rms;      /* relative RMS over patches and channels */
+    double median_ratio; /* median per-patch ratio over the patches of at least 1% of the mean */
+} radm_patch_figure;
+
+typedef struct radm_patch_figures {
+    uint32_t patches;                       /* in the file */
+    uint32_t measured;                      /* those with indirect light in the reference or a model */
+    radm_patch_figure exact, file, display; /* indirect irradiance against the reference's */
+    radm_patch_figure direct;               /* the direct irradiance fed against the reference's */
+    radm_patch_figure exact_ref_feed;       /* the exact model fed the reference's direct light: the
+                                               transfer's error without the feed's */
+    double exact_residual;                  /* the float64 solve's relative residual */
+    uint32_t paths;                         /* reference paths per patch */
+    double noise;                           /* the reference's relative noise on the patch of median light */
+    double seconds_reference, seconds_exact;
+} radm_patch_figures;
+
+/* csv_path (NULL: none): one row per patch with every value. */
+radm_result radm_compare_patches(const char *gltf_path, const struct radm_scene *scene,
+                                 const radm_patch_compare_options *opts, radm_patch_figures *out, const char *csv_path,
+                                 radm_error *err);
+
 /* A baked render against a path-traced reference of the same view. The
  * pixels that see an emitter (emitter_mask, from radm_pathtrace) are left
  * out everywhere. "Indirect" is what is not direct light: render - direct
@@ -138,11 +236,24 @@ typedef struct radm_compare_figures {
     double error_removed;          /* 1 - with / without: what the baked light fixes */
     double indirect_block_rel_rms; /* baked indirect vs reference indirect, blocks */
     uint32_t block, blocks, surface_pixels, emitter_pixels;
+    /* Artefacts: among the blocks where the reference's indirect light is at
+     * least a quarter of its light and at least a twentieth of its mean
+     * indirect light (shadows, ceilings, corners: where the indirect light
+     * is what one sees; the eligible ones), those whose baked indirect light
+     * is above twice or below half the reference's. */
+    uint32_t artefact_eligible, artefact_bright, artefact_dark;
+    double artefact_share; /* (bright + dark) / eligible; NaN without eligible blocks */
 } radm_compare_figures;
 
+/* Block flags (block_flags, when not NULL: ceil(width / block) x ceil(height
+ * / block) bytes, row-major): 0 not eligible, 1 eligible and within 2x, 2
+ * too bright, 3 too dark. */
+#define RADM_COMPARE_BLOCK_OK     1
+#define RADM_COMPARE_BLOCK_BRIGHT 2
+#define RADM_COMPARE_BLOCK_DARK   3
 radm_result radm_compare_images(const float *render, const float *direct, const float *reference,
                                 const uint8_t *emitter_mask, uint32_t width, uint32_t height, uint32_t block,
-                                radm_compare_figures *out, radm_error *err);
+                                radm_compare_figures *out, uint8_t *block_flags, radm_error *err);
 
 #ifdef __cplusplus
 }

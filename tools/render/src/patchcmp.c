@@ -1,0 +1,270 @@
+/* patchcmp.c: the error split by stage, per patch (radm/render.h
+ * radm_compare_patches).
+ *
+ * Against the path-traced reference of every patch (patchref.c), three
+ * models of the same patches' indirect irradiance under the scene's lights,
+ * all fed the same direct light (the display's, measured at each patch's
+ * point on the real triangles):
+ *   exact    the patch model itself: F rebuilt from the scene at the file's
+ *            voxel size, B = D + diag(albedo) F B solved in float64
+ *            (radm_reference_indirect): what the transfer would give with
+ *            no truncation, rounding or compression;
+ *   file     the decoded .radm through the CPU runtime (radm_baked_patch_light);
+ *   display  what the display (`radm render`, or the engine's volume with
+ *            indirect_volume) shows at the reference's surface points.
+ * And the direct light fed against the reference's direct irradiance at the
+ * same surface points. So exact / reference is the patch model's error
+ * (voxels, form factors, coverage, albedo), file / exact the compression's,
+ * display / file the spreading of patch light over the surfaces. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "radm/container.h"
+#include "radm/formfactor.h"
+#include "radm/patches.h"
+#include "radm/reference.h"
+#include "radm/render.h"
+#include "radm/scene.h"
+#include "radm_common.h"
+
+static double lum(const float *v) { return ((double)v[0] + v[1] + v[2]) / 3.0; }
+
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return x < y ? -1 : x > y;
+}
+
+/* model against ref (n x 3 each) over the measured patches. */
+static void figure(const float *model, const float *ref, const uint8_t *use, uint32_t n, radm_patch_figure *f)
+{
+    double sm = 0, sr = 0, num = 0, den = 0, mean = 0;
+    uint32_t cnt = 0;
+    for (uint32_t p = 0; p < n; p++) {
+        if (!use[p]) continue;
+        sm += lum(model + 3 * (size_t)p);
+        sr += lum(ref + 3 * (size_t)p);
+        for (int c = 0; c < 3; c++) {
+            double d = (double)model[3 * (size_t)p + c] - ref[3 * (size_t)p + c];
+            num += d * d;
+            den += (double)ref[3 * (size_t)p + c] * ref[3 * (size_t)p + c];
+        }
+        cnt++;
+    }
+    f->ratio = sr > 0 ? sm / sr : NAN;
+    f->rel_rms = den > 0 ? sqrt(num / den) : NAN;
+    mean = cnt ? sr / cnt : 0;
+    double *v = malloc(sizeof(double) * (n ? n : 1));
+    uint32_t m = 0;
+    for (uint32_t p = 0; v && p < n; p++) {
+        const double r = lum(ref + 3 * (size_t)p);
+        if (use[p] && r >= 0.01 * mean && r > 0) v[m++] = lum(model + 3 * (size_t)p) / r;
+    }
+    f->median_ratio = NAN;
+    if (m) {
+        qsort(v, m, sizeof *v, cmp_double);
+        f->median_ratio = v[m / 2];
+    }
+    free(v);
+}
+
+/* The patch model's exact indirect irradiance: the patches and F rebuilt
+ * from the scene at the file's voxel size (the same grid: checked patch by
+ * patch), D = albedo x the direct irradiance fed (plus, for feed emission,
+ * the emission), solved in float64. */
+static radm_result exact_indirect(const radm_scene *scene, const radm_asset *asset, const float *direct_irr,
+                                  const float *direct_ref, uint32_t threads, float *out, float *out_ref, float *rowsum,
+                                  double *residual, radm_error *err)
+{
+    const uint32_t n = asset->meta.patch_count;
+    radm_patch_options po;
+    memset(&po, 0, sizeof po);
+    po.voxel_size = asset->meta.voxel_size;
+    radm_patch_set set;
+    radm_result r = radm_patches_build(scene, &po, &set, err);
+    if (r != RADM_OK) return r;
+    int same = set.count == n;
+    for (uint32_t p = 0; same && p < n; p++) {
+        const radm_bake_patch *b = &set.patches[p];
+        const radm_patch *a = &asset->patches[p];
+        same = b->axis == a->axis && (uint32_t)b->voxel[0] == a->voxel[0] && (uint32_t)b->voxel[1] == a->voxel[1] &&
+               (uint32_t)b->voxel[2] == a->voxel[2];
+    }
+    if (!same) {
+        radm_patches_free(&set);
+        return radm_error_set(err, RADM_ERROR_INCONSISTENT, "", "patch reference", UINT64_MAX,
+                              "the scene at the file's voxel size gives %u patches, not the file's %u (baked from "
+                              "another scene?)",
+                              set.count, n);
+    }
+    float *F = malloc(sizeof(float) * ((size_t)n * n + 1));
+    double *D = malloc(sizeof(double) * 3 * ((size_t)n + 1)), *H = malloc(sizeof(double) * 3 * ((size_t)n + 1));
+    radm_ff_context *ctx = NULL;
+    if (!F || !D || !H)
+        r = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "patch reference", UINT64_MAX,
+                           "out of memory for the form factors of %u patches", n);
+    if (r == RADM_OK) r = radm_ff_context_create(scene, &set, NULL, &ctx, err);
+    double *areas = malloc(sizeof(double) * ((size_t)n + 1));
+    if (r == RADM_OK && !areas)
+        r = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "patch reference", UINT64_MAX, "out of memory");
+    if (r == RADM_OK) r = radm_formfactor_compute(ctx, threads, F, areas, NULL, NULL, NULL, err);
+    radm_ff_context_destroy(ctx);
+    for (uint32_t p = 0; r == RADM_OK && p < n; p++)
+        set.patches[p].area = (float)(areas[p] * set.voxel_size * set.voxel_size);
+    free(areas);
+    if (r == RADM_OK) {
+        for (uint32_t p = 0; p < n; p++)
+            for (int c = 0; c < 3; c++) {
+                double d = (double)set.patches[p].albedo[c] * direct_irr[3 * (size_t)p + c];
+                if (asset->meta.feed == RADM_FEED_EMISSION) d += set.patches[p].emission[c];
+                D[3 * (size_t)p + c] = d;
+            }
+        r = radm_reference_indirect(F, &set, D, H, threads, residual, err);
+    }
+    for (size_t k = 0; r == RADM_OK && k < (size_t)n * 3; k++) out[k] = (float)H[k];
+    /* the same fed the reference's direct light */
+    if (r == RADM_OK) {
+        for (uint32_t p = 0; p < n; p++)
+            for (int c = 0; c < 3; c++) {
+                double d = (double)set.patches[p].albedo[c] * direct_ref[3 * (size_t)p + c];
+                if (asset->meta.feed == RADM_FEED_EMISSION) d += set.patches[p].emission[c];
+                D[3 * (size_t)p + c] = d;
+            }
+        double res2 = 0;
+        r = radm_reference_indirect(F, &set, D, H, threads, &res2, err);
+        if (residual && res2 > *residual) *residual = res2;
+    }
+    for (size_t k = 0; r == RADM_OK && k < (size_t)n * 3; k++) out_ref[k] = (float)H[k];
+    for (uint32_t p = 0; r == RADM_OK && p < n; p++) {
+        double acc = 0;
+        for (uint32_t q = 0; q < n; q++) acc += F[(size_t)p * n + q];
+        rowsum[p] = (float)acc;
+    }
+    free(F);
+    free(D);
+    free(H);
+    radm_patches_free(&set);
+    return r;
+}
+
+static void write_csv(const char *path, const radm_asset *asset, const radm_patch_reference *ref,
+                      const float *direct_irr, const float *exact, const float *exact_ref, const float *rowsum,
+                      const float *file, const float *disp)
+{
+    FILE *f = fopen(path, "w");
+    if (!f) return;
+    fprintf(f,
+            "patch,i,j,k,axis,in_matrix,albedo,point_x,point_y,point_z,surface_points,direct_fed,direct_ref,"
+            "noise,coverage,rowsum,ref_r,ref_g,ref_b,exact_r,exact_g,exact_b,file_r,file_g,file_b,display_r,"
+            "display_g,display_b,exactref_r,exactref_g,exactref_b\n");
+    for (uint32_t p = 0; p < asset->meta.patch_count; p++) {
+        const radm_patch *a = &asset->patches[p];
+        const size_t i = 3 * (size_t)p;
+        fprintf(f, "%u,%u,%u,%u,%u,%d,%.4g,%.6g,%.6g,%.6g,%u,%.5g,%.5g,%.3g,%.4g,%.5g", p, a->voxel[0], a->voxel[1],
+                a->voxel[2], a->axis, (a->flags & RADM_PATCH_IN_MATRIX) != 0, lum(a->albedo), a->point[0], a->point[1],
+                a->point[2], ref->points[p], lum(direct_irr + i), lum(ref->direct + i), ref->noise[p], ref->coverage[p],
+                rowsum ? rowsum[p] : NAN);
+        const float *cols[5] = {ref->indirect, exact, file, disp, exact_ref};
+        for (int m = 0; m < 5; m++)
+            for (int c = 0; c < 3; c++) fprintf(f, ",%.5g", cols[m] ? cols[m][i + (size_t)c] : NAN);
+        fputc('\n', f);
+    }
+    fclose(f);
+}
+
+radm_result radm_compare_patches(const char *gltf_path, const radm_scene *scene, const radm_patch_compare_options *o,
+                                 radm_patch_figures *out, const char *csv_path, radm_error *err)
+{
+    memset(out, 0, sizeof *out);
+    radm_baked *b = NULL;
+    radm_result r = radm_baked_open(gltf_path, &b, err);
+    if (r != RADM_OK) return r;
+    const radm_asset *asset = radm_baked_asset(b);
+    const uint32_t n = asset->meta.patch_count;
+    const size_t n3 = 3 * ((size_t)n + 1);
+    float *exitance = malloc(sizeof(float) * n3), *direct_irr = malloc(sizeof(float) * n3);
+    float *file = malloc(sizeof(float) * n3), *exact = o->skip_exact ? NULL : malloc(sizeof(float) * n3);
+    float *exact_ref = o->skip_exact ? NULL : malloc(sizeof(float) * n3);
+    float *rowsum = o->skip_exact ? NULL : malloc(sizeof(float) * (n + 1));
+    float *disp = malloc(sizeof(float) * n3), *dfed = malloc(sizeof(float) * n3);
+    uint8_t *use = calloc((size_t)n + 1, 1);
+    radm_patch_reference ref;
+    memset(&ref, 0, sizeof ref);
+    float *pts_ind = NULL;
+    if (!exitance || !direct_irr || !file || (!o->skip_exact && (!exact || !exact_ref || !rowsum)) || !disp || !dfed ||
+        !use)
+        r = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, gltf_path, "compare", UINT64_MAX,
+                           "out of memory for %u patches", n);
+    if (r == RADM_OK) r = radm_baked_patch_light(b, scene, &o->render, exitance, direct_irr, err);
+    /* The file's indirect irradiance: the runtime's exitance over the albedo. */
+    for (uint32_t p = 0; r == RADM_OK && p < n; p++)
+        for (int c = 0; c < 3; c++) {
+            const float al = asset->patches[p].albedo[c];
+            file[3 * (size_t)p + c] = al > 1e-4f ? exitance[3 * (size_t)p + c] / al : 0.0f;
+        }
+    if (r == RADM_OK) r = radm_patch_reference_make(scene, asset, &o->reference, &ref, err);
+    out->seconds_reference = ref.seconds;
+    if (r == RADM_OK) {
+        /* the display at the reference's points */
+        const uint32_t sp = ref.samples_per_patch;
+        const size_t pts = (size_t)n * sp;
+        pts_ind = malloc(sizeof(float) * 3 * (pts ? pts : 1));
+        if (!pts_ind)
+            r = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, gltf_path, "compare", UINT64_MAX, "out of memory");
+        if (r == RADM_OK)
+            r = radm_render_indirect_points(scene, asset, exitance, &o->render, ref.sample_p, ref.sample_n, pts,
+                                            pts_ind, err);
+        for (uint32_t p = 0; r == RADM_OK && p < n; p++)
+            for (int c = 0; c < 3; c++) {
+                double acc = 0;
+                for (uint32_t k = 0; k < ref.samples_per_patch; k++)
+                    acc += pts_ind[3 * ((size_t)p * ref.samples_per_patch + k) + (size_t)c];
+                disp[3 * (size_t)p + c] = (float)(acc / ref.samples_per_patch);
+            }
+    }
+    if (r == RADM_OK && exact) {
+        const double t0 = radm_monotonic_seconds();
+        r = exact_indirect(scene, asset, direct_irr, ref.direct, o->render.threads, exact, exact_ref, rowsum,
+                           &out->exact_residual, err);
+        out->seconds_exact = radm_monotonic_seconds() - t0;
+        if (r != RADM_OK && err && !err->file[0]) snprintf(err->file, sizeof err->file, "%s", gltf_path);
+    }
+    if (r == RADM_OK) {
+        out->patches = n;
+        for (uint32_t p = 0; p < n; p++) {
+            const size_t i = 3 * (size_t)p;
+            use[p] = lum(ref.indirect + i) > 0 || lum(file + i) > 0 || (exact && lum(exact + i) > 0);
+            out->measured += use[p];
+            /* the direct figure: over the patches either side sees lit */
+            for (int c = 0; c < 3; c++) dfed[i + (size_t)c] = direct_irr[i + (size_t)c];
+        }
+        if (exact) figure(exact, ref.indirect, use, n, &out->exact);
+        if (exact) figure(exact_ref, ref.indirect, use, n, &out->exact_ref_feed);
+        figure(file, ref.indirect, use, n, &out->file);
+        figure(disp, ref.indirect, use, n, &out->display);
+        for (uint32_t p = 0; p < n; p++) use[p] = lum(ref.direct + 3 * (size_t)p) > 0 || lum(dfed + 3 * (size_t)p) > 0;
+        figure(dfed, ref.direct, use, n, &out->direct);
+        out->paths = ref.paths;
+        out->noise = ref.median_noise;
+        if (!exact) {
+            out->exact.ratio = out->exact.rel_rms = out->exact.median_ratio = NAN;
+            out->exact_ref_feed = out->exact;
+        }
+        if (csv_path) write_csv(csv_path, asset, &ref, direct_irr, exact, exact_ref, rowsum, file, disp);
+    }
+    radm_patch_reference_free(&ref);
+    free(pts_ind);
+    free(exitance);
+    free(direct_irr);
+    free(file);
+    free(exact);
+    free(exact_ref);
+    free(rowsum);
+    free(disp);
+    free(dfed);
+    free(use);
+    radm_baked_close(b);
+    return r;
+}
