@@ -136,9 +136,6 @@ static int64_t find(const radm_ff_context *ctx, int64_t i, int64_t j, int64_t k,
     return radm_patches_find(ctx->set, (int32_t)i, (int32_t)j, (int32_t)k, axis);
 }
 
-/* Off a surface by more than float rounding at the grid's far side. */
-static double lift(const double p[3]) { return fmax(1e-3, 5e-7 * (fabs(p[0]) + fabs(p[1]) + fabs(p[2]))); }
-
 /* The face the ray o + t d entered the occupied voxels through last before
  * t_hit: the crossing from an empty voxel into an occupied one that is a
  * patch (its empty side reachable). -1 when there is none. */
@@ -165,89 +162,22 @@ static int64_t entry_face(const radm_ff_context *ctx, const double o[3], const d
         if (occ && !prev) {
             /* stepping +ax enters through the voxel's -ax face (axis 2 ax + 1) */
             const int64_t f = find(ctx, v[0], v[1], v[2], 2 * ax + (step[ax] > 0 ? 1 : 0));
-            if (f >= 0) face = f;
+            if (f >= 0 && (!ctx->set->sample_p || ctx->set->patches[f].samples)) face = f; /* one with a surface */
         }
         prev = occ;
     }
     return face;
 }
 
-/* 1 when the point a (voxel units, just off a surface) sees the centre of the
- * empty voxel in front of patch f (axis ax, sign sgn) past the real
- * triangles: the surface faces that patch's side of whatever else shares
- * its voxel (a lid 2 mm over a floor, both in one voxel layer: the lid's
- * underside does not belong to the layer's bottom face, the floor is in
- * between). */
-static int sees_front(const radm_ff_context *ctx, const double a[3], int64_t f, int ax, double sgn)
-{
-    const radm_bake_patch *P = &ctx->set->patches[f];
-    double b[3];
-    for (int k = 0; k < 3; k++) b[k] = (double)P->voxel[k] + 0.5 + (k == ax ? sgn : 0.0);
-    return !radm_rt_blocked(&ctx->rt, a, b);
-}
-
 /* The patch a hit at y (voxel units) on a surface of unit normal n (facing
- * the ray) belongs to, in the order of radm/formfactor.h; -1 when none. */
+ * the ray) belongs to, in the order of radm/formfactor.h: the nearest face
+ * of its orientation around it that it sees (radm_patches_member), else,
+ * buried surface, the face the ray came in through; -1 when none. */
 static int64_t landing(const radm_ff_context *ctx, const double o[3], const double d[3], double t, const double y[3],
                        const double n[3])
 {
-    int ax = 0;
-    for (int k = 1; k < 3; k++)
-        if (fabs(n[k]) > fabs(n[ax])) ax = k;
-    const int axis = 2 * ax + (n[ax] < 0);
-    const double sgn = n[ax] < 0 ? -1.0 : 1.0;
-    int64_t v[3];
-    for (int k = 0; k < 3; k++) v[k] = (int64_t)floor(y[k]);
-    /* its voxel and normal (SPEC 6.2), or that face one or two voxels along
-     * the axis with y behind it (a surface on a voxel boundary, or one a
-     * voxel or two behind the exposed face of its orientation) */
-    static const int along[5] = {0, -1, 1, -2, 2};
-    double a[3];
-    const double off = lift(y);
-    for (int k = 0; k < 3; k++) a[k] = y[k] + off * n[k];
-    for (int q = 0; q < 5; q++) {
-        int64_t w[3] = {v[0], v[1], v[2]};
-        w[ax] += along[q];
-        const double plane = (double)w[ax] + (sgn > 0 ? 1.0 : 0.0);
-        if (sgn * (plane - y[ax]) < -1e-3) continue; /* y in front of that face: not its surface */
-        const int64_t f = find(ctx, w[0], w[1], w[2], axis);
-        if (f >= 0 && sees_front(ctx, a, f, ax, sgn)) return f;
-    }
-    /* else a face of the same orientation in the voxels around, with y
-     * behind it and the empty voxel in front of it in sight of y (the strip
-     * of floor inside a wall's voxel layer, in the corner voxels that have no
-     * exposed face: the floor face next to it stands for it; the sight test
-     * keeps a floor from taking the face of the room behind a thin wall);
-     * the nearest */
-    int64_t cand[27];
-    double cd[27];
-    int nc = 0;
-    for (int dz = -1; dz <= 1; dz++)
-        for (int dy = -1; dy <= 1; dy++)
-            for (int dx = -1; dx <= 1; dx++) {
-                const int64_t w[3] = {v[0] + dx, v[1] + dy, v[2] + dz};
-                const double plane = (double)w[ax] + (sgn > 0 ? 1.0 : 0.0);
-                if (sgn * (plane - y[ax]) < -1e-3) continue;
-                const int64_t f = find(ctx, w[0], w[1], w[2], axis);
-                if (f < 0) continue;
-                double dd = 0;
-                for (int k = 0; k < 3; k++) {
-                    const double c = k == ax ? plane : (double)w[k] + 0.5;
-                    dd += (c - y[k]) * (c - y[k]);
-                }
-                int at = nc++;
-                while (at > 0 && cd[at - 1] > dd) { /* by distance, stable */
-                    cand[at] = cand[at - 1];
-                    cd[at] = cd[at - 1];
-                    at--;
-                }
-                cand[at] = f;
-                cd[at] = dd;
-            }
-    for (int q = 0; q < nc; q++)
-        if (sees_front(ctx, a, cand[q], ax, sgn)) return cand[q];
-    /* buried surface: the face the ray came in through */
-    return entry_face(ctx, o, d, t);
+    const int64_t f = radm_patches_member(ctx->set, &ctx->rt, y, n, ctx->set->sample_p != NULL);
+    return f >= 0 ? f : entry_face(ctx, o, d, t);
 }
 
 /* ---- a patch's rays ------------------------------------------------------- */
@@ -343,7 +273,7 @@ void radm_formfactor_trace(const radm_ff_context *ctx, uint32_t i, uint32_t *tar
         sample_point(ctx, i, k % S, p, n);
         double u1 = radm_halton(k + 1, 5) + sh[0], u2 = radm_halton(k + 1, 7) + sh[1];
         cosine_dir(n, u1 - floor(u1), u2 - floor(u2), d);
-        const double off = lift(p);
+        const double off = radm_rt_lift(p);
         for (int c = 0; c < 3; c++) o[c] = p[c] + off * n[c];
         uint32_t tri, out = RADM_FF_LOST;
         float b1, b2, w = 1.0f;
@@ -369,7 +299,7 @@ void radm_formfactor_trace(const radm_ff_context *ctx, uint32_t i, uint32_t *tar
             u1 = radm_halton(k + 1, carry_base[carry][0]) + sh[2 + 2 * carry];
             u2 = radm_halton(k + 1, carry_base[carry][1]) + sh[3 + 2 * carry];
             cosine_dir(hn, u1 - floor(u1), u2 - floor(u2), d);
-            const double off2 = lift(y);
+            const double off2 = radm_rt_lift(y);
             for (int c = 0; c < 3; c++) o[c] = y[c] + off2 * hn[c];
         }
         target[k] = out;

@@ -664,30 +664,80 @@ static void look(const radm_rt *rt, const build_ctx *b, const grid_desc *g, radm
  * F: it stands for nothing. tools/render/src/rt.c rt_patch_surface takes the
  * same points. */
 #define SAMPLE_TRIES 32u
+/* How deep a face's straight rays look for its surface, voxels: as far
+ * behind the face as a surface still belongs to it (radm_patches_member:
+ * up to two voxels along the axis past the face's own). Only the face's
+ * own voxel (1) left a recess seen through the face (a wall under a
+ * balcony's slab, in shadow) out of its samples while its light went to
+ * the face: the sunlit slab edge's. */
+#define SAMPLE_DEPTH 3.0
 
-/* The patch a surface point p (voxel units) with unit normal n belongs to:
- * its voxel and the axis nearest n (SPEC.md 6.2), or that face one or two
- * voxels along the axis with p behind it (the form factors' rule,
- * bake/src/formfactor.c landing); -1 when none. A face samples only its own
- * surface: one a slanting look ray meets that belongs to another face (a
- * floor seen through the side face of its layer) would be counted twice. */
-static int64_t member_of(const radm_patch_set *set, const float p[3], const float n[3])
+static int occ_at(const radm_patch_set *set, const int64_t w[3])
+{
+    for (int k = 0; k < 3; k++)
+        if (w[k] < 0 || w[k] >= (int64_t)set->dims[k]) return 0;
+    const uint64_t lin =
+        (uint64_t)w[0] + (uint64_t)set->dims[0] * ((uint64_t)w[1] + (uint64_t)set->dims[1] * (uint64_t)w[2]);
+    return (int)((set->occupancy[lin >> 6] >> (lin & 63u)) & 1u);
+}
+
+/* Faces considered, at most: 3 x 3 voxels across the axis, 5 along it. */
+#define MEMBER_CAND 45
+
+int64_t radm_patches_member(const radm_patch_set *set, const radm_rt *rt, const double y[3], const double n[3],
+                            int sampled)
 {
     int ax = 0;
     for (int k = 1; k < 3; k++)
-        if (fabsf(n[k]) > fabsf(n[ax])) ax = k;
-    const int axis = 2 * ax + (n[ax] < 0);
-    const double sgn = n[ax] < 0 ? -1.0 : 1.0;
-    static const int along[5] = {0, -1, 1, -2, 2};
-    for (int q = 0; q < 5; q++) {
-        double w[3];
-        for (int k = 0; k < 3; k++) w[k] = floor((double)p[k]);
-        w[ax] += along[q];
-        const double plane = w[ax] + (sgn > 0 ? 1.0 : 0.0);
-        if (sgn * (plane - p[ax]) < -1e-3) continue;
-        if (w[0] < 0 || w[1] < 0 || w[2] < 0 || w[0] > INT32_MAX || w[1] > INT32_MAX || w[2] > INT32_MAX) continue;
-        const int64_t f = radm_patches_find(set, (int32_t)w[0], (int32_t)w[1], (int32_t)w[2], axis);
-        if (f >= 0) return f;
+        if (fabs(n[k]) > fabs(n[ax])) ax = k;
+    const int axis = 2 * ax + (n[ax] < 0), u = (ax + 1) % 3, w2 = (ax + 2) % 3;
+    const int64_t sgn = n[ax] < 0 ? -1 : 1;
+    int64_t v[3];
+    for (int k = 0; k < 3; k++) {
+        const double f = floor(y[k]);
+        if (!(f > -1e18 && f < 1e18)) return -1;
+        v[k] = (int64_t)f;
+    }
+    int64_t cand[MEMBER_CAND];
+    double cd[MEMBER_CAND];
+    int nc = 0;
+    static const int along[5] = {0, -1, 1, -2, 2}, side[3] = {0, -1, 1};
+    for (int q = 0; q < 5; q++)
+        for (int a = 0; a < 3; a++)
+            for (int b = 0; b < 3; b++) {
+                int64_t w[3] = {v[0], v[1], v[2]};
+                w[ax] += along[q];
+                w[u] += side[a];
+                w[w2] += side[b];
+                const double plane = (double)w[ax] + (sgn > 0 ? 1.0 : 0.0);
+                if ((double)sgn * (plane - y[ax]) < -1e-3) continue; /* y in front of it: not its surface */
+                int64_t e[3] = {w[0], w[1], w[2]};
+                e[ax] += sgn;
+                if (!occ_at(set, w) || occ_at(set, e)) continue; /* no face there */
+                if (w[0] > INT32_MAX || w[1] > INT32_MAX || w[2] > INT32_MAX) continue;
+                const int64_t f = radm_patches_find(set, (int32_t)w[0], (int32_t)w[1], (int32_t)w[2], axis);
+                if (f < 0 || (sampled && !set->patches[f].samples)) continue;
+                const double gu = fmax(0.0, fmax((double)w[u] - y[u], y[u] - (double)w[u] - 1.0));
+                const double gw = fmax(0.0, fmax((double)w[w2] - y[w2], y[w2] - (double)w[w2] - 1.0));
+                const double dd = (plane - y[ax]) * (plane - y[ax]) + gu * gu + gw * gw;
+                int at = nc++;
+                while (at > 0 && cd[at - 1] > dd) { /* by distance, stable */
+                    cand[at] = cand[at - 1];
+                    cd[at] = cd[at - 1];
+                    at--;
+                }
+                cand[at] = f;
+                cd[at] = dd;
+            }
+    if (!nc) return -1;
+    double o[3];
+    const double off = radm_rt_lift(y);
+    for (int k = 0; k < 3; k++) o[k] = y[k] + off * n[k];
+    for (int q = 0; q < nc; q++) {
+        const radm_bake_patch *P = &set->patches[cand[q]];
+        double b[3];
+        for (int k = 0; k < 3; k++) b[k] = (double)P->voxel[k] + 0.5 + (k == ax ? (double)sgn : 0.0);
+        if (!radm_rt_blocked(rt, o, b)) return cand[q];
     }
     return -1;
 }
@@ -732,7 +782,7 @@ static void sample_surfaces(const radm_rt *rt, const radm_scene *s, radm_patch_s
                 o[dim] = plane + sgn * 1e-4;
                 o[t1] = (double)P->voxel[t1] + radm_halton(k, 2);
                 o[t2] = (double)P->voxel[t2] + radm_halton(k, 3);
-                double tmax = 1.0 + 1e-4;
+                double tmax = SAMPLE_DEPTH + 1e-4;
                 if (pass == 0) {
                     d[dim] = -sgn;
                 } else { /* the look's ray */
@@ -746,8 +796,9 @@ static void sample_surfaces(const radm_rt *rt, const radm_scene *s, radm_patch_s
                 if (!sample_hit(rt, s, o, d, tmax, hp, hn)) continue;
                 const int behind = floor(hp[t1]) == (double)P->voxel[t1] && floor(hp[t2]) == (double)P->voxel[t2];
                 if (pass == 1 && !behind) continue;
-                if (pass == 2 && behind) continue;                  /* taken in pass 1 */
-                if (member_of(out, hp, hn) != (int64_t)i) continue; /* another face's surface */
+                if (pass == 2 && behind) continue; /* taken in pass 1 */
+                const double yd[3] = {hp[0], hp[1], hp[2]}, nd[3] = {hn[0], hn[1], hn[2]};
+                if (radm_patches_member(out, rt, yd, nd, 0) != (int64_t)i) continue; /* another face's surface */
                 memcpy(sp + 3 * m, hp, sizeof hp);
                 memcpy(sn + 3 * m, hn, sizeof hn);
                 m++;
@@ -802,12 +853,12 @@ static radm_result build_at(const radm_scene *s, const grid_desc *g, radm_patch_
     face_ctx fc = {&b, g, out, 0, range};
     each_face(&b.grid, make_face, &fc, NULL);
     look(&rt, &b, g, out, (const size_t(*)[2])range);
+    out->occupancy = b.grid.occ; /* kept: the samples and the form factors look through it */
     sample_surfaces(&rt, s, out);
     radm_rt_release(&rt);
     free(range);
     for (uint64_t w = 0; w < (b.grid.count + 63u) / 64u; w++)
         out->occupied += (uint64_t)__builtin_popcountll(b.grid.occ[w]);
-    out->occupancy = b.grid.occ; /* kept: the form factors march through it */
     free(b.grid.reach);
     free(b.v);
     return RADM_OK;

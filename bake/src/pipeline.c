@@ -100,16 +100,23 @@ static void add_stat(writer_state *w, const char *name, double value)
     w->desc.stats = w->stats;
 }
 
-/* ||a - b|| / ||b|| over n x 3 (float64), and the worst patch. */
-static void rel_error(const float *a, const double *b, uint32_t n, double *rms, double *worst)
+/* Relative RMS of a against b over patches (3 channels each), the worst
+ * patch among those above 1e-3 of the brightest (|B|), and the worst among
+ * those of at least RADM_LIT_SHARE of the mean |B| (worst_lit: the patches
+ * whose light can be seen; a patch at 1e-3 of the brightest in a sunlit
+ * scene is thousands of times below what the eye adapts to). */
+#define RADM_LIT_SHARE 0.01
+static void rel_error(const float *a, const double *b, uint32_t n, double *rms, double *worst, double *worst_lit)
 {
-    double num = 0, den = 0, bmax = 0;
+    double num = 0, den = 0, bmax = 0, bsum = 0;
     for (uint32_t i = 0; i < n; i++) {
         double nb = 0;
         for (int c = 0; c < 3; c++) nb += b[i * 3 + c] * b[i * 3 + c];
         if (sqrt(nb) > bmax) bmax = sqrt(nb);
+        bsum += sqrt(nb);
     }
-    double w = 0;
+    const double lit = n ? RADM_LIT_SHARE * bsum / n : 0.0;
+    double w = 0, wl = 0;
     for (uint32_t i = 0; i < n; i++) {
         double nd = 0, nb = 0;
         for (int c = 0; c < 3; c++) {
@@ -119,13 +126,14 @@ static void rel_error(const float *a, const double *b, uint32_t n, double *rms, 
         }
         num += nd;
         den += nb;
-        if (sqrt(nb) > 1e-3 * bmax && bmax > 0) {
-            double e = sqrt(nd) / sqrt(nb);
-            if (e > w) w = e;
-        }
+        if (!(nb > 0)) continue;
+        const double e = sqrt(nd) / sqrt(nb);
+        if (sqrt(nb) > 1e-3 * bmax && e > w) w = e;
+        if (sqrt(nb) >= lit && e > wl) wl = e;
     }
     *rms = den > 0 ? sqrt(num / den) : (num > 0 ? INFINITY : 0.0);
     *worst = w;
+    *worst_lit = wl;
 }
 
 /* The matrix the file stores: G with T = diag(albedo_c) G (META transfer =
@@ -572,7 +580,8 @@ static radm_result error_vs_uncompressed(finish_state *f, radm_error *err)
         }
     }
     free(acc);
-    rel_error(r->radiosity, bref, n, &r->error.radiosity_rel_rms, &r->error.radiosity_max_rel);
+    rel_error(r->radiosity, bref, n, &r->error.radiosity_rel_rms, &r->error.radiosity_max_rel,
+              &r->error.radiosity_max_rel_lit);
     r->error.transfer_rel_fro = 0;
     if (m)
         r->error.transfer_rel_fro =
@@ -625,11 +634,11 @@ static radm_result error_vs_exact(finish_state *f, radm_error *err)
     }
     rc = solve_exact(f, dexact, bexact, err);
     if (rc != RADM_OK) goto done;
-    double worst_unused;
-    rel_error(r->radiosity, bexact, n, &r->error.exact_rel_rms, &r->error.exact_max_rel);
+    double worst_unused, lit_unused;
+    rel_error(r->radiosity, bexact, n, &r->error.exact_rel_rms, &r->error.exact_max_rel, &lit_unused);
     float *bref_f = f->dp; /* reuse: the uncompressed-transfer frame as float */
     for (size_t i = 0; i < (size_t)n * 3; i++) bref_f[i] = (float)f->bref[i];
-    rel_error(bref_f, bexact, n, &r->error.uncompressed_exact_rel_rms, &worst_unused);
+    rel_error(bref_f, bexact, n, &r->error.uncompressed_exact_rel_rms, &worst_unused, &lit_unused);
 done:
     free(dexact);
     free(bexact);
@@ -661,6 +670,7 @@ static radm_result write_final(finish_state *f, radm_error *err)
     add_stat(w, "transfer_rel_fro", r->error.transfer_rel_fro);
     add_stat(w, "radiosity_rel_rms", r->error.radiosity_rel_rms);
     add_stat(w, "radiosity_max_rel", r->error.radiosity_max_rel);
+    add_stat(w, "radiosity_max_rel_lit", r->error.radiosity_max_rel_lit);
     add_stat(w, "exact_rel_rms", r->error.exact_rel_rms);
     add_stat(w, "exact_max_rel", r->error.exact_max_rel);
     add_stat(w, "spectral_radius", tr->spectral_radius);

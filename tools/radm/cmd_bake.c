@@ -498,6 +498,7 @@ static void json_accuracy(radm_json *j, const radm_pipeline_result *res)
     radm_json_knumber(j, "transfer_rel_fro", res->error.transfer_rel_fro);
     radm_json_knumber(j, "radiosity_rel_rms", res->error.radiosity_rel_rms);
     radm_json_knumber(j, "radiosity_max_rel", res->error.radiosity_max_rel);
+    radm_json_knumber(j, "radiosity_max_rel_lit", res->error.radiosity_max_rel_lit);
     radm_json_knumber(j, "exact_rel_rms", res->error.exact_rel_rms);
     radm_json_knumber(j, "exact_max_rel", res->error.exact_max_rel);
     radm_json_knumber(j, "uncompressed_exact_rel_rms", res->error.uncompressed_exact_rel_rms);
@@ -601,9 +602,10 @@ static void print_summary(const bake_args *a, const radm_pipeline_result *res, c
         snprintf(exact, sizeof exact, "%.3g%% vs the exact solution", 100.0 * res->error.exact_rel_rms);
     fprintf(stderr,
             "  %zu bytes (%.3f per matrix entry); radiosity error %.3g%% RMS vs the "
-            "uncompressed transfer, %s; form-factor rows %.4f..%.4f\n",
+            "uncompressed transfer (worst lit patch %.3g%%), %s; form-factor rows %.4f..%.4f\n",
             res->file_size, res->m ? (double)res->file_size / ((double)res->m * res->m) : 0.0,
-            100.0 * res->error.radiosity_rel_rms, exact, res->bake.ff.rowsum_min, res->bake.ff.rowsum_max);
+            100.0 * res->error.radiosity_rel_rms, 100.0 * res->error.radiosity_max_rel_lit, exact,
+            res->bake.ff.rowsum_min, res->bake.ff.rowsum_max);
 }
 
 /* ---- the distributed bake: radm runs radm-mpi in its place ---------------------- */

@@ -5,34 +5,33 @@
  * (row i = receiver i gathering from senders j).
  *
  * A patch stands for the real surface seen through its voxel face
- * (radm/patches.h: its sample points are the look rays' hits, with their
- * normals turned toward the face). Its row is measured by rays against the
+ * (radm/patches.h: its sample points are hits of straight rays from the
+ * face up to three voxels deep, then of the look's rays, that belong to it
+ * by rule 1 below, with their normals turned toward the face). Its row is measured by rays against the
  * real triangles: `rays` per patch (radm_ff_options, default
  * RADM_FF_DEFAULT_RAYS) from its sample points in turn, cosine-distributed
  * about each point's normal (stratified: the Halton pair (5, 7) under a
  * per-patch random shift), to the first hit (cut-outs pass, as in the path
  * tracer). A hit belongs to the patch whose surface it lands on:
- *   1. the hit's voxel and the axis nearest its normal (SPEC.md 6.2: how a
- *      runtime finds the patch of a surface point), or that face one or two
- *      voxels along the axis with the hit behind it (a surface on a voxel
- *      boundary, or buried a voxel or two behind the face of its own
- *      orientation);
+ *   1. among the faces of the orientation nearest its normal in the voxels
+ *      around it (one to either side, up to two along the axis) that have
+ *      samples, with the hit behind their plane, the nearest (distance to
+ *      the face's square) whose empty voxel in front the hit sees past the
+ *      real triangles (the rule a patch's own samples pass, so a patch
+ *      receives light where its surface is; the lid 2 mm over a floor does
+ *      not belong to the bottom face of their voxel layer);
  *   2. else (a surface buried between occupied voxels) the face the ray
  *      entered the occupied voxels through last;
- *   3. else a face of the same orientation in the voxels around, the hit
- *      behind it and the empty voxel in front of it in sight of the hit
- *      (the strip of floor inside a wall's voxel layer), the nearest;
- *   4. else (a surface next to the ray's origin that no patch stands for)
+ *   3. else (a surface next to the ray's origin that no patch stands for)
  *      the surface's reflection carries it on: a new cosine ray from the
  *      hit, its weight times the hit's albedo (the mean of the channels),
  *      at most eight times; what is left then stays with the patch itself
- *      (a ray absorbed by albedo 0 on the way is counted lost). A hit gives
- *      a face only when it sees that face's side: the lid 2 mm over a floor
- *      does not belong to the bottom face of their voxel layer.
+ *      (a ray absorbed by albedo 0 on the way is counted lost).
  *      Giving a hit to any exposed face near it leaked sunlit walls' light
  *      into the corridors behind them (1.5x the path tracer's indirect light
- *      inside the Godot demo's zdm2); absorbing what rules 1 and 2 miss lost
- *      7-10% indoors (docs/BENCHMARKS.md, "Real scenes").
+ *      inside the Godot demo's zdm2); taking the faces along the axis before
+ *      those beside gave a wall in a balcony's shade to the slab's sunlit
+ *      edge (docs/BENCHMARKS.md, "Real scenes").
  * A ray that meets nothing is the sky. So a row sums to the share of the
  * patch's hemisphere that meets the scene (its coverage: 1 in a closed room),
  * a surface does not see itself through the voxel staircase it is drawn as,

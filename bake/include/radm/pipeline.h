@@ -39,11 +39,12 @@ typedef struct radm_pipeline_options {
 } radm_pipeline_options;
 
 typedef struct radm_pipeline_errors {
-    double transfer_rel_fro;  /* ||Td - T||_F / ||T||_F, decoded vs uncompressed */
-    double radiosity_rel_rms; /* runtime's B (decoded T) vs B with the uncompressed T,
+    double transfer_rel_fro;      /* ||Td - T||_F / ||T||_F, decoded vs uncompressed */
+    double radiosity_rel_rms;     /* runtime's B (decoded T) vs B with the uncompressed T,
                                    relative RMS over patches and channels, scene's lights */
-    double radiosity_max_rel; /* worst patch (|B| > 1e-3 max |B|), same comparison */
-    double exact_rel_rms;     /* runtime's B vs the exact float64 infinite-bounce solution */
+    double radiosity_max_rel;     /* worst patch (|B| > 1e-3 max |B|), same comparison */
+    double radiosity_max_rel_lit; /* worst patch among those with |B| >= 1% of the mean |B| */
+    double exact_rel_rms;         /* runtime's B vs the exact float64 infinite-bounce solution */
     double exact_max_rel;
     double uncompressed_exact_rel_rms; /* B with the uncompressed T (truncation only) vs exact */
     double exact_residual;             /* relative residual of the exact solution: 0 from the float64

@@ -340,34 +340,74 @@ void rt_emitter_irradiance(const rt_scene *rt, uint32_t k, const float p[3], con
 }
 
 /* The patch a surface point (world) with unit normal n belongs to, by the
- * bake's rule (bake/src/patches.c member_of): its voxel and the axis nearest
- * n, or that face one or two voxels along the axis with the point behind it;
- * -1 when none. */
-static int64_t member_of(const radm_asset *asset, const float pw[3], const float n[3])
+ * bake's rule (bake/src/patches.c radm_patches_member): among the faces of
+ * the axis nearest n in the voxels around (one to either side, up to two
+ * along the axis) with the point behind their plane, the nearest whose
+ * empty voxel in front the point sees; -1 when none. */
+static int64_t member_of(const rt_scene *rt, const radm_asset *asset, const float pw[3], const float n[3])
 {
     const radm_meta *m = &asset->meta;
     int ax = 0;
     for (int k = 1; k < 3; k++)
         if (fabsf(n[k]) > fabsf(n[ax])) ax = k;
     const uint32_t axis = (uint32_t)(2 * ax + (n[ax] < 0));
+    const int u = (ax + 1) % 3, w2 = (ax + 2) % 3;
     const double sgn = n[ax] < 0 ? -1.0 : 1.0;
-    double p[3];
-    for (int k = 0; k < 3; k++) p[k] = ((double)pw[k] - m->grid_origin[k]) / m->voxel_size;
-    static const int along[5] = {0, -1, 1, -2, 2};
-    for (int q = 0; q < 5; q++) {
-        double w[3];
-        for (int k = 0; k < 3; k++) w[k] = floor(p[k]);
-        w[ax] += along[q];
-        const double plane = w[ax] + (sgn > 0 ? 1.0 : 0.0);
-        if (sgn * (plane - p[ax]) < -1e-3) continue;
-        if (w[0] < 0 || w[1] < 0 || w[2] < 0 || w[0] >= m->grid_dims[0] || w[1] >= m->grid_dims[1] ||
-            w[2] >= m->grid_dims[2])
-            continue;
-        const int64_t f = radm_find_patch(asset, (uint32_t)w[0], (uint32_t)w[1], (uint32_t)w[2], axis);
-        if (f >= 0) return f;
+    double y[3], v[3];
+    for (int k = 0; k < 3; k++) {
+        y[k] = ((double)pw[k] - m->grid_origin[k]) / m->voxel_size;
+        v[k] = floor(y[k]);
+    }
+    int64_t cand[45];
+    double cd[45];
+    int nc = 0;
+    static const int along[5] = {0, -1, 1, -2, 2}, side[3] = {0, -1, 1};
+    for (int q = 0; q < 5; q++)
+        for (int a = 0; a < 3; a++)
+            for (int b = 0; b < 3; b++) {
+                double w[3] = {v[0], v[1], v[2]};
+                w[ax] += along[q];
+                w[u] += side[a];
+                w[w2] += side[b];
+                const double plane = w[ax] + (sgn > 0 ? 1.0 : 0.0);
+                if (sgn * (plane - y[ax]) < -1e-3) continue;
+                if (w[0] < 0 || w[1] < 0 || w[2] < 0 || w[0] >= m->grid_dims[0] || w[1] >= m->grid_dims[1] ||
+                    w[2] >= m->grid_dims[2])
+                    continue;
+                const int64_t f = radm_find_patch(asset, (uint32_t)w[0], (uint32_t)w[1], (uint32_t)w[2], axis);
+                if (f < 0) continue;
+                const double gu = fmax(0.0, fmax(w[u] - y[u], y[u] - w[u] - 1.0));
+                const double gw = fmax(0.0, fmax(w[w2] - y[w2], y[w2] - w[w2] - 1.0));
+                const double dd = (plane - y[ax]) * (plane - y[ax]) + gu * gu + gw * gw;
+                int at = nc++;
+                while (at > 0 && cd[at - 1] > dd) {
+                    cand[at] = cand[at - 1];
+                    cd[at] = cd[at - 1];
+                    at--;
+                }
+                cand[at] = f;
+                cd[at] = dd;
+            }
+    if (!nc) return -1;
+    float o[3];
+    rt_offset(rt, pw, n, o);
+    for (int q = 0; q < nc; q++) {
+        const radm_patch *pa = &asset->patches[cand[q]];
+        float d[3];
+        for (int k = 0; k < 3; k++)
+            d[k] = (float)(m->grid_origin[k] + m->voxel_size * ((double)pa->voxel[k] + 0.5 + (k == ax ? sgn : 0.0))) -
+                   o[k];
+        const float len = sqrtf(rt_dot(d, d));
+        if (!(len > 0.0f)) return cand[q];
+        for (int k = 0; k < 3; k++) d[k] /= len;
+        if (rt_visible(rt, o, d, len)) return cand[q];
     }
     return -1;
 }
+
+/* How deep a face's straight rays look for its surface, voxels: as far
+ * behind the face as a surface still belongs to it (member_of). */
+#define RT_SAMPLE_DEPTH 3.0
 
 uint32_t rt_patch_surface(const rt_scene *rt, const radm_asset *asset, uint32_t p, uint32_t count, float *pts,
                           float *nrm)
@@ -386,7 +426,7 @@ uint32_t rt_patch_surface(const rt_scene *rt, const radm_asset *asset, uint32_t 
             o[dim] = (float)(plane + sgn * 1e-4 * h);
             o[t1] = (float)(m->grid_origin[t1] + h * ((double)pa->voxel[t1] + radm_halton(k, 2)));
             o[t2] = (float)(m->grid_origin[t2] + h * ((double)pa->voxel[t2] + radm_halton(k, 3)));
-            double tmax = h * (1.0 + 1e-4);
+            double tmax = h * (RT_SAMPLE_DEPTH + 1e-4);
             if (pass == 0) {
                 d[dim] = (float)-sgn;
             } else {
@@ -401,7 +441,7 @@ uint32_t rt_patch_surface(const rt_scene *rt, const radm_asset *asset, uint32_t 
             const int behind = floor(((double)hit.p[t1] - m->grid_origin[t1]) / h) == (double)pa->voxel[t1] &&
                                floor(((double)hit.p[t2] - m->grid_origin[t2]) / h) == (double)pa->voxel[t2];
             if ((pass == 1 && !behind) || (pass == 2 && behind)) continue;
-            if (member_of(asset, hit.p, hit.ng) != (int64_t)p) continue; /* another face's surface */
+            if (member_of(rt, asset, hit.p, hit.ng) != (int64_t)p) continue; /* another face's surface */
             memcpy(pts + 3 * found, hit.p, sizeof hit.p);
             memcpy(nrm + 3 * found, hit.ng, sizeof hit.ng);
             found++;
