@@ -3,7 +3,7 @@
 # the float64 reference solver, and compression into the container.
 set(RADM_BAKE_SOURCES
   src/bake.c src/formfactor.c src/linalg.c src/patches.c src/pipeline.c src/reference.c src/rtscene.c
-  src/surface.c src/transfer.c src/voxgrid.c
+  src/sender.c src/surface.c src/transfer.c src/voxgrid.c
   src/compress/bc1enc.c src/compress/compress.c src/compress/reorder.c src/compress/squish_shim.cpp
   src/compress/stb_dxt_impl.c)
 

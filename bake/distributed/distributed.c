@@ -1331,8 +1331,18 @@ static radm_result compress_slabs(dist_bake *d, radm_error *err)
                              cb_all,         cb_root};
     radm_compress_options co = d->opts->compress;
     if (!co.threads) co.threads = d->g.threads;
+    /* the same sender weights as the single-process bake (every rank computes them) */
+    float *w = malloc(sizeof(float) * d->m);
+    int any = 0;
     radm_result rc = radm_distributed_agree(
-        radm_compress_dist_run(&cd, d->m, (uint32_t)d->nc, d->perm_sub, &co, &r->comp, err), err);
+        w ? radm_pipeline_sender_weights(d->scene, &r->bake.patches, r->bake.transfer.index, d->m, w, &any, err)
+          : out_of_memory(err),
+        err);
+    if (rc == RADM_OK && any && !co.sender_weight) co.sender_weight = w;
+    if (rc == RADM_OK)
+        rc = radm_distributed_agree(radm_compress_dist_run(&cd, d->m, (uint32_t)d->nc, d->perm_sub, &co, &r->comp, err),
+                                    err);
+    free(w);
     r->seconds_compress = r->comp.seconds;
     progress(d->o, &d->g, "compress", 1.0);
     return rc;

@@ -49,37 +49,51 @@ static radm_result run(const synth_scene *s, uint32_t channels, const radm_compr
 }
 
 /* The defaults on the small box (about 400 patches): radiosity RMS under the
- * benchmark's 0.6% target and at most 0.53 byte per entry (plus a little for
- * the padding of a small N, hence 0.56). The worst patch gets 15% here, not
- * the 10% of the 4k target: at this size one ceiling patch next to the lamp
- * sends over half of all direct light, so one entry's BC1 error sets a dim
- * patch's whole indirect light (measured 12.4%; 2.7% at N = 980). */
+ * benchmark's 0.6% target and, without the row corrections, at most 0.53
+ * byte per entry (plus a little for the padding of a small N, hence 0.56);
+ * the corrections add at most 1/8 byte per entry and lower the worst patch.
+ * The worst patch gets 15% here, not the 10% of the 4k target: at this size
+ * one ceiling patch next to the lamp sends over half of all direct light, so
+ * one entry's BC1 error sets a dim patch's whole indirect light (measured
+ * 12.4% without corrections; 2.7% at N = 980). */
 static void test_default_error_bounds(void)
 {
     ensure_scenes();
-    radm_compressed c;
-    double fro, rms, worst;
+    radm_compressed c, u;
+    double fro, rms, worst, rms_u, worst_u;
     CHECK_EQ_INT(run(&scene, 3, NULL, &c, &fro, &rms, &worst), RADM_OK);
     double bpe = (double)radm_compressed_bytes(&c) / ((double)scene.m * scene.m);
     CHECK_MSG(rms < 0.006, "radiosity RMS %g >= 0.6%%", rms);
     CHECK_MSG(worst < 0.15, "worst patch %g >= 15%%", worst);
     CHECK_MSG(fro < 0.2, "transfer rel fro %g >= 0.2", fro);
-    CHECK_MSG(bpe <= 0.56, "bytes per entry %g > 0.56", bpe);
+    CHECK_MSG(bpe <= 0.56 + 0.125, "bytes per entry %g > 0.56 + 1/8", bpe);
     CHECK_EQ_INT(c.channels, 3);
     CHECK_EQ_INT(c.padded % 4, 0);
     CHECK_EQ_INT(c.split, RADM_SPLIT_ZERO);
     CHECK_EQ_INT(c.decoder, RADM_BC1_DECODER_D3D10);
     CHECK(c.log_range[0] > 0.0f && c.log_range[0] < 25.0f);
-    /* the fitted range beats the paper's 25 */
     radm_compress_options o;
     memset(&o, 0, sizeof o);
+    o.no_row_corrections = 1;
+    CHECK_EQ_INT(run(&scene, 3, &o, &u, NULL, &rms_u, &worst_u), RADM_OK);
+    const double bpe_u = (double)radm_compressed_bytes(&u) / ((double)scene.m * scene.m);
+    printf(
+        "defaults: radiosity RMS %.3g%%, worst patch %.3g%%, %.3f bytes per entry; without row corrections "
+        "%.3g%%, %.3g%%, %.3f\n",
+        100 * rms, 100 * worst, bpe, 100 * rms_u, 100 * worst_u, bpe_u);
+    CHECK_MSG(bpe_u <= 0.56, "bytes per entry without corrections %g > 0.56", bpe_u);
+    CHECK_MSG(worst <= worst_u, "row corrections raised the worst patch: %g > %g", worst, worst_u);
+    CHECK_MSG(rms <= rms_u, "row corrections raised the RMS: %g > %g", rms, rms_u);
+    CHECK(bpe > bpe_u);
+    /* the fitted range beats the paper's 25 (both without corrections) */
     o.log_range = RADM_LOG_RANGE_PAPER;
     radm_compressed p;
     double rms25;
     CHECK_EQ_INT(run(&scene, 3, &o, &p, NULL, &rms25, NULL), RADM_OK);
     CHECK(p.log_range[1] == 25.0f);
-    CHECK_MSG(rms < rms25, "fitted %g not better than L=25 %g", rms, rms25);
+    CHECK_MSG(rms_u < rms25, "fitted %g not better than L=25 %g", rms_u, rms25);
     radm_compressed_free(&p);
+    radm_compressed_free(&u);
     radm_compressed_free(&c);
 }
 

@@ -65,7 +65,8 @@ def bake(scene, out, *opts):
     finite_walk(d)
     comp = d.get("compression", {})
     if "threshold" in comp and comp["threshold"] is None:
-        check(comp.get("sparse_entries", 0) == 0, "threshold null but a sparse part")
+        check(comp.get("sparse_entries", 0) == comp.get("row_corrections", 0),
+              "threshold null but a sparse part beyond the row corrections")
     return d, stderr
 
 

@@ -535,6 +535,7 @@ static void json_compression(radm_json *j, const radm_pipeline_result *res)
         radm_json_kstring(j, "split", res->comp.split == RADM_SPLIT_CLAMP ? "clamp" : "zero");
         radm_json_knumber(j, "threshold", res->comp.threshold);
         radm_json_kuint(j, "sparse_entries", res->comp.nnz);
+        radm_json_kuint(j, "row_corrections", res->comp.corrections);
         uint32_t present = 0, tiles = res->comp.tiles_per_side * res->comp.tiles_per_side;
         for (uint32_t t = 0; t < tiles; t++) present += res->comp.tile_present[t];
         radm_json_kuint(j, "tiles", tiles);

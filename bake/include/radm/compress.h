@@ -107,6 +107,12 @@ typedef struct radm_compress_options {
      * trials measure the radiosity error with it. NULL: all senders alike.
      * Must be finite and >= 0 (else RADM_ERROR_INVALID_ARGUMENT). */
     const float *sender_weight;
+    /* nonzero: no row corrections. By default (automatic threshold only) a
+     * row whose radiosity error, under the sender weights or under all
+     * senders alike, is above 2% gets the residuals of the entries that
+     * make most of it into the sparse part too, at most m / 32 (1 + C) a row
+     * (about 1/8 byte per matrix entry on top of the budget). */
+    int no_row_corrections;
 } radm_compress_options;
 
 /* ---- the compressed transfer -------------------------------------------- */
@@ -134,9 +140,11 @@ typedef struct radm_compressed {
     uint64_t blocks_bytes;
     /* Sparse part over storage rows: row_start[m + 1], col[nnz] strictly
      * increasing within a row, value[nnz * channels] interleaved. All NULL
-     * and nnz == 0 when nothing is above the threshold. Decoded transfer =
+     * and nnz == 0 when nothing is above the threshold and no row needs a
+     * correction (radm_compress_options.no_row_corrections). Decoded transfer =
      * dense decode + sparse (for both split rules). */
     uint32_t nnz;
+    uint32_t corrections; /* of those, the row corrections' (below the threshold) */
     uint32_t *row_start;
     uint32_t *col;
     float *value;

@@ -109,4 +109,15 @@ void radm_pipeline_result_free(radm_pipeline_result *r);
  * must hold scene->light_count entries. */
 void radm_pipeline_scene_lights(const radm_scene *scene, radm_light *lights);
 
+/* The compression's sender weights (radm_compress_options.sender_weight):
+ * for each of the m matrix patches (sub: matrix index -> patch) the norm
+ * over channels of albedo x the irradiance the scene's own punctual lights
+ * give it (mean over its surface samples, shadowed by the real triangles),
+ * plus RADM_SENDER_FLOOR x the mean, so that a sender those lights leave
+ * dark still counts. *any = 0 (weights all 0: use none) when the scene has
+ * no punctual light or they light no patch. Deterministic (one thread). */
+#define RADM_SENDER_FLOOR 0.05
+radm_result radm_pipeline_sender_weights(const radm_scene *scene, const radm_patch_set *set, const uint32_t *sub,
+                                         uint32_t m, float *weight, int *any, radm_error *err);
+
 #endif

@@ -42,6 +42,7 @@ typedef struct enc_ctx {
     uint32_t *inv;     /* dist: patch -> storage position (the patch-order samples) */
     uint64_t nnz;      /* entries above the chosen threshold (dense_stats' count) */
     uint32_t threads;  /* for radm_parallel_for and encode_all: 1..64 */
+    int corrections;   /* row corrections into the sparse part (automatic threshold only) */
 } enc_ctx;
 
 /* The same result on every process (one process: rc itself). */
@@ -954,7 +955,7 @@ static radm_result cut_tiles(const enc_ctx *x, uint32_t tile_size, const uint8_t
 typedef struct sparse_part {
     uint32_t *col;
     float *value;
-    size_t n, cap;
+    size_t n, cap, corrections;
     radm_result result;
 } sparse_part;
 
@@ -966,6 +967,145 @@ typedef struct sparse_job {
     float tab[3][256];
 } sparse_job;
 
+/* Row corrections: a storage row whose radiosity error (sum_col w_col
+ * (dense decode - T), against sum_col w_col T, over the channels) is above
+ * ROW_TARGET, under the sender weights or under all senders alike, gets the
+ * residuals of the entries that make most of that error, largest first,
+ * into the sparse part, until both are below ROW_TARGET / 2 or
+ * row_correct_cap entries were added. BC1 keeps four values per block on a
+ * line in the log domain: a dim row beside bright ones in a block, or the
+ * tiny entries of the columns next to a lamp (weight 100 times the mean),
+ * came out 1.5-2 times their light; entries 1e-7 in a block whose smallest
+ * palette value is 1e-4 added up to 1.7 times a dim row's light. */
+#define ROW_TARGET      0.02
+#define ROW_CORRECT_MAX 64u
+/* at most 1/8 byte per matrix entry on top of the budget: m / 128 entries a
+ * row of 16 bytes (3 channels), so a small matrix keeps its size */
+static uint32_t row_correct_cap(const enc_ctx *x)
+{
+    const uint32_t k = (uint32_t)(x->m / (32u * (1u + x->channels)));
+    return k < 1u ? 1u : k > ROW_CORRECT_MAX ? ROW_CORRECT_MAX : k;
+}
+
+typedef struct row_scratch {
+    float *err;     /* m x channels: dense decode - T of entries not yet sparse */
+    float *score;   /* m: how much of the row's error each removes */
+    uint32_t *cand; /* m: candidate columns */
+    uint8_t *take;  /* m: 1 above the threshold, 2 a correction, 0 dense alone */
+} row_scratch;
+
+static void row_scratch_free(row_scratch *r)
+{
+    free(r->err);
+    free(r->score);
+    free(r->cand);
+    free(r->take);
+}
+
+static int row_scratch_init(row_scratch *r, uint32_t m, uint32_t channels)
+{
+    r->err = malloc(sizeof(float) * ((size_t)m * channels + 1));
+    r->score = malloc(sizeof(float) * ((size_t)m + 1));
+    r->cand = malloc(sizeof(uint32_t) * ((size_t)m + 1));
+    r->take = malloc((size_t)m + 1);
+    if (r->err && r->score && r->cand && r->take) return 1;
+    row_scratch_free(r);
+    return 0;
+}
+
+/* Descending by score, ties by column: the k first of cand[0..n) in order
+ * (a partial selection: k passes over the candidates). */
+static void top_scores(const float *score, uint32_t *cand, uint32_t n, uint32_t k)
+{
+    for (uint32_t i = 0; i < k && i < n; i++) {
+        uint32_t best = i;
+        for (uint32_t j = i + 1; j < n; j++) {
+            const float a = score[cand[j]], b = score[cand[best]];
+            if (a > b || (a == b && cand[j] < cand[best])) best = j;
+        }
+        const uint32_t t = cand[i];
+        cand[i] = cand[best];
+        cand[best] = t;
+    }
+}
+
+/* The two weightings' relative squared errors of a row: err[k][c] against tot[k][c]. */
+static double row_rel2(const double err[2][3], const double tot[2][3], uint32_t nc, int k)
+{
+    double e2 = 0, t2 = 0;
+    for (uint32_t c = 0; c < nc; c++) {
+        e2 += err[k][c] * err[k][c];
+        t2 += tot[k][c] * tot[k][c];
+    }
+    return t2 > 0 ? e2 / t2 : 0.0;
+}
+
+/* Marks in sc->take the entries of storage row rr that go to the sparse
+ * part: above the threshold, and the row's corrections. */
+static void row_sparse_columns(const enc_ctx *x, const uint8_t *image, const float tab[3][256], uint32_t rr,
+                               dense_at_cache *cache, row_scratch *sc)
+{
+    const uint32_t m = x->m, nc = x->channels;
+    const int nw = x->colw ? 2 : 1; /* weighting 0: all senders alike; 1: the sender weights */
+    double err[2][3] = {{0, 0, 0}, {0, 0, 0}}, tot[2][3] = {{0, 0, 0}, {0, 0, 0}};
+    for (uint32_t col = 0; col < m; col++) {
+        float tv[3], dense[3], sparse[3], d[3];
+        read_entry(x, rr, col, tv, NULL);
+        const double w = x->colw ? x->colw[col] : 1.0;
+        for (uint32_t c = 0; c < nc; c++) {
+            tot[0][c] += tv[c];
+            tot[1][c] += w * tv[c];
+        }
+        sc->take[col] = (uint8_t)split_entry(x, tv, dense, sparse);
+        if (sc->take[col]) continue; /* exact: T - dense is stored */
+        dense_decoded_at(x, image, tab, rr, col, cache, d);
+        for (uint32_t c = 0; c < nc; c++) {
+            const float e = d[c] - tv[c];
+            sc->err[(size_t)col * nc + c] = e;
+            err[0][c] += e;
+            err[1][c] += w * e;
+        }
+    }
+    if (!x->corrections) return;
+    const double tgt2 = ROW_TARGET * ROW_TARGET;
+    double r2[2] = {row_rel2(err, tot, nc, 0), nw > 1 ? row_rel2(err, tot, nc, 1) : 0.0};
+    if (r2[0] <= tgt2 && r2[1] <= tgt2) return;
+    /* an entry's share of the error: its error projected on the row's, in
+     * each weighting over that weighting's total */
+    double t2[2] = {0, 0};
+    for (int k = 0; k < nw; k++)
+        for (uint32_t c = 0; c < nc; c++) t2[k] += tot[k][c] * tot[k][c];
+    uint32_t n = 0;
+    for (uint32_t col = 0; col < m; col++) {
+        if (sc->take[col]) continue;
+        const double w = x->colw ? x->colw[col] : 1.0;
+        double sp = 0;
+        for (int k = 0; k < nw; k++) {
+            if (!(t2[k] > 0)) continue;
+            double q = 0;
+            for (uint32_t c = 0; c < nc; c++) q += (double)sc->err[(size_t)col * nc + c] * (k ? w : 1.0) * err[k][c];
+            sp += q / t2[k];
+        }
+        if (!(sp > 0)) continue;
+        sc->score[col] = (float)sp;
+        sc->cand[n++] = col;
+    }
+    const uint32_t cap = row_correct_cap(x);
+    top_scores(sc->score, sc->cand, n, cap);
+    const double goal = 0.25 * tgt2; /* (target / 2)^2 */
+    for (uint32_t i = 0; i < n && i < cap && (r2[0] > goal || r2[1] > goal); i++) {
+        const uint32_t col = sc->cand[i];
+        const double w = x->colw ? x->colw[col] : 1.0;
+        sc->take[col] = 2; /* a correction */
+        for (uint32_t c = 0; c < nc; c++) {
+            err[0][c] -= sc->err[(size_t)col * nc + c];
+            err[1][c] -= w * sc->err[(size_t)col * nc + c];
+        }
+        r2[0] = row_rel2(err, tot, nc, 0);
+        r2[1] = nw > 1 ? row_rel2(err, tot, nc, 1) : 0.0;
+    }
+}
+
 static void sparse_task(void *arg, uint32_t task)
 {
     const sparse_job *j = arg;
@@ -973,12 +1113,18 @@ static void sparse_task(void *arg, uint32_t task)
     sparse_part *p = &j->parts[task];
     const uint32_t r0 = task * STATS_ROWS, r1 = r0 + STATS_ROWS < x->m ? r0 + STATS_ROWS : x->m;
     dense_at_cache cache = {SIZE_MAX, {{0}}};
+    row_scratch sc;
+    if (!row_scratch_init(&sc, x->m, x->channels)) {
+        p->result = RADM_ERROR_OUT_OF_MEMORY;
+        return;
+    }
     for (uint32_t rr = r0; rr < r1; rr++) {
         uint32_t k = 0;
+        row_sparse_columns(x, j->image, j->tab, rr, &cache, &sc);
         for (uint32_t col = 0; col < x->m; col++) {
-            float tv[3], dense[3], sparse[3];
+            if (!sc.take[col]) continue;
+            float tv[3];
             read_entry(x, rr, col, tv, NULL);
-            if (!split_entry(x, tv, dense, sparse)) continue;
             if (p->n == p->cap) {
                 size_t cap = p->cap ? 2 * p->cap : 256;
                 uint32_t *c2 = realloc(p->col, cap * sizeof *c2);
@@ -987,6 +1133,7 @@ static void sparse_task(void *arg, uint32_t task)
                 if (v2) p->value = v2;
                 if (!c2 || !v2) {
                     p->result = RADM_ERROR_OUT_OF_MEMORY;
+                    row_scratch_free(&sc);
                     return;
                 }
                 p->cap = cap;
@@ -994,37 +1141,44 @@ static void sparse_task(void *arg, uint32_t task)
             p->col[p->n] = col;
             sparse_residual(x, j->image, j->tab, rr, col, tv, &cache, &p->value[p->n * x->channels]);
             p->n++;
+            p->corrections += sc.take[col] == 2;
             k++;
         }
         j->count[rr] = k;
     }
+    row_scratch_free(&sc);
 }
 
 static radm_result build_sparse(const enc_ctx *x, const uint8_t *image, radm_compressed *out, radm_error *err)
 {
-    /* x->nnz is dense_stats' count for the chosen threshold (the same rule as
-     * split_entry) */
     const uint32_t m = x->m;
-    if (isinf(x->thr) || x->nnz == 0) return RADM_OK;
     const uint32_t tasks = (m + STATS_ROWS - 1) / STATS_ROWS;
-    sparse_part *parts = calloc(tasks, sizeof *parts);
+    sparse_part *parts = calloc(tasks ? tasks : 1, sizeof *parts);
     out->row_start = malloc(((size_t)m + 1) * sizeof *out->row_start);
-    out->col = malloc((size_t)x->nnz * sizeof *out->col);
-    out->value = malloc((size_t)x->nnz * x->channels * sizeof *out->value);
     radm_result r = RADM_OK;
-    if (!parts || !out->row_start || !out->col || !out->value) {
+    if (!parts || !out->row_start) {
         free(parts);
-        return FAIL(err, RADM_ERROR_OUT_OF_MEMORY, "no memory for %llu sparse entries", (unsigned long long)x->nnz);
+        return FAIL(err, RADM_ERROR_OUT_OF_MEMORY, "no memory for the sparse part");
     }
     sparse_job job = {x, parts, out->row_start, image, {{0}}};
     for (uint32_t ch = 0; ch < x->channels; ch++) radm_logcode_table(out->vmax[ch], out->log_range[ch], job.tab[ch]);
     radm_parallel_for(sparse_task, &job, tasks, x->threads);
+    size_t total = 0, corrections = 0;
+    for (uint32_t t = 0; t < tasks; t++) {
+        if (parts[t].result != RADM_OK && r == RADM_OK) r = FAIL(err, parts[t].result, "no memory for the sparse part");
+        total += parts[t].n;
+        corrections += parts[t].corrections;
+    }
+    if (r == RADM_OK && total > UINT32_MAX)
+        r = FAIL(err, RADM_ERROR_TOO_LARGE, "%zu sparse entries (more than 2^32 - 1)", total);
+    if (r == RADM_OK && total) {
+        out->col = malloc(total * sizeof *out->col);
+        out->value = malloc(total * x->channels * sizeof *out->value);
+        if (!out->col || !out->value)
+            r = FAIL(err, RADM_ERROR_OUT_OF_MEMORY, "no memory for %zu sparse entries", total);
+    }
     size_t k = 0;
     for (uint32_t t = 0; t < tasks; t++) {
-        if (parts[t].result != RADM_OK)
-            r = FAIL(err, parts[t].result, "no memory for the sparse part");
-        else if (r == RADM_OK && k + parts[t].n > x->nnz)
-            r = FAIL(err, RADM_ERROR_INVALID_ARGUMENT, "more sparse entries than counted");
         if (r == RADM_OK && parts[t].n) { /* an empty part has no arrays (memcpy wants them) */
             memcpy(out->col + k, parts[t].col, parts[t].n * sizeof *out->col);
             memcpy(out->value + k * x->channels, parts[t].value, parts[t].n * x->channels * sizeof *out->value);
@@ -1035,7 +1189,6 @@ static radm_result build_sparse(const enc_ctx *x, const uint8_t *image, radm_com
     }
     free(parts);
     if (r != RADM_OK) return r;
-    if (k != x->nnz) return FAIL(err, RADM_ERROR_INVALID_ARGUMENT, "fewer sparse entries than counted");
     /* counts to starts, in place */
     uint32_t acc = 0;
     for (uint32_t rr = 0; rr < m; rr++) {
@@ -1045,6 +1198,11 @@ static radm_result build_sparse(const enc_ctx *x, const uint8_t *image, radm_com
     }
     out->row_start[m] = acc;
     out->nnz = (uint32_t)k;
+    out->corrections = (uint32_t)corrections;
+    if (!k) { /* nothing sparse: no section */
+        free(out->row_start);
+        out->row_start = NULL;
+    }
     return RADM_OK;
 }
 
@@ -1055,7 +1213,7 @@ typedef struct local_sparse {
     uint32_t *count; /* per row */
     uint32_t *col;
     float *value;
-    uint64_t nnz;
+    uint64_t nnz, corrections;
 } local_sparse;
 
 static void local_sparse_free(local_sparse *l)
@@ -1072,30 +1230,42 @@ static radm_result local_sparse_build(const enc_ctx *x, const uint8_t *image, co
     const uint32_t rows = x->r1 - x->r0;
     l->count = calloc(rows + 1u, sizeof *l->count);
     if (!l->count) return RADM_ERROR_OUT_OF_MEMORY;
-    if (isinf(x->thr)) return RADM_OK;
-    for (uint32_t r = x->r0; r < x->r1; r++)
-        for (uint32_t col = 0; col < x->m; col++) {
-            float tv[3], dense[3], sparse[3];
-            read_entry(x, r, col, tv, NULL);
-            l->count[r - x->r0] += (uint32_t)split_entry(x, tv, dense, sparse);
-        }
-    for (uint32_t r = 0; r < rows; r++) l->nnz += l->count[r];
-    l->col = malloc((size_t)(l->nnz + 1) * sizeof *l->col);
-    l->value = malloc((size_t)(l->nnz + 1) * x->channels * sizeof *l->value);
-    if (!l->col || !l->value) return RADM_ERROR_OUT_OF_MEMORY;
     float tab[3][256];
     for (uint32_t ch = 0; ch < x->channels; ch++) radm_logcode_table(out->vmax[ch], out->log_range[ch], tab[ch]);
     dense_at_cache cache = {SIZE_MAX, {{0}}};
-    size_t k = 0;
-    for (uint32_t r = x->r0; r < x->r1; r++)
+    row_scratch sc;
+    if (!row_scratch_init(&sc, x->m, x->channels)) return RADM_ERROR_OUT_OF_MEMORY;
+    size_t cap = 0;
+    for (uint32_t r = x->r0; r < x->r1; r++) {
+        row_sparse_columns(x, image, tab, r, &cache, &sc);
         for (uint32_t col = 0; col < x->m; col++) {
-            float tv[3], dense[3], sparse[3];
+            if (!sc.take[col]) continue;
+            if (l->nnz == cap) {
+                cap = cap ? 2 * cap : 256;
+                uint32_t *c2 = realloc(l->col, cap * sizeof *c2);
+                if (c2) l->col = c2;
+                float *v2 = c2 ? realloc(l->value, cap * x->channels * sizeof *v2) : NULL;
+                if (v2) l->value = v2;
+                if (!c2 || !v2) {
+                    row_scratch_free(&sc);
+                    return RADM_ERROR_OUT_OF_MEMORY;
+                }
+            }
+            float tv[3];
             read_entry(x, r, col, tv, NULL);
-            if (!split_entry(x, tv, dense, sparse)) continue;
-            l->col[k] = col;
-            sparse_residual(x, image, tab, r, col, tv, &cache, &l->value[k * x->channels]);
-            k++;
+            l->col[l->nnz] = col;
+            sparse_residual(x, image, tab, r, col, tv, &cache, &l->value[l->nnz * x->channels]);
+            l->nnz++;
+            l->count[r - x->r0]++;
+            l->corrections += sc.take[col] == 2;
         }
+    }
+    row_scratch_free(&sc);
+    if (!l->col) { /* none: arrays all the same (the gather takes them) */
+        l->col = malloc(sizeof *l->col);
+        l->value = malloc(sizeof *l->value * x->channels);
+        if (!l->col || !l->value) return RADM_ERROR_OUT_OF_MEMORY;
+    }
     return RADM_OK;
 }
 
@@ -1147,9 +1317,10 @@ static radm_result dist_finish(const enc_ctx *x, const radm_compress_options *op
     const radm_compress_dist *d = x->dist;
     local_sparse l;
     radm_result r = agree(x, local_sparse_build(x, own, out, &l));
-    uint64_t nnz = l.nnz;
+    uint64_t nnz = l.nnz, sums[2] = {l.nnz, l.corrections};
     if (r == RADM_OK) {
-        d->sum_u64(d->user, &nnz, 1);
+        d->sum_u64(d->user, sums, 2);
+        nnz = sums[0];
         if (nnz > UINT32_MAX) r = RADM_ERROR_TOO_LARGE;
     }
     if (r != RADM_OK) {
@@ -1174,6 +1345,7 @@ static radm_result dist_finish(const enc_ctx *x, const radm_compress_options *op
                 if (rr < x->m) acc += count[rr];
             }
             out->nnz = (uint32_t)nnz;
+            out->corrections = (uint32_t)sums[1];
             out->col = col;
             out->value = value;
             col = NULL;
@@ -1228,6 +1400,7 @@ static radm_result compress_main(const float *const *T, uint32_t m, uint32_t cha
         for (uint32_t s2 = 0; s2 < m; s2++) x->inv[out->perm[s2]] = s2;
     }
     if ((r = agree(x, set_sender_weights(x, opt.sender_weight, err))) != RADM_OK) return r;
+    x->corrections = !(opt.threshold > 0.0) && !opt.no_row_corrections; /* an explicit threshold: its split alone */
 
     float thr_cand[6] = {0};
     int n_thr = 0;

@@ -1,0 +1,125 @@
+/* sender.c: the scene's own direct light per matrix patch, estimated in the
+ * bake before the file exists, as the compression's sender weights
+ * (radm/pipeline.h radm_pipeline_sender_weights). */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "radm/pipeline.h"
+#include "radm_common.h"
+#include "rtscene.h"
+
+/* The irradiance (3 channels, lux) light l gives the surface point p (voxel
+ * units) with unit normal n, shadowed by the real triangles: the runtime's
+ * formulas (runtime/src/direct.c: KHR range window and smooth spot cone). */
+static void light_at(const radm_rt *rt, const radm_patch_set *set, const radm_light *l, const double p[3],
+                     const double n[3], double reach, double out[3])
+{
+    const double h = set->voxel_size;
+    double L[3], atten = 1.0, b[3], o[3];
+    const double off = radm_rt_lift(p);
+    for (int k = 0; k < 3; k++) o[k] = p[k] + off * n[k];
+    if (l->type == RADM_LIGHT_DIRECTIONAL) {
+        const double len = sqrt((double)l->direction[0] * l->direction[0] + (double)l->direction[1] * l->direction[1] +
+                                (double)l->direction[2] * l->direction[2]);
+        if (!(len > 0)) return;
+        for (int k = 0; k < 3; k++) {
+            L[k] = -l->direction[k] / len;
+            b[k] = o[k] + L[k] * reach;
+        }
+    } else {
+        double dist = 0;
+        for (int k = 0; k < 3; k++) {
+            b[k] = ((double)l->position[k] - set->origin[k]) / h;
+            L[k] = b[k] - o[k];
+            dist += L[k] * L[k];
+        }
+        dist = sqrt(dist);
+        if (!(dist > 0)) return;
+        for (int k = 0; k < 3; k++) L[k] /= dist;
+        const double dm = dist * h;
+        atten = 1.0 / (dm * dm);
+        if (l->range > 0.0f) {
+            const double q = dm / l->range, w = fmax(0.0, 1.0 - q * q * q * q);
+            atten *= w * w;
+        }
+        if (l->type == RADM_LIGHT_SPOT) {
+            const double dl =
+                sqrt((double)l->direction[0] * l->direction[0] + (double)l->direction[1] * l->direction[1] +
+                     (double)l->direction[2] * l->direction[2]);
+            if (!(dl > 0)) return;
+            const double cd = -(L[0] * l->direction[0] + L[1] * l->direction[1] + L[2] * l->direction[2]) / dl;
+            const double co = cos((double)l->outer_cone), ci = cos((double)l->inner_cone);
+            const double s = fmin(1.0, fmax(0.0, (cd - co) / fmax(1e-3, ci - co)));
+            atten *= s * s;
+        }
+    }
+    const double cosine = L[0] * n[0] + L[1] * n[1] + L[2] * n[2];
+    if (!(cosine > 0.0) || !(atten > 0.0)) return;
+    if (radm_rt_blocked(rt, o, b)) return;
+    for (int k = 0; k < 3; k++) out[k] += (double)l->color[k] * l->intensity * cosine * atten;
+}
+
+radm_result radm_pipeline_sender_weights(const radm_scene *scene, const radm_patch_set *set, const uint32_t *sub,
+                                         uint32_t m, float *weight, int *any, radm_error *err)
+{
+    *any = 0;
+    for (uint32_t a = 0; a < m; a++) weight[a] = 0.0f;
+    if (!scene->light_count || !m) return RADM_OK;
+    radm_light *lights = calloc(scene->light_count, sizeof *lights);
+    if (!lights)
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, NULL, "sender weights", UINT64_MAX, "out of memory");
+    radm_pipeline_scene_lights(scene, lights);
+    radm_rt rt;
+    radm_result rc = radm_rt_build(&rt, scene, set->origin, set->voxel_size, err);
+    if (rc != RADM_OK) {
+        free(lights);
+        return rc;
+    }
+    const double reach = 4.0 * ((double)set->dims[0] + set->dims[1] + set->dims[2] + 1.0);
+    double sum = 0.0;
+    for (uint32_t a = 0; a < m; a++) {
+        const uint32_t i = sub[a];
+        const radm_bake_patch *P = &set->patches[i];
+        const uint32_t S = P->samples && set->sample_p ? P->samples : 1;
+        double irr[3] = {0, 0, 0};
+        for (uint32_t q = 0; q < S; q++) {
+            double p[3], n[3];
+            if (P->samples && set->sample_p) {
+                for (int k = 0; k < 3; k++) {
+                    p[k] = set->sample_p[((size_t)i * RADM_PATCH_SAMPLES + q) * 3 + k];
+                    n[k] = set->sample_n[((size_t)i * RADM_PATCH_SAMPLES + q) * 3 + k];
+                }
+            } else { /* the face centre */
+                const int dim = P->axis / 2;
+                const double sgn = (P->axis & 1) ? -1.0 : 1.0;
+                for (int k = 0; k < 3; k++) {
+                    p[k] = (double)P->voxel[k] + 0.5;
+                    n[k] = 0.0;
+                }
+                p[dim] += 0.5 * sgn;
+                n[dim] = sgn;
+            }
+            for (uint32_t l = 0; l < scene->light_count; l++) light_at(&rt, set, &lights[l], p, n, reach, irr);
+        }
+        double w = 0.0;
+        for (int c = 0; c < 3; c++) {
+            const double d = (double)P->albedo[c] * irr[c] / S;
+            w += d * d;
+        }
+        weight[a] = (float)sqrt(w);
+        sum += weight[a];
+    }
+    radm_rt_release(&rt);
+    free(lights);
+    if (!(sum > 0.0) || !isfinite(sum)) {
+        for (uint32_t a = 0; a < m; a++) weight[a] = 0.0f;
+        return RADM_OK;
+    }
+    /* a floor, so a sender the scene's lights leave dark still counts (the
+     * engine moves its lights) */
+    const float floor_w = (float)(RADM_SENDER_FLOOR * sum / m);
+    for (uint32_t a = 0; a < m; a++) weight[a] += floor_w;
+    *any = 1;
+    return RADM_OK;
+}
