@@ -235,7 +235,10 @@ radm_result radm_compare_patches(const char *gltf_path, const radm_scene *scene,
         out->patches = n;
         for (uint32_t p = 0; p < n; p++) {
             const size_t i = 3 * (size_t)p;
-            use[p] = lum(ref.indirect + i) > 0 || lum(file + i) > 0 || (exact && lum(exact + i) > 0);
+            /* a patch that stands for some surface (the reference found it)
+             * and that either side gives light */
+            use[p] =
+                ref.points[p] > 0 && (lum(ref.indirect + i) > 0 || lum(file + i) > 0 || (exact && lum(exact + i) > 0));
             out->measured += use[p];
             /* the direct figure: over the patches either side sees lit */
             for (int c = 0; c < 3; c++) dfed[i + (size_t)c] = direct_irr[i + (size_t)c];

@@ -136,7 +136,9 @@ static void pr_task(void *user, uint32_t task)
             j->out->points[p] = rt_patch_surface(j->rt, j->asset, p, SITE_POINTS, pts_p(j, p), pts_n(j, p));
             patch_direct(j, p);
         }
-        gather(j, p, &rays);
+        /* a face that stands for no surface (none found behind it) has
+         * nothing to measure: its points would be the face's own */
+        if (j->out->points[p]) gather(j, p, &rays);
     }
     j->rays[task] += rays;
     const unsigned done = atomic_fetch_add(&j->done, 1u) + 1u;

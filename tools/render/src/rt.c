@@ -339,12 +339,8 @@ void rt_emitter_irradiance(const rt_scene *rt, uint32_t k, const float p[3], con
     for (int c = 0; c < 3; c++) out[c] = (float)(acc[c] / ((double)k * k));
 }
 
-/* The patch a surface point (world) with unit normal n belongs to, by the
- * bake's rule (bake/src/patches.c radm_patches_member): among the faces of
- * the axis nearest n in the voxels around (one to either side, up to two
- * along the axis) with the point behind their plane, the nearest whose
- * empty voxel in front the point sees; -1 when none. */
-static int64_t member_of(const rt_scene *rt, const radm_asset *asset, const float pw[3], const float n[3])
+/* rt.h; the order and tests of bake/src/patches.c radm_patches_member. */
+int64_t rt_patch_member(const rt_scene *rt, const radm_asset *asset, const float pw[3], const float n[3], int in_matrix)
 {
     const radm_meta *m = &asset->meta;
     int ax = 0;
@@ -375,7 +371,7 @@ static int64_t member_of(const rt_scene *rt, const radm_asset *asset, const floa
                     w[2] >= m->grid_dims[2])
                     continue;
                 const int64_t f = radm_find_patch(asset, (uint32_t)w[0], (uint32_t)w[1], (uint32_t)w[2], axis);
-                if (f < 0) continue;
+                if (f < 0 || (in_matrix && !(asset->patches[f].flags & RADM_PATCH_IN_MATRIX))) continue;
                 const double gu = fmax(0.0, fmax(w[u] - y[u], y[u] - w[u] - 1.0));
                 const double gw = fmax(0.0, fmax(w[w2] - y[w2], y[w2] - w[w2] - 1.0));
                 const double dd = (plane - y[ax]) * (plane - y[ax]) + gu * gu + gw * gw;
@@ -406,7 +402,7 @@ static int64_t member_of(const rt_scene *rt, const radm_asset *asset, const floa
 }
 
 /* How deep a face's straight rays look for its surface, voxels: as far
- * behind the face as a surface still belongs to it (member_of). */
+ * behind the face as a surface still belongs to it (rt_patch_member). */
 #define RT_SAMPLE_DEPTH 3.0
 
 uint32_t rt_patch_surface(const rt_scene *rt, const radm_asset *asset, uint32_t p, uint32_t count, float *pts,
@@ -441,7 +437,7 @@ uint32_t rt_patch_surface(const rt_scene *rt, const radm_asset *asset, uint32_t 
             const int behind = floor(((double)hit.p[t1] - m->grid_origin[t1]) / h) == (double)pa->voxel[t1] &&
                                floor(((double)hit.p[t2] - m->grid_origin[t2]) / h) == (double)pa->voxel[t2];
             if ((pass == 1 && !behind) || (pass == 2 && behind)) continue;
-            if (member_of(rt, asset, hit.p, hit.ng) != (int64_t)p) continue; /* another face's surface */
+            if (rt_patch_member(rt, asset, hit.p, hit.ng, 0) != (int64_t)p) continue; /* another face's surface */
             memcpy(pts + 3 * found, hit.p, sizeof hit.p);
             memcpy(nrm + 3 * found, hit.ng, sizeof hit.ng);
             found++;

@@ -82,6 +82,15 @@ struct radm_asset;
 uint32_t rt_patch_surface(const rt_scene *rt, const struct radm_asset *asset, uint32_t p, uint32_t count, float *pts,
                           float *nrm);
 
+/* The patch a surface point (world) with unit normal n belongs to, by the
+ * bake's rule (bake/src/patches.c radm_patches_member): among the faces of
+ * the axis nearest n in the voxels around (one to either side, up to two
+ * along the axis) with the point behind their plane, the nearest whose
+ * empty voxel in front the point sees; in_matrix: only faces in the matrix.
+ * -1 when none. */
+int64_t rt_patch_member(const rt_scene *rt, const struct radm_asset *asset, const float pw[3], const float n[3],
+                        int in_matrix);
+
 /* Camera ray through (px + jx, py + jy) of a width x height image. */
 typedef struct rt_camera {
     int perspective;
