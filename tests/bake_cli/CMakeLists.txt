@@ -31,3 +31,6 @@ foreach(case usage input memory json threads leaveout tiles validate inf generat
   endif()
   set_tests_properties(bake_cli_${case} PROPERTIES LABELS "${labels}" TIMEOUT 300 SKIP_RETURN_CODE 77)
 endforeach()
+# convergence bakes the Cornell box at 4k, 8k and 16k patches: about 90 s
+# alone on the 2-core machine, 2 GiB at 16k
+set_tests_properties(bake_cli_convergence PROPERTIES TIMEOUT 1200)

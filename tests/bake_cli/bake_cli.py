@@ -413,25 +413,31 @@ def case_generator():
 
 def case_convergence():
     """The radiosity converges as the voxels shrink: the Cornell box (the
-    measured scene) at about 300 and 1200 patches (4x) and at 4800 (16x),
-    each rendered against one path-traced reference (radm compare, 64 x 64,
-    128 spp, its 2 x 2 blocks hold 512 samples: noise well under the
-    differences): the block error of the indirect light falls at each step
-    and the mean indirect light moves toward the path tracer's, never away."""
+    measured scene, a generated one) at about 4096, 8192 and 16384 patches,
+    each rendered against one path-traced reference (radm compare, 128 x 128,
+    256 spp, 8 x 8 blocks of 16384 samples: noise well under the
+    differences): the block error of the indirect light falls at each step,
+    the mean indirect light stays within 5% of the path tracer's and moves
+    toward it, never away by more than the 1% that the voxel grid's alignment
+    with the boxes' edges moves it by (docs/BENCHMARKS.md, "Real scenes")."""
     figs = []
     ref = None
-    for n in (300, 1200, 4800):
+    for n in (4096, 8192, 16384):
         d = bake(CORNELL, "conv%d.gltf" % n, "--patches", str(n))
-        opts = ["--width", "64", "--height", "64", "--block", "4", "--json", "--quiet"]
-        opts += ["--reference", ref] if ref else ["--spp", "128"]
+        opts = ["--width", "128", "--height", "128", "--block", "8", "--json", "--quiet"]
+        opts += ["--reference", ref] if ref else ["--spp", "256"]
         c = one_object(run(0, A.radm, "compare", "conv%d.gltf" % n, "-o", "cmp%d" % n, *opts)[0])
         ref = ref or w("cmp%d" % n, "reference.exr")
         figs.append((d["patches"], c["mean_indirect_ratio"], c["block_rel_rms_with"], c["indirect_block_rel_rms"]))
+    for n, r, e, i in figs:
+        check(0.95 <= r <= 1.05, "%d patches: mean indirect ratio %.3f outside 0.95-1.05" % (n, r))
     for (n0, r0, e0, i0), (n1, r1, e1, i1) in zip(figs, figs[1:]):
         check(i1 < i0 and e1 < e0, "%d -> %d patches: indirect block error %.4f -> %.4f, image %.4f -> %.4f"
               % (n0, n1, i0, i1, e0, e1))
         check(abs(r1 - 1) <= abs(r0 - 1) + 0.01, "%d -> %d patches: mean indirect ratio %.3f -> %.3f"
               % (n0, n1, r0, r1))
+    check(abs(figs[-1][1] - 1) <= abs(figs[0][1] - 1) + 0.002,
+          "4k -> 16k patches: mean indirect ratio %.3f -> %.3f" % (figs[0][1], figs[-1][1]))
     print("convergence: " + "; ".join("%d patches: ratio %.3f, block RMS %.2f%% (indirect %.2f%%)"
                                       % (n, r, 100 * e, 100 * i) for n, r, e, i in figs))
 
