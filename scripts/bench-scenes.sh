@@ -1,49 +1,87 @@
 #!/usr/bin/env bash
 # bench-scenes.sh: the real-scene evidence of docs/BENCHMARKS.md ("Real
 # scenes"): each scene baked with the defaults (timed, peak memory), then
-# `radm compare` against a 256-spp path-traced reference of the same view.
+# `radm compare --per-patch` against a 256-spp path-traced reference of the
+# same view; with --convergence also baked at --patches 4096 and 16384 and
+# compared against the same reference.
 #
-#   SPONZA=path/to/sponza_lamp.glb bash scripts/bench-scenes.sh [OUT_DIR]
+#   bash scripts/bench-scenes.sh [--convergence] [--out DIR] [NAME=FILE ...]
 #
-# SPONZA: Crytek Sponza as in the Khronos glTF sample models (CC BY 3.0,
-# Frank Meinl, Crytek) with a KHR_lights_punctual point light of 150 cd at
-# (0, 4, -0.3) m and a camera down the nave; without it the Sponza rows are
-# skipped. The sun variant is the same file with the lamp taken out and a
-# 20 lux sun along (0.25, -1, 0.15) added (scripts/add-light.py); the engine
-# is 2CylinderEngine from Debian's assimp-testmodels with a 200000 cd point
-# light at (0, 400, 300) (its units are millimetres, read as metres).
-# Prints one line per scene; OUT_DIR (default bench-scenes-out) keeps the
-# bakes, the --json objects and the compare pictures.
+# Without NAME=FILE arguments: the Cornell box (examples/) and, when Debian's
+# assimp-testmodels is installed, 2CylinderEngine with a 200000 cd point
+# light at (0, 400, 300) (its units are millimetres, read as metres). Any
+# other scene is given as NAME=FILE (a .gltf or .glb with its lights and a
+# camera; docs/BENCHMARKS.md lists the ones measured, their sources and
+# licences, and how each was lit). SPONZA=path/to/sponza_lamp.glb in the
+# environment adds Sponza with its lamp and the same file with the lamp
+# taken out and a 20 lux sun along (0.25, -1, 0.15) (scripts/add-light.py).
+#
+# Prints one line per scene (and per size with --convergence); DIR (default
+# bench-scenes-out) keeps the bakes, the --json objects, the references and
+# the compare pictures (DIR/NAME/compare/compare.png).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-out=${1:-bench-scenes-out}
+out=bench-scenes-out conv=0 scenes=()
+while [ $# -gt 0 ]; do
+  case $1 in
+    --convergence) conv=1 ;;
+    --out) out=$2; shift ;;
+    *=*) scenes+=("$1") ;;
+    *) echo "bench-scenes: expected --convergence, --out DIR or NAME=FILE, got '$1'" >&2; exit 2 ;;
+  esac
+  shift
+done
 radm=${RADM:-build/tools/radm/radm}
 [ -x "$radm" ] || { echo "bench-scenes: $radm not built (bash scripts/build.sh)" >&2; exit 2; }
 mkdir -p "$out"
-engine=/usr/share/assimp/models/glTF2/2CylinderEngine-glTF-Binary/2CylinderEngine.glb
-scenes=("cornell:examples/cornell/cornell.gltf")
-if [ -f "$engine" ]; then
-  python3 scripts/add-light.py "$engine" "$out/engine.glb" --point 0 400 300 200000
-  scenes+=("engine:$out/engine.glb")
+if [ ${#scenes[@]} -eq 0 ]; then
+  scenes=("cornell=examples/cornell/cornell.gltf")
+  engine=/usr/share/assimp/models/glTF2/2CylinderEngine-glTF-Binary/2CylinderEngine.glb
+  if [ -f "$engine" ]; then
+    python3 scripts/add-light.py "$engine" "$out/engine.glb" --point 0 400 300 200000
+    scenes+=("engine=$out/engine.glb")
+  fi
 fi
 if [ -n "${SPONZA:-}" ]; then
   python3 scripts/add-light.py "$SPONZA" "$out/sponza_sun.glb" --no-lights --sun 0.25 -1 0.15 20
-  scenes+=("sponza_lamp:$SPONZA" "sponza_sun:$out/sponza_sun.glb")
+  scenes+=("sponza_lamp=$SPONZA" "sponza_sun=$out/sponza_sun.glb")
 fi
-printf '%-12s %8s %8s %8s %9s %8s %8s %8s %8s %8s\n' scene patches voxel_m bake_s peak_MiB rows_max \
-  ratio with without removed
-for sc in "${scenes[@]}"; do
-  name=${sc%%:*} file=${sc#*:} ext=${sc##*.}
-  /usr/bin/time -v "$radm" bake "$file" -o "$out/$name/$name.$ext" --json --quiet \
-    >"$out/$name.json" 2>"$out/$name.time"
-  "$radm" compare "$out/$name/$name.$ext" -o "$out/compare-$name" --spp 256 --json --quiet >"$out/$name.compare.json"
-  python3 - "$out/$name.json" "$out/$name.compare.json" "$out/$name.time" "$name" <<'EOF'
+
+# figures NAME BAKE.json COMPARE.json TIME: one line of the table
+figures() {
+  python3 - "$@" <<'EOF'
 import json, re, sys
-b, c = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
-rss = int(re.search(r"Maximum resident set size \(kbytes\): (\d+)", open(sys.argv[3]).read()).group(1))
-print("%-12s %8d %8.4g %8.1f %9.0f %8.5f %8.3f %7.2f%% %7.2f%% %7.0f%%" % (
-    sys.argv[4], b["patches"], b["voxel_size"], b["seconds"]["total"], rss / 1024.0,
-    b["form_factors"]["rowsum_max"], c["mean_indirect_ratio"], 100 * c["block_rel_rms_with"],
-    100 * c["block_rel_rms_without"], 100 * c["error_removed"]))
+name, b, c, t = sys.argv[1], json.load(open(sys.argv[2])), json.load(open(sys.argv[3])), sys.argv[4]
+m = re.search(r"Maximum resident set size \(kbytes\): (\d+)", open(t).read()) if t != "-" else None
+pp = c.get("per_patch") or {}
+def ppr(k):
+    return "%.3f" % pp[k]["ratio"] if k in pp else "-"
+e = b["error"]
+print("%-14s %6d %8.4g %7.1f %8s %6.3f %6.2f%% %6.2f%% %6.2f%% %6.2f%% %6s %6s %6s %6.3f %6.3f" % (
+    name, b["patches"], b["voxel_size"], b["seconds"]["total"], "%.0f" % (int(m.group(1)) / 1024.0) if m else "-",
+    c["mean_indirect_ratio"], 100 * c["block_rel_rms_with"], 100 * c["block_rel_rms_without"],
+    100 * c["indirect_block_rel_rms"], 100 * c["artefact_share"], ppr("exact"), ppr("file"), ppr("display"),
+    e["radiosity_max_rel"], e["radiosity_max_rel_lit"]))
 EOF
+}
+
+printf '%-14s %6s %8s %7s %8s %6s %7s %7s %7s %7s %6s %6s %6s %6s %6s\n' scene patches voxel_m bake_s peak_MiB \
+  ratio with without ind_err artef pp_exa pp_file pp_disp maxrel lit
+for sc in "${scenes[@]}"; do
+  name=${sc%%=*} file=${sc#*=} ext=${sc##*.}
+  d="$out/$name"
+  mkdir -p "$d"
+  /usr/bin/time -v "$radm" bake "$file" -o "$d/$name.$ext" --json --quiet >"$d/bake.json" 2>"$d/bake.time"
+  "$radm" compare "$d/$name.$ext" -o "$d/compare" --spp 256 --per-patch --json --quiet >"$d/compare.json"
+  figures "$name" "$d/bake.json" "$d/compare.json" "$d/bake.time"
+  if [ "$conv" = 1 ]; then
+    for n in 4096 16384; do
+      mkdir -p "$d/p$n"
+      /usr/bin/time -v "$radm" bake "$file" -o "$d/p$n/$name.$ext" --patches "$n" --json --quiet \
+        >"$d/bake$n.json" 2>"$d/bake$n.time"
+      "$radm" compare "$d/p$n/$name.$ext" -o "$d/compare$n" --reference "$d/compare/reference.exr" --json \
+        --quiet >"$d/compare$n.json"
+      figures "$name@$n" "$d/bake$n.json" "$d/compare$n.json" "$d/bake$n.time"
+    done
+  fi
 done

@@ -29,7 +29,7 @@ static const char help[] =
     "irradiance volume, exactly as an engine's shader samples it with\n"
     "radm_indirect() (on the GPU with --backend gl, by radm_volume_sample on the\n"
     "CPU), or from the patches, interpolated between neighbouring patches the\n"
-    "point sees and gathered over 32 fixed rays so that what is finer than a\n"
+    "point sees and gathered over 64 rays so that what is finer than a\n"
     "voxel shades itself (offline quality, CPU shading). Values are in the\n"
     "pipeline's unit (pi x radiance), as `radm pathtrace` writes them. IMAGE:\n"
     ".exr (linear) or .png (sRGB, times --exposure, clamped).\n\n"

@@ -232,9 +232,13 @@ static void emitter_irradiance(const bk_job *j, const float p[3], const float n[
 }
 
 /* The indirect irradiance at a pixel's point with a near-field gather:
- * GATHER_RAYS cosine-distributed rays (the centres of a fixed 4 x 8 strata
- * pattern, the same at every pixel, so the image is smooth and
- * deterministic) out to two voxels. A ray that meets a surface at distance t
+ * GATHER_RAYS cosine-distributed rays (the centres of a 4 x 16 strata
+ * pattern, shifted on the torus by a hash of the sample's key: the pixel
+ * and sub-pixel, or the point; deterministic whatever the thread count) out
+ * to two voxels. One fixed pattern at every pixel drew each sunlit surface
+ * within reach as streaks along its directions (a star on the Godot
+ * zdm2 floor around a pillar's sunlit base); shifted per sample they are
+ * fine grain that the 2 x 2 sub-pixels average. A ray that meets a surface at distance t
  * brings, with weight w, that surface's radiosity (emission + albedo x (its
  * direct light + its patches' indirect light)), and with 1 - w the patches'
  * irradiance at the point, as do the rays that meet nothing. w is 1 within a
@@ -244,13 +248,24 @@ static void emitter_irradiance(const bk_job *j, const float p[3], const float n[
  * engine's fins, the inside of a groove, the gap under a banner) shades
  * itself instead of taking the voxel's light. */
 #define GATHER_U 4 /* strata in sin^2 of the angle from the normal */
-#define GATHER_V \
-    8 /* strata in azimuth (4 left a step at a box's edge in the
-                      Cornell box's back wall: 0.18 of the mean where 8 give
-                      0.036, the same as 8 x 8) */
+/* strata in azimuth: 4 left a step at a box's edge in the Cornell box's
+ * back wall (0.18 of the mean where 8 give 0.036); 16 halve the grain of the
+ * shifted pattern for 1.45 times the render's time */
+#define GATHER_V    16
 #define GATHER_RAYS (GATHER_U * GATHER_V)
 
-static void gathered_indirect(const bk_job *j, const rt_hit *h, float out[3])
+/* A 32-bit mix (the finaliser of MurmurHash3) as a number in [0, 1). */
+static double gather_shift(uint32_t k)
+{
+    k ^= k >> 16;
+    k *= 0x85ebca6bu;
+    k ^= k >> 13;
+    k *= 0xc2b2ae35u;
+    k ^= k >> 16;
+    return (double)k / 4294967296.0;
+}
+
+static void gathered_indirect(const bk_job *j, const rt_hit *h, uint32_t key, float out[3])
 {
     const rt_scene *rt = j->rt;
     float far[3];
@@ -265,8 +280,9 @@ static void gathered_indirect(const bk_job *j, const rt_hit *h, float out[3])
     const double h_vox = j->asset->meta.voxel_size;
     const float reach = (float)(2.0 * h_vox);
     double acc[3] = {0, 0, 0};
+    const double s1 = gather_shift(2u * key), s2 = gather_shift(2u * key + 1u);
     for (int k = 0; k < GATHER_RAYS; k++) {
-        double u1 = ((k % GATHER_U) + 0.5) / GATHER_U, u2 = ((k / GATHER_U) + 0.5) / GATHER_V;
+        double u1 = ((k % GATHER_U) + s1) / GATHER_U, u2 = ((k / GATHER_U) + s2) / GATHER_V;
         double r = sqrt(u1), ph = 6.283185307179586 * u2;
         float lx = (float)(r * cos(ph)), ly = (float)(r * sin(ph)), lz = (float)sqrt(fmax(0.0, 1.0 - u1));
         float d[3];
@@ -324,7 +340,7 @@ static void bk_row_at(const bk_job *j, uint32_t row)
             else if (j->vol) /* the engine's path: one sample, nothing gathered */
                 radm_volume_sample(j->vol, h.p, h.ng, ind);
             else
-                gathered_indirect(j, &h, ind);
+                gathered_indirect(j, &h, ((row * j->width + x) * 4u + (uint32_t)s) * 0x9e3779b9u, ind);
             for (int k = 0; k < 3; k++) px[k] += e[k] + alb[k] * (irr[k] + ea[k] + ind[k]);
         }
         for (int k = 0; k < 3; k++) j->rgb[((size_t)row * j->width + x) * 3 + (size_t)k] = (float)(px[k] * 0.25);
@@ -349,7 +365,7 @@ static void bk_points(void *user, uint32_t task)
         if (j->vol)
             radm_volume_sample(j->vol, h.p, h.ng, j->pt_out + 3 * i);
         else
-            gathered_indirect(j, &h, j->pt_out + 3 * i);
+            gathered_indirect(j, &h, (uint32_t)i * 0x9e3779b9u, j->pt_out + 3 * i);
     }
 }
 
