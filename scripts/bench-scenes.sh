@@ -5,7 +5,10 @@
 # same view; with --convergence also baked at --patches 4096 and 16384 and
 # compared against the same reference.
 #
-#   bash scripts/bench-scenes.sh [--convergence] [--out DIR] [NAME=FILE ...]
+#   bash scripts/bench-scenes.sh [--convergence] [--compare-only] [--out DIR] [NAME=FILE ...]
+#
+# --compare-only keeps the bakes and references already in DIR and runs the
+# compares again (after a change to the display alone).
 #
 # Without NAME=FILE arguments: the Cornell box (examples/) and, when Debian's
 # assimp-testmodels is installed, 2CylinderEngine with a 200000 cd point
@@ -17,17 +20,18 @@
 # taken out and a 20 lux sun along (0.25, -1, 0.15) (scripts/add-light.py).
 #
 # Prints one line per scene (and per size with --convergence); DIR (default
-# bench-scenes-out) keeps the bakes, the --json objects, the references and
-# the compare pictures (DIR/NAME/compare/compare.png).
+# bench-scenes-out) keeps the bakes, the --json objects, the references
+# (DIR/NAME/reference.exr) and the compare pictures (DIR/NAME/compare/compare.png).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-out=bench-scenes-out conv=0 scenes=()
+out=bench-scenes-out conv=0 again=0 scenes=()
 while [ $# -gt 0 ]; do
   case $1 in
     --convergence) conv=1 ;;
+    --compare-only) again=1 ;;
     --out) out=$2; shift ;;
     *=*) scenes+=("$1") ;;
-    *) echo "bench-scenes: expected --convergence, --out DIR or NAME=FILE, got '$1'" >&2; exit 2 ;;
+    *) echo "bench-scenes: expected --convergence, --compare-only, --out DIR or NAME=FILE, got '$1'" >&2; exit 2 ;;
   esac
   shift
 done
@@ -71,15 +75,22 @@ for sc in "${scenes[@]}"; do
   name=${sc%%=*} file=${sc#*=} ext=${sc##*.}
   d="$out/$name"
   mkdir -p "$d"
-  /usr/bin/time -v "$radm" bake "$file" -o "$d/$name.$ext" --json --quiet >"$d/bake.json" 2>"$d/bake.time"
-  "$radm" compare "$d/$name.$ext" -o "$d/compare" --spp 256 --per-patch --json --quiet >"$d/compare.json"
+  if [ "$again" = 1 ]; then
+    [ -f "$d/reference.exr" ] || cp "$d/compare/reference.exr" "$d/reference.exr"
+    "$radm" compare "$d/$name.$ext" -o "$d/compare" --reference "$d/reference.exr" --per-patch --json \
+      --quiet >"$d/compare.json"
+  else
+    /usr/bin/time -v "$radm" bake "$file" -o "$d/$name.$ext" --json --quiet >"$d/bake.json" 2>"$d/bake.time"
+    "$radm" compare "$d/$name.$ext" -o "$d/compare" --spp 256 --per-patch --json --quiet >"$d/compare.json"
+    cp "$d/compare/reference.exr" "$d/reference.exr"
+  fi
   figures "$name" "$d/bake.json" "$d/compare.json" "$d/bake.time"
   if [ "$conv" = 1 ]; then
     for n in 4096 16384; do
       mkdir -p "$d/p$n"
-      /usr/bin/time -v "$radm" bake "$file" -o "$d/p$n/$name.$ext" --patches "$n" --json --quiet \
-        >"$d/bake$n.json" 2>"$d/bake$n.time"
-      "$radm" compare "$d/p$n/$name.$ext" -o "$d/compare$n" --reference "$d/compare/reference.exr" --json \
+      [ "$again" = 1 ] || /usr/bin/time -v "$radm" bake "$file" -o "$d/p$n/$name.$ext" --patches "$n" --json \
+        --quiet >"$d/bake$n.json" 2>"$d/bake$n.time"
+      "$radm" compare "$d/p$n/$name.$ext" -o "$d/compare$n" --reference "$d/reference.exr" --json \
         --quiet >"$d/compare$n.json"
       figures "$name@$n" "$d/bake$n.json" "$d/compare$n.json" "$d/bake$n.time"
     done

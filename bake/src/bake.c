@@ -165,7 +165,8 @@ static void estimate(uint32_t n, uint32_t m, uint32_t triangles, int channels, u
     const double N = n, N2 = N * N, M = m, M2 = M * M, M3 = M2 * M, k = 2.0 / (threads > 0 ? threads : 1u);
     const double flop = 1.0e-11; /* dense BLAS: 100 GFLOP/s (the tiles of a large inverse) */
     sec[0] = 3e-6 * triangles + 2e-5 * N;
-    sec[1] = 1.3e-7 * N2 * k;
+    /* N x 2048 rays, then the areas and the reciprocity passes over F (N^2) */
+    sec[1] = (2.6e-4 * N + 3.4e-8 * N2) * k;
     /* infinite: the symmetric inverse, M^3 per channel; n bounces: n - 1 half GEMMs of 2 M^3 */
     sec[2] = flop * M3 * channels *
              (bounces == RADM_BOUNCES_INFINITE ? 1.0 : 2.0 * (double)(bounces > 1 ? bounces - 1 : 0)) * k;

@@ -192,16 +192,17 @@ static int indirect_axis(const bk_job *j, const double g[3], const double p[3], 
     return 1;
 }
 
-/* Indirect irradiance at p with normal n. An axis-aligned surface reads the
+/* Indirect irradiance at p with normal n (returns 0 when no face of any
+ * orientation it has a part in was found: out is 0 then). An axis-aligned surface reads the
  * faces of its own orientation. A tilted one is a voxel staircase whose
  * faces point along each axis its normal has a part in: the orientations
  * are blended by |n_k| (those with no face nearby drop out), which turns
  * smoothly into the single orientation as the surface straightens. */
-static void indirect_at(const bk_job *j, const float p[3], const float n[3], float out[3])
+static int indirect_at(const bk_job *j, const float p[3], const float n[3], float out[3])
 {
     if (j->vol) {
         radm_volume_sample(j->vol, p, n, out);
-        return;
+        return 1;
     }
     const radm_meta *m = &j->asset->meta;
     float po[3];
@@ -224,6 +225,7 @@ static void indirect_at(const bk_job *j, const float p[3], const float n[3], flo
         wsum += wt;
     }
     for (int k = 0; k < 3; k++) out[k] = wsum > 0.0 ? (float)(acc[k] / wsum) : 0.0f;
+    return wsum > 0.0;
 }
 
 static void emitter_irradiance(const bk_job *j, const float p[3], const float n[3], float out[3])
@@ -246,7 +248,13 @@ static void emitter_irradiance(const bk_job *j, const float p[3], const float n[
  * own) and falls smoothly (smoothstep) to 0 at two voxels, so no step shows
  * where a ray starts to reach a wall. So what is finer than a voxel (an
  * engine's fins, the inside of a groove, the gap under a banner) shades
- * itself instead of taking the voxel's light. */
+ * itself instead of taking the voxel's light. A point that no face of its
+ * orientation nearby is seen from (a fin's side between fins about a voxel
+ * apart: no patch stands for that surface) has no patches' irradiance to
+ * fall back on: its rays then reach as far as the scene goes and every hit
+ * brings its own radiosity, a one-bounce final gather (the fins of the
+ * 2CylinderEngine were black there: its mean indirect light 0.79 of the
+ * path tracer's, 17% of its blocks under half; now 0.84 and 3%). */
 #define GATHER_U 4 /* strata in sin^2 of the angle from the normal */
 /* strata in azimuth: 4 left a step at a box's edge in the Cornell box's
  * back wall (0.18 of the mean where 8 give 0.036); 16 halve the grain of the
@@ -269,7 +277,7 @@ static void gathered_indirect(const bk_job *j, const rt_hit *h, uint32_t key, fl
 {
     const rt_scene *rt = j->rt;
     float far[3];
-    indirect_at(j, h->p, h->ng, far);
+    const int found = indirect_at(j, h->p, h->ng, far);
     if (j->nearest) {
         memcpy(out, far, sizeof far);
         return;
@@ -278,7 +286,7 @@ static void gathered_indirect(const bk_job *j, const rt_hit *h, uint32_t key, fl
     rt_onb(h->ng, t, bt);
     rt_offset(rt, h->p, h->ng, o);
     const double h_vox = j->asset->meta.voxel_size;
-    const float reach = (float)(2.0 * h_vox);
+    const float reach = found ? (float)(2.0 * h_vox) : INFINITY;
     double acc[3] = {0, 0, 0};
     const double s1 = gather_shift(2u * key), s2 = gather_shift(2u * key + 1u);
     for (int k = 0; k < GATHER_RAYS; k++) {
@@ -295,7 +303,7 @@ static void gathered_indirect(const bk_job *j, const rt_hit *h, uint32_t key, fl
         float dd[3] = {g.p[0] - o[0], g.p[1] - o[1], g.p[2] - o[2]};
         double sf = sqrt((double)rt_dot(dd, dd)) / h_vox - 1.0;
         sf = sf < 0 ? 0 : sf > 1 ? 1 : sf;
-        double w = 1.0 - sf * sf * (3.0 - 2.0 * sf);
+        double w = found ? 1.0 - sf * sf * (3.0 - 2.0 * sf) : 1.0;
         float e[3], alb[3], irr[3], ea[3] = {0, 0, 0}, ind[3];
         rt_emission_seen(rt, &g, d, e);
         radm_scene_albedo_at(rt->s, g.tri, g.b1, g.b2, alb);
