@@ -8,7 +8,8 @@
 #   bash scripts/bench-scenes.sh [--convergence] [--compare-only] [--out DIR] [NAME=FILE ...]
 #
 # --compare-only keeps the bakes and references already in DIR and runs the
-# compares again (after a change to the display alone).
+# image compares again, without the per-patch figures (after a change to the
+# display alone).
 #
 # Without NAME=FILE arguments: the Cornell box (examples/) and, when Debian's
 # assimp-testmodels is installed, 2CylinderEngine with a 200000 cd point
@@ -77,8 +78,8 @@ for sc in "${scenes[@]}"; do
   mkdir -p "$d"
   if [ "$again" = 1 ]; then
     [ -f "$d/reference.exr" ] || cp "$d/compare/reference.exr" "$d/reference.exr"
-    "$radm" compare "$d/$name.$ext" -o "$d/compare" --reference "$d/reference.exr" --per-patch --json \
-      --quiet >"$d/compare.json"
+    "$radm" compare "$d/$name.$ext" -o "$d/compare" --reference "$d/reference.exr" --json --quiet \
+      >"$d/compare.json"
   else
     /usr/bin/time -v "$radm" bake "$file" -o "$d/$name.$ext" --json --quiet >"$d/bake.json" 2>"$d/bake.time"
     "$radm" compare "$d/$name.$ext" -o "$d/compare" --spp 256 --per-patch --json --quiet >"$d/compare.json"
