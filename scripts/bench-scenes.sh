@@ -30,7 +30,7 @@ while [ $# -gt 0 ]; do
   case $1 in
     --convergence) conv=1 ;;
     --compare-only) again=1 ;;
-    --out) out=$2; shift ;;
+    --out) out=${2:?bench-scenes: --out needs DIR}; shift ;;
     *=*) scenes+=("$1") ;;
     *) echo "bench-scenes: expected --convergence, --compare-only, --out DIR or NAME=FILE, got '$1'" >&2; exit 2 ;;
   esac
@@ -38,6 +38,7 @@ while [ $# -gt 0 ]; do
 done
 radm=${RADM:-build/tools/radm/radm}
 [ -x "$radm" ] || { echo "bench-scenes: $radm not built (bash scripts/build.sh)" >&2; exit 2; }
+[ -x /usr/bin/time ] || { echo "bench-scenes: needs GNU time (/usr/bin/time: apt-get install time)" >&2; exit 2; }
 mkdir -p "$out"
 if [ ${#scenes[@]} -eq 0 ]; then
   scenes=("cornell=examples/cornell/cornell.gltf")
@@ -56,28 +57,40 @@ fi
 figures() {
   python3 - "$@" <<'EOF'
 import json, re, sys
+import os
 name, b, c, t = sys.argv[1], json.load(open(sys.argv[2])), json.load(open(sys.argv[3])), sys.argv[4]
+kept = os.path.join(os.path.dirname(sys.argv[3]), "compare_pp.json")
+if "per_patch" not in c and os.path.basename(sys.argv[3]) == "compare.json" and os.path.exists(kept):
+    c["per_patch"] = json.load(open(kept)).get("per_patch")
 m = re.search(r"Maximum resident set size \(kbytes\): (\d+)", open(t).read()) if t != "-" else None
 pp = c.get("per_patch") or {}
 def ppr(k):
-    return "%.3f" % pp[k]["ratio"] if k in pp else "-"
+    return "%.3f" % pp[k]["ratio"] if k in pp and pp[k]["ratio"] is not None else "-"
+def pc(v):  # a figure in percent; JSON null (no block eligible) as "-"
+    return "-" if v is None else "%.2f%%" % (100 * v)
+def num(v):
+    return "-" if v is None else "%.3f" % v
 e = b["error"]
-print("%-14s %6d %8.4g %7.1f %8s %6.3f %6.2f%% %6.2f%% %6.2f%% %6.2f%% %6s %6s %6s %6.3f %6.3f" % (
+print("%-14s %6d %8.4g %7.1f %8s %6s %7s %7s %7s %7s %6s %6s %6s %6s %6s" % (
     name, b["patches"], b["voxel_size"], b["seconds"]["total"], "%.0f" % (int(m.group(1)) / 1024.0) if m else "-",
-    c["mean_indirect_ratio"], 100 * c["block_rel_rms_with"], 100 * c["block_rel_rms_without"],
-    100 * c["indirect_block_rel_rms"], 100 * c["artefact_share"], ppr("exact"), ppr("file"), ppr("display"),
-    e["radiosity_max_rel"], e["radiosity_max_rel_lit"]))
+    num(c["mean_indirect_ratio"]), pc(c["block_rel_rms_with"]), pc(c["block_rel_rms_without"]),
+    pc(c["indirect_block_rel_rms"]), pc(c["artefact_share"]), ppr("exact"), ppr("file"), ppr("display"),
+    num(e["radiosity_max_rel"]), num(e["radiosity_max_rel_lit"])))
 EOF
 }
 
 printf '%-14s %6s %8s %7s %8s %6s %7s %7s %7s %7s %6s %6s %6s %6s %6s\n' scene patches voxel_m bake_s peak_MiB \
   ratio with without ind_err artef pp_exa pp_file pp_disp maxrel lit
 for sc in "${scenes[@]}"; do
-  name=${sc%%=*} file=${sc#*=} ext=${sc##*.}
+  name=${sc%%=*} file=${sc#*=}
+  ext=${file##*.}
   d="$out/$name"
   mkdir -p "$d"
   if [ "$again" = 1 ]; then
-    [ -f "$d/reference.exr" ] || cp "$d/compare/reference.exr" "$d/reference.exr"
+    [ -f "$d/reference.exr" ] || cp "$d/compare/reference.exr" "$d/reference.exr" ||
+      { echo "bench-scenes: $d has no reference (run without --compare-only first)" >&2; exit 1; }
+    # the per-patch figures of the full run are kept beside
+    grep -q '"per_patch"' "$d/compare.json" && cp "$d/compare.json" "$d/compare_pp.json"
     "$radm" compare "$d/$name.$ext" -o "$d/compare" --reference "$d/reference.exr" --json --quiet \
       >"$d/compare.json"
   else

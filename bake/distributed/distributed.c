@@ -226,7 +226,9 @@ static void matvec(const grid *g, const dmat *A, const double *x, int k, double 
  * numbers a single process gets), takes the patches' areas from the rays'
  * column sums (A_i c_i = sum_j A_j a_ji, reduced over the grid) and fills its
  * tiles with F_ij = (A_i a_ij + A_j a_ji) / (2 A_i), a_ij = row i's hits on j
- * over the rays: the single process's reciprocity in the same arithmetic. */
+ * over the rays: the single process's reciprocity, with the column sums
+ * added in the ranks' order and then reduced, so the areas (and F) may
+ * differ from the single process's in their last bits. */
 typedef struct ff_tiles {
     const grid *g;
     const radm_ff_context *ctx;
@@ -1332,13 +1334,10 @@ static radm_result compress_slabs(dist_bake *d, radm_error *err)
     radm_compress_options co = d->opts->compress;
     if (!co.threads) co.threads = d->g.threads;
     /* the same sender weights as the single-process bake (every rank computes them) */
-    float *w = malloc(sizeof(float) * d->m);
-    int any = 0;
+    float *w = NULL;
     radm_result rc = radm_distributed_agree(
-        w ? radm_pipeline_sender_weights(d->scene, &r->bake.patches, r->bake.transfer.index, d->m, w, &any, err)
-          : out_of_memory(err),
+        radm_pipeline_default_sender_weights(d->scene, &r->bake.patches, r->bake.transfer.index, d->m, &co, &w, err),
         err);
-    if (rc == RADM_OK && any && !co.sender_weight) co.sender_weight = w;
     if (rc == RADM_OK)
         rc = radm_distributed_agree(radm_compress_dist_run(&cd, d->m, (uint32_t)d->nc, d->perm_sub, &co, &r->comp, err),
                                     err);

@@ -259,7 +259,8 @@ radm_result radm_bake_plan_make(const radm_scene *scene, const radm_bake_options
     uint8_t *used = calloc((size_t)scene->material_count + 1, 1);
     if (amax && used) {
         radm_scene_albedo_max(scene, amax);
-        for (uint32_t t = 0; t < scene->triangle_count; t++) used[scene->material[t]] = 1;
+        for (uint32_t t = 0; scene->material && t < scene->triangle_count; t++)
+            if (scene->material[t] < scene->material_count) used[scene->material[t]] = 1;
         for (uint32_t m = 0; m < scene->material_count; m++)
             for (int c = 0; c < 3 && used[m]; c++)
                 if (plan->largest_albedo_material == UINT32_MAX || amax[3 * (size_t)m + c] > plan->largest_albedo) {

@@ -514,11 +514,11 @@ static void row_stats(const float *F, uint32_t n, double *mn, double *mean, doub
  * gets a quarter of a face, a slope more than one. */
 #define AREA_STEPS 2
 
-static void areas_from_rays(const float *F, uint32_t n, const double *cov, double *A)
+static int areas_from_rays(const float *F, uint32_t n, const double *cov, double *A)
 {
     double *acc = malloc(sizeof(double) * (n ? n : 1));
     for (uint32_t i = 0; i < n; i++) A[i] = 1.0;
-    if (!acc) return; /* then every patch is one face */
+    if (!acc) return 0;
     for (int step = 0; step < AREA_STEPS; step++) {
         memset(acc, 0, sizeof(double) * n);
         for (uint32_t j = 0; j < n; j++) {
@@ -531,6 +531,7 @@ static void areas_from_rays(const float *F, uint32_t n, const double *cov, doubl
             if (cov[i] > 0) A[i] = fmin(fmax(acc[i] / cov[i], 1.0 / 64.0), 16.0);
     }
     free(acc);
+    return 1;
 }
 
 /* Reciprocity A_i F_ij = A_j F_ji: each pair's exchange the mean of its two
@@ -619,12 +620,12 @@ radm_result radm_formfactor_compute(const radm_ff_context *ctx, uint32_t threads
     st.coverage_mean = n ? cm / n : 0;
     st.rays = (uint64_t)n * ctx->rays;
     double *A = areas ? areas : malloc(sizeof(double) * (n ? n : 1));
-    if (!A) {
+    if (!A || !areas_from_rays(F, n, job.cov, A)) {
+        if (A != areas) free(A);
         free(job.cov);
         free(job.lost);
         return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "form factors", UINT64_MAX, "out of memory");
     }
-    areas_from_rays(F, n, job.cov, A);
     st.max_asymmetry = symmetrise(A, F, n, ctx->rays);
     if (A != areas) free(A);
     row_stats(F, n, &st.raw_rowsum_min, &st.raw_rowsum_mean, &st.raw_rowsum_max, &st.raw_rows_over,
@@ -639,19 +640,22 @@ radm_result radm_formfactor_compute(const radm_ff_context *ctx, uint32_t threads
         if (!isfinite(F[k]) || F[k] < 0)
             return radm_error_set(err, RADM_ERROR_NOT_FINITE, "", "form factors", UINT64_MAX, "F(%zu, %zu) = %g", k / n,
                                   k % n, (double)F[k]);
-    radm_formfactor_finish(F, n, &st);
+    if (!radm_formfactor_finish(F, n, &st))
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "form factors", UINT64_MAX,
+                              "out of memory scaling back rows over 1");
     if (progress) (void)progress(user, 1.0);
     if (stats) *stats = st;
     return RADM_OK;
 }
 
-void radm_formfactor_finish(float *F, uint32_t n, radm_ff_stats *stats)
+int radm_formfactor_finish(float *F, uint32_t n, radm_ff_stats *stats)
 {
     double mn, mean, mx;
     uint32_t over, over_tol;
     row_stats(F, n, &mn, &mean, &mx, &over, &over_tol);
     double *sum = over ? malloc(sizeof(double) * n) : NULL;
-    if (over && sum) {
+    if (over && !sum) return 0;
+    if (over) {
         for (uint32_t i = 0; i < n; i++) {
             double acc = 0;
             for (uint32_t j = 0; j < n; j++) acc += F[(size_t)i * n + j];
@@ -672,4 +676,5 @@ void radm_formfactor_finish(float *F, uint32_t n, radm_ff_stats *stats)
         stats->rows_clamped = over;
         stats->rows_over_tolerance = over_tol;
     }
+    return 1;
 }

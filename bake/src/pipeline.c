@@ -351,12 +351,7 @@ static radm_result compress_matrix(finish_state *f, radm_error *err)
     radm_compress_options co = opts->compress;
     if (!co.threads) co.threads = opts->bake.threads;
     float *w = NULL;
-    int any = 0;
-    if (!co.sender_weight && m) {
-        w = malloc(sizeof(float) * m);
-        rc = w ? radm_pipeline_sender_weights(f->scene, f->set, f->sub, m, w, &any, err) : out_of_memory(err);
-        if (rc == RADM_OK && any) co.sender_weight = w;
-    }
+    rc = radm_pipeline_default_sender_weights(f->scene, f->set, f->sub, m, &co, &w, err);
     if (rc == RADM_OK) rc = radm_compress((const float *const *)f->Tsub, m, r->channels, perm_sub, &co, &r->comp, err);
     r->seconds_compress = r->comp.seconds;
     free(w);

@@ -123,3 +123,22 @@ radm_result radm_pipeline_sender_weights(const radm_scene *scene, const radm_pat
     *any = 1;
     return RADM_OK;
 }
+
+radm_result radm_pipeline_default_sender_weights(const radm_scene *scene, const radm_patch_set *set,
+                                                 const uint32_t *sub, uint32_t m, radm_compress_options *co,
+                                                 float **owned, radm_error *err)
+{
+    *owned = NULL;
+    if (co->sender_weight || !m) return RADM_OK;
+    float *w = malloc(sizeof(float) * m);
+    if (!w) return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, NULL, "sender weights", UINT64_MAX, "out of memory");
+    int any = 0;
+    radm_result rc = radm_pipeline_sender_weights(scene, set, sub, m, w, &any, err);
+    if (rc != RADM_OK || !any) {
+        free(w);
+        return rc;
+    }
+    co->sender_weight = w;
+    *owned = w;
+    return RADM_OK;
+}

@@ -442,10 +442,59 @@ def case_convergence():
                                       % (n, r, 100 * e, 100 * i) for n, r, e, i in figs))
 
 
+def case_perpatch():
+    """radm compare --per-patch on the Cornell box at about 300 patches: the
+    per-patch figures (docs/CLI.md) exist and are finite; the exact float64
+    model and the decoded file agree with the path-traced patches within the
+    model's error at this size, and with each other within the compression's;
+    the direct figure is its own check (1); DIR/patches.csv has a row a patch;
+    the figures do not depend on the thread count; the options that need
+    --per-patch refuse to go without it; a feed-emission bake is refused."""
+    d = bake(CORNELL, "pp.gltf", "--patches", "300")
+    opts = ["--width", "32", "--height", "32", "--spp", "16", "--per-patch", "--patch-noise", "0.03",
+            "--json", "--quiet"]
+    figs = []
+    for threads in ("1", "2"):
+        c = one_object(run(0, A.radm, "compare", "pp.gltf", "-o", "ppcmp" + threads, "--threads", threads, *opts)[0])
+        pp = c.get("per_patch")
+        check(isinstance(pp, dict), "no per_patch object: %r" % sorted(c))
+        for k in ("exact", "file", "display", "direct", "exact_reference_feed"):
+            check(isinstance(pp.get(k), dict) and all(isinstance(pp[k].get(f), (int, float))
+                                                      for f in ("ratio", "rel_rms", "median_ratio")),
+                  "per_patch.%s: %r" % (k, pp.get(k)))
+        figs.append(pp)
+    pp = figs[0]
+    check(pp["patches"] == d["patches"] and 0 < pp["measured"] <= pp["patches"],
+          "patches %r, measured %r (bake: %d)" % (pp["patches"], pp["measured"], d["patches"]))
+    check(0 < pp["noise"] <= 0.05, "reference noise %r" % pp["noise"])
+    # 1.13 at this size (a 0.06 m voxel; 1.014 at 8k patches, docs/BENCHMARKS.md)
+    check(0.8 < pp["exact"]["ratio"] < 1.25, "exact / reference %r" % pp["exact"]["ratio"])
+    check(abs(pp["file"]["ratio"] - pp["exact"]["ratio"]) < 0.03,
+          "file %r against exact %r" % (pp["file"]["ratio"], pp["exact"]["ratio"]))
+    check(pp["direct"]["ratio"] == 1 and pp["direct"]["rel_rms"] == 0, "direct %r" % pp["direct"])
+    check(pp["exact_reference_feed"] == pp["exact"], "exact_reference_feed %r" % pp["exact_reference_feed"])
+    for k in ("exact", "file", "display"):
+        check(figs[0][k] == figs[1][k], "per_patch.%s with 1 and 2 threads: %r, %r" % (k, figs[0][k], figs[1][k]))
+    with open(w("ppcmp1", "patches.csv")) as f:
+        rows = f.read().splitlines()
+    check(len(rows) == 1 + d["patches"] and rows[0].startswith("patch,"), "patches.csv: %d lines" % len(rows))
+    for bad in (["--patch-noise", "0.05"], ["--no-exact"], ["--patch-bounces", "1"]):
+        _, err = run(2, A.radm, "compare", "pp.gltf", "-o", "ppbad", *bad)
+        check("--per-patch" in err, "%s without --per-patch: %s" % (bad, err))
+    _, err = run(2, A.radm, "compare", "pp.gltf", "-o", "ppbad", "--per-patch", "--patch-noise", "nan")
+    bake(CORNELL, "ppe.gltf", "--patches", "300", "--feed", "emission")
+    _, err = run(1, A.radm, "compare", "ppe.gltf", "-o", "ppe", "--width", "16", "--height", "16", "--spp", "4",
+                 "--per-patch")
+    check("ppe.gltf" in err and "--feed direct" in err, "feed emission: %s" % err)
+    print("perpatch: %d patches, %d measured, noise %.4f, exact %.3f, file %.3f, display %.3f"
+          % (pp["patches"], pp["measured"], pp["noise"], pp["exact"]["ratio"], pp["file"]["ratio"],
+             pp["display"]["ratio"]))
+
+
 CASES = {"usage": case_usage, "input": case_input, "memory": case_memory, "json": case_json,
          "threads": case_threads, "leaveout": case_leaveout, "tiles": case_tiles,
          "validate": case_validate, "inf": case_inf, "generator": case_generator,
-         "convergence": case_convergence}
+         "convergence": case_convergence, "perpatch": case_perpatch}
 
 
 def main():

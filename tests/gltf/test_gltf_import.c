@@ -660,6 +660,7 @@ static void test_material_diffuse_term(void)
     uint8_t rgb[4 * 2 * 3];
     for (int i = 0; i < 8; i++)
         for (int c = 0; c < 3; c++) rgb[i * 3 + c] = (uint8_t)((i * 37 + c * 60) % 256);
+    rgb[0] = 200; /* texel (0, 0)'s red, which the transmission reads: not 0, and 200/255 linear is not sRGB */
     /* at texel (0, 0)'s centre: uv (1/8, 1/4) = barycentrics (1/8, 1/4) of triangle 0 (corners 0, 1, 2) */
     const float b1 = 0.125f, b2 = 0.25f;
     radm_error err;

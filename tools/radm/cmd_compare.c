@@ -56,10 +56,10 @@ static const char help[] =
     "  --per-patch     also the error split by stage on the patches: every patch's\n"
     "                  indirect light path-traced on the surface it stands for, against\n"
     "                  the exact float64 patch model (F rebuilt from the scene), the\n"
-    "                  decoded file and the display at the same points; the direct light\n"
-    "                  fed against the path-traced one; DIR/patches.csv, one row a patch\n"
-    "  --patch-noise X the reference's relative noise on the patch of median indirect\n"
-    "                  light (default 0.01)\n"
+    "                  decoded file and the display at the same points (a --feed direct\n"
+    "                  bake); DIR/patches.csv, one row a patch\n"
+    "  --patch-noise X with --per-patch: the reference's relative noise on the\n"
+    "                  patch of median indirect light (default 0.01)\n"
     "  --no-exact      with --per-patch: leave out the float64 model\n"
     "  --patch-bounces B  with --per-patch: the reference's light of at most B bounces\n"
     "                  (default: all; to compare the first bounce alone, or a --bounces B bake)\n"
@@ -153,7 +153,7 @@ typedef struct compare_args {
     const char *in, *out, *refpath, *indirect, *backend;
     long spp, width, height, camera, block, threads, patch_bounces;
     double seed, patch_noise;
-    int json, quiet, camera_given, volume, gl, per_patch, no_exact;
+    int json, quiet, camera_given, volume, gl, per_patch, no_exact, noise_given, bounces_given;
 } compare_args;
 
 /* --indirect and --backend, checked where they are read (radm_cli_spec's
@@ -200,9 +200,9 @@ static int parse_args(int argc, char **argv, compare_args *a)
         {"--threads", .integer = &a->threads, .min = 0, .max = 64},
         {"--seed", .number = &a->seed, .min = 0.0, .max = 9007199254740992.0},
         {"--per-patch", .flag = &a->per_patch},
-        {"--patch-noise", .number = &a->patch_noise, .min = 1e-4, .max = 1.0},
+        {"--patch-noise", .number = &a->patch_noise, .min = 1e-4, .max = 1.0, .given = &a->noise_given},
         {"--no-exact", .flag = &a->no_exact},
-        {"--patch-bounces", .integer = &a->patch_bounces, .min = 1, .max = 255},
+        {"--patch-bounces", .integer = &a->patch_bounces, .min = 1, .max = 255, .given = &a->bounces_given},
     };
     const radm_cli_spec spec = {.cmd = cmd,
                                 .usage = usage,
@@ -216,6 +216,8 @@ static int parse_args(int argc, char **argv, compare_args *a)
     int status = radm_cli_parse(&spec, argc, argv);
     if (status != RADM_EXIT_OK) return status;
     if (!a->out) return radm_cli_usage(cmd, usage, "no output folder given (-o DIR)");
+    if (!a->per_patch && (a->noise_given || a->bounces_given || a->no_exact))
+        return radm_cli_usage(cmd, usage, "--patch-noise, --no-exact and --patch-bounces need --per-patch");
     a->volume = a->indirect ? strcmp(a->indirect, "volume") == 0 : a->gl;
     return RADM_EXIT_OK;
 }

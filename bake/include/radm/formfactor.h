@@ -51,7 +51,7 @@
  * brings each row back to its own coverage (within its binomial band), which
  * keeps energy exact without breaking reciprocity. radm_formfactor_finish finally scales back any row
  * still over 1 (energy from nothing), entry-wise by max(1, s_i, s_j), which
- * keeps F symmetric, and counts it (callers warn beyond
+ * keeps A F symmetric, and counts it (callers warn beyond
  * RADM_FF_ROWSUM_TOLERANCE). Everything runs in voxel units, so F does not
  * depend on the scene's scale; results are bit-identical for any thread
  * count (each row is one patch's fixed ray pattern). */
@@ -77,7 +77,7 @@ typedef struct radm_ff_options {
 #define RADM_FF_DEFAULT_RAYS 2048u
 
 /* Rows may exceed 1 by this much before radm_formfactor_finish scales them:
- * the stated quadrature and visibility-sampling tolerance. */
+ * the rays' sampling tolerance. */
 #define RADM_FF_ROWSUM_TOLERANCE 0.01
 
 /* Row-sum spread, computed by radm_formfactor_finish. */
@@ -86,7 +86,7 @@ typedef struct radm_ff_stats {
     double rowsum_min, rowsum_mean, rowsum_max;
     uint32_t rows_clamped;        /* rows that were over 1 (scaled back to 1) */
     uint32_t rows_over_tolerance; /* rows that were over 1 + RADM_FF_ROWSUM_TOLERANCE */
-    /* the quadrature's own rows, before balancing: its accuracy */
+    /* the rays' own rows (after reciprocity, before balancing): their accuracy */
     double raw_rowsum_min, raw_rowsum_mean, raw_rowsum_max;
     uint32_t raw_rows_over, raw_rows_over_tolerance;
     double coverage_mean; /* mean hemisphere coverage (1 in a closed room) */
@@ -94,7 +94,7 @@ typedef struct radm_ff_stats {
     double max_asymmetry; /* max |F_ij - F_ji| / max of the two directions' estimates (pairs of
                              more than 8 rays) */
     uint64_t rays;        /* rays cast */
-    uint64_t rays_lost;   /* rays that met a surface no patch stands for */
+    uint64_t rays_lost;   /* rays absorbed: they met a surface that carries no light on */
 } radm_ff_stats;
 
 typedef struct radm_ff_context radm_ff_context;
@@ -141,8 +141,8 @@ radm_result radm_formfactor_compute(const radm_ff_context *ctx, uint32_t threads
                                     radm_ff_stats *stats, radm_ff_progress_fn progress, void *user, radm_error *err);
 
 /* The row-sum stats, and the clamp of rows over 1 (see above), on a full
- * symmetric F. */
-void radm_formfactor_finish(float *F, uint32_t n, radm_ff_stats *stats);
+ * reciprocal F. Returns 0 (nothing scaled) when out of memory. */
+int radm_formfactor_finish(float *F, uint32_t n, radm_ff_stats *stats);
 
 /* The exact unoccluded form factor from a differential area at point x
  * (unit normal nx) to a planar polygon (vertices counterclockwise seen from

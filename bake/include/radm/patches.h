@@ -61,7 +61,7 @@ typedef struct radm_bake_patch {
     float point[3];    /* centroid of the surface it stands for (world, metres) */
     float normal[3];   /* the face's outward unit normal */
     float area;        /* m^2: voxel_size^2 from the voxel model; the form factors replace it by the area of
-                          the surface it stands for (radm_ff_areas); the container records
+                          the surface it stands for (radm_formfactor_compute's areas); the container records
                           min(area, voxel_size^2) */
     float coverage;    /* projected surface area / face area (>= 0; can exceed 1) */
     uint32_t samples;  /* its sample points found (radm_patch_set.sample_*), <= RADM_PATCH_SAMPLES;

@@ -120,4 +120,11 @@ void radm_pipeline_scene_lights(const radm_scene *scene, radm_light *lights);
 radm_result radm_pipeline_sender_weights(const radm_scene *scene, const radm_patch_set *set, const uint32_t *sub,
                                          uint32_t m, float *weight, int *any, radm_error *err);
 
+/* co->sender_weight from radm_pipeline_sender_weights unless the caller gave
+ * some (or the scene's lights give none); *owned is what the caller frees
+ * after the compression (NULL when nothing was made). */
+radm_result radm_pipeline_default_sender_weights(const radm_scene *scene, const radm_patch_set *set,
+                                                 const uint32_t *sub, uint32_t m, radm_compress_options *co,
+                                                 float **owned, radm_error *err);
+
 #endif

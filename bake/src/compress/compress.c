@@ -1057,7 +1057,7 @@ static void row_sparse_columns(const enc_ctx *x, const uint8_t *image, const flo
             tot[1][c] += w * tv[c];
         }
         sc->take[col] = (uint8_t)split_entry(x, tv, dense, sparse);
-        if (sc->take[col]) continue; /* exact: T - dense is stored */
+        if (sc->take[col] || !x->corrections) continue; /* exact: T - dense is stored; or no corrections */
         dense_decoded_at(x, image, tab, rr, col, cache, d);
         for (uint32_t c = 0; c < nc; c++) {
             const float e = d[c] - tv[c];

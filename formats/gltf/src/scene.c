@@ -191,6 +191,10 @@ void radm_scene_albedo_max(const radm_scene *s, float *out)
 
 void radm_scene_albedo_at(const radm_scene *s, uint32_t t, float b1, float b2, float out[3])
 {
+    if (!s->material || t >= s->triangle_count || s->material[t] >= s->material_count) {
+        out[0] = out[1] = out[2] = 0.0f; /* no material: reflects nothing */
+        return;
+    }
     const radm_material *m = &s->materials[s->material[t]];
     sample_ref(s, &m->albedo_texture, t, b1, b2, out);
     float metallic = m->metallic, transmission = m->transmission, tex[3];

@@ -337,6 +337,15 @@ struct Loader {
         if (ip < 0) fail(RADM_ERROR_MALFORMED, where + "/attributes", "no POSITION attribute");
         g.pos = read_floats(ip, TINYGLTF_TYPE_VEC3, true, where + "/attributes/POSITION");
         g.vertices = g.pos.size() / 3;
+        /* counts first: a huge count is refused before anything is read */
+        for (const char *name : {"NORMAL", "TEXCOORD_0", "TEXCOORD_1", "COLOR_0"}) {
+            int i = attribute(p, name);
+            if (i < 0) continue;
+            const tinygltf::Accessor &a = accessor(i, where + "/attributes/" + name);
+            if (a.count != g.vertices)
+                fail(RADM_ERROR_INCONSISTENT, where + "/attributes/" + name, "%zu elements where POSITION has %zu",
+                     a.count, g.vertices);
+        }
         int in = attribute(p, "NORMAL");
         if (in >= 0) g.nrm = read_floats(in, TINYGLTF_TYPE_VEC3, true, where + "/attributes/NORMAL");
         for (int s = 0; s < 2; s++) {
@@ -347,18 +356,14 @@ struct Loader {
         int ic = attribute(p, "COLOR_0");
         if (ic >= 0) {
             const tinygltf::Accessor &a = accessor(ic, where + "/attributes/COLOR_0");
-            const int type = a.type == TINYGLTF_TYPE_VEC4 ? TINYGLTF_TYPE_VEC4 : TINYGLTF_TYPE_VEC3;
+            if (a.type != TINYGLTF_TYPE_VEC3 && a.type != TINYGLTF_TYPE_VEC4)
+                fail(RADM_ERROR_MALFORMED, where + "/attributes/COLOR_0", "must be VEC3 or VEC4");
+            const int type = a.type;
             std::vector<float> c = read_floats(ic, type, false, where + "/attributes/COLOR_0");
             const size_t nc = type == TINYGLTF_TYPE_VEC4 ? 4 : 3;
             g.col.resize(c.size() / nc * 3);
             for (size_t i = 0; i < c.size() / nc; i++)
                 for (size_t k = 0; k < 3; k++) g.col[i * 3 + k] = c[i * nc + k];
-        }
-        for (const char *name : {"NORMAL", "TEXCOORD_0", "TEXCOORD_1", "COLOR_0"}) {
-            int i = attribute(p, name);
-            if (i >= 0 && model.accessors[(size_t)i].count != g.vertices)
-                fail(RADM_ERROR_INCONSISTENT, where + "/attributes/" + name, "%zu elements where POSITION has %zu",
-                     model.accessors[(size_t)i].count, g.vertices);
         }
         if (p.indices >= 0) {
             g.idx = read_indices(p.indices, g.vertices, where + "/indices");

@@ -320,7 +320,8 @@ static void bk_row_at(const bk_job *j, uint32_t row)
     const rt_scene *rt = j->rt;
     for (uint32_t x = 0; x < j->width; x++) {
         double px[3] = {0, 0, 0};
-        /* 2 x 2 fixed sub-pixel positions: anti-aliased edges, no noise. */
+        /* 2 x 2 fixed sub-pixel positions: anti-aliased edges (the gather's
+         * pattern is shifted per sub-pixel, gathered_indirect) */
         for (int s = 0; s < 4; s++) {
             const size_t b = (((size_t)(row - j->band_y0) * j->width + x) * 4 + (size_t)s) * 3;
             float o[3], d[3];
@@ -632,7 +633,6 @@ void radm_baked_close(radm_baked *b)
 }
 
 const radm_asset *radm_baked_asset(const radm_baked *b) { return &b->asset; }
-const char *radm_baked_radm_path(const radm_baked *b) { return b->radm_path; }
 
 /* The patches' light under the scene's own lights, as the display uses it:
  * the direct irradiance at each patch measured on the real triangles, the
@@ -707,9 +707,10 @@ radm_result radm_render_baked(const char *gltf_path, const radm_scene *scene, co
     const uint32_t n = asset->meta.patch_count;
     float *ind = malloc(sizeof(float) * 3 * (size_t)(n ? n : 1));
     if (!ind) {
+        r = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, b->radm_path, "render", UINT64_MAX,
+                           "out of memory for %u patches", n);
         radm_baked_close(b);
-        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, b->radm_path, "render", UINT64_MAX,
-                              "out of memory for %u patches", n);
+        return r;
     }
     double solve_ms = 0.0;
     radm_bc1_decoder driver_rule = RADM_BC1_DECODER_INVALID;

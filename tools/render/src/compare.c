@@ -49,6 +49,7 @@ static void artefacts(const float *render, const float *direct, const float *ref
     double *ir = malloc(sizeof(double) * bw * bh), *ib = malloc(sizeof(double) * bw * bh);
     double *rr = malloc(sizeof(double) * bw * bh);
     out->artefact_share = NAN;
+    if (flags) memset(flags, 0, (size_t)bw * bh);
     if (!ir || !ib || !rr) {
         free(ir), free(ib), free(rr);
         return;

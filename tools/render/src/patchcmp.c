@@ -117,26 +117,24 @@ static radm_result exact_indirect(const radm_scene *scene, const radm_asset *ass
     if (r == RADM_OK) {
         for (uint32_t p = 0; p < n; p++)
             for (int c = 0; c < 3; c++) {
-                double d = (double)set.patches[p].albedo[c] * direct_irr[3 * (size_t)p + c];
-                if (asset->meta.feed == RADM_FEED_EMISSION) d += set.patches[p].emission[c];
-                D[3 * (size_t)p + c] = d;
+                D[3 * (size_t)p + c] = (double)set.patches[p].albedo[c] * direct_irr[3 * (size_t)p + c];
             }
         r = radm_reference_indirect(F, &set, D, H, threads, residual, err);
     }
     for (size_t k = 0; r == RADM_OK && k < (size_t)n * 3; k++) out[k] = (float)H[k];
-    /* the same fed the reference's direct light */
-    if (r == RADM_OK) {
+    /* the same fed the reference's direct light (the same numbers when the
+     * reference takes its direct light as the feed does: one solve) */
+    const int same_feed = memcmp(direct_irr, direct_ref, sizeof(float) * 3 * (size_t)n) == 0;
+    if (r == RADM_OK && same_feed) memcpy(out_ref, out, sizeof(float) * 3 * (size_t)n);
+    if (r == RADM_OK && !same_feed) {
         for (uint32_t p = 0; p < n; p++)
-            for (int c = 0; c < 3; c++) {
-                double d = (double)set.patches[p].albedo[c] * direct_ref[3 * (size_t)p + c];
-                if (asset->meta.feed == RADM_FEED_EMISSION) d += set.patches[p].emission[c];
-                D[3 * (size_t)p + c] = d;
-            }
+            for (int c = 0; c < 3; c++)
+                D[3 * (size_t)p + c] = (double)set.patches[p].albedo[c] * direct_ref[3 * (size_t)p + c];
         double res2 = 0;
         r = radm_reference_indirect(F, &set, D, H, threads, &res2, err);
         if (residual && res2 > *residual) *residual = res2;
+        for (size_t k = 0; r == RADM_OK && k < (size_t)n * 3; k++) out_ref[k] = (float)H[k];
     }
-    for (size_t k = 0; r == RADM_OK && k < (size_t)n * 3; k++) out_ref[k] = (float)H[k];
     for (uint32_t p = 0; r == RADM_OK && p < n; p++) {
         double acc = 0;
         for (uint32_t q = 0; q < n; q++) acc += F[(size_t)p * n + q];
@@ -149,12 +147,12 @@ static radm_result exact_indirect(const radm_scene *scene, const radm_asset *ass
     return r;
 }
 
-static void write_csv(const char *path, const radm_asset *asset, const radm_patch_reference *ref,
-                      const float *direct_irr, const float *exact, const float *exact_ref, const float *rowsum,
-                      const float *file, const float *disp)
+static int write_csv(const char *path, const radm_asset *asset, const radm_patch_reference *ref,
+                     const float *direct_irr, const float *exact, const float *exact_ref, const float *rowsum,
+                     const float *file, const float *disp)
 {
     FILE *f = fopen(path, "w");
-    if (!f) return;
+    if (!f) return 0;
     fprintf(f,
             "patch,i,j,k,axis,in_matrix,albedo,point_x,point_y,point_z,surface_points,direct_fed,direct_ref,"
             "noise,coverage,rowsum,ref_r,ref_g,ref_b,exact_r,exact_g,exact_b,file_r,file_g,file_b,display_r,"
@@ -171,7 +169,8 @@ static void write_csv(const char *path, const radm_asset *asset, const radm_patc
             for (int c = 0; c < 3; c++) fprintf(f, ",%.5g", cols[m] ? cols[m][i + (size_t)c] : NAN);
         fputc('\n', f);
     }
-    fclose(f);
+    const int ok = !ferror(f);
+    return fclose(f) == 0 && ok;
 }
 
 radm_result radm_compare_patches(const char *gltf_path, const radm_scene *scene, const radm_patch_compare_options *o,
@@ -188,15 +187,19 @@ radm_result radm_compare_patches(const char *gltf_path, const radm_scene *scene,
     float *file = malloc(sizeof(float) * n3), *exact = o->skip_exact ? NULL : malloc(sizeof(float) * n3);
     float *exact_ref = o->skip_exact ? NULL : malloc(sizeof(float) * n3);
     float *rowsum = o->skip_exact ? NULL : malloc(sizeof(float) * (n + 1));
-    float *disp = malloc(sizeof(float) * n3), *dfed = malloc(sizeof(float) * n3);
+    float *disp = malloc(sizeof(float) * n3);
     uint8_t *use = calloc((size_t)n + 1, 1);
     radm_patch_reference ref;
     memset(&ref, 0, sizeof ref);
     float *pts_ind = NULL;
-    if (!exitance || !direct_irr || !file || (!o->skip_exact && (!exact || !exact_ref || !rowsum)) || !disp || !dfed ||
-        !use)
+    if (!exitance || !direct_irr || !file || (!o->skip_exact && (!exact || !exact_ref || !rowsum)) || !disp || !use)
         r = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, gltf_path, "compare", UINT64_MAX,
                            "out of memory for %u patches", n);
+    /* the reference's indirect light leaves the emitters' own light out,
+     * which a feed-emission file's transfer carries (T E) */
+    if (r == RADM_OK && asset->meta.feed == RADM_FEED_EMISSION)
+        r = radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, gltf_path, "compare", UINT64_MAX,
+                           "--per-patch needs a bake with --feed direct (this file feeds emission)");
     if (r == RADM_OK) r = radm_baked_patch_light(b, scene, &o->render, exitance, direct_irr, err);
     /* The file's indirect irradiance: the runtime's exitance over the albedo. */
     for (uint32_t p = 0; r == RADM_OK && p < n; p++)
@@ -240,22 +243,24 @@ radm_result radm_compare_patches(const char *gltf_path, const radm_scene *scene,
             use[p] =
                 ref.points[p] > 0 && (lum(ref.indirect + i) > 0 || lum(file + i) > 0 || (exact && lum(exact + i) > 0));
             out->measured += use[p];
-            /* the direct figure: over the patches either side sees lit */
-            for (int c = 0; c < 3; c++) dfed[i + (size_t)c] = direct_irr[i + (size_t)c];
         }
         if (exact) figure(exact, ref.indirect, use, n, &out->exact);
         if (exact) figure(exact_ref, ref.indirect, use, n, &out->exact_ref_feed);
         figure(file, ref.indirect, use, n, &out->file);
         figure(disp, ref.indirect, use, n, &out->display);
-        for (uint32_t p = 0; p < n; p++) use[p] = lum(ref.direct + 3 * (size_t)p) > 0 || lum(dfed + 3 * (size_t)p) > 0;
-        figure(dfed, ref.direct, use, n, &out->direct);
+        /* the direct figure: over the patches either side sees lit */
+        for (uint32_t p = 0; p < n; p++)
+            use[p] = lum(ref.direct + 3 * (size_t)p) > 0 || lum(direct_irr + 3 * (size_t)p) > 0;
+        figure(direct_irr, ref.direct, use, n, &out->direct);
         out->paths = ref.paths;
         out->noise = ref.median_noise;
         if (!exact) {
             out->exact.ratio = out->exact.rel_rms = out->exact.median_ratio = NAN;
             out->exact_ref_feed = out->exact;
         }
-        if (csv_path) write_csv(csv_path, asset, &ref, direct_irr, exact, exact_ref, rowsum, file, disp);
+        if (csv_path && !write_csv(csv_path, asset, &ref, direct_irr, exact, exact_ref, rowsum, file, disp))
+            r = radm_error_set(err, RADM_ERROR_IO, csv_path, "compare", UINT64_MAX,
+                               "could not write the per-patch table");
     }
     radm_patch_reference_free(&ref);
     free(pts_ind);
@@ -266,7 +271,6 @@ radm_result radm_compare_patches(const char *gltf_path, const radm_scene *scene,
     free(exact_ref);
     free(rowsum);
     free(disp);
-    free(dfed);
     free(use);
     radm_baked_close(b);
     return r;

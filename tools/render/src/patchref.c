@@ -237,6 +237,9 @@ radm_result radm_patch_reference_make(const struct radm_scene *scene, const stru
     if (!o.max_paths) o.max_paths = 16384;
     if (!o.area_samples) o.area_samples = 8;
     if (!o.seed) o.seed = 1;
+    if (!(o.noise > 0.0 && o.noise <= 1.0) || o.min_paths > (1u << 24) || o.max_paths > (1u << 24))
+        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "patch reference", UINT64_MAX,
+                              "noise %g outside (0, 1] or more than 2^24 paths a patch", o.noise);
     const uint32_t unit = UNIT;
     o.min_paths = (o.min_paths + unit - 1) / unit * unit;
     o.max_paths = o.max_paths / unit * unit;

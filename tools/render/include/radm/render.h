@@ -133,7 +133,6 @@ typedef struct radm_baked radm_baked;
 radm_result radm_baked_open(const char *gltf_path, radm_baked **out, radm_error *err);
 void radm_baked_close(radm_baked *b);
 const struct radm_asset *radm_baked_asset(const radm_baked *b);
-const char *radm_baked_radm_path(const radm_baked *b);
 
 /* The patches' light under the scene's own lights, as radm_render_baked
  * computes it before shading (the CPU runtime): exitance (N x 3, patch
