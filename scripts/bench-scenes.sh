@@ -5,11 +5,13 @@
 # same view; with --convergence also baked at --patches 4096 and 16384 and
 # compared against the same reference.
 #
-#   bash scripts/bench-scenes.sh [--convergence] [--compare-only] [--out DIR] [NAME=FILE ...]
+#   bash scripts/bench-scenes.sh [--convergence] [--compare-only | --keep-references] [--out DIR] [NAME=FILE ...]
 #
 # --compare-only keeps the bakes and references already in DIR and runs the
 # image compares again, without the per-patch figures (after a change to the
-# display alone).
+# display alone). --keep-references bakes again and runs every compare
+# (per-patch figures included) against the path-traced references already in
+# DIR (after a change to the bake alone: the path tracer's image is the same).
 #
 # Without NAME=FILE arguments: the Cornell box (examples/) and, when Debian's
 # assimp-testmodels is installed, 2CylinderEngine with a 200000 cd point
@@ -25,14 +27,15 @@
 # (DIR/NAME/reference.exr) and the compare pictures (DIR/NAME/compare/compare.png).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-out=bench-scenes-out conv=0 again=0 scenes=()
+out=bench-scenes-out conv=0 again=0 keepref=0 scenes=()
 while [ $# -gt 0 ]; do
   case $1 in
     --convergence) conv=1 ;;
     --compare-only) again=1 ;;
+    --keep-references) keepref=1 ;;
     --out) out=${2:?bench-scenes: --out needs DIR}; shift ;;
     *=*) scenes+=("$1") ;;
-    *) echo "bench-scenes: expected --convergence, --compare-only, --out DIR or NAME=FILE, got '$1'" >&2; exit 2 ;;
+    *) echo "bench-scenes: expected --convergence, --compare-only, --keep-references, --out DIR or NAME=FILE, got '$1'" >&2; exit 2 ;;
   esac
   shift
 done
@@ -40,6 +43,7 @@ radm=${RADM:-build/tools/radm/radm}
 [ -x "$radm" ] || { echo "bench-scenes: $radm not built (bash scripts/build.sh)" >&2; exit 2; }
 [ -x /usr/bin/time ] || { echo "bench-scenes: needs GNU time (/usr/bin/time: apt-get install time)" >&2; exit 2; }
 mkdir -p "$out"
+[ "$again" = 1 ] && [ "$keepref" = 1 ] && { echo "bench-scenes: --compare-only and --keep-references exclude each other" >&2; exit 2; }
 if [ ${#scenes[@]} -eq 0 ]; then
   scenes=("cornell=examples/cornell/cornell.gltf")
   engine=/usr/share/assimp/models/glTF2/2CylinderEngine-glTF-Binary/2CylinderEngine.glb
@@ -94,9 +98,14 @@ for sc in "${scenes[@]}"; do
     "$radm" compare "$d/$name.$ext" -o "$d/compare" --reference "$d/reference.exr" --json --quiet \
       >"$d/compare.json"
   else
+    ref=(--spp 256)
+    if [ "$keepref" = 1 ]; then
+      [ -f "$d/reference.exr" ] || { echo "bench-scenes: $d has no reference (run without --keep-references first)" >&2; exit 1; }
+      ref=(--reference "$d/reference.exr")
+    fi
     /usr/bin/time -v "$radm" bake "$file" -o "$d/$name.$ext" --json --quiet >"$d/bake.json" 2>"$d/bake.time"
-    "$radm" compare "$d/$name.$ext" -o "$d/compare" --spp 256 --per-patch --json --quiet >"$d/compare.json"
-    cp "$d/compare/reference.exr" "$d/reference.exr"
+    "$radm" compare "$d/$name.$ext" -o "$d/compare" "${ref[@]}" --per-patch --json --quiet >"$d/compare.json"
+    [ "$keepref" = 1 ] || cp "$d/compare/reference.exr" "$d/reference.exr"
   fi
   figures "$name" "$d/bake.json" "$d/compare.json" "$d/bake.time"
   if [ "$conv" = 1 ]; then

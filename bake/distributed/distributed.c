@@ -1321,6 +1321,38 @@ static radm_result transfer_to_slabs(dist_bake *d, radm_error *err)
     return RADM_OK;
 }
 
+/* *out: radm_pipeline_emitter_irradiance from rank 0's emitter columns, on
+ * every rank (the other ranks add zeros: the sum is rank 0's floats). */
+static radm_result emitter_light(dist_bake *d, float **out, radm_error *err)
+{
+    radm_bake_result *b = &d->r->bake;
+    const uint32_t m = d->m;
+    float *e = NULL;
+    radm_result rc = RADM_OK;
+    if (d->g.rank == 0)
+        rc = radm_pipeline_emitter_irradiance(&b->patches, b->transfer.index, m, NULL, 0, b->emitter_ff, &e, err);
+    double *v = calloc((size_t)m * 3 + 1, sizeof *v);
+    if (rc == RADM_OK && !v) rc = out_of_memory(err);
+    if ((rc = radm_distributed_agree(rc, err)) != RADM_OK) {
+        free(e);
+        free(v);
+        return rc;
+    }
+    if (e)
+        for (size_t i = 0; i < (size_t)m * 3; i++) v[i] = e[i];
+    cb_sum(&d->g, v, (int)(3 * m));
+    if (!e) e = malloc(sizeof(float) * ((size_t)m * 3 + 1));
+    if (e)
+        for (size_t i = 0; i < (size_t)m * 3; i++) e[i] = (float)v[i];
+    free(v);
+    if ((rc = radm_distributed_agree(e ? RADM_OK : out_of_memory(err), err)) != RADM_OK) {
+        free(e);
+        return rc;
+    }
+    *out = e;
+    return RADM_OK;
+}
+
 /* Compression where the rows live. */
 static radm_result compress_slabs(dist_bake *d, radm_error *err)
 {
@@ -1333,11 +1365,17 @@ static radm_result compress_slabs(dist_bake *d, radm_error *err)
                              cb_all,         cb_root};
     radm_compress_options co = d->opts->compress;
     if (!co.threads) co.threads = d->g.threads;
-    /* the same sender weights as the single-process bake (every rank computes them) */
-    float *w = NULL;
-    radm_result rc = radm_distributed_agree(
-        radm_pipeline_default_sender_weights(d->scene, &r->bake.patches, r->bake.transfer.index, d->m, &co, &w, err),
-        err);
+    /* the same sender weights as the single-process bake (every rank computes
+     * them), with the emitters' light from rank 0's emitter columns */
+    float *w = NULL, *emit = NULL;
+    const radm_feed feed = d->opts->feed ? d->opts->feed : RADM_FEED_DIRECT;
+    radm_result rc = RADM_OK;
+    if (feed == RADM_FEED_DIRECT && d->k) rc = emitter_light(d, &emit, err);
+    if (rc == RADM_OK)
+        rc = radm_distributed_agree(radm_pipeline_default_sender_weights(
+                                        d->scene, &r->bake.patches, r->bake.transfer.index, d->m, emit, &co, &w, err),
+                                    err);
+    free(emit);
     if (rc == RADM_OK)
         rc = radm_distributed_agree(radm_compress_dist_run(&cd, d->m, (uint32_t)d->nc, d->perm_sub, &co, &r->comp, err),
                                     err);

@@ -331,6 +331,29 @@ static void take_matrix(finish_state *f)
     r->seconds_matrix = radm_monotonic_seconds() - t0;
 }
 
+radm_result radm_pipeline_emitter_irradiance(const radm_patch_set *set, const uint32_t *sub, uint32_t m, const float *F,
+                                             uint32_t n, const float *emitter_ff, float **out, radm_error *err)
+{
+    *out = NULL;
+    if (!set->has_emission || (!F && !emitter_ff)) return RADM_OK;
+    uint32_t k = 0;
+    for (uint32_t b = 0; b < m; b++) k += radm_bake_patch_emits(&set->patches[sub[b]]);
+    if (!k) return RADM_OK;
+    float *e = calloc((size_t)m * 3, sizeof *e);
+    if (!e) return out_of_memory(err);
+    for (uint32_t b = 0, ke = 0; b < m; b++) {
+        const radm_bake_patch *pe = &set->patches[sub[b]];
+        if (!radm_bake_patch_emits(pe)) continue;
+        for (uint32_t a = 0; a < m; a++) {
+            const float ff = F ? F[(size_t)sub[a] * n + sub[b]] : emitter_ff[(size_t)ke * m + a];
+            for (int c = 0; c < 3; c++) e[(size_t)a * 3 + c] += ff * pe->emission[c];
+        }
+        ke++;
+    }
+    *out = e;
+    return RADM_OK;
+}
+
 /* The storage order and the compression of the matrix held here into r->comp. */
 static radm_result compress_matrix(finish_state *f, radm_error *err)
 {
@@ -350,8 +373,11 @@ static radm_result compress_matrix(finish_state *f, radm_error *err)
     }
     radm_compress_options co = opts->compress;
     if (!co.threads) co.threads = opts->bake.threads;
-    float *w = NULL;
-    rc = radm_pipeline_default_sender_weights(f->scene, f->set, f->sub, m, &co, &w, err);
+    float *w = NULL, *emit = NULL;
+    if (f->feed == RADM_FEED_DIRECT)
+        rc = radm_pipeline_emitter_irradiance(f->set, f->sub, m, f->F, f->n, NULL, &emit, err);
+    if (rc == RADM_OK) rc = radm_pipeline_default_sender_weights(f->scene, f->set, f->sub, m, emit, &co, &w, err);
+    free(emit);
     if (rc == RADM_OK) rc = radm_compress((const float *const *)f->Tsub, m, r->channels, perm_sub, &co, &r->comp, err);
     r->seconds_compress = r->comp.seconds;
     free(w);

@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "radm/pipeline.h"
+#include "radm/runtime.h"
 #include "radm_common.h"
 #include "rtscene.h"
 
@@ -60,13 +61,77 @@ static void light_at(const radm_rt *rt, const radm_patch_set *set, const radm_li
     for (int k = 0; k < 3; k++) out[k] += (double)l->color[k] * l->intensity * cosine * atten;
 }
 
+/* The direct light the runtime's own helper (radm_direct_compute: the
+ * patch's point with the face's normal, shadows marched through the occupied
+ * voxels) gives each matrix patch, as the norm over channels of albedo x
+ * irradiance into hw[m]: an engine that feeds the helper's light sees that,
+ * not the real triangles' (the two differ on a tilted surface and where a
+ * voxel casts a shadow a wall thinner than it does not), and a column the
+ * helper lights but the triangles leave dark had only the floor's weight (the
+ * worst visible patch of Sponza's compression 0.37 of its light). */
+static radm_result helper_weights(const radm_patch_set *set, const uint32_t *sub, uint32_t m, const radm_light *lights,
+                                  uint32_t light_count, const float *emit_irr, float *hw, radm_error *err)
+{
+    const uint32_t n = set->count;
+    radm_patch *pt = calloc(n ? n : 1, sizeof *pt);
+    float *dir = malloc(sizeof(float) * 3 * (n ? n : 1));
+    if (!pt || !dir) {
+        free(pt);
+        free(dir);
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, NULL, "sender weights", UINT64_MAX, "out of memory");
+    }
+    for (uint32_t i = 0; i < n; i++) {
+        const radm_bake_patch *p = &set->patches[i];
+        for (int k = 0; k < 3; k++) {
+            pt[i].voxel[k] = (uint32_t)p->voxel[k];
+            pt[i].point[k] = p->point[k];
+            pt[i].albedo[k] = p->albedo[k];
+        }
+        pt[i].axis = p->axis;
+    }
+    radm_asset asset;
+    memset(&asset, 0, sizeof asset);
+    radm_meta *meta = &asset.meta;
+    meta->patch_count = n;
+    meta->matrix_size = m;
+    meta->feed = RADM_FEED_EMISSION;
+    meta->voxel_size = (float)set->voxel_size;
+    for (int k = 0; k < 3; k++) {
+        meta->grid_origin[k] = (float)set->origin[k];
+        meta->grid_dims[k] = set->dims[k];
+    }
+    asset.patches = pt;
+    asset.perm = sub;
+    radm_direct *d = NULL;
+    radm_result rc = radm_direct_create(&asset, NULL, &d, err);
+    if (rc == RADM_OK) rc = radm_direct_compute(d, lights, light_count, RADM_DIRECT_NO_EMISSIVE, dir, err);
+    radm_direct_destroy(d);
+    if (rc == RADM_OK)
+        for (uint32_t a = 0; a < m; a++) {
+            const uint32_t i = sub[a];
+            double w = 0.0;
+            for (int c = 0; c < 3; c++) {
+                const double e = emit_irr ? (double)emit_irr[(size_t)a * 3 + c] : 0.0;
+                const double v = (double)set->patches[i].albedo[c] * (dir[(size_t)i * 3 + c] + e);
+                w += v * v;
+            }
+            hw[a] = isfinite(w) ? (float)sqrt(w) : 0.0f;
+        }
+    free(pt);
+    free(dir);
+    return rc;
+}
+
 radm_result radm_pipeline_sender_weights(const radm_scene *scene, const radm_patch_set *set, const uint32_t *sub,
-                                         uint32_t m, float *weight, int *any, radm_error *err)
+                                         uint32_t m, const float *emit_irr, float *weight, float *feeds, int *any,
+                                         radm_error *err)
 {
     *any = 0;
     for (uint32_t a = 0; a < m; a++) weight[a] = 0.0f;
-    if (!scene->light_count || !m) return RADM_OK;
-    radm_light *lights = calloc(scene->light_count, sizeof *lights);
+    if (feeds)
+        for (size_t a = 0; a < 2 * (size_t)m; a++) feeds[a] = 0.0f;
+    if ((!scene->light_count && !emit_irr) || !m) return RADM_OK;
+    radm_light *lights = calloc(scene->light_count ? scene->light_count : 1, sizeof *lights);
     if (!lights)
         return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, NULL, "sender weights", UINT64_MAX, "out of memory");
     radm_pipeline_scene_lights(scene, lights);
@@ -104,14 +169,37 @@ radm_result radm_pipeline_sender_weights(const radm_scene *scene, const radm_pat
         }
         double w = 0.0;
         for (int c = 0; c < 3; c++) {
-            const double d = (double)P->albedo[c] * irr[c] / S;
+            const double d = (double)P->albedo[c] * (irr[c] / S + (emit_irr ? emit_irr[(size_t)a * 3 + c] : 0.0f));
             w += d * d;
         }
         weight[a] = (float)sqrt(w);
         sum += weight[a];
     }
     radm_rt_release(&rt);
+    float *hw = malloc(sizeof(float) * m);
+    rc = hw ? helper_weights(set, sub, m, lights, scene->light_count, emit_irr, hw, err)
+            : radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, NULL, "sender weights", UINT64_MAX, "out of memory");
     free(lights);
+    if (rc != RADM_OK) {
+        free(hw);
+        return rc;
+    }
+    if (feeds) {
+        memcpy(feeds, weight, sizeof(float) * m);
+        memcpy(feeds + m, hw, sizeof(float) * m);
+    }
+    /* each patch's larger share of the two feeds' light, at the triangles' scale */
+    double hsum = 0.0;
+    for (uint32_t a = 0; a < m; a++) hsum += hw[a];
+    if (hsum > 0.0 && isfinite(hsum)) {
+        const double ref = sum > 0.0 && isfinite(sum) ? sum : hsum;
+        sum = 0.0;
+        for (uint32_t a = 0; a < m; a++) {
+            weight[a] = (float)fmax((double)weight[a], hw[a] * (ref / hsum));
+            sum += weight[a];
+        }
+    }
+    free(hw);
     if (!(sum > 0.0) || !isfinite(sum)) {
         for (uint32_t a = 0; a < m; a++) weight[a] = 0.0f;
         return RADM_OK;
@@ -125,20 +213,22 @@ radm_result radm_pipeline_sender_weights(const radm_scene *scene, const radm_pat
 }
 
 radm_result radm_pipeline_default_sender_weights(const radm_scene *scene, const radm_patch_set *set,
-                                                 const uint32_t *sub, uint32_t m, radm_compress_options *co,
-                                                 float **owned, radm_error *err)
+                                                 const uint32_t *sub, uint32_t m, const float *emit_irr,
+                                                 radm_compress_options *co, float **owned, radm_error *err)
 {
     *owned = NULL;
     if (co->sender_weight || !m) return RADM_OK;
-    float *w = malloc(sizeof(float) * m);
+    float *w = malloc(sizeof(float) * 3 * (size_t)m); /* the weights, then the two feeds */
     if (!w) return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, NULL, "sender weights", UINT64_MAX, "out of memory");
     int any = 0;
-    radm_result rc = radm_pipeline_sender_weights(scene, set, sub, m, w, &any, err);
+    radm_result rc = radm_pipeline_sender_weights(scene, set, sub, m, emit_irr, w, w + m, &any, err);
     if (rc != RADM_OK || !any) {
         free(w);
         return rc;
     }
     co->sender_weight = w;
+    co->row_feed[0] = w + m;
+    co->row_feed[1] = w + 2 * (size_t)m;
     *owned = w;
     return RADM_OK;
 }

@@ -51,7 +51,8 @@ static radm_result run(const synth_scene *s, uint32_t channels, const radm_compr
 /* The defaults on the small box (about 400 patches): radiosity RMS under the
  * benchmark's 0.6% target and, without the row corrections, at most 0.53
  * byte per entry (plus a little for the padding of a small N, hence 0.56);
- * the corrections add at most 1/8 byte per entry and lower the worst patch.
+ * the corrections (at most m / 16 entries a row, 1 byte per entry if every row
+ * took them all) add under 1/8 byte per entry here and lower the worst patch.
  * The worst patch gets 15% here, not the 10% of the 4k target: at this size
  * one ceiling patch next to the lamp sends over half of all direct light, so
  * one entry's BC1 error sets a dim patch's whole indirect light (measured
@@ -95,6 +96,64 @@ static void test_default_error_bounds(void)
     radm_compressed_free(&p);
     radm_compressed_free(&u);
     radm_compressed_free(&c);
+}
+
+/* A second feed of direct light the row corrections hold the rows to (the
+ * runtime helper's, in the bake): a lamp low in a corner the sender weights
+ * (the ceiling lamp) know nothing of. With it as row_feed[1], the worst
+ * patch under that lamp's light falls, and the ceiling lamp's stays as
+ * good as with its own feed alone. */
+static void test_row_feed(void)
+{
+    ensure_scenes();
+    const uint32_t m = scene.m;
+    const double lamp[3] = {40.0, 30.0, 40.0}, power = 4.0e6;
+    float *D2[3], *w1 = malloc(m * sizeof(float)), *w2 = malloc(m * sizeof(float));
+    for (int c = 0; c < 3; c++) D2[c] = malloc(m * sizeof(float));
+    for (uint32_t i = 0; i < m; i++) {
+        double d[3], r2 = 0, ci = 0;
+        for (int k = 0; k < 3; k++) {
+            d[k] = lamp[k] - scene.centre[i][k];
+            r2 += d[k] * d[k];
+        }
+        for (int k = 0; k < 3; k++) ci += scene.normal[i][k] * d[k];
+        const double e = ci > 0 ? power * (ci / sqrt(r2)) / (4.0 * 3.14159265358979 * r2) : 0.0;
+        double n1 = 0, n2 = 0;
+        for (int c = 0; c < 3; c++) {
+            D2[c][i] = (float)(scene.albedo[i][c] * e);
+            n1 += (double)scene.D[c][i] * scene.D[c][i];
+            n2 += (double)D2[c][i] * D2[c][i];
+        }
+        w1[i] = (float)sqrt(n1);
+        w2[i] = (float)sqrt(n2);
+    }
+    double worst[2][2]; /* [without, with row_feed[1]][lamp: ceiling, corner] */
+    for (int v = 0; v < 2; v++) {
+        radm_compress_options o;
+        memset(&o, 0, sizeof o);
+        o.sender_weight = w1;
+        o.row_feed[0] = w1;
+        o.row_feed[1] = v ? w2 : NULL;
+        radm_compressed c;
+        CHECK_EQ_INT(run(&scene, 3, &o, &c, NULL, NULL, &worst[v][0]), RADM_OK);
+        float *dec[3];
+        for (int k = 0; k < 3; k++) dec[k] = malloc((size_t)m * m * sizeof(float));
+        radm_compressed_decode(&c, dec);
+        radm_radiosity_error((const float *const *)scene.T, (const float *const *)dec, m, 3, (const float *const *)D2,
+                             NULL, &worst[v][1]);
+        for (int k = 0; k < 3; k++) free(dec[k]);
+        radm_compressed_free(&c);
+    }
+    printf("row feed: worst patch under the corner lamp %.3g%% -> %.3g%%, under the ceiling lamp %.3g%% -> %.3g%%\n",
+           100 * worst[0][1], 100 * worst[1][1], 100 * worst[0][0], 100 * worst[1][0]);
+    CHECK_MSG(worst[1][1] < worst[0][1], "the corner lamp's worst patch did not fall: %g -> %g", worst[0][1],
+              worst[1][1]);
+    CHECK_MSG(worst[1][1] < 0.05, "the corner lamp's worst patch %g >= 5%%", worst[1][1]);
+    CHECK_MSG(worst[1][0] <= 1.05 * worst[0][0] + 1e-3, "the ceiling lamp's worst patch rose: %g -> %g", worst[0][0],
+              worst[1][0]);
+    for (int c = 0; c < 3; c++) free(D2[c]);
+    free(w1);
+    free(w2);
 }
 
 static void test_threads_same_bytes(void)
@@ -369,6 +428,6 @@ static void test_orders_are_permutations(void)
     synth_free(&grey_scene);
 }
 
-RADM_TESTS(test_default_error_bounds, test_threads_same_bytes, test_grey_one_channel, test_no_sparse_above_max,
-           test_empty_tiles_absent, test_split_rules, test_not_finite_refused, test_odd_size, test_clipped_tiles,
-           test_orders_are_permutations)
+RADM_TESTS(test_default_error_bounds, test_row_feed, test_threads_same_bytes, test_grey_one_channel,
+           test_no_sparse_above_max, test_empty_tiles_absent, test_split_rules, test_not_finite_refused, test_odd_size,
+           test_clipped_tiles, test_orders_are_permutations)

@@ -107,11 +107,18 @@ typedef struct radm_compress_options {
      * trials measure the radiosity error with it. NULL: all senders alike.
      * Must be finite and >= 0 (else RADM_ERROR_INVALID_ARGUMENT). */
     const float *sender_weight;
+    /* Optional, m entries in patch order each (NULL: not given): up to two
+     * direct-light feeds (the norm over channels of D per sender, e.g. the
+     * scene's lights on the real triangles and as the runtime's own helper
+     * computes them) that the row corrections hold each row to. None given:
+     * the sender weights serve. Finite and >= 0, like sender_weight. */
+    const float *row_feed[2];
     /* nonzero: no row corrections. By default (automatic threshold only) a
-     * row whose radiosity error, under the sender weights or under all
-     * senders alike, is above 2% gets the residuals of the entries that
-     * make most of it into the sparse part too, at most m / 32 (1 + C) a row
-     * (about 1/8 byte per matrix entry on top of the budget). */
+     * row whose radiosity error, under any of the row feeds (or the sender
+     * weights) or under all senders alike, is above 2% gets the residuals
+     * of the entries of largest error into the sparse part too, at most
+     * m / 16 a row (1 byte per matrix entry on top of the budget if every
+     * row took them all; Sponza's file grew 11%). */
     int no_row_corrections;
 } radm_compress_options;
 

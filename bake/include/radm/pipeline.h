@@ -109,22 +109,41 @@ void radm_pipeline_result_free(radm_pipeline_result *r);
  * must hold scene->light_count entries. */
 void radm_pipeline_scene_lights(const radm_scene *scene, radm_light *lights);
 
-/* The compression's sender weights (radm_compress_options.sender_weight):
- * for each of the m matrix patches (sub: matrix index -> patch) the norm
- * over channels of albedo x the irradiance the scene's own punctual lights
- * give it (mean over its surface samples, shadowed by the real triangles),
- * plus RADM_SENDER_FLOOR x the mean, so that a sender those lights leave
- * dark still counts. *any = 0 (weights all 0: use none) when the scene has
- * no punctual light or they light no patch. Deterministic (one thread). */
+/* The compression's sender weights (radm_compress_options.sender_weight)
+ * and row feeds (row_feed): for each of the m matrix patches (sub: matrix
+ * index -> patch) the norm over channels of albedo x the irradiance the
+ * scene's own punctual lights give it, in two feeds: feeds[0..m) on the
+ * real triangles (mean over its surface samples, shadowed by the
+ * triangles), feeds[m..2m) as the runtime's helper computes it
+ * (radm_direct_compute: the patch's point, the face's normal, shadows
+ * through the occupied voxels). weight is each patch's larger share of the
+ * two plus RADM_SENDER_FLOOR x the mean, so that a sender those lights leave
+ * dark still counts. emit_irr (m x 3, or NULL) is the irradiance the
+ * emissive patches give each matrix patch (F times their exitance, as the
+ * file's emitter columns give it), added to both feeds. feeds may be NULL.
+ * *any = 0 (weights all 0: use none) when the scene has no punctual light
+ * and no emitter irradiance, or they light no patch. Deterministic (one
+ * thread). */
 #define RADM_SENDER_FLOOR 0.05
 radm_result radm_pipeline_sender_weights(const radm_scene *scene, const radm_patch_set *set, const uint32_t *sub,
-                                         uint32_t m, float *weight, int *any, radm_error *err);
+                                         uint32_t m, const float *emit_irr, float *weight, float *feeds, int *any,
+                                         radm_error *err);
 
-/* co->sender_weight from radm_pipeline_sender_weights unless the caller gave
- * some (or the scene's lights give none); *owned is what the caller frees
- * after the compression (NULL when nothing was made). */
+/* *out (m x 3 floats in matrix order, the caller frees; NULL when no matrix
+ * patch emits): the irradiance the emissive matrix patches give each matrix
+ * patch, F[receiver][emitter] x exitance summed in matrix order, as the
+ * runtime's direct light takes it from the file's emitter columns. From F
+ * (n x n, patch order) or, when F is NULL, from emitter_ff (one row of m per
+ * emitter in matrix order, the distributed bake's emitter columns). */
+radm_result radm_pipeline_emitter_irradiance(const radm_patch_set *set, const uint32_t *sub, uint32_t m, const float *F,
+                                             uint32_t n, const float *emitter_ff, float **out, radm_error *err);
+
+/* co->sender_weight and co->row_feed from radm_pipeline_sender_weights
+ * unless the caller gave sender weights (or the scene's lights give none);
+ * *owned is what the caller frees after the compression (NULL when nothing
+ * was made). */
 radm_result radm_pipeline_default_sender_weights(const radm_scene *scene, const radm_patch_set *set,
-                                                 const uint32_t *sub, uint32_t m, radm_compress_options *co,
-                                                 float **owned, radm_error *err);
+                                                 const uint32_t *sub, uint32_t m, const float *emit_irr,
+                                                 radm_compress_options *co, float **owned, radm_error *err);
 
 #endif

@@ -32,8 +32,9 @@ typedef struct enc_ctx {
     float weight[3];             /* per image channel */
     radm_bc1_encoder encoder;
     radm_bc1_decoder rule;
-    float *colw; /* per storage column (padded entries 0): sender weight,
+    float *colw;    /* per storage column (padded entries 0): sender weight,
                               mean 1 over the m columns; NULL: all 1 */
+    float *roww[2]; /* the row corrections' feeds, like colw; NULL: not given */
     /* The rows this process holds: all of them ([0, m), T in patch order),
      * or with dist a slab of storage rows (radm_compress_dist_run) */
     const radm_compress_dist *dist;
@@ -661,23 +662,34 @@ static radm_result set_permutation(const uint32_t *perm, uint32_t m, radm_compre
     return RADM_OK;
 }
 
-/* x->colw: the senders' weights in storage order, normalised to mean 1
+/* *out: weights in patch order as storage order, normalised to mean 1
  * (NULL when there are none or they sum to 0). */
-static radm_result set_sender_weights(enc_ctx *x, const float *weight, radm_error *err)
+static radm_result storage_weights(const enc_ctx *x, const float *weight, const char *what, float **out,
+                                   radm_error *err)
 {
+    *out = NULL;
     if (!weight) return RADM_OK;
     double sum = 0.0;
     for (uint32_t j = 0; j < x->m; j++) {
         float w = weight[j];
         if (!isfinite(w) || w < 0.0f)
-            return FAIL(err, RADM_ERROR_INVALID_ARGUMENT, "sender weight of patch %u is not finite and >= 0", j);
+            return FAIL(err, RADM_ERROR_INVALID_ARGUMENT, "%s of patch %u is not finite and >= 0", what, j);
         sum += w;
     }
     if (sum <= 0.0) return RADM_OK;
-    x->colw = calloc(x->padded, sizeof *x->colw);
-    if (!x->colw) return FAIL(err, RADM_ERROR_OUT_OF_MEMORY, "no memory");
-    for (uint32_t sidx = 0; sidx < x->m; sidx++) x->colw[sidx] = (float)((double)weight[x->perm[sidx]] * x->m / sum);
+    float *o = calloc(x->padded, sizeof *o);
+    if (!o) return FAIL(err, RADM_ERROR_OUT_OF_MEMORY, "no memory");
+    for (uint32_t sidx = 0; sidx < x->m; sidx++) o[sidx] = (float)((double)weight[x->perm[sidx]] * x->m / sum);
+    *out = o;
     return RADM_OK;
+}
+
+/* x->colw and x->roww from the options. */
+static radm_result set_sender_weights(enc_ctx *x, const radm_compress_options *opt, radm_error *err)
+{
+    radm_result r = storage_weights(x, opt->sender_weight, "sender weight", &x->colw, err);
+    for (int k = 0; k < 2 && r == RADM_OK; k++) r = storage_weights(x, opt->row_feed[k], "row feed", &x->roww[k], err);
+    return r;
 }
 
 /* Threshold candidates: the caller's, or +INFINITY (nothing sparse) and the
@@ -969,35 +981,42 @@ typedef struct sparse_job {
 
 /* Row corrections: a storage row whose radiosity error (sum_col w_col
  * (dense decode - T), against sum_col w_col T, over the channels) is above
- * ROW_TARGET, under the sender weights or under all senders alike, gets the
- * residuals of the entries that make most of that error, largest first,
- * into the sparse part, until both are below ROW_TARGET / 2 or
- * row_correct_cap entries were added. BC1 keeps four values per block on a
- * line in the log domain: a dim row beside bright ones in a block, or the
- * tiny entries of the columns next to a lamp (weight 100 times the mean),
- * came out 1.5-2 times their light; entries 1e-7 in a block whose smallest
- * palette value is 1e-4 added up to 1.7 times a dim row's light. */
+ * ROW_TARGET under a row feed (or the sender weights when none is given) or
+ * under all senders alike gets the residuals of entries into the sparse
+ * part (correct_pass), until it is below ROW_TARGET / 2 or row_correct_cap
+ * entries were added. BC1 keeps four values per block on a line in the log
+ * domain: a dim row beside bright ones in a block, or the tiny entries of
+ * the columns next to a lamp (weight 100 times the mean), came out 1.5-2
+ * times their light; entries 1e-7 in a block whose smallest palette value
+ * is 1e-4 added up to 1.7 times a dim row's light. */
 #define ROW_TARGET      0.02
-#define ROW_CORRECT_MAX 64u
-/* at most 1/8 byte per matrix entry on top of the budget: m / 128 entries a
- * row of 16 bytes (3 channels), so a small matrix keeps its size */
+#define ROW_CORRECT_MAX 2048u
+/* m / 16 entries a row of 16 bytes (3 channels): at most 1 byte per matrix
+ * entry on top of the budget if every row took them all; rows stop at the
+ * goal, so few do. Sponza's dimmest visible patch kept 0.46 of its error
+ * with m / 128, 0.065 with m / 32 and 0.052 with m / 16 (+11% bytes over
+ * m / 128); the Godot living room's 0.15 with m / 32 and 0.063 with m / 16
+ * (+14%). */
 static uint32_t row_correct_cap(const enc_ctx *x)
 {
-    const uint32_t k = (uint32_t)(x->m / (32u * (1u + x->channels)));
+    const uint32_t k = x->m / 16u;
     return k < 1u ? 1u : k > ROW_CORRECT_MAX ? ROW_CORRECT_MAX : k;
 }
 
+typedef struct row_cand {
+    float score;
+    uint32_t col;
+} row_cand;
+
 typedef struct row_scratch {
     float *err;     /* m x channels: dense decode - T of entries not yet sparse */
-    float *score;   /* m: how much of the row's error each removes */
-    uint32_t *cand; /* m: candidate columns */
+    row_cand *cand; /* m: candidate columns and their scores */
     uint8_t *take;  /* m: 1 above the threshold, 2 a correction, 0 dense alone */
 } row_scratch;
 
 static void row_scratch_free(row_scratch *r)
 {
     free(r->err);
-    free(r->score);
     free(r->cand);
     free(r->take);
 }
@@ -1005,32 +1024,42 @@ static void row_scratch_free(row_scratch *r)
 static int row_scratch_init(row_scratch *r, uint32_t m, uint32_t channels)
 {
     r->err = malloc(sizeof(float) * ((size_t)m * channels + 1));
-    r->score = malloc(sizeof(float) * ((size_t)m + 1));
-    r->cand = malloc(sizeof(uint32_t) * ((size_t)m + 1));
+    r->cand = malloc(sizeof(row_cand) * ((size_t)m + 1));
     r->take = malloc((size_t)m + 1);
-    if (r->err && r->score && r->cand && r->take) return 1;
+    if (r->err && r->cand && r->take) return 1;
     row_scratch_free(r);
     return 0;
 }
 
-/* Descending by score, ties by column: the k first of cand[0..n) in order
- * (a partial selection: k passes over the candidates). */
-static void top_scores(const float *score, uint32_t *cand, uint32_t n, uint32_t k)
+/* Descending by score, ties by column. */
+static int cmp_cand(const void *pa, const void *pb)
 {
-    for (uint32_t i = 0; i < k && i < n; i++) {
-        uint32_t best = i;
-        for (uint32_t j = i + 1; j < n; j++) {
-            const float a = score[cand[j]], b = score[cand[best]];
-            if (a > b || (a == b && cand[j] < cand[best])) best = j;
-        }
-        const uint32_t t = cand[i];
-        cand[i] = cand[best];
-        cand[best] = t;
-    }
+    const row_cand *a = pa, *b = pb;
+    if (a->score != b->score) return a->score > b->score ? -1 : 1;
+    return a->col < b->col ? -1 : a->col > b->col;
 }
 
-/* The two weightings' relative squared errors of a row: err[k][c] against tot[k][c]. */
-static double row_rel2(const double err[2][3], const double tot[2][3], uint32_t nc, int k)
+/* The row corrections' weightings: 0 all senders alike, then each row feed
+ * given (or the sender weights when none is). */
+#define ROW_WEIGHTINGS 3
+typedef struct row_weights {
+    const float *w[ROW_WEIGHTINGS]; /* NULL: 1 */
+    int n;
+} row_weights;
+
+static row_weights row_weights_of(const enc_ctx *x)
+{
+    row_weights rw = {{NULL, NULL, NULL}, 1};
+    for (int k = 0; k < 2; k++)
+        if (x->roww[k]) rw.w[rw.n++] = x->roww[k];
+    if (rw.n == 1 && x->colw) rw.w[rw.n++] = x->colw;
+    return rw;
+}
+
+static double weight_at(const row_weights *rw, int k, uint32_t col) { return rw->w[k] ? rw->w[k][col] : 1.0; }
+
+/* A weighting's relative squared error of a row: err[k][c] against tot[k][c]. */
+static double row_rel2(const double err[ROW_WEIGHTINGS][3], const double tot[ROW_WEIGHTINGS][3], uint32_t nc, int k)
 {
     double e2 = 0, t2 = 0;
     for (uint32_t c = 0; c < nc; c++) {
@@ -1040,70 +1069,115 @@ static double row_rel2(const double err[2][3], const double tot[2][3], uint32_t 
     return t2 > 0 ? e2 / t2 : 0.0;
 }
 
+typedef struct row_state {
+    row_weights rw;
+    double err[ROW_WEIGHTINGS][3], tot[ROW_WEIGHTINGS][3], r2[ROW_WEIGHTINGS];
+    uint32_t used, cap;
+} row_state;
+
+/* One pass of corrections of a row for the weightings in mask together
+ * (done: those corrected before, which it must not push back above the
+ * target; the rest it must not push above where they were or the target):
+ * the entries of largest weighted error first (relative to each
+ * weighting's row total, the largest over the mask), until every weighting
+ * of the mask is below half the target or the row's cap is used; then back
+ * to the prefix that left the least excess. Largest first, not largest
+ * projection on the row's error: a row's entry errors have both signs and
+ * cancel, so an entry that points the row's way can be larger than the
+ * row's error, and taking one sign alone left rows at 0.8 of their light.
+ * Together, not one weighting after the other: the first took the whole
+ * cap for a little gain and left the next at 11%. */
+static void correct_pass(const enc_ctx *x, row_scratch *sc, unsigned mask, unsigned done, row_state *st)
+{
+    const uint32_t m = x->m, nc = x->channels;
+    const double tgt2 = ROW_TARGET * ROW_TARGET, goal = 0.25 * tgt2;
+    const int nw = st->rw.n;
+    double norm[ROW_WEIGHTINGS] = {0, 0, 0}, start[ROW_WEIGHTINGS];
+    memcpy(start, st->r2, sizeof start);
+    for (int q = 0; q < nw; q++) {
+        for (uint32_t c = 0; c < nc; c++) norm[q] += st->tot[q][c] * st->tot[q][c];
+        norm[q] = norm[q] > 0 ? 1.0 / sqrt(norm[q]) : 0.0;
+    }
+    uint32_t n = 0;
+    for (uint32_t col = 0; col < m; col++) {
+        if (sc->take[col]) continue;
+        double e = 0, score = 0;
+        for (uint32_t c = 0; c < nc; c++) e += (double)sc->err[(size_t)col * nc + c] * sc->err[(size_t)col * nc + c];
+        e = sqrt(e);
+        for (int q = 0; q < nw; q++)
+            if (mask >> q & 1u) score = fmax(score, weight_at(&st->rw, q, col) * e * norm[q]);
+        if (!(score > 0)) continue;
+        sc->cand[n].score = (float)score;
+        sc->cand[n++].col = col;
+    }
+    qsort(sc->cand, n, sizeof *sc->cand, cmp_cand);
+    row_state best = *st;
+    double best_obj = INFINITY;
+    uint32_t taken = 0, best_taken = 0;
+    for (uint32_t i = 0; i <= n && st->used <= st->cap; i++) {
+        double obj = 0;
+        int over = 0;
+        for (int q = 0; q < nw; q++) {
+            const double bound = (mask >> q & 1u) ? goal : (done >> q & 1u) ? tgt2 : fmax(tgt2, start[q]);
+            if (st->r2[q] > bound) obj += st->r2[q] - bound;
+            over |= (mask >> q & 1u) && st->r2[q] > goal;
+        }
+        if (obj < best_obj) {
+            best_obj = obj;
+            best = *st;
+            best_taken = taken;
+        }
+        if (!over || i == n || st->used == st->cap) break;
+        const uint32_t col = sc->cand[i].col;
+        sc->take[col] = 2; /* a correction */
+        taken++;
+        st->used++;
+        for (int q = 0; q < nw; q++) {
+            const double w = weight_at(&st->rw, q, col);
+            for (uint32_t c = 0; c < nc; c++) st->err[q][c] -= w * sc->err[(size_t)col * nc + c];
+            st->r2[q] = row_rel2(st->err, st->tot, nc, q);
+        }
+    }
+    for (uint32_t i = best_taken; i < taken; i++) sc->take[sc->cand[i].col] = 0;
+    *st = best;
+}
+
 /* Marks in sc->take the entries of storage row rr that go to the sparse
- * part: above the threshold, and the row's corrections. */
+ * part: above the threshold, and the row's corrections (the feeds' first,
+ * the scene's own light being what is seen; all senders alike last). */
 static void row_sparse_columns(const enc_ctx *x, const uint8_t *image, const float tab[3][256], uint32_t rr,
                                dense_at_cache *cache, row_scratch *sc)
 {
     const uint32_t m = x->m, nc = x->channels;
-    const int nw = x->colw ? 2 : 1; /* weighting 0: all senders alike; 1: the sender weights */
-    double err[2][3] = {{0, 0, 0}, {0, 0, 0}}, tot[2][3] = {{0, 0, 0}, {0, 0, 0}};
+    row_state st;
+    memset(&st, 0, sizeof st);
+    st.rw = row_weights_of(x);
+    const int nw = st.rw.n;
     for (uint32_t col = 0; col < m; col++) {
         float tv[3], dense[3], sparse[3], d[3];
         read_entry(x, rr, col, tv, NULL);
-        const double w = x->colw ? x->colw[col] : 1.0;
-        for (uint32_t c = 0; c < nc; c++) {
-            tot[0][c] += tv[c];
-            tot[1][c] += w * tv[c];
-        }
+        for (int k = 0; k < nw; k++)
+            for (uint32_t c = 0; c < nc; c++) st.tot[k][c] += weight_at(&st.rw, k, col) * tv[c];
         sc->take[col] = (uint8_t)split_entry(x, tv, dense, sparse);
         if (sc->take[col] || !x->corrections) continue; /* exact: T - dense is stored; or no corrections */
         dense_decoded_at(x, image, tab, rr, col, cache, d);
         for (uint32_t c = 0; c < nc; c++) {
             const float e = d[c] - tv[c];
             sc->err[(size_t)col * nc + c] = e;
-            err[0][c] += e;
-            err[1][c] += w * e;
+            for (int k = 0; k < nw; k++) st.err[k][c] += weight_at(&st.rw, k, col) * e;
         }
     }
     if (!x->corrections) return;
     const double tgt2 = ROW_TARGET * ROW_TARGET;
-    double r2[2] = {row_rel2(err, tot, nc, 0), nw > 1 ? row_rel2(err, tot, nc, 1) : 0.0};
-    if (r2[0] <= tgt2 && r2[1] <= tgt2) return;
-    /* an entry's share of the error: its error projected on the row's, in
-     * each weighting over that weighting's total */
-    double t2[2] = {0, 0};
-    for (int k = 0; k < nw; k++)
-        for (uint32_t c = 0; c < nc; c++) t2[k] += tot[k][c] * tot[k][c];
-    uint32_t n = 0;
-    for (uint32_t col = 0; col < m; col++) {
-        if (sc->take[col]) continue;
-        const double w = x->colw ? x->colw[col] : 1.0;
-        double sp = 0;
-        for (int k = 0; k < nw; k++) {
-            if (!(t2[k] > 0)) continue;
-            double q = 0;
-            for (uint32_t c = 0; c < nc; c++) q += (double)sc->err[(size_t)col * nc + c] * (k ? w : 1.0) * err[k][c];
-            sp += q / t2[k];
-        }
-        if (!(sp > 0)) continue;
-        sc->score[col] = (float)sp;
-        sc->cand[n++] = col;
-    }
-    const uint32_t cap = row_correct_cap(x);
-    top_scores(sc->score, sc->cand, n, cap);
-    const double goal = 0.25 * tgt2; /* (target / 2)^2 */
-    for (uint32_t i = 0; i < n && i < cap && (r2[0] > goal || r2[1] > goal); i++) {
-        const uint32_t col = sc->cand[i];
-        const double w = x->colw ? x->colw[col] : 1.0;
-        sc->take[col] = 2; /* a correction */
-        for (uint32_t c = 0; c < nc; c++) {
-            err[0][c] -= sc->err[(size_t)col * nc + c];
-            err[1][c] -= w * sc->err[(size_t)col * nc + c];
-        }
-        r2[0] = row_rel2(err, tot, nc, 0);
-        r2[1] = nw > 1 ? row_rel2(err, tot, nc, 1) : 0.0;
-    }
+    int over = 0;
+    for (int k = 0; k < nw; k++) over |= (st.r2[k] = row_rel2(st.err, st.tot, nc, k)) > tgt2;
+    if (!over) return;
+    st.cap = row_correct_cap(x);
+    /* the feeds together first (the scene's own light is what is seen), then all senders alike */
+    unsigned feeds = 0;
+    for (int k = 1; k < nw; k++) feeds |= (st.r2[k] > tgt2 ? 1u : 0u) << k;
+    if (feeds) correct_pass(x, sc, feeds, 0u, &st);
+    if (st.r2[0] > tgt2) correct_pass(x, sc, 1u, ((1u << nw) - 1u) & ~1u, &st);
 }
 
 static void sparse_task(void *arg, uint32_t task)
@@ -1399,7 +1473,7 @@ static radm_result compress_main(const float *const *T, uint32_t m, uint32_t cha
             return FAIL(err, r, "no memory for %u patches", m);
         for (uint32_t s2 = 0; s2 < m; s2++) x->inv[out->perm[s2]] = s2;
     }
-    if ((r = agree(x, set_sender_weights(x, opt.sender_weight, err))) != RADM_OK) return r;
+    if ((r = agree(x, set_sender_weights(x, &opt, err))) != RADM_OK) return r;
     x->corrections = !(opt.threshold > 0.0) && !opt.no_row_corrections; /* an explicit threshold: its split alone */
 
     float thr_cand[6] = {0};
@@ -1432,6 +1506,8 @@ radm_result radm_compress(const float *const *T, uint32_t m, uint32_t channels, 
     memset(&x, 0, sizeof x);
     radm_result r = compress_main(T, m, channels, perm, options, out, err, &x);
     free(x.colw); /* every path: the context owns the sender weights */
+    free(x.roww[0]);
+    free(x.roww[1]);
     return r;
 }
 
@@ -1445,6 +1521,8 @@ radm_result radm_compress_dist_run(const radm_compress_dist *dist, uint32_t m, u
     x.dist = dist;
     radm_result r = compress_main(NULL, m, channels, perm, options, out, err, &x);
     free(x.colw);
+    free(x.roww[0]);
+    free(x.roww[1]);
     free(x.inv);
     return r;
 }
