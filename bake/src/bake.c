@@ -214,6 +214,15 @@ radm_result radm_bake_plan_make(const radm_scene *scene, const radm_bake_options
     if (o.voxel_size > 0) {
         plan->voxel_size = o.voxel_size;
         plan->reason = "voxel";
+        /* the memory guard on the surface's own lower bound first (0.8 of
+         * area / voxel^2 patches, F alone, as radm_bake checks it): counting
+         * the faces of a voxel far too small for memory took 152 s to reach
+         * the same refusal */
+        double expect = plan->surface_area / (o.voxel_size * o.voxel_size);
+        if (!(expect * 0.8 <= 4.0e9)) expect = 4.0e9 / 0.8;
+        const uint32_t n0 = (uint32_t)(expect * 0.8);
+        if (n0 > 1 && (r = radm_bake_check(n0, 0, scene->triangle_count, ch0, &o, NULL, NULL, err)) != RADM_OK)
+            return r;
         r = radm_patches_estimate(scene, o.voxel_size, &po, &plan->patches, &plan->matrix_patches, plan->dims, err);
     } else {
         uint32_t target = o.target_patches;

@@ -180,7 +180,25 @@ def case_input():
         _, err = run(0, A.radm, "bake", "notex.gltf", "--plan")
         check("missing_logo.png not found" in err, "a missing texture file: %s" % err)
     nothing_written("u")
-    print("input: 5 own malformed inputs and %d assimp ones refused with exit 1" % n)
+    # Outputs that are the input's own files (issue 27): the input itself,
+    # and a buffer the input reads that the bake's .radm would replace. Each
+    # refused before any work, naming both; the files are untouched.
+    shutil.copy(CORNELL, w("in.gltf"))
+    shutil.copy(os.path.join(os.path.dirname(CORNELL), "cornell.bin"), w("out.radm"))
+    with open(w("in.gltf")) as f:
+        doc = json.load(f)
+    doc["buffers"][0]["uri"] = "out.radm"
+    with open(w("in.gltf"), "w") as f:
+        json.dump(doc, f)
+    before = [open(w(x), "rb").read() for x in ("in.gltf", "out.radm")]
+    _, err = run(1, A.radm, "bake", "in.gltf", "-o", "in.gltf", "--patches", "150")
+    check("in.gltf" in err and "input" in err, "-o the input: %s" % err)
+    _, err = run(1, A.radm, "bake", "in.gltf", "-o", "out.gltf", "--patches", "150")
+    check("out.radm" in err and "in.gltf" in err, "the .radm over the input's buffer: %s" % err)
+    _, err = run(1, A.radm, "bake", "in.gltf", "-o", w("sub", "..", "out.gltf"), "--patches", "150")
+    check(not os.path.exists(w("out.gltf")), "a refused bake wrote out.gltf")
+    check([open(w(x), "rb").read() for x in ("in.gltf", "out.radm")] == before, "a refused bake changed its input")
+    print("input: 5 own malformed inputs and %d assimp ones refused with exit 1; outputs over the input refused" % n)
 
 
 def case_memory():

@@ -21,6 +21,18 @@ if(RADM_FUZZ)
   radm_defaults(radm_fuzz_gltf)
 endif()
 
+# The fuzz target's entry point replayed in the normal build (under ASan in
+# CI's sanitizer pass) on its seeds (tests/gltf/fuzz/seeds: the hostile files
+# of issue 27 and small valid ones), the inputs a campaign saved
+# (fuzz/crashes) and Debian's binary box.
+add_executable(radm_gltf_fuzz_replay ${PROJECT_SOURCE_DIR}/tests/container/fuzz_replay.c fuzz_gltf_import.c)
+target_link_libraries(radm_gltf_fuzz_replay PRIVATE radm_gltf)
+radm_defaults(radm_gltf_fuzz_replay)
+add_test(NAME gltf_fuzz_replay
+         COMMAND radm_gltf_fuzz_replay ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/seeds ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/crashes
+                 /usr/share/assimp/models/glTF2/BoxTextured-glTF-Binary)
+set_tests_properties(gltf_fuzz_replay PROPERTIES LABELS gltf)
+
 radm_add_test(gltf_sha256 SOURCES test_sha256.c LIBS radm_gltf LABELS gltf)
 radm_add_test(gltf_mutate SOURCES test_gltf_mutate.c LIBS radm_gltf LABELS gltf TIMEOUT 600)
 radm_add_test(gltf_import SOURCES test_gltf_import.c LIBS radm_gltf radm_container LABELS gltf TIMEOUT 120)

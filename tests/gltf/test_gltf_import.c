@@ -97,6 +97,19 @@ static void write_simple(const char *path, const tri_buffer *b, int n_idx, const
     free(uri);
 }
 
+/* A glTF of one primitive with only POSITION (accessor 0): the buffer, view
+ * and accessor objects are the caller's JSON. */
+static void write_position_only(const char *path, const char *buffer, const char *view, const char *accessor)
+{
+    char j[8192];
+    snprintf(j, sizeof j,
+             "{\"asset\":{\"version\":\"2.0\"},\"scenes\":[{\"nodes\":[0]}],\"nodes\":[{\"mesh\":0}],"
+             "\"meshes\":[{\"primitives\":[{\"attributes\":{\"POSITION\":0}}]}],"
+             "\"buffers\":[%s],\"bufferViews\":[%s],\"accessors\":[%s]}",
+             buffer, view, accessor);
+    write_text(path, j);
+}
+
 static tri_buffer unit_quad(void)
 {
     tri_buffer b = {{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {1, 1, 0}}, {0, 1, 2, 2, 1, 3}};
@@ -285,15 +298,10 @@ static void test_own_malformed_files(void)
 
     /* An absurd count: refused before anything that large is allocated. */
     char *uri = data_uri(&b, sizeof b, "application/octet-stream");
-    char j[4096];
-    snprintf(j, sizeof j,
-             "{\"asset\":{\"version\":\"2.0\"},\"scenes\":[{\"nodes\":[0]}],\"nodes\":[{\"mesh\":0}],"
-             "\"meshes\":[{\"primitives\":[{\"attributes\":{\"POSITION\":0}}]}],"
-             "\"buffers\":[{\"byteLength\":%zu,\"uri\":\"%s\"}],"
-             "\"bufferViews\":[{\"buffer\":0,\"byteLength\":48}],"
-             "\"accessors\":[{\"bufferView\":0,\"componentType\":5126,\"count\":4000000000,\"type\":\"VEC3\"}]}",
-             sizeof b, uri);
-    write_text("absurd.gltf", j);
+    char buf[4096];
+    snprintf(buf, sizeof buf, "{\"byteLength\":%zu,\"uri\":\"%s\"}", sizeof b, uri);
+    write_position_only("absurd.gltf", buf, "{\"buffer\":0,\"byteLength\":48}",
+                        "{\"bufferView\":0,\"componentType\":5126,\"count\":4000000000,\"type\":\"VEC3\"}");
     free(uri);
     expect_reject("absurd.gltf", 0);
 
@@ -302,6 +310,143 @@ static void test_own_malformed_files(void)
     write_text("garbage.glb", "glTF\x02\0\0\0\xff\xff\xff\x7f");
     expect_reject("garbage.glb", 0);
     expect_reject("no_such_file.gltf", RADM_ERROR_IO);
+}
+
+/* Issue 27's hostile files, each refused with the place named: a GLB whose
+ * header length is under a header (its chunk walk wrapped), JSON nested past
+ * the limit (the JSON library's recursion overflowed the stack), sizes and
+ * transforms that overflow float (Embree's ray checks aborted the renders),
+ * indices of 2^31 and 2^32 (tinygltf's int took them as absent and as 0). */
+static void expect_where(const char *path, radm_result code, const char *where)
+{
+    expect_reject(path, code);
+    radm_error err;
+    radm_scene *s = load(path, &err);
+    radm_scene_free(s);
+    CHECK_MSG(strstr(err.where, where) != NULL, "%s: place \"%s\", want \"%s\" (%s)", path, err.where, where,
+              err.message);
+}
+
+static void test_hostile_files(void)
+{
+    /* GLB header length 8: under its own 12 bytes */
+    static const unsigned char short_glb[20] = {'g', 'l', 'T', 'F', 2, 0, 0,   0,   8,   0,
+                                                0,   0,   8,   0,   0, 0, 'J', 'S', 'O', 'N'};
+    FILE *f = fopen("short_length.glb", "wb");
+    CHECK(f != NULL);
+    if (f) {
+        fwrite(short_glb, 1, sizeof short_glb, f);
+        fclose(f);
+    }
+    expect_where("short_length.glb", RADM_ERROR_MALFORMED, "GLB header");
+
+    /* 10^5 nested arrays in extras */
+    const size_t depth = 100000;
+    const char *head = "{\"asset\":{\"version\":\"2.0\"},\"extras\":";
+    char *deep = malloc(strlen(head) + 2 * depth + 4);
+    size_t at = (size_t)sprintf(deep, "%s", head);
+    memset(deep + at, '[', depth);
+    memset(deep + at + depth, ']', depth);
+    strcpy(deep + at + 2 * depth, "}");
+    write_text("deep.gltf", deep);
+    free(deep);
+    expect_where("deep.gltf", RADM_ERROR_TOO_LARGE, "JSON byte");
+
+    const char *node = "\"nodes\":[{\"mesh\":0}]";
+    tri_buffer b = unit_quad();
+    /* a camera whose ymag overflows float, one beyond 1e12 m, a scale of 1e30 */
+    write_simple("ortho_huge.gltf", &b, 6,
+                 "\"nodes\":[{\"mesh\":0},{\"camera\":0}],\"scenes\":[{\"nodes\":[0,1]}],\"cameras\":[{\"type\":"
+                 "\"orthographic\",\"orthographic\":{\"xmag\":1,\"ymag\":1e308,\"znear\":0,\"zfar\":10}}]",
+                 "", "");
+    expect_where("ortho_huge.gltf", RADM_ERROR_MALFORMED, "/cameras/0/orthographic/ymag");
+    write_simple("camera_far.gltf", &b, 6,
+                 "\"nodes\":[{\"mesh\":0},{\"camera\":0,\"translation\":[1e39,0,0]}],\"scenes\":[{\"nodes\":[0,1]}],"
+                 "\"cameras\":[{\"type\":\"perspective\",\"perspective\":{\"yfov\":1,\"znear\":0.1}}]",
+                 "", "");
+    expect_where("camera_far.gltf", RADM_ERROR_MALFORMED, "/nodes/1");
+    write_simple("scale_huge.gltf", &b, 6, "\"nodes\":[{\"mesh\":0,\"scale\":[1e30,1e30,1e30]}]", "", "");
+    expect_where("scale_huge.gltf", RADM_ERROR_MALFORMED, "/nodes/0");
+
+    /* index aliasing */
+    write_simple("mesh_2p32.gltf", &b, 6, "\"nodes\":[{\"mesh\":4294967296}]", "", "");
+    expect_where("mesh_2p32.gltf", RADM_ERROR_MALFORMED, "/nodes/0/mesh");
+    write_simple("view_2p31.gltf", &b, 6, node, ",\"byteOffset\":0,\"normalized\":false", "");
+    radm_error err;
+    radm_scene *s = load("view_2p31.gltf", &err); /* the same file with a valid accessor loads */
+    CHECK_MSG(s != NULL, "%s", err.message);
+    radm_scene_free(s);
+    char *uri = data_uri(&b, sizeof b, "application/octet-stream");
+    char buf[4096];
+    snprintf(buf, sizeof buf, "{\"byteLength\":%zu,\"uri\":\"%s\"}", sizeof b, uri);
+#define ACC(view) "{\"bufferView\":" view ",\"componentType\":5126,\"count\":4,\"type\":\"VEC3\"}"
+    const char *a1 = ACC("2147483648"), *a2 = ACC("0");
+#undef ACC
+    write_position_only("index_alias.gltf", buf, "{\"buffer\":4294967296,\"byteLength\":48}", a1);
+    expect_where("index_alias.gltf", RADM_ERROR_MALFORMED, "/accessors/0/bufferView");
+    /* the accessor's view valid: the view's buffer of 2^32 is next */
+    write_position_only("index_alias2.gltf", buf, "{\"buffer\":4294967296,\"byteLength\":48}", a2);
+    expect_where("index_alias2.gltf", RADM_ERROR_MALFORMED, "/bufferViews/0/buffer");
+    free(uri);
+
+    /* buffer files: a folder (tinygltf asked for 2^63 bytes), a file shorter
+     * or much longer than byteLength (read whole before: a 3 GB one), %00 */
+    FILE *bf = fopen("quad.bin", "wb");
+    CHECK(bf != NULL);
+    if (bf) {
+        fwrite(&b, 1, sizeof b, bf);
+        fclose(bf);
+    }
+    static const char *const buf_cases[][3] = {
+        {".", "60", "/buffers/0/uri"},
+        {"quad.bin", "80", "/buffers/0/byteLength"},
+        {"quad.bin", "40", "/buffers/0/byteLength"},
+        {"quad.bin%00.png", "60", "/buffers/0/uri"},
+    };
+    const char *view = "{\"buffer\":0,\"byteLength\":36}",
+               *pos3 = "{\"bufferView\":0,\"componentType\":5126,\"count\":3,\"type\":\"VEC3\"}";
+    for (size_t k = 0; k < sizeof buf_cases / sizeof buf_cases[0]; k++) {
+        snprintf(buf, sizeof buf, "{\"byteLength\":%s,\"uri\":\"%s\"}", buf_cases[k][1], buf_cases[k][0]);
+        write_position_only("buffer_file.gltf", buf, view, pos3);
+        expect_where("buffer_file.gltf", k == 1 ? RADM_ERROR_TRUNCATED : RADM_ERROR_MALFORMED, buf_cases[k][2]);
+    }
+    /* the same file with its true byteLength loads */
+    write_position_only("buffer_ok.gltf", "{\"byteLength\":60,\"uri\":\"quad.bin\"}", view, pos3);
+    s = load("buffer_ok.gltf", &err);
+    CHECK_MSG(s != NULL, "%s", err.message);
+    radm_scene_free(s);
+
+    /* late, unlocated errors before: a glTF 3.0, a spot light without its
+     * spot, a light 1e300 m away, a 1e-40 m triangle (dropped, not a patch
+     * of area 0) */
+    write_text("v3.gltf", "{\"asset\":{\"version\":\"3.0\"}}");
+    expect_where("v3.gltf", RADM_ERROR_MALFORMED, "/asset/version");
+#define LAMP                                                                                 \
+    ",\"extensionsUsed\":[\"KHR_lights_punctual\"],\"extensions\":{\"KHR_lights_punctual\":" \
+    "{\"lights\":[{\"type\":\"spot\"%s}]}}"
+    char nodes[512], ext[256];
+    snprintf(ext, sizeof ext, LAMP, "");
+    snprintf(nodes, sizeof nodes,
+             "\"nodes\":[{\"mesh\":0},{\"extensions\":{\"KHR_lights_punctual\":{\"light\":0}}}],"
+             "\"scenes\":[{\"nodes\":[0,1]}]%s",
+             ext);
+    write_simple("spot_no_spot.gltf", &b, 6, nodes, "", "");
+    expect_where("spot_no_spot.gltf", RADM_ERROR_MALFORMED, "/extensions/KHR_lights_punctual/lights/0");
+    snprintf(ext, sizeof ext, LAMP, ",\"spot\":{}");
+#undef LAMP
+    snprintf(nodes, sizeof nodes,
+             "\"nodes\":[{\"mesh\":0},{\"translation\":[1e300,0,0],\"extensions\":{\"KHR_lights_punctual\":"
+             "{\"light\":0}}}],\"scenes\":[{\"nodes\":[0,1]}]%s",
+             ext);
+    write_simple("light_far.gltf", &b, 6, nodes, "", "");
+    expect_where("light_far.gltf", RADM_ERROR_MALFORMED, "/nodes/1");
+    tri_buffer tiny = b;
+    for (int v = 0; v < 4; v++)
+        for (int c = 0; c < 3; c++) tiny.pos[v][c] *= 1e-38f * 1e-2f;
+    write_simple("tiny.gltf", &tiny, 6, node, "", "");
+    s = load("tiny.gltf", &err);
+    CHECK_MSG(s == NULL || s->triangle_count == 0, "a 1e-40 m triangle was kept");
+    radm_scene_free(s);
 }
 
 /* ---- transforms, winding, normals, degenerate, modes ---------------------- */
@@ -875,8 +1020,8 @@ static void test_cornell_draco(void)
     radm_scene_free(b);
 }
 
-RADM_TESTS(test_box_textured_three_forms, test_2cylinder_engine, test_cameras_and_texture_transform_files,
-           test_assimp_broken_files, test_own_malformed_files, test_transforms_and_winding,
-           test_normals_inverse_transpose, test_degenerate_and_modes, test_texture_known_mean,
-           test_texcoord_set_and_transform, test_material_diffuse_term, test_vertex_colours_and_default_material,
-           test_lights_punctual, test_cornell_draco)
+RADM_TESTS(test_box_textured_three_forms, test_hostile_files, test_2cylinder_engine,
+           test_cameras_and_texture_transform_files, test_assimp_broken_files, test_own_malformed_files,
+           test_transforms_and_winding, test_normals_inverse_transpose, test_degenerate_and_modes,
+           test_texture_known_mean, test_texcoord_set_and_transform, test_material_diffuse_term,
+           test_vertex_colours_and_default_material, test_lights_punctual, test_cornell_draco)

@@ -128,6 +128,38 @@ if(PART STREQUAL "render")
   if(NOT ERR MATCHES "cb.radm")
     message(FATAL_ERROR "render with a damaged .radm: unclear message: ${ERR}")
   endif()
+  # The extension's checks, as validate makes them: a pair that validate
+  # refuses is not rendered (each exit 1 naming the place, no image).
+  file(REMOVE ${WORK}/cb.radm)
+  file(RENAME ${WORK}/cb.radm.away ${WORK}/cb.radm)
+  file(READ ${WORK}/cb.gltf doc)
+  set(ext extensions RADM_radiosity_transfer)
+  # each case: key|JSON value|what the message names
+  foreach(case "sha256|\"0000000000000000000000000000000000000000000000000000000000000000\"|sha256"
+                "byteLength|123|byteLength" "patchCount|0|patchCount" "patchCount|4294967296|patchCount"
+                "voxelSize|0.5|voxelSize" "gridDims|[1,1,1]|gridDims" "nodes|[99]|nodes"
+                "uri|\"/etc/hostname\"|uri" "uri|\"\"|uri" "uri|\"data:application/octet-stream,AAAA\"|uri")
+    string(REGEX MATCH "^([^|]*)\\|(.*)\\|([^|]*)$" parsed "${case}")
+    set(key "${CMAKE_MATCH_1}")
+    set(value "${CMAKE_MATCH_2}")
+    set(want "${CMAKE_MATCH_3}")
+    string(JSON bad SET "${doc}" ${ext} ${key} "${value}")
+    file(WRITE ${WORK}/bad.gltf "${bad}")
+    file(REMOVE ${WORK}/bad.png)
+    run(1 ${RADM} render bad.gltf -o bad.png --width 8 --height 8)
+    if(NOT ERR MATCHES "bad.gltf" OR NOT ERR MATCHES "${want}" OR EXISTS ${WORK}/bad.png)
+      message(FATAL_ERROR "render with ${key} = ${value}: want exit 1 naming ${want}, no image: ${ERR}")
+    endif()
+    run(1 ${RADM} validate bad.gltf)
+  endforeach()
+  message(STATUS "render refuses what validate refuses: ${ERR}")
+  # The .radm of another bake beside this glTF.
+  run(0 ${RADM} bake ${SCENE} -o ${WORK}/bake/other.gltf --patches 300 --bounces 3 --quiet)
+  file(COPY_FILE ${WORK}/bake/other.radm ${WORK}/cb.radm ONLY_IF_DIFFERENT)
+  run(1 ${RADM} render cb.gltf -o bad.png --width 8 --height 8)
+  if(NOT ERR MATCHES "sha256|byteLength")
+    message(FATAL_ERROR "render with another bake's .radm: ${ERR}")
+  endif()
 endif()
 
 if(PART STREQUAL "gl")

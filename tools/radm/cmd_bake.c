@@ -6,6 +6,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "cli.h"
@@ -371,6 +372,51 @@ static void json_plan(radm_json *j, const radm_bake_plan *pl)
     for (int k = 0; k < 6; k++)
         radm_json_knumber(j, stage_key(radm_bake_plan_stages[k], key, sizeof key), pl->seconds[k]);
     radm_json_object_end(j);
+}
+
+/* The bake's outputs against every file its input reads or names (the glTF,
+ * its buffers and images, the .radm of an earlier bake): writing one of
+ * them would destroy the input (an input whose buffer was called out.radm
+ * was replaced by the bake and both failed to load). Same file = same
+ * device and inode, so links and other spellings of a path count. */
+typedef struct clash_ctx {
+    const char *out[2];
+    struct stat st[2];
+    int have[2];
+    int hit; /* 1 + index of the output that clashes */
+    char input[1024];
+} clash_ctx;
+
+static void clash_check(void *user, const char *file)
+{
+    clash_ctx *c = user;
+    struct stat st;
+    if (c->hit || stat(file, &st) != 0) return;
+    for (int k = 0; k < 2; k++)
+        if (c->have[k] && c->st[k].st_dev == st.st_dev && c->st[k].st_ino == st.st_ino) {
+            c->hit = k + 1;
+            snprintf(c->input, sizeof c->input, "%s", file);
+            return;
+        }
+}
+
+static int outputs_clash(const char *in, const char *out, const char *radm_path)
+{
+    clash_ctx c;
+    memset(&c, 0, sizeof c);
+    c.out[0] = out;
+    c.out[1] = radm_path;
+    for (int k = 0; k < 2; k++) c.have[k] = stat(c.out[k], &c.st[k]) == 0;
+    if (!c.have[0] && !c.have[1]) return 0;
+    radm_error err = {0};
+    if (radm_gltf_files(in, clash_check, &c, &err) != RADM_OK) return 0; /* the load reports it */
+    if (!c.hit) return 0;
+    if (strcmp(c.input, in) == 0)
+        radm_cli_errorf("bake", "%s: the output would replace the input %s; choose another -o", c.out[c.hit - 1], in);
+    else
+        radm_cli_errorf("bake", "%s: the output would replace %s, which the input %s reads; choose another -o",
+                        c.out[c.hit - 1], c.input, in);
+    return 1;
 }
 
 /* Writes the .radm, then the glTF that references it; a failure of the
@@ -767,6 +813,8 @@ static int run(int argc, char **argv)
             radm_cli_errorf("bake", "%s: cannot create the output folder (%s)", a.out, strerror(errno));
             return RADM_EXIT_REJECTED;
         }
+        /* after the folders exist: "sub/../in.bin" names the input's file only then */
+        if (outputs_clash(a.in, a.out, radm_path)) return RADM_EXIT_REJECTED;
     }
     double t_start = radm_monotonic_seconds();
     radm_error err;

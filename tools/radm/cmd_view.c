@@ -442,34 +442,8 @@ static int view_load(view_state *v, const view_options *o)
         return RADM_EXIT_REJECTED;
     }
     radm_gltf_transfer_info info;
-    (void)radm_gltf_check(o->in, &info, NULL, NULL);
-    if (!info.present) {
-        radm_cli_errorf(v->cmd,
-                        "%s: /extensions: not a baked scene: no RADM_radiosity_transfer "
-                        "extension (run `radm bake` first)",
-                        o->in);
-        return RADM_EXIT_REJECTED;
-    }
-    const char *radm_path = info.radm_path;
-    if (info.buffer_view >= 0) {
-        uint64_t size = 0;
-        if (radm_gltf_embedded_radm(o->in, &v->embedded, &size, &err) != RADM_OK) return radm_cli_report(v->cmd, &err);
-        v->bytes.data = v->embedded;
-        v->bytes.size = (size_t)size;
-        radm_path = o->in;
-    } else if (radm_file_load(info.radm_path, &v->bytes, &v->asset, &err) != RADM_OK) {
+    if (radm_gltf_open_radm(o->in, &info, &v->bytes, &v->embedded, &v->asset, &err) != RADM_OK)
         return radm_cli_report(v->cmd, &err);
-    }
-    if (v->embedded && radm_parse(v->bytes.data, v->bytes.size, &v->asset, &err) != RADM_OK) {
-        if (!err.file[0]) {
-            /* Truncating copy: the record's field is shorter than a path. */
-            size_t len = strlen(radm_path);
-            if (len >= sizeof err.file) len = sizeof err.file - 1;
-            memcpy(err.file, radm_path, len);
-            err.file[len] = 0;
-        }
-        return radm_cli_report(v->cmd, &err);
-    }
     if (radm_runtime_create(&v->asset, NULL, &v->rt, &err) != RADM_OK) return radm_cli_report(v->cmd, &err);
     v->n = v->asset.meta.patch_count;
     v->direct = malloc(sizeof(float) * 3 * (size_t)v->n);

@@ -151,67 +151,11 @@ static void on_json_problem(void *user, const char *where, const char *message)
     if (c->report) c->report(c->user, c->path, where, message);
 }
 
-static void problem(check_ctx *c, const char *file, const char *where, const char *fmt, ...)
-#if defined(__GNUC__)
-    __attribute__((format(printf, 4, 5)))
-#endif
-    ;
-static void problem(check_ctx *c, const char *file, const char *where, const char *fmt, ...)
+static void on_pair_problem(void *user, const char *file, const char *where, const char *message)
 {
-    char msg[512];
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(msg, sizeof msg, fmt, ap);
-    va_end(ap);
+    check_ctx *c = user;
     c->count++;
-    if (c->report) c->report(c->user, file, where, msg);
-}
-
-static int close_enough(double a, double b) { return fabs(a - b) <= 1e-6 * (fabs(a) > 1 ? fabs(a) : 1); }
-
-/* The .radm's header against what the extension says. */
-static void check_radm_bytes(check_ctx *c, const radm_gltf_transfer_info *info, const char *radm_name,
-                             const uint8_t *data, uint64_t size)
-{
-    const char *w = info->buffer_view >= 0 ? EXT_WHERE "/bufferView" : EXT_WHERE "/uri";
-    if (size != info->byte_length)
-        problem(c, c->path, EXT_WHERE "/byteLength", "byteLength is %llu but %s has %llu bytes",
-                (unsigned long long)info->byte_length, radm_name, (unsigned long long)size);
-    uint8_t digest[32];
-    char hex[65];
-    radm_sha256_digest(data, (size_t)size, digest);
-    radm_sha256_hex(digest, hex);
-    if (info->sha256[0] && strcmp(hex, info->sha256) != 0)
-        problem(c, c->path, EXT_WHERE "/sha256", "sha256 is %s but %s hashes to %s", info->sha256, radm_name, hex);
-    radm_asset asset;
-    radm_error err = {0};
-    if (radm_parse(data, (size_t)size, &asset, &err) != RADM_OK) {
-        char line[700];
-        radm_error_format(&err, line, sizeof line);
-        problem(c, radm_name, err.where[0] ? err.where : w, "not a valid .radm: %s", err.message);
-        return;
-    }
-    const radm_meta *m = &asset.meta;
-    if (m->patch_count != info->patch_count)
-        problem(c, c->path, EXT_WHERE "/patchCount", "patchCount is %u but the .radm has %u patches", info->patch_count,
-                m->patch_count);
-    for (int k = 0; k < 3; k++) {
-        if (m->grid_dims[k] != info->grid_dims[k]) {
-            char where[64];
-            snprintf(where, sizeof where, EXT_WHERE "/gridDims/%d", k);
-            problem(c, c->path, where, "gridDims[%d] is %u but the .radm says %u", k, info->grid_dims[k],
-                    m->grid_dims[k]);
-        }
-        if (!close_enough(m->grid_origin[k], info->grid_origin[k])) {
-            char where[64];
-            snprintf(where, sizeof where, EXT_WHERE "/gridOrigin/%d", k);
-            problem(c, c->path, where, "gridOrigin[%d] is %g but the .radm says %g", k, (double)info->grid_origin[k],
-                    (double)m->grid_origin[k]);
-        }
-    }
-    if (!close_enough(m->voxel_size, info->voxel_size))
-        problem(c, c->path, EXT_WHERE "/voxelSize", "voxelSize is %g but the .radm says %g", (double)info->voxel_size,
-                (double)m->voxel_size);
+    if (c->report) c->report(c->user, file, where, message);
 }
 
 int radm_validate_gltf(const char *path, radm_problem_fn report, void *user)
@@ -226,30 +170,18 @@ int radm_validate_gltf(const char *path, radm_problem_fn report, void *user)
         opts.quiet = 1;
         radm_scene *s = NULL;
         radm_error err = {0};
-        if (radm_scene_load(path, &opts, &s, &err) != RADM_OK) problem(&c, path, err.where, "%s", err.message);
+        if (radm_scene_load(path, &opts, &s, &err) != RADM_OK) on_pair_problem(&c, path, err.where, err.message);
         radm_scene_free(s);
     }
-    if (!info.present) return c.count;
-    if (info.buffer_view >= 0) {
-        uint8_t *data = NULL;
-        uint64_t size = 0;
-        radm_error err = {0};
-        if (radm_gltf_embedded_radm(path, &data, &size, &err) != RADM_OK) {
-            problem(&c, path, err.where[0] ? err.where : EXT_WHERE "/bufferView", "%s", err.message);
-        } else {
-            /* radm_parse wants 8-byte aligned data: malloc gives that. */
-            check_radm_bytes(&c, &info, path, data, size);
-        }
-        free(data);
-    } else if (info.radm_path[0]) {
-        radm_file_bytes bytes = {0};
-        radm_error err = {0};
-        if (radm_file_read(info.radm_path, &bytes, &err) != RADM_OK)
-            problem(&c, path, EXT_WHERE "/uri", "the referenced .radm %s cannot be read: %s", info.radm_path,
-                    err.message);
-        else
-            check_radm_bytes(&c, &info, info.radm_path, bytes.data, bytes.size);
-        radm_file_unmap(&bytes);
-    }
+    if (!info.present || (info.buffer_view < 0 && !info.radm_path[0])) return c.count;
+    radm_file_bytes bytes;
+    uint8_t *embedded = NULL;
+    radm_error err = {0};
+    if (radm_gltf_read_radm(path, &info, &bytes, &embedded, &err) != RADM_OK)
+        on_pair_problem(&c, err.file[0] ? err.file : path, err.where[0] ? err.where : EXT_WHERE "/uri", err.message);
+    else
+        radm_gltf_check_radm(path, &info, info.buffer_view >= 0 ? path : info.radm_path, bytes.data, bytes.size,
+                             on_pair_problem, &c);
+    radm_gltf_release_radm(&bytes, embedded);
     return c.count;
 }

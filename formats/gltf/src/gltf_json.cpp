@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <sys/stat.h>
 #include <filesystem>
 #include <fstream>
 #include <new>
@@ -64,6 +65,32 @@ static std::vector<unsigned char> read_file(const char *path)
     return data;
 }
 
+// The JSON library builds, copies and frees a document recursively: 10^5
+// nested arrays (200 KB) overflowed the stack. Nesting is counted before
+// parsing (brackets outside strings); glTF itself nests about 8 deep.
+static void check_depth(const unsigned char *p, size_t n)
+{
+    size_t depth = 0;
+    bool in_string = false;
+    for (size_t i = 0; i < n; i++) {
+        const unsigned char c = p[i];
+        if (in_string) {
+            if (c == '\\')
+                i++;
+            else if (c == '"')
+                in_string = false;
+        } else if (c == '"') {
+            in_string = true;
+        } else if (c == '[' || c == '{') {
+            if (++depth > RADM_GLTF_MAX_JSON_DEPTH)
+                fail(RADM_ERROR_TOO_LARGE, "JSON byte " + std::to_string(i), "nested deeper than %d",
+                     RADM_GLTF_MAX_JSON_DEPTH);
+        } else if ((c == ']' || c == '}') && depth > 0) {
+            depth--;
+        }
+    }
+}
+
 void read_document(const char *path, Document &doc)
 {
     std::vector<unsigned char> data = read_file(path);
@@ -77,6 +104,8 @@ void read_document(const char *path, Document &doc)
         if (version != 2) fail(RADM_ERROR_UNSUPPORTED_VERSION, "GLB header", "version %u, not 2", version);
         if (length > data.size())
             fail(RADM_ERROR_TRUNCATED, "GLB header", "says %u bytes, file has %zu", length, data.size());
+        if (length < 20)
+            fail(RADM_ERROR_MALFORMED, "GLB header", "says %u bytes, less than a header and a chunk", length);
         size_t at = 12;
         bool have_json = false;
         while (length - at >= 8) {
@@ -98,6 +127,7 @@ void read_document(const char *path, Document &doc)
         }
         if (!have_json) fail(RADM_ERROR_MALFORMED, "GLB", "has no JSON chunk");
     }
+    check_depth(json_begin, json_size);
     try {
         doc.json = json::parse(json_begin, json_begin + json_size);
     } catch (const json::parse_error &e) {
@@ -107,6 +137,13 @@ void read_document(const char *path, Document &doc)
              (p == std::string::npos ? m : m.substr(p)).c_str());
     }
     if (!doc.json.is_object()) fail(RADM_ERROR_MALFORMED, "/", "the JSON root is not an object");
+    // A GLB's buffer 0 without a uri is the BIN chunk: it must hold byteLength.
+    const json &bufs = doc.json.contains("buffers") ? doc.json["buffers"] : json();
+    if (doc.binary && bufs.is_array() && !bufs.empty() && bufs[0].is_object() && !bufs[0].contains("uri") &&
+        bufs[0].contains("byteLength") && bufs[0]["byteLength"].is_number() &&
+        bufs[0]["byteLength"].get<double>() > (double)doc.bin.size())
+        fail(RADM_ERROR_TRUNCATED, "/buffers/0/byteLength", "says %.0f bytes but the GLB's BIN chunk has %zu",
+             bufs[0]["byteLength"].get<double>(), doc.bin.size());
 }
 
 std::vector<unsigned char> glb_bytes(const std::string &text, const std::vector<unsigned char> *bin)
@@ -140,6 +177,8 @@ std::vector<unsigned char> glb_bytes(const std::string &text, const std::vector<
 namespace
 {
 
+constexpr double kMaxIndex = 2147483647.0;
+
 struct Checker {
     const Report &report;
 
@@ -162,6 +201,17 @@ struct Checker {
             report(w + "/" + k, "must be an integer");
         else if (num(v) < lo || num(v) > hi)
             report(w + "/" + k, "is out of range");
+    }
+    // An index into one of the document's arrays: tinygltf keeps them as int,
+    // so 2^32 became 0 and 2^31 "absent".
+    void index(const json &o, const std::string &w, const char *k, bool required = false)
+    {
+        if (!o.contains(k)) {
+            if (required) report(w, std::string("required property \"") + k + "\" is missing");
+            return;
+        }
+        if (!is_int(o[k]) || num(o[k]) < 0 || num(o[k]) > kMaxIndex)
+            report(w + "/" + k, "must be an index (an integer in [0, 2^31 - 1])");
     }
     void number(const json &o, const std::string &w, const char *k, bool required = false, double lo = -INFINITY,
                 double hi = INFINITY)
@@ -210,9 +260,9 @@ struct Checker {
             return;
         }
         for (size_t i = 0; i < v.size(); i++)
-            if (integers ? !(is_int(v[i]) && num(v[i]) >= 0) : !v[i].is_number())
+            if (integers ? !(is_int(v[i]) && num(v[i]) >= 0 && num(v[i]) <= kMaxIndex) : !v[i].is_number())
                 report(w + "/" + k + "/" + std::to_string(i),
-                       integers ? "must be an integer >= 0" : "must be a number");
+                       integers ? "must be an index (an integer in [0, 2^31 - 1])" : "must be a number");
     }
     void common(const json &o, const std::string &w)
     {
@@ -226,8 +276,8 @@ struct Checker {
         if (!object(o, w, k)) return;
         const json &t = o[k];
         std::string tw = w + "/" + k;
-        integer(t, tw, "index", true, 0);
-        integer(t, tw, "texCoord", false, 0);
+        index(t, tw, "index", true);
+        integer(t, tw, "texCoord", false, 0, kMaxIndex);
         number(t, tw, "scale");
         number(t, tw, "strength");
         common(t, tw);
@@ -259,6 +309,69 @@ struct Checker {
             }
     }
 
+    /* Every buffer view inside its buffer's byteLength (tinygltf 2.7 hands
+     * an image's view to the image loader unchecked: a view 2433 bytes long
+     * at 840 of a 1636-byte buffer was read past the end; found by the
+     * fuzzer). */
+    void view_ranges(const json &j)
+    {
+        if (!j.contains("bufferViews") || !j["bufferViews"].is_array() || !j.contains("buffers") ||
+            !j["buffers"].is_array())
+            return;
+        const json &bs = j["buffers"];
+        for (size_t i = 0; i < j["bufferViews"].size(); i++) {
+            const json &v = j["bufferViews"][i];
+            if (!v.is_object() || !v.contains("buffer") || !is_int(v["buffer"]) || !v.contains("byteLength") ||
+                !is_int(v["byteLength"]))
+                continue;
+            const double b = num(v["buffer"]);
+            if (b < 0 || b > kMaxIndex) continue; /* reported as an index */
+            if (b >= (double)bs.size()) {
+                report("/bufferViews/" + std::to_string(i) + "/buffer", "buffer does not exist");
+                continue;
+            }
+            const json &buf = bs[(size_t)b];
+            if (!buf.is_object() || !buf.contains("byteLength") || !is_int(buf["byteLength"])) continue;
+            const double off = v.contains("byteOffset") && is_int(v["byteOffset"]) ? num(v["byteOffset"]) : 0.0;
+            if (off + num(v["byteLength"]) > num(buf["byteLength"]))
+                report("/bufferViews/" + std::to_string(i),
+                       "bytes " + std::to_string((long long)off) + " to " +
+                           std::to_string((long long)(off + num(v["byteLength"]))) + " lie past buffer " +
+                           std::to_string((long long)b) + " (" + std::to_string((long long)num(buf["byteLength"])) +
+                           " bytes)");
+        }
+    }
+
+    /* KHR_lights_punctual's lights: a type the importer knows, and a spot
+     * light's "spot" object (tinygltf's own text named no place) */
+    void lights(const json &j)
+    {
+        if (!j.contains("extensions") || !j["extensions"].is_object() ||
+            !j["extensions"].contains("KHR_lights_punctual"))
+            return;
+        const json &e = j["extensions"]["KHR_lights_punctual"];
+        const std::string w = "/extensions/KHR_lights_punctual";
+        if (!e.is_object() || !e.contains("lights")) return;
+        if (!e["lights"].is_array()) {
+            report(w + "/lights", "must be an array");
+            return;
+        }
+        for (size_t i = 0; i < e["lights"].size(); i++) {
+            const json &l = e["lights"][i];
+            const std::string lw = w + "/lights/" + std::to_string(i);
+            if (!l.is_object()) {
+                report(lw, "must be an object");
+                continue;
+            }
+            string(l, lw, "type", true);
+            if (l.contains("type") && l["type"].is_string() && l["type"] == "spot" && !object(l, lw, "spot"))
+                report(lw, "a spot light needs its \"spot\" object");
+            number(l, lw, "intensity", false, 0.0);
+            number(l, lw, "range", false, 0.0);
+            numbers(l, lw, "color", 3);
+        }
+    }
+
     /* glTF 1.0 (version "1.x", or a number in files older than that) has
      * another schema throughout: one clear line instead of its first clash. */
     bool gltf1(const json &j)
@@ -275,8 +388,20 @@ struct Checker {
             report("/asset/version", "this is glTF 1.0; radm reads glTF 2.0 (convert the file first)");
             return;
         }
-        if (object(j, "", "asset", true)) string(j["asset"], "/asset", "version", true);
-        integer(j, "", "scene", false, 0);
+        if (object(j, "", "asset", true)) {
+            string(j["asset"], "/asset", "version", true);
+            // glTF's rule: a major version this reader does not know is refused
+            // ("3.0" was read as 2.0)
+            const json &a = j["asset"];
+            if (a.contains("version") && a["version"].is_string()) {
+                const std::string v = a["version"].get<std::string>();
+                if (v.size() < 3 || v.compare(0, 2, "2.") != 0 ||
+                    v.find_first_not_of("0123456789", 2) != std::string::npos)
+                    report("/asset/version", "\"" + v + "\" is not glTF 2.x (radm reads glTF 2.0)");
+            }
+        }
+        index(j, "", "scene", false);
+        lights(j);
         for (const char *k : {"extensionsUsed", "extensionsRequired"})
             if (j.contains(k)) {
                 if (!j[k].is_array())
@@ -288,7 +413,7 @@ struct Checker {
             }
         common(j, "");
         each(j, "accessors", [&](const json &o, const std::string &w) {
-            integer(o, w, "bufferView", false, 0);
+            index(o, w, "bufferView", false);
             integer(o, w, "byteOffset", false, 0);
             integer(o, w, "componentType", true, 5120, 5126);
             integer(o, w, "count", true, 1);
@@ -303,7 +428,7 @@ struct Checker {
             integer(o, w, "byteLength", true, 1);
         });
         each(j, "bufferViews", [&](const json &o, const std::string &w) {
-            integer(o, w, "buffer", true, 0);
+            index(o, w, "buffer", true);
             integer(o, w, "byteOffset", false, 0);
             integer(o, w, "byteLength", true, 1);
             integer(o, w, "byteStride", false, 4, 252);
@@ -326,7 +451,7 @@ struct Checker {
         each(j, "images", [&](const json &o, const std::string &w) {
             string(o, w, "uri");
             string(o, w, "mimeType");
-            integer(o, w, "bufferView", false, 0);
+            index(o, w, "bufferView", false);
         });
         each(j, "materials", [&](const json &o, const std::string &w) {
             if (object(o, w, "pbrMetallicRoughness")) {
@@ -363,18 +488,18 @@ struct Checker {
                 common(p, pw);
                 if (object(p, pw, "attributes", true))
                     for (auto it = p["attributes"].begin(); it != p["attributes"].end(); ++it)
-                        if (!is_int(it.value()) || num(it.value()) < 0)
+                        if (!is_int(it.value()) || num(it.value()) < 0 || num(it.value()) > kMaxIndex)
                             report(pw + "/attributes/" + it.key(), "must be an accessor index");
-                integer(p, pw, "indices", false, 0);
-                integer(p, pw, "material", false, 0);
+                index(p, pw, "indices", false);
+                index(p, pw, "material", false);
                 integer(p, pw, "mode", false, 0, 6);
             }
             numbers(o, w, "weights", 0);
         });
         each(j, "nodes", [&](const json &o, const std::string &w) {
-            integer(o, w, "camera", false, 0);
-            integer(o, w, "mesh", false, 0);
-            integer(o, w, "skin", false, 0);
+            index(o, w, "camera", false);
+            index(o, w, "mesh", false);
+            index(o, w, "skin", false);
             numbers(o, w, "children", 0, true);
             numbers(o, w, "matrix", 16);
             numbers(o, w, "rotation", 4);
@@ -387,11 +512,12 @@ struct Checker {
         });
         each(j, "scenes", [&](const json &o, const std::string &w) { numbers(o, w, "nodes", 0, true); });
         each(j, "textures", [&](const json &o, const std::string &w) {
-            integer(o, w, "sampler", false, 0);
-            integer(o, w, "source", false, 0);
+            index(o, w, "sampler", false);
+            index(o, w, "source", false);
         });
         array(j, "skins");
         array(j, "animations");
+        view_ranges(j);
     }
 };
 
@@ -579,6 +705,8 @@ void check_transfer(const Document &doc, const char *path, radm_gltf_transfer_in
             c.report(w + "/uri", "must be a non-empty string");
         else if (!is_relative_uri(e["uri"].get<std::string>()))
             c.report(w + "/uri", "must be a relative URI");
+        else if (uri_decode(e["uri"].get<std::string>()).find('\0') != std::string::npos)
+            c.report(w + "/uri", "holds %00 (a NUL), which would cut the file name short");
         else {
             std::string u = e["uri"].get<std::string>();
             snprintf(info->uri, sizeof info->uri, "%s", u.c_str());
@@ -588,7 +716,7 @@ void check_transfer(const Document &doc, const char *path, radm_gltf_transfer_in
     }
     info->buffer_view = -1;
     if (has_bv) {
-        c.integer(e, w, "bufferView", true, 0);
+        c.index(e, w, "bufferView", true);
         if (Checker::is_int(e["bufferView"])) {
             size_t n = j.contains("bufferViews") && j["bufferViews"].is_array() ? j["bufferViews"].size() : 0;
             if ((double)e["bufferView"].get<double>() >= (double)n)
@@ -659,6 +787,37 @@ radm_result to_error(radm_error *err, const char *path, const Failure &f)
 
 } // namespace
 
+void check_file_uris(const nlohmann::ordered_json &j, const std::string &dir)
+{
+    for (const char *k : {"buffers", "images"}) {
+        if (!j.contains(k) || !j[k].is_array()) continue;
+        for (size_t i = 0; i < j[k].size(); i++) {
+            const json &o = j[k][i];
+            if (!o.is_object() || !o.contains("uri") || !o["uri"].is_string()) continue;
+            const std::string u = o["uri"].get<std::string>(), where = "/" + std::string(k) + "/" + std::to_string(i);
+            if (!is_relative_uri(u)) continue;
+            const std::string d = uri_decode(u);
+            if (d.find('\0') != std::string::npos)
+                fail(RADM_ERROR_MALFORMED, where + "/uri", "holds %%00 (a NUL), which would cut the file name short");
+            const std::string file = (fs::path(dir) / d).lexically_normal().string();
+            struct stat st;
+            if (stat(file.c_str(), &st) != 0) continue; /* missing: the importer's own message */
+            if (!S_ISREG(st.st_mode))
+                fail(RADM_ERROR_MALFORMED, where + "/uri", "names %s, which is not a regular file", file.c_str());
+            if (std::string(k) != "buffers" || !o.contains("byteLength") || !o["byteLength"].is_number()) continue;
+            const double want = o["byteLength"].get<double>();
+            // a buffer is read whole: its size is checked before (at most 3
+            // bytes of padding past byteLength)
+            if ((double)st.st_size < want)
+                fail(RADM_ERROR_TRUNCATED, where + "/byteLength", "says %.0f bytes but %s has %lld", want, file.c_str(),
+                     (long long)st.st_size);
+            if ((double)st.st_size > want + 3)
+                fail(RADM_ERROR_MALFORMED, where + "/byteLength", "says %.0f bytes but %s has %lld", want, file.c_str(),
+                     (long long)st.st_size);
+        }
+    }
+}
+
 void check_schema(const nlohmann::ordered_json &j, const Report &report)
 {
     Checker c{report};
@@ -719,13 +878,30 @@ extern "C" int radm_gltf_check(const char *path, radm_gltf_transfer_info *info, 
     return count;
 }
 
+// Runs f, turning what it throws into an error record naming path (other:
+// the class of an unexpected exception).
+template <class F> static radm_result guarded(const char *path, radm_result other, radm_error *err, F &&f)
+{
+    try {
+        return f();
+    } catch (const Failure &fl) {
+        return to_error(err, path, fl);
+    } catch (const std::bad_alloc &) {
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, path, "", UINT64_MAX, "out of memory");
+    } catch (const std::exception &e) {
+        return radm_error_set(err, other, path, "", UINT64_MAX, "%s", e.what());
+    } catch (...) {
+        return radm_error_set(err, other, path, "", UINT64_MAX, "unknown failure");
+    }
+}
+
 extern "C" radm_result radm_gltf_embedded_radm(const char *path, uint8_t **data, uint64_t *size, radm_error *err)
 {
     if (data) *data = nullptr;
     if (size) *size = 0;
     if (!path || !data || !size)
         return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "", UINT64_MAX, "needs path, data and size");
-    try {
+    return guarded(path, RADM_ERROR_MALFORMED, err, [&]() -> radm_result {
         Document doc;
         read_document(path, doc);
         radm_gltf_transfer_info info;
@@ -754,13 +930,32 @@ extern "C" radm_result radm_gltf_embedded_radm(const char *path, uint8_t **data,
         *data = p;
         *size = len;
         return RADM_OK;
-    } catch (const Failure &f) {
-        return to_error(err, path, f);
-    } catch (const std::bad_alloc &) {
-        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, path, "", UINT64_MAX, "out of memory");
-    } catch (const std::exception &e) {
-        return radm_error_set(err, RADM_ERROR_MALFORMED, path, "", UINT64_MAX, "%s", e.what());
-    } catch (...) {
-        return radm_error_set(err, RADM_ERROR_MALFORMED, path, "", UINT64_MAX, "unknown failure");
-    }
+    });
+}
+
+extern "C" radm_result radm_gltf_files(const char *path, radm_gltf_file_fn fn, void *user, radm_error *err)
+{
+    return guarded(path, RADM_ERROR_IO, err, [&]() -> radm_result {
+        Document doc;
+        read_document(path, doc);
+        const json &j = doc.json;
+        std::string dir = folder_of(path);
+        fn(user, path);
+        for (const char *k : {"buffers", "images"}) {
+            if (!j.contains(k) || !j[k].is_array()) continue;
+            for (const json &o : j[k]) {
+                if (!o.is_object() || !o.contains("uri") || !o["uri"].is_string()) continue;
+                std::string u = o["uri"].get<std::string>();
+                if (!is_relative_uri(u)) continue;
+                fn(user, (fs::path(dir) / uri_decode(u)).lexically_normal().string().c_str());
+            }
+        }
+        if (j.contains("extensions") && j["extensions"].is_object() && j["extensions"].contains(kExt)) {
+            const json &e = j["extensions"][kExt];
+            if (e.is_object() && e.contains("uri") && e["uri"].is_string() &&
+                is_relative_uri(e["uri"].get<std::string>()))
+                fn(user, (fs::path(dir) / uri_decode(e["uri"].get<std::string>())).lexically_normal().string().c_str());
+        }
+        return RADM_OK;
+    });
 }

@@ -12,6 +12,9 @@
 
 #include "radm/result.h"
 
+// Nesting deeper than this in the JSON is refused before parsing (docs/CLI.md, "Limits").
+#define RADM_GLTF_MAX_JSON_DEPTH 256
+
 namespace radm_gltf {
 
 // Thrown inside the shim, turned into a radm_error at each entry point.
@@ -35,6 +38,13 @@ struct Document {
 
 // Reads a .gltf or .glb (by its magic, not its name) and parses the JSON.
 void read_document(const char *path, Document &doc);
+
+// The files the buffers and images name (relative URIs against dir): a NUL
+// in the decoded name, a name that is a folder or not a regular file, and a
+// buffer file whose size is not its byteLength (up to 3 bytes of padding)
+// are refused before anything reads them (a folder made tinygltf ask for
+// 2^63 bytes). A missing file is left to the importer's message.
+void check_file_uris(const nlohmann::ordered_json &j, const std::string &dir);
 
 // The glTF 2.0 core schema's type rules (types, index ranges, required
 // properties) for the properties the pipeline reads; each problem goes to

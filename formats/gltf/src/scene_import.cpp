@@ -40,7 +40,20 @@ namespace
 const uint64_t kMaxVertices = 1u << 26;
 const uint64_t kMaxTriangles = 1u << 26;
 const uint64_t kMaxTexels = 1u << 26;
+// All decoded textures together (a texture decoded as sRGB and as linear
+// counts twice): one 8192^2 PNG of 275 KB used by four textures took the
+// plan past 120 s and 4.3 GB.
+const uint64_t kMaxTotalTexels = 1u << 27;
+// Primitives drawn (a primitive once per node that draws it) and nodes: 10^6
+// nodes of a 12-triangle mesh each took past 120 s and 2.5 GB.
+const size_t kMaxDrawnPrimitives = 1u << 19;
+const size_t kMaxNodes = 1u << 20;
 const int kMaxNodeDepth = 1024;
+// World coordinates beyond this (metres) are refused where they are made:
+// the bake's voxel arithmetic and the renderers' rays are in float, and a
+// scene 1e30 across passed the plan to fail deep in the bake (or abort
+// Embree's ray checks) with no place named. 1e12 m is 7 astronomical units.
+const double kMaxCoordinate = 1e12;
 
 using radm_gltf::fail;
 using radm_gltf::Failure;
@@ -88,11 +101,16 @@ struct Loader {
     std::vector<radm_scene_light> lights;
     std::vector<radm_camera> cameras;
     uint32_t warnings = 0, degenerate = 0, skipped = 0;
+    size_t drawn = 0;            // primitives drawn so far (kMaxDrawnPrimitives)
+    uint64_t decoded_texels = 0; // kMaxTotalTexels
     bool need_default_material = false;
 
     ~Loader()
     {
-        for (radm_texture &t : textures) free(t.rgb);
+        for (radm_texture &t : textures) {
+            free(t.rgb);
+            free(t.alpha); // a load that failed after a cut-out texture leaked its alpha (found by the fuzzer)
+        }
     }
 
     // Warnings are collected and printed once the load ends, one line per
@@ -449,6 +467,10 @@ struct Loader {
 
     void add_primitive(size_t node_index, size_t mesh_index, size_t prim_index, const Mat4 &world)
     {
+        if (++drawn > kMaxDrawnPrimitives)
+            fail(RADM_ERROR_TOO_LARGE, ptr("nodes", node_index) + "/mesh",
+                 "the scene draws more than %zu primitives (docs/CLI.md, \"Limits on glTF input\")",
+                 kMaxDrawnPrimitives);
         const tinygltf::Primitive &p = model.meshes[mesh_index].primitives[prim_index];
         const std::string where = ptr("meshes", mesh_index) + "/primitives/" + std::to_string(prim_index);
         int mode = p.mode < 0 ? TINYGLTF_MODE_TRIANGLES : p.mode;
@@ -548,7 +570,9 @@ struct Loader {
                                      std::fabs(e2[1]), std::fabs(e2[2])});
             // Zero area relative to the triangle's own size (also catches
             // repeated indices): it has no normal and scatters no light.
-            if (!(gl > 1e-12 * scale * scale) || !std::isfinite(gl)) {
+            // Also under 1e-24 m^2 (1e-12 m edges) whatever its shape: a 1e-40
+            // triangle reached the self-check as a patch of area 0.
+            if (!(gl > 1e-12 * scale * scale) || !(gl > 2e-24) || !std::isfinite(gl)) {
                 dropped++;
                 continue;
             }
@@ -557,6 +581,10 @@ struct Loader {
                     if (!std::isfinite(w[k][r]))
                         fail(RADM_ERROR_NOT_FINITE, ptr("nodes", node_index), "the transformed vertex %u is not finite",
                              v[k]);
+                    if (!(std::fabs(w[k][r]) <= kMaxCoordinate))
+                        fail(RADM_ERROR_MALFORMED, ptr("nodes", node_index),
+                             "the transformed vertex %u is %g m from the origin, beyond %g m", v[k], w[k][r],
+                             kMaxCoordinate);
                     pos.push_back((float)w[k][r]);
                 }
             for (int k = 0; k < 3; k++) {
@@ -690,7 +718,7 @@ struct Loader {
         if (n.camera >= 0) {
             if ((size_t)n.camera >= model.cameras.size())
                 fail(RADM_ERROR_MALFORMED, ptr("nodes", i) + "/camera", "camera %d does not exist", n.camera);
-            add_camera((size_t)n.camera, world);
+            add_camera((size_t)n.camera, i, world);
         }
         auto le = n.extensions.find("KHR_lights_punctual");
         if (le != n.extensions.end()) {
@@ -701,15 +729,33 @@ struct Loader {
             int li = v.Get("light").GetNumberAsInt();
             if (li < 0 || (size_t)li >= model.lights.size())
                 fail(RADM_ERROR_MALFORMED, where, "light %d does not exist", li);
-            add_light((size_t)li, world);
+            add_light((size_t)li, i, world);
         }
         for (int c : n.children) visit((size_t)c, world, depth + 1);
     }
 
     static void copy_name(char dst[64], const std::string &s) { snprintf(dst, 64, "%s", s.c_str()); }
 
-    void add_camera(size_t ci, const Mat4 &world)
+    // A camera's or light's node: its world transform must stay within
+    // kMaxCoordinate (translation) and keep float-sized axes.
+    static void check_world(const Mat4 &world, size_t node, const char *what)
     {
+        for (int k = 0; k < 16; k++)
+            if (!(std::fabs(world.m[k]) <= (k >= 12 ? kMaxCoordinate : 1e12)))
+                fail(RADM_ERROR_MALFORMED, ptr("nodes", node),
+                     "the %s's world transform has %g at element %d, beyond %g", what, world.m[k], k, kMaxCoordinate);
+    }
+
+    // A positive size that stays a positive float (1e308 became inf).
+    static void check_size(double v, const std::string &where, bool zero_ok)
+    {
+        if (!((zero_ok ? v >= 0 : v > 0) && v <= kMaxCoordinate))
+            fail(RADM_ERROR_MALFORMED, where, "%g is not in %s0, %g]", v, zero_ok ? "[" : "(", kMaxCoordinate);
+    }
+
+    void add_camera(size_t ci, size_t ni, const Mat4 &world)
+    {
+        check_world(world, ni, "camera");
         const tinygltf::Camera &c = model.cameras[ci];
         radm_camera out{};
         std::string where = ptr("cameras", ci);
@@ -722,7 +768,15 @@ struct Loader {
             if (!(out.yfov > 0 && out.yfov < 3.14159265f))
                 fail(RADM_ERROR_MALFORMED, where + "/perspective/yfov", "%g is not in (0, pi)", (double)out.yfov);
             if (!(out.znear > 0)) fail(RADM_ERROR_MALFORMED, where + "/perspective/znear", "must be > 0");
+            check_size(c.perspective.znear, where + "/perspective/znear", false);
+            if (c.perspective.aspectRatio != 0.0)
+                check_size(c.perspective.aspectRatio, where + "/perspective/aspectRatio", false);
+            if (c.perspective.zfar != 0.0) check_size(c.perspective.zfar, where + "/perspective/zfar", false);
         } else if (c.type == "orthographic") {
+            check_size(std::fabs(c.orthographic.xmag), where + "/orthographic/xmag", false);
+            check_size(std::fabs(c.orthographic.ymag), where + "/orthographic/ymag", false);
+            check_size(c.orthographic.znear, where + "/orthographic/znear", true);
+            check_size(c.orthographic.zfar, where + "/orthographic/zfar", false);
             out.xmag = (float)c.orthographic.xmag;
             out.ymag = (float)c.orthographic.ymag;
             out.znear = (float)c.orthographic.znear;
@@ -736,8 +790,9 @@ struct Loader {
         cameras.push_back(out);
     }
 
-    void add_light(size_t li, const Mat4 &world)
+    void add_light(size_t li, size_t ni, const Mat4 &world)
     {
+        check_world(world, ni, "light");
         const tinygltf::Light &l = model.lights[li];
         std::string where = "/extensions/KHR_lights_punctual/lights/" + std::to_string(li);
         radm_scene_light out{};
@@ -873,6 +928,12 @@ struct Loader {
             (uint64_t)spec.width * (uint64_t)spec.height > kMaxTexels)
             fail(RADM_ERROR_TOO_LARGE, iw, "%dx%d image is empty or larger than %llu texels", spec.width, spec.height,
                  (unsigned long long)kMaxTexels);
+        decoded_texels += (uint64_t)spec.width * (uint64_t)spec.height;
+        if (decoded_texels > kMaxTotalTexels)
+            fail(RADM_ERROR_TOO_LARGE, iw,
+                 "decoding this %dx%d image would take the scene's textures past %llu texels (each texture is "
+                 "decoded once per colour space)",
+                 spec.width, spec.height, (unsigned long long)kMaxTotalTexels);
         int nch = spec.nchannels;
         std::vector<float> px((size_t)spec.width * (size_t)spec.height * (size_t)nch);
         if (!in->read_image(0, 0, 0, nch, OIIO::TypeDesc::FLOAT, px.data()))
@@ -980,8 +1041,55 @@ struct Loader {
         return info;
     }
 
+    // An image's size from its header, without decoding it (0 when unknown:
+    // the decode then says what is wrong).
+    uint64_t image_texels(int source) const
+    {
+        if (source < 0 || (size_t)source >= encoded.size()) return 0;
+        const std::vector<unsigned char> &b = encoded[(size_t)source];
+        if (b.size() >= 24 && memcmp(b.data(), "\x89PNG\r\n\x1a\n", 8) == 0) {
+            auto be32 = [&](size_t at) {
+                return (uint64_t)b[at] << 24 | (uint64_t)b[at + 1] << 16 | (uint64_t)b[at + 2] << 8 | b[at + 3];
+            };
+            return be32(16) * be32(20); /* IHDR: width, height */
+        }
+        if (b.size() >= 3 && b[0] == 0xFF && b[1] == 0xD8 && b[2] == 0xFF) {
+            OIIO::Filesystem::IOMemReader reader(const_cast<unsigned char *>(b.data()), b.size());
+            auto in = OIIO::ImageInput::open("image.jpg", nullptr, &reader);
+            if (!in) return 0;
+            const uint64_t n = (uint64_t)std::max(in->spec().width, 0) * (uint64_t)std::max(in->spec().height, 0);
+            in->close();
+            return n;
+        }
+        return 0;
+    }
+
+    // kMaxTotalTexels over the textures the materials use, before any is
+    // decoded (the decode's own count stays as the backstop).
+    void check_texels()
+    {
+        if (opts && opts->skip_textures) return;
+        std::set<std::pair<int, bool>> used; // texture, sRGB
+        for (const tinygltf::Material &m : model.materials) {
+            used.insert({m.pbrMetallicRoughness.baseColorTexture.index, true});
+            used.insert({m.emissiveTexture.index, true});
+            used.insert({m.pbrMetallicRoughness.metallicRoughnessTexture.index, false});
+        }
+        uint64_t total = 0;
+        for (const auto &u : used) {
+            if (u.first < 0 || (size_t)u.first >= model.textures.size()) continue;
+            total += image_texels(model.textures[(size_t)u.first].source);
+            if (total > kMaxTotalTexels)
+                fail(RADM_ERROR_TOO_LARGE, ptr("textures", (size_t)u.first),
+                     "the materials' textures come to more than %llu texels (each texture decoded once per colour "
+                     "space; docs/CLI.md, \"Limits on glTF input\")",
+                     (unsigned long long)kMaxTotalTexels);
+        }
+    }
+
     void read_materials()
     {
+        check_texels();
         for (auto &m : texture_map) m.assign(model.textures.size(), -1);
         for (size_t i = 0; i < model.materials.size(); i++) {
             const tinygltf::Material &m = model.materials[i];
@@ -1083,6 +1191,11 @@ struct Loader {
         base = path;
         size_t slash = base.find_last_of('/');
         base = slash == std::string::npos ? std::string(".") : base.substr(0, slash);
+        radm_gltf::check_file_uris(j, base);
+        // before tinygltf copies them all
+        if (j.contains("nodes") && j["nodes"].is_array() && j["nodes"].size() > kMaxNodes)
+            fail(RADM_ERROR_TOO_LARGE, "/nodes", "%zu nodes, more than %zu (docs/CLI.md, \"Limits on glTF input\")",
+                 j["nodes"].size(), kMaxNodes);
         tinygltf::TinyGLTF gltf;
         gltf.SetImageLoader(keep_image, this);
         std::string error, warning;

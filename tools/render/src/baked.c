@@ -588,36 +588,15 @@ struct radm_baked {
 radm_result radm_baked_open(const char *gltf_path, radm_baked **out, radm_error *err)
 {
     *out = NULL;
-    radm_gltf_transfer_info info;
-    (void)radm_gltf_check(gltf_path, &info, NULL, NULL);
-    if (!info.present)
-        return radm_error_set(err, RADM_ERROR_SCENE, gltf_path, "/extensions", UINT64_MAX,
-                              "not a baked scene: no RADM_radiosity_transfer extension "
-                              "(run `radm bake` first)");
     radm_baked *b = calloc(1, sizeof *b);
     if (!b) return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, gltf_path, "render", UINT64_MAX, "out of memory");
-    radm_result r;
-    copy_str(b->radm_path, sizeof b->radm_path, info.radm_path);
-    if (info.buffer_view >= 0) {
-        uint64_t size = 0;
-        r = radm_gltf_embedded_radm(gltf_path, &b->embedded, &size, err);
-        if (r != RADM_OK) {
-            free(b);
-            return r;
-        }
-        b->bytes.data = b->embedded;
-        b->bytes.size = (size_t)size;
-        copy_str(b->radm_path, sizeof b->radm_path, gltf_path);
-        if ((r = radm_parse(b->bytes.data, b->bytes.size, &b->asset, err)) != RADM_OK) {
-            if (err && !err->file[0]) copy_str(err->file, sizeof err->file, b->radm_path);
-            radm_baked_close(b);
-            return r;
-        }
-    } else if ((r = radm_file_load(info.radm_path, &b->bytes, &b->asset, err)) != RADM_OK) {
-        if (err && !err->where[0]) copy_str(err->where, sizeof err->where, "RADM_radiosity_transfer/uri");
+    radm_gltf_transfer_info info;
+    radm_result r = radm_gltf_open_radm(gltf_path, &info, &b->bytes, &b->embedded, &b->asset, err);
+    if (r != RADM_OK) {
         free(b);
         return r;
     }
+    copy_str(b->radm_path, sizeof b->radm_path, info.buffer_view >= 0 ? gltf_path : info.radm_path);
     *out = b;
     return RADM_OK;
 }
@@ -625,10 +604,7 @@ radm_result radm_baked_open(const char *gltf_path, radm_baked **out, radm_error 
 void radm_baked_close(radm_baked *b)
 {
     if (!b) return;
-    if (b->embedded)
-        free(b->embedded);
-    else
-        radm_file_unmap(&b->bytes);
+    radm_gltf_release_radm(&b->bytes, b->embedded);
     free(b);
 }
 

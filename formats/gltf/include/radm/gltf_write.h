@@ -5,6 +5,7 @@
 #define RADM_GLTF_WRITE_H
 
 #include <stdint.h>
+#include "radm/container.h"
 #include "radm/result.h"
 
 #ifdef __cplusplus
@@ -70,6 +71,41 @@ int radm_gltf_check(const char *path, radm_gltf_transfer_info *info, radm_gltf_p
  * (malloc'd into *data; free it). RADM_ERROR_INVALID_ARGUMENT when the file
  * uses uri instead. */
 radm_result radm_gltf_embedded_radm(const char *path, uint8_t **data, uint64_t *size, radm_error *err);
+
+/* Every file the glTF at path reads or names: itself, its buffers' and
+ * images' files (relative URIs resolved against its folder; data: and
+ * embedded ones are not files) and the .radm its extension names. fn is
+ * called once per file, the glTF first. */
+typedef void (*radm_gltf_file_fn)(void *user, const char *file);
+radm_result radm_gltf_files(const char *path, radm_gltf_file_fn fn, void *user, radm_error *err);
+
+/* One problem of a glTF and .radm pair: the file it is in (the glTF or the
+ * .radm), a place in it and a one-line message. */
+typedef void (*radm_gltf_pair_fn)(void *user, const char *file, const char *where, const char *message);
+
+/* The .radm's bytes (data, size; radm_name names them in messages) against
+ * what the extension in info says: byteLength, sha256, a valid container,
+ * patchCount, gridDims, gridOrigin and voxelSize. Every problem to report
+ * (may be NULL); returns their number. */
+int radm_gltf_check_radm(const char *gltf_path, const radm_gltf_transfer_info *info, const char *radm_name,
+                         const uint8_t *data, uint64_t size, radm_gltf_pair_fn report, void *user);
+
+/* The .radm's bytes as the extension names them: the glb's buffer view
+ * (*embedded, malloc'd; bytes views it) or the file (its size compared with
+ * byteLength before it is read, so a huge file is never read). The caller
+ * releases with radm_gltf_release_radm. */
+radm_result radm_gltf_read_radm(const char *gltf_path, const radm_gltf_transfer_info *info, radm_file_bytes *bytes,
+                                uint8_t **embedded, radm_error *err);
+void radm_gltf_release_radm(radm_file_bytes *bytes, uint8_t *embedded);
+
+/* What every reader of a baked scene does before using it, the checks of
+ * `radm validate` stopping at the first problem: the glTF's schema and
+ * extension rules (radm_gltf_check), the .radm read (radm_gltf_read_radm)
+ * and checked against the extension (radm_gltf_check_radm), then parsed
+ * into *asset (which views *bytes). RADM_ERROR_SCENE with the file and the
+ * place of the first problem; on failure nothing is held. */
+radm_result radm_gltf_open_radm(const char *gltf_path, radm_gltf_transfer_info *info, radm_file_bytes *bytes,
+                                uint8_t **embedded, radm_asset *asset, radm_error *err);
 
 #ifdef __cplusplus
 }
