@@ -98,6 +98,19 @@ if(PART STREQUAL "render")
   message(STATUS "volume vs stored: ${OUT}")
   run(2 ${RADM} render cb.gltf -o v.png --indirect voxels)
   run(2 ${RADM} render cb.gltf -o v.png --indirect volume --nearest-patch)
+  run(2 ${RADM} render cb.gltf -o v.png --indirect gather --nearest-patch)
+  # The final gather: the same light as the near field within the grain of
+  # 256 rays a pixel (the box's light is mostly the patches' own, where the
+  # two agree), and deterministic.
+  run(0 ${RADM} render cb.gltf -o gather.exr --width 64 --height 64 --indirect gather --json)
+  string(JSON ind GET "${OUT}" indirect)
+  if(NOT ind STREQUAL "gather")
+    message(FATAL_ERROR "render --indirect gather --json: indirect ${ind}")
+  endif()
+  run(0 ${IMGDIFF} gather.exr cpu.exr --size 64x64 --rms 0.05 --max 0.5)
+  message(STATUS "final gather vs near field: ${OUT}")
+  run(0 ${RADM} render cb.gltf -o gather2.exr --width 64 --height 64 --indirect gather --threads 1 --quiet)
+  run(0 ${IMGDIFF} gather.exr gather2.exr --size 64x64 --rms 0 --max 0)
   run(0 ${RADM} render cb.gltf -o cpu.png --width 64 --height 64 --exposure 3 --quiet)
   run(0 ${IMGDIFF} cpu.png cpu.png --size 64x64)
   # Feed emission: the emitters' light reaches the surfaces through the

@@ -21,7 +21,7 @@
 static const char usage[] =
     "radm compare BAKED.gltf|.glb -o DIR [--spp N] [--width W] [--height H] [--camera N]\n"
     "                    [--block B] [--seed S] [--threads N] [--reference IMAGE.exr]\n"
-    "                    [--backend cpu|gl] [--indirect volume|patches] [--per-patch [--patch-noise X]\n"
+    "                    [--backend cpu|gl] [--indirect volume|patches|gather] [--per-patch [--patch-noise X]\n"
     "                    [--no-exact] [--patch-bounces B]] [--json] [--quiet]";
 
 static const char help[] =
@@ -51,7 +51,7 @@ static const char help[] =
     "  --threads N     worker threads (default: all cores)\n"
     "  --reference F   use this EXR (same size, same camera) instead of path tracing\n"
     "  --backend cpu|gl  the runtime of the render (default cpu), as radm render\n"
-    "  --indirect volume|patches  the render's indirect light per point, as radm render\n"
+    "  --indirect volume|patches|gather  the render's indirect light per point, as radm render\n"
     "                  (default: volume with --backend gl, patches with cpu)\n"
     "  --per-patch     also the error split by stage on the patches: every patch's\n"
     "                  indirect light path-traced on the surface it stands for, against\n"
@@ -153,7 +153,7 @@ typedef struct compare_args {
     const char *in, *out, *refpath, *indirect, *backend;
     long spp, width, height, camera, block, threads, patch_bounces;
     double seed, patch_noise;
-    int json, quiet, camera_given, volume, gl, per_patch, no_exact, noise_given, bounces_given;
+    int json, quiet, camera_given, volume, gather, gl, per_patch, no_exact, noise_given, bounces_given;
 } compare_args;
 
 /* --indirect and --backend, checked where they are read (radm_cli_spec's
@@ -164,8 +164,9 @@ static int parse_choice(void *user, int argc, char **argv, int *i)
     int r;
     if ((r = radm_cli_string(argc, argv, i, "--indirect", &a->indirect)) != 0) {
         if (r < 0) return -1;
-        if (strcmp(a->indirect, "volume") != 0 && strcmp(a->indirect, "patches") != 0) {
-            radm_cli_usage("compare", usage, "--indirect is 'patches' or 'volume', not '%s'", a->indirect);
+        if (strcmp(a->indirect, "volume") != 0 && strcmp(a->indirect, "patches") != 0 &&
+            strcmp(a->indirect, "gather") != 0) {
+            radm_cli_usage("compare", usage, "--indirect is 'patches', 'volume' or 'gather', not '%s'", a->indirect);
             return -1;
         }
         return 1;
@@ -219,6 +220,7 @@ static int parse_args(int argc, char **argv, compare_args *a)
     if (!a->per_patch && (a->noise_given || a->bounces_given || a->no_exact))
         return radm_cli_usage(cmd, usage, "--patch-noise, --no-exact and --patch-bounces need --per-patch");
     a->volume = a->indirect ? strcmp(a->indirect, "volume") == 0 : a->gl;
+    a->gather = a->indirect && strcmp(a->indirect, "gather") == 0;
     return RADM_EXIT_OK;
 }
 
@@ -232,15 +234,20 @@ static void patch_figure_json(radm_json *j, const char *key, const radm_patch_fi
     radm_json_object_end(j);
 }
 
+static const char *indirect_name(const compare_args *a)
+{
+    return a->volume ? "volume" : a->gather ? "gather" : "patches";
+}
+
 static void print_json(FILE *to, const char *in, const char *out, const radm_compare_figures *f, long spp, int gl,
-                       int volume, const radm_patch_figures *pf, double seconds)
+                       const char *indirect, const radm_patch_figures *pf, double seconds)
 {
     radm_json j;
     radm_json_begin(&j, to);
     radm_json_kstring(&j, "scene", in);
     radm_json_kstring(&j, "output", out);
     radm_json_kstring(&j, "backend", gl ? "gl" : "cpu");
-    radm_json_kstring(&j, "indirect", volume ? "volume" : "patches");
+    radm_json_kstring(&j, "indirect", indirect);
     radm_json_kuint(&j, "spp", (uint64_t)spp);
     radm_json_kuint(&j, "block", f->block);
     radm_json_kuint(&j, "blocks", f->blocks);
@@ -294,6 +301,7 @@ static radm_result render_both(const compare_args *a, const radm_scene *scene, c
     ro.camera = scene->camera_count ? (int32_t)a->camera : -1;
     ro.threads = (uint32_t)a->threads;
     ro.indirect_volume = a->volume;
+    ro.final_gather = a->gather;
     ro.backend = a->gl ? RADM_RENDER_GL : RADM_RENDER_CPU;
     radm_result r = RADM_OK;
     void *ctx = NULL;
@@ -380,6 +388,7 @@ static radm_result measure_patches(const compare_args *a, const radm_scene *scen
     memset(&po, 0, sizeof po);
     po.render.threads = (uint32_t)a->threads;
     po.render.indirect_volume = a->volume;
+    po.render.final_gather = a->gather;
     po.reference.threads = (uint32_t)a->threads;
     po.reference.seed = (uint64_t)a->seed;
     po.reference.noise = a->patch_noise;
@@ -404,11 +413,11 @@ static void print_results(const compare_args *a, const radm_compare_figures *f, 
     snprintf(path, sizeof path, "%s/compare.json", a->out);
     FILE *jf = fopen(path, "w");
     if (jf) {
-        print_json(jf, a->in, a->out, f, a->spp, a->gl, a->volume, pf, seconds);
+        print_json(jf, a->in, a->out, f, a->spp, a->gl, indirect_name(a), pf, seconds);
         fclose(jf);
     }
     if (a->json)
-        print_json(stdout, a->in, a->out, f, a->spp, a->gl, a->volume, pf, seconds);
+        print_json(stdout, a->in, a->out, f, a->spp, a->gl, indirect_name(a), pf, seconds);
     else if (!a->quiet && pf)
         fprintf(stderr,
                 "radm compare: per patch (%u of %u lit, %u paths each, reference noise %.2f%%): indirect ratio "

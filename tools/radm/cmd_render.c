@@ -15,7 +15,7 @@
 
 static const char usage[] =
     "radm render SCENE -o IMAGE [--backend cpu|gl] [--width W] [--height H] [--camera N]\n"
-    "                   [--area-samples K] [--direct-only] [--nearest-patch] [--indirect volume|patches]\n"
+    "                   [--area-samples K] [--direct-only] [--nearest-patch] [--indirect volume|patches|gather]\n"
     "                   [--exposure X]\n"
     "                   [--threads N] [--json] [--quiet]";
 
@@ -36,8 +36,11 @@ static const char help[] =
     "  -o IMAGE          output image (.exr or .png)\n"
     "  --backend cpu|gl  which runtime evaluates the transfer (default cpu); gl\n"
     "                    uses a headless EGL context\n"
-    "  --indirect volume|patches  the indirect light per point (default: volume\n"
-    "                    with --backend gl, patches with cpu)\n"
+    "  --indirect volume|patches|gather  the indirect light per point (default:\n"
+    "                    volume with --backend gl, patches with cpu); gather: a\n"
+    "                    final gather over the whole scene, the first bounce computed\n"
+    "                    at each ray's hit and the patches' light for the later ones\n"
+    "                    (less bias than patches, more grain)\n"
     "  --width W, --height H   image size (default 256 x 256)\n"
     "  --camera N        camera index (default 0)\n"
     "  --area-samples K  K x K fixed points on the emitters (default 8)\n"
@@ -89,9 +92,9 @@ static int parse_args(int argc, char **argv, render_args *a)
     int status = radm_cli_parse(&spec, argc, argv);
     if (status != RADM_EXIT_OK) return status;
     if (!a->indirect) a->indirect = strcmp(a->backend, "gl") == 0 ? "volume" : "patches";
-    if (strcmp(a->indirect, "volume") != 0 && strcmp(a->indirect, "patches") != 0)
-        return radm_cli_usage(cmd, usage, "--indirect is 'patches' or 'volume', not '%s'", a->indirect);
-    if (a->nearest && strcmp(a->indirect, "volume") == 0)
+    if (strcmp(a->indirect, "volume") != 0 && strcmp(a->indirect, "patches") != 0 && strcmp(a->indirect, "gather") != 0)
+        return radm_cli_usage(cmd, usage, "--indirect is 'patches', 'volume' or 'gather', not '%s'", a->indirect);
+    if (a->nearest && strcmp(a->indirect, "patches") != 0)
         return radm_cli_usage(cmd, usage, "--nearest-patch needs --indirect patches");
     if (!a->out) return radm_cli_usage(cmd, usage, "no output image given (-o IMAGE)");
     if (radm_image_format_of(a->out) == RADM_IMAGE_UNKNOWN)
@@ -120,6 +123,7 @@ static radm_result render_image(const render_args *a, const radm_scene *scene, f
     ro->direct_only = a->direct_only;
     ro->nearest_patch = a->nearest;
     ro->indirect_volume = strcmp(a->indirect, "volume") == 0;
+    ro->final_gather = strcmp(a->indirect, "gather") == 0;
     radm_result r = RADM_OK;
     void *ctx = NULL;
     if (a->be == RADM_RENDER_GL && !(ctx = radm_cli_gl_begin(ro, gl_platform, err))) r = err->code;

@@ -44,6 +44,7 @@ typedef struct bk_job {
     int area_direct; /* add the emitters per pixel (feed direct) */
     int direct_only;
     int nearest;
+    int final_gather;
     const radm_volume *vol; /* non-NULL: the indirect light by the irradiance volume */
     float *rgb;
     /* The GL volume (radm_indirect.glsl on the GPU), a band of rows at a
@@ -273,6 +274,34 @@ static double gather_shift(uint32_t k)
     return (double)k / 4294967296.0;
 }
 
+/* Ray k of the gather pattern around normal n (t, bt its tangents), the
+ * pattern shifted by (s1, s2). */
+static void gather_direction(const float n[3], const float t[3], const float bt[3], int k, double s1, double s2,
+                             float d[3])
+{
+    double u1 = ((k % GATHER_U) + s1) / GATHER_U, u2 = ((k / GATHER_U) + s2) / GATHER_V;
+    double r = sqrt(u1), ph = 6.283185307179586 * u2;
+    float lx = (float)(r * cos(ph)), ly = (float)(r * sin(ph)), lz = (float)sqrt(fmax(0.0, 1.0 - u1));
+    for (int c = 0; c < 3; c++) d[c] = lx * t[c] + ly * bt[c] + lz * n[c];
+}
+
+/* With radm_render_options.final_gather, gathered_indirect is a final
+ * gather: the same pattern of rays against the real triangles as far as the
+ * scene goes. A ray that
+ * meets a surface brings that surface's radiosity toward the point: albedo
+ * x (its direct light, computed there, + its patches' indirect light; 0
+ * where no patch stands for it), plus its emission unless the emitters are
+ * the point's own direct term (feed direct, where counting it again doubled
+ * the Cornell box's light); a ray that meets nothing brings nothing (no sky
+ * light). The first bounce is exact at every pixel and the patches carry
+ * the later ones. The near field below instead lets a ray that meets
+ * nothing within two voxels bring the patches' whole irradiance at the
+ * point, which holds again the near walls the hits already brought (zdm2's
+ * sunlit floors at 1.30 of the path tracer's indirect light where the
+ * patches there gave 1.02). Measured in docs/BENCHMARKS.md ("The final
+ * gather"): the indirect block error lower on eight of ten scenes (not the
+ * engine's, whose fins no patch stands for), 8% grain per pixel on the
+ * Cornell box at 256 rays a pixel. */
 static void gathered_indirect(const bk_job *j, const rt_hit *h, uint32_t key, float out[3])
 {
     const rt_scene *rt = j->rt;
@@ -286,26 +315,25 @@ static void gathered_indirect(const bk_job *j, const rt_hit *h, uint32_t key, fl
     rt_onb(h->ng, t, bt);
     rt_offset(rt, h->p, h->ng, o);
     const double h_vox = j->asset->meta.voxel_size;
-    const float reach = found ? (float)(2.0 * h_vox) : INFINITY;
+    const int fg = j->final_gather;
+    const float reach = found && !fg ? (float)(2.0 * h_vox) : INFINITY;
     double acc[3] = {0, 0, 0};
     const double s1 = gather_shift(2u * key), s2 = gather_shift(2u * key + 1u);
     for (int k = 0; k < GATHER_RAYS; k++) {
-        double u1 = ((k % GATHER_U) + s1) / GATHER_U, u2 = ((k / GATHER_U) + s2) / GATHER_V;
-        double r = sqrt(u1), ph = 6.283185307179586 * u2;
-        float lx = (float)(r * cos(ph)), ly = (float)(r * sin(ph)), lz = (float)sqrt(fmax(0.0, 1.0 - u1));
         float d[3];
-        for (int c = 0; c < 3; c++) d[c] = lx * t[c] + ly * bt[c] + lz * h->ng[c];
+        gather_direction(h->ng, t, bt, k, s1, s2, d);
         rt_hit g;
         if (!rt_intersect(rt, o, d, reach, &g)) {
-            for (int c = 0; c < 3; c++) acc[c] += far[c];
+            if (!fg) /* the final gather: nothing (no sky light) */
+                for (int c = 0; c < 3; c++) acc[c] += far[c];
             continue;
         }
         float dd[3] = {g.p[0] - o[0], g.p[1] - o[1], g.p[2] - o[2]};
         double sf = sqrt((double)rt_dot(dd, dd)) / h_vox - 1.0;
         sf = sf < 0 ? 0 : sf > 1 ? 1 : sf;
-        double w = found ? 1.0 - sf * sf * (3.0 - 2.0 * sf) : 1.0;
-        float e[3], alb[3], irr[3], ea[3] = {0, 0, 0}, ind[3];
-        rt_emission_seen(rt, &g, d, e);
+        double w = found && !fg ? 1.0 - sf * sf * (3.0 - 2.0 * sf) : 1.0;
+        float e[3] = {0, 0, 0}, alb[3], irr[3], ea[3] = {0, 0, 0}, ind[3];
+        if (!fg || !j->area_direct) rt_emission_seen(rt, &g, d, e);
         radm_scene_albedo_at(rt->s, g.tri, g.b1, g.b2, alb);
         rt_punctual_irradiance(rt, g.p, g.ng, irr);
         if (j->area_direct) rt_emitter_irradiance(rt, 2, g.p, g.ng, ea);
@@ -509,6 +537,7 @@ static radm_result shade_patches(const radm_scene *scene, const radm_asset *asse
     j.area_direct = asset->meta.feed == RADM_FEED_DIRECT;
     j.direct_only = o.direct_only;
     j.nearest = o.nearest_patch;
+    j.final_gather = o.final_gather;
     j.vol = vol;
     j.rgb = rgb;
     if (!points) rt_camera_setup(scene, o.camera, o.width, o.height, &j.cam);

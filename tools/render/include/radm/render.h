@@ -91,6 +91,10 @@ typedef struct radm_render_options {
     int indirect_volume;   /* the indirect light by the irradiance volume (radm_volume_sample,
                                  what radm_indirect.glsl computes on a GPU) instead of the
                                  visibility-tested patch interpolation */
+    int final_gather;      /* with the patches: a final gather over the whole scene (the
+                                 first bounce computed at each ray's hit, the patches' light
+                                 for the later ones) instead of the two-voxel near field;
+                                 less bias, more grain (docs/ARCHITECTURE.md, "Display") */
 } radm_render_options;
 
 typedef struct radm_render_stats {
