@@ -88,6 +88,11 @@ radm_result radm_bake_check(uint32_t n, uint32_t m, uint32_t triangles, int chan
     if (limit) *limit = lim;
     if (need > lim) {
         char a[32], b[32];
+        if (m == 0) /* F alone: the surface area's bound before the faces are counted, or none exchange light */
+            return radm_error_set(err, RADM_ERROR_TOO_LARGE, "", "resource guard", UINT64_MAX,
+                                  "%u patches x %d channel(s) need %s, over the %s of %s", n, channels,
+                                  format_bytes(need, a, sizeof a), from_opt ? "--max-memory limit" : "available memory",
+                                  format_bytes(lim, b, sizeof b));
         return radm_error_set(err, RADM_ERROR_TOO_LARGE, "", "resource guard", UINT64_MAX,
                               "%u patches (%u exchanging light) x %d channel(s) need %s, over the %s of %s", n, m,
                               channels, format_bytes(need, a, sizeof a),
