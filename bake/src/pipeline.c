@@ -44,8 +44,7 @@ void radm_pipeline_result_free(radm_pipeline_result *r)
     memset(r, 0, sizeof *r);
 }
 
-/* The container's patch records (patch order) from the bake's patches. */
-static radm_patch *container_patches(const radm_patch_set *set, const uint8_t *in_matrix)
+radm_patch *radm_pipeline_container_patches(const radm_patch_set *set, const uint8_t *in_matrix)
 {
     radm_patch *out = calloc(set->count ? set->count : 1, sizeof *out);
     if (!out) return NULL;
@@ -65,8 +64,8 @@ static radm_patch *container_patches(const radm_patch_set *set, const uint8_t *i
          * surface makes larger */
         const double face = set->voxel_size * set->voxel_size;
         q->area = (float)fmin((double)p->area, face);
-        q->flags =
-            (uint8_t)((radm_bake_patch_emits(p) ? RADM_PATCH_EMITTER : 0) | (in_matrix[i] ? RADM_PATCH_IN_MATRIX : 0));
+        q->flags = (uint8_t)((radm_bake_patch_emits(p) ? RADM_PATCH_EMITTER : 0) |
+                             (in_matrix && in_matrix[i] ? RADM_PATCH_IN_MATRIX : 0));
     }
     return out;
 }
@@ -526,7 +525,7 @@ static radm_result write_container(finish_state *f, radm_error *err)
     radm_pipeline_result *r = f->r;
     writer_state *w = &f->w;
     double t0 = radm_monotonic_seconds();
-    w->patches = container_patches(f->set, f->in_matrix);
+    w->patches = radm_pipeline_container_patches(f->set, f->in_matrix);
     if (!w->patches) return out_of_memory(err);
     fill_meta(f, &w->desc.meta);
     w->desc.patches = w->patches;

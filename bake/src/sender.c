@@ -73,28 +73,19 @@ static radm_result helper_weights(const radm_patch_set *set, const uint32_t *sub
                                   uint32_t light_count, const float *emit_irr, float *hw, radm_error *err)
 {
     const uint32_t n = set->count;
-    radm_patch *pt = calloc(n ? n : 1, sizeof *pt);
+    radm_patch *pt = radm_pipeline_container_patches(set, NULL);
     float *dir = malloc(sizeof(float) * 3 * (n ? n : 1));
     if (!pt || !dir) {
         free(pt);
         free(dir);
         return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, NULL, "sender weights", UINT64_MAX, "out of memory");
     }
-    for (uint32_t i = 0; i < n; i++) {
-        const radm_bake_patch *p = &set->patches[i];
-        for (int k = 0; k < 3; k++) {
-            pt[i].voxel[k] = (uint32_t)p->voxel[k];
-            pt[i].point[k] = p->point[k];
-            pt[i].albedo[k] = p->albedo[k];
-        }
-        pt[i].axis = p->axis;
-    }
     radm_asset asset;
     memset(&asset, 0, sizeof asset);
     radm_meta *meta = &asset.meta;
     meta->patch_count = n;
     meta->matrix_size = m;
-    meta->feed = RADM_FEED_EMISSION;
+    meta->feed = RADM_FEED_DIRECT; /* D = albedo x irradiance: the patches' own emission is not light they get */
     meta->voxel_size = (float)set->voxel_size;
     for (int k = 0; k < 3; k++) {
         meta->grid_origin[k] = (float)set->origin[k];

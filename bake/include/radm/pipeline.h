@@ -109,6 +109,11 @@ void radm_pipeline_result_free(radm_pipeline_result *r);
  * must hold scene->light_count entries. */
 void radm_pipeline_scene_lights(const radm_scene *scene, radm_light *lights);
 
+/* The container's patch records (patch order, malloc'd; NULL when out of
+ * memory) from the bake's patches; in_matrix (per patch, may be NULL: none)
+ * sets RADM_PATCH_IN_MATRIX. */
+radm_patch *radm_pipeline_container_patches(const radm_patch_set *set, const uint8_t *in_matrix);
+
 /* The compression's sender weights (radm_compress_options.sender_weight)
  * and row feeds (row_feed): for each of the m matrix patches (sub: matrix
  * index -> patch) the norm over channels of albedo x the irradiance the

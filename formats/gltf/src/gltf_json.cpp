@@ -828,25 +828,35 @@ void check_schema(const nlohmann::ordered_json &j, const Report &report)
 
 using namespace radm_gltf;
 
+// Runs f, turning what it throws into an error record: a Failure or no
+// memory names path, anything else names other_path with class other.
+template <class F>
+static radm_result guarded(const char *path, const char *other_path, radm_result other, radm_error *err, F &&f)
+{
+    try {
+        return f();
+    } catch (const Failure &fl) {
+        return to_error(err, path, fl);
+    } catch (const std::bad_alloc &) {
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, path, "", UINT64_MAX, "out of memory");
+    } catch (const std::exception &e) {
+        return radm_error_set(err, other, other_path, "", UINT64_MAX, "%s", e.what());
+    } catch (...) {
+        return radm_error_set(err, other, other_path, "", UINT64_MAX, "unknown failure");
+    }
+}
+
 extern "C" radm_result radm_gltf_write_baked(const char *in_path, const char *out_path,
                                              const radm_gltf_transfer_ref *ref, radm_error *err)
 {
     if (!in_path || !out_path)
         return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "", UINT64_MAX, "needs in and out paths");
-    try {
+    return guarded(in_path, out_path, RADM_ERROR_IO, err, [&]() -> radm_result {
         std::vector<unsigned char> bytes = baked_bytes(in_path, out_path, ref);
         // The container library's atomic write: temporary file in the same
         // folder, fsync, rename, fsync of the folder.
         return radm_write_file_atomic(out_path, bytes.data(), bytes.size(), err);
-    } catch (const Failure &f) {
-        return to_error(err, in_path, f);
-    } catch (const std::bad_alloc &) {
-        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, in_path, "", UINT64_MAX, "out of memory");
-    } catch (const std::exception &e) {
-        return radm_error_set(err, RADM_ERROR_IO, out_path, "", UINT64_MAX, "%s", e.what());
-    } catch (...) {
-        return radm_error_set(err, RADM_ERROR_IO, out_path, "", UINT64_MAX, "unknown failure");
-    }
+    });
 }
 
 extern "C" int radm_gltf_check(const char *path, radm_gltf_transfer_info *info, radm_gltf_problem_fn report, void *user)
@@ -878,30 +888,13 @@ extern "C" int radm_gltf_check(const char *path, radm_gltf_transfer_info *info, 
     return count;
 }
 
-// Runs f, turning what it throws into an error record naming path (other:
-// the class of an unexpected exception).
-template <class F> static radm_result guarded(const char *path, radm_result other, radm_error *err, F &&f)
-{
-    try {
-        return f();
-    } catch (const Failure &fl) {
-        return to_error(err, path, fl);
-    } catch (const std::bad_alloc &) {
-        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, path, "", UINT64_MAX, "out of memory");
-    } catch (const std::exception &e) {
-        return radm_error_set(err, other, path, "", UINT64_MAX, "%s", e.what());
-    } catch (...) {
-        return radm_error_set(err, other, path, "", UINT64_MAX, "unknown failure");
-    }
-}
-
 extern "C" radm_result radm_gltf_embedded_radm(const char *path, uint8_t **data, uint64_t *size, radm_error *err)
 {
     if (data) *data = nullptr;
     if (size) *size = 0;
     if (!path || !data || !size)
         return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "", UINT64_MAX, "needs path, data and size");
-    return guarded(path, RADM_ERROR_MALFORMED, err, [&]() -> radm_result {
+    return guarded(path, path, RADM_ERROR_MALFORMED, err, [&]() -> radm_result {
         Document doc;
         read_document(path, doc);
         radm_gltf_transfer_info info;
@@ -935,7 +928,7 @@ extern "C" radm_result radm_gltf_embedded_radm(const char *path, uint8_t **data,
 
 extern "C" radm_result radm_gltf_files(const char *path, radm_gltf_file_fn fn, void *user, radm_error *err)
 {
-    return guarded(path, RADM_ERROR_IO, err, [&]() -> radm_result {
+    return guarded(path, path, RADM_ERROR_IO, err, [&]() -> radm_result {
         Document doc;
         read_document(path, doc);
         const json &j = doc.json;
