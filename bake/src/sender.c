@@ -102,8 +102,9 @@ static radm_result helper_weights(const radm_patch_set *set, const uint32_t *sub
             const uint32_t i = sub[a];
             double w = 0.0;
             for (int c = 0; c < 3; c++) {
-                const double e = emit_irr ? (double)emit_irr[(size_t)a * 3 + c] : 0.0;
-                const double v = (double)set->patches[i].albedo[c] * (dir[(size_t)i * 3 + c] + e);
+                /* dir is already D = albedo x irradiance */
+                const double e = emit_irr ? (double)set->patches[i].albedo[c] * emit_irr[(size_t)a * 3 + c] : 0.0;
+                const double v = (double)dir[(size_t)i * 3 + c] + e;
                 w += v * v;
             }
             hw[a] = isfinite(w) ? (float)sqrt(w) : 0.0f;
