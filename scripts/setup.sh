@@ -21,6 +21,7 @@ DEBIAN_PACKAGES=(
   xvfb xauth
   assimp-testmodels                 # real (and broken) glTF files for import tests
   python3                           # the reference decoder from the spec
+  strace                            # kills a re-bake at each rename (tests/bake_cli, case files)
 )
 
 missing=()

@@ -8,7 +8,7 @@ the baked glTF against the Khronos validator and `radm validate`.
                       [--assimp-models DIR] CASE
 
 Cases: usage, input, memory, json, threads, leaveout, tiles, validate, inf,
-generator. Exit 0 when every assertion holds; 1 with the failed one on
+generator, convergence, perpatch, files. Exit 0 when every assertion holds; 1 with the failed one on
 stderr otherwise."""
 import argparse
 import json
@@ -509,10 +509,131 @@ def case_perpatch():
              pp["display"]["ratio"]))
 
 
+def case_files():
+    """Issue 27's file rules as a user meets them: a bake into another
+    folder copies the files the scene reads beside its output (same URIs);
+    a copy's place taken by another file is refused before the work; URIs
+    that leave the asset's folder (../, absolute, a scheme, %2E%2E, a
+    symbolic link; buffers, images and the .radm) are refused by every
+    reader, and --asset-root allows a stated folder; a re-bake killed at
+    each of its renames (strace's fault injection) leaves a pair that
+    validates, old or new. The limits' options refuse with exit 3."""
+    src_dir = os.path.dirname(CORNELL)
+    os.makedirs(w("in"))
+    for f in ("cornell.gltf", "cornell.bin"):
+        shutil.copy(os.path.join(src_dir, f), w("in", f))
+    d = bake(w("in", "cornell.gltf"), w("out", "b.gltf"), "--patches", "150")
+    check(d["radm"] == w("out", "b.radm"), "the .radm is not OUT-stem.radm: %s" % d["radm"])
+    check(open(w("out", "cornell.bin"), "rb").read() == open(w("in", "cornell.bin"), "rb").read(),
+          "the buffer was not copied beside the output")
+    with open(w("out", "b.gltf")) as f:
+        check(json.load(f)["buffers"][0]["uri"] == "cornell.bin", "the copied buffer's URI changed")
+    run(0, A.radm, "validate", w("out", "b.gltf"))
+    run(0, A.radm, "render", w("out", "b.gltf"), "-o", w("out", "r.png"), "--width", "16", "--height", "16",
+        "--quiet")
+    # a re-bake with the same bytes keeps the copy; another scene's buffer
+    # of the same name is refused before any work, nothing written
+    bake(w("in", "cornell.gltf"), w("out", "b.gltf"), "--patches", "150")
+    os.makedirs(w("in2"))
+    shutil.copy(w("in", "cornell.gltf"), w("in2", "cornell.gltf"))
+    # the same buffer but for the lowest mantissa byte of its first float
+    data = bytearray(open(w("in", "cornell.bin"), "rb").read())
+    data[0] ^= 1
+    open(w("in2", "cornell.bin"), "wb").write(bytes(data))
+    t0 = time.time()
+    _, err = run(1, A.radm, "bake", w("in2", "cornell.gltf"), "-o", w("out", "c.gltf"), "--patches", "150")
+    check("cornell.bin" in err and "exists" in err and time.time() - t0 < 5, "a copy's place taken: %s" % err)
+    check(not [f for f in os.listdir(w("out")) if f.startswith("c.")], "a refused bake left files")
+
+    # URIs out of the folder, each refused with its JSON pointer
+    with open(w("in", "cornell.gltf")) as f:
+        base = json.load(f)
+    os.makedirs(w("sub", "deeper"))
+    os.symlink(w("in"), w("sub", "link"))
+    cases = {"../in/cornell.bin": "leads out of", "%2E%2E/in/cornell.bin": "leads out of",
+             w("in", "cornell.bin"): "absolute", "file://" + w("in", "cornell.bin"): "scheme",
+             "link/cornell.bin": "symbolic link", "deeper/../../in/cornell.bin": "leads out of"}
+    for uri, why in cases.items():
+        doc = json.loads(json.dumps(base))
+        doc["buffers"][0]["uri"] = uri
+        with open(w("sub", "x.gltf"), "w") as f:
+            json.dump(doc, f)
+        for cmd in (["info"], ["validate"], ["bake", "--plan"]):
+            _, err = run(1, A.radm, *cmd, w("sub", "x.gltf"))
+            check("/buffers/0/uri" in err and why in err and "x.gltf" in err,
+                  "%s %s: %s" % (" ".join(cmd), uri, err))
+    doc = json.loads(json.dumps(base))
+    doc["buffers"][0]["uri"] = "../in/cornell.bin"
+    with open(w("sub", "x.gltf"), "w") as f:
+        json.dump(doc, f)
+    run(0, A.radm, "info", "--asset-root", A.work, w("sub", "x.gltf"))
+    _, err = run(1, A.radm, "info", "--asset-root", w("sub", "deeper"), w("sub", "x.gltf"))
+    check("leads out of" in err, "--asset-root below the glTF's folder: %s" % err)
+    _, err = run(1, A.radm, "info", "--asset-root", w("no-such"), w("sub", "x.gltf"))
+    check("not a folder" in err, "--asset-root of no folder: %s" % err)
+    # the .radm's URI: validate and render refuse it
+    with open(w("out", "b.gltf")) as f:
+        doc = json.load(f)
+    shutil.copy(w("out", "b.radm"), w("b.radm"))
+    doc["extensions"]["RADM_radiosity_transfer"]["uri"] = "../b.radm"
+    with open(w("out", "esc.gltf"), "w") as f:
+        json.dump(doc, f)
+    for cmd in (["validate"], ["render", "-o", w("esc.png")]):
+        _, err = run(1, A.radm, cmd[0], w("out", "esc.gltf"), *cmd[1:])
+        check("/extensions/RADM_radiosity_transfer/uri" in err and "leads out of" in err,
+              "%s of a .radm out of the folder: %s" % (cmd[0], err))
+    check(not os.path.exists(w("esc.png")), "render wrote an image of a refused pair")
+
+    # the limits' options: each refuses with exit 3 naming its option
+    for opt, val, cmd in (("--max-nodes", "1", "info"), ("--max-json-depth", "3", "info"),
+                          ("--max-primitives", "1", "render"), ("--max-texels", "1000", "bake"),
+                          ("--max-image-texels", "1000", "bake")):
+        scene = CORNELL
+        if opt.endswith("texels"):
+            if not A.assimp_models:
+                continue
+            scene = os.path.join(A.assimp_models, "BoxTextured-glTF", "BoxTextured.gltf")
+        extra = {"info": [], "render": ["-o", w("lim.png")], "bake": ["--plan"]}[cmd]
+        _, err = run(3, A.radm, cmd, opt, val, scene, *extra)
+        check(opt in err and os.path.basename(scene) in err, "%s %s: %s" % (cmd, opt, err))
+    run(2, A.radm, "info", "--max-nodes", "0", CORNELL)
+    run(0, A.radm, "info", "--max-nodes", "5", CORNELL)
+
+    # a re-bake over the pair, killed at each rename: the pair validates
+    if not require(shutil.which("strace"), "strace", "apt-get install strace, or run bash scripts/setup.sh"):
+        return
+    old = open(w("out", "b.radm"), "rb").read()
+    for n in range(1, 6):
+        k = w("kill%d" % n)
+        shutil.copytree(w("out"), k)
+        p = subprocess.run(["strace", "-f", "-qq", "-o", os.devnull, "-e", "trace=rename",
+                            "-e", "inject=rename:error=EIO:signal=KILL:when=%d" % n, A.radm, "bake",
+                            w("in", "cornell.gltf"), "-o", os.path.join(k, "b.gltf"), "--patches", "200",
+                            "--quiet"], capture_output=True, text=True)
+        check(p.returncode in (0, -9, 137), "killed re-bake %d: exit %d %s" % (n, p.returncode, p.stderr[-500:]))
+        run(0, A.radm, "validate", os.path.join(k, "b.gltf"))
+        # the next bake finishes the job and leaves no side copy
+        bake(w("in", "cornell.gltf"), os.path.join(k, "b.gltf"), "--patches", "200")
+        left = [f for f in os.listdir(k) if f.startswith("b.") and f.endswith(".radm") and f != "b.radm"]
+        check(not left, "after killed re-bake %d and a good one: %s left" % (n, left))
+    # a glTF write that fails (its rename, no kill): the old pair stays
+    k = w("fail")
+    shutil.copytree(w("out"), k)
+    p = subprocess.run(["strace", "-f", "-qq", "-o", os.devnull, "-e", "trace=rename",
+                        "-e", "inject=rename:error=EIO:when=2", A.radm, "bake", w("in", "cornell.gltf"), "-o",
+                        os.path.join(k, "b.gltf"), "--patches", "200", "--quiet"], capture_output=True, text=True)
+    check(p.returncode == 1 and "b.gltf" in p.stderr, "a failed glTF write: exit %d %s" % (p.returncode, p.stderr))
+    run(0, A.radm, "validate", os.path.join(k, "b.gltf"))
+    check(open(os.path.join(k, "b.radm"), "rb").read() == old, "a failed re-bake changed the old .radm")
+    check(sorted(os.listdir(k)) == sorted(os.listdir(w("out"))), "a failed re-bake left files: %s" % os.listdir(k))
+    print("files: copies beside the output, 6 escaping URIs x 3 commands refused, --asset-root, "
+          "a re-bake killed at each of 5 renames leaves a valid pair")
+
+
 CASES = {"usage": case_usage, "input": case_input, "memory": case_memory, "json": case_json,
          "threads": case_threads, "leaveout": case_leaveout, "tiles": case_tiles,
          "validate": case_validate, "inf": case_inf, "generator": case_generator,
-         "convergence": case_convergence, "perpatch": case_perpatch}
+         "convergence": case_convergence, "perpatch": case_perpatch, "files": case_files}
 
 
 def main():

@@ -147,7 +147,7 @@ static void test_box_gltf_to_other_folder(void)
     ref.voxel_size = voxel;
     memcpy(ref.grid_dims, dims, sizeof ref.grid_dims);
     radm_error err = {0};
-    /* External .bin and .png stay where they are: the URIs are rewritten. */
+    /* External .bin and .png are copied beside the output, URIs unchanged. */
     radm_result r =
         radm_gltf_write_baked(ASSIMP "BoxTextured-glTF/BoxTextured.gltf", "baked/box-baked.gltf", &ref, &err);
     CHECK_MSG(r == RADM_OK, "%s: %s", err.file, err.message);
@@ -182,7 +182,17 @@ static void test_box_gltf_to_other_folder(void)
     size_t n1 = 0, n2 = 0;
     unsigned char *x = slurp("baked/box-baked.gltf", &n1), *y = slurp("baked/box-baked2.gltf", &n2);
     CHECK(x && y && n1 == n2 && memcmp(x, y, n1) == 0);
-    CHECK(x && strstr((char *)x, "\"../../") != NULL); /* rewritten relative URI */
+    CHECK(x && strstr((char *)x, "\"../") == NULL); /* nothing outside its folder */
+    CHECK(x && strstr((char *)x, "\"BoxTextured0.bin\"") != NULL && strstr((char *)x, "\"CesiumLogoFlat.png\""));
+    size_t nb = 0, ni = 0;
+    unsigned char *copy = slurp("baked/BoxTextured0.bin", &nb),
+                  *orig = slurp(ASSIMP "BoxTextured-glTF/BoxTextured0.bin", &ni);
+    CHECK(copy && orig && nb == ni && memcmp(copy, orig, nb) == 0);
+    free(copy);
+    free(orig);
+    copy = slurp("baked/CesiumLogoFlat.png", &nb);
+    CHECK(copy != NULL && nb > 0);
+    free(copy);
     CHECK(x && strstr((char *)x, "extensionsRequired") == NULL);
     free(x);
     free(y);

@@ -108,6 +108,31 @@ int radm_cli_double(int argc, char **argv, int *i, const char *name, double min,
     return 1;
 }
 
+const char radm_cli_input_help[] =
+    "  --asset-root DIR        the folder the glTF's buffer, image and .radm URIs must stay in\n"
+    "                          (default: the glTF's own folder)\n"
+    "  --max-json-depth N      JSON nesting (default 256, at most 4096)\n"
+    "  --max-nodes N           nodes (default 1048576, at most 2^24)\n"
+    "  --max-primitives N      primitives drawn (default 524288, at most 2^24)\n"
+    "  --max-image-texels N    texels of one image (default 2^26, at most 2^30)\n"
+    "  --max-texels N          texels of the textures the materials use (default 2^27, at most 2^32)\n";
+
+/* The maxima are radm/gltf_limits.h's (the lean radm does not include it;
+ * cli_scene.c checks they agree). */
+int radm_cli_input_option(radm_cli_input *in, int argc, char **argv, int *i)
+{
+    const radm_cli_option rows[] = {
+        {"--asset-root", .string = &in->root, .given = &in->given},
+        {"--max-json-depth", .integer = &in->json_depth, .min = 1, .max = 4096, .given = &in->given},
+        {"--max-nodes", .integer = &in->nodes, .min = 1, .max = 1L << 24, .given = &in->given},
+        {"--max-primitives", .integer = &in->primitives, .min = 1, .max = 1L << 24, .given = &in->given},
+        {"--max-image-texels", .integer = &in->image_texels, .min = 1, .max = 1L << 30, .given = &in->given},
+        {"--max-texels", .integer = &in->texels, .min = 1, .max = (double)(1LL << 32), .given = &in->given},
+    };
+    const radm_cli_spec spec = {.options = rows, .option_count = RADM_CLI_COUNT(rows)};
+    return radm_cli_parse_option(&spec, argc, argv, i);
+}
+
 int radm_cli_parse_option(const radm_cli_spec *spec, int argc, char **argv, int *i)
 {
     for (size_t k = 0; k < spec->option_count; k++) {
@@ -130,7 +155,7 @@ int radm_cli_parse_option(const radm_cli_spec *spec, int argc, char **argv, int 
         if (o->given) *o->given = 1;
         return 1;
     }
-    return 0;
+    return spec->input ? radm_cli_input_option(spec->input, argc, argv, i) : 0;
 }
 
 int radm_cli_parse(const radm_cli_spec *spec, int argc, char **argv)
@@ -139,6 +164,7 @@ int radm_cli_parse(const radm_cli_spec *spec, int argc, char **argv)
         const char *arg = argv[i];
         if (spec->help && (strcmp(arg, "--help") == 0 || strcmp(arg, "-h") == 0)) {
             printf("usage: %s\n\n%s", spec->usage, spec->help);
+            if (spec->input) printf("\nglTF input (docs/CLI.md, \"Limits on glTF input\"):\n%s", radm_cli_input_help);
             return RADM_CLI_HELP;
         }
         int r = radm_cli_parse_option(spec, argc, argv, &i);

@@ -73,6 +73,22 @@ typedef struct radm_cli_option {
 
 #define RADM_CLI_COUNT(table) (sizeof(table) / sizeof((table)[0]))
 
+/* The glTF input policy every command that reads glTF takes (docs/CLI.md,
+ * "Limits on glTF input"): --asset-root DIR, --max-json-depth N,
+ * --max-nodes N, --max-primitives N, --max-image-texels N, --max-texels N.
+ * 0 / NULL: the default. Applied with radm_cli_apply_input (cli_scene.h). */
+typedef struct radm_cli_input {
+    const char *root;
+    long json_depth, nodes, primitives, image_texels, texels;
+    int given; /* one of them was given */
+} radm_cli_input;
+
+/* The lines --help prints for them. */
+extern const char radm_cli_input_help[];
+
+/* argv[*i] against the input options, in radm_cli_string's protocol. */
+int radm_cli_input_option(radm_cli_input *in, int argc, char **argv, int *i);
+
 /* What radm_cli_parse needs of a command. */
 typedef struct radm_cli_spec {
     const char *cmd;   /* "render": the name in messages */
@@ -85,6 +101,7 @@ typedef struct radm_cli_spec {
      * protocol: 1 taken, 0 not one of them, -1 usage error printed. NULL: none. */
     int (*other)(void *user, int argc, char **argv, int *i);
     void *user;
+    radm_cli_input *input;    /* not NULL: the command reads glTF and takes the input options */
     const char **operand;     /* the one operand (NULL until given); NULL: the command takes none */
     const char *operand_name; /* "SCENE": "one SCENE only", "no SCENE given" */
 } radm_cli_spec;

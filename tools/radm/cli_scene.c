@@ -1,12 +1,40 @@
 #include "cli_scene.h"
 
 #include <stdlib.h>
+#include <sys/stat.h>
 #include <string.h>
 
 #include "cli.h"
+#include "radm/gltf_limits.h"
 #ifdef RADM_RENDER_HAVE_GL_CONTEXT
 #include "gl_context.h"
 #endif
+
+_Static_assert(RADM_GLTF_LIMIT_MAX_JSON_DEPTH == 4096u && RADM_GLTF_LIMIT_MAX_NODES == 1u << 24 &&
+                   RADM_GLTF_LIMIT_MAX_PRIMITIVES == 1u << 24 && RADM_GLTF_LIMIT_MAX_IMAGE_TEXELS == 1ull << 30 &&
+                   RADM_GLTF_LIMIT_MAX_TEXELS == 1ull << 32,
+               "radm_cli_input_option's ranges are radm/gltf_limits.h's maxima");
+
+int radm_cli_apply_input(const char *cmd, const radm_cli_input *in)
+{
+    radm_gltf_limits l;
+    radm_gltf_limits_default(&l);
+    if (in->json_depth) l.json_depth = (uint32_t)in->json_depth;
+    if (in->nodes) l.nodes = (uint32_t)in->nodes;
+    if (in->primitives) l.primitives = (uint32_t)in->primitives;
+    if (in->image_texels) l.image_texels = (uint64_t)in->image_texels;
+    if (in->texels) l.texels = (uint64_t)in->texels;
+    if (in->root) {
+        struct stat st;
+        if (!*in->root || strlen(in->root) >= 4096 || stat(in->root, &st) != 0 || !S_ISDIR(st.st_mode)) {
+            radm_cli_errorf(cmd, "--asset-root %s: not a folder", in->root);
+            return RADM_EXIT_REJECTED;
+        }
+        l.root = in->root;
+    }
+    radm_gltf_set_limits(&l);
+    return RADM_EXIT_OK;
+}
 
 int radm_cli_load_scene(const char *cmd, const char *path, int quiet, int camera_given, long camera, radm_scene **out)
 {

@@ -6,6 +6,13 @@
 #include "radm/render.h"
 #include "radm/scene.h"
 
+#include "cli.h"
+
+/* Sets the process's glTF input policy (radm_gltf_set_limits) from the
+ * options in (those not given keep their defaults). A root that is not a
+ * folder is refused: returns the exit status (1) after one line, else 0. */
+int radm_cli_apply_input(const char *cmd, const radm_cli_input *in);
+
 /* Loads path; when camera_given, camera must index one of its cameras.
  * On failure prints one line naming the file and the place and returns the
  * exit status (1); on success returns 0 with *out set. */

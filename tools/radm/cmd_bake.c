@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include "cli.h"
+#include "cli_scene.h"
 #include "json.h"
 #include "progress.h"
 #include "radm/gltf_write.h"
@@ -64,9 +65,11 @@ static void print_help(void)
            "  --distributed       under mpirun: the bake across the job's ranks on MPI +\n"
            "                      ScaLAPACK (runs radm-mpi; docs/DISTRIBUTED.md)\n"
            "  --quiet             no plan, progress or warnings on stderr\n"
+           "glTF input (docs/CLI.md, \"Limits on glTF input\"):\n"
+           "%s"
            "\n"
            "exit status: 0 baked, 1 input rejected, 2 usage error, 3 refused for resources\n",
-           RADM_BAKE_DEFAULT_PATCHES, RADM_BAKE_TIME_BUDGET);
+           RADM_BAKE_DEFAULT_PATCHES, RADM_BAKE_TIME_BUDGET, radm_cli_input_help);
 }
 
 /* ---- options ------------------------------------------------------------------ */
@@ -75,6 +78,7 @@ typedef struct bake_args {
     const char *in, *out;
     int json, quiet, plan_only, distributed;
     radm_pipeline_options po;
+    radm_cli_input input;
     char options_text[1024];
 } bake_args;
 
@@ -228,7 +232,7 @@ static int parse_args(int argc, char **argv, bake_args *a)
         {"--tile", .integer = &tile, .min = 4, .max = 16384, .bad = tile_bad},
     };
     const radm_cli_spec spec = {
-        .cmd = "bake", .usage = USAGE, .options = options, .option_count = RADM_CLI_COUNT(options)};
+        .cmd = "bake", .usage = USAGE, .options = options, .option_count = RADM_CLI_COUNT(options), .input = &a->input};
     for (int i = 1; i < argc; i++) {
         const char *o = argv[i];
         if (!strcmp(o, "--help") || !strcmp(o, "-h")) {
@@ -419,16 +423,36 @@ static int outputs_clash(const char *in, const char *out, const char *radm_path)
     return 1;
 }
 
-/* Writes the .radm, then the glTF that references it; a failure of the
- * second takes the first away again, so no half bake stays behind. */
-static radm_result write_outputs(const bake_args *a, const radm_scene *scene, const radm_pipeline_result *res,
-                                 const char *radm_path, const char *uri, radm_error *err)
+/* True when path is a regular file holding exactly size bytes equal to data. */
+static int same_bytes(const char *path, const void *data, size_t size)
 {
-    radm_result rc = radm_write_file_atomic(radm_path, res->file, res->file_size, err);
-    if (rc != RADM_OK) return rc;
+    struct stat st;
+    if (stat(path, &st) != 0 || !S_ISREG(st.st_mode) || (uint64_t)st.st_size != size) return 0;
+    radm_file_bytes fb;
+    radm_error e = {0};
+    if (radm_file_map(path, &fb, &e) != RADM_OK) return 0;
+    const int same = fb.size == size && memcmp(fb.data, data, size) == 0;
+    radm_file_unmap(&fb);
+    return same;
+}
+
+/* Replaces the pair OUT + OUT-stem.radm so that at every instant the pair on
+ * disk validates (docs/CLI.md, "radm bake"), an earlier bake's pair
+ * included:
+ * - no .radm of that name yet, or one with the same bytes: the .radm, then
+ *   the glTF (a failure of the glTF takes a new .radm away again);
+ * - another .radm there: the new one first under a name of its own,
+ *   STEM.<16 hex of its SHA-256>.radm, and a glTF naming it; only then the
+ *   .radm under its usual name, the glTF naming that, and the side copy
+ *   removed. A bake killed at any step leaves the old pair or a new one.
+ * *written names the .radm the glTF on disk names when it returns. */
+static radm_result write_outputs(const bake_args *a, const radm_scene *scene, const radm_pipeline_result *res,
+                                 const char *radm_path, const char *uri, char *written, size_t written_size,
+                                 radm_error *err)
+{
+    snprintf(written, written_size, "%s", radm_path);
     radm_gltf_transfer_ref ref;
     memset(&ref, 0, sizeof ref);
-    ref.uri = uri;
     ref.byte_length = res->file_size;
     radm_sha256_digest(res->file, res->file_size, ref.sha256);
     const radm_patch_set *set = &res->bake.patches;
@@ -440,8 +464,9 @@ static radm_result write_outputs(const bake_args *a, const radm_scene *scene, co
     ref.patch_count = res->n;
     /* the nodes whose triangles took part: every node that gave triangles */
     uint32_t *nodes = calloc(scene->triangle_count ? scene->triangle_count : 1, sizeof *nodes);
+    if (!nodes) return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, a->out, "", UINT64_MAX, "out of memory");
     uint32_t nn = 0;
-    for (uint32_t t = 0; nodes && t < scene->triangle_count; t++) {
+    for (uint32_t t = 0; t < scene->triangle_count; t++) {
         uint32_t nd = scene->node[t], j = 0;
         while (j < nn && nodes[j] < nd) j++;
         if (j < nn && nodes[j] == nd) continue;
@@ -451,10 +476,72 @@ static radm_result write_outputs(const bake_args *a, const radm_scene *scene, co
     }
     ref.nodes = nodes;
     ref.node_count = nn;
-    rc = radm_gltf_write_baked(a->in, a->out, &ref, err);
+    struct stat st;
+    radm_result rc;
+    const int kept = same_bytes(radm_path, res->file, res->file_size);
+    if (kept || stat(radm_path, &st) != 0) {
+        rc = kept ? RADM_OK : radm_write_file_atomic(radm_path, res->file, res->file_size, err);
+        ref.uri = uri;
+        if (rc == RADM_OK) rc = radm_gltf_write_baked(a->in, a->out, &ref, err);
+        if (rc != RADM_OK && !kept) unlink(radm_path);
+        free(nodes);
+        return rc;
+    }
+    /* STEM.<hex>.radm beside STEM.radm */
+    char side[4096], hex[65];
+    radm_sha256_hex(ref.sha256, hex);
+    const size_t stem = strlen(radm_path) - 5;
+    if (snprintf(side, sizeof side, "%.*s.%.16s.radm", (int)stem, radm_path, hex) >= (int)sizeof side) {
+        free(nodes);
+        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, radm_path, "", UINT64_MAX, "output path too long");
+    }
+    const char *side_uri = strrchr(side, '/') ? strrchr(side, '/') + 1 : side;
+    rc = radm_write_file_atomic(side, res->file, res->file_size, err);
+    ref.uri = side_uri;
+    if (rc == RADM_OK) {
+        rc = radm_gltf_write_baked(a->in, a->out, &ref, err);
+        if (rc != RADM_OK) unlink(side);
+    }
+    if (rc != RADM_OK) {
+        free(nodes);
+        return rc;
+    }
+    snprintf(written, written_size, "%s", side);
+    /* the new pair (OUT, side) is in place: the usual name may now change */
+    rc = radm_write_file_atomic(radm_path, res->file, res->file_size, err);
+    ref.uri = uri;
+    if (rc == RADM_OK) rc = radm_gltf_write_baked(a->in, a->out, &ref, err);
     free(nodes);
-    if (rc != RADM_OK) unlink(radm_path);
-    return rc;
+    if (rc != RADM_OK) {
+        /* the pair on disk is OUT and the side copy, whole and valid */
+        fprintf(stderr, "radm bake: warning: %s names %s (the final rename failed: %s)\n", a->out, side, err->message);
+        return RADM_OK;
+    }
+    snprintf(written, written_size, "%s", radm_path);
+    unlink(side);
+    return RADM_OK;
+}
+
+/* The side copy (STEM.<16 hex>.radm beside STEM.radm) an earlier bake killed
+ * between its renames left OUT naming, or "" when OUT names none. Removed
+ * once the new pair is in place. */
+static void stale_side(const char *out, const char *radm_path, char *side, size_t size)
+{
+    side[0] = '\0';
+    radm_gltf_transfer_info info;
+    struct stat st;
+    if (stat(out, &st) != 0 || radm_gltf_check(out, &info, NULL, NULL) != 0 || !info.present || info.buffer_view >= 0)
+        return;
+    /* in OUT's own folder (a URI without '/'), named STEM.<16 hex>.radm */
+    const char *name = strrchr(radm_path, '/') ? strrchr(radm_path, '/') + 1 : radm_path;
+    const char *old = strrchr(info.radm_path, '/') ? strrchr(info.radm_path, '/') + 1 : info.radm_path;
+    const size_t stem = strlen(name) - 5;
+    if (strchr(info.uri, '/') || strlen(old) != stem + 22 || strncmp(old, name, stem) != 0 || old[stem] != '.' ||
+        strcmp(old + stem + 17, ".radm") != 0)
+        return;
+    for (size_t k = stem + 1; k < stem + 17; k++)
+        if (!strchr("0123456789abcdef", old[k])) return;
+    snprintf(side, size, "%s", info.radm_path);
 }
 
 /* ---- after the bake: warnings and figures ------------------------------------------- */
@@ -793,6 +880,8 @@ static int run(int argc, char **argv)
     int status = parse_args(argc, argv, &a);
     if (status == 1) return RADM_EXIT_OK;
     if (status) return status;
+    status = radm_cli_apply_input("bake", &a.input);
+    if (status) return status;
     bake_ranks rk = {0, 0, 1};
     if (a.distributed) {
 #ifndef RADM_WITH_MPI
@@ -822,6 +911,13 @@ static int run(int argc, char **argv)
     radm_scene_load_options lo = {.quiet = a.quiet};
     radm_scene *scene = NULL;
     radm_result rc = agree(&rk, radm_scene_load(a.in, &lo, &scene, &err), &err);
+    if (rc != RADM_OK) {
+        radm_scene_free(scene);
+        return report(&rk, &err);
+    }
+    /* what the glTF write would refuse at the end (a copy's place taken by
+     * another file), before the work */
+    if (!a.plan_only) rc = agree(&rk, radm_gltf_check_output(a.in, a.out, &err), &err);
     if (rc != RADM_OK) {
         radm_scene_free(scene);
         return report(&rk, &err);
@@ -862,15 +958,20 @@ static int run(int argc, char **argv)
     double t_write = radm_monotonic_seconds();
     /* the libraries know no path: a failure while baking is this input's */
     if (rc != RADM_OK && !err.file[0]) snprintf(err.file, sizeof err.file, "%s", a.in);
-    if (rc == RADM_OK && rk.rank == 0) rc = write_outputs(&a, scene, &res, radm_path, uri, &err);
+    char written[4096] = "", stale[4096] = "";
+    if (rc == RADM_OK && rk.rank == 0) {
+        stale_side(a.out, radm_path, stale, sizeof stale);
+        rc = write_outputs(&a, scene, &res, radm_path, uri, written, sizeof written, &err);
+        if (rc == RADM_OK && stale[0] && strcmp(stale, written) != 0) unlink(stale);
+    }
     rc = agree(&rk, rc, &err);
     double t_end = radm_monotonic_seconds();
     if (rc == RADM_OK && rk.rank == 0) {
         if (!a.quiet) warnings(scene, &res);
         if (a.json)
-            json_result(&a, &res, radm_path, &plan, t_end - t_start, t_load, t_end - t_write, &rk, info);
+            json_result(&a, &res, written, &plan, t_end - t_start, t_load, t_end - t_write, &rk, info);
         else if (!a.quiet)
-            print_summary(&a, &res, radm_path, t_end - t_start);
+            print_summary(&a, &res, written, t_end - t_start);
     }
     status = rc == RADM_OK ? RADM_EXIT_OK : report(&rk, &err);
     radm_pipeline_result_free(&res);

@@ -205,6 +205,7 @@ static int parse_args(int argc, char **argv, compare_args *a)
         {"--no-exact", .flag = &a->no_exact},
         {"--patch-bounces", .integer = &a->patch_bounces, .min = 1, .max = 255, .given = &a->bounces_given},
     };
+    radm_cli_input input = {0};
     const radm_cli_spec spec = {.cmd = cmd,
                                 .usage = usage,
                                 .help = help,
@@ -212,9 +213,12 @@ static int parse_args(int argc, char **argv, compare_args *a)
                                 .option_count = RADM_CLI_COUNT(options),
                                 .other = parse_choice,
                                 .user = a,
+                                .input = &input,
                                 .operand = &a->in,
                                 .operand_name = "SCENE"};
     int status = radm_cli_parse(&spec, argc, argv);
+    if (status != RADM_EXIT_OK) return status;
+    status = radm_cli_apply_input(cmd, &input);
     if (status != RADM_EXIT_OK) return status;
     if (!a->out) return radm_cli_usage(cmd, usage, "no output folder given (-o DIR)");
     if (!a->per_patch && (a->noise_given || a->bounces_given || a->no_exact))

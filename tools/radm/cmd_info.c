@@ -9,6 +9,7 @@
 #include "radm/bc1.h"
 #include "radm/container.h"
 #ifdef RADM_HAVE_GLTF_CLI
+#include "cli_scene.h"
 #include "gltf_cli.h"
 #endif
 
@@ -191,15 +192,21 @@ static int run(int argc, char **argv)
     int json = 0;
     const char *path = NULL;
     const radm_cli_option options[] = {{"--json", .flag = &json}};
+    radm_cli_input input = {0};
     const radm_cli_spec spec = {.cmd = "info",
                                 .usage = usage,
                                 .help = help,
                                 .options = options,
                                 .option_count = RADM_CLI_COUNT(options),
+                                .input = &input,
                                 .operand = &path,
                                 .operand_name = "FILE"};
     int status = radm_cli_parse(&spec, argc, argv);
     if (status != RADM_EXIT_OK) return status == RADM_CLI_HELP ? RADM_EXIT_OK : status;
+#ifdef RADM_HAVE_GLTF_CLI
+    status = radm_cli_apply_input("info", &input);
+    if (status != RADM_EXIT_OK) return status;
+#endif
     if (radm_cli_has_ext(path, ".gltf") || radm_cli_has_ext(path, ".glb")) {
 #ifdef RADM_HAVE_GLTF_CLI
         return radm_info_gltf(path, json);

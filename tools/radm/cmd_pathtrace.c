@@ -66,14 +66,18 @@ static int parse_args(int argc, char **argv, pathtrace_args *a)
         {"--seed", .number = &a->seed, .min = 0.0, .max = 9007199254740992.0},
         {"--exposure", .number = &a->exposure, .min = 0.0, .max = 1e30},
     };
+    radm_cli_input input = {0};
     const radm_cli_spec spec = {.cmd = cmd,
                                 .usage = usage,
                                 .help = help,
                                 .options = options,
                                 .option_count = RADM_CLI_COUNT(options),
+                                .input = &input,
                                 .operand = &a->in,
                                 .operand_name = "SCENE"};
     int status = radm_cli_parse(&spec, argc, argv);
+    if (status != RADM_EXIT_OK) return status;
+    status = radm_cli_apply_input(cmd, &input);
     if (status != RADM_EXIT_OK) return status;
     if (!a->out) return radm_cli_usage(cmd, usage, "no output image given (-o IMAGE)");
     if (radm_image_format_of(a->out) == RADM_IMAGE_UNKNOWN)

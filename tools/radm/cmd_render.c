@@ -82,14 +82,18 @@ static int parse_args(int argc, char **argv, render_args *a)
         {"--threads", .integer = &a->threads, .min = 0, .max = 64},
         {"--exposure", .number = &a->exposure, .min = 0.0, .max = 1e30},
     };
+    radm_cli_input input = {0};
     const radm_cli_spec spec = {.cmd = cmd,
                                 .usage = usage,
                                 .help = help,
                                 .options = options,
                                 .option_count = RADM_CLI_COUNT(options),
+                                .input = &input,
                                 .operand = &a->in,
                                 .operand_name = "SCENE"};
     int status = radm_cli_parse(&spec, argc, argv);
+    if (status != RADM_EXIT_OK) return status;
+    status = radm_cli_apply_input(cmd, &input);
     if (status != RADM_EXIT_OK) return status;
     if (!a->indirect) a->indirect = strcmp(a->backend, "gl") == 0 ? "volume" : "patches";
     if (strcmp(a->indirect, "volume") != 0 && strcmp(a->indirect, "patches") != 0 && strcmp(a->indirect, "gather") != 0)

@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include "cli.h"
+#include "cli_scene.h"
 #include "json.h"
 #include "radm/report.h"
 #include "radm/scene.h"
@@ -69,14 +70,18 @@ static int parse_args(int argc, char **argv, report_args *a)
         {"--classical-max", .integer = &a->kmax, .min = 1, .max = 64},
         {"--threads", .integer = &a->threads, .min = 0, .max = 64},
     };
+    radm_cli_input input = {0};
     const radm_cli_spec spec = {.cmd = cmd,
                                 .usage = usage,
                                 .help = help,
                                 .options = options,
                                 .option_count = RADM_CLI_COUNT(options),
+                                .input = &input,
                                 .operand = &a->in,
                                 .operand_name = "SCENE"};
     int status = radm_cli_parse(&spec, argc, argv);
+    if (status != RADM_EXIT_OK) return status;
+    status = radm_cli_apply_input(cmd, &input);
     if (status != RADM_EXIT_OK) return status;
     if (!a->out) return radm_cli_usage(cmd, usage, "no output folder given (-o DIR)");
     if (a->quick) {

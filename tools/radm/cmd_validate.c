@@ -10,10 +10,11 @@
 #include "json.h"
 #include "radm/container.h"
 #ifdef RADM_HAVE_GLTF_CLI
+#include "cli_scene.h"
 #include "gltf_cli.h"
 #endif
 
-static const char usage[] = "radm validate [--json] [--quiet] FILE...";
+static const char usage[] = "radm validate [--json] [--quiet] [glTF input options] FILE...";
 
 typedef struct sink {
     radm_json *json; /* NULL: text on stderr */
@@ -83,8 +84,13 @@ static void validate_one(sink *s, const char *path)
 
 static int run(int argc, char **argv)
 {
-    int json = 0, quiet = 0, first_file = 0, files = 0;
-    for (int i = 1; i < argc; i++) {
+    int json = 0, quiet = 0, files = 0;
+    radm_cli_input input = {0};
+    /* the FILE operands, in order (after "--" everything is one) */
+    char **file = calloc((size_t)argc, sizeof *file);
+    if (!file) return radm_cli_errorf("validate", "out of memory"), RADM_EXIT_RESOURCES;
+    int status = RADM_EXIT_OK;
+    for (int i = 1; i < argc && status == RADM_EXIT_OK; i++) {
         if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) {
             printf(
                 "usage: %s\n\n"
@@ -93,27 +99,37 @@ static int run(int argc, char **argv)
                 "the sparse part) and .gltf/.glb files with the .radm they reference. Every\n"
                 "problem is listed, each with the spec section and byte offset it concerns.\n\n"
                 "  --json    one JSON object on stdout: {\"valid\", \"problems\": [{file, where, message, id}]}\n"
-                "  --quiet   no \"FILE: valid\" lines\n\n"
+                "  --quiet   no \"FILE: valid\" lines\n"
+                "glTF input (docs/CLI.md, \"Limits on glTF input\"):\n%s\n"
                 "exit status: 0 all valid, 1 a problem was found, 2 usage error\n",
-                usage);
+                usage, radm_cli_input_help);
+            free(file);
             return RADM_EXIT_OK;
         }
-        if (strcmp(argv[i], "--json") == 0)
+        const int r = radm_cli_input_option(&input, argc, argv, &i);
+        if (r < 0)
+            status = RADM_EXIT_USAGE;
+        else if (r > 0)
+            continue;
+        else if (strcmp(argv[i], "--json") == 0)
             json = 1;
         else if (strcmp(argv[i], "--quiet") == 0)
             quiet = 1;
-        else if (strcmp(argv[i], "--") == 0) {
-            if (!first_file) first_file = i + 1;
-            files += argc - i - 1;
-            break;
-        } else if (argv[i][0] == '-' && argv[i][1] != '\0')
-            return radm_cli_usage("validate", usage, "unknown option '%s'", argv[i]);
-        else {
-            if (!first_file) first_file = i;
-            files++;
-        }
+        else if (strcmp(argv[i], "--") == 0)
+            while (++i < argc) file[files++] = argv[i];
+        else if (argv[i][0] == '-' && argv[i][1] != '\0')
+            status = radm_cli_usage("validate", usage, "unknown option '%s'", argv[i]);
+        else
+            file[files++] = argv[i];
     }
-    if (files == 0) return radm_cli_usage("validate", usage, "no FILE given");
+    if (status == RADM_EXIT_OK && files == 0) status = radm_cli_usage("validate", usage, "no FILE given");
+#ifdef RADM_HAVE_GLTF_CLI
+    if (status == RADM_EXIT_OK) status = radm_cli_apply_input("validate", &input);
+#endif
+    if (status != RADM_EXIT_OK) {
+        free(file);
+        return status;
+    }
     radm_json j;
     sink s = {NULL, NULL, 0, quiet};
     if (json) {
@@ -122,15 +138,8 @@ static int run(int argc, char **argv)
         radm_json_array(&j);
         s.json = &j;
     }
-    int after_dashdash = 0;
-    for (int i = first_file; i < argc; i++) {
-        if (!after_dashdash && strcmp(argv[i], "--") == 0) {
-            after_dashdash = 1;
-            continue;
-        }
-        if (!after_dashdash && (strcmp(argv[i], "--json") == 0 || strcmp(argv[i], "--quiet") == 0)) continue;
-        validate_one(&s, argv[i]);
-    }
+    for (int k = 0; k < files; k++) validate_one(&s, file[k]);
+    free(file);
     if (json) {
         radm_json_array_end(&j);
         radm_json_kbool(&j, "valid", s.problems == 0);

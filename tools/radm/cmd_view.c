@@ -33,6 +33,7 @@
 #include "view.h"
 
 #include "cli.h"
+#include "cli_scene.h"
 #include "json.h"
 #include "radm/gltf_write.h"
 #include "radm/image.h"
@@ -550,14 +551,18 @@ static int parse_args(int argc, char **argv, view_options *o)
         {"--camera", .integer = &o->camera, .min = 0, .max = 1 << 20, .given = &o->camera_given},
         {"--exposure", .number = &o->exposure, .min = 0.0, .max = 1e30},
     };
+    radm_cli_input input = {0};
     const radm_cli_spec spec = {.cmd = cmd,
                                 .usage = usage,
                                 .help = help,
                                 .options = options,
                                 .option_count = RADM_CLI_COUNT(options),
+                                .input = &input,
                                 .operand = &o->in,
                                 .operand_name = "SCENE"};
     int status = radm_cli_parse(&spec, argc, argv);
+    if (status != RADM_EXIT_OK) return status;
+    status = radm_cli_apply_input(cmd, &input);
     if (status != RADM_EXIT_OK) return status;
     if (strcmp(o->backend, "gl") != 0 && strcmp(o->backend, "cpu") != 0)
         return radm_cli_usage(cmd, usage, "--backend must be gl or cpu, not '%s'", o->backend);

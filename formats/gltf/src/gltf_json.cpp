@@ -4,6 +4,7 @@
 #include "gltf_json.hpp"
 
 #include "radm/container.h"
+#include "radm/gltf_limits.h"
 #include "radm/gltf_write.h"
 #include "radm/sha256.h"
 
@@ -14,6 +15,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <sys/stat.h>
+#include <unistd.h>
 #include <filesystem>
 #include <fstream>
 #include <new>
@@ -70,6 +72,9 @@ static std::vector<unsigned char> read_file(const char *path)
 // parsing (brackets outside strings); glTF itself nests about 8 deep.
 static void check_depth(const unsigned char *p, size_t n)
 {
+    radm_gltf_limits limits;
+    radm_gltf_get_limits(&limits);
+    const size_t max_depth = limits.json_depth;
     size_t depth = 0;
     bool in_string = false;
     for (size_t i = 0; i < n; i++) {
@@ -82,9 +87,9 @@ static void check_depth(const unsigned char *p, size_t n)
         } else if (c == '"') {
             in_string = true;
         } else if (c == '[' || c == '{') {
-            if (++depth > RADM_GLTF_MAX_JSON_DEPTH)
-                fail(RADM_ERROR_TOO_LARGE, "JSON byte " + std::to_string(i), "nested deeper than %d",
-                     RADM_GLTF_MAX_JSON_DEPTH);
+            if (++depth > max_depth)
+                fail(RADM_ERROR_TOO_LARGE, "JSON byte " + std::to_string(i),
+                     "nested deeper than %zu (--max-json-depth; docs/CLI.md, \"Limits on glTF input\")", max_depth);
         } else if ((c == ']' || c == '}') && depth > 0) {
             depth--;
         }
@@ -540,7 +545,8 @@ std::string uri_encode(const std::string &s)
 {
     std::string out;
     for (unsigned char c : s) {
-        if (isalnum(c) || strchr("-._~/!$&'()*+,;=:@", c))
+        // ':' is encoded too: "a:b.radm" would read as a URI scheme
+        if (isalnum(c) || strchr("-._~/!$&'()*+,;=@", c))
             out.push_back((char)c);
         else {
             char b[4];
@@ -551,18 +557,67 @@ std::string uri_encode(const std::string &s)
     return out;
 }
 
-bool is_relative_uri(const std::string &u)
-{
-    if (u.empty() || u[0] == '/' || u.compare(0, 5, "data:") == 0) return false;
-    size_t colon = u.find(':'), slash = u.find('/');
-    return colon == std::string::npos || (slash != std::string::npos && slash < colon);
-}
-
 std::string folder_of(const char *path)
 {
     fs::path p = fs::absolute(fs::path(path)).lexically_normal().parent_path();
     return p.string();
 }
+
+// A folder as an absolute, normal path without a trailing separator.
+static fs::path folder(const std::string &dir)
+{
+    fs::path p = fs::absolute(fs::path(dir)).lexically_normal();
+    return p.has_filename() || p == p.root_path() ? p : p.parent_path();
+}
+
+// True when p lies in folder (both absolute and normal): folder's components
+// are a prefix of p's.
+static bool within(const fs::path &p, const fs::path &folder)
+{
+    auto a = p.begin(), b = folder.begin();
+    for (; b != folder.end(); ++a, ++b) {
+        if (a == p.end() || *a != *b) return false;
+    }
+    return true;
+}
+
+} // namespace
+
+std::string resolve_uri(const std::string &u, const std::string &dir, const std::string &where)
+{
+    if (u.compare(0, 5, "data:") == 0) return std::string();
+    if (u.empty()) fail(RADM_ERROR_MALFORMED, where, "is empty");
+    const size_t colon = u.find(':'), slash = u.find('/');
+    if (colon != std::string::npos && (slash == std::string::npos || colon < slash))
+        fail(RADM_ERROR_MALFORMED, where, "has a scheme (%.32s): only data: URIs and relative paths are read",
+             u.substr(0, colon + 1).c_str());
+    const std::string d = uri_decode(u);
+    if (d.find('\0') != std::string::npos)
+        fail(RADM_ERROR_MALFORMED, where, "holds %%00 (a NUL), which would cut the file name short");
+    if (u[0] == '/' || d[0] == '/')
+        fail(RADM_ERROR_MALFORMED, where, "is an absolute path; a URI names a file relative to the glTF's folder");
+    radm_gltf_limits limits;
+    radm_gltf_get_limits(&limits);
+    const fs::path base = folder(dir), root = limits.root ? folder(limits.root) : base;
+    const fs::path file = (base / d).lexically_normal();
+    if (!within(file, root))
+        fail(RADM_ERROR_MALFORMED, where,
+             "leads out of %.900s, the folder the glTF's files must stay in (--asset-root names another)",
+             root.c_str());
+    // A link inside the folder that points out of it escapes as well.
+    std::error_code ec;
+    // The joined path, not the lexically normal one: "link/.." is where the
+    // link points, then up, as the system resolves it.
+    const fs::path real = fs::weakly_canonical(base / d, ec), real_root = fs::weakly_canonical(root, ec);
+    if (!ec && !within(real, real_root))
+        fail(RADM_ERROR_MALFORMED, where,
+             "leads through a symbolic link to %.900s, out of %.900s (--asset-root names another folder)", real.c_str(),
+             real_root.c_str());
+    return file.string();
+}
+
+namespace
+{
 
 // The shortest decimal that reads back as the same float, as a double: so
 // 0.04f is written "0.04", not "0.03999999910593033".
@@ -576,8 +631,16 @@ double short_float(float f)
     return strtod(buf, nullptr);
 }
 
-// The bytes of the baked glTF; the caller writes them atomically.
-std::vector<unsigned char> baked_bytes(const char *in_path, const char *out_path, const radm_gltf_transfer_ref *ref)
+// A file the baked glTF needs beside it: its buffers and images, copied
+// from the input's folder when the output lands in another.
+struct Copy {
+    std::string from, to;
+};
+
+// The bytes of the baked glTF; the caller copies what copies lists, then
+// writes the bytes atomically.
+std::vector<unsigned char> baked_bytes(const char *in_path, const char *out_path, const radm_gltf_transfer_ref *ref,
+                                       std::vector<Copy> &copies)
 {
     if (!ref || (!ref->embed && (!ref->uri || !*ref->uri)))
         fail(RADM_ERROR_INVALID_ARGUMENT, "", "no .radm uri (or embedded bytes) given");
@@ -601,18 +664,31 @@ std::vector<unsigned char> baked_bytes(const char *in_path, const char *out_path
     for (uint32_t i = 0; i < ref->node_count; i++)
         if (ref->nodes[i] >= nodes) fail(RADM_ERROR_INVALID_ARGUMENT, "", "node %u does not exist", ref->nodes[i]);
 
-    // Relative URIs of buffers and images keep pointing at the same files
-    // when the output lands in another folder.
+    // When the output lands in another folder, the buffers and images in
+    // the input's folder are copied beside it under the same URIs, so the
+    // baked glTF reads nothing outside its own folder (docs/CLI.md, "URIs").
+    // A file outside the input's folder (allowed by --asset-root) is
+    // referenced where it is.
     std::string in_dir = folder_of(in_path), out_dir = folder_of(out_path);
     if (in_dir != out_dir)
         for (const char *k : {"buffers", "images"}) {
             if (!j.contains(k)) continue;
-            for (json &o : j[k]) {
+            for (size_t i = 0; i < j[k].size(); i++) {
+                json &o = j[k][i];
                 if (!o.contains("uri") || !o["uri"].is_string()) continue;
-                std::string u = o["uri"].get<std::string>();
-                if (!is_relative_uri(u)) continue;
-                fs::path target = (fs::path(in_dir) / uri_decode(u)).lexically_normal();
-                o["uri"] = uri_encode(target.lexically_relative(out_dir).generic_string());
+                const std::string u = o["uri"].get<std::string>();
+                const std::string from =
+                    resolve_uri(u, in_dir, "/" + std::string(k) + "/" + std::to_string(i) + "/uri");
+                if (from.empty()) continue; /* data: */
+                const fs::path rel = fs::path(from).lexically_relative(in_dir);
+                if (!rel.empty() && *rel.begin() != "..") {
+                    const std::string to = (fs::path(out_dir) / rel).string();
+                    bool listed = false;
+                    for (const Copy &c : copies) listed = listed || c.to == to;
+                    if (!listed) copies.push_back({from, to});
+                } else {
+                    o["uri"] = uri_encode(fs::path(from).lexically_relative(out_dir).generic_string());
+                }
             }
         }
 
@@ -639,7 +715,7 @@ std::vector<unsigned char> baked_bytes(const char *in_path, const char *out_path
             json::object({{"buffer", 0}, {"byteOffset", offset}, {"byteLength", ref->byte_length}}));
         ext["bufferView"] = j["bufferViews"].size() - 1;
     } else {
-        ext["uri"] = ref->uri;
+        ext["uri"] = uri_encode(ref->uri); // "my scene.radm" -> "my%20scene.radm"
     }
     ext["byteLength"] = ref->byte_length;
     char hex[65];
@@ -703,15 +779,19 @@ void check_transfer(const Document &doc, const char *path, radm_gltf_transfer_in
     if (has_uri) {
         if (!e["uri"].is_string() || e["uri"].get<std::string>().empty())
             c.report(w + "/uri", "must be a non-empty string");
-        else if (!is_relative_uri(e["uri"].get<std::string>()))
-            c.report(w + "/uri", "must be a relative URI");
-        else if (uri_decode(e["uri"].get<std::string>()).find('\0') != std::string::npos)
-            c.report(w + "/uri", "holds %00 (a NUL), which would cut the file name short");
+        else if (e["uri"].get<std::string>().compare(0, 5, "data:") == 0)
+            c.report(w + "/uri", "must name a file (a relative URI; a .glb embeds through bufferView)");
         else {
-            std::string u = e["uri"].get<std::string>();
-            snprintf(info->uri, sizeof info->uri, "%s", u.c_str());
-            std::string p = (fs::path(folder_of(path)) / uri_decode(u)).lexically_normal().string();
-            snprintf(info->radm_path, sizeof info->radm_path, "%s", p.c_str());
+            const std::string u = e["uri"].get<std::string>();
+            try {
+                const std::string p = resolve_uri(u, folder_of(path), w + "/uri");
+                if (u.size() >= sizeof info->uri || p.size() >= sizeof info->radm_path)
+                    fail(RADM_ERROR_MALFORMED, w + "/uri", "is longer than %zu bytes", sizeof info->uri - 1);
+                snprintf(info->uri, sizeof info->uri, "%s", u.c_str());
+                snprintf(info->radm_path, sizeof info->radm_path, "%s", p.c_str());
+            } catch (const Failure &f) {
+                c.report(f.where, f.message);
+            }
         }
     }
     info->buffer_view = -1;
@@ -795,25 +875,19 @@ void check_file_uris(const nlohmann::ordered_json &j, const std::string &dir)
             const json &o = j[k][i];
             if (!o.is_object() || !o.contains("uri") || !o["uri"].is_string()) continue;
             const std::string u = o["uri"].get<std::string>(), where = "/" + std::string(k) + "/" + std::to_string(i);
-            if (!is_relative_uri(u)) continue;
-            const std::string d = uri_decode(u);
-            if (d.find('\0') != std::string::npos)
-                fail(RADM_ERROR_MALFORMED, where + "/uri", "holds %%00 (a NUL), which would cut the file name short");
-            const std::string file = (fs::path(dir) / d).lexically_normal().string();
+            const std::string file = resolve_uri(u, dir, where + "/uri");
+            if (file.empty()) continue; /* data: */
             struct stat st;
             if (stat(file.c_str(), &st) != 0) continue; /* missing: the importer's own message */
             if (!S_ISREG(st.st_mode))
                 fail(RADM_ERROR_MALFORMED, where + "/uri", "names %s, which is not a regular file", file.c_str());
             if (std::string(k) != "buffers" || !o.contains("byteLength") || !o["byteLength"].is_number()) continue;
             const double want = o["byteLength"].get<double>();
-            // a buffer is read whole: its size is checked before (at most 3
-            // bytes of padding past byteLength)
-            if ((double)st.st_size < want)
-                fail(RADM_ERROR_TRUNCATED, where + "/byteLength", "says %.0f bytes but %s has %lld", want, file.c_str(),
-                     (long long)st.st_size);
-            if ((double)st.st_size > want + 3)
-                fail(RADM_ERROR_MALFORMED, where + "/byteLength", "says %.0f bytes but %s has %lld", want, file.c_str(),
-                     (long long)st.st_size);
+            // a buffer is read whole: its size is checked before, and must be
+            // byteLength exactly (as tinygltf reads it)
+            if ((double)st.st_size != want)
+                fail((double)st.st_size < want ? RADM_ERROR_TRUNCATED : RADM_ERROR_MALFORMED, where + "/byteLength",
+                     "says %.0f bytes but %s has %lld", want, file.c_str(), (long long)st.st_size);
         }
     }
 }
@@ -846,16 +920,111 @@ static radm_result guarded(const char *path, const char *other_path, radm_result
     }
 }
 
+// Inodes of every file the glTF at path reads or names (none when it does
+// not exist or cannot be read).
+static std::vector<std::pair<dev_t, ino_t>> files_of(const char *path)
+{
+    std::vector<std::pair<dev_t, ino_t>> ids;
+    struct stat st;
+    if (stat(path, &st) != 0) return ids;
+    radm_error e;
+    memset(&e, 0, sizeof e);
+    auto add = [](void *user, const char *file) {
+        struct stat fst;
+        if (stat(file, &fst) == 0)
+            static_cast<std::vector<std::pair<dev_t, ino_t>> *>(user)->push_back({fst.st_dev, fst.st_ino});
+    };
+    (void)radm_gltf_files(path, add, &ids, &e);
+    return ids;
+}
+
+// The copies baked_bytes asked for. A file already at the destination is
+// kept when it is the source or has its bytes, replaced when the glTF being
+// replaced (out_path) named it, and otherwise refused: it belongs to
+// something else (another scene's buffer of the same name). A destination
+// the input itself reads is refused too.
+static void copy_files(const char *in_path, const char *out_path, const std::vector<Copy> &copies,
+                       std::vector<std::string> &made, bool dry)
+{
+    if (copies.empty()) return;
+    const auto inputs = files_of(in_path), owned = files_of(out_path);
+    auto has = [](const std::vector<std::pair<dev_t, ino_t>> &v, const struct stat &st) {
+        for (const auto &id : v)
+            if (id.first == st.st_dev && id.second == st.st_ino) return true;
+        return false;
+    };
+    for (const Copy &c : copies) {
+        std::vector<unsigned char> data;
+        try {
+            data = read_file(c.from.c_str());
+        } catch (const Failure &f) {
+            fail(f.code, "", "%.900s: %s", c.from.c_str(), f.message.c_str());
+        }
+        struct stat st;
+        const bool exists = stat(c.to.c_str(), &st) == 0;
+        if (exists) {
+            struct stat sst;
+            if (stat(c.from.c_str(), &sst) == 0 && sst.st_dev == st.st_dev && sst.st_ino == st.st_ino) continue;
+            if (has(inputs, st))
+                fail(RADM_ERROR_INVALID_ARGUMENT, "",
+                     "copying %.900s beside the output would replace %.900s, which the input reads; choose another -o",
+                     c.from.c_str(), c.to.c_str());
+            if (S_ISREG(st.st_mode) && (uint64_t)st.st_size == data.size()) {
+                std::vector<unsigned char> old = read_file(c.to.c_str());
+                if (old == data) continue;
+            }
+            if (!has(owned, st))
+                fail(
+                    RADM_ERROR_INVALID_ARGUMENT, "",
+                    "%.900s exists and is not %.900s, which the baked glTF needs there; remove it or choose another -o",
+                    c.to.c_str(), c.from.c_str());
+        }
+        if (dry) continue;
+        std::error_code ec;
+        fs::create_directories(fs::path(c.to).parent_path(), ec);
+        radm_error e;
+        memset(&e, 0, sizeof e);
+        if (radm_write_file_atomic(c.to.c_str(), data.data(), data.size(), &e) != RADM_OK)
+            fail(e.code, "", "copying %.900s: %s", c.from.c_str(), e.message);
+        if (!exists) made.push_back(c.to);
+    }
+}
+
 extern "C" radm_result radm_gltf_write_baked(const char *in_path, const char *out_path,
                                              const radm_gltf_transfer_ref *ref, radm_error *err)
 {
     if (!in_path || !out_path)
         return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "", UINT64_MAX, "needs in and out paths");
-    return guarded(in_path, out_path, RADM_ERROR_IO, err, [&]() -> radm_result {
-        std::vector<unsigned char> bytes = baked_bytes(in_path, out_path, ref);
+    std::vector<std::string> made; // copies that did not exist before: removed again on failure
+    radm_result rc = guarded(in_path, out_path, RADM_ERROR_IO, err, [&]() -> radm_result {
+        std::vector<Copy> copies;
+        std::vector<unsigned char> bytes = baked_bytes(in_path, out_path, ref, copies);
+        copy_files(in_path, out_path, copies, made, false);
         // The container library's atomic write: temporary file in the same
         // folder, fsync, rename, fsync of the folder.
         return radm_write_file_atomic(out_path, bytes.data(), bytes.size(), err);
+    });
+    if (rc != RADM_OK)
+        for (const std::string &f : made) unlink(f.c_str());
+    return rc;
+}
+
+extern "C" radm_result radm_gltf_check_output(const char *in_path, const char *out_path, radm_error *err)
+{
+    if (!in_path || !out_path)
+        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "", UINT64_MAX, "needs in and out paths");
+    return guarded(in_path, out_path, RADM_ERROR_IO, err, [&]() -> radm_result {
+        radm_gltf_transfer_ref ref;
+        memset(&ref, 0, sizeof ref);
+        ref.uri = "check.radm";
+        ref.voxel_size = 1;
+        ref.patch_count = 1;
+        ref.grid_dims[0] = ref.grid_dims[1] = ref.grid_dims[2] = 1;
+        std::vector<Copy> copies;
+        std::vector<std::string> made;
+        (void)baked_bytes(in_path, out_path, &ref, copies);
+        copy_files(in_path, out_path, copies, made, true);
+        return RADM_OK;
     });
 }
 
@@ -934,20 +1103,26 @@ extern "C" radm_result radm_gltf_files(const char *path, radm_gltf_file_fn fn, v
         const json &j = doc.json;
         std::string dir = folder_of(path);
         fn(user, path);
+        // A URI the readers refuse (resolve_uri) names no file they read.
+        auto name = [&](const std::string &u) {
+            std::string file;
+            try {
+                file = resolve_uri(u, dir, "");
+            } catch (const Failure &) {
+                return;
+            }
+            if (!file.empty()) fn(user, file.c_str());
+        };
         for (const char *k : {"buffers", "images"}) {
             if (!j.contains(k) || !j[k].is_array()) continue;
             for (const json &o : j[k]) {
                 if (!o.is_object() || !o.contains("uri") || !o["uri"].is_string()) continue;
-                std::string u = o["uri"].get<std::string>();
-                if (!is_relative_uri(u)) continue;
-                fn(user, (fs::path(dir) / uri_decode(u)).lexically_normal().string().c_str());
+                name(o["uri"].get<std::string>());
             }
         }
         if (j.contains("extensions") && j["extensions"].is_object() && j["extensions"].contains(kExt)) {
             const json &e = j["extensions"][kExt];
-            if (e.is_object() && e.contains("uri") && e["uri"].is_string() &&
-                is_relative_uri(e["uri"].get<std::string>()))
-                fn(user, (fs::path(dir) / uri_decode(e["uri"].get<std::string>())).lexically_normal().string().c_str());
+            if (e.is_object() && e.contains("uri") && e["uri"].is_string()) name(e["uri"].get<std::string>());
         }
         return RADM_OK;
     });

@@ -12,9 +12,6 @@
 
 #include "radm/result.h"
 
-// Nesting deeper than this in the JSON is refused before parsing (docs/CLI.md, "Limits").
-#define RADM_GLTF_MAX_JSON_DEPTH 256
-
 namespace radm_gltf {
 
 // Thrown inside the shim, turned into a radm_error at each entry point.
@@ -39,9 +36,16 @@ struct Document {
 // Reads a .gltf or .glb (by its magic, not its name) and parses the JSON.
 void read_document(const char *path, Document &doc);
 
-// The files the buffers and images name (relative URIs against dir): a NUL
-// in the decoded name, a name that is a folder or not a regular file, and a
-// buffer file whose size is not its byteLength (up to 3 bytes of padding)
+// The file a buffer, image or .radm URI names, for a glTF in folder dir
+// (docs/CLI.md, "URIs"): "" for a data: URI; otherwise the URI must be a
+// relative path (no scheme, not absolute, no NUL once percent-decoded) that
+// stays in the root (radm_gltf_limits.root, else dir) lexically and through
+// symbolic links. Throws a Failure naming where otherwise.
+std::string resolve_uri(const std::string &uri, const std::string &dir, const std::string &where);
+
+// The files the buffers and images name (resolve_uri against dir): a URI
+// that leaves the root, a name that is a folder or not a regular file, and a
+// buffer file whose size is not its byteLength (exactly, as tinygltf reads it)
 // are refused before anything reads them (a folder made tinygltf ask for
 // 2^63 bytes). A missing file is left to the importer's message.
 void check_file_uris(const nlohmann::ordered_json &j, const std::string &dir);

@@ -4,6 +4,7 @@
 // keeps the encoded bytes). Everything a file says is checked here before it
 // is used: tinygltf 2.7 parses, but does not bound accessors, indices or the
 // node graph. The one entry point catches every exception.
+#include "radm/gltf_limits.h"
 #include "radm/scene.h"
 
 #include "gltf_json.hpp"
@@ -39,15 +40,11 @@ namespace
 // turn into a multi-gigabyte allocation.
 const uint64_t kMaxVertices = 1u << 26;
 const uint64_t kMaxTriangles = 1u << 26;
-const uint64_t kMaxTexels = 1u << 26;
-// All decoded textures together (a texture decoded as sRGB and as linear
-// counts twice): one 8192^2 PNG of 275 KB used by four textures took the
-// plan past 120 s and 4.3 GB.
-const uint64_t kMaxTotalTexels = 1u << 27;
-// Primitives drawn (a primitive once per node that draws it) and nodes: 10^6
-// nodes of a 12-triangle mesh each took past 120 s and 2.5 GB.
-const size_t kMaxDrawnPrimitives = 1u << 19;
-const size_t kMaxNodes = 1u << 20;
+// The texel, primitive and node limits are the process's policy
+// (radm/gltf_limits.h; defaults 2^26 texels an image, 2^27 together, 2^19
+// drawn primitives, 2^20 nodes): one 8192^2 PNG of 275 KB used by four
+// textures took the plan past 120 s and 4.3 GB; 10^6 nodes of a 12-triangle
+// mesh each past 120 s and 2.5 GB.
 const int kMaxNodeDepth = 1024;
 // World coordinates beyond this (metres) are refused where they are made:
 // the bake's voxel arithmetic and the renderers' rays are in float, and a
@@ -101,8 +98,9 @@ struct Loader {
     std::vector<radm_scene_light> lights;
     std::vector<radm_camera> cameras;
     uint32_t warnings = 0, degenerate = 0, skipped = 0;
-    size_t drawn = 0;            // primitives drawn so far (kMaxDrawnPrimitives)
-    uint64_t decoded_texels = 0; // kMaxTotalTexels
+    radm_gltf_limits limits;     // the policy in force when the load began
+    size_t drawn = 0;            // primitives drawn so far (limits.primitives)
+    uint64_t decoded_texels = 0; // limits.texels
     bool need_default_material = false;
 
     ~Loader()
@@ -467,10 +465,10 @@ struct Loader {
 
     void add_primitive(size_t node_index, size_t mesh_index, size_t prim_index, const Mat4 &world)
     {
-        if (++drawn > kMaxDrawnPrimitives)
+        if (++drawn > limits.primitives)
             fail(RADM_ERROR_TOO_LARGE, ptr("nodes", node_index) + "/mesh",
-                 "the scene draws more than %zu primitives (docs/CLI.md, \"Limits on glTF input\")",
-                 kMaxDrawnPrimitives);
+                 "the scene draws more than %u primitives (--max-primitives; docs/CLI.md, \"Limits on glTF input\")",
+                 limits.primitives);
         const tinygltf::Primitive &p = model.meshes[mesh_index].primitives[prim_index];
         const std::string where = ptr("meshes", mesh_index) + "/primitives/" + std::to_string(prim_index);
         int mode = p.mode < 0 ? TINYGLTF_MODE_TRIANGLES : p.mode;
@@ -925,15 +923,15 @@ struct Loader {
         if (!in) fail(RADM_ERROR_MALFORMED, iw, "OpenImageIO cannot open it: %s", OIIO::geterror().c_str());
         const OIIO::ImageSpec &spec = in->spec();
         if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0 ||
-            (uint64_t)spec.width * (uint64_t)spec.height > kMaxTexels)
-            fail(RADM_ERROR_TOO_LARGE, iw, "%dx%d image is empty or larger than %llu texels", spec.width, spec.height,
-                 (unsigned long long)kMaxTexels);
+            (uint64_t)spec.width * (uint64_t)spec.height > limits.image_texels)
+            fail(RADM_ERROR_TOO_LARGE, iw, "%dx%d image is empty or larger than %llu texels (--max-image-texels)",
+                 spec.width, spec.height, (unsigned long long)limits.image_texels);
         decoded_texels += (uint64_t)spec.width * (uint64_t)spec.height;
-        if (decoded_texels > kMaxTotalTexels)
+        if (decoded_texels > limits.texels)
             fail(RADM_ERROR_TOO_LARGE, iw,
                  "decoding this %dx%d image would take the scene's textures past %llu texels (each texture is "
-                 "decoded once per colour space)",
-                 spec.width, spec.height, (unsigned long long)kMaxTotalTexels);
+                 "decoded once per colour space; --max-texels)",
+                 spec.width, spec.height, (unsigned long long)limits.texels);
         int nch = spec.nchannels;
         std::vector<float> px((size_t)spec.width * (size_t)spec.height * (size_t)nch);
         if (!in->read_image(0, 0, 0, nch, OIIO::TypeDesc::FLOAT, px.data()))
@@ -1064,7 +1062,7 @@ struct Loader {
         return 0;
     }
 
-    // kMaxTotalTexels over the textures the materials use, before any is
+    // limits.texels over the textures the materials use, before any is
     // decoded (the decode's own count stays as the backstop).
     void check_texels()
     {
@@ -1074,16 +1072,22 @@ struct Loader {
             used.insert({m.pbrMetallicRoughness.baseColorTexture.index, true});
             used.insert({m.emissiveTexture.index, true});
             used.insert({m.pbrMetallicRoughness.metallicRoughnessTexture.index, false});
+            auto tr = m.extensions.find("KHR_materials_transmission");
+            if (tr != m.extensions.end() && tr->second.IsObject() && tr->second.Has("transmissionTexture")) {
+                const tinygltf::Value &t = tr->second.Get("transmissionTexture");
+                if (t.IsObject() && t.Has("index") && t.Get("index").IsInt())
+                    used.insert({t.Get("index").Get<int>(), false});
+            }
         }
         uint64_t total = 0;
         for (const auto &u : used) {
             if (u.first < 0 || (size_t)u.first >= model.textures.size()) continue;
             total += image_texels(model.textures[(size_t)u.first].source);
-            if (total > kMaxTotalTexels)
+            if (total > limits.texels)
                 fail(RADM_ERROR_TOO_LARGE, ptr("textures", (size_t)u.first),
                      "the materials' textures come to more than %llu texels (each texture decoded once per colour "
-                     "space; docs/CLI.md, \"Limits on glTF input\")",
-                     (unsigned long long)kMaxTotalTexels);
+                     "space; --max-texels; docs/CLI.md, \"Limits on glTF input\")",
+                     (unsigned long long)limits.texels);
         }
     }
 
@@ -1166,6 +1170,7 @@ struct Loader {
 
     void load()
     {
+        radm_gltf_get_limits(&limits);
         radm_gltf::Document doc;
         radm_gltf::read_document(path, doc);
         radm_gltf::check_schema(doc.json, [](const std::string &w, const std::string &m) {
@@ -1193,9 +1198,10 @@ struct Loader {
         base = slash == std::string::npos ? std::string(".") : base.substr(0, slash);
         radm_gltf::check_file_uris(j, base);
         // before tinygltf copies them all
-        if (j.contains("nodes") && j["nodes"].is_array() && j["nodes"].size() > kMaxNodes)
-            fail(RADM_ERROR_TOO_LARGE, "/nodes", "%zu nodes, more than %zu (docs/CLI.md, \"Limits on glTF input\")",
-                 j["nodes"].size(), kMaxNodes);
+        if (j.contains("nodes") && j["nodes"].is_array() && j["nodes"].size() > limits.nodes)
+            fail(RADM_ERROR_TOO_LARGE, "/nodes",
+                 "%zu nodes, more than %u (--max-nodes; docs/CLI.md, \"Limits on glTF input\")", j["nodes"].size(),
+                 limits.nodes);
         tinygltf::TinyGLTF gltf;
         gltf.SetImageLoader(keep_image, this);
         std::string error, warning;

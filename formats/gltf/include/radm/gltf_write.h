@@ -35,11 +35,23 @@ typedef struct radm_gltf_transfer_ref {
  * extensionsUsed (never extensionsRequired). The output format follows
  * out_path's extension when it is .glb/.gltf and must match the input's
  * (a .gltf cannot gain a BIN chunk here). When out_path is in another folder,
- * relative buffer and image URIs are rewritten to point at the same files
- * (nothing is copied). Written atomically (temporary file in the same folder,
- * fsync, rename); same input gives the same bytes. */
+ * the buffers' and images' files in the input's folder are copied beside it
+ * under the same URIs (each atomically), so that the baked glTF reads nothing
+ * outside its folder; a file outside the input's folder (allowed by the
+ * policy's root, radm/gltf_limits.h) is referenced where it is. A file
+ * already at a copy's place is kept when it has the same bytes, replaced
+ * when the glTF being replaced at out_path names it, and otherwise refused
+ * (RADM_ERROR_INVALID_ARGUMENT), as is one the input reads. The glTF is
+ * written atomically (temporary file in the same folder, fsync, rename);
+ * on failure the copies it made are removed. Same input gives the same
+ * bytes. */
 radm_result radm_gltf_write_baked(const char *in_path, const char *out_path, const radm_gltf_transfer_ref *ref,
                                   radm_error *err);
+
+/* The checks radm_gltf_write_baked makes before it writes (the input's
+ * schema and form, the copies' places), writing nothing: a bake calls it
+ * before its work. */
+radm_result radm_gltf_check_output(const char *in_path, const char *out_path, radm_error *err);
 
 /* The extension as read back from a file. */
 typedef struct radm_gltf_transfer_info {
