@@ -242,10 +242,10 @@ int main(int argc, char **argv)
     radm_direct *dl = NULL;
     if (radm_gl_create(&asset, get_proc, NULL, &gl, &err) != RADM_OK) return fail("GL runtime", &err);
     if (radm_direct_create(&asset, NULL, &dl, &err) != RADM_OK) return fail("direct light", &err);
-    const int same_rule = radm_gl_rule_matches(gl);
-    printf("engine: %s, %u patches; GL %s on %s; BC1 rule: file %s, driver %s\n", argv[1], n, radm_gl_version(gl),
+    printf("engine: %s, %u patches; GL %s on %s; BC1 rule: file %s, driver %s (%s)\n", argv[1], n, radm_gl_version(gl),
            radm_gl_renderer(gl), radm_bc1_decoder_name((int)asset.meta.bc1_decoder),
-           radm_gl_driver_rule(gl) ? radm_bc1_decoder_name((int)radm_gl_driver_rule(gl)) : "unknown");
+           radm_gl_driver_rule(gl) ? radm_bc1_decoder_name((int)radm_gl_driver_rule(gl)) : "unknown",
+           radm_gl_decodes_in_shader(gl) ? "decoded in the shader by the file's rule" : "decoded by the texture units");
     /* The CPU runtime and its irradiance volume, only to check the GL
      * frames here. */
     radm_runtime *cpu = NULL;
@@ -375,7 +375,9 @@ int main(int argc, char **argv)
                     w2 += (double)want[k] * want[k];
                 }
             }
-            const double tol = same_rule ? 5e-3 : 2e-2; /* relative RMS */
+            /* relative RMS: the file's values whichever rule the driver has
+             * (the tiles are decoded in the shader when it differs) */
+            const double tol = 5e-3;
             const int ok = e2 <= tol * tol * r2 && v2 <= tol * tol * w2 && w2 > 0.0;
             checks++;
             bad += !ok;

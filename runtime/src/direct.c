@@ -241,14 +241,20 @@ static radm_result check_light(const radm_light *l, uint32_t i, radm_error *err)
 radm_result radm_direct_light(const radm_runtime *rt, const radm_light *lights, uint32_t light_count, uint32_t flags,
                               float *direct, radm_error *err)
 {
-    assert(rt);
+    if (!rt)
+        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "radm_direct_light", UINT64_MAX,
+                              "the runtime is NULL");
     return radm_direct_compute(radm_runtime_direct(rt), lights, light_count, flags, direct, err);
 }
 
 radm_result radm_direct_compute(const radm_direct *dr, const radm_light *lights, uint32_t light_count, uint32_t flags,
                                 float *direct, radm_error *err)
 {
-    assert(dr && direct && (lights || light_count == 0));
+    if (!dr || !direct || (!lights && light_count))
+        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "radm_direct_compute", UINT64_MAX, "%s is NULL",
+                              !dr       ? "the direct-light helper"
+                              : !direct ? "direct"
+                                        : "lights");
     const radm_asset *a = dr->asset;
     const radm_meta *meta = &a->meta;
     const int feed_direct = meta->feed == RADM_FEED_DIRECT;
@@ -347,6 +353,12 @@ radm_result radm_direct_compute(const radm_direct *dr, const radm_light *lights,
         for (int k = 0; k < 3; k++) {
             double v = pa->albedo[k] * irr[k];
             if (!feed_direct) v += pa->emission[k];
+            /* colour 1e38 x intensity 3e38 gave 362 infinite values with RADM_OK */
+            if (!isfinite((float)v))
+                return radm_error_set(err, RADM_ERROR_NOT_FINITE, "", "light", UINT64_MAX,
+                                      "patch %u channel %c: the lights give %g, past float's range (a light's colour "
+                                      "x intensity is too large)",
+                                      p, "RGB"[k], v);
             direct[(size_t)p * 3 + k] = (float)v;
         }
     }

@@ -74,8 +74,9 @@ struct radm_runtime {
     /* The job of the current frame. */
     const float *job_direct;
     float *job_out;
-    int job_full; /* 1: B = (E) + D + T x; 0: T x only; -1: the irradiance of T x */
-    int job_open; /* between radm_runtime_begin and radm_runtime_end */
+    int job_full;      /* 1: B = (E) + D + T x; 0: T x only; -1: the irradiance of T x */
+    int job_open;      /* between radm_runtime_begin and radm_runtime_end */
+    uint8_t *row_done; /* per block row of the open frame: solved (each written by the one thread that ran it) */
 };
 
 /* ---- palette tables ----------------------------------------------------------- */
@@ -576,8 +577,17 @@ static void *worker_main(void *arg)
 radm_result radm_runtime_begin(radm_runtime *rt, radm_runtime_output what, const float *direct, float *out,
                                radm_error *err)
 {
-    assert(rt && direct && out && direct != out);
-    assert(!rt->job_open);
+    if (!rt || !direct || !out)
+        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "radm_runtime_begin", UINT64_MAX, "%s is NULL",
+                              !rt       ? "the runtime"
+                              : !direct ? "direct"
+                                        : "out");
+    if (direct == out)
+        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "radm_runtime_begin", UINT64_MAX,
+                              "direct and out are the same array (the frame reads one while it writes the other)");
+    if (rt->job_open)
+        return radm_error_set(err, RADM_ERROR_STATE, "", "radm_runtime_begin", UINT64_MAX,
+                              "a frame is open: radm_runtime_end it before the next (or before radm_runtime_solve)");
     if (what != RADM_OUTPUT_RADIOSITY && what != RADM_OUTPUT_TRANSFER && what != RADM_OUTPUT_IRRADIANCE)
         return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "runtime", UINT64_MAX, "unknown output %d",
                               (int)what);
@@ -598,28 +608,38 @@ radm_result radm_runtime_begin(radm_runtime *rt, radm_runtime_output what, const
     rt->job_direct = direct;
     rt->job_out = out;
     rt->job_full = what == RADM_OUTPUT_RADIOSITY ? 1 : what == RADM_OUTPUT_TRANSFER ? 0 : -1;
+    memset(rt->row_done, 0, rt->mp / 4 ? rt->mp / 4 : 1);
     rt->job_open = 1;
     return RADM_OK;
 }
 
-uint32_t radm_runtime_row_count(const radm_runtime *rt)
-{
-    assert(rt);
-    return rt->mp / 4;
-}
+uint32_t radm_runtime_row_count(const radm_runtime *rt) { return rt ? rt->mp / 4 : 0; }
 
 void radm_runtime_solve_rows(radm_runtime *rt, uint32_t first, uint32_t count)
 {
-    assert(rt && rt->job_open);
+    if (!rt || !rt->job_open) return; /* radm_runtime_end reports it */
     const uint32_t rows = rt->mp / 4;
     if (first >= rows) return;
     const uint32_t end = count > rows - first ? rows : first + count;
     run_rows(rt, first, end);
+    memset(rt->row_done + first, 1, end - first);
 }
 
-void radm_runtime_end(radm_runtime *rt)
+radm_result radm_runtime_end(radm_runtime *rt, radm_error *err)
 {
-    assert(rt && rt->job_open);
+    if (!rt)
+        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "radm_runtime_end", UINT64_MAX,
+                              "the runtime is NULL");
+    if (!rt->job_open)
+        return radm_error_set(err, RADM_ERROR_STATE, "", "radm_runtime_end", UINT64_MAX,
+                              "no frame is open (radm_runtime_begin failed or was not called)");
+    rt->job_open = 0;
+    const uint32_t rows = rt->mp / 4;
+    for (uint32_t r = 0; r < rows; r++)
+        if (!rt->row_done[r])
+            return radm_error_set(err, RADM_ERROR_STATE, "", "radm_runtime_end", UINT64_MAX,
+                                  "row %u of %u was never solved (radm_runtime_solve_rows): the frame is not whole", r,
+                                  rows);
     const radm_asset *a = rt->asset;
     for (uint32_t i = 0; i < rt->outside_count; i++) {
         const uint32_t p = rt->outside[i];
@@ -632,7 +652,7 @@ void radm_runtime_end(radm_runtime *rt)
             rt->job_out[(size_t)p * 3 + c] = v;
         }
     }
-    rt->job_open = 0;
+    return RADM_OK;
 }
 
 /* A frame on the pool: the block rows split evenly over its threads. */
@@ -654,8 +674,8 @@ static radm_result run_frame(radm_runtime *rt, const float *direct, float *out, 
         while (rt->pending) pthread_cond_wait(&rt->done_cond, &rt->lock);
         pthread_mutex_unlock(&rt->lock);
     }
-    radm_runtime_end(rt);
-    return RADM_OK;
+    memset(rt->row_done, 1, rt->mp / 4); /* the pool ran every row */
+    return radm_runtime_end(rt, err);
 }
 
 radm_result radm_runtime_solve(radm_runtime *rt, const float *direct, float *radiosity, radm_error *err)
@@ -731,7 +751,9 @@ static radm_result alloc_buffers(radm_runtime *rt, radm_error *err)
     rt->xc_stride = rt->mp + 16;
     rt->xc = counted_calloc(rt, (size_t)rt->xc_stride * 3, sizeof(float));
     rt->rows = counted_calloc(rt, (size_t)rt->m + 1, sizeof *rt->rows);
-    if (!rt->tab_g || (rt->channels == 3 && (!rt->tab_r || !rt->tab_b)) || !rt->tiles || !rt->x || !rt->xc || !rt->rows)
+    rt->row_done = counted_calloc(rt, (size_t)rt->mp / 4 + 1, 1);
+    if (!rt->tab_g || (rt->channels == 3 && (!rt->tab_r || !rt->tab_b)) || !rt->tiles || !rt->x || !rt->xc ||
+        !rt->rows || !rt->row_done)
         return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "runtime", UINT64_MAX,
                               "out of memory for a runtime of %u patches", rt->asset->meta.patch_count);
     return RADM_OK;
@@ -875,7 +897,9 @@ static radm_result start_pool(radm_runtime *rt, uint32_t threads, radm_error *er
 radm_result radm_runtime_create(const radm_asset *asset, const radm_runtime_options *options, radm_runtime **out,
                                 radm_error *err)
 {
-    assert(asset && out);
+    if (!asset || !out)
+        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "radm_runtime_create", UINT64_MAX, "%s is NULL",
+                              !asset ? "the asset" : "out");
     *out = NULL;
     radm_runtime_options opt;
     memset(&opt, 0, sizeof opt);
@@ -944,37 +968,21 @@ void radm_runtime_destroy(radm_runtime *rt)
     radm_rt_release_(&al, rt->x);
     radm_rt_release_(&al, rt->xc);
     radm_rt_release_(&al, rt->rows);
+    radm_rt_release_(&al, rt->row_done);
     radm_rt_release_(&al, rt->row_block_start);
     radm_rt_release_(&al, rt->workers);
     radm_rt_release_(&al, rt);
 }
 
-const radm_asset *radm_runtime_asset(const radm_runtime *rt)
-{
-    assert(rt);
-    return rt->asset;
-}
+const radm_asset *radm_runtime_asset(const radm_runtime *rt) { return rt ? rt->asset : NULL; }
 
-uint32_t radm_runtime_threads(const radm_runtime *rt)
-{
-    assert(rt);
-    return rt->threads;
-}
+uint32_t radm_runtime_threads(const radm_runtime *rt) { return rt ? rt->threads : 0; }
 
 radm_runtime_kernel radm_runtime_kernel_used(const radm_runtime *rt)
 {
-    assert(rt);
-    return rt->kernel;
+    return rt ? rt->kernel : RADM_RUNTIME_KERNEL_PORTABLE;
 }
 
-size_t radm_runtime_memory_bytes(const radm_runtime *rt)
-{
-    assert(rt);
-    return rt->heap_bytes + rt->asset_bytes;
-}
+size_t radm_runtime_memory_bytes(const radm_runtime *rt) { return rt ? rt->heap_bytes + rt->asset_bytes : 0; }
 
-const radm_direct *radm_runtime_direct(const radm_runtime *rt)
-{
-    assert(rt);
-    return rt->direct;
-}
+const radm_direct *radm_runtime_direct(const radm_runtime *rt) { return rt ? rt->direct : NULL; }

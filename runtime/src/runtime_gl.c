@@ -90,7 +90,13 @@
     X(PFNGLFRAMEBUFFERTEXTURELAYERPROC, FramebufferTextureLayer) \
     X(PFNGLTEXIMAGE3DPROC, TexImage3D)                           \
     X(PFNGLUNIFORM3FPROC, Uniform3f)                             \
-    X(PFNGLUNIFORM3IPROC, Uniform3i)
+    X(PFNGLUNIFORM3IPROC, Uniform3i)                             \
+    X(PFNGLGETBOOLEANVPROC, GetBooleanv)                         \
+    X(PFNGLGETFLOATVPROC, GetFloatv)                             \
+    X(PFNGLPOLYGONMODEPROC, PolygonMode)                         \
+    X(PFNGLBINDSAMPLERPROC, BindSampler)                         \
+    X(PFNGLBLENDFUNCSEPARATEPROC, BlendFuncSeparate)             \
+    X(PFNGLBLENDEQUATIONSEPARATEPROC, BlendEquationSeparate)
 
 RADM_GL_TABLE(gl_api, RADM_GL_FUNCTIONS)
 
@@ -100,8 +106,14 @@ typedef struct tile_tex {
     uint32_t tx, width;
 } tile_tex;
 
+/* The window system's "which context is current" (eglGetCurrentContext or
+ * glXGetCurrentContext, through the engine's get_proc). */
+typedef void *(*current_context_fn)(void);
+
 struct radm_gl {
     gl_api f;
+    current_context_fn current; /* NULL: the engine's get_proc resolves neither */
+    void *context;              /* what it returned in radm_gl_create */
     uint32_t n, m, mp, ts, tiles_x, tiles_y, channels, feed_direct, irradiance_form;
     uint32_t out_w, out_h;
     GLuint *tile_textures; /* tiles_y * tiles_x, 0 when absent */
@@ -122,6 +134,7 @@ struct radm_gl {
     GLuint buf_direct, buf_perm, buf_inverse, buf_emission, buf_albedo, buf_row_start, buf_col, buf_val;
     GLuint tbo_direct, tbo_perm, tbo_inverse, tbo_emission, tbo_albedo, tbo_row_start, tbo_col, tbo_val;
     GLuint attached_direct; /* the buffer tbo_direct currently views */
+    int direct_set;         /* radm_gl_set_direct has filled buf_direct once */
     GLuint prog_gather, prog_dense, prog_final;
     GLint loc_count, loc_w, loc_tx, loc_y0;
     uint32_t parts; /* column parts per tile: fragments per row of a draw */
@@ -131,12 +144,68 @@ struct radm_gl {
     char renderer[128], version[128];
     /* The driver's BC1 rule, from the probe at create (0: none of the four) */
     radm_bc1_decoder file_rule, driver_rule;
+    /* The rules differ (or the driver follows none of the four): the tiles
+     * are raw blocks in RG32UI textures, decoded in the matrix pass by the
+     * file's rule (radm_gl_decodes_in_shader). */
+    int shader_bc1;
     uint32_t probe_mismatch[RADM_BC1_DECODER_MAX_ENUM], probe_values;
 };
 
 /* ---- small helpers -------------------------------------------------------- */
 
 #define gl_fail(err, where, ...) radm_error_set((err), RADM_ERROR_GL, "", (where), UINT64_MAX, __VA_ARGS__)
+
+/* A NULL handle or pointer: refused in every build (not only by assert). */
+static radm_result null_argument(radm_error *err, const char *where, const char *what)
+{
+    return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", where, UINT64_MAX, "%s is NULL", what);
+}
+
+/* The current-context query of EGL or GLX, whichever the engine's get_proc
+ * resolves and reports a context from (radm_gl_create's): 1 found, 0 a
+ * query resolved but no context is current, -1 neither resolves. */
+static int find_context(radm_gl *gl, radm_gl_get_proc get_proc, void *user)
+{
+    static const char *const names[2] = {"eglGetCurrentContext", "glXGetCurrentContext"};
+    int resolved = 0;
+    for (int i = 0; i < 2; i++) {
+        union {
+            void *ptr;
+            current_context_fn fn;
+        } u;
+        u.ptr = get_proc(user, names[i]);
+        if (!u.ptr) continue;
+        resolved = 1;
+        void *ctx = u.fn();
+        if (!ctx) continue;
+        gl->current = u.fn;
+        gl->context = ctx;
+        return 1;
+    }
+    return resolved ? 0 : -1; /* 0: a query says no context is current */
+}
+
+/* Every entry point that calls GL: the context radm_gl_create ran in must
+ * be current (its framebuffers and vertex array are that context's alone,
+ * and another context's objects of the same names are not the runtime's to
+ * touch). Without a current-context query, at least some context must be
+ * current. */
+static radm_result check_context(const radm_gl *gl, const char *where, radm_error *err)
+{
+    if (gl->current) {
+        void *now = gl->current();
+        if (!now)
+            return radm_error_set(err, RADM_ERROR_STATE, "", where, UINT64_MAX,
+                                  "no GL context is current (the runtime's was made current at radm_gl_create)");
+        if (now != gl->context)
+            return radm_error_set(err, RADM_ERROR_STATE, "", where, UINT64_MAX,
+                                  "another GL context is current than the one radm_gl_create ran in");
+        return RADM_OK;
+    }
+    if (!gl->f.GetString(GL_VERSION))
+        return radm_error_set(err, RADM_ERROR_STATE, "", where, UINT64_MAX, "no GL context is current");
+    return RADM_OK;
+}
 
 static radm_result check_gl_error(radm_gl *gl, const char *where, radm_error *err)
 {
@@ -207,8 +276,7 @@ static const char fs_dense_head[] =
     "uniform int u_parts;\n"
     "uniform int u_y0;\n"
     "layout(location = 0) out vec4 o;\n"
-    "vec3 decode(vec3 t) {\n"
-    "    ivec3 q = ivec3(t * 255.0 + 0.5);\n"
+    "vec3 decode_q(ivec3 q) {\n"
     "#ifdef RADM_GREY\n"
     "    return vec3(texelFetch(u_lut, ivec2(q.g, 0), 0).r);\n"
     "#else\n"
@@ -216,14 +284,62 @@ static const char fs_dense_head[] =
     "                texelFetch(u_lut, ivec2(q.b, 0), 0).b);\n"
     "#endif\n"
     "}\n"
+    "#ifdef RADM_SHADER_BC1\n"
+    /* radm_bc1_palette (formats/radm/src/bc1.c) in GLSL, the file's rule
+     * chosen by RADM_RULE (radm_bc1_decoder); C's truncating division where
+     * a numerator can be negative */
+    "int tdiv(int a, int b) { return a >= 0 ? a / b : -((-a) / b); }\n"
+    "int nv_green(int e0, int e1, int wt) { int d = e1 - e0; return (256 * e0 + tdiv(d, 4) + 128 + d * wt) / 256; }\n"
+    "ivec3 raw565(uint c) { return ivec3(int((c >> 11) & 31u), int((c >> 5) & 63u), int(c & 31u)); }\n"
+    "ivec3 expand(ivec3 v) { return ivec3((v.r << 3) | (v.r >> 2), (v.g << 2) | (v.g >> 4), (v.b << 3) | (v.b >> 2)); }\n"
+    "ivec3 bc1_texel(uvec2 blk, int t) {\n"
+    "    uint c0 = blk.x & 0xFFFFu, c1 = blk.x >> 16, s = (blk.y >> uint(2 * t)) & 3u;\n"
+    "    ivec3 v0 = raw565(c0), v1 = raw565(c1), e0 = expand(v0), e1 = expand(v1);\n"
+    "    if (s == 0u) return e0;\n"
+    "    if (s == 1u) return e1;\n"
+    "    bool four = c0 > c1;\n"
+    "    if (!four && s == 3u) return ivec3(0);\n"
+    "    bool two = s == 2u;\n"
+    "    ivec3 r;\n"
+    "    for (int k = 0; k < 3; k++) {\n"
+    "        int a = e0[k], b = e1[k];\n"
+    "#if RADM_RULE == 1\n"
+    "        r[k] = four ? (two ? (2 * a + b + 1) / 3 : (a + 2 * b + 1) / 3) : (a + b + 1) / 2;\n"
+    "#elif RADM_RULE == 2\n"
+    "        if (k == 1) r[k] = four ? (two ? nv_green(a, b, 80) : nv_green(b, a, 80)) : nv_green(a, b, 128);\n"
+    "        else r[k] = four ? (two ? ((2 * v0[k] + v1[k]) * 22) / 8 : ((v0[k] + 2 * v1[k]) * 22) / 8)\n"
+    "                         : ((v0[k] + v1[k]) * 33) / 8;\n"
+    "#elif RADM_RULE == 3\n"
+    "        r[k] = four ? (two ? (43 * a + 21 * b + 32) >> 6 : (21 * a + 43 * b + 32) >> 6) : (a + b + 1) >> 1;\n"
+    "#else\n"
+    "        r[k] = four ? (two ? (171 * a + 85 * b) >> 8 : (86 * a + 170 * b) >> 8) : (a + b + 1) >> 1;\n"
+    "#endif\n"
+    "    }\n"
+    "    return r;\n"
+    "}\n"
+    "vec3 tile_sum(usampler2D t, int w, int tx, int row) {\n"
+    "    vec3 acc = vec3(0.0);\n"
+    "    int part = int(gl_FragCoord.y) - u_y0;\n"
+    "    int c1 = (part + 1) * w / u_parts;\n"
+    "    for (int c = part * w / u_parts; c < c1; c++) {\n"
+    "        uvec2 blk = texelFetch(t, ivec2(c >> 2, row >> 2), 0).rg;\n"
+    "        acc += decode_q(bc1_texel(blk, (row & 3) * 4 + (c & 3))) * texelFetch(u_x, ivec2(c, tx), 0).rgb;\n"
+    "    }\n"
+    "    return acc;\n"
+    "}\n"
+    "#define TILE_SAMPLER usampler2D\n"
+    "#else\n"
     "vec3 tile_sum(sampler2D t, int w, int tx, int row) {\n"
     "    vec3 acc = vec3(0.0);\n"
     "    int part = int(gl_FragCoord.y) - u_y0;\n"
     "    int c1 = (part + 1) * w / u_parts;\n"
     "    for (int c = part * w / u_parts; c < c1; c++)\n"
-    "        acc += decode(texelFetch(t, ivec2(c, row), 0).rgb) * texelFetch(u_x, ivec2(c, tx), 0).rgb;\n"
+    "        acc += decode_q(ivec3(texelFetch(t, ivec2(c, row), 0).rgb * 255.0 + 0.5)) *\n"
+    "               texelFetch(u_x, ivec2(c, tx), 0).rgb;\n"
     "    return acc;\n"
-    "}\n";
+    "}\n"
+    "#define TILE_SAMPLER sampler2D\n"
+    "#endif\n";
 
 static const char fs_final[] =
     "#version 330 core\n"
@@ -421,53 +537,112 @@ static void make_tbo(radm_gl *gl, const void *data, size_t bytes, GLenum format,
     gl->other_bytes += bytes;
 }
 
-/* Saved engine state (see the header). */
+/* The engine's state that a call of the runtime would see or change, saved
+ * on entry, set to what the runtime's passes need, and put back on return
+ * (docs/ENGINE.md, "GL state"): an engine's wireframe toggle, a
+ * GL_UNPACK_SKIP_PIXELS left set or a mipmapping sampler object on a unit
+ * gave wrong light with RADM_OK. */
+#define STATE_UNITS 16 /* the units the passes bind: 0..15 */
+static const GLenum STATE_CAPS[] = {GL_BLEND,           GL_DEPTH_TEST,       GL_SCISSOR_TEST,
+                                    GL_STENCIL_TEST,    GL_CULL_FACE,        GL_RASTERIZER_DISCARD,
+                                    GL_COLOR_LOGIC_OP,  GL_FRAMEBUFFER_SRGB, GL_SAMPLE_ALPHA_TO_COVERAGE,
+                                    GL_SAMPLE_COVERAGE, GL_SAMPLE_MASK,      GL_POLYGON_OFFSET_FILL,
+                                    GL_CLIP_DISTANCE0,  GL_CLIP_DISTANCE1,   GL_CLIP_DISTANCE2,
+                                    GL_CLIP_DISTANCE3,  GL_CLIP_DISTANCE4,   GL_CLIP_DISTANCE5,
+                                    GL_CLIP_DISTANCE6,  GL_CLIP_DISTANCE7};
+#define STATE_CAP_COUNT (sizeof STATE_CAPS / sizeof STATE_CAPS[0])
+/* Pixel transfer: every pack and unpack parameter, set to GL's defaults. */
+static const GLenum STATE_STORE[] = {
+    GL_UNPACK_ALIGNMENT,    GL_PACK_ALIGNMENT,    GL_UNPACK_ROW_LENGTH,  GL_PACK_ROW_LENGTH,
+    GL_UNPACK_SKIP_ROWS,    GL_PACK_SKIP_ROWS,    GL_UNPACK_SKIP_PIXELS, GL_PACK_SKIP_PIXELS,
+    GL_UNPACK_IMAGE_HEIGHT, GL_PACK_IMAGE_HEIGHT, GL_UNPACK_SKIP_IMAGES, GL_PACK_SKIP_IMAGES,
+    GL_UNPACK_SWAP_BYTES,   GL_PACK_SWAP_BYTES,   GL_UNPACK_LSB_FIRST,   GL_PACK_LSB_FIRST};
+#define STATE_STORE_COUNT (sizeof STATE_STORE / sizeof STATE_STORE[0])
+
 typedef struct gl_state {
     GLint draw_fbo, read_fbo, program, vao, active, viewport[4];
-    GLboolean blend, depth, scissor, stencil, cull;
+    GLint array_buf, pack_buf, unpack_buf, texture_buf;
+    GLint polygon_mode[2];
+    GLboolean color_mask[4];
+    GLint blend[6]; /* src rgb, dst rgb, src alpha, dst alpha, equation rgb, equation alpha */
+    GLfloat clear[4];
+    GLint store[STATE_STORE_COUNT];
+    GLboolean caps[STATE_CAP_COUNT];
+    GLint tex_2d[STATE_UNITS], tex_3d[STATE_UNITS], tex_buffer[STATE_UNITS], sampler[STATE_UNITS];
 } gl_state;
 
 static void save_state(radm_gl *gl, gl_state *s)
 {
-    gl->f.GetIntegerv(GL_DRAW_FRAMEBUFFER_BINDING, &s->draw_fbo);
-    gl->f.GetIntegerv(GL_READ_FRAMEBUFFER_BINDING, &s->read_fbo);
-    gl->f.GetIntegerv(GL_CURRENT_PROGRAM, &s->program);
-    gl->f.GetIntegerv(GL_VERTEX_ARRAY_BINDING, &s->vao);
-    gl->f.GetIntegerv(GL_ACTIVE_TEXTURE, &s->active);
-    gl->f.GetIntegerv(GL_VIEWPORT, s->viewport);
-    s->blend = gl->f.IsEnabled(GL_BLEND);
-    s->depth = gl->f.IsEnabled(GL_DEPTH_TEST);
-    s->scissor = gl->f.IsEnabled(GL_SCISSOR_TEST);
-    s->stencil = gl->f.IsEnabled(GL_STENCIL_TEST);
-    s->cull = gl->f.IsEnabled(GL_CULL_FACE);
-    gl->f.Disable(GL_DEPTH_TEST);
-    gl->f.Disable(GL_SCISSOR_TEST);
-    gl->f.Disable(GL_STENCIL_TEST);
-    gl->f.Disable(GL_CULL_FACE);
-    gl->f.Disable(GL_BLEND);
-}
-
-static void restore_enable(radm_gl *gl, GLenum cap, GLboolean on)
-{
-    if (on)
-        gl->f.Enable(cap);
-    else
-        gl->f.Disable(cap);
+    const gl_api *f = &gl->f;
+    memset(s, 0, sizeof *s);
+    f->GetIntegerv(GL_DRAW_FRAMEBUFFER_BINDING, &s->draw_fbo);
+    f->GetIntegerv(GL_READ_FRAMEBUFFER_BINDING, &s->read_fbo);
+    f->GetIntegerv(GL_CURRENT_PROGRAM, &s->program);
+    f->GetIntegerv(GL_VERTEX_ARRAY_BINDING, &s->vao);
+    f->GetIntegerv(GL_ACTIVE_TEXTURE, &s->active);
+    f->GetIntegerv(GL_VIEWPORT, s->viewport);
+    f->GetIntegerv(GL_ARRAY_BUFFER_BINDING, &s->array_buf);
+    f->GetIntegerv(GL_PIXEL_PACK_BUFFER_BINDING, &s->pack_buf);
+    f->GetIntegerv(GL_PIXEL_UNPACK_BUFFER_BINDING, &s->unpack_buf);
+    f->GetIntegerv(GL_TEXTURE_BUFFER, &s->texture_buf); /* the buffer bound to the target */
+    s->polygon_mode[0] = s->polygon_mode[1] = GL_FILL;
+    f->GetIntegerv(GL_POLYGON_MODE, s->polygon_mode);
+    f->GetBooleanv(GL_COLOR_WRITEMASK, s->color_mask);
+    static const GLenum blend_q[6] = {GL_BLEND_SRC_RGB,   GL_BLEND_DST_RGB,      GL_BLEND_SRC_ALPHA,
+                                      GL_BLEND_DST_ALPHA, GL_BLEND_EQUATION_RGB, GL_BLEND_EQUATION_ALPHA};
+    for (int i = 0; i < 6; i++) f->GetIntegerv(blend_q[i], &s->blend[i]);
+    f->GetFloatv(GL_COLOR_CLEAR_VALUE, s->clear);
+    for (size_t i = 0; i < STATE_STORE_COUNT; i++) f->GetIntegerv(STATE_STORE[i], &s->store[i]);
+    for (size_t i = 0; i < STATE_CAP_COUNT; i++) s->caps[i] = f->IsEnabled(STATE_CAPS[i]);
+    for (GLuint u = 0; u < STATE_UNITS; u++) {
+        f->ActiveTexture(GL_TEXTURE0 + u);
+        f->GetIntegerv(GL_TEXTURE_BINDING_2D, &s->tex_2d[u]);
+        f->GetIntegerv(GL_TEXTURE_BINDING_3D, &s->tex_3d[u]);
+        f->GetIntegerv(GL_TEXTURE_BINDING_BUFFER, &s->tex_buffer[u]);
+        f->GetIntegerv(GL_SAMPLER_BINDING, &s->sampler[u]);
+        f->BindSampler(u, 0); /* the textures' own filters */
+    }
+    /* what the passes assume */
+    for (size_t i = 0; i < STATE_CAP_COUNT; i++) f->Disable(STATE_CAPS[i]);
+    for (size_t i = 0; i < STATE_STORE_COUNT; i++) f->PixelStorei(STATE_STORE[i], i < 2 ? 4 : 0);
+    f->BindBuffer(GL_PIXEL_PACK_BUFFER, 0);
+    f->BindBuffer(GL_PIXEL_UNPACK_BUFFER, 0);
+    f->PolygonMode(GL_FRONT_AND_BACK, GL_FILL);
+    f->ColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
 }
 
 static void restore_state(radm_gl *gl, const gl_state *s)
 {
-    gl->f.BindFramebuffer(GL_DRAW_FRAMEBUFFER, (GLuint)s->draw_fbo);
-    gl->f.BindFramebuffer(GL_READ_FRAMEBUFFER, (GLuint)s->read_fbo);
-    gl->f.UseProgram((GLuint)s->program);
-    gl->f.BindVertexArray((GLuint)s->vao);
-    gl->f.ActiveTexture((GLenum)s->active);
-    gl->f.Viewport(s->viewport[0], s->viewport[1], s->viewport[2], s->viewport[3]);
-    restore_enable(gl, GL_BLEND, s->blend);
-    restore_enable(gl, GL_DEPTH_TEST, s->depth);
-    restore_enable(gl, GL_SCISSOR_TEST, s->scissor);
-    restore_enable(gl, GL_STENCIL_TEST, s->stencil);
-    restore_enable(gl, GL_CULL_FACE, s->cull);
+    const gl_api *f = &gl->f;
+    for (GLuint u = 0; u < STATE_UNITS; u++) {
+        f->ActiveTexture(GL_TEXTURE0 + u);
+        f->BindTexture(GL_TEXTURE_2D, (GLuint)s->tex_2d[u]);
+        f->BindTexture(GL_TEXTURE_3D, (GLuint)s->tex_3d[u]);
+        f->BindTexture(GL_TEXTURE_BUFFER, (GLuint)s->tex_buffer[u]);
+        f->BindSampler(u, (GLuint)s->sampler[u]);
+    }
+    f->BindFramebuffer(GL_DRAW_FRAMEBUFFER, (GLuint)s->draw_fbo);
+    f->BindFramebuffer(GL_READ_FRAMEBUFFER, (GLuint)s->read_fbo);
+    f->UseProgram((GLuint)s->program);
+    f->BindVertexArray((GLuint)s->vao);
+    f->ActiveTexture((GLenum)s->active);
+    f->Viewport(s->viewport[0], s->viewport[1], s->viewport[2], s->viewport[3]);
+    f->BindBuffer(GL_ARRAY_BUFFER, (GLuint)s->array_buf);
+    f->BindBuffer(GL_PIXEL_PACK_BUFFER, (GLuint)s->pack_buf);
+    f->BindBuffer(GL_PIXEL_UNPACK_BUFFER, (GLuint)s->unpack_buf);
+    f->BindBuffer(GL_TEXTURE_BUFFER, (GLuint)s->texture_buf);
+    f->PolygonMode(GL_FRONT_AND_BACK, (GLenum)s->polygon_mode[0]);
+    f->ColorMask(s->color_mask[0], s->color_mask[1], s->color_mask[2], s->color_mask[3]);
+    f->BlendFuncSeparate((GLenum)s->blend[0], (GLenum)s->blend[1], (GLenum)s->blend[2], (GLenum)s->blend[3]);
+    f->BlendEquationSeparate((GLenum)s->blend[4], (GLenum)s->blend[5]);
+    f->ClearColor(s->clear[0], s->clear[1], s->clear[2], s->clear[3]);
+    for (size_t i = 0; i < STATE_STORE_COUNT; i++) f->PixelStorei(STATE_STORE[i], s->store[i]);
+    for (size_t i = 0; i < STATE_CAP_COUNT; i++) {
+        if (s->caps[i])
+            f->Enable(STATE_CAPS[i]);
+        else
+            f->Disable(STATE_CAPS[i]);
+    }
 }
 
 static void bind_unit(radm_gl *gl, GLuint unit, GLenum target, GLuint texture)
@@ -712,15 +887,28 @@ static radm_result upload_tiles(radm_gl *gl, const radm_asset *a, radm_error *er
             gl->f.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
             gl->f.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
             gl->f.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAX_LEVEL, 0);
-            gl->f.CompressedTexImage2D(GL_TEXTURE_2D, 0, GL_COMPRESSED_RGB_S3TC_DXT1_EXT, (GLsizei)w, (GLsizei)h, 0,
-                                       (GLsizei)bytes, blocks);
             gl->tile_textures[(size_t)ty * gl->tiles_x + tx] = t;
-            gl->f.GetTexLevelParameteriv(GL_TEXTURE_2D, 0, GL_TEXTURE_COMPRESSED, &compressed);
-            gl->f.GetTexLevelParameteriv(GL_TEXTURE_2D, 0, GL_TEXTURE_COMPRESSED_IMAGE_SIZE, &size);
-            if ((r = check_gl_error(gl, "glCompressedTexImage2D", err)) != RADM_OK) return r;
-            if (!compressed)
-                return radm_error_set(err, RADM_ERROR_GL, "", "tile", UINT64_MAX,
-                                      "tile (%u, %u) was not kept compressed by the GL", tx, ty);
+            if (gl->shader_bc1) {
+                /* one texel per block: (c0 | c1 << 16, the indices), as the
+                 * 8 bytes lie in memory on a little-endian host */
+                const uint32_t bw = (w + 3) / 4, bh = (h + 3) / 4;
+                if ((size_t)bw * bh * 8 != bytes)
+                    return radm_error_set(err, RADM_ERROR_INCONSISTENT, "", "tile", UINT64_MAX,
+                                          "tile (%u, %u): %zu bytes for %u x %u blocks", tx, ty, bytes, bw, bh);
+                gl->f.TexImage2D(GL_TEXTURE_2D, 0, GL_RG32UI, (GLsizei)bw, (GLsizei)bh, 0, GL_RG_INTEGER,
+                                 GL_UNSIGNED_INT, blocks);
+                if ((r = check_gl_error(gl, "glTexImage2D (raw BC1 blocks)", err)) != RADM_OK) return r;
+                size = (GLint)bytes;
+            } else {
+                gl->f.CompressedTexImage2D(GL_TEXTURE_2D, 0, GL_COMPRESSED_RGB_S3TC_DXT1_EXT, (GLsizei)w, (GLsizei)h, 0,
+                                           (GLsizei)bytes, blocks);
+                gl->f.GetTexLevelParameteriv(GL_TEXTURE_2D, 0, GL_TEXTURE_COMPRESSED, &compressed);
+                gl->f.GetTexLevelParameteriv(GL_TEXTURE_2D, 0, GL_TEXTURE_COMPRESSED_IMAGE_SIZE, &size);
+                if ((r = check_gl_error(gl, "glCompressedTexImage2D", err)) != RADM_OK) return r;
+                if (!compressed)
+                    return radm_error_set(err, RADM_ERROR_GL, "", "tile", UINT64_MAX,
+                                          "tile (%u, %u) was not kept compressed by the GL", tx, ty);
+            }
             gl->dense_bytes += (size_t)size;
             gl->row_tiles[k].texture = t;
             gl->row_tiles[k].tx = tx;
@@ -817,7 +1005,7 @@ static radm_result build_matrix_program(radm_gl *gl, radm_error *err)
     char decls[SLOTS * 40], calls[SLOTS * 96 + 128];
     size_t dl = 0, cl = 0;
     for (int s = 0; s < SLOTS; s++) {
-        dl += (size_t)snprintf(decls + dl, sizeof decls - dl, "uniform sampler2D u_tile%d;\n", s);
+        dl += (size_t)snprintf(decls + dl, sizeof decls - dl, "uniform TILE_SAMPLER u_tile%d;\n", s);
     }
     cl += (size_t)snprintf(calls + cl, sizeof calls - cl,
                            "void main() {\n    int row = int(gl_FragCoord.x);\n    vec3 acc = vec3(0.0);\n");
@@ -828,9 +1016,12 @@ static radm_result build_matrix_program(radm_gl *gl, radm_error *err)
     snprintf(calls + cl, sizeof calls - cl, "    o = vec4(acc, 0.0);\n}\n");
     /* #version must come first: the grey switch goes after it. */
     const char *head_rest = strchr(fs_dense_head, '\n') + 1;
-    const char *parts[5] = {"#version 330 core\n", gl->channels == 1 ? "#define RADM_GREY 1\n" : "\n", head_rest, decls,
-                            calls};
-    return build_program(gl, parts, 5, "matrix", &gl->prog_dense, err);
+    char rule[64] = "\n";
+    if (gl->shader_bc1)
+        snprintf(rule, sizeof rule, "#define RADM_SHADER_BC1 1\n#define RADM_RULE %d\n", (int)gl->file_rule);
+    const char *parts[6] = {
+        "#version 330 core\n", gl->channels == 1 ? "#define RADM_GREY 1\n" : "\n", rule, head_rest, decls, calls};
+    return build_program(gl, parts, 6, "matrix", &gl->prog_dense, err);
 }
 
 /* Programs. */
@@ -899,7 +1090,6 @@ static radm_result upload(radm_gl *gl, const radm_asset *a, radm_error *err)
     if ((r = upload_tiles(gl, a, err)) != RADM_OK) return r;
     upload_lut(gl, &a->meta);
     if ((r = make_targets(gl, err)) != RADM_OK) return r;
-    gl->f.GenVertexArrays(1, &gl->vao);
     if ((r = upload_patch_buffers(gl, a, err)) != RADM_OK) return r;
     upload_sparse(gl, a);
     make_tbo(gl, NULL, (size_t)gl->n * 12, GL_R32F, &gl->buf_direct, &gl->tbo_direct);
@@ -914,7 +1104,8 @@ static radm_result upload(radm_gl *gl, const radm_asset *a, radm_error *err)
 radm_result radm_gl_create(const radm_asset *asset, radm_gl_get_proc get_proc, void *user, radm_gl **out,
                            radm_error *err)
 {
-    assert(asset && get_proc && out);
+    if (!asset || !get_proc || !out)
+        return null_argument(err, "radm_gl_create", !asset ? "asset" : !get_proc ? "get_proc" : "out");
     *out = NULL;
     const radm_meta *meta = &asset->meta;
     /* What needs no GL first. */
@@ -927,6 +1118,10 @@ radm_result radm_gl_create(const radm_asset *asset, radm_gl_get_proc get_proc, v
         return radm_error_set(err, RADM_ERROR_TOO_LARGE, "", "section META", UINT64_MAX,
                               "%u patches: too many for 32-bit GL indices", meta->patch_count);
 
+    radm_gl probe;
+    memset(&probe, 0, sizeof probe);
+    if (find_context(&probe, get_proc, user) == 0)
+        return radm_error_set(err, RADM_ERROR_STATE, "", "radm_gl_create", UINT64_MAX, "no GL context is current");
     gl_api f;
     memset(&f, 0, sizeof f);
     const char *missing = gl_api_load(&f, get_proc, user);
@@ -979,6 +1174,8 @@ radm_result radm_gl_create(const radm_asset *asset, radm_gl_get_proc get_proc, v
     radm_gl *gl = calloc(1, sizeof *gl);
     if (!gl) return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "runtime", UINT64_MAX, "out of memory");
     gl->f = f;
+    gl->current = probe.current;
+    gl->context = probe.context;
     gl->n = n;
     gl->m = m;
     gl->mp = asset->padded_size;
@@ -1005,12 +1202,13 @@ radm_result radm_gl_create(const radm_asset *asset, radm_gl_get_proc get_proc, v
     }
     gl_state st;
     save_state(gl, &st);
+    /* The driver's rule first: it decides how the tiles are uploaded. */
+    gl->f.GenVertexArrays(1, &gl->vao);
+    gl->f.BindVertexArray(gl->vao);
+    probe_rule(gl);
+    gl->f.BindFramebuffer(GL_FRAMEBUFFER, 0);
+    gl->shader_bc1 = gl->driver_rule != gl->file_rule;
     radm_result r = upload(gl, asset, err);
-    if (r == RADM_OK) {
-        gl->f.BindVertexArray(gl->vao);
-        probe_rule(gl);
-        gl->f.BindFramebuffer(GL_FRAMEBUFFER, 0);
-    }
     gl->f.BindTexture(GL_TEXTURE_BUFFER, 0);
     gl->f.BindTexture(GL_TEXTURE_2D, 0);
     restore_state(gl, &st);
@@ -1025,7 +1223,8 @@ radm_result radm_gl_create(const radm_asset *asset, radm_gl_get_proc get_proc, v
 radm_result radm_gl_load_memory(const void *data, size_t size, radm_asset *asset, radm_gl_get_proc get_proc, void *user,
                                 radm_gl **out, radm_error *err)
 {
-    assert(asset && get_proc && out && (data || size == 0));
+    if (!asset || !get_proc || !out || (!data && size))
+        return null_argument(err, "radm_gl_load_memory", "asset, get_proc, out or data");
     *out = NULL;
     radm_result r = radm_parse(data, size, asset, err);
     if (r != RADM_OK) return r;
@@ -1035,7 +1234,10 @@ radm_result radm_gl_load_memory(const void *data, size_t size, radm_asset *asset
 void radm_gl_destroy(radm_gl *gl)
 {
     if (!gl) return;
-    if (gl->f.DeleteTextures) {
+    radm_error ignored;
+    /* in another context (or none) the names are not the runtime's objects:
+     * nothing is deleted, the GL objects go with their context */
+    if (gl->f.DeleteTextures && check_context(gl, "radm_gl_destroy", &ignored) == RADM_OK) {
         for (size_t i = 0; gl->tile_textures && i < (size_t)gl->tiles_x * gl->tiles_y; i++)
             if (gl->tile_textures[i]) gl->f.DeleteTextures(1, &gl->tile_textures[i]);
         GLuint tex[] = {gl->tex_lut,       gl->tex_x,      gl->tex_acc,     gl->tex_out,      gl->tex_irr,
@@ -1071,35 +1273,47 @@ void radm_gl_destroy(radm_gl *gl)
 
 radm_result radm_gl_set_direct(radm_gl *gl, const float *direct, radm_error *err)
 {
-    assert(gl && direct);
+    if (!gl || !direct) return null_argument(err, "radm_gl_set_direct", !gl ? "gl" : "direct");
+    radm_result cr = check_context(gl, "radm_gl_set_direct", err);
+    if (cr != RADM_OK) return cr;
     radm_result r = radm_rt_check_finite_(direct, gl->n, "direct light", err);
     if (r != RADM_OK) return r;
+    GLint bound = 0;
+    gl->f.GetIntegerv(GL_TEXTURE_BUFFER, &bound);
     gl->f.BindBuffer(GL_TEXTURE_BUFFER, gl->buf_direct);
     gl->f.BufferSubData(GL_TEXTURE_BUFFER, 0, (GLsizeiptr)((size_t)gl->n * 12), direct);
-    gl->f.BindBuffer(GL_TEXTURE_BUFFER, 0);
-    return check_gl_error(gl, "radm_gl_set_direct", err);
+    gl->f.BindBuffer(GL_TEXTURE_BUFFER, (GLuint)bound);
+    r = check_gl_error(gl, "radm_gl_set_direct", err);
+    if (r == RADM_OK) gl->direct_set = 1;
+    return r;
 }
 
 radm_result radm_gl_solve(radm_gl *gl, uint32_t direct_buffer, uint32_t *out_texture, radm_error *err)
 {
-    assert(gl);
+    if (!gl) return null_argument(err, "radm_gl_solve", "gl");
+    radm_result cr = check_context(gl, "radm_gl_solve", err);
+    if (cr != RADM_OK) return cr;
+    if (!direct_buffer && !gl->direct_set)
+        return radm_error_set(err, RADM_ERROR_STATE, "", "radm_gl_solve", UINT64_MAX,
+                              "no direct light yet: call radm_gl_set_direct first, or pass your own buffer");
     const GLuint buffer = direct_buffer ? direct_buffer : gl->buf_direct;
+    gl_state st;
+    save_state(gl, &st);
     if (buffer != gl->attached_direct) {
         GLint size = 0;
         gl->f.BindBuffer(GL_TEXTURE_BUFFER, buffer);
         gl->f.GetBufferParameteriv(GL_TEXTURE_BUFFER, GL_BUFFER_SIZE, &size);
         gl->f.BindBuffer(GL_TEXTURE_BUFFER, 0);
-        if (gl->f.GetError() != GL_NO_ERROR || (uint64_t)size < (uint64_t)gl->n * 12)
+        if (gl->f.GetError() != GL_NO_ERROR || (uint64_t)size < (uint64_t)gl->n * 12) {
+            restore_state(gl, &st);
             return radm_error_set(err, RADM_ERROR_GL, "", "radm_gl_solve", UINT64_MAX,
                                   "direct buffer %u holds %d bytes, needs %u patches * 12", buffer, size, gl->n);
+        }
         gl->f.BindTexture(GL_TEXTURE_BUFFER, gl->tbo_direct);
         gl->f.TexBuffer(GL_TEXTURE_BUFFER, GL_R32F, buffer);
         gl->attached_direct = buffer;
     }
-    gl_state st;
-    save_state(gl, &st);
     gl->f.BindVertexArray(gl->vao);
-    gl->f.ColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
 
     /* (1) Direct light into storage order. */
     gl->f.BindFramebuffer(GL_FRAMEBUFFER, gl->fbo_x);
@@ -1205,97 +1419,69 @@ radm_result radm_gl_solve(radm_gl *gl, uint32_t direct_buffer, uint32_t *out_tex
 
 radm_result radm_gl_read_radiosity(radm_gl *gl, float *radiosity, radm_error *err)
 {
-    assert(gl && radiosity);
-    GLint read_fbo = 0;
-    gl->f.GetIntegerv(GL_READ_FRAMEBUFFER_BINDING, &read_fbo);
+    if (!gl || !radiosity) return null_argument(err, "radm_gl_read_radiosity", !gl ? "gl" : "radiosity");
+    radm_result cr = check_context(gl, "radm_gl_read_radiosity", err);
+    if (cr != RADM_OK) return cr;
+    gl_state st;
+    save_state(gl, &st);
     gl->f.BindFramebuffer(GL_READ_FRAMEBUFFER, gl->fbo_out);
-    gl->f.BindBuffer(GL_PIXEL_PACK_BUFFER, 0);
-    gl->f.PixelStorei(GL_PACK_ALIGNMENT, 4);
     gl->f.ReadPixels(0, 0, (GLsizei)gl->out_w, (GLsizei)gl->out_h, GL_RGBA, GL_FLOAT, gl->readback);
-    gl->f.BindFramebuffer(GL_READ_FRAMEBUFFER, (GLuint)read_fbo);
+    restore_state(gl, &st);
     for (uint32_t p = 0; p < gl->n; p++)
         for (int c = 0; c < 3; c++) radiosity[(size_t)p * 3 + c] = gl->readback[(size_t)p * 4 + c];
     return check_gl_error(gl, "radm_gl_read_radiosity", err);
 }
 
-uint32_t radm_gl_direct_buffer(const radm_gl *gl)
-{
-    assert(gl);
-    return gl->buf_direct;
-}
+uint32_t radm_gl_direct_buffer(const radm_gl *gl) { return gl ? gl->buf_direct : 0; }
 
-uint32_t radm_gl_output_texture(const radm_gl *gl)
-{
-    assert(gl);
-    return gl->tex_out;
-}
+uint32_t radm_gl_output_texture(const radm_gl *gl) { return gl ? gl->tex_out : 0; }
 
 void radm_gl_output_size(const radm_gl *gl, uint32_t *width, uint32_t *height)
 {
-    assert(gl && width && height);
-    if (width) *width = gl->out_w;
-    if (height) *height = gl->out_h;
+    if (width) *width = gl ? gl->out_w : 0;
+    if (height) *height = gl ? gl->out_h : 0;
 }
 
-size_t radm_gl_memory_bytes(const radm_gl *gl)
-{
-    assert(gl);
-    return gl->dense_bytes + gl->other_bytes;
-}
+size_t radm_gl_memory_bytes(const radm_gl *gl) { return gl ? gl->dense_bytes + gl->other_bytes : 0; }
 
-size_t radm_gl_dense_bytes(const radm_gl *gl)
-{
-    assert(gl);
-    return gl->dense_bytes;
-}
+size_t radm_gl_dense_bytes(const radm_gl *gl) { return gl ? gl->dense_bytes : 0; }
 
 uint32_t radm_gl_tile_texture(const radm_gl *gl, uint32_t tile_x, uint32_t tile_y)
 {
-    assert(gl);
-    assert(tile_x < gl->tiles_x && tile_y < gl->tiles_y);
+    if (!gl || tile_x >= gl->tiles_x || tile_y >= gl->tiles_y) return 0;
     return gl->tile_textures[(size_t)tile_y * gl->tiles_x + tile_x];
 }
 
-const char *radm_gl_renderer(const radm_gl *gl)
-{
-    assert(gl);
-    return gl->renderer;
-}
+const char *radm_gl_renderer(const radm_gl *gl) { return gl ? gl->renderer : ""; }
 
-const char *radm_gl_version(const radm_gl *gl)
-{
-    assert(gl);
-    return gl->version;
-}
+const char *radm_gl_version(const radm_gl *gl) { return gl ? gl->version : ""; }
 
-radm_bc1_decoder radm_gl_driver_rule(const radm_gl *gl)
-{
-    assert(gl);
-    return gl->driver_rule;
-}
+radm_bc1_decoder radm_gl_driver_rule(const radm_gl *gl) { return gl ? gl->driver_rule : RADM_BC1_DECODER_INVALID; }
+
+int radm_gl_decodes_in_shader(const radm_gl *gl) { return gl ? gl->shader_bc1 : 0; }
 
 int radm_gl_rule_matches(const radm_gl *gl)
 {
-    assert(gl);
-    return gl->driver_rule != RADM_BC1_DECODER_INVALID && gl->driver_rule == gl->file_rule;
+    return gl && gl->driver_rule != RADM_BC1_DECODER_INVALID && gl->driver_rule == gl->file_rule;
 }
 
 uint32_t radm_gl_rule_probe(const radm_gl *gl, uint32_t mismatches[RADM_BC1_DECODER_MAX_ENUM])
 {
-    assert(gl && mismatches);
+    if (!gl || !mismatches) return 0;
     for (int r = 0; r < RADM_BC1_DECODER_MAX_ENUM; r++) mismatches[r] = gl->probe_mismatch[r];
     return gl->probe_values;
 }
 
 uint32_t radm_gl_volume_texture(const radm_gl *gl, uint32_t axis)
 {
-    assert(gl && axis < 6);
-    return gl->volume_ok ? gl->tex_vol[axis] : 0;
+    return gl && axis < 6 && gl->volume_ok ? gl->tex_vol[axis] : 0;
 }
 
 radm_result radm_gl_volume_bind(radm_gl *gl, uint32_t program, uint32_t first_unit, radm_error *err)
 {
-    assert(gl);
+    if (!gl) return null_argument(err, "radm_gl_volume_bind", "gl");
+    radm_result cr = check_context(gl, "radm_gl_volume_bind", err);
+    if (cr != RADM_OK) return cr;
     static const char *const names[6] = {"radm_volume_px", "radm_volume_nx", "radm_volume_py",
                                          "radm_volume_ny", "radm_volume_pz", "radm_volume_nz"};
     if (!gl->volume_ok)
@@ -1314,6 +1500,7 @@ radm_result radm_gl_volume_bind(radm_gl *gl, uint32_t program, uint32_t first_un
     for (uint32_t i = 0; i < 6; i++) {
         gl->f.ActiveTexture(GL_TEXTURE0 + first_unit + i);
         gl->f.BindTexture(GL_TEXTURE_3D, gl->tex_vol[i]);
+        gl->f.BindSampler(first_unit + i, 0); /* the volume's own linear filter */
         set_int(gl, program, names[i], (GLint)(first_unit + i));
     }
     GLint lo = gl->f.GetUniformLocation(program, "radm_volume_origin");
@@ -1327,8 +1514,7 @@ radm_result radm_gl_volume_bind(radm_gl *gl, uint32_t program, uint32_t first_un
 
 void radm_gl_volume_enable(radm_gl *gl, int enabled)
 {
-    assert(gl);
-    gl->volume_off = !enabled;
+    if (gl) gl->volume_off = !enabled;
 }
 
 /* radm_indirect() exactly as radm_indirect.glsl has it, at the points of
@@ -1370,7 +1556,10 @@ static void sample_chunk(radm_gl *gl, const GLuint tex[2], float *stage, const f
 radm_result radm_gl_volume_sample_points(radm_gl *gl, const float *position, const float *normal, size_t count,
                                          float *out, radm_error *err)
 {
-    assert(gl && (count == 0 || (position && normal && out)));
+    if (!gl || (count && (!position || !normal || !out)))
+        return null_argument(err, "radm_gl_volume_sample_points", !gl ? "gl" : "position, normal or out");
+    radm_result cr = check_context(gl, "radm_gl_volume_sample_points", err);
+    if (cr != RADM_OK) return cr;
     if (!gl->volume_ok)
         return radm_error_set(err, RADM_ERROR_UNSUPPORTED, "", "radm_gl_volume_sample_points", UINT64_MAX,
                               "no irradiance volume: the %u x %u x %u grid exceeds this GL's 3-D texture or "
@@ -1389,19 +1578,6 @@ radm_result radm_gl_volume_sample_points(radm_gl *gl, const float *position, con
                               "out of memory");
     gl_state st;
     save_state(gl, &st);
-    /* the pixel transfer state the uploads and the read-back use, saved and
-     * set to plain rows */
-    static const GLenum store[8] = {GL_UNPACK_ALIGNMENT, GL_PACK_ALIGNMENT, GL_UNPACK_ROW_LENGTH,  GL_PACK_ROW_LENGTH,
-                                    GL_UNPACK_SKIP_ROWS, GL_PACK_SKIP_ROWS, GL_UNPACK_SKIP_PIXELS, GL_PACK_SKIP_PIXELS};
-    GLint saved[8], pack_buf = 0, unpack_buf = 0;
-    for (int i = 0; i < 8; i++) {
-        gl->f.GetIntegerv(store[i], &saved[i]);
-        gl->f.PixelStorei(store[i], i < 2 ? 4 : 0);
-    }
-    gl->f.GetIntegerv(GL_PIXEL_PACK_BUFFER_BINDING, &pack_buf);
-    gl->f.GetIntegerv(GL_PIXEL_UNPACK_BUFFER_BINDING, &unpack_buf);
-    gl->f.BindBuffer(GL_PIXEL_UNPACK_BUFFER, 0);
-    gl->f.BindBuffer(GL_PIXEL_PACK_BUFFER, 0);
     gl->f.ActiveTexture(GL_TEXTURE6); /* the staging textures are made on a unit of the documented range */
     GLuint tex[3] = {float_texture(gl, POINTS_W, POINTS_H, NULL), float_texture(gl, POINTS_W, POINTS_H, NULL),
                      float_texture(gl, POINTS_W, POINTS_H, NULL)};
@@ -1429,9 +1605,6 @@ radm_result radm_gl_volume_sample_points(radm_gl *gl, const float *position, con
     }
     gl->f.DeleteFramebuffers(1, &fbo);
     gl->f.DeleteTextures(3, tex);
-    for (int i = 0; i < 8; i++) gl->f.PixelStorei(store[i], saved[i]);
-    gl->f.BindBuffer(GL_PIXEL_PACK_BUFFER, (GLuint)pack_buf);
-    gl->f.BindBuffer(GL_PIXEL_UNPACK_BUFFER, (GLuint)unpack_buf);
     restore_state(gl, &st);
     free(stage);
     if (r != RADM_OK) return r;

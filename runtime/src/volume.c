@@ -37,7 +37,9 @@ static void faces_release(const void *ctx, void *ptr) { radm_rt_release_((const 
 radm_result radm_volume_create(const radm_asset *asset, const radm_allocator *allocator, radm_volume **out,
                                radm_error *err)
 {
-    assert(asset && out);
+    if (!asset || !out)
+        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "radm_volume_create", UINT64_MAX, "%s is NULL",
+                              !asset ? "the asset" : "out");
     *out = NULL;
     radm_allocator al;
     radm_result ar = radm_rt_allocator_take_(allocator, &al, err);
@@ -85,7 +87,9 @@ void radm_volume_destroy(radm_volume *v)
 
 radm_result radm_volume_update(radm_volume *v, const float *irradiance, radm_error *err)
 {
-    assert(v && irradiance);
+    if (!v || !irradiance)
+        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "radm_volume_update", UINT64_MAX, "%s is NULL",
+                              !v ? "the volume" : "irradiance");
     const uint32_t n = v->asset->meta.patch_count;
     radm_result r = radm_rt_check_finite_(irradiance, n, "irradiance", err);
     if (r != RADM_OK) return r;
@@ -142,7 +146,11 @@ static void sample_axis(const radm_volume *v, uint32_t axis, const double u[3], 
 
 void radm_volume_sample(const radm_volume *v, const float position[3], const float normal[3], float out[3])
 {
-    assert(v && position && normal && out);
+    if (!out) return;
+    if (!v || !position || !normal) { /* a NULL handle or point: nothing to sample */
+        out[0] = out[1] = out[2] = 0.0f;
+        return;
+    }
     const radm_meta *m = &v->asset->meta;
     double u[3], nn = 0.0;
     for (int k = 0; k < 3; k++) {
@@ -168,18 +176,14 @@ void radm_volume_sample(const radm_volume *v, const float position[3], const flo
 
 void radm_volume_dims(const radm_volume *v, uint32_t dims[3])
 {
-    assert(v && dims);
-    for (int k = 0; k < 3; k++) dims[k] = v->dims[k];
+    if (!dims) return;
+    for (int k = 0; k < 3; k++) dims[k] = v ? v->dims[k] : 0;
 }
 
 const float *radm_volume_values(const radm_volume *v, uint32_t axis)
 {
-    assert(v && axis < RADM_AXIS_COUNT);
+    if (!v || axis >= RADM_AXIS_COUNT) return NULL;
     return v->value + (size_t)axis * v->voxels * 4;
 }
 
-size_t radm_volume_memory_bytes(const radm_volume *v)
-{
-    assert(v);
-    return v->heap_bytes;
-}
+size_t radm_volume_memory_bytes(const radm_volume *v) { return v ? v->heap_bytes : 0; }

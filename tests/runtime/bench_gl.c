@@ -8,8 +8,10 @@
  *     radm_bench_gl [--frames K] [--absent F] [--decoder R] [--no-classical] [N ...]
  *
  * --decoder: the BC1 rule the synthetic files name (radm_bc1_decoder: 1 d3d10,
- * 2 nvidia, 3 amd, 4 mesa; default 4). The CPU runtime decodes by it, the GPU
- * by its hardware, so the last column shows how far the two rules apart are.
+ * 2 nvidia, 3 amd, 4 mesa; default 4). The CPU runtime decodes by it; the GL
+ * runtime by the texture units when the driver's rule is the file's, else in
+ * the shader by the file's rule (so the last column stays float rounding and
+ * the time column shows the shader decode's cost).
  *
  * Headless EGL (gl_context.h: RADM_EGL_PLATFORM=device picks a GPU).
  * Times are wall-clock per frame with glFinish, median of K. Not run by ctest. */

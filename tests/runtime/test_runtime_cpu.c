@@ -592,6 +592,16 @@ static void test_direct_light_shadows(void)
         CHECK_REL(direct[lit * 3], 0.5 * 10.0 / (hy * hy), 1e-5);
         CHECK(direct[side * 3] == 0.0f);
     }
+    /* Light past float's range (colour 1e38 x intensity 3e38): refused, not
+     * 362 infinite values with RADM_OK. */
+    radm_light huge = sun;
+    huge.color[0] = 1e38f;
+    huge.intensity = 3e38f;
+    memset(&err, 0, sizeof err);
+    CHECK_EQ_INT(radm_direct_light(rt, &huge, 1, 0, direct, &err), RADM_ERROR_NOT_FINITE);
+    CHECK_MSG(strstr(err.message, "past float's range") != NULL, "said: %s", err.message);
+    CHECK_EQ_INT(radm_direct_light(NULL, &sun, 1, 0, direct, &err), RADM_ERROR_INVALID_ARGUMENT);
+    CHECK_EQ_INT(radm_direct_light(rt, NULL, 1, 0, direct, &err), RADM_ERROR_INVALID_ARGUMENT);
     /* Bad lights are refused with the light's number. */
     radm_light bad = spot;
     bad.outer_cone = 0.05f;
@@ -743,18 +753,55 @@ static void test_solve_rows_any_split(void)
                 CHECK_EQ_INT(pthread_create(&th[t], NULL, rows_thread, &rj[t]), 0);
             }
             for (int t = 0; t < 4; t++) pthread_join(th[t], NULL);
-            radm_runtime_end(jobs);
+            CHECK_EQ_INT(radm_runtime_end(jobs, &err), RADM_OK);
             CHECK_MSG(memcmp(got, want, bytes) == 0, "output %d: rows on 4 threads differ from the pool's frame", what);
             memset(got, 0xff, bytes);
             CHECK_EQ_INT(radm_runtime_begin(jobs, (radm_runtime_output)what, direct, got, &err), RADM_OK);
             for (uint32_t r1 = rows; r1-- > 0;) radm_runtime_solve_rows(jobs, r1, 1);
             radm_runtime_solve_rows(jobs, rows, 5); /* past the end: nothing */
-            radm_runtime_end(jobs);
+            CHECK_EQ_INT(radm_runtime_end(jobs, &err), RADM_OK);
             CHECK_MSG(memcmp(got, want, bytes) == 0, "output %d: one row at a time differs", what);
         }
         /* a bad output kind opens no frame */
         memset(&err, 0, sizeof err);
         CHECK_EQ_INT(radm_runtime_begin(jobs, (radm_runtime_output)7, direct, got, &err), RADM_ERROR_INVALID_ARGUMENT);
+        /* the frame's order (issue 28): each misuse refused, none crashes */
+        memset(&err, 0, sizeof err);
+        CHECK_EQ_INT(radm_runtime_end(jobs, &err), RADM_ERROR_STATE);
+        CHECK_MSG(strstr(err.message, "no frame is open") != NULL, "said: %s", err.message);
+        radm_runtime_solve_rows(jobs, 0, rows); /* outside a frame: nothing */
+        direct[0] = NAN;
+        CHECK_EQ_INT(radm_runtime_begin(jobs, RADM_OUTPUT_RADIOSITY, direct, got, &err), RADM_ERROR_INVALID_ARGUMENT);
+        radm_runtime_solve_rows(jobs, 0, rows);
+        CHECK_EQ_INT(radm_runtime_end(jobs, &err), RADM_ERROR_STATE); /* the begin failed: no frame */
+        direct[0] = 0.5f;
+        CHECK_EQ_INT(radm_runtime_begin(jobs, RADM_OUTPUT_RADIOSITY, direct, got, &err), RADM_OK);
+        memset(&err, 0, sizeof err);
+        CHECK_EQ_INT(radm_runtime_begin(jobs, RADM_OUTPUT_RADIOSITY, direct, got, &err), RADM_ERROR_STATE);
+        CHECK_MSG(strstr(err.message, "a frame is open") != NULL, "said: %s", err.message);
+        CHECK_EQ_INT(radm_runtime_solve(jobs, direct, got, &err), RADM_ERROR_STATE);
+        if (rows > 1) {
+            radm_runtime_solve_rows(jobs, 1, rows - 1); /* row 0 never */
+            memset(&err, 0, sizeof err);
+            CHECK_EQ_INT(radm_runtime_end(jobs, &err), RADM_ERROR_STATE);
+            CHECK_MSG(strstr(err.message, "row 0 of") != NULL, "said: %s", err.message);
+        } else {
+            CHECK_EQ_INT(radm_runtime_end(jobs, &err), RADM_ERROR_STATE);
+        }
+        CHECK_EQ_INT(radm_runtime_solve(jobs, direct, got, &err), RADM_OK); /* closed: frames work again */
+        CHECK_EQ_INT(radm_runtime_begin(jobs, RADM_OUTPUT_RADIOSITY, direct, direct, &err),
+                     RADM_ERROR_INVALID_ARGUMENT);
+        /* NULL handles and pointers, in a Release build too */
+        CHECK_EQ_INT(radm_runtime_solve(NULL, direct, got, &err), RADM_ERROR_INVALID_ARGUMENT);
+        CHECK_EQ_INT(radm_runtime_solve(jobs, NULL, got, &err), RADM_ERROR_INVALID_ARGUMENT);
+        CHECK_EQ_INT(radm_runtime_solve(jobs, direct, NULL, &err), RADM_ERROR_INVALID_ARGUMENT);
+        radm_runtime *none = NULL;
+        CHECK_EQ_INT(radm_runtime_create(NULL, NULL, &none, &err), RADM_ERROR_INVALID_ARGUMENT);
+        CHECK_EQ_INT(radm_runtime_end(NULL, &err), RADM_ERROR_INVALID_ARGUMENT);
+        CHECK_EQ_INT(radm_runtime_row_count(NULL), 0);
+        float vp[3] = {0, 0, 0}, vn[3] = {0, 1, 0}, vo[3] = {1, 1, 1};
+        radm_volume_sample(NULL, vp, vn, vo);
+        CHECK(vo[0] == 0.0f && vo[1] == 0.0f && vo[2] == 0.0f);
         free(direct);
         free(want);
         free(got);

@@ -45,7 +45,7 @@ static double compare(const float *a, const float *b, size_t count)
 }
 
 typedef struct case_info {
-    uint32_t n, m, channels, tile_size;
+    uint32_t n, m, channels, tile_size, decoder;
     uint64_t seed;
 } case_info;
 
@@ -55,7 +55,7 @@ static void check_gl_vs_cpu(const radm_synth_options *so)
 {
     loaded l;
     if (!have_context() || !load_synth(so, &l)) return;
-    case_info o = {so->n, so->m, so->channels, so->tile_size, so->seed};
+    case_info o = {so->n, so->m, so->channels, so->tile_size, so->decoder, so->seed};
     check_asset(&l.asset, &o);
     free(l.bytes);
 }
@@ -69,6 +69,8 @@ static void check_asset(const radm_asset *asset, const case_info *o)
     CHECK_EQ_INT(radm_runtime_create(asset, &(radm_runtime_options){.threads = 2}, &rt, &err), RADM_OK);
     radm_result r = radm_gl_create(asset, radm_gl_context_get_proc, NULL, &gl, &err);
     CHECK_MSG(r == RADM_OK, "radm_gl_create: %s (%s)", err.message, err.where);
+    if (gl && radm_gl_driver_rule(gl) == RADM_BC1_DECODER_MESA) /* llvmpipe */
+        CHECK_EQ_INT(radm_gl_decodes_in_shader(gl), o->decoder != RADM_BC1_DECODER_MESA);
     if (rt && gl) {
         const size_t count = (size_t)o->n * 3;
         float *direct = malloc(count * 4), *cpu = malloc(count * 4), *gpu = malloc(count * 4);
@@ -83,8 +85,15 @@ static void check_asset(const radm_asset *asset, const case_info *o)
             memset(gpu, 0, count * 4);
             CHECK_EQ_INT(radm_gl_read_radiosity(gl, gpu, &err), RADM_OK);
             double worst = compare(cpu, gpu, count);
-            CHECK_MSG(worst <= 1e-3, "n %u m %u ch %u ts %u: GL vs CPU relative difference %.3g", o->n, o->m,
-                      o->channels, o->tile_size, worst);
+            CHECK_MSG(worst <= 1e-3, "n %u m %u ch %u ts %u rule %u: GL vs CPU relative difference %.3g", o->n, o->m,
+                      o->channels, o->tile_size, o->decoder, worst);
+            double num = 0.0, den = 0.0;
+            for (size_t i = 0; i < count; i++) {
+                num += ((double)cpu[i] - gpu[i]) * ((double)cpu[i] - gpu[i]);
+                den += (double)cpu[i] * cpu[i];
+            }
+            CHECK_MSG(den == 0.0 || sqrt(num / den) <= 1e-4, "rule %u: GL vs CPU relative RMS %.3g", o->decoder,
+                      sqrt(num / (den > 0 ? den : 1)));
         }
         /* The engine's own buffer instead of the runtime's. */
         GLuint buf = 0;
@@ -146,7 +155,7 @@ static void test_gl_matches_cpu_on_files(void)
         CHECK_MSG(r == RADM_OK, "%s: %s", path, err.message);
         if (r == RADM_OK) {
             case_info o = {asset.meta.patch_count, asset.meta.matrix_size, asset.meta.channel_count,
-                           asset.meta.tile_size, 7};
+                           asset.meta.tile_size,   asset.meta.bc1_decoder, 7};
             fprintf(stderr, "checking %s (N %u, M %u, BC1 rule %u)\n", path, o.n, o.m, asset.meta.bc1_decoder);
             check_asset(&asset, &o);
         }
@@ -203,6 +212,19 @@ static void test_gl_matches_cpu(void)
     /* One patch. */
     radm_synth_options f = {
         .n = 1, .m = 1, .channels = 1, .tile_size = 4, .decoder = 4, .feed = RADM_FEED_EMISSION, .seed = 6};
+    /* Files encoded for the other rules than llvmpipe's (Mesa): the tiles
+     * decoded in the shader by the file's rule give the CPU runtime's frame
+     * (they differed by up to 44% of the mean on a patch before). */
+    for (uint32_t rule = RADM_BC1_DECODER_D3D10; rule <= RADM_BC1_DECODER_MESA; rule++) {
+        radm_synth_options r = a;
+        r.decoder = rule;
+        r.seed = 40 + rule;
+        check_gl_vs_cpu(&r);
+        radm_synth_options g = b;
+        g.decoder = rule;
+        g.seed = 50 + rule;
+        check_gl_vs_cpu(&g);
+    }
     check_gl_vs_cpu(&e);
     check_gl_vs_cpu(&f);
     check_gl_vs_cpu(&a);
@@ -786,6 +808,384 @@ out:
     free(l.bytes);
 }
 
+/* ---- the engine's GL state ---------------------------------------------------------- */
+
+/* What an engine may have left set when it calls the runtime, and what it
+ * expects to find afterwards. */
+typedef struct snapshot {
+    GLint draw_fbo, read_fbo, program, vao, active, viewport[4], scissor[4], array_buf, pack_buf, unpack_buf,
+        texture_buf, polygon[2], blend[6], store[16], stencil_func, depth_func;
+    GLboolean mask[4], caps[20];
+    GLfloat clear[4];
+    GLint tex2d[16], tex3d[16], texbuf[16], sampler[16];
+} snapshot;
+
+static const GLenum snap_caps[20] = {GL_BLEND,           GL_DEPTH_TEST,       GL_SCISSOR_TEST,
+                                     GL_STENCIL_TEST,    GL_CULL_FACE,        GL_RASTERIZER_DISCARD,
+                                     GL_COLOR_LOGIC_OP,  GL_FRAMEBUFFER_SRGB, GL_SAMPLE_ALPHA_TO_COVERAGE,
+                                     GL_SAMPLE_COVERAGE, GL_SAMPLE_MASK,      GL_POLYGON_OFFSET_FILL,
+                                     GL_CLIP_DISTANCE0,  GL_CLIP_DISTANCE1,   GL_CLIP_DISTANCE2,
+                                     GL_CLIP_DISTANCE3,  GL_CLIP_DISTANCE4,   GL_CLIP_DISTANCE5,
+                                     GL_CLIP_DISTANCE6,  GL_CLIP_DISTANCE7};
+static const GLenum snap_store[16] = {
+    GL_UNPACK_ALIGNMENT,    GL_PACK_ALIGNMENT,    GL_UNPACK_ROW_LENGTH,  GL_PACK_ROW_LENGTH,
+    GL_UNPACK_SKIP_ROWS,    GL_PACK_SKIP_ROWS,    GL_UNPACK_SKIP_PIXELS, GL_PACK_SKIP_PIXELS,
+    GL_UNPACK_IMAGE_HEIGHT, GL_PACK_IMAGE_HEIGHT, GL_UNPACK_SKIP_IMAGES, GL_PACK_SKIP_IMAGES,
+    GL_UNPACK_SWAP_BYTES,   GL_PACK_SWAP_BYTES,   GL_UNPACK_LSB_FIRST,   GL_PACK_LSB_FIRST};
+
+static void take_snapshot(snapshot *s)
+{
+    memset(s, 0, sizeof *s);
+    glGetIntegerv(GL_DRAW_FRAMEBUFFER_BINDING, &s->draw_fbo);
+    glGetIntegerv(GL_READ_FRAMEBUFFER_BINDING, &s->read_fbo);
+    glGetIntegerv(GL_CURRENT_PROGRAM, &s->program);
+    glGetIntegerv(GL_VERTEX_ARRAY_BINDING, &s->vao);
+    glGetIntegerv(GL_ACTIVE_TEXTURE, &s->active);
+    glGetIntegerv(GL_VIEWPORT, s->viewport);
+    glGetIntegerv(GL_SCISSOR_BOX, s->scissor);
+    glGetIntegerv(GL_ARRAY_BUFFER_BINDING, &s->array_buf);
+    glGetIntegerv(GL_PIXEL_PACK_BUFFER_BINDING, &s->pack_buf);
+    glGetIntegerv(GL_PIXEL_UNPACK_BUFFER_BINDING, &s->unpack_buf);
+    glGetIntegerv(GL_TEXTURE_BUFFER, &s->texture_buf);
+    glGetIntegerv(GL_POLYGON_MODE, s->polygon);
+    glGetIntegerv(GL_STENCIL_FUNC, &s->stencil_func);
+    glGetIntegerv(GL_DEPTH_FUNC, &s->depth_func);
+    static const GLenum bq[6] = {GL_BLEND_SRC_RGB,   GL_BLEND_DST_RGB,      GL_BLEND_SRC_ALPHA,
+                                 GL_BLEND_DST_ALPHA, GL_BLEND_EQUATION_RGB, GL_BLEND_EQUATION_ALPHA};
+    for (int i = 0; i < 6; i++) glGetIntegerv(bq[i], &s->blend[i]);
+    for (int i = 0; i < 16; i++) glGetIntegerv(snap_store[i], &s->store[i]);
+    glGetBooleanv(GL_COLOR_WRITEMASK, s->mask);
+    for (int i = 0; i < 20; i++) s->caps[i] = glIsEnabled(snap_caps[i]);
+    glGetFloatv(GL_COLOR_CLEAR_VALUE, s->clear);
+    GLint active = 0;
+    glGetIntegerv(GL_ACTIVE_TEXTURE, &active);
+    for (int u = 0; u < 16; u++) {
+        glActiveTexture(GL_TEXTURE0 + (GLenum)u);
+        glGetIntegerv(GL_TEXTURE_BINDING_2D, &s->tex2d[u]);
+        glGetIntegerv(GL_TEXTURE_BINDING_3D, &s->tex3d[u]);
+        glGetIntegerv(GL_TEXTURE_BINDING_BUFFER, &s->texbuf[u]);
+        glGetIntegerv(GL_SAMPLER_BINDING, &s->sampler[u]);
+    }
+    glActiveTexture((GLenum)active);
+}
+
+/* One engine frame through every entry point on a fresh runtime: create,
+ * set_direct, solve, read_radiosity, the volume at points, destroy. */
+static int engine_frame(const radm_asset *asset, const float *direct, const float *pos, const float *nrm, size_t points,
+                        float *radiosity, float *volume)
+{
+    radm_error err;
+    memset(&err, 0, sizeof err);
+    radm_gl *gl = NULL;
+    int ok = radm_gl_create(asset, radm_gl_context_get_proc, NULL, &gl, &err) == RADM_OK;
+    ok = ok && radm_gl_set_direct(gl, direct, &err) == RADM_OK;
+    ok = ok && radm_gl_solve(gl, 0, NULL, &err) == RADM_OK;
+    ok = ok && radm_gl_read_radiosity(gl, radiosity, &err) == RADM_OK;
+    ok = ok && radm_gl_volume_sample_points(gl, pos, nrm, points, volume, &err) == RADM_OK;
+    CHECK_MSG(ok, "a frame failed: %s (%s)", err.message, err.where);
+    radm_gl_destroy(gl);
+    return ok;
+}
+
+/* Every state of the table (issue 28) left set by the engine: the same bits
+ * as a clean frame, and the engine's state as it was afterwards. */
+static void test_gl_ambient_state(void)
+{
+    if (!have_context()) return;
+    radm_synth_options so = {.n = 200,
+                             .m = 180,
+                             .channels = 3,
+                             .tile_size = 32,
+                             .decoder = RADM_BC1_DECODER_MESA,
+                             .feed = RADM_FEED_DIRECT,
+                             .sparse = 1,
+                             .absent = 0.1,
+                             .seed = 91};
+    loaded l;
+    if (!load_synth(&so, &l)) return;
+    const uint32_t n = l.asset.meta.patch_count;
+    enum { P = 64 };
+    float *direct = malloc(sizeof(float) * 3 * n), *clean = malloc(sizeof(float) * 3 * n),
+          *got = malloc(sizeof(float) * 3 * n), pos[P * 3], nrm[P * 3], vclean[P * 3], vgot[P * 3];
+    uint64_t rng = 17;
+    for (size_t i = 0; i < (size_t)n * 3; i++) direct[i] = (float)(3.0 * radm_synth_uniform(&rng));
+    const radm_meta *m = &l.asset.meta;
+    for (int i = 0; i < P; i++)
+        for (int k = 0; k < 3; k++) {
+            pos[i * 3 + k] = m->grid_origin[k] + (float)(m->grid_dims[k] * m->voxel_size * radm_synth_uniform(&rng));
+            nrm[i * 3 + k] = k == 1 ? 1.0f : 0.0f;
+        }
+    if (!engine_frame(&l.asset, direct, pos, nrm, P, clean, vclean)) goto out;
+    /* the engine's objects: a sampler that mipmaps, a PBO, an FBO, textures */
+    GLuint sampler = 0, pbo[2] = {0, 0}, fbo = 0, ftex = 0, tex[3] = {0, 0, 0}, vao = 0;
+    glGenSamplers(1, &sampler);
+    glSamplerParameteri(sampler, GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR);
+    glSamplerParameteri(sampler, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    glGenBuffers(2, pbo);
+    glBindBuffer(GL_PIXEL_UNPACK_BUFFER, pbo[0]);
+    glBufferData(GL_PIXEL_UNPACK_BUFFER, 1 << 22, NULL, GL_STREAM_DRAW);
+    glBindBuffer(GL_PIXEL_PACK_BUFFER, pbo[1]);
+    glBufferData(GL_PIXEL_PACK_BUFFER, 1 << 22, NULL, GL_STREAM_READ);
+    glBindBuffer(GL_PIXEL_UNPACK_BUFFER, 0);
+    glBindBuffer(GL_PIXEL_PACK_BUFFER, 0);
+    glGenTextures(1, &ftex);
+    glBindTexture(GL_TEXTURE_2D, ftex);
+    glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, 4, 4, 0, GL_RGBA, GL_UNSIGNED_BYTE, NULL);
+    glGenFramebuffers(1, &fbo);
+    glBindFramebuffer(GL_FRAMEBUFFER, fbo);
+    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, ftex, 0);
+    glBindFramebuffer(GL_FRAMEBUFFER, 0);
+    glGenTextures(3, tex);
+    glGenVertexArrays(1, &vao);
+    const int cases = 20;
+    for (int c = 0; c < cases; c++) {
+        const char *name = "";
+        switch (c) {
+        case 0:
+            name = "GL_RASTERIZER_DISCARD";
+            glEnable(GL_RASTERIZER_DISCARD);
+            break;
+        case 1:
+            name = "glPolygonMode(GL_LINE)";
+            glPolygonMode(GL_FRONT_AND_BACK, GL_LINE);
+            break;
+        case 2:
+            name = "GL_UNPACK_SKIP_PIXELS 3";
+            glPixelStorei(GL_UNPACK_SKIP_PIXELS, 3);
+            break;
+        case 3:
+            name = "GL_UNPACK_SKIP_ROWS 2";
+            glPixelStorei(GL_UNPACK_SKIP_ROWS, 2);
+            break;
+        case 4:
+            name = "GL_UNPACK_SWAP_BYTES";
+            glPixelStorei(GL_UNPACK_SWAP_BYTES, GL_TRUE);
+            break;
+        case 5:
+            name = "GL_UNPACK_ROW_LENGTH 7, ALIGNMENT 1";
+            glPixelStorei(GL_UNPACK_ROW_LENGTH, 7);
+            glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+            break;
+        case 6:
+            name = "GL_PACK_ROW_LENGTH 5, SKIP_PIXELS 2, ALIGNMENT 8, SWAP_BYTES";
+            glPixelStorei(GL_PACK_ROW_LENGTH, 5);
+            glPixelStorei(GL_PACK_SKIP_PIXELS, 2);
+            glPixelStorei(GL_PACK_ALIGNMENT, 8);
+            glPixelStorei(GL_PACK_SWAP_BYTES, GL_TRUE);
+            break;
+        case 7:
+            name = "a mipmapping sampler object on units 0..15";
+            for (GLuint u = 0; u < 16; u++) glBindSampler(u, sampler);
+            break;
+        case 8:
+            name = "blending (GL_ONE_MINUS_SRC_ALPHA, GL_ZERO), GL_FUNC_REVERSE_SUBTRACT";
+            glEnable(GL_BLEND);
+            glBlendFunc(GL_ONE_MINUS_SRC_ALPHA, GL_ZERO);
+            glBlendEquation(GL_FUNC_REVERSE_SUBTRACT);
+            break;
+        case 9:
+            name = "scissor 1 x 1";
+            glEnable(GL_SCISSOR_TEST);
+            glScissor(0, 0, 1, 1);
+            break;
+        case 10:
+            name = "stencil GL_NEVER, depth GL_NEVER, cull front and back";
+            glEnable(GL_STENCIL_TEST);
+            glStencilFunc(GL_NEVER, 0, 0xff);
+            glEnable(GL_DEPTH_TEST);
+            glDepthFunc(GL_NEVER);
+            glEnable(GL_CULL_FACE);
+            glCullFace(GL_FRONT_AND_BACK);
+            break;
+        case 11:
+            name = "GL_CLIP_DISTANCE0..7";
+            for (int k = 0; k < 8; k++) glEnable(GL_CLIP_DISTANCE0 + k);
+            break;
+        case 12:
+            name = "colour mask off";
+            glColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
+            break;
+        case 13:
+            name = "a pixel unpack buffer bound";
+            glBindBuffer(GL_PIXEL_UNPACK_BUFFER, pbo[0]);
+            break;
+        case 14:
+            name = "a pixel pack buffer bound";
+            glBindBuffer(GL_PIXEL_PACK_BUFFER, pbo[1]);
+            break;
+        case 15:
+            name = "the engine's framebuffer and a 1 x 1 viewport";
+            glBindFramebuffer(GL_FRAMEBUFFER, fbo);
+            glViewport(0, 0, 1, 1);
+            break;
+        case 16:
+            name = "logic op, sRGB framebuffer, alpha to coverage, polygon offset, sample mask";
+            glEnable(GL_COLOR_LOGIC_OP);
+            glLogicOp(GL_CLEAR);
+            glEnable(GL_FRAMEBUFFER_SRGB);
+            glEnable(GL_SAMPLE_ALPHA_TO_COVERAGE);
+            glEnable(GL_POLYGON_OFFSET_FILL);
+            glEnable(GL_SAMPLE_MASK);
+            glSampleMaski(0, 0);
+            break;
+        case 17:
+            name = "the engine's textures on units 0..15, unit 9 active";
+            for (GLuint u = 0; u < 16; u++) {
+                glActiveTexture(GL_TEXTURE0 + u);
+                glBindTexture(GL_TEXTURE_2D, tex[u % 3]);
+            }
+            glActiveTexture(GL_TEXTURE9);
+            break;
+        case 18:
+            name = "the engine's VAO, array buffer and clear colour";
+            glBindVertexArray(vao);
+            glBindBuffer(GL_ARRAY_BUFFER, pbo[0]);
+            glClearColor(0.25f, 0.5f, 0.75f, 1.0f);
+            break;
+        default:
+            name = "a texture buffer target binding";
+            glBindBuffer(GL_TEXTURE_BUFFER, pbo[1]);
+            break;
+        }
+        snapshot before, after;
+        take_snapshot(&before);
+        memset(got, 0, sizeof(float) * 3 * n);
+        memset(vgot, 0, sizeof vgot);
+        const int ok = engine_frame(&l.asset, direct, pos, nrm, P, got, vgot);
+        take_snapshot(&after);
+        CHECK_MSG(ok && memcmp(got, clean, sizeof(float) * 3 * n) == 0, "%s: the radiosity differs (%.3g)", name,
+                  compare(clean, got, (size_t)n * 3));
+        CHECK_MSG(ok && memcmp(vgot, vclean, sizeof vgot) == 0, "%s: the volume's samples differ (%.3g)", name,
+                  compare(vclean, vgot, P * 3));
+        CHECK_MSG(memcmp(&before, &after, sizeof before) == 0, "%s: the engine's state was not restored", name);
+        CHECK_MSG(glGetError() == GL_NO_ERROR, "%s: a GL error", name);
+        /* back to GL's defaults for the next case */
+        glDisable(GL_RASTERIZER_DISCARD);
+        glPolygonMode(GL_FRONT_AND_BACK, GL_FILL);
+        for (int i = 0; i < 16; i++) glPixelStorei(snap_store[i], i < 2 ? 4 : 0);
+        for (GLuint u = 0; u < 16; u++) {
+            glBindSampler(u, 0);
+            glActiveTexture(GL_TEXTURE0 + u);
+            glBindTexture(GL_TEXTURE_2D, 0);
+        }
+        glActiveTexture(GL_TEXTURE0);
+        for (int i = 0; i < 20; i++) glDisable(snap_caps[i]);
+        glBlendFunc(GL_ONE, GL_ZERO);
+        glBlendEquation(GL_FUNC_ADD);
+        glStencilFunc(GL_ALWAYS, 0, 0xff);
+        glDepthFunc(GL_LESS);
+        glCullFace(GL_BACK);
+        glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+        glLogicOp(GL_COPY);
+        glSampleMaski(0, ~0u);
+        glBindBuffer(GL_PIXEL_UNPACK_BUFFER, 0);
+        glBindBuffer(GL_PIXEL_PACK_BUFFER, 0);
+        glBindBuffer(GL_ARRAY_BUFFER, 0);
+        glBindBuffer(GL_TEXTURE_BUFFER, 0);
+        glBindVertexArray(0);
+        glBindFramebuffer(GL_FRAMEBUFFER, 0);
+        glClearColor(0, 0, 0, 0);
+    }
+    glDeleteSamplers(1, &sampler);
+    glDeleteBuffers(2, pbo);
+    glDeleteFramebuffers(1, &fbo);
+    glDeleteTextures(1, &ftex);
+    glDeleteTextures(3, tex);
+    glDeleteVertexArrays(1, &vao);
+out:
+    free(direct);
+    free(clean);
+    free(got);
+    free(l.bytes);
+}
+
+/* Context discipline: every call with another context current, or none,
+ * is refused with RADM_ERROR_STATE; destroy there deletes nothing of that
+ * context's (it deleted 23 of 64 textures and 11 of 16 buffers); a solve
+ * before any direct light and NULL handles are refused too. */
+static void test_gl_contexts_and_misuse(void)
+{
+    if (!have_context()) return;
+    radm_synth_options so = {.n = 50,
+                             .m = 40,
+                             .channels = 3,
+                             .tile_size = 16,
+                             .decoder = RADM_BC1_DECODER_MESA,
+                             .feed = RADM_FEED_DIRECT,
+                             .seed = 93};
+    loaded l;
+    if (!load_synth(&so, &l)) return;
+    radm_error err;
+    memset(&err, 0, sizeof err);
+    radm_gl *gl = NULL;
+    CHECK_EQ_INT(radm_gl_create(&l.asset, radm_gl_context_get_proc, NULL, &gl, &err), RADM_OK);
+    const uint32_t n = l.asset.meta.patch_count;
+    float *direct = calloc((size_t)n * 3, sizeof(float)), *out = calloc((size_t)n * 3, sizeof(float));
+    float p[3] = {0, 0, 0}, nn[3] = {0, 1, 0}, v[3];
+    /* before any direct light: refused, and the same with a NULL handle */
+    CHECK_EQ_INT(radm_gl_solve(gl, 0, NULL, &err), RADM_ERROR_STATE);
+    CHECK_MSG(strstr(err.message, "radm_gl_set_direct") != NULL, "said: %s", err.message);
+    memset(&err, 0, sizeof err);
+    CHECK_EQ_INT(radm_gl_solve(NULL, 0, NULL, &err), RADM_ERROR_INVALID_ARGUMENT);
+    CHECK_EQ_INT(radm_gl_set_direct(gl, NULL, &err), RADM_ERROR_INVALID_ARGUMENT);
+    CHECK_EQ_INT(radm_gl_read_radiosity(gl, NULL, &err), RADM_ERROR_INVALID_ARGUMENT);
+    CHECK_EQ_INT(radm_gl_create(NULL, radm_gl_context_get_proc, NULL, &gl, &err), RADM_ERROR_INVALID_ARGUMENT);
+    CHECK_EQ_INT(radm_gl_volume_sample_points(NULL, p, nn, 1, v, &err), RADM_ERROR_INVALID_ARGUMENT);
+    CHECK_EQ_INT(radm_gl_output_texture(NULL), 0);
+    CHECK_EQ_INT(radm_gl_set_direct(gl, direct, &err), RADM_OK);
+    CHECK_EQ_INT(radm_gl_solve(gl, 0, NULL, &err), RADM_OK);
+
+    /* another, unshared context current, holding objects of its own */
+    radm_gl_context *other = NULL;
+    CHECK_EQ_INT(radm_gl_context_create(&other, &err), RADM_OK);
+    if (other) {
+        GLuint tex[64], buf[16];
+        glGenTextures(64, tex);
+        glGenBuffers(16, buf);
+        for (int i = 0; i < 64; i++) glBindTexture(GL_TEXTURE_2D, tex[i]);
+        for (int i = 0; i < 16; i++) glBindBuffer(GL_ARRAY_BUFFER, buf[i]);
+        glBindTexture(GL_TEXTURE_2D, 0);
+        glBindBuffer(GL_ARRAY_BUFFER, 0);
+        memset(&err, 0, sizeof err);
+        CHECK_EQ_INT(radm_gl_set_direct(gl, direct, &err), RADM_ERROR_STATE);
+        CHECK_MSG(strstr(err.message, "another GL context") != NULL, "said: %s", err.message);
+        CHECK_EQ_INT(radm_gl_solve(gl, 0, NULL, &err), RADM_ERROR_STATE);
+        CHECK_EQ_INT(radm_gl_read_radiosity(gl, out, &err), RADM_ERROR_STATE);
+        CHECK_EQ_INT(radm_gl_volume_sample_points(gl, p, nn, 1, v, &err), RADM_ERROR_STATE);
+        CHECK_EQ_INT(radm_gl_volume_bind(gl, 0, 0, &err), RADM_ERROR_STATE);
+        /* a runtime made in the other context, destroyed in ours below */
+        radm_gl *gl2 = NULL;
+        CHECK_EQ_INT(radm_gl_create(&l.asset, radm_gl_context_get_proc, NULL, &gl2, &err), RADM_OK);
+        radm_gl_destroy(gl); /* deletes nothing here */
+        gl = NULL;
+        int kept_tex = 0, kept_buf = 0;
+        for (int i = 0; i < 64; i++) kept_tex += glIsTexture(tex[i]) == GL_TRUE;
+        for (int i = 0; i < 16; i++) kept_buf += glIsBuffer(buf[i]) == GL_TRUE;
+        CHECK_MSG(kept_tex == 64 && kept_buf == 16, "destroy in another context deleted %d textures, %d buffers",
+                  64 - kept_tex, 16 - kept_buf);
+        /* no context at all */
+        CHECK_EQ_INT(radm_gl_context_make_current(NULL), 0);
+        radm_gl *none = NULL;
+        CHECK_EQ_INT(radm_gl_create(&l.asset, radm_gl_context_get_proc, NULL, &none, &err), RADM_ERROR_STATE);
+        CHECK(none == NULL);
+        memset(&err, 0, sizeof err);
+        CHECK_EQ_INT(radm_gl_solve(gl2, 0, NULL, &err), RADM_ERROR_STATE);
+        CHECK_MSG(strstr(err.message, "no GL context") != NULL, "said: %s", err.message);
+        CHECK_EQ_INT(radm_gl_context_make_current(other), 0);
+        CHECK_EQ_INT(radm_gl_set_direct(gl2, direct, &err), RADM_OK);
+        CHECK_EQ_INT(radm_gl_solve(gl2, 0, NULL, &err), RADM_OK);
+        radm_gl_destroy(gl2);
+        glDeleteTextures(64, tex);
+        glDeleteBuffers(16, buf);
+        radm_gl_context_destroy(other);
+        CHECK_EQ_INT(radm_gl_context_make_current(ctx), 0);
+    }
+    radm_gl_destroy(gl);
+    free(direct);
+    free(out);
+    free(l.bytes);
+}
+
 static void test_gl_release_context(void)
 {
     CHECK(ctx != NULL);
@@ -795,4 +1195,5 @@ static void test_gl_release_context(void)
 
 RADM_TESTS(test_gl_matches_cpu, test_gl_matches_cpu_on_files, test_gl_textures_compressed,
            test_gl_damaged_refused_before_gl, test_gl_missing_s3tc, test_gl_mesa_rule_matches_llvmpipe,
-           test_gl_rule_probe, test_gl_volume_matches_cpu, test_gl_release_context)
+           test_gl_rule_probe, test_gl_volume_matches_cpu, test_gl_ambient_state, test_gl_contexts_and_misuse,
+           test_gl_release_context)

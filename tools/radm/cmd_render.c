@@ -170,8 +170,9 @@ static void print_text(const render_args *a, const radm_render_options *ro, cons
 {
     if (!a->quiet && a->be == RADM_RENDER_GL && st->driver_rule != st->file_rule)
         fprintf(stderr,
-                "radm render: note: this GL driver decodes BC1 by the %s rule, the file was encoded for %s: the GL "
-                "frame differs from the CPU one by that (docs/BENCHMARKS.md); rebake with --decoder %s to match\n",
+                "radm render: note: this GL driver decodes BC1 by the %s rule, the file was encoded for %s: the "
+                "tiles are decoded in the shader by the file's rule (the same light, a slower matrix pass; "
+                "docs/ENGINE.md); rebake with --decoder %s for the texture units\n",
                 st->driver_rule ? radm_bc1_decoder_name(st->driver_rule) : "an unknown",
                 radm_bc1_decoder_name(st->file_rule),
                 st->driver_rule ? radm_bc1_decoder_name(st->driver_rule) : "RULE");

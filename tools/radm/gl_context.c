@@ -138,6 +138,15 @@ radm_result radm_gl_context_create(radm_gl_context **out, radm_error *err)
                           why[0], why[1], why[2]);
 }
 
+int radm_gl_context_make_current(radm_gl_context *ctx)
+{
+    if (!ctx) {
+        EGLDisplay d = eglGetCurrentDisplay();
+        return d == EGL_NO_DISPLAY || eglMakeCurrent(d, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT) ? 0 : -1;
+    }
+    return eglMakeCurrent(ctx->display, ctx->surface, ctx->surface, ctx->context) ? 0 : -1;
+}
+
 void radm_gl_context_destroy(radm_gl_context *ctx)
 {
     if (!ctx) return;

@@ -28,6 +28,10 @@ radm_result radm_gl_context_create(radm_gl_context **out, radm_error *err);
  * initialised for the process: see gl_context.c); NULL is allowed. */
 void radm_gl_context_destroy(radm_gl_context *ctx);
 
+/* Makes ctx current on the calling thread (NULL: none). 0, or -1 when EGL
+ * refuses. */
+int radm_gl_context_make_current(radm_gl_context *ctx);
+
 /* eglGetProcAddress in the shape radm_gl_create() takes (user is ignored). */
 void *radm_gl_context_get_proc(void *user, const char *name);
 

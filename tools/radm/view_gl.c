@@ -365,7 +365,8 @@ int view_make_runtime(view_state *v, view_res *r)
             const radm_bc1_decoder dr = radm_gl_driver_rule(v->rgl);
             fprintf(stderr,
                     "radm view: note: this GL driver decodes BC1 by the %s rule, the file was encoded for %s: the "
-                    "GL frame differs from the CPU one by that; rebake with --decoder %s to match\n",
+                    "tiles are decoded in the shader by the file's rule (the same light, a slower matrix pass); "
+                    "rebake with --decoder %s for the texture units\n",
                     dr ? radm_bc1_decoder_name((int)dr) : "an unknown",
                     radm_bc1_decoder_name((int)v->asset.meta.bc1_decoder),
                     dr ? radm_bc1_decoder_name((int)dr) : "RULE");

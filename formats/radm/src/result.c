@@ -23,6 +23,7 @@ const char *radm_result_string(radm_result result)
     case RADM_ERROR_GL: return "OpenGL error";
     case RADM_ERROR_SCENE: return "scene cannot be handled";
     case RADM_ERROR_CANCELLED: return "cancelled";
+    case RADM_ERROR_STATE: return "called in the wrong state";
     case RADM_RESULT_MAX_ENUM: break;
     }
     return "unknown error";

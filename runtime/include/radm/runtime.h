@@ -29,10 +29,16 @@
  * radm_runtime_solve_rows, which any number of threads may call at once on
  * disjoint row ranges between radm_runtime_begin and radm_runtime_end.
  *
- * Misuse: a NULL runtime, asset or output pointer is a programming error,
- * caught by assert() in builds without NDEBUG (undefined behaviour with it),
- * as are calls out of order (solve_rows outside begin/end). Bad data (a
- * non-finite direct light) is an error result, never undefined behaviour.
+ * Misuse is refused in every build, never undefined behaviour: a NULL
+ * runtime, asset or output pointer gives RADM_ERROR_INVALID_ARGUMENT (the
+ * getters return 0 or NULL; radm_volume_sample writes 0); calls out of order
+ * give RADM_ERROR_STATE (a second radm_runtime_begin, radm_runtime_solve
+ * inside an open frame, radm_runtime_end with no frame open or a row never
+ * solved; radm_runtime_solve_rows outside a frame does nothing, and the end
+ * reports it). Bad data (a non-finite direct light, lights whose light is
+ * past float's range) is an error result. A negative direct light is
+ * accepted: the transfer is linear, and an engine may subtract a light
+ * (a "negative light") as well as add one.
  *
  * The asset (and the bytes it views) must outlive the runtime: the dense
  * blocks are read from the asset's memory every frame, never copied. The
@@ -128,7 +134,7 @@ radm_result radm_runtime_irradiance(radm_runtime *rt, const float *direct, float
  *     uint32_t rows = radm_runtime_row_count(rt);
  *     // jobs, on any threads: radm_runtime_solve_rows(rt, first, count) over
  *     // disjoint ranges covering [0, rows)
- *     radm_runtime_end(rt);
+ *     radm_runtime_end(rt, &err);
  *
  * gives exactly radm_runtime_solve's result, whatever the ranges. A row
  * range costs about the same per row (every row crosses all column tiles). */
@@ -153,8 +159,11 @@ uint32_t radm_runtime_row_count(const radm_runtime *rt);
  * Thread-safe against other calls on disjoint ranges; no allocation. */
 void radm_runtime_solve_rows(radm_runtime *rt, uint32_t first, uint32_t count);
 
-/* Closes the frame: the patches outside the matrix, once every row ran. */
-void radm_runtime_end(radm_runtime *rt);
+/* Closes the frame: the patches outside the matrix, once every row ran.
+ * RADM_ERROR_STATE when no frame is open (radm_runtime_begin was not
+ * called, or failed) or a row was never solved (the frame is closed then
+ * and out is not whole); RADM_ERROR_INVALID_ARGUMENT for a NULL runtime. */
+radm_result radm_runtime_end(radm_runtime *rt, radm_error *err);
 
 /* The asset the runtime reads. */
 const radm_asset *radm_runtime_asset(const radm_runtime *rt);

@@ -29,16 +29,20 @@
  * "sampling at a point" below). Passes 1-3 compute what radm_runtime_solve computes (radm/runtime.h)
  * to float rounding, given a GPU whose BC1 decoder follows the file's rule.
  *
- * Misuse: a NULL handle or pointer is a programming error, caught by
- * assert() in builds without NDEBUG. The library reads no environment
- * variables.
+ * Misuse: a NULL handle or pointer is RADM_ERROR_INVALID_ARGUMENT in every
+ * build (getters return 0). Contexts: radm_gl_create remembers the context
+ * current when it runs (eglGetCurrentContext or glXGetCurrentContext through
+ * get_proc); any later call with none or another current is
+ * RADM_ERROR_STATE and calls no other GL, and radm_gl_destroy then deletes no
+ * GL object. The library reads no environment variables.
  *
- * GL state: a call saves and restores the framebuffer binding, viewport,
- * program, vertex array, active texture unit and the blend, depth, scissor,
- * stencil and cull enables. It changes the texture bindings of units 0 to 15
- * (GL_TEXTURE_2D and GL_TEXTURE_BUFFER), the GL_TEXTURE_BUFFER and
- * GL_PIXEL_UNPACK_BUFFER buffer bindings (left 0), the blend function and the
- * colour mask (all channels on). */
+ * GL state: every entry point saves the state it could see or change and
+ * puts it back on return (docs/ENGINE.md, "GL state": framebuffers,
+ * viewport, program, vertex array, active unit, clear colour, buffer
+ * bindings, every pixel-store parameter, the enables, polygon mode, colour
+ * mask, blend functions, and on units 0..15 the 2-D, 3-D and buffer texture
+ * bindings and sampler objects), so an engine's ambient state changes
+ * neither the result nor, afterwards, itself. */
 #ifndef RADM_RUNTIME_GL_H
 #define RADM_RUNTIME_GL_H
 
@@ -88,7 +92,8 @@ void radm_gl_destroy(radm_gl *gl);
  * radm_direct_light computes), or 0 for the runtime's own buffer filled by
  * radm_gl_set_direct. Writes the radiosity into the output texture
  * (*out_texture, may be NULL). Returns RADM_ERROR_GL when the buffer is too
- * small or GL reports an error. */
+ * small or GL reports an error, RADM_ERROR_STATE when direct_buffer is 0 and
+ * radm_gl_set_direct was never called (the runtime's buffer holds nothing). */
 radm_result radm_gl_solve(radm_gl *gl, uint32_t direct_buffer, uint32_t *out_texture, radm_error *err);
 
 /* Uploads direct[N * 3] (patch order) into the runtime's own direct buffer,
@@ -158,8 +163,7 @@ void radm_gl_volume_enable(radm_gl *gl, int enabled);
  * A helper for tools and tests (`radm render --backend gl` shades its pixels
  * with it), not for a frame loop: it uploads the points and reads the
  * results back, which stalls the GPU. The state it touches is restored as
- * radm_gl_solve restores it; it changes the bindings of units 0 to 7 (left
- * 0). RADM_ERROR_UNSUPPORTED without a volume. */
+ * radm_gl_solve restores it. RADM_ERROR_UNSUPPORTED without a volume. */
 radm_result radm_gl_volume_sample_points(radm_gl *gl, const float *position, const float *normal, size_t count,
                                          float *out, radm_error *err);
 
@@ -173,11 +177,18 @@ const char *radm_gl_indirect_glsl(void);
  * the file's dense codes were encoded for one rule (META bc1_decoder). At
  * create the runtime decodes a probe texture of 64 blocks (3072 channel
  * values: both modes, the extremes, equal endpoints) on the context and
- * compares it with each rule radm/bc1.h knows. When the driver's rule is not
- * the file's, the GL frame still runs but differs from the CPU runtime by
- * the rules' difference (docs/BENCHMARKS.md measures it for every pair, about
- * 1% of the indirect light); rebake with `radm bake --decoder RULE` to
- * remove it. */
+ * compares it with each rule radm/bc1.h knows. When the driver's rule is
+ * the file's, the tiles are BC1 textures decoded by the texture units. When
+ * it is not (or the driver follows none of the four), the tiles are uploaded
+ * as their raw 8-byte blocks (RG32UI, one texel per block: the same bytes)
+ * and the matrix pass decodes them by the file's rule in the shader, so the
+ * frame is the file's values on every GPU (the CPU runtime's to float
+ * rounding) at a cost in the matrix pass (docs/BENCHMARKS.md);
+ * radm_gl_decodes_in_shader says which path create took. */
+
+/* 1 when the tiles are decoded in the shader (the driver's rule is not the
+ * file's), 0 when by the texture units. */
+int radm_gl_decodes_in_shader(const radm_gl *gl);
 
 /* The rule the driver follows (RADM_BC1_DECODER_D3D10 .. MESA; the file's
  * when several fit), or RADM_BC1_DECODER_INVALID when it follows none of them

@@ -32,6 +32,7 @@ typedef enum radm_result {
     RADM_ERROR_GL = 13,           /* the GL context lacks something or failed */
     RADM_ERROR_SCENE = 14,        /* a scene the pipeline cannot handle */
     RADM_ERROR_CANCELLED = 15,    /* the caller's cancel callback asked to stop */
+    RADM_ERROR_STATE = 16,        /* a call out of order: no frame open, another GL context current */
     RADM_RESULT_MAX_ENUM
 } radm_result;
 
