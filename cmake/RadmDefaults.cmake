@@ -35,8 +35,12 @@ function(radm_installed_library target export_name)
   else()
     set(so ${PROJECT_VERSION_MAJOR})
   endif()
+  # Only the RADM_API declarations of the installed headers are exported
+  # (radm/export.h; tests/install checks it against nm).
   set_target_properties(${target} PROPERTIES EXPORT_NAME ${export_name}
-                        VERSION ${PROJECT_VERSION} SOVERSION ${so})
+                        VERSION ${PROJECT_VERSION} SOVERSION ${so}
+                        C_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+  target_compile_definitions(${target} PRIVATE RADM_BUILDING_LIBRARY)
   radm_defaults(${target})
   install(TARGETS ${target} EXPORT radmTargets
           ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}

@@ -4,7 +4,18 @@
 #                    the getProcAddress the engine passes, so it links no GL library
 # Each is shared with a soname by default (RADM_SHARED_LIBS) and needs only a C
 # compiler.
-radm_installed_library(radm_runtime runtime src/runtime.c src/direct.c src/volume.c)
+# What both runtimes share (the allocator helpers, the finite check, the
+# volume's face lists): one private object library compiled into each,
+# exported by neither (hidden visibility, radm/export.h).
+add_library(radm_runtime_shared OBJECT src/shared.c src/volume_faces.c)
+target_link_libraries(radm_runtime_shared PRIVATE radm_container)
+set_target_properties(radm_runtime_shared PROPERTIES POSITION_INDEPENDENT_CODE ON C_VISIBILITY_PRESET hidden)
+target_include_directories(radm_runtime_shared PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_compile_definitions(radm_runtime_shared PRIVATE RADM_BUILDING_LIBRARY)
+radm_defaults(radm_runtime_shared)
+
+radm_installed_library(radm_runtime runtime src/runtime.c src/direct.c src/volume.c
+                       $<TARGET_OBJECTS:radm_runtime_shared>)
 target_include_directories(radm_runtime PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
@@ -24,7 +35,7 @@ if(RADM_BUILD_GL)
   configure_file(${CMAKE_CURRENT_BINARY_DIR}/generated/indirect_glsl.h.tmp
                  ${CMAKE_CURRENT_BINARY_DIR}/generated/indirect_glsl.h COPYONLY)
   set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS include/radm/radm_indirect.glsl)
-  radm_installed_library(radm_runtime_gl runtime_gl src/runtime_gl.c)
+  radm_installed_library(radm_runtime_gl runtime_gl src/runtime_gl.c $<TARGET_OBJECTS:radm_runtime_shared>)
   target_include_directories(radm_runtime_gl PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
   target_include_directories(radm_runtime_gl PUBLIC
     $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>

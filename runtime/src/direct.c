@@ -18,38 +18,6 @@ struct radm_direct {
     size_t heap_bytes;
 };
 
-void *radm_rt_alloc_zero_(const radm_allocator *al, size_t count, size_t size)
-{
-    if (count && size > SIZE_MAX / count) return NULL;
-    size_t bytes = count * size;
-    if (bytes == 0) bytes = 1;
-    void *p = al && al->alloc ? al->alloc(al->user, bytes) : malloc(bytes);
-    if (p) memset(p, 0, bytes);
-    return p;
-}
-
-radm_result radm_rt_allocator_take_(const radm_allocator *given, radm_allocator *out, radm_error *err)
-{
-    radm_allocator al;
-    memset(&al, 0, sizeof al);
-    if (given) al = *given; /* given may be out itself */
-    *out = al;
-    if ((out->alloc == NULL) != (out->release == NULL))
-        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "allocator", UINT64_MAX,
-                              "give both alloc and release, or neither");
-    return RADM_OK;
-}
-
-void radm_rt_release_(const radm_allocator *al, void *ptr)
-{
-    if (!ptr) return;
-    if (al && al->alloc) {
-        if (al->release) al->release(al->user, ptr);
-    } else {
-        free(ptr);
-    }
-}
-
 static int cmp_u64(const void *pa, const void *pb)
 {
     uint64_t a = *(const uint64_t *)pa, b = *(const uint64_t *)pb;

@@ -1,4 +1,7 @@
-/* runtime_internal.h: what the runtime's source files share (not installed). */
+/* runtime_internal.h: what the runtime's source files share (not installed).
+ * The allocator helpers and the finite check are in shared.c, part of the
+ * private object library radm_runtime_shared that both runtime libraries
+ * compile in (and neither exports: radm/export.h). */
 #ifndef RADM_RUNTIME_INTERNAL_H
 #define RADM_RUNTIME_INTERNAL_H
 
@@ -20,15 +23,7 @@ radm_result radm_rt_allocator_take_(const radm_allocator *given, radm_allocator 
 /* The first non-finite value of values[count * 3] (per patch R, G, B), as
  * RADM_ERROR_INVALID_ARGUMENT naming the patch and channel; what names the
  * quantity ("direct light"). The CPU and GL runtimes both refuse with it. */
-static inline radm_result radm_rt_check_finite_(const float *values, uint32_t count, const char *what, radm_error *err)
-{
-    for (size_t i = 0; i < (size_t)count * 3; i++)
-        if (!isfinite(values[i]))
-            return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", what, UINT64_MAX,
-                                  "patch %zu channel %c is %s: every %s value must be finite", i / 3, "RGB"[i % 3],
-                                  isnan(values[i]) ? "NaN" : "infinite", what);
-    return RADM_OK;
-}
+radm_result radm_rt_check_finite_(const float *values, uint32_t count, const char *what, radm_error *err);
 
 /* The storage index of every patch (UINT32_MAX outside the matrix), and the
  * heap bytes the radm_direct holds. */

@@ -18,7 +18,8 @@
  * one voxel thick between two floors) is left empty, so the two floors do
  * not mix. What it can still carry: one voxel of a surface's light along
  * itself past a wall's end.
- * Header-only (static functions): the two libraries share no object code. */
+ * Defined in volume_faces.c, part of the runtimes' private object library
+ * (radm_runtime_shared): compiled into both, exported by neither. */
 #ifndef RADM_VOLUME_FACES_H
 #define RADM_VOLUME_FACES_H
 
@@ -45,114 +46,16 @@ typedef struct radm_faces_mem_ {
 } radm_faces_mem_;
 
 
-static void radm_faces_free_(const radm_faces_mem_ *mem, radm_faces_ *l)
-{
-    mem->release(mem->ctx, l->slot);
-    mem->release(mem->ctx, l->first);
-    mem->release(mem->ctx, l->patch);
-    mem->release(mem->ctx, l->weight);
-    memset(l, 0, sizeof *l);
-}
+/* Frees the lists (zeroed after). */
+void radm_faces_free_(const radm_faces_mem_ *mem, radm_faces_ *l);
 
 /* The in-plane neighbours of slot s that have patches: their slots in out
- * (at most 4, in a fixed order); returns how many. */
-static inline uint32_t radm_faces_ring_(size_t s, const uint32_t dims[3], const uint32_t *own, size_t out[4])
-{
-    static const int step[4][2] = {{-1, 0}, {1, 0}, {0, -1}, {0, 1}};
-    const uint32_t axis = (uint32_t)(s % 6), d = axis / 2, u = (d + 1) % 3, w = (d + 2) % 3;
-    const size_t lin = s / 6;
-    const int64_t v[3] = {(int64_t)(lin % dims[0]), (int64_t)(lin / dims[0] % dims[1]),
-                          (int64_t)(lin / dims[0] / dims[1])};
-    uint32_t k = 0, sides = 0;
-    for (int q = 0; q < 4; q++) {
-        int64_t c[3] = {v[0], v[1], v[2]};
-        c[u] += step[q][0];
-        c[w] += step[q][1];
-        if (c[u] < 0 || c[w] < 0 || c[u] >= (int64_t)dims[u] || c[w] >= (int64_t)dims[w]) continue;
-        const size_t t = ((size_t)c[0] + (size_t)dims[0] * ((size_t)c[1] + (size_t)dims[1] * (size_t)c[2])) * 6 + axis;
-        if (own[t]) {
-            out[k++] = t;
-            sides |= 1u << q;
-        }
-    }
-    /* faces on both sides along one direction: the slot is most likely a
-     * wall one voxel thick between two surfaces (two rooms' floors), whose
-     * light must not mix; left empty */
-    if ((sides & 3u) == 3u || (sides & 12u) == 12u) return 0;
-    return k;
-}
+ * (at most 4, in a fixed order); returns how many (0 for a slot with faces
+ * on both of its sides along one direction). */
+uint32_t radm_faces_ring_(size_t s, const uint32_t dims[3], const uint32_t *own, size_t out[4]);
 
-static radm_result radm_faces_build_(const radm_asset *asset, const radm_faces_mem_ *mem, radm_faces_ *out,
-                                     radm_error *err)
-{
-    memset(out, 0, sizeof *out);
-    const radm_meta *m = &asset->meta;
-    const uint32_t n = m->patch_count, dims[3] = {m->grid_dims[0], m->grid_dims[1], m->grid_dims[2]};
-    const size_t slots_all = (size_t)dims[0] * dims[1] * dims[2] * RADM_AXIS_COUNT;
-    /* per slot: its face's first patch + 1 (0: none; patches are sorted by
-     * voxel, axis and part, so a face's parts are adjacent), their count and
-     * their area */
-    uint32_t *own = mem->zalloc(mem->ctx, slots_all, sizeof *own);
-    uint32_t *own_count = mem->zalloc(mem->ctx, slots_all, sizeof *own_count);
-    float *area = mem->zalloc(mem->ctx, slots_all, sizeof *area);
-    radm_result r = own && own_count && area ? RADM_OK : RADM_ERROR_OUT_OF_MEMORY;
-    for (uint32_t p = 0; r == RADM_OK && p < n; p++) {
-        const radm_patch *pa = &asset->patches[p];
-        if (!(pa->flags & RADM_PATCH_IN_MATRIX)) continue;
-        const size_t s =
-            ((size_t)pa->voxel[0] + (size_t)dims[0] * (pa->voxel[1] + (size_t)dims[1] * pa->voxel[2])) * 6 + pa->axis;
-        if (!own[s]) own[s] = p + 1;
-        own_count[s]++;
-        area[s] += pa->area;
-    }
-    /* pass 0 counts the slots and entries, pass 1 fills them */
-    uint64_t count = 0, entries = 0;
-    for (int pass = 0; r == RADM_OK && pass < 2; pass++) {
-        if (pass == 1) {
-            out->slot = mem->zalloc(mem->ctx, count ? count : 1, sizeof *out->slot);
-            out->first = mem->zalloc(mem->ctx, count + 1, sizeof *out->first);
-            out->patch = mem->zalloc(mem->ctx, entries ? entries : 1, sizeof *out->patch);
-            out->weight = mem->zalloc(mem->ctx, entries ? entries : 1, sizeof *out->weight);
-            if (!out->slot || !out->first || !out->patch || !out->weight) {
-                r = RADM_ERROR_OUT_OF_MEMORY;
-                break;
-            }
-        }
-        uint64_t k = 0, e = 0;
-        for (size_t s = 0; s < slots_all; s++) {
-            size_t src[4] = {s, 0, 0, 0};
-            uint32_t srcs = 1;
-            if (!own[s] && (srcs = radm_faces_ring_(s, dims, own, src)) == 0) continue;
-            if (pass == 1) {
-                out->slot[k] = s;
-                out->first[k] = (uint32_t)e;
-            }
-            for (uint32_t i = 0; i < srcs; i++)
-                for (uint32_t j = 0; j < own_count[src[i]]; j++, e++)
-                    if (pass == 1) {
-                        const uint32_t p = own[src[i]] - 1 + j;
-                        out->patch[e] = p;
-                        out->weight[e] = asset->patches[p].area / area[src[i]] / (float)srcs;
-                    }
-            k++;
-        }
-        count = k;
-        entries = e;
-        if (pass == 1) out->first[k] = (uint32_t)e;
-        if (count > UINT32_MAX || entries > UINT32_MAX) r = RADM_ERROR_TOO_LARGE;
-    }
-    mem->release(mem->ctx, own);
-    mem->release(mem->ctx, own_count);
-    mem->release(mem->ctx, area);
-    if (r != RADM_OK) {
-        radm_faces_free_(mem, out);
-        return radm_error_set(err, r, "", "irradiance volume", UINT64_MAX, "%s for the faces of a %u x %u x %u grid",
-                              r == RADM_ERROR_TOO_LARGE ? "too many entries" : "out of memory", dims[0], dims[1],
-                              dims[2]);
-    }
-    out->slots = (uint32_t)count;
-    out->entries = (uint32_t)entries;
-    return RADM_OK;
-}
+/* The lists of the asset's patches (the rules above), allocated by mem;
+ * RADM_ERROR_OUT_OF_MEMORY or a too-large grid as errors. */
+radm_result radm_faces_build_(const radm_asset *asset, const radm_faces_mem_ *mem, radm_faces_ *out, radm_error *err);
 
 #endif

@@ -78,3 +78,23 @@ if(RADM_FIXTURE_DIR AND TARGET radm_runtime_gl)
   set_tests_properties(install_engine_example PROPERTIES LABELS "install;gl" TIMEOUT 300
     FIXTURES_REQUIRED "cornell_baked;cornell_small" ENVIRONMENT "LIBGL_ALWAYS_SOFTWARE=1;EGL_PLATFORM=surfaceless")
 endif()
+
+# Export discipline (radm/export.h): each shared library's dynamic symbols are exactly the
+# RADM_API declarations of its installed headers.
+if(RADM_SHARED_LIBS)
+  set(_c ${PROJECT_SOURCE_DIR}/formats/radm/include/radm)
+  add_test(NAME exports_container
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/exports.py $<TARGET_FILE:radm_container>
+                   ${_c}/bc1.h ${_c}/container.h ${_c}/logcode.h ${_c}/result.h
+                   ${PROJECT_BINARY_DIR}/formats/radm/include/radm/version.h)
+  add_test(NAME exports_runtime
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/exports.py $<TARGET_FILE:radm_runtime>
+                   ${PROJECT_SOURCE_DIR}/runtime/include/radm/runtime.h)
+  set_tests_properties(exports_container exports_runtime PROPERTIES LABELS install)
+  if(TARGET radm_runtime_gl)
+    add_test(NAME exports_runtime_gl
+             COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/exports.py $<TARGET_FILE:radm_runtime_gl>
+                     ${PROJECT_SOURCE_DIR}/runtime/include/radm/runtime_gl.h)
+    set_tests_properties(exports_runtime_gl PROPERTIES LABELS install)
+  endif()
+endif()

@@ -3,6 +3,8 @@
 # benchmarks (label "bench": run them by hand, see docs/BENCHMARKS.md).
 radm_add_test(runtime_cpu SOURCES test_runtime_cpu.c LIBS radm_runtime radm_synth radm_container Threads::Threads)
 target_include_directories(runtime_cpu PRIVATE ${PROJECT_SOURCE_DIR}/runtime/src) # volume_faces.h
+# the face lists are hidden in the library: the test compiles its own copy
+target_sources(runtime_cpu PRIVATE $<TARGET_OBJECTS:radm_runtime_shared>)
 # The same program on the portable kernel (the AVX2 one is the default where the CPU has it).
 add_test(NAME runtime_cpu_portable COMMAND runtime_cpu)
 set_tests_properties(runtime_cpu_portable PROPERTIES ENVIRONMENT "RADM_TEST_PORTABLE=1")

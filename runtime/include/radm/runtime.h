@@ -46,6 +46,8 @@
 #ifndef RADM_RUNTIME_H
 #define RADM_RUNTIME_H
 
+#include "radm/export.h"
+
 #include <stddef.h>
 #include <stdint.h>
 
@@ -102,11 +104,11 @@ typedef struct radm_runtime_options {
  * usable here (the dense codec and decoder rule are ones this build decodes).
  * Returns RADM_ERROR_INVALID_ARGUMENT (bad options), RADM_ERROR_UNSUPPORTED or
  * RADM_ERROR_OUT_OF_MEMORY with err filled, and *out NULL. */
-radm_result radm_runtime_create(const radm_asset *asset, const radm_runtime_options *options, radm_runtime **out,
-                                radm_error *err);
+RADM_API radm_result radm_runtime_create(const radm_asset *asset, const radm_runtime_options *options,
+                                         radm_runtime **out, radm_error *err);
 
 /* Stops the threads and frees everything; NULL is allowed. */
-void radm_runtime_destroy(radm_runtime *rt);
+RADM_API void radm_runtime_destroy(radm_runtime *rt);
 
 /* One frame: direct[N * 3] in patch order (R, G, B per patch, the D of the
  * file's feed: see radm_direct_light) to radiosity[N * 3] in patch order.
@@ -114,19 +116,19 @@ void radm_runtime_destroy(radm_runtime *rt);
  * A direct light that is not finite is refused (RADM_ERROR_INVALID_ARGUMENT,
  * naming the first such patch and channel) before anything is computed;
  * radiosity is then left as it was. */
-radm_result radm_runtime_solve(radm_runtime *rt, const float *direct, float *radiosity, radm_error *err);
+RADM_API radm_result radm_runtime_solve(radm_runtime *rt, const float *direct, float *radiosity, radm_error *err);
 
 /* Only the transfer part: out[N * 3] = T x in patch order (zero for patches
  * outside the matrix): the indirect light, for engines that add D and E
  * themselves. Errors as radm_runtime_solve. */
-radm_result radm_runtime_transfer(radm_runtime *rt, const float *direct, float *out, radm_error *err);
+RADM_API radm_result radm_runtime_transfer(radm_runtime *rt, const float *direct, float *out, radm_error *err);
 
 /* The indirect irradiance per patch, out[N * 3]: what T x is the albedo
  * times, to multiply by a surface's own (textured) albedo. Read straight from
  * the matrix for an irradiance-form file (META transfer 1); an exitance-form
  * file's T x is divided by the patch albedo (0 where that is below 1e-4).
  * Errors as radm_runtime_solve. */
-radm_result radm_runtime_irradiance(radm_runtime *rt, const float *direct, float *out, radm_error *err);
+RADM_API radm_result radm_runtime_irradiance(radm_runtime *rt, const float *direct, float *out, radm_error *err);
 
 /* ---- a frame from the engine's job system --------------------------------------
  *
@@ -149,36 +151,36 @@ typedef enum radm_runtime_output {
  * out[N * 3] receives the frame. direct and out must stay valid until
  * radm_runtime_end. Returns RADM_ERROR_INVALID_ARGUMENT for a bad output kind
  * or a non-finite direct light (then no frame is open). */
-radm_result radm_runtime_begin(radm_runtime *rt, radm_runtime_output what, const float *direct, float *out,
-                               radm_error *err);
+RADM_API radm_result radm_runtime_begin(radm_runtime *rt, radm_runtime_output what, const float *direct, float *out,
+                                        radm_error *err);
 
 /* The rows of work of a frame (block rows of the matrix: 4 matrix rows each). */
-uint32_t radm_runtime_row_count(const radm_runtime *rt);
+RADM_API uint32_t radm_runtime_row_count(const radm_runtime *rt);
 
 /* Rows [first, first + count) of the open frame (clamped to the row count).
  * Thread-safe against other calls on disjoint ranges; no allocation. */
-void radm_runtime_solve_rows(radm_runtime *rt, uint32_t first, uint32_t count);
+RADM_API void radm_runtime_solve_rows(radm_runtime *rt, uint32_t first, uint32_t count);
 
 /* Closes the frame: the patches outside the matrix, once every row ran.
  * RADM_ERROR_STATE when no frame is open (radm_runtime_begin was not
  * called, or failed) or a row was never solved (the frame is closed then
  * and out is not whole); RADM_ERROR_INVALID_ARGUMENT for a NULL runtime. */
-radm_result radm_runtime_end(radm_runtime *rt, radm_error *err);
+RADM_API radm_result radm_runtime_end(radm_runtime *rt, radm_error *err);
 
 /* The asset the runtime reads. */
-const radm_asset *radm_runtime_asset(const radm_runtime *rt);
+RADM_API const radm_asset *radm_runtime_asset(const radm_runtime *rt);
 
 /* Threads of radm_runtime_solve (including the caller; 1: no pool). */
-uint32_t radm_runtime_threads(const radm_runtime *rt);
+RADM_API uint32_t radm_runtime_threads(const radm_runtime *rt);
 
 /* The kernel in use (AUTO resolved to PORTABLE, AVX2 or AVX512). Asking
  * for a kernel the processor lacks fails at create (RADM_ERROR_UNSUPPORTED). */
-radm_runtime_kernel radm_runtime_kernel_used(const radm_runtime *rt);
+RADM_API radm_runtime_kernel radm_runtime_kernel_used(const radm_runtime *rt);
 
 /* Memory a frame touches: the runtime's own heap (tables, vectors, pool)
  * plus the asset bytes it reads each frame (present BC1 tiles, sparse
  * arrays, permutation). */
-size_t radm_runtime_memory_bytes(const radm_runtime *rt);
+RADM_API size_t radm_runtime_memory_bytes(const radm_runtime *rt);
 
 /* ---- direct light ---------------------------------------------------------- */
 
@@ -215,12 +217,12 @@ typedef struct radm_light {
  * runtime (no pool) for it. The asset must outlive it. allocator may be NULL
  * (malloc). Returns RADM_ERROR_OUT_OF_MEMORY with err filled. */
 typedef struct radm_direct radm_direct;
-radm_result radm_direct_create(const radm_asset *asset, const radm_allocator *allocator, radm_direct **out,
-                               radm_error *err);
-void radm_direct_destroy(radm_direct *d); /* NULL is allowed */
+RADM_API radm_result radm_direct_create(const radm_asset *asset, const radm_allocator *allocator, radm_direct **out,
+                                        radm_error *err);
+RADM_API void radm_direct_destroy(radm_direct *d); /* NULL is allowed */
 
 /* The runtime's own (created with it). */
-const radm_direct *radm_runtime_direct(const radm_runtime *rt);
+RADM_API const radm_direct *radm_runtime_direct(const radm_runtime *rt);
 
 /* Computes the D that radm_runtime_solve expects for the file's feed, per
  * patch (direct[N * 3], patch order):
@@ -237,18 +239,18 @@ const radm_direct *radm_runtime_direct(const radm_runtime *rt);
  * Returns RADM_ERROR_INVALID_ARGUMENT for a light with a bad type or non-finite
  * or negative values, and RADM_ERROR_UNSUPPORTED for a feed-direct file with
  * emissive patches but no emitter columns (unless RADM_DIRECT_NO_EMISSIVE). */
-radm_result radm_direct_compute(const radm_direct *d, const radm_light *lights, uint32_t light_count, uint32_t flags,
-                                float *direct, radm_error *err);
+RADM_API radm_result radm_direct_compute(const radm_direct *d, const radm_light *lights, uint32_t light_count,
+                                         uint32_t flags, float *direct, radm_error *err);
 
 /* radm_direct_compute with the runtime's own radm_direct. */
-radm_result radm_direct_light(const radm_runtime *rt, const radm_light *lights, uint32_t light_count, uint32_t flags,
-                              float *direct, radm_error *err);
+RADM_API radm_result radm_direct_light(const radm_runtime *rt, const radm_light *lights, uint32_t light_count,
+                                       uint32_t flags, float *direct, radm_error *err);
 
 /* 1 when the segment from point a to point b (metres) crosses no opaque
  * voxel other than the voxels containing a and b (the march the direct
  * light uses; exposed for tests and renderers). */
-int radm_direct_visible(const radm_direct *d, const float a[3], const float b[3]);
-int radm_runtime_visible(const radm_runtime *rt, const float a[3], const float b[3]);
+RADM_API int radm_direct_visible(const radm_direct *d, const float a[3], const float b[3]);
+RADM_API int radm_runtime_visible(const radm_runtime *rt, const float a[3], const float b[3]);
 
 /* ---- sampling at a point: the irradiance volume -------------------------------
  *
@@ -285,23 +287,24 @@ int radm_runtime_visible(const radm_runtime *rt, const float a[3], const float b
 
 typedef struct radm_volume radm_volume;
 
-radm_result radm_volume_create(const radm_asset *asset, const radm_allocator *allocator, radm_volume **out,
-                               radm_error *err);
-void radm_volume_destroy(radm_volume *volume); /* NULL is allowed */
+RADM_API radm_result radm_volume_create(const radm_asset *asset, const radm_allocator *allocator, radm_volume **out,
+                                        radm_error *err);
+RADM_API void radm_volume_destroy(radm_volume *volume); /* NULL is allowed */
 
 /* irradiance[N * 3]: per patch, as radm_runtime_irradiance gives it.
  * Refuses non-finite values (RADM_ERROR_INVALID_ARGUMENT). */
-radm_result radm_volume_update(radm_volume *volume, const float *irradiance, radm_error *err);
+RADM_API radm_result radm_volume_update(radm_volume *volume, const float *irradiance, radm_error *err);
 
 /* The filtered indirect irradiance at a world position (metres) for a
  * surface with the given normal (need not be unit); 0 where no face is near. */
-void radm_volume_sample(const radm_volume *volume, const float position[3], const float normal[3], float out[3]);
+RADM_API void radm_volume_sample(const radm_volume *volume, const float position[3], const float normal[3],
+                                 float out[3]);
 
 /* The grid (X, Y, Z), and the values of one face direction:
  * [voxel i + X (j + Y k)][4] = rgb, coverage (what the GL textures hold). */
-void radm_volume_dims(const radm_volume *volume, uint32_t dims[3]);
-const float *radm_volume_values(const radm_volume *volume, uint32_t axis);
-size_t radm_volume_memory_bytes(const radm_volume *volume);
+RADM_API void radm_volume_dims(const radm_volume *volume, uint32_t dims[3]);
+RADM_API const float *radm_volume_values(const radm_volume *volume, uint32_t axis);
+RADM_API size_t radm_volume_memory_bytes(const radm_volume *volume);
 
 #ifdef __cplusplus
 }

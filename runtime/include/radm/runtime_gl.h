@@ -46,6 +46,8 @@
 #ifndef RADM_RUNTIME_GL_H
 #define RADM_RUNTIME_GL_H
 
+#include "radm/export.h"
+
 #include <stddef.h>
 #include <stdint.h>
 
@@ -75,17 +77,17 @@ typedef struct radm_gl radm_gl;
  * must outlive the call only (GL keeps its own copies); it must be one
  * radm_parse accepted. Clears pending GL errors first so that it can tell
  * its own. */
-radm_result radm_gl_create(const radm_asset *asset, radm_gl_get_proc get_proc, void *user, radm_gl **out,
-                           radm_error *err);
+RADM_API radm_result radm_gl_create(const radm_asset *asset, radm_gl_get_proc get_proc, void *user, radm_gl **out,
+                                    radm_error *err);
 
 /* radm_parse(data, size, asset) then radm_gl_create: a damaged file is
  * refused before any GL call (get_proc is not even called). *asset is the
  * caller's storage for the parsed views. */
-radm_result radm_gl_load_memory(const void *data, size_t size, radm_asset *asset, radm_gl_get_proc get_proc, void *user,
-                                radm_gl **out, radm_error *err);
+RADM_API radm_result radm_gl_load_memory(const void *data, size_t size, radm_asset *asset, radm_gl_get_proc get_proc,
+                                         void *user, radm_gl **out, radm_error *err);
 
 /* Deletes every GL object it made; NULL is allowed. */
-void radm_gl_destroy(radm_gl *gl);
+RADM_API void radm_gl_destroy(radm_gl *gl);
 
 /* One frame. direct_buffer: a GL buffer object holding at least N * 3
  * float32 (R, G, B per patch, patch order: the D of the file's feed, as
@@ -94,7 +96,7 @@ void radm_gl_destroy(radm_gl *gl);
  * (*out_texture, may be NULL). Returns RADM_ERROR_GL when the buffer is too
  * small or GL reports an error, RADM_ERROR_STATE when direct_buffer is 0 and
  * radm_gl_set_direct was never called (the runtime's buffer holds nothing). */
-radm_result radm_gl_solve(radm_gl *gl, uint32_t direct_buffer, uint32_t *out_texture, radm_error *err);
+RADM_API radm_result radm_gl_solve(radm_gl *gl, uint32_t direct_buffer, uint32_t *out_texture, radm_error *err);
 
 /* Uploads direct[N * 3] (patch order) into the runtime's own direct buffer,
  * after checking it: a value that is not finite is refused
@@ -102,30 +104,30 @@ radm_result radm_gl_solve(radm_gl *gl, uint32_t direct_buffer, uint32_t *out_tex
  * nothing is uploaded. A buffer the engine fills itself and passes to
  * radm_gl_solve is not read back to check (that would stall the GPU): its
  * non-finite values spread through the frame. */
-radm_result radm_gl_set_direct(radm_gl *gl, const float *direct, radm_error *err);
+RADM_API radm_result radm_gl_set_direct(radm_gl *gl, const float *direct, radm_error *err);
 
 /* The runtime's own direct buffer (GL buffer name). */
-uint32_t radm_gl_direct_buffer(const radm_gl *gl);
+RADM_API uint32_t radm_gl_direct_buffer(const radm_gl *gl);
 
 /* The output texture (GL_RGBA32F, width x height texels): patch p's
  * radiosity is texel (p % width, p / width), rgb; alpha is 1. */
-uint32_t radm_gl_output_texture(const radm_gl *gl);
-void radm_gl_output_size(const radm_gl *gl, uint32_t *width, uint32_t *height);
+RADM_API uint32_t radm_gl_output_texture(const radm_gl *gl);
+RADM_API void radm_gl_output_size(const radm_gl *gl, uint32_t *width, uint32_t *height);
 
 /* Reads the output texture back (glReadPixels) into radiosity[N * 3]: a
  * helper for tests and tools, not for a frame loop (it stalls the GPU). */
-radm_result radm_gl_read_radiosity(radm_gl *gl, float *radiosity, radm_error *err);
+RADM_API radm_result radm_gl_read_radiosity(radm_gl *gl, float *radiosity, radm_error *err);
 
 /* GPU memory held: the compressed image sizes of the tile textures as GL
  * reports them (GL_TEXTURE_COMPRESSED_IMAGE_SIZE), plus the buffers and
  * float textures. */
-size_t radm_gl_memory_bytes(const radm_gl *gl);
+RADM_API size_t radm_gl_memory_bytes(const radm_gl *gl);
 
 /* The compressed bytes of the tile textures alone (as GL reports them). */
-size_t radm_gl_dense_bytes(const radm_gl *gl);
+RADM_API size_t radm_gl_dense_bytes(const radm_gl *gl);
 
 /* The GL texture of tile (tile_x, tile_y), 0 for an absent tile (tests). */
-uint32_t radm_gl_tile_texture(const radm_gl *gl, uint32_t tile_x, uint32_t tile_y);
+RADM_API uint32_t radm_gl_tile_texture(const radm_gl *gl, uint32_t tile_x, uint32_t tile_y);
 
 /* ---- sampling at a point: the irradiance volume ---------------------------------
  *
@@ -143,19 +145,19 @@ uint32_t radm_gl_tile_texture(const radm_gl *gl, uint32_t tile_x, uint32_t tile_
  * texture buffer size has no volume (the texture names are 0). */
 
 /* The volume texture of one face direction (RADM_AXIS_*), 0 when none. */
-uint32_t radm_gl_volume_texture(const radm_gl *gl, uint32_t axis);
+RADM_API uint32_t radm_gl_volume_texture(const radm_gl *gl, uint32_t axis);
 
 /* Binds the six volume textures to texture units first_unit .. first_unit +
  * 5 (GL_TEXTURE_3D) and sets radm_indirect.glsl's uniforms in program (the
  * current program and active unit are restored). Call it after each
  * radm_gl_solve and before drawing with program. RADM_ERROR_UNSUPPORTED
  * without a volume, RADM_ERROR_INVALID_ARGUMENT for units past the GL's. */
-radm_result radm_gl_volume_bind(radm_gl *gl, uint32_t program, uint32_t first_unit, radm_error *err);
+RADM_API radm_result radm_gl_volume_bind(radm_gl *gl, uint32_t program, uint32_t first_unit, radm_error *err);
 
 /* Whether radm_gl_solve fills the volume (the default: 1). An engine that
  * never samples it turns it off and saves its pass (docs/BENCHMARKS.md
  * times it); the textures then keep what the last filling solve left. */
-void radm_gl_volume_enable(radm_gl *gl, int enabled);
+RADM_API void radm_gl_volume_enable(radm_gl *gl, int enabled);
 
 /* radm_indirect() of radm_indirect.glsl, the same shader text, evaluated on
  * the GPU at count points (position[count * 3] in metres, normal[count * 3])
@@ -164,12 +166,12 @@ void radm_gl_volume_enable(radm_gl *gl, int enabled);
  * with it), not for a frame loop: it uploads the points and reads the
  * results back, which stalls the GPU. The state it touches is restored as
  * radm_gl_solve restores it. RADM_ERROR_UNSUPPORTED without a volume. */
-radm_result radm_gl_volume_sample_points(radm_gl *gl, const float *position, const float *normal, size_t count,
-                                         float *out, radm_error *err);
+RADM_API radm_result radm_gl_volume_sample_points(radm_gl *gl, const float *position, const float *normal, size_t count,
+                                                  float *out, radm_error *err);
 
 /* The text of radm_indirect.glsl, for engines that build shaders from
  * strings (static storage). */
-const char *radm_gl_indirect_glsl(void);
+RADM_API const char *radm_gl_indirect_glsl(void);
 
 /* ---- the driver's BC1 decoding rule --------------------------------------------
  *
@@ -188,24 +190,24 @@ const char *radm_gl_indirect_glsl(void);
 
 /* 1 when the tiles are decoded in the shader (the driver's rule is not the
  * file's), 0 when by the texture units. */
-int radm_gl_decodes_in_shader(const radm_gl *gl);
+RADM_API int radm_gl_decodes_in_shader(const radm_gl *gl);
 
 /* The rule the driver follows (RADM_BC1_DECODER_D3D10 .. MESA; the file's
  * when several fit), or RADM_BC1_DECODER_INVALID when it follows none of them
  * or the probe could not run. */
-radm_bc1_decoder radm_gl_driver_rule(const radm_gl *gl);
+RADM_API radm_bc1_decoder radm_gl_driver_rule(const radm_gl *gl);
 
 /* 1 when the driver decodes BC1 by the file's rule, else 0. */
-int radm_gl_rule_matches(const radm_gl *gl);
+RADM_API int radm_gl_rule_matches(const radm_gl *gl);
 
 /* The probe's detail: mismatches[r] = the channel values the driver decodes
  * otherwise than rule r (index 1..4; 0 unused); returns the values compared
  * (0 when the probe did not run). */
-uint32_t radm_gl_rule_probe(const radm_gl *gl, uint32_t mismatches[RADM_BC1_DECODER_MAX_ENUM]);
+RADM_API uint32_t radm_gl_rule_probe(const radm_gl *gl, uint32_t mismatches[RADM_BC1_DECODER_MAX_ENUM]);
 
 /* GL_RENDERER and GL_VERSION of the context it was created on. */
-const char *radm_gl_renderer(const radm_gl *gl);
-const char *radm_gl_version(const radm_gl *gl);
+RADM_API const char *radm_gl_renderer(const radm_gl *gl);
+RADM_API const char *radm_gl_version(const radm_gl *gl);
 
 #ifdef __cplusplus
 }

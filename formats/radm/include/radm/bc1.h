@@ -20,6 +20,8 @@
 #ifndef RADM_BC1_H
 #define RADM_BC1_H
 
+#include "radm/export.h"
+
 #include <stdint.h>
 
 #ifdef __cplusplus
@@ -66,24 +68,24 @@ typedef enum radm_bc1_decoder {
 } radm_bc1_decoder;
 
 /* 1 if rule is one of the four real rules above, else 0. */
-int radm_bc1_decoder_valid(radm_bc1_decoder rule);
+RADM_API int radm_bc1_decoder_valid(radm_bc1_decoder rule);
 
 /* A short constant name ("d3d10", "nvidia", "amd", "mesa"; "invalid" for
  * anything else). */
-const char *radm_bc1_decoder_name(radm_bc1_decoder rule);
+RADM_API const char *radm_bc1_decoder_name(radm_bc1_decoder rule);
 
 /* The four palette colours (8 bits per channel, R G B) of endpoints c0, c1
  * under rule; entry 3 is black in 3-colour mode (c0 <= c1). An invalid rule
  * gives an all-black palette. */
-void radm_bc1_palette(uint16_t c0, uint16_t c1, radm_bc1_decoder rule, uint8_t palette[4][3]);
+RADM_API void radm_bc1_palette(uint16_t c0, uint16_t c1, radm_bc1_decoder rule, uint8_t palette[4][3]);
 
 /* Decodes the 16 texels of one block (texel t = y*4 + x) under rule.
  * An invalid rule gives black texels. */
-void radm_bc1_decode_block(const uint8_t block[8], radm_bc1_decoder rule, uint8_t out_rgb[16][3]);
+RADM_API void radm_bc1_decode_block(const uint8_t block[8], radm_bc1_decoder rule, uint8_t out_rgb[16][3]);
 
 /* Decodes texel t (0..15, t = y*4 + x) of one block under rule; t is taken
  * modulo 16. */
-void radm_bc1_decode_texel(const uint8_t block[8], radm_bc1_decoder rule, unsigned t, uint8_t out_rgb[3]);
+RADM_API void radm_bc1_decode_texel(const uint8_t block[8], radm_bc1_decoder rule, unsigned t, uint8_t out_rgb[3]);
 
 #ifdef __cplusplus
 }

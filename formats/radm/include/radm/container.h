@@ -25,6 +25,8 @@
 #ifndef RADM_CONTAINER_H
 #define RADM_CONTAINER_H
 
+#include "radm/export.h"
+
 #include <stddef.h>
 #include <stdint.h>
 
@@ -39,18 +41,18 @@ extern "C" {
 
 #define RADM_VERSION    1u /* [3] header.version */
 #define RADM_MAGIC_SIZE 8
-extern const uint8_t radm_magic[RADM_MAGIC_SIZE]; /* 89 52 41 44 4D 0D 0A 1A */
-#define RADM_HEADER_SIZE      64u                 /* [3] */
-#define RADM_DIR_ENTRY_SIZE   32u                 /* [4] */
-#define RADM_ALIGN            64u                 /* [2] every payload starts at a multiple */
-#define RADM_MAX_SECTIONS     64u                 /* [3] section_count limit */
-#define RADM_META_SIZE        144u                /* [5] */
-#define RADM_PATCH_SIZE       56u                 /* [6] */
-#define RADM_TILE_ENTRY_SIZE  16u                 /* [8] */
-#define RADM_STAT_SIZE        32u                 /* [12.2] */
-#define RADM_MAX_STATS        256u                /* [12.2] entries in STAT at most */
-#define RADM_MAX_TILE_SIZE    16384u              /* [5] */
-#define RADM_MAX_GRID_DIM     (1u << 20)          /* [5] so voxel linear indices fit 60 bits */
+RADM_API extern const uint8_t radm_magic[RADM_MAGIC_SIZE]; /* 89 52 41 44 4D 0D 0A 1A */
+#define RADM_HEADER_SIZE      64u                          /* [3] */
+#define RADM_DIR_ENTRY_SIZE   32u                          /* [4] */
+#define RADM_ALIGN            64u                          /* [2] every payload starts at a multiple */
+#define RADM_MAX_SECTIONS     64u                          /* [3] section_count limit */
+#define RADM_META_SIZE        144u                         /* [5] */
+#define RADM_PATCH_SIZE       56u                          /* [6] */
+#define RADM_TILE_ENTRY_SIZE  16u                          /* [8] */
+#define RADM_STAT_SIZE        32u                          /* [12.2] */
+#define RADM_MAX_STATS        256u                         /* [12.2] entries in STAT at most */
+#define RADM_MAX_TILE_SIZE    16384u                       /* [5] */
+#define RADM_MAX_GRID_DIM     (1u << 20)                   /* [5] so voxel linear indices fit 60 bits */
 #define RADM_BOUNCES_INFINITE 0xFFFFFFFFu
 
 /* Section types: four ASCII characters, first character in the lowest byte. */
@@ -220,7 +222,7 @@ typedef struct radm_asset {
  * failure returns the code of the first problem and fills err (section name in
  * where, file byte offset in offset). Allocates only a bitmap of N bits (after
  * N is checked against the bytes present) and frees it before returning. */
-radm_result radm_parse(const void *data, size_t size, radm_asset *out, radm_error *err);
+RADM_API radm_result radm_parse(const void *data, size_t size, radm_asset *out, radm_error *err);
 
 /* Bytes of a file, owned by the caller through radm_file_unmap(). */
 typedef struct radm_file_bytes {
@@ -230,17 +232,17 @@ typedef struct radm_file_bytes {
 } radm_file_bytes;
 
 /* Maps path read-only (mmap). An empty file maps to size 0. err->file = path. */
-radm_result radm_file_map(const char *path, radm_file_bytes *out, radm_error *err);
+RADM_API radm_result radm_file_map(const char *path, radm_file_bytes *out, radm_error *err);
 /* Reads path into a malloc'd buffer (for systems or files where mmap is unwanted). */
-radm_result radm_file_read(const char *path, radm_file_bytes *out, radm_error *err);
+RADM_API radm_result radm_file_read(const char *path, radm_file_bytes *out, radm_error *err);
 /* Releases what radm_file_map/radm_file_read returned; safe on a zeroed struct. */
-void radm_file_unmap(radm_file_bytes *bytes);
+RADM_API void radm_file_unmap(radm_file_bytes *bytes);
 
 /* radm_file_map then radm_parse: *asset views *bytes, which the caller
  * releases with radm_file_unmap after the asset's last use. Every error
  * record names path (err->file): a damaged file's with the section and the
  * byte offset radm_parse found. On failure nothing stays mapped. */
-radm_result radm_file_load(const char *path, radm_file_bytes *bytes, radm_asset *asset, radm_error *err);
+RADM_API radm_result radm_file_load(const char *path, radm_file_bytes *bytes, radm_asset *asset, radm_error *err);
 
 /* ---- validation: every problem, from one table of ids ---------------------- */
 
@@ -318,11 +320,11 @@ typedef void (*radm_problem_callback)(void *user, const radm_problem *problem);
  * problems as for aligned bytes), followed by one RADM_PROBLEM_MEMORY_ALIGN,
  * since radm_parse needs 8-byte aligned memory for its views (a problem of
  * the call, not of the file). callback may be NULL. */
-size_t radm_validate(const void *data, size_t size, radm_problem_callback callback, void *user);
+RADM_API size_t radm_validate(const void *data, size_t size, radm_problem_callback callback, void *user);
 
 /* The table behind the ids: short name and spec section for an id. */
-const char *radm_problem_name(radm_problem_id id);
-const char *radm_problem_spec(radm_problem_id id);
+RADM_API const char *radm_problem_name(radm_problem_id id);
+RADM_API const char *radm_problem_spec(radm_problem_id id);
 
 /* ---- access ----------------------------------------------------------------- */
 
@@ -330,34 +332,35 @@ const char *radm_problem_spec(radm_problem_id id);
  * row-major block order, ready for glCompressedTexImage2D. Sets *bytes to
  * their size. Returns NULL (and *bytes = 0) for an absent (all-zero) tile
  * and for coordinates outside tiles_x x tiles_y. */
-const uint8_t *radm_tile_blocks(const radm_asset *asset, uint32_t tile_x, uint32_t tile_y, size_t *bytes);
+RADM_API const uint8_t *radm_tile_blocks(const radm_asset *asset, uint32_t tile_x, uint32_t tile_y, size_t *bytes);
 
 /* Texel width and height of tile (tile_x, tile_y) (edge tiles are smaller). */
-void radm_tile_extent(const radm_asset *asset, uint32_t tile_x, uint32_t tile_y, uint32_t *width, uint32_t *height);
+RADM_API void radm_tile_extent(const radm_asset *asset, uint32_t tile_x, uint32_t tile_y, uint32_t *width,
+                               uint32_t *height);
 
 /* The dense part alone at storage (row, col), channel ch, decoded under the
  * file's bc1_decoder (SPEC.md 9). */
-float radm_decode_dense(const radm_asset *asset, uint32_t row, uint32_t col, uint32_t channel);
+RADM_API float radm_decode_dense(const radm_asset *asset, uint32_t row, uint32_t col, uint32_t channel);
 /* The sparse part alone at storage (row, col), channel ch (0 when not stored). */
-float radm_decode_sparse(const radm_asset *asset, uint32_t row, uint32_t col, uint32_t channel);
+RADM_API float radm_decode_sparse(const radm_asset *asset, uint32_t row, uint32_t col, uint32_t channel);
 /* T at storage (row, col), channel (SPEC.md 9): dense + sparse. For patch
  * order use T[perm[r]][perm[c]] = radm_decode_entry(asset, r, c, ch). When
  * channel_count is 1, channel must be 0. Asserts the indices are in range. */
-float radm_decode_entry(const radm_asset *asset, uint32_t row, uint32_t col, uint32_t channel);
+RADM_API float radm_decode_entry(const radm_asset *asset, uint32_t row, uint32_t col, uint32_t channel);
 /* As radm_decode_dense but under an explicit decoder rule (radm_bc1_decoder). */
-float radm_decode_dense_with(const radm_asset *asset, uint32_t row, uint32_t col, uint32_t channel,
-                             radm_bc1_decoder bc1_decoder);
+RADM_API float radm_decode_dense_with(const radm_asset *asset, uint32_t row, uint32_t col, uint32_t channel,
+                                      radm_bc1_decoder bc1_decoder);
 
 /* The centre of a patch's voxel face in metres: grid_origin + (voxel + 0.5)
  * * voxel_size, moved half a voxel along its axis. Derived from the key alone;
  * for lighting use patch->point, the centroid of the surface the patch stands
  * for (parts of one face share a face centre but not a point). */
-void radm_patch_center(const radm_meta *meta, const radm_patch *patch, float out[3]);
+RADM_API void radm_patch_center(const radm_meta *meta, const radm_patch *patch, float out[3]);
 
 /* Part 0 of the face of voxel (i, j, k) facing axis, by binary search of the
  * sorted patch list: its index, or -1 when there is none. The other parts
  * of that face, when any, follow it in the list. */
-int64_t radm_find_patch(const radm_asset *asset, uint32_t i, uint32_t j, uint32_t k, uint32_t axis);
+RADM_API int64_t radm_find_patch(const radm_asset *asset, uint32_t i, uint32_t j, uint32_t k, uint32_t axis);
 
 /* The patch of a surface point p (metres) with normal n (SPEC.md 6.2): the
  * voxel floor((p - grid_origin) / voxel_size), the axis nearest n (largest
@@ -366,7 +369,7 @@ int64_t radm_find_patch(const radm_asset *asset, uint32_t i, uint32_t j, uint32_
  * lower part). Only that voxel is searched, not its neighbours. Returns the
  * patch index, or -1 when p is outside the grid, p or n is not finite, n is
  * zero, or that voxel face has no patch. */
-int64_t radm_lookup_patch(const radm_asset *asset, const float p[3], const float n[3]);
+RADM_API int64_t radm_lookup_patch(const radm_asset *asset, const float p[3], const float n[3]);
 
 /* The voxel face of SPEC.md 6.2 for a point p with normal n on any grid of
  * dims voxels of edge voxel_size from origin: the voxel floor((p - origin) /
@@ -374,17 +377,17 @@ int64_t radm_lookup_patch(const radm_asset *asset, const float p[3], const float
  * component, its sign; ties go to the lower of x, y, z). Returns 0 when p is
  * outside the grid, p or n is not finite, or n is zero. radm_lookup_patch
  * and the bake's patch lookup both find their patch through it. */
-int radm_voxel_face(const double origin[3], double voxel_size, const uint32_t dims[3], const float p[3],
-                    const float n[3], uint32_t voxel[3], uint32_t *axis);
+RADM_API int radm_voxel_face(const double origin[3], double voxel_size, const uint32_t dims[3], const float p[3],
+                             const float n[3], uint32_t voxel[3], uint32_t *axis);
 
 /* The section with the given type, or NULL. */
-const radm_section_info *radm_find_section(const radm_asset *asset, uint32_t type);
+RADM_API const radm_section_info *radm_find_section(const radm_asset *asset, uint32_t type);
 /* "META" etc. for a fourcc, into buf[5]; non-printable bytes become '?'. */
-const char *radm_fourcc_string(uint32_t type, char buf[5]);
+RADM_API const char *radm_fourcc_string(uint32_t type, char buf[5]);
 
 /* CRC-32 (ISO-HDLC: polynomial 0x04C11DB7 reflected, init and xorout
  * 0xFFFFFFFF; the zlib crc32) of size bytes, continuing from crc (0 to start). */
-uint32_t radm_crc32(uint32_t crc, const void *data, size_t size);
+RADM_API uint32_t radm_crc32(uint32_t crc, const void *data, size_t size);
 
 /* ---- writing ---------------------------------------------------------------- */
 
@@ -427,20 +430,20 @@ typedef struct radm_write_desc {
 } radm_write_desc;
 
 /* Number of tiles per edge for M and tile_size (0 when M is 0). */
-uint32_t radm_tiles_per_edge(uint32_t matrix_size, uint32_t tile_size);
+RADM_API uint32_t radm_tiles_per_edge(uint32_t matrix_size, uint32_t tile_size);
 
 /* Serialises desc into a malloc'd buffer (*out, *out_size; free() it).
  * Returns RADM_ERROR_INVALID_ARGUMENT (with err naming the field) when desc
  * breaks a rule of the spec. */
-radm_result radm_write_memory(const radm_write_desc *desc, uint8_t **out, size_t *out_size, radm_error *err);
+RADM_API radm_result radm_write_memory(const radm_write_desc *desc, uint8_t **out, size_t *out_size, radm_error *err);
 
 /* radm_write_memory, then radm_write_file_atomic. */
-radm_result radm_write_file(const char *path, const radm_write_desc *desc, radm_error *err);
+RADM_API radm_result radm_write_file(const char *path, const radm_write_desc *desc, radm_error *err);
 
 /* Writes size bytes to path atomically: a temporary file in the same folder,
  * write, fsync, rename over path, fsync of the folder. On any failure the
  * temporary file is removed and path is untouched. */
-radm_result radm_write_file_atomic(const char *path, const void *bytes, size_t size, radm_error *err);
+RADM_API radm_result radm_write_file_atomic(const char *path, const void *bytes, size_t size, radm_error *err);
 
 #ifdef __cplusplus
 }

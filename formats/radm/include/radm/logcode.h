@@ -15,6 +15,8 @@
 #ifndef RADM_LOGCODE_H
 #define RADM_LOGCODE_H
 
+#include "radm/export.h"
+
 #include <stdint.h>
 
 #ifdef __cplusplus
@@ -27,11 +29,11 @@ extern "C" {
 /* Fills table[q] with the decoded value of code q (see above). vmax and L are
  * expected finite and > 0 (the container checks this when it reads them);
  * if either is not, the table is all zeros. */
-void radm_logcode_table(float vmax, float L, float table[256]);
+RADM_API void radm_logcode_table(float vmax, float L, float table[256]);
 
 /* The decoded value of one code q, the same number as radm_logcode_table's
  * table[q]. */
-float radm_logcode_decode(uint8_t q, float vmax, float L);
+RADM_API float radm_logcode_decode(uint8_t q, float vmax, float L);
 
 #ifdef __cplusplus
 }

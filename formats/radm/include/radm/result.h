@@ -8,6 +8,8 @@
 #ifndef RADM_RESULT_H
 #define RADM_RESULT_H
 
+#include "radm/export.h"
+
 #include <stddef.h>
 #include <stdint.h>
 
@@ -48,12 +50,12 @@ typedef struct radm_error {
 } radm_error;
 
 /* A short constant English text for a result code ("truncated data", ...). */
-const char *radm_result_string(radm_result result);
+RADM_API const char *radm_result_string(radm_result result);
 
 /* Fills err (if not NULL and not already holding an error) and returns code.
  * message is printf-style. offset may be UINT64_MAX for "no offset". */
-radm_result radm_error_set(radm_error *err, radm_result code, const char *file, const char *where, uint64_t offset,
-                           const char *fmt, ...)
+RADM_API radm_result radm_error_set(radm_error *err, radm_result code, const char *file, const char *where,
+                                    uint64_t offset, const char *fmt, ...)
 #if defined(__GNUC__)
     __attribute__((format(printf, 6, 7)))
 #endif
@@ -61,7 +63,7 @@ radm_result radm_error_set(radm_error *err, radm_result code, const char *file, 
 
 /* Writes "FILE: WHERE (byte N): message" into buf (always terminated).
  * Parts that are empty are left out. Returns buf. */
-char *radm_error_format(const radm_error *err, char *buf, size_t size);
+RADM_API char *radm_error_format(const radm_error *err, char *buf, size_t size);
 
 #ifdef __cplusplus
 }
