@@ -9,12 +9,16 @@
 #include "radm/runtime.h"
 #include "runtime_internal.h"
 
+/* Grids up to 2^27 voxels (16 MiB of bits) get the occupancy bitset. */
+#define RADM_DIRECT_BITSET_MAX (1ull << 27)
+
 struct radm_direct {
     const radm_asset *asset;
     radm_allocator al;
     uint32_t *inverse;  /* N: patch -> storage index, UINT32_MAX outside the matrix */
     uint64_t *occupied; /* sorted unique voxel linear indices (i + X*(j + Y*k)) */
     uint32_t occupied_count;
+    uint64_t *bits; /* the same as a bit per voxel, when the grid has at most RADM_DIRECT_BITSET_MAX voxels */
     size_t heap_bytes;
 };
 
@@ -59,6 +63,22 @@ radm_result radm_direct_create(const radm_asset *asset, const radm_allocator *al
     for (uint32_t p = 0; p < n; p++)
         if (k == 0 || d->occupied[k - 1] != d->occupied[p]) d->occupied[k++] = d->occupied[p];
     d->occupied_count = k;
+    /* A bit per voxel: the march's test is then one load instead of a binary
+     * search over the occupied voxels (the helper cost 3x the patch solve on
+     * the 2048-patch Cornell box with two lights). Grids past the cap keep
+     * the search alone (no allocation in proportion to an empty grid). */
+    const uint64_t voxels = dx * dy * (uint64_t)meta->grid_dims[2];
+    if (voxels <= RADM_DIRECT_BITSET_MAX) {
+        const size_t words = (size_t)((voxels + 63) / 64);
+        d->bits = radm_rt_alloc_zero_(&al, words ? words : 1, sizeof *d->bits);
+        if (!d->bits) {
+            radm_direct_destroy(d);
+            return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "direct light", UINT64_MAX,
+                                  "out of memory for the occupancy of %llu voxels", (unsigned long long)voxels);
+        }
+        d->heap_bytes += (words ? words : 1) * sizeof *d->bits;
+        for (uint32_t i = 0; i < k; i++) d->bits[d->occupied[i] >> 6] |= 1ull << (d->occupied[i] & 63);
+    }
     *out = d;
     return RADM_OK;
 }
@@ -69,6 +89,7 @@ void radm_direct_destroy(radm_direct *d)
     radm_allocator al = d->al;
     radm_rt_release_(&al, d->inverse);
     radm_rt_release_(&al, d->occupied);
+    radm_rt_release_(&al, d->bits);
     radm_rt_release_(&al, d);
 }
 
@@ -79,6 +100,7 @@ size_t radm_direct_heap_bytes_(const radm_direct *d) { return d->heap_bytes; }
 /* 1 when some patch lies on the voxel with linear index i + X*(j + Y*k). */
 static int occupied(const radm_direct *d, uint64_t linear)
 {
+    if (d->bits) return (int)((d->bits[linear >> 6] >> (linear & 63)) & 1u);
     uint32_t lo = 0, hi = d->occupied_count;
     while (lo < hi) {
         uint32_t mid = lo + (hi - lo) / 2;

@@ -41,6 +41,10 @@ endif()
 # The error of a GPU whose BC1 rule is not the file's (docs/BENCHMARKS.md,
 # "BC1 decoder rules"); as a test on the baked box: the file's own rule gives
 # exactly its frame, every other a difference.
+add_executable(radm_bench_direct bench_direct.c)
+target_link_libraries(radm_bench_direct PRIVATE radm_runtime radm_container)
+radm_defaults(radm_bench_direct)
+
 add_executable(radm_bench_rules bench_rules.c)
 target_link_libraries(radm_bench_rules PRIVATE radm_runtime radm_container m)
 radm_defaults(radm_bench_rules)
