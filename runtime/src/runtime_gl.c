@@ -16,7 +16,7 @@
 #include "radm/runtime.h" /* RADM_VOLUME_MAX_VOXELS */
 
 #include "indirect_glsl.h"    /* radm_indirect_glsl_source, from radm_indirect.glsl */
-#include "runtime_internal.h" /* radm_rt_check_finite_ (header only: no CPU runtime linked) */
+#include "runtime_internal.h" /* radm_rt_check_finite_, the allocator helpers (radm_runtime_shared) */
 #include "volume_faces.h"     /* the volume's face lists, as the CPU volume has them */
 
 #ifndef GL_COMPRESSED_RGB_S3TC_DXT1_EXT
@@ -112,6 +112,7 @@ typedef void *(*current_context_fn)(void);
 
 struct radm_gl {
     gl_api f;
+    radm_allocator al;          /* every host allocation (radm_gl_create_with) */
     current_context_fn current; /* NULL: the engine's get_proc resolves neither */
     void *context;              /* what it returned in radm_gl_create */
     uint32_t n, m, mp, ts, tiles_x, tiles_y, channels, feed_direct, irradiance_form;
@@ -708,15 +709,15 @@ static void probe_blocks(uint8_t blocks[PROBE_BLOCKS][8])
  * decodes otherwise. Leaves gl->driver_rule 0 when no rule matches or the
  * probe cannot run; never fails the create. Called inside upload's saved
  * state, with the VAO bound. */
-static void probe_rule(radm_gl *gl)
+static radm_result probe_rule(radm_gl *gl, radm_error *err)
 {
     uint8_t blocks[PROBE_BLOCKS][8];
     probe_blocks(blocks);
-    float *texels = malloc((size_t)PROBE_W * PROBE_W * 16);
+    float *texels = radm_rt_alloc_zero_(&gl->al, (size_t)PROBE_W * PROBE_W, 16);
     GLuint prog = 0, tex = 0, target = 0, fbo = 0;
     radm_error ignore = {0};
     gl->driver_rule = RADM_BC1_DECODER_INVALID;
-    if (!texels) return;
+    if (!texels) return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "BC1 probe", UINT64_MAX, "out of memory");
     const char *parts[1] = {fs_probe};
     if (build_program(gl, parts, 1, "BC1 probe", &prog, &ignore) == RADM_OK) {
         gl->f.GenTextures(1, &tex);
@@ -770,7 +771,8 @@ static void probe_rule(radm_gl *gl)
     if (target) gl->f.DeleteTextures(1, &target);
     if (tex) gl->f.DeleteTextures(1, &tex);
     if (prog) gl->f.DeleteProgram(prog);
-    free(texels);
+    radm_rt_release_(&gl->al, texels);
+    return RADM_OK;
 }
 
 /* The irradiance volume's objects: the faces' patch lists (each face's
@@ -779,15 +781,10 @@ static void probe_rule(radm_gl *gl)
  * GL cannot hold leaves the volume out (volume_ok 0), not the runtime. */
 static void *faces_calloc(const void *ctx, size_t count, size_t size)
 {
-    (void)ctx;
-    return calloc(count ? count : 1, size ? size : 1);
+    return radm_rt_alloc_zero_((const radm_allocator *)ctx, count, size);
 }
 
-static void faces_free(const void *ctx, void *ptr)
-{
-    (void)ctx;
-    free(ptr);
-}
+static void faces_free(const void *ctx, void *ptr) { radm_rt_release_((const radm_allocator *)ctx, ptr); }
 
 static radm_result upload_volume(radm_gl *gl, const radm_asset *a, radm_error *err)
 {
@@ -805,7 +802,7 @@ static radm_result upload_volume(radm_gl *gl, const radm_asset *a, radm_error *e
      * textures: per slot (first entry, count), per entry the patch and its
      * weight */
     radm_faces_ fl;
-    const radm_faces_mem_ heap = {faces_calloc, faces_free, NULL};
+    const radm_faces_mem_ heap = {faces_calloc, faces_free, &gl->al};
     radm_result lr = radm_faces_build_(a, &heap, &fl, err);
     if (lr != RADM_OK) return lr;
     if ((uint64_t)fl.entries > (uint64_t)max_tbo ||
@@ -813,7 +810,7 @@ static radm_result upload_volume(radm_gl *gl, const radm_asset *a, radm_error *e
         radm_faces_free_(&heap, &fl);
         return RADM_OK;
     }
-    int32_t *range = calloc(faces, 2 * sizeof(int32_t));
+    int32_t *range = radm_rt_alloc_zero_(&gl->al, faces, 2 * sizeof(int32_t));
     if (!range) {
         radm_faces_free_(&heap, &fl);
         return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "irradiance volume", UINT64_MAX, "out of memory");
@@ -825,7 +822,7 @@ static radm_result upload_volume(radm_gl *gl, const radm_asset *a, radm_error *e
     make_tbo(gl, range, faces * 8, GL_RG32I, &gl->buf_faces, &gl->tbo_faces);
     make_tbo(gl, fl.patch, (size_t)fl.entries * 4, GL_R32I, &gl->buf_list, &gl->tbo_list);
     make_tbo(gl, fl.weight, (size_t)fl.entries * 4, GL_R32F, &gl->buf_weight, &gl->tbo_weight);
-    free(range);
+    radm_rt_release_(&gl->al, range);
     radm_faces_free_(&heap, &fl);
     gl->f.GenTextures(6, gl->tex_vol);
     for (int i = 0; i < 6; i++) {
@@ -957,12 +954,12 @@ static radm_result make_targets(radm_gl *gl, radm_error *err)
 /* Buffers: the permutation both ways, emission, albedo. */
 static radm_result upload_patch_buffers(radm_gl *gl, const radm_asset *a, radm_error *err)
 {
-    int32_t *inverse = malloc((size_t)gl->n * 4);
-    float *emission = malloc((size_t)gl->n * 16), *albedo = malloc((size_t)gl->n * 16);
+    int32_t *inverse = radm_rt_alloc_zero_(&gl->al, gl->n, 4);
+    float *emission = radm_rt_alloc_zero_(&gl->al, gl->n, 16), *albedo = radm_rt_alloc_zero_(&gl->al, gl->n, 16);
     if (!inverse || !emission || !albedo) {
-        free(inverse);
-        free(emission);
-        free(albedo);
+        radm_rt_release_(&gl->al, inverse);
+        radm_rt_release_(&gl->al, emission);
+        radm_rt_release_(&gl->al, albedo);
         return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "runtime", UINT64_MAX, "out of memory");
     }
     for (uint32_t p = 0; p < gl->n; p++) {
@@ -978,9 +975,9 @@ static radm_result upload_patch_buffers(radm_gl *gl, const radm_asset *a, radm_e
     make_tbo(gl, inverse, (size_t)gl->n * 4, GL_R32I, &gl->buf_inverse, &gl->tbo_inverse);
     make_tbo(gl, emission, (size_t)gl->n * 16, GL_RGBA32F, &gl->buf_emission, &gl->tbo_emission);
     make_tbo(gl, albedo, (size_t)gl->n * 16, GL_RGBA32F, &gl->buf_albedo, &gl->tbo_albedo);
-    free(inverse);
-    free(emission);
-    free(albedo);
+    radm_rt_release_(&gl->al, inverse);
+    radm_rt_release_(&gl->al, emission);
+    radm_rt_release_(&gl->al, albedo);
     return RADM_OK;
 }
 
@@ -1104,6 +1101,12 @@ static radm_result upload(radm_gl *gl, const radm_asset *a, radm_error *err)
 radm_result radm_gl_create(const radm_asset *asset, radm_gl_get_proc get_proc, void *user, radm_gl **out,
                            radm_error *err)
 {
+    return radm_gl_create_with(asset, get_proc, user, NULL, out, err);
+}
+
+radm_result radm_gl_create_with(const radm_asset *asset, radm_gl_get_proc get_proc, void *user,
+                                const radm_allocator *allocator, radm_gl **out, radm_error *err)
+{
     if (!asset || !get_proc || !out)
         return null_argument(err, "radm_gl_create", !asset ? "asset" : !get_proc ? "get_proc" : "out");
     *out = NULL;
@@ -1171,9 +1174,13 @@ radm_result radm_gl_create(const radm_asset *asset, radm_gl_get_proc get_proc, v
         return gl_fail(err, "GL", "%s", why);
     }
 
-    radm_gl *gl = calloc(1, sizeof *gl);
+    radm_allocator al;
+    radm_result ar = radm_rt_allocator_take_(allocator, &al, err);
+    if (ar != RADM_OK) return ar;
+    radm_gl *gl = radm_rt_alloc_zero_(&al, 1, sizeof *gl);
     if (!gl) return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "runtime", UINT64_MAX, "out of memory");
     gl->f = f;
+    gl->al = al;
     gl->current = probe.current;
     gl->context = probe.context;
     gl->n = n;
@@ -1192,10 +1199,10 @@ radm_result radm_gl_create(const radm_asset *asset, radm_gl_get_proc get_proc, v
     gl->parts = parts;
     snprintf(gl->renderer, sizeof gl->renderer, "%s", renderer ? renderer : "");
     snprintf(gl->version, sizeof gl->version, "%s", version);
-    gl->tile_textures = calloc((size_t)gl->tiles_x * gl->tiles_y + 1, sizeof *gl->tile_textures);
-    gl->row_tiles = calloc((size_t)gl->tiles_x * gl->tiles_y + 1, sizeof *gl->row_tiles);
-    gl->row_first = calloc((size_t)gl->tiles_y + 1, sizeof *gl->row_first);
-    gl->readback = malloc((size_t)out_w * out_h * 16);
+    gl->tile_textures = radm_rt_alloc_zero_(&al, (size_t)gl->tiles_x * gl->tiles_y + 1, sizeof *gl->tile_textures);
+    gl->row_tiles = radm_rt_alloc_zero_(&al, (size_t)gl->tiles_x * gl->tiles_y + 1, sizeof *gl->row_tiles);
+    gl->row_first = radm_rt_alloc_zero_(&al, (size_t)gl->tiles_y + 1, sizeof *gl->row_first);
+    gl->readback = radm_rt_alloc_zero_(&al, (size_t)out_w * out_h, 16);
     if (!gl->tile_textures || !gl->row_tiles || !gl->row_first || !gl->readback) {
         radm_gl_destroy(gl);
         return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "runtime", UINT64_MAX, "out of memory");
@@ -1205,10 +1212,10 @@ radm_result radm_gl_create(const radm_asset *asset, radm_gl_get_proc get_proc, v
     /* The driver's rule first: it decides how the tiles are uploaded. */
     gl->f.GenVertexArrays(1, &gl->vao);
     gl->f.BindVertexArray(gl->vao);
-    probe_rule(gl);
+    radm_result r = probe_rule(gl, err);
     gl->f.BindFramebuffer(GL_FRAMEBUFFER, 0);
     gl->shader_bc1 = gl->driver_rule != gl->file_rule;
-    radm_result r = upload(gl, asset, err);
+    if (r == RADM_OK) r = upload(gl, asset, err);
     gl->f.BindTexture(GL_TEXTURE_BUFFER, 0);
     gl->f.BindTexture(GL_TEXTURE_2D, 0);
     restore_state(gl, &st);
@@ -1262,11 +1269,12 @@ void radm_gl_destroy(radm_gl *gl)
         if (gl->prog_volume) gl->f.DeleteProgram(gl->prog_volume);
         if (gl->prog_points) gl->f.DeleteProgram(gl->prog_points);
     }
-    free(gl->tile_textures);
-    free(gl->row_tiles);
-    free(gl->row_first);
-    free(gl->readback);
-    free(gl);
+    const radm_allocator al = gl->al;
+    radm_rt_release_(&al, gl->tile_textures);
+    radm_rt_release_(&al, gl->row_tiles);
+    radm_rt_release_(&al, gl->row_first);
+    radm_rt_release_(&al, gl->readback);
+    radm_rt_release_(&al, gl);
 }
 
 /* ---- per frame ------------------------------------------------------------------ */
@@ -1572,7 +1580,7 @@ radm_result radm_gl_volume_sample_points(radm_gl *gl, const float *position, con
         r = build_program(gl, parts, 3, "radm_indirect", &gl->prog_points, err);
         if (r != RADM_OK) return r;
     }
-    float *stage = malloc((size_t)POINTS_W * POINTS_H * 4 * sizeof(float));
+    float *stage = radm_rt_alloc_zero_(&gl->al, (size_t)POINTS_W * POINTS_H * 4, sizeof(float));
     if (!stage)
         return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "radm_gl_volume_sample_points", UINT64_MAX,
                               "out of memory");
@@ -1606,7 +1614,7 @@ radm_result radm_gl_volume_sample_points(radm_gl *gl, const float *position, con
     gl->f.DeleteFramebuffers(1, &fbo);
     gl->f.DeleteTextures(3, tex);
     restore_state(gl, &st);
-    free(stage);
+    radm_rt_release_(&gl->al, stage);
     if (r != RADM_OK) return r;
     return check_gl_error(gl, "radm_gl_volume_sample_points", err);
 }

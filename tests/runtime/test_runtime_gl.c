@@ -5,6 +5,7 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include <epoxy/gl.h>
 
@@ -1186,6 +1187,115 @@ static void test_gl_contexts_and_misuse(void)
     free(l.bytes);
 }
 
+/* One allocator for the whole runtime (issue 28): the file read and parsed,
+ * the CPU runtime, its volume, the direct-light helper and the GL runtime
+ * all allocate through it; frames allocate nothing; every block is given
+ * back; and each of the GL runtime's allocations failing in turn is an
+ * out-of-memory error that leaks nothing. */
+typedef struct counting {
+    long live, calls, fail_at;
+} counting;
+
+static void *count_alloc(void *user, size_t size)
+{
+    counting *c = user;
+    if (c->fail_at >= 0 && c->calls++ == c->fail_at) return NULL;
+    if (c->fail_at < 0) c->calls++;
+    c->live++;
+    return malloc(size);
+}
+
+static void count_release(void *user, void *ptr)
+{
+    counting *c = user;
+    c->live--;
+    free(ptr);
+}
+
+static void test_gl_one_allocator(void)
+{
+    if (!have_context()) return;
+    radm_synth_options so = {.n = 120,
+                             .m = 100,
+                             .channels = 3,
+                             .tile_size = 32,
+                             .decoder = RADM_BC1_DECODER_D3D10,
+                             .feed = RADM_FEED_DIRECT,
+                             .sparse = 1,
+                             .seed = 97};
+    loaded l;
+    if (!load_synth(&so, &l)) return;
+    char path[] = "radm_one_allocator_XXXXXX";
+    int fd = mkstemp(path);
+    CHECK(fd >= 0);
+    if (fd < 0) return;
+    CHECK((size_t)write(fd, l.bytes, l.size) == l.size);
+    close(fd);
+    counting c = {0, 0, -1};
+    const radm_allocator al = {count_alloc, count_release, &c};
+    radm_error err;
+    memset(&err, 0, sizeof err);
+    radm_file_bytes bytes;
+    radm_asset asset;
+    CHECK_EQ_INT(radm_file_load_with(path, &al, 0, &bytes, &asset, &err), RADM_OK);
+    CHECK_MSG(c.calls >= 2, "the read and the parse allocated %ld blocks through the allocator", c.calls);
+    radm_runtime *rt = NULL;
+    radm_volume *vol = NULL;
+    radm_direct *dl = NULL;
+    radm_gl *gl = NULL;
+    radm_runtime_options ro = {.threads = 2, .allocator = al};
+    CHECK_EQ_INT(radm_runtime_create(&asset, &ro, &rt, &err), RADM_OK);
+    CHECK_EQ_INT(radm_volume_create(&asset, &al, &vol, &err), RADM_OK);
+    CHECK_EQ_INT(radm_direct_create(&asset, &al, &dl, &err), RADM_OK);
+    const long before_gl = c.calls;
+    CHECK_EQ_INT(radm_gl_create_with(&asset, radm_gl_context_get_proc, NULL, &al, &gl, &err), RADM_OK);
+    const long gl_calls = c.calls - before_gl;
+    CHECK_MSG(gl_calls >= 5, "the GL runtime allocated %ld blocks through the allocator", gl_calls);
+    if (rt && vol && dl && gl) {
+        const uint32_t n = asset.meta.patch_count;
+        float *direct = calloc((size_t)n * 3, sizeof(float)), *out = calloc((size_t)n * 3, sizeof(float));
+        radm_light sun = {
+            .type = RADM_LIGHT_DIRECTIONAL, .direction = {0.2f, -1, 0.1f}, .color = {1, 1, 1}, .intensity = 2};
+        const long created = c.calls;
+        for (int f = 0; f < 3; f++) {
+            CHECK_EQ_INT(radm_direct_compute(dl, &sun, 1, RADM_DIRECT_NO_EMISSIVE, direct, &err), RADM_OK);
+            CHECK_EQ_INT(radm_runtime_irradiance(rt, direct, out, &err), RADM_OK);
+            CHECK_EQ_INT(radm_volume_update(vol, out, &err), RADM_OK);
+            CHECK_EQ_INT(radm_gl_set_direct(gl, direct, &err), RADM_OK);
+            CHECK_EQ_INT(radm_gl_solve(gl, 0, NULL, &err), RADM_OK);
+            CHECK_EQ_INT(radm_gl_read_radiosity(gl, out, &err), RADM_OK);
+        }
+        CHECK_MSG(c.calls == created, "frames allocated %ld blocks", c.calls - created);
+        free(direct);
+        free(out);
+    }
+    radm_gl_destroy(gl);
+    radm_direct_destroy(dl);
+    radm_volume_destroy(vol);
+    radm_runtime_destroy(rt);
+    radm_file_unmap(&bytes);
+    CHECK_MSG(c.live == 0, "%ld blocks not given back", c.live);
+    /* each GL allocation failing in turn */
+    CHECK_EQ_INT(radm_file_load(path, &bytes, &asset, &err), RADM_OK);
+    for (long k = 0; k < gl_calls; k++) {
+        counting f = {0, 0, k};
+        const radm_allocator fal = {count_alloc, count_release, &f};
+        radm_gl *g = NULL;
+        memset(&err, 0, sizeof err);
+        CHECK_EQ_INT(radm_gl_create_with(&asset, radm_gl_context_get_proc, NULL, &fal, &g, &err),
+                     RADM_ERROR_OUT_OF_MEMORY);
+        CHECK(g == NULL);
+        CHECK_MSG(f.live == 0, "GL allocation %ld failing leaks %ld blocks", k, f.live);
+    }
+    const radm_allocator half = {count_alloc, NULL, &c};
+    radm_gl *g = NULL;
+    CHECK_EQ_INT(radm_gl_create_with(&asset, radm_gl_context_get_proc, NULL, &half, &g, &err),
+                 RADM_ERROR_INVALID_ARGUMENT);
+    radm_file_unmap(&bytes);
+    unlink(path);
+    free(l.bytes);
+}
+
 static void test_gl_release_context(void)
 {
     CHECK(ctx != NULL);
@@ -1196,4 +1306,4 @@ static void test_gl_release_context(void)
 RADM_TESTS(test_gl_matches_cpu, test_gl_matches_cpu_on_files, test_gl_textures_compressed,
            test_gl_damaged_refused_before_gl, test_gl_missing_s3tc, test_gl_mesa_rule_matches_llvmpipe,
            test_gl_rule_probe, test_gl_volume_matches_cpu, test_gl_ambient_state, test_gl_contexts_and_misuse,
-           test_gl_release_context)
+           test_gl_one_allocator, test_gl_release_context)

@@ -168,6 +168,7 @@ typedef struct checker {
     int stop_first;
     int stopped;
     radm_error *err;
+    const radm_allocator *al; /* the parse's one allocation (NULL: malloc) */
     /* Types whose directory entry was refused: not reported missing again. */
     uint32_t broken_types[RADM_MAX_SECTIONS];
     uint32_t broken_count;
@@ -778,7 +779,9 @@ static int check_perm(checker *c, const radm_section_info *s, int patches_ok)
     }
     /* N is bounded by the PTCH payload present (56 bytes a patch), so this
      * bitmap is at most 1/320 of the file. */
-    uint8_t *seen = calloc((size_t)m->patch_count / 8 + 1, 1);
+    const size_t seen_bytes = (size_t)m->patch_count / 8 + 1;
+    uint8_t *seen = c->al && c->al->alloc ? c->al->alloc(c->al->user, seen_bytes) : malloc(seen_bytes);
+    if (seen) memset(seen, 0, seen_bytes);
     if (!seen) {
         radm_error_set(c->err, RADM_ERROR_OUT_OF_MEMORY, NULL, w, s->offset, "no memory for a %u-bit bitmap",
                        m->patch_count);
@@ -807,7 +810,10 @@ static int check_perm(checker *c, const radm_section_info *s, int patches_ok)
                     p);
         }
     }
-    free(seen);
+    if (c->al && c->al->alloc)
+        c->al->release(c->al->user, seen);
+    else
+        free(seen);
     if (c->stopped) return 0;
     if (ok) c->a->perm = (const uint32_t *)(const void *)s->data;
     return ok;
@@ -1208,6 +1214,15 @@ static void run_checks(checker *c)
 
 radm_result radm_parse(const void *data, size_t size, radm_asset *out, radm_error *err)
 {
+    return radm_parse_with(data, size, NULL, out, err);
+}
+
+radm_result radm_parse_with(const void *data, size_t size, const radm_allocator *allocator, radm_asset *out,
+                            radm_error *err)
+{
+    if (allocator && (allocator->alloc == NULL) != (allocator->release == NULL))
+        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, NULL, "allocator", UINT64_MAX,
+                              "give both alloc and release, or neither");
     if (!out || (!data && size)) {
         return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, NULL, "radm_parse", UINT64_MAX, "no output or no data");
     }
@@ -1220,7 +1235,7 @@ radm_result radm_parse(const void *data, size_t size, radm_asset *out, radm_erro
                               "data must be 8-byte aligned for zero-copy views");
     /* A caller's err that already holds an error must not hide this result. */
     radm_error mine = {0};
-    checker c = {.d = data, .size = size, .a = out, .stop_first = 1, .err = &mine};
+    checker c = {.d = data, .size = size, .a = out, .stop_first = 1, .err = &mine, .al = allocator};
     run_checks(&c);
     if (mine.code != RADM_OK) {
         if (err && err->code == RADM_OK) *err = mine;

@@ -71,12 +71,30 @@ radm_result radm_file_map(const char *path, radm_file_bytes *out, radm_error *er
 
 radm_result radm_file_read(const char *path, radm_file_bytes *out, radm_error *err)
 {
+    return radm_file_read_with(path, NULL, out, err);
+}
+
+static void release_with(const radm_allocator *al, void *p)
+{
+    if (al && al->alloc)
+        al->release(al->user, p);
+    else
+        free(p);
+}
+
+radm_result radm_file_read_with(const char *path, const radm_allocator *allocator, radm_file_bytes *out,
+                                radm_error *err)
+{
     memset(out, 0, sizeof *out);
+    if (allocator && (allocator->alloc == NULL) != (allocator->release == NULL))
+        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, path, "allocator", UINT64_MAX,
+                              "give both alloc and release, or neither");
+    const radm_allocator al = allocator ? *allocator : (radm_allocator){0};
     int fd = -1;
     size_t size = 0;
     radm_result r = open_sized(path, &fd, &size, err);
     if (r != RADM_OK) return r;
-    uint8_t *buf = malloc(size ? size : 1);
+    uint8_t *buf = al.alloc ? al.alloc(al.user, size ? size : 1) : malloc(size ? size : 1);
     if (!buf) {
         close(fd);
         return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, path, "read", UINT64_MAX, "no memory for %zu bytes", size);
@@ -87,7 +105,7 @@ radm_result radm_file_read(const char *path, radm_file_bytes *out, radm_error *e
         if (n < 0 && errno == EINTR) continue;
         if (n <= 0) {
             int e = n < 0 ? errno : EIO;
-            free(buf);
+            release_with(&al, buf);
             close(fd);
             return io_error(err, path, "read", e);
         }
@@ -97,14 +115,21 @@ radm_result radm_file_read(const char *path, radm_file_bytes *out, radm_error *e
     out->data = buf;
     out->size = size;
     out->mapped = 0;
+    out->allocator = al;
     return RADM_OK;
 }
 
 radm_result radm_file_load(const char *path, radm_file_bytes *bytes, radm_asset *asset, radm_error *err)
 {
-    radm_result r = radm_file_map(path, bytes, err);
+    return radm_file_load_with(path, NULL, 1, bytes, asset, err);
+}
+
+radm_result radm_file_load_with(const char *path, const radm_allocator *allocator, int map, radm_file_bytes *bytes,
+                                radm_asset *asset, radm_error *err)
+{
+    radm_result r = map ? radm_file_map(path, bytes, err) : radm_file_read_with(path, allocator, bytes, err);
     if (r != RADM_OK) return r;
-    r = radm_parse(bytes->data, bytes->size, asset, err);
+    r = radm_parse_with(bytes->data, bytes->size, allocator, asset, err);
     if (r != RADM_OK) {
         radm_file_unmap(bytes);
         if (err) { /* the parser knows the section and offset, not the name */
@@ -124,7 +149,7 @@ void radm_file_unmap(radm_file_bytes *bytes)
         if (bytes->mapped)
             munmap((void *)bytes->data, bytes->size);
         else
-            free((void *)bytes->data);
+            release_with(&bytes->allocator, (void *)bytes->data);
     }
     memset(bytes, 0, sizeof *bytes);
 }

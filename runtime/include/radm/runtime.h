@@ -74,16 +74,7 @@ typedef enum radm_runtime_kernel {
                                          entry in the same order, tested) */
 } radm_runtime_kernel;
 
-/* Memory callbacks for everything the library allocates (cgltf style):
- * alloc(user, size) returns size bytes aligned for any type, or NULL;
- * release(user, ptr) frees what alloc returned (ptr is never NULL). Both NULL:
- * malloc and free. The threads of the pool are started with pthread_create,
- * whose own stacks the C library allocates. */
-typedef struct radm_allocator {
-    void *(*alloc)(void *user, size_t size);
-    void (*release)(void *user, void *ptr);
-    void *user;
-} radm_allocator;
+/* radm_allocator: radm/container.h (the container library takes it too). */
 
 /* Options of radm_runtime_create; all-zero (or a NULL pointer) gives the
  * defaults. */

@@ -79,6 +79,13 @@ typedef struct radm_gl radm_gl;
  * its own. */
 RADM_API radm_result radm_gl_create(const radm_asset *asset, radm_gl_get_proc get_proc, void *user, radm_gl **out,
                                     radm_error *err);
+/* radm_gl_create with every host allocation (the handle, its tables, the
+ * read-back and staging buffers) from allocator (NULL: malloc; both
+ * callbacks or neither, else RADM_ERROR_INVALID_ARGUMENT): with
+ * radm_file_load_with, radm_runtime_options.allocator and
+ * radm_direct_create, one allocator serves the whole runtime. */
+RADM_API radm_result radm_gl_create_with(const radm_asset *asset, radm_gl_get_proc get_proc, void *user,
+                                         const radm_allocator *allocator, radm_gl **out, radm_error *err);
 
 /* radm_parse(data, size, asset) then radm_gl_create: a damaged file is
  * refused before any GL call (get_proc is not even called). *asset is the

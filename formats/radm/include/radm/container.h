@@ -217,24 +217,45 @@ typedef struct radm_asset {
 
 /* ---- reading ---------------------------------------------------------------- */
 
+/* Memory callbacks for everything the library allocates (cgltf style):
+ * alloc(user, size) returns size bytes aligned for any type, or NULL;
+ * release(user, ptr) frees what alloc returned (ptr is never NULL). Both NULL:
+ * malloc and free. The CPU runtime's pool threads are started with pthread_create,
+ * whose own stacks the C library allocates. */
+typedef struct radm_allocator {
+    void *(*alloc)(void *user, size_t size);
+    void (*release)(void *user, void *ptr);
+    void *user;
+} radm_allocator;
+
+
 /* Parses and fully checks a .radm image in memory (data 8-byte aligned, size
  * bytes). On success fills *out with views into data and returns RADM_OK; on
  * failure returns the code of the first problem and fills err (section name in
  * where, file byte offset in offset). Allocates only a bitmap of N bits (after
  * N is checked against the bytes present) and frees it before returning. */
 RADM_API radm_result radm_parse(const void *data, size_t size, radm_asset *out, radm_error *err);
+/* radm_parse with its one allocation (the bitmap) through allocator (NULL:
+ * malloc), so that a whole runtime's memory can come from one allocator. */
+RADM_API radm_result radm_parse_with(const void *data, size_t size, const radm_allocator *allocator, radm_asset *out,
+                                     radm_error *err);
 
 /* Bytes of a file, owned by the caller through radm_file_unmap(). */
 typedef struct radm_file_bytes {
     const uint8_t *data;
     size_t size;
-    int mapped; /* 1: mmap; 0: malloc */
+    int mapped;               /* 1: mmap; 0: allocated (allocator's, or malloc) */
+    radm_allocator allocator; /* what radm_file_read_with allocated with (zero: malloc) */
 } radm_file_bytes;
 
 /* Maps path read-only (mmap). An empty file maps to size 0. err->file = path. */
 RADM_API radm_result radm_file_map(const char *path, radm_file_bytes *out, radm_error *err);
 /* Reads path into a malloc'd buffer (for systems or files where mmap is unwanted). */
 RADM_API radm_result radm_file_read(const char *path, radm_file_bytes *out, radm_error *err);
+/* radm_file_read into a buffer from allocator (NULL: malloc); radm_file_unmap
+ * gives it back to the same allocator. */
+RADM_API radm_result radm_file_read_with(const char *path, const radm_allocator *allocator, radm_file_bytes *out,
+                                         radm_error *err);
 /* Releases what radm_file_map/radm_file_read returned; safe on a zeroed struct. */
 RADM_API void radm_file_unmap(radm_file_bytes *bytes);
 
@@ -243,6 +264,11 @@ RADM_API void radm_file_unmap(radm_file_bytes *bytes);
  * record names path (err->file): a damaged file's with the section and the
  * byte offset radm_parse found. On failure nothing stays mapped. */
 RADM_API radm_result radm_file_load(const char *path, radm_file_bytes *bytes, radm_asset *asset, radm_error *err);
+/* radm_file_load whose heap memory (the parse's bitmap; the buffer too when
+ * map is 0: the file is read, not mapped) comes from allocator (NULL:
+ * malloc). */
+RADM_API radm_result radm_file_load_with(const char *path, const radm_allocator *allocator, int map,
+                                         radm_file_bytes *bytes, radm_asset *asset, radm_error *err);
 
 /* ---- validation: every problem, from one table of ids ---------------------- */
 
