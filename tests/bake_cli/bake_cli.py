@@ -545,6 +545,16 @@ def case_files():
     check("cornell.bin" in err and "exists" in err and time.time() - t0 < 5, "a copy's place taken: %s" % err)
     check(not [f for f in os.listdir(w("out")) if f.startswith("c.")], "a refused bake left files")
 
+    # a texture missing beside the input (a warning at load) is no reason to
+    # refuse the bake into another folder: it stays missing beside the output
+    if A.assimp_models:
+        box = os.path.join(A.assimp_models, "BoxTextured-glTF")
+        os.makedirs(w("notex"))
+        for f in ("BoxTextured.gltf", "BoxTextured0.bin"):
+            shutil.copy(os.path.join(box, f), w("notex", f))
+        bake(w("notex", "BoxTextured.gltf"), w("notex-out", "b.gltf"), "--patches", "150")
+        check(os.path.isfile(w("notex-out", "BoxTextured0.bin")), "the buffer was not copied")
+
     # URIs out of the folder, each refused with its JSON pointer
     with open(w("in", "cornell.gltf")) as f:
         base = json.load(f)

@@ -954,6 +954,10 @@ static void copy_files(const char *in_path, const char *out_path, const std::vec
         return false;
     };
     for (const Copy &c : copies) {
+        struct stat src;
+        // a missing file (a texture: the load warned and went on without
+        // it) stays missing beside the output as it was beside the input
+        if (stat(c.from.c_str(), &src) != 0) continue;
         std::vector<unsigned char> data;
         try {
             data = read_file(c.from.c_str());
