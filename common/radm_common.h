@@ -6,6 +6,7 @@
 #ifndef RADM_COMMON_H
 #define RADM_COMMON_H
 
+#include <math.h>
 #include <stdint.h>
 #include <time.h>
 #include <unistd.h>
@@ -42,6 +43,31 @@ static inline void radm_cross3(const double a[3], const double b[3], double o[3]
 /* The radical inverse of i in base b: the Halton sequence's coordinates
  * (the bake's face rays, and the patch reference that looks through the
  * same faces). */
+/* KHR_lights_punctual's falloff of a point or spot light at distance d > 0
+ * (metres): 1 / d^2, windowed to 0 at range by (1 - (d / range)^4)^2 when
+ * range > 0 (0: infinite). The one formula of the runtime's direct-light
+ * helper, the renderers and the bake's sender weights. */
+static inline double radm_khr_falloff(double d, double range)
+{
+    double a = 1.0 / (d * d);
+    if (range > 0.0) {
+        const double q = d / range, w = 1.0 - q * q * q * q;
+        a *= w > 0.0 ? w * w : 0.0;
+    }
+    return a;
+}
+
+/* A spot light's cone at cd, the cosine of the angle between its axis and
+ * the direction to the point: smoothstep-free KHR form, the square of the
+ * clamped linear ramp from the outer cone (0) to the inner one (1). */
+static inline double radm_khr_cone(double cd, double inner, double outer)
+{
+    const double co = cos(outer), ci = cos(inner);
+    double s = (cd - co) / fmax(1e-3, ci - co);
+    s = s < 0.0 ? 0.0 : s > 1.0 ? 1.0 : s;
+    return s * s;
+}
+
 static inline double radm_halton(uint32_t i, uint32_t b)
 {
     double f = 1.0, r = 0.0;

@@ -39,20 +39,14 @@ static void light_at(const radm_rt *rt, const radm_patch_set *set, const radm_li
         if (!(dist > 0)) return;
         for (int k = 0; k < 3; k++) L[k] /= dist;
         const double dm = dist * h;
-        atten = 1.0 / (dm * dm);
-        if (l->range > 0.0f) {
-            const double q = dm / l->range, w = fmax(0.0, 1.0 - q * q * q * q);
-            atten *= w * w;
-        }
+        atten = radm_khr_falloff(dm, l->range);
         if (l->type == RADM_LIGHT_SPOT) {
             const double dl =
                 sqrt((double)l->direction[0] * l->direction[0] + (double)l->direction[1] * l->direction[1] +
                      (double)l->direction[2] * l->direction[2]);
             if (!(dl > 0)) return;
             const double cd = -(L[0] * l->direction[0] + L[1] * l->direction[1] + L[2] * l->direction[2]) / dl;
-            const double co = cos((double)l->outer_cone), ci = cos((double)l->inner_cone);
-            const double s = fmin(1.0, fmax(0.0, (cd - co) / fmax(1e-3, ci - co)));
-            atten *= s * s;
+            atten *= radm_khr_cone(cd, l->inner_cone, l->outer_cone);
         }
     }
     const double cosine = L[0] * n[0] + L[1] * n[1] + L[2] * n[2];

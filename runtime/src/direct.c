@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "radm/runtime.h"
+#include "radm_common.h" /* radm_khr_falloff, radm_khr_cone */
 #include "runtime_internal.h"
 
 /* Grids up to 2^27 voxels (16 MiB of bits) get the occupancy bitset. */
@@ -301,22 +302,13 @@ radm_result radm_direct_compute(const radm_direct *dr, const radm_light *lights,
                 dist = sqrt(L[0] * L[0] + L[1] * L[1] + L[2] * L[2]);
                 if (dist <= 0.0) continue;
                 for (int k = 0; k < 3; k++) L[k] /= dist;
-                atten = 1.0 / (dist * dist);
-                if (l->range > 0.0f) {
-                    double q = dist / l->range;
-                    double w = 1.0 - q * q * q * q;
-                    w = w < 0.0 ? 0.0 : w;
-                    atten *= w * w;
-                }
+                atten = radm_khr_falloff(dist, l->range);
                 if (l->type == RADM_LIGHT_SPOT) {
                     double dl =
                         sqrt((double)l->direction[0] * l->direction[0] + (double)l->direction[1] * l->direction[1] +
                              (double)l->direction[2] * l->direction[2]);
                     double cd = -(L[0] * l->direction[0] + L[1] * l->direction[1] + L[2] * l->direction[2]) / dl;
-                    double co = cos((double)l->outer_cone), ci = cos((double)l->inner_cone);
-                    double s = (cd - co) / fmax(1e-3, ci - co);
-                    s = s < 0.0 ? 0.0 : s > 1.0 ? 1.0 : s;
-                    atten *= s * s;
+                    atten *= radm_khr_cone(cd, l->inner_cone, l->outer_cone);
                 }
             }
             double cosine = L[0] * n[0] + L[1] * n[1] + L[2] * n[2];

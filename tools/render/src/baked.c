@@ -33,6 +33,7 @@
 #include "radm/runtime.h"
 #include "rt.h"
 #include "transfer_eval.h"
+#include "radm/pipeline.h" /* radm_pipeline_scene_lights */
 #include "radm_common.h"
 
 typedef struct bk_job {
@@ -649,7 +650,7 @@ static radm_result patch_light(const radm_baked *b, const radm_scene *scene, con
 {
     const radm_asset *asset = &b->asset;
     const uint32_t n = asset->meta.patch_count;
-    te_light *lights = calloc(scene->light_count ? scene->light_count : 1, sizeof *lights);
+    radm_light *lights = calloc(scene->light_count ? scene->light_count : 1, sizeof *lights);
     /* The direct light at each patch against the real triangles (the voxel
      * model's occluders are up to a voxel too big: a sun through a roof
      * opening would lose much of what it lights; its emitter faces sit up to
@@ -659,19 +660,7 @@ static radm_result patch_light(const radm_baked *b, const radm_scene *scene, con
     if (!lights || !punctual)
         r = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, b->radm_path, "render", UINT64_MAX,
                            "out of memory for %u patches", n);
-    for (uint32_t i = 0; r == RADM_OK && i < scene->light_count; i++) {
-        const radm_scene_light *l = &scene->lights[i];
-        lights[i].type = l->type == RADM_SCENE_LIGHT_POINT  ? TE_POINT
-                         : l->type == RADM_SCENE_LIGHT_SPOT ? TE_SPOT
-                                                            : TE_DIRECTIONAL;
-        memcpy(lights[i].position, l->position, sizeof l->position);
-        memcpy(lights[i].direction, l->direction, sizeof l->direction);
-        memcpy(lights[i].color, l->color, sizeof l->color);
-        lights[i].intensity = l->intensity;
-        lights[i].range = l->range;
-        lights[i].inner_cone = l->inner_cone;
-        lights[i].outer_cone = l->outer_cone;
-    }
+    if (r == RADM_OK) radm_pipeline_scene_lights(scene, lights);
     if (r == RADM_OK) r = patch_direct(scene, asset, o->area_samples, o->threads, punctual, err);
     *driver_rule = RADM_BC1_DECODER_INVALID;
     if (r == RADM_OK)

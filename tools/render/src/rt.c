@@ -275,22 +275,14 @@ int rt_light_irradiance(const rt_scene *rt, uint32_t i, const float p[3], const 
         for (int k = 0; k < 3; k++) L[k] = (double)l->position[k] - p[k];
         dist = sqrt(L[0] * L[0] + L[1] * L[1] + L[2] * L[2]);
         if (!(dist > 0.0)) return 0;
-        atten = 1.0 / (dist * dist);
-        if (l->range > 0.0f) {
-            double q = dist / l->range, w = 1.0 - q * q * q * q;
-            w = w < 0.0 ? 0.0 : w;
-            atten *= w * w;
-        }
+        atten = radm_khr_falloff(dist, l->range);
     }
     double len = sqrt(L[0] * L[0] + L[1] * L[1] + L[2] * L[2]);
     if (!(len > 0.0)) return 0;
     for (int k = 0; k < 3; k++) L[k] /= len;
     if (l->type == RADM_SCENE_LIGHT_SPOT) {
         double cd = -(L[0] * l->direction[0] + L[1] * l->direction[1] + L[2] * l->direction[2]);
-        double co = cos((double)l->outer_cone), ci = cos((double)l->inner_cone);
-        double sm = (cd - co) / fmax(1e-3, ci - co);
-        sm = sm < 0.0 ? 0.0 : sm > 1.0 ? 1.0 : sm;
-        atten *= sm * sm;
+        atten *= radm_khr_cone(cd, l->inner_cone, l->outer_cone);
     }
     double cosine = L[0] * n[0] + L[1] * n[1] + L[2] * n[2];
     if (cosine <= 0.0 || atten <= 0.0) return 0;

@@ -9,35 +9,21 @@
 #include "radm/runtime.h"
 #include "radm/runtime_gl.h"
 
-radm_result te_indirect(const radm_asset *asset, const te_light *lights, uint32_t light_count, const float *punctual,
+radm_result te_indirect(const radm_asset *asset, const radm_light *lights, uint32_t light_count, const float *punctual,
                         const radm_render_options *opts, float *indirect, double *solve_ms,
                         radm_bc1_decoder *driver_rule, radm_gl **keep_gl, radm_error *err)
 {
     *driver_rule = RADM_BC1_DECODER_INVALID;
     if (keep_gl) *keep_gl = NULL;
     const uint32_t n = asset->meta.patch_count;
-    radm_light *rl = calloc(light_count ? light_count : 1, sizeof *rl);
     float *direct = malloc(sizeof(float) * 3 * (size_t)n);
     float *b = malloc(sizeof(float) * 3 * (size_t)n);
     radm_runtime *rt = NULL;
     radm_direct *own_direct = NULL;
     radm_result r = RADM_OK;
-    if (!rl || !direct || !b) {
+    if (!direct || !b) {
         r = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "render", UINT64_MAX, "out of memory for %u patches", n);
         goto done;
-    }
-    for (uint32_t i = 0; i < light_count; i++) {
-        const te_light *l = &lights[i];
-        rl[i].type = l->type == TE_POINT  ? RADM_LIGHT_POINT
-                     : l->type == TE_SPOT ? RADM_LIGHT_SPOT
-                                          : RADM_LIGHT_DIRECTIONAL;
-        memcpy(rl[i].position, l->position, sizeof rl[i].position);
-        memcpy(rl[i].direction, l->direction, sizeof rl[i].direction);
-        memcpy(rl[i].color, l->color, sizeof rl[i].color);
-        rl[i].intensity = l->intensity;
-        rl[i].range = l->range;
-        rl[i].inner_cone = l->inner_cone;
-        rl[i].outer_cone = l->outer_cone;
     }
     /* D from the asset alone (radm_direct: no pool) for the GL backend, the
      * CPU runtime's own for the CPU one. */
@@ -54,7 +40,7 @@ radm_result te_indirect(const radm_asset *asset, const te_light *lights, uint32_
     /* Given the direct irradiance, the helper adds only what the feed asks
      * besides it: the emission for a feed-emission file. */
     if (r == RADM_OK)
-        r = radm_direct_compute(dl, rl, punctual ? 0 : light_count, punctual ? RADM_DIRECT_NO_EMISSIVE : 0, direct,
+        r = radm_direct_compute(dl, lights, punctual ? 0 : light_count, punctual ? RADM_DIRECT_NO_EMISSIVE : 0, direct,
                                 err);
     if (r != RADM_OK) goto done;
     for (uint32_t p = 0; punctual && p < n; p++)
@@ -100,7 +86,6 @@ radm_result te_indirect(const radm_asset *asset, const te_light *lights, uint32_
 done:
     radm_runtime_destroy(rt);
     radm_direct_destroy(own_direct);
-    free(rl);
     free(direct);
     free(b);
     return r;
@@ -130,7 +115,7 @@ radm_result te_sample_points(struct radm_gl *gl, const float *position, const fl
 
 void te_release(struct radm_gl *gl) { (void)gl; }
 
-radm_result te_indirect(const radm_asset *asset, const te_light *lights, uint32_t light_count, const float *punctual,
+radm_result te_indirect(const radm_asset *asset, const radm_light *lights, uint32_t light_count, const float *punctual,
                         const radm_render_options *opts, float *indirect, double *solve_ms,
                         radm_bc1_decoder *driver_rule, struct radm_gl **keep_gl, radm_error *err)
 {

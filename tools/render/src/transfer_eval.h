@@ -8,14 +8,7 @@
 #include "radm/container.h"
 #include "radm/render.h"
 #include "radm/result.h"
-
-/* A punctual light in neutral form (KHR_lights_punctual, world space). */
-typedef enum te_light_type { TE_POINT = 0, TE_SPOT = 1, TE_DIRECTIONAL = 2 } te_light_type;
-typedef struct te_light {
-    te_light_type type;
-    float position[3], direction[3], color[3];
-    float intensity, range, inner_cone, outer_cone;
-} te_light;
+#include "radm/runtime.h" /* radm_light: the one light type */
 
 /* Evaluates one frame of the transfer under the lights on the chosen
  * backend and returns, per patch (indirect[N * 3], patch order), the part
@@ -29,7 +22,7 @@ typedef struct te_light {
  * solve_ms: the solve's time; driver_rule: for the GL backend the BC1 rule
  * the driver follows (radm_gl_driver_rule), else RADM_BC1_DECODER_INVALID. */
 struct radm_gl;
-radm_result te_indirect(const radm_asset *asset, const te_light *lights, uint32_t light_count, const float *punctual,
+radm_result te_indirect(const radm_asset *asset, const radm_light *lights, uint32_t light_count, const float *punctual,
                         const radm_render_options *opts, float *indirect, double *solve_ms,
                         radm_bc1_decoder *driver_rule, struct radm_gl **keep_gl, radm_error *err);
 
