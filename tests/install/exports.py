@@ -19,8 +19,10 @@ def main():
     exported = set()
     for line in out.splitlines():
         parts = line.split()
-        if len(parts) >= 3 and parts[-1] not in TOOLCHAIN:
-            exported.add(parts[-1].split("@")[0])
+        name = parts[-1].split("@")[0] if len(parts) >= 3 else ""
+        # the toolchain's own, and what sanitizers add (__odr_asan.radm_magic)
+        if name and name not in TOOLCHAIN and not name.startswith(("__odr_asan", "__asan", "__ubsan", "__sancov")):
+            exported.add(name)
     declared = set()
     decl = re.compile(r"RADM_API\b[^;{]*?\b(radm_[a-z0-9_]+)\s*[(\[]", re.S)
     for h in headers:
