@@ -613,13 +613,16 @@ def case_files():
     if not require(shutil.which("strace"), "strace", "apt-get install strace, or run bash scripts/setup.sh"):
         return
     old = open(w("out", "b.radm"), "rb").read()
+    # LeakSanitizer cannot run under ptrace (the sanitizer build's runs)
+    traced = dict(os.environ)
+    traced["ASAN_OPTIONS"] = (traced.get("ASAN_OPTIONS", "") + ":detect_leaks=0").lstrip(":")
     for n in range(1, 6):
         k = w("kill%d" % n)
         shutil.copytree(w("out"), k)
         p = subprocess.run(["strace", "-f", "-qq", "-o", os.devnull, "-e", "trace=rename",
                             "-e", "inject=rename:error=EIO:signal=KILL:when=%d" % n, A.radm, "bake",
                             w("in", "cornell.gltf"), "-o", os.path.join(k, "b.gltf"), "--patches", "200",
-                            "--quiet"], capture_output=True, text=True)
+                            "--quiet"], capture_output=True, text=True, env=traced)
         check(p.returncode in (0, -9, 137), "killed re-bake %d: exit %d %s" % (n, p.returncode, p.stderr[-500:]))
         run(0, A.radm, "validate", os.path.join(k, "b.gltf"))
         # the next bake finishes the job and leaves no side copy
@@ -631,7 +634,8 @@ def case_files():
     shutil.copytree(w("out"), k)
     p = subprocess.run(["strace", "-f", "-qq", "-o", os.devnull, "-e", "trace=rename",
                         "-e", "inject=rename:error=EIO:when=2", A.radm, "bake", w("in", "cornell.gltf"), "-o",
-                        os.path.join(k, "b.gltf"), "--patches", "200", "--quiet"], capture_output=True, text=True)
+                        os.path.join(k, "b.gltf"), "--patches", "200", "--quiet"], capture_output=True, text=True,
+                       env=traced)
     check(p.returncode == 1 and "b.gltf" in p.stderr, "a failed glTF write: exit %d %s" % (p.returncode, p.stderr))
     run(0, A.radm, "validate", os.path.join(k, "b.gltf"))
     check(open(os.path.join(k, "b.radm"), "rb").read() == old, "a failed re-bake changed the old .radm")
