@@ -116,6 +116,13 @@ static int occupied(const radm_direct *d, uint64_t linear)
 static const float axis_normal[RADM_AXIS_COUNT][3] = {{1, 0, 0},  {-1, 0, 0}, {0, 1, 0},
                                                       {0, -1, 0}, {0, 0, 1},  {0, 0, -1}};
 
+/* floor(x) as an integer, without libm's call (x finite, |x| < 2^62). */
+static inline int64_t ifloor(double x)
+{
+    const int64_t i = (int64_t)x;
+    return i - (x < (double)i);
+}
+
 /* Amanatides-Woo march of the segment a -> b through the grid. Returns 0 at
  * the first opaque voxel, 1 when none is crossed. The voxel holding a (when
  * skip_start) and the voxel holding b (when skip_end) do not count. */
@@ -130,8 +137,8 @@ static int march(const radm_direct *dr, const double a[3], const double b[3], in
         dims[k] = meta->grid_dims[k];
         ga[k] = (a[k] - meta->grid_origin[k]) / h;
         d[k] = (b[k] - meta->grid_origin[k]) / h - ga[k];
-        start[k] = (int64_t)floor(ga[k]);
-        end[k] = (int64_t)floor(ga[k] + d[k]);
+        start[k] = ifloor(ga[k]);
+        end[k] = ifloor(ga[k] + d[k]);
     }
     /* Clip to the grid box [0, dims]. */
     for (int k = 0; k < 3; k++) {
@@ -151,7 +158,7 @@ static int march(const radm_direct *dr, const double a[3], const double b[3], in
     if (!(t0 < t1)) return 1;
     for (int k = 0; k < 3; k++) {
         double p = ga[k] + d[k] * t0;
-        v[k] = (int64_t)floor(p);
+        v[k] = ifloor(p);
         if (v[k] < 0) v[k] = 0;
         if (v[k] >= dims[k]) v[k] = dims[k] - 1;
         if (d[k] > 0.0) {
@@ -170,9 +177,13 @@ static int march(const radm_direct *dr, const double a[3], const double b[3], in
     }
     const uint64_t dx = (uint64_t)dims[0], dy = (uint64_t)dims[1];
     const int64_t limit = dims[0] + dims[1] + dims[2] + 3;
+    /* v moves monotonically along each axis: it is the start voxel at the
+     * first step or never, and the end voxel only if that lies in the grid */
+    const int end_inside =
+        end[0] >= 0 && end[0] < dims[0] && end[1] >= 0 && end[1] < dims[1] && end[2] >= 0 && end[2] < dims[2];
     for (int64_t n = 0; n < limit; n++) {
-        const int at_start = v[0] == start[0] && v[1] == start[1] && v[2] == start[2];
-        const int at_end = v[0] == end[0] && v[1] == end[1] && v[2] == end[2];
+        const int at_start = n == 0 && v[0] == start[0] && v[1] == start[1] && v[2] == start[2];
+        const int at_end = end_inside && v[0] == end[0] && v[1] == end[1] && v[2] == end[2];
         if (!(skip_start && at_start) && !(skip_end && at_end)) {
             const uint64_t linear = (uint64_t)v[0] + dx * ((uint64_t)v[1] + dy * (uint64_t)v[2]);
             if (occupied(dr, linear)) return 0;
@@ -287,7 +298,8 @@ radm_result radm_direct_compute(const radm_direct *dr, const radm_light *lights,
              * (occupied) voxel or up to half a voxel beside it. */
             const double lo = (double)meta->grid_origin[k] + ((double)pa->voxel[k] + 1e-3) * meta->voxel_size;
             const double hi = lo + (1.0 - 2e-3) * meta->voxel_size;
-            o[k] = k == ax ? (double)cf[k] + 1e-3 * meta->voxel_size * n[k] : fmin(fmax(c[k], lo), hi);
+            const double cl = c[k] > lo ? c[k] : lo; /* fmin(fmax(c, lo), hi) for finite c, without libm */
+            o[k] = k == ax ? (double)cf[k] + 1e-3 * meta->voxel_size * n[k] : cl < hi ? cl : hi;
         }
         for (uint32_t i = 0; i < light_count; i++) {
             const radm_light *l = &lights[i];

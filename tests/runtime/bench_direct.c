@@ -6,6 +6,7 @@
  *     radm_bench_direct [--frames K] FILE.radm ...
  *
  * Not run by ctest (label-free benchmark; docs/BENCHMARKS.md). */
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -75,6 +76,15 @@ int main(int argc, char **argv)
             qsort(t + (size_t)c * frames, (size_t)frames, sizeof *t, cmp_d);
             med[c] = t[(size_t)c * frames + frames / 2] * 1e3;
         }
+        /* the helper's output, as bits: an optimisation must not change it */
+        uint64_t hash = 1469598103934665603ull;
+        if (radm_direct_light(rt, lights, 2, RADM_DIRECT_NO_EMISSIVE, direct, &err) == RADM_OK)
+            for (size_t k = 0; k < (size_t)n * 3; k++) {
+                uint32_t u;
+                memcpy(&u, &direct[k], 4);
+                hash = (hash ^ u) * 1099511628211ull;
+            }
+        fprintf(stderr, "radm_bench_direct: %s: output hash %016llx\n", argv[i], (unsigned long long)hash);
         const char *name = strrchr(argv[i], '/') ? strrchr(argv[i], '/') + 1 : argv[i];
         printf("| %s | %u | %u x %u x %u | %.3f | %.3f | %.3f | %.3f | %.2f |\n", name, n, m->grid_dims[0],
                m->grid_dims[1], m->grid_dims[2], med[0], med[1], med[2], med[3], med[3] / med[0]);
