@@ -33,13 +33,23 @@ function(radm_tool_target target output)
   add_executable(${target} main.c ${RADM_CMD_SOURCES} ${RADM_TOOL_EXTRA})
   set_target_properties(${target} PROPERTIES OUTPUT_NAME ${output})
   target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
-  target_link_libraries(${target} PRIVATE radm_cli radm_container m)
-  foreach(lib radm_bake radm_gltf radm_runtime radm_runtime_gl radm_render radm_gl_context PkgConfig::GLFW radm_report radm_image radm_synth)
-    if(TARGET ${lib})
-      target_link_libraries(${target} PRIVATE ${lib})
-    endif()
-  endforeach()
+  # What every command needs: the container, the glTF importer and writer,
+  # the bake, the CPU runtime, the renderer, the report, images, the
+  # synthetic files of `radm bench`.
+  target_link_libraries(${target} PRIVATE radm_cli radm_container radm_gltf radm_bake radm_runtime radm_render
+                        radm_report radm_image radm_synth m)
+  # The GL commands (render/compare --backend gl, view, report's GL rows):
+  # the GL runtime, the headless EGL context and GLFW's window. A tree
+  # configured with RADM_BUILD_GL=OFF (scripts/fuzz.sh builds only the fuzz
+  # targets in one) has no radm-full to build.
+  if(TARGET radm_runtime_gl)
+    target_link_libraries(${target} PRIVATE radm_runtime_gl radm_gl_context PkgConfig::GLFW)
+  endif()
   target_compile_definitions(${target} PRIVATE RADM_HAVE_GLTF_CLI=1)
+  # `radm demo` (cmd_demo.c): where the built-in scene is, in the source
+  # tree and once installed
+  target_compile_definitions(${target} PRIVATE RADM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                             RADM_DATA_DIR="${CMAKE_INSTALL_FULL_DATADIR}/radm")
   radm_defaults(${target})
   install(TARGETS ${target} RUNTIME DESTINATION ${CMAKE_INSTALL_LIBEXECDIR}/radm)
 endfunction()

@@ -26,8 +26,3 @@ if(TARGET radm_gl_context AND TARGET PkgConfig::EPOXY)
   target_compile_definitions(radm_report PRIVATE RADM_REPORT_HAVE_GL=1)
 endif()
 radm_defaults(radm_report)
-# For `radm demo` (tools/radm/cmd_demo.c, in the radm executable, which links
-# this library): where the built-in scene is.
-include(GNUInstallDirs)
-target_compile_definitions(radm_report PUBLIC RADM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-                           RADM_DATA_DIR="${CMAKE_INSTALL_FULL_DATADIR}/radm")
