@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # fresh-check.sh: proves the README's two commands on a clean Debian 12.
 #
-#   sudo bash scripts/fresh-check.sh [--keep] [--root DIR] [--mirror URL]
+#   sudo bash scripts/fresh-check.sh [--readme] [--keep] [--root DIR] [--mirror URL]
 #
 # Builds a minbase bookworm root with debootstrap (from Debian's packages,
 # nothing else), copies this tree into it (the files git tracks plus the
@@ -12,6 +12,10 @@
 #   2. bash scripts/demo.sh  (the README's main job)
 #
 # printing the time of each and PASS or FAIL. Exit 0 only when both pass.
+# --readme: the README's two commands exactly as a user types them (no
+# CI=true): `bash scripts/demo.sh`, then `bash scripts/test.sh` (setup, the
+# build, every test once; a missing optional tool would be a skip, which the
+# summary counts). About half the time: no sanitizer pass, no fuzzing.
 # Too slow for every CI run (about 30 to 60 minutes on 2 cores, most of it
 # apt-get and the two test passes); run it before a change to setup.sh,
 # the CMake files or the npm pins lands. The root is made afresh and removed
@@ -23,12 +27,14 @@ here=$(cd "$(dirname "$0")/.." && pwd)
 root=/var/tmp/radm-fresh-root
 mirror=http://deb.debian.org/debian
 keep=0
+readme=0
 while [ $# -gt 0 ]; do
   case $1 in
+  --readme) readme=1; shift ;;
   --keep) keep=1; shift ;;
   --root) root=$2; shift 2 ;;
   --mirror) mirror=$2; shift 2 ;;
-  -h|--help) sed -n '2,19p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+  -h|--help) sed -n '2,24p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
   *) echo "fresh-check: unknown option $1 (try --help)" >&2; exit 2 ;;
   esac
 done
@@ -114,8 +120,10 @@ echo "fresh-check: tree copied ($(du -sh "$root/src/radm" | cut -f1)) into $root
 # Runs one command inside the root with a clean environment and no stdin.
 extra_env=()
 [ -n "${NODE_EXTRA_CA_CERTS:-}" ] && extra_env+=("NODE_EXTRA_CA_CERTS=$NODE_EXTRA_CA_CERTS")
+ci_env=CI=true
+[ "$readme" -eq 1 ] && ci_env=CI=
 inside() {
-  chroot "$root" /usr/bin/env -i HOME=/root LANG=C.UTF-8 TERM=dumb CI=true "${extra_env[@]}" \
+  chroot "$root" /usr/bin/env -i HOME=/root LANG=C.UTF-8 TERM=dumb "$ci_env" "${extra_env[@]}" \
     PATH=/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin \
     /bin/bash -c "cd /src/radm && $1" </dev/null
 }
@@ -144,7 +152,14 @@ if [ "$clean" -eq 1 ]; then
 else
   printf 'fresh-check: reused root (not clean) ready in %d s\n' "$t_root"
 fi
-step ci "bash .ci/run"
-step demo "bash scripts/demo.sh"
+if [ "$readme" -eq 1 ]; then
+  step demo "bash scripts/demo.sh"
+  step test "bash scripts/test.sh"
+  skipped=$(grep -c "\*\*\*Skipped\|Not Run" "$root.test.log" || true)
+  printf 'fresh-check: tests skipped or not run: %s\n' "$skipped"
+else
+  step ci "bash .ci/run"
+  step demo "bash scripts/demo.sh"
+fi
 printf 'fresh-check: total %d s\n' "$(( $(now) - t0 ))"
 exit $status
