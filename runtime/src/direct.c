@@ -243,9 +243,7 @@ static radm_result check_light(const radm_light *l, uint32_t i, radm_error *err)
 radm_result radm_direct_light(const radm_runtime *rt, const radm_light *lights, uint32_t light_count, uint32_t flags,
                               float *direct, radm_error *err)
 {
-    if (!rt)
-        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "radm_direct_light", UINT64_MAX,
-                              "the runtime is NULL");
+    if (!rt) return radm_rt_null_(err, "radm_direct_light", "the runtime");
     return radm_direct_compute(radm_runtime_direct(rt), lights, light_count, flags, direct, err);
 }
 
@@ -253,10 +251,10 @@ radm_result radm_direct_compute(const radm_direct *dr, const radm_light *lights,
                                 float *direct, radm_error *err)
 {
     if (!dr || !direct || (!lights && light_count))
-        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "radm_direct_compute", UINT64_MAX, "%s is NULL",
-                              !dr       ? "the direct-light helper"
-                              : !direct ? "direct"
-                                        : "lights");
+        return radm_rt_null_(err, "radm_direct_compute",
+                             !dr       ? "the direct-light helper"
+                             : !direct ? "direct"
+                                       : "lights");
     const radm_asset *a = dr->asset;
     const radm_meta *meta = &a->meta;
     const int feed_direct = meta->feed == RADM_FEED_DIRECT;

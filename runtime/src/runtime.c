@@ -578,10 +578,7 @@ radm_result radm_runtime_begin(radm_runtime *rt, radm_runtime_output what, const
                                radm_error *err)
 {
     if (!rt || !direct || !out)
-        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "radm_runtime_begin", UINT64_MAX, "%s is NULL",
-                              !rt       ? "the runtime"
-                              : !direct ? "direct"
-                                        : "out");
+        return radm_rt_null_(err, "radm_runtime_begin", !rt ? "the runtime" : !direct ? "direct" : "out");
     if (direct == out)
         return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "radm_runtime_begin", UINT64_MAX,
                               "direct and out are the same array (the frame reads one while it writes the other)");
@@ -625,21 +622,10 @@ void radm_runtime_solve_rows(radm_runtime *rt, uint32_t first, uint32_t count)
     memset(rt->row_done + first, 1, end - first);
 }
 
-radm_result radm_runtime_end(radm_runtime *rt, radm_error *err)
+/* Closes the open frame: the patches outside the matrix. */
+static void close_frame(radm_runtime *rt)
 {
-    if (!rt)
-        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "radm_runtime_end", UINT64_MAX,
-                              "the runtime is NULL");
-    if (!rt->job_open)
-        return radm_error_set(err, RADM_ERROR_STATE, "", "radm_runtime_end", UINT64_MAX,
-                              "no frame is open (radm_runtime_begin failed or was not called)");
     rt->job_open = 0;
-    const uint32_t rows = rt->mp / 4;
-    for (uint32_t r = 0; r < rows; r++)
-        if (!rt->row_done[r])
-            return radm_error_set(err, RADM_ERROR_STATE, "", "radm_runtime_end", UINT64_MAX,
-                                  "row %u of %u was never solved (radm_runtime_solve_rows): the frame is not whole", r,
-                                  rows);
     const radm_asset *a = rt->asset;
     for (uint32_t i = 0; i < rt->outside_count; i++) {
         const uint32_t p = rt->outside[i];
@@ -652,6 +638,23 @@ radm_result radm_runtime_end(radm_runtime *rt, radm_error *err)
             rt->job_out[(size_t)p * 3 + c] = v;
         }
     }
+}
+
+radm_result radm_runtime_end(radm_runtime *rt, radm_error *err)
+{
+    if (!rt) return radm_rt_null_(err, "radm_runtime_end", "the runtime");
+    if (!rt->job_open)
+        return radm_error_set(err, RADM_ERROR_STATE, "", "radm_runtime_end", UINT64_MAX,
+                              "no frame is open (radm_runtime_begin failed or was not called)");
+    const uint32_t rows = rt->mp / 4;
+    for (uint32_t r = 0; r < rows; r++)
+        if (!rt->row_done[r]) {
+            rt->job_open = 0;
+            return radm_error_set(err, RADM_ERROR_STATE, "", "radm_runtime_end", UINT64_MAX,
+                                  "row %u of %u was never solved (radm_runtime_solve_rows): the frame is not whole", r,
+                                  rows);
+        }
+    close_frame(rt);
     return RADM_OK;
 }
 
@@ -674,8 +677,8 @@ static radm_result run_frame(radm_runtime *rt, const float *direct, float *out, 
         while (rt->pending) pthread_cond_wait(&rt->done_cond, &rt->lock);
         pthread_mutex_unlock(&rt->lock);
     }
-    memset(rt->row_done, 1, rt->mp / 4); /* the pool ran every row */
-    return radm_runtime_end(rt, err);
+    close_frame(rt); /* the pool ran every row */
+    return RADM_OK;
 }
 
 radm_result radm_runtime_solve(radm_runtime *rt, const float *direct, float *radiosity, radm_error *err)
@@ -897,9 +900,7 @@ static radm_result start_pool(radm_runtime *rt, uint32_t threads, radm_error *er
 radm_result radm_runtime_create(const radm_asset *asset, const radm_runtime_options *options, radm_runtime **out,
                                 radm_error *err)
 {
-    if (!asset || !out)
-        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "radm_runtime_create", UINT64_MAX, "%s is NULL",
-                              !asset ? "the asset" : "out");
+    if (!asset || !out) return radm_rt_null_(err, "radm_runtime_create", !asset ? "the asset" : "out");
     *out = NULL;
     radm_runtime_options opt;
     memset(&opt, 0, sizeof opt);

@@ -145,22 +145,17 @@ struct radm_gl {
     char renderer[128], version[128];
     /* The driver's BC1 rule, from the probe at create (0: none of the four) */
     radm_bc1_decoder file_rule, driver_rule;
-    /* The rules differ (or the driver follows none of the four): the tiles
-     * are raw blocks in RG32UI textures, decoded in the matrix pass by the
-     * file's rule (radm_gl_decodes_in_shader). */
-    int shader_bc1;
     uint32_t probe_mismatch[RADM_BC1_DECODER_MAX_ENUM], probe_values;
 };
 
 /* ---- small helpers -------------------------------------------------------- */
 
-#define gl_fail(err, where, ...) radm_error_set((err), RADM_ERROR_GL, "", (where), UINT64_MAX, __VA_ARGS__)
+/* The rules differ (or the driver follows none of the four): the tiles are
+ * raw blocks in RG32UI textures, decoded in the matrix pass by the file's
+ * rule (radm_gl_decodes_in_shader). */
+static int decodes_in_shader(const radm_gl *gl) { return gl->driver_rule != gl->file_rule; }
 
-/* A NULL handle or pointer: refused in every build (not only by assert). */
-static radm_result null_argument(radm_error *err, const char *where, const char *what)
-{
-    return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", where, UINT64_MAX, "%s is NULL", what);
-}
+#define gl_fail(err, where, ...) radm_error_set((err), RADM_ERROR_GL, "", (where), UINT64_MAX, __VA_ARGS__)
 
 /* The current-context query of EGL or GLX, whichever the engine's get_proc
  * resolves and reports a context from (radm_gl_create's): 1 found, 0 a
@@ -885,7 +880,7 @@ static radm_result upload_tiles(radm_gl *gl, const radm_asset *a, radm_error *er
             gl->f.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
             gl->f.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAX_LEVEL, 0);
             gl->tile_textures[(size_t)ty * gl->tiles_x + tx] = t;
-            if (gl->shader_bc1) {
+            if (decodes_in_shader(gl)) {
                 /* one texel per block: (c0 | c1 << 16, the indices), as the
                  * 8 bytes lie in memory on a little-endian host */
                 const uint32_t bw = (w + 3) / 4, bh = (h + 3) / 4;
@@ -1014,7 +1009,7 @@ static radm_result build_matrix_program(radm_gl *gl, radm_error *err)
     /* #version must come first: the grey switch goes after it. */
     const char *head_rest = strchr(fs_dense_head, '\n') + 1;
     char rule[64] = "\n";
-    if (gl->shader_bc1)
+    if (decodes_in_shader(gl))
         snprintf(rule, sizeof rule, "#define RADM_SHADER_BC1 1\n#define RADM_RULE %d\n", (int)gl->file_rule);
     const char *parts[6] = {
         "#version 330 core\n", gl->channels == 1 ? "#define RADM_GREY 1\n" : "\n", rule, head_rest, decls, calls};
@@ -1108,7 +1103,7 @@ radm_result radm_gl_create_with(const radm_asset *asset, radm_gl_get_proc get_pr
                                 const radm_allocator *allocator, radm_gl **out, radm_error *err)
 {
     if (!asset || !get_proc || !out)
-        return null_argument(err, "radm_gl_create", !asset ? "asset" : !get_proc ? "get_proc" : "out");
+        return radm_rt_null_(err, "radm_gl_create", !asset ? "asset" : !get_proc ? "get_proc" : "out");
     *out = NULL;
     const radm_meta *meta = &asset->meta;
     /* What needs no GL first. */
@@ -1214,7 +1209,6 @@ radm_result radm_gl_create_with(const radm_asset *asset, radm_gl_get_proc get_pr
     gl->f.BindVertexArray(gl->vao);
     radm_result r = probe_rule(gl, err);
     gl->f.BindFramebuffer(GL_FRAMEBUFFER, 0);
-    gl->shader_bc1 = gl->driver_rule != gl->file_rule;
     if (r == RADM_OK) r = upload(gl, asset, err);
     gl->f.BindTexture(GL_TEXTURE_BUFFER, 0);
     gl->f.BindTexture(GL_TEXTURE_2D, 0);
@@ -1231,7 +1225,7 @@ radm_result radm_gl_load_memory(const void *data, size_t size, radm_asset *asset
                                 radm_gl **out, radm_error *err)
 {
     if (!asset || !get_proc || !out || (!data && size))
-        return null_argument(err, "radm_gl_load_memory", "asset, get_proc, out or data");
+        return radm_rt_null_(err, "radm_gl_load_memory", "asset, get_proc, out or data");
     *out = NULL;
     radm_result r = radm_parse(data, size, asset, err);
     if (r != RADM_OK) return r;
@@ -1281,7 +1275,7 @@ void radm_gl_destroy(radm_gl *gl)
 
 radm_result radm_gl_set_direct(radm_gl *gl, const float *direct, radm_error *err)
 {
-    if (!gl || !direct) return null_argument(err, "radm_gl_set_direct", !gl ? "gl" : "direct");
+    if (!gl || !direct) return radm_rt_null_(err, "radm_gl_set_direct", !gl ? "gl" : "direct");
     radm_result cr = check_context(gl, "radm_gl_set_direct", err);
     if (cr != RADM_OK) return cr;
     radm_result r = radm_rt_check_finite_(direct, gl->n, "direct light", err);
@@ -1298,7 +1292,7 @@ radm_result radm_gl_set_direct(radm_gl *gl, const float *direct, radm_error *err
 
 radm_result radm_gl_solve(radm_gl *gl, uint32_t direct_buffer, uint32_t *out_texture, radm_error *err)
 {
-    if (!gl) return null_argument(err, "radm_gl_solve", "gl");
+    if (!gl) return radm_rt_null_(err, "radm_gl_solve", "gl");
     radm_result cr = check_context(gl, "radm_gl_solve", err);
     if (cr != RADM_OK) return cr;
     if (!direct_buffer && !gl->direct_set)
@@ -1427,7 +1421,7 @@ radm_result radm_gl_solve(radm_gl *gl, uint32_t direct_buffer, uint32_t *out_tex
 
 radm_result radm_gl_read_radiosity(radm_gl *gl, float *radiosity, radm_error *err)
 {
-    if (!gl || !radiosity) return null_argument(err, "radm_gl_read_radiosity", !gl ? "gl" : "radiosity");
+    if (!gl || !radiosity) return radm_rt_null_(err, "radm_gl_read_radiosity", !gl ? "gl" : "radiosity");
     radm_result cr = check_context(gl, "radm_gl_read_radiosity", err);
     if (cr != RADM_OK) return cr;
     gl_state st;
@@ -1466,7 +1460,7 @@ const char *radm_gl_version(const radm_gl *gl) { return gl ? gl->version : ""; }
 
 radm_bc1_decoder radm_gl_driver_rule(const radm_gl *gl) { return gl ? gl->driver_rule : RADM_BC1_DECODER_INVALID; }
 
-int radm_gl_decodes_in_shader(const radm_gl *gl) { return gl ? gl->shader_bc1 : 0; }
+int radm_gl_decodes_in_shader(const radm_gl *gl) { return gl ? decodes_in_shader(gl) : 0; }
 
 int radm_gl_rule_matches(const radm_gl *gl)
 {
@@ -1487,7 +1481,7 @@ uint32_t radm_gl_volume_texture(const radm_gl *gl, uint32_t axis)
 
 radm_result radm_gl_volume_bind(radm_gl *gl, uint32_t program, uint32_t first_unit, radm_error *err)
 {
-    if (!gl) return null_argument(err, "radm_gl_volume_bind", "gl");
+    if (!gl) return radm_rt_null_(err, "radm_gl_volume_bind", "gl");
     radm_result cr = check_context(gl, "radm_gl_volume_bind", err);
     if (cr != RADM_OK) return cr;
     static const char *const names[6] = {"radm_volume_px", "radm_volume_nx", "radm_volume_py",
@@ -1565,7 +1559,7 @@ radm_result radm_gl_volume_sample_points(radm_gl *gl, const float *position, con
                                          float *out, radm_error *err)
 {
     if (!gl || (count && (!position || !normal || !out)))
-        return null_argument(err, "radm_gl_volume_sample_points", !gl ? "gl" : "position, normal or out");
+        return radm_rt_null_(err, "radm_gl_volume_sample_points", !gl ? "gl" : "position, normal or out");
     radm_result cr = check_context(gl, "radm_gl_volume_sample_points", err);
     if (cr != RADM_OK) return cr;
     if (!gl->volume_ok)

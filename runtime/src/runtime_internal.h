@@ -25,6 +25,10 @@ radm_result radm_rt_allocator_take_(const radm_allocator *given, radm_allocator 
  * quantity ("direct light"). The CPU and GL runtimes both refuse with it. */
 radm_result radm_rt_check_finite_(const float *values, uint32_t count, const char *what, radm_error *err);
 
+/* A NULL handle or pointer, refused in every build (not only by assert):
+ * RADM_ERROR_INVALID_ARGUMENT "WHAT is NULL" at where (the entry point). */
+radm_result radm_rt_null_(radm_error *err, const char *where, const char *what);
+
 /* The storage index of every patch (UINT32_MAX outside the matrix), and the
  * heap bytes the radm_direct holds. */
 const uint32_t *radm_direct_inverse_(const radm_direct *d);

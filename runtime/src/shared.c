@@ -48,3 +48,8 @@ radm_result radm_rt_check_finite_(const float *values, uint32_t count, const cha
                                   isnan(values[i]) ? "NaN" : "infinite", what);
     return RADM_OK;
 }
+
+radm_result radm_rt_null_(radm_error *err, const char *where, const char *what)
+{
+    return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", where, UINT64_MAX, "%s is NULL", what);
+}

@@ -37,9 +37,7 @@ static void faces_release(const void *ctx, void *ptr) { radm_rt_release_((const 
 radm_result radm_volume_create(const radm_asset *asset, const radm_allocator *allocator, radm_volume **out,
                                radm_error *err)
 {
-    if (!asset || !out)
-        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "radm_volume_create", UINT64_MAX, "%s is NULL",
-                              !asset ? "the asset" : "out");
+    if (!asset || !out) return radm_rt_null_(err, "radm_volume_create", !asset ? "the asset" : "out");
     *out = NULL;
     radm_allocator al;
     radm_result ar = radm_rt_allocator_take_(allocator, &al, err);
@@ -87,9 +85,7 @@ void radm_volume_destroy(radm_volume *v)
 
 radm_result radm_volume_update(radm_volume *v, const float *irradiance, radm_error *err)
 {
-    if (!v || !irradiance)
-        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "radm_volume_update", UINT64_MAX, "%s is NULL",
-                              !v ? "the volume" : "irradiance");
+    if (!v || !irradiance) return radm_rt_null_(err, "radm_volume_update", !v ? "the volume" : "irradiance");
     const uint32_t n = v->asset->meta.patch_count;
     radm_result r = radm_rt_check_finite_(irradiance, n, "irradiance", err);
     if (r != RADM_OK) return r;

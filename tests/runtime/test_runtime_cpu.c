@@ -9,6 +9,7 @@
 #include <string.h>
 
 #include "check.h"
+#include "counting_alloc.h"
 #include "volume_faces.h" /* the volume's face lists (internal, header-only) */
 #include "radm/container.h"
 #include "radm/runtime.h"
@@ -864,26 +865,6 @@ static void test_misuse_refused(void)
 /* Allocator callbacks: every allocation of the runtime and its direct-light
  * helper goes through them and is given back; a failing one gives
  * RADM_ERROR_OUT_OF_MEMORY with nothing leaked. */
-typedef struct counting {
-    long live, calls, fail_at;
-} counting;
-
-static void *count_alloc(void *user, size_t size)
-{
-    counting *c = user;
-    if (c->fail_at >= 0 && c->calls++ == c->fail_at) return NULL;
-    if (c->fail_at < 0) c->calls++;
-    c->live++;
-    return malloc(size);
-}
-
-static void count_release(void *user, void *ptr)
-{
-    counting *c = user;
-    c->live--;
-    free(ptr);
-}
-
 static void test_allocator_callbacks(void)
 {
     radm_synth_options o = {.n = 60,

@@ -10,6 +10,7 @@
 #include <epoxy/gl.h>
 
 #include "check.h"
+#include "counting_alloc.h"
 #include "gl_context.h"
 #include "radm/bc1.h"
 #include "radm/container.h"
@@ -1192,26 +1193,6 @@ static void test_gl_contexts_and_misuse(void)
  * all allocate through it; frames allocate nothing; every block is given
  * back; and each of the GL runtime's allocations failing in turn is an
  * out-of-memory error that leaks nothing. */
-typedef struct counting {
-    long live, calls, fail_at;
-} counting;
-
-static void *count_alloc(void *user, size_t size)
-{
-    counting *c = user;
-    if (c->fail_at >= 0 && c->calls++ == c->fail_at) return NULL;
-    if (c->fail_at < 0) c->calls++;
-    c->live++;
-    return malloc(size);
-}
-
-static void count_release(void *user, void *ptr)
-{
-    counting *c = user;
-    c->live--;
-    free(ptr);
-}
-
 static void test_gl_one_allocator(void)
 {
     if (!have_context()) return;
@@ -1237,6 +1218,11 @@ static void test_gl_one_allocator(void)
     memset(&err, 0, sizeof err);
     radm_file_bytes bytes;
     radm_asset asset;
+    /* a missing file: refused naming it, nothing held */
+    CHECK_EQ_INT(radm_file_load_with("no-such-file.radm", &al, 0, &bytes, &asset, &err), RADM_ERROR_IO);
+    CHECK_MSG(strstr(err.file, "no-such-file.radm") != NULL, "named: %s", err.file);
+    CHECK_EQ_INT(c.live, 0);
+    memset(&err, 0, sizeof err);
     CHECK_EQ_INT(radm_file_load_with(path, &al, 0, &bytes, &asset, &err), RADM_OK);
     CHECK_MSG(c.calls >= 2, "the read and the parse allocated %ld blocks through the allocator", c.calls);
     radm_runtime *rt = NULL;
