@@ -901,6 +901,20 @@ static void test_allocator_callbacks(void)
     opt.allocator.release = NULL;
     memset(&err, 0, sizeof err);
     CHECK_EQ_INT(radm_runtime_create(&l.asset, &opt, &rt, &err), RADM_ERROR_INVALID_ARGUMENT);
+    /* the parse through the allocator: its bitmap taken and given back; a
+     * half allocator refused there too */
+    c = (counting){0, 0, -1};
+    const radm_allocator al = {count_alloc, count_release, &c};
+    radm_asset parsed;
+    CHECK_EQ_INT(radm_parse_with(l.bytes, l.size, &al, &parsed, &err), RADM_OK);
+    CHECK(c.calls >= 1 && c.live == 0);
+    c = (counting){0, 0, 0}; /* the bitmap's allocation fails */
+    memset(&err, 0, sizeof err);
+    CHECK_EQ_INT(radm_parse_with(l.bytes, l.size, &al, &parsed, &err), RADM_ERROR_OUT_OF_MEMORY);
+    CHECK(c.live == 0);
+    const radm_allocator half = {count_alloc, NULL, &c};
+    memset(&err, 0, sizeof err);
+    CHECK_EQ_INT(radm_parse_with(l.bytes, l.size, &half, &parsed, &err), RADM_ERROR_INVALID_ARGUMENT);
     free(l.bytes);
 }
 
