@@ -4,9 +4,9 @@
 #   sudo bash scripts/fresh-check.sh [--readme] [--keep] [--root DIR] [--mirror URL]
 #
 # Builds a minbase bookworm root with debootstrap (from Debian's packages,
-# nothing else), copies this tree into it (the files git tracks plus the
-# untracked ones it does not ignore: no build folders, no node_modules), and
-# runs inside it, as root, with no standard input and CI=true:
+# nothing else), clones this repository's committed tree into it (git clone:
+# no build folders, no node_modules, nothing uncommitted), and runs inside
+# it, as root, with no standard input and CI=true:
 #
 #   1. bash .ci/run          (scripts/test.sh: setup, build, every test)
 #   2. bash scripts/demo.sh  (the README's main job)
@@ -104,14 +104,18 @@ for m in proc sys dev dev/pts; do
 done
 t_root=$(( $(now) - t0 ))
 
-# The tree as a clone would have it (tracked + untracked-not-ignored).
+# A clone of the committed tree (with its .git: the format check and the
+# version read it), as a user's `git clone` gives it; what is not committed
+# is not in it.
 rm -rf "$root/src"
-mkdir -p "$root/src/radm"
+mkdir -p "$root/src"
 if git -C "$here" rev-parse --git-dir >/dev/null 2>&1; then
-  (cd "$here" && git ls-files -z --cached --others --exclude-standard |
-     xargs -0 -r sh -c 'for f; do [ -e "$f" ] && printf "%s\0" "$f"; done' sh |
-     tar --null -T - -cf -) | tar -C "$root/src/radm" -xf -
+  if [ -n "$(git -C "$here" status --porcelain --untracked-files=normal)" ]; then
+    echo "fresh-check: note: uncommitted changes in $here are not in the clone" >&2
+  fi
+  git clone -q --no-hardlinks "$here" "$root/src/radm"
 else
+  mkdir -p "$root/src/radm"
   tar -C "$here" --exclude=./build --exclude=./build-asan --exclude=./tools/node/node_modules \
       -cf - . | tar -C "$root/src/radm" -xf -
 fi

@@ -22,6 +22,7 @@ DEBIAN_PACKAGES=(
   assimp-testmodels                 # real (and broken) glTF files for import tests
   python3                           # the reference decoder from the spec
   strace                            # kills a re-bake at each rename (tests/bake_cli, case files)
+  clang-format-14                   # tests/format: the sources as clang-format 14 writes them
 )
 
 missing=()
