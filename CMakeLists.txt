@@ -72,8 +72,15 @@ install(EXPORT radmTargets NAMESPACE radm:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/
 configure_package_config_file(cmake/radmConfig.cmake.in
   ${CMAKE_CURRENT_BINARY_DIR}/radmConfig.cmake
   INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/radm)
+# The soname changes with every minor version while the major one is 0
+# (lib*.so.0.MINOR), so the package accepts only the same 0.MINOR then.
+if(PROJECT_VERSION_MAJOR EQUAL 0)
+  set(radm_compat SameMinorVersion)
+else()
+  set(radm_compat SameMajorVersion)
+endif()
 write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/radmConfigVersion.cmake
-  COMPATIBILITY SameMajorVersion)
+  COMPATIBILITY ${radm_compat})
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/radmConfig.cmake
               ${CMAKE_CURRENT_BINARY_DIR}/radmConfigVersion.cmake
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/radm)

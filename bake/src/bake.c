@@ -288,7 +288,6 @@ radm_result radm_bake_plan_make(const radm_scene *scene, const radm_bake_options
     if (plan->largest_albedo_material != UINT32_MAX)
         snprintf(plan->largest_albedo_name, sizeof plan->largest_albedo_name, "%s",
                  scene->materials[plan->largest_albedo_material].name);
-    (void)ch0;
     plan->bytes = radm_bake_bytes(plan->patches, plan->matrix_patches, scene->triangle_count, plan->channels, &o) +
                   radm_peak_rss(); /* + what the process holds already */
     estimate(plan->patches, plan->matrix_patches, scene->triangle_count, plan->channels, plan->bounces, o.threads,

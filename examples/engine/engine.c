@@ -406,6 +406,6 @@ int main(int argc, char **argv)
     radm_direct_destroy(dl);
     radm_gl_destroy(gl); /* with its context still current: it deletes GL objects */
     release_context(&ctx);
-    radm_file_unmap(&bytes);
+    radm_file_release(&bytes);
     return bad || checks == 0 ? 1 : 0;
 }

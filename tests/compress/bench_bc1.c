@@ -29,6 +29,8 @@
 #include "radm/logcode.h"
 #include "synth.h"
 
+static int sse2_only; /* --sse2 */
+
 static double now(void)
 {
     struct timespec ts;
@@ -98,8 +100,8 @@ static void *run_job(void *arg)
             break;
         }
         default:
-            r = radm_bc1_encode_block(RADM_BC1_ENCODER_RADM, s->rule, codes, lin, (const float(*)[256])s->tables,
-                                      s->weight, s->cw[b], blk);
+            r = radm_bc1_encode_block_paths(RADM_BC1_ENCODER_RADM, s->rule, codes, lin, (const float(*)[256])s->tables,
+                                            s->weight, s->cw[b], sse2_only, blk);
             break;
         }
         if (r != RADM_OK) {
@@ -237,6 +239,7 @@ static int build_blocks(uint32_t n_target, radm_bc1_decoder rule, size_t keep, b
 
 int main(int argc, char **argv)
 {
+    /* --sse2: the radm encoder on its SSE2 cost path (sse2_only) */
     uint32_t n_target = 2000;
     size_t keep = 0;
     radm_bc1_decoder rule = RADM_BC1_DECODER_D3D10;
@@ -247,6 +250,8 @@ int main(int argc, char **argv)
             keep = (size_t)atol(argv[++a]);
         else if (!strcmp(argv[a], "--only") && a + 1 < argc)
             only = argv[++a];
+        else if (!strcmp(argv[a], "--sse2"))
+            sse2_only = 1;
         else if (!strcmp(argv[a], "--repeat") && a + 1 < argc)
             repeat = atoi(argv[++a]);
         else if (!strcmp(argv[a], "--rule") && a + 1 < argc) {

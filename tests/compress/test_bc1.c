@@ -214,7 +214,7 @@ static void test_encode_zeros_exact(void)
 
 /* Digest (FNV-1a) of the radm encoder's bytes over pseudo-random smooth
  * blocks with column weights, every rule, grey and colour weights. */
-static unsigned long long radm_digest(void)
+static unsigned long long radm_digest(int sse2_only)
 {
     float tab[3][256];
     tables_for(tab, 1.0f, 9.0f);
@@ -247,42 +247,21 @@ static unsigned long long radm_digest(void)
             }
         const float w_colour[3] = {1, 1, 1}, w_grey[3] = {0, 1, 0};
         uint8_t blk[8];
-        CHECK_EQ_INT(radm_bc1_encode_block(RADM_BC1_ENCODER_RADM, rules[b % 4], (const uint8_t(*)[3])codes,
-                                           (const float(*)[3])lin, tab, b % 3 ? w_colour : w_grey, b % 5 ? cw : NULL,
-                                           blk),
+        CHECK_EQ_INT(radm_bc1_encode_block_paths(RADM_BC1_ENCODER_RADM, rules[b % 4], (const uint8_t(*)[3])codes,
+                                                 (const float(*)[3])lin, tab, b % 3 ? w_colour : w_grey,
+                                                 b % 5 ? cw : NULL, sse2_only, blk),
                      RADM_OK);
         for (int i = 0; i < 8; i++) h = (h ^ blk[i]) * 1099511628211ull;
     }
     return h;
 }
 
-/* The radm encoder's SSE2 and AVX2 cost paths give the same bytes: this
- * process (AVX2 where the CPU has it) against a copy of this test run with
- * RADM_BC1_SSE2=1 (read once per process, so it has to be another one). */
+/* The radm encoder's SSE2 and AVX2 cost paths give the same bytes (where
+ * the CPU has no AVX2 both runs take the SSE2 path). */
 static void test_encode_paths_agree(void)
 {
-    unsigned long long mine = radm_digest();
-    if (getenv("RADM_BC1_DIGEST_ONLY")) {
-        printf("radm digest %016llx\n", mine);
-        return;
-    }
-    char exe[4096];
-    ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
-    if (n <= 0) return; /* no /proc: nothing to compare with */
-    exe[n] = 0;
-    char cmd[4200];
-    snprintf(cmd, sizeof cmd, "RADM_BC1_SSE2=1 RADM_BC1_DIGEST_ONLY=1 '%s' test_encode_paths_agree", exe);
-    FILE *f = popen(cmd, "r");
-    CHECK(f != NULL);
-    if (!f) return;
-    char line[256];
-    unsigned long long other = 0;
-    int got = 0;
-    while (fgets(line, sizeof line, f))
-        if (sscanf(line, "radm digest %llx", &other) == 1) got = 1;
-    pclose(f);
-    CHECK_MSG(got, "the SSE2 run printed no digest");
-    CHECK_MSG(other == mine, "SSE2 digest %016llx, this run %016llx", other, mine);
+    const unsigned long long fast = radm_digest(0), portable = radm_digest(1);
+    CHECK_MSG(portable == fast, "SSE2 digest %016llx, default path %016llx", portable, fast);
 }
 
 static void test_logcode_decode(void)

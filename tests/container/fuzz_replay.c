@@ -25,7 +25,7 @@ int main(int argc, char **argv)
             radm_error err = {0};
             if (radm_file_read(path, &fb, &err) != RADM_OK) continue; /* e.g. a folder */
             LLVMFuzzerTestOneInput(fb.data, fb.size);
-            radm_file_unmap(&fb);
+            radm_file_release(&fb);
             files++;
         }
         closedir(d);

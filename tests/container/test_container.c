@@ -528,20 +528,20 @@ static void test_files_atomic(void)
     radm_asset a;
     CHECK_EQ_INT(radm_parse(fb.data, fb.size, &a, &err), RADM_OK);
     CHECK_EQ_INT(a.meta.patch_count, 40);
-    radm_file_unmap(&fb);
-    radm_file_unmap(&rb);
+    radm_file_release(&fb);
+    radm_file_release(&rb);
     /* radm_file_load: the same asset; a damaged file's record names it,
      * with the parser's section and offset, and nothing stays mapped. */
     memset(&err, 0, sizeof err);
     CHECK_EQ_INT(radm_file_load(path, &fb, &a, &err), RADM_OK);
     CHECK_EQ_INT(a.meta.patch_count, 40);
-    radm_file_unmap(&fb);
+    radm_file_unmap(&fb); /* the older name: the same release */
     {
         char cut[600];
         snprintf(cut, sizeof cut, "%s/cut.radm", dir);
         CHECK_EQ_INT(radm_file_read(path, &rb, &err), RADM_OK);
         CHECK_EQ_INT(radm_write_file_atomic(cut, rb.data, rb.size / 2, &err), RADM_OK);
-        radm_file_unmap(&rb);
+        radm_file_release(&rb);
         memset(&err, 0, sizeof err);
         CHECK_EQ_INT(radm_file_load(cut, &fb, &a, &err), RADM_ERROR_TRUNCATED);
         CHECK_EQ_STR(err.file, cut);
@@ -573,6 +573,16 @@ static void test_files_atomic(void)
     CHECK_EQ_INT(radm_write_file_atomic(path, "abc", 3, &err), RADM_OK);
     struct stat st;
     CHECK(stat(path, &st) == 0 && st.st_size == 3);
+    /* The file's mode is what the user's umask gives a new file (0666 &
+     * ~umask), not a fixed one. */
+    const mode_t masks[2] = {022, 077};
+    for (int k = 0; k < 2; k++) {
+        const mode_t old = umask(masks[k]);
+        CHECK_EQ_INT(radm_write_file_atomic(path, "abcd", 4, &err), RADM_OK);
+        umask(old);
+        CHECK(stat(path, &st) == 0 && st.st_size == 4);
+        CHECK_EQ_INT((int)(st.st_mode & 0777), (int)(0666 & ~masks[k]));
+    }
     unlink(path);
     rmdir(dir);
     synth_free(&s);

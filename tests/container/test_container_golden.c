@@ -56,7 +56,7 @@ static void test_golden_files(void)
             CHECK_MSG(err.where[0] != '\0' && err.message[0] != '\0', "%s: error names no place", g->name);
         }
         free(a);
-        radm_file_unmap(&fb);
+        radm_file_release(&fb);
         free(built);
     }
 }
@@ -73,13 +73,13 @@ static void test_unknown_sections(void)
     const radm_section_info *x = radm_find_section(&a, RADM_FOURCC('X', 'T', 'R', 'A'));
     CHECK(x != NULL && x->size == 16);
     CHECK_EQ_INT(a.meta.patch_count, 40);
-    radm_file_unmap(&fb);
+    radm_file_release(&fb);
     snprintf(path, sizeof path, "%s/radm/unknown_required.radm", RADM_TEST_DATA);
     CHECK_EQ_INT(radm_file_map(path, &fb, &err), RADM_OK);
     memset(&err, 0, sizeof err);
     CHECK_EQ_INT(radm_parse(fb.data, fb.size, &a, &err), RADM_ERROR_UNSUPPORTED);
     CHECK(strstr(err.message, "XTRA") != NULL);
-    radm_file_unmap(&fb);
+    radm_file_release(&fb);
 }
 
 RADM_TESTS(test_golden_files, test_unknown_sections)

@@ -44,7 +44,7 @@ static void compare_path(const char *path, const char *name)
     fprintf(stderr, "%s: %llu entries, %llu bit-identical, max relative difference %.3g\n", name,
             (unsigned long long)seen, (unsigned long long)exact, max_rel);
     free(a);
-    radm_file_unmap(&fb);
+    radm_file_release(&fb);
 }
 
 static void compare_file(const char *name)
@@ -67,10 +67,9 @@ static void test_reference_agrees(void)
 static void test_reference_agrees_on_baked(void)
 {
     const char *path = getenv("RADM_REFERENCE_TEST_FILE");
-    if (!path || !*path) {
-        fprintf(stderr, "RADM_REFERENCE_TEST_FILE not set: no baked file to compare\n");
+    if (!REQUIRE(path && *path, "RADM_REFERENCE_TEST_FILE (a baked .radm)",
+                 "run through ctest, which sets it to the baked Cornell fixture"))
         return;
-    }
     compare_path(path, "baked.radm");
 }
 

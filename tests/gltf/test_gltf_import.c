@@ -521,6 +521,20 @@ static void test_normals_inverse_transpose(void)
     radm_scene_free(s);
 }
 
+typedef struct warn_log {
+    int calls;
+    char path[256], text[2048];
+} warn_log;
+
+static void collect_warning(void *user, const char *path, const char *message)
+{
+    warn_log *l = user;
+    l->calls++;
+    snprintf(l->path, sizeof l->path, "%s", path);
+    size_t n = strlen(l->text);
+    snprintf(l->text + n, sizeof l->text - n, "%s\n", message);
+}
+
 static void test_degenerate_and_modes(void)
 {
     tri_buffer b = unit_quad();
@@ -548,6 +562,24 @@ static void test_degenerate_and_modes(void)
         CHECK_EQ_INT(s->warning_count, 1);
     }
     radm_scene_free(s);
+
+    /* The warnings go to the load options' callback, one call per kind, with
+     * the file; quiet: none (and with no callback the library prints
+     * nothing: the CLI's callback does). */
+    warn_log log = {0};
+    for (int quiet = 0; quiet < 2; quiet++) {
+        radm_scene_load_options opts = {.quiet = quiet, .warning = collect_warning, .warning_user = &log};
+        memset(&log, 0, sizeof log);
+        s = NULL;
+        CHECK_EQ_INT(radm_scene_load("degenerate.gltf", &opts, &s, &err), RADM_OK);
+        CHECK_EQ_INT(log.calls, quiet ? 0 : 2);
+        if (!quiet) {
+            CHECK_EQ_STR(log.path, "degenerate.gltf");
+            CHECK_MSG(strstr(log.text, "degenerate") != NULL, "warnings: %s", log.text);
+            CHECK_MSG(strstr(log.text, "no material") != NULL, "warnings: %s", log.text);
+        }
+        radm_scene_free(s);
+    }
 }
 
 /* ---- textures: a PNG with a known mean ------------------------------------ */

@@ -31,7 +31,7 @@ static int setup(void)
     if (bake.F) return 1;
     radm_error err;
     memset(&err, 0, sizeof err);
-    radm_scene_load_options lo = {1, 0};
+    radm_scene_load_options lo = {.quiet = 1};
     if (radm_scene_load(RADM_SOURCE_ROOT "/examples/cornell/cornell.gltf", &lo, &scene, &err) != RADM_OK) {
         fprintf(stderr, "load: %s\n", err.message);
         return 0;

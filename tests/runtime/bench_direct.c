@@ -92,7 +92,7 @@ int main(int argc, char **argv)
         free(direct);
         free(out);
         radm_runtime_destroy(rt);
-        radm_file_unmap(&bytes);
+        radm_file_release(&bytes);
     }
     return 0;
 }

@@ -94,7 +94,7 @@ int main(int argc, char **argv)
         free(direct);
         free(want);
         free(got);
-        radm_file_unmap(&bytes);
+        radm_file_release(&bytes);
     }
     if (!files) {
         fprintf(stderr, "usage: radm_bench_rules [--check] FILE.radm ...\n");

@@ -245,7 +245,7 @@ static int bench_file(const char *path, int k, int have_gl)
     radm_direct_destroy(dl);
     radm_volume_destroy(vol);
     radm_runtime_destroy(rt);
-    radm_file_unmap(&bytes);
+    radm_file_release(&bytes);
     return 0;
 }
 

@@ -196,7 +196,9 @@ static void check_asset_frame(const radm_asset *a, const char *name)
 static void test_frame_on_files(void)
 {
     const char *list = getenv("RADM_RUNTIME_TEST_FILES");
-    if (!list || !*list) return;
+    if (!REQUIRE(list && *list, "RADM_RUNTIME_TEST_FILES (baked .radm files)",
+                 "run through ctest, which sets it to the baked Cornell fixture"))
+        return;
     char buf[4096];
     snprintf(buf, sizeof buf, "%s", list);
     for (char *path = strtok(buf, ":"); path; path = strtok(NULL, ":")) {
@@ -209,7 +211,7 @@ static void test_frame_on_files(void)
         if (r == RADM_OK) r = radm_parse(bytes.data, bytes.size, &asset, &err);
         CHECK_MSG(r == RADM_OK, "%s: %s", path, err.message);
         if (r == RADM_OK) check_asset_frame(&asset, path);
-        radm_file_unmap(&bytes);
+        radm_file_release(&bytes);
     }
 }
 

@@ -143,7 +143,10 @@ static void check_asset(const radm_asset *asset, const case_info *o)
 static void test_gl_matches_cpu_on_files(void)
 {
     const char *list = getenv("RADM_RUNTIME_TEST_FILES");
-    if (!list || !*list || !have_context()) return;
+    if (!REQUIRE(list && *list, "RADM_RUNTIME_TEST_FILES (baked .radm files)",
+                 "run through ctest, which sets it to the baked Cornell fixture") ||
+        !have_context())
+        return;
     char buf[4096];
     snprintf(buf, sizeof buf, "%s", list);
     for (char *path = strtok(buf, ":"); path; path = strtok(NULL, ":")) {
@@ -161,7 +164,7 @@ static void test_gl_matches_cpu_on_files(void)
             fprintf(stderr, "checking %s (N %u, M %u, BC1 rule %u)\n", path, o.n, o.m, asset.meta.bc1_decoder);
             check_asset(&asset, &o);
         }
-        radm_file_unmap(&bytes);
+        radm_file_release(&bytes);
     }
 }
 
@@ -1259,7 +1262,7 @@ static void test_gl_one_allocator(void)
     radm_direct_destroy(dl);
     radm_volume_destroy(vol);
     radm_runtime_destroy(rt);
-    radm_file_unmap(&bytes);
+    radm_file_release(&bytes);
     CHECK_MSG(c.live == 0, "%ld blocks not given back", c.live);
     /* each GL allocation failing in turn */
     CHECK_EQ_INT(radm_file_load(path, &bytes, &asset, &err), RADM_OK);
@@ -1277,7 +1280,7 @@ static void test_gl_one_allocator(void)
     radm_gl *g = NULL;
     CHECK_EQ_INT(radm_gl_create_with(&asset, radm_gl_context_get_proc, NULL, &half, &g, &err),
                  RADM_ERROR_INVALID_ARGUMENT);
-    radm_file_unmap(&bytes);
+    radm_file_release(&bytes);
     unlink(path);
     free(l.bytes);
 }

@@ -46,14 +46,17 @@ function(radm_tool_target target output)
     target_link_libraries(${target} PRIVATE radm_runtime_gl radm_gl_context PkgConfig::GLFW)
   endif()
   target_compile_definitions(${target} PRIVATE RADM_HAVE_GLTF_CLI=1)
-  # `radm demo` (cmd_demo.c): where the built-in scene is, in the source
-  # tree and once installed
-  target_compile_definitions(${target} PRIVATE RADM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-                             RADM_DATA_DIR="${CMAKE_INSTALL_FULL_DATADIR}/radm")
+  # `radm demo` (cmd_demo.c): the built-in scene in the source tree (the
+  # build tree's; an installed one finds share/radm/ from its own path)
+  target_compile_definitions(${target} PRIVATE RADM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   radm_defaults(${target})
   install(TARGETS ${target} RUNTIME DESTINATION ${CMAKE_INSTALL_LIBEXECDIR}/radm)
 endfunction()
 radm_tool_target(radm_full radm-full)
+# the built-in scene `radm demo` runs on, with its attribution
+install(FILES ${PROJECT_SOURCE_DIR}/examples/cornell/cornell.gltf ${PROJECT_SOURCE_DIR}/examples/cornell/cornell.bin
+              ${PROJECT_SOURCE_DIR}/examples/cornell/README.md
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/radm/examples/cornell)
 if(TARGET radm_distributed)
   radm_tool_target(radm_mpi radm-mpi)
   target_compile_definitions(radm_mpi PRIVATE RADM_WITH_MPI=1)

@@ -8,6 +8,12 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+void radm_cli_warning(void *user, const char *path, const char *message)
+{
+    (void)user;
+    fprintf(stderr, "radm: warning: %s: %s\n", path, message);
+}
+
 void radm_cli_errorf(const char *cmd, const char *fmt, ...)
 {
     va_list ap;

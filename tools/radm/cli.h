@@ -24,6 +24,10 @@ typedef struct radm_command {
     int (*run)(int argc, char **argv); /* argv[0] is the subcommand name */
 } radm_command;
 
+/* The glTF importer's warning callback (radm_scene_load_options.warning):
+ * "radm: warning: PATH: MESSAGE" on stderr. */
+void radm_cli_warning(void *user, const char *path, const char *message);
+
 /* "radm NAME: message\n" on stderr. */
 void radm_cli_errorf(const char *cmd, const char *fmt, ...)
 #if defined(__GNUC__)

@@ -40,7 +40,7 @@ int radm_cli_load_scene(const char *cmd, const char *path, int quiet, int camera
 {
     radm_error err;
     memset(&err, 0, sizeof err);
-    radm_scene_load_options lo = {quiet, 0};
+    radm_scene_load_options lo = {.quiet = quiet, .warning = radm_cli_warning};
     *out = NULL;
     radm_scene *scene = NULL;
     if (radm_scene_load(path, &lo, &scene, &err) != RADM_OK) return radm_cli_report(cmd, &err);

@@ -432,7 +432,7 @@ static int same_bytes(const char *path, const void *data, size_t size)
     radm_error e = {0};
     if (radm_file_map(path, &fb, &e) != RADM_OK) return 0;
     const int same = fb.size == size && memcmp(fb.data, data, size) == 0;
-    radm_file_unmap(&fb);
+    radm_file_release(&fb);
     return same;
 }
 
@@ -908,7 +908,7 @@ static int run(int argc, char **argv)
     double t_start = radm_monotonic_seconds();
     radm_error err;
     memset(&err, 0, sizeof err);
-    radm_scene_load_options lo = {.quiet = a.quiet};
+    radm_scene_load_options lo = {.quiet = a.quiet, .warning = radm_cli_warning};
     radm_scene *scene = NULL;
     radm_result rc = agree(&rk, radm_scene_load(a.in, &lo, &scene, &err), &err);
     if (rc != RADM_OK) {

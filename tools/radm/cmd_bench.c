@@ -623,7 +623,7 @@ static int run(int argc, char **argv)
     free((void *)d.direct);
     free(d.out);
     free(file);
-    radm_file_unmap(&fb);
+    radm_file_release(&fb);
     return status;
 }
 

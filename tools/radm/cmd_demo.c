@@ -2,11 +2,16 @@
  * runs it: `radm bake`, `radm render` and `radm report` (the same command
  * functions, in this process), then where the outputs are.
  *
- * The scene: $RADM_DEMO_SCENE when set; else the source tree's
+ * The scene: $RADM_DEMO_SCENE when set; else the installed copy,
+ * share/radm/examples/cornell/cornell.gltf of the prefix this executable
+ * lies in (bin/ or libexec/radm/: found from the executable's own path, so
+ * an installed tree can move); else the source tree's
  * examples/cornell/cornell.gltf (RADM_SOURCE_DIR, compiled in by
- * tools/report/CMakeLists.txt); else the installed copy under
- * RADM_DATA_DIR/examples/cornell/cornell.gltf. */
+ * tools/radm/CMakeLists.txt: the build tree). `radm demo --help` prints the
+ * one it would take. */
+#define _XOPEN_SOURCE 700 /* realpath */
 #include <errno.h>
+#include <limits.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -33,16 +38,26 @@ static const char *find_scene(char *buf, size_t size)
 {
     const char *env = getenv("RADM_DEMO_SCENE");
     if (env && env[0]) return env;
+    char self[4096];
+    const ssize_t len = readlink("/proc/self/exe", self, sizeof self - 1);
+    if (len > 0) {
+        self[len] = '\0';
+        char *slash = strrchr(self, '/');
+        if (slash) slash[1] = '\0';
+        /* bin/radm-full or libexec/radm/radm-full of a prefix */
+        static const char *const up[] = {"../", "../../"};
+        for (int k = 0; slash && k < 2; k++) {
+            char at[4200], real[PATH_MAX];
+            snprintf(at, sizeof at, "%s%sshare/radm/examples/cornell/cornell.gltf", self, up[k]);
+            if (!exists(at)) continue;
+            snprintf(buf, size, "%s", realpath(at, real) ? real : at);
+            return buf;
+        }
+    }
 #ifdef RADM_SOURCE_DIR
     snprintf(buf, size, "%s/examples/cornell/cornell.gltf", RADM_SOURCE_DIR);
     if (exists(buf)) return buf;
 #endif
-#ifdef RADM_DATA_DIR
-    snprintf(buf, size, "%s/examples/cornell/cornell.gltf", RADM_DATA_DIR);
-    if (exists(buf)) return buf;
-#endif
-    (void)buf;
-    (void)size;
     return NULL;
 }
 
@@ -60,8 +75,9 @@ static const char help[] =
     "  2. radm render  -> DIR/render.png (direct light + the .radm's indirect light)\n"
     "  3. radm report  -> DIR/report/report.md, results.csv, PNG plots and images\n"
     "then prints where the outputs are. About a minute on 2 cores.\n"
-    "The scene is $RADM_DEMO_SCENE when set, else the source tree's or the\n"
-    "installed examples/cornell/cornell.gltf.\n\n"
+    "The scene is $RADM_DEMO_SCENE when set, else the installed\n"
+    "share/radm/examples/cornell/cornell.gltf of this executable's prefix, else\n"
+    "the source tree's examples/cornell/cornell.gltf.\n\n"
     "  -o DIR         output folder (default demo-out)\n"
     "  --patches N    target patch count (default 1000)\n"
     "  --spp N        path-traced reference samples per pixel (default 2048)\n"
@@ -123,9 +139,10 @@ static int run(int argc, char **argv)
     const char *cmd = "demo";
     demo_args a;
     int status = parse_args(argc, argv, &a);
-    if (status != RADM_EXIT_OK) return status == RADM_CLI_HELP ? RADM_EXIT_OK : status;
-    char scene_buf[1024];
+    char scene_buf[4200];
     const char *scene = find_scene(scene_buf, sizeof scene_buf);
+    if (status == RADM_CLI_HELP) printf("\nthe built-in scene here: %s\n", scene ? scene : "not found");
+    if (status != RADM_EXIT_OK) return status == RADM_CLI_HELP ? RADM_EXIT_OK : status;
     if (!scene) {
         radm_cli_errorf(cmd,
                         "the built-in scene examples/cornell/cornell.gltf was not found "

@@ -222,14 +222,14 @@ static int run(int argc, char **argv)
     if (radm_parse(fb.data, fb.size, &a, &err) != RADM_OK) {
         snprintf(err.file, sizeof err.file, "%s", path);
         status = radm_cli_report("info", &err);
-        radm_file_unmap(&fb);
+        radm_file_release(&fb);
         return status;
     }
     if (json)
         print_json(path, &a);
     else
         print_text(path, &a);
-    radm_file_unmap(&fb);
+    radm_file_release(&fb);
     return RADM_EXIT_OK;
 }
 

@@ -140,7 +140,7 @@ static int make_report(const report_args *a, radm_report *rep)
     radm_error err;
     memset(&err, 0, sizeof err);
     radm_scene *scene = NULL;
-    radm_scene_load_options lo = {a->quiet, 0};
+    radm_scene_load_options lo = {.quiet = a->quiet, .warning = radm_cli_warning};
     if (radm_scene_load(a->in, &lo, &scene, &err) != RADM_OK) return radm_cli_report(cmd, &err);
     /* The folder only once the scene loaded: a rejected scene leaves nothing behind. */
     if (radm_cli_make_dirs(a->out) != 0) {

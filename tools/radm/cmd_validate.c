@@ -78,7 +78,7 @@ static void validate_one(sink *s, const char *path)
         return;
     }
     radm_validate(fb.data, fb.size, on_problem, s);
-    radm_file_unmap(&fb);
+    radm_file_release(&fb);
     if (s->problems == before && !s->json && !s->quiet) printf("%s: valid\n", path);
 }
 

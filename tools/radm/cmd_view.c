@@ -431,7 +431,7 @@ static int view_load(view_state *v, const view_options *o)
 {
     radm_error err;
     memset(&err, 0, sizeof err);
-    radm_scene_load_options lo = {o->quiet, 1};
+    radm_scene_load_options lo = {.quiet = o->quiet, .skip_textures = 1, .warning = radm_cli_warning};
     if (radm_scene_load(o->in, &lo, &v->scene, &err) != RADM_OK) return radm_cli_report(v->cmd, &err);
     if (o->camera_given && (uint32_t)o->camera >= v->scene->camera_count) {
         radm_cli_errorf(v->cmd, "%s: /cameras: camera %ld does not exist (the scene has %u)", o->in, o->camera,
@@ -491,7 +491,7 @@ static void view_free(view_state *v)
     if (v->embedded)
         free(v->embedded);
     else
-        radm_file_unmap(&v->bytes);
+        radm_file_release(&v->bytes);
     radm_scene_free(v->scene);
     free(v->direct);
     free(v->radiosity);

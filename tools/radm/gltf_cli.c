@@ -65,6 +65,7 @@ int radm_info_gltf(const char *path, int json)
 {
     radm_scene_load_options opts = {0};
     opts.quiet = json;
+    opts.warning = radm_cli_warning;
     opts.skip_textures = 1;
     radm_scene *s = NULL;
     radm_error err = {0};

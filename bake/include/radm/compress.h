@@ -98,6 +98,8 @@ typedef struct radm_compress_options {
     uint32_t threads;           /* worker threads; 0: one per online processor; the bytes never
                                    depend on it */
     int no_bias_correction;     /* nonzero: keep vmax as fitted (see radm_compressed) */
+    int sse2_only;              /* nonzero: the radm encoder's SSE2 cost path even where the CPU has
+                                   AVX2 (the same bytes: a check, not a setting) */
     double max_bytes_per_entry; /* budget for the auto threshold (dense + sparse bytes
                                    per matrix entry, M^2 entries); 0: 0.53 */
     /* Optional, m entries in patch order: how much light each sender is
@@ -260,6 +262,13 @@ void radm_radiosity_error(const float *const *T, const float *const *Td, uint32_
 radm_result radm_bc1_encode_block(radm_bc1_encoder encoder, radm_bc1_decoder rule, const uint8_t codes[16][3],
                                   const float lin[16][3], const float tables[3][256], const float weight[3],
                                   const float column_weight[4], uint8_t block[8]);
+
+/* The same, with sse2_only nonzero: the radm encoder's cost on its SSE2
+ * path even where the CPU has AVX2 (the two give the same bytes; the
+ * compress option sse2_only and test_encode_paths_agree use it). */
+radm_result radm_bc1_encode_block_paths(radm_bc1_encoder encoder, radm_bc1_decoder rule, const uint8_t codes[16][3],
+                                        const float lin[16][3], const float tables[3][256], const float weight[3],
+                                        const float column_weight[4], int sse2_only, uint8_t block[8]);
 
 /* A short name: "stb", "squish", "radm". */
 const char *radm_bc1_encoder_name(radm_bc1_encoder encoder);

@@ -27,6 +27,10 @@
 #include "radm/runtime.h"
 #include "radm/scene.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 typedef struct radm_pipeline_options {
     radm_bake_options bake;         /* voxel size / patch target, bounces, threads, memory */
     radm_compress_options compress; /* split, threshold, log range, encoder, decoder, tiles */
@@ -151,4 +155,7 @@ radm_result radm_pipeline_default_sender_weights(const radm_scene *scene, const 
                                                  const uint32_t *sub, uint32_t m, const float *emit_irr,
                                                  radm_compress_options *co, float **owned, radm_error *err);
 
+#ifdef __cplusplus
+}
+#endif
 #endif

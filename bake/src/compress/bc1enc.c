@@ -153,16 +153,15 @@ static const pal_lut *pal_lut_for(radm_bc1_decoder rule)
     return &pal_luts[rule];
 }
 
-/* Whether the AVX2 cost runs: the CPU has it and RADM_BC1_SSE2 is not set
- * in the environment (a switch for tests: both give the same bytes). */
+/* Whether the CPU has AVX2 for the cost (radm_bc1_encode_block_paths can
+ * ask for the SSE2 path anyway: both give the same bytes). */
 static int avx2_ok;
 static pthread_once_t avx2_once = PTHREAD_ONCE_INIT;
 
 static void avx2_init(void)
 {
-    const char *force = getenv("RADM_BC1_SSE2");
     __builtin_cpu_init();
-    avx2_ok = __builtin_cpu_supports("avx2") && !(force && force[0] && force[0] != '0');
+    avx2_ok = __builtin_cpu_supports("avx2");
 }
 
 static int use_avx2(void)
@@ -478,10 +477,10 @@ static void indices(const refine_in *in, uint16_t c0, uint16_t c1, uint32_t *idx
 
 /* The per-block constants of the cost. */
 static void refine_setup(refine_in *in, radm_bc1_decoder rule, const float lin[16][3], const float tables[3][256],
-                         const float weight[3], const float cw[4])
+                         const float weight[3], const float cw[4], int sse2_only)
 {
     in->lut = pal_lut_for(rule);
-    in->avx2 = use_avx2();
+    in->avx2 = !sse2_only && use_avx2();
     pthread_once(&near_once, near_init);
     in->tables = tables;
     in->weight = weight;
@@ -662,6 +661,13 @@ radm_result radm_bc1_encode_block(radm_bc1_encoder encoder, radm_bc1_decoder rul
                                   const float lin[16][3], const float tables[3][256], const float weight[3],
                                   const float column_weight[4], uint8_t block[8])
 {
+    return radm_bc1_encode_block_paths(encoder, rule, codes, lin, tables, weight, column_weight, 0, block);
+}
+
+radm_result radm_bc1_encode_block_paths(radm_bc1_encoder encoder, radm_bc1_decoder rule, const uint8_t codes[16][3],
+                                        const float lin[16][3], const float tables[3][256], const float weight[3],
+                                        const float column_weight[4], int sse2_only, uint8_t block[8])
+{
     uint8_t rgba[64];
     int allzero = 1;
     for (int t = 0; t < 16 && allzero; t++)
@@ -682,7 +688,7 @@ radm_result radm_bc1_encode_block(radm_bc1_encoder encoder, radm_bc1_decoder rul
     case RADM_BC1_ENCODER_RADM: {
         if (!lin || !tables || !weight || !radm_bc1_decoder_valid((int)rule)) return RADM_ERROR_INVALID_ARGUMENT;
         refine_in in;
-        refine_setup(&in, rule, lin, tables, weight, column_weight);
+        refine_setup(&in, rule, lin, tables, weight, column_weight, sse2_only);
         /* stb's block is only the first seed: its plain mode is cheaper than
          * HIGHQUAL and the refinement ends lower from it (measured) */
         stb_compress_dxt_block(block, rgba, 0, 0);

@@ -31,6 +31,7 @@ typedef struct enc_ctx {
     radm_logcode_coder coder[3]; /* per data channel: vmax[c], L[c] */
     float weight[3];             /* per image channel */
     radm_bc1_encoder encoder;
+    int sse2_only; /* radm_compress_options.sse2_only */
     radm_bc1_decoder rule;
     float *colw;    /* per storage column (padded entries 0): sender weight,
                               mean 1 over the m columns; NULL: all 1 */
@@ -214,8 +215,9 @@ static radm_result encode_block_row(const enc_ctx *x, uint32_t by, uint8_t *dst,
                 }
             }
         uint8_t *blk = dst + (size_t)bx * 8;
-        radm_result res = radm_bc1_encode_block(x->encoder, x->rule, (const uint8_t(*)[3])codes, (const float(*)[3])lin,
-                                                x->tables, x->weight, x->colw ? x->colw + (size_t)bx * 4 : NULL, blk);
+        radm_result res = radm_bc1_encode_block_paths(x->encoder, x->rule, (const uint8_t(*)[3])codes,
+                                                      (const float(*)[3])lin, x->tables, x->weight,
+                                                      x->colw ? x->colw + (size_t)bx * 4 : NULL, x->sse2_only, blk);
         if (res != RADM_OK) return res;
         if (pad) force_padding_black(x, blk, pad, (const float(*)[3])lin);
         uint8_t dec[16][3];
@@ -1460,6 +1462,7 @@ static radm_result compress_main(const float *const *T, uint32_t m, uint32_t cha
     x->perm = out->perm;
     x->split = opt.split;
     x->encoder = opt.encoder;
+    x->sse2_only = opt.sse2_only;
     x->rule = opt.decoder;
     x->threads = radm_threads_resolve(opt.threads);
     if (x->threads > 64) x->threads = 64;

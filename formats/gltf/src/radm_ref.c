@@ -125,7 +125,7 @@ void radm_gltf_release_radm(radm_file_bytes *bytes, uint8_t *embedded)
     if (embedded)
         free(embedded); /* bytes views it */
     else
-        radm_file_unmap(bytes);
+        radm_file_release(bytes);
 }
 
 typedef struct first_problem {

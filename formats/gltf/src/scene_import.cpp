@@ -156,14 +156,17 @@ struct Loader {
 
     void flush_warnings()
     {
-        if (!(opts && opts->quiet))
+        if (opts && !opts->quiet && opts->warning)
             for (const std::string &key : order) {
                 const warning_kind &w = pending[key];
-                if (w.seen.size() == 1)
-                    fprintf(stderr, "radm: warning: %s: %s\n", path, w.first.c_str());
-                else
-                    fprintf(stderr, "radm: warning: %s: %zu primitives: %s (%llu in all); the first: %s\n", path,
-                            w.seen.size(), key.c_str(), (unsigned long long)w.total, w.first.c_str());
+                if (w.seen.size() == 1) {
+                    opts->warning(opts->warning_user, path, w.first.c_str());
+                } else {
+                    char buf[1400];
+                    snprintf(buf, sizeof buf, "%zu primitives: %s (%llu in all); the first: %s", w.seen.size(),
+                             key.c_str(), (unsigned long long)w.total, w.first.c_str());
+                    opts->warning(opts->warning_user, path, buf);
+                }
             }
         pending.clear();
         order.clear();

@@ -7,8 +7,10 @@ by entry.
 
     radm_ref.py check FILE   exit 0 if FILE follows the spec, else print the
                              first broken rule (spec section, byte) and exit 1
-    radm_ref.py dump FILE    print every entry of T in storage order:
-                             "row col channel patch_row patch_col value"
+    radm_ref.py dump FILE    print every entry of the stored matrix in storage
+                             order: "row col channel patch_row patch_col value"
+                             (T when META transfer is 0; G, the irradiance
+                             form with T = diag(albedo) G, when it is 1)
 """
 import math
 import struct

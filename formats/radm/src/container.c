@@ -279,9 +279,9 @@ static int check_header(checker *c)
         return 0;
     }
     a->version = rd32(d + RADM_HDR(version));
-    if (a->version != RADM_VERSION) {
+    if (a->version != RADM_FORMAT_VERSION) {
         problem(c, RADM_PROBLEM_VERSION, "header", RADM_HDR(version), "version %u, this reader knows version %u",
-                a->version, RADM_VERSION);
+                a->version, RADM_FORMAT_VERSION);
         return 0;
     }
     uint32_t header_crc = radm_crc32(0, d, RADM_HDR(header_crc));

@@ -6,16 +6,43 @@
 
 #include <errno.h>
 #include <fcntl.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/mman.h>
 #include <sys/stat.h>
+#include <time.h>
 #include <unistd.h>
 
-/* mkstemp is POSIX.1-2008 XSI; declare it in case the headers hide it
- * under plain _POSIX_C_SOURCE. */
-int mkstemp(char *template_name);
+/* A new temporary file beside path, PATH.tmp-XXXXXX, created exclusively
+ * with mode 0666 so that the user's umask applies as to any file they
+ * create (mkstemp's 0600, then a forced 0644, overrode it). The six
+ * characters come from the process, the clock and a counter; a name that
+ * exists is tried again. Returns the descriptor (tmp holds the name), or
+ * -1 with errno. */
+static int create_temp(char *tmp, size_t n)
+{
+    static const char digits[] = "abcdefghijklmnopqrstuvwxyz0123456789";
+    static unsigned counter;
+    struct timespec ts;
+    clock_gettime(CLOCK_REALTIME, &ts);
+    uint64_t x = ((uint64_t)getpid() << 32) ^ (uint64_t)ts.tv_nsec ^ ((uint64_t)ts.tv_sec << 20) ^ (uintptr_t)tmp;
+    for (int attempt = 0; attempt < 100; attempt++) {
+        x += 0x9e3779b97f4a7c15ull * (uint64_t)(__atomic_add_fetch(&counter, 1u, __ATOMIC_RELAXED));
+        uint64_t z = x;
+        z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+        z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+        z ^= z >> 31;
+        memcpy(tmp + n, ".tmp-", 5);
+        for (int k = 0; k < 6; k++) tmp[n + 5 + k] = digits[(z >> (6 * k)) % 36u];
+        tmp[n + 11] = 0;
+        int fd = open(tmp, O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+        if (fd >= 0 || errno != EEXIST) return fd;
+    }
+    errno = EEXIST;
+    return -1;
+}
 
 static radm_result io_error(radm_error *err, const char *path, const char *what, int e)
 {
@@ -131,7 +158,7 @@ radm_result radm_file_load_with(const char *path, const radm_allocator *allocato
     if (r != RADM_OK) return r;
     r = radm_parse_with(bytes->data, bytes->size, allocator, asset, err);
     if (r != RADM_OK) {
-        radm_file_unmap(bytes);
+        radm_file_release(bytes);
         if (err) { /* the parser knows the section and offset, not the name */
             size_t n = path ? strlen(path) : 0;
             if (n >= sizeof err->file) n = sizeof err->file - 1;
@@ -142,7 +169,9 @@ radm_result radm_file_load_with(const char *path, const radm_allocator *allocato
     return r;
 }
 
-void radm_file_unmap(radm_file_bytes *bytes)
+void radm_file_unmap(radm_file_bytes *bytes) { radm_file_release(bytes); }
+
+void radm_file_release(radm_file_bytes *bytes)
 {
     if (!bytes) return;
     if (bytes->data) {
@@ -162,8 +191,7 @@ radm_result radm_write_file_atomic(const char *path, const void *bytes, size_t s
     char *tmp = malloc(n + 16);
     if (!tmp) return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, path, "write", UINT64_MAX, "no memory");
     memcpy(tmp, path, n);
-    memcpy(tmp + n, ".tmp-XXXXXX", 12);
-    int fd = mkstemp(tmp);
+    int fd = create_temp(tmp, n);
     if (fd < 0) {
         radm_result r = io_error(err, path, "create temporary file", errno);
         free(tmp);
@@ -181,8 +209,6 @@ radm_result radm_write_file_atomic(const char *path, const void *bytes, size_t s
         }
         done += (size_t)w;
     }
-    /* mkstemp makes 0600; outputs are ordinary readable files. */
-    if (!e && fchmod(fd, 0644) != 0) e = errno;
     if (!e && fsync(fd) != 0) e = errno;
     if (close(fd) != 0 && !e) e = errno;
     if (!e && rename(tmp, path) != 0) e = errno;

@@ -242,7 +242,7 @@ static void write_directory_and_header(const layout *l, uint8_t *buf)
         wr32(e + RADM_DIR(crc), radm_crc32(0, buf + l->sec[i].offset, (size_t)l->sec[i].size));
     }
     memcpy(buf + RADM_HDR(magic), radm_magic, RADM_MAGIC_SIZE);
-    wr32(buf + RADM_HDR(version), RADM_VERSION);
+    wr32(buf + RADM_HDR(version), RADM_FORMAT_VERSION);
     wr32(buf + RADM_HDR(section_count), count);
     wr64(buf + RADM_HDR(directory_offset), RADM_HEADER_SIZE);
     wr64(buf + RADM_HDR(file_size), l->total);

@@ -222,9 +222,11 @@ RADM_API const radm_direct *radm_runtime_direct(const radm_runtime *rt);
  *                        patches outside the matrix have no emitter column
  *                        entries and get the lights' part only;
  *   RADM_FEED_EMISSION: D = E + albedo * (sum of the lights' irradiance).
- * Each light is evaluated at the patch's face centre with its outward normal;
- * shadows come from a 3-D DDA march through the voxel grid from the face
- * (starting in the voxel in front of it) toward the light, a voxel being
+ * Each light is evaluated at the patch's point (PTCH `point`: the centroid of
+ * the surface it stands for), lifted 1e-3 voxel along the face's outward
+ * normal, with that normal; shadows come from a 3-D DDA march through the
+ * voxel grid toward the light from the same point moved onto the face
+ * rectangle, just in front of it (in the voxel in front), a voxel being
  * opaque when some patch lies on it. The KHR range window is
  * clamp(1 - (d/range)^4, 0, 1)^2 and the spot cone the KHR smooth one.
  * Returns RADM_ERROR_INVALID_ARGUMENT for a light with a bad type or non-finite

@@ -127,9 +127,18 @@ typedef struct radm_scene {
     uint32_t skipped_primitive_count;   /* non-triangle primitives skipped (one warning each) */
 } radm_scene;
 
+/* One warning of a load (a library prints nothing): path the file, message
+ * one line without a prefix, e.g. "3 primitives: mode is not TRIANGLES
+ * (3 in all); the first: ...". */
+typedef void (*radm_scene_warning_fn)(void *user, const char *path, const char *message);
+
 typedef struct radm_scene_load_options {
-    int quiet;         /* no warnings on stderr */
-    int skip_textures; /* do not decode images (info) */
+    int quiet;                     /* no warnings: the callback is not called */
+    int skip_textures;             /* do not decode images (info) */
+    radm_scene_warning_fn warning; /* where the warnings go, once the load ends (one call per
+                                      kind); NULL: nowhere (radm_scene.warning_count still counts
+                                      them) */
+    void *warning_user;
 } radm_scene_load_options;
 
 /* Loads a .gltf or .glb (data URIs and external files, Draco, textures).

@@ -39,8 +39,9 @@ extern "C" {
 
 /* ---- constants of the format (SPEC.md section numbers in brackets) ------ */
 
-#define RADM_VERSION    1u /* [3] header.version */
-#define RADM_MAGIC_SIZE 8
+#define RADM_FORMAT_VERSION 1u /* [3] header.version: the file format's, not the library's (radm/version.h) */
+#define RADM_VERSION        RADM_FORMAT_VERSION /* the older name of RADM_FORMAT_VERSION, kept for callers */
+#define RADM_MAGIC_SIZE     8
 RADM_API extern const uint8_t radm_magic[RADM_MAGIC_SIZE]; /* 89 52 41 44 4D 0D 0A 1A */
 #define RADM_HEADER_SIZE      64u                          /* [3] */
 #define RADM_DIR_ENTRY_SIZE   32u                          /* [4] */
@@ -240,7 +241,7 @@ RADM_API radm_result radm_parse(const void *data, size_t size, radm_asset *out, 
 RADM_API radm_result radm_parse_with(const void *data, size_t size, const radm_allocator *allocator, radm_asset *out,
                                      radm_error *err);
 
-/* Bytes of a file, owned by the caller through radm_file_unmap(). */
+/* Bytes of a file, owned by the caller through radm_file_release(). */
 typedef struct radm_file_bytes {
     const uint8_t *data;
     size_t size;
@@ -252,11 +253,15 @@ typedef struct radm_file_bytes {
 RADM_API radm_result radm_file_map(const char *path, radm_file_bytes *out, radm_error *err);
 /* Reads path into a malloc'd buffer (for systems or files where mmap is unwanted). */
 RADM_API radm_result radm_file_read(const char *path, radm_file_bytes *out, radm_error *err);
-/* radm_file_read into a buffer from allocator (NULL: malloc); radm_file_unmap
+/* radm_file_read into a buffer from allocator (NULL: malloc); radm_file_release
  * gives it back to the same allocator. */
 RADM_API radm_result radm_file_read_with(const char *path, const radm_allocator *allocator, radm_file_bytes *out,
                                          radm_error *err);
-/* Releases what radm_file_map/radm_file_read returned; safe on a zeroed struct. */
+/* Gives back what radm_file_map (unmaps) or radm_file_read/_with (frees, to
+ * the allocator it came from) returned; safe on a zeroed struct, which it
+ * leaves zeroed. */
+RADM_API void radm_file_release(radm_file_bytes *bytes);
+/* The older name of radm_file_release (it frees read buffers too), kept for callers. */
 RADM_API void radm_file_unmap(radm_file_bytes *bytes);
 
 /* radm_file_map then radm_parse: *asset views *bytes, which the caller

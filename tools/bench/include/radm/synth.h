@@ -10,6 +10,10 @@
 
 #include "radm/container.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 typedef struct radm_synth_options {
     uint32_t n, m;      /* patches, matrix size (m <= n) */
     uint32_t channels;  /* 1 or 3 */
@@ -31,4 +35,7 @@ radm_result radm_synth_write(const radm_synth_options *o, uint8_t **out, size_t 
 uint64_t radm_synth_next(uint64_t *state);
 double radm_synth_uniform(uint64_t *state); /* [0, 1) */
 
+#ifdef __cplusplus
+}
+#endif
 #endif
