@@ -436,8 +436,9 @@ def case_convergence():
     256 spp, 8 x 8 blocks of 16384 samples: noise well under the
     differences): the block error of the indirect light falls at each step,
     the mean indirect light stays within 5% of the path tracer's and moves
-    toward it, never away by more than the 1% that the voxel grid's alignment
-    with the boxes' edges moves it by (docs/BENCHMARKS.md, "Real scenes")."""
+    toward it, never away by more than the 1% (1.25% allowed) that the voxel
+    grid's alignment with the boxes' edges moves it by (docs/BENCHMARKS.md,
+    "Real scenes")."""
     figs = []
     ref = None
     for n in (4096, 8192, 16384):
@@ -452,7 +453,10 @@ def case_convergence():
     for (n0, r0, e0, i0), (n1, r1, e1, i1) in zip(figs, figs[1:]):
         check(i1 < i0 and e1 < e0, "%d -> %d patches: indirect block error %.4f -> %.4f, image %.4f -> %.4f"
               % (n0, n1, i0, i1, e0, e1))
-        check(abs(r1 - 1) <= abs(r0 - 1) + 0.01, "%d -> %d patches: mean indirect ratio %.3f -> %.3f"
+        # the grid's alignment with the boxes' edges moves the ratio by about
+        # 1% from one size to the next (4k -> 8k: +0.8% with the plain-mean
+        # feed, +1.0% with the exitance-weighted one, whose 4k is nearer 1)
+        check(abs(r1 - 1) <= abs(r0 - 1) + 0.0125, "%d -> %d patches: mean indirect ratio %.3f -> %.3f"
               % (n0, n1, r0, r1))
     check(abs(figs[-1][1] - 1) <= abs(figs[0][1] - 1) + 0.002,
           "4k -> 16k patches: mean indirect ratio %.3f -> %.3f" % (figs[0][1], figs[-1][1]))
@@ -465,7 +469,7 @@ def case_perpatch():
     per-patch figures (docs/CLI.md) exist and are finite; the exact float64
     model and the decoded file agree with the path-traced patches within the
     model's error at this size, and with each other within the compression's;
-    the direct figure is its own check (1); DIR/patches.csv has a row a patch;
+    the fed direct light is near the reference's plain mean; DIR/patches.csv has a row a patch;
     the figures do not depend on the thread count; the options that need
     --per-patch refuse to go without it; a feed-emission bake is refused."""
     d = bake(CORNELL, "pp.gltf", "--patches", "300")
@@ -489,9 +493,12 @@ def case_perpatch():
     check(0.8 < pp["exact"]["ratio"] < 1.25, "exact / reference %r" % pp["exact"]["ratio"])
     check(abs(pp["file"]["ratio"] - pp["exact"]["ratio"]) < 0.03,
           "file %r against exact %r" % (pp["file"]["ratio"], pp["exact"]["ratio"]))
-    check(pp["direct"]["ratio"] == 1 and pp["direct"]["rel_rms"] == 0, "direct %r" % pp["direct"])
-    check(pp["exact_reference_feed"] == pp["exact"], "exact_reference_feed %r" % pp["exact_reference_feed"])
-    for k in ("exact", "file", "display"):
+    # the feed weighs where the surface is seen from, the reference's direct
+    # light is its plain mean: close, not equal (0.96 here)
+    check(0.85 < pp["direct"]["ratio"] < 1.15 and pp["direct"]["rel_rms"] > 0, "direct %r" % pp["direct"])
+    check(0.8 < pp["exact_reference_feed"]["ratio"] < 1.25 and pp["exact_reference_feed"] != pp["exact"],
+          "exact_reference_feed %r against exact %r" % (pp["exact_reference_feed"], pp["exact"]))
+    for k in ("exact", "file", "display", "direct", "exact_reference_feed"):
         check(figs[0][k] == figs[1][k], "per_patch.%s with 1 and 2 threads: %r, %r" % (k, figs[0][k], figs[1][k]))
     with open(w("ppcmp1", "patches.csv")) as f:
         rows = f.read().splitlines()

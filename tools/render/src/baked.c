@@ -439,39 +439,149 @@ static radm_result shade_gl_volume(bk_job *j, struct radm_gl *gl, uint32_t threa
     return r;
 }
 
-/* The direct irradiance of every patch: the mean over the surface it stands
- * for (rt_patch_surface's PATCH_DIRECT_POINTS points, the bake's look
- * hits, each with its own normal) against the scene's triangles: the
- * punctual lights by shadow rays and, for a feed-direct file, the emissive
- * triangles by the same fixed k x k pattern the pixels use. One point (the
- * patch's centroid, as before) fed the transfer 0.63 of the light the
- * surface receives on Sponza, 0.74 on the Godot demo's zdm2: the centroid of
- * a voxel's surface falls in its nooks (docs/BENCHMARKS.md, "Real scenes"). */
+/* The direct irradiance of every patch, as the light it reflects is seen:
+ * the mean of the direct light (the punctual lights by shadow rays and, for
+ * a feed-direct file, the emissive triangles by the same fixed k x k pattern
+ * the pixels use) at the points where the other patches' rays land on its
+ * surface, each ray weighted by its patch's area / its ray count: the
+ * exitance-weighted mean. So sum_i A_i sum_j F_ij rho_j D_j, the first
+ * bounce the whole scene gets, is what the rays find on the real surfaces.
+ *
+ * The plain mean over the surface it stands for (rt_patch_surface's
+ * PATCH_DIRECT_POINTS points, the bake's samples) weighs a sunlit slab edge
+ * and the shaded recess behind it alike, though the neighbours see the one
+ * and not the other (or the reverse): on the Godot zdm2 (1.85 m voxels, a
+ * sun) its first bounce was 1.10 times the path tracer's over the patches
+ * and 1.18 in the corridor the camera looks down; the exitance-weighted
+ * mean gives 1.03 and 1.05 (`radm compare --per-patch --patch-bounces 1` of
+ * a `--bounces 1` bake). The plain mean
+ * stays in as a prior worth FEED_PRIOR of the patch's own area, which is
+ * what a patch that few rays reach (a nook) keeps. One point (the patch's
+ * centroid, as earlier) fed the transfer 0.63 of the light the surface
+ * receives on Sponza, 0.74 on zdm2: the centroid of a voxel's surface falls
+ * in its nooks (docs/BENCHMARKS.md, "Real scenes").
+ *
+ * The sums are fixed point (int64, atomic): the same bits whatever the
+ * thread count. */
 #define PATCH_DIRECT_POINTS 16u
+#define FEED_RAYS           256u /* a patch's rays, PATCH_DIRECT_POINTS points in turn */
+#define FEED_PRIOR          0.01 /* the plain mean's weight, in the patch's own area */
 
 typedef struct pd_job {
     const rt_scene *rt;
     const radm_asset *asset;
     uint32_t area_side;
-    float *out;
+    float *out;               /* the plain means, then the result */
+    float *pts, *nrm;         /* each patch's points, PATCH_DIRECT_POINTS x 3 */
+    int64_t *sum;             /* per patch: the landed light per channel and the weight, fixed point */
+    double q_light, q_weight; /* fixed-point units */
 } pd_job;
+
+/* The direct irradiance at p with normal n. */
+static void direct_at(const pd_job *j, const float p[3], const float n[3], double out[3])
+{
+    float irr[3], ea[3] = {0, 0, 0};
+    rt_punctual_irradiance(j->rt, p, n, irr);
+    if (j->asset->meta.feed == RADM_FEED_DIRECT && j->rt->emitter_count)
+        rt_emitter_irradiance(j->rt, j->area_side, p, n, ea);
+    for (int c = 0; c < 3; c++) out[c] = (double)irr[c] + ea[c];
+}
 
 static void pd_task(void *user, uint32_t task)
 {
     const pd_job *j = user;
-    float pts[3 * PATCH_DIRECT_POINTS], nrm[3 * PATCH_DIRECT_POINTS];
     for (uint32_t p = task * 64u; p < j->asset->meta.patch_count && p < task * 64u + 64u; p++) {
+        float *pts = j->pts + (size_t)p * 3 * PATCH_DIRECT_POINTS, *nrm = j->nrm + (size_t)p * 3 * PATCH_DIRECT_POINTS;
         rt_patch_surface(j->rt, j->asset, p, PATCH_DIRECT_POINTS, pts, nrm);
         double acc[3] = {0, 0, 0};
         for (uint32_t k = 0; k < PATCH_DIRECT_POINTS; k++) {
-            float irr[3], ea[3] = {0, 0, 0};
-            rt_punctual_irradiance(j->rt, pts + 3 * k, nrm + 3 * k, irr);
-            if (j->asset->meta.feed == RADM_FEED_DIRECT && j->rt->emitter_count)
-                rt_emitter_irradiance(j->rt, j->area_side, pts + 3 * k, nrm + 3 * k, ea);
-            for (int c = 0; c < 3; c++) acc[c] += (double)irr[c] + ea[c];
+            double e[3];
+            direct_at(j, pts + 3 * k, nrm + 3 * k, e);
+            for (int c = 0; c < 3; c++) acc[c] += e[c];
         }
         for (int c = 0; c < 3; c++) j->out[(size_t)p * 3 + c] = (float)(acc[c] / PATCH_DIRECT_POINTS);
     }
+}
+
+static int64_t fixed(double v, double unit)
+{
+    const double q = v / unit;
+    return q < 9.0e15 ? (int64_t)llround(q) : (int64_t)9.0e15; /* a ray's share, far under 2^63 / rays */
+}
+
+/* The rays of the patches in matrix: where each lands, the direct light
+ * there, weighted by the patch's area over its ray count. */
+static void feed_task(void *user, uint32_t task)
+{
+    const pd_job *j = user;
+    const radm_asset *a = j->asset;
+    for (uint32_t i = task * 64u; i < a->meta.patch_count && i < task * 64u + 64u; i++) {
+        if (!(a->patches[i].flags & RADM_PATCH_IN_MATRIX)) continue;
+        const float *pts = j->pts + (size_t)i * 3 * PATCH_DIRECT_POINTS;
+        const float *nrm = j->nrm + (size_t)i * 3 * PATCH_DIRECT_POINTS;
+        const double w = (double)a->patches[i].area / FEED_RAYS, s1 = gather_shift(2u * i),
+                     s2 = gather_shift(2u * i + 1u);
+        const int64_t wq = fixed(w, j->q_weight);
+        for (uint32_t k = 0; k < FEED_RAYS; k++) {
+            const float *pp = pts + 3 * (k % PATCH_DIRECT_POINTS), *nn = nrm + 3 * (k % PATCH_DIRECT_POINTS);
+            float t[3], bt[3], o[3], d[3];
+            rt_onb(nn, t, bt);
+            rt_offset(j->rt, pp, nn, o);
+            double u1 = radm_halton(k + 1, 5) + s1, u2 = radm_halton(k + 1, 7) + s2;
+            u1 -= floor(u1);
+            u2 -= floor(u2);
+            const double r = sqrt(u1), ph = 6.283185307179586 * u2;
+            const float lx = (float)(r * cos(ph)), ly = (float)(r * sin(ph)), lz = (float)sqrt(fmax(0.0, 1.0 - u1));
+            for (int c = 0; c < 3; c++) d[c] = lx * t[c] + ly * bt[c] + lz * nn[c];
+            rt_hit g;
+            if (!rt_intersect(j->rt, o, d, INFINITY, &g)) continue;
+            const int64_t to = rt_patch_member(j->rt, a, g.p, g.ng, 1);
+            if (to < 0) continue;
+            double e[3];
+            direct_at(j, g.p, g.ng, e);
+            int64_t *acc = j->sum + 4 * (size_t)to;
+            for (int c = 0; c < 3; c++) __atomic_fetch_add(&acc[c], fixed(w * e[c], j->q_light), __ATOMIC_RELAXED);
+            __atomic_fetch_add(&acc[3], wq, __ATOMIC_RELAXED);
+        }
+    }
+}
+
+static radm_result patch_direct_rt(const rt_scene *rt, const radm_asset *asset, uint32_t area_side, uint32_t threads,
+                                   float *out, radm_error *err)
+{
+    const uint32_t n = asset->meta.patch_count;
+    pd_job j = {rt, asset, area_side, out, NULL, NULL, NULL, 0.0, 0.0};
+    j.pts = malloc(sizeof(float) * 6 * PATCH_DIRECT_POINTS * (size_t)(n ? n : 1));
+    j.nrm = j.pts ? j.pts + 3 * PATCH_DIRECT_POINTS * (size_t)n : NULL;
+    j.sum = calloc(4 * (size_t)(n ? n : 1), sizeof(int64_t));
+    if (!j.pts || !j.sum) {
+        free(j.pts);
+        free(j.sum);
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "render", UINT64_MAX,
+                              "out of memory for the direct light of %u patches", n);
+    }
+    rt_parallel_rows((n + 63u) / 64u, threads, pd_task, &j);
+    double top = 0.0, amax = 0.0;
+    for (size_t k = 0; k < 3 * (size_t)n; k++) top = fmax(top, (double)out[k]);
+    for (uint32_t p = 0; p < n; p++) amax = fmax(amax, (double)asset->patches[p].area);
+    if (top > 0.0 && amax > 0.0) {
+        /* a ray's light up to 64 x the brightest patch's mean in 2^40 steps */
+        j.q_light = amax / FEED_RAYS * 64.0 * top / 1099511627776.0;
+        j.q_weight = amax / FEED_RAYS / 1099511627776.0;
+        rt_parallel_rows((n + 63u) / 64u, threads, feed_task, &j);
+        for (uint32_t p = 0; p < n; p++) {
+            const double prior = FEED_PRIOR * (double)asset->patches[p].area;
+            const double wsum = (double)j.sum[4 * (size_t)p + 3] * j.q_weight;
+            for (int c = 0; c < 3; c++) {
+                const size_t i = 3 * (size_t)p + (size_t)c;
+                const double landed = (double)j.sum[4 * (size_t)p + (size_t)c] * j.q_light;
+                out[i] = (float)((landed + prior * (double)out[i]) / (wsum + prior));
+            }
+        }
+    }
+    free(j.pts);
+    free(j.sum);
+    return RADM_OK;
 }
 
 static radm_result patch_direct(const radm_scene *scene, const radm_asset *asset, uint32_t area_side, uint32_t threads,
@@ -480,10 +590,9 @@ static radm_result patch_direct(const radm_scene *scene, const radm_asset *asset
     rt_scene rt;
     radm_result r = rt_create(scene, &rt, err);
     if (r != RADM_OK) return r;
-    pd_job j = {&rt, asset, area_side, out};
-    rt_parallel_rows((asset->meta.patch_count + 63u) / 64u, threads, pd_task, &j);
+    r = patch_direct_rt(&rt, asset, area_side, threads, out, err);
     rt_destroy(&rt);
-    return RADM_OK;
+    return r;
 }
 
 /* Shades every pixel with the patches' indirect light: exitance (N x 3,

@@ -3,8 +3,9 @@
  *
  * Against the path-traced reference of every patch (patchref.c), three
  * models of the same patches' indirect irradiance under the scene's lights,
- * all fed the same direct light (the display's, measured at each patch's
- * point on the real triangles):
+ * all fed the same direct light (the display's, measured on the real
+ * triangles where the other patches' rays land on each patch: baked.c
+ * patch_direct_rt):
  *   exact    the patch model itself: F rebuilt from the scene at the file's
  *            voxel size, B = D + diag(albedo) F B solved in float64
  *            (radm_reference_indirect): what the transfer would give with
@@ -13,7 +14,8 @@
  *   display  what the display (`radm render`, or the engine's volume with
  *            indirect_volume) shows at the reference's surface points.
  * And the direct light fed against the reference's direct irradiance at the
- * same surface points. So exact / reference is the patch model's error
+ * patch's surface points (their plain mean), and the exact model fed that
+ * instead (exact_reference_feed: what the feed's weighting does). So exact / reference is the patch model's error
  * (voxels, form factors, coverage, albedo), file / exact the compression's,
  * display / file the spreading of patch light over the surfaces. */
 #include <math.h>
