@@ -14,6 +14,7 @@
 #include "radm/linalg.h"
 #include "radm/transfer.h"
 #include "radm_common.h"
+#include "radm_parallel.h"
 
 /* ---- ScaLAPACK, BLACS and PBLAS (no C headers in Debian's package) ------ */
 

@@ -7,11 +7,12 @@
 #include "radm/linalg.h"
 
 #include "radm_common.h"
+#include "radm_parallel.h"
 #include "rtscene.h"
 #include "voxgrid.h"
 
 #include <math.h>
-#include <pthread.h>
+#include <stdatomic.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -337,28 +338,12 @@ typedef struct ff_job {
     float *F;
     double *cov;    /* per row: the share of its rays that landed */
     uint64_t *lost; /* per row */
-    pthread_mutex_t lock;
-    uint32_t next;
-    uint32_t done;
-    int cancelled;
+    radm_ff_progress_fn progress;
+    void *user;
+    atomic_int oom; /* a task could not get its ray buffers */
 } ff_job;
 
 #define ROW_BLOCK 16u
-
-static int job_take(ff_job *j, uint32_t *r0, uint32_t *r1, uint32_t finished)
-{
-    pthread_mutex_lock(&j->lock);
-    j->done += finished;
-    const uint32_t n = j->ctx->n;
-    int ok = j->next < n && !j->cancelled;
-    if (ok) {
-        *r0 = j->next;
-        *r1 = n - j->next > ROW_BLOCK ? j->next + ROW_BLOCK : n;
-        j->next = *r1;
-    }
-    pthread_mutex_unlock(&j->lock);
-    return ok;
-}
 
 /* Rows [r0, r1): each row's rays' weights per patch, as F_ij = landed / R. */
 static void run_rows(ff_job *j, uint32_t r0, uint32_t r1, uint32_t *target, float *weight)
@@ -384,19 +369,30 @@ static void run_rows(ff_job *j, uint32_t r0, uint32_t r1, uint32_t *target, floa
     }
 }
 
-static void *ff_worker(void *arg)
+/* Task t: the rows of block t. */
+static void ff_task(void *arg, uint32_t t)
 {
     ff_job *j = arg;
-    uint32_t *target = malloc(sizeof(uint32_t) * j->ctx->rays);
-    float *weight = malloc(sizeof(float) * j->ctx->rays);
-    uint32_t r0, r1, fin = 0;
-    while (target && weight && job_take(j, &r0, &r1, fin)) {
+    const uint32_t n = j->ctx->n, r0 = t * ROW_BLOCK, r1 = n - r0 > ROW_BLOCK ? r0 + ROW_BLOCK : n;
+    uint32_t *target = malloc(sizeof(uint32_t) * (j->ctx->rays ? j->ctx->rays : 1));
+    float *weight = malloc(sizeof(float) * (j->ctx->rays ? j->ctx->rays : 1));
+    if (target && weight)
         run_rows(j, r0, r1, target, weight);
-        fin = r1 - r0;
-    }
+    else
+        atomic_store(&j->oom, 1);
     free(target);
     free(weight);
-    return NULL;
+}
+
+/* The caller's progress after each of its blocks; nonzero: cancelled. */
+static int ff_tick(void *arg, uint32_t done)
+{
+    ff_job *j = arg;
+    const uint32_t n = j->ctx->n;
+    if (atomic_load(&j->oom)) return 1;
+    if (!j->progress) return 0;
+    const double rows = fmin((double)done * ROW_BLOCK, (double)n);
+    return j->progress(j->user, 0.95 * (n ? rows / n : 1.0));
 }
 
 /* out[i] = sum_j F_ij d_j (d NULL: the row sums), float64, each row by one
@@ -563,53 +559,27 @@ radm_result radm_formfactor_compute(const radm_ff_context *ctx, uint32_t threads
     memset(&st, 0, sizeof st);
     const uint32_t n = ctx->n;
     threads = radm_threads_resolve(threads);
-    if (threads > 256) threads = 256;
     ff_job job;
     memset(&job, 0, sizeof job);
     job.ctx = ctx;
     job.F = F;
+    job.progress = progress;
+    job.user = user;
+    atomic_init(&job.oom, 0);
     job.cov = malloc((n ? n : 1) * sizeof *job.cov);
     job.lost = malloc((n ? n : 1) * sizeof *job.lost);
-    uint32_t *target = malloc(sizeof(uint32_t) * (ctx->rays ? ctx->rays : 1));
-    float *weight = malloc(sizeof(float) * (ctx->rays ? ctx->rays : 1));
-    if (!job.cov || !job.lost || !target || !weight) {
+    if (!job.cov || !job.lost) {
         free(job.cov);
         free(job.lost);
-        free(target);
-        free(weight);
         return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "form factors", UINT64_MAX, "out of memory");
     }
     memset(F, 0, sizeof(float) * (size_t)n * n);
-    pthread_mutex_init(&job.lock, NULL);
-    pthread_t tid[256];
-    int started = 0;
-    for (uint32_t t = 1; t < threads; t++) {
-        if (pthread_create(&tid[started], NULL, ff_worker, &job) != 0) break;
-        started++;
-    }
-    uint32_t r0, r1, fin = 0;
-    while (job_take(&job, &r0, &r1, fin)) {
-        if (progress) {
-            pthread_mutex_lock(&job.lock);
-            const double frac = n ? (double)job.done / n : 1.0;
-            pthread_mutex_unlock(&job.lock);
-            if (progress(user, 0.95 * frac)) {
-                pthread_mutex_lock(&job.lock);
-                job.cancelled = 1;
-                pthread_mutex_unlock(&job.lock);
-                break;
-            }
-        }
-        run_rows(&job, r0, r1, target, weight);
-        fin = r1 - r0;
-    }
-    for (int t = 0; t < started; t++) pthread_join(tid[t], NULL);
-    pthread_mutex_destroy(&job.lock);
-    free(target);
-    free(weight);
-    if (job.cancelled) {
+    const int stopped = radm_parallel_for_ticked(ff_task, &job, (n + ROW_BLOCK - 1) / ROW_BLOCK, threads, ff_tick);
+    if (stopped || atomic_load(&job.oom)) {
         free(job.cov);
         free(job.lost);
+        if (atomic_load(&job.oom))
+            return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "form factors", UINT64_MAX, "out of memory");
         return radm_error_set(err, RADM_ERROR_CANCELLED, "", "form factors", UINT64_MAX, "cancelled");
     }
     double cm = 0;

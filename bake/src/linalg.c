@@ -6,6 +6,7 @@
  * results do not depend on the thread count. */
 #include "radm/linalg.h"
 #include "radm_common.h"
+#include "radm_parallel.h"
 
 #include <cblas.h>
 #include <math.h>
@@ -22,41 +23,6 @@ void dgetrs_(const char *trans, const int *n, const int *nrhs, const double *a, 
              double *b, const int *ldb, int *info);
 
 #define RADM_LA_BLOCK 256u /* rows (or right-hand sides) per task: fixed, for determinism */
-
-typedef struct la_tasks {
-    void (*fn)(void *ctx, uint32_t block);
-    void *ctx;
-    uint32_t count;
-    uint32_t next;
-    pthread_mutex_t lock;
-} la_tasks;
-
-static void *la_worker(void *arg)
-{
-    la_tasks *t = arg;
-    for (;;) {
-        pthread_mutex_lock(&t->lock);
-        uint32_t b = t->next < t->count ? t->next++ : UINT32_MAX;
-        pthread_mutex_unlock(&t->lock);
-        if (b == UINT32_MAX) break;
-        t->fn(t->ctx, b);
-    }
-    return NULL;
-}
-
-void radm_parallel_for(void (*fn)(void *ctx, uint32_t task), void *ctx, uint32_t count, uint32_t threads)
-{
-    threads = radm_threads_resolve(threads);
-    if (threads > count) threads = count;
-    if (threads > 64) threads = 64;
-    la_tasks t = {fn, ctx, count, 0, PTHREAD_MUTEX_INITIALIZER};
-    pthread_t tid[64];
-    int started = 0;
-    for (uint32_t k = 1; k < threads; k++)
-        if (pthread_create(&tid[started], NULL, la_worker, &t) == 0) started++;
-    la_worker(&t);
-    for (int k = 0; k < started; k++) pthread_join(tid[k], NULL);
-}
 
 static void la_run(void (*fn)(void *, uint32_t), void *ctx, uint32_t count, uint32_t threads)
 {

@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "radm/linalg.h"
+#include "radm_parallel.h"
 
 radm_result radm_reference_solve(const float *F, const radm_patch_set *set, const double *D, double *B, radm_error *err)
 {

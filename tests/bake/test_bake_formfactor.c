@@ -356,6 +356,21 @@ static void test_open_box_coverage(void)
 /* The Cornell box's patches: A F is symmetric (reciprocity with the
  * surfaces' areas) and F the same bytes with 1 and 2 threads; a raw row is
  * that patch's own estimate. */
+typedef struct ff_progress_log {
+    int calls;
+    double last;
+    int rising, stop_after; /* stop_after: return 1 on that call (0: never) */
+} ff_progress_log;
+
+static int ff_progress(void *user, double fraction)
+{
+    ff_progress_log *l = user;
+    l->calls++;
+    if (!(fraction >= l->last) || fraction > 1.0) l->rising = 0;
+    l->last = fraction;
+    return l->stop_after && l->calls >= l->stop_after;
+}
+
 static void test_symmetry_and_threads(void)
 {
     radm_scene *s = ts_cornell(1e-3);
@@ -375,6 +390,18 @@ static void test_symmetry_and_threads(void)
     CHECK_EQ_INT(radm_formfactor_compute(ctx, 2, F2, A2, &st2, NULL, NULL, &err), RADM_OK);
     CHECK(memcmp(F1, F2, sizeof(float) * n * n) == 0);
     CHECK(memcmp(A1, A2, sizeof(double) * n) == 0);
+    /* progress: rising fractions to 1 on the caller's thread, the same F;
+     * a callback that says stop gets RADM_ERROR_CANCELLED */
+    for (int threads = 1; threads <= 2; threads++) {
+        ff_progress_log log = {0, 0.0, 1, 0};
+        CHECK_EQ_INT(radm_formfactor_compute(ctx, (uint32_t)threads, F2, A2, &st2, ff_progress, &log, &err), RADM_OK);
+        CHECK(log.calls > 2 && log.rising && log.last == 1.0);
+        CHECK(memcmp(F1, F2, sizeof(float) * n * n) == 0);
+        ff_progress_log stop = {0, 0.0, 1, 2};
+        CHECK_EQ_INT(radm_formfactor_compute(ctx, (uint32_t)threads, F2, A2, &st2, ff_progress, &stop, &err),
+                     RADM_ERROR_CANCELLED);
+        CHECK_EQ_INT(stop.calls, 2);
+    }
     uint32_t bad = 0;
     for (uint32_t i = 0; i < n; i++)
         for (uint32_t j = i + 1; j < n; j++) {

@@ -5,8 +5,8 @@
  * none are needed), the usual albedos, T = M + M^2 + M^3 per channel with
  * M = diag(rho_c) F, and the direct light of a small lamp under the ceiling.
  * Float32 T, float64 accumulation in the products. */
-#ifndef RADM_TEST_SYNTH_H
-#define RADM_TEST_SYNTH_H
+#ifndef RADM_TEST_COMPRESS_SYNTH_H
+#define RADM_TEST_COMPRESS_SYNTH_H
 
 #include <math.h>
 #include <stdint.h>

@@ -1,7 +1,7 @@
 # The .radm container: round trip, truncation, bit flips, absurd sizes, golden
 # files, the reference decoder, the CLI verdicts, and the fuzz-input replay.
 add_library(radm_container_testkit STATIC synth.c golden.c)
-target_link_libraries(radm_container_testkit PUBLIC radm_container)
+target_link_libraries(radm_container_testkit PUBLIC radm_container radm_synth)
 radm_defaults(radm_container_testkit)
 
 radm_add_test(test_container SOURCES test_container.c LIBS radm_container_testkit radm_container LABELS container)

@@ -1,18 +1,11 @@
 /* synth.c: see synth.h. */
 #include "synth.h"
+#include "radm/synth.h" /* radm_synth_next: the one splitmix64 */
 
 #include <stdlib.h>
 #include <string.h>
 
-uint64_t synth_rand(uint64_t *state)
-{
-    uint64_t z = (*state += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return z ^ (z >> 31);
-}
-
-static float unit(uint64_t *st) { return (float)(synth_rand(st) >> 40) / (float)(1u << 24); }
+static float unit(uint64_t *st) { return (float)(radm_synth_next(st) >> 40) / (float)(1u << 24); }
 
 int synth_make(synth *s, const synth_params *p)
 {
@@ -56,8 +49,8 @@ int synth_make(synth *s, const synth_params *p)
     const float h = m->voxel_size;
     for (uint32_t v = 0; v < 512 && made < n; v++) {
         for (uint8_t axis = 0; axis < 6 && made < n; axis++) {
-            if (synth_rand(&st) % 4 != 0) continue;
-            uint32_t parts = made >= 3 && synth_rand(&st) % 5 == 0 && made + 1 < n ? 2 : 1;
+            if (radm_synth_next(&st) % 4 != 0) continue;
+            uint32_t parts = made >= 3 && radm_synth_next(&st) % 5 == 0 && made + 1 < n ? 2 : 1;
             for (uint32_t part = 0; part < parts; part++) {
                 radm_patch *q = &s->patches[made];
                 q->voxel[0] = v % 8;
@@ -95,7 +88,7 @@ int synth_make(synth *s, const synth_params *p)
     for (uint32_t i = 0; i < n; i++)
         if (s->patches[i].flags & RADM_PATCH_IN_MATRIX) s->perm[k++] = i;
     for (uint32_t i = in; i > 1; i--) { /* Fisher-Yates */
-        uint32_t j = (uint32_t)(synth_rand(&st) % i);
+        uint32_t j = (uint32_t)(radm_synth_next(&st) % i);
         uint32_t t = s->perm[i - 1];
         s->perm[i - 1] = s->perm[j];
         s->perm[j] = t;
@@ -116,7 +109,7 @@ int synth_make(synth *s, const synth_params *p)
         size_t bytes = (size_t)(tw / 4) * (th / 4) * 8;
         s->tiles[t] = malloc(bytes);
         if (!s->tiles[t]) return -1;
-        for (size_t b = 0; b < bytes; b++) s->tiles[t][b] = (uint8_t)synth_rand(&st);
+        for (size_t b = 0; b < bytes; b++) s->tiles[t][b] = (uint8_t)radm_synth_next(&st);
         /* Texels past M must decode to black: 3-colour mode, index 3. */
         for (uint32_t by = 0; by < th / 4; by++)
             for (uint32_t bx = 0; bx < tw / 4; bx++) {
@@ -153,7 +146,7 @@ int synth_make(synth *s, const synth_params *p)
         for (uint32_t r = 0; r < in; r++) {
             s->row_start[r] = nnz;
             uint32_t stride = in / per;
-            uint32_t c0 = (uint32_t)(synth_rand(&st) % stride);
+            uint32_t c0 = (uint32_t)(radm_synth_next(&st) % stride);
             for (uint32_t e = 0; e < per; e++) {
                 s->col[nnz] = c0 + e * stride;
                 for (uint32_t c = 0; c < p->channels; c++) s->value[(size_t)nnz * p->channels + c] = 0.05f * unit(&st);

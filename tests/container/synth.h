@@ -1,7 +1,7 @@
 /* synth.h: synthetic .radm descriptions for the container tests and the
  * golden-file generator (deterministic: same parameters, same bytes). */
-#ifndef RADM_TEST_SYNTH_H
-#define RADM_TEST_SYNTH_H
+#ifndef RADM_TEST_CONTAINER_SYNTH_H
+#define RADM_TEST_CONTAINER_SYNTH_H
 
 #include <stddef.h>
 #include <stdint.h>
@@ -38,9 +38,6 @@ typedef struct synth {
 /* Fills s from p (all arrays malloc'd); returns 0 on success. */
 int synth_make(synth *s, const synth_params *p);
 void synth_free(synth *s);
-
-/* A 64-bit PRNG (splitmix64). */
-uint64_t synth_rand(uint64_t *state);
 
 /* Recomputes every CRC of a .radm image in place (section payloads, the
  * directory, the header), so a test can damage one field and see only the

@@ -12,24 +12,8 @@
 #include <string.h>
 
 #include "radm/container.h"
+#include "slurp.h"
 
-static void *slurp(const char *path, size_t *size)
-{
-    FILE *f = fopen(path, "rb");
-    if (!f) return NULL;
-    fseek(f, 0, SEEK_END);
-    long n = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    /* 16-byte aligned, as radm_parse wants it */
-    void *buf = n > 0 ? aligned_alloc(16, ((size_t)n + 15) / 16 * 16) : NULL;
-    if (buf && fread(buf, 1, (size_t)n, f) != (size_t)n) {
-        free(buf);
-        buf = NULL;
-    }
-    fclose(f);
-    *size = (size_t)n;
-    return buf;
-}
 
 int main(int argc, char **argv)
 {
@@ -38,7 +22,7 @@ int main(int argc, char **argv)
         return 2;
     }
     size_t sa = 0, sb = 0;
-    void *da = slurp(argv[1], &sa), *db = slurp(argv[2], &sb);
+    void *da = radm_test_slurp(argv[1], &sa), *db = radm_test_slurp(argv[2], &sb);
     radm_asset a, b;
     radm_error err;
     if (!da || radm_parse(da, sa, &a, &err) != RADM_OK) {

@@ -10,19 +10,8 @@
 #include "check.h"
 #include "radm/gltf_write.h"
 #include "radm/scene.h"
+#include "slurp.h"
 
-static unsigned char *slurp(const char *path, size_t *n)
-{
-    FILE *f = fopen(path, "rb");
-    if (!f) return NULL;
-    fseek(f, 0, SEEK_END);
-    long len = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    unsigned char *p = malloc((size_t)len + 1);
-    *n = fread(p, 1, (size_t)len, f);
-    fclose(f);
-    return p;
-}
 
 static int try_bytes(const char *path, const unsigned char *data, size_t n)
 {
@@ -50,7 +39,7 @@ static int try_bytes(const char *path, const unsigned char *data, size_t n)
 static void mutate_file(const char *src, const char *tmp)
 {
     size_t n = 0;
-    unsigned char *orig = slurp(src, &n);
+    unsigned char *orig = radm_test_slurp(src, &n);
     CHECK_MSG(orig != NULL, "%s missing", src);
     if (!orig) return;
     CHECK_EQ_INT(try_bytes(tmp, orig, n), 1);

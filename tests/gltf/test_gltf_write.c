@@ -15,22 +15,10 @@
 #include "radm/gltf_write.h"
 #include "radm/scene.h"
 #include "radm/sha256.h"
+#include "slurp.h"
 
 #define ASSIMP "/usr/share/assimp/models/glTF2/"
 
-static unsigned char *slurp(const char *path, size_t *n)
-{
-    FILE *f = fopen(path, "rb");
-    if (!f) return NULL;
-    fseek(f, 0, SEEK_END);
-    long len = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    unsigned char *p = malloc((len > 0 ? (size_t)len : 0) + 1); /* NUL-terminated for strstr */
-    *n = fread(p, 1, (size_t)len, f);
-    p[*n] = 0;
-    fclose(f);
-    return p;
-}
 
 static radm_scene *load(const char *path)
 {
@@ -180,17 +168,17 @@ static void test_box_gltf_to_other_folder(void)
     r = radm_gltf_write_baked(ASSIMP "BoxTextured-glTF/BoxTextured.gltf", "baked/box-baked2.gltf", &ref, &err);
     CHECK(r == RADM_OK);
     size_t n1 = 0, n2 = 0;
-    unsigned char *x = slurp("baked/box-baked.gltf", &n1), *y = slurp("baked/box-baked2.gltf", &n2);
+    unsigned char *x = radm_test_slurp("baked/box-baked.gltf", &n1), *y = radm_test_slurp("baked/box-baked2.gltf", &n2);
     CHECK(x && y && n1 == n2 && memcmp(x, y, n1) == 0);
     CHECK(x && strstr((char *)x, "\"../") == NULL); /* nothing outside its folder */
     CHECK(x && strstr((char *)x, "\"BoxTextured0.bin\"") != NULL && strstr((char *)x, "\"CesiumLogoFlat.png\""));
     size_t nb = 0, ni = 0;
-    unsigned char *copy = slurp("baked/BoxTextured0.bin", &nb),
-                  *orig = slurp(ASSIMP "BoxTextured-glTF/BoxTextured0.bin", &ni);
+    unsigned char *copy = radm_test_slurp("baked/BoxTextured0.bin", &nb),
+                  *orig = radm_test_slurp(ASSIMP "BoxTextured-glTF/BoxTextured0.bin", &ni);
     CHECK(copy && orig && nb == ni && memcmp(copy, orig, nb) == 0);
     free(copy);
     free(orig);
-    copy = slurp("baked/CesiumLogoFlat.png", &nb);
+    copy = radm_test_slurp("baked/CesiumLogoFlat.png", &nb);
     CHECK(copy != NULL && nb > 0);
     free(copy);
     CHECK(x && strstr((char *)x, "extensionsRequired") == NULL);
@@ -198,7 +186,7 @@ static void test_box_gltf_to_other_folder(void)
     free(y);
 
     /* The .radm changed, resized, disagreeing, or moved away: rejected. */
-    unsigned char *radm = slurp("baked/sub/box.radm", &n1);
+    unsigned char *radm = radm_test_slurp("baked/sub/box.radm", &n1);
     FILE *f = fopen("baked/sub/box.radm", "r+b");
     fseek(f, 100, SEEK_SET);
     fputc(radm[100] ^ 1, f);
@@ -245,7 +233,7 @@ static void test_glb_keeps_bin_chunk(void)
     CHECK(radm_gltf_write_baked(in, "baked/box-baked.glb", &ref, &err) == RADM_OK);
     /* The BIN chunk (the last chunk) is byte-identical. */
     size_t na = 0, nb = 0;
-    unsigned char *a = slurp(in, &na), *b = slurp("baked/box-baked.glb", &nb);
+    unsigned char *a = radm_test_slurp(in, &na), *b = radm_test_slurp("baked/box-baked.glb", &nb);
     if (a && b && na > 20 && nb > 20) {
         uint32_t ja, jb;
         memcpy(&ja, a + 12, 4);
@@ -265,7 +253,7 @@ static void test_glb_keeps_bin_chunk(void)
     CHECK_MSG(validate("baked/box-baked.glb", &p) == 0, "%s", p.all);
     /* The .radm embedded in the BIN chunk through a bufferView. */
     size_t rn = 0;
-    unsigned char *radm = slurp("baked/box.radm", &rn);
+    unsigned char *radm = radm_test_slurp("baked/box.radm", &rn);
     radm_gltf_transfer_ref emb = ref;
     emb.uri = NULL;
     emb.embed = radm;
@@ -312,7 +300,7 @@ static void test_draco_and_unknown_extensions_kept(void)
     radm_scene_free(a);
     radm_scene_free(b);
     size_t n = 0;
-    char *text = (char *)slurp("baked/engine-baked.gltf", &n);
+    char *text = (char *)radm_test_slurp("baked/engine-baked.gltf", &n);
     CHECK(text && strstr(text, "\"KHR_draco_mesh_compression\"") != NULL);
     free(text);
 
@@ -321,7 +309,7 @@ static void test_draco_and_unknown_extensions_kept(void)
     ref.node_count = 1;
     CHECK(radm_gltf_write_baked(ASSIMP "BoxTextured-glTF-Binary/BoxTextured.glb", "baked/short.glb", &ref, &err) ==
           RADM_OK);
-    text = (char *)slurp("baked/short.glb", &n);
+    text = (char *)radm_test_slurp("baked/short.glb", &n);
     CHECK(text && strstr(text + 20, "\"voxelSize\":0.04,") != NULL);
     free(text);
     ref.voxel_size = voxel;
@@ -339,7 +327,7 @@ static void test_draco_and_unknown_extensions_kept(void)
     ref.nodes = &node0;
     ref.node_count = 1;
     CHECK(radm_gltf_write_baked("baked/custom.gltf", "baked/custom-baked.gltf", &ref, &err) == RADM_OK);
-    text = (char *)slurp("baked/custom-baked.gltf", &n);
+    text = (char *)radm_test_slurp("baked/custom-baked.gltf", &n);
     CHECK(text && strstr(text, "\"VENDOR_thing\": {\n      \"a\": 1") != NULL);
     CHECK(text && strstr(text, "\"b\": 0.1") != NULL);
     CHECK(text && strstr(text, "2.5") != NULL);

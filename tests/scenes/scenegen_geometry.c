@@ -11,6 +11,7 @@
 #include "scenegen.c"
 
 #include "check.h"
+#include "slurp.h"
 
 static sg_options default_options(const char *kind)
 {
@@ -395,15 +396,6 @@ static void test_tiny_scenes(void)
     CHECK(strstr(err.message, "no-such") != NULL);
 }
 
-static unsigned char *slurp(const char *path, size_t *len)
-{
-    FILE *f = fopen(path, "rb");
-    if (!f) return NULL;
-    unsigned char *d = malloc(1 << 20);
-    *len = d ? fread(d, 1, 1 << 20, f) : 0;
-    fclose(f);
-    return d;
-}
 
 /* Written files: the GLB header and chunks agree with the file, the .bin
  * matches the byteLength the JSON declares, and usage errors exit 2. */
@@ -418,7 +410,7 @@ static void test_written_files(void)
     char *argv2[] = {"radm-scenegen", "cornell", "-o", gltf, NULL};
     CHECK_EQ_INT(sg_main(4, argv2), 0);
     size_t n = 0, nb = 0, nj = 0;
-    unsigned char *d = slurp(glb, &n);
+    unsigned char *d = radm_test_slurp(glb, &n);
     CHECK(d != NULL);
     if (d) {
         CHECK(n >= 28 && memcmp(d, "glTF", 4) == 0);
@@ -430,7 +422,7 @@ static void test_written_files(void)
         CHECK(20 + jl + 8 <= n && memcmp(d + 20 + jl + 4, "BIN", 4) == 0);
         free(d);
     }
-    unsigned char *b = slurp(bin, &nb), *j = slurp(gltf, &nj);
+    unsigned char *b = radm_test_slurp(bin, &nb), *j = radm_test_slurp(gltf, &nj);
     CHECK(b != NULL && j != NULL);
     if (b && j) {
         char want[160];

@@ -25,13 +25,6 @@ typedef enum radm_precision {
     RADM_PRECISION_FLOAT64 = 1  /* products and LU in float64, T rounded to float32 at the end */
 } radm_precision;
 
-/* fn(ctx, task) for task = 0 .. count - 1, taken in order from a shared
- * counter by `threads` pthreads (0 = one per online processor; the caller is one of them).
- * The pool under every call here, and under the bake's other per-row loops:
- * results that depend only on the task, not on which thread ran it, are the
- * same for any thread count. */
-void radm_parallel_for(void (*fn)(void *ctx, uint32_t task), void *ctx, uint32_t count, uint32_t threads);
-
 /* C = alpha * A * B + beta * C (n x n), `threads` pthreads (0 = one per online processor). */
 void radm_la_sgemm(uint32_t n, float alpha, const float *A, const float *B, float beta, float *C, uint32_t threads);
 void radm_la_dgemm(uint32_t n, double alpha, const double *A, const double *B, double beta, double *C,

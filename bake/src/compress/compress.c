@@ -3,7 +3,6 @@
 #include "radm/compress.h"
 
 #include <math.h>
-#include <pthread.h>
 #include <stddef.h>
 #include <stdlib.h>
 #include <string.h>
@@ -13,6 +12,7 @@
 
 #include "logcode_encode.h"
 #include "radm_common.h"
+#include "radm_parallel.h"
 
 #define DEFAULT_TILE     4096u
 #define DEFAULT_BUDGET   0.53
@@ -231,51 +231,33 @@ static radm_result encode_block_row(const enc_ctx *x, uint32_t by, uint8_t *dst,
     return RADM_OK;
 }
 
-typedef struct worker {
+typedef struct enc_job {
     const enc_ctx *x;
-    uint8_t *image;     /* bh * bw blocks */
-    row_tally *tallies; /* per block row */
-    uint32_t first, step, rows;
-    radm_result result;
-} worker;
+    uint8_t *image;      /* bh * bw blocks */
+    row_tally *tallies;  /* per block row */
+    radm_result *result; /* per block row */
+} enc_job;
 
-static void *worker_main(void *arg)
+/* Task t: block row by0 + t. */
+static void enc_task(void *arg, uint32_t t)
 {
-    worker *w = arg;
-    w->result = RADM_OK;
-    for (uint32_t by = w->x->by0 + w->first; by < w->rows; by += w->step) {
-        radm_result r =
-            encode_block_row(w->x, by, w->image + (size_t)(by - w->x->by0) * w->x->bw * 8, &w->tallies[by - w->x->by0]);
-        if (r != RADM_OK) {
-            w->result = r;
-            break;
-        }
-    }
-    return NULL;
+    enc_job *j = arg;
+    const uint32_t by = j->x->by0 + t;
+    j->result[t] = encode_block_row(j->x, by, j->image + (size_t)t * j->x->bw * 8, &j->tallies[t]);
 }
 
+/* Every block row, over threads; the first failing row's result (rows are
+ * independent: the same bytes for any thread count). */
 static radm_result encode_all(const enc_ctx *x, uint32_t threads, uint8_t *image, row_tally *tallies)
 {
-    uint32_t bh = x->by1 - x->by0 > 0 ? x->by1 - x->by0 : 1;
-    if (threads > bh) threads = bh;
-    if (threads > 64) threads = 64;
-    if (threads < 1) threads = 1;
-    worker w[64];
-    pthread_t th[64];
-    int started[64] = {0};
-    for (unsigned i = 0; i < threads; i++) {
-        w[i] = (worker){x, image, tallies, i, threads, x->by1, RADM_OK};
-        if (i > 0) started[i] = pthread_create(&th[i], NULL, worker_main, &w[i]) == 0;
-    }
-    worker_main(&w[0]);
-    radm_result r = w[0].result;
-    for (unsigned i = 1; i < threads; i++) {
-        if (started[i])
-            pthread_join(th[i], NULL);
-        else
-            worker_main(&w[i]); /* no thread: do its share here, same bytes */
-        if (r == RADM_OK) r = w[i].result;
-    }
+    const uint32_t bh = x->by1 > x->by0 ? x->by1 - x->by0 : 0;
+    radm_result *result = malloc(sizeof(radm_result) * (bh ? bh : 1));
+    if (!result) return RADM_ERROR_OUT_OF_MEMORY;
+    enc_job j = {x, image, tallies, result};
+    radm_parallel_for(enc_task, &j, bh, threads ? threads : 1);
+    radm_result r = RADM_OK;
+    for (uint32_t t = 0; t < bh && r == RADM_OK; t++) r = result[t];
+    free(result);
     return r;
 }
 

@@ -2,10 +2,9 @@
  * row-parallel loop shared by the path tracer and the baked display. */
 #include "rt.h"
 #include "radm_common.h"
+#include "radm_parallel.h"
 
 #include <math.h>
-#include <pthread.h>
-#include <stdatomic.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -533,24 +532,6 @@ double rt_rng_next(rt_rng *r)
     return (double)v * (1.0 / 4294967296.0);
 }
 
-typedef struct rows_job {
-    uint32_t rows;
-    atomic_uint next;
-    void (*fn)(void *user, uint32_t row);
-    void *user;
-} rows_job;
-
-static void *rows_worker(void *arg)
-{
-    rows_job *j = arg;
-    for (;;) {
-        uint32_t r = atomic_fetch_add(&j->next, 1u);
-        if (r >= j->rows) break;
-        j->fn(j->user, r);
-    }
-    return NULL;
-}
-
 uint32_t rt_default_threads(void)
 {
     const uint32_t n = radm_online_processors();
@@ -559,19 +540,7 @@ uint32_t rt_default_threads(void)
 
 void rt_parallel_rows(uint32_t rows, uint32_t threads, void (*fn)(void *user, uint32_t row), void *user)
 {
-    rows_job j;
-    j.rows = rows;
-    atomic_init(&j.next, 0u);
-    j.fn = fn;
-    j.user = user;
-    if (threads == 0) threads = rt_default_threads();
-    if (threads > 64) threads = 64;
-    pthread_t tid[64];
-    uint32_t started = 0;
-    for (uint32_t i = 1; i < threads; i++)
-        if (pthread_create(&tid[started], NULL, rows_worker, &j) == 0) started++;
-    rows_worker(&j);
-    for (uint32_t i = 0; i < started; i++) pthread_join(tid[i], NULL);
+    radm_parallel_for(fn, user, rows, threads ? threads : rt_default_threads());
 }
 
 void rt_onb(const float n[3], float t[3], float bt[3])

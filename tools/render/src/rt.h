@@ -149,7 +149,7 @@ void rt_path_radiance_mis(const rt_scene *rt, rt_rng *rng, const rt_hit *first, 
                           uint32_t rr_depth, const rt_light_mis *mis, const float *prev, const float *prev_n,
                           double L[3], uint64_t *rays);
 
-/* Runs fn(user, row) for every row in [0, rows) on threads workers. */
+/* radm_parallel_for over the rows (threads 0: rt_default_threads). */
 void rt_parallel_rows(uint32_t rows, uint32_t threads, void (*fn)(void *user, uint32_t row), void *user);
 uint32_t rt_default_threads(void);
 
