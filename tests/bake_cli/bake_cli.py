@@ -18,6 +18,8 @@ import time
 import shutil
 import subprocess
 import sys
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "harness"))
+import radmtest  # noqa: E402
 
 A = None
 CORNELL = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "examples", "cornell", "cornell.gltf")
@@ -65,17 +67,8 @@ def nothing_written(stem):
     check(not left, "a refused bake left files: %s" % left)
 
 
-def finite_walk(obj, path=""):
-    if isinstance(obj, dict):
-        for k, v in obj.items():
-            finite_walk(v, path + "." + k)
-    elif isinstance(obj, list):
-        for i, v in enumerate(obj):
-            finite_walk(v, "%s[%d]" % (path, i))
-    elif obj is None:
-        check(path == ".compression.threshold", "null (NaN or Inf) at %s" % path)
-    elif isinstance(obj, float):
-        check(math.isfinite(obj), "non-finite number at %s" % path)
+def finite_walk(obj):
+    radmtest.finite_walk(obj, check)
 
 
 def one_object(stdout):

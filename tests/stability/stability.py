@@ -21,6 +21,8 @@ import sys
 sys.dont_write_bytecode = True  # no __pycache__ in the source tree
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import gltfmini  # noqa: E402
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "harness"))
+import radmtest  # noqa: E402
 
 A = None  # the parsed command line
 
@@ -43,19 +45,8 @@ def run(want, *cmd):
     return p.stdout, p.stderr
 
 
-def finite_walk(obj, path=""):
-    """Every number finite, no null except where a null means 'none' by the
-    INTERFACE (compression.threshold with no sparse part)."""
-    if isinstance(obj, dict):
-        for k, v in obj.items():
-            finite_walk(v, path + "." + k)
-    elif isinstance(obj, list):
-        for i, v in enumerate(obj):
-            finite_walk(v, "%s[%d]" % (path, i))
-    elif obj is None:
-        check(path == ".compression.threshold", "null (NaN or Inf) at %s" % path)
-    elif isinstance(obj, float):
-        check(math.isfinite(obj), "non-finite number at %s" % path)
+def finite_walk(obj):
+    radmtest.finite_walk(obj, check)
 
 
 def bake(scene, out, *opts):
