@@ -20,7 +20,7 @@ target_include_directories(radm_runtime PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(radm_runtime PUBLIC radm_container PRIVATE Threads::Threads m)
-install(FILES include/radm/runtime.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/radm)
+install(FILES include/radm/runtime.h include/radm/light.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/radm)
 
 if(RADM_BUILD_GL)
   # radm_indirect.glsl, installed for shaders to include and compiled in as

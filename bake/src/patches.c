@@ -363,7 +363,7 @@ static radm_result flood_scene(const radm_scene *s, const grid_desc *g, build_ct
     *dark_cameras = 0;
     for (uint32_t i = 0; i < s->light_count && ok; i++) {
         uint64_t lin;
-        if (s->lights[i].type == RADM_SCENE_LIGHT_DIRECTIONAL || !point_seed(g, &b->grid, s->lights[i].position, &lin))
+        if (s->lights[i].type == RADM_LIGHT_DIRECTIONAL || !point_seed(g, &b->grid, s->lights[i].position, &lin))
             outside = 1;
         else if (lin != UINT64_MAX)
             ok = push_seed(b, lin);

@@ -12,27 +12,6 @@
 #include "radm/runtime.h"
 #include "radm_common.h"
 
-void radm_pipeline_scene_lights(const radm_scene *scene, radm_light *lights)
-{
-    for (uint32_t i = 0; i < scene->light_count; i++) {
-        const radm_scene_light *s = &scene->lights[i];
-        radm_light *l = &lights[i];
-        memset(l, 0, sizeof *l);
-        switch (s->type) {
-        case RADM_SCENE_LIGHT_POINT: l->type = RADM_LIGHT_POINT; break;
-        case RADM_SCENE_LIGHT_SPOT: l->type = RADM_LIGHT_SPOT; break;
-        case RADM_SCENE_LIGHT_DIRECTIONAL: l->type = RADM_LIGHT_DIRECTIONAL; break;
-        }
-        memcpy(l->position, s->position, sizeof l->position);
-        memcpy(l->direction, s->direction, sizeof l->direction);
-        memcpy(l->color, s->color, sizeof l->color);
-        l->intensity = s->intensity;
-        l->range = s->range;
-        l->inner_cone = s->inner_cone;
-        l->outer_cone = s->outer_cone;
-    }
-}
-
 void radm_pipeline_result_free(radm_pipeline_result *r)
 {
     if (!r) return;
@@ -285,7 +264,6 @@ typedef struct finish_state {
     radm_runtime *rt;
     double *bref;
     float *dp;
-    radm_light *lights;
 } finish_state;
 
 static void finish_state_free(finish_state *f)
@@ -295,7 +273,6 @@ static void finish_state_free(finish_state *f)
     free(f->in_matrix);
     free(f->bref);
     free(f->dp);
-    free(f->lights);
     writer_state_free(&f->w);
 }
 
@@ -563,10 +540,8 @@ static radm_result run_runtime(finish_state *f, radm_error *err)
     r->radiosity = calloc((size_t)n * 3, sizeof(float));
     f->bref = calloc((size_t)n * 3, sizeof(double));
     f->dp = calloc((size_t)n * 3, sizeof(float));
-    f->lights = calloc(scene->light_count ? scene->light_count : 1, sizeof *f->lights);
-    if (!r->direct || !r->radiosity || !f->bref || !f->dp || !f->lights) return out_of_memory(err);
-    radm_pipeline_scene_lights(scene, f->lights);
-    rc = radm_direct_light(f->rt, f->lights, scene->light_count, 0, r->direct, err);
+    if (!r->direct || !r->radiosity || !f->bref || !f->dp) return out_of_memory(err);
+    rc = radm_direct_light(f->rt, scene->lights, scene->light_count, 0, r->direct, err);
     if (rc != RADM_OK) return rc;
     return radm_runtime_solve(f->rt, r->direct, r->radiosity, err);
 }
@@ -650,7 +625,7 @@ static radm_result error_vs_exact(finish_state *f, radm_error *err)
         rc = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, NULL, "exact solution", UINT64_MAX, "out of memory");
         goto done;
     }
-    rc = radm_direct_light(f->rt, f->lights, f->scene->light_count, RADM_DIRECT_NO_EMISSIVE, f->dp, err);
+    rc = radm_direct_light(f->rt, f->scene->lights, f->scene->light_count, RADM_DIRECT_NO_EMISSIVE, f->dp, err);
     if (rc != RADM_OK) goto done;
     for (uint32_t i = 0; i < n; i++) {
         for (int c = 0; c < 3; c++) {

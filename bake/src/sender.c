@@ -117,16 +117,10 @@ radm_result radm_pipeline_sender_weights(const radm_scene *scene, const radm_pat
     if (feeds)
         for (size_t a = 0; a < 2 * (size_t)m; a++) feeds[a] = 0.0f;
     if ((!scene->light_count && !emit_irr) || !m) return RADM_OK;
-    radm_light *lights = calloc(scene->light_count ? scene->light_count : 1, sizeof *lights);
-    if (!lights)
-        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, NULL, "sender weights", UINT64_MAX, "out of memory");
-    radm_pipeline_scene_lights(scene, lights);
+    const radm_light *lights = scene->lights;
     radm_rt rt;
     radm_result rc = radm_rt_build(&rt, scene, set->origin, set->voxel_size, err);
-    if (rc != RADM_OK) {
-        free(lights);
-        return rc;
-    }
+    if (rc != RADM_OK) return rc;
     const double reach = 4.0 * ((double)set->dims[0] + set->dims[1] + set->dims[2] + 1.0);
     double sum = 0.0;
     for (uint32_t a = 0; a < m; a++) {
@@ -165,7 +159,6 @@ radm_result radm_pipeline_sender_weights(const radm_scene *scene, const radm_pat
     float *hw = malloc(sizeof(float) * m);
     rc = hw ? helper_weights(set, sub, m, lights, scene->light_count, emit_irr, hw, err)
             : radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, NULL, "sender weights", UINT64_MAX, "out of memory");
-    free(lights);
     if (rc != RADM_OK) {
         free(hw);
         return rc;

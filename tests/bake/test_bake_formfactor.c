@@ -265,8 +265,8 @@ static void test_closed_box_rowsum(void)
     ts_box(s, r0, r1, m, 1);
     ts_box(s, b0, b1, m, 0);
     s->light_count = 1;
-    radm_scene_light light = {0};
-    light.type = RADM_SCENE_LIGHT_POINT;
+    radm_light light = {0};
+    light.type = RADM_LIGHT_POINT;
     light.position[0] = 8, light.position[1] = 6, light.position[2] = 9;
     light.intensity = 1;
     light.color[0] = light.color[1] = light.color[2] = 1;

@@ -120,7 +120,7 @@ static void test_reachable_space(void)
     ts_box(s, bmn, bmx, m, 0);
     s->lights = calloc(1, sizeof *s->lights);
     s->light_count = 1;
-    s->lights[0].type = RADM_SCENE_LIGHT_POINT;
+    s->lights[0].type = RADM_LIGHT_POINT;
     s->lights[0].position[0] = 0.5f, s->lights[0].position[1] = 0.8f, s->lights[0].position[2] = 0.5f;
     s->lights[0].intensity = 1;
     radm_patch_set ps;
@@ -142,7 +142,7 @@ static void test_reachable_space(void)
             (unsigned long long)ps.cavity_faces);
     radm_patches_free(&ps);
     /* The same room with a sun: the outside is reachable, its faces exist. */
-    s->lights[0].type = RADM_SCENE_LIGHT_DIRECTIONAL;
+    s->lights[0].type = RADM_LIGHT_DIRECTIONAL;
     radm_patch_set sun;
     CHECK_EQ_INT(build(s, 0.05, &sun), RADM_OK);
     CHECK(sun.count > ps.count + 6 * 20 * 20);

@@ -985,8 +985,8 @@ static void test_lights_punctual(void)
     CHECK_MSG(s != NULL, "%s", err.message);
     if (!s) return;
     CHECK_EQ_INT(s->light_count, 1);
-    const radm_scene_light *l = &s->lights[0];
-    CHECK_EQ_INT(l->type, RADM_SCENE_LIGHT_SPOT);
+    const radm_light *l = &s->lights[0];
+    CHECK_EQ_INT(l->type, RADM_LIGHT_SPOT);
     CHECK_NEAR(l->intensity, 20, 1e-6);
     CHECK_NEAR(l->color[1], 0.5, 1e-6);
     CHECK_NEAR(l->position[0], 1, 1e-6);

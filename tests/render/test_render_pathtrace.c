@@ -122,10 +122,10 @@ static void test_point_light_units(void)
     const double p0[3] = {-5, 0, -5}, p1[3] = {5, 0, -5}, p2[3] = {5, 0, 5}, p3[3] = {-5, 0, 5};
     const double up[3] = {0, 10, 0};
     ts_quad(s, p0, p1, p2, p3, m, up);
-    s->lights = calloc(1, sizeof(radm_scene_light));
+    s->lights = calloc(1, sizeof(radm_light));
     s->light_count = 1;
-    radm_scene_light *l = &s->lights[0];
-    l->type = RADM_SCENE_LIGHT_POINT;
+    radm_light *l = &s->lights[0];
+    l->type = RADM_LIGHT_POINT;
     l->color[0] = l->color[1] = l->color[2] = 1.0f;
     l->intensity = 8.0f;
     l->position[1] = 2.0f;

@@ -466,7 +466,7 @@ static int view_load(view_state *v, const view_options *o)
     v->light.color[0] = v->light.color[1] = v->light.color[2] = 1.0f;
     v->light.intensity = r * r;
     for (uint32_t i = 0; i < v->scene->light_count; i++)
-        if (v->scene->lights[i].type == RADM_SCENE_LIGHT_POINT) {
+        if (v->scene->lights[i].type == RADM_LIGHT_POINT) {
             memcpy(v->light.color, v->scene->lights[i].color, sizeof v->light.color);
             v->light.intensity = v->scene->lights[i].intensity;
             v->light.range = v->scene->lights[i].range;
@@ -481,7 +481,7 @@ static int view_load(view_state *v, const view_options *o)
         return RADM_EXIT_RESOURCES;
     }
     v->light_count = v->scene->light_count;
-    radm_pipeline_scene_lights(v->scene, v->lights);
+    if (v->light_count) memcpy(v->lights, v->scene->lights, sizeof *v->lights * v->light_count);
     return RADM_EXIT_OK;
 }
 

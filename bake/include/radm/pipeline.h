@@ -109,10 +109,6 @@ radm_result radm_pipeline_finish_compressed(const radm_scene *scene, const radm_
 
 void radm_pipeline_result_free(radm_pipeline_result *r);
 
-/* The scene's KHR_lights_punctual lights as the runtime takes them. lights
- * must hold scene->light_count entries. */
-void radm_pipeline_scene_lights(const radm_scene *scene, radm_light *lights);
-
 /* The container's patch records (patch order, malloc'd; NULL when out of
  * memory) from the bake's patches; in_matrix (per patch, may be NULL: none)
  * sets RADM_PATCH_IN_MATRIX. */

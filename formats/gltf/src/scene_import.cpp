@@ -95,7 +95,7 @@ struct Loader {
     std::vector<radm_material> materials;
     std::vector<radm_texture> textures;
     std::vector<int> texture_map[2]; // glTF texture -> index in textures, -1 not yet: [0] linear, [1] sRGB colour
-    std::vector<radm_scene_light> lights;
+    std::vector<radm_light> lights;
     std::vector<radm_camera> cameras;
     uint32_t warnings = 0, degenerate = 0, skipped = 0;
     radm_gltf_limits limits;     // the policy in force when the load began
@@ -796,13 +796,13 @@ struct Loader {
         check_world(world, ni, "light");
         const tinygltf::Light &l = model.lights[li];
         std::string where = "/extensions/KHR_lights_punctual/lights/" + std::to_string(li);
-        radm_scene_light out{};
+        radm_light out{};
         if (l.type == "point")
-            out.type = RADM_SCENE_LIGHT_POINT;
+            out.type = RADM_LIGHT_POINT;
         else if (l.type == "spot")
-            out.type = RADM_SCENE_LIGHT_SPOT;
+            out.type = RADM_LIGHT_SPOT;
         else if (l.type == "directional")
-            out.type = RADM_SCENE_LIGHT_DIRECTIONAL;
+            out.type = RADM_LIGHT_DIRECTIONAL;
         else
             fail(RADM_ERROR_MALFORMED, where + "/type", "unknown light type \"%s\"", l.type.c_str());
         for (int c = 0; c < 3; c++) out.color[c] = l.color.size() >= 3 ? (float)l.color[(size_t)c] : 1.0f;
@@ -817,7 +817,6 @@ struct Loader {
         bool ok = std::isfinite(out.intensity) && out.intensity >= 0 && std::isfinite(out.range) && out.range >= 0;
         for (int c = 0; c < 3; c++) ok = ok && std::isfinite(out.color[c]) && out.color[c] >= 0;
         if (!ok) fail(RADM_ERROR_MALFORMED, where, "color, intensity and range must be finite and >= 0");
-        copy_name(out.name, l.name);
         lights.push_back(out);
     }
 

@@ -33,7 +33,6 @@
 #include "radm/runtime.h"
 #include "rt.h"
 #include "transfer_eval.h"
-#include "radm/pipeline.h" /* radm_pipeline_scene_lights */
 #include "radm_common.h"
 
 typedef struct bk_job {
@@ -759,24 +758,22 @@ static radm_result patch_light(const radm_baked *b, const radm_scene *scene, con
 {
     const radm_asset *asset = &b->asset;
     const uint32_t n = asset->meta.patch_count;
-    radm_light *lights = calloc(scene->light_count ? scene->light_count : 1, sizeof *lights);
     /* The direct light at each patch against the real triangles (the voxel
      * model's occluders are up to a voxel too big: a sun through a roof
      * opening would lose much of what it lights; its emitter faces sit up to
      * a voxel off the lamp). */
     float *punctual = direct_irradiance ? direct_irradiance : malloc(sizeof(float) * 3 * (size_t)(n ? n : 1));
     radm_result r = RADM_OK;
-    if (!lights || !punctual)
+    if (!punctual)
         r = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, b->radm_path, "render", UINT64_MAX,
                            "out of memory for %u patches", n);
-    if (r == RADM_OK) radm_pipeline_scene_lights(scene, lights);
     if (r == RADM_OK) r = patch_direct(scene, asset, o->area_samples, o->threads, punctual, err);
     *driver_rule = RADM_BC1_DECODER_INVALID;
     if (r == RADM_OK)
-        r = te_indirect(asset, lights, scene->light_count, punctual, o, exitance, solve_ms, driver_rule, keep_gl, err);
+        r = te_indirect(asset, scene->lights, scene->light_count, punctual, o, exitance, solve_ms, driver_rule, keep_gl,
+                        err);
     if (r != RADM_OK && err && !err->file[0]) copy_str(err->file, sizeof err->file, b->radm_path);
     if (punctual != direct_irradiance) free(punctual);
-    free(lights);
     return r;
 }
 

@@ -38,9 +38,9 @@ typedef struct pt_job {
 
 /* ---- the punctual lights by two strategies --------------------------------- */
 
-static double light_solid_angle(const radm_scene_light *l)
+static double light_solid_angle(const radm_light *l)
 {
-    return l->type == RADM_SCENE_LIGHT_SPOT ? 2.0 * RT_PI * (1.0 - cos((double)l->outer_cone)) : 4.0 * RT_PI;
+    return l->type == RADM_LIGHT_SPOT ? 2.0 * RT_PI * (1.0 - cos((double)l->outer_cone)) : 4.0 * RT_PI;
 }
 
 void rt_light_mis_init(const radm_scene *s, rt_light_mis *m)
@@ -48,8 +48,8 @@ void rt_light_mis_init(const radm_scene *s, rt_light_mis *m)
     memset(m, 0, sizeof *m);
     double total = 0;
     for (uint32_t i = 0; i < s->light_count && m->count < RT_LIGHT_MIS_MAX; i++) {
-        const radm_scene_light *l = &s->lights[i];
-        if (l->type == RADM_SCENE_LIGHT_DIRECTIONAL) continue;
+        const radm_light *l = &s->lights[i];
+        if (l->type == RADM_LIGHT_DIRECTIONAL) continue;
         double w = (double)l->intensity * (0.2126 * l->color[0] + 0.7152 * l->color[1] + 0.0722 * l->color[2]) *
                    light_solid_angle(l);
         if (!(w > 0)) continue;
@@ -69,7 +69,7 @@ void rt_light_mis_init(const radm_scene *s, rt_light_mis *m)
  * (a direction uniform over its sphere or cone): prob cos_l / (d^2 solid angle). */
 static double light_area_pdf(const rt_scene *rt, const rt_light_mis *m, uint32_t k, const float z[3], const float nz[3])
 {
-    const radm_scene_light *l = &rt->s->lights[m->index[k]];
+    const radm_light *l = &rt->s->lights[m->index[k]];
     double w[3], d2 = 0;
     for (int c = 0; c < 3; c++) {
         w[c] = (double)z[c] - l->position[c];
@@ -77,7 +77,7 @@ static double light_area_pdf(const rt_scene *rt, const rt_light_mis *m, uint32_t
     }
     if (!(d2 > 0)) return 0;
     const double d = sqrt(d2), cz = fabs((w[0] * nz[0] + w[1] * nz[1] + w[2] * nz[2]) / d);
-    if (l->type == RADM_SCENE_LIGHT_SPOT &&
+    if (l->type == RADM_LIGHT_SPOT &&
         (w[0] * l->direction[0] + w[1] * l->direction[1] + w[2] * l->direction[2]) / d < cos((double)l->outer_cone))
         return 0;
     return m->prob[k] * cz / (d2 * light_solid_angle(l));
@@ -101,12 +101,12 @@ void rt_light_connect(const rt_scene *rt, const rt_light_mis *m, rt_rng *rng, co
     const double u = rt_rng_next(rng), u1 = rt_rng_next(rng), u2 = rt_rng_next(rng);
     uint32_t k = 0;
     while (k + 1 < m->count && u >= m->cdf[k]) k++;
-    const radm_scene_light *l = &rt->s->lights[m->index[k]];
+    const radm_light *l = &rt->s->lights[m->index[k]];
     /* uniform over the sphere, or the cone about the spot's direction */
-    const double cmin = l->type == RADM_SCENE_LIGHT_SPOT ? cos((double)l->outer_cone) : -1.0;
+    const double cmin = l->type == RADM_LIGHT_SPOT ? cos((double)l->outer_cone) : -1.0;
     const double ct = 1.0 - u1 * (1.0 - cmin), st = sqrt(fmax(0.0, 1.0 - ct * ct)), ph = 2.0 * RT_PI * u2;
     float ax[3] = {0, 0, 1}, t[3], bt[3], d[3];
-    if (l->type == RADM_SCENE_LIGHT_SPOT) memcpy(ax, l->direction, sizeof ax);
+    if (l->type == RADM_LIGHT_SPOT) memcpy(ax, l->direction, sizeof ax);
     rt_onb(ax, t, bt);
     for (int c = 0; c < 3; c++) d[c] = (float)(st * cos(ph) * t[c] + st * sin(ph) * bt[c] + ct * ax[c]);
     rt_hit z;

@@ -265,10 +265,10 @@ void rt_offset(const rt_scene *rt, const float p[3], const float n[3], float out
 
 int rt_light_irradiance(const rt_scene *rt, uint32_t i, const float p[3], const float n[3], double out[3])
 {
-    const radm_scene_light *l = &rt->s->lights[i];
+    const radm_light *l = &rt->s->lights[i];
     out[0] = out[1] = out[2] = 0.0;
     double L[3], dist = INFINITY, atten = 1.0;
-    if (l->type == RADM_SCENE_LIGHT_DIRECTIONAL) {
+    if (l->type == RADM_LIGHT_DIRECTIONAL) {
         for (int k = 0; k < 3; k++) L[k] = -l->direction[k];
     } else {
         for (int k = 0; k < 3; k++) L[k] = (double)l->position[k] - p[k];
@@ -279,7 +279,7 @@ int rt_light_irradiance(const rt_scene *rt, uint32_t i, const float p[3], const 
     double len = sqrt(L[0] * L[0] + L[1] * L[1] + L[2] * L[2]);
     if (!(len > 0.0)) return 0;
     for (int k = 0; k < 3; k++) L[k] /= len;
-    if (l->type == RADM_SCENE_LIGHT_SPOT) {
+    if (l->type == RADM_LIGHT_SPOT) {
         double cd = -(L[0] * l->direction[0] + L[1] * l->direction[1] + L[2] * l->direction[2]);
         atten *= radm_khr_cone(cd, l->inner_cone, l->outer_cone);
     }

@@ -1,5 +1,5 @@
-/* transfer_eval.h: the runtime side of the baked display, kept apart from
- * radm/scene.h because radm/runtime.h names its own radm_light. */
+/* transfer_eval.h: the runtime side of the baked display (the CPU or GL
+ * runtime's frame under the scene's lights, radm/light.h). */
 #ifndef RADM_RENDER_TRANSFER_EVAL_H
 #define RADM_RENDER_TRANSFER_EVAL_H
 

@@ -9,6 +9,7 @@
 #define RADM_SCENE_H
 
 #include <stdint.h>
+#include "radm/light.h"
 #include "radm/result.h"
 
 #ifdef __cplusplus
@@ -70,24 +71,6 @@ typedef struct radm_material {
     char name[64];
 } radm_material;
 
-typedef enum radm_scene_light_type {
-    RADM_SCENE_LIGHT_POINT = 0,
-    RADM_SCENE_LIGHT_SPOT = 1,
-    RADM_SCENE_LIGHT_DIRECTIONAL = 2
-} radm_scene_light_type;
-
-/* KHR_lights_punctual, in world space. Units as the extension: point and spot
- * intensity in candela, directional in lux; color linear. */
-typedef struct radm_scene_light {
-    radm_scene_light_type type;
-    float color[3];
-    float intensity;
-    float position[3];
-    float direction[3];           /* unit vector the light points along (-Z of its node) */
-    float range;                  /* 0 = infinite */
-    float inner_cone, outer_cone; /* radians, spot only */
-    char name[64];
-} radm_scene_light;
 
 typedef struct radm_camera {
     int perspective;   /* 1 perspective, 0 orthographic */
@@ -117,7 +100,7 @@ typedef struct radm_scene {
     uint32_t texture_count;
     radm_texture *textures;
     uint32_t light_count;
-    radm_scene_light *lights;
+    radm_light *lights; /* KHR_lights_punctual, world space (radm/light.h) */
     uint32_t camera_count;
     radm_camera *cameras;
 
