@@ -1,10 +1,6 @@
-# The headless EGL context of the tools and tests (the runtime library never
-# makes contexts: engines pass their own getProcAddress).
+# The headless EGL context of the tools and tests (tools/glcontext).
 if(TARGET radm_runtime_gl AND TARGET PkgConfig::EGL)
-  add_library(radm_gl_context STATIC radm/gl_context.c)
-  target_include_directories(radm_gl_context PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/radm)
-  target_link_libraries(radm_gl_context PUBLIC radm_container PkgConfig::EGL)
-  radm_defaults(radm_gl_context)
+  add_subdirectory(glcontext)
 endif()
 add_subdirectory(render)     # radm_render: ray-cast display and the path tracer (Embree)
 add_subdirectory(report)     # radm_report: variants, classical baseline, plots
