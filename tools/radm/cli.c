@@ -233,17 +233,25 @@ int radm_cli_make_parent_dirs(const char *file_path)
     return radm_cli_make_dirs(buf);
 }
 
+int radm_cli_self_dir(char *buf, size_t size)
+{
+    if (size < 2) return 0;
+    const ssize_t len = readlink("/proc/self/exe", buf, size - 1);
+    if (len <= 0) return 0;
+    buf[len] = '\0';
+    char *slash = strrchr(buf, '/');
+    if (!slash) return 0;
+    slash[1] = '\0';
+    return 1;
+}
+
 int radm_cli_exec_helper(const char *cmd, const char *name, int argc, char **argv, const char *fix)
 {
     char self[4096];
-    ssize_t len = readlink("/proc/self/exe", self, sizeof self - 1);
-    if (len <= 0) {
+    if (!radm_cli_self_dir(self, sizeof self)) {
         radm_cli_errorf(cmd, "needs %s, but cannot find this executable (%s)", name, strerror(errno));
         return RADM_EXIT_REJECTED;
     }
-    self[len] = '\0';
-    char *slash = strrchr(self, '/');
-    if (slash) slash[1] = '\0';
     char **args = calloc((size_t)argc + 2, sizeof *args);
     if (!args) {
         radm_cli_errorf(cmd, "out of memory");
@@ -256,7 +264,7 @@ int radm_cli_exec_helper(const char *cmd, const char *name, int argc, char **arg
     char path[2][4096 + 64];
     int err[2] = {0, 0};
     for (int k = 0; k < 2; k++) {
-        snprintf(path[k], sizeof path[k], "%s%s%s", slash ? self : "./", places[k], name);
+        snprintf(path[k], sizeof path[k], "%s%s%s", self, places[k], name);
         args[0] = path[k];
         execv(path[k], args);
         err[k] = errno;

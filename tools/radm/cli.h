@@ -138,6 +138,9 @@ int radm_cli_make_parent_dirs(const char *file_path);
  * executable, else PREFIX/libexec/radm/name for an installed bin/radm. Returns
  * only when neither runs, after printing "radm CMD: ... needs NAME (PATH):
  * reason; fix" with `fix`; the status is then 1. */
+/* The folder this executable lies in, with its trailing '/' (from
+ * /proc/self/exe), into buf; 0 when it cannot be found. */
+int radm_cli_self_dir(char *buf, size_t size);
 int radm_cli_exec_helper(const char *cmd, const char *name, int argc, char **argv, const char *fix);
 
 

@@ -39,14 +39,10 @@ static const char *find_scene(char *buf, size_t size)
     const char *env = getenv("RADM_DEMO_SCENE");
     if (env && env[0]) return env;
     char self[4096];
-    const ssize_t len = readlink("/proc/self/exe", self, sizeof self - 1);
-    if (len > 0) {
-        self[len] = '\0';
-        char *slash = strrchr(self, '/');
-        if (slash) slash[1] = '\0';
+    if (radm_cli_self_dir(self, sizeof self)) {
         /* bin/radm-full or libexec/radm/radm-full of a prefix */
         static const char *const up[] = {"../", "../../"};
-        for (int k = 0; slash && k < 2; k++) {
+        for (int k = 0; k < 2; k++) {
             char at[4200], real[PATH_MAX];
             snprintf(at, sizeof at, "%s%sshare/radm/examples/cornell/cornell.gltf", self, up[k]);
             if (!exists(at)) continue;
