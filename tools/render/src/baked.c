@@ -143,9 +143,18 @@ static int64_t find_near(const bk_job *j, int64_t v[3], int dim, uint32_t axis, 
  * give at p: bilinear over the 2 x 2 nearest face centres; missing
  * neighbours drop out and the weights are renormalised; with none of the
  * four, the mean of the 3 x 3 faces around; 0 when none is found (returns 0
- * then, 1 otherwise). */
-static int indirect_axis(const bk_job *j, const double g[3], const double p[3], const float po[3], int dim,
-                         int negative, double out[3])
+ * then, 2 when one of the faces stands for p's own surface, 1 otherwise).
+ * A face stands for p's surface when it is the face of p's own voxel
+ * column, or when its surface centroid lies in p's tangent plane (within
+ * 1/20 of a voxel along n): a wall's strip beside a perpendicular wall,
+ * whose own voxel's face the other wall covers, continues its neighbour's
+ * face (the Cornell box's back wall at 600 patches, which otherwise
+ * gathered with grain along its corners); a column's or an arch's side is
+ * not the wall face beside it (a quarter of a voxel let enough of those in
+ * to take Sponza under the sun from 0.96 of the path tracer's indirect
+ * light to 0.94). */
+static int indirect_axis(const bk_job *j, const double g[3], const double p[3], const float po[3], const float n[3],
+                         int dim, int negative, double out[3])
 {
     const uint32_t axis = (uint32_t)(2 * dim + negative);
     const int u = (dim + 1) % 3, w = (dim + 2) % 3;
@@ -162,14 +171,21 @@ static int indirect_axis(const bk_job *j, const double g[3], const double p[3], 
         int64_t q = find_near(j, v, dim, axis, p, po);
         if (q < 0) return 0;
         for (int k = 0; k < 3; k++) out[k] = j->irr[(size_t)q * 3 + (size_t)k];
-        return 1;
+        return 2;
     }
+    const int64_t cu = (int64_t)floor(g[u]), cw = (int64_t)floor(g[w]);
+    int own = 0;
     for (int du = 0; du < 2; du++)
         for (int dw = 0; dw < 2; dw++) {
             v[u] = bu + du;
             v[w] = bw + dw;
             int64_t q = find_near(j, v, dim, axis, p, po);
             if (q < 0) continue;
+            if (v[u] == cu && v[w] == cw) own = 1;
+            const float *c = j->asset->patches[q].point;
+            const double off =
+                ((double)c[0] - p[0]) * n[0] + ((double)c[1] - p[1]) * n[1] + ((double)c[2] - p[2]) * n[2];
+            if (fabs(off) <= 0.05 * j->asset->meta.voxel_size) own = 1;
             double wt = (du ? tu : 1.0 - tu) * (dw ? tw : 1.0 - tw);
             for (int k = 0; k < 3; k++) acc[k] += wt * j->irr[(size_t)q * 3 + (size_t)k];
             wsum += wt;
@@ -177,7 +193,6 @@ static int indirect_axis(const bk_job *j, const double g[3], const double p[3], 
     if (wsum <= 1e-6) {
         wsum = 0.0;
         acc[0] = acc[1] = acc[2] = 0.0;
-        const int64_t cu = (int64_t)floor(g[u]), cw = (int64_t)floor(g[w]);
         for (int du = -1; du <= 1; du++)
             for (int dw = -1; dw <= 1; dw++) {
                 v[u] = cu + du;
@@ -190,11 +205,14 @@ static int indirect_axis(const bk_job *j, const double g[3], const double p[3], 
     }
     if (wsum <= 0.0) return 0;
     for (int k = 0; k < 3; k++) out[k] = acc[k] / wsum;
-    return 1;
+    return own ? 2 : 1;
 }
 
 /* Indirect irradiance at p with normal n (returns 0 when no face of any
- * orientation it has a part in was found: out is 0 then). An axis-aligned surface reads the
+ * orientation it has a part in was found: out is 0 then; 2 when the face of
+ * p's own voxel column in the normal's major orientation was, the face that
+ * stands for p's surface; 1 when only faces beside it or of the minor
+ * orientations were, which stand for other surfaces). An axis-aligned surface reads the
  * faces of its own orientation. A tilted one is a voxel staircase whose
  * faces point along each axis its normal has a part in: the orientations
  * are blended by |n_k| (those with no face nearby drop out), which turns
@@ -214,19 +232,21 @@ static int indirect_at(const bk_job *j, const float p[3], const float n[3], floa
         g[k] = ((double)p[k] - m->grid_origin[k]) / m->voxel_size;
     }
     double acc[3] = {0, 0, 0}, wsum = 0.0;
-    int major = 0;
+    int major = 0, own = 0;
     for (int k = 1; k < 3; k++)
         if (fabsf(n[k]) > fabsf(n[major])) major = k;
     for (int dim = 0; dim < 3; dim++) {
         const double wt = fabs((double)n[dim]);
         if (wt < 0.2 || (j->nearest && dim != major)) continue;
         double v[3];
-        if (!indirect_axis(j, g, pw, po, dim, n[dim] < 0.0f, v)) continue;
+        const int got = indirect_axis(j, g, pw, po, n, dim, n[dim] < 0.0f, v);
+        if (!got) continue;
+        if (dim == major && got == 2) own = 1;
         for (int k = 0; k < 3; k++) acc[k] += wt * v[k];
         wsum += wt;
     }
     for (int k = 0; k < 3; k++) out[k] = wsum > 0.0 ? (float)(acc[k] / wsum) : 0.0f;
-    return wsum > 0.0;
+    return wsum > 0.0 ? 1 + own : 0;
 }
 
 static void emitter_irradiance(const bk_job *j, const float p[3], const float n[3], float out[3])
@@ -249,13 +269,21 @@ static void emitter_irradiance(const bk_job *j, const float p[3], const float n[
  * own) and falls smoothly (smoothstep) to 0 at two voxels, so no step shows
  * where a ray starts to reach a wall. So what is finer than a voxel (an
  * engine's fins, the inside of a groove, the gap under a banner) shades
- * itself instead of taking the voxel's light. A point that no face of its
- * orientation nearby is seen from (a fin's side between fins about a voxel
- * apart: no patch stands for that surface) has no patches' irradiance to
- * fall back on: its rays then reach as far as the scene goes and every hit
- * brings its own radiosity, a one-bounce final gather (the fins of the
- * 2CylinderEngine were black there: its mean indirect light 0.79 of the
- * path tracer's, 17% of its blocks under half; now 0.84 and 3%). */
+ * itself instead of taking the voxel's light. A point whose own voxel
+ * face (of its normal's major orientation, seen from the point) stands in
+ * no patch has no patches' irradiance of its own to fall back on: a fin's
+ * side between fins about a voxel apart, a column or an arch finer than the
+ * voxel, whose faces beside it or of another orientation stand for other
+ * surfaces. Its rays then reach as far as the scene goes, every hit brings
+ * its own radiosity and a ray that meets nothing brings nothing: a final
+ * gather at that point (the fins of the 2CylinderEngine were black there:
+ * its mean indirect light 0.79 of the path tracer's, 17% of its blocks under
+ * half; 0.84 and 3% once points with no face nearby gathered; Sponza under
+ * the sun had 48% of its indirect light on points without their own face,
+ * which took their neighbours' faces: 0.88 of the path tracer's and 4.0% of
+ * the blocks off by two, 0.96 and 1.0% once those gathered too). A gathered
+ * hit on an emitter brings no emission when the emitters are in the
+ * point's direct term (feed direct): that would count their light twice. */
 #define GATHER_U 4 /* strata in sin^2 of the angle from the normal */
 /* strata in azimuth: 4 left a step at a box's edge in the Cornell box's
  * back wall (0.18 of the mean where 8 give 0.036); 16 halve the grain of the
@@ -306,7 +334,7 @@ static void gathered_indirect(const bk_job *j, const rt_hit *h, uint32_t key, fl
 {
     const rt_scene *rt = j->rt;
     float far[3];
-    const int found = indirect_at(j, h->p, h->ng, far);
+    const int found = indirect_at(j, h->p, h->ng, far); /* 2: p's own face */
     if (j->nearest) {
         memcpy(out, far, sizeof far);
         return;
@@ -315,8 +343,8 @@ static void gathered_indirect(const bk_job *j, const rt_hit *h, uint32_t key, fl
     rt_onb(h->ng, t, bt);
     rt_offset(rt, h->p, h->ng, o);
     const double h_vox = j->asset->meta.voxel_size;
-    const int fg = j->final_gather;
-    const float reach = found && !fg ? (float)(2.0 * h_vox) : INFINITY;
+    const int near = found == 2 && !j->final_gather; /* else a final gather */
+    const float reach = near ? (float)(2.0 * h_vox) : INFINITY;
     double acc[3] = {0, 0, 0};
     const double s1 = gather_shift(2u * key), s2 = gather_shift(2u * key + 1u);
     for (int k = 0; k < GATHER_RAYS; k++) {
@@ -324,16 +352,16 @@ static void gathered_indirect(const bk_job *j, const rt_hit *h, uint32_t key, fl
         gather_direction(h->ng, t, bt, k, s1, s2, d);
         rt_hit g;
         if (!rt_intersect(rt, o, d, reach, &g)) {
-            if (!fg) /* the final gather: nothing (no sky light) */
+            if (near) /* the final gather: nothing (no sky light) */
                 for (int c = 0; c < 3; c++) acc[c] += far[c];
             continue;
         }
         float dd[3] = {g.p[0] - o[0], g.p[1] - o[1], g.p[2] - o[2]};
         double sf = sqrt((double)rt_dot(dd, dd)) / h_vox - 1.0;
         sf = sf < 0 ? 0 : sf > 1 ? 1 : sf;
-        double w = found && !fg ? 1.0 - sf * sf * (3.0 - 2.0 * sf) : 1.0;
+        double w = near ? 1.0 - sf * sf * (3.0 - 2.0 * sf) : 1.0;
         float e[3] = {0, 0, 0}, alb[3], irr[3], ea[3] = {0, 0, 0}, ind[3];
-        if (!fg || !j->area_direct) rt_emission_seen(rt, &g, d, e);
+        if (!j->area_direct) rt_emission_seen(rt, &g, d, e);
         radm_scene_albedo_at(rt->s, g.tri, g.b1, g.b2, alb);
         rt_punctual_irradiance(rt, g.p, g.ng, irr);
         if (j->area_direct) rt_emitter_irradiance(rt, 2, g.p, g.ng, ea);
