@@ -59,13 +59,26 @@ static inline double radm_khr_falloff(double d, double range)
 
 /* A spot light's cone at cd, the cosine of the angle between its axis and
  * the direction to the point: smoothstep-free KHR form, the square of the
- * clamped linear ramp from the outer cone (0) to the inner one (1). */
-static inline double radm_khr_cone(double cd, double inner, double outer)
+ * clamped linear ramp from the outer cone (0) to the inner one (1):
+ * radm_khr_cone, or radm_khr_cone_at with co and span worked out once per
+ * light by radm_khr_cone_span (the same bits). */
+static inline double radm_khr_cone_at(double cd, double co, double span)
 {
-    const double co = cos(outer), ci = cos(inner);
-    double s = (cd - co) / fmax(1e-3, ci - co);
+    double s = (cd - co) / span;
     s = s < 0.0 ? 0.0 : s > 1.0 ? 1.0 : s;
     return s * s;
+}
+/* co = cos(outer) and the returned span = fmax(1e-3, cos(inner) - co). */
+static inline double radm_khr_cone_span(double inner, double outer, double *co)
+{
+    *co = cos(outer);
+    return fmax(1e-3, cos(inner) - *co);
+}
+static inline double radm_khr_cone(double cd, double inner, double outer)
+{
+    double co;
+    const double span = radm_khr_cone_span(inner, outer, &co);
+    return radm_khr_cone_at(cd, co, span);
 }
 
 static inline double radm_halton(uint32_t i, uint32_t b)

@@ -12,6 +12,23 @@
 
 /* Grids up to 2^27 voxels (16 MiB of bits) get the occupancy bitset. */
 #define RADM_DIRECT_BITSET_MAX (1ull << 27)
+/* Grids up to 2^21 voxels (2 MiB) get the distance field, each voxel's
+ * Chebyshev distance in voxels to the nearest occupied one, up to
+ * RADM_DIRECT_REACH (which stands for that or more). */
+#define RADM_DIRECT_DIST_MAX (1ull << 21)
+#define RADM_DIRECT_REACH    12
+
+/* What radm_direct_compute needs of a patch whatever the lights: worked out
+ * once at creation (it was a third of the helper's time, every frame). */
+typedef struct direct_patch {
+    double c[3];      /* the lit point: the patch's point lifted off the face */
+    double o[3];      /* the shadow ray's start, inside the voxel in front of the face */
+    double g[3];      /* o in grid units, (o - grid_origin) / voxel_size: the march's start */
+    int64_t linear;   /* the start voxel's linear index (when inside) */
+    int32_t start[3]; /* the voxel holding g (when inside) */
+    uint16_t axis;    /* the normal's RADM_AXIS_* (0 for a bad one, as axis_normal) */
+    uint16_t inside;  /* 1 when g lies in the grid box, 0 <= g < grid_dims */
+} direct_patch;
 
 struct radm_direct {
     const radm_asset *asset;
@@ -19,7 +36,10 @@ struct radm_direct {
     uint32_t *inverse;  /* N: patch -> storage index, UINT32_MAX outside the matrix */
     uint64_t *occupied; /* sorted unique voxel linear indices (i + X*(j + Y*k)) */
     uint32_t occupied_count;
-    uint64_t *bits; /* the same as a bit per voxel, when the grid has at most RADM_DIRECT_BITSET_MAX voxels */
+    uint64_t *bits;    /* the same as a bit per voxel, when the grid has at most RADM_DIRECT_BITSET_MAX voxels */
+    direct_patch *pre; /* N: what the lights need of each patch, worked out at creation */
+    uint8_t *dist;     /* the distance field (RADM_DIRECT_DIST_MAX), or NULL */
+    int64_t dims[3];   /* grid_dims */
     size_t heap_bytes;
 };
 
@@ -27,6 +47,72 @@ static int cmp_u64(const void *pa, const void *pb)
 {
     uint64_t a = *(const uint64_t *)pa, b = *(const uint64_t *)pb;
     return a < b ? -1 : a > b;
+}
+
+static const float axis_normal[RADM_AXIS_COUNT][3] = {{1, 0, 0},  {-1, 0, 0}, {0, 1, 0},
+                                                      {0, -1, 0}, {0, 0, 1},  {0, 0, -1}};
+
+/* floor(x) as an integer, without libm's call (x finite, |x| < 2^62). */
+static inline int64_t ifloor(double x)
+{
+    const int64_t i = (int64_t)x;
+    return i - (x < (double)i);
+}
+
+static void patch_setup(const radm_meta *meta, const radm_patch *pa, direct_patch *q)
+{
+    q->axis = pa->axis < RADM_AXIS_COUNT ? pa->axis : 0;
+    const float *n = axis_normal[q->axis];
+    float cf[3];
+    radm_patch_center(meta, pa, cf);
+    const int ax = pa->axis / 2; /* the coordinate the normal runs along */
+    for (int k = 0; k < 3; k++) {
+        /* Lights are evaluated at the surface (the patch's point, the
+         * centroid of what it stands for; parts of one face differ),
+         * lifted off it a little along the normal. */
+        q->c[k] = (double)pa->point[k] + 1e-3 * meta->voxel_size * n[k];
+        /* The shadow ray starts at the same place moved onto the face
+         * rectangle and just in front of it, i.e. inside the voxel in
+         * front of the face: the point itself may lie inside its own
+         * (occupied) voxel or up to half a voxel beside it. */
+        const double lo = (double)meta->grid_origin[k] + ((double)pa->voxel[k] + 1e-3) * meta->voxel_size;
+        const double hi = lo + (1.0 - 2e-3) * meta->voxel_size;
+        const double cl = q->c[k] > lo ? q->c[k] : lo; /* fmin(fmax(c, lo), hi) for finite c, without libm */
+        q->o[k] = k == ax ? (double)cf[k] + 1e-3 * meta->voxel_size * n[k] : cl < hi ? cl : hi;
+        q->g[k] = (q->o[k] - meta->grid_origin[k]) / meta->voxel_size;
+    }
+    q->inside = 1;
+    for (int k = 0; k < 3; k++) {
+        if (!(q->g[k] >= 0.0 && q->g[k] < (double)meta->grid_dims[k])) q->inside = 0;
+        q->start[k] = q->inside ? (int32_t)ifloor(q->g[k]) : 0;
+    }
+    q->linear = q->inside ? q->start[0] +
+                                (int64_t)meta->grid_dims[0] * (q->start[1] + (int64_t)meta->grid_dims[1] * q->start[2])
+                          : 0;
+}
+
+/* One axis of the separable Chebyshev distance: each voxel's value becomes
+ * the least over the voxels j away along axis a of max(their value, j), so
+ * after the three axes it is min(RADM_DIRECT_REACH, the distance to the
+ * nearest occupied voxel) exactly (max(a, min b) = min max(a, b)). line
+ * holds one line of the grid. */
+static void distance_pass(uint8_t *dist, const uint32_t dims[3], int a, uint8_t *line)
+{
+    const size_t stride[3] = {1, dims[0], (size_t)dims[0] * dims[1]};
+    const uint32_t n = dims[a], u = a == 0 ? 1 : 0, w = a == 2 ? 1 : 2;
+    for (uint32_t j = 0; j < dims[w]; j++)
+        for (uint32_t i = 0; i < dims[u]; i++) {
+            uint8_t *base = dist + i * stride[u] + j * stride[w];
+            for (uint32_t x = 0; x < n; x++) line[x] = base[x * stride[a]];
+            for (uint32_t x = 0; x < n; x++) {
+                uint32_t best = line[x];
+                for (uint32_t t = 1; t < best; t++) {
+                    if (x >= t && line[x - t] < best) best = line[x - t] > t ? line[x - t] : t;
+                    if (x + t < n && line[x + t] < best) best = line[x + t] > t ? line[x + t] : t;
+                }
+                base[x * stride[a]] = (uint8_t)best;
+            }
+        }
 }
 
 radm_result radm_direct_create(const radm_asset *asset, const radm_allocator *allocator, radm_direct **out,
@@ -45,12 +131,16 @@ radm_result radm_direct_create(const radm_asset *asset, const radm_allocator *al
     d->al = al;
     d->inverse = radm_rt_alloc_zero_(&al, n, sizeof *d->inverse);
     d->occupied = radm_rt_alloc_zero_(&al, n, sizeof *d->occupied);
-    if (!d->inverse || !d->occupied) {
+    d->pre = radm_rt_alloc_zero_(&al, n ? n : 1, sizeof *d->pre);
+    if (!d->inverse || !d->occupied || !d->pre) {
         radm_direct_destroy(d);
         return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "direct light", UINT64_MAX,
                               "out of memory for %u patches", n);
     }
-    d->heap_bytes = sizeof *d + (size_t)n * (sizeof *d->inverse + sizeof *d->occupied);
+    d->heap_bytes =
+        sizeof *d + (size_t)n * (sizeof *d->inverse + sizeof *d->occupied) + (size_t)(n ? n : 1) * sizeof *d->pre;
+    for (int k = 0; k < 3; k++) d->dims[k] = meta->grid_dims[k];
+    for (uint32_t p = 0; p < n; p++) patch_setup(meta, &asset->patches[p], &d->pre[p]);
     for (uint32_t p = 0; p < n; p++) d->inverse[p] = UINT32_MAX;
     for (uint32_t s = 0; s < meta->matrix_size; s++) d->inverse[asset->perm[s]] = s;
     /* Occupancy for the shadow march. */
@@ -80,6 +170,24 @@ radm_result radm_direct_create(const radm_asset *asset, const radm_allocator *al
         d->heap_bytes += (words ? words : 1) * sizeof *d->bits;
         for (uint32_t i = 0; i < k; i++) d->bits[d->occupied[i] >> 6] |= 1ull << (d->occupied[i] & 63);
     }
+    /* The distance field: the march crosses the voxels within distance r - 1
+     * of one at distance r without looking at them (see walk). */
+    if (voxels <= RADM_DIRECT_DIST_MAX && voxels > 0) {
+        uint32_t longest = meta->grid_dims[0];
+        for (int a = 1; a < 3; a++)
+            if (meta->grid_dims[a] > longest) longest = meta->grid_dims[a];
+        /* one block: the field, then one line of the grid for its passes */
+        d->dist = radm_rt_alloc_zero_(&al, (size_t)voxels + longest, 1);
+        if (!d->dist) {
+            radm_direct_destroy(d);
+            return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "direct light", UINT64_MAX,
+                                  "out of memory for the distance field of %llu voxels", (unsigned long long)voxels);
+        }
+        d->heap_bytes += (size_t)voxels + longest;
+        memset(d->dist, RADM_DIRECT_REACH, (size_t)voxels);
+        for (uint32_t i = 0; i < k; i++) d->dist[d->occupied[i]] = 0;
+        for (int a = 0; a < 3; a++) distance_pass(d->dist, meta->grid_dims, a, d->dist + voxels);
+    }
     *out = d;
     return RADM_OK;
 }
@@ -91,6 +199,8 @@ void radm_direct_destroy(radm_direct *d)
     radm_rt_release_(&al, d->inverse);
     radm_rt_release_(&al, d->occupied);
     radm_rt_release_(&al, d->bits);
+    radm_rt_release_(&al, d->pre);
+    radm_rt_release_(&al, d->dist);
     radm_rt_release_(&al, d);
 }
 
@@ -113,40 +223,129 @@ static int occupied(const radm_direct *d, uint64_t linear)
     return lo < d->occupied_count && d->occupied[lo] == linear;
 }
 
-static const float axis_normal[RADM_AXIS_COUNT][3] = {{1, 0, 0},  {-1, 0, 0}, {0, 1, 0},
-                                                      {0, -1, 0}, {0, 0, 1},  {0, 0, -1}};
+/* The state of a march: the voxel v (and its linear index), the ray
+ * parameter of the next crossing along each axis, the parameter's step per
+ * voxel, t1 where the segment (clipped to the grid) ends and end_linear the
+ * voxel holding its end (-1 outside the grid). */
+typedef struct march_state {
+    int64_t v[3], step[3], stride[3], dims[3], end[3], linear, end_linear;
+    double tmax[3], tdelta[3], t1;
+} march_state;
 
-/* floor(x) as an integer, without libm's call (x finite, |x| < 2^62). */
-static inline int64_t ifloor(double x)
+/* The march at a voxel whose Chebyshev distance to the nearest occupied one
+ * is more than r: the crossings it meets along each axis while it stays
+ * within r voxels of it, worked out axis by axis (each a chain of the same
+ * additions as the step by step march: the same bits), without the step by
+ * step choice of the axis. Every crossing before T, the least of the
+ * crossings r + 1 along each axis (and t1), is taken: the voxels between
+ * are empty, since the march takes the crossings in the order of their
+ * parameters. Returns the crossings taken, or -1 when the march leaves the
+ * grid there (nothing met: visible). The end's voxel must not be among the
+ * voxels crossed. */
+static inline int64_t skip(march_state *m, int r)
 {
-    const int64_t i = (int64_t)x;
-    return i - (x < (double)i);
+    if (m->end_linear >= 0) {
+        int64_t far = 0;
+        for (int k = 0; k < 3; k++) {
+            const int64_t e = m->end[k] - m->v[k], a = e < 0 ? -e : e;
+            if (a > far) far = a;
+        }
+        if (far <= r) return 0;
+    }
+    double h[3][RADM_DIRECT_REACH];
+    double T = m->t1;
+    for (int k = 0; k < 3; k++) {
+        h[k][0] = m->tmax[k];
+        for (int i = 1; i <= r; i++) h[k][i] = h[k][i - 1] + m->tdelta[k];
+        if (h[k][r] < T) T = h[k][r];
+    }
+    int64_t taken = 0;
+    int j[3];
+    for (int k = 0; k < 3; k++) {
+        j[k] = 0;
+        for (int i = 0; i < r; i++) j[k] += h[k][i] < T;
+        taken += j[k];
+    }
+    if (taken == 0) return 0;
+    for (int k = 0; k < 3; k++) {
+        m->v[k] += m->step[k] * j[k];
+        if ((uint64_t)m->v[k] >= (uint64_t)m->dims[k]) return -1;
+        m->tmax[k] = h[k][j[k]];
+        m->linear += m->stride[k] * j[k];
+    }
+    return taken;
 }
 
-/* Amanatides-Woo march of the segment a -> b through the grid. Returns 0 at
- * the first opaque voxel, 1 when none is crossed. The voxel holding a (when
- * skip_start) and the voxel holding b (when skip_end) do not count. */
-static int march(const radm_direct *dr, const double a[3], const double b[3], int skip_start, int skip_end)
+/* Amanatides-Woo: steps from voxel to voxel until an occupied one (0) or
+ * the end (1). test: whether the first voxel counts; skip_end: whether the
+ * end's voxel does. */
+static inline int walk(const radm_direct *dr, march_state *m, int test, int skip_end)
+{
+    const int64_t limit = m->dims[0] + m->dims[1] + m->dims[2] + 3;
+    for (int64_t n = 0; n < limit; n++) {
+        if (m->linear == m->end_linear) {
+            if (test && !skip_end && occupied(dr, (uint64_t)m->linear)) return 0;
+            break;
+        }
+        if (test && dr->dist) {
+            const int r = dr->dist[m->linear];
+            if (r == 0) return 0;
+            if (r >= 2) {
+                const int64_t skipped = skip(m, r - 1);
+                if (skipped < 0) return 1;
+                if (skipped > 0) {
+                    n += skipped - 1;
+                    continue;
+                }
+            }
+        } else if (test && occupied(dr, (uint64_t)m->linear))
+            return 0;
+        test = 1;
+        /* the axis of the nearest crossing (ties: the later axis) */
+        const int c01 = m->tmax[0] < m->tmax[1], c02 = m->tmax[0] < m->tmax[2], c12 = m->tmax[1] < m->tmax[2];
+        const int k = c01 ? 2 - 2 * c02 : 2 - c12;
+        if (m->tmax[k] > m->t1) break;
+        m->v[k] += m->step[k];
+        if ((uint64_t)m->v[k] >= (uint64_t)m->dims[k]) break;
+        m->linear += m->stride[k];
+        m->tmax[k] += m->tdelta[k];
+    }
+    return 1;
+}
+
+/* v moves monotonically along each axis: it is the start voxel at the first
+ * step or never, and the end voxel only if that lies in the grid (then at
+ * most once: the march stops there). */
+static inline int64_t end_linear(const int64_t end[3], const int64_t dims[3])
+{
+    const int inside =
+        end[0] >= 0 && end[0] < dims[0] && end[1] >= 0 && end[1] < dims[1] && end[2] >= 0 && end[2] < dims[2];
+    return inside ? end[0] + dims[0] * (end[1] + dims[1] * end[2]) : -1;
+}
+
+/* The march of the segment ga -> gb through the grid, both in grid units
+ * ((x - grid_origin) / voxel_size). Returns 0 at the first opaque voxel, 1
+ * when none is crossed. The voxel holding ga (when skip_start) and the
+ * voxel holding gb (when skip_end) do not count. */
+static int march(const radm_direct *dr, const double ga[3], const double gb[3], int skip_start, int skip_end)
 {
     const radm_meta *meta = &dr->asset->meta;
-    const double h = meta->voxel_size;
-    double ga[3], d[3], t0 = 0.0, t1 = 1.0;
-    int64_t dims[3], start[3], end[3], v[3], step[3];
-    double tmax[3], tdelta[3];
+    march_state m;
+    double d[3], t0 = 0.0, t1 = 1.0;
+    int64_t start[3], end[3];
     for (int k = 0; k < 3; k++) {
-        dims[k] = meta->grid_dims[k];
-        ga[k] = (a[k] - meta->grid_origin[k]) / h;
-        d[k] = (b[k] - meta->grid_origin[k]) / h - ga[k];
+        m.dims[k] = meta->grid_dims[k];
+        d[k] = gb[k] - ga[k];
         start[k] = ifloor(ga[k]);
         end[k] = ifloor(ga[k] + d[k]);
     }
     /* Clip to the grid box [0, dims]. */
     for (int k = 0; k < 3; k++) {
         if (d[k] == 0.0) {
-            if (ga[k] < 0.0 || ga[k] >= (double)dims[k]) return 1;
+            if (ga[k] < 0.0 || ga[k] >= (double)m.dims[k]) return 1;
             continue;
         }
-        double ta = (0.0 - ga[k]) / d[k], tb = ((double)dims[k] - ga[k]) / d[k];
+        double ta = (0.0 - ga[k]) / d[k], tb = ((double)m.dims[k] - ga[k]) / d[k];
         if (ta > tb) {
             double s = ta;
             ta = tb;
@@ -156,53 +355,93 @@ static int march(const radm_direct *dr, const double a[3], const double b[3], in
         if (tb < t1) t1 = tb;
     }
     if (!(t0 < t1)) return 1;
+    m.t1 = t1;
+    m.stride[0] = 1;
+    m.stride[1] = m.dims[0];
+    m.stride[2] = m.dims[0] * m.dims[1];
     for (int k = 0; k < 3; k++) {
         double p = ga[k] + d[k] * t0;
-        v[k] = ifloor(p);
-        if (v[k] < 0) v[k] = 0;
-        if (v[k] >= dims[k]) v[k] = dims[k] - 1;
+        int64_t v = ifloor(p);
+        if (v < 0) v = 0;
+        if (v >= m.dims[k]) v = m.dims[k] - 1;
+        m.v[k] = v;
         if (d[k] > 0.0) {
-            step[k] = 1;
-            tmax[k] = ((double)(v[k] + 1) - ga[k]) / d[k];
-            tdelta[k] = 1.0 / d[k];
+            m.step[k] = 1;
+            m.tmax[k] = ((double)(v + 1) - ga[k]) / d[k];
+            m.tdelta[k] = 1.0 / d[k];
         } else if (d[k] < 0.0) {
-            step[k] = -1;
-            tmax[k] = ((double)v[k] - ga[k]) / d[k];
-            tdelta[k] = -1.0 / d[k];
+            m.step[k] = -1;
+            m.stride[k] = -m.stride[k];
+            m.tmax[k] = ((double)v - ga[k]) / d[k];
+            m.tdelta[k] = -1.0 / d[k];
         } else {
-            step[k] = 0;
-            tmax[k] = INFINITY;
-            tdelta[k] = INFINITY;
+            m.step[k] = 0;
+            m.tmax[k] = INFINITY;
+            m.tdelta[k] = INFINITY;
         }
     }
-    const uint64_t dx = (uint64_t)dims[0], dy = (uint64_t)dims[1];
-    const int64_t limit = dims[0] + dims[1] + dims[2] + 3;
-    /* v moves monotonically along each axis: it is the start voxel at the
-     * first step or never, and the end voxel only if that lies in the grid */
-    const int end_inside =
-        end[0] >= 0 && end[0] < dims[0] && end[1] >= 0 && end[1] < dims[1] && end[2] >= 0 && end[2] < dims[2];
-    for (int64_t n = 0; n < limit; n++) {
-        const int at_start = n == 0 && v[0] == start[0] && v[1] == start[1] && v[2] == start[2];
-        const int at_end = end_inside && v[0] == end[0] && v[1] == end[1] && v[2] == end[2];
-        if (!(skip_start && at_start) && !(skip_end && at_end)) {
-            const uint64_t linear = (uint64_t)v[0] + dx * ((uint64_t)v[1] + dy * (uint64_t)v[2]);
-            if (occupied(dr, linear)) return 0;
+    m.linear = m.v[0] + m.dims[0] * (m.v[1] + m.dims[1] * m.v[2]);
+    m.end_linear = end_linear(end, m.dims);
+    for (int k = 0; k < 3; k++) m.end[k] = end[k];
+    const int at_start = m.v[0] == start[0] && m.v[1] == start[1] && m.v[2] == start[2];
+    return walk(dr, &m, !(skip_start && at_start), skip_end);
+}
+
+/* march(dr, q->g, gb, 0, skip_end) for a patch whose ray starts inside the
+ * grid, the same bits with less work: there the clip leaves t0 = 0 (each
+ * entry parameter is <= 0), so only the exit bounds t1, and the first
+ * voxel is the start voxel, worked out at creation. */
+static inline int march_patch(const radm_direct *dr, const direct_patch *q, const double gb[3], int skip_end)
+{
+    if (!q->inside) return march(dr, q->g, gb, 0, skip_end);
+    march_state m;
+    int64_t end[3];
+    double t1 = 1.0;
+    for (int k = 0; k < 3; k++) {
+        const double ga = q->g[k], d = gb[k] - ga;
+        const int64_t v = q->start[k];
+        m.dims[k] = dr->dims[k];
+        m.v[k] = v;
+        end[k] = ifloor(ga + d);
+        if (d > 0.0) {
+            const double tb = ((double)m.dims[k] - ga) / d;
+            if (tb < t1) t1 = tb;
+            m.step[k] = 1;
+            m.tmax[k] = ((double)(v + 1) - ga) / d;
+            m.tdelta[k] = 1.0 / d;
+        } else if (d < 0.0) {
+            const double tb = (0.0 - ga) / d;
+            if (tb < t1) t1 = tb;
+            m.step[k] = -1;
+            m.tmax[k] = ((double)v - ga) / d;
+            m.tdelta[k] = -1.0 / d;
+        } else {
+            m.step[k] = 0;
+            m.tmax[k] = INFINITY;
+            m.tdelta[k] = INFINITY;
         }
-        if (at_end) break;
-        int k = tmax[0] < tmax[1] ? (tmax[0] < tmax[2] ? 0 : 2) : (tmax[1] < tmax[2] ? 1 : 2);
-        if (tmax[k] > t1) break;
-        v[k] += step[k];
-        if (v[k] < 0 || v[k] >= dims[k]) break;
-        tmax[k] += tdelta[k];
     }
-    return 1;
+    if (!(0.0 < t1)) return 1;
+    m.t1 = t1;
+    m.stride[0] = m.step[0];
+    m.stride[1] = m.step[1] * m.dims[0];
+    m.stride[2] = m.step[2] * m.dims[0] * m.dims[1];
+    m.linear = q->linear;
+    m.end_linear = end_linear(end, m.dims);
+    for (int k = 0; k < 3; k++) m.end[k] = end[k];
+    return walk(dr, &m, 1, skip_end);
 }
 
 int radm_direct_visible(const radm_direct *d, const float a[3], const float b[3])
 {
     assert(d && a && b);
-    const double da[3] = {a[0], a[1], a[2]}, db[3] = {b[0], b[1], b[2]};
-    return march(d, da, db, 1, 1);
+    const radm_meta *m = &d->asset->meta;
+    double ga[3], gb[3];
+    for (int k = 0; k < 3; k++) {
+        ga[k] = ((double)a[k] - m->grid_origin[k]) / m->voxel_size;
+        gb[k] = ((double)b[k] - m->grid_origin[k]) / m->voxel_size;
+    }
+    return march(d, ga, gb, 1, 1);
 }
 
 int radm_runtime_visible(const radm_runtime *rt, const float a[3], const float b[3])
@@ -238,6 +477,45 @@ static radm_result check_light(const radm_light *l, uint32_t i, radm_error *err)
         return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "light", UINT64_MAX, "light %u: invalid %s", i,
                               bad);
     return RADM_OK;
+}
+
+/* What the direct light needs of a light whatever the patch. */
+#define RADM_DIRECT_PREP 16
+typedef struct light_prep {
+    double ci[3];              /* colour x intensity */
+    double cos_axis[6];        /* directional: L . n for each axis_normal */
+    double Lr[3];              /* directional: L x reach, the shadow ray */
+    double pos[3];             /* point, spot: the position */
+    double gpos[3];            /* the same in grid units: where the shadow ray ends */
+    double dl;                 /* spot: |direction| */
+    double cone_co, cone_span; /* spot: radm_khr_cone_span */
+} light_prep;
+
+static void light_setup(const radm_meta *meta, const radm_light *l, double reach, light_prep *lp)
+{
+    memset(lp, 0, sizeof *lp);
+    for (int k = 0; k < 3; k++) lp->ci[k] = (double)l->color[k] * l->intensity;
+    if (l->type == RADM_LIGHT_DIRECTIONAL) {
+        double len = sqrt((double)l->direction[0] * l->direction[0] + (double)l->direction[1] * l->direction[1] +
+                          (double)l->direction[2] * l->direction[2]);
+        double L[3];
+        for (int k = 0; k < 3; k++) L[k] = -l->direction[k] / len;
+        for (int x = 0; x < RADM_AXIS_COUNT; x++) {
+            const float *n = axis_normal[x];
+            lp->cos_axis[x] = L[0] * n[0] + L[1] * n[1] + L[2] * n[2];
+        }
+        for (int k = 0; k < 3; k++) lp->Lr[k] = L[k] * reach;
+    } else {
+        for (int k = 0; k < 3; k++) {
+            lp->pos[k] = l->position[k];
+            lp->gpos[k] = (lp->pos[k] - meta->grid_origin[k]) / meta->voxel_size;
+        }
+        if (l->type == RADM_LIGHT_SPOT) {
+            lp->dl = sqrt((double)l->direction[0] * l->direction[0] + (double)l->direction[1] * l->direction[1] +
+                          (double)l->direction[2] * l->direction[2]);
+            lp->cone_span = radm_khr_cone_span(l->inner_cone, l->outer_cone, &lp->cone_co);
+        }
+    }
 }
 
 radm_result radm_direct_light(const radm_runtime *rt, const radm_light *lights, uint32_t light_count, uint32_t flags,
@@ -278,59 +556,59 @@ radm_result radm_direct_compute(const radm_direct *dr, const radm_light *lights,
     /* A shadow ray to a directional light runs to beyond the grid. */
     const double reach =
         4.0 * meta->voxel_size * ((double)meta->grid_dims[0] + meta->grid_dims[1] + meta->grid_dims[2] + 1);
+    /* What does not depend on the patch, worked out once per light (up to
+     * RADM_DIRECT_PREP lights; past that, per patch and light: the same
+     * bits, more time). */
+    light_prep prep[RADM_DIRECT_PREP], spill;
+    const int prepped = light_count <= RADM_DIRECT_PREP;
+    if (prepped)
+        for (uint32_t i = 0; i < light_count; i++) light_setup(meta, &lights[i], reach, &prep[i]);
     for (uint32_t p = 0; p < meta->patch_count; p++) {
         const radm_patch *pa = &a->patches[p];
-        const float *n = axis_normal[pa->axis < RADM_AXIS_COUNT ? pa->axis : 0];
-        float cf[3];
-        double c[3], o[3], irr[3] = {0, 0, 0};
-        radm_patch_center(meta, pa, cf);
-        const int ax = pa->axis / 2; /* the coordinate the normal runs along */
-        for (int k = 0; k < 3; k++) {
-            /* Lights are evaluated at the surface (the patch's point, the
-             * centroid of what it stands for; parts of one face differ),
-             * lifted off it a little along the normal. */
-            c[k] = (double)pa->point[k] + 1e-3 * meta->voxel_size * n[k];
-            /* The shadow ray starts at the same place moved onto the face
-             * rectangle and just in front of it, i.e. inside the voxel in
-             * front of the face: the point itself may lie inside its own
-             * (occupied) voxel or up to half a voxel beside it. */
-            const double lo = (double)meta->grid_origin[k] + ((double)pa->voxel[k] + 1e-3) * meta->voxel_size;
-            const double hi = lo + (1.0 - 2e-3) * meta->voxel_size;
-            const double cl = c[k] > lo ? c[k] : lo; /* fmin(fmax(c, lo), hi) for finite c, without libm */
-            o[k] = k == ax ? (double)cf[k] + 1e-3 * meta->voxel_size * n[k] : cl < hi ? cl : hi;
-        }
+        const direct_patch *q = &dr->pre[p];
+        const int ax = (int)(q->axis >> 1);
+        const double sign = q->axis & 1 ? -1.0 : 1.0;
+        double irr[3] = {0, 0, 0};
         for (uint32_t i = 0; i < light_count; i++) {
             const radm_light *l = &lights[i];
-            double L[3], dist = 0.0, atten = 1.0;
+            const light_prep *lp = &prep[i];
+            if (!prepped) {
+                light_setup(meta, l, reach, &spill);
+                lp = &spill;
+            }
+            /* cosine = L . n with n = axis_normal[axis]: the two products
+             * by 0 add zeros, the one by +-1 is exact, so cosine is
+             * sign * L[ax] (a zero of either sign when that is 0) */
+            double cosine, atten = 1.0;
+            double gb[3];
             if (l->type == RADM_LIGHT_DIRECTIONAL) {
-                double len =
-                    sqrt((double)l->direction[0] * l->direction[0] + (double)l->direction[1] * l->direction[1] +
-                         (double)l->direction[2] * l->direction[2]);
-                for (int k = 0; k < 3; k++) L[k] = -l->direction[k] / len;
+                cosine = lp->cos_axis[q->axis];
+                if (!(cosine > 0.0)) continue;
+                if (shadows)
+                    for (int k = 0; k < 3; k++)
+                        gb[k] = ((q->o[k] + lp->Lr[k]) - meta->grid_origin[k]) / meta->voxel_size;
             } else {
-                for (int k = 0; k < 3; k++) L[k] = l->position[k] - c[k];
-                dist = sqrt(L[0] * L[0] + L[1] * L[1] + L[2] * L[2]);
+                double L[3];
+                for (int k = 0; k < 3; k++) L[k] = lp->pos[k] - q->c[k];
+                /* L[ax] / dist has L[ax]'s sign: a patch facing away is out
+                 * before the square root */
+                if (!(sign * L[ax] > 0.0)) continue;
+                const double dist = sqrt(L[0] * L[0] + L[1] * L[1] + L[2] * L[2]);
                 if (dist <= 0.0) continue;
-                for (int k = 0; k < 3; k++) L[k] /= dist;
+                cosine = sign * (L[ax] / dist);
+                if (!(cosine > 0.0)) continue;
                 atten = radm_khr_falloff(dist, l->range);
                 if (l->type == RADM_LIGHT_SPOT) {
-                    double dl =
-                        sqrt((double)l->direction[0] * l->direction[0] + (double)l->direction[1] * l->direction[1] +
-                             (double)l->direction[2] * l->direction[2]);
-                    double cd = -(L[0] * l->direction[0] + L[1] * l->direction[1] + L[2] * l->direction[2]) / dl;
-                    atten *= radm_khr_cone(cd, l->inner_cone, l->outer_cone);
+                    for (int k = 0; k < 3; k++) L[k] /= dist;
+                    double cd = -(L[0] * l->direction[0] + L[1] * l->direction[1] + L[2] * l->direction[2]) / lp->dl;
+                    atten *= radm_khr_cone_at(cd, lp->cone_co, lp->cone_span);
                 }
+                if (atten <= 0.0) continue;
+                if (shadows)
+                    for (int k = 0; k < 3; k++) gb[k] = lp->gpos[k];
             }
-            double cosine = L[0] * n[0] + L[1] * n[1] + L[2] * n[2];
-            if (cosine <= 0.0 || atten <= 0.0) continue;
-            if (shadows) {
-                double b[3];
-                int skip_end = l->type != RADM_LIGHT_DIRECTIONAL;
-                for (int k = 0; k < 3; k++)
-                    b[k] = l->type == RADM_LIGHT_DIRECTIONAL ? o[k] + L[k] * reach : l->position[k];
-                if (!march(dr, o, b, 0, skip_end)) continue;
-            }
-            for (int k = 0; k < 3; k++) irr[k] += (double)l->color[k] * l->intensity * cosine * atten;
+            if (shadows && !march_patch(dr, q, gb, l->type != RADM_LIGHT_DIRECTIONAL)) continue;
+            for (int k = 0; k < 3; k++) irr[k] += lp->ci[k] * cosine * atten;
         }
         if (emissive) {
             uint32_t s = dr->inverse[p];
