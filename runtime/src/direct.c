@@ -12,22 +12,32 @@
 
 /* Grids up to 2^27 voxels (16 MiB of bits) get the occupancy bitset. */
 #define RADM_DIRECT_BITSET_MAX (1ull << 27)
-/* Grids up to 2^21 voxels (2 MiB) get the distance field, each voxel's
- * Chebyshev distance in voxels to the nearest occupied one, up to
- * RADM_DIRECT_REACH (which stands for that or more). */
-#define RADM_DIRECT_DIST_MAX (1ull << 21)
-#define RADM_DIRECT_REACH    12
+/* Grids up to 2^18 voxels (2 MiB for the eight) get a field per octant of
+ * the march's direction: each voxel's side, up to RADM_DIRECT_REACH, of the
+ * largest empty cube that has the voxel as its corner and lies towards that
+ * octant (a ray moves along each axis one way, so what lies behind it does
+ * not matter: beside a wall the Chebyshev distance is 1). Larger grids up to
+ * 2^21 voxels (2 MiB) get one distance field, each voxel's Chebyshev
+ * distance in voxels to the nearest occupied one, up to RADM_DIRECT_REACH
+ * (which stands for that or more). A cap of 6 measured faster than 12 on
+ * the 2048-patch box and Sponza (skip's arrays are smaller and it is then
+ * inlined in walk); walk skips from 3 on. */
+#define RADM_DIRECT_OCTANT_MAX (1ull << 18)
+#define RADM_DIRECT_DIST_MAX   (1ull << 21)
+#define RADM_DIRECT_REACH      6
+#define RADM_DIRECT_SKIP_FROM  3
 
 /* What radm_direct_compute needs of a patch whatever the lights: worked out
  * once at creation (it was a third of the helper's time, every frame). */
 typedef struct direct_patch {
-    double c[3];      /* the lit point: the patch's point lifted off the face */
-    double o[3];      /* the shadow ray's start, inside the voxel in front of the face */
-    double g[3];      /* o in grid units, (o - grid_origin) / voxel_size: the march's start */
-    int64_t linear;   /* the start voxel's linear index (when inside) */
-    int32_t start[3]; /* the voxel holding g (when inside) */
-    uint16_t axis;    /* the normal's RADM_AXIS_* (0 for a bad one, as axis_normal) */
-    uint16_t inside;  /* 1 when g lies in the grid box, 0 <= g < grid_dims */
+    double c[3];       /* the lit point: the patch's point lifted off the face */
+    double g[3];       /* o in grid units, (o - grid_origin) / voxel_size: the march's start */
+    float albedo[3];   /* the patch's, here so that the loop over patches reads one array */
+    float emission[3]; /* the same */
+    int64_t linear;    /* the start voxel's linear index (when inside) */
+    int32_t start[3];  /* the voxel holding g (when inside) */
+    uint16_t axis;     /* the normal's RADM_AXIS_* (0 for a bad one, as axis_normal) */
+    uint16_t inside;   /* 1 when g lies in the grid box, 0 <= g < grid_dims */
 } direct_patch;
 
 struct radm_direct {
@@ -38,7 +48,13 @@ struct radm_direct {
     uint32_t occupied_count;
     uint64_t *bits;    /* the same as a bit per voxel, when the grid has at most RADM_DIRECT_BITSET_MAX voxels */
     direct_patch *pre; /* N: what the lights need of each patch, worked out at creation */
-    uint8_t *dist;     /* the distance field (RADM_DIRECT_DIST_MAX), or NULL */
+    double (*o)[3];    /* N: the shadow ray's start in metres, inside the voxel in front of the face (a sun
+                        * away from march_sun's reach, or a start outside the grid) */
+    uint8_t *dist;     /* the distance field (past RADM_DIRECT_OCTANT_MAX, up to RADM_DIRECT_DIST_MAX), or NULL */
+    uint8_t *octant;   /* 8 x voxels: the octant fields (RADM_DIRECT_OCTANT_MAX), or NULL; octant o has
+                        * bit k set where the march steps down along axis k */
+    uint64_t voxels;   /* X * Y * Z */
+    unsigned plain;    /* radm_direct_plain_: RADM_DIRECT_PLAIN_* (tests) */
     int64_t dims[3];   /* grid_dims */
     size_t heap_bytes;
 };
@@ -59,7 +75,7 @@ static inline int64_t ifloor(double x)
     return i - (x < (double)i);
 }
 
-static void patch_setup(const radm_meta *meta, const radm_patch *pa, direct_patch *q)
+static void patch_setup(const radm_meta *meta, const radm_patch *pa, direct_patch *q, double o[3])
 {
     q->axis = pa->axis < RADM_AXIS_COUNT ? pa->axis : 0;
     const float *n = axis_normal[q->axis];
@@ -78,8 +94,10 @@ static void patch_setup(const radm_meta *meta, const radm_patch *pa, direct_patc
         const double lo = (double)meta->grid_origin[k] + ((double)pa->voxel[k] + 1e-3) * meta->voxel_size;
         const double hi = lo + (1.0 - 2e-3) * meta->voxel_size;
         const double cl = q->c[k] > lo ? q->c[k] : lo; /* fmin(fmax(c, lo), hi) for finite c, without libm */
-        q->o[k] = k == ax ? (double)cf[k] + 1e-3 * meta->voxel_size * n[k] : cl < hi ? cl : hi;
-        q->g[k] = (q->o[k] - meta->grid_origin[k]) / meta->voxel_size;
+        o[k] = k == ax ? (double)cf[k] + 1e-3 * meta->voxel_size * n[k] : cl < hi ? cl : hi;
+        q->g[k] = (o[k] - meta->grid_origin[k]) / meta->voxel_size;
+        q->albedo[k] = pa->albedo[k];
+        q->emission[k] = pa->emission[k];
     }
     q->inside = 1;
     for (int k = 0; k < 3; k++) {
@@ -115,6 +133,38 @@ static void distance_pass(uint8_t *dist, const uint32_t dims[3], int a, uint8_t 
         }
 }
 
+/* The octant field of octant o: a voxel's value is 0 when occupied, else 1
+ * plus the least over its seven neighbours towards the octant (past the
+ * grid: RADM_DIRECT_REACH, the ray leaves there), capped: the cube of side s
+ * at v is v and the cubes of side s - 1 at those neighbours. */
+static void octant_pass(const uint64_t *bits, const uint32_t dims[3], int o, uint8_t *f)
+{
+    const int64_t X = dims[0], Y = dims[1], Z = dims[2];
+    const int sx = o & 1 ? -1 : 1, sy = o & 2 ? -1 : 1, sz = o & 4 ? -1 : 1;
+    for (int64_t kk = 0; kk < Z; kk++) {
+        const int64_t k = sz > 0 ? Z - 1 - kk : kk;
+        for (int64_t jj = 0; jj < Y; jj++) {
+            const int64_t j = sy > 0 ? Y - 1 - jj : jj;
+            for (int64_t ii = 0; ii < X; ii++) {
+                const int64_t i = sx > 0 ? X - 1 - ii : ii;
+                const int64_t at = i + X * (j + Y * k);
+                if ((bits[at >> 6] >> (at & 63)) & 1u) {
+                    f[at] = 0;
+                    continue;
+                }
+                int least = RADM_DIRECT_REACH;
+                for (int c = 1; c < 8; c++) {
+                    const int64_t ni = i + (c & 1 ? sx : 0), nj = j + (c & 2 ? sy : 0), nk = k + (c & 4 ? sz : 0);
+                    if (ni < 0 || ni >= X || nj < 0 || nj >= Y || nk < 0 || nk >= Z) continue;
+                    const int nv = f[ni + X * (nj + Y * nk)];
+                    if (nv < least) least = nv;
+                }
+                f[at] = (uint8_t)(least + 1 < RADM_DIRECT_REACH ? least + 1 : RADM_DIRECT_REACH);
+            }
+        }
+    }
+}
+
 radm_result radm_direct_create(const radm_asset *asset, const radm_allocator *allocator, radm_direct **out,
                                radm_error *err)
 {
@@ -132,15 +182,16 @@ radm_result radm_direct_create(const radm_asset *asset, const radm_allocator *al
     d->inverse = radm_rt_alloc_zero_(&al, n, sizeof *d->inverse);
     d->occupied = radm_rt_alloc_zero_(&al, n, sizeof *d->occupied);
     d->pre = radm_rt_alloc_zero_(&al, n ? n : 1, sizeof *d->pre);
-    if (!d->inverse || !d->occupied || !d->pre) {
+    d->o = radm_rt_alloc_zero_(&al, n ? n : 1, sizeof *d->o);
+    if (!d->inverse || !d->occupied || !d->pre || !d->o) {
         radm_direct_destroy(d);
         return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "direct light", UINT64_MAX,
                               "out of memory for %u patches", n);
     }
-    d->heap_bytes =
-        sizeof *d + (size_t)n * (sizeof *d->inverse + sizeof *d->occupied) + (size_t)(n ? n : 1) * sizeof *d->pre;
+    d->heap_bytes = sizeof *d + (size_t)n * (sizeof *d->inverse + sizeof *d->occupied) +
+                    (size_t)(n ? n : 1) * (sizeof *d->pre + sizeof *d->o);
     for (int k = 0; k < 3; k++) d->dims[k] = meta->grid_dims[k];
-    for (uint32_t p = 0; p < n; p++) patch_setup(meta, &asset->patches[p], &d->pre[p]);
+    for (uint32_t p = 0; p < n; p++) patch_setup(meta, &asset->patches[p], &d->pre[p], d->o[p]);
     for (uint32_t p = 0; p < n; p++) d->inverse[p] = UINT32_MAX;
     for (uint32_t s = 0; s < meta->matrix_size; s++) d->inverse[asset->perm[s]] = s;
     /* Occupancy for the shadow march. */
@@ -172,7 +223,17 @@ radm_result radm_direct_create(const radm_asset *asset, const radm_allocator *al
     }
     /* The distance field: the march crosses the voxels within distance r - 1
      * of one at distance r without looking at them (see walk). */
-    if (voxels <= RADM_DIRECT_DIST_MAX && voxels > 0) {
+    d->voxels = voxels;
+    if (voxels <= RADM_DIRECT_OCTANT_MAX && voxels > 0 && d->bits) {
+        d->octant = radm_rt_alloc_zero_(&al, (size_t)voxels * 8, 1);
+        if (!d->octant) {
+            radm_direct_destroy(d);
+            return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "direct light", UINT64_MAX,
+                                  "out of memory for the octant fields of %llu voxels", (unsigned long long)voxels);
+        }
+        d->heap_bytes += (size_t)voxels * 8;
+        for (int o = 0; o < 8; o++) octant_pass(d->bits, meta->grid_dims, o, d->octant + (size_t)o * voxels);
+    } else if (voxels <= RADM_DIRECT_DIST_MAX && voxels > 0) {
         uint32_t longest = meta->grid_dims[0];
         for (int a = 1; a < 3; a++)
             if (meta->grid_dims[a] > longest) longest = meta->grid_dims[a];
@@ -200,11 +261,15 @@ void radm_direct_destroy(radm_direct *d)
     radm_rt_release_(&al, d->occupied);
     radm_rt_release_(&al, d->bits);
     radm_rt_release_(&al, d->pre);
+    radm_rt_release_(&al, d->o);
     radm_rt_release_(&al, d->dist);
+    radm_rt_release_(&al, d->octant);
     radm_rt_release_(&al, d);
 }
 
 const uint32_t *radm_direct_inverse_(const radm_direct *d) { return d->inverse; }
+
+void radm_direct_plain_(radm_direct *d, unsigned plain) { d->plain = plain; }
 
 size_t radm_direct_heap_bytes_(const radm_direct *d) { return d->heap_bytes; }
 
@@ -232,9 +297,10 @@ typedef struct march_state {
     double tmax[3], tdelta[3], t1;
 } march_state;
 
-/* The march at a voxel whose Chebyshev distance to the nearest occupied one
- * is more than r: the crossings it meets along each axis while it stays
- * within r voxels of it, worked out axis by axis (each a chain of the same
+/* The march at a voxel whose field value is more than r (every voxel at most
+ * r away along each axis is empty: for the octant field, those that lie
+ * along the directions the march moves): the crossings it meets along each
+ * axis while it stays within r voxels of it, worked out axis by axis (each a chain of the same
  * additions as the step by step march: the same bits), without the step by
  * step choice of the axis. Every crossing before T, the least of the
  * crossings r + 1 along each axis (and t1), is taken: the voxels between
@@ -252,18 +318,35 @@ static inline int64_t skip(march_state *m, int r)
         }
         if (far <= r) return 0;
     }
-    double h[3][RADM_DIRECT_REACH];
+    /* T = min(t1, the r-th crossing along each axis). The crossings along an
+     * axis only grow, so one is worked out only while below T as it stands:
+     * one at or past it is not taken, nor are those after it, nor can its r-th
+     * lower T. The axis with the shortest step goes first (its r-th is T
+     * most often, and the others then stop after a few). */
+    double h[3][RADM_DIRECT_REACH + 1];
+    int len[3];
+    const int first =
+        m->tdelta[0] < m->tdelta[1] ? (m->tdelta[0] < m->tdelta[2] ? 0 : 2) : (m->tdelta[1] < m->tdelta[2] ? 1 : 2);
     double T = m->t1;
-    for (int k = 0; k < 3; k++) {
-        h[k][0] = m->tmax[k];
-        for (int i = 1; i <= r; i++) h[k][i] = h[k][i - 1] + m->tdelta[k];
-        if (h[k][r] < T) T = h[k][r];
+    for (int kk = 0; kk < 3; kk++) {
+        const int k = kk == 0 ? first : kk == first ? 0 : kk;
+        const double td = m->tdelta[k];
+        double x = m->tmax[k];
+        int i = 0;
+        h[k][0] = x;
+        while (x < T && i < r) {
+            x += td;
+            h[k][++i] = x;
+        }
+        if (i == r && x < T) T = x;
+        len[k] = i; /* h[k][0..len] are set, and h[k][len] >= T or len = r */
     }
     int64_t taken = 0;
     int j[3];
     for (int k = 0; k < 3; k++) {
         j[k] = 0;
-        for (int i = 0; i < r; i++) j[k] += h[k][i] < T;
+        const int top = len[k] < r ? len[k] : r;
+        for (int i = 0; i < top; i++) j[k] += h[k][i] < T;
         taken += j[k];
     }
     if (taken == 0) return 0;
@@ -276,39 +359,65 @@ static inline int64_t skip(march_state *m, int r)
     return taken;
 }
 
+#if defined(__GNUC__)
+#define RADM_DIRECT_NOINLINE __attribute__((noinline))
+#else
+#define RADM_DIRECT_NOINLINE
+#endif
+
 /* Amanatides-Woo: steps from voxel to voxel until an occupied one (0) or
  * the end (1). test: whether the first voxel counts; skip_end: whether the
- * end's voxel does. */
-static inline int walk(const radm_direct *dr, march_state *m, int test, int skip_end)
+ * end's voxel does. One function for every caller (inlined at each, the
+ * helper ran slower), its state in locals: the choice of the axis is masks,
+ * not an index into an array of the state (each step waited on the store of
+ * the one before). With the distance fields (not radm_direct_plain_), a voxel
+ * at distance r >= RADM_DIRECT_SKIP_FROM goes to skip. */
+static RADM_DIRECT_NOINLINE int walk(const radm_direct *dr, march_state *m, int test, int skip_end)
 {
     const int64_t limit = m->dims[0] + m->dims[1] + m->dims[2] + 3;
+    const uint64_t X = (uint64_t)m->dims[0], Y = (uint64_t)m->dims[1], Z = (uint64_t)m->dims[2];
+    const int64_t s0 = m->step[0], s1 = m->step[1], s2 = m->step[2];
+    const int64_t l0 = m->stride[0], l1 = m->stride[1], l2 = m->stride[2];
+    const double d0 = m->tdelta[0], d1 = m->tdelta[1], d2 = m->tdelta[2], t1 = m->t1;
+    const int64_t end = m->end_linear;
+    const int fields = !(dr->plain & RADM_DIRECT_PLAIN_FIELDS);
+    const uint8_t *dist = fields ? dr->dist : NULL;
+    if (dr->octant && fields) /* the field of the ray's octant (an axis it does not move along: either) */
+        dist = dr->octant + (size_t)((s0 < 0) | (s1 < 0) << 1 | (s2 < 0) << 2) * dr->voxels;
+    double x0 = m->tmax[0], x1 = m->tmax[1], x2 = m->tmax[2];
+    int64_t v0 = m->v[0], v1 = m->v[1], v2 = m->v[2], linear = m->linear;
     for (int64_t n = 0; n < limit; n++) {
-        if (m->linear == m->end_linear) {
-            if (test && !skip_end && occupied(dr, (uint64_t)m->linear)) return 0;
+        if (linear == end) {
+            if (test && !skip_end && occupied(dr, (uint64_t)linear)) return 0;
             break;
         }
-        if (test && dr->dist) {
-            const int r = dr->dist[m->linear];
+        if (test && dist) {
+            const int r = dist[linear];
             if (r == 0) return 0;
-            if (r >= 2) {
+            if (r >= RADM_DIRECT_SKIP_FROM) {
+                m->v[0] = v0, m->v[1] = v1, m->v[2] = v2, m->linear = linear;
+                m->tmax[0] = x0, m->tmax[1] = x1, m->tmax[2] = x2;
                 const int64_t skipped = skip(m, r - 1);
                 if (skipped < 0) return 1;
                 if (skipped > 0) {
+                    v0 = m->v[0], v1 = m->v[1], v2 = m->v[2], linear = m->linear;
+                    x0 = m->tmax[0], x1 = m->tmax[1], x2 = m->tmax[2];
                     n += skipped - 1;
                     continue;
                 }
             }
-        } else if (test && occupied(dr, (uint64_t)m->linear))
+        } else if (test && occupied(dr, (uint64_t)linear))
             return 0;
         test = 1;
         /* the axis of the nearest crossing (ties: the later axis) */
-        const int c01 = m->tmax[0] < m->tmax[1], c02 = m->tmax[0] < m->tmax[2], c12 = m->tmax[1] < m->tmax[2];
-        const int k = c01 ? 2 - 2 * c02 : 2 - c12;
-        if (m->tmax[k] > m->t1) break;
-        m->v[k] += m->step[k];
-        if ((uint64_t)m->v[k] >= (uint64_t)m->dims[k]) break;
-        m->linear += m->stride[k];
-        m->tmax[k] += m->tdelta[k];
+        const int c01 = x0 < x1, c02 = x0 < x2, c12 = x1 < x2;
+        const int64_t k0 = -(int64_t)(c01 & c02), k1 = -(int64_t)((!c01) & c12), k2 = ~(k0 | k1);
+        const double xk = k0 ? x0 : k1 ? x1 : x2;
+        if (xk > t1) break;
+        v0 += s0 & k0, v1 += s1 & k1, v2 += s2 & k2;
+        if (((uint64_t)v0 >= X) | ((uint64_t)v1 >= Y) | ((uint64_t)v2 >= Z)) break;
+        linear += (l0 & k0) + (l1 & k1) + (l2 & k2);
+        x0 = k0 ? x0 + d0 : x0, x1 = k1 ? x1 + d1 : x1, x2 = k2 ? x2 + d2 : x2;
     }
     return 1;
 }
@@ -390,8 +499,11 @@ static int march(const radm_direct *dr, const double ga[3], const double gb[3], 
 /* march(dr, q->g, gb, 0, skip_end) for a patch whose ray starts inside the
  * grid, the same bits with less work: there the clip leaves t0 = 0 (each
  * entry parameter is <= 0), so only the exit bounds t1, and the first
- * voxel is the start voxel, worked out at creation. */
-static inline int march_patch(const radm_direct *dr, const direct_patch *q, const double gb[3], int skip_end)
+ * voxel is the start voxel, worked out at creation. clip 0: gb lies in the
+ * closed grid box [0, dims], where every exit bound is >= 1 (d = gb - ga
+ * rounded is at most dims - ga rounded, or -d at most ga), so t1 = 1
+ * exactly without its three divisions. */
+static inline int march_patch(const radm_direct *dr, const direct_patch *q, const double gb[3], int skip_end, int clip)
 {
     if (!q->inside) return march(dr, q->g, gb, 0, skip_end);
     march_state m;
@@ -404,14 +516,18 @@ static inline int march_patch(const radm_direct *dr, const direct_patch *q, cons
         m.v[k] = v;
         end[k] = ifloor(ga + d);
         if (d > 0.0) {
-            const double tb = ((double)m.dims[k] - ga) / d;
-            if (tb < t1) t1 = tb;
+            if (clip) {
+                const double tb = ((double)m.dims[k] - ga) / d;
+                if (tb < t1) t1 = tb;
+            }
             m.step[k] = 1;
             m.tmax[k] = ((double)(v + 1) - ga) / d;
             m.tdelta[k] = 1.0 / d;
         } else if (d < 0.0) {
-            const double tb = (0.0 - ga) / d;
-            if (tb < t1) t1 = tb;
+            if (clip) {
+                const double tb = (0.0 - ga) / d;
+                if (tb < t1) t1 = tb;
+            }
             m.step[k] = -1;
             m.tmax[k] = ((double)v - ga) / d;
             m.tdelta[k] = -1.0 / d;
@@ -430,6 +546,51 @@ static inline int march_patch(const radm_direct *dr, const direct_patch *q, cons
     m.end_linear = end_linear(end, m.dims);
     for (int k = 0; k < 3; k++) m.end[k] = end[k];
     return walk(dr, &m, 1, skip_end);
+}
+
+/* The shadow ray of a sun from a patch whose ray starts inside the grid:
+ * the rays of one sun are parallel, so the direction in grid units (D), its
+ * reciprocal and the steps are the light's (light_setup), and the ray's
+ * parameters are products instead of quotients (D is Lr / voxel_size, where
+ * march_patch has the difference of the two ends in grid units: the t values
+ * can differ in their last bits, a voxel only where the ray passes through
+ * an edge or corner of voxels). The end lies outside the grid (sun_fast). */
+static inline int march_sun(const radm_direct *dr, const direct_patch *q, const double D[3], const double inv[3])
+{
+    march_state m;
+    double t1 = 1.0;
+    for (int k = 0; k < 3; k++) {
+        const double ga = q->g[k];
+        const int64_t v = q->start[k];
+        m.dims[k] = dr->dims[k];
+        m.v[k] = v;
+        if (D[k] > 0.0) {
+            const double tb = ((double)m.dims[k] - ga) * inv[k];
+            if (tb < t1) t1 = tb;
+            m.step[k] = 1;
+            m.tmax[k] = ((double)(v + 1) - ga) * inv[k];
+            m.tdelta[k] = inv[k];
+        } else if (D[k] < 0.0) {
+            const double tb = (0.0 - ga) * inv[k];
+            if (tb < t1) t1 = tb;
+            m.step[k] = -1;
+            m.tmax[k] = ((double)v - ga) * inv[k];
+            m.tdelta[k] = -inv[k];
+        } else {
+            m.step[k] = 0;
+            m.tmax[k] = INFINITY;
+            m.tdelta[k] = INFINITY;
+        }
+    }
+    if (!(0.0 < t1)) return 1;
+    m.t1 = t1;
+    m.stride[0] = m.step[0];
+    m.stride[1] = m.step[1] * m.dims[0];
+    m.stride[2] = m.step[2] * m.dims[0] * m.dims[1];
+    m.linear = q->linear;
+    m.end_linear = -1;
+    for (int k = 0; k < 3; k++) m.end[k] = -1;
+    return walk(dr, &m, 1, 0);
 }
 
 int radm_direct_visible(const radm_direct *d, const float a[3], const float b[3])
@@ -489,6 +650,9 @@ typedef struct light_prep {
     double gpos[3];            /* the same in grid units: where the shadow ray ends */
     double dl;                 /* spot: |direction| */
     double cone_co, cone_span; /* spot: radm_khr_cone_span */
+    double D[3], inv[3];       /* directional: Lr in grid units and its reciprocal (0 where D is 0) */
+    int sun_fast;              /* directional: march_sun serves its rays (see light_setup) */
+    int in_box;                /* point, spot: gpos in the closed grid box, so march_patch needs no exit clip */
 } light_prep;
 
 static void light_setup(const radm_meta *meta, const radm_light *l, double reach, light_prep *lp)
@@ -505,11 +669,29 @@ static void light_setup(const radm_meta *meta, const radm_light *l, double reach
             lp->cos_axis[x] = L[0] * n[0] + L[1] * n[1] + L[2] * n[2];
         }
         for (int k = 0; k < 3; k++) lp->Lr[k] = L[k] * reach;
+        /* march_sun: the end of every ray from inside the grid lies outside
+         * it along some axis (|D| > dims there: reach makes |D| at least
+         * 4 (X + Y + Z + 1) / sqrt(3) along the largest), and a component of
+         * D is 0 or large enough that o + Lr differs from o at every patch,
+         * as march_patch has it (a sun within 2^-20 of an axis plane keeps
+         * march_patch). */
+        int outside = 0, fast = 1;
+        for (int k = 0; k < 3; k++) {
+            lp->D[k] = lp->Lr[k] / meta->voxel_size;
+            lp->inv[k] = lp->D[k] != 0.0 ? 1.0 / lp->D[k] : 0.0;
+            if (fabs(lp->D[k]) > (double)meta->grid_dims[k]) outside = 1;
+            const double extent = fabs((double)meta->grid_origin[k]) + meta->voxel_size * (meta->grid_dims[k] + 1.0);
+            if (lp->Lr[k] != 0.0 && !(fabs(lp->Lr[k]) >= 0x1p-20 * extent)) fast = 0;
+        }
+        lp->sun_fast = outside && fast;
     } else {
         for (int k = 0; k < 3; k++) {
             lp->pos[k] = l->position[k];
             lp->gpos[k] = (lp->pos[k] - meta->grid_origin[k]) / meta->voxel_size;
         }
+        lp->in_box = 1;
+        for (int k = 0; k < 3; k++)
+            if (!(lp->gpos[k] >= 0.0 && lp->gpos[k] <= (double)meta->grid_dims[k])) lp->in_box = 0;
         if (l->type == RADM_LIGHT_SPOT) {
             lp->dl = sqrt((double)l->direction[0] * l->direction[0] + (double)l->direction[1] * l->direction[1] +
                           (double)l->direction[2] * l->direction[2]);
@@ -564,7 +746,6 @@ radm_result radm_direct_compute(const radm_direct *dr, const radm_light *lights,
     if (prepped)
         for (uint32_t i = 0; i < light_count; i++) light_setup(meta, &lights[i], reach, &prep[i]);
     for (uint32_t p = 0; p < meta->patch_count; p++) {
-        const radm_patch *pa = &a->patches[p];
         const direct_patch *q = &dr->pre[p];
         const int ax = (int)(q->axis >> 1);
         const double sign = q->axis & 1 ? -1.0 : 1.0;
@@ -580,13 +761,19 @@ radm_result radm_direct_compute(const radm_direct *dr, const radm_light *lights,
              * by 0 add zeros, the one by +-1 is exact, so cosine is
              * sign * L[ax] (a zero of either sign when that is 0) */
             double cosine, atten = 1.0;
-            double gb[3];
             if (l->type == RADM_LIGHT_DIRECTIONAL) {
                 cosine = lp->cos_axis[q->axis];
                 if (!(cosine > 0.0)) continue;
-                if (shadows)
-                    for (int k = 0; k < 3; k++)
-                        gb[k] = ((q->o[k] + lp->Lr[k]) - meta->grid_origin[k]) / meta->voxel_size;
+                if (shadows) {
+                    double gb[3];
+                    if (q->inside && lp->sun_fast && !(dr->plain & RADM_DIRECT_PLAIN_RAYS)) {
+                        if (!march_sun(dr, q, lp->D, lp->inv)) continue;
+                    } else {
+                        for (int k = 0; k < 3; k++)
+                            gb[k] = ((dr->o[p][k] + lp->Lr[k]) - meta->grid_origin[k]) / meta->voxel_size;
+                        if (!march_patch(dr, q, gb, 0, 1)) continue;
+                    }
+                }
             } else {
                 double L[3];
                 for (int k = 0; k < 3; k++) L[k] = lp->pos[k] - q->c[k];
@@ -604,10 +791,9 @@ radm_result radm_direct_compute(const radm_direct *dr, const radm_light *lights,
                     atten *= radm_khr_cone_at(cd, lp->cone_co, lp->cone_span);
                 }
                 if (atten <= 0.0) continue;
-                if (shadows)
-                    for (int k = 0; k < 3; k++) gb[k] = lp->gpos[k];
+                if (shadows && !march_patch(dr, q, lp->gpos, 1, !lp->in_box || (dr->plain & RADM_DIRECT_PLAIN_RAYS)))
+                    continue;
             }
-            if (shadows && !march_patch(dr, q, gb, l->type != RADM_LIGHT_DIRECTIONAL)) continue;
             for (int k = 0; k < 3; k++) irr[k] += lp->ci[k] * cosine * atten;
         }
         if (emissive) {
@@ -621,8 +807,8 @@ radm_result radm_direct_compute(const radm_direct *dr, const radm_light *lights,
             }
         }
         for (int k = 0; k < 3; k++) {
-            double v = pa->albedo[k] * irr[k];
-            if (!feed_direct) v += pa->emission[k];
+            double v = q->albedo[k] * irr[k];
+            if (!feed_direct) v += q->emission[k];
             /* colour 1e38 x intensity 3e38 gave 362 infinite values with RADM_OK */
             if (!isfinite((float)v))
                 return radm_error_set(err, RADM_ERROR_NOT_FINITE, "", "light", UINT64_MAX,

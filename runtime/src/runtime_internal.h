@@ -33,6 +33,15 @@ radm_result radm_rt_null_(radm_error *err, const char *where, const char *what);
  * heap bytes the radm_direct holds. */
 const uint32_t *radm_direct_inverse_(const radm_direct *d);
 size_t radm_direct_heap_bytes_(const radm_direct *d);
+/* The helper's plain march, the reference for tests: PLAIN_FIELDS marches
+ * voxel by voxel (no distance fields: the same bits), PLAIN_RAYS marches each
+ * ray as radm_direct_visible does, a sun's by its two ends and with the exit
+ * clip always (the same bits, except that a sun's ray by its direction,
+ * march_sun, can cross other voxels where it passes exactly through an edge
+ * or corner of voxels). 0: the helper's own march. */
+#define RADM_DIRECT_PLAIN_FIELDS 1u
+#define RADM_DIRECT_PLAIN_RAYS   2u
+void radm_direct_plain_(radm_direct *d, unsigned plain);
 
 
 #endif

@@ -14,6 +14,16 @@ if(RADM_FIXTURE_DIR)
   set_property(TEST runtime_cpu_portable APPEND PROPERTY ENVIRONMENT "RADM_RUNTIME_TEST_FILES=${RADM_FIXTURE_DIR}/cornell.radm")
 endif()
 
+# The direct-light helper's fast shadow march against a plain one on random
+# grids; the runtime's sources are compiled in (radm_direct_plain_ is internal).
+radm_add_test(runtime_direct_march
+              SOURCES test_direct_march.c ${PROJECT_SOURCE_DIR}/runtime/src/direct.c
+                      ${PROJECT_SOURCE_DIR}/runtime/src/runtime.c ${PROJECT_SOURCE_DIR}/runtime/src/volume.c
+                      $<TARGET_OBJECTS:radm_runtime_shared>
+              LIBS radm_container Threads::Threads LABELS runtime)
+target_include_directories(runtime_direct_march PRIVATE ${PROJECT_SOURCE_DIR}/runtime/src
+                           ${PROJECT_SOURCE_DIR}/runtime/include)
+
 if(TARGET radm_runtime_gl AND TARGET radm_gl_context AND TARGET PkgConfig::EPOXY)
   radm_add_test(runtime_gl SOURCES test_runtime_gl.c
                 LIBS radm_runtime_gl radm_runtime radm_synth radm_container radm_gl_context PkgConfig::EPOXY Threads::Threads
