@@ -1,8 +1,8 @@
-# radm_bake: the voxel model (Embree: what each face sees), form factors,
+# radm_bake: the voxel model (radm_raytrace, Embree: what each face sees), form factors,
 # transfer (OpenBLAS),
 # the float64 reference solver, and compression into the container.
 set(RADM_BAKE_SOURCES
-  src/bake.c src/formfactor.c src/linalg.c src/patches.c src/pipeline.c src/reference.c src/rtscene.c
+  src/bake.c src/formfactor.c src/linalg.c src/patches.c src/pipeline.c src/reference.c
   src/sender.c src/surface.c src/transfer.c src/voxgrid.c
   src/compress/bc1enc.c src/compress/compress.c src/compress/reorder.c src/compress/squish_shim.cpp
   src/compress/stb_dxt_impl.c)
@@ -21,7 +21,7 @@ add_library(radm_bake STATIC ${RADM_BAKE_SOURCES})
 target_include_directories(radm_bake PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                            PRIVATE ${STB_DXT_INCLUDE_DIR})
 # radm_runtime: the CPU runtime, through which the pipeline measures the file it wrote
-target_link_libraries(radm_bake PUBLIC radm_container radm_gltf radm_runtime PRIVATE embree PkgConfig::OPENBLAS
+target_link_libraries(radm_bake PUBLIC radm_container radm_gltf radm_runtime PRIVATE radm_raytrace PkgConfig::OPENBLAS
                       PkgConfig::SQUISH Threads::Threads m)
 radm_defaults(radm_bake)
 

@@ -23,7 +23,7 @@ struct radm_ff_context {
     const radm_patch_set *set;
     const radm_scene *scene;
     radm_voxgrid grid; /* borrows the set's occupancy */
-    radm_rt rt;        /* the scene's triangles in voxel units */
+    radm_raytrace rt;  /* the scene's triangles in voxel units */
     uint32_t rays;     /* per patch */
 };
 
@@ -101,7 +101,7 @@ radm_result radm_ff_context_create(const radm_scene *scene, const radm_patch_set
     memcpy(c->grid.dims, set->dims, sizeof c->grid.dims);
     c->grid.count = (uint64_t)set->dims[0] * set->dims[1] * set->dims[2];
     c->grid.occ = set->occupancy;
-    radm_result r = radm_rt_build(&c->rt, scene, set->origin, set->voxel_size, err);
+    radm_result r = radm_raytrace_build(&c->rt, scene, set->origin, set->voxel_size, err);
     if (r != RADM_OK) {
         free(c);
         return r;
@@ -113,7 +113,7 @@ radm_result radm_ff_context_create(const radm_scene *scene, const radm_patch_set
 void radm_ff_context_destroy(radm_ff_context *ctx)
 {
     if (!ctx) return;
-    radm_rt_release(&ctx->rt);
+    radm_raytrace_release(&ctx->rt);
     free(ctx);
 }
 

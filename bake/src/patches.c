@@ -590,7 +590,7 @@ static const piece_rec *find_piece(const build_ctx *b, const grid_desc *g, const
  * coverage the hit fraction.
  * A face whose rays all miss (surface edge-on to it) keeps the area-weighted
  * means make_face gave it. */
-static void look(const radm_rt *rt, const build_ctx *b, const grid_desc *g, radm_patch_set *out,
+static void look(const radm_raytrace *rt, const build_ctx *b, const grid_desc *g, radm_patch_set *out,
                  const size_t (*range)[2])
 {
     for (uint32_t i = 0; i < out->count; i++) {
@@ -684,7 +684,7 @@ static int occ_at(const radm_patch_set *set, const int64_t w[3])
 /* Faces considered, at most: 3 x 3 voxels across the axis, 5 along it. */
 #define MEMBER_CAND 45
 
-int64_t radm_patches_member(const radm_patch_set *set, const radm_rt *rt, const double y[3], const double n[3],
+int64_t radm_patches_member(const radm_patch_set *set, const radm_raytrace *rt, const double y[3], const double n[3],
                             int sampled)
 {
     int ax = 0;
@@ -742,7 +742,7 @@ int64_t radm_patches_member(const radm_patch_set *set, const radm_rt *rt, const 
     return -1;
 }
 
-static int sample_hit(const radm_rt *rt, const radm_scene *s, const double o[3], const double d[3], double tmax,
+static int sample_hit(const radm_raytrace *rt, const radm_scene *s, const double o[3], const double d[3], double tmax,
                       float p[3], float n[3])
 {
     uint32_t tri;
@@ -766,7 +766,7 @@ static int sample_hit(const radm_rt *rt, const radm_scene *s, const double o[3],
     return 1;
 }
 
-static void sample_surfaces(const radm_rt *rt, const radm_scene *s, radm_patch_set *out)
+static void sample_surfaces(const radm_raytrace *rt, const radm_scene *s, radm_patch_set *out)
 {
     for (uint32_t i = 0; i < out->count; i++) {
         radm_bake_patch *P = &out->patches[i];
@@ -840,8 +840,8 @@ static radm_result build_at(const radm_scene *s, const grid_desc *g, radm_patch_
     out->cavity_faces = cavity;
     out->dark_cameras = b.dark_cameras;
     size_t(*range)[2] = malloc((faces ? faces : 1) * sizeof *range);
-    radm_rt rt;
-    radm_result rr = range ? radm_rt_build(&rt, s, g->origin, g->h, err)
+    radm_raytrace rt;
+    radm_result rr = range ? radm_raytrace_build(&rt, s, g->origin, g->h, err)
                            : radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "voxelise", UINT64_MAX, "out of memory");
     if (rr != RADM_OK) {
         free(range);
@@ -855,7 +855,7 @@ static radm_result build_at(const radm_scene *s, const grid_desc *g, radm_patch_
     look(&rt, &b, g, out, (const size_t(*)[2])range);
     out->occupancy = b.grid.occ; /* kept: the samples and the form factors look through it */
     sample_surfaces(&rt, s, out);
-    radm_rt_release(&rt);
+    radm_raytrace_release(&rt);
     free(range);
     for (uint64_t w = 0; w < (b.grid.count + 63u) / 64u; w++)
         out->occupied += (uint64_t)__builtin_popcountll(b.grid.occ[w]);

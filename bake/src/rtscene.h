@@ -1,31 +1,36 @@
-/* rtscene.h (internal to radm_bake): the Embree 3 scene of the original
- * triangles in voxel units, through which each voxel face looks into its
- * voxel to find the surface it stands for (patches.c). */
+/* rtscene.h (internal to radm_bake): the bake's view of the shared scene
+ * ray tracer (radm_raytrace.h), built in voxel units: radm_raytrace_build
+ * with the grid's origin and voxel size h maps each position to
+ * (p - origin) / h, through which each voxel face looks into its voxel to
+ * find the surface it stands for (patches.c). The queries take their points
+ * and directions in double, voxel units, and hand Embree their floats. */
 #ifndef RADM_RTSCENE_H
 #define RADM_RTSCENE_H
 
-#include <embree3/rtcore.h>
-
-#include "radm/result.h"
-#include "radm/scene.h"
-
-typedef struct radm_rt {
-    RTCDevice device;
-    RTCScene scene;
-    int error; /* set by Embree's error callback while building */
-} radm_rt;
-
-/* Builds the scene with positions mapped to (p - origin) / h. */
-radm_result radm_rt_build(radm_rt *rt, const radm_scene *scene, const double origin[3], double h, radm_error *err);
-void radm_rt_release(radm_rt *rt);
+#include "radm_raytrace.h"
 
 /* 1 when the segment a -> b (voxel units, b excluded) hits a triangle. */
-int radm_rt_blocked(const radm_rt *rt, const double a[3], const double b[3]);
+static inline int radm_rt_blocked(const radm_raytrace *rt, const double a[3], const double b[3])
+{
+    const float o[3] = {(float)a[0], (float)a[1], (float)a[2]};
+    const float d[3] = {(float)(b[0] - a[0]), (float)(b[1] - a[1]), (float)(b[2] - a[2])};
+    return radm_raytrace_occluded(rt, o, d, 1.0f);
+}
 
 /* The first triangle the ray o + t d (voxel units, 0 < t < tmax) meets: 1
  * with *tri, *t and the barycentrics (b1, b2) of the hit, 0 when none. */
-int radm_rt_first_hit(const radm_rt *rt, const double o[3], const double d[3], double tmax, uint32_t *tri, double *t,
-                      float *b1, float *b2);
+static inline int radm_rt_first_hit(const radm_raytrace *rt, const double o[3], const double d[3], double tmax,
+                                    uint32_t *tri, double *t, float *b1, float *b2)
+{
+    const float of[3] = {(float)o[0], (float)o[1], (float)o[2]}, df[3] = {(float)d[0], (float)d[1], (float)d[2]};
+    radm_raytrace_hit h;
+    if (!radm_raytrace_first_hit(rt, of, df, (float)tmax, &h)) return 0;
+    *tri = h.tri;
+    *t = h.t;
+    *b1 = h.u;
+    *b2 = h.v;
+    return 1;
+}
 
 struct radm_patch_set;
 
@@ -38,8 +43,8 @@ struct radm_patch_set;
  * surface samples (patches.c) and where a form factor ray lands
  * (formfactor.c). sampled: only faces with surface samples (a face without
  * stands for no surface, so no light lands on it). Needs set->occupancy. */
-int64_t radm_patches_member(const struct radm_patch_set *set, const radm_rt *rt, const double y[3], const double n[3],
-                            int sampled);
+int64_t radm_patches_member(const struct radm_patch_set *set, const radm_raytrace *rt, const double y[3],
+                            const double n[3], int sampled);
 
 /* Off a surface point p (voxel units) by more than float rounding at the
  * grid's far side. */

@@ -13,7 +13,7 @@
 /* The irradiance (3 channels, lux) light l gives the surface point p (voxel
  * units) with unit normal n, shadowed by the real triangles: the runtime's
  * formulas (runtime/src/direct.c: KHR range window and smooth spot cone). */
-static void light_at(const radm_rt *rt, const radm_patch_set *set, const radm_light *l, const double p[3],
+static void light_at(const radm_raytrace *rt, const radm_patch_set *set, const radm_light *l, const double p[3],
                      const double n[3], double reach, double out[3])
 {
     const double h = set->voxel_size;
@@ -118,8 +118,8 @@ radm_result radm_pipeline_sender_weights(const radm_scene *scene, const radm_pat
         for (size_t a = 0; a < 2 * (size_t)m; a++) feeds[a] = 0.0f;
     if ((!scene->light_count && !emit_irr) || !m) return RADM_OK;
     const radm_light *lights = scene->lights;
-    radm_rt rt;
-    radm_result rc = radm_rt_build(&rt, scene, set->origin, set->voxel_size, err);
+    radm_raytrace rt;
+    radm_result rc = radm_raytrace_build(&rt, scene, set->origin, set->voxel_size, err);
     if (rc != RADM_OK) return rc;
     const double reach = 4.0 * ((double)set->dims[0] + set->dims[1] + set->dims[2] + 1.0);
     double sum = 0.0;
@@ -155,7 +155,7 @@ radm_result radm_pipeline_sender_weights(const radm_scene *scene, const radm_pat
         weight[a] = (float)sqrt(w);
         sum += weight[a];
     }
-    radm_rt_release(&rt);
+    radm_raytrace_release(&rt);
     float *hw = malloc(sizeof(float) * m);
     rc = hw ? helper_weights(set, sub, m, lights, scene->light_count, emit_irr, hw, err)
             : radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, NULL, "sender weights", UINT64_MAX, "out of memory");

@@ -1,5 +1,6 @@
-/* rt.c: the Embree scene, camera, emitters, punctual lights, RNG and the
- * row-parallel loop shared by the path tracer and the baked display. */
+/* rt.c: the scene ray tracer in world units (radm_raytrace), the camera,
+ * emitters, punctual lights, RNG and the row-parallel loop shared by the
+ * path tracer and the baked display. */
 #include "rt.h"
 #include "radm_common.h"
 #include "radm_parallel.h"
@@ -8,84 +9,14 @@
 #include <stdlib.h>
 #include <string.h>
 
-typedef struct rt_err_box {
-    int code;
-} rt_err_box;
-
-static void rt_error_fn(void *user, enum RTCError code, const char *str)
-{
-    (void)str;
-    rt_err_box *b = user;
-    if (b && !b->code) b->code = (int)code;
-}
-
-
-/* Cut-outs (alphaMode MASK or BLEND): a hit where the texture's alpha says
- * "no surface" is rejected, for closest hits and shadow rays alike. */
-/* RTCHitN's SOA layout (Ng x, y, z, u, v, primID, ...; Embree's own
- * accessors are C++ only). */
-#define HIT_U(h, n, i)    (((const float *)(h))[3 * (n) + (i)])
-#define HIT_V(h, n, i)    (((const float *)(h))[4 * (n) + (i)])
-#define HIT_PRIM(h, n, i) (((const unsigned *)(h))[5 * (n) + (i)])
-
-static void cutout_filter(const struct RTCFilterFunctionNArguments *args)
-{
-    const radm_scene *s = args->geometryUserPtr;
-    for (unsigned i = 0; i < args->N; i++) {
-        if (args->valid[i] != -1) continue;
-        uint32_t t = HIT_PRIM(args->hit, args->N, i);
-        if (!radm_scene_solid_at(s, t, HIT_U(args->hit, args->N, i), HIT_V(args->hit, args->N, i))) args->valid[i] = 0;
-    }
-}
-
 radm_result rt_create(const radm_scene *s, rt_scene *rt, radm_error *err)
 {
     memset(rt, 0, sizeof *rt);
     rt->s = s;
     if (s->triangle_count == 0)
         return radm_error_set(err, RADM_ERROR_SCENE, "", "scene", UINT64_MAX, "the scene has no triangles to render");
-    rt->device = rtcNewDevice("threads=1");
-    if (!rt->device)
-        return radm_error_set(err, RADM_ERROR_UNSUPPORTED, "", "Embree", UINT64_MAX, "rtcNewDevice failed (error %d)",
-                              (int)rtcGetDeviceError(NULL));
-    rt_err_box box = {0};
-    rtcSetDeviceErrorFunction(rt->device, rt_error_fn, &box);
-    RTCGeometry g = rtcNewGeometry(rt->device, RTC_GEOMETRY_TYPE_TRIANGLE);
-    float *v = g ? rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float),
-                                           (size_t)s->triangle_count * 3)
-                 : NULL;
-    unsigned *ix = g ? rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned),
-                                               s->triangle_count)
-                     : NULL;
-    if (!g || !v || !ix) {
-        if (g) rtcReleaseGeometry(g);
-        rtcSetDeviceErrorFunction(rt->device, NULL, NULL);
-        rtcReleaseDevice(rt->device);
-        rt->device = NULL;
-        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "Embree", UINT64_MAX,
-                              "cannot make the Embree geometry (error %d)", box.code);
-    }
-    memcpy(v, s->positions, sizeof(float) * 9 * (size_t)s->triangle_count);
-    for (uint32_t t = 0; t < s->triangle_count * 3; t++) ix[t] = t;
-    int cutouts = 0;
-    for (uint32_t m = 0; m < s->material_count; m++) cutouts |= s->materials[m].alpha_mode != RADM_ALPHA_OPAQUE;
-    if (cutouts) {
-        rtcSetGeometryUserData(g, (void *)s);
-        rtcSetGeometryIntersectFilterFunction(g, cutout_filter);
-        rtcSetGeometryOccludedFilterFunction(g, cutout_filter);
-    }
-    rtcCommitGeometry(g);
-    rt->scene = rtcNewScene(rt->device);
-    rtcSetSceneBuildQuality(rt->scene, RTC_BUILD_QUALITY_HIGH);
-    rtcAttachGeometry(rt->scene, g);
-    rtcReleaseGeometry(g);
-    rtcCommitScene(rt->scene);
-    rtcSetDeviceErrorFunction(rt->device, NULL, NULL);
-    if (box.code) {
-        rt_destroy(rt);
-        return radm_error_set(err, RADM_ERROR_UNSUPPORTED, "", "Embree", UINT64_MAX,
-                              "building the Embree scene failed (error %d)", box.code);
-    }
+    radm_result r = radm_raytrace_build(&rt->ray, s, NULL, 1.0, err);
+    if (r != RADM_OK) return r;
 
     float ext = 0.0f;
     for (int k = 0; k < 3; k++) ext = fmaxf(ext, fmaxf(fabsf(s->bounds_min[k]), fabsf(s->bounds_max[k])));
@@ -139,8 +70,7 @@ radm_result rt_create(const radm_scene *s, rt_scene *rt, radm_error *err)
 
 void rt_destroy(rt_scene *rt)
 {
-    if (rt->scene) rtcReleaseScene(rt->scene);
-    if (rt->device) rtcReleaseDevice(rt->device);
+    radm_raytrace_release(&rt->ray);
     free(rt->area);
     free(rt->emitter);
     free(rt->emitter_cdf);
@@ -157,33 +87,15 @@ static void normalize3(float v[3])
 
 int rt_intersect(const rt_scene *rt, const float o[3], const float d[3], float tmax, rt_hit *h)
 {
-    struct RTCIntersectContext ctx;
-    rtcInitIntersectContext(&ctx);
-    struct RTCRayHit rh;
-    rh.ray.org_x = o[0];
-    rh.ray.org_y = o[1];
-    rh.ray.org_z = o[2];
-    rh.ray.dir_x = d[0];
-    rh.ray.dir_y = d[1];
-    rh.ray.dir_z = d[2];
-    rh.ray.tnear = 0.0f;
-    rh.ray.tfar = tmax;
-    rh.ray.mask = 0xFFFFFFFFu;
-    rh.ray.flags = 0;
-    rh.ray.time = 0.0f;
-    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-    rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-    rtcIntersect1(rt->scene, &ctx, &rh);
-    if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return 0;
+    radm_raytrace_hit hit;
+    if (!radm_raytrace_first_hit(&rt->ray, o, d, tmax, &hit)) return 0;
     const radm_scene *s = rt->s;
-    h->tri = rh.hit.primID;
-    h->t = rh.ray.tfar;
-    h->b1 = rh.hit.u;
-    h->b2 = rh.hit.v;
+    h->tri = hit.tri;
+    h->t = hit.t;
+    h->b1 = hit.u;
+    h->b2 = hit.v;
     for (int k = 0; k < 3; k++) h->p[k] = o[k] + d[k] * h->t;
-    h->ng[0] = rh.hit.Ng_x;
-    h->ng[1] = rh.hit.Ng_y;
-    h->ng[2] = rh.hit.Ng_z;
+    memcpy(h->ng, hit.ng, sizeof h->ng);
     normalize3(h->ng);
     const float *n = s->normals + (size_t)h->tri * 9;
     const float b0 = 1.0f - h->b1 - h->b2;
@@ -197,22 +109,7 @@ int rt_intersect(const rt_scene *rt, const float o[3], const float d[3], float t
 
 int rt_visible(const rt_scene *rt, const float o[3], const float d[3], float tmax)
 {
-    struct RTCIntersectContext ctx;
-    rtcInitIntersectContext(&ctx);
-    struct RTCRay r;
-    r.org_x = o[0];
-    r.org_y = o[1];
-    r.org_z = o[2];
-    r.dir_x = d[0];
-    r.dir_y = d[1];
-    r.dir_z = d[2];
-    r.tnear = 0.0f;
-    r.tfar = tmax;
-    r.mask = 0xFFFFFFFFu;
-    r.flags = 0;
-    r.time = 0.0f;
-    rtcOccluded1(rt->scene, &ctx, &r);
-    return r.tfar >= 0.0f;
+    return !radm_raytrace_occluded(&rt->ray, o, d, tmax);
 }
 
 void rt_emission_seen(const rt_scene *rt, const rt_hit *h, const float d[3], float out[3])

@@ -1,22 +1,22 @@
-/* rt.h: what the path tracer and the baked display share: an Embree scene
- * over the imported triangles, the camera, the emitter table sampled by
- * power, punctual-light evaluation, a small RNG and a row-parallel loop.
+/* rt.h: what the path tracer and the baked display share: the scene ray
+ * tracer over the imported triangles (radm_raytrace.h, in world units), the
+ * camera, the emitter table sampled by power, punctual-light evaluation, a
+ * small RNG and a row-parallel loop.
  * Includes radm/scene.h (never radm/runtime.h: both name radm_light). */
 #ifndef RADM_RENDER_RT_H
 #define RADM_RENDER_RT_H
 
 #include <stdint.h>
-#include <embree3/rtcore.h>
 
 #include "radm/render.h"
+#include "radm_raytrace.h"
 #include "radm/scene.h"
 
 #define RT_PI 3.14159265358979323846
 
 typedef struct rt_scene {
     const radm_scene *s;
-    RTCDevice device;
-    RTCScene scene;
+    radm_raytrace ray; /* the triangles in world units */
     /* Emissive triangles, sampled by power (luminance of the emission
      * factor times area): cdf[i] = sum of weights up to and including i,
      * normalised to cdf[count-1] = 1. */
