@@ -645,6 +645,110 @@ static void test_validate_any_memory(void)
     CHECK_EQ_INT(radm_validate(NULL, 0, collect, &c), 1);
 }
 
+/* A counting allocator that can fail its k-th request (fail_at, 1-based; 0
+ * never): every allocation the container library makes for the writer, the
+ * atomic write and the validator goes through it, and none outlives the
+ * call but the writer's output. */
+typedef struct counting {
+    size_t allocs, releases, fail_at;
+} counting;
+
+static void *counting_alloc(void *user, size_t size)
+{
+    counting *c = user;
+    if (c->fail_at && c->allocs + 1 == c->fail_at) return NULL;
+    c->allocs++;
+    return malloc(size);
+}
+
+static void counting_release(void *user, void *ptr)
+{
+    counting *c = user;
+    c->releases++;
+    free(ptr);
+}
+
+static void test_writer_validator_allocator(void)
+{
+    synth s;
+    CHECK_EQ_INT(synth_make(&s, &rgb), 0);
+    counting cnt = {0};
+    const radm_allocator al = {counting_alloc, counting_release, &cnt};
+    radm_error err = {0};
+    uint8_t *bytes = NULL, *plain = NULL;
+    size_t size = 0, psize = 0;
+    CHECK_EQ_INT(radm_write_memory_with(&s.desc, &al, &bytes, &size, &err), RADM_OK);
+    CHECK_EQ_INT(radm_write_memory(&s.desc, &plain, &psize, &err), RADM_OK);
+    CHECK(size == psize && memcmp(bytes, plain, size) == 0); /* the same bytes */
+    free(plain);
+    /* the output, the check's asset and the parse's bitmap */
+    CHECK(cnt.allocs >= 3);
+    CHECK_EQ_INT(cnt.allocs, cnt.releases + 1);
+    counting_release(&cnt, bytes);
+    const size_t write_allocs = cnt.allocs;
+    /* Each allocation failing in turn: out of memory, nothing left. */
+    for (size_t k = 1; k <= write_allocs; k++) {
+        counting f = {0, 0, k};
+        const radm_allocator fa = {counting_alloc, counting_release, &f};
+        uint8_t *out = (uint8_t *)&f;
+        size_t osz = 7;
+        memset(&err, 0, sizeof err);
+        CHECK_EQ_INT(radm_write_memory_with(&s.desc, &fa, &out, &osz, &err), RADM_ERROR_OUT_OF_MEMORY);
+        CHECK(out == NULL && osz == 0);
+        CHECK_EQ_INT(f.allocs, f.releases);
+    }
+    /* The validator: aligned and not (its copy), a broken file too. */
+    CHECK_EQ_INT(radm_write_memory(&s.desc, &bytes, &size, &err), RADM_OK);
+    uint8_t *odd = malloc(size + 1);
+    CHECK(odd != NULL);
+    memcpy(odd + 1, bytes, size);
+    for (int pass = 0; pass < 3; pass++) {
+        const uint8_t *data = pass == 1 ? odd + 1 : bytes;
+        if (pass == 2) bytes[size / 2] ^= 0x40u;
+        counting v = {0};
+        const radm_allocator va = {counting_alloc, counting_release, &v};
+        collected c = {0}, plain_c = {0};
+        const size_t n = radm_validate_with(data, size, &va, collect, &c);
+        CHECK_EQ_INT(n, radm_validate(data, size, collect, &plain_c));
+        CHECK_EQ_INT(n, pass == 0 ? 0 : 1);
+        CHECK(v.allocs >= (pass == 1 ? 2u : 1u));
+        CHECK_EQ_INT(v.allocs, v.releases);
+        for (size_t k = 1; k <= v.allocs; k++) {
+            counting f = {0, 0, k};
+            const radm_allocator fa = {counting_alloc, counting_release, &f};
+            collected fc = {0};
+            CHECK(radm_validate_with(data, size, &fa, collect, &fc) >= 1);
+            CHECK_EQ_INT(f.allocs, f.releases);
+        }
+    }
+    free(odd);
+    free(bytes);
+    /* The atomic write's temporary name. */
+    char dir[] = "/tmp/radm-container-al-XXXXXX", path[512];
+    CHECK(mkdtemp(dir) != NULL);
+    snprintf(path, sizeof path, "%s/out.radm", dir);
+    counting w = {0};
+    const radm_allocator wa = {counting_alloc, counting_release, &w};
+    CHECK_EQ_INT(radm_write_file_with(path, &s.desc, &wa, &err), RADM_OK);
+    CHECK(w.allocs >= 4);
+    CHECK_EQ_INT(w.allocs, w.releases);
+    counting wf = {0, 0, w.allocs};
+    const radm_allocator wfa = {counting_alloc, counting_release, &wf};
+    unlink(path);
+    CHECK_EQ_INT(radm_write_file_with(path, &s.desc, &wfa, &err), RADM_ERROR_OUT_OF_MEMORY);
+    CHECK_EQ_INT(wf.allocs, wf.releases);
+    CHECK(access(path, F_OK) != 0); /* nothing half-written */
+    rmdir(dir);
+    /* One function without the other: refused, nothing allocated. */
+    const radm_allocator half = {counting_alloc, NULL, &w};
+    memset(&err, 0, sizeof err);
+    CHECK_EQ_INT(radm_write_memory_with(&s.desc, &half, &bytes, &size, &err), RADM_ERROR_INVALID_ARGUMENT);
+    CHECK_EQ_STR(err.where, "allocator");
+    collected hc = {0};
+    CHECK_EQ_INT(radm_validate_with(NULL, 0, &half, collect, &hc), 1);
+    synth_free(&s);
+}
+
 /* SPEC.md 6.2 steps 1 and 2 by hand: the voxel, the axis, ties, and the
  * cases with no face. */
 static void test_voxel_face(void)
@@ -675,4 +779,5 @@ static void test_voxel_face(void)
 
 RADM_TESTS(test_voxel_face, test_roundtrip, test_every_truncation_rejected, test_every_bit_flip_detected,
            test_worked_example, test_find_patch_all, test_validate_reports_every_problem, test_parts_point_area,
-           test_absurd_sizes, test_files_atomic, test_problem_table, test_validate_any_memory)
+           test_absurd_sizes, test_files_atomic, test_problem_table, test_validate_any_memory,
+           test_writer_validator_allocator)

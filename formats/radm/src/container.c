@@ -8,6 +8,7 @@
 #include "radm/container.h"
 
 #include "radm/bc1.h"
+#include "alloc.h"
 #include "layout.h"
 
 #include <math.h>
@@ -780,7 +781,7 @@ static int check_perm(checker *c, const radm_section_info *s, int patches_ok)
     /* N is bounded by the PTCH payload present (56 bytes a patch), so this
      * bitmap is at most 1/320 of the file. */
     const size_t seen_bytes = (size_t)m->patch_count / 8 + 1;
-    uint8_t *seen = c->al && c->al->alloc ? c->al->alloc(c->al->user, seen_bytes) : malloc(seen_bytes);
+    uint8_t *seen = radm_c_alloc_(c->al, seen_bytes);
     if (seen) memset(seen, 0, seen_bytes);
     if (!seen) {
         radm_error_set(c->err, RADM_ERROR_OUT_OF_MEMORY, NULL, w, s->offset, "no memory for a %u-bit bitmap",
@@ -810,10 +811,7 @@ static int check_perm(checker *c, const radm_section_info *s, int patches_ok)
                     p);
         }
     }
-    if (c->al && c->al->alloc)
-        c->al->release(c->al->user, seen);
-    else
-        free(seen);
+    radm_c_release_(c->al, seen);
     if (c->stopped) return 0;
     if (ok) c->a->perm = (const uint32_t *)(const void *)s->data;
     return ok;
@@ -1220,7 +1218,7 @@ radm_result radm_parse(const void *data, size_t size, radm_asset *out, radm_erro
 radm_result radm_parse_with(const void *data, size_t size, const radm_allocator *allocator, radm_asset *out,
                             radm_error *err)
 {
-    if (allocator && (allocator->alloc == NULL) != (allocator->release == NULL))
+    if (!radm_c_allocator_ok_(allocator))
         return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, NULL, "allocator", UINT64_MAX,
                               "give both alloc and release, or neither");
     if (!out || (!data && size)) {
@@ -1250,7 +1248,24 @@ radm_result radm_parse_with(const void *data, size_t size, const radm_allocator 
 
 size_t radm_validate(const void *data, size_t size, radm_problem_callback callback, void *user)
 {
+    return radm_validate_with(data, size, NULL, callback, user);
+}
+
+size_t radm_validate_with(const void *data, size_t size, const radm_allocator *allocator,
+                          radm_problem_callback callback, void *user)
+{
     static const uint64_t empty[1]; /* 8-byte aligned: no data is no alignment problem */
+    if (!radm_c_allocator_ok_(allocator)) {
+        radm_problem p = {RADM_PROBLEM_TOO_MANY,
+                          RADM_ERROR_INVALID_ARGUMENT,
+                          "invalid-argument",
+                          "",
+                          "allocator",
+                          UINT64_MAX,
+                          "give both alloc and release, or neither"};
+        if (callback) callback(user, &p);
+        return 1;
+    }
     if (!data) {
         data = empty;
         size = 0;
@@ -1258,17 +1273,18 @@ size_t radm_validate(const void *data, size_t size, radm_problem_callback callba
     /* The views the checks read (u32 arrays, structs) need aligned bytes:
      * unaligned ones are checked as an aligned copy. */
     const int unaligned = (uintptr_t)data % 8 != 0;
-    void *copy = unaligned ? malloc(size ? size : 1) : NULL;
+    void *copy = unaligned ? radm_c_alloc_(allocator, size) : NULL;
     if (copy) {
         memcpy(copy, data, size);
         data = copy;
     }
-    radm_asset *a = calloc(1, sizeof *a);
+    radm_asset *a = radm_c_alloc_(allocator, sizeof *a);
+    if (a) memset(a, 0, sizeof *a);
     radm_error err = {0};
-    checker c = {.d = data, .size = size, .a = a, .cb = callback, .user = user, .err = &err};
+    checker c = {.d = data, .size = size, .a = a, .cb = callback, .user = user, .err = &err, .al = allocator};
     if (!a || (unaligned && !copy)) {
-        free(a);
-        free(copy);
+        radm_c_release_(allocator, a);
+        radm_c_release_(allocator, copy);
         radm_problem p = {RADM_PROBLEM_TOO_MANY,  RADM_ERROR_OUT_OF_MEMORY, "out-of-memory", "", "file", UINT64_MAX,
                           "no memory to validate"};
         if (callback) callback(user, &p);
@@ -1286,8 +1302,8 @@ size_t radm_validate(const void *data, size_t size, radm_problem_callback callba
                 "the bytes lie at an address that is not a multiple of 8: radm_parse needs 8-byte aligned "
                 "memory (malloc's and mmap's are) for its zero-copy views; the file's own checks above ran "
                 "on an aligned copy");
-    free(a);
-    free(copy);
+    radm_c_release_(allocator, a);
+    radm_c_release_(allocator, copy);
     return c.count;
 }
 

@@ -3,6 +3,7 @@
  * same folder, fsync, rename, fsync of the folder), so a crash or a full disk
  * never leaves a half-written file under the final name. */
 #include "radm/container.h"
+#include "alloc.h"
 
 #include <errno.h>
 #include <fcntl.h>
@@ -101,19 +102,11 @@ radm_result radm_file_read(const char *path, radm_file_bytes *out, radm_error *e
     return radm_file_read_with(path, NULL, out, err);
 }
 
-static void release_with(const radm_allocator *al, void *p)
-{
-    if (al && al->alloc)
-        al->release(al->user, p);
-    else
-        free(p);
-}
-
 radm_result radm_file_read_with(const char *path, const radm_allocator *allocator, radm_file_bytes *out,
                                 radm_error *err)
 {
     memset(out, 0, sizeof *out);
-    if (allocator && (allocator->alloc == NULL) != (allocator->release == NULL))
+    if (!radm_c_allocator_ok_(allocator))
         return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, path, "allocator", UINT64_MAX,
                               "give both alloc and release, or neither");
     const radm_allocator al = allocator ? *allocator : (radm_allocator){0};
@@ -121,7 +114,7 @@ radm_result radm_file_read_with(const char *path, const radm_allocator *allocato
     size_t size = 0;
     radm_result r = open_sized(path, &fd, &size, err);
     if (r != RADM_OK) return r;
-    uint8_t *buf = al.alloc ? al.alloc(al.user, size ? size : 1) : malloc(size ? size : 1);
+    uint8_t *buf = radm_c_alloc_(&al, size);
     if (!buf) {
         close(fd);
         return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, path, "read", UINT64_MAX, "no memory for %zu bytes", size);
@@ -132,7 +125,7 @@ radm_result radm_file_read_with(const char *path, const radm_allocator *allocato
         if (n < 0 && errno == EINTR) continue;
         if (n <= 0) {
             int e = n < 0 ? errno : EIO;
-            release_with(&al, buf);
+            radm_c_release_(&al, buf);
             close(fd);
             return io_error(err, path, "read", e);
         }
@@ -178,23 +171,32 @@ void radm_file_release(radm_file_bytes *bytes)
         if (bytes->mapped)
             munmap((void *)bytes->data, bytes->size);
         else
-            release_with(&bytes->allocator, (void *)bytes->data);
+            radm_c_release_(&bytes->allocator, (void *)bytes->data);
     }
     memset(bytes, 0, sizeof *bytes);
 }
 
 radm_result radm_write_file_atomic(const char *path, const void *bytes, size_t size, radm_error *err)
 {
+    return radm_write_file_atomic_with(path, NULL, bytes, size, err);
+}
+
+radm_result radm_write_file_atomic_with(const char *path, const radm_allocator *allocator, const void *bytes,
+                                        size_t size, radm_error *err)
+{
     if (!path || (!bytes && size))
         return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, path, "write", UINT64_MAX, "no path or no data");
+    if (!radm_c_allocator_ok_(allocator))
+        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, path, "allocator", UINT64_MAX,
+                              "give both alloc and release, or neither");
     size_t n = strlen(path);
-    char *tmp = malloc(n + 16);
+    char *tmp = radm_c_alloc_(allocator, n + 16);
     if (!tmp) return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, path, "write", UINT64_MAX, "no memory");
     memcpy(tmp, path, n);
     int fd = create_temp(tmp, n);
     if (fd < 0) {
         radm_result r = io_error(err, path, "create temporary file", errno);
-        free(tmp);
+        radm_c_release_(allocator, tmp);
         return r;
     }
     const uint8_t *p = bytes;
@@ -214,10 +216,10 @@ radm_result radm_write_file_atomic(const char *path, const void *bytes, size_t s
     if (!e && rename(tmp, path) != 0) e = errno;
     if (e) {
         unlink(tmp);
-        free(tmp);
+        radm_c_release_(allocator, tmp);
         return io_error(err, path, "write", e);
     }
-    free(tmp);
+    radm_c_release_(allocator, tmp);
     /* Make the rename itself durable: fsync the folder (best effort: some
      * file systems refuse fsync on a directory, and the data is already safe). */
     char *dir = strdup(path);

@@ -5,6 +5,7 @@
  * would refuse. */
 #include "radm/container.h"
 
+#include "alloc.h"
 #include "layout.h"
 
 #include <stdio.h>
@@ -252,14 +253,16 @@ static void write_directory_and_header(const layout *l, uint8_t *buf)
 
 /* Parses the finished bytes, so that no file radm_parse would refuse leaves
  * the writer. */
-static radm_result check_output(const uint8_t *buf, uint64_t total, radm_error *err)
+static radm_result check_output(const uint8_t *buf, uint64_t total, const radm_allocator *al, radm_error *err)
 {
-    radm_asset *check = malloc(sizeof *check);
+    radm_asset *check = radm_c_alloc_(al, sizeof *check);
     if (!check)
         return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, NULL, "radm_write_memory", UINT64_MAX, "no memory");
     radm_error perr = {0};
-    radm_result r = radm_parse(buf, (size_t)total, check, &perr);
-    free(check);
+    radm_result r = radm_parse_with(buf, (size_t)total, al, check, &perr);
+    radm_c_release_(al, check);
+    if (r == RADM_ERROR_OUT_OF_MEMORY)
+        return radm_error_set(err, r, NULL, "radm_write_memory", UINT64_MAX, "no memory to check the output");
     if (r != RADM_OK && r != RADM_ERROR_UNSUPPORTED)
         return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, NULL, perr.where, perr.offset,
                               "the description breaks the spec: %s", perr.message);
@@ -270,9 +273,18 @@ static radm_result check_output(const uint8_t *buf, uint64_t total, radm_error *
 
 radm_result radm_write_memory(const radm_write_desc *desc, uint8_t **out, size_t *out_size, radm_error *err)
 {
+    return radm_write_memory_with(desc, NULL, out, out_size, err);
+}
+
+radm_result radm_write_memory_with(const radm_write_desc *desc, const radm_allocator *allocator, uint8_t **out,
+                                   size_t *out_size, radm_error *err)
+{
     if (!desc || !out || !out_size)
         return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, NULL, "radm_write_memory", UINT64_MAX,
                               "no description or no output");
+    if (!radm_c_allocator_ok_(allocator))
+        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, NULL, "allocator", UINT64_MAX,
+                              "give both alloc and release, or neither");
     *out = NULL;
     *out_size = 0;
     layout l;
@@ -291,15 +303,16 @@ radm_result radm_write_memory(const radm_write_desc *desc, uint8_t **out, size_t
     if (!l.ok || l.total > (uint64_t)SIZE_MAX)
         return radm_error_set(err, RADM_ERROR_TOO_LARGE, NULL, "radm_write_memory", UINT64_MAX,
                               "the file would exceed the address space");
-    uint8_t *buf = calloc(1, (size_t)l.total);
+    uint8_t *buf = radm_c_alloc_(allocator, (size_t)l.total);
     if (!buf)
         return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, NULL, "radm_write_memory", UINT64_MAX,
                               "no memory for %llu bytes", (unsigned long long)l.total);
+    memset(buf, 0, (size_t)l.total);
     write_payloads(desc, &l, buf);
     write_directory_and_header(&l, buf);
-    r = check_output(buf, l.total, err);
+    r = check_output(buf, l.total, allocator, err);
     if (r != RADM_OK) {
-        free(buf);
+        radm_c_release_(allocator, buf);
         return r;
     }
     *out = buf;
@@ -309,14 +322,20 @@ radm_result radm_write_memory(const radm_write_desc *desc, uint8_t **out, size_t
 
 radm_result radm_write_file(const char *path, const radm_write_desc *desc, radm_error *err)
 {
+    return radm_write_file_with(path, desc, NULL, err);
+}
+
+radm_result radm_write_file_with(const char *path, const radm_write_desc *desc, const radm_allocator *allocator,
+                                 radm_error *err)
+{
     uint8_t *bytes = NULL;
     size_t size = 0;
-    radm_result r = radm_write_memory(desc, &bytes, &size, err);
+    radm_result r = radm_write_memory_with(desc, allocator, &bytes, &size, err);
     if (r != RADM_OK) {
         if (err && !err->file[0] && path) snprintf(err->file, sizeof err->file, "%s", path);
         return r;
     }
-    r = radm_write_file_atomic(path, bytes, size, err);
-    free(bytes);
+    r = radm_write_file_atomic_with(path, allocator, bytes, size, err);
+    radm_c_release_(allocator, bytes);
     return r;
 }

@@ -353,6 +353,14 @@ typedef void (*radm_problem_callback)(void *user, const radm_problem *problem);
  * the call, not of the file). callback may be NULL. */
 RADM_API size_t radm_validate(const void *data, size_t size, radm_problem_callback callback, void *user);
 
+/* radm_validate with its allocations (the aligned copy, the asset it fills,
+ * the parse's bitmap) through allocator (NULL: libc). An allocator with one
+ * of its two functions NULL is reported as one problem of code
+ * RADM_ERROR_INVALID_ARGUMENT (where "allocator"); an allocation that fails
+ * as one of code RADM_ERROR_OUT_OF_MEMORY. */
+RADM_API size_t radm_validate_with(const void *data, size_t size, const radm_allocator *allocator,
+                                   radm_problem_callback callback, void *user);
+
 /* The table behind the ids: short name and spec section for an id. */
 RADM_API const char *radm_problem_name(radm_problem_id id);
 RADM_API const char *radm_problem_spec(radm_problem_id id);
@@ -468,13 +476,30 @@ RADM_API uint32_t radm_tiles_per_edge(uint32_t matrix_size, uint32_t tile_size);
  * breaks a rule of the spec. */
 RADM_API radm_result radm_write_memory(const radm_write_desc *desc, uint8_t **out, size_t *out_size, radm_error *err);
 
+/* radm_write_memory with every allocation (the output, and the parse of it
+ * that checks it) through allocator (NULL: libc): release *out with
+ * allocator->release. Both of its functions or neither, else
+ * RADM_ERROR_INVALID_ARGUMENT; a failed allocation is
+ * RADM_ERROR_OUT_OF_MEMORY with nothing left allocated. */
+RADM_API radm_result radm_write_memory_with(const radm_write_desc *desc, const radm_allocator *allocator, uint8_t **out,
+                                            size_t *out_size, radm_error *err);
+
 /* radm_write_memory, then radm_write_file_atomic. */
 RADM_API radm_result radm_write_file(const char *path, const radm_write_desc *desc, radm_error *err);
+
+/* radm_write_file with its allocations through allocator (NULL: libc). */
+RADM_API radm_result radm_write_file_with(const char *path, const radm_write_desc *desc,
+                                          const radm_allocator *allocator, radm_error *err);
 
 /* Writes size bytes to path atomically: a temporary file in the same folder,
  * write, fsync, rename over path, fsync of the folder. On any failure the
  * temporary file is removed and path is untouched. */
 RADM_API radm_result radm_write_file_atomic(const char *path, const void *bytes, size_t size, radm_error *err);
+
+/* radm_write_file_atomic with its one allocation (the temporary name)
+ * through allocator (NULL: libc). */
+RADM_API radm_result radm_write_file_atomic_with(const char *path, const radm_allocator *allocator, const void *bytes,
+                                                 size_t size, radm_error *err);
 
 #ifdef __cplusplus
 }
