@@ -1,6 +1,7 @@
 # radm: precomputed multi-bounce radiosity as a GPU-ready asset.
 # Layout (see docs/ARCHITECTURE.md):
 #   formats/  the .radm container library (libc only) and the glTF I/O shim
+#   scene/    the scene model (radm_scene) the importer fills and the rest reads
 #   raytrace/ the one Embree scene of the imported triangles (bake and renderers)
 #   bake/     voxel patches, form factors, transfer, compression
 #   runtime/  the CPU and OpenGL runtime libraries (container library + GL only)
@@ -58,6 +59,7 @@ endif()
 add_subdirectory(formats)
 add_subdirectory(runtime)
 if(RADM_BUILD_TOOLS)
+  add_subdirectory(scene)
   add_subdirectory(raytrace)
   add_subdirectory(bake)
   add_subdirectory(tools)

@@ -5,5 +5,5 @@
 # radm_raytrace.h alone.
 add_library(radm_raytrace STATIC src/raytrace.c)
 target_include_directories(radm_raytrace PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(radm_raytrace PUBLIC radm_gltf embree)
+target_link_libraries(radm_raytrace PUBLIC radm_scene embree)
 radm_defaults(radm_raytrace)

@@ -1,6 +1,6 @@
 /* The bake across MPI ranks on ScaLAPACK's block-cyclic grid
- * (radm/distributed.h, docs/DISTRIBUTED.md). */
-#include "radm/distributed.h"
+ * (radm_distributed.h, docs/DISTRIBUTED.md). */
+#include "radm_distributed.h"
 
 #include <math.h>
 #include <mpi.h>
@@ -9,10 +9,10 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "radm/bake.h"
-#include "radm/formfactor.h"
-#include "radm/linalg.h"
-#include "radm/transfer.h"
+#include "radm_bake.h"
+#include "radm_formfactor.h"
+#include "radm_linalg.h"
+#include "radm_transfer.h"
 #include "radm_common.h"
 #include "radm_parallel.h"
 
@@ -291,7 +291,7 @@ static void ff_tiles_task(void *arg, uint32_t task)
     free(count);
 }
 
-/* The areas from pass 0's raw tiles (radm/formfactor.h: two steps of
+/* The areas from pass 0's raw tiles (radm_formfactor.h: two steps of
  * A_i c_i = sum_j A_j a_ji from one face each, within [1/64, 16] faces):
  * each rank sums its rows into its columns, the process column adds its
  * rows' parts, the process row puts the columns together. */
@@ -422,7 +422,7 @@ static radm_result form_factors(const grid *g, const radm_scene *scene, const ra
     row_sums(g, F, s);
     sum_stats(s, n, &st->raw_rowsum_min, &st->raw_rowsum_mean, &st->raw_rowsum_max, &st->raw_rows_over,
               &st->raw_rows_over_tolerance);
-    /* balancing (radm/formfactor.h): F_ij <- d_i F_ij d_j towards each row's target */
+    /* balancing (radm_formfactor.h): F_ij <- d_i F_ij d_j towards each row's target */
     double cm = 0;
     for (uint32_t i = 0; i < n; i++) {
         cm += cov[i];

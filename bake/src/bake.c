@@ -1,5 +1,5 @@
 /* The bake facade: stages, timings, the memory guard. */
-#include "radm/bake.h"
+#include "radm_bake.h"
 #include "radm_common.h"
 
 #include <math.h>

@@ -1,10 +1,10 @@
 /* Form factors of the patch model by rays against the real triangles (see
- * radm/formfactor.h): each patch's rays from the surface it stands for,
+ * radm_formfactor.h): each patch's rays from the surface it stands for,
  * each hit given to the patch whose surface it lands on, each row once over
  * pthreads; reciprocity, the balancing to each row's own coverage, the row
  * check. */
-#include "radm/formfactor.h"
-#include "radm/linalg.h"
+#include "radm_formfactor.h"
+#include "radm_linalg.h"
 
 #include "radm_common.h"
 #include "radm_parallel.h"
@@ -171,7 +171,7 @@ static int64_t entry_face(const radm_ff_context *ctx, const double o[3], const d
 }
 
 /* The patch a hit at y (voxel units) on a surface of unit normal n (facing
- * the ray) belongs to, in the order of radm/formfactor.h: the nearest face
+ * the ray) belongs to, in the order of radm_formfactor.h: the nearest face
  * of its orientation around it that it sees (radm_patches_member), else,
  * buried surface, the face the ray came in through; -1 when none. */
 static int64_t landing(const radm_ff_context *ctx, const double o[3], const double d[3], double t, const double y[3],

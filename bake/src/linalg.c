@@ -4,7 +4,7 @@
  * 'T' solves A x = b; the right-hand sides are transposed around the call.
  * Parallelism is ours (fixed blocks over pthreads, BLAS single-threaded) so
  * results do not depend on the thread count. */
-#include "radm/linalg.h"
+#include "radm_linalg.h"
 #include "radm_common.h"
 #include "radm_parallel.h"
 

@@ -1,6 +1,6 @@
-/* The voxel model (radm/patches.h): the grid, occupancy, the reachable empty
+/* The voxel model (radm_patches.h): the grid, occupancy, the reachable empty
  * space, and one patch per face between an occupied voxel and a reachable one. */
-#include "radm/patches.h"
+#include "radm_patches.h"
 
 #include "radm/container.h" /* radm_voxel_face */
 

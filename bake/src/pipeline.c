@@ -1,6 +1,6 @@
-/* The bake as a library (radm/pipeline.h): scene in, .radm bytes and the
+/* The bake as a library (radm_pipeline.h): scene in, .radm bytes and the
  * error figures out. */
-#include "radm/pipeline.h"
+#include "radm_pipeline.h"
 
 #include <float.h>
 #include <math.h>
@@ -8,7 +8,7 @@
 #include <string.h>
 
 #include "radm/logcode.h"
-#include "radm/reference.h"
+#include "radm_reference.h"
 #include "radm/runtime.h"
 #include "radm_common.h"
 

@@ -1,11 +1,11 @@
 /* Float64 reference radiosity: one LU per distinct albedo channel. */
-#include "radm/reference.h"
+#include "radm_reference.h"
 
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
-#include "radm/linalg.h"
+#include "radm_linalg.h"
 #include "radm_parallel.h"
 
 radm_result radm_reference_solve(const float *F, const radm_patch_set *set, const double *D, double *B, radm_error *err)
@@ -91,7 +91,7 @@ static void matvec(const float *F, uint32_t n, const double *x, double *y, uint3
 }
 
 /* y = U F U^-1 x with U = diag(sqrt(area)): the symmetric operator when A F
- * is symmetric (radm/formfactor.h). tmp: n x 3 scratch. */
+ * is symmetric (radm_formfactor.h). tmp: n x 3 scratch. */
 static void sym_matvec(const float *F, uint32_t n, const double *u, const double *x, double *y, double *tmp,
                        uint32_t threads)
 {

@@ -1,11 +1,11 @@
 /* sender.c: the scene's own direct light per matrix patch, estimated in the
  * bake before the file exists, as the compression's sender weights
- * (radm/pipeline.h radm_pipeline_sender_weights). */
+ * (radm_pipeline.h radm_pipeline_sender_weights). */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
-#include "radm/pipeline.h"
+#include "radm_pipeline.h"
 #include "radm/runtime.h"
 #include "radm_common.h"
 #include "rtscene.h"

@@ -14,7 +14,7 @@
 
 #include <stdint.h>
 #include "radm/result.h"
-#include "radm/scene.h"
+#include "radm_scene.h"
 
 typedef struct radm_piece {
     uint64_t voxel;       /* linear index i + X (j + Y k) */

@@ -1,6 +1,6 @@
 /* The transfer T = sum M^k (Horner) or (I - M)^-1 M (LU), the spectral
  * radius by power iteration, and the measured truncation. */
-#include "radm/transfer.h"
+#include "radm_transfer.h"
 
 #include <math.h>
 #include <stdlib.h>

@@ -11,7 +11,7 @@
 #include <embree3/rtcore.h>
 
 #include "radm/result.h"
-#include "radm/scene.h"
+#include "radm_scene.h"
 
 typedef struct radm_raytrace {
     RTCDevice device;

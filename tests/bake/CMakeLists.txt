@@ -1,7 +1,7 @@
 # Bake tests: scenes are built in memory (scenes.c), never loaded from files.
 if(TARGET radm_bake)
   add_library(radm_test_scenes STATIC scenes.c)
-  target_link_libraries(radm_test_scenes PUBLIC radm_gltf m)
+  target_link_libraries(radm_test_scenes PUBLIC radm_scene m)
   radm_defaults(radm_test_scenes)
 
   radm_add_test(test_bake_formfactor SOURCES test_bake_formfactor.c

@@ -13,8 +13,8 @@
 #include <string.h>
 #include <time.h>
 
-#include "radm/bake.h"
-#include "radm/reference.h"
+#include "radm_bake.h"
+#include "radm_reference.h"
 #include "scenes.h"
 #include "radm_common.h"
 

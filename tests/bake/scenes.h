@@ -3,7 +3,7 @@
 #ifndef RADM_TEST_SCENES_H
 #define RADM_TEST_SCENES_H
 
-#include "radm/scene.h"
+#include "radm_scene.h"
 
 radm_scene *ts_new(void);
 void ts_free(radm_scene *s);

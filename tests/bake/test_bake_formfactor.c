@@ -4,8 +4,8 @@
 #include <string.h>
 
 #include "check.h"
-#include "radm/formfactor.h"
-#include "radm/patches.h"
+#include "radm_formfactor.h"
+#include "radm_patches.h"
 #include "scenes.h"
 
 #define PI 3.14159265358979323846

@@ -6,7 +6,7 @@
 #include <string.h>
 
 #include "check.h"
-#include "radm/patches.h"
+#include "radm_patches.h"
 #include "scenes.h"
 
 static const int DIR[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};

@@ -5,8 +5,8 @@
 #include <string.h>
 
 #include "check.h"
-#include "radm/bake.h"
-#include "radm/reference.h"
+#include "radm_bake.h"
+#include "radm_reference.h"
 #include "scenes.h"
 
 static int bake(const radm_scene *s, double h, uint32_t bounces, radm_precision prec, uint32_t threads,

@@ -25,7 +25,7 @@
 
 #include "bc1_ref.h"
 #include "radm/bc1.h"
-#include "radm/compress.h"
+#include "radm_compress.h"
 #include "radm/logcode.h"
 #include "synth.h"
 

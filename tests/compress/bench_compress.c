@@ -12,7 +12,7 @@
 #include <string.h>
 #include <time.h>
 
-#include "radm/compress.h"
+#include "radm_compress.h"
 #include "synth.h"
 
 static double now(void)

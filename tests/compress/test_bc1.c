@@ -9,7 +9,7 @@
 
 #include "check.h"
 #include "radm/bc1.h"
-#include "radm/compress.h"
+#include "radm_compress.h"
 #include "radm/logcode.h"
 
 static const radm_bc1_decoder rules[4] = {RADM_BC1_DECODER_D3D10, RADM_BC1_DECODER_NVIDIA, RADM_BC1_DECODER_AMD,

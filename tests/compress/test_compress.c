@@ -6,7 +6,7 @@
 #include <string.h>
 
 #include "check.h"
-#include "radm/compress.h"
+#include "radm_compress.h"
 #include "synth.h"
 
 static synth_scene scene;      /* colour */

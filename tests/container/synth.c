@@ -1,6 +1,6 @@
 /* synth.c: see synth.h. */
 #include "synth.h"
-#include "radm/synth.h" /* radm_synth_next: the one splitmix64 */
+#include "radm_synth.h" /* radm_synth_next: the one splitmix64 */
 
 #include <stdlib.h>
 #include <string.h>

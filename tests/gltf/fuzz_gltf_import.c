@@ -7,8 +7,8 @@
 #include <stdlib.h>
 #include <unistd.h>
 
-#include "radm/gltf_write.h"
-#include "radm/scene.h"
+#include "radm_gltf_write.h"
+#include "radm_gltf_import.h"
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 

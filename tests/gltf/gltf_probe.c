@@ -4,7 +4,7 @@
  * rejection checks use it so they do not depend on `radm info`. */
 #include <stdio.h>
 
-#include "radm/scene.h"
+#include "radm_gltf_import.h"
 
 int main(int argc, char **argv)
 {

@@ -9,7 +9,7 @@
 
 #include "check.h"
 #include "radm/container.h"
-#include "radm/scene.h"
+#include "radm_gltf_import.h"
 
 #define ASSIMP      "/usr/share/assimp/models/glTF2/"
 #define ASSIMP_HINT "apt-get install assimp-testmodels, or run bash scripts/setup.sh"

@@ -8,8 +8,8 @@
 #include <string.h>
 
 #include "check.h"
-#include "radm/gltf_write.h"
-#include "radm/scene.h"
+#include "radm_gltf_write.h"
+#include "radm_gltf_import.h"
 #include "slurp.h"
 
 

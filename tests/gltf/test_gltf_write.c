@@ -12,9 +12,9 @@
 #include "check.h"
 #include "gltf_cli.h"
 #include "radm/container.h"
-#include "radm/gltf_write.h"
-#include "radm/scene.h"
-#include "radm/sha256.h"
+#include "radm_gltf_write.h"
+#include "radm_gltf_import.h"
+#include "radm_sha256.h"
 #include "slurp.h"
 
 #define ASSIMP "/usr/share/assimp/models/glTF2/"

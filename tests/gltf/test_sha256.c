@@ -3,7 +3,7 @@
 #include <string.h>
 
 #include "check.h"
-#include "radm/sha256.h"
+#include "radm_sha256.h"
 
 static void check_hex(const void *data, size_t size, const char *want)
 {

@@ -17,7 +17,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "radm/image.h"
+#include "radm_image.h"
 
 int main(int argc, char **argv)
 {

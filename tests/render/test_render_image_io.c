@@ -9,7 +9,7 @@
 #include <string.h>
 #include <sys/stat.h>
 
-#include "radm/image.h"
+#include "radm_image.h"
 
 static float *gradient(uint32_t w, uint32_t h)
 {

@@ -6,8 +6,8 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "radm/render.h"
-#include "radm/scene.h"
+#include "radm_render.h"
+#include "radm_scene.h"
 #include "scenes.h"
 
 /* A camera at (x, y, z) looking along -Z. */

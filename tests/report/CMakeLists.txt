@@ -4,9 +4,11 @@ if(NOT TARGET radm_report)
   return()
 endif()
 radm_add_test(report_plot SOURCES test_report_plot.c LIBS radm_report radm_image LABELS report)
-if(TARGET radm_bake AND TARGET radm_gltf)
+# The classical baseline on the CPU and on GL (a headless context of its own).
+if(TARGET radm_bake AND TARGET radm_gltf AND TARGET radm_gl_context)
   radm_add_test(report_classical SOURCES test_report_classical.c
-                LIBS radm_report radm_bake radm_gltf radm_container Threads::Threads LABELS report TIMEOUT 300)
+                LIBS radm_report radm_bake radm_gltf radm_gl_context radm_container Threads::Threads
+                LABELS report TIMEOUT 300)
   set_tests_properties(report_classical PROPERTIES
                        ENVIRONMENT "LIBGL_ALWAYS_SOFTWARE=1;EGL_PLATFORM=surfaceless")
 endif()

@@ -1,4 +1,4 @@
-/* The classical baseline (radm/classical.h) computes what a k-bounce
+/* The classical baseline (radm_classical.h) computes what a k-bounce
  * transfer computes: B = E + D + (M + ... + M^k) D. Checked on the built-in
  * Cornell box at about 200 patches against T from radm_transfer_compute for
  * k = 1, 2, 3 (within 1e-4 relative RMS), and the GL solver against the CPU
@@ -8,9 +8,9 @@
 
 #include "check.h"
 #include "gl_context.h"
-#include "radm/bake.h"
-#include "radm/classical.h"
-#include "radm/scene.h"
+#include "radm_bake.h"
+#include "radm_classical.h"
+#include "radm_gltf_import.h"
 
 static radm_scene *scene;
 static radm_bake_result bake;

@@ -1,4 +1,4 @@
-/* The plotter (radm/plot.h) writes a PNG of the asked size that OpenImageIO
+/* The plotter (radm_plot.h) writes a PNG of the asked size that OpenImageIO
  * reads back, with the background, the frame and each series' colour where
  * they belong; on crowded plots no text it places overlaps another text or a
  * marker, or crosses the frame. */
@@ -7,8 +7,8 @@
 #include <unistd.h>
 
 #include "check.h"
-#include "radm/image.h"
-#include "radm/plot.h"
+#include "radm_image.h"
+#include "radm_plot.h"
 
 static int has_color(const float *rgb, uint32_t w, uint32_t h, uint32_t color)
 {

@@ -28,8 +28,8 @@
 #include "radm/container.h"
 #include "radm/runtime.h"
 #include "radm/runtime_gl.h"
-#include "radm/classical.h"
-#include "radm/synth.h"
+#include "radm_classical.h"
+#include "radm_synth.h"
 
 static double now_s(void)
 {

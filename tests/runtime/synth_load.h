@@ -8,7 +8,7 @@
 
 #include "check.h"
 #include "radm/container.h"
-#include "radm/synth.h"
+#include "radm_synth.h"
 
 typedef struct loaded {
     uint8_t *bytes;

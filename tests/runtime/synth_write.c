@@ -1,10 +1,10 @@
 /* synth_write OUT.radm N M: a synthetic .radm of N patches, M of them in the
- * matrix (radm/synth.h), for the command-line tests that need a file of a
+ * matrix (radm_synth.h), for the command-line tests that need a file of a
  * given size (bench_cli.cmake: a file over `radm bench runtime`'s limit). */
 #include <stdio.h>
 #include <stdlib.h>
 
-#include "radm/synth.h"
+#include "radm_synth.h"
 
 int main(int argc, char **argv)
 {

@@ -13,7 +13,7 @@
 #include "volume_faces.h" /* the volume's face lists (internal, header-only) */
 #include "radm/container.h"
 #include "radm/runtime.h"
-#include "radm/synth.h"
+#include "radm_synth.h"
 #include "synth_load.h"
 
 

@@ -16,7 +16,7 @@
 #include "radm/container.h"
 #include "radm/runtime.h"
 #include "radm/runtime_gl.h"
-#include "radm/synth.h"
+#include "radm_synth.h"
 #include "synth_load.h"
 
 static radm_gl_context *ctx;

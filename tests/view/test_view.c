@@ -9,7 +9,7 @@
 #include <unistd.h>
 
 #include "check.h"
-#include "radm/image.h"
+#include "radm_image.h"
 
 #ifndef RADM_VIEW_TOOL
 #error "RADM_VIEW_TOOL (the radm executable) must be defined"

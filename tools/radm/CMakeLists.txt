@@ -33,11 +33,11 @@ function(radm_tool_target target output)
   add_executable(${target} main.c ${RADM_CMD_SOURCES} ${RADM_TOOL_EXTRA})
   set_target_properties(${target} PROPERTIES OUTPUT_NAME ${output})
   target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
-  # What every command needs: the container, the glTF importer and writer,
-  # the bake, the CPU runtime, the renderer, the report, images, the
-  # synthetic files of `radm bench`.
-  target_link_libraries(${target} PRIVATE radm_cli radm_container radm_gltf radm_bake radm_runtime radm_render
-                        radm_report radm_image radm_synth m)
+  # What every command needs: the container, the scene model and the glTF
+  # importer and writer, the bake, the CPU runtime, the renderer, the
+  # report, images, the synthetic files of `radm bench`.
+  target_link_libraries(${target} PRIVATE radm_cli radm_container radm_scene radm_gltf radm_bake radm_runtime
+                        radm_render radm_report radm_image radm_synth m)
   # The GL commands (render/compare --backend gl, view, report's GL rows):
   # the GL runtime, the headless EGL context and GLFW's window. A tree
   # configured with RADM_BUILD_GL=OFF (scripts/fuzz.sh builds only the fuzz

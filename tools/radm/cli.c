@@ -123,7 +123,7 @@ const char radm_cli_input_help[] =
     "  --max-image-texels N    texels of one image (default 2^26, at most 2^30)\n"
     "  --max-texels N          texels of the textures the materials use (default 2^27, at most 2^32)\n";
 
-/* The maxima are radm/gltf_limits.h's (the lean radm does not include it;
+/* The maxima are radm_gltf_limits.h's (the lean radm does not include it;
  * cli_scene.c checks they agree). */
 int radm_cli_input_option(radm_cli_input *in, int argc, char **argv, int *i)
 {

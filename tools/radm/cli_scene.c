@@ -5,7 +5,8 @@
 #include <string.h>
 
 #include "cli.h"
-#include "radm/gltf_limits.h"
+#include "radm_gltf_import.h"
+#include "radm_gltf_limits.h"
 #ifdef RADM_RENDER_HAVE_GL_CONTEXT
 #include "gl_context.h"
 #endif
@@ -13,7 +14,7 @@
 _Static_assert(RADM_GLTF_LIMIT_MAX_JSON_DEPTH == 4096u && RADM_GLTF_LIMIT_MAX_NODES == 1u << 24 &&
                    RADM_GLTF_LIMIT_MAX_PRIMITIVES == 1u << 24 && RADM_GLTF_LIMIT_MAX_IMAGE_TEXELS == 1ull << 30 &&
                    RADM_GLTF_LIMIT_MAX_TEXELS == 1ull << 32,
-               "radm_cli_input_option's ranges are radm/gltf_limits.h's maxima");
+               "radm_cli_input_option's ranges are radm_gltf_limits.h's maxima");
 
 int radm_cli_apply_input(const char *cmd, const radm_cli_input *in)
 {

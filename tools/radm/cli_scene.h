@@ -3,8 +3,8 @@
 #ifndef RADM_CLI_SCENE_H
 #define RADM_CLI_SCENE_H
 
-#include "radm/render.h"
-#include "radm/scene.h"
+#include "radm_render.h"
+#include "radm_scene.h"
 
 #include "cli.h"
 

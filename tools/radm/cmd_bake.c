@@ -1,5 +1,5 @@
 /* radm bake: IN.gltf|glb -> OUT.gltf|glb + OUT-stem.radm beside it, through
- * the bake library (radm/pipeline.h). Here: the options, the plan printed
+ * the bake library (radm_pipeline.h). Here: the options, the plan printed
  * before any work, the files, the warnings and the --json object. */
 #include <errno.h>
 #include <math.h>
@@ -13,12 +13,13 @@
 #include "cli_scene.h"
 #include "json.h"
 #include "progress.h"
-#include "radm/gltf_write.h"
-#include "radm/pipeline.h"
-#include "radm/sha256.h"
+#include "radm_gltf_import.h"
+#include "radm_gltf_write.h"
+#include "radm_pipeline.h"
+#include "radm_sha256.h"
 #include "radm/version.h"
 #ifdef RADM_WITH_MPI
-#include "radm/distributed.h"
+#include "radm_distributed.h"
 #endif
 
 #define USAGE "radm bake IN.(gltf|glb) -o OUT.(gltf|glb) [options]"

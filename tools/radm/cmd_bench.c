@@ -1,6 +1,6 @@
 /* radm bench runtime: the CPU runtime's frame against classical radiosity and
  * the machine's own floor, in one run, on a synthetic .radm with the real
- * layout (radm/synth.h: random BC1 blocks, full tiles, a sparse part, a
+ * layout (radm_synth.h: random BC1 blocks, full tiles, a sparse part, a
  * permutation) at N patches:
  *
  *   runtime_ms          radm_runtime_solve (the AUTO kernel; every kernel the
@@ -27,10 +27,10 @@
 
 #include "cli.h"
 #include "json.h"
-#include "radm/classical.h"
+#include "radm_classical.h"
 #include "radm/container.h"
 #include "radm/runtime.h"
-#include "radm/synth.h"
+#include "radm_synth.h"
 #ifdef RADM_RENDER_HAVE_GL_CONTEXT
 #include "gl_context.h"
 #include "radm/runtime_gl.h"

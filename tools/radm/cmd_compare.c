@@ -14,9 +14,9 @@
 #include "cli_scene.h"
 #include "json.h"
 #include "progress.h"
-#include "radm/image.h"
-#include "radm/render.h"
-#include "radm/scene.h"
+#include "radm_image.h"
+#include "radm_render.h"
+#include "radm_scene.h"
 
 static const char usage[] =
     "radm compare BAKED.gltf|.glb -o DIR [--spp N] [--width W] [--height H] [--camera N]\n"

@@ -1,5 +1,5 @@
 /* radm pathtrace SCENE -o IMAGE: the path-traced reference image of a glTF
- * scene (radm/render.h radm_pathtrace), with its own noise measured from two
+ * scene (radm_render.h radm_pathtrace), with its own noise measured from two
  * half-sample images of different seeds. */
 #include <pthread.h>
 #include <stdio.h>
@@ -10,9 +10,9 @@
 #include "cli_scene.h"
 #include "json.h"
 #include "progress.h"
-#include "radm/image.h"
-#include "radm/render.h"
-#include "radm/scene.h"
+#include "radm_image.h"
+#include "radm_render.h"
+#include "radm_scene.h"
 
 static const char usage[] =
     "radm pathtrace SCENE -o IMAGE [--spp N] [--width W] [--height H] [--camera N]\n"

@@ -1,6 +1,6 @@
 /* radm render SCENE -o IMAGE: an image of a baked scene, direct light per
  * pixel plus the indirect light the .radm's transfer gives on the CPU or GL
- * runtime (radm/render.h radm_render_baked). */
+ * runtime (radm_render.h radm_render_baked). */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -9,9 +9,9 @@
 #include "cli_scene.h"
 #include "json.h"
 #include "radm/bc1.h"
-#include "radm/image.h"
-#include "radm/render.h"
-#include "radm/scene.h"
+#include "radm_image.h"
+#include "radm_render.h"
+#include "radm_scene.h"
 
 static const char usage[] =
     "radm render SCENE -o IMAGE [--backend cpu|gl] [--width W] [--height H] [--camera N]\n"

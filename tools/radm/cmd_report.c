@@ -1,5 +1,5 @@
 /* radm report SCENE -o DIR: the error-against-run-time report
- * (radm/report.h): every method and variant with bytes, bake seconds, ms per
+ * (radm_report.h): every method and variant with bytes, bake seconds, ms per
  * frame and errors, as DIR/report.md, DIR/results.csv and PNG figures. */
 #include <errno.h>
 #include <stdio.h>
@@ -11,8 +11,8 @@
 #include "cli.h"
 #include "cli_scene.h"
 #include "json.h"
-#include "radm/report.h"
-#include "radm/scene.h"
+#include "radm_report.h"
+#include "radm_gltf_import.h"
 
 static const char usage[] =
     "radm report SCENE -o DIR [--patches N] [--spp N] [--width W] [--height H] [--frames K]\n"

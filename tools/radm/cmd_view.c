@@ -35,9 +35,10 @@
 #include "cli.h"
 #include "cli_scene.h"
 #include "json.h"
-#include "radm/gltf_write.h"
-#include "radm/image.h"
-#include "radm/pipeline.h"
+#include "radm_gltf_import.h"
+#include "radm_gltf_write.h"
+#include "radm_image.h"
+#include "radm_pipeline.h"
 
 static const char usage[] =
     "radm view SCENE [--width W] [--height H] [--light point|emissive|scene] [--backend gl|cpu]\n"

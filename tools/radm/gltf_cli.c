@@ -1,5 +1,5 @@
 /* The glTF halves of `radm info` and `radm validate` (gltf_cli.h), on top of
- * the importer (radm/scene.h), the extension reader (radm/gltf_write.h),
+ * the importer (radm_scene.h), the extension reader (radm_gltf_write.h),
  * SHA-256 and the container parser. */
 #include "gltf_cli.h"
 
@@ -11,9 +11,9 @@
 #include "cli.h"
 #include "json.h"
 #include "radm/container.h"
-#include "radm/gltf_write.h"
-#include "radm/scene.h"
-#include "radm/sha256.h"
+#include "radm_gltf_write.h"
+#include "radm_gltf_import.h"
+#include "radm_sha256.h"
 
 #define EXT_WHERE "/extensions/RADM_radiosity_transfer"
 

@@ -16,7 +16,7 @@
 #include "radm/container.h"
 #include "radm/runtime.h"
 #include "radm/runtime_gl.h"
-#include "radm/scene.h"
+#include "radm_scene.h"
 
 /* ---- GL functions, loaded through glfwGetProcAddress ----------------------- */
 

@@ -1,6 +1,6 @@
 /* bc1enc.c: BC1 block encoders (stb_dxt, libsquish, and radm's matrix-aware
  * refinement) behind one call, all encoding for a named decoder rule. */
-#include "radm/compress.h"
+#include "radm_compress.h"
 
 #include <immintrin.h>
 #include <math.h>

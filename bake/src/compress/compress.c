@@ -1,13 +1,13 @@
 /* compress.c: threshold split, log encoding, BC1 tiles and the sparse part
- * (radm/compress.h), plus the decode back and the error figures. */
-#include "radm/compress.h"
+ * (radm_compress.h), plus the decode back and the error figures. */
+#include "radm_compress.h"
 
 #include <math.h>
 #include <stddef.h>
 #include <stdlib.h>
 #include <string.h>
 
-#include "radm/linalg.h"
+#include "radm_linalg.h"
 #include "radm/logcode.h"
 
 #include "logcode_encode.h"

@@ -6,7 +6,7 @@
 #include <stdint.h>
 #include <string.h>
 
-#include "radm/compress.h"
+#include "radm_compress.h"
 
 /* log2(v) for finite v > 0 to about 2e-4 (the exponent, plus a quartic
  * least-squares fit of log2 on the mantissa in [1, 2)); subnormals come out

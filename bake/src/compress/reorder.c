@@ -1,7 +1,7 @@
 /* reorder.c: the symmetric permutation that makes neighbouring rows and
  * columns of T alike before BC1 (spatial: axis then Morton; similarity:
  * greedy nearest-neighbour chain on random projections of the rows, 2-opt). */
-#include "radm/compress.h"
+#include "radm_compress.h"
 
 #include <math.h>
 #include <stdlib.h>

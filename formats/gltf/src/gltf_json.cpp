@@ -4,9 +4,9 @@
 #include "gltf_json.hpp"
 
 #include "radm/container.h"
-#include "radm/gltf_limits.h"
-#include "radm/gltf_write.h"
-#include "radm/sha256.h"
+#include "radm_gltf_limits.h"
+#include "radm_gltf_write.h"
+#include "radm_sha256.h"
 
 #include <cerrno>
 #include <cmath>

@@ -1,5 +1,5 @@
-/* The process's glTF input policy (radm/gltf_limits.h). */
-#include "radm/gltf_limits.h"
+/* The process's glTF input policy (radm_gltf_limits.h). */
+#include "radm_gltf_limits.h"
 
 #include <stdio.h>
 #include <string.h>

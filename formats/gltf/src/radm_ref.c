@@ -1,5 +1,5 @@
 /* radm_ref.c: a baked glTF's .radm checked against its extension, one rule
- * for every reader (radm/gltf_write.h radm_gltf_check_radm and
+ * for every reader (radm_gltf_write.h radm_gltf_check_radm and
  * radm_gltf_open_radm): `radm validate` reports every problem, render,
  * compare and view stop at the first. Before, only validate checked the
  * pair; render drew a .radm of another bake or a wrong sha256 with exit 0. */
@@ -11,8 +11,8 @@
 #include <sys/stat.h>
 
 #include "radm/container.h"
-#include "radm/gltf_write.h"
-#include "radm/sha256.h"
+#include "radm_gltf_write.h"
+#include "radm_sha256.h"
 
 #define EXT_WHERE "/extensions/RADM_radiosity_transfer"
 

@@ -1,11 +1,11 @@
-// The C++ shim behind radm/scene.h: tinygltf parses the JSON and loads the
+// The C++ shim behind radm_scene.h: tinygltf parses the JSON and loads the
 // buffers, Draco decodes KHR_draco_mesh_compression, OpenImageIO decodes the
 // images (tinygltf's stb path is bypassed through SetImageLoader, which only
 // keeps the encoded bytes). Everything a file says is checked here before it
 // is used: tinygltf 2.7 parses, but does not bound accessors, indices or the
 // node graph. The one entry point catches every exception.
-#include "radm/gltf_limits.h"
-#include "radm/scene.h"
+#include "radm_gltf_limits.h"
+#include "radm_gltf_import.h"
 
 #include "gltf_json.hpp"
 #include "radm/container.h"
@@ -41,7 +41,7 @@ namespace
 const uint64_t kMaxVertices = 1u << 26;
 const uint64_t kMaxTriangles = 1u << 26;
 // The texel, primitive and node limits are the process's policy
-// (radm/gltf_limits.h; defaults 2^26 texels an image, 2^27 together, 2^19
+// (radm_gltf_limits.h; defaults 2^26 texels an image, 2^27 together, 2^19
 // drawn primitives, 2^20 nodes): one 8192^2 PNG of 275 KB used by four
 // textures took the plan past 120 s and 4.3 GB; 10^6 nodes of a 12-triangle
 // mesh each past 120 s and 2.5 GB.

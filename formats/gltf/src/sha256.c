@@ -1,6 +1,6 @@
 /* SHA-256 as FIPS 180-4 section 6.2 lays it out: message schedule of 64
  * words, 64 rounds, big-endian words and a 64-bit big-endian bit length. */
-#include "radm/sha256.h"
+#include "radm_sha256.h"
 
 #include <errno.h>
 #include <stdio.h>

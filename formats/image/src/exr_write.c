@@ -3,7 +3,7 @@
  * The file is encoded into memory through a custom write function and then
  * written with radm_write_file_atomic, so an EXR appears whole or not at
  * all and OpenEXR never prints: its error handler only records the message. */
-#include "radm/image.h"
+#include "radm_image.h"
 #include "radm/container.h"
 
 #include <math.h>

@@ -1,6 +1,6 @@
 /* image.c: format dispatch, sRGB, the PNG path (encode here, write through
  * the OpenImageIO shim to a temporary name, rename) and reading. */
-#include "radm/image.h"
+#include "radm_image.h"
 #include "image_internal.h"
 
 #include <math.h>

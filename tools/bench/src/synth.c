@@ -1,5 +1,5 @@
 /* synth.c: synthetic .radm files (see synth.h). */
-#include "radm/synth.h"
+#include "radm_synth.h"
 
 #include <math.h>
 #include <stdlib.h>

@@ -1,4 +1,4 @@
-/* baked.c: the display of a baked scene (radm/render.h radm_render_baked).
+/* baked.c: the display of a baked scene (radm_render.h radm_render_baked).
  *
  * What a pixel shows, with x its visible point, a(x) the albedo there
  * (textures included) and e(x) its emission:
@@ -29,7 +29,7 @@
 #include <string.h>
 
 #include "radm/container.h"
-#include "radm/gltf_write.h"
+#include "radm_gltf_write.h"
 #include "radm/runtime.h"
 #include "rt.h"
 #include "transfer_eval.h"

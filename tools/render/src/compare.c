@@ -1,10 +1,10 @@
 /* compare.c: a baked render against a path-traced reference, and what the
- * baked indirect light adds (radm/render.h radm_compare_images). */
+ * baked indirect light adds (radm_render.h radm_compare_images). */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
-#include "radm/render.h"
+#include "radm_render.h"
 
 static double lum(const float *p) { return ((double)p[0] + p[1] + p[2]) / 3.0; }
 
@@ -41,7 +41,7 @@ static double block_rel_rms(const float *a, const float *r, const uint8_t *mask,
     return den > 0 ? sqrt(num / den) : NAN;
 }
 
-/* The artefact figure (radm/render.h) over block x block tiles. */
+/* The artefact figure (radm_render.h) over block x block tiles. */
 static void artefacts(const float *render, const float *direct, const float *ref, const uint8_t *mask, uint32_t w,
                       uint32_t h, uint32_t block, radm_compare_figures *out, uint8_t *flags)
 {

@@ -1,4 +1,4 @@
-/* patchcmp.c: the error split by stage, per patch (radm/render.h
+/* patchcmp.c: the error split by stage, per patch (radm_render.h
  * radm_compare_patches).
  *
  * Against the path-traced reference of every patch (patchref.c), three
@@ -24,11 +24,11 @@
 #include <string.h>
 
 #include "radm/container.h"
-#include "radm/formfactor.h"
-#include "radm/patches.h"
-#include "radm/reference.h"
-#include "radm/render.h"
-#include "radm/scene.h"
+#include "radm_formfactor.h"
+#include "radm_patches.h"
+#include "radm_reference.h"
+#include "radm_render.h"
+#include "radm_scene.h"
 #include "radm_common.h"
 
 static double lum(const float *v) { return ((double)v[0] + v[1] + v[2]) / 3.0; }

@@ -1,4 +1,4 @@
-/* patchref.c: the path-traced reference of every patch (radm/render.h
+/* patchref.c: the path-traced reference of every patch (radm_render.h
  * radm_patch_reference_make).
  *
  * A patch stands for the real surface seen through its voxel face; its
@@ -31,8 +31,8 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "radm/render.h"
-#include "radm/scene.h"
+#include "radm_render.h"
+#include "radm_scene.h"
 #include "radm_common.h"
 #include "rt.h"
 

@@ -1,4 +1,4 @@
-/* pathtrace.c: the unbiased reference (radm/render.h radm_pathtrace).
+/* pathtrace.c: the unbiased reference (radm_render.h radm_pathtrace).
  *
  * Estimator, in the pipeline's unit (pi times radiance): at each diffuse
  * vertex of albedo a,

@@ -2,15 +2,15 @@
  * tracer over the imported triangles (radm_raytrace.h, in world units), the
  * camera, the emitter table sampled by power, punctual-light evaluation, a
  * small RNG and a row-parallel loop.
- * Includes radm/scene.h (never radm/runtime.h: both name radm_light). */
+ * Includes radm_scene.h (never radm/runtime.h: both name radm_light). */
 #ifndef RADM_RENDER_RT_H
 #define RADM_RENDER_RT_H
 
 #include <stdint.h>
 
-#include "radm/render.h"
+#include "radm_render.h"
 #include "radm_raytrace.h"
-#include "radm/scene.h"
+#include "radm_scene.h"
 
 #define RT_PI 3.14159265358979323846
 

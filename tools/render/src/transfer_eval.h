@@ -6,7 +6,7 @@
 #include <stddef.h>
 #include <stdint.h>
 #include "radm/container.h"
-#include "radm/render.h"
+#include "radm_render.h"
 #include "radm/result.h"
 #include "radm/runtime.h" /* radm_light: the one light type */
 

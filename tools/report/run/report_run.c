@@ -1,4 +1,4 @@
-/* report_run.c: the report's variant runner (radm/report.h). Built only when
+/* report_run.c: the report's variant runner (radm_report.h). Built only when
  * the bake pipeline (tools/radm/pipeline.c) is in the tree. */
 #include <math.h>
 #include <stdio.h>
@@ -8,15 +8,15 @@
 
 #include <cblas.h>
 
-#include "radm/pipeline.h"
-#include "radm/classical.h"
-#include "radm/image.h"
+#include "radm_pipeline.h"
+#include "radm_classical.h"
+#include "radm_image.h"
 #include "radm/logcode.h"
-#include "radm/reference.h"
-#include "radm/render.h"
+#include "radm_reference.h"
+#include "radm_render.h"
 #include "radm/runtime.h"
 #include "radm/runtime_gl.h"
-#include "radm/scene.h"
+#include "radm_scene.h"
 #include "radm_common.h"
 #include "report_internal.h"
 
@@ -600,7 +600,7 @@ static radm_result matrix_figures(run_ctx *c, const radm_pipeline_result *pr, co
     return r;
 }
 
-/* The options with the defaults of radm/report.h where left 0. */
+/* The options with the defaults of radm_report.h where left 0. */
 static void fill_defaults(radm_report_options *o)
 {
     if (!o->patches) o->patches = 1000;

@@ -1,10 +1,10 @@
-/* classical_cpu.c: the classical Jacobi radiosity on the CPU (radm/classical.h). */
+/* classical_cpu.c: the classical Jacobi radiosity on the CPU (radm_classical.h). */
 #include <stdlib.h>
 #include <string.h>
 
 #include <cblas.h>
 
-#include "radm/classical.h"
+#include "radm_classical.h"
 #include "radm_common.h"
 
 void openblas_set_num_threads(int num_threads);

@@ -1,4 +1,4 @@
-/* classical_gl.c: the classical Jacobi radiosity on GL (radm/classical.h).
+/* classical_gl.c: the classical Jacobi radiosity on GL (radm_classical.h).
  * One fragment per patch and bounce: B'[r] = D[r] + rho[r] sum_c F[r][c] B[c]
  * (+ E[r] on the last bounce). Vectors are W x H RGBA32F textures, patch r
  * at texel (r % W, r / W). GL functions come from libepoxy (the context is
@@ -9,7 +9,7 @@
 
 #include <epoxy/gl.h>
 
-#include "radm/classical.h"
+#include "radm_classical.h"
 
 struct radm_classical_gl {
     uint32_t n, w, h;

@@ -6,7 +6,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "radm/plot.h"
+#include "radm_plot.h"
 #include "report_internal.h"
 
 #define MATRIX_SIDE    384 /* pixels of the matrix picture */

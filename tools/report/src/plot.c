@@ -1,12 +1,12 @@
-/* plot.c: the report's raster plotter (radm/plot.h). */
+/* plot.c: the report's raster plotter (radm_plot.h). */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "font.h"
-#include "radm/image.h"
-#include "radm/plot.h"
+#include "radm_image.h"
+#include "radm_plot.h"
 
 radm_result radm_canvas_create(radm_canvas *c, uint32_t width, uint32_t height, uint32_t bg, radm_error *err)
 {

@@ -3,7 +3,7 @@
 #ifndef RADM_REPORT_INTERNAL_H
 #define RADM_REPORT_INTERNAL_H
 
-#include "radm/report.h"
+#include "radm_report.h"
 #include "radm_common.h" /* radm_monotonic_seconds */
 
 typedef struct radm_report_images {

@@ -5,7 +5,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "radm/plot.h"
+#include "radm_plot.h"
 #include "report_internal.h"
 
 enum { S_CL_CPU, S_CL_GL, S_F32, S_LOG8, S_BC1_CPU, S_BC1_GL, S_COUNT };

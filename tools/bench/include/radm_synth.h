@@ -1,4 +1,4 @@
-/* radm/synth.h: synthetic .radm files with the real layout, for `radm bench`
+/* radm_synth.h: synthetic .radm files with the real layout, for `radm bench`
  * and the runtime tests (random BC1 blocks, absent tiles, sparse part,
  * emitter columns, a permutation, patches outside the matrix). Internal to
  * the tools; not installed. */

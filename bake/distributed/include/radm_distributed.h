@@ -1,4 +1,4 @@
-/* radm/distributed.h: the bake across the ranks of an MPI job, on
+/* radm_distributed.h: the bake across the ranks of an MPI job, on
  * ScaLAPACK's 2D block-cyclic grid (docs/DISTRIBUTED.md).
  *
  * Every rank runs the same call with the same scene and options (each
@@ -9,7 +9,7 @@
  *                 (N x N, NB x NB blocks dealt cyclically over a Pr x Pc
  *                 grid), Embree and the voxel march on each rank; the
  *                 coverage, the balancing and the row clamp of
- *                 radm/formfactor.h run on these tiles with vector
+ *                 radm_formfactor.h run on these tiles with vector
  *                 reductions;
  *   matrix        the patches that exchange light (radm_transfer_select's
  *                 rule) are chosen by a reduction, and F is redistributed to
@@ -42,7 +42,7 @@
 
 #include <stdint.h>
 
-#include "radm/pipeline.h"
+#include "radm_pipeline.h"
 
 #ifdef __cplusplus
 extern "C" {

@@ -1,5 +1,6 @@
-/* The plain-C half of radm/scene.h: freeing and sampling. */
-#include "radm/scene.h"
+/* The scene model's functions (radm_scene.h): freeing, texture sampling, the
+ * material lookups. Nothing of glTF: the importer (formats/gltf) fills it. */
+#include "radm_scene.h"
 
 #include <math.h>
 #include <stdlib.h>

@@ -1,4 +1,4 @@
-/* radm/gltf_limits.h: what a reader of glTF input accepts (docs/CLI.md,
+/* radm_gltf_limits.h: what a reader of glTF input accepts (docs/CLI.md,
  * "Limits on glTF input"): the resource limits a build service can rely on
  * and the folder a glTF's URIs must stay in. One policy for the process:
  * every entry point of formats/gltf (the importer, the extension's checks,

@@ -1,4 +1,4 @@
-/* radm/patches.h: the voxel model, the simplified scene the transfer is built on.
+/* radm_patches.h: the voxel model, the simplified scene the transfer is built on.
  *
  * The scene is voxelised into equal cubes. A voxel is occupied (opaque) when
  * surface passes through it (a triangle piece of at least a millionth of a
@@ -41,7 +41,7 @@
 
 #include <stdint.h>
 #include "radm/result.h"
-#include "radm/scene.h"
+#include "radm_scene.h"
 
 #ifdef __cplusplus
 extern "C" {

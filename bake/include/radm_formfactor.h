@@ -1,11 +1,11 @@
-/* radm/formfactor.h: the form-factor matrix F of the patch model.
+/* radm_formfactor.h: the form-factor matrix F of the patch model.
  *
  * F[i*N + j] is the usual radiosity F_ij: the fraction of the energy leaving
  * patch i that arrives at patch j, so that B_i = E_i + rho_i sum_j F_ij B_j
  * (row i = receiver i gathering from senders j).
  *
  * A patch stands for the real surface seen through its voxel face
- * (radm/patches.h: its sample points are hits of straight rays from the
+ * (radm_patches.h: its sample points are hits of straight rays from the
  * face up to three voxels deep, then of the look's rays, that belong to it
  * by rule 1 below, with their normals turned toward the face). Its row is measured by rays against the
  * real triangles: `rays` per patch (radm_ff_options, default
@@ -59,9 +59,9 @@
 #define RADM_FORMFACTOR_H
 
 #include <stdint.h>
-#include "radm/patches.h"
+#include "radm_patches.h"
 #include "radm/result.h"
-#include "radm/scene.h"
+#include "radm_scene.h"
 
 #ifdef __cplusplus
 extern "C" {

@@ -1,4 +1,4 @@
-/* radm/image.h: writing and reading the images the tools make (internal to
+/* radm_image.h: writing and reading the images the tools make (internal to
  * the tools; not installed). Pixels are float RGB in linear light, row 0 at
  * the top, 3 floats per pixel.
  *

@@ -1,4 +1,4 @@
-/* radm/compress.h: compression of a transfer matrix T into the .radm dense
+/* radm_compress.h: compression of a transfer matrix T into the .radm dense
  * (BC1 of 8-bit log codes) and sparse (float32 CSR) parts, and back.
  *
  * Pipeline (radm_compress): one symmetric permutation (radm_reorder) puts the

@@ -1,10 +1,10 @@
-/* radm/plot.h: a small raster plotter for the report's figures (internal
+/* radm_plot.h: a small raster plotter for the report's figures (internal
  * to the tools; not installed): an 8-bit RGB canvas with lines, rectangles,
  * text in a built-in 5 x 7 bitmap font (scaled by an integer factor),
  * float images blitted in (sRGB-encoded, with exposure), and a scatter plot
  * with linear or log axes, ticks, labelled points and a legend, its texts
  * laid out so that none overlaps another or a marker. Saved as
- * PNG through radm/image.h (the canvas's sRGB bytes come out unchanged). */
+ * PNG through radm_image.h (the canvas's sRGB bytes come out unchanged). */
 #ifndef RADM_PLOT_H
 #define RADM_PLOT_H
 

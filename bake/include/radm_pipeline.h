@@ -1,9 +1,9 @@
-/* radm/pipeline.h: the bake as a library, scene in, .radm bytes and figures
+/* radm_pipeline.h: the bake as a library, scene in, .radm bytes and figures
  * out: one call, radm_pipeline_run, as `radm bake`, `radm report` and
  * `radm demo` run it, for a content pipeline to link without the command
- * line. It runs the voxel model, form factors and transfer (radm/bake.h),
+ * line. It runs the voxel model, form factors and transfer (radm_bake.h),
  * chooses the patches that take part in the matrix, reorders and
- * compresses it (radm/compress.h), adds the emitter columns, writes the
+ * compresses it (radm_compress.h), adds the emitter columns, writes the
  * container (formats/radm) and measures the error figures of docs/CLI.md
  * through the real CPU runtime (runtime/). Progress and cancellation come
  * through the callbacks of radm_bake_options; the library never prints.
@@ -20,12 +20,12 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#include "radm/bake.h"
-#include "radm/compress.h"
+#include "radm_bake.h"
+#include "radm_compress.h"
 #include "radm/container.h"
 #include "radm/result.h"
 #include "radm/runtime.h"
-#include "radm/scene.h"
+#include "radm_scene.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -80,7 +80,7 @@ radm_result radm_pipeline_run(const radm_scene *scene, const radm_pipeline_optio
                               radm_error *err);
 
 /* What follows the bake: the same as radm_pipeline_run after r->bake has
- * been filled by radm_bake_run or by the distributed bake (radm/distributed.h,
+ * been filled by radm_bake_run or by the distributed bake (radm_distributed.h,
  * which leaves F NULL, G in the transfer and the emitter columns beside it;
  * without F the exact solution is skipped). */
 radm_result radm_pipeline_finish(const radm_scene *scene, const radm_pipeline_options *opts, radm_pipeline_result *r,

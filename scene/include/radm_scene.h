@@ -1,4 +1,4 @@
-/* radm/scene.h: a glTF scene as the pipeline sees it (internal to the tools;
+/* radm_scene.h: a glTF scene as the pipeline sees it (internal to the tools;
  * not installed). The importer (formats/gltf) fills it; bake, render and
  * pathtrace read it. Plain C, no C++ types: the C++ shim around tinygltf,
  * Draco and OpenImageIO stays behind this header.
@@ -105,29 +105,12 @@ typedef struct radm_scene {
     radm_camera *cameras;
 
     float bounds_min[3], bounds_max[3]; /* of all triangles, metres */
-    uint32_t warning_count;             /* things skipped (warned on stderr) */
+    uint32_t warning_count;             /* things skipped (each told through the load's callback) */
     uint32_t degenerate_count;          /* zero-area triangles dropped (one warning per primitive) */
     uint32_t skipped_primitive_count;   /* non-triangle primitives skipped (one warning each) */
 } radm_scene;
 
-/* One warning of a load (a library prints nothing): path the file, message
- * one line without a prefix, e.g. "3 primitives: mode is not TRIANGLES
- * (3 in all); the first: ...". */
-typedef void (*radm_scene_warning_fn)(void *user, const char *path, const char *message);
-
-typedef struct radm_scene_load_options {
-    int quiet;                     /* no warnings: the callback is not called */
-    int skip_textures;             /* do not decode images (info) */
-    radm_scene_warning_fn warning; /* where the warnings go, once the load ends (one call per
-                                      kind); NULL: nowhere (radm_scene.warning_count still counts
-                                      them) */
-    void *warning_user;
-} radm_scene_load_options;
-
-/* Loads a .gltf or .glb (data URIs and external files, Draco, textures).
- * On failure returns an error code, fills err with the file and place, and
- * leaves *out NULL. opts may be NULL. */
-radm_result radm_scene_load(const char *path, const radm_scene_load_options *opts, radm_scene **out, radm_error *err);
+/* Frees a scene and everything it owns; NULL-safe. */
 void radm_scene_free(radm_scene *scene);
 
 /* Bilinear sample of a texture at (u, v) through its wrap modes; NULL-safe:

@@ -1,4 +1,4 @@
-/* radm/gltf_write.h: the RADM_radiosity_transfer glTF extension (spec:
+/* radm_gltf_write.h: the RADM_radiosity_transfer glTF extension (spec:
  * formats/gltf/extension/RADM_radiosity_transfer/README.md): writing a baked
  * glTF that references its .radm, and reading the reference back. */
 #ifndef RADM_GLTF_WRITE_H
@@ -38,7 +38,7 @@ typedef struct radm_gltf_transfer_ref {
  * the buffers' and images' files in the input's folder are copied beside it
  * under the same URIs (each atomically), so that the baked glTF reads nothing
  * outside its folder; a file outside the input's folder (allowed by the
- * policy's root, radm/gltf_limits.h) is referenced where it is. A file
+ * policy's root, radm_gltf_limits.h) is referenced where it is. A file
  * already at a copy's place is kept when it has the same bytes, replaced
  * when the glTF being replaced at out_path names it, and otherwise refused
  * (RADM_ERROR_INVALID_ARGUMENT), as is one the input reads. The glTF is

@@ -1,10 +1,10 @@
-/* radm/report.h: the error-against-run-time report (internal to the tools;
+/* radm_report.h: the error-against-run-time report (internal to the tools;
  * not installed): every method and variant on one scene, each with its bytes,
  * bake seconds, milliseconds per frame and errors, written as DIR/report.md,
  * DIR/results.csv and PNG figures.
  *
  * Methods (rows):
- *   classical  float32 F, k = 1..K Jacobi bounces per frame (radm/classical.h),
+ *   classical  float32 F, k = 1..K Jacobi bounces per frame (radm_classical.h),
  *              on the CPU (OpenBLAS) and on GL;
  *   float32    the uncompressed transfer T (3 bounces and infinite), B = E + D + T D
  *              by OpenBLAS sgemv per channel;
@@ -18,7 +18,7 @@
  * of each row's radiosity against the path-traced reference (relative RMS over
  * pixels), with the reference's own noise from its two-seed estimate.
  *
- * Every bake goes through radm_pipeline_run (tools/radm/pipeline.h), once per
+ * Every bake goes through radm_pipeline_run (tools/radm_pipeline.h), once per
  * (bounces, order, sparse) variant; float32, log8 and classical reuse the
  * first bake of their bounce count. The library writes files, never prints;
  * progress goes through the callback. */

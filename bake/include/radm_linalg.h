@@ -1,4 +1,4 @@
-/* radm/linalg.h: the one linear-algebra seam of the bake.
+/* radm_linalg.h: the one linear-algebra seam of the bake.
  *
  * Every dense product and factorisation of the transfer and the reference
  * solver goes through these calls (OpenBLAS and its LAPACK today), so a later

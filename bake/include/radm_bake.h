@@ -1,4 +1,4 @@
-/* radm/bake.h: the whole bake from a scene to the transfer, in stages, with
+/* radm_bake.h: the whole bake from a scene to the transfer, in stages, with
  * options, a resource guard, stage timings and a progress callback. The
  * `radm bake` command is a thin layer on this (plus compression and the
  * container). The library never prints. */
@@ -6,12 +6,12 @@
 #define RADM_BAKE_H
 
 #include <stdint.h>
-#include "radm/formfactor.h"
-#include "radm/linalg.h"
-#include "radm/patches.h"
+#include "radm_formfactor.h"
+#include "radm_linalg.h"
+#include "radm_patches.h"
 #include "radm/result.h"
-#include "radm/scene.h"
-#include "radm/transfer.h"
+#include "radm_scene.h"
+#include "radm_transfer.h"
 
 #ifdef __cplusplus
 extern "C" {

@@ -1,4 +1,4 @@
-/* radm/transfer.h: the multi-bounce transfer T per colour channel.
+/* radm_transfer.h: the multi-bounce transfer T per colour channel.
  *
  * M_c = diag(albedo_c) F. For n bounces T_c = M + M^2 + ... + M^n, by a
  * symmetric Horner scheme: reciprocity makes K = A F symmetric (A the patch
@@ -21,14 +21,14 @@
  * Precision: RADM_PRECISION_FLOAT32 by default (tests measure its error
  * against the float64 reference: below 1e-3 relative on the albedo-0.99
  * closed box), RADM_PRECISION_FLOAT64 on request. Everything goes through
- * radm/linalg.h. */
+ * radm_linalg.h. */
 #ifndef RADM_TRANSFER_H
 #define RADM_TRANSFER_H
 
 #include <stdint.h>
 #include "radm/container.h" /* RADM_BOUNCES_INFINITE */
-#include "radm/linalg.h"
-#include "radm/patches.h"
+#include "radm_linalg.h"
+#include "radm_patches.h"
 #include "radm/result.h"
 
 #ifdef __cplusplus

@@ -1,7 +1,7 @@
-/* radm/reference.h: the float64 dense exact radiosity of the patch model.
+/* radm_reference.h: the float64 dense exact radiosity of the patch model.
  *
  * Solves (I - diag(albedo_c) F) B_c = D_c per channel by LU with partial
- * pivoting in float64 (radm/linalg.h), with no truncation and no
+ * pivoting in float64 (radm_linalg.h), with no truncation and no
  * compression: the yardstick the tests and the report measure against.
  * B here is the total radiosity (D included), so the transfer's answer to
  * compare is D + T D. */
@@ -9,7 +9,7 @@
 #define RADM_REFERENCE_H
 
 #include <stdint.h>
-#include "radm/patches.h"
+#include "radm_patches.h"
 #include "radm/result.h"
 
 #ifdef __cplusplus

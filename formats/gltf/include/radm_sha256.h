@@ -1,4 +1,4 @@
-/* radm/sha256.h: SHA-256 (FIPS 180-4) in plain C, for the hash that the
+/* radm_sha256.h: SHA-256 (FIPS 180-4) in plain C, for the hash that the
  * RADM_radiosity_transfer glTF extension records for its .radm file. */
 #ifndef RADM_SHA256_H
 #define RADM_SHA256_H

@@ -1,4 +1,4 @@
-/* radm/render.h: images of a scene for the tools (internal; not installed).
+/* radm_render.h: images of a scene for the tools (internal; not installed).
  *
  *   radm_pathtrace  an unbiased path-traced reference of any imported scene;
  *   radm_render_baked  the display of a baked scene: per-pixel direct light

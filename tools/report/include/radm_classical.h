@@ -1,4 +1,4 @@
-/* radm/classical.h: the classical radiosity baseline the report times the
+/* radm_classical.h: the classical radiosity baseline the report times the
  * compressed transfer against (internal to the tools; not installed).
  *
  * Per colour channel c, with M_c = diag(albedo_c) F (F the float32 form
