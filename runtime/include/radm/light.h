@@ -1,6 +1,6 @@
 /* radm/light.h: the one punctual light type of radm (installed with the
  * runtime): what the glTF importer reads from KHR_lights_punctual (the
- * scene's lights, radm/scene.h), what the bake's sender weights, the
+ * scene's lights, the scene model, radm_scene.h), what the bake's sender weights, the
  * renderers and the path tracer light with, and what an engine hands the
  * runtime's direct-light helper (radm/runtime.h radm_direct_light). Types
  * only: no library to link. */
