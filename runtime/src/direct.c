@@ -496,6 +496,23 @@ static int march(const radm_direct *dr, const double ga[3], const double gb[3], 
     return walk(dr, &m, !(skip_start && at_start), skip_end);
 }
 
+/* The rest of march_patch and march_sun once the axes are set up: the
+ * march from the patch's start voxel up to t1, to the end voxel end (NULL:
+ * none in the grid, a sun's ray). */
+static inline int march_from_start(const radm_direct *dr, march_state *m, const direct_patch *q, double t1,
+                                   const int64_t end[3], int skip_end)
+{
+    if (!(0.0 < t1)) return 1;
+    m->t1 = t1;
+    m->stride[0] = m->step[0];
+    m->stride[1] = m->step[1] * m->dims[0];
+    m->stride[2] = m->step[2] * m->dims[0] * m->dims[1];
+    m->linear = q->linear;
+    m->end_linear = end ? end_linear(end, m->dims) : -1;
+    for (int k = 0; k < 3; k++) m->end[k] = end ? end[k] : -1;
+    return walk(dr, m, 1, skip_end);
+}
+
 /* march(dr, q->g, gb, 0, skip_end) for a patch whose ray starts inside the
  * grid, the same bits with less work: there the clip leaves t0 = 0 (each
  * entry parameter is <= 0), so only the exit bounds t1, and the first
@@ -537,15 +554,7 @@ static inline int march_patch(const radm_direct *dr, const direct_patch *q, cons
             m.tdelta[k] = INFINITY;
         }
     }
-    if (!(0.0 < t1)) return 1;
-    m.t1 = t1;
-    m.stride[0] = m.step[0];
-    m.stride[1] = m.step[1] * m.dims[0];
-    m.stride[2] = m.step[2] * m.dims[0] * m.dims[1];
-    m.linear = q->linear;
-    m.end_linear = end_linear(end, m.dims);
-    for (int k = 0; k < 3; k++) m.end[k] = end[k];
-    return walk(dr, &m, 1, skip_end);
+    return march_from_start(dr, &m, q, t1, end, skip_end);
 }
 
 /* The shadow ray of a sun from a patch whose ray starts inside the grid:
@@ -582,15 +591,7 @@ static inline int march_sun(const radm_direct *dr, const direct_patch *q, const 
             m.tdelta[k] = INFINITY;
         }
     }
-    if (!(0.0 < t1)) return 1;
-    m.t1 = t1;
-    m.stride[0] = m.step[0];
-    m.stride[1] = m.step[1] * m.dims[0];
-    m.stride[2] = m.step[2] * m.dims[0] * m.dims[1];
-    m.linear = q->linear;
-    m.end_linear = -1;
-    for (int k = 0; k < 3; k++) m.end[k] = -1;
-    return walk(dr, &m, 1, 0);
+    return march_from_start(dr, &m, q, t1, NULL, 0);
 }
 
 int radm_direct_visible(const radm_direct *d, const float a[3], const float b[3])
