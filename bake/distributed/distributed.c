@@ -1163,7 +1163,11 @@ static radm_result voxelise(dist_bake *d, radm_error *err)
     progress(o, &d->g, "voxelise", 0.0);
     radm_patch_options po = {0};
     po.voxel_size = o->voxel_size;
-    radm_result rc = radm_distributed_agree(radm_patches_build(d->scene, &po, &b->patches, err), err);
+    /* the plan's voxelisation when the caller kept it (o->walk) */
+    radm_result rc =
+        radm_distributed_agree(o->walk ? radm_patch_walk_build(o->walk, d->scene, o->voxel_size, &b->patches, err)
+                                       : radm_patches_build(d->scene, &po, &b->patches, err),
+                               err);
     if (rc != RADM_OK) return rc;
     const radm_patch_set *set = &b->patches;
     d->n = set->count;

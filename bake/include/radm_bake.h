@@ -39,6 +39,10 @@ typedef struct radm_bake_options {
      * nonzero return stops the bake with RADM_ERROR_CANCELLED. NULL: never. */
     int (*cancel)(void *user);
     void *cancel_user;
+    /* The scene's voxelisations (radm_patch_walk_open), shared by radm_bake_plan_make and radm_bake_run so that the
+     * plan's sizes are not voxelised again; NULL: each makes its own. The
+     * caller closes it after the bake. */
+    radm_patch_walk *walk;
 } radm_bake_options;
 
 #define RADM_BAKE_MAX_STAGES 8

@@ -137,6 +137,29 @@ uint32_t radm_patches_seeing(const radm_patch_set *set);
 radm_result radm_patches_choose(const radm_scene *scene, const radm_patch_options *opts, double *h, uint32_t *count,
                                 radm_error *err);
 
+/* A scene's voxelisations, kept between the plan's search, its estimate
+ * and the bake's build so that each voxel size is voxelised (surface
+ * clipped, empty space flood-filled) once: the search keeps the size it
+ * chooses, the estimate the size it counts, and the build takes that one
+ * and samples only its materials. The scene must outlive the walk and stay
+ * unchanged; every call names it and a walk of another scene is refused
+ * (RADM_ERROR_INVALID_ARGUMENT). One thread at a time. opts as
+ * radm_patches_build's (target_patches is the search's target when a call
+ * gives none). */
+typedef struct radm_patch_walk radm_patch_walk;
+radm_result radm_patch_walk_open(const radm_scene *scene, const radm_patch_options *opts, radm_patch_walk **out,
+                                 radm_error *err);
+void radm_patch_walk_close(radm_patch_walk *w); /* NULL-safe */
+/* radm_patches_choose, radm_patches_estimate and radm_patches_build on a
+ * walk: the same results, bit for bit. target 0: the walk's target; h 0 in
+ * the build: the walk's voxel_size, or the search's. */
+radm_result radm_patch_walk_choose(radm_patch_walk *w, const radm_scene *scene, uint32_t target, double *h,
+                                   uint32_t *count, radm_error *err);
+radm_result radm_patch_walk_estimate(radm_patch_walk *w, const radm_scene *scene, double h, uint32_t *count,
+                                     uint32_t *seeing, uint32_t dims[3], radm_error *err);
+radm_result radm_patch_walk_build(radm_patch_walk *w, const radm_scene *scene, double h, radm_patch_set *out,
+                                  radm_error *err);
+
 /* Frees the patch array and the occupancy; the set is zeroed. NULL-safe. */
 void radm_patches_free(radm_patch_set *set);
 

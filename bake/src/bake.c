@@ -187,14 +187,11 @@ static double plan_total(const double sec[6])
     return t;
 }
 
-radm_result radm_bake_plan_make(const radm_scene *scene, const radm_bake_options *opts, radm_bake_plan *plan,
-                                radm_error *err)
+/* The plan on walk w (the caller's, or one of radm_bake_plan_make's own). */
+static radm_result plan_on(const radm_scene *scene, const radm_bake_options *opts, radm_patch_walk *w,
+                           radm_bake_plan *plan, radm_error *err)
 {
-    memset(plan, 0, sizeof *plan);
-    radm_bake_options o = {0};
-    if (opts) o = *opts;
-    o.threads = radm_threads_resolve(o.threads);
-    if (!scene) return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "plan", UINT64_MAX, "no scene");
+    radm_bake_options o = *opts;
     plan->bounces = o.bounces ? o.bounces : RADM_BOUNCES_INFINITE;
     plan->bytes_available = radm_available_memory() + radm_peak_rss();
     if (o.max_memory && o.max_memory < plan->bytes_available) plan->bytes_available = o.max_memory;
@@ -214,7 +211,6 @@ radm_result radm_bake_plan_make(const radm_scene *scene, const radm_bake_options
     }
     for (int d = 0; d < 3; d++) plan->extent[d] = scene->triangle_count ? bmax[d] - bmin[d] : 0.0;
     const int ch0 = o.force_rgb ? 3 : 1;
-    radm_patch_options po = {0};
     radm_result r;
     if (o.voxel_size > 0) {
         plan->voxel_size = o.voxel_size;
@@ -228,7 +224,7 @@ radm_result radm_bake_plan_make(const radm_scene *scene, const radm_bake_options
         const uint32_t n0 = (uint32_t)(expect * 0.8);
         if (n0 > 1 && (r = radm_bake_check(n0, 0, scene->triangle_count, ch0, &o, NULL, NULL, err)) != RADM_OK)
             return r;
-        r = radm_patches_estimate(scene, o.voxel_size, &po, &plan->patches, &plan->matrix_patches, plan->dims, err);
+        r = radm_patch_walk_estimate(w, scene, o.voxel_size, &plan->patches, &plan->matrix_patches, plan->dims, err);
     } else {
         uint32_t target = o.target_patches;
         plan->reason = target ? "patches" : "default";
@@ -246,11 +242,10 @@ radm_result radm_bake_plan_make(const radm_scene *scene, const radm_bake_options
             }
         }
         plan->target = target;
-        po.target_patches = target;
-        r = radm_patches_choose(scene, &po, &plan->voxel_size, &plan->patches, err);
+        r = radm_patch_walk_choose(w, scene, target, &plan->voxel_size, &plan->patches, err);
         if (r == RADM_OK && plan->voxel_size > 0)
-            r = radm_patches_estimate(scene, plan->voxel_size, &po, &plan->patches, &plan->matrix_patches, plan->dims,
-                                      err);
+            r = radm_patch_walk_estimate(w, scene, plan->voxel_size, &plan->patches, &plan->matrix_patches, plan->dims,
+                                         err);
     }
     if (r != RADM_OK) return r;
     if (plan->patches == 0 && plan->surface_area > 0)
@@ -296,20 +291,51 @@ radm_result radm_bake_plan_make(const radm_scene *scene, const radm_bake_options
     return RADM_OK;
 }
 
+radm_result radm_bake_plan_make(const radm_scene *scene, const radm_bake_options *opts, radm_bake_plan *plan,
+                                radm_error *err)
+{
+    memset(plan, 0, sizeof *plan);
+    radm_bake_options o = {0};
+    if (opts) o = *opts;
+    o.threads = radm_threads_resolve(o.threads);
+    if (!scene) return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "plan", UINT64_MAX, "no scene");
+    radm_patch_walk *own = NULL;
+    radm_result r = o.walk ? RADM_OK : radm_patch_walk_open(scene, NULL, &own, err);
+    if (r == RADM_OK) r = plan_on(scene, &o, o.walk ? o.walk : own, plan, err);
+    radm_patch_walk_close(own);
+    return r;
+}
+
+/* The bake on walk w (the caller's, or one of radm_bake_run's own). */
+static radm_result run_on(const radm_scene *scene, const radm_bake_options *opts, radm_patch_walk *w,
+                          radm_bake_result *out, radm_error *err);
+
 radm_result radm_bake_run(const radm_scene *scene, const radm_bake_options *opts, radm_bake_result *out,
                           radm_error *err)
 {
     memset(out, 0, sizeof *out);
+    if (!scene) return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "bake", UINT64_MAX, "no scene");
     radm_bake_options o = {0};
     if (opts) o = *opts;
+    radm_patch_walk *own = NULL;
+    radm_result r = o.walk ? RADM_OK : radm_patch_walk_open(scene, NULL, &own, err);
+    if (r == RADM_OK) r = run_on(scene, &o, o.walk ? o.walk : own, out, err);
+    radm_patch_walk_close(own);
+    return r;
+}
+
+static radm_result run_on(const radm_scene *scene, const radm_bake_options *opts, radm_patch_walk *w,
+                          radm_bake_result *out, radm_error *err)
+{
+    radm_bake_options o = *opts;
     o.threads = radm_threads_resolve(o.threads);
-    if (!scene) return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "bake", UINT64_MAX, "no scene");
     stage_clock sc = {out, &o, 0, 0};
     radm_result r;
     if (!(o.voxel_size > 0) && !o.target_patches) {
         /* the plan's default voxel size (memory and time allowing) */
         radm_bake_plan pl;
-        r = radm_bake_plan_make(scene, &o, &pl, err);
+        memset(&pl, 0, sizeof pl);
+        r = plan_on(scene, &o, w, &pl, err);
         if (r) return r;
         o.voxel_size = pl.voxel_size;
     }
@@ -343,10 +369,10 @@ radm_result radm_bake_run(const radm_scene *scene, const radm_bake_options *opts
 
     CHECK_CANCEL(&o);
     stage_begin(&sc, "voxelise");
-    radm_patch_options po = {0};
-    po.voxel_size = o.voxel_size;
-    po.target_patches = o.target_patches;
-    r = radm_patches_build(scene, &po, &out->patches, err);
+    double h = o.voxel_size;
+    uint32_t expect = 0;
+    r = h > 0 ? RADM_OK : radm_patch_walk_choose(w, scene, o.target_patches, &h, &expect, err);
+    if (r == RADM_OK) r = radm_patch_walk_build(w, scene, h, &out->patches, err);
     stage_end(&sc, "voxelise");
     if (r) return r;
     uint32_t n = out->patches.count;

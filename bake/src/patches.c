@@ -264,6 +264,8 @@ static int emitter_seeds(build_ctx *b, const radm_piece *p)
     return 1;
 }
 
+static int store_piece(build_ctx *b, const radm_piece *p);
+
 static int on_piece(void *user, const radm_piece *p)
 {
     build_ctx *b = user;
@@ -277,6 +279,12 @@ static int on_piece(void *user, const radm_piece *p)
         b->n++;
         return 1;
     }
+    return store_piece(b, p);
+}
+
+/* Appends piece p to b's pieces (their materials sampled). */
+static int store_piece(build_ctx *b, const radm_piece *p)
+{
     if (b->n == b->cap) {
         size_t cap = b->cap ? 2 * b->cap : 4096;
         piece_rec *v = realloc(b->v, cap * sizeof *v);
@@ -807,12 +815,14 @@ static void sample_surfaces(const radm_raytrace *rt, const radm_scene *s, radm_p
     }
 }
 
-static radm_result build_at(const radm_scene *s, const grid_desc *g, radm_patch_set *out, radm_error *err)
+/* The patches of grid g from its occupancy and pieces, which it takes from
+ * *pb (zeroed, on failure too). */
+static radm_result build_from(const radm_scene *s, const grid_desc *g, build_ctx *pb, radm_patch_set *out,
+                              radm_error *err)
 {
     memset(out, 0, sizeof *out);
-    build_ctx b;
-    radm_result r = occupy(s, g, 1, &b, err);
-    if (r != RADM_OK) return r;
+    build_ctx b = *pb;
+    memset(pb, 0, sizeof *pb);
     qsort(b.v, b.n, sizeof *b.v, piece_cmp);
     uint64_t faces = 0, cavity = 0;
     each_face(&b.grid, count_face, &faces, &cavity);
@@ -918,44 +928,137 @@ uint32_t radm_patches_seeing(const radm_patch_set *set)
     return (uint32_t)c.seeing;
 }
 
-/* The faces at g, and with seeing those that see some surface (ray-tested)
- * when there are at most seeing_max of them; *seeing is left as it is
- * otherwise. */
-static radm_result count_at(const radm_scene *s, const grid_desc *g, uint32_t *count, uint32_t *seeing,
-                            uint64_t seeing_max, radm_error *err)
-{
+/* ---- the walk: each size voxelised once ---------------------------------------- */
+
+/* One voxelised size: the grid, its occupancy and reachable space (and with
+ * pieces, the clipped surface), and its face counts. */
+typedef struct walk_slot {
+    int used, pieces;
+    grid_desc g;
     build_ctx b;
-    radm_result r = occupy(s, g, 0, &b, err);
-    if (r != RADM_OK) return r;
-    uint64_t faces = 0;
-    each_face(&b.grid, count_face, &faces, NULL);
-    if (seeing && faces <= seeing_max) {
-        seeing_ctx c = {&b.grid, 0};
-        each_face(&b.grid, count_seeing_face, &c, NULL);
-        *seeing = c.seeing > UINT32_MAX ? UINT32_MAX : (uint32_t)c.seeing;
+    uint64_t faces;
+    int64_t seeing; /* -1: not counted yet */
+} walk_slot;
+
+/* The search keeps two sizes: the best count that sees (slot 0) and the best
+ * blind one (slot 1), its fallback; after the search slot 0 holds the size
+ * chosen, which the estimate and the build take from it. */
+struct radm_patch_walk {
+    const radm_scene *scene;
+    radm_patch_options o;
+    scene_info si;
+    walk_slot slot[2];
+};
+
+static void slot_free(walk_slot *t)
+{
+    radm_voxgrid_free(&t->b.grid);
+    free(t->b.v);
+    memset(t, 0, sizeof *t);
+}
+
+static void slot_move(walk_slot *to, walk_slot *from)
+{
+    if (to == from) return;
+    slot_free(to);
+    *to = *from;
+    memset(from, 0, sizeof *from);
+}
+
+static int on_piece_only(void *user, const radm_piece *p) { return store_piece(user, p); }
+
+/* Size h in t: found among the kept sizes and moved there, or voxelised
+ * (occupancy and reachable space, no materials sampled). With pieces, its
+ * clipped pieces too, their materials sampled: the same clip again (the
+ * same pieces in the same order as a clip that sets the occupancy) without
+ * the occupancy and the flood, so that the sizes the search passes over
+ * never sample materials. */
+static radm_result slot_at(radm_patch_walk *w, double h, int pieces, walk_slot *t, radm_error *err)
+{
+    memset(t, 0, sizeof *t);
+    radm_result r = RADM_OK;
+    int found = 0;
+    for (int k = 0; k < 2 && !found; k++)
+        if (w->slot[k].used && w->slot[k].g.h == h) {
+            *t = w->slot[k];
+            memset(&w->slot[k], 0, sizeof w->slot[k]);
+            found = 1;
+        }
+    if (!found) {
+        r = grid_make(&w->si, h, &w->o, &t->g, err);
+        if (r == RADM_OK) r = occupy(w->scene, &t->g, 0, &t->b, err);
+        if (r != RADM_OK) return r;
+        t->used = 1;
+        t->seeing = -1;
+        each_face(&t->b.grid, count_face, &t->faces, NULL);
     }
-    radm_voxgrid_free(&b.grid);
-    *count = faces > UINT32_MAX ? UINT32_MAX : (uint32_t)faces;
+    if (pieces && !t->pieces) {
+        t->b.n = 0;
+        t->b.keep = 1;
+        r = radm_surface_clip(w->scene, t->g.origin, t->g.h, t->g.dims, 1, on_piece_only, &t->b, err);
+        if (r != RADM_OK) {
+            slot_free(t);
+            return r;
+        }
+        t->pieces = 1;
+    }
     return RADM_OK;
 }
 
-/* ---- entry points ------------------------------------------------------------ */
-
-static radm_result prepare(const radm_scene *scene, const radm_patch_options *opts, radm_patch_options *o,
-                           scene_info *si, radm_error *err)
+/* The faces of t that see some surface (ray-tested), counted once, when t
+ * has at most seeing_max faces; -1 otherwise. */
+static int64_t slot_seeing(walk_slot *t, uint64_t seeing_max)
 {
-    memset(si, 0, sizeof *si);
+    if (t->seeing < 0 && t->faces <= seeing_max) {
+        seeing_ctx c = {&t->b.grid, 0};
+        each_face(&t->b.grid, count_seeing_face, &c, NULL);
+        t->seeing = (int64_t)c.seeing;
+    }
+    return t->seeing;
+}
+
+static uint32_t clamp_u32(uint64_t v) { return v > UINT32_MAX ? UINT32_MAX : (uint32_t)v; }
+
+radm_result radm_patch_walk_open(const radm_scene *scene, const radm_patch_options *opts, radm_patch_walk **out,
+                                 radm_error *err)
+{
+    *out = NULL;
     if (!scene || (scene->triangle_count && !scene->positions))
         return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "patches", UINT64_MAX, "scene has no positions");
-    memset(o, 0, sizeof *o);
-    if (opts) *o = *opts;
-    if (!o->target_patches) o->target_patches = DEFAULT_TARGET;
-    if (!o->max_dim) o->max_dim = DEFAULT_MAX_DIM;
-    if (!o->max_voxels) o->max_voxels = DEFAULT_MAX_VOXELS;
-    if (o->voxel_size < 0 || !isfinite(o->voxel_size))
-        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "voxel size", UINT64_MAX,
-                              "voxel size %g is not a positive number", o->voxel_size);
-    return scene_info_make(scene, si, err);
+    radm_patch_walk *w = calloc(1, sizeof *w);
+    if (!w) return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "patches", UINT64_MAX, "out of memory");
+    w->scene = scene;
+    if (opts) w->o = *opts;
+    if (!w->o.target_patches) w->o.target_patches = DEFAULT_TARGET;
+    if (!w->o.max_dim) w->o.max_dim = DEFAULT_MAX_DIM;
+    if (!w->o.max_voxels) w->o.max_voxels = DEFAULT_MAX_VOXELS;
+    radm_result r = RADM_OK;
+    if (w->o.voxel_size < 0 || !isfinite(w->o.voxel_size))
+        r = radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "voxel size", UINT64_MAX,
+                           "voxel size %g is not a positive number", w->o.voxel_size);
+    if (r == RADM_OK) r = scene_info_make(scene, &w->si, err);
+    if (r != RADM_OK) {
+        radm_patch_walk_close(w);
+        return r;
+    }
+    *out = w;
+    return RADM_OK;
+}
+
+void radm_patch_walk_close(radm_patch_walk *w)
+{
+    if (!w) return;
+    for (int k = 0; k < 2; k++) slot_free(&w->slot[k]);
+    scene_info_free(&w->si);
+    free(w);
+}
+
+static radm_result walk_check(const radm_patch_walk *w, const radm_scene *scene, radm_error *err)
+{
+    if (!w || w->scene != scene)
+        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "patches", UINT64_MAX,
+                              "the voxelisation kept is another scene's");
+    return RADM_OK;
 }
 
 /* The search: N ~ 1 / h^2, corrected by the measured count, keeping the
@@ -968,13 +1071,15 @@ static radm_result prepare(const radm_scene *scene, const radm_patch_options *op
  * each face is ray-tested as the bake's estimate is, and a blind size is
  * passed over for a finer one while the count stays within 16x the target;
  * it is kept only when no size tried sees anything (a lone plane, a convex
- * object seen from outside). */
+ * object seen from outside). Each size tried is voxelised once; the one
+ * chosen stays in slot 0. */
 #define SEARCH_SEEING_MAX 1024u
-static radm_result search(const radm_scene *scene, const radm_patch_options *o, const scene_info *si, double *h_out,
-                          uint32_t *count_out, radm_error *err)
+static radm_result search(radm_patch_walk *w, uint32_t target, double *h_out, uint32_t *count_out, radm_error *err)
 {
+    const scene_info *si = &w->si;
+    const radm_patch_options *o = &w->o;
     double ext = fmax(si->bmax[0] - si->bmin[0], fmax(si->bmax[1] - si->bmin[1], si->bmax[2] - si->bmin[2]));
-    double h = sqrt(2.0 * si->area / (double)o->target_patches);
+    double h = sqrt(2.0 * si->area / (double)target);
     double h_min = ext / (double)(o->max_dim - 4);
     /* A voxel larger than the scene is of no use (two of them already hold
      * it whatever the grid's offset), so a target below what the scene
@@ -986,65 +1091,130 @@ static radm_result search(const radm_scene *scene, const radm_patch_options *o, 
     for (int it = 0; it < 10; it++) {
         if (h > h_max) h = h_max;
         if (h < h_min) h = h_min;
-        grid_desc g;
-        uint32_t n = 0, seeing = 1; /* assumed above SEARCH_SEEING_MAX */
-        radm_result r = grid_make(si, h, o, &g, err);
-        if (r == RADM_OK) r = count_at(scene, &g, &n, &seeing, blind_n ? UINT64_MAX : SEARCH_SEEING_MAX, err);
+        walk_slot t;
+        radm_result r = slot_at(w, h, 0, &t, err);
         if (r != RADM_OK) {
             if ((best_dev < DBL_MAX || blind_n) && r == RADM_ERROR_TOO_LARGE) break; /* finer is impossible */
             return r;
         }
+        const uint32_t n = clamp_u32(t.faces);
+        const int64_t sees = slot_seeing(&t, blind_n ? UINT64_MAX : SEARCH_SEEING_MAX);
         if (n == 0) {
+            slot_free(&t);
             if (best_n == 0) best_h = h;
             if (h <= h_min) break;
             h *= 0.5;
             continue;
         }
-        double dev = fabs((double)n - o->target_patches);
-        if (seeing == 0) {
+        double dev = fabs((double)n - target);
+        if (sees == 0) { /* unknown (-1) counts as seeing */
             if (dev < blind_dev) {
                 blind_dev = dev;
                 blind_h = h;
                 blind_n = n;
+                slot_move(&w->slot[1], &t);
+            } else {
+                slot_free(&t);
             }
-            if (h <= h_min || (double)n > 16.0 * o->target_patches) break;
+            if (h <= h_min || (double)n > 16.0 * target) break;
             /* finer: by the count when it is below the target, else by a
              * step small enough not to skip the few coarse sizes that see
              * (halving went from a blind 0.56 m box to a blind 0.28 m one) */
-            h = n < o->target_patches ? h * sqrt((double)n / (double)o->target_patches) : h * 0.7;
+            h = n < target ? h * sqrt((double)n / (double)target) : h * 0.7;
             continue;
         }
         if (dev < best_dev) {
             best_dev = dev;
             best_h = h;
             best_n = n;
+            slot_move(&w->slot[0], &t);
+        } else {
+            slot_free(&t);
         }
-        if (best_dev <= 0.02 * o->target_patches) break;
-        if (h >= h_max && n > o->target_patches) break; /* the coarsest there is */
-        double nh = h * sqrt((double)n / (double)o->target_patches);
+        if (best_dev <= 0.02 * target) break;
+        if (h >= h_max && n > target) break; /* the coarsest there is */
+        double nh = h * sqrt((double)n / (double)target);
         if (nh == h) break;
         h = nh;
     }
     if (best_n == 0 && blind_n) {
         best_h = blind_h;
         best_n = blind_n;
+        slot_move(&w->slot[0], &w->slot[1]);
     }
+    slot_free(&w->slot[1]);
     if (err) memset(err, 0, sizeof *err);
     *h_out = best_h;
     *count_out = best_n;
     return RADM_OK;
 }
 
+radm_result radm_patch_walk_choose(radm_patch_walk *w, const radm_scene *scene, uint32_t target, double *h,
+                                   uint32_t *count, radm_error *err)
+{
+    *h = 0;
+    *count = 0;
+    radm_result r = walk_check(w, scene, err);
+    if (r == RADM_OK && w->si.area > 0) r = search(w, target ? target : w->o.target_patches, h, count, err);
+    return r;
+}
+
+radm_result radm_patch_walk_estimate(radm_patch_walk *w, const radm_scene *scene, double h, uint32_t *count,
+                                     uint32_t *seeing, uint32_t dims[3], radm_error *err)
+{
+    *count = 0;
+    if (seeing) *seeing = 0;
+    radm_result r = walk_check(w, scene, err);
+    if (r != RADM_OK) return r;
+    if (!(h > 0) || !isfinite(h))
+        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "voxel size", UINT64_MAX,
+                              "voxel size %g is not a positive number", h);
+    if (!(w->si.area > 0)) return RADM_OK;
+    walk_slot t;
+    r = slot_at(w, h, 0, &t, err);
+    if (r != RADM_OK) return r;
+    *count = clamp_u32(t.faces);
+    if (seeing) *seeing = clamp_u32((uint64_t)slot_seeing(&t, UINT64_MAX));
+    if (dims) memcpy(dims, t.g.dims, sizeof t.g.dims);
+    slot_move(&w->slot[0], &t); /* kept for the build */
+    return RADM_OK;
+}
+
+radm_result radm_patch_walk_build(radm_patch_walk *w, const radm_scene *scene, double h, radm_patch_set *out,
+                                  radm_error *err)
+{
+    if (!out) return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "patches", UINT64_MAX, "no output");
+    memset(out, 0, sizeof *out);
+    radm_result r = walk_check(w, scene, err);
+    if (r != RADM_OK) return r;
+    if (!(h > 0)) h = w->o.voxel_size;
+    if (!(w->si.area > 0)) { /* nothing to voxelise */
+        out->voxel_size = h > 0 ? h : 1.0;
+        out->grey = 1;
+        return RADM_OK;
+    }
+    uint32_t expect = 0;
+    if (!(h > 0)) r = search(w, w->o.target_patches, &h, &expect, err);
+    walk_slot t;
+    memset(&t, 0, sizeof t);
+    if (r == RADM_OK) r = slot_at(w, h, 1, &t, err);
+    if (r == RADM_OK) r = build_from(scene, &t.g, &t.b, out, err);
+    slot_free(&t);
+    if (r != RADM_OK) radm_patches_free(out);
+    return r;
+}
+
+/* ---- one-call entry points (a walk of their own) --------------------------------- */
+
 radm_result radm_patches_choose(const radm_scene *scene, const radm_patch_options *opts, double *h, uint32_t *count,
                                 radm_error *err)
 {
-    radm_patch_options o;
-    scene_info si;
     *h = 0;
     *count = 0;
-    radm_result r = prepare(scene, opts, &o, &si, err);
-    if (r == RADM_OK && si.area > 0) r = search(scene, &o, &si, h, count, err);
-    scene_info_free(&si);
+    radm_patch_walk *w;
+    radm_result r = radm_patch_walk_open(scene, opts, &w, err);
+    if (r == RADM_OK) r = radm_patch_walk_choose(w, scene, 0, h, count, err);
+    radm_patch_walk_close(w);
     return r;
 }
 
@@ -1057,21 +1227,12 @@ radm_result radm_patches_count(const radm_scene *scene, double h, const radm_pat
 radm_result radm_patches_estimate(const radm_scene *scene, double h, const radm_patch_options *opts, uint32_t *count,
                                   uint32_t *seeing, uint32_t dims[3], radm_error *err)
 {
-    radm_patch_options o;
-    scene_info si;
     *count = 0;
     if (seeing) *seeing = 0;
-    if (!(h > 0) || !isfinite(h))
-        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "voxel size", UINT64_MAX,
-                              "voxel size %g is not a positive number", h);
-    radm_result r = prepare(scene, opts, &o, &si, err);
-    if (r == RADM_OK && si.area > 0) {
-        grid_desc g;
-        r = grid_make(&si, h, &o, &g, err);
-        if (r == RADM_OK) r = count_at(scene, &g, count, seeing, UINT64_MAX, err);
-        if (r == RADM_OK && dims) memcpy(dims, g.dims, sizeof g.dims);
-    }
-    scene_info_free(&si);
+    radm_patch_walk *w;
+    radm_result r = radm_patch_walk_open(scene, opts, &w, err);
+    if (r == RADM_OK) r = radm_patch_walk_estimate(w, scene, h, count, seeing, dims, err);
+    radm_patch_walk_close(w);
     return r;
 }
 
@@ -1080,24 +1241,10 @@ radm_result radm_patches_build(const radm_scene *scene, const radm_patch_options
 {
     if (!out) return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "patches", UINT64_MAX, "no output");
     memset(out, 0, sizeof *out);
-    radm_patch_options o;
-    scene_info si;
-    radm_result r = prepare(scene, opts, &o, &si, err);
-    if (r != RADM_OK) return r;
-    if (!(si.area > 0)) { /* nothing to voxelise */
-        out->voxel_size = o.voxel_size > 0 ? o.voxel_size : 1.0;
-        out->grey = 1;
-        scene_info_free(&si);
-        return RADM_OK;
-    }
-    double h = o.voxel_size;
-    uint32_t expect = 0;
-    if (!(h > 0)) r = search(scene, &o, &si, &h, &expect, err);
-    grid_desc g;
-    if (r == RADM_OK) r = grid_make(&si, h, &o, &g, err);
-    if (r == RADM_OK) r = build_at(scene, &g, out, err);
-    scene_info_free(&si);
-    if (r != RADM_OK) radm_patches_free(out);
+    radm_patch_walk *w;
+    radm_result r = radm_patch_walk_open(scene, opts, &w, err);
+    if (r == RADM_OK) r = radm_patch_walk_build(w, scene, 0, out, err);
+    radm_patch_walk_close(w);
     return r;
 }
 

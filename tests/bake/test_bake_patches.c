@@ -350,6 +350,62 @@ static void test_deterministic(void)
     ts_free(s);
 }
 
+/* A walk (the plan's search and estimate, then the build) gives the set a
+ * one-call build gives, bit for bit, at the size it kept and at one it did
+ * not; a walk of another scene is refused. */
+static int same_set(const radm_patch_set *a, const radm_patch_set *b)
+{
+    if (a->count != b->count || a->voxel_size != b->voxel_size || memcmp(a->dims, b->dims, sizeof a->dims) != 0 ||
+        a->pieces != b->pieces || a->occupied != b->occupied)
+        return 0;
+    const size_t n = a->count, words = ((size_t)a->dims[0] * a->dims[1] * a->dims[2] + 63u) / 64u;
+    return memcmp(a->patches, b->patches, n * sizeof *a->patches) == 0 &&
+           memcmp(a->sample_p, b->sample_p, n * RADM_PATCH_SAMPLES * 3 * sizeof(float)) == 0 &&
+           memcmp(a->sample_n, b->sample_n, n * RADM_PATCH_SAMPLES * 3 * sizeof(float)) == 0 &&
+           memcmp(a->occupancy, b->occupancy, words * sizeof(uint64_t)) == 0;
+}
+
+static void test_walk_same_as_one_call(void)
+{
+    radm_scene *s = ts_cornell(1e-3);
+    radm_patch_options po = {0};
+    po.target_patches = 1500;
+    radm_error err = {0};
+    radm_patch_set one, walked;
+    CHECK_EQ_INT(radm_patches_build(s, &po, &one, &err), RADM_OK);
+    radm_patch_walk *w = NULL;
+    CHECK_EQ_INT(radm_patch_walk_open(s, NULL, &w, &err), RADM_OK);
+    double h = 0;
+    uint32_t n = 0, n2 = 0, seeing = 0, dims[3];
+    CHECK_EQ_INT(radm_patch_walk_choose(w, s, 1500, &h, &n, &err), RADM_OK);
+    CHECK_EQ_INT(radm_patch_walk_estimate(w, s, h, &n2, &seeing, dims, &err), RADM_OK);
+    CHECK_EQ_INT(n, one.count);
+    CHECK_EQ_INT(n2, one.count);
+    CHECK_EQ_INT(seeing, radm_patches_seeing(&one));
+    CHECK_EQ_INT(radm_patch_walk_build(w, s, h, &walked, &err), RADM_OK);
+    CHECK(same_set(&one, &walked));
+    radm_patches_free(&walked);
+    radm_patches_free(&one);
+    /* a size the walk does not hold (voxelised for the call), twice */
+    CHECK_EQ_INT(build(s, 0.031, &one), RADM_OK);
+    CHECK_EQ_INT(radm_patch_walk_build(w, s, 0.031, &walked, &err), RADM_OK);
+    CHECK(same_set(&one, &walked));
+    radm_patches_free(&walked);
+    CHECK_EQ_INT(radm_patch_walk_build(w, s, 0.031, &walked, &err), RADM_OK);
+    CHECK(same_set(&one, &walked));
+    radm_patches_free(&walked);
+    radm_patches_free(&one);
+    radm_scene *other = ts_cornell(1e-3);
+    memset(&err, 0, sizeof err);
+    CHECK_EQ_INT(radm_patch_walk_build(w, other, 0.031, &walked, &err), RADM_ERROR_INVALID_ARGUMENT);
+    CHECK(strstr(err.message, "another scene") != NULL);
+    CHECK_EQ_INT(walked.count, 0);
+    radm_patch_walk_close(w);
+    radm_patch_walk_close(NULL);
+    ts_free(other);
+    ts_free(s);
+}
+
 static void test_bad_input(void)
 {
     radm_scene *s = ts_cornell(1e-3);
@@ -382,4 +438,4 @@ static void test_bad_input(void)
 
 RADM_TESTS(test_faces_of_occupied_voxels, test_thin_wall_two_sides, test_reachable_space, test_one_sided_plane_back,
            test_tessellation_independent, test_texture_average, test_target_and_scale, test_target_below_one_voxel,
-           test_deterministic, test_bad_input)
+           test_deterministic, test_walk_same_as_one_call, test_bad_input)

@@ -929,17 +929,25 @@ static int run(int argc, char **argv)
         if (rk.rank == 0) radm_cli_errorf("bake", "%s: the scene has no triangles to bake", a.in);
         return RADM_EXIT_REJECTED;
     }
+    /* the scene voxelised once per size: the plan's search and estimate,
+     * then the bake's build from the size chosen */
+    radm_patch_walk *walk = NULL;
+    rc = agree(&rk, radm_patch_walk_open(scene, NULL, &walk, &err), &err);
+    a.po.bake.walk = walk;
     radm_bake_plan plan;
-    rc = agree(&rk, radm_bake_plan_make(scene, &a.po.bake, &plan, &err), &err);
+    memset(&plan, 0, sizeof plan);
+    if (rc == RADM_OK) rc = agree(&rk, radm_bake_plan_make(scene, &a.po.bake, &plan, &err), &err);
     if (rc == RADM_OK && !a.quiet) print_plan(a.in, &plan);
     if (rc == RADM_OK && !a.quiet && rk.on) print_plan_ranks(&rk, &plan, &a.po.bake);
     if (rc == RADM_OK && a.plan_only) {
+        radm_patch_walk_close(walk);
         radm_scene_free(scene);
         return plan_only(&a, &rk, &plan);
     }
     if (rc == RADM_OK) rc = agree(&rk, radm_sha256_file(a.in, a.po.scene_hash, NULL, &err), &err);
     if (rc != RADM_OK) {
         if (!err.file[0]) snprintf(err.file, sizeof err.file, "%s", a.in);
+        radm_patch_walk_close(walk);
         radm_scene_free(scene);
         return report(&rk, &err);
     }
@@ -955,6 +963,8 @@ static int run(int argc, char **argv)
     radm_pipeline_result res;
     void *info = NULL;
     rc = bake(&a, &rk, scene, &res, &info, &err);
+    radm_patch_walk_close(walk);
+    a.po.bake.walk = NULL;
     if (ps.stage[0]) radm_progress_end(&ps.p);
     double t_write = radm_monotonic_seconds();
     /* the libraries know no path: a failure while baking is this input's */
