@@ -16,6 +16,7 @@ import math
 import os
 import time
 import shutil
+import struct
 import subprocess
 import sys
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "harness"))
@@ -144,9 +145,6 @@ def case_input():
     t0 = time.time()
     _, err = run(1, A.radm, "bake", CORNELL, "-o", w("a-file", "sub", "u.gltf"), "--patches", "150")
     check("a-file" in err and time.time() - t0 < 5, "unwritable output folder: %s" % err)
-    # The output's form follows the input's: refused before loading anything.
-    _, err = run(2, A.radm, "bake", CORNELL, "-o", "u.glb")
-    check(".gltf" in err and "u.glb" in err, "gltf in, glb out: %s" % err)
     n = 0
     if require(A.assimp_models and os.path.isdir(A.assimp_models), A.assimp_models or "assimp-testmodels",
                "apt-get install assimp-testmodels, or run bash scripts/setup.sh"):
@@ -646,10 +644,73 @@ def case_files():
           "a re-bake killed at each of 5 renames leaves a valid pair")
 
 
+def glb_chunks(path):
+    """The JSON and the BIN chunk of a .glb (checking its framing)."""
+    data = open(path, "rb").read()
+    check(data[:4] == b"glTF" and struct.unpack_from("<I", data, 8)[0] == len(data), "%s: not a GLB" % path)
+    jlen, jtype = struct.unpack_from("<II", data, 12)
+    check(jtype == 0x4E4F534A, "%s: the first chunk is not JSON" % path)
+    doc = json.loads(data[20:20 + jlen])
+    at, binary = 20 + jlen, None
+    if at + 8 <= len(data):
+        blen, btype = struct.unpack_from("<II", data, at)
+        check(btype == 0x004E4942, "%s: the second chunk is not BIN" % path)
+        binary = data[at + 8:at + 8 + blen]
+    return doc, binary
+
+
+def case_convert():
+    """The output's form is its name's (as glTF-Transform's copy): .gltf in,
+    .glb out packs every buffer and image (files and data: URIs) into the
+    BIN chunk; .glb in, .gltf out writes the BIN chunk as OUT-stem.bin. Each
+    validates, the baked light is the same (the same patches, the same
+    render), and a .bin place taken by another file is refused."""
+    scenes = [CORNELL]
+    if require(A.assimp_models and os.path.isdir(A.assimp_models), A.assimp_models or "assimp-testmodels",
+               "apt-get install assimp-testmodels, or run bash scripts/setup.sh"):
+        # an external PNG, and the same box with data: URIs
+        scenes += [os.path.join(A.assimp_models, "BoxTextured-glTF", "BoxTextured.gltf"),
+                   os.path.join(A.assimp_models, "BoxTextured-glTF-Embedded", "BoxTextured.gltf")]
+    for k, scene in enumerate(scenes):
+        d0 = bake(scene, w("c%d" % k, "same.gltf"), "--patches", "150")
+        d1 = bake(scene, w("c%d" % k, "packed.glb"), "--patches", "150")
+        run(0, A.radm, "validate", w("c%d" % k, "packed.glb"))
+        doc, binary = glb_chunks(w("c%d" % k, "packed.glb"))
+        check(binary is not None and len(doc["buffers"]) == 1 and "uri" not in doc["buffers"][0],
+              "%s: the .glb has other buffers than its BIN chunk: %s" % (scene, doc["buffers"]))
+        check(doc["buffers"][0]["byteLength"] <= len(binary), "%s: buffer 0 is longer than the BIN chunk" % scene)
+        check(all("uri" not in im and "mimeType" in im for im in doc.get("images", [])),
+              "%s: an image was not packed: %s" % (scene, doc.get("images")))
+        d2 = bake(w("c%d" % k, "packed.glb"), w("c%d" % k, "back", "unpacked.gltf"), "--patches", "150")
+        run(0, A.radm, "validate", w("c%d" % k, "back", "unpacked.gltf"))
+        back = json.load(open(w("c%d" % k, "back", "unpacked.gltf")))
+        check(back["buffers"][0].get("uri") == "unpacked.bin", "the BIN chunk is not OUT-stem.bin: %s" % back["buffers"])
+        check(open(w("c%d" % k, "back", "unpacked.bin"), "rb").read() == binary[:back["buffers"][0]["byteLength"]],
+              "unpacked.bin is not the BIN chunk's bytes")
+        for d in (d1, d2):
+            check(d["patches"] == d0["patches"] and d["voxel_size"] == d0["voxel_size"],
+                  "%s: another voxelisation after converting: %s %s" % (scene, d["patches"], d0["patches"]))
+        imgs = []
+        for f in (w("c%d" % k, "same.gltf"), w("c%d" % k, "packed.glb"), w("c%d" % k, "back", "unpacked.gltf")):
+            run(0, A.radm, "render", f, "-o", f + ".png", "--width", "32", "--height", "32", "--quiet")
+            imgs.append(open(f + ".png", "rb").read())
+        check(imgs[0] == imgs[1] == imgs[2], "%s: the converted bakes render otherwise" % scene)
+    # a .bin place taken by a file that is not the output's: refused before the work, nothing written
+    os.makedirs(w("taken"))
+    with open(w("taken", "u.bin"), "w") as f:
+        f.write("someone else's")
+    _, err = run(1, A.radm, "bake", w("c0", "packed.glb"), "-o", w("taken", "u.gltf"), "--patches", "150")
+    check("u.bin" in err and "exists" in err, "a taken .bin: %s" % err)
+    check(sorted(os.listdir(w("taken"))) == ["u.bin"], "a refused conversion wrote %s" % os.listdir(w("taken")))
+    print("convert: %d scenes .gltf -> .glb -> .gltf, validated, the same patches and renders; a taken .bin refused"
+          % len(scenes))
+
+
 CASES = {"usage": case_usage, "input": case_input, "memory": case_memory, "json": case_json,
          "threads": case_threads, "leaveout": case_leaveout, "tiles": case_tiles,
          "validate": case_validate, "inf": case_inf, "generator": case_generator,
-         "convergence": case_convergence, "perpatch": case_perpatch, "files": case_files}
+         "convergence": case_convergence, "perpatch": case_perpatch, "files": case_files,
+         "convert": case_convert}
 
 
 def main():

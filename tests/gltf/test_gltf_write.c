@@ -275,10 +275,29 @@ static void test_glb_keeps_bin_chunk(void)
     CHECK(radm_gltf_write_baked(in, "baked/box-embedded-bad.glb", &emb, &err) == RADM_OK);
     CHECK(validate("baked/box-embedded-bad.glb", &p) == 1);
     CHECK_EQ_STR(p.first_where, "/extensions/RADM_radiosity_transfer/sha256");
-    free(radm);
-    /* A .glb input cannot become a .gltf here. */
+    /* A .glb input becomes a .gltf when asked: its BIN chunk is OUT-stem.bin,
+     * byte for byte; the same triangles, valid. Only a .glb embeds. */
     memset(&err, 0, sizeof err);
-    CHECK(radm_gltf_write_baked(in, "baked/box-baked-as.gltf", &ref, &err) == RADM_ERROR_INVALID_ARGUMENT);
+    CHECK(radm_gltf_write_baked(in, "baked/box-baked-as.gltf", &ref, &err) == RADM_OK);
+    size_t gn = 0, bn = 0;
+    unsigned char *glb = radm_test_slurp(in, &gn), *bin = radm_test_slurp("baked/box-baked-as.bin", &bn);
+    CHECK(glb && bin && gn > 28);
+    if (glb && bin && gn > 28) {
+        uint32_t jl, bl;
+        memcpy(&jl, glb + 12, 4);
+        memcpy(&bl, glb + 20 + jl, 4);
+        CHECK(bn <= bl && memcmp(bin, glb + 28 + jl, bn) == 0);
+    }
+    free(glb);
+    free(bin);
+    s = load("baked/box-baked-as.gltf");
+    if (s) CHECK_EQ_INT(s->triangle_count, 12);
+    radm_scene_free(s);
+    CHECK_MSG(validate("baked/box-baked-as.gltf", &p) == 0, "%s", p.all);
+    memset(&err, 0, sizeof err);
+    CHECK(radm_gltf_write_baked(in, "baked/box-embedded-as.gltf", &emb, &err) == RADM_ERROR_INVALID_ARGUMENT);
+    CHECK(strstr(err.message, "only a .glb") != NULL);
+    free(radm);
 }
 
 static void test_draco_and_unknown_extensions_kept(void)

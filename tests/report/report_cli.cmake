@@ -125,3 +125,31 @@ endif()
 if(EXISTS ${OUT}/bad/report.md)
   message(FATAL_ERROR "a report was written for a missing scene")
 endif()
+
+# -o -: report.md on stdout (the same sections), nothing left in TMPDIR;
+# with --json too, a usage error (both would go to stdout).
+set(tmp ${OUT}/tmpdir)
+file(MAKE_DIRECTORY ${tmp})
+execute_process(COMMAND ${CMAKE_COMMAND} -E env TMPDIR=${tmp}
+                        ${RADM} report ${SCENE} -o - --quick --patches 200 --spp 16 --width 48 --height 48
+                        --frames 3 --quiet
+                RESULT_VARIABLE rc OUTPUT_VARIABLE md ERROR_VARIABLE errout)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "radm report -o - failed (${rc}): ${errout}")
+endif()
+foreach(s "## Results" "## Against the paper's claims" "| classical | cpu | 3 |" "-o - --patches 200")
+  string(FIND "${md}" "${s}" at)
+  if(at LESS 0)
+    message(FATAL_ERROR "report -o -: stdout lacks '${s}'")
+  endif()
+endforeach()
+file(GLOB left ${tmp}/*)
+if(left)
+  message(FATAL_ERROR "report -o - left ${left}")
+endif()
+execute_process(COMMAND ${RADM} report ${SCENE} -o - --json --quick
+                RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE errout)
+if(NOT rc EQUAL 2 OR NOT errout MATCHES "see radm report --help" OR NOT out STREQUAL "")
+  message(FATAL_ERROR "report -o - --json: exit ${rc}, stdout '${out}', stderr: ${errout}")
+endif()
+message(STATUS "radm report -o -: report.md on stdout, no temporary folder left")

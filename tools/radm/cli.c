@@ -58,6 +58,12 @@ int radm_cli_usage(const char *cmd, const char *usage, const char *fmt, ...)
 
 int radm_cli_flag(char **argv, int *i, const char *name) { return strcmp(argv[*i], name) == 0; }
 
+/* Why the last option failed to parse, for the usage error its caller
+ * prints (the low-level readers know no command). */
+static char option_error[256];
+
+const char *radm_cli_option_error(void) { return option_error; }
+
 /* Matches "--name" (value in the next argument) or "--name=value". */
 static int take_value(int argc, char **argv, int *i, const char *name, const char **value)
 {
@@ -70,7 +76,7 @@ static int take_value(int argc, char **argv, int *i, const char *name, const cha
     }
     if (arg[n] != '\0') return 0;
     if (*i + 1 >= argc) {
-        fprintf(stderr, "radm: option %s needs a value\n", name);
+        snprintf(option_error, sizeof option_error, "option %s needs a value", name);
         return -1;
     }
     *value = argv[++*i];
@@ -91,7 +97,8 @@ int radm_cli_int(int argc, char **argv, int *i, const char *name, long min, long
     errno = 0;
     long x = strtol(v, &end, 10);
     if (errno || end == v || *end != '\0' || x < min || x > max) {
-        fprintf(stderr, "radm: option %s wants an integer in %ld..%ld, got '%s'\n", name, min, max, v);
+        snprintf(option_error, sizeof option_error, "option %s wants an integer in %ld..%ld, got '%.64s'", name, min,
+                 max, v);
         return -1;
     }
     *out = x;
@@ -107,7 +114,8 @@ int radm_cli_double(int argc, char **argv, int *i, const char *name, double min,
     errno = 0;
     double x = strtod(v, &end);
     if (errno || end == v || *end != '\0' || !isfinite(x) || x < min || x > max) {
-        fprintf(stderr, "radm: option %s wants a number in %g..%g, got '%s'\n", name, min, max, v);
+        snprintf(option_error, sizeof option_error, "option %s wants a number in %g..%g, got '%.64s'", name, min, max,
+                 v);
         return -1;
     }
     *out = x;
@@ -154,14 +162,16 @@ int radm_cli_parse_option(const radm_cli_spec *spec, int argc, char **argv, int 
             r = radm_cli_double(argc, argv, i, o->name, o->min, o->max, o->number);
         if (r == 0) continue;
         if (r < 0) {
-            if (o->bad) radm_cli_usage(spec->cmd, spec->usage, "%s", o->bad);
+            if (spec->cmd) radm_cli_usage(spec->cmd, spec->usage, "%s", o->bad ? o->bad : option_error);
             return -1;
         }
         if (o->flag) *o->flag = 1;
         if (o->given) *o->given = 1;
         return 1;
     }
-    return spec->input ? radm_cli_input_option(spec->input, argc, argv, i) : 0;
+    const int r = spec->input ? radm_cli_input_option(spec->input, argc, argv, i) : 0;
+    if (r < 0 && spec->cmd) radm_cli_usage(spec->cmd, spec->usage, "%s", option_error);
+    return r;
 }
 
 int radm_cli_parse(const radm_cli_spec *spec, int argc, char **argv)

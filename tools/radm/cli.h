@@ -93,6 +93,12 @@ extern const char radm_cli_input_help[];
 /* argv[*i] against the input options, in radm_cli_string's protocol. */
 int radm_cli_input_option(radm_cli_input *in, int argc, char **argv, int *i);
 
+/* Why the last radm_cli_string / _int / _double / _input_option returning -1
+ * failed ("option --spp wants an integer in 1..1048576, got 'x'"): they
+ * print nothing; radm_cli_parse_option prints it as its command's usage
+ * error, other callers pass it to radm_cli_usage. */
+const char *radm_cli_option_error(void);
+
 /* What radm_cli_parse needs of a command. */
 typedef struct radm_cli_spec {
     const char *cmd;   /* "render": the name in messages */

@@ -227,9 +227,9 @@ static int parse_args(int argc, char **argv, bake_args *a)
         {"--no-exact", .flag = &a->po.skip_exact},
         {"--distributed", .flag = &a->distributed},
         {"-o", .string = &a->out, .bad = "-o needs a file"},
-        {"--voxel", .number = &a->po.bake.voxel_size, .min = 1e-12, .max = 1e12, .bad = "bad --voxel"},
-        {"--patches", .integer = &patches, .min = 1, .max = 1L << 22, .bad = "bad --patches"},
-        {"--threads", .integer = &threads, .min = 1, .max = 1024, .bad = "bad --threads"},
+        {"--voxel", .number = &a->po.bake.voxel_size, .min = 1e-12, .max = 1e12},
+        {"--patches", .integer = &patches, .min = 1, .max = 1L << 22},
+        {"--threads", .integer = &threads, .min = 1, .max = 1024},
         {"--tile", .integer = &tile, .min = 4, .max = 16384, .bad = tile_bad},
     };
     const radm_cli_spec spec = {
@@ -262,10 +262,6 @@ static int parse_args(int argc, char **argv, bake_args *a)
     if (!a->out) return radm_cli_usage("bake", USAGE, "no output (-o OUT.gltf or OUT.glb)");
     if (!radm_cli_has_ext(a->out, ".gltf") && !radm_cli_has_ext(a->out, ".glb"))
         return radm_cli_usage("bake", USAGE, "the output must be .gltf or .glb: '%s'", a->out);
-    if (radm_cli_has_ext(a->in, ".glb") != radm_cli_has_ext(a->out, ".glb"))
-        return radm_cli_usage("bake", USAGE, "the output keeps the input's form: %s in, so %s out ('%s')",
-                              radm_cli_has_ext(a->in, ".glb") ? ".glb" : ".gltf",
-                              radm_cli_has_ext(a->in, ".glb") ? ".glb" : ".gltf", a->out);
     return 0;
 }
 

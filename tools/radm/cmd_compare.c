@@ -163,7 +163,7 @@ static int parse_choice(void *user, int argc, char **argv, int *i)
     compare_args *a = user;
     int r;
     if ((r = radm_cli_string(argc, argv, i, "--indirect", &a->indirect)) != 0) {
-        if (r < 0) return -1;
+        if (r < 0) return radm_cli_usage("compare", usage, "%s", radm_cli_option_error()), -1;
         if (strcmp(a->indirect, "volume") != 0 && strcmp(a->indirect, "patches") != 0 &&
             strcmp(a->indirect, "gather") != 0) {
             radm_cli_usage("compare", usage, "--indirect is 'patches', 'volume' or 'gather', not '%s'", a->indirect);
@@ -172,7 +172,7 @@ static int parse_choice(void *user, int argc, char **argv, int *i)
         return 1;
     }
     if ((r = radm_cli_string(argc, argv, i, "--backend", &a->backend)) != 0) {
-        if (r < 0) return -1;
+        if (r < 0) return radm_cli_usage("compare", usage, "%s", radm_cli_option_error()), -1;
         if (strcmp(a->backend, "cpu") != 0 && strcmp(a->backend, "gl") != 0) {
             radm_cli_usage("compare", usage, "--backend must be cpu or gl, not '%s'", a->backend);
             return -1;

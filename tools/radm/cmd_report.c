@@ -1,7 +1,9 @@
 /* radm report SCENE -o DIR: the error-against-run-time report
  * (radm_report.h): every method and variant with bytes, bake seconds, ms per
  * frame and errors, as DIR/report.md, DIR/results.csv and PNG figures. */
+#define _XOPEN_SOURCE 700 /* nftw */
 #include <errno.h>
+#include <ftw.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -15,7 +17,7 @@
 #include "radm_gltf_import.h"
 
 static const char usage[] =
-    "radm report SCENE -o DIR [--patches N] [--spp N] [--width W] [--height H] [--frames K]\n"
+    "radm report SCENE -o DIR|- [--patches N] [--spp N] [--width W] [--height H] [--frames K]\n"
     "                   [--classical-max K] [--threads N] [--quick] [--no-gl] [--json] [--quiet]";
 
 static const char help[] =
@@ -29,7 +31,8 @@ static const char help[] =
     "Writes DIR/report.md, DIR/results.csv, DIR/error_vs_time.png,\n"
     "DIR/error_vs_bytes.png, DIR/image_error_vs_time.png, DIR/images.png and\n"
     "DIR/reference.exr. docs/REPORT.md explains how to read it.\n\n"
-    "  -o DIR            output folder (made if missing)\n"
+    "  -o DIR            output folder (made if missing); -o -: report.md on stdout,\n"
+    "                    the rest made in a temporary folder and removed\n"
     "  --patches N       target patch count (default 1000)\n"
     "  --spp N           reference samples per pixel (default 2048; --quick 64)\n"
     "  --width W, --height H   image size (default 160 x 160; --quick 64 x 64)\n"
@@ -45,6 +48,7 @@ static const char help[] =
 
 typedef struct report_args {
     const char *in, *out;
+    const char *shown; /* -o as given, for the report's command line */
     long patches, spp, width, height, frames, kmax, threads;
     int json, quiet, quick, no_gl;
 } report_args;
@@ -84,6 +88,8 @@ static int parse_args(int argc, char **argv, report_args *a)
     status = radm_cli_apply_input(cmd, &input);
     if (status != RADM_EXIT_OK) return status;
     if (!a->out) return radm_cli_usage(cmd, usage, "no output folder given (-o DIR)");
+    if (!strcmp(a->out, "-") && a->json)
+        return radm_cli_usage(cmd, usage, "-o - puts report.md on stdout, where --json would go too: one of them");
     if (a->quick) {
         if (!spp_given) a->spp = 64;
         if (!size_given) a->width = a->height = 64;
@@ -150,7 +156,7 @@ static int make_report(const report_args *a, radm_report *rep)
     }
     char command[1400];
     snprintf(command, sizeof command, "radm report %s -o %s --patches %ld --spp %ld --width %ld --height %ld%s%s",
-             a->in, a->out, a->patches, a->spp, a->width, a->height, a->quick ? " --quick" : "",
+             a->in, a->shown ? a->shown : a->out, a->patches, a->spp, a->width, a->height, a->quick ? " --quick" : "",
              a->no_gl ? " --no-gl" : "");
     radm_report_options o;
     memset(&o, 0, sizeof o);
@@ -175,14 +181,67 @@ static int make_report(const report_args *a, radm_report *rep)
     return RADM_EXIT_OK;
 }
 
+static int remove_entry(const char *path, const struct stat *st, int flag, struct FTW *ftw)
+{
+    (void)st;
+    (void)flag;
+    (void)ftw;
+    return remove(path);
+}
+
+/* -o -: the report is made in a folder of its own under TMPDIR, report.md
+ * goes to stdout and the folder is removed. */
+static int report_to_stdout(report_args *a, radm_report *rep)
+{
+    const char *tmp = getenv("TMPDIR");
+    char dir[1024];
+    snprintf(dir, sizeof dir, "%s/radm-report-XXXXXX", tmp && *tmp ? tmp : "/tmp");
+    if (!mkdtemp(dir)) {
+        radm_cli_errorf("report", "%s: cannot make a temporary folder for -o - (%s)", dir, strerror(errno));
+        return RADM_EXIT_REJECTED;
+    }
+    a->out = dir;
+    a->shown = "-";
+    int status = make_report(a, rep);
+    const int made = status == RADM_EXIT_OK;
+    char md[1100];
+    snprintf(md, sizeof md, "%s/report.md", dir);
+    FILE *f = status == RADM_EXIT_OK ? fopen(md, "rb") : NULL;
+    if (status == RADM_EXIT_OK && !f) {
+        radm_cli_errorf("report", "%s: cannot read it back (%s)", md, strerror(errno));
+        status = RADM_EXIT_REJECTED;
+    }
+    if (f) {
+        char buf[65536];
+        size_t n;
+        while ((n = fread(buf, 1, sizeof buf, f)) > 0) fwrite(buf, 1, n, stdout);
+        fclose(f);
+        if (fflush(stdout) != 0) {
+            radm_cli_errorf("report", "stdout: write failed (%s)", strerror(errno));
+            status = RADM_EXIT_REJECTED;
+        }
+    }
+    nftw(dir, remove_entry, 16, FTW_DEPTH | FTW_PHYS);
+    a->out = "-";
+    if (made && status != RADM_EXIT_OK) radm_report_free(rep);
+    return status;
+}
+
 static int run(int argc, char **argv)
 {
     report_args a;
     int status = parse_args(argc, argv, &a);
     if (status != RADM_EXIT_OK) return status == RADM_CLI_HELP ? RADM_EXIT_OK : status;
     radm_report rep;
-    status = make_report(&a, &rep);
+    const int to_stdout = !strcmp(a.out, "-");
+    status = to_stdout ? report_to_stdout(&a, &rep) : make_report(&a, &rep);
     if (status != RADM_EXIT_OK) return status;
+    if (to_stdout) {
+        if (!a.quiet)
+            fprintf(stderr, "radm report: %u rows in %.1f s: report.md on stdout\n", rep.row_count, rep.seconds);
+        radm_report_free(&rep);
+        return RADM_EXIT_OK;
+    }
     if (a.json)
         print_json(&a, &rep);
     else if (!a.quiet)

@@ -108,7 +108,7 @@ static int run(int argc, char **argv)
         }
         const int r = radm_cli_input_option(&input, argc, argv, &i);
         if (r < 0)
-            status = RADM_EXIT_USAGE;
+            status = radm_cli_usage("validate", usage, "%s", radm_cli_option_error());
         else if (r > 0)
             continue;
         else if (strcmp(argv[i], "--json") == 0)

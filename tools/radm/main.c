@@ -113,7 +113,6 @@ static int dispatch(int argc, char **argv)
     for (int i = 0; radm_commands[i]; i++) {
         if (strcmp(radm_commands[i]->name, name) == 0) return radm_commands[i]->run(argc - 1, argv + 1);
     }
-    fprintf(stderr, "radm: unknown command '%s'\nusage: radm COMMAND [options] (radm --help lists the commands)\n",
-            name);
+    fprintf(stderr, "radm: unknown command '%s'\nusage: radm COMMAND [options]\n(see radm --help)\n", name);
     return RADM_EXIT_USAGE;
 }

@@ -631,11 +631,188 @@ double short_float(float f)
     return strtod(buf, nullptr);
 }
 
+static std::string jptr(const char *a, size_t i) { return std::string("/") + a + "/" + std::to_string(i); }
+
 // A file the baked glTF needs beside it: its buffers and images, copied
-// from the input's folder when the output lands in another.
+// from the input's folder when the output lands in another (from), or
+// bytes made by the conversion to .gltf (the GLB's BIN chunk as a .bin).
 struct Copy {
     std::string from, to;
+    std::vector<unsigned char> data; // used when from is empty
 };
+
+// The bytes of a data: URI (base64 or percent-encoded) and its media type.
+static std::vector<unsigned char> data_uri_bytes(const std::string &u, const std::string &where, std::string *media)
+{
+    const size_t comma = u.find(',');
+    if (comma == std::string::npos) fail(RADM_ERROR_MALFORMED, where, "a data: URI without a comma");
+    const std::string head = u.substr(5, comma - 5), body = u.substr(comma + 1);
+    const bool b64 = head.size() >= 7 && head.compare(head.size() - 7, 7, ";base64") == 0;
+    if (media) *media = head.substr(0, head.find(';'));
+    std::vector<unsigned char> out;
+    if (!b64) {
+        const std::string d = uri_decode(body);
+        out.assign(d.begin(), d.end());
+        return out;
+    }
+    out.reserve(body.size() / 4 * 3);
+    uint32_t acc = 0;
+    int bits = 0;
+    for (size_t i = 0; i < body.size(); i++) {
+        const char c = body[i];
+        int v = c >= 'A' && c <= 'Z'   ? c - 'A'
+                : c >= 'a' && c <= 'z' ? c - 'a' + 26
+                : c >= '0' && c <= '9' ? c - '0' + 52
+                : c == '+' || c == '-' ? 62
+                : c == '/' || c == '_' ? 63
+                                       : -1;
+        if (c == '=') break;
+        if (v < 0) fail(RADM_ERROR_MALFORMED, where, "a data: URI with a character base64 does not have at %zu", i);
+        acc = (acc << 6) | (uint32_t)v;
+        bits += 6;
+        if (bits >= 8) {
+            bits -= 8;
+            out.push_back((unsigned char)(acc >> bits));
+        }
+    }
+    return out;
+}
+
+// The bytes a buffer or image URI names (a data: URI or a file in dir).
+static std::vector<unsigned char> uri_bytes(const std::string &u, const std::string &dir, const std::string &where,
+                                            std::string *media)
+{
+    if (u.compare(0, 5, "data:") == 0) return data_uri_bytes(u, where, media);
+    const std::string file = resolve_uri(u, dir, where);
+    if (media) media->clear();
+    try {
+        return read_file(file.c_str());
+    } catch (const Failure &f) {
+        fail(f.code, where, "%.900s: %s", file.c_str(), f.message.c_str());
+    }
+    return {};
+}
+
+// An image's media type by its bytes, as glTF names them (an image in a
+// bufferView must say it); empty when it is none of those.
+static std::string sniff_image(const std::vector<unsigned char> &b)
+{
+    if (b.size() >= 8 && memcmp(b.data(), "\x89PNG\r\n\x1a\n", 8) == 0) return "image/png";
+    if (b.size() >= 3 && b[0] == 0xFF && b[1] == 0xD8 && b[2] == 0xFF) return "image/jpeg";
+    if (b.size() >= 12 && memcmp(b.data(), "RIFF", 4) == 0 && memcmp(b.data() + 8, "WEBP", 4) == 0) return "image/webp";
+    if (b.size() >= 12 && memcmp(b.data(), "\xABKTX 20\xBB\r\n\x1a\n", 12) == 0) return "image/ktx2";
+    return "";
+}
+
+// A buffer index and the byteOffset beside it, moved by the packing.
+static void rebase(json &o, const std::vector<int64_t> &to, const std::vector<uint64_t> &shift,
+                   const std::string &where)
+{
+    if (!o.contains("buffer") || !o["buffer"].is_number_unsigned()) return;
+    const uint64_t b = o["buffer"].get<uint64_t>();
+    if (b >= to.size())
+        fail(RADM_ERROR_MALFORMED, where + "/buffer", "buffer %llu does not exist", (unsigned long long)b);
+    const uint64_t off =
+        o.contains("byteOffset") && o["byteOffset"].is_number_unsigned() ? o["byteOffset"].get<uint64_t>() : 0;
+    o["buffer"] = to[b];
+    if (shift[b] || o.contains("byteOffset")) o["byteOffset"] = off + shift[b];
+}
+
+// .gltf in, .glb out: every buffer and image with a URI (a file or a data:
+// URI) goes into the BIN chunk (8-byte aligned), as glTF-Transform's copy
+// does; the views (and EXT_meshopt_compression's own buffer references)
+// follow. A buffer without a URI (a meshopt fallback, which has no bytes)
+// stays one, after the BIN chunk's.
+static void pack_glb(Document &doc, const std::string &in_dir)
+{
+    json &j = doc.json;
+    std::vector<unsigned char> bin;
+    auto put = [&](const std::vector<unsigned char> &b) {
+        const size_t at = (bin.size() + 7) & ~(size_t)7;
+        if (b.size() > kMaxFileBytes || at + b.size() > 0xFFFFFFF0ull)
+            fail(RADM_ERROR_TOO_LARGE, "", "the buffers and images do not fit a GLB (4 GiB)");
+        bin.resize(at, 0);
+        bin.insert(bin.end(), b.begin(), b.end());
+        return (uint64_t)at;
+    };
+    json bufs = j.contains("buffers") && j["buffers"].is_array() ? j["buffers"] : json::array();
+    std::vector<int64_t> to(bufs.size(), 0);
+    std::vector<uint64_t> shift(bufs.size(), 0);
+    json kept = json::array({json::object()});
+    for (size_t i = 0; i < bufs.size(); i++) {
+        const std::string where = jptr("buffers", i);
+        if (!bufs[i].contains("uri")) {
+            to[i] = (int64_t)kept.size();
+            kept.push_back(bufs[i]);
+            continue;
+        }
+        std::vector<unsigned char> b = uri_bytes(bufs[i]["uri"].get<std::string>(), in_dir, where + "/uri", nullptr);
+        const uint64_t len = bufs[i].contains("byteLength") ? bufs[i]["byteLength"].get<uint64_t>() : b.size();
+        if (len > b.size())
+            fail(RADM_ERROR_TRUNCATED, where + "/byteLength", "says %llu bytes, the data has %zu",
+                 (unsigned long long)len, b.size());
+        b.resize((size_t)len);
+        shift[i] = put(b);
+    }
+    if (j.contains("bufferViews") && j["bufferViews"].is_array())
+        for (size_t v = 0; v < j["bufferViews"].size(); v++) {
+            json &bv = j["bufferViews"][v];
+            rebase(bv, to, shift, jptr("bufferViews", v));
+            for (const char *e : {"EXT_meshopt_compression", "KHR_meshopt_compression"})
+                if (bv.contains("extensions") && bv["extensions"].contains(e))
+                    rebase(bv["extensions"][e], to, shift, jptr("bufferViews", v) + "/extensions/" + e);
+        }
+    if (j.contains("images") && j["images"].is_array())
+        for (size_t i = 0; i < j["images"].size(); i++) {
+            json &im = j["images"][i];
+            if (!im.contains("uri")) continue;
+            std::string media;
+            const std::string where = jptr("images", i) + "/uri";
+            std::vector<unsigned char> b = uri_bytes(im["uri"].get<std::string>(), in_dir, where, &media);
+            if (!im.contains("mimeType")) {
+                const std::string sniffed = sniff_image(b);
+                if (sniffed.empty() && media.compare(0, 6, "image/") != 0)
+                    fail(RADM_ERROR_UNSUPPORTED, where,
+                         "is not a PNG, JPEG, WebP or KTX2 image, so a .glb cannot say its mimeType");
+                im["mimeType"] = sniffed.empty() ? media : sniffed;
+            }
+            if (!j.contains("bufferViews")) j["bufferViews"] = json::array();
+            const uint64_t at = put(b);
+            j["bufferViews"].push_back(json::object({{"buffer", 0}, {"byteOffset", at}, {"byteLength", b.size()}}));
+            im.erase("uri");
+            im["bufferView"] = j["bufferViews"].size() - 1;
+        }
+    kept[0]["byteLength"] = bin.size();
+    j["buffers"] = kept;
+    doc.binary = true;
+    doc.has_bin = true;
+    doc.bin = std::move(bin);
+}
+
+// .glb in, .gltf out: the BIN chunk becomes OUT-stem.bin beside the output
+// (images in views stay in views, which a .gltf may have too).
+static void unpack_glb(Document &doc, const char *in_path, const char *out_path, std::vector<Copy> &copies)
+{
+    json &j = doc.json;
+    doc.binary = false;
+    if (!doc.has_bin || !j.contains("buffers") || !j["buffers"].is_array() || j["buffers"].empty() ||
+        j["buffers"][0].contains("uri"))
+        return;
+    const fs::path out = fs::absolute(fs::path(out_path)).lexically_normal();
+    const std::string name = out.stem().string() + ".bin";
+    const uint64_t len = j["buffers"][0].contains("byteLength") ? j["buffers"][0]["byteLength"].get<uint64_t>() : 0;
+    std::vector<unsigned char> b(doc.bin.begin(), doc.bin.begin() + (ptrdiff_t)std::min<uint64_t>(len, doc.bin.size()));
+    j["buffers"][0]["uri"] = uri_encode(name);
+    const std::string to = (out.parent_path() / name).string();
+    for (const Copy &c : copies)
+        if (c.to == to)
+            fail(RADM_ERROR_INVALID_ARGUMENT, "", "%.900s would be both %.900s's BIN chunk and a copy of %.900s",
+                 to.c_str(), in_path, c.from.c_str());
+    copies.push_back({"", to, std::move(b)});
+    doc.has_bin = false;
+    doc.bin.clear();
+}
+
 
 // The bytes of the baked glTF; the caller copies what copies lists, then
 // writes the bytes atomically.
@@ -656,9 +833,11 @@ std::vector<unsigned char> baked_bytes(const char *in_path, const char *out_path
         if (problems.empty()) problems = w + ": " + m;
     });
     if (!problems.empty()) fail(RADM_ERROR_MALFORMED, "", "input: %s", problems.c_str());
+    // The output's form is its name's: .glb in, .gltf out (or the reverse)
+    // converts, as glTF-Transform's copy does.
     bool out_glb = std::string(out_path).size() >= 4 && strcasecmp(out_path + strlen(out_path) - 4, ".glb") == 0;
-    if (out_glb != doc.binary)
-        fail(RADM_ERROR_INVALID_ARGUMENT, "", "output must have the input's form (%s)", doc.binary ? ".glb" : ".gltf");
+    const bool unpack = !out_glb && doc.binary;
+    if (out_glb && !doc.binary) pack_glb(doc, folder_of(in_path));
     json &j = doc.json;
     size_t nodes = j.contains("nodes") ? j["nodes"].size() : 0;
     for (uint32_t i = 0; i < ref->node_count; i++)
@@ -685,12 +864,14 @@ std::vector<unsigned char> baked_bytes(const char *in_path, const char *out_path
                     const std::string to = (fs::path(out_dir) / rel).string();
                     bool listed = false;
                     for (const Copy &c : copies) listed = listed || c.to == to;
-                    if (!listed) copies.push_back({from, to});
+                    if (!listed) copies.push_back({from, to, {}});
                 } else {
                     o["uri"] = uri_encode(fs::path(from).lexically_relative(out_dir).generic_string());
                 }
             }
         }
+
+    if (unpack) unpack_glb(doc, in_path, out_path, copies); // after the copies: its .bin is made, not copied
 
     json ext = json::object();
     if (ref->embed) {
@@ -957,10 +1138,11 @@ static void copy_files(const char *in_path, const char *out_path, const std::vec
         struct stat src;
         // a missing file (a texture: the load warned and went on without
         // it) stays missing beside the output as it was beside the input
-        if (stat(c.from.c_str(), &src) != 0) continue;
+        if (!c.from.empty() && stat(c.from.c_str(), &src) != 0) continue;
+        const std::string what = c.from.empty() ? std::string(in_path) + "'s BIN chunk" : c.from;
         std::vector<unsigned char> data;
         try {
-            data = read_file(c.from.c_str());
+            data = c.from.empty() ? c.data : read_file(c.from.c_str());
         } catch (const Failure &f) {
             fail(f.code, "", "%.900s: %s", c.from.c_str(), f.message.c_str());
         }
@@ -968,11 +1150,13 @@ static void copy_files(const char *in_path, const char *out_path, const std::vec
         const bool exists = stat(c.to.c_str(), &st) == 0;
         if (exists) {
             struct stat sst;
-            if (stat(c.from.c_str(), &sst) == 0 && sst.st_dev == st.st_dev && sst.st_ino == st.st_ino) continue;
+            if (!c.from.empty() && stat(c.from.c_str(), &sst) == 0 && sst.st_dev == st.st_dev &&
+                sst.st_ino == st.st_ino)
+                continue;
             if (has(inputs, st))
                 fail(RADM_ERROR_INVALID_ARGUMENT, "",
                      "copying %.900s beside the output would replace %.900s, which the input reads; choose another -o",
-                     c.from.c_str(), c.to.c_str());
+                     what.c_str(), c.to.c_str());
             if (S_ISREG(st.st_mode) && (uint64_t)st.st_size == data.size()) {
                 std::vector<unsigned char> old = read_file(c.to.c_str());
                 if (old == data) continue;
@@ -981,7 +1165,7 @@ static void copy_files(const char *in_path, const char *out_path, const std::vec
                 fail(
                     RADM_ERROR_INVALID_ARGUMENT, "",
                     "%.900s exists and is not %.900s, which the baked glTF needs there; remove it or choose another -o",
-                    c.to.c_str(), c.from.c_str());
+                    c.to.c_str(), what.c_str());
         }
         if (dry) continue;
         std::error_code ec;
@@ -989,7 +1173,7 @@ static void copy_files(const char *in_path, const char *out_path, const std::vec
         radm_error e;
         memset(&e, 0, sizeof e);
         if (radm_write_file_atomic(c.to.c_str(), data.data(), data.size(), &e) != RADM_OK)
-            fail(e.code, "", "copying %.900s: %s", c.from.c_str(), e.message);
+            fail(e.code, "", "copying %.900s: %s", what.c_str(), e.message);
         if (!exists) made.push_back(c.to);
     }
 }
