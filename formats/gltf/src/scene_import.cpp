@@ -24,6 +24,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <iterator>
 #include <limits>
 #include <map>
 #include <set>
@@ -1162,6 +1163,24 @@ struct Loader {
         return true;
     }
 
+    // Before tinygltf reads any data: a file that needs an extension this
+    // importer lacks is named as such (a meshopt file failed inside tinygltf
+    // on its fallback buffer first).
+    static void check_required(const nlohmann::ordered_json &j)
+    {
+        static const char *const supported[] = {"KHR_draco_mesh_compression", "KHR_texture_transform",
+                                                "KHR_materials_emissive_strength", "KHR_materials_transmission",
+                                                "KHR_lights_punctual"};
+        if (!j.contains("extensionsRequired")) return;
+        const nlohmann::ordered_json &r = j["extensionsRequired"]; // an array of strings: check_schema
+        for (size_t i = 0; i < r.size(); i++) {
+            const std::string name = r[i].get<std::string>();
+            if (std::find(std::begin(supported), std::end(supported), name) == std::end(supported))
+                fail(RADM_ERROR_UNSUPPORTED, ptr("extensionsRequired", i), "required extension %.100s is not supported",
+                     name.c_str());
+        }
+    }
+
     static std::string one_line(std::string s)
     {
         for (char &c : s)
@@ -1183,6 +1202,7 @@ struct Loader {
         // are written; the indices come from the Draco data, so tinygltf
         // never sees them. The accessor count is checked against the faces.
         nlohmann::ordered_json &j = doc.json;
+        check_required(j);
         if (j.contains("meshes"))
             for (size_t mi = 0; mi < j["meshes"].size(); mi++) {
                 nlohmann::ordered_json &ps = j["meshes"][mi]["primitives"];
@@ -1222,12 +1242,6 @@ struct Loader {
         }
         for (size_t i = 0; i < model.buffers.size(); i++)
             if (model.buffers[i].data.empty()) fail(RADM_ERROR_IO, ptr("buffers", i), "buffer data is missing");
-        for (const std::string &req : model.extensionsRequired)
-            if (req != "KHR_draco_mesh_compression" && req != "KHR_texture_transform" &&
-                req != "KHR_materials_emissive_strength" && req != "KHR_materials_transmission" &&
-                req != "KHR_lights_punctual")
-                fail(RADM_ERROR_UNSUPPORTED, "/extensionsRequired", "required extension %s is not supported",
-                     req.c_str());
         read_materials();
         check_graph();
         std::vector<int> roots;
