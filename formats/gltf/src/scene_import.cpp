@@ -287,19 +287,47 @@ struct Loader {
         }
     }
 
+    // Which componentTypes (and normalized flags) an attribute may have:
+    // glTF 2.0's table, widened by KHR_mesh_quantization's for POSITION,
+    // NORMAL and TEXCOORD_n (read whether or not the file lists it).
+    enum class Kind { position, normal, texcoord, color };
+
+    static void check_component(const tinygltf::Accessor &a, Kind kind, const std::string &where,
+                                const std::string &from)
+    {
+        const int t = a.componentType;
+        if (t == TINYGLTF_COMPONENT_TYPE_FLOAT) return;
+        const bool small = t == TINYGLTF_COMPONENT_TYPE_BYTE || t == TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE ||
+                           t == TINYGLTF_COMPONENT_TYPE_SHORT || t == TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT;
+        switch (kind) {
+        case Kind::position:
+        case Kind::texcoord:
+            if (small) return;
+            fail(RADM_ERROR_MALFORMED, where + "/componentType",
+                 "componentType %d where %s needs FLOAT (5126), or BYTE, UNSIGNED_BYTE, SHORT or UNSIGNED_SHORT "
+                 "(KHR_mesh_quantization)",
+                 t, from.c_str());
+        case Kind::normal:
+            if ((t == TINYGLTF_COMPONENT_TYPE_BYTE || t == TINYGLTF_COMPONENT_TYPE_SHORT) && a.normalized) return;
+            fail(RADM_ERROR_MALFORMED, where + "/componentType",
+                 "componentType %d%s where %s needs FLOAT (5126), or normalized BYTE or SHORT "
+                 "(KHR_mesh_quantization)",
+                 t, a.normalized ? "" : " (not normalized)", from.c_str());
+        case Kind::color:
+            if (!a.normalized)
+                fail(RADM_ERROR_MALFORMED, where + "/normalized", "integer componentType %d must be normalized for %s",
+                     t, from.c_str());
+        }
+    }
+
     // A vertex attribute as floats, with the accessor type it must have.
-    std::vector<float> read_floats(int index, int want_type, bool float_only, const std::string &from)
+    std::vector<float> read_floats(int index, int want_type, Kind kind, const std::string &from)
     {
         const tinygltf::Accessor &a = accessor(index, from);
         const std::string where = ptr("accessors", (size_t)index);
         if (a.type != want_type)
             fail(RADM_ERROR_MALFORMED, where + "/type", "type %d where %s needs %d", a.type, from.c_str(), want_type);
-        if (float_only && a.componentType != TINYGLTF_COMPONENT_TYPE_FLOAT)
-            fail(RADM_ERROR_MALFORMED, where + "/componentType", "componentType %d where %s needs FLOAT (5126)",
-                 a.componentType, from.c_str());
-        if (!float_only && a.componentType != TINYGLTF_COMPONENT_TYPE_FLOAT && !a.normalized)
-            fail(RADM_ERROR_MALFORMED, where + "/normalized", "integer componentType %d must be normalized for %s",
-                 a.componentType, from.c_str());
+        check_component(a, kind, where, from);
         size_t stride, elem;
         const unsigned char *p = accessor_bytes(index, &stride, &elem);
         int nc = type_components(a.type);
@@ -355,7 +383,7 @@ struct Loader {
     {
         int ip = attribute(p, "POSITION");
         if (ip < 0) fail(RADM_ERROR_MALFORMED, where + "/attributes", "no POSITION attribute");
-        g.pos = read_floats(ip, TINYGLTF_TYPE_VEC3, true, where + "/attributes/POSITION");
+        g.pos = read_floats(ip, TINYGLTF_TYPE_VEC3, Kind::position, where + "/attributes/POSITION");
         g.vertices = g.pos.size() / 3;
         /* counts first: a huge count is refused before anything is read */
         for (const char *name : {"NORMAL", "TEXCOORD_0", "TEXCOORD_1", "COLOR_0"}) {
@@ -367,11 +395,11 @@ struct Loader {
                      a.count, g.vertices);
         }
         int in = attribute(p, "NORMAL");
-        if (in >= 0) g.nrm = read_floats(in, TINYGLTF_TYPE_VEC3, true, where + "/attributes/NORMAL");
+        if (in >= 0) g.nrm = read_floats(in, TINYGLTF_TYPE_VEC3, Kind::normal, where + "/attributes/NORMAL");
         for (int s = 0; s < 2; s++) {
             std::string name = "TEXCOORD_" + std::to_string(s);
             int it = attribute(p, name.c_str());
-            if (it >= 0) g.uv[s] = read_floats(it, TINYGLTF_TYPE_VEC2, false, where + "/attributes/" + name);
+            if (it >= 0) g.uv[s] = read_floats(it, TINYGLTF_TYPE_VEC2, Kind::texcoord, where + "/attributes/" + name);
         }
         int ic = attribute(p, "COLOR_0");
         if (ic >= 0) {
@@ -379,7 +407,7 @@ struct Loader {
             if (a.type != TINYGLTF_TYPE_VEC3 && a.type != TINYGLTF_TYPE_VEC4)
                 fail(RADM_ERROR_MALFORMED, where + "/attributes/COLOR_0", "must be VEC3 or VEC4");
             const int type = a.type;
-            std::vector<float> c = read_floats(ic, type, false, where + "/attributes/COLOR_0");
+            std::vector<float> c = read_floats(ic, type, Kind::color, where + "/attributes/COLOR_0");
             const size_t nc = type == TINYGLTF_TYPE_VEC4 ? 4 : 3;
             g.col.resize(c.size() / nc * 3);
             for (size_t i = 0; i < c.size() / nc; i++)
@@ -1168,9 +1196,9 @@ struct Loader {
     // on its fallback buffer first).
     static void check_required(const nlohmann::ordered_json &j)
     {
-        static const char *const supported[] = {"KHR_draco_mesh_compression", "KHR_texture_transform",
-                                                "KHR_materials_emissive_strength", "KHR_materials_transmission",
-                                                "KHR_lights_punctual"};
+        static const char *const supported[] = {
+            "KHR_draco_mesh_compression", "KHR_texture_transform", "KHR_materials_emissive_strength",
+            "KHR_materials_transmission", "KHR_lights_punctual",   "KHR_mesh_quantization"};
         if (!j.contains("extensionsRequired")) return;
         const nlohmann::ordered_json &r = j["extensionsRequired"]; // an array of strings: check_schema
         for (size_t i = 0; i < r.size(); i++) {
