@@ -36,6 +36,10 @@ if(RADM_BUILD_TOOLS)
   if(NOT TARGET draco::draco)
     radm_missing("Draco (draco-config.cmake)" "libdraco-dev")
   endif()
+  find_package(meshoptimizer QUIET)
+  if(NOT TARGET meshoptimizer::meshoptimizer)
+    radm_missing("meshoptimizer (meshoptimizerConfig.cmake)" "libmeshoptimizer-dev")
+  endif()
   # pkg-config, not OpenImageIOConfig.cmake: on Debian 12 the CMake target
   # names /usr/include/opencv4 (absent without libopencv-dev) and fails.
   pkg_check_modules(OIIO QUIET IMPORTED_TARGET OpenImageIO)

@@ -10,6 +10,7 @@ DEBIAN_PACKAGES=(
   clang libclang-rt-14-dev          # libFuzzer and the sanitizer runtimes
   libtinygltf-dev nlohmann-json3-dev libstb-dev
   libdraco-dev
+  libmeshoptimizer-dev              # EXT_meshopt_compression (gltfpack, gltf-transform meshopt)
   libopenimageio-dev openimageio-tools libopenexr-dev
   libembree-dev
   libopenblas-dev

@@ -183,6 +183,7 @@ namespace
 {
 
 constexpr double kMaxIndex = 2147483647.0;
+const char *const kMeshopt[2] = {"EXT_meshopt_compression", "KHR_meshopt_compression"};
 
 struct Checker {
     const Report &report;
@@ -347,6 +348,29 @@ struct Checker {
         }
     }
 
+    /* A bufferView's EXT_meshopt_compression (or KHR_meshopt_compression):
+     * the types of its properties (the rules between them, the mode's and
+     * the filter's names are the decoder's: meshopt_decode.h). */
+    void meshopt(const json &o, const std::string &w)
+    {
+        if (!o.contains("extensions") || !o["extensions"].is_object()) return;
+        const json &x = o["extensions"];
+        if (x.contains(kMeshopt[0]) && x.contains(kMeshopt[1]))
+            report(w + "/extensions", "has both EXT_meshopt_compression and KHR_meshopt_compression");
+        for (const char *k : kMeshopt) {
+            if (!x.contains(k) || !x[k].is_object()) continue; /* not an object: reported by common */
+            const json &e = x[k];
+            const std::string ew = w + "/extensions/" + k;
+            index(e, ew, "buffer", true);
+            integer(e, ew, "byteOffset", false, 0);
+            integer(e, ew, "byteLength", true, 1);
+            integer(e, ew, "byteStride", true, 1);
+            integer(e, ew, "count", true, 1);
+            string(e, ew, "mode", true);
+            string(e, ew, "filter");
+        }
+    }
+
     /* KHR_lights_punctual's lights: a type the importer knows, and a spot
      * light's "spot" object (tinygltf's own text named no place) */
     void lights(const json &j)
@@ -431,6 +455,10 @@ struct Checker {
         each(j, "buffers", [&](const json &o, const std::string &w) {
             string(o, w, "uri");
             integer(o, w, "byteLength", true, 1);
+            for (const char *k : kMeshopt)
+                if (o.contains("extensions") && o["extensions"].is_object() && o["extensions"].contains(k) &&
+                    o["extensions"][k].is_object())
+                    boolean(o["extensions"][k], w + "/extensions/" + k, "fallback");
         });
         each(j, "bufferViews", [&](const json &o, const std::string &w) {
             index(o, w, "buffer", true);
@@ -438,6 +466,7 @@ struct Checker {
             integer(o, w, "byteLength", true, 1);
             integer(o, w, "byteStride", false, 4, 252);
             integer(o, w, "target", false, 34962, 34963);
+            meshopt(o, w);
         });
         each(j, "cameras", [&](const json &o, const std::string &w) {
             string(o, w, "type", true);

@@ -1,13 +1,15 @@
 // The C++ shim behind radm_scene.h: tinygltf parses the JSON and loads the
-// buffers, Draco decodes KHR_draco_mesh_compression, OpenImageIO decodes the
-// images (tinygltf's stb path is bypassed through SetImageLoader, which only
-// keeps the encoded bytes). Everything a file says is checked here before it
-// is used: tinygltf 2.7 parses, but does not bound accessors, indices or the
-// node graph. The one entry point catches every exception.
+// buffers, meshoptimizer decodes EXT_meshopt_compression's bufferViews
+// (meshopt_views.cpp), Draco decodes KHR_draco_mesh_compression, OpenImageIO
+// decodes the images (tinygltf's stb path is bypassed through SetImageLoader,
+// which only keeps the encoded bytes). Everything a file says is checked here
+// before it is used: tinygltf 2.7 parses, but does not bound accessors,
+// indices or the node graph. The one entry point catches every exception.
 #include "radm_gltf_limits.h"
 #include "radm_gltf_import.h"
 
 #include "gltf_json.hpp"
+#include "meshopt_views.hpp"
 #include "radm/container.h"
 
 #include <tiny_gltf.h>
@@ -41,6 +43,11 @@ namespace
 // turn into a multi-gigabyte allocation.
 const uint64_t kMaxVertices = 1u << 26;
 const uint64_t kMaxTriangles = 1u << 26;
+// EXT_meshopt_compression's bufferViews decode to at most this many bytes
+// together: the most a buffer file may hold (gltf_json.cpp's kMaxFileBytes),
+// and the codec's ratio bounds each view by its stream first (at most 64
+// decoded bytes per stream byte: meshopt_decode.c).
+const uint64_t kMaxDecodedBytes = 1ull << 31;
 // The texel, primitive and node limits are the process's policy
 // (radm_gltf_limits.h; defaults 2^26 texels an image, 2^27 together, 2^19
 // drawn primitives, 2^20 nodes): one 8192^2 PNG of 275 KB used by four
@@ -1197,8 +1204,9 @@ struct Loader {
     static void check_required(const nlohmann::ordered_json &j)
     {
         static const char *const supported[] = {
-            "KHR_draco_mesh_compression", "KHR_texture_transform", "KHR_materials_emissive_strength",
-            "KHR_materials_transmission", "KHR_lights_punctual",   "KHR_mesh_quantization"};
+            "KHR_draco_mesh_compression", "KHR_texture_transform",  "KHR_materials_emissive_strength",
+            "KHR_materials_transmission", "KHR_lights_punctual",    "KHR_mesh_quantization",
+            "EXT_meshopt_compression",    "KHR_meshopt_compression"};
         if (!j.contains("extensionsRequired")) return;
         const nlohmann::ordered_json &r = j["extensionsRequired"]; // an array of strings: check_schema
         for (size_t i = 0; i < r.size(); i++) {
@@ -1231,6 +1239,8 @@ struct Loader {
         // never sees them. The accessor count is checked against the faces.
         nlohmann::ordered_json &j = doc.json;
         check_required(j);
+        radm_gltf::MeshoptViews meshopt;
+        radm_gltf::meshopt_prepare(j, doc.binary, meshopt);
         if (j.contains("meshes"))
             for (size_t mi = 0; mi < j["meshes"].size(); mi++) {
                 nlohmann::ordered_json &ps = j["meshes"][mi]["primitives"];
@@ -1270,6 +1280,7 @@ struct Loader {
         }
         for (size_t i = 0; i < model.buffers.size(); i++)
             if (model.buffers[i].data.empty()) fail(RADM_ERROR_IO, ptr("buffers", i), "buffer data is missing");
+        radm_gltf::meshopt_decode(j, model, meshopt, kMaxVertices, kMaxTriangles, kMaxDecodedBytes);
         read_materials();
         check_graph();
         std::vector<int> roots;
