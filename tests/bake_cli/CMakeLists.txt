@@ -1,6 +1,7 @@
 # `radm bake` end to end as a user runs it (bake_cli.py): exit statuses,
 # --json, bytes identical across --threads, leave-out rules, empty tiles,
-# the Khronos validator and `radm validate` on the baked glTF, --bounces inf,
+# the Khronos validator and `radm validate` on the baked glTF, a scene
+# compressed by EXT_meshopt_compression and quantized, --bounces inf,
 # NaN-free bakes of the generator's scenes.
 if(NOT TARGET radm_tool OR NOT TARGET radm_scenegen)
   return()
@@ -22,8 +23,8 @@ list(APPEND BAKE_CLI_CMD --node ${RADM_NODE} --validator ${PROJECT_SOURCE_DIR}/t
 # costs ~0.5 s) is labelled slow: usage 17 s, leaveout 19 s, validate 17 s;
 # the others take 3-13 s.
 set(BAKE_CLI_SLOW usage leaveout validate convergence)
-foreach(case usage input memory json threads leaveout tiles validate inf generator convergence perpatch files
-             convert)
+foreach(case usage input memory json threads leaveout tiles validate meshopt inf generator convergence perpatch
+             files convert)
   add_test(NAME bake_cli_${case}
            COMMAND ${BAKE_CLI_CMD} --work ${CMAKE_CURRENT_BINARY_DIR}/${case} ${case})
   set(labels bake_cli)

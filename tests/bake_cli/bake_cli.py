@@ -7,8 +7,8 @@ the baked glTF against the Khronos validator and `radm validate`.
                       [--node NODE --validator VALIDATE.MJS]
                       [--assimp-models DIR] CASE
 
-Cases: usage, input, memory, json, threads, leaveout, tiles, validate, inf,
-generator, convergence, perpatch, files. Exit 0 when every assertion holds; 1 with the failed one on
+Cases: usage, input, memory, json, threads, leaveout, tiles, validate, meshopt,
+inf, generator, convergence, perpatch, files. Exit 0 when every assertion holds; 1 with the failed one on
 stderr otherwise."""
 import argparse
 import json
@@ -384,6 +384,46 @@ def case_validate():
           % ("ran" if have else "not available", moved))
 
 
+def case_meshopt():
+    """The Cornell box through a pipeline before the bake: compressed with
+    EXT_meshopt_compression over its float data (tools/node/meshopt-lossless.mjs)
+    it bakes to the same .radm, every section but the provenance (which
+    hashes the input file) byte for byte; quantized and compressed by
+    `gltf-transform meshopt` it bakes (`radm validate` accepts the pair) to
+    about as many patches and the same light within the bake's own error."""
+    node_dir = os.path.dirname(A.validator or "")
+    gt = os.path.join(node_dir, "node_modules", ".bin", "gltf-transform")
+    lossless = os.path.join(node_dir, "meshopt-lossless.mjs")
+    if not (require(A.node and shutil.which(A.node), A.node or "node",
+                    "apt-get install nodejs npm, or run bash scripts/setup.sh") and
+            require(os.path.isfile(gt), gt, "run bash scripts/setup.sh (npm ci in tools/node)")):
+        return
+    run(0, A.node, lossless, CORNELL, "lossless.glb")
+    run(0, A.node, gt, "meshopt", CORNELL, "meshopt.glb")
+    plain = bake(CORNELL, "plain.gltf", "--patches", "600")
+    same = bake("lossless.glb", "lossless-baked.glb", "--patches", "600")
+    quant = bake("meshopt.glb", "meshopt-baked.glb", "--patches", "600")
+    run(0, A.radm, "validate", "lossless-baked.glb", "meshopt-baked.glb")
+    i0, i1, i2 = info(w("plain.radm")), info(w("lossless-baked.radm")), info(w("meshopt-baked.radm"))
+    check(i1["patches"] == i0["patches"] and same["patches"] == plain["patches"],
+          "lossless: %d patches, plain %d" % (i1["patches"], i0["patches"]))
+    for a, b in zip(i0["sections"], i1["sections"]):
+        check(a["name"] == b["name"] and a["bytes"] == b["bytes"], "lossless: sections %s / %s" % (a, b))
+        if a["name"] != "PROV":
+            check(a["crc32"] == b["crc32"], "lossless: section %s differs from the plain bake's" % a["name"])
+    for k in ("voxel_size", "grid_origin", "grid_dims", "channel_params", "stats"):
+        check(i0[k] == i1[k], "lossless: %s %r, plain %r" % (k, i1[k], i0[k]))
+    # 14-bit positions move the walls by under 1e-4 m of 0.56: the voxel
+    # grid and the patches stay within a few percent, the light within the
+    # bake's own error against the exact solution.
+    check(abs(i2["patches"] - i0["patches"]) <= 0.05 * i0["patches"],
+          "meshopt: %d patches, plain %d" % (i2["patches"], i0["patches"]))
+    e0, e2 = i0["stats"]["radiosity_rel_rms"], i2["stats"]["radiosity_rel_rms"]
+    check(e2 <= 2 * e0 + 1e-3, "meshopt: radiosity_rel_rms %g, plain %g" % (e2, e0))
+    print("meshopt: lossless %d patches, sections equal; quantized %d patches (plain %d), rel rms %g (plain %g)"
+          % (i1["patches"], i2["patches"], i0["patches"], e2, e0))
+
+
 def case_inf():
     """--bounces inf on the Cornell box: truncation 0, no warning, the
     decoded transfer against the exact float64 solve within its error."""
@@ -708,7 +748,7 @@ def case_convert():
 
 CASES = {"usage": case_usage, "input": case_input, "memory": case_memory, "json": case_json,
          "threads": case_threads, "leaveout": case_leaveout, "tiles": case_tiles,
-         "validate": case_validate, "inf": case_inf, "generator": case_generator,
+         "validate": case_validate, "meshopt": case_meshopt, "inf": case_inf, "generator": case_generator,
          "convergence": case_convergence, "perpatch": case_perpatch, "files": case_files,
          "convert": case_convert}
 

@@ -61,6 +61,25 @@ set_tests_properties(gltf_cornell_draco_make PROPERTIES FIXTURES_SETUP gltf_corn
                      SKIP_RETURN_CODE 77)
 set_tests_properties(gltf_import PROPERTIES FIXTURES_REQUIRED gltf_cornell_draco)
 
+# EXT_meshopt_compression and KHR_mesh_quantization: copies of the Cornell
+# box, Debian's BoxTextured and 2CylinderEngine made by glTF-Transform
+# (meshopt_make.cmake, the fixture), compared by gltf_meshopt with their
+# originals; the same test encodes its own streams with libmeshoptimizer
+# (every mode and filter, and the hostile files the CLI test below reads).
+add_test(NAME gltf_meshopt_make
+         COMMAND ${REQUIRE} ${REQUIRE_NODE} -p ${GLTF_NODE_DIR}/node_modules/.bin/gltf-transform "${NPM_HINT}"
+                 ${REQUIRE_ASSIMP} -- ${CMAKE_COMMAND} -DNODE=${RADM_NODE}
+                 -DGLTF_TRANSFORM=${GLTF_NODE_DIR}/node_modules/.bin/gltf-transform
+                 -DLOSSLESS=${GLTF_NODE_DIR}/meshopt-lossless.mjs
+                 -DCORNELL=${PROJECT_SOURCE_DIR}/examples/cornell/cornell.gltf -DASSIMP=${ASSIMP_GLTF}
+                 -DOUT=${CMAKE_CURRENT_BINARY_DIR}/meshopt-tools -P ${CMAKE_CURRENT_SOURCE_DIR}/meshopt_make.cmake)
+set_tests_properties(gltf_meshopt_make PROPERTIES FIXTURES_SETUP gltf_meshopt_tools LABELS gltf SKIP_RETURN_CODE 77)
+radm_add_test(gltf_meshopt SOURCES test_gltf_meshopt.c LIBS radm_gltf meshoptimizer::meshoptimizer LABELS gltf
+              TIMEOUT 120)
+# the decoder's own header (formats/gltf/src/meshopt_decode.h) for its unit tests
+target_include_directories(gltf_meshopt PRIVATE ${PROJECT_SOURCE_DIR}/formats/gltf/src)
+set_tests_properties(gltf_meshopt PROPERTIES FIXTURES_REQUIRED gltf_meshopt_tools FIXTURES_SETUP gltf_meshopt_files)
+
 # The npm packages' engines admit Debian 12's Node.js (tools/node/check-engines.cjs).
 add_test(NAME npm_engines
          COMMAND ${REQUIRE} ${REQUIRE_NODE} -p ${GLTF_NODE_DIR}/node_modules/semver "${NPM_HINT}" --
@@ -115,6 +134,25 @@ if(TARGET radm_tool AND TARGET radm_full)
                      -DFILE=/usr/share/assimp/models/glTF/TwoBoxes/TwoBoxes.gltf "-DWANT=this is glTF 1.0"
                      -P ${CMAKE_CURRENT_SOURCE_DIR}/info_rejects.cmake)
     set_tests_properties(gltf_info_rejects_gltf1 PROPERTIES LABELS gltf SKIP_RETURN_CODE 77)
+    # The hostile meshopt files gltf_meshopt writes: exit 1, one line naming
+    # the file and the JSON pointer.
+    foreach(bad "truncated|/bufferViews/0/extensions/EXT_meshopt_compression"
+                "attr_stride|/bufferViews/0/extensions/EXT_meshopt_compression/byteStride"
+                "tri_count|/bufferViews/3/extensions/EXT_meshopt_compression/count"
+                "idx_stride|/bufferViews/3/extensions/EXT_meshopt_compression/byteStride"
+                "too_many|/bufferViews/0/extensions/EXT_meshopt_compression/byteLength"
+                "plain_fallback|/bufferViews/4/buffer"
+                "required|/extensionsRequired/1")
+      string(REPLACE "|" ";" pair "${bad}")
+      list(GET pair 0 name)
+      list(GET pair 1 where)
+      add_test(NAME gltf_info_rejects_meshopt_${name}
+               COMMAND ${CMAKE_COMMAND} -DRADM=$<TARGET_FILE:radm_tool>
+                       -DFILE=${CMAKE_CURRENT_BINARY_DIR}/meshopt-bad/${name}.glb "-DWANT=${where}"
+                       -P ${CMAKE_CURRENT_SOURCE_DIR}/info_rejects.cmake)
+      set_tests_properties(gltf_info_rejects_meshopt_${name} PROPERTIES LABELS gltf
+                           FIXTURES_REQUIRED gltf_meshopt_files)
+    endforeach()
     add_test(NAME gltf_info_box_json
              COMMAND ${REQUIRE} ${REQUIRE_ASSIMP} -- ${CMAKE_COMMAND} -DRADM=$<TARGET_FILE:radm_tool>
                      -DFILE=${ASSIMP_GLTF}/BoxTextured-glTF-Binary/BoxTextured.glb

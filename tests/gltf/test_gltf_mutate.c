@@ -1,8 +1,8 @@
-/* Robustness: every 13th truncated length of a real .glb and .gltf, and 400
- * deterministic byte mutations of each, go through radm_scene_load and
- * radm_gltf_check. Each must be accepted or rejected with an error naming
- * the file, never crash; run under ASan/UBSan this is where over-reads
- * show. */
+/* Robustness: every 13th truncated length of a real .glb and .gltf and of
+ * a meshopt-compressed .glb, and 400 deterministic byte mutations of each,
+ * go through radm_scene_load and radm_gltf_check. Each must be accepted or
+ * rejected with an error naming the file, never crash; run under ASan/UBSan
+ * this is where over-reads show. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -76,4 +76,11 @@ static void test_mutate_embedded_gltf(void)
     mutate_file("/usr/share/assimp/models/glTF2/BoxTextured-glTF-Embedded/BoxTextured.gltf", "mutant.gltf");
 }
 
-RADM_TESTS(test_mutate_glb, test_mutate_embedded_gltf)
+/* EXT_meshopt_compression's streams and counts through the decoder: the
+ * Cornell box as `gltf-transform meshopt` writes it (the fuzz seed). */
+static void test_mutate_meshopt_glb(void)
+{
+    mutate_file(RADM_SOURCE_ROOT "/tests/gltf/fuzz/seeds/meshopt_cornell.glb", "mutant-meshopt.glb");
+}
+
+RADM_TESTS(test_mutate_glb, test_mutate_embedded_gltf, test_mutate_meshopt_glb)

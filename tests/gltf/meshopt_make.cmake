@@ -1,0 +1,29 @@
+# The compressed and quantized copies test_gltf_meshopt.c compares with their
+# originals, made as a pipeline makes them before a bake: glTF-Transform's
+# `meshopt` (level high: quantized, OCTAHEDRAL normals; level medium:
+# quantized, no filters), `quantize` (KHR_mesh_quantization alone) and
+# tools/node/meshopt-lossless.mjs (EXT_meshopt_compression over the float
+# data, nothing else changed).
+#   cmake -DNODE=node -DGLTF_TRANSFORM=... -DLOSSLESS=... -DCORNELL=... -DASSIMP=... -DOUT=DIR -P meshopt_make.cmake
+file(MAKE_DIRECTORY ${OUT}/gltf)
+set(BOX ${ASSIMP}/BoxTextured-glTF-Binary/BoxTextured.glb)
+set(CYLINDER ${ASSIMP}/2CylinderEngine-glTF-Binary/2CylinderEngine.glb)
+set(jobs
+    "${GLTF_TRANSFORM}|meshopt|${CORNELL}|cornell-meshopt.glb"
+    "${GLTF_TRANSFORM}|meshopt|--level|medium|${CORNELL}|cornell-meshopt-medium.glb"
+    "${GLTF_TRANSFORM}|quantize|${CORNELL}|cornell-quantize.glb"
+    "${LOSSLESS}|${CORNELL}|cornell-lossless.glb"
+    "${LOSSLESS}|${CORNELL}|gltf/cornell-lossless.gltf"
+    "${GLTF_TRANSFORM}|meshopt|${BOX}|box-meshopt.glb"
+    "${GLTF_TRANSFORM}|quantize|${BOX}|box-quantize.glb"
+    "${LOSSLESS}|${BOX}|box-lossless.glb"
+    "${GLTF_TRANSFORM}|meshopt|${CYLINDER}|cylinder-meshopt.glb")
+foreach(job IN LISTS jobs)
+  string(REPLACE "|" ";" args "${job}")
+  list(POP_BACK args out)
+  file(REMOVE ${OUT}/${out})
+  execute_process(COMMAND ${NODE} ${args} ${OUT}/${out} RESULT_VARIABLE rc OUTPUT_VARIABLE o ERROR_VARIABLE e)
+  if(NOT rc EQUAL 0 OR NOT EXISTS ${OUT}/${out})
+    message(FATAL_ERROR "${NODE} ${args} ${OUT}/${out}: exit ${rc}\n${o}\n${e}")
+  endif()
+endforeach()
