@@ -21,6 +21,7 @@ DEBIAN_PACKAGES=(
   libepoxy-dev libglfw3-dev
   xvfb xauth
   assimp-testmodels                 # real (and broken) glTF files for import tests
+  gltfpack                          # meshopt-compressed copies of them (tests/gltf)
   python3                           # the reference decoder from the spec
   strace                            # kills a re-bake at each rename (tests/bake_cli, case files)
   clang-format-14                   # tests/format: the sources as clang-format 14 writes them

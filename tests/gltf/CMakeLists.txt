@@ -62,13 +62,14 @@ set_tests_properties(gltf_cornell_draco_make PROPERTIES FIXTURES_SETUP gltf_corn
 set_tests_properties(gltf_import PROPERTIES FIXTURES_REQUIRED gltf_cornell_draco)
 
 # EXT_meshopt_compression and KHR_mesh_quantization: copies of the Cornell
-# box, Debian's BoxTextured and 2CylinderEngine made by glTF-Transform
-# (meshopt_make.cmake, the fixture), compared by gltf_meshopt with their
+# box, Debian's BoxTextured and 2CylinderEngine made by glTF-Transform and
+# gltfpack (meshopt_make.cmake, the fixture), compared by gltf_meshopt with their
 # originals; the same test encodes its own streams with libmeshoptimizer
 # (every mode and filter, and the hostile files the CLI test below reads).
 add_test(NAME gltf_meshopt_make
          COMMAND ${REQUIRE} ${REQUIRE_NODE} -p ${GLTF_NODE_DIR}/node_modules/.bin/gltf-transform "${NPM_HINT}"
-                 ${REQUIRE_ASSIMP} -- ${CMAKE_COMMAND} -DNODE=${RADM_NODE}
+                 ${REQUIRE_ASSIMP} -c gltfpack "apt-get install gltfpack, or run bash scripts/setup.sh" --
+                 ${CMAKE_COMMAND} -DNODE=${RADM_NODE} -DGLTFPACK=gltfpack
                  -DGLTF_TRANSFORM=${GLTF_NODE_DIR}/node_modules/.bin/gltf-transform
                  -DLOSSLESS=${GLTF_NODE_DIR}/meshopt-lossless.mjs
                  -DCORNELL=${PROJECT_SOURCE_DIR}/examples/cornell/cornell.gltf -DASSIMP=${ASSIMP_GLTF}

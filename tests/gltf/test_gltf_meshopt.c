@@ -48,6 +48,28 @@ static double triangle_distance(const radm_scene *a, uint32_t ta, const radm_sce
     return d;
 }
 
+/* Corner c's texture coordinates as the albedo texture is sampled: through
+ * its material's KHR_texture_transform (gltfpack dequantizes them there). */
+static void sampled_uv(const radm_scene *s, size_t c, float out[2])
+{
+    const float *m = s->materials[s->material[c / 3]].albedo_texture.transform, *q = s->uv[0] + c * 2;
+    out[0] = m[0] * q[0] + m[2] * q[1] + m[4];
+    out[1] = m[1] * q[0] + m[3] * q[1] + m[5];
+}
+
+/* The largest range of a sampled texture coordinate over the scene. */
+static double uv_extent(const radm_scene *s)
+{
+    double lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY}, e = 0;
+    for (size_t c = 0; s->uv[0] && c < (size_t)s->triangle_count * 3; c++) {
+        float q[2];
+        sampled_uv(s, c, q);
+        for (int k = 0; k < 2; k++) lo[k] = fmin(lo[k], q[k]), hi[k] = fmax(hi[k], q[k]);
+    }
+    for (int k = 0; k < 2; k++) e = fmax(e, hi[k] - lo[k]);
+    return e;
+}
+
 /* Same triangles (in any order, each triangle's corners in any rotation),
  * each on the same material, normals and texture coordinates within tol;
  * same materials and textures. Returns the largest position difference. */
@@ -98,8 +120,12 @@ static double compare_scenes(const char *what, const radm_scene *a, const radm_s
         for (int k = 0; k < 3; k++) {
             const size_t ca = (size_t)best * 3 + (size_t)((k + best_r) % 3), cb = (size_t)tb * 3 + (size_t)k;
             worst_n = fmax(worst_n, corner_distance(a->normals + ca * 3, b->normals + cb * 3, 3));
-            if (a->uv[0] && b->uv[0])
-                worst_uv = fmax(worst_uv, corner_distance(a->uv[0] + ca * 2, b->uv[0] + cb * 2, 2));
+            if (a->uv[0] && b->uv[0]) {
+                float ua[2], ub[2];
+                sampled_uv(a, ca, ua);
+                sampled_uv(b, cb, ub);
+                worst_uv = fmax(worst_uv, corner_distance(ua, ub, 2));
+            }
         }
     }
     free(used);
@@ -161,6 +187,9 @@ static void test_tools_cornell(void)
     compare_files(plain, TOOLS "cornell-meshopt.glb", high);
     compare_files(plain, TOOLS "cornell-meshopt-medium.glb", medium);
     compare_files(plain, TOOLS "cornell-quantize.glb", medium);
+    /* gltfpack 0.18's defaults: positions 14 bits, normals 8 */
+    compare_files(plain, TOOLS "cornell-gltfpack.glb", high);
+    compare_files(plain, TOOLS "cornell-gltfpack-cc.glb", high);
 }
 
 static void test_tools_box_textured(void)
@@ -177,10 +206,14 @@ static void test_tools_box_textured(void)
     const tolerance rounding = {1e-6 * extent(a), 1e-6, 1e-6};
     const tolerance high = {position_bound(a, 14), step(8), 0};
     const tolerance quant = {position_bound(a, 14), step(10), 0};
-    radm_scene_free(a);
     compare_files(plain, TOOLS "box-lossless.glb", rounding);
     compare_files(plain, TOOLS "box-meshopt.glb", high);
     compare_files(plain, TOOLS "box-quantize.glb", quant);
+    /* gltfpack quantizes texture coordinates too (12 bits over their range,
+     * put back by a KHR_texture_transform) */
+    const tolerance pack = {high.pos, high.nrm, uv_extent(a) * step(12)};
+    compare_files(plain, TOOLS "box-gltfpack.glb", pack);
+    radm_scene_free(a);
 }
 
 /* 2CylinderEngine: a node tree with matrices, the meshes quantized in their
