@@ -2,7 +2,7 @@
 # transfer (OpenBLAS), the float64 reference solver, and compression into the
 # container. Its input is the scene model (radm_scene), not the glTF importer.
 set(RADM_BAKE_SOURCES
-  src/bake.c src/formfactor.c src/linalg.c src/patches.c src/pipeline.c src/reference.c
+  src/bake.c src/formfactor.c src/linalg.c src/patches.c src/pipeline.c src/receivers.c src/reference.c
   src/sender.c src/surface.c src/transfer.c src/voxgrid.c
   src/compress/bc1enc.c src/compress/compress.c src/compress/reorder.c src/compress/squish_shim.cpp
   src/compress/stb_dxt_impl.c)

@@ -9,6 +9,7 @@
 #include "radm_formfactor.h"
 #include "radm_linalg.h"
 #include "radm_patches.h"
+#include "radm_receivers.h"
 #include "radm/result.h"
 #include "radm_scene.h"
 #include "radm_transfer.h"
@@ -33,6 +34,8 @@ typedef struct radm_bake_options {
     int ff_quality;           /* 0/1 default, 2 more quadrature and rays */
     int force_rgb;            /* three channels even for grey scenes */
     int no_analysis;          /* skip spectral radius / truncation */
+    uint32_t receivers;       /* fine receivers (radm_receivers.h): cells per voxel edge, 2..8; 0 = none */
+    uint32_t receiver_rays;   /* per receiver; 0 = RADM_RECEIVERS_DEFAULT_RAYS */
     radm_bake_progress_fn progress;
     void *progress_user;
     /* Polled between stages and between blocks of form-factor rows; a
@@ -65,7 +68,8 @@ typedef struct radm_bake_result {
                                    emitting patches in matrix order (row e: F[index[a]][emitter e]) */
     uint32_t emitter_count;
     radm_ff_stats ff;
-    radm_transfer transfer; /* T per channel, spectral radius, truncation */
+    radm_transfer transfer;   /* T per channel, spectral radius, truncation */
+    radm_receivers receivers; /* subdiv 0 when none were asked for */
     radm_bake_stage stages[RADM_BAKE_MAX_STAGES];
     int stage_count;
     double seconds_total;

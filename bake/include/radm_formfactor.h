@@ -117,6 +117,25 @@ uint32_t radm_ff_rays(const radm_ff_context *ctx); /* rays per patch */
 #define RADM_FF_LOST (UINT32_MAX - 1u)
 void radm_formfactor_trace(const radm_ff_context *ctx, uint32_t i, uint32_t *target, float *weight);
 
+/* The same rays from any surface point p with unit normal n (voxel units,
+ * the point on its surface), numbered by seed: what a fine receiver
+ * (radm_receivers.h) gathers from the patches. A ray still among surfaces no
+ * patch stands for after the carries is RADM_FF_LOST. */
+/* The patch a surface point y with unit normal n (voxel units) belongs to,
+ * by the rule rays land by (radm_patches_member); -1 when none: a surface
+ * no exposed face stands for (inside a solid, behind another surface). */
+int64_t radm_formfactor_member(const radm_ff_context *ctx, const double y[3], const double n[3]);
+
+/* 1 when a surface point y with unit normal n (voxel units) can be seen
+ * from the empty space: it belongs to a patch (radm_formfactor_member), or
+ * the segment from it (lifted along n) to the centre of an empty voxel the
+ * flood fill reached, its own or one of its six neighbours, meets no triangle (a thin surface
+ * inside an occupied voxel, as a banner or a leaf). 0: inside a solid. */
+int radm_formfactor_exposed(const radm_ff_context *ctx, const double y[3], const double n[3]);
+
+void radm_formfactor_gather(const radm_ff_context *ctx, const double p[3], const double n[3], uint64_t seed,
+                            uint32_t rays, uint32_t *target, float *weight);
+
 /* Fills rows [r0, r1) of the raw F (each patch's own estimate: hits / rays,
  * before reciprocity and balancing) into rows, a (r1 - r0) x N row-major
  * float array. Returns the rays cast (0 when out of memory). */

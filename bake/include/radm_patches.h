@@ -94,6 +94,7 @@ typedef struct radm_patch_set {
     uint64_t cavity_faces;    /* faces onto unreachable empty space, left out */
     uint32_t dark_cameras;    /* cameras standing where no light reaches (a closed box) */
     uint64_t *occupancy;      /* bit per voxel (linear i + X (j + Y k)): occupied */
+    uint64_t *reach;          /* bit per voxel: empty and reached by the flood fill (lights, cameras, outside) */
     /* The surface each patch stands for, sampled: RADM_PATCH_SAMPLES points
      * per patch (voxel units, relative to origin) and their unit normals
      * turned toward the face, the first `samples` of them real (the look

@@ -402,12 +402,18 @@ static radm_result run_on(const radm_scene *scene, const radm_bake_options *opts
     r = areas ? radm_formfactor_compute(ctx, o.threads, out->F, areas, &out->ff,
                                         (o.progress || o.cancel) ? ff_progress_cb : NULL, &fp, err)
               : radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "form factors", UINT64_MAX, "out of memory");
+    stage_end(&sc, "form factors");
+    if (r == RADM_OK && o.receivers) {
+        stage_begin(&sc, "receivers");
+        radm_receivers_options ro = {o.receivers, o.receiver_rays, o.threads};
+        r = radm_receivers_build(scene, &out->patches, ctx, &ro, &out->receivers, err);
+        stage_end(&sc, "receivers");
+    }
     radm_ff_context_destroy(ctx);
     /* the transfer weighs reciprocity by the surfaces' areas */
     const double face = out->patches.voxel_size * out->patches.voxel_size;
     for (uint32_t i = 0; r == RADM_OK && i < n; i++) out->patches.patches[i].area = (float)(areas[i] * face);
     free(areas);
-    stage_end(&sc, "form factors");
     if (r) return r;
 
     CHECK_CANCEL(&o);
@@ -444,6 +450,7 @@ void radm_bake_result_free(radm_bake_result *r)
     free(r->F);
     free(r->emitter_ff);
     radm_transfer_free(&r->transfer);
+    radm_receivers_free(&r->receivers);
     r->F = NULL;
     r->emitter_ff = NULL;
 }

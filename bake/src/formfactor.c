@@ -101,6 +101,7 @@ radm_result radm_ff_context_create(const radm_scene *scene, const radm_patch_set
     memcpy(c->grid.dims, set->dims, sizeof c->grid.dims);
     c->grid.count = (uint64_t)set->dims[0] * set->dims[1] * set->dims[2];
     c->grid.occ = set->occupancy;
+    c->grid.reach = set->reach;
     radm_result r = radm_raytrace_build(&c->rt, scene, set->origin, set->voxel_size, err);
     if (r != RADM_OK) {
         free(c);
@@ -252,6 +253,49 @@ static void cosine_dir(const double n[3], double u1, double u2, double d[3])
 /* Reflections carried through surface no patch stands for, at most. */
 #define CARRY_MAX 8
 
+/* One ray from p (unit normal n, voxel units) in direction number k of the
+ * sequence shifted by sh: the patch it lands on (through at most CARRY_MAX
+ * reflections off surface no patch stands for, its albedo carried in *w),
+ * RADM_FF_SKY, RADM_FF_LOST, or self when it is still among such surfaces. */
+static uint32_t trace_one(const radm_ff_context *ctx, const double p[3], const double n[3], uint32_t k,
+                          const double *sh, uint32_t self, float *w)
+{
+    static const uint32_t carry_base[CARRY_MAX][2] = {{11, 13}, {17, 19}, {23, 29}, {31, 37},
+                                                      {41, 43}, {47, 53}, {59, 61}, {67, 71}};
+    double o[3], d[3], y[3], hn[3], t;
+    double u1 = radm_halton(k + 1, 5) + sh[0], u2 = radm_halton(k + 1, 7) + sh[1];
+    cosine_dir(n, u1 - floor(u1), u2 - floor(u2), d);
+    const double off = radm_rt_lift(p);
+    for (int c = 0; c < 3; c++) o[c] = p[c] + off * n[c];
+    uint32_t tri;
+    float b1, b2;
+    *w = 1.0f;
+    for (int carry = 0;; carry++) {
+        if (!first_hit(ctx, o, d, &t, y, hn, &tri, &b1, &b2)) return RADM_FF_SKY;
+        const int64_t j = landing(ctx, o, d, t, y, hn);
+        if (j >= 0) return (uint32_t)j;
+        /* surface no patch stands for: its reflection carries the light on */
+        float alb[3];
+        radm_scene_albedo_at(ctx->scene, tri, b1, b2, alb);
+        *w *= (alb[0] + alb[1] + alb[2]) / 3.0f;
+        if (!(*w > 0.0f)) return RADM_FF_LOST;
+        if (carry == CARRY_MAX) return self; /* still among them */
+        u1 = radm_halton(k + 1, carry_base[carry][0]) + sh[2 + 2 * carry];
+        u2 = radm_halton(k + 1, carry_base[carry][1]) + sh[3 + 2 * carry];
+        cosine_dir(hn, u1 - floor(u1), u2 - floor(u2), d);
+        const double off2 = radm_rt_lift(y);
+        for (int c = 0; c < 3; c++) o[c] = y[c] + off2 * hn[c];
+    }
+}
+
+/* The per-ray shifts of a sequence numbered seed (Cranley-Patterson). */
+static void ray_shifts(uint64_t seed, double sh[2 + 2 * CARRY_MAX])
+{
+    const uint64_t h = mix64(seed);
+    for (int q = 0; q < 2 + 2 * CARRY_MAX; q++)
+        sh[q] = (double)(mix64(h + 0x9E3779B97F4A7C15ull * (uint64_t)q) >> 11) * (1.0 / 9007199254740992.0);
+}
+
 void radm_formfactor_trace(const radm_ff_context *ctx, uint32_t i, uint32_t *target, float *weight)
 {
     const radm_bake_patch *P = &ctx->set->patches[i];
@@ -263,46 +307,53 @@ void radm_formfactor_trace(const radm_ff_context *ctx, uint32_t i, uint32_t *tar
         return;
     }
     const uint32_t S = P->samples && ctx->set->sample_p ? P->samples : RADM_PATCH_SAMPLES;
-    const uint64_t h = mix64(0x5851F42D4C957F2Dull ^ i);
     double sh[2 + 2 * CARRY_MAX];
-    for (int q = 0; q < 2 + 2 * CARRY_MAX; q++)
-        sh[q] = (double)(mix64(h + 0x9E3779B97F4A7C15ull * (uint64_t)q) >> 11) * (1.0 / 9007199254740992.0);
-    static const uint32_t carry_base[CARRY_MAX][2] = {{11, 13}, {17, 19}, {23, 29}, {31, 37},
-                                                      {41, 43}, {47, 53}, {59, 61}, {67, 71}};
+    ray_shifts(0x5851F42D4C957F2Dull ^ i, sh);
     for (uint32_t k = 0; k < ctx->rays; k++) {
-        double p[3], n[3], o[3], d[3], y[3], hn[3], t;
+        double p[3], n[3];
         sample_point(ctx, i, k % S, p, n);
-        double u1 = radm_halton(k + 1, 5) + sh[0], u2 = radm_halton(k + 1, 7) + sh[1];
-        cosine_dir(n, u1 - floor(u1), u2 - floor(u2), d);
-        const double off = radm_rt_lift(p);
-        for (int c = 0; c < 3; c++) o[c] = p[c] + off * n[c];
-        uint32_t tri, out = RADM_FF_LOST;
-        float b1, b2, w = 1.0f;
-        for (int carry = 0;; carry++) {
-            if (!first_hit(ctx, o, d, &t, y, hn, &tri, &b1, &b2)) {
-                out = RADM_FF_SKY;
-                break;
-            }
-            const int64_t j = landing(ctx, o, d, t, y, hn);
-            if (j >= 0) {
-                out = (uint32_t)j;
-                break;
-            }
-            /* surface no patch stands for: its reflection carries the light on */
-            float alb[3];
-            radm_scene_albedo_at(ctx->scene, tri, b1, b2, alb);
-            w *= (alb[0] + alb[1] + alb[2]) / 3.0f;
-            if (!(w > 0.0f)) break;
-            if (carry == CARRY_MAX) { /* still among them: what is left stays with the patch */
-                out = i;
-                break;
-            }
-            u1 = radm_halton(k + 1, carry_base[carry][0]) + sh[2 + 2 * carry];
-            u2 = radm_halton(k + 1, carry_base[carry][1]) + sh[3 + 2 * carry];
-            cosine_dir(hn, u1 - floor(u1), u2 - floor(u2), d);
-            const double off2 = radm_rt_lift(y);
-            for (int c = 0; c < 3; c++) o[c] = y[c] + off2 * hn[c];
+        float w;
+        const uint32_t out = trace_one(ctx, p, n, k, sh, i, &w);
+        target[k] = out;
+        weight[k] = out < RADM_FF_LOST ? w : 0.0f;
+    }
+}
+
+int64_t radm_formfactor_member(const radm_ff_context *ctx, const double y[3], const double n[3])
+{
+    return radm_patches_member(ctx->set, &ctx->rt, y, n, ctx->set->sample_p != NULL);
+}
+
+int radm_formfactor_exposed(const radm_ff_context *ctx, const double y[3], const double n[3])
+{
+    if (radm_formfactor_member(ctx, y, n) >= 0) return 1;
+    const double off = radm_rt_lift(y);
+    const double o[3] = {y[0] + off * n[0], y[1] + off * n[1], y[2] + off * n[2]};
+    static const int step[7][3] = {{0, 0, 0}, {1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+    for (int q = 0; q < 7; q++) {
+        int64_t v[3];
+        int inside = 1;
+        for (int d = 0; d < 3; d++) {
+            v[d] = (int64_t)floor(o[d]) + step[q][d];
+            inside = inside && v[d] >= 0 && v[d] < (int64_t)ctx->grid.dims[d];
         }
+        if (!inside || !ctx->grid.reach) continue;
+        const uint64_t lin = radm_voxgrid_linear(&ctx->grid, (uint64_t)v[0], (uint64_t)v[1], (uint64_t)v[2]);
+        if (!radm_voxgrid_bit(ctx->grid.reach, lin)) continue; /* occupied, or a cavity nothing reaches */
+        const double c[3] = {(double)v[0] + 0.5, (double)v[1] + 0.5, (double)v[2] + 0.5};
+        if (!radm_rt_blocked(&ctx->rt, o, c)) return 1;
+    }
+    return 0;
+}
+
+void radm_formfactor_gather(const radm_ff_context *ctx, const double p[3], const double n[3], uint64_t seed,
+                            uint32_t rays, uint32_t *target, float *weight)
+{
+    double sh[2 + 2 * CARRY_MAX];
+    ray_shifts(0xA0761D6478BD642Full ^ seed, sh);
+    for (uint32_t k = 0; k < rays; k++) {
+        float w;
+        const uint32_t out = trace_one(ctx, p, n, k, sh, RADM_FF_LOST, &w);
         target[k] = out;
         weight[k] = out < RADM_FF_LOST ? w : 0.0f;
     }

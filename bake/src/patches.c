@@ -869,7 +869,7 @@ static radm_result build_from(const radm_scene *s, const grid_desc *g, build_ctx
     free(range);
     for (uint64_t w = 0; w < (b.grid.count + 63u) / 64u; w++)
         out->occupied += (uint64_t)__builtin_popcountll(b.grid.occ[w]);
-    free(b.grid.reach);
+    out->reach = b.grid.reach; /* kept: a fine receiver is seen from the reachable space (receivers.c) */
     free(b.v);
     return RADM_OK;
 }
@@ -1253,6 +1253,7 @@ void radm_patches_free(radm_patch_set *set)
     if (!set) return;
     free(set->patches);
     free(set->occupancy);
+    free(set->reach);
     free(set->sample_p);
     free(set->sample_n);
     memset(set, 0, sizeof *set);

@@ -512,6 +512,16 @@ static radm_result write_container(finish_state *f, radm_error *err)
     uint32_t k = 0;
     if ((rc = attach_emitter_columns(f, &k, err)) != RADM_OK) return rc;
     r->emitters = k;
+    const radm_receivers *rv = &r->bake.receivers;
+    if (rv->count) {
+        w->desc.receiver_count = rv->count;
+        w->desc.receiver_subdiv = rv->subdiv;
+        w->desc.receiver_rays = rv->rays;
+        w->desc.receiver_slot = rv->slot;
+        w->desc.receiver_first = rv->first;
+        w->desc.receiver_patch = rv->patch;
+        w->desc.receiver_weight = rv->weight;
+    }
     if (opts->tool_version) {
         w->desc.tool_version = opts->tool_version;
         w->desc.options = opts->options_text;

@@ -798,7 +798,9 @@ static radm_result upload_volume(radm_gl *gl, const radm_asset *a, radm_error *e
      * weight */
     radm_faces_ fl;
     const radm_faces_mem_ heap = {faces_calloc, faces_free, &gl->al};
-    radm_result lr = radm_faces_build_(a, &heap, &fl, err);
+    /* the patch faces' lists: the GL volume does not gather from the
+     * receivers yet (docs/ENGINE.md) */
+    radm_result lr = radm_faces_build_(a, &heap, 0, &fl, err);
     if (lr != RADM_OK) return lr;
     if ((uint64_t)fl.entries > (uint64_t)max_tbo ||
         fl.entries > (uint32_t)INT32_MAX) { /* no volume, as for a big grid */

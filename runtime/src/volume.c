@@ -43,16 +43,18 @@ radm_result radm_volume_create(const radm_asset *asset, const radm_allocator *al
     radm_result ar = radm_rt_allocator_take_(allocator, &al, err);
     if (ar != RADM_OK) return ar;
     const radm_meta *m = &asset->meta;
-    const uint64_t voxels = (uint64_t)m->grid_dims[0] * m->grid_dims[1] * m->grid_dims[2];
+    const uint64_t sub = asset->receiver_count ? asset->receiver_subdiv : 1;
+    const uint64_t voxels = (uint64_t)m->grid_dims[0] * m->grid_dims[1] * m->grid_dims[2] * sub * sub * sub;
     if (voxels == 0 || voxels > RADM_VOLUME_MAX_VOXELS)
         return radm_error_set(err, RADM_ERROR_TOO_LARGE, "", "irradiance volume", UINT64_MAX,
-                              "a %u x %u x %u voxel grid: the dense volume holds at most %llu voxels", m->grid_dims[0],
-                              m->grid_dims[1], m->grid_dims[2], (unsigned long long)RADM_VOLUME_MAX_VOXELS);
+                              "a %llu x %llu x %llu grid: the dense volume holds at most %llu cells",
+                              (unsigned long long)(m->grid_dims[0] * sub), (unsigned long long)(m->grid_dims[1] * sub),
+                              (unsigned long long)(m->grid_dims[2] * sub), (unsigned long long)RADM_VOLUME_MAX_VOXELS);
     radm_volume *v = radm_rt_alloc_zero_(&al, 1, sizeof *v);
     if (!v) return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "irradiance volume", UINT64_MAX, "out of memory");
     v->asset = asset;
     v->al = al;
-    for (int k = 0; k < 3; k++) v->dims[k] = m->grid_dims[k];
+    for (int k = 0; k < 3; k++) v->dims[k] = (uint32_t)(m->grid_dims[k] * sub);
     v->voxels = (size_t)voxels;
     v->value = radm_rt_alloc_zero_(&al, v->voxels * RADM_AXIS_COUNT, 4 * sizeof(float));
     if (!v->value) {
@@ -61,7 +63,7 @@ radm_result radm_volume_create(const radm_asset *asset, const radm_allocator *al
                               "out of memory for %llu voxels", (unsigned long long)voxels);
     }
     const radm_faces_mem_ mem = {faces_zalloc, faces_release, &v->al};
-    radm_result r = radm_faces_build_(asset, &mem, &v->faces, err);
+    radm_result r = radm_faces_build_(asset, &mem, 1, &v->faces, err);
     if (r != RADM_OK) {
         radm_volume_destroy(v);
         return r;
@@ -85,18 +87,36 @@ void radm_volume_destroy(radm_volume *v)
 
 radm_result radm_volume_update(radm_volume *v, const float *irradiance, radm_error *err)
 {
+    return radm_volume_update_with(v, irradiance, NULL, err);
+}
+
+radm_result radm_volume_update_with(radm_volume *v, const float *irradiance, const float *direct, radm_error *err)
+{
     if (!v || !irradiance) return radm_rt_null_(err, "radm_volume_update", !v ? "the volume" : "irradiance");
+    const radm_faces_ *f = &v->faces;
+    if (f->gather && !direct)
+        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "radm_volume_update", UINT64_MAX,
+                              "this file's volume gathers from fine receivers: give the frame's direct light too "
+                              "(radm_volume_update_with)");
     const uint32_t n = v->asset->meta.patch_count;
     radm_result r = radm_rt_check_finite_(irradiance, n, "irradiance", err);
+    if (r == RADM_OK && f->gather) r = radm_rt_check_finite_(direct, n, "direct", err);
     if (r != RADM_OK) return r;
     /* every listed slot is written each frame; the others stay zero from create */
-    const radm_faces_ *f = &v->faces;
+    const radm_patch *pa = v->asset->patches;
     for (uint32_t i = 0; i < f->slots; i++) {
         const uint64_t s = f->slot[i];
         float *val = &v->value[face_index(v, (uint32_t)(s % 6), s / 6) * 4];
         float acc[3] = {0, 0, 0};
-        for (uint32_t e = f->first[i]; e < f->first[i + 1]; e++)
-            for (int c = 0; c < 3; c++) acc[c] += f->weight[e] * irradiance[(size_t)f->patch[e] * 3 + c];
+        if (f->gather) /* the patches' light without emission: D + T D, T D = albedo x irradiance */
+            for (uint32_t e = f->first[i]; e < f->first[i + 1]; e++) {
+                const size_t p = f->patch[e];
+                for (int c = 0; c < 3; c++)
+                    acc[c] += f->weight[e] * (direct[p * 3 + c] + pa[p].albedo[c] * irradiance[p * 3 + c]);
+            }
+        else
+            for (uint32_t e = f->first[i]; e < f->first[i + 1]; e++)
+                for (int c = 0; c < 3; c++) acc[c] += f->weight[e] * irradiance[(size_t)f->patch[e] * 3 + c];
         for (int c = 0; c < 3; c++) val[c] = acc[c];
         val[3] = 1.0f;
     }
@@ -150,7 +170,7 @@ void radm_volume_sample(const radm_volume *v, const float position[3], const flo
     const radm_meta *m = &v->asset->meta;
     double u[3], nn = 0.0;
     for (int k = 0; k < 3; k++) {
-        u[k] = ((double)position[k] - m->grid_origin[k]) / m->voxel_size - 0.5; /* voxel-centre coordinates */
+        u[k] = ((double)position[k] - m->grid_origin[k]) / v->faces.cell - 0.5; /* cell-centre coordinates */
         nn += (double)normal[k] * normal[k];
     }
     double acc[3] = {0, 0, 0}, wsum = 0.0;
@@ -183,3 +203,5 @@ const float *radm_volume_values(const radm_volume *v, uint32_t axis)
 }
 
 size_t radm_volume_memory_bytes(const radm_volume *v) { return v ? v->heap_bytes : 0; }
+
+double radm_volume_cell(const radm_volume *v) { return v ? v->faces.cell : 0.0; }

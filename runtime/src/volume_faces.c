@@ -40,9 +40,36 @@ uint32_t radm_faces_ring_(size_t s, const uint32_t dims[3], const uint32_t *own,
     return k;
 }
 
-radm_result radm_faces_build_(const radm_asset *asset, const radm_faces_mem_ *mem, radm_faces_ *out, radm_error *err)
+/* The receivers' lists as they are in the file (copied: the faces own theirs). */
+static radm_result receivers_build(const radm_asset *a, const radm_faces_mem_ *mem, radm_faces_ *out, radm_error *err)
+{
+    const uint32_t n = a->receiver_count, e = a->receiver_entries, s = a->receiver_subdiv;
+    out->slot = mem->zalloc(mem->ctx, n, sizeof *out->slot);
+    out->first = mem->zalloc(mem->ctx, (size_t)n + 1, sizeof *out->first);
+    out->patch = mem->zalloc(mem->ctx, e ? e : 1, sizeof *out->patch);
+    out->weight = mem->zalloc(mem->ctx, e ? e : 1, sizeof *out->weight);
+    if (!out->slot || !out->first || !out->patch || !out->weight) {
+        radm_faces_free_(mem, out);
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "irradiance volume", UINT64_MAX,
+                              "out of memory for %u receivers", n);
+    }
+    memcpy(out->slot, a->receiver_slot, (size_t)n * sizeof *out->slot);
+    memcpy(out->first, a->receiver_first, ((size_t)n + 1) * sizeof *out->first);
+    if (e) memcpy(out->patch, a->receiver_patch, (size_t)e * sizeof *out->patch);
+    if (e) memcpy(out->weight, a->receiver_weight, (size_t)e * sizeof *out->weight);
+    for (int k = 0; k < 3; k++) out->dims[k] = a->meta.grid_dims[k] * s;
+    out->cell = a->meta.voxel_size / (double)s;
+    out->gather = 1;
+    out->slots = n;
+    out->entries = e;
+    return RADM_OK;
+}
+
+radm_result radm_faces_build_(const radm_asset *asset, const radm_faces_mem_ *mem, int receivers, radm_faces_ *out,
+                              radm_error *err)
 {
     memset(out, 0, sizeof *out);
+    if (receivers && asset->receiver_count) return receivers_build(asset, mem, out, err);
     const radm_meta *m = &asset->meta;
     const uint32_t n = m->patch_count, dims[3] = {m->grid_dims[0], m->grid_dims[1], m->grid_dims[2]};
     const size_t slots_all = (size_t)dims[0] * dims[1] * dims[2] * RADM_AXIS_COUNT;
@@ -109,5 +136,7 @@ radm_result radm_faces_build_(const radm_asset *asset, const radm_faces_mem_ *me
     }
     out->slots = (uint32_t)count;
     out->entries = (uint32_t)entries;
+    memcpy(out->dims, dims, sizeof dims);
+    out->cell = m->voxel_size;
     return RADM_OK;
 }

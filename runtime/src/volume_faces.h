@@ -30,11 +30,15 @@
 #include "radm/result.h"
 
 typedef struct radm_faces_ {
-    uint32_t slots;  /* listed slots */
-    uint64_t *slot;  /* slots: voxel linear * 6 + axis, increasing */
-    uint32_t *first; /* slots + 1: entries of slot i are first[i] .. first[i + 1] - 1 */
-    uint32_t *patch; /* entries */
-    float *weight;   /* entries: they sum to 1 per slot */
+    uint32_t dims[3]; /* the volume's grid: the voxels', or the receivers' finer one */
+    double cell;      /* its cell edge, metres */
+    int gather;       /* 1: the file's fine receivers (SPEC.md 11a): a slot is sum w (D + albedo irradiance)
+                         of its patches; 0: the patch faces: sum w irradiance */
+    uint32_t slots;   /* listed slots */
+    uint64_t *slot;   /* slots: voxel linear * 6 + axis, increasing */
+    uint32_t *first;  /* slots + 1: entries of slot i are first[i] .. first[i + 1] - 1 */
+    uint32_t *patch;  /* entries */
+    float *weight;    /* entries: they sum to 1 per slot */
     uint32_t entries;
 } radm_faces_;
 
@@ -55,7 +59,10 @@ void radm_faces_free_(const radm_faces_mem_ *mem, radm_faces_ *l);
 uint32_t radm_faces_ring_(size_t s, const uint32_t dims[3], const uint32_t *own, size_t out[4]);
 
 /* The lists of the asset's patches (the rules above), allocated by mem;
- * RADM_ERROR_OUT_OF_MEMORY or a too-large grid as errors. */
-radm_result radm_faces_build_(const radm_asset *asset, const radm_faces_mem_ *mem, radm_faces_ *out, radm_error *err);
+ * with receivers and a file that has them (RCVR), the receivers' lists
+ * instead, over their finer grid. RADM_ERROR_OUT_OF_MEMORY or a too-large
+ * grid as errors. */
+radm_result radm_faces_build_(const radm_asset *asset, const radm_faces_mem_ *mem, int receivers, radm_faces_ *out,
+                              radm_error *err);
 
 #endif

@@ -10,6 +10,8 @@ if(TARGET radm_bake)
                 LIBS radm_bake radm_test_scenes)
   radm_add_test(test_bake_transfer SOURCES test_bake_transfer.c
                 LIBS radm_bake radm_test_scenes)
+  radm_add_test(test_bake_receivers SOURCES test_bake_receivers.c
+                LIBS radm_bake radm_test_scenes)
 endif()
 
 # The benchmark program (docs/BENCHMARKS.md "Bake"); built, not run by ctest.

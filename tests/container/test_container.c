@@ -777,7 +777,89 @@ static void test_voxel_face(void)
     CHECK_EQ_INT(radm_voxel_face(origin, 0.0, dims, q, up, v, &axis), 0);
 }
 
-RADM_TESTS(test_voxel_face, test_roundtrip, test_every_truncation_rejected, test_every_bit_flip_detected,
-           test_worked_example, test_find_patch_all, test_validate_reports_every_problem, test_parts_point_area,
-           test_absurd_sizes, test_files_atomic, test_problem_table, test_validate_any_memory,
+/* RCVR [11a]: the receivers round-trip bit for bit, and the writer's own
+ * check (the validator) refuses each broken rule naming the receiver. */
+static radm_result write_receivers(synth *s, const uint64_t *slot, const uint32_t *first, const uint32_t *patch,
+                                   const float *weight, uint32_t count, uint8_t **bytes, size_t *size, radm_error *err)
+{
+    s->desc.receiver_count = count;
+    s->desc.receiver_subdiv = 2;
+    s->desc.receiver_rays = 64;
+    s->desc.receiver_slot = slot;
+    s->desc.receiver_first = first;
+    s->desc.receiver_patch = patch;
+    s->desc.receiver_weight = weight;
+    memset(err, 0, sizeof *err);
+    return radm_write_memory(&s->desc, bytes, size, err);
+}
+
+static void test_receivers_section(void)
+{
+    synth s;
+    CHECK_EQ_INT(synth_make(&s, &rgb), 0);
+    const uint64_t fine = 16ull * 16 * 16 * 6; /* the 8^3 grid at subdiv 2, 6 directions */
+    uint64_t slot[3] = {5, 700, fine - 1};
+    uint32_t first[4] = {0, 2, 2, 5}, patch[5] = {1, 7, 0, 3, 39};
+    float weight[5] = {0.25f, 0.5f, 0.125f, 0.125f, 0.75f};
+    uint8_t *bytes = NULL;
+    size_t size = 0;
+    radm_error err;
+    CHECK_EQ_INT(write_receivers(&s, slot, first, patch, weight, 3, &bytes, &size, &err), RADM_OK);
+    radm_asset a;
+    CHECK_EQ_INT(radm_parse(bytes, size, &a, &err), RADM_OK);
+    CHECK_EQ_INT(a.receiver_count, 3);
+    CHECK_EQ_INT(a.receiver_subdiv, 2);
+    CHECK_EQ_INT(a.receiver_rays, 64);
+    CHECK_EQ_INT(a.receiver_entries, 5);
+    CHECK(a.receiver_slot && memcmp(a.receiver_slot, slot, sizeof slot) == 0);
+    CHECK(a.receiver_first && memcmp(a.receiver_first, first, sizeof first) == 0);
+    CHECK(a.receiver_patch && memcmp(a.receiver_patch, patch, sizeof patch) == 0);
+    CHECK(a.receiver_weight && memcmp(a.receiver_weight, weight, sizeof weight) == 0);
+    CHECK_EQ_INT(radm_validate(bytes, size, NULL, NULL), 0);
+    const radm_section_info *sec = NULL;
+    for (uint32_t i = 0; i < a.section_count; i++)
+        if (a.sections[i].type == RADM_SECTION_RCVR) sec = &a.sections[i];
+    CHECK(sec && sec->size == 32 + 3 * 8 + 4 * 4 + 5 * 8);
+    CHECK(sec && !(sec->flags & RADM_SECTION_FLAG_REQUIRED)); /* a reader that does not know it goes on */
+    free(bytes);
+    /* each rule broken on its own */
+    struct {
+        const char *what;
+        int k;
+    } bad[] = {{"slot past the fine grid", 0},
+               {"slots not increasing", 1},
+               {"patch past N", 2},
+               {"patches not increasing", 3},
+               {"weight over 1", 4},
+               {"weights sum over 1", 5},
+               {"weight 0", 6},
+               {"ranges past the entries", 7}};
+    for (size_t b = 0; b < sizeof bad / sizeof bad[0]; b++) {
+        uint64_t sl[3] = {5, 700, fine - 1};
+        uint32_t fi[4] = {0, 2, 2, 5}, pa[5] = {1, 7, 0, 3, 39};
+        float we[5] = {0.25f, 0.5f, 0.125f, 0.125f, 0.75f};
+        switch (bad[b].k) {
+        case 0: sl[2] = fine; break;
+        case 1: sl[1] = 5; break;
+        case 2: pa[4] = 40; break;
+        case 3: pa[1] = 1; break;
+        case 4: we[0] = 1.5f; break;
+        case 5: we[3] = 0.9f; break;
+        case 6: we[2] = 0.0f; break;
+        default: fi[2] = 6; break;
+        }
+        bytes = NULL;
+        const radm_result r = write_receivers(&s, sl, fi, pa, we, 3, &bytes, &size, &err);
+        CHECK_MSG(r != RADM_OK, "%s: written", bad[b].what);
+        CHECK_MSG(strstr(err.message, "receiver") != NULL || strstr(err.message, "RCVR") != NULL, "%s: %s", bad[b].what,
+                  err.message);
+        free(bytes);
+    }
+    s.desc.receiver_count = 0;
+    synth_free(&s);
+}
+
+RADM_TESTS(test_voxel_face, test_receivers_section, test_roundtrip, test_every_truncation_rejected,
+           test_every_bit_flip_detected, test_worked_example, test_find_patch_all, test_validate_reports_every_problem,
+           test_parts_point_area, test_absurd_sizes, test_files_atomic, test_problem_table, test_validate_any_memory,
            test_writer_validator_allocator)

@@ -1070,7 +1070,7 @@ static void test_face_lists_ring(void)
     radm_faces_ f;
     radm_error err;
     memset(&err, 0, sizeof err);
-    CHECK_EQ_INT(radm_faces_build_(&a, &mem, &f, &err), RADM_OK);
+    CHECK_EQ_INT(radm_faces_build_(&a, &mem, 0, &f, &err), RADM_OK);
     /* listed: x = 0 (own), x = 2 (own), x = 3 (beside x = 2 only); x = 1 has
      * faces on both sides along x and stays empty */
     CHECK_EQ_INT(f.slots, 3);
@@ -1088,7 +1088,7 @@ static void test_face_lists_ring(void)
     /* a patch out of the matrix (it stands for no surface) is as if it were
      * not there: x = 2 out, so x = 1 takes x = 0's light and x = 3 none */
     p[2].flags = 0;
-    CHECK_EQ_INT(radm_faces_build_(&a, &mem, &f, &err), RADM_OK);
+    CHECK_EQ_INT(radm_faces_build_(&a, &mem, 0, &f, &err), RADM_OK);
     CHECK_EQ_INT(f.slots, 2);
     if (f.slots == 2) {
         CHECK(f.slot[0] == 0 * 6 + RADM_AXIS_POS_Y);
@@ -1098,7 +1098,71 @@ static void test_face_lists_ring(void)
     radm_faces_free_(&mem, &f);
 }
 
+/* A volume of fine receivers (RCVR): the receivers' grid, subdiv times
+ * finer; each listed cell and direction is sum w (D + albedo x irradiance)
+ * of its patches, worked out here; radm_volume_update without the direct
+ * light is refused for it. */
+static void test_volume_receivers(void)
+{
+    room rm;
+    if (!build_room(&rm, RADM_FEED_DIRECT, 0)) return;
+    radm_asset a = rm.asset;
+    const uint32_t X = a.meta.grid_dims[0] * 2, Y = a.meta.grid_dims[1] * 2;
+    const uint64_t cell0 = 2 + (uint64_t)X * (0 + (uint64_t)Y * 2), cell1 = 7 + (uint64_t)X * (1 + (uint64_t)Y * 9);
+    const uint64_t slot[2] = {cell0 * 6 + RADM_AXIS_POS_Y, cell1 * 6 + RADM_AXIS_POS_Y};
+    const uint32_t first[3] = {0, 2, 3}, patch[3] = {0, 5, 9};
+    const float weight[3] = {0.25f, 0.5f, 0.875f};
+    a.receiver_count = 2;
+    a.receiver_subdiv = 2;
+    a.receiver_rays = 8;
+    a.receiver_entries = 3;
+    a.receiver_slot = slot;
+    a.receiver_first = first;
+    a.receiver_patch = patch;
+    a.receiver_weight = weight;
+    radm_volume *v = NULL;
+    radm_error err;
+    memset(&err, 0, sizeof err);
+    CHECK_EQ_INT(radm_volume_create(&a, NULL, &v, &err), RADM_OK);
+    if (!v) return;
+    uint32_t dims[3];
+    radm_volume_dims(v, dims);
+    CHECK(dims[0] == X && dims[1] == Y && dims[2] == a.meta.grid_dims[2] * 2);
+    CHECK_NEAR(radm_volume_cell(v), a.meta.voxel_size / 2, 1e-12);
+    const uint32_t n = a.meta.patch_count;
+    float irr[104 * 3], direct[104 * 3];
+    for (uint32_t p = 0; p < n; p++)
+        for (int c = 0; c < 3; c++) {
+            irr[p * 3 + c] = 0.1f * (float)(p + 1) + 0.01f * (float)c;
+            direct[p * 3 + c] = 0.5f + 0.03f * (float)p - 0.1f * (float)c;
+        }
+    CHECK_EQ_INT(radm_volume_update(v, irr, &err), RADM_ERROR_INVALID_ARGUMENT);
+    CHECK(strstr(err.message, "direct") != NULL);
+    CHECK_EQ_INT(radm_volume_update_with(v, irr, direct, &err), RADM_OK);
+    const float up[3] = {0, 1, 0};
+    const double h = radm_volume_cell(v);
+    for (int r = 0; r < 2; r++) {
+        const uint64_t cell = slot[r] / 6;
+        const float q[3] = {(float)(a.meta.grid_origin[0] + h * ((double)(cell % X) + 0.5)),
+                            (float)(a.meta.grid_origin[1] + h * ((double)(cell / X % Y) + 0.5)),
+                            (float)(a.meta.grid_origin[2] + h * ((double)(cell / X / Y) + 0.5))};
+        float out[3];
+        radm_volume_sample(v, q, up, out);
+        for (int c = 0; c < 3; c++) {
+            double want = 0;
+            for (uint32_t e = first[r]; e < first[r + 1]; e++) {
+                const uint32_t p = patch[e];
+                want += weight[e] * (direct[p * 3 + c] + a.patches[p].albedo[c] * irr[p * 3 + c]);
+            }
+            CHECK_NEAR(out[c], want, 1e-5 * (1 + want));
+        }
+    }
+    radm_volume_destroy(v);
+    free(rm.bytes);
+}
+
 RADM_TESTS(test_entries_exact_every_rule, test_frame_vs_float64, test_frame_on_files, test_threads_deterministic,
            test_simd_matches_portable, test_avx512_matches_avx2, test_degenerate_sizes, test_direct_light_shadows,
            test_direct_light_emitters, test_direct_light_at_point, test_solve_rows_any_split, test_misuse_refused,
-           test_allocator_callbacks, test_direct_from_asset, test_volume_sampling, test_face_lists_ring)
+           test_allocator_callbacks, test_direct_from_asset, test_volume_sampling, test_face_lists_ring,
+           test_volume_receivers)

@@ -218,7 +218,7 @@ static int parse_args(int argc, char **argv, bake_args *a)
 {
     memset(a, 0, sizeof *a);
     static const char tile_bad[] = "--tile wants a multiple of 4 in 4..16384";
-    long patches = 0, threads = 0, tile = 0;
+    long patches = 0, threads = 0, tile = 0, receivers = 0, receiver_rays = 0;
     /* bake's own usage error follows the value's message (bad) */
     const radm_cli_option options[] = {
         {"--json", .flag = &a->json},
@@ -231,6 +231,8 @@ static int parse_args(int argc, char **argv, bake_args *a)
         {"--patches", .integer = &patches, .min = 1, .max = 1L << 22},
         {"--threads", .integer = &threads, .min = 1, .max = 1024},
         {"--tile", .integer = &tile, .min = 4, .max = 16384, .bad = tile_bad},
+        {"--receivers", .integer = &receivers, .min = 2, .max = 8},
+        {"--receiver-rays", .integer = &receiver_rays, .min = 1, .max = 65536},
     };
     const radm_cli_spec spec = {
         .cmd = "bake", .usage = USAGE, .options = options, .option_count = RADM_CLI_COUNT(options), .input = &a->input};
@@ -253,6 +255,8 @@ static int parse_args(int argc, char **argv, bake_args *a)
         a->in = o;
     }
     a->po.bake.target_patches = (uint32_t)patches;
+    a->po.bake.receivers = (uint32_t)receivers;
+    a->po.bake.receiver_rays = (uint32_t)receiver_rays;
     a->po.bake.threads = (uint32_t)threads;
     a->po.compress.tile_size = (uint32_t)tile;
     if (!a->in) return radm_cli_usage("bake", USAGE, "no input scene");

@@ -91,6 +91,9 @@ static void print_json(const char *path, const radm_asset *a)
     radm_json_array_end(&j);
     radm_json_kuint(&j, "sparse_nnz", a->sparse_nnz);
     radm_json_kuint(&j, "emitters", a->emitter_count);
+    radm_json_kuint(&j, "receivers", a->receiver_count);
+    radm_json_kuint(&j, "receiver_subdiv", a->receiver_subdiv);
+    radm_json_kuint(&j, "receiver_entries", a->receiver_entries);
     radm_json_key(&j, "bytes_per_entry");
     radm_json_object(&j);
     radm_json_knumber(&j, "dense", entries > 0 ? (double)dense / entries : 0);
@@ -156,6 +159,10 @@ static void print_text(const char *path, const radm_asset *a)
                (double)m->channel[c].log_range, (double)m->channel[c].threshold);
     printf("  sparse           %u entries above threshold\n", a->sparse_nnz);
     printf("  emitters         %u columns\n", a->emitter_count);
+    if (a->receiver_count)
+        printf("  receivers        %u at 1/%u voxel, %u weights (%.1f each), %u rays each\n", a->receiver_count,
+               a->receiver_subdiv, a->receiver_entries, (double)a->receiver_entries / a->receiver_count,
+               a->receiver_rays);
     printf("  grid             origin (%g, %g, %g) m, %u x %u x %u voxels of %g m\n", (double)m->grid_origin[0],
            (double)m->grid_origin[1], (double)m->grid_origin[2], m->grid_dims[0], m->grid_dims[1], m->grid_dims[2],
            (double)m->voxel_size);

@@ -266,7 +266,7 @@ radm_result view_relight(view_state *v, GLuint dir_tex, const view_gl *g, radm_e
         if (r == RADM_OK) r = radm_gl_solve(v->rgl, 0, NULL, err);
     } else if (v->vol) {
         r = radm_runtime_irradiance(v->rt, v->direct, v->radiosity, err);
-        if (r == RADM_OK) r = radm_volume_update(v->vol, v->radiosity, err);
+        if (r == RADM_OK) r = radm_volume_update_with(v->vol, v->radiosity, v->direct, err);
         if (r == RADM_OK) upload_volume(v, g);
     }
     if (r != RADM_OK) return r;

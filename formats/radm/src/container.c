@@ -72,6 +72,9 @@ static const problem_row problem_table[RADM_PROBLEM_MAX_ENUM] = {
     [RADM_PROBLEM_EMIT_VALUE] = {RADM_ERROR_MALFORMED, "emitter-value", "11"},
     [RADM_PROBLEM_PROV_FIELD] = {RADM_ERROR_MALFORMED, "provenance", "12.1"},
     [RADM_PROBLEM_STAT_FIELD] = {RADM_ERROR_MALFORMED, "statistics", "12.2"},
+    [RADM_PROBLEM_RCVR_SIZE] = {RADM_ERROR_INCONSISTENT, "receiver-size", "11a"},
+    [RADM_PROBLEM_RCVR_SLOT] = {RADM_ERROR_INCONSISTENT, "receiver-slot", "11a"},
+    [RADM_PROBLEM_RCVR_ENTRY] = {RADM_ERROR_MALFORMED, "receiver-entry", "11a"},
     [RADM_PROBLEM_TOO_MANY] = {RADM_ERROR_MALFORMED, "too-many-problems", ""},
     [RADM_PROBLEM_PTCH_PART] = {RADM_ERROR_MALFORMED, "patch-part", "6.2"},
     [RADM_PROBLEM_PTCH_POINT] = {RADM_ERROR_MALFORMED, "patch-point", "6.1"},
@@ -252,9 +255,9 @@ typedef struct known_section {
 } known_section;
 
 static const known_section known_sections[] = {
-    {RADM_SECTION_META, 1}, {RADM_SECTION_PTCH, 1}, {RADM_SECTION_PERM, 1},
-    {RADM_SECTION_TDIR, 1}, {RADM_SECTION_DENS, 1}, {RADM_SECTION_SPRS, 1},
-    {RADM_SECTION_EMIT, 1}, {RADM_SECTION_PROV, 0}, {RADM_SECTION_STAT, 0},
+    {RADM_SECTION_META, 1}, {RADM_SECTION_PTCH, 1}, {RADM_SECTION_PERM, 1}, {RADM_SECTION_TDIR, 1},
+    {RADM_SECTION_DENS, 1}, {RADM_SECTION_SPRS, 1}, {RADM_SECTION_EMIT, 1}, {RADM_SECTION_PROV, 0},
+    {RADM_SECTION_STAT, 0}, {RADM_SECTION_RCVR, 0},
 };
 
 static const known_section *known_of(uint32_t type)
@@ -1085,6 +1088,123 @@ static int check_emitters(checker *c, const radm_section_info *s, int perm_ok)
     return ok;
 }
 
+/* RCVR [11a]: the head and the size. */
+static int check_receiver_head(checker *c, const radm_section_info *s, const char *w, uint32_t *count,
+                               uint32_t *entries)
+{
+    const radm_meta *m = &c->a->meta;
+    if (s->size < sizeof(radm_disk_rcvr)) {
+        problem(c, RADM_PROBLEM_RCVR_SIZE, w, s->offset, "RCVR has %llu bytes, its header needs %u",
+                (unsigned long long)s->size, (unsigned)sizeof(radm_disk_rcvr));
+        return 0;
+    }
+    const uint8_t *d = s->data;
+    const uint32_t n = rd32(d + offsetof(radm_disk_rcvr, count)), e = rd32(d + offsetof(radm_disk_rcvr, entries));
+    const uint32_t sub = rd32(d + offsetof(radm_disk_rcvr, subdiv)), rays = rd32(d + offsetof(radm_disk_rcvr, rays));
+    int ok = 1;
+    for (int k = 0; k < 4; k++)
+        if (rd32(d + offsetof(radm_disk_rcvr, reserved) + 4 * (size_t)k) != 0) {
+            ok = 0;
+            REPORT(c, RADM_PROBLEM_RCVR_SIZE, w, s->offset + offsetof(radm_disk_rcvr, reserved) + 4 * (uint64_t)k,
+                   "reserved field is not zero");
+        }
+    if (sub < 2 || sub > 8 || rays == 0) {
+        ok = 0;
+        REPORT(c, RADM_PROBLEM_RCVR_SIZE, w, s->offset + offsetof(radm_disk_rcvr, subdiv),
+               "subdivision %u (2..8) or rays %u (at least 1)", sub, rays);
+    }
+    for (int k = 0; k < 3 && ok; k++)
+        if ((uint64_t)m->grid_dims[k] * sub > RADM_MAX_GRID_DIM) {
+            ok = 0;
+            REPORT(c, RADM_PROBLEM_RCVR_SIZE, w, s->offset + offsetof(radm_disk_rcvr, subdiv),
+                   "the fine grid has %llu cells along axis %d (limit %u)", (unsigned long long)m->grid_dims[k] * sub,
+                   k, RADM_MAX_GRID_DIM);
+        }
+    const uint64_t want = sizeof(radm_disk_rcvr) + 8 * (uint64_t)n + 4 * ((uint64_t)n + 1) + 8 * (uint64_t)e;
+    if (n == 0 || s->size != want) {
+        problem(c, RADM_PROBLEM_RCVR_SIZE, w, s->offset,
+                "RCVR has %llu bytes, %u receivers and %u entries need %llu (at least one receiver)",
+                (unsigned long long)s->size, n, e, (unsigned long long)want);
+        return 0;
+    }
+    *count = n;
+    *entries = e;
+    return ok;
+}
+
+/* RCVR [11a]: slots increasing inside the fine grid, ranges covering the
+ * entries, patches increasing within a receiver, weights in (0, 1] with a
+ * receiver's sum at most 1. */
+static int check_receivers(checker *c, const radm_section_info *s)
+{
+    radm_asset *a = c->a;
+    const radm_meta *m = &a->meta;
+    const char *w = "section RCVR";
+    uint32_t n = 0, e = 0;
+    if (!check_receiver_head(c, s, w, &n, &e)) return 0;
+    const uint32_t sub = rd32(s->data + offsetof(radm_disk_rcvr, subdiv));
+    const uint64_t slots = (uint64_t)m->grid_dims[0] * sub * m->grid_dims[1] * sub * m->grid_dims[2] * sub * 6u;
+    const uint8_t *slot = s->data + sizeof(radm_disk_rcvr), *first = slot + 8 * (size_t)n;
+    const uint8_t *patch = first + 4 * ((size_t)n + 1), *weight = patch + 4 * (size_t)e;
+    const uint64_t o_slot = s->offset + sizeof(radm_disk_rcvr), o_first = o_slot + 8 * (uint64_t)n;
+    const uint64_t o_patch = o_first + 4 * ((uint64_t)n + 1), o_weight = o_patch + 4 * (uint64_t)e;
+    int ok = 1;
+    for (uint32_t r = 0; r < n; r++) {
+        const uint64_t v = rd64(slot + 8 * (size_t)r);
+        if (v >= slots || (r > 0 && v <= rd64(slot + 8 * (size_t)r - 8))) {
+            ok = 0;
+            REPORT(c, RADM_PROBLEM_RCVR_SLOT, w, o_slot + 8 * (uint64_t)r,
+                   "receiver %u: slot %llu is past the fine grid's %llu or not increasing", r, (unsigned long long)v,
+                   (unsigned long long)slots);
+        }
+    }
+    if (rd32(first) != 0 || rd32(first + 4 * (size_t)n) != e) {
+        problem(c, RADM_PROBLEM_RCVR_ENTRY, w, o_first, "the ranges do not run from 0 to the %u entries", e);
+        return 0;
+    }
+    for (uint32_t r = 0; r < n; r++) {
+        const uint32_t f0 = rd32(first + 4 * (size_t)r), f1 = rd32(first + 4 * (size_t)r + 4);
+        if (f1 < f0 || f1 > e) {
+            problem(c, RADM_PROBLEM_RCVR_ENTRY, w, o_first + 4 * (uint64_t)r + 4,
+                    "receiver %u: its range ends at %u, before %u or past the %u entries", r, f1, f0, e);
+            return 0;
+        }
+        double sum = 0.0;
+        for (uint32_t k = f0; k < f1; k++) {
+            const uint32_t j = rd32(patch + 4 * (size_t)k);
+            const float v = rdf32(weight + 4 * (size_t)k);
+            if (j >= m->patch_count || (k > f0 && j <= rd32(patch + 4 * (size_t)k - 4))) {
+                ok = 0;
+                REPORT(c, RADM_PROBLEM_RCVR_ENTRY, w, o_patch + 4 * (uint64_t)k,
+                       "receiver %u: patch %u is past the %u patches or not increasing", r, j, m->patch_count);
+            }
+            if (!is_finite_f(v) || !(v > 0 && v <= 1)) {
+                ok = 0;
+                REPORT(c, RADM_PROBLEM_RCVR_ENTRY, w, o_weight + 4 * (uint64_t)k,
+                       "receiver %u: weight %g is not finite in (0, 1]", r, (double)v);
+            } else {
+                sum += v;
+            }
+        }
+        if (sum > 1.0 + 1e-5) {
+            ok = 0;
+            REPORT(c, RADM_PROBLEM_RCVR_ENTRY, w, o_first + 4 * (uint64_t)r,
+                   "receiver %u: its weights sum to %.7g, over 1", r, sum);
+        }
+    }
+    if (ok) {
+        a->receiver_count = n;
+        a->receiver_entries = e;
+        a->receiver_subdiv = sub;
+        a->receiver_rays = rd32(s->data + offsetof(radm_disk_rcvr, rays));
+        a->receiver_slot = (const uint64_t *)(const void *)slot;
+        a->receiver_first = (const uint32_t *)(const void *)first;
+        a->receiver_patch = (const uint32_t *)(const void *)patch;
+        a->receiver_weight = (const float *)(const void *)weight;
+    }
+    return ok;
+}
+
 /* PROV [12.1] */
 static int check_provenance(checker *c, const radm_section_info *s)
 {
@@ -1188,6 +1308,9 @@ static void check_matrix_sections(checker *c, const radm_section_info *meta, con
     if (c->stopped) return;
     const radm_section_info *emit = section_of(c->a, RADM_SECTION_EMIT);
     if (emit) check_emitters(c, emit, perm_ok && patches_ok);
+    if (c->stopped) return;
+    const radm_section_info *rcvr = section_of(c->a, RADM_SECTION_RCVR);
+    if (rcvr) check_receivers(c, rcvr);
 }
 
 static void run_checks(checker *c)

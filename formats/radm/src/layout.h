@@ -50,6 +50,16 @@ typedef struct radm_disk_emit {
     uint32_t reserved; /* 0 */
 } radm_disk_emit;
 
+/* The head of RCVR [11a]; the slots, the ranges, the patches and the
+ * weights follow. */
+typedef struct radm_disk_rcvr {
+    uint32_t count;
+    uint32_t entries;
+    uint32_t subdiv;
+    uint32_t rays;
+    uint32_t reserved[4]; /* 0 */
+} radm_disk_rcvr;
+
 #define RADM_HDR(field)  offsetof(radm_disk_header, field)
 #define RADM_DIR(field)  offsetof(radm_disk_dir_entry, field)
 #define RADM_PROV(field) offsetof(radm_disk_prov, field)
@@ -60,6 +70,7 @@ _Static_assert(sizeof(radm_disk_header) == RADM_HEADER_SIZE && RADM_HDR(header_c
 _Static_assert(sizeof(radm_disk_dir_entry) == RADM_DIR_ENTRY_SIZE, "SPEC.md 4.1");
 _Static_assert(sizeof(radm_disk_prov) == 40, "SPEC.md 12.1");
 _Static_assert(sizeof(radm_disk_emit) == 8, "SPEC.md 11");
+_Static_assert(sizeof(radm_disk_rcvr) == 32, "SPEC.md 11a");
 _Static_assert(sizeof(radm_meta) == RADM_META_SIZE, "SPEC.md 5");
 _Static_assert(sizeof(radm_patch) == RADM_PATCH_SIZE, "SPEC.md 6.1");
 _Static_assert(sizeof(radm_tile_entry) == RADM_TILE_ENTRY_SIZE, "SPEC.md 8.3");

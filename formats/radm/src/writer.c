@@ -78,6 +78,10 @@ static radm_result check_desc(const radm_write_desc *desc, uint64_t tiles, radm_
         return BAD("sparse_row_start without sparse_col/sparse_value");
     if (desc->emitter_count && (!desc->emitter_index || !desc->emitter_ff))
         return BAD("emitter_count without emitter_index/emitter_ff");
+    if (desc->receiver_count &&
+        (!desc->receiver_slot || !desc->receiver_first ||
+         (desc->receiver_first[desc->receiver_count] && (!desc->receiver_patch || !desc->receiver_weight))))
+        return BAD("receiver_count without receiver_slot/first/patch/weight");
     if (desc->stat_count && !desc->stats) return BAD("stat_count without stats");
     if (desc->extra_count && !desc->extras) return BAD("extra_count without extras");
     if (ch != 1 && ch != 3) return BAD("channel_count %u is neither 1 nor 3", ch);
@@ -126,6 +130,10 @@ static radm_result list_sections(const radm_write_desc *desc, layout *l, radm_er
         sec[count++] =
             (out_section){RADM_SECTION_EMIT, 1, 0,
                           sizeof(radm_disk_emit) + (uint64_t)desc->emitter_count * 4 * (1 + (uint64_t)msize)};
+    if (desc->receiver_count) {
+        const uint64_t rc = desc->receiver_count, e = desc->receiver_first[rc];
+        sec[count++] = (out_section){RADM_SECTION_RCVR, 0, 0, sizeof(radm_disk_rcvr) + 8 * rc + 4 * (rc + 1) + 8 * e};
+    }
     if (desc->tool_version) {
         l->tool_len = strlen(desc->tool_version);
         l->opt_len = desc->options ? strlen(desc->options) : 0;
@@ -210,6 +218,21 @@ static void write_payloads(const radm_write_desc *desc, const layout *l, uint8_t
             wr32(p + offsetof(radm_disk_emit, count), k);
             memcpy(p + sizeof(radm_disk_emit), desc->emitter_index, (size_t)k * 4);
             if (msize) memcpy(p + sizeof(radm_disk_emit) + (size_t)k * 4, desc->emitter_ff, (size_t)k * msize * 4);
+            break;
+        }
+        case RADM_SECTION_RCVR: {
+            const uint32_t rc = desc->receiver_count, e = desc->receiver_first[rc];
+            wr32(p + offsetof(radm_disk_rcvr, count), rc);
+            wr32(p + offsetof(radm_disk_rcvr, entries), e);
+            wr32(p + offsetof(radm_disk_rcvr, subdiv), desc->receiver_subdiv);
+            wr32(p + offsetof(radm_disk_rcvr, rays), desc->receiver_rays);
+            uint8_t *q = p + sizeof(radm_disk_rcvr);
+            memcpy(q, desc->receiver_slot, (size_t)rc * 8);
+            q += (size_t)rc * 8;
+            memcpy(q, desc->receiver_first, ((size_t)rc + 1) * 4);
+            q += ((size_t)rc + 1) * 4;
+            if (e) memcpy(q, desc->receiver_patch, (size_t)e * 4);
+            if (e) memcpy(q + (size_t)e * 4, desc->receiver_weight, (size_t)e * 4);
             break;
         }
         case RADM_SECTION_PROV:

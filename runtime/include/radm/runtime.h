@@ -267,6 +267,15 @@ RADM_API void radm_volume_destroy(radm_volume *volume); /* NULL is allowed */
  * Refuses non-finite values (RADM_ERROR_INVALID_ARGUMENT). */
 RADM_API radm_result radm_volume_update(radm_volume *volume, const float *irradiance, radm_error *err);
 
+/* The same with the frame's direct light D[N * 3] (what radm_runtime_solve
+ * was given), which a file with fine receivers (RCVR, SPEC.md 11a) needs:
+ * its volume is the receivers' grid, subdiv times finer than the voxels,
+ * each cell and face direction sum_j W_j (D_j + albedo_j irradiance_j) over
+ * the patches its receiver sees (radm_volume_update refuses such a volume
+ * with RADM_ERROR_INVALID_ARGUMENT). direct may be NULL for a file without. */
+RADM_API radm_result radm_volume_update_with(radm_volume *volume, const float *irradiance, const float *direct,
+                                             radm_error *err);
+
 /* The filtered indirect irradiance at a world position (metres) for a
  * surface with the given normal (need not be unit); 0 where no face is near. */
 RADM_API void radm_volume_sample(const radm_volume *volume, const float position[3], const float normal[3],
@@ -277,6 +286,8 @@ RADM_API void radm_volume_sample(const radm_volume *volume, const float position
 RADM_API void radm_volume_dims(const radm_volume *volume, uint32_t dims[3]);
 RADM_API const float *radm_volume_values(const radm_volume *volume, uint32_t axis);
 RADM_API size_t radm_volume_memory_bytes(const radm_volume *volume);
+/* The volume's cell edge in metres: the voxel's, or the receivers' (voxel / subdiv). */
+RADM_API double radm_volume_cell(const radm_volume *volume);
 
 #ifdef __cplusplus
 }

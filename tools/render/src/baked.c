@@ -627,8 +627,8 @@ static radm_result patch_direct(const radm_scene *scene, const radm_asset *asset
  * irradiance here; o has its defaults filled. Shared by radm_render_baked
  * and radm_render_patches. */
 static radm_result shade_patches(const radm_scene *scene, const radm_asset *asset, const float *exitance,
-                                 const radm_render_options *opts, struct radm_gl *gl, float *rgb, const bk_job *points,
-                                 radm_error *err)
+                                 const float *feed, const radm_render_options *opts, struct radm_gl *gl, float *rgb,
+                                 const bk_job *points, radm_error *err)
 {
     const radm_render_options o = *opts;
     const uint32_t n = asset->meta.patch_count;
@@ -650,7 +650,7 @@ static radm_result shade_patches(const radm_scene *scene, const radm_asset *asse
     const int gl_volume = gl && o.indirect_volume && !o.direct_only;
     if (o.indirect_volume && !gl_volume) {
         r = radm_volume_create(asset, NULL, &vol, err);
-        if (r == RADM_OK) r = radm_volume_update(vol, ind, err);
+        if (r == RADM_OK) r = radm_volume_update_with(vol, ind, feed, err);
         if (r != RADM_OK) {
             radm_volume_destroy(vol);
             free(ind);
@@ -708,7 +708,7 @@ radm_result radm_render_patches(const radm_scene *scene, const radm_asset *asset
     if (o.camera >= 0 && (uint32_t)o.camera >= scene->camera_count && scene->camera_count)
         return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "camera", UINT64_MAX,
                               "camera %d does not exist (the scene has %u)", o.camera, scene->camera_count);
-    radm_result r = shade_patches(scene, asset, indirect, &o, NULL, rgb, NULL, err);
+    radm_result r = shade_patches(scene, asset, indirect, NULL, &o, NULL, rgb, NULL, err);
     if (r == RADM_OK && stats) {
         memset(stats, 0, sizeof *stats);
         stats->patches = asset->meta.patch_count;
@@ -739,7 +739,7 @@ radm_result radm_render_indirect_points(const radm_scene *scene, const radm_asse
     pts.pt_n = normals;
     pts.pt_count = count;
     pts.pt_out = out;
-    return shade_patches(scene, asset, exitance, &o, NULL, NULL, &pts, err);
+    return shade_patches(scene, asset, exitance, NULL, &o, NULL, NULL, &pts, err);
 }
 
 /* An open baked scene: the extension's .radm (mapped, or the glb's own
@@ -781,7 +781,7 @@ const radm_asset *radm_baked_asset(const radm_baked *b) { return &b->asset; }
  * runtime's frame on it, and what of B is not direct light (exitance). On
  * the GL backend with the volume wanted, *keep_gl keeps the runtime. */
 static radm_result patch_light(const radm_baked *b, const radm_scene *scene, const radm_render_options *o,
-                               float *exitance, float *direct_irradiance, double *solve_ms,
+                               float *exitance, float *feed, float *direct_irradiance, double *solve_ms,
                                radm_bc1_decoder *driver_rule, struct radm_gl **keep_gl, radm_error *err)
 {
     const radm_asset *asset = &b->asset;
@@ -798,8 +798,8 @@ static radm_result patch_light(const radm_baked *b, const radm_scene *scene, con
     if (r == RADM_OK) r = patch_direct(scene, asset, o->area_samples, o->threads, punctual, err);
     *driver_rule = RADM_BC1_DECODER_INVALID;
     if (r == RADM_OK)
-        r = te_indirect(asset, scene->lights, scene->light_count, punctual, o, exitance, solve_ms, driver_rule, keep_gl,
-                        err);
+        r = te_indirect(asset, scene->lights, scene->light_count, punctual, o, exitance, feed, solve_ms, driver_rule,
+                        keep_gl, err);
     if (r != RADM_OK && err && !err->file[0]) copy_str(err->file, sizeof err->file, b->radm_path);
     if (punctual != direct_irradiance) free(punctual);
     return r;
@@ -814,7 +814,7 @@ radm_result radm_baked_patch_light(const radm_baked *b, const radm_scene *scene,
     o.indirect_volume = 0;
     double ms = 0;
     radm_bc1_decoder rule;
-    return patch_light(b, scene, &o, exitance, direct_irradiance, &ms, &rule, NULL, err);
+    return patch_light(b, scene, &o, exitance, NULL, direct_irradiance, &ms, &rule, NULL, err);
 }
 
 radm_result radm_render_baked(const char *gltf_path, const radm_scene *scene, const radm_render_options *opts,
@@ -833,20 +833,24 @@ radm_result radm_render_baked(const char *gltf_path, const radm_scene *scene, co
     if (r != RADM_OK) return r;
     const radm_asset *asset = &b->asset;
     const uint32_t n = asset->meta.patch_count;
-    float *ind = malloc(sizeof(float) * 3 * (size_t)(n ? n : 1));
-    if (!ind) {
+    float *ind = malloc(sizeof(float) * 3 * (size_t)(n ? n : 1)),
+          *feed = malloc(sizeof(float) * 3 * (size_t)(n ? n : 1));
+    if (!ind || !feed) {
         r = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, b->radm_path, "render", UINT64_MAX,
                            "out of memory for %u patches", n);
+        free(ind);
+        free(feed);
         radm_baked_close(b);
         return r;
     }
     double solve_ms = 0.0;
     radm_bc1_decoder driver_rule = RADM_BC1_DECODER_INVALID;
     struct radm_gl *gl = NULL; /* the GL backend's runtime, kept for radm_indirect() per pixel */
-    r = patch_light(b, scene, &o, ind, NULL, &solve_ms, &driver_rule, &gl, err);
-    if (r == RADM_OK) r = shade_patches(scene, asset, ind, &o, gl, rgb, NULL, err);
+    r = patch_light(b, scene, &o, ind, feed, NULL, &solve_ms, &driver_rule, &gl, err);
+    if (r == RADM_OK) r = shade_patches(scene, asset, ind, feed, &o, gl, rgb, NULL, err);
     te_release(gl);
     free(ind);
+    free(feed);
     if (r == RADM_OK && stats) {
         memset(stats, 0, sizeof *stats);
         stats->patches = n;

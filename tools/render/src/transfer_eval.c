@@ -10,7 +10,7 @@
 #include "radm/runtime_gl.h"
 
 radm_result te_indirect(const radm_asset *asset, const radm_light *lights, uint32_t light_count, const float *punctual,
-                        const radm_render_options *opts, float *indirect, double *solve_ms,
+                        const radm_render_options *opts, float *indirect, float *feed, double *solve_ms,
                         radm_bc1_decoder *driver_rule, radm_gl **keep_gl, radm_error *err)
 {
     *driver_rule = RADM_BC1_DECODER_INVALID;
@@ -83,6 +83,7 @@ radm_result te_indirect(const radm_asset *asset, const radm_light *lights, uint3
             float v = b[i] - direct[i] - (feed_direct ? asset->patches[p].emission[k] : 0.0f);
             indirect[i] = v > 0.0f ? v : 0.0f;
         }
+    if (feed) memcpy(feed, direct, sizeof(float) * 3 * (size_t)n);
 done:
     radm_runtime_destroy(rt);
     radm_direct_destroy(own_direct);

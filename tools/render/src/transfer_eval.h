@@ -19,11 +19,12 @@
  * against the real geometry (punctual lights, and the emitters for a
  * feed-direct file); NULL: radm_direct_light's, with shadows through the
  * voxel model (occluders up to a voxel too big) and the emitter columns.
- * solve_ms: the solve's time; driver_rule: for the GL backend the BC1 rule
+ * feed (NULL allowed): the D the frame was given, per patch (what a
+ * volume with fine receivers gathers besides T x). solve_ms: the solve's time; driver_rule: for the GL backend the BC1 rule
  * the driver follows (radm_gl_driver_rule), else RADM_BC1_DECODER_INVALID. */
 struct radm_gl;
 radm_result te_indirect(const radm_asset *asset, const radm_light *lights, uint32_t light_count, const float *punctual,
-                        const radm_render_options *opts, float *indirect, double *solve_ms,
+                        const radm_render_options *opts, float *indirect, float *feed, double *solve_ms,
                         radm_bc1_decoder *driver_rule, struct radm_gl **keep_gl, radm_error *err);
 
 /* keep_gl (may be NULL): for the GL backend with opts->indirect_volume,

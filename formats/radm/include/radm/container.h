@@ -69,6 +69,7 @@ RADM_API extern const uint8_t radm_magic[RADM_MAGIC_SIZE]; /* 89 52 41 44 4D 0D 
 #define RADM_SECTION_EMIT          RADM_FOURCC('E', 'M', 'I', 'T') /* [11] required when present */
 #define RADM_SECTION_PROV          RADM_FOURCC('P', 'R', 'O', 'V') /* [12] optional */
 #define RADM_SECTION_STAT          RADM_FOURCC('S', 'T', 'A', 'T') /* [12] optional */
+#define RADM_SECTION_RCVR          RADM_FOURCC('R', 'C', 'V', 'R') /* [11a] optional: fine receivers */
 #define RADM_SECTION_FLAG_REQUIRED 1u
 
 typedef enum radm_feed {
@@ -214,6 +215,19 @@ typedef struct radm_asset {
     const uint8_t *scene_hash; /* 32 bytes */
     uint32_t stat_count;
     const radm_stat *stats;
+    /* Fine receivers [11a] (receiver_count 0 when RCVR is absent): receiver r
+     * at slot receiver_slot[r] (fine cell linear index * 6 + face direction,
+     * the fine grid grid_dims * receiver_subdiv from grid_origin) has the
+     * entries receiver_first[r] .. receiver_first[r + 1] - 1 of
+     * receiver_patch / receiver_weight. */
+    uint32_t receiver_count;
+    uint32_t receiver_subdiv;
+    uint32_t receiver_rays;
+    uint32_t receiver_entries;
+    const uint64_t *receiver_slot;
+    const uint32_t *receiver_first; /* receiver_count + 1 */
+    const uint32_t *receiver_patch;
+    const float *receiver_weight;
 } radm_asset;
 
 /* ---- reading ---------------------------------------------------------------- */
@@ -327,6 +341,9 @@ typedef enum radm_problem_id {
     RADM_PROBLEM_PTCH_POINT,   /* point outside its voxel grown by half a voxel */
     RADM_PROBLEM_PTCH_AREA,    /* area not in (0, voxel_size^2 (1 + 1e-4)] */
     RADM_PROBLEM_MEMORY_ALIGN, /* the bytes are not 8-byte aligned in memory: radm_parse refuses them */
+    RADM_PROBLEM_RCVR_SIZE,    /* RCVR's header or size: SPEC.md 11a */
+    RADM_PROBLEM_RCVR_SLOT,    /* a receiver's slot past the fine grid or out of order */
+    RADM_PROBLEM_RCVR_ENTRY,   /* a receiver's entries: ranges, patch indices, weights */
     RADM_PROBLEM_MAX_ENUM
 } radm_problem_id;
 
@@ -466,6 +483,15 @@ typedef struct radm_write_desc {
     /* Extra sections, written after the known ones. */
     uint32_t extra_count;
     const radm_extra_section *extras;
+    /* Fine receivers [11a]; receiver_count 0 = no RCVR section. The arrays
+     * as radm_asset's. */
+    uint32_t receiver_count;
+    uint32_t receiver_subdiv;
+    uint32_t receiver_rays;
+    const uint64_t *receiver_slot;
+    const uint32_t *receiver_first;
+    const uint32_t *receiver_patch;
+    const float *receiver_weight;
 } radm_write_desc;
 
 /* Number of tiles per edge for M and tile_size (0 when M is 0). */
