@@ -58,6 +58,16 @@ if [ ! -d tools/node/node_modules/gltf-validator ] || \
 else
   echo "setup: npm packages present" >&2
 fi
+# The glTF-Transform extension package beside the RADM_radiosity_transfer spec resolves
+# @gltf-transform/* (its peer dependencies) from tools/node's install through a node_modules
+# link (git-ignored; node resolves a module's imports from its real path, so only a folder
+# above or inside the package would do): its tests and the README's gltf-transform line use it.
+gt=formats/gltf/extension/RADM_radiosity_transfer/gltf-transform
+if [ -L "$gt/node_modules" ] || [ ! -e "$gt/node_modules" ]; then
+  ln -sfn ../../../../../tools/node/node_modules "$gt/node_modules"
+else
+  echo "setup: $gt/node_modules is not the link to tools/node/node_modules; left as it is" >&2
+fi
 # Every pinned package must run on this node (Debian 12's is 18.20.4).
 node tools/node/check-engines.cjs "$(node --version | sed 's/^v//')" >&2 || {
   echo "setup: an npm package in tools/node/package-lock.json does not run on node $(node --version)" >&2
