@@ -41,7 +41,7 @@ function(radm_add_test name)
 endfunction()
 
 # One folder per area; fixtures/ holds the bakes other tests share (ctest fixtures).
-foreach(dir bake bake_cli cli compress container distributed fixtures format gltf install render report runtime scenes
+foreach(dir bake bake_cli cli compress container distributed fixtures format gltf gltf_transform install render report runtime scenes
             stability view)
   add_subdirectory(${dir})
 endforeach()
