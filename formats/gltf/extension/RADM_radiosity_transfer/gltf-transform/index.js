@@ -284,13 +284,18 @@ export class RADMRadiosityTransfer extends Extension {
       if (!Number.isInteger(i) || !node) throw new Error(`${where}: nodes names node ${i}, which does not exist`);
       return node;
     });
+    // The bake saw the default scene (scene, or scene 0) only: a listed node outside it added nothing.
+    const root = this.document.getRoot();
+    const scene = root.getDefaultScene() || root.listScenes()[0];
+    const inScene = new Set();
+    if (scene) scene.traverse((node) => inScene.add(node));
     const transfer = this.createRadiosityTransfer()
       .setRadm(bytes)
       .setGridOrigin(def.gridOrigin)
       .setVoxelSize(def.voxelSize)
       .setGridDims(def.gridDims)
       .setPatchCount(def.patchCount)
-      .setNodes(nodes);
+      .setNodes(nodes.filter((node) => inScene.has(node)));
     if (def.extras) transfer.setExtras(def.extras);
     this.document.getRoot().setExtension(NAME, transfer);
     return this;
