@@ -35,19 +35,10 @@ set_tests_properties(gltf_transform_setup PROPERTIES FIXTURES_SETUP gltf_transfo
                      SKIP_RETURN_CODE 77 TIMEOUT 300)
 
 # The cases (gltf_transform_cli.py's CASES). meshopt, quantize and optimize (which ends in
-# meshopt) write EXT_meshopt_compression and KHR_mesh_quantization, which radm's importer does
-# not read yet: they are registered but disabled until RADM_GLTF_TRANSFORM_MESHOPT_TESTS=ON
-# (`cmake -DRADM_GLTF_TRANSFORM_MESHOPT_TESTS=ON`), which the importer's change turns on.
-option(RADM_GLTF_TRANSFORM_MESHOPT_TESTS
-       "Run the gltf-transform meshopt, quantize and optimize cases (need radm to import EXT_meshopt_compression and KHR_mesh_quantization)"
-       OFF)
-set(GT_MESHOPT_CASES meshopt quantize optimize)
+# meshopt) write EXT_meshopt_compression and KHR_mesh_quantization, which the importer reads.
 foreach(case copy draco prune dedup weld reorder resize join flatten center simplify optimize_draco
-             optimize_draco_bumps glb glb_draco glb_to_gltf ${GT_MESHOPT_CASES})
+             optimize_draco_bumps glb glb_draco glb_to_gltf meshopt quantize optimize)
   add_test(NAME gltf_transform_${case} COMMAND ${GT_CLI} ${case})
   set_tests_properties(gltf_transform_${case} PROPERTIES FIXTURES_REQUIRED gltf_transform LABELS gltf_transform
                        SKIP_RETURN_CODE 77 TIMEOUT 300)
-  if(case IN_LIST GT_MESHOPT_CASES AND NOT RADM_GLTF_TRANSFORM_MESHOPT_TESTS)
-    set_tests_properties(gltf_transform_${case} PROPERTIES DISABLED TRUE)
-  endif()
 endforeach()
