@@ -389,15 +389,20 @@ static const char fs_final[] =
     "    o = vec4(b, 1.0);\n"
     "}\n";
 
-/* The irradiance volume, one z slice per draw: each fragment a voxel, its
- * six faces the area-weighted mean irradiance of their patches (the lists
- * built at create), coverage 1 where a face has any. */
+/* The irradiance volume, one z slice per draw: each fragment a cell (a
+ * voxel, or with fine receivers a receiver cell), its six faces the
+ * weighted sum of their patches' irradiance (the lists built at create;
+ * with receivers of D + albedo x irradiance), coverage 1 where a face has
+ * any. */
 static const char fs_volume[] =
     "#version 330 core\n"
     "uniform isamplerBuffer u_faces;\n"
     "uniform isamplerBuffer u_list;\n"
     "uniform samplerBuffer u_weight;\n"
     "uniform sampler2D u_irr;\n"
+    "uniform samplerBuffer u_direct;\n"
+    "uniform samplerBuffer u_albedo;\n"
+    "uniform int u_gather;\n"
     "uniform int u_w;\n"
     "uniform int u_z;\n"
     "uniform ivec3 u_dims;\n"
@@ -412,7 +417,11 @@ static const char fs_volume[] =
     "    vec3 s = vec3(0.0);\n"
     "    for (int i = 0; i < r.y; i++) {\n"
     "        int p = texelFetch(u_list, r.x + i).r;\n"
-    "        s += texelFetch(u_weight, r.x + i).r * texelFetch(u_irr, ivec2(p % u_w, p / u_w), 0).rgb;\n"
+    "        vec3 v = texelFetch(u_irr, ivec2(p % u_w, p / u_w), 0).rgb;\n"
+    "        if (u_gather != 0)\n"
+    "            v = vec3(texelFetch(u_direct, 3 * p).r, texelFetch(u_direct, 3 * p + 1).r,\n"
+    "                     texelFetch(u_direct, 3 * p + 2).r) + texelFetch(u_albedo, p).rgb * v;\n"
+    "        s += texelFetch(u_weight, r.x + i).r * v;\n"
     "    }\n"
     "    return r.y > 0 ? vec4(s, 1.0) : vec4(0.0);\n"
     "}\n"
@@ -788,20 +797,22 @@ static radm_result upload_volume(radm_gl *gl, const radm_asset *a, radm_error *e
     gl->f.GetIntegerv(GL_MAX_3D_TEXTURE_SIZE, &max3d);
     gl->f.GetIntegerv(GL_MAX_TEXTURE_BUFFER_SIZE, &max_tbo);
     gl->f.GetIntegerv(GL_MAX_DRAW_BUFFERS, &max_draw);
-    const uint64_t voxels = (uint64_t)m->grid_dims[0] * m->grid_dims[1] * m->grid_dims[2];
+    const uint64_t sub = a->receiver_count ? a->receiver_subdiv : 1;
+    const uint32_t dims[3] = {(uint32_t)(m->grid_dims[0] * sub), (uint32_t)(m->grid_dims[1] * sub),
+                              (uint32_t)(m->grid_dims[2] * sub)};
+    const uint64_t voxels = (uint64_t)dims[0] * dims[1] * dims[2];
     for (int k = 0; k < 3; k++)
-        if (m->grid_dims[k] == 0 || m->grid_dims[k] > (uint32_t)max3d) return RADM_OK;
+        if (dims[k] == 0 || dims[k] > (uint32_t)max3d) return RADM_OK;
     if (voxels * 6 > (uint64_t)max_tbo || voxels > RADM_VOLUME_MAX_VOXELS || max_draw < 6) return RADM_OK;
     const size_t faces = (size_t)voxels * 6;
-    /* the same face lists as the CPU volume (runtime_internal.h), as buffer
-     * textures: per slot (first entry, count), per entry the patch and its
-     * weight */
+    /* the same face lists as the CPU volume (volume_faces.h: the patch
+     * faces', or the file's fine receivers), as buffer textures: per slot
+     * (first entry, count), per entry the patch and its weight */
     radm_faces_ fl;
     const radm_faces_mem_ heap = {faces_calloc, faces_free, &gl->al};
-    /* the patch faces' lists: the GL volume does not gather from the
-     * receivers yet (docs/ENGINE.md) */
-    radm_result lr = radm_faces_build_(a, &heap, 0, &fl, err);
+    radm_result lr = radm_faces_build_(a, &heap, 1, &fl, err);
     if (lr != RADM_OK) return lr;
+    const int gather = fl.gather;
     if ((uint64_t)fl.entries > (uint64_t)max_tbo ||
         fl.entries > (uint32_t)INT32_MAX) { /* no volume, as for a big grid */
         radm_faces_free_(&heap, &fl);
@@ -830,8 +841,8 @@ static radm_result upload_volume(radm_gl *gl, const radm_asset *a, radm_error *e
         gl->f.TexParameteri(GL_TEXTURE_3D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
         gl->f.TexParameteri(GL_TEXTURE_3D, GL_TEXTURE_WRAP_R, GL_CLAMP_TO_EDGE);
         gl->f.TexParameteri(GL_TEXTURE_3D, GL_TEXTURE_MAX_LEVEL, 0);
-        gl->f.TexImage3D(GL_TEXTURE_3D, 0, GL_RGBA16F, (GLsizei)m->grid_dims[0], (GLsizei)m->grid_dims[1],
-                         (GLsizei)m->grid_dims[2], 0, GL_RGBA, GL_FLOAT, NULL);
+        gl->f.TexImage3D(GL_TEXTURE_3D, 0, GL_RGBA16F, (GLsizei)dims[0], (GLsizei)dims[1], (GLsizei)dims[2], 0, GL_RGBA,
+                         GL_FLOAT, NULL);
         gl->other_bytes += (size_t)voxels * 8;
     }
     gl->f.BindTexture(GL_TEXTURE_3D, 0);
@@ -848,12 +859,15 @@ static radm_result upload_volume(radm_gl *gl, const radm_asset *a, radm_error *e
     set_int(gl, gl->prog_volume, "u_list", 1);
     set_int(gl, gl->prog_volume, "u_weight", 2);
     set_int(gl, gl->prog_volume, "u_irr", 3);
+    set_int(gl, gl->prog_volume, "u_direct", 4);
+    set_int(gl, gl->prog_volume, "u_albedo", 5);
+    set_int(gl, gl->prog_volume, "u_gather", gather);
     set_int(gl, gl->prog_volume, "u_w", (GLint)gl->out_w);
     GLint loc = gl->f.GetUniformLocation(gl->prog_volume, "u_dims");
-    if (loc >= 0) gl->f.Uniform3i(loc, (GLint)m->grid_dims[0], (GLint)m->grid_dims[1], (GLint)m->grid_dims[2]);
+    if (loc >= 0) gl->f.Uniform3i(loc, (GLint)dims[0], (GLint)dims[1], (GLint)dims[2]);
     gl->f.UseProgram(0);
     for (int k = 0; k < 3; k++) {
-        gl->vol_dims[k] = m->grid_dims[k];
+        gl->vol_dims[k] = dims[k];
         gl->vol_origin[k] = m->grid_origin[k];
         gl->vol_extent[k] = (float)((double)m->grid_dims[k] * m->voxel_size);
     }
@@ -1402,6 +1416,8 @@ radm_result radm_gl_solve(radm_gl *gl, uint32_t direct_buffer, uint32_t *out_tex
         bind_unit(gl, 1, GL_TEXTURE_BUFFER, gl->tbo_list);
         bind_unit(gl, 2, GL_TEXTURE_BUFFER, gl->tbo_weight);
         bind_unit(gl, 3, GL_TEXTURE_2D, gl->tex_irr);
+        bind_unit(gl, 4, GL_TEXTURE_BUFFER, gl->tbo_direct);
+        bind_unit(gl, 5, GL_TEXTURE_BUFFER, gl->tbo_albedo);
         const GLint loc_z = gl->f.GetUniformLocation(gl->prog_volume, "u_z");
         for (uint32_t z = 0; z < gl->vol_dims[2]; z++) {
             for (int i = 0; i < 6; i++)
@@ -1411,7 +1427,7 @@ radm_result radm_gl_solve(radm_gl *gl, uint32_t direct_buffer, uint32_t *out_tex
             gl->f.Uniform1i(loc_z, (GLint)z);
             gl->f.DrawArrays(GL_TRIANGLES, 0, 3);
         }
-        for (GLuint u = 0; u < 4; u++) {
+        for (GLuint u = 0; u < 6; u++) {
             bind_unit(gl, u, GL_TEXTURE_BUFFER, 0);
             bind_unit(gl, u, GL_TEXTURE_2D, 0);
         }

@@ -1292,7 +1292,107 @@ static void test_gl_release_context(void)
     ctx = NULL;
 }
 
+/* A file with fine receivers (RCVR): the GL volume gathers D + albedo x
+ * irradiance over the receivers' finer grid as radm_volume does, within the
+ * half floats' rounding at the receivers' cells and at random points. */
+static void test_gl_volume_receivers(void)
+{
+    if (!have_context()) return;
+    radm_synth_options so = {.n = 400,
+                             .m = 380,
+                             .channels = 3,
+                             .tile_size = 32,
+                             .decoder = RADM_BC1_DECODER_MESA,
+                             .feed = RADM_FEED_DIRECT,
+                             .sparse = 1,
+                             .seed = 73};
+    loaded l;
+    if (!load_synth(&so, &l)) return;
+    radm_asset a = l.asset;
+    const radm_meta *m = &a.meta;
+    const uint32_t S = 2, X = m->grid_dims[0] * S, Y = m->grid_dims[1] * S, Z = m->grid_dims[2] * S;
+    enum { R = 300 };
+    static uint64_t slot[R];
+    static uint32_t first[R + 1], patch[R * 3];
+    static float weight[R * 3];
+    uint64_t rng = 5, at = 0;
+    const uint64_t all = (uint64_t)X * Y * Z * 6;
+    for (uint32_t r = 0; r < R; r++) {
+        at += 1 + (uint64_t)(radm_synth_uniform(&rng) * (double)(2 * all / R - 1));
+        slot[r] = at < all ? at : all - R + r;
+        first[r] = 3 * r;
+        for (int e = 0; e < 3; e++) {
+            patch[3 * r + (uint32_t)e] = (uint32_t)e * (m->patch_count / 3) + r % (m->patch_count / 3);
+            weight[3 * r + (uint32_t)e] = (float)(0.05 + 0.25 * radm_synth_uniform(&rng));
+        }
+    }
+    first[R] = 3 * R;
+    a.receiver_count = R;
+    a.receiver_subdiv = S;
+    a.receiver_rays = 16;
+    a.receiver_entries = 3 * R;
+    a.receiver_slot = slot;
+    a.receiver_first = first;
+    a.receiver_patch = patch;
+    a.receiver_weight = weight;
+    radm_error err;
+    memset(&err, 0, sizeof err);
+    radm_gl *gl = NULL;
+    radm_runtime *rt = NULL;
+    radm_volume *vol = NULL;
+    CHECK_EQ_INT(radm_gl_create(&a, radm_gl_context_get_proc, NULL, &gl, &err), RADM_OK);
+    CHECK_EQ_INT(radm_runtime_create(&a, NULL, &rt, &err), RADM_OK);
+    CHECK_EQ_INT(radm_volume_create(&a, NULL, &vol, &err), RADM_OK);
+    const uint32_t n = m->patch_count;
+    float *direct = malloc(sizeof(float) * 3 * n), *irr = malloc(sizeof(float) * 3 * n);
+    enum { P = 2 * R };
+    float *pos = malloc(sizeof(float) * 3 * P), *nrm = malloc(sizeof(float) * 3 * P),
+          *got = malloc(sizeof(float) * 3 * P);
+    if (!gl || !rt || !vol || !direct || !irr || !pos || !nrm || !got) goto out;
+    for (size_t i = 0; i < (size_t)n * 3; i++) direct[i] = (float)(2.0 * radm_synth_uniform(&rng));
+    CHECK_EQ_INT(radm_runtime_irradiance(rt, direct, irr, &err), RADM_OK);
+    CHECK_EQ_INT(radm_volume_update_with(vol, irr, direct, &err), RADM_OK);
+    CHECK_EQ_INT(radm_gl_set_direct(gl, direct, &err), RADM_OK);
+    CHECK_EQ_INT(radm_gl_solve(gl, 0, NULL, &err), RADM_OK);
+    const double h = radm_volume_cell(vol);
+    static const float axis_n[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+    for (uint32_t i = 0; i < P; i++) {
+        const uint64_t c = slot[i % R] / 6;
+        const uint64_t v[3] = {c % X, c / X % Y, c / X / Y};
+        /* the first half at the receivers' own cell centres, the rest a little off them */
+        const double off = i < R ? 0.5 : 0.2 + 0.6 * radm_synth_uniform(&rng);
+        for (int k = 0; k < 3; k++) {
+            pos[3 * i + k] = (float)(m->grid_origin[k] + h * ((double)v[k] + off));
+            nrm[3 * i + k] = axis_n[slot[i % R] % 6][k];
+        }
+    }
+    CHECK_EQ_INT(radm_gl_volume_sample_points(gl, pos, nrm, P, got, &err), RADM_OK);
+    double mean = 0.0, worst = 0.0;
+    int nonzero = 0;
+    float *want = malloc(sizeof(float) * 3 * P);
+    for (uint32_t i = 0; want && i < P; i++) radm_volume_sample(vol, &pos[3 * i], &nrm[3 * i], &want[3 * i]);
+    for (uint32_t i = 0; want && i < 3 * P; i++) mean += fabs(want[i]) / (3.0 * P);
+    for (uint32_t i = 0; want && i < 3 * P; i++) {
+        worst = fmax(worst, fabs((double)got[i] - want[i]) / (mean > 0 ? mean : 1));
+        nonzero += want[i] != 0.0f;
+    }
+    fprintf(stderr, "receivers: GL volume vs radm_volume at %d points: worst %.3g of the mean\n", P, worst);
+    CHECK(nonzero > P);
+    CHECK_LE(worst, 2e-2);
+    free(want);
+out:
+    free(direct);
+    free(irr);
+    free(pos);
+    free(nrm);
+    free(got);
+    radm_volume_destroy(vol);
+    radm_runtime_destroy(rt);
+    radm_gl_destroy(gl);
+    free(l.bytes);
+}
+
 RADM_TESTS(test_gl_matches_cpu, test_gl_matches_cpu_on_files, test_gl_textures_compressed,
            test_gl_damaged_refused_before_gl, test_gl_missing_s3tc, test_gl_mesa_rule_matches_llvmpipe,
-           test_gl_rule_probe, test_gl_volume_matches_cpu, test_gl_ambient_state, test_gl_contexts_and_misuse,
-           test_gl_one_allocator, test_gl_release_context)
+           test_gl_rule_probe, test_gl_volume_matches_cpu, test_gl_volume_receivers, test_gl_ambient_state,
+           test_gl_contexts_and_misuse, test_gl_one_allocator, test_gl_release_context)
