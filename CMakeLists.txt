@@ -10,7 +10,7 @@
 cmake_minimum_required(VERSION 3.25)
 # C only: the installed libraries (container, runtimes) need nothing else;
 # the tools and the bake add C++ for their thin shims (below).
-project(radm VERSION 0.1.0 LANGUAGES C
+project(radm VERSION 0.2.0 LANGUAGES C
         DESCRIPTION "Precomputed radiosity transfer in a compact BC1 container")
 
 set(CMAKE_C_STANDARD 11)
