@@ -17,6 +17,7 @@ struct radm_volume {
     size_t voxels; /* X * Y * Z */
     float *value;  /* [axis][voxel][4]: rgb, coverage (0 or 1) */
     radm_faces_ faces;
+    float *light; /* gather volumes: per patch D + albedo x irradiance, each frame (allocated at create) */
     size_t heap_bytes;
 };
 
@@ -68,7 +69,16 @@ radm_result radm_volume_create(const radm_asset *asset, const radm_allocator *al
         radm_volume_destroy(v);
         return r;
     }
-    v->heap_bytes = sizeof *v + v->voxels * RADM_AXIS_COUNT * 4 * sizeof(float) +
+    if (v->faces.gather) {
+        v->light = radm_rt_alloc_zero_(&al, (size_t)m->patch_count ? (size_t)m->patch_count : 1, 3 * sizeof(float));
+        if (!v->light) {
+            radm_volume_destroy(v);
+            return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "irradiance volume", UINT64_MAX,
+                                  "out of memory for %u patches", m->patch_count);
+        }
+    }
+    v->heap_bytes = (v->light ? (size_t)m->patch_count * 3 * sizeof(float) : 0) + sizeof *v +
+                    v->voxels * RADM_AXIS_COUNT * 4 * sizeof(float) +
                     (size_t)v->faces.slots * (sizeof(uint64_t) + sizeof(uint32_t)) +
                     (size_t)v->faces.entries * (sizeof(uint32_t) + sizeof(float));
     *out = v;
@@ -82,6 +92,7 @@ void radm_volume_destroy(radm_volume *v)
     const radm_faces_mem_ mem = {faces_zalloc, faces_release, &al};
     radm_faces_free_(&mem, &v->faces);
     radm_rt_release_(&al, v->value);
+    radm_rt_release_(&al, v->light);
     radm_rt_release_(&al, v);
 }
 
@@ -102,21 +113,24 @@ radm_result radm_volume_update_with(radm_volume *v, const float *irradiance, con
     radm_result r = radm_rt_check_finite_(irradiance, n, "irradiance", err);
     if (r == RADM_OK && f->gather) r = radm_rt_check_finite_(direct, n, "direct", err);
     if (r != RADM_OK) return r;
+    /* a gather volume's receivers take the patches' light without emission,
+     * D + T D (T D = albedo x irradiance), worked out once per patch */
+    const float *src = irradiance;
+    if (f->gather) {
+        const radm_patch *pa = v->asset->patches;
+        for (uint32_t p = 0; p < n; p++)
+            for (int c = 0; c < 3; c++)
+                v->light[(size_t)p * 3 + c] =
+                    direct[(size_t)p * 3 + c] + pa[p].albedo[c] * irradiance[(size_t)p * 3 + c];
+        src = v->light;
+    }
     /* every listed slot is written each frame; the others stay zero from create */
-    const radm_patch *pa = v->asset->patches;
     for (uint32_t i = 0; i < f->slots; i++) {
         const uint64_t s = f->slot[i];
         float *val = &v->value[face_index(v, (uint32_t)(s % 6), s / 6) * 4];
         float acc[3] = {0, 0, 0};
-        if (f->gather) /* the patches' light without emission: D + T D, T D = albedo x irradiance */
-            for (uint32_t e = f->first[i]; e < f->first[i + 1]; e++) {
-                const size_t p = f->patch[e];
-                for (int c = 0; c < 3; c++)
-                    acc[c] += f->weight[e] * (direct[p * 3 + c] + pa[p].albedo[c] * irradiance[p * 3 + c]);
-            }
-        else
-            for (uint32_t e = f->first[i]; e < f->first[i + 1]; e++)
-                for (int c = 0; c < 3; c++) acc[c] += f->weight[e] * irradiance[(size_t)f->patch[e] * 3 + c];
+        for (uint32_t e = f->first[i]; e < f->first[i + 1]; e++)
+            for (int c = 0; c < 3; c++) acc[c] += f->weight[e] * src[(size_t)f->patch[e] * 3 + c];
         for (int c = 0; c < 3; c++) val[c] = acc[c];
         val[3] = 1.0f;
     }

@@ -261,11 +261,13 @@ def case_threads():
     for t in ("1", "2"):
         os.makedirs(w("t" + t))
         bake(CORNELL, "out.gltf", "--patches", "300", "--threads", t, cwd=w("t" + t))
-    for f in ("out.radm", "out.gltf"):
+        bake(CORNELL, "rcv.gltf", "--patches", "300", "--receivers", "2", "--threads", t, cwd=w("t" + t))
+    for f in ("out.radm", "out.gltf", "rcv.radm", "rcv.gltf"):
         with open(w("t1", f), "rb") as a, open(w("t2", f), "rb") as b:
             check(a.read() == b.read(), "%s differs between --threads 1 and 2" % f)
-    print("threads: out.radm (%d bytes) and out.gltf identical for 1 and 2 threads"
-          % os.path.getsize(w("t1", "out.radm")))
+    check(any(s["name"] == "RCVR" for s in info(w("t1", "rcv.radm"))["sections"]), "--receivers wrote no RCVR")
+    print("threads: out.radm (%d bytes), rcv.radm with receivers (%d bytes) and their glTFs identical for 1 and "
+          "2 threads" % (os.path.getsize(w("t1", "out.radm")), os.path.getsize(w("t1", "rcv.radm"))))
 
 
 def case_leaveout():

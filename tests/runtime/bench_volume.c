@@ -189,14 +189,19 @@ static int bench_file(const char *path, int k, int have_gl)
         fprintf(stderr, "%s: %s\n", path, err.message);
         return 1;
     }
-    double ts[64], tv[64];
+    double ts[64], tv[64], tu[64];
     for (int i = 0; i < k; i++) {
         double t0 = now_ms();
         radm_runtime_solve(rt, direct, out, &err);
         ts[i] = now_ms() - t0;
         t0 = now_ms();
         radm_runtime_irradiance(rt, direct, out, &err);
-        radm_volume_update(vol, out, &err);
+        const double t1 = now_ms();
+        if (radm_volume_update_with(vol, out, direct, &err) != RADM_OK) {
+            fprintf(stderr, "%s: %s\n", path, err.message);
+            return 1;
+        }
+        tu[i] = now_ms() - t1;
         tv[i] = now_ms() - t0;
     }
     const size_t pts = 1u << 20;
@@ -214,10 +219,14 @@ static int bench_file(const char *path, int k, int have_gl)
         sink += s[0];
     }
     const double ns_point = (now_ms() - t0) * 1e6 / (double)pts;
-    printf("%s: %u patches, grid %u x %u x %u (%.1f MiB volume)\n", path, n, a.meta.grid_dims[0], a.meta.grid_dims[1],
-           a.meta.grid_dims[2], (double)radm_volume_memory_bytes(vol) / 1048576.0);
-    printf("  cpu (1 thread): solve %.3f ms; irradiance + volume update %.3f ms; sample %.1f ns/point (sum %.3g)\n",
-           median(ts, k), median(tv, k), ns_point, sink);
+    uint32_t vd[3];
+    radm_volume_dims(vol, vd);
+    printf("%s: %u patches, volume %u x %u x %u (%.1f MiB; %u receivers, %u weights)\n", path, n, vd[0], vd[1], vd[2],
+           (double)radm_volume_memory_bytes(vol) / 1048576.0, a.receiver_count, a.receiver_entries);
+    printf(
+        "  cpu (1 thread): solve %.3f ms; irradiance + volume update %.3f ms (the update alone %.3f ms); sample "
+        "%.1f ns/point (sum %.3g)\n",
+        median(ts, k), median(tv, k), median(tu, k), ns_point, sink);
     if (have_gl) {
         radm_gl *gl = NULL;
         if (radm_gl_create(&a, radm_gl_context_get_proc, NULL, &gl, &err) != RADM_OK ||

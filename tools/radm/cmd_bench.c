@@ -549,6 +549,10 @@ static int parse_args(int argc, char **argv, bench_args *a)
     const radm_cli_spec spec = {
         .cmd = cmd, .usage = usage, .options = options, .option_count = RADM_CLI_COUNT(options)};
     for (int i = 2; i < argc; i++) {
+        if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) { /* radm bench runtime --help */
+            printf("usage: %s\n\n%s", usage, help);
+            return RADM_CLI_HELP;
+        }
         const int r = radm_cli_parse_option(&spec, argc, argv, &i);
         if (r < 0) return RADM_EXIT_USAGE;
         if (r == 0) return radm_cli_usage(cmd, usage, "unknown option '%s'", argv[i]);
