@@ -104,7 +104,8 @@ def case_usage():
            ["--threshold", "-1"], ["--threshold", "0"], ["--order", "bogus"], ["--split", "half"],
            ["--log-range", "wide"], ["--encoder", "nvtt"], ["--decoder", "intel"], ["--feed", "both"],
            ["--patches", "0"], ["--voxel", "-1"], ["--tile", "6"], ["--threads", "0"],
-           ["--max-memory", "lots"], ["--bogus"]]
+           ["--max-memory", "lots"], ["--receivers", "1"], ["--receivers", "9"], ["--receiver-rays", "64"],
+           ["--receivers", "2", "--distributed"], ["--bogus"]]
     for opts in bad:
         _, err = run(2, A.radm, "bake", CORNELL, "-o", "u.gltf", *opts)
         check("usage: radm bake" in err, "%s: no usage on stderr: %s" % (opts, err))

@@ -257,6 +257,10 @@ static int parse_args(int argc, char **argv, bake_args *a)
     a->po.bake.target_patches = (uint32_t)patches;
     a->po.bake.receivers = (uint32_t)receivers;
     a->po.bake.receiver_rays = (uint32_t)receiver_rays;
+    if (receivers && a->distributed)
+        return radm_cli_usage("bake", USAGE,
+                              "--receivers is not in the distributed bake yet: bake without --distributed");
+    if (receiver_rays && !receivers) return radm_cli_usage("bake", USAGE, "--receiver-rays needs --receivers N");
     a->po.bake.threads = (uint32_t)threads;
     a->po.compress.tile_size = (uint32_t)tile;
     if (!a->in) return radm_cli_usage("bake", USAGE, "no input scene");
