@@ -291,6 +291,19 @@ static radm_result plan_on(const radm_scene *scene, const radm_bake_options *opt
     return RADM_OK;
 }
 
+/* The walk a plan or bake runs on: the caller's (o->walk), or *own, opened
+ * here for the call (the caller closes it). */
+static radm_result walk_of(const radm_scene *scene, const radm_bake_options *o, radm_patch_walk **own,
+                           radm_patch_walk **w, radm_error *err)
+{
+    *own = NULL;
+    *w = o->walk;
+    if (*w) return RADM_OK;
+    radm_result r = radm_patch_walk_open(scene, NULL, own, err);
+    *w = *own;
+    return r;
+}
+
 radm_result radm_bake_plan_make(const radm_scene *scene, const radm_bake_options *opts, radm_bake_plan *plan,
                                 radm_error *err)
 {
@@ -299,9 +312,9 @@ radm_result radm_bake_plan_make(const radm_scene *scene, const radm_bake_options
     if (opts) o = *opts;
     o.threads = radm_threads_resolve(o.threads);
     if (!scene) return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "plan", UINT64_MAX, "no scene");
-    radm_patch_walk *own = NULL;
-    radm_result r = o.walk ? RADM_OK : radm_patch_walk_open(scene, NULL, &own, err);
-    if (r == RADM_OK) r = plan_on(scene, &o, o.walk ? o.walk : own, plan, err);
+    radm_patch_walk *own = NULL, *w = NULL;
+    radm_result r = walk_of(scene, &o, &own, &w, err);
+    if (r == RADM_OK) r = plan_on(scene, &o, w, plan, err);
     radm_patch_walk_close(own);
     return r;
 }
@@ -317,9 +330,9 @@ radm_result radm_bake_run(const radm_scene *scene, const radm_bake_options *opts
     if (!scene) return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "bake", UINT64_MAX, "no scene");
     radm_bake_options o = {0};
     if (opts) o = *opts;
-    radm_patch_walk *own = NULL;
-    radm_result r = o.walk ? RADM_OK : radm_patch_walk_open(scene, NULL, &own, err);
-    if (r == RADM_OK) r = run_on(scene, &o, o.walk ? o.walk : own, out, err);
+    radm_patch_walk *own = NULL, *w = NULL;
+    radm_result r = walk_of(scene, &o, &own, &w, err);
+    if (r == RADM_OK) r = run_on(scene, &o, w, out, err);
     radm_patch_walk_close(own);
     return r;
 }

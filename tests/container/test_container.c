@@ -821,6 +821,39 @@ static void test_receivers_section(void)
         if (a.sections[i].type == RADM_SECTION_RCVR) sec = &a.sections[i];
     CHECK(sec && sec->size == 32 + 3 * 8 + 4 * 4 + 5 * 8);
     CHECK(sec && !(sec->flags & RADM_SECTION_FLAG_REQUIRED)); /* a reader that does not know it goes on */
+    /* a file whose RCVR bytes are wrong but whose CRCs agree (as a writer
+     * with a bug would make it): the validator names the rule, spec 11a */
+    if (sec) {
+        const uint64_t o = sec->offset;
+        struct {
+            uint64_t at;
+            uint32_t value;
+            radm_problem_id id;
+        } bad_bytes[] = {{o + 0, 4, RADM_PROBLEM_RCVR_SIZE},                   /* R: the size no longer fits */
+                         {o + 16, 1, RADM_PROBLEM_RCVR_SIZE},                  /* a reserved field */
+                         {o + 32 + 8, 0, RADM_PROBLEM_RCVR_SLOT},              /* slot 1 below slot 0 */
+                         {o + 32 + 24 + 16 + 16, 40, RADM_PROBLEM_RCVR_ENTRY}, /* patch 4 past N */
+                         {o + 32 + 24 + 16 + 20, 0x7FC00000u, RADM_PROBLEM_RCVR_ENTRY}}; /* weight 0 NaN */
+        for (size_t b = 0; b < sizeof bad_bytes / sizeof bad_bytes[0]; b++) {
+            uint8_t *copy = malloc(size);
+            memcpy(copy, bytes, size);
+            for (int k = 0; k < 4; k++) copy[bad_bytes[b].at + (uint64_t)k] = (uint8_t)(bad_bytes[b].value >> (8 * k));
+            synth_fix_crcs(copy, size);
+            collected c = {0};
+            CHECK_MSG(radm_validate(copy, size, collect, &c) >= 1, "RCVR byte %llu: valid",
+                      (unsigned long long)(bad_bytes[b].at - o));
+            CHECK_MSG(c.count >= 1 && c.ids[0] == bad_bytes[b].id && strcmp(c.spec[0], "11a") == 0,
+                      "RCVR byte %llu: problem %d (spec %s)", (unsigned long long)(bad_bytes[b].at - o),
+                      c.count ? (int)c.ids[0] : -1, c.count ? c.spec[0] : "");
+            radm_asset back;
+            memset(&err, 0, sizeof err);
+            CHECK(radm_parse(copy, size, &back, &err) != RADM_OK);
+            CHECK_MSG(strstr(err.where, "section RCVR") != NULL && err.offset >= o && err.offset < o + sec->size,
+                      "RCVR byte %llu: parse names %s at %llu", (unsigned long long)(bad_bytes[b].at - o), err.where,
+                      (unsigned long long)err.offset);
+            free(copy);
+        }
+    }
     free(bytes);
     /* each rule broken on its own */
     struct {
