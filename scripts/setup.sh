@@ -25,6 +25,7 @@ DEBIAN_PACKAGES=(
   python3                           # the reference decoder from the spec
   strace                            # kills a re-bake at each rename (tests/bake_cli, case files)
   clang-format-14                   # tests/format: the sources as clang-format 14 writes them
+  chromium                          # tests/web: the web viewer in headless Chromium (WebGL 2 by SwiftShader)
 )
 
 missing=()
@@ -49,7 +50,8 @@ else
   echo "setup: all Debian packages present" >&2
 fi
 
-# npm packages for the tests (gltf-validator, @gltf-transform/cli, ajv), pinned by
+# npm packages for the tests (gltf-validator, @gltf-transform/cli, ajv, three and
+# playwright-core for tests/web and examples/web), pinned by
 # tools/node/package-lock.json, installed into the project folder.
 if [ ! -d tools/node/node_modules/gltf-validator ] || \
    [ tools/node/package-lock.json -nt tools/node/node_modules/.package-lock.json ]; then
