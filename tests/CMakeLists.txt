@@ -42,6 +42,6 @@ endfunction()
 
 # One folder per area; fixtures/ holds the bakes other tests share (ctest fixtures).
 foreach(dir bake bake_cli cli compress container distributed fixtures format gltf gltf_transform install render report runtime scenes
-            stability view)
+            stability view web)
   add_subdirectory(${dir})
 endforeach()
