@@ -291,17 +291,18 @@ static void ff_tiles_task(void *arg, uint32_t task)
     free(count);
 }
 
-/* The areas from pass 0's raw tiles (radm_formfactor.h: two steps of
- * A_i c_i = sum_j A_j a_ji from one face each, within [1/64, 16] faces):
+/* The areas from pass 0's raw tiles (radm_formfactor.h: two of
+ * radm_formfactor_area_step from radm_formfactor_area_prior):
  * each rank sums its rows into its columns, the process column adds its
  * rows' parts, the process row puts the columns together. */
-static void areas_from_tiles(const grid *g, const dmat *F, const double *cov, double *A)
+static void areas_from_tiles(const grid *g, const radm_ff_context *ctx, const dmat *F, const double *cov, double *A)
 {
     const uint32_t n = F->n;
     double *part = need(calloc((size_t)F->nloc + 1, sizeof(double)), "the areas");
     double *colsum = need(calloc((size_t)F->nloc + 1, sizeof(double)), "the areas");
     double *all = need(calloc((size_t)n + 1, sizeof(double)), "the areas");
-    for (uint32_t i = 0; i < n; i++) A[i] = 1.0;
+    double *A0 = need(calloc((size_t)n + 1, sizeof(double)), "the areas");
+    for (uint32_t i = 0; i < n; i++) A[i] = A0[i] = radm_formfactor_area_prior(ctx, i);
     for (int step = 0; step < 2; step++) {
         memset(part, 0, sizeof(double) * (size_t)F->nloc);
         for (int il = 0; il < F->mloc; il++) { /* rows in order, as the single process */
@@ -315,8 +316,9 @@ static void areas_from_tiles(const grid *g, const dmat *F, const double *cov, do
             for (int jl = 0; jl < F->nloc; jl++) all[l2g((size_t)jl, g->nb, g->myc, g->pc)] = colsum[jl];
         MPI_Allreduce(MPI_IN_PLACE, all, (int)n, MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
         for (uint32_t i = 0; i < n; i++)
-            if (cov[i] > 0) A[i] = fmin(fmax(all[i] / cov[i], 1.0 / 64.0), 16.0);
+            if (cov[i] > 0) A[i] = radm_formfactor_area_step(all[i], cov[i], A0[i], radm_ff_rays(ctx));
     }
+    free(A0);
     free(part);
     free(colsum);
     free(all);
@@ -351,7 +353,7 @@ static void ff_tiles_run(const grid *g, const radm_ff_context *ctx, dmat *F, dou
         if (pass == 0) {
             if (g->myc != 0) memset(mine, 0, sizeof(double) * n);
             MPI_Allreduce(mine, cov, (int)n, MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
-            areas_from_tiles(g, F, cov, A);
+            areas_from_tiles(g, ctx, F, cov, A);
         }
     }
     MPI_Allreduce(&lsum, lost, 1, MPI_UINT64_T, MPI_SUM, MPI_COMM_WORLD);

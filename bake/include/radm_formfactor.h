@@ -40,8 +40,10 @@
  *
  * Reciprocity A_i F_ij = A_j F_ji, with A_i the area of the surface patch i
  * stands for, measured by the rays themselves (A_i c_i = sum_j A_j a_ji,
- * c_i its coverage: the strip of a block's top in an edge voxel is a quarter
- * of a face, a slope more than one; radm_formfactor_compute's areas): each pair's exchange
+ * c_i its coverage, weighed against a straight-ray estimate where the
+ * patch's rays mostly meet the sky: radm_formfactor_area_step; the strip of
+ * a block's top in an edge voxel is a quarter of a face, a slope more than
+ * one; radm_formfactor_compute's areas): each pair's exchange
  * is the mean of its two directions' estimates, X_ij = (A_i a_ij + A_j
  * a_ji) / 2, and F_ij = X_ij / A_i (the two directions' disagreement is the
  * stats' max_asymmetry). Counting every patch as a whole face instead gave
@@ -149,6 +151,17 @@ double radm_formfactor_row_target(double rowsum, double coverage, uint32_t rays)
 /* Progress callback: fraction 0..1 of the rows done; called on the calling
  * thread only. A nonzero return stops the computation (RADM_ERROR_CANCELLED). */
 typedef int (*radm_ff_progress_fn)(void *user, double fraction);
+
+/* The geometric estimate of the area of the surface patch i stands for, in
+ * faces (within [1/64, 16]): 64 straight rays from its face into its voxel,
+ * each first hit on its own surface counting 1 / |n . axis| (at most 8); 1
+ * for a patch with no samples. Where the reciprocity steps of the areas
+ * start (radm_formfactor_compute, the distributed bake's tiles). */
+double radm_formfactor_area_prior(const radm_ff_context *ctx, uint32_t i);
+/* One step of the areas for one patch: (incoming + w prior) / (coverage +
+ * w), w = 128 / rays (the prior counts as 128 of its rays), within [1/64,
+ * 16]; incoming = sum_j A_j a_ji over the raw rows. */
+double radm_formfactor_area_step(double incoming, double coverage, double prior, uint32_t rays);
 
 /* All of F with `threads` threads (0 = one per online processor): each row
  * once (blocks of rows pulled from a shared counter), then reciprocity, the

@@ -555,17 +555,64 @@ static void row_stats(const float *F, uint32_t n, double *mn, double *mean, doub
  * themselves: reciprocity A_i a_ij = A_j a_ji summed over j gives
  * A_i c_i = sum_j A_j a_ji (c_i = sum_j a_ij, the patch's coverage): how
  * much of the others' rays land on it against how much of its own land on
- * them. Two steps of that fixed point from one face each (one row order: the
- * same doubles for any thread count), within [1/64, 16] faces; a patch that
- * sees nothing keeps one face. The strip of a block's top in an edge voxel
- * gets a quarter of a face, a slope more than one. */
-#define AREA_STEPS 2
+ * them. That says little where a patch's rays mostly meet the sky (c_i of
+ * 0.01: 20 rays), so each step weighs it against the geometric estimate
+ * A0_i (radm_formfactor_area_prior) counted as AREA_PRIOR_WEIGHT rays:
+ * A_i = (sum_j A_j a_ji + w A0_i) / (c_i + w), w = AREA_PRIOR_WEIGHT / R.
+ * Two steps from A0 (one row order: the same doubles for any thread count),
+ * within [1/64, 16] faces; a patch that sees nothing keeps A0. The strip of
+ * a block's top in an edge voxel gets a quarter of a face, a slope more
+ * than one. The plain fixed point from one face each (before) made a roof
+ * top of coverage 0.03 and the 10 cm riser on it oscillate (1 -> 12 -> 1.2
+ * and 0.09 -> 0.93 -> 0.10 faces) and reciprocity then cut the riser's row
+ * (Sponza with the sun: the exact patch model 0.83 of the path tracer's
+ * light per patch; 0.92 with this); an open roof's faces came out at
+ * 0.5-1.4 faces (test_areas_open_kerb). */
+#define AREA_STEPS        2
+#define AREA_PRIOR_RAYS   64u
+#define AREA_PRIOR_DEPTH  3.0   /* voxels: as deep as the patches' samples are looked for */
+#define AREA_PRIOR_WEIGHT 128.0 /* rays */
 
-static int areas_from_rays(const float *F, uint32_t n, const double *cov, double *A)
+double radm_formfactor_area_prior(const radm_ff_context *ctx, uint32_t i)
 {
-    double *acc = malloc(sizeof(double) * (n ? n : 1));
-    for (uint32_t i = 0; i < n; i++) A[i] = 1.0;
-    if (!acc) return 0;
+    if (i >= ctx->n) return 0.0;
+    const radm_bake_patch *P = &ctx->set->patches[i];
+    if (!P->samples) return 1.0;
+    const int dim = P->axis / 2, t1 = (dim + 1) % 3, t2 = (dim + 2) % 3;
+    const double sgn = (P->axis & 1) ? -1.0 : 1.0;
+    const double plane = (double)P->voxel[dim] + (sgn > 0 ? 1.0 : 0.0);
+    double acc = 0;
+    for (uint32_t k = 1; k <= AREA_PRIOR_RAYS; k++) {
+        double o[3], d[3] = {0, 0, 0};
+        o[dim] = plane + sgn * 1e-4;
+        o[t1] = (double)P->voxel[t1] + radm_halton(k, 2);
+        o[t2] = (double)P->voxel[t2] + radm_halton(k, 3);
+        d[dim] = -sgn;
+        uint32_t tri;
+        double t, y[3], c[3];
+        float b1, b2;
+        if (!first_hit(ctx, o, d, &t, y, c, &tri, &b1, &b2) || t > AREA_PRIOR_DEPTH + 1e-4) continue;
+        if (radm_patches_member(ctx->set, &ctx->rt, y, c, 1) != (int64_t)i) continue;
+        acc += fmin(1.0 / fmax(fabs(c[dim]), 1e-9), 8.0);
+    }
+    return fmin(fmax(acc / AREA_PRIOR_RAYS, 1.0 / 64.0), 16.0);
+}
+
+double radm_formfactor_area_step(double incoming, double coverage, double prior, uint32_t rays)
+{
+    const double w = rays ? AREA_PRIOR_WEIGHT / rays : 1.0;
+    return fmin(fmax((incoming + w * prior) / (coverage + w), 1.0 / 64.0), 16.0);
+}
+
+static int areas_from_rays(const radm_ff_context *ctx, const float *F, uint32_t n, const double *cov, double *A)
+{
+    double *acc = malloc(sizeof(double) * (n ? n : 1)), *A0 = malloc(sizeof(double) * (n ? n : 1));
+    if (!acc || !A0) {
+        free(acc);
+        free(A0);
+        return 0;
+    }
+    for (uint32_t i = 0; i < n; i++) A[i] = A0[i] = radm_formfactor_area_prior(ctx, i);
     for (int step = 0; step < AREA_STEPS; step++) {
         memset(acc, 0, sizeof(double) * n);
         for (uint32_t j = 0; j < n; j++) {
@@ -575,9 +622,10 @@ static int areas_from_rays(const float *F, uint32_t n, const double *cov, double
                 if (row[i] != 0.0f) acc[i] += aj * row[i];
         }
         for (uint32_t i = 0; i < n; i++)
-            if (cov[i] > 0) A[i] = fmin(fmax(acc[i] / cov[i], 1.0 / 64.0), 16.0);
+            if (cov[i] > 0) A[i] = radm_formfactor_area_step(acc[i], cov[i], A0[i], ctx->rays);
     }
     free(acc);
+    free(A0);
     return 1;
 }
 
@@ -641,7 +689,7 @@ radm_result radm_formfactor_compute(const radm_ff_context *ctx, uint32_t threads
     st.coverage_mean = n ? cm / n : 0;
     st.rays = (uint64_t)n * ctx->rays;
     double *A = areas ? areas : malloc(sizeof(double) * (n ? n : 1));
-    if (!A || !areas_from_rays(F, n, job.cov, A)) {
+    if (!A || !areas_from_rays(ctx, F, n, job.cov, A)) {
         if (A != areas) free(A);
         free(job.cov);
         free(job.lost);

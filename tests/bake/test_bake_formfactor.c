@@ -353,6 +353,63 @@ static void test_open_box_coverage(void)
     ffs_free(&f);
 }
 
+/* A roof under the sky with a low kerb on it (Sponza's roof tops and the
+ * risers on them): the kerb's top 0.2 voxels poke into the next layer, so
+ * its side faces there stand for a 0.2-face strip, and both it and the roof
+ * see mostly sky. The areas the form factors weigh by must be the surfaces'
+ * (0.18 faces for the strips, one face for the roof). The plain fixed point
+ * A_i c_i = sum_j A_j a_ji in two steps from one face each gave the strips
+ * 0.41 and the roof 0.84 (0.5-1.4 face by face: its faces' rays meet the
+ * kerb 20-60 times); from the straight rays' estimate alone 0.82. */
+static void test_areas_open_kerb(void)
+{
+    radm_scene *s = ts_new();
+    uint32_t m = ts_material(s, 0.5f, 0.5f, 0.5f, 0, 0, 0, 0);
+    const double h = 0.5, lo = 0.3, W = 6, y0 = 0.45, kh = 1.2 * h, z0 = 3.05, kt = 0.2, x0 = 1.3, x1 = 5.3;
+    square_y(s, lo, W, y0, 1, m);
+    const double kmn[3] = {x0, y0, z0}, kmx[3] = {x1, y0 + kh, z0 + kt};
+    ts_box(s, kmn, kmx, m, 0);
+    ffs f;
+    CHECK(ffs_make(&f, s, h, 2));
+    const double oy = f.ps.origin[1];
+    double strip = 0, roof = 0, strip_cov = 0, want = 0;
+    int ns = 0, nr = 0;
+    for (uint32_t i = 0; f.F && i < f.ps.count; i++) {
+        const radm_bake_patch *p = &f.ps.patches[i];
+        if (!p->samples) continue;
+        const double vy = oy + h * p->voxel[1], vx = f.ps.origin[0] + h * p->voxel[0];
+        double c = 0;
+        for (uint32_t j = 0; j < f.ps.count; j++) c += f.F[(size_t)i * f.ps.count + j];
+        /* a side face (+-z) of the kerb's top voxel layer, wholly along the kerb: its
+         * surface is the strip of the kerb's side above the layer's floor */
+        if (p->axis / 2 == 2 && vy > y0 && vy < y0 + kh && vy + h > y0 + kh && vx >= x0 && vx + h <= x1) {
+            strip += f.A[i];
+            want += (y0 + kh - vy) / h;
+            strip_cov += c;
+            ns++;
+        }
+        /* the roof's top faces two voxels or more from the kerb */
+        const double vz = f.ps.origin[2] + h * p->voxel[2];
+        if (p->axis == 2 && vy < y0 && vy + h > y0 && (vz + h < z0 - 2 * h || vz > z0 + kt + 2 * h) && vx > lo &&
+            vx + h < lo + W && vz > lo && vz + h < lo + W) {
+            roof += f.A[i];
+            nr++;
+        }
+    }
+    CHECK(ns >= 8 && nr >= 40);
+    if (ns && nr) {
+        strip /= ns;
+        roof /= nr;
+        strip_cov /= ns;
+        want /= ns;
+        fprintf(stderr, "  open kerb: %d strip faces, area %.3f faces (surface %.3f), row %.3f; %d roof faces %.3f\n",
+                ns, strip, want, strip_cov, nr, roof);
+        CHECK_NEAR(strip, want, 0.25 * want);
+        CHECK_NEAR(roof, 1.0, 0.1);
+    }
+    ffs_free(&f);
+}
+
 /* The Cornell box's patches: A F is symmetric (reciprocity with the
  * surfaces' areas) and F the same bytes with 1 and 2 threads; a raw row is
  * that patch's own estimate. */
@@ -429,5 +486,5 @@ static void test_symmetry_and_threads(void)
     ts_free(s);
 }
 
-RADM_TESTS(test_point_polygon_exact, test_parallel_squares, test_perpendicular_shared_edge,
+RADM_TESTS(test_point_polygon_exact, test_areas_open_kerb, test_parallel_squares, test_perpendicular_shared_edge,
            test_plane_sees_nothing_of_itself, test_closed_box_rowsum, test_open_box_coverage, test_symmetry_and_threads)
