@@ -44,6 +44,10 @@ static const golden_file files[] = {
     {"sparse_nan.radm", 0, RADM_PROBLEM_SPRS_VALUE, "sparse value NaN (any finite value of either sign is valid)"},
     {"emitter_index.radm", 0, RADM_PROBLEM_EMIT_INDEX, "emitter index past M"},
     {"stat_name.radm", 0, RADM_PROBLEM_STAT_FIELD, "statistic name with an upper-case letter"},
+    {"valid_receivers.radm", 1, RADM_PROBLEM_NONE, "valid_rgb plus an RCVR section: 5 receivers, S = 2, 9 entries"},
+    {"receiver_size.radm", 0, RADM_PROBLEM_RCVR_SIZE, "RCVR's R one more than its payload holds"},
+    {"receiver_slot.radm", 0, RADM_PROBLEM_RCVR_SLOT, "RCVR's slots 1 and 2 swapped (not increasing)"},
+    {"receiver_entry.radm", 0, RADM_PROBLEM_RCVR_ENTRY, "an RCVR weight NaN"},
 };
 
 size_t golden_count(void) { return sizeof files / sizeof files[0]; }
@@ -74,6 +78,40 @@ static int build_synth(const synth_params *p, const radm_extra_section *extra, u
             s.desc.extra_count = 1;
             s.desc.extras = extra;
         }
+        radm_error err = {0};
+        rc = radm_write_memory(&s.desc, bytes, size, &err) == RADM_OK ? 0 : -1;
+    }
+    synth_free(&s);
+    return rc;
+}
+
+/* valid_rgb's file plus the receivers of valid_receivers.radm (SPEC 11a):
+ * five receivers on the S = 2 fine grid, their slots increasing, entries
+ * over increasing patch indices, each receiver's weights summing to <= 1. */
+static int build_receivers(const synth_params *p, uint8_t **bytes, size_t *size)
+{
+    synth s;
+    int rc = synth_make(&s, p);
+    static const uint32_t first[6] = {0, 2, 3, 5, 8, 9};
+    static const uint32_t patch[9] = {0, 3, 1, 2, 39, 4, 5, 6, 38};
+    static const float weight[9] = {0.25f, 0.5f, 1.0f, 0.125f, 0.75f, 0.3f, 0.3f, 0.3f, 1e-3f};
+    uint64_t slot[5];
+    if (rc == 0) {
+        const uint64_t X = 2ull * s.desc.meta.grid_dims[0], Y = 2ull * s.desc.meta.grid_dims[1],
+                       Z = 2ull * s.desc.meta.grid_dims[2];
+        /* cells (0, 0, 0), (1, 0, 0), (X - 1, Y - 1, 0), (0, 0, 1) and the grid's last */
+        slot[0] = 0 * 6 + RADM_AXIS_POS_Y;
+        slot[1] = 1 * 6 + RADM_AXIS_NEG_X;
+        slot[2] = ((X - 1) + X * (Y - 1)) * 6 + RADM_AXIS_POS_Z;
+        slot[3] = (X * Y) * 6 + RADM_AXIS_NEG_Y;
+        slot[4] = (X * Y * Z - 1) * 6 + 5;
+        s.desc.receiver_count = 5;
+        s.desc.receiver_subdiv = 2;
+        s.desc.receiver_rays = 64;
+        s.desc.receiver_slot = slot;
+        s.desc.receiver_first = first;
+        s.desc.receiver_patch = patch;
+        s.desc.receiver_weight = weight;
         radm_error err = {0};
         rc = radm_write_memory(&s.desc, bytes, size, &err) == RADM_OK ? 0 : -1;
     }
@@ -159,9 +197,11 @@ int golden_build(size_t index, uint8_t **bytes, size_t *size)
         radm_extra_section e = {RADM_FOURCC('X', 'T', 'R', 'A'), 1, xtra, sizeof xtra};
         return build_synth(&rgb_params, &e, bytes, size);
     }
+    if (!strcmp(name, "valid_receivers.radm")) return build_receivers(&rgb_params, bytes, size);
+    const int rcvr = !strncmp(name, "receiver_", 9);
     uint8_t *b = NULL;
     size_t n = 0;
-    if (build_synth(&rgb_params, NULL, &b, &n) != 0) return -1;
+    if ((rcvr ? build_receivers(&rgb_params, &b, &n) : build_synth(&rgb_params, NULL, &b, &n)) != 0) return -1;
     if (!strcmp(name, "valid_rgb.radm")) {
         *bytes = b;
         *size = n;
@@ -279,7 +319,25 @@ int golden_build(size_t index, uint8_t **bytes, size_t *size)
         wr32(b + emit + 8, msize);
     else if (!strcmp(name, "stat_name.radm"))
         b[stat] = 'T';
-    else {
+    else if (rcvr) {
+        const radm_section_info *rs = radm_find_section(a, RADM_SECTION_RCVR);
+        const uint64_t rv = rs ? rs->offset : 0;
+        const uint32_t R = a->receiver_count;
+        if (!rs) {
+            free(a);
+            free(b);
+            return -1;
+        }
+        if (!strcmp(name, "receiver_size.radm"))
+            wr32(b + rv, R + 1);
+        else if (!strcmp(name, "receiver_slot.radm")) {
+            uint8_t tmp[8];
+            memcpy(tmp, b + rv + 32 + 8, 8);
+            memcpy(b + rv + 32 + 8, b + rv + 32 + 16, 8);
+            memcpy(b + rv + 32 + 16, tmp, 8);
+        } else /* receiver_entry.radm: the first weight */
+            wr32(b + rv + 36 + 12 * (uint64_t)R + 4 * (uint64_t)a->receiver_entries, 0x7FC00000u);
+    } else {
         free(a);
         free(b);
         return -1;

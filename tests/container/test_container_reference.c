@@ -60,6 +60,51 @@ static void test_reference_agrees(void)
     compare_file("valid_grey.radm");
     compare_file("valid_rgb.radm");
     compare_file("valid_unknown_optional.radm");
+    compare_file("valid_receivers.radm");
+}
+
+/* The fine receivers (SPEC 11a) of valid_receivers.radm as the reference
+ * reads them: every entry's receiver, slot, cell, direction, patch and
+ * weight equal to the library's arrays, none missing or extra. */
+static void test_reference_receivers(void)
+{
+    char path[4096], out[] = "ref-receivers.txt", cmd[12288];
+    snprintf(path, sizeof path, "%s/radm/valid_receivers.radm", RADM_TEST_DATA);
+    snprintf(cmd, sizeof cmd, "\"%s\" \"%s\" receivers \"%s\" > \"%s\"", RADM_PYTHON, RADM_REFERENCE, path, out);
+    CHECK_EQ_INT(system(cmd), 0);
+    radm_file_bytes fb;
+    radm_error err = {0};
+    CHECK_EQ_INT(radm_file_read(path, &fb, &err), RADM_OK);
+    radm_asset *a = calloc(1, sizeof *a);
+    CHECK(a != NULL);
+    if (!a) return;
+    CHECK_EQ_INT(radm_parse(fb.data, fb.size, a, &err), RADM_OK);
+    FILE *f = fopen(out, "r");
+    CHECK(f != NULL);
+    unsigned subdiv = 0, rays = 0;
+    CHECK(f && fscanf(f, "subdiv %u rays %u", &subdiv, &rays) == 2);
+    CHECK_EQ_INT(subdiv, a->receiver_subdiv);
+    CHECK_EQ_INT(rays, a->receiver_rays);
+    CHECK(a->receiver_count == 5 && a->receiver_entries == 9);
+    const uint64_t X = (uint64_t)a->meta.grid_dims[0] * subdiv, Y = (uint64_t)a->meta.grid_dims[1] * subdiv;
+    unsigned r, ci, cj, ck, dir, patch;
+    unsigned long long slot;
+    double w;
+    uint32_t k = 0;
+    while (f && fscanf(f, "%u %llu %u %u %u %u %u %lg", &r, &slot, &ci, &cj, &ck, &dir, &patch, &w) == 8) {
+        CHECK(r < a->receiver_count && k < a->receiver_entries);
+        if (!(r < a->receiver_count && k < a->receiver_entries)) break;
+        CHECK(k >= a->receiver_first[r] && k < a->receiver_first[r + 1]);
+        CHECK(slot == a->receiver_slot[r]);
+        CHECK(slot == ((ci + X * (cj + Y * (uint64_t)ck)) * 6 + dir));
+        CHECK_EQ_INT(patch, a->receiver_patch[k]);
+        CHECK((float)w == a->receiver_weight[k]);
+        k++;
+    }
+    CHECK_EQ_INT(k, a->receiver_entries);
+    if (f) fclose(f);
+    free(a);
+    radm_file_release(&fb);
 }
 
 /* A file `radm bake` wrote (RADM_REFERENCE_TEST_FILE, set by ctest from the
@@ -73,4 +118,4 @@ static void test_reference_agrees_on_baked(void)
     compare_path(path, "baked.radm");
 }
 
-RADM_TESTS(test_reference_agrees, test_reference_agrees_on_baked)
+RADM_TESTS(test_reference_agrees, test_reference_receivers, test_reference_agrees_on_baked)

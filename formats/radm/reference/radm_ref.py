@@ -11,6 +11,12 @@ by entry.
                              order: "row col channel patch_row patch_col value"
                              (T when META transfer is 0; G, the irradiance
                              form with T = diag(albedo) G, when it is 1)
+    radm_ref.py receivers FILE
+                             print the fine receivers (SPEC 11a): a line
+                             "subdiv S rays R", then one line per entry:
+                             "receiver slot cell_i cell_j cell_k direction
+                             patch weight" (nothing after the first line
+                             when the file has no RCVR section)
 """
 import math
 import struct
@@ -117,6 +123,7 @@ class Radm:
         self.read_sparse()
         self.read_emit()
         self.read_prov_stat()
+        self.read_receivers()
 
     def u32(self, off):
         return struct.unpack_from("<I", self.d, off)[0]
@@ -140,7 +147,7 @@ class Radm:
         self.sections = {}
         end = dir_off + 32 * count
         required = {b"META": 1, b"PTCH": 1, b"PERM": 1, b"TDIR": 1, b"DENS": 1, b"SPRS": 1, b"EMIT": 1,
-                    b"PROV": 0, b"STAT": 0}
+                    b"PROV": 0, b"STAT": 0, b"RCVR": 0}
         for i in range(count):
             e = dir_off + 32 * i
             typ = d[e:e + 4]
@@ -333,6 +340,47 @@ class Radm:
                 names.add(name)
                 need(finite(struct.unpack_from("<d", s, 32 * i + 24)[0]), "12.2", i, "value")
 
+    def read_receivers(self):
+        """SPEC 11a: R receivers on the fine grid S times the voxels', each a
+        slot (cell linear index * 6 + direction) and weights to patches."""
+        self.receivers = []
+        self.subdiv = self.rays = 0
+        s = self.sections.get(b"RCVR")
+        if s is None:
+            return
+        need(len(s) >= 36, "11a", None, "RCVR size %d, under the 36 of a header and one receiver" % len(s))
+        R, E, S, rays = struct.unpack_from("<4I", s, 0)
+        need(s[16:32] == bytes(16), "11a", 16, "reserved")
+        need(R >= 1 and len(s) == 36 + 12 * R + 8 * E, "11a", 0,
+             "RCVR size %d, R %d and E %d need 36 + 12 R + 8 E" % (len(s), R, E))
+        need(2 <= S <= 8 and all(d * S <= 2**20 for d in self.dims), "11a", 8, "S %d" % S)
+        need(rays >= 1, "11a", 12, "rays 0")
+        X, Y, Z = (d * S for d in self.dims)
+        slots = struct.unpack_from("<%dQ" % R, s, 32)
+        first = struct.unpack_from("<%dI" % (R + 1), s, 32 + 8 * R)
+        patch = struct.unpack_from("<%dI" % E, s, 36 + 12 * R)
+        weight = struct.unpack_from("<%df" % E, s, 36 + 12 * R + 4 * E)
+        for r in range(R):
+            need(slots[r] < 6 * X * Y * Z and (r == 0 or slots[r] > slots[r - 1]), "11a", 32 + 8 * r,
+                 "receiver %d: slot %d past the fine grid or not increasing" % (r, slots[r]))
+        need(first[0] == 0 and first[R] == E and all(first[r] <= first[r + 1] for r in range(R)), "11a",
+             32 + 8 * R, "first: not 0 .. E non-decreasing")
+        for r in range(R):
+            total = 0.0
+            for k in range(first[r], first[r + 1]):
+                need(patch[k] < self.N and (k == first[r] or patch[k] > patch[k - 1]), "11a",
+                     36 + 12 * R + 4 * k, "receiver %d: patch %d out of range or order" % (r, patch[k]))
+                w = weight[k]
+                need(finite(w) and 0 < w <= 1, "11a", 36 + 12 * R + 4 * E + 4 * k,
+                     "receiver %d: weight %r not in (0, 1]" % (r, w))
+                total += w
+                cell, direction = divmod(slots[r], 6)
+                self.receivers.append((r, slots[r], cell % X, (cell // X) % Y, cell // (X * Y), direction,
+                                       patch[k], w))
+            need(total <= 1 + 1e-5, "11a", 36 + 12 * R + 4 * E + 4 * first[r],
+                 "receiver %d: weights sum to %r, over 1" % (r, total))
+        self.subdiv, self.rays = S, rays
+
     # ---- SPEC 9: one entry ----
     def dense(self, r, c, ch):
         tx, ty = c // self.ts, r // self.ts
@@ -356,7 +404,7 @@ class Radm:
 
 
 def main(argv):
-    if len(argv) != 3 or argv[1] not in ("check", "dump"):
+    if len(argv) != 3 or argv[1] not in ("check", "dump", "receivers"):
         sys.stderr.write(__doc__)
         return 2
     with open(argv[2], "rb") as f:
@@ -368,6 +416,11 @@ def main(argv):
         return 1
     if argv[1] == "check":
         print("%s: valid (N %d, M %d, channels %d)" % (argv[2], radm.N, radm.M, radm.C))
+        return 0
+    if argv[1] == "receivers":
+        out = ["subdiv %d rays %d" % (radm.subdiv, radm.rays)]
+        out += ["%d %d %d %d %d %d %d %r" % e for e in radm.receivers]
+        sys.stdout.write("\n".join(out) + "\n")
         return 0
     out = []
     for r in range(radm.M):
