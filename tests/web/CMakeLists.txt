@@ -6,7 +6,8 @@
 #   web_browser: headless Chromium (Debian's chromium, driven by playwright-core from
 #     tools/node) opens examples/web on a baked Cornell box: the WebGL 2 radiosity per patch
 #     against the CPU runtime's for the same direct light, a screenshot of the indirect light
-#     against `radm render`, a corrupted .radm shown as an error (web_browser.mjs).
+#     against `radm render` (a plain bake and one with --receivers 2), a corrupted .radm shown as
+#     an error (web_browser.mjs).
 # Both need node and tools/node's packages; the browser test also /usr/bin/chromium. Under
 # CI=true a missing one fails the test with the hint, elsewhere the test is Skipped
 # (tests/harness/require.sh).

@@ -44,11 +44,17 @@ const t0 = Date.now();
 run(args.radm, ['bake', args.cornell, '-o', path.join(work, 'cornell.glb'), '--patches', '1024', '--quiet']);
 fs.mkdirSync(path.join(work, 'gltf'));
 run(args.radm, ['bake', args.cornell, '-o', path.join(work, 'gltf', 'cornell.gltf'), '--patches', '300', '--quiet']);
+// The same patches with fine receivers (SPEC 11a): the browser's volume is then the receivers' grid.
+fs.mkdirSync(path.join(work, 'rcvr'), { recursive: true });
+run(args.radm, ['bake', args.cornell, '-o', path.join(work, 'rcvr', 'cornell.glb'), '--patches', '1024',
+  '--receivers', '2', '--receiver-rays', '32', '--quiet']);
 const light = JSON.parse(run(args.ref, ['light', path.join(work, 'cornell.glb'), work]));
-const render = (out, extra) => run(args.radm, ['render', path.join(work, 'cornell.glb'), '-o', path.join(work, out),
-  '--backend', 'cpu', '--indirect', 'volume', '--width', '256', '--height', '256', '--quiet', ...extra]);
+const render = (out, extra, glb = path.join(work, 'cornell.glb')) => run(args.radm, ['render', glb,
+  '-o', path.join(work, out), '--backend', 'cpu', '--indirect', 'volume', '--width', '256', '--height', '256',
+  '--quiet', ...extra]);
 render('render.exr', []);
 render('direct.exr', ['--direct-only']);
+render('render-rcvr.exr', [], path.join(work, 'rcvr', 'cornell.glb'));
 
 // Corrupted copies: one byte of the .radm flipped (sha256 left: the plugin's hash check), and the
 // same with the extension's sha256 updated (the container's own check must name the place).
@@ -133,6 +139,22 @@ try {
         `relative RMS ${cmp.rel_rms.toFixed(4)}, mean ratio ${cmp.mean_ratio.toFixed(4)}, ${cmp.pixels} pixels, ` +
         `${cmp.left_out} left out (emitter or clamped)`);
   await page.close();
+
+  // 3b. the same with the receivers' bake: its volume over the fine grid against radm render's
+  {
+    const r = await open('/work/rcvr/cornell.glb');
+    check(r.status.state === 'ready', `the page loads the receivers' bake (${r.status.message || r.status.state})`);
+    if (r.status.state !== 'ready') throw new Error(r.log.join('\n'));
+    await r.page.evaluate((d) => window.radmTest.indirectOnly(d), direct);
+    const rshot = path.join(work, 'browser-indirect-rcvr.png');
+    await r.page.locator('canvas').screenshot({ path: rshot });
+    const rc = JSON.parse(run(args.ref, ['compare', path.join(work, 'render-rcvr.exr'), path.join(work, 'direct.exr'), rshot,
+                                         String(EXPOSURE)]));
+    check(rc.rel_l1 <= REL_L1_MAX && rc.pixels > 0.8 * 256 * 256,
+          `receivers' bake: screenshot vs radm render (indirect light): relative L1 ${rc.rel_l1.toFixed(4)} ` +
+          `(limit ${REL_L1_MAX}), relative RMS ${rc.rel_rms.toFixed(4)}, mean ratio ${rc.mean_ratio.toFixed(4)}`);
+    await r.page.close();
+  }
 
   // 4. corrupted files: an error on the page
   for (const [name, expect] of [['bad-hash.gltf', /bad\.radm: SHA-256 differs/],
