@@ -7,17 +7,28 @@
 #include "check.h"
 #include "radm/container.h"
 
+/* Runs the reference's COMMAND on path into out, and parses path with the
+ * library (fb then holds its bytes; NULL when it cannot be read). */
+static radm_asset *run_both(const char *command, const char *path, const char *out, radm_file_bytes *fb)
+{
+    char cmd[12288];
+    snprintf(cmd, sizeof cmd, "\"%s\" \"%s\" %s \"%s\" > \"%s\"", RADM_PYTHON, RADM_REFERENCE, command, path, out);
+    CHECK_EQ_INT(system(cmd), 0);
+    radm_error err = {0};
+    CHECK_EQ_INT(radm_file_read(path, fb, &err), RADM_OK);
+    radm_asset *a = calloc(1, sizeof *a);
+    CHECK(a != NULL);
+    if (a) CHECK_EQ_INT(radm_parse(fb->data, fb->size, a, &err), RADM_OK);
+    return a;
+}
+
 static void compare_path(const char *path, const char *name)
 {
-    char out[4096], cmd[12288];
+    char out[4096];
     snprintf(out, sizeof out, "ref-%s.txt", name);
-    snprintf(cmd, sizeof cmd, "\"%s\" \"%s\" dump \"%s\" > \"%s\"", RADM_PYTHON, RADM_REFERENCE, path, out);
-    CHECK_EQ_INT(system(cmd), 0);
     radm_file_bytes fb;
-    radm_error err = {0};
-    CHECK_EQ_INT(radm_file_read(path, &fb, &err), RADM_OK);
-    radm_asset *a = calloc(1, sizeof *a);
-    CHECK_EQ_INT(radm_parse(fb.data, fb.size, a, &err), RADM_OK);
+    radm_asset *a = run_both("dump", path, out, &fb);
+    if (!a) return;
     FILE *f = fopen(out, "r");
     CHECK(f != NULL);
     if (!f) return;
@@ -68,17 +79,11 @@ static void test_reference_agrees(void)
  * weight equal to the library's arrays, none missing or extra. */
 static void test_reference_receivers(void)
 {
-    char path[4096], out[] = "ref-receivers.txt", cmd[12288];
+    char path[4096], out[] = "ref-receivers.txt";
     snprintf(path, sizeof path, "%s/radm/valid_receivers.radm", RADM_TEST_DATA);
-    snprintf(cmd, sizeof cmd, "\"%s\" \"%s\" receivers \"%s\" > \"%s\"", RADM_PYTHON, RADM_REFERENCE, path, out);
-    CHECK_EQ_INT(system(cmd), 0);
     radm_file_bytes fb;
-    radm_error err = {0};
-    CHECK_EQ_INT(radm_file_read(path, &fb, &err), RADM_OK);
-    radm_asset *a = calloc(1, sizeof *a);
-    CHECK(a != NULL);
+    radm_asset *a = run_both("receivers", path, out, &fb);
     if (!a) return;
-    CHECK_EQ_INT(radm_parse(fb.data, fb.size, a, &err), RADM_OK);
     FILE *f = fopen(out, "r");
     CHECK(f != NULL);
     unsigned subdiv = 0, rays = 0;
