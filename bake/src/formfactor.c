@@ -604,7 +604,21 @@ double radm_formfactor_area_step(double incoming, double coverage, double prior,
     return fmin(fmax((incoming + w * prior) / (coverage + w), 1.0 / 64.0), 16.0);
 }
 
-static int areas_from_rays(const radm_ff_context *ctx, const float *F, uint32_t n, const double *cov, double *A)
+typedef struct prior_job {
+    const radm_ff_context *ctx;
+    double *A0;
+} prior_job;
+
+/* Task t: patches 64 t .. 64 t + 63 (each its own rays: the same doubles for any thread count). */
+static void prior_task(void *arg, uint32_t t)
+{
+    prior_job *j = arg;
+    for (uint32_t i = t * 64u; i < t * 64u + 64u && i < j->ctx->n; i++)
+        j->A0[i] = radm_formfactor_area_prior(j->ctx, i);
+}
+
+static int areas_from_rays(const radm_ff_context *ctx, const float *F, uint32_t n, const double *cov, double *A,
+                           uint32_t threads)
 {
     double *acc = malloc(sizeof(double) * (n ? n : 1)), *A0 = malloc(sizeof(double) * (n ? n : 1));
     if (!acc || !A0) {
@@ -612,7 +626,9 @@ static int areas_from_rays(const radm_ff_context *ctx, const float *F, uint32_t 
         free(A0);
         return 0;
     }
-    for (uint32_t i = 0; i < n; i++) A[i] = A0[i] = radm_formfactor_area_prior(ctx, i);
+    prior_job pj = {ctx, A0};
+    radm_parallel_for(prior_task, &pj, (n + 63u) / 64u, threads);
+    memcpy(A, A0, sizeof(double) * n);
     for (int step = 0; step < AREA_STEPS; step++) {
         memset(acc, 0, sizeof(double) * n);
         for (uint32_t j = 0; j < n; j++) {
@@ -689,7 +705,7 @@ radm_result radm_formfactor_compute(const radm_ff_context *ctx, uint32_t threads
     st.coverage_mean = n ? cm / n : 0;
     st.rays = (uint64_t)n * ctx->rays;
     double *A = areas ? areas : malloc(sizeof(double) * (n ? n : 1));
-    if (!A || !areas_from_rays(ctx, F, n, job.cov, A)) {
+    if (!A || !areas_from_rays(ctx, F, n, job.cov, A, threads)) {
         if (A != areas) free(A);
         free(job.cov);
         free(job.lost);
