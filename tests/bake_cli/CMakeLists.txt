@@ -23,7 +23,7 @@ list(APPEND BAKE_CLI_CMD --node ${RADM_NODE} --validator ${PROJECT_SOURCE_DIR}/t
 # costs ~0.5 s) is labelled slow: usage 17 s, leaveout 19 s, validate 17 s;
 # the others take 3-13 s.
 set(BAKE_CLI_SLOW usage leaveout validate convergence)
-foreach(case usage input memory json threads leaveout tiles validate meshopt inf generator convergence perpatch
+foreach(case usage input memory json threads leaveout tiles validate meshopt inf generator convergence fins perpatch
              files convert)
   add_test(NAME bake_cli_${case}
            COMMAND ${BAKE_CLI_CMD} --work ${CMAKE_CURRENT_BINARY_DIR}/${case} ${case})

@@ -8,7 +8,7 @@ the baked glTF against the Khronos validator and `radm validate`.
                       [--assimp-models DIR] CASE
 
 Cases: usage, input, memory, json, threads, leaveout, tiles, validate, meshopt,
-inf, generator, convergence, perpatch, files. Exit 0 when every assertion holds; 1 with the failed one on
+inf, generator, convergence, fins, perpatch, files. Exit 0 when every assertion holds; 1 with the failed one on
 stderr otherwise."""
 import argparse
 import json
@@ -21,6 +21,8 @@ import subprocess
 import sys
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "harness"))
 import radmtest  # noqa: E402
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "stability"))
+import gltfmini  # noqa: E402
 
 A = None
 CORNELL = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "examples", "cornell", "cornell.gltf")
@@ -500,6 +502,49 @@ def case_convergence():
                                       % (n, r, 100 * e, 100 * i) for n, r, e, i in figs))
 
 
+def write_fins(path, n=12, gap=0.08, t=0.01, depth=0.3):
+    """A radiator: n fins t thick, gap apart and depth high on a base plate
+    (grey 0.8), lit from the front by a point light off to one side, no floor;
+    the camera looks at it from the front."""
+    q = gltfmini.quad
+    width = n * gap
+    base = q((0, 0, 0), (width, 0, 0), (width, 1, 0), (0, 1, 0))  # faces +z
+    fins = []
+    for i in range(n):
+        x0 = (i + 0.5) * gap - t / 2
+        x1 = x0 + t
+        fins += q((x0, 0, 0), (x0, 0, depth), (x0, 1, depth), (x0, 1, 0))  # faces -x
+        fins += q((x1, 0, 0), (x1, 1, 0), (x1, 1, depth), (x1, 0, depth))  # faces +x
+        fins += q((x0, 0, depth), (x1, 0, depth), (x1, 1, depth), (x0, 1, depth))  # the edge, +z
+    gltfmini.write(path, [{"tris": base, "albedo": (0.8, 0.8, 0.8)}, {"tris": fins, "albedo": (0.8, 0.8, 0.8)}],
+                   light=(0.25 * width, 0.5, 1.0, 2.0), camera=(0.5 * width, 0.5, 1.6))
+
+
+def case_fins():
+    """Detail finer than a voxel: a radiator whose fins are 0.08 m apart,
+    baked at about 200 patches (0.16 m voxels: the fins fill their voxels, no
+    patch stands for a fin's side or the plate between them). The display's
+    gathers there follow the light on between the fins until it reaches a
+    surface a patch stands for (or the sky), so the mean indirect light stays
+    near the path tracer's: 1.05 of it (the final gather 1.06); taking the
+    faces' light at the first hit (before) gave 0.31 (the final gather 0.18).
+    Both displays, against one reference."""
+    write_fins(w("fins.gltf"))
+    d = bake(w("fins.gltf"), "finsb.gltf", "--patches", "200")
+    check(d["voxel_size"] > 0.1, "the voxel (%.3f m) is not coarser than the fins' 0.08 m gap" % d["voxel_size"])
+    opts = ["--width", "64", "--height", "64", "--block", "8", "--json", "--quiet"]
+    c = one_object(run(0, A.radm, "compare", "finsb.gltf", "-o", "fc", "--spp", "256", *opts)[0])
+    g = one_object(run(0, A.radm, "compare", "finsb.gltf", "-o", "fg", "--indirect", "gather",
+                       "--reference", w("fc", "reference.exr"), *opts)[0])
+    for name, f in (("patches", c), ("gather", g)):
+        check(0.9 <= f["mean_indirect_ratio"] <= 1.15 and f["indirect_block_rel_rms"] < 0.3,
+              "fins, --indirect %s: mean indirect ratio %.3f (want 0.9-1.15), indirect block error %.3f (want < 0.3)"
+              % (name, f["mean_indirect_ratio"], f["indirect_block_rel_rms"]))
+    print("fins: %d patches of %.3f m; mean indirect ratio %.3f (gather %.3f), indirect block error %.1f%% (%.1f%%)"
+          % (d["patches"], d["voxel_size"], c["mean_indirect_ratio"], g["mean_indirect_ratio"],
+             100 * c["indirect_block_rel_rms"], 100 * g["indirect_block_rel_rms"]))
+
+
 def case_perpatch():
     """radm compare --per-patch on the Cornell box at about 300 patches: the
     per-patch figures (docs/CLI.md) exist and are finite; the exact float64
@@ -752,7 +797,7 @@ def case_convert():
 CASES = {"usage": case_usage, "input": case_input, "memory": case_memory, "json": case_json,
          "threads": case_threads, "leaveout": case_leaveout, "tiles": case_tiles,
          "validate": case_validate, "meshopt": case_meshopt, "inf": case_inf, "generator": case_generator,
-         "convergence": case_convergence, "perpatch": case_perpatch, "files": case_files,
+         "convergence": case_convergence, "fins": case_fins, "perpatch": case_perpatch, "files": case_files,
          "convert": case_convert}
 
 

@@ -276,12 +276,15 @@ static void emitter_irradiance(const bk_job *j, const float p[3], const float n[
  * voxel, whose faces beside it or of another orientation stand for other
  * surfaces. Its rays then reach as far as the scene goes, every hit brings
  * its own radiosity and a ray that meets nothing brings nothing: a final
- * gather at that point (the fins of the 2CylinderEngine were black there:
+ * gather at that point, whose hits on surfaces no patch stands for either
+ * carry the path on (hit_radiosity) (the fins of the 2CylinderEngine were black there:
  * its mean indirect light 0.79 of the path tracer's, 17% of its blocks under
  * half; 0.84 and 3% once points with no face nearby gathered; Sponza under
  * the sun had 48% of its indirect light on points without their own face,
  * which took their neighbours' faces: 0.88 of the path tracer's and 4.0% of
- * the blocks off by two, 0.96 and 1.0% once those gathered too). A gathered
+ * the blocks off by two, 0.96 and 1.0% once those gathered too; the
+ * engine 0.82 while those gathers' hits between fins brought their direct
+ * light alone, 1.02 with the paths carried on). A gathered
  * hit on an emitter brings no emission when the emitters are in the
  * point's direct term (feed direct): that would count their light twice. */
 #define GATHER_U 4 /* strata in sin^2 of the angle from the normal */
@@ -313,6 +316,64 @@ static void gather_direction(const float n[3], const float t[3], const float bt[
     for (int c = 0; c < 3; c++) d[c] = lx * t[c] + ly * bt[c] + lz * n[c];
 }
 
+/* How far the light between surfaces that no patch stands for is followed:
+ * at most this many bounces past a gather ray's hit (Russian roulette ends
+ * most paths long before; the cap bounds the time of a scene whose surfaces
+ * mostly have no patch). */
+#define CONTINUE_MAX 16
+
+static void hit_radiosity(const bk_job *j, const rt_hit *g, const float d[3], uint32_t key, int depth, float out[3]);
+
+/* The irradiance at a hit g that no patch stands for, by one cosine ray on
+ * (a path continued from the gather's ray: the next hit's radiosity, a ray
+ * that meets nothing brings nothing). key decorrelates the paths. */
+static void continued_irradiance(const bk_job *j, const rt_hit *g, uint32_t key, int depth, float out[3])
+{
+    float t[3], bt[3], o[3], d[3];
+    rt_onb(g->ng, t, bt);
+    rt_offset(j->rt, g->p, g->ng, o);
+    const uint32_t k1 = key * 0x9e3779b9u + (uint32_t)depth * 0x85ebca6bu;
+    const double u1 = gather_shift(k1), u2 = gather_shift(k1 ^ 0x68e31da4u);
+    const double r = sqrt(u1), ph = 6.283185307179586 * u2;
+    const float lx = (float)(r * cos(ph)), ly = (float)(r * sin(ph)), lz = (float)sqrt(fmax(0.0, 1.0 - u1));
+    for (int c = 0; c < 3; c++) d[c] = lx * t[c] + ly * bt[c] + lz * g->ng[c];
+    out[0] = out[1] = out[2] = 0.0f;
+    rt_hit h;
+    if (rt_intersect(j->rt, o, d, INFINITY, &h)) hit_radiosity(j, &h, d, k1, depth + 1, out);
+}
+
+/* The radiosity a gather ray's hit g sends back along -d: its emission
+ * (unless the emitters are the point's direct term), plus albedo x (its
+ * direct light, computed there, + its indirect light). The indirect light is
+ * the patches' where a patch stands for the hit's surface (indirect_at finds
+ * the face of its own voxel column); elsewhere (between an engine's fins, on
+ * a column or an arch finer than the voxel, where the bake lands no light)
+ * the path goes on for depth <= CONTINUE_MAX: one bounce always, then by
+ * Russian roulette on the albedo's largest channel (unbiased: a path that
+ * goes on is divided by its chance). Without it such a hit brought its
+ * direct light alone (and the light of faces beside it, which stand for
+ * other surfaces): the 2CylinderEngine's fins got 0.60 of the path tracer's
+ * indirect light. depth > CONTINUE_MAX takes the faces' light as found. */
+static void hit_radiosity(const bk_job *j, const rt_hit *g, const float d[3], uint32_t key, int depth, float out[3])
+{
+    const rt_scene *rt = j->rt;
+    float e[3] = {0, 0, 0}, alb[3], irr[3], ea[3] = {0, 0, 0}, ind[3];
+    if (!j->area_direct) rt_emission_seen(rt, g, d, e);
+    radm_scene_albedo_at(rt->s, g->tri, g->b1, g->b2, alb);
+    rt_punctual_irradiance(rt, g->p, g->ng, irr);
+    if (j->area_direct) rt_emitter_irradiance(rt, 2, g->p, g->ng, ea);
+    const int own = indirect_at(j, g->p, g->ng, ind) == 2;
+    if (!own && depth <= CONTINUE_MAX) {
+        const float amax = fmaxf(alb[0], fmaxf(alb[1], alb[2])), q = depth == 1 ? 1.0f : fminf(1.0f, amax);
+        ind[0] = ind[1] = ind[2] = 0.0f;
+        if (amax > 0.0f && (depth == 1 || gather_shift(key ^ 0x5bd1e995u) < q)) {
+            continued_irradiance(j, g, key, depth, ind);
+            for (int c = 0; c < 3; c++) ind[c] /= q;
+        }
+    }
+    for (int c = 0; c < 3; c++) out[c] = e[c] + alb[c] * (irr[c] + ea[c] + ind[c]);
+}
+
 /* With radm_render_options.final_gather, gathered_indirect is a final
  * gather: the same pattern of rays against the real triangles as far as the
  * scene goes. A ray that
@@ -327,9 +388,10 @@ static void gather_direction(const float n[3], const float t[3], const float bt[
  * point, which holds again the near walls the hits already brought (zdm2's
  * sunlit floors at 1.30 of the path tracer's indirect light where the
  * patches there gave 1.02). Measured in docs/BENCHMARKS.md ("The final
- * gather"): the indirect block error lower on eight of ten scenes (not the
- * engine's, whose fins no patch stands for), 8% grain per pixel on the
- * Cornell box at 256 rays a pixel. */
+ * gather"): with the paths carried on between surfaces no patch stands for
+ * (hit_radiosity), the indirect block error lower than the near field's on
+ * all ten real scenes, 8% grain per pixel on the Cornell box at 256 rays a
+ * pixel. */
 static void gathered_indirect(const bk_job *j, const rt_hit *h, uint32_t key, float out[3])
 {
     const rt_scene *rt = j->rt;
@@ -360,13 +422,11 @@ static void gathered_indirect(const bk_job *j, const rt_hit *h, uint32_t key, fl
         double sf = sqrt((double)rt_dot(dd, dd)) / h_vox - 1.0;
         sf = sf < 0 ? 0 : sf > 1 ? 1 : sf;
         double w = near ? 1.0 - sf * sf * (3.0 - 2.0 * sf) : 1.0;
-        float e[3] = {0, 0, 0}, alb[3], irr[3], ea[3] = {0, 0, 0}, ind[3];
-        if (!j->area_direct) rt_emission_seen(rt, &g, d, e);
-        radm_scene_albedo_at(rt->s, g.tri, g.b1, g.b2, alb);
-        rt_punctual_irradiance(rt, g.p, g.ng, irr);
-        if (j->area_direct) rt_emitter_irradiance(rt, 2, g.p, g.ng, ea);
-        indirect_at(j, g.p, g.ng, ind);
-        for (int c = 0; c < 3; c++) acc[c] += w * (e[c] + alb[c] * (irr[c] + ea[c] + ind[c])) + (1.0 - w) * far[c];
+        /* the near field's hits take the faces' light as found (a point
+         * with its own face has the patches' light to blend toward) */
+        float rad[3];
+        hit_radiosity(j, &g, d, key + (uint32_t)k * 0x2545f491u, near ? CONTINUE_MAX + 1 : 1, rad);
+        for (int c = 0; c < 3; c++) acc[c] += w * rad[c] + (1.0 - w) * far[c];
     }
     for (int c = 0; c < 3; c++) out[c] = (float)(acc[c] / GATHER_RAYS);
 }
