@@ -8,8 +8,8 @@
 #   bash scripts/bench-scenes.sh [--convergence] [--compare-only | --keep-references] [--out DIR] [NAME=FILE ...]
 #
 # --compare-only keeps the bakes and references already in DIR and runs the
-# image compares again, without the per-patch figures (after a change to the
-# display alone). --keep-references bakes again and runs every compare
+# compares again, the per-patch figures included (after a change to the
+# display alone: its figure at the patches changes with it). --keep-references bakes again and runs every compare
 # (per-patch figures included) against the path-traced references already in
 # DIR (after a change to the bake alone: the path tracer's image is the same).
 #
@@ -61,11 +61,7 @@ fi
 figures() {
   python3 - "$@" <<'EOF'
 import json, re, sys
-import os
 name, b, c, t = sys.argv[1], json.load(open(sys.argv[2])), json.load(open(sys.argv[3])), sys.argv[4]
-kept = os.path.join(os.path.dirname(sys.argv[3]), "compare_pp.json")
-if "per_patch" not in c and os.path.basename(sys.argv[3]) == "compare.json" and os.path.exists(kept):
-    c["per_patch"] = json.load(open(kept)).get("per_patch")
 m = re.search(r"Maximum resident set size \(kbytes\): (\d+)", open(t).read()) if t != "-" else None
 pp = c.get("per_patch") or {}
 def ppr(k):
@@ -93,9 +89,7 @@ for sc in "${scenes[@]}"; do
   if [ "$again" = 1 ]; then
     [ -f "$d/reference.exr" ] || cp "$d/compare/reference.exr" "$d/reference.exr" ||
       { echo "bench-scenes: $d has no reference (run without --compare-only first)" >&2; exit 1; }
-    # the per-patch figures of the full run are kept beside
-    grep -q '"per_patch"' "$d/compare.json" && cp "$d/compare.json" "$d/compare_pp.json"
-    "$radm" compare "$d/$name.$ext" -o "$d/compare" --reference "$d/reference.exr" --json --quiet \
+    "$radm" compare "$d/$name.$ext" -o "$d/compare" --reference "$d/reference.exr" --per-patch --json --quiet \
       >"$d/compare.json"
   else
     ref=(--spp 256)
