@@ -526,7 +526,7 @@ def case_fins():
     patch stands for a fin's side or the plate between them). The display's
     gathers there follow the light on between the fins until it reaches a
     surface a patch stands for (or the sky), so the mean indirect light stays
-    near the path tracer's: 1.05 of it (the final gather 1.06); taking the
+    near the path tracer's: 0.92 of it (the final gather 1.06); taking the
     faces' light at the first hit (before) gave 0.31 (the final gather 0.18).
     Both displays, against one reference."""
     write_fins(w("fins.gltf"))
