@@ -316,13 +316,19 @@ static double gather_shift(uint32_t k)
 
 /* Ray k of the gather pattern around normal n (t, bt its tangents), the
  * pattern shifted by (s1, s2). */
-static void gather_direction(const float n[3], const float t[3], const float bt[3], int k, double s1, double s2,
-                             float d[3])
+/* The cosine-distributed direction of (u1, u2) in [0, 1)^2 about normal n
+ * (t, bt its tangents): u1 is sin^2 of the angle from n, u2 the azimuth. */
+static void cosine_direction(const float n[3], const float t[3], const float bt[3], double u1, double u2, float d[3])
 {
-    double u1 = ((k % GATHER_U) + s1) / GATHER_U, u2 = ((k / GATHER_U) + s2) / GATHER_V;
     double r = sqrt(u1), ph = 6.283185307179586 * u2;
     float lx = (float)(r * cos(ph)), ly = (float)(r * sin(ph)), lz = (float)sqrt(fmax(0.0, 1.0 - u1));
     for (int c = 0; c < 3; c++) d[c] = lx * t[c] + ly * bt[c] + lz * n[c];
+}
+
+static void gather_direction(const float n[3], const float t[3], const float bt[3], int k, double s1, double s2,
+                             float d[3])
+{
+    cosine_direction(n, t, bt, ((k % GATHER_U) + s1) / GATHER_U, ((k / GATHER_U) + s2) / GATHER_V, d);
 }
 
 /* How far the light between surfaces that no patch stands for is followed:
@@ -342,10 +348,7 @@ static void continued_irradiance(const bk_job *j, const rt_hit *g, uint32_t key,
     rt_onb(g->ng, t, bt);
     rt_offset(j->rt, g->p, g->ng, o);
     const uint32_t k1 = key * 0x9e3779b9u + (uint32_t)depth * 0x85ebca6bu;
-    const double u1 = gather_shift(k1), u2 = gather_shift(k1 ^ 0x68e31da4u);
-    const double r = sqrt(u1), ph = 6.283185307179586 * u2;
-    const float lx = (float)(r * cos(ph)), ly = (float)(r * sin(ph)), lz = (float)sqrt(fmax(0.0, 1.0 - u1));
-    for (int c = 0; c < 3; c++) d[c] = lx * t[c] + ly * bt[c] + lz * g->ng[c];
+    cosine_direction(g->ng, t, bt, gather_shift(k1), gather_shift(k1 ^ 0x68e31da4u), d);
     out[0] = out[1] = out[2] = 0.0f;
     rt_hit h;
     if (rt_intersect(j->rt, o, d, INFINITY, &h)) hit_radiosity(j, &h, d, k1, depth + 1, out);
