@@ -526,23 +526,35 @@ def case_fins():
     patch stands for a fin's side or the plate between them). The display's
     gathers there follow the light on between the fins until it reaches a
     surface a patch stands for (or the sky), so the mean indirect light stays
-    near the path tracer's: 0.92 of it (the final gather 1.06); taking the
+    near the path tracer's: 1.01 of it (the final gather 1.06); taking the
     faces' light at the first hit (before) gave 0.31 (the final gather 0.18).
-    Both displays, against one reference."""
+    Both displays, against one reference; and the display at the patches'
+    own points against the exact patch model (--per-patch)."""
     write_fins(w("fins.gltf"))
     d = bake(w("fins.gltf"), "finsb.gltf", "--patches", "200")
     check(d["voxel_size"] > 0.1, "the voxel (%.3f m) is not coarser than the fins' 0.08 m gap" % d["voxel_size"])
     opts = ["--width", "64", "--height", "64", "--block", "8", "--json", "--quiet"]
-    c = one_object(run(0, A.radm, "compare", "finsb.gltf", "-o", "fc", "--spp", "256", *opts)[0])
+    c = one_object(run(0, A.radm, "compare", "finsb.gltf", "-o", "fc", "--spp", "256", "--per-patch", *opts)[0])
     g = one_object(run(0, A.radm, "compare", "finsb.gltf", "-o", "fg", "--indirect", "gather",
                        "--reference", w("fc", "reference.exr"), *opts)[0])
     for name, f in (("patches", c), ("gather", g)):
         check(0.9 <= f["mean_indirect_ratio"] <= 1.15 and f["indirect_block_rel_rms"] < 0.3,
               "fins, --indirect %s: mean indirect ratio %.3f (want 0.9-1.15), indirect block error %.3f (want < 0.3)"
               % (name, f["mean_indirect_ratio"], f["indirect_block_rel_rms"]))
-    print("fins: %d patches of %.3f m; mean indirect ratio %.3f (gather %.3f), indirect block error %.1f%% (%.1f%%)"
+    # The display at the patches' own points keeps the patches' light: the
+    # near field's far rays take what of each patch's irradiance its hits do
+    # not bring (0.90 of the exact model here; 0.24 when they took the
+    # patch's whole irradiance scaled for the sky, which under this open sky
+    # left the fins' tops to the few rays that meet something far)
+    pp = c["per_patch"]
+    check(pp["display"]["ratio"] >= 0.8 * pp["exact"]["ratio"],
+          "fins: the display at the patches %.3f of the path tracer's, the exact patch model %.3f (want >= 0.8 x)"
+          % (pp["display"]["ratio"], pp["exact"]["ratio"]))
+    print("fins: %d patches of %.3f m; mean indirect ratio %.3f (gather %.3f), indirect block error %.1f%% (%.1f%%); "
+          "at the patches: display %.3f, exact %.3f"
           % (d["patches"], d["voxel_size"], c["mean_indirect_ratio"], g["mean_indirect_ratio"],
-             100 * c["indirect_block_rel_rms"], 100 * g["indirect_block_rel_rms"]))
+             100 * c["indirect_block_rel_rms"], 100 * g["indirect_block_rel_rms"], pp["display"]["ratio"],
+             pp["exact"]["ratio"]))
 
 
 def case_perpatch():

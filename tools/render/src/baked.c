@@ -38,7 +38,9 @@
 typedef struct bk_job {
     const rt_scene *rt;
     const radm_asset *asset;
-    const float *irr; /* indirect irradiance per patch, N * 3 */
+    const float *irr;   /* indirect irradiance per patch, N * 3 */
+    const float *far;   /* the near field's far radiance per patch, N * 3 (far_task); NULL: none yet */
+    const float *depth; /* per patch the range of its surface along its axis, lo and hi (depth_task); NULL: none */
     rt_camera cam;
     uint32_t width, height, area_side;
     int area_direct; /* add the emitters per pixel (feed direct) */
@@ -111,6 +113,44 @@ static int sees_face(const bk_job *j, int64_t q, const float po[3])
     return rt_visible(j->rt, po, d, len);
 }
 
+/* How far (in voxels) a point may lie along the axis outside the range of
+ * the surface a patch stands for and still be of that surface. */
+#define DEPTH_SLACK 0.35
+
+/* 1 when p lies, along dimension dim, within the depth of the surface patch
+ * q stands for (its sample points' range, DEPTH_SLACK voxels either side).
+ * A face looks into its voxel up to three voxels deep, so the column's face
+ * can stand for another surface than p's: a slab through the voxel (a
+ * ceiling) parts a sunlit roof above from the wall below it, and the face
+ * whose rays meet the roof first took the wall's pixels too (the Godot zdm2's
+ * strip under its corridor ceiling at 1.3-1.5 of the path tracer's indirect
+ * light, a voxel-sized bright rectangle). Such a point has no face of its
+ * own and gathers instead. Where the face's samples hold both surfaces the
+ * depth cannot part them; sees_surface does. */
+static int within_depth(const bk_job *j, int64_t q, int dim, const double p[3])
+{
+    const double slack = DEPTH_SLACK * j->asset->meta.voxel_size;
+    const float *r = j->depth + 2 * (size_t)q;
+    return p[dim] >= (double)r[0] - slack && p[dim] <= (double)r[1] + slack;
+}
+
+/* 1 when the surface point po (already lifted off its surface) sees the
+ * point of patch q's surface (its mean hit point, lifted a twentieth of a
+ * voxel toward the face): a slab that parts the voxel (a ceiling) keeps the
+ * wall below it from a face whose surface is mostly the roof above. */
+static int sees_surface(const bk_job *j, int64_t q, const float po[3])
+{
+    const radm_patch *pa = &j->asset->patches[q];
+    static const int dir[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+    const float lift = (float)(0.05 * j->asset->meta.voxel_size);
+    float d[3];
+    for (int k = 0; k < 3; k++) d[k] = pa->point[k] + lift * (float)dir[pa->axis][k] - po[k];
+    float len = sqrtf(rt_dot(d, d));
+    if (!(len > 1e-6f)) return 1;
+    for (int k = 0; k < 3; k++) d[k] /= len;
+    return rt_visible(j->rt, po, d, len);
+}
+
 /* The patch of axis on the face of voxel column (v[u], v[w]) nearest the
  * surface along the normal dimension that the point sees: the voxel holding
  * x first, then the ones beside it (a surface on a voxel boundary belongs to
@@ -134,7 +174,8 @@ static int64_t find_near(const bk_job *j, int64_t v[3], int dim, uint32_t axis, 
         /* out of the matrix: it sees nothing, or stands for no surface (a
          * voxel staircase's riser, whose surface is the tread's) */
         if (!(a->patches[f].flags & RADM_PATCH_IN_MATRIX)) continue;
-        if (sees_face(j, f, po)) return f;
+        if (j->depth && !within_depth(j, f, dim, p)) continue;
+        if (sees_face(j, f, po) && sees_surface(j, f, po)) return f;
     }
     return -1;
 }
@@ -154,7 +195,7 @@ static int64_t find_near(const bk_job *j, int64_t v[3], int dim, uint32_t axis, 
  * to take Sponza under the sun from 0.96 of the path tracer's indirect
  * light to 0.94). */
 static int indirect_axis(const bk_job *j, const double g[3], const double p[3], const float po[3], const float n[3],
-                         int dim, int negative, double out[3])
+                         int dim, int negative, double out[3], double out_far[3])
 {
     const uint32_t axis = (uint32_t)(2 * dim + negative);
     const int u = (dim + 1) % 3, w = (dim + 2) % 3;
@@ -164,13 +205,16 @@ static int indirect_axis(const bk_job *j, const double g[3], const double p[3], 
     const double fu = g[u] - 0.5, fw = g[w] - 0.5;
     const int64_t bu = (int64_t)floor(fu), bw = (int64_t)floor(fw);
     const double tu = fu - (double)bu, tw = fw - (double)bw;
-    double acc[3] = {0, 0, 0}, wsum = 0.0;
+    double acc[3] = {0, 0, 0}, accf[3] = {0, 0, 0}, wsum = 0.0;
     if (j->nearest) {
         v[u] = (int64_t)floor(g[u]);
         v[w] = (int64_t)floor(g[w]);
         int64_t q = find_near(j, v, dim, axis, p, po);
         if (q < 0) return 0;
-        for (int k = 0; k < 3; k++) out[k] = j->irr[(size_t)q * 3 + (size_t)k];
+        for (int k = 0; k < 3; k++) {
+            out[k] = j->irr[(size_t)q * 3 + (size_t)k];
+            out_far[k] = j->far ? j->far[(size_t)q * 3 + (size_t)k] : 0.0;
+        }
         return 2;
     }
     const int64_t cu = (int64_t)floor(g[u]), cw = (int64_t)floor(g[w]);
@@ -188,11 +232,13 @@ static int indirect_axis(const bk_job *j, const double g[3], const double p[3], 
             if (fabs(off) <= 0.05 * j->asset->meta.voxel_size) own = 1;
             double wt = (du ? tu : 1.0 - tu) * (dw ? tw : 1.0 - tw);
             for (int k = 0; k < 3; k++) acc[k] += wt * j->irr[(size_t)q * 3 + (size_t)k];
+            if (j->far)
+                for (int k = 0; k < 3; k++) accf[k] += wt * j->far[(size_t)q * 3 + (size_t)k];
             wsum += wt;
         }
     if (wsum <= 1e-6) {
         wsum = 0.0;
-        acc[0] = acc[1] = acc[2] = 0.0;
+        acc[0] = acc[1] = acc[2] = accf[0] = accf[1] = accf[2] = 0.0;
         for (int du = -1; du <= 1; du++)
             for (int dw = -1; dw <= 1; dw++) {
                 v[u] = cu + du;
@@ -200,11 +246,16 @@ static int indirect_axis(const bk_job *j, const double g[3], const double p[3], 
                 int64_t q = find_near(j, v, dim, axis, p, po);
                 if (q < 0) continue;
                 for (int k = 0; k < 3; k++) acc[k] += j->irr[(size_t)q * 3 + (size_t)k];
+                if (j->far)
+                    for (int k = 0; k < 3; k++) accf[k] += j->far[(size_t)q * 3 + (size_t)k];
                 wsum += 1.0;
             }
     }
     if (wsum <= 0.0) return 0;
-    for (int k = 0; k < 3; k++) out[k] = acc[k] / wsum;
+    for (int k = 0; k < 3; k++) {
+        out[k] = acc[k] / wsum;
+        out_far[k] = accf[k] / wsum;
+    }
     return own ? 2 : 1;
 }
 
@@ -217,8 +268,9 @@ static int indirect_axis(const bk_job *j, const double g[3], const double p[3], 
  * faces point along each axis its normal has a part in: the orientations
  * are blended by |n_k| (those with no face nearby drop out), which turns
  * smoothly into the single orientation as the surface straightens. */
-static int indirect_at(const bk_job *j, const float p[3], const float n[3], float out[3])
+static int indirect_at_far(const bk_job *j, const float p[3], const float n[3], float out[3], float out_far[3])
 {
+    out_far[0] = out_far[1] = out_far[2] = 0.0f;
     if (j->vol) {
         radm_volume_sample(j->vol, p, n, out);
         return 1;
@@ -231,22 +283,34 @@ static int indirect_at(const bk_job *j, const float p[3], const float n[3], floa
         pw[k] = p[k];
         g[k] = ((double)p[k] - m->grid_origin[k]) / m->voxel_size;
     }
-    double acc[3] = {0, 0, 0}, wsum = 0.0;
+    double acc[3] = {0, 0, 0}, accf[3] = {0, 0, 0}, wsum = 0.0;
     int major = 0, own = 0;
     for (int k = 1; k < 3; k++)
         if (fabsf(n[k]) > fabsf(n[major])) major = k;
     for (int dim = 0; dim < 3; dim++) {
         const double wt = fabs((double)n[dim]);
         if (wt < 0.2 || (j->nearest && dim != major)) continue;
-        double v[3];
-        const int got = indirect_axis(j, g, pw, po, n, dim, n[dim] < 0.0f, v);
+        double v[3], vf[3];
+        const int got = indirect_axis(j, g, pw, po, n, dim, n[dim] < 0.0f, v, vf);
         if (!got) continue;
         if (dim == major && got == 2) own = 1;
-        for (int k = 0; k < 3; k++) acc[k] += wt * v[k];
+        for (int k = 0; k < 3; k++) {
+            acc[k] += wt * v[k];
+            accf[k] += wt * vf[k];
+        }
         wsum += wt;
     }
-    for (int k = 0; k < 3; k++) out[k] = wsum > 0.0 ? (float)(acc[k] / wsum) : 0.0f;
+    for (int k = 0; k < 3; k++) {
+        out[k] = wsum > 0.0 ? (float)(acc[k] / wsum) : 0.0f;
+        out_far[k] = wsum > 0.0 ? (float)(accf[k] / wsum) : 0.0f;
+    }
     return wsum > 0.0 ? 1 + own : 0;
+}
+
+static int indirect_at(const bk_job *j, const float p[3], const float n[3], float out[3])
+{
+    float unused[3];
+    return indirect_at_far(j, p, n, out, unused);
 }
 
 static void emitter_irradiance(const bk_job *j, const float p[3], const float n[3], float out[3])
@@ -263,17 +327,20 @@ static void emitter_irradiance(const bk_job *j, const float p[3], const float n[
  * zdm2 floor around a pillar's sunlit base); shifted per sample they are
  * fine grain that the 2 x 2 sub-pixels average. A ray that meets a surface at distance t
  * brings, with weight w, that surface's radiosity (emission + albedo x (its
- * direct light + its patches' indirect light)), and with 1 - w the patches'
- * irradiance at the point, as do the rays that meet nothing within reach but
- * something beyond it. A ray that meets nothing at all (the sky) brings
- * nothing, and the patches' share of the others is scaled by R / (R - the
- * sky's rays), since the patches' irradiance is the mean over the whole
- * hemisphere, the sky's part included: giving the sky's rays that mean
- * counted the light of the walls within reach a second time, in proportion
- * to the open sky (the 2CylinderEngine with its point light 1.072 of the
- * path tracer's indirect light, 0.975 once the sky brings nothing; Truck
- * Town's indirect block error 16.2% -> 15.4%; a room with no opening is as
- * before). w is 1 within a
+ * direct light + its patches' indirect light)), and with 1 - w the far
+ * directions' radiance of the patches (far_task), as do the rays that meet
+ * nothing within reach but something beyond it; a ray that meets nothing at
+ * all (the sky) brings nothing. The far radiance is what of the patch's
+ * irradiance the near field does not bring, over the weight it leaves to the
+ * far directions, measured by the same near field at the patch's own
+ * surface points, so the display's mean over a patch is the patch's light.
+ * The far rays took the patch's whole irradiance before (scaled by R / (R -
+ * the sky's rays) for the sky), which holds the near walls' light that the
+ * hits bring again: the light of the walls within reach was counted twice
+ * where they are brighter than what lies beyond and too little where they
+ * are darker (the display at the patches' own points 0.90 of the exact
+ * patch model's light on the 2CylinderEngine, 0.24 on a radiator's fins
+ * under an open sky; 0.94-0.99 and 0.90 with the far radiance). w is 1 within a
  * voxel (where the voxel model cannot see the surface apart from the point's
  * own) and falls smoothly (smoothstep) to 0 at two voxels, so no step shows
  * where a ray starts to reach a wall. So what is finer than a voxel (an
@@ -386,41 +453,23 @@ static void hit_radiosity(const bk_job *j, const rt_hit *g, const float d[3], ui
     for (int c = 0; c < 3; c++) out[c] = e[c] + alb[c] * (irr[c] + ea[c] + ind[c]);
 }
 
-/* With radm_render_options.final_gather, gathered_indirect is a final
- * gather: the same pattern of rays against the real triangles as far as the
- * scene goes. A ray that
- * meets a surface brings that surface's radiosity toward the point: albedo
- * x (its direct light, computed there, + its patches' indirect light; 0
- * where no patch stands for it), plus its emission unless the emitters are
- * the point's own direct term (feed direct, where counting it again doubled
- * the Cornell box's light); a ray that meets nothing brings nothing (no sky
- * light). The first bounce is exact at every pixel and the patches carry
- * the later ones. The near field below instead lets a ray that meets
- * nothing within two voxels bring the patches' whole irradiance at the
- * point, which holds again the near walls the hits already brought (zdm2's
- * sunlit floors at 1.30 of the path tracer's indirect light where the
- * patches there gave 1.02). Measured in docs/BENCHMARKS.md ("The final
- * gather"): with the paths carried on between surfaces no patch stands for
- * (hit_radiosity), the indirect block error lower than the near field's on
- * all ten real scenes, 8% grain per pixel on the Cornell box at 256 rays a
- * pixel. */
-static void gathered_indirect(const bk_job *j, const rt_hit *h, uint32_t key, float out[3])
+/* The gather pattern's rays at h, shifted by key: acc gets each hit's
+ * radiosity times its weight w, *nfar the weight the patches' light takes
+ * (1 - w of the hits, and the rays that meet nothing within reach but
+ * something beyond it), *sky the rays that meet nothing at all. near: the
+ * near field (rays out to two voxels, w falling from one voxel to two);
+ * else a final gather (rays as far as the scene goes, w = 1). */
+static void gather_rays(const bk_job *j, const rt_hit *h, uint32_t key, int near, double acc[3], double *nfar, int *sky)
 {
     const rt_scene *rt = j->rt;
-    float far[3];
-    const int found = indirect_at(j, h->p, h->ng, far); /* 2: p's own face */
-    if (j->nearest) {
-        memcpy(out, far, sizeof far);
-        return;
-    }
     float t[3], bt[3], o[3];
     rt_onb(h->ng, t, bt);
     rt_offset(rt, h->p, h->ng, o);
     const double h_vox = j->asset->meta.voxel_size;
-    const int near = found == 2 && !j->final_gather; /* else a final gather */
     const float reach = near ? (float)(2.0 * h_vox) : INFINITY;
-    double acc[3] = {0, 0, 0}, nfar = 0.0; /* nfar: the rays' weight that the patches' light takes */
-    int sky = 0;
+    acc[0] = acc[1] = acc[2] = 0.0;
+    *nfar = 0.0;
+    *sky = 0;
     const double s1 = gather_shift(2u * key), s2 = gather_shift(2u * key + 1u);
     for (int k = 0; k < GATHER_RAYS; k++) {
         float d[3];
@@ -429,9 +478,9 @@ static void gathered_indirect(const bk_job *j, const rt_hit *h, uint32_t key, fl
         if (!rt_intersect(rt, o, d, reach, &g)) {
             if (!near) continue; /* the final gather: nothing (no sky light) */
             if (rt_visible(rt, o, d, INFINITY))
-                sky++; /* the sky: nothing */
+                (*sky)++; /* the sky: nothing */
             else
-                nfar += 1.0;
+                *nfar += 1.0;
             continue;
         }
         float dd[3] = {g.p[0] - o[0], g.p[1] - o[1], g.p[2] - o[2]};
@@ -443,14 +492,127 @@ static void gathered_indirect(const bk_job *j, const rt_hit *h, uint32_t key, fl
         float rad[3];
         hit_radiosity(j, &g, d, key + (uint32_t)k * 0x2545f491u, near ? CONTINUE_MAX + 1 : 1, rad);
         for (int c = 0; c < 3; c++) acc[c] += w * rad[c];
-        nfar += 1.0 - w;
+        *nfar += 1.0 - w;
     }
-    /* The patches' irradiance is a mean over the whole hemisphere, the sky's
-     * part (nothing) included: over the directions that meet the scene it is
-     * that mean times R / (R - sky rays). */
-    const double fs = sky < GATHER_RAYS ? nfar * GATHER_RAYS / (double)(GATHER_RAYS - sky) : 0.0;
-    for (int c = 0; c < 3; c++) acc[c] += fs * far[c];
+}
+
+/* With radm_render_options.final_gather, gathered_indirect is a final
+ * gather: the same pattern of rays against the real triangles as far as the
+ * scene goes. A ray that
+ * meets a surface brings that surface's radiosity toward the point: albedo
+ * x (its direct light, computed there, + its patches' indirect light; 0
+ * where no patch stands for it), plus its emission unless the emitters are
+ * the point's own direct term (feed direct, where counting it again doubled
+ * the Cornell box's light); a ray that meets nothing brings nothing (no sky
+ * light). The first bounce is exact at every pixel and the patches carry
+ * the later ones. The near field below instead gives the rays that meet
+ * nothing within two voxels the patch's mean far radiance (far_task).
+ * Measured in docs/BENCHMARKS.md ("The final gather"): with the paths
+ * carried on between surfaces no patch stands for (hit_radiosity), 8% grain
+ * per pixel on the Cornell box at 256 rays a pixel. */
+static void gathered_indirect(const bk_job *j, const rt_hit *h, uint32_t key, float out[3])
+{
+    float far[3], far_rad[3];
+    const int found = indirect_at_far(j, h->p, h->ng, far, far_rad); /* 2: p's own face */
+    if (j->nearest) {
+        memcpy(out, far, sizeof far);
+        return;
+    }
+    const int near = found == 2 && !j->final_gather; /* else a final gather */
+    double acc[3], nfar;
+    int sky;
+    gather_rays(j, h, key, near, acc, &nfar, &sky);
+    if (near) /* the far directions take the patches' far radiance (far_task) */
+        for (int c = 0; c < 3; c++) acc[c] += nfar * far_rad[c];
     for (int c = 0; c < 3; c++) out[c] = (float)(acc[c] / GATHER_RAYS);
+}
+
+/* The radiance the near field's far directions get, per patch. The
+ * patches' irradiance E_p is the mean over the patch of all its
+ * directions, the near walls' included; the near field's hits bring those
+ * walls again, so far rays that took E_p (scaled for the sky) counted the
+ * near walls' light a second time in proportion to the far directions, and
+ * gave the far directions the near walls' light where those are darker
+ * than what lies beyond. Here the near field is run at FAR_POINTS points of the
+ * patch's own surface (those where the display runs it: their own face
+ * found), and the far directions get what of E_p the near field does not
+ * bring: L_far = (E_p - near) / far, near the mean light of the hits and
+ * far the mean weight left to the patches' light. So the display's mean
+ * over a patch is the patch's irradiance, and within the patch the near
+ * field moves it where the geometry finer than a voxel says (a contact
+ * shadow keeps its dark hits and loses far directions). Where the near
+ * field brings more than E_p (the patch under-counts a sunlit edge its
+ * hits see), L_far is 0; where almost no direction is far the sky-scaled
+ * E_p of before is blended in, so a few far rays cannot carry a large
+ * quotient. */
+#define FAR_POINTS 16u
+#define FAR_MIN    0.05 /* far weight under which the old rule is blended in */
+
+typedef struct far_job {
+    const bk_job *j;
+    float *out;
+    float *pts, *nrm; /* each patch's FAR_POINTS surface points and normals (depth_task) */
+    float *depth;     /* each patch's surface range along its axis (depth_task) */
+} far_job;
+
+/* Each patch's surface points (rt_patch_surface, as the bake samples it) and
+ * the range they span along the patch's axis (bk_job.depth). */
+static void depth_task(void *user, uint32_t task)
+{
+    const far_job *f = user;
+    const bk_job *j = f->j;
+    const radm_asset *a = j->asset;
+    for (uint32_t p = task * 16u; p < a->meta.patch_count && p < task * 16u + 16u; p++) {
+        float *pts = f->pts + (size_t)p * 3 * FAR_POINTS, *nrm = f->nrm + (size_t)p * 3 * FAR_POINTS;
+        rt_patch_surface(j->rt, a, p, FAR_POINTS, pts, nrm);
+        const int dim = a->patches[p].axis / 2;
+        float lo = INFINITY, hi = -INFINITY;
+        for (uint32_t k = 0; k < FAR_POINTS; k++) {
+            lo = fminf(lo, pts[3 * k + (uint32_t)dim]);
+            hi = fmaxf(hi, pts[3 * k + (uint32_t)dim]);
+        }
+        f->depth[2 * (size_t)p] = lo;
+        f->depth[2 * (size_t)p + 1] = hi;
+    }
+}
+
+static void far_task(void *user, uint32_t task)
+{
+    const far_job *f = user;
+    const bk_job *j = f->j;
+    const radm_asset *a = j->asset;
+    for (uint32_t p = task * 16u; p < a->meta.patch_count && p < task * 16u + 16u; p++) {
+        const float *e = j->irr + (size_t)p * 3;
+        float *out = f->out + (size_t)p * 3;
+        memcpy(out, e, sizeof(float) * 3);
+        if (!(a->patches[p].flags & RADM_PATCH_IN_MATRIX)) continue;
+        const float *pts = f->pts + (size_t)p * 3 * FAR_POINTS, *nrm = f->nrm + (size_t)p * 3 * FAR_POINTS;
+        double near[3] = {0, 0, 0}, wfar = 0.0, nsky = 0.0;
+        uint32_t used = 0;
+        for (uint32_t k = 0; k < FAR_POINTS; k++) {
+            rt_hit h;
+            memset(&h, 0, sizeof h);
+            memcpy(h.p, pts + 3 * k, sizeof h.p);
+            memcpy(h.ng, nrm + 3 * k, sizeof h.ng);
+            float ind[3];
+            if (indirect_at(j, h.p, h.ng, ind) != 2) continue; /* a final gather there */
+            double acc[3], nf;
+            int sky;
+            gather_rays(j, &h, (p * FAR_POINTS + k) * 0x9e3779b9u + 0x7f4a7c15u, 1, acc, &nf, &sky);
+            for (int c = 0; c < 3; c++) near[c] += acc[c];
+            wfar += nf;
+            nsky += sky;
+            used++;
+        }
+        if (!used) continue;
+        const double rays = (double)used * GATHER_RAYS, ff = wfar / rays, fsky = nsky / rays;
+        const double t = ff >= FAR_MIN ? 1.0 : ff / FAR_MIN;
+        for (int c = 0; c < 3; c++) {
+            const double old = fsky < 1.0 ? (double)e[c] / (1.0 - fsky) : 0.0;
+            const double rest = fmax(0.0, (double)e[c] - near[c] / rays);
+            out[c] = (float)(t * (ff > 0.0 ? rest / ff : 0.0) + (1.0 - t) * old);
+        }
+    }
 }
 
 static void bk_row_at(const bk_job *j, uint32_t row)
@@ -759,6 +921,26 @@ static radm_result shade_patches(const radm_scene *scene, const radm_asset *asse
     j.final_gather = o.final_gather;
     j.vol = vol;
     j.rgb = rgb;
+    float *far = NULL, *surf = NULL;
+    if (!vol && !gl_volume && !o.direct_only && n) {
+        far = malloc(sizeof(float) * 3 * (size_t)n);
+        surf = malloc(sizeof(float) * (6 * FAR_POINTS + 2) * (size_t)n);
+        if (!far || !surf) {
+            rt_destroy(&rt);
+            free(far);
+            free(surf);
+            free(ind);
+            return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "render", UINT64_MAX,
+                                  "out of memory for %u patches", n);
+        }
+        far_job fj = {&j, far, surf, surf + 3 * FAR_POINTS * (size_t)n, surf + 6 * FAR_POINTS * (size_t)n};
+        rt_parallel_rows((n + 15u) / 16u, o.threads, depth_task, &fj);
+        j.depth = fj.depth;
+        if (!o.nearest_patch && !o.final_gather) {
+            rt_parallel_rows((n + 15u) / 16u, o.threads, far_task, &fj);
+            j.far = far;
+        }
+    }
     if (!points) rt_camera_setup(scene, o.camera, o.width, o.height, &j.cam);
     if (points) {
         j.pt_p = points->pt_p;
@@ -772,6 +954,8 @@ static radm_result shade_patches(const radm_scene *scene, const radm_asset *asse
         rt_parallel_rows(o.height, o.threads, bk_row, &j);
     rt_destroy(&rt);
     radm_volume_destroy(vol);
+    free(far);
+    free(surf);
     free(ind);
     return r;
 }
