@@ -522,8 +522,14 @@ static void gathered_indirect(const bk_job *j, const rt_hit *h, uint32_t key, fl
     double acc[3], nfar;
     int sky;
     gather_rays(j, h, key, near, acc, &nfar, &sky);
-    if (near) /* the far directions take the patches' far radiance (far_task) */
-        for (int c = 0; c < 3; c++) acc[c] += nfar * far_rad[c];
+    if (near && sky < GATHER_RAYS) {
+        /* the far directions take the patches' far radiance (far_task), per
+         * ray that meets the scene: R / (R - sky) over those rays, as the
+         * patch's own figure counts them, so this sample's count of sky
+         * rays (64 rays: +-0.06 of the hemisphere) makes no grain */
+        const double fs = nfar * GATHER_RAYS / (double)(GATHER_RAYS - sky);
+        for (int c = 0; c < 3; c++) acc[c] += fs * far_rad[c];
+    }
     for (int c = 0; c < 3; c++) out[c] = (float)(acc[c] / GATHER_RAYS);
 }
 
@@ -536,14 +542,19 @@ static void gathered_indirect(const bk_job *j, const rt_hit *h, uint32_t key, fl
  * than what lies beyond. Here the near field is run at FAR_POINTS points of the
  * patch's own surface (those where the display runs it: their own face
  * found), and the far directions get what of E_p the near field does not
- * bring: L_far = (E_p - near) / far, near the mean light of the hits and
- * far the mean weight left to the patches' light. So the display's mean
+ * bring: L_far = (E_p - near) (1 - sky) / far, near the mean light of the
+ * hits, far the mean weight left to the patches' light and sky the share of
+ * rays that meet nothing at all (a sample scales its far rays by R / (R -
+ * its sky rays), as before: without that the count of sky rays in 64 made
+ * grain, 0.57 of the mean between neighbouring pixels on the Cornell box's
+ * back wall at 600 patches, which looks out through the open front; 0.08
+ * with it). So the display's mean
  * over a patch is the patch's irradiance, and within the patch the near
  * field moves it where the geometry finer than a voxel says (a contact
  * shadow keeps its dark hits and loses far directions). Where the near
  * field brings more than E_p (the patch under-counts a sunlit edge its
- * hits see), L_far is 0; where almost no direction is far the sky-scaled
- * E_p of before is blended in, so a few far rays cannot carry a large
+ * hits see), L_far is 0; where almost no direction is far E_p (the rule
+ * of before) is blended in, so a few far rays cannot carry a large
  * quotient. */
 #define FAR_POINTS 16u
 #define FAR_MIN    0.05 /* far weight under which the old rule is blended in */
@@ -608,9 +619,8 @@ static void far_task(void *user, uint32_t task)
         const double rays = (double)used * GATHER_RAYS, ff = wfar / rays, fsky = nsky / rays;
         const double t = ff >= FAR_MIN ? 1.0 : ff / FAR_MIN;
         for (int c = 0; c < 3; c++) {
-            const double old = fsky < 1.0 ? (double)e[c] / (1.0 - fsky) : 0.0;
             const double rest = fmax(0.0, (double)e[c] - near[c] / rays);
-            out[c] = (float)(t * (ff > 0.0 ? rest / ff : 0.0) + (1.0 - t) * old);
+            out[c] = (float)(t * (ff > 0.0 ? rest * (1.0 - fsky) / ff : 0.0) + (1.0 - t) * (double)e[c]);
         }
     }
 }
