@@ -340,7 +340,7 @@ static void emitter_irradiance(const bk_job *j, const float p[3], const float n[
  * where they are brighter than what lies beyond and too little where they
  * are darker (the display at the patches' own points 0.90 of the exact
  * patch model's light on the 2CylinderEngine, 0.24 on a radiator's fins
- * under an open sky; 0.94-0.99 and 0.90 with the far radiance). w is 1 within a
+ * under an open sky; 1.01-1.02 and 0.74 now). w is 1 within a
  * voxel (where the voxel model cannot see the surface apart from the point's
  * own) and falls smoothly (smoothstep) to 0 at two voxels, so no step shows
  * where a ray starts to reach a wall. So what is finer than a voxel (an
