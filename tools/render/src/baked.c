@@ -93,6 +93,19 @@ static int64_t nearest_part(const radm_asset *a, int64_t first, const double p[3
     return best;
 }
 
+/* The faces' directions, by axis (2 * dim + negative). */
+static const int FACE_DIR[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+
+/* 1 when nothing lies between po and t (po already lifted off its surface). */
+static int sees_point(const bk_job *j, const float po[3], const float t[3])
+{
+    float d[3] = {t[0] - po[0], t[1] - po[1], t[2] - po[2]};
+    float len = sqrtf(rt_dot(d, d));
+    if (!(len > 0.0f)) return 1;
+    for (int k = 0; k < 3; k++) d[k] /= len;
+    return rt_visible(j->rt, po, d, len);
+}
+
 /* 1 when the surface point po (already lifted off its surface) sees the
  * empty voxel in front of patch q: the segment to that voxel's centre
  * crosses no triangle. A face behind the surface (a pocket under an arch,
@@ -101,16 +114,10 @@ static int sees_face(const bk_job *j, int64_t q, const float po[3])
 {
     const radm_meta *m = &j->asset->meta;
     const radm_patch *pa = &j->asset->patches[q];
-    static const int dir[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
-    float t[3], d[3];
-    for (int k = 0; k < 3; k++) {
-        t[k] = (float)(m->grid_origin[k] + m->voxel_size * ((double)pa->voxel[k] + 0.5 + dir[pa->axis][k]));
-        d[k] = t[k] - po[k];
-    }
-    float len = sqrtf(rt_dot(d, d));
-    if (!(len > 0.0f)) return 1;
-    for (int k = 0; k < 3; k++) d[k] /= len;
-    return rt_visible(j->rt, po, d, len);
+    float t[3];
+    for (int k = 0; k < 3; k++)
+        t[k] = (float)(m->grid_origin[k] + m->voxel_size * ((double)pa->voxel[k] + 0.5 + FACE_DIR[pa->axis][k]));
+    return sees_point(j, po, t);
 }
 
 /* How far (in voxels) a point may lie along the axis outside the range of
@@ -141,14 +148,10 @@ static int within_depth(const bk_job *j, int64_t q, int dim, const double p[3])
 static int sees_surface(const bk_job *j, int64_t q, const float po[3])
 {
     const radm_patch *pa = &j->asset->patches[q];
-    static const int dir[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
     const float lift = (float)(0.05 * j->asset->meta.voxel_size);
-    float d[3];
-    for (int k = 0; k < 3; k++) d[k] = pa->point[k] + lift * (float)dir[pa->axis][k] - po[k];
-    float len = sqrtf(rt_dot(d, d));
-    if (!(len > 1e-6f)) return 1;
-    for (int k = 0; k < 3; k++) d[k] /= len;
-    return rt_visible(j->rt, po, d, len);
+    float t[3];
+    for (int k = 0; k < 3; k++) t[k] = pa->point[k] + lift * (float)FACE_DIR[pa->axis][k];
+    return sees_point(j, po, t);
 }
 
 /* The patch of axis on the face of voxel column (v[u], v[w]) nearest the
