@@ -586,7 +586,7 @@ def case_perpatch():
         c = one_object(run(0, A.radm, "compare", "pp.gltf", "-o", "ppcmp" + threads, "--threads", threads, *opts)[0])
         pp = c.get("per_patch")
         check(isinstance(pp, dict), "no per_patch object: %r" % sorted(c))
-        for k in ("exact", "file", "display", "direct", "exact_reference_feed"):
+        for k in ("exact", "file", "display", "direct", "exact_reference_feed", "exact_gather"):
             check(isinstance(pp.get(k), dict) and all(isinstance(pp[k].get(f), (int, float))
                                                       for f in ("ratio", "rel_rms", "median_ratio")),
                   "per_patch.%s: %r" % (k, pp.get(k)))
@@ -604,7 +604,12 @@ def case_perpatch():
     check(0.85 < pp["direct"]["ratio"] < 1.15 and pp["direct"]["rel_rms"] > 0, "direct %r" % pp["direct"])
     check(0.8 < pp["exact_reference_feed"]["ratio"] < 1.25 and pp["exact_reference_feed"] != pp["exact"],
           "exact_reference_feed %r against exact %r" % (pp["exact_reference_feed"], pp["exact"]))
-    for k in ("exact", "file", "display", "direct", "exact_reference_feed"):
+    # one gather of the reference's own radiosity through F: in a closed box
+    # F's rows see what the path tracer's gathers see, so near the reference
+    # (1.054 here, at a 0.06 m voxel), and not the multi-bounce model's number
+    check(0.85 < pp["exact_gather"]["ratio"] < 1.15 and pp["exact_gather"] != pp["exact"],
+          "exact_gather %r against exact %r" % (pp["exact_gather"], pp["exact"]))
+    for k in ("exact", "file", "display", "direct", "exact_reference_feed", "exact_gather"):
         check(figs[0][k] == figs[1][k], "per_patch.%s with 1 and 2 threads: %r, %r" % (k, figs[0][k], figs[1][k]))
     with open(w("ppcmp1", "patches.csv")) as f:
         rows = f.read().splitlines()
@@ -617,9 +622,9 @@ def case_perpatch():
     _, err = run(1, A.radm, "compare", "ppe.gltf", "-o", "ppe", "--width", "16", "--height", "16", "--spp", "4",
                  "--per-patch")
     check("ppe.gltf" in err and "--feed direct" in err, "feed emission: %s" % err)
-    print("perpatch: %d patches, %d measured, noise %.4f, exact %.3f, file %.3f, display %.3f"
+    print("perpatch: %d patches, %d measured, noise %.4f, exact %.3f, file %.3f, display %.3f, one gather %.3f"
           % (pp["patches"], pp["measured"], pp["noise"], pp["exact"]["ratio"], pp["file"]["ratio"],
-             pp["display"]["ratio"]))
+             pp["display"]["ratio"], pp["exact_gather"]["ratio"]))
 
 
 def case_files():

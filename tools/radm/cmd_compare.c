@@ -279,6 +279,7 @@ static void print_json(FILE *to, const char *in, const char *out, const radm_com
         patch_figure_json(&j, "display", &pf->display);
         patch_figure_json(&j, "direct", &pf->direct);
         patch_figure_json(&j, "exact_reference_feed", &pf->exact_ref_feed);
+        patch_figure_json(&j, "exact_gather", &pf->exact_gather);
         radm_json_knumber(&j, "exact_residual", pf->exact_residual);
         radm_json_knumber(&j, "seconds_reference", pf->seconds_reference);
         radm_json_knumber(&j, "seconds_exact", pf->seconds_exact);

@@ -215,6 +215,8 @@ typedef struct radm_patch_figures {
     radm_patch_figure direct;               /* the direct irradiance fed against the reference's */
     radm_patch_figure exact_ref_feed;       /* the exact model fed the reference's direct light: the
                                                transfer's error without the feed's */
+    radm_patch_figure exact_gather;         /* one gather through the exact model's F of the reference's
+                                               own radiosity: F's error alone */
     double exact_residual;                  /* the float64 solve's relative residual */
     uint32_t paths;                         /* reference paths per patch */
     double noise;                           /* the reference's relative noise on the patch of median light */

@@ -15,7 +15,11 @@
  *            indirect_volume) shows at the reference's surface points.
  * And the direct light fed against the reference's direct irradiance at the
  * patch's surface points (their plain mean), and the exact model fed that
- * instead (exact_reference_feed: what the feed's weighting does). So exact / reference is the patch model's error
+ * instead (exact_reference_feed: what the feed's weighting does), and one
+ * gather through the exact model's F of the reference's own radiosity
+ * (exact_gather: F alone, no feed and no later bounces: where a patch's
+ * light as the others see it differs from its mean, as on a face that
+ * stands for a sunlit roof and the wall of the room below). So exact / reference is the patch model's error
  * (voxels, form factors, coverage, albedo), file / exact the compression's,
  * display / file the spreading of patch light over the surfaces. */
 #include <math.h>
@@ -76,10 +80,31 @@ static void figure(const float *model, const float *ref, const uint8_t *use, uin
  * from the scene at the file's voxel size (the same grid: checked patch by
  * patch), D = albedo x the direct irradiance fed (plus, for feed emission,
  * the emission), solved in float64. */
-static radm_result exact_indirect(const radm_scene *scene, const radm_asset *asset, const float *direct_irr,
-                                  const float *direct_ref, uint32_t threads, float *out, float *out_ref, float *rowsum,
-                                  double *residual, radm_error *err)
+/* One gather through F of the reference's own radiosity (albedo x its
+ * direct + indirect irradiance, emission left out as its indirect light
+ * leaves it out): E_p = sum_q F_pq B_q, into out (n x 3). */
+static void reference_gather(const float *F, const radm_patch_set *set, const float *direct_ref,
+                             const float *indirect_ref, float *out)
 {
+    const uint32_t n = set->count;
+    for (uint32_t p = 0; p < n; p++) {
+        double acc[3] = {0, 0, 0};
+        const float *row = F + (size_t)p * n;
+        for (uint32_t q = 0; q < n; q++) {
+            if (row[q] == 0.0f) continue;
+            for (int c = 0; c < 3; c++)
+                acc[c] += (double)row[q] * set->patches[q].albedo[c] *
+                          ((double)direct_ref[3 * (size_t)q + c] + indirect_ref[3 * (size_t)q + c]);
+        }
+        for (int c = 0; c < 3; c++) out[3 * (size_t)p + c] = (float)acc[c];
+    }
+}
+
+static radm_result exact_indirect(const radm_scene *scene, const radm_asset *asset, const float *direct_irr,
+                                  const radm_patch_reference *ref, uint32_t threads, float *out, float *out_ref,
+                                  float *out_gather, float *rowsum, double *residual, radm_error *err)
+{
+    const float *direct_ref = ref->direct;
     const uint32_t n = asset->meta.patch_count;
     radm_patch_options po;
     memset(&po, 0, sizeof po);
@@ -142,6 +167,7 @@ static radm_result exact_indirect(const radm_scene *scene, const radm_asset *ass
         for (uint32_t q = 0; q < n; q++) acc += F[(size_t)p * n + q];
         rowsum[p] = (float)acc;
     }
+    if (r == RADM_OK) reference_gather(F, &set, direct_ref, ref->indirect, out_gather);
     free(F);
     free(D);
     free(H);
@@ -150,15 +176,15 @@ static radm_result exact_indirect(const radm_scene *scene, const radm_asset *ass
 }
 
 static int write_csv(const char *path, const radm_asset *asset, const radm_patch_reference *ref,
-                     const float *direct_irr, const float *exact, const float *exact_ref, const float *rowsum,
-                     const float *file, const float *disp)
+                     const float *direct_irr, const float *exact, const float *exact_ref, const float *gather,
+                     const float *rowsum, const float *file, const float *disp)
 {
     FILE *f = fopen(path, "w");
     if (!f) return 0;
     fprintf(f,
             "patch,i,j,k,axis,in_matrix,albedo,point_x,point_y,point_z,surface_points,direct_fed,direct_ref,"
             "noise,coverage,rowsum,ref_r,ref_g,ref_b,exact_r,exact_g,exact_b,file_r,file_g,file_b,display_r,"
-            "display_g,display_b,exactref_r,exactref_g,exactref_b\n");
+            "display_g,display_b,exactref_r,exactref_g,exactref_b,gather_r,gather_g,gather_b\n");
     for (uint32_t p = 0; p < asset->meta.patch_count; p++) {
         const radm_patch *a = &asset->patches[p];
         const size_t i = 3 * (size_t)p;
@@ -166,8 +192,8 @@ static int write_csv(const char *path, const radm_asset *asset, const radm_patch
                 a->voxel[2], a->axis, (a->flags & RADM_PATCH_IN_MATRIX) != 0, lum(a->albedo), a->point[0], a->point[1],
                 a->point[2], ref->points[p], lum(direct_irr + i), lum(ref->direct + i), ref->noise[p], ref->coverage[p],
                 rowsum ? rowsum[p] : NAN);
-        const float *cols[5] = {ref->indirect, exact, file, disp, exact_ref};
-        for (int m = 0; m < 5; m++)
+        const float *cols[6] = {ref->indirect, exact, file, disp, exact_ref, gather};
+        for (int m = 0; m < 6; m++)
             for (int c = 0; c < 3; c++) fprintf(f, ",%.5g", cols[m] ? cols[m][i + (size_t)c] : NAN);
         fputc('\n', f);
     }
@@ -188,13 +214,15 @@ radm_result radm_compare_patches(const char *gltf_path, const radm_scene *scene,
     float *exitance = malloc(sizeof(float) * n3), *direct_irr = malloc(sizeof(float) * n3);
     float *file = malloc(sizeof(float) * n3), *exact = o->skip_exact ? NULL : malloc(sizeof(float) * n3);
     float *exact_ref = o->skip_exact ? NULL : malloc(sizeof(float) * n3);
+    float *gather = o->skip_exact ? NULL : malloc(sizeof(float) * n3);
     float *rowsum = o->skip_exact ? NULL : malloc(sizeof(float) * (n + 1));
     float *disp = malloc(sizeof(float) * n3);
     uint8_t *use = calloc((size_t)n + 1, 1);
     radm_patch_reference ref;
     memset(&ref, 0, sizeof ref);
     float *pts_ind = NULL;
-    if (!exitance || !direct_irr || !file || (!o->skip_exact && (!exact || !exact_ref || !rowsum)) || !disp || !use)
+    if (!exitance || !direct_irr || !file || (!o->skip_exact && (!exact || !exact_ref || !gather || !rowsum)) ||
+        !disp || !use)
         r = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, gltf_path, "compare", UINT64_MAX,
                            "out of memory for %u patches", n);
     /* the reference's indirect light leaves the emitters' own light out,
@@ -231,7 +259,7 @@ radm_result radm_compare_patches(const char *gltf_path, const radm_scene *scene,
     }
     if (r == RADM_OK && exact) {
         const double t0 = radm_monotonic_seconds();
-        r = exact_indirect(scene, asset, direct_irr, ref.direct, o->render.threads, exact, exact_ref, rowsum,
+        r = exact_indirect(scene, asset, direct_irr, &ref, o->render.threads, exact, exact_ref, gather, rowsum,
                            &out->exact_residual, err);
         out->seconds_exact = radm_monotonic_seconds() - t0;
         if (r != RADM_OK && err && !err->file[0]) snprintf(err->file, sizeof err->file, "%s", gltf_path);
@@ -248,6 +276,7 @@ radm_result radm_compare_patches(const char *gltf_path, const radm_scene *scene,
         }
         if (exact) figure(exact, ref.indirect, use, n, &out->exact);
         if (exact) figure(exact_ref, ref.indirect, use, n, &out->exact_ref_feed);
+        if (exact) figure(gather, ref.indirect, use, n, &out->exact_gather);
         figure(file, ref.indirect, use, n, &out->file);
         figure(disp, ref.indirect, use, n, &out->display);
         /* the direct figure: over the patches either side sees lit */
@@ -259,8 +288,9 @@ radm_result radm_compare_patches(const char *gltf_path, const radm_scene *scene,
         if (!exact) {
             out->exact.ratio = out->exact.rel_rms = out->exact.median_ratio = NAN;
             out->exact_ref_feed = out->exact;
+            out->exact_gather = out->exact;
         }
-        if (csv_path && !write_csv(csv_path, asset, &ref, direct_irr, exact, exact_ref, rowsum, file, disp))
+        if (csv_path && !write_csv(csv_path, asset, &ref, direct_irr, exact, exact_ref, gather, rowsum, file, disp))
             r = radm_error_set(err, RADM_ERROR_IO, csv_path, "compare", UINT64_MAX,
                                "could not write the per-patch table");
     }
@@ -271,6 +301,7 @@ radm_result radm_compare_patches(const char *gltf_path, const radm_scene *scene,
     free(file);
     free(exact);
     free(exact_ref);
+    free(gather);
     free(rowsum);
     free(disp);
     free(use);
