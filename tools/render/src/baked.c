@@ -558,15 +558,9 @@ static void gathered_indirect(const bk_job *j, const rt_hit *h, uint32_t key, fl
  * field brings more than E_p (the patch under-counts a sunlit edge its
  * hits see), L_far is 0; where almost no direction is far E_p (the rule
  * of before) is blended in, so a few far rays cannot carry a large
- * quotient: linearly below a far weight of FAR_MIN. The quotient's noise
- * grows as 1 / far; measured (radm compare, indirect 8x8 block error) with
- * the blend below 0.05 / 0.2 / 0.35 / 0.6: Truck Town at 4k patches 28.3 /
- * 21.9 / 19.7 / 17.4% (0.05 left a bright voxel-sized rectangle on a house
- * front), the engine with the sun 8.8 / 8.0 / 8.0 / 8.5%, with the point
- * light 8.0 / 6.9 / 6.8 / 6.6%; the Cornell box, the Godot rooms and the
- * court the same to 0.1% at 0.35. */
+ * quotient. */
 #define FAR_POINTS 16u
-#define FAR_MIN    0.35 /* far weight under which the old rule is blended in */
+#define FAR_MIN    0.05 /* far weight under which the old rule is blended in */
 
 typedef struct far_job {
     const bk_job *j;
