@@ -17,9 +17,9 @@
  * patch's surface points (their plain mean), and the exact model fed that
  * instead (exact_reference_feed: what the feed's weighting does), and one
  * gather through the exact model's F of the reference's own radiosity
- * (exact_gather: F alone, no feed and no later bounces: where a patch's
- * light as the others see it differs from its mean, as on a face that
- * stands for a sunlit roof and the wall of the room below). So exact / reference is the patch model's error
+ * (exact_gather: F alone, no feed and no later bounces: it shows where a
+ * patch's light as the others see it differs from its mean, a patch lit
+ * unevenly whose darker part is what they see). So exact / reference is the patch model's error
  * (voxels, form factors, coverage, albedo), file / exact the compression's,
  * display / file the spreading of patch light over the surfaces. */
 #include <math.h>
@@ -76,10 +76,6 @@ static void figure(const float *model, const float *ref, const uint8_t *use, uin
     free(v);
 }
 
-/* The patch model's exact indirect irradiance: the patches and F rebuilt
- * from the scene at the file's voxel size (the same grid: checked patch by
- * patch), D = albedo x the direct irradiance fed (plus, for feed emission,
- * the emission), solved in float64. */
 /* One gather through F of the reference's own radiosity (albedo x its
  * direct + indirect irradiance, emission left out as its indirect light
  * leaves it out): E_p = sum_q F_pq B_q, into out (n x 3). */
@@ -100,6 +96,11 @@ static void reference_gather(const float *F, const radm_patch_set *set, const fl
     }
 }
 
+/* The patch model's exact indirect irradiance: the patches and F rebuilt
+ * from the scene at the file's voxel size (the same grid: checked patch by
+ * patch), D = albedo x the direct irradiance fed (plus, for feed emission,
+ * the emission), solved in float64; and the same F's one gather of the
+ * reference's radiosity (reference_gather) into out_gather. */
 static radm_result exact_indirect(const radm_scene *scene, const radm_asset *asset, const float *direct_irr,
                                   const radm_patch_reference *ref, uint32_t threads, float *out, float *out_ref,
                                   float *out_gather, float *rowsum, double *residual, radm_error *err)
