@@ -18,13 +18,24 @@
 static const char *xvfb(void) { return RADM_VIEW_XVFB_RUN; }
 
 /* Runs a shell command line; its exit status (-1 when it did not exit). */
+/* The exit status of a shell line. xvfb-run exits 5 when it cannot remove
+ * its temporary directory after the command has run, whatever the command
+ * returned (a race in Debian 12's xvfb-run, seen once in CI: "problem while
+ * cleaning up temporary directory"); radm never exits 5 (docs/CLI.md), so
+ * such a run says nothing of radm and is run again, at most twice. */
 static int run_status(const char *line)
 {
-    fflush(stdout);
-    fflush(stderr);
-    int st = system(line);
-    if (st == -1 || !WIFEXITED(st)) return -1;
-    return WEXITSTATUS(st);
+    int code = -1;
+    for (int attempt = 0; attempt < 3; attempt++) {
+        fflush(stdout);
+        fflush(stderr);
+        int st = system(line);
+        if (st == -1 || !WIFEXITED(st)) return -1;
+        code = WEXITSTATUS(st);
+        if (code != 5) break;
+        fprintf(stderr, "exit 5 (xvfb-run's clean-up), running again: %s\n", line);
+    }
+    return code;
 }
 
 /* radm view SCENE --screenshot OUT under xvfb-run with extra options. */
