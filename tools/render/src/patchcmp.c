@@ -29,6 +29,7 @@
 
 #include "radm/container.h"
 #include "radm_formfactor.h"
+#include "radm_linalg.h"
 #include "radm_patches.h"
 #include "radm_reference.h"
 #include "radm_render.h"
@@ -78,22 +79,20 @@ static void figure(const float *model, const float *ref, const uint8_t *use, uin
 
 /* One gather through F of the reference's own radiosity (albedo x its
  * direct + indirect irradiance, emission left out as its indirect light
- * leaves it out): E_p = sum_q F_pq B_q, into out (n x 3). */
-static void reference_gather(const float *F, const radm_patch_set *set, const float *direct_ref,
-                             const float *indirect_ref, float *out)
+ * leaves it out): E = F B, into out (n x 3); 0 when out of memory. */
+static int reference_gather(const float *F, const radm_patch_set *set, const float *direct_ref,
+                            const float *indirect_ref, uint32_t threads, float *out)
 {
     const uint32_t n = set->count;
-    for (uint32_t p = 0; p < n; p++) {
-        double acc[3] = {0, 0, 0};
-        const float *row = F + (size_t)p * n;
-        for (uint32_t q = 0; q < n; q++) {
-            if (row[q] == 0.0f) continue;
-            for (int c = 0; c < 3; c++)
-                acc[c] += (double)row[q] * set->patches[q].albedo[c] *
-                          ((double)direct_ref[3 * (size_t)q + c] + indirect_ref[3 * (size_t)q + c]);
-        }
-        for (int c = 0; c < 3; c++) out[3 * (size_t)p + c] = (float)acc[c];
-    }
+    float *B = malloc(sizeof(float) * 3 * ((size_t)n + 1));
+    if (!B) return 0;
+    for (uint32_t q = 0; q < n; q++)
+        for (int c = 0; c < 3; c++)
+            B[3 * (size_t)q + c] =
+                set->patches[q].albedo[c] * (direct_ref[3 * (size_t)q + c] + indirect_ref[3 * (size_t)q + c]);
+    radm_la_sgemm_nk(n, 3, F, B, out, threads);
+    free(B);
+    return 1;
 }
 
 /* The patch model's exact indirect irradiance: the patches and F rebuilt
@@ -168,7 +167,8 @@ static radm_result exact_indirect(const radm_scene *scene, const radm_asset *ass
         for (uint32_t q = 0; q < n; q++) acc += F[(size_t)p * n + q];
         rowsum[p] = (float)acc;
     }
-    if (r == RADM_OK) reference_gather(F, &set, direct_ref, ref->indirect, out_gather);
+    if (r == RADM_OK && !reference_gather(F, &set, direct_ref, ref->indirect, threads, out_gather))
+        r = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "patch reference", UINT64_MAX, "out of memory");
     free(F);
     free(D);
     free(H);
