@@ -28,6 +28,10 @@
 /* Rays per receiver by default (issue 29's measurements: docs/BENCHMARKS.md). */
 #define RADM_RECEIVERS_DEFAULT_RAYS   128u
 #define RADM_RECEIVERS_DEFAULT_SUBDIV 2u
+/* Weight codes per ray (SPEC.md 11a's scale is this times the rays): a ray
+ * that lands whole is 32 codes, one byte in the file's varint up to three
+ * rays; carried rays' fractions round to a 32nd of a ray. */
+#define RADM_RECEIVERS_SCALE_STEPS 32u
 
 typedef struct radm_receivers_options {
     uint32_t subdiv;  /* fine cells per voxel edge, 2..8; 0 = RADM_RECEIVERS_DEFAULT_SUBDIV */
@@ -39,14 +43,16 @@ typedef struct radm_receivers {
     uint32_t subdiv;  /* 0: none */
     uint32_t dims[3]; /* the fine grid: the voxel grid's dims * subdiv */
     uint32_t rays;    /* per receiver */
+    uint32_t scale;   /* weights are multiples of 1 / scale (RADM_RECEIVERS_SCALE_STEPS * rays) */
     uint32_t count;   /* receivers (slots) */
     uint64_t *slot;   /* count: fine cell linear index * 6 + face direction (RADM_AXIS_*), increasing */
     uint32_t *first;  /* count + 1: receiver r's entries are first[r] .. first[r + 1] - 1 */
     uint32_t entries; /* first[count] */
     uint32_t *patch;  /* entries: patch index (patch-list order), increasing within a receiver */
-    float *weight;    /* entries: > 0; a receiver's sum <= 1 (rays that met no patch bring nothing) */
-    float *point;     /* count * 3: the receiver's point, metres */
-    float *normal;    /* count * 3: its unit normal */
+    float *
+        weight; /* entries: multiples of 1 / scale, > 0; a receiver's sum <= 1 (rays that met no patch bring nothing) */
+    float *point;  /* count * 3: the receiver's point, metres */
+    float *normal; /* count * 3: its unit normal */
 } radm_receivers;
 
 /* The receivers of set's scene, tracing through ctx (radm_ff_context_create

@@ -517,6 +517,7 @@ static radm_result write_container(finish_state *f, radm_error *err)
         w->desc.receiver_count = rv->count;
         w->desc.receiver_subdiv = rv->subdiv;
         w->desc.receiver_rays = rv->rays;
+        w->desc.receiver_scale = rv->scale;
         w->desc.receiver_slot = rv->slot;
         w->desc.receiver_first = rv->first;
         w->desc.receiver_patch = rv->patch;

@@ -101,6 +101,33 @@ static int hit_cmp(const void *a, const void *b)
     return x->target < y->target ? -1 : x->target > y->target;
 }
 
+/* A receiver's weights (w: the ray weights landed on each patch, n
+ * entries) as the file stores them [11a]: multiples of 1 / (SCALE_STEPS
+ * rays), at least one step each, the sum at most 1: a sum of codes over
+ * the scale (only possible when the rounding of carried rays' weights adds
+ * up) takes the excess from the largest codes first, ties to the lower
+ * entry. Deterministic: the same codes from the same rays. */
+static void quantize(float *w, uint32_t n, uint32_t rays)
+{
+    const uint32_t scale = RADM_RECEIVERS_SCALE_STEPS * rays;
+    uint64_t sum = 0;
+    for (uint32_t k = 0; k < n; k++) {
+        const double q = nearbyint((double)w[k] * RADM_RECEIVERS_SCALE_STEPS);
+        const uint32_t code = q < 1.0 ? 1u : (uint32_t)q;
+        w[k] = (float)code; /* the code, for now */
+        sum += code;
+    }
+    while (sum > scale) {
+        uint32_t big = 0;
+        for (uint32_t k = 1; k < n; k++)
+            if (w[k] > w[big]) big = k;
+        if (w[big] <= 1.0f) break; /* cannot happen: n codes of 1 are at most rays * SCALE_STEPS */
+        w[big] -= 1.0f;
+        sum--;
+    }
+    for (uint32_t k = 0; k < n; k++) w[k] = (float)((double)w[k] / (double)scale);
+}
+
 static void trace_task(void *user, uint32_t task)
 {
     trace_job *j = user;
@@ -135,10 +162,11 @@ static void trace_task(void *user, uint32_t task)
             uint32_t e = k;
             while (e < m && h[e].target == h[k].target) sum += (double)h[e++].weight;
             ot[kept] = h[k].target;
-            ow[kept] = (float)(sum / (double)R);
+            ow[kept] = (float)sum;
             kept++;
             k = e;
         }
+        quantize(ow, kept, R);
         j->kept[r] = kept;
     }
     free(t);
@@ -271,6 +299,7 @@ radm_result radm_receivers_build(const radm_scene *scene, const radm_patch_set *
         out->entries = e;
         out->subdiv = s;
         out->rays = R;
+        out->scale = RADM_RECEIVERS_SCALE_STEPS * R;
         memcpy(out->dims, dims, sizeof dims);
     }
     free(j.target);

@@ -40,7 +40,7 @@ uint32_t radm_faces_ring_(size_t s, const uint32_t dims[3], const uint32_t *own,
     return k;
 }
 
-/* The receivers' lists as they are in the file (copied: the faces own theirs). */
+/* The receivers' lists, decoded from the file's stream (the faces own theirs). */
 static radm_result receivers_build(const radm_asset *a, const radm_faces_mem_ *mem, radm_faces_ *out, radm_error *err)
 {
     const uint32_t n = a->receiver_count, e = a->receiver_entries, s = a->receiver_subdiv;
@@ -53,10 +53,7 @@ static radm_result receivers_build(const radm_asset *a, const radm_faces_mem_ *m
         return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "irradiance volume", UINT64_MAX,
                               "out of memory for %u receivers", n);
     }
-    memcpy(out->slot, a->receiver_slot, (size_t)n * sizeof *out->slot);
-    memcpy(out->first, a->receiver_first, ((size_t)n + 1) * sizeof *out->first);
-    if (e) memcpy(out->patch, a->receiver_patch, (size_t)e * sizeof *out->patch);
-    if (e) memcpy(out->weight, a->receiver_weight, (size_t)e * sizeof *out->weight);
+    radm_decode_receivers(a, out->slot, out->first, out->patch, out->weight);
     for (int k = 0; k < 3; k++) out->dims[k] = a->meta.grid_dims[k] * s;
     out->cell = a->meta.voxel_size / (double)s;
     out->gather = 1;

@@ -482,36 +482,63 @@ export function parseRadm(data, name = 'file') {
   if (sr) {
     const w = 'section RCVR';
     const ro = sr.offset;
-    if (sr.size < 36) fail(w, ro, `RCVR has ${sr.size} bytes`, 'receiver-size', '11a');
-    const R = u32(ro), E = u32(ro + 4), Sd = u32(ro + 8), rays = u32(ro + 12);
+    if (sr.size < 32) fail(w, ro, `RCVR has ${sr.size} bytes, its header 32`, 'receiver-size', '11a');
+    const R = u32(ro), E = u32(ro + 4), Sd = u32(ro + 8), rays = u32(ro + 12), scale = u32(ro + 16);
     if (R < 1) fail(w, ro, 'R is 0', 'receiver-size', '11a');
     if (Sd < 2 || Sd > 8) fail(w, ro + 8, `S ${Sd} is not 2..8`, 'receiver-size', '11a');
     for (let k = 0; k < 3; k++) if (meta.gridDims[k] * Sd > 1 << 20) fail(w, ro + 8, `grid_dims[${k}] x S exceeds 2^20`, 'receiver-size', '11a');
     if (rays < 1) fail(w, ro + 12, 'rays is 0', 'receiver-size', '11a');
-    for (let k = 0; k < 4; k++) if (u32(ro + 16 + 4 * k) !== 0) fail(w, ro + 16 + 4 * k, 'reserved field is not zero', 'receiver-size', '11a');
-    if (sr.size !== 36 + 12 * R + 8 * E) fail(w, ro, `RCVR has ${sr.size} bytes, not ${36 + 12 * R + 8 * E}`, 'receiver-size', '11a');
-    const slot = new BigUint64Array(bytes.buffer, bytes.byteOffset + ro + 32, R);
+    if (scale < 1 || scale > 1 << 24) fail(w, ro + 16, `scale ${scale} is not 1..2^24`, 'receiver-size', '11a');
+    for (let k = 0; k < 3; k++) if (u32(ro + 20 + 4 * k) !== 0) fail(w, ro + 20 + 4 * k, 'reserved field is not zero', 'receiver-size', '11a');
+    if (sr.size < 32 + 2 * R + 2 * E) fail(w, ro, `RCVR has ${sr.size} bytes, R ${R} and E ${E} need ${32 + 2 * R + 2 * E} at least`, 'receiver-size', '11a');
+    // the stream: unsigned LEB128 varints, minimal, at most 10 bytes (64 bits)
+    const end = ro + sr.size;
+    let at = ro + 32;
+    const varint = (what, problem, big) => {
+      const start = at;
+      let v = big ? 0n : 0, mul = big ? 1n : 1;
+      for (let n = 0; ; n++) {
+        if (at >= end || n >= 10) fail(w, start, `${what} is cut off or longer than 10 bytes`, problem, '11a');
+        const b = bytes[at++];
+        if (n === 9 && b > 1) fail(w, start, `${what} runs past 64 bits`, problem, '11a');
+        v += big ? BigInt(b & 0x7f) * mul : (b & 0x7f) * mul; // a Number past 2^53 is past every bound it meets
+        mul *= big ? 128n : 128;
+        if (b < 0x80) {
+          if (n > 0 && b === 0) fail(w, start, `${what} is not a minimal varint`, problem, '11a');
+          return [start, v];
+        }
+      }
+    };
     const fine = meta.gridDims.map((d) => BigInt(d * Sd));
     const slots = 6n * fine[0] * fine[1] * fine[2];
-    for (let r = 0; r < R; r++)
-      if (slot[r] >= slots || (r > 0 && slot[r] <= slot[r - 1])) fail(w, ro + 32 + 8 * r, `slot ${r} is not < ${slots} and increasing`, 'receiver-slot', '11a');
-    const fo = ro + 32 + 8 * R;
-    const first = new Uint32Array(bytes.buffer, bytes.byteOffset + fo, R + 1);
-    if (first[0] !== 0 || first[R] !== E) fail(w, fo, 'first[0] is not 0 or first[R] is not E', 'receiver-entry', '11a');
-    for (let r = 0; r < R; r++) if (first[r + 1] < first[r]) fail(w, fo + 4 * (r + 1), `first decreases at ${r + 1}`, 'receiver-entry', '11a');
-    const po = fo + 4 * (R + 1), wo = po + 4 * E;
-    const rpatch = new Uint32Array(bytes.buffer, bytes.byteOffset + po, E);
-    const weight = new Float32Array(bytes.buffer, bytes.byteOffset + wo, E);
+    const slot = new BigUint64Array(R), first = new Uint32Array(R + 1);
+    const rpatch = new Uint32Array(E), weight = new Float32Array(E);
+    let e = 0;
     for (let r = 0; r < R; r++) {
-      let sum = 0;
-      for (let k = first[r]; k < first[r + 1]; k++) {
-        if (rpatch[k] >= N || (k > first[r] && rpatch[k] <= rpatch[k - 1])) fail(w, po + 4 * k, `receiver ${r}: patch ${rpatch[k]} is not < N and increasing`, 'receiver-entry', '11a');
-        if (!(isF(weight[k]) && weight[k] > 0 && weight[k] <= 1)) fail(w, wo + 4 * k, `receiver ${r}: weight ${weight[k]} is not in (0, 1]`, 'receiver-entry', '11a');
-        sum += weight[k];
+      const [so, step] = varint(`receiver ${r}: its slot step`, 'receiver-slot', true);
+      const from = r ? slot[r - 1] : 0n;
+      if ((r > 0 && step === 0n) || step >= slots - from) fail(w, so, `receiver ${r}: slot step ${step} is 0 or past the fine grid's ${slots} slots`, 'receiver-slot', '11a');
+      slot[r] = from + step;
+      const [co, n] = varint(`receiver ${r}: its entry count`, 'receiver-entry', false);
+      if (n > E - e) fail(w, co, `receiver ${r}: ${n} entries, past the ${E} of the head`, 'receiver-entry', '11a');
+      first[r] = e;
+      let codes = 0;
+      for (let k = 0; k < n; k++, e++) {
+        const [po, ps] = varint(`receiver ${r}: a patch step`, 'receiver-entry', false);
+        const p = (k ? rpatch[e - 1] : 0) + ps;
+        if ((k > 0 && ps === 0) || p >= N) fail(w, po, `receiver ${r}: patch ${p} is not < N and increasing`, 'receiver-entry', '11a');
+        rpatch[e] = p;
+        const [wo, code] = varint(`receiver ${r}: a weight code`, 'receiver-entry', false);
+        if (code < 1 || code > scale) fail(w, wo, `receiver ${r}: weight code ${code} is not 1..${scale}`, 'receiver-entry', '11a');
+        codes += code;
+        weight[e] = code / scale; // stored as f32: f32(code / scale)
       }
-      if (sum > 1 + 1e-5) fail(w, wo + 4 * first[r], `receiver ${r}: weights sum to ${sum} > 1`, 'receiver-entry', '11a');
+      if (codes > scale) fail(w, co, `receiver ${r}: weights sum to ${codes} / ${scale}, over 1`, 'receiver-entry', '11a');
     }
-    receivers = { count: R, entries: E, subdiv: Sd, rays, slot, first, patch: rpatch, weight };
+    first[R] = e;
+    if (at !== end) fail(w, at, `the last receiver ends ${end - at} bytes before the payload`, 'receiver-size', '11a');
+    if (e !== E) fail(w, ro + 4, `the receivers have ${e} entries, the head says ${E}`, 'receiver-entry', '11a');
+    receivers = { count: R, entries: E, subdiv: Sd, rays, scale, slot, first, patch: rpatch, weight };
   }
 
   const luts = [];

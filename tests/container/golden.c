@@ -45,9 +45,9 @@ static const golden_file files[] = {
     {"emitter_index.radm", 0, RADM_PROBLEM_EMIT_INDEX, "emitter index past M"},
     {"stat_name.radm", 0, RADM_PROBLEM_STAT_FIELD, "statistic name with an upper-case letter"},
     {"valid_receivers.radm", 1, RADM_PROBLEM_NONE, "valid_rgb plus an RCVR section: 5 receivers, S = 2, 9 entries"},
-    {"receiver_size.radm", 0, RADM_PROBLEM_RCVR_SIZE, "RCVR's R one more than its payload holds"},
-    {"receiver_slot.radm", 0, RADM_PROBLEM_RCVR_SLOT, "RCVR's slots 1 and 2 swapped (not increasing)"},
-    {"receiver_entry.radm", 0, RADM_PROBLEM_RCVR_ENTRY, "an RCVR weight NaN"},
+    {"receiver_size.radm", 0, RADM_PROBLEM_RCVR_SIZE, "RCVR's R 2^24 - 1, more than its payload can hold"},
+    {"receiver_slot.radm", 0, RADM_PROBLEM_RCVR_SLOT, "RCVR's receiver 1 slot step 0 (not increasing)"},
+    {"receiver_entry.radm", 0, RADM_PROBLEM_RCVR_ENTRY, "RCVR's first weight code 0"},
 };
 
 size_t golden_count(void) { return sizeof files / sizeof files[0]; }
@@ -108,6 +108,7 @@ static int build_receivers(const synth_params *p, uint8_t **bytes, size_t *size)
         s.desc.receiver_count = 5;
         s.desc.receiver_subdiv = 2;
         s.desc.receiver_rays = 64;
+        s.desc.receiver_scale = 1000; /* every weight above a multiple of 1/1000 */
         s.desc.receiver_slot = slot;
         s.desc.receiver_first = first;
         s.desc.receiver_patch = patch;
@@ -329,14 +330,23 @@ int golden_build(size_t index, uint8_t **bytes, size_t *size)
             return -1;
         }
         if (!strcmp(name, "receiver_size.radm"))
-            wr32(b + rv, R + 1);
+            wr32(b + rv, 0xFFFFFFu);
         else if (!strcmp(name, "receiver_slot.radm")) {
-            uint8_t tmp[8];
-            memcpy(tmp, b + rv + 32 + 8, 8);
-            memcpy(b + rv + 32 + 8, b + rv + 32 + 16, 8);
-            memcpy(b + rv + 32 + 16, tmp, 8);
-        } else /* receiver_entry.radm: the first weight */
-            wr32(b + rv + 36 + 12 * (uint64_t)R + 4 * (uint64_t)a->receiver_entries, 0x7FC00000u);
+            /* receiver 1's slot step, right after receiver 0's record */
+            uint64_t *slot = malloc(sizeof(uint64_t) * R);
+            uint32_t *first = malloc(sizeof(uint32_t) * (R + 1)),
+                     *patch = malloc(sizeof(uint32_t) * a->receiver_entries);
+            float *weight = malloc(sizeof(float) * a->receiver_entries);
+            if (slot && first && patch && weight) {
+                radm_decode_receivers(a, slot, first, patch, weight);
+                b[rv + 32 + radm_encode_receivers(1, slot, first, patch, weight, a->receiver_scale, NULL)] = 0;
+            }
+            free(slot);
+            free(first);
+            free(patch);
+            free(weight);
+        } else /* receiver_entry.radm: the first weight code, after receiver 0's slot step, count and patch */
+            b[rv + 32 + 3] = 0;
     } else {
         free(a);
         free(b);

@@ -777,14 +777,16 @@ static void test_voxel_face(void)
     CHECK_EQ_INT(radm_voxel_face(origin, 0.0, dims, q, up, v, &axis), 0);
 }
 
-/* RCVR [11a]: the receivers round-trip bit for bit, and the writer's own
- * check (the validator) refuses each broken rule naming the receiver. */
+/* RCVR [11a]: the receivers round-trip bit for bit through the stream,
+ * and the writer's own check (the validator) refuses each broken rule
+ * naming the receiver. */
 static radm_result write_receivers(synth *s, const uint64_t *slot, const uint32_t *first, const uint32_t *patch,
                                    const float *weight, uint32_t count, uint8_t **bytes, size_t *size, radm_error *err)
 {
     s->desc.receiver_count = count;
     s->desc.receiver_subdiv = 2;
     s->desc.receiver_rays = 64;
+    s->desc.receiver_scale = 8;
     s->desc.receiver_slot = slot;
     s->desc.receiver_first = first;
     s->desc.receiver_patch = patch;
@@ -800,7 +802,7 @@ static void test_receivers_section(void)
     const uint64_t fine = 16ull * 16 * 16 * 6; /* the 8^3 grid at subdiv 2, 6 directions */
     uint64_t slot[3] = {5, 700, fine - 1};
     uint32_t first[4] = {0, 2, 2, 5}, patch[5] = {1, 7, 0, 3, 39};
-    float weight[5] = {0.25f, 0.5f, 0.125f, 0.125f, 0.75f};
+    float weight[5] = {0.25f, 0.5f, 0.125f, 0.125f, 0.75f}; /* codes 2 4 1 1 6 of scale 8 */
     uint8_t *bytes = NULL;
     size_t size = 0;
     radm_error err;
@@ -811,15 +813,23 @@ static void test_receivers_section(void)
     CHECK_EQ_INT(a.receiver_subdiv, 2);
     CHECK_EQ_INT(a.receiver_rays, 64);
     CHECK_EQ_INT(a.receiver_entries, 5);
-    CHECK(a.receiver_slot && memcmp(a.receiver_slot, slot, sizeof slot) == 0);
-    CHECK(a.receiver_first && memcmp(a.receiver_first, first, sizeof first) == 0);
-    CHECK(a.receiver_patch && memcmp(a.receiver_patch, patch, sizeof patch) == 0);
-    CHECK(a.receiver_weight && memcmp(a.receiver_weight, weight, sizeof weight) == 0);
+    CHECK_EQ_INT(a.receiver_scale, 8);
+    uint64_t slot_back[3] = {0};
+    uint32_t first_back[4] = {0}, patch_back[5] = {0};
+    float weight_back[5] = {0};
+    radm_decode_receivers(&a, slot_back, first_back, patch_back, weight_back);
+    CHECK(memcmp(slot_back, slot, sizeof slot) == 0);
+    CHECK(memcmp(first_back, first, sizeof first) == 0);
+    CHECK(memcmp(patch_back, patch, sizeof patch) == 0);
+    CHECK(memcmp(weight_back, weight, sizeof weight) == 0);
     CHECK_EQ_INT(radm_validate(bytes, size, NULL, NULL), 0);
     const radm_section_info *sec = NULL;
     for (uint32_t i = 0; i < a.section_count; i++)
         if (a.sections[i].type == RADM_SECTION_RCVR) sec = &a.sections[i];
-    CHECK(sec && sec->size == 32 + 3 * 8 + 4 * 4 + 5 * 8);
+    /* the stream: receiver 0 (slot step 5, 2 entries: patch 1 code 2, step 6 code 4) 6 bytes, receiver 1
+     * (step 695 in 2 bytes, no entries) 3, receiver 2 (step 23875 in 3 bytes, 3 entries) 10 */
+    CHECK(sec && sec->size == 32 + 6 + 3 + 10);
+    CHECK(sec && a.receiver_stream_size == 19 && radm_encode_receivers(3, slot, first, patch, weight, 8, NULL) == 19);
     CHECK(sec && !(sec->flags & RADM_SECTION_FLAG_REQUIRED)); /* a reader that does not know it goes on */
     /* a file whose RCVR bytes are wrong but whose CRCs agree (as a writer
      * with a bug would make it): the validator names the rule, spec 11a */
@@ -827,17 +837,26 @@ static void test_receivers_section(void)
         const uint64_t o = sec->offset;
         struct {
             uint64_t at;
-            uint32_t value;
+            uint32_t value, bytes;
             radm_problem_id id;
-        } bad_bytes[] = {{o + 0, 4, RADM_PROBLEM_RCVR_SIZE},                   /* R: the size no longer fits */
-                         {o + 16, 1, RADM_PROBLEM_RCVR_SIZE},                  /* a reserved field */
-                         {o + 32 + 8, 0, RADM_PROBLEM_RCVR_SLOT},              /* slot 1 below slot 0 */
-                         {o + 32 + 24 + 16 + 16, 40, RADM_PROBLEM_RCVR_ENTRY}, /* patch 4 past N */
-                         {o + 32 + 24 + 16 + 20, 0x7FC00000u, RADM_PROBLEM_RCVR_ENTRY}}; /* weight 0 NaN */
+        } bad_bytes[] = {{o + 0, 30, 4, RADM_PROBLEM_RCVR_SIZE},          /* R: 30 receivers cannot fit */
+                         {o + 4, 6, 4, RADM_PROBLEM_RCVR_ENTRY},          /* E: 6, the stream has 5 */
+                         {o + 16, 0, 4, RADM_PROBLEM_RCVR_SIZE},          /* scale 0 */
+                         {o + 20, 1, 4, RADM_PROBLEM_RCVR_SIZE},          /* a reserved field */
+                         {o + 32 + 6, 0x00, 1, RADM_PROBLEM_RCVR_SLOT},   /* receiver 1's slot step 0 */
+                         {o + 32 + 11, 0x7F, 1, RADM_PROBLEM_RCVR_SLOT},  /* receiver 2's step past the grid */
+                         {o + 32 + 17, 40, 1, RADM_PROBLEM_RCVR_ENTRY},   /* its last patch 3 + 40 past N */
+                         {o + 32 + 14, 0, 1, RADM_PROBLEM_RCVR_ENTRY},    /* its first code 0 */
+                         {o + 32 + 18, 9, 1, RADM_PROBLEM_RCVR_ENTRY},    /* its last code 9, over the scale */
+                         {o + 32 + 5, 0x80, 1, RADM_PROBLEM_RCVR_ENTRY},  /* receiver 0's last code runs on */
+                         {o + 32 + 6, 0x0080, 2, RADM_PROBLEM_RCVR_SLOT}, /* receiver 1's step 0x80 0x00: not minimal */
+                         {o + 32 + 12, 0x80, 1, RADM_PROBLEM_RCVR_ENTRY}, /* receiver 2's count 0x80 0x00 */
+                         {o + 32 + 18, 0x86, 1, RADM_PROBLEM_RCVR_ENTRY}}; /* its last code runs past the end */
         for (size_t b = 0; b < sizeof bad_bytes / sizeof bad_bytes[0]; b++) {
             uint8_t *copy = malloc(size);
             memcpy(copy, bytes, size);
-            for (int k = 0; k < 4; k++) copy[bad_bytes[b].at + (uint64_t)k] = (uint8_t)(bad_bytes[b].value >> (8 * k));
+            for (uint32_t k = 0; k < bad_bytes[b].bytes; k++)
+                copy[bad_bytes[b].at + k] = (uint8_t)(bad_bytes[b].value >> (8 * k));
             synth_fix_crcs(copy, size);
             collected c = {0};
             CHECK_MSG(radm_validate(copy, size, collect, &c) >= 1, "RCVR byte %llu: valid",
@@ -866,7 +885,9 @@ static void test_receivers_section(void)
                {"weight over 1", 4},
                {"weights sum over 1", 5},
                {"weight 0", 6},
-               {"ranges past the entries", 7}};
+               {"ranges decreasing", 7},
+               {"weight NaN", 8},
+               {"scale 0", 9}};
     for (size_t b = 0; b < sizeof bad / sizeof bad[0]; b++) {
         uint64_t sl[3] = {5, 700, fine - 1};
         uint32_t fi[4] = {0, 2, 2, 5}, pa[5] = {1, 7, 0, 3, 39};
@@ -879,10 +900,14 @@ static void test_receivers_section(void)
         case 4: we[0] = 1.5f; break;
         case 5: we[3] = 0.9f; break;
         case 6: we[2] = 0.0f; break;
-        default: fi[2] = 6; break;
+        case 7: fi[2] = 6; break;
+        case 8: we[1] = NAN; break;
+        default: break;
         }
         bytes = NULL;
-        const radm_result r = write_receivers(&s, sl, fi, pa, we, 3, &bytes, &size, &err);
+        if (bad[b].k == 9) s.desc.receiver_scale = 0;
+        const radm_result r = bad[b].k == 9 ? radm_write_memory(&s.desc, &bytes, &size, &err)
+                                            : write_receivers(&s, sl, fi, pa, we, 3, &bytes, &size, &err);
         CHECK_MSG(r != RADM_OK, "%s: written", bad[b].what);
         CHECK_MSG(strstr(err.message, "receiver") != NULL || strstr(err.message, "RCVR") != NULL, "%s: %s", bad[b].what,
                   err.message);

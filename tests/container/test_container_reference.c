@@ -91,6 +91,10 @@ static void test_reference_receivers(void)
     CHECK_EQ_INT(subdiv, a->receiver_subdiv);
     CHECK_EQ_INT(rays, a->receiver_rays);
     CHECK(a->receiver_count == 5 && a->receiver_entries == 9);
+    uint64_t rslot[5];
+    uint32_t rfirst[6], rpatch[9];
+    float rweight[9];
+    if (a->receiver_count == 5 && a->receiver_entries == 9) radm_decode_receivers(a, rslot, rfirst, rpatch, rweight);
     const uint64_t X = (uint64_t)a->meta.grid_dims[0] * subdiv, Y = (uint64_t)a->meta.grid_dims[1] * subdiv;
     unsigned r, ci, cj, ck, dir, patch;
     unsigned long long slot;
@@ -99,11 +103,11 @@ static void test_reference_receivers(void)
     while (f && fscanf(f, "%u %llu %u %u %u %u %u %lg", &r, &slot, &ci, &cj, &ck, &dir, &patch, &w) == 8) {
         CHECK(r < a->receiver_count && k < a->receiver_entries);
         if (!(r < a->receiver_count && k < a->receiver_entries)) break;
-        CHECK(k >= a->receiver_first[r] && k < a->receiver_first[r + 1]);
-        CHECK(slot == a->receiver_slot[r]);
+        CHECK(k >= rfirst[r] && k < rfirst[r + 1]);
+        CHECK(slot == rslot[r]);
         CHECK(slot == ((ci + X * (cj + Y * (uint64_t)ck)) * 6 + dir));
-        CHECK_EQ_INT(patch, a->receiver_patch[k]);
-        CHECK((float)w == a->receiver_weight[k]);
+        CHECK_EQ_INT(patch, rpatch[k]);
+        CHECK((float)w == rweight[k]);
         k++;
     }
     CHECK_EQ_INT(k, a->receiver_entries);

@@ -1323,18 +1323,23 @@ static void test_gl_volume_receivers(void)
         first[r] = 3 * r;
         for (int e = 0; e < 3; e++) {
             patch[3 * r + (uint32_t)e] = (uint32_t)e * (m->patch_count / 3) + r % (m->patch_count / 3);
-            weight[3 * r + (uint32_t)e] = (float)(0.05 + 0.25 * radm_synth_uniform(&rng));
+            /* a code of 1/1024, as the file stores it */
+            weight[3 * r + (uint32_t)e] =
+                (float)(nearbyint(1024.0 * (0.05 + 0.25 * radm_synth_uniform(&rng))) / 1024.0);
         }
     }
     first[R] = 3 * R;
+    static uint8_t stream[R * 12 + R * 20];
     a.receiver_count = R;
     a.receiver_subdiv = S;
     a.receiver_rays = 16;
     a.receiver_entries = 3 * R;
-    a.receiver_slot = slot;
-    a.receiver_first = first;
-    a.receiver_patch = patch;
-    a.receiver_weight = weight;
+    a.receiver_scale = 1024;
+    a.receiver_stream = stream;
+    a.receiver_stream_size = radm_encode_receivers(R, slot, first, patch, weight, 1024, NULL);
+    CHECK(a.receiver_stream_size > 0 && a.receiver_stream_size <= sizeof stream);
+    if (!(a.receiver_stream_size > 0 && a.receiver_stream_size <= sizeof stream)) return;
+    radm_encode_receivers(R, slot, first, patch, weight, 1024, stream);
     radm_error err;
     memset(&err, 0, sizeof err);
     radm_gl *gl = NULL;

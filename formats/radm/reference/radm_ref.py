@@ -341,44 +341,63 @@ class Radm:
                 need(finite(struct.unpack_from("<d", s, 32 * i + 24)[0]), "12.2", i, "value")
 
     def read_receivers(self):
-        """SPEC 11a: R receivers on the fine grid S times the voxels', each a
-        slot (cell linear index * 6 + direction) and weights to patches."""
+        """SPEC 11a: R receivers on the fine grid S times the voxels', a
+        stream of varints: per receiver its slot step (cell linear index * 6
+        + direction), its entry count, then per entry a patch step and a
+        weight code (weight = code / scale)."""
         self.receivers = []
         self.subdiv = self.rays = 0
         s = self.sections.get(b"RCVR")
         if s is None:
             return
-        need(len(s) >= 36, "11a", None, "RCVR size %d, under the 36 of a header and one receiver" % len(s))
-        R, E, S, rays = struct.unpack_from("<4I", s, 0)
-        need(s[16:32] == bytes(16), "11a", 16, "reserved")
-        need(R >= 1 and len(s) == 36 + 12 * R + 8 * E, "11a", 0,
-             "RCVR size %d, R %d and E %d need 36 + 12 R + 8 E" % (len(s), R, E))
+        need(len(s) >= 32, "11a", None, "RCVR size %d, under its 32-byte header" % len(s))
+        R, E, S, rays, scale = struct.unpack_from("<5I", s, 0)
+        need(s[20:32] == bytes(12), "11a", 20, "reserved")
         need(2 <= S <= 8 and all(d * S <= 2**20 for d in self.dims), "11a", 8, "S %d" % S)
         need(rays >= 1, "11a", 12, "rays 0")
+        need(1 <= scale <= 2**24, "11a", 16, "scale %d" % scale)
+        need(R >= 1 and len(s) >= 32 + 2 * R + 2 * E, "11a", 0,
+             "RCVR size %d, R %d and E %d need 32 + 2 R + 2 E at least" % (len(s), R, E))
         X, Y, Z = (d * S for d in self.dims)
-        slots = struct.unpack_from("<%dQ" % R, s, 32)
-        first = struct.unpack_from("<%dI" % (R + 1), s, 32 + 8 * R)
-        patch = struct.unpack_from("<%dI" % E, s, 36 + 12 * R)
-        weight = struct.unpack_from("<%df" % E, s, 36 + 12 * R + 4 * E)
+        at = [32]
+
+        def varint(what):
+            start, value, shift = at[0], 0, 0
+            while True:
+                need(at[0] < len(s) and at[0] - start < 10, "11a", start, "%s: varint cut off or too long" % what)
+                b = s[at[0]]
+                at[0] += 1
+                value |= (b & 0x7F) << shift
+                shift += 7
+                if b < 0x80:
+                    need(at[0] - start == 1 or b != 0, "11a", start, "%s: varint not minimal" % what)
+                    need(value < 2**64, "11a", start, "%s: varint past 64 bits" % what)
+                    return start, value
+
+        slot, total = 0, 0
         for r in range(R):
-            need(slots[r] < 6 * X * Y * Z and (r == 0 or slots[r] > slots[r - 1]), "11a", 32 + 8 * r,
-                 "receiver %d: slot %d past the fine grid or not increasing" % (r, slots[r]))
-        need(first[0] == 0 and first[R] == E and all(first[r] <= first[r + 1] for r in range(R)), "11a",
-             32 + 8 * R, "first: not 0 .. E non-decreasing")
-        for r in range(R):
-            total = 0.0
-            for k in range(first[r], first[r + 1]):
-                need(patch[k] < self.N and (k == first[r] or patch[k] > patch[k - 1]), "11a",
-                     36 + 12 * R + 4 * k, "receiver %d: patch %d out of range or order" % (r, patch[k]))
-                w = weight[k]
-                need(finite(w) and 0 < w <= 1, "11a", 36 + 12 * R + 4 * E + 4 * k,
-                     "receiver %d: weight %r not in (0, 1]" % (r, w))
-                total += w
-                cell, direction = divmod(slots[r], 6)
-                self.receivers.append((r, slots[r], cell % X, (cell // X) % Y, cell // (X * Y), direction,
-                                       patch[k], w))
-            need(total <= 1 + 1e-5, "11a", 36 + 12 * R + 4 * E + 4 * first[r],
-                 "receiver %d: weights sum to %r, over 1" % (r, total))
+            o, step = varint("receiver %d slot step" % r)
+            slot = (slot if r else 0) + step
+            need((r == 0 or step > 0) and slot < 6 * X * Y * Z, "11a", o,
+                 "receiver %d: slot %d past the fine grid or not increasing" % (r, slot))
+            o, n = varint("receiver %d entry count" % r)
+            need(total + n <= E, "11a", o, "receiver %d: entries past E" % r)
+            patch, codes = 0, 0
+            for k in range(n):
+                o, step = varint("receiver %d patch step" % r)
+                patch = (patch if k else 0) + step
+                need((k == 0 or step > 0) and patch < self.N, "11a", o,
+                     "receiver %d: patch %d out of range or order" % (r, patch))
+                o, code = varint("receiver %d weight code" % r)
+                need(1 <= code <= scale, "11a", o, "receiver %d: weight code %d not 1..scale" % (r, code))
+                codes += code
+                cell, direction = divmod(slot, 6)
+                self.receivers.append((r, slot, cell % X, (cell // X) % Y, cell // (X * Y), direction,
+                                       patch, f32(code / scale)))
+            need(codes <= scale, "11a", o, "receiver %d: weights sum to %d / %d, over 1" % (r, codes, scale))
+            total += n
+        need(at[0] == len(s), "11a", at[0], "bytes after the last receiver")
+        need(total == E, "11a", 4, "E %d, the receivers have %d entries" % (E, total))
         self.subdiv, self.rays = S, rays
 
     # ---- SPEC 9: one entry ----

@@ -1088,6 +1088,25 @@ static int check_emitters(checker *c, const radm_section_info *s, int perm_ok)
     return ok;
 }
 
+/* An unsigned LEB128 varint [11a] at p, before end: its length in bytes,
+ * 0 when it is cut off by end, runs past 64 bits (10 bytes) or is not
+ * minimal (a last byte 0 after others). */
+static uint32_t get_varint(const uint8_t *p, const uint8_t *end, uint64_t *v)
+{
+    uint64_t x = 0;
+    for (uint32_t n = 0; n < 10 && p + n < end; n++) {
+        const uint8_t b = p[n];
+        if (n == 9 && b > 1) return 0;
+        x |= (uint64_t)(b & 0x7Fu) << (7 * n);
+        if (!(b & 0x80u)) {
+            if (n > 0 && b == 0) return 0;
+            *v = x;
+            return n + 1;
+        }
+    }
+    return 0;
+}
+
 /* RCVR [11a]: the head and the size. */
 static int check_receiver_head(checker *c, const radm_section_info *s, const char *w, uint32_t *count,
                                uint32_t *entries)
@@ -1101,8 +1120,9 @@ static int check_receiver_head(checker *c, const radm_section_info *s, const cha
     const uint8_t *d = s->data;
     const uint32_t n = rd32(d + offsetof(radm_disk_rcvr, count)), e = rd32(d + offsetof(radm_disk_rcvr, entries));
     const uint32_t sub = rd32(d + offsetof(radm_disk_rcvr, subdiv)), rays = rd32(d + offsetof(radm_disk_rcvr, rays));
+    const uint32_t scale = rd32(d + offsetof(radm_disk_rcvr, scale));
     int ok = 1;
-    for (int k = 0; k < 4; k++)
+    for (int k = 0; k < 3; k++)
         if (rd32(d + offsetof(radm_disk_rcvr, reserved) + 4 * (size_t)k) != 0) {
             ok = 0;
             REPORT(c, RADM_PROBLEM_RCVR_SIZE, w, s->offset + offsetof(radm_disk_rcvr, reserved) + 4 * (uint64_t)k,
@@ -1113,6 +1133,11 @@ static int check_receiver_head(checker *c, const radm_section_info *s, const cha
         REPORT(c, RADM_PROBLEM_RCVR_SIZE, w, s->offset + offsetof(radm_disk_rcvr, subdiv),
                "subdivision %u (2..8) or rays %u (at least 1)", sub, rays);
     }
+    if (scale == 0 || scale > RADM_RECEIVER_SCALE_MAX) {
+        ok = 0;
+        REPORT(c, RADM_PROBLEM_RCVR_SIZE, w, s->offset + offsetof(radm_disk_rcvr, scale), "scale %u is not 1..2^24",
+               scale);
+    }
     for (int k = 0; k < 3 && ok; k++)
         if ((uint64_t)m->grid_dims[k] * sub > RADM_MAX_GRID_DIM) {
             ok = 0;
@@ -1120,11 +1145,12 @@ static int check_receiver_head(checker *c, const radm_section_info *s, const cha
                    "the fine grid has %llu cells along axis %d (limit %u)", (unsigned long long)m->grid_dims[k] * sub,
                    k, RADM_MAX_GRID_DIM);
         }
-    const uint64_t want = sizeof(radm_disk_rcvr) + 8 * (uint64_t)n + 4 * ((uint64_t)n + 1) + 8 * (uint64_t)e;
-    if (n == 0 || s->size != want) {
+    /* each receiver takes 2 bytes at least, each entry 2 more */
+    const uint64_t least = sizeof(radm_disk_rcvr) + 2 * (uint64_t)n + 2 * (uint64_t)e;
+    if (n == 0 || s->size < least) {
         problem(c, RADM_PROBLEM_RCVR_SIZE, w, s->offset,
-                "RCVR has %llu bytes, %u receivers and %u entries need %llu (at least one receiver)",
-                (unsigned long long)s->size, n, e, (unsigned long long)want);
+                "RCVR has %llu bytes, %u receivers and %u entries need %llu at least (and one receiver)",
+                (unsigned long long)s->size, n, e, (unsigned long long)least);
         return 0;
     }
     *count = n;
@@ -1132,9 +1158,11 @@ static int check_receiver_head(checker *c, const radm_section_info *s, const cha
     return ok;
 }
 
-/* RCVR [11a]: slots increasing inside the fine grid, ranges covering the
- * entries, patches increasing within a receiver, weights in (0, 1] with a
- * receiver's sum at most 1. */
+/* RCVR [11a]: the stream, walked once: slots increasing inside the fine
+ * grid, the entry counts adding up to E, patches increasing within a
+ * receiver and below N, codes 1..scale with a receiver's sum at most scale,
+ * and nothing after the last receiver. A varint cut off or not minimal ends
+ * the walk (what follows it cannot be read). */
 static int check_receivers(checker *c, const radm_section_info *s)
 {
     radm_asset *a = c->a;
@@ -1143,66 +1171,113 @@ static int check_receivers(checker *c, const radm_section_info *s)
     uint32_t n = 0, e = 0;
     if (!check_receiver_head(c, s, w, &n, &e)) return 0;
     const uint32_t sub = rd32(s->data + offsetof(radm_disk_rcvr, subdiv));
+    const uint32_t scale = rd32(s->data + offsetof(radm_disk_rcvr, scale));
     const uint64_t slots = (uint64_t)m->grid_dims[0] * sub * m->grid_dims[1] * sub * m->grid_dims[2] * sub * 6u;
-    const uint8_t *slot = s->data + sizeof(radm_disk_rcvr), *first = slot + 8 * (size_t)n;
-    const uint8_t *patch = first + 4 * ((size_t)n + 1), *weight = patch + 4 * (size_t)e;
-    const uint64_t o_slot = s->offset + sizeof(radm_disk_rcvr), o_first = o_slot + 8 * (uint64_t)n;
-    const uint64_t o_patch = o_first + 4 * ((uint64_t)n + 1), o_weight = o_patch + 4 * (uint64_t)e;
+    const uint8_t *base = s->data + sizeof(radm_disk_rcvr), *end = s->data + s->size, *p = base;
+    const uint64_t o = s->offset + sizeof(radm_disk_rcvr);
+    uint64_t slot = 0, total = 0, v = 0;
     int ok = 1;
+#define RCVR_VARINT(id, what)                                                                                      \
+    do {                                                                                                           \
+        const uint32_t len_ = get_varint(p, end, &v);                                                              \
+        if (!len_) {                                                                                               \
+            problem(c, (id), w, o + (uint64_t)(p - base), "receiver %u: %s is cut off or not a minimal varint", r, \
+                    (what));                                                                                       \
+            return 0;                                                                                              \
+        }                                                                                                          \
+        p += len_;                                                                                                 \
+    } while (0)
     for (uint32_t r = 0; r < n; r++) {
-        const uint64_t v = rd64(slot + 8 * (size_t)r);
-        if (v >= slots || (r > 0 && v <= rd64(slot + 8 * (size_t)r - 8))) {
-            ok = 0;
-            REPORT(c, RADM_PROBLEM_RCVR_SLOT, w, o_slot + 8 * (uint64_t)r,
-                   "receiver %u: slot %llu is past the fine grid's %llu or not increasing", r, (unsigned long long)v,
-                   (unsigned long long)slots);
-        }
-    }
-    if (rd32(first) != 0 || rd32(first + 4 * (size_t)n) != e) {
-        problem(c, RADM_PROBLEM_RCVR_ENTRY, w, o_first, "the ranges do not run from 0 to the %u entries", e);
-        return 0;
-    }
-    for (uint32_t r = 0; r < n; r++) {
-        const uint32_t f0 = rd32(first + 4 * (size_t)r), f1 = rd32(first + 4 * (size_t)r + 4);
-        if (f1 < f0 || f1 > e) {
-            problem(c, RADM_PROBLEM_RCVR_ENTRY, w, o_first + 4 * (uint64_t)r + 4,
-                    "receiver %u: its range ends at %u, before %u or past the %u entries", r, f1, f0, e);
+        const uint64_t at = o + (uint64_t)(p - base), from = r ? slot : 0;
+        RCVR_VARINT(RADM_PROBLEM_RCVR_SLOT, "its slot step");
+        if ((r > 0 && v == 0) || v >= slots - from) {
+            problem(c, RADM_PROBLEM_RCVR_SLOT, w, at,
+                    "receiver %u: slot step %llu is 0 (not increasing) or past the fine grid's %llu slots", r,
+                    (unsigned long long)v, (unsigned long long)slots);
             return 0;
         }
-        double sum = 0.0;
-        for (uint32_t k = f0; k < f1; k++) {
-            const uint32_t j = rd32(patch + 4 * (size_t)k);
-            const float v = rdf32(weight + 4 * (size_t)k);
-            if (j >= m->patch_count || (k > f0 && j <= rd32(patch + 4 * (size_t)k - 4))) {
+        slot = from + v;
+        const uint64_t at_count = o + (uint64_t)(p - base);
+        RCVR_VARINT(RADM_PROBLEM_RCVR_ENTRY, "its entry count");
+        if (v > (uint64_t)e - total) {
+            problem(c, RADM_PROBLEM_RCVR_ENTRY, w, at_count, "receiver %u: %llu entries, past the %u of the head", r,
+                    (unsigned long long)v, e);
+            return 0;
+        }
+        const uint32_t k_count = (uint32_t)v;
+        uint64_t patch = 0, sum = 0;
+        for (uint32_t k = 0; k < k_count; k++) {
+            const uint64_t at_patch = o + (uint64_t)(p - base);
+            RCVR_VARINT(RADM_PROBLEM_RCVR_ENTRY, "a patch step");
+            if ((k > 0 && v == 0) || v >= (uint64_t)m->patch_count - (k ? patch : 0)) {
                 ok = 0;
-                REPORT(c, RADM_PROBLEM_RCVR_ENTRY, w, o_patch + 4 * (uint64_t)k,
-                       "receiver %u: patch %u is past the %u patches or not increasing", r, j, m->patch_count);
+                REPORT(c, RADM_PROBLEM_RCVR_ENTRY, w, at_patch,
+                       "receiver %u: patch step %llu is 0 (not increasing) or past the %u patches", r,
+                       (unsigned long long)v, m->patch_count);
+                patch = m->patch_count; /* the next steps are all past it */
+            } else {
+                patch = (k ? patch : 0) + v;
             }
-            if (!is_finite_f(v) || !(v > 0 && v <= 1)) {
+            const uint64_t at_code = o + (uint64_t)(p - base);
+            RCVR_VARINT(RADM_PROBLEM_RCVR_ENTRY, "a weight code");
+            if (v == 0 || v > scale) {
                 ok = 0;
-                REPORT(c, RADM_PROBLEM_RCVR_ENTRY, w, o_weight + 4 * (uint64_t)k,
-                       "receiver %u: weight %g is not finite in (0, 1]", r, (double)v);
+                REPORT(c, RADM_PROBLEM_RCVR_ENTRY, w, at_code, "receiver %u: weight code %llu is not 1..%u (scale)", r,
+                       (unsigned long long)v, scale);
             } else {
                 sum += v;
             }
         }
-        if (sum > 1.0 + 1e-5) {
+        if (sum > scale) {
             ok = 0;
-            REPORT(c, RADM_PROBLEM_RCVR_ENTRY, w, o_first + 4 * (uint64_t)r,
-                   "receiver %u: its weights sum to %.7g, over 1", r, sum);
+            REPORT(c, RADM_PROBLEM_RCVR_ENTRY, w, at_count, "receiver %u: its weights sum to %llu / %u, over 1", r,
+                   (unsigned long long)sum, scale);
         }
+        total += k_count;
+    }
+#undef RCVR_VARINT
+    if (p != end) {
+        problem(c, RADM_PROBLEM_RCVR_SIZE, w, o + (uint64_t)(p - base),
+                "the last receiver ends %llu bytes before the payload", (unsigned long long)(end - p));
+        return 0;
+    }
+    if (total != e) {
+        problem(c, RADM_PROBLEM_RCVR_ENTRY, w, s->offset + offsetof(radm_disk_rcvr, entries),
+                "the receivers have %llu entries, the head says %u", (unsigned long long)total, e);
+        return 0;
     }
     if (ok) {
         a->receiver_count = n;
         a->receiver_entries = e;
         a->receiver_subdiv = sub;
         a->receiver_rays = rd32(s->data + offsetof(radm_disk_rcvr, rays));
-        a->receiver_slot = (const uint64_t *)(const void *)slot;
-        a->receiver_first = (const uint32_t *)(const void *)first;
-        a->receiver_patch = (const uint32_t *)(const void *)patch;
-        a->receiver_weight = (const float *)(const void *)weight;
+        a->receiver_scale = scale;
+        a->receiver_stream = base;
+        a->receiver_stream_size = s->size - sizeof(radm_disk_rcvr);
     }
     return ok;
+}
+
+void radm_decode_receivers(const radm_asset *asset, uint64_t *slot, uint32_t *first, uint32_t *patch, float *weight)
+{
+    const uint8_t *p = asset->receiver_stream, *end = p + asset->receiver_stream_size;
+    const double scale = (double)asset->receiver_scale;
+    uint64_t v = 0;
+    uint32_t e = 0;
+    for (uint32_t r = 0; r < asset->receiver_count; r++) {
+        p += get_varint(p, end, &v);
+        slot[r] = (r ? slot[r - 1] : 0) + v;
+        p += get_varint(p, end, &v);
+        const uint32_t k_count = (uint32_t)v;
+        first[r] = e;
+        for (uint32_t k = 0; k < k_count; k++, e++) {
+            p += get_varint(p, end, &v);
+            patch[e] = (k ? patch[e - 1] : 0) + (uint32_t)v;
+            p += get_varint(p, end, &v);
+            weight[e] = (float)((double)v / scale);
+        }
+    }
+    if (asset->receiver_count) first[asset->receiver_count] = e;
 }
 
 /* PROV [12.1] */

@@ -50,14 +50,14 @@ typedef struct radm_disk_emit {
     uint32_t reserved; /* 0 */
 } radm_disk_emit;
 
-/* The head of RCVR [11a]; the slots, the ranges, the patches and the
- * weights follow. */
+/* The head of RCVR [11a]; the receivers' byte stream (varints) follows. */
 typedef struct radm_disk_rcvr {
     uint32_t count;
     uint32_t entries;
     uint32_t subdiv;
     uint32_t rays;
-    uint32_t reserved[4]; /* 0 */
+    uint32_t scale;       /* a weight is code / scale */
+    uint32_t reserved[3]; /* 0 */
 } radm_disk_rcvr;
 
 #define RADM_HDR(field)  offsetof(radm_disk_header, field)

@@ -8,6 +8,7 @@
 #include "alloc.h"
 #include "layout.h"
 
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -49,6 +50,39 @@ static uint64_t align64(uint64_t v, int *ok)
     return r / RADM_ALIGN * RADM_ALIGN;
 }
 
+/* ---- RCVR's stream [11a] --------------------------------------------------- */
+
+/* v as an unsigned LEB128 varint at out (when not NULL); its length. */
+static uint32_t put_varint(uint8_t *out, uint64_t v)
+{
+    uint32_t n = 0;
+    do {
+        const uint8_t b = (uint8_t)(v & 0x7Fu);
+        v >>= 7;
+        if (out) out[n] = (uint8_t)(b | (v ? 0x80u : 0u));
+        n++;
+    } while (v);
+    return n;
+}
+
+uint64_t radm_encode_receivers(uint32_t count, const uint64_t *slot, const uint32_t *first, const uint32_t *patch,
+                               const float *weight, uint32_t scale, uint8_t *out)
+{
+    if (scale == 0 || scale > RADM_RECEIVER_SCALE_MAX) return 0;
+    uint64_t size = 0;
+    for (uint32_t r = 0; r < count; r++) {
+        size += put_varint(out ? out + size : NULL, r ? slot[r] - slot[r - 1] : slot[0]);
+        size += put_varint(out ? out + size : NULL, (uint64_t)first[r + 1] - first[r]);
+        for (uint32_t k = first[r]; k < first[r + 1]; k++) {
+            const double q = (double)weight[k] * (double)scale;
+            if (!(q >= 0.5 && q < (double)scale + 0.5)) return 0; /* NaN too */
+            size += put_varint(out ? out + size : NULL, k > first[r] ? patch[k] - patch[k - 1] : patch[k]);
+            size += put_varint(out ? out + size : NULL, (uint64_t)llround(q));
+        }
+    }
+    return size;
+}
+
 /* A file's layout: its sections in directory order, each with its place, and
  * what the payload writers need again. */
 typedef struct layout {
@@ -82,6 +116,9 @@ static radm_result check_desc(const radm_write_desc *desc, uint64_t tiles, radm_
         (!desc->receiver_slot || !desc->receiver_first ||
          (desc->receiver_first[desc->receiver_count] && (!desc->receiver_patch || !desc->receiver_weight))))
         return BAD("receiver_count without receiver_slot/first/patch/weight");
+    for (uint32_t r = 0; r < desc->receiver_count; r++)
+        if (desc->receiver_first[0] != 0 || desc->receiver_first[r + 1] < desc->receiver_first[r])
+            return BAD("receiver_first does not start at 0 or decreases at receiver %u", r);
     if (desc->stat_count && !desc->stats) return BAD("stat_count without stats");
     if (desc->extra_count && !desc->extras) return BAD("extra_count without extras");
     if (ch != 1 && ch != 3) return BAD("channel_count %u is neither 1 nor 3", ch);
@@ -131,8 +168,11 @@ static radm_result list_sections(const radm_write_desc *desc, layout *l, radm_er
             (out_section){RADM_SECTION_EMIT, 1, 0,
                           sizeof(radm_disk_emit) + (uint64_t)desc->emitter_count * 4 * (1 + (uint64_t)msize)};
     if (desc->receiver_count) {
-        const uint64_t rc = desc->receiver_count, e = desc->receiver_first[rc];
-        sec[count++] = (out_section){RADM_SECTION_RCVR, 0, 0, sizeof(radm_disk_rcvr) + 8 * rc + 4 * (rc + 1) + 8 * e};
+        const uint64_t bytes =
+            radm_encode_receivers(desc->receiver_count, desc->receiver_slot, desc->receiver_first, desc->receiver_patch,
+                                  desc->receiver_weight, desc->receiver_scale, NULL);
+        if (!bytes) return BAD("receiver_scale %u (1..2^24) or a receiver weight not on it", desc->receiver_scale);
+        sec[count++] = (out_section){RADM_SECTION_RCVR, 0, 0, sizeof(radm_disk_rcvr) + bytes};
     }
     if (desc->tool_version) {
         l->tool_len = strlen(desc->tool_version);
@@ -226,13 +266,9 @@ static void write_payloads(const radm_write_desc *desc, const layout *l, uint8_t
             wr32(p + offsetof(radm_disk_rcvr, entries), e);
             wr32(p + offsetof(radm_disk_rcvr, subdiv), desc->receiver_subdiv);
             wr32(p + offsetof(radm_disk_rcvr, rays), desc->receiver_rays);
-            uint8_t *q = p + sizeof(radm_disk_rcvr);
-            memcpy(q, desc->receiver_slot, (size_t)rc * 8);
-            q += (size_t)rc * 8;
-            memcpy(q, desc->receiver_first, ((size_t)rc + 1) * 4);
-            q += ((size_t)rc + 1) * 4;
-            if (e) memcpy(q, desc->receiver_patch, (size_t)e * 4);
-            if (e) memcpy(q + (size_t)e * 4, desc->receiver_weight, (size_t)e * 4);
+            wr32(p + offsetof(radm_disk_rcvr, scale), desc->receiver_scale);
+            radm_encode_receivers(rc, desc->receiver_slot, desc->receiver_first, desc->receiver_patch,
+                                  desc->receiver_weight, desc->receiver_scale, p + sizeof(radm_disk_rcvr));
             break;
         }
         case RADM_SECTION_PROV:

@@ -43,18 +43,19 @@ extern "C" {
 #define RADM_VERSION        RADM_FORMAT_VERSION /* the older name of RADM_FORMAT_VERSION, kept for callers */
 #define RADM_MAGIC_SIZE     8
 RADM_API extern const uint8_t radm_magic[RADM_MAGIC_SIZE]; /* 89 52 41 44 4D 0D 0A 1A */
-#define RADM_HEADER_SIZE      64u                          /* [3] */
-#define RADM_DIR_ENTRY_SIZE   32u                          /* [4] */
-#define RADM_ALIGN            64u                          /* [2] every payload starts at a multiple */
-#define RADM_MAX_SECTIONS     64u                          /* [3] section_count limit */
-#define RADM_META_SIZE        144u                         /* [5] */
-#define RADM_PATCH_SIZE       56u                          /* [6] */
-#define RADM_TILE_ENTRY_SIZE  16u                          /* [8] */
-#define RADM_STAT_SIZE        32u                          /* [12.2] */
-#define RADM_MAX_STATS        256u                         /* [12.2] entries in STAT at most */
-#define RADM_MAX_TILE_SIZE    16384u                       /* [5] */
-#define RADM_MAX_GRID_DIM     (1u << 20)                   /* [5] so voxel linear indices fit 60 bits */
-#define RADM_BOUNCES_INFINITE 0xFFFFFFFFu
+#define RADM_HEADER_SIZE        64u                        /* [3] */
+#define RADM_DIR_ENTRY_SIZE     32u                        /* [4] */
+#define RADM_ALIGN              64u                        /* [2] every payload starts at a multiple */
+#define RADM_MAX_SECTIONS       64u                        /* [3] section_count limit */
+#define RADM_META_SIZE          144u                       /* [5] */
+#define RADM_PATCH_SIZE         56u                        /* [6] */
+#define RADM_TILE_ENTRY_SIZE    16u                        /* [8] */
+#define RADM_STAT_SIZE          32u                        /* [12.2] */
+#define RADM_MAX_STATS          256u                       /* [12.2] entries in STAT at most */
+#define RADM_MAX_TILE_SIZE      16384u                     /* [5] */
+#define RADM_MAX_GRID_DIM       (1u << 20)                 /* [5] so voxel linear indices fit 60 bits */
+#define RADM_RECEIVER_SCALE_MAX (1u << 24)                 /* [11a] weight codes' denominator at most */
+#define RADM_BOUNCES_INFINITE   0xFFFFFFFFu
 
 /* Section types: four ASCII characters, first character in the lowest byte. */
 #define RADM_FOURCC(a, b, c, d)                                                                \
@@ -215,19 +216,19 @@ typedef struct radm_asset {
     const uint8_t *scene_hash; /* 32 bytes */
     uint32_t stat_count;
     const radm_stat *stats;
-    /* Fine receivers [11a] (receiver_count 0 when RCVR is absent): receiver r
-     * at slot receiver_slot[r] (fine cell linear index * 6 + face direction,
-     * the fine grid grid_dims * receiver_subdiv from grid_origin) has the
-     * entries receiver_first[r] .. receiver_first[r + 1] - 1 of
-     * receiver_patch / receiver_weight. */
+    /* Fine receivers [11a] (receiver_count 0 when RCVR is absent): a
+     * stream of varints, checked by radm_parse; radm_decode_receivers
+     * expands it into arrays (receiver r at slot[r], the fine cell linear
+     * index * 6 + face direction over the fine grid grid_dims *
+     * receiver_subdiv from grid_origin, has the entries first[r] ..
+     * first[r + 1] - 1 of patch / weight). */
     uint32_t receiver_count;
     uint32_t receiver_subdiv;
     uint32_t receiver_rays;
     uint32_t receiver_entries;
-    const uint64_t *receiver_slot;
-    const uint32_t *receiver_first; /* receiver_count + 1 */
-    const uint32_t *receiver_patch;
-    const float *receiver_weight;
+    uint32_t receiver_scale;        /* a weight is its code / receiver_scale */
+    const uint8_t *receiver_stream; /* the RCVR payload after its 32-byte head */
+    uint64_t receiver_stream_size;
 } radm_asset;
 
 /* ---- reading ---------------------------------------------------------------- */
@@ -407,6 +408,14 @@ RADM_API float radm_decode_entry(const radm_asset *asset, uint32_t row, uint32_t
 RADM_API float radm_decode_dense_with(const radm_asset *asset, uint32_t row, uint32_t col, uint32_t channel,
                                       radm_bc1_decoder bc1_decoder);
 
+/* The fine receivers [11a] of a parsed asset, expanded: slot
+ * (receiver_count), first (receiver_count + 1), patch and weight
+ * (receiver_entries each), all given by the caller. radm_parse has checked
+ * the stream, so this cannot fail; nothing is written when receiver_count
+ * is 0. */
+RADM_API void radm_decode_receivers(const radm_asset *asset, uint64_t *slot, uint32_t *first, uint32_t *patch,
+                                    float *weight);
+
 /* The centre of a patch's voxel face in metres: grid_origin + (voxel + 0.5)
  * * voxel_size, moved half a voxel along its axis. Derived from the key alone;
  * for lighting use patch->point, the centroid of the surface the patch stands
@@ -484,10 +493,13 @@ typedef struct radm_write_desc {
     uint32_t extra_count;
     const radm_extra_section *extras;
     /* Fine receivers [11a]; receiver_count 0 = no RCVR section. The arrays
-     * as radm_asset's. */
+     * as radm_decode_receivers gives them; each weight is written as its
+     * nearest multiple of 1 / receiver_scale (1..2^24; radm_bake's weights
+     * are multiples already), and one under half a step is refused. */
     uint32_t receiver_count;
     uint32_t receiver_subdiv;
     uint32_t receiver_rays;
+    uint32_t receiver_scale;
     const uint64_t *receiver_slot;
     const uint32_t *receiver_first;
     const uint32_t *receiver_patch;
@@ -496,6 +508,15 @@ typedef struct radm_write_desc {
 
 /* Number of tiles per edge for M and tile_size (0 when M is 0). */
 RADM_API uint32_t radm_tiles_per_edge(uint32_t matrix_size, uint32_t tile_size);
+
+/* The RCVR stream [11a] of count receivers (the arrays as in
+ * radm_write_desc): its size in bytes, written to out when out is not NULL
+ * (the size first, with out NULL, to allocate). Each weight becomes its
+ * nearest code of 1 / scale. Returns 0 when a weight is not finite, rounds
+ * to no code or above scale, or scale is 0: the writer's refusal. Engines'
+ * own tests and tools that budget a file's bytes use it. */
+RADM_API uint64_t radm_encode_receivers(uint32_t count, const uint64_t *slot, const uint32_t *first,
+                                        const uint32_t *patch, const float *weight, uint32_t scale, uint8_t *out);
 
 /* Serialises desc into a malloc'd buffer (*out, *out_size; free() it).
  * Returns RADM_ERROR_INVALID_ARGUMENT (with err naming the field) when desc
