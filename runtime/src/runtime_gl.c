@@ -808,9 +808,13 @@ static radm_result upload_volume(radm_gl *gl, const radm_asset *a, radm_error *e
     /* the same face lists as the CPU volume (volume_faces.h: the patch
      * faces', or the file's fine receivers), as buffer textures: per slot
      * (first entry, count), per entry the patch and its weight */
-    radm_faces_ fl;
+    radm_faces_ fr, fl;
     const radm_faces_mem_ heap = {faces_calloc, faces_free, &gl->al};
-    radm_result lr = radm_faces_build_(a, &heap, 1, &fl, err);
+    radm_result lr = radm_faces_build_(a, &heap, 1, &fr, err);
+    if (lr != RADM_OK) return lr;
+    /* one pass per slot: the receivers' ring as lists of its own */
+    lr = radm_faces_with_ring_(&fr, &heap, &fl, err);
+    radm_faces_free_(&heap, &fr);
     if (lr != RADM_OK) return lr;
     const int gather = fl.gather;
     if ((uint64_t)fl.entries > (uint64_t)max_tbo ||

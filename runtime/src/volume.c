@@ -80,6 +80,7 @@ radm_result radm_volume_create(const radm_asset *asset, const radm_allocator *al
     v->heap_bytes = (v->light ? (size_t)m->patch_count * 3 * sizeof(float) : 0) + sizeof *v +
                     v->voxels * RADM_AXIS_COUNT * 4 * sizeof(float) +
                     (size_t)v->faces.slots * (sizeof(uint64_t) + sizeof(uint32_t)) +
+                    (size_t)v->faces.rings * (sizeof(uint64_t) + 4 * sizeof(uint32_t)) +
                     (size_t)v->faces.entries * (sizeof(uint32_t) + sizeof(float));
     *out = v;
     return RADM_OK;
@@ -132,6 +133,20 @@ radm_result radm_volume_update_with(radm_volume *v, const float *irradiance, con
         for (uint32_t e = f->first[i]; e < f->first[i + 1]; e++)
             for (int c = 0; c < 3; c++) acc[c] += f->weight[e] * src[(size_t)f->patch[e] * 3 + c];
         for (int c = 0; c < 3; c++) val[c] = acc[c];
+        val[3] = 1.0f;
+    }
+    /* the receivers' ring: the mean of its listed neighbours, written above */
+    for (uint32_t g = 0; g < f->rings; g++) {
+        const uint64_t s = f->ring_slot[g];
+        float *val = &v->value[face_index(v, (uint32_t)(s % 6), s / 6) * 4];
+        float acc[3] = {0, 0, 0};
+        uint32_t k = 0;
+        for (; k < 4 && f->ring_src[4 * g + k] != UINT32_MAX; k++) {
+            const uint64_t t = f->slot[f->ring_src[4 * g + k]];
+            const float *src_val = &v->value[face_index(v, (uint32_t)(t % 6), t / 6) * 4];
+            for (int c = 0; c < 3; c++) acc[c] += src_val[c];
+        }
+        for (int c = 0; c < 3; c++) val[c] = acc[c] / (float)k;
         val[3] = 1.0f;
     }
     return RADM_OK;

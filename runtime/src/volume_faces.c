@@ -9,6 +9,8 @@ void radm_faces_free_(const radm_faces_mem_ *mem, radm_faces_ *l)
     mem->release(mem->ctx, l->first);
     mem->release(mem->ctx, l->patch);
     mem->release(mem->ctx, l->weight);
+    mem->release(mem->ctx, l->ring_slot);
+    mem->release(mem->ctx, l->ring_src);
     memset(l, 0, sizeof *l);
 }
 
@@ -58,6 +60,101 @@ static radm_result receivers_build(const radm_asset *a, const radm_faces_mem_ *m
     out->cell = a->meta.voxel_size / (double)s;
     out->gather = 1;
     out->slots = n;
+    out->entries = e;
+    /* the ring: per fine slot its receiver + 1, then the empty slots with
+     * neighbours, counted and then filled */
+    const size_t all = (size_t)out->dims[0] * out->dims[1] * out->dims[2] * RADM_AXIS_COUNT;
+    uint32_t *own = mem->zalloc(mem->ctx, all ? all : 1, sizeof *own);
+    if (!own) {
+        radm_faces_free_(mem, out);
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "irradiance volume", UINT64_MAX,
+                              "out of memory for the receivers' ring");
+    }
+    for (uint32_t r = 0; r < n; r++) own[out->slot[r]] = r + 1;
+    uint64_t rings = 0;
+    for (int pass = 0; pass < 2; pass++) {
+        if (pass == 1) {
+            out->ring_slot = mem->zalloc(mem->ctx, rings ? rings : 1, sizeof *out->ring_slot);
+            out->ring_src = mem->zalloc(mem->ctx, rings ? 4 * rings : 1, sizeof *out->ring_src);
+            if (!out->ring_slot || !out->ring_src) break;
+        }
+        uint64_t k = 0;
+        for (size_t t = 0; t < all; t++) {
+            size_t src[4];
+            uint32_t srcs;
+            if (own[t] || (srcs = radm_faces_ring_(t, out->dims, own, src)) == 0) continue;
+            if (pass == 1) {
+                out->ring_slot[k] = t;
+                for (uint32_t i = 0; i < 4; i++) out->ring_src[4 * k + i] = i < srcs ? own[src[i]] - 1 : UINT32_MAX;
+            }
+            k++;
+        }
+        rings = k;
+    }
+    mem->release(mem->ctx, own);
+    if (!out->ring_slot || !out->ring_src || rings > UINT32_MAX) {
+        radm_faces_free_(mem, out);
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "irradiance volume", UINT64_MAX,
+                              "out of memory for the receivers' ring");
+    }
+    out->rings = (uint32_t)rings;
+    return RADM_OK;
+}
+
+radm_result radm_faces_with_ring_(const radm_faces_ *in, const radm_faces_mem_ *mem, radm_faces_ *out, radm_error *err)
+{
+    *out = *in; /* the grid and the kind; the lists are its own */
+    out->slot = NULL;
+    out->first = NULL;
+    out->patch = NULL;
+    out->weight = NULL;
+    out->ring_slot = NULL;
+    out->ring_src = NULL;
+    out->rings = 0;
+    uint64_t slots = (uint64_t)in->slots + in->rings, entries = in->entries;
+    for (uint32_t g = 0; g < in->rings; g++)
+        for (uint32_t i = 0; i < 4 && in->ring_src[4 * g + i] != UINT32_MAX; i++) {
+            const uint32_t r = in->ring_src[4 * g + i];
+            entries += in->first[r + 1] - in->first[r];
+        }
+    if (entries > UINT32_MAX)
+        return radm_error_set(err, RADM_ERROR_TOO_LARGE, "", "irradiance volume", UINT64_MAX,
+                              "%llu entries with the ring", (unsigned long long)entries);
+    out->slot = mem->zalloc(mem->ctx, slots ? slots : 1, sizeof *out->slot);
+    out->first = mem->zalloc(mem->ctx, slots + 1, sizeof *out->first);
+    out->patch = mem->zalloc(mem->ctx, entries ? entries : 1, sizeof *out->patch);
+    out->weight = mem->zalloc(mem->ctx, entries ? entries : 1, sizeof *out->weight);
+    if (!out->slot || !out->first || !out->patch || !out->weight) {
+        radm_faces_free_(mem, out);
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "irradiance volume", UINT64_MAX,
+                              "out of memory for the volume's lists");
+    }
+    uint32_t a = 0, g = 0, k = 0, e = 0;
+    while (a < in->slots || g < in->rings) {
+        out->first[k] = e;
+        if (g >= in->rings || (a < in->slots && in->slot[a] < in->ring_slot[g])) {
+            out->slot[k++] = in->slot[a];
+            for (uint32_t x = in->first[a]; x < in->first[a + 1]; x++, e++) {
+                out->patch[e] = in->patch[x];
+                out->weight[e] = in->weight[x];
+            }
+            a++;
+        } else {
+            uint32_t srcs = 0;
+            while (srcs < 4 && in->ring_src[4 * g + srcs] != UINT32_MAX) srcs++;
+            out->slot[k++] = in->ring_slot[g];
+            for (uint32_t i = 0; i < srcs; i++) {
+                const uint32_t r = in->ring_src[4 * g + i];
+                for (uint32_t x = in->first[r]; x < in->first[r + 1]; x++, e++) {
+                    out->patch[e] = in->patch[x];
+                    out->weight[e] = in->weight[x] / (float)srcs;
+                }
+            }
+            g++;
+        }
+    }
+    out->first[k] = e;
+    out->slots = k;
     out->entries = e;
     return RADM_OK;
 }

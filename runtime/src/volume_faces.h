@@ -40,6 +40,13 @@ typedef struct radm_faces_ {
     uint32_t *patch;  /* entries */
     float *weight;    /* entries: they sum to 1 per slot */
     uint32_t entries;
+    /* with receivers, the ring: each empty slot next (in its plane) to
+     * listed slots of its direction takes their mean, as the faces' ring
+     * does (without it a surface whose receivers were left out, or whose
+     * cell holds none of its direction, reads no light) */
+    uint32_t rings;
+    uint64_t *ring_slot; /* rings, increasing */
+    uint32_t *ring_src;  /* rings * 4: indices of listed slots, UINT32_MAX past the last */
 } radm_faces_;
 
 /* How the lists are allocated: zalloc returns zeroed memory or NULL. */
@@ -52,6 +59,13 @@ typedef struct radm_faces_mem_ {
 
 /* Frees the lists (zeroed after). */
 void radm_faces_free_(const radm_faces_mem_ *mem, radm_faces_ *l);
+
+/* The lists with the ring written out as lists of their own (a ring slot:
+ * its sources' entries, each weight over their count), in slot order: what
+ * a runtime that gathers per slot in one pass (the GL volume) uploads.
+ * Without a ring, a copy. RADM_ERROR_OUT_OF_MEMORY or TOO_LARGE (past 2^32
+ * entries) with out zeroed. */
+radm_result radm_faces_with_ring_(const radm_faces_ *in, const radm_faces_mem_ *mem, radm_faces_ *out, radm_error *err);
 
 /* The in-plane neighbours of slot s that have patches: their slots in out
  * (at most 4, in a fixed order); returns how many (0 for a slot with faces

@@ -308,10 +308,28 @@ function facesRing(s, dims, own) {
 export function buildFaces(asset) {
   const m = asset.meta, P = asset.patches, R = asset.receivers;
   if (R) {
-    const slot = new Float64Array(R.count);
-    for (let r = 0; r < R.count; r++) slot[r] = Number(R.slot[r]);
-    return { dims: m.gridDims.map((d) => d * R.subdiv), cell: m.voxelSize / R.subdiv, gather: true,
-             slot, first: R.first, patch: R.patch, weight: R.weight };
+    // the receivers' lists and their ring, written out (radm_faces_with_ring_): an empty slot
+    // next to receivers of its direction takes their mean
+    const dims = m.gridDims.map((d) => d * R.subdiv), all = dims[0] * dims[1] * dims[2] * 6;
+    const own = new Uint32Array(all);
+    for (let r = 0; r < R.count; r++) own[Number(R.slot[r])] = r + 1;
+    const slot = [], first = [], patch = [], weight = [];
+    for (let s = 0; s < all; s++) {
+      let src = own[s] ? [s] : facesRing(s, dims, own);
+      if (src.length === 0) continue;
+      slot.push(s);
+      first.push(patch.length);
+      for (const t of src) {
+        const r = own[t] - 1;
+        for (let k = R.first[r]; k < R.first[r + 1]; k++) {
+          patch.push(R.patch[k]);
+          weight.push(own[s] ? R.weight[k] : Math.fround(R.weight[k] / src.length));
+        }
+      }
+    }
+    first.push(patch.length);
+    return { dims, cell: m.voxelSize / R.subdiv, gather: true, slot: Float64Array.from(slot),
+             first: Uint32Array.from(first), patch: Uint32Array.from(patch), weight: Float32Array.from(weight) };
   }
   const dims = m.gridDims;
   const slotsAll = dims[0] * dims[1] * dims[2] * 6;

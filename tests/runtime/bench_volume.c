@@ -10,7 +10,9 @@
  *        pixel against the same pass without its three fetches (what the
  *        fetches cost an engine's shading).
  *
- *     radm_bench_volume [--frames K] FILE.radm ...
+ *     radm_bench_volume [--frames K] [--cpu] FILE.radm ...
+ *
+ * (--cpu: the CPU lines only, without a GL context.)
  *
  * Times are wall-clock medians of K frames (glFinish for GL); headless EGL
  * (gl_context.h). Not run by ctest: docs/BENCHMARKS.md has its numbers. */
@@ -260,22 +262,29 @@ static int bench_file(const char *path, int k, int have_gl)
 
 int main(int argc, char **argv)
 {
-    int k = 9, first = 1;
-    if (argc > 2 && strcmp(argv[1], "--frames") == 0) {
-        k = atoi(argv[2]);
-        k = k < 1 ? 1 : k > 64 ? 64 : k;
-        first = 3;
+    int k = 9, first = 1, cpu_only = 0;
+    for (;;) {
+        if (argc > first + 1 && strcmp(argv[first], "--frames") == 0) {
+            k = atoi(argv[first + 1]);
+            k = k < 1 ? 1 : k > 64 ? 64 : k;
+            first += 2;
+        } else if (argc > first && strcmp(argv[first], "--cpu") == 0) {
+            cpu_only = 1;
+            first++;
+        } else {
+            break;
+        }
     }
     if (first >= argc) {
-        fprintf(stderr, "usage: radm_bench_volume [--frames K] FILE.radm ...\n");
+        fprintf(stderr, "usage: radm_bench_volume [--frames K] [--cpu] FILE.radm ...\n");
         return 2;
     }
     radm_error err;
     radm_gl_context *ctx = NULL;
-    const int have_gl = radm_gl_context_create(&ctx, &err) == RADM_OK;
+    const int have_gl = !cpu_only && radm_gl_context_create(&ctx, &err) == RADM_OK;
     if (have_gl)
         printf("GL: %s\n", (const char *)glGetString(GL_RENDERER));
-    else
+    else if (!cpu_only)
         fprintf(stderr, "no GL context (%s): CPU only\n", err.message);
     int rc = 0;
     for (int i = first; i < argc; i++) rc |= bench_file(argv[i], k, have_gl);

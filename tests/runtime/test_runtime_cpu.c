@@ -1100,8 +1100,9 @@ static void test_face_lists_ring(void)
 
 /* A volume of fine receivers (RCVR): the receivers' grid, subdiv times
  * finer; each listed cell and direction is sum w (D + albedo x irradiance)
- * of its patches, worked out here; radm_volume_update without the direct
- * light is refused for it. */
+ * of its patches, worked out here, and an empty cell beside one in its
+ * plane (the ring) its mean; radm_volume_update without the direct light
+ * is refused for it. */
 static void test_volume_receivers(void)
 {
     room rm;
@@ -1154,6 +1155,22 @@ static void test_volume_receivers(void)
         for (int c = 0; c < 3; c++) {
             double want = 0;
             for (uint32_t e = first[r]; e < first[r + 1]; e++) {
+                const uint32_t p = patch[e];
+                want += weight[e] * (direct[p * 3 + c] + a.patches[p].albedo[c] * irr[p * 3 + c]);
+            }
+            CHECK_NEAR(out[c], want, 1e-5 * (1 + want));
+        }
+    }
+    /* the ring: the empty cell beside receiver 0 in its plane (x + 1) reads
+     * receiver 0's light; the one two cells away, outside the ring, none */
+    for (int d = 1; d <= 2; d++) {
+        const float q[3] = {(float)(a.meta.grid_origin[0] + h * (2.0 + d + 0.5)),
+                            (float)(a.meta.grid_origin[1] + h * 0.5), (float)(a.meta.grid_origin[2] + h * 2.5)};
+        float out[3];
+        radm_volume_sample(v, q, up, out);
+        for (int c = 0; c < 3; c++) {
+            double want = 0;
+            for (uint32_t e = first[0]; d == 1 && e < first[1]; e++) {
                 const uint32_t p = patch[e];
                 want += weight[e] * (direct[p * 3 + c] + a.patches[p].albedo[c] * irr[p * 3 + c]);
             }
