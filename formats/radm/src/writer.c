@@ -68,7 +68,8 @@ static uint32_t put_varint(uint8_t *out, uint64_t v)
 uint64_t radm_encode_receivers(uint32_t count, const uint64_t *slot, const uint32_t *first, const uint32_t *patch,
                                const float *weight, uint32_t scale, uint8_t *out)
 {
-    if (scale == 0 || scale > RADM_RECEIVER_SCALE_MAX) return 0;
+    if (scale == 0 || scale > RADM_RECEIVER_SCALE_MAX || (count && (!slot || !first))) return 0;
+    if (count && first[count] > first[0] && (!patch || !weight)) return 0;
     uint64_t size = 0;
     for (uint32_t r = 0; r < count; r++) {
         size += put_varint(out ? out + size : NULL, r ? slot[r] - slot[r - 1] : slot[0]);

@@ -513,7 +513,8 @@ RADM_API uint32_t radm_tiles_per_edge(uint32_t matrix_size, uint32_t tile_size);
  * radm_write_desc): its size in bytes, written to out when out is not NULL
  * (the size first, with out NULL, to allocate). Each weight becomes its
  * nearest code of 1 / scale. Returns 0 when a weight is not finite, rounds
- * to no code or above scale, or scale is 0: the writer's refusal. Engines'
+ * to no code or above scale, scale is 0 or an array is NULL: the writer's
+ * refusal. first must start at 0 and not decrease (the writer checks it). Engines'
  * own tests and tools that budget a file's bytes use it. */
 RADM_API uint64_t radm_encode_receivers(uint32_t count, const uint64_t *slot, const uint32_t *first,
                                         const uint32_t *patch, const float *weight, uint32_t scale, uint8_t *out);
