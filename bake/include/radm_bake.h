@@ -30,6 +30,8 @@ typedef struct radm_bake_options {
     uint32_t bounces;         /* 0 or RADM_BOUNCES_INFINITE = infinite ((I - M)^-1 - I); 1..255: M + ... + M^N */
     uint32_t threads;         /* 0 = one per online processor (form factors and BLAS) */
     uint64_t max_memory;      /* bytes; 0 = what the machine has available */
+    uint64_t max_bytes;       /* the .radm's bytes at most (radm_bake_file_bytes plans the patches for it, the
+                                 pipeline holds the compression to it); 0 = no limit */
     radm_precision precision; /* transfer precision, default float32 */
     int ff_quality;           /* 0/1 default, 2 more quadrature and rays */
     int force_rgb;            /* three channels even for grey scenes */
@@ -126,10 +128,21 @@ typedef struct radm_bake_plan {
     uint32_t largest_albedo_material; /* its material (UINT32_MAX: no triangles) */
     char largest_albedo_name[64];     /* that material's name */
     double extent[3];                 /* metres */
-    const char *reason;               /* why this default: "default", "memory", "time", "voxel" */
+    const char *reason;               /* why this default: "default", "memory", "time", "voxel", "bytes" */
+    uint64_t file_bytes;              /* the .radm's expected bytes (radm_bake_file_bytes) */
 } radm_bake_plan;
 
 extern const char *const radm_bake_plan_stages[6];
+
+/* The expected bytes of a .radm with n patches, m of them in the matrix
+ * (channels 1 or 3), and fine receivers at `receivers` cells a voxel edge
+ * (0: none): the patch list, the permutation, the dense part (BC1: half a
+ * byte per entry), the sparse part and the row corrections (0.3 byte per
+ * entry: 0.23-0.27 measured on the Real scenes), RCVR (450 bytes a patch
+ * at 2 cells: 74-454 measured), and 8 KiB for the header, directory, META,
+ * PROV and STAT. Without emitter columns (docs/BENCHMARKS.md "Byte
+ * budget"). */
+uint64_t radm_bake_file_bytes(uint32_t n, uint32_t m, int channels, uint32_t receivers);
 
 radm_result radm_bake_plan_make(const radm_scene *scene, const radm_bake_options *opts, radm_bake_plan *plan,
                                 radm_error *err);

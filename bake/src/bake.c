@@ -187,6 +187,18 @@ static double plan_total(const double sec[6])
     return t;
 }
 
+/* Sparse part and row corrections per matrix entry, beyond the dense half byte. */
+#define RADM_BAKE_SPARSE_BYTES 0.3
+
+uint64_t radm_bake_file_bytes(uint32_t n, uint32_t m, int channels, uint32_t receivers)
+{
+    const double mp = (double)((m + 3u) & ~3u);
+    (void)channels; /* BC1 holds three channels in a block as it holds one; the sparse budget is in bytes */
+    /* RCVR: 74-454 bytes a patch at 2 cells a voxel edge on the Real scenes, as the cells' square beyond */
+    const double rcvr = receivers ? 450.0 * n * (receivers / 2.0) * (receivers / 2.0) : 0.0;
+    return (uint64_t)(8192.0 + 56.0 * n + 8.0 * m + 0.5 * mp * mp + RADM_BAKE_SPARSE_BYTES * (double)m * m + rcvr);
+}
+
 /* The plan on walk w (the caller's, or one of radm_bake_plan_make's own). */
 static radm_result plan_on(const radm_scene *scene, const radm_bake_options *opts, radm_patch_walk *w,
                            radm_bake_plan *plan, radm_error *err)
@@ -241,11 +253,38 @@ static radm_result plan_on(const radm_scene *scene, const radm_bake_options *opt
                 target = (uint32_t)(target * 0.8);
             }
         }
-        plan->target = target;
-        r = radm_patch_walk_choose(w, scene, target, &plan->voxel_size, &plan->patches, err);
-        if (r == RADM_OK && plan->voxel_size > 0)
-            r = radm_patch_walk_estimate(w, scene, plan->voxel_size, &plan->patches, &plan->matrix_patches, plan->dims,
-                                         err);
+        /* a byte budget: the patches whose file fits it, the matrix taken
+         * as all of them first, then as the plan estimates it */
+        const uint32_t top = target; /* what memory, time or --patches allow */
+        if (o.max_bytes)
+            while (target > 64 && radm_bake_file_bytes(target, target, 3, o.receivers) > o.max_bytes) {
+                target = (uint32_t)(target * 0.95);
+                plan->reason = "bytes";
+            }
+        /* then, on the plan's own estimate of the matrix, the largest
+         * target (up to top) whose file fits: a few voxelisations */
+        uint32_t fits = 0;
+        for (int tries = 0;; tries++) {
+            plan->target = target;
+            r = radm_patch_walk_choose(w, scene, target, &plan->voxel_size, &plan->patches, err);
+            if (r == RADM_OK && plan->voxel_size > 0)
+                r = radm_patch_walk_estimate(w, scene, plan->voxel_size, &plan->patches, &plan->matrix_patches,
+                                             plan->dims, err);
+            if (r != RADM_OK || !o.max_bytes) break;
+            const double ratio =
+                (double)radm_bake_file_bytes(plan->patches, plan->matrix_patches, 3, o.receivers) / o.max_bytes;
+            if (ratio <= 1.0) fits = target;
+            if (tries == 6 || (ratio <= 1.0 && (ratio > 0.85 || target >= top)) || target <= 64) {
+                if (ratio <= 1.0 || !fits) break;
+                target = fits; /* the last that fitted, once more (its plan) */
+                tries = 5;
+                continue;
+            }
+            /* the file grows about as the matrix's square */
+            const double next = target * fmin(1.25, 0.97 / sqrt(ratio));
+            target = (uint32_t)fmax(64.0, fmin((double)top, next));
+            plan->reason = "bytes";
+        }
     }
     if (r != RADM_OK) return r;
     if (plan->patches == 0 && plan->surface_area > 0)
@@ -288,6 +327,7 @@ static radm_result plan_on(const radm_scene *scene, const radm_bake_options *opt
     estimate(plan->patches, plan->matrix_patches, scene->triangle_count, plan->channels, plan->bounces, o.threads,
              plan->seconds);
     plan->seconds_total = plan_total(plan->seconds);
+    plan->file_bytes = radm_bake_file_bytes(plan->patches, plan->matrix_patches, plan->channels, o.receivers);
     return RADM_OK;
 }
 

@@ -264,6 +264,8 @@ typedef struct finish_state {
     radm_runtime *rt;
     double *bref;
     float *dp;
+    double budget;          /* > 0: the automatic threshold's bytes per entry (--max-bytes) */
+    int no_row_corrections; /* 1: none (--max-bytes) */
 } finish_state;
 
 static void finish_state_free(finish_state *f)
@@ -349,6 +351,8 @@ static radm_result compress_matrix(finish_state *f, radm_error *err)
     }
     radm_compress_options co = opts->compress;
     if (!co.threads) co.threads = opts->bake.threads;
+    if (f->budget > 0) co.max_bytes_per_entry = f->budget;
+    if (f->no_row_corrections) co.no_row_corrections = 1;
     float *w = NULL, *emit = NULL;
     if (f->feed == RADM_FEED_DIRECT)
         rc = radm_pipeline_emitter_irradiance(f->set, f->sub, m, f->F, f->n, NULL, &emit, err);
@@ -531,6 +535,46 @@ static radm_result write_container(finish_state *f, radm_error *err)
     rc = radm_write_memory(&w->desc, &r->file, &r->file_size, err);
     r->seconds_write = radm_monotonic_seconds() - t0;
     return rc;
+}
+
+/* --max-bytes: the container made again under less for the sparse part
+ * until it fits, the row corrections left out first, then the automatic
+ * threshold's budget cut to the room left; or RADM_ERROR_TOO_LARGE naming
+ * the patches that would fit. STAT, written after, has FIT_RESERVE. */
+#define FIT_RESERVE 2048u
+static radm_result fit_bytes(finish_state *f, radm_error *err)
+{
+    const uint64_t limit = f->opts->bake.max_bytes;
+    radm_pipeline_result *r = f->r;
+    if (!limit) return RADM_OK;
+    for (int tries = 0; r->file_size + FIT_RESERVE > limit && f->m > 0 && !f->mx && tries < 3; tries++) {
+        const double mm = (double)f->m * f->m;
+        const uint64_t sparse =
+            r->comp.nnz ? 4ull * (f->m + 1ull) + (uint64_t)r->comp.nnz * 4ull * (1ull + r->channels) : 0;
+        const double room = (double)limit - FIT_RESERVE - ((double)r->file_size - (double)sparse);
+        f->no_row_corrections = 1;
+        if (tries > 0) {
+            /* the dense blocks as now, the sparse part in the room left, 2% held back */
+            f->budget = ((double)r->comp.blocks_bytes + 0.98 * (room > 0 ? room : 0.0)) / mm;
+            if (!(f->budget > 0)) f->budget = 1e-9;
+        }
+        writer_state_free(&f->w);
+        memset(&f->w, 0, sizeof f->w);
+        radm_compressed_free(&r->comp);
+        free(r->file);
+        r->file = NULL;
+        r->file_size = 0;
+        radm_result rc = order_and_compress(f, err);
+        if (rc == RADM_OK) rc = write_container(f, err);
+        if (rc != RADM_OK) return rc;
+    }
+    if (r->file_size + FIT_RESERVE <= limit) return RADM_OK;
+    const double fit = (double)f->n * sqrt(fmax(0.0, (double)limit - 8192.0) / ((double)r->file_size - 8192.0)) * 0.95;
+    return radm_error_set(err, RADM_ERROR_TOO_LARGE, NULL, "--max-bytes", UINT64_MAX,
+                          "the .radm takes %llu bytes with %u patches (%u in the matrix), over the %llu of "
+                          "--max-bytes: about %u patches would fit (--patches %u, or more bytes)",
+                          (unsigned long long)(r->file_size + FIT_RESERVE), f->n, f->m, (unsigned long long)limit,
+                          (unsigned)fit, (unsigned)fit);
 }
 
 /* The file through the real runtime: D of the scene's lights and its B. */
@@ -730,8 +774,13 @@ radm_result radm_pipeline_finish_compressed(const radm_scene *scene, const radm_
     take_matrix(&f);
     if ((rc = check_cancel(bo, err)) != RADM_OK || (rc = order_and_compress(&f, err)) != RADM_OK) goto done;
     if ((rc = check_cancel(bo, err)) != RADM_OK || (rc = write_container(&f, err)) != RADM_OK) goto done;
+    if ((rc = fit_bytes(&f, err)) != RADM_OK) goto done;
     if ((rc = check_cancel(bo, err)) != RADM_OK || (rc = verify(&f, err)) != RADM_OK) goto done;
     rc = write_final(&f, err);
+    if (rc == RADM_OK && bo->max_bytes && r->file_size > bo->max_bytes) /* STAT past the reserve: cannot happen */
+        rc = radm_error_set(err, RADM_ERROR_TOO_LARGE, NULL, "--max-bytes", UINT64_MAX,
+                            "the .radm takes %zu bytes, over the %llu of --max-bytes", r->file_size,
+                            (unsigned long long)bo->max_bytes);
 
 done:
     finish_state_free(&f);

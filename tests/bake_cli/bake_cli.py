@@ -106,7 +106,7 @@ def case_usage():
            ["--threshold", "-1"], ["--threshold", "0"], ["--order", "bogus"], ["--split", "half"],
            ["--log-range", "wide"], ["--encoder", "nvtt"], ["--decoder", "intel"], ["--feed", "both"],
            ["--patches", "0"], ["--voxel", "-1"], ["--tile", "6"], ["--threads", "0"],
-           ["--max-memory", "lots"], ["--receivers", "1"], ["--receivers", "9"], ["--receiver-rays", "64"],
+           ["--max-memory", "lots"], ["--max-bytes", "1K"], ["--max-bytes", "big"], ["--receivers", "1"], ["--receivers", "9"], ["--receiver-rays", "64"],
            ["--receivers", "2", "--distributed"], ["--bogus"]]
     for opts in bad:
         _, err = run(2, A.radm, "bake", CORNELL, "-o", "u.gltf", *opts)
@@ -204,6 +204,21 @@ def case_memory():
     d = bake(CORNELL, "m.gltf", "--max-memory", "1G", "--patches", "150")
     check(os.path.exists(w("m.gltf")) and os.path.exists(w("m.radm")), "1G limit did not bake")
     print("memory: refused: %s; 1G: %d patches" % (err.strip(), d["patches"]))
+    # --max-bytes: the plan takes fewer patches than the default's 8k (a
+    # 10 MB file) and the file fits, valid; a voxel no budget can hold is
+    # refused after the bake, naming the patches that would fit
+    b = bake(CORNELL, "b.gltf", "--max-bytes", "2M")
+    size = os.path.getsize(w("b.radm"))
+    check(size <= 2 * 1048576, "--max-bytes 2M: %d bytes" % size)
+    check(b["plan"]["chosen_by"] == "bytes" and b["patches"] < 4096, "--max-bytes 2M: %d patches, chosen by %s"
+          % (b["patches"], b["plan"]["chosen_by"]))
+    check(b["plan"]["file_bytes"] <= 2 * 1048576, "plan's file_bytes %d over the budget" % b["plan"]["file_bytes"])
+    run(0, A.radm, "validate", w("b.radm"))
+    _, err = run(3, A.radm, "bake", CORNELL, "-o", "v.gltf", "--max-bytes", "64K", "--voxel", "0.04", "--quiet")
+    check("--max-bytes" in err and "patches would fit" in err and len(err.strip().splitlines()) == 1,
+          "the --max-bytes refusal: %s" % err)
+    nothing_written("v")
+    print("max-bytes: 2M: %d patches, %d bytes; refused: %s" % (b["patches"], size, err.strip()))
 
 
 INTERFACE_KEYS = ["patches", "channels", "bounces", "bytes", "seconds", "error", "spectral_radius", "truncation"]

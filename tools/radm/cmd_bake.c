@@ -61,6 +61,8 @@ static void print_help(void)
            "resources and output:\n"
            "  --threads N         worker threads (default: all cores)\n"
            "  --max-memory SIZE   refuse (exit 3) above SIZE bytes (K, M, G suffixes)\n"
+           "  --max-bytes SIZE    the .radm at most SIZE bytes: fewer patches and a smaller\n"
+           "                      sparse part as needed; refuse (exit 3) when it cannot fit\n"
            "  --no-exact          skip the float64 exact solution used for the error figures\n"
            "  --json              one JSON object on stdout (docs/CLI.md lists its keys)\n"
            "  --distributed       under mpirun: the bake across the job's ranks on MPI +\n"
@@ -197,6 +199,11 @@ static int parse_special(bake_args *a, int argc, char **argv, int *i)
             return radm_cli_usage("bake", USAGE, "--max-memory wants a size such as 2G"), -1;
         return 1;
     }
+    if ((r = radm_cli_string(argc, argv, i, "--max-bytes", &v)) != 0) {
+        if (r < 0 || !parse_size(v, &po->bake.max_bytes) || po->bake.max_bytes < 65536)
+            return radm_cli_usage("bake", USAGE, "--max-bytes wants a size of 64K or more, such as 16M"), -1;
+        return 1;
+    }
     for (size_t k = 0; k < sizeof ENUMS / sizeof ENUMS[0]; k++) {
         if ((r = radm_cli_string(argc, argv, i, ENUMS[k].flag, &v)) == 0) continue;
         if (r < 0) return radm_cli_usage("bake", USAGE, "%s needs a value", ENUMS[k].flag), -1;
@@ -329,11 +336,12 @@ static void print_plan(const char *in, const radm_bake_plan *pl)
 {
     char a[32], b[32];
     static const char *why[] = {"default", "the default, fewer for the memory available",
-                                "the default, fewer for the time budget"};
+                                "the default, fewer for the time budget", "fewer for --max-bytes"};
     const char *reason = !strcmp(pl->reason, "voxel")     ? "--voxel"
                          : !strcmp(pl->reason, "patches") ? "--patches"
                          : !strcmp(pl->reason, "memory")  ? why[1]
                          : !strcmp(pl->reason, "time")    ? why[2]
+                         : !strcmp(pl->reason, "bytes")   ? why[3]
                                                           : why[0];
     fprintf(stderr,
             "radm bake: %s: voxel %.3g m (%s; surface %.0f m^2, extent %.3g x %.3g x %.3g m): %u patches "
@@ -348,8 +356,9 @@ static void print_plan(const char *in, const radm_bake_plan *pl)
     if (pl->largest_albedo_material != UINT32_MAX)
         fprintf(stderr, "radm bake: %s: largest diffuse albedo %.3f (/materials/%u \"%s\")\n", in,
                 (double)pl->largest_albedo, pl->largest_albedo_material, pl->largest_albedo_name);
-    fprintf(stderr, "radm bake: plan: peak memory about %s of %s; about %.0f s (", mib(pl->bytes, a, sizeof a),
-            mib(pl->bytes_available, b, sizeof b), pl->seconds_total);
+    fprintf(stderr, "radm bake: plan: a file of about %.1f MiB; peak memory about %s of %s; about %.0f s (",
+            (double)pl->file_bytes / 1048576.0, mib(pl->bytes, a, sizeof a), mib(pl->bytes_available, b, sizeof b),
+            pl->seconds_total);
     for (int k = 0; k < 6; k++) fprintf(stderr, "%s%s %.2g s", k ? ", " : "", radm_bake_plan_stages[k], pl->seconds[k]);
     fprintf(stderr, ")\n");
 }
@@ -375,6 +384,7 @@ static void json_plan(radm_json *j, const radm_bake_plan *pl)
     }
     radm_json_kuint(j, "bytes", pl->bytes);
     radm_json_kuint(j, "bytes_available", pl->bytes_available);
+    radm_json_kuint(j, "file_bytes", pl->file_bytes);
     radm_json_key(j, "seconds");
     radm_json_object(j);
     radm_json_knumber(j, "total", pl->seconds_total);
@@ -745,6 +755,12 @@ static void print_summary(const bake_args *a, const radm_pipeline_result *res, c
             res->file_size, res->m ? (double)res->file_size / ((double)res->m * res->m) : 0.0,
             100.0 * res->error.radiosity_rel_rms, 100.0 * res->error.radiosity_max_rel_lit, exact,
             res->bake.ff.rowsum_min, res->bake.ff.rowsum_max);
+    if (a->po.bake.max_bytes)
+        fprintf(stderr,
+                "  within --max-bytes %llu (%.1f%% of it): %u patches, the sparse part %u entries (threshold %.3g); "
+                "the error to expect from the file is the radiosity error above, on top of the patches' own\n",
+                (unsigned long long)a->po.bake.max_bytes, 100.0 * (double)res->file_size / (double)a->po.bake.max_bytes,
+                res->n, res->comp.nnz, (double)res->comp.threshold);
 }
 
 /* ---- the distributed bake: radm runs radm-mpi in its place ---------------------- */
