@@ -353,6 +353,10 @@ static void print_plan(const char *in, const radm_bake_plan *pl)
             stderr,
             "radm bake: %s: %u patches asked for, %u planned: at coarser voxels they see little or none of each other\n",
             in, pl->target, pl->patches);
+    if (!strcmp(pl->reason, "bytes") && pl->patches < 512)
+        fprintf(stderr,
+                "radm bake: warning: %s: --max-bytes leaves %u patches (voxel %.3g m): the light will be that coarse\n",
+                in, pl->patches, pl->voxel_size);
     if (pl->largest_albedo_material != UINT32_MAX)
         fprintf(stderr, "radm bake: %s: largest diffuse albedo %.3f (/materials/%u \"%s\")\n", in,
                 (double)pl->largest_albedo, pl->largest_albedo_material, pl->largest_albedo_name);
