@@ -569,7 +569,9 @@ static radm_result fit_bytes(finish_state *f, radm_error *err)
         if (rc != RADM_OK) return rc;
     }
     if (r->file_size + FIT_RESERVE <= limit) return RADM_OK;
-    const double fit = (double)f->n * sqrt(fmax(0.0, (double)limit - 8192.0) / ((double)r->file_size - 8192.0)) * 0.95;
+    /* the file grows about as the patches' square past its fixed 8 KiB */
+    const double over = (double)r->file_size - 8192.0, room = (double)limit - 8192.0;
+    const double fit = over > 0.0 && room > 0.0 ? (double)f->n * sqrt(room / over) * 0.95 : 0.0;
     return radm_error_set(err, RADM_ERROR_TOO_LARGE, NULL, "--max-bytes", UINT64_MAX,
                           "the .radm takes %llu bytes with %u patches (%u in the matrix), over the %llu of "
                           "--max-bytes: about %u patches would fit (--patches %u, or more bytes)",
