@@ -812,10 +812,15 @@ static radm_result upload_volume(radm_gl *gl, const radm_asset *a, radm_error *e
     const radm_faces_mem_ heap = {faces_calloc, faces_free, &gl->al};
     radm_result lr = radm_faces_build_(a, &heap, 1, &fr, err);
     if (lr != RADM_OK) return lr;
-    /* one pass per slot: the receivers' ring as lists of its own */
-    lr = radm_faces_with_ring_(&fr, &heap, &fl, err);
-    radm_faces_free_(&heap, &fr);
-    if (lr != RADM_OK) return lr;
+    /* one pass per slot: the receivers' ring as lists of its own (the
+     * voxel faces' lists have their ring in them already: no copy) */
+    if (fr.rings) {
+        lr = radm_faces_with_ring_(&fr, &heap, &fl, err);
+        radm_faces_free_(&heap, &fr);
+        if (lr != RADM_OK) return lr;
+    } else {
+        fl = fr;
+    }
     const int gather = fl.gather;
     if ((uint64_t)fl.entries > (uint64_t)max_tbo ||
         fl.entries > (uint32_t)INT32_MAX) { /* no volume, as for a big grid */
