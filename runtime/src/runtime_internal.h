@@ -43,5 +43,10 @@ size_t radm_direct_heap_bytes_(const radm_direct *d);
 #define RADM_DIRECT_PLAIN_RAYS   2u
 void radm_direct_plain_(radm_direct *d, unsigned plain);
 
+/* Tests: a volume's receivers gathered by the plain C loop (on) even where
+ * the processor runs the AVX2 and FMA one (volume.c gather16), so that the
+ * two can be compared on one machine. */
+void radm_volume_portable_(radm_volume *v, int on);
+
 
 #endif

@@ -10,6 +10,13 @@
 #include "runtime_internal.h"
 #include "volume_faces.h"
 
+#if defined(__GNUC__) && defined(__x86_64__)
+#include <immintrin.h>
+#define RADM_VOLUME_FMA 1
+#else
+#define RADM_VOLUME_FMA 0
+#endif
+
 struct radm_volume {
     const radm_asset *asset;
     radm_allocator al;
@@ -17,7 +24,15 @@ struct radm_volume {
     size_t voxels; /* X * Y * Z */
     float *value;  /* [axis][voxel][4]: rgb, coverage (0 or 1) */
     radm_faces_ faces;
-    float *light; /* gather volumes: per patch D + albedo x irradiance, each frame (allocated at create) */
+    float *light; /* gather volumes: per patch D + albedo x irradiance, rgb and a pad, each frame */
+    /* gather volumes of at most 65536 patches: the entries' patches in 16
+     * bits, in place of faces.patch (6 bytes an entry streamed a frame, not
+     * 8) */
+    uint16_t *patch16;
+    /* gather volumes with a ring: each listed slot's value again, rgb in
+     * slot order, which the ring reads from cache in place of the volume */
+    float *listed;
+    int portable; /* radm_volume_portable_: the C gather even where AVX2 and FMA run */
     size_t heap_bytes;
 };
 
@@ -34,6 +49,21 @@ static void *faces_zalloc(const void *ctx, size_t count, size_t size)
 }
 
 static void faces_release(const void *ctx, void *ptr) { radm_rt_release_((const radm_allocator *)ctx, ptr); }
+
+/* The receivers' patches in 16 bits (radm_volume.patch16) where every
+ * index fits; else the lists stay as they are. An optimisation: out of
+ * memory only keeps the 32-bit lists. */
+static void pack_entries(radm_volume *v)
+{
+    radm_faces_ *f = &v->faces;
+    if (v->asset->meta.patch_count > 65536u || !f->entries) return;
+    uint16_t *p = radm_rt_alloc_zero_(&v->al, f->entries, sizeof *p);
+    if (!p) return;
+    for (uint32_t e = 0; e < f->entries; e++) p[e] = (uint16_t)f->patch[e];
+    v->patch16 = p;
+    radm_rt_release_(&v->al, f->patch);
+    f->patch = NULL;
+}
 
 radm_result radm_volume_create(const radm_asset *asset, const radm_allocator *allocator, radm_volume **out,
                                radm_error *err)
@@ -70,18 +100,28 @@ radm_result radm_volume_create(const radm_asset *asset, const radm_allocator *al
         return r;
     }
     if (v->faces.gather) {
-        v->light = radm_rt_alloc_zero_(&al, (size_t)m->patch_count ? (size_t)m->patch_count : 1, 3 * sizeof(float));
+        v->light = radm_rt_alloc_zero_(&al, (size_t)m->patch_count ? (size_t)m->patch_count : 1, 4 * sizeof(float));
         if (!v->light) {
             radm_volume_destroy(v);
             return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "irradiance volume", UINT64_MAX,
                                   "out of memory for %u patches", m->patch_count);
         }
+        pack_entries(v);
+        if (v->faces.rings) {
+            v->listed = radm_rt_alloc_zero_(&al, v->faces.slots, 3 * sizeof(float));
+            if (!v->listed) {
+                radm_volume_destroy(v);
+                return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "irradiance volume", UINT64_MAX,
+                                      "out of memory for %u receivers", v->faces.slots);
+            }
+        }
     }
-    v->heap_bytes = (v->light ? (size_t)m->patch_count * 3 * sizeof(float) : 0) + sizeof *v +
+    v->heap_bytes = (v->light ? (size_t)m->patch_count * 4 * sizeof(float) : 0) +
+                    (v->listed ? (size_t)v->faces.slots * 3 * sizeof(float) : 0) + sizeof *v +
                     v->voxels * RADM_AXIS_COUNT * 4 * sizeof(float) +
                     (size_t)v->faces.slots * (sizeof(uint64_t) + sizeof(uint32_t)) +
                     (size_t)v->faces.rings * (sizeof(uint64_t) + 4 * sizeof(uint32_t)) +
-                    (size_t)v->faces.entries * (sizeof(uint32_t) + sizeof(float));
+                    (size_t)v->faces.entries * ((v->patch16 ? sizeof(uint16_t) : sizeof(uint32_t)) + sizeof(float));
     *out = v;
     return RADM_OK;
 }
@@ -94,7 +134,106 @@ void radm_volume_destroy(radm_volume *v)
     radm_faces_free_(&mem, &v->faces);
     radm_rt_release_(&al, v->value);
     radm_rt_release_(&al, v->light);
+    radm_rt_release_(&al, v->patch16);
+    radm_rt_release_(&al, v->listed);
     radm_rt_release_(&al, v);
+}
+
+/* Every listed slot from its entries' weights and src (stride floats a
+ * patch; every listed slot is written each frame, the others stay zero from
+ * create). */
+static void gather_lists(radm_volume *v, const float *src, size_t stride)
+{
+    const radm_faces_ *f = &v->faces;
+    for (uint32_t i = 0; i < f->slots; i++) {
+        const uint64_t s = f->slot[i];
+        float *val = &v->value[face_index(v, (uint32_t)(s % 6), s / 6) * 4];
+        float acc[3] = {0, 0, 0};
+        for (uint32_t e = f->first[i]; e < f->first[i + 1]; e++)
+            for (int c = 0; c < 3; c++) acc[c] += f->weight[e] * src[(size_t)f->patch[e] * stride + (size_t)c];
+        for (int c = 0; c < 3; c++) val[c] = acc[c];
+        val[3] = 1.0f;
+        if (v->listed) memcpy(&v->listed[(size_t)i * 3], acc, sizeof acc);
+    }
+}
+
+/* The same over 16-bit patches and the light as rgb + pad per patch: four
+ * sums a slot (entries e, e + 1, e + 2, e + 3 of each four, the rest into
+ * the first) so that consecutive entries do not wait on each other's
+ * addition; with AVX2 and FMA (checked at run time) as fused multiply-adds
+ * of the four lanes. */
+static void slot_value(radm_volume *v, uint32_t i, const float a[4][4])
+{
+    const uint64_t s = v->faces.slot[i];
+    float sum[4];
+    for (int c = 0; c < 3; c++) sum[c] = (a[0][c] + a[1][c]) + (a[2][c] + a[3][c]);
+    sum[3] = 1.0f;
+    /* written from the sums, never read back from the volume: a load of
+     * a line the store has yet to bring in waits for memory */
+    memcpy(&v->value[face_index(v, (uint32_t)(s % 6), s / 6) * 4], sum, sizeof sum);
+    if (v->listed) memcpy(&v->listed[(size_t)i * 3], sum, 3 * sizeof(float));
+}
+
+static void gather16_c(radm_volume *v)
+{
+    const radm_faces_ *f = &v->faces;
+    const uint16_t *pt = v->patch16;
+    const float *w = f->weight, *L = v->light;
+    for (uint32_t i = 0; i < f->slots; i++) {
+        float a[4][4] = {{0}};
+        uint32_t e = f->first[i];
+        const uint32_t end = f->first[i + 1];
+        for (; e + 3 < end; e += 4)
+            for (int k = 0; k < 4; k++)
+                for (int c = 0; c < 4; c++)
+                    a[k][c] += w[e + (uint32_t)k] * L[4 * (size_t)pt[e + (uint32_t)k] + (size_t)c];
+        for (; e < end; e++)
+            for (int c = 0; c < 4; c++) a[0][c] += w[e] * L[4 * (size_t)pt[e] + (size_t)c];
+        slot_value(v, i, a);
+    }
+}
+
+#if RADM_VOLUME_FMA
+__attribute__((target("avx2,fma"))) static void gather16_fma(radm_volume *v)
+{
+    const radm_faces_ *f = &v->faces;
+    const uint16_t *pt = v->patch16;
+    const float *w = f->weight, *L = v->light;
+    for (uint32_t i = 0; i < f->slots; i++) {
+        __m128 a0 = _mm_setzero_ps(), a1 = _mm_setzero_ps(), a2 = _mm_setzero_ps(), a3 = _mm_setzero_ps();
+        uint32_t e = f->first[i];
+        const uint32_t end = f->first[i + 1];
+        for (; e + 3 < end; e += 4) {
+            a0 = _mm_fmadd_ps(_mm_broadcast_ss(w + e), _mm_loadu_ps(L + 4 * (size_t)pt[e]), a0);
+            a1 = _mm_fmadd_ps(_mm_broadcast_ss(w + e + 1), _mm_loadu_ps(L + 4 * (size_t)pt[e + 1]), a1);
+            a2 = _mm_fmadd_ps(_mm_broadcast_ss(w + e + 2), _mm_loadu_ps(L + 4 * (size_t)pt[e + 2]), a2);
+            a3 = _mm_fmadd_ps(_mm_broadcast_ss(w + e + 3), _mm_loadu_ps(L + 4 * (size_t)pt[e + 3]), a3);
+        }
+        for (; e < end; e++) a0 = _mm_fmadd_ps(_mm_broadcast_ss(w + e), _mm_loadu_ps(L + 4 * (size_t)pt[e]), a0);
+        float a[4][4];
+        _mm_storeu_ps(a[0], a0);
+        _mm_storeu_ps(a[1], a1);
+        _mm_storeu_ps(a[2], a2);
+        _mm_storeu_ps(a[3], a3);
+        slot_value(v, i, a);
+    }
+}
+#endif
+
+void radm_volume_portable_(radm_volume *v, int on)
+{
+    if (v) v->portable = on;
+}
+
+static void gather16(radm_volume *v)
+{
+#if RADM_VOLUME_FMA
+    if (!v->portable && __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) {
+        gather16_fma(v);
+        return;
+    }
+#endif
+    gather16_c(v);
 }
 
 radm_result radm_volume_update(radm_volume *v, const float *irradiance, radm_error *err)
@@ -116,24 +255,18 @@ radm_result radm_volume_update_with(radm_volume *v, const float *irradiance, con
     if (r != RADM_OK) return r;
     /* a gather volume's receivers take the patches' light without emission,
      * D + T D (T D = albedo x irradiance), worked out once per patch */
-    const float *src = irradiance;
     if (f->gather) {
         const radm_patch *pa = v->asset->patches;
         for (uint32_t p = 0; p < n; p++)
             for (int c = 0; c < 3; c++)
-                v->light[(size_t)p * 3 + c] =
+                v->light[(size_t)p * 4 + c] =
                     direct[(size_t)p * 3 + c] + pa[p].albedo[c] * irradiance[(size_t)p * 3 + c];
-        src = v->light;
-    }
-    /* every listed slot is written each frame; the others stay zero from create */
-    for (uint32_t i = 0; i < f->slots; i++) {
-        const uint64_t s = f->slot[i];
-        float *val = &v->value[face_index(v, (uint32_t)(s % 6), s / 6) * 4];
-        float acc[3] = {0, 0, 0};
-        for (uint32_t e = f->first[i]; e < f->first[i + 1]; e++)
-            for (int c = 0; c < 3; c++) acc[c] += f->weight[e] * src[(size_t)f->patch[e] * 3 + c];
-        for (int c = 0; c < 3; c++) val[c] = acc[c];
-        val[3] = 1.0f;
+        if (v->patch16)
+            gather16(v);
+        else
+            gather_lists(v, v->light, 4);
+    } else {
+        gather_lists(v, irradiance, 3);
     }
     /* the receivers' ring: the mean of its listed neighbours, written above */
     for (uint32_t g = 0; g < f->rings; g++) {
@@ -142,8 +275,7 @@ radm_result radm_volume_update_with(radm_volume *v, const float *irradiance, con
         float acc[3] = {0, 0, 0};
         uint32_t k = 0;
         for (; k < 4 && f->ring_src[4 * g + k] != UINT32_MAX; k++) {
-            const uint64_t t = f->slot[f->ring_src[4 * g + k]];
-            const float *src_val = &v->value[face_index(v, (uint32_t)(t % 6), t / 6) * 4];
+            const float *src_val = &v->listed[(size_t)f->ring_src[4 * g + k] * 3];
             for (int c = 0; c < 3; c++) acc[c] += src_val[c];
         }
         for (int c = 0; c < 3; c++) val[c] = acc[c] / (float)k;

@@ -24,6 +24,17 @@ radm_add_test(runtime_direct_march
 target_include_directories(runtime_direct_march PRIVATE ${PROJECT_SOURCE_DIR}/runtime/src
                            ${PROJECT_SOURCE_DIR}/runtime/include)
 
+# The receivers' per-frame gather (its AVX2 and FMA loop and the plain one)
+# against float64; the runtime's sources are compiled in (radm_volume_portable_
+# is internal).
+radm_add_test(runtime_volume_gather
+              SOURCES test_volume_gather.c ${PROJECT_SOURCE_DIR}/runtime/src/direct.c
+                      ${PROJECT_SOURCE_DIR}/runtime/src/runtime.c ${PROJECT_SOURCE_DIR}/runtime/src/volume.c
+                      $<TARGET_OBJECTS:radm_runtime_shared>
+              LIBS radm_container Threads::Threads LABELS runtime)
+target_include_directories(runtime_volume_gather PRIVATE ${PROJECT_SOURCE_DIR}/runtime/src
+                           ${PROJECT_SOURCE_DIR}/runtime/include)
+
 if(TARGET radm_runtime_gl AND TARGET radm_gl_context AND TARGET PkgConfig::EPOXY)
   radm_add_test(runtime_gl SOURCES test_runtime_gl.c
                 LIBS radm_runtime_gl radm_runtime radm_synth radm_container radm_gl_context PkgConfig::EPOXY Threads::Threads
