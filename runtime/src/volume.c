@@ -162,6 +162,23 @@ static void gather_lists(radm_volume *v, const float *src, size_t stride)
  * the first) so that consecutive entries do not wait on each other's
  * addition; with AVX2 and FMA (checked at run time) as fused multiply-adds
  * of the four lanes. */
+/* The volume's cells are written at random over tens of MiB, each a line
+ * memory brings in before the store lands: asked for this many slots
+ * ahead, so that the wait overlaps the gathers in between. */
+#define WRITE_AHEAD 8u
+
+static void write_ahead(const radm_volume *v, const uint64_t *slot, uint32_t i, uint32_t count)
+{
+    if (i + WRITE_AHEAD < count) {
+        const uint64_t s = slot[i + WRITE_AHEAD];
+#if defined(__GNUC__)
+        __builtin_prefetch(&v->value[face_index(v, (uint32_t)(s % 6), s / 6) * 4], 1, 3);
+#else
+        (void)s;
+#endif
+    }
+}
+
 static void slot_value(radm_volume *v, uint32_t i, const float a[4][4])
 {
     const uint64_t s = v->faces.slot[i];
@@ -180,6 +197,7 @@ static void gather16_c(radm_volume *v)
     const uint16_t *pt = v->patch16;
     const float *w = f->weight, *L = v->light;
     for (uint32_t i = 0; i < f->slots; i++) {
+        write_ahead(v, f->slot, i, f->slots);
         float a[4][4] = {{0}};
         uint32_t e = f->first[i];
         const uint32_t end = f->first[i + 1];
@@ -200,6 +218,7 @@ __attribute__((target("avx2,fma"))) static void gather16_fma(radm_volume *v)
     const uint16_t *pt = v->patch16;
     const float *w = f->weight, *L = v->light;
     for (uint32_t i = 0; i < f->slots; i++) {
+        write_ahead(v, f->slot, i, f->slots);
         __m128 a0 = _mm_setzero_ps(), a1 = _mm_setzero_ps(), a2 = _mm_setzero_ps(), a3 = _mm_setzero_ps();
         uint32_t e = f->first[i];
         const uint32_t end = f->first[i + 1];
@@ -270,6 +289,7 @@ radm_result radm_volume_update_with(radm_volume *v, const float *irradiance, con
     }
     /* the receivers' ring: the mean of its listed neighbours, written above */
     for (uint32_t g = 0; g < f->rings; g++) {
+        write_ahead(v, f->ring_slot, g, f->rings);
         const uint64_t s = f->ring_slot[g];
         float *val = &v->value[face_index(v, (uint32_t)(s % 6), s / 6) * 4];
         float acc[3] = {0, 0, 0};

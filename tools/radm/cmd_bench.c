@@ -14,6 +14,10 @@
  *                       frame (radm_runtime_memory_bytes), by as many threads
  *   gl_ms               the GL runtime's frame (volume pass off), when a
  *                       headless context exists
+ *   receivers_ms        with a file that has fine receivers (RCVR), their
+ *                       per-frame pass: radm_volume_update_with after the
+ *                       patches' irradiance (one thread; issue 29 compares it
+ *                       with the patch solve at one thread)
  *
  * per thread count, medians of K frames; runtime, floor and float32 frames
  * interleaved so that all three see the same machine, and each starts from
@@ -103,6 +107,7 @@ typedef struct bench_run {
     uint32_t threads;
     double runtime_ms, classical_ms, float32_ms, floor_ms;
     double kernel_ms[4]; /* by radm_runtime_kernel (AUTO unused); < 0 not run */
+    double receivers_ms; /* < 0: the file has no receivers */
 } bench_run;
 
 static int cmp_double(const void *a, const void *b)
@@ -126,6 +131,8 @@ typedef struct bench_data {
     const uint64_t *floor_bytes;
     size_t bytes;
     const uint64_t *sweep; /* BENCH_SWEEP bytes read (untimed) before each timed frame */
+    radm_volume *vol;      /* the file's fine receivers' volume, NULL: none */
+    float *irr;            /* the patches' irradiance the receivers' pass takes */
 } bench_data;
 
 #define BENCH_SWEEP ((size_t)256 << 20)
@@ -230,7 +237,7 @@ static void time_frames(const bench_data *d, radm_runtime *const rt[4], radm_cla
     radm_error err;
     memset(&err, 0, sizeof err);
     double t_rt[BENCH_MAX_FRAMES], t_fl[BENCH_MAX_FRAMES], t_32[BENCH_MAX_FRAMES], t_cl[BENCH_MAX_FRAMES],
-        t_k[4][BENCH_MAX_FRAMES];
+        t_k[4][BENCH_MAX_FRAMES], t_rv[BENCH_MAX_FRAMES];
     for (int f = -1; f < frames; f++) { /* frame -1 warms every path up */
         sweep_cache(d);
         double t0 = radm_monotonic_seconds();
@@ -253,6 +260,13 @@ static void time_frames(const bench_data *d, radm_runtime *const rt[4], radm_cla
             radm_runtime_solve(rt[k], d->direct, d->out, &err);
             if (f >= 0) t_k[k][f] = radm_monotonic_seconds() - t0;
         }
+        if (d->vol) { /* the receivers' pass alone, on this frame's irradiance (untimed) */
+            radm_runtime_irradiance(rt[0], d->direct, d->irr, &err);
+            sweep_cache(d);
+            t0 = radm_monotonic_seconds();
+            radm_volume_update_with(d->vol, d->irr, d->direct, &err);
+            if (f >= 0) t_rv[f] = radm_monotonic_seconds() - t0;
+        }
         if (f >= 0) {
             t_rt[f] = a;
             t_fl[f] = b;
@@ -269,6 +283,7 @@ static void time_frames(const bench_data *d, radm_runtime *const rt[4], radm_cla
     run->floor_ms = 1e3 * median(t_fl, frames);
     run->float32_ms = 1e3 * median(t_32, frames);
     run->classical_ms = 1e3 * median(t_cl, frames);
+    run->receivers_ms = d->vol ? 1e3 * median(t_rv, frames) : -1.0;
     for (int k = 1; k < 4; k++)
         if (rt[k]) run->kernel_ms[k] = 1e3 * median(t_k[k], frames);
 }
@@ -376,6 +391,14 @@ static void print_table(const bench_run *runs, uint32_t count, const bench_data 
         printf(" %.2f | %.2f | %.2f | %.1fx | %.2fx |\n", r->classical_ms, r->float32_ms, r->floor_ms,
                r->classical_ms / r->runtime_ms, r->runtime_ms / r->floor_ms);
     }
+    if (d->vol) {
+        printf("\nfine receivers' pass (%u receivers, %u weights; one thread), against the patch solve of each run:\n",
+               d->asset.receiver_count, d->asset.receiver_entries);
+        for (uint32_t i = 0; i < count; i++)
+            printf("  %u thread%s: %.2f ms, %.2f of the solve's %.2f ms\n", runs[i].threads,
+                   runs[i].threads > 1 ? "s" : "", runs[i].receivers_ms, runs[i].receivers_ms / runs[i].runtime_ms,
+                   runs[i].runtime_ms);
+    }
     if (gl_ms >= 0) printf("\nGL runtime (%s): %.2f ms a frame\n", renderer, gl_ms);
 }
 
@@ -401,6 +424,11 @@ static void print_json(const bench_run *runs, uint32_t count, const bench_data *
         radm_json_knumber(&j, "gl_ms", gl_ms);
         radm_json_kstring(&j, "gl_renderer", renderer);
     }
+    if (d->vol) {
+        radm_json_kuint(&j, "receivers", d->asset.receiver_count);
+        radm_json_kuint(&j, "receiver_weights", d->asset.receiver_entries);
+        radm_json_knumber(&j, "receivers_ms", top->receivers_ms);
+    }
     radm_json_key(&j, "runs");
     radm_json_array(&j);
     for (uint32_t i = 0; i < count; i++) {
@@ -416,6 +444,7 @@ static void print_json(const bench_run *runs, uint32_t count, const bench_data *
             snprintf(key, sizeof key, "%s_ms", kernel_names[k]);
             if (r->kernel_ms[k] >= 0) radm_json_knumber(&j, key, r->kernel_ms[k]);
         }
+        if (d->vol) radm_json_knumber(&j, "receivers_ms", r->receivers_ms);
         radm_json_object_end(&j);
     }
     radm_json_array_end(&j);
@@ -491,6 +520,16 @@ static int bench_setup(const char *cmd, const char *path, uint32_t n_synth, benc
     d->F = F;
     d->albedo = al;
     d->direct = dir;
+    if (d->asset.receiver_count) {
+        radm_error err;
+        memset(&err, 0, sizeof err);
+        if (radm_volume_create(&d->asset, NULL, &d->vol, &err) != RADM_OK) return radm_cli_report(cmd, &err);
+        d->irr = malloc((size_t)n * 3 * sizeof(float));
+        if (!d->irr) {
+            radm_cli_errorf(cmd, "out of memory");
+            return RADM_EXIT_RESOURCES;
+        }
+    }
     return RADM_EXIT_OK;
 }
 
@@ -511,7 +550,9 @@ static const char help[] =
     "  --no-gl          leave out the GL runtime\n"
     "  --json           one JSON object on stdout: runtime_ms, classical_ms,\n"
     "                   float32_ms, bandwidth_floor_ms, bytes, threads (the\n"
-    "                   largest count), runs[] per count, gl_ms\n"
+    "                   largest count), runs[] per count, gl_ms; with a file\n"
+    "                   that has fine receivers, receivers, receiver_weights\n"
+    "                   and receivers_ms (their pass, one thread; per run too)\n"
     "  --quiet          no progress\n\n"
     "exit status: 0 done, 1 the file does not load, 2 usage error, 3 out of memory\n";
 
@@ -626,6 +667,8 @@ static int run(int argc, char **argv)
     free((void *)d.albedo);
     free((void *)d.direct);
     free(d.out);
+    free(d.irr);
+    radm_volume_destroy(d.vol);
     free(file);
     radm_file_release(&fb);
     return status;
