@@ -14,26 +14,22 @@ if(RADM_FIXTURE_DIR)
   set_property(TEST runtime_cpu_portable APPEND PROPERTY ENVIRONMENT "RADM_RUNTIME_TEST_FILES=${RADM_FIXTURE_DIR}/cornell.radm")
 endif()
 
+# Tests of the runtime's internals (declared in runtime/src/runtime_internal.h,
+# hidden in the library): the program compiles the runtime's sources in.
+function(radm_runtime_internal_test name source)
+  radm_add_test(${name}
+                SOURCES ${source} ${PROJECT_SOURCE_DIR}/runtime/src/direct.c
+                        ${PROJECT_SOURCE_DIR}/runtime/src/runtime.c ${PROJECT_SOURCE_DIR}/runtime/src/volume.c
+                        $<TARGET_OBJECTS:radm_runtime_shared>
+                LIBS radm_container Threads::Threads LABELS runtime)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/runtime/src ${PROJECT_SOURCE_DIR}/runtime/include)
+endfunction()
 # The direct-light helper's fast shadow march against a plain one on random
-# grids; the runtime's sources are compiled in (radm_direct_plain_ is internal).
-radm_add_test(runtime_direct_march
-              SOURCES test_direct_march.c ${PROJECT_SOURCE_DIR}/runtime/src/direct.c
-                      ${PROJECT_SOURCE_DIR}/runtime/src/runtime.c ${PROJECT_SOURCE_DIR}/runtime/src/volume.c
-                      $<TARGET_OBJECTS:radm_runtime_shared>
-              LIBS radm_container Threads::Threads LABELS runtime)
-target_include_directories(runtime_direct_march PRIVATE ${PROJECT_SOURCE_DIR}/runtime/src
-                           ${PROJECT_SOURCE_DIR}/runtime/include)
-
-# The receivers' per-frame gather (its AVX2 and FMA loop and the plain one)
-# against float64; the runtime's sources are compiled in (radm_volume_portable_
-# is internal).
-radm_add_test(runtime_volume_gather
-              SOURCES test_volume_gather.c ${PROJECT_SOURCE_DIR}/runtime/src/direct.c
-                      ${PROJECT_SOURCE_DIR}/runtime/src/runtime.c ${PROJECT_SOURCE_DIR}/runtime/src/volume.c
-                      $<TARGET_OBJECTS:radm_runtime_shared>
-              LIBS radm_container Threads::Threads LABELS runtime)
-target_include_directories(runtime_volume_gather PRIVATE ${PROJECT_SOURCE_DIR}/runtime/src
-                           ${PROJECT_SOURCE_DIR}/runtime/include)
+# grids (radm_direct_plain_).
+radm_runtime_internal_test(runtime_direct_march test_direct_march.c)
+# The receivers' per-frame gather (its AVX2 and FMA loop and the plain one,
+# radm_volume_portable_) against float64.
+radm_runtime_internal_test(runtime_volume_gather test_volume_gather.c)
 
 if(TARGET radm_runtime_gl AND TARGET radm_gl_context AND TARGET PkgConfig::EPOXY)
   radm_add_test(runtime_gl SOURCES test_runtime_gl.c
