@@ -130,6 +130,11 @@ typedef struct radm_bake_plan {
     double extent[3];                 /* metres */
     const char *reason;               /* why this default: "default", "memory", "time", "voxel", "bytes" */
     uint64_t file_bytes;              /* the .radm's expected bytes (radm_bake_file_bytes) */
+    /* the share of the scene's axis-aligned surface that meets the voxels
+     * alike (radm_patch_walk_align) at voxel_size; with aligned_from > 0 the
+     * plan took voxel_size over aligned_from, the size for the target, whose
+     * share was aligned_from_share (0 when it did not) */
+    double aligned_share, aligned_from, aligned_from_share;
 } radm_bake_plan;
 
 extern const char *const radm_bake_plan_stages[6];

@@ -160,6 +160,14 @@ radm_result radm_patch_walk_estimate(radm_patch_walk *w, const radm_scene *scene
                                      uint32_t *seeing, uint32_t dims[3], radm_error *err);
 radm_result radm_patch_walk_build(radm_patch_walk *w, const radm_scene *scene, double h, radm_patch_set *out,
                                   radm_error *err);
+/* How well voxels of size h meet the scene's axis-aligned surfaces: the
+ * share of their area on one phase of the voxel per axis (*share_h), and
+ * the size in [lo, hi] with the largest share (*best_h, *best_share; h
+ * itself when none beats it). A scene modelled on a grid (a game map, a
+ * modular kit) has sizes that divide its grid, on which every wall meets a
+ * voxel boundary alike; elsewhere the shares are all low. Deterministic. */
+void radm_patch_walk_align(const radm_patch_walk *w, double h, double lo, double hi, double *best_h, double *best_share,
+                           double *share_h);
 
 /* Frees the patch array and the occupancy; the set is zeroed. NULL-safe. */
 void radm_patches_free(radm_patch_set *set);

@@ -199,6 +199,46 @@ uint64_t radm_bake_file_bytes(uint32_t n, uint32_t m, int channels, uint32_t rec
     return (uint64_t)(8192.0 + 56.0 * n + 8.0 * m + 0.5 * mp * mp + RADM_BAKE_SPARSE_BYTES * (double)m * m + rcvr);
 }
 
+/* A voxel size that meets the scene's grid (radm_patch_walk_align), taken
+ * over the one chosen for the target when its share of aligned surface is
+ * at least RADM_BAKE_ALIGN_SHARE and RADM_BAKE_ALIGN_GAIN times the chosen
+ * one's, within a fifth below to 5% above it, and its patches (estimated:
+ * at a finer voxel the count can grow faster than the square) at most
+ * RADM_BAKE_ALIGN_GROWTH times the plan's, memory and the time budget
+ * allowing. Walls a size foreign to the grid cuts at every offset leave
+ * their faces up to a voxel from them, by an amount that differs from wall
+ * to wall (zdm2 on its 1.6 m grid: 1.087 of the path tracer's indirect light
+ * at a quarter voxel off, 1.045 aligned, docs/BENCHMARKS.md "Real scenes"). */
+#define RADM_BAKE_ALIGN_SHARE  0.5
+#define RADM_BAKE_ALIGN_GAIN   1.5
+#define RADM_BAKE_ALIGN_GROWTH 1.6
+
+static radm_result align_voxel(const radm_scene *scene, const radm_bake_options *o, radm_patch_walk *w,
+                               radm_bake_plan *plan, radm_error *err)
+{
+    const double h = plan->voxel_size;
+    double best = h, share = 0.0, share_h = 0.0;
+    radm_patch_walk_align(w, h, h / 1.25, h * 1.05, &best, &share, &share_h);
+    plan->aligned_share = share_h;
+    if (best == h || share < RADM_BAKE_ALIGN_SHARE || share < RADM_BAKE_ALIGN_GAIN * share_h) return RADM_OK;
+    uint32_t count = 0, seeing = 0, dims[3];
+    radm_result r = radm_patch_walk_estimate(w, scene, best, &count, &seeing, dims, err);
+    if (r != RADM_OK || count == 0 || (double)count > RADM_BAKE_ALIGN_GROWTH * plan->patches) return r;
+    double sec[6];
+    estimate(count, seeing, scene->triangle_count, 3, plan->bounces, o->threads, sec);
+    if (radm_bake_bytes(count, seeing, scene->triangle_count, 3, o) > plan->bytes_available ||
+        plan_total(sec) > RADM_BAKE_TIME_BUDGET)
+        return RADM_OK;
+    plan->aligned_from = h;
+    plan->aligned_from_share = share_h;
+    plan->aligned_share = share;
+    plan->voxel_size = best;
+    plan->patches = count;
+    plan->matrix_patches = seeing;
+    for (int d = 0; d < 3; d++) plan->dims[d] = dims[d];
+    return RADM_OK;
+}
+
 /* The plan on walk w (the caller's, or one of radm_bake_plan_make's own). */
 static radm_result plan_on(const radm_scene *scene, const radm_bake_options *opts, radm_patch_walk *w,
                            radm_bake_plan *plan, radm_error *err)
@@ -286,6 +326,7 @@ static radm_result plan_on(const radm_scene *scene, const radm_bake_options *opt
             plan->reason = "bytes";
         }
     }
+    if (r == RADM_OK && plan->target && plan->voxel_size > 0 && !o.max_bytes) r = align_voxel(scene, &o, w, plan, err);
     if (r != RADM_OK) return r;
     if (plan->patches == 0 && plan->surface_area > 0)
         return radm_error_set(err, RADM_ERROR_SCENE, "", "voxel size", UINT64_MAX,
@@ -384,8 +425,9 @@ static radm_result run_on(const radm_scene *scene, const radm_bake_options *opts
     o.threads = radm_threads_resolve(o.threads);
     stage_clock sc = {out, &o, 0, 0};
     radm_result r;
-    if (!(o.voxel_size > 0) && !o.target_patches) {
-        /* the plan's default voxel size (memory and time allowing) */
+    if (!(o.voxel_size > 0)) {
+        /* the plan's voxel size (for the target or the default, memory and
+         * time allowing, on the scene's grid where it has one) */
         radm_bake_plan pl;
         memset(&pl, 0, sizeof pl);
         r = plan_on(scene, &o, w, &pl, err);

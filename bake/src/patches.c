@@ -1149,6 +1149,120 @@ static radm_result search(radm_patch_walk *w, uint32_t target, double *h_out, ui
     return RADM_OK;
 }
 
+/* The share of the axis-aligned planes' area (the one-sided ones
+ * scene_info keeps) that lies on one phase of a voxel of size h per axis:
+ * per axis, the planes' phases (x / h, mod 1) in ALIGN_BINS bins, the most
+ * area in three neighbouring bins (within 1.5% of a voxel), summed over the
+ * axes, over all their area. 1: every wall meets a voxel boundary at the
+ * same offset (the origin then puts them all just inside their faces); a
+ * size foreign to the scene's grid spreads them evenly (3 / ALIGN_BINS each
+ * axis). 0 without such planes. */
+#define ALIGN_BINS 200
+
+static double align_share(const scene_info *si, double h)
+{
+    double total = 0.0, on = 0.0;
+    for (int axis = 0; axis < 3; axis++) {
+        double bin[ALIGN_BINS] = {0};
+        for (size_t i = 0; i < si->plane_count; i++) {
+            const plane_rec *q = &si->planes[i];
+            if (q->axis != axis) continue;
+            const double u = q->x / h, f = u - floor(u);
+            int b = (int)(f * ALIGN_BINS);
+            b = b < 0 ? 0 : b >= ALIGN_BINS ? ALIGN_BINS - 1 : b;
+            bin[b] += q->weight;
+            total += q->weight;
+        }
+        double best = 0.0;
+        for (int b = 0; b < ALIGN_BINS; b++) {
+            const double w3 = bin[(b + ALIGN_BINS - 1) % ALIGN_BINS] + bin[b] + bin[(b + 1) % ALIGN_BINS];
+            if (w3 > best) best = w3;
+        }
+        on += best;
+    }
+    return total > 0.0 ? on / total : 0.0;
+}
+
+#define ALIGN_CANDIDATES 300
+
+/* How tightly the planes that align at x0 gather at h: per axis, the planes
+ * whose phase at x0 lies in align_share's best window, the length of their
+ * area-weighted mean of e^(2 pi i phase) at h, summed over the axes. Its
+ * peak is the grid's own size, which the bins cannot tell from sizes a
+ * thousandth off (the phases drift across a large scene); planes off the
+ * grid (a skybox, a terrain's edge) do not pull it. */
+static double align_tightness(const scene_info *si, double x0, double h)
+{
+    double on = 0.0;
+    for (int axis = 0; axis < 3; axis++) {
+        double bin[ALIGN_BINS] = {0};
+        for (size_t i = 0; i < si->plane_count; i++) {
+            const plane_rec *q = &si->planes[i];
+            if (q->axis != axis) continue;
+            const double u = q->x / x0, f = u - floor(u);
+            int k = (int)(f * ALIGN_BINS);
+            bin[k < 0 ? 0 : k >= ALIGN_BINS ? ALIGN_BINS - 1 : k] += q->weight;
+        }
+        int best = 0;
+        double bw = -1.0;
+        for (int k = 0; k < ALIGN_BINS; k++) {
+            const double w3 = bin[(k + ALIGN_BINS - 1) % ALIGN_BINS] + bin[k] + bin[(k + 1) % ALIGN_BINS];
+            if (w3 > bw) {
+                bw = w3;
+                best = k;
+            }
+        }
+        double c = 0.0, sn = 0.0;
+        for (size_t i = 0; i < si->plane_count; i++) {
+            const plane_rec *q = &si->planes[i];
+            if (q->axis != axis) continue;
+            const double u0 = q->x / x0, f0 = u0 - floor(u0);
+            int k = (int)(f0 * ALIGN_BINS);
+            k = k < 0 ? 0 : k >= ALIGN_BINS ? ALIGN_BINS - 1 : k;
+            const int d = abs(k - best);
+            if (d > 1 && d < ALIGN_BINS - 1) continue; /* not in the window */
+            const double u = q->x / h, f = u - floor(u);
+            c += q->weight * cos(6.283185307179586 * f);
+            sn += q->weight * sin(6.283185307179586 * f);
+        }
+        on += sqrt(c * c + sn * sn);
+    }
+    return on;
+}
+
+void radm_patch_walk_align(const radm_patch_walk *w, double h, double lo, double hi, double *best_h, double *best_share,
+                           double *share_h)
+{
+    *best_h = h;
+    *share_h = *best_share = w ? align_share(&w->si, h) : 0.0;
+    if (!w || !(h > 0) || !(lo > 0) || !(hi >= lo)) return;
+    /* the most aligned size, the largest of equal shares (fewest patches):
+     * from hi down, a share must beat the best by a thousandth */
+    for (int c = 0; c < ALIGN_CANDIDATES; c++) {
+        const double x = hi - (hi - lo) * (double)c / (ALIGN_CANDIDATES - 1);
+        const double sh = align_share(&w->si, x);
+        if (sh > *best_share + 1e-3) {
+            *best_share = sh;
+            *best_h = x;
+        }
+    }
+    if (*best_h == h) return;
+    /* then, within a candidate step either side, the size the phases
+     * gather at most tightly (the grid's own, not a near one) */
+    const double step = (hi - lo) / (ALIGN_CANDIDATES - 1), x0 = *best_h;
+    double tight = align_tightness(&w->si, x0, x0);
+    for (int c = -100; c <= 100; c++) {
+        const double x = x0 + step * (double)c / 100.0;
+        if (!(x >= lo && x <= hi)) continue;
+        const double t = align_tightness(&w->si, x0, x);
+        if (t > tight + 1e-12) {
+            tight = t;
+            *best_h = x;
+        }
+    }
+    *best_share = align_share(&w->si, *best_h);
+}
+
 radm_result radm_patch_walk_choose(radm_patch_walk *w, const radm_scene *scene, uint32_t target, double *h,
                                    uint32_t *count, radm_error *err)
 {

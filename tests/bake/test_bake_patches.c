@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "check.h"
+#include "radm_bake.h"
 #include "radm_patches.h"
 #include "scenes.h"
 
@@ -436,6 +437,86 @@ static void test_bad_input(void)
     ts_free(e);
 }
 
+/* A room and blocks whose walls all lie on a 1 m grid (offset by 0.3 m),
+ * one-sided: the scene a game map or a modular kit is. */
+static radm_scene *grid_scene(double shift)
+{
+    radm_scene *s = ts_new();
+    const uint32_t m = ts_material(s, 0.7f, 0.7f, 0.7f, 0, 0, 0, 0);
+    const double o = 0.3 + shift;
+    ts_box(s, (double[3]){o, o, o}, (double[3]){o + 12, o + 6, o + 12}, m, 1);
+    ts_box(s, (double[3]){o + 2, o, o + 3}, (double[3]){o + 4, o + 2, o + 5}, m, 0);
+    ts_box(s, (double[3]){o + 7, o, o + 2}, (double[3]){o + 8, o + 3, o + 9}, m, 0);
+    ts_box(s, (double[3]){o + 5, o, o + 8}, (double[3]){o + 10, o + 1, o + 11}, m, 0);
+    return s;
+}
+
+/* radm_patch_walk_align: on the grid scene a size foreign to its 1 m grid
+ * has a low share of aligned surface and the search within a fifth below
+ * finds the grid's own size with nearly all of it; the plan takes that size
+ * over the target's (aligned_from, more patches but within the growth
+ * allowed), deterministically; with blocks off the grid nothing stands out
+ * and the plan keeps its size. */
+static void test_walk_align(void)
+{
+    radm_scene *s = grid_scene(0.0);
+    radm_error err = {0};
+    radm_patch_walk *w = NULL;
+    CHECK_EQ_INT(radm_patch_walk_open(s, NULL, &w, &err), RADM_OK);
+    double best = 0, share = 0, share_h = 0;
+    radm_patch_walk_align(w, 1.13, 1.13 / 1.25, 1.13 * 1.05, &best, &share, &share_h);
+    CHECK(share_h < 0.5);
+    CHECK(share > 0.95);
+    CHECK(fabs(best - 1.0) < 0.01);
+    /* the plan: its target's voxel first, then the aligned one */
+    double h_target = 0;
+    uint32_t n_target = 0;
+    CHECK_EQ_INT(radm_patch_walk_choose(w, s, 500, &h_target, &n_target, &err), RADM_OK);
+    double b2 = 0, s2 = 0, s2h = 0;
+    radm_patch_walk_align(w, h_target, h_target / 1.25, h_target * 1.05, &b2, &s2, &s2h);
+    radm_bake_options o = {0};
+    o.target_patches = 500;
+    o.walk = w;
+    radm_bake_plan plan, again;
+    CHECK_EQ_INT(radm_bake_plan_make(s, &o, &plan, &err), RADM_OK);
+    CHECK_EQ_INT(radm_bake_plan_make(s, &o, &again, &err), RADM_OK);
+    CHECK(plan.voxel_size == again.voxel_size && plan.patches == again.patches);
+    if (s2 >= 0.5 && s2 >= 1.5 * s2h && fabs(b2 - h_target) > 1e-9) {
+        CHECK(plan.aligned_from == h_target);
+        CHECK(plan.voxel_size == b2);
+        CHECK(plan.aligned_share == s2 && plan.aligned_from_share == s2h);
+        CHECK(plan.patches >= n_target && plan.patches <= 1.6 * n_target);
+    } else {
+        CHECK(plan.aligned_from == 0.0);
+        CHECK(plan.voxel_size == h_target);
+    }
+    printf("  grid scene: target 500 -> voxel %.4g (%u patches, share %.2f), aligned from %.4g (share %.2f)\n",
+           plan.voxel_size, plan.patches, plan.aligned_share, plan.aligned_from, plan.aligned_from_share);
+    /* --voxel is the user's: never moved */
+    radm_bake_options ov = {0};
+    ov.voxel_size = 1.13;
+    ov.walk = w;
+    CHECK_EQ_INT(radm_bake_plan_make(s, &ov, &plan, &err), RADM_OK);
+    CHECK(plan.voxel_size == 1.13 && plan.aligned_from == 0.0);
+    radm_patch_walk_close(w);
+    ts_free(s);
+    /* blocks at offsets foreign to each other: no size stands out */
+    radm_scene *t = ts_new();
+    const uint32_t m = ts_material(t, 0.7f, 0.7f, 0.7f, 0, 0, 0, 0);
+    ts_box(t, (double[3]){0, 0, 0}, (double[3]){12.37, 6.11, 11.83}, m, 1);
+    ts_box(t, (double[3]){2.13, 0, 3.71}, (double[3]){4.29, 2.53, 5.07}, m, 0);
+    ts_box(t, (double[3]){7.41, 0, 2.19}, (double[3]){8.77, 3.31, 9.63}, m, 0);
+    ts_box(t, (double[3]){5.59, 0, 8.23}, (double[3]){10.03, 1.47, 11.11}, m, 0);
+    CHECK_EQ_INT(radm_patch_walk_open(t, NULL, &w, &err), RADM_OK);
+    o.walk = w;
+    CHECK_EQ_INT(radm_patch_walk_choose(w, t, 500, &h_target, &n_target, &err), RADM_OK);
+    CHECK_EQ_INT(radm_bake_plan_make(t, &o, &plan, &err), RADM_OK);
+    CHECK(plan.aligned_from == 0.0);
+    CHECK(plan.voxel_size == h_target);
+    radm_patch_walk_close(w);
+    ts_free(t);
+}
+
 RADM_TESTS(test_faces_of_occupied_voxels, test_thin_wall_two_sides, test_reachable_space, test_one_sided_plane_back,
            test_tessellation_independent, test_texture_average, test_target_and_scale, test_target_below_one_voxel,
-           test_deterministic, test_walk_same_as_one_call, test_bad_input)
+           test_deterministic, test_walk_same_as_one_call, test_walk_align, test_bad_input)

@@ -353,6 +353,12 @@ static void print_plan(const char *in, const radm_bake_plan *pl)
             stderr,
             "radm bake: %s: %u patches asked for, %u planned: at coarser voxels they see little or none of each other\n",
             in, pl->target, pl->patches);
+    if (pl->aligned_from > 0)
+        fprintf(stderr,
+                "radm bake: %s: voxel %.4g m in place of %.4g m, on the scene's grid: %.0f%% of its axis-aligned "
+                "surface meets the voxels alike (%.0f%% at %.4g m)\n",
+                in, pl->voxel_size, pl->aligned_from, 100.0 * pl->aligned_share, 100.0 * pl->aligned_from_share,
+                pl->aligned_from);
     if (!strcmp(pl->reason, "bytes") && pl->patches < 512)
         fprintf(stderr,
                 "radm bake: warning: %s: --max-bytes leaves %u patches (voxel %.3g m): the light will be that coarse\n",
@@ -389,6 +395,11 @@ static void json_plan(radm_json *j, const radm_bake_plan *pl)
     radm_json_kuint(j, "bytes", pl->bytes);
     radm_json_kuint(j, "bytes_available", pl->bytes_available);
     radm_json_kuint(j, "file_bytes", pl->file_bytes);
+    radm_json_knumber(j, "aligned_share", pl->aligned_share);
+    if (pl->aligned_from > 0) {
+        radm_json_knumber(j, "aligned_from", pl->aligned_from);
+        radm_json_knumber(j, "aligned_from_share", pl->aligned_from_share);
+    }
     radm_json_key(j, "seconds");
     radm_json_object(j);
     radm_json_knumber(j, "total", pl->seconds_total);
