@@ -327,6 +327,10 @@ static radm_result plan_on(const radm_scene *scene, const radm_bake_options *opt
         }
     }
     if (r == RADM_OK && plan->target && plan->voxel_size > 0 && !o.max_bytes) r = align_voxel(scene, &o, w, plan, err);
+    if (r == RADM_OK && plan->aligned_from == 0.0) { /* the share at the size kept (given, or not moved) */
+        double same, share;
+        radm_patch_walk_align(w, plan->voxel_size, 0.0, 0.0, &same, &share, &plan->aligned_share);
+    }
     if (r != RADM_OK) return r;
     if (plan->patches == 0 && plan->surface_area > 0)
         return radm_error_set(err, RADM_ERROR_SCENE, "", "voxel size", UINT64_MAX,

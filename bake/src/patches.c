@@ -1159,74 +1159,70 @@ static radm_result search(radm_patch_walk *w, uint32_t target, double *h_out, ui
  * axis). 0 without such planes. */
 #define ALIGN_BINS 200
 
+/* The planes' phases at h binned per axis (one pass over the planes). */
+static void align_bins(const scene_info *si, double h, double bin[3][ALIGN_BINS], double total[3])
+{
+    memset(bin, 0, sizeof(double) * 3 * ALIGN_BINS);
+    total[0] = total[1] = total[2] = 0.0;
+    for (size_t i = 0; i < si->plane_count; i++) {
+        const plane_rec *q = &si->planes[i];
+        const double u = q->x / h, f = u - floor(u);
+        int b = (int)(f * ALIGN_BINS);
+        b = b < 0 ? 0 : b >= ALIGN_BINS ? ALIGN_BINS - 1 : b;
+        bin[q->axis][b] += q->weight;
+        total[q->axis] += q->weight;
+    }
+}
+
+/* The window (three neighbouring bins) with the most area: its middle bin. */
+static int align_window(const double bin[ALIGN_BINS], double *area)
+{
+    int best = 0;
+    double bw = -1.0;
+    for (int b = 0; b < ALIGN_BINS; b++) {
+        const double w3 = bin[(b + ALIGN_BINS - 1) % ALIGN_BINS] + bin[b] + bin[(b + 1) % ALIGN_BINS];
+        if (w3 > bw) {
+            bw = w3;
+            best = b;
+        }
+    }
+    *area = bw;
+    return best;
+}
+
 static double align_share(const scene_info *si, double h)
 {
-    double total = 0.0, on = 0.0;
+    double bin[3][ALIGN_BINS], total[3], on = 0.0;
+    align_bins(si, h, bin, total);
     for (int axis = 0; axis < 3; axis++) {
-        double bin[ALIGN_BINS] = {0};
-        for (size_t i = 0; i < si->plane_count; i++) {
-            const plane_rec *q = &si->planes[i];
-            if (q->axis != axis) continue;
-            const double u = q->x / h, f = u - floor(u);
-            int b = (int)(f * ALIGN_BINS);
-            b = b < 0 ? 0 : b >= ALIGN_BINS ? ALIGN_BINS - 1 : b;
-            bin[b] += q->weight;
-            total += q->weight;
-        }
-        double best = 0.0;
-        for (int b = 0; b < ALIGN_BINS; b++) {
-            const double w3 = bin[(b + ALIGN_BINS - 1) % ALIGN_BINS] + bin[b] + bin[(b + 1) % ALIGN_BINS];
-            if (w3 > best) best = w3;
-        }
-        on += best;
+        double area;
+        align_window(bin[axis], &area);
+        on += area;
     }
-    return total > 0.0 ? on / total : 0.0;
+    const double all = total[0] + total[1] + total[2];
+    return all > 0.0 ? on / all : 0.0;
 }
 
 #define ALIGN_CANDIDATES 300
 
-/* How tightly the planes that align at x0 gather at h: per axis, the planes
- * whose phase at x0 lies in align_share's best window, the length of their
- * area-weighted mean of e^(2 pi i phase) at h, summed over the axes. Its
- * peak is the grid's own size, which the bins cannot tell from sizes a
- * thousandth off (the phases drift across a large scene); planes off the
- * grid (a skybox, a terrain's edge) do not pull it. */
-static double align_tightness(const scene_info *si, double x0, double h)
+/* How tightly the planes that align at x0 (in[i]: plane i's phase there in
+ * its axis's best window) gather at h: per axis the length of their
+ * area-weighted sum of e^(2 pi i phase), summed over the axes. Its peak is
+ * the grid's own size, which the bins cannot tell from sizes a thousandth
+ * off (the phases drift across a large scene); planes off the grid (a
+ * skybox, a terrain's edge) do not pull it. */
+static double align_tightness(const scene_info *si, const uint8_t *in, double h)
 {
-    double on = 0.0;
-    for (int axis = 0; axis < 3; axis++) {
-        double bin[ALIGN_BINS] = {0};
-        for (size_t i = 0; i < si->plane_count; i++) {
-            const plane_rec *q = &si->planes[i];
-            if (q->axis != axis) continue;
-            const double u = q->x / x0, f = u - floor(u);
-            int k = (int)(f * ALIGN_BINS);
-            bin[k < 0 ? 0 : k >= ALIGN_BINS ? ALIGN_BINS - 1 : k] += q->weight;
-        }
-        int best = 0;
-        double bw = -1.0;
-        for (int k = 0; k < ALIGN_BINS; k++) {
-            const double w3 = bin[(k + ALIGN_BINS - 1) % ALIGN_BINS] + bin[k] + bin[(k + 1) % ALIGN_BINS];
-            if (w3 > bw) {
-                bw = w3;
-                best = k;
-            }
-        }
-        double c = 0.0, sn = 0.0;
-        for (size_t i = 0; i < si->plane_count; i++) {
-            const plane_rec *q = &si->planes[i];
-            if (q->axis != axis) continue;
-            const double u0 = q->x / x0, f0 = u0 - floor(u0);
-            int k = (int)(f0 * ALIGN_BINS);
-            k = k < 0 ? 0 : k >= ALIGN_BINS ? ALIGN_BINS - 1 : k;
-            const int d = abs(k - best);
-            if (d > 1 && d < ALIGN_BINS - 1) continue; /* not in the window */
-            const double u = q->x / h, f = u - floor(u);
-            c += q->weight * cos(6.283185307179586 * f);
-            sn += q->weight * sin(6.283185307179586 * f);
-        }
-        on += sqrt(c * c + sn * sn);
+    double c[3] = {0, 0, 0}, sn[3] = {0, 0, 0};
+    for (size_t i = 0; i < si->plane_count; i++) {
+        if (!in[i]) continue;
+        const plane_rec *q = &si->planes[i];
+        const double u = q->x / h, f = u - floor(u);
+        c[q->axis] += q->weight * cos(6.283185307179586 * f);
+        sn[q->axis] += q->weight * sin(6.283185307179586 * f);
     }
+    double on = 0.0;
+    for (int axis = 0; axis < 3; axis++) on += sqrt(c[axis] * c[axis] + sn[axis] * sn[axis]);
     return on;
 }
 
@@ -1234,7 +1230,7 @@ void radm_patch_walk_align(const radm_patch_walk *w, double h, double lo, double
                            double *share_h)
 {
     *best_h = h;
-    *share_h = *best_share = w ? align_share(&w->si, h) : 0.0;
+    *share_h = *best_share = w && h > 0 ? align_share(&w->si, h) : 0.0;
     if (!w || !(h > 0) || !(lo > 0) || !(hi >= lo)) return;
     /* the most aligned size, the largest of equal shares (fewest patches):
      * from hi down, a share must beat the best by a thousandth */
@@ -1246,20 +1242,36 @@ void radm_patch_walk_align(const radm_patch_walk *w, double h, double lo, double
             *best_h = x;
         }
     }
-    if (*best_h == h) return;
-    /* then, within a candidate step either side, the size the phases
-     * gather at most tightly (the grid's own, not a near one) */
+    if (*best_h == h || !w->si.plane_count) return;
+    /* then, within a candidate step either side, the size at which the
+     * planes aligned at the pick gather most tightly (the grid's own, not
+     * a near one); out of memory skips it (the pick stands) */
+    uint8_t *in = malloc(w->si.plane_count);
+    if (!in) return;
     const double step = (hi - lo) / (ALIGN_CANDIDATES - 1), x0 = *best_h;
-    double tight = align_tightness(&w->si, x0, x0);
+    double bin[3][ALIGN_BINS], total[3], area;
+    align_bins(&w->si, x0, bin, total);
+    int mid[3];
+    for (int axis = 0; axis < 3; axis++) mid[axis] = align_window(bin[axis], &area);
+    for (size_t i = 0; i < w->si.plane_count; i++) {
+        const plane_rec *q = &w->si.planes[i];
+        const double u = q->x / x0, f = u - floor(u);
+        int b = (int)(f * ALIGN_BINS);
+        b = b < 0 ? 0 : b >= ALIGN_BINS ? ALIGN_BINS - 1 : b;
+        const int d = abs(b - mid[q->axis]);
+        in[i] = d <= 1 || d >= ALIGN_BINS - 1;
+    }
+    double tight = align_tightness(&w->si, in, x0);
     for (int c = -100; c <= 100; c++) {
         const double x = x0 + step * (double)c / 100.0;
         if (!(x >= lo && x <= hi)) continue;
-        const double t = align_tightness(&w->si, x0, x);
+        const double t = align_tightness(&w->si, in, x);
         if (t > tight + 1e-12) {
             tight = t;
             *best_h = x;
         }
     }
+    free(in);
     *best_share = align_share(&w->si, *best_h);
 }
 

@@ -498,6 +498,7 @@ static void test_walk_align(void)
     ov.walk = w;
     CHECK_EQ_INT(radm_bake_plan_make(s, &ov, &plan, &err), RADM_OK);
     CHECK(plan.voxel_size == 1.13 && plan.aligned_from == 0.0);
+    CHECK(plan.aligned_share == share_h); /* reported for the size given too */
     radm_patch_walk_close(w);
     ts_free(s);
     /* blocks at offsets foreign to each other: no size stands out */
