@@ -165,7 +165,8 @@ radm_result radm_patch_walk_build(radm_patch_walk *w, const radm_scene *scene, d
  * the size in [lo, hi] with the largest share (*best_h, *best_share; h
  * itself when none beats it). A scene modelled on a grid (a game map, a
  * modular kit) has sizes that divide its grid, on which every wall meets a
- * voxel boundary alike; elsewhere the shares are all low. Deterministic. */
+ * voxel boundary alike; elsewhere the shares are all low. With lo <= 0 or
+ * hi < lo, the share at h alone (*best_h = h). Deterministic. */
 void radm_patch_walk_align(const radm_patch_walk *w, double h, double lo, double hi, double *best_h, double *best_share,
                            double *share_h);
 

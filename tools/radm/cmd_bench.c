@@ -523,7 +523,10 @@ static int bench_setup(const char *cmd, const char *path, uint32_t n_synth, benc
     if (d->asset.receiver_count) {
         radm_error err;
         memset(&err, 0, sizeof err);
-        if (radm_volume_create(&d->asset, NULL, &d->vol, &err) != RADM_OK) return radm_cli_report(cmd, &err);
+        if (radm_volume_create(&d->asset, NULL, &d->vol, &err) != RADM_OK) {
+            if (!err.file[0]) snprintf(err.file, sizeof err.file, "%s", path); /* the file it failed on */
+            return radm_cli_report(cmd, &err);
+        }
         d->irr = malloc((size_t)n * 3 * sizeof(float));
         if (!d->irr) {
             radm_cli_errorf(cmd, "out of memory");
