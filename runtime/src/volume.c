@@ -22,16 +22,21 @@ struct radm_volume {
     radm_allocator al;
     uint32_t dims[3];
     size_t voxels; /* X * Y * Z */
-    float *value;  /* [axis][voxel][4]: rgb, coverage (0 or 1) */
+    float *value;  /* [axis][voxel][4]: rgb, coverage (0 or 1); NULL for a sparse volume */
+    int sparse;    /* RADM_VOLUME_SPARSE: the cells alone, no dense array */
     radm_faces_ faces;
     float *light; /* gather volumes: per patch D + albedo x irradiance, rgb and a pad, each frame */
     /* gather volumes of at most 65536 patches: the entries' patches in 16
      * bits, in place of faces.patch (6 bytes an entry streamed a frame, not
      * 8) */
     uint16_t *patch16;
-    /* gather volumes with a ring: each listed slot's value again, rgb in
-     * slot order, which the ring reads from cache in place of the volume */
-    float *listed;
+    /* the cells that hold a value (radm_volume_cells): the listed slots,
+     * then the receivers' ring; their keys, and each frame's rgb, written
+     * in that order (the ring reads its sources here, from cache, in place
+     * of the dense array) */
+    uint32_t cells;
+    uint64_t *keys;
+    float *cell_rgb;
     int portable; /* radm_volume_portable_: the C gather even where AVX2 and FMA run */
     size_t heap_bytes;
 };
@@ -65,11 +70,27 @@ static void pack_entries(radm_volume *v)
     f->patch = NULL;
 }
 
+static radm_result volume_oom(radm_volume *v, radm_error *err, const char *what, unsigned long long count)
+{
+    radm_volume_destroy(v);
+    return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "irradiance volume", UINT64_MAX,
+                          "out of memory for %llu %s", count, what);
+}
+
 radm_result radm_volume_create(const radm_asset *asset, const radm_allocator *allocator, radm_volume **out,
                                radm_error *err)
 {
+    return radm_volume_create_with(asset, allocator, 0, out, err);
+}
+
+radm_result radm_volume_create_with(const radm_asset *asset, const radm_allocator *allocator, uint32_t flags,
+                                    radm_volume **out, radm_error *err)
+{
     if (!asset || !out) return radm_rt_null_(err, "radm_volume_create", !asset ? "the asset" : "out");
     *out = NULL;
+    if (flags & ~(uint32_t)RADM_VOLUME_SPARSE)
+        return radm_error_set(err, RADM_ERROR_INVALID_ARGUMENT, "", "radm_volume_create_with", UINT64_MAX,
+                              "unknown flags 0x%x", flags & ~(uint32_t)RADM_VOLUME_SPARSE);
     radm_allocator al;
     radm_result ar = radm_rt_allocator_take_(allocator, &al, err);
     if (ar != RADM_OK) return ar;
@@ -78,20 +99,19 @@ radm_result radm_volume_create(const radm_asset *asset, const radm_allocator *al
     const uint64_t voxels = (uint64_t)m->grid_dims[0] * m->grid_dims[1] * m->grid_dims[2] * sub * sub * sub;
     if (voxels == 0 || voxels > RADM_VOLUME_MAX_VOXELS)
         return radm_error_set(err, RADM_ERROR_TOO_LARGE, "", "irradiance volume", UINT64_MAX,
-                              "a %llu x %llu x %llu grid: the dense volume holds at most %llu cells",
+                              "a %llu x %llu x %llu grid: the volume holds at most %llu cells",
                               (unsigned long long)(m->grid_dims[0] * sub), (unsigned long long)(m->grid_dims[1] * sub),
                               (unsigned long long)(m->grid_dims[2] * sub), (unsigned long long)RADM_VOLUME_MAX_VOXELS);
     radm_volume *v = radm_rt_alloc_zero_(&al, 1, sizeof *v);
     if (!v) return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "irradiance volume", UINT64_MAX, "out of memory");
     v->asset = asset;
     v->al = al;
+    v->sparse = (flags & RADM_VOLUME_SPARSE) != 0;
     for (int k = 0; k < 3; k++) v->dims[k] = (uint32_t)(m->grid_dims[k] * sub);
     v->voxels = (size_t)voxels;
-    v->value = radm_rt_alloc_zero_(&al, v->voxels * RADM_AXIS_COUNT, 4 * sizeof(float));
-    if (!v->value) {
-        radm_volume_destroy(v);
-        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "irradiance volume", UINT64_MAX,
-                              "out of memory for %llu voxels", (unsigned long long)voxels);
+    if (!v->sparse) {
+        v->value = radm_rt_alloc_zero_(&al, v->voxels * RADM_AXIS_COUNT, 4 * sizeof(float));
+        if (!v->value) return volume_oom(v, err, "voxels", (unsigned long long)voxels);
     }
     const radm_faces_mem_ mem = {faces_zalloc, faces_release, &v->al};
     radm_result r = radm_faces_build_(asset, &mem, 1, &v->faces, err);
@@ -99,29 +119,26 @@ radm_result radm_volume_create(const radm_asset *asset, const radm_allocator *al
         radm_volume_destroy(v);
         return r;
     }
-    if (v->faces.gather) {
+    const radm_faces_ *f = &v->faces;
+    if ((uint64_t)f->slots + f->rings > UINT32_MAX)
+        return volume_oom(v, err, "cells", (unsigned long long)f->slots + f->rings);
+    v->cells = f->slots + f->rings;
+    v->keys = radm_rt_alloc_zero_(&al, v->cells ? v->cells : 1, sizeof *v->keys);
+    v->cell_rgb = radm_rt_alloc_zero_(&al, v->cells ? v->cells : 1, 3 * sizeof(float));
+    if (!v->keys || !v->cell_rgb) return volume_oom(v, err, "cells", (unsigned long long)v->cells);
+    if (f->slots) memcpy(v->keys, f->slot, (size_t)f->slots * sizeof *v->keys);
+    if (f->rings) memcpy(v->keys + f->slots, f->ring_slot, (size_t)f->rings * sizeof *v->keys);
+    if (f->gather) {
         v->light = radm_rt_alloc_zero_(&al, (size_t)m->patch_count ? (size_t)m->patch_count : 1, 4 * sizeof(float));
-        if (!v->light) {
-            radm_volume_destroy(v);
-            return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "irradiance volume", UINT64_MAX,
-                                  "out of memory for %u patches", m->patch_count);
-        }
+        if (!v->light) return volume_oom(v, err, "patches", m->patch_count);
         pack_entries(v);
-        if (v->faces.rings) {
-            v->listed = radm_rt_alloc_zero_(&al, v->faces.slots, 3 * sizeof(float));
-            if (!v->listed) {
-                radm_volume_destroy(v);
-                return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "irradiance volume", UINT64_MAX,
-                                      "out of memory for %u receivers", v->faces.slots);
-            }
-        }
     }
-    v->heap_bytes = (v->light ? (size_t)m->patch_count * 4 * sizeof(float) : 0) +
-                    (v->listed ? (size_t)v->faces.slots * 3 * sizeof(float) : 0) + sizeof *v +
-                    v->voxels * RADM_AXIS_COUNT * 4 * sizeof(float) +
-                    (size_t)v->faces.slots * (sizeof(uint64_t) + sizeof(uint32_t)) +
-                    (size_t)v->faces.rings * (sizeof(uint64_t) + 4 * sizeof(uint32_t)) +
-                    (size_t)v->faces.entries * ((v->patch16 ? sizeof(uint16_t) : sizeof(uint32_t)) + sizeof(float));
+    v->heap_bytes = (v->light ? (size_t)m->patch_count * 4 * sizeof(float) : 0) + sizeof *v +
+                    (v->value ? v->voxels * RADM_AXIS_COUNT * 4 * sizeof(float) : 0) +
+                    (size_t)v->cells * (sizeof(uint64_t) + 3 * sizeof(float)) +
+                    (size_t)f->slots * (sizeof(uint64_t) + sizeof(uint32_t)) +
+                    (size_t)f->rings * (sizeof(uint64_t) + 4 * sizeof(uint32_t)) +
+                    (size_t)f->entries * ((v->patch16 ? sizeof(uint16_t) : sizeof(uint32_t)) + sizeof(float));
     *out = v;
     return RADM_OK;
 }
@@ -135,8 +152,19 @@ void radm_volume_destroy(radm_volume *v)
     radm_rt_release_(&al, v->value);
     radm_rt_release_(&al, v->light);
     radm_rt_release_(&al, v->patch16);
-    radm_rt_release_(&al, v->listed);
+    radm_rt_release_(&al, v->keys);
+    radm_rt_release_(&al, v->cell_rgb);
     radm_rt_release_(&al, v);
+}
+
+/* Cell i (key s) gets rgb a[0..2] (a[3] = 1, its coverage): in the cells'
+ * array, and in the dense one unless the volume is sparse; written from the
+ * sums, never read back from the volume (a load of a line the store has yet
+ * to bring in waits for memory). */
+static void cell_value(radm_volume *v, uint64_t s, uint32_t i, const float a[4])
+{
+    if (v->value) memcpy(&v->value[face_index(v, (uint32_t)(s % 6), s / 6) * 4], a, 4 * sizeof(float));
+    memcpy(&v->cell_rgb[(size_t)i * 3], a, 3 * sizeof(float));
 }
 
 /* Every listed slot from its entries' weights and src (stride floats a
@@ -146,14 +174,10 @@ static void gather_lists(radm_volume *v, const float *src, size_t stride)
 {
     const radm_faces_ *f = &v->faces;
     for (uint32_t i = 0; i < f->slots; i++) {
-        const uint64_t s = f->slot[i];
-        float *val = &v->value[face_index(v, (uint32_t)(s % 6), s / 6) * 4];
-        float acc[3] = {0, 0, 0};
+        float acc[4] = {0, 0, 0, 1.0f};
         for (uint32_t e = f->first[i]; e < f->first[i + 1]; e++)
             for (int c = 0; c < 3; c++) acc[c] += f->weight[e] * src[(size_t)f->patch[e] * stride + (size_t)c];
-        for (int c = 0; c < 3; c++) val[c] = acc[c];
-        val[3] = 1.0f;
-        if (v->listed) memcpy(&v->listed[(size_t)i * 3], acc, sizeof acc);
+        cell_value(v, f->slot[i], i, acc);
     }
 }
 
@@ -169,7 +193,7 @@ static void gather_lists(radm_volume *v, const float *src, size_t stride)
 
 static void write_ahead(const radm_volume *v, const uint64_t *slot, uint32_t i, uint32_t count)
 {
-    if (i + WRITE_AHEAD < count) {
+    if (v->value && i + WRITE_AHEAD < count) {
         const uint64_t s = slot[i + WRITE_AHEAD];
 #if defined(__GNUC__)
         __builtin_prefetch(&v->value[face_index(v, (uint32_t)(s % 6), s / 6) * 4], 1, 3);
@@ -181,14 +205,10 @@ static void write_ahead(const radm_volume *v, const uint64_t *slot, uint32_t i, 
 
 static void slot_value(radm_volume *v, uint32_t i, const float a[4][4])
 {
-    const uint64_t s = v->faces.slot[i];
     float sum[4];
     for (int c = 0; c < 3; c++) sum[c] = (a[0][c] + a[1][c]) + (a[2][c] + a[3][c]);
     sum[3] = 1.0f;
-    /* written from the sums, never read back from the volume: a load of
-     * a line the store has yet to bring in waits for memory */
-    memcpy(&v->value[face_index(v, (uint32_t)(s % 6), s / 6) * 4], sum, sizeof sum);
-    if (v->listed) memcpy(&v->listed[(size_t)i * 3], sum, 3 * sizeof(float));
+    cell_value(v, v->faces.slot[i], i, sum);
 }
 
 static void gather16_c(radm_volume *v)
@@ -290,18 +310,52 @@ radm_result radm_volume_update_with(radm_volume *v, const float *irradiance, con
     /* the receivers' ring: the mean of its listed neighbours, written above */
     for (uint32_t g = 0; g < f->rings; g++) {
         write_ahead(v, f->ring_slot, g, f->rings);
-        const uint64_t s = f->ring_slot[g];
-        float *val = &v->value[face_index(v, (uint32_t)(s % 6), s / 6) * 4];
-        float acc[3] = {0, 0, 0};
+        float acc[4] = {0, 0, 0, 1.0f};
         uint32_t k = 0;
         for (; k < 4 && f->ring_src[4 * g + k] != UINT32_MAX; k++) {
-            const float *src_val = &v->listed[(size_t)f->ring_src[4 * g + k] * 3];
+            const float *src_val = &v->cell_rgb[(size_t)f->ring_src[4 * g + k] * 3];
             for (int c = 0; c < 3; c++) acc[c] += src_val[c];
         }
-        for (int c = 0; c < 3; c++) val[c] = acc[c] / (float)k;
-        val[3] = 1.0f;
+        for (int c = 0; c < 3; c++) acc[c] /= (float)k;
+        cell_value(v, f->ring_slot[g], f->slots + g, acc);
     }
     return RADM_OK;
+}
+
+/* The index of key in keys[0..n) (increasing), or n. */
+static uint32_t key_find(const uint64_t *keys, uint32_t n, uint64_t key)
+{
+    uint32_t lo = 0, hi = n;
+    while (lo < hi) {
+        const uint32_t mid = lo + (hi - lo) / 2;
+        if (keys[mid] < key)
+            lo = mid + 1;
+        else
+            hi = mid;
+    }
+    return lo < n && keys[lo] == key ? lo : n;
+}
+
+/* Cell s's rgb into val; 0 where it holds none (coverage 0). The dense
+ * array where there is one; a sparse volume's cells by their keys (two
+ * increasing runs: the listed slots, then the ring). */
+static int cell_at(const radm_volume *v, uint64_t s, float val[3])
+{
+    if (v->value) {
+        const float *d = &v->value[face_index(v, (uint32_t)(s % 6), s / 6) * 4];
+        if (d[3] == 0.0f) return 0;
+        memcpy(val, d, 3 * sizeof(float));
+        return 1;
+    }
+    const uint32_t n = v->faces.slots, rings = v->cells - n;
+    uint32_t i = key_find(v->keys, n, s);
+    if (i == n) {
+        const uint32_t g = key_find(v->keys + n, rings, s);
+        if (g == rings) return 0;
+        i = n + g;
+    }
+    memcpy(val, &v->cell_rgb[(size_t)i * 3], 3 * sizeof(float));
+    return 1;
 }
 
 /* One face direction at p: the trilinear weights of the 8 voxel centres
@@ -332,8 +386,8 @@ static void sample_axis(const radm_volume *v, uint32_t axis, const double u[3], 
         if (wt == 0.0) continue;
         const uint64_t lin =
             (uint64_t)q[0] + (uint64_t)v->dims[0] * ((uint64_t)q[1] + (uint64_t)v->dims[1] * (uint64_t)q[2]);
-        const float *val = &v->value[face_index(v, axis, lin) * 4];
-        if (val[3] == 0.0f) continue;
+        float val[3];
+        if (!cell_at(v, lin * 6 + axis, val)) continue;
         for (int k = 0; k < 3; k++) num[k] += wt * val[k];
         den += wt;
     }
@@ -379,8 +433,15 @@ void radm_volume_dims(const radm_volume *v, uint32_t dims[3])
 
 const float *radm_volume_values(const radm_volume *v, uint32_t axis)
 {
-    if (!v || axis >= RADM_AXIS_COUNT) return NULL;
+    if (!v || !v->value || axis >= RADM_AXIS_COUNT) return NULL;
     return v->value + (size_t)axis * v->voxels * 4;
+}
+
+uint32_t radm_volume_cells(const radm_volume *v, const uint64_t **keys, const float **rgb)
+{
+    if (keys) *keys = v ? v->keys : NULL;
+    if (rgb) *rgb = v ? v->cell_rgb : NULL;
+    return v ? v->cells : 0;
 }
 
 size_t radm_volume_memory_bytes(const radm_volume *v) { return v ? v->heap_bytes : 0; }

@@ -5,7 +5,8 @@
  * one (radm_volume_portable_ switches, so the test program compiles the
  * runtime's sources in); and the two against each other. Grids of up to
  * 65536 patches take 16-bit patch indices, larger ones the 32-bit lists:
- * both are run. */
+ * both are run. A sparse volume (RADM_VOLUME_SPARSE) holds the same cells,
+ * bit for bit, and samples to the same bits as the dense one. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -117,6 +118,52 @@ static const float *slot_value(const radm_volume *v, uint64_t slot)
     return axis ? axis + (size_t)(slot / 6) * 4 : NULL;
 }
 
+/* The sparse volume sp against the dense one: the same cells (the
+ * receivers first, in order, then the ring) with the same bits, the dense
+ * array's coverage 1 exactly there, and the same samples, bit for bit. */
+static void check_sparse(const radm_volume *dense, const radm_volume *sp, const uint64_t *slot, uint32_t count,
+                         uint64_t seed)
+{
+    CHECK(radm_volume_values(sp, 0) == NULL && radm_volume_values(dense, 0) != NULL);
+    const uint64_t *kd = NULL, *ks = NULL;
+    const float *rd = NULL, *rs = NULL;
+    const uint32_t nd = radm_volume_cells(dense, &kd, &rd), ns = radm_volume_cells(sp, &ks, &rs);
+    CHECK_EQ_INT(nd, ns);
+    CHECK(nd > count); /* the ring adds cells */
+    if (nd != ns || !kd || !ks) return;
+    CHECK(memcmp(kd, ks, nd * sizeof *kd) == 0);
+    CHECK(memcmp(rd, rs, (size_t)nd * 3 * sizeof *rd) == 0);
+    CHECK(memcmp(kd, slot, count * sizeof *kd) == 0);
+    uint32_t mismatch = 0, covered = 0;
+    for (uint32_t i = 0; i < nd; i++) {
+        const float *d = slot_value(dense, kd[i]);
+        mismatch += !d || d[3] != 1.0f || memcmp(d, &rd[(size_t)i * 3], 3 * sizeof *d) != 0;
+    }
+    uint32_t dims[3];
+    radm_volume_dims(dense, dims);
+    for (uint64_t s = 0; s < (uint64_t)dims[0] * dims[1] * dims[2] * 6; s++) covered += slot_value(dense, s)[3] != 0.0f;
+    CHECK_EQ_INT(mismatch, 0);
+    CHECK_EQ_INT(covered, nd);
+    const double cell = radm_volume_cell(dense);
+    uint64_t r = seed ^ 0x1234567ull;
+    uint32_t differ = 0, nonzero = 0;
+    for (int t = 0; t < 4000; t++) {
+        float pos[3], nrm[3], a[3], b[3];
+        for (int k = 0; k < 3; k++) {
+            pos[k] = (float)((u01(&r) * 1.1 - 0.05) * dims[k] * cell);
+            nrm[k] = (float)(u01(&r) * 2.0 - 1.0);
+        }
+        radm_volume_sample(dense, pos, nrm, a);
+        radm_volume_sample(sp, pos, nrm, b);
+        differ += memcmp(a, b, sizeof a) != 0;
+        nonzero += a[0] != 0.0f;
+    }
+    CHECK_EQ_INT(differ, 0);
+    CHECK(nonzero > 500); /* not a comparison of zeros */
+    printf("  sparse: %u cells (%u receivers, %u of the ring), 4000 samples the same bits (%u lit)\n", nd, count,
+           nd - count, nonzero);
+}
+
 static void run(uint32_t n, uint64_t seed)
 {
     rig g;
@@ -126,12 +173,13 @@ static void run(uint32_t n, uint64_t seed)
         rig_free(&g);
         return;
     }
-    radm_volume *v[2] = {NULL, NULL};
+    radm_volume *v[3] = {NULL, NULL, NULL};
     radm_error err;
     memset(&err, 0, sizeof err);
-    for (int k = 0; k < 2; k++) {
-        CHECK_EQ_INT(radm_volume_create(&g.asset, NULL, &v[k], &err), RADM_OK);
+    for (int k = 0; k < 3; k++) {
+        CHECK_EQ_INT(radm_volume_create_with(&g.asset, NULL, k == 2 ? RADM_VOLUME_SPARSE : 0, &v[k], &err), RADM_OK);
         if (!v[k]) {
+            for (int j = 0; j < k; j++) radm_volume_destroy(v[j]);
             rig_free(&g);
             return;
         }
@@ -166,8 +214,8 @@ static void run(uint32_t n, uint64_t seed)
     CHECK(long_ones > count / 2); /* the gathers' groups of four and their tails are exercised */
     printf("  %u patches: %u receivers (%u with 9 or more entries), worst %.2e of float64, the two loops %.2e apart\n",
            n, count, long_ones, worst, apart);
-    radm_volume_destroy(v[0]);
-    radm_volume_destroy(v[1]);
+    check_sparse(v[0], v[2], g.slot, count, seed);
+    for (int k = 0; k < 3; k++) radm_volume_destroy(v[k]);
     rig_free(&g);
 }
 

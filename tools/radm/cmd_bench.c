@@ -17,7 +17,10 @@
  *   receivers_ms        with a file that has fine receivers (RCVR), their
  *                       per-frame pass: radm_volume_update_with after the
  *                       patches' irradiance (one thread; issue 29 compares it
- *                       with the patch solve at one thread)
+ *                       with the patch solve at one thread), into the dense
+ *                       volume; receivers_sparse_ms the same pass into a
+ *                       sparse one (RADM_VOLUME_SPARSE: the cells alone, what
+ *                       an engine uploads)
  *
  * per thread count, medians of K frames; runtime, floor and float32 frames
  * interleaved so that all three see the same machine, and each starts from
@@ -106,8 +109,8 @@ static void *floor_worker(void *arg)
 typedef struct bench_run {
     uint32_t threads;
     double runtime_ms, classical_ms, float32_ms, floor_ms;
-    double kernel_ms[4]; /* by radm_runtime_kernel (AUTO unused); < 0 not run */
-    double receivers_ms; /* < 0: the file has no receivers */
+    double kernel_ms[4];                      /* by radm_runtime_kernel (AUTO unused); < 0 not run */
+    double receivers_ms, receivers_sparse_ms; /* < 0: the file has no receivers */
 } bench_run;
 
 static int cmp_double(const void *a, const void *b)
@@ -130,9 +133,10 @@ typedef struct bench_data {
     float *out;
     const uint64_t *floor_bytes;
     size_t bytes;
-    const uint64_t *sweep; /* BENCH_SWEEP bytes read (untimed) before each timed frame */
-    radm_volume *vol;      /* the file's fine receivers' volume, NULL: none */
-    float *irr;            /* the patches' irradiance the receivers' pass takes */
+    const uint64_t *sweep;   /* BENCH_SWEEP bytes read (untimed) before each timed frame */
+    radm_volume *vol;        /* the file's fine receivers' volume, NULL: none */
+    radm_volume *vol_sparse; /* the same, RADM_VOLUME_SPARSE */
+    float *irr;              /* the patches' irradiance the receivers' pass takes */
 } bench_data;
 
 #define BENCH_SWEEP ((size_t)256 << 20)
@@ -237,7 +241,7 @@ static void time_frames(const bench_data *d, radm_runtime *const rt[4], radm_cla
     radm_error err;
     memset(&err, 0, sizeof err);
     double t_rt[BENCH_MAX_FRAMES], t_fl[BENCH_MAX_FRAMES], t_32[BENCH_MAX_FRAMES], t_cl[BENCH_MAX_FRAMES],
-        t_k[4][BENCH_MAX_FRAMES], t_rv[BENCH_MAX_FRAMES];
+        t_k[4][BENCH_MAX_FRAMES], t_rv[BENCH_MAX_FRAMES], t_rs[BENCH_MAX_FRAMES];
     for (int f = -1; f < frames; f++) { /* frame -1 warms every path up */
         sweep_cache(d);
         double t0 = radm_monotonic_seconds();
@@ -266,6 +270,10 @@ static void time_frames(const bench_data *d, radm_runtime *const rt[4], radm_cla
             t0 = radm_monotonic_seconds();
             radm_volume_update_with(d->vol, d->irr, d->direct, &err);
             if (f >= 0) t_rv[f] = radm_monotonic_seconds() - t0;
+            sweep_cache(d);
+            t0 = radm_monotonic_seconds();
+            radm_volume_update_with(d->vol_sparse, d->irr, d->direct, &err);
+            if (f >= 0) t_rs[f] = radm_monotonic_seconds() - t0;
         }
         if (f >= 0) {
             t_rt[f] = a;
@@ -284,6 +292,7 @@ static void time_frames(const bench_data *d, radm_runtime *const rt[4], radm_cla
     run->float32_ms = 1e3 * median(t_32, frames);
     run->classical_ms = 1e3 * median(t_cl, frames);
     run->receivers_ms = d->vol ? 1e3 * median(t_rv, frames) : -1.0;
+    run->receivers_sparse_ms = d->vol ? 1e3 * median(t_rs, frames) : -1.0;
     for (int k = 1; k < 4; k++)
         if (rt[k]) run->kernel_ms[k] = 1e3 * median(t_k[k], frames);
 }
@@ -395,9 +404,10 @@ static void print_table(const bench_run *runs, uint32_t count, const bench_data 
         printf("\nfine receivers' pass (%u receivers, %u weights; one thread), against the patch solve of each run:\n",
                d->asset.receiver_count, d->asset.receiver_entries);
         for (uint32_t i = 0; i < count; i++)
-            printf("  %u thread%s: %.2f ms, %.2f of the solve's %.2f ms\n", runs[i].threads,
-                   runs[i].threads > 1 ? "s" : "", runs[i].receivers_ms, runs[i].receivers_ms / runs[i].runtime_ms,
-                   runs[i].runtime_ms);
+            printf("  %u thread%s: %.2f ms, %.2f of the solve's %.2f ms; sparse volume %.2f ms, %.2f\n",
+                   runs[i].threads, runs[i].threads > 1 ? "s" : "", runs[i].receivers_ms,
+                   runs[i].receivers_ms / runs[i].runtime_ms, runs[i].runtime_ms, runs[i].receivers_sparse_ms,
+                   runs[i].receivers_sparse_ms / runs[i].runtime_ms);
     }
     if (gl_ms >= 0) printf("\nGL runtime (%s): %.2f ms a frame\n", renderer, gl_ms);
 }
@@ -428,6 +438,7 @@ static void print_json(const bench_run *runs, uint32_t count, const bench_data *
         radm_json_kuint(&j, "receivers", d->asset.receiver_count);
         radm_json_kuint(&j, "receiver_weights", d->asset.receiver_entries);
         radm_json_knumber(&j, "receivers_ms", top->receivers_ms);
+        radm_json_knumber(&j, "receivers_sparse_ms", top->receivers_sparse_ms);
     }
     radm_json_key(&j, "runs");
     radm_json_array(&j);
@@ -444,7 +455,10 @@ static void print_json(const bench_run *runs, uint32_t count, const bench_data *
             snprintf(key, sizeof key, "%s_ms", kernel_names[k]);
             if (r->kernel_ms[k] >= 0) radm_json_knumber(&j, key, r->kernel_ms[k]);
         }
-        if (d->vol) radm_json_knumber(&j, "receivers_ms", r->receivers_ms);
+        if (d->vol) {
+            radm_json_knumber(&j, "receivers_ms", r->receivers_ms);
+            radm_json_knumber(&j, "receivers_sparse_ms", r->receivers_sparse_ms);
+        }
         radm_json_object_end(&j);
     }
     radm_json_array_end(&j);
@@ -523,7 +537,8 @@ static int bench_setup(const char *cmd, const char *path, uint32_t n_synth, benc
     if (d->asset.receiver_count) {
         radm_error err;
         memset(&err, 0, sizeof err);
-        if (radm_volume_create(&d->asset, NULL, &d->vol, &err) != RADM_OK) {
+        if (radm_volume_create(&d->asset, NULL, &d->vol, &err) != RADM_OK ||
+            radm_volume_create_with(&d->asset, NULL, RADM_VOLUME_SPARSE, &d->vol_sparse, &err) != RADM_OK) {
             if (!err.file[0]) snprintf(err.file, sizeof err.file, "%s", path); /* the file it failed on */
             return radm_cli_report(cmd, &err);
         }
@@ -555,7 +570,8 @@ static const char help[] =
     "                   float32_ms, bandwidth_floor_ms, bytes, threads (the\n"
     "                   largest count), runs[] per count, gl_ms; with a file\n"
     "                   that has fine receivers, receivers, receiver_weights\n"
-    "                   and receivers_ms (their pass, one thread; per run too)\n"
+    "                   receivers_ms (their pass, one thread; per run too) and\n"
+    "                   receivers_sparse_ms (the same into a sparse volume)\n"
     "  --quiet          no progress\n\n"
     "exit status: 0 done, 1 the file does not load, 2 usage error, 3 out of memory\n";
 
@@ -672,6 +688,7 @@ static int run(int argc, char **argv)
     free(d.out);
     free(d.irr);
     radm_volume_destroy(d.vol);
+    radm_volume_destroy(d.vol_sparse);
     free(file);
     radm_file_release(&fb);
     return status;

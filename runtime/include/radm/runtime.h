@@ -261,6 +261,19 @@ typedef struct radm_volume radm_volume;
 
 RADM_API radm_result radm_volume_create(const radm_asset *asset, const radm_allocator *allocator, radm_volume **out,
                                         radm_error *err);
+
+/* radm_volume_create_with's flags. RADM_VOLUME_SPARSE: no dense array; the
+ * volume keeps only the cells that hold a value (radm_volume_cells: a few MB
+ * where the dense grid takes tens), so an update writes them one after
+ * another in place of scattering them over the grid, radm_volume_values
+ * returns NULL and radm_volume_sample finds a cell by its key (a binary
+ * search: the same values, bit for bit, more slowly). For an engine that
+ * solves on the CPU and renders on the GPU: upload the cells' rgb each frame
+ * (12 bytes a cell) and scatter them into its textures there; the keys do
+ * not change. Unknown flags: RADM_ERROR_INVALID_ARGUMENT. */
+#define RADM_VOLUME_SPARSE 1u
+RADM_API radm_result radm_volume_create_with(const radm_asset *asset, const radm_allocator *allocator, uint32_t flags,
+                                             radm_volume **out, radm_error *err);
 RADM_API void radm_volume_destroy(radm_volume *volume); /* NULL is allowed */
 
 /* irradiance[N * 3]: per patch, as radm_runtime_irradiance gives it.
@@ -284,7 +297,15 @@ RADM_API void radm_volume_sample(const radm_volume *volume, const float position
 /* The grid (X, Y, Z), and the values of one face direction:
  * [voxel i + X (j + Y k)][4] = rgb, coverage (what the GL textures hold). */
 RADM_API void radm_volume_dims(const radm_volume *volume, uint32_t dims[3]);
-RADM_API const float *radm_volume_values(const radm_volume *volume, uint32_t axis);
+RADM_API const float *radm_volume_values(const radm_volume *volume, uint32_t axis); /* NULL: sparse */
+/* The cells that hold a value (coverage 1), dense or sparse: returns their
+ * count; *keys (if not NULL) their keys, voxel linear index i + X (j + Y k)
+ * times 6 plus the face direction (+x -x +y -y +z -z), fixed from create:
+ * increasing over the listed cells, then again over the cells that take
+ * their neighbours' mean (the receivers' ring); *rgb (if not NULL) their
+ * irradiance, 3 floats a cell in the same order, written by each update.
+ * Every other cell has coverage 0. */
+RADM_API uint32_t radm_volume_cells(const radm_volume *volume, const uint64_t **keys, const float **rgb);
 RADM_API size_t radm_volume_memory_bytes(const radm_volume *volume);
 /* The volume's cell edge in metres: the voxel's, or the receivers' (voxel / subdiv). */
 RADM_API double radm_volume_cell(const radm_volume *volume);
