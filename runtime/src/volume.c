@@ -56,18 +56,47 @@ static void *faces_zalloc(const void *ctx, size_t count, size_t size)
 static void faces_release(const void *ctx, void *ptr) { radm_rt_release_((const radm_allocator *)ctx, ptr); }
 
 /* The receivers' patches in 16 bits (radm_volume.patch16) where every
- * index fits; else the lists stay as they are. An optimisation: out of
- * memory only keeps the 32-bit lists. */
+ * index fits, and each slot's entries padded to a multiple of four with
+ * weight 0 on patch 0 (0 x a finite light adds nothing), so the gathers'
+ * groups of four need no tail loop: one branch a slot the processor cannot
+ * foresee in place of two (about a fifth of the pass on slots of 15-30
+ * entries). f's first, weight and entries become the padded ones. Else
+ * the lists stay as they are. An optimisation: out of memory only keeps the
+ * 32-bit lists. */
 static void pack_entries(radm_volume *v)
 {
     radm_faces_ *f = &v->faces;
     if (v->asset->meta.patch_count > 65536u || !f->entries) return;
-    uint16_t *p = radm_rt_alloc_zero_(&v->al, f->entries, sizeof *p);
-    if (!p) return;
-    for (uint32_t e = 0; e < f->entries; e++) p[e] = (uint16_t)f->patch[e];
-    v->patch16 = p;
+    uint64_t padded = 0;
+    for (uint32_t i = 0; i < f->slots; i++) padded += ((uint64_t)f->first[i + 1] - f->first[i] + 3u) & ~(uint64_t)3u;
+    if (padded > UINT32_MAX) return;
+    uint16_t *p = radm_rt_alloc_zero_(&v->al, (size_t)padded, sizeof *p);
+    float *w = radm_rt_alloc_zero_(&v->al, (size_t)padded, sizeof *w);
+    uint32_t *first = radm_rt_alloc_zero_(&v->al, (size_t)f->slots + 1, sizeof *first);
+    if (!p || !w || !first) {
+        radm_rt_release_(&v->al, p);
+        radm_rt_release_(&v->al, w);
+        radm_rt_release_(&v->al, first);
+        return;
+    }
+    uint32_t o = 0;
+    for (uint32_t i = 0; i < f->slots; i++) {
+        first[i] = o;
+        for (uint32_t e = f->first[i]; e < f->first[i + 1]; e++, o++) {
+            p[o] = (uint16_t)f->patch[e];
+            w[o] = f->weight[e];
+        }
+        while (o & 3u) o++; /* zero-filled: patch 0, weight 0 */
+    }
+    first[f->slots] = o;
     radm_rt_release_(&v->al, f->patch);
+    radm_rt_release_(&v->al, f->weight);
+    radm_rt_release_(&v->al, f->first);
     f->patch = NULL;
+    f->weight = w;
+    f->first = first;
+    f->entries = o;
+    v->patch16 = p;
 }
 
 static radm_result volume_oom(radm_volume *v, radm_error *err, const char *what, unsigned long long count)
@@ -182,8 +211,8 @@ static void gather_lists(radm_volume *v, const float *src, size_t stride)
 }
 
 /* The same over 16-bit patches and the light as rgb + pad per patch: four
- * sums a slot (entries e, e + 1, e + 2, e + 3 of each four, the rest into
- * the first) so that consecutive entries do not wait on each other's
+ * sums a slot (entries e, e + 1, e + 2, e + 3 of each four: the lists are
+ * padded to fours) so that consecutive entries do not wait on each other's
  * addition; with AVX2 and FMA (checked at run time) as fused multiply-adds
  * of the four lanes. */
 /* The volume's cells are written at random over tens of MiB, each a line
@@ -221,12 +250,10 @@ static void gather16_c(radm_volume *v)
         float a[4][4] = {{0}};
         uint32_t e = f->first[i];
         const uint32_t end = f->first[i + 1];
-        for (; e + 3 < end; e += 4)
+        for (; e < end; e += 4) /* padded to fours (pack_entries) */
             for (int k = 0; k < 4; k++)
                 for (int c = 0; c < 4; c++)
                     a[k][c] += w[e + (uint32_t)k] * L[4 * (size_t)pt[e + (uint32_t)k] + (size_t)c];
-        for (; e < end; e++)
-            for (int c = 0; c < 4; c++) a[0][c] += w[e] * L[4 * (size_t)pt[e] + (size_t)c];
         slot_value(v, i, a);
     }
 }
@@ -242,13 +269,12 @@ __attribute__((target("avx2,fma"))) static void gather16_fma(radm_volume *v)
         __m128 a0 = _mm_setzero_ps(), a1 = _mm_setzero_ps(), a2 = _mm_setzero_ps(), a3 = _mm_setzero_ps();
         uint32_t e = f->first[i];
         const uint32_t end = f->first[i + 1];
-        for (; e + 3 < end; e += 4) {
+        for (; e < end; e += 4) { /* padded to fours (pack_entries) */
             a0 = _mm_fmadd_ps(_mm_broadcast_ss(w + e), _mm_loadu_ps(L + 4 * (size_t)pt[e]), a0);
             a1 = _mm_fmadd_ps(_mm_broadcast_ss(w + e + 1), _mm_loadu_ps(L + 4 * (size_t)pt[e + 1]), a1);
             a2 = _mm_fmadd_ps(_mm_broadcast_ss(w + e + 2), _mm_loadu_ps(L + 4 * (size_t)pt[e + 2]), a2);
             a3 = _mm_fmadd_ps(_mm_broadcast_ss(w + e + 3), _mm_loadu_ps(L + 4 * (size_t)pt[e + 3]), a3);
         }
-        for (; e < end; e++) a0 = _mm_fmadd_ps(_mm_broadcast_ss(w + e), _mm_loadu_ps(L + 4 * (size_t)pt[e]), a0);
         float a[4][4];
         _mm_storeu_ps(a[0], a0);
         _mm_storeu_ps(a[1], a1);

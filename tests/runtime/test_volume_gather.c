@@ -211,7 +211,7 @@ static void run(uint32_t n, uint64_t seed)
             CHECK(a[3] == 1.0f && b[3] == 1.0f);
         }
     }
-    CHECK(long_ones > count / 2); /* the gathers' groups of four and their tails are exercised */
+    CHECK(long_ones > count / 2); /* the gathers run several groups of four, and pad the last */
     printf("  %u patches: %u receivers (%u with 9 or more entries), worst %.2e of float64, the two loops %.2e apart\n",
            n, count, long_ones, worst, apart);
     check_sparse(v[0], v[2], g.slot, count, seed);
