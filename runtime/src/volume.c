@@ -23,7 +23,6 @@ struct radm_volume {
     uint32_t dims[3];
     size_t voxels; /* X * Y * Z */
     float *value;  /* [axis][voxel][4]: rgb, coverage (0 or 1); NULL for a sparse volume */
-    int sparse;    /* RADM_VOLUME_SPARSE: the cells alone, no dense array */
     radm_faces_ faces;
     float *light; /* gather volumes: per patch D + albedo x irradiance, rgb and a pad, each frame */
     /* gather volumes of at most 65536 patches: the entries' patches in 16
@@ -135,10 +134,9 @@ radm_result radm_volume_create_with(const radm_asset *asset, const radm_allocato
     if (!v) return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "irradiance volume", UINT64_MAX, "out of memory");
     v->asset = asset;
     v->al = al;
-    v->sparse = (flags & RADM_VOLUME_SPARSE) != 0;
     for (int k = 0; k < 3; k++) v->dims[k] = (uint32_t)(m->grid_dims[k] * sub);
     v->voxels = (size_t)voxels;
-    if (!v->sparse) {
+    if (!(flags & RADM_VOLUME_SPARSE)) {
         v->value = radm_rt_alloc_zero_(&al, v->voxels * RADM_AXIS_COUNT, 4 * sizeof(float));
         if (!v->value) return volume_oom(v, err, "voxels", (unsigned long long)voxels);
     }

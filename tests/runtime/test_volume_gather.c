@@ -215,6 +215,9 @@ static void run(uint32_t n, uint64_t seed)
     printf("  %u patches: %u receivers (%u with 9 or more entries), worst %.2e of float64, the two loops %.2e apart\n",
            n, count, long_ones, worst, apart);
     check_sparse(v[0], v[2], g.slot, count, seed);
+    radm_volume *bad = NULL;
+    CHECK_EQ_INT(radm_volume_create_with(&g.asset, NULL, 2u, &bad, &err), RADM_ERROR_INVALID_ARGUMENT);
+    CHECK(bad == NULL && strstr(err.message, "unknown flags") != NULL);
     for (int k = 0; k < 3; k++) radm_volume_destroy(v[k]);
     rig_free(&g);
 }
