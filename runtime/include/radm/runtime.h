@@ -252,8 +252,8 @@ RADM_API int radm_runtime_visible(const radm_runtime *rt, const float a[3], cons
  *     radm_volume_sample(vol, position, normal, rgb);   // any number of points
  *
  * The volume is dense over the grid (16 bytes per voxel and direction,
- * plus the faces' patch lists): grids above RADM_VOLUME_MAX_VOXELS are
- * refused. */
+ * plus the faces' patch lists), unless made sparse (radm_volume_create_with):
+ * grids above RADM_VOLUME_MAX_VOXELS are refused either way. */
 
 #define RADM_VOLUME_MAX_VOXELS (1ull << 26)
 
