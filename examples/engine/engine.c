@@ -249,9 +249,13 @@ int main(int argc, char **argv)
     /* The CPU runtime and its irradiance volume, only to check the GL
      * frames here. */
     radm_runtime *cpu = NULL;
-    radm_volume *vol = NULL;
+    radm_volume *vol = NULL, *sparse = NULL;
     if (radm_runtime_create(&asset, NULL, &cpu, &err) != RADM_OK) return fail("CPU runtime", &err);
     if (radm_volume_create(&asset, NULL, &vol, &err) != RADM_OK) return fail("volume", &err);
+    /* the same volume as an engine that uploads its cells keeps it
+     * (RADM_VOLUME_SPARSE: no dense grid; docs/ENGINE.md) */
+    if (radm_volume_create_with(&asset, NULL, RADM_VOLUME_SPARSE, &sparse, &err) != RADM_OK)
+        return fail("sparse volume", &err);
 
     /* The engine's shader: radm_indirect.glsl (here its text from the
      * library; an engine may #include the installed file) and a main. */
@@ -363,12 +367,15 @@ int main(int argc, char **argv)
             g.BindFramebuffer(GL_FRAMEBUFFER, 0);
             g.UseProgram(0);
             if (radm_runtime_irradiance(cpu, direct, irr, &err) != RADM_OK ||
-                radm_volume_update(vol, irr, &err) != RADM_OK)
+                radm_volume_update(vol, irr, &err) != RADM_OK || radm_volume_update(sparse, irr, &err) != RADM_OK)
                 return fail("CPU volume", &err);
             double v2 = 0.0, w2 = 0.0;
+            uint32_t sparse_differ = 0;
             for (uint32_t p = 0; p < n; p++) {
-                float want[3];
+                float want[3], cells[3];
                 radm_volume_sample(vol, &qpos[(size_t)p * 4], &qnrm[(size_t)p * 4], want);
+                radm_volume_sample(sparse, &qpos[(size_t)p * 4], &qnrm[(size_t)p * 4], cells);
+                sparse_differ += memcmp(want, cells, sizeof want) != 0;
                 for (int k = 0; k < 3; k++) {
                     const double d = (double)qout[(size_t)p * 4 + k] - want[k];
                     v2 += d * d;
@@ -378,11 +385,13 @@ int main(int argc, char **argv)
             /* relative RMS: the file's values whichever rule the driver has
              * (the tiles are decoded in the shader when it differs) */
             const double tol = 5e-3;
-            const int ok = e2 <= tol * tol * r2 && v2 <= tol * tol * w2 && w2 > 0.0;
+            const int ok = e2 <= tol * tol * r2 && v2 <= tol * tol * w2 && w2 > 0.0 && sparse_differ == 0;
             checks++;
             bad += !ok;
-            printf("engine: frame %d: GL vs CPU relative RMS^2: radiosity %.3g, radm_indirect %.3g (limit %.3g) %s\n",
-                   f + 1, r2 > 0 ? e2 / r2 : 0.0, w2 > 0 ? v2 / w2 : 0.0, tol * tol, ok ? "ok" : "FAIL");
+            printf(
+                "engine: frame %d: GL vs CPU relative RMS^2: radiosity %.3g, radm_indirect %.3g (limit %.3g); "
+                "sparse volume: %u of %u samples differ %s\n",
+                f + 1, r2 > 0 ? e2 / r2 : 0.0, w2 > 0 ? v2 / w2 : 0.0, tol * tol, sparse_differ, n, ok ? "ok" : "FAIL");
         }
     }
     printf(
@@ -402,6 +411,7 @@ int main(int argc, char **argv)
     g.DeleteTextures(1, &tout);
     g.DeleteProgram(prog);
     radm_volume_destroy(vol);
+    radm_volume_destroy(sparse);
     radm_runtime_destroy(cpu);
     radm_direct_destroy(dl);
     radm_gl_destroy(gl); /* with its context still current: it deletes GL objects */
