@@ -119,10 +119,28 @@ uint32_t radm_ff_rays(const radm_ff_context *ctx); /* rays per patch */
 #define RADM_FF_LOST (UINT32_MAX - 1u)
 void radm_formfactor_trace(const radm_ff_context *ctx, uint32_t i, uint32_t *target, float *weight);
 
-/* The same rays from any surface point p with unit normal n (voxel units,
- * the point on its surface), numbered by seed: what a fine receiver
- * (radm_receivers.h) gathers from the patches. A ray still among surfaces no
- * patch stands for after the carries is RADM_FF_LOST. */
+/* Which of the rules above gave a hit its patch. */
+#define RADM_FF_RULE_MEMBER  1 /* 1: the surface of the patch it lands on */
+#define RADM_FF_RULE_ENTRY   2 /* 2: buried surface, the face the ray entered through */
+#define RADM_FF_RULE_CARRIED 3 /* 3: surface no patch stands for, its reflection carried on */
+
+typedef struct radm_ff_hit {
+    uint32_t target; /* the patch the hit is given to; RADM_FF_LOST: carried on; RADM_FF_SKY: no hit */
+    int rule;        /* RADM_FF_RULE_*; 0: no hit */
+    double y[3];     /* the hit, voxel units (radm_patch_set's origin and voxel_size give metres) */
+    double n[3];     /* its unit normal, facing the ray */
+    uint32_t tri;    /* the triangle, and the hit's barycentrics on it */
+    float b1, b2;
+} radm_ff_hit;
+
+/* Ray k of patch i's row (the rays of radm_formfactor_trace, the same
+ * directions), up to its first hit: 1 with the hit, 0 when it meets
+ * nothing or patch i has no row (hit->target RADM_FF_SKY). For a
+ * diagnostic that weighs each rule's hits against the real light there
+ * (radm compare --per-patch's `landing`); the trace's target for the ray is
+ * hit->target unless the rule is RADM_FF_RULE_CARRIED. */
+int radm_formfactor_first_hit(const radm_ff_context *ctx, uint32_t i, uint32_t k, radm_ff_hit *hit);
+
 /* The patch a surface point y with unit normal n (voxel units) belongs to,
  * by the rule rays land by (radm_patches_member); -1 when none: a surface
  * no exposed face stands for (inside a solid, behind another surface). */
@@ -135,6 +153,10 @@ int64_t radm_formfactor_member(const radm_ff_context *ctx, const double y[3], co
  * inside an occupied voxel, as a banner or a leaf). 0: inside a solid. */
 int radm_formfactor_exposed(const radm_ff_context *ctx, const double y[3], const double n[3]);
 
+/* The same rays from any surface point p with unit normal n (voxel units,
+ * the point on its surface), numbered by seed: what a fine receiver
+ * (radm_receivers.h) gathers from the patches. A ray still among surfaces no
+ * patch stands for after the carries is RADM_FF_LOST. */
 void radm_formfactor_gather(const radm_ff_context *ctx, const double p[3], const double n[3], uint64_t seed,
                             uint32_t rays, uint32_t *target, float *weight);
 

@@ -176,10 +176,16 @@ static int64_t entry_face(const radm_ff_context *ctx, const double o[3], const d
  * of its orientation around it that it sees (radm_patches_member), else,
  * buried surface, the face the ray came in through; -1 when none. */
 static int64_t landing(const radm_ff_context *ctx, const double o[3], const double d[3], double t, const double y[3],
-                       const double n[3])
+                       const double n[3], int *rule)
 {
     const int64_t f = radm_patches_member(ctx->set, &ctx->rt, y, n, ctx->set->sample_p != NULL);
-    return f >= 0 ? f : entry_face(ctx, o, d, t);
+    if (f >= 0) {
+        *rule = RADM_FF_RULE_MEMBER;
+        return f;
+    }
+    const int64_t e = entry_face(ctx, o, d, t);
+    *rule = e >= 0 ? RADM_FF_RULE_ENTRY : RADM_FF_RULE_CARRIED;
+    return e;
 }
 
 /* ---- a patch's rays ------------------------------------------------------- */
@@ -257,22 +263,36 @@ static void cosine_dir(const double n[3], double u1, double u2, double d[3])
  * sequence shifted by sh: the patch it lands on (through at most CARRY_MAX
  * reflections off surface no patch stands for, its albedo carried in *w),
  * RADM_FF_SKY, RADM_FF_LOST, or self when it is still among such surfaces. */
+/* The first leg of that ray: 0 when it meets nothing; else 1 with its hit
+ * (y, the normal hn facing the ray, the triangle and barycentrics), the
+ * patch the hit belongs to in *j (-1: surface no patch stands for) and the
+ * rule that said so. o and d are the leg's origin and direction. */
+static int first_leg(const radm_ff_context *ctx, const double p[3], const double n[3], uint32_t k, const double *sh,
+                     double o[3], double d[3], double y[3], double hn[3], uint32_t *tri, float *b1, float *b2,
+                     int64_t *j, int *rule)
+{
+    double u1 = radm_halton(k + 1, 5) + sh[0], u2 = radm_halton(k + 1, 7) + sh[1], t;
+    cosine_dir(n, u1 - floor(u1), u2 - floor(u2), d);
+    const double off = radm_rt_lift(p);
+    for (int c = 0; c < 3; c++) o[c] = p[c] + off * n[c];
+    if (!first_hit(ctx, o, d, &t, y, hn, tri, b1, b2)) return 0;
+    *j = landing(ctx, o, d, t, y, hn, rule);
+    return 1;
+}
+
 static uint32_t trace_one(const radm_ff_context *ctx, const double p[3], const double n[3], uint32_t k,
                           const double *sh, uint32_t self, float *w)
 {
     static const uint32_t carry_base[CARRY_MAX][2] = {{11, 13}, {17, 19}, {23, 29}, {31, 37},
                                                       {41, 43}, {47, 53}, {59, 61}, {67, 71}};
     double o[3], d[3], y[3], hn[3], t;
-    double u1 = radm_halton(k + 1, 5) + sh[0], u2 = radm_halton(k + 1, 7) + sh[1];
-    cosine_dir(n, u1 - floor(u1), u2 - floor(u2), d);
-    const double off = radm_rt_lift(p);
-    for (int c = 0; c < 3; c++) o[c] = p[c] + off * n[c];
     uint32_t tri;
     float b1, b2;
+    int64_t j;
+    int rule;
     *w = 1.0f;
+    if (!first_leg(ctx, p, n, k, sh, o, d, y, hn, &tri, &b1, &b2, &j, &rule)) return RADM_FF_SKY;
     for (int carry = 0;; carry++) {
-        if (!first_hit(ctx, o, d, &t, y, hn, &tri, &b1, &b2)) return RADM_FF_SKY;
-        const int64_t j = landing(ctx, o, d, t, y, hn);
         if (j >= 0) return (uint32_t)j;
         /* surface no patch stands for: its reflection carries the light on */
         float alb[3];
@@ -280,13 +300,18 @@ static uint32_t trace_one(const radm_ff_context *ctx, const double p[3], const d
         *w *= (alb[0] + alb[1] + alb[2]) / 3.0f;
         if (!(*w > 0.0f)) return RADM_FF_LOST;
         if (carry == CARRY_MAX) return self; /* still among them */
-        u1 = radm_halton(k + 1, carry_base[carry][0]) + sh[2 + 2 * carry];
-        u2 = radm_halton(k + 1, carry_base[carry][1]) + sh[3 + 2 * carry];
+        const double u1 = radm_halton(k + 1, carry_base[carry][0]) + sh[2 + 2 * carry];
+        const double u2 = radm_halton(k + 1, carry_base[carry][1]) + sh[3 + 2 * carry];
         cosine_dir(hn, u1 - floor(u1), u2 - floor(u2), d);
         const double off2 = radm_rt_lift(y);
         for (int c = 0; c < 3; c++) o[c] = y[c] + off2 * hn[c];
+        if (!first_hit(ctx, o, d, &t, y, hn, &tri, &b1, &b2)) return RADM_FF_SKY;
+        j = landing(ctx, o, d, t, y, hn, &rule);
     }
 }
+
+/* The rows' sequences: row i is number ROW_SEED ^ i. */
+#define ROW_SEED 0x5851F42D4C957F2Dull
 
 /* The per-ray shifts of a sequence numbered seed (Cranley-Patterson). */
 static void ray_shifts(uint64_t seed, double sh[2 + 2 * CARRY_MAX])
@@ -308,7 +333,7 @@ void radm_formfactor_trace(const radm_ff_context *ctx, uint32_t i, uint32_t *tar
     }
     const uint32_t S = P->samples && ctx->set->sample_p ? P->samples : RADM_PATCH_SAMPLES;
     double sh[2 + 2 * CARRY_MAX];
-    ray_shifts(0x5851F42D4C957F2Dull ^ i, sh);
+    ray_shifts(ROW_SEED ^ i, sh);
     for (uint32_t k = 0; k < ctx->rays; k++) {
         double p[3], n[3];
         sample_point(ctx, i, k % S, p, n);
@@ -317,6 +342,23 @@ void radm_formfactor_trace(const radm_ff_context *ctx, uint32_t i, uint32_t *tar
         target[k] = out;
         weight[k] = out < RADM_FF_LOST ? w : 0.0f;
     }
+}
+
+int radm_formfactor_first_hit(const radm_ff_context *ctx, uint32_t i, uint32_t k, radm_ff_hit *hit)
+{
+    memset(hit, 0, sizeof *hit);
+    hit->target = RADM_FF_SKY;
+    if (i >= ctx->n) return 0;
+    const radm_bake_patch *P = &ctx->set->patches[i];
+    if (ctx->set->sample_p && !P->samples) return 0;
+    const uint32_t S = P->samples && ctx->set->sample_p ? P->samples : RADM_PATCH_SAMPLES;
+    double sh[2 + 2 * CARRY_MAX], p[3], n[3], o[3], d[3];
+    ray_shifts(ROW_SEED ^ i, sh);
+    sample_point(ctx, i, k % S, p, n);
+    int64_t j;
+    if (!first_leg(ctx, p, n, k, sh, o, d, hit->y, hit->n, &hit->tri, &hit->b1, &hit->b2, &j, &hit->rule)) return 0;
+    hit->target = j >= 0 ? (uint32_t)j : RADM_FF_LOST;
+    return 1;
 }
 
 int64_t radm_formfactor_member(const radm_ff_context *ctx, const double y[3], const double n[3])

@@ -486,5 +486,72 @@ static void test_symmetry_and_threads(void)
     ts_free(s);
 }
 
+/* radm_formfactor_first_hit is the first leg of the rows' own rays: where it
+ * gives a hit to a patch (rule 1 or 2) the trace's ray lands there too, where
+ * it meets nothing the trace's ray is the sky, and a carried hit (rule 3)
+ * goes on. A closed room with a comb of 0.1 m slats 0.3 m apart on its
+ * floor at a 1 m voxel has all three: the slats' sides are buried surface
+ * (entered through the comb's top faces) and, for the rays that start on the
+ * slats' tops, surface no patch stands for. */
+static void test_first_hit_matches_trace(void)
+{
+    radm_scene *s = ts_new();
+    uint32_t m = ts_material(s, 0.5f, 0.5f, 0.5f, 0, 0, 0, 0);
+    double r0[3] = {0.4, 0.4, 0.4}, r1[3] = {8.4, 6.4, 8.4};
+    ts_box(s, r0, r1, m, 1);
+    for (int q = 0; q < 12; q++) {
+        double b0[3] = {2.45 + 0.3 * q, 0.4, 2.5}, b1[3] = {2.55 + 0.3 * q, 1.05, 6.5};
+        ts_box(s, b0, b1, m, 0);
+    }
+    radm_light light = {0}; /* the room's space is what a light reaches */
+    light.type = RADM_LIGHT_POINT;
+    light.position[0] = 4, light.position[1] = 5, light.position[2] = 4;
+    light.intensity = 1;
+    light.color[0] = light.color[1] = light.color[2] = 1;
+    s->lights = &light;
+    s->light_count = 1;
+    radm_patch_options po = {0};
+    po.voxel_size = 1.0;
+    radm_error err = {0};
+    radm_patch_set ps;
+    CHECK(radm_patches_build(s, &po, &ps, &err) == RADM_OK);
+    radm_ff_context *ctx = NULL;
+    CHECK(radm_ff_context_create(s, &ps, NULL, &ctx, &err) == RADM_OK);
+    if (ctx) {
+        const uint32_t R = radm_ff_rays(ctx);
+        uint32_t *target = malloc(sizeof(uint32_t) * R);
+        float *weight = malloc(sizeof(float) * R);
+        uint64_t rule[4] = {0, 0, 0, 0}, bad = 0;
+        for (uint32_t i = 0; target && weight && i < ps.count; i++) {
+            radm_formfactor_trace(ctx, i, target, weight);
+            for (uint32_t k = 0; k < R; k++) {
+                radm_ff_hit h;
+                const int hit = radm_formfactor_first_hit(ctx, i, k, &h);
+                rule[hit ? h.rule : 0]++;
+                if (!hit)
+                    bad += target[k] != RADM_FF_SKY;
+                else if (h.rule != RADM_FF_RULE_CARRIED)
+                    bad += target[k] != h.target || h.target >= ps.count || weight[k] != 1.0f;
+                else
+                    bad += h.target != RADM_FF_LOST;
+            }
+        }
+        fprintf(stderr, "  first hits: member %llu, entry %llu, carried %llu, none %llu\n", (unsigned long long)rule[1],
+                (unsigned long long)rule[2], (unsigned long long)rule[3], (unsigned long long)rule[0]);
+        CHECK_EQ_INT((int)bad, 0);
+        CHECK(rule[1] > 0 && rule[2] > 0 && rule[3] > 0);
+        radm_ff_hit h;
+        CHECK(!radm_formfactor_first_hit(ctx, ps.count, 0, &h) && h.target == RADM_FF_SKY && h.rule == 0);
+        free(target);
+        free(weight);
+    }
+    radm_ff_context_destroy(ctx);
+    radm_patches_free(&ps);
+    s->lights = NULL;
+    s->light_count = 0;
+    ts_free(s);
+}
+
 RADM_TESTS(test_point_polygon_exact, test_areas_open_kerb, test_parallel_squares, test_perpendicular_shared_edge,
-           test_plane_sees_nothing_of_itself, test_closed_box_rowsum, test_open_box_coverage, test_symmetry_and_threads)
+           test_plane_sees_nothing_of_itself, test_closed_box_rowsum, test_open_box_coverage, test_symmetry_and_threads,
+           test_first_hit_matches_trace)

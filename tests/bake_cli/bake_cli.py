@@ -624,7 +624,19 @@ def case_perpatch():
     # (1.054 here, at a 0.06 m voxel), and not the multi-bounce model's number
     check(0.85 < pp["exact_gather"]["ratio"] < 1.15 and pp["exact_gather"] != pp["exact"],
           "exact_gather %r against exact %r" % (pp["exact_gather"], pp["exact"]))
-    for k in ("exact", "file", "display", "direct", "exact_reference_feed", "exact_gather"):
+    # the form factors' first hits by landing rule, weighed against the
+    # light they find (docs/CLI.md): every ray that meets the box lands by a
+    # rule, the shares make the whole, and the patches' own light is near
+    # what their hits find (the fed direct light weighs where rays land)
+    lg = pp.get("landing")
+    check(isinstance(lg, dict) and sorted(lg) == ["carried", "entry", "member"] and
+          all(isinstance(lg[q].get("rays"), int) and all(isinstance(lg[q].get(f), (int, float))
+                                                           for f in ("share", "plain", "fed")) for q in lg),
+          "per_patch.landing: %r" % lg)
+    check(lg["member"]["rays"] > 0 and abs(sum(lg[q]["share"] for q in lg) - 1.0) < 1e-6 and
+          lg["member"]["share"] > 0.5 and 0.8 < lg["member"]["plain"] < 1.25 and 0.8 < lg["member"]["fed"] < 1.25 and
+          lg["carried"]["plain"] == 0 and lg["carried"]["fed"] == 0, "per_patch.landing: %r" % lg)
+    for k in ("exact", "file", "display", "direct", "exact_reference_feed", "exact_gather", "landing"):
         check(figs[0][k] == figs[1][k], "per_patch.%s with 1 and 2 threads: %r, %r" % (k, figs[0][k], figs[1][k]))
     with open(w("ppcmp1", "patches.csv")) as f:
         rows = f.read().splitlines()
@@ -637,9 +649,11 @@ def case_perpatch():
     _, err = run(1, A.radm, "compare", "ppe.gltf", "-o", "ppe", "--width", "16", "--height", "16", "--spp", "4",
                  "--per-patch")
     check("ppe.gltf" in err and "--feed direct" in err, "feed emission: %s" % err)
-    print("perpatch: %d patches, %d measured, noise %.4f, exact %.3f, file %.3f, display %.3f, one gather %.3f"
+    print("perpatch: %d patches, %d measured, noise %.4f, exact %.3f, file %.3f, display %.3f, one gather %.3f; "
+          "landing member %.3f of its light (fed %.3f), entry %.3f (share %.3f), carried share %.3f"
           % (pp["patches"], pp["measured"], pp["noise"], pp["exact"]["ratio"], pp["file"]["ratio"],
-             pp["display"]["ratio"], pp["exact_gather"]["ratio"]))
+             pp["display"]["ratio"], pp["exact_gather"]["ratio"], lg["member"]["plain"], lg["member"]["fed"],
+             lg["entry"]["plain"], lg["entry"]["share"], lg["carried"]["share"]))
 
 
 def case_files():

@@ -280,6 +280,19 @@ static void print_json(FILE *to, const char *in, const char *out, const radm_com
         patch_figure_json(&j, "direct", &pf->direct);
         patch_figure_json(&j, "exact_reference_feed", &pf->exact_ref_feed);
         patch_figure_json(&j, "exact_gather", &pf->exact_gather);
+        radm_json_key(&j, "landing");
+        radm_json_object(&j);
+        static const char *const rule[3] = {"member", "entry", "carried"};
+        for (int q = 0; q < 3; q++) {
+            radm_json_key(&j, rule[q]);
+            radm_json_object(&j);
+            radm_json_kuint(&j, "rays", pf->landing[q].rays);
+            radm_json_knumber(&j, "share", pf->landing[q].share);
+            radm_json_knumber(&j, "plain", pf->landing[q].plain);
+            radm_json_knumber(&j, "fed", pf->landing[q].fed);
+            radm_json_object_end(&j);
+        }
+        radm_json_object_end(&j);
         radm_json_knumber(&j, "exact_residual", pf->exact_residual);
         radm_json_knumber(&j, "seconds_reference", pf->seconds_reference);
         radm_json_knumber(&j, "seconds_exact", pf->seconds_exact);

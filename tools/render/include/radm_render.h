@@ -208,6 +208,18 @@ typedef struct radm_patch_figure {
     double median_ratio; /* median per-patch ratio over the patches of at least 1% of the mean */
 } radm_patch_figure;
 
+/* The form factors' first hits given a patch by one landing rule
+ * (radm_formfactor.h: member, entry, carried), weighed against the light
+ * they find: each hit's albedo x the direct irradiance at the hit point
+ * (shadow rays, as the reference's), the first bounce of the direct light. */
+typedef struct radm_landing_figure {
+    uint64_t rays; /* first hits the rule gave (256 rays of each patch) */
+    double share;  /* their share of the light all first hits find */
+    double plain;  /* the light the model gives them (the patch's albedo x the reference's plain mean of
+                      its direct irradiance) over the light they find; 0 for carried hits */
+    double fed;    /* the same with the direct light the display feeds */
+} radm_landing_figure;
+
 typedef struct radm_patch_figures {
     uint32_t patches;                       /* in the file */
     uint32_t measured;                      /* those with indirect light in the reference or a model */
@@ -217,6 +229,7 @@ typedef struct radm_patch_figures {
                                                transfer's error without the feed's */
     radm_patch_figure exact_gather;         /* one gather through the exact model's F of the reference's
                                                own radiosity: F's error alone */
+    radm_landing_figure landing[3];         /* by rule: member, entry, carried (skip_exact: zeros) */
     double exact_residual;                  /* the float64 solve's relative residual */
     uint32_t paths;                         /* reference paths per patch */
     double noise;                           /* the reference's relative noise on the patch of median light */

@@ -33,6 +33,8 @@
 #include "radm_patches.h"
 #include "radm_reference.h"
 #include "radm_render.h"
+#include "radm_parallel.h"
+#include "rt.h"
 #include "radm_scene.h"
 #include "radm_common.h"
 
@@ -95,17 +97,109 @@ static int reference_gather(const float *F, const radm_patch_set *set, const flo
     return 1;
 }
 
+/* The landing rules weighed (radm_landing_figure): per patch i, the first
+ * hits of LANDING_RAYS of its rays, by rule, the light they find and the
+ * light the model gives them, summed in patch order: the same doubles for any
+ * thread count. The plain mean of a patch's direct light stands for the
+ * surface the look rays through its face meet first, but the others' rays
+ * also land under ledges and in recesses that straight rays do not meet
+ * (pandora's member hits 1.05 of the light they find), and a hit on buried
+ * surface gets the face's whole light (1.8). */
+#define LANDING_RAYS 256u
+
+typedef struct landing_job {
+    const radm_ff_context *ctx;
+    const radm_patch_set *set;
+    const radm_scene *scene;
+    const rt_scene *rt;
+    const float *direct_ref, *direct_fed;
+    uint32_t area_side;
+    double *acc; /* per patch: 3 rules x (rays, found, plain, fed) */
+} landing_job;
+
+static double lum_d(const double *v) { return (v[0] + v[1] + v[2]) / 3.0; }
+
+static void landing_task(void *user, uint32_t task)
+{
+    const landing_job *j = user;
+    const radm_patch_set *s = j->set;
+    const uint32_t rays = radm_ff_rays(j->ctx) < LANDING_RAYS ? radm_ff_rays(j->ctx) : LANDING_RAYS;
+    for (uint32_t i = task * 16u; i < s->count && i < task * 16u + 16u; i++) {
+        double *acc = j->acc + (size_t)i * 12;
+        for (uint32_t k = 0; k < rays; k++) {
+            radm_ff_hit h;
+            if (!radm_formfactor_first_hit(j->ctx, i, k, &h) || h.rule < 1 || h.rule > 3) continue;
+            float p[3], n[3], irr[3], ea[3] = {0, 0, 0}, alb[3];
+            for (int c = 0; c < 3; c++) {
+                p[c] = (float)(s->origin[c] + h.y[c] * s->voxel_size);
+                n[c] = (float)h.n[c];
+            }
+            rt_punctual_irradiance(j->rt, p, n, irr);
+            if (j->rt->emitter_count) rt_emitter_irradiance(j->rt, j->area_side, p, n, ea);
+            radm_scene_albedo_at(j->scene, h.tri, h.b1, h.b2, alb);
+            double found[3], plain[3] = {0, 0, 0}, fed[3] = {0, 0, 0};
+            for (int c = 0; c < 3; c++) found[c] = (double)alb[c] * ((double)irr[c] + ea[c]);
+            if (h.target < s->count)
+                for (int c = 0; c < 3; c++) {
+                    const double a = s->patches[h.target].albedo[c];
+                    plain[c] = a * j->direct_ref[3 * (size_t)h.target + c];
+                    fed[c] = a * j->direct_fed[3 * (size_t)h.target + c];
+                }
+            double *r = acc + 4 * (h.rule - 1);
+            r[0] += 1.0;
+            r[1] += lum_d(found);
+            r[2] += lum_d(plain);
+            r[3] += lum_d(fed);
+        }
+    }
+}
+
+static radm_result landing_split(const radm_ff_context *ctx, const radm_scene *scene, const radm_patch_set *set,
+                                 const float *direct_ref, const float *direct_fed, uint32_t area_side, uint32_t threads,
+                                 radm_landing_figure out[3], radm_error *err)
+{
+    memset(out, 0, sizeof(radm_landing_figure) * 3);
+    const uint32_t n = set->count;
+    landing_job j = {ctx, set, scene, NULL, direct_ref, direct_fed, area_side ? area_side : 8u, NULL};
+    rt_scene rt;
+    radm_result r = rt_create(scene, &rt, err);
+    if (r != RADM_OK) return r;
+    j.rt = &rt;
+    j.acc = calloc((size_t)n * 12 + 1, sizeof(double));
+    if (!j.acc) {
+        rt_destroy(&rt);
+        return radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "patch reference", UINT64_MAX, "out of memory");
+    }
+    radm_parallel_for(landing_task, &j, (n + 15u) / 16u, threads);
+    double sum[3][4] = {{0}}, all = 0;
+    for (uint32_t i = 0; i < n; i++)
+        for (int q = 0; q < 3; q++)
+            for (int v = 0; v < 4; v++) sum[q][v] += j.acc[(size_t)i * 12 + 4 * (size_t)q + (size_t)v];
+    for (int q = 0; q < 3; q++) all += sum[q][1];
+    for (int q = 0; q < 3; q++) {
+        out[q].rays = (uint64_t)sum[q][0];
+        out[q].share = all > 0 ? sum[q][1] / all : 0.0;
+        out[q].plain = sum[q][1] > 0 ? sum[q][2] / sum[q][1] : 0.0;
+        out[q].fed = sum[q][1] > 0 ? sum[q][3] / sum[q][1] : 0.0;
+    }
+    free(j.acc);
+    rt_destroy(&rt);
+    return RADM_OK;
+}
+
 /* The patch model's exact indirect irradiance: the patches and F rebuilt
  * from the scene at the file's voxel size (the same grid: checked patch by
  * patch), D = albedo x the direct irradiance fed (plus, for feed emission,
  * the emission), solved in float64; and the same F's one gather of the
  * reference's radiosity (reference_gather) into out_gather. */
 static radm_result exact_indirect(const radm_scene *scene, const radm_asset *asset, const float *direct_irr,
-                                  const radm_patch_reference *ref, uint32_t threads, float *out, float *out_ref,
-                                  float *out_gather, float *rowsum, double *residual, radm_error *err)
+                                  const radm_patch_reference *ref, const radm_patch_compare_options *o, float *out,
+                                  float *out_ref, float *out_gather, float *rowsum, radm_patch_figures *figs,
+                                  radm_error *err)
 {
     const float *direct_ref = ref->direct;
-    const uint32_t n = asset->meta.patch_count;
+    const uint32_t n = asset->meta.patch_count, threads = o->render.threads;
+    double *residual = &figs->exact_residual;
     radm_patch_options po;
     memset(&po, 0, sizeof po);
     po.voxel_size = asset->meta.voxel_size;
@@ -137,6 +231,9 @@ static radm_result exact_indirect(const radm_scene *scene, const radm_asset *ass
     if (r == RADM_OK && !areas)
         r = radm_error_set(err, RADM_ERROR_OUT_OF_MEMORY, "", "patch reference", UINT64_MAX, "out of memory");
     if (r == RADM_OK) r = radm_formfactor_compute(ctx, threads, F, areas, NULL, NULL, NULL, err);
+    if (r == RADM_OK)
+        r = landing_split(ctx, scene, &set, direct_ref, direct_irr, o->reference.area_samples, threads, figs->landing,
+                          err);
     radm_ff_context_destroy(ctx);
     for (uint32_t p = 0; r == RADM_OK && p < n; p++)
         set.patches[p].area = (float)(areas[p] * set.voxel_size * set.voxel_size);
@@ -260,8 +357,7 @@ radm_result radm_compare_patches(const char *gltf_path, const radm_scene *scene,
     }
     if (r == RADM_OK && exact) {
         const double t0 = radm_monotonic_seconds();
-        r = exact_indirect(scene, asset, direct_irr, &ref, o->render.threads, exact, exact_ref, gather, rowsum,
-                           &out->exact_residual, err);
+        r = exact_indirect(scene, asset, direct_irr, &ref, o, exact, exact_ref, gather, rowsum, out, err);
         out->seconds_exact = radm_monotonic_seconds() - t0;
         if (r != RADM_OK && err && !err->file[0]) snprintf(err->file, sizeof err->file, "%s", gltf_path);
     }
