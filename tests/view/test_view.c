@@ -22,11 +22,13 @@ static const char *xvfb(void) { return RADM_VIEW_XVFB_RUN; }
  * its temporary directory after the command has run, whatever the command
  * returned (a race in Debian 12's xvfb-run, seen once in CI: "problem while
  * cleaning up temporary directory"); radm never exits 5 (docs/CLI.md), so
- * such a run says nothing of radm and is run again, at most twice. */
+ * such a run says nothing of radm and is run again, a second later, at most
+ * four times (on a loaded machine it came three times in a row). */
 static int run_status(const char *line)
 {
     int code = -1;
-    for (int attempt = 0; attempt < 3; attempt++) {
+    for (int attempt = 0; attempt < 5; attempt++) {
+        if (attempt) sleep(1);
         fflush(stdout);
         fflush(stderr);
         int st = system(line);
