@@ -259,11 +259,8 @@ static void cosine_dir(const double n[3], double u1, double u2, double d[3])
 /* Reflections carried through surface no patch stands for, at most. */
 #define CARRY_MAX 8
 
-/* One ray from p (unit normal n, voxel units) in direction number k of the
- * sequence shifted by sh: the patch it lands on (through at most CARRY_MAX
- * reflections off surface no patch stands for, its albedo carried in *w),
- * RADM_FF_SKY, RADM_FF_LOST, or self when it is still among such surfaces. */
-/* The first leg of that ray: 0 when it meets nothing; else 1 with its hit
+/* The first leg of ray k from p (unit normal n, voxel units; the sequence
+ * shifted by sh): 0 when it meets nothing; else 1 with its hit
  * (y, the normal hn facing the ray, the triangle and barycentrics), the
  * patch the hit belongs to in *j (-1: surface no patch stands for) and the
  * rule that said so. o and d are the leg's origin and direction. */
@@ -280,6 +277,10 @@ static int first_leg(const radm_ff_context *ctx, const double p[3], const double
     return 1;
 }
 
+/* One ray from p (unit normal n, voxel units) in direction number k of the
+ * sequence shifted by sh: the patch it lands on (through at most CARRY_MAX
+ * reflections off surface no patch stands for, its albedo carried in *w),
+ * RADM_FF_SKY, RADM_FF_LOST, or self when it is still among such surfaces. */
 static uint32_t trace_one(const radm_ff_context *ctx, const double p[3], const double n[3], uint32_t k,
                           const double *sh, uint32_t self, float *w)
 {

@@ -102,9 +102,9 @@ static int reference_gather(const float *F, const radm_patch_set *set, const flo
  * light the model gives them, summed in patch order: the same doubles for any
  * thread count. The plain mean of a patch's direct light stands for the
  * surface the look rays through its face meet first, but the others' rays
- * also land under ledges and in recesses that straight rays do not meet
- * (pandora's member hits 1.05 of the light they find), and a hit on buried
- * surface gets the face's whole light (1.8). */
+ * also land under ledges and in recesses that straight rays do not meet (on
+ * pandora the member hits' plain mean is 1.05 of the light they find), and a
+ * hit on buried surface gets the face's whole light (1.8 of its own). */
 #define LANDING_RAYS 256u
 
 typedef struct landing_job {
