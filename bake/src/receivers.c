@@ -1,7 +1,7 @@
 /* Fine receivers (radm_receivers.h): the surface clipped into a grid subdiv
  * times finer than the voxels, one receiver per fine cell and face
- * direction at the area-weighted centroid and mean normal of its pieces,
- * and its weights to the patches from rays against the real triangles. */
+ * direction at the centroid and normal of its largest piece, and its
+ * weights to the patches from rays against the real triangles. */
 #include "radm_receivers.h"
 
 #include "radm/container.h" /* RADM_MAX_GRID_DIM */
@@ -212,21 +212,25 @@ static radm_result make_slots(clip_ctx *c, const radm_patch_set *set, uint32_t s
     uint32_t r = 0;
     for (size_t i = 0; i < c->n;) {
         size_t e = i;
-        double area = 0.0, cen[3] = {0, 0, 0}, nor[3] = {0, 0, 0};
+        /* the largest piece's centroid and normal (the first of equals, in
+         * arrival order): a point of the real surface. The area-weighted
+         * centroid of all the cell's pieces of one direction (before) lies
+         * between them where two parallel surfaces share a fine cell (a
+         * door jamb and the wall behind it), inside the solid, and its rays
+         * there found no light: pandora's engine path 17.2% against its
+         * voxel faces' 6.1%, 6.1% with this (docs/BENCHMARKS.md, "Fine
+         * receivers") */
+        const piece_acc *big = &c->v[i];
         while (e < c->n && c->v[e].slot == c->v[i].slot) {
             const piece_acc *a = &c->v[e++];
-            area += a->area;
-            for (int d = 0; d < 3; d++) {
-                cen[d] += a->area * a->c[d];
-                nor[d] += a->area * a->n[d];
-            }
+            if (a->area > big->area) big = a;
         }
         const int axis = (int)(c->v[i].slot % 6u), k = axis / 2;
-        const double len = sqrt(radm_dot3(nor, nor));
+        const double len = sqrt(radm_dot3(big->n, big->n));
         for (int d = 0; d < 3; d++) {
             /* fine voxel units to the voxels' */
-            (*p)[3 * (size_t)r + d] = cen[d] / area / (double)s;
-            (*n)[3 * (size_t)r + d] = len > 0.0 ? nor[d] / len : (d == k ? ((axis & 1) ? -1.0 : 1.0) : 0.0);
+            (*p)[3 * (size_t)r + d] = big->c[d] / (double)s;
+            (*n)[3 * (size_t)r + d] = len > 0.0 ? big->n[d] / len : (d == k ? ((axis & 1) ? -1.0 : 1.0) : 0.0);
             out->point[3 * (size_t)r + d] = (float)(set->origin[d] + (*p)[3 * (size_t)r + d] * set->voxel_size);
             out->normal[3 * (size_t)r + d] = (float)(*n)[3 * (size_t)r + d];
         }

@@ -153,4 +153,68 @@ static void test_nothing_inside_a_solid(void)
     release(&r);
 }
 
-RADM_TESTS(test_weights_exact, test_threads, test_nothing_inside_a_solid)
+/* Every receiver's point lies on the real surface. Two blocks side by side
+ * whose +x faces stand 0.1 m apart (a door jamb and the wall behind it)
+ * share fine cells along their seam; the cell's point is one of its pieces',
+ * not their mean between the two faces, inside the solid (pandora's jamb:
+ * its receivers found no light, docs/BENCHMARKS.md "Fine receivers"). Five
+ * such pairs at other offsets, so some seam cell holds both faces whatever
+ * the grid's phase. */
+typedef struct box {
+    double mn[3], mx[3];
+} box;
+
+static int on_box(const box *b, const float *p)
+{
+    int on = 0, in = 1;
+    for (int d = 0; d < 3; d++) {
+        in = in && p[d] > b->mn[d] - 1e-4 && p[d] < b->mx[d] + 1e-4;
+        on = on || fabs(p[d] - b->mn[d]) < 1e-4 || fabs(p[d] - b->mx[d]) < 1e-4;
+    }
+    return in && on;
+}
+
+static void test_points_on_the_surface(void)
+{
+    radm_scene *s = ts_new();
+    uint32_t m = ts_material(s, 0.6f, 0.6f, 0.6f, 0, 0, 0, 0);
+    box b[11] = {{{0, 0, 0}, {4, 3.4, 4}}};
+    for (int q = 0; q < 5; q++) {
+        const double a = 2.0 + 0.05 * q, y0 = 0.65 * q, y1 = 0.65 * q + 0.5;
+        b[1 + 2 * q] = (box){{1.0, y0, 1.0}, {a, y1, 2.1}};
+        b[2 + 2 * q] = (box){{1.0, y0, 2.1}, {a + 0.1, y1, 3.0}};
+    }
+    ts_box(s, b[0].mn, b[0].mx, m, 1);
+    for (int q = 1; q < 11; q++) ts_box(s, b[q].mn, b[q].mx, m, 0);
+    radm_light light = {0}; /* the room's space is what a light reaches */
+    light.type = RADM_LIGHT_POINT;
+    light.position[0] = 3.5, light.position[1] = 3, light.position[2] = 3.5;
+    light.intensity = 1;
+    light.color[0] = light.color[1] = light.color[2] = 1;
+    s->lights = &light;
+    s->light_count = 1;
+    rcv_scene r;
+    CHECK(make(&r, s, 0.5));
+    radm_receivers rv;
+    radm_error err = {0};
+    const radm_receivers_options o = {2, 16, 2};
+    CHECK_EQ_INT(radm_receivers_build(s, &r.ps, r.ctx, &o, &rv, &err), RADM_OK);
+    uint32_t off = 0, seam = 0;
+    for (uint32_t k = 0; k < rv.count; k++) {
+        const float *p = rv.point + 3 * (size_t)k;
+        int on = 0;
+        for (int q = 0; q < 11 && !on; q++) on = on_box(&b[q], p);
+        off += !on;
+        /* a +x receiver on a pair's faces near their seam */
+        seam += rv.normal[3 * (size_t)k] > 0.9f && fabs(p[2] - 2.1) < 0.25 && p[0] > 1.9f && p[0] < 2.35f;
+    }
+    fprintf(stderr, "  pairs: %u receivers, %u off the surface, %u on the seams' +x faces\n", rv.count, off, seam);
+    CHECK(seam >= 10);
+    CHECK_EQ_INT(off, 0);
+    radm_receivers_free(&rv);
+    s->lights = NULL;
+    s->light_count = 0;
+    release(&r);
+}
+
+RADM_TESTS(test_weights_exact, test_threads, test_nothing_inside_a_solid, test_points_on_the_surface)
