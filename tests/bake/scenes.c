@@ -21,6 +21,19 @@ void ts_free(radm_scene *s)
     free(s);
 }
 
+void ts_point_light(radm_scene *s, radm_light *storage, double x, double y, double z)
+{
+    memset(storage, 0, sizeof *storage);
+    storage->type = RADM_LIGHT_POINT;
+    storage->position[0] = (float)x;
+    storage->position[1] = (float)y;
+    storage->position[2] = (float)z;
+    storage->intensity = 1;
+    storage->color[0] = storage->color[1] = storage->color[2] = 1;
+    s->lights = storage;
+    s->light_count = 1;
+}
+
 uint32_t ts_material(radm_scene *s, float r, float g, float b, float er, float eg, float eb, int double_sided)
 {
     s->materials = realloc(s->materials, sizeof(radm_material) * (s->material_count + 1));

@@ -15,6 +15,10 @@ void ts_quad(radm_scene *s, const double p0[3], const double p1[3], const double
 /* The same quad cut into sub x sub quads (small triangles). */
 void ts_quad_split(radm_scene *s, const double p0[3], const double p1[3], const double p2[3], const double p3[3],
                    uint32_t mat, const double toward[3], int sub);
+/* A 1 cd white point light at (x, y, z) in *storage, the scene's only
+ * light (the space it reaches is where the patches' surfaces are looked
+ * for); the caller sets s->lights = NULL before ts_free. */
+void ts_point_light(radm_scene *s, radm_light *storage, double x, double y, double z);
 /* An axis-aligned box with its faces facing inward (a room) or outward. */
 void ts_box(radm_scene *s, const double mn[3], const double mx[3], uint32_t mat, int inward);
 /* The Cornell box (the measured data of examples/cornell/README.md, millimetres times mm_to_m metres):

@@ -503,13 +503,8 @@ static void test_first_hit_matches_trace(void)
         double b0[3] = {2.45 + 0.3 * q, 0.4, 2.5}, b1[3] = {2.55 + 0.3 * q, 1.05, 6.5};
         ts_box(s, b0, b1, m, 0);
     }
-    radm_light light = {0}; /* the room's space is what a light reaches */
-    light.type = RADM_LIGHT_POINT;
-    light.position[0] = 4, light.position[1] = 5, light.position[2] = 4;
-    light.intensity = 1;
-    light.color[0] = light.color[1] = light.color[2] = 1;
-    s->lights = &light;
-    s->light_count = 1;
+    radm_light light;
+    ts_point_light(s, &light, 4, 5, 4);
     radm_patch_options po = {0};
     po.voxel_size = 1.0;
     radm_error err = {0};

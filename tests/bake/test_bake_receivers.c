@@ -186,13 +186,8 @@ static void test_points_on_the_surface(void)
     }
     ts_box(s, b[0].mn, b[0].mx, m, 1);
     for (int q = 1; q < 11; q++) ts_box(s, b[q].mn, b[q].mx, m, 0);
-    radm_light light = {0}; /* the room's space is what a light reaches */
-    light.type = RADM_LIGHT_POINT;
-    light.position[0] = 3.5, light.position[1] = 3, light.position[2] = 3.5;
-    light.intensity = 1;
-    light.color[0] = light.color[1] = light.color[2] = 1;
-    s->lights = &light;
-    s->light_count = 1;
+    radm_light light;
+    ts_point_light(s, &light, 3.5, 3, 3.5);
     rcv_scene r;
     CHECK(make(&r, s, 0.5));
     radm_receivers rv;
